@@ -1,0 +1,42 @@
+"""meshtool: lossless, fast tools for Wavefront OBJ polygon meshes.
+
+The public API: `read_obj`, `write_obj`, `Mesh`, and one function per operation. Operations are
+imported on first use, so `import meshtool` stays cheap (numpy only; no vtk, igl or trimesh).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from .errors import InputError, MeshtoolError, MeshtoolWarning
+from .mesh import Mesh
+from .obj import format_obj, parse_obj, read_obj, write_obj
+
+__version__ = "0.1.0"
+
+# public name -> module that defines it (imported lazily by __getattr__)
+_LAZY = {
+    "info": "meshtool.ops.info",
+    "convert": "meshtool.ops.index",
+    "transform": "meshtool.ops.transform",
+    "normals": "meshtool.ops.normals",
+    "triangulate": "meshtool.ops.triangulate",
+    "triangulate_polygon": "meshtool.ops.triangulate",
+    "marching_cubes": "meshtool.ops.marching",
+    "marching_squares": "meshtool.ops.marching",
+    "implicit": "meshtool.ops.implicit",
+    "csg": "meshtool.ops.csg",
+    "uv_check": "meshtool.ops.uv",
+}
+
+__all__ = ["InputError", "Mesh", "MeshtoolError", "MeshtoolWarning", "format_obj", "parse_obj",
+           "read_obj", "write_obj", *_LAZY]
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'meshtool' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value

@@ -1,0 +1,123 @@
+"""The `meshtool` command group.
+
+Subcommands live one per module in this package and are imported only when invoked (or listed by
+--help), so start-up stays cheap. Each module defines `command`, a click.Command.
+
+Exit codes: 0 done / checks passed; 1 a check found problems; 2 usage error (click);
+3 bad input data or unusable file; 4 internal error (a bug: please report it with --debug output).
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import warnings
+
+import click
+
+from ..errors import MeshtoolError, MeshtoolWarning
+
+# command name -> module (relative to meshtool.cli) defining `command`
+COMMANDS = {
+    "info": "info",
+    "convert": "convert",
+    "transform": "transform",
+    "normals": "normals",
+    "triangulate": "triangulate",
+    "implicit": "implicit",
+    "contour": "contour",
+    "csg": "csg",
+    "uv-check": "uv_check",
+}
+
+EXIT_INTERNAL = 4
+
+
+class LazyGroup(click.Group):
+    def list_commands(self, ctx):
+        return [name for name in COMMANDS if self._module(name) is not None]
+
+    def get_command(self, ctx, name):
+        module = self._module(name)
+        return None if module is None else module.command
+
+    @staticmethod
+    def _module(name):
+        rel = COMMANDS.get(name)
+        if rel is None:
+            return None
+        try:
+            return importlib.import_module(f"{__name__}.{rel}")
+        except ModuleNotFoundError as exc:  # a command not built yet is simply not listed
+            if exc.name == f"{__name__}.{rel}":
+                return None
+            raise
+
+    def invoke(self, ctx):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # numpy's RuntimeWarnings etc. are not for the user
+            warnings.simplefilter("always", MeshtoolWarning)
+            warnings.showwarning = _show_warning
+            try:
+                return super().invoke(ctx)
+            except MeshtoolError as exc:
+                _fail(ctx, str(exc), exc.exit_code)
+            except BrokenPipeError:
+                # the reader of our stdout went away (`| head`): not an error of ours
+                _silence_stdout()
+                ctx.exit(0)
+            except OSError as exc:
+                name = f"{exc.filename}: " if exc.filename else ""
+                _fail(ctx, f"{name}{exc.strerror or exc}", 3)
+            except MemoryError:
+                _fail(ctx, "out of memory", 3)
+            except (click.exceptions.Exit, click.ClickException, click.Abort):
+                raise
+            except KeyboardInterrupt:
+                _fail(ctx, "interrupted", 130)
+            except Exception as exc:  # a bug: say so, without a traceback unless --debug
+                _fail(ctx, f"internal error: {type(exc).__name__}: {exc} "
+                      "(run with --debug for the traceback)", EXIT_INTERNAL)
+
+
+def _fail(ctx, message: str, code: int):
+    state = ctx.find_root().obj or {}
+    if state.get("debug"):
+        import traceback
+
+        traceback.print_exc()
+    click.echo(f"meshtool: error: {message}", err=True)
+    ctx.exit(code)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    ctx = click.get_current_context(silent=True)
+    quiet = bool(ctx and (ctx.find_root().obj or {}).get("quiet"))
+    if not quiet:
+        click.echo(f"meshtool: warning: {message}", err=True)
+
+
+def _silence_stdout():
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except OSError:
+        pass
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.option("--debug", is_flag=True, help="Show a Python traceback for errors.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors (no warnings, no reports).")
+@click.version_option(package_name="meshtool")
+@click.pass_context
+def main(ctx, debug, quiet):
+    """Lossless, fast tools for Wavefront OBJ polygon meshes.
+
+    Every command reads OBJ (a file, or standard input when INPUT is '-' or missing) and writes OBJ
+    or a report (a file with -o, else standard output), so commands chain in pipelines:
+
+        meshtool triangulate a.obj | meshtool normals | meshtool uv-check
+    """
+    ctx.obj = {"debug": debug, "quiet": quiet}

@@ -1,0 +1,179 @@
+"""What every subcommand shares: input/output options, reading and atomic writing, reports.
+
+A subcommand module looks like:
+
+    @click.command("normals")
+    @common.input_argument()
+    @common.output_options()
+    @click.option(...)
+    @common.global_options()
+    def command(input, output, precision, ...):
+        mesh = common.read_mesh(input)
+        result = ops.normals.normals(mesh, ...)
+        common.write_mesh(result, output, precision)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import tempfile
+
+import click
+
+from ..errors import InputError
+
+
+def global_options():
+    """-q/--quiet and --debug, accepted after the subcommand name as well as before it."""
+
+    def set_flag(ctx, param, value):
+        if value:
+            root = ctx.find_root()
+            root.obj = root.obj or {}
+            root.obj[param.name] = True
+        return value
+
+    def decorate(f):
+        f = click.option("--debug", is_flag=True, expose_value=False, callback=set_flag,
+                         help="Show a Python traceback for errors.")(f)
+        f = click.option("-q", "--quiet", is_flag=True, expose_value=False, callback=set_flag,
+                         help="Print nothing but errors.")(f)
+        return f
+
+    return decorate
+
+
+def input_argument(multiple: bool = False):
+    """INPUT (or INPUT... with multiple=True); '-' or nothing means standard input."""
+    path = click.Path(dir_okay=False, allow_dash=True)
+    if multiple:
+        return click.argument("inputs", nargs=-1, type=path, metavar="[INPUT]...")
+    return click.argument("input", type=path, default="-", required=False)
+
+
+def output_options(precision: bool = True):
+    """-o/--output (default standard output) and --precision N."""
+
+    def decorate(f):
+        if precision:
+            f = click.option("--precision", type=click.IntRange(0, 17), default=None, metavar="N",
+                             help="Write at most N digits after the decimal point (default: the "
+                                  "shortest digits that read back as the same float64).")(f)
+        f = click.option("-o", "--output", type=click.Path(dir_okay=False, allow_dash=True), default="-",
+                         help="Output file (default: standard output).")(f)
+        return f
+
+    return decorate
+
+
+def quiet() -> bool:
+    ctx = click.get_current_context(silent=True)
+    return bool(ctx and (ctx.find_root().obj or {}).get("quiet"))
+
+
+def source_name(path: str) -> str:
+    return "<stdin>" if path in (None, "-") else path
+
+
+def read_input_bytes(path: str) -> bytes:
+    """The whole input, from a file or standard input. A terminal on stdin is a usage error."""
+    if path in (None, "-"):
+        if sys.stdin is None or sys.stdin.isatty():
+            raise click.UsageError("no input: give a file name, or pipe an OBJ into standard input")
+        return sys.stdin.buffer.read()
+    try:
+        with open(path, "rb") as fh:
+            return fh.read()
+    except FileNotFoundError:
+        raise InputError("no such file", path) from None
+    except IsADirectoryError:
+        raise InputError("is a directory", path) from None
+    except PermissionError:
+        raise InputError("permission denied", path) from None
+
+
+def read_mesh(path: str):
+    """Read and parse one OBJ input; errors name the file and line."""
+    from ..obj import parse_obj
+
+    return parse_obj(read_input_bytes(path), source=source_name(path))
+
+
+def write_bytes(data, output: str) -> None:
+    """Write `data` whole: to stdout, or to a temporary file beside OUTPUT renamed into place."""
+    if output in (None, "-"):
+        out = sys.stdout.buffer
+        out.write(data)
+        out.flush()
+        return
+    directory = os.path.dirname(os.path.abspath(output))
+    fd, tmp = tempfile.mkstemp(prefix=".meshtool-", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        try:
+            mode = os.stat(output).st_mode & 0o777
+        except FileNotFoundError:
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp, mode)
+        os.replace(tmp, output)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def write_mesh(mesh, output: str, precision: int | None = None) -> None:
+    """Format the whole mesh in memory, then write it (see write_bytes)."""
+    from ..obj import format_obj
+
+    write_bytes(format_obj(mesh, precision=precision), output)
+
+
+def report(message: str) -> None:
+    """A progress/summary line on stderr (silenced by -q)."""
+    if not quiet():
+        click.echo(message, err=True)
+
+
+def emit_json(obj) -> None:
+    """A machine-readable report on stdout."""
+    click.echo(json.dumps(obj, indent=2, default=_json_default))
+
+
+def _json_default(value):
+    import numpy as np
+
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON serializable: {type(value).__name__}")
+
+
+def print_crosscheck(results) -> int:
+    """Print crosscheck comparisons on stderr; return 1 if any failed, else 0.
+
+    results: iterable of dicts {"what": str, "reference": str, "deviation": float,
+    "tolerance": float, "ok": bool, "note": optional str}.
+    """
+    failed = 0
+    for r in results:
+        status = "ok" if r["ok"] else "FAIL"
+        line = (f"crosscheck: {r['what']} vs {r['reference']}: deviation {r['deviation']:.3g} "
+                f"(tolerance {r['tolerance']:.3g}) {status}")
+        if r.get("note"):
+            line += f" [{r['note']}]"
+        click.echo(line, err=True)
+        failed |= not r["ok"]
+    return 1 if failed else 0

@@ -1,0 +1,333 @@
+"""The Mesh: an OBJ's surface as flat arrays, with attributes per corner (wedge), not per vertex.
+
+    positions        float64 (V, 3)      'v x y z'
+    position_w       float64 (V,)|None   the optional 4th 'v' number (1 where a line had none)
+    colors           float64 (V, 3)|None 'v x y z r g b' vertex colours
+    texcoords        float64 (T, 2|3)    'vt u [v [w]]' (missing components are 0)
+    normals          float64 (N, 3)      'vn'
+    face_start       int64   (F + 1,)    CSR offsets: face i owns corners face_start[i]:face_start[i+1]
+    corner_position  int64   (C,)        0-based index into positions
+    corner_texcoord  int64   (C,)        index into texcoords, -1 where the corner has none
+    corner_normal    int64   (C,)        index into normals, -1 where the corner has none
+    face_object, face_group, face_material  int32 (F,)  index into object/group/material_names, -1 none
+    face_smoothing   int32   (F,)        smoothing group, 0 = off
+    line_start, line_position, line_texcoord      'l' elements, same CSR shape (texcoord -1 = none)
+    line_object, line_group, line_material        int32 (L,)
+    point_start, point_position                   'p' elements
+    point_object, point_group, point_material     int32 (P,)
+    object_names, group_names, material_names     list[str] name tables
+    mtllibs          list[str]           'mtllib' file names in file order
+
+Every array is a numpy array of exactly that dtype; `validate()` checks it all and names the first
+violation. Derived views (`triangles()`, `face_degrees()`, `corner_face()`, ...) are computed on demand.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+_F64 = np.float64
+_I64 = np.int64
+_I32 = np.int32
+
+
+def _f64(shape_tail: tuple[int, ...]) -> np.ndarray:
+    return np.zeros((0, *shape_tail), dtype=_F64)
+
+
+def _empty_i64() -> np.ndarray:
+    return np.zeros(0, dtype=_I64)
+
+
+def _empty_i32() -> np.ndarray:
+    return np.zeros(0, dtype=_I32)
+
+
+def _start0() -> np.ndarray:
+    return np.zeros(1, dtype=_I64)
+
+
+# Per-element attribute arrays, by element kind (used by select/concatenate helpers).
+FACE_ATTRIBUTES = ("face_object", "face_group", "face_material", "face_smoothing")
+LINE_ATTRIBUTES = ("line_object", "line_group", "line_material")
+POINT_ATTRIBUTES = ("point_object", "point_group", "point_material")
+CORNER_ARRAYS = ("corner_position", "corner_texcoord", "corner_normal")
+
+
+@dataclass(eq=False)
+class Mesh:
+    positions: np.ndarray = field(default_factory=lambda: _f64((3,)))
+    texcoords: np.ndarray = field(default_factory=lambda: _f64((2,)))
+    normals: np.ndarray = field(default_factory=lambda: _f64((3,)))
+    face_start: np.ndarray = field(default_factory=_start0)
+    corner_position: np.ndarray = field(default_factory=_empty_i64)
+    corner_texcoord: np.ndarray = field(default_factory=_empty_i64)
+    corner_normal: np.ndarray = field(default_factory=_empty_i64)
+    face_object: np.ndarray = field(default_factory=_empty_i32)
+    face_group: np.ndarray = field(default_factory=_empty_i32)
+    face_material: np.ndarray = field(default_factory=_empty_i32)
+    face_smoothing: np.ndarray = field(default_factory=_empty_i32)
+    line_start: np.ndarray = field(default_factory=_start0)
+    line_position: np.ndarray = field(default_factory=_empty_i64)
+    line_texcoord: np.ndarray = field(default_factory=_empty_i64)
+    line_object: np.ndarray = field(default_factory=_empty_i32)
+    line_group: np.ndarray = field(default_factory=_empty_i32)
+    line_material: np.ndarray = field(default_factory=_empty_i32)
+    point_start: np.ndarray = field(default_factory=_start0)
+    point_position: np.ndarray = field(default_factory=_empty_i64)
+    point_object: np.ndarray = field(default_factory=_empty_i32)
+    point_group: np.ndarray = field(default_factory=_empty_i32)
+    point_material: np.ndarray = field(default_factory=_empty_i32)
+    position_w: np.ndarray | None = None
+    colors: np.ndarray | None = None
+    object_names: list[str] = field(default_factory=list)
+    group_names: list[str] = field(default_factory=list)
+    material_names: list[str] = field(default_factory=list)
+    mtllibs: list[str] = field(default_factory=list)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_polygons(cls, positions, faces, texcoords=None, face_texcoords=None, normals=None,
+                      face_normals=None) -> Mesh:
+        """A mesh from positions (V, 3) and faces, a list of index sequences or an (F, k) array.
+
+        face_texcoords / face_normals, when given, have the same shape as faces (per-corner indices).
+        Per-face attributes are all "none" (-1, smoothing 0).
+        """
+        positions = np.asarray(positions, dtype=_F64).reshape(-1, 3)
+        start, corner_position = _csr(faces)
+        nf = len(start) - 1
+        nc = len(corner_position)
+        mesh = cls(positions=positions, face_start=start, corner_position=corner_position,
+                   corner_texcoord=np.full(nc, -1, _I64), corner_normal=np.full(nc, -1, _I64),
+                   face_object=np.full(nf, -1, _I32), face_group=np.full(nf, -1, _I32),
+                   face_material=np.full(nf, -1, _I32), face_smoothing=np.zeros(nf, _I32))
+        if texcoords is not None:
+            mesh.texcoords = np.asarray(texcoords, dtype=_F64)
+            mesh.texcoords = mesh.texcoords.reshape(len(mesh.texcoords), -1)
+            mesh.corner_texcoord = corner_position.copy() if face_texcoords is None else _csr(face_texcoords)[1]
+        if normals is not None:
+            mesh.normals = np.asarray(normals, dtype=_F64).reshape(-1, 3)
+            mesh.corner_normal = corner_position.copy() if face_normals is None else _csr(face_normals)[1]
+        return mesh
+
+    @classmethod
+    def from_triangles(cls, positions, triangles, **kw) -> Mesh:
+        """A triangle mesh from positions (V, 3) and triangles (F, 3)."""
+        return cls.from_polygons(positions, np.asarray(triangles, dtype=_I64).reshape(-1, 3), **kw)
+
+    def copy(self) -> Mesh:
+        kw = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            kw[f.name] = v.copy() if isinstance(v, (np.ndarray, list)) else v
+        return Mesh(**kw)
+
+    def replace(self, **changes) -> Mesh:
+        """A shallow copy with some fields replaced (arrays not named are shared, not copied)."""
+        return dataclasses.replace(self, **changes)
+
+    # ------------------------------------------------------------------ sizes and derived views
+    @property
+    def n_faces(self) -> int:
+        return len(self.face_start) - 1
+
+    @property
+    def n_corners(self) -> int:
+        return len(self.corner_position)
+
+    @property
+    def n_lines(self) -> int:
+        return len(self.line_start) - 1
+
+    @property
+    def n_points(self) -> int:
+        return len(self.point_start) - 1
+
+    def face_degrees(self) -> np.ndarray:
+        """int64 (F,) number of corners of each face."""
+        return np.diff(self.face_start)
+
+    def is_triangle_mesh(self) -> bool:
+        d = self.face_degrees()
+        return bool(len(d) == 0 or (d == 3).all())
+
+    def triangles(self) -> np.ndarray:
+        """int64 (F, 3) position indices; only for a mesh whose faces all have 3 corners."""
+        if not self.is_triangle_mesh():
+            raise ValueError("triangles() needs a triangle mesh (run triangulate first)")
+        return self.corner_position.reshape(-1, 3)
+
+    def corner_face(self) -> np.ndarray:
+        """int64 (C,) the face each corner belongs to."""
+        return np.repeat(np.arange(self.n_faces, dtype=_I64), self.face_degrees())
+
+    def corner_next(self) -> np.ndarray:
+        """int64 (C,) index of the next corner in the same face (wrapping around)."""
+        nxt = np.arange(1, self.n_corners + 1, dtype=_I64)
+        if self.n_faces:
+            nxt[self.face_start[1:] - 1] = self.face_start[:-1]
+        return nxt
+
+    def corner_prev(self) -> np.ndarray:
+        """int64 (C,) index of the previous corner in the same face (wrapping around)."""
+        prv = np.arange(-1, self.n_corners - 1, dtype=_I64)
+        if self.n_faces:
+            prv[self.face_start[:-1]] = self.face_start[1:] - 1
+        return prv
+
+    def used_positions(self) -> np.ndarray:
+        """bool (V,) positions referenced by any face, line or point."""
+        used = np.zeros(len(self.positions), dtype=bool)
+        used[self.corner_position] = True
+        used[self.line_position] = True
+        used[self.point_position] = True
+        return used
+
+    # ------------------------------------------------------------------ face selection / assembly
+    def select_faces(self, index) -> Mesh:
+        """A mesh with only the faces `index` (int array or bool mask), in that order.
+
+        Vertex arrays, lines and points are kept unchanged (use convert(compact=True) to drop unused).
+        """
+        index = np.asarray(index)
+        if index.dtype == bool:
+            index = np.flatnonzero(index)
+        index = index.astype(_I64, copy=False)
+        deg = self.face_degrees()[index]
+        start = np.zeros(len(index) + 1, dtype=_I64)
+        np.cumsum(deg, out=start[1:])
+        corners = gather_ranges(self.face_start[index], deg)
+        changes = {name: getattr(self, name)[corners] for name in CORNER_ARRAYS}
+        changes.update({name: getattr(self, name)[index] for name in FACE_ATTRIBUTES})
+        return self.replace(face_start=start, **changes)
+
+    # ------------------------------------------------------------------ comparison
+    def equals(self, other: Mesh) -> bool:
+        """True when every array (shape, dtype and values, NaN never) and every name list are equal."""
+        return not self.differences(other)
+
+    def differences(self, other: Mesh) -> list[str]:
+        """Names of the fields that differ (empty when the meshes are equal)."""
+        out = []
+        for f in dataclasses.fields(self):
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+                if a is None or b is None or a.shape != b.shape or a.dtype != b.dtype \
+                        or not np.array_equal(a, b):
+                    out.append(f.name)
+            elif a != b:
+                out.append(f.name)
+        return out
+
+    # ------------------------------------------------------------------ invariants
+    def validate(self) -> Mesh:
+        """Check every invariant; raise ValueError naming the first violation. Returns self."""
+        _check_array(self.positions, "positions", _F64, 2, 3)
+        if not np.isfinite(self.positions).all():
+            raise ValueError("positions contain a non-finite value")
+        nv = len(self.positions)
+        if self.position_w is not None:
+            _check_array(self.position_w, "position_w", _F64, 1)
+            _check_len(self.position_w, "position_w", nv, "positions")
+        if self.colors is not None:
+            _check_array(self.colors, "colors", _F64, 2, 3)
+            _check_len(self.colors, "colors", nv, "positions")
+        _check_array(self.texcoords, "texcoords", _F64, 2)
+        if self.texcoords.shape[1] not in (2, 3):
+            raise ValueError(f"texcoords must have 2 or 3 columns, has {self.texcoords.shape[1]}")
+        _check_array(self.normals, "normals", _F64, 2, 3)
+        for name in ("texcoords", "normals"):
+            if not np.isfinite(getattr(self, name)).all():
+                raise ValueError(f"{name} contain a non-finite value")
+        sizes = {"positions": nv, "texcoords": len(self.texcoords), "normals": len(self.normals)}
+
+        for kind, corner_names, attrs in (
+            ("face", CORNER_ARRAYS, FACE_ATTRIBUTES),
+            ("line", ("line_position", "line_texcoord"), LINE_ATTRIBUTES),
+            ("point", ("point_position",), POINT_ATTRIBUTES),
+        ):
+            start = getattr(self, f"{kind}_start")
+            _check_array(start, f"{kind}_start", _I64, 1)
+            if len(start) < 1 or start[0] != 0:
+                raise ValueError(f"{kind}_start must begin with 0")
+            deg = np.diff(start)
+            minimum = {"face": 3, "line": 2, "point": 1}[kind]
+            if len(deg) and deg.min() < minimum:
+                bad = int(np.argmax(deg < minimum))
+                raise ValueError(f"{kind} {bad} has {int(deg[bad])} corners (at least {minimum} needed)")
+            n_el, n_corner = len(start) - 1, int(start[-1])
+            for cname in corner_names:
+                arr = getattr(self, cname)
+                _check_array(arr, cname, _I64, 1)
+                _check_len(arr, cname, n_corner, f"{kind}_start[-1]")
+                target = "positions" if cname.endswith("position") else (
+                    "texcoords" if cname.endswith("texcoord") else "normals")
+                lo = 0 if target == "positions" else -1
+                if len(arr) and (arr.min() < lo or arr.max() >= sizes[target]):
+                    bad = int(np.argmax((arr < lo) | (arr >= sizes[target])))
+                    raise ValueError(f"{cname}[{bad}] = {int(arr[bad])} out of range "
+                                     f"(mesh has {sizes[target]} {target})")
+            for aname in attrs:
+                arr = getattr(self, aname)
+                _check_array(arr, aname, _I32, 1)
+                _check_len(arr, aname, n_el, f"the number of {kind}s")
+                if aname.endswith("smoothing"):
+                    if len(arr) and arr.min() < 0:
+                        raise ValueError(f"{aname} has a negative smoothing group")
+                    continue
+                table = getattr(self, aname.split("_", 1)[1] + "_names")
+                if len(arr) and (arr.min() < -1 or arr.max() >= len(table)):
+                    bad = int(np.argmax((arr < -1) | (arr >= len(table))))
+                    raise ValueError(f"{aname}[{bad}] = {int(arr[bad])} out of range "
+                                     f"({len(table)} names)")
+        for name in ("object_names", "group_names", "material_names", "mtllibs"):
+            value = getattr(self, name)
+            if not isinstance(value, list) or not all(isinstance(s, str) for s in value):
+                raise ValueError(f"{name} must be a list of str")
+        return self
+
+    def __repr__(self) -> str:
+        return (f"Mesh(positions={len(self.positions)}, texcoords={len(self.texcoords)}, "
+                f"normals={len(self.normals)}, faces={self.n_faces}, corners={self.n_corners}, "
+                f"lines={self.n_lines}, points={self.n_points})")
+
+
+def gather_ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """int64 (sum(lengths),) the concatenation of arange(s, s + n) for each (s, n), vectorized."""
+    lengths = np.asarray(lengths, dtype=_I64)
+    starts = np.asarray(starts, dtype=_I64)
+    offsets = np.cumsum(lengths) - lengths
+    # element j of run i sits at offsets[i] + j and must hold starts[i] + j
+    return np.arange(int(lengths.sum()), dtype=_I64) - np.repeat(offsets - starts, lengths)
+
+
+def _csr(faces) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(faces, np.ndarray) and faces.ndim == 2:
+        nf, k = faces.shape
+        start = np.arange(0, nf * k + 1, k, dtype=_I64)
+        return start, faces.astype(_I64).ravel()
+    faces = [np.asarray(f, dtype=_I64).ravel() for f in faces]
+    start = np.zeros(len(faces) + 1, dtype=_I64)
+    np.cumsum([len(f) for f in faces], out=start[1:])
+    corners = np.concatenate(faces) if faces else np.zeros(0, dtype=_I64)
+    return start, corners
+
+
+def _check_array(arr, name, dtype, ndim, width=None):
+    if not isinstance(arr, np.ndarray):
+        raise ValueError(f"{name} must be a numpy array, is {type(arr).__name__}")
+    if arr.dtype != dtype:
+        raise ValueError(f"{name} must have dtype {np.dtype(dtype).name}, has {arr.dtype.name}")
+    if arr.ndim != ndim:
+        raise ValueError(f"{name} must have {ndim} dimension(s), has shape {arr.shape}")
+    if width is not None and arr.shape[1] != width:
+        raise ValueError(f"{name} must have shape (n, {width}), has {arr.shape}")
+
+
+def _check_len(arr, name, n, what):
+    if len(arr) != n:
+        raise ValueError(f"{name} has length {len(arr)}, expected {n} ({what})")

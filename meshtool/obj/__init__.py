@@ -1,0 +1,12 @@
+"""Wavefront OBJ reading and writing.
+
+    read_obj(path_or_file) -> Mesh         a path, a binary file object, or bytes
+    parse_obj(data, source=None) -> Mesh   from bytes; errors say `source:line: ...`
+    write_obj(mesh, path_or_file, precision=None)
+    format_obj(mesh, precision=None) -> bytes
+"""
+
+from .reader import parse_obj, read_obj
+from .writer import format_obj, write_obj
+
+__all__ = ["format_obj", "parse_obj", "read_obj", "write_obj"]

@@ -1,0 +1,2 @@
+"""The algorithms, one module per job. Ops take arrays or a Mesh and return a Mesh or a dict;
+they never parse options, read files or print (warnings go through meshtool.errors.warn)."""

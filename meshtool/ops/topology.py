@@ -1,0 +1,149 @@
+"""Edge topology of the faces, by positions (a UV or normal seam is not a boundary).
+
+    mesh              Mesh with V positions, F faces, C corners
+    half_edges        int64 (C, 2)  directed edge (corner's position, next corner's position)
+    edges             int64 (E, 2)  unique undirected edges, each row sorted (a < b), rows sorted
+    half_edge_edge    int64 (C,)    the undirected edge of each corner's outgoing half-edge
+    edge_face_count   int64 (E,)    how many face sides use each edge (1 boundary, 2 manifold, >2 not)
+
+`EdgeTopology` computes these once; every op that needs edges (info, normals, uv-check, csg) uses it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ..mesh import Mesh
+from .geometry import signed_volume
+
+
+@dataclass
+class EdgeTopology:
+    mesh: Mesh
+
+    @cached_property
+    def half_edges(self) -> np.ndarray:
+        cp = self.mesh.corner_position
+        return np.stack([cp, cp[self.mesh.corner_next()]], axis=1)
+
+    @cached_property
+    def _unique(self):
+        he = self.half_edges
+        a = np.minimum(he[:, 0], he[:, 1])
+        b = np.maximum(he[:, 0], he[:, 1])
+        nv = max(len(self.mesh.positions), 1)
+        key = a * nv + b
+        order = np.argsort(key, kind="stable")
+        sk = key[order]
+        new = np.ones(len(sk), dtype=bool)
+        new[1:] = sk[1:] != sk[:-1]
+        edge_of_sorted = np.cumsum(new) - 1
+        he_edge = np.empty(len(key), dtype=np.int64)
+        he_edge[order] = edge_of_sorted
+        uk = sk[new]
+        edges = np.stack([uk // nv, uk % nv], axis=1)
+        return edges, he_edge
+
+    @property
+    def edges(self) -> np.ndarray:
+        return self._unique[0]
+
+    @property
+    def half_edge_edge(self) -> np.ndarray:
+        return self._unique[1]
+
+    @cached_property
+    def edge_face_count(self) -> np.ndarray:
+        return np.bincount(self.half_edge_edge, minlength=len(self.edges)).astype(np.int64)
+
+    @cached_property
+    def half_edge_forward(self) -> np.ndarray:
+        """bool (C,) True where the half-edge runs from the edge's smaller to its larger position."""
+        he = self.half_edges
+        return he[:, 0] < he[:, 1]
+
+    @cached_property
+    def degenerate_half_edges(self) -> np.ndarray:
+        """bool (C,) half-edges whose two ends are the same position (repeated corner)."""
+        he = self.half_edges
+        return he[:, 0] == he[:, 1]
+
+    def boundary_edges(self) -> np.ndarray:
+        return np.flatnonzero(self.edge_face_count == 1)
+
+    def nonmanifold_edges(self) -> np.ndarray:
+        return np.flatnonzero(self.edge_face_count > 2)
+
+    def consistently_oriented(self) -> bool:
+        """Every edge shared by exactly two face sides is used once in each direction."""
+        fwd = np.bincount(self.half_edge_edge, weights=self.half_edge_forward, minlength=len(self.edges))
+        two = self.edge_face_count == 2
+        return bool(np.all(fwd[two] == 1))
+
+    def vertex_components(self) -> tuple[int, np.ndarray]:
+        """(count, labels (V,)) connected components of the positions used by faces, through edges.
+
+        Positions no face uses get the label -1 and are not counted.
+        """
+        nv = len(self.mesh.positions)
+        used = np.zeros(nv, dtype=bool)
+        used[self.mesh.corner_position] = True
+        labels = np.full(nv, -1, dtype=np.int64)
+        if not used.any():
+            return 0, labels
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        e = self.edges
+        graph = coo_matrix((np.ones(len(e), dtype=np.int8), (e[:, 0], e[:, 1])), shape=(nv, nv))
+        _, all_labels = connected_components(graph, directed=False)
+        # relabel only the used positions, in order of first appearance
+        _, first, inverse = np.unique(all_labels[used], return_index=True, return_inverse=True)
+        rank = np.empty(len(first), dtype=np.int64)
+        rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+        labels[used] = rank[inverse]
+        return len(first), labels
+
+    def face_components(self) -> tuple[int, np.ndarray]:
+        """(count, labels (F,)) connected components of faces (faces sharing a position connect)."""
+        count, vlabels = self.vertex_components()
+        if self.mesh.n_faces == 0:
+            return 0, np.zeros(0, dtype=np.int64)
+        return count, vlabels[self.mesh.corner_position[self.mesh.face_start[:-1]]]
+
+
+def topology_report(mesh: Mesh) -> dict:
+    """The `topology` object of `meshtool info --json`.
+
+    edges, boundary_edges, nonmanifold_edges, components, euler (V_used - E + F), watertight
+    (faces present, no boundary and no non-manifold edge), consistently_oriented, genus (for a
+    watertight mesh: components - euler / 2 summed over its closed components, else null),
+    volume (signed, only when watertight, else null).
+    """
+    topo = EdgeTopology(mesh)
+    n_edges = len(topo.edges)
+    boundary = len(topo.boundary_edges())
+    nonmanifold = len(topo.nonmanifold_edges())
+    components, _ = topo.vertex_components()
+    used = np.zeros(len(mesh.positions), dtype=bool)
+    used[mesh.corner_position] = True
+    euler = int(used.sum()) - n_edges + mesh.n_faces
+    watertight = mesh.n_faces > 0 and boundary == 0 and nonmanifold == 0
+    oriented = topo.consistently_oriented()
+    genus = None
+    if watertight and (euler % 2 == 0):
+        genus = components - euler // 2
+    return {
+        "edges": n_edges,
+        "boundary_edges": boundary,
+        "nonmanifold_edges": nonmanifold,
+        "components": components,
+        "euler": euler,
+        "watertight": bool(watertight),
+        "consistently_oriented": oriented,
+        "genus": genus,
+        "volume": signed_volume(mesh) if watertight else None,
+    }

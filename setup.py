@@ -1,0 +1,28 @@
+"""Build the Cython extensions: every meshtool/**/*.pyx becomes a native module beside it."""
+
+from pathlib import Path
+
+import numpy
+from Cython.Build import cythonize
+from setuptools import Extension, setup
+
+here = Path(__file__).parent
+extensions = [
+    Extension(
+        ".".join(pyx.with_suffix("").relative_to(here).parts),
+        [str(pyx.relative_to(here))],
+        include_dirs=[numpy.get_include()],
+        define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
+        extra_compile_args=["-O3"],
+    )
+    for pyx in sorted(here.glob("meshtool/**/*.pyx"))
+]
+
+setup(
+    ext_modules=cythonize(
+        extensions,
+        language_level=3,
+        compiler_directives={"boundscheck": False, "wraparound": False, "cdivision": True,
+                             "initializedcheck": False},
+    )
+)
