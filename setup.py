@@ -1,5 +1,9 @@
-"""Build the Cython extensions: every meshtool/**/*.pyx becomes a native module beside it."""
+"""Build the Cython extensions: every meshtool/**/*.pyx becomes a native module beside it.
 
+MESHTOOL_PYX=meshtool/ops/_x.pyx (a glob) limits an in-place rebuild to some modules.
+"""
+
+import os
 from pathlib import Path
 
 import numpy
@@ -15,7 +19,7 @@ extensions = [
         define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
         extra_compile_args=["-O3"],
     )
-    for pyx in sorted(here.glob("meshtool/**/*.pyx"))
+    for pyx in sorted(here.glob(os.environ.get("MESHTOOL_PYX", "meshtool/**/*.pyx")))
 ]
 
 setup(

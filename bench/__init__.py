@@ -1,0 +1,1 @@
+"""meshtool benchmarks: `make bench` (python -m bench [NAME...]) runs every bench_*.py module."""

@@ -1,0 +1,32 @@
+"""Run the benchmarks: python -m bench [NAME ...]  (NAME: io, index, normals, ... ; default all).
+
+Each bench/bench_NAME.py defines run(report). Inputs are generated deterministically under
+bench/out/ (cached between runs). Figures are printed as one table per benchmark.
+"""
+
+import importlib
+import pkgutil
+import sys
+import time
+
+from . import common
+
+
+def main(argv):
+    names = sorted(m.name[len("bench_"):] for m in pkgutil.iter_modules(__path__) if m.name.startswith("bench_"))
+    wanted = argv or names
+    unknown = [n for n in wanted if n not in names]
+    if unknown:
+        sys.exit(f"unknown benchmark(s): {', '.join(unknown)}; have: {', '.join(names)}")
+    common.print_machine()
+    t0 = time.perf_counter()
+    for name in wanted:
+        module = importlib.import_module(f"bench.bench_{name}")
+        report = common.Report(name)
+        module.run(report)
+        report.close()
+    print(f"\nall benchmarks: {time.perf_counter() - t0:.1f} s")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,130 @@
+"""Shared benchmark helpers: deterministic inputs, timing, and the report table.
+
+    big_obj_path()       ~1M-triangle OBJ (v/vt/vn corners, ~100 MB, '%.6f' numbers as exporters
+                         write them), generated once into bench/out/big.obj
+    big_mesh()           that file read by meshtool (cached per process)
+    best_of(fn, n)       (best seconds, last result) over n runs
+    Report               one table per benchmark: report.row(what, seconds, **extra); ratio() lines
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+OUT = Path(__file__).parent / "out"
+
+
+def out_path(name: str) -> Path:
+    OUT.mkdir(exist_ok=True)
+    return OUT / name
+
+
+def print_machine():
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+          f"numpy {np.__version__}")
+
+
+def best_of(fn, n: int = 3):
+    best, result = float("inf"), None
+    for _ in range(n):
+        t = time.perf_counter()
+        result = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, result
+
+
+def grid_sphere_arrays(n_theta: int, n_phi: int):
+    """A UV sphere as a (lat-long) grid: positions (V,3), texcoords (T,2), normals (V,3), quads (F,4)
+    as position indices and texcoord indices (the seam column duplicated in UV space)."""
+    theta = np.linspace(0.0, np.pi, n_theta + 1)
+    phi = np.linspace(0.0, 2 * np.pi, n_phi + 1)
+    st, ct = np.sin(theta), np.cos(theta)
+    # positions: poles collapse is avoided by keeping the grid (rings of identical points at poles
+    # would be degenerate), so use a slightly bumpy closed-in-phi grid without poles
+    tt, pp = np.meshgrid(theta[1:-1], phi[:-1], indexing="ij")
+    r = 1.0 + 0.05 * np.sin(5 * tt) * np.cos(3 * pp)
+    pos = np.stack([r * np.sin(tt) * np.cos(pp), r * np.sin(tt) * np.sin(pp), r * np.cos(tt)], -1)
+    pos = pos.reshape(-1, 3)
+    uu, vv = np.meshgrid(phi / (2 * np.pi), 1 - theta[1:-1] / np.pi, indexing="xy")
+    tex = np.stack([uu, vv], -1).reshape(-1, 2)
+    del st, ct
+    rows, cols = n_theta - 1, n_phi
+    i = np.arange(rows - 1)[:, None]
+    j = np.arange(cols)[None, :]
+    jn = (j + 1) % cols
+    quads = np.stack([i * cols + j, (i + 1) * cols + j, (i + 1) * cols + jn, i * cols + jn], -1).reshape(-1, 4)
+    tcols = cols + 1
+    tquads = np.stack([i * tcols + j, (i + 1) * tcols + j, (i + 1) * tcols + j + 1, i * tcols + j + 1],
+                      -1).reshape(-1, 4)
+    normals = pos / np.linalg.norm(pos, axis=1, keepdims=True)
+    return pos, tex, normals, quads, tquads
+
+
+def _write_obj_fast(path: Path, pos, tex, nrm, faces_p, faces_t, faces_n):
+    """Write an OBJ with numpy's text formatting (independent of meshtool's writer)."""
+    k = faces_p.shape[1]
+    with open(path, "w") as fh:
+        np.savetxt(fh, pos, fmt="v %.6f %.6f %.6f")
+        np.savetxt(fh, tex, fmt="vt %.6f %.6f")
+        np.savetxt(fh, nrm, fmt="vn %.6f %.6f %.6f")
+        corners = np.stack([faces_p + 1, faces_t + 1, faces_n + 1], -1).reshape(len(faces_p), -1)
+        np.savetxt(fh, corners, fmt="f " + " ".join(["%d/%d/%d"] * k))
+
+
+def big_obj_path() -> Path:
+    """~1M triangles, v/vt/vn on every corner: a bumpy sphere band (open at the poles), UV seam."""
+    path = out_path("big.obj")
+    if not path.exists():
+        pos, tex, nrm, quads, tquads = grid_sphere_arrays(708, 708)
+        tri = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+        ttri = np.concatenate([tquads[:, [0, 1, 2]], tquads[:, [0, 2, 3]]])
+        _write_obj_fast(path.with_suffix(".tmp"), pos, tex, nrm, tri, ttri, tri)
+        os.replace(path.with_suffix(".tmp"), path)
+    return path
+
+
+def big_quad_obj_path() -> Path:
+    """~500k quads with v/vt/vn (a polygon mesh for the I/O benchmark)."""
+    path = out_path("big_quads.obj")
+    if not path.exists():
+        pos, tex, nrm, quads, tquads = grid_sphere_arrays(708, 708)
+        _write_obj_fast(path.with_suffix(".tmp"), pos, tex, nrm, quads, tquads, quads)
+        os.replace(path.with_suffix(".tmp"), path)
+    return path
+
+
+@lru_cache(maxsize=None)
+def big_mesh():
+    import meshtool
+
+    return meshtool.read_obj(big_obj_path())
+
+
+class Report:
+    def __init__(self, name: str):
+        self.name = name
+        self.rows: list[tuple[str, float, str]] = []
+        print(f"\n== {name} ==")
+
+    def row(self, what: str, seconds: float, note: str = "") -> float:
+        self.rows.append((what, seconds, note))
+        print(f"  {what:<58} {seconds:9.3f} s  {note}", flush=True)
+        return seconds
+
+    def ratio(self, what: str, ours: float, theirs: float, target: str = "") -> float:
+        r = ours / theirs if theirs > 0 else float("inf")
+        extra = f"  (target: {target})" if target else ""
+        print(f"  ratio {what:<52} {r:9.2f} x{extra}", flush=True)
+        return r
+
+    def line(self, text: str):
+        print(f"  {text}", flush=True)
+
+    def close(self):
+        pass
