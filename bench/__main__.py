@@ -8,12 +8,13 @@ import importlib
 import pkgutil
 import sys
 import time
+from pathlib import Path
 
 from . import common
 
 
 def main(argv):
-    names = sorted(m.name[len("bench_"):] for m in pkgutil.iter_modules(__path__) if m.name.startswith("bench_"))
+    names = sorted(m.name[len("bench_"):] for m in pkgutil.iter_modules([str(Path(__file__).parent)]) if m.name.startswith("bench_"))
     wanted = argv or names
     unknown = [n for n in wanted if n not in names]
     if unknown:
