@@ -15,10 +15,12 @@ A subcommand module looks like:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
 import tempfile
+import time
 
 import click
 
@@ -98,7 +100,50 @@ def read_mesh(path: str):
     """Read and parse one OBJ input; errors name the file and line."""
     from ..obj import parse_obj
 
-    return parse_obj(read_input_bytes(path), source=source_name(path))
+    with stage(f"reading {source_name(path)}"):
+        return parse_obj(read_input_bytes(path), source=source_name(path))
+
+
+@contextlib.contextmanager
+def stage(label: str):
+    """Show `meshtool: LABEL ...` on stderr while a long step runs, when stderr is a terminal.
+
+    The line appears only if the step takes longer than half a second and is erased afterwards,
+    so pipelines and short runs see nothing.
+    """
+    if quiet() or not _stderr_is_tty():
+        yield
+        return
+    import threading
+
+    done = threading.Event()
+    start = time.monotonic()
+
+    def show():
+        spinner = "|/-\\"
+        i = 0
+        while not done.wait(0.5 if i == 0 else 0.2):
+            sys.stderr.write(f"\rmeshtool: {label} {spinner[i % 4]} {time.monotonic() - start:4.1f} s")
+            sys.stderr.flush()
+            i += 1
+        if i:
+            sys.stderr.write("\r\x1b[K")
+            sys.stderr.flush()
+
+    thread = threading.Thread(target=show, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()
+
+
+def _stderr_is_tty() -> bool:
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
 
 
 def write_bytes(data, output: str) -> None:
@@ -133,7 +178,8 @@ def write_mesh(mesh, output: str, precision: int | None = None) -> None:
     """Format the whole mesh in memory, then write it (see write_bytes)."""
     from ..obj import format_obj
 
-    write_bytes(format_obj(mesh, precision=precision), output)
+    with stage(f"writing {source_name(output)}"):
+        write_bytes(format_obj(mesh, precision=precision), output)
 
 
 def report(message: str) -> None:
