@@ -22,7 +22,9 @@ def command(inputs, as_json):
     inputs = inputs or ("-",)
     reports = []
     for path in inputs:
-        report = {"path": common.source_name(path), **info(common.read_mesh(path))}
+        mesh = common.read_mesh(path)
+        with common.stage("analyzing topology"):
+            report = {"path": common.source_name(path), **info(mesh)}
         reports.append(report)
     if as_json:
         common.emit_json(reports[0] if len(reports) == 1 else reports)
