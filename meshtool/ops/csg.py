@@ -1,0 +1,528 @@
+"""Boolean operations (union, intersection, difference) of closed meshes, keeping what the OBJ said.
+
+manifold3d does the geometry; this module does everything around it that other tools lose: per-corner
+texture coordinates and normals, and per-face objects, groups, materials and smoothing groups.
+
+    csg(op, meshes, fix_orientation=False, sources=None, timings=None) -> Mesh
+      op          "union" | "intersection" | "difference" (difference: the first minus all the rest)
+      meshes      sequence of >= 1 Mesh, each a closed, consistently oriented 2-manifold by positions
+                  (a UV or normal seam is not a hole); polygons are triangulated first
+      sources     names for error messages (file names), default "input 1", "input 2", ...
+      timings     optional dict that receives seconds per phase: prepare, manifold_in, boolean,
+                  manifold_out, assemble
+      returns     a closed triangle Mesh
+
+How attributes travel. Every input corner is a (position, texcoord, normal) tuple; each unique tuple
+becomes one manifold3d vertex whose properties are
+
+    x y z | u v [w] | nx ny nz | r g b | tuple id
+    (texcoord, normal and colour channels only when some input has them)
+
+and manifold3d's merge vectors map the attribute-split copies of one position back to one vertex, so
+the manifold is closed by positions while seams stay seams. manifold3d interpolates the properties on
+the vertices it creates along the cut from the triangle they lie on (barycentrically, per side of
+the cut: each side keeps its own normals, so the crease is sharp). The tuple id channel recognises
+the vertices that came through unchanged (id integral and every other channel bit-identical to that
+input tuple): their corners get the input's own texcoord and normal entries back, so the uncut part
+keeps its exact values and its index structure. Each input gets its own original id (reserve_ids),
+and each input triangle its face id, so every output triangle names the input face it came from and
+takes that face's object, group, material and smoothing group.
+
+Normals of faces from a subtracted mesh are flipped (they now face into the cavity). Normals created
+along the cut are the interpolated normals of the face they came from, renormalised: unlike normals
+recomputed from the cut faces' geometry, they continue the input's own smooth shading, and they are
+split across the cut curve (one per side), so the crease is sharp.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError, warn
+from ..mesh import Mesh
+from .topology import EdgeTopology
+
+OPS = ("union", "intersection", "difference")
+
+_I64 = np.int64
+_I32 = np.int32
+
+
+# ---------------------------------------------------------------------------------------- helpers
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
+def fan_triangulate(mesh: Mesh) -> Mesh:
+    """Triangle mesh from a polygon mesh by fanning every face from its first corner.
+
+    Exact for convex polygons; the fallback while meshtool.ops.triangulate is not available.
+    Face attributes are repeated on each triangle of a face.
+    """
+    deg = mesh.face_degrees()
+    n_tri = deg - 2
+    face = np.repeat(np.arange(mesh.n_faces, dtype=_I64), n_tri)
+    # triangle k of face f: corners (s, s + k + 1, s + k + 2), s the face's first corner
+    k = np.arange(len(face), dtype=_I64) - np.repeat(np.cumsum(n_tri) - n_tri, n_tri)
+    s = mesh.face_start[:-1][face]
+    corners = np.stack([s, s + k + 1, s + k + 2], axis=1).ravel()
+    changes = {name: getattr(mesh, name)[corners] for name in
+               ("corner_position", "corner_texcoord", "corner_normal")}
+    changes.update({name: getattr(mesh, name)[face] for name in
+                    ("face_object", "face_group", "face_material", "face_smoothing")})
+    return mesh.replace(face_start=np.arange(0, 3 * len(face) + 1, 3, dtype=_I64), **changes)
+
+
+def _triangulate(mesh: Mesh) -> Mesh:
+    if mesh.is_triangle_mesh():
+        return mesh
+    try:
+        from .triangulate import triangulate
+    except ImportError:  # the triangulation op is not there yet: fan (right for convex faces)
+        return fan_triangulate(mesh)
+    return triangulate(mesh)
+
+
+def flip_faces(mesh: Mesh) -> Mesh:
+    """The same triangle mesh with every face's corner order reversed (normals unchanged)."""
+    changes = {}
+    for name in ("corner_position", "corner_texcoord", "corner_normal"):
+        changes[name] = getattr(mesh, name).reshape(-1, 3)[:, ::-1].ravel().copy()
+    return mesh.replace(**changes)
+
+
+def check_closed(mesh: Mesh, source: str) -> EdgeTopology:
+    """Raise InputError unless the faces form a closed, consistently oriented 2-manifold.
+
+    mesh    Mesh (any polygons), checked by positions (texcoord/normal seams are not boundaries)
+    source  name for the message, e.g. the file name
+    """
+    if mesh.n_faces == 0:
+        raise InputError("no faces; a closed surface is required", source)
+    topo = EdgeTopology(mesh)
+    boundary = len(topo.boundary_edges())
+    nonmanifold = len(topo.nonmanifold_edges())
+    if boundary or nonmanifold:
+        parts = []
+        if boundary:
+            parts.append(_plural(boundary, "boundary edge"))
+        if nonmanifold:
+            parts.append(_plural(nonmanifold, "non-manifold edge"))
+        raise InputError(", ".join(parts) + "; a closed surface is required", source)
+    if not topo.consistently_oriented():
+        fwd = np.bincount(topo.half_edge_edge, weights=topo.half_edge_forward, minlength=len(topo.edges))
+        bad = int((fwd != 1).sum())
+        raise InputError(f"{_plural(bad, 'edge')} used twice in the same direction; the faces are not "
+                         "consistently oriented (a closed, oriented surface is required)", source)
+    return topo
+
+
+def _merge_names(meshes: list[Mesh], attr: str) -> tuple[list[str], list[np.ndarray]]:
+    """The union of the name tables `attr` (in order of appearance) and each mesh's index remap."""
+    names: list[str] = []
+    index: dict[str, int] = {}
+    remaps = []
+    for m in meshes:
+        table = getattr(m, attr)
+        remap = np.empty(len(table) + 1, dtype=_I32)  # slot -1 (last) maps "none" to -1
+        remap[-1] = -1
+        for i, name in enumerate(table):
+            if name not in index:
+                index[name] = len(names)
+                names.append(name)
+            remap[i] = index[name]
+        remaps.append(remap)
+    return names, remaps
+
+
+# ---------------------------------------------------------------------------------------- layout
+@dataclass
+class _Layout:
+    """Column layout of the manifold3d vertex properties shared by all inputs."""
+
+    tex_dim: int        # 0 (no texcoords), 2 or 3
+    has_normals: bool
+    has_colors: bool
+
+    @property
+    def tex(self) -> slice:
+        return slice(3, 3 + self.tex_dim)
+
+    @property
+    def normal(self) -> slice:
+        s = 3 + self.tex_dim
+        return slice(s, s + 3 if self.has_normals else s)
+
+    @property
+    def color(self) -> slice:
+        s = self.normal.stop
+        return slice(s, s + 3 if self.has_colors else s)
+
+    @property
+    def tuple_id(self) -> int:
+        return self.color.stop
+
+    @property
+    def n_prop(self) -> int:
+        return self.tuple_id + 1
+
+
+@dataclass
+class _Input:
+    """One input, triangulated and checked, as manifold3d vertex tuples."""
+
+    mesh: Mesh              # triangle mesh
+    tuple_position: np.ndarray   # int64 (U,) per manifold vertex: position index
+    tuple_texcoord: np.ndarray   # int64 (U,) texcoord index or -1
+    tuple_normal: np.ndarray     # int64 (U,) normal index or -1
+    tri_verts: np.ndarray        # int64 (F, 3) manifold vertex of each corner
+    merge_from: np.ndarray       # int64 (M,)
+    merge_to: np.ndarray         # int64 (M,)
+    face_has_texcoord: np.ndarray  # bool (F,)
+    face_has_normal: np.ndarray    # bool (F,)
+
+
+def _triangles(mesh: Mesh, source: str) -> Mesh:
+    """Triangulated, with the triangles that name one position twice dropped."""
+    if mesh.n_lines or mesh.n_points:
+        warn(f"{source}: {_plural(mesh.n_lines, 'line')} and {_plural(mesh.n_points, 'point')} "
+             "dropped (csg works on faces)")
+    tri = _triangulate(mesh)
+    t = tri.corner_position.reshape(-1, 3)
+    repeated = (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 0] == t[:, 2])
+    if repeated.any():
+        # such a triangle has no area and only adds an edge used both ways
+        warn(f"{source}: {_plural(int(repeated.sum()), 'degenerate triangle')} (a position repeated) "
+             "dropped")
+        tri = tri.select_faces(~repeated)
+    return tri
+
+
+def closed_oriented(triangles: np.ndarray, n_positions: int) -> bool:
+    """True when every edge of the triangles is used exactly twice, once in each direction.
+
+    triangles    int64 (F, 3) position indices, no triangle naming a position twice
+    n_positions  V
+    One sort instead of EdgeTopology's stable argsort: the quick test of what check_closed explains
+    in detail when it fails.
+    """
+    if len(triangles) == 0:
+        return False
+    a = triangles.ravel()
+    b = triangles[:, [1, 2, 0]].ravel()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    # undirected edge key, with the direction of this half-edge in the lowest bit
+    key = np.sort((lo * n_positions + hi) * 2 + (a > b))
+    if len(key) % 2:
+        return False
+    first, second = key[0::2], key[1::2]
+    return bool(((first & 1) == 0).all() and (second == first + 1).all())
+
+
+def _tuples(tri: Mesh, layout: _Layout) -> _Input:
+    cp = tri.corner_position
+    nc, nv = len(cp), len(tri.positions)
+    face_has_t = (tri.corner_texcoord.reshape(-1, 3) >= 0).all(axis=1) if layout.tex_dim else \
+        np.zeros(tri.n_faces, dtype=bool)
+    face_has_n = (tri.corner_normal.reshape(-1, 3) >= 0).all(axis=1) if layout.has_normals else \
+        np.zeros(tri.n_faces, dtype=bool)
+    # a corner of a face without a full set of texcoords (normals) gets none: fewer tuples
+    ct = np.where(np.repeat(face_has_t, 3), tri.corner_texcoord, -1)
+    cn = np.where(np.repeat(face_has_n, 3), tri.corner_normal, -1)
+    # The base tuple of a position is its first corner's (position, texcoord, normal); only corners
+    # that differ from it (seams) search for their own tuple. No sort over all corners.
+    first = np.full(nv, nc, dtype=_I64)
+    first[cp[::-1]] = np.arange(nc - 1, -1, -1, dtype=_I64)  # the last write wins: first occurrence
+    base_position = np.flatnonzero(first < nc)
+    base_of_position = np.full(nv, -1, dtype=_I64)
+    base_of_position[base_position] = np.arange(len(base_position), dtype=_I64)
+    ref = first[cp]
+    split = np.flatnonzero((ct != ct[ref]) | (cn != cn[ref]))
+    tuple_of_corner = base_of_position[cp]
+    sp, st, sn = cp[split], ct[split], cn[split]
+    t1, n1 = len(tri.texcoords) + 1, len(tri.normals) + 1
+    if nv * t1 * n1 < 2 ** 62:
+        uniq, inverse = np.unique((sp * t1 + (st + 1)) * n1 + (sn + 1), return_inverse=True)
+        xp, xt, xn = uniq // (t1 * n1), (uniq // n1) % t1 - 1, uniq % n1 - 1
+    else:
+        rows, inverse = np.unique(np.stack([sp, st, sn], axis=1), axis=0, return_inverse=True)
+        xp, xt, xn = rows[:, 0], rows[:, 1], rows[:, 2]
+    nb = len(base_position)
+    tuple_of_corner[split] = nb + inverse.reshape(-1)
+    fb = first[base_position]
+    merge_from = nb + np.arange(len(xp), dtype=_I64)
+    return _Input(tri, np.concatenate([base_position, xp]), np.concatenate([ct[fb], xt]),
+                  np.concatenate([cn[fb], xn]), tuple_of_corner.reshape(-1, 3), merge_from,
+                  base_of_position[xp], face_has_t, face_has_n)
+
+
+def _properties(inp: _Input, layout: _Layout, first_tuple_id: int) -> np.ndarray:
+    m = inp.mesh
+    props = np.zeros((len(inp.tuple_position), layout.n_prop), dtype=np.float64)
+    props[:, :3] = m.positions[inp.tuple_position]
+    if layout.tex_dim:
+        has = inp.tuple_texcoord >= 0
+        w = m.texcoords.shape[1]
+        props[has, 3:3 + w] = m.texcoords[inp.tuple_texcoord[has]]
+    if layout.has_normals:
+        has = inp.tuple_normal >= 0
+        props[has, layout.normal] = m.normals[inp.tuple_normal[has]]
+    if layout.has_colors:
+        props[:, layout.color] = m.colors[inp.tuple_position]
+    # float64 holds these integers exactly (< 2**53)
+    props[:, layout.tuple_id] = first_tuple_id + np.arange(len(inp.tuple_position))
+    return props
+
+
+# ---------------------------------------------------------------------------------------- the op
+def _to_manifold(manifold3d, inp: _Input, props: np.ndarray, original_id: int, source: str):
+    nt = len(inp.tri_verts)
+    mesh64 = manifold3d.Mesh64(
+        props, inp.tri_verts.astype(np.uint64),
+        merge_from_vert=inp.merge_from.astype(np.uint64),
+        merge_to_vert=inp.merge_to.astype(np.uint64),
+        run_index=np.array([0, 3 * nt], dtype=np.uint64),
+        run_original_id=np.array([original_id], dtype=np.uint32),
+        # each triangle its own face id: every output triangle names the input triangle it is from
+        face_id=np.arange(nt, dtype=np.uint64))
+    man = manifold3d.Manifold(mesh64)
+    status = man.status()
+    if status != manifold3d.Error.NoError:
+        raise InputError(f"manifold3d rejects the surface ({status.name})", source)
+    return man
+
+
+def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: dict | None = None) -> Mesh:
+    """Union, intersection or difference of closed meshes, keeping corner attributes and face names.
+
+    op               "union" | "intersection" | "difference" (the first mesh minus all the others)
+    meshes           sequence of Mesh (>= 1), each closed and oriented by positions
+    fix_orientation  flip an inside-out input (negative signed volume) instead of rejecting it
+    sources          names for messages, one per mesh (default "input 1", ...)
+    timings          dict, if given, receives the seconds of each phase
+    returns          closed triangle Mesh: positions shared per position (one per manifold vertex),
+                     input texcoords/normals reused where a corner came through unchanged, new ones
+                     for the corners created along the cut
+    """
+    import manifold3d
+
+    if op not in OPS:
+        raise ValueError(f"unknown csg operation {op!r} (one of {', '.join(OPS)})")
+    meshes = list(meshes)
+    if not meshes:
+        raise ValueError("csg needs at least one mesh")
+    if sources is None:
+        sources = [f"input {i + 1}" for i in range(len(meshes))]
+    clock = time.perf_counter
+    t0 = clock()
+
+    tris = [_triangles(m, s) for m, s in zip(meshes, sources, strict=True)]
+    for tri, source in zip(tris, sources, strict=True):
+        if not closed_oriented(tri.corner_position.reshape(-1, 3), len(tri.positions)):
+            check_closed(tri, source)  # says what is wrong
+            raise InputError("not a closed, oriented surface", source)
+    tex_dims = [m.texcoords.shape[1] for m in tris if (m.corner_texcoord >= 0).any()]
+    with_colors = [m.colors is not None for m in tris]
+    if any(with_colors) and not all(with_colors):
+        warn("vertex colours dropped: only some inputs have them")
+    if any(m.position_w is not None and (m.position_w != 1).any() for m in tris):
+        warn("'v' w components dropped")
+    layout = _Layout(max(tex_dims, default=0), any((m.corner_normal >= 0).any() for m in tris),
+                     all(with_colors))
+    inputs = [_tuples(m, layout) for m in tris]
+    offsets = np.zeros(len(inputs) + 1, dtype=_I64)
+    np.cumsum([len(i.tuple_position) for i in inputs], out=offsets[1:])
+    all_props = [_properties(inp, layout, int(offsets[k])) for k, inp in enumerate(inputs)]
+    first_id = manifold3d.Manifold.reserve_ids(len(inputs))
+    t1 = clock()
+
+    manifolds = []
+    for k in range(len(inputs)):
+        man = _to_manifold(manifold3d, inputs[k], all_props[k], first_id + k, sources[k])
+        # manifold3d's volume (exact sum over its triangles) is the sign test: no pass of our own
+        volume = man.volume()
+        if volume < 0:
+            if not fix_orientation:
+                raise InputError(f"inside out (signed volume {volume:.6g}); use --fix-orientation to "
+                                 "flip it", sources[k])
+            warn(f"{sources[k]}: inside out (signed volume {volume:.6g}), flipped")
+            tris[k] = flip_faces(tris[k])
+            inputs[k] = _tuples(tris[k], layout)  # the same tuples, maybe in another order
+            all_props[k] = _properties(inputs[k], layout, int(offsets[k]))
+            man = _to_manifold(manifold3d, inputs[k], all_props[k], first_id + k, sources[k])
+        manifolds.append(man)
+    t2 = clock()
+
+    optype = {"union": manifold3d.OpType.Add, "intersection": manifold3d.OpType.Intersect,
+              "difference": manifold3d.OpType.Subtract}[op]
+    result = manifold3d.Manifold.batch_boolean(manifolds, optype) if len(manifolds) > 1 else manifolds[0]
+    result.num_tri()  # booleans are lazy: force the evaluation here so it is timed as the boolean
+    status = result.status()
+    if status != manifold3d.Error.NoError:
+        raise InputError(f"manifold3d failed ({status.name})")
+    t3 = clock()
+
+    out = result.to_mesh64()
+    vert_props = np.asarray(out.vert_properties, dtype=np.float64).reshape(-1, layout.n_prop)
+    tri_verts = np.asarray(out.tri_verts, dtype=_I64).reshape(-1, 3)
+    merge_from = np.array(out.merge_from_vert, dtype=_I64)
+    merge_to = np.array(out.merge_to_vert, dtype=_I64)
+    run_index = np.array(out.run_index, dtype=_I64)
+    run_original_id = np.array(out.run_original_id, dtype=_I64)
+    face_id = np.array(out.face_id, dtype=_I64)
+    run_backside = np.array([out.backside(r) for r in range(len(run_original_id))], dtype=bool)
+    t4 = clock()
+
+    mesh = _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, merge_from,
+                     merge_to, run_index, run_original_id - first_id, face_id, run_backside)
+    if mesh.n_faces == 0:
+        warn(f"the {op} is empty")
+    t5 = clock()
+    if timings is not None:
+        timings.update(prepare=t1 - t0, manifold_in=t2 - t1, boolean=t3 - t2, manifold_out=t4 - t3,
+                       assemble=t5 - t4)
+    return mesh
+
+
+def _compact(keys: np.ndarray, n_keys: int) -> tuple[np.ndarray, np.ndarray]:
+    """(labels (len(keys),), used (U,)) keys in [0, n_keys) renumbered 0..U-1 in key order."""
+    mask = np.zeros(n_keys, dtype=bool)
+    mask[keys] = True
+    rank = np.cumsum(mask) - 1
+    return rank[keys], np.flatnonzero(mask)
+
+
+def _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, merge_from, merge_to,
+              run_index, run_input, face_id, run_backside) -> Mesh:
+    """The output Mesh from manifold3d's result arrays (see csg for the meaning).
+
+    tris        list of the triangulated input Meshes; inputs their tuples, all_props their properties
+    vert_props  float64 (P, n_prop) result property vertices; tri_verts int64 (F, 3) into them
+    run_index   int64 (R + 1,) run starts in tri_verts entries; run_input (R,) input of each run;
+    face_id     int64 (F,) input triangle of each result triangle; run_backside bool (R,)
+    """
+    n_tri, n_pv = len(tri_verts), len(vert_props)
+    tri_run = np.repeat(np.arange(len(run_input), dtype=_I64), np.diff(run_index) // 3)
+    tri_input = run_input[tri_run]
+    # faces in input order, then by input face: neighbouring faces keep their usemtl/g runs together
+    n_face_max = max(m.n_faces for m in tris)
+    order = np.argsort(tri_input * n_face_max + face_id)
+    tri_verts, tri_input, face_id = tri_verts[order], tri_input[order], face_id[order]
+    corner_pv = tri_verts.ravel()
+
+    # positions: one per manifold vertex (property vertices merged by manifold's merge vectors)
+    canonical = np.arange(n_pv, dtype=_I64)
+    canonical[merge_from] = merge_to
+    corner_position, used_pv = _compact(canonical[corner_pv], max(n_pv, 1))
+    positions = vert_props[used_pv, :3]
+
+    # the input tuple each property vertex is, if it came through unchanged (else -1)
+    total = int(offsets[-1])
+    tid = vert_props[:, layout.tuple_id]
+    g = np.clip(tid, 0, max(total - 1, 0)).astype(_I64)
+    pv_tuple = np.where(tid == g, g, -1)
+    stacked = np.concatenate(all_props)
+    cand = np.flatnonzero(pv_tuple >= 0)
+    same = (vert_props[cand, :layout.tuple_id] == stacked[pv_tuple[cand], :layout.tuple_id]).all(axis=1)
+    pv_tuple[cand[~same]] = -1
+    is_orig = pv_tuple >= 0
+    g = np.where(is_orig, pv_tuple, 0)
+    tuple_input = np.repeat(np.arange(len(inputs), dtype=_I64), np.diff(offsets))[g]
+
+    # per output face: the input face it came from
+    face_src = [np.flatnonzero(tri_input == k) for k in range(len(inputs))]
+    face_has_t = np.zeros(n_tri, dtype=bool)
+    face_has_n = np.zeros(n_tri, dtype=bool)
+    for k, sel in enumerate(face_src):
+        face_has_t[sel] = inputs[k].face_has_texcoord[face_id[sel]]
+        face_has_n[sel] = inputs[k].face_has_normal[face_id[sel]]
+
+    corner_texcoord = np.full(len(corner_pv), -1, dtype=_I64)
+    texcoords = np.zeros((0, max(layout.tex_dim, 2)))
+    if layout.tex_dim:
+        attr = np.concatenate([i.tuple_texcoord for i in inputs])[g]
+        texcoords, corner_texcoord = _corner_table(
+            corner_pv, np.repeat(face_has_t, 3), is_orig, tuple_input, attr,
+            [m.texcoords for m in tris], vert_props[:, layout.tex], layout.tex_dim, None)
+    corner_normal = np.full(len(corner_pv), -1, dtype=_I64)
+    normals = np.zeros((0, 3))
+    if layout.has_normals:
+        attr = np.concatenate([i.tuple_normal for i in inputs])[g]
+        tri_flip = run_backside[tri_run[order]]
+        normals, corner_normal = _corner_table(
+            corner_pv, np.repeat(face_has_n, 3), is_orig, tuple_input, attr,
+            [m.normals for m in tris], vert_props[:, layout.normal], 3, np.repeat(tri_flip, 3))
+
+    result = Mesh(positions=positions, texcoords=texcoords, normals=normals,
+                  face_start=np.arange(0, 3 * n_tri + 1, 3, dtype=_I64),
+                  corner_position=corner_position, corner_texcoord=corner_texcoord,
+                  corner_normal=corner_normal)
+    # per-face names and smoothing group: those of the input face
+    for attr_name in ("object", "group", "material"):
+        names, remaps = _merge_names(tris, f"{attr_name}_names")
+        values = np.full(n_tri, -1, dtype=_I32)
+        for k, sel in enumerate(face_src):
+            values[sel] = remaps[k][getattr(tris[k], f"face_{attr_name}")[face_id[sel]]]
+        setattr(result, f"face_{attr_name}", values)
+        setattr(result, f"{attr_name}_names", names)
+    smoothing = np.zeros(n_tri, dtype=_I32)
+    for k, sel in enumerate(face_src):
+        smoothing[sel] = tris[k].face_smoothing[face_id[sel]]
+    result.face_smoothing = smoothing
+    result.mtllibs = list(dict.fromkeys(name for m in tris for name in m.mtllibs))
+    if layout.has_colors:
+        result.colors = vert_props[used_pv, layout.color]
+    return result
+
+
+def _corner_table(corner_pv, corner_has, pv_is_orig, pv_input, pv_attr, input_tables, pv_values,
+                  width, corner_flip):
+    """(table (A, width), corner index (C,)) of one corner attribute (texcoords or normals).
+
+    corner_pv   int64 (C,) property vertex of each output corner; corner_has bool (C,) which get one
+    pv_is_orig  bool (P,) property vertex is an input tuple passed through; pv_input, pv_attr (P,)
+                its input and that input's attribute index (-1 none)
+    pv_values   float64 (P, k) the attribute as manifold3d carried (interpolated on the cut)
+    corner_flip bool (C,) or None: normals of a subtracted mesh, negated and keyed apart
+
+    A corner whose property vertex came through unchanged reuses its input's entry (key: index in
+    the concatenated input tables, so the output keeps the input's order); every other property
+    vertex gets an entry of its own (key: n_input_entries + property vertex).
+    """
+    n_pv = len(pv_values)
+    off = np.zeros(len(input_tables) + 1, dtype=_I64)
+    np.cumsum([len(t) for t in input_tables], out=off[1:])
+    n_in = int(off[-1])
+    orig = pv_is_orig & (pv_attr >= 0)
+    pv_key = np.where(orig, off[pv_input] + pv_attr, n_in + np.arange(n_pv, dtype=_I64))
+    sel = np.flatnonzero(corner_has)
+    key = pv_key[corner_pv[sel]]
+    n_keys = n_in + n_pv
+    if corner_flip is not None:
+        key += corner_flip[sel] * n_keys
+    labels, used = _compact(key, max(2 * n_keys, 1))
+    flipped = used >= n_keys
+    base = used - flipped * n_keys
+    table = np.zeros((len(used), width), dtype=np.float64)
+    from_input = base < n_in
+    if from_input.any():
+        stacked = np.zeros((n_in, width), dtype=np.float64)
+        for t, s in zip(input_tables, off[:-1], strict=False):
+            stacked[s:s + len(t), :t.shape[1]] = t
+        table[from_input] = stacked[base[from_input]]
+    new = ~from_input
+    if new.any():
+        values = pv_values[base[new] - n_in]
+        if corner_flip is not None:
+            # interpolated normals are shorter than unit length: renormalise
+            length = np.sqrt(np.einsum("ij,ij->i", values, values))[:, None]
+            values = np.divide(values, length, out=np.zeros_like(values), where=length > 0)
+        table[new, :values.shape[1]] = values
+    if corner_flip is not None:
+        table[flipped] = -table[flipped]
+    corner_index = np.full(len(corner_pv), -1, dtype=_I64)
+    corner_index[sel] = labels
+    return table, corner_index
