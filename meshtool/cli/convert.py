@@ -1,0 +1,138 @@
+"""meshtool convert IN [-o OUT] [--index multi|single|soup] [--weld ...] [--compact] [--crosscheck]"""
+
+from __future__ import annotations
+
+import click
+
+from . import common
+
+
+@click.command("convert")
+@common.input_argument()
+@common.output_options()
+@click.option("--index", "layout", type=click.Choice(["multi", "single", "soup"]), default=None,
+              help="Layout to convert to: multi (OBJ's own: each attribute deduplicated on its own), "
+                   "single (one vertex per distinct position/texcoord/normal tuple, GPU style), "
+                   "soup (every corner its own vertex). Default: keep the layout.")
+@click.option("--weld", is_flag=True,
+              help="Merge positions, texcoords and normals within the tolerances (default: exact "
+                   "duplicates only). Gives the multi layout unless --index single.")
+@click.option("--tolerance", type=click.FloatRange(min=0), default=0.0, metavar="T", show_default=True,
+              help="With --weld: merge positions at distance <= T.")
+@click.option("--uv-tolerance", type=click.FloatRange(min=0), default=0.0, metavar="T", show_default=True,
+              help="With --weld: merge texcoords at distance <= T.")
+@click.option("--normal-tolerance", type=click.FloatRange(min=0, max=180), default=0.0, metavar="DEG",
+              show_default=True, help="With --weld: merge normals whose directions differ by <= DEG degrees.")
+@click.option("--compact", is_flag=True, help="Drop positions, texcoords and normals that nothing uses.")
+@click.option("--crosscheck", is_flag=True,
+              help="Compare merged counts with libigl's remove_duplicate_vertices and trimesh's "
+                   "merge_vertices on the same input; exit 1 on a mismatch.")
+@common.global_options()
+def command(input, output, precision, layout, weld, tolerance, uv_tolerance, normal_tolerance, compact,
+            crosscheck):
+    """Convert INPUT between indexed layouts, weld near-duplicates, drop unused vertices.
+
+    With no options this reads and writes the file unchanged (the I/O path alone).
+    Face order, polygons, objects, groups, materials, smoothing groups, lines and points are kept.
+    """
+    if layout == "soup" and weld:
+        raise click.UsageError("--weld merges vertices and --index soup separates them: choose one")
+    if not weld and (tolerance or uv_tolerance or normal_tolerance):
+        raise click.UsageError("--tolerance, --uv-tolerance and --normal-tolerance need --weld")
+    mesh = common.read_mesh(input)
+    if layout is None and not weld and not compact and not crosscheck:
+        common.write_mesh(mesh, output, precision)
+        return
+    from ..ops.index import convert_with_report
+
+    result, summary = convert_with_report(mesh, index=layout, weld=weld, tolerance=tolerance,
+                                          uv_tolerance=uv_tolerance, normal_tolerance=normal_tolerance,
+                                          compact=compact)
+    common.write_mesh(result, output, precision)
+    for line in format_summary(summary):
+        common.report(line)
+    if crosscheck:
+        ctx = click.get_current_context()
+        ctx.exit(common.print_crosscheck(crosscheck_convert(mesh, tolerance if weld else 0.0)))
+
+
+def format_summary(summary: dict) -> list[str]:
+    """`positions 35947 -> 34834, 1113 merged` lines, one per attribute that changed."""
+    lines = []
+    for name in ("positions", "texcoords", "normals"):
+        s = summary[name]
+        if s["before"] == s["after"] and not s["merged"] and not s["unused_dropped"]:
+            continue
+        parts = [f"{name} {s['before']} -> {s['after']}"]
+        if s["merged"]:
+            parts.append(f"{s['merged']} merged")
+        if s["unused_dropped"]:
+            parts.append(f"{s['unused_dropped']} unused dropped")
+        if summary["layout"] in ("single", "soup") and s["after"] > s["before"] - s["merged"] \
+                - s["unused_dropped"]:
+            parts.append(f"{summary['layout']} layout")
+        lines.append(", ".join(parts))
+    return lines
+
+
+def crosscheck_convert(mesh, tolerance: float) -> list[dict]:
+    """meshtool's merge counts against libigl and trimesh on the same input (see refs/index.py).
+
+    Compared exactly (tolerance 0), where all three define a duplicate the same way: distinct
+    positions (igl), distinct positions of face corners (trimesh) and distinct (position, texcoord,
+    normal) tuples of face corners (trimesh, when every face corner has them). With --tolerance T
+    the libraries snap to a grid instead of merging by distance, so the counts are not comparable;
+    then each welded position is checked to lie within T of the input position it replaced.
+    """
+    import numpy as np
+
+    from ..ops.weld import unique_rows, weld_directions, weld_rows
+    from ..refs import index as ref
+
+    results = []
+    positions = mesh.positions
+    p_inverse, p_first = unique_rows(positions)
+    n_igl = ref.igl_distinct_positions(positions, 0.0)
+    results.append(_count_result("distinct positions (exact)", "igl.remove_duplicate_vertices",
+                                 len(p_first), n_igl))
+    if mesh.n_faces:
+        cp = mesh.corner_position
+        corner_p = positions[cp]
+        triangles = ref.fan_triangles(mesh.face_start)
+        ours = len(np.unique(p_inverse[cp]))
+        theirs = ref.trimesh_merged_vertices(corner_p, triangles)
+        results.append(_count_result("distinct face-corner positions", "trimesh merge_vertices",
+                                     ours, theirs))
+        ct, cn = mesh.corner_texcoord, mesh.corner_normal
+        has_t = bool(len(ct) and (ct >= 0).all() and mesh.texcoords.shape[1] == 2)
+        has_n = bool(len(cn) and (cn >= 0).all())
+        if has_t or has_n:
+            key = [p_inverse[cp]]
+            uv = normals = None
+            if has_t:
+                key.append(unique_rows(mesh.texcoords)[0][ct])
+                uv = mesh.texcoords[ct]
+            if has_n:
+                key.append(weld_directions(mesh.normals, 0.0)[0][cn])
+                normals = mesh.normals[cn]
+            ours = len(unique_rows(np.column_stack(key).astype(np.float64))[1])
+            theirs = ref.trimesh_merged_vertices(corner_p, triangles, uv=uv, normals=normals)
+            what = "distinct (position" + (", texcoord" if has_t else "") + (", normal" if has_n else "") \
+                + ") face corners"
+            results.append(_count_result(what, "trimesh merge_vertices", ours, theirs))
+    if tolerance > 0 and len(positions):
+        inverse, first = weld_rows(positions, tolerance)
+        moved = positions - positions[first[inverse]]
+        deviation = float(np.sqrt(np.einsum("ij,ij->i", moved, moved)).max())
+        n_grid = ref.igl_distinct_positions(positions, tolerance)
+        results.append({"what": "welded positions within tolerance of their inputs",
+                        "reference": "numpy distances", "deviation": deviation,
+                        "tolerance": tolerance, "ok": deviation <= tolerance,
+                        "note": f"meshtool keeps {len(first)}; igl's grid snapping at epsilon "
+                                f"{tolerance:g} keeps {n_grid} (a different definition)"})
+    return results
+
+
+def _count_result(what: str, reference: str, ours: int, theirs: int) -> dict:
+    return {"what": what, "reference": reference, "deviation": float(abs(ours - theirs)),
+            "tolerance": 0.0, "ok": ours == theirs, "note": f"meshtool {ours}, reference {theirs}"}

@@ -1,0 +1,209 @@
+# cython: boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Native loops of welding: exact row deduplication and greedy radius clustering by spatial hashing.
+
+Both number their clusters in first-occurrence order, so the same input always gives the same
+output order. Neither can be written as whole-array numpy (a hash table is a sequential loop).
+
+    unique_rows_first(X)             X  (n, k) float64 C-contiguous
+        -> inverse (n,) int64        cluster of each row, clusters numbered by first occurrence
+           first   (U,) int64        the row that opened each cluster
+    weld_greedy(X, radius, group)    X  (n, d) float64, d <= 4; radius > 0; group (n,) int64
+        -> inverse (n,), first (U,)  as above: row i joins the earliest-opened cluster whose first
+                                     row is within `radius` (Euclidean, <=) and has the same group;
+                                     if there is none it opens a new cluster
+
+Bounds safety: every index comes from the loop counters or the tables allocated here; cell
+coordinates are clamped to +-2**61 so that no float (huge, tiny radius) overflows an int64.
+"""
+
+import numpy as np
+
+cimport numpy as cnp
+from libc.math cimport floor
+from libc.string cimport memcpy
+from libc.stdint cimport int64_t, uint64_t
+
+cnp.import_array()
+
+cdef double CELL_LIMIT = 2305843009213693952.0  # 2**61
+
+
+cdef inline uint64_t _mix(uint64_t h) noexcept nogil:
+    # splitmix64 finalizer: every input bit affects every output bit
+    h ^= h >> 30
+    h *= <uint64_t>0xBF58476D1CE4E5B9
+    h ^= h >> 27
+    h *= <uint64_t>0x94D049BB133111EB
+    h ^= h >> 31
+    return h
+
+
+cdef inline uint64_t _bits(double x) noexcept nogil:
+    # +0.0 turns -0.0 into +0.0, so the two zeros (equal as numbers) hash alike
+    cdef double y = x + 0.0
+    cdef uint64_t bits
+    memcpy(&bits, &y, 8)  # not a pointer cast: that breaks strict aliasing under -O3
+    return bits
+
+
+cdef inline Py_ssize_t _table_size(Py_ssize_t n):
+    cdef Py_ssize_t size = 16
+    while size < 2 * n:
+        size *= 2
+    return size
+
+
+def unique_rows_first(const double[:, ::1] X):
+    cdef Py_ssize_t n = X.shape[0], k = X.shape[1]
+    cdef Py_ssize_t size = _table_size(n)
+    cdef uint64_t mask = <uint64_t>(size - 1)
+    table_arr = np.full(size, -1, dtype=np.int64)
+    inverse_arr = np.empty(n, dtype=np.int64)
+    first_arr = np.empty(n, dtype=np.int64)
+    cdef int64_t[::1] table = table_arr
+    cdef int64_t[::1] inverse = inverse_arr
+    cdef int64_t[::1] first = first_arr
+    cdef Py_ssize_t i, j, r, count = 0
+    cdef uint64_t h, slot
+    cdef int64_t cluster
+    cdef bint same
+    with nogil:
+        for i in range(n):
+            h = <uint64_t>0x9E3779B97F4A7C15
+            for j in range(k):
+                h = _mix(h ^ _bits(X[i, j]))
+            slot = h & mask
+            while True:
+                cluster = table[slot]
+                if cluster < 0:
+                    table[slot] = count
+                    first[count] = i
+                    inverse[i] = count
+                    count += 1
+                    break
+                r = first[cluster]
+                same = True
+                for j in range(k):
+                    if X[r, j] != X[i, j]:
+                        same = False
+                        break
+                if same:
+                    inverse[i] = cluster
+                    break
+                slot = (slot + 1) & mask
+    return inverse_arr, first_arr[:count].copy()
+
+
+cdef inline uint64_t _cell_hash(const int64_t* key, Py_ssize_t m) noexcept nogil:
+    cdef uint64_t h = <uint64_t>0x9E3779B97F4A7C15
+    cdef Py_ssize_t j
+    for j in range(m):
+        h = _mix(h ^ <uint64_t>key[j])
+    return h
+
+
+def weld_greedy(const double[:, ::1] X, double radius, const int64_t[::1] group):
+    cdef Py_ssize_t n = X.shape[0], d = X.shape[1]
+    if d < 1 or d > 4:
+        raise ValueError("weld_greedy: 1 to 4 columns expected")
+    if group.shape[0] != n:
+        raise ValueError("weld_greedy: group must have one entry per row")
+    if not radius > 0:
+        raise ValueError("weld_greedy: radius must be positive")
+    cdef Py_ssize_t m = d + 1  # cell key: d cell coordinates and the group
+    cdef Py_ssize_t size = _table_size(n)
+    cdef uint64_t mask = <uint64_t>(size - 1)
+    table_arr = np.full(size, -1, dtype=np.int64)          # slot -> cell id
+    cell_key_arr = np.zeros((max(n, 1), m), dtype=np.int64)  # cell id -> key
+    cell_head_arr = np.full(max(n, 1), -1, dtype=np.int64)   # cell id -> newest cluster in it
+    next_arr = np.full(max(n, 1), -1, dtype=np.int64)        # cluster -> older cluster, same cell
+    inverse_arr = np.empty(n, dtype=np.int64)
+    first_arr = np.empty(n, dtype=np.int64)
+    cdef int64_t[::1] table = table_arr
+    cdef int64_t[:, ::1] cell_key = cell_key_arr
+    cdef int64_t[::1] cell_head = cell_head_arr
+    cdef int64_t[::1] next_cluster = next_arr
+    cdef int64_t[::1] inverse = inverse_arr
+    cdef int64_t[::1] first = first_arr
+    cdef double r2 = radius * radius
+    cdef int64_t home[5]
+    cdef int64_t probe[5]
+    cdef Py_ssize_t i, j, t, n_offsets = 1, count = 0, n_cells = 0, rest
+    cdef int64_t best, cluster, cell, r
+    cdef double q, diff, dist2
+    cdef uint64_t slot
+    cdef bint same
+    for j in range(d):
+        n_offsets *= 3
+    with nogil:
+        for i in range(n):
+            for j in range(d):
+                q = floor(X[i, j] / radius)
+                if not (q < CELL_LIMIT):  # also catches NaN
+                    q = CELL_LIMIT if q == q else 0.0
+                elif q < -CELL_LIMIT:
+                    q = -CELL_LIMIT
+                home[j] = <int64_t>q
+            home[d] = group[i]
+            # the earliest cluster within radius: a point within radius lies in the same or an
+            # adjacent cell (cells are radius wide), so the 3**d cells around ours hold every candidate
+            best = -1
+            for t in range(n_offsets):
+                rest = t
+                for j in range(d):
+                    probe[j] = home[j] + (rest % 3) - 1
+                    rest = rest // 3
+                probe[d] = home[d]
+                slot = _cell_hash(probe, m) & mask
+                cell = -1
+                while table[slot] >= 0:
+                    same = True
+                    for j in range(m):
+                        if cell_key[table[slot], j] != probe[j]:
+                            same = False
+                            break
+                    if same:
+                        cell = table[slot]
+                        break
+                    slot = (slot + 1) & mask
+                if cell < 0:
+                    continue
+                cluster = cell_head[cell]
+                while cluster >= 0:
+                    if best < 0 or cluster < best:
+                        r = first[cluster]
+                        dist2 = 0.0
+                        for j in range(d):
+                            diff = X[r, j] - X[i, j]
+                            dist2 = dist2 + diff * diff
+                        if dist2 <= r2:
+                            best = cluster
+                    cluster = next_cluster[cluster]
+            if best >= 0:
+                inverse[i] = best
+                continue
+            # open a new cluster in our own cell
+            slot = _cell_hash(home, m) & mask
+            cell = -1
+            while table[slot] >= 0:
+                same = True
+                for j in range(m):
+                    if cell_key[table[slot], j] != home[j]:
+                        same = False
+                        break
+                if same:
+                    cell = table[slot]
+                    break
+                slot = (slot + 1) & mask
+            if cell < 0:
+                cell = n_cells
+                n_cells += 1
+                table[slot] = cell
+                for j in range(m):
+                    cell_key[cell, j] = home[j]
+            first[count] = i
+            inverse[i] = count
+            next_cluster[count] = cell_head[cell]
+            cell_head[cell] = count
+            count += 1
+    return inverse_arr, first_arr[:count].copy()

@@ -1,0 +1,352 @@
+"""Indexed conversion: move a mesh between the multi-indexed, single-indexed and soup layouts.
+
+    convert(mesh, index=None, weld=False, tolerance=0.0, uv_tolerance=0.0, normal_tolerance=0.0,
+            compact=False) -> Mesh
+    convert_with_report(...) -> (Mesh, report dict)   the same, and what changed (for the CLI)
+
+Layouts (every one keeps face order, polygon structure, objects/groups/materials/smoothing groups,
+lines and points; position_w and colors travel with their positions):
+
+  None     keep the layout as it is (with neither weld nor compact: the mesh itself, no work)
+  multi    OBJ's own: positions, texcoords and normals each deduplicated on their own (exactly
+           equal rows merge; with weld=True, rows within the tolerances merge). Positions keep
+           their order (the first of each merged set stands for it); texcoords and normals that no
+           corner uses are dropped (they carry nothing); unused positions are kept (a position is
+           a vertex of the file even when no element names it) unless compact=True.
+  single   GPU vertex arrays: first `multi` (so equal values are one vertex), then one vertex per
+           distinct (position, texcoord, normal) tuple of the corners, in order of first use by
+           face corners, then line corners, then points, then unused positions. positions,
+           texcoords and normals have the same length and every corner uses one index for all
+           three. A corner without texcoord (normal) keeps -1 for it; the texcoord (normal) row of
+           a vertex whose tuple has none is all zeros. An attribute no corner has stays empty.
+  soup     no sharing: every face corner, line corner and point has its own position, and every
+           corner that has a texcoord (normal) its own texcoord (normal), in corner order; unused
+           positions follow at the end (unless compact=True).
+
+Merging positions (multi, single, weld) can make a polygon repeat a position: consecutive corners
+on the same position (also the last and the first) become one corner (the first of them keeps its
+texcoord and normal); a face left with fewer than 3 distinct positions is dropped, and a line with
+fewer than 2 corners; both are counted in a warning. weld cannot be combined with soup.
+
+compact=True drops positions that no face, line or point uses, and texcoords and normals that no
+corner uses (in the single layout: vertices no element uses, so the arrays keep one length).
+
+Tolerances (see ops/weld.py): tolerance and uv_tolerance are Euclidean distances, normal_tolerance
+an angle in degrees; clustering is greedy in array order, so every row stays within the tolerance
+of the row that represents it and the result is deterministic.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import warn
+from ..mesh import Mesh
+from .weld import unique_rows, weld_directions, weld_rows
+
+LAYOUTS = ("multi", "single", "soup")
+
+
+def convert(mesh: Mesh, index: str | None = None, weld: bool = False, tolerance: float = 0.0,
+            uv_tolerance: float = 0.0, normal_tolerance: float = 0.0, compact: bool = False) -> Mesh:
+    """The mesh in another layout (see the module docstring).
+
+    mesh              Mesh
+    index             None | "multi" | "single" | "soup"
+    weld              merge positions within `tolerance`, texcoords within `uv_tolerance`, normals
+                      within `normal_tolerance` degrees (implies "multi" unless index="single")
+    compact           drop unused positions, texcoords and normals
+    returns           Mesh (the input itself when nothing is asked for)
+    """
+    return convert_with_report(mesh, index=index, weld=weld, tolerance=tolerance,
+                               uv_tolerance=uv_tolerance, normal_tolerance=normal_tolerance,
+                               compact=compact)[0]
+
+
+def convert_with_report(mesh: Mesh, index: str | None = None, weld: bool = False, tolerance: float = 0.0,
+                        uv_tolerance: float = 0.0, normal_tolerance: float = 0.0, compact: bool = False
+                        ) -> tuple[Mesh, dict]:
+    """(Mesh, report). report: {"positions"|"texcoords"|"normals": {"before", "after", "merged",
+    "unused_dropped"}, "faces_dropped", "lines_dropped", "corners_removed", "layout"}."""
+    if index not in (None, *LAYOUTS):
+        raise ValueError(f"index must be one of {', '.join(LAYOUTS)} (or None), not {index!r}")
+    if weld and index == "soup":
+        raise ValueError("weld merges vertices and soup separates them: choose one")
+    for name, value in (("tolerance", tolerance), ("uv_tolerance", uv_tolerance),
+                        ("normal_tolerance", normal_tolerance)):
+        if not (value >= 0 and np.isfinite(value)):
+            raise ValueError(f"{name} must be a finite number >= 0, not {value!r}")
+    report = {
+        "layout": index,
+        **{name: {"before": len(getattr(mesh, name)), "after": len(getattr(mesh, name)), "merged": 0,
+                  "unused_dropped": 0} for name in ("positions", "texcoords", "normals")},
+        "faces_dropped": 0, "lines_dropped": 0, "corners_removed": 0,
+    }
+    if index is None and not weld and not compact:
+        return mesh, report
+
+    result = mesh
+    if weld or index in ("multi", "single"):
+        result = _merge(result, report, tolerance if weld else 0.0, uv_tolerance if weld else 0.0,
+                        normal_tolerance if weld else 0.0)
+        result = _remove_collapsed(result, report)
+    if index == "single":
+        result = _single(result, keep_unused=not compact)
+    elif index == "soup":
+        result = _soup(result, keep_unused=not compact)
+    if compact:
+        result = _compact(result, report, single=index == "single")
+    for name in ("positions", "texcoords", "normals"):
+        report[name]["after"] = len(getattr(result, name))
+    return result, report
+
+
+# ---------------------------------------------------------------------------------------- merging
+def _position_extra(mesh: Mesh) -> np.ndarray | None:
+    cols = [c for c in (None if mesh.position_w is None else mesh.position_w[:, None], mesh.colors)
+            if c is not None]
+    return np.column_stack(cols) if cols else None
+
+
+def _with_vertex_rows(mesh: Mesh, rows: np.ndarray) -> dict:
+    """positions, position_w, colors taken at `rows` (the arrays that travel together)."""
+    return {"positions": mesh.positions[rows],
+            "position_w": None if mesh.position_w is None else mesh.position_w[rows],
+            "colors": None if mesh.colors is None else mesh.colors[rows]}
+
+
+def _remap(index: np.ndarray, mapping: np.ndarray) -> np.ndarray:
+    """mapping[index] where index >= 0, -1 elsewhere."""
+    out = np.full(len(index), -1, np.int64)
+    has = index >= 0
+    out[has] = mapping[index[has]]
+    return out
+
+
+def _merge(mesh: Mesh, report: dict, tolerance: float, uv_tolerance: float, normal_tolerance: float
+           ) -> Mesh:
+    """Each attribute deduplicated on its own (exactly, or within the tolerances)."""
+    p_inverse, p_first = weld_rows(mesh.positions, tolerance, _position_extra(mesh))
+    report["positions"]["merged"] = len(mesh.positions) - len(p_first)
+    changes = _with_vertex_rows(mesh, p_first)
+    changes["corner_position"] = p_inverse[mesh.corner_position]
+    changes["line_position"] = p_inverse[mesh.line_position]
+    changes["point_position"] = p_inverse[mesh.point_position]
+
+    # texcoords and normals: only the rows some corner uses, in array order
+    t_used = np.zeros(len(mesh.texcoords), bool)
+    t_used[mesh.corner_texcoord[mesh.corner_texcoord >= 0]] = True
+    t_used[mesh.line_texcoord[mesh.line_texcoord >= 0]] = True
+    t_rows = np.flatnonzero(t_used)
+    t_inverse, t_first = weld_rows(mesh.texcoords[t_rows], uv_tolerance)
+    t_map = np.full(len(mesh.texcoords), -1, np.int64)
+    t_map[t_rows] = t_inverse
+    changes["texcoords"] = mesh.texcoords[t_rows[t_first]].reshape(-1, mesh.texcoords.shape[1])
+    changes["corner_texcoord"] = _remap(mesh.corner_texcoord, t_map)
+    changes["line_texcoord"] = _remap(mesh.line_texcoord, t_map)
+    report["texcoords"]["merged"] = len(t_rows) - len(t_first)
+    report["texcoords"]["unused_dropped"] = len(mesh.texcoords) - len(t_rows)
+
+    n_used = np.zeros(len(mesh.normals), bool)
+    n_used[mesh.corner_normal[mesh.corner_normal >= 0]] = True
+    n_rows = np.flatnonzero(n_used)
+    n_inverse, n_first = weld_directions(mesh.normals[n_rows], normal_tolerance)
+    n_map = np.full(len(mesh.normals), -1, np.int64)
+    n_map[n_rows] = n_inverse
+    changes["normals"] = mesh.normals[n_rows[n_first]].reshape(-1, 3)
+    changes["corner_normal"] = _remap(mesh.corner_normal, n_map)
+    report["normals"]["merged"] = len(n_rows) - len(n_first)
+    report["normals"]["unused_dropped"] = len(mesh.normals) - len(n_rows)
+    return mesh.replace(**changes)
+
+
+def _remove_collapsed(mesh: Mesh, report: dict) -> Mesh:
+    """Collapse runs of corners on one position; drop faces (< 3 distinct positions) and lines
+    (< 2 corners) that are left degenerate. Counts go into the report and a warning."""
+    changes = {}
+    faces_dropped = corners_removed = lines_dropped = 0
+    if mesh.n_faces:
+        cp = mesh.corner_position
+        fs = mesh.face_start
+        degree = np.diff(fs)
+        last = fs[1:] - 1
+        repeat = np.zeros(len(cp), bool)
+        repeat[1:] = cp[1:] == cp[:-1]
+        repeat[fs[:-1]] = False
+        wraps = cp[last] == cp[fs[:-1]]
+        if repeat.any() or wraps.any():
+            keep = ~repeat
+            face_of = np.repeat(np.arange(mesh.n_faces), degree)
+            kept = np.flatnonzero(keep)
+            kept_count = np.bincount(face_of[kept], minlength=mesh.n_faces)
+            # the last kept corner of a face on the face's first position closes a run around the end
+            last_kept = kept[np.cumsum(kept_count) - 1]
+            wrap = (kept_count >= 2) & (cp[last_kept] == cp[fs[:-1]])
+            keep[last_kept[wrap]] = False
+            kept_count -= wrap
+            face_ok = kept_count >= 3
+            # a face with >= 4 corners left can still alternate between two positions (a b a b)
+            check = np.flatnonzero(face_ok & (kept_count >= 4))
+            if len(check):
+                sel = keep & np.isin(face_of, check)
+                f_sel, p_sel = face_of[sel], cp[sel]
+                order = np.lexsort((p_sel, f_sel))
+                f_s, p_s = f_sel[order], p_sel[order]
+                new = np.ones(len(f_s), bool)
+                new[1:] = (f_s[1:] != f_s[:-1]) | (p_s[1:] != p_s[:-1])
+                distinct = np.bincount(f_s[new], minlength=mesh.n_faces)
+                face_ok[check[distinct[check] < 3]] = False
+            corner_ok = keep & face_ok[face_of]
+            faces_dropped = int((~face_ok).sum())
+            corners_removed = int((~keep & face_ok[face_of]).sum())
+            start = np.zeros(int(face_ok.sum()) + 1, np.int64)
+            np.cumsum(kept_count[face_ok], out=start[1:])
+            changes.update(face_start=start, corner_position=cp[corner_ok],
+                           corner_texcoord=mesh.corner_texcoord[corner_ok],
+                           corner_normal=mesh.corner_normal[corner_ok],
+                           **{name: getattr(mesh, name)[face_ok] for name in
+                              ("face_object", "face_group", "face_material", "face_smoothing")})
+    if mesh.n_lines:
+        lp = mesh.line_position
+        ls = mesh.line_start
+        repeat = np.zeros(len(lp), bool)
+        repeat[1:] = lp[1:] == lp[:-1]
+        repeat[ls[:-1]] = False
+        if repeat.any():
+            keep = ~repeat
+            line_of = np.repeat(np.arange(mesh.n_lines), np.diff(ls))
+            kept_count = np.bincount(line_of[keep], minlength=mesh.n_lines)
+            line_ok = kept_count >= 2
+            corner_ok = keep & line_ok[line_of]
+            lines_dropped = int((~line_ok).sum())
+            corners_removed += int((repeat & line_ok[line_of]).sum())
+            start = np.zeros(int(line_ok.sum()) + 1, np.int64)
+            np.cumsum(kept_count[line_ok], out=start[1:])
+            changes.update(line_start=start, line_position=lp[corner_ok],
+                           line_texcoord=mesh.line_texcoord[corner_ok],
+                           **{name: getattr(mesh, name)[line_ok] for name in
+                              ("line_object", "line_group", "line_material")})
+    report["faces_dropped"] += faces_dropped
+    report["lines_dropped"] += lines_dropped
+    report["corners_removed"] += corners_removed
+    if faces_dropped or lines_dropped or corners_removed:
+        parts = []
+        if faces_dropped:
+            parts.append(f"dropped {faces_dropped} face(s) left with fewer than 3 distinct positions")
+        if lines_dropped:
+            parts.append(f"dropped {lines_dropped} line(s) left with fewer than 2 corners")
+        if corners_removed:
+            parts.append(f"removed {corners_removed} repeated corner(s) from the elements kept")
+        warn("convert: merging positions " + "; ".join(parts))
+    return mesh.replace(**changes) if changes else mesh
+
+
+# ---------------------------------------------------------------------------------------- layouts
+def _unused_positions(mesh: Mesh) -> np.ndarray:
+    return np.flatnonzero(~mesh.used_positions())
+
+
+def _single(mesh: Mesh, keep_unused: bool) -> Mesh:
+    """One vertex per distinct (position, texcoord, normal) tuple (mesh already multi-indexed)."""
+    none_face = np.full(mesh.n_corners, -1, np.int64)
+    none_line = np.full(len(mesh.line_position), -1, np.int64)
+    extra = _unused_positions(mesh) if keep_unused else np.zeros(0, np.int64)
+    none_rest = np.full(len(mesh.point_position) + len(extra), -1, np.int64)
+    p = np.concatenate([mesh.corner_position, mesh.line_position, mesh.point_position, extra])
+    t = np.concatenate([mesh.corner_texcoord, mesh.line_texcoord, none_rest])
+    n = np.concatenate([mesh.corner_normal, none_line, none_rest])
+    # indices are exact in float64 (< 2**53), so the hash dedup of rows applies unchanged
+    inverse, first = unique_rows(np.column_stack([p, t, n]).astype(np.float64))
+    vp, vt, vn = p[first], t[first], n[first]
+    changes = _with_vertex_rows(mesh, vp)
+    width = mesh.texcoords.shape[1]
+    has_t = (mesh.corner_texcoord >= 0).any() or (mesh.line_texcoord >= 0).any()
+    texcoords = np.zeros((len(first) if has_t else 0, width))
+    if has_t:
+        texcoords[vt >= 0] = mesh.texcoords[vt[vt >= 0]]
+    has_n = (mesh.corner_normal >= 0).any()
+    normals = np.zeros((len(first) if has_n else 0, 3))
+    if has_n:
+        normals[vn >= 0] = mesh.normals[vn[vn >= 0]]
+    nc, nl, npt = mesh.n_corners, len(mesh.line_position), len(mesh.point_position)
+    face_v, line_v, point_v = inverse[:nc], inverse[nc:nc + nl], inverse[nc + nl:nc + nl + npt]
+    changes.update(
+        texcoords=texcoords, normals=normals,
+        corner_position=face_v,
+        corner_texcoord=np.where(mesh.corner_texcoord >= 0, face_v, -1),
+        corner_normal=np.where(mesh.corner_normal >= 0, face_v, -1),
+        line_position=line_v, line_texcoord=np.where(mesh.line_texcoord >= 0, line_v, -1),
+        point_position=point_v)
+    return mesh.replace(**changes)
+
+
+def _own_rows(index: np.ndarray, offset: int) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, new index): every entry >= 0 gets the next fresh row (from offset); -1 stays -1."""
+    has = index >= 0
+    new = np.full(len(index), -1, np.int64)
+    new[has] = offset + np.arange(int(has.sum()))
+    return index[has], new
+
+
+def _soup(mesh: Mesh, keep_unused: bool) -> Mesh:
+    """Every corner its own position (and texcoord, normal where it has one)."""
+    extra = _unused_positions(mesh) if keep_unused else np.zeros(0, np.int64)
+    rows = np.concatenate([mesh.corner_position, mesh.line_position, mesh.point_position, extra])
+    changes = _with_vertex_rows(mesh, rows)
+    nc, nl = mesh.n_corners, len(mesh.line_position)
+    changes["corner_position"] = np.arange(nc, dtype=np.int64)
+    changes["line_position"] = nc + np.arange(nl, dtype=np.int64)
+    changes["point_position"] = nc + nl + np.arange(len(mesh.point_position), dtype=np.int64)
+    t_face_rows, changes["corner_texcoord"] = _own_rows(mesh.corner_texcoord, 0)
+    t_line_rows, changes["line_texcoord"] = _own_rows(mesh.line_texcoord, len(t_face_rows))
+    changes["texcoords"] = mesh.texcoords[np.concatenate([t_face_rows, t_line_rows])]
+    n_rows, changes["corner_normal"] = _own_rows(mesh.corner_normal, 0)
+    changes["normals"] = mesh.normals[n_rows]
+    return mesh.replace(**changes)
+
+
+def _compact(mesh: Mesh, report: dict, single: bool) -> Mesh:
+    used_p = mesh.used_positions()
+    if single:
+        # one vertex = one row of each array: keep the rows some element uses
+        rows = np.flatnonzero(used_p)
+        mapping = np.full(len(mesh.positions), -1, np.int64)
+        mapping[rows] = np.arange(len(rows))
+        changes = _with_vertex_rows(mesh, rows)
+        if len(mesh.texcoords):
+            changes["texcoords"] = mesh.texcoords[rows]
+        if len(mesh.normals):
+            changes["normals"] = mesh.normals[rows]
+        for name in ("corner_position", "corner_texcoord", "corner_normal", "line_position",
+                     "line_texcoord", "point_position"):
+            changes[name] = _remap(getattr(mesh, name), mapping)
+        for name in ("positions", "texcoords", "normals"):
+            before = len(getattr(mesh, name))
+            report[name]["unused_dropped"] += before - (len(rows) if before else 0)
+        return mesh.replace(**changes)
+    changes = {}
+    if not used_p.all():
+        rows = np.flatnonzero(used_p)
+        mapping = np.full(len(mesh.positions), -1, np.int64)
+        mapping[rows] = np.arange(len(rows))
+        changes.update(_with_vertex_rows(mesh, rows))
+        for name in ("corner_position", "line_position", "point_position"):
+            changes[name] = mapping[getattr(mesh, name)]
+        report["positions"]["unused_dropped"] += len(mesh.positions) - len(rows)
+    for name, users in (("texcoords", ("corner_texcoord", "line_texcoord")),
+                        ("normals", ("corner_normal",))):
+        table = getattr(mesh, name)
+        used = np.zeros(len(table), bool)
+        for user in users:
+            index = getattr(mesh, user)
+            used[index[index >= 0]] = True
+        if used.all():
+            continue
+        rows = np.flatnonzero(used)
+        mapping = np.full(len(table), -1, np.int64)
+        mapping[rows] = np.arange(len(rows))
+        changes[name] = table[rows]
+        for user in users:
+            changes[user] = _remap(getattr(mesh, user), mapping)
+        report[name]["unused_dropped"] += len(table) - len(rows)
+    return mesh.replace(**changes) if changes else mesh

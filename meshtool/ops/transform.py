@@ -1,0 +1,239 @@
+"""Affine and projective transforms of a mesh, and the step matrices the CLI composes.
+
+    transform(mesh, matrix) -> Mesh
+        mesh      Mesh
+        matrix    float64 (4, 4) row-major homogeneous matrix acting on column vectors:
+                  [x' y' z' w']^T = M [x y z 1]^T, then p' = (x', y', z') / w'
+        returns   Mesh whose positions are transformed as points, normals by the inverse transpose
+                  of the linear part M[:3, :3] (then renormalized; zero normals stay zero) and
+                  texcoords untouched. position_w (the OBJ rational weight) and colors are kept.
+                  When det(M) < 0 (a mirror) the corner order of every face and every line is
+                  reversed, with its texcoords and normals, so outward faces stay outward and the
+                  signed volume keeps its sign.
+
+    Raises InputError (exit 3 in the CLI) for a matrix that is not 4x4, has a NaN or inf entry, is
+    singular (smallest singular value <= 1e-15 x the largest, of M[:3, :3] for an affine M, of M
+    for a projective one), or is projective and sends some position to w <= 0; also when the
+    result would overflow to inf.
+
+    Under a projective M the normals use the linear part only, which is exact for affine maps
+    and an approximation under perspective (recompute them with `meshtool normals`).
+
+    Step matrices (each float64 (4, 4)): translation, scaling, rotation, mirror, shear; and
+    compose(mesh, steps) -> (4, 4), the product of the steps in order (the first applies first),
+    where the bbox steps 'center' and 'fit' look at the positions as transformed so far.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import InputError
+from ..mesh import Mesh
+
+AXES = {"x": 0, "y": 1, "z": 2}
+_SINGULAR_RTOL = 1e-15
+
+
+# ------------------------------------------------------------------------------ step matrices
+def translation(x: float, y: float, z: float) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = (x, y, z)
+    return m
+
+
+def scaling(sx: float, sy: float | None = None, sz: float | None = None) -> np.ndarray:
+    """Scale by sx (uniform) or by (sx, sy, sz) along the axes, about the origin."""
+    if sy is None and sz is None:
+        sy = sz = sx
+    return np.diag([float(sx), float(sy), float(sz), 1.0])
+
+
+def _cos_sin(degrees: float) -> tuple[float, float]:
+    """cos and sin of an angle in degrees, exact at multiples of 90 (cos 90 is 0, not 6e-17)."""
+    quarter = degrees / 90.0
+    if quarter == round(quarter):
+        return ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[int(round(quarter)) % 4]
+    rad = math.radians(degrees)
+    return math.cos(rad), math.sin(rad)
+
+
+def rotation(axis, degrees: float) -> np.ndarray:
+    """Rotation by `degrees` about an axis through the origin, counter-clockwise when the axis
+    points at the viewer (right-hand rule). axis: 'x', 'y', 'z' or a 3-vector (normalized here)."""
+    if isinstance(axis, str):
+        a = np.zeros(3)
+        a[AXES[axis]] = 1.0
+    else:
+        a = np.asarray(axis, dtype=np.float64).reshape(3)
+        length = float(np.sqrt(a @ a))
+        if not (length > 0 and np.isfinite(length)):
+            raise InputError(f"rotation axis ({', '.join(map(str, a))}) has no direction")
+        a = a / length
+    c, s = _cos_sin(float(degrees))
+    x, y, z = a
+    # Rodrigues: R = c I + s [a]x + (1 - c) a a^T
+    r = c * np.eye(3) + s * np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]]) + (1 - c) * np.outer(a, a)
+    m = np.eye(4)
+    m[:3, :3] = r
+    return m
+
+
+def mirror(axis: str) -> np.ndarray:
+    """Reflection through the plane `axis` = 0 (negates that coordinate)."""
+    m = np.eye(4)
+    m[AXES[axis], AXES[axis]] = -1.0
+    return m
+
+
+def shear(axes: str, k: float) -> np.ndarray:
+    """axes 'ab' (two different letters of x, y, z): coordinate a += k * coordinate b."""
+    if len(axes) != 2 or axes[0] not in AXES or axes[1] not in AXES or axes[0] == axes[1]:
+        raise InputError(f"shear axes must be two different letters of x, y, z, not '{axes}'")
+    m = np.eye(4)
+    m[AXES[axes[0]], AXES[axes[1]]] = float(k)
+    return m
+
+
+def bbox(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    if len(points) == 0:
+        raise InputError("the mesh has no positions: it has no bounding box")
+    return points.min(axis=0), points.max(axis=0)
+
+
+def center_matrix(points: np.ndarray) -> np.ndarray:
+    """Translation moving the bbox centre of points (V, 3) to the origin."""
+    lo, hi = bbox(points)
+    return translation(*(-0.5 * (lo + hi)))
+
+
+def fit_matrix(points: np.ndarray, size: float) -> np.ndarray:
+    """Uniform scale about the bbox centre of points (V, 3) making the largest extent `size`."""
+    lo, hi = bbox(points)
+    extent = float((hi - lo).max())
+    if not extent > 0:
+        raise InputError("cannot fit: the mesh has zero extent (all positions are one point)")
+    if not (size > 0 and np.isfinite(size)):
+        raise InputError(f"fit size must be a positive number, not {size}")
+    centre = 0.5 * (lo + hi)
+    return translation(*centre) @ scaling(size / extent) @ translation(*(-centre))
+
+
+def compose(mesh: Mesh, steps) -> np.ndarray:
+    """The matrix of `steps` applied in order: steps is a sequence of (name, args) with
+    name in translate (x, y, z), scale (s,) or (sx, sy, sz), rotate (axis, degrees) with axis
+    'x'|'y'|'z' or (ax, ay, az), mirror (axis,), shear (axes, k), matrix (4x4 array),
+    center (), fit (size,)."""
+    total = np.eye(4)
+    for name, args in steps:
+        if name == "translate":
+            step = translation(*args)
+        elif name == "scale":
+            step = scaling(*args)
+        elif name == "rotate":
+            step = rotation(*args)
+        elif name == "mirror":
+            step = mirror(*args)
+        elif name == "shear":
+            step = shear(*args)
+        elif name == "matrix":
+            step = check_matrix(args[0] if len(args) == 1 else args)
+        elif name in ("center", "fit"):
+            current = transform_points(total, mesh.positions)
+            step = center_matrix(current) if name == "center" else fit_matrix(current, *args)
+        else:
+            raise ValueError(f"unknown transform step {name!r}")
+        total = step @ total
+    return total
+
+
+# ------------------------------------------------------------------------------ application
+def check_matrix(matrix) -> np.ndarray:
+    """The matrix as float64 (4, 4), or InputError when it is unusable (see module docstring)."""
+    try:
+        m = np.array(matrix, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError("a transform matrix must be 16 numbers") from None
+    if m.size != 16:
+        raise InputError(f"a transform matrix must have 16 numbers (4x4), has {m.size}")
+    m = m.reshape(4, 4)
+    if not np.isfinite(m).all():
+        raise InputError("the transform matrix has a NaN or infinite entry")
+    core = m[:3, :3] if is_affine(m) else m
+    sv = np.linalg.svd(core, compute_uv=False)
+    if not sv[-1] > sv[0] * _SINGULAR_RTOL:
+        raise InputError(f"the transform matrix is singular (singular values {_fmt(sv)})"
+                         " and cannot be undone: it would flatten the mesh")
+    return m
+
+
+def is_affine(m: np.ndarray) -> bool:
+    return bool(m[3, 0] == 0 and m[3, 1] == 0 and m[3, 2] == 0 and m[3, 3] == 1)
+
+
+def _fmt(values) -> str:
+    return ", ".join(f"{v:.3g}" for v in values)
+
+
+def transform_points(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """float64 (V, 3) points (V, 3) mapped by the 4x4 matrix (divided by w when projective)."""
+    m = check_matrix(matrix)
+    a, t = m[:3, :3], m[:3, 3]
+    out = points @ a.T + t
+    if not is_affine(m):
+        w = points @ m[3, :3] + m[3, 3]
+        bad = np.flatnonzero(~(w > 0))
+        if len(bad):
+            i = int(bad[0])
+            raise InputError(f"the projective matrix sends position {i + 1} "
+                             f"({_fmt(points[i])}) to w = {w[i]:.6g} <= 0 ({len(bad)} position(s) "
+                             "in all): they would land behind the eye")
+        out /= w[:, None]
+    if not np.isfinite(out).all():
+        i = int(np.flatnonzero(~np.isfinite(out).all(axis=1))[0])
+        raise InputError(f"the transform overflows: position {i + 1} ({_fmt(points[i])}) "
+                         "would become infinite")
+    return out
+
+
+def transform_normals(matrix: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """float64 (N, 3) unit normals by the inverse transpose of matrix[:3, :3] (zero stays zero)."""
+    a = np.asarray(matrix, dtype=np.float64)[:3, :3]
+    if len(normals) == 0:
+        return np.zeros((0, 3))
+    sv = np.linalg.svd(a, compute_uv=False)
+    if not sv[-1] > sv[0] * _SINGULAR_RTOL:
+        raise InputError("the linear part of the projective matrix is singular: "
+                         "normals cannot be transformed (drop them, or recompute with meshtool normals)")
+    # row vectors: (A^-T n)^T = n^T A^-1
+    out = normals @ np.linalg.inv(a)
+    length = np.sqrt(np.einsum("ij,ij->i", out, out))
+    nonzero = length > 0
+    out[nonzero] /= length[nonzero, None]
+    return out
+
+
+def reversed_order(start: np.ndarray) -> np.ndarray:
+    """int64 (C,) corner permutation reversing every element of a CSR layout (start (E + 1,))."""
+    degree = np.diff(start)
+    return np.repeat(start[:-1] + start[1:] - 1, degree) - np.arange(int(start[-1]), dtype=np.int64)
+
+
+def transform(mesh: Mesh, matrix) -> Mesh:
+    """The mesh mapped by a 4x4 matrix (see the module docstring)."""
+    m = check_matrix(matrix)
+    changes = {"positions": transform_points(m, mesh.positions)}
+    if len(mesh.normals):
+        changes["normals"] = transform_normals(m, mesh.normals)
+    if np.linalg.det(m) < 0:
+        # a mirror turns every face inside out: reverse corner order to keep outward faces outward
+        face_perm = reversed_order(mesh.face_start)
+        changes.update(corner_position=mesh.corner_position[face_perm],
+                       corner_texcoord=mesh.corner_texcoord[face_perm],
+                       corner_normal=mesh.corner_normal[face_perm])
+        line_perm = reversed_order(mesh.line_start)
+        changes.update(line_position=mesh.line_position[line_perm],
+                       line_texcoord=mesh.line_texcoord[line_perm])
+    return mesh.replace(**changes)

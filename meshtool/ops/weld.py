@@ -1,0 +1,78 @@
+"""Merging equal or nearby rows (positions, texcoords, normals), deterministically and near-linearly.
+
+    X          float64 (n, k)   rows to merge
+    inverse    int64   (n,)     the cluster each row belongs to
+    first      int64   (U,)     the row that opened each cluster; clusters are numbered in order
+                                of first occurrence, so X[first] are the merged rows, in input order
+
+Definitions (the same for every attribute):
+  exact      rows merge when every component is equal as a number (0.0 == -0.0)
+  tolerance  greedy clustering in row order: a row joins the earliest cluster whose first row is
+             within the tolerance (Euclidean distance <= T), otherwise it opens a new one. So every
+             row ends up within T of the row that represents it (no chaining: a line of points
+             spaced T/2 does not collapse into one), and the result depends only on the input.
+  angle      for normals: directions within D degrees merge (zero vectors only with each other)
+
+Cost: one hash-table pass for the exact step (O(n)), then the greedy step on the distinct rows
+only, each looking at the 3**d cells (cell size T) around it: O(U) for any sane input.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _weld
+
+
+def unique_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(inverse (n,), first (U,)) of the exactly equal rows of X (n, k), first-occurrence order."""
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    if X.ndim != 2:
+        raise ValueError(f"unique_rows needs a 2-d array, has shape {X.shape}")
+    if X.shape[1] == 0:  # rows without columns are all equal
+        n = len(X)
+        return np.zeros(n, np.int64), np.zeros(min(n, 1), np.int64)
+    return _weld.unique_rows_first(X)
+
+
+def weld_rows(X: np.ndarray, tolerance: float = 0.0, extra: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """(inverse (n,), first (U,)) clusters of rows of X (n, d<=4) within `tolerance` (see module).
+
+    extra  float64 (n, e) or None: columns that must be exactly equal for rows to merge (position
+           w and vertex colours travel with their position and keep different vertices apart)
+    """
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    keyed = X if extra is None else np.ascontiguousarray(np.column_stack([X, extra]))
+    inverse, first = unique_rows(keyed)
+    if not tolerance > 0 or len(first) < 2:
+        return inverse, first
+    if extra is None:
+        group = np.zeros(len(first), np.int64)
+    else:
+        group = unique_rows(np.asarray(extra, np.float64)[first])[0]
+    # the greedy step on the distinct rows only: equal rows always land in the same cluster
+    # (the earliest cluster within T of a row is the same for each of its copies)
+    sub_inverse, sub_first = _weld.weld_greedy(np.ascontiguousarray(X[first]), float(tolerance), group)
+    return sub_inverse[inverse], first[sub_first]
+
+
+def weld_directions(N: np.ndarray, degrees: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(inverse (n,), first (U,)) clusters of vectors N (n, 3) whose directions are within `degrees`.
+
+    degrees 0 merges exactly equal vectors only (lengths included). Otherwise the vectors are
+    compared as directions: the angle between unit vectors is <= D exactly when their distance
+    (the chord) is <= 2 sin(D / 2). Zero vectors have no direction and merge only with each other.
+    """
+    N = np.ascontiguousarray(N, dtype=np.float64)
+    if not degrees > 0:
+        return unique_rows(N)
+    length = np.sqrt(np.einsum("ij,ij->i", N, N))
+    nonzero = length > 0
+    unit = np.zeros_like(N)
+    unit[nonzero] = N[nonzero] / length[nonzero, None]
+    chord = 2.0 * math.sin(math.radians(min(float(degrees), 180.0)) / 2.0)
+    # group 1 = zero vectors: their unit vector is (0, 0, 0), kept apart from real directions
+    return weld_rows(unit, chord * (1 + 1e-12), extra=(~nonzero).astype(np.float64)[:, None])
