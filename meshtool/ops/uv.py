@@ -1,0 +1,650 @@
+"""UV checks for asset pipelines: `meshtool.uv_check(mesh, **options) -> dict`.
+
+    mesh      Mesh with F faces (any degree), C corners, per-corner texcoords (corner_texcoord)
+    returns   {"path": None, "faces": F, "ok": bool, "checks": {NAME: {"ok", "count", "severity", ...}}}
+              NAME in missing, out_of_range, degenerate, flipped, overlap, seams, islands, stretch,
+              and padding when `resolution` is given.
+
+Definitions (every check looks only at faces whose corners all have texcoords, "UV faces"):
+
+- UV coordinates are the first two texcoord components. Texcoords with equal (u, v) are the same
+  UV point, and positions with equal (x, y, z) the same 3D point ("welded"), so files that split
+  vertices at seams (or repeat texcoords) give the same answers as files that share them.
+- island: faces connected through edges that are shared in 3D and carry the same UV at both ends
+  on both sides (i.e. the surface cut open along its UV seams). Stacked copies or mirrored halves
+  that only share UV space, not 3D edges, are separate islands.
+- winding: a face's 3D winding is its corner order, so its UV signed area (shoelace) is positive
+  when the UV image keeps that winding. An island's reference winding is the sign of the sum of its
+  faces' signed UV areas (the area-weighted majority). An island whose reference is negative is a
+  mirrored island (legitimate; reported, never failed); a face whose sign differs from its island's
+  reference is flipped.
+- degenerate: a face with non-zero 3D area whose |UV area| / 3D area is at most
+  `degenerate_tolerance` times its island's UV/3D area ratio (the whole mesh's ratio when the
+  island itself has no UV area). Faces with zero 3D area are counted as `zero_3d`, not failed.
+- overlap: pairs of faces whose UV polygons share interior with area > 1e-9 x the smaller
+  triangle's (polygons are triangulated internally: fan when convex in UV, ear cutting otherwise);
+  the area is the exact polygon-clipping area, summed over the triangle pairs of the two faces.
+  Faces touching along an edge or at a corner do not overlap.
+- seams: 3D edges (welded) with two or more UV-face sides whose UV endpoints differ. `length_3d`
+  is their total 3D length; `mismatched` counts seam edges whose UV lengths on the different sides
+  differ by more than `seam_tolerance` x the longer one.
+- stretch: per triangle, the Jacobian J of the map from the triangle's own 3D plane to UV, with
+  singular values s1 >= s2, divided by the island's scale sqrt(island UV area / island 3D area) so
+  that a uniformly scaled island has no stretch. stretch = max(s1, 1/s2) (the largest length
+  distortion in any direction, >= 1), area distortion = max(s1 s2, 1/(s1 s2)), angle distortion =
+  s1/s2. A polygon reports its worst triangle. Degenerate faces are left out (reported there).
+- padding (needs `resolution`): the smallest distance between UV boundary edges of different
+  islands, in pixels (0 when faces of different islands overlap); `count` is the number of island
+  pairs closer than `padding` pixels. texel density per island = resolution x the island's scale.
+- islands: their count and coverage = (sum of face UV areas inside the unit square - the pairwise
+  overlap areas inside it); exact unless three or more faces stack on one point. With `udim`, the
+  coverage of each tile used (a face counts in the tile of its UV centroid).
+- out_of_range: faces with a texcoord outside [0, 1] (by more than `range_tolerance`); with `udim`,
+  faces whose corners are not all in the tile of their centroid, or whose tile is not a UDIM tile
+  (u in [0, 10), v >= 0).
+
+Severity: a check whose "severity" is "warning" never makes "ok" false at the top level. By
+default seams and islands only warn; everything else is an error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..mesh import Mesh, gather_ranges
+from . import uv_overlap
+from .geometry import face_areas
+
+CHECKS = ("missing", "out_of_range", "degenerate", "flipped", "overlap", "seams", "islands",
+          "stretch", "padding")
+DEFAULT_WARN = ("seams", "islands")
+DEFAULTS = {
+    "resolution": None,          # texture size in pixels; enables the padding check
+    "padding": 4.0,              # smallest allowed gap between islands, pixels
+    "udim": False,
+    "max_stretch": 4.0,          # largest allowed per-face length distortion (1 = none)
+    "warn": None,                # checks that only warn (default DEFAULT_WARN)
+    "fail": None,                # checks that fail (overrides warn)
+    "degenerate_tolerance": 1e-6,
+    "seam_tolerance": 0.01,
+    "range_tolerance": 1e-6,
+    "min_coverage": 0.0,
+    "max_density_spread": None,  # largest allowed max/min texel density over islands
+    "max_listed": 100,           # face indices / pairs listed per check
+}
+_OVERLAP_REL_TOL = 1e-9
+
+
+@dataclass
+class UVAnalysis:
+    """Everything uv-check computed, per face, for plots and cross-checks.
+
+    report          the uv_check dict
+    face_uv         bool (F,)   all corners have texcoords
+    face_island     int64 (F,)  island of each UV face, -1 for the others
+    face_area_uv    float64 (F,) signed UV area;  face_area_3d float64 (F,) 3D area
+    face_degenerate, face_zero_3d, face_flipped, face_out_of_range, face_overlap, face_stretched
+                    bool (F,)
+    face_stretch    float64 (F,) stretch (nan where not measured)
+    island_sign     int64 (I,) +1 or -1 (mirrored)
+    tri_corner      int64 (K, 3) corner indices of the internal triangulation; tri_face int64 (K,)
+    corner_uv       float64 (C, 2) UV of each corner (0 where it has none)
+    overlap_pairs   int64 (P, 2) overlapping face pairs; overlap_area float64 (P,)
+    """
+
+    report: dict
+    face_uv: np.ndarray
+    face_island: np.ndarray
+    face_area_uv: np.ndarray
+    face_area_3d: np.ndarray
+    face_degenerate: np.ndarray
+    face_zero_3d: np.ndarray
+    face_flipped: np.ndarray
+    face_out_of_range: np.ndarray
+    face_overlap: np.ndarray
+    face_stretched: np.ndarray
+    face_stretch: np.ndarray
+    island_sign: np.ndarray
+    tri_corner: np.ndarray
+    tri_face: np.ndarray
+    corner_uv: np.ndarray
+    overlap_pairs: np.ndarray
+    overlap_area: np.ndarray
+    options: dict = field(default_factory=dict)
+
+
+def uv_check(mesh: Mesh, **options) -> dict:
+    """The uv-check report of `mesh` (the object `meshtool uv-check --json` prints).
+
+    options (see DEFAULTS): resolution, padding, udim, max_stretch, warn, fail,
+    degenerate_tolerance, seam_tolerance, range_tolerance, min_coverage, max_density_spread,
+    max_listed, path (copied into the report).
+    """
+    return analyze_uv(mesh, **options).report
+
+
+def resolve_options(options: dict) -> dict:
+    """DEFAULTS updated by `options`; unknown names or check names raise ValueError."""
+    unknown = set(options) - set(DEFAULTS) - {"path"}
+    if unknown:
+        raise ValueError(f"unknown uv_check option(s): {', '.join(sorted(unknown))}")
+    opts = {**DEFAULTS, "path": None, **options}
+    for key in ("warn", "fail"):
+        names = opts[key]
+        if isinstance(names, str):
+            names = [names]
+        names = list(DEFAULT_WARN if (key == "warn" and names is None) else (names or ()))
+        bad = [n for n in names if n not in CHECKS]
+        if bad:
+            raise ValueError(f"unknown check name(s) in {key}: {', '.join(bad)} (have: {', '.join(CHECKS)})")
+        opts[key] = names
+    if opts["resolution"] is not None and not opts["resolution"] > 0:
+        raise ValueError("resolution must be positive")
+    return opts
+
+
+def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
+    """Run every UV check; the report plus the per-face arrays behind it (see UVAnalysis)."""
+    opts = resolve_options(options)
+    listed = int(opts["max_listed"])
+    nf = mesh.n_faces
+    deg = mesh.face_degrees()
+    start = mesh.face_start[:-1]
+    ct = mesh.corner_texcoord
+    corner_face = mesh.corner_face()
+
+    # ------------------------------------------------------------------ missing
+    has = ct >= 0
+    n_has = np.bincount(corner_face, weights=has, minlength=nf).astype(np.int64) if nf else np.zeros(0, np.int64)
+    face_uv = n_has == deg
+    missing = ~face_uv
+    partial = missing & (n_has > 0)
+
+    uv_all = mesh.texcoords[:, :2] if mesh.texcoords.shape[1] >= 2 else np.zeros((len(mesh.texcoords), 2))
+    corner_uv = np.zeros((mesh.n_corners, 2))
+    corner_uv[has] = uv_all[ct[has]]
+    corner_next = mesh.corner_next()
+    corner_uv_face = face_uv[corner_face] if nf else np.zeros(0, bool)
+
+    # ------------------------------------------------------------------ areas
+    area_3d = face_areas(mesh)
+    area_uv = _face_signed_uv_areas(mesh, corner_uv, corner_next)
+    area_uv[~face_uv] = 0.0
+
+    tri_corner, tri_face = _triangulate_uv(mesh, corner_uv, face_uv, area_uv)
+
+    # ------------------------------------------------------------------ islands, seams
+    topo = _uv_edge_topology(mesh, uv_all, corner_next, corner_uv_face)
+    n_islands, face_island = _islands(nf, face_uv, topo)
+    w_abs = np.abs(area_uv)
+    lab = face_island[face_uv]
+    island_uv = np.bincount(lab, weights=w_abs[face_uv], minlength=n_islands)
+    island_3d = np.bincount(lab, weights=area_3d[face_uv], minlength=n_islands)
+    island_signed = np.bincount(lab, weights=area_uv[face_uv], minlength=n_islands)
+    island_sign = np.where(island_signed >= 0, 1, -1).astype(np.int64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        island_ratio = np.where(island_3d > 0, island_uv / island_3d, 0.0)
+    island_scale = np.sqrt(island_ratio)
+
+    # ------------------------------------------------------------------ degenerate
+    tol = float(opts["degenerate_tolerance"])
+    total_uv, total_3d = float(w_abs[face_uv].sum()), float(area_3d[face_uv].sum())
+    mesh_ratio = total_uv / total_3d if total_3d > 0 else 0.0
+    mean_3d = total_3d / max(int(face_uv.sum()), 1)
+    zero_3d = face_uv & (area_3d <= tol * mean_3d)
+    ref_ratio = np.where(island_ratio > tol * mesh_ratio, island_ratio, mesh_ratio)
+    face_ref = np.zeros(nf)
+    face_ref[face_uv] = ref_ratio[lab]
+    degenerate = face_uv & ~zero_3d & (w_abs <= tol * area_3d * face_ref)
+
+    # ------------------------------------------------------------------ flipped / mirrored
+    face_sign = np.zeros(nf, dtype=np.int64)
+    face_sign[face_uv] = island_sign[lab]
+    measurable = face_uv & ~zero_3d & ~degenerate
+    flipped = measurable & (np.sign(area_uv) != face_sign) & (area_uv != 0)
+    mirrored_islands = np.flatnonzero(island_sign < 0)
+    mirrored_faces = int(np.isin(face_island, mirrored_islands).sum()) if len(mirrored_islands) else 0
+
+    # ------------------------------------------------------------------ out of range
+    out_of_range, range_details = _out_of_range(mesh, corner_uv, corner_face, face_uv, opts)
+
+    # ------------------------------------------------------------------ stretch
+    face_stretch, face_area_dist, face_angle_dist = _stretch(mesh, corner_uv, tri_corner, tri_face,
+                                                             measurable, face_island, island_scale, nf)
+    max_stretch = float(opts["max_stretch"])
+    stretched = np.nan_to_num(face_stretch, nan=0.0) > max_stretch
+
+    # ------------------------------------------------------------------ overlap
+    tri_uv = corner_uv[tri_corner]
+    ti, tj, tri_area, poly, poly_n = uv_overlap.overlapping_triangles(tri_uv, tri_face, _OVERLAP_REL_TOL)
+    pairs, pair_area = _face_pairs(tri_face[ti], tri_face[tj], tri_area, nf)
+    face_overlap = np.zeros(nf, dtype=bool)
+    face_overlap[pairs.ravel()] = True
+    same_island = face_island[pairs[:, 0]] == face_island[pairs[:, 1]] if len(pairs) else np.zeros(0, bool)
+
+    # ------------------------------------------------------------------ coverage
+    coverage, tile_coverage = _coverage(corner_uv, tri_corner, tri_face, tri_uv, ti, tri_area, poly,
+                                        poly_n, face_uv, mesh, corner_face, opts["udim"])
+
+    checks = {}
+    checks["missing"] = {"ok": not missing.any(), "count": int(missing.sum()),
+                         "partial": int(partial.sum()), "faces": _first(missing, listed)}
+    checks["out_of_range"] = {"ok": not out_of_range.any(), "count": int(out_of_range.sum()),
+                              **range_details, "faces": _first(out_of_range, listed)}
+    checks["degenerate"] = {"ok": not degenerate.any(), "count": int(degenerate.sum()),
+                            "zero_3d": int(zero_3d.sum()), "tolerance": tol,
+                            "faces": _first(degenerate, listed)}
+    checks["flipped"] = {"ok": not flipped.any(), "count": int(flipped.sum()),
+                         "mirrored_islands": int(len(mirrored_islands)), "mirrored_faces": mirrored_faces,
+                         "faces": _first(flipped, listed)}
+    checks["overlap"] = {"ok": len(pairs) == 0, "count": int(len(pairs)), "area": float(pair_area.sum()),
+                         "within_island": int(same_island.sum()),
+                         "between_islands": int(len(pairs) - same_island.sum()),
+                         "faces": int(face_overlap.sum()),
+                         "pairs": pairs[:listed].tolist()}
+    seam_tol = float(opts["seam_tolerance"])
+    mismatched = _seam_mismatch(topo, seam_tol)
+    checks["seams"] = {"ok": not mismatched.any(), "count": topo.seam_count,
+                       "length_3d": topo.seam_length, "mismatched": int(mismatched.sum()),
+                       "tolerance": seam_tol, "mismatched_edges": topo.seam_edges[mismatched][:listed].tolist()}
+    min_cov = float(opts["min_coverage"])
+    checks["islands"] = {"ok": coverage >= min_cov, "count": int(n_islands), "coverage": coverage,
+                         "min_coverage": min_cov, "mirrored": int(len(mirrored_islands))}
+    if tile_coverage is not None:
+        checks["islands"]["tile_coverage"] = tile_coverage
+    valid = np.isfinite(face_stretch)
+    checks["stretch"] = {"ok": not stretched.any(), "count": int(stretched.sum()),
+                         "max_stretch": max_stretch, **_stats(face_stretch[valid]),
+                         "area": _stats(face_area_dist[valid]), "angle": _stats(face_angle_dist[valid]),
+                         "faces": _first(stretched, listed)}
+    if opts["resolution"] is not None:
+        checks["padding"] = _padding(topo, corner_uv, corner_next, corner_face, face_island, n_islands,
+                                     pairs, same_island, island_scale, island_uv, opts, listed)
+    warn_only = set(opts["warn"]) - set(opts["fail"])
+    for name, check in checks.items():
+        check["ok"] = bool(check["ok"])
+        check["severity"] = "warning" if name in warn_only else "error"
+    ok = all(c["ok"] or c["severity"] == "warning" for c in checks.values())
+    report = {"path": opts["path"], "faces": int(nf), "ok": bool(ok), "checks": checks}
+    return UVAnalysis(report=report, face_uv=face_uv, face_island=face_island, face_area_uv=area_uv,
+                      face_area_3d=area_3d, face_degenerate=degenerate, face_zero_3d=zero_3d,
+                      face_flipped=flipped, face_out_of_range=out_of_range, face_overlap=face_overlap,
+                      face_stretched=stretched, face_stretch=face_stretch, island_sign=island_sign,
+                      tri_corner=tri_corner, tri_face=tri_face, corner_uv=corner_uv,
+                      overlap_pairs=pairs, overlap_area=pair_area, options=opts)
+
+
+# ====================================================================================== helpers
+def _first(mask: np.ndarray, n: int) -> list[int]:
+    return np.flatnonzero(mask)[:n].tolist()
+
+
+def _stats(values: np.ndarray) -> dict:
+    if not len(values):
+        return {"max": None, "mean": None, "p95": None}
+    return {"max": float(values.max()), "mean": float(values.mean()),
+            "p95": float(np.percentile(values, 95))}
+
+
+def _face_signed_uv_areas(mesh: Mesh, corner_uv: np.ndarray, corner_next: np.ndarray) -> np.ndarray:
+    """float64 (F,) shoelace area of each face's UV polygon (relative to its first corner)."""
+    nf = mesh.n_faces
+    if nf == 0:
+        return np.zeros(0)
+    if mesh.is_triangle_mesh():
+        t = corner_uv.reshape(-1, 3, 2)
+        return uv_overlap.signed_areas(t)
+    origin = np.repeat(corner_uv[mesh.face_start[:-1]], mesh.face_degrees(), axis=0)
+    rel = corner_uv - origin
+    rn = rel[corner_next]
+    cross = rel[:, 0] * rn[:, 1] - rel[:, 1] * rn[:, 0]
+    return 0.5 * np.add.reduceat(cross, mesh.face_start[:-1])
+
+
+def _triangulate_uv(mesh: Mesh, corner_uv, face_uv, area_uv):
+    """(tri_corner (K, 3), tri_face (K,)) triangles of the UV faces, as corner indices.
+
+    Triangles are themselves; a polygon convex in UV is a fan from its first corner; any other
+    polygon is ear-cut in UV (mapbox_earcut), so the triangles tile the UV polygon exactly.
+    """
+    nf = mesh.n_faces
+    deg = mesh.face_degrees()
+    start = mesh.face_start[:-1]
+    if mesh.is_triangle_mesh():
+        faces = np.flatnonzero(face_uv)
+        return (start[faces, None] + np.arange(3)).astype(np.int64), faces.astype(np.int64)
+    # convex in UV: every turn has the sign of the polygon's area (or is zero)
+    corner_face = mesh.corner_face()
+    nxt = mesh.corner_next()
+    prv = mesh.corner_prev()
+    e_in = corner_uv - corner_uv[prv]
+    e_out = corner_uv[nxt] - corner_uv
+    turn = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
+    sign = np.sign(area_uv)[corner_face]
+    bad_turn = (turn * sign < 0) | ((sign == 0) & (turn != 0))
+    concave = np.bincount(corner_face[bad_turn], minlength=nf) > 0
+    fan_faces = np.flatnonzero(face_uv & ~(concave & (deg > 3)))
+    counts = deg[fan_faces] - 2
+    tri_face = np.repeat(fan_faces, counts)
+    k = np.arange(len(tri_face)) - np.repeat(np.cumsum(counts) - counts, counts)
+    first = start[tri_face]
+    tri_corner = np.stack([first, first + k + 1, first + k + 2], axis=1)
+    ear_faces = np.flatnonzero(face_uv & concave & (deg > 3))
+    if len(ear_faces):
+        import mapbox_earcut
+
+        extra_c, extra_f = [], []
+        for f in ear_faces:
+            s, d = int(start[f]), int(deg[f])
+            idx = mapbox_earcut.triangulate_float64(corner_uv[s:s + d], np.array([d], dtype=np.uint32))
+            idx = np.asarray(idx, dtype=np.int64).reshape(-1, 3) + s
+            if not len(idx):  # earcut gives up on a self-intersecting polygon: fall back to a fan
+                j = np.arange(d - 2)
+                idx = np.stack([np.full(d - 2, s), s + j + 1, s + j + 2], axis=1)
+            extra_c.append(idx)
+            extra_f.append(np.full(len(idx), f, dtype=np.int64))
+        tri_corner = np.concatenate([tri_corner, *extra_c])
+        tri_face = np.concatenate([tri_face, *extra_f])
+        order = np.argsort(tri_face, kind="stable")
+        tri_corner, tri_face = tri_corner[order], tri_face[order]
+    return tri_corner.astype(np.int64), tri_face.astype(np.int64)
+
+
+@dataclass
+class _UVTopology:
+    """Half-edges of UV faces grouped by welded 3D edge (see _uv_edge_topology)."""
+
+    he_corner: np.ndarray        # int64 (H,) corner owning each half-edge (sorted by edge, uv)
+    he_interior: np.ndarray      # bool (H,) another side has the same 3D edge and the same UVs
+    link_a: np.ndarray           # int64 (L,) faces joined through an interior edge
+    link_b: np.ndarray
+    seam_first: np.ndarray       # int64 (S,) first sorted half-edge of each seam edge
+    seam_len: np.ndarray         # int64 (S,) number of sides
+    he_uv_length: np.ndarray     # float64 (H,) UV length of each sorted half-edge
+    seam_count: int
+    seam_length: float
+    seam_edges: np.ndarray       # int64 (S, 2) position indices of each seam edge
+
+
+def _weld(values: np.ndarray) -> np.ndarray:
+    """int64 (N,) an id per row such that equal rows (exactly) share an id."""
+    if not len(values):
+        return np.zeros(0, dtype=np.int64)
+    order = np.lexsort(values.T[::-1])
+    sv = values[order]
+    new = np.ones(len(sv), dtype=bool)
+    new[1:] = (sv[1:] != sv[:-1]).any(axis=1)
+    ids = np.empty(len(sv), dtype=np.int64)
+    ids[order] = np.cumsum(new) - 1
+    return ids
+
+
+def _uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face) -> _UVTopology:
+    pos_id = _weld(mesh.positions)
+    uv_id = _weld(uv_all)
+    corners = np.flatnonzero(corner_uv_face)
+    nxt = corner_next[corners]
+    pa = pos_id[mesh.corner_position[corners]]
+    pb = pos_id[mesh.corner_position[nxt]]
+    ua = uv_id[mesh.corner_texcoord[corners]]
+    ub = uv_id[mesh.corner_texcoord[nxt]]
+    real = pa != pb  # a repeated position in one face is no edge
+    corners, nxt, pa, pb, ua, ub = corners[real], nxt[real], pa[real], pb[real], ua[real], ub[real]
+    swap = pa > pb
+    pa, pb = np.where(swap, pb, pa), np.where(swap, pa, pb)
+    ua, ub = np.where(swap, ub, ua), np.where(swap, ua, ub)
+    n_pos = int(pos_id.max()) + 1 if len(pos_id) else 1
+    n_uv = int(uv_id.max()) + 1 if len(uv_id) else 1
+    edge_key = pa * n_pos + pb
+    uv_key = ua * n_uv + ub
+    order = np.lexsort((uv_key, edge_key))
+    ek, uk = edge_key[order], uv_key[order]
+    he_corner = corners[order]
+    same_edge = ek[1:] == ek[:-1]
+    same_uv = same_edge & (uk[1:] == uk[:-1])
+    face_of = mesh.corner_face()[he_corner]
+    link_a, link_b = face_of[:-1][same_uv], face_of[1:][same_uv]
+    interior = np.zeros(len(ek), dtype=bool)
+    interior[:-1] |= same_uv
+    interior[1:] |= same_uv
+    # 3D edge groups (runs of equal edge key)
+    h = len(ek)
+    new_edge = np.ones(h, dtype=bool)
+    new_edge[1:] = ~same_edge
+    group_start = np.flatnonzero(new_edge)
+    group_len = np.diff(np.append(group_start, h))
+    # a group is a seam when its sides carry more than one distinct UV pair
+    uv_change = np.zeros(h, dtype=np.int64)
+    uv_change[1:] = same_edge & ~same_uv
+    distinct = np.add.reduceat(uv_change, group_start) if h else np.zeros(0, np.int64)
+    seam = (group_len >= 2) & (distinct >= 1)
+    seam_first = group_start[seam]
+    seam_len = group_len[seam]
+    p = mesh.positions
+    cp = mesh.corner_position
+    a_pos, b_pos = cp[he_corner[seam_first]], cp[corner_next[he_corner[seam_first]]]
+    seam_length = float(np.linalg.norm(p[a_pos] - p[b_pos], axis=1).sum()) if len(seam_first) else 0.0
+    uvc = uv_all[mesh.corner_texcoord[he_corner]] if h else np.zeros((0, 2))
+    uvn = uv_all[mesh.corner_texcoord[corner_next[he_corner]]] if h else np.zeros((0, 2))
+    he_uv_length = np.linalg.norm(uvn - uvc, axis=1)
+    return _UVTopology(he_corner=he_corner, he_interior=interior, link_a=link_a, link_b=link_b,
+                       seam_first=seam_first, seam_len=seam_len, he_uv_length=he_uv_length,
+                       seam_count=int(seam.sum()), seam_length=seam_length,
+                       seam_edges=np.sort(np.stack([a_pos, b_pos], axis=1), axis=1))
+
+
+def _seam_mismatch(topo: _UVTopology, tolerance: float) -> np.ndarray:
+    """bool (S,) seam edges whose sides' UV lengths differ by more than tolerance x the longest."""
+    if not topo.seam_count:
+        return np.zeros(0, dtype=bool)
+    idx = np.repeat(np.arange(topo.seam_count), topo.seam_len)
+    lengths = topo.he_uv_length[gather_ranges(topo.seam_first, topo.seam_len)]
+    longest = np.full(topo.seam_count, -np.inf)
+    shortest = np.full(topo.seam_count, np.inf)
+    np.maximum.at(longest, idx, lengths)
+    np.minimum.at(shortest, idx, lengths)
+    return (longest - shortest) > tolerance * longest
+
+
+def _islands(nf: int, face_uv: np.ndarray, topo: _UVTopology):
+    """(count, face_island (F,)) islands numbered by their first face; -1 for non-UV faces."""
+    face_island = np.full(nf, -1, dtype=np.int64)
+    if not face_uv.any():
+        return 0, face_island
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = coo_matrix((np.ones(len(topo.link_a), dtype=np.int8), (topo.link_a, topo.link_b)), shape=(nf, nf))
+    _, labels = connected_components(graph, directed=False)
+    uv_faces = np.flatnonzero(face_uv)
+    _, first, inverse = np.unique(labels[uv_faces], return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+    face_island[uv_faces] = rank[inverse.ravel()]
+    return len(first), face_island
+
+
+def _out_of_range(mesh, corner_uv, corner_face, face_uv, opts):
+    nf = mesh.n_faces
+    eps = float(opts["range_tolerance"])
+    uv_corners = face_uv[corner_face] if nf else np.zeros(0, bool)
+    details = {"udim": bool(opts["udim"])}
+    if uv_corners.any():
+        used = corner_uv[uv_corners]
+        details["bounds"] = [used.min(axis=0).tolist(), used.max(axis=0).tolist()]
+    else:
+        details["bounds"] = None
+    if not opts["udim"]:
+        outside = ((corner_uv < -eps) | (corner_uv > 1 + eps)).any(axis=1) & uv_corners
+        bad = np.bincount(corner_face[outside], minlength=nf) > 0
+        return bad & face_uv, details
+    deg = mesh.face_degrees()
+    centroid = np.zeros((nf, 2))
+    if nf:
+        centroid = np.add.reduceat(corner_uv, mesh.face_start[:-1], axis=0) / deg[:, None]
+    tile = np.floor(centroid)
+    ct = tile[corner_face]
+    outside = ((corner_uv < ct - eps) | (corner_uv > ct + 1 + eps)).any(axis=1) & uv_corners
+    straddle = np.bincount(corner_face[outside], minlength=nf) > 0
+    not_udim = (tile[:, 0] < 0) | (tile[:, 0] > 9) | (tile[:, 1] < 0)
+    ok_faces = face_uv & ~not_udim
+    numbers = (1001 + tile[ok_faces, 0] + 10 * tile[ok_faces, 1]).astype(np.int64)
+    details["tiles"] = np.unique(numbers).tolist()
+    details["straddling"] = int((straddle & face_uv).sum())
+    details["outside_udim"] = int((not_udim & face_uv).sum())
+    return (straddle | not_udim) & face_uv, details
+
+
+def _stretch(mesh, corner_uv, tri_corner, tri_face, measurable, face_island, island_scale, nf):
+    """Per face (F,): stretch, area distortion, angle distortion (nan where not measured)."""
+    face_stretch = np.full(nf, np.nan)
+    face_area = np.full(nf, np.nan)
+    face_angle = np.full(nf, np.nan)
+    keep = measurable[tri_face]
+    if not keep.any():
+        return face_stretch, face_area, face_angle
+    tc, tf = tri_corner[keep], tri_face[keep]
+    p = mesh.positions[mesh.corner_position[tc]]
+    t = corner_uv[tc]
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    # the triangle in its own plane: e1 along x, e2 = (x2, y2)
+    l1 = np.linalg.norm(e1, axis=1)
+    normal = np.cross(e1, e2)
+    dbl = np.linalg.norm(normal, axis=1)  # twice the 3D area
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x2 = np.einsum("ij,ij->i", e1, e2) / l1
+        y2 = dbl / l1
+        # J = [t1 - t0, t2 - t0] @ inverse([[l1, x2], [0, y2]])
+        d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+        inv00, inv01, inv11 = 1.0 / l1, -x2 / (l1 * y2), 1.0 / y2
+        a = d1[:, 0] * inv00
+        b = d1[:, 0] * inv01 + d2[:, 0] * inv11
+        c = d1[:, 1] * inv00
+        d = d1[:, 1] * inv01 + d2[:, 1] * inv11
+        # singular values of [[a, b], [c, d]] in closed form
+        q = np.hypot(0.5 * (a + d), 0.5 * (c - b))
+        r = np.hypot(0.5 * (a - d), 0.5 * (c + b))
+        scale = island_scale[face_island[tf]]
+        s1 = (q + r) / scale
+        s2 = np.abs(q - r) / scale
+        stretch = np.maximum(s1, 1.0 / s2)
+        area_ratio = s1 * s2
+        area_dist = np.maximum(area_ratio, 1.0 / area_ratio)
+        angle_dist = s1 / s2
+    good = np.isfinite(stretch) & np.isfinite(angle_dist) & (dbl > 0)
+    tf, stretch, area_dist, angle_dist = tf[good], stretch[good], area_dist[good], angle_dist[good]
+    for out, vals in ((face_stretch, stretch), (face_area, area_dist), (face_angle, angle_dist)):
+        if mesh.is_triangle_mesh():  # one triangle per face
+            out[tf] = vals
+        else:  # a polygon reports its worst triangle
+            acc = np.full(nf, -np.inf)
+            np.maximum.at(acc, tf, vals)
+            seen = np.isfinite(acc)
+            out[seen] = acc[seen]
+    return face_stretch, face_area, face_angle
+
+
+def _face_pairs(fa, fb, area, nf):
+    """Triangle pairs -> unique face pairs (P, 2) (a < b) with summed areas (P,)."""
+    if not len(fa):
+        return np.zeros((0, 2), dtype=np.int64), np.zeros(0)
+    a, b = np.minimum(fa, fb), np.maximum(fa, fb)
+    key = a * max(nf, 1) + b
+    uniq, inverse = np.unique(key, return_inverse=True)
+    total = np.bincount(inverse.ravel(), weights=area, minlength=len(uniq))
+    return np.stack([uniq // max(nf, 1), uniq % max(nf, 1)], axis=1).astype(np.int64), total
+
+
+def _coverage(corner_uv, tri_corner, tri_face, tri_uv, ti, tri_area, poly, poly_n, face_uv, mesh,
+              corner_face, udim):
+    """(coverage, tile coverage dict or None): UV area inside the tile(s) minus pairwise overlaps."""
+    nf = mesh.n_faces
+    if not len(tri_face):
+        return 0.0, ({} if udim else None)
+    if udim:
+        deg = mesh.face_degrees()
+        centroid = np.add.reduceat(corner_uv, mesh.face_start[:-1], axis=0) / deg[:, None]
+        face_tile = np.floor(centroid)
+    else:
+        face_tile = np.zeros((nf, 2))
+    lo = face_tile[tri_face]
+    hi = lo + 1.0
+    area = np.abs(uv_overlap.signed_areas(tri_uv))
+    inside = ((tri_uv >= lo[:, None]) & (tri_uv <= hi[:, None])).all(axis=(1, 2))
+    clipped = area.copy()
+    cut = np.flatnonzero(~inside)
+    if len(cut):
+        clipped[cut] = uv_overlap.clip_to_boxes(tri_uv[cut], lo[cut], hi[cut])
+    over = np.zeros(len(ti))
+    if len(ti):
+        olo = face_tile[tri_face[ti]]
+        over = uv_overlap.clip_polygons_to_boxes(poly, poly_n, olo, olo + 1.0)
+    if not udim:
+        return float(clipped.sum() - over.sum()), None
+    tile_no = (1001 + lo[:, 0] + 10 * lo[:, 1]).astype(np.int64)
+    valid = (lo[:, 0] >= 0) & (lo[:, 0] <= 9) & (lo[:, 1] >= 0)
+    tiles = {}
+    for number in np.unique(tile_no[valid]):
+        m = valid & (tile_no == number)
+        o = tile_no[ti] == number if len(ti) else np.zeros(0, bool)
+        tiles[str(int(number))] = float(clipped[m].sum() - over[o].sum())
+    coverage = float(np.mean(list(tiles.values()))) if tiles else 0.0
+    return coverage, tiles
+
+
+def _padding(topo, corner_uv, corner_next, corner_face, face_island, n_islands, pairs, same_island,
+             island_scale, island_uv, opts, listed):
+    resolution = float(opts["resolution"])
+    need_px = float(opts["padding"])
+    density = resolution * island_scale
+    positive = density[island_uv > 0]
+    dens = {"min": None, "max": None, "mean": None, "spread": None}
+    if len(positive):
+        dens = {"min": float(positive.min()), "max": float(positive.max()), "mean": float(positive.mean()),
+                "spread": float(positive.max() / positive.min())}
+    result = {"ok": True, "count": 0, "min_gap_px": None, "padding_px": need_px, "resolution": resolution,
+              "islands": [], "texel_density": dens, "island_density": density[:listed].tolist()}
+    spread_limit = opts["max_density_spread"]
+    if spread_limit is not None:
+        result["max_density_spread"] = float(spread_limit)
+    if n_islands < 2:
+        result["ok"] = spread_limit is None or dens["spread"] is None or dens["spread"] <= spread_limit
+        return result
+    # the UV segment of each UV-boundary half-edge, labelled by its island
+    boundary = topo.he_corner[~topo.he_interior]
+    seg = np.stack([corner_uv[boundary], corner_uv[corner_next[boundary]]], axis=1)
+    labels = face_island[corner_face[boundary]]
+    # overlapping faces of different islands: gap 0
+    ia = face_island[pairs[~same_island, 0]] if len(pairs) else np.zeros(0, np.int64)
+    ib = face_island[pairs[~same_island, 1]] if len(pairs) else np.zeros(0, np.int64)
+    close_a, close_b = [np.minimum(ia, ib)], [np.maximum(ia, ib)]
+    min_gap = 0.0 if len(ia) else np.inf
+    radius = max(need_px, 0.0) / resolution
+    if radius > 0:
+        la, lb, gap = uv_overlap.label_gaps(seg, labels, radius)
+        close_a.append(la)
+        close_b.append(lb)
+        if len(gap):
+            min_gap = min(min_gap, float(gap.min()))
+    # nothing closer than the padding: widen the search until the closest pair turns up
+    span = float(np.max(seg.max(axis=(0, 1)) - seg.min(axis=(0, 1)))) if len(seg) else 0.0
+    r = radius if radius > 0 else 1.0 / resolution
+    while not np.isfinite(min_gap) and len(seg):
+        r *= 4.0
+        _, _, gap = uv_overlap.label_gaps(seg, labels, r)
+        if len(gap):
+            min_gap = float(gap.min())
+        elif r > 2.0 * span + 1.0:
+            break
+    ca, cb = np.concatenate(close_a), np.concatenate(close_b)
+    close = np.unique(np.stack([ca, cb], axis=1), axis=0) if len(ca) else np.zeros((0, 2), np.int64)
+    result["count"] = int(len(close))
+    result["islands"] = close[:listed].tolist()
+    result["min_gap_px"] = float(min_gap * resolution) if np.isfinite(min_gap) else None
+    ok = len(close) == 0
+    if spread_limit is not None and dens["spread"] is not None:
+        ok &= dens["spread"] <= spread_limit
+    result["ok"] = ok
+    return result

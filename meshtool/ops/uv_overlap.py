@@ -1,0 +1,348 @@
+"""Exact 2D geometry for uv-check: which UV triangles overlap, by how much, and how far apart
+islands are. Vectorized numpy over whole arrays; no raster anywhere.
+
+    tri_uv      float64 (K, 3, 2)  UV triangles
+    tri_face    int64   (K,)       the original face each triangle belongs to
+    segments    float64 (M, 2, 2)  UV segments (island boundary edges)
+
+Candidate pairs come from a uniform grid over the triangles' bounding boxes (each triangle is
+entered in every cell its box touches; a pair is kept only in the cell holding the lower-left
+corner of the two boxes' intersection, so every pair is seen once). Survivors are tested with
+exact orientation predicates (separating axis on the six edge lines): a shared vertex or edge
+has orientation exactly 0.0 in floating point (the same coordinates are subtracted), so
+neighbouring triangles never count as overlapping. Pairs that pass are clipped (Sutherland-Hodgman,
+convex against convex) and their intersection area is measured.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..mesh import gather_ranges
+
+# at most this many candidate pairs in memory at once
+_PAIR_CHUNK = 2_000_000
+# an entry's box may span at most this many cells; larger triangles are tested against all others
+_MAX_CELLS_PER_BOX = 64
+
+
+def signed_areas(tri_uv: np.ndarray) -> np.ndarray:
+    """float64 (K,) signed areas of UV triangles (positive = counter-clockwise)."""
+    e1 = tri_uv[:, 1] - tri_uv[:, 0]
+    e2 = tri_uv[:, 2] - tri_uv[:, 0]
+    return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+
+
+def _orient(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """(b - a) x (p - a): > 0 when p is left of a->b; exactly 0 when p equals a or b."""
+    return (b[..., 0] - a[..., 0]) * (p[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (p[..., 0] - a[..., 0])
+
+
+# ---------------------------------------------------------------------------------- grid pairs
+def grid_pairs(lo: np.ndarray, hi: np.ndarray, cell: float, group: np.ndarray | None = None,
+               strict: bool = True):
+    """Yield (i, j) int64 chunks: every pair i < j of boxes that overlap, each pair exactly once.
+
+    lo, hi   float64 (K, 2)  box corners
+    cell     grid cell size (> 0)
+    group    int64 (K,) optional: pairs within one group are skipped (e.g. the same face)
+    strict   True: boxes must overlap with positive area; False: touching boxes count too
+    """
+    k = len(lo)
+    if k < 2:
+        return
+    origin = lo.min(axis=0)
+    while True:
+        c0 = np.floor((lo - origin) / cell).astype(np.int64)
+        c1 = np.floor((hi - origin) / cell).astype(np.int64)
+        span = c1 - c0 + 1
+        n_cells = span[:, 0] * span[:, 1]
+        big = n_cells > _MAX_CELLS_PER_BOX
+        # each big box costs a pass over all boxes: keep them few, else coarsen the grid
+        if big.sum() <= max(16, k // 2000):
+            break
+        cell *= 2.0
+    small = np.flatnonzero(~big)
+
+    def keep(i, j):
+        if strict:
+            ok = (lo[i, 0] < hi[j, 0]) & (lo[j, 0] < hi[i, 0]) & (lo[i, 1] < hi[j, 1]) & (lo[j, 1] < hi[i, 1])
+        else:
+            ok = (lo[i, 0] <= hi[j, 0]) & (lo[j, 0] <= hi[i, 0]) & (lo[i, 1] <= hi[j, 1]) & (lo[j, 1] <= hi[i, 1])
+        if group is not None:
+            ok &= group[i] != group[j]
+        return ok
+
+    # boxes too large for the grid: test each against every other box (there are few of them)
+    all_boxes = np.arange(k, dtype=np.int64)
+    for b in np.flatnonzero(big):
+        others = all_boxes[(~big) | (all_boxes > b)]  # a big-big pair once, from its smaller index
+        others = others[others != b]
+        ii = np.full(len(others), b, dtype=np.int64)
+        m = keep(ii, others)
+        if m.any():
+            yield np.minimum(ii[m], others[m]), np.maximum(ii[m], others[m])
+
+    if len(small) < 2:
+        return
+    # one entry per (box, cell)
+    counts = n_cells[small]
+    entry_box = np.repeat(small, counts)
+    first = np.cumsum(counts) - counts
+    offset = np.arange(len(entry_box), dtype=np.int64) - np.repeat(first, counts)
+    sy = span[entry_box, 1]
+    cx = c0[entry_box, 0] + offset // sy
+    cy = c0[entry_box, 1] + offset % sy
+    ny = int(c1[:, 1].max()) + 2
+    nx = int(c1[:, 0].max()) + 2
+    if nx * ny < 2 ** 62:
+        cell_id = cx * ny + cy
+        order = np.argsort(cell_id, kind="stable")
+        cell_sorted = cell_id[order]
+        new_group = np.ones(len(order), dtype=bool)
+        new_group[1:] = cell_sorted[1:] != cell_sorted[:-1]
+    else:  # a huge sparse grid (far outliers): sort by both coordinates
+        order = np.lexsort((cy, cx))
+        new_group = np.ones(len(order), dtype=bool)
+        new_group[1:] = (cx[order][1:] != cx[order][:-1]) | (cy[order][1:] != cy[order][:-1])
+    box_sorted = entry_box[order]
+    cx_sorted, cy_sorted = cx[order], cy[order]
+    group_start = np.flatnonzero(new_group)
+    group_len = np.diff(np.append(group_start, len(order)))
+    end_of = np.repeat(group_start + group_len, group_len)  # one past the entry's group end
+    position = np.arange(len(order), dtype=np.int64)
+    partners = end_of - position - 1
+    # chunk the entries so that at most _PAIR_CHUNK pairs are expanded at once
+    cum = np.cumsum(partners)
+    begin = 0
+    while begin < len(order):
+        base = cum[begin - 1] if begin else 0
+        end = int(np.searchsorted(cum, base + _PAIR_CHUNK, side="right"))
+        end = max(end, begin + 1)
+        pos = position[begin:end]
+        n = partners[begin:end]
+        p = np.repeat(pos, n)
+        q = gather_ranges(pos + 1, n)
+        begin = end
+        if not len(p):
+            continue
+        i, j = box_sorted[p], box_sorted[q]
+        m = keep(i, j)
+        p, i, j = p[m], i[m], j[m]
+        # report the pair only in the cell holding the lower-left corner of the boxes' overlap
+        rx = np.floor((np.maximum(lo[i, 0], lo[j, 0]) - origin[0]) / cell).astype(np.int64)
+        ry = np.floor((np.maximum(lo[i, 1], lo[j, 1]) - origin[1]) / cell).astype(np.int64)
+        m = (rx == cx_sorted[p]) & (ry == cy_sorted[p])
+        i, j = i[m], j[m]
+        if len(i):
+            yield np.minimum(i, j), np.maximum(i, j)
+
+
+def grid_cell_size(lo: np.ndarray, hi: np.ndarray) -> float:
+    """A cell size about twice the typical box: most boxes touch 1-4 cells, few pairs per cell."""
+    ext = np.maximum(hi - lo, 0).max(axis=1)
+    if not len(ext):
+        return 1.0
+    typical = float(np.percentile(ext, 75))
+    full = float(np.max(hi.max(axis=0) - lo.min(axis=0)))
+    cell = 2.0 * typical
+    if not cell > 0:
+        cell = full / max(np.sqrt(len(lo)), 1.0)
+    if not cell > 0:
+        cell = 1.0
+    return cell
+
+
+# ---------------------------------------------------------------------------------- triangles
+def triangles_overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """bool (P,) whether counter-clockwise triangles a[i], b[i] (P, 3, 2) share interior points.
+
+    Separating axis with exact orientation signs: a pair is separated when all three corners of
+    one triangle lie on or right of one edge line of the other. Touching pairs are separated.
+    """
+    separated = np.zeros(len(a), dtype=bool)
+    for s, t in ((a, b), (b, a)):
+        for e in range(3):
+            p0, p1 = s[:, e], s[:, (e + 1) % 3]
+            side = (_orient(p0, p1, t[:, 0]) <= 0) & (_orient(p0, p1, t[:, 1]) <= 0) & (_orient(p0, p1, t[:, 2]) <= 0)
+            separated |= side
+    return ~separated
+
+
+def clip_halfplane(poly: np.ndarray, n: np.ndarray, a: np.ndarray, b: np.ndarray):
+    """Clip convex polygons to the left of lines a->b (Sutherland-Hodgman, one step, vectorized).
+
+    poly  float64 (P, M, 2) vertices (slots >= n[i] unused)
+    n     int64 (P,) vertex counts
+    a, b  float64 (P, 2) the line of each row
+    Returns (poly (P, M + 1, 2), n (P,)).
+    """
+    pcount, m = poly.shape[:2]
+    slot = np.arange(m)
+    valid = slot[None, :] < n[:, None]
+    nxt = slot[None, :] + 1
+    nxt = np.where(nxt >= n[:, None], 0, nxt)
+    d = _orient(a[:, None, :], b[:, None, :], poly)
+    dn = np.take_along_axis(d, nxt, axis=1)
+    keep = valid & (d >= 0)
+    cross = valid & (((d > 0) & (dn < 0)) | ((d < 0) & (dn > 0)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(cross, d / (d - dn), 0.0)
+    pn = np.take_along_axis(poly, nxt[:, :, None], axis=1)
+    ip = poly + t[:, :, None] * (pn - poly)
+    emit = keep.astype(np.int64) + cross
+    at = np.cumsum(emit, axis=1) - emit
+    out = np.zeros((pcount, m + 1, 2))
+    rows = np.broadcast_to(np.arange(pcount)[:, None], (pcount, m))
+    out[rows[keep], at[keep]] = poly[keep]
+    ci = at + keep
+    out[rows[cross], ci[cross]] = ip[cross]
+    return out, emit.sum(axis=1)
+
+
+def polygon_areas(poly: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """float64 (P,) signed shoelace areas of polygons (P, M, 2) with n (P,) vertices."""
+    if not len(poly):
+        return np.zeros(0)
+    m = poly.shape[1]
+    slot = np.arange(m)
+    valid = slot[None, :] < n[:, None]
+    rel = poly - poly[:, :1]
+    nxt = slot[None, :] + 1
+    nxt = np.where(nxt >= n[:, None], 0, nxt)
+    rn = np.take_along_axis(rel, nxt[:, :, None], axis=1)
+    cross = rel[..., 0] * rn[..., 1] - rel[..., 1] * rn[..., 0]
+    return 0.5 * np.where(valid, cross, 0.0).sum(axis=1)
+
+
+def intersect_triangles(a: np.ndarray, b: np.ndarray):
+    """Intersection polygons of counter-clockwise triangles a[i] and b[i] (P, 3, 2).
+
+    Returns (poly (P, 6, 2), n (P,)): b clipped by the three edge lines of a.
+    """
+    poly = b.copy()
+    n = np.full(len(a), 3, dtype=np.int64)
+    for e in range(3):
+        poly, n = clip_halfplane(poly, n, a[:, e], a[:, (e + 1) % 3])
+    return poly, n
+
+
+def overlapping_triangles(tri_uv: np.ndarray, tri_face: np.ndarray, rel_tol: float = 1e-9):
+    """Pairs of UV triangles of different faces whose interiors overlap with positive area.
+
+    tri_uv    float64 (K, 3, 2)
+    tri_face  int64 (K,) face of each triangle (pairs within one face are not compared)
+    rel_tol   an overlap counts when its area > rel_tol * the smaller triangle's area
+    Returns (ti (P,), tj (P,) triangle indices ti < tj, area (P,), poly (P, 6, 2), n (P,)).
+    """
+    area = signed_areas(tri_uv)
+    ccw = tri_uv.copy()
+    neg = area < 0
+    ccw[neg] = ccw[neg][:, [0, 2, 1]]
+    area = np.abs(area)
+    live = np.flatnonzero(area > 0)
+    empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 6, 2)),
+             np.zeros(0, np.int64))
+    if len(live) < 2:
+        return empty
+    tri = ccw[live]
+    lo, hi = tri.min(axis=1), tri.max(axis=1)
+    cell = grid_cell_size(lo, hi)
+    out = []
+    for i, j in grid_pairs(lo, hi, cell, group=tri_face[live]):
+        m = triangles_overlap(tri[i], tri[j])
+        i, j = i[m], j[m]
+        if not len(i):
+            continue
+        poly, n = intersect_triangles(tri[i], tri[j])
+        inter = polygon_areas(poly, n)
+        m = inter > rel_tol * np.minimum(area[live[i]], area[live[j]])
+        if m.any():
+            out.append((live[i[m]], live[j[m]], inter[m], poly[m], n[m]))
+    if not out:
+        return empty
+    ti, tj, inter, poly, n = (np.concatenate(x) for x in zip(*out))
+    order = np.lexsort((tj, ti))
+    return ti[order], tj[order], inter[order], poly[order], n[order]
+
+
+def clip_to_boxes(tri_uv: np.ndarray, box_lo: np.ndarray, box_hi: np.ndarray) -> np.ndarray:
+    """float64 (K,) area of each triangle (any winding) inside the axis-aligned box of its row."""
+    k = len(tri_uv)
+    area = signed_areas(tri_uv)
+    ccw = tri_uv.copy()
+    ccw[area < 0] = ccw[area < 0][:, [0, 2, 1]]
+    poly = np.zeros((k, 7, 2))
+    poly[:, :3] = ccw
+    n = np.full(k, 3, dtype=np.int64)
+    x0, y0 = box_lo[:, 0], box_lo[:, 1]
+    x1, y1 = box_hi[:, 0], box_hi[:, 1]
+    corners = [np.stack(c, axis=1) for c in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))]
+    for e in range(4):
+        poly, n = clip_halfplane(poly, n, corners[e], corners[(e + 1) % 4])
+        poly = poly[:, :7]
+    return polygon_areas(poly, n)
+
+
+def clip_polygons_to_boxes(poly: np.ndarray, n: np.ndarray, box_lo: np.ndarray,
+                           box_hi: np.ndarray) -> np.ndarray:
+    """float64 (P,) area of counter-clockwise convex polygons (P, M, 2) inside per-row boxes."""
+    x0, y0 = box_lo[:, 0], box_lo[:, 1]
+    x1, y1 = box_hi[:, 0], box_hi[:, 1]
+    corners = [np.stack(c, axis=1) for c in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))]
+    for e in range(4):
+        poly, n = clip_halfplane(poly, n, corners[e], corners[(e + 1) % 4])
+    return polygon_areas(poly, n)
+
+
+# ---------------------------------------------------------------------------------- segments
+def _point_segment_distance(p, a, b):
+    ab = b - a
+    ap = p - a
+    denom = np.einsum("ij,ij->i", ab, ab)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(denom > 0, np.einsum("ij,ij->i", ap, ab) / denom, 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    d = ap - t[:, None] * ab
+    return np.sqrt(np.einsum("ij,ij->i", d, d))
+
+
+def segment_distances(s: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """float64 (P,) distances between segments s[i] and t[i] (P, 2, 2); 0 where they touch/cross."""
+    a, b, c, d = s[:, 0], s[:, 1], t[:, 0], t[:, 1]
+    o1, o2 = _orient(a, b, c), _orient(a, b, d)
+    o3, o4 = _orient(c, d, a), _orient(c, d, b)
+    crossing = (((o1 > 0) & (o2 < 0)) | ((o1 < 0) & (o2 > 0))) & (((o3 > 0) & (o4 < 0)) | ((o3 < 0) & (o4 > 0)))
+    dist = np.minimum(np.minimum(_point_segment_distance(c, a, b), _point_segment_distance(d, a, b)),
+                      np.minimum(_point_segment_distance(a, c, d), _point_segment_distance(b, c, d)))
+    return np.where(crossing, 0.0, dist)
+
+
+def label_gaps(segments: np.ndarray, labels: np.ndarray, radius: float):
+    """Closest approach between segments of different labels, for pairs closer than `radius`.
+
+    segments  float64 (M, 2, 2)
+    labels    int64 (M,)
+    Returns (label_a (Q,), label_b (Q,), gap (Q,)): for each pair of labels a < b that come closer
+    than radius, the smallest distance between their segments. Empty when none are that close.
+    """
+    lo = segments.min(axis=1) - 0.5 * radius
+    hi = segments.max(axis=1) + 0.5 * radius
+    la, lb, gap = [], [], []
+    for i, j in grid_pairs(lo, hi, grid_cell_size(lo, hi), group=labels, strict=False):
+        dist = segment_distances(segments[i], segments[j])
+        m = dist < radius
+        if m.any():
+            a, b = labels[i[m]], labels[j[m]]
+            la.append(np.minimum(a, b))
+            lb.append(np.maximum(a, b))
+            gap.append(dist[m])
+    if not la:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+    la, lb, gap = np.concatenate(la), np.concatenate(lb), np.concatenate(gap)
+    # smallest gap per label pair
+    order = np.lexsort((gap, lb, la))
+    la, lb, gap = la[order], lb[order], gap[order]
+    first = np.ones(len(la), dtype=bool)
+    first[1:] = (la[1:] != la[:-1]) | (lb[1:] != lb[:-1])
+    return la[first], lb[first], gap[first]
