@@ -56,33 +56,11 @@ def _plural(n: int, word: str) -> str:
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
-def fan_triangulate(mesh: Mesh) -> Mesh:
-    """Triangle mesh from a polygon mesh by fanning every face from its first corner.
-
-    Exact for convex polygons; the fallback while meshtool.ops.triangulate is not available.
-    Face attributes are repeated on each triangle of a face.
-    """
-    deg = mesh.face_degrees()
-    n_tri = deg - 2
-    face = np.repeat(np.arange(mesh.n_faces, dtype=_I64), n_tri)
-    # triangle k of face f: corners (s, s + k + 1, s + k + 2), s the face's first corner
-    k = np.arange(len(face), dtype=_I64) - np.repeat(np.cumsum(n_tri) - n_tri, n_tri)
-    s = mesh.face_start[:-1][face]
-    corners = np.stack([s, s + k + 1, s + k + 2], axis=1).ravel()
-    changes = {name: getattr(mesh, name)[corners] for name in
-               ("corner_position", "corner_texcoord", "corner_normal")}
-    changes.update({name: getattr(mesh, name)[face] for name in
-                    ("face_object", "face_group", "face_material", "face_smoothing")})
-    return mesh.replace(face_start=np.arange(0, 3 * len(face) + 1, 3, dtype=_I64), **changes)
-
-
 def _triangulate(mesh: Mesh) -> Mesh:
     if mesh.is_triangle_mesh():
         return mesh
-    try:
-        from .triangulate import triangulate
-    except ImportError:  # the triangulation op is not there yet: fan (right for convex faces)
-        return fan_triangulate(mesh)
+    from .triangulate import triangulate
+
     return triangulate(mesh)
 
 
@@ -198,6 +176,24 @@ def _triangles(mesh: Mesh, source: str) -> Mesh:
         warn(f"{source}: {_plural(int(repeated.sum()), 'degenerate triangle')} (a position repeated) "
              "dropped")
         tri = tri.select_faces(~repeated)
+    return tri
+
+
+def prepare_input(mesh: Mesh, source: str = "input", fix_orientation: bool = False) -> Mesh:
+    """The triangle mesh csg hands to manifold3d: triangulated, degenerate triangles dropped, checked
+    closed and oriented, flipped if inside out and fix_orientation (for references and tests)."""
+    from .geometry import signed_volume
+
+    tri = _triangles(mesh, source)
+    if not closed_oriented(tri.corner_position.reshape(-1, 3), len(tri.positions)):
+        check_closed(tri, source)
+        raise InputError("not a closed, oriented surface", source)
+    volume = signed_volume(tri)
+    if volume < 0:
+        if not fix_orientation:
+            raise InputError(f"inside out (signed volume {volume:.6g}); use --fix-orientation to "
+                             "flip it", source)
+        tri = flip_faces(tri)
     return tri
 
 

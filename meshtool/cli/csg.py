@@ -1,0 +1,62 @@
+"""meshtool csg union|intersection|difference A B [C ...] [-o OUT] [--fix-orientation] [--weld]
+[--crosscheck]"""
+
+from __future__ import annotations
+
+import click
+
+from . import common
+
+OPERATIONS = ("union", "intersection", "difference")
+
+
+@click.command("csg")
+@click.argument("operation", type=click.Choice(OPERATIONS))
+@click.argument("inputs", nargs=-1, required=True, metavar="A B [C]...",
+                type=click.Path(dir_okay=False, allow_dash=True))
+@common.output_options()
+@click.option("--fix-orientation", is_flag=True,
+              help="Flip an inside-out input (negative signed volume) instead of rejecting it.")
+@click.option("--weld", is_flag=True,
+              help="Merge exactly equal positions, texcoords and normals of the result, so the file "
+                   "is compact (default: the input's own entries where the surface is uncut, new "
+                   "ones along the cut).")
+@click.option("--crosscheck", is_flag=True,
+              help="Check the volume identity vol(A|B) + vol(A&B) = vol(A) + vol(B), the result's "
+                   "closedness (meshtool and manifold3d), its volume against trimesh's boolean and "
+                   "its inside/outside against libigl winding numbers; exit 1 on a deviation.")
+@common.global_options()
+def command(operation, inputs, output, precision, fix_orientation, weld, crosscheck):
+    """Boolean OPERATION of closed meshes A, B, ...; difference is A minus all the others.
+
+    Every input must be a closed, oriented surface by positions (UV and normal seams are fine);
+    polygons are triangulated first. Texture coordinates and normals survive (interpolated on the
+    new faces along the cut), and every output face keeps the object, group, material and
+    smoothing group of the input face it came from. The output is a closed triangle mesh.
+    """
+    if len(inputs) < 2:
+        raise click.UsageError("csg needs at least two inputs (A B [C]...)")
+    if sum(p == "-" for p in inputs) > 1:
+        raise click.UsageError("standard input ('-') can be only one of the inputs")
+    from ..ops.csg import csg
+
+    meshes = [common.read_mesh(p) for p in inputs]
+    names = [common.source_name(p) for p in inputs]
+    result = csg(operation, meshes, fix_orientation=fix_orientation, sources=names)
+    if weld:
+        from ..ops.index import convert
+
+        result = convert(result, index="multi", compact=True)
+    code = 0
+    if crosscheck:
+        from ..refs.csg import crosscheck_csg
+
+        code = common.print_crosscheck(crosscheck_csg(operation, meshes, result, fix_orientation, names))
+    common.write_mesh(result, output, precision)
+    from ..ops.geometry import signed_volume
+
+    common.report(f"csg {operation} of {len(meshes)} meshes: {result.n_faces} triangles, "
+                  f"{len(result.positions)} positions, {len(result.texcoords)} texcoords, "
+                  f"{len(result.normals)} normals, volume {signed_volume(result):.9g}")
+    if code:
+        click.get_current_context().exit(code)
