@@ -1,0 +1,689 @@
+"""Marching cubes and marching squares: the iso-surface (iso-line) of a sampled scalar field.
+
+Axis convention: volume[i, j, k] is the value at origin + (i, j, k) * spacing = (x, y, z); an
+image[i, j] is the value at origin + (i, j) * spacing = (x, y) (z = 0, or origin's third number).
+
+    marching_cubes(volume, iso, spacing, origin) -> Mesh    triangles, indexed, oriented outward
+    marching_squares(image, iso, spacing, origin) -> Mesh   'l' polylines, closed loops closed
+    marching_cubes_slabs(shape, planes, ...) -> Mesh         the same, fed slab by slab (implicit)
+
+Definitions shared by both:
+- A grid point is *inside* when its value is < iso, else outside (a value exactly equal to iso is
+  outside). Triangles face outward (toward values >= iso); contour lines run with the inside on
+  their left (counter-clockwise around an inside region, seen from +z).
+- One vertex on each grid edge whose ends are inside and outside, at the linear interpolation of the
+  two values; cells share those vertices (global edge numbering), so the output is indexed and
+  watertight wherever the surface closes inside the box.
+- A cell face with alternating corners (inside, outside, inside, outside) is ambiguous; it is
+  resolved by the asymptotic decider on that face (the sign of the bilinear interpolant at its
+  saddle point, computed from the face's own four values in a fixed order), so the two cells that
+  share the face always make the same choice: no cracks. Inside a cell every closed curve of face
+  segments becomes one polygon (a disk), triangulated with diagonals that never lie in a cell face.
+- Configurations whose face segments agree with the classic case table (Lorensen & Cline, as
+  tabulated by P. Bourke and used by libigl and VTK) use that table's triangles, so on fields
+  without ambiguous faces the output equals theirs triangle for triangle.
+- A vertex that lands exactly on a grid point (a value equal to iso, or rounding) is welded with
+  the other vertices on that grid point, and triangles that become degenerate are dropped, so no
+  triangle has zero area.
+
+The work is vectorized over slabs of planes along the first axis (contiguous in memory), so
+temporaries stay proportional to a slab, not to the grid.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from ..errors import InputError
+from ..mesh import Mesh
+
+# ---------------------------------------------------------------------------------------------
+# the cell: corners, edges, faces
+#
+# corner c (0..7) sits at offset (c & 1, c >> 1 & 1, c >> 2 & 1) = (dx, dy, dz); its bit in the
+# case index is 1 << c. Edge e (0..11): 4 edges along x (0-3), 4 along y (4-7), 4 along z (8-11),
+# each group ordered by its lower corner.
+
+_CORNER = np.array([(c & 1, (c >> 1) & 1, (c >> 2) & 1) for c in range(8)], dtype=np.int64)
+_EDGE_CORNERS = [(c, c | (1 << axis)) for axis in range(3) for c in range(8) if not (c >> axis) & 1]
+_EDGE_AXIS = np.array([axis for axis in range(3) for _ in range(4)], dtype=np.int64)
+_EDGE_LOW = np.array([_CORNER[a] for a, _ in _EDGE_CORNERS], dtype=np.int64)  # (12, 3) offsets
+
+
+def _faces():
+    """[(axis, side, corners in cyclic order, edges in cyclic order)] for the 6 cell faces."""
+    faces = []
+    for axis in range(3):
+        b, c = [a for a in range(3) if a != axis]
+        for side in range(2):
+            ring = []
+            for ub, uc in ((0, 0), (1, 0), (1, 1), (0, 1)):  # fixed order: the decider depends on it
+                offset = [0, 0, 0]
+                offset[axis], offset[b], offset[c] = side, ub, uc
+                ring.append(offset[0] + 2 * offset[1] + 4 * offset[2])
+            edges = [_EDGE_CORNERS.index(tuple(sorted((ring[q], ring[(q + 1) % 4])))) for q in range(4)]
+            faces.append((axis, side, ring, edges))
+    return faces
+
+
+_FACES = _faces()
+
+# The classic table: for each case (bit c set = corner c inside), its triangles as triples of edge
+# numbers (hex digits, in the numbering above), oriented outward. It is the table of Lorensen &
+# Cline as published by Paul Bourke (public domain) and used by libigl and VTK, re-expressed in
+# this module's corner and edge numbering (tests/test_marching_table.py checks it against both).
+# On its own it is not crack-free: its complementary cases resolve an ambiguous face the opposite
+# way from their base cases. It is used only where it agrees with the face decisions below.
+_CLASSIC = [
+    '', '048', '095', '485 589', '1a4', '01a 0a8', '094 195 1a9 49a', '1a5 5a9 89a', '15b',
+    '058 148 18b 5b8', '091 19b', '148 18b 89b', '45b 4ba', '05b 0b8 8ba', '094 49a 9ba',
+    '89b 8ba', '286', '042 246', '085 256 295 586', '256 295 465', '124 1a2 284 2a6',
+    '012 1a2 2a6', '084 1a5 296 5a9 69a', '195 1a9 29a 2a6', '15b 286', '05b 0b2 14b 2b6 46b',
+    '061 086 16b 296 69b', '146 169 19b 296', '245 25b 284 2a6 2ba', '052 25a 2a6 5ba',
+    '084 296 69a 9ba', '29a 2a6 9ba', '279', '047 079 278 487', '027 075', '278 475 487',
+    '1a4 279', '017 079 1a7 278 7a8', '02a 0a4 1a5 27a 5a7', '175 187 1a8 278', '127 159 17b 192',
+    '059 14b 278 47b 487', '021 127 17b', '147 17b 248 274', '245 259 27b 2a4 2ba',
+    '059 27b 2b8 8ba', '027 07a 0a4 7ba', '278 7b8 8ba', '679 698', '049 467 479', '065 086 567',
+    '467 475', '167 179 184 198 1a6', '019 169 1a6 679', '084 165 1a6 567', '1a5 567 5a6',
+    '159 167 17b 186 198', '059 14b 467 47b', '081 17b 187 678', '147 17b 467', '458 598 67b 6ba',
+    '059 67a 7ba', '084 67a 7ba', '67a 7ba', '36a', '036 04a 068 0a3', '095 36a',
+    '34a 354 368 389 395', '136 164', '013 036 068', '094 139 195 369 496', '135 368 385 589',
+    '15a 35b 365 56a', '058 14a 36b 568 5b6', '061 096 16a 36b 69b', '14a 368 38b 89b',
+    '36b 456 5b6', '058 36b 568 5b6', '064 09b 0b6 36b', '36b 68b 89b', '283 38a', '032 043 34a',
+    '085 253 295 35a 58a', '293 34a 394 495', '128 132 184', '012 132', '084 129 132 195',
+    '125 132 295', '15a 253 285 35b 58a', '032 053 14a 35b', '081 18a 29b 2b3', '14a 29b 2b3',
+    '283 35b 385 458', '032 05b 0b3', '084 29b 2b3', '29b 2b3', '269 379 39a 6a9',
+    '037 043 079 268 34a', '02a 0a5 26a 37a 5a7', '268 37a 475 4a7', '139 194 269 379 496',
+    '013 037 079 268', '024 137 175 264', '135 268 375', '159 19a 26a 2a9 37b', '059 14a 268 37b',
+    '021 126 16a 37b', '14a 268 37b', '269 37b 456 596', '059 268 37b', '024 264 37b', '268 37b',
+    '379 39a 8a9', '037 043 079 34a', '075 08a 0a7 37a', '34a 374 475', '137 178 184 798',
+    '013 039 379', '084 135 375', '135 375', '159 19a 37b 8a9', '059 14a 37b', '08a 0a1 37b',
+    '14a 37b', '37b 458 598', '059 37b', '084 37b', '37b', '3b7', '048 3b7', '03b 073 097 0b5',
+    '348 354 389 397 3b5', '1b4 347 3a4 4b7', '017 078 1b7 3a7 7a8', '03a 093 0a4 1b5 397',
+    '1b5 3a7 7a9 89a', '153 357', '058 148 183 387 578', '031 093 397', '148 173 187 789',
+    '347 3a4 457', '057 07a 0a8 3a7', '034 073 097 3a4', '397 3a9 89a', '28b 2b7 3b6 6b8',
+    '04b 0b2 2b7 3b6 46b', '065 086 297 356 3b5', '297 356 3b5 465', '174 1b7 247 284 3a6',
+    '012 1b2 2b7 3a6', '084 1b5 297 3a6', '1b5 297 3a6', '158 183 287 386 578', '057 072 143 346',
+    '031 083 297 386', '146 163 297', '247 284 3a6 457', '057 072 3a6', '084 297 3a6', '297 3a6',
+    '23b 2b9', '049 234 248 3b4 4b9', '023 03b 0b5', '238 358 3b5 485', '1b4 234 249 3a4 4b9',
+    '019 1b9 23a 2a8', '023 03a 0a4 1b5', '1b5 238 3a8', '123 152 259', '059 123 142 248',
+    '021 123', '123 148 182', '239 349 3a4 459', '059 238 3a8', '023 034 3a4', '238 3a8',
+    '3b6 6b8 8b9', '046 06b 0b9 3b6', '085 3b6 56b 586', '3b6 465 56b', '1b4 3a6 4b8 8b9',
+    '019 1b9 3a6', '084 1b5 3a6', '1b5 3a6', '153 358 386 598', '059 146 163', '031 063 086',
+    '146 163', '3a6 458 598', '059 3a6', '084 3a6', '3a6', '6a7 7ab', '04a 068 076 0ab 0b7',
+    '06a 076 097 0ab 0b5', '4ab 4b5 687 789', '174 1b7 476', '018 178 1b7 687', '074 097 1b5 476',
+    '1b5 689 697', '15a 56a 576', '058 14a 568 576', '091 16a 196 697', '14a 689 697', '457 476',
+    '056 068 576', '094 476 497', '689 697', '287 78b 8ab', '04a 072 0a7 7ab', '085 297 58b 8ab',
+    '297 4ab 4b5', '174 1b7 247 284', '012 172 1b7', '084 1b5 297', '1b5 297', '157 178 18a 287',
+    '057 072 14a', '08a 0a1 297', '14a 297', '287 457 478', '057 072', '084 297', '297',
+    '26a 2a9 9ab', '04a 0a9 268 9ab', '025 26a 2a5 5ab', '268 4ab 4b5', '164 196 1b9 269',
+    '019 1b9 268', '024 1b5 264', '1b5 268', '159 19a 26a 2a9', '059 14a 268', '021 12a 26a',
+    '14a 268', '259 265 456', '059 268', '024 264', '268', '8ab 8b9', '049 4a9 9ab', '08b 0b5 8ab',
+    '4ab 4b5', '184 1b8 8b9', '019 1b9', '084 1b5', '1b5', '15a 59a 8a9', '059 14a', '08a 0a1',
+    '14a', '458 598', '059', '084', '',
+]
+
+
+def _segment_points():
+    """(12, 3) edge midpoints, used to orient face segments and to choose diagonals."""
+    return np.array([(_CORNER[a] + _CORNER[b]) / 2.0 for a, b in _EDGE_CORNERS])
+
+
+def _face_segments(case: int, decisions: dict[int, bool]) -> list[tuple[int, int]]:
+    """Directed segments (edge, edge) on the 6 faces, inside on the left seen from outside the cell.
+
+    decisions[f] (for an ambiguous face f): True when the face's saddle is inside, so its two
+    inside corners are connected and the segments cut off the two outside corners.
+    """
+    mid = _segment_points()
+    inside = [(case >> c) & 1 == 1 for c in range(8)]
+    segments = []
+    for f, (axis, side, ring, edges) in enumerate(_FACES):
+        normal = np.zeros(3)
+        normal[axis] = 1.0 if side else -1.0
+        crossing = [q for q in range(4) if inside[ring[q]] != inside[ring[(q + 1) % 4]]]
+        pairs = []  # (edge, edge, reference corner, sign): the reference corner lies on the +sign side
+        if len(crossing) == 2:
+            q0, q1 = crossing
+            ref = next(ring[q] for q in range(4) if inside[ring[q]])
+            pairs.append((edges[q0], edges[q1], ref, 1.0))
+        elif len(crossing) == 4:
+            cut_inside = not decisions[f]  # the corners cut off are the inside ones unless connected
+            for q in range(4):
+                corner = ring[q]
+                if inside[corner] == cut_inside:
+                    # the two face edges at this corner: edges[q - 1] and edges[q]
+                    pairs.append((edges[(q - 1) % 4], edges[q], corner, 1.0 if inside[corner] else -1.0))
+        for e0, e1, ref, sign in pairs:
+            p, q = mid[e0], mid[e1]
+            if sign * np.dot(np.cross(q - p, normal), _CORNER[ref] - p) < 0:
+                e0, e1 = e1, e0
+            segments.append((e0, e1))
+    return segments
+
+
+def _edge_faces():
+    """(12,) frozenset of the face numbers each edge lies on."""
+    out = [set() for _ in range(12)]
+    for f, (_, _, _, edges) in enumerate(_FACES):
+        for e in edges:
+            out[e].add(f)
+    return [frozenset(s) for s in out]
+
+
+_EDGE_FACES = _edge_faces()
+
+
+def _triangulate_loop(loop: list[int]) -> list[tuple[int, int, int]] | None:
+    """Triangles of one closed loop of edge vertices (keeping its direction), or None.
+
+    Diagonals between two vertices on a common cell face are forbidden (they would lie in the face,
+    where the neighbouring cell could use the same pair); among the rest, the shortest total
+    diagonal length wins (dynamic programming over the polygon's triangulations). None when every
+    triangulation needs such a diagonal (the loops of MC33's subcases 6.2, 7.x, 10.2, 12.2, 13.x
+    that wind around the cell): the caller then fans the loop around an extra vertex.
+    """
+    k = len(loop)
+    if k == 3:
+        return [tuple(loop)]
+    mid = _segment_points()
+    bad = 1e6
+
+    def cost(a, b):
+        if (b - a) % k in (1, k - 1):
+            return 0.0
+        if _EDGE_FACES[loop[a]] & _EDGE_FACES[loop[b]]:
+            return bad
+        return float(np.linalg.norm(mid[loop[a]] - mid[loop[b]]))
+
+    best = {}
+    split = {}
+    for length in range(2, k):
+        for a in range(0, k - length):
+            b = a + length
+            if length == 2:
+                best[a, b] = cost(a, b)
+                split[a, b] = a + 1
+                continue
+            options = [(best.get((a, m), 0.0) + best.get((m, b), 0.0) + cost(a, b), m)
+                       for m in range(a + 1, b)]
+            best[a, b], split[a, b] = min(options)
+    if best[0, k - 1] >= bad:
+        return None
+
+    triangles = []
+
+    def emit(a, b):
+        if b - a < 2:
+            return
+        m = split[a, b]
+        triangles.append((loop[a], loop[m], loop[b]))
+        emit(a, m)
+        emit(m, b)
+
+    emit(0, k - 1)
+    return triangles
+
+
+def _loops(segments):
+    nxt = dict(segments)
+    if len(nxt) != len(segments) or set(nxt) != set(nxt.values()):
+        raise AssertionError("face segments do not form closed loops")
+    loops, seen = [], set()
+    for start in sorted(nxt):
+        if start in seen:
+            continue
+        loop, e = [], start
+        while e not in seen:
+            seen.add(e)
+            loop.append(e)
+            e = nxt[e]
+        loops.append(loop)
+    return loops
+
+
+def _boundary(triangles):
+    """Directed edges of a triangle set that are not cancelled by their reverse."""
+    directed = [(t[q], t[(q + 1) % 3]) for t in triangles for q in range(3)]
+    s = set(directed)
+    return sorted(d for d in directed if (d[1], d[0]) not in s)
+
+
+def _ambiguous_faces(case: int) -> list[int]:
+    inside = [(case >> c) & 1 for c in range(8)]
+    out = []
+    for f, (_, _, ring, _) in enumerate(_FACES):
+        s = [inside[c] for c in ring]
+        if s[0] == s[2] and s[1] == s[3] and s[0] != s[1]:
+            out.append(f)
+    return out
+
+
+def configuration_triangles(case: int, decisions: dict[int, bool]):
+    """(triangles, centre_loops) of one cell configuration.
+
+    triangles     edge triples oriented outward; a number 12 + s stands for the extra vertex of
+                  centre loop s (placed at the mean of that loop's edge vertices)
+    centre_loops  the loops (lists of edges) that needed an extra vertex
+    """
+    segments = _face_segments(case, decisions)
+    classic = [tuple(int(ch, 16) for ch in t) for t in _CLASSIC[case].split()]
+    if _boundary(classic) == sorted(segments):
+        return classic, []
+    triangles, centre_loops = [], []
+    for loop in _loops(segments):
+        tris = _triangulate_loop(loop)
+        if tris is None:
+            centre = 12 + len(centre_loops)
+            centre_loops.append(loop)
+            tris = [(loop[q], loop[(q + 1) % len(loop)], centre) for q in range(len(loop))]
+        triangles.extend(tris)
+    return triangles, centre_loops
+
+
+@lru_cache(maxsize=1)
+def cube_tables():
+    """The case tables, built once per process.
+
+    amb_mask   uint8 (256,)    bit f set when face f is ambiguous in that case
+    amb_rank   int64 (256, 6)  the bit of face f in the configuration offset
+    cfg_base   int64 (256,)    first configuration of each case (2^ambiguous faces of them)
+    cfg_ntri   int64 (C,)      triangles per configuration
+    cfg_tris   int8  (C, T, 3) their edges (-1 padding; 12 + s: extra vertex s of the cell)
+    cfg_ncentre int64 (C,)     extra vertices per configuration (0 for nearly all)
+    cfg_centre int8  (C, 2, 12) the edges whose vertices' mean places each extra vertex (-1 padding)
+    """
+    amb_mask = np.zeros(256, dtype=np.uint8)
+    amb_rank = np.zeros((256, 6), dtype=np.int64)
+    cfg_base = np.zeros(256, dtype=np.int64)
+    all_tris, all_centres = [], []
+    for case in range(256):
+        faces = _ambiguous_faces(case)
+        cfg_base[case] = len(all_tris)
+        for r, f in enumerate(faces):
+            amb_mask[case] |= 1 << f
+            amb_rank[case, f] = r
+        for bits in range(1 << len(faces)):
+            decisions = {f: bool((bits >> r) & 1) for r, f in enumerate(faces)}
+            tris, centres = configuration_triangles(case, decisions)
+            all_tris.append(tris)
+            all_centres.append(centres)
+    width = max(len(t) for t in all_tris)
+    cfg_ntri = np.array([len(t) for t in all_tris], dtype=np.int64)
+    cfg_tris = np.full((len(all_tris), width, 3), -1, dtype=np.int8)
+    for i, tris in enumerate(all_tris):
+        if tris:
+            cfg_tris[i, : len(tris)] = tris
+    n_centre_max = max(len(c) for c in all_centres)
+    cfg_ncentre = np.array([len(c) for c in all_centres], dtype=np.int64)
+    cfg_centre = np.full((len(all_tris), max(n_centre_max, 1), 12), -1, dtype=np.int8)
+    for i, centres in enumerate(all_centres):
+        for s, loop in enumerate(centres):
+            cfg_centre[i, s, : len(loop)] = loop
+    return amb_mask, amb_rank, cfg_base, cfg_ntri, cfg_tris, cfg_ncentre, cfg_centre
+
+
+# ---------------------------------------------------------------------------------------------
+# marching cubes over slabs
+
+
+def _check_grid_args(shape, spacing, origin, ndim):
+    spacing = np.asarray(spacing, dtype=np.float64).ravel()
+    origin = np.asarray(origin, dtype=np.float64).ravel()
+    if spacing.shape != (ndim,) and not (ndim == 2 and spacing.shape == (3,)):
+        raise InputError(f"spacing needs {ndim} numbers, got {len(spacing)}")
+    if origin.shape != (ndim,) and not (ndim == 2 and origin.shape == (3,)):
+        raise InputError(f"origin needs {ndim} numbers, got {len(origin)}")
+    if not (np.isfinite(spacing).all() and (spacing > 0).all()):
+        raise InputError(f"spacing must be positive and finite, got {','.join(map(repr, spacing.tolist()))}")
+    if not np.isfinite(origin).all():
+        raise InputError("origin must be finite")
+    if any(n < 2 for n in shape):
+        raise InputError(f"the grid needs at least 2 points along every axis, has shape {tuple(shape)}")
+    return spacing, origin
+
+
+class _SlabMarcher:
+    """Marching cubes over a grid of shape (nx, ny, nz), fed planes i0..i1 at a time.
+
+    Vertex numbering (so slabs agree on shared vertices without a global edge array): the block of
+    plane i (its y- then z-edges that cross) comes before the block of layer i (the x-edges from
+    plane i to i + 1), then plane i + 1, and so on; each crossing edge's id is its block's start
+    plus its rank in the block (C order). A slab owns its planes i0..i1-1 and its layers; it knows
+    the ids of plane i1 (its block starts where the slab's own vertices end) but leaves that plane's
+    positions to the next slab, except for the last slab.
+    """
+
+    def __init__(self, shape, iso, spacing, origin):
+        self.nx, self.ny, self.nz = shape
+        self.iso = float(iso)
+        self.spacing = spacing
+        self.origin = origin
+        self.tables = cube_tables()
+        self.offset = 0
+        self.positions = []
+        self.triangles = []
+        self.weld_vertex = []
+        self.weld_key = []
+        self.weld_nudged = []
+        self.centre_loops = []   # (n, 12) global vertex ids (-1 padding) of each extra vertex's loop
+        self.n_centre = 0
+        ny, nz = self.ny, self.nz
+        # where each of the 12 cell edges sits relative to the cell's base index in each edge map
+        self.edge_offset = np.zeros(12, dtype=np.int64)
+        for e in range(12):
+            dx, dy, dz = _EDGE_LOW[e]
+            self.edge_offset[e] = (dy * nz + dz, dx * (ny - 1) * nz + dz, dx * ny * (nz - 1) + dy * (nz - 1))[
+                _EDGE_AXIS[e]]
+
+    def add_slab(self, i0: int, values: np.ndarray):
+        """values: float64 (S + 1, ny, nz), the planes i0 .. i0 + S."""
+        iso = self.iso
+        ny, nz = self.ny, self.nz
+        S = values.shape[0] - 1
+        last = i0 + S == self.nx - 1
+        inside = values < iso
+        # --- crossing edges and their ids
+        cross_a = inside[:-1] != inside[1:]             # (S, ny, nz)        x-edges, layers
+        cross_b = inside[:, :-1] != inside[:, 1:]       # (S + 1, ny - 1, nz) y-edges, planes
+        cross_c = inside[:, :, :-1] != inside[:, :, 1:]  # (S + 1, ny, nz - 1) z-edges, planes
+        count_a = np.zeros(S + 1, dtype=np.int64)
+        count_a[:S] = np.count_nonzero(cross_a.reshape(S, -1), axis=1)
+        count_b = np.count_nonzero(cross_b.reshape(S + 1, -1), axis=1)
+        count_c = np.count_nonzero(cross_c.reshape(S + 1, -1), axis=1)
+        block = count_a + count_b + count_c
+        start_plane = self.offset + np.concatenate(([0], np.cumsum(block)[:-1]))
+        start_layer = start_plane + count_b + count_c
+        n_owned = int(start_plane[S] - self.offset + (count_b[S] + count_c[S] if last else 0))
+
+        size_a, size_b, size_c = cross_a.size, cross_b.size, cross_c.size
+        edge_id = np.empty(size_a + size_b + size_c, dtype=np.int64)  # read only where an edge crosses
+        flat_a = np.flatnonzero(cross_a)
+        flat_b = np.flatnonzero(cross_b)
+        flat_c = np.flatnonzero(cross_c)
+        id_a = _ranked_ids(flat_a, count_a[:S], start_layer[:S])
+        id_b = _ranked_ids(flat_b, count_b, start_plane)
+        id_c = _ranked_ids(flat_c, count_c, start_plane + count_b)
+        edge_id[flat_a] = id_a
+        edge_id[size_a + flat_b] = id_b
+        edge_id[size_a + size_b + flat_c] = id_c
+
+        # --- positions of the vertices this slab owns
+        vflat = values.reshape(-1)
+        positions = np.empty((n_owned, 3), dtype=np.float64)
+        plane_size = ny * nz
+        own_b = len(flat_b) - (0 if last else int(count_b[S]))
+        own_c = len(flat_c) - (0 if last else int(count_c[S]))
+        # value index of each edge's lower end, and the step to its upper end
+        for axis, ids, low, step in (
+            (0, id_a, flat_a, plane_size),
+            (1, id_b[:own_b], flat_b[:own_b] + flat_b[:own_b] // ((ny - 1) * nz) * nz, nz),
+            (2, id_c[:own_c], flat_c[:own_c] + flat_c[:own_c] // (nz - 1), 1),
+        ):
+            if len(ids) == 0:
+                continue
+            v0 = vflat[low]
+            v1 = vflat[low + step]
+            t = (iso - v0) / (v1 - v0)
+            i, r = np.divmod(low, plane_size)
+            j, k = np.divmod(r, nz)
+            grid = (i + i0, j, k)
+            pos = positions[ids - self.offset]
+            for d in range(3):
+                pos[:, d] = self.origin[d] + grid[d] * self.spacing[d]
+            low_coord = pos[:, axis].copy()
+            pos[:, axis] = self.origin[axis] + (grid[axis] + t) * self.spacing[axis]
+            high_coord = self.origin[axis] + (grid[axis] + 1) * self.spacing[axis]
+            positions[ids - self.offset] = pos
+            # a vertex on a grid point (t == 0 or 1, or rounded there): weld it to that point
+            on_low = pos[:, axis] == low_coord
+            on_high = pos[:, axis] == high_coord
+            hit = on_low | on_high
+            if hit.any():
+                up = on_high[hit]
+                gi = grid[0][hit] + (axis == 0) * up
+                gj = grid[1][hit] + (axis == 1) * up
+                gk = grid[2][hit] + (axis == 2) * up
+                # where the vertex goes if it is not welded: a hair inside its edge
+                nudged = pos[hit].copy()
+                nudged[:, axis] = np.where(up, high_coord[hit] - _NUDGE * self.spacing[axis],
+                                           low_coord[hit] + _NUDGE * self.spacing[axis])
+                self.weld_vertex.append(ids[hit])
+                self.weld_key.append((gi * self.ny + gj) * self.nz + gk)
+                self.weld_nudged.append(nudged)
+        self.positions.append(positions)
+        self.offset += n_owned
+
+        # --- cells: case index (bit c = corner c inside), active cells, configuration
+        u8 = inside.view(np.uint8)
+        c1 = u8[:-1] | (u8[1:] << 1)
+        c2 = c1[:, :-1] | (c1[:, 1:] << 2)
+        case = c2[:, :, :-1] | (c2[:, :, 1:] << 4)     # (S, ny - 1, nz - 1)
+        active = np.flatnonzero(np.add(case, 1, dtype=np.uint8).reshape(-1) > 1)  # not 0, not 255
+        if len(active) == 0:
+            return
+        case = case.reshape(-1)[active].astype(np.int64)
+        ci, r = np.divmod(active, (ny - 1) * (nz - 1))
+        cj, ck = np.divmod(r, nz - 1)
+        base_value = (ci * ny + cj) * nz + ck
+        base = np.stack([base_value,
+                         size_a + (ci * (ny - 1) + cj) * nz + ck,
+                         size_a + size_b + (ci * ny + cj) * (nz - 1) + ck])   # (3, A)
+        amb_mask, amb_rank, cfg_base, cfg_ntri, cfg_tris, cfg_ncentre, cfg_centre = self.tables
+        cfg = cfg_base[case]
+        amb = np.flatnonzero(amb_mask[case])
+        if len(amb):
+            cfg[amb] += _decide_faces(vflat, base_value[amb], case[amb], iso, ny, nz, amb_mask, amb_rank)
+
+        # --- triangles
+        ntri = cfg_ntri[cfg]
+        cell = np.repeat(np.arange(len(cfg)), ntri)
+        local = np.arange(len(cell)) - np.repeat(np.cumsum(ntri) - ntri, ntri)
+        edges = cfg_tris[cfg[cell], local].astype(np.int64)   # (T, 3)
+        is_centre = edges >= 12
+        has_centre = bool(is_centre.any())
+        edges_c = np.where(is_centre, 0, edges)
+        flat = base[_EDGE_AXIS[edges_c], cell[:, None]] + self.edge_offset[edges_c]
+        tris = edge_id[flat]
+        if has_centre:
+            # extra vertices get negative placeholder ids, numbered after all edge vertices at the end
+            ncentre = cfg_ncentre[cfg]
+            ccell = np.repeat(np.arange(len(cfg)), ncentre)
+            cslot = np.arange(len(ccell)) - np.repeat(np.cumsum(ncentre) - ncentre, ncentre)
+            first = self.n_centre + np.cumsum(ncentre) - ncentre       # per cell
+            tris[is_centre] = -1 - (first[cell[:, None]] + edges - 12)[is_centre]
+            loop_edges = cfg_centre[cfg[ccell], cslot].astype(np.int64)  # (n, 12)
+            valid = loop_edges >= 0
+            le = np.where(valid, loop_edges, 0)
+            loop_ids = edge_id[base[_EDGE_AXIS[le], ccell[:, None]] + self.edge_offset[le]]
+            self.centre_loops.append(np.where(valid, loop_ids, -1))
+            self.n_centre += len(ccell)
+        self.triangles.append(tris)
+
+    def finish(self) -> Mesh:
+        positions = _concat(self.positions, (0, 3), np.float64)
+        triangles = _concat(self.triangles, (0, 3), np.int64)
+        n_edge_vertices = len(positions)
+        if self.n_centre:
+            loops = np.concatenate(self.centre_loops)
+            valid = loops >= 0
+            summed = np.einsum("nk,nkd->nd", valid.astype(np.float64), positions[np.where(valid, loops, 0)])
+            centres = summed / valid.sum(axis=1)[:, None]
+            positions = np.concatenate([positions, centres])
+            neg = triangles < 0
+            triangles[neg] = n_edge_vertices + (-1 - triangles[neg])
+        if self.weld_vertex:
+            positions, triangles = _weld(positions, triangles, np.concatenate(self.weld_vertex),
+                                         np.concatenate(self.weld_key), np.concatenate(self.weld_nudged))
+        return _triangle_mesh(positions, triangles)
+
+
+def _concat(parts, empty_shape, dtype):
+    if not parts:
+        return np.zeros(empty_shape, dtype=dtype)
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
+def _ranked_ids(flat, counts, starts):
+    """ids of crossing edges: their block's start plus their rank within the block."""
+    if len(flat) == 0:
+        return np.zeros(0, dtype=np.int64)
+    before = np.cumsum(counts) - counts
+    return np.arange(len(flat), dtype=np.int64) + np.repeat(starts - before, counts)
+
+
+def _decide_faces(vflat, base_value, case, iso, ny, nz, amb_mask, amb_rank):
+    """Configuration offsets of cells with ambiguous faces, by the asymptotic decider.
+
+    For a face with corner values (relative to iso) f00, f10, f11, f01 in the fixed ring order of
+    _FACES, the bilinear interpolant's saddle value is (f00 f11 - f10 f01) / (f00 + f11 - f10 - f01);
+    its sign says whether the inside corners are connected across the face. The denominator's sign
+    is known from which diagonal is inside, so only the numerator is computed.
+    """
+    corner_step = np.array([dx * ny * nz + dy * nz + dz for dx, dy, dz in _CORNER], dtype=np.int64)
+    extra = np.zeros(len(case), dtype=np.int64)
+    for f, (_, _, ring, _) in enumerate(_FACES):
+        on = np.flatnonzero((amb_mask[case] >> f) & 1)
+        if len(on) == 0:
+            continue
+        b = base_value[on]
+        f00, f10, f11, f01 = (vflat[b + corner_step[c]] - iso for c in ring)
+        numerator = f00 * f11 - f10 * f01
+        diagonal_inside = f00 < 0  # corners 00 and 11 inside: denominator < 0
+        saddle_inside = np.where(diagonal_inside, numerator > 0, numerator < 0)
+        extra[on] += saddle_inside.astype(np.int64) << amb_rank[case[on], f]
+    return extra
+
+
+_NUDGE = 1e-6  # fraction of an edge by which a vertex that cannot be welded leaves its grid point
+
+
+def _weld(positions, triangles, weld_vertex, weld_key, nudged):
+    """Vertices that landed on a grid point: merge those on the same point, drop collapsed triangles.
+
+    Merging the vertices around a grid point P contracts the little cap of surface around P (the
+    limit of the field with P's value just above iso) to the point. Where that contraction would
+    make an edge shared by more than two triangles or two triangles on the same three vertices (the
+    cap was not a disk: the surface touches itself at P), P's vertices are not merged but nudged
+    _NUDGE of an edge away from P along their edges instead, which keeps the perturbed field's
+    (manifold) topology with triangles of small but nonzero area. Unused vertices are removed.
+    """
+    n = len(positions)
+    order = np.lexsort((weld_vertex, weld_key))
+    key, vert, nudged = weld_key[order], weld_vertex[order], nudged[order]
+    first = np.ones(len(key), dtype=bool)
+    first[1:] = key[1:] != key[:-1]
+    group = np.cumsum(first) - 1                      # grid point of each candidate vertex
+    representative = vert[first][group]
+    merge = np.ones(int(group[-1]) + 1, dtype=bool)   # per grid point: merge (True) or nudge
+    while True:
+        remap = np.arange(n, dtype=np.int64)
+        m = merge[group]
+        remap[vert[m]] = representative[m]
+        merged = remap[triangles]
+        a, b, c = merged.T
+        merged = merged[(a != b) & (b != c) & (c != a)]
+        point_of = np.full(n, -1, dtype=np.int64)
+        point_of[representative[m]] = group[m]
+        bad_points = _bad_weld_points(merged, point_of)
+        if len(bad_points) == 0 or not merge[bad_points].any():
+            break
+        merge[bad_points] = False
+    positions = positions.copy()
+    positions[vert[~merge[group]]] = nudged[~merge[group]]
+    used = np.zeros(n, dtype=bool)
+    used[merged.ravel()] = True
+    new_index = np.cumsum(used) - 1
+    return positions[used], new_index[merged]
+
+
+def _bad_weld_points(triangles, point_of):
+    """Grid points (ids from point_of, -1 for other vertices) next to a non-manifold edge or a
+    repeated vertex triple. Only triangles touching a merged point can be affected."""
+    triangles = triangles[(point_of[triangles] >= 0).any(axis=1)]
+    if len(triangles) == 0:
+        return np.zeros(0, dtype=np.int64)
+    n = np.int64(len(point_of))
+    a, b, c = triangles.T
+    edge_key = np.concatenate([np.minimum(a, b) * n + np.maximum(a, b), np.minimum(b, c) * n + np.maximum(b, c),
+                               np.minimum(c, a) * n + np.maximum(c, a)])
+    keys, count = np.unique(edge_key, return_counts=True)
+    bad = keys[count > 2]
+    s = np.sort(triangles, axis=1)
+    _, inv, count = np.unique(s, axis=0, return_inverse=True, return_counts=True)
+    bad_faces = s[count[inv.ravel()] > 1]
+    touched = point_of[np.concatenate([bad // n, bad % n, bad_faces.ravel()])]
+    return np.unique(touched[touched >= 0])
+
+
+def _triangle_mesh(positions, triangles) -> Mesh:
+    nf, nc = len(triangles), 3 * len(triangles)
+    return Mesh(positions=np.ascontiguousarray(positions, dtype=np.float64),
+                face_start=np.arange(0, nc + 1, 3, dtype=np.int64),
+                corner_position=np.ascontiguousarray(triangles, dtype=np.int64).reshape(-1),
+                corner_texcoord=np.full(nc, -1, np.int64), corner_normal=np.full(nc, -1, np.int64),
+                face_object=np.full(nf, -1, np.int32), face_group=np.full(nf, -1, np.int32),
+                face_material=np.full(nf, -1, np.int32), face_smoothing=np.zeros(nf, np.int32))
+
+
+def slab_planes(shape) -> int:
+    """Planes per slab: about a million cells, at least one plane."""
+    ny, nz = shape[1], shape[2]
+    return max(1, min(shape[0] - 1, (1 << 20) // max(1, ny * nz)))
+
+
+def marching_cubes_slabs(shape, planes, iso=0.0, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0),
+                         slab=None) -> Mesh:
+    """Marching cubes of a field given by planes(i0, i1) -> float64 (i1 - i0 + 1, ny, nz).
+
+    shape  (nx, ny, nz) grid points; planes is called with consecutive ranges sharing one plane.
+    """
+    shape = tuple(int(n) for n in shape)
+    spacing, origin = _check_grid_args(shape, spacing, origin, 3)
+    marcher = _SlabMarcher(shape, iso, spacing, origin)
+    step = slab or slab_planes(shape)
+    for i0 in range(0, shape[0] - 1, step):
+        i1 = min(i0 + step, shape[0] - 1)
+        marcher.add_slab(i0, planes(i0, i1))
+    return marcher.finish()
+
+
+def marching_cubes(volume, iso=0.0, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0)) -> Mesh:
+    """The iso-surface of a sampled scalar field as an indexed triangle mesh.
+
+    volume   (nx, ny, nz) float array; volume[i, j, k] is the value at origin + (i, j, k) * spacing
+    iso      float, the surface's value; a point is inside when its value is < iso
+    spacing  (3,) positive grid step along x, y, z
+    origin   (3,) position of volume[0, 0, 0]
+    returns  Mesh of triangles facing outward (toward values >= iso), one vertex per grid edge
+             that crosses iso (plus, rarely, one extra vertex in a cell whose face decisions make a
+             loop that winds around it), watertight where the surface closes inside the grid
+    """
+    volume = np.asarray(volume)
+    if volume.ndim != 3:
+        raise InputError(f"marching cubes needs a 3D array, got {volume.ndim} dimension(s)")
+    if not (np.issubdtype(volume.dtype, np.floating) or np.issubdtype(volume.dtype, np.integer)
+            or volume.dtype == bool):
+        raise InputError(f"the volume must hold numbers, has dtype {volume.dtype}")
+    iso = float(iso)
+    if not np.isfinite(iso):
+        raise InputError("iso must be finite")
+
+    def planes(i0, i1):
+        block = np.asarray(volume[i0: i1 + 1], dtype=np.float64)
+        _check_finite(block, i0)
+        return block
+
+    return marching_cubes_slabs(volume.shape, planes, iso, spacing, origin)
+
+
+def _check_finite(block, i0, where=None):
+    finite = np.isfinite(block)
+    if not finite.all():
+        bad = np.argwhere(~finite)[0]
+        index = (int(bad[0]) + i0, *map(int, bad[1:]))
+        at = where(index) if where else f"[{', '.join(map(str, index))}]"
+        raise InputError(f"the field is not finite ({block[tuple(bad)]}) at {at}; "
+                         f"{int((~finite).sum())} such value(s) in planes {i0}..{i0 + len(block) - 1}")
