@@ -1,0 +1,549 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Native ear cutting of many 2D polygons in one call (the loop numpy cannot express).
+
+    earcut_batch(xy, poly_start, quality=False) -> (triangles, flags)
+
+    xy          float64 (C, 2)   corner coordinates of all polygons, polygon i owning rows
+                                 poly_start[i]:poly_start[i+1], counter-clockwise (positive area)
+    poly_start  int64   (P + 1,) CSR offsets, poly_start[0] = 0, every polygon >= 3 corners
+    quality     bool             among the ears, cut the one with the largest minimum angle first
+    triangles   int64   (C - 2P, 3) rows of xy; polygon i's n_i - 2 triangles are consecutive and
+                                 in polygon order
+    flags       int8    (P,)     0 simple, 1 a corner had to be cut with a relaxed test (the polygon
+                                 touches itself), 2 a corner had to be forced (the polygon is not
+                                 simple: self-intersecting or inverted; triangles may overlap), or
+                                 the last triangle came out inverted (the polygon crossed itself)
+
+Ear cutting (course notes: "Polygonecke ist Ohr, wenn Innenwinkel kleiner 180 Grad und kein Knoten
+im Dreieck liegt"): a strictly convex corner b (neighbours a, c) is an ear when no *non-convex*
+corner lies in the closed triangle (a, b, c) (in a simple polygon, a triangle that holds any corner
+holds a reflex one). Cut it, reclassify a and c, repeat until three corners remain.
+
+Speed for huge polygons: the non-convex corners sit in a uniform grid over the polygon's bounding
+box (about one per cell) and in a doubly linked list; an ear test visits the cells under the
+triangle's bounding box, or the list when that is shorter. Corners leave the grid lazily (when a
+query meets a dead or now-convex one). Convex corners never need testing, so a polygon's test cost
+falls as its reflex corners are used up.
+
+Defined answers for hard input:
+  * zero-area corners that are spikes or repeated points (a == b, b == c, a == c, or b past a and c
+    on their line) are cut at once as zero-area triangles: they change neither area nor shape;
+  * straight corners (b strictly between a and c) are never ears but count as obstacles, so
+    collinear runs do not produce zero-area triangles when a proper triangulation exists;
+  * a corner at the same place as a or c is not an obstacle (polygons that touch themselves);
+  * when a whole pass finds no ear: first a relaxed ear (no obstacle strictly inside; flag 1), else
+    the most convex corner is forced (flag 2). Either way the result has n - 2 triangles.
+Every index is bounded by its polygon's rows; poly_start is validated before the nogil loop.
+"""
+
+import numpy as np
+
+cimport numpy as cnp
+from libc.math cimport atan2, fabs, sqrt
+from libc.stdlib cimport free, malloc
+
+cnp.import_array()
+
+ctypedef cnp.int64_t i64
+
+cdef double DEGENERATE_KEY = 10.0   # quality mode: zero-area cuts first (angles are <= pi/3)
+
+
+cdef struct Work:
+    const double* xy        # (C, 2) row-major
+    i64* prv
+    i64* nxt
+    char* alive
+    char* reflex            # 1 = not strictly convex: an obstacle for ear tests
+    char* in_grid
+    i64* rprev              # doubly linked list of alive reflex corners
+    i64* rnext
+    i64 rhead
+    i64 nreflex
+    i64* cell_next          # singly linked cell lists
+    i64* cell_head          # per polygon (size ncell) or NULL: no grid
+    i64 gx
+    i64 gy
+    double gminx
+    double gminy
+    double ginvx
+    double ginvy
+    # quality mode heap (max-heap on key)
+    double* hkey
+    i64* hv
+    i64* hver
+    i64 hsize
+    i64 hcap
+    i64* ver
+
+
+cdef inline double X(Work* w, i64 v) noexcept nogil:
+    return w.xy[2 * v]
+
+
+cdef inline double Y(Work* w, i64 v) noexcept nogil:
+    return w.xy[2 * v + 1]
+
+
+cdef inline double orient(double ax, double ay, double bx, double by, double cx, double cy) noexcept nogil:
+    # twice the signed area of (a, b, c): > 0 for a left turn at b
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+cdef inline double corner_cross(Work* w, i64 b) noexcept nogil:
+    cdef i64 a = w.prv[b]
+    cdef i64 c = w.nxt[b]
+    return orient(X(w, a), Y(w, a), X(w, b), Y(w, b), X(w, c), Y(w, c))
+
+
+cdef inline bint is_degenerate(Work* w, i64 b) noexcept nogil:
+    """A zero-area corner whose cut changes nothing: repeated point or a spike (b not between a, c)."""
+    cdef i64 a = w.prv[b]
+    cdef i64 c = w.nxt[b]
+    cdef double ax = X(w, a), ay = Y(w, a), bx = X(w, b), by = Y(w, b), cx = X(w, c), cy = Y(w, c)
+    if orient(ax, ay, bx, by, cx, cy) != 0.0:
+        return False
+    return (bx - ax) * (cx - bx) + (by - ay) * (cy - by) <= 0.0
+
+
+cdef inline void reflex_add(Work* w, i64 v) noexcept nogil:
+    w.reflex[v] = 1
+    w.rprev[v] = -1
+    w.rnext[v] = w.rhead
+    if w.rhead >= 0:
+        w.rprev[w.rhead] = v
+    w.rhead = v
+    w.nreflex += 1
+
+
+cdef inline void reflex_remove(Work* w, i64 v) noexcept nogil:
+    w.reflex[v] = 0
+    if w.rprev[v] >= 0:
+        w.rnext[w.rprev[v]] = w.rnext[v]
+    else:
+        w.rhead = w.rnext[v]
+    if w.rnext[v] >= 0:
+        w.rprev[w.rnext[v]] = w.rprev[v]
+    w.nreflex -= 1
+
+
+cdef inline i64 cell_coord(double t, double lo, double inv, i64 count) noexcept nogil:
+    cdef double f = (t - lo) * inv
+    if not (f >= 0.0):      # also catches NaN
+        return 0
+    if f >= <double>(count - 1):
+        return count - 1
+    return <i64>f
+
+
+cdef inline void grid_insert(Work* w, i64 v) noexcept nogil:
+    cdef i64 cx, cy, cell
+    if w.cell_head == NULL or w.in_grid[v]:
+        return
+    cx = cell_coord(X(w, v), w.gminx, w.ginvx, w.gx)
+    cy = cell_coord(Y(w, v), w.gminy, w.ginvy, w.gy)
+    cell = cy * w.gx + cx
+    w.cell_next[v] = w.cell_head[cell]
+    w.cell_head[cell] = v
+    w.in_grid[v] = 1
+
+
+cdef inline void classify(Work* w, i64 v) noexcept nogil:
+    cdef bint now_reflex = corner_cross(w, v) <= 0.0
+    if now_reflex and not w.reflex[v]:
+        reflex_add(w, v)
+        grid_insert(w, v)
+    elif not now_reflex and w.reflex[v]:
+        reflex_remove(w, v)
+
+
+cdef inline bint blocks(Work* w, i64 p, i64 a, i64 b, i64 c, double ax, double ay, double bx,
+                        double by, double cx, double cy, double x0, double y0, double x1, double y1,
+                        bint strict) noexcept nogil:
+    """True when obstacle p lies in triangle (a, b, c) (closed, or open when strict)."""
+    cdef double px, py
+    if p == a or p == b or p == c:
+        return False
+    px = X(w, p)
+    py = Y(w, p)
+    if px < x0 or px > x1 or py < y0 or py > y1:
+        return False
+    # a corner at the same place as a or c belongs to a touching of the polygon, not to the ear
+    if (px == ax and py == ay) or (px == cx and py == cy):
+        return False
+    if strict:
+        return (orient(ax, ay, bx, by, px, py) > 0.0 and orient(bx, by, cx, cy, px, py) > 0.0
+                and orient(cx, cy, ax, ay, px, py) > 0.0)
+    return (orient(ax, ay, bx, by, px, py) >= 0.0 and orient(bx, by, cx, cy, px, py) >= 0.0
+            and orient(cx, cy, ax, ay, px, py) >= 0.0)
+
+
+cdef bint is_ear(Work* w, i64 b, bint strict) noexcept nogil:
+    cdef i64 a = w.prv[b]
+    cdef i64 c = w.nxt[b]
+    cdef double ax = X(w, a), ay = Y(w, a), bx = X(w, b), by = Y(w, b), cx = X(w, c), cy = Y(w, c)
+    cdef double x0, y0, x1, y1
+    cdef i64 p, q, prev_p, i0, i1, j0, j1, i, j, cell
+    if orient(ax, ay, bx, by, cx, cy) <= 0.0:
+        return False
+    if w.nreflex == 0:
+        return True
+    x0 = min(ax, min(bx, cx))
+    x1 = max(ax, max(bx, cx))
+    y0 = min(ay, min(by, cy))
+    y1 = max(ay, max(by, cy))
+    if w.cell_head != NULL:
+        i0 = cell_coord(x0, w.gminx, w.ginvx, w.gx)
+        i1 = cell_coord(x1, w.gminx, w.ginvx, w.gx)
+        j0 = cell_coord(y0, w.gminy, w.ginvy, w.gy)
+        j1 = cell_coord(y1, w.gminy, w.ginvy, w.gy)
+        if (i1 - i0 + 1) * (j1 - j0 + 1) < w.nreflex:
+            for j in range(j0, j1 + 1):
+                for i in range(i0, i1 + 1):
+                    cell = j * w.gx + i
+                    prev_p = -1
+                    p = w.cell_head[cell]
+                    while p >= 0:
+                        q = w.cell_next[p]
+                        if not w.alive[p] or not w.reflex[p]:
+                            # lazy removal: unlink the corner that left the obstacle set
+                            if prev_p >= 0:
+                                w.cell_next[prev_p] = q
+                            else:
+                                w.cell_head[cell] = q
+                            w.in_grid[p] = 0
+                        else:
+                            if blocks(w, p, a, b, c, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
+                                return False
+                            prev_p = p
+                        p = q
+            return True
+    p = w.rhead
+    while p >= 0:
+        if blocks(w, p, a, b, c, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
+            return False
+        p = w.rnext[p]
+    return True
+
+
+cdef inline double tri_angle(double ax, double ay, double bx, double by, double cx, double cy) noexcept nogil:
+    # the angle at a of triangle (a, b, c)
+    cdef double ux = bx - ax, uy = by - ay, vx = cx - ax, vy = cy - ay
+    return atan2(fabs(ux * vy - uy * vx), ux * vx + uy * vy)
+
+
+cdef double min_angle(Work* w, i64 b) noexcept nogil:
+    cdef i64 a = w.prv[b]
+    cdef i64 c = w.nxt[b]
+    cdef double ax = X(w, a), ay = Y(w, a), bx = X(w, b), by = Y(w, b), cx = X(w, c), cy = Y(w, c)
+    cdef double t0 = tri_angle(ax, ay, bx, by, cx, cy)
+    cdef double t1 = tri_angle(bx, by, cx, cy, ax, ay)
+    cdef double t2 = tri_angle(cx, cy, ax, ay, bx, by)
+    return min(t0, min(t1, t2))
+
+
+cdef inline void heap_push(Work* w, double key, i64 v) noexcept nogil:
+    cdef i64 i, parent
+    if w.hsize >= w.hcap:
+        return      # cannot happen (capacity 4n, rebuilt when empty); never write out of bounds
+    i = w.hsize
+    w.hsize += 1
+    while i > 0:
+        parent = (i - 1) >> 1
+        if w.hkey[parent] >= key:
+            break
+        w.hkey[i] = w.hkey[parent]
+        w.hv[i] = w.hv[parent]
+        w.hver[i] = w.hver[parent]
+        i = parent
+    w.hkey[i] = key
+    w.hv[i] = v
+    w.hver[i] = w.ver[v]
+
+
+cdef inline i64 heap_pop(Work* w) noexcept nogil:
+    """The vertex with the largest key whose entry is still current, or -1."""
+    cdef i64 top, top_ver, i, child, n
+    cdef double key
+    cdef i64 v, vv
+    while w.hsize > 0:
+        top = w.hv[0]
+        top_ver = w.hver[0]
+        w.hsize -= 1
+        n = w.hsize
+        key = w.hkey[n]
+        v = w.hv[n]
+        vv = w.hver[n]
+        i = 0
+        while True:
+            child = 2 * i + 1
+            if child >= n:
+                break
+            if child + 1 < n and w.hkey[child + 1] > w.hkey[child]:
+                child += 1
+            if w.hkey[child] <= key:
+                break
+            w.hkey[i] = w.hkey[child]
+            w.hv[i] = w.hv[child]
+            w.hver[i] = w.hver[child]
+            i = child
+        if n > 0:
+            w.hkey[i] = key
+            w.hv[i] = v
+            w.hver[i] = vv
+        if w.alive[top] and w.ver[top] == top_ver:
+            return top
+    return -1
+
+
+cdef inline void push_candidate(Work* w, i64 v) noexcept nogil:
+    w.ver[v] += 1
+    if is_degenerate(w, v):
+        heap_push(w, DEGENERATE_KEY, v)
+    elif is_ear(w, v, False):
+        heap_push(w, min_angle(w, v), v)
+
+
+cdef inline i64 cut(Work* w, i64 b, i64* out) noexcept nogil:
+    """Emit triangle (a, b, c), unlink b, reclassify a and c. Returns c."""
+    cdef i64 a = w.prv[b]
+    cdef i64 c = w.nxt[b]
+    out[0] = a
+    out[1] = b
+    out[2] = c
+    w.nxt[a] = c
+    w.prv[c] = a
+    w.alive[b] = 0
+    if w.reflex[b]:
+        reflex_remove(w, b)
+    classify(w, a)
+    classify(w, c)
+    return c
+
+
+cdef i64 stuck_pick(Work* w, i64 start, i64 rem, char* flag) noexcept nogil:
+    """No ear in a whole pass: a relaxed ear (flag 1), else the most convex corner (flag 2)."""
+    cdef i64 v = start, best = start, k
+    cdef double cr, best_cr = -1e308
+    for k in range(rem):
+        if is_ear(w, v, True):
+            flag[0] |= 1
+            return v
+        v = w.nxt[v]
+    v = start
+    for k in range(rem):
+        cr = corner_cross(w, v)
+        if cr > best_cr:
+            best_cr = cr
+            best = v
+        v = w.nxt[v]
+    flag[0] |= 2
+    return best
+
+
+cdef bint final_inverted(Work* w, i64 b) noexcept nogil:
+    cdef i64 a = w.prv[b]
+    cdef i64 c = w.nxt[b]
+    cdef double ax = X(w, a), ay = Y(w, a), bx = X(w, b), by = Y(w, b), cx = X(w, c), cy = Y(w, c)
+    cdef double size2 = ((bx - ax) * (bx - ax) + (by - ay) * (by - ay)
+                         + (cx - bx) * (cx - bx) + (cy - by) * (cy - by))
+    return orient(ax, ay, bx, by, cx, cy) < -1e-12 * size2
+
+
+cdef int setup_grid(Work* w, i64 s, i64 n) noexcept nogil:
+    """A grid of about one reflex corner per cell over the polygon's bounding box (big polygons)."""
+    cdef double minx = 1e308, miny = 1e308, maxx = -1e308, maxy = -1e308, width, height, t
+    cdef i64 v, cells, gx, gy
+    w.cell_head = NULL
+    if w.nreflex < 24:
+        return 0
+    for v in range(s, s + n):
+        t = X(w, v)
+        minx = min(minx, t)
+        maxx = max(maxx, t)
+        t = Y(w, v)
+        miny = min(miny, t)
+        maxy = max(maxy, t)
+    width = maxx - minx
+    height = maxy - miny
+    if not (width > 0.0 and height > 0.0):
+        return 0
+    cells = w.nreflex
+    # gx / gy = width / height, gx * gy = cells
+    t = sqrt(cells * width / height)
+    if not (t >= 1.0):
+        t = 1.0
+    if t > cells:
+        t = <double>cells
+    gx = <i64>t
+    gy = cells // gx
+    if gy < 1:
+        gy = 1
+    w.gx = gx
+    w.gy = gy
+    w.gminx = minx
+    w.gminy = miny
+    w.ginvx = gx / width
+    w.ginvy = gy / height
+    w.cell_head = <i64*>malloc(gx * gy * sizeof(i64))
+    if w.cell_head == NULL:
+        return -1
+    for v in range(gx * gy):
+        w.cell_head[v] = -1
+    v = w.rhead
+    while v >= 0:
+        grid_insert(w, v)
+        v = w.rnext[v]
+    return 0
+
+
+cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) noexcept nogil:
+    """Ear-cut the polygon on rows s:s+n into out[0 : 3(n-2)]. Returns -1 when out of memory."""
+    cdef i64 v, ear, stop, rem, k, last, t = 0
+    flag[0] = 0
+    if n < 3:
+        return 0
+    for v in range(s, s + n):
+        w.prv[v] = v - 1
+        w.nxt[v] = v + 1
+        w.alive[v] = 1
+        w.reflex[v] = 0
+        w.in_grid[v] = 0
+        w.ver[v] = 0
+    w.prv[s] = s + n - 1
+    w.nxt[s + n - 1] = s
+    w.rhead = -1
+    w.nreflex = 0
+    for v in range(s, s + n):
+        if corner_cross(w, v) <= 0.0:
+            reflex_add(w, v)
+    if setup_grid(w, s, n) < 0:
+        return -1
+    rem = n
+    last = s          # always an alive corner
+    if quality:
+        w.hsize = 0
+        while rem > 3:
+            ear = heap_pop(w)
+            if ear < 0:
+                # (re)build the heap from every current ear and zero-area cut
+                w.hsize = 0
+                v = last
+                for k in range(rem):
+                    push_candidate(w, v)
+                    v = w.nxt[v]
+                ear = heap_pop(w)
+                if ear < 0:
+                    ear = stuck_pick(w, last, rem, flag)
+            last = cut(w, ear, out + 3 * t)
+            t += 1
+            rem -= 1
+            push_candidate(w, w.prv[last])
+            push_candidate(w, last)
+    else:
+        ear = s
+        stop = s
+        while rem > 3:
+            if is_degenerate(w, ear) or is_ear(w, ear, False):
+                last = cut(w, ear, out + 3 * t)
+                t += 1
+                rem -= 1
+                # skipping the next corner makes fewer slivers (as mapbox earcut does)
+                ear = w.nxt[last]
+                stop = ear
+                continue
+            ear = w.nxt[ear]
+            if ear == stop:
+                ear = stuck_pick(w, ear, rem, flag)
+                last = cut(w, ear, out + 3 * t)
+                t += 1
+                rem -= 1
+                ear = last
+                stop = ear
+    v = last
+    # the last three corners
+    out[3 * t] = w.prv[v]
+    out[3 * t + 1] = v
+    out[3 * t + 2] = w.nxt[v]
+    # the last triangle is never tested: inverted (beyond rounding) means the polygon crossed itself
+    if final_inverted(w, v):
+        flag[0] |= 2
+    if w.cell_head != NULL:
+        free(w.cell_head)
+        w.cell_head = NULL
+    return 0
+
+
+def earcut_batch(xy, poly_start, bint quality=False):
+    """Ear-cut every polygon; see the module docstring for shapes and flags."""
+    cdef cnp.ndarray[cnp.float64_t, ndim=2, mode="c"] coords = np.ascontiguousarray(xy, dtype=np.float64)
+    cdef cnp.ndarray[cnp.int64_t, ndim=1, mode="c"] start = np.ascontiguousarray(poly_start, dtype=np.int64)
+    if coords.ndim != 2 or coords.shape[1] != 2:
+        raise ValueError("xy must have shape (C, 2)")
+    if start.shape[0] < 1 or start[0] != 0:
+        raise ValueError("poly_start must begin with 0")
+    cdef i64 npoly = start.shape[0] - 1
+    cdef i64 total = coords.shape[0]
+    counts = np.diff(start)
+    if npoly and (counts.min() < 3 or start[npoly] > total):
+        raise ValueError("every polygon needs >= 3 corners inside xy")
+    if not np.isfinite(coords).all():
+        raise ValueError("xy contains a non-finite value")
+    cdef i64 ntri = int(start[npoly]) - 2 * npoly
+    tri = np.zeros((max(ntri, 0), 3), dtype=np.int64)
+    flags = np.zeros(npoly, dtype=np.int8)
+    if npoly == 0:
+        return tri, flags
+    cdef i64 maxn = int(counts.max())
+    cdef cnp.int64_t[:, ::1] tri_view = tri
+    cdef cnp.int8_t[::1] flag_view = flags
+    cdef const i64* sp = &start[0]
+    cdef i64* outp = &tri_view[0, 0]
+    cdef char* fp = <char*>&flag_view[0]
+    cdef Work w
+    cdef i64 i, s, n, tpos = 0
+    cdef int failed = 0
+    w.xy = &coords[0, 0]
+    w.cell_head = NULL
+    w.prv = <i64*>malloc(total * sizeof(i64))
+    w.nxt = <i64*>malloc(total * sizeof(i64))
+    w.rprev = <i64*>malloc(total * sizeof(i64))
+    w.rnext = <i64*>malloc(total * sizeof(i64))
+    w.cell_next = <i64*>malloc(total * sizeof(i64))
+    w.ver = <i64*>malloc(total * sizeof(i64))
+    w.alive = <char*>malloc(total)
+    w.reflex = <char*>malloc(total)
+    w.in_grid = <char*>malloc(total)
+    w.hcap = (4 * maxn + 16) if quality else 1
+    w.hkey = <double*>malloc(w.hcap * sizeof(double))
+    w.hv = <i64*>malloc(w.hcap * sizeof(i64))
+    w.hver = <i64*>malloc(w.hcap * sizeof(i64))
+    try:
+        if (w.prv == NULL or w.nxt == NULL or w.rprev == NULL or w.rnext == NULL or w.cell_next == NULL
+                or w.ver == NULL or w.alive == NULL or w.reflex == NULL or w.in_grid == NULL
+                or w.hkey == NULL or w.hv == NULL or w.hver == NULL):
+            raise MemoryError()
+        with nogil:
+            for i in range(npoly):
+                s = sp[i]
+                n = sp[i + 1] - s
+                if cut_polygon(&w, s, n, outp + 3 * tpos, quality, fp + i) < 0:
+                    failed = 1
+                    break
+                tpos += n - 2
+        if failed:
+            raise MemoryError()
+    finally:
+        free(w.prv)
+        free(w.nxt)
+        free(w.rprev)
+        free(w.rnext)
+        free(w.cell_next)
+        free(w.ver)
+        free(w.alive)
+        free(w.reflex)
+        free(w.in_grid)
+        free(w.hkey)
+        free(w.hv)
+        free(w.hver)
+    return tri, flags
