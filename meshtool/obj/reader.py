@@ -1,21 +1,168 @@
-"""OBJ reader. TEMPORARY: delegates to the reference reader until the native one lands."""
+"""The OBJ reader: the native two-pass parser (_native.parse) plus the Python half that words errors
+and turns name statements into per-element arrays.
+
+    parse_obj(data, source=None) -> Mesh    data: bytes, bytearray, memoryview, mmap (any bytes-like)
+    read_obj(source) -> Mesh                source: a path, a binary file object, or bytes
+
+Errors raise InputError(message, source, line) worded exactly as reference.py words them; unknown
+statements give one MeshtoolWarning with counts per keyword. The grammar is documented in
+reference.py, which is the executable specification (the tests compare the two).
+"""
 
 from __future__ import annotations
 
 import os
+import re
+from collections import Counter
 
+import numpy as np
+
+from ..errors import InputError, warn
 from ..mesh import Mesh
-from .reference import parse_obj_reference
+from . import reference as spec
+
+# event kinds (the native K_ numbers) -> what they set
+_K_UNKNOWN, _K_O, _K_G, _K_USEMTL, _K_S, _K_MTLLIB = 0, 7, 8, 9, 10, 11
+_KEYWORDS = {1: "v", 2: "vt", 3: "vn", 4: "f", 5: "l", 6: "p"}
+_ATTRIBUTE = {0: "position", 1: "texcoord", 2: "normal"}
+_CONTINUATION = re.compile(rb"\\\r*\n")
+
+
+def _native():
+    from . import _native
+
+    return _native
 
 
 def parse_obj(data, source: str | None = None) -> Mesh:
-    return parse_obj_reference(bytes(data), source)
+    """A Mesh from the bytes of an OBJ file; errors name `source` and the line."""
+    view = memoryview(data)
+    if view.ndim != 1 or view.itemsize != 1 or not view.c_contiguous:
+        view = memoryview(view.tobytes())
+    elif view.format != "B":
+        view = view.cast("B")
+    arrays, events, error = _native().parse(view)
+    if error is not None:
+        raise _input_error(view, error, source)
+    return _assemble(view, arrays, events, source)
 
 
 def read_obj(source) -> Mesh:
+    """A Mesh from a path, a binary file object (read whole), or bytes."""
     if isinstance(source, (str, os.PathLike)):
         with open(source, "rb") as fh:
             return parse_obj(fh.read(), os.fspath(source))
     if isinstance(source, (bytes, bytearray, memoryview)):
         return parse_obj(source)
     return parse_obj(source.read(), getattr(source, "name", None))
+
+
+def _input_error(view, e: dict, source) -> InputError:
+    code, line = e["code"], e["line"]
+    token = bytes(view[e["start"]:e["end"]])
+    if code == "bad_byte":
+        message = spec.bad_byte_message(e["a"])
+    elif code == "continuation_at_eof":
+        message = spec.CONTINUATION_AT_EOF
+    elif code == "count":
+        message = spec.count_message(_KEYWORDS[e["what"]], e["a"])
+    elif code == "s_needs_one":
+        message = spec.S_NEEDS_ONE
+    elif code == "s_value":
+        message = spec.smoothing_message(token)
+    elif code == "name_utf8":
+        message = spec.NAME_NOT_UTF8
+    elif code == "number":
+        message = spec.number_message(_KEYWORDS[e["what"]], token)
+    elif code == "corner":
+        message = spec.bad_corner_message(token)
+    elif code == "index":
+        message = spec.index_message(_ATTRIBUTE[e["what"]], token, e["a"], e["b"])
+    else:  # cannot happen when pass 1 and pass 2 agree; still an error, never a crash
+        message = "internal reader error (please report this file)"
+    return InputError(message, source, line)
+
+
+def _name(view, start: int, end: int, source, line) -> str:
+    raw = bytes(view[start:end])
+    if b"\\" in raw:
+        raw = _CONTINUATION.sub(b" ", raw)
+    try:
+        return " ".join(t.decode("utf-8") for t in raw.split())
+    except UnicodeDecodeError:  # pass 1 validates names; kept so a mismatch is an InputError
+        raise InputError(spec.NAME_NOT_UTF8, source, line) from None
+
+
+def _assemble(view, a: dict, events: np.ndarray, source) -> Mesh:
+    n_faces = len(a["face_start"]) - 1
+    n_lines = len(a["line_start"]) - 1
+    n_points = len(a["point_start"]) - 1
+    kinds = events[:, 0]
+    tables: dict[int, list[str]] = {}
+    per_element: dict[str, np.ndarray] = {}
+    for kind, what in ((_K_O, "object"), (_K_G, "group"), (_K_USEMTL, "material")):
+        rows = events[kinds == kind]
+        index: dict[str, int] = {}
+        by_raw: dict[bytes, int] = {}
+        ids = np.empty(len(rows), dtype=np.int32)
+        for r, (line, start, end) in enumerate(rows[:, [1, 5, 6]].tolist()):
+            raw = bytes(view[start:end])
+            value = by_raw.get(raw)
+            if value is None:
+                name = _name(view, start, end, source, line)
+                value = -1 if name == "" else index.setdefault(name, len(index))
+                by_raw[raw] = value
+            ids[r] = value
+        tables[kind] = list(index)
+        _spread(per_element, what, rows, ids, n_faces, n_lines, n_points)
+    rows = events[kinds == _K_S]
+    smoothing = _states(rows[:, 2], rows[:, 7].astype(np.int32), n_faces, 0)
+
+    mtllibs = []
+    for line, start, end in events[kinds == _K_MTLLIB][:, [1, 5, 6]].tolist():
+        name = _name(view, start, end, source, line)
+        if name:
+            mtllibs.append(name)
+    unknown_rows = events[kinds == _K_UNKNOWN]
+    if len(unknown_rows):
+        counts = Counter(bytes(view[s:e]).decode("utf-8", "replace")
+                         for s, e in unknown_rows[:, [5, 6]].tolist())
+        warn(spec.unknown_warning(source, counts))
+
+    return Mesh(
+        positions=a["positions"], texcoords=a["texcoords"], normals=a["normals"],
+        face_start=a["face_start"], corner_position=a["corner_position"],
+        corner_texcoord=a["corner_texcoord"], corner_normal=a["corner_normal"],
+        face_object=per_element["face_object"], face_group=per_element["face_group"],
+        face_material=per_element["face_material"], face_smoothing=smoothing,
+        line_start=a["line_start"], line_position=a["line_position"],
+        line_texcoord=a["line_texcoord"],
+        line_object=per_element["line_object"], line_group=per_element["line_group"],
+        line_material=per_element["line_material"],
+        point_start=a["point_start"], point_position=a["point_position"],
+        point_object=per_element["point_object"], point_group=per_element["point_group"],
+        point_material=per_element["point_material"],
+        position_w=a["position_w"], colors=a["colors"],
+        object_names=tables[_K_O], group_names=tables[_K_G], material_names=tables[_K_USEMTL],
+        mtllibs=mtllibs,
+    )
+
+
+def _spread(out: dict, what: str, rows: np.ndarray, ids: np.ndarray, n_faces, n_lines, n_points):
+    for column, kind, n in ((2, "face", n_faces), (3, "line", n_lines), (4, "point", n_points)):
+        out[f"{kind}_{what}"] = _states(rows[:, column], ids, n, -1)
+
+
+def _states(at: np.ndarray, values: np.ndarray, n: int, initial: int) -> np.ndarray:
+    """int32 (n,) the state of each element: values[k] from element at[k] on (at nondecreasing),
+    `initial` before the first change."""
+    if len(at) == 0:
+        return np.full(n, initial, dtype=np.int32)
+    bounds = np.empty(len(at) + 2, dtype=np.int64)
+    bounds[0] = 0
+    bounds[1:-1] = at
+    bounds[-1] = n
+    states = np.empty(len(values) + 1, dtype=np.int32)
+    states[0] = initial
+    states[1:] = values
+    return np.repeat(states, np.diff(bounds))

@@ -5,11 +5,29 @@ compare them on generated files. Nobody should use these for real work: they run
 
     parse_obj_reference(data: bytes, source) -> Mesh      raises InputError(source, line)
     format_obj_reference(mesh) -> bytes                   shortest round-trip floats (repr)
+
+The grammar, as both readers implement it:
+
+- A physical line ends at '\\n'; trailing '\\r's are dropped (CRLF). A physical line whose last byte
+  (before the '\\r's) is '\\' continues on the next one (the '\\' counts as a blank); a '\\' on the
+  last line of the file is an error. Errors name the first physical line of a statement.
+- Blanks are ' ', '\\t', '\\r', '\\v', '\\f'. Other control bytes (and NUL) anywhere in the file make
+  it "not a text file"; that check comes before every other one.
+- A statement is its whitespace-separated tokens up to the first token that starts with '#' (a
+  comment: a line starting with '#', or a trailing '# ...'). A '#' inside a token is part of it
+  (so '1.#IND' is a bad coordinate, not a comment).
+- Names (o, g, usemtl, mtllib) are the remaining tokens joined by single spaces, each token valid
+  UTF-8; an empty name ('g' alone) resets that state to "none" (-1).
+- Numbers are [+-]digits[.digits][(e|E)[+-]digits] (at least one mantissa digit; '.5', '5.' and
+  '1E+005' are fine), read as the correctly rounded float64, and must be finite.
+- Indices are -?digits; positive ones are checked against the file's total count (forward references
+  are allowed), negative ones against the count defined so far.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from collections import Counter
 
 import numpy as np
@@ -17,17 +35,96 @@ import numpy as np
 from ..errors import InputError, warn
 from ..mesh import Mesh
 
-_NAME_STATEMENTS = {"o": "object", "g": "group", "usemtl": "material"}
+_NAME_STATEMENTS = {b"o": "object", b"g": "group", b"usemtl": "material"}
+_BAD_BYTE = re.compile(rb"[\x00-\x08\x0e-\x1f\x7f]")
+_DECIMAL = re.compile(rb"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_INDEX = re.compile(rb"-?[0-9]+")
+_PLURAL = {"position": "positions", "texcoord": "texcoords", "normal": "normals"}
+SMOOTHING_MAX = 2**31 - 1
 
 
+# ---------------------------------------------------------------------------------- messages
+# One function per error class; the native reader's wrapper builds its messages with these too, so
+# both readers word every error the same way.
+
+def show(token: bytes) -> str:
+    """A token as it appears in a message: UTF-8 with escapes for bad bytes, long ones shortened."""
+    text = bytes(token).decode("utf-8", "backslashreplace")
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def bad_byte_message(byte: int) -> str:
+    if byte == 0:
+        return "file contains a NUL byte: not a text file"
+    return f"file contains control character 0x{byte:02x}: not a text file"
+
+
+CONTINUATION_AT_EOF = "line continuation '\\' at the end of the file"
+NAME_NOT_UTF8 = "name is not valid UTF-8 text"
+S_NEEDS_ONE = "'s' needs one value (a number, 'off' or 'on')"
+
+
+def count_message(keyword: str, n: int) -> str:
+    if keyword == "v":
+        return f"'v' needs 3 coordinates (optionally w, or r g b), has {n} numbers"
+    if keyword == "vt":
+        return f"'vt' needs 1 to 3 numbers, has {n}"
+    if keyword == "vn":
+        return f"'vn' needs 3 numbers, has {n}"
+    minimum = {"f": 3, "l": 2, "p": 1}[keyword]
+    return f"'{keyword}' needs at least {minimum} corners, has {n}"
+
+
+def number_message(what: str, token: bytes) -> str:
+    """The error for a coordinate token that is not a finite decimal number."""
+    bare = bytes(token).lstrip(b"+-").lower()
+    if b"#" in token or bare.startswith((b"nan", b"inf")) or _DECIMAL.fullmatch(token):
+        # '1.#IND', 'nan', '-inf', and decimals too large for a float64 ('1e999')
+        return f"{what}: non-finite coordinate '{show(token)}'"
+    return f"{what}: number expected, found '{show(token)}'"
+
+
+def smoothing_message(token: bytes) -> str:
+    if token.isdigit():
+        return f"smoothing group {show(token.lstrip(b'0'))} out of range (at most {SMOOTHING_MAX})"
+    return f"'s' needs a number, 'off' or 'on', found '{show(token)}'"
+
+
+def bad_corner_message(token: bytes) -> str:
+    return f"bad corner '{show(token)}'"
+
+
+def index_message(what: str, field: bytes, count: int, total: int) -> str:
+    """The error for an index field that is not a valid index (`count` defined so far of `total`)."""
+    if not _INDEX.fullmatch(field):
+        return f"{what} index expected, found '{show(field)}'"
+    negative = field.startswith(b"-")
+    digits = field.lstrip(b"-").lstrip(b"0")
+    if not digits:
+        return f"{what} index 0 is not valid (OBJ indices start at 1)"
+    text = ("-" if negative else "") + show(digits)
+    if negative:
+        return (f"relative {what} index {text} points before the first {what} "
+                f"({count} defined so far)")
+    return f"{what} index {text} out of range (file has {total} {_PLURAL[what]})"
+
+
+def unknown_warning(source, counts: Counter) -> str:
+    listing = ", ".join(f"{k} x{v}" for k, v in sorted(counts.items()))
+    return f"{source or '<input>'}: ignored statements it does not model: {listing}"
+
+
+# ---------------------------------------------------------------------------------- reading
 def _logical_lines(data: bytes, source):
-    """(line_number, text) pairs with '\\' continuations joined; line_number is the first line's."""
-    if b"\0" in data:
-        line = data[: data.index(b"\0")].count(b"\n") + 1
-        raise InputError("file contains a NUL byte: not a text file", source, line)
+    """(line_number, tokens) pairs with '\\' continuations joined and comments cut off."""
+    bad = _BAD_BYTE.search(data)
+    if bad:
+        line = data.count(b"\n", 0, bad.start()) + 1
+        raise InputError(bad_byte_message(data[bad.start()]), source, line)
     lines = data.split(b"\n")
     if lines and lines[-1] == b"":
         lines.pop()
+    out = []
     i = 0
     while i < len(lines):
         start = i
@@ -35,80 +132,48 @@ def _logical_lines(data: bytes, source):
         while text.endswith(b"\\"):
             i += 1
             if i >= len(lines):
-                raise InputError("line continuation '\\' at the end of the file", source, start + 1)
+                raise InputError(CONTINUATION_AT_EOF, source, start + 1)
             text = text[:-1] + b" " + lines[i].rstrip(b"\r")
-        yield start + 1, text
+        tokens = text.split()
+        for k, token in enumerate(tokens):
+            if token.startswith(b"#"):
+                del tokens[k:]
+                break
+        out.append((start + 1, tokens))
         i += 1
+    return out
 
 
 def _float(token: bytes, source, line, what):
-    try:
-        text = token.decode("ascii")
-    except UnicodeDecodeError:
-        raise InputError(f"{what}: number expected, found {token!r}", source, line) from None
-    lowered = text.lower()
-    if any(s in lowered for s in ("nan", "inf", "#")):
-        raise InputError(f"{what}: non-finite coordinate '{text}'", source, line)
-    if not _is_decimal(text):
-        raise InputError(f"{what}: number expected, found '{text}'", source, line)
-    value = float(text)
-    if not math.isfinite(value):
-        raise InputError(f"{what}: non-finite coordinate '{text}'", source, line)
-    return value
+    if _DECIMAL.fullmatch(token):
+        value = float(token)
+        if math.isfinite(value):
+            return value
+    raise InputError(number_message(what, token), source, line)
 
 
-def _is_decimal(text: str) -> bool:
-    """[+-]digits[.digits][(e|E)[+-]digits] with at least one mantissa digit."""
-    i, n = 0, len(text)
-    if i < n and text[i] in "+-":
-        i += 1
-    digits = 0
-    while i < n and text[i].isdigit():
-        i, digits = i + 1, digits + 1
-    if i < n and text[i] == ".":
-        i += 1
-        while i < n and text[i].isdigit():
-            i, digits = i + 1, digits + 1
-    if digits == 0:
-        return False
-    if i < n and text[i] in "eE":
-        i += 1
-        if i < n and text[i] in "+-":
-            i += 1
-        exp_digits = 0
-        while i < n and text[i].isdigit():
-            i, exp_digits = i + 1, exp_digits + 1
-        if exp_digits == 0:
-            return False
-    return i == n
-
-
-def _index(token: bytes, count: int, total: int, what: str, source, line) -> int:
+def _index(field: bytes, count: int, total: int, what: str, source, line) -> int:
     """Resolve a 1-based or negative (relative) OBJ index to 0-based."""
-    text = token.decode("ascii", "replace")
-    if not (text.lstrip("-").isdigit() and text.count("-") <= 1 and not text.startswith("+")):
-        raise InputError(f"index expected, found '{text}'", source, line)
-    value = int(text)
-    if value == 0:
-        raise InputError(f"{what} index 0 is not valid (OBJ indices start at 1)", source, line)
-    if value < 0:
-        resolved = count + value
-        if resolved < 0:
-            raise InputError(f"relative {what} index {value} points before the first {what} "
-                             f"({count} defined so far)", source, line)
-        return resolved
-    if value > total:
-        raise InputError(f"{what} index {value} out of range (file has {total} {what}s)", source, line)
-    return value - 1
+    if _INDEX.fullmatch(field) and len(field.lstrip(b"-").lstrip(b"0")) <= 18:
+        value = int(field)
+        if value < 0 and count + value >= 0:
+            return count + value
+        if 0 < value <= total:
+            return value - 1
+    raise InputError(index_message(what, field, count, total), source, line)
+
+
+def _name(tokens, source, line) -> str:
+    try:
+        return " ".join(t.decode("utf-8") for t in tokens)
+    except UnicodeDecodeError:
+        raise InputError(NAME_NOT_UTF8, source, line) from None
 
 
 def parse_obj_reference(data: bytes, source: str | None = None) -> Mesh:
-    lines = list(_logical_lines(data, source))
-    totals = Counter()
-    for _, text in lines:
-        parts = text.split()
-        if parts:
-            totals[parts[0]] += 1
+    data = bytes(data)
+    lines = _logical_lines(data, source)
+    totals = Counter(tokens[0] for _, tokens in lines if tokens)
     n_total = {"position": totals[b"v"], "texcoord": totals[b"vt"], "normal": totals[b"vn"]}
 
     pos, pos_w, colors, tex, nrm = [], [], [], [], []
@@ -120,15 +185,13 @@ def parse_obj_reference(data: bytes, source: str | None = None) -> Mesh:
     mtllibs: list[str] = []
     unknown = Counter()
 
-    for line, text in lines:
-        parts = text.split()
-        if not parts or parts[0].startswith(b"#"):
+    for line, parts in lines:
+        if not parts:
             continue
         key, args = parts[0], parts[1:]
         if key == b"v":
             if len(args) not in (3, 4, 6):
-                raise InputError(f"'v' needs 3 coordinates (optionally w, or r g b), has {len(args)} "
-                                 "numbers", source, line)
+                raise InputError(count_message("v", len(args)), source, line)
             vals = [_float(a, source, line, "v") for a in args]
             pos.append(vals[:3])
             if len(vals) == 4:
@@ -144,24 +207,25 @@ def parse_obj_reference(data: bytes, source: str | None = None) -> Mesh:
                 colors.append(None)
         elif key == b"vt":
             if not 1 <= len(args) <= 3:
-                raise InputError(f"'vt' needs 1 to 3 numbers, has {len(args)}", source, line)
+                raise InputError(count_message("vt", len(args)), source, line)
             vals = [_float(a, source, line, "vt") for a in args]
             tex_width = max(tex_width, len(vals))
             tex.append(vals)
         elif key == b"vn":
             if len(args) != 3:
-                raise InputError(f"'vn' needs 3 numbers, has {len(args)}", source, line)
+                raise InputError(count_message("vn", len(args)), source, line)
             nrm.append([_float(a, source, line, "vn") for a in args])
         elif key in (b"f", b"l", b"p"):
             kind = key.decode()
             minimum = {"f": 3, "l": 2, "p": 1}[kind]
             if len(args) < minimum:
-                raise InputError(f"'{kind}' needs at least {minimum} corners, has {len(args)}", source, line)
+                raise InputError(count_message(kind, len(args)), source, line)
+            max_fields = {"f": 3, "l": 2, "p": 1}[kind]
             corners_p, corners_t, corners_n = [], [], []
             for a in args:
                 fields = a.split(b"/")
-                if len(fields) > 3 or (kind != "f" and len(fields) > 2) or fields[0] == b"":
-                    raise InputError(f"bad corner '{a.decode('ascii', 'replace')}'", source, line)
+                if len(fields) > max_fields or fields[0] == b"":
+                    raise InputError(bad_corner_message(a), source, line)
                 corners_p.append(_index(fields[0], len(pos), n_total["position"], "position", source, line))
                 t = -1
                 if len(fields) > 1 and fields[1] != b"":
@@ -169,7 +233,7 @@ def parse_obj_reference(data: bytes, source: str | None = None) -> Mesh:
                 n = -1
                 if len(fields) > 2:
                     if fields[2] == b"":
-                        raise InputError(f"bad corner '{a.decode('ascii', 'replace')}'", source, line)
+                        raise InputError(bad_corner_message(a), source, line)
                     n = _index(fields[2], len(nrm), n_total["normal"], "normal", source, line)
                 corners_t.append(t)
                 corners_n.append(n)
@@ -178,35 +242,33 @@ def parse_obj_reference(data: bytes, source: str | None = None) -> Mesh:
             el[1].append(corners_t)
             el[2].append(corners_n)
             el[3].append((state["object"], state["group"], state["material"], state["smoothing"]))
-        elif key.decode("latin-1") in _NAME_STATEMENTS:
-            what = _NAME_STATEMENTS[key.decode()]
-            name = _decode_name(text[len(key):].strip(), source, line)
+        elif key in _NAME_STATEMENTS:
+            what = _NAME_STATEMENTS[key]
+            name = _name(args, source, line)
             if name == "":
                 state[what] = -1
             else:
                 state[what] = tables[what].setdefault(name, len(tables[what]))
         elif key == b"s":
             if len(args) != 1:
-                raise InputError("'s' needs one value (a number, 'off' or 'on')", source, line)
+                raise InputError(S_NEEDS_ONE, source, line)
             value = args[0].lower()
             if value == b"off":
                 state["smoothing"] = 0
             elif value == b"on":
                 state["smoothing"] = 1
-            elif value.isdigit():
+            elif value.isdigit() and len(value.lstrip(b"0")) <= 10 and int(value) <= SMOOTHING_MAX:
                 state["smoothing"] = int(value)
             else:
-                raise InputError(f"'s' needs a number, 'off' or 'on', found '{value.decode()}'",
-                                 source, line)
+                raise InputError(smoothing_message(args[0]), source, line)
         elif key == b"mtllib":
-            name = _decode_name(text[len(key):].strip(), source, line)
+            name = _name(args, source, line)
             if name:
                 mtllibs.append(name)
         else:
             unknown[key.decode("utf-8", "replace")] += 1
     if unknown:
-        listing = ", ".join(f"{k} x{v}" for k, v in sorted(unknown.items()))
-        warn(f"{source or '<input>'}: ignored statements it does not model: {listing}")
+        warn(unknown_warning(source, unknown))
 
     def csr(lists):
         start = np.zeros(len(lists) + 1, dtype=np.int64)
@@ -245,13 +307,6 @@ def parse_obj_reference(data: bytes, source: str | None = None) -> Mesh:
         material_names=list(tables["material"]), mtllibs=mtllibs,
     )
     return mesh
-
-
-def _decode_name(raw: bytes, source, line) -> str:
-    try:
-        return " ".join(raw.decode("utf-8").split())
-    except UnicodeDecodeError:
-        raise InputError("name is not valid UTF-8 text", source, line) from None
 
 
 def _num(x: float) -> str:

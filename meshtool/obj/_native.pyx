@@ -1,0 +1,990 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""The native OBJ tokenizer/parser and number formatter (see reference.py for the grammar).
+
+Reading is two passes over the bytes, both without the GIL:
+
+    pass 1 (_count)  walks every statement, counts v/vt/vn/f/l/p and their corners, checks each
+                     statement's shape (token counts, 's' values, UTF-8 names) and every byte
+                     (NUL / control characters), so every output array is allocated once, exactly;
+    pass 2 (_fill)   parses numbers and indices straight into those arrays and records the name
+                     statements (o g usemtl s mtllib, unknown) as an event table for Python.
+
+Errors are not raised from nogil code: each pass stores an error code, the line, the byte range of
+the offending token and two numbers in a ParseError struct; the Python wrapper (reader.py) words
+them with the same functions the reference reader uses. Every byte access is checked against the
+buffer length, so no input can read out of bounds.
+
+Writing formats the whole mesh into one preallocated byte buffer (format_* functions below).
+"""
+
+from libc.stdint cimport int32_t, int64_t, uint8_t, uint64_t
+from libc.stdlib cimport free, malloc, strtod
+from libc.string cimport memcpy
+from libc.math cimport floor, fabs
+
+import numpy as np
+
+cimport numpy as cnp
+
+cnp.import_array()
+
+# ------------------------------------------------------------------------------ byte classes
+cdef enum:
+    C_TOKEN = 0
+    C_BLANK = 1     # ' ' \t \r \v \f
+    C_NEWLINE = 2
+    C_BACKSLASH = 3
+    C_BAD = 4       # NUL, other C0 controls, DEL
+
+cdef uint8_t CLS[256]
+for _b in range(256):
+    CLS[_b] = C_TOKEN
+for _b in list(range(0, 9)) + list(range(14, 32)) + [127]:
+    CLS[_b] = C_BAD
+for _b in (9, 11, 12, 13, 32):
+    CLS[_b] = C_BLANK
+CLS[10] = C_NEWLINE
+CLS[92] = C_BACKSLASH
+
+# exact powers of ten (10^k is exactly representable for k <= 22)
+cdef double P10[23]
+for _k in range(23):
+    P10[_k] = float(10 ** _k)
+
+# ------------------------------------------------------------------------------ statements
+cdef enum:
+    K_UNKNOWN = 0
+    K_V = 1
+    K_VT = 2
+    K_VN = 3
+    K_F = 4
+    K_L = 5
+    K_P = 6
+    K_O = 7
+    K_G = 8
+    K_USEMTL = 9
+    K_S = 10
+    K_MTLLIB = 11
+
+# event kinds in the event table (column 0); o/g/usemtl keep their K_ numbers
+cdef enum:
+    EV_COLUMNS = 8   # kind, line, n_faces, n_lines, n_points, start, end, value
+
+EVENT_COLUMNS = EV_COLUMNS
+
+# error codes (ParseError.code)
+cdef enum:
+    E_NONE = 0
+    E_BAD_BYTE = 1       # a = the byte
+    E_CONT_EOF = 2
+    E_COUNT = 3          # what = keyword kind, a = number of arguments
+    E_S_NEEDS_ONE = 4
+    E_S_VALUE = 5        # [start, end) the value token
+    E_NAME_UTF8 = 6
+    E_NUMBER = 7         # what = keyword kind, [start, end) the token
+    E_CORNER = 8         # [start, end) the corner token
+    E_INDEX = 9          # what = 0 position / 1 texcoord / 2 normal, [start, end) the field,
+                         # a = defined so far, b = total in the file
+    E_INTERNAL = 10
+
+ERROR_NAMES = {1: "bad_byte", 2: "continuation_at_eof", 3: "count", 4: "s_needs_one", 5: "s_value",
+               6: "name_utf8", 7: "number", 8: "corner", 9: "index", 10: "internal"}
+
+cdef struct ParseError:
+    int code
+    int what
+    Py_ssize_t line
+    Py_ssize_t stmt        # byte offset of the statement's first token
+    Py_ssize_t start
+    Py_ssize_t end
+    int64_t a
+    int64_t b
+
+cdef struct Buf:
+    const uint8_t* d
+    Py_ssize_t n
+    Py_ssize_t line        # physical line number (1-based) of the current position
+
+
+cdef inline Py_ssize_t _continuation(Buf* s, Py_ssize_t i) noexcept nogil:
+    """At a '\\': the position after its line break if it ends its physical line (a continuation),
+    0 if it is an ordinary byte, -1 if it continues past the end of the file."""
+    cdef Py_ssize_t j = i + 1
+    while j < s.n and s.d[j] == 13:
+        j += 1
+    if j >= s.n:
+        return -1
+    if s.d[j] != 10:
+        return 0
+    if j == s.n - 1:        # the line break is the file's last byte: nothing to continue onto
+        return -1
+    return j + 1
+
+
+cdef inline bint _is_end(Buf* s, Py_ssize_t i) noexcept nogil:
+    """True when a token ends at i (a blank, a line break, the end, or a continuation)."""
+    cdef uint8_t c
+    if i >= s.n:
+        return True
+    c = CLS[s.d[i]]
+    if c == C_BLANK or c == C_NEWLINE or c == C_BAD:
+        return True
+    if c == C_BACKSLASH:
+        return _continuation(s, i) != 0
+    return False
+
+
+cdef inline Py_ssize_t _skip_blanks(Buf* s, Py_ssize_t i) noexcept nogil:
+    """Skip blanks and continuations; returns the next token start, line break, bad byte or end.
+    Returns -1 for a continuation at the end of the file."""
+    cdef uint8_t c
+    cdef Py_ssize_t j
+    while i < s.n:
+        c = CLS[s.d[i]]
+        if c == C_BLANK:
+            i += 1
+        elif c == C_BACKSLASH:
+            j = _continuation(s, i)
+            if j == 0:
+                return i
+            if j < 0:
+                return -1
+            s.line += 1
+            i = j
+        else:
+            return i
+    return i
+
+
+cdef inline Py_ssize_t _token_end(Buf* s, Py_ssize_t i) noexcept nogil:
+    cdef uint8_t c
+    while i < s.n:
+        c = CLS[s.d[i]]
+        if c == C_TOKEN:
+            i += 1
+        elif c == C_BACKSLASH:
+            if _continuation(s, i) != 0:
+                return i
+            i += 1
+        else:
+            return i
+    return i
+
+
+cdef inline Py_ssize_t _skip_comment(Buf* s, Py_ssize_t i, ParseError* err) noexcept nogil:
+    """Skip to the line break ending this logical line (following continuations). Returns -1 and
+    fills err for a bad byte or a continuation at the end of the file."""
+    cdef uint8_t c
+    cdef Py_ssize_t j
+    while i < s.n:
+        c = CLS[s.d[i]]
+        if c == C_NEWLINE:
+            return i
+        if c == C_BAD:
+            err.code = E_BAD_BYTE
+            err.line = s.line
+            err.a = s.d[i]
+            return -1
+        if c == C_BACKSLASH:
+            j = _continuation(s, i)
+            if j < 0:
+                err.code = E_CONT_EOF
+                return -1
+            if j > 0:
+                s.line += 1
+                i = j
+                continue
+        i += 1
+    return i
+
+
+cdef inline int _keyword(const uint8_t* k, Py_ssize_t n) noexcept nogil:
+    if n == 1:
+        if k[0] == 118:   # v
+            return K_V
+        if k[0] == 102:   # f
+            return K_F
+        if k[0] == 108:   # l
+            return K_L
+        if k[0] == 112:   # p
+            return K_P
+        if k[0] == 111:   # o
+            return K_O
+        if k[0] == 103:   # g
+            return K_G
+        if k[0] == 115:   # s
+            return K_S
+        return K_UNKNOWN
+    if n == 2 and k[0] == 118:
+        if k[1] == 116:   # vt
+            return K_VT
+        if k[1] == 110:   # vn
+            return K_VN
+        return K_UNKNOWN
+    if n == 6:
+        if k[0] == 117 and k[1] == 115 and k[2] == 101 and k[3] == 109 and k[4] == 116 and k[5] == 108:
+            return K_USEMTL
+        if k[0] == 109 and k[1] == 116 and k[2] == 108 and k[3] == 108 and k[4] == 105 and k[5] == 98:
+            return K_MTLLIB
+    return K_UNKNOWN
+
+
+cdef inline bint _valid_utf8(const uint8_t* p, Py_ssize_t n) noexcept nogil:
+    """Strict UTF-8 (no overlong forms, no surrogates, nothing above U+10FFFF), as Python decodes."""
+    cdef Py_ssize_t i = 0
+    cdef uint8_t c, lo, hi
+    cdef int more
+    while i < n:
+        c = p[i]
+        if c < 0x80:
+            i += 1
+            continue
+        lo = 0x80
+        hi = 0xBF
+        if 0xC2 <= c <= 0xDF:
+            more = 1
+        elif c == 0xE0:
+            more = 2
+            lo = 0xA0
+        elif 0xE1 <= c <= 0xEC or c == 0xEE or c == 0xEF:
+            more = 2
+        elif c == 0xED:
+            more = 2
+            hi = 0x9F
+        elif c == 0xF0:
+            more = 3
+            lo = 0x90
+        elif 0xF1 <= c <= 0xF3:
+            more = 3
+        elif c == 0xF4:
+            more = 3
+            hi = 0x8F
+        else:
+            return False
+        i += 1
+        if i >= n or p[i] < lo or p[i] > hi:
+            return False
+        i += 1
+        more -= 1
+        while more > 0:
+            if i >= n or p[i] < 0x80 or p[i] > 0xBF:
+                return False
+            i += 1
+            more -= 1
+    return True
+
+
+cdef inline int64_t _smoothing_value(const uint8_t* p, Py_ssize_t n) noexcept nogil:
+    """'off' -> 0, 'on' -> 1 (any case), digits -> their value; -1 if not valid or > 2^31 - 1."""
+    cdef Py_ssize_t i
+    cdef int64_t v = 0
+    if n == 3 and (p[0] | 32) == 111 and (p[1] | 32) == 102 and (p[2] | 32) == 102:
+        return 0
+    if n == 2 and (p[0] | 32) == 111 and (p[1] | 32) == 110:
+        return 1
+    if n == 0:
+        return -1
+    for i in range(n):
+        if p[i] < 48 or p[i] > 57:
+            return -1
+        v = v * 10 + (p[i] - 48)
+        if v > 2147483647:
+            return -1
+    return v
+
+
+# ------------------------------------------------------------------------------ pass 1
+cdef struct Counts:
+    int64_t v, vt, vn, f, l, p, corners_f, corners_l, corners_p, events
+    int any_w, any_color, vt_width
+
+
+cdef void _count(Buf* s, Counts* cnt, ParseError* err) noexcept nogil:
+    """Pass 1. err gets the first shape error (statement order), or a bad byte / continuation at
+    the end of the file, which take precedence over everything (the scan stops there)."""
+    cdef Py_ssize_t i = 0, ks, ke, ts, te, stmt_line, first_arg = 0, first_arg_end = 0
+    cdef int kind, ntok, shape_error = 0
+    cdef uint8_t c
+    cdef int64_t sv
+    s.line = 1
+    while True:
+        stmt_line = s.line     # a logical line starts here (even if it begins with a continuation)
+        i = _skip_blanks(s, i)
+        if i < 0:
+            err.code = E_CONT_EOF
+            err.line = stmt_line
+            return
+        if i >= s.n:
+            return
+        c = CLS[s.d[i]]
+        if c == C_NEWLINE:
+            i += 1
+            s.line += 1
+            continue
+        if c == C_BAD:
+            err.code = E_BAD_BYTE
+            err.line = s.line
+            err.a = s.d[i]
+            return
+        ks = i
+        ke = _token_end(s, i)
+        i = ke
+        if s.d[ks] == 35:   # '#': a comment line
+            i = _skip_comment(s, i, err)
+            if i < 0:
+                if err.code == E_CONT_EOF:
+                    err.line = stmt_line
+                return
+            continue
+        kind = _keyword(s.d + ks, ke - ks)
+        ntok = 0
+        while True:
+            i = _skip_blanks(s, i)
+            if i < 0:
+                err.code = E_CONT_EOF
+                err.line = stmt_line
+                return
+            if i >= s.n:
+                break
+            c = CLS[s.d[i]]
+            if c == C_NEWLINE:
+                break
+            if c == C_BAD:
+                err.code = E_BAD_BYTE
+                err.line = s.line
+                err.a = s.d[i]
+                return
+            if s.d[i] == 35:
+                i = _skip_comment(s, i, err)
+                if i < 0:
+                    if err.code == E_CONT_EOF:
+                        err.line = stmt_line
+                    return
+                break
+            ts = i
+            te = _token_end(s, i)
+            i = te
+            if ntok == 0:
+                first_arg = ts
+                first_arg_end = te
+            ntok += 1
+            if (kind == K_O or kind == K_G or kind == K_USEMTL or kind == K_MTLLIB) \
+                    and not shape_error and not _valid_utf8(s.d + ts, te - ts):
+                shape_error = 1
+                err.code = E_NAME_UTF8
+                err.line = stmt_line
+                err.stmt = ks
+        # the statement's shape
+        if kind == K_V:
+            cnt.v += 1
+            if ntok == 4:
+                cnt.any_w = 1
+            elif ntok == 6:
+                cnt.any_color = 1
+            elif ntok != 3 and not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        elif kind == K_VT:
+            cnt.vt += 1
+            if 1 <= ntok <= 3:
+                if ntok > cnt.vt_width:
+                    cnt.vt_width = ntok
+            elif not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        elif kind == K_VN:
+            cnt.vn += 1
+            if ntok != 3 and not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        elif kind == K_F:
+            cnt.f += 1
+            cnt.corners_f += ntok
+            if ntok < 3 and not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        elif kind == K_L:
+            cnt.l += 1
+            cnt.corners_l += ntok
+            if ntok < 2 and not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        elif kind == K_P:
+            cnt.p += 1
+            cnt.corners_p += ntok
+            if ntok < 1 and not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        else:
+            cnt.events += 1
+            if kind == K_S and not shape_error:
+                if ntok != 1:
+                    shape_error = 1
+                    err.code = E_S_NEEDS_ONE
+                else:
+                    sv = _smoothing_value(s.d + first_arg, first_arg_end - first_arg)
+                    if sv < 0:
+                        shape_error = 1
+                        err.code = E_S_VALUE
+                        err.start = first_arg
+                        err.end = first_arg_end
+        if shape_error == 1:   # just recorded: locate it
+            shape_error = 2
+            err.what = kind
+            err.line = stmt_line
+            err.stmt = ks
+            err.a = ntok
+
+
+# ------------------------------------------------------------------------------ numbers
+cdef inline Py_ssize_t _parse_double(Buf* s, Py_ssize_t i, double* out) noexcept nogil:
+    """Parse [+-]digits[.digits][(e|E)[+-]digits] at i into the correctly rounded float64.
+
+    Returns the end of the number, or -1 if the token there is not such a number (or is not
+    finite). Exact fast path (Clinger): a mantissa below 2^53 and a power of ten up to 22 give the
+    correctly rounded result with one IEEE multiply or divide; anything else goes to strtod on a
+    NUL-terminated copy of the token.
+    """
+    cdef Py_ssize_t start = i, n = s.n
+    cdef const uint8_t* d = s.d
+    cdef bint negative = False, exact = True
+    cdef uint64_t mantissa = 0
+    cdef int significant = 0, digits = 0
+    cdef int64_t exp10 = 0, e = 0
+    cdef bint eneg = False
+    cdef int edigits = 0
+    cdef uint8_t c
+    cdef double value
+    cdef char small[64]
+    cdef char* copy
+    cdef char* endp
+    cdef Py_ssize_t length
+    if i < n and (d[i] == 45 or d[i] == 43):
+        negative = d[i] == 45
+        i += 1
+    while i < n:
+        c = d[i] - 48
+        if c > 9:
+            break
+        digits += 1
+        if mantissa == 0 and c == 0:
+            pass
+        elif significant < 19:
+            mantissa = mantissa * 10 + c
+            significant += 1
+        else:
+            exp10 += 1
+            if c != 0:
+                exact = False
+        i += 1
+    if i < n and d[i] == 46:
+        i += 1
+        while i < n:
+            c = d[i] - 48
+            if c > 9:
+                break
+            digits += 1
+            if mantissa == 0 and c == 0:
+                exp10 -= 1
+            elif significant < 19:
+                mantissa = mantissa * 10 + c
+                significant += 1
+                exp10 -= 1
+            elif c != 0:
+                exact = False
+            i += 1
+    if digits == 0:
+        return -1
+    if i < n and (d[i] == 101 or d[i] == 69):
+        i += 1
+        if i < n and (d[i] == 45 or d[i] == 43):
+            eneg = d[i] == 45
+            i += 1
+        while i < n:
+            c = d[i] - 48
+            if c > 9:
+                break
+            if e < 100000000:
+                e = e * 10 + c
+            edigits += 1
+            i += 1
+        if edigits == 0:
+            return -1
+        exp10 += -e if eneg else e
+    if not _is_end(s, i):
+        return -1
+    if mantissa == 0:
+        value = 0.0
+    elif exact and mantissa < (<uint64_t>1 << 53) and -22 <= exp10 <= 22:
+        if exp10 >= 0:
+            value = <double>mantissa * P10[exp10]
+        else:
+            value = <double>mantissa / P10[-exp10]
+    else:
+        length = i - start
+        if length < 64:
+            copy = small
+        else:
+            copy = <char*>malloc(length + 1)
+            if copy == NULL:
+                return -1
+        memcpy(copy, d + start, length)
+        copy[length] = 0
+        value = strtod(copy, &endp)
+        if copy != small:
+            free(copy)
+        if value - value != 0.0:   # inf (overflow); NaN cannot come out of a decimal
+            return -1
+        out[0] = value             # strtod applied the sign already
+        return i
+    out[0] = -value if negative else value
+    return i
+
+
+# ------------------------------------------------------------------------------ indices
+cdef inline int _field_index(const uint8_t* d, Py_ssize_t a, Py_ssize_t b, int64_t count,
+                             int64_t total, int64_t* out) noexcept nogil:
+    """The slow, exact check of one index field d[a:b] (the reference's _index): 0 and the
+    0-based index in out, or 1 when it is not a valid index."""
+    cdef bint negative = False
+    cdef int64_t v = 0
+    cdef int significant = 0
+    cdef Py_ssize_t i = a
+    if i < b and d[i] == 45:
+        negative = True
+        i += 1
+    if i >= b:
+        return 1
+    while i < b:
+        if d[i] < 48 or d[i] > 57:
+            return 1
+        if v != 0 or d[i] != 48:
+            significant += 1
+            if significant > 18:
+                return 1
+            v = v * 10 + (d[i] - 48)
+        i += 1
+    if negative:
+        if v == 0 or count - v < 0:
+            return 1
+        out[0] = count - v
+        return 0
+    if v == 0 or v > total:
+        return 1
+    out[0] = v - 1
+    return 0
+
+
+cdef int _corner_slow(Buf* s, Py_ssize_t ts, int max_fields, int64_t* counts, int64_t* totals,
+                      int64_t* result, ParseError* err) noexcept nogil:
+    """One corner token at ts, checked exactly as the reference does (field count, then each
+    field in order). result gets position, texcoord, normal (-1 for none). 0 ok, 1 error."""
+    cdef Py_ssize_t te = _token_end(s, ts), i, a, b
+    cdef Py_ssize_t bounds[4]
+    cdef int nfields = 1, k
+    bounds[0] = ts
+    for i in range(ts, te):
+        if s.d[i] == 47:
+            if nfields < 3:
+                bounds[nfields] = i + 1
+            nfields += 1
+    if nfields > max_fields or s.d[ts] == 47:
+        err.code = E_CORNER
+        err.start = ts
+        err.end = te
+        return 1
+    result[1] = -1
+    result[2] = -1
+    for k in range(nfields):
+        a = bounds[k]
+        b = bounds[k + 1] - 1 if k + 1 < nfields else te
+        if k == 1 and a == b:
+            continue
+        if k == 2 and a == b:
+            err.code = E_CORNER
+            err.start = ts
+            err.end = te
+            return 1
+        if _field_index(s.d, a, b, counts[k], totals[k], &result[k]):
+            err.code = E_INDEX
+            err.what = k
+            err.start = a
+            err.end = b
+            err.a = counts[k]
+            err.b = totals[k]
+            return 1
+    return 0
+
+
+cdef inline Py_ssize_t _digits(const uint8_t* d, Py_ssize_t i, Py_ssize_t n, int64_t* out) noexcept nogil:
+    """Parse -?[0-9]{1,18} at i (no leading zero trouble for the values that matter); returns the
+    end or -1 (no digits / too many). out gets the signed value."""
+    cdef bint negative = False
+    cdef int64_t v = 0
+    cdef Py_ssize_t start
+    cdef uint8_t c
+    if i < n and d[i] == 45:
+        negative = True
+        i += 1
+    start = i
+    while i < n:
+        c = d[i] - 48
+        if c > 9:
+            break
+        v = v * 10 + c
+        i += 1
+        if i - start > 18:
+            return -1
+    if i == start:
+        return -1
+    out[0] = -v if negative else v
+    return i
+
+
+cdef inline bint _resolve(int64_t v, int64_t count, int64_t total, int64_t* out) noexcept nogil:
+    if v > 0:
+        if v > total:
+            return False
+        out[0] = v - 1
+        return True
+    if v == 0 or count + v < 0:
+        return False
+    out[0] = count + v
+    return True
+
+
+cdef inline Py_ssize_t _corner(Buf* s, Py_ssize_t i, int max_fields, int64_t* counts,
+                               int64_t* totals, int64_t* result, ParseError* err) noexcept nogil:
+    """One corner 'p', 'p/t', 'p//n' or 'p/t/n' at i; returns the end of the token or -1 (err)."""
+    cdef Py_ssize_t j
+    cdef int64_t v
+    cdef const uint8_t* d = s.d
+    cdef Py_ssize_t n = s.n
+    j = _digits(d, i, n, &v)
+    if j < 0 or not _resolve(v, counts[0], totals[0], &result[0]):
+        return _corner_tail(s, i, max_fields, counts, totals, result, err)
+    result[1] = -1
+    result[2] = -1
+    if j < n and d[j] == 47 and max_fields > 1:
+        j += 1
+        if j < n and d[j] == 47:
+            if max_fields < 3:
+                return _corner_tail(s, i, max_fields, counts, totals, result, err)
+            j += 1
+        else:
+            j = _digits(d, j, n, &v)
+            if j < 0 or not _resolve(v, counts[1], totals[1], &result[1]):
+                return _corner_tail(s, i, max_fields, counts, totals, result, err)
+            if j < n and d[j] == 47 and max_fields > 2:
+                j += 1
+            elif _is_end(s, j):
+                return j
+            else:
+                return _corner_tail(s, i, max_fields, counts, totals, result, err)
+        j = _digits(d, j, n, &v)
+        if j < 0 or not _resolve(v, counts[2], totals[2], &result[2]):
+            return _corner_tail(s, i, max_fields, counts, totals, result, err)
+    if _is_end(s, j):
+        return j
+    return _corner_tail(s, i, max_fields, counts, totals, result, err)
+
+
+cdef Py_ssize_t _corner_tail(Buf* s, Py_ssize_t i, int max_fields, int64_t* counts, int64_t* totals,
+                             int64_t* result, ParseError* err) noexcept nogil:
+    if _corner_slow(s, i, max_fields, counts, totals, result, err):
+        return -1
+    return _token_end(s, i)
+
+
+# ------------------------------------------------------------------------------ pass 2
+cdef struct Out:
+    double* positions
+    double* w
+    double* colors
+    double* texcoords
+    int tex_width
+    double* normals
+    int64_t* face_start
+    int64_t* corner_position
+    int64_t* corner_texcoord
+    int64_t* corner_normal
+    int64_t* line_start
+    int64_t* line_position
+    int64_t* line_texcoord
+    int64_t* point_start
+    int64_t* point_position
+    int64_t* events
+    Counts cap
+
+
+cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
+    """Pass 2: parse every statement that starts before byte `stop` into o. 0 ok, 1 error."""
+    cdef Py_ssize_t i = 0, ks, ke, ts, te, stmt_line, first = 0, last = 0
+    cdef int kind, k, ntok
+    cdef int64_t nv = 0, nvt = 0, nvn = 0, nf = 0, nl = 0, npt = 0, cf = 0, cl = 0, cp = 0, ne = 0
+    cdef int64_t counts[3]
+    cdef int64_t totals[3]
+    cdef int64_t corner[3]
+    cdef double vals[6]
+    cdef int64_t* ev
+    cdef uint8_t c
+    totals[0] = o.cap.v
+    totals[1] = o.cap.vt
+    totals[2] = o.cap.vn
+    s.line = 1
+    o.face_start[0] = 0
+    o.line_start[0] = 0
+    o.point_start[0] = 0
+    while True:
+        stmt_line = s.line
+        i = _skip_blanks(s, i)
+        if i < 0 or i >= s.n:
+            return 0
+        if s.d[i] == 10:
+            i += 1
+            s.line += 1
+            continue
+        if i >= stop:
+            return 0
+        ks = i
+        ke = _token_end(s, i)
+        i = ke
+        if s.d[ks] == 35:
+            i = _skip_comment(s, i, err)
+            if i < 0:
+                return 1
+            continue
+        kind = _keyword(s.d + ks, ke - ks)
+        err.line = stmt_line
+        err.stmt = ks
+        err.what = kind
+        if kind == K_V or kind == K_VT or kind == K_VN:
+            ntok = 0
+            while True:
+                i = _skip_blanks(s, i)
+                if i < 0 or i >= s.n or s.d[i] == 10:
+                    break
+                if s.d[i] == 35:
+                    i = _skip_comment(s, i, err)
+                    break
+                if ntok >= 6:
+                    err.code = E_INTERNAL
+                    return 1
+                te = _parse_double(s, i, &vals[ntok])
+                if te < 0:
+                    err.code = E_NUMBER
+                    err.start = i
+                    err.end = _token_end(s, i)
+                    return 1
+                i = te
+                ntok += 1
+            if i < 0:
+                return 1
+            if kind == K_V:
+                if nv >= o.cap.v or ntok < 3:
+                    err.code = E_INTERNAL
+                    return 1
+                o.positions[3 * nv] = vals[0]
+                o.positions[3 * nv + 1] = vals[1]
+                o.positions[3 * nv + 2] = vals[2]
+                if ntok == 4:
+                    o.w[nv] = vals[3]
+                elif ntok == 6:
+                    o.colors[3 * nv] = vals[3]
+                    o.colors[3 * nv + 1] = vals[4]
+                    o.colors[3 * nv + 2] = vals[5]
+                nv += 1
+            elif kind == K_VT:
+                if nvt >= o.cap.vt or ntok > o.tex_width:
+                    err.code = E_INTERNAL
+                    return 1
+                for k in range(ntok):
+                    o.texcoords[o.tex_width * nvt + k] = vals[k]
+                nvt += 1
+            else:
+                if nvn >= o.cap.vn or ntok != 3:
+                    err.code = E_INTERNAL
+                    return 1
+                o.normals[3 * nvn] = vals[0]
+                o.normals[3 * nvn + 1] = vals[1]
+                o.normals[3 * nvn + 2] = vals[2]
+                nvn += 1
+        elif kind == K_F or kind == K_L or kind == K_P:
+            counts[0] = nv
+            counts[1] = nvt
+            counts[2] = nvn
+            while True:
+                i = _skip_blanks(s, i)
+                if i < 0 or i >= s.n or s.d[i] == 10:
+                    break
+                if s.d[i] == 35:
+                    i = _skip_comment(s, i, err)
+                    break
+                if kind == K_F:
+                    if cf >= o.cap.corners_f:
+                        err.code = E_INTERNAL
+                        return 1
+                    i = _corner(s, i, 3, counts, totals, corner, err)
+                    if i < 0:
+                        return 1
+                    o.corner_position[cf] = corner[0]
+                    o.corner_texcoord[cf] = corner[1]
+                    o.corner_normal[cf] = corner[2]
+                    cf += 1
+                elif kind == K_L:
+                    if cl >= o.cap.corners_l:
+                        err.code = E_INTERNAL
+                        return 1
+                    i = _corner(s, i, 2, counts, totals, corner, err)
+                    if i < 0:
+                        return 1
+                    o.line_position[cl] = corner[0]
+                    o.line_texcoord[cl] = corner[1]
+                    cl += 1
+                else:
+                    if cp >= o.cap.corners_p:
+                        err.code = E_INTERNAL
+                        return 1
+                    i = _corner(s, i, 1, counts, totals, corner, err)
+                    if i < 0:
+                        return 1
+                    o.point_position[cp] = corner[0]
+                    cp += 1
+            if i < 0:
+                return 1
+            if kind == K_F:
+                if nf >= o.cap.f:
+                    err.code = E_INTERNAL
+                    return 1
+                nf += 1
+                o.face_start[nf] = cf
+            elif kind == K_L:
+                if nl >= o.cap.l:
+                    err.code = E_INTERNAL
+                    return 1
+                nl += 1
+                o.line_start[nl] = cl
+            else:
+                if npt >= o.cap.p:
+                    err.code = E_INTERNAL
+                    return 1
+                npt += 1
+                o.point_start[npt] = cp
+        else:
+            # a name / smoothing / mtllib / unknown statement: one event; for the named ones the
+            # byte range from the first to the last argument token (Python joins the tokens)
+            ntok = 0
+            first = ke
+            last = ke
+            while True:
+                i = _skip_blanks(s, i)
+                if i < 0 or i >= s.n or s.d[i] == 10:
+                    break
+                if s.d[i] == 35:
+                    i = _skip_comment(s, i, err)
+                    break
+                te = _token_end(s, i)
+                if ntok == 0:
+                    first = i
+                last = te
+                ntok += 1
+                i = te
+            if i < 0:
+                return 1
+            if ne >= o.cap.events:
+                err.code = E_INTERNAL
+                return 1
+            ev = o.events + EV_COLUMNS * ne
+            ev[0] = kind
+            ev[1] = stmt_line
+            ev[2] = nf
+            ev[3] = nl
+            ev[4] = npt
+            if kind == K_UNKNOWN:
+                ev[5] = ks
+                ev[6] = ke
+            else:
+                ev[5] = first
+                ev[6] = last
+            ev[7] = _smoothing_value(s.d + first, last - first) if kind == K_S else 0
+            ne += 1
+
+
+def parse(const uint8_t[::1] data not None):
+    """Parse OBJ bytes. Returns (arrays: dict, events: int64 (E, 8), error: dict | None).
+
+    On an error the arrays are partial and must not be used."""
+    cdef Buf s
+    cdef Counts cnt
+    cdef ParseError err1, err2
+    cdef Out o
+    cdef Py_ssize_t stop
+    cdef int failed = 0
+    s.d = &data[0] if data.shape[0] > 0 else NULL
+    s.n = data.shape[0]
+    cnt = Counts(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+    err1 = ParseError(0, 0, 0, 0, 0, 0, 0, 0)
+    err2 = ParseError(0, 0, 0, 0, 0, 0, 0, 0)
+    with nogil:
+        _count(&s, &cnt, &err1)
+    if err1.code == E_BAD_BYTE or err1.code == E_CONT_EOF:
+        return None, None, _error_dict(&err1)
+    width = max(2, cnt.vt_width) if cnt.vt else 2
+    positions = np.empty((cnt.v, 3), np.float64)
+    w = np.ones(cnt.v, np.float64) if cnt.any_w else None
+    colors = np.ones((cnt.v, 3), np.float64) if cnt.any_color else None
+    texcoords = np.zeros((cnt.vt, width), np.float64)
+    normals = np.empty((cnt.vn, 3), np.float64)
+    face_start = np.empty(cnt.f + 1, np.int64)
+    corner_position = np.empty(cnt.corners_f, np.int64)
+    corner_texcoord = np.empty(cnt.corners_f, np.int64)
+    corner_normal = np.empty(cnt.corners_f, np.int64)
+    line_start = np.empty(cnt.l + 1, np.int64)
+    line_position = np.empty(cnt.corners_l, np.int64)
+    line_texcoord = np.empty(cnt.corners_l, np.int64)
+    point_start = np.empty(cnt.p + 1, np.int64)
+    point_position = np.empty(cnt.corners_p, np.int64)
+    events = np.empty((cnt.events, EV_COLUMNS), np.int64)
+    o.positions = _f64(positions)
+    o.w = _f64(w) if w is not None else NULL
+    o.colors = _f64(colors) if colors is not None else NULL
+    o.texcoords = _f64(texcoords)
+    o.tex_width = width
+    o.normals = _f64(normals)
+    o.face_start = _i64(face_start)
+    o.corner_position = _i64(corner_position)
+    o.corner_texcoord = _i64(corner_texcoord)
+    o.corner_normal = _i64(corner_normal)
+    o.line_start = _i64(line_start)
+    o.line_position = _i64(line_position)
+    o.line_texcoord = _i64(line_texcoord)
+    o.point_start = _i64(point_start)
+    o.point_position = _i64(point_position)
+    o.events = _i64(events)
+    o.cap = cnt
+    stop = err1.stmt if err1.code != E_NONE else s.n + 1
+    with nogil:
+        failed = _fill(&s, &o, stop, &err2)
+    if failed:
+        return None, None, _error_dict(&err2)
+    if err1.code != E_NONE:
+        return None, None, _error_dict(&err1)
+    arrays = dict(positions=positions, position_w=w, colors=colors, texcoords=texcoords,
+                  normals=normals, face_start=face_start, corner_position=corner_position,
+                  corner_texcoord=corner_texcoord, corner_normal=corner_normal,
+                  line_start=line_start, line_position=line_position, line_texcoord=line_texcoord,
+                  point_start=point_start, point_position=point_position)
+    return arrays, events, None
+
+
+cdef double* _f64(cnp.ndarray a):
+    return <double*>cnp.PyArray_DATA(a)
+
+
+cdef int64_t* _i64(cnp.ndarray a):
+    return <int64_t*>cnp.PyArray_DATA(a)
+
+
+cdef dict _error_dict(ParseError* e):
+    return {"code": ERROR_NAMES.get(e.code, "internal"), "what": e.what, "line": e.line,
+            "start": e.start, "end": e.end, "a": e.a, "b": e.b}

@@ -1,0 +1,223 @@
+"""The native OBJ reader against the reference reader (the executable spec) and by hand."""
+
+from __future__ import annotations
+
+import io
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from test_obj_gen import mutated, obj_files
+
+import meshtool
+from meshtool.errors import InputError, MeshtoolWarning
+from meshtool.obj.reader import parse_obj
+from meshtool.obj.reference import parse_obj_reference
+
+SETTINGS = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def outcome(parse, data):
+    """('mesh', Mesh, warnings) or ('error', message, line) for one parse."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            mesh = parse(data, "t.obj")
+        except InputError as exc:
+            return ("error", str(exc), exc.line)
+    return ("mesh", mesh, [str(w.message) for w in caught if issubclass(w.category, MeshtoolWarning)])
+
+
+def assert_same(data):
+    ref = outcome(parse_obj_reference, data)
+    nat = outcome(parse_obj, data)
+    assert ref[0] == nat[0], (ref, nat)
+    if ref[0] == "error":
+        assert ref == nat
+    else:
+        assert ref[1].differences(nat[1]) == []
+        assert ref[2] == nat[2]
+        nat[1].validate()
+        # bit-identical floats, not just equal (-0.0 vs 0.0)
+        for name in ("positions", "texcoords", "normals"):
+            assert getattr(ref[1], name).tobytes() == getattr(nat[1], name).tobytes()
+    return nat
+
+
+@SETTINGS
+@given(obj_files())
+def test_native_equals_reference_on_valid_files(data):
+    result = assert_same(data)
+    assert result[0] == "mesh", result
+
+
+@SETTINGS
+@given(mutated())
+def test_native_equals_reference_on_mutated_files(data):
+    assert_same(data)
+
+
+@SETTINGS
+@given(st.binary(max_size=200))
+def test_random_bytes_give_a_mesh_or_a_located_error(data):
+    result = assert_same(data)
+    if result[0] == "error":
+        assert result[2] is not None and result[1].startswith(f"t.obj:{result[2]}: ")
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.sampled_from([b"v", b"vt", b"f", b"l", b"p", b"g", b"s", b" ", b"\\", b"\n",
+                                 b"\r", b"/", b"-", b"1", b"2", b"0", b".", b"e", b"#", b"\xc3",
+                                 b"\xa9", b"\t", b"off", b"9" * 20]), max_size=40).map(b"".join))
+def test_token_soup_agrees(data):
+    assert_same(b"v 0 0 0\nv 1 0 0\nvt 0 0\nvn 0 0 1\n" + data)
+
+
+def test_floats_are_correctly_rounded():
+    tokens = ["0.1", "0.3", "1e23", "8.98846567431158e307", "2.2250738585072011e-308",
+              "4.9406564584124654e-324", "2.4703282292062327e-324", "2.4703282292062328e-324",
+              "9007199254740993", "9007199254740992.5", "1.00000000000000011102230246251565404236316680908203125",
+              "0." + "0" * 30 + "1", "1" + "0" * 30, "123456789012345678901234567890e-10",
+              "-0", "1E+005", ".5", "5.", "1e-400", "0e999", "1.7976931348623157e308", "179769313486231580793728971405301e276"]
+    data = "".join(f"v {t} 0 0\n" for t in tokens).encode()
+    got = parse_obj(data).positions[:, 0]
+    want = np.array([float(t) for t in tokens])
+    assert got.tobytes() == want.tobytes()
+
+
+def test_legal_forms():
+    data = (b"# header\r\n"
+            b"mtllib  a.mtl\r\n"
+            b"v 0 0 0 0.5\r\n"          # w
+            b"\tv 1 0 0\r\n"            # tab, leading blank
+            b"  v 1 1 0 # trailing comment\r\n"
+            b"v 0 1 \\\r\n 0\r\n"       # continuation over CRLF
+            b"vt .5 1E+005\nvt 1\nvt 0 0 1\n"
+            b"vn 0 0 1\n"
+            b"o thing\ng a   b\nusemtl red\ns 2\n"
+            b"f 1/1/1 2//1 3/2 4\n"
+            b"g\ns off\n"
+            b"f -4 -3 -2 -1\n"
+            b"l 1/1 2/2 3\n"
+            b"p 1 2\n"
+            b"cstype bezier\ndeg 3\ncurv 0 1 1 2\nend\n")
+    with pytest.warns(MeshtoolWarning, match=r"x\.obj: ignored statements it does not model: "
+                                             r"cstype x1, curv x1, deg x1, end x1"):
+        m = parse_obj(data, "x.obj")
+    m.validate()
+    assert m.positions.tolist() == [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]
+    assert m.position_w.tolist() == [0.5, 1, 1, 1]
+    assert m.colors is None
+    assert m.texcoords.tolist() == [[0.5, 100000.0, 0], [1, 0, 0], [0, 0, 1]]
+    assert m.face_start.tolist() == [0, 4, 8]
+    assert m.corner_position.tolist() == [0, 1, 2, 3, 0, 1, 2, 3]
+    assert m.corner_texcoord.tolist() == [0, -1, 1, -1, -1, -1, -1, -1]
+    assert m.corner_normal.tolist() == [0, 0, -1, -1, -1, -1, -1, -1]
+    assert m.object_names == ["thing"] and m.group_names == ["a b"] and m.material_names == ["red"]
+    assert m.face_object.tolist() == [0, 0]
+    assert m.face_group.tolist() == [0, -1]
+    assert m.face_material.tolist() == [0, 0]
+    assert m.face_smoothing.tolist() == [2, 0]
+    assert m.line_start.tolist() == [0, 3] and m.line_texcoord.tolist() == [0, 1, -1]
+    assert m.line_group.tolist() == [-1] and m.line_material.tolist() == [0]
+    assert m.point_position.tolist() == [0, 1]
+    assert m.mtllibs == ["a.mtl"]
+    assert m.face_object.dtype == np.int32 and m.corner_position.dtype == np.int64
+
+
+def test_colors_and_forward_references():
+    m = parse_obj(b"f 1 2 3\nv 0 0 0 1 0 0\nv 1 0 0\nv 0 1 0 0 0.5 1\ns on\n")
+    assert m.colors.tolist() == [[1, 0, 0], [1, 1, 1], [0, 0.5, 1]]
+    assert m.position_w is None
+    assert m.corner_position.tolist() == [0, 1, 2]
+    assert m.face_smoothing.tolist() == [0]
+
+
+@pytest.mark.parametrize("data, message", [
+    (b"v 0 0 0\nv 1 0 0\nf 1 2\n", "3: 'f' needs at least 3 corners, has 2"),
+    (b"v 0 0 0\nl 1\n", "2: 'l' needs at least 2 corners, has 1"),
+    (b"p\n", "1: 'p' needs at least 1 corners, has 0"),
+    (b"v 0 0 0\nf 1 1 0\n", "2: position index 0 is not valid (OBJ indices start at 1)"),
+    (b"v 0 0 0\nf 1 1 -2\n", "2: relative position index -2 points before the first position (1 defined so far)"),
+    (b"v 0 0 0\n" * 96 + b"f 1 2 97\n", "97: position index 97 out of range (file has 96 positions)"),
+    (b"v 0 0 0\nvt 0 0\nf 1/2 1/1 1/1\n", "3: texcoord index 2 out of range (file has 1 texcoords)"),
+    (b"v 0 0 0\nf 1//1 1//1 1//1\n", "2: normal index 1 out of range (file has 0 normals)"),
+    (b"v 0 0 0\nf 1/1/1/1 1 1\n", "2: bad corner '1/1/1/1'"),
+    (b"v 0 0 0\nf 1// 1 1\n", "2: bad corner '1//'"),
+    (b"v 0 0 0\nf /1 1 1\n", "2: bad corner '/1'"),
+    (b"v 0 0 0\np 1/1\n", "2: bad corner '1/1'"),
+    (b"v 0 0 0\nf 1 x 1\n", "2: position index expected, found 'x'"),
+    (b"v 0 0 0\nf 1 +1 1\n", "2: position index expected, found '+1'"),
+    (b"v 0 0 0\nf 1 1 99999999999999999999999\n",
+     "2: position index 99999999999999999999999 out of range (file has 1 positions)"),
+    (b"v 1 2 x3\n", "1: v: number expected, found 'x3'"),
+    (b"v 1 2 3.4.5\n", "1: v: number expected, found '3.4.5'"),
+    (b"v 1 2 1e\n", "1: v: number expected, found '1e'"),
+    (b"vn 1 nan 3\n", "1: vn: non-finite coordinate 'nan'"),
+    (b"vt -inf\n", "1: vt: non-finite coordinate '-inf'"),
+    (b"v 1 2 1.#IND\n", "1: v: non-finite coordinate '1.#IND'"),
+    (b"v 1 2 1e999\n", "1: v: non-finite coordinate '1e999'"),
+    (b"v 1 2\n", "1: 'v' needs 3 coordinates (optionally w, or r g b), has 2 numbers"),
+    (b"v 1 2 3 4 5\n", "1: 'v' needs 3 coordinates (optionally w, or r g b), has 5 numbers"),
+    (b"vt\n", "1: 'vt' needs 1 to 3 numbers, has 0"),
+    (b"vn 1 2\n", "1: 'vn' needs 3 numbers, has 2"),
+    (b"v 1 2 3 \\\n", "1: line continuation '\\' at the end of the file"),
+    (b"v 1 2 3\nv 1 2 3 \\", "2: line continuation '\\' at the end of the file"),
+    (b"v 1 2 3\nf 1 1 1\x00\n", "2: file contains a NUL byte: not a text file"),
+    (b"v 1 2 3\n\nf 1 1 1 \x07\n", "3: file contains control character 0x07: not a text file"),
+    (b"g caf\xe9\n", "1: name is not valid UTF-8 text"),
+    (b"usemtl \xed\xa0\x80\n", "1: name is not valid UTF-8 text"),
+    (b"s maybe\n", "1: 's' needs a number, 'off' or 'on', found 'maybe'"),
+    (b"s 1 2\n", "1: 's' needs one value (a number, 'off' or 'on')"),
+    (b"s 4294967296\n", "1: smoothing group 4294967296 out of range (at most 2147483647)"),
+])
+def test_errors_are_located(data, message):
+    for parse in (parse_obj, parse_obj_reference):
+        with pytest.raises(InputError) as info:
+            parse(data, "bad.obj")
+        assert str(info.value) == f"bad.obj:{message}"
+        assert info.value.line == int(message.split(":")[0])
+
+
+def test_error_line_is_where_the_statement_starts():
+    data = b"v 0 0 0\nf 1 \\\n 1 \\\n 2\n"
+    with pytest.raises(InputError, match=r"^x:2: position index 2 out of range"):
+        parse_obj(data, "x")
+    # the first error in the file wins, whatever kind it is; a NUL byte wins over all
+    with pytest.raises(InputError, match=r"^x:1: v: number"):
+        parse_obj(b"v 1 2 y\nf 1 2\n", "x")
+    with pytest.raises(InputError, match=r"^x:2: 'f' needs"):
+        parse_obj(b"v 1 2 3\nf 1 2\nv 1 2 y\n", "x")
+    with pytest.raises(InputError, match=r"^x:3: file contains a NUL"):
+        parse_obj(b"v 1 2 y\nf 1 2\n\0", "x")
+
+
+def test_read_obj_sources(tmp_path):
+    data = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+    path = tmp_path / "t.obj"
+    path.write_bytes(data)
+    for source in (path, str(path), io.BytesIO(data), data, bytearray(data), memoryview(data)):
+        assert meshtool.read_obj(source).corner_position.tolist() == [0, 1, 2]
+    path.write_bytes(data + b"f 1 2 4\n")
+    with pytest.raises(InputError, match=rf"^{path}:5: position index 4 out of range"):
+        meshtool.read_obj(path)
+    with open(path, "rb") as fh, pytest.raises(InputError, match=rf"^{path}:5:"):
+        meshtool.read_obj(fh)
+    # any bytes-like: a non-contiguous or multi-byte view is copied
+    assert parse_obj(np.frombuffer(data, np.uint8)).n_faces == 1
+
+
+def test_unused_names_keep_table_order():
+    m = parse_obj(b"v 0 0 0\ng a\ng b\nf 1 1 1\ng a\nf 1 1 1\n")
+    assert m.group_names == ["a", "b"]
+    assert m.face_group.tolist() == [1, 0]
+
+
+def test_many_name_events_vectorized():
+    body = b"".join(b"usemtl m%d\ns %d\nf 1 1 1\n" % (i % 7, i) for i in range(2000))
+    m = parse_obj(b"v 0 0 0\n" + body)
+    assert m.material_names == [f"m{i}" for i in range(7)]
+    assert m.face_material.tolist() == [i % 7 for i in range(2000)]
+    assert m.face_smoothing.tolist() == list(range(2000))
