@@ -1,0 +1,415 @@
+"""meshtool csg: booleans by manifold3d that keep texcoords, normals and per-face names."""
+
+import numpy as np
+import pytest
+from conftest import run_meshtool
+
+import meshtool
+from meshtool.errors import InputError
+from meshtool.mesh import Mesh
+from meshtool.ops.csg import csg, flip_faces
+from meshtool.ops.geometry import face_unit_normals, signed_volume
+from meshtool.ops.topology import topology_report
+
+# ------------------------------------------------------------------------------------------ shapes
+BOX_QUADS = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]])
+
+
+def box(lo, hi, material=None, textured=False) -> Mesh:
+    """Axis-aligned box as 6 outward quads; textured: every face its own [0,1]^2 UVs (all edges seams)
+    and flat normals, so the box is closed by positions only."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    kw = {}
+    if textured:
+        kw = dict(texcoords=[[0, 0], [1, 0], [1, 1], [0, 1]], face_texcoords=np.tile([0, 1, 2, 3], (6, 1)),
+                  normals=[[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], [0, 0, -1], [0, 0, 1]],
+                  face_normals=np.repeat(np.arange(6), 4).reshape(6, 4))
+    m = Mesh.from_polygons(lo + corners * (hi - lo), BOX_QUADS, **kw)
+    if material is not None:
+        m.material_names = [material]
+        m.face_material = np.zeros(6, np.int32)
+        m.object_names = [f"obj_{material}"]
+        m.face_object = np.zeros(6, np.int32)
+        m.group_names = [f"grp_{material}"]
+        m.face_group = np.zeros(6, np.int32)
+        m.face_smoothing = np.full(6, 7 if material == "red" else 0, np.int32)
+        m.mtllibs = [f"{material}.mtl"]
+    return m
+
+
+def uv_sphere(n_theta=24, n_phi=32, center=(0, 0, 0), radius=1.0) -> Mesh:
+    """Closed UV sphere: lat-long quads split in two, pole fans; texcoords (u = phi / 2pi, v = 1 -
+    theta / pi) with a seam column and per-pole-triangle pole texcoords; unit normals per position."""
+    theta = np.linspace(0, np.pi, n_theta + 1)[1:-1]
+    phi = np.linspace(0, 2 * np.pi, n_phi + 1)[:-1]
+    tt, pp = np.meshgrid(theta, phi, indexing="ij")
+    unit = np.stack([np.sin(tt) * np.cos(pp), np.sin(tt) * np.sin(pp), np.cos(tt)], -1).reshape(-1, 3)
+    unit = np.vstack([unit, [[0, 0, 1], [0, 0, -1]]])
+    rows, cols = n_theta - 1, n_phi
+    north, south = rows * cols, rows * cols + 1
+    uu, vv = np.meshgrid(np.arange(cols + 1) / cols, 1 - np.arange(1, n_theta) / n_theta, indexing="xy")
+    tex = np.stack([uu, vv], -1).reshape(-1, 2)
+    pole_t = len(tex)
+    mid = (np.arange(cols) + 0.5) / cols
+    tex = np.vstack([tex, np.stack([mid, np.ones(cols)], 1), np.stack([mid, np.zeros(cols)], 1)])
+    tcols = cols + 1
+    i, j = np.arange(rows - 1)[:, None], np.arange(cols)[None, :]
+    jn = (j + 1) % cols
+    q = np.stack([i * cols + j, (i + 1) * cols + j, (i + 1) * cols + jn, i * cols + jn], -1).reshape(-1, 4)
+    qt = np.stack([i * tcols + j, (i + 1) * tcols + j, (i + 1) * tcols + j + 1, i * tcols + j + 1],
+                  -1).reshape(-1, 4)
+    j = np.arange(cols)
+    jn = (j + 1) % cols
+    last, last_t = (rows - 1) * cols, (rows - 1) * tcols
+    tri = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]], np.stack([np.full(cols, north), j, jn], 1),
+                          np.stack([np.full(cols, south), last + jn, last + j], 1)])
+    ttri = np.concatenate([qt[:, [0, 1, 2]], qt[:, [0, 2, 3]], np.stack([pole_t + j, j, j + 1], 1),
+                           np.stack([pole_t + cols + j, last_t + j + 1, last_t + j], 1)])
+    return Mesh.from_triangles(np.asarray(center, float) + radius * unit, tri, texcoords=tex,
+                               face_texcoords=ttri, normals=unit, face_normals=tri)
+
+
+def closed(mesh: Mesh) -> bool:
+    t = topology_report(mesh)
+    return t["watertight"] and t["consistently_oriented"]
+
+
+def centroids(mesh: Mesh) -> np.ndarray:
+    return mesh.positions[mesh.corner_position].reshape(-1, 3, 3).mean(axis=1)
+
+
+# ------------------------------------------------------------------------------------------ volumes
+A = box([0, 0, 0], [1, 1, 1])
+B = box([0.5, 0.5, 0.5], [2, 2, 2])
+
+
+@pytest.mark.parametrize("op, volume", [("union", 1 + 3.375 - 0.125), ("intersection", 0.125),
+                                        ("difference", 0.875)])
+def test_box_box_volumes(op, volume):
+    r = csg(op, [A, B])
+    assert r.is_triangle_mesh() and closed(r)
+    assert signed_volume(r) == pytest.approx(volume, rel=1e-12)
+    r.validate()
+
+
+def test_union_of_disjoint_boxes_is_the_sum():
+    c = box([3, 0, 0], [4, 2, 0.5])
+    r = csg("union", [A, c])
+    assert signed_volume(r) == pytest.approx(1 + 1, rel=1e-12)
+    assert r.n_faces == 24 and len(r.positions) == 16
+    assert topology_report(r)["components"] == 2
+    # nothing cut: every output position is an input position, bit for bit
+    inputs = {tuple(p) for p in np.vstack([A.positions, c.positions])}
+    assert {tuple(p) for p in r.positions} == inputs
+
+
+def test_disjoint_intersection_is_empty():
+    with pytest.warns(meshtool.MeshtoolWarning, match="the intersection is empty"):
+        r = csg("intersection", [A, box([3, 3, 3], [4, 4, 4])])
+    assert r.n_faces == 0 and len(r.positions) == 0
+    r.validate()
+
+
+def test_sphere_volumes_and_identity():
+    s = uv_sphere(20, 28)
+    cutter = box([0.2, -2, -2], [3, 2, 2])
+    vs, vc = signed_volume(s), signed_volume(meshtool.triangulate(cutter))
+    d, i, u = (signed_volume(csg(op, [s, cutter])) for op in ("difference", "intersection", "union"))
+    assert d + i == pytest.approx(vs, rel=1e-12)
+    assert u + i == pytest.approx(vs + vc, rel=1e-12)
+    # the cap x > 0.2 of the polyhedron: between the cap of the true sphere scaled to the polyhedron
+    cap = np.pi * (1 - 0.2) ** 2 * (2 + 0.2) / 3
+    assert i == pytest.approx(cap, rel=0.02)
+    # a box around the whole sphere: the intersection is the sphere itself, untouched
+    big = csg("intersection", [s, box([-5, -5, -5], [5, 5, 5])])
+    assert signed_volume(big) == pytest.approx(vs, rel=1e-14)
+    assert big.n_faces == s.n_faces
+    assert np.array_equal(np.sort(big.positions, axis=0), np.sort(s.positions, axis=0))
+
+
+def test_nary_equals_chained_binary():
+    # cutters that do not cross each other's cuts: the same volume and the same triangles
+    s1 = uv_sphere(16, 20)
+    s2 = uv_sphere(16, 20, center=(1.2, 0.1, 0), radius=0.5)
+    s3 = uv_sphere(16, 20, center=(-1.1, 0, 0.2), radius=0.6)
+    for op in ("union", "difference"):
+        nary = csg(op, [s1, s2, s3])
+        chained = csg(op, [csg(op, [s1, s2]), s3])  # difference: (s1 - s2) - s3
+        assert closed(nary) and closed(chained)
+        assert signed_volume(nary) == pytest.approx(signed_volume(chained), rel=1e-12), op
+        assert nary.n_faces == chained.n_faces, op
+        assert np.array_equal(np.sort(_triangle_keys(nary)), np.sort(_triangle_keys(chained))), op
+    # crossing cuts: the same volume (the chained result has a few more triangles where the second
+    # cut crosses the first: each triangle of the intermediate mesh is a face of its own)
+    s2 = uv_sphere(16, 20, center=(0.7, 0.1, 0.05), radius=0.9)
+    s3 = uv_sphere(16, 20, center=(0.3, 0.6, -0.2), radius=0.8)
+    for op in ("union", "intersection", "difference"):
+        nary = csg(op, [s1, s2, s3])
+        chained = csg(op, [csg(op, [s1, s2]), s3])
+        assert closed(nary) and closed(chained)
+        assert signed_volume(nary) == pytest.approx(signed_volume(chained), rel=1e-12), op
+        assert nary.n_faces <= chained.n_faces <= 1.05 * nary.n_faces
+    # difference is A minus the union of the rest
+    rest = csg("union", [s2, s3])
+    assert signed_volume(csg("difference", [s1, s2, s3])) == \
+        pytest.approx(signed_volume(csg("difference", [s1, rest])), rel=1e-12)
+
+
+def _triangle_keys(mesh: Mesh) -> list[bytes]:
+    p = mesh.positions[mesh.corner_position].reshape(-1, 3, 3)
+    keys = []
+    for f in range(len(p)):
+        corner = [p[f, k].tobytes() for k in range(3)]
+        r = int(np.argmin(corner))
+        keys.append(b"".join(corner[(r + k) % 3] for k in range(3)))
+    return keys
+
+
+# ------------------------------------------------------------------------------------------ attributes
+def _triangle_table(mesh: Mesh) -> dict:
+    """position-triple (as bytes, rotated to start at the smallest) -> (texcoords (3, 2), normals (3, 3))."""
+    table = {}
+    p = mesh.positions[mesh.corner_position].reshape(-1, 3, 3)
+    t = mesh.texcoords[mesh.corner_texcoord].reshape(-1, 3, mesh.texcoords.shape[1])
+    n = mesh.normals[mesh.corner_normal].reshape(-1, 3, 3)
+    for f in range(len(p)):
+        keys = [p[f, k].tobytes() for k in range(3)]
+        r = int(np.argmin(keys))
+        order = [(r + k) % 3 for k in range(3)]
+        table[b"".join(keys[k] for k in order)] = (t[f, order], n[f, order])
+    return table
+
+
+def test_uvs_and_normals_exact_on_the_uncut_part():
+    s = uv_sphere(24, 32)
+    cutter = box([0.3, 0.2, -0.4], [2, 2, 0.5])
+    r = csg("difference", [s, cutter])
+    assert closed(r)
+    before, after = _triangle_table(s), _triangle_table(r)
+    kept = [k for k in after if k in before]
+    # most of the sphere is away from the box; every triangle there comes back bit-identical
+    assert len(kept) > 0.85 * s.n_faces
+    for k in kept:
+        assert np.array_equal(after[k][0], before[k][0])  # texcoords, the seam's u = 0 and u = 1 too
+        assert np.array_equal(after[k][1], before[k][1])  # normals
+    # the seam survives: more texcoords than positions on the sphere part, u = 1 still present
+    assert (r.texcoords[:, 0] == 1.0).any() and (r.texcoords[:, 0] == 0.0).any()
+
+
+def test_uvs_interpolated_on_the_cut():
+    s = uv_sphere(40, 48)
+    cutter = box([0.5, -0.3, -0.3], [2, 0.3, 0.3])  # across the seam (phi = 0 is +x)
+    r = csg("difference", [s, cutter])
+    original = {p.tobytes() for p in s.positions}
+    new = np.array([p.tobytes() not in original for p in r.positions])
+    assert new.sum() > 20
+    # corners of sphere faces on new positions: interpolated uv against the analytic lat-long map
+    c = np.flatnonzero(new[r.corner_position])
+    f = c // 3
+    on_sphere = np.abs(np.linalg.norm(centroids(r)[f], axis=1) - 1) < 0.01
+    c = c[on_sphere]
+    p = r.positions[r.corner_position[c]]
+    uv = r.texcoords[r.corner_texcoord[c]]
+    theta = np.arccos(np.clip(p[:, 2] / np.linalg.norm(p, axis=1), -1, 1))
+    phi = np.mod(np.arctan2(p[:, 1], p[:, 0]), 2 * np.pi)
+    u_expected = phi / (2 * np.pi)
+    du = np.minimum(np.abs(uv[:, 0] - u_expected), 1 - np.abs(uv[:, 0] - u_expected))  # seam wraps
+    assert du.max() < 0.5 / 48 and np.abs(uv[:, 1] - (1 - theta / np.pi)).max() < 0.5 / 40
+
+
+def test_crease_normals_are_split():
+    s = uv_sphere(30, 40)
+    cutter = box([0.4, -0.5, -0.5], [2, 0.5, 0.5], textured=True)
+    r = csg("difference", [s, cutter])
+    fn = face_unit_normals(r)
+    cn = r.normals[r.corner_normal]
+    # every corner normal is a unit vector on the side of its face
+    assert np.allclose(np.linalg.norm(cn, axis=1), 1, atol=1e-12)
+    assert (np.einsum("ij,ij->i", cn, np.repeat(fn, 3, axis=0)) > 0.5).all()
+    # cavity walls (from the box) carry the box's normals flipped (facing into the cavity), exactly
+    cavity = np.abs(np.linalg.norm(centroids(r), axis=1) - 1) > 0.05
+    assert cavity.sum() > 0
+    wall = cn.reshape(-1, 3, 3)[cavity]
+    assert np.isin(wall, [-1.0, 0.0, 1.0]).all()
+    assert np.array_equal(wall + 0.0, np.broadcast_to(np.round(fn[cavity])[:, None, :], wall.shape) + 0.0)
+    # on the crease: one position, the wall normal on one side and the sphere's on the other
+    crease = np.unique(r.corner_position.reshape(-1, 3)[cavity])
+    crease = np.intersect1d(crease, r.corner_position.reshape(-1, 3)[~cavity])
+    assert len(crease) > 10
+    at = np.isin(r.corner_position, crease)
+    per_pos = {}
+    for pos, nidx in zip(r.corner_position[at], r.corner_normal[at], strict=True):
+        per_pos.setdefault(int(pos), set()).add(int(nidx))
+    assert min(len(v) for v in per_pos.values()) >= 2
+    # the sphere side continues the sphere's smooth normals: close to radial
+    sphere_corners = np.flatnonzero(at & ~np.repeat(cavity, 3))
+    p = r.positions[r.corner_position[sphere_corners]]
+    radial = p / np.linalg.norm(p, axis=1, keepdims=True)
+    assert (np.einsum("ij,ij->i", r.normals[r.corner_normal[sphere_corners]], radial) > 0.99).all()
+
+
+def test_seamed_box_passes_and_keeps_its_seams():
+    # every edge of the textured box is a UV and normal seam: still closed by positions
+    a = box([0, 0, 0], [1, 1, 1], textured=True)
+    r = csg("difference", [a, box([0.5, 0.5, 0.5], [2, 2, 2], textured=True)])
+    assert signed_volume(r) == pytest.approx(0.875, rel=1e-12)
+    assert closed(r)
+    assert (r.corner_texcoord >= 0).all() and (r.corner_normal >= 0).all()
+    # uvs stay in the unit square, and the output's flat normals match each face
+    assert r.texcoords.min() >= 0 and r.texcoords.max() <= 1
+    assert np.allclose(r.normals[r.corner_normal].reshape(-1, 3, 3), face_unit_normals(r)[:, None, :])
+
+
+def test_two_materials_survive_a_union():
+    red = box([0, 0, 0], [1, 1, 1], material="red")
+    blue = box([0.5, 0.25, 0.25], [1.5, 0.75, 0.75], material="blue")
+    r = csg("union", [red, blue])
+    assert closed(r)
+    assert signed_volume(r) == pytest.approx(1 + 0.25 - 0.125, rel=1e-12)
+    assert r.material_names == ["red", "blue"]
+    assert r.object_names == ["obj_red", "obj_blue"]
+    assert r.group_names == ["grp_red", "grp_blue"]
+    assert r.mtllibs == ["red.mtl", "blue.mtl"]
+    # by location: faces with centroid x <= 1 lie on the red box (its x = 1 face keeps a hole)
+    x = centroids(r)[:, 0]
+    is_red = x <= 1 + 1e-12
+    assert is_red.sum() > 0 and (~is_red).sum() > 0
+    assert np.array_equal(r.face_material, np.where(is_red, 0, 1).astype(np.int32))
+    assert np.array_equal(r.face_object, r.face_material) and np.array_equal(r.face_group, r.face_material)
+    assert np.array_equal(r.face_smoothing, np.where(is_red, 7, 0).astype(np.int32))
+    # faces are grouped by input: one material run each
+    assert np.count_nonzero(np.diff(r.face_material)) == 1
+
+
+def test_material_tables_merge_by_name():
+    a = box([0, 0, 0], [1, 1, 1], material="red")
+    b = box([3, 0, 0], [4, 1, 1], material="red")
+    r = csg("union", [a, b])
+    assert r.material_names == ["red"] and (r.face_material == 0).all()
+
+
+# ------------------------------------------------------------------------------------------ bad input
+def _open_box():
+    return A.select_faces(np.arange(5))
+
+
+def _fin_box():
+    # a triangle hanging off edge 0-1: that edge has 3 faces, the fin's other two edges 1
+    m = A.copy()
+    m.positions = np.vstack([m.positions, [[-1, 0, 0.5]]])
+    m.face_start = np.append(m.face_start, m.face_start[-1] + 3)
+    m.corner_position = np.append(m.corner_position, [0, 1, 8])
+    m.corner_texcoord = np.append(m.corner_texcoord, [-1, -1, -1])
+    m.corner_normal = np.append(m.corner_normal, [-1, -1, -1])
+    for name in ("face_object", "face_group", "face_material", "face_smoothing"):
+        setattr(m, name, np.append(getattr(m, name), 0 if name == "face_smoothing" else -1).astype(np.int32))
+    return m.validate()
+
+
+def _misoriented_box():
+    m = meshtool.triangulate(A)
+    t = m.corner_position.reshape(-1, 3).copy()
+    t[:2] = t[:2, ::-1]  # one quad's two triangles flipped
+    return m.replace(corner_position=t.ravel())
+
+
+def test_open_input_is_an_error():
+    with pytest.raises(InputError, match=r"^b\.obj: 4 boundary edges; a closed surface is required$"):
+        csg("union", [A, _open_box()], sources=["a.obj", "b.obj"])
+
+
+def test_nonmanifold_input_is_an_error():
+    with pytest.raises(InputError) as e:
+        csg("union", [_fin_box(), B], sources=["a.obj", "b.obj"])
+    assert str(e.value) == "a.obj: 2 boundary edges, 1 non-manifold edge; a closed surface is required"
+
+
+def test_misoriented_input_is_an_error():
+    with pytest.raises(InputError, match=r"^input 2: 4 edges used twice in the same direction; the faces "
+                                         r"are not consistently oriented"):
+        csg("union", [A, _misoriented_box()])
+
+
+def test_inside_out_input_is_an_error_or_flipped():
+    inverted = flip_faces(meshtool.triangulate(B))
+    with pytest.raises(InputError, match=r"^input 2: inside out \(signed volume -3\.375\); use "
+                                         r"--fix-orientation to flip it$"):
+        csg("difference", [A, inverted])
+    with pytest.warns(meshtool.MeshtoolWarning, match="inside out"):
+        r = csg("difference", [A, inverted], fix_orientation=True)
+    assert signed_volume(r) == pytest.approx(0.875, rel=1e-12)
+
+
+def test_public_api():
+    assert meshtool.csg is csg
+    with pytest.raises(ValueError, match="unknown csg operation"):
+        csg("xor", [A, B])
+
+
+# ------------------------------------------------------------------------------------------ CLI
+def test_cli_difference_and_weld(tmp_path):
+    a, b = tmp_path / "a.obj", tmp_path / "b.obj"
+    meshtool.write_obj(uv_sphere(16, 20), a)
+    meshtool.write_obj(box([0.2, 0.2, 0.2], [2, 2, 2], textured=True), b)
+    rc, _, err = run_meshtool("csg", "difference", a, b, "-o", tmp_path / "out.obj")
+    assert rc == 0, err
+    out = meshtool.read_obj(tmp_path / "out.obj")
+    expected = signed_volume(csg("difference", [meshtool.read_obj(a), meshtool.read_obj(b)]))
+    assert signed_volume(out) == pytest.approx(expected, rel=1e-12)
+    assert closed(out) and "csg difference of 2 meshes" in err
+    rc, _, err = run_meshtool("csg", "difference", a, b, "--weld", "-o", tmp_path / "welded.obj")
+    assert rc == 0, err
+    welded = meshtool.read_obj(tmp_path / "welded.obj")
+    assert welded.n_faces == out.n_faces and closed(welded)
+    # exact duplicates merged: the box's 4 uvs and 6 normals (and their flips) are shared again
+    assert len(welded.texcoords) < len(out.texcoords) and len(welded.normals) < len(out.normals)
+    assert len(np.unique(welded.texcoords, axis=0)) == len(welded.texcoords)
+
+
+def test_cli_errors_exit_3(tmp_path):
+    a, b = tmp_path / "a.obj", tmp_path / "b.obj"
+    meshtool.write_obj(A, a)
+    meshtool.write_obj(_open_box(), b)
+    out = tmp_path / "out.obj"
+    rc, _, err = run_meshtool("csg", "union", a, b, "-o", out)
+    assert rc == 3 and err.strip() == f"meshtool: error: {b}: 4 boundary edges; a closed surface is required"
+    assert not out.exists()
+    meshtool.write_obj(_fin_box(), b)
+    rc, _, err = run_meshtool("csg", "union", a, b, "-o", out)
+    assert rc == 3 and err.strip() == (f"meshtool: error: {b}: 2 boundary edges, 1 non-manifold edge; "
+                                       "a closed surface is required")
+    meshtool.write_obj(flip_faces(meshtool.triangulate(B)), b)
+    rc, _, err = run_meshtool("csg", "difference", a, b, "-o", out)
+    assert rc == 3 and "inside out" in err and "--fix-orientation" in err and not out.exists()
+    rc, _, err = run_meshtool("csg", "difference", a, b, "--fix-orientation", "-o", out)
+    assert rc == 0 and "flipped" in err
+    assert signed_volume(meshtool.read_obj(out)) == pytest.approx(0.875, rel=1e-12)
+    rc, _, err = run_meshtool("csg", "union", a)
+    assert rc == 2 and "at least two inputs" in err
+
+
+def test_cli_crosscheck(tmp_path):
+    a, b = tmp_path / "a.obj", tmp_path / "b.obj"
+    meshtool.write_obj(uv_sphere(16, 20), a)
+    meshtool.write_obj(uv_sphere(16, 20, center=(0.6, 0.2, 0.1), radius=0.8), b)
+    rc, _, err = run_meshtool("csg", "union", a, b, "--crosscheck", "-o", tmp_path / "out.obj")
+    assert rc == 0, err
+    lines = [ln for ln in err.splitlines() if ln.startswith("crosscheck:")]
+    assert len(lines) == 5 and all(ln.split("]")[0] and " ok" in ln for ln in lines)
+    assert "not an independent check" in err and "winding numbers" in err
+
+
+def test_crosscheck_detects_a_wrong_result():
+    from meshtool.refs.csg import crosscheck_csg
+
+    s1, s2 = uv_sphere(12, 16), uv_sphere(12, 16, center=(0.6, 0, 0))
+    wrong = csg("union", [s1, s2])  # reported as an intersection
+    records = crosscheck_csg("intersection", [s1, s2], wrong)
+    by = {r["reference"]: r for r in records}
+    assert not by["libigl fast winding numbers"]["ok"]
+    assert not by["trimesh.boolean (engine manifold)"]["ok"]
+    assert by["meshtool topology"]["ok"]
+    broken = wrong.select_faces(np.arange(wrong.n_faces - 1))  # a hole
+    by = {r["reference"]: r for r in crosscheck_csg("union", [s1, s2], broken)}
+    assert not by["meshtool topology"]["ok"] and not by["manifold3d (result re-imported)"]["ok"]
