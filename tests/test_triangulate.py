@@ -465,3 +465,45 @@ def test_cli_bad_input(meshtool_cli, tmp_path):
     assert stderr.startswith("meshtool: error: ") and "bad.obj:4" in stderr
     assert "Traceback" not in stderr
     assert not out.exists()
+
+
+# ------------------------------------------------------------------------------------ crosscheck
+def test_cli_crosscheck_passes(meshtool_cli, data, tmp_path):
+    code, _, stderr = meshtool_cli("triangulate", data / "mixed.obj", "-o", tmp_path / "t.obj",
+                                   "--crosscheck")
+    assert code == 0, stderr
+    lines = [ln for ln in stderr.splitlines() if ln.startswith("crosscheck:")]
+    assert len(lines) == 4 and all(" ok [" in ln for ln in lines)
+    assert any("vs mapbox_earcut" in ln for ln in lines)
+    assert any("vs manifold3d.triangulate" in ln for ln in lines)
+    assert any("vs pyvista triangulate" in ln for ln in lines)
+    assert "5 simple polygons compared" in stderr
+
+
+def test_crosscheck_catches_a_wrong_triangulation(data):
+    from meshtool.refs.triangulate import crosscheck_triangulation, is_simple
+
+    mesh = meshtool.read_obj(data / "mixed.obj")
+    good = triangulate(mesh)
+    assert all(r["ok"] for r in crosscheck_triangulation(mesh, good))
+    # the L-shaped hexagon (last face) fanned from a corner whose fan leaves the polygon
+    bad = good.copy()
+    last = bad.corner_position[-12:].reshape(4, 3)
+    ring = mesh.corner_position[mesh.face_start[-2]:]
+    k = int(np.argmax([not _fan_ok(mesh, ring, r) for r in range(6)]))
+    assert not _fan_ok(mesh, ring, k)
+    rolled = np.roll(ring, -k)
+    last[:] = np.stack([np.full(4, rolled[0]), rolled[1:5], rolled[2:6]], 1)
+    bad.corner_position[-12:] = last.ravel()
+    results = crosscheck_triangulation(mesh, bad)
+    assert not results[0]["ok"] and results[0]["deviation"] > 1e-3
+    assert all(not r["ok"] for r in results)
+    assert is_simple(np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float))
+    assert not is_simple(np.array([[0, 0], [1, 1], [1, 0], [0, 1]], float))
+    assert not is_simple(np.array([[0, 0], [2, 0], [1, 0], [1, 1]], float))   # fold-back
+
+
+def _fan_ok(mesh, ring, k):
+    p = mesh.positions[np.roll(ring, -k)][:, :2]
+    fan = np.stack([np.zeros(4, int), np.arange(1, 5), np.arange(2, 6)], 1)
+    return bool((signed_areas(p, fan) > 0).all())
