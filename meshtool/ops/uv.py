@@ -53,7 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..mesh import Mesh, gather_ranges
+from ..mesh import Mesh
 from . import uv_overlap
 from .geometry import face_areas
 
@@ -151,13 +151,12 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
     listed = int(opts["max_listed"])
     nf = mesh.n_faces
     deg = mesh.face_degrees()
-    start = mesh.face_start[:-1]
     ct = mesh.corner_texcoord
     corner_face = mesh.corner_face()
 
     # ------------------------------------------------------------------ missing
     has = ct >= 0
-    n_has = np.bincount(corner_face, weights=has, minlength=nf).astype(np.int64) if nf else np.zeros(0, np.int64)
+    n_has = np.bincount(corner_face, weights=has, minlength=nf).astype(np.int64)
     face_uv = n_has == deg
     missing = ~face_uv
     partial = missing & (n_has > 0)
@@ -169,14 +168,14 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
     corner_uv_face = face_uv[corner_face] if nf else np.zeros(0, bool)
 
     # ------------------------------------------------------------------ areas
-    area_3d = face_areas(mesh)
+    area_3d = _face_areas_3d(mesh)
     area_uv = _face_signed_uv_areas(mesh, corner_uv, corner_next)
     area_uv[~face_uv] = 0.0
 
     tri_corner, tri_face = _triangulate_uv(mesh, corner_uv, face_uv, area_uv)
 
     # ------------------------------------------------------------------ islands, seams
-    topo = _uv_edge_topology(mesh, uv_all, corner_next, corner_uv_face)
+    topo = _uv_edge_topology(mesh, uv_all, corner_next, corner_uv_face, corner_face)
     n_islands, face_island = _islands(nf, face_uv, topo)
     w_abs = np.abs(area_uv)
     lab = face_island[face_uv]
@@ -248,7 +247,8 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
     mismatched = _seam_mismatch(topo, seam_tol)
     checks["seams"] = {"ok": not mismatched.any(), "count": topo.seam_count,
                        "length_3d": topo.seam_length, "mismatched": int(mismatched.sum()),
-                       "tolerance": seam_tol, "mismatched_edges": topo.seam_edges[mismatched][:listed].tolist()}
+                       "tolerance": seam_tol,
+                       "mismatched_edges": topo.seam_edges[mismatched][:listed].tolist()}
     min_cov = float(opts["min_coverage"])
     checks["islands"] = {"ok": coverage >= min_cov, "count": int(n_islands), "coverage": coverage,
                          "min_coverage": min_cov, "mirrored": int(len(mirrored_islands))}
@@ -288,6 +288,22 @@ def _stats(values: np.ndarray) -> dict:
             "p95": float(np.percentile(values, 95))}
 
 
+def _cross_norm(e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """float64 (K,) |e1 x e2| of rows of (K, 3) vectors (component-wise: cheaper than np.cross)."""
+    cx = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    cy = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    cz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    return np.sqrt(cx * cx + cy * cy + cz * cz)
+
+
+def _face_areas_3d(mesh: Mesh) -> np.ndarray:
+    """float64 (F,) 3D face areas (Newell's vector area for polygons)."""
+    if mesh.n_faces and mesh.is_triangle_mesh():
+        t = mesh.positions[mesh.corner_position].reshape(-1, 3, 3)
+        return 0.5 * _cross_norm(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    return face_areas(mesh)
+
+
 def _face_signed_uv_areas(mesh: Mesh, corner_uv: np.ndarray, corner_next: np.ndarray) -> np.ndarray:
     """float64 (F,) shoelace area of each face's UV polygon (relative to its first corner)."""
     nf = mesh.n_faces
@@ -307,7 +323,8 @@ def _triangulate_uv(mesh: Mesh, corner_uv, face_uv, area_uv):
     """(tri_corner (K, 3), tri_face (K,)) triangles of the UV faces, as corner indices.
 
     Triangles are themselves; a polygon convex in UV is a fan from its first corner; any other
-    polygon is ear-cut in UV (mapbox_earcut), so the triangles tile the UV polygon exactly.
+    polygon is ear-cut in UV (meshtool.ops.triangulate.triangulate_polygon), so the triangles tile
+    the UV polygon exactly.
     """
     nf = mesh.n_faces
     deg = mesh.face_degrees()
@@ -333,16 +350,12 @@ def _triangulate_uv(mesh: Mesh, corner_uv, face_uv, area_uv):
     tri_corner = np.stack([first, first + k + 1, first + k + 2], axis=1)
     ear_faces = np.flatnonzero(face_uv & concave & (deg > 3))
     if len(ear_faces):
-        import mapbox_earcut
+        from .triangulate import triangulate_polygon
 
         extra_c, extra_f = [], []
         for f in ear_faces:
             s, d = int(start[f]), int(deg[f])
-            idx = mapbox_earcut.triangulate_float64(corner_uv[s:s + d], np.array([d], dtype=np.uint32))
-            idx = np.asarray(idx, dtype=np.int64).reshape(-1, 3) + s
-            if not len(idx):  # earcut gives up on a self-intersecting polygon: fall back to a fan
-                j = np.arange(d - 2)
-                idx = np.stack([np.full(d - 2, s), s + j + 1, s + j + 2], axis=1)
+            idx = np.asarray(triangulate_polygon(corner_uv[s:s + d]), dtype=np.int64).reshape(-1, 3) + s
             extra_c.append(idx)
             extra_f.append(np.full(len(idx), f, dtype=np.int64))
         tri_corner = np.concatenate([tri_corner, *extra_c])
@@ -354,36 +367,52 @@ def _triangulate_uv(mesh: Mesh, corner_uv, face_uv, area_uv):
 
 @dataclass
 class _UVTopology:
-    """Half-edges of UV faces grouped by welded 3D edge (see _uv_edge_topology)."""
+    """Half-edges of UV faces grouped by welded 3D edge and by (3D edge, UV pair) (_uv_edge_topology).
 
-    he_corner: np.ndarray        # int64 (H,) corner owning each half-edge (sorted by edge, uv)
-    he_interior: np.ndarray      # bool (H,) another side has the same 3D edge and the same UVs
-    link_a: np.ndarray           # int64 (L,) faces joined through an interior edge
+    he_corner      int64 (H,) the corner owning each half-edge (half-edges of UV faces, real edges)
+    he_interior    bool (H,) another half-edge has the same 3D edge and the same UVs (not a UV border)
+    link_a, link_b int64 (L,) faces joined through an interior edge
+    seam_he        int64 (Hs,) the half-edges of seam edges; seam_of int64 (Hs,) their seam number
+    seam_edges     int64 (S, 2) position indices (sorted) of each seam edge
+    seam_length    total 3D length of the seam edges
+    """
+
+    he_corner: np.ndarray
+    he_interior: np.ndarray
+    link_a: np.ndarray
     link_b: np.ndarray
-    seam_first: np.ndarray       # int64 (S,) first sorted half-edge of each seam edge
-    seam_len: np.ndarray         # int64 (S,) number of sides
-    he_uv_length: np.ndarray     # float64 (H,) UV length of each sorted half-edge
-    seam_count: int
+    seam_he: np.ndarray
+    seam_of: np.ndarray
+    seam_edges: np.ndarray
     seam_length: float
-    seam_edges: np.ndarray       # int64 (S, 2) position indices of each seam edge
+    seam_uv_length: np.ndarray  # float64 (Hs,) UV length of each seam half-edge
+
+    @property
+    def seam_count(self) -> int:
+        return len(self.seam_edges)
 
 
 def _weld(values: np.ndarray) -> np.ndarray:
-    """int64 (N,) an id per row such that equal rows (exactly) share an id."""
+    """int64 (N,) an id per row such that exactly equal rows (0.0 == -0.0) share an id."""
     if not len(values):
         return np.zeros(0, dtype=np.int64)
-    order = np.lexsort(values.T[::-1])
-    sv = values[order]
-    new = np.ones(len(sv), dtype=bool)
-    new[1:] = (sv[1:] != sv[:-1]).any(axis=1)
-    ids = np.empty(len(sv), dtype=np.int64)
-    ids[order] = np.cumsum(new) - 1
-    return ids
+    try:  # the native hash table of the weld op: O(N)
+        from .weld import unique_rows
+
+        return unique_rows(values)[0]
+    except ImportError:
+        order = np.lexsort(values.T[::-1])
+        sv = values[order] + 0.0
+        new = np.ones(len(sv), dtype=bool)
+        new[1:] = (sv[1:] != sv[:-1]).any(axis=1)
+        ids = np.empty(len(sv), dtype=np.int64)
+        ids[order] = np.cumsum(new) - 1
+        return ids
 
 
-def _uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face) -> _UVTopology:
+def _uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face, corner_face) -> _UVTopology:
     pos_id = _weld(mesh.positions)
-    uv_id = _weld(uv_all)
+    uv_id = _weld(np.ascontiguousarray(uv_all))
     corners = np.flatnonzero(corner_uv_face)
     nxt = corner_next[corners]
     pa = pos_id[mesh.corner_position[corners]]
@@ -391,60 +420,62 @@ def _uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face) -> _UVTop
     ua = uv_id[mesh.corner_texcoord[corners]]
     ub = uv_id[mesh.corner_texcoord[nxt]]
     real = pa != pb  # a repeated position in one face is no edge
-    corners, nxt, pa, pb, ua, ub = corners[real], nxt[real], pa[real], pb[real], ua[real], ub[real]
+    if not real.all():
+        corners, nxt, pa, pb, ua, ub = corners[real], nxt[real], pa[real], pb[real], ua[real], ub[real]
+    # undirected: order each half-edge's ends by welded position, its UVs along
     swap = pa > pb
-    pa, pb = np.where(swap, pb, pa), np.where(swap, pa, pb)
-    ua, ub = np.where(swap, ub, ua), np.where(swap, ua, ub)
-    n_pos = int(pos_id.max()) + 1 if len(pos_id) else 1
-    n_uv = int(uv_id.max()) + 1 if len(uv_id) else 1
-    edge_key = pa * n_pos + pb
-    uv_key = ua * n_uv + ub
-    order = np.lexsort((uv_key, edge_key))
-    ek, uk = edge_key[order], uv_key[order]
-    he_corner = corners[order]
-    same_edge = ek[1:] == ek[:-1]
-    same_uv = same_edge & (uk[1:] == uk[:-1])
-    face_of = mesh.corner_face()[he_corner]
-    link_a, link_b = face_of[:-1][same_uv], face_of[1:][same_uv]
-    interior = np.zeros(len(ek), dtype=bool)
-    interior[:-1] |= same_uv
-    interior[1:] |= same_uv
-    # 3D edge groups (runs of equal edge key)
-    h = len(ek)
-    new_edge = np.ones(h, dtype=bool)
-    new_edge[1:] = ~same_edge
-    group_start = np.flatnonzero(new_edge)
-    group_len = np.diff(np.append(group_start, h))
-    # a group is a seam when its sides carry more than one distinct UV pair
-    uv_change = np.zeros(h, dtype=np.int64)
-    uv_change[1:] = same_edge & ~same_uv
-    distinct = np.add.reduceat(uv_change, group_start) if h else np.zeros(0, np.int64)
-    seam = (group_len >= 2) & (distinct >= 1)
-    seam_first = group_start[seam]
-    seam_len = group_len[seam]
-    p = mesh.positions
+    lo_p, hi_p = np.where(swap, pb, pa), np.where(swap, pa, pb)
+    lo_u, hi_u = np.where(swap, ub, ua), np.where(swap, ua, ub)
+    # ids are < 2**53, so float64 holds them exactly for the hash table
+    edge_id, edge_first = _weld_ids(np.stack([lo_p, hi_p], axis=1))
+    side_id, side_first = _weld_ids(np.stack([lo_p, hi_p, lo_u, hi_u], axis=1))
+    h = len(corners)
+    face_of = corner_face[corners]
+    # faces join through an interior side: link every half-edge to the first one of its (edge, UVs)
+    joined = side_first[side_id] != np.arange(h)
+    link_a, link_b = face_of[joined], face_of[side_first[side_id[joined]]]
+    side_count = np.bincount(side_id, minlength=len(side_first))
+    interior = side_count[side_id] >= 2
+    # a 3D edge is a seam when its sides carry two or more distinct UV pairs
+    distinct = np.bincount(edge_id[side_first], minlength=len(edge_first))
+    seam_edge = distinct >= 2
+    seam_number = np.cumsum(seam_edge) - 1
+    seam_he = np.flatnonzero(seam_edge[edge_id])
+    seam_of = seam_number[edge_id[seam_he]]
+    first_he = edge_first[seam_edge]
     cp = mesh.corner_position
-    a_pos, b_pos = cp[he_corner[seam_first]], cp[corner_next[he_corner[seam_first]]]
-    seam_length = float(np.linalg.norm(p[a_pos] - p[b_pos], axis=1).sum()) if len(seam_first) else 0.0
-    uvc = uv_all[mesh.corner_texcoord[he_corner]] if h else np.zeros((0, 2))
-    uvn = uv_all[mesh.corner_texcoord[corner_next[he_corner]]] if h else np.zeros((0, 2))
-    he_uv_length = np.linalg.norm(uvn - uvc, axis=1)
-    return _UVTopology(he_corner=he_corner, he_interior=interior, link_a=link_a, link_b=link_b,
-                       seam_first=seam_first, seam_len=seam_len, he_uv_length=he_uv_length,
-                       seam_count=int(seam.sum()), seam_length=seam_length,
-                       seam_edges=np.sort(np.stack([a_pos, b_pos], axis=1), axis=1))
+    a_pos, b_pos = cp[corners[first_he]], cp[nxt[first_he]]
+    p = mesh.positions
+    d3 = p[a_pos] - p[b_pos]
+    seam_length = float(np.sqrt(np.einsum("ij,ij->i", d3, d3)).sum())
+    duv = uv_all[mesh.corner_texcoord[nxt[seam_he]]] - uv_all[mesh.corner_texcoord[corners[seam_he]]]
+    return _UVTopology(he_corner=corners, he_interior=interior, link_a=link_a, link_b=link_b,
+                       seam_he=seam_he, seam_of=seam_of,
+                       seam_edges=np.sort(np.stack([a_pos, b_pos], axis=1), axis=1),
+                       seam_length=seam_length, seam_uv_length=np.sqrt(np.einsum("ij,ij->i", duv, duv)))
+
+
+def _weld_ids(rows: np.ndarray):
+    """(id (N,), first (U,)) of equal integer rows, ids in first-occurrence order."""
+    rows = np.ascontiguousarray(rows, dtype=np.float64)
+    try:
+        from .weld import unique_rows
+
+        return unique_rows(rows)
+    except ImportError:
+        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        rank = np.empty(len(first), dtype=np.int64)
+        order = np.argsort(first, kind="stable")
+        rank[order] = np.arange(len(first))
+        return rank[inverse.ravel()], first[order]
 
 
 def _seam_mismatch(topo: _UVTopology, tolerance: float) -> np.ndarray:
     """bool (S,) seam edges whose sides' UV lengths differ by more than tolerance x the longest."""
-    if not topo.seam_count:
-        return np.zeros(0, dtype=bool)
-    idx = np.repeat(np.arange(topo.seam_count), topo.seam_len)
-    lengths = topo.he_uv_length[gather_ranges(topo.seam_first, topo.seam_len)]
     longest = np.full(topo.seam_count, -np.inf)
     shortest = np.full(topo.seam_count, np.inf)
-    np.maximum.at(longest, idx, lengths)
-    np.minimum.at(shortest, idx, lengths)
+    np.maximum.at(longest, topo.seam_of, topo.seam_uv_length)
+    np.minimum.at(shortest, topo.seam_of, topo.seam_uv_length)
     return (longest - shortest) > tolerance * longest
 
 
@@ -457,13 +488,20 @@ def _islands(nf: int, face_uv: np.ndarray, topo: _UVTopology):
     from scipy.sparse.csgraph import connected_components
 
     graph = coo_matrix((np.ones(len(topo.link_a), dtype=np.int8), (topo.link_a, topo.link_b)), shape=(nf, nf))
-    _, labels = connected_components(graph, directed=False)
+    n_labels, labels = connected_components(graph, directed=False)
     uv_faces = np.flatnonzero(face_uv)
-    _, first, inverse = np.unique(labels[uv_faces], return_index=True, return_inverse=True)
-    rank = np.empty(len(first), dtype=np.int64)
-    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
-    face_island[uv_faces] = rank[inverse.ravel()]
-    return len(first), face_island
+    lab = labels[uv_faces]
+    # number the islands by their first face (lowest face index), without a sort
+    first = np.full(n_labels, nf, dtype=np.int64)
+    np.minimum.at(first, lab, uv_faces)
+    present = first < nf
+    rank = np.full(n_labels, -1, dtype=np.int64)
+    by_first = np.full(nf, -1, dtype=np.int64)
+    by_first[first[present]] = np.flatnonzero(present)
+    ordered = by_first[by_first >= 0]
+    rank[ordered] = np.arange(len(ordered))
+    face_island[uv_faces] = rank[lab]
+    return len(ordered), face_island
 
 
 def _out_of_range(mesh, corner_uv, corner_face, face_uv, opts):
@@ -477,7 +515,10 @@ def _out_of_range(mesh, corner_uv, corner_face, face_uv, opts):
     else:
         details["bounds"] = None
     if not opts["udim"]:
-        outside = ((corner_uv < -eps) | (corner_uv > 1 + eps)).any(axis=1) & uv_corners
+        uv_all = mesh.texcoords[:, :2]
+        tc_out = ((uv_all < -eps) | (uv_all > 1 + eps)).any(axis=1)
+        outside = np.zeros(len(corner_face), dtype=bool)
+        outside[uv_corners] = tc_out[mesh.corner_texcoord[uv_corners]]
         bad = np.bincount(corner_face[outside], minlength=nf) > 0
         return bad & face_uv, details
     deg = mesh.face_degrees()
@@ -510,9 +551,8 @@ def _stretch(mesh, corner_uv, tri_corner, tri_face, measurable, face_island, isl
     t = corner_uv[tc]
     e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
     # the triangle in its own plane: e1 along x, e2 = (x2, y2)
-    l1 = np.linalg.norm(e1, axis=1)
-    normal = np.cross(e1, e2)
-    dbl = np.linalg.norm(normal, axis=1)  # twice the 3D area
+    l1 = np.sqrt(np.einsum("ij,ij->i", e1, e1))
+    dbl = _cross_norm(e1, e2)  # twice the 3D area
     with np.errstate(divide="ignore", invalid="ignore"):
         x2 = np.einsum("ij,ij->i", e1, e2) / l1
         y2 = dbl / l1

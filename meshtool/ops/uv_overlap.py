@@ -35,10 +35,71 @@ def signed_areas(tri_uv: np.ndarray) -> np.ndarray:
 
 def _orient(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
     """(b - a) x (p - a): > 0 when p is left of a->b; exactly 0 when p equals a or b."""
-    return (b[..., 0] - a[..., 0]) * (p[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (p[..., 0] - a[..., 0])
+    return ((b[..., 0] - a[..., 0]) * (p[..., 1] - a[..., 1])
+            - (b[..., 1] - a[..., 1]) * (p[..., 0] - a[..., 0]))
 
 
 # ---------------------------------------------------------------------------------- grid pairs
+def grid_layout(lo: np.ndarray, hi: np.ndarray, cell: float):
+    """(cell, origin (2,), c0 (K, 2), c1 (K, 2), big (B,)): the cells each box spans.
+
+    Boxes spanning more than _MAX_CELLS_PER_BOX cells are `big` (tested against all boxes instead
+    of entered in the grid); the cell size is doubled until they are few.
+    """
+    k = len(lo)
+    origin = (lo.min(axis=0) if k else np.zeros(2)).astype(np.float64)
+    if k:  # cell coordinates must stay far inside int64, whatever the spread of the boxes
+        cell = max(cell, float((hi.max(axis=0) - origin).max()) / 2.0 ** 40)
+    while True:
+        c0 = np.floor((lo - origin) / cell).astype(np.int64)
+        c1 = np.floor((hi - origin) / cell).astype(np.int64)
+        span = c1 - c0 + 1
+        big = span[:, 0] * span[:, 1] > _MAX_CELLS_PER_BOX
+        # each big box costs a pass over all boxes: keep them few, else coarsen the grid
+        if big.sum() <= max(16, k // 2000):
+            return cell, origin, c0, c1, np.flatnonzero(big)
+        cell *= 2.0
+
+
+def grid_entries(lo: np.ndarray, hi: np.ndarray, cell: float):
+    """The grid over boxes lo, hi (K, 2): one entry per (box, cell it touches), sorted by cell.
+
+    Returns (cell, origin (2,), entry_box (E,), cell_start (G + 1,), cell_x (G,), cell_y (G,),
+    big (B,)): boxes spanning more than _MAX_CELLS_PER_BOX cells are left out of the grid and listed
+    in `big` (the cell size is doubled until they are few).
+    """
+    k = len(lo)
+    cell, origin, c0, c1, big_index = grid_layout(lo, hi, cell)
+    span = c1 - c0 + 1
+    n_cells = span[:, 0] * span[:, 1]
+    big = np.zeros(k, dtype=bool)
+    big[big_index] = True
+    small = np.flatnonzero(~big)
+    counts = n_cells[small]
+    entry_box = np.repeat(small, counts)
+    first = np.cumsum(counts) - counts
+    offset = np.arange(len(entry_box), dtype=np.int64) - np.repeat(first, counts)
+    sy = span[entry_box, 1]
+    cx = c0[entry_box, 0] + offset // sy
+    cy = c0[entry_box, 1] + offset % sy
+    ny = int(c1[:, 1].max()) + 2 if k else 1
+    nx = int(c1[:, 0].max()) + 2 if k else 1
+    if nx * ny < 2 ** 62:
+        key = cx * ny + cy
+        order = np.argsort(key, kind="stable")
+        sk = key[order]
+        new = np.ones(len(order), dtype=bool)
+        new[1:] = sk[1:] != sk[:-1]
+    else:  # a huge sparse grid (far outliers): sort by both coordinates
+        order = np.lexsort((cy, cx))
+        new = np.ones(len(order), dtype=bool)
+        new[1:] = (cx[order][1:] != cx[order][:-1]) | (cy[order][1:] != cy[order][:-1])
+    starts = np.flatnonzero(new)
+    cell_start = np.append(starts, len(order)).astype(np.int64)
+    return (cell, origin.astype(np.float64), entry_box[order], cell_start, cx[order][starts],
+            cy[order][starts], np.flatnonzero(big))
+
+
 def grid_pairs(lo: np.ndarray, hi: np.ndarray, cell: float, group: np.ndarray | None = None,
                strict: bool = True):
     """Yield (i, j) int64 chunks: every pair i < j of boxes that overlap, each pair exactly once.
@@ -51,74 +112,45 @@ def grid_pairs(lo: np.ndarray, hi: np.ndarray, cell: float, group: np.ndarray | 
     k = len(lo)
     if k < 2:
         return
-    origin = lo.min(axis=0)
-    while True:
-        c0 = np.floor((lo - origin) / cell).astype(np.int64)
-        c1 = np.floor((hi - origin) / cell).astype(np.int64)
-        span = c1 - c0 + 1
-        n_cells = span[:, 0] * span[:, 1]
-        big = n_cells > _MAX_CELLS_PER_BOX
-        # each big box costs a pass over all boxes: keep them few, else coarsen the grid
-        if big.sum() <= max(16, k // 2000):
-            break
-        cell *= 2.0
-    small = np.flatnonzero(~big)
+    cell, origin, entry_box, cell_start, cell_x, cell_y, big = grid_entries(lo, hi, cell)
 
     def keep(i, j):
         if strict:
-            ok = (lo[i, 0] < hi[j, 0]) & (lo[j, 0] < hi[i, 0]) & (lo[i, 1] < hi[j, 1]) & (lo[j, 1] < hi[i, 1])
+            ok = (lo[i, 0] < hi[j, 0]) & (lo[j, 0] < hi[i, 0])
+            ok &= (lo[i, 1] < hi[j, 1]) & (lo[j, 1] < hi[i, 1])
         else:
-            ok = (lo[i, 0] <= hi[j, 0]) & (lo[j, 0] <= hi[i, 0]) & (lo[i, 1] <= hi[j, 1]) & (lo[j, 1] <= hi[i, 1])
+            ok = (lo[i, 0] <= hi[j, 0]) & (lo[j, 0] <= hi[i, 0])
+            ok &= (lo[i, 1] <= hi[j, 1]) & (lo[j, 1] <= hi[i, 1])
         if group is not None:
             ok &= group[i] != group[j]
         return ok
 
-    # boxes too large for the grid: test each against every other box (there are few of them)
+    # boxes too large for the grid: each against every other box (there are few of them)
+    is_big = np.zeros(k, dtype=bool)
+    is_big[big] = True
     all_boxes = np.arange(k, dtype=np.int64)
-    for b in np.flatnonzero(big):
-        others = all_boxes[(~big) | (all_boxes > b)]  # a big-big pair once, from its smaller index
+    for b in big:
+        others = all_boxes[(~is_big) | (all_boxes > b)]  # a big-big pair once, from its smaller index
         others = others[others != b]
         ii = np.full(len(others), b, dtype=np.int64)
         m = keep(ii, others)
         if m.any():
             yield np.minimum(ii[m], others[m]), np.maximum(ii[m], others[m])
 
-    if len(small) < 2:
+    n_entries = len(entry_box)
+    if n_entries < 2:
         return
-    # one entry per (box, cell)
-    counts = n_cells[small]
-    entry_box = np.repeat(small, counts)
-    first = np.cumsum(counts) - counts
-    offset = np.arange(len(entry_box), dtype=np.int64) - np.repeat(first, counts)
-    sy = span[entry_box, 1]
-    cx = c0[entry_box, 0] + offset // sy
-    cy = c0[entry_box, 1] + offset % sy
-    ny = int(c1[:, 1].max()) + 2
-    nx = int(c1[:, 0].max()) + 2
-    if nx * ny < 2 ** 62:
-        cell_id = cx * ny + cy
-        order = np.argsort(cell_id, kind="stable")
-        cell_sorted = cell_id[order]
-        new_group = np.ones(len(order), dtype=bool)
-        new_group[1:] = cell_sorted[1:] != cell_sorted[:-1]
-    else:  # a huge sparse grid (far outliers): sort by both coordinates
-        order = np.lexsort((cy, cx))
-        new_group = np.ones(len(order), dtype=bool)
-        new_group[1:] = (cx[order][1:] != cx[order][:-1]) | (cy[order][1:] != cy[order][:-1])
-    box_sorted = entry_box[order]
-    cx_sorted, cy_sorted = cx[order], cy[order]
-    group_start = np.flatnonzero(new_group)
-    group_len = np.diff(np.append(group_start, len(order)))
-    end_of = np.repeat(group_start + group_len, group_len)  # one past the entry's group end
-    position = np.arange(len(order), dtype=np.int64)
+    group_len = np.diff(cell_start)
+    entry_cell = np.repeat(np.arange(len(group_len)), group_len)
+    end_of = cell_start[1:][entry_cell]  # one past the entry's cell
+    position = np.arange(n_entries, dtype=np.int64)
     partners = end_of - position - 1
     # chunk the entries so that at most _PAIR_CHUNK pairs are expanded at once
     cum = np.cumsum(partners)
     begin = 0
-    while begin < len(order):
+    while begin < n_entries:
         base = cum[begin - 1] if begin else 0
-        end = int(np.searchsorted(cum, base + _PAIR_CHUNK, side="right"))
-        end = max(end, begin + 1)
+        end = max(int(np.searchsorted(cum, base + _PAIR_CHUNK, side="right")), begin + 1)
         pos = position[begin:end]
         n = partners[begin:end]
         p = np.repeat(pos, n)
@@ -126,26 +158,64 @@ def grid_pairs(lo: np.ndarray, hi: np.ndarray, cell: float, group: np.ndarray | 
         begin = end
         if not len(p):
             continue
-        i, j = box_sorted[p], box_sorted[q]
+        i, j = entry_box[p], entry_box[q]
         m = keep(i, j)
         p, i, j = p[m], i[m], j[m]
         # report the pair only in the cell holding the lower-left corner of the boxes' overlap
         rx = np.floor((np.maximum(lo[i, 0], lo[j, 0]) - origin[0]) / cell).astype(np.int64)
         ry = np.floor((np.maximum(lo[i, 1], lo[j, 1]) - origin[1]) / cell).astype(np.int64)
-        m = (rx == cx_sorted[p]) & (ry == cy_sorted[p])
+        m = (rx == cell_x[entry_cell[p]]) & (ry == cell_y[entry_cell[p]])
         i, j = i[m], j[m]
         if len(i):
             yield np.minimum(i, j), np.maximum(i, j)
 
 
+def candidate_pairs(tri: np.ndarray, group: np.ndarray, native: bool = True):
+    """(i, j) int64, i < j: counter-clockwise triangles (K, 3, 2) of different groups whose boxes
+    overlap and that no edge line separates -- every pair that may share interior, each once.
+
+    native=False (or no compiled _uv module) runs the same tests in numpy (slower, same result).
+    """
+    lo, hi = tri.min(axis=1), tri.max(axis=1)
+    if len(tri) < 2:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    kernel = None
+    if native:
+        try:
+            from . import _uv as kernel
+        except ImportError:  # not built: the numpy path gives the same pairs
+            kernel = None
+    if kernel is None:
+        out_i, out_j = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+        for i, j in grid_pairs(lo, hi, grid_cell_size(lo, hi), group=group):
+            m = triangles_overlap(tri[i], tri[j])
+            out_i.append(i[m])
+            out_j.append(j[m])
+        return np.concatenate(out_i), np.concatenate(out_j)
+    tri = np.ascontiguousarray(tri, dtype=np.float64)
+    group = np.ascontiguousarray(group, dtype=np.int64)
+    cell, origin, c0, c1, big = grid_layout(lo, hi, grid_cell_size(lo, hi))
+    nx, ny = int(c1[:, 0].max()) + 1, int(c1[:, 1].max()) + 1
+    if nx * ny <= 4 * len(tri) + 4096:  # a dense grid, counting-sorted in the kernel
+        skip = np.zeros(len(tri), dtype=np.uint8)
+        skip[big] = 1
+        i1, j1 = kernel.dense_grid_candidates(tri, group, c0, c1, skip, nx, ny, origin, cell)
+    else:  # sparse (outliers far away): entries sorted here
+        cell, origin, entry_box, cell_start, cell_x, cell_y, big = grid_entries(lo, hi, cell)
+        i1, j1 = kernel.grid_overlap_candidates(tri, group, entry_box, cell_start, cell_x, cell_y,
+                                                origin, cell)
+    i2, j2 = kernel.big_box_candidates(tri, group, big)
+    return np.concatenate([i1, i2]), np.concatenate([j1, j2])
+
+
 def grid_cell_size(lo: np.ndarray, hi: np.ndarray) -> float:
-    """A cell size about twice the typical box: most boxes touch 1-4 cells, few pairs per cell."""
+    """A cell size about the typical box extent (for similar boxes it minimizes the pairs per cell)."""
     ext = np.maximum(hi - lo, 0).max(axis=1)
     if not len(ext):
         return 1.0
-    typical = float(np.percentile(ext, 75))
+    typical = float(np.percentile(ext, 50))
     full = float(np.max(hi.max(axis=0) - lo.min(axis=0)))
-    cell = 2.0 * typical
+    cell = typical
     if not cell > 0:
         cell = full / max(np.sqrt(len(lo)), 1.0)
     if not cell > 0:
@@ -164,8 +234,8 @@ def triangles_overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     for s, t in ((a, b), (b, a)):
         for e in range(3):
             p0, p1 = s[:, e], s[:, (e + 1) % 3]
-            side = (_orient(p0, p1, t[:, 0]) <= 0) & (_orient(p0, p1, t[:, 1]) <= 0) & (_orient(p0, p1, t[:, 2]) <= 0)
-            separated |= side
+            separated |= ((_orient(p0, p1, t[:, 0]) <= 0) & (_orient(p0, p1, t[:, 1]) <= 0)
+                          & (_orient(p0, p1, t[:, 2]) <= 0))
     return ~separated
 
 
@@ -227,7 +297,8 @@ def intersect_triangles(a: np.ndarray, b: np.ndarray):
     return poly, n
 
 
-def overlapping_triangles(tri_uv: np.ndarray, tri_face: np.ndarray, rel_tol: float = 1e-9):
+def overlapping_triangles(tri_uv: np.ndarray, tri_face: np.ndarray, rel_tol: float = 1e-9,
+                          native: bool = True):
     """Pairs of UV triangles of different faces whose interiors overlap with positive area.
 
     tri_uv    float64 (K, 3, 2)
@@ -246,22 +317,18 @@ def overlapping_triangles(tri_uv: np.ndarray, tri_face: np.ndarray, rel_tol: flo
     if len(live) < 2:
         return empty
     tri = ccw[live]
-    lo, hi = tri.min(axis=1), tri.max(axis=1)
-    cell = grid_cell_size(lo, hi)
+    i, j = candidate_pairs(tri, tri_face[live], native=native)
     out = []
-    for i, j in grid_pairs(lo, hi, cell, group=tri_face[live]):
-        m = triangles_overlap(tri[i], tri[j])
-        i, j = i[m], j[m]
-        if not len(i):
-            continue
-        poly, n = intersect_triangles(tri[i], tri[j])
+    for c in range(0, len(i), _PAIR_CHUNK // 4):
+        ci, cj = i[c:c + _PAIR_CHUNK // 4], j[c:c + _PAIR_CHUNK // 4]
+        poly, n = intersect_triangles(tri[ci], tri[cj])
         inter = polygon_areas(poly, n)
-        m = inter > rel_tol * np.minimum(area[live[i]], area[live[j]])
+        m = inter > rel_tol * np.minimum(area[live[ci]], area[live[cj]])
         if m.any():
-            out.append((live[i[m]], live[j[m]], inter[m], poly[m], n[m]))
+            out.append((live[ci[m]], live[cj[m]], inter[m], poly[m], n[m]))
     if not out:
         return empty
-    ti, tj, inter, poly, n = (np.concatenate(x) for x in zip(*out))
+    ti, tj, inter, poly, n = (np.concatenate(x) for x in zip(*out, strict=True))
     order = np.lexsort((tj, ti))
     return ti[order], tj[order], inter[order], poly[order], n[order]
 
@@ -312,7 +379,8 @@ def segment_distances(s: np.ndarray, t: np.ndarray) -> np.ndarray:
     a, b, c, d = s[:, 0], s[:, 1], t[:, 0], t[:, 1]
     o1, o2 = _orient(a, b, c), _orient(a, b, d)
     o3, o4 = _orient(c, d, a), _orient(c, d, b)
-    crossing = (((o1 > 0) & (o2 < 0)) | ((o1 < 0) & (o2 > 0))) & (((o3 > 0) & (o4 < 0)) | ((o3 < 0) & (o4 > 0)))
+    crossing = ((((o1 > 0) & (o2 < 0)) | ((o1 < 0) & (o2 > 0)))
+                & (((o3 > 0) & (o4 < 0)) | ((o3 < 0) & (o4 > 0))))
     dist = np.minimum(np.minimum(_point_segment_distance(c, a, b), _point_segment_distance(d, a, b)),
                       np.minimum(_point_segment_distance(a, c, d), _point_segment_distance(b, c, d)))
     return np.where(crossing, 0.0, dist)
