@@ -169,33 +169,30 @@ def _remove_collapsed(mesh: Mesh, report: dict) -> Mesh:
         cp = mesh.corner_position
         fs = mesh.face_start
         degree = np.diff(fs)
-        last = fs[1:] - 1
-        repeat = np.zeros(len(cp), bool)
-        repeat[1:] = cp[1:] == cp[:-1]
-        repeat[fs[:-1]] = False
-        wraps = cp[last] == cp[fs[:-1]]
-        if repeat.any() or wraps.any():
-            keep = ~repeat
-            face_of = np.repeat(np.arange(mesh.n_faces), degree)
-            kept = np.flatnonzero(keep)
-            kept_count = np.bincount(face_of[kept], minlength=mesh.n_faces)
-            # the last kept corner of a face on the face's first position closes a run around the end
-            last_kept = kept[np.cumsum(kept_count) - 1]
-            wrap = (kept_count >= 2) & (cp[last_kept] == cp[fs[:-1]])
-            keep[last_kept[wrap]] = False
-            kept_count -= wrap
-            face_ok = kept_count >= 3
-            # a face with >= 4 corners left can still alternate between two positions (a b a b)
-            check = np.flatnonzero(face_ok & (kept_count >= 4))
-            if len(check):
-                sel = keep & np.isin(face_of, check)
-                f_sel, p_sel = face_of[sel], cp[sel]
-                order = np.lexsort((p_sel, f_sel))
-                f_s, p_s = f_sel[order], p_sel[order]
-                new = np.ones(len(f_s), bool)
-                new[1:] = (f_s[1:] != f_s[:-1]) | (p_s[1:] != p_s[:-1])
-                distinct = np.bincount(f_s[new], minlength=mesh.n_faces)
-                face_ok[check[distinct[check] < 3]] = False
+        face_of = np.repeat(np.arange(mesh.n_faces), degree)
+        keep = np.ones(len(cp), bool)
+        keep[1:] = cp[1:] != cp[:-1]
+        keep[fs[:-1]] = True
+        kept = np.flatnonzero(keep)
+        kept_count = np.bincount(face_of[kept], minlength=mesh.n_faces)
+        # the last kept corner of a face on the face's first position closes a run around the end
+        last_kept = kept[np.cumsum(kept_count) - 1]
+        wrap = (kept_count >= 2) & (cp[last_kept] == cp[fs[:-1]])
+        keep[last_kept[wrap]] = False
+        kept_count -= wrap
+        # left now: no corner on the position of the one before it (cyclically). With >= 4
+        # corners a face can still have only two distinct positions, alternating (a b a b):
+        # then every corner sits on the position of the corner two ahead of it
+        cp_kept = cp[keep] if not keep.all() else cp
+        start_kept = np.zeros(mesh.n_faces + 1, np.int64)
+        np.cumsum(kept_count, out=start_kept[1:])
+        two_ahead = np.arange(len(cp_kept)) + 2
+        face_of_kept = np.repeat(np.arange(mesh.n_faces), kept_count)
+        two_ahead -= np.where(two_ahead >= start_kept[1:][face_of_kept], kept_count[face_of_kept], 0)
+        alternating = np.logical_and.reduceat(cp_kept == cp_kept[np.minimum(two_ahead, len(cp_kept) - 1)],
+                                              start_kept[:-1]) if len(cp_kept) else np.zeros(0, bool)
+        face_ok = (kept_count >= 3) & ~(alternating & (kept_count >= 4))
+        if not (keep.all() and face_ok.all()):
             corner_ok = keep & face_ok[face_of]
             faces_dropped = int((~face_ok).sum())
             corners_removed = int((~keep & face_ok[face_of]).sum())
@@ -248,7 +245,6 @@ def _unused_positions(mesh: Mesh) -> np.ndarray:
 
 def _single(mesh: Mesh, keep_unused: bool) -> Mesh:
     """One vertex per distinct (position, texcoord, normal) tuple (mesh already multi-indexed)."""
-    none_face = np.full(mesh.n_corners, -1, np.int64)
     none_line = np.full(len(mesh.line_position), -1, np.int64)
     extra = _unused_positions(mesh) if keep_unused else np.zeros(0, np.int64)
     none_rest = np.full(len(mesh.point_position) + len(extra), -1, np.int64)

@@ -9,7 +9,9 @@
                   texcoords untouched. position_w (the OBJ rational weight) and colors are kept.
                   When det(M) < 0 (a mirror) the corner order of every face and every line is
                   reversed, with its texcoords and normals, so outward faces stay outward and the
-                  signed volume keeps its sign.
+                  signed volume keeps its sign. A face keeps its first corner (c0 c1 c2 c3 becomes
+                  c0 c3 c2 c1: the same fan diagonals, so a non-planar polygon stays the same
+                  surface); a line is reversed whole (l 1 2 3 becomes l 3 2 1).
 
     Raises InputError (exit 3 in the CLI) for a matrix that is not 4x4, has a NaN or inf entry, is
     singular (smallest singular value <= 1e-15 x the largest, of M[:3, :3] for an affine M, of M
@@ -32,6 +34,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..mesh import Mesh
+from .weld import unit_rows
 
 AXES = {"x": 0, "y": 1, "z": 2}
 _SINGULAR_RTOL = 1e-15
@@ -181,7 +184,8 @@ def transform_points(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
     """float64 (V, 3) points (V, 3) mapped by the 4x4 matrix (divided by w when projective)."""
     m = check_matrix(matrix)
     a, t = m[:3, :3], m[:3, 3]
-    out = points @ a.T + t
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported below, by position
+        out = points @ a.T + t
     if not is_affine(m):
         w = points @ m[3, :3] + m[3, 3]
         bad = np.flatnonzero(~(w > 0))
@@ -190,7 +194,8 @@ def transform_points(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
             raise InputError(f"the projective matrix sends position {i + 1} "
                              f"({_fmt(points[i])}) to w = {w[i]:.6g} <= 0 ({len(bad)} position(s) "
                              "in all): they would land behind the eye")
-        out /= w[:, None]
+        with np.errstate(over="ignore", invalid="ignore"):
+            out /= w[:, None]
     if not np.isfinite(out).all():
         i = int(np.flatnonzero(~np.isfinite(out).all(axis=1))[0])
         raise InputError(f"the transform overflows: position {i + 1} ({_fmt(points[i])}) "
@@ -208,17 +213,22 @@ def transform_normals(matrix: np.ndarray, normals: np.ndarray) -> np.ndarray:
         raise InputError("the linear part of the projective matrix is singular: "
                          "normals cannot be transformed (drop them, or recompute with meshtool normals)")
     # row vectors: (A^-T n)^T = n^T A^-1
-    out = normals @ np.linalg.inv(a)
-    length = np.sqrt(np.einsum("ij,ij->i", out, out))
-    nonzero = length > 0
-    out[nonzero] /= length[nonzero, None]
-    return out
+    return unit_rows(normals @ np.linalg.inv(a))[0]
 
 
-def reversed_order(start: np.ndarray) -> np.ndarray:
-    """int64 (C,) corner permutation reversing every element of a CSR layout (start (E + 1,))."""
+def reversed_order(start: np.ndarray, keep_first: bool = False) -> np.ndarray:
+    """int64 (C,) corner permutation reversing every element of a CSR layout (start (E + 1,)).
+
+    keep_first: each element keeps its first corner first (c0 c3 c2 c1 for c0 c1 c2 c3), so a
+    polygon's fan from corner 0 uses the same diagonals and a non-planar polygon describes the
+    same triangulated surface, only facing the other way.
+    """
     degree = np.diff(start)
-    return np.repeat(start[:-1] + start[1:] - 1, degree) - np.arange(int(start[-1]), dtype=np.int64)
+    first = np.repeat(start[:-1], degree)
+    corner = np.arange(int(start[-1]), dtype=np.int64)
+    if keep_first:
+        return np.where(corner == first, first, 2 * first + np.repeat(degree, degree) - corner)
+    return np.repeat(start[:-1] + start[1:] - 1, degree) - corner
 
 
 def transform(mesh: Mesh, matrix) -> Mesh:
@@ -227,9 +237,9 @@ def transform(mesh: Mesh, matrix) -> Mesh:
     changes = {"positions": transform_points(m, mesh.positions)}
     if len(mesh.normals):
         changes["normals"] = transform_normals(m, mesh.normals)
-    if np.linalg.det(m) < 0:
+    if np.linalg.slogdet(m)[0] < 0:  # the sign without overflowing (det of 1e300 scales)
         # a mirror turns every face inside out: reverse corner order to keep outward faces outward
-        face_perm = reversed_order(mesh.face_start)
+        face_perm = reversed_order(mesh.face_start, keep_first=True)
         changes.update(corner_position=mesh.corner_position[face_perm],
                        corner_texcoord=mesh.corner_texcoord[face_perm],
                        corner_normal=mesh.corner_normal[face_perm])

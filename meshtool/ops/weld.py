@@ -23,7 +23,14 @@ import math
 
 import numpy as np
 
-from . import _weld
+
+def _native():
+    try:
+        from . import _weld
+    except ImportError as exc:  # the package build compiles it; an in-tree checkout may not have yet
+        raise ImportError("meshtool.ops._weld is not compiled: run `make build` "
+                          "(or pip install -e .)") from exc
+    return _weld
 
 
 def unique_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -34,7 +41,7 @@ def unique_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if X.shape[1] == 0:  # rows without columns are all equal
         n = len(X)
         return np.zeros(n, np.int64), np.zeros(min(n, 1), np.int64)
-    return _weld.unique_rows_first(X)
+    return _native().unique_rows_first(X)
 
 
 def weld_rows(X: np.ndarray, tolerance: float = 0.0, extra: np.ndarray | None = None
@@ -55,8 +62,23 @@ def weld_rows(X: np.ndarray, tolerance: float = 0.0, extra: np.ndarray | None = 
         group = unique_rows(np.asarray(extra, np.float64)[first])[0]
     # the greedy step on the distinct rows only: equal rows always land in the same cluster
     # (the earliest cluster within T of a row is the same for each of its copies)
-    sub_inverse, sub_first = _weld.weld_greedy(np.ascontiguousarray(X[first]), float(tolerance), group)
+    sub_inverse, sub_first = _native().weld_greedy(np.ascontiguousarray(X[first]), float(tolerance), group)
     return sub_inverse[inverse], first[sub_first]
+
+
+def unit_rows(N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(unit (n, k), nonzero (n,) bool): each nonzero row scaled to length 1, zero rows stay zero.
+
+    Rows are first divided by their largest component, so that tiny (1e-300) or huge (1e300)
+    vectors neither underflow nor overflow when squared.
+    """
+    N = np.asarray(N, dtype=np.float64)
+    largest = np.abs(N).max(axis=1) if N.size else np.zeros(len(N))
+    nonzero = largest > 0
+    unit = np.zeros_like(N)
+    unit[nonzero] = N[nonzero] / largest[nonzero, None]
+    unit[nonzero] /= np.sqrt(np.einsum("ij,ij->i", unit[nonzero], unit[nonzero]))[:, None]
+    return unit, nonzero
 
 
 def weld_directions(N: np.ndarray, degrees: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -69,10 +91,7 @@ def weld_directions(N: np.ndarray, degrees: float = 0.0) -> tuple[np.ndarray, np
     N = np.ascontiguousarray(N, dtype=np.float64)
     if not degrees > 0:
         return unique_rows(N)
-    length = np.sqrt(np.einsum("ij,ij->i", N, N))
-    nonzero = length > 0
-    unit = np.zeros_like(N)
-    unit[nonzero] = N[nonzero] / length[nonzero, None]
+    unit, nonzero = unit_rows(N)
     chord = 2.0 * math.sin(math.radians(min(float(degrees), 180.0)) / 2.0)
     # group 1 = zero vectors: their unit vector is (0, 0, 0), kept apart from real directions
     return weld_rows(unit, chord * (1 + 1e-12), extra=(~nonzero).astype(np.float64)[:, None])

@@ -25,8 +25,11 @@ def reference_normals(normals: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     if len(normals) == 0:
         return np.zeros((0, 3))
     out = np.linalg.solve(a.T, normals.T).T
-    length = np.linalg.norm(out, axis=1)
-    return np.divide(out, length[:, None], out=np.zeros_like(out), where=length[:, None] > 0)
+    # scale by the largest component first: np.linalg.norm of a 1e-300 vector underflows to 0
+    big = np.abs(out).max(axis=1, keepdims=True)
+    out = np.divide(out, big, out=np.zeros_like(out), where=big > 0)
+    length = np.linalg.norm(out, axis=1, keepdims=True)
+    return np.divide(out, length, out=np.zeros_like(out), where=length > 0)
 
 
 def _closed(mesh) -> bool:
@@ -66,7 +69,7 @@ def crosscheck_transform(mesh, result, matrix) -> list[dict]:
         scale = max(1.0, float(np.abs(ref).max()))
         deviation = float(np.abs(result.positions - ref).max()) / scale
         out.append({"what": "positions", "reference": "numpy homogeneous [p 1] M^T / w",
-                    "deviation": deviation, "tolerance": 1e-12, "ok": deviation <= 1e-12,
+                    "deviation": deviation, "tolerance": 1e-12, "ok": bool(deviation <= 1e-12),
                     "note": "max abs difference / max(1, largest coordinate)"})
     if len(mesh.normals):
         ref = reference_normals(mesh.normals, matrix)
@@ -80,6 +83,6 @@ def crosscheck_transform(mesh, result, matrix) -> list[dict]:
         deviation = abs(after - expected) / max(abs(expected), 1e-300)
         out.append({"what": "signed volume (outward faces stay outward)",
                     "reference": "numpy fan determinants x |det A|", "deviation": deviation,
-                    "tolerance": 1e-9, "ok": deviation <= 1e-9,
+                    "tolerance": 1e-9, "ok": bool(deviation <= 1e-9),
                     "note": f"before {before:.6g}, after {after:.6g}, expected {expected:.6g}"})
     return out
