@@ -1,0 +1,118 @@
+"""meshtool contour VOLUME --iso C: marching cubes of a 3D array, marching squares of a 2D one."""
+
+from __future__ import annotations
+
+import os
+
+import click
+
+from ..errors import InputError
+from . import common
+from .implicit import _numbers
+
+
+def read_volume(path: str):
+    """(array, spacing or None, origin or None) from a .npy file or an image pyvista reads (.vti, .vtk)."""
+    import numpy as np
+
+    name = path.lower()
+    if name.endswith(".npy"):
+        try:
+            array = np.load(path, allow_pickle=False)
+        except FileNotFoundError:
+            raise InputError("no such file", path) from None
+        except (ValueError, OSError, EOFError) as exc:
+            raise InputError(f"not a readable .npy array: {exc}", path) from None
+        return array, None, None
+    if name.endswith((".vti", ".vtk")):
+        if not os.path.exists(path):
+            raise InputError("no such file", path)
+        import pyvista as pv
+
+        try:
+            data = pv.read(path)
+        except Exception as exc:  # VTK's readers raise many kinds of errors for a bad file
+            raise InputError(f"pyvista cannot read it: {exc}", path) from None
+        if not isinstance(data, pv.ImageData):
+            raise InputError(f"not an image (regular grid) but a {type(data).__name__}", path)
+        scalars = data.active_scalars
+        if scalars is None:
+            names = list(data.point_data.keys())
+            if not names:
+                raise InputError("the image has no point data", path)
+            scalars = data.point_data[names[0]]
+        if scalars.ndim != 1:
+            raise InputError(f"the image's point data has {scalars.shape[1]} components, 1 needed", path)
+        dims = tuple(int(d) for d in data.dimensions)
+        array = np.asarray(scalars).reshape(dims, order="F")   # VTK: x fastest
+        spacing, origin = list(data.spacing), list(data.origin)
+        keep = [d for d in range(3) if dims[d] > 1]
+        if len(keep) == 2:   # a 2D image in some plane
+            array = array.reshape([dims[d] for d in keep])
+            spacing = [spacing[d] for d in keep]
+            origin = [origin[d] for d in keep]
+        return array, spacing, origin
+    raise InputError("unknown volume format (expected .npy, .vti or .vtk)", path)
+
+
+@click.command("contour")
+@click.argument("volume", type=click.Path(dir_okay=False))
+@click.option("--iso", type=float, default=0.0, show_default=True,
+              help="The iso value; a sample is inside when it is < ISO.")
+@click.option("--spacing", metavar="SX,SY[,SZ]", callback=_numbers((2, 3), "expected SX,SY,SZ (or SX,SY)"),
+              help="Grid step per axis (default: the file's, or 1).")
+@click.option("--origin", metavar="OX,OY[,OZ]", callback=_numbers((2, 3), "expected OX,OY,OZ (or OX,OY)"),
+              help="Position of the first sample (default: the file's, or 0).")
+@common.output_options()
+@click.option("--crosscheck", is_flag=True,
+              help="Compare with libigl, scikit-image and VTK flying edges (3D) or scikit-image's "
+                   "find_contours (2D); exit 1 on a deviation.")
+@common.global_options()
+def command(volume, iso, spacing, origin, output, precision, crosscheck):
+    """Iso-surface of a 3D array (marching cubes, triangles) or iso-lines of a 2D array (marching
+    squares, OBJ 'l' polylines).
+
+    VOLUME is a .npy array, or a .vti/.vtk image (read with pyvista). Sample [i, j, k] sits at
+    ORIGIN + (i, j, k) * SPACING. Triangles face toward values >= ISO; lines have the inside
+    (values < ISO) on their left, and closed loops end at their first vertex.
+
+    \b
+    meshtool contour scan.npy --iso 0.5 --spacing 0.1,0.1,0.2 -o surface.obj
+    meshtool contour height.npy --iso 100 -o lines.obj
+    """
+    import numpy as np
+
+    from ..ops.marching import marching_cubes, marching_squares
+
+    array, file_spacing, file_origin = read_volume(volume)
+    ndim = array.ndim
+    if ndim not in (2, 3):
+        raise InputError(f"the array has {ndim} dimension(s); 2 (marching squares) or 3 (marching cubes) "
+                         "are needed", volume)
+    spacing = spacing or file_spacing or [1.0] * ndim
+    origin = origin or file_origin or [0.0] * ndim
+    if ndim == 3 and (len(spacing) != 3 or len(origin) != 3):
+        raise click.UsageError("a 3D volume needs --spacing and --origin with 3 numbers")
+    try:
+        if ndim == 3:
+            mesh = marching_cubes(array, iso, spacing, origin)
+            summary = f"contour: {array.shape[0]}x{array.shape[1]}x{array.shape[2]} volume, " \
+                      f"{len(mesh.positions)} vertices, {mesh.n_faces} triangles"
+        else:
+            mesh = marching_squares(array, iso, spacing, origin)
+            closed = int(np.count_nonzero(
+                mesh.line_position[mesh.line_start[1:] - 1] == mesh.line_position[mesh.line_start[:-1]]))
+            summary = f"contour: {array.shape[0]}x{array.shape[1]} image, {mesh.n_lines} lines " \
+                      f"({closed} closed), {len(mesh.positions)} vertices"
+    except InputError as exc:
+        raise exc.located(volume) from None
+    common.write_mesh(mesh, output, precision)
+    common.report(summary)
+    if crosscheck:
+        from ..refs import marching as refs
+
+        if ndim == 3:
+            results = refs.crosscheck_marching(np.asarray(array, dtype=np.float64), iso, spacing, origin, mesh)
+        else:
+            results = refs.crosscheck_squares(np.asarray(array, dtype=np.float64), iso, spacing, origin, mesh)
+        click.get_current_context().exit(common.print_crosscheck(results))
