@@ -547,3 +547,154 @@ def earcut_batch(xy, poly_start, bint quality=False):
         free(w.hv)
         free(w.hver)
     return tri, flags
+
+
+# ------------------------------------------------------------------------------------ quads
+cdef inline double turn3(const double* a, const double* b, const double* c, const double* n) noexcept nogil:
+    # ((b - a) x (c - b)) . n: the turn at b, seen from the normal n (> 0: convex)
+    cdef double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2]
+    cdef double vx = c[0] - b[0], vy = c[1] - b[1], vz = c[2] - b[2]
+    return (uy * vz - uz * vy) * n[0] + (uz * vx - ux * vz) * n[1] + (ux * vy - uy * vx) * n[2]
+
+
+cdef inline double angle3(const double* a, const double* b, const double* c) noexcept nogil:
+    # the angle at a of triangle (a, b, c) in 3D
+    cdef double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2]
+    cdef double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2]
+    cdef double cx = uy * vz - uz * vy, cy = uz * vx - ux * vz, cz = ux * vy - uy * vx
+    return atan2(sqrt(cx * cx + cy * cy + cz * cz), ux * vx + uy * vy + uz * vz)
+
+
+cdef inline double min_angle3(const double* a, const double* b, const double* c) noexcept nogil:
+    return min(angle3(a, b, c), min(angle3(b, c, a), angle3(c, a, b)))
+
+
+cdef inline bint collinear4(const double** p) noexcept nogil:
+    """All four corners within 1e-10 x size of the line through p0 and the corner farthest from it."""
+    cdef int k, far = 0
+    cdef double d2, best = -1.0, dx, dy, dz, rx, ry, rz, ox, oy, oz
+    for k in range(1, 4):
+        dx = p[k][0] - p[0][0]
+        dy = p[k][1] - p[0][1]
+        dz = p[k][2] - p[0][2]
+        d2 = dx * dx + dy * dy + dz * dz
+        if d2 > best:
+            best = d2
+            far = k
+    dx = p[far][0] - p[0][0]
+    dy = p[far][1] - p[0][1]
+    dz = p[far][2] - p[0][2]
+    for k in range(1, 4):
+        rx = p[k][0] - p[0][0]
+        ry = p[k][1] - p[0][1]
+        rz = p[k][2] - p[0][2]
+        ox = ry * dz - rz * dy
+        oy = rz * dx - rx * dz
+        oz = rx * dy - ry * dx
+        if ox * ox + oy * oy + oz * oz > 1e-20 * best * best:
+            return False
+    return True
+
+
+def split_quads(positions, corner_position, quad_corner, slot, out, bint quality=False):
+    """Split quads along a diagonal, writing two triangles each into `out`.
+
+        positions      float64 (V, 3)
+        corner_position int64  (C,)    position of each corner
+        quad_corner    int64   (Q,)    first corner id of each quad (its corners are c .. c+3)
+        slot           int64   (Q,)    row of `out` for the quad's first triangle (second: slot + 1)
+        out            int64   (T, 3)  written: corner ids (c, c+1, c+2) (c, c+2, c+3) for the
+                                       diagonal 0-2, or (c+1, c+2, c+3) (c+1, c+3, c) for 1-3
+        quality        among two good diagonals take the larger minimum angle (default: 0-2)
+        returns        bool (Q,) quads that are not simple (no diagonal without an inverted triangle)
+
+    Orientations are turns about the quad's Newell vector d02 x d13, so this is the test on the quad
+    projected onto its plane. Diagonal 0-2 is kept when both its triangles turn positively (corners 1
+    and 3 convex), else 1-3 when its do (corners 0 and 2), else one that inverts nothing (zero-area
+    triangles allowed), else 0-2 and the quad is not simple (a bow tie). A quad of zero area is fanned
+    (0-2); it counts as not simple unless its corners are collinear.
+    """
+    cdef cnp.ndarray[cnp.float64_t, ndim=2, mode="c"] P = np.ascontiguousarray(positions, dtype=np.float64)
+    cdef const i64[::1] cp = np.ascontiguousarray(corner_position, dtype=np.int64)
+    cdef const i64[::1] qc = np.ascontiguousarray(quad_corner, dtype=np.int64)
+    cdef const i64[::1] sl = np.ascontiguousarray(slot, dtype=np.int64)
+    cdef i64[:, ::1] o = out
+    if P.ndim != 2 or P.shape[1] != 3 or o.shape[1] != 3 or qc.shape[0] != sl.shape[0]:
+        raise ValueError("split_quads: bad shapes")
+    cdef i64 nq = qc.shape[0], nc = cp.shape[0], nv = P.shape[0], nt = o.shape[0]
+    bad = np.zeros(nq, dtype=np.bool_)
+    cdef cnp.uint8_t[::1] bad_view = bad.view(np.uint8)
+    cdef i64 q, c, s, k, v
+    cdef int error = 0
+    cdef const double* p[4]
+    cdef double n[3]
+    cdef double d02x, d02y, d02z, d13x, d13y, d13z, s0, s1, s2, s3, nlen2, size2
+    cdef bint ok02, ok13, w02, w13, use13
+    cdef const double* base = &P[0, 0] if nv else NULL
+    with nogil:
+        for q in range(nq):
+            c = qc[q]
+            s = sl[q]
+            if c < 0 or c + 3 >= nc or s < 0 or s + 1 >= nt:
+                error = 1
+                break
+            for k in range(4):
+                v = cp[c + k]
+                if v < 0 or v >= nv:
+                    error = 2
+                    break
+                p[k] = base + 3 * v
+            if error:
+                break
+            d02x = p[2][0] - p[0][0]
+            d02y = p[2][1] - p[0][1]
+            d02z = p[2][2] - p[0][2]
+            d13x = p[3][0] - p[1][0]
+            d13y = p[3][1] - p[1][1]
+            d13z = p[3][2] - p[1][2]
+            n[0] = d02y * d13z - d02z * d13y
+            n[1] = d02z * d13x - d02x * d13z
+            n[2] = d02x * d13y - d02y * d13x
+            s0 = turn3(p[3], p[0], p[1], n)
+            s1 = turn3(p[0], p[1], p[2], n)
+            s2 = turn3(p[1], p[2], p[3], n)
+            s3 = turn3(p[2], p[3], p[0], n)
+            ok02 = s1 > 0.0 and s3 > 0.0
+            ok13 = s0 > 0.0 and s2 > 0.0
+            if ok02 and ok13:
+                use13 = quality and (min(min_angle3(p[1], p[2], p[3]), min_angle3(p[1], p[3], p[0]))
+                                     > min(min_angle3(p[0], p[1], p[2]), min_angle3(p[0], p[2], p[3])))
+            elif ok02 or ok13:
+                use13 = ok13
+            else:
+                w02 = s1 >= 0.0 and s3 >= 0.0
+                w13 = s0 >= 0.0 and s2 >= 0.0
+                use13 = w13 and not w02
+                if not (w02 or w13):
+                    bad_view[q] = 1
+                else:
+                    nlen2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2]
+                    size2 = (d02x * d02x + d02y * d02y + d02z * d02z
+                             + d13x * d13x + d13y * d13y + d13z * d13z)
+                    # zero net area: a bow tie unless the corners lie on a line
+                    if nlen2 <= 1e-26 * size2 * size2 and not collinear4(p):
+                        bad_view[q] = 1
+            if use13:
+                o[s, 0] = c + 1
+                o[s, 1] = c + 2
+                o[s, 2] = c + 3
+                o[s + 1, 0] = c + 1
+                o[s + 1, 1] = c + 3
+                o[s + 1, 2] = c
+            else:
+                o[s, 0] = c
+                o[s, 1] = c + 1
+                o[s, 2] = c + 2
+                o[s + 1, 0] = c
+                o[s + 1, 1] = c + 2
+                o[s + 1, 2] = c + 3
+    if error == 1:
+        raise ValueError("split_quads: a quad's corners or slots are out of range")
+    if error == 2:
+        raise ValueError("split_quads: a corner position is out of range")
+    return bad

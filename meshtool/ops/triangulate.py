@@ -16,9 +16,9 @@
 
 How each face is cut (every path uses only the face's own corners, n - 2 triangles):
   * triangles stay;
-  * quads, all at once (numpy): the diagonal 0-2 unless one of its triangles is not positively
-    oriented about the quad's Newell normal, then 1-3 (so a concave quad is split along its inside
-    diagonal);
+  * quads, all at once (`_earcut.split_quads`, one native pass; numpy alone is slower than VTK
+    here): the diagonal 0-2 unless one of its triangles is not positively oriented about the
+    quad's Newell normal, then 1-3 (so a concave quad is split along its inside diagonal);
   * n-gons are projected onto the plane of their Newell normal (`geometry.face_vectors`); strictly
     convex ones (all turns left, total turning 2 pi) are fanned from their first corner (numpy,
     all at once); the rest go to the native ear cutter (`_earcut.earcut_batch`, one nogil call,
@@ -50,8 +50,8 @@ def triangulate(mesh: Mesh, quality: bool = False) -> Mesh:
         warn(f"{int(not_simple.sum())} polygon(s) are not simple (self-intersecting): triangulated "
              "by a fallback rule, some of their triangles overlap or are inverted")
     flat = corners.reshape(-1)
-    changes = {name: getattr(mesh, name)[flat] for name in CORNER_ARRAYS}
-    changes.update({name: np.repeat(getattr(mesh, name), tri_count) for name in FACE_ATTRIBUTES})
+    changes = {name: _gather(getattr(mesh, name), flat) for name in CORNER_ARRAYS}
+    changes.update({name: _repeat(getattr(mesh, name), tri_count) for name in FACE_ATTRIBUTES})
     changes["face_start"] = np.arange(0, 3 * len(corners) + 1, 3, dtype=np.int64)
     # the result owns its arrays: copy what is not rebuilt (vertex arrays, lines, points, names)
     for f in dataclasses.fields(mesh):
@@ -59,6 +59,19 @@ def triangulate(mesh: Mesh, quality: bool = False) -> Mesh:
             value = getattr(mesh, f.name)
             changes[f.name] = value.copy() if isinstance(value, (np.ndarray, list)) else value
     return Mesh(**changes)
+
+
+def _gather(values, index):
+    # a corner array that is one value throughout (no texcoords: all -1) needs no gather
+    if len(values) and values[0] == values[-1] and values.min() == values.max():
+        return np.full(len(index), values[0], dtype=values.dtype)
+    return values[index]
+
+
+def _repeat(values, counts):
+    if len(values) and values[0] == values[-1] and values.min() == values.max():
+        return np.full(int(counts.sum()), values[0], dtype=values.dtype)
+    return np.repeat(values, counts)
 
 
 def triangulate_corners(mesh: Mesh, quality: bool = False):
@@ -73,21 +86,28 @@ def triangulate_corners(mesh: Mesh, quality: bool = False):
     tri_count = deg - 2
     tri_start = np.zeros(nf + 1, dtype=np.int64)
     np.cumsum(tri_count, out=tri_start[1:])
-    corners = _fan_corners(mesh.face_start, tri_count, tri_start)
+    corners = np.empty((int(tri_start[-1]), 3), dtype=np.int64)
     not_simple = np.zeros(nf, dtype=bool)
+
+    tris = np.flatnonzero(deg == 3)
+    if len(tris) == nf:
+        corners.reshape(-1)[:] = np.arange(3 * nf, dtype=np.int64)
+    elif len(tris):
+        corners[tri_start[tris]] = mesh.face_start[tris, None] + np.arange(3)
 
     quads = np.flatnonzero(deg == 4)
     if len(quads):
-        use_13, bad = _quad_diagonals(mesh, quads, quality)
-        q = quads[use_13]
-        fs = mesh.face_start[q]
-        slot = tri_start[q]
-        corners[slot] = np.stack([fs + 1, fs + 2, fs + 3], 1)
-        corners[slot + 1] = np.stack([fs + 1, fs + 3, fs], 1)
-        not_simple[quads] = bad
+        from ._earcut import split_quads
+
+        # one native pass: the numpy version of this test (4 turns about the Newell vector per
+        # quad) costs more than VTK's whole triangulate on a 1M-quad mesh
+        not_simple[quads] = split_quads(mesh.positions, mesh.corner_position, mesh.face_start[quads],
+                                        tri_start[quads], corners, quality)
 
     ngons = np.flatnonzero(deg > 4)
     if len(ngons):
+        corners[gather_ranges(tri_start[ngons], tri_count[ngons])] = _fan_corners(
+            mesh.face_start[ngons], tri_count[ngons])
         not_simple[ngons] = _cut_ngons(mesh, ngons, deg, tri_start, corners, quality)
     return corners, tri_count, not_simple
 
@@ -115,85 +135,17 @@ def triangulate_polygon(points, quality: bool = False) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 
 
-def _fan_corners(face_start, tri_count, tri_start) -> np.ndarray:
-    """int64 (T, 3) the fan (c0, c_j+1, c_j+2) of every face, as original corner ids."""
-    total = int(tri_start[-1])
-    face_of_tri = np.repeat(np.arange(len(tri_count), dtype=np.int64), tri_count)
-    first = face_start[:-1][face_of_tri]
-    j = np.arange(total, dtype=np.int64) - tri_start[:-1][face_of_tri]
+def _fan_corners(first_corner, tri_count) -> np.ndarray:
+    """int64 (sum(tri_count), 3) the fans (c0, c_j+1, c_j+2), j < tri_count, from each first corner."""
+    total = int(tri_count.sum())
+    offsets = np.cumsum(tri_count) - tri_count
+    first = np.repeat(first_corner, tri_count)
+    j = np.arange(total, dtype=np.int64) - np.repeat(offsets, tri_count)
     out = np.empty((total, 3), dtype=np.int64)
     out[:, 0] = first
     out[:, 1] = first + j + 1
     out[:, 2] = first + j + 2
     return out
-
-
-def _triple(a, b, c):
-    """float64 (k,) rowwise a . (b x c)."""
-    return (a[:, 0] * (b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1])
-            + a[:, 1] * (b[:, 2] * c[:, 0] - b[:, 0] * c[:, 2])
-            + a[:, 2] * (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0]))
-
-
-def _quad_diagonals(mesh: Mesh, quads: np.ndarray, quality: bool):
-    """(use_13 bool (Q,), not_simple bool (Q,)) which diagonal each quad is split along.
-
-    Orientations are taken about the quad's Newell vector, which for a quad is d02 x d13 (equal to
-    `face_vectors`), so this is the 2D test on the quad projected onto its plane.
-    """
-    cp = mesh.corner_position[gather_ranges(mesh.face_start[quads], np.full(len(quads), 4))]
-    p = mesh.positions[cp].reshape(-1, 4, 3)
-    p0, p1, p2, p3 = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
-    d02 = p2 - p0
-    d13 = p3 - p1
-    normal = np.cross(d02, d13)
-    e01 = p1 - p0
-    e03 = p3 - p0
-    e12 = p2 - p1
-    e10 = -e01
-    # twice the projected signed areas of the four triangles the two diagonals can make
-    t012 = _triple(normal, e01, d02)
-    t023 = _triple(normal, d02, e03)
-    t123 = _triple(normal, e12, d13)
-    t130 = _triple(normal, d13, e10)
-    ok02 = (t012 > 0) & (t023 > 0)
-    ok13 = (t123 > 0) & (t130 > 0)
-    use_13 = ~ok02 & ok13
-    # neither diagonal strictly good: take one that inverts nothing (zero-area triangles allowed)
-    weak = ~ok02 & ~ok13
-    if weak.any():
-        w02 = (t012 >= 0) & (t023 >= 0)
-        w13 = (t123 >= 0) & (t130 >= 0)
-        use_13 |= weak & ~w02 & w13
-    if quality:
-        both = ok02 & ok13
-        if both.any():
-            b = np.flatnonzero(both)
-            pb = p[b]
-            c0, c1, c2, c3 = pb[:, 0], pb[:, 1], pb[:, 2], pb[:, 3]
-            q02 = np.minimum(_min_angles(c0, c1, c2), _min_angles(c0, c2, c3))
-            q13 = np.minimum(_min_angles(c1, c2, c3), _min_angles(c1, c3, c0))
-            use_13[b] = q13 > q02
-    not_simple = np.zeros(len(quads), dtype=bool)
-    if weak.any():
-        w = np.flatnonzero(weak)
-        inverted = ~(((t012 >= 0) & (t023 >= 0)) | ((t123 >= 0) & (t130 >= 0)))[w]
-        # a zero net area quad is a bow tie unless its corners are collinear
-        zero = np.sqrt(np.einsum("ij,ij->i", normal[w], normal[w])) <= ZERO_AREA_EPS * (
-            np.einsum("ij,ij->i", d02[w], d02[w]) + np.einsum("ij,ij->i", d13[w], d13[w]))
-        if zero.any():
-            z = w[zero]
-            inverted[zero] = ~_collinear(p[z].reshape(-1, 3), np.arange(0, 4 * len(z) + 1, 4))
-        not_simple[w] = inverted
-    return use_13, not_simple
-
-
-def _min_angles(a, b, c):
-    """float64 (k,) the smallest angle of each triangle (a, b, c), rows of (k, 3) arrays."""
-    def angle(p, q, r):
-        u, v = q - p, r - p
-        return np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.einsum("ij,ij->i", u, v))
-    return np.minimum(np.minimum(angle(a, b, c), angle(b, c, a)), angle(c, a, b))
 
 
 def _collinear(points, start) -> np.ndarray:
