@@ -92,6 +92,7 @@ class UVAnalysis:
     tri_corner      int64 (K, 3) corner indices of the internal triangulation; tri_face int64 (K,)
     corner_uv       float64 (C, 2) UV of each corner (0 where it has none)
     overlap_pairs   int64 (P, 2) overlapping face pairs; overlap_area float64 (P,)
+    border_corner   int64 (B,) corners whose outgoing edge is on an island's UV border
     """
 
     report: dict
@@ -112,6 +113,7 @@ class UVAnalysis:
     corner_uv: np.ndarray
     overlap_pairs: np.ndarray
     overlap_area: np.ndarray
+    border_corner: np.ndarray
     options: dict = field(default_factory=dict)
 
 
@@ -273,7 +275,8 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
                       face_flipped=flipped, face_out_of_range=out_of_range, face_overlap=face_overlap,
                       face_stretched=stretched, face_stretch=face_stretch, island_sign=island_sign,
                       tri_corner=tri_corner, tri_face=tri_face, corner_uv=corner_uv,
-                      overlap_pairs=pairs, overlap_area=pair_area, options=opts)
+                      overlap_pairs=pairs, overlap_area=pair_area,
+                      border_corner=topo.he_corner[~topo.he_interior], options=opts)
 
 
 # ====================================================================================== helpers

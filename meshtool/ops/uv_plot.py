@@ -1,0 +1,140 @@
+"""The --plot image of uv-check: the UV layout with its problems coloured, as PNG bytes.
+
+    render_png(mesh, analysis, title=None, size_px=1000) -> bytes
+        mesh      the Mesh that was checked
+        analysis  meshtool.ops.uv.UVAnalysis of it (analyze_uv)
+        returns   a PNG: every UV face filled (grey; mirrored islands tinted), island borders drawn,
+                  faces out of range / stretched / overlapping / flipped in their own colours
+                  (later ones win), degenerate faces marked, the unit square (or the UDIM tiles
+                  used) outlined, and a legend with the count of each problem.
+
+matplotlib (Agg backend) is imported here only, when a plot is asked for.
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+from ..mesh import Mesh, gather_ranges
+
+# (key, label, face colour); drawn in this order, so later categories paint over earlier ones
+_CATEGORIES = (
+    ("stretched", "stretched", "#1f77b4"),
+    ("out_of_range", "out of range", "#9467bd"),
+    ("overlap", "overlapping", "#ff7f0e"),
+    ("flipped", "flipped", "#d62728"),
+)
+_PLAIN = "#d9d9d9"
+_MIRRORED = "#cfe8cf"
+
+
+def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 1000) -> bytes:
+    """PNG bytes of the UV layout of `mesh` with the problems found by `analysis` coloured."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch, Rectangle
+
+    report = analysis.report
+    checks = report["checks"]
+    uv = analysis.corner_uv
+    faces = np.flatnonzero(analysis.face_uv)
+    start = mesh.face_start
+    many = len(faces) > 20000
+
+    # a square plot of the UV space, the legend to its right
+    fig = Figure(figsize=(1.3 * size_px / 100, size_px / 100), dpi=100)
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes([0.05, 0.06, 0.68, 0.84])
+    ax.set_aspect("equal")
+
+    def polys(which):
+        if mesh.is_triangle_mesh():
+            return uv.reshape(-1, 3, 2)[which]
+        return [uv[start[f]:start[f + 1]] for f in which]
+
+    mirrored = np.zeros(mesh.n_faces, dtype=bool)
+    neg = np.flatnonzero(analysis.island_sign < 0)
+    if len(neg):
+        mirrored[faces] = np.isin(analysis.face_island[faces], neg)
+    colour = np.where(mirrored[faces], _MIRRORED, _PLAIN)
+    edge = "#a0a0a0" if not many else "none"
+    ax.add_collection(PolyCollection(polys(faces), facecolors=colour, edgecolors=edge,
+                                     linewidths=0.15, zorder=1))
+    masks = {"out_of_range": analysis.face_out_of_range, "stretched": analysis.face_stretched,
+             "overlap": analysis.face_overlap, "flipped": analysis.face_flipped}
+    problem = np.zeros(mesh.n_faces, dtype=bool)
+    for m in (*masks.values(), analysis.face_degenerate):
+        problem |= m
+    n_ok = int((analysis.face_uv & ~problem).sum())
+    handles = [Patch(facecolor=_PLAIN, edgecolor="#808080", label=f"no problem ({n_ok} faces)")]
+    if len(neg):
+        handles.append(Patch(facecolor=_MIRRORED, edgecolor="#808080",
+                             label=f"mirrored island, ok ({len(neg)})"))
+    for z, (key, label, col) in enumerate(_CATEGORIES):
+        which = np.flatnonzero(masks[key])
+        if len(which):
+            ax.add_collection(PolyCollection(polys(which), facecolors=col, edgecolors=col, alpha=0.85,
+                                             linewidths=0.4, zorder=2 + z))
+            if key in ("overlap", "flipped"):  # often tiny: ring them so that they are seen
+                ring = _centres(uv, start, which)
+                ax.scatter(ring[:, 0], ring[:, 1], s=90, facecolors="none", edgecolors=col,
+                           linewidths=1.2, zorder=8)
+        handles.append(Patch(facecolor=col, label=f"{label} ({len(which)} faces)"))
+    # island borders, so a person sees the islands
+    b = analysis.border_corner
+    if len(b):
+        nxt = mesh.corner_next()
+        seg = np.stack([uv[b], uv[nxt[b]]], axis=1)
+        ax.add_collection(LineCollection(seg, colors="#404040", linewidths=0.5 if many else 0.8, zorder=7))
+        handles.append(Line2D([], [], color="#404040", lw=0.8, label="island border"))
+    deg = np.flatnonzero(analysis.face_degenerate)
+    if len(deg):
+        centre = _centres(uv, start, deg)
+        ax.scatter(centre[:, 0], centre[:, 1], s=28, marker="x", color="black", zorder=8, linewidths=1.2)
+    handles.append(Line2D([], [], ls="none", marker="x", color="black",
+                          label=f"degenerate ({len(deg)} faces)"))
+
+    # the unit square, or the UDIM tiles in use
+    tiles = [(0, 0)]
+    if checks["out_of_range"]["udim"]:
+        tiles = [((t - 1001) % 10, (t - 1001) // 10) for t in checks["out_of_range"]["tiles"]] or tiles
+    for tu, tv in tiles:
+        ax.add_patch(Rectangle((tu, tv), 1, 1, fill=False, ls="--", lw=1.0, ec="#202020", zorder=9))
+    used = uv[analysis.face_uv[mesh.corner_face()]] if len(faces) else np.zeros((0, 2))
+    lo = np.minimum(used.min(axis=0) if len(used) else [0, 0], np.min(tiles, axis=0))
+    hi = np.maximum(used.max(axis=0) if len(used) else [1, 1], np.max(tiles, axis=0) + 1)
+    margin = 0.03 * float(np.max(hi - lo))
+    ax.set_xlim(lo[0] - margin, hi[0] + margin)
+    ax.set_ylim(lo[1] - margin, hi[1] + margin)
+    ax.set_xlabel("u")
+    ax.set_ylabel("v")
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=10, frameon=False,
+              borderaxespad=0.0)
+    ov = checks["overlap"]
+    verdict = "ok" if report["ok"] else "FAIL"
+    failing = [n for n, c in checks.items() if not c["ok"]]
+    head = f"{title or report.get('path') or 'mesh'}: {verdict}"
+    sub = (f"{report['faces']} faces, {checks['islands']['count']} islands, "
+           f"coverage {100 * checks['islands']['coverage']:.1f}%, overlap area {ov['area']:.3g}")
+    if failing:
+        sub += "\nnot ok: " + ", ".join(failing)
+    fig.suptitle(head, fontsize=14, x=0.39, y=0.985)
+    fig.text(0.39, 0.93, sub, ha="center", va="center", fontsize=10)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
+def _centres(uv: np.ndarray, start: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """float64 (n, 2) mean UV of the corners of each face in `faces`."""
+    deg = start[faces + 1] - start[faces]
+    corners = gather_ranges(start[faces], deg)
+    sums = np.add.reduceat(uv[corners], np.cumsum(deg) - deg, axis=0) if len(faces) else np.zeros((0, 2))
+    return sums / np.maximum(deg, 1)[:, None]
