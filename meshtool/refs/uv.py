@@ -1,0 +1,184 @@
+"""References for uv-check --crosscheck: libigl's doublearea, and brute-force exact polygon clipping.
+
+    crosscheck_uv(mesh, analysis) -> list[dict]      the rows common.print_crosscheck prints
+    igl_face_areas(mesh, analysis) -> (uv (F,), 3d (F,))  per-face signed UV / 3D areas summed
+                                     from igl.doublearea over the analysis' triangles
+    brute_force_overlaps(tri_uv, tri_face, rel_tol) -> dict {(ti, tj): area}
+                                     every pair of triangles, exact rational Sutherland-Hodgman
+                                     (fractions.Fraction, plain Python): no grid, no floating-point
+                                     predicates, so it shares nothing with meshtool.ops.uv_overlap
+
+What is compared:
+  flipped / degenerate  the face sets meshtool reports vs the same definitions applied to libigl's
+                        areas (the island partition is meshtool's: islands are not what is checked)
+  overlap               total area and the set of overlapping triangle pairs vs the brute force;
+                        on a mesh with more than BRUTE_FORCE_LIMIT triangles, on a window of that
+                        many triangles (around the first overlap found, else the layout's centre)
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+
+BRUTE_FORCE_LIMIT = 1500
+
+
+def igl_face_areas(mesh, analysis):
+    import igl
+
+    tri = analysis.tri_corner
+    nf = mesh.n_faces
+    if not len(tri):
+        return np.zeros(nf), np.zeros(nf)
+    uv2 = igl.doublearea(np.ascontiguousarray(analysis.corner_uv), np.ascontiguousarray(tri))
+    p3 = mesh.positions[mesh.corner_position]
+    a3 = igl.doublearea(np.ascontiguousarray(p3), np.ascontiguousarray(tri))
+    uv = np.bincount(analysis.tri_face, weights=np.ravel(uv2), minlength=nf) / 2.0
+    d3 = np.bincount(analysis.tri_face, weights=np.ravel(a3), minlength=nf) / 2.0
+    return uv, d3
+
+
+def _classify(face_uv, island, area_uv, area_3d, tol):
+    """(degenerate, flipped) bool (F,) by uv-check's definitions from the given areas."""
+    n_islands = int(island.max()) + 1 if (island >= 0).any() else 0
+    lab = island[face_uv]
+    w = np.abs(area_uv)
+    i_uv = np.bincount(lab, weights=w[face_uv], minlength=n_islands)
+    i_3d = np.bincount(lab, weights=area_3d[face_uv], minlength=n_islands)
+    i_signed = np.bincount(lab, weights=area_uv[face_uv], minlength=n_islands)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(i_3d > 0, i_uv / i_3d, 0.0)
+    total_3d = area_3d[face_uv].sum()
+    mesh_ratio = w[face_uv].sum() / total_3d if total_3d > 0 else 0.0
+    mean_3d = total_3d / max(int(face_uv.sum()), 1)
+    zero_3d = face_uv & (area_3d <= tol * mean_3d)
+    ref = np.where(ratio > tol * mesh_ratio, ratio, mesh_ratio)
+    face_ref = np.zeros(len(face_uv))
+    face_ref[face_uv] = ref[lab]
+    degenerate = face_uv & ~zero_3d & (w <= tol * area_3d * face_ref)
+    sign = np.zeros(len(face_uv))
+    sign[face_uv] = np.where(i_signed >= 0, 1.0, -1.0)[lab]
+    flipped = face_uv & ~zero_3d & ~degenerate & (area_uv != 0) & (np.sign(area_uv) != sign)
+    return degenerate, flipped
+
+
+# ------------------------------------------------------------------------------ exact clipping
+def _exact_clip_area(a, b):
+    """Exact area of triangle b clipped by counter-clockwise triangle a (lists of Fraction pairs)."""
+    poly = list(b)
+    for e in range(3):
+        ax, ay = a[e]
+        bx, by = a[(e + 1) % 3]
+        out = []
+        n = len(poly)
+        for k in range(n):
+            px, py = poly[k]
+            qx, qy = poly[(k + 1) % n]
+            dp = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+            dq = (bx - ax) * (qy - ay) - (by - ay) * (qx - ax)
+            if dp >= 0:
+                out.append((px, py))
+            if (dp > 0 > dq) or (dp < 0 < dq):
+                t = dp / (dp - dq)
+                out.append((px + t * (qx - px), py + t * (qy - py)))
+        poly = out
+        if len(poly) < 3:
+            return Fraction(0)
+    area = Fraction(0)
+    for k in range(len(poly)):
+        x0, y0 = poly[k]
+        x1, y1 = poly[(k + 1) % len(poly)]
+        area += x0 * y1 - x1 * y0
+    return area / 2
+
+
+def brute_force_overlaps(tri_uv: np.ndarray, tri_face: np.ndarray, rel_tol: float = 1e-9) -> dict:
+    """{(ti, tj): area} for every pair of triangles of different faces overlapping by more than
+    rel_tol x the smaller one's area. All pairs; closed bounding boxes that do not even touch
+    are skipped (their intersection is empty), everything else is clipped exactly."""
+    k = len(tri_uv)
+    frac = [[(Fraction(float(x)), Fraction(float(y))) for x, y in t] for t in tri_uv]
+    area = []
+    for t in range(k):
+        (x0, y0), (x1, y1), (x2, y2) = frac[t]
+        s = ((x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)) / 2
+        if s < 0:
+            frac[t] = [frac[t][0], frac[t][2], frac[t][1]]
+        area.append(abs(s))
+    lo, hi = tri_uv.min(axis=1), tri_uv.max(axis=1)
+    touch = ((lo[:, None, 0] <= hi[None, :, 0]) & (lo[None, :, 0] <= hi[:, None, 0])
+             & (lo[:, None, 1] <= hi[None, :, 1]) & (lo[None, :, 1] <= hi[:, None, 1]))
+    ii, jj = np.nonzero(np.triu(touch, 1))
+    out = {}
+    for i, j in zip(ii.tolist(), jj.tolist(), strict=True):
+        if tri_face[i] == tri_face[j] or area[i] == 0 or area[j] == 0:
+            continue
+        inter = _exact_clip_area(frac[i], frac[j])
+        if inter > Fraction(rel_tol) * min(area[i], area[j]):
+            out[(i, j)] = float(inter)
+    return out
+
+
+def _window(tri_uv: np.ndarray, centre: np.ndarray, size: int) -> np.ndarray:
+    """int64 the `size` triangles whose centroids are nearest `centre`, in index order."""
+    d = np.linalg.norm(tri_uv.mean(axis=1) - centre, axis=1)
+    return np.sort(np.argsort(d, kind="stable")[:size])
+
+
+def crosscheck_uv(mesh, analysis) -> list[dict]:
+    from ..ops.uv import _OVERLAP_REL_TOL
+    from ..ops.uv_overlap import overlapping_triangles
+
+    results = []
+    tol = float(analysis.options["degenerate_tolerance"])
+    uv_area, d3_area = igl_face_areas(mesh, analysis)
+    degenerate, flipped = _classify(analysis.face_uv, analysis.face_island, uv_area, d3_area, tol)
+    for name, ours, theirs in (("flipped faces", analysis.face_flipped, flipped),
+                               ("degenerate faces", analysis.face_degenerate, degenerate)):
+        differ = int((ours != theirs).sum())
+        results.append({"what": name, "reference": "igl.doublearea of the UV mesh",
+                        "deviation": float(differ), "tolerance": 0.0, "ok": differ == 0,
+                        "note": f"meshtool {int(ours.sum())}, libigl {int(theirs.sum())}, "
+                                f"{differ} faces classified differently"})
+
+    tri_uv = analysis.corner_uv[analysis.tri_corner]
+    tri_face = analysis.tri_face
+    k = len(tri_uv)
+    if k <= BRUTE_FORCE_LIMIT:
+        subset = np.arange(k)
+        where = f"all {k} triangles"
+    else:
+        ti, _, _, _, _ = overlapping_triangles(tri_uv, tri_face, _OVERLAP_REL_TOL)
+        centre = tri_uv[ti[0]].mean(axis=0) if len(ti) else np.median(tri_uv.reshape(-1, 2), axis=0)
+        subset = _window(tri_uv, centre, BRUTE_FORCE_LIMIT)
+        where = f"window of {BRUTE_FORCE_LIMIT} of {k} triangles"
+    sub_uv, sub_face = tri_uv[subset], tri_face[subset]
+    reference = brute_force_overlaps(sub_uv, sub_face, _OVERLAP_REL_TOL)
+    ti, tj, area, _, _ = overlapping_triangles(sub_uv, sub_face, _OVERLAP_REL_TOL)
+    ours = dict(zip(zip(ti.tolist(), tj.tolist(), strict=True), area.tolist(), strict=True))
+    ref_total = float(sum(reference.values()))
+    our_total = float(area.sum())
+    scale = max(ref_total, float(np.abs(analysis.face_area_uv).sum()) / max(mesh.n_faces, 1), 1e-300)
+    dev = abs(our_total - ref_total) / scale
+    results.append({"what": "overlap area", "reference": "brute-force exact polygon clipping",
+                    "deviation": dev, "tolerance": 1e-9, "ok": dev <= 1e-9,
+                    "note": f"{where}: meshtool {our_total:.6g}, reference {ref_total:.6g}"})
+    differ = len(set(ours) ^ set(reference))
+    results.append({"what": "overlapping triangle pairs", "reference": "brute-force exact polygon clipping",
+                    "deviation": float(differ), "tolerance": 0.0, "ok": differ == 0,
+                    "note": f"{where}: meshtool {len(ours)}, reference {len(reference)}"})
+    if k <= BRUTE_FORCE_LIMIT:
+        # the report itself (face pairs, summed) against the reference
+        rep = analysis.report["checks"]["overlap"]
+        faces_ref = {}
+        for (i, j), a in reference.items():
+            key = (min(tri_face[i], tri_face[j]), max(tri_face[i], tri_face[j]))
+            faces_ref[key] = faces_ref.get(key, 0.0) + a
+        dev = abs(rep["area"] - ref_total) / scale
+        ok = rep["count"] == len(faces_ref) and dev <= 1e-9
+        results.append({"what": "reported overlap (face pairs, area)", "reference": "brute force",
+                        "deviation": dev + abs(rep["count"] - len(faces_ref)), "tolerance": 1e-9, "ok": ok,
+                        "note": f"meshtool {rep['count']} pairs, reference {len(faces_ref)}"})
+    return results
