@@ -208,26 +208,44 @@ def closed_oriented(triangles: np.ndarray, n_positions: int) -> bool:
     if len(triangles) == 0:
         return False
     a = triangles.ravel()
-    b = triangles[:, [1, 2, 0]].ravel()
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    b = np.empty_like(triangles)
+    b[:, :2] = triangles[:, 1:]
+    b[:, 2] = triangles[:, 0]
+    b = b.ravel()
+    forward = a < b
     # undirected edge key, with the direction of this half-edge in the lowest bit
-    key = np.sort((lo * n_positions + hi) * 2 + (a > b))
+    key = np.where(forward, a, b) * n_positions
+    key += np.where(forward, b, a)
+    key <<= 1
+    key |= ~forward
+    key.sort()
     if len(key) % 2:
         return False
     first, second = key[0::2], key[1::2]
-    return bool(((first & 1) == 0).all() and (second == first + 1).all())
+    return bool(((first & 1) == 0).all() and (second - first == 1).all())
+
+
+def _faces_with_all(corner_index: np.ndarray, wanted: bool) -> np.ndarray:
+    """bool (F,) triangles whose three corners all have the attribute (corner_index >= 0)."""
+    if not wanted:
+        return np.zeros(len(corner_index) // 3, dtype=bool)
+    has = corner_index >= 0
+    if has.all():
+        return np.ones(len(corner_index) // 3, dtype=bool)
+    return has[0::3] & has[1::3] & has[2::3]
 
 
 def _tuples(tri: Mesh, layout: _Layout) -> _Input:
     cp = tri.corner_position
     nc, nv = len(cp), len(tri.positions)
-    face_has_t = (tri.corner_texcoord.reshape(-1, 3) >= 0).all(axis=1) if layout.tex_dim else \
-        np.zeros(tri.n_faces, dtype=bool)
-    face_has_n = (tri.corner_normal.reshape(-1, 3) >= 0).all(axis=1) if layout.has_normals else \
-        np.zeros(tri.n_faces, dtype=bool)
+    face_has_t = _faces_with_all(tri.corner_texcoord, bool(layout.tex_dim))
+    face_has_n = _faces_with_all(tri.corner_normal, layout.has_normals)
     # a corner of a face without a full set of texcoords (normals) gets none: fewer tuples
-    ct = np.where(np.repeat(face_has_t, 3), tri.corner_texcoord, -1)
-    cn = np.where(np.repeat(face_has_n, 3), tri.corner_normal, -1)
+    ct, cn = tri.corner_texcoord, tri.corner_normal
+    if not face_has_t.all():
+        ct = np.where(np.repeat(face_has_t, 3), ct, -1)
+    if not face_has_n.all():
+        cn = np.where(np.repeat(face_has_n, 3), cn, -1)
     # The base tuple of a position is its first corner's (position, texcoord, normal); only corners
     # that differ from it (seams) search for their own tuple. No sort over all corners.
     first = np.full(nv, nc, dtype=_I64)
@@ -256,24 +274,31 @@ def _tuples(tri: Mesh, layout: _Layout) -> _Input:
 
 
 def _properties(inp: _Input, layout: _Layout, first_tuple_id: int) -> np.ndarray:
+    """float64 (U, n_prop) manifold3d vertex properties of the tuples (see the module docstring)."""
     m = inp.mesh
-    props = np.zeros((len(inp.tuple_position), layout.n_prop), dtype=np.float64)
+    props = np.empty((len(inp.tuple_position), layout.n_prop), dtype=np.float64)
     props[:, :3] = m.positions[inp.tuple_position]
-    if layout.tex_dim:
-        has = inp.tuple_texcoord >= 0
-        w = m.texcoords.shape[1]
-        props[has, 3:3 + w] = m.texcoords[inp.tuple_texcoord[has]]
-    if layout.has_normals:
-        has = inp.tuple_normal >= 0
-        props[has, layout.normal] = m.normals[inp.tuple_normal[has]]
+    for columns, index, table in ((layout.tex, inp.tuple_texcoord, m.texcoords),
+                                  (layout.normal, inp.tuple_normal, m.normals)):
+        if columns.stop == columns.start:
+            continue
+        if len(table) == 0:
+            props[:, columns] = 0.0
+            continue
+        values = table[np.maximum(index, 0)]
+        width = values.shape[1]
+        props[:, columns.start:columns.start + width] = values
+        props[:, columns.start + width:columns.stop] = 0.0  # 2-column texcoords in a 3-column layout
+        missing = index < 0
+        if missing.any():
+            props[missing, columns] = 0.0
     if layout.has_colors:
         props[:, layout.color] = m.colors[inp.tuple_position]
     # float64 holds these integers exactly (< 2**53)
-    props[:, layout.tuple_id] = first_tuple_id + np.arange(len(inp.tuple_position))
+    props[:, layout.tuple_id] = np.arange(first_tuple_id, first_tuple_id + len(props), dtype=np.float64)
     return props
 
 
-# ---------------------------------------------------------------------------------------- the op
 def _to_manifold(manifold3d, inp: _Input, props: np.ndarray, original_id: int, source: str):
     nt = len(inp.tri_verts)
     mesh64 = manifold3d.Mesh64(
@@ -442,7 +467,7 @@ def _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, m
         attr = np.concatenate([i.tuple_texcoord for i in inputs])[g]
         texcoords, corner_texcoord = _corner_table(
             corner_pv, np.repeat(face_has_t, 3), is_orig, tuple_input, attr,
-            [m.texcoords for m in tris], vert_props[:, layout.tex], layout.tex_dim, None)
+            [m.texcoords for m in tris], vert_props[:, layout.tex], layout.tex_dim, None, False)
     corner_normal = np.full(len(corner_pv), -1, dtype=_I64)
     normals = np.zeros((0, 3))
     if layout.has_normals:
@@ -450,7 +475,7 @@ def _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, m
         tri_flip = run_backside[tri_run[order]]
         normals, corner_normal = _corner_table(
             corner_pv, np.repeat(face_has_n, 3), is_orig, tuple_input, attr,
-            [m.normals for m in tris], vert_props[:, layout.normal], 3, np.repeat(tri_flip, 3))
+            [m.normals for m in tris], vert_props[:, layout.normal], 3, np.repeat(tri_flip, 3), True)
 
     result = Mesh(positions=positions, texcoords=texcoords, normals=normals,
                   face_start=np.arange(0, 3 * n_tri + 1, 3, dtype=_I64),
@@ -475,7 +500,7 @@ def _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, m
 
 
 def _corner_table(corner_pv, corner_has, pv_is_orig, pv_input, pv_attr, input_tables, pv_values,
-                  width, corner_flip):
+                  width, corner_flip, normalize):
     """(table (A, width), corner index (C,)) of one corner attribute (texcoords or normals).
 
     corner_pv   int64 (C,) property vertex of each output corner; corner_has bool (C,) which get one
@@ -483,6 +508,7 @@ def _corner_table(corner_pv, corner_has, pv_is_orig, pv_input, pv_attr, input_ta
                 its input and that input's attribute index (-1 none)
     pv_values   float64 (P, k) the attribute as manifold3d carried (interpolated on the cut)
     corner_flip bool (C,) or None: normals of a subtracted mesh, negated and keyed apart
+    normalize   renormalise the interpolated values (normals)
 
     A corner whose property vertex came through unchanged reuses its input's entry (key: index in
     the concatenated input tables, so the output keeps the input's order); every other property
@@ -494,31 +520,38 @@ def _corner_table(corner_pv, corner_has, pv_is_orig, pv_input, pv_attr, input_ta
     n_in = int(off[-1])
     orig = pv_is_orig & (pv_attr >= 0)
     pv_key = np.where(orig, off[pv_input] + pv_attr, n_in + np.arange(n_pv, dtype=_I64))
-    sel = np.flatnonzero(corner_has)
+    every = bool(corner_has.all())
+    sel = slice(None) if every else np.flatnonzero(corner_has)
     key = pv_key[corner_pv[sel]]
     n_keys = n_in + n_pv
-    if corner_flip is not None:
+    flip = corner_flip is not None and bool(corner_flip.any())
+    if flip:
         key += corner_flip[sel] * n_keys
-    labels, used = _compact(key, max(2 * n_keys, 1))
+    labels, used = _compact(key, max(2 * n_keys if flip else n_keys, 1))
     flipped = used >= n_keys
-    base = used - flipped * n_keys
+    base = used - flipped * n_keys if flip else used
     table = np.zeros((len(used), width), dtype=np.float64)
     from_input = base < n_in
     if from_input.any():
-        stacked = np.zeros((n_in, width), dtype=np.float64)
-        for t, s in zip(input_tables, off[:-1], strict=False):
-            stacked[s:s + len(t), :t.shape[1]] = t
+        if all(t.shape[1] == width for t in input_tables):
+            stacked = np.concatenate(input_tables)
+        else:
+            stacked = np.zeros((n_in, width), dtype=np.float64)
+            for t, s in zip(input_tables, off[:-1], strict=False):
+                stacked[s:s + len(t), :t.shape[1]] = t
         table[from_input] = stacked[base[from_input]]
     new = ~from_input
     if new.any():
         values = pv_values[base[new] - n_in]
-        if corner_flip is not None:
+        if normalize:
             # interpolated normals are shorter than unit length: renormalise
             length = np.sqrt(np.einsum("ij,ij->i", values, values))[:, None]
             values = np.divide(values, length, out=np.zeros_like(values), where=length > 0)
         table[new, :values.shape[1]] = values
-    if corner_flip is not None:
+    if flip:
         table[flipped] = -table[flipped]
+    if every:
+        return table, labels
     corner_index = np.full(len(corner_pv), -1, dtype=_I64)
     corner_index[sel] = labels
     return table, corner_index

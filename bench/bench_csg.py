@@ -1,0 +1,134 @@
+"""meshtool csg: overhead around manifold3d, and the whole command against pyvista's boolean_difference.
+
+Inputs: two overlapping closed UV spheres (lat-long grid + pole fans, a UV seam column, v/vt/vn on
+every corner), 203,320 triangles each, written once to bench/out/csg_a.obj and csg_b.obj.
+
+Targets (issue 7): meshtool's work around the manifold3d call (conversion in and out, attribute
+mapping) at most 0.5x the boolean itself; the whole command against pyvista's boolean_difference
+(time, and whether pyvista's result is closed).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .common import _write_obj_fast, best_of, out_path
+
+N_THETA, N_PHI = 300, 340  # 2 * 299 * 340 - 2 * 340 + 2 * 340 = 203,320 triangles
+
+
+def sphere_arrays(n_theta: int, n_phi: int, center=(0.0, 0.0, 0.0), radius: float = 1.0):
+    """A closed UV sphere: positions, texcoords, normals, triangles (position/texcoord indices)."""
+    theta = np.linspace(0, np.pi, n_theta + 1)[1:-1]
+    phi = np.linspace(0, 2 * np.pi, n_phi + 1)[:-1]
+    tt, pp = np.meshgrid(theta, phi, indexing="ij")
+    unit = np.stack([np.sin(tt) * np.cos(pp), np.sin(tt) * np.sin(pp), np.cos(tt)], -1).reshape(-1, 3)
+    unit = np.vstack([unit, [[0, 0, 1], [0, 0, -1]]])
+    rows, cols = n_theta - 1, n_phi
+    north, south = rows * cols, rows * cols + 1
+    uu, vv = np.meshgrid(np.arange(cols + 1) / cols, 1 - np.arange(1, n_theta) / n_theta, indexing="xy")
+    tex = np.stack([uu, vv], -1).reshape(-1, 2)
+    pole_t = len(tex)
+    mid = (np.arange(cols) + 0.5) / cols
+    tex = np.vstack([tex, np.stack([mid, np.ones(cols)], 1), np.stack([mid, np.zeros(cols)], 1)])
+    tcols = cols + 1
+    i, j = np.arange(rows - 1)[:, None], np.arange(cols)[None, :]
+    jn = (j + 1) % cols
+    q = np.stack([i * cols + j, (i + 1) * cols + j, (i + 1) * cols + jn, i * cols + jn], -1).reshape(-1, 4)
+    qt = np.stack([i * tcols + j, (i + 1) * tcols + j, (i + 1) * tcols + j + 1, i * tcols + j + 1],
+                  -1).reshape(-1, 4)
+    j = np.arange(cols)
+    jn = (j + 1) % cols
+    last, last_t = (rows - 1) * cols, (rows - 1) * tcols
+    tri = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]], np.stack([np.full(cols, north), j, jn], 1),
+                          np.stack([np.full(cols, south), last + jn, last + j], 1)])
+    ttri = np.concatenate([qt[:, [0, 1, 2]], qt[:, [0, 2, 3]], np.stack([pole_t + j, j, j + 1], 1),
+                           np.stack([pole_t + cols + j, last_t + j + 1, last_t + j], 1)])
+    return np.asarray(center, float) + radius * unit, tex, unit, tri, ttri
+
+
+def inputs() -> tuple[Path, Path]:
+    paths = []
+    for name, center, radius in (("csg_a.obj", (0, 0, 0), 1.0), ("csg_b.obj", (0.5, 0.3, 0.2), 0.9)):
+        path = out_path(name)
+        if not path.exists():
+            pos, tex, nrm, tri, ttri = sphere_arrays(N_THETA, N_PHI, center, radius)
+            _write_obj_fast(path.with_suffix(".tmp"), pos, tex, nrm, tri, ttri, tri)
+            os.replace(path.with_suffix(".tmp"), path)
+        paths.append(path)
+    return paths[0], paths[1]
+
+
+def _pyvista_job(a: Path, b: Path, out: Path):
+    """The same job with pyvista/VTK: read both OBJ, boolean_difference, write OBJ."""
+    import pyvista as pv
+    import vtk
+
+    pa = pv.read(str(a)).triangulate()
+    pb = pv.read(str(b)).triangulate()
+    result = pa.boolean_difference(pb)
+    writer = vtk.vtkOBJWriter()
+    writer.SetFileName(str(out))
+    writer.SetInputData(result)
+    writer.Write()
+    return result
+
+
+def run(report):
+    import meshtool
+    from meshtool.ops.csg import csg
+    from meshtool.ops.geometry import signed_volume
+    from meshtool.ops.topology import topology_report
+
+    a_path, b_path = inputs()
+    a, b = meshtool.read_obj(a_path), meshtool.read_obj(b_path)
+    report.line(f"inputs: 2 closed UV spheres, {a.n_faces:,} + {b.n_faces:,} triangles, v/vt/vn corners")
+
+    # phases inside the op (best of 3, by total)
+    best, best_t = float("inf"), None
+    for _ in range(3):
+        t = {}
+        start = time.perf_counter()
+        result = csg("difference", [a, b], timings=t)
+        total = time.perf_counter() - start
+        if total < best:
+            best, best_t = total, t
+    t = best_t
+    report.row("csg op total (difference)", best, f"{result.n_faces:,} triangles out")
+    report.row("  meshtool: triangulate, check, tuples + properties", t["prepare"])
+    report.row("  manifold3d: Manifold(Mesh64) x2 (import, its checks)", t["manifold_in"])
+    report.row("  manifold3d: the boolean", t["boolean"])
+    report.row("  manifold3d: to_mesh64 + arrays out", t["manifold_out"])
+    report.row("  meshtool: attribute mapping, output Mesh", t["assemble"])
+    ours = t["prepare"] + t["assemble"]
+    report.ratio("meshtool's own work / boolean", ours, t["boolean"], "<= 0.5")
+    report.ratio("all conversion (incl. manifold3d import/export) / boolean",
+                 ours + t["manifold_in"] + t["manifold_out"], t["boolean"], "<= 0.5")
+
+    # the whole command, as a user runs it (read two OBJ, csg, write OBJ)
+    exe = Path(sys.executable).with_name("meshtool")
+    out = out_path("csg_out.obj")
+    start = time.perf_counter()
+    subprocess.run([str(exe), "-q", "csg", "difference", str(a_path), str(b_path), "-o", str(out)],
+                   check=True)
+    ours_cmd = report.row("meshtool csg difference a.obj b.obj -o out.obj", time.perf_counter() - start)
+    mine = meshtool.read_obj(out)
+    topo = topology_report(mine)
+    report.line(f"meshtool's result: {'closed' if topo['watertight'] else 'OPEN'}, "
+                f"{topo['boundary_edges']} boundary edges, volume {signed_volume(mine):.6f}, "
+                f"{len(mine.texcoords):,} texcoords kept/interpolated")
+
+    pv_out = out_path("csg_out_pyvista.obj")
+    pv_time, pv_result = best_of(lambda: _pyvista_job(a_path, b_path, pv_out), 1)
+    report.row("pyvista: read, boolean_difference, write OBJ", pv_time)
+    report.line(f"pyvista's result: {'closed' if pv_result.n_open_edges == 0 else 'OPEN'}, "
+                f"{pv_result.n_open_edges} open edges, manifold {pv_result.is_manifold}, "
+                f"volume {pv_result.volume:.6f}, {pv_result.n_cells:,} cells, texcoords "
+                f"{'kept' if pv_result.active_texture_coordinates is not None else 'lost'}")
+    report.ratio("meshtool command / pyvista", ours_cmd, pv_time, "report")
