@@ -21,7 +21,7 @@ import numpy as np
 cimport numpy as cnp
 from libc.math cimport floor
 from libc.string cimport memcpy
-from libc.stdint cimport int64_t, uint64_t
+from libc.stdint cimport int32_t, int64_t, uint64_t
 
 cnp.import_array()
 
@@ -46,7 +46,10 @@ cdef inline uint64_t _bits(double x) noexcept nogil:
     return bits
 
 
-cdef inline Py_ssize_t _table_size(Py_ssize_t n):
+cdef inline Py_ssize_t _table_size(Py_ssize_t n) except -1:
+    # the hash tables hold int32 ids (half the memory traffic of int64: the tables are the cost)
+    if n >= 2147483647:
+        raise ValueError("more than 2**31 - 1 rows: too many to weld in one table")
     cdef Py_ssize_t size = 16
     while size < 2 * n:
         size *= 2
@@ -57,10 +60,10 @@ def unique_rows_first(const double[:, ::1] X):
     cdef Py_ssize_t n = X.shape[0], k = X.shape[1]
     cdef Py_ssize_t size = _table_size(n)
     cdef uint64_t mask = <uint64_t>(size - 1)
-    table_arr = np.full(size, -1, dtype=np.int64)
+    table_arr = np.full(size, -1, dtype=np.int32)
     inverse_arr = np.empty(n, dtype=np.int64)
     first_arr = np.empty(n, dtype=np.int64)
-    cdef int64_t[::1] table = table_arr
+    cdef int32_t[::1] table = table_arr
     cdef int64_t[::1] inverse = inverse_arr
     cdef int64_t[::1] first = first_arr
     cdef Py_ssize_t i, j, r, count = 0
@@ -76,7 +79,7 @@ def unique_rows_first(const double[:, ::1] X):
             while True:
                 cluster = table[slot]
                 if cluster < 0:
-                    table[slot] = count
+                    table[slot] = <int32_t>count
                     first[count] = i
                     inverse[i] = count
                     count += 1
@@ -113,13 +116,13 @@ def weld_greedy(const double[:, ::1] X, double radius, const int64_t[::1] group)
     cdef Py_ssize_t m = d + 1  # cell key: d cell coordinates and the group
     cdef Py_ssize_t size = _table_size(n)
     cdef uint64_t mask = <uint64_t>(size - 1)
-    table_arr = np.full(size, -1, dtype=np.int64)          # slot -> cell id
+    table_arr = np.full(size, -1, dtype=np.int32)          # slot -> cell id
     cell_key_arr = np.zeros((max(n, 1), m), dtype=np.int64)  # cell id -> key
     cell_head_arr = np.full(max(n, 1), -1, dtype=np.int64)   # cell id -> newest cluster in it
     next_arr = np.full(max(n, 1), -1, dtype=np.int64)        # cluster -> older cluster, same cell
     inverse_arr = np.empty(n, dtype=np.int64)
     first_arr = np.empty(n, dtype=np.int64)
-    cdef int64_t[::1] table = table_arr
+    cdef int32_t[::1] table = table_arr
     cdef int64_t[:, ::1] cell_key = cell_key_arr
     cdef int64_t[::1] cell_head = cell_head_arr
     cdef int64_t[::1] next_cluster = next_arr
@@ -198,7 +201,7 @@ def weld_greedy(const double[:, ::1] X, double radius, const int64_t[::1] group)
             if cell < 0:
                 cell = n_cells
                 n_cells += 1
-                table[slot] = cell
+                table[slot] = <int32_t>cell
                 for j in range(m):
                     cell_key[cell, j] = home[j]
             first[count] = i

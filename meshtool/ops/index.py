@@ -117,8 +117,10 @@ def _with_vertex_rows(mesh: Mesh, rows: np.ndarray) -> dict:
 
 def _remap(index: np.ndarray, mapping: np.ndarray) -> np.ndarray:
     """mapping[index] where index >= 0, -1 elsewhere."""
-    out = np.full(len(index), -1, np.int64)
     has = index >= 0
+    if has.all():
+        return mapping[index]
+    out = np.full(len(index), -1, np.int64)
     out[has] = mapping[index[has]]
     return out
 
@@ -134,29 +136,28 @@ def _merge(mesh: Mesh, report: dict, tolerance: float, uv_tolerance: float, norm
     changes["point_position"] = p_inverse[mesh.point_position]
 
     # texcoords and normals: only the rows some corner uses, in array order
-    t_used = np.zeros(len(mesh.texcoords), bool)
-    t_used[mesh.corner_texcoord[mesh.corner_texcoord >= 0]] = True
-    t_used[mesh.line_texcoord[mesh.line_texcoord >= 0]] = True
-    t_rows = np.flatnonzero(t_used)
-    t_inverse, t_first = weld_rows(mesh.texcoords[t_rows], uv_tolerance)
-    t_map = np.full(len(mesh.texcoords), -1, np.int64)
-    t_map[t_rows] = t_inverse
-    changes["texcoords"] = mesh.texcoords[t_rows[t_first]].reshape(-1, mesh.texcoords.shape[1])
-    changes["corner_texcoord"] = _remap(mesh.corner_texcoord, t_map)
-    changes["line_texcoord"] = _remap(mesh.line_texcoord, t_map)
-    report["texcoords"]["merged"] = len(t_rows) - len(t_first)
-    report["texcoords"]["unused_dropped"] = len(mesh.texcoords) - len(t_rows)
-
-    n_used = np.zeros(len(mesh.normals), bool)
-    n_used[mesh.corner_normal[mesh.corner_normal >= 0]] = True
-    n_rows = np.flatnonzero(n_used)
-    n_inverse, n_first = weld_directions(mesh.normals[n_rows], normal_tolerance)
-    n_map = np.full(len(mesh.normals), -1, np.int64)
-    n_map[n_rows] = n_inverse
-    changes["normals"] = mesh.normals[n_rows[n_first]].reshape(-1, 3)
-    changes["corner_normal"] = _remap(mesh.corner_normal, n_map)
-    report["normals"]["merged"] = len(n_rows) - len(n_first)
-    report["normals"]["unused_dropped"] = len(mesh.normals) - len(n_rows)
+    for table, users, merge, tol in (
+            ("texcoords", ("corner_texcoord", "line_texcoord"), weld_rows, uv_tolerance),
+            ("normals", ("corner_normal",), weld_directions, normal_tolerance)):
+        values = getattr(mesh, table)
+        used = np.zeros(len(values), bool)
+        for user in users:
+            index = getattr(mesh, user)
+            used[index[index >= 0]] = True
+        if used.all():  # the common case (a soup, a clean file): no gather of the whole table
+            inverse, first = merge(values, tol)
+            mapping, kept = inverse, first
+        else:
+            rows = np.flatnonzero(used)
+            inverse, first = merge(values[rows], tol)
+            mapping = np.full(len(values), -1, np.int64)
+            mapping[rows] = inverse
+            kept = rows[first]
+        changes[table] = values[kept].reshape(-1, values.shape[1])
+        for user in users:
+            changes[user] = _remap(getattr(mesh, user), mapping)
+        report[table]["merged"] = int(used.sum()) - len(first)
+        report[table]["unused_dropped"] = len(values) - int(used.sum())
     return mesh.replace(**changes)
 
 
