@@ -399,7 +399,7 @@ cdef int setup_grid(Work* w, i64 s, i64 n) noexcept nogil:
 
 cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) noexcept nogil:
     """Ear-cut the polygon on rows s:s+n into out[0 : 3(n-2)]. Returns -1 when out of memory."""
-    cdef i64 v, ear, stop, rem, k, last, t = 0
+    cdef i64 v, ear, rem, k, last, qhead, qtail, qcap, t = 0
     flag[0] = 0
     if n < 3:
         return 0
@@ -441,25 +441,45 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
             push_candidate(w, w.prv[last])
             push_candidate(w, last)
     else:
-        ear = s
-        stop = s
+        # FIFO of candidate corners (each at most once): every corner first, in ring order; then
+        # only the two neighbours of each cut, the only corners whose ear status a cut changes in a
+        # simple polygon (a failed corner is not retested until its neighbourhood changes)
+        qhead = 0
+        qtail = 0
+        qcap = w.hcap
+        for v in range(s, s + n):
+            w.hv[qtail] = v
+            w.ver[v] = 1            # ver: 1 = queued
+            qtail += 1
         while rem > 3:
-            if is_degenerate(w, ear) or is_ear(w, ear, False):
-                last = cut(w, ear, out + 3 * t)
-                t += 1
-                rem -= 1
-                # skipping the next corner makes fewer slivers (as mapbox earcut does)
-                ear = w.nxt[last]
-                stop = ear
-                continue
-            ear = w.nxt[ear]
-            if ear == stop:
-                ear = stuck_pick(w, ear, rem, flag)
-                last = cut(w, ear, out + 3 * t)
-                t += 1
-                rem -= 1
-                ear = last
-                stop = ear
+            if qhead == qtail:
+                # queue ran dry with more than three corners (not simple, or rounding): retest all,
+                # and when that finds nothing either, force a cut
+                ear = -1
+                v = last
+                for k in range(rem):
+                    if is_degenerate(w, v) or is_ear(w, v, False):
+                        ear = v
+                        break
+                    v = w.nxt[v]
+                if ear < 0:
+                    ear = stuck_pick(w, last, rem, flag)
+            else:
+                ear = w.hv[qhead % qcap]
+                qhead += 1
+                w.ver[ear] = 0
+                if not w.alive[ear] or not (is_degenerate(w, ear) or is_ear(w, ear, False)):
+                    continue
+            last = cut(w, ear, out + 3 * t)
+            t += 1
+            rem -= 1
+            v = w.prv[last]
+            for k in range(2):
+                if not w.ver[v]:
+                    w.hv[qtail % qcap] = v
+                    w.ver[v] = 1
+                    qtail += 1
+                v = last
     v = last
     # the last three corners
     out[3 * t] = w.prv[v]
@@ -514,7 +534,7 @@ def earcut_batch(xy, poly_start, bint quality=False):
     w.alive = <char*>malloc(total)
     w.reflex = <char*>malloc(total)
     w.in_grid = <char*>malloc(total)
-    w.hcap = (4 * maxn + 16) if quality else 1
+    w.hcap = 4 * maxn + 16
     w.hkey = <double*>malloc(w.hcap * sizeof(double))
     w.hv = <i64*>malloc(w.hcap * sizeof(i64))
     w.hver = <i64*>malloc(w.hcap * sizeof(i64))
