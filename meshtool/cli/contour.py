@@ -112,7 +112,8 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
         from ..refs import marching as refs
 
         if ndim == 3:
-            results = refs.crosscheck_marching(np.asarray(array, dtype=np.float64), iso, spacing, origin, mesh)
+            values = np.asarray(array, dtype=np.float64)
+            results = refs.crosscheck_marching(values, iso, spacing, origin, mesh)
         else:
             results = refs.crosscheck_squares(np.asarray(array, dtype=np.float64), iso, spacing, origin, mesh)
         click.get_current_context().exit(common.print_crosscheck(results))

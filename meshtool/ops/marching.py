@@ -607,7 +607,8 @@ def _bad_weld_points(triangles, point_of):
         return np.zeros(0, dtype=np.int64)
     n = np.int64(len(point_of))
     a, b, c = triangles.T
-    edge_key = np.concatenate([np.minimum(a, b) * n + np.maximum(a, b), np.minimum(b, c) * n + np.maximum(b, c),
+    edge_key = np.concatenate([np.minimum(a, b) * n + np.maximum(a, b),
+                               np.minimum(b, c) * n + np.maximum(b, c),
                                np.minimum(c, a) * n + np.maximum(c, a)])
     keys, count = np.unique(edge_key, return_counts=True)
     bad = keys[count > 2]
@@ -771,8 +772,8 @@ def marching_squares(image, iso=0.0, spacing=(1.0, 1.0), origin=(0.0, 0.0)) -> M
     positions = np.empty((len(flat_a) + len(flat_b), 3))
     positions[:, 2] = z
     vflat = values.reshape(-1)
-    for axis, flat, low, step, start in ((0, flat_a, flat_a, nj, 0), (1, flat_b, flat_b + flat_b // (nj - 1), 1,
-                                                                      len(flat_a))):
+    for axis, flat, low, step, start in ((0, flat_a, flat_a, nj, 0),
+                                         (1, flat_b, flat_b + flat_b // (nj - 1), 1, len(flat_a))):
         v0, v1 = vflat[low], vflat[low + step]
         t = (iso - v0) / (v1 - v0)
         i, j = np.divmod(low, nj)

@@ -170,7 +170,8 @@ def crosscheck_marching(volume, iso, spacing, origin, mesh):
     results.append(_result("edge vertex positions", "libigl marching_cubes",
                            _set_deviation(compared, igl_compared) / scale, VERTEX_TOLERANCE, "; ".join(note)))
     count_tol = 12 * len(amb)
-    results.append(_result("triangle count", "libigl marching_cubes", abs(len(ours_f) - len(igl_f)), count_tol,
+    results.append(_result("triangle count", "libigl marching_cubes", abs(len(ours_f) - len(igl_f)),
+                           count_tol,
                            f"{len(ours_f)} vs {len(igl_f)}" + (
                                f"; {len(amb)} cells with an ambiguous face may differ (allowance 12 each)"
                                if len(amb) else "")))
@@ -190,7 +191,8 @@ def crosscheck_marching(volume, iso, spacing, origin, mesh):
     image.point_data["values"] = volume.ravel(order="F")
     contour = image.contour([float(iso)], scalars="values", method="flying_edges")
     vtk_v = np.asarray(contour.points, dtype=np.float64)
-    vtk_f = contour.faces.reshape(-1, 4)[:, 1:].astype(np.int64) if contour.n_cells else np.zeros((0, 3), np.int64)
+    vtk_f = (contour.faces.reshape(-1, 4)[:, 1:].astype(np.int64) if contour.n_cells
+             else np.zeros((0, 3), np.int64))
     results.append(_result("vertex positions", "VTK flying edges (float32 points)",
                            _set_deviation(compared, vtk_v[~_at_points(vtk_v, origin, spacing)]
                                           if nudged.any() else vtk_v) / scale,
@@ -198,7 +200,8 @@ def crosscheck_marching(volume, iso, spacing, origin, mesh):
     references.append(("VTK flying edges", vtk_v, vtk_f, True, RELATIVE_TOLERANCE,
                        "float32 points, faces toward decreasing values (volume in absolute value)"))
     if min(shape) >= 2:
-        sk_v, sk_f, _, _ = measure.marching_cubes(volume, float(iso), spacing=tuple(spacing), method="lewiner")
+        sk_v, sk_f, _, _ = measure.marching_cubes(volume, float(iso), spacing=tuple(spacing),
+                                                  method="lewiner")
         sk_v = np.asarray(sk_v, dtype=np.float64) + origin
         references.append(("scikit-image marching_cubes (lewiner)", sk_v, np.asarray(sk_f, np.int64), True,
                            SKIMAGE_TOLERANCE, "other quad diagonals, float32 vertices"))
@@ -235,7 +238,8 @@ def crosscheck_implicit(expr, bounds, shape, iso, mesh, max_points=300 ** 3):
 
     shape = tuple(int(n) for n in shape)
     if np.prod(shape) > max_points:
-        raise InputError(f"--crosscheck samples the whole grid; {shape[0]}x{shape[1]}x{shape[2]} is more than "
+        raise InputError(f"--crosscheck samples the whole grid; {shape[0]}x{shape[1]}x{shape[2]} is more "
+                         "than "
                          f"{max_points:,} points")
     b = np.asarray(bounds, dtype=np.float64)
     spacing = (b[3:] - b[:3]) / (np.array(shape) - 1)
