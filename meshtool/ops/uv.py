@@ -19,8 +19,10 @@ Definitions (every check looks only at faces whose corners all have texcoords, "
   mirrored island (legitimate; reported, never failed); a face whose sign differs from its island's
   reference is flipped.
 - degenerate: a face with non-zero 3D area whose |UV area| / 3D area is at most
-  `degenerate_tolerance` times its island's UV/3D area ratio (the whole mesh's ratio when the
-  island itself has no UV area). Faces with zero 3D area are counted as `zero_3d`, not failed.
+  `degenerate_tolerance` times its island's UV/3D area ratio. An island whose own ratio is at most
+  that tolerance times the whole mesh's has collapsed as a whole: its faces are measured against
+  the mesh's ratio (so they are all degenerate). Faces with zero 3D area (at most the tolerance
+  times the mean face area) are counted as `zero_3d`, not failed.
 - overlap: pairs of faces whose UV polygons share interior with area > 1e-9 x the smaller
   triangle's (polygons are triangulated internally: fan when convex in UV, ear cutting otherwise);
   the area is the exact polygon-clipping area, summed over the triangle pairs of the two faces.
