@@ -161,7 +161,7 @@ def meshes(draw, max_faces=12):
     coords = st.lists(float64s(), min_size=nv * 3, max_size=nv * 3)
     positions = np.array(draw(coords), dtype=np.float64).reshape(nv, 3)
     nt = draw(st.integers(0, 6))
-    width = draw(st.sampled_from([2, 3]))
+    width = draw(st.sampled_from([2, 3])) if nt else 2  # (0, 3) cannot be told from (0, 2) in OBJ
     texcoords = np.array(draw(st.lists(float64s(), min_size=nt * width, max_size=nt * width)),
                          dtype=np.float64).reshape(nt, width)
     nn = draw(st.integers(0, 6))
@@ -197,6 +197,14 @@ def meshes(draw, max_faces=12):
     if draw(st.booleans()):
         colors = np.array(draw(st.lists(float64s(), min_size=nv * 3, max_size=nv * 3)),
                           dtype=np.float64).reshape(nv, 3)
+    if w is not None and colors is not None and nv < 2:
+        colors = None
+    if w is not None and colors is not None:
+        # a 'v' line holds a w or a colour, not both: the other one is the default 1
+        has_w = np.array(draw(st.lists(st.booleans(), min_size=nv, max_size=nv)))
+        has_w[0], has_w[-1] = True, False
+        w[~has_w] = 1.0
+        colors[has_w] = 1.0
     mesh = Mesh(
         positions=positions, texcoords=texcoords, normals=normals,
         face_start=fs, corner_position=fp, corner_texcoord=optional(fc, nt),

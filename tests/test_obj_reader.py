@@ -78,9 +78,11 @@ def test_token_soup_agrees(data):
 def test_floats_are_correctly_rounded():
     tokens = ["0.1", "0.3", "1e23", "8.98846567431158e307", "2.2250738585072011e-308",
               "4.9406564584124654e-324", "2.4703282292062327e-324", "2.4703282292062328e-324",
-              "9007199254740993", "9007199254740992.5", "1.00000000000000011102230246251565404236316680908203125",
+              "9007199254740993", "9007199254740992.5",
+              "1.00000000000000011102230246251565404236316680908203125",
               "0." + "0" * 30 + "1", "1" + "0" * 30, "123456789012345678901234567890e-10",
-              "-0", "1E+005", ".5", "5.", "1e-400", "0e999", "1.7976931348623157e308", "179769313486231580793728971405301e276"]
+              "-0", "1E+005", ".5", "5.", "1e-400", "0e999", "1.7976931348623157e308",
+              "179769313486231580793728971405301e276"]
     data = "".join(f"v {t} 0 0\n" for t in tokens).encode()
     got = parse_obj(data).positions[:, 0]
     want = np.array([float(t) for t in tokens])
@@ -138,9 +140,10 @@ def test_colors_and_forward_references():
 @pytest.mark.parametrize("data, message", [
     (b"v 0 0 0\nv 1 0 0\nf 1 2\n", "3: 'f' needs at least 3 corners, has 2"),
     (b"v 0 0 0\nl 1\n", "2: 'l' needs at least 2 corners, has 1"),
-    (b"p\n", "1: 'p' needs at least 1 corners, has 0"),
+    (b"p\n", "1: 'p' needs at least 1 corner, has 0"),
     (b"v 0 0 0\nf 1 1 0\n", "2: position index 0 is not valid (OBJ indices start at 1)"),
-    (b"v 0 0 0\nf 1 1 -2\n", "2: relative position index -2 points before the first position (1 defined so far)"),
+    (b"v 0 0 0\nf 1 1 -2\n",
+     "2: relative position index -2 points before the first position (1 defined so far)"),
     (b"v 0 0 0\n" * 96 + b"f 1 2 97\n", "97: position index 97 out of range (file has 96 positions)"),
     (b"v 0 0 0\nvt 0 0\nf 1/2 1/1 1/1\n", "3: texcoord index 2 out of range (file has 1 texcoords)"),
     (b"v 0 0 0\nf 1//1 1//1 1//1\n", "2: normal index 1 out of range (file has 0 normals)"),

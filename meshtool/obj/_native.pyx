@@ -17,7 +17,7 @@ buffer length, so no input can read out of bounds.
 Writing formats the whole mesh into one preallocated byte buffer (format_* functions below).
 """
 
-from libc.stdint cimport int32_t, int64_t, uint8_t, uint64_t
+from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
 from libc.stdlib cimport free, malloc, strtod
 from libc.string cimport memcpy
 from libc.math cimport floor, fabs
@@ -988,3 +988,513 @@ cdef int64_t* _i64(cnp.ndarray a):
 cdef dict _error_dict(ParseError* e):
     return {"code": ERROR_NAMES.get(e.code, "internal"), "what": e.what, "line": e.line,
             "start": e.start, "end": e.end, "a": e.a, "b": e.b}
+# 10^k for k = -348, -340, ..., 340: the 64-bit significand (rounded to nearest) and its binary
+# exponent, 10^k ~= f * 2^e (Grisu's cached powers; generated with fractions.Fraction)
+_CACHED_F = (
+    0xfa8fd5a0081c0288, 0xbaaee17fa23ebf76, 0x8b16fb203055ac76, 0xcf42894a5dce35ea,
+    0x9a6bb0aa55653b2d, 0xe61acf033d1a45df, 0xab70fe17c79ac6ca, 0xff77b1fcbebcdc4f,
+    0xbe5691ef416bd60c, 0x8dd01fad907ffc3c, 0xd3515c2831559a83, 0x9d71ac8fada6c9b5,
+    0xea9c227723ee8bcb, 0xaecc49914078536d, 0x823c12795db6ce57, 0xc21094364dfb5637,
+    0x9096ea6f3848984f, 0xd77485cb25823ac7, 0xa086cfcd97bf97f4, 0xef340a98172aace5,
+    0xb23867fb2a35b28e, 0x84c8d4dfd2c63f3b, 0xc5dd44271ad3cdba, 0x936b9fcebb25c996,
+    0xdbac6c247d62a584, 0xa3ab66580d5fdaf6, 0xf3e2f893dec3f126, 0xb5b5ada8aaff80b8,
+    0x87625f056c7c4a8b, 0xc9bcff6034c13053, 0x964e858c91ba2655, 0xdff9772470297ebd,
+    0xa6dfbd9fb8e5b88f, 0xf8a95fcf88747d94, 0xb94470938fa89bcf, 0x8a08f0f8bf0f156b,
+    0xcdb02555653131b6, 0x993fe2c6d07b7fac, 0xe45c10c42a2b3b06, 0xaa242499697392d3,
+    0xfd87b5f28300ca0e, 0xbce5086492111aeb, 0x8cbccc096f5088cc, 0xd1b71758e219652c,
+    0x9c40000000000000, 0xe8d4a51000000000, 0xad78ebc5ac620000, 0x813f3978f8940984,
+    0xc097ce7bc90715b3, 0x8f7e32ce7bea5c70, 0xd5d238a4abe98068, 0x9f4f2726179a2245,
+    0xed63a231d4c4fb27, 0xb0de65388cc8ada8, 0x83c7088e1aab65db, 0xc45d1df942711d9a,
+    0x924d692ca61be758, 0xda01ee641a708dea, 0xa26da3999aef774a, 0xf209787bb47d6b85,
+    0xb454e4a179dd1877, 0x865b86925b9bc5c2, 0xc83553c5c8965d3d, 0x952ab45cfa97a0b3,
+    0xde469fbd99a05fe3, 0xa59bc234db398c25, 0xf6c69a72a3989f5c, 0xb7dcbf5354e9bece,
+    0x88fcf317f22241e2, 0xcc20ce9bd35c78a5, 0x98165af37b2153df, 0xe2a0b5dc971f303a,
+    0xa8d9d1535ce3b396, 0xfb9b7cd9a4a7443c, 0xbb764c4ca7a44410, 0x8bab8eefb6409c1a,
+    0xd01fef10a657842c, 0x9b10a4e5e9913129, 0xe7109bfba19c0c9d, 0xac2820d9623bf429,
+    0x80444b5e7aa7cf85, 0xbf21e44003acdd2d, 0x8e679c2f5e44ff8f, 0xd433179d9c8cb841,
+    0x9e19db92b4e31ba9, 0xeb96bf6ebadf77d9, 0xaf87023b9bf0ee6b,
+)
+_CACHED_E = (
+    -1220, -1193, -1166, -1140, -1113, -1087, -1060, -1034, -1007, -980, -954, -927, -901, -874,
+    -847, -821, -794, -768, -741, -715, -688, -661, -635, -608, -582, -555, -529, -502, -475, -449,
+    -422, -396, -369, -343, -316, -289, -263, -236, -210, -183, -157, -130, -103, -77, -50, -24, 3,
+    30, 56, 83, 109, 136, 162, 189, 216, 242, 269, 295, 322, 348, 375, 402, 428, 455, 481, 508, 534,
+    561, 588, 614, 641, 667, 694, 720, 747, 774, 800, 827, 853, 880, 907, 933, 960, 986, 1013, 1039,
+    1066,
+)
+
+cdef uint64_t SIG_MASK = (1 << 52) - 1
+cdef uint64_t HIDDEN_BIT = 1 << 52
+cdef uint64_t CACHED_F[87]
+cdef int CACHED_E[87]
+for _k in range(87):
+    CACHED_F[_k] = _CACHED_F[_k]
+    CACHED_E[_k] = _CACHED_E[_k]
+
+cdef uint64_t POW10U[20]
+for _k in range(20):
+    POW10U[_k] = 10 ** _k
+
+cdef char DIGITS2[200]
+for _k in range(100):
+    DIGITS2[2 * _k] = 48 + _k // 10
+    DIGITS2[2 * _k + 1] = 48 + _k % 10
+
+
+# ------------------------------------------------------------------------------ number formatting
+cdef extern from "Python.h":
+    ctypedef struct PyObject
+    PyObject* PyBytes_FromStringAndSize(const char* s, Py_ssize_t n)
+    char* PyBytes_AS_STRING(PyObject* o)
+    int _PyBytes_Resize(PyObject** o, Py_ssize_t n)
+    void Py_DECREF(PyObject* o)
+
+cdef extern from "<math.h>" nogil:
+    double nearbyint(double x)
+    int signbit(double x)
+
+cdef extern from "<stdio.h>" nogil:
+    int snprintf(char* s, size_t n, const char* fmt, ...)
+
+cdef extern from "<string.h>" nogil:
+    void* memmove(void* dst, const void* src, size_t n)
+
+
+cdef inline int _utoa(uint64_t v, char* out) noexcept nogil:
+    """Decimal digits of v at out; returns their count (two digits per step, from the right)."""
+    cdef char tmp[24]
+    cdef int i = 24, n
+    cdef uint64_t q
+    while v >= 100:
+        q = v // 100
+        i -= 2
+        memcpy(tmp + i, DIGITS2 + 2 * (v - q * 100), 2)
+        v = q
+    if v >= 10:
+        i -= 2
+        memcpy(tmp + i, DIGITS2 + 2 * v, 2)
+    else:
+        i -= 1
+        tmp[i] = <char>(48 + v)
+    n = 24 - i
+    memcpy(out, tmp + i, n)
+    return n
+
+
+cdef struct DiyFp:
+    uint64_t f
+    int e
+
+
+cdef inline DiyFp _mul(DiyFp x, DiyFp y) noexcept nogil:
+    """The upper 64 bits of the 128-bit product, rounded (Grisu's multiply)."""
+    cdef uint64_t M32 = 0xFFFFFFFF
+    cdef uint64_t a = x.f >> 32, b = x.f & M32, c = y.f >> 32, d = y.f & M32
+    cdef uint64_t ac = a * c, bc = b * c, ad = a * d, bd = b * d
+    cdef uint64_t tmp = (bd >> 32) + (ad & M32) + (bc & M32)
+    cdef DiyFp r
+    tmp += (<uint64_t>1) << 31
+    r.f = ac + (ad >> 32) + (bc >> 32) + (tmp >> 32)
+    r.e = x.e + y.e + 64
+    return r
+
+
+cdef inline void _round_weed(char* buffer, int length, uint64_t delta, uint64_t rest,
+                             uint64_t ten_kappa, uint64_t wp_w) noexcept nogil:
+    while rest < wp_w and delta - rest >= ten_kappa and (
+            rest + ten_kappa < wp_w or wp_w - rest > rest + ten_kappa - wp_w):
+        buffer[length - 1] -= 1
+        rest += ten_kappa
+
+
+cdef int _grisu2(double value, char* buffer, int* K) noexcept nogil:
+    """Digits (no sign, value > 0) of a decimal that reads back as exactly `value` (Loitsch's
+    Grisu2: always round-trips, shortest in all but rare cases); value = digits * 10^K."""
+    cdef uint64_t bits
+    memcpy(&bits, &value, 8)
+    cdef uint64_t significand = bits & SIG_MASK
+    cdef int biased = <int>((bits >> 52) & 0x7FF)
+    cdef DiyFp v, pl, mi, w, c_mk, W, Wp, Wm, one, wp_w
+    cdef double dk
+    cdef int k, index, kappa, length = 0
+    cdef uint32_t p1, dd
+    cdef uint64_t p2, delta, tmp
+    if biased != 0:
+        v.f = significand + HIDDEN_BIT
+        v.e = biased - 1075
+    else:
+        v.f = significand
+        v.e = -1074
+    # boundaries m+ and m-, normalized to m+'s exponent
+    pl.f = (v.f << 1) + 1
+    pl.e = v.e - 1
+    while not (pl.f & (HIDDEN_BIT << 1)):
+        pl.f <<= 1
+        pl.e -= 1
+    pl.f <<= 10
+    pl.e -= 10
+    if v.f == HIDDEN_BIT:
+        mi.f = (v.f << 2) - 1
+        mi.e = v.e - 2
+    else:
+        mi.f = (v.f << 1) - 1
+        mi.e = v.e - 1
+    mi.f <<= mi.e - pl.e
+    mi.e = pl.e
+    # v normalized
+    w = v
+    while not (w.f & HIDDEN_BIT):
+        w.f <<= 1
+        w.e -= 1
+    w.f <<= 11
+    w.e -= 11
+    # the cached power of ten that brings the exponent into [-60, -32]
+    dk = (-61 - pl.e) * 0.30102999566398114 + 347
+    k = <int>dk
+    if k != dk:
+        k += 1
+    index = (k >> 3) + 1
+    K[0] = -(-348 + index * 8)
+    c_mk.f = CACHED_F[index]
+    c_mk.e = CACHED_E[index]
+    W = _mul(w, c_mk)
+    Wp = _mul(pl, c_mk)
+    Wm = _mul(mi, c_mk)
+    Wm.f += 1
+    Wp.f -= 1
+    delta = Wp.f - Wm.f
+    # digit generation
+    one.f = (<uint64_t>1) << (-Wp.e)
+    one.e = Wp.e
+    wp_w.f = Wp.f - W.f
+    p1 = <uint32_t>(Wp.f >> (-one.e))
+    p2 = Wp.f & (one.f - 1)
+    kappa = 10
+    while kappa > 1 and p1 < POW10U[kappa - 1]:
+        kappa -= 1
+    while kappa > 0:
+        dd = <uint32_t>(p1 // POW10U[kappa - 1])
+        p1 = <uint32_t>(p1 % POW10U[kappa - 1])
+        if dd or length:
+            buffer[length] = <char>(48 + dd)
+            length += 1
+        kappa -= 1
+        tmp = ((<uint64_t>p1) << (-one.e)) + p2
+        if tmp <= delta:
+            K[0] += kappa
+            _round_weed(buffer, length, delta, tmp, POW10U[kappa] << (-one.e), wp_w.f)
+            return length
+    while True:
+        p2 *= 10
+        delta *= 10
+        dd = <uint32_t>(p2 >> (-one.e))
+        if dd or length:
+            buffer[length] = <char>(48 + dd)
+            length += 1
+        p2 &= one.f - 1
+        kappa -= 1
+        if p2 < delta or length >= 20:
+            K[0] += kappa
+            _round_weed(buffer, length, delta, p2, one.f, wp_w.f * POW10U[-kappa if -kappa < 20 else 19])
+            return length
+
+
+cdef inline int _layout(const char* digits, int length, int K, char* out) noexcept nogil:
+    """digits * 10^K as the shortest plain text: 1234, 12.34, 0.001234 or 1.234e-7."""
+    cdef int kk = length + K, i, n, e
+    if length <= kk <= 17:                      # an integer: 1234000
+        memcpy(out, digits, length)
+        for i in range(length, kk):
+            out[i] = 48
+        return kk
+    if 0 < kk <= 17:                            # 12.34
+        memcpy(out, digits, kk)
+        out[kk] = 46
+        memcpy(out + kk + 1, digits + kk, length - kk)
+        return length + 1
+    if -6 < kk <= 0:                            # 0.001234
+        out[0] = 48
+        out[1] = 46
+        for i in range(-kk):
+            out[2 + i] = 48
+        memcpy(out + 2 - kk, digits, length)
+        return 2 - kk + length
+    out[0] = digits[0]                          # 1.234e-7, 1e30
+    n = 1
+    if length > 1:
+        out[1] = 46
+        memcpy(out + 2, digits + 1, length - 1)
+        n = length + 1
+    out[n] = 101
+    n += 1
+    e = kk - 1
+    if e < 0:
+        out[n] = 45
+        n += 1
+        e = -e
+    return n + _utoa(<uint64_t>e, out + n)
+
+
+cdef inline int _fixed(uint64_t r, int k, bint negative, char* out) noexcept nogil:
+    """The decimal r * 10^-k (trailing zeros after the point dropped) at out."""
+    cdef char digits[24]
+    cdef int nd = _utoa(r, digits), n = 0, i
+    while k > 0 and nd > 1 and digits[nd - 1] == 48:
+        nd -= 1
+        k -= 1
+    if k > 0 and r == 0:
+        k = 0
+    if negative:
+        out[0] = 45
+        n = 1
+    if k == 0:
+        memcpy(out + n, digits, nd)
+        return n + nd
+    if nd <= k:
+        out[n] = 48
+        out[n + 1] = 46
+        n += 2
+        for i in range(k - nd):
+            out[n + i] = 48
+        n += k - nd
+        memcpy(out + n, digits, nd)
+        return n + nd
+    memcpy(out + n, digits, nd - k)
+    n += nd - k
+    out[n] = 46
+    memcpy(out + n + 1, digits + nd - k, k)
+    return n + 1 + k
+
+
+cdef int _format_double(double x, int precision, char* out) noexcept nogil:
+    """x as text: the shortest digits that read back as x (precision < 0), or at most `precision`
+    digits after the point with trailing zeros dropped. At most 48 bytes. x must be finite."""
+    cdef bint negative = signbit(x) != 0
+    cdef double a = fabs(x), t
+    cdef char digits[24]
+    cdef int length, K, n = 0
+    cdef char fmt[8]
+    if a == 0.0:
+        if negative:
+            out[0] = 45
+            out[1] = 48
+            return 2
+        out[0] = 48
+        return 1
+    if precision >= 0:
+        t = a * P10[precision]
+        if t < 9007199254740992.0:
+            t = nearbyint(t)
+            if t == 0.0:
+                out[0] = 48
+                return 1
+            return _fixed(<uint64_t>t, precision, negative, out)
+        length = _grisu2(a, digits, &K)
+        if K < -precision:     # the shortest digits have too many decimals: round them
+            n = snprintf(out, 48, "%.*f", precision, x)
+            if n <= 0 or n >= 48:
+                return 0
+            while out[n - 1] == 48:
+                n -= 1
+            if out[n - 1] == 46:
+                n -= 1
+            return n
+        if negative:
+            out[0] = 45
+            n = 1
+        return n + _layout(digits, length, K, out + n)
+    # small integers and short decimals directly (exact: r < 2^53 and 10^k exact, so r / 10^k is
+    # the correctly rounded value of that decimal, which is what the reader computes)
+    if a < 1e15:
+        t = a
+        if t == nearbyint(t):
+            return _fixed(<uint64_t>t, 0, negative, out)
+    length = _grisu2(a, digits, &K)
+    if negative:
+        out[0] = 45
+        n = 1
+    return n + _layout(digits, length, K, out + n)
+
+
+def format_double(double x, int precision=-1):
+    """One float64 as the writer writes it (bytes); for tests."""
+    cdef char out[64]
+    cdef int n = _format_double(x, precision, out)
+    return out[:n]
+
+
+cdef inline Py_ssize_t _corner_text(char* p, int64_t pos, int64_t tex, int64_t nrm) noexcept nogil:
+    """'p', 'p/t', 'p//n' or 'p/t/n' (1-based) at p; returns the length."""
+    cdef Py_ssize_t n = _itoa(pos + 1, p)
+    if nrm >= 0:
+        p[n] = 47
+        n += 1
+        if tex >= 0:
+            n += _itoa(tex + 1, p + n)
+        p[n] = 47
+        n += 1
+        n += _itoa(nrm + 1, p + n)
+    elif tex >= 0:
+        p[n] = 47
+        n += 1
+        n += _itoa(tex + 1, p + n)
+    return n
+
+
+cdef inline int _itoa(int64_t v, char* out) noexcept nogil:
+    if v < 0:
+        out[0] = 45
+        return 1 + _utoa(<uint64_t>(-v), out + 1)
+    return _utoa(<uint64_t>v, out)
+
+
+cdef enum:
+    FLOAT_MAX = 48      # bytes of one formatted float64, at most
+    INT_MAX = 21        # bytes of one int64 (sign and 19 digits), at most
+
+
+cdef Py_ssize_t _rows(char* p, const char* keyword, int klen, const double* a, Py_ssize_t n,
+                      int width, const uint8_t* mode, const double* w, const double* colors,
+                      int precision) noexcept nogil:
+    """'keyword x y z ...' lines for n rows of `width` numbers; for 'v', mode[i] adds w[i] (1) or
+    colors[i] (2). Returns the bytes written."""
+    cdef Py_ssize_t i, q = 0
+    cdef int k
+    for i in range(n):
+        memcpy(p + q, keyword, klen)
+        q += klen
+        for k in range(width):
+            p[q] = 32
+            q += 1 + _format_double(a[width * i + k], precision, p + q + 1)
+        if mode != NULL:
+            if mode[i] == 1:
+                p[q] = 32
+                q += 1 + _format_double(w[i], precision, p + q + 1)
+            elif mode[i] == 2:
+                for k in range(3):
+                    p[q] = 32
+                    q += 1 + _format_double(colors[3 * i + k], precision, p + q + 1)
+        p[q] = 10
+        q += 1
+    return q
+
+
+def format_mesh(bytes header not None,
+                const double[:, ::1] positions not None, const uint8_t[::1] vertex_mode,
+                const double[::1] position_w, const double[:, ::1] colors,
+                const double[:, ::1] texcoords not None, const double[:, ::1] normals not None,
+                const int64_t[::1] face_start not None, const int64_t[::1] corner_position not None,
+                const int64_t[::1] corner_texcoord not None, const int64_t[::1] corner_normal not None,
+                const int64_t[::1] line_start not None, const int64_t[::1] line_position not None,
+                const int64_t[::1] line_texcoord not None,
+                const int64_t[::1] point_start not None, const int64_t[::1] point_position not None,
+                const int64_t[::1] change_at not None, bytes changes not None,
+                const int64_t[::1] change_offsets not None, int precision=-1):
+    """The whole OBJ text in one buffer, formatted without the GIL.
+
+    header: mtllib (and name-table) lines; vertex_mode (V,) uint8 0 'v x y z', 1 '+ w', 2 '+ r g b'
+    (None: all 0); change_at (K,) sorted element numbers (faces, then lines, then points) before
+    which changes[change_offsets[k]:change_offsets[k+1]] (o/g/usemtl/s lines) are written."""
+    cdef Py_ssize_t nv = positions.shape[0], nt = texcoords.shape[0], nn = normals.shape[0]
+    cdef int tw = texcoords.shape[1]
+    cdef Py_ssize_t nf = face_start.shape[0] - 1, nl = line_start.shape[0] - 1
+    cdef Py_ssize_t npt = point_start.shape[0] - 1
+    cdef Py_ssize_t nc = corner_position.shape[0], nlc = line_position.shape[0]
+    cdef Py_ssize_t npc = point_position.shape[0], nk = change_at.shape[0]
+    cdef Py_ssize_t bound, q = 0, e, c, k = 0, a, b, total
+    cdef const uint8_t* mode = NULL
+    cdef const double* wp = NULL
+    cdef const double* cp = NULL
+    cdef const char* chg = changes
+    cdef PyObject* out
+    cdef char* p
+    cdef bint bad = False
+    if nf < 0 or nl < 0 or npt < 0:
+        raise ValueError("element start arrays need at least one entry")
+    if corner_texcoord.shape[0] != nc or corner_normal.shape[0] != nc or line_texcoord.shape[0] != nlc:
+        raise ValueError("corner arrays of different lengths")
+    if change_offsets.shape[0] != nk + 1 or (nk and change_offsets[nk] > len(changes)):
+        raise ValueError("bad change table")
+    if vertex_mode is not None:
+        if vertex_mode.shape[0] != nv:
+            raise ValueError("vertex_mode length")
+        mode = &vertex_mode[0] if nv else NULL
+        if position_w is not None and position_w.shape[0] == nv and nv:
+            wp = &position_w[0]
+        if colors is not None and colors.shape[0] == nv and colors.shape[1] == 3 and nv:
+            cp = &colors[0, 0]
+        for e in range(nv):
+            if (vertex_mode[e] == 1 and wp == NULL) or (vertex_mode[e] == 2 and cp == NULL) \
+                    or vertex_mode[e] > 2:
+                raise ValueError("vertex_mode names a missing w/colors array")
+    if positions.shape[1] != 3 or normals.shape[1] != 3 or tw > 3:
+        raise ValueError("bad array widths")
+    for e in range(nf):
+        if face_start[e] > face_start[e + 1]:
+            bad = True
+    for e in range(nl):
+        if line_start[e] > line_start[e + 1]:
+            bad = True
+    for e in range(npt):
+        if point_start[e] > point_start[e + 1]:
+            bad = True
+    if bad or face_start[0] != 0 or face_start[nf] != nc or line_start[0] != 0 \
+            or line_start[nl] != nlc or point_start[0] != 0 or point_start[npt] != npc:
+        raise ValueError("element start arrays do not match the corner arrays")
+    for e in range(nk):
+        if change_offsets[e] > change_offsets[e + 1] or change_offsets[e] < 0 \
+                or (e and change_at[e] < change_at[e - 1]):
+            raise ValueError("bad change table")
+    # an upper bound of the output size, so the loops below never check it
+    bound = (len(header) + len(changes) + nv * (3 + 6 * (FLOAT_MAX + 1)) + nt * (4 + 3 * (FLOAT_MAX + 1))
+             + nn * (4 + 3 * (FLOAT_MAX + 1)) + (nf + nl + npt) * 3
+             + (nc + nlc + npc) * (3 * INT_MAX + 3) + 16)
+    out = PyBytes_FromStringAndSize(NULL, bound)
+    if out == NULL:
+        raise MemoryError()
+    p = PyBytes_AS_STRING(out)
+    total = nf + nl + npt
+    cdef const char* hdr = header
+    cdef Py_ssize_t hlen = len(header)
+    with nogil:
+        memcpy(p, hdr, hlen)
+        q = hlen
+        q += _rows(p + q, "v", 1, &positions[0, 0] if nv else NULL, nv, 3, mode, wp, cp, precision)
+        q += _rows(p + q, "vt", 2, &texcoords[0, 0] if nt else NULL, nt, tw, NULL, NULL, NULL, precision)
+        q += _rows(p + q, "vn", 2, &normals[0, 0] if nn else NULL, nn, 3, NULL, NULL, NULL, precision)
+        for e in range(total):
+            while k < nk and change_at[k] <= e:
+                a = change_offsets[k]
+                b = change_offsets[k + 1]
+                memcpy(p + q, chg + a, b - a)
+                q += b - a
+                k += 1
+            if e < nf:
+                p[q] = 102
+                for c in range(face_start[e], face_start[e + 1]):
+                    p[q + 1] = 32
+                    q += 2 + _corner_text(p + q + 2, corner_position[c], corner_texcoord[c],
+                                          corner_normal[c]) - 1
+            elif e < nf + nl:
+                p[q] = 108
+                for c in range(line_start[e - nf], line_start[e - nf + 1]):
+                    p[q + 1] = 32
+                    q += 2 + _corner_text(p + q + 2, line_position[c], line_texcoord[c], -1) - 1
+            else:
+                p[q] = 112
+                for c in range(point_start[e - nf - nl], point_start[e - nf - nl + 1]):
+                    p[q + 1] = 32
+                    q += 2 + _corner_text(p + q + 2, point_position[c], -1, -1) - 1
+            p[q + 1] = 10
+            q += 2
+        while k < nk:
+            a = change_offsets[k]
+            b = change_offsets[k + 1]
+            memcpy(p + q, chg + a, b - a)
+            q += b - a
+            k += 1
+    if _PyBytes_Resize(&out, q) < 0:
+        raise MemoryError()
+    result = <object>out
+    Py_DECREF(out)
+    return result

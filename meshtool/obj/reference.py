@@ -72,7 +72,7 @@ def count_message(keyword: str, n: int) -> str:
     if keyword == "vn":
         return f"'vn' needs 3 numbers, has {n}"
     minimum = {"f": 3, "l": 2, "p": 1}[keyword]
-    return f"'{keyword}' needs at least {minimum} corners, has {n}"
+    return f"'{keyword}' needs at least {minimum} corner{'s' if minimum > 1 else ''}, has {n}"
 
 
 def number_message(what: str, token: bytes) -> str:
