@@ -90,16 +90,16 @@ def run(report):
     a, b = meshtool.read_obj(a_path), meshtool.read_obj(b_path)
     report.line(f"inputs: 2 closed UV spheres, {a.n_faces:,} + {b.n_faces:,} triangles, v/vt/vn corners")
 
-    # phases inside the op (best of 3, by total)
-    best, best_t = float("inf"), None
-    for _ in range(3):
-        t = {}
+    # phases inside the op: the best of 5 runs for each phase (the machine is shared: minima are
+    # the least disturbed figures of each phase)
+    best, t = float("inf"), {}
+    for _ in range(5):
+        phases = {}
         start = time.perf_counter()
-        result = csg("difference", [a, b], timings=t)
-        total = time.perf_counter() - start
-        if total < best:
-            best, best_t = total, t
-    t = best_t
+        result = csg("difference", [a, b], timings=phases)
+        best = min(best, time.perf_counter() - start)
+        for name, seconds in phases.items():
+            t[name] = min(t.get(name, float("inf")), seconds)
     report.row("csg op total (difference)", best, f"{result.n_faces:,} triangles out")
     report.row("  meshtool: triangulate, check, tuples + properties", t["prepare"])
     report.row("  manifold3d: Manifold(Mesh64) x2 (import, its checks)", t["manifold_in"])

@@ -413,3 +413,42 @@ def test_crosscheck_detects_a_wrong_result():
     broken = wrong.select_faces(np.arange(wrong.n_faces - 1))  # a hole
     by = {r["reference"]: r for r in crosscheck_csg("union", [s1, s2], broken)}
     assert not by["meshtool topology"]["ok"] and not by["manifold3d (result re-imported)"]["ok"]
+
+
+def test_colors_and_3d_texcoords_travel():
+    a = uv_sphere(12, 16)
+    a.colors = 0.5 * (a.positions + 1)  # colour = a linear function of position
+    a.texcoords = np.hstack([a.texcoords, np.full((len(a.texcoords), 1), 0.25)])
+    b = box([0.3, -2, -2], [2, 2, 2])
+    b.colors = np.full((8, 3), 0.5)
+    r = csg("difference", [a, b])
+    assert r.texcoords.shape[1] == 3 and np.allclose(r.texcoords[:, 2], 0.25, rtol=0, atol=1e-14)
+    assert r.colors is not None and r.colors.shape == r.positions.shape
+    # on the sphere part the colour is linear in position, so interpolation reproduces it
+    on_sphere = np.abs(np.linalg.norm(r.positions, axis=1) - 1) < 0.02
+    assert np.allclose(r.colors[on_sphere], 0.5 * (r.positions[on_sphere] + 1), atol=0.05)
+    r.validate()
+
+
+def test_lines_and_points_dropped_with_a_warning():
+    a = box([0, 0, 0], [1, 1, 1])
+    a.line_start = np.array([0, 2], np.int64)
+    a.line_position = np.array([0, 7], np.int64)
+    a.line_texcoord = np.array([-1, -1], np.int64)
+    for name in ("line_object", "line_group", "line_material"):
+        setattr(a, name, np.array([-1], np.int32))
+    with pytest.warns(meshtool.MeshtoolWarning, match=r"a\.obj: 1 line and 0 points dropped"):
+        r = csg("union", [a, B], sources=["a.obj", "b.obj"])
+    assert r.n_lines == 0 and signed_volume(r) == pytest.approx(4.25, rel=1e-12)
+
+
+def test_faces_without_attributes_beside_faces_with_them():
+    # the sphere has texcoords and normals, the box none: box faces get -1, sphere faces keep theirs
+    s = uv_sphere(16, 20)
+    r = csg("union", [s, box([0.5, -0.3, -0.3], [1.5, 0.3, 0.3])])
+    from_box = np.abs(np.linalg.norm(centroids(r), axis=1) - 1) > 0.05
+    assert from_box.any() and (~from_box).any()
+    t = r.corner_texcoord.reshape(-1, 3)
+    n = r.corner_normal.reshape(-1, 3)
+    assert (t[from_box] == -1).all() and (n[from_box] == -1).all()
+    assert (t[~from_box] >= 0).all() and (n[~from_box] >= 0).all()

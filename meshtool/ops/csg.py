@@ -528,28 +528,29 @@ def _corner_table(corner_pv, corner_has, pv_is_orig, pv_input, pv_attr, input_ta
     if flip:
         key += corner_flip[sel] * n_keys
     labels, used = _compact(key, max(2 * n_keys if flip else n_keys, 1))
-    flipped = used >= n_keys
-    base = used - flipped * n_keys if flip else used
-    table = np.zeros((len(used), width), dtype=np.float64)
-    from_input = base < n_in
-    if from_input.any():
-        if all(t.shape[1] == width for t in input_tables):
-            stacked = np.concatenate(input_tables)
-        else:
-            stacked = np.zeros((n_in, width), dtype=np.float64)
-            for t, s in zip(input_tables, off[:-1], strict=False):
-                stacked[s:s + len(t), :t.shape[1]] = t
-        table[from_input] = stacked[base[from_input]]
-    new = ~from_input
-    if new.any():
-        values = pv_values[base[new] - n_in]
+    # used is sorted: [input entries, new entries] (then the same again, flipped): slices, no masks
+    segments = [(0, np.searchsorted(used, n_keys), 0)]
+    if flip:
+        segments = [(0, segments[0][1], 0), (segments[0][1], len(used), n_keys)]
+    if all(t.shape[1] == width for t in input_tables):
+        stacked = np.concatenate(input_tables) if n_in else np.zeros((0, width))
+    else:
+        stacked = np.zeros((n_in, width), dtype=np.float64)
+        for t, s in zip(input_tables, off[:-1], strict=False):
+            stacked[s:s + len(t), :t.shape[1]] = t
+    table = np.empty((len(used), width), dtype=np.float64)
+    for lo, hi, shift in segments:
+        mid = lo + int(np.searchsorted(used[lo:hi], shift + n_in))
+        table[lo:mid] = stacked[used[lo:mid] - shift]
+        values = pv_values[used[mid:hi] - shift - n_in]
         if normalize:
             # interpolated normals are shorter than unit length: renormalise
             length = np.sqrt(np.einsum("ij,ij->i", values, values))[:, None]
             values = np.divide(values, length, out=np.zeros_like(values), where=length > 0)
-        table[new, :values.shape[1]] = values
-    if flip:
-        table[flipped] = -table[flipped]
+        table[mid:hi, :values.shape[1]] = values
+        table[mid:hi, values.shape[1]:] = 0.0
+        if shift:
+            np.negative(table[lo:hi], out=table[lo:hi])
     if every:
         return table, labels
     corner_index = np.full(len(corner_pv), -1, dtype=_I64)
