@@ -19,7 +19,8 @@ How each face is cut (every path uses only the face's own corners, n - 2 triangl
   * quads, all at once (`_earcut.split_quads`, one native pass; numpy alone is slower than VTK
     here): the diagonal 0-2 unless one of its triangles is not positively oriented about the
     quad's Newell normal, then 1-3 (so a concave quad is split along its inside diagonal);
-  * n-gons are projected onto the plane of their Newell normal (`geometry.face_vectors`); strictly
+  * n-gons are projected onto the plane of their Newell normal (`geometry.face_vectors` formula,
+    computed here by axis for speed); strictly
     convex ones (all turns left, total turning 2 pi) are fanned from their first corner (numpy,
     all at once); the rest go to the native ear cutter (`_earcut.earcut_batch`, one nogil call,
     a spatial grid over the reflex corners so 100k-corner polygons stay fast);
@@ -37,7 +38,6 @@ import numpy as np
 
 from ..errors import InputError, warn
 from ..mesh import CORNER_ARRAYS, FACE_ATTRIBUTES, Mesh, gather_ranges
-from .geometry import face_vectors
 
 # |Newell vector| below this times the polygon's squared size: zero area (noise of a line's cross sums)
 ZERO_AREA_EPS = 1e-13
@@ -173,77 +173,98 @@ def _shoelace2(xy) -> float:
 
 
 def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
-    """Triangulate the faces `ngons` (degree > 4) into `corners`; returns bool (len(ngons),) not simple."""
-    sub = mesh.select_faces(ngons)
-    sub_deg = deg[ngons]
-    corner_ids = gather_ranges(mesh.face_start[ngons], sub_deg)     # original corner of each row
-    normal = face_vectors(sub)
-    p = mesh.positions[sub.corner_position]
-    start = sub.face_start
-    origin = np.repeat(p[start[:-1]], sub_deg, axis=0)
-    rel = p - origin
-    size2 = np.maximum.reduceat(np.einsum("ij,ij->i", rel, rel), start[:-1])
-    length = np.sqrt(np.einsum("ij,ij->i", normal, normal))
-    zero = length <= ZERO_AREA_EPS * sub_deg * size2
-    not_simple = np.zeros(len(ngons), dtype=bool)
+    """Triangulate the faces `ngons` (degree > 4) into `corners`; returns bool (len(ngons),) not simple.
+
+    Works on coordinate arrays by axis (x, y, z of every corner, relative to its polygon's first
+    corner, which keeps far-off polygons precise); `corners` already holds every polygon's fan.
+    """
+    ndeg = deg[ngons]
+    npoly = len(ngons)
+    start = np.zeros(npoly + 1, dtype=np.int64)
+    np.cumsum(ndeg, out=start[1:])
+    corner_ids = gather_ranges(mesh.face_start[ngons], ndeg)     # original corner of each row
+    nc = len(corner_ids)
+    poly = np.repeat(np.arange(npoly, dtype=np.int64), ndeg)
+    nxt = np.arange(1, nc + 1, dtype=np.int64)
+    nxt[start[1:] - 1] = start[:-1]
+    cp = mesh.corner_position[corner_ids]
+    first = start[:-1][poly]
+    x, y, z = (np.take(mesh.positions[:, k], cp) for k in range(3))
+    x -= x[first]
+    y -= y[first]
+    z -= z[first]
+    # the Newell vector (geometry.face_vectors' formula): sum over corners of rel_i x rel_i+1
+    xn, yn, zn = x[nxt], y[nxt], z[nxt]
+    nx = np.add.reduceat(y * zn - z * yn, start[:-1])
+    ny = np.add.reduceat(z * xn - x * zn, start[:-1])
+    nz = np.add.reduceat(x * yn - y * xn, start[:-1])
+    del xn, yn, zn
+    length = np.sqrt(nx * nx + ny * ny + nz * nz)
+    size2 = np.maximum.reduceat(x * x + y * y + z * z, start[:-1])
+    zero = length <= ZERO_AREA_EPS * ndeg * size2
+    not_simple = np.zeros(npoly, dtype=bool)
     if zero.any():
         # fanned (already in `corners`); a bow tie of zero net area is not simple, a line is fine
-        z = np.flatnonzero(zero)
-        zs = np.zeros(len(z) + 1, dtype=np.int64)
-        np.cumsum(sub_deg[z], out=zs[1:])
-        zp = p[gather_ranges(start[z], sub_deg[z])]
-        not_simple[z] = ~_collinear(zp, zs)
+        zp = np.flatnonzero(zero)
+        zrows = gather_ranges(start[zp], ndeg[zp])
+        zstart = np.zeros(len(zp) + 1, dtype=np.int64)
+        np.cumsum(ndeg[zp], out=zstart[1:])
+        not_simple[zp] = ~_collinear(np.stack([x[zrows], y[zrows], z[zrows]], 1), zstart)
+        keep = np.flatnonzero(~zero)
+        if len(keep) == 0:
+            return not_simple
+        rows = gather_ranges(start[keep], ndeg[keep])
+        x, y, z = x[rows], y[rows], z[rows]
+        nx, ny, nz, length = nx[keep], ny[keep], nz[keep], length[keep]
+        kdeg = ndeg[keep]
+        kstart = np.zeros(len(keep) + 1, dtype=np.int64)
+        np.cumsum(kdeg, out=kstart[1:])
+        poly = np.repeat(np.arange(len(keep), dtype=np.int64), kdeg)
+        nxt = np.arange(1, len(rows) + 1, dtype=np.int64)
+        nxt[kstart[1:] - 1] = kstart[:-1]
+    else:
+        keep, rows, kdeg, kstart = np.arange(npoly), np.arange(nc), ndeg, start
 
-    # project onto the plane of the Newell normal: (u, v, n) right-handed, so the polygon is
-    # counter-clockwise in (u, v)
-    keep = np.flatnonzero(~zero)
-    if len(keep) == 0:
-        return not_simple
-    n_hat = normal[keep] / length[keep, None]
+    # project onto the plane of the Newell normal n: (u, v, n) right-handed, so every polygon is
+    # counter-clockwise in (u, v); u is n x (the axis n is least aligned with)
+    n_hat = np.stack([nx, ny, nz], 1) / length[:, None]
     helper = np.zeros_like(n_hat)
-    helper[np.arange(len(keep)), np.argmin(np.abs(n_hat), axis=1)] = 1.0
+    helper[np.arange(len(n_hat)), np.argmin(np.abs(n_hat), axis=1)] = 1.0
     u = np.cross(n_hat, helper)
-    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    u /= np.sqrt(np.einsum("ij,ij->i", u, u))[:, None]
     v = np.cross(n_hat, u)
-    kdeg = sub_deg[keep]
-    rows = gather_ranges(start[keep], kdeg)
-    krel = rel[rows]
-    uc = np.repeat(u, kdeg, axis=0)
-    vc = np.repeat(v, kdeg, axis=0)
-    xy = np.empty((len(rows), 2))
-    xy[:, 0] = np.einsum("ij,ij->i", krel, uc)
-    xy[:, 1] = np.einsum("ij,ij->i", krel, vc)
-    kstart = np.zeros(len(keep) + 1, dtype=np.int64)
-    np.cumsum(kdeg, out=kstart[1:])
+    px = x * u[:, 0][poly] + y * u[:, 1][poly] + z * u[:, 2][poly]
+    py = x * v[:, 0][poly] + y * v[:, 1][poly] + z * v[:, 2][poly]
+    del x, y, z
 
-    nxt = np.arange(1, len(rows) + 1)
-    nxt[kstart[1:] - 1] = kstart[:-1]
+    # turns: every turn strictly left (so no repeated corner, no spike) makes the total turning
+    # 2 pi k well defined; k = 1 is a convex polygon, k > 1 winds more than once (a pentagram)
     prv = np.empty_like(nxt)
-    prv[nxt] = np.arange(len(rows))
-    e_in = xy - xy[prv]
-    e_out = xy[nxt] - xy
-    cross = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
-    dot = np.einsum("ij,ij->i", e_in, e_out)
-    # every turn strictly left (so no repeated corner, no spike): the total turning 2 pi k is
-    # well defined, k = 1 is a convex polygon, k > 1 winds around more than once (a pentagram)
+    prv[nxt] = np.arange(len(nxt), dtype=np.int64)
+    ax, ay = px - px[prv], py - py[prv]
+    bx, by = px[nxt] - px, py[nxt] - py
+    cross = ax * by - ay * bx
     all_left = np.minimum.reduceat(cross, kstart[:-1]) > 0
-    turning = np.add.reduceat(np.arctan2(cross, dot), kstart[:-1])
+    turning = np.add.reduceat(np.arctan2(cross, ax * bx + ay * by), kstart[:-1])
     wound = all_left & (turning > 3 * np.pi)
     convex = all_left & ~wound
     cut = np.arange(len(keep)) if quality else np.flatnonzero(~convex)
     if len(cut) == 0:
         return not_simple
-    wound_cut = wound[cut]
 
     from ._earcut import earcut_batch
 
     cdeg = kdeg[cut]
-    crow = gather_ranges(kstart[cut], cdeg)
-    cstart = np.zeros(len(cut) + 1, dtype=np.int64)
-    np.cumsum(cdeg, out=cstart[1:])
-    tri_rows, flags = earcut_batch(xy[crow], cstart, quality)
+    if len(cut) == len(keep):
+        crow, cstart = np.arange(len(px)), kstart
+    else:
+        crow = gather_ranges(kstart[cut], cdeg)
+        cstart = np.zeros(len(cut) + 1, dtype=np.int64)
+        np.cumsum(cdeg, out=cstart[1:])
+    xy = np.stack([px[crow], py[crow]], 1)
+    tri_rows, flags = earcut_batch(xy, cstart, quality)
     faces = ngons[keep[cut]]
     slots = gather_ranges(tri_start[faces], deg[faces] - 2)
     corners[slots] = corner_ids[rows[crow[tri_rows]]]
-    not_simple[keep[cut]] = (flags >= 2) | wound_cut
+    not_simple[keep[cut]] = (flags >= 2) | wound[cut]
     return not_simple
