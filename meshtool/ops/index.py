@@ -110,9 +110,14 @@ def _position_extra(mesh: Mesh) -> np.ndarray | None:
 
 def _with_vertex_rows(mesh: Mesh, rows: np.ndarray) -> dict:
     """positions, position_w, colors taken at `rows` (the arrays that travel together)."""
-    return {"positions": mesh.positions[rows],
+    return {"positions": _rows(mesh.positions, rows),
             "position_w": None if mesh.position_w is None else mesh.position_w[rows],
-            "colors": None if mesh.colors is None else mesh.colors[rows]}
+            "colors": None if mesh.colors is None else _rows(mesh.colors, rows)}
+
+
+def _rows(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """table[rows] for a 2-d table (np.take is several times faster than fancy indexing here)."""
+    return np.take(table, rows, axis=0)
 
 
 def _remap(index: np.ndarray, mapping: np.ndarray) -> np.ndarray:
@@ -149,11 +154,11 @@ def _merge(mesh: Mesh, report: dict, tolerance: float, uv_tolerance: float, norm
             mapping, kept = inverse, first
         else:
             rows = np.flatnonzero(used)
-            inverse, first = merge(values[rows], tol)
+            inverse, first = merge(_rows(values, rows), tol)
             mapping = np.full(len(values), -1, np.int64)
             mapping[rows] = inverse
             kept = rows[first]
-        changes[table] = values[kept].reshape(-1, values.shape[1])
+        changes[table] = _rows(values, kept)
         for user in users:
             changes[user] = _remap(getattr(mesh, user), mapping)
         report[table]["merged"] = int(used.sum()) - len(first)
@@ -260,11 +265,11 @@ def _single(mesh: Mesh, keep_unused: bool) -> Mesh:
     has_t = (mesh.corner_texcoord >= 0).any() or (mesh.line_texcoord >= 0).any()
     texcoords = np.zeros((len(first) if has_t else 0, width))
     if has_t:
-        texcoords[vt >= 0] = mesh.texcoords[vt[vt >= 0]]
+        texcoords[vt >= 0] = _rows(mesh.texcoords, vt[vt >= 0])
     has_n = (mesh.corner_normal >= 0).any()
     normals = np.zeros((len(first) if has_n else 0, 3))
     if has_n:
-        normals[vn >= 0] = mesh.normals[vn[vn >= 0]]
+        normals[vn >= 0] = _rows(mesh.normals, vn[vn >= 0])
     nc, nl, npt = mesh.n_corners, len(mesh.line_position), len(mesh.point_position)
     face_v, line_v, point_v = inverse[:nc], inverse[nc:nc + nl], inverse[nc + nl:nc + nl + npt]
     changes.update(
@@ -296,9 +301,9 @@ def _soup(mesh: Mesh, keep_unused: bool) -> Mesh:
     changes["point_position"] = nc + nl + np.arange(len(mesh.point_position), dtype=np.int64)
     t_face_rows, changes["corner_texcoord"] = _own_rows(mesh.corner_texcoord, 0)
     t_line_rows, changes["line_texcoord"] = _own_rows(mesh.line_texcoord, len(t_face_rows))
-    changes["texcoords"] = mesh.texcoords[np.concatenate([t_face_rows, t_line_rows])]
+    changes["texcoords"] = _rows(mesh.texcoords, np.concatenate([t_face_rows, t_line_rows]))
     n_rows, changes["corner_normal"] = _own_rows(mesh.corner_normal, 0)
-    changes["normals"] = mesh.normals[n_rows]
+    changes["normals"] = _rows(mesh.normals, n_rows)
     return mesh.replace(**changes)
 
 
@@ -311,9 +316,9 @@ def _compact(mesh: Mesh, report: dict, single: bool) -> Mesh:
         mapping[rows] = np.arange(len(rows))
         changes = _with_vertex_rows(mesh, rows)
         if len(mesh.texcoords):
-            changes["texcoords"] = mesh.texcoords[rows]
+            changes["texcoords"] = _rows(mesh.texcoords, rows)
         if len(mesh.normals):
-            changes["normals"] = mesh.normals[rows]
+            changes["normals"] = _rows(mesh.normals, rows)
         for name in ("corner_position", "corner_texcoord", "corner_normal", "line_position",
                      "line_texcoord", "point_position"):
             changes[name] = _remap(getattr(mesh, name), mapping)
@@ -342,7 +347,7 @@ def _compact(mesh: Mesh, report: dict, single: bool) -> Mesh:
         rows = np.flatnonzero(used)
         mapping = np.full(len(table), -1, np.int64)
         mapping[rows] = np.arange(len(rows))
-        changes[name] = table[rows]
+        changes[name] = _rows(table, rows)
         for user in users:
             changes[user] = _remap(getattr(mesh, user), mapping)
         report[name]["unused_dropped"] += len(table) - len(rows)
