@@ -71,15 +71,19 @@ def _vtk_cells(start, corners):
 def run(report):
     import warnings
 
-    import mapbox_earcut
+    warnings.simplefilter("ignore")
+    _quads(report)
+    _mixed(report)
+    for name, xy in (("spiral band", spiral_band()), ("random star", random_star())):
+        _big_polygon(report, name, xy)
+
+
+def _quads(report):
     import pyvista as pv
 
     from meshtool import Mesh
-    from meshtool.ops.triangulate import triangulate, triangulate_polygon
+    from meshtool.ops.triangulate import triangulate
 
-    warnings.simplefilter("ignore")
-
-    # 1M quads
     positions, quads = quad_grid(1000)
     mesh = Mesh.from_polygons(positions, quads)
     poly = pv.PolyData(positions, _vtk_cells(np.arange(0, 4 * len(quads) + 1, 4), quads.ravel()))
@@ -91,9 +95,14 @@ def run(report):
     ours_q, _ = best_of(lambda: triangulate(mesh, quality=True))
     report.row("meshtool triangulate --quality, same quads", ours_q)
     report.ratio("meshtool / pyvista, 1M quads", ours, theirs, "<= 1.0")
-    del mesh, poly, out, ref
 
-    # mixed 5..12-gons
+
+def _mixed(report):
+    import pyvista as pv
+
+    from meshtool import Mesh
+    from meshtool.ops.triangulate import triangulate
+
     positions, start = mixed_polygons()
     corners = np.arange(start[-1])
     mesh = Mesh.from_polygons(positions, np.split(corners, start[1:-1]))
@@ -105,19 +114,21 @@ def run(report):
     report.row("pyvista PolyData.triangulate, same polygons", theirs)
     ours_q, _ = best_of(lambda: triangulate(mesh, quality=True))
     report.row("meshtool triangulate --quality, same polygons", ours_q)
-    report.ratio("meshtool / pyvista, mixed 5..12-gons", ours, theirs)
-    del mesh, poly, out, ref
+    report.ratio("meshtool / pyvista, mixed 5..12-gons", ours, theirs, "no target")
 
-    # single 100,000-corner concave polygons
-    for name, xy in (("spiral band", spiral_band()), ("random star", random_star())):
-        n = len(xy)
-        rings = np.array([n], dtype=np.uint32)
-        ours, tri = best_of(lambda: triangulate_polygon(xy))
-        theirs, ref = best_of(lambda: mapbox_earcut.triangulate_float64(xy, rings))
-        assert tri.shape == (n - 2, 3)
-        report.row(f"meshtool triangulate_polygon, {name} of {n:,} corners", ours)
-        report.row(f"mapbox_earcut.triangulate_float64, same {name}", theirs,
-                   f"({len(ref) // 3:,} triangles)")
-        ours_q, _ = best_of(lambda: triangulate_polygon(xy, quality=True))
-        report.row(f"meshtool triangulate_polygon quality=True, same {name}", ours_q)
-        report.ratio(f"meshtool / mapbox_earcut, {name}", ours, theirs, "<= 1.5")
+
+def _big_polygon(report, name, xy):
+    import mapbox_earcut
+
+    from meshtool.ops.triangulate import triangulate_polygon
+
+    n = len(xy)
+    rings = np.array([n], dtype=np.uint32)
+    ours, tri = best_of(lambda: triangulate_polygon(xy))
+    theirs, ref = best_of(lambda: mapbox_earcut.triangulate_float64(xy, rings))
+    assert tri.shape == (n - 2, 3)
+    report.row(f"meshtool triangulate_polygon, {name} of {n:,} corners", ours)
+    report.row(f"mapbox_earcut.triangulate_float64, same {name}", theirs, f"({len(ref) // 3:,} triangles)")
+    ours_q, _ = best_of(lambda: triangulate_polygon(xy, quality=True))
+    report.row(f"meshtool triangulate_polygon quality=True, same {name}", ours_q)
+    report.ratio(f"meshtool / mapbox_earcut, {name}", ours, theirs, "<= 1.5")

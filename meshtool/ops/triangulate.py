@@ -19,11 +19,11 @@ How each face is cut (every path uses only the face's own corners, n - 2 triangl
   * quads, all at once (`_earcut.split_quads`, one native pass; numpy alone is slower than VTK
     here): the diagonal 0-2 unless one of its triangles is not positively oriented about the
     quad's Newell normal, then 1-3 (so a concave quad is split along its inside diagonal);
-  * n-gons are projected onto the plane of their Newell normal (`geometry.face_vectors` formula,
-    computed here by axis for speed); strictly
-    convex ones (all turns left, total turning 2 pi) are fanned from their first corner (numpy,
-    all at once); the rest go to the native ear cutter (`_earcut.earcut_batch`, one nogil call,
-    a spatial grid over the reflex corners so 100k-corner polygons stay fast);
+  * n-gons are projected onto the plane of their Newell normal (`geometry.face_vectors`' formula,
+    computed here by axis for speed); strictly convex ones (all turns left, total turning 2 pi)
+    are fanned from their first corner (numpy, all at once); the rest go to the native ear cutter
+    (`_earcut.earcut_batch`, one nogil call, a spatial grid over the reflex corners so
+    100k-corner polygons stay fast);
   * a polygon of (numerically) zero area is fanned from its first corner.
 Polygons that are not simple (self-intersecting; or zero net area without being degenerate) still
 get n - 2 triangles by a fallback rule (the most convex remaining corner is cut when no ear exists;
