@@ -507,3 +507,84 @@ def _fan_ok(mesh, ring, k):
     p = mesh.positions[np.roll(ring, -k)][:, :2]
     fan = np.stack([np.zeros(4, int), np.arange(1, 5), np.arange(2, 6)], 1)
     return bool((signed_areas(p, fan) > 0).all())
+
+
+# ------------------------------------------------------------------------------------ oracles, fuzz
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 4), st.integers(0, 4)), min_size=3, max_size=14))
+def test_integer_grid_polygons(points):
+    """Small-grid polygons are full of collinear runs, repeats and touchings. Every one gets n - 2
+    triangles of its own corners; every simple one (by the crosscheck's independent test) an exact
+    cover with no warning."""
+    from meshtool.refs.triangulate import is_simple
+
+    xy = np.array(points, float)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        tri = triangulate_polygon(xy)
+        best = triangulate_polygon(xy, quality=True)
+    n = len(xy)
+    assert tri.shape == best.shape == (n - 2, 3)
+    assert tri.min() >= 0 and tri.max() < n
+    if abs(shoelace(xy)) > 0 and is_simple(xy):
+        assert not caught
+        assert_exact_cover(xy, tri)
+        assert_exact_cover(xy, best)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(4, 60))
+def test_areas_agree_with_mapbox_and_manifold(seed, n):
+    import manifold3d
+    import mapbox_earcut
+
+    xy = untangled_walk(seed, n)
+    if shoelace(xy) < 0:
+        xy = xy[::-1].copy()
+    ours = signed_areas(xy, triangulate_polygon(xy))
+    mb = signed_areas(xy, mapbox_earcut.triangulate_float64(xy, np.array([n], np.uint32)).reshape(-1, 3))
+    mf = signed_areas(xy, np.asarray(manifold3d.triangulate([xy])).reshape(-1, 3))
+    area = shoelace(xy)
+    for ref in (mb, mf):
+        assert ref.min() > 0
+        assert abs(ours.sum() - ref.sum()) <= 1e-9 * area
+    assert ours.min() > 0
+
+
+def test_native_calls_reject_bad_arrays():
+    from meshtool.ops._earcut import earcut_batch, split_quads
+
+    xy = np.zeros((5, 2))
+    with pytest.raises(ValueError, match="begin with 0"):
+        earcut_batch(xy, np.array([1, 5]))
+    with pytest.raises(ValueError, match=">= 3 corners"):
+        earcut_batch(xy, np.array([0, 2, 5]))
+    with pytest.raises(ValueError, match=">= 3 corners"):
+        earcut_batch(xy, np.array([0, 9]))
+    with pytest.raises(ValueError, match="non-finite"):
+        earcut_batch(np.array([[0, 0], [1, 0], [np.inf, 1]]), np.array([0, 3]))
+    tri, flags = earcut_batch(np.zeros((0, 2)), np.array([0]))
+    assert tri.shape == (0, 3) and flags.shape == (0,)
+    positions = np.eye(3)
+    out = np.zeros((2, 3), np.int64)
+    with pytest.raises(ValueError, match="out of range"):
+        split_quads(positions, np.array([0, 1, 2, 7]), np.array([0]), np.array([0]), out)
+    with pytest.raises(ValueError, match="out of range"):
+        split_quads(positions, np.array([0, 1, 2, 0]), np.array([1]), np.array([0]), out)
+    with pytest.raises(ValueError, match="out of range"):
+        split_quads(positions, np.array([0, 1, 2, 0]), np.array([0]), np.array([1]), out)
+
+
+def test_many_polygons_in_one_batch_stay_in_place():
+    # 300 concave polygons of 5..40 corners in one mesh, interleaved with quads and triangles
+    rng = np.random.default_rng(21)
+    polys, positions, start = [], [], 0
+    for k in rng.integers(3, 41, 300):
+        k = int(k)
+        xy = star_polygon(rng.random(k) + 0.2, np.where(np.arange(k) % 2, 0.3, 1.0) + 0.2 * rng.random(k))
+        positions.append(rotate_into_3d(xy, k))
+        polys.append(list(range(start, start + k)))
+        start += k
+    mesh = Mesh.from_polygons(np.concatenate(positions), polys)
+    out = no_warnings(triangulate, mesh)
+    check_carried_through(mesh, out)
