@@ -72,7 +72,6 @@ def run(report):
         t = time.perf_counter()
         igl_v, igl_f, _ = igl.marching_cubes(s, grid, nx, nx, nx, 0.0)
         report.row("libigl marching_cubes (one run)", time.perf_counter() - t, f"{len(igl_f)} triangles")
-        del grid, s
     except ImportError:
         pass
 
@@ -85,7 +84,7 @@ def run(report):
     tracemalloc.stop()
     report.line(f"peak memory of marching_cubes (tracemalloc, result included): {peak / 1e6:.0f} MB = "
                 f"{peak / f.nbytes:.2f} x the field (target: <= 2)")
-    del f, contour, image
+    f = contour = image = None  # free the field before the implicit part
 
     # ---- implicit() against the same expression in numpy
     bounds = (-1, -1, -1, 1, 1, 1)
@@ -112,9 +111,10 @@ def run(report):
     report.ratio("implicit / (numpy broadcast evaluation + marching_cubes)", t_impl, t_sparse + t_mc, "~1")
     report.ratio("implicit / numpy dense evaluation alone", t_impl, t_dense)
     field_bytes = values.nbytes
-    del values
+    values = None
     tracemalloc.start()
     implicit(IMPLICIT_EXPR, bounds, N)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    report.line(f"peak memory of implicit: {peak / 1e6:.0f} MB (the whole field would be {field_bytes / 1e6:.0f} MB)")
+    report.line(f"peak memory of implicit: {peak / 1e6:.0f} MB (the whole field would be "
+                f"{field_bytes / 1e6:.0f} MB)")
