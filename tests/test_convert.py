@@ -284,7 +284,9 @@ def brute_force_greedy(points: np.ndarray, radius: float) -> np.ndarray:
     out = np.empty(len(points), np.int64)
     for i, p in enumerate(points):
         for c, r in enumerate(reps):
-            if np.sum((points[r] - p) ** 2) <= radius * radius:
+            with np.errstate(over="ignore"):  # 1e300 apart: inf, not within
+                near = np.sum((points[r] - p) ** 2) <= radius * radius
+            if near:
                 out[i] = c
                 break
         else:
@@ -310,6 +312,39 @@ def test_weld_at_tolerance_equal_to_grid_spacing_matches_the_definition():
     assert 30 < len(first) < len(jittered)  # something merged, not everything
     # every point within h of the point that stands for it
     assert np.linalg.norm(jittered - jittered[first[inverse]], axis=1).max() <= h
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(*[st.integers(-6, 6)] * 3), min_size=1, max_size=60),
+       st.sampled_from([0.5, 1.0, 1.5, 2.0, 0.25]), st.integers(0, 2**32 - 1))
+def test_weld_matches_the_definition_on_generated_points(cells, radius, seed):
+    # lattice points at spacing 0.5: many pairs at exactly the tolerance, on cell boundaries
+    points = np.array(cells, float) * 0.5
+    rng = np.random.default_rng(seed)
+    points = points + rng.choice([0.0, 1e-9, -1e-9], points.shape)
+    inverse, first = weld_rows(points, radius)
+    np.testing.assert_array_equal(inverse, brute_force_greedy(points, radius))
+    np.testing.assert_array_equal(first, np.unique(inverse, return_index=True)[1])
+
+
+def test_weld_far_from_the_origin_stays_linear_and_exact():
+    import time
+
+    # |x| / tolerance > 2**61: the float spacing there (1.9e-6) dwarfs the tolerance, so only
+    # equal coordinates merge; these points must not all share one search cell (quadratic)
+    x = 1e10 + np.arange(40000) * 2.0**-19
+    far = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
+    far = np.vstack([far, far[::5]])
+    start = time.perf_counter()
+    inverse, first = weld_rows(far, 1e-12)
+    assert time.perf_counter() - start < 2.0
+    assert len(first) == 40000
+    np.testing.assert_array_equal(inverse[40000:], np.arange(0, 40000, 5))
+    # near the origin the same tolerance still merges; mixed scales in one call
+    mixed = np.array([[0, 0, 0], [1e-20, 0, 0], [3e-20, 0, 0], [1, 0, 0], [1 + 2**-52, 0, 0],
+                      [-1e300, 1, 1], [-1e300, 1, 1]])
+    np.testing.assert_array_equal(weld_rows(mixed, 1.5e-20)[0], brute_force_greedy(mixed, 1.5e-20))
+    np.testing.assert_array_equal(weld_rows(mixed, 1.5e-20)[0], [0, 0, 1, 2, 3, 4, 4])
 
 
 def test_weld_on_a_line_does_not_chain():
@@ -397,6 +432,25 @@ def test_collapsed_faces_dropped_and_repeated_corners_removed():
     np.testing.assert_array_equal(out.corner_position, [0, 1, 2, 0, 1, 4, 1, 2, 3])
     np.testing.assert_array_equal(out.face_group, [1, 2, 3])
     np.testing.assert_array_equal(out.line_position, [0, 1])
+
+
+def test_single_with_weld():
+    rng = np.random.default_rng(11)
+    soup = convert(seamed_cube(), index="soup")
+    soup.positions += rng.uniform(-1e-7, 1e-7, soup.positions.shape)
+    single = convert(soup, index="single", weld=True, tolerance=1e-5).validate()
+    assert counts(single) == (24, 24, 24)
+    assert len(np.unique(single.positions.round(4), axis=0)) == 8
+
+
+def test_empty_meshes():
+    empty = Mesh()
+    for layout in ("multi", "single", "soup"):
+        out = convert(empty, index=layout, compact=True).validate()
+        assert counts(out) == (0, 0, 0) and out.n_faces == 0
+    only_points = Mesh(positions=np.zeros((3, 3)))
+    assert len(convert(only_points, weld=True).positions) == 1
+    assert len(convert(only_points, compact=True).positions) == 0
 
 
 def test_alternating_face_dropped():

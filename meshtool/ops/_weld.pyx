@@ -12,8 +12,10 @@ output order. Neither can be written as whole-array numpy (a hash table is a seq
                                      row is within `radius` (Euclidean, <=) and has the same group;
                                      if there is none it opens a new cluster
 
-Bounds safety: every index comes from the loop counters or the tables allocated here; cell
-coordinates are clamped to +-2**61 so that no float (huge, tiny radius) overflows an int64.
+Bounds safety: every index comes from the loop counters or the tables allocated here; a cell
+coordinate beyond +-2**61 (a huge coordinate or a tiny radius) is never cast to int64: such a
+point is keyed by its own bits instead (see _far_key), so nothing overflows and nothing turns
+quadratic.
 """
 
 import numpy as np
@@ -97,6 +99,16 @@ def unique_rows_first(const double[:, ::1] X):
     return inverse_arr, first_arr[:count].copy()
 
 
+cdef inline int64_t _far_key(double x) noexcept nogil:
+    # |x| / radius >= 2**61 (or NaN): the spacing of float64 numbers near x is >= 2**9 radius, so
+    # only a coordinate equal to x can be within the radius, also across the 2**61 boundary. Key
+    # the cell by x's own bits, in a range (|key| >= 2**62) that no regular cell uses: a single
+    # clamped cell for all far points would make the search quadratic.
+    cdef int64_t low = <int64_t>(_bits(x) & <uint64_t>0x1FFFFFFFFFFFFFFF)
+    cdef int64_t key = <int64_t>4611686018427387904 + low  # 2**62 + low < 2**63 - 1
+    return -key if x < 0 else key
+
+
 cdef inline uint64_t _cell_hash(const int64_t* key, Py_ssize_t m) noexcept nogil:
     cdef uint64_t h = <uint64_t>0x9E3779B97F4A7C15
     cdef Py_ssize_t j
@@ -142,11 +154,10 @@ def weld_greedy(const double[:, ::1] X, double radius, const int64_t[::1] group)
         for i in range(n):
             for j in range(d):
                 q = floor(X[i, j] / radius)
-                if not (q < CELL_LIMIT):  # also catches NaN
-                    q = CELL_LIMIT if q == q else 0.0
-                elif q < -CELL_LIMIT:
-                    q = -CELL_LIMIT
-                home[j] = <int64_t>q
+                if -CELL_LIMIT < q < CELL_LIMIT:
+                    home[j] = <int64_t>q
+                else:
+                    home[j] = _far_key(X[i, j])
             home[d] = group[i]
             # the earliest cluster within radius: a point within radius lies in the same or an
             # adjacent cell (cells are radius wide), so the 3**d cells around ours hold every candidate
