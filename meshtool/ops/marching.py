@@ -46,7 +46,8 @@ from ..mesh import Mesh
 # case index is 1 << c. Edge e (0..11): 4 edges along x (0-3), 4 along y (4-7), 4 along z (8-11),
 # each group ordered by its lower corner.
 
-_CORNER = np.array([(c & 1, (c >> 1) & 1, (c >> 2) & 1) for c in range(8)], dtype=np.int64)
+_CORNER_T = [(c & 1, (c >> 1) & 1, (c >> 2) & 1) for c in range(8)]
+_CORNER = np.array(_CORNER_T, dtype=np.int64)
 _EDGE_CORNERS = [(c, c | (1 << axis)) for axis in range(3) for c in range(8) if not (c >> axis) & 1]
 _EDGE_AXIS = np.array([axis for axis in range(3) for _ in range(4)], dtype=np.int64)
 _EDGE_LOW = np.array([_CORNER[a] for a, _ in _EDGE_CORNERS], dtype=np.int64)  # (12, 3) offsets
@@ -127,8 +128,11 @@ _CLASSIC = [
 
 
 def _segment_points():
-    """(12, 3) edge midpoints, used to orient face segments and to choose diagonals."""
-    return np.array([(_CORNER[a] + _CORNER[b]) / 2.0 for a, b in _EDGE_CORNERS])
+    """12 edge midpoints (tuples), used to orient face segments and to choose diagonals."""
+    return [tuple((_CORNER_T[a][d] + _CORNER_T[b][d]) / 2.0 for d in range(3)) for a, b in _EDGE_CORNERS]
+
+
+_MID = _segment_points()
 
 
 def _face_segments(case: int, decisions: dict[int, bool]) -> list[tuple[int, int]]:
@@ -137,11 +141,10 @@ def _face_segments(case: int, decisions: dict[int, bool]) -> list[tuple[int, int
     decisions[f] (for an ambiguous face f): True when the face's saddle is inside, so its two
     inside corners are connected and the segments cut off the two outside corners.
     """
-    mid = _segment_points()
     inside = [(case >> c) & 1 == 1 for c in range(8)]
     segments = []
     for f, (axis, side, ring, edges) in enumerate(_FACES):
-        normal = np.zeros(3)
+        normal = [0.0, 0.0, 0.0]
         normal[axis] = 1.0 if side else -1.0
         crossing = [q for q in range(4) if inside[ring[q]] != inside[ring[(q + 1) % 4]]]
         pairs = []  # (edge, edge, reference corner, sign): the reference corner lies on the +sign side
@@ -157,11 +160,22 @@ def _face_segments(case: int, decisions: dict[int, bool]) -> list[tuple[int, int
                     # the two face edges at this corner: edges[q - 1] and edges[q]
                     pairs.append((edges[(q - 1) % 4], edges[q], corner, 1.0 if inside[corner] else -1.0))
         for e0, e1, ref, sign in pairs:
-            p, q = mid[e0], mid[e1]
-            if sign * np.dot(np.cross(q - p, normal), _CORNER[ref] - p) < 0:
+            p, q = _MID[e0], _MID[e1]
+            d = [q[k] - p[k] for k in range(3)]
+            r = [_CORNER_T[ref][k] - p[k] for k in range(3)]
+            side_of_ref = _dot(_cross(d, normal), r)
+            if sign * side_of_ref < 0:
                 e0, e1 = e1, e0
             segments.append((e0, e1))
     return segments
+
+
+def _cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def _edge_faces():
@@ -188,7 +202,6 @@ def _triangulate_loop(loop: list[int]) -> list[tuple[int, int, int]] | None:
     k = len(loop)
     if k == 3:
         return [tuple(loop)]
-    mid = _segment_points()
     bad = 1e6
 
     def cost(a, b):
@@ -196,7 +209,8 @@ def _triangulate_loop(loop: list[int]) -> list[tuple[int, int, int]] | None:
             return 0.0
         if _EDGE_FACES[loop[a]] & _EDGE_FACES[loop[b]]:
             return bad
-        return float(np.linalg.norm(mid[loop[a]] - mid[loop[b]]))
+        p, q = _MID[loop[a]], _MID[loop[b]]
+        return ((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 + (p[2] - q[2]) ** 2) ** 0.5
 
     best = {}
     split = {}
