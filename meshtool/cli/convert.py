@@ -72,6 +72,9 @@ def format_summary(summary: dict) -> list[str]:
                 - s["unused_dropped"]:
             parts.append(f"{summary['layout']} layout")
         lines.append(", ".join(parts))
+    if not lines and not (summary["faces_dropped"] or summary["lines_dropped"]
+                          or summary["corners_removed"]):  # those have their warning
+        lines.append("convert: nothing changed")
     return lines
 
 

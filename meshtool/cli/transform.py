@@ -160,6 +160,10 @@ def command(input, output, precision, translate, scale, rotate, mirror, shear, m
         elif name == "fit":
             steps.append((name, (value,)))
     mesh = common.read_mesh(input)
+    if not steps:  # nothing to do: not even the renormalization of normals an identity would do
+        common.write_mesh(mesh, output, precision)
+        common.report("transform: no steps given, mesh written unchanged")
+        return
     m = compose(mesh, steps)
     result = transform(mesh, m)
     common.write_mesh(result, output, precision)
