@@ -453,13 +453,12 @@ def _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, m
     g = np.where(is_orig, pv_tuple, 0)
     tuple_input = np.repeat(np.arange(len(inputs), dtype=_I64), np.diff(offsets))[g]
 
-    # per output face: the input face it came from
-    face_src = [np.flatnonzero(tri_input == k) for k in range(len(inputs))]
-    face_has_t = np.zeros(n_tri, dtype=bool)
-    face_has_n = np.zeros(n_tri, dtype=bool)
-    for k, sel in enumerate(face_src):
-        face_has_t[sel] = inputs[k].face_has_texcoord[face_id[sel]]
-        face_has_n[sel] = inputs[k].face_has_normal[face_id[sel]]
+    # per output face: the input face it came from, as an index into the inputs' faces end to end
+    face_off = np.zeros(len(tris) + 1, dtype=_I64)
+    np.cumsum([m.n_faces for m in tris], out=face_off[1:])
+    source_face = face_off[tri_input] + face_id
+    face_has_t = np.concatenate([i.face_has_texcoord for i in inputs])[source_face]
+    face_has_n = np.concatenate([i.face_has_normal for i in inputs])[source_face]
 
     corner_texcoord = np.full(len(corner_pv), -1, dtype=_I64)
     texcoords = np.zeros((0, max(layout.tex_dim, 2)))
@@ -484,15 +483,10 @@ def _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, m
     # per-face names and smoothing group: those of the input face
     for attr_name in ("object", "group", "material"):
         names, remaps = _merge_names(tris, f"{attr_name}_names")
-        values = np.full(n_tri, -1, dtype=_I32)
-        for k, sel in enumerate(face_src):
-            values[sel] = remaps[k][getattr(tris[k], f"face_{attr_name}")[face_id[sel]]]
-        setattr(result, f"face_{attr_name}", values)
+        per_input = [remap[getattr(m, f"face_{attr_name}")] for m, remap in zip(tris, remaps, strict=True)]
+        setattr(result, f"face_{attr_name}", np.concatenate(per_input)[source_face])
         setattr(result, f"{attr_name}_names", names)
-    smoothing = np.zeros(n_tri, dtype=_I32)
-    for k, sel in enumerate(face_src):
-        smoothing[sel] = tris[k].face_smoothing[face_id[sel]]
-    result.face_smoothing = smoothing
+    result.face_smoothing = np.concatenate([m.face_smoothing for m in tris])[source_face]
     result.mtllibs = list(dict.fromkeys(name for m in tris for name in m.mtllibs))
     if layout.has_colors:
         result.colors = vert_props[used_pv, layout.color]
