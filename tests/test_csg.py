@@ -387,6 +387,16 @@ def test_cli_errors_exit_3(tmp_path):
     assert signed_volume(meshtool.read_obj(out)) == pytest.approx(0.875, rel=1e-12)
     rc, _, err = run_meshtool("csg", "union", a)
     assert rc == 2 and "at least two inputs" in err
+    rc, _, err = run_meshtool("csg", "union", "-", "-")
+    assert rc == 2 and "standard input" in err
+
+
+def test_cli_reads_one_input_from_stdin(tmp_path):
+    b = tmp_path / "b.obj"
+    meshtool.write_obj(B, b)
+    rc, out, err = run_meshtool("csg", "difference", "-", b, input=meshtool.format_obj(A))
+    assert rc == 0, err
+    assert signed_volume(meshtool.parse_obj(out)) == pytest.approx(0.875, rel=1e-12)
 
 
 def test_cli_crosscheck(tmp_path):
