@@ -10,7 +10,10 @@ output order. Neither can be written as whole-array numpy (a hash table is a seq
     weld_greedy(X, radius, group)    X  (n, d) float64, d <= 4; radius > 0; group (n,) int64
         -> inverse (n,), first (U,)  as above: row i joins the earliest-opened cluster whose first
                                      row is within `radius` (Euclidean, <=) and has the same group;
-                                     if there is none it opens a new cluster
+                                     if there is none it opens a new cluster. Cells are 2 radius
+                                     wide; each row looks at the 2**d cells (3 along an axis where
+                                     it sits within rounding error of its cell's middle) that can
+                                     hold a point within the radius
 
 Bounds safety: every index comes from the loop counters or the tables allocated here; a cell
 coordinate beyond +-2**61 (a huge coordinate or a tiny radius) is never cast to int64: such a
@@ -21,7 +24,8 @@ quadratic.
 import numpy as np
 
 cimport numpy as cnp
-from libc.math cimport floor
+from libc.float cimport DBL_EPSILON
+from libc.math cimport INFINITY, fabs, floor
 from libc.string cimport memcpy
 from libc.stdint cimport int32_t, int64_t, uint64_t
 
@@ -100,7 +104,7 @@ def unique_rows_first(const double[:, ::1] X):
 
 
 cdef inline int64_t _far_key(double x) noexcept nogil:
-    # |x| / radius >= 2**61 (or NaN): the spacing of float64 numbers near x is >= 2**9 radius, so
+    # |x| / (2 radius) >= 2**61 (or NaN): the spacing of float64 numbers near x is >= 2**10 radius, so
     # only a coordinate equal to x can be within the radius, also across the 2**61 boundary. Key
     # the cell by x's own bits, in a range (|key| >= 2**62) that no regular cell uses: a single
     # clamped cell for all far points would make the search quadratic.
@@ -141,32 +145,47 @@ def weld_greedy(const double[:, ::1] X, double radius, const int64_t[::1] group)
     cdef int64_t[::1] inverse = inverse_arr
     cdef int64_t[::1] first = first_arr
     cdef double r2 = radius * radius
+    cdef double width = 2.0 * radius  # cells two radii wide: 2**d neighbours to look at, not 3**d
     cdef int64_t home[5]
     cdef int64_t probe[5]
-    cdef Py_ssize_t i, j, t, n_offsets = 1, count = 0, n_cells = 0, rest
+    cdef int64_t low[5]
+    cdef int64_t span[5]
+    cdef Py_ssize_t i, j, t, n_offsets, count = 0, n_cells = 0, rest
     cdef int64_t best, cluster, cell, r
-    cdef double q, diff, dist2
+    cdef double q, c, frac, slack, diff, dist2
     cdef uint64_t slot
     cdef bint same
-    for j in range(d):
-        n_offsets *= 3
+    if not (width < INFINITY):
+        raise ValueError("weld_greedy: radius too large")
     with nogil:
         for i in range(n):
+            n_offsets = 1
             for j in range(d):
-                q = floor(X[i, j] / radius)
-                if -CELL_LIMIT < q < CELL_LIMIT:
-                    home[j] = <int64_t>q
+                q = X[i, j] / width
+                c = floor(q)
+                if -CELL_LIMIT < c < CELL_LIMIT:
+                    home[j] = <int64_t>c
+                    # a point within the radius is within half a cell along this axis: the cell
+                    # below is needed when we sit in the lower half, the one above in the upper
+                    # half; near the middle (within the rounding error of the two divisions and
+                    # of the distance test, `slack`) both
+                    frac = q - c
+                    slack = 16.0 * DBL_EPSILON * (fabs(q) + 1.0)
+                    low[j] = -1 if frac < 0.5 + slack else 0
+                    span[j] = (1 if frac >= 0.5 - slack else 0) - low[j] + 1
                 else:
                     home[j] = _far_key(X[i, j])
+                    low[j] = 0
+                    span[j] = 1
+                n_offsets *= span[j]
             home[d] = group[i]
-            # the earliest cluster within radius: a point within radius lies in the same or an
-            # adjacent cell (cells are radius wide), so the 3**d cells around ours hold every candidate
+            # the earliest cluster within radius, among the clusters of those cells
             best = -1
             for t in range(n_offsets):
                 rest = t
                 for j in range(d):
-                    probe[j] = home[j] + (rest % 3) - 1
-                    rest = rest // 3
+                    probe[j] = home[j] + low[j] + (rest % span[j])
+                    rest = rest // span[j]
                 probe[d] = home[d]
                 slot = _cell_hash(probe, m) & mask
                 cell = -1
