@@ -51,6 +51,20 @@ cdef double P10[23]
 for _k in range(23):
     P10[_k] = float(10 ** _k)
 
+cdef extern from "<float.h>":
+    int LDBL_MANT_DIG
+
+cdef extern from "<math.h>" nogil:
+    long double frexpl(long double x, int* e)
+    long double ldexpl(long double x, int e)
+
+# x87 extended precision (64-bit significand): 10^k is exact for k <= 27 (5^27 < 2^64)
+cdef long double LP10[28]
+LP10[0] = 1.0
+for _k in range(1, 28):
+    LP10[_k] = LP10[_k - 1] * 10
+cdef bint HAVE_EXTENDED = LDBL_MANT_DIG == 64
+
 # ------------------------------------------------------------------------------ statements
 cdef enum:
     K_UNKNOWN = 0
@@ -437,6 +451,28 @@ cdef void _count(Buf* s, Counts* cnt, ParseError* err) noexcept nogil:
 
 
 # ------------------------------------------------------------------------------ numbers
+cdef inline bint _extended(uint64_t mantissa, int64_t exp10, double* out) noexcept nogil:
+    """mantissa * 10^exp10 (mantissa < 10^19, |exp10| <= 27) correctly rounded, for up to 19
+    digits: one extended-precision multiply or divide (both operands exact, so the result is within
+    half an extended ulp of the true value), rounded to double. That second rounding can only go
+    wrong when the extended result sits at a halfway point between two doubles (its 11 bits below
+    double precision are 0x400, give or take one); then False (the caller uses strtod)."""
+    cdef long double r = <long double>mantissa
+    cdef long double fraction
+    cdef int e
+    cdef uint64_t low
+    if exp10 >= 0:
+        r = r * LP10[exp10]
+    else:
+        r = r / LP10[-exp10]
+    fraction = frexpl(r, &e)
+    low = (<uint64_t>ldexpl(fraction, 64)) & 0x7FF
+    if 0x3FF <= low <= 0x401:
+        return False
+    out[0] = <double>r
+    return True
+
+
 cdef inline Py_ssize_t _parse_double(Buf* s, Py_ssize_t i, double* out) noexcept nogil:
     """Parse [+-]digits[.digits][(e|E)[+-]digits] at i into the correctly rounded float64.
 
@@ -520,6 +556,8 @@ cdef inline Py_ssize_t _parse_double(Buf* s, Py_ssize_t i, double* out) noexcept
             value = <double>mantissa * P10[exp10]
         else:
             value = <double>mantissa / P10[-exp10]
+    elif exact and HAVE_EXTENDED and -27 <= exp10 <= 27 and _extended(mantissa, exp10, &value):
+        pass
     else:
         length = i - start
         if length < 64:
@@ -1498,3 +1536,4 @@ def format_mesh(bytes header not None,
     result = <object>out
     Py_DECREF(out)
     return result
+
