@@ -588,3 +588,17 @@ def test_many_polygons_in_one_batch_stay_in_place():
     mesh = Mesh.from_polygons(np.concatenate(positions), polys)
     out = no_warnings(triangulate, mesh)
     check_carried_through(mesh, out)
+
+
+def test_random_point_soup_polygon_is_cut_quickly_and_warned():
+    import time
+
+    xy = np.random.default_rng(4).random((20000, 2))
+    t0 = time.perf_counter()
+    (tri, messages) = caught_warnings(triangulate_polygon, xy)
+    assert time.perf_counter() - t0 < 5.0       # near-linear fallback (was quadratic: minutes)
+    assert tri.shape == (19998, 3)
+    assert np.array_equal(np.unique(tri), np.arange(20000))
+    assert messages and messages[0].startswith("1 polygon(s) are not simple")
+    # the signed areas still add up to the polygon's signed (shoelace) area
+    assert abs(signed_areas(xy, tri).sum() - shoelace(xy)) <= 1e-9 * np.abs(signed_areas(xy, tri)).sum()

@@ -31,8 +31,11 @@ Defined answers for hard input:
   * straight corners (b strictly between a and c) are never ears but count as obstacles, so
     collinear runs do not produce zero-area triangles when a proper triangulation exists;
   * a corner at the same place as a or c is not an obstacle (polygons that touch themselves);
-  * when a whole pass finds no ear: first a relaxed ear (no obstacle strictly inside; flag 1), else
-    the most convex corner is forced (flag 2). Either way the result has n - 2 triangles.
+  * when no candidate is an ear (the queue of corners to test runs dry), every corner is retested;
+    if none is an ear, a relaxed ear (no obstacle strictly inside; flag 1), else the most convex
+    corner is forced (flag 2). Once such retests have cost more than ~32 n obstacle visits (a badly
+    self-intersecting polygon), each dry spell instead cuts every convex corner in one walk around
+    the ring (flag 2), so garbage input stays near-linear. Either way: n - 2 triangles.
 Every index is bounded by its polygon's rows; poly_start is validated before the nogil loop.
 """
 
@@ -60,6 +63,7 @@ cdef struct Work:
     i64* rnext
     i64 rhead
     i64 nreflex
+    i64 visits              # obstacle candidates examined (bounds the work spent when stuck)
     i64* cell_next          # singly linked cell lists
     i64* cell_head          # per polygon (size ncell) or NULL: no grid
     i64 gx
@@ -213,6 +217,7 @@ cdef bint is_ear(Work* w, i64 b, bint strict) noexcept nogil:
                                 w.cell_head[cell] = q
                             w.in_grid[p] = 0
                         else:
+                            w.visits += 1
                             if blocks(w, p, a, b, c, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
                                 return False
                             prev_p = p
@@ -220,6 +225,7 @@ cdef bint is_ear(Work* w, i64 b, bint strict) noexcept nogil:
             return True
     p = w.rhead
     while p >= 0:
+        w.visits += 1
         if blocks(w, p, a, b, c, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
             return False
         p = w.rnext[p]
@@ -321,24 +327,28 @@ cdef inline i64 cut(Work* w, i64 b, i64* out) noexcept nogil:
     return c
 
 
-cdef i64 stuck_pick(Work* w, i64 start, i64 rem, char* flag) noexcept nogil:
-    """No ear in a whole pass: a relaxed ear (flag 1), else the most convex corner (flag 2)."""
+cdef i64 most_convex(Work* w, i64 start, i64 rem) noexcept nogil:
     cdef i64 v = start, best = start, k
     cdef double cr, best_cr = -1e308
-    for k in range(rem):
-        if is_ear(w, v, True):
-            flag[0] |= 1
-            return v
-        v = w.nxt[v]
-    v = start
     for k in range(rem):
         cr = corner_cross(w, v)
         if cr > best_cr:
             best_cr = cr
             best = v
         v = w.nxt[v]
-    flag[0] |= 2
     return best
+
+
+cdef i64 stuck_pick(Work* w, i64 start, i64 rem, char* flag) noexcept nogil:
+    """No ear in a whole pass: a relaxed ear (flag 1), else the most convex corner (flag 2)."""
+    cdef i64 v = start, k
+    for k in range(rem):
+        if is_ear(w, v, True):
+            flag[0] |= 1
+            return v
+        v = w.nxt[v]
+    flag[0] |= 2
+    return most_convex(w, start, rem)
 
 
 cdef bint final_inverted(Work* w, i64 b) noexcept nogil:
@@ -397,9 +407,55 @@ cdef int setup_grid(Work* w, i64 s, i64 n) noexcept nogil:
     return 0
 
 
+cdef inline void enqueue(Work* w, i64 v, i64* qtail, i64 qcap) noexcept nogil:
+    if not w.ver[v]:
+        w.hv[qtail[0] % qcap] = v
+        w.ver[v] = 1
+        qtail[0] += 1
+
+
+cdef i64 bulk_cut(Work* w, i64 last, i64* rem, i64* t, i64* out, bint quality, i64* qtail,
+                  i64 qcap, char* flag) noexcept nogil:
+    """Stuck too often (a badly self-intersecting polygon): one walk around the ring cutting every
+    convex corner (skipping each cut's next), or the most convex one when none is. Keeps the
+    fallback linear per walk instead of a full retest per forced cut. Returns an alive corner."""
+    cdef i64 v = last, k, steps = rem[0], cuts = 0
+    flag[0] |= 2
+    for k in range(steps):
+        if rem[0] <= 3:
+            break
+        if corner_cross(w, v) > 0.0:
+            last = cut(w, v, out + 3 * t[0])
+            t[0] += 1
+            rem[0] -= 1
+            cuts += 1
+            if quality:
+                push_candidate(w, w.prv[last])
+                push_candidate(w, last)
+            else:
+                enqueue(w, w.prv[last], qtail, qcap)
+                enqueue(w, last, qtail, qcap)
+            v = w.nxt[last]
+        else:
+            v = w.nxt[v]
+    if cuts == 0 and rem[0] > 3:
+        last = cut(w, most_convex(w, last, rem[0]), out + 3 * t[0])
+        t[0] += 1
+        rem[0] -= 1
+        if quality:
+            push_candidate(w, w.prv[last])
+            push_candidate(w, last)
+        else:
+            enqueue(w, w.prv[last], qtail, qcap)
+            enqueue(w, last, qtail, qcap)
+    return last
+
+
 cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) noexcept nogil:
     """Ear-cut the polygon on rows s:s+n into out[0 : 3(n-2)]. Returns -1 when out of memory."""
-    cdef i64 v, ear, rem, k, last, qhead, qtail, qcap, t = 0
+    cdef i64 v, ear, rem, k, last, qhead = 0, qtail = 0, qcap, t = 0, before
+    # work allowed for careful retests when stuck (a simple polygon needs none)
+    cdef i64 stuck_visits = 0, budget = 32 * n + 1000000
     flag[0] = 0
     if n < 3:
         return 0
@@ -426,7 +482,11 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
         while rem > 3:
             ear = heap_pop(w)
             if ear < 0:
+                if stuck_visits > budget:
+                    last = bulk_cut(w, last, &rem, &t, out, True, &qtail, 0, flag)
+                    continue
                 # (re)build the heap from every current ear and zero-area cut
+                before = w.visits
                 w.hsize = 0
                 v = last
                 for k in range(rem):
@@ -435,6 +495,7 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
                 ear = heap_pop(w)
                 if ear < 0:
                     ear = stuck_pick(w, last, rem, flag)
+                stuck_visits += w.visits - before + rem
             last = cut(w, ear, out + 3 * t)
             t += 1
             rem -= 1
@@ -444,8 +505,6 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
         # FIFO of candidate corners (each at most once): every corner first, in ring order; then
         # only the two neighbours of each cut, the only corners whose ear status a cut changes in a
         # simple polygon (a failed corner is not retested until its neighbourhood changes)
-        qhead = 0
-        qtail = 0
         qcap = w.hcap
         for v in range(s, s + n):
             w.hv[qtail] = v
@@ -454,7 +513,11 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
         while rem > 3:
             if qhead == qtail:
                 # queue ran dry with more than three corners (not simple, or rounding): retest all,
-                # and when that finds nothing either, force a cut
+                # and when that finds nothing either, force a cut; past the work budget, cut in bulk
+                if stuck_visits > budget:
+                    last = bulk_cut(w, last, &rem, &t, out, False, &qtail, qcap, flag)
+                    continue
+                before = w.visits
                 ear = -1
                 v = last
                 for k in range(rem):
@@ -464,6 +527,7 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
                     v = w.nxt[v]
                 if ear < 0:
                     ear = stuck_pick(w, last, rem, flag)
+                stuck_visits += w.visits - before + rem
             else:
                 ear = w.hv[qhead % qcap]
                 qhead += 1
@@ -473,13 +537,8 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
             last = cut(w, ear, out + 3 * t)
             t += 1
             rem -= 1
-            v = w.prv[last]
-            for k in range(2):
-                if not w.ver[v]:
-                    w.hv[qtail % qcap] = v
-                    w.ver[v] = 1
-                    qtail += 1
-                v = last
+            enqueue(w, w.prv[last], &qtail, qcap)
+            enqueue(w, last, &qtail, qcap)
     v = last
     # the last three corners
     out[3 * t] = w.prv[v]
@@ -525,6 +584,7 @@ def earcut_batch(xy, poly_start, bint quality=False):
     cdef int failed = 0
     w.xy = &coords[0, 0]
     w.cell_head = NULL
+    w.visits = 0
     w.prv = <i64*>malloc(total * sizeof(i64))
     w.nxt = <i64*>malloc(total * sizeof(i64))
     w.rprev = <i64*>malloc(total * sizeof(i64))
