@@ -462,3 +462,25 @@ def test_faces_without_attributes_beside_faces_with_them():
     n = r.corner_normal.reshape(-1, 3)
     assert (t[from_box] == -1).all() and (n[from_box] == -1).all()
     assert (t[~from_box] >= 0).all() and (n[~from_box] >= 0).all()
+
+
+def test_quads_folded_against_each_other_take_the_other_diagonal():
+    # a tetrahedron whose edge 0-1 is replaced by a vertex v just outside it: two quads (0, v, 1, 3)
+    # and (1, v, 0, 2) share the sides 0-v and v-1. Closed as polygons; split along 0-1 (the diagonal
+    # the triangulator takes here) edge 0-1 would have four triangles
+    p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0.5, -0.05, -0.05]], float)
+    m = Mesh.from_polygons(p, [[0, 4, 1, 3], [1, 4, 0, 2], [0, 3, 2], [1, 2, 3]])
+    assert closed(m) and topology_report(meshtool.triangulate(m))["nonmanifold_edges"] == 1
+    far = box([3, 0, 0], [4, 1, 1])
+    r = csg("union", [m, far])
+    assert closed(r) and r.n_faces == 6 + 12
+    # the tent over edge 0-1: the tetrahedron plus the two triangles' pyramid beyond the edge
+    tent = Mesh.from_triangles(p, [[0, 4, 3], [4, 1, 3], [1, 4, 2], [4, 0, 2], [0, 3, 2], [1, 2, 3]])
+    assert signed_volume(r) == pytest.approx(signed_volume(tent) + 1, rel=1e-12)
+    assert signed_volume(tent) > 1 / 6
+
+
+def test_polygon_input_errors_count_the_polygons_edges():
+    open_box = box([0, 0, 0], [1, 1, 1]).select_faces(np.arange(5))  # quads: 4 boundary edges
+    with pytest.raises(InputError, match=r"^q\.obj: 4 boundary edges; a closed surface is required$"):
+        csg("union", [open_box, B], sources=["q.obj", "b.obj"])

@@ -56,14 +56,6 @@ def _plural(n: int, word: str) -> str:
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
-def _triangulate(mesh: Mesh) -> Mesh:
-    if mesh.is_triangle_mesh():
-        return mesh
-    from .triangulate import triangulate
-
-    return triangulate(mesh)
-
-
 def flip_faces(mesh: Mesh) -> Mesh:
     """The same triangle mesh with every face's corner order reversed (normals unchanged)."""
     changes = {}
@@ -163,20 +155,87 @@ class _Input:
     face_has_normal: np.ndarray    # bool (F,)
 
 
+def _drop_repeated(tri: Mesh, source: str) -> Mesh:
+    """The triangles that name one position twice dropped (no area; an edge used both ways)."""
+    t = tri.corner_position.reshape(-1, 3)
+    repeated = (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 0] == t[:, 2])
+    if not repeated.any():
+        return tri
+    warn(f"{source}: {_plural(int(repeated.sum()), 'degenerate triangle')} (a position repeated) dropped")
+    return tri.select_faces(~repeated)
+
+
 def _triangles(mesh: Mesh, source: str) -> Mesh:
-    """Triangulated, with the triangles that name one position twice dropped."""
+    """The input as the triangle mesh handed to manifold3d: triangulated, triangles that repeat a
+    position dropped, checked closed and consistently oriented (InputError saying what is wrong).
+
+    A polygon mesh is checked as the user wrote it first (the message counts its own edges). If it
+    is closed but its triangulation is not, a quad diagonal that is also an edge elsewhere (two
+    quads folded against each other) made a non-manifold edge: those quads take their other
+    diagonal.
+    """
     if mesh.n_lines or mesh.n_points:
         warn(f"{source}: {_plural(mesh.n_lines, 'line')} and {_plural(mesh.n_points, 'point')} "
              "dropped (csg works on faces)")
-    tri = _triangulate(mesh)
-    t = tri.corner_position.reshape(-1, 3)
-    repeated = (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 0] == t[:, 2])
-    if repeated.any():
-        # such a triangle has no area and only adds an edge used both ways
-        warn(f"{source}: {_plural(int(repeated.sum()), 'degenerate triangle')} (a position repeated) "
-             "dropped")
-        tri = tri.select_faces(~repeated)
-    return tri
+    if mesh.is_triangle_mesh():
+        tri = _drop_repeated(mesh, source)
+        if not closed_oriented(tri.corner_position.reshape(-1, 3), len(tri.positions)):
+            check_closed(tri, source)  # raises, saying what is wrong
+            raise InputError("not a closed, oriented surface", source)
+        return tri
+    cp = mesh.corner_position
+    nxt = cp[mesh.corner_next()]
+    keep = cp != nxt  # a repeated consecutive corner is no edge
+    if mesh.n_faces == 0 or not half_edges_paired(cp[keep], nxt[keep], len(mesh.positions)):
+        check_closed(mesh, source)
+        raise InputError("not a closed, oriented surface", source)
+    from .triangulate import triangulate
+
+    tri = triangulate(mesh)
+    for attempt in range(2):
+        checked = _drop_repeated(tri, source)
+        if closed_oriented(checked.corner_position.reshape(-1, 3), len(checked.positions)):
+            return checked
+        if attempt == 0:
+            tri = _other_quad_diagonals(mesh, tri)
+    try:
+        check_closed(checked, source)
+    except InputError as exc:
+        raise InputError(f"{exc.message} after triangulating its polygons", source) from None
+    raise InputError("not a closed, oriented surface after triangulating its polygons", source)
+
+
+def _other_quad_diagonals(mesh: Mesh, tri: Mesh) -> Mesh:
+    """tri (triangulate(mesh): face f's deg - 2 triangles in place) with every quad whose diagonal
+    is a non-manifold edge of tri split along its other diagonal."""
+    topo = EdgeTopology(tri)
+    bad = topo.nonmanifold_edges()
+    if len(bad) == 0:
+        return tri
+    deg = mesh.face_degrees()
+    n_tri = deg - 2
+    tri_start = np.cumsum(n_tri) - n_tri
+    tri_face = np.repeat(np.arange(mesh.n_faces, dtype=_I64), n_tri)
+    on_bad = np.flatnonzero(np.isin(topo.half_edge_edge, bad))
+    quads = np.unique(tri_face[on_bad // 3])
+    quads = quads[deg[quads] == 4]
+    if len(quads) == 0:
+        return tri
+    c = mesh.face_start[quads][:, None] + np.arange(4)            # (Q, 4) corners of each quad
+    p = mesh.corner_position[c]
+    first = tri.corner_position.reshape(-1, 3)[tri_start[quads]]  # the quad's first triangle
+    uses_02 = ((first == p[:, [0]]).any(axis=1) & (first == p[:, [2]]).any(axis=1))
+    along_13 = np.stack([c[:, [0, 1, 3]], c[:, [1, 2, 3]]], axis=1)
+    along_02 = np.stack([c[:, [0, 1, 2]], c[:, [0, 2, 3]]], axis=1)
+    new = np.where(uses_02[:, None, None], along_13, along_02).reshape(-1, 3)
+    rows = (tri_start[quads][:, None] + np.arange(2)).ravel()
+    corners = (rows[:, None] * 3 + np.arange(3)).ravel()
+    changes = {}
+    for name in ("corner_position", "corner_texcoord", "corner_normal"):
+        values = getattr(tri, name).copy()
+        values[corners] = getattr(mesh, name)[new.ravel()]
+        changes[name] = values
+    return tri.replace(**changes)
 
 
 def prepare_input(mesh: Mesh, source: str = "input", fix_orientation: bool = False) -> Mesh:
@@ -185,9 +244,6 @@ def prepare_input(mesh: Mesh, source: str = "input", fix_orientation: bool = Fal
     from .geometry import signed_volume
 
     tri = _triangles(mesh, source)
-    if not closed_oriented(tri.corner_position.reshape(-1, 3), len(tri.positions)):
-        check_closed(tri, source)
-        raise InputError("not a closed, oriented surface", source)
     volume = signed_volume(tri)
     if volume < 0:
         if not fix_orientation:
@@ -202,16 +258,24 @@ def closed_oriented(triangles: np.ndarray, n_positions: int) -> bool:
 
     triangles    int64 (F, 3) position indices, no triangle naming a position twice
     n_positions  V
-    One sort instead of EdgeTopology's stable argsort: the quick test of what check_closed explains
-    in detail when it fails.
     """
     if len(triangles) == 0:
         return False
-    a = triangles.ravel()
     b = np.empty_like(triangles)
     b[:, :2] = triangles[:, 1:]
     b[:, 2] = triangles[:, 0]
-    b = b.ravel()
+    return half_edges_paired(triangles.ravel(), b.ravel(), n_positions)
+
+
+def half_edges_paired(a: np.ndarray, b: np.ndarray, n_positions: int) -> bool:
+    """True when the half-edges a[i] -> b[i] (int64 (H,), a != b) pair up: every undirected edge
+    used exactly twice, once in each direction (closed, edge-manifold, consistently oriented).
+
+    One sort instead of EdgeTopology's stable argsort: the quick test of what check_closed explains
+    in detail when it fails.
+    """
+    if len(a) == 0 or len(a) % 2:
+        return False
     forward = a < b
     # undirected edge key, with the direction of this half-edge in the lowest bit
     key = np.where(forward, a, b) * n_positions
@@ -219,8 +283,6 @@ def closed_oriented(triangles: np.ndarray, n_positions: int) -> bool:
     key <<= 1
     key |= ~forward
     key.sort()
-    if len(key) % 2:
-        return False
     first, second = key[0::2], key[1::2]
     return bool(((first & 1) == 0).all() and (second - first == 1).all())
 
@@ -341,10 +403,6 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
     t0 = clock()
 
     tris = [_triangles(m, s) for m, s in zip(meshes, sources, strict=True)]
-    for tri, source in zip(tris, sources, strict=True):
-        if not closed_oriented(tri.corner_position.reshape(-1, 3), len(tri.positions)):
-            check_closed(tri, source)  # says what is wrong
-            raise InputError("not a closed, oriented surface", source)
     tex_dims = [m.texcoords.shape[1] for m in tris if (m.corner_texcoord >= 0).any()]
     with_colors = [m.colors is not None for m in tris]
     if any(with_colors) and not all(with_colors):

@@ -22,8 +22,11 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
+from ..errors import MeshtoolWarning
 from ..mesh import Mesh
 from ..ops.csg import csg, prepare_input
 from ..ops.geometry import signed_volume
@@ -39,14 +42,16 @@ def crosscheck_csg(op: str, meshes, result: Mesh, fix_orientation: bool = False,
     meshes = list(meshes)
     if sources is None:
         sources = [f"input {i + 1}" for i in range(len(meshes))]
-    tris = [prepare_input(m, s, fix_orientation) for m, s in zip(meshes, sources, strict=True)]
+    with warnings.catch_warnings():
+        # the csg run itself has said everything there is to say about these inputs
+        warnings.simplefilter("ignore", MeshtoolWarning)
+        tris = [prepare_input(m, s, fix_orientation) for m, s in zip(meshes, sources, strict=True)]
+        # the volume identity on the first two inputs
+        vu = signed_volume(csg("union", tris[:2]))
+        vi = signed_volume(csg("intersection", tris[:2]))
+    va, vb = signed_volume(tris[0]), signed_volume(tris[1])
     records = []
     volume = signed_volume(result)
-
-    # the volume identity on the first two inputs
-    va, vb = signed_volume(tris[0]), signed_volume(tris[1])
-    vu = signed_volume(csg("union", tris[:2]))
-    vi = signed_volume(csg("intersection", tris[:2]))
     records.append({"what": "vol(A|B) + vol(A&B)", "reference": "vol(A) + vol(B)",
                     "deviation": _rel(vu + vi, va + vb), "tolerance": 1e-6,
                     "ok": _rel(vu + vi, va + vb) <= 1e-6,
