@@ -333,3 +333,18 @@ def test_chain_segments():
     assert lines == [[0, 2, 1], [3, 5, 4, 3]]
     start, pos = chain_segments(np.zeros((0, 2), np.int64), 0)
     assert start.tolist() == [0] and len(pos) == 0
+
+
+def test_values_within_rounding_of_iso_snap_to_grid_points():
+    # a plane x = 3 whose grid values there are +-1e-16 instead of 0, on a grid with a spacing
+    # that rounds: without snapping, vertices on different edges would land 1e-16 apart
+    rng = np.random.default_rng(9)
+    v = np.broadcast_to((np.arange(8.0) - 3.0)[:, None, None], (8, 6, 7)).copy()
+    v[3] = rng.choice([-1e-16, 1e-16], v[3].shape)
+    m = marching_cubes(v, 0.0, (0.02, 0.02, 0.02), (-1.0, -1.0, -1.0))
+    p = m.positions
+    assert len(np.unique(np.round(p, 12), axis=0)) == len(p)   # no two vertices (nearly) coincide
+    assert face_areas(m).min() > 1e-9 * 0.02 ** 2
+    count, topo = _edge_use(m)
+    assert count.max() == 2 and topo.consistently_oriented()
+    assert face_areas(m).sum() == pytest.approx(0.02 ** 2 * 5 * 6, rel=1e-6)   # still the plane

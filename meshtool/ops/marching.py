@@ -451,17 +451,20 @@ class _SlabMarcher:
             pos[:, axis] = self.origin[axis] + (grid[axis] + t) * self.spacing[axis]
             high_coord = self.origin[axis] + (grid[axis] + 1) * self.spacing[axis]
             positions[ids - self.offset] = pos
-            # a vertex on a grid point (t == 0 or 1, or rounded there): weld it to that point
-            on_low = pos[:, axis] == low_coord
-            on_high = pos[:, axis] == high_coord
-            hit = on_low | on_high
+            # a vertex on a grid point (t == 0 or 1, within _SNAP of it, or rounded there):
+            # put it exactly there and weld it to the other vertices on that point
+            on_high = (pos[:, axis] == high_coord) | (t >= 1.0 - _SNAP)
+            hit = on_high | (pos[:, axis] == low_coord) | (t <= _SNAP)
             if hit.any():
                 up = on_high[hit]
                 gi = grid[0][hit] + (axis == 0) * up
                 gj = grid[1][hit] + (axis == 1) * up
                 gk = grid[2][hit] + (axis == 2) * up
+                snapped = pos[hit]
+                snapped[:, axis] = np.where(up, high_coord[hit], low_coord[hit])
+                positions[ids[hit] - self.offset] = snapped
                 # where the vertex goes if it is not welded: a hair inside its edge
-                nudged = pos[hit].copy()
+                nudged = snapped.copy()
                 nudged[:, axis] = np.where(up, high_coord[hit] - _NUDGE * self.spacing[axis],
                                            low_coord[hit] + _NUDGE * self.spacing[axis])
                 self.weld_vertex.append(ids[hit])
@@ -572,6 +575,7 @@ def _decide_faces(vflat, base_value, case, iso, ny, nz, amb_mask, amb_rank):
 
 
 _NUDGE = 1e-6  # fraction of an edge by which a vertex that cannot be welded leaves its grid point
+_SNAP = 1e-10  # a vertex this close (fraction of its edge) to a grid point is on it
 
 
 def _weld(positions, triangles, weld_vertex, weld_key, nudged):

@@ -21,8 +21,11 @@ What is compared, and where the definitions differ:
   the tolerance is 1e-3 relative (plus the ambiguous-cell allowance).
 - VTK orients its triangles toward decreasing values, meshtool and libigl toward increasing
   ones: volumes are compared in absolute value for VTK and scikit-image.
-- A vertex that meshtool nudges off a grid point (a value exactly equal to iso, see
-  meshtool.ops.marching) is excluded from the 1e-9 vertex comparison and counted in the note.
+- A grid value exactly equal to iso is inside for libigl, outside for meshtool and VTK; libigl
+  then makes zero-area triangles on that point (not counted) and may triangulate the cells around
+  it differently: those cells get the same allowance as ambiguous ones. A vertex that meshtool
+  nudges off a grid point (see meshtool.ops.marching) is excluded from the 1e-9 vertex comparison
+  and counted in the note.
 """
 
 from __future__ import annotations
@@ -91,6 +94,27 @@ def ambiguous_cells(volume, iso):
     return np.argwhere(found)
 
 
+def exact_cells(volume, iso):
+    """int64 (n, 3) every cell with a corner exactly at iso."""
+    points = np.argwhere(volume == iso)
+    if len(points) == 0:
+        return np.zeros((0, 3), dtype=np.int64)
+    offsets = np.array([(a, b, c) for a in (-1, 0) for b in (-1, 0) for c in (-1, 0)])
+    cells = (points[:, None, :] + offsets[None]).reshape(-1, 3)
+    ok = ((cells >= 0) & (cells < np.array(volume.shape) - 1)).all(axis=1)
+    return np.unique(cells[ok], axis=0)
+
+
+def _not_in_cells(positions, triangles, cells, origin, spacing, shape):
+    """bool per triangle: its centroid is not in one of `cells`."""
+    if len(cells) == 0 or len(triangles) == 0:
+        return np.ones(len(triangles), dtype=bool)
+    cell = _cell_of(positions[triangles].mean(axis=1), origin, spacing, shape)
+    key = (cell[:, 0] * shape[1] + cell[:, 1]) * shape[2] + cell[:, 2]
+    wanted = (cells[:, 0] * shape[1] + cells[:, 1]) * shape[2] + cells[:, 2]
+    return ~np.isin(key, wanted)
+
+
 def _shifted(a, offsets):
     index = []
     for d in range(3):
@@ -145,6 +169,10 @@ def crosscheck_marching(volume, iso, spacing, origin, mesh):
     ours_area, ours_volume = _area_volume(ours_v, ours_f)
     ours_closed = _closed(ours_f)
     amb = ambiguous_cells(volume, iso)
+    # libigl counts a value equal to iso as inside, meshtool (and VTK) as outside: the cells
+    # around such grid points may be triangulated differently (the vertices coincide either way)
+    tie = exact_cells(volume, iso)
+    special = np.unique(np.concatenate([amb, tie]), axis=0) if len(tie) else amb
     cell_volume = float(np.prod(spacing))
     results = []
 
@@ -169,21 +197,37 @@ def crosscheck_marching(volume, iso, spacing, origin, mesh):
         note.append(f"{int(nudged.sum())} vertices nudged off grid points not compared")
     results.append(_result("edge vertex positions", "libigl marching_cubes",
                            _set_deviation(compared, igl_compared) / scale, VERTEX_TOLERANCE, "; ".join(note)))
-    count_tol = 12 * len(amb)
-    results.append(_result("triangle count", "libigl marching_cubes", abs(len(ours_f) - len(igl_f)),
-                           count_tol,
-                           f"{len(ours_f)} vs {len(igl_f)}" + (
-                               f"; {len(amb)} cells with an ambiguous face may differ (allowance 12 each)"
-                               if len(amb) else "")))
-    if len(amb) == 0 and not nudged.any() and n_centre == 0 and len(ours_f) == len(igl_f) and len(ours_f):
-        from scipy.spatial import cKDTree
+    # libigl keeps a vertex per edge even where several edges end on one grid point (a value at
+    # iso, or within rounding of it), and so makes zero-area triangles there; meshtool welds those
+    # vertices. Put libigl's triangles on meshtool's vertices (nearest) and drop the collapsed ones.
+    from scipy.spatial import cKDTree
 
-        _, match = cKDTree(igl_v).query(ours_v)
-        mapped = match[ours_f]
-        ours_set = {tuple(np.roll(t, -int(np.argmin(t)))) for t in mapped}
-        igl_set = {tuple(np.roll(t, -int(np.argmin(t)))) for t in igl_f}
+    if len(ours_v) and len(igl_f):
+        _, match = cKDTree(ours_v).query(igl_v)
+        mapped = match[igl_f]
+        a, b, c = mapped.T
+        mapped = mapped[(a != b) & (b != c) & (c != a)]
+    else:
+        mapped = np.zeros((0, 3), dtype=np.int64)
+    count_note = f"{len(ours_f)} vs {len(mapped)}"
+    if len(mapped) != len(igl_f):
+        count_note += (f"; libigl's {len(igl_f) - len(mapped)} triangles collapsed on grid points at iso "
+                       "not counted")
+    if len(special):
+        count_note += (f"; {len(amb)} cells with an ambiguous face and {len(tie)} cells at grid points "
+                       "exactly at iso may differ (allowance 12 each)")
+    results.append(_result("triangle count", "libigl marching_cubes", abs(len(ours_f) - len(mapped)),
+                           12 * len(special), count_note))
+    if not nudged.any() and n_centre == 0 and len(ours_f):
+        outside_special = _not_in_cells(ours_v, ours_f, special, origin, spacing, shape)
+        ours_set = {tuple(np.roll(t, -int(np.argmin(t)))) for t in ours_f[outside_special]}
+        outside_special = _not_in_cells(ours_v, mapped, special, origin, spacing, shape)
+        igl_set = {tuple(np.roll(t, -int(np.argmin(t)))) for t in mapped[outside_special]}
+        tri_note = "deviation: triangles found in only one of the two"
+        if len(special):
+            tri_note += f"; those in the {len(special)} cells above not compared"
         results.append(_result("oriented triangles", "libigl marching_cubes", len(ours_set ^ igl_set), 0,
-                               "triangles present in one output only"))
+                               tri_note))
 
     # ---- area and volume: libigl, VTK flying edges, scikit-image
     references = [("libigl marching_cubes", igl_v, igl_f, False, RELATIVE_TOLERANCE, "")]
@@ -207,11 +251,11 @@ def crosscheck_marching(volume, iso, spacing, origin, mesh):
                            SKIMAGE_TOLERANCE, "other quad diagonals, float32 vertices"))
     for name, rv, rf, absolute, tol, why in references:
         area, vol = _area_volume(rv, rf)
-        extra_area = (_area_in_cells(ours_v, ours_f, amb, origin, spacing, shape)
-                      + _area_in_cells(rv, rf, amb, origin, spacing, shape))
+        extra_area = (_area_in_cells(ours_v, ours_f, special, origin, spacing, shape)
+                      + _area_in_cells(rv, rf, special, origin, spacing, shape))
         notes = [why] if why else []
-        if len(amb):
-            notes.append(f"{len(amb)} ambiguous cells allowed for")
+        if len(special):
+            notes.append(f"{len(amb)} ambiguous cells and {len(tie)} cells at exact-iso points allowed for")
         rel = abs(area - ours_area) / max(ours_area, 1e-300)
         results.append(_result("surface area", name, rel, tol + extra_area / max(ours_area, 1e-300),
                                "; ".join(notes)))
@@ -220,7 +264,8 @@ def crosscheck_marching(volume, iso, spacing, origin, mesh):
             mine = abs(ours_volume) if absolute else ours_volume
             rel = abs(theirs - mine) / max(abs(mine), 1e-300)
             results.append(_result("enclosed volume", name, rel,
-                                   tol + len(amb) * cell_volume / max(abs(mine), 1e-300), "; ".join(notes)))
+                                   tol + len(special) * cell_volume / max(abs(mine), 1e-300),
+                                   "; ".join(notes)))
     if not ours_closed:
         results[-1]["note"] = (results[-1]["note"] + "; " if results[-1]["note"] else "") + \
             "surface open at the grid's border: volumes not compared"
