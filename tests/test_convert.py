@@ -469,6 +469,8 @@ def test_bad_arguments():
         convert(mesh, index="double")
     with pytest.raises(ValueError, match="tolerance"):
         convert(mesh, weld=True, tolerance=-1)
+    with pytest.raises(ValueError, match="needs weld=True"):
+        convert(mesh, index="multi", uv_tolerance=0.1)
 
 
 # ------------------------------------------------------------------------------------ hypothesis

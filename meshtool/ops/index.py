@@ -76,6 +76,8 @@ def convert_with_report(mesh: Mesh, index: str | None = None, weld: bool = False
                         ("normal_tolerance", normal_tolerance)):
         if not (value >= 0 and np.isfinite(value)):
             raise ValueError(f"{name} must be a finite number >= 0, not {value!r}")
+        if value and not weld:
+            raise ValueError(f"{name} is a welding tolerance: it needs weld=True")
     report = {
         "layout": index,
         **{name: {"before": len(getattr(mesh, name)), "after": len(getattr(mesh, name)), "merged": 0,
