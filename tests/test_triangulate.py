@@ -298,8 +298,8 @@ def test_self_intersecting_polygons_warn_with_a_count():
         own = mesh.corner_position[mesh.face_start[f]:mesh.face_start[f + 1]]
         assert set(out.corner_position[3 * t:3 * t + 3]) <= set(own)
     _, messages = caught_warnings(triangulate_polygon, eight)
-    assert messages == ["1 polygon(s) are not simple (self-intersecting): triangulated by a fallback rule, "
-                        "some of their triangles overlap or are inverted"]
+    assert messages == ["1 polygon(s) are not simple (self-intersecting in the plane of their normal): "
+                        "triangulated by a fallback rule, some of their triangles overlap or are inverted"]
 
 
 def test_near_degenerate_slivers():

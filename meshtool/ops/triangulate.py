@@ -47,8 +47,9 @@ def triangulate(mesh: Mesh, quality: bool = False) -> Mesh:
     """A triangle mesh with the same surface; see the module docstring."""
     corners, tri_count, not_simple = triangulate_corners(mesh, quality)
     if not_simple.any():
-        warn(f"{int(not_simple.sum())} polygon(s) are not simple (self-intersecting): triangulated "
-             "by a fallback rule, some of their triangles overlap or are inverted")
+        warn(f"{int(not_simple.sum())} polygon(s) are not simple (self-intersecting in the plane "
+             "of their normal): triangulated by a fallback rule, some of their triangles overlap "
+             "or are inverted")
     flat = corners.reshape(-1)
     changes = {name: _gather(getattr(mesh, name), flat) for name in CORNER_ARRAYS}
     changes.update({name: _repeat(getattr(mesh, name), tri_count) for name in FACE_ATTRIBUTES})
