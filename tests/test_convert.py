@@ -592,3 +592,14 @@ def test_no_warnings_for_clean_conversions():
         warnings.simplefilter("error")
         for layout in ("multi", "single", "soup"):
             convert(mixed_mesh(), index=layout)
+
+
+@pytest.mark.parametrize("name", ["cube.obj", "mixed.obj", "sphere.obj", "lines_points.obj"])
+def test_round_trips_on_data_files(data, name):
+    mesh = meshtool.read_obj(data / name)
+    multi = convert(mesh, index="multi")  # drops the unused texcoords some of these files have
+    for there in (convert(mesh, index="soup"), convert(mesh, index="single")):
+        assert_same_surface(mesh, there)
+        back = convert(there, weld=True).validate()
+        assert counts(back) == counts(multi)
+        assert_same_surface(mesh, back)
