@@ -484,3 +484,15 @@ def test_polygon_input_errors_count_the_polygons_edges():
     open_box = box([0, 0, 0], [1, 1, 1]).select_faces(np.arange(5))  # quads: 4 boundary edges
     with pytest.raises(InputError, match=r"^q\.obj: 4 boundary edges; a closed surface is required$"):
         csg("union", [open_box, B], sources=["q.obj", "b.obj"])
+
+
+def test_coplanar_and_touching_boxes():
+    # faces in one plane: manifold3d's symbolic perturbation keeps the results closed and exact
+    r = csg("union", [A, box([1, 0, 0], [2, 1, 1])])
+    assert closed(r) and signed_volume(r) == pytest.approx(2.0, rel=1e-12)
+    assert topology_report(r)["components"] == 1
+    r = csg("difference", [A, box([0.5, 0, 0], [1, 1, 1])])
+    assert closed(r) and signed_volume(r) == pytest.approx(0.5, rel=1e-12)
+    r = csg("intersection", [A, box([0.5, 0, 0], [1.5, 1, 1])])
+    assert closed(r) and signed_volume(r) == pytest.approx(0.5, rel=1e-12)
+    assert np.all(r.positions.min(axis=0) == [0.5, 0, 0]) and np.all(r.positions.max(axis=0) == [1, 1, 1])
