@@ -603,3 +603,18 @@ def test_round_trips_on_data_files(data, name):
         back = convert(there, weld=True).validate()
         assert counts(back) == counts(multi)
         assert_same_surface(mesh, back)
+
+
+def test_cli_crosscheck_mismatch_exits_1(monkeypatch, data):
+    from click.testing import CliRunner
+
+    from meshtool.cli import main
+    from meshtool.refs import index as ref
+
+    runner = CliRunner()
+    ok = runner.invoke(main, ["convert", str(data / "cube.obj"), "--index", "multi", "--crosscheck"])
+    assert ok.exit_code == 0, ok.output
+    monkeypatch.setattr(ref, "trimesh_merged_vertices", lambda *a, **k: 9)
+    bad = runner.invoke(main, ["convert", str(data / "cube.obj"), "--index", "multi", "--crosscheck"])
+    assert bad.exit_code == 1
+    assert "FAIL [meshtool 8, reference 9]" in bad.stderr

@@ -286,3 +286,20 @@ def test_cli_crosscheck_detects_a_wrong_result():
     assert not results["signed volume (outward faces stay outward)"]
     wrong_normals = good.replace(normals=mesh.normals @ m[:3, :3].T * 2)
     assert not {r["what"]: r["ok"] for r in crosscheck_transform(mesh, wrong_normals, m)}["normals"]
+
+
+def test_cli_crosscheck_mismatch_exits_1(monkeypatch, data):
+    from click.testing import CliRunner
+
+    from meshtool.cli import main
+    from meshtool.refs import transform as ref
+
+    runner = CliRunner()
+    args = ["transform", str(data / "cube.obj"), "--rotate", "1,2,3,40", "--crosscheck"]
+    ok = runner.invoke(main, args)
+    assert ok.exit_code == 0, ok.stderr
+    assert ok.stderr.count(" ok") == 3
+    monkeypatch.setattr(ref, "reference_positions", lambda p, m: p @ m[:3, :3].T + m[:3, 3] + 1e-9)
+    bad = runner.invoke(main, args)
+    assert bad.exit_code == 1
+    assert "crosscheck: positions" in bad.stderr and "FAIL" in bad.stderr
