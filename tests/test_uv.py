@@ -188,16 +188,22 @@ def test_overlap_matches_exact_brute_force_on_random_triangles():
 
 def test_native_and_numpy_candidate_search_agree():
     rng = np.random.default_rng(3)
-    tri = rng.random((2000, 1, 2)) + 0.02 * rng.standard_normal((2000, 3, 2))
+    tri = rng.random((2000, 1, 2)) + 0.02 * rng.standard_normal((2000, 3, 2))  # both windings
     tri[:3] *= 30.0  # boxes too big for the grid
+    tri[5] = tri[5, 0]  # no area: never a candidate
     area = uv_overlap.signed_areas(tri)
-    tri[area < 0] = tri[area < 0][:, [0, 2, 1]]
     group = np.arange(2000) // 2
-    native = uv_overlap.candidate_pairs(tri, group, native=True)
-    numpy_ = uv_overlap.candidate_pairs(tri, group, native=False)
+    native = uv_overlap.candidate_pairs(tri, group, area, native=True)
+    numpy_ = uv_overlap.candidate_pairs(tri, group, area, native=False)
     as_set = lambda pairs: set(zip(pairs[0].tolist(), pairs[1].tolist(), strict=True))  # noqa: E731
     assert len(native[0]) == len(as_set(native)) > 0
     assert as_set(native) == as_set(numpy_)
+    assert 5 not in set(native[0].tolist()) | set(native[1].tolist())
+    # far outliers make the grid sparse: the sorted-entries kernel path, same pairs
+    tri[7] += 1e9
+    area = uv_overlap.signed_areas(tri)
+    assert as_set(uv_overlap.candidate_pairs(tri, group, area)) == \
+        as_set(uv_overlap.candidate_pairs(tri, group, area, native=False))
 
 
 # ------------------------------------------------------------------------------------ range
@@ -420,3 +426,30 @@ def test_cli_plot_and_crosscheck(tmp_path, files):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "crosscheck: flipped faces vs igl.doublearea" in r.output and "FAIL" not in r.output.split("\n")[0]
     assert r.output.count(") ok") >= 4
+
+
+def test_native_and_numpy_edge_topology_agree():
+    from meshtool.ops.uv import _uv_edge_topology
+
+    pos, uv, faces, ftex = cylinder()
+    meshes = [flipped_grid(FLIP_QUADS)[0], assemble(grid(), grid(z=3.0)),
+              Mesh.from_polygons(pos, faces, texcoords=uv, face_texcoords=ftex)]
+    rng = np.random.default_rng(5)
+    soup = Mesh.from_triangles(rng.integers(0, 4, (30, 3)).astype(float), rng.integers(0, 30, (200, 3)),
+                               texcoords=rng.integers(0, 3, (30, 2)) / 2.0)
+    soup.corner_texcoord[rng.random(600) < 0.05] = -1  # some faces lose texcoords
+    meshes.append(soup)
+    for mesh in meshes:
+        face = mesh.corner_face()
+        has = mesh.corner_texcoord >= 0
+        face_uv = np.bincount(face, weights=has, minlength=mesh.n_faces) == mesh.face_degrees()
+        args = (mesh, mesh.texcoords[:, :2], mesh.corner_next(), face_uv[face], face)
+        a, b = _uv_edge_topology(*args, native=True), _uv_edge_topology(*args, native=False)
+        assert a.n_islands == b.n_islands
+        np.testing.assert_array_equal(a.face_island, b.face_island)
+        np.testing.assert_array_equal(a.he_corner, b.he_corner)
+        np.testing.assert_array_equal(a.he_interior, b.he_interior)
+        np.testing.assert_array_equal(a.seam_edges, b.seam_edges)
+        np.testing.assert_array_equal(a.seam_he, b.seam_he)
+        np.testing.assert_array_equal(a.seam_of, b.seam_of)
+        assert a.seam_length == b.seam_length

@@ -4,8 +4,9 @@
 numpy can express the grid (meshtool.ops.uv_overlap.grid_pairs does), but it has to materialize
 ~20 candidate pairs per triangle before it can filter them; this loop filters as it goes.
 
-    grid_overlap_candidates(tri, group, cell_entry_box, cell_start, cell_x, cell_y, origin, cell)
-        tri             (K, 3, 2) float64 counter-clockwise triangles
+    grid_overlap_candidates(tri, area, group, cell_entry_box, cell_start, cell_x, cell_y, origin, cell)
+        tri             (K, 3, 2) float64 triangles, either winding
+        area            (K,) float64 their signed areas (the winding; 0: never a candidate)
         group           (K,) int64 pairs of one group (the same face) are skipped
         cell_entry_box  (E,) int64 boxes of the grid entries, sorted by cell
         cell_start      (G + 1,) int64 CSR offsets of each occupied cell's entries
@@ -15,7 +16,7 @@ numpy can express the grid (meshtool.ops.uv_overlap.grid_pairs does), but it has
            in the cell holding the lower-left corner of the boxes' intersection) and that no edge
            line of either triangle separates (exact orientation signs; shared corners count as on
            the line) -- i.e. pairs that may share interior, for the exact clipping that follows.
-    big_box_candidates(tri, group, big)
+    big_box_candidates(tri, area, group, big)
         the same test for boxes too large for the grid: each big box against every other box
         (a big-big pair once).
 
@@ -27,7 +28,7 @@ import numpy as np
 
 cimport numpy as cnp
 from libc.math cimport floor
-from libc.stdint cimport int64_t
+from libc.stdint cimport int64_t, uint64_t
 from libc.stdlib cimport free, malloc, realloc
 
 cnp.import_array()
@@ -40,19 +41,22 @@ cdef inline double _orient(double ax, double ay, double bx, double by, double px
     return (bx - ax) * (py - ay) - (by - ay) * (px - ax)
 
 
-cdef inline bint _separates(const double[:, :, ::1] tri, Py_ssize_t s, Py_ssize_t t) noexcept nogil:
-    # does an edge line of triangle s have all corners of t on or right of it?
+cdef inline bint _separates(const double[:, :, ::1] tri, const double[::1] area, Py_ssize_t s,
+                            Py_ssize_t t) noexcept nogil:
+    # does an edge line of triangle s have all corners of t on its outer side or on it? (for a
+    # clockwise s the outer side is the left one: the orientations are negated, exactly)
     cdef int e, f
     cdef double ax, ay, bx, by
+    cdef double sign = 1.0 if area[s] > 0 else -1.0
     for e in range(3):
         f = (e + 1) % 3
         ax = tri[s, e, 0]
         ay = tri[s, e, 1]
         bx = tri[s, f, 0]
         by = tri[s, f, 1]
-        if (_orient(ax, ay, bx, by, tri[t, 0, 0], tri[t, 0, 1]) <= 0.0 and
-                _orient(ax, ay, bx, by, tri[t, 1, 0], tri[t, 1, 1]) <= 0.0 and
-                _orient(ax, ay, bx, by, tri[t, 2, 0], tri[t, 2, 1]) <= 0.0):
+        if (sign * _orient(ax, ay, bx, by, tri[t, 0, 0], tri[t, 0, 1]) <= 0.0 and
+                sign * _orient(ax, ay, bx, by, tri[t, 1, 0], tri[t, 1, 1]) <= 0.0 and
+                sign * _orient(ax, ay, bx, by, tri[t, 2, 0], tri[t, 2, 1]) <= 0.0):
             return True
     return False
 
@@ -142,7 +146,7 @@ cdef int _init(PairBuffer *buf) except -1:
     return 0
 
 
-def grid_overlap_candidates(const double[:, :, ::1] tri, const int64_t[::1] group,
+def grid_overlap_candidates(const double[:, :, ::1] tri, const double[::1] area, const int64_t[::1] group,
                             const int64_t[::1] cell_entry_box, const int64_t[::1] cell_start,
                             const int64_t[::1] cell_x, const int64_t[::1] cell_y,
                             const double[::1] origin, double cell):
@@ -153,8 +157,8 @@ def grid_overlap_candidates(const double[:, :, ::1] tri, const int64_t[::1] grou
     cdef PairBuffer buf
     if tri.shape[1] != 3 or tri.shape[2] != 2:
         raise ValueError("tri must have shape (K, 3, 2)")
-    if group.shape[0] != k:
-        raise ValueError("group must have one entry per triangle")
+    if group.shape[0] != k or area.shape[0] != k:
+        raise ValueError("group and area must have one entry per triangle")
     if cell_start.shape[0] != n_cells + 1 or cell_y.shape[0] != n_cells or origin.shape[0] != 2:
         raise ValueError("cell arrays do not match")
     if not cell > 0:
@@ -174,9 +178,11 @@ def grid_overlap_candidates(const double[:, :, ::1] tri, const int64_t[::1] grou
             s1 = cell_start[g + 1]
             for p in range(s0, s1):
                 a = cell_entry_box[p]
+                if area[a] == 0.0:
+                    continue
                 for q in range(p + 1, s1):
                     b = cell_entry_box[q]
-                    if group[a] == group[b]:
+                    if group[a] == group[b] or area[b] == 0.0:
                         continue
                     if not _boxes_overlap(tri, a, b, &rx, &ry):
                         continue
@@ -184,21 +190,22 @@ def grid_overlap_candidates(const double[:, :, ::1] tri, const int64_t[::1] grou
                     if <int64_t> floor((rx - ox) / cell) != cell_x[g] or \
                             <int64_t> floor((ry - oy) / cell) != cell_y[g]:
                         continue
-                    if _separates(tri, a, b) or _separates(tri, b, a):
+                    if _separates(tri, area, a, b) or _separates(tri, area, b, a):
                         continue
                     _push(&buf, a, b)
     return _take(&buf)
 
 
-def big_box_candidates(const double[:, :, ::1] tri, const int64_t[::1] group, const int64_t[::1] big):
+def big_box_candidates(const double[:, :, ::1] tri, const double[::1] area, const int64_t[::1] group,
+                       const int64_t[::1] big):
     cdef Py_ssize_t k = tri.shape[0], n_big = big.shape[0]
     cdef Py_ssize_t m, a, b
     cdef double rx, ry
     cdef PairBuffer buf
     if tri.shape[1] != 3 or tri.shape[2] != 2:
         raise ValueError("tri must have shape (K, 3, 2)")
-    if group.shape[0] != k:
-        raise ValueError("group must have one entry per triangle")
+    if group.shape[0] != k or area.shape[0] != k:
+        raise ValueError("group and area must have one entry per triangle")
     is_big_arr = np.zeros(k, dtype=np.uint8)
     cdef unsigned char[::1] is_big = is_big_arr
     for m in range(n_big):
@@ -209,18 +216,20 @@ def big_box_candidates(const double[:, :, ::1] tri, const int64_t[::1] group, co
     with nogil:
         for m in range(n_big):
             a = big[m]
+            if area[a] == 0.0:
+                continue
             for b in range(k):
-                if b == a or (is_big[b] and b < a) or group[a] == group[b]:
+                if b == a or (is_big[b] and b < a) or group[a] == group[b] or area[b] == 0.0:
                     continue
                 if not _boxes_overlap(tri, a, b, &rx, &ry):
                     continue
-                if _separates(tri, a, b) or _separates(tri, b, a):
+                if _separates(tri, area, a, b) or _separates(tri, area, b, a):
                     continue
                 _push(&buf, a, b)
     return _take(&buf)
 
 
-def dense_grid_candidates(const double[:, :, ::1] tri, const int64_t[::1] group,
+def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, const int64_t[::1] group,
                           const int64_t[:, ::1] c0, const int64_t[:, ::1] c1,
                           const unsigned char[::1] skip, Py_ssize_t nx, Py_ssize_t ny,
                           const double[::1] origin, double cell):
@@ -235,7 +244,7 @@ def dense_grid_candidates(const double[:, :, ::1] tri, const int64_t[::1] group,
     cdef PairBuffer buf
     if tri.shape[1] != 3 or tri.shape[2] != 2:
         raise ValueError("tri must have shape (K, 3, 2)")
-    if group.shape[0] != k or c0.shape[0] != k or c1.shape[0] != k or skip.shape[0] != k:
+    if group.shape[0] != k or area.shape[0] != k or c0.shape[0] != k or c1.shape[0] != k or skip.shape[0] != k:
         raise ValueError("per-triangle arrays must have one row per triangle")
     if c0.shape[1] != 2 or c1.shape[1] != 2 or origin.shape[0] != 2:
         raise ValueError("c0, c1 must have shape (K, 2), origin (2,)")
@@ -284,15 +293,211 @@ def dense_grid_candidates(const double[:, :, ::1] tri, const int64_t[::1] group,
             y = g % ny
             for p in range(s0, s1):
                 a = entry[p]
+                if area[a] == 0.0:
+                    continue
                 for q in range(p + 1, s1):
                     e = entry[q]
-                    if group[a] == group[e]:
+                    if group[a] == group[e] or area[e] == 0.0:
                         continue
                     if not _boxes_overlap(tri, a, e, &rx, &ry):
                         continue
                     if <int64_t> floor((rx - ox) / cell) != x or <int64_t> floor((ry - oy) / cell) != y:
                         continue
-                    if _separates(tri, a, e) or _separates(tri, e, a):
+                    if _separates(tri, area, a, e) or _separates(tri, area, e, a):
                         continue
                     _push(&buf, a, e)
     return _take(&buf)
+
+
+cdef inline uint64_t _mix(uint64_t h) noexcept nogil:
+    # splitmix64 finalizer
+    h ^= h >> 30
+    h *= <uint64_t>0xBF58476D1CE4E5B9
+    h ^= h >> 27
+    h *= <uint64_t>0x94D049BB133111EB
+    h ^= h >> 31
+    return h
+
+
+cdef inline int64_t _find(int64_t[::1] parent, int64_t x) noexcept nogil:
+    # union-find root with path halving
+    while parent[x] != x:
+        parent[x] = parent[parent[x]]
+        x = parent[x]
+    return x
+
+
+def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv,
+                     const int64_t[::1] corner_next, const int64_t[::1] corner_face,
+                     const unsigned char[::1] use_corner, Py_ssize_t n_faces):
+    """Half-edges of the UV faces grouped by 3D edge and by UV pair; islands by union-find.
+
+    corner_pos   (C,) int64 welded position id of each corner
+    corner_uv    (C,) int64 welded UV id of each corner
+    corner_next  (C,) int64 next corner of the same face
+    corner_face  (C,) int64 face of each corner
+    use_corner   (C,) uint8 1 for corners of UV faces (the others are ignored)
+    n_faces      F
+    -> he_corner (H,) int64   corners owning a half-edge (UV face, two different welded positions)
+       he_interior (H,) bool  another half-edge has the same 3D edge and the same UV pair
+       he_seam (H,) int64     seam number of the half-edge's 3D edge, -1 when it is no seam
+       seam_first (S,) int64  index into he_* of the first half-edge of each seam edge
+       n_islands, face_island (F,) int64  faces joined through interior half-edges, numbered by
+                              their lowest face; -1 for faces with no UV corner
+    A 3D edge is a seam when its half-edges carry two or more distinct UV pairs.
+    """
+    cdef Py_ssize_t n = corner_pos.shape[0]
+    cdef Py_ssize_t c, h, n_he = 0, size = 16, e, g, n_edges = 0, n_groups = 0, n_seams = 0
+    cdef int64_t a, b, ua, ub, lo, hi, ulo, uhi, f, r1, r2
+    cdef uint64_t mask, slot
+    if corner_uv.shape[0] != n or corner_next.shape[0] != n or corner_face.shape[0] != n or \
+            use_corner.shape[0] != n:
+        raise ValueError("corner arrays must all have one entry per corner")
+    if n_faces < 0:
+        raise ValueError("n_faces must be >= 0")
+    for c in range(n):
+        if corner_next[c] < 0 or corner_next[c] >= n:
+            raise ValueError("corner_next index out of range")
+        if corner_face[c] < 0 or corner_face[c] >= n_faces:
+            raise ValueError("corner_face index out of range")
+    while size < n + n // 4 + 1:  # never full: there are at most n edges
+        size *= 2
+    mask = <uint64_t>(size - 1)
+    # per edge / per UV group tables, filled when an edge or group is created (np.empty: no
+    # page is touched before it is needed)
+    table_arr = np.full(size, -1, dtype=np.int64)        # slot -> edge
+    edge_lo_arr = np.empty(max(n, 1), dtype=np.int64)     # edge -> smaller welded position
+    edge_hi_arr = np.empty(max(n, 1), dtype=np.int64)
+    edge_group_arr = np.empty(max(n, 1), dtype=np.int64)  # edge -> its first UV group
+    edge_groups_arr = np.empty(max(n, 1), dtype=np.int64)  # edge -> number of UV groups
+    group_ulo_arr = np.empty(max(n, 1), dtype=np.int64)
+    group_uhi_arr = np.empty(max(n, 1), dtype=np.int64)
+    group_next_arr = np.empty(max(n, 1), dtype=np.int64)
+    group_first_arr = np.empty(max(n, 1), dtype=np.int64)   # group -> its first half-edge
+    group_count_arr = np.empty(max(n, 1), dtype=np.int64)
+    he_corner_arr = np.empty(n, dtype=np.int64)
+    he_edge_arr = np.empty(n, dtype=np.int64)
+    he_group_arr = np.empty(n, dtype=np.int64)
+    parent_arr = np.arange(max(n_faces, 1), dtype=np.int64)
+    face_island_arr = np.full(n_faces, -1, dtype=np.int64)
+    root_label_arr = np.full(max(n_faces, 1), -1, dtype=np.int64)
+    has_uv_arr = np.zeros(max(n_faces, 1), dtype=np.uint8)
+    cdef int64_t[::1] table = table_arr
+    cdef int64_t[::1] edge_lo = edge_lo_arr
+    cdef int64_t[::1] edge_hi = edge_hi_arr
+    cdef int64_t[::1] edge_group = edge_group_arr
+    cdef int64_t[::1] edge_groups = edge_groups_arr
+    cdef int64_t[::1] group_ulo = group_ulo_arr
+    cdef int64_t[::1] group_uhi = group_uhi_arr
+    cdef int64_t[::1] group_next = group_next_arr
+    cdef int64_t[::1] group_first = group_first_arr
+    cdef int64_t[::1] group_count = group_count_arr
+    cdef int64_t[::1] he_corner = he_corner_arr
+    cdef int64_t[::1] he_edge = he_edge_arr
+    cdef int64_t[::1] he_group = he_group_arr
+    cdef int64_t[::1] parent = parent_arr
+    cdef int64_t[::1] face_island = face_island_arr
+    cdef int64_t[::1] root_label = root_label_arr
+    cdef unsigned char[::1] has_uv = has_uv_arr
+    cdef int64_t n_islands = 0, last
+    with nogil:
+        for c in range(n):
+            if not use_corner[c]:
+                continue
+            has_uv[corner_face[c]] = 1
+            a = corner_pos[c]
+            b = corner_pos[corner_next[c]]
+            if a == b:
+                continue
+            ua = corner_uv[c]
+            ub = corner_uv[corner_next[c]]
+            if a < b:
+                lo = a
+                hi = b
+                ulo = ua
+                uhi = ub
+            else:
+                lo = b
+                hi = a
+                ulo = ub
+                uhi = ua
+            slot = _mix(_mix(<uint64_t>lo ^ <uint64_t>0x9E3779B97F4A7C15) ^ <uint64_t>hi) & mask
+            while True:
+                e = table[slot]
+                if e < 0:
+                    e = n_edges
+                    n_edges += 1
+                    table[slot] = e
+                    edge_lo[e] = lo
+                    edge_hi[e] = hi
+                    edge_group[e] = -1
+                    edge_groups[e] = 0
+                    break
+                if edge_lo[e] == lo and edge_hi[e] == hi:
+                    break
+                slot = (slot + 1) & mask
+            h = n_he
+            n_he += 1
+            he_corner[h] = c
+            he_edge[h] = e
+            # the UV group of this side: an existing one with the same UV pair, or a new one
+            g = edge_group[e]
+            last = -1
+            while g >= 0:
+                if group_ulo[g] == ulo and group_uhi[g] == uhi:
+                    break
+                last = g
+                g = group_next[g]
+            if g < 0:
+                g = n_groups
+                n_groups += 1
+                group_ulo[g] = ulo
+                group_uhi[g] = uhi
+                group_first[g] = h
+                group_next[g] = -1
+                group_count[g] = 0
+                if last < 0:
+                    edge_group[e] = g
+                else:
+                    group_next[last] = g
+                edge_groups[e] += 1
+            else:
+                f = corner_face[he_corner[group_first[g]]]
+                r1 = _find(parent, corner_face[c])
+                r2 = _find(parent, f)
+                if r1 != r2:
+                    if r1 < r2:
+                        parent[r2] = r1
+                    else:
+                        parent[r1] = r2
+            group_count[g] += 1
+            he_group[h] = g
+        # islands numbered by their lowest face
+        for c in range(n_faces):
+            if not has_uv[c]:
+                continue
+            r1 = _find(parent, c)
+            if root_label[r1] < 0:
+                root_label[r1] = n_islands
+                n_islands += 1
+            face_island[c] = root_label[r1]
+    he_interior_arr = np.empty(n_he, dtype=bool)
+    he_seam_arr = np.full(n_he, -1, dtype=np.int64)
+    seam_of_edge_arr = np.full(max(n_edges, 1), -1, dtype=np.int64)  # only the edges that exist
+    seam_first_arr = np.empty(n_edges, dtype=np.int64)
+    cdef unsigned char[::1] he_interior = he_interior_arr.view(np.uint8)
+    cdef int64_t[::1] he_seam = he_seam_arr
+    cdef int64_t[::1] seam_of_edge = seam_of_edge_arr
+    cdef int64_t[::1] seam_first = seam_first_arr
+    with nogil:
+        for h in range(n_he):
+            he_interior[h] = group_count[he_group[h]] >= 2
+            e = he_edge[h]
+            if edge_groups[e] >= 2:
+                if seam_of_edge[e] < 0:
+                    seam_of_edge[e] = n_seams
+                    seam_first[n_seams] = h
+                    n_seams += 1
+                he_seam[h] = seam_of_edge[e]
+    return (he_corner_arr[:n_he].copy(), he_interior_arr, he_seam_arr, seam_first_arr[:n_seams].copy(),
+            int(n_islands), face_island_arr)

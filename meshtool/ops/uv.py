@@ -160,27 +160,48 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
 
     # ------------------------------------------------------------------ missing
     has = ct >= 0
-    n_has = np.bincount(corner_face, weights=has, minlength=nf).astype(np.int64)
+    if has.all():
+        n_has = deg
+    else:
+        n_has = np.bincount(corner_face, weights=has, minlength=nf).astype(np.int64)
     face_uv = n_has == deg
     missing = ~face_uv
     partial = missing & (n_has > 0)
 
-    uv_all = mesh.texcoords[:, :2] if mesh.texcoords.shape[1] >= 2 else np.zeros((len(mesh.texcoords), 2))
-    corner_uv = np.zeros((mesh.n_corners, 2))
-    corner_uv[has] = uv_all[ct[has]]
+    uv_all = np.ascontiguousarray(mesh.texcoords[:, :2])
+    if has.all():
+        corner_uv = uv_all[ct]
+    else:
+        corner_uv = np.zeros((mesh.n_corners, 2))
+        corner_uv[has] = uv_all[ct[has]]
     corner_next = mesh.corner_next()
     corner_uv_face = face_uv[corner_face] if nf else np.zeros(0, bool)
+    triangle_mesh = mesh.is_triangle_mesh()
 
-    # ------------------------------------------------------------------ areas
-    area_3d = _face_areas_3d(mesh)
+    # ------------------------------------------------------------------ areas, triangles
     area_uv = _face_signed_uv_areas(mesh, corner_uv, corner_next)
     area_uv[~face_uv] = 0.0
-
     tri_corner, tri_face = _triangulate_uv(mesh, corner_uv, face_uv, area_uv)
+    if triangle_mesh and len(tri_face) == nf:  # every face a UV triangle: views, no copies
+        tri_uv = corner_uv.reshape(-1, 3, 2)
+        tri_p = mesh.positions[mesh.corner_position].reshape(-1, 3, 3)
+    else:
+        tri_uv = corner_uv[tri_corner]
+        tri_p = mesh.positions[mesh.corner_position[tri_corner]]
+    tri_e1, tri_e2 = tri_p[:, 1] - tri_p[:, 0], tri_p[:, 2] - tri_p[:, 0]
+    del tri_p
+    tri_dbl = _cross_norm(tri_e1, tri_e2)  # twice each triangle's 3D area
+    if triangle_mesh:
+        area_3d = np.zeros(nf)
+        area_3d[tri_face] = 0.5 * tri_dbl
+        tri_signed = area_uv[tri_face]
+    else:
+        area_3d = face_areas(mesh)
+        tri_signed = uv_overlap.signed_areas(tri_uv)
 
     # ------------------------------------------------------------------ islands, seams
     topo = _uv_edge_topology(mesh, uv_all, corner_next, corner_uv_face, corner_face)
-    n_islands, face_island = _islands(nf, face_uv, topo)
+    n_islands, face_island = topo.n_islands, topo.face_island
     w_abs = np.abs(area_uv)
     lab = face_island[face_uv]
     island_uv = np.bincount(lab, weights=w_abs[face_uv], minlength=n_islands)
@@ -214,22 +235,23 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
     out_of_range, range_details = _out_of_range(mesh, corner_uv, corner_face, face_uv, opts)
 
     # ------------------------------------------------------------------ stretch
-    face_stretch, face_area_dist, face_angle_dist = _stretch(mesh, corner_uv, tri_corner, tri_face,
-                                                             measurable, face_island, island_scale, nf)
+    face_stretch, face_area_dist, face_angle_dist = _stretch(
+        tri_uv, tri_e1, tri_e2, tri_dbl, tri_signed, tri_face, area_3d, area_uv, measurable, face_island,
+        island_scale, nf, triangle_mesh)
     max_stretch = float(opts["max_stretch"])
     stretched = np.nan_to_num(face_stretch, nan=0.0) > max_stretch
 
     # ------------------------------------------------------------------ overlap
-    tri_uv = corner_uv[tri_corner]
-    ti, tj, tri_area, poly, poly_n = uv_overlap.overlapping_triangles(tri_uv, tri_face, _OVERLAP_REL_TOL)
+    ti, tj, tri_area, poly, poly_n = uv_overlap.overlapping_triangles(tri_uv, tri_face, _OVERLAP_REL_TOL,
+                                                                      signed_area=tri_signed)
     pairs, pair_area = _face_pairs(tri_face[ti], tri_face[tj], tri_area, nf)
     face_overlap = np.zeros(nf, dtype=bool)
     face_overlap[pairs.ravel()] = True
     same_island = face_island[pairs[:, 0]] == face_island[pairs[:, 1]] if len(pairs) else np.zeros(0, bool)
 
     # ------------------------------------------------------------------ coverage
-    coverage, tile_coverage = _coverage(corner_uv, tri_corner, tri_face, tri_uv, ti, tri_area, poly,
-                                        poly_n, face_uv, mesh, corner_face, opts["udim"])
+    coverage, tile_coverage = _coverage(corner_uv, tri_face, tri_uv, tri_signed, ti, poly, poly_n, mesh,
+                                        opts["udim"])
 
     checks = {}
     checks["missing"] = {"ok": not missing.any(), "count": int(missing.sum()),
@@ -299,14 +321,6 @@ def _cross_norm(e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
     cy = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
     cz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     return np.sqrt(cx * cx + cy * cy + cz * cz)
-
-
-def _face_areas_3d(mesh: Mesh) -> np.ndarray:
-    """float64 (F,) 3D face areas (Newell's vector area for polygons)."""
-    if mesh.n_faces and mesh.is_triangle_mesh():
-        t = mesh.positions[mesh.corner_position].reshape(-1, 3, 3)
-        return 0.5 * _cross_norm(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
-    return face_areas(mesh)
 
 
 def _face_signed_uv_areas(mesh: Mesh, corner_uv: np.ndarray, corner_next: np.ndarray) -> np.ndarray:
@@ -391,6 +405,8 @@ class _UVTopology:
     seam_edges: np.ndarray
     seam_length: float
     seam_uv_length: np.ndarray  # float64 (Hs,) UV length of each seam half-edge
+    n_islands: int = 0
+    face_island: np.ndarray | None = None  # int64 (F,) island of each UV face, -1 for the others
 
     @property
     def seam_count(self) -> int:
@@ -415,9 +431,47 @@ def _weld(values: np.ndarray) -> np.ndarray:
         return ids
 
 
-def _uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face, corner_face) -> _UVTopology:
+def _uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face, corner_face,
+                      native: bool = True) -> _UVTopology:
+    """Half-edges, seams and islands of the UV faces (native single pass, or the numpy path)."""
     pos_id = _weld(mesh.positions)
     uv_id = _weld(np.ascontiguousarray(uv_all))
+    kernel = None
+    if native:
+        try:
+            from . import _uv as kernel
+        except ImportError:  # not built: the numpy path gives the same result
+            kernel = None
+    cp, ct = mesh.corner_position, mesh.corner_texcoord
+    if kernel is None:
+        return _uv_edge_topology_numpy(mesh, uv_all, pos_id, uv_id, corner_next, corner_uv_face, corner_face)
+    corner_uv_id = uv_id[ct] if len(uv_id) else np.zeros(len(ct), np.int64)
+    if not corner_uv_face.all():
+        corner_uv_id = np.where(corner_uv_face, corner_uv_id, 0)  # -1 would wrap; masked anyway
+    he_corner, he_interior, he_seam, seam_first, n_islands, face_island = kernel.uv_edge_topology(
+        pos_id[cp], corner_uv_id, corner_next, corner_face, corner_uv_face.view(np.uint8), mesh.n_faces)
+    seam_he = np.flatnonzero(he_seam >= 0)
+    return _finish_topology(mesh, uv_all, corner_next, he_corner, he_interior, seam_he, he_seam[seam_he],
+                            seam_first, np.zeros(0, np.int64), np.zeros(0, np.int64), n_islands, face_island)
+
+
+def _finish_topology(mesh, uv_all, corner_next, he_corner, he_interior, seam_he, seam_of, seam_first,
+                     link_a, link_b, n_islands, face_island) -> _UVTopology:
+    cp, ct = mesh.corner_position, mesh.corner_texcoord
+    first_corner = he_corner[seam_first]
+    a_pos, b_pos = cp[first_corner], cp[corner_next[first_corner]]
+    d3 = mesh.positions[a_pos] - mesh.positions[b_pos]
+    seam_length = float(np.sqrt(np.einsum("ij,ij->i", d3, d3)).sum())
+    sc = he_corner[seam_he]
+    duv = uv_all[ct[corner_next[sc]]] - uv_all[ct[sc]]
+    return _UVTopology(he_corner=he_corner, he_interior=he_interior, link_a=link_a, link_b=link_b,
+                       seam_he=seam_he, seam_of=seam_of,
+                       seam_edges=np.sort(np.stack([a_pos, b_pos], axis=1), axis=1),
+                       seam_length=seam_length, seam_uv_length=np.sqrt(np.einsum("ij,ij->i", duv, duv)),
+                       n_islands=int(n_islands), face_island=face_island)
+
+
+def _uv_edge_topology_numpy(mesh, uv_all, pos_id, uv_id, corner_next, corner_uv_face, corner_face):
     corners = np.flatnonzero(corner_uv_face)
     nxt = corner_next[corners]
     pa = pos_id[mesh.corner_position[corners]]
@@ -447,17 +501,12 @@ def _uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face, corner_fa
     seam_number = np.cumsum(seam_edge) - 1
     seam_he = np.flatnonzero(seam_edge[edge_id])
     seam_of = seam_number[edge_id[seam_he]]
-    first_he = edge_first[seam_edge]
-    cp = mesh.corner_position
-    a_pos, b_pos = cp[corners[first_he]], cp[nxt[first_he]]
-    p = mesh.positions
-    d3 = p[a_pos] - p[b_pos]
-    seam_length = float(np.sqrt(np.einsum("ij,ij->i", d3, d3)).sum())
-    duv = uv_all[mesh.corner_texcoord[nxt[seam_he]]] - uv_all[mesh.corner_texcoord[corners[seam_he]]]
-    return _UVTopology(he_corner=corners, he_interior=interior, link_a=link_a, link_b=link_b,
-                       seam_he=seam_he, seam_of=seam_of,
-                       seam_edges=np.sort(np.stack([a_pos, b_pos], axis=1), axis=1),
-                       seam_length=seam_length, seam_uv_length=np.sqrt(np.einsum("ij,ij->i", duv, duv)))
+    nf = mesh.n_faces
+    face_uv = np.zeros(nf, dtype=bool)
+    face_uv[corner_face[corner_uv_face]] = True
+    n_islands, face_island = _islands(nf, face_uv, link_a, link_b)
+    return _finish_topology(mesh, uv_all, corner_next, corners, interior, seam_he, seam_of,
+                            edge_first[seam_edge], link_a, link_b, n_islands, face_island)
 
 
 def _weld_ids(rows: np.ndarray):
@@ -484,7 +533,7 @@ def _seam_mismatch(topo: _UVTopology, tolerance: float) -> np.ndarray:
     return (longest - shortest) > tolerance * longest
 
 
-def _islands(nf: int, face_uv: np.ndarray, topo: _UVTopology):
+def _islands(nf: int, face_uv: np.ndarray, link_a: np.ndarray, link_b: np.ndarray):
     """(count, face_island (F,)) islands numbered by their first face; -1 for non-UV faces."""
     face_island = np.full(nf, -1, dtype=np.int64)
     if not face_uv.any():
@@ -492,7 +541,7 @@ def _islands(nf: int, face_uv: np.ndarray, topo: _UVTopology):
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    graph = coo_matrix((np.ones(len(topo.link_a), dtype=np.int8), (topo.link_a, topo.link_b)), shape=(nf, nf))
+    graph = coo_matrix((np.ones(len(link_a), dtype=np.int8), (link_a, link_b)), shape=(nf, nf))
     n_labels, labels = connected_components(graph, directed=False)
     uv_faces = np.flatnonzero(face_uv)
     lab = labels[uv_faces]
@@ -512,16 +561,19 @@ def _islands(nf: int, face_uv: np.ndarray, topo: _UVTopology):
 def _out_of_range(mesh, corner_uv, corner_face, face_uv, opts):
     nf = mesh.n_faces
     eps = float(opts["range_tolerance"])
+    all_uv = bool(face_uv.all())
     uv_corners = face_uv[corner_face] if nf else np.zeros(0, bool)
     details = {"udim": bool(opts["udim"])}
     if uv_corners.any():
-        used = corner_uv[uv_corners]
-        details["bounds"] = [used.min(axis=0).tolist(), used.max(axis=0).tolist()]
+        used = corner_uv if all_uv else corner_uv[uv_corners]
+        details["bounds"] = [uv_overlap.column_min(used).tolist(), uv_overlap.column_max(used).tolist()]
     else:
         details["bounds"] = None
     if not opts["udim"]:
         uv_all = mesh.texcoords[:, :2]
         tc_out = ((uv_all < -eps) | (uv_all > 1 + eps)).any(axis=1)
+        if not tc_out.any():
+            return np.zeros(nf, dtype=bool), details
         outside = np.zeros(len(corner_face), dtype=bool)
         outside[uv_corners] = tc_out[mesh.corner_texcoord[uv_corners]]
         bad = np.bincount(corner_face[outside], minlength=nf) > 0
@@ -543,21 +595,29 @@ def _out_of_range(mesh, corner_uv, corner_face, face_uv, opts):
     return (straddle | not_udim) & face_uv, details
 
 
-def _stretch(mesh, corner_uv, tri_corner, tri_face, measurable, face_island, island_scale, nf):
-    """Per face (F,): stretch, area distortion, angle distortion (nan where not measured)."""
+def _stretch(tri_uv, e1, e2, dbl, tri_signed, tri_face, area_3d, area_uv, measurable, face_island,
+             island_scale, nf, triangle_mesh):
+    """Per face (F,): stretch, area distortion, angle distortion (nan where not measured).
+
+    tri_uv (K, 3, 2) UV triangles, e1, e2 (K, 3) their 3D edge vectors from corner 0, dbl (K,)
+    twice their 3D areas, tri_signed (K,) signed UV areas.
+    """
     face_stretch = np.full(nf, np.nan)
     face_area = np.full(nf, np.nan)
     face_angle = np.full(nf, np.nan)
     keep = measurable[tri_face]
-    if not keep.any():
+    if not triangle_mesh:
+        # a polygon's sliver triangles (collinear corners) carry none of its area: leave them out
+        keep &= dbl > 2e-3 * area_3d[tri_face]
+        keep &= np.abs(tri_signed) > 1e-3 * np.abs(area_uv[tri_face])
+    if not keep.all():
+        tri_uv, e1, e2, dbl, tri_face = tri_uv[keep], e1[keep], e2[keep], dbl[keep], tri_face[keep]
+    if not len(tri_face):
         return face_stretch, face_area, face_angle
-    tc, tf = tri_corner[keep], tri_face[keep]
-    p = mesh.positions[mesh.corner_position[tc]]
-    t = corner_uv[tc]
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    tf = tri_face
+    t = tri_uv
     # the triangle in its own plane: e1 along x, e2 = (x2, y2)
     l1 = np.sqrt(np.einsum("ij,ij->i", e1, e1))
-    dbl = _cross_norm(e1, e2)  # twice the 3D area
     with np.errstate(divide="ignore", invalid="ignore"):
         x2 = np.einsum("ij,ij->i", e1, e2) / l1
         y2 = dbl / l1
@@ -579,9 +639,10 @@ def _stretch(mesh, corner_uv, tri_corner, tri_face, measurable, face_island, isl
         area_dist = np.maximum(area_ratio, 1.0 / area_ratio)
         angle_dist = s1 / s2
     good = np.isfinite(stretch) & np.isfinite(angle_dist) & (dbl > 0)
-    tf, stretch, area_dist, angle_dist = tf[good], stretch[good], area_dist[good], angle_dist[good]
+    if not good.all():
+        tf, stretch, area_dist, angle_dist = tf[good], stretch[good], area_dist[good], angle_dist[good]
     for out, vals in ((face_stretch, stretch), (face_area, area_dist), (face_angle, angle_dist)):
-        if mesh.is_triangle_mesh():  # one triangle per face
+        if triangle_mesh:  # one triangle per face
             out[tf] = vals
         else:  # a polygon reports its worst triangle
             acc = np.full(nf, -np.inf)
@@ -602,8 +663,7 @@ def _face_pairs(fa, fb, area, nf):
     return np.stack([uniq // max(nf, 1), uniq % max(nf, 1)], axis=1).astype(np.int64), total
 
 
-def _coverage(corner_uv, tri_corner, tri_face, tri_uv, ti, tri_area, poly, poly_n, face_uv, mesh,
-              corner_face, udim):
+def _coverage(corner_uv, tri_face, tri_uv, tri_signed, ti, poly, poly_n, mesh, udim):
     """(coverage, tile coverage dict or None): UV area inside the tile(s) minus pairwise overlaps."""
     nf = mesh.n_faces
     if not len(tri_face):
@@ -616,10 +676,14 @@ def _coverage(corner_uv, tri_corner, tri_face, tri_uv, ti, tri_area, poly, poly_
         face_tile = np.zeros((nf, 2))
     lo = face_tile[tri_face]
     hi = lo + 1.0
-    area = np.abs(uv_overlap.signed_areas(tri_uv))
-    inside = ((tri_uv >= lo[:, None]) & (tri_uv <= hi[:, None])).all(axis=(1, 2))
+    area = np.abs(tri_signed)
     clipped = area.copy()
-    cut = np.flatnonzero(~inside)
+    uv_all = mesh.texcoords[:, :2]
+    if not udim and ((uv_all >= 0) & (uv_all <= 1)).all():
+        cut = np.zeros(0, np.int64)  # every texcoord in the unit square: nothing to clip
+    else:
+        inside = ((tri_uv >= lo[:, None]) & (tri_uv <= hi[:, None])).all(axis=(1, 2))
+        cut = np.flatnonzero(~inside)
     if len(cut):
         clipped[cut] = uv_overlap.clip_to_boxes(tri_uv[cut], lo[cut], hi[cut])
     over = np.zeros(len(ti))

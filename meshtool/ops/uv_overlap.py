@@ -33,6 +33,26 @@ def signed_areas(tri_uv: np.ndarray) -> np.ndarray:
     return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
 
 
+def column_min(x: np.ndarray) -> np.ndarray:
+    """x.min(axis=0) of a 2-column array, one contiguous pass per column (numpy's strided
+    reduction over a short last axis is several times slower)."""
+    return np.array([x[:, j].min() for j in range(x.shape[1])]) if len(x) else np.zeros(x.shape[1])
+
+
+def column_max(x: np.ndarray) -> np.ndarray:
+    """x.max(axis=0), as column_min."""
+    return np.array([x[:, j].max() for j in range(x.shape[1])]) if len(x) else np.zeros(x.shape[1])
+
+
+def boxes(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(lo (K, d), hi (K, d)) bounding boxes of polygons (K, m, d), as elementwise minima."""
+    lo, hi = tri[:, 0].copy(), tri[:, 0].copy()
+    for j in range(1, tri.shape[1]):
+        np.minimum(lo, tri[:, j], out=lo)
+        np.maximum(hi, tri[:, j], out=hi)
+    return lo, hi
+
+
 def _orient(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
     """(b - a) x (p - a): > 0 when p is left of a->b; exactly 0 when p equals a or b."""
     return ((b[..., 0] - a[..., 0]) * (p[..., 1] - a[..., 1])
@@ -47,9 +67,9 @@ def grid_layout(lo: np.ndarray, hi: np.ndarray, cell: float):
     of entered in the grid); the cell size is doubled until they are few.
     """
     k = len(lo)
-    origin = (lo.min(axis=0) if k else np.zeros(2)).astype(np.float64)
+    origin = (column_min(lo) if k else np.zeros(2)).astype(np.float64)
     if k:  # cell coordinates must stay far inside int64, whatever the spread of the boxes
-        cell = max(cell, float((hi.max(axis=0) - origin).max()) / 2.0 ** 40)
+        cell = max(cell, float((column_max(hi) - origin).max()) / 2.0 ** 40)
     while True:
         c0 = np.floor((lo - origin) / cell).astype(np.int64)
         c1 = np.floor((hi - origin) / cell).astype(np.int64)
@@ -170,13 +190,13 @@ def grid_pairs(lo: np.ndarray, hi: np.ndarray, cell: float, group: np.ndarray | 
             yield np.minimum(i, j), np.maximum(i, j)
 
 
-def candidate_pairs(tri: np.ndarray, group: np.ndarray, native: bool = True):
-    """(i, j) int64, i < j: counter-clockwise triangles (K, 3, 2) of different groups whose boxes
-    overlap and that no edge line separates -- every pair that may share interior, each once.
+def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, native: bool = True):
+    """(i, j) int64, i < j: triangles (K, 3, 2) of different groups, both with non-zero signed
+    `area` (K,), whose boxes overlap and that no edge line separates -- every pair that may share
+    interior, each once.
 
     native=False (or no compiled _uv module) runs the same tests in numpy (slower, same result).
     """
-    lo, hi = tri.min(axis=1), tri.max(axis=1)
     if len(tri) < 2:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
     kernel = None
@@ -186,35 +206,42 @@ def candidate_pairs(tri: np.ndarray, group: np.ndarray, native: bool = True):
         except ImportError:  # not built: the numpy path gives the same pairs
             kernel = None
     if kernel is None:
+        live = np.flatnonzero(area != 0)
+        ccw = tri[live]
+        neg = area[live] < 0
+        ccw[neg] = ccw[neg][:, [0, 2, 1]]
+        lo, hi = boxes(ccw)
         out_i, out_j = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
-        for i, j in grid_pairs(lo, hi, grid_cell_size(lo, hi), group=group):
-            m = triangles_overlap(tri[i], tri[j])
-            out_i.append(i[m])
-            out_j.append(j[m])
+        for i, j in grid_pairs(lo, hi, grid_cell_size(lo, hi), group=group[live]):
+            m = triangles_overlap(ccw[i], ccw[j])
+            out_i.append(live[i[m]])
+            out_j.append(live[j[m]])
         return np.concatenate(out_i), np.concatenate(out_j)
     tri = np.ascontiguousarray(tri, dtype=np.float64)
+    area = np.ascontiguousarray(area, dtype=np.float64)
     group = np.ascontiguousarray(group, dtype=np.int64)
+    lo, hi = boxes(tri)
     cell, origin, c0, c1, big = grid_layout(lo, hi, grid_cell_size(lo, hi))
     nx, ny = int(c1[:, 0].max()) + 1, int(c1[:, 1].max()) + 1
     if nx * ny <= 4 * len(tri) + 4096:  # a dense grid, counting-sorted in the kernel
-        skip = np.zeros(len(tri), dtype=np.uint8)
+        skip = (area == 0).view(np.uint8)
         skip[big] = 1
-        i1, j1 = kernel.dense_grid_candidates(tri, group, c0, c1, skip, nx, ny, origin, cell)
+        i1, j1 = kernel.dense_grid_candidates(tri, area, group, c0, c1, skip, nx, ny, origin, cell)
     else:  # sparse (outliers far away): entries sorted here
         cell, origin, entry_box, cell_start, cell_x, cell_y, big = grid_entries(lo, hi, cell)
-        i1, j1 = kernel.grid_overlap_candidates(tri, group, entry_box, cell_start, cell_x, cell_y,
+        i1, j1 = kernel.grid_overlap_candidates(tri, area, group, entry_box, cell_start, cell_x, cell_y,
                                                 origin, cell)
-    i2, j2 = kernel.big_box_candidates(tri, group, big)
+    i2, j2 = kernel.big_box_candidates(tri, area, group, big)
     return np.concatenate([i1, i2]), np.concatenate([j1, j2])
 
 
 def grid_cell_size(lo: np.ndarray, hi: np.ndarray) -> float:
     """A cell size about the typical box extent (for similar boxes it minimizes the pairs per cell)."""
-    ext = np.maximum(hi - lo, 0).max(axis=1)
+    ext = np.maximum(np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1]), 0)
     if not len(ext):
         return 1.0
     typical = float(np.percentile(ext, 50))
-    full = float(np.max(hi.max(axis=0) - lo.min(axis=0)))
+    full = float(np.max(column_max(hi) - column_min(lo)))
     cell = typical
     if not cell > 0:
         cell = full / max(np.sqrt(len(lo)), 1.0)
@@ -298,39 +325,44 @@ def intersect_triangles(a: np.ndarray, b: np.ndarray):
 
 
 def overlapping_triangles(tri_uv: np.ndarray, tri_face: np.ndarray, rel_tol: float = 1e-9,
-                          native: bool = True):
+                          native: bool = True, signed_area: np.ndarray | None = None):
     """Pairs of UV triangles of different faces whose interiors overlap with positive area.
 
     tri_uv    float64 (K, 3, 2)
     tri_face  int64 (K,) face of each triangle (pairs within one face are not compared)
     rel_tol   an overlap counts when its area > rel_tol * the smaller triangle's area
+    signed_area  optional (K,) the triangles' signed areas, if already known
     Returns (ti (P,), tj (P,) triangle indices ti < tj, area (P,), poly (P, 6, 2), n (P,)).
     """
-    area = signed_areas(tri_uv)
-    ccw = tri_uv.copy()
-    neg = area < 0
-    ccw[neg] = ccw[neg][:, [0, 2, 1]]
-    area = np.abs(area)
-    live = np.flatnonzero(area > 0)
+    area = signed_areas(tri_uv) if signed_area is None else signed_area
     empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 6, 2)),
              np.zeros(0, np.int64))
-    if len(live) < 2:
+    i, j = candidate_pairs(tri_uv, tri_face, area, native=native)
+    if not len(i):
         return empty
-    tri = ccw[live]
-    i, j = candidate_pairs(tri, tri_face[live], native=native)
+    abs_area = np.abs(area)
     out = []
     for c in range(0, len(i), _PAIR_CHUNK // 4):
         ci, cj = i[c:c + _PAIR_CHUNK // 4], j[c:c + _PAIR_CHUNK // 4]
-        poly, n = intersect_triangles(tri[ci], tri[cj])
+        a, b = _ccw(tri_uv[ci], area[ci]), _ccw(tri_uv[cj], area[cj])
+        poly, n = intersect_triangles(a, b)
         inter = polygon_areas(poly, n)
-        m = inter > rel_tol * np.minimum(area[live[ci]], area[live[cj]])
+        m = inter > rel_tol * np.minimum(abs_area[ci], abs_area[cj])
         if m.any():
-            out.append((live[ci[m]], live[cj[m]], inter[m], poly[m], n[m]))
+            out.append((ci[m], cj[m], inter[m], poly[m], n[m]))
     if not out:
         return empty
     ti, tj, inter, poly, n = (np.concatenate(x) for x in zip(*out, strict=True))
     order = np.lexsort((tj, ti))
     return ti[order], tj[order], inter[order], poly[order], n[order]
+
+
+def _ccw(tri: np.ndarray, area: np.ndarray) -> np.ndarray:
+    """Copies of triangles (P, 3, 2) wound counter-clockwise (by the sign of their areas)."""
+    out = tri.copy()
+    neg = area < 0
+    out[neg] = out[neg][:, [0, 2, 1]]
+    return out
 
 
 def clip_to_boxes(tri_uv: np.ndarray, box_lo: np.ndarray, box_hi: np.ndarray) -> np.ndarray:
@@ -394,8 +426,9 @@ def label_gaps(segments: np.ndarray, labels: np.ndarray, radius: float):
     Returns (label_a (Q,), label_b (Q,), gap (Q,)): for each pair of labels a < b that come closer
     than radius, the smallest distance between their segments. Empty when none are that close.
     """
-    lo = segments.min(axis=1) - 0.5 * radius
-    hi = segments.max(axis=1) + 0.5 * radius
+    lo, hi = boxes(segments)
+    lo -= 0.5 * radius
+    hi += 0.5 * radius
     la, lb, gap = [], [], []
     for i, j in grid_pairs(lo, hi, grid_cell_size(lo, hi), group=labels, strict=False):
         dist = segment_distances(segments[i], segments[j])
