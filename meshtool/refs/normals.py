@@ -1,0 +1,202 @@
+"""Reference normals for `normals --crosscheck`, the tests and the benchmark: libigl, VTK, trimesh.
+
+    igl_vertex_normals(mesh, weight)       (V, 3) igl.per_vertex_normals (triangle meshes only)
+    vtk_corner_normals(mesh, feature_angle) (C, 3) pyvista compute_normals(split_vertices=True)
+                                            mapped back to corners by pyvistaOriginalPointIds
+    trimesh_vertex_normals(mesh)            (V, 3) trimesh's Trimesh.vertex_normals
+    crosscheck_normals(mesh, result, ...)   list of crosscheck result dicts (common.print_crosscheck)
+
+Where the definitions agree and where they do not:
+- libigl per_vertex_normals has the same three weightings (uniform: unit face normals; area: unit
+  normal x double area; angle: unit normal x interior angle from the law of cosines) on triangle
+  meshes, in float64: compared to 1e-6 degrees. A face meshtool counts as degenerate (zero area
+  or a Newell vector below rounding noise) gets a zero or noise normal in libigl, and a position
+  no face uses gets NaN: vertices touching such faces are left out of the comparison (counted).
+- VTK's vtkPolyDataNormals has no weighting choice: it sums unit face normals (uniform), splits
+  where the normals of two faces meet at an angle >= FeatureAngle (meshtool: sharp when > crease,
+  so only ties differ), at boundary and non-manifold edges (as meshtool), and knows no smoothing
+  groups. It stores face and point normals as float32, so it is compared to 1e-4 degrees (the
+  rounding of a float32 unit vector is ~6e-8 rad = 3.4e-6 degrees per step). meshtool's uniform
+  split normals without smoothing groups at the same angle are what is compared. Left out (and
+  counted): corners at vertices touching a degenerate face or a face that repeats the vertex, or
+  an edge whose dihedral angle is within 1e-4 degrees of the crease (the tie goes either way).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..mesh import Mesh
+from ..ops import normals as ops
+
+IGL_TOLERANCE = 1e-6  # degrees: both float64, same formulas up to rounding
+VTK_TOLERANCE = 1e-4  # degrees: VTK stores normals as float32
+
+
+def _igl_weighting(weight: str):
+    import igl
+
+    return {"uniform": igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_UNIFORM,
+            "area": igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA,
+            "angle": igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_ANGLE}[weight]
+
+
+def igl_vertex_normals(mesh: Mesh, weight: str = "angle") -> np.ndarray:
+    """float64 (V, 3) libigl's per-vertex normals of a triangle mesh (NaN where no face)."""
+    import igl
+
+    return igl.per_vertex_normals(mesh.positions, mesh.triangles(), _igl_weighting(weight))
+
+
+def to_pyvista(mesh: Mesh):
+    """A pyvista.PolyData with the mesh's positions and faces (corner order and face order kept)."""
+    import pyvista as pv
+
+    deg = mesh.face_degrees()
+    flat = np.empty(mesh.n_corners + mesh.n_faces, dtype=np.int64)
+    # each face is written as [k, i0, ..., ik-1]: the count sits before the face's first corner
+    count_at = mesh.face_start[:-1] + np.arange(mesh.n_faces)
+    flat[count_at] = deg
+    corner_at = np.arange(mesh.n_corners) + np.repeat(np.arange(mesh.n_faces) + 1, deg)
+    flat[corner_at] = mesh.corner_position
+    return pv.PolyData(mesh.positions, flat)
+
+
+def vtk_corner_normals(mesh: Mesh, feature_angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """(normals (C, 3) float64 from float32, original position (C,) of each corner's output point).
+
+    VTK splits points at feature edges; pyvistaOriginalPointIds maps each output point back to
+    the input position, and the output faces keep the input's order and corner order (consistency
+    and auto-orientation off), so corner c of the output is corner c of the input.
+    """
+    poly = to_pyvista(mesh)
+    out = poly.compute_normals(cell_normals=False, point_normals=True, split_vertices=True,
+                               consistent_normals=False, auto_orient_normals=False,
+                               feature_angle=float(feature_angle))
+    flat = np.asarray(out.faces)
+    corner_at = np.arange(mesh.n_corners) + np.repeat(np.arange(mesh.n_faces) + 1, mesh.face_degrees())
+    point_of_corner = flat[corner_at]
+    normals = np.asarray(out.point_data["Normals"], dtype=np.float64)[point_of_corner]
+    original = np.asarray(out.point_data["pyvistaOriginalPointIds"], dtype=np.int64)[point_of_corner]
+    return normals, original
+
+
+def trimesh_vertex_normals(mesh: Mesh) -> np.ndarray:
+    """float64 (V, 3) trimesh's vertex normals (its own weighting) of a triangle mesh."""
+    import trimesh
+
+    tm = trimesh.Trimesh(mesh.positions, mesh.triangles(), process=False)
+    return np.asarray(tm.vertex_normals)
+
+
+def _result(what, reference, deviation, tolerance, note=""):
+    deviation = float(deviation)
+    return {"what": what, "reference": reference, "deviation": deviation, "tolerance": tolerance,
+            "ok": bool(np.isfinite(deviation) and deviation <= tolerance), "note": note}
+
+
+def _max(values) -> float:
+    return float(values.max()) if len(values) else 0.0
+
+
+def _degenerate_vertices(mesh: Mesh) -> np.ndarray:
+    """bool (V,) positions touching a degenerate face or a face that repeats a position."""
+    geom = ops._Geometry(mesh)
+    bad_corner = geom.degenerate[geom.corner_face]
+    nxt = mesh.corner_next()
+    repeated = mesh.corner_position == mesh.corner_position[nxt]
+    bad_corner = bad_corner | repeated | repeated[mesh.corner_prev()]
+    bad = np.zeros(len(mesh.positions), dtype=bool)
+    bad[mesh.corner_position[bad_corner]] = True
+    return bad
+
+
+def crosscheck_igl(mesh: Mesh, result: Mesh | None = None, mode: str = "corner",
+                   weight: str = "angle", keep: bool = False) -> list[dict]:
+    """meshtool's vertex normals (each weighting) vs igl.per_vertex_normals, on a triangle mesh.
+
+    With mode "vertex" (and no --keep) the normals written to the result's corners are compared
+    too, for the weighting used.
+    """
+    if not mesh.is_triangle_mesh():
+        return [_result("vertex normals", "libigl per_vertex_normals", 0.0, IGL_TOLERANCE,
+                        "skipped: libigl needs a triangle mesh (run triangulate first)")]
+    used = np.zeros(len(mesh.positions), dtype=bool)
+    used[mesh.corner_position] = True
+    left_out = _degenerate_vertices(mesh) & used
+    compare = used & ~left_out
+    note = f"{int(compare.sum())} vertices"
+    if left_out.any():
+        note += f", {int(left_out.sum())} touching degenerate faces left out"
+    out = []
+    for w in ops.WEIGHTS:
+        theirs = igl_vertex_normals(mesh, w)
+        ours = ops.vertex_normals(mesh, w)
+        dev = ops.angular_deviation(ours[compare], theirs[compare])
+        out.append(_result(f"vertex normals ({w} weights, degrees)", "libigl per_vertex_normals",
+                           _max(dev), IGL_TOLERANCE, note))
+        if result is not None and mode == "vertex" and not keep and w == weight:
+            written = result.normals[result.corner_normal]
+            corner_ok = compare[mesh.corner_position]
+            dev = ops.angular_deviation(written[corner_ok], theirs[mesh.corner_position[corner_ok]])
+            out.append(_result(f"written corner normals ({w}, degrees)", "libigl per_vertex_normals",
+                               _max(dev), IGL_TOLERANCE, f"{int(corner_ok.sum())} corners"))
+    return out
+
+
+def crosscheck_vtk(mesh: Mesh, result: Mesh | None = None, mode: str = "corner",
+                   weight: str = "angle", crease: float = 180.0, smoothing_groups: bool = True,
+                   keep: bool = False) -> list[dict]:
+    """meshtool's uniform split normals (no smoothing groups) vs VTK's, corner by corner."""
+    if mesh.n_faces == 0:
+        return [_result("split normals", "pyvista compute_normals", 0.0, VTK_TOLERANCE,
+                        "skipped: no faces")]
+    theirs, original = vtk_corner_normals(mesh, crease)
+    if not np.array_equal(original, mesh.corner_position):
+        bad = int((original != mesh.corner_position).sum())
+        return [_result("split normals: corner mapping", "pyvista compute_normals", float("inf"),
+                        VTK_TOLERANCE, f"{bad} corners map back to another position")]
+    ours = ops.corner_normals(mesh, "uniform", crease, smoothing_groups=False)
+    # leave out the corners where the definitions differ (module docstring)
+    bad_vertex = _degenerate_vertices(mesh) | _tie_vertices(mesh, crease)
+    corner_ok = ~bad_vertex[mesh.corner_position]
+    note = f"uniform weights, feature angle {crease:g}, no smoothing groups; {int(corner_ok.sum())} corners"
+    if not corner_ok.all():
+        note += f", {int((~corner_ok).sum())} at degenerate faces or crease ties left out"
+    dev = ops.angular_deviation(ours[corner_ok], theirs[corner_ok])
+    out = [_result("split normals (degrees)", "pyvista compute_normals", _max(dev), VTK_TOLERANCE, note)]
+    groups_matter = smoothing_groups and ops._smoothing_groups(mesh) is not None
+    if result is not None and mode == "corner" and weight == "uniform" and not groups_matter and not keep:
+        written = result.normals[result.corner_normal]
+        dev = ops.angular_deviation(written[corner_ok], theirs[corner_ok])
+        out.append(_result("written corner normals (degrees)", "pyvista compute_normals", _max(dev),
+                           VTK_TOLERANCE, f"{int(corner_ok.sum())} corners"))
+    return out
+
+
+def _tie_vertices(mesh: Mesh, crease: float) -> np.ndarray:
+    """bool (V,) positions on an edge whose face normals meet within VTK_TOLERANCE of the crease."""
+    geom = ops._Geometry(mesh)
+    cp = mesh.corner_position
+    end = cp[mesh.corner_next()]
+    nv = max(len(mesh.positions), 1)
+    key = np.minimum(cp, end) * nv + np.maximum(cp, end)
+    order = np.argsort(key, kind="stable")
+    sk = key[order]
+    same = np.flatnonzero(sk[1:] == sk[:-1])
+    h1, h2 = order[same], order[same + 1]
+    f1, f2 = geom.corner_face[h1], geom.corner_face[h2]
+    angle = ops.angular_deviation(geom.unit[f1], geom.unit[f2])
+    tie = np.abs(angle - crease) <= VTK_TOLERANCE
+    bad = np.zeros(len(mesh.positions), dtype=bool)
+    bad[cp[h1[tie]]] = True
+    bad[end[h1[tie]]] = True
+    return bad
+
+
+def crosscheck_normals(mesh: Mesh, result: Mesh, weight: str = "angle", crease: float = 180.0,
+                       smoothing_groups: bool = True, mode: str = "corner",
+                       keep: bool = False) -> list[dict]:
+    """All comparisons for `meshtool normals --crosscheck` (see the module docstring)."""
+    return (crosscheck_igl(mesh, result, mode, weight, keep)
+            + crosscheck_vtk(mesh, result, mode, weight, crease, smoothing_groups, keep))
