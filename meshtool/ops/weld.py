@@ -14,7 +14,8 @@ Definitions (the same for every attribute):
   angle      for normals: directions within D degrees merge (zero vectors only with each other)
 
 Cost: one hash-table pass for the exact step (O(n)), then the greedy step on the distinct rows
-only, each looking at the 3**d cells (cell size T) around it: O(U) for any sane input.
+only, each looking at the 2**d cells (cells 2T wide) that can hold a point within T of it; a
+cell holds a bounded number of clusters (their first rows are > T apart), so O(U) overall.
 """
 
 from __future__ import annotations
