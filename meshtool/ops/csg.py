@@ -421,7 +421,7 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
     manifolds = []
     for k in range(len(inputs)):
         man = _to_manifold(manifold3d, inputs[k], all_props[k], first_id + k, sources[k])
-        # manifold3d's volume (exact sum over its triangles) is the sign test: no pass of our own
+        # manifold3d's signed volume is the orientation test: no pass of our own over the triangles
         volume = man.volume()
         if volume < 0:
             if not fix_orientation:
