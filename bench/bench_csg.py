@@ -111,6 +111,16 @@ def run(report):
     report.ratio("all conversion (incl. manifold3d import/export) / boolean",
                  ours + t["manifold_in"] + t["manifold_out"], t["boolean"], "<= 0.5")
 
+    # the boolean alone by trimesh (engine manifold3d, float32, positions only) on the same triangles
+    import trimesh
+    import trimesh.boolean
+
+    ta, tb = (trimesh.Trimesh(m.positions, m.corner_position.reshape(-1, 3), process=False) for m in (a, b))
+    tm_time, tm_result = best_of(lambda: trimesh.boolean.difference([ta, tb], engine="manifold"), 3)
+    report.row("trimesh.boolean.difference (manifold engine, positions only)", tm_time,
+               f"watertight {tm_result.is_watertight}, no uv/normals/materials")
+    report.ratio("meshtool csg op / trimesh boolean", best, tm_time, "report")
+
     # the whole command, as a user runs it (read two OBJ, csg, write OBJ)
     exe = Path(sys.executable).with_name("meshtool")
     out = out_path("csg_out.obj")

@@ -33,6 +33,8 @@ def command(operation, inputs, output, precision, fix_orientation, weld, crossch
     polygons are triangulated first. Texture coordinates and normals survive (interpolated on the
     new faces along the cut), and every output face keeps the object, group, material and
     smoothing group of the input face it came from. The output is a closed triangle mesh.
+
+        meshtool csg difference model.obj cutter.obj -o cut.obj --crosscheck
     """
     if len(inputs) < 2:
         raise click.UsageError("csg needs at least two inputs (A B [C]...)")
