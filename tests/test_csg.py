@@ -406,7 +406,7 @@ def test_cli_crosscheck(tmp_path):
     rc, _, err = run_meshtool("csg", "union", a, b, "--crosscheck", "-o", tmp_path / "out.obj")
     assert rc == 0, err
     lines = [ln for ln in err.splitlines() if ln.startswith("crosscheck:")]
-    assert len(lines) == 5 and all(ln.split("]")[0] and " ok" in ln for ln in lines)
+    assert len(lines) == 5 and all(") ok" in ln for ln in lines)
     assert "not an independent check" in err and "winding numbers" in err
 
 
