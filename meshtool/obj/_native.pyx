@@ -474,6 +474,73 @@ cdef inline bint _extended(uint64_t mantissa, int64_t exp10, double* out) noexce
 
 
 cdef inline Py_ssize_t _parse_double(Buf* s, Py_ssize_t i, double* out) noexcept nogil:
+    """_parse_long_double for the usual token: at most 19 digits (so the mantissa is exact in 64
+    bits without tracking significance) and a short exponent."""
+    cdef Py_ssize_t start = i, n = s.n, digits_start
+    cdef const uint8_t* d = s.d
+    cdef bint negative = False, eneg = False
+    cdef uint64_t mantissa = 0
+    cdef int64_t exp10 = 0, e = 0
+    cdef int digits, fraction = 0, edigits = 0
+    cdef uint8_t c
+    cdef double value
+    if i < n and (d[i] == 45 or d[i] == 43):
+        negative = d[i] == 45
+        i += 1
+    digits_start = i
+    while i < n:
+        c = d[i] - 48
+        if c > 9:
+            break
+        mantissa = mantissa * 10 + c
+        i += 1
+    digits = <int>(i - digits_start)
+    if i < n and d[i] == 46:
+        i += 1
+        digits_start = i
+        while i < n:
+            c = d[i] - 48
+            if c > 9:
+                break
+            mantissa = mantissa * 10 + c
+            i += 1
+        fraction = <int>(i - digits_start)
+        digits += fraction
+    if digits == 0 or digits > 19:
+        return _parse_long_double(s, start, out)
+    if i < n and (d[i] == 101 or d[i] == 69):
+        i += 1
+        if i < n and (d[i] == 45 or d[i] == 43):
+            eneg = d[i] == 45
+            i += 1
+        while i < n:
+            c = d[i] - 48
+            if c > 9 or edigits >= 6:
+                break
+            e = e * 10 + c
+            edigits += 1
+            i += 1
+        if edigits == 0 or edigits >= 6:
+            return _parse_long_double(s, start, out)
+    if not _is_end(s, i):
+        return -1
+    exp10 = (-e if eneg else e) - fraction
+    if mantissa == 0:
+        value = 0.0
+    elif mantissa < (<uint64_t>1 << 53) and -22 <= exp10 <= 22:
+        if exp10 >= 0:
+            value = <double>mantissa * P10[exp10]
+        else:
+            value = <double>mantissa / P10[-exp10]
+    elif HAVE_EXTENDED and -27 <= exp10 <= 27 and _extended(mantissa, exp10, &value):
+        pass
+    else:
+        return _parse_long_double(s, start, out)
+    out[0] = -value if negative else value
+    return i
+
+
+cdef Py_ssize_t _parse_long_double(Buf* s, Py_ssize_t i, double* out) noexcept nogil:
     """Parse [+-]digits[.digits][(e|E)[+-]digits] at i into the correctly rounded float64.
 
     Returns the end of the number, or -1 if the token there is not such a number (or is not
