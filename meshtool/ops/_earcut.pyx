@@ -453,7 +453,7 @@ cdef i64 bulk_cut(Work* w, i64 last, i64* rem, i64* t, i64* out, bint quality, i
 
 cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) noexcept nogil:
     """Ear-cut the polygon on rows s:s+n into out[0 : 3(n-2)]. Returns -1 when out of memory."""
-    cdef i64 v, ear, rem, k, last, qhead = 0, qtail = 0, qcap, t = 0, before
+    cdef i64 v, ear, rem, k, last, qhead = 0, qtail = 0, qcap, t = 0, before, skip = -1
     # work allowed for careful retests when stuck (a simple polygon needs none)
     cdef i64 stuck_visits = 0, budget = 32 * n + 1000000
     flag[0] = 0
@@ -496,6 +496,9 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
                 if ear < 0:
                     ear = stuck_pick(w, last, rem, flag)
                 stuck_visits += w.visits - before + rem
+            elif not (is_degenerate(w, ear) or is_ear(w, ear, False)):
+                # stale: only possible when the polygon is not simple (an obstacle appeared)
+                continue
             last = cut(w, ear, out + 3 * t)
             t += 1
             rem -= 1
@@ -531,12 +534,20 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
             else:
                 ear = w.hv[qhead % qcap]
                 qhead += 1
+                if ear == skip:
+                    # the corner right after a cut waits for a later round: cutting it at once
+                    # would fan from the cut's previous corner (slivers), as mapbox earcut notes
+                    skip = -1
+                    w.hv[qtail % qcap] = ear
+                    qtail += 1
+                    continue
                 w.ver[ear] = 0
                 if not w.alive[ear] or not (is_degenerate(w, ear) or is_ear(w, ear, False)):
                     continue
             last = cut(w, ear, out + 3 * t)
             t += 1
             rem -= 1
+            skip = last
             enqueue(w, w.prv[last], &qtail, qcap)
             enqueue(w, last, &qtail, qcap)
     v = last
