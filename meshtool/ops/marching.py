@@ -385,72 +385,70 @@ class _SlabMarcher:
         self.centre_loops = []   # (n, 12) global vertex ids (-1 padding) of each extra vertex's loop
         self.n_centre = 0
         ny, nz = self.ny, self.nz
-        # where each of the 12 cell edges sits relative to the cell's base index in each edge map
-        self.edge_offset = np.zeros(12, dtype=np.int64)
-        for e in range(12):
-            dx, dy, dz = _EDGE_LOW[e]
-            self.edge_offset[e] = (dy * nz + dz, dx * (ny - 1) * nz + dz, dx * ny * (nz - 1) + dy * (nz - 1))[
-                _EDGE_AXIS[e]]
+        plane = ny * nz
+        # Every array of a slab is addressed by the flat index i * ny * nz + j * nz + k of a grid
+        # point (an edge by its lower end, a cell by its lower corner), so shifted 1-D slices do the
+        # neighbour arithmetic; rows that wrap around (j = ny - 1 or k = nz - 1) are dropped.
+        # The edge maps of the three axes lie one after the other: axis a at a * map_size.
+        self.corner_step = np.array([dx * plane + dy * nz + dz for dx, dy, dz in _CORNER_T], dtype=np.int64)
+        self.edge_step = np.array([plane, nz, 1], dtype=np.int64)
+        self.edge_local = np.array([self.corner_step[a] for a, _ in _EDGE_CORNERS], dtype=np.int64)
 
     def add_slab(self, i0: int, values: np.ndarray):
         """values: float64 (S + 1, ny, nz), the planes i0 .. i0 + S."""
         iso = self.iso
         ny, nz = self.ny, self.nz
+        plane = ny * nz
         S = values.shape[0] - 1
         last = i0 + S == self.nx - 1
-        inside = values < iso
-        # --- crossing edges and their ids
-        cross_a = inside[:-1] != inside[1:]             # (S, ny, nz)        x-edges, layers
-        cross_b = inside[:, :-1] != inside[:, 1:]       # (S + 1, ny - 1, nz) y-edges, planes
-        cross_c = inside[:, :, :-1] != inside[:, :, 1:]  # (S + 1, ny, nz - 1) z-edges, planes
-        count_a = np.zeros(S + 1, dtype=np.int64)
-        count_a[:S] = np.count_nonzero(cross_a.reshape(S, -1), axis=1)
-        count_b = np.count_nonzero(cross_b.reshape(S + 1, -1), axis=1)
-        count_c = np.count_nonzero(cross_c.reshape(S + 1, -1), axis=1)
+        vflat = values.reshape(-1)
+        n_points = len(vflat)
+        inside = (vflat < iso).view(np.uint8)
+
+        # --- crossing edges, per axis, by the flat index of their lower end
+        flats = []
+        for axis, step in enumerate((plane, nz, 1)):
+            flat = np.flatnonzero(inside[:-step] != inside[step:])
+            if axis == 1:
+                flat = flat[(flat // nz) % ny != ny - 1]
+            elif axis == 2:
+                flat = flat[flat % nz != nz - 1]
+            flats.append(flat)
+        bounds = np.arange(S + 2, dtype=np.int64) * plane   # plane p is [bounds[p], bounds[p + 1])
+        counts = [np.diff(np.searchsorted(flat, bounds)) for flat in flats]   # (S + 1,) each
+        count_a, count_b, count_c = counts
         block = count_a + count_b + count_c
         start_plane = self.offset + np.concatenate(([0], np.cumsum(block)[:-1]))
         start_layer = start_plane + count_b + count_c
         n_owned = int(start_plane[S] - self.offset + (count_b[S] + count_c[S] if last else 0))
 
-        size_a, size_b, size_c = cross_a.size, cross_b.size, cross_c.size
-        edge_id = np.empty(size_a + size_b + size_c, dtype=np.int64)  # read only where an edge crosses
-        flat_a = np.flatnonzero(cross_a)
-        flat_b = np.flatnonzero(cross_b)
-        flat_c = np.flatnonzero(cross_c)
-        id_a = _ranked_ids(flat_a, count_a[:S], start_layer[:S])
-        id_b = _ranked_ids(flat_b, count_b, start_plane)
-        id_c = _ranked_ids(flat_c, count_c, start_plane + count_b)
-        edge_id[flat_a] = id_a
-        edge_id[size_a + flat_b] = id_b
-        edge_id[size_a + size_b + flat_c] = id_c
+        edge_id = np.empty(3 * n_points, dtype=np.int64)   # read only where an edge crosses
+        ids = [_ranked_ids(flats[0], count_a, start_layer),
+               _ranked_ids(flats[1], count_b, start_plane),
+               _ranked_ids(flats[2], count_c, start_plane + count_b)]
+        for axis in range(3):
+            edge_id[axis * n_points + flats[axis]] = ids[axis]
 
         # --- positions of the vertices this slab owns
-        vflat = values.reshape(-1)
         positions = np.empty((n_owned, 3), dtype=np.float64)
-        plane_size = ny * nz
-        own_b = len(flat_b) - (0 if last else int(count_b[S]))
-        own_c = len(flat_c) - (0 if last else int(count_c[S]))
-        # value index of each edge's lower end, and the step to its upper end
-        for axis, ids, low, step in (
-            (0, id_a, flat_a, plane_size),
-            (1, id_b[:own_b], flat_b[:own_b] + flat_b[:own_b] // ((ny - 1) * nz) * nz, nz),
-            (2, id_c[:own_c], flat_c[:own_c] + flat_c[:own_c] // (nz - 1), 1),
-        ):
-            if len(ids) == 0:
+        for axis, step in enumerate((plane, nz, 1)):
+            own = len(flats[axis]) - (0 if (last or axis == 0) else int(counts[axis][S]))
+            if own == 0:
                 continue
+            low = flats[axis][:own]
+            vid = ids[axis][:own]
             v0 = vflat[low]
             v1 = vflat[low + step]
             t = (iso - v0) / (v1 - v0)
-            i, r = np.divmod(low, plane_size)
+            i, r = np.divmod(low, plane)
             j, k = np.divmod(r, nz)
             grid = (i + i0, j, k)
-            pos = positions[ids - self.offset]
+            pos = np.empty((own, 3), dtype=np.float64)
             for d in range(3):
                 pos[:, d] = self.origin[d] + grid[d] * self.spacing[d]
             low_coord = pos[:, axis].copy()
             pos[:, axis] = self.origin[axis] + (grid[axis] + t) * self.spacing[axis]
             high_coord = self.origin[axis] + (grid[axis] + 1) * self.spacing[axis]
-            positions[ids - self.offset] = pos
             # a vertex on a grid point (t == 0 or 1, within _SNAP of it, or rounded there):
             # put it exactly there and weld it to the other vertices on that point
             on_high = (pos[:, axis] == high_coord) | (t >= 1.0 - _SNAP)
@@ -462,48 +460,45 @@ class _SlabMarcher:
                 gk = grid[2][hit] + (axis == 2) * up
                 snapped = pos[hit]
                 snapped[:, axis] = np.where(up, high_coord[hit], low_coord[hit])
-                positions[ids[hit] - self.offset] = snapped
+                pos[hit] = snapped
                 # where the vertex goes if it is not welded: a hair inside its edge
                 nudged = snapped.copy()
                 nudged[:, axis] = np.where(up, high_coord[hit] - _NUDGE * self.spacing[axis],
                                            low_coord[hit] + _NUDGE * self.spacing[axis])
-                self.weld_vertex.append(ids[hit])
+                self.weld_vertex.append(vid[hit])
                 self.weld_key.append((gi * self.ny + gj) * self.nz + gk)
                 self.weld_nudged.append(nudged)
+            positions[vid - self.offset] = pos
         self.positions.append(positions)
         self.offset += n_owned
 
         # --- cells: case index (bit c = corner c inside), active cells, configuration
-        u8 = inside.view(np.uint8)
-        c1 = u8[:-1] | (u8[1:] << 1)
-        c2 = c1[:, :-1] | (c1[:, 1:] << 2)
-        case = c2[:, :, :-1] | (c2[:, :, 1:] << 4)     # (S, ny - 1, nz - 1)
-        active = np.flatnonzero(np.add(case, 1, dtype=np.uint8).reshape(-1) > 1)  # not 0, not 255
+        n_cells = S * plane
+        c1 = inside[:n_cells] | (inside[plane: plane + n_cells] << 1)     # corners dx = 0, 1
+        c2 = c1[:-nz] | (c1[nz:] << 2)                                     # dy = 0, 1
+        case = c2[:-1] | (c2[1:] << 4)                                     # dz = 0, 1
+        active = np.flatnonzero(np.add(case, 1, dtype=np.uint8) > 1)       # not 0, not 255
+        active = active[((active // nz) % ny != ny - 1) & (active % nz != nz - 1)]
         if len(active) == 0:
             return
-        case = case.reshape(-1)[active].astype(np.int64)
-        ci, r = np.divmod(active, (ny - 1) * (nz - 1))
-        cj, ck = np.divmod(r, nz - 1)
-        base_value = (ci * ny + cj) * nz + ck
-        base = np.stack([base_value,
-                         size_a + (ci * (ny - 1) + cj) * nz + ck,
-                         size_a + size_b + (ci * ny + cj) * (nz - 1) + ck])   # (3, A)
+        case = case[active].astype(np.int64)
         amb_mask, amb_rank, cfg_base, cfg_ntri, cfg_tris, cfg_ncentre, cfg_centre = self.tables
         cfg = cfg_base[case]
         amb = np.flatnonzero(amb_mask[case])
         if len(amb):
-            cfg[amb] += _decide_faces(vflat, base_value[amb], case[amb], iso, ny, nz, amb_mask, amb_rank)
+            cfg[amb] += _decide_faces(vflat, active[amb], case[amb], iso, self.corner_step, amb_mask,
+                                      amb_rank)
 
-        # --- triangles
+        # --- triangles: cell corner flat index + the edge's local offset, in its axis's map
+        edge_base = self.edge_local + _EDGE_AXIS * n_points            # (12,)
         ntri = cfg_ntri[cfg]
         cell = np.repeat(np.arange(len(cfg)), ntri)
         local = np.arange(len(cell)) - np.repeat(np.cumsum(ntri) - ntri, ntri)
         edges = cfg_tris[cfg[cell], local].astype(np.int64)   # (T, 3)
         is_centre = edges >= 12
         has_centre = bool(is_centre.any())
-        edges_c = np.where(is_centre, 0, edges)
-        flat = base[_EDGE_AXIS[edges_c], cell[:, None]] + self.edge_offset[edges_c]
-        tris = edge_id[flat]
+        edges_c = np.where(is_centre, 0, edges) if has_centre else edges
+        tris = edge_id[active[cell][:, None] + edge_base[edges_c]]
         if has_centre:
             # extra vertices get negative placeholder ids, numbered after all edge vertices at the end
             ncentre = cfg_ncentre[cfg]
@@ -514,7 +509,7 @@ class _SlabMarcher:
             loop_edges = cfg_centre[cfg[ccell], cslot].astype(np.int64)  # (n, 12)
             valid = loop_edges >= 0
             le = np.where(valid, loop_edges, 0)
-            loop_ids = edge_id[base[_EDGE_AXIS[le], ccell[:, None]] + self.edge_offset[le]]
+            loop_ids = edge_id[active[ccell][:, None] + edge_base[le]]
             self.centre_loops.append(np.where(valid, loop_ids, -1))
             self.n_centre += len(ccell)
         self.triangles.append(tris)
@@ -551,21 +546,22 @@ def _ranked_ids(flat, counts, starts):
     return np.arange(len(flat), dtype=np.int64) + np.repeat(starts - before, counts)
 
 
-def _decide_faces(vflat, base_value, case, iso, ny, nz, amb_mask, amb_rank):
+def _decide_faces(vflat, corner, case, iso, corner_step, amb_mask, amb_rank):
     """Configuration offsets of cells with ambiguous faces, by the asymptotic decider.
 
-    For a face with corner values (relative to iso) f00, f10, f11, f01 in the fixed ring order of
-    _FACES, the bilinear interpolant's saddle value is (f00 f11 - f10 f01) / (f00 + f11 - f10 - f01);
-    its sign says whether the inside corners are connected across the face. The denominator's sign
-    is known from which diagonal is inside, so only the numerator is computed.
+    corner: flat value index of each cell's lower corner. For a face with corner values (relative
+    to iso) f00, f10, f11, f01 in the fixed ring order of _FACES, the bilinear interpolant's saddle
+    value is (f00 f11 - f10 f01) / (f00 + f11 - f10 - f01); its sign says whether the inside
+    corners are connected across the face. The denominator's sign is known from which diagonal is
+    inside, so only the numerator is computed, and from the face's own values in the same order
+    in both cells that share it.
     """
-    corner_step = np.array([dx * ny * nz + dy * nz + dz for dx, dy, dz in _CORNER], dtype=np.int64)
     extra = np.zeros(len(case), dtype=np.int64)
     for f, (_, _, ring, _) in enumerate(_FACES):
         on = np.flatnonzero((amb_mask[case] >> f) & 1)
         if len(on) == 0:
             continue
-        b = base_value[on]
+        b = corner[on]
         f00, f10, f11, f01 = (vflat[b + corner_step[c]] - iso for c in ring)
         numerator = f00 * f11 - f10 * f01
         diagonal_inside = f00 < 0  # corners 00 and 11 inside: denominator < 0
@@ -699,6 +695,9 @@ def marching_cubes(volume, iso=0.0, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0
 
 
 def _check_finite(block, i0, where=None):
+    # one reduction finds any nan or inf (they propagate into the sum); only then look closer
+    if np.isfinite(np.sum(block)):
+        return
     finite = np.isfinite(block)
     if not finite.all():
         bad = np.argwhere(~finite)[0]
