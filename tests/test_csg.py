@@ -453,15 +453,22 @@ def test_lines_and_points_dropped_with_a_warning():
 
 
 def test_faces_without_attributes_beside_faces_with_them():
-    # the sphere has texcoords and normals, the box none: box faces get -1, sphere faces keep theirs
+    # the sphere has texcoords and normals, the box none: box faces get no texcoords, and split
+    # normals of their own (flat here: the box's edges are 90 degrees), sphere faces keep theirs
     s = uv_sphere(16, 20)
     r = csg("union", [s, box([0.5, -0.3, -0.3], [1.5, 0.3, 0.3])])
     from_box = np.abs(np.linalg.norm(centroids(r), axis=1) - 1) > 0.05
     assert from_box.any() and (~from_box).any()
     t = r.corner_texcoord.reshape(-1, 3)
-    n = r.corner_normal.reshape(-1, 3)
-    assert (t[from_box] == -1).all() and (n[from_box] == -1).all()
-    assert (t[~from_box] >= 0).all() and (n[~from_box] >= 0).all()
+    assert (t[from_box] == -1).all() and (t[~from_box] >= 0).all()
+    assert (r.corner_normal >= 0).all()
+    n = r.normals[r.corner_normal].reshape(-1, 3, 3)
+    fn = face_unit_normals(r)
+    assert np.allclose(n[from_box], fn[from_box][:, None, :], atol=1e-12)
+    # the sphere's own normals are untouched: unit and close to radial
+    p = r.positions[r.corner_position].reshape(-1, 3, 3)[~from_box]
+    assert (np.einsum("ijk,ijk->ij", n[~from_box], p / np.linalg.norm(p, axis=2, keepdims=True)) > 0.98).all()
+    r.validate()
 
 
 def test_quads_folded_against_each_other_take_the_other_diagonal():

@@ -31,7 +31,10 @@ takes that face's object, group, material and smoothing group.
 Normals of faces from a subtracted mesh are flipped (they now face into the cavity). Normals created
 along the cut are the interpolated normals of the face they came from, renormalised: unlike normals
 recomputed from the cut faces' geometry, they continue the input's own smooth shading, and they are
-split across the cut curve (one per side), so the crease is sharp.
+split across the cut curve (one per side), so the crease is sharp. Faces from an input without
+normals, in a result where other faces have them, get split normals computed over just those faces
+(meshtool.ops.normals.corner_normals, crease FILL_CREASE_DEGREES), so the crease stays sharp there
+too and every face of the result has normals.
 """
 
 from __future__ import annotations
@@ -46,6 +49,8 @@ from ..mesh import Mesh
 from .topology import EdgeTopology
 
 OPS = ("union", "intersection", "difference")
+# edges sharper than this get split normals where csg fills in normals for faces without them
+FILL_CREASE_DEGREES = 60.0
 
 _I64 = np.int64
 _I32 = np.int32
@@ -457,6 +462,7 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
 
     mesh = _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, merge_from,
                      merge_to, run_index, run_original_id - first_id, face_id, run_backside)
+    mesh = _fill_missing_normals(mesh)
     if mesh.n_faces == 0:
         warn(f"the {op} is empty")
     t5 = clock()
@@ -464,6 +470,24 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
         timings.update(prepare=t1 - t0, manifold_in=t2 - t1, boolean=t3 - t2, manifold_out=t4 - t3,
                        assemble=t5 - t4)
     return mesh
+
+
+def _fill_missing_normals(mesh: Mesh) -> Mesh:
+    """When some faces of the result have normals and others none (they come from an input without
+    `vn`), the others get split normals of their own (meshtool.ops.normals.corner_normals over
+    just those faces, sharp beyond FILL_CREASE_DEGREES and between smoothing groups), so every face
+    of the result has normals and the crease along the cut stays sharp."""
+    missing = mesh.corner_normal[0::3] < 0
+    if not missing.any() or missing.all():
+        return mesh
+    from .normals import corner_normals
+    from .weld import unique_rows
+
+    normals = corner_normals(mesh.select_faces(missing), weight="angle", crease=FILL_CREASE_DEGREES)
+    inverse, first = unique_rows(normals)  # the corners of one fan share one normal
+    corner_normal = mesh.corner_normal.copy()
+    corner_normal[np.repeat(missing, 3)] = len(mesh.normals) + inverse
+    return mesh.replace(normals=np.vstack([mesh.normals, normals[first]]), corner_normal=corner_normal)
 
 
 def _compact(keys: np.ndarray, n_keys: int) -> tuple[np.ndarray, np.ndarray]:
