@@ -602,3 +602,24 @@ def test_random_point_soup_polygon_is_cut_quickly_and_warned():
     assert messages and messages[0].startswith("1 polygon(s) are not simple")
     # the signed areas still add up to the polygon's signed (shoelace) area
     assert abs(signed_areas(xy, tri).sum() - shoelace(xy)) <= 1e-9 * np.abs(signed_areas(xy, tri)).sum()
+
+
+def test_quality_prefers_rounder_ears_on_a_convex_40_gon():
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    xy = np.stack([np.cos(t), np.sin(t)], 1)
+
+    def min_angles(tri):
+        p = xy[tri]
+        out = []
+        for i in range(3):
+            u, v = p[:, (i + 1) % 3] - p[:, i], p[:, (i + 2) % 3] - p[:, i]
+            out.append(np.degrees(np.arctan2(np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]), (u * v).sum(1))))
+        return np.min(out, axis=0)
+
+    fan = min_angles(triangulate_polygon(xy))
+    best = min_angles(triangulate_polygon(xy, quality=True))
+    # the fan from corner 0: every triangle has the 4.5 degree apex angle; ears by largest
+    # minimum angle grow from 4.5 degree slivers to the big inner triangles
+    assert np.allclose(fan, 4.5)
+    assert best.mean() > 8.0 and best.min() >= 4.5 - 1e-9
+    assert_exact_cover(xy, triangulate_polygon(xy, quality=True))
