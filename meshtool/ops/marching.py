@@ -22,12 +22,19 @@ Definitions shared by both:
 - Configurations whose face segments agree with the classic case table (Lorensen & Cline, as
   tabulated by P. Bourke and used by libigl and VTK) use that table's triangles, so on fields
   without ambiguous faces the output equals theirs triangle for triangle.
-- A vertex that lands exactly on a grid point (a value equal to iso, or rounding) is welded with
-  the other vertices on that grid point, and triangles that become degenerate are dropped, so no
-  triangle has zero area.
+- A cell whose face decisions make a loop that winds around the cell (every triangulation of it
+  would need a diagonal lying in a cell face; the configurations MC33 resolves with an inner
+  vertex) gets one extra vertex, at the mean of the loop's vertices, and the loop is fanned around
+  it. Smooth fields rarely have such cells; white noise has them in about 2% of its cells.
+- A vertex that lands on a grid point (a value equal to iso, or within 1e-10 of an edge from it)
+  is put exactly there and welded with the other vertices on that point; triangles that collapse
+  are dropped, so no triangle has zero area and no two vertices coincide. Where welding would make
+  an edge non-manifold (the surface touches itself at that point), the point's vertices are instead
+  nudged 1e-6 of an edge away from it along their edges.
 
-The work is vectorized over slabs of planes along the first axis (contiguous in memory), so
-temporaries stay proportional to a slab, not to the grid.
+The work is vectorized over slabs of planes along the first axis (contiguous in memory, about a
+million cells each), so temporaries stay proportional to a slab, not to the grid; inside a slab all
+arrays are addressed by the flat index of a grid point, so neighbours are shifted 1-D slices.
 """
 
 from __future__ import annotations
@@ -38,6 +45,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..mesh import Mesh
+
+_SNAP = 1e-10  # a vertex this close (fraction of its edge) to a grid point is on it
+_NUDGE = 1e-6  # fraction of an edge by which a vertex that cannot be welded leaves its grid point
 
 # ---------------------------------------------------------------------------------------------
 # the cell: corners, edges, faces
@@ -196,8 +206,8 @@ def _triangulate_loop(loop: list[int]) -> list[tuple[int, int, int]] | None:
     Diagonals between two vertices on a common cell face are forbidden (they would lie in the face,
     where the neighbouring cell could use the same pair); among the rest, the shortest total
     diagonal length wins (dynamic programming over the polygon's triangulations). None when every
-    triangulation needs such a diagonal (the loops of MC33's subcases 6.2, 7.x, 10.2, 12.2, 13.x
-    that wind around the cell): the caller then fans the loop around an extra vertex.
+    triangulation needs such a diagonal (a loop that winds around the cell, which only mixed face
+    decisions make): the caller then fans the loop around an extra vertex.
     """
     k = len(loop)
     if k == 3:
@@ -570,8 +580,6 @@ def _decide_faces(vflat, corner, case, iso, corner_step, amb_mask, amb_rank):
     return extra
 
 
-_NUDGE = 1e-6  # fraction of an edge by which a vertex that cannot be welded leaves its grid point
-_SNAP = 1e-10  # a vertex this close (fraction of its edge) to a grid point is on it
 
 
 def _weld(positions, triangles, weld_vertex, weld_key, nudged):
@@ -695,9 +703,8 @@ def marching_cubes(volume, iso=0.0, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0
 
 
 def _check_finite(block, i0, where=None):
-    # one reduction finds any nan or inf (they propagate into the sum); only then look closer
-    if np.isfinite(np.sum(block)):
-        return
+    """InputError naming the first grid point whose value is nan or infinite (interpolating it would
+    give nonsense, and nan compares as neither inside nor outside)."""
     finite = np.isfinite(block)
     if not finite.all():
         bad = np.argwhere(~finite)[0]
