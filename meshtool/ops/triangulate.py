@@ -25,9 +25,12 @@ How each face is cut (every path uses only the face's own corners, n - 2 triangl
     (`_earcut.earcut_batch`, one nogil call, a spatial grid over the reflex corners so
     100k-corner polygons stay fast);
   * a polygon of (numerically) zero area is fanned from its first corner.
-Polygons that are not simple (self-intersecting; or zero net area without being degenerate) still
-get n - 2 triangles by a fallback rule (the most convex remaining corner is cut when no ear exists;
-a quad with no non-inverting diagonal keeps 0-2) and are counted in one warning.
+Polygons that are not simple (self-intersecting in the projection; or zero net area without
+being degenerate) still get n - 2 triangles of their own corners by a fallback rule (when no ear
+exists: a relaxed ear, else the most convex corner; past a work budget every convex corner in one
+walk; a quad with no non-inverting diagonal keeps 0-2) and are counted in one warning. Repeated
+corners and zero-width spikes become zero-area triangles; polygons touching themselves and
+collinear runs are cut exactly (see `_earcut`).
 """
 
 from __future__ import annotations
