@@ -503,3 +503,16 @@ def test_coplanar_and_touching_boxes():
     r = csg("intersection", [A, box([0.5, 0, 0], [1.5, 1, 1])])
     assert closed(r) and signed_volume(r) == pytest.approx(0.5, rel=1e-12)
     assert np.all(r.positions.min(axis=0) == [0.5, 0, 0]) and np.all(r.positions.max(axis=0) == [1, 1, 1])
+
+
+def test_cli_two_materials_survive_a_union_through_files(tmp_path):
+    red, blue = tmp_path / "red.obj", tmp_path / "blue.obj"
+    meshtool.write_obj(box([0, 0, 0], [1, 1, 1], material="red"), red)
+    meshtool.write_obj(box([0.5, 0.25, 0.25], [1.5, 0.75, 0.75], material="blue"), blue)
+    rc, out, err = run_meshtool("csg", "union", red, blue, "--weld")
+    assert rc == 0, err
+    r = meshtool.parse_obj(out)
+    assert closed(r) and r.material_names == ["red", "blue"] and r.mtllibs == ["red.mtl", "blue.mtl"]
+    is_red = centroids(r)[:, 0] <= 1 + 1e-12
+    assert [r.material_names[i] for i in r.face_material] == ["red" if x else "blue" for x in is_red]
+    assert [r.object_names[i] for i in r.face_object] == ["obj_red" if x else "obj_blue" for x in is_red]
