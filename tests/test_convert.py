@@ -539,7 +539,8 @@ def test_cli_weld_reports_and_round_trips(tmp_path, meshtool_cli, data):
     assert code == 0, err
     assert "positions 24 -> 8, 16 merged" in err
     assert "normals 24 -> 6, 18 merged" in err
-    assert err.count("crosscheck:") == 3 and "FAIL" not in err
+    assert err.count("crosscheck:") == 4 and "FAIL" not in err
+    assert "crosscheck: positions written vs igl.remove_duplicate_vertices: deviation 0" in err
     back = meshtool.parse_obj(out)
     original = meshtool.read_obj(data / "cube.obj")
     assert counts(back) == counts(original)

@@ -52,8 +52,11 @@ def command(input, output, precision, layout, weld, tolerance, uv_tolerance, nor
     for line in format_summary(summary):
         common.report(line)
     if crosscheck:
+        # the written mesh itself is comparable when it is the exact multi layout of the input
+        written = result if (layout in (None, "multi") and (weld or layout == "multi")
+                             and not tolerance and not compact) else None
         ctx = click.get_current_context()
-        ctx.exit(common.print_crosscheck(crosscheck_convert(mesh, tolerance if weld else 0.0)))
+        ctx.exit(common.print_crosscheck(crosscheck_convert(mesh, tolerance if weld else 0.0, written)))
 
 
 def format_summary(summary: dict) -> list[str]:
@@ -78,7 +81,7 @@ def format_summary(summary: dict) -> list[str]:
     return lines
 
 
-def crosscheck_convert(mesh, tolerance: float) -> list[dict]:
+def crosscheck_convert(mesh, tolerance: float, written=None) -> list[dict]:
     """meshtool's merge counts against libigl and trimesh on the same input (see refs/index.py).
 
     Compared exactly (tolerance 0), where all three define a duplicate the same way: distinct
@@ -86,6 +89,8 @@ def crosscheck_convert(mesh, tolerance: float) -> list[dict]:
     normal) tuples of face corners (trimesh, when every face corner has them). With --tolerance T
     the libraries snap to a grid instead of merging by distance, so the counts are not comparable;
     then each welded position is checked to lie within T of the input position it replaced.
+    `written`: the output mesh when it is the exact multi layout of `mesh`; its position count is
+    compared too (when positions carry no w or colours, which igl does not know).
     """
     import numpy as np
 
@@ -98,6 +103,9 @@ def crosscheck_convert(mesh, tolerance: float) -> list[dict]:
     n_igl = ref.igl_distinct_positions(positions, 0.0)
     results.append(_count_result("distinct positions (exact)", "igl.remove_duplicate_vertices",
                                  len(p_first), n_igl))
+    if written is not None and mesh.position_w is None and mesh.colors is None:
+        results.append(_count_result("positions written", "igl.remove_duplicate_vertices",
+                                     len(written.positions), n_igl))
     if mesh.n_faces:
         cp = mesh.corner_position
         corner_p = positions[cp]
