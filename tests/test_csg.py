@@ -516,3 +516,11 @@ def test_cli_two_materials_survive_a_union_through_files(tmp_path):
     is_red = centroids(r)[:, 0] <= 1 + 1e-12
     assert [r.material_names[i] for i in r.face_material] == ["red" if x else "blue" for x in is_red]
     assert [r.object_names[i] for i in r.face_object] == ["obj_red" if x else "obj_blue" for x in is_red]
+
+
+def test_degenerate_triangles_are_dropped_with_a_warning():
+    t = meshtool.triangulate(A)
+    m = Mesh.from_triangles(t.positions, np.vstack([t.corner_position.reshape(-1, 3), [[0, 0, 1]]]))
+    with pytest.warns(meshtool.MeshtoolWarning, match=r"a\.obj: 1 degenerate triangle \(a position"):
+        r = csg("difference", [m, B], sources=["a.obj", "b.obj"])
+    assert closed(r) and signed_volume(r) == pytest.approx(0.875, rel=1e-12)
