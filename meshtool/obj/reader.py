@@ -83,14 +83,15 @@ def _input_error(view, e: dict, source) -> InputError:
     return InputError(message, source, line)
 
 
-def _name(view, start: int, end: int, source, line) -> str:
-    raw = bytes(view[start:end])
+def _name(raw: bytes) -> str | None:
+    """The name in raw (a statement's argument bytes): its tokens joined by single spaces; None
+    if it is not UTF-8."""
     if b"\\" in raw:
         raw = _CONTINUATION.sub(b" ", raw)
     try:
         return " ".join(t.decode("utf-8") for t in raw.split())
-    except UnicodeDecodeError:  # pass 1 validates names; kept so a mismatch is an InputError
-        raise InputError(spec.NAME_NOT_UTF8, source, line) from None
+    except UnicodeDecodeError:
+        return None
 
 
 def _assemble(view, a: dict, events: np.ndarray, source) -> Mesh:
@@ -100,19 +101,19 @@ def _assemble(view, a: dict, events: np.ndarray, source) -> Mesh:
     kinds = events[:, 0]
     tables: dict[int, list[str]] = {}
     per_element: dict[str, np.ndarray] = {}
+    buffer = view.obj if isinstance(view.obj, bytes) else view
     for kind, what in ((_K_O, "object"), (_K_G, "group"), (_K_USEMTL, "material")):
         rows = events[kinds == kind]
+        raws = [bytes(buffer[start:end]) for start, end in rows[:, 5:7].tolist()]
+        # intern in order of first appearance; only distinct raw texts are decoded
         index: dict[str, int] = {}
         by_raw: dict[bytes, int] = {}
-        ids = np.empty(len(rows), dtype=np.int32)
-        for r, (line, start, end) in enumerate(rows[:, [1, 5, 6]].tolist()):
-            raw = bytes(view[start:end])
-            value = by_raw.get(raw)
-            if value is None:
-                name = _name(view, start, end, source, line)
-                value = -1 if name == "" else index.setdefault(name, len(index))
-                by_raw[raw] = value
-            ids[r] = value
+        for raw in dict.fromkeys(raws):
+            name = _name(raw)
+            if name is None:  # pass 1 validates names; kept so a mismatch is still an InputError
+                raise InputError(spec.NAME_NOT_UTF8, source, int(rows[raws.index(raw), 1]))
+            by_raw[raw] = -1 if name == "" else index.setdefault(name, len(index))
+        ids = np.fromiter(map(by_raw.__getitem__, raws), dtype=np.int32, count=len(raws))
         tables[kind] = list(index)
         _spread(per_element, what, rows, ids, n_faces, n_lines, n_points)
     rows = events[kinds == _K_S]
@@ -120,7 +121,9 @@ def _assemble(view, a: dict, events: np.ndarray, source) -> Mesh:
 
     mtllibs = []
     for line, start, end in events[kinds == _K_MTLLIB][:, [1, 5, 6]].tolist():
-        name = _name(view, start, end, source, line)
+        name = _name(bytes(view[start:end]))
+        if name is None:
+            raise InputError(spec.NAME_NOT_UTF8, source, line)
         if name:
             mtllibs.append(name)
     unknown_rows = events[kinds == _K_UNKNOWN]

@@ -154,8 +154,9 @@ def _float(token: bytes, source, line, what):
 
 def _index(field: bytes, count: int, total: int, what: str, source, line) -> int:
     """Resolve a 1-based or negative (relative) OBJ index to 0-based."""
-    if _INDEX.fullmatch(field) and len(field.lstrip(b"-").lstrip(b"0")) <= 18:
-        value = int(field)
+    digits = field.lstrip(b"-").lstrip(b"0")
+    if _INDEX.fullmatch(field) and len(digits) <= 18:
+        value = int(digits or b"0") * (-1 if field.startswith(b"-") else 1)
         if value < 0 and count + value >= 0:
             return count + value
         if 0 < value <= total:
@@ -257,8 +258,9 @@ def parse_obj_reference(data: bytes, source: str | None = None) -> Mesh:
                 state["smoothing"] = 0
             elif value == b"on":
                 state["smoothing"] = 1
-            elif value.isdigit() and len(value.lstrip(b"0")) <= 10 and int(value) <= SMOOTHING_MAX:
-                state["smoothing"] = int(value)
+            elif value.isdigit() and len(value.lstrip(b"0")) <= 10 \
+                    and int(value.lstrip(b"0") or b"0") <= SMOOTHING_MAX:
+                state["smoothing"] = int(value.lstrip(b"0") or b"0")
             else:
                 raise InputError(smoothing_message(args[0]), source, line)
         elif key == b"mtllib":
