@@ -7,9 +7,11 @@
 Every polygon (degree > 3; an even sample when there are more than max_polygons) is projected onto
 the plane of its Newell normal here, independently of meshtool.ops. Polygons that are simple (no
 two non-adjacent sides touch or cross, checked here with a grid of side bounding boxes) and of
-non-zero area are compared: the projected triangles of meshtool and of each reference must cover
-the polygon's shoelace area with relative error <= 1e-9 and none may be inverted. meshtool's areas
-are compared with each reference's (the deviation reported), and meshtool's own cover is a row.
+non-zero area are compared: meshtool's projected triangles must cover the polygon's shoelace area
+with relative error <= 1e-9, none inverted (the first row); and their area must agree with each
+reference's within 1e-9 (one row per reference) on the polygons where that reference's own
+triangles cover the polygon exactly and none is inverted. Where a reference gets a polygon wrong
+(VTK does on large concave outlines) it is counted in the note, not held against meshtool.
 Zero-area and non-simple polygons are counted in the notes, not compared (their area is undefined).
 """
 
@@ -40,6 +42,7 @@ def crosscheck_triangulation(mesh: Mesh, result: Mesh, max_polygons: int = 20000
     dev = {"mapbox_earcut": 0.0, "manifold3d.triangulate": 0.0, "pyvista triangulate": 0.0}
     ref_cover = dict.fromkeys(dev, 0.0)
     ref_inverted = dict.fromkeys(dev, 0)
+    ref_failed = dict.fromkeys(dev, 0)
     skipped_zero = skipped_nonsimple = compared = 0
     pv_tris = _pyvista_triangles(mesh, polys)
     for k, f in enumerate(polys):
@@ -67,8 +70,14 @@ def crosscheck_triangulation(mesh: Mesh, result: Mesh, max_polygons: int = 20000
         }
         for name, tri_xy in refs.items():
             a = _tri_areas(tri_xy)
-            ref_cover[name] = max(ref_cover[name], abs(np.abs(a).sum() - area) / area)
-            ref_inverted[name] += int((a < -1e-12 * area).sum())
+            cover = abs(np.abs(a).sum() - area) / area
+            inverted = int((a < -1e-12 * area).sum())
+            ref_cover[name] = max(ref_cover[name], cover)
+            ref_inverted[name] += inverted
+            if cover > TOLERANCE or inverted:
+                # the reference itself got this polygon wrong: it cannot judge ours
+                ref_failed[name] += 1
+                continue
             dev[name] = max(dev[name], abs(np.abs(ours).sum() - np.abs(a).sum()) / area)
 
     skipped = []
@@ -90,8 +99,10 @@ def crosscheck_triangulation(mesh: Mesh, result: Mesh, max_polygons: int = 20000
             "reference": name,
             "deviation": dev[name], "tolerance": TOLERANCE,
             "ok": dev[name] <= TOLERANCE and ours_inverted == 0,
-            "note": f"reference's own cover error {ref_cover[name]:.3g}, {ref_inverted[name]} inverted; "
-                    f"ours {ours_inverted} inverted",
+            "note": f"reference's own cover error {ref_cover[name]:.3g}, {ref_inverted[name]} inverted"
+                    + (f", wrong on {ref_failed[name]} polygon(s), not compared there"
+                       if ref_failed[name] else "")
+                    + f"; ours {ours_inverted} inverted",
         })
     return results
 
