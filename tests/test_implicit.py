@@ -198,7 +198,13 @@ def test_cli_contour_errors(tmp_path):
     assert code == 3 and "no such file" in text
     (tmp_path / "bad.npy").write_bytes(b"not numpy")
     code, text = run("contour", tmp_path / "bad.npy", "-o", tmp_path / "o.obj")
-    assert code == 3 and "not a readable .npy" in text
+    assert code == 3 and "bad.npy: not a .npy file" in text
+    np.save(tmp_path / "objects.npy", np.array([{"a": 1}], dtype=object))   # never unpickled
+    code, text = run("contour", tmp_path / "objects.npy", "-o", tmp_path / "o.obj")
+    assert code == 3 and "not a readable .npy array" in text
+    (tmp_path / "bad.vti").write_text("garbage")
+    code, text = run("contour", tmp_path / "bad.vti", "-o", tmp_path / "o.obj")
+    assert code == 3 and "bad.vti: not a readable image" in text
     np.save(tmp_path / "one.npy", np.zeros(5))
     code, text = run("contour", tmp_path / "one.npy", "-o", tmp_path / "o.obj")
     assert code == 3 and "1 dimension(s)" in text
@@ -211,3 +217,20 @@ def test_cli_contour_errors(tmp_path):
     code, text = run("contour", tmp_path / "x.txt", "-o", tmp_path / "o.obj")
     assert code == 3 and "unknown volume format" in text
     assert not (tmp_path / "o.obj").exists()
+
+
+def test_cli_contour_reads_npy_from_stdin(tmp_path):
+    import io
+
+    g = np.linspace(-1, 1, 15)
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    buffer = io.BytesIO()
+    np.save(buffer, X ** 2 + Y ** 2 + Z ** 2 - 0.5)
+    result = CliRunner().invoke(main, ["contour", "-", "-o", str(tmp_path / "s.obj")],
+                                input=buffer.getvalue())
+    assert result.exit_code == 0, result.output
+    import meshtool
+
+    assert topology_report(meshtool.read_obj(tmp_path / "s.obj"))["watertight"]
+    result = CliRunner().invoke(main, ["contour", "-"], input=b"garbage")
+    assert result.exit_code == 3 and "<stdin>: not a .npy file" in result.output

@@ -12,29 +12,50 @@ from .implicit import _numbers
 
 
 def read_volume(path: str):
-    """(array, spacing or None, origin or None) from a .npy file or an image pyvista reads (.vti, .vtk)."""
+    """(array, spacing or None, origin or None) from a .npy file ('-': standard input) or an image
+    pyvista reads (.vti, .vtk)."""
+    import io
+
     import numpy as np
 
     name = path.lower()
-    if name.endswith(".npy"):
+    if path == "-" or name.endswith(".npy"):
+        where = common.source_name(path)
         try:
-            array = np.load(path, allow_pickle=False)
+            if path == "-":
+                data = common.read_input_bytes("-")
+                head, source = data[:6], io.BytesIO(data)
+            else:
+                with open(path, "rb") as fh:
+                    head = fh.read(6)
+                source = path
+            if head != b"\x93NUMPY":
+                raise InputError("not a .npy file (it does not start with the NUMPY magic bytes)", where)
+            array = np.load(source, allow_pickle=False)
         except FileNotFoundError:
-            raise InputError("no such file", path) from None
+            raise InputError("no such file", where) from None
+        except IsADirectoryError:
+            raise InputError("is a directory", where) from None
         except (ValueError, OSError, EOFError) as exc:
-            raise InputError(f"not a readable .npy array: {exc}", path) from None
+            raise InputError(f"not a readable .npy array: {exc}", where) from None
         return array, None, None
     if name.endswith((".vti", ".vtk")):
         if not os.path.exists(path):
             raise InputError("no such file", path)
         import pyvista as pv
+        from vtkmodules.vtkCommonCore import vtkObject
 
+        # VTK reports a bad file on stderr by itself; meshtool says it once, below
+        vtkObject.GlobalWarningDisplayOff()
         try:
-            data = pv.read(path)
+            with pv.vtk_verbosity("off"):
+                data = pv.read(path)
         except Exception as exc:  # VTK's readers raise many kinds of errors for a bad file
             raise InputError(f"pyvista cannot read it: {exc}", path) from None
         if not isinstance(data, pv.ImageData):
             raise InputError(f"not an image (regular grid) but a {type(data).__name__}", path)
+        if min(data.dimensions) < 1 or data.n_points == 0:
+            raise InputError("not a readable image (no points)", path)
         scalars = data.active_scalars
         if scalars is None:
             names = list(data.point_data.keys())
@@ -56,7 +77,7 @@ def read_volume(path: str):
 
 
 @click.command("contour")
-@click.argument("volume", type=click.Path(dir_okay=False))
+@click.argument("volume", type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("--iso", type=float, default=0.0, show_default=True,
               help="The iso value; a sample is inside when it is < ISO.")
 @click.option("--spacing", metavar="SX,SY[,SZ]", callback=_numbers((2, 3), "expected SX,SY,SZ (or SX,SY)"),
@@ -72,9 +93,11 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
     """Iso-surface of a 3D array (marching cubes, triangles) or iso-lines of a 2D array (marching
     squares, OBJ 'l' polylines).
 
-    VOLUME is a .npy array, or a .vti/.vtk image (read with pyvista). Sample [i, j, k] sits at
-    ORIGIN + (i, j, k) * SPACING. Triangles face toward values >= ISO; lines have the inside
-    (values < ISO) on their left, and closed loops end at their first vertex.
+    VOLUME is a .npy array ('-': read one from standard input), or a .vti/.vtk image (read with
+    pyvista). Sample [i, j, k] sits at ORIGIN + (i, j, k) * SPACING. Triangles face toward values
+    >= ISO; lines have the inside (values < ISO) on their left, and closed loops end at their
+    first vertex. (For a mask or density, where large values are inside, the faces point inward:
+    negate the array to turn them around.)
 
     \b
     meshtool contour scan.npy --iso 0.5 --spacing 0.1,0.1,0.2 -o surface.obj
@@ -105,7 +128,7 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
             summary = f"contour: {array.shape[0]}x{array.shape[1]} image, {mesh.n_lines} lines " \
                       f"({closed} closed), {len(mesh.positions)} vertices"
     except InputError as exc:
-        raise exc.located(volume) from None
+        raise exc.located(common.source_name(volume)) from None
     common.write_mesh(mesh, output, precision)
     common.report(summary)
     if crosscheck:
