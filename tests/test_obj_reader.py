@@ -224,3 +224,22 @@ def test_many_name_events_vectorized():
     assert m.material_names == [f"m{i}" for i in range(7)]
     assert m.face_material.tolist() == [i % 7 for i in range(2000)]
     assert m.face_smoothing.tolist() == list(range(2000))
+
+
+def test_peak_memory_is_about_the_arrays_returned():
+    import tracemalloc
+
+    n = 20000
+    rng = np.random.default_rng(3)
+    lines = [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in rng.normal(size=(n, 3)).tolist()]
+    lines += [f"vt {u:.6f} {v:.6f}" for u, v in rng.uniform(size=(n, 2)).tolist()]
+    faces = rng.integers(1, n + 1, size=(2 * n, 3)).tolist()
+    lines += [f"f {a}/{a} {b}/{b} {c}/{c}" for a, b, c in faces]
+    data = ("\n".join(lines) + "\n").encode()
+    tracemalloc.start()
+    mesh = parse_obj(data)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    arrays = sum(v.nbytes for v in vars(mesh).values() if isinstance(v, np.ndarray))
+    assert mesh.n_faces == 2 * n
+    assert peak <= 1.5 * arrays + 100_000

@@ -163,3 +163,13 @@ def test_write_is_atomic(tmp_path, monkeypatch):
     with pytest.raises(ValueError):
         write_obj(bad, tmp_path / "new.obj")
     assert os.listdir(tmp_path) == ["keep.obj"]
+
+
+def test_names_that_cannot_be_written_exactly_warn():
+    mesh = Mesh.from_triangles(np.zeros((3, 3)), [[0, 1, 2]])
+    mesh.group_names = ["a  b\x01"]
+    mesh.face_group = np.zeros(1, np.int32)
+    with pytest.warns(meshtool.MeshtoolWarning, match="group name 'a  b\\\\x01' cannot be written exactly"):
+        text = format_obj(mesh)
+    assert b"g a b\n" in text
+    assert parse_obj(text).group_names == ["a b"]
