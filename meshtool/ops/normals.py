@@ -69,7 +69,7 @@ class _Geometry:
         self._corner_face = None
         if self.n_faces == 0:
             z = np.zeros(0)
-            self.vx = self.vy = self.vz = self.length = z
+            self.vx = self.vy = self.vz = self.length = self._angles = z
             self.degenerate = np.zeros(0, dtype=bool)
         elif self.is_triangles:
             self._triangles()
@@ -209,13 +209,25 @@ def _normalize_sums(geom: _Geometry, sums, total, index) -> tuple[np.ndarray, np
     good = (total > 0) & (length > CANCEL_TOLERANCE * total)
     out = np.zeros_like(sums)
     out[good] = sums[good] / length[good, None]
+    # a row made of one face's corner alone (a flat `s off` face, a fan between two sharp edges)
+    # takes that face's unit normal exactly, not its rounding after weighting and renormalizing:
+    # then all corners of a flat face share one stored normal
+    cf = geom.corner_face
+    proper = ~geom.degenerate[cf]
+    one = np.bincount(index, weights=proper, minlength=len(sums)) == 1
+    if one.any():
+        corner_of = np.zeros(len(sums), dtype=np.int64)
+        sel = np.flatnonzero(proper & one[index])
+        corner_of[index[sel]] = sel
+        rows = np.flatnonzero(one & good)
+        f = cf[corner_of[rows]]
+        out[rows, 0], out[rows, 1], out[rows, 2] = geom.ux[f], geom.uy[f], geom.uz[f]
     bad = np.flatnonzero(~good)
     fell_back = 0
     empty = np.zeros(len(sums), dtype=bool)
     if len(bad):
         need = np.zeros(len(sums), dtype=bool)
         need[bad] = True
-        cf = geom.corner_face
         corners = np.flatnonzero(need[index] & ~geom.degenerate[cf])
         has_face = np.zeros(len(sums), dtype=bool)
         if len(corners):
@@ -516,6 +528,15 @@ def angular_deviation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 # the mesh operation
 # ---------------------------------------------------------------------------------------------
+def _row_hash32(bits: np.ndarray) -> np.ndarray:
+    """int64 (n,) a 32-bit hash in [0, 2^32) of each row of bits (n, 3) uint64."""
+    h = bits[:, 0] * np.uint64(0x9E3779B97F4A7C15)
+    h ^= bits[:, 1] * np.uint64(0xC2B2AE3D27D4EB4F)
+    h ^= bits[:, 2] * np.uint64(0x165667B19E3779F9)
+    h ^= h >> np.uint64(29)
+    return (h >> np.uint64(32)).astype(np.int64)
+
+
 def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(unique rows in order of first appearance, inverse (n,)), rows compared bit for bit.
 
@@ -528,11 +549,7 @@ def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if n == 0:
         return rows.reshape(0, 3), np.zeros(0, dtype=np.int64)
     bits = rows.view(np.uint64)
-    h = bits[:, 0] * np.uint64(0x9E3779B97F4A7C15)
-    h ^= bits[:, 1] * np.uint64(0xC2B2AE3D27D4EB4F)
-    h ^= bits[:, 2] * np.uint64(0x165667B19E3779F9)
-    h ^= h >> np.uint64(29)
-    h32 = (h >> np.uint64(32)).astype(np.int64)
+    h32 = _row_hash32(bits)
     order = np.sort((h32 << 32) | np.arange(n, dtype=np.int64)) & 0xFFFFFFFF
     hs = h32[order]
     same_hash = np.zeros(n, dtype=bool)
@@ -549,7 +566,8 @@ def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         sel = np.flatnonzero(bad_run[run])
         sub = order[sel]
         sb = bits[sub]
-        sub = sub[np.lexsort((sub, sb[:, 2], sb[:, 1], sb[:, 0], h32[sub]))]
+        # primary key: the hash as the packed sort saw it (signed), so the runs stay where they are
+        sub = sub[np.lexsort((sub, sb[:, 2], sb[:, 1], sb[:, 0], h32[sub] << 32))]
         order[sel] = sub  # the runs are contiguous in `order`, so they can be rewritten in place
         same_row[at] = (bits[order[at]] == bits[order[at - 1]]).all(axis=1)
     new = ~same_row

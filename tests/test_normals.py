@@ -1,0 +1,542 @@
+"""meshtool normals: Newell face normals, weighted vertex normals, split normals, the CLI."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import meshtool
+from meshtool import Mesh
+from meshtool.ops import normals as N
+from meshtool.ops.geometry import face_vectors
+
+
+# ------------------------------------------------------------------------------------ meshes
+def cube(triangles=False) -> Mesh:
+    v = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    quads = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]])
+    if triangles:
+        return Mesh.from_triangles(v, np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]))
+    return Mesh.from_polygons(v, quads)
+
+
+def uv_sphere(n_lat: int, n_lon: int, triangles=False) -> Mesh:
+    """Unit sphere: pole vertices with triangle fans, quads between the rings."""
+    theta = np.linspace(0, np.pi, n_lat + 1)[1:-1]
+    phi = np.linspace(0, 2 * np.pi, n_lon, endpoint=False)
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    ring = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1).reshape(-1, 3)
+    pos = np.vstack([[0, 0, 1], ring, [0, 0, -1]])
+    r = lambda i, j: 1 + i * n_lon + (j % n_lon)  # noqa: E731
+    south = len(pos) - 1
+    faces = [[0, r(0, j), r(0, j + 1)] for j in range(n_lon)]
+    for i in range(n_lat - 2):
+        for j in range(n_lon):
+            q = [r(i, j), r(i + 1, j), r(i + 1, j + 1), r(i, j + 1)]
+            faces += [q[:3], [q[0], q[2], q[3]]] if triangles else [q]
+    faces += [[south, r(n_lat - 2, j + 1), r(n_lat - 2, j)] for j in range(n_lon)]
+    return Mesh.from_polygons(pos, faces)
+
+
+def bumpy_grid(n: int, m: int, seed=0, closed_cylinder=False):
+    """(positions (V, 3), quads (F, 4)): a wavy height field (or a wavy cylinder) of quads."""
+    rng = np.random.default_rng(seed)
+    if closed_cylinder:
+        a = np.linspace(0, 2 * np.pi, m, endpoint=False)
+        z = np.linspace(0, 2, n)
+        zz, aa = np.meshgrid(z, a, indexing="ij")
+        rr = 1 + 0.1 * np.sin(3 * aa) * np.cos(2 * zz)
+        pos = np.stack([rr * np.cos(aa), rr * np.sin(aa), zz], -1).reshape(-1, 3)
+        cols = m
+    else:
+        x, y = np.meshgrid(np.linspace(0, 1, m), np.linspace(0, 1, n))
+        h = 0.2 * np.sin(3 * x) * np.cos(2 * y) + 0.01 * rng.standard_normal(x.shape)
+        pos = np.stack([x, y, h], -1).reshape(-1, 3)
+        cols = m
+    quads = []
+    for i in range(n - 1):
+        for j in range(m if closed_cylinder else m - 1):
+            jn = (j + 1) % m
+            quads.append([i * cols + j, i * cols + jn, (i + 1) * cols + jn, (i + 1) * cols + j])
+    return pos, np.array(quads)
+
+
+def distinct_normals_per_position(mesh: Mesh) -> np.ndarray:
+    """int (V,) how many distinct normal indices the corners at each position use."""
+    pairs = np.unique(np.stack([mesh.corner_position, mesh.corner_normal], 1), axis=0)
+    return np.bincount(pairs[:, 0], minlength=len(mesh.positions))
+
+
+def corner_vectors(mesh: Mesh) -> np.ndarray:
+    return mesh.normals[mesh.corner_normal]
+
+
+def assert_clean_output(before: Mesh, after: Mesh):
+    """Unit normals, each stored once, on every corner; everything else exactly unchanged."""
+    after.validate()
+    assert (after.corner_normal >= 0).all()
+    assert np.isfinite(after.normals).all()
+    np.testing.assert_allclose(np.linalg.norm(after.normals, axis=1), 1.0, atol=1e-12)
+    assert len(np.unique(after.normals, axis=0)) == len(after.normals)
+    diff = set(before.differences(after)) - {"normals", "corner_normal"}
+    assert not diff, diff
+
+
+# ------------------------------------------------------------------------------------ faces
+def test_face_normals_newell_concave_and_nonplanar():
+    # an L-shaped (concave) hexagon in the plane z = 0, counter-clockwise seen from +z
+    L = np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [1, 1, 0], [1, 2, 0], [0, 2, 0]], float)
+    # a slightly non-planar quad: its Newell normal is the average plane's normal
+    q = np.array([[0, 0, 0], [1, 0, 0.01], [1, 1, 0], [0, 1, 0.01]], float)
+    mesh = Mesh.from_polygons(np.vstack([L, q, L[::-1] + [5, 0, 0]]),
+                              [np.arange(6), 6 + np.arange(4), 10 + np.arange(6)])
+    n = N.face_normals(mesh)
+    np.testing.assert_allclose(n[0], [0, 0, 1], atol=1e-15)
+    np.testing.assert_allclose(n[2], [0, 0, -1], atol=1e-15)  # reversed order: flipped
+    assert N.angular_deviation(n[1:2], [[0, 0, 1]])[0] < 1.0
+    # the Newell vector's length is twice the area: L has area 3
+    assert np.linalg.norm(face_vectors(mesh)[0]) == pytest.approx(6.0)
+
+
+def test_triangle_fast_path_equals_geometry_face_vectors():
+    pos, quads = bumpy_grid(6, 7)
+    mesh = Mesh.from_triangles(pos, np.concatenate([quads[:, :3], quads[:, [0, 2, 3]]]))
+    geom = N._Geometry(mesh)
+    assert np.array_equal(geom.vectors, face_vectors(mesh))  # bit for bit
+
+
+def test_corner_angles_concave_polygon_sum():
+    L = np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [1, 1, 0], [1, 2, 0], [0, 2, 0]], float)
+    mesh = Mesh.from_polygons(L, [np.arange(6)])
+    a = N.corner_angles(mesh)
+    assert a.sum() == pytest.approx(4 * np.pi)  # (6 - 2) pi
+    assert a[3] == pytest.approx(1.5 * np.pi)   # the reflex corner
+    np.testing.assert_allclose(np.delete(a, 3), np.pi / 2)
+
+
+# ------------------------------------------------------------------------------------ the issue's cases
+@pytest.mark.parametrize("triangles", [False, True])
+def test_cube_crease_30_gives_three_normals_per_position(triangles):
+    mesh = cube(triangles)
+    out = N.normals(mesh, crease=30)
+    assert_clean_output(mesh, out)
+    assert (distinct_normals_per_position(out) == 3).all()
+    assert len(out.normals) == 6
+    # each corner's normal is its face's normal
+    cf = mesh.corner_face()
+    np.testing.assert_array_equal(corner_vectors(out), N.face_normals(mesh)[cf])
+
+
+@pytest.mark.parametrize("triangles", [False, True])
+def test_cube_crease_180_gives_one_normal_per_position(triangles):
+    mesh = cube(triangles)
+    out = N.normals(mesh, crease=180)  # angle weights: every face counts 90 degrees at a corner
+    assert_clean_output(mesh, out)
+    assert (distinct_normals_per_position(out) == 1).all()
+    assert len(out.normals) == 8
+    expected = (mesh.positions - 0.5) / np.linalg.norm(mesh.positions - 0.5, axis=1, keepdims=True)
+    np.testing.assert_allclose(corner_vectors(out), expected[mesh.corner_position], atol=1e-15)
+
+
+@pytest.mark.parametrize("weight, bound, order", [("uniform", 1e-3, 3.5), ("angle", 0.1, 3.5),
+                                                   ("area", 1.5, 1.8)])
+def test_sphere_normals_match_analytic(weight, bound, order):
+    """On a UV sphere (quads, triangle fans at the poles) the error falls with the grid spacing:
+    second order for angle weights (fourth for uniform on this symmetric grid); area weights are
+    only first order, biased at the rings next to the poles where small fan triangles meet
+    larger quads."""
+    errors = []
+    for n in (16, 32):
+        mesh = uv_sphere(n, 2 * n)
+        errors.append(N.angular_deviation(N.vertex_normals(mesh, weight), mesh.positions).max())
+        out = N.normals(mesh, weight=weight)  # corner mode, nothing sharp: the same normals
+        written = N.angular_deviation(corner_vectors(out), mesh.positions[mesh.corner_position])
+        assert written.max() == pytest.approx(errors[-1], abs=1e-9)
+    assert errors[1] < bound and errors[0] / errors[1] > order, errors
+
+
+def test_sphere_angle_weights_equal_for_quads_and_triangles():
+    quads, tris = uv_sphere(12, 20), uv_sphere(12, 20, triangles=True)
+    dev = N.angular_deviation(N.vertex_normals(quads, "angle"), N.vertex_normals(tris, "angle"))
+    assert dev.max() < 1e-12
+
+
+def test_quads_and_their_triangulation_agree_with_area_weights():
+    """Area weights sum the faces' Newell vectors; a quad's equals the sum of its two triangles'
+    along either diagonal. So at a vertex every incident quad of which is cut through that vertex,
+    the quad mesh and its triangulation agree exactly: checkerboard diagonals make that hold at
+    every other vertex, non-planar bumpy quads included."""
+    pos, quads = bumpy_grid(9, 11, seed=3)
+    i, j = np.divmod(np.arange(len(quads)), 10)
+    through_0 = (i + j) % 2 == 0  # diagonal 0-2 on even cells, 1-3 on odd ones
+    tri = np.concatenate([np.where(through_0[:, None], quads[:, [0, 1, 2]], quads[:, [1, 2, 3]]),
+                          np.where(through_0[:, None], quads[:, [0, 2, 3]], quads[:, [1, 3, 0]])])
+    qmesh, tmesh = Mesh.from_polygons(pos, quads), Mesh.from_triangles(pos, tri)
+    nq, nt = N.vertex_normals(qmesh, "area"), N.vertex_normals(tmesh, "area")
+    # vertices on the diagonal of every incident quad: grid (r, c) with r + c even
+    r, c = np.divmod(np.arange(len(pos)), 11)
+    on_all = (r + c) % 2 == 0
+    assert N.angular_deviation(nq[on_all], nt[on_all]).max() < 1e-12
+    # elsewhere the triangulation drops half of some quads: a real difference (the test can fail)
+    assert N.angular_deviation(nq[~on_all], nt[~on_all]).max() > 1e-3
+
+
+def test_planar_quads_and_triangulation_agree_with_area_weights_on_a_prism():
+    """A regular prism (planar rectangles): each side's two triangles have the quad's normal, and
+    with the same diagonal on every side each interior vertex keeps 1.5 quads of area per side."""
+    a = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    pos = np.concatenate([np.stack([np.cos(a), np.sin(a), np.full(8, z)], 1) for z in (0, 1, 2, 3)])
+    quads = np.array([[k * 8 + j, k * 8 + (j + 1) % 8, (k + 1) * 8 + (j + 1) % 8, (k + 1) * 8 + j]
+                      for k in range(3) for j in range(8)])
+    tri = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    nq = N.vertex_normals(Mesh.from_polygons(pos, quads), "area")
+    nt = N.vertex_normals(Mesh.from_triangles(pos, tri), "area")
+    interior = slice(8, 24)
+    assert N.angular_deviation(nq[interior], nt[interior]).max() < 1e-12
+    np.testing.assert_allclose(nq[interior], pos[interior] * [1, 1, 0], atol=1e-12)
+
+
+def _box_with_triangulated_top(seed: int) -> Mesh:
+    """A box whose flat top is a 5x5 grid of cells, each split along a random diagonal."""
+    rng = np.random.default_rng(seed)
+    g = np.linspace(0, 1, 6)
+    x, y = np.meshgrid(g, g, indexing="ij")
+    top = np.stack([x.ravel(), y.ravel(), np.ones(36)], 1)
+    bottom = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    pos = np.vstack([top, bottom])
+    idx = lambda i, j: i * 6 + j  # noqa: E731
+    faces = []
+    for i in range(5):
+        for j in range(5):
+            a, b, c, d = idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)
+            faces += [[a, b, c], [a, c, d]] if rng.random() < 0.5 else [[a, b, d], [b, c, d]]
+    B = [36, 37, 38, 39]
+    faces.append([B[0], B[3], B[2], B[1]])  # bottom, facing -z
+    # four sides: each a polygon from the bottom edge up along the top's boundary row
+    faces.append([B[0], B[1]] + [idx(i, 0) for i in range(5, -1, -1)])
+    faces.append([B[1], B[2]] + [idx(5, j) for j in range(5, -1, -1)])
+    faces.append([B[2], B[3]] + [idx(i, 5) for i in range(6)])
+    faces.append([B[3], B[0]] + [idx(0, j) for j in range(6)])
+    return Mesh.from_polygons(pos, faces)
+
+
+def test_angle_weights_do_not_depend_on_how_a_flat_region_is_triangulated():
+    m1, m2 = _box_with_triangulated_top(1), _box_with_triangulated_top(2)
+    assert not np.array_equal(m1.corner_position, m2.corner_position)
+    a1, a2 = N.vertex_normals(m1, "angle"), N.vertex_normals(m2, "angle")
+    assert N.angular_deviation(a1, a2).max() < 1e-12
+    # the top's rim vertices (where the flat region meets the sides) see it at a total of 90 or
+    # 180 degrees however it is cut; uniform and area weights do depend on the cut there
+    for w in ("uniform", "area"):
+        assert N.angular_deviation(N.vertex_normals(m1, w), N.vertex_normals(m2, w)).max() > 1.0
+
+
+OBJ_GROUPS = b"""\
+v 0 0 0
+v 1 0 0.2
+v 2 0 0
+v 0 1 0.1
+v 1 1 0.4
+v 2 1 0.1
+v 0 2 0
+v 1 2 0.2
+v 2 2 0
+s 1
+f 1 2 5 4
+f 4 5 8 7
+s 2
+f 2 3 6 5
+f 5 6 9 8
+"""
+
+
+def test_smoothing_groups_split_exactly_where_they_change():
+    mesh = meshtool.parse_obj(OBJ_GROUPS)
+    out = N.normals(mesh)
+    assert_clean_output(mesh, out)
+    counts = distinct_normals_per_position(out)
+    # the middle column (positions 2, 5, 8 in 1-based OBJ numbering) is where groups 1 and 2 meet
+    np.testing.assert_array_equal(counts, [1, 2, 1, 1, 2, 1, 1, 2, 1])
+    # each side's normals are those of its own group alone
+    cn = corner_vectors(out)
+    for group in (1, 2):
+        faces = np.flatnonzero(mesh.face_smoothing == group)
+        alone = N.vertex_normals(mesh.select_faces(faces), "angle")
+        corners = np.flatnonzero(np.repeat(mesh.face_smoothing == group, mesh.face_degrees()))
+        np.testing.assert_allclose(cn[corners], alone[mesh.corner_position[corners]], atol=1e-15)
+    # ignoring the groups: one normal per position
+    flat = N.normals(mesh, smoothing_groups=False)
+    assert (distinct_normals_per_position(flat) == 1).all()
+    # no `s` statement at all says nothing: the same as ignoring them
+    no_s = meshtool.parse_obj(OBJ_GROUPS.replace(b"s 1\n", b"").replace(b"s 2\n", b""))
+    assert np.array_equal(corner_vectors(N.normals(no_s)), corner_vectors(flat))
+
+
+def test_s_off_face_is_flat_and_crease_applies_within_a_group():
+    text = OBJ_GROUPS.replace(b"s 2\n", b"s off\n")
+    mesh = meshtool.parse_obj(text)
+    out = N.normals(mesh)
+    cf = mesh.corner_face()
+    off = mesh.face_smoothing[cf] == 0
+    np.testing.assert_array_equal(corner_vectors(out)[off], N.face_normals(mesh)[cf[off]])
+    # the off faces (right column) are flat: every corner of theirs its own face normal
+    np.testing.assert_array_equal(distinct_normals_per_position(out), [1, 2, 1, 1, 3, 2, 1, 2, 1])
+    # within group 1 the edge between its two faces is sharp at a small enough crease
+    fn = N.face_normals(mesh)
+    dihedral = N.angular_deviation(fn[:1], fn[1:2])[0]
+    split = N.normals(mesh, crease=dihedral - 1e-6)
+    kept = N.normals(mesh, crease=dihedral + 1e-6)
+    g1 = mesh.face_smoothing[cf] == 1
+    for position in (3, 4):  # positions 4 and 5 in the file: the shared edge of group 1
+        at = g1 & (mesh.corner_position == position)
+        assert len(np.unique(split.corner_normal[at])) == 2
+        assert len(np.unique(kept.corner_normal[at])) == 1
+
+
+def test_no_nan_with_degenerate_and_duplicate_faces():
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0.3],  # two proper triangles
+                    [2, 0, 0], [3, 0, 0],                          # collinear with 1: zero area
+                    [5, 5, 5], [6, 6, 6], [7, 7, 7]], float)       # a vertex set with only a sliver
+    faces = [[0, 1, 2], [1, 3, 2],
+             [1, 4, 5],            # degenerate: collinear
+             [0, 1, 1, 2],         # repeats a position
+             [0, 1, 2],            # duplicate face
+             [0, 2, 1],            # duplicate, flipped: cancels the first at 0, 1, 2 (uniform)
+             [6, 7, 8]]            # collinear: a vertex with only degenerate faces
+    mesh = Mesh.from_polygons(pos, faces)
+    for mode in N.MODES:
+        for weight in N.WEIGHTS:
+            for crease in (0.0, 30.0, 180.0):
+                with pytest.warns(meshtool.MeshtoolWarning, match="5 vertices have only degenerate"):
+                    out, report = N.normals_with_report(mesh, weight=weight, crease=crease, mode=mode)
+                assert_clean_output(mesh, out)
+                assert report["degenerate_faces"] == 2
+    with pytest.warns(meshtool.MeshtoolWarning):
+        out = N.normals(mesh, mode="vertex", weight="uniform")
+    cn = corner_vectors(out)
+    # the all-degenerate vertices get the documented fallback
+    np.testing.assert_array_equal(cn[mesh.corner_position >= 6], np.tile(N.FALLBACK_NORMAL, (3, 1)))
+    # vertex 4 (only the zero-area face) likewise; vertex 1 is not: it has proper faces
+    assert np.array_equal(N.vertex_normals(mesh, "uniform")[4], N.FALLBACK_NORMAL)
+
+
+def test_cancelled_sum_falls_back_to_largest_face():
+    # a big face (+z) and a small one (-z) at vertex 0: with uniform weights they cancel exactly
+    pos = np.array([[0, 0, 0], [3, 0, 0], [0, 3, 0], [1, 0, 0], [0, 1, 0]], float)
+    mesh = Mesh.from_polygons(pos, [[0, 1, 2], [0, 4, 3]])
+    out, report = N.normals_with_report(mesh, weight="uniform", mode="vertex")
+    assert report["cancelled"] == 1
+    np.testing.assert_array_equal(N.vertex_normals(mesh, "uniform")[0], [0, 0, 1])
+    # area weights do not cancel there, and give the big face's side as well
+    assert N.vertex_normals(mesh, "area")[0] @ [0, 0, 1] == pytest.approx(1.0)
+    # a face and its flipped duplicate cancel everywhere: still unit normals, no NaN
+    twin = Mesh.from_polygons(pos[:3], [[0, 1, 2], [0, 2, 1]])
+    for mode in N.MODES:
+        assert_clean_output(twin, N.normals(twin, mode=mode))
+
+
+def test_degenerate_corner_takes_its_fans_normal():
+    # a fan around vertex 0; one of its faces is a zero-area sliver (1, 2, collinear with 0)
+    pos = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0.5], [-1, 0, 0.2]], float)
+    faces = [[0, 1, 3], [0, 3, 4], [0, 2, 1]]  # the last: 0, 2, 1 are collinear
+    mesh = Mesh.from_polygons(pos, faces)
+    with pytest.warns(meshtool.MeshtoolWarning, match="1 vertices have only degenerate"):  # vertex 2
+        out = N.normals(mesh)
+    cn = corner_vectors(out)
+    fan = N.vertex_normals(mesh.select_faces([0, 1]), "angle")[0]
+    at0 = np.flatnonzero(mesh.corner_position == 0)
+    np.testing.assert_allclose(cn[at0], np.tile(fan, (3, 1)), atol=1e-15)
+
+
+def test_nonmanifold_edges_and_pinch_vertices_split():
+    # three triangles on the edge 0-1: every fan at 0 and 1 is its own face
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0.5, 1, 0], [0.5, -1, 0.1], [0.5, 0, 1]], float)
+    mesh = Mesh.from_polygons(pos, [[0, 1, 2], [1, 0, 3], [0, 1, 4]])
+    out, report = N.normals_with_report(mesh)
+    assert report["nonmanifold_edges"] == 1
+    np.testing.assert_array_equal(distinct_normals_per_position(out), [3, 3, 1, 1, 1])
+    # two closed cones touching at their apex: two fans at the apex even with nothing sharp
+    k = 6
+    a = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    ring_up = np.stack([np.cos(a), np.sin(a), np.ones(k)], 1)
+    ring_dn = ring_up * [1, 1, -1]
+    pos = np.vstack([[0, 0, 0], ring_up, ring_dn, [0, 0, 1], [0, 0, -1]])
+    faces = []
+    for j in range(k):
+        jn = (j + 1) % k
+        faces += [[0, 1 + j, 1 + jn], [1 + jn, 1 + j, 13], [0, 7 + jn, 7 + j], [7 + j, 7 + jn, 14]]
+    pinch = Mesh.from_polygons(pos, faces)
+    counts = distinct_normals_per_position(N.normals(pinch))
+    assert counts[0] == 2 and (counts[1:] == 1).all()
+    assert N.corner_fans(pinch)[0] == len(pos) + 1
+
+
+def test_inconsistent_orientation_links_across_the_edge():
+    # a flat strip of two quads, the second wound the other way: with a crease of 180 the
+    # normals are averaged across (they cancel at the shared edge, where the largest face wins)
+    pos = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0], [1, 1, 0], [2, 1, 0]], float)
+    mesh = Mesh.from_polygons(pos, [[0, 1, 4, 3], [1, 2, 5, 4][::-1]])
+    n_fans, fan = N.corner_fans(mesh)
+    assert n_fans == 4 + 2  # shared edge: one fan at 1 and one at 4 spanning both faces
+    out = N.normals(mesh)
+    assert_clean_output(mesh, out)
+    # at a crease below 180 the flipped face meets its neighbour at 180 degrees: sharp
+    assert N.corner_fans(mesh, crease=90)[0] == 8
+
+
+def test_results_equal_libigl_on_triangle_meshes():
+    igl = pytest.importorskip("igl")
+    from meshtool.refs.normals import igl_vertex_normals
+
+    pos, quads = bumpy_grid(12, 13, seed=5)
+    meshes = [Mesh.from_triangles(pos, np.concatenate([quads[:, :3], quads[:, [0, 2, 3]]])),
+              uv_sphere(10, 17, triangles=True), cube(True)]
+    rng = np.random.default_rng(0)
+    jitter = meshes[1].copy()
+    jitter.positions = jitter.positions + 0.05 * rng.standard_normal(jitter.positions.shape)
+    meshes.append(jitter)
+    for mesh in meshes:
+        for w in N.WEIGHTS:
+            ours, theirs = N.vertex_normals(mesh, w), igl_vertex_normals(mesh, w)
+            assert N.angular_deviation(ours, theirs).max() < 1e-9, (mesh, w)
+            out = N.normals(mesh, weight=w, mode="vertex")
+            assert N.angular_deviation(corner_vectors(out), theirs[mesh.corner_position]).max() < 1e-9
+    assert igl is not None
+
+
+def test_split_normals_equal_vtk():
+    pytest.importorskip("pyvista")
+    from meshtool.refs.normals import VTK_TOLERANCE, vtk_corner_normals
+
+    mesh = _box_with_triangulated_top(4)
+    rng = np.random.default_rng(1)
+    mesh.positions = mesh.positions + 0.02 * rng.standard_normal(mesh.positions.shape)
+    for crease in (10.0, 30.0, 80.0, 180.0):
+        theirs, original = vtk_corner_normals(mesh, crease)
+        assert np.array_equal(original, mesh.corner_position)
+        ours = N.corner_normals(mesh, "uniform", crease, smoothing_groups=False)
+        assert N.angular_deviation(ours, theirs).max() < VTK_TOLERANCE
+    assert len(np.unique(N.corner_normals(mesh, "uniform", 30.0), axis=0)) > len(mesh.positions)
+
+
+# ------------------------------------------------------------------------------------ output
+def test_modes_vertex_and_face():
+    mesh = uv_sphere(6, 8)
+    v = N.normals(mesh, mode="vertex")
+    assert_clean_output(mesh, v)
+    assert len(v.normals) == len(mesh.positions)
+    assert (distinct_normals_per_position(v) == 1).all()
+    f = N.normals(mesh, mode="face")
+    assert_clean_output(mesh, f)
+    cf = mesh.corner_face()
+    per_face = np.unique(np.stack([cf, f.corner_normal], 1), axis=0)
+    assert len(per_face) == mesh.n_faces  # one index per face
+    np.testing.assert_allclose(corner_vectors(f), N.face_normals(mesh)[cf], atol=0)
+
+
+def test_keep_leaves_existing_normals_alone():
+    mesh = cube()
+    mesh.normals = np.array([[0.0, 0.0, 1.0], [0.6, 0.8, 0.0], [0.0, 0.0, 1.0]])
+    mesh.corner_normal = np.full(mesh.n_corners, -1, dtype=np.int64)
+    mesh.corner_normal[:4] = [1, 1, 2, 0]
+    out = N.normals(mesh, crease=30, keep=True)
+    out.validate()
+    np.testing.assert_array_equal(out.normals[:3], mesh.normals)  # the table keeps its entries
+    np.testing.assert_array_equal(out.corner_normal[:4], [1, 1, 2, 0])
+    filled = corner_vectors(out)[4:]
+    np.testing.assert_array_equal(filled, N.face_normals(mesh)[mesh.corner_face()[4:]])
+    # +z already sits in the table (entry 0): reused, not appended again
+    assert len(out.normals) == 3 + 4  # +x, -y, +y, -z appended
+    assert (out.corner_normal[np.flatnonzero(mesh.corner_face() == 5)] == 0).all()
+    # without --keep the old table is replaced
+    assert len(N.normals(mesh, crease=30).normals) == 6
+
+
+def test_unique_rows_exact_with_forced_collisions(monkeypatch):
+    rng = np.random.default_rng(0)
+    base = rng.standard_normal((50, 3))
+    rows = base[rng.integers(0, 50, 400)]
+    rows[3] = [0.0, -0.0, 1.0]  # -0.0 and 0.0 are one value
+    rows[5] = [0.0, 0.0, 1.0]
+    for hashed in (True, False):
+        if not hashed:  # every row collides: the exact path must sort it out
+            monkeypatch.setattr(N, "_row_hash32", lambda bits: np.full(len(bits), 12345, np.int64))
+        table, inverse = N._unique_rows(rows)
+        np.testing.assert_array_equal(table[inverse], rows + 0.0)
+        assert len(table) == len(np.unique(rows + 0.0, axis=0))
+        # first-appearance order
+        first = [int(np.flatnonzero(inverse == k)[0]) for k in range(len(table))]
+        assert first == sorted(first)
+
+
+def test_bad_arguments():
+    mesh = cube()
+    with pytest.raises(ValueError, match="weight"):
+        N.normals(mesh, weight="cotan")
+    with pytest.raises(ValueError, match="crease"):
+        N.normals(mesh, crease=200)
+    with pytest.raises(ValueError, match="mode"):
+        N.normals(mesh, mode="wedge")
+
+
+def test_empty_and_faceless_meshes():
+    empty = Mesh()
+    assert N.normals(empty).n_corners == 0
+    pts = Mesh(positions=np.zeros((3, 3)))
+    assert np.array_equal(N.vertex_normals(pts), np.zeros((3, 3)))
+
+
+def test_public_api_name():
+    assert meshtool.normals is N.normals
+
+
+# ------------------------------------------------------------------------------------ CLI
+def test_cli_writes_normals_and_reports(tmp_path, meshtool_cli):
+    src = tmp_path / "in.obj"
+    src.write_bytes(OBJ_GROUPS)
+    dst = tmp_path / "out.obj"
+    code, out, err = meshtool_cli("normals", src, "-o", dst, "--crosscheck")
+    assert code == 0, err
+    mesh = meshtool.parse_obj(OBJ_GROUPS)
+    # 12 fans, 7 distinct normals: a fan of one face takes that face's normal exactly (3 fans per
+    # face share it), and the two 2-face fans of each group are equal by symmetry
+    assert len(N.normals(mesh).normals) == 7
+    assert "normals: 16 of 16 corners set, 7 distinct normals" in err
+    assert "12 fans, 2 sharp, 8 boundary, 0 non-manifold edges" in err
+    assert "crosscheck: vertex normals" in err and "split normals" in err
+    result = meshtool.read_obj(dst)
+    assert_clean_output(mesh, result)
+    np.testing.assert_allclose(corner_vectors(result), corner_vectors(N.normals(mesh)), atol=1e-15)
+
+
+def test_cli_pipeline_and_options(meshtool_cli):
+    code, out, err = meshtool_cli("normals", "--mode", "face", "-q", input=OBJ_GROUPS)
+    assert code == 0 and err == ""
+    result = meshtool.parse_obj(out)
+    assert len(result.normals) == 4
+    code, out, err = meshtool_cli("normals", "--crease", "181", input=OBJ_GROUPS)
+    assert code == 2 and "crease" in err
+
+
+def test_cli_bad_input_exit_3_and_no_output(tmp_path, meshtool_cli):
+    src = tmp_path / "bad.obj"
+    src.write_bytes(b"v 0 0 0\nv 1 0 0\nf 1 2 7\n")
+    dst = tmp_path / "out.obj"
+    code, out, err = meshtool_cli("normals", src, "-o", dst)
+    assert code == 3
+    assert err.startswith("meshtool: error: ") and "bad.obj:3" in err and "Traceback" not in err
+    assert not dst.exists()
+
+
+def test_cli_crosscheck_failure_exits_1(tmp_path, monkeypatch):
+    from click.testing import CliRunner
+
+    import meshtool.refs.normals as refs
+    from meshtool.cli import main
+
+    monkeypatch.setattr(refs, "IGL_TOLERANCE", -1.0)  # nothing can pass
+    src = tmp_path / "cube.obj"
+    meshtool.write_obj(cube(True), src)
+    res = CliRunner().invoke(main, ["normals", str(src), "-o", str(tmp_path / "o.obj"), "--crosscheck"])
+    assert res.exit_code == 1
+    assert "FAIL" in res.output
