@@ -278,6 +278,21 @@ def test_polygon_touching_itself():
     slit = np.array([[0, 0], [1, 0], [1, 0.5], [0.5, 0.5], [1, 0.5], [1, 1], [0, 1]], float)
     tri = no_warnings(triangulate_polygon, slit)
     assert_exact_cover(slit, tri)
+    others = {
+        "notch tip on the opposite side": [(0, 0), (4, 0), (4, 4), (2.5, 4), (2, 0), (1.5, 4), (0, 4)],
+        "four squares in a diagonal chain": [(0, 0), (1, 0), (1, 1), (2, 1), (2, 2), (3, 2), (3, 3), (4, 3),
+                                             (4, 4), (3, 4), (3, 3), (2, 3), (2, 2), (1, 2), (1, 1), (0, 1)],
+        "square hole through a bridge": [(0, 0), (4, 0), (4, 4), (0, 4), (0, 0), (1, 1), (1, 3), (3, 3),
+                                         (3, 1), (1, 1)],
+    }
+    for name, points in others.items():
+        xy = np.array(points, float)
+        for quality in (False, True):
+            tri = no_warnings(triangulate_polygon, xy, quality=quality)
+            assert tri.shape == (len(xy) - 2, 3), name
+            a = signed_areas(xy, tri)
+            assert a.min() >= 0, name
+            assert abs(a.sum() - shoelace(xy)) <= 1e-12 * shoelace(xy), name
 
 
 def test_self_intersecting_polygons_warn_with_a_count():
