@@ -234,3 +234,21 @@ def test_cli_contour_reads_npy_from_stdin(tmp_path):
     assert topology_report(meshtool.read_obj(tmp_path / "s.obj"))["watertight"]
     result = CliRunner().invoke(main, ["contour", "-"], input=b"garbage")
     assert result.exit_code == 3 and "<stdin>: not a .npy file" in result.output
+
+
+def test_cli_crosscheck_exits_1_when_the_mesh_deviates(monkeypatch):
+    pytest.importorskip("igl")
+    import meshtool.ops.implicit as implicit_module
+
+    real = implicit_module.implicit
+
+    def shifted(*args, **kwargs):   # a marching cubes that is off by 1e-6 of the box
+        mesh = real(*args, **kwargs)
+        mesh.positions = mesh.positions + 3e-6
+        return mesh
+
+    monkeypatch.setattr(implicit_module, "implicit", shifted)
+    code, text = run("implicit", "sphere(1)", "--bounds", "-1.5,-1.5,-1.5,1.5,1.5,1.5", "--resolution", "20",
+                     "-o", "/dev/null", "--crosscheck")
+    assert code == 1, text
+    assert "crosscheck: edge vertex positions vs libigl marching_cubes" in text and "FAIL" in text
