@@ -14,8 +14,9 @@ from . import common
               help="Among the ears, cut the one with the largest minimum angle first (slower); "
                    "convex quads take the diagonal with the larger minimum angle.")
 @click.option("--crosscheck", is_flag=True,
-              help="Compare the triangle areas and orientation of every polygon with mapbox_earcut, "
-                   "manifold3d and pyvista; exit 1 if a deviation exceeds its tolerance.")
+              help="Compare the triangle areas and orientation of every simple polygon (an even "
+                   "sample of 20,000 in bigger meshes) with its shoelace area and with mapbox_earcut, "
+                   "manifold3d and pyvista; exit 1 if a deviation exceeds 1e-9.")
 @common.global_options()
 def command(input, output, precision, quality, crosscheck):
     """Turn every face with more than 3 corners into triangles (triangles stay as they are).
