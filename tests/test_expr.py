@@ -182,3 +182,22 @@ def test_parse_tree_and_bad_type():
     assert tree.kind == "add" and tree.args[1].kind == "mul"
     with pytest.raises(InputError, match="must be text"):
         parse(42)
+
+
+@pytest.mark.parametrize("text", [
+    "x*x + y*y + z*z - 1",
+    "-x^2 + 2^-y - (x - y - z) / 3",
+    "smooth_union(torus(1, 0.3), sphere(0, 0, 0.4, 0.75), 0.2) + 0.01*cos(9*x)^3",
+    "max(box(0.2, 0.1, 0, 1, 1, 1), -cylinder(0.4, 2)) - clamp(atan2(y, x), -1, 1) * floor(3*z)",
+    "smax(sphere(1), -sphere(0.5, 0, 0, 0.5), 0.1) * exp(-abs(x)) + log(1 + x^2) + tan(0.3*y)",
+    "min(x, y, z, 0.5) + max(x, -y) + sqrt(x^2 + 1) * pi",
+])
+def test_compiled_numpy_agrees_with_the_scalar_reference_interpreter(text):
+    from meshtool.refs.marching import scalar_value
+
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-1.5, 1.5, (200, 3))
+    e = compile_expression(text)
+    ours = e.evaluate(pts[:, 0], pts[:, 1], pts[:, 2])
+    ref = np.array([scalar_value(e.tree, *p) for p in pts.tolist()])
+    assert np.allclose(ours, ref, rtol=1e-13, atol=1e-13)

@@ -6,7 +6,8 @@
     crosscheck_squares(image, iso, spacing, origin, mesh) -> list of result dicts
         against scikit-image's measure.find_contours
     crosscheck_implicit(expr, bounds, shape, iso, mesh) -> list
-        the grid sampled whole, then crosscheck_marching
+        the compiled formula against a scalar interpreter of its parse tree (math module) at
+        2000 grid points, then the grid sampled whole and crosscheck_marching
 
 What is compared, and where the definitions differ:
 - libigl and VTK use the classic case table, whose vertices are the same as meshtool's (one per
@@ -277,21 +278,123 @@ def _at_points(v, origin, spacing):
     return (np.abs(u - np.round(u)) < 1e-6).all(axis=1)
 
 
-def crosscheck_implicit(expr, bounds, shape, iso, mesh, max_points=300 ** 3):
+_SHAPE_PARAMETERS = {"sphere": 1, "box": 3, "torus": 2, "cylinder": 2}
+
+
+def scalar_value(node, x, y, z):
+    """The parse tree's value at one point, by a plain interpreter over Python floats and the math
+    module: written apart from ops/expr.py's numpy compilation (no constant folding, no fast paths,
+    its own shape formulas), so that the two agree only if both are right."""
+    import math
+
+    def ev(n):
+        return scalar_value(n, x, y, z)
+
+    if node.kind == "num":
+        return float(node.value)
+    if node.kind == "var":
+        return {"x": x, "y": y, "z": z}[node.name]
+    if node.kind == "neg":
+        return -ev(node.args[0])
+    if node.kind in ("add", "mul"):
+        out = ev(node.args[0])
+        for op, arg in zip(node.name, node.args[1:], strict=True):
+            v = ev(arg)
+            if op == "+":
+                out += v
+            elif op == "-":
+                out -= v
+            elif op == "*":
+                out *= v
+            else:
+                out = _divide(out, v)
+        return out
+    if node.kind == "^":
+        return _power(ev(node.args[0]), ev(node.args[1]))
+    a = [ev(n) for n in node.args]
+    name = node.name
+    if name in _SHAPE_PARAMETERS:
+        params, centre = a, (0.0, 0.0, 0.0)
+        if len(a) == _SHAPE_PARAMETERS[name] + 3:
+            centre, params = a[:3], a[3:]
+        px, py, pz = x - centre[0], y - centre[1], z - centre[2]
+        if name == "sphere":
+            return math.sqrt(px * px + py * py + pz * pz) - params[0]
+        if name == "torus":
+            return math.hypot(math.hypot(px, py) - params[0], pz) - params[1]
+        if name == "box":
+            q = [abs(px) - params[0], abs(py) - params[1], abs(pz) - params[2]]
+            return math.sqrt(sum(max(c, 0.0) ** 2 for c in q)) + min(max(q), 0.0)
+        qr, qz = math.hypot(px, py) - params[0], abs(pz) - params[1]   # cylinder
+        return math.hypot(max(qr, 0.0), max(qz, 0.0)) + min(max(qr, qz), 0.0)
+    if name in ("smooth_union", "smin", "smooth_intersection", "smax"):
+        sign = 1.0 if name in ("smooth_union", "smin") else -1.0
+        p, q, k = sign * a[0], sign * a[1], max(a[2], 1e-300)
+        h = min(max(0.5 + 0.5 * (q - p) / k, 0.0), 1.0)
+        return sign * (q * (1 - h) + p * h - k * h * (1 - h))
+    one = {"abs": abs, "sqrt": lambda v: math.sqrt(v) if v >= 0 else math.nan,
+           "exp": lambda v: math.exp(v) if v < 709.0 else math.inf,
+           "log": lambda v: math.log(v) if v > 0 else (-math.inf if v == 0 else math.nan),
+           "sin": math.sin, "cos": math.cos, "tan": math.tan, "floor": math.floor}
+    if name in one:
+        return float(one[name](a[0]))
+    if name == "atan2":
+        return math.atan2(a[0], a[1])
+    if name == "min":
+        return min(a)
+    if name == "max":
+        return max(a)
+    if name == "clamp":
+        return min(max(a[0], a[1]), a[2])
+    raise ValueError(f"unknown function {name}")
+
+
+def _divide(a, b):
+    import math
+
+    if b == 0:
+        return math.nan if a == 0 or a != a else math.copysign(math.inf, a) * math.copysign(1.0, b)
+    return a / b
+
+
+def _power(a, b):
+    import math
+
+    try:
+        r = a ** b
+    except OverflowError:
+        return math.inf
+    except ZeroDivisionError:
+        return math.inf
+    return math.nan if isinstance(r, complex) else float(r)
+
+
+def crosscheck_implicit(expr, bounds, shape, iso, mesh, max_points=300 ** 3, samples=2000):
     from ..errors import InputError
     from ..ops.expr import compile_expression
 
     shape = tuple(int(n) for n in shape)
     if np.prod(shape) > max_points:
         raise InputError(f"--crosscheck samples the whole grid; {shape[0]}x{shape[1]}x{shape[2]} is more "
-                         "than "
-                         f"{max_points:,} points")
+                         f"than {max_points:,} points")
     b = np.asarray(bounds, dtype=np.float64)
     spacing = (b[3:] - b[:3]) / (np.array(shape) - 1)
     axes = [b[d] + np.arange(shape[d]) * spacing[d] for d in range(3)]
     x, y, z = np.meshgrid(*axes, indexing="ij")
-    volume = np.ascontiguousarray(compile_expression(expr).evaluate(x, y, z))
-    return crosscheck_marching(volume, iso, spacing, b[:3], mesh)
+    expression = compile_expression(expr)
+    volume = np.ascontiguousarray(expression.evaluate(x, y, z))
+    # the compiled formula against a plain scalar interpreter of the same parse tree
+    rng = np.random.default_rng(0)
+    pick = rng.integers(0, volume.size, min(samples, volume.size))
+    i, j, k = np.unravel_index(pick, volume.shape)
+    reference = np.array([scalar_value(expression.tree, float(axes[0][a]), float(axes[1][c]),
+                                       float(axes[2][d])) for a, c, d in zip(i, j, k, strict=True)])
+    ours = volume[i, j, k]
+    scale = np.maximum(1.0, np.abs(reference))
+    deviation = float(np.max(np.abs(ours - reference) / scale)) if len(pick) else 0.0
+    results = [_result("field values", f"a scalar interpreter (math module) at {len(pick)} grid points",
+                       deviation, 1e-12)]
+    return results + crosscheck_marching(volume, iso, spacing, b[:3], mesh)
 
 
 def crosscheck_squares(image, iso, spacing, origin, mesh):
