@@ -319,6 +319,9 @@ cdef inline uint64_t _mix(uint64_t h) noexcept nogil:
     return h
 
 
+cdef int64_t CHAIN_LIMIT = 64
+
+
 cdef inline int64_t _find(int64_t[::1] parent, int64_t x) noexcept nogil:
     # union-find root with path halving
     while parent[x] != x:
@@ -365,7 +368,36 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
     mask = <uint64_t>(size - 1)
     # per edge / per UV group tables, filled when an edge or group is created (np.empty: no
     # page is touched before it is needed)
-    table_arr = np.full(size, -1, dtype=np.int64)        # slot -> edge
+    # how many half-edges start at each (smaller) welded position: small -> chains, huge -> hash
+    n_pos = 1
+    for c in range(n):
+        if corner_pos[c] < 0:
+            raise ValueError("corner_pos must be >= 0")
+        if corner_pos[c] + 1 > n_pos:
+            n_pos = corner_pos[c] + 1
+    if n_pos > 4 * n + 16:
+        raise ValueError("corner_pos ids must be compact (welded ids)")
+    vertex_degree_arr = np.zeros(n_pos, dtype=np.int64)
+    head_arr = np.full(n_pos, -1, dtype=np.int64)
+    edge_next_arr = np.empty(max(n, 1), dtype=np.int64)
+    cdef int64_t[::1] vertex_degree = vertex_degree_arr
+    cdef int64_t[::1] head = head_arr
+    cdef int64_t[::1] edge_next = edge_next_arr
+    cdef bint need_table = False
+    with nogil:
+        for c in range(n):
+            if use_corner[c]:
+                a = corner_pos[c]
+                b = corner_pos[corner_next[c]]
+                if a != b:
+                    lo = a if a < b else b
+                    vertex_degree[lo] += 1
+                    if vertex_degree[lo] > CHAIN_LIMIT:
+                        need_table = True
+    if not need_table:
+        size = 1
+        mask = 0
+    table_arr = np.full(size, -1, dtype=np.int64)        # slot -> edge (only for huge degrees)
     edge_lo_arr = np.empty(max(n, 1), dtype=np.int64)     # edge -> smaller welded position
     edge_hi_arr = np.empty(max(n, 1), dtype=np.int64)
     edge_group_arr = np.empty(max(n, 1), dtype=np.int64)  # edge -> its first UV group
@@ -421,21 +453,37 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                 hi = a
                 ulo = ub
                 uhi = ua
-            slot = _mix(_mix(<uint64_t>lo ^ <uint64_t>0x9E3779B97F4A7C15) ^ <uint64_t>hi) & mask
-            while True:
-                e = table[slot]
+            if vertex_degree[lo] <= CHAIN_LIMIT:
+                # the edges of a vertex of small degree: a short chain from head[lo] (vertex ids
+                # are local in a mesh, so this stays in cache, unlike a hash table)
+                e = head[lo]
+                while e >= 0 and edge_hi[e] != hi:
+                    e = edge_next[e]
                 if e < 0:
                     e = n_edges
                     n_edges += 1
-                    table[slot] = e
                     edge_lo[e] = lo
                     edge_hi[e] = hi
                     edge_group[e] = -1
                     edge_groups[e] = 0
-                    break
-                if edge_lo[e] == lo and edge_hi[e] == hi:
-                    break
-                slot = (slot + 1) & mask
+                    edge_next[e] = head[lo]
+                    head[lo] = e
+            else:  # a vertex of huge degree (a fan's centre): its edges go through the hash table
+                slot = _mix(_mix(<uint64_t>lo ^ <uint64_t>0x9E3779B97F4A7C15) ^ <uint64_t>hi) & mask
+                while True:
+                    e = table[slot]
+                    if e < 0:
+                        e = n_edges
+                        n_edges += 1
+                        table[slot] = e
+                        edge_lo[e] = lo
+                        edge_hi[e] = hi
+                        edge_group[e] = -1
+                        edge_groups[e] = 0
+                        break
+                    if edge_lo[e] == lo and edge_hi[e] == hi:
+                        break
+                    slot = (slot + 1) & mask
             h = n_he
             n_he += 1
             he_corner[h] = c

@@ -179,25 +179,22 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
     triangle_mesh = mesh.is_triangle_mesh()
 
     # ------------------------------------------------------------------ areas, triangles
-    area_uv = _face_signed_uv_areas(mesh, corner_uv, corner_next)
-    area_uv[~face_uv] = 0.0
-    tri_corner, tri_face = _triangulate_uv(mesh, corner_uv, face_uv, area_uv)
-    if triangle_mesh and len(tri_face) == nf:  # every face a UV triangle: views, no copies
-        tri_uv = corner_uv.reshape(-1, 3, 2)
-        tri_p = mesh.positions[mesh.corner_position].reshape(-1, 3, 3)
+    if triangle_mesh:  # the shoelace of a triangle is its one triangle's signed area (below)
+        tri_corner, tri_face = _triangulate_uv(mesh, corner_uv, face_uv, None)
     else:
-        tri_uv = corner_uv[tri_corner]
-        tri_p = mesh.positions[mesh.corner_position[tri_corner]]
-    tri_e1, tri_e2 = tri_p[:, 1] - tri_p[:, 0], tri_p[:, 2] - tri_p[:, 0]
-    del tri_p
-    tri_dbl = _cross_norm(tri_e1, tri_e2)  # twice each triangle's 3D area
+        area_uv = _face_signed_uv_areas(mesh, corner_uv, corner_next)
+        area_uv[~face_uv] = 0.0
+        tri_corner, tri_face = _triangulate_uv(mesh, corner_uv, face_uv, area_uv)
+    whole = triangle_mesh and len(tri_face) == nf  # every face a UV triangle: views, no copies
+    tri_uv = corner_uv.reshape(-1, 3, 2) if whole else corner_uv[tri_corner]
+    tri_signed, tri_dbl, tri_s1, tri_s2 = _triangle_measures(mesh, tri_uv, None if whole else tri_corner)
     if triangle_mesh:
+        area_uv = np.zeros(nf)
+        area_uv[tri_face] = tri_signed
         area_3d = np.zeros(nf)
         area_3d[tri_face] = 0.5 * tri_dbl
-        tri_signed = area_uv[tri_face]
     else:
         area_3d = face_areas(mesh)
-        tri_signed = uv_overlap.signed_areas(tri_uv)
 
     # ------------------------------------------------------------------ islands, seams
     topo = _uv_edge_topology(mesh, uv_all, corner_next, corner_uv_face, corner_face)
@@ -236,7 +233,7 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
 
     # ------------------------------------------------------------------ stretch
     face_stretch, face_area_dist, face_angle_dist = _stretch(
-        tri_uv, tri_e1, tri_e2, tri_dbl, tri_signed, tri_face, area_3d, area_uv, measurable, face_island,
+        tri_s1, tri_s2, tri_dbl, tri_signed, tri_face, area_3d, area_uv, measurable, face_island,
         island_scale, nf, triangle_mesh)
     max_stretch = float(opts["max_stretch"])
     stretched = np.nan_to_num(face_stretch, nan=0.0) > max_stretch
@@ -595,12 +592,53 @@ def _out_of_range(mesh, corner_uv, corner_face, face_uv, opts):
     return (straddle | not_udim) & face_uv, details
 
 
-def _stretch(tri_uv, e1, e2, dbl, tri_signed, tri_face, area_3d, area_uv, measurable, face_island,
+_CHUNK = 1 << 16  # triangles per chunk: temporaries stay in cache-sized, reused buffers
+
+
+def _triangle_measures(mesh: Mesh, tri_uv: np.ndarray, tri_corner: np.ndarray | None):
+    """Per triangle (K,): signed UV area, twice the 3D area, singular values s1 >= s2 of the
+    Jacobian of the map from the triangle's own 3D plane to UV (nan where the 3D triangle has no
+    area). tri_corner None means triangle k is corners 3k..3k+2.
+
+    Computed in chunks, so that a million triangles do not allocate dozens of full-size temporaries.
+    """
+    k = len(tri_uv)
+    signed, dbl, s1, s2 = np.empty(k), np.empty(k), np.empty(k), np.empty(k)
+    cp = mesh.corner_position
+    for lo in range(0, k, _CHUNK):
+        hi = min(lo + _CHUNK, k)
+        corners = (np.arange(3 * lo, 3 * hi).reshape(-1, 3) if tri_corner is None else tri_corner[lo:hi])
+        p = mesh.positions[cp[corners]]
+        t = tri_uv[lo:hi]
+        e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+        d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+        signed[lo:hi] = 0.5 * (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+        two_area = _cross_norm(e1, e2)
+        dbl[lo:hi] = two_area
+        # the triangle in its own plane: e1 along x, e2 = (x2, y2); J = [d1 d2] [[l1 x2] [0 y2]]^-1
+        l1 = np.sqrt(np.einsum("ij,ij->i", e1, e1))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x2 = np.einsum("ij,ij->i", e1, e2) / l1
+            y2 = two_area / l1
+            inv00, inv01, inv11 = 1.0 / l1, -x2 / (l1 * y2), 1.0 / y2
+            a = d1[:, 0] * inv00
+            b = d1[:, 0] * inv01 + d2[:, 0] * inv11
+            c = d1[:, 1] * inv00
+            d = d1[:, 1] * inv01 + d2[:, 1] * inv11
+            # singular values of [[a, b], [c, d]] in closed form
+            q = np.hypot(0.5 * (a + d), 0.5 * (c - b))
+            r = np.hypot(0.5 * (a - d), 0.5 * (c + b))
+        s1[lo:hi] = q + r
+        s2[lo:hi] = np.abs(q - r)
+    return signed, dbl, s1, s2
+
+
+def _stretch(s1, s2, dbl, tri_signed, tri_face, area_3d, area_uv, measurable, face_island,
              island_scale, nf, triangle_mesh):
     """Per face (F,): stretch, area distortion, angle distortion (nan where not measured).
 
-    tri_uv (K, 3, 2) UV triangles, e1, e2 (K, 3) their 3D edge vectors from corner 0, dbl (K,)
-    twice their 3D areas, tri_signed (K,) signed UV areas.
+    s1, s2 (K,) singular values of each triangle's Jacobian (_triangle_measures), dbl (K,) twice
+    its 3D area, tri_signed (K,) its signed UV area; island_scale (I,) sqrt(UV area / 3D area).
     """
     face_stretch = np.full(nf, np.nan)
     face_area = np.full(nf, np.nan)
@@ -610,32 +648,17 @@ def _stretch(tri_uv, e1, e2, dbl, tri_signed, tri_face, area_3d, area_uv, measur
         # a polygon's sliver triangles (collinear corners) carry none of its area: leave them out
         keep &= dbl > 2e-3 * area_3d[tri_face]
         keep &= np.abs(tri_signed) > 1e-3 * np.abs(area_uv[tri_face])
-    if not keep.all():
-        tri_uv, e1, e2, dbl, tri_face = tri_uv[keep], e1[keep], e2[keep], dbl[keep], tri_face[keep]
-    if not len(tri_face):
-        return face_stretch, face_area, face_angle
     tf = tri_face
-    t = tri_uv
-    # the triangle in its own plane: e1 along x, e2 = (x2, y2)
-    l1 = np.sqrt(np.einsum("ij,ij->i", e1, e1))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x2 = np.einsum("ij,ij->i", e1, e2) / l1
-        y2 = dbl / l1
-        # J = [t1 - t0, t2 - t0] @ inverse([[l1, x2], [0, y2]])
-        d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
-        inv00, inv01, inv11 = 1.0 / l1, -x2 / (l1 * y2), 1.0 / y2
-        a = d1[:, 0] * inv00
-        b = d1[:, 0] * inv01 + d2[:, 0] * inv11
-        c = d1[:, 1] * inv00
-        d = d1[:, 1] * inv01 + d2[:, 1] * inv11
-        # singular values of [[a, b], [c, d]] in closed form
-        q = np.hypot(0.5 * (a + d), 0.5 * (c - b))
-        r = np.hypot(0.5 * (a - d), 0.5 * (c + b))
+    if not keep.all():
+        s1, s2, dbl, tf = s1[keep], s2[keep], dbl[keep], tf[keep]
+    if not len(tf):
+        return face_stretch, face_area, face_angle
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         scale = island_scale[face_island[tf]]
-        s1 = (q + r) / scale
-        s2 = np.abs(q - r) / scale
-        stretch = np.maximum(s1, 1.0 / s2)
-        area_ratio = s1 * s2
+        n1 = s1 / scale
+        n2 = s2 / scale
+        stretch = np.maximum(n1, 1.0 / n2)
+        area_ratio = n1 * n2
         area_dist = np.maximum(area_ratio, 1.0 / area_ratio)
         angle_dist = s1 / s2
     good = np.isfinite(stretch) & np.isfinite(angle_dist) & (dbl > 0)
