@@ -1,7 +1,9 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
-"""Native ear cutting of many 2D polygons in one call (the loop numpy cannot express).
+"""Native ear cutting of many 2D polygons in one call (the loop numpy cannot express), and the
+diagonal choice of many quads in one pass (numpy's version is slower than VTK on 1M quads).
 
     earcut_batch(xy, poly_start, quality=False) -> (triangles, flags)
+    split_quads(positions, corner_position, quad_corner, slot, out, quality=False) -> not_simple
 
     xy          float64 (C, 2)   corner coordinates of all polygons, polygon i owning rows
                                  poly_start[i]:poly_start[i+1], counter-clockwise (positive area)
@@ -18,6 +20,11 @@ Ear cutting (course notes: "Polygonecke ist Ohr, wenn Innenwinkel kleiner 180 Gr
 im Dreieck liegt"): a strictly convex corner b (neighbours a, c) is an ear when no *non-convex*
 corner lies in the closed triangle (a, b, c) (in a simple polygon, a triangle that holds any corner
 holds a reflex one). Cut it, reclassify a and c, repeat until three corners remain.
+
+Which corners are tested: first every corner in ring order, then (a FIFO) only the two
+neighbours of each cut, since in a simple polygon a cut changes no other corner's ear status; the
+corner right after a cut waits one round (cutting it at once fans slivers from the cut's previous
+corner). With --quality a max-heap on the ear's minimum angle replaces the FIFO.
 
 Speed for huge polygons: the non-convex corners sit in a uniform grid over the polygon's bounding
 box (about one per cell) and in a doubly linked list; an ear test visits the cells under the
