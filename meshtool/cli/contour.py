@@ -107,7 +107,8 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
 
     from ..ops.marching import marching_cubes, marching_squares
 
-    array, file_spacing, file_origin = read_volume(volume)
+    with common.stage(f"reading {common.source_name(volume)}"):
+        array, file_spacing, file_origin = read_volume(volume)
     ndim = array.ndim
     if ndim not in (2, 3):
         raise InputError(f"the array has {ndim} dimension(s); 2 (marching squares) or 3 (marching cubes) "
@@ -118,7 +119,8 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
         raise click.UsageError("a 3D volume needs --spacing and --origin with 3 numbers")
     try:
         if ndim == 3:
-            mesh = marching_cubes(array, iso, spacing, origin)
+            with common.stage("marching cubes"):
+                mesh = marching_cubes(array, iso, spacing, origin)
             summary = f"contour: {array.shape[0]}x{array.shape[1]}x{array.shape[2]} volume, " \
                       f"{len(mesh.positions)} vertices, {mesh.n_faces} triangles"
         else:
@@ -134,9 +136,8 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
     if crosscheck:
         from ..refs import marching as refs
 
-        if ndim == 3:
-            values = np.asarray(array, dtype=np.float64)
-            results = refs.crosscheck_marching(values, iso, spacing, origin, mesh)
-        else:
-            results = refs.crosscheck_squares(np.asarray(array, dtype=np.float64), iso, spacing, origin, mesh)
+        values = np.asarray(array, dtype=np.float64)
+        check = refs.crosscheck_marching if ndim == 3 else refs.crosscheck_squares
+        with common.stage("crosschecking"):
+            results = check(values, iso, spacing, origin, mesh)
         click.get_current_context().exit(common.print_crosscheck(results))

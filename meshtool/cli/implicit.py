@@ -63,7 +63,8 @@ def command(expr, bounds, resolution, iso, normals, max_cells, output, precision
     """
     from ..ops.implicit import implicit
 
-    mesh = implicit(expr, bounds, resolution, iso=iso, normals=normals, max_cells=max_cells)
+    with common.stage("evaluating and marching"):
+        mesh = implicit(expr, bounds, resolution, iso=iso, normals=normals, max_cells=max_cells)
     common.write_mesh(mesh, output, precision)
     shape = resolution * 3 if len(resolution) == 1 else resolution
     common.report(f"implicit: grid {shape[0]}x{shape[1]}x{shape[2]}, {len(mesh.positions)} vertices, "
@@ -71,5 +72,6 @@ def command(expr, bounds, resolution, iso, normals, max_cells, output, precision
     if crosscheck:
         from ..refs.marching import crosscheck_implicit
 
-        click.get_current_context().exit(
-            common.print_crosscheck(crosscheck_implicit(expr, bounds, shape, iso, mesh)))
+        with common.stage("crosschecking"):
+            results = crosscheck_implicit(expr, bounds, shape, iso, mesh)
+        click.get_current_context().exit(common.print_crosscheck(results))
