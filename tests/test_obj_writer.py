@@ -53,9 +53,11 @@ def test_floats_come_back_bit_identical(values):
 def test_format_double_round_trips_through_python(x):
     text = _native.format_double(x)
     assert struct.pack("<d", float(text)) == struct.pack("<d", x)
-    # never longer than 17 significant digits, never padded
-    mantissa = text.lstrip(b"-").split(b"e")[0].replace(b".", b"").strip(b"0")
-    assert len(mantissa) <= 17
+    # exactly as many significant digits as Python's repr (the shortest that round-trips)
+    def significant(t):
+        return len(t.lstrip("-").split("e")[0].replace(".", "").strip("0"))
+
+    assert significant(text.decode()) == significant(repr(x))
     if b"." in text and b"e" not in text:
         assert not text.endswith(b"0")
 

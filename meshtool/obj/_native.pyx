@@ -1415,10 +1415,63 @@ cdef int _format_double(double x, int precision, char* out) noexcept nogil:
         if t == nearbyint(t):
             return _fixed(<uint64_t>t, 0, negative, out)
     length = _grisu2(a, digits, &K)
+    if length >= 16:
+        length = _shorten(a, digits, length, &K)
     if negative:
         out[0] = 45
         n = 1
     return n + _layout(digits, length, K, out + n)
+
+
+cdef inline bint _reads_as(uint64_t mantissa, int64_t exp10, double a) noexcept nogil:
+    """Does the decimal mantissa * 10^exp10 read back (correctly rounded) as a?"""
+    cdef double value
+    cdef char text[48]
+    cdef char* endp
+    cdef int n
+    if mantissa < (<uint64_t>1 << 53) and -22 <= exp10 <= 22:
+        value = <double>mantissa * P10[exp10] if exp10 >= 0 else <double>mantissa / P10[-exp10]
+        return value == a
+    if HAVE_EXTENDED and -27 <= exp10 <= 27 and _extended(mantissa, exp10, &value):
+        return value == a
+    n = _utoa(mantissa, text)
+    text[n] = 101
+    n += 1
+    if exp10 < 0:
+        text[n] = 45
+        n += 1
+    n += _utoa(<uint64_t>(-exp10 if exp10 < 0 else exp10), text + n)
+    text[n] = 0
+    return strtod(text, &endp) == a
+
+
+cdef int _shorten(double a, char* digits, int length, int* K) noexcept nogil:
+    """Grisu2 is not always shortest (about 0.07% of random doubles get a digit more): drop the
+    last digit while one of the two shorter neighbours (nearest first) reads back as a."""
+    cdef uint64_t head
+    cdef uint64_t candidates[2]
+    cdef int i, j
+    while length > 1:
+        head = 0
+        for i in range(length - 1):
+            head = head * 10 + <uint64_t>(digits[i] - 48)
+        if digits[length - 1] >= 53:   # the dropped digit >= 5: rounding up is nearer
+            candidates[0] = head + 1
+            candidates[1] = head
+        else:
+            candidates[0] = head
+            candidates[1] = head + 1
+        for j in range(2):
+            if _reads_as(candidates[j], K[0] + 1, a):
+                break
+        else:
+            return length
+        length = _utoa(candidates[j], digits)     # value = digits * 10^(K + 1)
+        K[0] += 1
+        while length > 1 and digits[length - 1] == 48:
+            length -= 1
+            K[0] += 1
+    return length
 
 
 def format_double(double x, int precision=-1):

@@ -6,8 +6,8 @@
 
 Lossless: parse_obj(format_obj(m)) equals m (Mesh.differences empty) for every valid mesh whose
 names are plain (no leading/trailing/double blanks, no control characters, no token starting with
-'#'): the same arrays, every float64 bit-identical (shortest round-trip digits: `1`, `0.1`,
-`1e-7`; Grisu2, one digit longer than the shortest in well under 0.1% of random doubles), the same
+'#'): the same arrays, every float64 bit-identical (the shortest digits that read back as the same
+float64: `1`, `0.1`, `1e-7`; Grisu2, then shortened where it was not minimal), the same
 name tables in the same order (a mesh whose tables are not in order of first use gets the names
 listed once at the top so that reading them back interns them in order). `precision=N` writes at
 most N digits after the decimal point instead (trailing zeros dropped), which is lossy by design.
