@@ -252,3 +252,15 @@ def test_cli_crosscheck_exits_1_when_the_mesh_deviates(monkeypatch):
                      "-o", "/dev/null", "--crosscheck")
     assert code == 1, text
     assert "crosscheck: edge vertex positions vs libigl marching_cubes" in text and "FAIL" in text
+
+
+def test_modules_import_no_heavy_library():
+    import subprocess
+    import sys
+
+    code = ("import sys, meshtool.cli.implicit, meshtool.cli.contour, meshtool.ops.implicit, "
+            "meshtool.ops.marching, meshtool.ops.expr; "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('vtk', 'vtkmodules', 'pyvista', 'igl', 'skimage', 'scipy', 'trimesh', 'manifold3d')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
