@@ -63,6 +63,13 @@ def random_star(n: int = 100_000, seed: int = 0):
     return np.stack([r * np.cos(t), r * np.sin(t)], 1)
 
 
+def gear_outline(n: int = 100_000):
+    """A wavy round outline of n corners (1000 shallow teeth): concave everywhere but mildly."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 1 + 0.05 * np.sin(1000 * t) + 0.02 * np.sin(37 * t)
+    return np.stack([r * np.cos(t), r * np.sin(t)], 1)
+
+
 def _vtk_cells(start, corners):
     deg = np.diff(start)
     return np.insert(corners, start[:-1], deg)
@@ -74,7 +81,8 @@ def run(report):
     warnings.simplefilter("ignore")
     _quads(report)
     _mixed(report)
-    for name, xy in (("spiral band", spiral_band()), ("random star", random_star())):
+    for name, xy in (("spiral band", spiral_band()), ("random star", random_star()),
+                     ("gear outline", gear_outline())):
         _big_polygon(report, name, xy)
 
 
