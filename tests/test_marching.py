@@ -91,6 +91,26 @@ def test_classic_table_equals_libigl_for_every_case():
             assert m.n_faces == len(F)
 
 
+def test_classic_table_equals_vtk_flying_edges_up_to_orientation():
+    pv = pytest.importorskip("pyvista")
+    corners = marching._CORNER.astype(float)
+    mid = {tuple(((corners[a] + corners[b]) / 2).tolist()): e
+           for e, (a, b) in enumerate(marching._EDGE_CORNERS)}
+    for case in range(1, 255):
+        vol = np.ones((2, 2, 2))
+        for c in range(8):
+            if (case >> c) & 1:
+                vol[tuple(marching._CORNER[c])] = -1.0
+        image = pv.ImageData(dimensions=(2, 2, 2))
+        image.point_data["s"] = vol.ravel(order="F")
+        contour = image.contour([0.0], scalars="s", method="flying_edges")
+        points = np.asarray(contour.points, dtype=float)
+        faces = contour.faces.reshape(-1, 4)[:, 1:]
+        theirs = sorted(tuple(sorted(mid[tuple(points[v].tolist())] for v in f)) for f in faces)
+        ours = sorted(tuple(sorted(int(ch, 16) for ch in t)) for t in marching._CLASSIC[case].split())
+        assert ours == theirs, case
+
+
 # ------------------------------------------------------------------------------- smooth fields
 
 def test_smooth_field_matches_libigl_vertex_for_vertex_and_triangle_for_triangle():

@@ -84,7 +84,7 @@ _FACES = _faces()
 # The classic table: for each case (bit c set = corner c inside), its triangles as triples of edge
 # numbers (hex digits, in the numbering above), oriented outward. It is the table of Lorensen &
 # Cline as published by Paul Bourke (public domain) and used by libigl and VTK, re-expressed in
-# this module's corner and edge numbering (tests/test_marching_table.py checks it against both).
+# this module's corner and edge numbering (tests/test_marching.py checks it against both).
 # On its own it is not crack-free: its complementary cases resolve an ambiguous face the opposite
 # way from their base cases. It is used only where it agrees with the face decisions below.
 _CLASSIC = [
