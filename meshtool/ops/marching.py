@@ -60,7 +60,6 @@ _CORNER_T = [(c & 1, (c >> 1) & 1, (c >> 2) & 1) for c in range(8)]
 _CORNER = np.array(_CORNER_T, dtype=np.int64)
 _EDGE_CORNERS = [(c, c | (1 << axis)) for axis in range(3) for c in range(8) if not (c >> axis) & 1]
 _EDGE_AXIS = np.array([axis for axis in range(3) for _ in range(4)], dtype=np.int64)
-_EDGE_LOW = np.array([_CORNER[a] for a, _ in _EDGE_CORNERS], dtype=np.int64)  # (12, 3) offsets
 
 
 def _faces():
@@ -399,9 +398,8 @@ class _SlabMarcher:
         # Every array of a slab is addressed by the flat index i * ny * nz + j * nz + k of a grid
         # point (an edge by its lower end, a cell by its lower corner), so shifted 1-D slices do the
         # neighbour arithmetic; rows that wrap around (j = ny - 1 or k = nz - 1) are dropped.
-        # The edge maps of the three axes lie one after the other: axis a at a * map_size.
+        # The edge-id maps of the three axes lie one after the other: axis a from a * (slab points).
         self.corner_step = np.array([dx * plane + dy * nz + dz for dx, dy, dz in _CORNER_T], dtype=np.int64)
-        self.edge_step = np.array([plane, nz, 1], dtype=np.int64)
         self.edge_local = np.array([self.corner_step[a] for a, _ in _EDGE_CORNERS], dtype=np.int64)
 
     def add_slab(self, i0: int, values: np.ndarray):
