@@ -249,8 +249,13 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
     bx, by = px[nxt] - px, py[nxt] - py
     cross = ax * by - ay * bx
     all_left = np.minimum.reduceat(cross, kstart[:-1]) > 0
-    turning = np.add.reduceat(np.arctan2(cross, ax * bx + ay * by), kstart[:-1])
-    wound = all_left & (turning > 3 * np.pi)
+    wound = np.zeros(len(keep), dtype=bool)
+    if all_left.any():
+        left = np.flatnonzero(all_left)
+        lrows = gather_ranges(kstart[left], kdeg[left])
+        lstart = np.cumsum(kdeg[left]) - kdeg[left]
+        dot = ax[lrows] * bx[lrows] + ay[lrows] * by[lrows]
+        wound[left] = np.add.reduceat(np.arctan2(cross[lrows], dot), lstart) > 3 * np.pi
     convex = all_left & ~wound
     cut = np.arange(len(keep)) if quality else np.flatnonzero(~convex)
     if len(cut) == 0:
