@@ -638,3 +638,21 @@ def test_quality_prefers_rounder_ears_on_a_convex_40_gon():
     assert np.allclose(fan, 4.5)
     assert best.mean() > 8.0 and best.min() >= 4.5 - 1e-9
     assert_exact_cover(xy, triangulate_polygon(xy, quality=True))
+
+
+def test_zero_area_ngons_mixed_into_a_batch_keep_everyone_in_place():
+    line = [[k, 2 * k, 0] for k in range(6)]                                  # zero area 6-gon
+    dart = [[0, 0, 1], [4, 0, 1], [4, 4, 1], [2, 1, 1], [0, 4, 1], [-1, 2, 1]]  # concave 6-gon
+    t = np.linspace(0, 2 * np.pi, 7, endpoint=False)
+    round7 = np.column_stack([np.cos(t), np.sin(t), np.full(7, 2.0)])       # convex 7-gon
+    positions = np.concatenate([line, dart, round7])
+    mesh = Mesh.from_polygons(positions, [range(0, 6), range(6, 12), range(12, 19), range(0, 6)])
+    out = no_warnings(triangulate, mesh)
+    tri = out.corner_position.reshape(-1, 3)
+    assert len(tri) == 4 + 4 + 5 + 4
+    assert tri[:4].tolist() == [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5]]      # fanned
+    assert tri[13:].tolist() == tri[:4].tolist()
+    assert tri[8:13].tolist() == [[12, 12 + j, 13 + j] for j in range(1, 6)]  # convex: fan
+    dart_tri = tri[4:8] - 6
+    xy = np.array(dart, float)[:, :2]
+    assert_exact_cover(xy, dart_tri)
