@@ -656,3 +656,26 @@ def test_zero_area_ngons_mixed_into_a_batch_keep_everyone_in_place():
     dart_tri = tri[4:8] - 6
     xy = np.array(dart, float)[:, :2]
     assert_exact_cover(xy, dart_tri)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_a_batch_cuts_each_face_as_it_would_be_cut_alone(seed):
+    """Face order, slots and corner mapping: one mesh of mixed faces (triangles, quads, convex,
+    concave, zero-area, self-intersecting n-gons, shared and repeated positions) gives, face by
+    face, exactly the triangles the face gets on its own."""
+    rng = np.random.default_rng(seed)
+    positions = rng.integers(0, 5, (40, 3)).astype(float)
+    positions[:, 2] = np.where(rng.random(40) < 0.5, 0.0, positions[:, 2])
+    faces = [rng.integers(0, 40, int(k)) for k in rng.integers(3, 12, 30)]
+    mesh = Mesh.from_polygons(positions, faces)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = triangulate(mesh)
+        tri = out.corner_position.reshape(-1, 3)
+        row = 0
+        for face in faces:
+            alone = triangulate(Mesh.from_polygons(positions, [face])).corner_position.reshape(-1, 3)
+            assert np.array_equal(tri[row:row + len(face) - 2], alone)
+            row += len(face) - 2
+    assert row == len(tri)

@@ -264,16 +264,22 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
     from ._earcut import earcut_batch
 
     cdeg = kdeg[cut]
+    # rows of the cut polygons' corners, and their original corner ids
     if len(cut) == len(keep):
-        crow, cstart = np.arange(len(px)), kstart
+        cstart = kstart
+        xy = np.stack([px, py], 1)
+        cut_ids = corner_ids if len(keep) == npoly else corner_ids[rows]
     else:
         crow = gather_ranges(kstart[cut], cdeg)
         cstart = np.zeros(len(cut) + 1, dtype=np.int64)
         np.cumsum(cdeg, out=cstart[1:])
-    xy = np.stack([px[crow], py[crow]], 1)
+        xy = np.stack([px[crow], py[crow]], 1)
+        cut_ids = corner_ids[rows[crow]]
     tri_rows, flags = earcut_batch(xy, cstart, quality)
     faces = ngons[keep[cut]]
-    slots = gather_ranges(tri_start[faces], deg[faces] - 2)
-    corners[slots] = corner_ids[rows[crow[tri_rows]]]
+    if len(faces) == len(deg):
+        corners[:] = cut_ids[tri_rows]        # every face is cut: the slots are all rows in order
+    else:
+        corners[gather_ranges(tri_start[faces], deg[faces] - 2)] = cut_ids[tri_rows]
     not_simple[keep[cut]] = (flags >= 2) | wound[cut]
     return not_simple
