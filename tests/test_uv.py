@@ -236,7 +236,11 @@ def test_collapsed_face_is_degenerate():
     c = checks(Mesh.from_polygons(p, t, texcoords=uv, face_texcoords=ft))
     assert c["degenerate"]["count"] == 1 and c["degenerate"]["faces"] == [37]
     assert c["flipped"]["count"] == 0 and c["overlap"]["count"] == 0
-    assert c["stretch"]["max"] == pytest.approx(1.0, abs=1e-9)  # left out of the stretch figures
+    assert c["islands"]["count"] == 1  # still attached to its island through corner 0
+    # left out of the stretch figures, but its island lost that face's UV area: the island scale
+    # is 0.8 sqrt(127/128), so every other face is stretched by sqrt(128/127)
+    assert c["stretch"]["max"] == pytest.approx(np.sqrt(128 / 127), rel=1e-12)
+    assert c["stretch"]["p95"] == pytest.approx(np.sqrt(128 / 127), rel=1e-12)
 
 
 def test_collinear_face_is_degenerate_but_tiny_island_scale_is_not():

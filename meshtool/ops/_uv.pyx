@@ -333,7 +333,8 @@ cdef inline int64_t _find(int64_t[::1] parent, int64_t x) noexcept nogil:
 def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv,
                      const int64_t[::1] corner_next, const int64_t[::1] corner_face,
                      const unsigned char[::1] use_corner, Py_ssize_t n_faces):
-    """Half-edges of the UV faces grouped by 3D edge and by UV pair; islands by union-find.
+    """Half-edges of the UV faces grouped by 3D edge and by UV pair; islands by union-find over
+    shared wedges (corners with the same welded position and the same welded UV).
 
     corner_pos   (C,) int64 welded position id of each corner
     corner_uv    (C,) int64 welded UV id of each corner
@@ -345,7 +346,7 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
        he_interior (H,) bool  another half-edge has the same 3D edge and the same UV pair
        he_seam (H,) int64     seam number of the half-edge's 3D edge, -1 when it is no seam
        seam_first (S,) int64  index into he_* of the first half-edge of each seam edge
-       n_islands, face_island (F,) int64  faces joined through interior half-edges, numbered by
+       n_islands, face_island (F,) int64  faces joined through shared wedges, numbered by
                               their lowest face; -1 for faces with no UV corner
     A 3D edge is a seam when its half-edges carry two or more distinct UV pairs.
     """
@@ -432,6 +433,33 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
     cdef int64_t[::1] root_label = root_label_arr
     cdef unsigned char[::1] has_uv = has_uv_arr
     cdef int64_t n_islands = 0, last
+    # wedges (position, UV) for the islands: chained per vertex, hashed for vertices with more
+    # than CHAIN_LIMIT corners (the table is allocated only if there is such a vertex)
+    cdef Py_ssize_t wsize = 16, n_wedges = 0, w
+    while wsize < n + n // 4 + 1:
+        wsize *= 2
+    corners_at_arr = np.zeros(n_pos, dtype=np.int64)
+    cdef int64_t[::1] corners_at = corners_at_arr
+    cdef bint need_wedge_table = False
+    with nogil:
+        for c in range(n):
+            if use_corner[c]:
+                corners_at[corner_pos[c]] += 1
+                if corners_at[corner_pos[c]] > CHAIN_LIMIT:
+                    need_wedge_table = True
+    wedge_table_arr = np.full(wsize if need_wedge_table else 1, -1, dtype=np.int64)
+    cdef uint64_t wmask = <uint64_t>(wedge_table_arr.shape[0] - 1)
+    wedge_head_arr = np.full(n_pos, -1, dtype=np.int64)
+    wedge_pos_arr = np.empty(max(n, 1), dtype=np.int64)
+    wedge_uv_arr = np.empty(max(n, 1), dtype=np.int64)
+    wedge_face_arr = np.empty(max(n, 1), dtype=np.int64)
+    wedge_next_arr = np.empty(max(n, 1), dtype=np.int64)
+    cdef int64_t[::1] wedge_head = wedge_head_arr
+    cdef int64_t[::1] wedge_pos = wedge_pos_arr
+    cdef int64_t[::1] wedge_uv = wedge_uv_arr
+    cdef int64_t[::1] wedge_face = wedge_face_arr
+    cdef int64_t[::1] wedge_next = wedge_next_arr
+    cdef int64_t[::1] wedge_table = wedge_table_arr
     with nogil:
         for c in range(n):
             if not use_corner[c]:
@@ -509,17 +537,51 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                 else:
                     group_next[last] = g
                 edge_groups[e] += 1
-            else:
-                f = corner_face[he_corner[group_first[g]]]
-                r1 = _find(parent, corner_face[c])
-                r2 = _find(parent, f)
-                if r1 != r2:
-                    if r1 < r2:
-                        parent[r2] = r1
-                    else:
-                        parent[r1] = r2
             group_count[g] += 1
             he_group[h] = g
+        # islands: faces sharing a wedge (the same welded position with the same welded UV) join.
+        # A vertex's wedges form a short chain (a vertex has few corners); a vertex with more than
+        # CHAIN_LIMIT corners (a fan's centre) keeps its wedges in the hash table instead.
+        for c in range(n):
+            if not use_corner[c]:
+                continue
+            a = corner_pos[c]
+            ua = corner_uv[c]
+            if corners_at[a] <= CHAIN_LIMIT:
+                w = wedge_head[a]
+                while w >= 0 and wedge_uv[w] != ua:
+                    w = wedge_next[w]
+                if w < 0:
+                    w = n_wedges
+                    n_wedges += 1
+                    wedge_uv[w] = ua
+                    wedge_pos[w] = a
+                    wedge_face[w] = corner_face[c]
+                    wedge_next[w] = wedge_head[a]
+                    wedge_head[a] = w
+                    continue
+            else:
+                slot = _mix(_mix(<uint64_t>a ^ <uint64_t>0x2545F4914F6CDD1D) ^ <uint64_t>ua) & wmask
+                while True:
+                    w = wedge_table[slot]
+                    if w < 0 or (wedge_pos[w] == a and wedge_uv[w] == ua):
+                        break
+                    slot = (slot + 1) & wmask
+                if w < 0:
+                    w = n_wedges
+                    n_wedges += 1
+                    wedge_uv[w] = ua
+                    wedge_pos[w] = a
+                    wedge_face[w] = corner_face[c]
+                    wedge_table[slot] = w
+                    continue
+            r1 = _find(parent, corner_face[c])
+            r2 = _find(parent, wedge_face[w])
+            if r1 != r2:
+                if r1 < r2:
+                    parent[r2] = r1
+                else:
+                    parent[r1] = r2
         # islands numbered by their lowest face
         for c in range(n_faces):
             if not has_uv[c]:

@@ -10,9 +10,12 @@ Definitions (every check looks only at faces whose corners all have texcoords, "
 - UV coordinates are the first two texcoord components. Texcoords with equal (u, v) are the same
   UV point, and positions with equal (x, y, z) the same 3D point ("welded"), so files that split
   vertices at seams (or repeat texcoords) give the same answers as files that share them.
-- island: faces connected through edges that are shared in 3D and carry the same UV at both ends
-  on both sides (i.e. the surface cut open along its UV seams). Stacked copies or mirrored halves
-  that only share UV space, not 3D edges, are separate islands.
+- island: faces connected through shared wedges: corners with the same (welded) 3D position and
+  the same (welded) UV, as Blender's UV islands. Stacked copies or mirrored halves that only share
+  UV space, not 3D points with their UVs, are separate islands; a face whose corners were
+  permuted stays in its island (and is flipped), as long as one corner still matches.
+- UV border: a half-edge is on its island's UV border when no other face has the same 3D edge with
+  the same UVs at both ends (seams and open boundaries); borders give the padding gaps.
 - winding: a face's 3D winding is its corner order, so its UV signed area (shoelace) is positive
   when the UV image keeps that winding. An island's reference winding is the sign of the sum of its
   faces' signed UV areas (the area-weighted majority). An island whose reference is negative is a
@@ -387,7 +390,7 @@ class _UVTopology:
 
     he_corner      int64 (H,) the corner owning each half-edge (half-edges of UV faces, real edges)
     he_interior    bool (H,) another half-edge has the same 3D edge and the same UVs (not a UV border)
-    link_a, link_b int64 (L,) faces joined through an interior edge
+    link_a, link_b int64 (L,) faces joined through a shared wedge (numpy path; empty when native)
     seam_he        int64 (Hs,) the half-edges of seam edges; seam_of int64 (Hs,) their seam number
     seam_edges     int64 (S, 2) position indices (sorted) of each seam edge
     seam_length    total 3D length of the seam edges
@@ -485,11 +488,13 @@ def _uv_edge_topology_numpy(mesh, uv_all, pos_id, uv_id, corner_next, corner_uv_
     # ids are < 2**53, so float64 holds them exactly for the hash table
     edge_id, edge_first = _weld_ids(np.stack([lo_p, hi_p], axis=1))
     side_id, side_first = _weld_ids(np.stack([lo_p, hi_p, lo_u, hi_u], axis=1))
-    h = len(corners)
-    face_of = corner_face[corners]
-    # faces join through an interior side: link every half-edge to the first one of its (edge, UVs)
-    joined = side_first[side_id] != np.arange(h)
-    link_a, link_b = face_of[joined], face_of[side_first[side_id[joined]]]
+    # islands: faces join through a shared wedge (welded position and welded UV of a corner)
+    uv_corners = np.flatnonzero(corner_uv_face)
+    wedge_id, wedge_first = _weld_ids(np.stack([pos_id[mesh.corner_position[uv_corners]],
+                                                uv_id[mesh.corner_texcoord[uv_corners]]], axis=1))
+    joined = wedge_first[wedge_id] != np.arange(len(uv_corners))
+    link_a = corner_face[uv_corners[joined]]
+    link_b = corner_face[uv_corners[wedge_first[wedge_id[joined]]]]
     side_count = np.bincount(side_id, minlength=len(side_first))
     interior = side_count[side_id] >= 2
     # a 3D edge is a seam when its sides carry two or more distinct UV pairs

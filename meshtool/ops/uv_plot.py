@@ -73,20 +73,31 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
     for m in (*masks.values(), analysis.face_degenerate):
         problem |= m
     n_ok = int((analysis.face_uv & ~problem).sum())
-    handles = [Patch(facecolor=_PLAIN, edgecolor="#808080", label=f"no problem ({n_ok} faces)")]
+    handles = [Patch(facecolor=_PLAIN, edgecolor="#808080", label=f"no problem ({_faces(n_ok)})")]
     if len(neg):
         handles.append(Patch(facecolor=_MIRRORED, edgecolor="#808080",
-                             label=f"mirrored island, ok ({len(neg)})"))
+                             label=f"mirrored island{'s' if len(neg) > 1 else ''}, ok ({len(neg)})"))
+    # the plot's extent (set below) decides what is too small to see: under ~40 square pixels
+    used = uv[analysis.face_uv[mesh.corner_face()]] if len(faces) else np.zeros((0, 2))
+    tiles = [(0, 0)]
+    if checks["out_of_range"]["udim"]:
+        tiles = [((t - 1001) % 10, (t - 1001) // 10) for t in checks["out_of_range"]["tiles"]] or tiles
+    lo = np.minimum(used.min(axis=0) if len(used) else [0, 0], np.min(tiles, axis=0))
+    hi = np.maximum(used.max(axis=0) if len(used) else [1, 1], np.max(tiles, axis=0) + 1)
+    extent = float(np.max(hi - lo)) * 1.06
+    tiny_area = 40.0 * (extent / (0.84 * size_px)) ** 2
     for z, (key, label, col) in enumerate(_CATEGORIES):
         which = np.flatnonzero(masks[key])
         if len(which):
             ax.add_collection(PolyCollection(polys(which), facecolors=col, edgecolors=col, alpha=0.85,
                                              linewidths=0.4, zorder=2 + z))
-            if key in ("overlap", "flipped"):  # often tiny: ring them so that they are seen
-                ring = _centres(uv, start, which)
+            # flipped or overlapping faces too small to see at this scale get a ring around them
+            tiny = which[np.abs(analysis.face_area_uv[which]) < tiny_area]
+            if key in ("overlap", "flipped") and len(tiny):
+                ring = _centres(uv, start, tiny)
                 ax.scatter(ring[:, 0], ring[:, 1], s=90, facecolors="none", edgecolors=col,
                            linewidths=1.2, zorder=8)
-        handles.append(Patch(facecolor=col, label=f"{label} ({len(which)} faces)"))
+        handles.append(Patch(facecolor=col, label=f"{label} ({_faces(len(which))})"))
     # island borders, so a person sees the islands
     b = analysis.border_corner
     if len(b):
@@ -99,17 +110,11 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
         centre = _centres(uv, start, deg)
         ax.scatter(centre[:, 0], centre[:, 1], s=28, marker="x", color="black", zorder=8, linewidths=1.2)
     handles.append(Line2D([], [], ls="none", marker="x", color="black",
-                          label=f"degenerate ({len(deg)} faces)"))
+                          label=f"degenerate ({_faces(len(deg))})"))
 
     # the unit square, or the UDIM tiles in use
-    tiles = [(0, 0)]
-    if checks["out_of_range"]["udim"]:
-        tiles = [((t - 1001) % 10, (t - 1001) // 10) for t in checks["out_of_range"]["tiles"]] or tiles
     for tu, tv in tiles:
         ax.add_patch(Rectangle((tu, tv), 1, 1, fill=False, ls="--", lw=1.0, ec="#202020", zorder=9))
-    used = uv[analysis.face_uv[mesh.corner_face()]] if len(faces) else np.zeros((0, 2))
-    lo = np.minimum(used.min(axis=0) if len(used) else [0, 0], np.min(tiles, axis=0))
-    hi = np.maximum(used.max(axis=0) if len(used) else [1, 1], np.max(tiles, axis=0) + 1)
     margin = 0.03 * float(np.max(hi - lo))
     ax.set_xlim(lo[0] - margin, hi[0] + margin)
     ax.set_ylim(lo[1] - margin, hi[1] + margin)
@@ -119,12 +124,15 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
               borderaxespad=0.0)
     ov = checks["overlap"]
     verdict = "ok" if report["ok"] else "FAIL"
-    failing = [n for n, c in checks.items() if not c["ok"]]
+    failing = [n for n, c in checks.items() if not c["ok"] and c["severity"] == "error"]
+    warning = [n for n, c in checks.items() if not c["ok"] and c["severity"] == "warning"]
     head = f"{title or report.get('path') or 'mesh'}: {verdict}"
     sub = (f"{report['faces']} faces, {checks['islands']['count']} islands, "
            f"coverage {100 * checks['islands']['coverage']:.1f}%, overlap area {ov['area']:.3g}")
-    if failing:
-        sub += "\nnot ok: " + ", ".join(failing)
+    if failing or warning:
+        sub += "\n" + "; ".join(part for part in (
+            "fails: " + ", ".join(failing) if failing else "",
+            "warns: " + ", ".join(warning) if warning else "") if part)
     fig.suptitle(head, fontsize=14, x=0.39, y=0.985)
     fig.text(0.39, 0.93, sub, ha="center", va="center", fontsize=10)
     buf = io.BytesIO()
@@ -138,3 +146,7 @@ def _centres(uv: np.ndarray, start: np.ndarray, faces: np.ndarray) -> np.ndarray
     corners = gather_ranges(start[faces], deg)
     sums = np.add.reduceat(uv[corners], np.cumsum(deg) - deg, axis=0) if len(faces) else np.zeros((0, 2))
     return sums / np.maximum(deg, 1)[:, None]
+
+
+def _faces(n: int) -> str:
+    return f"{n} face" + ("" if n == 1 else "s")
