@@ -41,9 +41,9 @@ def _names(ctx, param, values):
               help="Fail faces whose UV map stretches or squashes some direction by more than S "
                    "(relative to their island's texel density; 1 = none).")
 @click.option("--warn", "warn", multiple=True, callback=_names, metavar="NAME[,NAME]",
-              help="Checks that only warn (default: seams,islands).")
+              help="Checks that only warn, besides seams and islands (which warn by default).")
 @click.option("--fail", "fail", multiple=True, callback=_names, metavar="NAME[,NAME]",
-              help="Checks that fail (overrides --warn and the default).")
+              help="Checks that fail, even if they would only warn (e.g. --fail seams).")
 @click.option("--degenerate-tolerance", type=click.FloatRange(min=0), default=1e-6, show_default=True,
               help="UV/3D area ratio, relative to the face's island, at or below which a face is "
                    "degenerate.")
@@ -72,12 +72,12 @@ def command(inputs, as_json, resolution, padding, udim, max_stretch, warn, fail,
     Exit status 0 when every check that fails (not only warns) passes, 1 otherwise, 3 when an
     input cannot be read. Faces of any degree; every count is per original face.
     """
-    from ..ops.uv import analyze_uv
+    from ..ops.uv import DEFAULT_WARN, analyze_uv
 
     _no_huge_pages()
     inputs = inputs or ("-",)
     options = {"resolution": resolution, "padding": padding, "udim": udim, "max_stretch": max_stretch,
-               "warn": list(warn) if warn else None, "fail": list(fail),
+               "warn": [*DEFAULT_WARN, *warn], "fail": list(fail),
                "degenerate_tolerance": degenerate_tolerance, "seam_tolerance": seam_tolerance,
                "range_tolerance": range_tolerance, "min_coverage": min_coverage,
                "max_density_spread": max_density_spread, "max_listed": max_listed}

@@ -267,7 +267,7 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
     checks["overlap"] = {"ok": len(pairs) == 0, "count": int(len(pairs)), "area": float(pair_area.sum()),
                          "within_island": int(same_island.sum()),
                          "between_islands": int(len(pairs) - same_island.sum()),
-                         "faces": int(face_overlap.sum()),
+                         "face_count": int(face_overlap.sum()), "faces": _first(face_overlap, listed),
                          "pairs": pairs[:listed].tolist()}
     seam_tol = float(opts["seam_tolerance"])
     mismatched = _seam_mismatch(topo, seam_tol)
