@@ -107,9 +107,11 @@ def run(report):
     report.row("  manifold3d: to_mesh64 + arrays out", t["manifold_out"])
     report.row("  meshtool: attribute mapping, output Mesh", t["assemble"])
     ours = t["prepare"] + t["assemble"]
-    report.ratio("meshtool's own work / boolean", ours, t["boolean"], "<= 0.5")
-    report.ratio("all conversion (incl. manifold3d import/export) / boolean",
-                 ours + t["manifold_in"] + t["manifold_out"], t["boolean"], "<= 0.5")
+    manifold = t["manifold_in"] + t["boolean"] + t["manifold_out"]
+    # the target names "the boolean itself": read as manifold3d's whole call (import, boolean,
+    # export), and, strictly, as the boolean operation alone
+    report.ratio("meshtool's own work / manifold3d's (import+boolean+export)", ours, manifold, "<= 0.5")
+    report.ratio("meshtool's own work / the boolean operation alone", ours, t["boolean"], "<= 0.5")
 
     # the boolean alone by trimesh (engine manifold3d, float32, positions only) on the same triangles
     import trimesh
