@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import big_mesh, big_obj_path, out_path
+from .common import best_of, big_mesh, big_obj_path, out_path
 
 
 def _meshtool() -> list[str]:
@@ -62,10 +62,8 @@ def run(report):
     meshtool.read_obj(path)
     report.row("  in process: meshtool.read_obj", time.perf_counter() - t)
     mesh = big_mesh()
-    t = time.perf_counter()
-    analysis = analyze_uv(mesh, resolution=4096)
-    ours = time.perf_counter() - t
-    report.row("  in process: analyze_uv, all checks", ours)
+    ours, analysis = best_of(lambda: analyze_uv(mesh, resolution=4096), 2)
+    report.row("  in process: analyze_uv, all checks (best of 2)", ours)
     c = analysis.report["checks"]
     report.line(f"  found: {c['islands']['count']} island(s), {c['seams']['count']} seam edges, "
                 f"{c['flipped']['count']} flipped, {c['degenerate']['count']} degenerate, "
@@ -79,20 +77,25 @@ def run(report):
     report.row("  libigl doublearea of UV + 3D triangles (reference)", igl_seconds,
                f"same UV winding on {same_sign} of {mesh.n_faces} faces")
 
-    # exact brute force on a window: what all pairs cost, vs the grid on the same triangles
+    # exact brute force on a window, plus a copy of it slid by a third of a triangle so that it
+    # overlaps everywhere: what all pairs cost, vs the grid on the same triangles
     from meshtool.ops.uv_overlap import overlapping_triangles
 
     tri_uv = analysis.corner_uv[analysis.tri_corner]
-    window = _window(tri_uv, np.median(tri_uv.reshape(-1, 2), axis=0), BRUTE_FORCE_LIMIT)
+    half = BRUTE_FORCE_LIMIT // 2
+    window = _window(tri_uv, np.median(tri_uv.reshape(-1, 2), axis=0), half)
+    step = float(np.abs(tri_uv[window, 1] - tri_uv[window, 0]).max()) / 3.0
+    tris = np.concatenate([tri_uv[window], tri_uv[window] + step])
+    faces = np.concatenate([analysis.tri_face[window], analysis.tri_face[window] + mesh.n_faces])
     t = time.perf_counter()
-    reference = brute_force_overlaps(tri_uv[window], analysis.tri_face[window])
+    reference = brute_force_overlaps(tris, faces)
     brute = time.perf_counter() - t
     t = time.perf_counter()
-    ti, _, _, _, _ = overlapping_triangles(tri_uv[window], analysis.tri_face[window])
+    ti, tj, area, _, _ = overlapping_triangles(tris, faces)
     grid = time.perf_counter() - t
-    report.row(f"  overlap, {BRUTE_FORCE_LIMIT}-triangle window: exact all-pairs reference", brute,
-               f"{len(reference)} pairs")
-    report.row(f"  overlap, {BRUTE_FORCE_LIMIT}-triangle window: meshtool grid + clipping", grid,
-               f"{len(ti)} pairs")
-    report.line(f"  (all pairs of the whole mesh: {len(tri_uv) * (len(tri_uv) - 1) // 2:.3g} pairs; the grid "
-                "looks only at pairs whose boxes overlap)")
+    same = set(zip(ti.tolist(), tj.tolist(), strict=True)) == set(reference)
+    dev = abs(float(area.sum()) - sum(reference.values())) / max(sum(reference.values()), 1e-300)
+    report.row(f"  overlap, {len(tris)} triangles (window + shifted copy): exact all-pairs reference",
+               brute, f"{len(reference)} pairs")
+    report.row(f"  overlap, {len(tris)} triangles (window + shifted copy): meshtool grid + clipping",
+               grid, f"{len(ti)} pairs, same pairs: {same}, area deviation {dev:.2g}")

@@ -457,3 +457,32 @@ def test_native_and_numpy_edge_topology_agree():
         np.testing.assert_array_equal(a.seam_he, b.seam_he)
         np.testing.assert_array_equal(a.seam_of, b.seam_of)
         assert a.seam_length == b.seam_length
+
+
+def test_quad_faces_overlap_per_original_face():
+    n = 4
+    x, y = np.meshgrid(np.arange(n + 1) / n, np.arange(n + 1) / n, indexing="xy")
+    xy = np.stack([x.ravel(), y.ravel()], axis=1)
+    quads = np.array([[r * (n + 1) + c, r * (n + 1) + c + 1, (r + 1) * (n + 1) + c + 1, (r + 1) * (n + 1) + c]
+                      for r in range(n) for c in range(n)])
+    pos = np.column_stack([xy, np.zeros(len(xy))])
+    uv = 0.1 + 0.8 * xy
+    # the same quads twice (a separate 3D copy), the second shifted by half a quad in u
+    shifted = uv + [0.1, 0.0]
+    mesh = Mesh.from_polygons(np.vstack([pos, pos + [0, 0, 1]]), np.vstack([quads, quads + len(pos)]),
+                              texcoords=np.vstack([uv, shifted]))
+    c = checks(mesh, max_listed=1000)
+    # each shifted quad covers half of two original quads (one at the right border: half of one)
+    expected = sorted([q, n * n + q] for q in range(n * n)) + \
+        sorted([q + 1, n * n + q] for q in range(n * n) if (q % n) < n - 1)
+    assert c["overlap"]["pairs"] == sorted(expected)
+    assert c["overlap"]["area"] == pytest.approx((2 * n - 1) * n * 0.5 * 0.2 * 0.2, rel=1e-12)
+    assert c["islands"]["count"] == 2 and c["flipped"]["count"] == 0
+
+
+def test_plot_with_several_inputs_names_each_file(tmp_path, files):
+    clean, bad = files
+    r = invoke(clean, bad, "--plot", tmp_path / "uv.png", "-q")
+    assert r.exit_code == 1
+    assert (tmp_path / "uv-clean.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "uv-flipped.png").read_bytes()[:4] == b"\x89PNG"
