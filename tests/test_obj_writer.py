@@ -175,3 +175,16 @@ def test_names_that_cannot_be_written_exactly_warn():
         text = format_obj(mesh)
     assert b"g a b\n" in text
     assert parse_obj(text).group_names == ["a b"]
+
+
+def test_non_contiguous_arrays_are_written():
+    wide = np.arange(24, dtype=np.float64).reshape(3, 8)
+    mesh = Mesh.from_triangles(wide[:, 2:5], [[0, 1, 2]])
+    mesh.positions = wide[:, 2:5]                      # a strided view
+    mesh.normals = np.asfortranarray(np.eye(3))
+    mesh.corner_normal = np.array([0, 1, 2], dtype=np.int64)
+    mesh.texcoords = np.zeros((6, 2))[::2]
+    mesh.corner_texcoord = np.array([2, 1, 0], dtype=np.int64)
+    text = format_obj(mesh)
+    assert text.startswith(b"v 2 3 4\nv 10 11 12\nv 18 19 20\n")
+    assert parse_obj(text).differences(mesh) == []

@@ -37,6 +37,8 @@ cdef enum:
     C_BAD = 4       # NUL, other C0 controls, DEL
 
 cdef uint8_t CLS[256]
+# for pass 1's quick token count: 0 token byte, 1 blank, 2 line break, 3 '#', 4 '\\' or bad byte
+cdef uint8_t FAST[256]
 for _b in range(256):
     CLS[_b] = C_TOKEN
 for _b in list(range(0, 9)) + list(range(14, 32)) + [127]:
@@ -45,6 +47,9 @@ for _b in (9, 11, 12, 13, 32):
     CLS[_b] = C_BLANK
 CLS[10] = C_NEWLINE
 CLS[92] = C_BACKSLASH
+for _b in range(256):
+    FAST[_b] = (0, 1, 2, 4, 4)[CLS[_b]]
+FAST[35] = 3
 
 # exact powers of ten (10^k is exactly representable for k <= 22)
 cdef double P10[23]
@@ -317,9 +322,11 @@ cdef void _count(Buf* s, Counts* cnt, ParseError* err) noexcept nogil:
     """Pass 1. err gets the first shape error (statement order), or a bad byte / continuation at
     the end of the file, which take precedence over everything (the scan stops there)."""
     cdef Py_ssize_t i = 0, ks, ke, ts, te, stmt_line, first_arg = 0, first_arg_end = 0
-    cdef int kind, ntok, shape_error = 0
+    cdef int kind, ntok, shape_error = 0, in_token
+    cdef bint quick
     cdef uint8_t c
     cdef int64_t sv
+    cdef Py_ssize_t j
     s.line = 1
     while True:
         stmt_line = s.line     # a logical line starts here (even if it begins with a continuation)
@@ -352,7 +359,32 @@ cdef void _count(Buf* s, Counts* cnt, ParseError* err) noexcept nogil:
             continue
         kind = _keyword(s.d + ks, ke - ks)
         ntok = 0
-        while True:
+        if K_V <= kind <= K_P:
+            # the usual line: count tokens up to the line break in one tight loop; anything
+            # unusual (a continuation, a comment, a bad byte) goes back to the careful loop
+            j = ke
+            in_token = 0
+            while j < s.n:
+                c = FAST[s.d[j]]
+                if c == 0:
+                    ntok += 1 - in_token
+                    in_token = 1
+                elif c == 1:
+                    in_token = 0
+                elif c == 3 and in_token:
+                    pass
+                else:
+                    break
+                j += 1
+            if j >= s.n or c == 2:
+                i = j
+                quick = True
+            else:
+                ntok = 0
+                quick = False
+        else:
+            quick = False
+        while not quick:
             i = _skip_blanks(s, i)
             if i < 0:
                 err.code = E_CONT_EOF
@@ -892,6 +924,9 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                 o.positions[3 * nv] = vals[0]
                 o.positions[3 * nv + 1] = vals[1]
                 o.positions[3 * nv + 2] = vals[2]
+                if (ntok == 4 and o.w == NULL) or (ntok == 6 and o.colors == NULL):
+                    err.code = E_INTERNAL
+                    return 1
                 if ntok == 4:
                     o.w[nv] = vals[3]
                 elif ntok == 6:

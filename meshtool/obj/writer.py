@@ -61,12 +61,13 @@ def format_obj(mesh: Mesh, precision: int | None = None) -> bytes:
     change_lines.append((at, None, values))
 
     change_at, chunks, offsets = _change_table(change_lines, texts)
+    c = np.ascontiguousarray  # the formatter takes C-contiguous arrays (ops may hand it views)
     return _native.format_mesh(
-        b"".join(header), mesh.positions, vertex_mode, w, colors,
-        mesh.texcoords, mesh.normals,
-        mesh.face_start, mesh.corner_position, mesh.corner_texcoord, mesh.corner_normal,
-        mesh.line_start, mesh.line_position, mesh.line_texcoord,
-        mesh.point_start, mesh.point_position,
+        b"".join(header), c(mesh.positions), vertex_mode, w, colors,
+        c(mesh.texcoords), c(mesh.normals),
+        c(mesh.face_start), c(mesh.corner_position), c(mesh.corner_texcoord), c(mesh.corner_normal),
+        c(mesh.line_start), c(mesh.line_position), c(mesh.line_texcoord),
+        c(mesh.point_start), c(mesh.point_position),
         change_at, chunks, offsets, -1 if precision is None else int(precision))
 
 
