@@ -127,7 +127,8 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
     failing = [n for n, c in checks.items() if not c["ok"] and c["severity"] == "error"]
     warning = [n for n, c in checks.items() if not c["ok"] and c["severity"] == "warning"]
     head = f"{title or report.get('path') or 'mesh'}: {verdict}"
-    sub = (f"{report['faces']} faces, {checks['islands']['count']} islands, "
+    n_isl = checks["islands"]["count"]
+    sub = (f"{_faces(report['faces'])}, {n_isl} island{'' if n_isl == 1 else 's'}, "
            f"coverage {100 * checks['islands']['coverage']:.1f}%, overlap area {ov['area']:.3g}")
     if failing or warning:
         sub += "\n" + "; ".join(part for part in (
