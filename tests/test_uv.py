@@ -486,3 +486,14 @@ def test_plot_with_several_inputs_names_each_file(tmp_path, files):
     assert r.exit_code == 1
     assert (tmp_path / "uv-clean.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "uv-flipped.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_unusable_coordinates_are_an_input_error():
+    mesh = assemble(grid())
+    mesh.texcoords[7] = [np.nan, 0.5]
+    with pytest.raises(meshtool.InputError, match=r"texcoords\[7\]"):
+        uv_check(mesh)
+    mesh = assemble(grid())
+    mesh.positions[3, 2] = 1e300
+    with pytest.raises(meshtool.InputError, match=r"positions\[3\]"):
+        uv_check(mesh)

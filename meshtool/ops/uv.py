@@ -58,6 +58,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
 from ..mesh import Mesh
 from . import uv_overlap
 from .geometry import face_areas
@@ -155,6 +156,7 @@ def resolve_options(options: dict) -> dict:
 def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
     """Run every UV check; the report plus the per-face arrays behind it (see UVAnalysis)."""
     opts = resolve_options(options)
+    _check_finite(mesh)
     listed = int(opts["max_listed"])
     nf = mesh.n_faces
     deg = mesh.face_degrees()
@@ -304,6 +306,19 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
 
 
 # ====================================================================================== helpers
+_LARGEST = 1e100  # beyond this a coordinate is garbage, and grid arithmetic would overflow
+
+
+def _check_finite(mesh: Mesh) -> None:
+    """InputError naming the first texcoord / position that is not finite or absurdly large."""
+    for name in ("texcoords", "positions"):
+        values = getattr(mesh, name)
+        bad = ~np.isfinite(values) | (np.abs(values) > _LARGEST)
+        if bad.any():
+            row = int(np.argmax(bad.any(axis=1)))
+            raise InputError(f"{name}[{row}] = {values[row].tolist()} is not a usable coordinate")
+
+
 def _first(mask: np.ndarray, n: int) -> list[int]:
     return np.flatnonzero(mask)[:n].tolist()
 
