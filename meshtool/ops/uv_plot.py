@@ -22,7 +22,7 @@ from ..mesh import Mesh, gather_ranges
 # (key, label, face colour); drawn in this order, so later categories paint over earlier ones
 _CATEGORIES = (
     ("stretched", "stretched", "#1f77b4"),
-    ("out_of_range", "out of range", "#9467bd"),
+    ("out_of_range", "out of range", "#9467bd"),  # with --udim: straddling a tile
     ("overlap", "overlapping", "#ff7f0e"),
     ("flipped", "flipped", "#d62728"),
 )
@@ -97,6 +97,8 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
                 ring = _centres(uv, start, tiny)
                 ax.scatter(ring[:, 0], ring[:, 1], s=90, facecolors="none", edgecolors=col,
                            linewidths=1.2, zorder=8)
+        if key == "out_of_range" and checks["out_of_range"]["udim"]:
+            label = "straddling a tile"
         handles.append(Patch(facecolor=col, label=f"{label} ({_faces(len(which))})"))
     # island borders, so a person sees the islands
     b = analysis.border_corner
@@ -113,8 +115,12 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
                           label=f"degenerate ({_faces(len(deg))})"))
 
     # the unit square, or the UDIM tiles in use
+    udim = checks["out_of_range"]["udim"]
     for tu, tv in tiles:
         ax.add_patch(Rectangle((tu, tv), 1, 1, fill=False, ls="--", lw=1.0, ec="#202020", zorder=9))
+        if udim:
+            ax.text(tu + 0.015, tv + 0.985, str(1001 + tu + 10 * tv), ha="left", va="top", fontsize=9,
+                    color="#202020", zorder=10)
     margin = 0.03 * float(np.max(hi - lo))
     ax.set_xlim(lo[0] - margin, hi[0] + margin)
     ax.set_ylim(lo[1] - margin, hi[1] + margin)
