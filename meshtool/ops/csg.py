@@ -565,10 +565,18 @@ def _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, m
     # per-face names and smoothing group: those of the input face
     for attr_name in ("object", "group", "material"):
         names, remaps = _merge_names(tris, f"{attr_name}_names")
-        per_input = [remap[getattr(m, f"face_{attr_name}")] for m, remap in zip(tris, remaps, strict=True)]
-        setattr(result, f"face_{attr_name}", np.concatenate(per_input)[source_face])
+        if names:
+            per_input = [remap[getattr(m, f"face_{attr_name}")] if len(remap) > 1 else
+                         np.full(m.n_faces, -1, dtype=_I32) for m, remap in zip(tris, remaps, strict=True)]
+            values = np.concatenate(per_input)[source_face]
+        else:  # no input has such names: every face has none
+            values = np.full(n_tri, -1, dtype=_I32)
+        setattr(result, f"face_{attr_name}", values)
         setattr(result, f"{attr_name}_names", names)
-    result.face_smoothing = np.concatenate([m.face_smoothing for m in tris])[source_face]
+    if any(m.face_smoothing.any() for m in tris):
+        result.face_smoothing = np.concatenate([m.face_smoothing for m in tris])[source_face]
+    else:
+        result.face_smoothing = np.zeros(n_tri, dtype=_I32)
     result.mtllibs = list(dict.fromkeys(name for m in tris for name in m.mtllibs))
     if layout.has_colors:
         result.colors = vert_props[used_pv, layout.color]
