@@ -210,6 +210,11 @@ def test_read_obj_sources(tmp_path):
         meshtool.read_obj(fh)
     # any bytes-like: a non-contiguous or multi-byte view is copied
     assert parse_obj(np.frombuffer(data, np.uint8)).n_faces == 1
+    interleaved = np.frombuffer(data, np.uint8).repeat(2)
+    assert parse_obj(interleaved[::2]).n_faces == 1
+    assert parse_obj(np.frombuffer(data[:28], np.int32)).n_faces == 0
+    with open(path) as text_file, pytest.raises(TypeError, match="'rb'"):
+        meshtool.read_obj(text_file)
 
 
 def test_unused_names_keep_table_order():

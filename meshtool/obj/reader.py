@@ -36,6 +36,8 @@ def _native():
 
 def parse_obj(data, source: str | None = None) -> Mesh:
     """A Mesh from the bytes of an OBJ file; errors name `source` and the line."""
+    if isinstance(data, str):
+        raise TypeError("parse_obj needs bytes (a file opened with 'rb'), not str")
     view = memoryview(data)
     if view.ndim != 1 or view.itemsize != 1 or not view.c_contiguous:
         view = memoryview(view.tobytes())
