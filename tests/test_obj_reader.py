@@ -212,7 +212,7 @@ def test_read_obj_sources(tmp_path):
     assert parse_obj(np.frombuffer(data, np.uint8)).n_faces == 1
     interleaved = np.frombuffer(data, np.uint8).repeat(2)
     assert parse_obj(interleaved[::2]).n_faces == 1
-    assert parse_obj(np.frombuffer(data[:28], np.int32)).n_faces == 0
+    assert len(parse_obj(np.frombuffer(data[:24], np.int32)).positions) == 3
     with open(path) as text_file, pytest.raises(TypeError, match="'rb'"):
         meshtool.read_obj(text_file)
 
