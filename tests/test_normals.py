@@ -458,10 +458,11 @@ def test_unique_rows_exact_with_forced_collisions(monkeypatch):
     rows = base[rng.integers(0, 50, 400)]
     rows[3] = [0.0, -0.0, 1.0]  # -0.0 and 0.0 are one value
     rows[5] = [0.0, 0.0, 1.0]
-    for hashed in (True, False):
+    for unique, hashed in ((N._unique_rows, True), (N._unique_rows_numpy, True),
+                           (N._unique_rows_numpy, False)):
         if not hashed:  # every row collides: the exact path must sort it out
             monkeypatch.setattr(N, "_row_hash32", lambda bits: np.full(len(bits), 12345, np.int64))
-        table, inverse = N._unique_rows(rows)
+        table, inverse = unique(rows)
         np.testing.assert_array_equal(table[inverse], rows + 0.0)
         assert len(table) == len(np.unique(rows + 0.0, axis=0))
         # first-appearance order
@@ -540,3 +541,55 @@ def test_cli_crosscheck_failure_exits_1(tmp_path, monkeypatch):
     res = CliRunner().invoke(main, ["normals", str(src), "-o", str(tmp_path / "o.obj"), "--crosscheck"])
     assert res.exit_code == 1
     assert "FAIL" in res.output
+
+
+# ------------------------------------------------------------------------------------ native kernel
+def _messy_mesh(seed: int) -> Mesh:
+    """A wavy grid of triangles and quads with flipped, duplicated, degenerate and repeating faces
+    and random smoothing groups: everything the fan kernel has to agree with the numpy reference on."""
+    rng = np.random.default_rng(seed)
+    pos, quads = bumpy_grid(7, 8, seed=seed)
+    pos = pos + 0.05 * rng.standard_normal(pos.shape)
+    faces = []
+    for q in quads:
+        r = rng.random()
+        if r < 0.4:
+            faces.append(list(q))
+        elif r < 0.8:
+            faces += [list(q[[0, 1, 2]]), list(q[[0, 2, 3]])]
+        else:
+            faces += [list(q[[0, 1, 3]]), list(q[[1, 2, 3]])]
+    for k in rng.choice(len(faces), 6, replace=False):
+        faces[k] = faces[k][::-1]                      # inconsistent orientation
+    faces += [faces[k] for k in rng.choice(len(faces), 3)]  # duplicates: non-manifold edges
+    a, b = quads[5][0], quads[5][1]
+    mid = len(pos)
+    pos = np.vstack([pos, (pos[a] + pos[b]) / 2])      # a zero-area sliver on the edge a-b
+    faces.append([a, mid, b])
+    faces.append([quads[9][0], quads[9][1], quads[9][1], quads[9][2]])  # repeats a position
+    faces.append([mid, mid, mid])                      # all corners at one position
+    mesh = Mesh.from_polygons(pos, faces)
+    mesh.face_smoothing = rng.integers(0, 3, mesh.n_faces).astype(np.int32)
+    return mesh
+
+
+def _same_partition(a: np.ndarray, b: np.ndarray) -> bool:
+    pairs = np.unique(np.stack([a, b], 1), axis=0)
+    return len(pairs) == len(np.unique(a)) == len(np.unique(b))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_native_fans_equal_numpy_reference(seed):
+    if N._native() is None:
+        pytest.skip("native extension not built")
+    mesh = _messy_mesh(seed)
+    for weight in N.WEIGHTS:
+        for crease in (0.0, 25.0, 180.0):
+            for groups in (True, False):
+                geom = N._Geometry(mesh)
+                fn_a, fan_a, st_a = N._corner_normals(geom, weight, crease, groups, use_native=True)
+                fn_b, fan_b, st_b = N._corner_normals(geom, weight, crease, groups, use_native=False)
+                assert _same_partition(fan_a, fan_b)
+                assert st_a == st_b
+                np.testing.assert_allclose(fn_a[fan_a], fn_b[fan_b], atol=1e-12)
+                np.testing.assert_allclose(np.linalg.norm(fn_a[fan_a], axis=1), 1.0, atol=1e-12)

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import warn
+from ..errors import InputError, warn
 from ..mesh import Mesh
 from .geometry import face_vectors
 
@@ -64,7 +64,7 @@ class _Geometry:
     def __init__(self, mesh: Mesh):
         self.mesh = mesh
         self.n_faces = mesh.n_faces
-        self.is_triangles = mesh.is_triangle_mesh()
+        self.is_triangles = mesh.n_faces > 0 and mesh.is_triangle_mesh()
         self._angles = None
         self._corner_face = None
         if self.n_faces == 0:
@@ -75,31 +75,52 @@ class _Geometry:
             self._triangles()
         else:
             self._polygons()
-        ok = ~self.degenerate
-        inv = np.zeros(self.n_faces)
-        np.divide(1.0, self.length, out=inv, where=ok)
+        if self.degenerate.any():
+            inv = np.zeros(self.n_faces)
+            np.divide(1.0, self.length, out=inv, where=~self.degenerate)
+        else:
+            inv = np.divide(1.0, self.length)
         self.ux, self.uy, self.uz = self.vx * inv, self.vy * inv, self.vz * inv
 
     def _triangles(self):
         pos = self.mesh.positions
-        x, y, z = (np.ascontiguousarray(pos[:, k]) for k in range(3))
+        self._xyz = x, y, z = [np.ascontiguousarray(pos[:, k]) for k in range(3)]
         tri = self.mesh.corner_position.reshape(-1, 3)
-        c0, c1, c2 = (np.ascontiguousarray(tri[:, k]) for k in range(3))
-        x0, y0, z0 = x[c0], y[c0], z[c0]
-        x1, y1, z1 = x[c1], y[c1], z[c1]
-        x2, y2, z2 = x[c2], y[c2], z[c2]
-        e1x, e1y, e1z = x1 - x0, y1 - y0, z1 - z0
-        e2x, e2y, e2z = x2 - x0, y2 - y0, z2 - z0
-        # the same expression as np.cross (geometry.face_vectors), so the vectors agree bit for bit
-        self.vx = e1y * e2z - e1z * e2y
-        self.vy = e1z * e2x - e1x * e2z
-        self.vz = e1x * e2y - e1y * e2x
-        len2 = self.vx * self.vx + self.vy * self.vy + self.vz * self.vz
-        e11 = e1x * e1x + e1y * e1y + e1z * e1z
-        e22 = e2x * e2x + e2y * e2y + e2z * e2z
-        self.degenerate = len2 <= (DEGENERATE_SINE * DEGENERATE_SINE) * (e11 * e22)
-        self.length = np.sqrt(len2)
-        self._tri_edges = (e1x, e1y, e1z, e2x, e2y, e2z, x2 - x1, y2 - y1, z2 - z1)
+        self._tri = c0, c1, c2 = [np.ascontiguousarray(tri[:, k]) for k in range(3)]
+        # in place where possible: at a million faces every temporary is a page-faulting 8 MB
+        e1, e2 = [], []
+        for comp in (x, y, z):
+            first = comp.take(c0)
+            a = comp.take(c1)
+            a -= first
+            b = comp.take(c2)
+            b -= first
+            e1.append(a)
+            e2.append(b)
+        e1x, e1y, e1z = e1
+        e2x, e2y, e2z = e2
+        # the same expressions as np.cross (geometry.face_vectors): the vectors agree bit for bit
+        self.vx = e1y * e2z
+        self.vx -= e1z * e2y
+        self.vy = e1z * e2x
+        self.vy -= e1x * e2z
+        self.vz = e1x * e2y
+        self.vz -= e1y * e2x
+        len2 = self.vx * self.vx
+        len2 += self.vy * self.vy
+        len2 += self.vz * self.vz
+        # degenerate: |N|^2 <= s^2 |e1|^2 |e2|^2. Both edges are at most the bounding box diagonal
+        # D long, so only faces with |N|^2 <= s^2 D^4 can be: test just those exactly
+        used = pos[c0] if len(pos) > 3 * len(c0) else pos
+        d2 = float(((used.max(axis=0) - used.min(axis=0)) ** 2).sum()) if len(used) else 0.0
+        maybe = np.flatnonzero(len2 <= (DEGENERATE_SINE * DEGENERATE_SINE) * d2 * d2)
+        self.degenerate = np.zeros(len(len2), dtype=bool)
+        if len(maybe):
+            e11 = e1x[maybe] ** 2 + e1y[maybe] ** 2 + e1z[maybe] ** 2
+            e22 = e2x[maybe] ** 2 + e2y[maybe] ** 2 + e2z[maybe] ** 2
+            self.degenerate[maybe] = len2[maybe] <= (DEGENERATE_SINE * DEGENERATE_SINE) * (e11 * e22)
+        self.length = np.sqrt(len2, out=len2)
+        self._tri_edges = (e1x, e1y, e1z, e2x, e2y, e2z)
 
     def _polygons(self):
         mesh = self.mesh
@@ -139,7 +160,15 @@ class _Geometry:
         return self._angles
 
     def _triangle_angles(self):
-        e1x, e1y, e1z, e2x, e2y, e2z, e3x, e3y, e3z = self._tri_edges
+        e1x, e1y, e1z, e2x, e2y, e2z = self._tri_edges
+        c0, c1, c2 = self._tri
+        # e3 = p2 - p1 from the positions (not e2 - e1: that loses digits far from the origin)
+        e3 = []
+        for comp in self._xyz:
+            d = comp.take(c2)
+            d -= comp.take(c1)
+            e3.append(d)
+        e3x, e3y, e3z = e3
         # |cross| of the two edges at any corner of a triangle is |N|: only the cosines differ
         d0 = e1x * e2x + e1y * e2y + e1z * e2z             # corner 0: (p1-p0).(p2-p0)
         d1 = -(e1x * e3x + e1y * e3y + e1z * e3z)          # corner 1: (p2-p1).(p0-p1)
@@ -174,32 +203,54 @@ class _Geometry:
             return np.repeat(area, 3) if self.is_triangles else area[self.corner_face]
         return self.angles
 
-    def accumulate(self, weights: np.ndarray | None, index: np.ndarray, n: int):
-        """(sums (n, 3), total weight (n,)) of weight x unit face normal over corners, by index (C,)."""
-        ok = (~self.degenerate).astype(np.float64)
+    def accumulate(self, weight: str, index: np.ndarray, n: int):
+        """(sums (n, 3), total (n,), count (n,)) over the corners of non-degenerate faces, by
+        index (C,): sum of weight x unit face normal, sum of weights, number of corners."""
         comps = (self.ux, self.uy, self.uz)
-        sums = np.empty((n, 3))
+        proper = ~self.degenerate
+        any_degenerate = not proper.all()
+        sums = np.zeros((n, 3))
         if self.is_triangles:
-            idx = [np.ascontiguousarray(index[k::3]) for k in range(3)]
-            w = [None if weights is None else np.ascontiguousarray(weights[k::3]) for k in range(3)]
+            if index is self.mesh.corner_position:
+                idx = self._tri
+            else:
+                idx = [np.ascontiguousarray(index[k::3]) for k in range(3)]
+            if weight == "angle":
+                a = self.angles.reshape(-1, 3)
+                w = [np.ascontiguousarray(a[:, k]) for k in range(3)]
+            elif weight == "area":
+                w = [self.area] * 3
+            else:
+                w = [None] * 3
+            # a per-face weight (uniform, area) multiplies each component once, not per corner
+            shared = [u if w[0] is None else u * w[0] for u in comps] if weight != "angle" else None
             for j, u in enumerate(comps):
                 acc = np.zeros(n)
                 for k in range(3):
-                    acc += np.bincount(idx[k], u if w[k] is None else u * w[k], minlength=n)
+                    acc += np.bincount(idx[k], shared[j] if shared else u * w[k], minlength=n)
                 sums[:, j] = acc
-            total = np.zeros(n)
+            count = np.zeros(n)
             for k in range(3):
-                total += np.bincount(idx[k], ok if w[k] is None else ok * w[k], minlength=n)
+                count += np.bincount(idx[k], proper if any_degenerate else None, minlength=n)
+            if weight == "uniform":
+                total = count
+            else:
+                total = np.zeros(n)
+                for k in range(3):
+                    wk = w[k] * proper if any_degenerate else w[k]
+                    total += np.bincount(idx[k], wk, minlength=n)
         else:
             cf = self.corner_face
-            wc = ok[cf] if weights is None else ok[cf] * weights
+            weights = self.corner_weights(weight)
             for j, u in enumerate(comps):
-                sums[:, j] = np.bincount(index, u[cf] * (1.0 if weights is None else weights), minlength=n)
-            total = np.bincount(index, wc, minlength=n)
-        return sums, total
+                sums[:, j] = np.bincount(index, u[cf] if weights is None else u[cf] * weights, minlength=n)
+            pc = proper[cf].astype(np.float64)
+            count = np.bincount(index, pc, minlength=n)
+            total = count if weights is None else np.bincount(index, pc * weights, minlength=n)
+        return sums, total, count
 
 
-def _normalize_sums(geom: _Geometry, sums, total, index) -> tuple[np.ndarray, np.ndarray, int]:
+def _normalize_sums(geom: _Geometry, sums, total, count, index) -> tuple[np.ndarray, np.ndarray, int]:
     """Unit rows of sums; rows that cancelled take their largest face's normal.
 
     Returns (normals (n, 3), empty (n,) bool: no non-degenerate face at all -> still zero,
@@ -212,10 +263,10 @@ def _normalize_sums(geom: _Geometry, sums, total, index) -> tuple[np.ndarray, np
     # a row made of one face's corner alone (a flat `s off` face, a fan between two sharp edges)
     # takes that face's unit normal exactly, not its rounding after weighting and renormalizing:
     # then all corners of a flat face share one stored normal
-    cf = geom.corner_face
-    proper = ~geom.degenerate[cf]
-    one = np.bincount(index, weights=proper, minlength=len(sums)) == 1
+    one = count == 1
     if one.any():
+        cf = geom.corner_face
+        proper = ~geom.degenerate[cf]
         corner_of = np.zeros(len(sums), dtype=np.int64)
         sel = np.flatnonzero(proper & one[index])
         corner_of[index[sel]] = sel
@@ -228,6 +279,7 @@ def _normalize_sums(geom: _Geometry, sums, total, index) -> tuple[np.ndarray, np
     if len(bad):
         need = np.zeros(len(sums), dtype=bool)
         need[bad] = True
+        cf = geom.corner_face
         corners = np.flatnonzero(need[index] & ~geom.degenerate[cf])
         has_face = np.zeros(len(sums), dtype=bool)
         if len(corners):
@@ -284,8 +336,8 @@ def _vertex_normals(geom: _Geometry, weight: str) -> tuple[np.ndarray, np.ndarra
     """(normals (V, 3), only_degenerate (V,) bool: got FALLBACK_NORMAL, count of cancelled sums)."""
     mesh = geom.mesh
     nv = len(mesh.positions)
-    sums, total = geom.accumulate(geom.corner_weights(weight), mesh.corner_position, nv)
-    out, empty, fell_back = _normalize_sums(geom, sums, total, mesh.corner_position)
+    sums, total, count = geom.accumulate(weight, mesh.corner_position, nv)
+    out, empty, fell_back = _normalize_sums(geom, sums, total, count, mesh.corner_position)
     used = np.zeros(nv, dtype=bool)
     used[mesh.corner_position] = True
     empty &= used
@@ -480,27 +532,85 @@ def corner_fans(mesh: Mesh, crease: float = 180.0, smoothing_groups: bool = True
                                degenerate face carries the label of the fan it joins
     """
     crease = _check_crease(crease)
-    fans = _Fans(_Geometry(mesh), crease, smoothing_groups)
-    fan, _ = fans.adopt()
-    return fans.n_labels, fan
+    geom = _Geometry(mesh)
+    fan_normals, fan, _ = _corner_normals(geom, "uniform", crease, smoothing_groups)
+    return len(fan_normals), fan
 
 
-def _corner_normals(geom: _Geometry, weight: str, crease: float, smoothing_groups: bool):
-    """(fan normals (n, 3), fan (C,), stats)."""
+def _native():
+    """The compiled fan kernel (ops/_normals.pyx), or None when the extension is not built."""
+    try:
+        from . import _normals
+    except ImportError:  # pragma: no cover - a source checkout without `make build`
+        return None
+    return _normals
+
+
+def _check_connectivity(mesh: Mesh) -> None:
+    """What the native kernel relies on (Mesh.validate checks it all, this only the indices)."""
+    cp, start = mesh.corner_position, mesh.face_start
+    nv = len(mesh.positions)
+    if cp.dtype != np.int64 or start.dtype != np.int64:
+        raise InputError("corner_position and face_start must be int64 arrays")
+    if len(start) < 1 or start[0] != 0 or start[-1] != len(cp) or (np.diff(start) < 1).any():
+        raise InputError("face_start must run from 0 to the number of corners, each face having corners")
+    if len(cp) and (cp.min() < 0 or cp.max() >= nv):
+        raise InputError(f"a corner refers to a position outside 0..{nv - 1}")
+
+
+def _corner_normals_native(native, geom: _Geometry, weight: str, crease: float,
+                           smoothing_groups: bool):
     mesh = geom.mesh
+    _check_connectivity(mesh)
+    groups = _smoothing_groups(mesh) if smoothing_groups else None
+    weights = geom.corner_weights(weight)
+    labels, sums, total, count, best, orphan, (sharp, boundary, nonmanifold) = native.corner_fans(
+        mesh.corner_position, mesh.face_start, len(mesh.positions), np.ascontiguousarray(geom.unit),
+        geom.length, geom.degenerate.view(np.uint8),
+        np.zeros(0, np.int32) if groups is None else np.ascontiguousarray(groups, dtype=np.int32),
+        float(np.cos(np.radians(crease))), crease < 180.0,
+        np.zeros(0) if weights is None else np.ascontiguousarray(weights, dtype=np.float64))
+    length = np.sqrt(np.einsum("ij,ij->i", sums, sums))
+    good = (total > 0) & (length > CANCEL_TOLERANCE * total)
+    fan_normals = np.zeros_like(sums)
+    fan_normals[good] = sums[good] / length[good, None]
+    # one face alone: its unit normal exactly (see _normalize_sums); a cancelled sum: the largest
+    take_face = ((count == 1) | ~good) & (best >= 0)
+    f = best[take_face]
+    fan_normals[take_face] = np.stack([geom.ux[f], geom.uy[f], geom.uz[f]], axis=1)
+    stats = {"fans": len(sums), "cancelled": int((~good & (best >= 0)).sum()), "fallback": 0,
+             "sharp_edges": sharp, "boundary_edges": boundary, "nonmanifold_edges": nonmanifold}
+    orphan = orphan.astype(bool)
+    if orphan.any():
+        _fill_orphans(geom, weight, fan_normals, orphan, labels, stats)
+    return fan_normals, labels, stats
+
+
+def _fill_orphans(geom, weight, fan_normals, orphan, labels, stats):
+    """Fans of degenerate corners touching no proper fan take their vertex's normal."""
+    vnormals, only_degenerate, _ = _vertex_normals(geom, weight)
+    label_vertex = np.zeros(len(fan_normals), dtype=np.int64)
+    label_vertex[labels] = geom.mesh.corner_position  # every corner of a fan is at one vertex
+    at = label_vertex[orphan]
+    fan_normals[orphan] = vnormals[at]
+    stats["fallback"] = int(np.unique(at[only_degenerate[at]]).size)
+
+
+def _corner_normals(geom: _Geometry, weight: str, crease: float, smoothing_groups: bool,
+                    use_native: bool = True):
+    """(fan normals (n, 3), fan (C,), stats): the native kernel, or the numpy reference."""
+    native = _native() if use_native else None
+    if native is not None and geom.mesh.n_corners:
+        return _corner_normals_native(native, geom, weight, crease, smoothing_groups)
     fans = _Fans(geom, crease, smoothing_groups)
     fan, orphan = fans.adopt()
-    sums, total = geom.accumulate(geom.corner_weights(weight), fans.labels, fans.n_labels)
-    fan_normals, empty, fell_back = _normalize_sums(geom, sums, total, fans.labels)
+    sums, total, count = geom.accumulate(weight, fans.labels, fans.n_labels)
+    fan_normals, empty, fell_back = _normalize_sums(geom, sums, total, count, fans.labels)
     stats = {"fans": int(fans.n_labels - (empty & ~orphan).sum()), "cancelled": fell_back,
              "fallback": 0, "sharp_edges": fans.sharp_edges, "boundary_edges": fans.boundary_edges,
              "nonmanifold_edges": fans.nonmanifold_edges}
     if orphan.any():
-        vnormals, only_degenerate, _ = _vertex_normals(geom, weight)
-        label_vertex = np.zeros(fans.n_labels, dtype=np.int64)
-        label_vertex[fans.labels] = mesh.corner_position  # every corner of a label is at one vertex
-        fan_normals[orphan] = vnormals[label_vertex[orphan]]
-        stats["fallback"] = int(np.unique(label_vertex[orphan][only_degenerate[label_vertex[orphan]]]).size)
+        _fill_orphans(geom, weight, fan_normals, orphan, fans.labels, stats)
     return fan_normals, fan, stats
 
 
@@ -538,6 +648,18 @@ def _row_hash32(bits: np.ndarray) -> np.ndarray:
 
 
 def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(unique rows in order of first appearance, inverse (n,)), rows compared bit for bit
+    (-0.0 as +0.0): the native hash table of ops/_weld when built, else the numpy sort below."""
+    try:
+        from ._weld import unique_rows_first
+    except ImportError:  # pragma: no cover - a source checkout without `make build`
+        return _unique_rows_numpy(rows)
+    rows = np.ascontiguousarray(rows, dtype=np.float64) + 0.0
+    inverse, first = unique_rows_first(rows)
+    return rows[first], inverse
+
+
+def _unique_rows_numpy(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(unique rows in order of first appearance, inverse (n,)), rows compared bit for bit.
 
     -0.0 is folded into +0.0 first. Rows are hashed to 32 bits and sorted with their index packed
@@ -594,6 +716,9 @@ def _assign(mesh: Mesh, candidates: np.ndarray, corner_row: np.ndarray, keep: bo
     # only the candidate rows some corner uses go into the table (a scatter, not a sort)
     used = np.zeros(len(candidates), dtype=bool)
     used[rows] = True
+    if not keep and used.all():  # the usual case (every fan is some corner's): no compaction
+        table, inverse = _unique_rows(candidates)
+        return mesh.replace(normals=table, corner_normal=inverse[corner_row])
     used_rows = np.flatnonzero(used)
     compact = np.cumsum(used) - 1
     if not keep:
