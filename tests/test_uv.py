@@ -497,3 +497,14 @@ def test_unusable_coordinates_are_an_input_error():
     mesh.positions[3, 2] = 1e300
     with pytest.raises(meshtool.InputError, match=r"positions\[3\]"):
         uv_check(mesh)
+
+
+def test_self_intersecting_uv_polygon_is_reported():
+    pos = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+                    [2, 0, 0], [3, 0, 0], [3, 1, 0], [2, 1, 0]], float)
+    # the first quad's UV outline is a bowtie (corners 2 and 3 swapped); the second is a clean square
+    uv = np.array([[0.1, 0.1], [0.4, 0.1], [0.1, 0.4], [0.4, 0.4],
+                   [0.6, 0.1], [0.9, 0.1], [0.9, 0.4], [0.6, 0.4]])
+    c = checks(Mesh.from_polygons(pos, [[0, 1, 2, 3], [4, 5, 6, 7]], texcoords=uv))
+    assert c["overlap"]["self_intersecting"] == 1 and c["overlap"]["self_intersecting_faces"] == [0]
+    assert c["overlap"]["count"] == 0

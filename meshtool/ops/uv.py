@@ -29,7 +29,8 @@ Definitions (every check looks only at faces whose corners all have texcoords, "
 - overlap: pairs of faces whose UV polygons share interior with area > 1e-9 x the smaller
   triangle's (polygons are triangulated internally: fan when convex in UV, ear cutting otherwise);
   the area is the exact polygon-clipping area, summed over the triangle pairs of the two faces.
-  Faces touching along an edge or at a corner do not overlap.
+  Faces touching along an edge or at a corner do not overlap. Polygons whose UV outline crosses
+  itself are counted as `self_intersecting` (reported, not failed: the pairs are between faces).
 - seams: 3D edges (welded) with two or more UV-face sides whose UV endpoints differ. `length_3d`
   is their total 3D length; `mismatched` counts seam edges whose UV lengths on the different sides
   differ by more than `seam_tolerance` x the longer one.
@@ -59,7 +60,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from ..mesh import Mesh
+from ..mesh import Mesh, gather_ranges
 from . import uv_overlap
 from .geometry import face_areas
 
@@ -185,11 +186,11 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
 
     # ------------------------------------------------------------------ areas, triangles
     if triangle_mesh:  # the shoelace of a triangle is its one triangle's signed area (below)
-        tri_corner, tri_face = _triangulate_uv(mesh, corner_uv, face_uv, None)
+        tri_corner, tri_face, not_simple = _triangulate_uv(mesh, corner_uv, face_uv, None)
     else:
         area_uv = _face_signed_uv_areas(mesh, corner_uv, corner_next)
         area_uv[~face_uv] = 0.0
-        tri_corner, tri_face = _triangulate_uv(mesh, corner_uv, face_uv, area_uv)
+        tri_corner, tri_face, not_simple = _triangulate_uv(mesh, corner_uv, face_uv, area_uv)
     whole = triangle_mesh and len(tri_face) == nf  # every face a UV triangle: views, no copies
     tri_uv = corner_uv.reshape(-1, 3, 2) if whole else corner_uv[tri_corner]
     tri_signed, tri_dbl, tri_s1, tri_s2 = _triangle_measures(mesh, tri_uv, None if whole else tri_corner)
@@ -270,6 +271,8 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
                          "within_island": int(same_island.sum()),
                          "between_islands": int(len(pairs) - same_island.sum()),
                          "face_count": int(face_overlap.sum()), "faces": _first(face_overlap, listed),
+                         "self_intersecting": int(len(not_simple)),
+                         "self_intersecting_faces": not_simple[:listed].tolist(),
                          "pairs": pairs[:listed].tolist()}
     seam_tol = float(opts["seam_tolerance"])
     mismatched = _seam_mismatch(topo, seam_tol)
@@ -354,7 +357,8 @@ def _face_signed_uv_areas(mesh: Mesh, corner_uv: np.ndarray, corner_next: np.nda
 
 
 def _triangulate_uv(mesh: Mesh, corner_uv, face_uv, area_uv):
-    """(tri_corner (K, 3), tri_face (K,)) triangles of the UV faces, as corner indices.
+    """(tri_corner (K, 3), tri_face (K,), not_simple (S,)) triangles of the UV faces, as corner
+    indices, and the faces whose UV polygon is self-intersecting (cut by the ear cutter's fallback).
 
     Triangles are themselves; a polygon convex in UV is a fan from its first corner; any other
     polygon is ear-cut in UV (meshtool.ops.triangulate.triangulate_polygon), so the triangles tile
@@ -365,7 +369,7 @@ def _triangulate_uv(mesh: Mesh, corner_uv, face_uv, area_uv):
     start = mesh.face_start[:-1]
     if mesh.is_triangle_mesh():
         faces = np.flatnonzero(face_uv)
-        return (start[faces, None] + np.arange(3)).astype(np.int64), faces.astype(np.int64)
+        return (start[faces, None] + np.arange(3)).astype(np.int64), faces.astype(np.int64), faces[:0]
     # convex in UV: every turn has the sign of the polygon's area (or is zero)
     corner_face = mesh.corner_face()
     nxt = mesh.corner_next()
@@ -383,20 +387,22 @@ def _triangulate_uv(mesh: Mesh, corner_uv, face_uv, area_uv):
     first = start[tri_face]
     tri_corner = np.stack([first, first + k + 1, first + k + 2], axis=1)
     ear_faces = np.flatnonzero(face_uv & concave & (deg > 3))
+    not_simple = np.zeros(0, dtype=np.int64)
     if len(ear_faces):
-        from .triangulate import triangulate_polygon
+        from .triangulate import triangulate_corners
 
-        extra_c, extra_f = [], []
-        for f in ear_faces:
-            s, d = int(start[f]), int(deg[f])
-            idx = np.asarray(triangulate_polygon(corner_uv[s:s + d]), dtype=np.int64).reshape(-1, 3) + s
-            extra_c.append(idx)
-            extra_f.append(np.full(len(idx), f, dtype=np.int64))
-        tri_corner = np.concatenate([tri_corner, *extra_c])
-        tri_face = np.concatenate([tri_face, *extra_f])
+        # the concave UV polygons as a flat mesh (u, v, 0), cut all at once by the ear cutter
+        ear_deg = deg[ear_faces]
+        corners = gather_ranges(start[ear_faces], ear_deg)
+        flat = Mesh.from_polygons(np.column_stack([corner_uv[corners], np.zeros(len(corners))]),
+                                  np.split(np.arange(len(corners)), np.cumsum(ear_deg)[:-1]))
+        cut, tri_count, bad = triangulate_corners(flat)
+        not_simple = ear_faces[bad]
+        tri_corner = np.concatenate([tri_corner, corners[cut]])
+        tri_face = np.concatenate([tri_face, np.repeat(ear_faces, tri_count)])
         order = np.argsort(tri_face, kind="stable")
         tri_corner, tri_face = tri_corner[order], tri_face[order]
-    return tri_corner.astype(np.int64), tri_face.astype(np.int64)
+    return tri_corner.astype(np.int64), tri_face.astype(np.int64), not_simple
 
 
 @dataclass
