@@ -16,7 +16,7 @@ import meshtool
 from meshtool.mesh import Mesh
 from meshtool.obj import _native
 from meshtool.obj.reader import parse_obj
-from meshtool.obj.reference import parse_obj_reference
+from meshtool.obj.reference import format_obj_reference, parse_obj_reference
 from meshtool.obj.writer import format_obj, write_bytes_atomic, write_obj
 
 SETTINGS = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -35,8 +35,9 @@ def test_round_trip_is_lossless(mesh):
     for name in ("positions", "texcoords", "normals", "position_w", "colors"):
         if getattr(mesh, name) is not None:
             assert bits(getattr(mesh, name)) == bits(getattr(back, name)), name
-    # and the reference reader reads the same thing
+    # and the reference reader reads the same thing; the reference writer is lossless too
     assert parse_obj_reference(text).differences(back) == []
+    assert parse_obj_reference(format_obj_reference(mesh)).differences(mesh) == []
 
 
 @settings(max_examples=500, deadline=None)

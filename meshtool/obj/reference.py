@@ -321,16 +321,37 @@ def _num(x: float) -> str:
 
 
 def format_obj_reference(mesh: Mesh) -> bytes:
+    """The OBJ text of a mesh, written so that parse_obj_reference gives the same Mesh back.
+
+    Beyond the obvious: with both w and colours a vertex gets whichever is not the default 1 (one
+    'v' line cannot hold both), and at least one line of each kind is written so that both arrays
+    come back; a name table that is not in order of first use is listed once at the top, so that
+    reading it back interns the names in table order."""
     out: list[str] = []
     for lib in mesh.mtllibs:
         out.append(f"mtllib {lib}")
     w = mesh.position_w
     c = mesh.colors
+    kinds = []   # per vertex: "w", "c" or ""
+    for i in range(len(mesh.positions)):
+        if c is not None and w is not None:
+            kinds.append("w" if w[i] != 1.0 and all(v == 1.0 for v in c[i]) else "c")
+        else:
+            kinds.append("c" if c is not None else "w" if w is not None else "")
+    if c is not None and w is not None:
+        if "w" not in kinds:
+            spare = [i for i in range(len(kinds)) if all(v == 1.0 for v in c[i])]
+            if spare:
+                kinds[spare[0]] = "w"
+        if "c" not in kinds:
+            spare = [i for i in range(len(kinds)) if w[i] == 1.0]
+            if spare:
+                kinds[spare[0]] = "c"
     for i, p in enumerate(mesh.positions):
         parts = [_num(v) for v in p]
-        if c is not None:
+        if kinds[i] == "c":
             parts += [_num(v) for v in c[i]]
-        elif w is not None:
+        elif kinds[i] == "w":
             parts.append(_num(w[i]))
         out.append("v " + " ".join(parts))
     for t in mesh.texcoords:
@@ -341,6 +362,12 @@ def format_obj_reference(mesh: Mesh) -> bytes:
     names = {"object": mesh.object_names, "group": mesh.group_names, "material": mesh.material_names}
     keyword = {"object": "o", "group": "g", "material": "usemtl"}
     state = {"object": -1, "group": -1, "material": -1, "smoothing": 0}
+    for what in ("object", "group", "material"):
+        used = [int(v) for kind in ("face", "line", "point") for v in getattr(mesh, f"{kind}_{what}")]
+        first_use = list(dict.fromkeys(v for v in used if v >= 0))
+        if first_use != list(range(len(names[what]))):
+            out.extend(f"{keyword[what]} {name}" for name in names[what])
+            state[what] = len(names[what]) - 1
 
     def switch(obj, grp, mat, smooth):
         for what, value in (("object", obj), ("group", grp), ("material", mat)):
