@@ -313,10 +313,11 @@ def _tuples(tri: Mesh, layout: _Layout) -> _Input:
         ct = np.where(np.repeat(face_has_t, 3), ct, -1)
     if not face_has_n.all():
         cn = np.where(np.repeat(face_has_n, 3), cn, -1)
-    # The base tuple of a position is its first corner's (position, texcoord, normal); only corners
-    # that differ from it (seams) search for their own tuple. No sort over all corners.
+    # The base tuple of a position is the (position, texcoord, normal) of one of its corners; only
+    # corners that differ from it (seams) search for their own tuple. No sort over all corners.
+    # (Which corner stands for a position does not matter; numpy keeps one of the repeated writes.)
     first = np.full(nv, nc, dtype=_I64)
-    first[cp[::-1]] = np.arange(nc - 1, -1, -1, dtype=_I64)  # the last write wins: first occurrence
+    first[cp[::-1]] = np.arange(nc - 1, -1, -1, dtype=_I64)
     base_position = np.flatnonzero(first < nc)
     base_of_position = np.full(nv, -1, dtype=_I64)
     base_of_position[base_position] = np.arange(len(base_position), dtype=_I64)
