@@ -1340,19 +1340,22 @@ cdef int _grisu2(double value, char* buffer, int* K) noexcept nogil:
 
 
 cdef inline int _layout(const char* digits, int length, int K, char* out) noexcept nogil:
-    """digits * 10^K as the shortest plain text: 1234, 12.34, 0.001234 or 1.234e-7."""
+    """digits * 10^K as plain text: 1234000, 12.34, 0.001234, or 1.234e-7 / 1e16 where that is
+    at least two bytes shorter (integers of up to 16 digits stay integers)."""
     cdef int kk = length + K, i, n, e
-    if length <= kk <= 17:                      # an integer: 1234000
+    cdef int exponent_length = length + (1 if length > 1 else 0) + 1 + (1 if kk - 1 < 0 else 0) \
+        + (1 if -9 <= kk - 1 <= 9 else 2 if -99 <= kk - 1 <= 99 else 3)
+    if length <= kk and (kk <= 16 or kk <= exponent_length + 1):   # an integer: 1234000
         memcpy(out, digits, length)
         for i in range(length, kk):
             out[i] = 48
         return kk
-    if 0 < kk <= 17:                            # 12.34
+    if 0 < kk < length:                         # 12.34
         memcpy(out, digits, kk)
         out[kk] = 46
         memcpy(out + kk + 1, digits + kk, length - kk)
         return length + 1
-    if -6 < kk <= 0:                            # 0.001234
+    if kk <= 0 and 2 - kk + length <= exponent_length + 1:   # 0.001234
         out[0] = 48
         out[1] = 46
         for i in range(-kk):
