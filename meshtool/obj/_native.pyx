@@ -14,7 +14,14 @@ the offending token and two numbers in a ParseError struct; the Python wrapper (
 them with the same functions the reference reader uses. Every byte access is checked against the
 buffer length, so no input can read out of bounds.
 
-Writing formats the whole mesh into one preallocated byte buffer (format_* functions below).
+Numbers: up to 19 digits with a power of ten up to 10^22 go through Clinger's exact fast path
+(one correctly rounded multiply or divide); 16 to 19 digit mantissas with powers up to 10^27
+through one x87 extended-precision operation with a halfway check; everything else through strtod
+on a NUL-terminated copy of the token. Every result is the correctly rounded float64.
+
+Writing formats the whole mesh into one preallocated byte buffer without the GIL (format_mesh):
+integers with a two-digits-at-a-time itoa, floats with Grisu2 (always round-trips) shortened where
+a digit fewer still reads back, so the digits are the shortest.
 """
 
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
