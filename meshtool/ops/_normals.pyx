@@ -95,6 +95,10 @@ cdef inline void _sort_slots(int64_t* key, int32_t* val, Py_ssize_t n) noexcept 
         end -= 1
 
 
+cdef inline int64_t _face(int64_t c, bint triangles, const int64_t* corner_face) noexcept nogil:
+    return c // 3 if triangles else corner_face[c]
+
+
 cdef inline int32_t _find(int32_t* parent, int32_t i) noexcept nogil:
     while parent[i] != i:
         parent[i] = parent[parent[i]]
@@ -120,10 +124,14 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef Py_ssize_t nv = n_positions
     cdef bint has_groups = groups.shape[0] > 0
     cdef bint has_weights = weights.shape[0] > 0
+    # a triangle mesh (every face 3 corners) needs no corner -> face table: face = c // 3
+    cdef bint triangles = nc == 3 * nf and (nf == 0 or face_start[nf] == nc)
     if nc >= 2147483647:
         raise ValueError("more than 2**31 - 1 corners: too many for one fan table")
 
-    corner_face_arr = np.empty(nc, dtype=np.int64)
+    if triangles:
+        triangles = bool((np.diff(np.asarray(face_start)) == 3).all())
+    corner_face_arr = np.zeros(1 if triangles else max(nc, 1), dtype=np.int64)
     vstart_arr = np.zeros(nv + 1, dtype=np.int64)
     vcorner_arr = np.empty(nc, dtype=np.int64)
     local_arr = np.empty(nc, dtype=np.int32)
@@ -136,6 +144,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     best_arr = np.empty(nc, dtype=np.int64)
     orphan_arr = np.empty(nc, dtype=np.uint8)
     cdef int64_t[::1] corner_face = corner_face_arr
+    cdef const int64_t* cf = &corner_face[0]
     cdef int64_t[::1] vstart = vstart_arr
     cdef int64_t[::1] vcorner = vcorner_arr
     cdef int32_t[::1] local = local_arr
@@ -155,9 +164,10 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef double wgt
 
     with nogil:
-        for f in range(nf):
-            for c in range(face_start[f], face_start[f + 1]):
-                corner_face[c] = f
+        if not triangles:
+            for f in range(nf):
+                for c in range(face_start[f], face_start[f + 1]):
+                    corner_face[c] = f
         # corners by position (a counting sort, stable: corner order within a position)
         for c in range(nc):
             vstart[corner_position[c] + 1] += 1
@@ -199,9 +209,13 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                 parent[i] = <int32_t>i
                 cand[i] = -1
                 c = vcorner[base + i]
-                f = corner_face[c]
-                nx = c + 1 if c + 1 < face_start[f + 1] else face_start[f]
-                pv = c - 1 if c > face_start[f] else face_start[f + 1] - 1
+                if triangles:
+                    nx = c + 1 if c % 3 != 2 else c - 2
+                    pv = c - 1 if c % 3 != 0 else c + 2
+                else:
+                    f = corner_face[c]
+                    nx = c + 1 if c + 1 < face_start[f + 1] else face_start[f]
+                    pv = c - 1 if c > face_start[f] else face_start[f + 1] - 1
                 w = corner_position[nx]
                 u = corner_position[pv]
                 if w == v:
@@ -217,8 +231,11 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                     ns += 1
             for i in range(k):
                 c = vcorner[base + i]
-                f = corner_face[c]
-                nx = c + 1 if c + 1 < face_start[f + 1] else face_start[f]
+                if triangles:
+                    nx = c + 1 if c % 3 != 2 else c - 2
+                else:
+                    f = corner_face[c]
+                    nx = c + 1 if c + 1 < face_start[f + 1] else face_start[f]
                 if corner_position[nx] == v and nx != c:
                     _union(&parent[0], <int32_t>i, local[nx])
             _sort_slots(&key[0], &val[0], ns)
@@ -238,8 +255,8 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                 else:
                     i1 = val[j] >> 1
                     i2 = val[j + 1] >> 1
-                    f1 = corner_face[vcorner[base + i1]]
-                    f2 = corner_face[vcorner[base + i2]]
+                    f1 = _face(vcorner[base + i1], triangles, cf)
+                    f2 = _face(vcorner[base + i2], triangles, cf)
                     d1 = degenerate[f1] != 0
                     d2 = degenerate[f2] != 0
                     sharp = f1 == f2
@@ -267,7 +284,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                 adopt[i] = -1
                 proper_root[i] = 0
             for i in range(k):
-                if not degenerate[corner_face[vcorner[base + i]]]:
+                if not degenerate[_face(vcorner[base + i], triangles, cf)]:
                     proper_root[_find(&parent[0], <int32_t>i)] = 1
             for i in range(k):
                 root = _find(&parent[0], <int32_t>i)
@@ -307,7 +324,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                         n_labels += 1
                     label = rootlab[root]
                 labels[c] = label
-                f = corner_face[c]
+                f = _face(c, triangles, cf)
                 if degenerate[f]:
                     continue
                 wgt = weights[c] if has_weights else 1.0

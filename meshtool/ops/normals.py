@@ -39,6 +39,7 @@ from ..mesh import Mesh
 from .geometry import face_vectors
 
 WEIGHTS = ("uniform", "area", "angle")
+_BLOCK = 1 << 15  # faces per block of the triangle geometry pass (temporaries stay in cache)
 MODES = ("corner", "vertex", "face")
 FALLBACK_NORMAL = np.array([0.0, 0.0, 1.0])
 # a face is degenerate when its Newell vector is this small relative to the products of its corner
@@ -61,7 +62,7 @@ class _Geometry:
     bincounts over 1-D arrays are several times faster than over (n, 3) rows.
     """
 
-    def __init__(self, mesh: Mesh):
+    def __init__(self, mesh: Mesh, angles: bool = False):
         self.mesh = mesh
         self.n_faces = mesh.n_faces
         self.is_triangles = mesh.n_faces > 0 and mesh.is_triangle_mesh()
@@ -69,12 +70,13 @@ class _Geometry:
         self._corner_face = None
         if self.n_faces == 0:
             z = np.zeros(0)
-            self.vx = self.vy = self.vz = self.length = self._angles = z
+            self.vx = self.vy = self.vz = self.length = self.ux = self.uy = self.uz = self._angles = z
             self.degenerate = np.zeros(0, dtype=bool)
-        elif self.is_triangles:
-            self._triangles()
-        else:
-            self._polygons()
+            return
+        if self.is_triangles:
+            self._triangles(angles)
+            return
+        self._polygons()
         if self.degenerate.any():
             inv = np.zeros(self.n_faces)
             np.divide(1.0, self.length, out=inv, where=~self.degenerate)
@@ -82,45 +84,92 @@ class _Geometry:
             inv = np.divide(1.0, self.length)
         self.ux, self.uy, self.uz = self.vx * inv, self.vy * inv, self.vz * inv
 
-    def _triangles(self):
+    def _triangles(self, angles: bool):
+        """Newell vectors, lengths, unit normals, degeneracy (and corner angles) of a triangle mesh.
+
+        Faces are processed in blocks of _BLOCK: the dozen temporaries per block stay in cache and
+        are reused, instead of a dozen fresh 8 MB arrays per million faces (page faults dominate
+        whole-array numpy at this size).
+        """
         pos = self.mesh.positions
         self._xyz = x, y, z = [np.ascontiguousarray(pos[:, k]) for k in range(3)]
-        tri = self.mesh.corner_position.reshape(-1, 3)
-        self._tri = c0, c1, c2 = [np.ascontiguousarray(tri[:, k]) for k in range(3)]
-        # in place where possible: at a million faces every temporary is a page-faulting 8 MB
-        e1, e2 = [], []
-        for comp in (x, y, z):
-            first = comp.take(c0)
-            a = comp.take(c1)
-            a -= first
-            b = comp.take(c2)
-            b -= first
-            e1.append(a)
-            e2.append(b)
-        e1x, e1y, e1z = e1
-        e2x, e2y, e2z = e2
-        # the same expressions as np.cross (geometry.face_vectors): the vectors agree bit for bit
-        self.vx = e1y * e2z
-        self.vx -= e1z * e2y
-        self.vy = e1z * e2x
-        self.vy -= e1x * e2z
-        self.vz = e1x * e2y
-        self.vz -= e1y * e2x
-        len2 = self.vx * self.vx
-        len2 += self.vy * self.vy
-        len2 += self.vz * self.vz
+        cp = self.mesh.corner_position
+        tri = cp.reshape(-1, 3)
+        nf = self.n_faces
         # degenerate: |N|^2 <= s^2 |e1|^2 |e2|^2. Both edges are at most the bounding box diagonal
-        # D long, so only faces with |N|^2 <= s^2 D^4 can be: test just those exactly
-        used = pos[c0] if len(pos) > 3 * len(c0) else pos
-        d2 = float(((used.max(axis=0) - used.min(axis=0)) ** 2).sum()) if len(used) else 0.0
-        maybe = np.flatnonzero(len2 <= (DEGENERATE_SINE * DEGENERATE_SINE) * d2 * d2)
-        self.degenerate = np.zeros(len(len2), dtype=bool)
-        if len(maybe):
-            e11 = e1x[maybe] ** 2 + e1y[maybe] ** 2 + e1z[maybe] ** 2
-            e22 = e2x[maybe] ** 2 + e2y[maybe] ** 2 + e2z[maybe] ** 2
-            self.degenerate[maybe] = len2[maybe] <= (DEGENERATE_SINE * DEGENERATE_SINE) * (e11 * e22)
-        self.length = np.sqrt(len2, out=len2)
-        self._tri_edges = (e1x, e1y, e1z, e2x, e2y, e2z)
+        # D long, so only faces with |N|^2 <= s^2 D^4 can be: the exact test runs on just those
+        if len(pos) > 3 * len(cp):  # mostly unused positions: the box of the used ones
+            d2 = sum(float(np.ptp(comp.take(cp))) ** 2 for comp in (x, y, z))
+        else:
+            d2 = sum(float(np.ptp(comp)) ** 2 for comp in (x, y, z))
+        screen = (DEGENERATE_SINE * DEGENERATE_SINE) * d2 * d2
+        self.vx, self.vy, self.vz = np.empty(nf), np.empty(nf), np.empty(nf)
+        self.ux, self.uy, self.uz = np.empty(nf), np.empty(nf), np.empty(nf)
+        self.length = np.empty(nf)
+        self.degenerate = np.zeros(nf, dtype=bool)
+        if angles:
+            self._angles = np.empty(3 * nf)
+        b = min(_BLOCK, nf)
+        e = np.empty((9, b))  # e1 x y z, e2 x y z, e3 x y z (e3 = p2 - p1)
+        t = np.empty((3, b))
+        for lo in range(0, nf, _BLOCK):
+            hi = min(lo + _BLOCK, nf)
+            n = hi - lo
+            c = tri[lo:hi]
+            c0, c1, c2 = c[:, 0], c[:, 1], c[:, 2]
+            e1x, e1y, e1z, e2x, e2y, e2z, e3x, e3y, e3z = (row[:n] for row in e)
+            t0, t1, t2 = (row[:n] for row in t)
+            for comp, a, bb, d in ((x, e1x, e2x, e3x), (y, e1y, e2y, e3y), (z, e1z, e2z, e3z)):
+                comp.take(c0, out=t0)
+                comp.take(c1, out=a)
+                comp.take(c2, out=bb)
+                if angles:
+                    np.subtract(bb, a, out=d)  # p2 - p1 from the positions themselves
+                a -= t0
+                bb -= t0
+            vx, vy, vz = self.vx[lo:hi], self.vy[lo:hi], self.vz[lo:hi]
+            # the same expressions as np.cross (geometry.face_vectors): equal bit for bit
+            np.multiply(e1y, e2z, out=vx)
+            vx -= np.multiply(e1z, e2y, out=t0)
+            np.multiply(e1z, e2x, out=vy)
+            vy -= np.multiply(e1x, e2z, out=t0)
+            np.multiply(e1x, e2y, out=vz)
+            vz -= np.multiply(e1y, e2x, out=t0)
+            length = self.length[lo:hi]
+            np.multiply(vx, vx, out=length)
+            length += np.multiply(vy, vy, out=t0)
+            length += np.multiply(vz, vz, out=t0)
+            maybe = np.flatnonzero(length <= screen)
+            if len(maybe):
+                e11 = e1x[maybe] ** 2 + e1y[maybe] ** 2 + e1z[maybe] ** 2
+                e22 = e2x[maybe] ** 2 + e2y[maybe] ** 2 + e2z[maybe] ** 2
+                self.degenerate[lo + maybe] = \
+                    length[maybe] <= (DEGENERATE_SINE * DEGENERATE_SINE) * (e11 * e22)
+            np.sqrt(length, out=length)
+            inv = np.divide(1.0, length, out=t1, where=length > 0)
+            inv[length == 0] = 0.0
+            if len(maybe):
+                inv[self.degenerate[lo:hi]] = 0.0
+            np.multiply(vx, inv, out=self.ux[lo:hi])
+            np.multiply(vy, inv, out=self.uy[lo:hi])
+            np.multiply(vz, inv, out=self.uz[lo:hi])
+            if angles:
+                # |cross| of the two edges at any corner of a triangle is |N|: only cosines differ
+                out = self._angles[3 * lo:3 * hi].reshape(n, 3)
+                d = t2
+                np.multiply(e1x, e2x, out=d)                  # corner 0: (p1-p0).(p2-p0)
+                d += np.multiply(e1y, e2y, out=t0)
+                d += np.multiply(e1z, e2z, out=t0)
+                np.arctan2(length, d, out=out[:, 0])
+                np.multiply(e1x, e3x, out=d)                  # corner 1: (p2-p1).(p0-p1)
+                d += np.multiply(e1y, e3y, out=t0)
+                d += np.multiply(e1z, e3z, out=t0)
+                np.negative(d, out=d)
+                np.arctan2(length, d, out=out[:, 1])
+                np.multiply(e2x, e3x, out=d)                  # corner 2: (p0-p2).(p1-p2)
+                d += np.multiply(e2y, e3y, out=t0)
+                d += np.multiply(e2z, e3z, out=t0)
+                np.arctan2(length, d, out=out[:, 2])
 
     def _polygons(self):
         mesh = self.mesh
@@ -133,6 +182,14 @@ class _Geometry:
         r = np.sqrt(np.einsum("ij,ij->i", rel, rel))
         bound = np.add.reduceat(r * r[mesh.corner_next()], mesh.face_start[:-1])
         self.degenerate = self.length <= DEGENERATE_SINE * bound
+
+    @property
+    def triangle_columns(self) -> list:
+        """[c0, c1, c2] contiguous int64 (F,): the position of each triangle's corners 0, 1, 2."""
+        if getattr(self, "_tri", None) is None:
+            tri = self.mesh.corner_position.reshape(-1, 3)
+            self._tri = [np.ascontiguousarray(tri[:, k]) for k in range(3)]
+        return self._tri
 
     @property
     def corner_face(self) -> np.ndarray:
@@ -156,28 +213,11 @@ class _Geometry:
     def angles(self) -> np.ndarray:
         """float64 (C,) interior angle at each corner, in [0, 2 pi)."""
         if self._angles is None:
-            self._angles = self._triangle_angles() if self.is_triangles else self._polygon_angles()
+            if self.is_triangles:
+                self._angles = _Geometry(self.mesh, angles=True)._angles
+            else:
+                self._angles = self._polygon_angles()
         return self._angles
-
-    def _triangle_angles(self):
-        e1x, e1y, e1z, e2x, e2y, e2z = self._tri_edges
-        c0, c1, c2 = self._tri
-        # e3 = p2 - p1 from the positions (not e2 - e1: that loses digits far from the origin)
-        e3 = []
-        for comp in self._xyz:
-            d = comp.take(c2)
-            d -= comp.take(c1)
-            e3.append(d)
-        e3x, e3y, e3z = e3
-        # |cross| of the two edges at any corner of a triangle is |N|: only the cosines differ
-        d0 = e1x * e2x + e1y * e2y + e1z * e2z             # corner 0: (p1-p0).(p2-p0)
-        d1 = -(e1x * e3x + e1y * e3y + e1z * e3z)          # corner 1: (p2-p1).(p0-p1)
-        d2 = e2x * e3x + e2y * e3y + e2z * e3z             # corner 2: (p0-p2).(p1-p2)
-        out = np.empty((self.n_faces, 3))
-        np.arctan2(self.length, d0, out=out[:, 0])
-        np.arctan2(self.length, d1, out=out[:, 1])
-        np.arctan2(self.length, d2, out=out[:, 2])
-        return out.reshape(-1)
 
     def _polygon_angles(self):
         mesh = self.mesh
@@ -212,7 +252,7 @@ class _Geometry:
         sums = np.zeros((n, 3))
         if self.is_triangles:
             if index is self.mesh.corner_position:
-                idx = self._tri
+                idx = self.triangle_columns
             else:
                 idx = [np.ascontiguousarray(index[k::3]) for k in range(3)]
             if weight == "angle":
@@ -258,8 +298,11 @@ def _normalize_sums(geom: _Geometry, sums, total, count, index) -> tuple[np.ndar
     """
     length = np.sqrt(np.einsum("ij,ij->i", sums, sums))
     good = (total > 0) & (length > CANCEL_TOLERANCE * total)
-    out = np.zeros_like(sums)
-    out[good] = sums[good] / length[good, None]
+    if good.all():
+        out = sums / length[:, None]
+    else:
+        out = np.zeros_like(sums)
+        out[good] = sums[good] / length[good, None]
     # a row made of one face's corner alone (a flat `s off` face, a fan between two sharp edges)
     # takes that face's unit normal exactly, not its rounding after weighting and renormalizing:
     # then all corners of a flat face share one stored normal
@@ -329,7 +372,7 @@ def corner_angles(mesh: Mesh) -> np.ndarray:
     Outputs: A     float64 (C,) radians; a reflex corner of a concave polygon gets its angle > pi,
                    so the angles of a planar k-gon sum to (k - 2) pi
     """
-    return _Geometry(mesh).angles.copy()
+    return _Geometry(mesh, angles=True).angles.copy()
 
 
 def _vertex_normals(geom: _Geometry, weight: str) -> tuple[np.ndarray, np.ndarray, int]:
@@ -338,10 +381,11 @@ def _vertex_normals(geom: _Geometry, weight: str) -> tuple[np.ndarray, np.ndarra
     nv = len(mesh.positions)
     sums, total, count = geom.accumulate(weight, mesh.corner_position, nv)
     out, empty, fell_back = _normalize_sums(geom, sums, total, count, mesh.corner_position)
-    used = np.zeros(nv, dtype=bool)
-    used[mesh.corner_position] = True
-    empty &= used
-    out[empty] = FALLBACK_NORMAL
+    if empty.any():  # positions with no proper face: unused ones stay (0, 0, 0)
+        used = np.zeros(nv, dtype=bool)
+        used[mesh.corner_position] = True
+        empty &= used
+        out[empty] = FALLBACK_NORMAL
     return out, empty, fell_back
 
 
@@ -353,7 +397,7 @@ def vertex_normals(mesh: Mesh, weight: str = "angle") -> np.ndarray:
     Outputs: N       float64 (V, 3) unit normals; (0, 0, 0) for positions no face uses
     """
     _check_weight(weight)
-    return _vertex_normals(_Geometry(mesh), weight)[0]
+    return _vertex_normals(_Geometry(mesh, angles=weight == "angle"), weight)[0]
 
 
 class _Fans:
@@ -572,8 +616,11 @@ def _corner_normals_native(native, geom: _Geometry, weight: str, crease: float,
         np.zeros(0) if weights is None else np.ascontiguousarray(weights, dtype=np.float64))
     length = np.sqrt(np.einsum("ij,ij->i", sums, sums))
     good = (total > 0) & (length > CANCEL_TOLERANCE * total)
-    fan_normals = np.zeros_like(sums)
-    fan_normals[good] = sums[good] / length[good, None]
+    if good.all():
+        fan_normals = sums / length[:, None]
+    else:
+        fan_normals = np.zeros_like(sums)
+        fan_normals[good] = sums[good] / length[good, None]
     # one face alone: its unit normal exactly (see _normalize_sums); a cancelled sum: the largest
     take_face = ((count == 1) | ~good) & (best >= 0)
     f = best[take_face]
@@ -623,7 +670,8 @@ def corner_normals(mesh: Mesh, weight: str = "angle", crease: float = 180.0,
     """
     _check_weight(weight)
     crease = _check_crease(crease)
-    fan_normals, fan, _ = _corner_normals(_Geometry(mesh), weight, crease, smoothing_groups)
+    geom = _Geometry(mesh, angles=weight == "angle")
+    fan_normals, fan, _ = _corner_normals(geom, weight, crease, smoothing_groups)
     return fan_normals[fan]
 
 
@@ -746,7 +794,7 @@ def normals_with_report(mesh: Mesh, weight: str = "angle", crease: float = 180.0
     crease = _check_crease(crease)
     if mode not in MODES:
         raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
-    geom = _Geometry(mesh)
+    geom = _Geometry(mesh, angles=weight == "angle")
     report = {"mode": mode, "weight": weight, "crease": crease,
               "smoothing_groups": bool(smoothing_groups and _smoothing_groups(mesh) is not None),
               "faces": mesh.n_faces, "corners": mesh.n_corners,
