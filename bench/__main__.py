@@ -14,7 +14,8 @@ from . import common
 
 
 def main(argv):
-    names = sorted(m.name[len("bench_"):] for m in pkgutil.iter_modules([str(Path(__file__).parent)]) if m.name.startswith("bench_"))
+    modules = pkgutil.iter_modules([str(Path(__file__).parent)])
+    names = sorted(m.name[len("bench_"):] for m in modules if m.name.startswith("bench_"))
     wanted = argv or names
     unknown = [n for n in wanted if n not in names]
     if unknown:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 import platform
 import time
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +58,8 @@ def grid_sphere_arrays(n_theta: int, n_phi: int):
     i = np.arange(rows - 1)[:, None]
     j = np.arange(cols)[None, :]
     jn = (j + 1) % cols
-    quads = np.stack([i * cols + j, (i + 1) * cols + j, (i + 1) * cols + jn, i * cols + jn], -1).reshape(-1, 4)
+    quads = np.stack([i * cols + j, (i + 1) * cols + j, (i + 1) * cols + jn, i * cols + jn], -1)
+    quads = quads.reshape(-1, 4)
     tcols = cols + 1
     tquads = np.stack([i * tcols + j, (i + 1) * tcols + j, (i + 1) * tcols + j + 1, i * tcols + j + 1],
                       -1).reshape(-1, 4)
@@ -99,7 +100,7 @@ def big_quad_obj_path() -> Path:
     return path
 
 
-@lru_cache(maxsize=None)
+@cache
 def big_mesh():
     import meshtool
 

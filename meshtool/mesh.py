@@ -108,7 +108,8 @@ class Mesh:
         if texcoords is not None:
             mesh.texcoords = np.asarray(texcoords, dtype=_F64)
             mesh.texcoords = mesh.texcoords.reshape(len(mesh.texcoords), -1)
-            mesh.corner_texcoord = corner_position.copy() if face_texcoords is None else _csr(face_texcoords)[1]
+            mesh.corner_texcoord = (corner_position.copy() if face_texcoords is None
+                                    else _csr(face_texcoords)[1])
         if normals is not None:
             mesh.normals = np.asarray(normals, dtype=_F64).reshape(-1, 3)
             mesh.corner_normal = corner_position.copy() if face_normals is None else _csr(face_normals)[1]

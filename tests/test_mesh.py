@@ -47,10 +47,12 @@ def test_gather_ranges_with_empty_runs():
 
 @pytest.mark.parametrize("mutate, message", [
     (lambda m: setattr(m, "positions", m.positions.astype(np.float32)), "positions must have dtype float64"),
-    (lambda m: setattr(m, "corner_position", m.corner_position + 10), r"corner_position\[0\] = 10 out of range"),
+    (lambda m: setattr(m, "corner_position", m.corner_position + 10),
+     r"corner_position\[0\] = 10 out of range"),
     (lambda m: setattr(m, "face_start", np.array([0, 2, 7])), "face 0 has 2 corners"),
     (lambda m: setattr(m, "face_group", np.array([0, 3], dtype=np.int32)), "face_group"),
-    (lambda m: setattr(m, "corner_normal", np.zeros(7, dtype=np.int64)), r"corner_normal\[0\] = 0 out of range"),
+    (lambda m: setattr(m, "corner_normal", np.zeros(7, dtype=np.int64)),
+     r"corner_normal\[0\] = 0 out of range"),
     (lambda m: m.positions.__setitem__((0, 0), np.nan), "non-finite"),
     (lambda m: setattr(m, "texcoords", np.zeros((3, 4))), "2 or 3 columns"),
     (lambda m: setattr(m, "colors", np.zeros((2, 3))), "colors has length 2"),

@@ -53,7 +53,7 @@ def format_report(r: dict) -> str:
         lines.append(f"  corners with texcoords {ca['texcoord']}, with normals {ca['normal']}")
     if r["bbox"] is not None:
         lo, hi = r["bbox"]
-        size = " x ".join(_num(b - a) for a, b in zip(lo, hi))
+        size = " x ".join(_num(b - a) for a, b in zip(lo, hi, strict=True))
         lines.append(f"  bbox [{' '.join(map(_num, lo))}] .. [{' '.join(map(_num, hi))}]  (size {size})")
     for key in ("objects", "groups", "materials", "mtllibs"):
         if r[key]:

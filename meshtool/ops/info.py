@@ -33,7 +33,7 @@ def info(mesh: Mesh) -> dict:
         "corners": mesh.n_corners,
         "lines": mesh.n_lines,
         "points": mesh.n_points,
-        "face_degrees": {str(int(d)): int(c) for d, c in zip(degrees, counts)},
+        "face_degrees": {str(int(d)): int(c) for d, c in zip(degrees, counts, strict=True)},
         "corner_attributes": {
             "texcoord": int((mesh.corner_texcoord >= 0).sum()),
             "normal": int((mesh.corner_normal >= 0).sum()),
