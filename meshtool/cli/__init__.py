@@ -97,6 +97,23 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
         click.echo(f"meshtool: warning: {message}", err=True)
 
 
+def _no_huge_pages():
+    """Stop numpy from madvising big arrays for transparent huge pages in this process.
+
+    On a kernel whose THP defrag setting is `madvise` (a common default) the first touch of such
+    an array may wait for memory compaction: `meshtool convert` of the 100 MB benchmark file spent
+    0.55 s of system time with it and 0.17 s without (1.1 s -> 0.8 s wall). A short-lived command
+    streams through each array a few times and gains nothing from huge pages. Only the command
+    line does this; the Python API leaves numpy's setting alone.
+    """
+    import numpy as np
+
+    core = getattr(np, "_core", None) or getattr(np, "core", None)
+    setter = getattr(getattr(core, "multiarray", None), "_set_madvise_hugepage", None)
+    if setter is not None:
+        setter(False)
+
+
 def _silence_stdout():
     import os
 
@@ -121,3 +138,4 @@ def main(ctx, debug, quiet):
         meshtool triangulate a.obj | meshtool normals | meshtool uv-check
     """
     ctx.obj = {"debug": debug, "quiet": quiet}
+    _no_huge_pages()

@@ -74,7 +74,6 @@ def command(inputs, as_json, resolution, padding, udim, max_stretch, warn, fail,
     """
     from ..ops.uv import DEFAULT_WARN, analyze_uv
 
-    _no_huge_pages()
     inputs = inputs or ("-",)
     options = {"resolution": resolution, "padding": padding, "udim": udim, "max_stretch": max_stretch,
                "warn": [*DEFAULT_WARN, *warn], "fail": list(fail),
@@ -117,22 +116,6 @@ def command(inputs, as_json, resolution, padding, udim, max_stretch, warn, fail,
             click.echo("\n\n".join(text))
     if exit_code:
         raise click.exceptions.Exit(exit_code)
-
-
-def _no_huge_pages():
-    """Stop numpy from madvising big arrays for transparent huge pages in this process.
-
-    On a kernel whose THP defrag setting is `madvise` (a common default) the first touch of such
-    an array may wait for memory compaction: measured on the 1M-triangle benchmark file, 0.9 s of
-    system time per check with it, 0.3 s without. A short-lived command streams through each array
-    a few times and gains nothing from huge pages.
-    """
-    import numpy as np
-
-    core = getattr(np, "_core", None) or getattr(np, "core", None)
-    setter = getattr(getattr(core, "multiarray", None), "_set_madvise_hugepage", None)
-    if setter is not None:
-        setter(False)
 
 
 def _plot_paths(plot, inputs):
