@@ -340,7 +340,7 @@ def test_degenerate_corner_takes_its_fans_normal():
     pos = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0.5], [-1, 0, 0.2]], float)
     faces = [[0, 1, 3], [0, 3, 4], [0, 2, 1]]  # the last: 0, 2, 1 are collinear
     mesh = Mesh.from_polygons(pos, faces)
-    with pytest.warns(meshtool.MeshtoolWarning, match="1 vertices have only degenerate"):  # vertex 2
+    with pytest.warns(meshtool.MeshtoolWarning, match="1 vertex has only degenerate"):  # vertex 2
         out = N.normals(mesh)
     cn = corner_vectors(out)
     fan = N.vertex_normals(mesh.select_faces([0, 1]), "angle")[0]
@@ -593,3 +593,47 @@ def test_native_fans_equal_numpy_reference(seed):
                 assert st_a == st_b
                 np.testing.assert_allclose(fn_a[fan_a], fn_b[fan_b], atol=1e-12)
                 np.testing.assert_allclose(np.linalg.norm(fn_a[fan_a], axis=1), 1.0, atol=1e-12)
+
+
+OBJ_EVERYTHING = b"""\
+mtllib box.mtl
+o thing
+v 0 0 0
+v 1 0 0 1.0 0.5 0.25
+v 1 1 0
+v 0 1 0
+v 0 0 1
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0 1
+vn 0 0 -1
+g bottom
+usemtl red
+s 1
+f 1/1/1 4/4 3/3/1 2/2
+g side
+usemtl blue
+s 2
+f 1/1 2/2 5/3
+l 1 2 3
+p 4 5
+"""
+
+
+def test_everything_but_normals_is_kept(tmp_path, meshtool_cli):
+    src = tmp_path / "in.obj"
+    src.write_bytes(OBJ_EVERYTHING)
+    mesh = meshtool.parse_obj(OBJ_EVERYTHING)
+    for args in ([], ["--keep"], ["--mode", "face", "--crease", "10"], ["--no-smoothing-groups"]):
+        code, out, err = meshtool_cli("normals", src, *args)
+        assert code == 0, err
+        result = meshtool.parse_obj(out)
+        assert_clean_output(mesh, result)
+        assert result.n_lines == 1 and result.n_points == 1 and result.mtllibs == ["box.mtl"]
+        assert result.material_names == ["red", "blue"] and result.group_names == ["bottom", "side"]
+    # --keep: the two corners that had `vn 1` still point at (0, 0, -1), entry 0 of the table
+    code, out, err = meshtool_cli("normals", src, "--keep")
+    kept = meshtool.parse_obj(out)
+    assert kept.corner_normal[[0, 2]].tolist() == [0, 0]
+    np.testing.assert_array_equal(kept.normals[0], [0, 0, -1])

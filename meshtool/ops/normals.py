@@ -257,17 +257,19 @@ class _Geometry:
                 idx = [np.ascontiguousarray(index[k::3]) for k in range(3)]
             if weight == "angle":
                 a = self.angles.reshape(-1, 3)
-                w = [np.ascontiguousarray(a[:, k]) for k in range(3)]
+                w = [a[:, k] for k in range(3)]  # strided views: multiplied into one buffer
             elif weight == "area":
                 w = [self.area] * 3
             else:
                 w = [None] * 3
+            buf = np.empty(self.n_faces)
             # a per-face weight (uniform, area) multiplies each component once, not per corner
             shared = [u if w[0] is None else u * w[0] for u in comps] if weight != "angle" else None
             for j, u in enumerate(comps):
                 acc = np.zeros(n)
                 for k in range(3):
-                    acc += np.bincount(idx[k], shared[j] if shared else u * w[k], minlength=n)
+                    acc += np.bincount(idx[k], shared[j] if shared else np.multiply(u, w[k], out=buf),
+                                       minlength=n)
                 sums[:, j] = acc
             count = np.zeros(n)
             for k in range(3):
@@ -277,8 +279,10 @@ class _Geometry:
             else:
                 total = np.zeros(n)
                 for k in range(3):
-                    wk = w[k] * proper if any_degenerate else w[k]
-                    total += np.bincount(idx[k], wk, minlength=n)
+                    np.copyto(buf, w[k])
+                    if any_degenerate:
+                        buf *= proper
+                    total += np.bincount(idx[k], buf, minlength=n)
         else:
             cf = self.corner_face
             weights = self.corner_weights(weight)
@@ -824,8 +828,9 @@ def normals_with_report(mesh: Mesh, weight: str = "angle", crease: float = 180.0
     report["normals"] = len(out.normals)
     report["corners_set"] = int((mesh.corner_normal < 0).sum()) if keep else mesh.n_corners
     if report.get("fallback"):
-        warn(f"{report['fallback']} vertices have only degenerate faces: given the fallback normal "
-             "(0, 0, 1)")
+        n = report["fallback"]
+        warn(f"{n} {'vertex has' if n == 1 else 'vertices have'} only degenerate faces: given the "
+             "fallback normal (0, 0, 1)")
     return out, report
 
 
