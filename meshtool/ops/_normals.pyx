@@ -133,7 +133,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
         triangles = bool((np.diff(np.asarray(face_start)) == 3).all())
     corner_face_arr = np.zeros(1 if triangles else max(nc, 1), dtype=np.int64)
     vstart_arr = np.zeros(nv + 1, dtype=np.int64)
-    vcorner_arr = np.empty(nc, dtype=np.int64)
+    vcorner_arr = np.empty(nc, dtype=np.int32)  # corner ids < 2**31 (checked above)
     local_arr = np.empty(nc, dtype=np.int32)
     labels_arr = np.empty(nc, dtype=np.int64)
     # per-label outputs sized for the worst case (one fan per corner); np.empty leaves the pages
@@ -146,7 +146,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef int64_t[::1] corner_face = corner_face_arr
     cdef const int64_t* cf = &corner_face[0]
     cdef int64_t[::1] vstart = vstart_arr
-    cdef int64_t[::1] vcorner = vcorner_arr
+    cdef int32_t[::1] vcorner = vcorner_arr
     cdef int32_t[::1] local = local_arr
     cdef int64_t[::1] labels = labels_arr
     cdef double[:, ::1] sums = sums_arr
@@ -196,7 +196,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
         for c in range(nc):
             v = corner_position[c]
             local[c] = <int32_t>(fill[v] - vstart[v])
-            vcorner[fill[v]] = c
+            vcorner[fill[v]] = <int32_t>c
             fill[v] += 1
 
         for v in range(nv):
