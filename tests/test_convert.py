@@ -567,14 +567,13 @@ def test_cli_warning_counts_dropped_faces(tmp_path, meshtool_cli):
 
 
 def test_crosscheck_fails_when_counts_differ(monkeypatch):
-    from meshtool.cli import convert as cli_convert
     from meshtool.refs import index as ref
 
     mesh = convert(seamed_cube(), index="soup")
-    results = cli_convert.crosscheck_convert(mesh, 0.0)
+    results = ref.crosscheck_convert(mesh, 0.0)
     assert all(r["ok"] for r in results) and len(results) == 3
     monkeypatch.setattr(ref, "igl_distinct_positions", lambda p, e=0.0: 7)
-    results = cli_convert.crosscheck_convert(mesh, 0.0)
+    results = ref.crosscheck_convert(mesh, 0.0)
     assert not results[0]["ok"] and results[0]["deviation"] == 1
 
 

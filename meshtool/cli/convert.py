@@ -55,6 +55,8 @@ def command(input, output, precision, layout, weld, tolerance, uv_tolerance, nor
         # the written mesh itself is comparable when it is the exact multi layout of the input
         written = result if (layout in (None, "multi") and (weld or layout == "multi")
                              and not tolerance and not compact) else None
+        from ..refs.index import crosscheck_convert
+
         ctx = click.get_current_context()
         ctx.exit(common.print_crosscheck(crosscheck_convert(mesh, tolerance if weld else 0.0, written)))
 
@@ -79,71 +81,3 @@ def format_summary(summary: dict) -> list[str]:
                           or summary["corners_removed"]):  # those have their warning
         lines.append("convert: nothing changed")
     return lines
-
-
-def crosscheck_convert(mesh, tolerance: float, written=None) -> list[dict]:
-    """meshtool's merge counts against libigl and trimesh on the same input (see refs/index.py).
-
-    Compared exactly (tolerance 0), where all three define a duplicate the same way: distinct
-    positions (igl), distinct positions of face corners (trimesh) and distinct (position, texcoord,
-    normal) tuples of face corners (trimesh, when every face corner has them). With --tolerance T
-    the libraries snap to a grid instead of merging by distance, so the counts are not comparable;
-    then each welded position is checked to lie within T of the input position it replaced.
-    `written`: the output mesh when it is the exact multi layout of `mesh`; its position count is
-    compared too (when positions carry no w or colours, which igl does not know).
-    """
-    import numpy as np
-
-    from ..ops.weld import unique_rows, weld_directions, weld_rows
-    from ..refs import index as ref
-
-    results = []
-    positions = mesh.positions
-    p_inverse, p_first = unique_rows(positions)
-    n_igl = ref.igl_distinct_positions(positions, 0.0)
-    results.append(_count_result("distinct positions (exact)", "igl.remove_duplicate_vertices",
-                                 len(p_first), n_igl))
-    if written is not None and mesh.position_w is None and mesh.colors is None:
-        results.append(_count_result("positions written", "igl.remove_duplicate_vertices",
-                                     len(written.positions), n_igl))
-    if mesh.n_faces:
-        cp = mesh.corner_position
-        corner_p = positions[cp]
-        triangles = ref.fan_triangles(mesh.face_start)
-        ours = len(np.unique(p_inverse[cp]))
-        theirs = ref.trimesh_merged_vertices(corner_p, triangles)
-        results.append(_count_result("distinct face-corner positions", "trimesh merge_vertices",
-                                     ours, theirs))
-        ct, cn = mesh.corner_texcoord, mesh.corner_normal
-        has_t = bool(len(ct) and (ct >= 0).all() and mesh.texcoords.shape[1] == 2)
-        has_n = bool(len(cn) and (cn >= 0).all())
-        if has_t or has_n:
-            key = [p_inverse[cp]]
-            uv = normals = None
-            if has_t:
-                key.append(unique_rows(mesh.texcoords)[0][ct])
-                uv = mesh.texcoords[ct]
-            if has_n:
-                key.append(weld_directions(mesh.normals, 0.0)[0][cn])
-                normals = mesh.normals[cn]
-            ours = len(unique_rows(np.column_stack(key).astype(np.float64))[1])
-            theirs = ref.trimesh_merged_vertices(corner_p, triangles, uv=uv, normals=normals)
-            what = "distinct (position" + (", texcoord" if has_t else "") + (", normal" if has_n else "") \
-                + ") face corners"
-            results.append(_count_result(what, "trimesh merge_vertices", ours, theirs))
-    if tolerance > 0 and len(positions):
-        inverse, first = weld_rows(positions, tolerance)
-        moved = positions - positions[first[inverse]]
-        deviation = float(np.sqrt(np.einsum("ij,ij->i", moved, moved)).max())
-        n_grid = ref.igl_distinct_positions(positions, tolerance)
-        results.append({"what": "welded positions within tolerance of their inputs",
-                        "reference": "numpy distances", "deviation": deviation,
-                        "tolerance": tolerance, "ok": deviation <= tolerance,
-                        "note": f"meshtool keeps {len(first)}; igl's grid snapping at epsilon "
-                                f"{tolerance:g} keeps {n_grid} (a different definition)"})
-    return results
-
-
-def _count_result(what: str, reference: str, ours: int, theirs: int) -> dict:
-    return {"what": what, "reference": reference, "deviation": float(abs(ours - theirs)),
-            "tolerance": 0.0, "ok": ours == theirs, "note": f"meshtool {ours}, reference {theirs}"}

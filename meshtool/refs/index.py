@@ -11,6 +11,7 @@
     fan_triangles(face_start)                 int64 (sum(k - 2), 3) corner indices of a fan of
                                                    every polygon (corner 0, i, i + 1)
     rounding_digits(*arrays)                  decimals keeping x * 10**d inside int64
+    crosscheck_convert(mesh, tolerance, written)  list of print_crosscheck result dicts
 
 igl and trimesh are imported inside the functions (they are heavy).
 """
@@ -67,3 +68,68 @@ def trimesh_merged_vertices(positions: np.ndarray, triangles: np.ndarray, uv: np
     mesh.merge_vertices(merge_tex=uv is None, merge_norm=normals is None, digits_vertex=digits,
                         digits_norm=digits, digits_uv=digits)
     return int(len(mesh.vertices))
+
+
+def crosscheck_convert(mesh, tolerance: float, written=None) -> list[dict]:
+    """meshtool's merge counts against libigl and trimesh on the same input (see refs/index.py).
+
+    Compared exactly (tolerance 0), where all three define a duplicate the same way: distinct
+    positions (igl), distinct positions of face corners (trimesh) and distinct (position, texcoord,
+    normal) tuples of face corners (trimesh, when every face corner has them). With --tolerance T
+    the libraries snap to a grid instead of merging by distance, so the counts are not comparable;
+    then each welded position is checked to lie within T of the input position it replaced.
+    `written`: the output mesh when it is the exact multi layout of `mesh`; its position count is
+    compared too (when positions carry no w or colours, which igl does not know).
+    """
+    from ..ops.weld import unique_rows, weld_directions, weld_rows
+
+    results = []
+    positions = mesh.positions
+    p_inverse, p_first = unique_rows(positions)
+    n_igl = igl_distinct_positions(positions, 0.0)
+    results.append(_count_result("distinct positions (exact)", "igl.remove_duplicate_vertices",
+                                 len(p_first), n_igl))
+    if written is not None and mesh.position_w is None and mesh.colors is None:
+        results.append(_count_result("positions written", "igl.remove_duplicate_vertices",
+                                     len(written.positions), n_igl))
+    if mesh.n_faces:
+        cp = mesh.corner_position
+        corner_p = positions[cp]
+        triangles = fan_triangles(mesh.face_start)
+        ours = len(np.unique(p_inverse[cp]))
+        theirs = trimesh_merged_vertices(corner_p, triangles)
+        results.append(_count_result("distinct face-corner positions", "trimesh merge_vertices",
+                                     ours, theirs))
+        ct, cn = mesh.corner_texcoord, mesh.corner_normal
+        has_t = bool(len(ct) and (ct >= 0).all() and mesh.texcoords.shape[1] == 2)
+        has_n = bool(len(cn) and (cn >= 0).all())
+        if has_t or has_n:
+            key = [p_inverse[cp]]
+            uv = normals = None
+            if has_t:
+                key.append(unique_rows(mesh.texcoords)[0][ct])
+                uv = mesh.texcoords[ct]
+            if has_n:
+                key.append(weld_directions(mesh.normals, 0.0)[0][cn])
+                normals = mesh.normals[cn]
+            ours = len(unique_rows(np.column_stack(key).astype(np.float64))[1])
+            theirs = trimesh_merged_vertices(corner_p, triangles, uv=uv, normals=normals)
+            what = "distinct (position" + (", texcoord" if has_t else "") + (", normal" if has_n else "") \
+                + ") face corners"
+            results.append(_count_result(what, "trimesh merge_vertices", ours, theirs))
+    if tolerance > 0 and len(positions):
+        inverse, first = weld_rows(positions, tolerance)
+        moved = positions - positions[first[inverse]]
+        deviation = float(np.sqrt(np.einsum("ij,ij->i", moved, moved)).max())
+        n_grid = igl_distinct_positions(positions, tolerance)
+        results.append({"what": "welded positions within tolerance of their inputs",
+                        "reference": "numpy distances", "deviation": deviation,
+                        "tolerance": tolerance, "ok": deviation <= tolerance,
+                        "note": f"meshtool keeps {len(first)}; igl's grid snapping at epsilon "
+                                f"{tolerance:g} keeps {n_grid} (a different definition)"})
+    return results
+
+
+def _count_result(what: str, reference: str, ours: int, theirs: int) -> dict:
+    return {"what": what, "reference": reference, "deviation": float(abs(ours - theirs)),
+            "tolerance": 0.0, "ok": ours == theirs, "note": f"meshtool {ours}, reference {theirs}"}
