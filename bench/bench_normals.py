@@ -55,14 +55,18 @@ def run(report):
     poly = to_pyvista(mesh)
     for crease in (30.0, 180.0):
         theirs, _ = best_of(lambda c=crease: poly.compute_normals(
-            split_vertices=True, feature_angle=c, consistent_normals=False), 2)
-        ours, _ = best_of(lambda c=crease: ops.corner_normals(mesh, "uniform", c), 2)
-        full, _ = best_of(lambda c=crease: ops.normals(mesh, weight="uniform", crease=c), 2)
+            split_vertices=True, feature_angle=c, consistent_normals=False), 3)
+        ours, _ = best_of(lambda c=crease: ops.corner_normals(mesh, "uniform", c), 3)
+        full, _ = best_of(lambda c=crease: ops.normals(mesh, weight="uniform", crease=c), 3)
         report.row(f"pyvista compute_normals (split, feature angle {crease:g})", theirs)
         report.row(f"meshtool corner_normals (uniform, crease {crease:g})", ours)
         report.row(f"meshtool normals() op incl. dedup (crease {crease:g})", full)
         report.ratio(f"pyvista / meshtool corner_normals ({crease:g})", theirs, ours, ">= 3")
         report.ratio(f"pyvista / meshtool normals() op ({crease:g})", theirs, full, ">= 3")
+
+    default, _ = best_of(lambda: ops.normals(mesh), 3)
+    report.row("meshtool normals() op, command defaults (angle, crease 180)", default)
+    report.ratio("pyvista (feature angle 180) / meshtool default op", theirs, default, ">= 3")
 
     def trimesh_normals():
         tm = trimesh.Trimesh(V, F, process=False)

@@ -14,7 +14,7 @@ few times:
         degenerate (F,) uint8; groups (F,) int32, or empty for "no smoothing groups"
         cos_crease: an edge is sharp when the dot of its unit face normals is < cos_crease
         (only if use_crease); weights (C,) float64, or empty for uniform weights
-      -> labels (C,) int64       fan of each corner, numbered vertex by vertex
+      -> labels (C,) int32       fan of each corner, numbered vertex by vertex
          sums (n, 3) float64     sum of weight x unit normal over the fan's proper corners
          total (n,) float64      sum of their weights
          count (n,) int64        how many proper (non-degenerate-face) corners the fan has
@@ -95,10 +95,6 @@ cdef inline void _sort_slots(int64_t* key, int32_t* val, Py_ssize_t n) noexcept 
         end -= 1
 
 
-cdef inline int64_t _face(int64_t c, bint triangles, const int64_t* corner_face) noexcept nogil:
-    return c // 3 if triangles else corner_face[c]
-
-
 cdef inline int32_t _find(int32_t* parent, int32_t i) noexcept nogil:
     while parent[i] != i:
         parent[i] = parent[parent[i]]
@@ -124,18 +120,18 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef Py_ssize_t nv = n_positions
     cdef bint has_groups = groups.shape[0] > 0
     cdef bint has_weights = weights.shape[0] > 0
-    # a triangle mesh (every face 3 corners) needs no corner -> face table: face = c // 3
-    cdef bint triangles = nc == 3 * nf and (nf == 0 or face_start[nf] == nc)
-    if nc >= 2147483647:
-        raise ValueError("more than 2**31 - 1 corners: too many for one fan table")
+    if nc >= 2147483647 or nv >= 2147483647:
+        raise ValueError("more than 2**31 - 1 corners or positions: too many for one fan table")
 
-    if triangles:
-        triangles = bool((np.diff(np.asarray(face_start)) == 3).all())
-    corner_face_arr = np.zeros(1 if triangles else max(nc, 1), dtype=np.int64)
+    # corners sorted by position (a stable counting sort), each with what the vertex pass needs
+    # packed beside it: its face, the positions before and after it in the face. The pass over a
+    # vertex then reads consecutive memory instead of chasing each corner through the face arrays.
     vstart_arr = np.zeros(nv + 1, dtype=np.int64)
-    vcorner_arr = np.empty(nc, dtype=np.int32)  # corner ids < 2**31 (checked above)
-    local_arr = np.empty(nc, dtype=np.int32)
-    labels_arr = np.empty(nc, dtype=np.int64)
+    vcorner_arr = np.empty(nc, dtype=np.int32)
+    vface_arr = np.empty(nc, dtype=np.int32)
+    vnext_arr = np.empty(nc, dtype=np.int32)
+    vprev_arr = np.empty(nc, dtype=np.int32)
+    labels_arr = np.empty(nc, dtype=np.int32)  # int32 everywhere: half the pages to touch
     # per-label outputs sized for the worst case (one fan per corner); np.empty leaves the pages
     # untouched until a label is created, so only the rows used cost memory
     sums_arr = np.empty((nc, 3), dtype=np.float64)
@@ -143,34 +139,36 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     count_arr = np.empty(nc, dtype=np.int64)
     best_arr = np.empty(nc, dtype=np.int64)
     orphan_arr = np.empty(nc, dtype=np.uint8)
-    cdef int64_t[::1] corner_face = corner_face_arr
-    cdef const int64_t* cf = &corner_face[0]
     cdef int64_t[::1] vstart = vstart_arr
     cdef int32_t[::1] vcorner = vcorner_arr
-    cdef int32_t[::1] local = local_arr
-    cdef int64_t[::1] labels = labels_arr
+    cdef int32_t[::1] vface = vface_arr
+    cdef int32_t[::1] vnext = vnext_arr
+    cdef int32_t[::1] vprev = vprev_arr
+    cdef int32_t[::1] labels = labels_arr
     cdef double[:, ::1] sums = sums_arr
     cdef double[::1] total = total_arr
     cdef int64_t[::1] count = count_arr
     cdef int64_t[::1] best = best_arr
     cdef uint8_t[::1] orphan = orphan_arr
 
-    cdef Py_ssize_t f, c, v, i, j, r, k, kmax = 0, base, ns
-    cdef int64_t w, u, nx, pv, label, n_labels = 0, sharp_edges = 0, boundary_edges = 0
-    cdef int64_t nonmanifold_edges = 0, adopted
+    cdef Py_ssize_t f, c, v, i, j, r, k, kmax = 0, base, ns, first, last
+    cdef int64_t w, u, label, n_labels = 0, sharp_edges = 0, boundary_edges = 0
+    cdef int64_t nonmanifold_edges = 0, adopted, at
     cdef int64_t f1, f2
     cdef int32_t i1, i2, root
     cdef bint sharp, d1, d2, counted
     cdef double wgt
+    cdef Py_ssize_t repeats = 0
 
     with nogil:
-        if not triangles:
-            for f in range(nf):
-                for c in range(face_start[f], face_start[f + 1]):
-                    corner_face[c] = f
-        # corners by position (a counting sort, stable: corner order within a position)
         for c in range(nc):
             vstart[corner_position[c] + 1] += 1
+        for f in range(nf):
+            first = face_start[f]
+            last = face_start[f + 1] - 1
+            for c in range(first, last + 1):
+                if corner_position[c] == corner_position[c + 1 if c < last else first]:
+                    repeats += 1
         for v in range(nv):
             if vstart[v + 1] > kmax:
                 kmax = vstart[v + 1]
@@ -182,7 +180,12 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     rootlab_arr = np.empty(kmax + 1, dtype=np.int64)
     adopt_arr = np.empty(kmax + 1, dtype=np.int64)
     proper_root_arr = np.empty(kmax + 1, dtype=np.uint8)
+    proper_arr = np.empty(kmax + 1, dtype=np.uint8)
     fill_arr = vstart_arr[:nv].copy()
+    # where each corner went (its slot in the sorted order): only needed to link the two corners
+    # of a face that repeats a position, so only allocated when some face does
+    slot_arr = np.empty(nc if repeats else 1, dtype=np.int64)
+    cdef int64_t[::1] slot = slot_arr
     cdef int64_t[::1] key = key_arr
     cdef int32_t[::1] val = val_arr
     cdef int32_t[::1] parent = parent_arr
@@ -190,14 +193,23 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef int64_t[::1] rootlab = rootlab_arr
     cdef int64_t[::1] adopt = adopt_arr
     cdef uint8_t[::1] proper_root = proper_root_arr
+    cdef uint8_t[::1] proper = proper_arr
     cdef int64_t[::1] fill = fill_arr
 
     with nogil:
-        for c in range(nc):
-            v = corner_position[c]
-            local[c] = <int32_t>(fill[v] - vstart[v])
-            vcorner[fill[v]] = <int32_t>c
-            fill[v] += 1
+        for f in range(nf):
+            first = face_start[f]
+            last = face_start[f + 1] - 1
+            for c in range(first, last + 1):
+                v = corner_position[c]
+                at = fill[v]
+                fill[v] += 1
+                if repeats:
+                    slot[c] = at
+                vcorner[at] = <int32_t>c
+                vface[at] = <int32_t>f
+                vnext[at] = <int32_t>corner_position[c + 1 if c < last else first]
+                vprev[at] = <int32_t>corner_position[c - 1 if c > first else last]
 
         for v in range(nv):
             base = vstart[v]
@@ -208,20 +220,10 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
             for i in range(k):
                 parent[i] = <int32_t>i
                 cand[i] = -1
-                c = vcorner[base + i]
-                if triangles:
-                    nx = c + 1 if c % 3 != 2 else c - 2
-                    pv = c - 1 if c % 3 != 0 else c + 2
-                else:
-                    f = corner_face[c]
-                    nx = c + 1 if c + 1 < face_start[f + 1] else face_start[f]
-                    pv = c - 1 if c > face_start[f] else face_start[f + 1] - 1
-                w = corner_position[nx]
-                u = corner_position[pv]
-                if w == v:
-                    # the face repeats v: its two corners here are one wedge (linked below)
-                    pass
-                else:
+                proper[i] = degenerate[vface[base + i]] == 0
+                w = vnext[base + i]
+                u = vprev[base + i]
+                if w != v:
                     key[ns] = w
                     val[ns] = <int32_t>(2 * i)
                     ns += 1
@@ -230,14 +232,12 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                     val[ns] = <int32_t>(2 * i + 1)
                     ns += 1
             for i in range(k):
-                c = vcorner[base + i]
-                if triangles:
-                    nx = c + 1 if c % 3 != 2 else c - 2
-                else:
-                    f = corner_face[c]
-                    nx = c + 1 if c + 1 < face_start[f + 1] else face_start[f]
-                if corner_position[nx] == v and nx != c:
-                    _union(&parent[0], <int32_t>i, local[nx])
+                if vnext[base + i] == v:
+                    # the face repeats v: its two corners here are one wedge
+                    c = vcorner[base + i]
+                    f = vface[base + i]
+                    c = c + 1 if c + 1 < face_start[f + 1] else face_start[f]
+                    _union(&parent[0], <int32_t>i, <int32_t>(slot[c] - base))
             _sort_slots(&key[0], &val[0], ns)
 
             j = 0
@@ -255,10 +255,10 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                 else:
                     i1 = val[j] >> 1
                     i2 = val[j + 1] >> 1
-                    f1 = _face(vcorner[base + i1], triangles, cf)
-                    f2 = _face(vcorner[base + i2], triangles, cf)
-                    d1 = degenerate[f1] != 0
-                    d2 = degenerate[f2] != 0
+                    f1 = vface[base + i1]
+                    f2 = vface[base + i2]
+                    d1 = not proper[i1]
+                    d2 = not proper[i2]
                     sharp = f1 == f2
                     if not sharp and has_groups:
                         sharp = groups[f1] != groups[f2] or groups[f1] == 0
@@ -284,7 +284,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                 adopt[i] = -1
                 proper_root[i] = 0
             for i in range(k):
-                if not degenerate[_face(vcorner[base + i], triangles, cf)]:
+                if proper[i]:
                     proper_root[_find(&parent[0], <int32_t>i)] = 1
             for i in range(k):
                 root = _find(&parent[0], <int32_t>i)
@@ -323,10 +323,10 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                         orphan[n_labels] = 1
                         n_labels += 1
                     label = rootlab[root]
-                labels[c] = label
-                f = _face(c, triangles, cf)
-                if degenerate[f]:
+                labels[c] = <int32_t>label
+                if not proper[i]:
                     continue
+                f = vface[base + i]
                 wgt = weights[c] if has_weights else 1.0
                 sums[label, 0] += wgt * unit[f, 0]
                 sums[label, 1] += wgt * unit[f, 1]

@@ -582,7 +582,7 @@ def corner_fans(mesh: Mesh, crease: float = 180.0, smoothing_groups: bool = True
     crease = _check_crease(crease)
     geom = _Geometry(mesh)
     fan_normals, fan, _ = _corner_normals(geom, "uniform", crease, smoothing_groups)
-    return len(fan_normals), fan
+    return len(fan_normals), fan.astype(np.int64, copy=False)
 
 
 def _native():
