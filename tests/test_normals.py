@@ -637,3 +637,23 @@ def test_everything_but_normals_is_kept(tmp_path, meshtool_cli):
     kept = meshtool.parse_obj(out)
     assert kept.corner_normal[[0, 2]].tolist() == [0, 0]
     np.testing.assert_array_equal(kept.normals[0], [0, 0, -1])
+
+
+def test_native_kernel_rejects_inconsistent_arrays():
+    native = N._native()
+    if native is None:
+        pytest.skip("native extension not built")
+    unit, length, deg = np.zeros((1, 3)), np.ones(1), np.zeros(1, np.uint8)
+    none_i, none_f = np.zeros(0, np.int32), np.zeros(0)
+    ok_cp, ok_fs = np.array([0, 1, 2]), np.array([0, 3])
+    cases = [(np.array([0, 1, 5]), ok_fs, unit, length),      # position out of range
+             (np.array([0, -1, 2]), ok_fs, unit, length),     # negative position
+             (ok_cp, np.array([0, 2]), unit, length),         # face_start does not reach C
+             (ok_cp, np.array([0, 3, 3]), np.zeros((2, 3)), np.ones(2)),  # an empty face
+             (ok_cp, ok_fs, np.zeros((2, 3)), length)]        # per-face rows != F
+    for cp, fs, u, ln in cases:
+        d = np.zeros(len(fs) - 1, np.uint8) if len(fs) == 3 else deg
+        with pytest.raises(ValueError, match="corner_fans"):
+            native.corner_fans(cp, fs, 3, u, ln, d, none_i, -1.0, False, none_f)
+    labels = native.corner_fans(ok_cp, ok_fs, 3, unit, length, deg, none_i, -1.0, False, none_f)[0]
+    assert labels.tolist() == [0, 1, 2]

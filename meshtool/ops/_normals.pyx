@@ -30,9 +30,9 @@ faces). Corners of degenerate faces link among themselves; where they meet a pro
 adopt its label (the lowest one) instead of joining it, so a zero-area sliver never glues two
 fans together. A face repeating the vertex ((v, v) edge) links its two corners there.
 
-Bounds safety: the caller checks that positions index [0, n_positions), face_start runs from 0 to
-C without decreasing and the per-face arrays have F rows; every other index comes from tables
-built here.
+Bounds safety: corner_fans checks first that positions index [0, n_positions), that face_start
+rises from 0 to C (every face at least one corner) and that the per-face arrays have F rows;
+every other index comes from the loop counters or tables built here.
 """
 
 import numpy as np
@@ -122,6 +122,23 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef bint has_weights = weights.shape[0] > 0
     if nc >= 2147483647 or nv >= 2147483647:
         raise ValueError("more than 2**31 - 1 corners or positions: too many for one fan table")
+    # everything indexed below is checked here, so no input can reach outside an array
+    if nf < 0 or unit.shape[0] != nf or unit.shape[1] != 3 or length.shape[0] != nf \
+            or degenerate.shape[0] != nf or groups.shape[0] not in (0, nf) \
+            or weights.shape[0] not in (0, nc):
+        raise ValueError("corner_fans: per-face arrays need F rows, weights C (or none)")
+    cdef Py_ssize_t bad = 0, ff, cc
+    with nogil:
+        if face_start[0] != 0 or face_start[nf] != nc:
+            bad = 1
+        for ff in range(nf):
+            if face_start[ff + 1] <= face_start[ff]:
+                bad = 1
+        for cc in range(nc):
+            if corner_position[cc] < 0 or corner_position[cc] >= nv:
+                bad = 1
+    if bad:
+        raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
 
     # corners sorted by position (a stable counting sort), each with what the vertex pass needs
     # packed beside it: its face, the positions before and after it in the face. The pass over a

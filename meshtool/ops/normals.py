@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError, warn
+from ..errors import warn
 from ..mesh import Mesh
 from .geometry import face_vectors
 
@@ -594,22 +594,9 @@ def _native():
     return _normals
 
 
-def _check_connectivity(mesh: Mesh) -> None:
-    """What the native kernel relies on (Mesh.validate checks it all, this only the indices)."""
-    cp, start = mesh.corner_position, mesh.face_start
-    nv = len(mesh.positions)
-    if cp.dtype != np.int64 or start.dtype != np.int64:
-        raise InputError("corner_position and face_start must be int64 arrays")
-    if len(start) < 1 or start[0] != 0 or start[-1] != len(cp) or (np.diff(start) < 1).any():
-        raise InputError("face_start must run from 0 to the number of corners, each face having corners")
-    if len(cp) and (cp.min() < 0 or cp.max() >= nv):
-        raise InputError(f"a corner refers to a position outside 0..{nv - 1}")
-
-
 def _corner_normals_native(native, geom: _Geometry, weight: str, crease: float,
                            smoothing_groups: bool):
-    mesh = geom.mesh
-    _check_connectivity(mesh)
+    mesh = geom.mesh  # its connectivity is checked by the kernel before it indexes anything
     groups = _smoothing_groups(mesh) if smoothing_groups else None
     weights = geom.corner_weights(weight)
     labels, sums, total, count, best, orphan, (sharp, boundary, nonmanifold) = native.corner_fans(
