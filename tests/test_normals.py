@@ -657,3 +657,24 @@ def test_native_kernel_rejects_inconsistent_arrays():
             native.corner_fans(cp, fs, 3, u, ln, d, none_i, -1.0, False, none_f)
     labels = native.corner_fans(ok_cp, ok_fs, 3, unit, length, deg, none_i, -1.0, False, none_f)[0]
     assert labels.tolist() == [0, 1, 2]
+
+
+def test_native_fans_high_valence_vertex():
+    """A disc fanned from its centre by 300 triangles (the slot sort switches to heap sort),
+    wavy so that a crease splits it into sectors."""
+    if N._native() is None:
+        pytest.skip("native extension not built")
+    k = 300
+    a = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    rim = np.stack([np.cos(a), np.sin(a), 0.3 * np.sin(6 * a)], 1)
+    pos = np.vstack([[0, 0, 0], rim])
+    faces = [[0, 1 + j, 1 + (j + 1) % k] for j in range(k)]
+    mesh = Mesh.from_polygons(pos, faces)
+    for crease in (180.0, 1.0, 0.5):
+        geom = N._Geometry(mesh, angles=True)
+        fn_a, fan_a, st_a = N._corner_normals(geom, "angle", crease, True, use_native=True)
+        fn_b, fan_b, st_b = N._corner_normals(geom, "angle", crease, True, use_native=False)
+        assert _same_partition(fan_a, fan_b) and st_a == st_b
+        np.testing.assert_allclose(fn_a[fan_a], fn_b[fan_b], atol=1e-12)
+    assert N.corner_fans(mesh)[0] == 1 + k  # the centre is one fan, each rim vertex one
+    assert N.corner_fans(mesh, crease=0.5)[0] > 1 + k
