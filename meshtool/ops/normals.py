@@ -27,7 +27,14 @@ Rules every result follows (the output never holds NaN or a zero-length normal):
   (the lowest-numbered one if several); if it touches none, its vertex's normal.
 - A vertex all of whose faces are degenerate gets FALLBACK_NORMAL, +Z (0, 0, 1): any direction is
   as good as any other there, and a fixed one keeps results deterministic.
+- A vertex or fan of exactly one (proper) face takes that face's unit normal exactly, so all
+  corners of a flat face (`s off`, or between sharp edges) share one stored normal.
 - Positions no face uses get (0, 0, 0) from vertex_normals (no corner ever refers to them).
+
+Face geometry, weights and vertex sums are whole-array numpy (triangle meshes in cache-sized
+blocks). Splitting corners into fans is a graph traversal: ops/_normals.pyx does it in one native
+pass over the vertices; `_Fans` below is the same definition in numpy + scipy's
+connected_components, used when the extension is not built and as the tests' reference.
 """
 
 from __future__ import annotations
