@@ -67,6 +67,10 @@ def run(report):
     default, _ = best_of(lambda: ops.normals(mesh), 3)
     report.row("meshtool normals() op, command defaults (angle, crease 180)", default)
     report.ratio("pyvista (feature angle 180) / meshtool default op", theirs, default, ">= 3")
+    # as pyvista users call it: its defaults also re-orient faces consistently (more work)
+    as_called, _ = best_of(lambda: poly.compute_normals(split_vertices=True), 3)
+    report.row("pyvista compute_normals(split_vertices=True), its defaults", as_called)
+    report.ratio("pyvista as called / meshtool default op", as_called, default, ">= 3")
 
     def trimesh_normals():
         tm = trimesh.Trimesh(V, F, process=False)
