@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -678,3 +680,22 @@ def test_native_fans_high_valence_vertex():
         np.testing.assert_allclose(fn_a[fan_a], fn_b[fan_b], atol=1e-12)
     assert N.corner_fans(mesh)[0] == 1 + k  # the centre is one fan, each rim vertex one
     assert N.corner_fans(mesh, crease=0.5)[0] > 1 + k
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_messy_meshes_agree_with_vtk(seed):
+    """Flipped, duplicated (non-manifold) and degenerate faces: the crosscheck against VTK passes
+    with the documented exclusions (degenerate faces, crease ties) and compares most corners."""
+    pytest.importorskip("pyvista")
+    from meshtool.refs.normals import crosscheck_vtk
+
+    mesh = _messy_mesh(seed)
+    mesh.face_smoothing[:] = 0
+    for crease in (180.0, 40.0, 10.0):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", meshtool.MeshtoolWarning)
+            out = N.normals(mesh, weight="uniform", crease=crease)
+        results = crosscheck_vtk(mesh, out, "corner", "uniform", crease)
+        assert [r["ok"] for r in results] == [True, True], results
+        compared = int(results[1]["note"].split()[0])
+        assert compared > 0.85 * mesh.n_corners
