@@ -19,7 +19,8 @@ Where the definitions agree and where they do not:
   rounding of a float32 unit vector is ~6e-8 rad = 3.4e-6 degrees per step). meshtool's uniform
   split normals without smoothing groups at the same angle are what is compared. Left out (and
   counted): corners at vertices touching a degenerate face or a face that repeats the vertex, or
-  an edge whose dihedral angle is within 1e-4 degrees of the crease (the tie goes either way).
+  an edge whose face normals' dot product is within 1e-6 of cos(crease): VTK decides on float32
+  normals, so such a tie goes either way (about 1e-4 degrees at 30, 0.08 degrees at a crease of 0).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from ..ops import normals as ops
 
 IGL_TOLERANCE = 1e-6  # degrees: both float64, same formulas up to rounding
 VTK_TOLERANCE = 1e-4  # degrees: VTK stores normals as float32
+VTK_TIE_DOT = 1e-6    # edges this close to the crease (in cos) may go either way in VTK
 
 
 def _igl_weighting(weight: str):
@@ -175,7 +177,7 @@ def crosscheck_vtk(mesh: Mesh, result: Mesh | None = None, mode: str = "corner",
 
 
 def _tie_vertices(mesh: Mesh, crease: float) -> np.ndarray:
-    """bool (V,) positions on an edge whose face normals meet within VTK_TOLERANCE of the crease."""
+    """bool (V,) positions on an edge whose face normals' dot is within VTK_TIE_DOT of cos(crease)."""
     geom = ops._Geometry(mesh)
     cp = mesh.corner_position
     end = cp[mesh.corner_next()]
@@ -186,8 +188,10 @@ def _tie_vertices(mesh: Mesh, crease: float) -> np.ndarray:
     same = np.flatnonzero(sk[1:] == sk[:-1])
     h1, h2 = order[same], order[same + 1]
     f1, f2 = geom.corner_face[h1], geom.corner_face[h2]
-    angle = ops.angular_deviation(geom.unit[f1], geom.unit[f2])
-    tie = np.abs(angle - crease) <= VTK_TOLERANCE
+    # VTK decides on the dot of float32 unit normals (rounding ~1e-7), so compare in dot space:
+    # near a crease of 0 a dot within 1e-6 of 1 is an angle of up to 0.08 degrees
+    dot = np.einsum("ij,ij->i", geom.unit[f1], geom.unit[f2])
+    tie = np.abs(dot - np.cos(np.radians(crease))) <= VTK_TIE_DOT
     bad = np.zeros(len(mesh.positions), dtype=bool)
     bad[cp[h1[tie]]] = True
     bad[end[h1[tie]]] = True
