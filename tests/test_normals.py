@@ -699,3 +699,38 @@ def test_messy_meshes_agree_with_vtk(seed):
         assert [r["ok"] for r in results] == [True, True], results
         compared = int(results[1]["note"].split()[0])
         assert compared > 0.85 * mesh.n_corners
+
+
+def _random_polygon_mesh(data_seed: int, n_positions: int, n_faces: int) -> Mesh:
+    rng = np.random.default_rng(data_seed)
+    pos = rng.integers(-2, 3, size=(n_positions, 3)).astype(float)  # coarse: many coplanar, collinear
+    faces = [rng.integers(0, n_positions, size=rng.integers(3, 6)) for _ in range(n_faces)]
+    mesh = Mesh.from_polygons(pos, faces)
+    mesh.face_smoothing = rng.integers(0, 3, mesh.n_faces).astype(np.int32)
+    return mesh
+
+
+def test_random_topology_native_equals_reference_and_never_nan():
+    """Random faces over a few lattice positions: repeated corners, folds, non-manifold fans,
+    zero-area faces everywhere. Both fan implementations agree and the output stays clean."""
+    hypothesis = pytest.importorskip("hypothesis")
+    from hypothesis import strategies as st
+
+    @hypothesis.settings(max_examples=60, deadline=None)
+    @hypothesis.given(st.integers(0, 2**32 - 1), st.integers(3, 12), st.integers(1, 25),
+                      st.sampled_from(N.WEIGHTS), st.sampled_from([0.0, 20.0, 180.0]),
+                      st.booleans())
+    def check(seed, n_positions, n_faces, weight, crease, groups):
+        mesh = _random_polygon_mesh(seed, n_positions, n_faces)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", meshtool.MeshtoolWarning)
+            out = N.normals(mesh, weight=weight, crease=crease, smoothing_groups=groups)
+        assert_clean_output(mesh, out)
+        if N._native() is not None:
+            geom = N._Geometry(mesh, angles=weight == "angle")
+            fn_a, fan_a, st_a = N._corner_normals(geom, weight, crease, groups, use_native=True)
+            fn_b, fan_b, st_b = N._corner_normals(geom, weight, crease, groups, use_native=False)
+            assert _same_partition(fan_a, fan_b) and st_a == st_b
+            np.testing.assert_allclose(fn_a[fan_a], fn_b[fan_b], atol=1e-12)
+
+    check()
