@@ -734,3 +734,63 @@ def test_random_topology_native_equals_reference_and_never_nan():
             np.testing.assert_allclose(fn_a[fan_a], fn_b[fan_b], atol=1e-12)
 
     check()
+
+
+# ------------------------------------------------------------------------------------ data/ meshes
+def _data_mesh(data, name):
+    path = data / name
+    if not path.exists():
+        pytest.skip(f"data/{name} not generated")
+    return meshtool.read_obj(path)
+
+
+def test_data_sphere_equals_libigl_and_the_files_normals(data):
+    pytest.importorskip("igl")
+    from meshtool.refs.normals import igl_vertex_normals
+
+    mesh = _data_mesh(data, "sphere.obj")
+    assert mesh.is_triangle_mesh()
+    for w in N.WEIGHTS:
+        assert N.angular_deviation(N.vertex_normals(mesh, w), igl_vertex_normals(mesh, w)).max() < 1e-9
+    # the file's own normals are the analytic ones (written to 9 digits): close, not equal
+    out = N.normals(mesh)
+    assert_clean_output(mesh, out)
+    assert N.angular_deviation(corner_vectors(out), corner_vectors(mesh)).max() < 1.0
+
+
+def test_data_cube_hard_edges_give_the_files_face_normals(data):
+    mesh = _data_mesh(data, "cube.obj")
+    out = N.normals(mesh, crease=30)
+    assert_clean_output(mesh, out)
+    assert len(out.normals) == 6
+    np.testing.assert_allclose(corner_vectors(out), corner_vectors(mesh), atol=1e-15)
+
+
+def test_data_mixed_polygons_groups_and_flat_faces(data):
+    mesh = _data_mesh(data, "mixed.obj")
+    out = N.normals(mesh)
+    assert_clean_output(mesh, out)
+    cf = mesh.corner_face()
+    fn = N.face_normals(mesh)
+    # all its faces lie in planes z = 0 and z = 0.5 (the hexagons too: Newell handles the
+    # collinear corners and the concave L): one direction, stored once
+    np.testing.assert_allclose(fn, np.tile([0, 0, 1], (mesh.n_faces, 1)), atol=1e-15)
+    np.testing.assert_array_equal(corner_vectors(out), fn[cf])
+    assert len(out.normals) == 1
+    # the fans still split where the groups change: position 3 of the file is in `s 1` faces and
+    # in the `s 2` hexagon, position 6 in `s 1` faces and an `s off` face
+    n_fans, fan = N.corner_fans(mesh)
+    for position, groups in ((2, {1, 2}), (5, {0, 1})):
+        at = mesh.corner_position == position
+        assert set(mesh.face_smoothing[cf[at]].tolist()) == groups
+        by_group = {g: set(fan[at & (mesh.face_smoothing[cf] == g)].tolist()) for g in groups}
+        a, b = by_group.values()
+        assert not a & b
+    assert n_fans > len(np.unique(mesh.corner_position))
+
+
+def test_data_lines_and_points_only(data):
+    mesh = _data_mesh(data, "lines_points.obj")
+    out = N.normals(mesh)
+    assert out.n_lines == mesh.n_lines and out.n_points == mesh.n_points
+    assert not set(mesh.differences(out)) - {"normals"}
