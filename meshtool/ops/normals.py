@@ -266,12 +266,21 @@ class _Geometry:
                 a = self.angles.reshape(-1, 3)
                 w = [a[:, k] for k in range(3)]  # strided views: multiplied into one buffer
             elif weight == "area":
-                w = [self.area] * 3
+                # area x unit normal is half the Newell vector: sum the vectors themselves, with
+                # twice the area (|N|) as the weight (a common factor 2 changes no direction)
+                w = [self.length] * 3
             else:
                 w = [None] * 3
             buf = np.empty(self.n_faces)
-            # a per-face weight (uniform, area) multiplies each component once, not per corner
-            shared = [u if w[0] is None else u * w[0] for u in comps] if weight != "angle" else None
+            # a per-face weight (uniform, area) is shared by the face's three corners
+            if weight == "area":
+                shared = [self.vx, self.vy, self.vz]
+                if any_degenerate:  # rounding-noise vectors of degenerate faces count nothing
+                    shared = [np.where(proper, v, 0.0) for v in shared]
+            elif weight == "uniform":
+                shared = list(comps)
+            else:
+                shared = None
             for j, u in enumerate(comps):
                 acc = np.zeros(n)
                 for k in range(3):
