@@ -645,20 +645,22 @@ def test_native_kernel_rejects_inconsistent_arrays():
     native = N._native()
     if native is None:
         pytest.skip("native extension not built")
-    unit, length, deg = np.zeros((1, 3)), np.ones(1), np.zeros(1, np.uint8)
     none_i, none_f = np.zeros(0, np.int32), np.zeros(0)
     ok_cp, ok_fs = np.array([0, 1, 2]), np.array([0, 3])
-    cases = [(np.array([0, 1, 5]), ok_fs, unit, length),      # position out of range
-             (np.array([0, -1, 2]), ok_fs, unit, length),     # negative position
-             (ok_cp, np.array([0, 2]), unit, length),         # face_start does not reach C
-             (ok_cp, np.array([0, 3, 3]), np.zeros((2, 3)), np.ones(2)),  # an empty face
-             (ok_cp, ok_fs, np.zeros((2, 3)), length)]        # per-face rows != F
-    for cp, fs, u, ln in cases:
-        d = np.zeros(len(fs) - 1, np.uint8) if len(fs) == 3 else deg
+
+    def call(cp, fs, n_faces):
+        u, ln, d = np.zeros(n_faces), np.ones(n_faces), np.zeros(n_faces, np.uint8)
+        return native.corner_fans(cp, fs, 3, u, u, u, ln, d, none_i, -1.0, False, none_f)
+
+    cases = [(np.array([0, 1, 5]), ok_fs, 1),      # position out of range
+             (np.array([0, -1, 2]), ok_fs, 1),     # negative position
+             (ok_cp, np.array([0, 2]), 1),         # face_start does not reach C
+             (ok_cp, np.array([0, 3, 3]), 2),      # an empty face
+             (ok_cp, ok_fs, 2)]                    # per-face rows != F
+    for cp, fs, n_faces in cases:
         with pytest.raises(ValueError, match="corner_fans"):
-            native.corner_fans(cp, fs, 3, u, ln, d, none_i, -1.0, False, none_f)
-    labels = native.corner_fans(ok_cp, ok_fs, 3, unit, length, deg, none_i, -1.0, False, none_f)[0]
-    assert labels.tolist() == [0, 1, 2]
+            call(cp, fs, n_faces)
+    assert call(ok_cp, ok_fs, 1)[0].tolist() == [0, 1, 2]
 
 
 def test_native_fans_high_valence_vertex():
@@ -794,3 +796,15 @@ def test_data_lines_and_points_only(data):
     out = N.normals(mesh)
     assert out.n_lines == mesh.n_lines and out.n_points == mesh.n_points
     assert not set(mesh.differences(out)) - {"normals"}
+
+
+def test_numpy_fallback_path_gives_the_same_output(monkeypatch):
+    """Without the native extension the numpy + scipy path runs: same normals, clean output."""
+    mesh = _messy_mesh(3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", meshtool.MeshtoolWarning)
+        native = N.normals(mesh, crease=30)
+        monkeypatch.setattr(N, "_native", lambda: None)
+        reference = N.normals(mesh, crease=30)
+    assert_clean_output(mesh, reference)
+    np.testing.assert_allclose(corner_vectors(reference), corner_vectors(native), atol=1e-12)

@@ -7,10 +7,10 @@ definition as whole-array numpy + scipy (`_Fans`, the reference the tests compar
 several times the time and memory. Here one pass per vertex does it all, touching each corner a
 few times:
 
-    corner_fans(corner_position, face_start, n_positions, unit, length, degenerate, groups,
+    corner_fans(corner_position, face_start, n_positions, ux, uy, uz, length, degenerate, groups,
                 cos_crease, use_crease, weights)
-        corner_position (C,) int64   face_start (F+1,) int64 (validated by the caller)
-        unit (F, 3) float64 unit face normals, 0 for degenerate faces; length (F,) |Newell vector|
+        corner_position (C,) int64   face_start (F+1,) int64
+        ux, uy, uz (F,) float64 unit face normals, 0 for degenerate faces; length (F,) |Newell vector|
         degenerate (F,) uint8; groups (F,) int32, or empty for "no smoothing groups"
         cos_crease: an edge is sharp when the dot of its unit face normals is < cos_crease
         (only if use_crease); weights (C,) float64, or empty for uniform weights
@@ -112,7 +112,8 @@ cdef inline void _union(int32_t* parent, int32_t a, int32_t b) noexcept nogil:
 
 
 def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_start,
-                Py_ssize_t n_positions, const double[:, ::1] unit, const double[::1] length,
+                Py_ssize_t n_positions, const double[::1] ux, const double[::1] uy,
+                const double[::1] uz, const double[::1] length,
                 const uint8_t[::1] degenerate, const int32_t[::1] groups, double cos_crease,
                 bint use_crease, const double[::1] weights):
     cdef Py_ssize_t nc = corner_position.shape[0]
@@ -123,7 +124,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     if nc >= 2147483647 or nv >= 2147483647:
         raise ValueError("more than 2**31 - 1 corners or positions: too many for one fan table")
     # everything indexed below is checked here, so no input can reach outside an array
-    if nf < 0 or unit.shape[0] != nf or unit.shape[1] != 3 or length.shape[0] != nf \
+    if nf < 0 or ux.shape[0] != nf or uy.shape[0] != nf or uz.shape[0] != nf or length.shape[0] != nf \
             or degenerate.shape[0] != nf or groups.shape[0] not in (0, nf) \
             or weights.shape[0] not in (0, nc):
         raise ValueError("corner_fans: per-face arrays need F rows, weights C (or none)")
@@ -280,8 +281,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                     if not sharp and has_groups:
                         sharp = groups[f1] != groups[f2] or groups[f1] == 0
                     if not sharp and use_crease and not d1 and not d2:
-                        sharp = (unit[f1, 0] * unit[f2, 0] + unit[f1, 1] * unit[f2, 1]
-                                 + unit[f1, 2] * unit[f2, 2]) < cos_crease
+                        sharp = (ux[f1] * ux[f2] + uy[f1] * uy[f2] + uz[f1] * uz[f2]) < cos_crease
                     if sharp:
                         if counted:
                             sharp_edges += 1
@@ -345,9 +345,9 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                     continue
                 f = vface[base + i]
                 wgt = weights[c] if has_weights else 1.0
-                sums[label, 0] += wgt * unit[f, 0]
-                sums[label, 1] += wgt * unit[f, 1]
-                sums[label, 2] += wgt * unit[f, 2]
+                sums[label, 0] += wgt * ux[f]
+                sums[label, 1] += wgt * uy[f]
+                sums[label, 2] += wgt * uz[f]
                 total[label] += wgt
                 count[label] += 1
                 if best[label] < 0 or length[f] > length[best[label]]:

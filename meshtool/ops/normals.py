@@ -616,7 +616,7 @@ def _corner_normals_native(native, geom: _Geometry, weight: str, crease: float,
     groups = _smoothing_groups(mesh) if smoothing_groups else None
     weights = geom.corner_weights(weight)
     labels, sums, total, count, best, orphan, (sharp, boundary, nonmanifold) = native.corner_fans(
-        mesh.corner_position, mesh.face_start, len(mesh.positions), np.ascontiguousarray(geom.unit),
+        mesh.corner_position, mesh.face_start, len(mesh.positions), geom.ux, geom.uy, geom.uz,
         geom.length, geom.degenerate.view(np.uint8),
         np.zeros(0, np.int32) if groups is None else np.ascontiguousarray(groups, dtype=np.int32),
         float(np.cos(np.radians(crease))), crease < 180.0,
@@ -760,12 +760,16 @@ def _unique_rows_numpy(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return rows[is_first], inverse
 
 
-def _assign(mesh: Mesh, candidates: np.ndarray, corner_row: np.ndarray, keep: bool) -> Mesh:
+def _assign(mesh: Mesh, candidates: np.ndarray, corner_row: np.ndarray, keep: bool,
+            all_used: bool = False) -> Mesh:
     """The mesh with corner normals candidates[corner_row], each distinct normal stored once.
 
     keep: corners that already have a normal keep it (and the normal table keeps its entries and
     their order); new normals equal to an existing entry reuse it, others are appended.
     """
+    if all_used and not keep:  # every candidate is some corner's (fans): no compaction needed
+        table, inverse = _unique_rows(candidates)
+        return mesh.replace(normals=table, corner_normal=inverse[corner_row])
     fill = np.flatnonzero(mesh.corner_normal < 0) if keep else None
     rows = corner_row if fill is None else corner_row[fill]
     # only the candidate rows some corner uses go into the table (a scatter, not a sort)
@@ -827,7 +831,9 @@ def normals_with_report(mesh: Mesh, weight: str = "angle", crease: float = 180.0
     else:
         candidates, corner_row, cstats = _corner_normals(geom, weight, crease, smoothing_groups)
         report.update(cstats)
-    out = _assign(mesh, candidates, corner_row, keep)
+    # fans from the native kernel are all used; the numpy path leaves adopted labels unused
+    all_used = mode == "corner" and len(candidates) == report["fans"]
+    out = _assign(mesh, candidates, corner_row, keep, all_used=all_used)
     report["normals"] = len(out.normals)
     report["corners_set"] = int((mesh.corner_normal < 0).sum()) if keep else mesh.n_corners
     if report.get("fallback"):
