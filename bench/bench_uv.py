@@ -51,13 +51,11 @@ def run(report):
                f"{result['faces']} faces, ok={result['ok']}")
     report.ratio("uv-check / convert", best_check, best_convert, "<= 2.5")
 
-    # in process: where the time goes (with numpy's huge-page advice off, as the command does)
+    # in process: where the time goes (numpy's huge-page advice is off for the whole bench run)
     import meshtool
-    from meshtool.cli.uv_check import _no_huge_pages
     from meshtool.ops.uv import analyze_uv
     from meshtool.refs.uv import BRUTE_FORCE_LIMIT, _window, brute_force_overlaps, igl_face_areas
 
-    _no_huge_pages()
     t = time.perf_counter()
     meshtool.read_obj(path)
     report.row("  in process: meshtool.read_obj", time.perf_counter() - t)
