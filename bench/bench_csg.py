@@ -101,11 +101,11 @@ def run(report):
         for name, seconds in phases.items():
             t[name] = min(t.get(name, float("inf")), seconds)
     report.row("csg op total (difference)", best, f"{result.n_faces:,} triangles out")
-    report.row("  meshtool: triangulate, check, tuples + properties", t["prepare"])
+    report.row("  meshtool: triangulate, check, tuples, properties, Mesh64 arrays", t["prepare"])
     report.row("  manifold3d: Manifold(Mesh64) x2 (import, its checks)", t["manifold_in"])
     report.row("  manifold3d: the boolean", t["boolean"])
-    report.row("  manifold3d: to_mesh64 + arrays out", t["manifold_out"])
-    report.row("  meshtool: attribute mapping, output Mesh", t["assemble"])
+    report.row("  manifold3d: to_mesh64 + reading its fields", t["manifold_out"])
+    report.row("  meshtool: arrays out, attribute mapping, output Mesh", t["assemble"])
     ours = t["prepare"] + t["assemble"]
     manifold = t["manifold_in"] + t["boolean"] + t["manifold_out"]
     # the target names "the boolean itself": read as manifold3d's whole call (import, boolean,

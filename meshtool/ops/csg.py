@@ -57,6 +57,15 @@ _I32 = np.int32
 
 
 # ---------------------------------------------------------------------------------------- helpers
+def _native():
+    try:
+        from . import _csg
+    except ImportError as exc:  # the package build compiles it; an in-tree checkout may not have yet
+        raise ImportError("meshtool.ops._csg is not compiled: run `make build` "
+                          "(or pip install -e .)") from exc
+    return _csg
+
+
 def _plural(n: int, word: str) -> str:
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
@@ -266,30 +275,20 @@ def closed_oriented(triangles: np.ndarray, n_positions: int) -> bool:
     """
     if len(triangles) == 0:
         return False
-    b = np.empty_like(triangles)
-    b[:, :2] = triangles[:, 1:]
-    b[:, 2] = triangles[:, 0]
-    return half_edges_paired(triangles.ravel(), b.ravel(), n_positions)
+    triangles = np.ascontiguousarray(triangles, dtype=_I64)
+    return half_edges_paired(triangles.ravel(), triangles[:, [1, 2, 0]].ravel(), n_positions)
 
 
 def half_edges_paired(a: np.ndarray, b: np.ndarray, n_positions: int) -> bool:
     """True when the half-edges a[i] -> b[i] (int64 (H,), a != b) pair up: every undirected edge
     used exactly twice, once in each direction (closed, edge-manifold, consistently oriented).
 
-    One sort instead of EdgeTopology's stable argsort: the quick test of what check_closed explains
-    in detail when it fails.
+    Native (meshtool.ops._csg): each position's out-going half-edges sorted by destination, then no
+    directed edge twice and every half-edge's reverse present. The quick test of what check_closed
+    explains in detail when it fails.
     """
-    if len(a) == 0 or len(a) % 2:
-        return False
-    forward = a < b
-    # undirected edge key, with the direction of this half-edge in the lowest bit
-    key = np.where(forward, a, b) * n_positions
-    key += np.where(forward, b, a)
-    key <<= 1
-    key |= ~forward
-    key.sort()
-    first, second = key[0::2], key[1::2]
-    return bool(((first & 1) == 0).all() and (second - first == 1).all())
+    return _native().half_edges_paired(np.ascontiguousarray(a, dtype=_I64),
+                                       np.ascontiguousarray(b, dtype=_I64), int(n_positions))
 
 
 def _faces_with_all(corner_index: np.ndarray, wanted: bool) -> np.ndarray:
@@ -341,11 +340,12 @@ def _tuples(tri: Mesh, layout: _Layout) -> _Input:
                   base_of_position[xp], face_has_t, face_has_n)
 
 
-def _properties(inp: _Input, layout: _Layout, first_tuple_id: int) -> np.ndarray:
-    """float64 (U, n_prop) manifold3d vertex properties of the tuples (see the module docstring)."""
+def _properties(inp: _Input, layout: _Layout, first_tuple_id: int, props: np.ndarray) -> np.ndarray:
+    """Fill props, float64 (U, n_prop) C-contiguous, with the manifold3d vertex properties of the
+    tuples (see the module docstring) and return it."""
+    native = _native()
     m = inp.mesh
-    props = np.empty((len(inp.tuple_position), layout.n_prop), dtype=np.float64)
-    props[:, :3] = m.positions[inp.tuple_position]
+    native.gather_rows(props, 0, np.ascontiguousarray(m.positions, dtype=np.float64), inp.tuple_position)
     for columns, index, table in ((layout.tex, inp.tuple_texcoord, m.texcoords),
                                   (layout.normal, inp.tuple_normal, m.normals)):
         if columns.stop == columns.start:
@@ -353,35 +353,47 @@ def _properties(inp: _Input, layout: _Layout, first_tuple_id: int) -> np.ndarray
         if len(table) == 0:
             props[:, columns] = 0.0
             continue
-        values = table[np.maximum(index, 0)]
-        width = values.shape[1]
-        props[:, columns.start:columns.start + width] = values
-        props[:, columns.start + width:columns.stop] = 0.0  # 2-column texcoords in a 3-column layout
-        missing = index < 0
-        if missing.any():
-            props[missing, columns] = 0.0
+        table = np.ascontiguousarray(table[:, :columns.stop - columns.start], dtype=np.float64)
+        native.gather_rows(props, columns.start, table, index)
+        if table.shape[1] < columns.stop - columns.start:  # 2-column texcoords in a 3-column layout
+            props[:, columns.start + table.shape[1]:columns.stop] = 0.0
     if layout.has_colors:
-        props[:, layout.color] = m.colors[inp.tuple_position]
+        native.gather_rows(props, layout.color.start, np.ascontiguousarray(m.colors, dtype=np.float64),
+                           inp.tuple_position)
     # float64 holds these integers exactly (< 2**53)
     props[:, layout.tuple_id] = np.arange(first_tuple_id, first_tuple_id + len(props), dtype=np.float64)
     return props
 
 
-def _to_manifold(manifold3d, inp: _Input, props: np.ndarray, original_id: int, source: str):
+def _mesh64_arrays(inp: _Input, props: np.ndarray, original_id: int) -> dict:
+    """The Mesh64 constructor's arguments, each contiguous and of exactly the dtype it takes (its
+    binding then copies nothing of ours a second time; int64 indices pass as uint64 views)."""
     nt = len(inp.tri_verts)
-    mesh64 = manifold3d.Mesh64(
-        props, inp.tri_verts.astype(np.uint64),
-        merge_from_vert=inp.merge_from.astype(np.uint64),
-        merge_to_vert=inp.merge_to.astype(np.uint64),
+    return dict(
+        vert_properties=props,
+        tri_verts=np.ascontiguousarray(inp.tri_verts).view(np.uint64),
+        merge_from_vert=np.ascontiguousarray(inp.merge_from).view(np.uint64),
+        merge_to_vert=np.ascontiguousarray(inp.merge_to).view(np.uint64),
         run_index=np.array([0, 3 * nt], dtype=np.uint64),
         run_original_id=np.array([original_id], dtype=np.uint32),
         # each triangle its own face id: every output triangle names the input triangle it is from
         face_id=np.arange(nt, dtype=np.uint64))
-    man = manifold3d.Manifold(mesh64)
+
+
+def _to_manifold(manifold3d, arrays: dict, source: str):
+    man = manifold3d.Manifold(manifold3d.Mesh64(**arrays))
     status = man.status()
     if status != manifold3d.Error.NoError:
         raise InputError(f"manifold3d rejects the surface ({status.name})", source)
     return man
+
+
+def _uint_list(values: list) -> np.ndarray:
+    """int64 (n,) of a list of non-negative Python ints (manifold3d returns some arrays as lists):
+    array.array packs them about 3x faster than np.array."""
+    import array
+
+    return np.frombuffer(array.array("Q", values), dtype=np.uint64).view(_I64)
 
 
 def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: dict | None = None) -> Mesh:
@@ -420,13 +432,18 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
     inputs = [_tuples(m, layout) for m in tris]
     offsets = np.zeros(len(inputs) + 1, dtype=_I64)
     np.cumsum([len(i.tuple_position) for i in inputs], out=offsets[1:])
-    all_props = [_properties(inp, layout, int(offsets[k])) for k, inp in enumerate(inputs)]
+    # one table of every input's property rows: each input's rows are a contiguous slice of it
+    # (what Mesh64 takes), and the result's rows are checked against it without a concatenation
+    stacked = np.empty((int(offsets[-1]), layout.n_prop), dtype=np.float64)
+    all_props = [_properties(inp, layout, int(offsets[k]), stacked[offsets[k]:offsets[k + 1]])
+                 for k, inp in enumerate(inputs)]
     first_id = manifold3d.Manifold.reserve_ids(len(inputs))
+    arrays = [_mesh64_arrays(inputs[k], all_props[k], first_id + k) for k in range(len(inputs))]
     t1 = clock()
 
     manifolds = []
     for k in range(len(inputs)):
-        man = _to_manifold(manifold3d, inputs[k], all_props[k], first_id + k, sources[k])
+        man = _to_manifold(manifold3d, arrays[k], sources[k])
         # manifold3d's signed volume is the orientation test: no pass of our own over the triangles
         volume = man.volume()
         if volume < 0:
@@ -436,9 +453,12 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
             warn(f"{sources[k]}: inside out (signed volume {volume:.6g}), flipped")
             tris[k] = flip_faces(tris[k])
             inputs[k] = _tuples(tris[k], layout)  # the same tuples, maybe in another order
-            all_props[k] = _properties(inputs[k], layout, int(offsets[k]))
-            man = _to_manifold(manifold3d, inputs[k], all_props[k], first_id + k, sources[k])
+            # the same set of tuples (flipping reorders corners), so the same rows of stacked
+            all_props[k] = _properties(inputs[k], layout, int(offsets[k]), all_props[k])
+            man = _to_manifold(manifold3d, _mesh64_arrays(inputs[k], all_props[k], first_id + k),
+                               sources[k])
         manifolds.append(man)
+    del arrays
     t2 = clock()
 
     optype = {"union": manifold3d.OpType.Add, "intersection": manifold3d.OpType.Intersect,
@@ -450,18 +470,22 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
         raise InputError(f"manifold3d failed ({status.name})")
     t3 = clock()
 
+    # manifold3d's export: its arrays (vert_properties, tri_verts) and lists (the binding builds a
+    # Python list of ints on each attribute read)
     out = result.to_mesh64()
-    vert_props = np.asarray(out.vert_properties, dtype=np.float64).reshape(-1, layout.n_prop)
-    tri_verts = np.asarray(out.tri_verts, dtype=_I64).reshape(-1, 3)
-    merge_from = np.array(out.merge_from_vert, dtype=_I64)
-    merge_to = np.array(out.merge_to_vert, dtype=_I64)
-    run_index = np.array(out.run_index, dtype=_I64)
-    run_original_id = np.array(out.run_original_id, dtype=_I64)
-    face_id = np.array(out.face_id, dtype=_I64)
-    run_backside = np.array([out.backside(r) for r in range(len(run_original_id))], dtype=bool)
+    out_props, out_tri, out_face = out.vert_properties, out.tri_verts, out.face_id
+    out_merge_from, out_merge_to = out.merge_from_vert, out.merge_to_vert
+    out_run_index, out_run_id = out.run_index, out.run_original_id
+    run_backside = np.array([out.backside(r) for r in range(len(out_run_id))], dtype=bool)
     t4 = clock()
 
-    mesh = _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, merge_from,
+    # meshtool's conversion out: views where manifold3d's arrays already are what we need
+    vert_props = np.asarray(out_props, dtype=np.float64).reshape(-1, layout.n_prop)
+    tri_verts = np.ascontiguousarray(out_tri, dtype=np.uint64).view(_I64).reshape(-1, 3)
+    merge_from, merge_to = _uint_list(out_merge_from), _uint_list(out_merge_to)
+    run_index, run_original_id = _uint_list(out_run_index), _uint_list(out_run_id)
+    face_id = _uint_list(out_face)
+    mesh = _assemble(tris, inputs, stacked, offsets, layout, vert_props, tri_verts, merge_from,
                      merge_to, run_index, run_original_id - first_id, face_id, run_backside)
     mesh = _fill_missing_normals(mesh)
     if mesh.n_faces == 0:
@@ -491,50 +515,48 @@ def _fill_missing_normals(mesh: Mesh) -> Mesh:
     return mesh.replace(normals=np.vstack([mesh.normals, normals[first]]), corner_normal=corner_normal)
 
 
-def _compact(keys: np.ndarray, n_keys: int) -> tuple[np.ndarray, np.ndarray]:
-    """(labels (len(keys),), used (U,)) keys in [0, n_keys) renumbered 0..U-1 in key order."""
-    mask = np.zeros(n_keys, dtype=bool)
-    mask[keys] = True
-    rank = np.cumsum(mask) - 1
-    return rank[keys], np.flatnonzero(mask)
-
-
-def _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, merge_from, merge_to,
+def _assemble(tris, inputs, stacked, offsets, layout, vert_props, tri_verts, merge_from, merge_to,
               run_index, run_input, face_id, run_backside) -> Mesh:
     """The output Mesh from manifold3d's result arrays (see csg for the meaning).
 
-    tris        list of the triangulated input Meshes; inputs their tuples, all_props their properties
+    tris        list of the triangulated input Meshes; inputs their tuples
+    stacked     float64 (U, n_prop) the inputs' property rows end to end (offsets (N + 1,) apart)
     vert_props  float64 (P, n_prop) result property vertices; tri_verts int64 (F, 3) into them
     run_index   int64 (R + 1,) run starts in tri_verts entries; run_input (R,) input of each run;
     face_id     int64 (F,) input triangle of each result triangle; run_backside bool (R,)
+
+    Whatever depends only on a property vertex is computed once per property vertex (P, about a
+    sixth of the corners) and handed to the corners by one gather each.
     """
+    native = _native()
     n_tri, n_pv = len(tri_verts), len(vert_props)
     tri_run = np.repeat(np.arange(len(run_input), dtype=_I64), np.diff(run_index) // 3)
     tri_input = run_input[tri_run]
-    # faces in input order, then by input face: neighbouring faces keep their usemtl/g runs together
+    # faces in input order, then by input face (stable: the pieces of one face in manifold3d's
+    # order): neighbouring faces keep their usemtl/g runs together
     n_face_max = max(m.n_faces for m in tris)
-    order = np.argsort(tri_input * n_face_max + face_id)
+    order = native.stable_order(tri_input * n_face_max + face_id, len(tris) * n_face_max)
     tri_verts, tri_input, face_id = tri_verts[order], tri_input[order], face_id[order]
+    tri_run = tri_run[order]
     corner_pv = tri_verts.ravel()
+    pv_used = np.zeros(n_pv, dtype=bool)
+    pv_used[corner_pv] = True
 
     # positions: one per manifold vertex (property vertices merged by manifold's merge vectors)
     canonical = np.arange(n_pv, dtype=_I64)
     canonical[merge_from] = merge_to
-    corner_position, used_pv = _compact(canonical[corner_pv], max(n_pv, 1))
+    position_used = np.zeros(max(n_pv, 1), dtype=bool)
+    position_used[canonical[pv_used]] = True
+    position_of_pv = np.cumsum(position_used) - 1
+    used_pv = np.flatnonzero(position_used)
+    corner_position = position_of_pv[canonical][corner_pv]
     positions = vert_props[used_pv, :3]
 
     # the input tuple each property vertex is, if it came through unchanged (else -1)
-    total = int(offsets[-1])
-    tid = vert_props[:, layout.tuple_id]
-    g = np.clip(tid, 0, max(total - 1, 0)).astype(_I64)
-    pv_tuple = np.where(tid == g, g, -1)
-    stacked = np.concatenate(all_props)
-    cand = np.flatnonzero(pv_tuple >= 0)
-    same = (vert_props[cand, :layout.tuple_id] == stacked[pv_tuple[cand], :layout.tuple_id]).all(axis=1)
-    pv_tuple[cand[~same]] = -1
+    pv_tuple = native.pass_through(vert_props, stacked, layout.tuple_id)
     is_orig = pv_tuple >= 0
     g = np.where(is_orig, pv_tuple, 0)
-    tuple_input = np.repeat(np.arange(len(inputs), dtype=_I64), np.diff(offsets))[g]
+    tuple_input = np.searchsorted(offsets, g, side="right") - 1
 
     # per output face: the input face it came from, as an index into the inputs' faces end to end
     face_off = np.zeros(len(tris) + 1, dtype=_I64)
@@ -548,16 +570,15 @@ def _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, m
     if layout.tex_dim:
         attr = np.concatenate([i.tuple_texcoord for i in inputs])[g]
         texcoords, corner_texcoord = _corner_table(
-            corner_pv, np.repeat(face_has_t, 3), is_orig, tuple_input, attr,
-            [m.texcoords for m in tris], vert_props[:, layout.tex], layout.tex_dim, None, False)
+            tri_verts, face_has_t, None, is_orig, tuple_input, attr,
+            [m.texcoords for m in tris], vert_props[:, layout.tex], layout.tex_dim, False)
     corner_normal = np.full(len(corner_pv), -1, dtype=_I64)
     normals = np.zeros((0, 3))
     if layout.has_normals:
         attr = np.concatenate([i.tuple_normal for i in inputs])[g]
-        tri_flip = run_backside[tri_run[order]]
         normals, corner_normal = _corner_table(
-            corner_pv, np.repeat(face_has_n, 3), is_orig, tuple_input, attr,
-            [m.normals for m in tris], vert_props[:, layout.normal], 3, np.repeat(tri_flip, 3), True)
+            tri_verts, face_has_n, run_backside[tri_run], is_orig, tuple_input, attr,
+            [m.normals for m in tris], vert_props[:, layout.normal], 3, True)
 
     result = Mesh(positions=positions, texcoords=texcoords, normals=normals,
                   face_start=np.arange(0, 3 * n_tri + 1, 3, dtype=_I64),
@@ -584,20 +605,21 @@ def _assemble(tris, inputs, all_props, offsets, layout, vert_props, tri_verts, m
     return result
 
 
-def _corner_table(corner_pv, corner_has, pv_is_orig, pv_input, pv_attr, input_tables, pv_values,
-                  width, corner_flip, normalize):
+def _corner_table(tri_pv, tri_has, tri_flip, pv_is_orig, pv_input, pv_attr, input_tables, pv_values,
+                  width, normalize):
     """(table (A, width), corner index (C,)) of one corner attribute (texcoords or normals).
 
-    corner_pv   int64 (C,) property vertex of each output corner; corner_has bool (C,) which get one
+    tri_pv      int64 (F, 3) property vertex of each output corner; tri_has bool (F,) faces that get one
+    tri_flip    bool (F,) or None: faces of a subtracted mesh, their normals negated and keyed apart
     pv_is_orig  bool (P,) property vertex is an input tuple passed through; pv_input, pv_attr (P,)
                 its input and that input's attribute index (-1 none)
     pv_values   float64 (P, k) the attribute as manifold3d carried (interpolated on the cut)
-    corner_flip bool (C,) or None: normals of a subtracted mesh, negated and keyed apart
     normalize   renormalise the interpolated values (normals)
 
     A corner whose property vertex came through unchanged reuses its input's entry (key: index in
     the concatenated input tables, so the output keeps the input's order); every other property
-    vertex gets an entry of its own (key: n_input_entries + property vertex).
+    vertex gets an entry of its own (key: n_input_entries + property vertex). A flipped face's
+    corners take the key + n_keys. Keys are ranked per (side, property vertex) pair, once.
     """
     n_pv = len(pv_values)
     off = np.zeros(len(input_tables) + 1, dtype=_I64)
@@ -605,14 +627,19 @@ def _corner_table(corner_pv, corner_has, pv_is_orig, pv_input, pv_attr, input_ta
     n_in = int(off[-1])
     orig = pv_is_orig & (pv_attr >= 0)
     pv_key = np.where(orig, off[pv_input] + pv_attr, n_in + np.arange(n_pv, dtype=_I64))
-    every = bool(corner_has.all())
-    sel = slice(None) if every else np.flatnonzero(corner_has)
-    key = pv_key[corner_pv[sel]]
+    every = bool(tri_has.all())
     n_keys = n_in + n_pv
-    flip = corner_flip is not None and bool(corner_flip.any())
-    if flip:
-        key += corner_flip[sel] * n_keys
-    labels, used = _compact(key, max(2 * n_keys if flip else n_keys, 1))
+    flip = tri_flip is not None and bool(tri_flip.any())
+    # the (side, property vertex) pair of each corner that gets the attribute: side * P + pv
+    slot = tri_pv + (tri_flip.astype(_I64) * n_pv)[:, None] if flip else tri_pv
+    slot = (slot if every else slot[tri_has]).ravel()
+    pair_used = np.zeros((2 if flip else 1) * n_pv, dtype=bool)
+    pair_used[slot] = True
+    pair_key = np.concatenate([pv_key, pv_key + n_keys]) if flip else pv_key
+    key_used = np.zeros(max(2 * n_keys if flip else n_keys, 1), dtype=bool)
+    key_used[pair_key[pair_used]] = True
+    used = np.flatnonzero(key_used)
+    labels = (np.cumsum(key_used) - 1)[pair_key][slot]
     # used is sorted: [input entries, new entries] (then the same again, flipped): slices, no masks
     segments = [(0, np.searchsorted(used, n_keys), 0)]
     if flip:
@@ -638,6 +665,6 @@ def _corner_table(corner_pv, corner_has, pv_is_orig, pv_input, pv_attr, input_ta
             np.negative(table[lo:hi], out=table[lo:hi])
     if every:
         return table, labels
-    corner_index = np.full(len(corner_pv), -1, dtype=_I64)
-    corner_index[sel] = labels
-    return table, corner_index
+    corner_index = np.full(tri_pv.shape, -1, dtype=_I64)
+    corner_index[tri_has] = labels.reshape(-1, 3)
+    return table, corner_index.ravel()

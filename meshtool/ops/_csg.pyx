@@ -1,0 +1,168 @@
+# cython: boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Native loops of csg: the closed-and-oriented test of the inputs, property rows in and out of
+manifold3d, and the stable order of the output faces. Each is one pass (or two) over arrays that
+numpy would otherwise walk several times with temporaries of their size.
+
+    half_edges_paired(a, b, n)       a, b (H,) int64 half-edges a[i] -> b[i] over positions [0, n)
+        -> bool                      every undirected edge used exactly twice, once each way
+    gather_rows(dst, col, table, index)
+                                     dst[i, col:col + w] = table[index[i]] (w = table's width),
+                                     zeros where index[i] < 0
+    pass_through(out, ins, tid_col)  out (P, k) result property rows, ins (U, k) input rows
+        -> (P,) int64                the input row each result row is, unchanged: column tid_col
+                                     integral and naming row g of ins, and every column before it
+                                     equal (==) to that row's; else -1
+    stable_order(key, n_keys)        key (n,) int64 in [0, n_keys)
+        -> (n,) int64                the stable sort permutation of key (a counting sort)
+
+Bounds safety: every index read from an argument is range-checked before it is used (ValueError
+otherwise); the rest come from loop counters and arrays allocated here. Sorting each position's
+out-going half-edges keeps half_edges_paired O(H log d) whatever the degrees.
+"""
+
+import numpy as np
+
+cimport numpy as cnp
+from libc.stdint cimport int64_t
+from libc.stdlib cimport qsort
+from libc.math cimport floor
+
+cnp.import_array()
+
+
+cdef int _cmp_int64(const void* x, const void* y) noexcept nogil:
+    cdef int64_t a = (<const int64_t*>x)[0], b = (<const int64_t*>y)[0]
+    return (a > b) - (a < b)
+
+
+cdef inline void _sort_segment(int64_t* v, Py_ssize_t n) noexcept nogil:
+    cdef Py_ssize_t i, j
+    cdef int64_t x
+    if n > 24:
+        qsort(v, n, sizeof(int64_t), _cmp_int64)
+        return
+    for i in range(1, n):  # the usual case: a handful of neighbours
+        x = v[i]
+        j = i - 1
+        while j >= 0 and v[j] > x:
+            v[j + 1] = v[j]
+            j -= 1
+        v[j + 1] = x
+
+
+cdef inline bint _contains(const int64_t* v, Py_ssize_t n, int64_t x) noexcept nogil:
+    cdef Py_ssize_t lo = 0, hi = n, mid
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if v[mid] < x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo < n and v[lo] == x
+
+
+def half_edges_paired(const int64_t[::1] a, const int64_t[::1] b, Py_ssize_t n_positions):
+    cdef Py_ssize_t H = a.shape[0], h, p
+    if b.shape[0] != H:
+        raise ValueError("a and b differ in length")
+    if H == 0 or H % 2:
+        return False
+    for h in range(H):
+        if a[h] < 0 or a[h] >= n_positions or b[h] < 0 or b[h] >= n_positions:
+            raise ValueError(f"half-edge {h} names a position outside [0, {n_positions})")
+    start_arr = np.zeros(n_positions + 1, dtype=np.int64)
+    fill_arr = np.empty(n_positions, dtype=np.int64)
+    dst_arr = np.empty(H, dtype=np.int64)
+    cdef int64_t[::1] start = start_arr, fill = fill_arr, dst = dst_arr
+    cdef bint ok = True
+    with nogil:
+        # the out-going half-edges of each position, by destination (CSR)
+        for h in range(H):
+            start[a[h] + 1] += 1
+        for p in range(n_positions):
+            start[p + 1] += start[p]
+            fill[p] = start[p]
+        for h in range(H):
+            dst[fill[a[h]]] = b[h]
+            fill[a[h]] += 1
+        for p in range(n_positions):
+            _sort_segment(&dst[start[p]], start[p + 1] - start[p])
+            # a half-edge used twice in one direction, or a -> a
+            for h in range(start[p] + 1, start[p + 1]):
+                if dst[h] == dst[h - 1]:
+                    ok = False
+                    break
+            if not ok:
+                break
+        if ok:
+            # no directed edge twice: every half-edge having its reverse means each edge is used
+            # exactly once each way
+            for h in range(H):
+                if a[h] == b[h] or not _contains(&dst[start[b[h]]], start[b[h] + 1] - start[b[h]], a[h]):
+                    ok = False
+                    break
+    return bool(ok)
+
+
+def gather_rows(double[:, ::1] dst, Py_ssize_t col, const double[:, ::1] table,
+                const int64_t[::1] index):
+    cdef Py_ssize_t n = dst.shape[0], w = table.shape[1], T = table.shape[0], i, j
+    cdef int64_t r
+    if index.shape[0] != n:
+        raise ValueError("index and dst differ in length")
+    if col < 0 or col + w > dst.shape[1]:
+        raise ValueError("columns outside dst")
+    for i in range(n):
+        if index[i] >= T:
+            raise ValueError(f"row {i} names table row {index[i]} of {T}")
+    with nogil:
+        for i in range(n):
+            r = index[i]
+            if r < 0:
+                for j in range(w):
+                    dst[i, col + j] = 0.0
+            else:
+                for j in range(w):
+                    dst[i, col + j] = table[r, j]
+
+
+def pass_through(const double[:, ::1] out, const double[:, ::1] ins, Py_ssize_t tid_col):
+    cdef Py_ssize_t P = out.shape[0], U = ins.shape[0], i, j
+    if tid_col < 0 or tid_col >= out.shape[1] or ins.shape[1] != out.shape[1]:
+        raise ValueError("property rows of different widths")
+    result_arr = np.empty(P, dtype=np.int64)
+    cdef int64_t[::1] result = result_arr
+    cdef double t
+    cdef int64_t g
+    with nogil:
+        for i in range(P):
+            t = out[i, tid_col]
+            g = -1
+            # the comparison is false for NaN, so a NaN id never gets here
+            if t >= 0 and t < U and t == floor(t):
+                g = <int64_t>t
+                for j in range(tid_col):
+                    if out[i, j] != ins[g, j]:
+                        g = -1
+                        break
+            result[i] = g
+    return result_arr
+
+
+def stable_order(const int64_t[::1] key, Py_ssize_t n_keys):
+    cdef Py_ssize_t n = key.shape[0], i
+    for i in range(n):
+        if key[i] < 0 or key[i] >= n_keys:
+            raise ValueError(f"key {i} outside [0, {n_keys})")
+    start_arr = np.zeros(n_keys + 1, dtype=np.int64)
+    order_arr = np.empty(n, dtype=np.int64)
+    cdef int64_t[::1] start = start_arr, order = order_arr
+    with nogil:
+        for i in range(n):
+            start[key[i] + 1] += 1
+        for i in range(n_keys):
+            start[i + 1] += start[i]
+        for i in range(n):
+            order[start[key[i]]] = i
+            start[key[i]] += 1
+    return order_arr
