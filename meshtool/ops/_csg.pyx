@@ -4,7 +4,10 @@ manifold3d, and the stable order of the output faces. Each is one pass (or two) 
 numpy would otherwise walk several times with temporaries of their size.
 
     half_edges_paired(a, b, n)       a, b (H,) int64 half-edges a[i] -> b[i] over positions [0, n)
-        -> bool                      every undirected edge used exactly twice, once each way
+        -> bool                      (b None: a is triangles' corners, each half-edge to the next
+                                     corner) every undirected edge used exactly twice, once each way
+    base_tuples(cp, ct, cn, n)       each position's first corner and the corners that differ from
+                                     it (see its docstring)
     gather_rows(dst, col, table, index)
                                      dst[i, col:col + w] = table[index[i]] (w = table's width),
                                      zeros where index[i] < 0
@@ -51,7 +54,12 @@ cdef inline void _sort_segment(int64_t* v, Py_ssize_t n) noexcept nogil:
 
 
 cdef inline bint _contains(const int64_t* v, Py_ssize_t n, int64_t x) noexcept nogil:
-    cdef Py_ssize_t lo = 0, hi = n, mid
+    cdef Py_ssize_t lo = 0, hi = n, mid, i
+    cdef bint found = False
+    if n <= 16:  # the usual case: a short list, scanned without branches to mispredict
+        for i in range(n):
+            found |= v[i] == x
+        return found
     while lo < hi:
         mid = (lo + hi) >> 1
         if v[mid] < x:
@@ -61,47 +69,108 @@ cdef inline bint _contains(const int64_t* v, Py_ssize_t n, int64_t x) noexcept n
     return lo < n and v[lo] == x
 
 
-def half_edges_paired(const int64_t[::1] a, const int64_t[::1] b, Py_ssize_t n_positions):
-    cdef Py_ssize_t H = a.shape[0], h, p
-    if b.shape[0] != H:
-        raise ValueError("a and b differ in length")
+cdef inline int64_t _head(const int64_t* a, const int64_t* b, Py_ssize_t h) noexcept nogil:
+    # b NULL: a holds triangles (3 corners a row), and half-edge h ends at the next corner
+    if b != NULL:
+        return b[h]
+    return a[h + 1] if h % 3 != 2 else a[h - 2]
+
+
+cdef bint _paired(const int64_t* a, const int64_t* b, Py_ssize_t H, Py_ssize_t n_positions,
+                  int64_t* start, int64_t* fill, int64_t* dst) noexcept nogil:
+    cdef Py_ssize_t h, p
+    cdef int64_t q
+    # the out-going half-edges of each position, by destination (CSR)
+    for h in range(H):
+        start[a[h] + 1] += 1
+    for p in range(n_positions):
+        start[p + 1] += start[p]
+        fill[p] = start[p]
+    for h in range(H):
+        dst[fill[a[h]]] = _head(a, b, h)
+        fill[a[h]] += 1
+    for p in range(n_positions):
+        _sort_segment(&dst[start[p]], start[p + 1] - start[p])
+        # a half-edge used twice in one direction
+        for h in range(start[p] + 1, start[p + 1]):
+            if dst[h] == dst[h - 1]:
+                return False
+    # no directed edge twice: every half-edge having its reverse means each edge is used exactly
+    # once each way
+    for h in range(H):
+        q = _head(a, b, h)
+        if a[h] == q or not _contains(&dst[start[q]], start[q + 1] - start[q], a[h]):
+            return False
+    return True
+
+
+def half_edges_paired(const int64_t[::1] a, b, Py_ssize_t n_positions):
+    """b None: a is the (F * 3,) corners of triangles, each corner's half-edge ending at the next."""
+    cdef Py_ssize_t H = a.shape[0], h
+    cdef const int64_t[::1] bv
+    cdef const int64_t* bp = NULL
+    if b is not None:
+        bv = b
+        if bv.shape[0] != H:
+            raise ValueError("a and b differ in length")
+        if H:
+            bp = &bv[0]
+    elif H % 3:
+        raise ValueError("triangle corners not a multiple of 3")
     if H == 0 or H % 2:
         return False
     for h in range(H):
-        if a[h] < 0 or a[h] >= n_positions or b[h] < 0 or b[h] >= n_positions:
+        if a[h] < 0 or a[h] >= n_positions or (bp != NULL and (bp[h] < 0 or bp[h] >= n_positions)):
             raise ValueError(f"half-edge {h} names a position outside [0, {n_positions})")
     start_arr = np.zeros(n_positions + 1, dtype=np.int64)
     fill_arr = np.empty(n_positions, dtype=np.int64)
     dst_arr = np.empty(H, dtype=np.int64)
     cdef int64_t[::1] start = start_arr, fill = fill_arr, dst = dst_arr
-    cdef bint ok = True
+    cdef bint ok
     with nogil:
-        # the out-going half-edges of each position, by destination (CSR)
-        for h in range(H):
-            start[a[h] + 1] += 1
-        for p in range(n_positions):
-            start[p + 1] += start[p]
-            fill[p] = start[p]
-        for h in range(H):
-            dst[fill[a[h]]] = b[h]
-            fill[a[h]] += 1
-        for p in range(n_positions):
-            _sort_segment(&dst[start[p]], start[p + 1] - start[p])
-            # a half-edge used twice in one direction, or a -> a
-            for h in range(start[p] + 1, start[p + 1]):
-                if dst[h] == dst[h - 1]:
-                    ok = False
-                    break
-            if not ok:
-                break
-        if ok:
-            # no directed edge twice: every half-edge having its reverse means each edge is used
-            # exactly once each way
-            for h in range(H):
-                if a[h] == b[h] or not _contains(&dst[start[b[h]]], start[b[h] + 1] - start[b[h]], a[h]):
-                    ok = False
-                    break
+        ok = _paired(&a[0], bp, H, n_positions, &start[0], &fill[0], &dst[0])
     return bool(ok)
+
+
+def base_tuples(const int64_t[::1] cp, const int64_t[::1] ct, const int64_t[::1] cn,
+                Py_ssize_t n_positions):
+    """The base tuple of each position: the (position, texcoord, normal) of its first corner.
+
+    cp, ct, cn  (C,) int64 corner position / texcoord / normal indices (ct, cn may be -1)
+    returns     first (nv,) int64 first corner of each position (C where unused),
+                base_position (B,) int64 the used positions in order,
+                tuple_of_corner (C,) int64 base tuple of each corner's position (0..B-1),
+                split (S,) int64 the corners whose texcoord or normal differs from their base's
+    """
+    cdef Py_ssize_t C = cp.shape[0], c, p, nb = 0, ns = 0
+    if ct.shape[0] != C or cn.shape[0] != C:
+        raise ValueError("corner arrays differ in length")
+    for c in range(C):
+        if cp[c] < 0 or cp[c] >= n_positions:
+            raise ValueError(f"corner {c} names position {cp[c]} of {n_positions}")
+    first_arr = np.full(n_positions, C, dtype=np.int64)
+    base_of_arr = np.empty(n_positions, dtype=np.int64)
+    base_arr = np.empty(n_positions, dtype=np.int64)
+    tuple_arr = np.empty(C, dtype=np.int64)
+    split_arr = np.empty(C, dtype=np.int64)
+    cdef int64_t[::1] first = first_arr, base_of = base_of_arr, base = base_arr
+    cdef int64_t[::1] tuple_of = tuple_arr, split = split_arr
+    cdef int64_t r
+    with nogil:
+        for c in range(C - 1, -1, -1):
+            first[cp[c]] = c
+        for p in range(n_positions):
+            if first[p] < C:
+                base_of[p] = nb
+                base[nb] = p
+                nb += 1
+        for c in range(C):
+            r = first[cp[c]]
+            tuple_of[c] = base_of[cp[c]]
+            if ct[c] != ct[r] or cn[c] != cn[r]:
+                split[ns] = c
+                ns += 1
+    return first_arr, base_arr[:nb].copy(), tuple_arr, split_arr[:ns].copy()
 
 
 def gather_rows(double[:, ::1] dst, Py_ssize_t col, const double[:, ::1] table,

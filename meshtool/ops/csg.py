@@ -275,8 +275,9 @@ def closed_oriented(triangles: np.ndarray, n_positions: int) -> bool:
     """
     if len(triangles) == 0:
         return False
-    triangles = np.ascontiguousarray(triangles, dtype=_I64)
-    return half_edges_paired(triangles.ravel(), triangles[:, [1, 2, 0]].ravel(), n_positions)
+    # each corner's half-edge ends at the next corner of its triangle: the kernel reads that off
+    return _native().half_edges_paired(np.ascontiguousarray(triangles, dtype=_I64).ravel(), None,
+                                       int(n_positions))
 
 
 def half_edges_paired(a: np.ndarray, b: np.ndarray, n_positions: int) -> bool:
@@ -303,7 +304,7 @@ def _faces_with_all(corner_index: np.ndarray, wanted: bool) -> np.ndarray:
 
 def _tuples(tri: Mesh, layout: _Layout) -> _Input:
     cp = tri.corner_position
-    nc, nv = len(cp), len(tri.positions)
+    nv = len(tri.positions)
     face_has_t = _faces_with_all(tri.corner_texcoord, bool(layout.tex_dim))
     face_has_n = _faces_with_all(tri.corner_normal, layout.has_normals)
     # a corner of a face without a full set of texcoords (normals) gets none: fewer tuples
@@ -312,17 +313,11 @@ def _tuples(tri: Mesh, layout: _Layout) -> _Input:
         ct = np.where(np.repeat(face_has_t, 3), ct, -1)
     if not face_has_n.all():
         cn = np.where(np.repeat(face_has_n, 3), cn, -1)
-    # The base tuple of a position is the (position, texcoord, normal) of one of its corners; only
+    # The base tuple of a position is the (position, texcoord, normal) of its first corner; only
     # corners that differ from it (seams) search for their own tuple. No sort over all corners.
-    # (Which corner stands for a position does not matter; numpy keeps one of the repeated writes.)
-    first = np.full(nv, nc, dtype=_I64)
-    first[cp[::-1]] = np.arange(nc - 1, -1, -1, dtype=_I64)
-    base_position = np.flatnonzero(first < nc)
-    base_of_position = np.full(nv, -1, dtype=_I64)
-    base_of_position[base_position] = np.arange(len(base_position), dtype=_I64)
-    ref = first[cp]
-    split = np.flatnonzero((ct != ct[ref]) | (cn != cn[ref]))
-    tuple_of_corner = base_of_position[cp]
+    ct, cn = np.ascontiguousarray(ct, dtype=_I64), np.ascontiguousarray(cn, dtype=_I64)
+    first, base_position, tuple_of_corner, split = _native().base_tuples(
+        np.ascontiguousarray(cp, dtype=_I64), ct, cn, nv)
     sp, st, sn = cp[split], ct[split], cn[split]
     t1, n1 = len(tri.texcoords) + 1, len(tri.normals) + 1
     if nv * t1 * n1 < 2 ** 62:
@@ -337,7 +332,7 @@ def _tuples(tri: Mesh, layout: _Layout) -> _Input:
     merge_from = nb + np.arange(len(xp), dtype=_I64)
     return _Input(tri, np.concatenate([base_position, xp]), np.concatenate([ct[fb], xt]),
                   np.concatenate([cn[fb], xn]), tuple_of_corner.reshape(-1, 3), merge_from,
-                  base_of_position[xp], face_has_t, face_has_n)
+                  np.searchsorted(base_position, xp), face_has_t, face_has_n)
 
 
 def _properties(inp: _Input, layout: _Layout, first_tuple_id: int, props: np.ndarray) -> np.ndarray:
@@ -565,16 +560,18 @@ def _assemble(tris, inputs, stacked, offsets, layout, vert_props, tri_verts, mer
     face_has_t = np.concatenate([i.face_has_texcoord for i in inputs])[source_face]
     face_has_n = np.concatenate([i.face_has_normal for i in inputs])[source_face]
 
-    corner_texcoord = np.full(len(corner_pv), -1, dtype=_I64)
-    texcoords = np.zeros((0, max(layout.tex_dim, 2)))
-    if layout.tex_dim:
+    if not layout.tex_dim:
+        corner_texcoord = np.full(len(corner_pv), -1, dtype=_I64)
+        texcoords = np.zeros((0, 2))
+    else:
         attr = np.concatenate([i.tuple_texcoord for i in inputs])[g]
         texcoords, corner_texcoord = _corner_table(
             tri_verts, face_has_t, None, is_orig, tuple_input, attr,
             [m.texcoords for m in tris], vert_props[:, layout.tex], layout.tex_dim, False)
-    corner_normal = np.full(len(corner_pv), -1, dtype=_I64)
-    normals = np.zeros((0, 3))
-    if layout.has_normals:
+    if not layout.has_normals:
+        corner_normal = np.full(len(corner_pv), -1, dtype=_I64)
+        normals = np.zeros((0, 3))
+    else:
         attr = np.concatenate([i.tuple_normal for i in inputs])[g]
         normals, corner_normal = _corner_table(
             tri_verts, face_has_n, run_backside[tri_run], is_orig, tuple_input, attr,
