@@ -16,7 +16,10 @@ numpy would otherwise walk several times with temporaries of their size.
                                      integral and naming row g of ins, and every column before it
                                      equal (==) to that row's; else -1
     stable_order(key, n_keys)        key (n,) int64 in [0, n_keys)
-        -> (n,) int64                the stable sort permutation of key (a counting sort)
+        -> order (n,), place (n,)    the stable sort permutation of key (a counting sort) and its
+                                     inverse (element i goes to place[i])
+    corner_labels(tri_pv, place, side, has, pv_key, n_keys)
+        -> labels (F * 3,), used (A,) the keys of the output corners ranked (see its docstring)
 
 Bounds safety: every index read from an argument is range-checked before it is used (ValueError
 otherwise); the rest come from loop counters and arrays allocated here. Sorting each position's
@@ -26,7 +29,7 @@ out-going half-edges keeps half_edges_paired O(H log d) whatever the degrees.
 import numpy as np
 
 cimport numpy as cnp
-from libc.stdint cimport int64_t
+from libc.stdint cimport int64_t, uint8_t
 from libc.stdlib cimport qsort
 from libc.math cimport floor
 
@@ -78,7 +81,7 @@ cdef inline int64_t _head(const int64_t* a, const int64_t* b, Py_ssize_t h) noex
 
 cdef bint _paired(const int64_t* a, const int64_t* b, Py_ssize_t H, Py_ssize_t n_positions,
                   int64_t* start, int64_t* fill, int64_t* dst) noexcept nogil:
-    cdef Py_ssize_t h, p
+    cdef Py_ssize_t h, p, n_forward = 0
     cdef int64_t q
     # the out-going half-edges of each position, by destination (CSR)
     for h in range(H):
@@ -95,13 +98,18 @@ cdef bint _paired(const int64_t* a, const int64_t* b, Py_ssize_t H, Py_ssize_t n
         for h in range(start[p] + 1, start[p + 1]):
             if dst[h] == dst[h - 1]:
                 return False
-    # no directed edge twice: every half-edge having its reverse means each edge is used exactly
-    # once each way
+    # No directed edge twice. Every forward half-edge (a < b) having its reverse, and as many
+    # forward half-edges as backward ones, means each edge is used exactly once each way (the
+    # reverses of the forward half-edges are then all the backward ones).
     for h in range(H):
         q = _head(a, b, h)
-        if a[h] == q or not _contains(&dst[start[q]], start[q + 1] - start[q], a[h]):
+        if a[h] == q:
             return False
-    return True
+        if a[h] < q:
+            n_forward += 1
+            if not _contains(&dst[start[q]], start[q + 1] - start[q], a[h]):
+                return False
+    return 2 * n_forward == H
 
 
 def half_edges_paired(const int64_t[::1] a, b, Py_ssize_t n_positions):
@@ -225,13 +233,100 @@ def stable_order(const int64_t[::1] key, Py_ssize_t n_keys):
             raise ValueError(f"key {i} outside [0, {n_keys})")
     start_arr = np.zeros(n_keys + 1, dtype=np.int64)
     order_arr = np.empty(n, dtype=np.int64)
-    cdef int64_t[::1] start = start_arr, order = order_arr
+    place_arr = np.empty(n, dtype=np.int64)
+    cdef int64_t[::1] start = start_arr, order = order_arr, place = place_arr
     with nogil:
         for i in range(n):
             start[key[i] + 1] += 1
         for i in range(n_keys):
             start[i + 1] += start[i]
         for i in range(n):
-            order[start[key[i]]] = i
+            place[i] = start[key[i]]
+            order[place[i]] = i
             start[key[i]] += 1
-    return order_arr
+    return order_arr, place_arr
+
+
+def corner_labels(const int64_t[:, ::1] tri_pv, const int64_t[::1] place, side, has,
+                  const int64_t[::1] pv_key, Py_ssize_t n_keys):
+    """Each output corner's entry in a table of the distinct keys its property vertices name.
+
+    tri_pv   (F, 3) int64 property vertex of each corner of manifold3d's triangles
+    place    (F,) int64 a permutation: triangle f is output face place[f] (triangles are read in
+             manifold3d's order, which follows its vertex order: far fewer cache misses)
+    side     (F,) uint8 0/1 or None, per triangle: a corner of a side-1 triangle has key
+             pv_key[pv] + n_keys
+    has      (F,) uint8 or None, per triangle: those whose corners get an entry (the others -1)
+    pv_key   (P,) int64 key of each property vertex, in [0, n_keys)
+    returns  labels (F * 3,) int64 per output corner, the rank of its key among the keys used
+             (or -1), used (A,) int64 the keys used, ascending (side-1 keys after all side-0 ones)
+    """
+    cdef Py_ssize_t F = tri_pv.shape[0], P = pv_key.shape[0]
+    cdef Py_ssize_t i, j, f, s_, pair, k, o, count = 0
+    cdef const uint8_t[::1] sv
+    cdef const uint8_t[::1] hv
+    cdef const uint8_t* sp = NULL
+    cdef const uint8_t* hp = NULL
+    if place.shape[0] != F:
+        raise ValueError("place and tri_pv differ in length")
+    if side is not None:
+        sv = side
+        if sv.shape[0] != F:
+            raise ValueError("side and tri_pv differ in length")
+        if F:
+            sp = &sv[0]
+    if has is not None:
+        hv = has
+        if hv.shape[0] != F:
+            raise ValueError("has and tri_pv differ in length")
+        if F:
+            hp = &hv[0]
+    cdef Py_ssize_t n_sides = 2 if sp != NULL else 1
+    seen_arr = np.zeros(F, dtype=np.uint8)
+    cdef uint8_t[::1] seen = seen_arr
+    for f in range(F):
+        o = place[f]
+        if o < 0 or o >= F or seen[o] or (sp != NULL and sp[f] > 1):
+            raise ValueError(f"triangle {f}: place {o} not a permutation of [0, {F}) (or side not 0/1)")
+        seen[o] = 1
+        for j in range(3):
+            if tri_pv[f, j] < 0 or tri_pv[f, j] >= P:
+                raise ValueError(f"triangle {f} names property vertex {tri_pv[f, j]} of {P}")
+    for k in range(P):
+        if pv_key[k] < 0 or pv_key[k] >= n_keys:
+            raise ValueError(f"property vertex {k}: key {pv_key[k]} outside [0, {n_keys})")
+    pair_arr = np.zeros(n_sides * P, dtype=np.int64)  # used flag, then the pair's label
+    rank_arr = np.zeros(n_sides * n_keys, dtype=np.int64)
+    used_arr = np.empty(min(n_sides * n_keys, n_sides * P), dtype=np.int64)
+    labels_arr = np.empty(3 * F, dtype=np.int64)
+    cdef int64_t[::1] pair_label = pair_arr, rank = rank_arr, used = used_arr, labels = labels_arr
+    with nogil:
+        # the (side, property vertex) pairs the corners use
+        for f in range(F):
+            if hp != NULL and not hp[f]:
+                continue
+            s_ = sp[f] if sp != NULL else 0
+            for j in range(3):
+                pair_label[s_ * P + tri_pv[f, j]] = 1
+        # their keys, ranked
+        for pair in range(n_sides * P):
+            if pair_label[pair]:
+                rank[(pair // P) * n_keys + pv_key[pair % P]] = 1
+        for k in range(n_sides * n_keys):
+            if rank[k]:
+                used[count] = k
+                rank[k] = count
+                count += 1
+        for pair in range(n_sides * P):
+            if pair_label[pair]:
+                pair_label[pair] = rank[(pair // P) * n_keys + pv_key[pair % P]]
+        for f in range(F):
+            o = 3 * place[f]
+            if hp != NULL and not hp[f]:
+                for j in range(3):
+                    labels[o + j] = -1
+                continue
+            s_ = sp[f] if sp != NULL else 0
+            for j in range(3):
+                labels[o + j] = pair_label[s_ * P + tri_pv[f, j]]
+    return labels_arr, used_arr[:count].copy()

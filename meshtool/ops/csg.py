@@ -530,21 +530,14 @@ def _assemble(tris, inputs, stacked, offsets, layout, vert_props, tri_verts, mer
     # faces in input order, then by input face (stable: the pieces of one face in manifold3d's
     # order): neighbouring faces keep their usemtl/g runs together
     n_face_max = max(m.n_faces for m in tris)
-    order = native.stable_order(tri_input * n_face_max + face_id, len(tris) * n_face_max)
-    tri_verts, tri_input, face_id = tri_verts[order], tri_input[order], face_id[order]
-    tri_run = tri_run[order]
-    corner_pv = tri_verts.ravel()
-    pv_used = np.zeros(n_pv, dtype=bool)
-    pv_used[corner_pv] = True
+    order, place = native.stable_order(tri_input * n_face_max + face_id, len(tris) * n_face_max)
+    n_corner = 3 * n_tri
 
-    # positions: one per manifold vertex (property vertices merged by manifold's merge vectors)
+    # positions: one per manifold vertex (property vertices merged by manifold's merge vectors),
+    # numbered in the order of their first property vertex
     canonical = np.arange(n_pv, dtype=_I64)
     canonical[merge_from] = merge_to
-    position_used = np.zeros(max(n_pv, 1), dtype=bool)
-    position_used[canonical[pv_used]] = True
-    position_of_pv = np.cumsum(position_used) - 1
-    used_pv = np.flatnonzero(position_used)
-    corner_position = position_of_pv[canonical][corner_pv]
+    corner_position, used_pv = native.corner_labels(tri_verts, place, None, None, canonical, max(n_pv, 1))
     positions = vert_props[used_pv, :3]
 
     # the input tuple each property vertex is, if it came through unchanged (else -1)
@@ -553,28 +546,30 @@ def _assemble(tris, inputs, stacked, offsets, layout, vert_props, tri_verts, mer
     g = np.where(is_orig, pv_tuple, 0)
     tuple_input = np.searchsorted(offsets, g, side="right") - 1
 
-    # per output face: the input face it came from, as an index into the inputs' faces end to end
+    # per manifold3d triangle: the input face it came from, as an index into the inputs' faces end
+    # to end (source_face: the same per output face)
     face_off = np.zeros(len(tris) + 1, dtype=_I64)
     np.cumsum([m.n_faces for m in tris], out=face_off[1:])
-    source_face = face_off[tri_input] + face_id
-    face_has_t = np.concatenate([i.face_has_texcoord for i in inputs])[source_face]
-    face_has_n = np.concatenate([i.face_has_normal for i in inputs])[source_face]
+    tri_source = face_off[tri_input] + face_id
+    source_face = tri_source[order]
+    tri_has_t = np.concatenate([i.face_has_texcoord for i in inputs])[tri_source]
+    tri_has_n = np.concatenate([i.face_has_normal for i in inputs])[tri_source]
 
     if not layout.tex_dim:
-        corner_texcoord = np.full(len(corner_pv), -1, dtype=_I64)
+        corner_texcoord = np.full(n_corner, -1, dtype=_I64)
         texcoords = np.zeros((0, 2))
     else:
         attr = np.concatenate([i.tuple_texcoord for i in inputs])[g]
         texcoords, corner_texcoord = _corner_table(
-            tri_verts, face_has_t, None, is_orig, tuple_input, attr,
+            tri_verts, place, tri_has_t, None, is_orig, tuple_input, attr,
             [m.texcoords for m in tris], vert_props[:, layout.tex], layout.tex_dim, False)
     if not layout.has_normals:
-        corner_normal = np.full(len(corner_pv), -1, dtype=_I64)
+        corner_normal = np.full(n_corner, -1, dtype=_I64)
         normals = np.zeros((0, 3))
     else:
         attr = np.concatenate([i.tuple_normal for i in inputs])[g]
         normals, corner_normal = _corner_table(
-            tri_verts, face_has_n, run_backside[tri_run], is_orig, tuple_input, attr,
+            tri_verts, place, tri_has_n, run_backside[tri_run], is_orig, tuple_input, attr,
             [m.normals for m in tris], vert_props[:, layout.normal], 3, True)
 
     result = Mesh(positions=positions, texcoords=texcoords, normals=normals,
@@ -602,12 +597,13 @@ def _assemble(tris, inputs, stacked, offsets, layout, vert_props, tri_verts, mer
     return result
 
 
-def _corner_table(tri_pv, tri_has, tri_flip, pv_is_orig, pv_input, pv_attr, input_tables, pv_values,
-                  width, normalize):
+def _corner_table(tri_pv, place, tri_has, tri_flip, pv_is_orig, pv_input, pv_attr, input_tables,
+                  pv_values, width, normalize):
     """(table (A, width), corner index (C,)) of one corner attribute (texcoords or normals).
 
-    tri_pv      int64 (F, 3) property vertex of each output corner; tri_has bool (F,) faces that get one
-    tri_flip    bool (F,) or None: faces of a subtracted mesh, their normals negated and keyed apart
+    tri_pv      int64 (F, 3) property vertex of each corner of manifold3d's triangles; place (F,)
+                triangle f is output face place[f]; tri_has bool (F,) triangles that get one
+    tri_flip    bool (F,) or None: triangles of a subtracted mesh, normals negated and keyed apart
     pv_is_orig  bool (P,) property vertex is an input tuple passed through; pv_input, pv_attr (P,)
                 its input and that input's attribute index (-1 none)
     pv_values   float64 (P, k) the attribute as manifold3d carried (interpolated on the cut)
@@ -616,7 +612,8 @@ def _corner_table(tri_pv, tri_has, tri_flip, pv_is_orig, pv_input, pv_attr, inpu
     A corner whose property vertex came through unchanged reuses its input's entry (key: index in
     the concatenated input tables, so the output keeps the input's order); every other property
     vertex gets an entry of its own (key: n_input_entries + property vertex). A flipped face's
-    corners take the key + n_keys. Keys are ranked per (side, property vertex) pair, once.
+    corners take the key + n_keys. Keys are ranked per (side, property vertex) pair, once
+    (meshtool.ops._csg.corner_labels).
     """
     n_pv = len(pv_values)
     off = np.zeros(len(input_tables) + 1, dtype=_I64)
@@ -627,30 +624,25 @@ def _corner_table(tri_pv, tri_has, tri_flip, pv_is_orig, pv_input, pv_attr, inpu
     every = bool(tri_has.all())
     n_keys = n_in + n_pv
     flip = tri_flip is not None and bool(tri_flip.any())
-    # the (side, property vertex) pair of each corner that gets the attribute: side * P + pv
-    slot = tri_pv + (tri_flip.astype(_I64) * n_pv)[:, None] if flip else tri_pv
-    slot = (slot if every else slot[tri_has]).ravel()
-    pair_used = np.zeros((2 if flip else 1) * n_pv, dtype=bool)
-    pair_used[slot] = True
-    pair_key = np.concatenate([pv_key, pv_key + n_keys]) if flip else pv_key
-    key_used = np.zeros(max(2 * n_keys if flip else n_keys, 1), dtype=bool)
-    key_used[pair_key[pair_used]] = True
-    used = np.flatnonzero(key_used)
-    labels = (np.cumsum(key_used) - 1)[pair_key][slot]
+    labels, used = _native().corner_labels(
+        tri_pv, place, np.ascontiguousarray(tri_flip).view(np.uint8) if flip else None,
+        None if every else np.ascontiguousarray(tri_has).view(np.uint8), pv_key, max(n_keys, 1))
     # used is sorted: [input entries, new entries] (then the same again, flipped): slices, no masks
     segments = [(0, np.searchsorted(used, n_keys), 0)]
     if flip:
         segments = [(0, segments[0][1], 0), (segments[0][1], len(used), n_keys)]
-    if all(t.shape[1] == width for t in input_tables):
-        stacked = np.concatenate(input_tables) if n_in else np.zeros((0, width))
-    else:
-        stacked = np.zeros((n_in, width), dtype=np.float64)
-        for t, s in zip(input_tables, off[:-1], strict=False):
-            stacked[s:s + len(t), :t.shape[1]] = t
+    input_tables = [np.ascontiguousarray(t, dtype=np.float64) for t in input_tables]
     table = np.empty((len(used), width), dtype=np.float64)
     for lo, hi, shift in segments:
         mid = lo + int(np.searchsorted(used[lo:hi], shift + n_in))
-        table[lo:mid] = stacked[used[lo:mid] - shift]
+        # the input entries, gathered from each input's table (rows ascending, so input by input)
+        rows = used[lo:mid] - shift
+        cut = lo + np.searchsorted(rows, off)
+        for k, t in enumerate(input_tables):
+            part = table[cut[k]:cut[k + 1]]
+            if len(part):
+                _native().gather_rows(part, 0, t, rows[cut[k] - lo:cut[k + 1] - lo] - off[k])
+                part[:, t.shape[1]:] = 0.0  # 2-column texcoords in a 3-column table
         values = pv_values[used[mid:hi] - shift - n_in]
         if normalize:
             # interpolated normals are shorter than unit length: renormalise
@@ -660,8 +652,4 @@ def _corner_table(tri_pv, tri_has, tri_flip, pv_is_orig, pv_input, pv_attr, inpu
         table[mid:hi, values.shape[1]:] = 0.0
         if shift:
             np.negative(table[lo:hi], out=table[lo:hi])
-    if every:
-        return table, labels
-    corner_index = np.full(tri_pv.shape, -1, dtype=_I64)
-    corner_index[tri_has] = labels.reshape(-1, 3)
-    return table, corner_index.ravel()
+    return table, labels
