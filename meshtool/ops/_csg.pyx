@@ -29,7 +29,7 @@ out-going half-edges keeps half_edges_paired O(H log d) whatever the degrees.
 import numpy as np
 
 cimport numpy as cnp
-from libc.stdint cimport int64_t, uint8_t
+from libc.stdint cimport int32_t, int64_t, uint8_t
 from libc.stdlib cimport qsort
 from libc.math cimport floor
 
@@ -81,7 +81,7 @@ cdef inline int64_t _head(const int64_t* a, const int64_t* b, Py_ssize_t h) noex
 
 cdef bint _paired(const int64_t* a, const int64_t* b, Py_ssize_t H, Py_ssize_t n_positions,
                   int64_t* start, int64_t* fill, int64_t* dst) noexcept nogil:
-    cdef Py_ssize_t h, p, n_forward = 0
+    cdef Py_ssize_t h, p
     cdef int64_t q
     # the out-going half-edges of each position, by destination (CSR)
     for h in range(H):
@@ -98,18 +98,13 @@ cdef bint _paired(const int64_t* a, const int64_t* b, Py_ssize_t H, Py_ssize_t n
         for h in range(start[p] + 1, start[p + 1]):
             if dst[h] == dst[h - 1]:
                 return False
-    # No directed edge twice. Every forward half-edge (a < b) having its reverse, and as many
-    # forward half-edges as backward ones, means each edge is used exactly once each way (the
-    # reverses of the forward half-edges are then all the backward ones).
+    # no directed edge twice: every half-edge having its reverse means each edge is used exactly
+    # once each way (all half-edges looked up: a test for "forward" would be a coin-flip branch)
     for h in range(H):
         q = _head(a, b, h)
-        if a[h] == q:
+        if a[h] == q or not _contains(&dst[start[q]], start[q + 1] - start[q], a[h]):
             return False
-        if a[h] < q:
-            n_forward += 1
-            if not _contains(&dst[start[q]], start[q + 1] - start[q], a[h]):
-                return False
-    return 2 * n_forward == H
+    return True
 
 
 def half_edges_paired(const int64_t[::1] a, b, Py_ssize_t n_positions):
@@ -295,11 +290,15 @@ def corner_labels(const int64_t[:, ::1] tri_pv, const int64_t[::1] place, side, 
     for k in range(P):
         if pv_key[k] < 0 or pv_key[k] >= n_keys:
             raise ValueError(f"property vertex {k}: key {pv_key[k]} outside [0, {n_keys})")
-    pair_arr = np.zeros(n_sides * P, dtype=np.int64)  # used flag, then the pair's label
-    rank_arr = np.zeros(n_sides * n_keys, dtype=np.int64)
+    if n_sides * n_keys >= 2147483647 or n_sides * P >= 2147483647:
+        raise ValueError("2**31 or more keys or property vertices: too many for one table")
+    # int32 working tables: half the memory traffic (they and the corners are the cost)
+    pair_arr = np.zeros(n_sides * P, dtype=np.int32)  # used flag, then the pair's label
+    rank_arr = np.zeros(n_sides * n_keys, dtype=np.int32)
     used_arr = np.empty(min(n_sides * n_keys, n_sides * P), dtype=np.int64)
     labels_arr = np.empty(3 * F, dtype=np.int64)
-    cdef int64_t[::1] pair_label = pair_arr, rank = rank_arr, used = used_arr, labels = labels_arr
+    cdef int32_t[::1] pair_label = pair_arr, rank = rank_arr
+    cdef int64_t[::1] used = used_arr, labels = labels_arr
     with nogil:
         # the (side, property vertex) pairs the corners use
         for f in range(F):
@@ -315,7 +314,7 @@ def corner_labels(const int64_t[:, ::1] tri_pv, const int64_t[::1] place, side, 
         for k in range(n_sides * n_keys):
             if rank[k]:
                 used[count] = k
-                rank[k] = count
+                rank[k] = <int32_t>count
                 count += 1
         for pair in range(n_sides * P):
             if pair_label[pair]:

@@ -192,6 +192,10 @@ def _triangles(mesh: Mesh, source: str) -> Mesh:
         warn(f"{source}: {_plural(mesh.n_lines, 'line')} and {_plural(mesh.n_points, 'point')} "
              "dropped (csg works on faces)")
     if mesh.is_triangle_mesh():
+        # a triangle naming a position twice fails the test (its half-edge a -> a): a closed input
+        # needs no pass of its own looking for them
+        if closed_oriented(mesh.corner_position.reshape(-1, 3), len(mesh.positions)):
+            return mesh
         tri = _drop_repeated(mesh, source)
         if not closed_oriented(tri.corner_position.reshape(-1, 3), len(tri.positions)):
             check_closed(tri, source)  # raises, saying what is wrong
@@ -296,9 +300,9 @@ def _faces_with_all(corner_index: np.ndarray, wanted: bool) -> np.ndarray:
     """bool (F,) triangles whose three corners all have the attribute (corner_index >= 0)."""
     if not wanted:
         return np.zeros(len(corner_index) // 3, dtype=bool)
-    has = corner_index >= 0
-    if has.all():
+    if len(corner_index) == 0 or corner_index.min() >= 0:  # no boolean temporary for the usual case
         return np.ones(len(corner_index) // 3, dtype=bool)
+    has = corner_index >= 0
     return has[0::3] & has[1::3] & has[2::3]
 
 
@@ -416,13 +420,14 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
     t0 = clock()
 
     tris = [_triangles(m, s) for m, s in zip(meshes, sources, strict=True)]
-    tex_dims = [m.texcoords.shape[1] for m in tris if (m.corner_texcoord >= 0).any()]
+    # (max() >= 0: some corner has one; no boolean temporary)
+    tex_dims = [m.texcoords.shape[1] for m in tris if m.n_faces and m.corner_texcoord.max() >= 0]
     with_colors = [m.colors is not None for m in tris]
     if any(with_colors) and not all(with_colors):
         warn("vertex colours dropped: only some inputs have them")
     if any(m.position_w is not None and (m.position_w != 1).any() for m in tris):
         warn("'v' w components dropped")
-    layout = _Layout(max(tex_dims, default=0), any((m.corner_normal >= 0).any() for m in tris),
+    layout = _Layout(max(tex_dims, default=0), any(m.n_faces and m.corner_normal.max() >= 0 for m in tris),
                      all(with_colors))
     inputs = [_tuples(m, layout) for m in tris]
     offsets = np.zeros(len(inputs) + 1, dtype=_I64)
