@@ -524,3 +524,38 @@ def test_degenerate_triangles_are_dropped_with_a_warning():
     with pytest.warns(meshtool.MeshtoolWarning, match=r"a\.obj: 1 degenerate triangle \(a position"):
         r = csg("difference", [m, B], sources=["a.obj", "b.obj"])
     assert closed(r) and signed_volume(r) == pytest.approx(0.875, rel=1e-12)
+
+
+def _two_boxes_welded(offset) -> Mesh:
+    """Two unit boxes as one triangle mesh, positions they share merged (they touch where they meet)."""
+    t = [meshtool.triangulate(box(o, np.add(o, 1))) for o in ([0, 0, 0], offset)]
+    positions = np.vstack([m.positions for m in t])
+    unique, index = np.unique(positions, axis=0, return_inverse=True)
+    triangles = np.vstack([t[0].corner_position.reshape(-1, 3), t[1].corner_position.reshape(-1, 3) + 8])
+    return Mesh.from_triangles(unique, index.ravel()[triangles])
+
+
+@pytest.mark.parametrize("shape, message", [
+    ("edge", "1 non-manifold edge"),        # four faces on one edge: manifold3d splits its vertices
+    ("face", "5 non-manifold edges"),       # a shared square: manifold3d drops the glued faces
+    ("doubled", "3 non-manifold edges"),    # one triangle twice, once each way
+])
+def test_nonmanifold_inputs_manifold3d_would_repair_are_errors(shape, message):
+    # manifold3d accepts these (NoError) after changing them; csg must still reject them
+    if shape == "doubled":
+        t = meshtool.triangulate(A)
+        triangles = t.corner_position.reshape(-1, 3)
+        m = Mesh.from_triangles(t.positions, np.vstack([triangles, triangles[:1], triangles[:1, ::-1]]))
+    else:
+        m = _two_boxes_welded([1, 1, 0] if shape == "edge" else [1, 0, 0])
+    with pytest.raises(InputError) as e:
+        csg("union", [m, B], sources=["m.obj", "b.obj"])
+    assert str(e.value) == f"m.obj: {message}; a closed surface is required"
+
+
+def test_boxes_touching_at_a_corner_are_a_valid_input():
+    # edge-manifold (every edge twice, once each way), pinched at one position, which manifold3d
+    # splits: the count check sends it to the exact test, which accepts it
+    m = _two_boxes_welded([1, 1, 1])
+    r = csg("union", [m, box([0.5, 0.5, 0.5], [1.5, 1.5, 1.5])])
+    assert closed(r) and signed_volume(r) == pytest.approx(2 + 1 - 2 * 0.125, rel=1e-12)

@@ -15,6 +15,7 @@ numpy would otherwise walk several times with temporaries of their size.
         -> (P,) int64                the input row each result row is, unchanged: column tid_col
                                      integral and naming row g of ins, and every column before it
                                      equal (==) to that row's; else -1
+    repeats_position(cp)             some triangle names a position twice
     stable_order(key, n_keys)        key (n,) int64 in [0, n_keys)
         -> order (n,), place (n,)    the stable sort permutation of key (a counting sort) and its
                                      inverse (element i goes to place[i])
@@ -329,3 +330,15 @@ def corner_labels(const int64_t[:, ::1] tri_pv, const int64_t[::1] place, side, 
             for j in range(3):
                 labels[o + j] = pair_label[s_ * P + tri_pv[f, j]]
     return labels_arr, used_arr[:count].copy()
+
+
+def repeats_position(const int64_t[::1] cp):
+    """True when some triangle (cp: (F * 3,) corner positions, 3 a triangle) names a position twice."""
+    cdef Py_ssize_t n = cp.shape[0] // 3, t
+    cdef bint found = False
+    with nogil:
+        for t in range(n):
+            if cp[3 * t] == cp[3 * t + 1] or cp[3 * t + 1] == cp[3 * t + 2] or cp[3 * t] == cp[3 * t + 2]:
+                found = True
+                break
+    return bool(found)

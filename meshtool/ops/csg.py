@@ -223,6 +223,28 @@ def _triangles(mesh: Mesh, source: str) -> Mesh:
     raise InputError("not a closed, oriented surface after triangulating its polygons", source)
 
 
+def _triangles_for_manifold(mesh: Mesh, source: str) -> tuple[Mesh, bool]:
+    """(_triangles(mesh, source), checked): a triangle input naming no position twice is handed on
+    unchecked (checked False) when it has faces: manifold3d builds its half-edge structure anyway,
+    and _manifold_kept tells from it whether the exact test is needed at all."""
+    if (mesh.is_triangle_mesh() and mesh.n_faces and not (mesh.n_lines or mesh.n_points)
+            and not _native().repeats_position(np.ascontiguousarray(mesh.corner_position, dtype=_I64))):
+        return mesh, False
+    return _triangles(mesh, source), True
+
+
+def _manifold_kept(man, inp: _Input) -> bool:
+    """True when manifold3d took the triangles as they are: no error, and as many triangles, vertices
+    (positions) and edges (3 F / 2) as the input has. Then every edge is used exactly twice, once
+    each way: manifold3d reports an open or inconsistently oriented surface as NotManifold, and
+    what it repairs instead changes a count (an edge used by four faces: its vertices are split;
+    a face used both ways: the pair is removed; a position where two sheets touch: split)."""
+    n_tri = len(inp.tri_verts)
+    n_positions = len(inp.tuple_position) - len(inp.merge_from)
+    return (man.status().name == "NoError" and man.num_tri() == n_tri and man.num_vert() == n_positions
+            and 2 * man.num_edge() == 3 * n_tri)
+
+
 def _other_quad_diagonals(mesh: Mesh, tri: Mesh) -> Mesh:
     """tri (triangulate(mesh): face f's deg - 2 triangles in place) with every quad whose diagonal
     is a non-manifold edge of tri split along its other diagonal."""
@@ -419,7 +441,8 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
     clock = time.perf_counter
     t0 = clock()
 
-    tris = [_triangles(m, s) for m, s in zip(meshes, sources, strict=True)]
+    prepared = [_triangles_for_manifold(m, s) for m, s in zip(meshes, sources, strict=True)]
+    tris, checked = [t for t, _ in prepared], [c for _, c in prepared]
     # (max() >= 0: some corner has one; no boolean temporary)
     tex_dims = [m.texcoords.shape[1] for m in tris if m.n_faces and m.corner_texcoord.max() >= 0]
     with_colors = [m.colors is not None for m in tris]
@@ -443,9 +466,21 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
 
     manifolds = []
     for k in range(len(inputs)):
-        man = _to_manifold(manifold3d, arrays[k], sources[k])
+        man = manifold3d.Manifold(manifold3d.Mesh64(**arrays[k]))
+        if not checked[k] and not _manifold_kept(man, inputs[k]):
+            # manifold3d refused the triangles or changed them: the exact test says what is wrong
+            # (or that nothing is, e.g. a position where two sheets touch, which manifold3d splits)
+            tri = tris[k]
+            if not closed_oriented(tri.corner_position.reshape(-1, 3), len(tri.positions)):
+                check_closed(tri, sources[k])  # raises, saying what is wrong
+                raise InputError("not a closed, oriented surface", sources[k])
+        status = man.status()
+        if status != manifold3d.Error.NoError:
+            raise InputError(f"manifold3d rejects the surface ({status.name})", sources[k])
+        manifolds.append(man)
+    for k in range(len(inputs)):
         # manifold3d's signed volume is the orientation test: no pass of our own over the triangles
-        volume = man.volume()
+        volume = manifolds[k].volume()
         if volume < 0:
             if not fix_orientation:
                 raise InputError(f"inside out (signed volume {volume:.6g}); use --fix-orientation to "
@@ -455,9 +490,8 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
             inputs[k] = _tuples(tris[k], layout)  # the same tuples, maybe in another order
             # the same set of tuples (flipping reorders corners), so the same rows of stacked
             all_props[k] = _properties(inputs[k], layout, int(offsets[k]), all_props[k])
-            man = _to_manifold(manifold3d, _mesh64_arrays(inputs[k], all_props[k], first_id + k),
-                               sources[k])
-        manifolds.append(man)
+            manifolds[k] = _to_manifold(manifold3d, _mesh64_arrays(inputs[k], all_props[k], first_id + k),
+                                        sources[k])
     del arrays
     t2 = clock()
 
