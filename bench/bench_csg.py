@@ -6,6 +6,15 @@ every corner), 203,320 triangles each, written once to bench/out/csg_a.obj and c
 Targets (issue 7): meshtool's work around the manifold3d call (conversion in and out, attribute
 mapping) at most 0.5x the boolean itself; the whole command against pyvista's boolean_difference
 (time, and whether pyvista's result is closed).
+
+What counts as whose (csg(timings=...)): meshtool's are the triangulation and input tests, the
+(position, texcoord, normal) tuples and their property rows, the arrays handed to Mesh64 (already
+of its dtypes, so its binding copies them once), and on the way out the conversion of manifold3d's
+arrays and lists to numpy, the attribute mapping and the output Mesh. manifold3d's are the
+Mesh64 + Manifold constructors (its own half-edge build and checks, which csg's input test reuses
+through a count comparison), the boolean, and to_mesh64 with the reads of its fields (the binding
+builds Python lists there). The ratio is printed both against the boolean alone (the issue's
+wording) and against all of manifold3d's time.
 """
 
 from __future__ import annotations
@@ -90,28 +99,31 @@ def run(report):
     a, b = meshtool.read_obj(a_path), meshtool.read_obj(b_path)
     report.line(f"inputs: 2 closed UV spheres, {a.n_faces:,} + {b.n_faces:,} triangles, v/vt/vn corners")
 
-    # phases inside the op: the best of 5 runs for each phase (the machine is shared: minima are
-    # the least disturbed figures of each phase)
-    best, t = float("inf"), {}
-    for _ in range(5):
+    # phases inside the op: the best of 7 runs for each phase (the machine is shared: minima are
+    # the least disturbed figures of each phase), and each run's own ratio (its median below)
+    best, t, run_ratios = float("inf"), {}, []
+    for _ in range(7):
         phases = {}
         start = time.perf_counter()
         result = csg("difference", [a, b], timings=phases)
         best = min(best, time.perf_counter() - start)
         for name, seconds in phases.items():
             t[name] = min(t.get(name, float("inf")), seconds)
+        run_ratios.append((phases["prepare"] + phases["assemble"]) / phases["boolean"])
     report.row("csg op total (difference)", best, f"{result.n_faces:,} triangles out")
-    report.row("  meshtool: triangulate, check, tuples, properties, Mesh64 arrays", t["prepare"])
-    report.row("  manifold3d: Manifold(Mesh64) x2 (import, its checks)", t["manifold_in"])
+    report.row("  meshtool: input checks, tuples, Mesh64 arrays", t["prepare"])
+    report.row("  manifold3d: Mesh64 + Manifold x2 (its checks), volume", t["manifold_in"])
     report.row("  manifold3d: the boolean", t["boolean"])
     report.row("  manifold3d: to_mesh64 + reading its fields", t["manifold_out"])
-    report.row("  meshtool: arrays out, attribute mapping, output Mesh", t["assemble"])
+    report.row("  meshtool: arrays out, attribute mapping, Mesh", t["assemble"])
     ours = t["prepare"] + t["assemble"]
     manifold = t["manifold_in"] + t["boolean"] + t["manifold_out"]
-    # the target names "the boolean itself": read as manifold3d's whole call (import, boolean,
-    # export), and, strictly, as the boolean operation alone
-    report.ratio("meshtool's own work / manifold3d's (import+boolean+export)", ours, manifold, "<= 0.5")
+    # the target names "the boolean itself": strictly the boolean operation alone; also against
+    # manifold3d's whole call (import, boolean, export)
     report.ratio("meshtool's own work / the boolean operation alone", ours, t["boolean"], "<= 0.5")
+    report.line(f"  (the same ratio run by run: median {np.median(run_ratios):.2f}x, "
+                f"range {min(run_ratios):.2f}-{max(run_ratios):.2f}x over {len(run_ratios)} runs)")
+    report.ratio("meshtool's own work / all manifold3d (in+bool+out)", ours, manifold, "<= 0.5")
 
     # the boolean alone by trimesh (engine manifold3d, float32, positions only) on the same triangles
     import trimesh
