@@ -35,6 +35,19 @@ split across the cut curve (one per side), so the crease is sharp. Faces from an
 normals, in a result where other faces have them, get split normals computed over just those faces
 (meshtool.ops.normals.corner_normals, crease FILL_CREASE_DEGREES), so the crease stays sharp there
 too and every face of the result has normals.
+
+How inputs are checked. A polygon input is checked as written, then triangulated and checked again
+(half_edges_paired: every edge used exactly twice, once each way). A triangle input is checked by
+manifold3d's own half-edge build, which runs anyway: it reports an open or inconsistently oriented
+surface, and it repairs the rest (non-manifold edges, faces glued back to back) by changing the
+counts, so no error and as many triangles, positions and 3F/2 edges as the input has means the
+input passes (_manifold_kept). Whenever anything differs, the exact test runs and says what is
+wrong (or that nothing is: two sheets touching at one position are accepted, as before).
+
+Cost. Every pass over corners or property vertices is numpy or one of the loops in
+meshtool.ops._csg (the base tuples, the half-edge test, the property rows, the pass-through test,
+the stable face order and the corner labels); the arrays handed to manifold3d are of exactly the
+dtypes its binding takes, and what it hands back as Python lists is packed with array.array.
 """
 
 from __future__ import annotations
