@@ -647,10 +647,12 @@ def test_native_kernel_rejects_inconsistent_arrays():
         pytest.skip("native extension not built")
     none_i, none_f = np.zeros(0, np.int32), np.zeros(0)
     ok_cp, ok_fs = np.array([0, 1, 2]), np.array([0, 3])
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
 
-    def call(cp, fs, n_faces):
-        u, ln, d = np.zeros(n_faces), np.ones(n_faces), np.zeros(n_faces, np.uint8)
-        return native.corner_fans(cp, fs, 3, u, u, u, ln, d, none_i, -1.0, False, none_f)
+    def fans(cp, fs, n_faces, given=True):
+        rec = np.tile([0.0, 0.0, 1.0, 1.0], (n_faces if given else 0, 1))
+        d = np.zeros(n_faces if given else 0, np.uint8)
+        return native.corner_fans(cp, fs, pos, rec, d, none_f, none_i, -1.0, False, 0, True)
 
     cases = [(np.array([0, 1, 5]), ok_fs, 1),      # position out of range
              (np.array([0, -1, 2]), ok_fs, 1),     # negative position
@@ -659,8 +661,22 @@ def test_native_kernel_rejects_inconsistent_arrays():
              (ok_cp, ok_fs, 2)]                    # per-face rows != F
     for cp, fs, n_faces in cases:
         with pytest.raises(ValueError, match="corner_fans"):
-            call(cp, fs, n_faces)
-    assert call(ok_cp, ok_fs, 1)[0].tolist() == [0, 1, 2]
+            fans(cp, fs, n_faces)
+        if n_faces == 1 or fs[-1] != 3:  # the same connectivity checks in every kernel
+            with pytest.raises(ValueError, match="corner_fans"):
+                fans(cp, fs, n_faces, given=False)
+            with pytest.raises(ValueError):
+                native.vertex_normals(cp, fs, pos, 0)
+            with pytest.raises(ValueError):
+                native.face_geometry(cp, fs, pos, True, True)
+    with pytest.raises(ValueError):
+        native.corner_fans(ok_cp, ok_fs, pos, np.zeros((0, 4)), np.zeros(0, np.uint8), none_f,
+                           none_i, -1.0, False, 7, True)  # no such weight
+    with pytest.raises(ValueError):
+        native.gather_rows(pos, np.array([0, 3]))  # row outside the table
+    row, table, stats = fans(ok_cp, ok_fs, 1)
+    assert row.tolist() == [0, 0, 0] and table.tolist() == [[0, 0, 1]]
+    assert stats == (3, 0, 0, 0, 3, 0, 0)  # 3 fans, one distinct normal, 3 boundary edges
 
 
 def test_native_fans_high_valence_vertex():

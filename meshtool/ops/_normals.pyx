@@ -1,48 +1,518 @@
 # cython: boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
-"""Native loop of split normals: the fans of corners around each vertex and their weighted sums.
+"""Native loops of normal estimation: fused face geometry + vertex sums, split-normal fans, dedup.
 
-Splitting the corners around a vertex into fans is a graph traversal (connected components of
-corners linked across non-sharp edges), which numpy cannot express; ops/normals.py has the same
-definition as whole-array numpy + scipy (`_Fans`, the reference the tests compare this to), at
-several times the time and memory. Here one pass per vertex does it all, touching each corner a
-few times:
+ops/normals.py holds the same definitions as whole-array numpy (+ scipy's connected_components
+for the fans); the tests compare the two. The numpy version needs a dozen full-size temporaries
+per step and a graph library for the fans; here each step is one pass:
 
-    corner_fans(corner_position, face_start, n_positions, ux, uy, uz, length, degenerate, groups,
-                cos_crease, use_crease, weights)
-        corner_position (C,) int64   face_start (F+1,) int64
-        ux, uy, uz (F,) float64 unit face normals, 0 for degenerate faces; length (F,) |Newell vector|
-        degenerate (F,) uint8; groups (F,) int32, or empty for "no smoothing groups"
-        cos_crease: an edge is sharp when the dot of its unit face normals is < cos_crease
-        (only if use_crease); weights (C,) float64, or empty for uniform weights
-      -> labels (C,) int32       fan of each corner, numbered vertex by vertex
-         sums (n, 3) float64     sum of weight x unit normal over the fan's proper corners
-         total (n,) float64      sum of their weights
-         count (n,) int64        how many proper (non-degenerate-face) corners the fan has
-         best_face (n,) int64    its largest face (first on ties), -1 when it has none
-         orphan (n,) uint8       a fan of degenerate corners touching no proper fan
-         stats (sharp, boundary, non-manifold edge counts)
+    face_geometry(corner_position, face_start, positions, want_angles, want_vectors)
+        -> (record (F, 4) float64: unit normal x, y, z (0 for a degenerate face) and |Newell
+            vector|; degenerate (F,) uint8; angles (C,) or None; vectors (F, 3) or None;
+            is_triangles)
+    vertex_normals(corner_position, face_start, positions, weight)
+        -> (normals (V, 3), only_degenerate (V,) uint8, cancelled): face geometry and the
+           weighted sums fused in one pass over the faces, no per-face array at all
+    corner_fans(corner_position, face_start, n_positions, record, degenerate, groups,
+                cos_crease, use_crease, weight, angles, dedup)
+        -> (index (C,) int64, normals (n, 3), stats): the fan split and the fan normals; with
+           dedup, normals holds each distinct normal once and index points into it
+    unique_rows(rows) -> (table (m, 3), inverse (n,) int64): rows deduplicated bit for bit
 
-At a vertex v every corner has two edge slots: its outgoing edge (v, next) and its incoming edge
-(prev, v). Slots sorted by the other end w give the edges at v; a run of exactly two slots is a
-manifold edge, linking its two corners unless it is sharp (the same face on both sides, different
-smoothing groups or an `s off` face, or a dihedral angle above the crease between two proper
-faces). Corners of degenerate faces link among themselves; where they meet a proper fan they
-adopt its label (the lowest one) instead of joining it, so a zero-area sliver never glues two
-fans together. A face repeating the vertex ((v, v) edge) links its two corners there.
+weight: 0 uniform, 1 area, 2 angle. The rules (degenerate faces, cancelled sums, the face alone
+in a fan, orphan corners of degenerate faces) are those of ops/normals.py's module docstring.
 
-Bounds safety: corner_fans checks first that positions index [0, n_positions), that face_start
-rises from 0 to C (every face at least one corner) and that the per-face arrays have F rows;
-every other index comes from the loop counters or tables built here.
+Bounds safety: every function checks first that positions index [0, V), that face_start rises
+strictly from 0 to C and that per-face / per-corner arrays have F / C rows; every other index
+comes from loop counters or tables built here.
 """
 
 import numpy as np
 
 cimport numpy as cnp
-from libc.stdint cimport int32_t, int64_t, uint8_t
+from libc.math cimport atan2, sqrt
+
+from libc.stdint cimport int32_t, int64_t, uint8_t, uint64_t
+from libc.stdlib cimport calloc, free, malloc
+from libc.string cimport memcpy, memmove, memset
 
 cnp.import_array()
 
+cdef double DEGENERATE_SINE = 1e-12
+cdef double CANCEL_TOLERANCE = 1e-12
+cdef double TWO_PI = 6.283185307179586  # 2 * np.pi
+cdef int FAST_MAX = 1000  # corners at a vertex up to which the O(k) edge matching is tried
+cdef double _no_positions[3]
+cdef int64_t LOW32 = 0xFFFFFFFF
+cdef int32_t NEXT3[3]
+cdef int32_t PREV3[3]
+NEXT3[:] = [1, 2, 0]
+PREV3[:] = [2, 0, 1]
 
+cdef enum:
+    UNIFORM = 0
+    AREA = 1
+    ANGLE = 2
+
+
+# ---------------------------------------------------------------------------------------------
+# per-face geometry (the expressions and their order are those of ops/normals.py's numpy code)
+# ---------------------------------------------------------------------------------------------
+cdef struct Face:
+    double vx, vy, vz       # Newell vector (twice the area, along the normal)
+    double length           # its length
+    double ux, uy, uz       # unit normal, 0 for a degenerate face
+    bint degenerate
+
+
+cdef inline void _triangle(const double* P, int64_t a, int64_t b, int64_t c, Face* g,
+                           double* angle) noexcept nogil:
+    """Face g of triangle (a, b, c); its corner angles into angle[0..2] unless NULL."""
+    cdef const double* p0 = P + 3 * a
+    cdef const double* p1 = P + 3 * b
+    cdef const double* p2 = P + 3 * c
+    cdef double e1x = p1[0] - p0[0], e1y = p1[1] - p0[1], e1z = p1[2] - p0[2]
+    cdef double e2x = p2[0] - p0[0], e2y = p2[1] - p0[1], e2z = p2[2] - p0[2]
+    cdef double l2, e11, e22, inv, e3x, e3y, e3z
+    # the same expressions as np.cross (geometry.face_vectors): equal bit for bit
+    g.vx = e1y * e2z - e1z * e2y
+    g.vy = e1z * e2x - e1x * e2z
+    g.vz = e1x * e2y - e1y * e2x
+    l2 = g.vx * g.vx + g.vy * g.vy + g.vz * g.vz
+    e11 = e1x * e1x + e1y * e1y + e1z * e1z
+    e22 = e2x * e2x + e2y * e2y + e2z * e2z
+    # |N| <= 1e-12 |e1| |e2|: the cross product is rounding noise (NaN counts as degenerate)
+    g.degenerate = not (l2 > (DEGENERATE_SINE * DEGENERATE_SINE) * (e11 * e22))
+    g.length = sqrt(l2)
+    if g.degenerate:
+        g.ux = g.uy = g.uz = 0.0
+    else:
+        inv = 1.0 / g.length
+        g.ux = g.vx * inv
+        g.uy = g.vy * inv
+        g.uz = g.vz * inv
+    if angle != NULL:
+        # |cross| of the two edges at any corner of a triangle is |N|: only the cosines differ
+        e3x = p2[0] - p1[0]
+        e3y = p2[1] - p1[1]
+        e3z = p2[2] - p1[2]
+        angle[0] = atan2(g.length, e1x * e2x + e1y * e2y + e1z * e2z)
+        angle[1] = atan2(g.length, -(e1x * e3x + e1y * e3y + e1z * e3z))
+        angle[2] = atan2(g.length, e2x * e3x + e2y * e3y + e2z * e3z)
+
+
+cdef inline void _polygon(const double* P, const int64_t* cp, Py_ssize_t k, Face* g,
+                          double* angle) noexcept nogil:
+    """Face g of the polygon with corners cp[0..k-1] (Newell's method); angles unless NULL."""
+    cdef const double* p0 = P + 3 * cp[0]
+    cdef const double* pa
+    cdef const double* pb
+    cdef const double* pc
+    cdef Py_ssize_t i
+    cdef double ax, ay, az, bx, by, bz, cx, cy, cz, bound = 0.0, inv, t
+    g.vx = g.vy = g.vz = 0.0
+    for i in range(k):
+        pa = P + 3 * cp[i]
+        pb = P + 3 * cp[i + 1 if i + 1 < k else 0]
+        ax = pa[0] - p0[0]
+        ay = pa[1] - p0[1]
+        az = pa[2] - p0[2]
+        bx = pb[0] - p0[0]
+        by = pb[1] - p0[1]
+        bz = pb[2] - p0[2]
+        g.vx += ay * bz - az * by
+        g.vy += az * bx - ax * bz
+        g.vz += ax * by - ay * bx
+        # rounding bound of the Newell sum: sum of |r_i| |r_i+1|, r relative to the first corner
+        bound += sqrt(ax * ax + ay * ay + az * az) * sqrt(bx * bx + by * by + bz * bz)
+    g.length = sqrt(g.vx * g.vx + g.vy * g.vy + g.vz * g.vz)
+    g.degenerate = not (g.length > DEGENERATE_SINE * bound)
+    if g.degenerate:
+        g.ux = g.uy = g.uz = 0.0
+    else:
+        inv = 1.0 / g.length
+        g.ux = g.vx * inv
+        g.uy = g.vy * inv
+        g.uz = g.vz * inv
+    if angle == NULL:
+        return
+    for i in range(k):
+        pa = P + 3 * cp[i]
+        pb = P + 3 * cp[i + 1 if i + 1 < k else 0]
+        pc = P + 3 * cp[i - 1 if i > 0 else k - 1]
+        ax = pb[0] - pa[0]
+        ay = pb[1] - pa[1]
+        az = pb[2] - pa[2]
+        bx = pc[0] - pa[0]
+        by = pc[1] - pa[1]
+        bz = pc[2] - pa[2]
+        cx = ay * bz - az * by
+        cy = az * bx - ax * bz
+        cz = ax * by - ay * bx
+        t = atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz)
+        # a reflex corner of a concave polygon turns against the face normal: the larger angle
+        if cx * g.vx + cy * g.vy + cz * g.vz < 0:
+            t = TWO_PI - t
+        angle[i] = t
+
+
+cdef inline void _face(const double* P, const int64_t* cp, const int64_t* face_start, Py_ssize_t f,
+                       bint tri, Face* g, double* angle) noexcept nogil:
+    cdef int64_t first = face_start[f]
+    if tri:
+        _triangle(P, cp[first], cp[first + 1], cp[first + 2], g, angle)
+    else:
+        _polygon(P, cp + first, face_start[f + 1] - first, g, angle)
+
+
+cdef int _check_connectivity(const int64_t[::1] corner_position, const int64_t[::1] face_start,
+                             Py_ssize_t nv, bint* tri) except -1:
+    """Raise ValueError unless face_start rises strictly from 0 to C and positions lie in [0, V);
+    set tri when every face has three corners (the triangle formulas are then used)."""
+    cdef Py_ssize_t nc = corner_position.shape[0], nf = face_start.shape[0] - 1, f, c
+    cdef bint bad = 0, triangles = 1
+    if nf < 0:
+        raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
+    if nc >= 2147483647 or nv >= 2147483647:
+        raise ValueError("more than 2**31 - 1 corners or positions: too many for one fan table")
+    with nogil:
+        if face_start[0] != 0 or face_start[nf] != nc:
+            bad = 1
+        for f in range(nf):
+            if face_start[f + 1] <= face_start[f]:
+                bad = 1
+            if face_start[f + 1] - face_start[f] != 3:
+                triangles = 0
+        for c in range(nc):
+            if corner_position[c] < 0 or corner_position[c] >= nv:
+                bad = 1
+    if bad:
+        raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
+    tri[0] = triangles and nf > 0
+    return 0
+
+
+cdef void* _buffer(list keep, Py_ssize_t nbytes, bint zero=False) except NULL:
+    """Scratch memory owned by a numpy array kept in `keep`: numpy asks for transparent huge
+    pages on large blocks, which saves most of the page faults of fresh memory."""
+    arr = (np.zeros if zero else np.empty)(max(nbytes, 8), dtype=np.uint8)
+    keep.append(arr)
+    return cnp.PyArray_DATA(arr)
+
+
+cdef const double* _positions(const double[:, ::1] positions) except NULL:
+    if positions.shape[1] != 3:
+        raise ValueError("positions must be (V, 3)")
+    if positions.shape[0] == 0:
+        return _no_positions  # never read: no corner can index an empty table (checked)
+    return &positions[0, 0]
+
+
+def face_geometry(const int64_t[::1] corner_position, const int64_t[::1] face_start,
+                  const double[:, ::1] positions, bint want_angles, bint want_vectors):
+    """Per-face unit normals, lengths and degeneracy (and corner angles, Newell vectors)."""
+    cdef Py_ssize_t nc = corner_position.shape[0], nf = face_start.shape[0] - 1, f
+    cdef bint tri
+    cdef const double* P = _positions(positions)
+    _check_connectivity(corner_position, face_start, positions.shape[0], &tri)
+    record_arr = np.empty((nf, 4), dtype=np.float64)
+    degenerate_arr = np.empty(nf, dtype=np.uint8)
+    angles_arr = np.empty(nc if want_angles else 0, dtype=np.float64)
+    vectors_arr = np.empty((nf if want_vectors else 0, 3), dtype=np.float64)
+    cdef double[:, ::1] record = record_arr
+    cdef uint8_t[::1] degenerate = degenerate_arr
+    cdef double[::1] angles = angles_arr
+    cdef double[:, ::1] vectors = vectors_arr
+    cdef const int64_t* cp = &corner_position[0] if nc else NULL
+    cdef const int64_t* fs = &face_start[0]
+    cdef Face g
+    cdef Py_ssize_t n_degenerate = 0
+    with nogil:
+        for f in range(nf):
+            _face(P, cp, fs, f, tri, &g, &angles[fs[f]] if want_angles else NULL)
+            record[f, 0] = g.ux
+            record[f, 1] = g.uy
+            record[f, 2] = g.uz
+            record[f, 3] = g.length
+            degenerate[f] = g.degenerate
+            n_degenerate += g.degenerate
+            if want_vectors:
+                vectors[f, 0] = g.vx
+                vectors[f, 1] = g.vy
+                vectors[f, 2] = g.vz
+    return (record_arr, degenerate_arr, angles_arr if want_angles else None,
+            vectors_arr if want_vectors else None, bool(tri), int(n_degenerate))
+
+
+# ---------------------------------------------------------------------------------------------
+# vertex normals: one pass over the faces, weighted unit normals scattered into vertex sums
+# ---------------------------------------------------------------------------------------------
+cdef struct VertexSum:
+    double sx, sy, sz       # sum of weight x unit normal (area: the Newell vectors)
+    double total            # sum of the weights
+    double best_length      # |Newell vector| of the largest face so far
+    int32_t count           # proper (non-degenerate) corners
+    int32_t best            # that largest face (first on ties)
+    int32_t used            # some face (also a degenerate one) uses the position
+
+
+def vertex_normals(const int64_t[::1] corner_position, const int64_t[::1] face_start,
+                   const double[:, ::1] positions, int weight):
+    cdef Py_ssize_t nc = corner_position.shape[0], nf = face_start.shape[0] - 1, nv, f, c, v, j, k
+    cdef bint tri
+    cdef const double* P = _positions(positions)
+    nv = positions.shape[0]
+    if weight < 0 or weight > 2:
+        raise ValueError("weight must be 0 (uniform), 1 (area) or 2 (angle)")
+    _check_connectivity(corner_position, face_start, nv, &tri)
+    if nf >= 2147483647:
+        raise ValueError("more than 2**31 - 1 faces")
+    out_arr = np.empty((nv, 3), dtype=np.float64)
+    only_degenerate_arr = np.zeros(nv, dtype=np.uint8)
+    cdef double[:, ::1] out = out_arr
+    cdef uint8_t[::1] only_degenerate = only_degenerate_arr
+    cdef const int64_t* cp = &corner_position[0] if nc else NULL
+    cdef const int64_t* fs = &face_start[0]
+    cdef list keep = []
+    cdef VertexSum* acc = <VertexSum*>_buffer(keep, (nv + 1) * sizeof(VertexSum), True)
+    cdef double* angle = <double*>_buffer(keep, (nc + 3) * sizeof(double)) if not tri else NULL
+    cdef double tri_angle[3]
+    cdef double* ang
+    cdef Face g
+    cdef VertexSum* a
+    cdef double w, length
+    cdef int64_t first
+    cdef bint good
+    cdef Py_ssize_t cancelled = 0, n_degenerate = 0
+    if True:
+        with nogil:
+            for f in range(nf):
+                first = fs[f]
+                k = fs[f + 1] - first
+                ang = &tri_angle[0] if tri else angle
+                _face(P, cp, fs, f, tri, &g, ang if weight == ANGLE else NULL)
+                n_degenerate += g.degenerate
+                for j in range(k):
+                    a = &acc[cp[first + j]]
+                    a.used = 1
+                    if g.degenerate:
+                        continue  # contributes nothing
+                    if weight == UNIFORM:
+                        a.sx += g.ux
+                        a.sy += g.uy
+                        a.sz += g.uz
+                        a.total += 1.0
+                    elif weight == AREA:
+                        # area x unit normal is half the Newell vector: sum the vectors themselves
+                        # with |N| as the weight (a common factor 2 changes no direction)
+                        a.sx += g.vx
+                        a.sy += g.vy
+                        a.sz += g.vz
+                        a.total += g.length
+                    else:
+                        w = ang[j]
+                        a.sx += g.ux * w
+                        a.sy += g.uy * w
+                        a.sz += g.uz * w
+                        a.total += w
+                    a.count += 1
+                    if a.count == 1 or g.length > a.best_length:
+                        a.best_length = g.length
+                        a.best = <int32_t>f
+            for v in range(nv):
+                a = &acc[v]
+                if a.count == 0:
+                    # no proper face: FALLBACK_NORMAL (+Z) if some face uses it, else (0, 0, 0)
+                    out[v, 0] = 0.0
+                    out[v, 1] = 0.0
+                    out[v, 2] = 1.0 if a.used else 0.0
+                    only_degenerate[v] = a.used != 0
+                    continue
+                length = sqrt(a.sx * a.sx + a.sy * a.sy + a.sz * a.sz)
+                good = a.total > 0 and length > CANCEL_TOLERANCE * a.total
+                if a.count == 1 or not good:
+                    # one face alone: its unit normal exactly; a cancelled sum: the largest face's
+                    cancelled += not good
+                    _face(P, cp, fs, a.best, tri, &g, NULL)
+                    out[v, 0] = g.ux
+                    out[v, 1] = g.uy
+                    out[v, 2] = g.uz
+                else:
+                    out[v, 0] = a.sx / length
+                    out[v, 1] = a.sy / length
+                    out[v, 2] = a.sz / length
+    return out_arr, only_degenerate_arr, int(cancelled), int(n_degenerate)
+
+
+def gather_rows(const double[:, ::1] table, const int64_t[::1] row):
+    """float64 (n, 3) table[row], rows checked to lie in the table."""
+    cdef Py_ssize_t n = row.shape[0], m = table.shape[0], i
+    cdef int64_t r
+    cdef bint bad = 0
+    if table.shape[1] != 3:
+        raise ValueError("gather_rows: table must be (m, 3)")
+    out_arr = np.empty((n, 3), dtype=np.float64)
+    cdef double[:, ::1] out = out_arr
+    with nogil:
+        for i in range(n):
+            r = row[i]
+            if r < 0 or r >= m:
+                bad = 1
+                break
+            out[i, 0] = table[r, 0]
+            out[i, 1] = table[r, 1]
+            out[i, 2] = table[r, 2]
+    if bad:
+        raise ValueError("gather_rows: row index outside the table")
+    return out_arr
+
+
+# ---------------------------------------------------------------------------------------------
+# exact row dedup: an open-addressing hash table over the bits of (x, y, z)
+# ---------------------------------------------------------------------------------------------
+cdef extern from *:
+    """
+    #if defined(__GNUC__)
+    #define MESHTOOL_PREFETCH(p) __builtin_prefetch(p)
+    #else
+    #define MESHTOOL_PREFETCH(p) ((void)0)
+    #endif
+    """
+    void MESHTOOL_PREFETCH(const void* p) noexcept nogil
+
+
+cdef struct Table:
+    # open addressing, linear probing; an entry is (32 hash bits << 32 | row), -1 when empty,
+    # so a probe reads a row only when the hash bits match (almost always a true duplicate)
+    int64_t* slot
+    uint64_t mask
+    int shift               # slot of hash h: h >> shift
+    double* rows            # n rows of 3 (owned by the caller)
+    Py_ssize_t n
+
+
+cdef inline uint64_t _bits(double x) noexcept nogil:
+    cdef double y = x + 0.0  # -0.0 is +0.0
+    cdef uint64_t b
+    memcpy(&b, &y, sizeof(double))
+    return b
+
+
+cdef inline uint64_t _hash(double x, double y, double z) noexcept nogil:
+    cdef uint64_t h = _bits(x) * <uint64_t>0x9E3779B97F4A7C15
+    h ^= _bits(y) * <uint64_t>0xC2B2AE3D27D4EB4F
+    h ^= _bits(z) * <uint64_t>0x165667B19E3779F9
+    h ^= h >> 29
+    return h * <uint64_t>0xBF58476D1CE4E5B9
+
+
+cdef int _table_init(Table* t, Py_ssize_t expected, double* rows) except -1:
+    cdef uint64_t cap = 64
+    cdef int bits = 6
+    while cap < <uint64_t>(2 * expected):
+        cap <<= 1
+        bits += 1
+    t.slot = <int64_t*>malloc(cap * sizeof(int64_t))
+    if t.slot == NULL:
+        raise MemoryError()
+    memset(t.slot, 0xFF, cap * sizeof(int64_t))
+    t.mask = cap - 1
+    t.shift = 64 - bits
+    t.rows = rows
+    t.n = 0
+    return 0
+
+
+cdef inline void _table_prefetch(Table* t, uint64_t h) noexcept nogil:
+    MESHTOOL_PREFETCH(t.slot + (h >> t.shift))
+
+
+cdef int _table_grow(Table* t) noexcept nogil:
+    """Double the capacity (rehash the rows); 0 on success, -1 out of memory."""
+    cdef uint64_t cap = (t.mask + 1) << 1, h, i
+    cdef int64_t* slot = <int64_t*>malloc(cap * sizeof(int64_t))
+    cdef Py_ssize_t r
+    cdef double* row
+    if slot == NULL:
+        return -1
+    memset(slot, 0xFF, cap * sizeof(int64_t))
+    free(t.slot)
+    t.slot = slot
+    t.mask = cap - 1
+    t.shift -= 1
+    for r in range(t.n):
+        row = t.rows + 3 * r
+        h = _hash(row[0], row[1], row[2])
+        i = h >> t.shift
+        while t.slot[i] >= 0:
+            i = (i + 1) & t.mask
+        t.slot[i] = <int64_t>((h & <uint64_t>0x7FFFFFFF) << 32) | r
+    return 0
+
+
+cdef inline Py_ssize_t _table_insert(Table* t, double x, double y, double z,
+                                     uint64_t h) noexcept nogil:
+    """Index of row (x, y, z) with hash h (compared bit for bit, -0 as 0), appended if new;
+    -1 when out of memory."""
+    cdef uint64_t i = h >> t.shift
+    cdef int64_t e, tag = <int64_t>(h & <uint64_t>0x7FFFFFFF)
+    cdef double* row
+    while True:
+        e = t.slot[i]
+        if e < 0:
+            break
+        if (e >> 32) == tag:
+            row = t.rows + 3 * (e & LOW32)
+            if _bits(row[0]) == _bits(x) and _bits(row[1]) == _bits(y) \
+                    and _bits(row[2]) == _bits(z):
+                return e & LOW32
+        i = (i + 1) & t.mask
+    row = t.rows + 3 * t.n
+    row[0] = x + 0.0
+    row[1] = y + 0.0
+    row[2] = z + 0.0
+    t.slot[i] = (tag << 32) | t.n
+    t.n += 1
+    if <uint64_t>(2 * t.n) > t.mask + 1:
+        if _table_grow(t) < 0:
+            return -1
+    return t.n - 1
+
+
+def unique_rows(const double[:, ::1] rows):
+    """(table (m, 3) in order of first appearance, inverse (n,) int64), bit for bit, -0 as 0."""
+    cdef Py_ssize_t n = rows.shape[0], r, at
+    if rows.shape[1] != 3:
+        raise ValueError("unique_rows: rows must be (n, 3)")
+    if n >= 1073741823:
+        raise ValueError("unique_rows: too many rows")
+    table_arr = np.empty((n, 3), dtype=np.float64)
+    inverse_arr = np.empty(n, dtype=np.int64)
+    cdef double[:, ::1] table = table_arr
+    cdef int64_t[::1] inverse = inverse_arr
+    cdef Table t
+    cdef bint failed = 0
+    if n == 0:
+        return table_arr, inverse_arr
+    _table_init(&t, n, &table[0, 0])
+    with nogil:
+        for r in range(n):
+            if r + 8 < n:
+                _table_prefetch(&t, _hash(rows[r + 8, 0], rows[r + 8, 1], rows[r + 8, 2]))
+            at = _table_insert(&t, rows[r, 0], rows[r, 1], rows[r, 2],
+                               _hash(rows[r, 0], rows[r, 1], rows[r, 2]))
+            if at < 0:
+                failed = 1
+                break
+            inverse[r] = at
+    free(t.slot)
+    if failed:
+        raise MemoryError()
+    return table_arr[:t.n], inverse_arr
+
+
+# ---------------------------------------------------------------------------------------------
+# split normals: the corners around each vertex split into fans at sharp edges
+# ---------------------------------------------------------------------------------------------
 cdef inline void _sort_slots(int64_t* key, int32_t* val, Py_ssize_t n) noexcept nogil:
     """Sort (key, val) pairs by key: insertion sort when short, heap sort otherwise."""
     cdef Py_ssize_t i, j, root, child, end
@@ -111,249 +581,730 @@ cdef inline void _union(int32_t* parent, int32_t a, int32_t b) noexcept nogil:
         parent[a] = b
 
 
-def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_start,
-                Py_ssize_t n_positions, const double[::1] ux, const double[::1] uy,
-                const double[::1] uz, const double[::1] length,
-                const uint8_t[::1] degenerate, const int32_t[::1] groups, double cos_crease,
-                bint use_crease, const double[::1] weights):
-    cdef Py_ssize_t nc = corner_position.shape[0]
-    cdef Py_ssize_t nf = face_start.shape[0] - 1
-    cdef Py_ssize_t nv = n_positions
-    cdef bint has_groups = groups.shape[0] > 0
-    cdef bint has_weights = weights.shape[0] > 0
-    if nc >= 2147483647 or nv >= 2147483647:
-        raise ValueError("more than 2**31 - 1 corners or positions: too many for one fan table")
-    # everything indexed below is checked here, so no input can reach outside an array
-    if nf < 0 or ux.shape[0] != nf or uy.shape[0] != nf or uz.shape[0] != nf or length.shape[0] != nf \
-            or degenerate.shape[0] != nf or groups.shape[0] not in (0, nf) \
-            or weights.shape[0] not in (0, nc):
-        raise ValueError("corner_fans: per-face arrays need F rows, weights C (or none)")
-    cdef Py_ssize_t bad = 0, ff, cc
-    with nogil:
-        if face_start[0] != 0 or face_start[nf] != nc:
-            bad = 1
-        for ff in range(nf):
-            if face_start[ff + 1] <= face_start[ff]:
-                bad = 1
-        for cc in range(nc):
-            if corner_position[cc] < 0 or corner_position[cc] >= nv:
-                bad = 1
-    if bad:
-        raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
+cdef struct Seen:
+    # what the corners at the current vertex v say about the edge (v, w), stored at w
+    int32_t stamp           # v + 1 when the fields are about v, else stale
+    int32_t count           # corners whose next position is w, plus 65536 x those whose prev is
+    int32_t in_slot         # the (last) corner coming in from w
 
-    # corners sorted by position (a stable counting sort), each with what the vertex pass needs
-    # packed beside it: its face, the positions before and after it in the face. The pass over a
-    # vertex then reads consecutive memory instead of chasing each corner through the face arrays.
-    vstart_arr = np.zeros(nv + 1, dtype=np.int64)
-    vcorner_arr = np.empty(nc, dtype=np.int32)
-    vface_arr = np.empty(nc, dtype=np.int32)
-    vnext_arr = np.empty(nc, dtype=np.int32)
-    vprev_arr = np.empty(nc, dtype=np.int32)
-    labels_arr = np.empty(nc, dtype=np.int32)  # int32 everywhere: half the pages to touch
-    # per-label outputs sized for the worst case (one fan per corner); np.empty leaves the pages
-    # untouched until a label is created, so only the rows used cost memory
-    sums_arr = np.empty((nc, 3), dtype=np.float64)
-    total_arr = np.empty(nc, dtype=np.float64)
-    count_arr = np.empty(nc, dtype=np.int64)
-    best_arr = np.empty(nc, dtype=np.int64)
-    orphan_arr = np.empty(nc, dtype=np.uint8)
-    cdef int64_t[::1] vstart = vstart_arr
-    cdef int32_t[::1] vcorner = vcorner_arr
-    cdef int32_t[::1] vface = vface_arr
-    cdef int32_t[::1] vnext = vnext_arr
-    cdef int32_t[::1] vprev = vprev_arr
-    cdef int32_t[::1] labels = labels_arr
-    cdef double[:, ::1] sums = sums_arr
-    cdef double[::1] total = total_arr
-    cdef int64_t[::1] count = count_arr
-    cdef int64_t[::1] best = best_arr
-    cdef uint8_t[::1] orphan = orphan_arr
 
-    cdef Py_ssize_t f, c, v, i, j, r, k, kmax = 0, base, ns, first, last
-    cdef int64_t w, u, label, n_labels = 0, sharp_edges = 0, boundary_edges = 0
-    cdef int64_t nonmanifold_edges = 0, adopted, at
-    cdef int64_t f1, f2
-    cdef int32_t i1, i2, root
-    cdef bint sharp, d1, d2, counted
+cdef struct Work:
+    # per-vertex scratch, kmax entries each (fan: 4 per fan)
+    int32_t* corner         # the corners at the vertex, in corner order
+    int32_t* face
+    int32_t* nxt            # position after / before the corner in its face
+    int32_t* prv
+    int32_t* parent         # union-find over the corners
+    int32_t* cand           # degenerate corner: the lowest proper corner it may adopt
+    int32_t* rootlab
+    int32_t* adopt
+    int32_t* label          # fan of each corner (local: 0, 1, ... at this vertex)
+    int32_t* succ           # fast path: the corner across the outgoing edge (-1: none, sharp)
+    int32_t* pred           # and across the incoming edge
+    uint8_t* proper
+    uint8_t* proper_root
+    int64_t* key            # 2 kmax: edge slots sorted by their other end (general path)
+    int32_t* val
+    double* fan             # sum x, y, z, total weight -> the fan's normal
+    double* best_length
+    int32_t* count
+    int32_t* best
+    uint8_t* orphan
+    uint64_t* hash
+    int64_t* index          # the fan's row in the output
+    void* block             # the allocation all of the above live in
+
+
+cdef inline void* _carve(char** at, Py_ssize_t nbytes) noexcept nogil:
+    cdef void* p = at[0]
+    at[0] += (nbytes + 63) & ~63
+    return p
+
+
+cdef int _work_alloc(Work* w, Py_ssize_t kmax) except -1:
+    """All of a Work's arrays in one block, each on its own cache lines: two threads' scratch
+    never shares a line (false sharing would bounce it between the cores on every write)."""
+    cdef Py_ssize_t n4 = ((kmax * 4 + 63) & ~63), n8 = ((kmax * 8 + 63) & ~63)
+    cdef Py_ssize_t n1 = ((kmax + 63) & ~63)
+    cdef Py_ssize_t total = 13 * n4 + 3 * n1 + 10 * n8 + 64
+    cdef char* at
+    w.block = malloc(total + 64)
+    if w.block == NULL:
+        raise MemoryError()
+    at = <char*>((<size_t>w.block + 63) & ~(<size_t>63))
+    w.corner = <int32_t*>_carve(&at, kmax * 4)
+    w.face = <int32_t*>_carve(&at, kmax * 4)
+    w.nxt = <int32_t*>_carve(&at, kmax * 4)
+    w.prv = <int32_t*>_carve(&at, kmax * 4)
+    w.parent = <int32_t*>_carve(&at, kmax * 4)
+    w.cand = <int32_t*>_carve(&at, kmax * 4)
+    w.rootlab = <int32_t*>_carve(&at, kmax * 4)
+    w.adopt = <int32_t*>_carve(&at, kmax * 4)
+    w.label = <int32_t*>_carve(&at, kmax * 4)
+    w.succ = <int32_t*>_carve(&at, kmax * 4)
+    w.pred = <int32_t*>_carve(&at, kmax * 4)
+    w.count = <int32_t*>_carve(&at, kmax * 4)
+    w.best = <int32_t*>_carve(&at, kmax * 4)
+    w.proper = <uint8_t*>_carve(&at, kmax)
+    w.proper_root = <uint8_t*>_carve(&at, kmax)
+    w.orphan = <uint8_t*>_carve(&at, kmax)
+    w.key = <int64_t*>_carve(&at, 2 * kmax * 8)
+    w.val = <int32_t*>_carve(&at, 2 * kmax * 4)
+    w.fan = <double*>_carve(&at, 4 * kmax * 8)
+    w.best_length = <double*>_carve(&at, kmax * 8)
+    w.hash = <uint64_t*>_carve(&at, kmax * 8)
+    w.index = <int64_t*>_carve(&at, kmax * 8)
+    return 0
+
+
+cdef void _work_free(Work* w) noexcept:
+    free(w.block)
+    w.block = NULL
+
+
+cdef inline bint _sharp(int64_t f1, int64_t f2, const double* rec, const int32_t* groups,
+                        bint has_groups, bint use_crease, double cos_crease) noexcept nogil:
+    """Whether the manifold edge between (proper or not) faces f1 and f2 is sharp; the crease
+    test is the caller's to skip for degenerate faces (their normal is 0: never sharp by angle)."""
+    cdef const double* a
+    cdef const double* b
+    if f1 == f2:
+        return 1  # a face meeting itself along an edge folds back
+    if has_groups and (groups[f1] != groups[f2] or groups[f1] == 0):
+        return 1
+    if use_crease:
+        a = rec + 4 * f1
+        b = rec + 4 * f2
+        return (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) < cos_crease
+    return 0
+
+
+cdef inline bint _edge(Work* w, int32_t i1, int32_t i2, const double* rec, const int32_t* groups,
+                       bint has_groups, bint use_crease, double cos_crease) noexcept nogil:
+    """The manifold edge between corners i1 and i2 of this vertex: sharp (True), or linked."""
+    cdef bint d1 = not w.proper[i1], d2 = not w.proper[i2]
+    if _sharp(w.face[i1], w.face[i2], rec, groups, has_groups, use_crease and not d1 and not d2,
+              cos_crease):
+        return 1
+    if d1 == d2:
+        _union(w.parent, i1, i2)
+    elif d1:
+        # a degenerate corner adopts the fan it touches (the lowest) instead of joining it
+        if w.cand[i1] < 0 or i2 < w.cand[i1]:
+            w.cand[i1] = i2
+    else:
+        if w.cand[i2] < 0 or i1 < w.cand[i2]:
+            w.cand[i2] = i1
+    return 0
+
+
+cdef inline void _accumulate(Work* w, Py_ssize_t i, int32_t L, const double* rec, int weight,
+                             const double* ang) noexcept nogil:
+    """Add proper corner i of this vertex to fan L: weight x unit normal, weight, count, best."""
+    cdef int32_t f = w.face[i]
+    cdef const double* q = rec + 4 * f
+    cdef double* fan = w.fan + 4 * L
     cdef double wgt
-    cdef Py_ssize_t repeats = 0
+    cdef bint better
+    if weight == UNIFORM:
+        wgt = 1.0
+    elif weight == AREA:
+        wgt = q[3]
+    else:
+        wgt = ang[w.corner[i]]
+    fan[0] += wgt * q[0]
+    fan[1] += wgt * q[1]
+    fan[2] += wgt * q[2]
+    fan[3] += wgt
+    # the largest face, the first on ties (branch-free: the comparison is unpredictable)
+    better = w.count[L] == 0 or q[3] > w.best_length[L]
+    w.best_length[L] = q[3] if better else w.best_length[L]
+    w.best[L] = f if better else w.best[L]
+    w.count[L] += 1
 
-    with nogil:
-        for c in range(nc):
-            vstart[corner_position[c] + 1] += 1
-        for f in range(nf):
-            first = face_start[f]
-            last = face_start[f + 1] - 1
-            for c in range(first, last + 1):
-                if corner_position[c] == corner_position[c + 1 if c < last else first]:
-                    repeats += 1
-        for v in range(nv):
-            if vstart[v + 1] > kmax:
-                kmax = vstart[v + 1]
-            vstart[v + 1] += vstart[v]
-    key_arr = np.empty(2 * kmax + 1, dtype=np.int64)
-    val_arr = np.empty(2 * kmax + 1, dtype=np.int32)
-    parent_arr = np.empty(kmax + 1, dtype=np.int32)
-    cand_arr = np.empty(kmax + 1, dtype=np.int32)
-    rootlab_arr = np.empty(kmax + 1, dtype=np.int64)
-    adopt_arr = np.empty(kmax + 1, dtype=np.int64)
-    proper_root_arr = np.empty(kmax + 1, dtype=np.uint8)
-    proper_arr = np.empty(kmax + 1, dtype=np.uint8)
-    fill_arr = vstart_arr[:nv].copy()
-    # where each corner went (its slot in the sorted order): only needed to link the two corners
-    # of a face that repeats a position, so only allocated when some face does
-    slot_arr = np.empty(nc if repeats else 1, dtype=np.int64)
-    cdef int64_t[::1] slot = slot_arr
-    cdef int64_t[::1] key = key_arr
-    cdef int32_t[::1] val = val_arr
-    cdef int32_t[::1] parent = parent_arr
-    cdef int32_t[::1] cand = cand_arr
-    cdef int64_t[::1] rootlab = rootlab_arr
-    cdef int64_t[::1] adopt = adopt_arr
-    cdef uint8_t[::1] proper_root = proper_root_arr
-    cdef uint8_t[::1] proper = proper_arr
-    cdef int64_t[::1] fill = fill_arr
 
-    with nogil:
-        for f in range(nf):
-            first = face_start[f]
-            last = face_start[f + 1] - 1
-            for c in range(first, last + 1):
-                v = corner_position[c]
-                at = fill[v]
-                fill[v] += 1
-                if repeats:
-                    slot[c] = at
-                vcorner[at] = <int32_t>c
-                vface[at] = <int32_t>f
-                vnext[at] = <int32_t>corner_position[c + 1 if c < last else first]
-                vprev[at] = <int32_t>corner_position[c - 1 if c > first else last]
+cdef inline void _new_fan(Work* w, int32_t L, bint orphan) noexcept nogil:
+    cdef double* fan = w.fan + 4 * L
+    fan[0] = fan[1] = fan[2] = fan[3] = 0.0
+    w.count[L] = 0
+    w.best[L] = -1
+    w.best_length[L] = 0.0
+    w.orphan[L] = orphan
 
-        for v in range(nv):
-            base = vstart[v]
-            k = vstart[v + 1] - base
-            if k == 0:
-                continue
+
+cdef struct Fans:
+    # what the vertex pass reads (shared, read-only) ...
+    const int64_t* cp
+    const int64_t* fs
+    const int32_t* corner_face     # polygons only (tri: c // 3)
+    const int32_t* slot            # corners sorted by position
+    const int32_t* vend            # end of each position's run in slot
+    const int32_t* where           # each corner's place among its position's (faces repeating one)
+    const double* rec
+    const uint8_t* deg
+    const double* ang
+    const int32_t* grp
+    bint tri, has_groups, use_crease
+    double cos_crease
+    int weight
+    # ... and where it writes (disjoint between vertex ranges)
+    int64_t* idx                   # each corner's fan row
+    double* out                    # fan rows; a range starting at position v0 writes from row
+                                   # vend[v0 - 1] on (it has at most one fan per corner)
+
+
+cdef struct Range:
+    # one vertex range [v0, v1) of the pass: its own scratch and counts
+    Py_ssize_t v0, v1
+    Seen* seen
+    Work w
+    int64_t row0, n_out, gap, sharp, boundary, nonmanifold, cancelled, fallback
+
+
+cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
+    """The fans of the corners at positions [R.v0, R.v1), their normals into rows R.row0, ..."""
+    cdef const int64_t* cp = F.cp
+    cdef const int64_t* fs = F.fs
+    cdef const double* rec = F.rec
+    cdef const double* ang = F.ang
+    cdef int weight = F.weight
+    # everything the loop touches is local: the Range structs of two threads share cache
+    # lines, and a counter written there on every vertex would bounce them between the cores
+    cdef Work work = R.w
+    cdef Work* w = &work
+    cdef Seen* seen = R.seen
+    cdef int64_t n_sharp = 0, n_boundary = 0, n_nonmanifold = 0, n_cancelled = 0, n_fallback = 0
+    cdef Seen* s
+    cdef Py_ssize_t v, i, j, r, k, ns, base, first, last, c, f
+    cdef int64_t ww, u, lsharp, lbound, n_out = R.row0
+    cdef int32_t i1, root, nl, L, cnt, mask, stamp
+    cdef bint fast, counted, any_degenerate, have_vertex
+    cdef double wgt, length, x = 0.0, y = 0.0, z = 1.0, vx, vy, vz
+    cdef const double* q
+    cdef double* fan
+    cdef double* o
+    base = F.vend[R.v0 - 1] if R.v0 > 0 else 0
+    for v in range(R.v0, R.v1):
+        k = F.vend[v] - base
+        if k == 0:
+            continue
+        # ---- the corners at v: their face, the positions after and before them
+        any_degenerate = 0
+        for i in range(k):
+            c = F.slot[base + i]
+            w.corner[i] = <int32_t>c
+            if F.tri:
+                f = c // 3
+                first = 3 * f
+                j = c - first
+                w.nxt[i] = <int32_t>cp[first + NEXT3[j]]
+                w.prv[i] = <int32_t>cp[first + PREV3[j]]
+            else:
+                f = F.corner_face[c]
+                first = fs[f]
+                last = fs[f + 1] - 1
+                w.nxt[i] = <int32_t>cp[c + 1 if c < last else first]
+                w.prv[i] = <int32_t>cp[c - 1 if c > first else last]
+            w.face[i] = <int32_t>f
+            w.proper[i] = F.deg[f] == 0
+            any_degenerate |= F.deg[f] != 0
+            w.label[i] = -1
+            w.succ[i] = -1
+            w.pred[i] = -1
+        base += k
+
+        # ---- fast path (no degenerate corner, every edge manifold and consistently oriented):
+        # each edge (v, x) is seen through a table stamped with v, and the corners across
+        # non-sharp edges form paths or cycles (the fans) to walk along
+        fast = k <= FAST_MAX and not any_degenerate
+        stamp = <int32_t>(v + 1)  # the table starts zeroed: no entry is about any vertex
+        if fast:
+            for i in range(k):
+                ww = w.nxt[i]
+                u = w.prv[i]
+                if ww == v or u == v:
+                    fast = 0
+                    break
+                # branch-free: whether an entry is fresh is a coin toss to the predictor
+                s = &seen[ww]
+                mask = -<int32_t>(s.stamp == stamp)
+                s.count = (s.count & mask) + 1
+                s.stamp = stamp
+                s = &seen[u]
+                mask = -<int32_t>(s.stamp == stamp)
+                s.count = (s.count & mask) + 65536
+                s.stamp = stamp
+                s.in_slot = <int32_t>i
+        if fast:
+            lsharp = lbound = 0
+            for i in range(k):
+                ww = w.nxt[i]
+                cnt = seen[ww].count
+                if cnt == 65537:   # one side out to ww, one in from it: manifold
+                    j = seen[ww].in_slot
+                    if _sharp(w.face[i], w.face[j], rec, F.grp, F.has_groups, F.use_crease,
+                              F.cos_crease):
+                        lsharp += ww > v
+                    else:
+                        w.succ[i] = <int32_t>j
+                        w.pred[j] = <int32_t>i
+                elif cnt == 1:     # only this side: a boundary edge
+                    lbound += ww > v
+                else:              # non-manifold or inconsistently oriented
+                    fast = 0
+                    break
+                u = w.prv[i]
+                cnt = seen[u].count
+                if cnt == 65536:
+                    lbound += u > v
+                elif cnt != 65537:
+                    fast = 0
+                    break
+        nl = 0
+        if fast:
+            n_sharp += lsharp
+            n_boundary += lbound
+            # fans numbered by their first corner, as the union-find below numbers them
+            for i in range(k):
+                if w.label[i] >= 0:
+                    continue
+                _new_fan(w, nl, 0)
+                j = i
+                while j >= 0 and w.label[j] < 0:
+                    w.label[j] = nl
+                    j = w.succ[j]
+                j = w.pred[i]
+                while j >= 0 and w.label[j] < 0:
+                    w.label[j] = nl
+                    j = w.pred[j]
+                nl += 1
+        else:
+            # ---- general path: edge slots sorted by their other end, union-find
+            for i in range(k):
+                w.parent[i] = <int32_t>i
+                w.cand[i] = -1
             ns = 0
             for i in range(k):
-                parent[i] = <int32_t>i
-                cand[i] = -1
-                proper[i] = degenerate[vface[base + i]] == 0
-                w = vnext[base + i]
-                u = vprev[base + i]
-                if w != v:
-                    key[ns] = w
-                    val[ns] = <int32_t>(2 * i)
+                ww = w.nxt[i]
+                u = w.prv[i]
+                if ww != v:
+                    w.key[ns] = ww
+                    w.val[ns] = <int32_t>(2 * i)
                     ns += 1
                 if u != v:
-                    key[ns] = u
-                    val[ns] = <int32_t>(2 * i + 1)
+                    w.key[ns] = u
+                    w.val[ns] = <int32_t>(2 * i + 1)
                     ns += 1
-            for i in range(k):
-                if vnext[base + i] == v:
+                if ww == v:
                     # the face repeats v: its two corners here are one wedge
-                    c = vcorner[base + i]
-                    f = vface[base + i]
-                    c = c + 1 if c + 1 < face_start[f + 1] else face_start[f]
-                    _union(&parent[0], <int32_t>i, <int32_t>(slot[c] - base))
-            _sort_slots(&key[0], &val[0], ns)
-
+                    c = w.corner[i]
+                    f = w.face[i]
+                    c = c + 1 if c + 1 < fs[f + 1] else fs[f]
+                    _union(w.parent, <int32_t>i, F.where[c])
+            _sort_slots(w.key, w.val, ns)
             j = 0
             while j < ns:
                 r = j + 1
-                while r < ns and key[r] == key[j]:
+                while r < ns and w.key[r] == w.key[j]:
                     r += 1
-                counted = key[j] > v  # each undirected edge is met at both ends: count it once
+                counted = w.key[j] > v  # each edge is met at both ends: count it once
                 if r - j == 1:
-                    if counted:
-                        boundary_edges += 1
+                    n_boundary += counted
                 elif r - j > 2:
-                    if counted:
-                        nonmanifold_edges += 1
-                else:
-                    i1 = val[j] >> 1
-                    i2 = val[j + 1] >> 1
-                    f1 = vface[base + i1]
-                    f2 = vface[base + i2]
-                    d1 = not proper[i1]
-                    d2 = not proper[i2]
-                    sharp = f1 == f2
-                    if not sharp and has_groups:
-                        sharp = groups[f1] != groups[f2] or groups[f1] == 0
-                    if not sharp and use_crease and not d1 and not d2:
-                        sharp = (ux[f1] * ux[f2] + uy[f1] * uy[f2] + uz[f1] * uz[f2]) < cos_crease
-                    if sharp:
-                        if counted:
-                            sharp_edges += 1
-                    elif d1 == d2:
-                        _union(&parent[0], i1, i2)
-                    elif d1:
-                        if cand[i1] < 0 or i2 < cand[i1]:
-                            cand[i1] = i2
-                    else:
-                        if cand[i2] < 0 or i1 < cand[i2]:
-                            cand[i2] = i1
+                    n_nonmanifold += counted
+                elif _edge(w, w.val[j] >> 1, w.val[j + 1] >> 1, rec, F.grp, F.has_groups,
+                           F.use_crease, F.cos_crease):
+                    n_sharp += counted
                 j = r
 
-            # labels: fans with a proper corner first (in corner order), then degenerate ones
+            # fans: proper ones numbered first (in corner order), then degenerate ones
             for i in range(k):
-                rootlab[i] = -1
-                adopt[i] = -1
-                proper_root[i] = 0
+                w.rootlab[i] = -1
+                w.adopt[i] = -1
+                w.proper_root[i] = 0
             for i in range(k):
-                if proper[i]:
-                    proper_root[_find(&parent[0], <int32_t>i)] = 1
+                if w.proper[i]:
+                    w.proper_root[_find(w.parent, <int32_t>i)] = 1
             for i in range(k):
-                root = _find(&parent[0], <int32_t>i)
-                if proper_root[root] and rootlab[root] < 0:
-                    rootlab[root] = n_labels
-                    sums[n_labels, 0] = 0.0
-                    sums[n_labels, 1] = 0.0
-                    sums[n_labels, 2] = 0.0
-                    total[n_labels] = 0.0
-                    count[n_labels] = 0
-                    best[n_labels] = -1
-                    orphan[n_labels] = 0
-                    n_labels += 1
+                root = _find(w.parent, <int32_t>i)
+                if w.proper_root[root] and w.rootlab[root] < 0:
+                    w.rootlab[root] = nl
+                    _new_fan(w, nl, 0)
+                    nl += 1
             for i in range(k):
-                root = _find(&parent[0], <int32_t>i)
-                if not proper_root[root] and cand[i] >= 0:
-                    adopted = rootlab[_find(&parent[0], cand[i])]
-                    if adopt[root] < 0 or adopted < adopt[root]:
-                        adopt[root] = adopted
+                root = _find(w.parent, <int32_t>i)
+                if not w.proper_root[root] and w.cand[i] >= 0:
+                    L = w.rootlab[_find(w.parent, w.cand[i])]
+                    if w.adopt[root] < 0 or L < w.adopt[root]:
+                        w.adopt[root] = L
             for i in range(k):
-                c = vcorner[base + i]
-                root = _find(&parent[0], <int32_t>i)
-                if proper_root[root]:
-                    label = rootlab[root]
-                elif adopt[root] >= 0:
-                    label = adopt[root]
+                root = _find(w.parent, <int32_t>i)
+                if w.proper_root[root]:
+                    L = w.rootlab[root]
+                elif w.adopt[root] >= 0:
+                    L = w.adopt[root]
                 else:
-                    if rootlab[root] < 0:
-                        rootlab[root] = n_labels
-                        sums[n_labels, 0] = 0.0
-                        sums[n_labels, 1] = 0.0
-                        sums[n_labels, 2] = 0.0
-                        total[n_labels] = 0.0
-                        count[n_labels] = 0
-                        best[n_labels] = -1
-                        orphan[n_labels] = 1
-                        n_labels += 1
-                    label = rootlab[root]
-                labels[c] = <int32_t>label
-                if not proper[i]:
-                    continue
-                f = vface[base + i]
-                wgt = weights[c] if has_weights else 1.0
-                sums[label, 0] += wgt * ux[f]
-                sums[label, 1] += wgt * uy[f]
-                sums[label, 2] += wgt * uz[f]
-                total[label] += wgt
-                count[label] += 1
-                if best[label] < 0 or length[f] > length[best[label]]:
-                    best[label] = f
+                    if w.rootlab[root] < 0:
+                        w.rootlab[root] = nl
+                        _new_fan(w, nl, 1)
+                        nl += 1
+                    L = w.rootlab[root]
+                w.label[i] = L
 
-    n = n_labels
-    return (labels_arr, sums_arr[:n].copy(), total_arr[:n].copy(), count_arr[:n].copy(),
-            best_arr[:n].copy(), orphan_arr[:n].copy(),
-            (int(sharp_edges), int(boundary_edges), int(nonmanifold_edges)))
+        # ---- weighted sums per fan over its proper corners, in corner order
+        for i in range(k):
+            if w.proper[i]:
+                _accumulate(w, i, w.label[i], rec, weight, ang)
+
+        # ---- one normal per fan
+        have_vertex = 0
+        for L in range(nl):
+            fan = w.fan + 4 * L
+            if w.orphan[L]:
+                # degenerate corners touching no proper fan: the vertex's normal
+                if not have_vertex:
+                    have_vertex = 1
+                    vx = vy = vz = wgt = 0.0
+                    cnt = 0
+                    i1 = -1
+                    for i in range(k):
+                        if not w.proper[i]:
+                            continue
+                        q = rec + 4 * w.face[i]
+                        if weight == UNIFORM:
+                            length = 1.0
+                        elif weight == AREA:
+                            length = q[3]
+                        else:
+                            length = ang[w.corner[i]]
+                        vx += length * q[0]
+                        vy += length * q[1]
+                        vz += length * q[2]
+                        wgt += length
+                        cnt += 1
+                        if cnt == 1 or q[3] > (rec + 4 * w.face[i1])[3]:
+                            i1 = <int32_t>i
+                    if cnt == 0:  # only degenerate faces: FALLBACK_NORMAL (+Z)
+                        n_fallback += 1
+                        x = 0.0
+                        y = 0.0
+                        z = 1.0
+                    else:
+                        length = sqrt(vx * vx + vy * vy + vz * vz)
+                        if cnt == 1 or not (wgt > 0 and length > CANCEL_TOLERANCE * wgt):
+                            q = rec + 4 * w.face[i1]
+                            x, y, z = q[0], q[1], q[2]
+                        else:
+                            x, y, z = vx / length, vy / length, vz / length
+                fan[0], fan[1], fan[2] = x, y, z
+            else:
+                length = sqrt(fan[0] * fan[0] + fan[1] * fan[1] + fan[2] * fan[2])
+                if w.count[L] == 1 or not (fan[3] > 0 and length > CANCEL_TOLERANCE * fan[3]):
+                    # one face alone: its unit normal exactly; cancelled: the largest face's
+                    n_cancelled += not (fan[3] > 0 and length > CANCEL_TOLERANCE * fan[3])
+                    q = rec + 4 * w.best[L]
+                    fan[0], fan[1], fan[2] = q[0], q[1], q[2]
+                else:
+                    fan[0] /= length
+                    fan[1] /= length
+                    fan[2] /= length
+            o = F.out + 3 * (n_out + L)
+            o[0], o[1], o[2] = fan[0], fan[1], fan[2]
+        for i in range(k):
+            F.idx[w.corner[i]] = n_out + w.label[i]
+        n_out += nl
+    R.n_out = n_out - R.row0
+    R.sharp, R.boundary, R.nonmanifold = n_sharp, n_boundary, n_nonmanifold
+    R.cancelled, R.fallback = n_cancelled, n_fallback
+
+
+cdef class _RangeTask:
+    """Runs _fan_range on one range without the GIL (the body of a worker thread)."""
+    cdef const Fans* fans
+    cdef Range* range
+
+    def __call__(self):
+        with nogil:
+            _fan_range(self.fans, self.range)
+
+
+def _worker_count(Py_ssize_t nc, int threads):
+    if threads > 0:
+        return threads
+    import os
+    try:
+        n = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        n = os.cpu_count() or 1
+    # a thread costs ~0.1 ms to start: worth it from ~100k corners on
+    return max(1, min(2, n)) if nc >= 300000 else 1
+
+
+def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_start,
+                const double[:, ::1] positions, const double[:, ::1] record,
+                const uint8_t[::1] degenerate, const double[::1] angles,
+                const int32_t[::1] groups, double cos_crease, bint use_crease, int weight,
+                bint dedup, int threads=0):
+    """Split normals of each corner.
+
+        corner_position (C,) int64, face_start (F+1,) int64, positions (V, 3) float64
+        record (F, 4) float64, degenerate (F,) uint8, angles (C,) float64: the face geometry of
+        face_geometry (angles only for angle weights); empty: computed here, in the first pass
+        groups (F,) int32 smoothing groups, or empty for none
+        cos_crease: an edge is sharp when the dot of its unit face normals is < cos_crease (only
+        if use_crease); weight 0 uniform, 1 area, 2 angle
+        dedup: store each distinct normal once
+        threads: how many threads the vertex pass uses (0: 2 on a large mesh when 2 cores are
+        there, else 1); the result does not depend on it
+      -> index (C,) int64        each corner's row in normals
+         normals (n, 3) float64  one row per fan (dedup: per distinct normal, -0 as 0)
+         stats (fans, cancelled, fallback, sharp, boundary, non-manifold edges, degenerate faces)
+
+    At a vertex v every corner has an outgoing edge (v, next) and an incoming one (prev, v).
+    A manifold edge (exactly two such sides) links its two corners unless it is sharp (the same
+    face on both sides, different smoothing groups or an `s off` face, or a dihedral angle above
+    the crease between two proper faces). The usual case (no degenerate face at v, every edge
+    manifold and consistently oriented) is matched in O(k) through a per-position table stamped
+    with v, and the fans are walked along; anything else falls back to sorting the vertex's edge
+    slots by their other end and a union-find. Corners of degenerate faces link among
+    themselves; where they meet a proper fan they adopt its label (the lowest) instead of joining
+    it, so a zero-area sliver never glues two fans together. Fans are numbered vertex by vertex,
+    proper ones first; each fan's weighted sum runs over its corners in corner order.
+    """
+    cdef Py_ssize_t nc = corner_position.shape[0], nf = face_start.shape[0] - 1
+    cdef Py_ssize_t nv = positions.shape[0]
+    cdef bint has_groups = groups.shape[0] > 0, tri = nf > 0 and nc == 3 * nf, bad = 0
+    cdef bint given = record.shape[0] > 0 or nf == 0
+    cdef const double* P = _positions(positions)
+    if weight < 0 or weight > 2:
+        raise ValueError("corner_fans: weight must be 0 (uniform), 1 (area) or 2 (angle)")
+    if nf < 0 or record.shape[1] != 4 or groups.shape[0] not in (0, nf) or (given and (
+            record.shape[0] != nf or degenerate.shape[0] != nf
+            or angles.shape[0] != (nc if weight == ANGLE else 0))):
+        raise ValueError("corner_fans: per-face arrays need F rows (record F x 4), angles C (or none)")
+    if nc >= 2147483647 or nv >= 2147483647 or nf >= 2147483647:
+        raise ValueError("corner_fans: more than 2**31 - 1 corners, faces or positions")
+
+    index_arr = np.empty(nc, dtype=np.int64)
+    # at most one row per corner; np.empty leaves the pages untouched until a row is written
+    normals_arr = np.empty((max(nc, 1), 3), dtype=np.float64)
+    cdef int64_t[::1] index = index_arr
+    cdef double[:, ::1] normals_view = normals_arr
+    cdef double* out = &normals_view[0, 0]
+    cdef int64_t* idx = &index[0] if nc else NULL
+    cdef const int64_t* cp = &corner_position[0] if nc else NULL
+    cdef const int64_t* fs = &face_start[0]
+    cdef double* own_rec = NULL     # the face geometry when computed here
+    cdef uint8_t* own_deg = NULL
+    cdef double* own_ang = NULL
+    cdef Fans F
+    cdef Range* ranges = NULL
+    cdef Py_ssize_t f, c, v, i, k, kmax = 0, base, first, last, n_out = 0, n_ranges, t, gap
+    cdef int64_t a, b, ww, repeats = 0, n_degenerate = 0, n_fans = 0
+    cdef int64_t sharp = 0, boundary = 0, nonmanifold = 0, cancelled = 0, fallback = 0
+    cdef bint failed = 0
+    cdef double x, y, z
+    cdef const double* q
+    cdef double* o
+    cdef Face g
+    cdef Table table
+    cdef list keep = []
+    cdef int32_t* vend = <int32_t*>_buffer(keep, (nv + 1) * sizeof(int32_t), True)
+    cdef int32_t* slot = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
+    cdef int32_t* corner_face = NULL
+    cdef int32_t* where = NULL
+    cdef int32_t* fan_row = NULL  # dedup: the table row of each fan row
+    table.slot = NULL
+    memset(&F, 0, sizeof(Fans))
+    n_ranges = _worker_count(nc, threads)
+    ranges = <Range*>calloc(n_ranges, sizeof(Range))
+    if ranges == NULL:
+        raise MemoryError()
+    try:
+        if given:
+            F.rec = &record[0, 0] if nf else NULL
+            F.deg = &degenerate[0] if nf else NULL
+            F.ang = &angles[0] if weight == ANGLE and nc else NULL
+        else:
+            own_rec = <double*>_buffer(keep, 4 * nf * sizeof(double))
+            own_deg = <uint8_t*>_buffer(keep, nf * sizeof(uint8_t))
+            own_ang = <double*>_buffer(keep, (nc + 1) * sizeof(double)) if weight == ANGLE else NULL
+            F.rec, F.deg, F.ang = own_rec, own_deg, own_ang
+        with nogil:
+            # ---- checks, corners per position, faces repeating a position (and, unless given,
+            # the face geometry): one pass
+            if fs[0] != 0 or fs[nf] != nc:
+                bad = 1
+            for f in range(nf):
+                if fs[f + 1] <= fs[f] or fs[f + 1] > nc:
+                    bad = 1
+                    break
+                if fs[f + 1] - fs[f] != 3:
+                    tri = 0
+        if not bad and not tri and nf:
+            corner_face = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
+        with nogil:
+            if tri and not bad:
+                for f in range(nf):
+                    a = cp[3 * f]
+                    b = cp[3 * f + 1]
+                    ww = cp[3 * f + 2]
+                    if a < 0 or a >= nv or b < 0 or b >= nv or ww < 0 or ww >= nv:
+                        bad = 1
+                        break
+                    vend[a] += 1
+                    vend[b] += 1
+                    vend[ww] += 1
+                    repeats += (a == b) + (b == ww) + (ww == a)
+                    if not given:
+                        _triangle(P, a, b, ww, &g, own_ang + 3 * f if weight == ANGLE else NULL)
+                        o = own_rec + 4 * f
+                        o[0], o[1], o[2], o[3] = g.ux, g.uy, g.uz, g.length
+                        own_deg[f] = g.degenerate
+                        n_degenerate += g.degenerate
+            elif not bad:
+                for f in range(nf):
+                    first = fs[f]
+                    last = fs[f + 1] - 1
+                    for c in range(first, last + 1):
+                        a = cp[c]
+                        if a < 0 or a >= nv:
+                            bad = 1
+                            break
+                        vend[a] += 1
+                        corner_face[c] = <int32_t>f
+                        repeats += a == cp[c + 1 if c < last else first]
+                    if bad:
+                        break
+                    if not given:
+                        _polygon(P, cp + first, last + 1 - first, &g,
+                                 own_ang + first if weight == ANGLE else NULL)
+                        o = own_rec + 4 * f
+                        o[0], o[1], o[2], o[3] = g.ux, g.uy, g.uz, g.length
+                        own_deg[f] = g.degenerate
+                        n_degenerate += g.degenerate
+            if given and not bad:
+                for f in range(nf):
+                    n_degenerate += F.deg[f] != 0
+        if bad:
+            raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
+        with nogil:
+            # ---- corners sorted by position (a stable counting sort); vend[v] = start of v,
+            # and after the fill the end of v (the start of v + 1)
+            base = 0
+            for v in range(nv):
+                k = vend[v]
+                if k > kmax:
+                    kmax = k
+                vend[v] = <int32_t>base
+                base += k
+            for c in range(nc):
+                v = cp[c]
+                slot[vend[v]] = <int32_t>c
+                vend[v] += 1
+        if repeats:
+            where = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
+            for v in range(nv):
+                base = vend[v - 1] if v > 0 else 0
+                for i in range(vend[v] - base):
+                    where[slot[base + i]] = <int32_t>i
+
+        F.cp, F.fs, F.corner_face, F.slot, F.vend, F.where = cp, fs, corner_face, slot, vend, where
+        F.grp = &groups[0] if has_groups else NULL
+        F.tri, F.has_groups, F.use_crease, F.cos_crease, F.weight = \
+            tri, has_groups, use_crease, cos_crease, weight
+        F.idx, F.out = idx, out
+        # ---- the vertex pass, in ranges of about equal corner counts (one per thread)
+        kmax += 1
+        for t in range(n_ranges):
+            ranges[t].v0 = ranges[t - 1].v1 if t else 0
+            if t == n_ranges - 1:
+                ranges[t].v1 = nv
+            else:
+                # the first position past t+1 / n of the corners
+                ranges[t].v1 = ranges[t].v0
+                while ranges[t].v1 < nv and vend[ranges[t].v1] < (nc * (t + 1)) // n_ranges:
+                    ranges[t].v1 += 1
+            ranges[t].row0 = vend[ranges[t].v0 - 1] if ranges[t].v0 > 0 else 0
+            ranges[t].seen = <Seen*>_buffer(keep, (nv + 1) * sizeof(Seen), True)
+            _work_alloc(&ranges[t].w, kmax)
+        workers = []
+        try:
+            for t in range(1, n_ranges):
+                task = _RangeTask()
+                task.fans = &F
+                task.range = &ranges[t]
+                worker = _threading().Thread(target=task, daemon=True)
+                workers.append(worker)
+                worker.start()
+            with nogil:
+                _fan_range(&F, &ranges[0])
+        finally:
+            for worker in workers:  # nothing is freed while a worker may still write
+                if worker.ident is not None:
+                    worker.join()
+
+        for t in range(n_ranges):
+            n_fans += ranges[t].n_out
+            sharp += ranges[t].sharp
+            boundary += ranges[t].boundary
+            nonmanifold += ranges[t].nonmanifold
+            cancelled += ranges[t].cancelled
+            fallback += ranges[t].fallback
+        if dedup:
+            fan_row = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
+            _table_init(&table, nv, out)
+        with nogil:
+            if dedup and n_fans:
+                # ---- each distinct normal once, in order of first appearance: the table is
+                # compacted in place (row r of it comes from fan row >= r), then the corners'
+                # rows are renumbered. A separate pass, not one insert per vertex: independent
+                # inserts let the cache misses of the table overlap (with prefetching ahead)
+                for t in range(n_ranges):
+                    for f in range(ranges[t].row0, ranges[t].row0 + ranges[t].n_out):
+                        if f + 8 < ranges[t].row0 + ranges[t].n_out:
+                            q = out + 3 * (f + 8)
+                            _table_prefetch(&table, _hash(q[0], q[1], q[2]))
+                        q = out + 3 * f
+                        x, y, z = q[0], q[1], q[2]
+                        fan_row[f] = <int32_t>_table_insert(&table, x, y, z, _hash(x, y, z))
+                        if fan_row[f] < 0:
+                            failed = 1
+                            break
+                    if failed:
+                        break
+                if not failed and (table.n < n_fans or n_ranges > 1):
+                    for c in range(nc):
+                        idx[c] = fan_row[idx[c]]
+                n_out = table.n
+            else:
+                # close the gaps between the ranges' rows: range t moves down by its gap
+                n_out = ranges[0].n_out
+                gap = 0
+                for t in range(1, n_ranges):
+                    ranges[t].gap = ranges[t].row0 - n_out
+                    gap += ranges[t].gap
+                    memmove(out + 3 * n_out, out + 3 * ranges[t].row0,
+                            3 * ranges[t].n_out * sizeof(double))
+                    n_out += ranges[t].n_out
+                if gap:
+                    for c in range(nc):
+                        for t in range(n_ranges - 1, 0, -1):
+                            if idx[c] >= ranges[t].row0:
+                                idx[c] -= ranges[t].gap
+                                break
+        if failed:
+            raise MemoryError()
+    finally:
+        free(table.slot)
+        for t in range(n_ranges):
+            _work_free(&ranges[t].w)
+        free(ranges)
+    return (index_arr, normals_arr[:n_out],
+            (int(n_fans), int(cancelled), int(fallback), int(sharp), int(boundary),
+             int(nonmanifold), int(n_degenerate)))
+
+
+def _threading():
+    import threading
+    return threading

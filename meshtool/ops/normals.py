@@ -69,12 +69,24 @@ class _Geometry:
     bincounts over 1-D arrays are several times faster than over (n, 3) rows.
     """
 
-    def __init__(self, mesh: Mesh, angles: bool = False):
+    def __init__(self, mesh: Mesh, angles: bool = False, use_native: bool = True):
         self.mesh = mesh
         self.n_faces = mesh.n_faces
-        self.is_triangles = mesh.n_faces > 0 and mesh.is_triangle_mesh()
+        self.use_native = use_native
         self._angles = None
         self._corner_face = None
+        self._record = None
+        native = _native() if use_native else None
+        if native is not None and self.n_faces:
+            # one native pass over the faces, the same expressions as the numpy code below
+            record, degenerate, self._angles, vectors, self.is_triangles, _ = native.face_geometry(
+                mesh.corner_position, mesh.face_start, _positions(mesh), angles, True)
+            self._record = record
+            self.vx, self.vy, self.vz = vectors[:, 0], vectors[:, 1], vectors[:, 2]
+            self.ux, self.uy, self.uz, self.length = (record[:, k] for k in range(4))
+            self.degenerate = degenerate.view(bool)
+            return
+        self.is_triangles = mesh.n_faces > 0 and mesh.is_triangle_mesh()
         if self.n_faces == 0:
             z = np.zeros(0)
             self.vx = self.vy = self.vz = self.length = self.ux = self.uy = self.uz = self._angles = z
@@ -90,6 +102,9 @@ class _Geometry:
         else:
             inv = np.divide(1.0, self.length)
         self.ux, self.uy, self.uz = self.vx * inv, self.vy * inv, self.vz * inv
+        if self.degenerate.any():  # a NaN vector times 0 is NaN: degenerate normals are 0 outright
+            for u in (self.ux, self.uy, self.uz):
+                u[self.degenerate] = 0.0
 
     def _triangles(self, angles: bool):
         """Newell vectors, lengths, unit normals, degeneracy (and corner angles) of a triangle mesh.
@@ -146,12 +161,12 @@ class _Geometry:
             np.multiply(vx, vx, out=length)
             length += np.multiply(vy, vy, out=t0)
             length += np.multiply(vz, vz, out=t0)
-            maybe = np.flatnonzero(length <= screen)
+            maybe = np.flatnonzero(~(length > screen))  # NaN (non-finite positions): degenerate
             if len(maybe):
                 e11 = e1x[maybe] ** 2 + e1y[maybe] ** 2 + e1z[maybe] ** 2
                 e22 = e2x[maybe] ** 2 + e2y[maybe] ** 2 + e2z[maybe] ** 2
                 self.degenerate[lo + maybe] = \
-                    length[maybe] <= (DEGENERATE_SINE * DEGENERATE_SINE) * (e11 * e22)
+                    ~(length[maybe] > (DEGENERATE_SINE * DEGENERATE_SINE) * (e11 * e22))
             np.sqrt(length, out=length)
             inv = np.divide(1.0, length, out=t1, where=length > 0)
             inv[length == 0] = 0.0
@@ -160,6 +175,9 @@ class _Geometry:
             np.multiply(vx, inv, out=self.ux[lo:hi])
             np.multiply(vy, inv, out=self.uy[lo:hi])
             np.multiply(vz, inv, out=self.uz[lo:hi])
+            if len(maybe):  # a NaN vector times 0 is NaN: degenerate normals are 0 outright
+                for u in (self.ux, self.uy, self.uz):
+                    u[lo:hi][self.degenerate[lo:hi]] = 0.0
             if angles:
                 # |cross| of the two edges at any corner of a triangle is |N|: only cosines differ
                 out = self._angles[3 * lo:3 * hi].reshape(n, 3)
@@ -188,7 +206,7 @@ class _Geometry:
         rel = p - np.repeat(p[mesh.face_start[:-1]], mesh.face_degrees(), axis=0)
         r = np.sqrt(np.einsum("ij,ij->i", rel, rel))
         bound = np.add.reduceat(r * r[mesh.corner_next()], mesh.face_start[:-1])
-        self.degenerate = self.length <= DEGENERATE_SINE * bound
+        self.degenerate = ~(self.length > DEGENERATE_SINE * bound)
 
     @property
     def triangle_columns(self) -> list:
@@ -203,6 +221,13 @@ class _Geometry:
         if self._corner_face is None:
             self._corner_face = self.mesh.corner_face()
         return self._corner_face
+
+    @property
+    def record(self) -> np.ndarray:
+        """float64 (F, 4) unit normal and |Newell vector| of each face (the native kernels' input)."""
+        if self._record is None:
+            self._record = np.stack([self.ux, self.uy, self.uz, self.length], axis=1)
+        return self._record
 
     @property
     def vectors(self) -> np.ndarray:
@@ -220,8 +245,8 @@ class _Geometry:
     def angles(self) -> np.ndarray:
         """float64 (C,) interior angle at each corner, in [0, 2 pi)."""
         if self._angles is None:
-            if self.is_triangles:
-                self._angles = _Geometry(self.mesh, angles=True)._angles
+            if self.is_triangles or (self._record is not None and self.n_faces):
+                self._angles = _Geometry(self.mesh, angles=True, use_native=self.use_native)._angles
             else:
                 self._angles = self._polygon_angles()
         return self._angles
@@ -398,6 +423,9 @@ def corner_angles(mesh: Mesh) -> np.ndarray:
 def _vertex_normals(geom: _Geometry, weight: str) -> tuple[np.ndarray, np.ndarray, int]:
     """(normals (V, 3), only_degenerate (V,) bool: got FALLBACK_NORMAL, count of cancelled sums)."""
     mesh = geom.mesh
+    native = _native() if geom.use_native else None
+    if native is not None and mesh.n_faces:
+        return _vertex_normals_native(native, mesh, weight)[:3]
     nv = len(mesh.positions)
     sums, total, count = geom.accumulate(weight, mesh.corner_position, nv)
     out, empty, fell_back = _normalize_sums(geom, sums, total, count, mesh.corner_position)
@@ -409,6 +437,14 @@ def _vertex_normals(geom: _Geometry, weight: str) -> tuple[np.ndarray, np.ndarra
     return out, empty, fell_back
 
 
+def _vertex_normals_native(native, mesh: Mesh, weight: str):
+    """(normals, only_degenerate, cancelled, degenerate faces): one native pass over the faces
+    (face geometry and weighted vertex sums fused, no per-face array) and one over the vertices."""
+    out, only_degenerate, cancelled, degenerate_faces = native.vertex_normals(
+        mesh.corner_position, mesh.face_start, _positions(mesh), _WEIGHT_CODE[weight])
+    return out, only_degenerate.view(bool), cancelled, degenerate_faces
+
+
 def vertex_normals(mesh: Mesh, weight: str = "angle") -> np.ndarray:
     """One normal per position: the normalized weighted sum of its incident face normals.
 
@@ -417,6 +453,9 @@ def vertex_normals(mesh: Mesh, weight: str = "angle") -> np.ndarray:
     Outputs: N       float64 (V, 3) unit normals; (0, 0, 0) for positions no face uses
     """
     _check_weight(weight)
+    native = _native()
+    if native is not None and mesh.n_faces:
+        return _vertex_normals_native(native, mesh, weight)[0]
     return _vertex_normals(_Geometry(mesh, angles=weight == "angle"), weight)[0]
 
 
@@ -596,9 +635,17 @@ def corner_fans(mesh: Mesh, crease: float = 180.0, smoothing_groups: bool = True
                                degenerate face carries the label of the fan it joins
     """
     crease = _check_crease(crease)
+    native = _native()
+    if native is not None and mesh.n_corners:
+        fan_normals, fan, _ = _fans_native(native, mesh, "uniform", crease, smoothing_groups, False)
+        return len(fan_normals), fan
     geom = _Geometry(mesh)
     fan_normals, fan, _ = _corner_normals(geom, "uniform", crease, smoothing_groups)
     return len(fan_normals), fan.astype(np.int64, copy=False)
+
+
+def _positions(mesh: Mesh) -> np.ndarray:
+    return np.ascontiguousarray(mesh.positions, dtype=np.float64).reshape(-1, 3)
 
 
 def _native():
@@ -610,34 +657,39 @@ def _native():
     return _normals
 
 
+_WEIGHT_CODE = {"uniform": 0, "area": 1, "angle": 2}
+
+
+def _fans_native(native, mesh: Mesh, weight: str, crease: float, smoothing_groups: bool,
+                 dedup: bool, geom: _Geometry | None = None):
+    """(normals (n, 3), row (C,) int64, stats) from the native kernel (ops/_normals.pyx).
+
+    geom None: the kernel computes the face geometry itself, in its first pass. dedup: normals
+    holds each distinct normal once (-0 as 0), else one row per fan.
+    """
+    groups = _smoothing_groups(mesh) if smoothing_groups else None
+    if geom is None:
+        record, degenerate, angles = np.zeros((0, 4)), np.zeros(0, np.uint8), np.zeros(0)
+    else:
+        record, degenerate = geom.record, geom.degenerate.view(np.uint8)
+        angles = np.ascontiguousarray(geom.angles) if weight == "angle" else np.zeros(0)
+    row, table, (fans, cancelled, fallback, sharp, boundary, nonmanifold, degenerate_faces) = \
+        native.corner_fans(
+            mesh.corner_position, mesh.face_start, _positions(mesh), record, degenerate, angles,
+            np.zeros(0, np.int32) if groups is None else np.ascontiguousarray(groups, np.int32),
+            float(np.cos(np.radians(crease))), crease < 180.0, _WEIGHT_CODE[weight], dedup)
+    stats = {"fans": fans, "cancelled": cancelled, "fallback": fallback, "sharp_edges": sharp,
+             "boundary_edges": boundary, "nonmanifold_edges": nonmanifold,
+             "degenerate_faces": degenerate_faces}
+    return table, row, stats
+
+
 def _corner_normals_native(native, geom: _Geometry, weight: str, crease: float,
                            smoothing_groups: bool):
-    mesh = geom.mesh  # its connectivity is checked by the kernel before it indexes anything
-    groups = _smoothing_groups(mesh) if smoothing_groups else None
-    weights = geom.corner_weights(weight)
-    labels, sums, total, count, best, orphan, (sharp, boundary, nonmanifold) = native.corner_fans(
-        mesh.corner_position, mesh.face_start, len(mesh.positions), geom.ux, geom.uy, geom.uz,
-        geom.length, geom.degenerate.view(np.uint8),
-        np.zeros(0, np.int32) if groups is None else np.ascontiguousarray(groups, dtype=np.int32),
-        float(np.cos(np.radians(crease))), crease < 180.0,
-        np.zeros(0) if weights is None else np.ascontiguousarray(weights, dtype=np.float64))
-    length = np.sqrt(np.einsum("ij,ij->i", sums, sums))
-    good = (total > 0) & (length > CANCEL_TOLERANCE * total)
-    if good.all():
-        fan_normals = sums / length[:, None]
-    else:
-        fan_normals = np.zeros_like(sums)
-        fan_normals[good] = sums[good] / length[good, None]
-    # one face alone: its unit normal exactly (see _normalize_sums); a cancelled sum: the largest
-    take_face = ((count == 1) | ~good) & (best >= 0)
-    f = best[take_face]
-    fan_normals[take_face] = np.stack([geom.ux[f], geom.uy[f], geom.uz[f]], axis=1)
-    stats = {"fans": len(sums), "cancelled": int((~good & (best >= 0)).sum()), "fallback": 0,
-             "sharp_edges": sharp, "boundary_edges": boundary, "nonmanifold_edges": nonmanifold}
-    orphan = orphan.astype(bool)
-    if orphan.any():
-        _fill_orphans(geom, weight, fan_normals, orphan, labels, stats)
-    return fan_normals, labels, stats
+    fan_normals, fan, stats = _fans_native(native, geom.mesh, weight, crease, smoothing_groups,
+                                           False, geom)
+    del stats["degenerate_faces"]
+    return fan_normals, fan, stats
 
 
 def _fill_orphans(geom, weight, fan_normals, orphan, labels, stats):
@@ -677,6 +729,11 @@ def corner_normals(mesh: Mesh, weight: str = "angle", crease: float = 180.0,
     """
     _check_weight(weight)
     crease = _check_crease(crease)
+    native = _native()
+    if native is not None and mesh.n_corners:
+        # each distinct normal once: a smaller table to gather the (C, 3) rows from
+        table, row, _ = _fans_native(native, mesh, weight, crease, smoothing_groups, True)
+        return native.gather_rows(table, row)
     geom = _Geometry(mesh, angles=weight == "angle")
     fan_normals, fan, _ = _corner_normals(geom, weight, crease, smoothing_groups)
     return fan_normals[fan]
@@ -704,14 +761,11 @@ def _row_hash32(bits: np.ndarray) -> np.ndarray:
 
 def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(unique rows in order of first appearance, inverse (n,)), rows compared bit for bit
-    (-0.0 as +0.0): the native hash table of ops/_weld when built, else the numpy sort below."""
-    try:
-        from ._weld import unique_rows_first
-    except ImportError:  # pragma: no cover - a source checkout without `make build`
+    (-0.0 as +0.0): the native hash table of ops/_normals when built, else the numpy sort below."""
+    native = _native()
+    if native is None:  # pragma: no cover - a source checkout without `make build`
         return _unique_rows_numpy(rows)
-    rows = np.ascontiguousarray(rows, dtype=np.float64) + 0.0
-    inverse, first = unique_rows_first(rows)
-    return rows[first], inverse
+    return native.unique_rows(np.ascontiguousarray(rows, dtype=np.float64).reshape(-1, 3))
 
 
 def _unique_rows_numpy(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -805,15 +859,34 @@ def normals_with_report(mesh: Mesh, weight: str = "angle", crease: float = 180.0
     crease = _check_crease(crease)
     if mode not in MODES:
         raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
-    geom = _Geometry(mesh, angles=weight == "angle")
     report = {"mode": mode, "weight": weight, "crease": crease,
               "smoothing_groups": bool(smoothing_groups and _smoothing_groups(mesh) is not None),
-              "faces": mesh.n_faces, "corners": mesh.n_corners,
-              "degenerate_faces": int(geom.degenerate.sum())}
+              "faces": mesh.n_faces, "corners": mesh.n_corners, "degenerate_faces": 0}
     if mesh.n_faces == 0:
         out = mesh if keep else mesh.replace(normals=np.zeros((0, 3)))
         report.update(normals=len(out.normals), corners_set=0)
         return out, report
+    native = _native()
+    if native is not None and mode != "face":
+        # the native kernels compute the face geometry in their own first pass
+        if mode == "corner":
+            # without --keep the kernel stores each distinct normal once itself
+            candidates, corner_row, cstats = _fans_native(native, mesh, weight, crease,
+                                                          smoothing_groups, not keep)
+            report["degenerate_faces"] = cstats.pop("degenerate_faces")
+            report.update(cstats)
+        else:
+            candidates, only_degenerate, cancelled, report["degenerate_faces"] = \
+                _vertex_normals_native(native, mesh, weight)
+            corner_row = mesh.corner_position
+            report.update(cancelled=cancelled, fallback=int(only_degenerate.sum()))
+        if mode == "corner" and not keep:
+            out = mesh.replace(normals=candidates, corner_normal=corner_row)
+        else:
+            out = _assign(mesh, candidates, corner_row, keep, all_used=mode == "corner")
+        return _finish(mesh, out, report, keep)
+    geom = _Geometry(mesh, angles=weight == "angle")
+    report["degenerate_faces"] = int(geom.degenerate.sum())
     if mode == "face":
         candidates = geom.unit
         corner_row = geom.corner_face.copy()
@@ -834,6 +907,10 @@ def normals_with_report(mesh: Mesh, weight: str = "angle", crease: float = 180.0
     # fans from the native kernel are all used; the numpy path leaves adopted labels unused
     all_used = mode == "corner" and len(candidates) == report["fans"]
     out = _assign(mesh, candidates, corner_row, keep, all_used=all_used)
+    return _finish(mesh, out, report, keep)
+
+
+def _finish(mesh: Mesh, out: Mesh, report: dict, keep: bool) -> tuple[Mesh, dict]:
     report["normals"] = len(out.normals)
     report["corners_set"] = int((mesh.corner_normal < 0).sum()) if keep else mesh.n_corners
     if report.get("fallback"):
