@@ -155,6 +155,29 @@ cdef inline void _polygon(const double* P, const int64_t* cp, Py_ssize_t k, Face
         angle[i] = t
 
 
+cdef inline double _corner_angle(const double* P, int64_t v, int64_t nxt, int64_t prv,
+                                 const double* rec, bint tri) noexcept nogil:
+    """Interior angle at position v of the face with neighbours nxt, prv and record rec (unit
+    normal, |N|): for a triangle the bits of _triangle's (|cross| of two edges there is |N|,
+    and (p_next - p).(p_prev - p) is the dot _triangle takes at that corner, up to exact
+    negations); for a polygon _polygon's expressions, reflex against the unit normal."""
+    cdef const double* p = P + 3 * v
+    cdef const double* pa = P + 3 * nxt
+    cdef const double* pb = P + 3 * prv
+    cdef double ax = pa[0] - p[0], ay = pa[1] - p[1], az = pa[2] - p[2]
+    cdef double bx = pb[0] - p[0], by = pb[1] - p[1], bz = pb[2] - p[2]
+    cdef double cx, cy, cz, t
+    if tri:
+        return atan2(rec[3], ax * bx + ay * by + az * bz)
+    cx = ay * bz - az * by
+    cy = az * bx - ax * bz
+    cz = ax * by - ay * bx
+    t = atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz)
+    if cx * rec[0] + cy * rec[1] + cz * rec[2] < 0:
+        t = TWO_PI - t
+    return t
+
+
 cdef inline void _face(const double* P, const int64_t* cp, const int64_t* face_start, Py_ssize_t f,
                        bint tri, Face* g, double* angle) noexcept nogil:
     cdef int64_t first = face_start[f]
@@ -607,6 +630,7 @@ cdef struct Work:
     int32_t* val
     double* fan             # sum x, y, z, total weight -> the fan's normal
     double* best_length
+    double* wgt             # each corner's weight (1, |N| or its angle)
     int32_t* count
     int32_t* best
     uint8_t* orphan
@@ -626,7 +650,7 @@ cdef int _work_alloc(Work* w, Py_ssize_t kmax) except -1:
     never shares a line (false sharing would bounce it between the cores on every write)."""
     cdef Py_ssize_t n4 = ((kmax * 4 + 63) & ~63), n8 = ((kmax * 8 + 63) & ~63)
     cdef Py_ssize_t n1 = ((kmax + 63) & ~63)
-    cdef Py_ssize_t total = 13 * n4 + 3 * n1 + 10 * n8 + 64
+    cdef Py_ssize_t total = 13 * n4 + 3 * n1 + 11 * n8 + 64
     cdef char* at
     w.block = malloc(total + 64)
     if w.block == NULL:
@@ -652,6 +676,7 @@ cdef int _work_alloc(Work* w, Py_ssize_t kmax) except -1:
     w.val = <int32_t*>_carve(&at, 2 * kmax * 4)
     w.fan = <double*>_carve(&at, 4 * kmax * 8)
     w.best_length = <double*>_carve(&at, kmax * 8)
+    w.wgt = <double*>_carve(&at, kmax * 8)
     w.hash = <uint64_t*>_carve(&at, kmax * 8)
     w.index = <int64_t*>_carve(&at, kmax * 8)
     return 0
@@ -704,14 +729,8 @@ cdef inline void _accumulate(Work* w, Py_ssize_t i, int32_t L, const double* rec
     cdef int32_t f = w.face[i]
     cdef const double* q = rec + 4 * f
     cdef double* fan = w.fan + 4 * L
-    cdef double wgt
+    cdef double wgt = w.wgt[i]
     cdef bint better
-    if weight == UNIFORM:
-        wgt = 1.0
-    elif weight == AREA:
-        wgt = q[3]
-    else:
-        wgt = ang[w.corner[i]]
     fan[0] += wgt * q[0]
     fan[1] += wgt * q[1]
     fan[2] += wgt * q[2]
@@ -734,6 +753,7 @@ cdef inline void _new_fan(Work* w, int32_t L, bint orphan) noexcept nogil:
 
 cdef struct Fans:
     # what the vertex pass reads (shared, read-only) ...
+    const double* P
     const int64_t* cp
     const int64_t* fs
     const int32_t* corner_face     # polygons only (tri: c // 3)
@@ -808,6 +828,15 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
             w.face[i] = <int32_t>f
             w.proper[i] = F.deg[f] == 0
             any_degenerate |= F.deg[f] != 0
+            if weight == UNIFORM:
+                w.wgt[i] = 1.0
+            elif weight == AREA:
+                w.wgt[i] = rec[4 * f + 3]
+            elif ang != NULL:
+                w.wgt[i] = ang[c]
+            elif w.proper[i]:
+                # the interior angle here, by the expressions of face_geometry (equal bits)
+                w.wgt[i] = _corner_angle(F.P, v, w.nxt[i], w.prv[i], rec + 4 * f, F.tri)
             w.label[i] = -1
             w.succ[i] = -1
             w.pred[i] = -1
@@ -971,12 +1000,7 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
                         if not w.proper[i]:
                             continue
                         q = rec + 4 * w.face[i]
-                        if weight == UNIFORM:
-                            length = 1.0
-                        elif weight == AREA:
-                            length = q[3]
-                        else:
-                            length = ang[w.corner[i]]
+                        length = w.wgt[i]
                         vx += length * q[0]
                         vy += length * q[1]
                         vz += length * q[2]
@@ -1018,6 +1042,43 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
     R.cancelled, R.fallback = n_cancelled, n_fallback
 
 
+cdef struct GeometryJob:
+    # the face geometry of faces [f0, f1): unit normal, |N| into rec, degeneracy, corner angles
+    const double* P
+    const int64_t* cp
+    const int64_t* fs
+    bint tri
+    int weight
+    double* rec
+    uint8_t* deg
+    double* ang
+    Py_ssize_t f0, f1
+    int64_t n_degenerate
+    char pad[64]            # two jobs side by side: the counts never share a cache line
+
+
+cdef void _geometry_range(GeometryJob* J) noexcept nogil:
+    cdef Py_ssize_t f
+    cdef Face g
+    cdef double* o
+    cdef int64_t n = 0
+    for f in range(J.f0, J.f1):
+        _face(J.P, J.cp, J.fs, f, J.tri, &g, J.ang + J.fs[f] if J.weight == ANGLE else NULL)
+        o = J.rec + 4 * f
+        o[0], o[1], o[2], o[3] = g.ux, g.uy, g.uz, g.length
+        J.deg[f] = g.degenerate
+        n += g.degenerate
+    J.n_degenerate = n
+
+
+cdef class _GeometryTask:
+    cdef GeometryJob* job
+
+    def __call__(self):
+        with nogil:
+            _geometry_range(self.job)
+
+
 cdef class _RangeTask:
     """Runs _fan_range on one range without the GIL (the body of a worker thread)."""
     cdef const Fans* fans
@@ -1030,7 +1091,7 @@ cdef class _RangeTask:
 
 def _worker_count(Py_ssize_t nc, int threads):
     if threads > 0:
-        return threads
+        return min(threads, 2)
     import os
     try:
         n = len(os.sched_getaffinity(0))
@@ -1096,9 +1157,9 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef const int64_t* fs = &face_start[0]
     cdef double* own_rec = NULL     # the face geometry when computed here
     cdef uint8_t* own_deg = NULL
-    cdef double* own_ang = NULL
     cdef Fans F
     cdef Range* ranges = NULL
+    cdef GeometryJob jobs[2]
     cdef Py_ssize_t f, c, v, i, k, kmax = 0, base, first, last, n_out = 0, n_ranges, t, gap
     cdef int64_t a, b, ww, repeats = 0, n_degenerate = 0, n_fans = 0
     cdef int64_t sharp = 0, boundary = 0, nonmanifold = 0, cancelled = 0, fallback = 0
@@ -1116,8 +1177,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef int32_t* fan_row = NULL  # dedup: the table row of each fan row
     table.slot = NULL
     memset(&F, 0, sizeof(Fans))
-    n_ranges = _worker_count(nc, threads)
-    ranges = <Range*>calloc(n_ranges, sizeof(Range))
+    ranges = <Range*>calloc(2, sizeof(Range))
     if ranges == NULL:
         raise MemoryError()
     try:
@@ -1128,8 +1188,8 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
         else:
             own_rec = <double*>_buffer(keep, 4 * nf * sizeof(double))
             own_deg = <uint8_t*>_buffer(keep, nf * sizeof(uint8_t))
-            own_ang = <double*>_buffer(keep, (nc + 1) * sizeof(double)) if weight == ANGLE else NULL
-            F.rec, F.deg, F.ang = own_rec, own_deg, own_ang
+            # angles are not stored: the vertex pass computes each where it needs it
+            F.rec, F.deg, F.ang = own_rec, own_deg, NULL
         with nogil:
             # ---- checks, corners per position, faces repeating a position (and, unless given,
             # the face geometry): one pass
@@ -1156,12 +1216,6 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                     vend[b] += 1
                     vend[ww] += 1
                     repeats += (a == b) + (b == ww) + (ww == a)
-                    if not given:
-                        _triangle(P, a, b, ww, &g, own_ang + 3 * f if weight == ANGLE else NULL)
-                        o = own_rec + 4 * f
-                        o[0], o[1], o[2], o[3] = g.ux, g.uy, g.uz, g.length
-                        own_deg[f] = g.degenerate
-                        n_degenerate += g.degenerate
             elif not bad:
                 for f in range(nf):
                     first = fs[f]
@@ -1176,32 +1230,48 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                         repeats += a == cp[c + 1 if c < last else first]
                     if bad:
                         break
-                    if not given:
-                        _polygon(P, cp + first, last + 1 - first, &g,
-                                 own_ang + first if weight == ANGLE else NULL)
-                        o = own_rec + 4 * f
-                        o[0], o[1], o[2], o[3] = g.ux, g.uy, g.uz, g.length
-                        own_deg[f] = g.degenerate
-                        n_degenerate += g.degenerate
             if given and not bad:
                 for f in range(nf):
                     n_degenerate += F.deg[f] != 0
         if bad:
             raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
-        with nogil:
-            # ---- corners sorted by position (a stable counting sort); vend[v] = start of v,
-            # and after the fill the end of v (the start of v + 1)
-            base = 0
-            for v in range(nv):
-                k = vend[v]
-                if k > kmax:
-                    kmax = k
-                vend[v] = <int32_t>base
-                base += k
-            for c in range(nc):
-                v = cp[c]
-                slot[vend[v]] = <int32_t>c
-                vend[v] += 1
+        n_ranges = _worker_count(nc, threads)
+        # ---- the face geometry (unless given): a worker thread takes the first faces while
+        # this one sorts the corners, then takes the rest (the split evens out the two)
+        jobs[0].P, jobs[0].cp, jobs[0].fs, jobs[0].tri, jobs[0].weight = P, cp, fs, tri, UNIFORM
+        jobs[0].rec, jobs[0].deg, jobs[0].ang = own_rec, own_deg, NULL
+        jobs[0].f0 = jobs[0].f1 = 0
+        jobs[1] = jobs[0]
+        if not given:
+            jobs[1].f1 = nf
+            if n_ranges > 1:
+                jobs[0].f1 = jobs[1].f0 = <Py_ssize_t>(nf * 0.7)
+        geometry_worker = None
+        try:
+            if jobs[0].f1 > jobs[0].f0:
+                gtask = _GeometryTask()
+                gtask.job = &jobs[0]
+                geometry_worker = _threading().Thread(target=gtask, daemon=True)
+                geometry_worker.start()
+            with nogil:
+                # ---- corners sorted by position (a stable counting sort); vend[v] = start
+                # of v, and after the fill the end of v (the start of v + 1)
+                base = 0
+                for v in range(nv):
+                    k = vend[v]
+                    if k > kmax:
+                        kmax = k
+                    vend[v] = <int32_t>base
+                    base += k
+                for c in range(nc):
+                    v = cp[c]
+                    slot[vend[v]] = <int32_t>c
+                    vend[v] += 1
+                _geometry_range(&jobs[1])
+        finally:
+            if geometry_worker is not None and geometry_worker.ident is not None:
+                geometry_worker.join()
+        n_degenerate += jobs[0].n_degenerate + jobs[1].n_degenerate
         if repeats:
             where = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
             for v in range(nv):
@@ -1209,7 +1279,8 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                 for i in range(vend[v] - base):
                     where[slot[base + i]] = <int32_t>i
 
-        F.cp, F.fs, F.corner_face, F.slot, F.vend, F.where = cp, fs, corner_face, slot, vend, where
+        F.P, F.cp, F.fs, F.corner_face, F.slot, F.vend, F.where = \
+            P, cp, fs, corner_face, slot, vend, where
         F.grp = &groups[0] if has_groups else NULL
         F.tri, F.has_groups, F.use_crease, F.cos_crease, F.weight = \
             tri, has_groups, use_crease, cos_crease, weight
@@ -1297,7 +1368,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
             raise MemoryError()
     finally:
         free(table.slot)
-        for t in range(n_ranges):
+        for t in range(2):
             _work_free(&ranges[t].w)
         free(ranges)
     return (index_arr, normals_arr[:n_out],
