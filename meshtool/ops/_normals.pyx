@@ -769,6 +769,7 @@ cdef struct Fans:
     int weight
     # ... and where it writes (disjoint between vertex ranges)
     int64_t* idx                   # each corner's fan row
+    double* rows                   # or (corner_rows) each corner's normal, not idx and out
     double* out                    # fan rows; a range starting at position v0 writes from row
                                    # vend[v0 - 1] on (it has at most one fan per corner)
 
@@ -1032,10 +1033,17 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
                     fan[0] /= length
                     fan[1] /= length
                     fan[2] /= length
-            o = F.out + 3 * (n_out + L)
-            o[0], o[1], o[2] = fan[0], fan[1], fan[2]
-        for i in range(k):
-            F.idx[w.corner[i]] = n_out + w.label[i]
+            if F.rows == NULL:
+                o = F.out + 3 * (n_out + L)
+                o[0], o[1], o[2] = fan[0], fan[1], fan[2]
+        if F.rows == NULL:
+            for i in range(k):
+                F.idx[w.corner[i]] = n_out + w.label[i]
+        else:
+            for i in range(k):
+                fan = w.fan + 4 * w.label[i]
+                o = F.rows + 3 * w.corner[i]
+                o[0], o[1], o[2] = fan[0], fan[1], fan[2]
         n_out += nl
     R.n_out = n_out - R.row0
     R.sharp, R.boundary, R.nonmanifold = n_sharp, n_boundary, n_nonmanifold
@@ -1105,7 +1113,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                 const double[:, ::1] positions, const double[:, ::1] record,
                 const uint8_t[::1] degenerate, const double[::1] angles,
                 const int32_t[::1] groups, double cos_crease, bint use_crease, int weight,
-                bint dedup, int threads=0):
+                bint dedup, int threads=0, bint corner_rows=False):
     """Split normals of each corner.
 
         corner_position (C,) int64, face_start (F+1,) int64, positions (V, 3) float64
@@ -1117,6 +1125,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
         dedup: store each distinct normal once
         threads: how many threads the vertex pass uses (0: 2 on a large mesh when 2 cores are
         there, else 1); the result does not depend on it
+        corner_rows: return each corner's normal (C, 3) as normals, and an empty index
       -> index (C,) int64        each corner's row in normals
          normals (n, 3) float64  one row per fan (dedup: per distinct normal, -0 as 0)
          stats (fans, cancelled, fallback, sharp, boundary, non-manifold edges, degenerate faces)
@@ -1146,13 +1155,15 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     if nc >= 2147483647 or nv >= 2147483647 or nf >= 2147483647:
         raise ValueError("corner_fans: more than 2**31 - 1 corners, faces or positions")
 
-    index_arr = np.empty(nc, dtype=np.int64)
+    index_arr = np.empty(0 if corner_rows else nc, dtype=np.int64)
     # at most one row per corner; np.empty leaves the pages untouched until a row is written
     normals_arr = np.empty((max(nc, 1), 3), dtype=np.float64)
+    if corner_rows:
+        dedup = 0
     cdef int64_t[::1] index = index_arr
     cdef double[:, ::1] normals_view = normals_arr
     cdef double* out = &normals_view[0, 0]
-    cdef int64_t* idx = &index[0] if nc else NULL
+    cdef int64_t* idx = &index[0] if nc and not corner_rows else NULL
     cdef const int64_t* cp = &corner_position[0] if nc else NULL
     cdef const int64_t* fs = &face_start[0]
     cdef double* own_rec = NULL     # the face geometry when computed here
@@ -1285,6 +1296,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
         F.tri, F.has_groups, F.use_crease, F.cos_crease, F.weight = \
             tri, has_groups, use_crease, cos_crease, weight
         F.idx, F.out = idx, out
+        F.rows = out if corner_rows else NULL
         # ---- the vertex pass, in ranges of about equal corner counts (one per thread)
         kmax += 1
         for t in range(n_ranges):
@@ -1348,6 +1360,8 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                     for c in range(nc):
                         idx[c] = fan_row[idx[c]]
                 n_out = table.n
+            elif corner_rows:
+                n_out = nc
             else:
                 # close the gaps between the ranges' rows: range t moves down by its gap
                 n_out = ranges[0].n_out

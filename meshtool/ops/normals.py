@@ -661,11 +661,13 @@ _WEIGHT_CODE = {"uniform": 0, "area": 1, "angle": 2}
 
 
 def _fans_native(native, mesh: Mesh, weight: str, crease: float, smoothing_groups: bool,
-                 dedup: bool, geom: _Geometry | None = None):
+                 dedup: bool, geom: _Geometry | None = None, corner_rows: bool = False,
+                 threads: int = 0):
     """(normals (n, 3), row (C,) int64, stats) from the native kernel (ops/_normals.pyx).
 
     geom None: the kernel computes the face geometry itself, in its first pass. dedup: normals
-    holds each distinct normal once (-0 as 0), else one row per fan.
+    holds each distinct normal once (-0 as 0), else one row per fan. corner_rows: normals is
+    each corner's normal (C, 3), row is empty. threads: 0 lets the kernel choose (1 or 2).
     """
     groups = _smoothing_groups(mesh) if smoothing_groups else None
     if geom is None:
@@ -677,7 +679,8 @@ def _fans_native(native, mesh: Mesh, weight: str, crease: float, smoothing_group
         native.corner_fans(
             mesh.corner_position, mesh.face_start, _positions(mesh), record, degenerate, angles,
             np.zeros(0, np.int32) if groups is None else np.ascontiguousarray(groups, np.int32),
-            float(np.cos(np.radians(crease))), crease < 180.0, _WEIGHT_CODE[weight], dedup)
+            float(np.cos(np.radians(crease))), crease < 180.0, _WEIGHT_CODE[weight], dedup,
+            threads, corner_rows)
     stats = {"fans": fans, "cancelled": cancelled, "fallback": fallback, "sharp_edges": sharp,
              "boundary_edges": boundary, "nonmanifold_edges": nonmanifold,
              "degenerate_faces": degenerate_faces}
@@ -731,9 +734,9 @@ def corner_normals(mesh: Mesh, weight: str = "angle", crease: float = 180.0,
     crease = _check_crease(crease)
     native = _native()
     if native is not None and mesh.n_corners:
-        # each distinct normal once: a smaller table to gather the (C, 3) rows from
-        table, row, _ = _fans_native(native, mesh, weight, crease, smoothing_groups, True)
-        return native.gather_rows(table, row)
+        # the kernel writes each corner's row itself, in its (threaded) vertex pass
+        return _fans_native(native, mesh, weight, crease, smoothing_groups, False,
+                            corner_rows=True)[0]
     geom = _Geometry(mesh, angles=weight == "angle")
     fan_normals, fan, _ = _corner_normals(geom, weight, crease, smoothing_groups)
     return fan_normals[fan]
