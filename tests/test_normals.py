@@ -824,3 +824,63 @@ def test_numpy_fallback_path_gives_the_same_output(monkeypatch):
         reference = N.normals(mesh, crease=30)
     assert_clean_output(mesh, reference)
     np.testing.assert_allclose(corner_vectors(reference), corner_vectors(native), atol=1e-12)
+
+
+# ------------------------------------------------------------------------------------ native paths
+@pytest.mark.parametrize("seed", range(3))
+def test_native_geometry_and_vertex_normals_equal_numpy_reference(seed):
+    if N._native() is None:
+        pytest.skip("native extension not built")
+    for mesh in (_messy_mesh(seed), _random_polygon_mesh(seed, 9, 30), uv_sphere(7, 9, triangles=True)):
+        native = N._Geometry(mesh, angles=True)
+        numpy = N._Geometry(mesh, angles=True, use_native=False)
+        assert native.is_triangles == numpy.is_triangles
+        np.testing.assert_array_equal(native.degenerate, numpy.degenerate)
+        np.testing.assert_allclose(native.unit, numpy.unit, atol=1e-15)
+        np.testing.assert_allclose(native.length, numpy.length, rtol=1e-14)
+        np.testing.assert_allclose(native.angles, numpy.angles, atol=1e-14)
+        for weight in N.WEIGHTS:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", meshtool.MeshtoolWarning)
+                a, deg_a, cancelled_a = N._vertex_normals(native, weight)
+                b, deg_b, cancelled_b = N._vertex_normals(numpy, weight)
+            np.testing.assert_array_equal(deg_a, deg_b)
+            assert cancelled_a == cancelled_b
+            np.testing.assert_allclose(a, b, atol=1e-12)
+            np.testing.assert_array_equal(N.vertex_normals(mesh, weight), a)
+
+
+def test_native_threads_geometry_and_output_modes_agree_bit_for_bit():
+    """The kernel's result does not depend on its threads, on whether the face geometry is
+    given or computed in its first pass (angles in the vertex pass), or on the output form."""
+    native = N._native()
+    if native is None:
+        pytest.skip("native extension not built")
+    pos, quads = bumpy_grid(30, 40, seed=3, closed_cylinder=True)
+    tri = Mesh.from_triangles(pos, np.concatenate([quads[:, :3], quads[:, [0, 2, 3]]]))
+    tri.face_smoothing = (np.arange(tri.n_faces) % 97 < 60).astype(np.int32)
+    for mesh in (tri, _messy_mesh(4), Mesh.from_polygons(pos, quads)):
+        for weight in N.WEIGHTS:
+            geom = N._Geometry(mesh, angles=weight == "angle")
+            for crease in (180.0, 12.0):
+                for groups in (True, False):
+                    runs = [N._fans_native(native, mesh, weight, crease, groups, dedup, g, False, t)
+                            for dedup in (False, True) for g in (None, geom) for t in (1, 2)]
+                    for dedup_runs in (runs[:4], runs[4:]):
+                        for table, row, stats in dedup_runs[1:]:
+                            np.testing.assert_array_equal(row, dedup_runs[0][1])
+                            np.testing.assert_array_equal(table, dedup_runs[0][0])
+                            assert stats == dedup_runs[0][2]
+                    fans, fan, _ = runs[0]
+                    table, row, _ = runs[4]
+                    np.testing.assert_array_equal(table[row], fans[fan] + 0.0)
+                    assert len(table) == len(np.unique(table, axis=0))
+                    for t in (1, 2):
+                        rows = N._fans_native(native, mesh, weight, crease, groups, False,
+                                              corner_rows=True, threads=t)[0]
+                        np.testing.assert_array_equal(rows, fans[fan])
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", meshtool.MeshtoolWarning)
+                out = N.normals(mesh, weight, 12.0)
+            np.testing.assert_array_equal(N.corner_normals(mesh, weight, 12.0),
+                                          corner_vectors(out) + 0.0)

@@ -148,7 +148,8 @@ cdef inline void _polygon(const double* P, const int64_t* cp, Py_ssize_t k, Face
         cx = ay * bz - az * by
         cy = az * bx - ax * bz
         cz = ax * by - ay * bx
-        t = atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz)
+        # + 0.0 as numpy's einsum sums from +0: a zero edge's dot is +0, its angle 0 (not pi)
+        t = atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz + 0.0)
         # a reflex corner of a concave polygon turns against the face normal: the larger angle
         if cx * g.vx + cy * g.vy + cz * g.vz < 0:
             t = TWO_PI - t
@@ -172,7 +173,7 @@ cdef inline double _corner_angle(const double* P, int64_t v, int64_t nxt, int64_
     cx = ay * bz - az * by
     cy = az * bx - ax * bz
     cz = ax * by - ay * bx
-    t = atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz)
+    t = atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz + 0.0)
     if cx * rec[0] + cy * rec[1] + cz * rec[2] < 0:
         t = TWO_PI - t
     return t
