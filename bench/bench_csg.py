@@ -27,39 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
+from meshtool.ops.primitives import uv_sphere
+
 from .common import _write_obj_fast, best_of, out_path
 
 N_THETA, N_PHI = 300, 340  # 2 * 299 * 340 - 2 * 340 + 2 * 340 = 203,320 triangles
-
-
-def sphere_arrays(n_theta: int, n_phi: int, center=(0.0, 0.0, 0.0), radius: float = 1.0):
-    """A closed UV sphere: positions, texcoords, normals, triangles (position/texcoord indices)."""
-    theta = np.linspace(0, np.pi, n_theta + 1)[1:-1]
-    phi = np.linspace(0, 2 * np.pi, n_phi + 1)[:-1]
-    tt, pp = np.meshgrid(theta, phi, indexing="ij")
-    unit = np.stack([np.sin(tt) * np.cos(pp), np.sin(tt) * np.sin(pp), np.cos(tt)], -1).reshape(-1, 3)
-    unit = np.vstack([unit, [[0, 0, 1], [0, 0, -1]]])
-    rows, cols = n_theta - 1, n_phi
-    north, south = rows * cols, rows * cols + 1
-    uu, vv = np.meshgrid(np.arange(cols + 1) / cols, 1 - np.arange(1, n_theta) / n_theta, indexing="xy")
-    tex = np.stack([uu, vv], -1).reshape(-1, 2)
-    pole_t = len(tex)
-    mid = (np.arange(cols) + 0.5) / cols
-    tex = np.vstack([tex, np.stack([mid, np.ones(cols)], 1), np.stack([mid, np.zeros(cols)], 1)])
-    tcols = cols + 1
-    i, j = np.arange(rows - 1)[:, None], np.arange(cols)[None, :]
-    jn = (j + 1) % cols
-    q = np.stack([i * cols + j, (i + 1) * cols + j, (i + 1) * cols + jn, i * cols + jn], -1).reshape(-1, 4)
-    qt = np.stack([i * tcols + j, (i + 1) * tcols + j, (i + 1) * tcols + j + 1, i * tcols + j + 1],
-                  -1).reshape(-1, 4)
-    j = np.arange(cols)
-    jn = (j + 1) % cols
-    last, last_t = (rows - 1) * cols, (rows - 1) * tcols
-    tri = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]], np.stack([np.full(cols, north), j, jn], 1),
-                          np.stack([np.full(cols, south), last + jn, last + j], 1)])
-    ttri = np.concatenate([qt[:, [0, 1, 2]], qt[:, [0, 2, 3]], np.stack([pole_t + j, j, j + 1], 1),
-                           np.stack([pole_t + cols + j, last_t + j + 1, last_t + j], 1)])
-    return np.asarray(center, float) + radius * unit, tex, unit, tri, ttri
 
 
 def inputs() -> tuple[Path, Path]:
@@ -67,8 +39,9 @@ def inputs() -> tuple[Path, Path]:
     for name, center, radius in (("csg_a.obj", (0, 0, 0), 1.0), ("csg_b.obj", (0.5, 0.3, 0.2), 0.9)):
         path = out_path(name)
         if not path.exists():
-            pos, tex, nrm, tri, ttri = sphere_arrays(N_THETA, N_PHI, center, radius)
-            _write_obj_fast(path.with_suffix(".tmp"), pos, tex, nrm, tri, ttri, tri)
+            s = uv_sphere(N_THETA, N_PHI, center, radius)
+            _write_obj_fast(path.with_suffix(".tmp"), s.positions, s.texcoords, s.normals, s.triangles(),
+                            s.corner_texcoord.reshape(-1, 3), s.corner_normal.reshape(-1, 3))
             os.replace(path.with_suffix(".tmp"), path)
         paths.append(path)
     return paths[0], paths[1]
