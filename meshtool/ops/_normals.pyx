@@ -1098,6 +1098,68 @@ cdef class _RangeTask:
             _fan_range(self.fans, self.range)
 
 
+cdef bint _dedup_rows(Table* table, double* out, int32_t* fan_row, Py_ssize_t r0,
+                      Py_ssize_t r1) noexcept nogil:
+    """Fan rows [r0, r1) into the table (each distinct normal once, in order of first
+    appearance; the table is compacted in place: row m of it comes from fan row >= m), their
+    table rows into fan_row; True when out of memory. A pass of its own, not one insert per
+    vertex: independent lookups let the table's cache misses overlap (prefetched 8 rows ahead)."""
+    cdef Py_ssize_t f
+    cdef const double* q
+    cdef double x, y, z
+    for f in range(r0, r1):
+        if f + 8 < r1:
+            q = out + 3 * (f + 8)
+            _table_prefetch(table, _hash(q[0], q[1], q[2]))
+        q = out + 3 * f
+        x, y, z = q[0], q[1], q[2]
+        fan_row[f] = <int32_t>_table_insert(table, x, y, z, _hash(x, y, z))
+        if fan_row[f] < 0:
+            return 1
+    return 0
+
+
+cdef struct RemapJob:
+    int64_t* idx
+    const int32_t* first
+    Py_ssize_t c0, c1
+    char pad[64]
+
+
+cdef void _remap(RemapJob* J) noexcept nogil:
+    cdef Py_ssize_t c
+    for c in range(J.c0, J.c1):
+        J.idx[c] = J.first[J.idx[c]]
+
+
+cdef class _RemapTask:
+    cdef RemapJob* job
+
+    def __call__(self):
+        with nogil:
+            _remap(self.job)
+
+
+cdef int _run_pair(object worker_task, bint use_worker, void (*fn)(void*) noexcept nogil,
+                   void* main_arg) except -1:
+    """Run worker_task in a thread (when use_worker) while fn(main_arg) runs here; join."""
+    worker = None
+    try:
+        if use_worker:
+            worker = _threading().Thread(target=worker_task, daemon=True)
+            worker.start()
+        with nogil:
+            fn(main_arg)
+    finally:
+        if worker is not None and worker.ident is not None:
+            worker.join()
+    return 0
+
+
+cdef void _remap_void(void* J) noexcept nogil:
+    _remap(<RemapJob*>J)
+
+
 def _worker_count(Py_ssize_t nc, int threads):
     if threads > 0:
         return min(threads, 2)
@@ -1172,6 +1234,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef Fans F
     cdef Range* ranges = NULL
     cdef GeometryJob jobs[2]
+    cdef RemapJob remap_jobs[2]
     cdef Py_ssize_t f, c, v, i, k, kmax = 0, base, first, last, n_out = 0, n_ranges, t, gap
     cdef int64_t a, b, ww, repeats = 0, n_degenerate = 0, n_fans = 0
     cdef int64_t sharp = 0, boundary = 0, nonmanifold = 0, cancelled = 0, fallback = 0
@@ -1307,11 +1370,17 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
             else:
                 # the first position past t+1 / n of the corners
                 ranges[t].v1 = ranges[t].v0
-                while ranges[t].v1 < nv and vend[ranges[t].v1] < (nc * (t + 1)) // n_ranges:
+                # (this thread's range is a little smaller when it goes on to dedup its rows
+                # while the worker still runs)
+                while ranges[t].v1 < nv and vend[ranges[t].v1] < <Py_ssize_t>(
+                        nc * (0.46 if dedup else 0.5)):
                     ranges[t].v1 += 1
             ranges[t].row0 = vend[ranges[t].v0 - 1] if ranges[t].v0 > 0 else 0
             ranges[t].seen = <Seen*>_buffer(keep, (nv + 1) * sizeof(Seen), True)
             _work_alloc(&ranges[t].w, kmax)
+        if dedup:
+            fan_row = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
+            _table_init(&table, nv, out)
         workers = []
         try:
             for t in range(1, n_ranges):
@@ -1323,6 +1392,9 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                 worker.start()
             with nogil:
                 _fan_range(&F, &ranges[0])
+                if dedup:
+                    failed = _dedup_rows(&table, out, fan_row, ranges[0].row0,
+                                         ranges[0].row0 + ranges[0].n_out)
         finally:
             for worker in workers:  # nothing is freed while a worker may still write
                 if worker.ident is not None:
@@ -1335,32 +1407,29 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
             nonmanifold += ranges[t].nonmanifold
             cancelled += ranges[t].cancelled
             fallback += ranges[t].fallback
-        if dedup:
-            fan_row = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
-            _table_init(&table, nv, out)
         with nogil:
-            if dedup and n_fans:
-                # ---- each distinct normal once, in order of first appearance: the table is
-                # compacted in place (row r of it comes from fan row >= r), then the corners'
-                # rows are renumbered. A separate pass, not one insert per vertex: independent
-                # inserts let the cache misses of the table overlap (with prefetching ahead)
-                for t in range(n_ranges):
-                    for f in range(ranges[t].row0, ranges[t].row0 + ranges[t].n_out):
-                        if f + 8 < ranges[t].row0 + ranges[t].n_out:
-                            q = out + 3 * (f + 8)
-                            _table_prefetch(&table, _hash(q[0], q[1], q[2]))
-                        q = out + 3 * f
-                        x, y, z = q[0], q[1], q[2]
-                        fan_row[f] = <int32_t>_table_insert(&table, x, y, z, _hash(x, y, z))
-                        if fan_row[f] < 0:
-                            failed = 1
-                            break
-                    if failed:
-                        break
-                if not failed and (table.n < n_fans or n_ranges > 1):
-                    for c in range(nc):
-                        idx[c] = fan_row[idx[c]]
+            if dedup and not failed:
+                for t in range(1, n_ranges):
+                    failed = failed or _dedup_rows(&table, out, fan_row, ranges[t].row0,
+                                                   ranges[t].row0 + ranges[t].n_out)
                 n_out = table.n
+        if dedup and n_fans and not failed and (table.n < n_fans or n_ranges > 1):
+            # the corners' rows renumbered, the corners split between two threads
+            for t in range(2):
+                remap_jobs[t].idx, remap_jobs[t].first = idx, fan_row
+            remap_jobs[0].c0, remap_jobs[0].c1 = 0, nc // 2
+            remap_jobs[1].c0, remap_jobs[1].c1 = nc // 2, nc
+            rtask = _RemapTask()
+            rtask.job = &remap_jobs[1]
+            if n_ranges > 1:
+                _run_pair(rtask, True, _remap_void, &remap_jobs[0])
+            else:
+                with nogil:
+                    _remap(&remap_jobs[0])
+                    _remap(&remap_jobs[1])
+        with nogil:
+            if dedup:
+                pass
             elif corner_rows:
                 n_out = nc
             else:
