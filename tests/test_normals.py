@@ -672,8 +672,6 @@ def test_native_kernel_rejects_inconsistent_arrays():
     with pytest.raises(ValueError):
         native.corner_fans(ok_cp, ok_fs, pos, np.zeros((0, 4)), np.zeros(0, np.uint8), none_f,
                            none_i, -1.0, False, 7, True)  # no such weight
-    with pytest.raises(ValueError):
-        native.gather_rows(pos, np.array([0, 3]))  # row outside the table
     row, table, stats = fans(ok_cp, ok_fs, 1)
     assert row.tolist() == [0, 0, 0] and table.tolist() == [[0, 0, 1]]
     assert stats == (3, 0, 0, 0, 3, 0, 0)  # 3 fans, one distinct normal, 3 boundary edges

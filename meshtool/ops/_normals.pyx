@@ -367,29 +367,6 @@ def vertex_normals(const int64_t[::1] corner_position, const int64_t[::1] face_s
     return out_arr, only_degenerate_arr, int(cancelled), int(n_degenerate)
 
 
-def gather_rows(const double[:, ::1] table, const int64_t[::1] row):
-    """float64 (n, 3) table[row], rows checked to lie in the table."""
-    cdef Py_ssize_t n = row.shape[0], m = table.shape[0], i
-    cdef int64_t r
-    cdef bint bad = 0
-    if table.shape[1] != 3:
-        raise ValueError("gather_rows: table must be (m, 3)")
-    out_arr = np.empty((n, 3), dtype=np.float64)
-    cdef double[:, ::1] out = out_arr
-    with nogil:
-        for i in range(n):
-            r = row[i]
-            if r < 0 or r >= m:
-                bad = 1
-                break
-            out[i, 0] = table[r, 0]
-            out[i, 1] = table[r, 1]
-            out[i, 2] = table[r, 2]
-    if bad:
-        raise ValueError("gather_rows: row index outside the table")
-    return out_arr
-
-
 # ---------------------------------------------------------------------------------------------
 # exact row dedup: an open-addressing hash table over the bits of (x, y, z)
 # ---------------------------------------------------------------------------------------------
@@ -635,8 +612,6 @@ cdef struct Work:
     int32_t* count
     int32_t* best
     uint8_t* orphan
-    uint64_t* hash
-    int64_t* index          # the fan's row in the output
     void* block             # the allocation all of the above live in
 
 
@@ -678,8 +653,6 @@ cdef int _work_alloc(Work* w, Py_ssize_t kmax) except -1:
     w.fan = <double*>_carve(&at, 4 * kmax * 8)
     w.best_length = <double*>_carve(&at, kmax * 8)
     w.wgt = <double*>_carve(&at, kmax * 8)
-    w.hash = <uint64_t*>_carve(&at, kmax * 8)
-    w.index = <int64_t*>_carve(&at, kmax * 8)
     return 0
 
 
@@ -1151,8 +1124,7 @@ cdef int _run_pair(object worker_task, bint use_worker, void (*fn)(void*) noexce
         with nogil:
             fn(main_arg)
     finally:
-        if worker is not None and worker.ident is not None:
-            worker.join()
+        _join([worker])
     return 0
 
 
@@ -1344,8 +1316,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                     vend[v] += 1
                 _geometry_range(&jobs[1])
         finally:
-            if geometry_worker is not None and geometry_worker.ident is not None:
-                geometry_worker.join()
+            _join([geometry_worker])
         n_degenerate += jobs[0].n_degenerate + jobs[1].n_degenerate
         if repeats:
             where = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
@@ -1396,9 +1367,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                     failed = _dedup_rows(&table, out, fan_row, ranges[0].row0,
                                          ranges[0].row0 + ranges[0].n_out)
         finally:
-            for worker in workers:  # nothing is freed while a worker may still write
-                if worker.ident is not None:
-                    worker.join()
+            _join(workers)
 
         for t in range(n_ranges):
             n_fans += ranges[t].n_out
@@ -1458,6 +1427,21 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     return (index_arr, normals_arr[:n_out],
             (int(n_fans), int(cancelled), int(fallback), int(sharp), int(boundary),
              int(nonmanifold), int(n_degenerate)))
+
+
+def _join(workers):
+    """Wait for every started worker, even through an exception (Ctrl-C) in this thread: the
+    workers write into memory this function's caller frees once they are done."""
+    pending = None
+    for worker in workers:
+        while worker is not None and worker.ident is not None:
+            try:
+                worker.join()
+                break
+            except BaseException as exc:  # noqa: BLE001 - re-raised below, after the joins
+                pending = exc
+    if pending is not None:
+        raise pending
 
 
 def _threading():
