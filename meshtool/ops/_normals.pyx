@@ -585,8 +585,8 @@ cdef inline void _union(int32_t* parent, int32_t a, int32_t b) noexcept nogil:
 cdef struct Seen:
     # what the corners at the current vertex v say about the edge (v, w), stored at w
     int32_t stamp           # v + 1 when the fields are about v, else stale
-    int32_t count           # corners whose next position is w, plus 65536 x those whose prev is
-    int32_t in_slot         # the (last) corner coming in from w
+    int32_t count           # bits 0-9: corners whose next position is w, 10-19: those whose
+                            # prev is w, 20-29: the (last) corner coming in from w (k <= 1000)
 
 
 cdef struct Work:
@@ -835,17 +835,16 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
                 s.count = (s.count & mask) + 1
                 s.stamp = stamp
                 s = &seen[u]
-                mask = -<int32_t>(s.stamp == stamp)
-                s.count = (s.count & mask) + 65536
+                mask = -<int32_t>(s.stamp == stamp) & 0xFFFFF
+                s.count = (((s.count & mask) + 1024) & 0xFFFFF) | (<int32_t>i << 20)
                 s.stamp = stamp
-                s.in_slot = <int32_t>i
         if fast:
             lsharp = lbound = 0
             for i in range(k):
                 ww = w.nxt[i]
-                cnt = seen[ww].count
-                if cnt == 65537:   # one side out to ww, one in from it: manifold
-                    j = seen[ww].in_slot
+                cnt = seen[ww].count & 0xFFFFF
+                if cnt == 1025:    # one side out to ww, one in from it: manifold
+                    j = seen[ww].count >> 20
                     if _sharp(w.face[i], w.face[j], rec, F.grp, F.has_groups, F.use_crease,
                               F.cos_crease):
                         lsharp += ww > v
@@ -858,10 +857,10 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
                     fast = 0
                     break
                 u = w.prv[i]
-                cnt = seen[u].count
-                if cnt == 65536:
+                cnt = seen[u].count & 0xFFFFF
+                if cnt == 1024:
                     lbound += u > v
-                elif cnt != 65537:
+                elif cnt != 1025:
                     fast = 0
                     break
         nl = 0
