@@ -31,10 +31,16 @@ Rules every result follows (the output never holds NaN or a zero-length normal):
   corners of a flat face (`s off`, or between sharp edges) share one stored normal.
 - Positions no face uses get (0, 0, 0) from vertex_normals (no corner ever refers to them).
 
-Face geometry, weights and vertex sums are whole-array numpy (triangle meshes in cache-sized
-blocks). Splitting corners into fans is a graph traversal: ops/_normals.pyx does it in one native
-pass over the vertices; `_Fans` below is the same definition in numpy + scipy's
-connected_components, used when the extension is not built and as the tests' reference.
+Implementation: ops/_normals.pyx holds fused native kernels, used whenever the extension is
+built. vertex_normals is one pass over the faces (Newell vector, area, corner angles, weighted
+scatter into the vertex sums: no per-face array) and one over the vertices. Split normals are
+one pass over the faces (geometry, in a worker thread while the corners are counting-sorted by
+position) and one over the positions, split between two threads on large meshes: per vertex the
+edges are matched in O(k), the fans walked, their sums normalized, and each distinct normal is
+stored once through an exact hash of its bits. Everything else below is the same definition in
+whole-array numpy (triangle meshes in cache-sized blocks) and, for the fans, scipy's
+connected_components: used when the extension is not built, and the tests' reference (they
+check that both agree, and that the kernel's result does not depend on its threads).
 """
 
 from __future__ import annotations
