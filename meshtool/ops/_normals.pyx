@@ -1033,17 +1033,23 @@ cdef struct GeometryJob:
     double* rec
     uint8_t* deg
     double* ang
-    Py_ssize_t f0, f1
+    Py_ssize_t f0, f1, nv
     int64_t n_degenerate
+    bint failed             # a corner's position outside [0, V)
     char pad[64]            # two jobs side by side: the counts never share a cache line
 
 
 cdef void _geometry_range(GeometryJob* J) noexcept nogil:
-    cdef Py_ssize_t f
+    cdef Py_ssize_t f, c
     cdef Face g
     cdef double* o
-    cdef int64_t n = 0
+    cdef int64_t n = 0, p
     for f in range(J.f0, J.f1):
+        for c in range(J.fs[f], J.fs[f + 1]):  # face_start is checked; the positions not yet
+            p = J.cp[c]
+            if p < 0 or p >= J.nv:
+                J.failed = 1
+                return
         _face(J.P, J.cp, J.fs, f, J.tri, &g, J.ang + J.fs[f] if J.weight == ANGLE else NULL)
         o = J.rec + 4 * f
         o[0], o[1], o[2], o[3] = g.ux, g.uy, g.uz, g.length
@@ -1237,8 +1243,8 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
             # angles are not stored: the vertex pass computes each where it needs it
             F.rec, F.deg, F.ang = own_rec, own_deg, NULL
         with nogil:
-            # ---- checks, corners per position, faces repeating a position (and, unless given,
-            # the face geometry): one pass
+            # ---- face_start rises strictly from 0 to C (so every corner index below is in
+            # range); whether every face is a triangle
             if fs[0] != 0 or fs[nf] != nc:
                 bad = 1
             for f in range(nf):
@@ -1249,49 +1255,19 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                     tri = 0
         if not bad and not tri and nf:
             corner_face = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
-        with nogil:
-            if tri and not bad:
-                for f in range(nf):
-                    a = cp[3 * f]
-                    b = cp[3 * f + 1]
-                    ww = cp[3 * f + 2]
-                    if a < 0 or a >= nv or b < 0 or b >= nv or ww < 0 or ww >= nv:
-                        bad = 1
-                        break
-                    vend[a] += 1
-                    vend[b] += 1
-                    vend[ww] += 1
-                    repeats += (a == b) + (b == ww) + (ww == a)
-            elif not bad:
-                for f in range(nf):
-                    first = fs[f]
-                    last = fs[f + 1] - 1
-                    for c in range(first, last + 1):
-                        a = cp[c]
-                        if a < 0 or a >= nv:
-                            bad = 1
-                            break
-                        vend[a] += 1
-                        corner_face[c] = <int32_t>f
-                        repeats += a == cp[c + 1 if c < last else first]
-                    if bad:
-                        break
-            if given and not bad:
-                for f in range(nf):
-                    n_degenerate += F.deg[f] != 0
-        if bad:
-            raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
         n_ranges = _worker_count(nc, threads)
-        # ---- the face geometry (unless given): a worker thread takes the first faces while
-        # this one sorts the corners, then takes the rest (the split evens out the two)
+        # ---- the face geometry (unless given): a worker thread takes the first faces (checking
+        # their corners itself) while this one checks and counts the corners and sorts them by
+        # position, then takes the rest (the split evens out the two)
         jobs[0].P, jobs[0].cp, jobs[0].fs, jobs[0].tri, jobs[0].weight = P, cp, fs, tri, UNIFORM
-        jobs[0].rec, jobs[0].deg, jobs[0].ang = own_rec, own_deg, NULL
-        jobs[0].f0 = jobs[0].f1 = 0
+        jobs[0].rec, jobs[0].deg, jobs[0].ang, jobs[0].nv = own_rec, own_deg, NULL, nv
+        jobs[0].f0 = jobs[0].f1 = jobs[0].n_degenerate = 0
+        jobs[0].failed = 0
         jobs[1] = jobs[0]
-        if not given:
+        if not given and not bad:
             jobs[1].f1 = nf
             if n_ranges > 1:
-                jobs[0].f1 = jobs[1].f0 = <Py_ssize_t>(nf * 0.7)
+                jobs[0].f1 = jobs[1].f0 = <Py_ssize_t>(nf * 0.6)
         geometry_worker = None
         try:
             if jobs[0].f1 > jobs[0].f0:
@@ -1300,22 +1276,55 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                 geometry_worker = _threading().Thread(target=gtask, daemon=True)
                 geometry_worker.start()
             with nogil:
-                # ---- corners sorted by position (a stable counting sort); vend[v] = start
-                # of v, and after the fill the end of v (the start of v + 1)
-                base = 0
-                for v in range(nv):
-                    k = vend[v]
-                    if k > kmax:
-                        kmax = k
-                    vend[v] = <int32_t>base
-                    base += k
-                for c in range(nc):
-                    v = cp[c]
-                    slot[vend[v]] = <int32_t>c
-                    vend[v] += 1
-                _geometry_range(&jobs[1])
+                # ---- checks, corners per position, faces repeating a position: one pass
+                if tri and not bad:
+                    for f in range(nf):
+                        a = cp[3 * f]
+                        b = cp[3 * f + 1]
+                        ww = cp[3 * f + 2]
+                        if a < 0 or a >= nv or b < 0 or b >= nv or ww < 0 or ww >= nv:
+                            bad = 1
+                            break
+                        vend[a] += 1
+                        vend[b] += 1
+                        vend[ww] += 1
+                        repeats += (a == b) + (b == ww) + (ww == a)
+                elif not bad:
+                    for f in range(nf):
+                        first = fs[f]
+                        last = fs[f + 1] - 1
+                        for c in range(first, last + 1):
+                            a = cp[c]
+                            if a < 0 or a >= nv:
+                                bad = 1
+                                break
+                            vend[a] += 1
+                            corner_face[c] = <int32_t>f
+                            repeats += a == cp[c + 1 if c < last else first]
+                        if bad:
+                            break
+                if given and not bad:
+                    for f in range(nf):
+                        n_degenerate += F.deg[f] != 0
+                if not bad:
+                    # ---- corners sorted by position (a stable counting sort); vend[v] = start
+                    # of v, and after the fill the end of v (the start of v + 1)
+                    base = 0
+                    for v in range(nv):
+                        k = vend[v]
+                        if k > kmax:
+                            kmax = k
+                        vend[v] = <int32_t>base
+                        base += k
+                    for c in range(nc):
+                        v = cp[c]
+                        slot[vend[v]] = <int32_t>c
+                        vend[v] += 1
+                    _geometry_range(&jobs[1])
         finally:
             _join([geometry_worker])
+        if bad or jobs[0].failed:
+            raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
         n_degenerate += jobs[0].n_degenerate + jobs[1].n_degenerate
         if repeats:
             where = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
