@@ -8,15 +8,20 @@ per step and a graph library for the fans; here each step is one pass:
     face_geometry(corner_position, face_start, positions, want_angles, want_vectors)
         -> (record (F, 4) float64: unit normal x, y, z (0 for a degenerate face) and |Newell
             vector|; degenerate (F,) uint8; angles (C,) or None; vectors (F, 3) or None;
-            is_triangles)
+            is_triangles, number of degenerate faces)
     vertex_normals(corner_position, face_start, positions, weight)
-        -> (normals (V, 3), only_degenerate (V,) uint8, cancelled): face geometry and the
-           weighted sums fused in one pass over the faces, no per-face array at all
-    corner_fans(corner_position, face_start, n_positions, record, degenerate, groups,
-                cos_crease, use_crease, weight, angles, dedup)
+        -> (normals (V, 3), only_degenerate (V,) uint8, cancelled, degenerate faces): face
+           geometry and the weighted sums fused in one pass over the faces, no per-face array
+    corner_fans(corner_position, face_start, positions, record, degenerate, angles, groups,
+                cos_crease, use_crease, weight, dedup, threads=0, corner_rows=False)
         -> (index (C,) int64, normals (n, 3), stats): the fan split and the fan normals; with
-           dedup, normals holds each distinct normal once and index points into it
+           dedup, normals holds each distinct normal once and index points into it; the face
+           geometry is computed here unless given; large meshes use two threads
     unique_rows(rows) -> (table (m, 3), inverse (n,) int64): rows deduplicated bit for bit
+
+Threads: plain Python threads running nogil loops over disjoint outputs (each with its own
+scratch on its own cache lines), always joined before anything they use is freed; the result is
+the same bits whatever the number of threads.
 
 weight: 0 uniform, 1 area, 2 angle. The rules (degenerate faces, cancelled sums, the face alone
 in a fan, orphan corners of degenerate faces) are those of ops/normals.py's module docstring.
