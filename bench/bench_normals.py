@@ -65,8 +65,8 @@ def run(report):
         report.ratio(f"pyvista / meshtool normals() op ({crease:g})", theirs, full, ">= 3")
         native = ops._native()
         if native is not None:  # for the record: the split-normal kernel on one thread
-            one, _ = best_of(lambda c=crease: ops._fans_native(native, mesh, "uniform", c, True,
-                                                               True, threads=1), 3)
+            one, _ = best_of(lambda c=crease, k=native: ops._fans_native(
+                k, mesh, "uniform", c, True, True, threads=1), 3)
             report.row(f"meshtool split-normal kernel, one thread (crease {crease:g})", one)
 
     default, _ = best_of(lambda: ops.normals(mesh), 3)
