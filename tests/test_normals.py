@@ -677,25 +677,29 @@ def test_native_kernel_rejects_inconsistent_arrays():
     assert stats == (3, 0, 0, 0, 3, 0, 0)  # 3 fans, one distinct normal, 3 boundary edges
 
 
-def test_native_fans_high_valence_vertex():
-    """A disc fanned from its centre by 300 triangles (the slot sort switches to heap sort),
-    wavy so that a crease splits it into sectors."""
+@pytest.mark.parametrize("k", [300, 1200])
+def test_native_fans_high_valence_vertex(k):
+    """A disc fanned from its centre by k triangles, wavy so that a crease splits it into
+    sectors: 300 corners at the centre take the O(k) edge matching, 1200 (more than it takes)
+    the sorted edge slots (heap sort) and the union-find; a degenerate sliver at the centre also
+    sends it there."""
     if N._native() is None:
         pytest.skip("native extension not built")
-    k = 300
     a = np.linspace(0, 2 * np.pi, k, endpoint=False)
     rim = np.stack([np.cos(a), np.sin(a), 0.3 * np.sin(6 * a)], 1)
     pos = np.vstack([[0, 0, 0], rim])
     faces = [[0, 1 + j, 1 + (j + 1) % k] for j in range(k)]
-    mesh = Mesh.from_polygons(pos, faces)
-    for crease in (180.0, 1.0, 0.5):
-        geom = N._Geometry(mesh, angles=True)
-        fn_a, fan_a, st_a = N._corner_normals(geom, "angle", crease, True, use_native=True)
-        fn_b, fan_b, st_b = N._corner_normals(geom, "angle", crease, True, use_native=False)
-        assert _same_partition(fan_a, fan_b) and st_a == st_b
-        np.testing.assert_allclose(fn_a[fan_a], fn_b[fan_b], atol=1e-12)
-    assert N.corner_fans(mesh)[0] == 1 + k  # the centre is one fan, each rim vertex one
-    assert N.corner_fans(mesh, crease=0.5)[0] > 1 + k
+    disc = Mesh.from_polygons(pos, faces)
+    sliver = Mesh.from_polygons(np.vstack([pos, [2 * rim[0]]]), faces + [[0, 1, k + 1]])
+    for mesh in (disc, sliver):
+        for crease in (180.0, 1.0, 0.5):
+            geom = N._Geometry(mesh, angles=True)
+            fn_a, fan_a, st_a = N._corner_normals(geom, "angle", crease, True, use_native=True)
+            fn_b, fan_b, st_b = N._corner_normals(geom, "angle", crease, True, use_native=False)
+            assert _same_partition(fan_a, fan_b) and st_a == st_b
+            np.testing.assert_allclose(fn_a[fan_a], fn_b[fan_b], atol=1e-12)
+    assert N.corner_fans(disc)[0] == 1 + k  # the centre is one fan, each rim vertex one
+    assert N.corner_fans(disc, crease=0.5)[0] > 1 + k
 
 
 @pytest.mark.parametrize("seed", range(3))
