@@ -31,6 +31,8 @@ strictly from 0 to C and that per-face / per-corner arrays have F / C rows; ever
 comes from loop counters or tables built here.
 """
 
+import threading as _threading_module
+
 import numpy as np
 
 cimport numpy as cnp
@@ -220,12 +222,47 @@ cdef int _check_connectivity(const int64_t[::1] corner_position, const int64_t[:
     return 0
 
 
+# Scratch memory is reused between calls: fresh memory costs a page fault and the kernel's
+# zeroing per page, about a third of the time of a call on a 1M-triangle mesh. A call takes its
+# buffers out of the pool (so concurrent calls never share one) and gives them back at its end;
+# the pool keeps at most SCRATCH_KEEP bytes.
+_scratch = []
+_scratch_lock = _threading_module.Lock()
+SCRATCH_KEEP = 1 << 29
+
+
 cdef void* _buffer(list keep, Py_ssize_t nbytes, bint zero=False) except NULL:
-    """Scratch memory owned by a numpy array kept in `keep`: numpy asks for transparent huge
-    pages on large blocks, which saves most of the page faults of fresh memory."""
-    arr = (np.zeros if zero else np.empty)(max(nbytes, 8), dtype=np.uint8)
+    """Scratch memory owned by a numpy array (from the pool, or new: numpy asks for transparent
+    huge pages on large blocks) recorded in `keep`, to go back to the pool by _release(keep)."""
+    cdef Py_ssize_t n = max(nbytes, 8), i, best = -1
+    cdef void* data
+    arr = None
+    with _scratch_lock:
+        for i in range(len(_scratch)):
+            if _scratch[i].nbytes >= n and (best < 0 or _scratch[i].nbytes < _scratch[best].nbytes):
+                best = i
+        if best >= 0 and _scratch[best].nbytes <= 2 * n + (1 << 20):
+            arr = _scratch.pop(best)
+    if arr is None:
+        arr = np.empty(n, dtype=np.uint8)
     keep.append(arr)
-    return cnp.PyArray_DATA(arr)
+    data = cnp.PyArray_DATA(arr)
+    if zero:
+        memset(data, 0, n)
+    return data
+
+
+def _release(list keep):
+    """Give a call's scratch arrays back to the pool (the largest first, up to SCRATCH_KEEP)."""
+    with _scratch_lock:
+        pool = sorted(_scratch + keep, key=lambda a: a.nbytes, reverse=True)
+        _scratch.clear()
+        total = 0
+        for arr in pool:
+            if total + arr.nbytes <= SCRATCH_KEEP:
+                _scratch.append(arr)
+                total += arr.nbytes
+    keep.clear()
 
 
 cdef const double* _positions(const double[:, ::1] positions) except NULL:
@@ -312,7 +349,7 @@ def vertex_normals(const int64_t[::1] corner_position, const int64_t[::1] face_s
     cdef int64_t first
     cdef bint good
     cdef Py_ssize_t cancelled = 0, n_degenerate = 0
-    if True:
+    try:
         with nogil:
             for f in range(nf):
                 first = fs[f]
@@ -369,6 +406,8 @@ def vertex_normals(const int64_t[::1] corner_position, const int64_t[::1] face_s
                     out[v, 0] = a.sx / length
                     out[v, 1] = a.sy / length
                     out[v, 2] = a.sz / length
+    finally:
+        _release(keep)
     return out_arr, only_degenerate_arr, int(cancelled), int(n_degenerate)
 
 
@@ -394,6 +433,7 @@ cdef struct Table:
     int shift               # slot of hash h: h >> shift
     double* rows            # n rows of 3 (owned by the caller)
     Py_ssize_t n
+    bint owned              # slot was malloc'ed here (else it is pool scratch)
 
 
 cdef inline uint64_t _bits(double x) noexcept nogil:
@@ -411,13 +451,19 @@ cdef inline uint64_t _hash(double x, double y, double z) noexcept nogil:
     return h * <uint64_t>0xBF58476D1CE4E5B9
 
 
-cdef int _table_init(Table* t, Py_ssize_t expected, double* rows) except -1:
+cdef int _table_init(Table* t, Py_ssize_t expected, double* rows, list keep=None) except -1:
+    """An empty table for about `expected` rows (its slots from the scratch pool with keep)."""
     cdef uint64_t cap = 64
     cdef int bits = 6
     while cap < <uint64_t>(2 * expected):
         cap <<= 1
         bits += 1
-    t.slot = <int64_t*>malloc(cap * sizeof(int64_t))
+    if keep is not None:
+        t.slot = <int64_t*>_buffer(keep, cap * sizeof(int64_t))
+        t.owned = 0
+    else:
+        t.slot = <int64_t*>malloc(cap * sizeof(int64_t))
+        t.owned = 1
     if t.slot == NULL:
         raise MemoryError()
     memset(t.slot, 0xFF, cap * sizeof(int64_t))
@@ -441,8 +487,10 @@ cdef int _table_grow(Table* t) noexcept nogil:
     if slot == NULL:
         return -1
     memset(slot, 0xFF, cap * sizeof(int64_t))
-    free(t.slot)
+    if t.owned:
+        free(t.slot)
     t.slot = slot
+    t.owned = 1
     t.mask = cap - 1
     t.shift -= 1
     for r in range(t.n):
@@ -1233,6 +1281,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef int32_t* where = NULL
     cdef int32_t* fan_row = NULL  # dedup: the table row of each fan row
     table.slot = NULL
+    table.owned = 0
     memset(&F, 0, sizeof(Fans))
     ranges = <Range*>calloc(2, sizeof(Range))
     if ranges == NULL:
@@ -1364,7 +1413,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
             _work_alloc(&ranges[t].w, kmax)
         if dedup:
             fan_row = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
-            _table_init(&table, nv, out)
+            _table_init(&table, nv, out, keep)
         workers = []
         try:
             for t in range(1, n_ranges):
@@ -1433,7 +1482,9 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
         if failed:
             raise MemoryError()
     finally:
-        free(table.slot)
+        if table.owned:
+            free(table.slot)
+        _release(keep)  # every worker has been joined: nothing uses the scratch any more
         for t in range(2):
             _work_free(&ranges[t].w)
         free(ranges)
