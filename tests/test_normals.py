@@ -886,3 +886,27 @@ def test_native_threads_geometry_and_output_modes_agree_bit_for_bit():
                 out = N.normals(mesh, weight, 12.0)
             np.testing.assert_array_equal(N.corner_normals(mesh, weight, 12.0),
                                           corner_vectors(out) + 0.0)
+
+
+def test_concurrent_calls_share_no_scratch():
+    """The kernels' scratch pool hands each call its own buffers: calls from several Python
+    threads at once give exactly the results of the same calls one after the other."""
+    import threading
+
+    meshes = [uv_sphere(20 + 3 * i, 24 + 2 * i, triangles=i % 2 == 0) for i in range(6)]
+    expected = [(N.normals(m, crease=20.0), N.vertex_normals(m, "area")) for m in meshes]
+    results = [None] * len(meshes)
+
+    def work(i):
+        for _ in range(5):
+            results[i] = (N.normals(meshes[i], crease=20.0), N.vertex_normals(meshes[i], "area"))
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(len(meshes))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for (out, vn), (want, want_vn) in zip(results, expected):
+        np.testing.assert_array_equal(out.normals, want.normals)
+        np.testing.assert_array_equal(out.corner_normal, want.corner_normal)
+        np.testing.assert_array_equal(vn, want_vn)
