@@ -906,7 +906,7 @@ def test_concurrent_calls_share_no_scratch():
         t.start()
     for t in threads:
         t.join()
-    for (out, vn), (want, want_vn) in zip(results, expected):
+    for (out, vn), (want, want_vn) in zip(results, expected, strict=True):
         np.testing.assert_array_equal(out.normals, want.normals)
         np.testing.assert_array_equal(out.corner_normal, want.corner_normal)
         np.testing.assert_array_equal(vn, want_vn)
