@@ -910,3 +910,18 @@ def test_concurrent_calls_share_no_scratch():
         np.testing.assert_array_equal(out.normals, want.normals)
         np.testing.assert_array_equal(out.corner_normal, want.corner_normal)
         np.testing.assert_array_equal(vn, want_vn)
+
+
+def test_cli_faceless_inputs_are_written_unchanged(tmp_path, meshtool_cli):
+    """Lines and points only, or nothing at all: no normals to make, and no crash."""
+    src = tmp_path / "lp.obj"
+    src.write_bytes(b"v 0 0 0\nv 1 0 0\nv 1 1 0\nl 1 2 3\np 1\n")
+    empty = tmp_path / "empty.obj"
+    empty.write_bytes(b"")
+    for path in (src, empty):
+        for mode in ("corner", "vertex", "face"):
+            code, out, err = meshtool_cli("normals", path, "--mode", mode)
+            assert code == 0, err
+            assert "0 of 0 corners set" in err
+            again = meshtool.parse_obj(out)
+            assert again.n_lines == (1 if path == src else 0) and again.n_faces == 0

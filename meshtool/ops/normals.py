@@ -873,7 +873,8 @@ def normals_with_report(mesh: Mesh, weight: str = "angle", crease: float = 180.0
               "faces": mesh.n_faces, "corners": mesh.n_corners, "degenerate_faces": 0}
     if mesh.n_faces == 0:
         out = mesh if keep else mesh.replace(normals=np.zeros((0, 3)))
-        report.update(normals=len(out.normals), corners_set=0)
+        report.update(normals=len(out.normals), corners_set=0, fans=0, sharp_edges=0,
+                      boundary_edges=0, nonmanifold_edges=0)
         return out, report
     native = _native()
     if native is not None and mode != "face":
