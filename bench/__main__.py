@@ -1,9 +1,9 @@
 """Run the benchmarks: python -m bench [NAME ...]  (NAME: io, index, normals, ... ; default all).
 
-Each bench/bench_NAME.py defines run(report). numpy's transparent-huge-page advice is turned off
-for the whole run, as the meshtool command line does, so in-process figures of every library
-match what a command sees. Inputs are generated deterministically under
-bench/out/ (cached between runs). Figures are printed as one table per benchmark.
+Each bench/bench_NAME.py defines run(report). In-process rows run with numpy's defaults, as a
+library user has them; rows that run the `meshtool` command get what the command line sets up
+(it turns numpy's huge-page advice off: see meshtool.cli._no_huge_pages). Inputs are generated
+deterministically under bench/out/ (cached between runs). Figures print as one table per benchmark.
 """
 
 import importlib
@@ -22,10 +22,6 @@ def main(argv):
     unknown = [n for n in wanted if n not in names]
     if unknown:
         sys.exit(f"unknown benchmark(s): {', '.join(unknown)}; have: {', '.join(names)}")
-    # as the meshtool command does (see meshtool.cli._no_huge_pages), for every library alike
-    from meshtool.cli import _no_huge_pages
-
-    _no_huge_pages()
     common.print_machine()
     t0 = time.perf_counter()
     for name in wanted:

@@ -51,7 +51,7 @@ def run(report):
                f"{result['faces']} faces, ok={result['ok']}")
     report.ratio("uv-check / convert", best_check, best_convert, "<= 2.5")
 
-    # in process: where the time goes (numpy's huge-page advice is off for the whole bench run)
+    # in process: where the time goes (numpy defaults, as a library user has them)
     import meshtool
     from meshtool.ops.uv import analyze_uv
     from meshtool.refs.uv import BRUTE_FORCE_LIMIT, _window, brute_force_overlaps, igl_face_areas
