@@ -68,6 +68,28 @@ def output_options(precision: bool = True):
     return decorate
 
 
+def parse_numbers(text: str, counts, what: str, ctx=None, param=None) -> list[float]:
+    """'1,2,3' (or '1 2 3') -> [1.0, 2.0, 3.0]; a usage error naming `what` unless there are
+    len in `counts` numbers."""
+    parts = [p for p in text.replace(",", " ").split() if p]
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise click.BadParameter(f"'{text}': {what}", ctx=ctx, param=param) from None
+    if len(values) not in counts:
+        raise click.BadParameter(f"'{text}': {what}", ctx=ctx, param=param)
+    return values
+
+
+def numbers_callback(counts, what: str):
+    """A click option callback parsing a comma list with parse_numbers (None stays None)."""
+
+    def callback(ctx, param, value):
+        return None if value is None else parse_numbers(value, counts, what, ctx, param)
+
+    return callback
+
+
 def quiet() -> bool:
     ctx = click.get_current_context(silent=True)
     return bool(ctx and (ctx.find_root().obj or {}).get("quiet"))

@@ -8,7 +8,6 @@ import click
 
 from ..errors import InputError
 from . import common
-from .implicit import _numbers
 
 
 def read_volume(path: str):
@@ -80,9 +79,11 @@ def read_volume(path: str):
 @click.argument("volume", type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("--iso", type=float, default=0.0, show_default=True,
               help="The iso value; a sample is inside when it is < ISO.")
-@click.option("--spacing", metavar="SX,SY[,SZ]", callback=_numbers((2, 3), "expected SX,SY,SZ (or SX,SY)"),
+@click.option("--spacing", metavar="SX,SY[,SZ]",
+              callback=common.numbers_callback((2, 3), "expected SX,SY,SZ (or SX,SY)"),
               help="Grid step per axis (default: the file's, or 1).")
-@click.option("--origin", metavar="OX,OY[,OZ]", callback=_numbers((2, 3), "expected OX,OY,OZ (or OX,OY)"),
+@click.option("--origin", metavar="OX,OY[,OZ]",
+              callback=common.numbers_callback((2, 3), "expected OX,OY,OZ (or OX,OY)"),
               help="Position of the first sample (default: the file's, or 0).")
 @common.output_options()
 @click.option("--crosscheck", is_flag=True,

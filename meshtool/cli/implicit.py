@@ -7,24 +7,9 @@ import click
 from . import common
 
 
-def _numbers(counts, what):
-    def convert(ctx, param, value):
-        if value is None:
-            return None
-        parts = [p for p in value.replace(",", " ").split() if p]
-        try:
-            numbers = [float(p) for p in parts]
-        except ValueError:
-            raise click.BadParameter(f"'{value}': {what}", ctx=ctx, param=param) from None
-        if len(numbers) not in counts:
-            raise click.BadParameter(f"'{value}': {what}", ctx=ctx, param=param)
-        return numbers
-
-    return convert
-
-
 def _resolution(ctx, param, value):
-    numbers = _numbers((1, 3), "expected N or NX,NY,NZ (grid points per axis)")(ctx, param, value)
+    numbers = common.numbers_callback((1, 3), "expected N or NX,NY,NZ (grid points per axis)")(
+        ctx, param, value)
     if any(not n.is_integer() or n < 2 for n in numbers):
         raise click.BadParameter(f"'{value}': grid points per axis must be whole numbers >= 2",
                                  ctx=ctx, param=param)
@@ -34,7 +19,7 @@ def _resolution(ctx, param, value):
 @click.command("implicit")
 @click.argument("expr", metavar="EXPR")
 @click.option("--bounds", required=True, metavar="X0,Y0,Z0,X1,Y1,Z1",
-              callback=_numbers((6,), "expected 6 numbers X0,Y0,Z0,X1,Y1,Z1"),
+              callback=common.numbers_callback((6,), "expected 6 numbers X0,Y0,Z0,X1,Y1,Z1"),
               help="The box sampled: its lower and upper corner.")
 @click.option("--resolution", default="64", show_default=True, metavar="N|NX,NY,NZ", callback=_resolution,
               help="Grid points per axis (N - 1 cells), the first and last on the bounds.")

@@ -31,17 +31,6 @@ class OrderedStepsCommand(click.Command):
         return parser
 
 
-def _numbers(text: str, param, ctx, counts, what: str) -> list[float]:
-    parts = [p for p in text.replace(",", " ").split() if p]
-    try:
-        values = [float(p) for p in parts]
-    except ValueError:
-        raise click.BadParameter(f"'{text}': {what}", ctx=ctx, param=param) from None
-    if len(values) not in counts:
-        raise click.BadParameter(f"'{text}': {what}", ctx=ctx, param=param)
-    return values
-
-
 class NumbersType(click.ParamType):
     """Comma- (or space-) separated numbers, as many as one of `counts`."""
 
@@ -55,7 +44,7 @@ class NumbersType(click.ParamType):
     def convert(self, value, param, ctx):
         if isinstance(value, (list, tuple)):
             return value
-        return _numbers(value, param, ctx, self.counts, self.what)
+        return common.parse_numbers(value, self.counts, self.what, ctx, param)
 
 
 class RotateType(click.ParamType):
@@ -69,9 +58,9 @@ class RotateType(click.ParamType):
             return value
         head, _, rest = value.partition(",")
         if head.strip().lower() in ("x", "y", "z"):
-            deg = _numbers(rest, param, ctx, (1,), "expected AXIS,DEGREES with AXIS x, y or z")
+            deg = common.parse_numbers(rest, (1,), "expected AXIS,DEGREES with AXIS x, y or z", ctx, param)
             return (head.strip().lower(), deg[0])
-        nums = _numbers(value, param, ctx, (4,), "expected x|y|z,DEGREES or AX,AY,AZ,DEGREES")
+        nums = common.parse_numbers(value, (4,), "expected x|y|z,DEGREES or AX,AY,AZ,DEGREES", ctx, param)
         if not any(nums[:3]):
             self.fail(f"'{value}': the rotation axis (0, 0, 0) has no direction", param, ctx)
         return (tuple(nums[:3]), nums[3])
@@ -91,7 +80,7 @@ class ShearType(click.ParamType):
         if len(axes) != 2 or any(a not in "xyz" for a in axes) or axes[0] == axes[1]:
             self.fail(f"'{value}': expected AB,K with A, B two different axes of x, y, z "
                       "(a += K * b)", param, ctx)
-        k = _numbers(rest, param, ctx, (1,), "expected AB,K (for example xy,0.5: x += 0.5 y)")
+        k = common.parse_numbers(rest, (1,), "expected AB,K (for example xy,0.5: x += 0.5 y)", ctx, param)
         return (axes, k[0])
 
 

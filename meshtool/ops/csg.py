@@ -59,6 +59,7 @@ import numpy as np
 
 from ..errors import InputError, warn
 from ..mesh import Mesh
+from . import native
 from .topology import EdgeTopology
 
 OPS = ("union", "intersection", "difference")
@@ -71,12 +72,7 @@ _I32 = np.int32
 
 # ---------------------------------------------------------------------------------------- helpers
 def _native():
-    try:
-        from . import _csg
-    except ImportError as exc:  # the package build compiles it; an in-tree checkout may not have yet
-        raise ImportError("meshtool.ops._csg is not compiled: run `make build` "
-                          "(or pip install -e .)") from exc
-    return _csg
+    return native("_csg")
 
 
 def _plural(n: int, word: str) -> str:

@@ -49,6 +49,7 @@ import numpy as np
 
 from ..errors import warn
 from ..mesh import Mesh
+from . import native
 from .geometry import face_vectors
 
 WEIGHTS = ("uniform", "area", "angle")
@@ -656,11 +657,7 @@ def _positions(mesh: Mesh) -> np.ndarray:
 
 def _native():
     """The compiled fan kernel (ops/_normals.pyx), or None when the extension is not built."""
-    try:
-        from . import _normals
-    except ImportError:  # pragma: no cover - a source checkout without `make build`
-        return None
-    return _normals
+    return native("_normals", required=False)
 
 
 _WEIGHT_CODE = {"uniform": 0, "area": 1, "angle": 2}

@@ -24,14 +24,11 @@ import math
 
 import numpy as np
 
+from . import native
+
 
 def _native():
-    try:
-        from . import _weld
-    except ImportError as exc:  # the package build compiles it; an in-tree checkout may not have yet
-        raise ImportError("meshtool.ops._weld is not compiled: run `make build` "
-                          "(or pip install -e .)") from exc
-    return _weld
+    return native("_weld")
 
 
 def unique_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
