@@ -29,6 +29,8 @@ import numpy as np
 cimport numpy as cnp
 from libc.math cimport floor
 from libc.stdint cimport int64_t, uint64_t
+
+from meshtool.ops._hashing cimport mix64
 from libc.stdlib cimport free, malloc, realloc
 
 cnp.import_array()
@@ -309,16 +311,6 @@ def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, c
     return _take(&buf)
 
 
-cdef inline uint64_t _mix(uint64_t h) noexcept nogil:
-    # splitmix64 finalizer
-    h ^= h >> 30
-    h *= <uint64_t>0xBF58476D1CE4E5B9
-    h ^= h >> 27
-    h *= <uint64_t>0x94D049BB133111EB
-    h ^= h >> 31
-    return h
-
-
 cdef int64_t CHAIN_LIMIT = 64
 
 
@@ -497,7 +489,7 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                     edge_next[e] = head[lo]
                     head[lo] = e
             else:  # a vertex of huge degree (a fan's centre): its edges go through the hash table
-                slot = _mix(_mix(<uint64_t>lo ^ <uint64_t>0x9E3779B97F4A7C15) ^ <uint64_t>hi) & mask
+                slot = mix64(mix64(<uint64_t>lo ^ <uint64_t>0x9E3779B97F4A7C15) ^ <uint64_t>hi) & mask
                 while True:
                     e = table[slot]
                     if e < 0:
@@ -561,7 +553,7 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                     wedge_head[a] = w
                     continue
             else:
-                slot = _mix(_mix(<uint64_t>a ^ <uint64_t>0x2545F4914F6CDD1D) ^ <uint64_t>ua) & wmask
+                slot = mix64(mix64(<uint64_t>a ^ <uint64_t>0x2545F4914F6CDD1D) ^ <uint64_t>ua) & wmask
                 while True:
                     w = wedge_table[slot]
                     if w < 0 or (wedge_pos[w] == a and wedge_uv[w] == ua):

@@ -29,19 +29,11 @@ from libc.math cimport INFINITY, fabs, floor
 from libc.string cimport memcpy
 from libc.stdint cimport int32_t, int64_t, uint64_t
 
+from meshtool.ops._hashing cimport mix64
+
 cnp.import_array()
 
 cdef double CELL_LIMIT = 2305843009213693952.0  # 2**61
-
-
-cdef inline uint64_t _mix(uint64_t h) noexcept nogil:
-    # splitmix64 finalizer: every input bit affects every output bit
-    h ^= h >> 30
-    h *= <uint64_t>0xBF58476D1CE4E5B9
-    h ^= h >> 27
-    h *= <uint64_t>0x94D049BB133111EB
-    h ^= h >> 31
-    return h
 
 
 cdef inline uint64_t _bits(double x) noexcept nogil:
@@ -80,7 +72,7 @@ def unique_rows_first(const double[:, ::1] X):
         for i in range(n):
             h = <uint64_t>0x9E3779B97F4A7C15
             for j in range(k):
-                h = _mix(h ^ _bits(X[i, j]))
+                h = mix64(h ^ _bits(X[i, j]))
             slot = h & mask
             while True:
                 cluster = table[slot]
@@ -117,7 +109,7 @@ cdef inline uint64_t _cell_hash(const int64_t* key, Py_ssize_t m) noexcept nogil
     cdef uint64_t h = <uint64_t>0x9E3779B97F4A7C15
     cdef Py_ssize_t j
     for j in range(m):
-        h = _mix(h ^ <uint64_t>key[j])
+        h = mix64(h ^ <uint64_t>key[j])
     return h
 
 
