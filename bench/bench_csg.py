@@ -64,9 +64,9 @@ def _pyvista_job(a: Path, b: Path, out: Path):
 
 def run(report):
     import meshtool
+    from meshtool.core.geometry import signed_volume
+    from meshtool.core.topology import topology_report
     from meshtool.ops.csg import csg
-    from meshtool.ops.geometry import signed_volume
-    from meshtool.ops.topology import topology_report
 
     a_path, b_path = inputs()
     a, b = meshtool.read_obj(a_path), meshtool.read_obj(b_path)

@@ -46,8 +46,8 @@ def _time_trimesh(make, n, **merge_kw):
 def run(report):
     import igl
 
+    from meshtool.core.rows import weld_rows
     from meshtool.ops.index import convert
-    from meshtool.ops.weld import weld_rows
 
     big = big_mesh()
     t_soup, soup = best_of(lambda: convert(big, index="soup"), 1)

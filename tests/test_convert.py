@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 import meshtool
 from meshtool import Mesh, MeshtoolWarning
+from meshtool.core.rows import weld_directions, weld_rows
 from meshtool.ops.index import convert, convert_with_report
-from meshtool.ops.weld import weld_directions, weld_rows
 
 # ------------------------------------------------------------------------------------ meshes
 
@@ -37,7 +37,9 @@ def first_use_order(mesh: Mesh) -> Mesh:
                     changes[extra] = getattr(mesh, extra)[order]
         for u in users:
             idx = getattr(mesh, u)
-            changes[u] = np.where(idx >= 0, mapping[np.maximum(idx, 0)], -1)
+            # an attribute no corner has (empty table, every index -1) stays -1
+            picked = mapping[np.maximum(idx, 0)] if len(mapping) else np.full(len(idx), -1)
+            changes[u] = np.where(idx >= 0, picked, -1)
     return mesh.replace(**changes)
 
 

@@ -5,12 +5,12 @@ import pytest
 from conftest import run_meshtool
 
 import meshtool
+from meshtool.core.geometry import face_unit_normals, signed_volume
+from meshtool.core.topology import topology_report
 from meshtool.errors import InputError
 from meshtool.mesh import Mesh
 from meshtool.ops.csg import csg, flip_faces
-from meshtool.ops.geometry import face_unit_normals, signed_volume
 from meshtool.ops.primitives import uv_sphere
-from meshtool.ops.topology import topology_report
 
 # ------------------------------------------------------------------------------------------ shapes
 BOX_QUADS = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]])

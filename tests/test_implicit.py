@@ -9,11 +9,11 @@ import pytest
 from click.testing import CliRunner
 
 from meshtool.cli import main
+from meshtool.core.geometry import face_areas
+from meshtool.core.topology import topology_report
 from meshtool.errors import InputError
-from meshtool.ops.geometry import face_areas
 from meshtool.ops.implicit import implicit
 from meshtool.ops.marching import marching_cubes
-from meshtool.ops.topology import topology_report
 
 BOX = (-1.5, -1.5, -1.5, 1.5, 1.5, 1.5)
 
@@ -153,10 +153,10 @@ def test_cli_implicit_errors(args, code, fragment, tmp_path):
     assert not out.exists()
 
 
-def test_cli_implicit_crosscheck_passes():
+def test_cli_implicit_crosscheck_passes(tmp_path):
     pytest.importorskip("igl")
     code, text = run("implicit", "sphere(1) + 0.05*sin(7*x)", "--bounds", "-1.5,-1.5,-1.5,1.5,1.5,1.5",
-                     "--resolution", "28", "-o", "/dev/null", "--crosscheck")
+                     "--resolution", "28", "-o", tmp_path / "out.obj", "--crosscheck")
     assert code == 0, text
     assert "crosscheck: triangle count vs libigl marching_cubes: deviation 0" in text
     assert "FAIL" not in text
@@ -236,7 +236,7 @@ def test_cli_contour_reads_npy_from_stdin(tmp_path):
     assert result.exit_code == 3 and "<stdin>: not a .npy file" in result.output
 
 
-def test_cli_crosscheck_exits_1_when_the_mesh_deviates(monkeypatch):
+def test_cli_crosscheck_exits_1_when_the_mesh_deviates(monkeypatch, tmp_path):
     pytest.importorskip("igl")
     import meshtool.ops.implicit as implicit_module
 
@@ -249,7 +249,7 @@ def test_cli_crosscheck_exits_1_when_the_mesh_deviates(monkeypatch):
 
     monkeypatch.setattr(implicit_module, "implicit", shifted)
     code, text = run("implicit", "sphere(1)", "--bounds", "-1.5,-1.5,-1.5,1.5,1.5,1.5", "--resolution", "20",
-                     "-o", "/dev/null", "--crosscheck")
+                     "-o", tmp_path / "out.obj", "--crosscheck")
     assert code == 1, text
     assert "crosscheck: edge vertex positions vs libigl marching_cubes" in text and "FAIL" in text
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import meshtool
+from meshtool.core.topology import EdgeTopology, topology_report
 from meshtool.mesh import Mesh
-from meshtool.ops.topology import EdgeTopology, topology_report
 
 
 def test_cube_info(data):

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from meshtool.core.geometry import face_areas, signed_volume
+from meshtool.core.topology import EdgeTopology, topology_report
 from meshtool.errors import InputError
 from meshtool.ops import marching
-from meshtool.ops.geometry import face_areas, signed_volume
 from meshtool.ops.marching import chain_segments, marching_cubes, marching_cubes_slabs, marching_squares
-from meshtool.ops.topology import EdgeTopology, topology_report
 
 
 def _grid(n, lo=-1.5, hi=1.5):

@@ -9,8 +9,8 @@ import pytest
 
 import meshtool
 from meshtool import Mesh
+from meshtool.core.geometry import face_vectors
 from meshtool.ops import normals as N
-from meshtool.ops.geometry import face_vectors
 
 
 # ------------------------------------------------------------------------------------ meshes

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import meshtool
 from meshtool import InputError, Mesh
-from meshtool.ops.topology import topology_report
+from meshtool.core.topology import topology_report
 from meshtool.ops.transform import compose, rotation, scaling, shear, transform, translation
 
 CUBE_OBJ = b"""o box

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import meshtool
 from meshtool import InputError, Mesh, MeshtoolWarning
-from meshtool.ops.geometry import face_vectors, signed_volume
+from meshtool.core.geometry import face_vectors, signed_volume
 from meshtool.ops.triangulate import triangulate, triangulate_polygon
 
 

@@ -55,7 +55,7 @@ def command(operation, inputs, output, precision, fix_orientation, weld, crossch
 
         code = common.print_crosscheck(crosscheck_csg(operation, meshes, result, fix_orientation, names))
     common.write_mesh(result, output, precision)
-    from ..ops.geometry import signed_volume
+    from ..core.geometry import signed_volume
 
     common.report(f"csg {operation} of {len(meshes)} meshes: {result.n_faces} triangles, "
                   f"{len(result.positions)} positions, {len(result.texcoords)} texcoords, "

@@ -29,9 +29,9 @@ _CONTINUATION = re.compile(rb"\\\r*\n")
 
 
 def _native():
-    from . import _native
+    from ..core.native import load
 
-    return _native
+    return load("meshtool.obj._native")
 
 
 def parse_obj(data, source: str | None = None) -> Mesh:

@@ -28,7 +28,9 @@ _KEYWORD = {"object": b"o", "group": b"g", "material": b"usemtl"}
 
 def format_obj(mesh: Mesh, precision: int | None = None) -> bytes:
     """The OBJ text of `mesh`; precision None = shortest round-trip digits, else 0..17 decimals."""
-    from . import _native
+    from ..core.native import load
+
+    _native = load("meshtool.obj._native")
 
     if precision is not None and not 0 <= int(precision) <= 17:
         raise ValueError(f"precision must be between 0 and 17, is {precision}")

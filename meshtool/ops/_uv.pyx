@@ -30,7 +30,7 @@ cimport numpy as cnp
 from libc.math cimport floor
 from libc.stdint cimport int64_t, uint64_t
 
-from meshtool.ops._hashing cimport mix64
+from meshtool.core._hashing cimport mix64
 from libc.stdlib cimport free, malloc, realloc
 
 cnp.import_array()

@@ -57,10 +57,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.native import load as load_native
+from ..core.topology import EdgeTopology
 from ..errors import InputError, warn
 from ..mesh import Mesh
-from . import native
-from .topology import EdgeTopology
 
 OPS = ("union", "intersection", "difference")
 # edges sharper than this get split normals where csg fills in normals for faces without them
@@ -72,7 +72,7 @@ _I32 = np.int32
 
 # ---------------------------------------------------------------------------------------- helpers
 def _native():
-    return native("_csg")
+    return load_native("meshtool.ops._csg")
 
 
 def _plural(n: int, word: str) -> str:
@@ -290,7 +290,7 @@ def _other_quad_diagonals(mesh: Mesh, tri: Mesh) -> Mesh:
 def prepare_input(mesh: Mesh, source: str = "input", fix_orientation: bool = False) -> Mesh:
     """The triangle mesh csg hands to manifold3d: triangulated, degenerate triangles dropped, checked
     closed and oriented, flipped if inside out and fix_orientation (for references and tests)."""
-    from .geometry import signed_volume
+    from ..core.geometry import signed_volume
 
     tri = _triangles(mesh, source)
     volume = signed_volume(tri)
@@ -548,8 +548,8 @@ def _fill_missing_normals(mesh: Mesh) -> Mesh:
     missing = mesh.corner_normal[0::3] < 0
     if not missing.any() or missing.all():
         return mesh
+    from ..core.rows import unique_rows
     from .normals import corner_normals
-    from .weld import unique_rows
 
     normals = corner_normals(mesh.select_faces(missing), weight="angle", crease=FILL_CREASE_DEGREES)
     inverse, first = unique_rows(normals)  # the corners of one fan share one normal

@@ -103,7 +103,7 @@ def gradient_normals(expression, mesh: Mesh, step) -> np.ndarray:
     Where the gradient vanishes or is not finite (a crease or a flat spot of the formula) the
     area-weighted normal of the vertex's triangles is used instead.
     """
-    from .geometry import face_vectors
+    from ..core.geometry import face_vectors
 
     p = mesh.positions
     out = np.empty_like(p)

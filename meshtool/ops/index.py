@@ -40,9 +40,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.rows import unique_rows, weld_directions, weld_rows
 from ..errors import warn
 from ..mesh import Mesh
-from .weld import unique_rows, weld_directions, weld_rows
 
 LAYOUTS = ("multi", "single", "soup")
 

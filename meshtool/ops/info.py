@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.topology import topology_report
 from ..mesh import Mesh
-from .topology import topology_report
 
 
 def info(mesh: Mesh) -> dict:

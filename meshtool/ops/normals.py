@@ -47,10 +47,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.geometry import face_vectors
+from ..core.native import load as load_native
 from ..errors import warn
 from ..mesh import Mesh
-from . import native
-from .geometry import face_vectors
 
 WEIGHTS = ("uniform", "area", "angle")
 _BLOCK = 1 << 15  # faces per block of the triangle geometry pass (temporaries stay in cache)
@@ -657,7 +657,7 @@ def _positions(mesh: Mesh) -> np.ndarray:
 
 def _native():
     """The compiled fan kernel (ops/_normals.pyx), or None when the extension is not built."""
-    return native("_normals", required=False)
+    return load_native("meshtool.ops._normals", required=False)
 
 
 _WEIGHT_CODE = {"uniform": 0, "area": 1, "angle": 2}

@@ -32,9 +32,9 @@ import math
 
 import numpy as np
 
+from ..core.rows import unit_rows
 from ..errors import InputError
 from ..mesh import Mesh
-from .weld import unit_rows
 
 AXES = {"x": 0, "y": 1, "z": 2}
 _SINGULAR_RTOL = 1e-15

@@ -101,7 +101,9 @@ def triangulate_corners(mesh: Mesh, quality: bool = False):
 
     quads = np.flatnonzero(deg == 4)
     if len(quads):
-        from ._earcut import split_quads
+        from ..core.native import load
+
+        split_quads = load("meshtool.ops._earcut").split_quads
 
         # one native pass: the numpy version of this test (4 turns about the Newell vector per
         # quad) costs more than VTK's whole triangulate on a 1M-quad mesh
@@ -261,7 +263,9 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
     if len(cut) == 0:
         return not_simple
 
-    from ._earcut import earcut_batch
+    from ..core.native import load
+
+    earcut_batch = load("meshtool.ops._earcut").earcut_batch
 
     cdeg = kdeg[cut]
     # rows of the cut polygons' corners, and their original corner ids

@@ -59,10 +59,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core.geometry import face_areas
 from ..errors import InputError
 from ..mesh import Mesh, gather_ranges
 from . import uv_overlap
-from .geometry import face_areas
 
 CHECKS = ("missing", "out_of_range", "degenerate", "flipped", "overlap", "seams", "islands",
           "stretch", "padding")
@@ -439,7 +439,7 @@ def _weld(values: np.ndarray) -> np.ndarray:
     if not len(values):
         return np.zeros(0, dtype=np.int64)
     try:  # the native hash table of the weld op: O(N)
-        from .weld import unique_rows
+        from ..core.rows import unique_rows
 
         return unique_rows(values)[0]
     except ImportError:
@@ -459,10 +459,9 @@ def _uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face, corner_fa
     uv_id = _weld(np.ascontiguousarray(uv_all))
     kernel = None
     if native:
-        try:
-            from . import _uv as kernel
-        except ImportError:  # not built: the numpy path gives the same result
-            kernel = None
+        from ..core.native import load
+
+        kernel = load("meshtool.ops._uv", required=False)  # not built: numpy gives the same result
     cp, ct = mesh.corner_position, mesh.corner_texcoord
     if kernel is None:
         return _uv_edge_topology_numpy(mesh, uv_all, pos_id, uv_id, corner_next, corner_uv_face, corner_face)
@@ -536,7 +535,7 @@ def _weld_ids(rows: np.ndarray):
     """(id (N,), first (U,)) of equal integer rows, ids in first-occurrence order."""
     rows = np.ascontiguousarray(rows, dtype=np.float64)
     try:
-        from .weld import unique_rows
+        from ..core.rows import unique_rows
 
         return unique_rows(rows)
     except ImportError:

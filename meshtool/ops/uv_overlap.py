@@ -201,10 +201,9 @@ def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, native
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
     kernel = None
     if native:
-        try:
-            from . import _uv as kernel
-        except ImportError:  # not built: the numpy path gives the same pairs
-            kernel = None
+        from ..core.native import load
+
+        kernel = load("meshtool.ops._uv", required=False)  # not built: numpy gives the same pairs
     if kernel is None:
         live = np.flatnonzero(area != 0)
         ccw = tri[live]

@@ -26,11 +26,11 @@ import warnings
 
 import numpy as np
 
+from ..core.geometry import signed_volume
+from ..core.topology import EdgeTopology
 from ..errors import MeshtoolWarning
 from ..mesh import Mesh
 from ..ops.csg import csg, prepare_input
-from ..ops.geometry import signed_volume
-from ..ops.topology import EdgeTopology
 
 
 def _rel(a: float, b: float) -> float:

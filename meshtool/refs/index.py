@@ -81,7 +81,7 @@ def crosscheck_convert(mesh, tolerance: float, written=None) -> list[dict]:
     `written`: the output mesh when it is the exact multi layout of `mesh`; its position count is
     compared too (when positions carry no w or colours, which igl does not know).
     """
-    from ..ops.weld import unique_rows, weld_directions, weld_rows
+    from ..core.rows import unique_rows, weld_directions, weld_rows
 
     results = []
     positions = mesh.positions

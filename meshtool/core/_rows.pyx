@@ -29,7 +29,7 @@ from libc.math cimport INFINITY, fabs, floor
 from libc.string cimport memcpy
 from libc.stdint cimport int32_t, int64_t, uint64_t
 
-from meshtool.ops._hashing cimport mix64
+from meshtool.core._hashing cimport mix64
 
 cnp.import_array()
 

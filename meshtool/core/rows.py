@@ -24,11 +24,11 @@ import math
 
 import numpy as np
 
-from . import native
+from .native import load
 
 
 def _native():
-    return native("_weld")
+    return load("meshtool.core._rows")
 
 
 def unique_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
