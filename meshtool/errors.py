@@ -4,6 +4,8 @@ Ops raise these and never print; the CLI turns them into `meshtool: error: ...` 
 
     InputError   bad input data (parse error, index out of range, non-manifold input, bad expression)
                  -> exit 3; carries an optional source (file name) and line number for the message
+    OutputError  an output that cannot be written (a directory, read-only, disk full, closed
+                 stdout) -> exit 3; names the path the user gave (never a temporary file)
     MeshtoolWarning  something the user should hear about (unknown statements, dropped faces); ops
                  emit it with `warn(...)`, the CLI prints it to stderr unless -q
 """
@@ -45,6 +47,24 @@ class InputError(MeshtoolError):
 
     def __str__(self) -> str:
         return self.format()
+
+
+class OutputError(MeshtoolError, OSError):
+    """An output that cannot be written. `str()` gives `path: message`; also an OSError (with
+    errno when the system gave one) so that `except OSError` around a write catches it."""
+
+    exit_code = 3
+
+    def __init__(self, message: str, path: str, errno: int | None = None):
+        super().__init__(f"{path}: {message}")
+        self.message = message
+        self.path = path
+        self.errno = errno
+        self.strerror = message
+        self.filename = path
+
+    def __str__(self) -> str:
+        return f"{self.path}: {self.message}"
 
 
 class MeshtoolWarning(UserWarning):

@@ -17,7 +17,8 @@ from meshtool.mesh import Mesh
 from meshtool.obj import _native
 from meshtool.obj.reader import parse_obj
 from meshtool.obj.reference import format_obj_reference, parse_obj_reference
-from meshtool.obj.writer import format_obj, write_bytes_atomic, write_obj
+from meshtool.obj.writer import format_obj, write_obj
+from meshtool.output import write_bytes
 
 SETTINGS = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -154,11 +155,11 @@ def test_write_is_atomic(tmp_path, monkeypatch):
 
     monkeypatch.setattr(os, "replace", fail)
     with pytest.raises(OSError, match="disk full"):
-        write_bytes_atomic(b"new", str(path))
+        write_bytes(b"new", str(path))
     monkeypatch.undo()
     assert path.read_bytes() == b"old contents\n"
     assert os.listdir(tmp_path) == ["keep.obj"]
-    write_bytes_atomic(b"new", str(path))
+    write_bytes(b"new", str(path))
     assert path.read_bytes() == b"new"
     assert os.stat(path).st_mode & 0o777 == 0o640
     # a mesh that cannot be formatted writes nothing

@@ -4,12 +4,16 @@ Subcommands live one per module in this package and are imported only when invok
 --help), so start-up stays cheap. Each module defines `command`, a click.Command.
 
 Exit codes: 0 done / checks passed; 1 a check found problems; 2 usage error (click);
-3 bad input data or unusable file; 4 internal error (a bug: please report it with --debug output).
+3 bad input data or unusable file; 4 internal error (a bug: please report it with --debug output);
+128 + N killed by signal N (130 SIGINT, 129 SIGHUP, 143 SIGTERM), after removing any temporary
+output file (meshtool.output removes it when the exception a signal becomes passes through).
 """
 
 from __future__ import annotations
 
 import importlib
+import os
+import signal
 import sys
 import warnings
 
@@ -31,6 +35,17 @@ COMMANDS = {
 }
 
 EXIT_INTERNAL = 4
+# signals that end the command through an exception, so that `finally` and cleanup code runs
+# (SIGINT already does: KeyboardInterrupt)
+TERMINATING_SIGNALS = ("SIGTERM", "SIGHUP")
+
+
+class Terminated(BaseException):
+    """SIGTERM/SIGHUP as an exception (BaseException: no `except Exception` swallows it)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
 
 
 class LazyGroup(click.Group):
@@ -54,6 +69,14 @@ class LazyGroup(click.Group):
             raise
 
     def invoke(self, ctx):
+        _reserve_standard_fds()
+        previous = _install_signal_handlers()
+        try:
+            return self._invoke(ctx)
+        finally:
+            _restore_signal_handlers(previous)
+
+    def _invoke(self, ctx):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # numpy's RuntimeWarnings etc. are not for the user
             warnings.simplefilter("always", MeshtoolWarning)
@@ -75,6 +98,8 @@ class LazyGroup(click.Group):
                 raise
             except KeyboardInterrupt:
                 _fail(ctx, "interrupted", 130)
+            except Terminated as exc:
+                _fail(ctx, f"terminated by {signal.Signals(exc.signum).name}", 128 + exc.signum)
             except Exception as exc:  # a bug: say so, without a traceback unless --debug
                 _fail(ctx, f"internal error: {type(exc).__name__}: {exc} "
                       "(run with --debug for the traceback)", EXIT_INTERNAL)
@@ -86,8 +111,76 @@ def _fail(ctx, message: str, code: int):
         import traceback
 
         traceback.print_exc()
-    click.echo(f"meshtool: error: {message}", err=True)
+    try:
+        click.echo(f"meshtool: error: {message}", err=True)
+    except OSError:   # stderr gone too (a hung-up terminal): the exit code has to do
+        pass
     ctx.exit(code)
+
+
+def _terminate(signum, frame):
+    _ignore_further_signals()   # a second signal must not interrupt the cleanup of the first
+    raise Terminated(signum)
+
+
+def _interrupt(signum, frame):
+    _ignore_further_signals()
+    raise KeyboardInterrupt
+
+
+def _install_signal_handlers() -> dict:
+    """Turn SIGTERM and SIGHUP into Terminated (SIGINT stays KeyboardInterrupt), each ignoring
+    the signals after it; a signal the parent set to be ignored (nohup) stays ignored."""
+    previous = {}
+    wanted = [(signal.SIGINT, signal.default_int_handler, _interrupt)]
+    wanted += [(getattr(signal, n), signal.SIG_DFL, _terminate) for n in TERMINATING_SIGNALS
+               if hasattr(signal, n)]
+    for signum, default, handler in wanted:
+        try:
+            if signal.getsignal(signum) is default:
+                previous[signum] = signal.signal(signum, handler)
+        except ValueError:   # not the main thread (the CLI run in-process): leave signals alone
+            return previous
+    return previous
+
+
+def _ignore_further_signals() -> None:
+    for name in ("SIGINT", *TERMINATING_SIGNALS):
+        signum = getattr(signal, name, None)
+        if signum is not None:
+            try:
+                signal.signal(signum, signal.SIG_IGN)
+            except ValueError:
+                pass
+
+
+def _restore_signal_handlers(previous: dict) -> None:
+    for signum, handler in previous.items():
+        try:
+            signal.signal(signum, handler)
+        except ValueError:
+            pass
+
+
+def _reserve_standard_fds() -> None:
+    """Open /dev/null (without writing to it) on any of fds 0-2 the process started without.
+
+    Otherwise the next file opened (an input, a temporary output file) would get that number and
+    anything writing to "stdout" at the C level would write into it. sys.stdout stays None, so
+    meshtool itself still reports a closed stdout as the error it is."""
+    for fd, flags in ((0, os.O_RDONLY), (1, os.O_WRONLY), (2, os.O_WRONLY)):
+        try:
+            os.fstat(fd)
+            continue
+        except OSError:
+            pass
+        try:
+            null = os.open(os.devnull, flags)
+        except OSError:
+            return
+        if null != fd:
+            os.dup2(null, fd, inheritable=True)
+            os.close(null)
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
@@ -115,8 +208,6 @@ def _no_huge_pages():
 
 
 def _silence_stdout():
-    import os
-
     try:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

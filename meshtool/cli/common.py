@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
+import stat
 import sys
 import time
 
@@ -46,8 +48,11 @@ def global_options():
 
 
 def input_argument(multiple: bool = False):
-    """INPUT (or INPUT... with multiple=True); '-' or nothing means standard input."""
-    path = click.Path(dir_okay=False, allow_dash=True)
+    """INPUT (or INPUT... with multiple=True); '-' or nothing means standard input.
+
+    click checks nothing about the path (its checks exit 2): a missing file or a directory is
+    bad input, exit 3, said by read_input_bytes."""
+    path = click.Path(allow_dash=True)
     if multiple:
         return click.argument("inputs", nargs=-1, type=path, metavar="[INPUT]...")
     return click.argument("input", type=path, default="-", required=False)
@@ -61,11 +66,23 @@ def output_options(precision: bool = True):
             f = click.option("--precision", type=click.IntRange(0, 17), default=None, metavar="N",
                              help="Write at most N digits after the decimal point (default: the "
                                   "shortest digits that read back as the same float64).")(f)
-        f = click.option("-o", "--output", type=click.Path(dir_okay=False, allow_dash=True), default="-",
-                         help="Output file (default: standard output).")(f)
+        f = output_option()(f)
         return f
 
     return decorate
+
+
+def output_option(*names: str, help: str = "Output file (default: standard output).", default="-"):
+    """An output path option (-o/--output unless `names`): '' is a usage error, anything else
+    is checked when written (meshtool.output), so a directory or a read-only file exits 3."""
+    return click.option(*(names or ("-o", "--output")), type=click.Path(allow_dash=True),
+                        default=default, callback=_nonempty_path, help=help)
+
+
+def _nonempty_path(ctx, param, value):
+    if value is not None and value == "":
+        raise click.BadParameter("an empty file name (use '-' for standard output)", ctx=ctx, param=param)
+    return value
 
 
 def parse_numbers(text: str, counts, what: str, ctx=None, param=None) -> list[float]:
@@ -105,15 +122,32 @@ def read_input_bytes(path: str) -> bytes:
         if sys.stdin is None or sys.stdin.isatty():
             raise click.UsageError("no input: give a file name, or pipe an OBJ into standard input")
         return sys.stdin.buffer.read()
+    check_input_path(path)
     try:
         with open(path, "rb") as fh:
             return fh.read()
-    except FileNotFoundError:
-        raise InputError("no such file", path) from None
-    except IsADirectoryError:
-        raise InputError("is a directory", path) from None
-    except PermissionError:
-        raise InputError("permission denied", path) from None
+    except OSError as exc:
+        raise _input_os_error(path, exc) from None
+
+
+def check_input_path(path: str) -> None:
+    """InputError (exit 3) unless `path` names something that exists and is not a directory."""
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise _input_os_error(path, exc) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError("is a directory", path)
+
+
+def _input_os_error(path: str, exc: OSError) -> InputError:
+    if isinstance(exc, FileNotFoundError):
+        return InputError("no such file", path)
+    if isinstance(exc, IsADirectoryError):
+        return InputError("is a directory", path)
+    if isinstance(exc, PermissionError):
+        return InputError("permission denied", path)
+    return InputError(exc.strerror or str(exc), path)
 
 
 def read_mesh(path: str):
@@ -167,15 +201,33 @@ def _stderr_is_tty() -> bool:
 
 
 def write_bytes(data, output: str) -> None:
-    """Write `data` whole: to stdout, or to a temporary file beside OUTPUT renamed into place."""
-    if output in (None, "-"):
-        out = sys.stdout.buffer
-        out.write(data)
-        out.flush()
-        return
-    from ..obj.writer import write_bytes_atomic
+    """Write `data` whole to OUTPUT ('-': stdout) by meshtool.output's rules: a file atomically
+    (temporary file beside it, renamed into place), a device or FIFO in place, never harm."""
+    from ..output import write_bytes as _write
 
-    write_bytes_atomic(data, output)
+    _write(data, output)
+
+
+def check_extra_output(path: str, option: str, extension: str, inputs=(), output: str | None = None):
+    """A usage error (exit 2) unless the extra output `path` of `option` (--plot, --heatmap...)
+    ends in `extension` and is neither one of `inputs` nor the -o `output` (same file by
+    os.path.samefile, or by real path for one that does not exist yet)."""
+    from ..output import same_path
+
+    hint = f"'{option}'"
+    if not path:
+        raise click.BadParameter("an empty file name", param_hint=hint)
+    if path == "-":
+        raise click.BadParameter("cannot be standard output ('-'); give a file name", param_hint=hint)
+    for source in inputs:
+        if same_path(path, source):
+            raise click.BadParameter(f"{path} is the input {source}: it would be overwritten",
+                                     param_hint=hint)
+    if output is not None and same_path(path, output):
+        raise click.BadParameter(f"{path} is the output file (-o {output})", param_hint=hint)
+    if not path.lower().endswith(extension.lower()):
+        raise click.BadParameter(f"{path}: must end in {extension} (the file written is "
+                                 f"{extension[1:].upper()})", param_hint=hint)
 
 
 def write_mesh(mesh, output: str, precision: int | None = None) -> None:
@@ -194,7 +246,15 @@ def report(message: str) -> None:
 
 def emit_json(obj) -> None:
     """A machine-readable report on stdout."""
-    click.echo(json.dumps(obj, indent=2, default=_json_default))
+    echo(json.dumps(obj, indent=2, default=_json_default))
+
+
+def echo(text: str) -> None:
+    """A line of text on stdout; a closed or unwritable stdout is an error naming '<stdout>'."""
+    stream = sys.stdout
+    encoding = getattr(stream, "encoding", None) or "utf-8"
+    errors = getattr(stream, "errors", None) or "strict"
+    write_bytes((text + "\n").encode(encoding, errors), "-")
 
 
 def _json_default(value):

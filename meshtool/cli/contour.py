@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-
 import click
 
 from ..errors import InputError
@@ -18,6 +16,8 @@ def read_volume(path: str):
     import numpy as np
 
     name = path.lower()
+    if path != "-":
+        common.check_input_path(path)   # missing or a directory: exit 3, whatever the extension
     if path == "-" or name.endswith(".npy"):
         where = common.source_name(path)
         try:
@@ -39,8 +39,6 @@ def read_volume(path: str):
             raise InputError(f"not a readable .npy array: {exc}", where) from None
         return array, None, None
     if name.endswith((".vti", ".vtk")):
-        if not os.path.exists(path):
-            raise InputError("no such file", path)
         import pyvista as pv
         from vtkmodules.vtkCommonCore import vtkObject
 
@@ -76,7 +74,7 @@ def read_volume(path: str):
 
 
 @click.command("contour")
-@click.argument("volume", type=click.Path(dir_okay=False, allow_dash=True))
+@click.argument("volume", type=click.Path(allow_dash=True))
 @click.option("--iso", type=float, default=0.0, show_default=True,
               help="The iso value; a sample is inside when it is < ISO.")
 @click.option("--spacing", metavar="SX,SY[,SZ]",

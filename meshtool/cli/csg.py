@@ -13,7 +13,7 @@ OPERATIONS = ("union", "intersection", "difference")
 @click.command("csg")
 @click.argument("operation", type=click.Choice(OPERATIONS))
 @click.argument("inputs", nargs=-1, required=True, metavar="A B [C]...",
-                type=click.Path(dir_okay=False, allow_dash=True))
+                type=click.Path(allow_dash=True))
 @common.output_options()
 @click.option("--fix-orientation", is_flag=True,
               help="Flip an inside-out input (negative signed volume) instead of rejecting it.")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from ..errors import InputError
 from . import common
 
 
@@ -15,21 +16,34 @@ from . import common
 def command(inputs, as_json):
     """Summarize each INPUT: counts, face degrees, bounding box, names and topology.
 
-    Edges are between positions, so a UV or normal seam is not a boundary.
+    Edges are between positions, so a UV or normal seam is not a boundary. An INPUT that cannot
+    be read is reported (on stderr; in --json as {"path", "error"}) and the others still are;
+    the exit status is then 3.
     """
     from ..ops.info import info
 
     inputs = inputs or ("-",)
     reports = []
+    exit_code = 0
     for path in inputs:
-        mesh = common.read_mesh(path)
+        try:
+            mesh = common.read_mesh(path)
+        except InputError as exc:
+            click.echo(f"meshtool: error: {exc}", err=True)
+            reports.append({"path": common.source_name(path), "error": str(exc)})
+            exit_code = 3
+            continue
         with common.stage("analyzing topology"):
             report = {"path": common.source_name(path), **info(mesh)}
         reports.append(report)
     if as_json:
         common.emit_json(reports[0] if len(reports) == 1 else reports)
-        return
-    click.echo("\n\n".join(format_report(r) for r in reports))
+    else:
+        text = [format_report(r) for r in reports if "error" not in r]
+        if text:
+            common.echo("\n\n".join(text))
+    if exit_code:
+        raise click.exceptions.Exit(exit_code)
 
 
 def _num(x) -> str:

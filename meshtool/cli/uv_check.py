@@ -57,7 +57,7 @@ def _names(ctx, param, values):
               help="Fail padding when max/min texel density over islands exceeds this.")
 @click.option("--max-listed", type=click.IntRange(min=0), default=100, show_default=True,
               help="How many faces / pairs each check lists in --json.")
-@click.option("--plot", "plot", type=click.Path(dir_okay=False), default=None, metavar="OUT.png",
+@click.option("--plot", "plot", type=click.Path(), default=None, metavar="OUT.png",
               help="Draw the UV layout with the problems coloured (several inputs: OUT-NAME.png).")
 @click.option("--crosscheck", is_flag=True,
               help="Compare flipped/degenerate counts with libigl's doublearea and the overlap area "
@@ -83,6 +83,8 @@ def command(inputs, as_json, resolution, padding, udim, max_stretch, warn, fail,
     reports = []
     exit_code = 0
     plot_paths = _plot_paths(plot, inputs)
+    for plot_path in plot_paths or ():
+        common.check_extra_output(plot_path, "--plot", ".png", inputs)
     for index, path in enumerate(inputs):
         name = common.source_name(path)
         try:
@@ -113,7 +115,7 @@ def command(inputs, as_json, resolution, padding, udim, max_stretch, warn, fail,
     elif not common.quiet():
         text = [format_report(r) for r in reports if "error" not in r]
         if text:
-            click.echo("\n\n".join(text))
+            common.echo("\n\n".join(text))
     if exit_code:
         raise click.exceptions.Exit(exit_code)
 
@@ -121,6 +123,7 @@ def command(inputs, as_json, resolution, padding, udim, max_stretch, warn, fail,
 def _plot_paths(plot, inputs):
     if plot is None:
         return None
+    common.check_extra_output(plot, "--plot", ".png", inputs)
     if len(inputs) == 1:
         return [plot]
     root, ext = os.path.splitext(plot)
@@ -130,7 +133,7 @@ def _plot_paths(plot, inputs):
         if stem in seen:
             stem = f"{stem}-{i + 1}"
         seen.add(stem)
-        out.append(f"{root}-{stem}{ext or '.png'}")
+        out.append(f"{root}-{stem}{ext}")
     return out
 
 

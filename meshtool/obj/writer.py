@@ -1,8 +1,8 @@
 """The OBJ writer: Python plans the name/state lines, the native formatter writes the text.
 
     format_obj(mesh, precision=None) -> bytes
-    write_obj(mesh, target, precision=None)      target: a path (written atomically) or a binary file
-    write_bytes_atomic(data, path)               temporary file beside `path`, then rename
+    write_obj(mesh, target, precision=None)      target: a path (meshtool.output's rules: atomic for
+                                                 a file, direct for a device/FIFO) or a binary file
 
 Lossless: parse_obj(format_obj(m)) equals m (Mesh.differences empty) for every valid mesh whose
 names are plain (no leading/trailing/double blanks, no control characters, no token starting with
@@ -16,12 +16,12 @@ most N digits after the decimal point instead (trailing zeros dropped), which is
 from __future__ import annotations
 
 import os
-import tempfile
 
 import numpy as np
 
 from ..errors import warn
 from ..mesh import Mesh
+from ..output import write_bytes
 
 _KEYWORD = {"object": b"o", "group": b"g", "material": b"usemtl"}
 
@@ -74,39 +74,13 @@ def format_obj(mesh: Mesh, precision: int | None = None) -> bytes:
 
 
 def write_obj(mesh: Mesh, target, precision: int | None = None) -> None:
-    """Write `mesh` to a path (atomically: nothing half-written on failure) or a binary file."""
+    """Write `mesh` to a path (via meshtool.output: nothing half-written on failure, devices and
+    FIFOs written in place, symlinks followed) or to a binary file object."""
     data = format_obj(mesh, precision)
     if isinstance(target, (str, os.PathLike)):
-        write_bytes_atomic(data, os.fspath(target))
+        write_bytes(data, target)
     else:
         target.write(data)
-
-
-def write_bytes_atomic(data, path: str) -> None:
-    """Write `data` to a temporary file beside `path`, then rename it into place.
-
-    The file keeps the mode of the file it replaces (new files: 0666 minus the umask); on any
-    failure the temporary file is removed and `path` is untouched."""
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".meshtool-", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        try:
-            mode = os.stat(path).st_mode & 0o777
-        except FileNotFoundError:
-            umask = os.umask(0)
-            os.umask(umask)
-            mode = 0o666 & ~umask
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 # ---------------------------------------------------------------------------------- planning

@@ -1,0 +1,246 @@
+"""Every file meshtool writes goes through here: atomic where it can be, never harmful where not.
+
+    with open_output(path) as fh:      fh.write(chunk) as often as needed; committed on success
+        fh.write(data)
+    write_bytes(data, path)            the same for one blob
+    display_name(path) -> str          the name errors use: the path as given, '<stdout>' for '-'
+    same_path(a, b) -> bool            do two paths (existing or not) name the same file?
+
+What a path is decides how it is written:
+- '-' or None: standard output. A closed or unwritable stdout is an OutputError naming
+  '<stdout>'; a reader that went away (EPIPE) raises BrokenPipeError, for the CLI to treat as
+  "done" (`meshtool ... | head`).
+- a regular file or a new path: a temporary `.meshtool-*.tmp` beside it, renamed into place only
+  when the `with` body finished; on any failure (an exception, KeyboardInterrupt, or a signal the
+  CLI turned into an exception) the temporary file is removed and the old file is untouched. The
+  new file gets the mode (and, where permitted, the owner) of the file it replaces; a new file
+  0666 minus the umask.
+- a symlink (also a chain of them): followed; its final target is replaced as above and the link
+  stays a link. A dangling link creates its target.
+- a character or block device, FIFO or socket: opened and written directly, never renamed over
+  (renaming over /dev/null as root would replace the machine's /dev/null).
+- a directory: refused ("is a directory"). An existing file without write permission is refused
+  as `cp` would, and also when it has no write bit at all (root passes os.access() for anything).
+
+Errors are OutputError (exit 3) naming the path the caller gave, never the temporary file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import stat
+import sys
+import tempfile
+
+from .errors import OutputError
+
+STDOUT_NAME = "<stdout>"
+TEMP_PREFIX = ".meshtool-"
+TEMP_SUFFIX = ".tmp"
+
+
+def is_stdout(path) -> bool:
+    return path is None or (isinstance(path, str) and path == "-")
+
+
+def display_name(path) -> str:
+    """The name a message uses for `path`: '<stdout>' for '-'/None, else the path as given."""
+    return STDOUT_NAME if is_stdout(path) else os.fspath(path)
+
+
+class OutputFile:
+    """The binary file a `with open_output(...)` body writes to.
+
+    write(data) takes bytes-like objects (any number of chunks, for streaming writers); errors
+    are OutputError naming `name`, the path the caller gave."""
+
+    def __init__(self, raw, name: str, stdout: bool = False):
+        self._raw = raw
+        self.name = name
+        self._stdout = stdout
+        self.bytes_written = 0
+
+    def write(self, data) -> int:
+        try:
+            n = self._raw.write(data)
+        except OSError as exc:
+            raise self._error(exc) from None
+        size = memoryview(data).nbytes
+        self.bytes_written += size
+        return size if n is None else n
+
+    def flush(self) -> None:
+        try:
+            self._raw.flush()
+        except OSError as exc:
+            raise self._error(exc) from None
+
+    def _error(self, exc: OSError) -> BaseException:
+        if self._stdout and isinstance(exc, BrokenPipeError):
+            return exc  # the reader went away: the CLI's business, not an error of ours
+        return _os_error(self.name, exc)
+
+
+@contextlib.contextmanager
+def open_output(path):
+    """A binary OutputFile for `path` ('-' or None: stdout), committed when the body succeeds.
+
+    See the module docstring for what each kind of path gets. Nothing is created or truncated
+    before the body runs except the hidden temporary file (regular files) or the opened device."""
+    if is_stdout(path):
+        with _open_stdout() as fh:
+            yield fh
+        return
+    name = os.fspath(path)
+    if not name:
+        raise ValueError("an output path cannot be empty ('-' is standard output)")
+    target = os.path.realpath(name) if os.path.islink(name) else name
+    try:
+        st = os.stat(target)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise _os_error(name, exc) from None
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        raise OutputError("is a directory", name)
+    if st is not None:
+        _check_writable(name, target, st)
+    opener = _open_atomic if st is None or stat.S_ISREG(st.st_mode) else _open_direct
+    with opener(name, target, st) as fh:
+        yield fh
+
+
+def write_bytes(data, path) -> None:
+    """Write `data` whole to `path` ('-' or None: stdout), as open_output does."""
+    with open_output(path) as fh:
+        fh.write(data)
+
+
+def same_path(a, b) -> bool:
+    """True when paths `a` and `b` name the same file: os.path.samefile when both exist, else
+    their real paths (symlinks resolved as far as they go) compared, so a not-yet-existing path
+    is recognised too. '-' (a standard stream) is never the same as anything."""
+    if is_stdout(a) or is_stdout(b):
+        return False
+    a, b = os.fspath(a), os.fspath(b)
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        pass
+    return os.path.normcase(os.path.realpath(a)) == os.path.normcase(os.path.realpath(b))
+
+
+# --------------------------------------------------------------------------------- the openers
+@contextlib.contextmanager
+def _open_stdout():
+    stream = sys.stdout
+    if stream is None:   # the process started with fd 1 closed (`>&-`)
+        raise OutputError("standard output is closed", STDOUT_NAME)
+    fh = OutputFile(_StdoutBinary(stream), STDOUT_NAME, stdout=True)
+    yield fh
+    fh.flush()
+
+
+class _StdoutBinary:
+    """sys.stdout's binary buffer, after whatever text was written to sys.stdout before."""
+
+    def __init__(self, stream):
+        self._stream = stream
+        self._started = False
+
+    def _buffer(self):
+        if not self._started:
+            self._stream.flush()
+            self._started = True
+        return getattr(self._stream, "buffer", self._stream)
+
+    def write(self, data):
+        return self._buffer().write(data)
+
+    def flush(self):
+        self._buffer().flush()
+
+
+@contextlib.contextmanager
+def _open_atomic(name: str, target: str, st):
+    directory = os.path.dirname(os.path.abspath(target))
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=TEMP_PREFIX, suffix=TEMP_SUFFIX, dir=directory)
+    except OSError as exc:
+        if isinstance(exc, PermissionError):
+            raise OutputError(f"permission denied (cannot create a file in {directory})", name) from None
+        raise _os_error(name, exc) from None
+    try:
+        raw = os.fdopen(fd, "wb")
+        fh = OutputFile(raw, name)
+        try:
+            yield fh
+            fh.flush()
+        finally:
+            with contextlib.suppress(OSError):
+                raw.close()
+        _commit(name, tmp, target, st)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _commit(name: str, tmp: str, target: str, st) -> None:
+    """Give `tmp` the replaced file's mode (and owner, where we may), then rename it over target."""
+    try:
+        if st is None:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+        else:
+            if hasattr(os, "chown") and (st.st_uid, st.st_gid) != _owner(tmp):
+                with contextlib.suppress(OSError):   # only root may give a file away
+                    os.chown(tmp, st.st_uid, st.st_gid)
+            os.chmod(tmp, stat.S_IMODE(st.st_mode) & 0o777)
+        os.replace(tmp, target)
+    except OSError as exc:
+        raise _os_error(name, exc) from None
+
+
+def _owner(path: str):
+    st = os.stat(path)
+    return st.st_uid, st.st_gid
+
+
+@contextlib.contextmanager
+def _open_direct(name: str, target: str, st):
+    """A device, FIFO or socket: written in place. O_CREAT is left out so that a path that
+    stopped existing since the stat is an error, not a new regular file written non-atomically."""
+    try:
+        fd = os.open(target, os.O_WRONLY | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise _os_error(name, exc) from None
+    raw = os.fdopen(fd, "wb")
+    try:
+        opened = os.fstat(fd)
+        if stat.S_ISREG(opened.st_mode) or stat.S_ISDIR(opened.st_mode):
+            raise OutputError("changed while being opened (it is no longer a device or FIFO)", name)
+        fh = OutputFile(raw, name)
+        yield fh
+        fh.flush()
+    finally:
+        with contextlib.suppress(OSError):
+            raw.close()
+
+
+def _check_writable(name: str, target: str, st) -> None:
+    """Refuse what `cp` would refuse to overwrite, and (for root, whom os.access lets write
+    anything) a file that has no write bit at all."""
+    if not os.access(target, os.W_OK):
+        raise OutputError("permission denied", name)
+    if stat.S_IMODE(st.st_mode) & 0o222 == 0:
+        raise OutputError("permission denied (the file is read-only)", name)
+
+
+def _os_error(name: str, exc: OSError) -> OutputError:
+    text = exc.strerror or errno.errorcode.get(exc.errno or 0) or str(exc)
+    return OutputError(text, name, exc.errno)
