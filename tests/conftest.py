@@ -1,6 +1,7 @@
 """Shared test fixtures: paths to the data/ meshes and a CLI runner."""
 
 import os
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -31,3 +32,32 @@ def run_meshtool(*args, input: bytes | None = None, check=False):
 @pytest.fixture
 def meshtool_cli():
     return run_meshtool
+
+
+# The machine's devices a test could destroy by renaming a file over them (CI runs as root). The
+# tests never write outside their temporary directories; this proves it at the end of every run.
+GUARDED_DEVICES = ("/dev/null", "/dev/full", "/dev/zero")
+
+
+def _char_devices() -> set[str]:
+    found = set()
+    for path in GUARDED_DEVICES:
+        try:
+            if stat.S_ISCHR(os.lstat(path).st_mode):
+                found.add(path)
+        except OSError:
+            pass
+    return found
+
+
+def pytest_sessionstart(session):
+    session.config._meshtool_devices = _char_devices() | {"/dev/null"}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Fail the run if a device that was a character device (/dev/null always) is not one now."""
+    before = getattr(session.config, "_meshtool_devices", {"/dev/null"})
+    broken = sorted(before - _char_devices())
+    if broken:
+        pytest.exit(f"the test run replaced {', '.join(broken)} (no longer a character device); "
+                    "restore it: rm -f /dev/null && mknod -m 666 /dev/null c 1 3", returncode=1)
