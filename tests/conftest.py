@@ -60,4 +60,5 @@ def pytest_sessionfinish(session, exitstatus):
     broken = sorted(before - _char_devices())
     if broken:
         pytest.exit(f"the test run replaced {', '.join(broken)} (no longer a character device); "
-                    "restore it: rm -f /dev/null && mknod -m 666 /dev/null c 1 3", returncode=1)
+                    "restore it (e.g. rm -f /dev/null && mknod -m 666 /dev/null c 1 3) and find "
+                    "the test that wrote outside tmp_path", returncode=1)
