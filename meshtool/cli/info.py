@@ -72,5 +72,7 @@ def format_report(r: dict) -> str:
         state.append("consistently oriented" if t["consistently_oriented"] else "inconsistently oriented")
         if t["volume"] is not None:
             state.append(f"volume {_num(t['volume'])}")
+        elif t.get("volume_note"):
+            state.append(f"volume {t['volume_note']}")
         lines.append("            " + ", ".join(state))
     return "\n".join(lines)

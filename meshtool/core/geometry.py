@@ -1,9 +1,19 @@
-"""Per-face geometry any op needs: Newell normals, areas, signed volume.
+"""Per-face geometry any op needs: Newell normals, areas, signed volume, and the exact rescaling
+that keeps all of it inside float64's range.
 
     mesh            Mesh with F faces, C corners
     face_vector     float64 (F, 3) Newell vector: sum over corners of (p_i - o) x (p_i+1 - o),
                     o the face's first corner; its length is twice the polygon's area and its
                     direction the polygon's normal, for any (even concave or non-planar) polygon
+
+    scale_exponent(points) -> k        int: max |coordinate| x 2^-k lies in [0.5, 1) (0: no points,
+                                       all zero); multiplying by 2^-k is exact (no rounding)
+    unit_scaled(points) -> (P, k)      points x 2^-k (the array itself when k == 0)
+    volume_parts(mesh) -> (v, e)       the signed volume is v x 2^e: v computed in coordinates
+                                       relative to the bbox centre and scaled by 2^-k (e = 3k),
+                                       so it neither overflows (1e300 coordinates) nor underflows
+    signed_volume(mesh) -> float       v x 2^e as a float: +-inf beyond 1.8e308, 0 below 5e-324
+    volume_text(v, e) -> str           '8e+600' whether or not float64 can hold it
 """
 
 from __future__ import annotations
@@ -11,6 +21,26 @@ from __future__ import annotations
 import numpy as np
 
 from ..mesh import Mesh
+
+_TINY = float(np.finfo(np.float64).tiny)  # the smallest normal float64, 2.2e-308
+
+
+def scale_exponent(points: np.ndarray) -> int:
+    """k such that max |points| x 2^-k is in [0.5, 1); 0 for no points or all zero."""
+    if points.size == 0:
+        return 0
+    top = float(np.abs(points).max())
+    if not (top > 0 and np.isfinite(top)):
+        return 0
+    return int(np.frexp(top)[1])
+
+
+def unit_scaled(points: np.ndarray) -> tuple[np.ndarray, int]:
+    """(points x 2^-k, k), k = scale_exponent(points): largest magnitude in [0.5, 1), exact."""
+    k = scale_exponent(points)
+    if k == 0:
+        return points, 0
+    return np.ldexp(points, -k), k
 
 
 def face_vectors(mesh: Mesh) -> np.ndarray:
@@ -44,21 +74,62 @@ def face_unit_normals(mesh: Mesh, vectors: np.ndarray | None = None) -> np.ndarr
     return out
 
 
-def signed_volume(mesh: Mesh) -> float:
-    """Signed enclosed volume by the divergence theorem over a fan of every face.
+def volume_parts(mesh: Mesh) -> tuple[float, int]:
+    """(v, e): the signed volume is v x 2^e (see signed_volume), v a finite float.
 
-    Meaningful for a closed surface; positive when the faces are oriented outward.
+    Each fan triangle (a, b, c) contributes det(a, b, c) / 6, a product of three coordinates: at
+    1e103 it overflows, at 1e-103 it underflows. Computed relative to the bbox centre (a large
+    offset costs no precision) and scaled by the power of two that brings the largest relative
+    coordinate into [0.5, 1) (exact: it changes no rounding), every term is at most 1 in size.
     """
     if mesh.n_faces == 0:
-        return 0.0
+        return 0.0, 0
     p = mesh.positions[mesh.corner_position]
     # fan (c0, c_i, c_i+1) for every corner i that is neither the face's first nor its last
     first = np.repeat(mesh.face_start[:-1], mesh.face_degrees())
     nxt = mesh.corner_next()
     ci = np.arange(mesh.n_corners)
     fan = (ci != first) & (nxt != first)
-    a, b, c = p[first[fan]], p[ci[fan]], p[nxt[fan]]
-    # relative to the bbox centre, so large offsets do not cost precision
-    centre = 0.5 * (mesh.positions.min(axis=0) + mesh.positions.max(axis=0))
-    a, b, c = a - centre, b - centre, c - centre
-    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+    lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
+    # lo/2 + hi/2: the centre without overflowing at +-1.8e308; the differences from it are at most
+    # (hi - lo) / 2, representable; computed as p/2 - centre/2 then doubled, they cannot overflow
+    centre = 0.5 * lo + 0.5 * hi
+    rel = 0.5 * p - 0.5 * centre
+    k = scale_exponent(rel)
+    if k:
+        rel = np.ldexp(rel, -k)
+    a, b, c = rel[first[fan]], rel[ci[fan]], rel[nxt[fan]]
+    # rel is (p - centre) / 2^(k + 1): the volume scales by the cube of that
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0), 3 * (k + 1)
+
+
+def signed_volume(mesh: Mesh) -> float:
+    """Signed enclosed volume by the divergence theorem over a fan of every face.
+
+    Meaningful for a closed surface; positive when the faces are oriented outward. A volume beyond
+    float64's range comes back as +-inf (or 0 when it is below 5e-324): volume_parts has it exactly.
+    """
+    v, e = volume_parts(mesh)
+    with np.errstate(over="ignore", under="ignore"):
+        return float(np.ldexp(v, e))
+
+
+def volume_representable(v: float, e: int) -> bool:
+    """True when v x 2^e is a normal float64 (or exactly 0): no overflow, no precision lost."""
+    if v == 0:
+        return True
+    with np.errstate(over="ignore", under="ignore"):
+        x = abs(float(np.ldexp(v, e)))
+    return bool(np.isfinite(x) and x >= _TINY)
+
+
+def volume_text(v: float, e: int, digits: int = 6) -> str:
+    """v x 2^e in decimal ('8e+600'), also where float64 cannot hold it."""
+    if volume_representable(v, e):
+        return f"{float(np.ldexp(v, e)):.{digits}g}"
+    log10 = np.log10(abs(v)) + e * np.log10(2.0)
+    exp10 = int(np.floor(log10))
+    mantissa = 10.0 ** (log10 - exp10)
+    if round(mantissa, digits - 1) >= 10:
+        mantissa, exp10 = mantissa / 10, exp10 + 1
+    return f"{'-' if v < 0 else ''}{mantissa:.{digits}g}e{exp10:+d}"

@@ -8,13 +8,17 @@
       objects, groups, materials, mtllibs   name lists
       smoothing_groups  sorted distinct smoothing group numbers used by faces (0 = off)
       position_w, vertex_colors   whether the file had 'v x y z w' / 'v x y z r g b'
-      topology          see meshtool.ops.topology.topology_report
+      topology          see meshtool.core.topology.topology_report; its "volume" is null (and
+                        "volume_note" says why, e.g. "8e+600 is beyond float64's range") when the
+                        signed volume is not representable as a float64: over 1.8e308 (a cube of
+                        side 1e103) or below 2.2e-308 (a subnormal, its digits lost, or 0)
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..core.geometry import volume_parts, volume_representable, volume_text
 from ..core.topology import topology_report
 from ..mesh import Mesh
 
@@ -46,5 +50,24 @@ def info(mesh: Mesh) -> dict:
         "smoothing_groups": sorted(int(s) for s in np.unique(mesh.face_smoothing)),
         "position_w": mesh.position_w is not None,
         "vertex_colors": mesh.colors is not None,
-        "topology": topology_report(mesh),
+        "topology": _with_volume(mesh, topology_report(mesh)),
     }
+
+
+def _with_volume(mesh: Mesh, topology: dict) -> dict:
+    """topology with "volume" null and a "volume_note" when float64 cannot hold the volume.
+
+    JSON has no inf, and inf or 0 would be wrong: the volume is finite and not zero, only too large
+    or too small for a float64 (volume_parts computes it in scaled coordinates without overflow).
+    """
+    if topology.get("volume") is None:
+        return topology
+    v, e = volume_parts(mesh)
+    if not volume_representable(v, e):
+        topology["volume"] = None
+        if np.log2(abs(v)) + e > 0:
+            topology["volume_note"] = f"{volume_text(v, e)} is beyond float64's range (1.8e+308)"
+        else:
+            topology["volume_note"] = (f"{volume_text(v, e)} is below float64's normal range "
+                                       "(2.2e-308)")
+    return topology

@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.geometry import face_vectors
+from ..core.geometry import face_vectors, scale_exponent
 from ..core.native import load as load_native
 from ..errors import warn
 from ..mesh import Mesh
@@ -77,6 +77,7 @@ class _Geometry:
     """
 
     def __init__(self, mesh: Mesh, angles: bool = False, use_native: bool = True):
+        mesh = _unit_mesh(mesh)
         self.mesh = mesh
         self.n_faces = mesh.n_faces
         self.use_native = use_native
@@ -651,8 +652,27 @@ def corner_fans(mesh: Mesh, crease: float = 180.0, smoothing_groups: bool = True
     return len(fan_normals), fan.astype(np.int64, copy=False)
 
 
+# Normals are scale-invariant, their computation is not: Newell vectors are products of two
+# coordinate differences and the degeneracy test compares their squares (4th powers of the
+# coordinates), which overflow from 1e77 on and underflow below 1e-77 (a face of 1e-5 of a mesh at
+# 1e-70). A mesh whose largest coordinate is outside [2^-16, 2^16] is computed at a power-of-two
+# scale that brings it into [0.5, 1): exact (no rounding changes), so its normals are bit for bit
+# those of the same mesh at unit scale. Inside the window every test is relative and the result is
+# the same bit for bit as after rescaling, so the copy is spared.
+_SCALE_WINDOW = 16
+
+
 def _positions(mesh: Mesh) -> np.ndarray:
-    return np.ascontiguousarray(mesh.positions, dtype=np.float64).reshape(-1, 3)
+    """float64 (V, 3) contiguous positions, rescaled by a power of two when out of the window."""
+    p = np.ascontiguousarray(mesh.positions, dtype=np.float64).reshape(-1, 3)
+    k = scale_exponent(p)
+    return np.ldexp(p, -k) if abs(k) > _SCALE_WINDOW else p
+
+
+def _unit_mesh(mesh: Mesh) -> Mesh:
+    """The mesh with _positions(mesh) (itself when the positions need no rescaling)."""
+    k = scale_exponent(mesh.positions)
+    return mesh if abs(k) <= _SCALE_WINDOW else mesh.replace(positions=_positions(mesh))
 
 
 def _native():
