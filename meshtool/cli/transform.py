@@ -124,7 +124,7 @@ def command(input, output, precision, translate, scale, rotate, mirror, shear, m
     """
     import numpy as np
 
-    from ..ops.transform import compose, transform
+    from ..ops.transform import compose, determinant_text, transform
 
     values = {"translate": list(translate), "scale": list(scale), "rotate": list(rotate),
               "mirror": list(mirror), "shear": list(shear), "matrix": list(matrix),
@@ -156,9 +156,8 @@ def command(input, output, precision, translate, scale, rotate, mirror, shear, m
     m = compose(mesh, steps)
     result = transform(mesh, m)
     common.write_mesh(result, output, precision)
-    det = float(np.linalg.det(m))
-    summary = f"transform: {len(steps)} step(s), determinant {det:.6g}"
-    if det < 0:
+    summary = f"transform: {len(steps)} step(s), determinant {determinant_text(m)}"
+    if np.linalg.slogdet(m)[0] < 0:
         summary += f": mirrored, corner order reversed in {mesh.n_faces} face(s) and {mesh.n_lines} line(s)"
     common.report(summary)
     if crosscheck:

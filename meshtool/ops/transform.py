@@ -15,8 +15,11 @@
 
     Raises InputError (exit 3 in the CLI) for a matrix that is not 4x4, has a NaN or inf entry, is
     singular (smallest singular value <= 1e-15 x the largest, of M[:3, :3] for an affine M, of M
-    for a projective one), or is projective and sends some position to w <= 0; also when the
-    result would overflow to inf.
+    for a projective one), underflows (a singular value below 2.2e-308, the smallest normal
+    float64: `--scale 1e-320` keeps 10 of 53 bits and maps neighbouring positions onto one), or is
+    projective and sends some position to w <= 0; also when the result would overflow to inf, or
+    underflow (every coordinate of a mesh that had a nonzero one becomes subnormal or zero). A
+    composition of steps that overflows (`--scale 1e200 --scale 1e200`) says which step did.
 
     Under a projective M the normals use the linear part only, which is exact for affine maps
     and an approximation under perspective (recompute them with `meshtool normals`).
@@ -38,6 +41,7 @@ from ..mesh import Mesh
 
 AXES = {"x": 0, "y": 1, "z": 2}
 _SINGULAR_RTOL = 1e-15
+_TINY = float(np.finfo(np.float64).tiny)  # smallest normal float64, 2.2e-308
 
 
 # ------------------------------------------------------------------------------ step matrices
@@ -130,6 +134,7 @@ def compose(mesh: Mesh, steps) -> np.ndarray:
     'x'|'y'|'z' or (ax, ay, az), mirror (axis,), shear (axes, k), matrix (4x4 array),
     center (), fit (size,)."""
     total = np.eye(4)
+    done: list[str] = []
     for name, args in steps:
         if name == "translate":
             step = translation(*args)
@@ -148,7 +153,17 @@ def compose(mesh: Mesh, steps) -> np.ndarray:
             step = center_matrix(current) if name == "center" else fit_matrix(current, *args)
         else:
             raise ValueError(f"unknown transform step {name!r}")
-        total = step @ total
+        with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+            product = step @ total
+        if not np.isfinite(product).all():
+            raise InputError(f"the transform overflows at step {len(done) + 1} ({name}): the "
+                             "composed matrix has an infinite entry")
+        if (np.abs(product[:3, :3]).max() < _TINY and np.abs(step[:3, :3]).max() > 0
+                and np.abs(total[:3, :3]).max() > 0):
+            raise InputError(f"the transform underflows at step {len(done) + 1} ({name}): the "
+                             "composed scale is below the smallest normal float64 (2.2e-308)")
+        total = product
+        done.append(name)
     return total
 
 
@@ -169,6 +184,13 @@ def check_matrix(matrix) -> np.ndarray:
     if not sv[-1] > sv[0] * _SINGULAR_RTOL:
         raise InputError(f"the transform matrix is singular (singular values {_fmt(sv)})"
                          " and cannot be undone: it would flatten the mesh")
+    if not sv[-1] >= _TINY:
+        # relative to its own scale the matrix may be fine (diag(1e-320) is a uniform scale), but
+        # a subnormal factor has lost most of its digits: positions it maps collide
+        raise InputError(f"the transform matrix underflows (singular values {_fmt(sv)}, below the "
+                         "smallest normal float64 2.2e-308): it is numerically singular")
+    if not np.isfinite(sv[0]):
+        raise InputError("the transform matrix overflows (its largest singular value is infinite)")
     return m
 
 
@@ -200,7 +222,28 @@ def transform_points(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
         i = int(np.flatnonzero(~np.isfinite(out).all(axis=1))[0])
         raise InputError(f"the transform overflows: position {i + 1} ({_fmt(points[i])}) "
                          "would become infinite")
+    if len(points):
+        before, after = float(np.abs(points).max()), float(np.abs(out).max())
+        if before > 0 and after < _TINY:
+            raise InputError(f"the transform underflows: the largest coordinate {before:.6g} becomes "
+                             f"{after:.3g}, below the smallest normal float64 (2.2e-308): the "
+                             "positions would lose their digits")
     return out
+
+
+def determinant_text(matrix: np.ndarray) -> str:
+    """det(matrix) in decimal, also beyond float64's range (from slogdet: 1e+900, not inf)."""
+    sign, logdet = np.linalg.slogdet(np.asarray(matrix, dtype=np.float64))
+    if sign == 0:
+        return "0"
+    log10 = logdet / math.log(10.0)
+    if abs(log10) < 300:
+        return f"{sign * 10.0 ** log10:.6g}"
+    exp10 = math.floor(log10)
+    mantissa = 10.0 ** (log10 - exp10)
+    if round(mantissa, 5) >= 10:  # 9.9999996 prints as 10
+        mantissa, exp10 = mantissa / 10, exp10 + 1
+    return f"{'-' if sign < 0 else ''}{mantissa:.6g}e{exp10:+d}"
 
 
 def transform_normals(matrix: np.ndarray, normals: np.ndarray) -> np.ndarray:
