@@ -55,10 +55,10 @@ def command(operation, inputs, output, precision, fix_orientation, weld, crossch
 
         code = common.print_crosscheck(crosscheck_csg(operation, meshes, result, fix_orientation, names))
     common.write_mesh(result, output, precision)
-    from ..core.geometry import signed_volume
+    from ..core.geometry import volume_parts, volume_text
 
     common.report(f"csg {operation} of {len(meshes)} meshes: {result.n_faces} triangles, "
                   f"{len(result.positions)} positions, {len(result.texcoords)} texcoords, "
-                  f"{len(result.normals)} normals, volume {signed_volume(result):.9g}")
+                  f"{len(result.normals)} normals, volume {volume_text(*volume_parts(result), digits=9)}")
     if code:
         click.get_current_context().exit(code)

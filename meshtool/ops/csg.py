@@ -44,6 +44,17 @@ counts, so no error and as many triangles, positions and 3F/2 edges as the input
 input passes (_manifold_kept). Whenever anything differs, the exact test runs and says what is
 wrong (or that nothing is: two sheets touching at one position are accepted, as before).
 
+Scale. manifold3d computes in float64 but its predicates multiply coordinates (and it
+interpolates the properties barycentrically): with cubes at 1e77 or 1e-100 it returns wrong
+triangles, at 1e150 NaN volumes, at 1e300 NaN texcoords. Inputs whose largest coordinate
+magnitude lies outside [2^-32, 2^32] are therefore handed to it scaled by the power of two that
+brings that magnitude into [0.5, 1), and the result is scaled back by the inverse power: both
+exact (multiplying by 2^k rounds nothing), so a boolean at 1e300 is exactly the boolean at unit
+scale, scaled. What scaling cannot fix is refused (InputError, exit 3): an input whose extent is
+below MIN_RELATIVE_EXTENT (1e-9) of the largest coordinate magnitude of all inputs, where
+manifold3d's precision (1e-12 of that magnitude: it merges and collapses below it) leaves it fewer
+than three digits (a 1e-13 cube beside a unit one collapses).
+
 Cost. Every pass over corners or property vertices is numpy or one of the loops in
 meshtool.ops._csg (the base tuples, the half-edge test, the property rows, the pass-through test,
 the stable face order and the corner labels); the arrays handed to manifold3d are of exactly the
@@ -68,6 +79,11 @@ FILL_CREASE_DEGREES = 60.0
 
 _I64 = np.int64
 _I32 = np.int32
+# coordinates of largest magnitude inside [2^-SCALE_WINDOW, 2^SCALE_WINDOW] go to manifold3d as
+# they are (it is exact there: measured up to 1e50 and down to 1e-50); others are rescaled
+SCALE_WINDOW = 32
+# an input smaller than this relative to the largest coordinate magnitude is refused
+MIN_RELATIVE_EXTENT = 1e-9
 
 
 # ---------------------------------------------------------------------------------------- helpers
@@ -418,6 +434,38 @@ def _to_manifold(manifold3d, arrays: dict, source: str):
     return man
 
 
+def coordinate_exponent(tris: list[Mesh], sources: list[str]) -> int:
+    """k: the inputs go to manifold3d scaled by 2^-k (0: as they are); see "Scale" above.
+
+    Raises InputError for an input too small for manifold3d's precision at these coordinates.
+    """
+    from ..core.geometry import scale_exponent
+
+    boxes = [(m.positions.min(axis=0), m.positions.max(axis=0)) for m in tris if len(m.positions)]
+    if not boxes:
+        return 0
+    top = max(float(max(np.abs(lo).max(), np.abs(hi).max())) for lo, hi in boxes)
+    for m, source in zip(tris, sources, strict=True):
+        if not len(m.positions):
+            continue
+        lo, hi = m.positions.min(axis=0), m.positions.max(axis=0)
+        half = float((0.5 * hi - 0.5 * lo).max())  # half the extent, without overflowing
+        if top > 0 and half < 0.5 * MIN_RELATIVE_EXTENT * top:
+            raise InputError(f"spans {2 * half:.3g} at coordinates of magnitude {top:.3g}: below "
+                             f"{MIN_RELATIVE_EXTENT:g} of them, where manifold3d's precision (1e-12 "
+                             "of the largest coordinate) leaves it too few digits; move the inputs "
+                             "nearer the origin or scale them up", source)
+    k = scale_exponent(np.array([top]))
+    return k if abs(k) > SCALE_WINDOW else 0
+
+
+def _scale_xyz(props: np.ndarray, k: int) -> np.ndarray:
+    """props with its x y z columns multiplied by 2^-k in place (exact), returned."""
+    if k:
+        np.ldexp(props[:, :3], -k, out=props[:, :3])
+    return props
+
+
 def _uint_list(values: list) -> np.ndarray:
     """int64 (n,) of a list of non-negative Python ints (manifold3d returns some arrays as lists):
     array.array packs them about 3x faster than np.array."""
@@ -469,6 +517,8 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
     stacked = np.empty((int(offsets[-1]), layout.n_prop), dtype=np.float64)
     all_props = [_properties(inp, layout, int(offsets[k]), stacked[offsets[k]:offsets[k + 1]])
                  for k, inp in enumerate(inputs)]
+    exponent = coordinate_exponent(tris, sources)
+    _scale_xyz(stacked, exponent)
     first_id = manifold3d.Manifold.reserve_ids(len(inputs))
     arrays = [_mesh64_arrays(inputs[k], all_props[k], first_id + k) for k in range(len(inputs))]
     t1 = clock()
@@ -491,14 +541,18 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
         # manifold3d's signed volume is the orientation test: no pass of our own over the triangles
         volume = manifolds[k].volume()
         if volume < 0:
+            from ..core.geometry import volume_text
+
+            shown = volume_text(volume, 3 * exponent)  # manifold3d's volume is in scaled units
             if not fix_orientation:
-                raise InputError(f"inside out (signed volume {volume:.6g}); use --fix-orientation to "
+                raise InputError(f"inside out (signed volume {shown}); use --fix-orientation to "
                                  "flip it", sources[k])
-            warn(f"{sources[k]}: inside out (signed volume {volume:.6g}), flipped")
+            warn(f"{sources[k]}: inside out (signed volume {shown}), flipped")
             tris[k] = flip_faces(tris[k])
             inputs[k] = _tuples(tris[k], layout)  # the same tuples, maybe in another order
             # the same set of tuples (flipping reorders corners), so the same rows of stacked
-            all_props[k] = _properties(inputs[k], layout, int(offsets[k]), all_props[k])
+            all_props[k] = _scale_xyz(_properties(inputs[k], layout, int(offsets[k]), all_props[k]),
+                                      exponent)
             manifolds[k] = _to_manifold(manifold3d, _mesh64_arrays(inputs[k], all_props[k], first_id + k),
                                         sources[k])
     del arrays
@@ -529,7 +583,7 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
     run_index, run_original_id = _uint_list(out_run_index), _uint_list(out_run_id)
     face_id = _uint_list(out_face)
     mesh = _assemble(tris, inputs, stacked, offsets, layout, vert_props, tri_verts, merge_from,
-                     merge_to, run_index, run_original_id - first_id, face_id, run_backside)
+                     merge_to, run_index, run_original_id - first_id, face_id, run_backside, exponent)
     mesh = _fill_missing_normals(mesh)
     if mesh.n_faces == 0:
         warn(f"the {op} is empty")
@@ -559,7 +613,7 @@ def _fill_missing_normals(mesh: Mesh) -> Mesh:
 
 
 def _assemble(tris, inputs, stacked, offsets, layout, vert_props, tri_verts, merge_from, merge_to,
-              run_index, run_input, face_id, run_backside) -> Mesh:
+              run_index, run_input, face_id, run_backside, exponent=0) -> Mesh:
     """The output Mesh from manifold3d's result arrays (see csg for the meaning).
 
     tris        list of the triangulated input Meshes; inputs their tuples
@@ -567,6 +621,7 @@ def _assemble(tris, inputs, stacked, offsets, layout, vert_props, tri_verts, mer
     vert_props  float64 (P, n_prop) result property vertices; tri_verts int64 (F, 3) into them
     run_index   int64 (R + 1,) run starts in tri_verts entries; run_input (R,) input of each run;
     face_id     int64 (F,) input triangle of each result triangle; run_backside bool (R,)
+    exponent    the positions in vert_props and stacked are scaled by 2^-exponent (see "Scale")
 
     Whatever depends only on a property vertex is computed once per property vertex (P, about a
     sixth of the corners) and handed to the corners by one gather each.
@@ -587,6 +642,10 @@ def _assemble(tris, inputs, stacked, offsets, layout, vert_props, tri_verts, mer
     canonical[merge_from] = merge_to
     corner_position, used_pv = native.corner_labels(tri_verts, place, None, None, canonical, max(n_pv, 1))
     positions = vert_props[used_pv, :3]
+    if exponent:
+        positions = np.ldexp(positions, exponent)  # exact: undoes _scale_xyz
+        if not np.isfinite(positions).all():
+            raise InputError("the result's coordinates overflow float64")
 
     # the input tuple each property vertex is, if it came through unchanged (else -1)
     pv_tuple = native.pass_through(vert_props, stacked, layout.tuple_id)
