@@ -215,10 +215,14 @@ def print_crosscheck(results) -> int:
     """Print crosscheck comparisons on stderr; return 1 if any failed, else 0.
 
     results: iterable of dicts {"what": str, "reference": str, "deviation": float,
-    "tolerance": float, "ok": bool, "note": optional str}.
+    "tolerance": float, "ok": bool, "note": optional str, "skipped": optional bool (the reference
+    could not take the input: the note says why; it does not fail)}.
     """
     failed = 0
     for r in results:
+        if r.get("skipped"):  # a reference that cannot take this input: said, not failed
+            click.echo(f"crosscheck: {r['what']} vs {r['reference']}: {r['note']}", err=True)
+            continue
         status = "ok" if r["ok"] else "FAIL"
         line = (f"crosscheck: {r['what']} vs {r['reference']}: deviation {r['deviation']:.3g} "
                 f"(tolerance {r['tolerance']:.3g}) {status}")

@@ -22,9 +22,10 @@ OPERATIONS = ("union", "intersection", "difference")
                    "is compact (default: the input's own entries where the surface is uncut, new "
                    "ones along the cut).")
 @click.option("--crosscheck", is_flag=True,
-              help="Check the volume identity vol(A|B) + vol(A&B) = vol(A) + vol(B), the result's "
-                   "closedness (meshtool and manifold3d), its volume against trimesh's boolean and "
-                   "its inside/outside against libigl winding numbers; exit 1 on a deviation.")
+              help="Check the result against references: its volume (trimesh) against manifold3d's own "
+                   "boolean, the volume identity vol(A|B) + vol(A&B) = vol(A) + vol(B) (manifold3d), "
+                   "closedness (trimesh, manifold3d), its positions on the input surfaces and its "
+                   "inside/outside (libigl); exit 1 on a deviation.")
 @common.global_options()
 def command(operation, inputs, output, precision, fix_orientation, weld, crosscheck):
     """Boolean OPERATION of closed meshes A, B, ...; difference is A minus all the others.
@@ -51,9 +52,17 @@ def command(operation, inputs, output, precision, fix_orientation, weld, crossch
         result = convert(result, index="multi", compact=True)
     code = 0
     if crosscheck:
+        import warnings
+
+        from ..errors import MeshtoolWarning
+        from ..ops.csg import prepare_input
         from ..refs.csg import crosscheck_csg
 
-        code = common.print_crosscheck(crosscheck_csg(operation, meshes, result, fix_orientation, names))
+        with warnings.catch_warnings():  # the csg run has said all there is about the inputs
+            warnings.simplefilter("ignore", MeshtoolWarning)
+            # the references get the surfaces csg combined: its triangles, turned outward
+            tris = [prepare_input(m, s, fix_orientation) for m, s in zip(meshes, names, strict=True)]
+        code = common.print_crosscheck(crosscheck_csg(operation, tris, result))
     common.write_mesh(result, output, precision)
     from ..core.geometry import volume_parts, volume_text
 
