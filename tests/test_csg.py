@@ -375,8 +375,13 @@ def test_cli_crosscheck(tmp_path):
     rc, _, err = run_meshtool("csg", "union", a, b, "--crosscheck", "-o", tmp_path / "out.obj")
     assert rc == 0, err
     lines = [ln for ln in err.splitlines() if ln.startswith("crosscheck:")]
-    assert len(lines) == 5 and all(") ok" in ln for ln in lines)
-    assert "not an independent check" in err and "winding numbers" in err
+    assert len(lines) == 6 and all(") ok" in ln for ln in lines)
+    assert "manifold3d boolean of the inputs" in err and "winding numbers" in err
+    assert "point_mesh_squared_distance" in err
+
+
+def _by_what(records):
+    return {r["what"]: r for r in records}
 
 
 def test_crosscheck_detects_a_wrong_result():
@@ -384,14 +389,14 @@ def test_crosscheck_detects_a_wrong_result():
 
     s1, s2 = uv_sphere(12, 16), uv_sphere(12, 16, center=(0.6, 0, 0))
     wrong = csg("union", [s1, s2])  # reported as an intersection
-    records = crosscheck_csg("intersection", [s1, s2], wrong)
-    by = {r["reference"]: r for r in records}
-    assert not by["libigl fast winding numbers"]["ok"]
-    assert not by["trimesh.boolean (engine manifold)"]["ok"]
-    assert by["meshtool topology"]["ok"]
+    by = _by_what(crosscheck_csg("intersection", [s1, s2], wrong))
+    assert not by["inside/outside of the result"]["ok"]
+    assert not by["result volume (trimesh)"]["ok"]
+    assert by["result watertight, wound consistently, euler"]["ok"]
     broken = wrong.select_faces(np.arange(wrong.n_faces - 1))  # a hole
-    by = {r["reference"]: r for r in crosscheck_csg("union", [s1, s2], broken)}
-    assert not by["meshtool topology"]["ok"] and not by["manifold3d (result re-imported)"]["ok"]
+    by = _by_what(crosscheck_csg("union", [s1, s2], broken))
+    assert not by["result watertight, wound consistently, euler"]["ok"]
+    assert not by["result re-imported"]["ok"] and "NotManifold" in by["result re-imported"]["note"]
 
 
 def test_colors_and_3d_texcoords_travel():
@@ -564,3 +569,127 @@ def test_native_loops_reject_indices_out_of_range():
     ins = np.array([[1.0, 0.0], [2.0, 1.0]])
     out = np.array([[2.0, 1.0], [1.0, np.nan], [1.0, 0.5], [1.0, 2.0], [9.0, 0.0]])
     assert _csg.pass_through(out, ins, 1).tolist() == [1, -1, -1, -1, -1]
+
+
+# ------------------------------------------------------------------ scale (issue 11 items 3 and 6)
+def _two_boxes(scale):
+    return box((-1, -1, -1), (1, 1, 1), textured=True), box((0, 0, 0), (2, 2, 2), textured=True), scale
+
+
+@pytest.mark.parametrize("exponent", [900, 300, -300, -900])
+def test_csg_far_outside_unit_scale_is_the_unit_result_scaled_exactly(exponent):
+    a, b, _ = _two_boxes(1)
+    unit = csg("union", [a, b])
+    s = 2.0 ** exponent
+    big = csg("union", [a.replace(positions=a.positions * s), b.replace(positions=b.positions * s)])
+    # the inputs go to manifold3d scaled by a power of two and come back scaled by its inverse:
+    # the same triangles, positions exactly the unit ones times 2^exponent, attributes unchanged
+    assert np.array_equal(big.corner_position, unit.corner_position)
+    assert np.array_equal(big.positions, unit.positions * s)
+    assert np.array_equal(big.texcoords, unit.texcoords) and np.array_equal(big.normals, unit.normals)
+
+
+@pytest.mark.parametrize("scale", [1e300, 1e100, 1e40, 1e-100, 1e-300])
+def test_csg_at_huge_and_tiny_scales_gets_the_volume(scale):
+    from meshtool.core.geometry import volume_parts
+
+    a, b, _ = _two_boxes(1)
+    r = csg("union", [a.replace(positions=a.positions * scale), b.replace(positions=b.positions * scale)])
+    assert r.n_faces == 36 and closed(r)
+    assert np.isfinite(r.texcoords).all() and np.isfinite(r.normals).all()
+    v, e = volume_parts(r)  # 15 scale^3, beyond float64 at 1e300
+    assert np.log2(v) + e == pytest.approx(np.log2(15.0) + 3 * np.log2(scale), abs=1e-12)
+
+
+def test_csg_refuses_an_input_below_manifold3d_precision():
+    a = box((-1, -1, -1), (1, 1, 1))
+    speck = box((0.5, 0.5, 0.5), (0.5 + 1e-13, 0.5 + 1e-13, 0.5 + 1e-13))
+    with pytest.raises(InputError) as info:
+        csg("union", [a, speck], sources=["a.obj", "speck.obj"])
+    assert str(info.value).startswith("speck.obj: spans 1e-13 at coordinates of magnitude 1: below "
+                                      "1e-09 of them, where manifold3d's precision")
+    point = box((0, 0, 0), (0, 0, 0))
+    with pytest.raises(InputError, match="point.obj: has zero extent"):
+        csg("union", [point, point], sources=["point.obj", "point.obj"])
+
+
+@pytest.mark.parametrize("scale", ["1e300", "1e100", "1e40", "1e-300"])
+def test_cli_crosscheck_at_extreme_scales_neither_crashes_nor_fails(tmp_path, scale):
+    a, b, _ = _two_boxes(1)
+    pa, pb = tmp_path / "a.obj", tmp_path / "b.obj"
+    meshtool.write_obj(a, tmp_path / "a1.obj")
+    meshtool.write_obj(b, tmp_path / "b1.obj")
+    for one, out in ((tmp_path / "a1.obj", pa), (tmp_path / "b1.obj", pb)):
+        rc, _, err = run_meshtool("transform", one, "--scale", scale, "-o", out)
+        assert rc == 0, err
+    # igl.fast_winding_number crashed the process at 1e40 and trimesh raised at 1e100: the
+    # references now run in exactly rescaled coordinates
+    rc, _, err = run_meshtool("csg", "union", pa, pb, "--crosscheck", "-o", tmp_path / "out.obj")
+    assert rc == 0, err
+    lines = [ln for ln in err.splitlines() if ln.startswith("crosscheck:")]
+    assert len(lines) == 6 and all(") ok" in ln for ln in lines), err
+    exp = {"1e300": "1.5e+901", "1e100": "1.5e+301", "1e40": "1.5e+121", "1e-300": "1.5e-899"}[scale]
+    assert f"volume {exp}" in err
+
+
+def test_crosscheck_tolerance_passes_a_correct_union_fails_a_moved_vertex():
+    from meshtool.refs.csg import crosscheck_csg
+
+    s1, s2 = uv_sphere(16, 24), uv_sphere(16, 24, center=(0.5, 0.3, 0.2), radius=0.9)
+    good = csg("union", [s1, s2])
+    records = crosscheck_csg("union", [s1, s2], good)
+    assert all(r["ok"] for r in records), records
+    vol = _by_what(records)["result volume (trimesh)"]
+    # tolerance c eps F U^3 (relative to U^3): 256 eps (F_result + F_reference)
+    n = vol["tolerance"] / (256 * np.finfo(float).eps)
+    assert n == pytest.approx(round(n)) and good.n_faces < n < 2 * good.n_faces  # result + reference
+    extent = float((good.positions.max(axis=0) - good.positions.min(axis=0)).max())
+    moved = good.copy()
+    i = int(np.argmax(moved.positions[:, 1]))  # a vertex of the first sphere's top, away from the cut
+    moved.positions[i] += (0, 1e-6 * extent, 0)
+    by = _by_what(crosscheck_csg("union", [s1, s2], moved))
+    assert not by["result positions on the input surfaces"]["ok"]
+    assert by["result positions on the input surfaces"]["deviation"] > 1e-7
+    assert not by["result volume (trimesh)"]["ok"]
+
+
+@pytest.mark.skipif(not __import__("pathlib").Path("/work/shared/corpus/beast.obj").exists(),
+                    reason="corpus mesh not present")
+def test_crosscheck_passes_beast_union_with_a_translated_copy(tmp_path):
+    beast = "/work/shared/corpus/beast.obj"
+    moved = tmp_path / "moved.obj"
+    rc, _, err = run_meshtool("transform", beast, "--translate", "0.1,0.05,0.02", "-o", moved)
+    assert rc == 0, err
+    rc, _, err = run_meshtool("csg", "union", beast, moved, "--crosscheck", "-o", tmp_path / "u.obj")
+    assert rc == 0, err  # failed on the re-imported volume (2e-8 relative, tolerance 1e-9) before
+    assert sum(ln.endswith("]") and ") ok" in ln for ln in err.splitlines()) == 6
+
+
+def test_reference_adapters_refuse_out_of_range_input_and_skips_are_printed():
+    from meshtool.cli.common import print_crosscheck
+    from meshtool.refs.adapters import Unusable, fan_triangles, to_igl
+
+    a = box((-1, -1, -1), (1, 1, 1))
+    big = a.replace(positions=a.positions * 1e40)
+    with pytest.raises(Unusable, match="libigl cannot take coordinates of 1e"):
+        to_igl(big)
+    v, f = to_igl(big, k=134)  # scaled by 2^-134 first: fine
+    assert np.abs(v).max() == pytest.approx(1e40 / 2.0 ** 134) and f.shape == (12, 3)
+    q = a.corner_position[:4]
+    assert fan_triangles(a)[:2].tolist() == [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+    rec = {"what": "x", "reference": "trimesh", "deviation": 0.0, "tolerance": 0.0, "ok": True,
+           "skipped": True, "note": "skipped: trimesh cannot take coordinates of 1e+100"}
+    assert print_crosscheck([rec]) == 0
+
+
+def test_refs_import_no_meshtool_ops_or_core():
+    import ast
+    import pathlib
+
+    import meshtool.refs
+
+    root = pathlib.Path(meshtool.refs.__file__).parent
+    for name in ("csg.py", "adapters.py"):
+        tree = ast.parse((root / name).read_text())
+        relative = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level}
+        assert relative <= {"mesh", "adapters"}, (name, relative)

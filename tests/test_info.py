@@ -108,3 +108,42 @@ def test_import_is_cheap():
             "'scipy') if m in sys.modules]; print(','.join(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == ""
+
+
+# ------------------------------------------------------------------ volume at any scale (issue 11)
+@pytest.mark.parametrize("scale, volume, note", [
+    (1e100, 8e300, None),
+    (1e-100, 8e-300, None),
+    (1e200, None, "8e+600 is beyond float64's range (1.8e+308)"),
+    (1e-200, None, "8e-600 is below float64's normal range (2.2e-308)"),
+])
+def test_volume_at_huge_and_tiny_scales(data, scale, volume, note):
+    cube = meshtool.read_obj(data / "cube.obj")
+    t = meshtool.info(cube.replace(positions=cube.positions * scale))["topology"]
+    if volume is None:
+        # JSON has no inf, and inf (or 0) would be wrong: the volume is finite, only not a float64
+        assert t["volume"] is None and t["volume_note"] == note
+    else:
+        assert t["volume"] == pytest.approx(volume, rel=1e-14) and "volume_note" not in t
+
+
+def test_signed_volume_does_not_overflow_far_from_the_origin(data):
+    from meshtool.core.geometry import signed_volume, volume_parts, volume_text
+
+    cube = meshtool.read_obj(data / "cube.obj")
+    assert signed_volume(cube.replace(positions=cube.positions * 1e300)) == math.inf
+    assert volume_text(*volume_parts(cube.replace(positions=cube.positions * 1e300))) == "8e+900"
+    # coordinates at the top of float64's range: the extent (3.4e308) itself is not a float64
+    assert volume_text(*volume_parts(cube.replace(positions=cube.positions * 1.7e308))) == "3.9304e+925"
+    assert signed_volume(cube.replace(positions=cube.positions + 1e10)) == 8.0
+
+
+def test_info_cli_volume_beyond_float64(tmp_path, data, meshtool_cli):
+    big = tmp_path / "big.obj"
+    code, _, err = meshtool_cli("transform", data / "cube.obj", "--scale", "1e200", "-o", big)
+    assert code == 0, err
+    code, out, _ = meshtool_cli("info", big, "--json")
+    t = json.loads(out)["topology"]
+    assert t["volume"] is None and t["volume_note"].startswith("8e+600 is beyond")
+    code, out, _ = meshtool_cli("info", big)
+    assert "volume 8e+600 is beyond float64's range" in out.decode()

@@ -925,3 +925,41 @@ def test_cli_faceless_inputs_are_written_unchanged(tmp_path, meshtool_cli):
             assert "0 of 0 corners set" in err
             again = meshtool.parse_obj(out)
             assert again.n_lines == (1 if path == src else 0) and again.n_faces == 0
+
+
+# ------------------------------------------------------------------ scale invariance (issue 11)
+@pytest.mark.parametrize("native", [True, False], ids=["native", "numpy"])
+@pytest.mark.parametrize("scale", [1e100, 1e77, 1e-300, 1e-100, 2.0 ** 900, 2.0 ** -1000])
+def test_normals_are_scale_invariant(data, monkeypatch, native, scale):
+    if not native:
+        monkeypatch.setattr(N, "_native", lambda: None)
+    elif N._native() is None:
+        pytest.skip("native kernel not built")
+    sphere = meshtool.read_obj(data / "sphere.obj")
+    cube = meshtool.read_obj(data / "cube.obj")  # quads
+    for mesh in (sphere, cube):
+        scaled = mesh.replace(positions=mesh.positions * scale)
+        for f in (N.face_normals, lambda m: N.vertex_normals(m, "area"), N.corner_normals,
+                  lambda m: N.corner_normals(m, "uniform", crease=30.0)):
+            unit, big = f(mesh), f(scaled)
+            if np.log2(scale) == round(np.log2(scale)):
+                # a power of two: computed at the same exact scale, bit for bit
+                assert np.array_equal(big, unit)
+            else:
+                assert np.abs(big - unit).max() < 1e-14
+        out = N.normals(scaled)
+        assert np.allclose(np.linalg.norm(out.normals, axis=1), 1.0, atol=1e-15)
+        assert len(out.normals) == len(N.normals(mesh).normals)
+
+
+def test_cli_normals_of_quads_at_1e77_are_unit(tmp_path, data):
+    from conftest import run_meshtool
+
+    big = tmp_path / "big.obj"
+    rc, _, err = run_meshtool("transform", data / "cube.obj", "--scale", "1e77", "-o", big)
+    assert rc == 0, err
+    rc, out, err = run_meshtool("normals", big, "--mode", "face")
+    assert rc == 0, err
+    vn = [ln for ln in out.decode().splitlines() if ln.startswith("vn ")]
+    # the Newell vectors' squares overflowed (1e77^4): every normal was written as vn 0 0 0
+    assert sorted(vn) == sorted(["vn -1 0 0", "vn 1 0 0", "vn 0 -1 0", "vn 0 1 0", "vn 0 0 -1", "vn 0 0 1"])

@@ -303,3 +303,41 @@ def test_cli_crosscheck_mismatch_exits_1(monkeypatch, data):
     bad = runner.invoke(main, args)
     assert bad.exit_code == 1
     assert "crosscheck: positions" in bad.stderr and "FAIL" in bad.stderr
+
+
+# ------------------------------------------------------------------ underflow and overflow (issue 11)
+@pytest.mark.parametrize("args, message", [
+    (("--scale", "1e-320"), "the transform underflows at step 1 (scale): the composed scale is below "
+                            "the smallest normal float64 (2.2e-308)"),
+    (("--fit", "1e-320"), "the transform underflows at step 1 (fit): the composed scale is below "
+                          "the smallest normal float64 (2.2e-308)"),
+    (("--matrix", "1e-320,0,0,0,0,1e-320,0,0,0,0,1e-320,0,0,0,0,1"),
+     "the transform matrix underflows (singular values 1e-320, 1e-320, 1e-320, below the smallest "
+     "normal float64 2.2e-308): it is numerically singular"),
+    (("--scale", "1e-200", "--scale", "1e-200"), "the transform underflows at step 2 (scale): the "
+                                                 "composed scale is below the smallest normal float64"),
+    (("--scale", "1e200", "--scale", "1e200"), "the transform overflows at step 2 (scale): the composed "
+                                               "matrix has an infinite entry"),
+])
+def test_cli_transform_that_underflows_or_overflows_is_refused(tmp_path, data, args, message):
+    from conftest import run_meshtool
+
+    rc, _, err = run_meshtool("transform", data / "cube.obj", *args, "-o", tmp_path / "out.obj")
+    assert rc == 3 and err.startswith(f"meshtool: error: {message}")
+    assert "Traceback" not in err and not (tmp_path / "out.obj").exists()
+
+
+def test_transform_positions_that_underflow_are_refused_and_big_determinants_print(tmp_path, data):
+    from conftest import run_meshtool
+
+    from meshtool.ops.transform import determinant_text, scaling, transform
+
+    cube = meshtool.read_obj(data / "cube.obj")
+    tiny = transform(cube, scaling(1e-300))  # 1e-300 coordinates are normal floats: fine
+    assert tiny.positions.max() == pytest.approx(1e-300)
+    with pytest.raises(InputError, match="the transform underflows: the largest coordinate 1e-300 becomes"):
+        transform(tiny, scaling(1e-10))
+    assert determinant_text(scaling(1e300)) == "1e+900" and determinant_text(scaling(-1e300)) == "-1e+900"
+    assert determinant_text(scaling(2.0)) == "8"
+    rc, _, err = run_meshtool("transform", data / "cube.obj", "--scale", "1e300", "-o", tmp_path / "o.obj")
+    assert rc == 0 and "determinant 1e+900" in err

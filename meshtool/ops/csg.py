@@ -450,6 +450,8 @@ def coordinate_exponent(tris: list[Mesh], sources: list[str]) -> int:
             continue
         lo, hi = m.positions.min(axis=0), m.positions.max(axis=0)
         half = float((0.5 * hi - 0.5 * lo).max())  # half the extent, without overflowing
+        if half == 0:
+            raise InputError("has zero extent (all its positions are one point)", source)
         if top > 0 and half < 0.5 * MIN_RELATIVE_EXTENT * top:
             raise InputError(f"spans {2 * half:.3g} at coordinates of magnitude {top:.3g}: below "
                              f"{MIN_RELATIVE_EXTENT:g} of them, where manifold3d's precision (1e-12 "
