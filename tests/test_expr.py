@@ -123,7 +123,30 @@ REJECTED = [
     ("", 1, "", "empty"),
     ("   ", 4, "", "empty"),
     ("x é", 3, "é", "character 'é'"),
+    # only ASCII digits are numbers (str.isdigit() and '\\d' accept all of these)
+    ("x²+y^2+z^2-1", 2, "²", "superscript '²' is not allowed: write powers with '^' (x^2, not x²)"),
+    ("x+①", 3, "①", "'①' (CIRCLED DIGIT ONE) is not a number here: only the ASCII digits 0-9 are"),
+    ("x+٣", 3, "٣", "'٣' (ARABIC-INDIC DIGIT THREE) is not a number here"),
+    ("٣.5 * x", 1, "٣", "ARABIC-INDIC DIGIT THREE"),
+    ("x + ３", 5, "３", "'３' (FULLWIDTH DIGIT THREE) is not a number here"),
+    ("2.٣ + x", 3, "٣", "ARABIC-INDIC DIGIT THREE"),
+    ("1e٣", 2, "e", "unexpected name 'e'"),
+    ("x + ½", 5, "½", "'½' (VULGAR FRACTION ONE HALF) is not a number here"),
 ]
+
+
+def test_every_unicode_digit_is_refused_with_its_column():
+    import sys
+    import unicodedata
+
+    digits = [chr(c) for c in range(sys.maxunicode + 1)
+              if chr(c).isdigit() or chr(c).isnumeric() or unicodedata.numeric(chr(c), None) is not None]
+    digits = [d for d in digits if d not in "0123456789"]
+    assert len(digits) > 1000
+    for d in digits:
+        with pytest.raises(ExpressionError) as info:
+            compile_expression("x + " + d)
+        assert (info.value.column, info.value.token) == (5, d), d
 
 
 @pytest.mark.parametrize("text, column, token, fragment", REJECTED)

@@ -143,6 +143,14 @@ def test_cli_implicit_writes_a_watertight_obj(tmp_path):
     (["implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "1.5"], 2, "whole numbers"),
     (["implicit", "x"], 2, "--bounds"),
     (["implicit", "log(x)", "--bounds", "-1,-1,-1,1,1,1", "--resolution", "5"], 3, "not finite"),
+    # digits that are not ASCII: a located error, not an internal one (exit 4)
+    (["implicit", "x²+y^2+z^2-1", "--bounds", "-1,-1,-1,1,1,1"], 3,
+     "expression: column 2: superscript '²' is not allowed: write powers with '^' (x^2, not x²)\n"
+     "    x²+y^2+z^2-1\n     ^"),
+    (["implicit", "x+①", "--bounds", "-1,-1,-1,1,1,1"], 3,
+     "column 3: '①' (CIRCLED DIGIT ONE) is not a number here: only the ASCII digits 0-9 are"),
+    (["implicit", "x+١", "--bounds", "-1,-1,-1,1,1,1"], 3, "column 3: '١' (ARABIC-INDIC DIGIT ONE)"),
+    (["implicit", "x+１", "--bounds", "-1,-1,-1,1,1,1"], 3, "column 3: '１' (FULLWIDTH DIGIT ONE)"),
 ])
 def test_cli_implicit_errors(args, code, fragment, tmp_path):
     out = tmp_path / "never.obj"

@@ -5,7 +5,7 @@
 
 The language (what `meshtool implicit EXPR` accepts):
 
-    numbers     1  2.5  .5  1e-3  3E+2
+    numbers     1  2.5  .5  1e-3  3E+2   (ASCII digits 0-9 only)
     variables   x y z, the constant pi
     operators   + - * /, unary + -, powers a^b or a**b (the same; right-associative, and binding
                 tighter than unary minus: -x^2 = -(x^2), 2^-1 = 0.5), parentheses
@@ -22,7 +22,8 @@ The language (what `meshtool implicit EXPR` accepts):
 Everything else is rejected before anything runs, naming the token and its (1-based) column:
 attribute access ('.'), subscripts ('['), strings, names other than the above (including any
 name with '_' in front, such as __import__), keywords (lambda, for, if, import...), assignment,
-comparisons, commas outside a call. Limits: an expression of at most 10000 characters, nesting
+comparisons, commas outside a call, and every digit that is not ASCII 0-9 (superscripts such as
+'²', circled, fullwidth or Arabic-Indic digits: write x^2, not x²). Limits: an expression of at most 10000 characters, nesting
 (parentheses, calls, unary signs, powers) at most 64 deep, and a constant exponent at most 64 in
 absolute value (a variable exponent is allowed: numpy evaluates it in bounded time).
 
@@ -35,6 +36,7 @@ from __future__ import annotations
 import keyword
 import math
 import re
+import unicodedata
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,7 +77,9 @@ class Token:
     why: str = ""
 
 
-_NUMBER = re.compile(r"(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+# ASCII only: '\d' and str.isdigit() also accept '²', '①', Arabic-Indic and fullwidth digits
+_DIGITS = frozenset("0123456789")
+_NUMBER = re.compile(r"([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _OPERATORS = ("**", "+", "-", "*", "/", "^", "(", ")", ",")
 _WHY = {
@@ -118,7 +122,7 @@ def tokenize(text: str) -> list[Token]:
         if ch in " \t\r\n":
             i += 1
             continue
-        if ch.isdigit() or (ch == "." and i + 1 < n and text[i + 1].isdigit()):
+        if ch in _DIGITS or (ch == "." and i + 1 < n and text[i + 1] in _DIGITS):
             m = _NUMBER.match(text, i)
             tokens.append(Token("number", m.group(0), col, float(m.group(0))))
             i = m.end()
@@ -141,11 +145,21 @@ def tokenize(text: str) -> list[Token]:
             tokens.append(Token("op", op, col))
             i += len(op)
             continue
-        tokens.append(Token("bad", ch, col, why=_WHY.get(ch, f"character {ch!r} is not allowed")))
+        tokens.append(Token("bad", ch, col, why=_WHY.get(ch) or _why_character(ch)))
         break
     else:
         tokens.append(Token("end", "", n + 1))
     return tokens
+
+
+def _why_character(ch: str) -> str:
+    """Why a character outside the language is refused; digits that are not 0-9 say so."""
+    name = unicodedata.name(ch, "")
+    if "SUPERSCRIPT" in name and unicodedata.digit(ch, None) is not None:
+        return f"superscript {ch!r} is not allowed: write powers with '^' (x^{unicodedata.digit(ch)}, not x{ch})"
+    if unicodedata.numeric(ch, None) is not None:
+        return f"{ch!r} ({name or 'a digit'}) is not a number here: only the ASCII digits 0-9 are"
+    return f"character {ch!r} is not allowed"
 
 
 # ---------------------------------------------------------------------------------------------
