@@ -17,6 +17,9 @@
     point_object, point_group, point_material     int32 (P,)
     object_names, group_names, material_names     list[str] name tables
     mtllibs          list[str]           'mtllib' file names in file order
+    source_lines     SourceLines|None    where each element came from in the file read (only when the
+                     reader was asked for it: parse_obj(..., lines=True)); not part of equality, and
+                     dropped by copy()/replace()/select_faces(), whose results no longer are that file
 
 Every array is a numpy array of exactly that dtype; `validate()` checks it all and names the first
 violation. Derived views (`triangles()`, `face_degrees()`, `corner_face()`, ...) are computed on demand.
@@ -58,6 +61,40 @@ CORNER_ARRAYS = ("corner_position", "corner_texcoord", "corner_normal")
 
 
 @dataclass(eq=False)
+class SourceLines:
+    """The 1-based line of the OBJ text on which each element's statement starts (the first physical
+    line of a statement continued with '\\'), as read by parse_obj(..., lines=True):
+
+        positions  int64 (V,)   'v' statements     texcoords  int64 (T,)   'vt'
+        normals    int64 (N,)   'vn'               faces      int64 (F,)   'f'
+        lines      int64 (L,)   'l'                points     int64 (P,)   'p'
+
+    So position i of the mesh was defined on line positions[i], face j on line faces[j]."""
+
+    positions: np.ndarray = field(default_factory=_empty_i64)
+    texcoords: np.ndarray = field(default_factory=_empty_i64)
+    normals: np.ndarray = field(default_factory=_empty_i64)
+    faces: np.ndarray = field(default_factory=_empty_i64)
+    lines: np.ndarray = field(default_factory=_empty_i64)
+    points: np.ndarray = field(default_factory=_empty_i64)
+
+    KINDS = ("positions", "texcoords", "normals", "faces", "lines", "points")
+
+    def equals(self, other: SourceLines | None) -> bool:
+        return other is not None and all(
+            np.array_equal(getattr(self, k), getattr(other, k)) for k in self.KINDS)
+
+    def validate(self, mesh: Mesh) -> None:
+        """Raise ValueError unless every array is int64 (n,) with n the mesh's element count."""
+        counts = (len(mesh.positions), len(mesh.texcoords), len(mesh.normals), mesh.n_faces,
+                  mesh.n_lines, mesh.n_points)
+        for kind, n in zip(self.KINDS, counts, strict=True):
+            arr = getattr(self, kind)
+            _check_array(arr, f"source_lines.{kind}", _I64, 1)
+            _check_len(arr, f"source_lines.{kind}", n, kind)
+
+
+@dataclass(eq=False)
 class Mesh:
     positions: np.ndarray = field(default_factory=lambda: _f64((3,)))
     texcoords: np.ndarray = field(default_factory=lambda: _f64((2,)))
@@ -87,6 +124,7 @@ class Mesh:
     group_names: list[str] = field(default_factory=list)
     material_names: list[str] = field(default_factory=list)
     mtllibs: list[str] = field(default_factory=list)
+    source_lines: SourceLines | None = field(default=None, compare=False, repr=False)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -123,12 +161,16 @@ class Mesh:
     def copy(self) -> Mesh:
         kw = {}
         for f in dataclasses.fields(self):
+            if not f.compare:   # source_lines: a copy is no longer the file read
+                continue
             v = getattr(self, f.name)
             kw[f.name] = v.copy() if isinstance(v, (np.ndarray, list)) else v
         return Mesh(**kw)
 
     def replace(self, **changes) -> Mesh:
-        """A shallow copy with some fields replaced (arrays not named are shared, not copied)."""
+        """A shallow copy with some fields replaced (arrays not named are shared, not copied);
+        source_lines is dropped unless given."""
+        changes.setdefault("source_lines", None)
         return dataclasses.replace(self, **changes)
 
     # ------------------------------------------------------------------ sizes and derived views
@@ -212,9 +254,12 @@ class Mesh:
         return not self.differences(other)
 
     def differences(self, other: Mesh) -> list[str]:
-        """Names of the fields that differ (empty when the meshes are equal)."""
+        """Names of the fields that differ (empty when the meshes are equal); source_lines, which
+        says where the elements came from and not what they are, is not compared."""
         out = []
         for f in dataclasses.fields(self):
+            if not f.compare:
+                continue
             a, b = getattr(self, f.name), getattr(other, f.name)
             if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
                 if a is None or b is None or a.shape != b.shape or a.dtype != b.dtype \
@@ -289,6 +334,8 @@ class Mesh:
             value = getattr(self, name)
             if not isinstance(value, list) or not all(isinstance(s, str) for s in value):
                 raise ValueError(f"{name} must be a list of str")
+        if self.source_lines is not None:
+            self.source_lines.validate(self)
         return self
 
     def __repr__(self) -> str:

@@ -13,18 +13,19 @@ from test_obj_gen import mutated, obj_files
 
 import meshtool
 from meshtool.errors import InputError, MeshtoolWarning
+from meshtool.mesh import SourceLines
 from meshtool.obj.reader import parse_obj
 from meshtool.obj.reference import parse_obj_reference
 
 SETTINGS = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-def outcome(parse, data):
+def outcome(parse, data, lines=True):
     """('mesh', Mesh, warnings) or ('error', message, line) for one parse."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            mesh = parse(data, "t.obj")
+            mesh = parse(data, "t.obj", lines=lines)
         except InputError as exc:
             return ("error", str(exc), exc.line)
     return ("mesh", mesh, [str(w.message) for w in caught if issubclass(w.category, MeshtoolWarning)])
@@ -43,6 +44,17 @@ def assert_same(data):
         # bit-identical floats, not just equal (-0.0 vs 0.0)
         for name in ("positions", "texcoords", "normals"):
             assert getattr(ref[1], name).tobytes() == getattr(nat[1], name).tobytes()
+        # the same source line for every element (differences() does not compare them)
+        assert ref[1].source_lines.equals(nat[1].source_lines), (ref[1].source_lines, nat[1].source_lines)
+        for kind in SourceLines.KINDS:
+            assert getattr(nat[1].source_lines, kind).dtype == np.int64
+    # without lines=True: the same outcome, and no source_lines
+    plain = outcome(parse_obj, data, lines=False)
+    assert plain[0] == nat[0]
+    if plain[0] == "error":
+        assert plain == nat
+    else:
+        assert plain[1].source_lines is None and plain[1].differences(nat[1]) == [] and plain[2] == nat[2]
     return nat
 
 
@@ -215,6 +227,108 @@ def test_read_obj_sources(tmp_path):
     assert len(parse_obj(np.frombuffer(data[:24], np.int32)).positions) == 3
     with open(path) as text_file, pytest.raises(TypeError, match="'rb'"):
         meshtool.read_obj(text_file)
+
+
+def test_names_from_memoryview_slices_bytearray_and_bytes():
+    body = b"v 0 0 0\nv 1 0 0\nv 0 1 0\no thing\ng left side\nusemtl red\nmtllib a.mtl\nf 1 2 3\n"
+    data = b"g decoy\nusemtl wrong\n" + body + b"g trailing\n"
+    start, end = len(b"g decoy\nusemtl wrong\n"), len(data) - len(b"g trailing\n")
+    backing = np.frombuffer(data, np.uint8).repeat(2)   # every byte twice: [::2] is the text
+    views = [body, bytearray(body), memoryview(body), memoryview(data)[start:end],
+             memoryview(bytearray(data))[start:end], memoryview(data)[start:end].toreadonly(),
+             memoryview(backing)[::2][start:end], backing[::2][start:end]]
+    for view in views:
+        m = parse_obj(view, "v.obj", lines=True)
+        assert (m.object_names, m.group_names, m.material_names, m.mtllibs) == \
+            (["thing"], ["left side"], ["red"], ["a.mtl"]), type(view)
+        assert m.face_group.tolist() == [0] and m.source_lines.faces.tolist() == [8]
+    assert not memoryview(backing)[::2].c_contiguous   # the strided view is copied, not refused
+    # errors inside a slice name the slice's line and token
+    bad = b"v 0 0 0\n" + body + b"f 1 2 x\n"
+    with pytest.raises(InputError, match=r"^s:10: position index expected, found 'x'$"):
+        parse_obj(memoryview(b"junk\n" + bad)[5:], "s")
+
+
+SOURCE_LINES_FILE = (b"# a comment\n"             # 1
+                     b"v 0 0 0\n"                 # 2
+                     b"v 1 0 \\\n"               # 3: continued
+                     b"  0\n"                     # 4
+                     b"\n"                        # 5
+                     b"vt 0 0\r\n"               # 6
+                     b"vn 0 0 1\n"                # 7
+                     b"g a\n"                     # 8
+                     b"\\\n"                    # 9: a continuation line that starts a statement
+                     b"v 0 1 0\n"                 # 10
+                     b"f 1/1/1 2 3\n"             # 11
+                     b"l 1 2 # comment\n"         # 12
+                     b"p 3\n"                     # 13
+                     b"f \\\n 3 2 1\n")          # 14, 15
+
+
+def test_source_lines_are_the_first_line_of_each_statement():
+    for parse in (parse_obj, parse_obj_reference):
+        m = parse(SOURCE_LINES_FILE, "s.obj", lines=True)
+        sl = m.source_lines
+        assert (sl.positions.tolist(), sl.texcoords.tolist(), sl.normals.tolist()) == ([2, 3, 9], [6], [7])
+        assert (sl.faces.tolist(), sl.lines.tolist(), sl.points.tolist()) == ([11, 14], [12], [13])
+        assert parse(SOURCE_LINES_FILE, "s.obj").source_lines is None
+    # carried by the mesh as read, and part of validate(); derived meshes drop it
+    m = parse_obj(SOURCE_LINES_FILE, lines=True).validate()
+    assert m.copy().source_lines is None and m.select_faces([1]).source_lines is None
+    assert m.replace(face_group=m.face_group).source_lines is None
+    assert m.differences(parse_obj(SOURCE_LINES_FILE)) == [] and m.equals(parse_obj(SOURCE_LINES_FILE))
+    m.source_lines.faces = m.source_lines.faces[:1]
+    with pytest.raises(ValueError, match=r"source_lines.faces has length 1, expected 2"):
+        m.validate()
+    # empty files: empty arrays
+    sl = parse_obj(b"", lines=True).source_lines
+    assert all(getattr(sl, k).shape == (0,) and getattr(sl, k).dtype == np.int64 for k in SourceLines.KINDS)
+    # read_obj passes it on
+    assert meshtool.read_obj(SOURCE_LINES_FILE, lines=True).source_lines.faces.tolist() == [11, 14]
+
+
+@pytest.mark.parametrize("data, first", [
+    (b'{"name": "cube", "vertices": [[0, 0, 0]]}\n', '{"name":'),
+    (b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n0 0 0\n", "ply"),
+    (b"# README\n\nThis program converts meshes.\nRun it like this:\n", "This"),
+    (b"\xef\xbb\xbfv 0 0 0\n", "\ufeffv"),                 # a byte-order mark hides the 'v'
+])
+def test_text_that_is_not_obj_is_refused(data, first):
+    n = sum(1 for line in data.split(b"\n") if line.strip() and not line.startswith(b"#"))
+    line = next(i for i, t in enumerate(data.split(b"\n"), 1) if t.strip() and not t.startswith(b"#"))
+    message = (f"does not look like an OBJ file: no OBJ statement in it, only {n} unknown "
+               f"one{'s' if n != 1 else ''} (the first starts with '{first}')")
+    for parse in (parse_obj, parse_obj_reference):
+        with pytest.raises(InputError) as info:
+            parse(data, "x.txt")
+        assert (info.value.line, info.value.message) == (line, message)
+
+
+@pytest.mark.parametrize("data, unknown", [
+    (b"", None), (b"\n\n  \n", None), (b"# only a comment\n# and another\n", None),
+    (b"v 0 0 0\n", None), (b"s off\n", None), (b"g\n", None),
+    (b"cstype bezier\ndeg 3\ncurv 0 1 1 2\nend\n", "cstype x1, curv x1, deg x1, end x1"),
+    (b"v 1 2 3\nfoo bar\n", "foo x1"),
+])
+def test_empty_comment_only_and_curve_only_files_stay_valid(data, unknown):
+    for parse in (parse_obj, parse_obj_reference):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            m = parse(data, "ok.obj")
+        said = [str(w.message) for w in caught]
+        assert said == ([] if unknown is None else [f"ok.obj: ignored statements it does not model: {unknown}"])
+        assert m.n_faces == 0
+
+
+def test_cli_refuses_text_that_is_not_obj(tmp_path):
+    from conftest import run_meshtool
+
+    path = tmp_path / "mesh.json"
+    path.write_text('{\n  "vertices": []\n}\n')
+    code, out, err = run_meshtool("info", str(path))
+    assert code == 3 and out == b""
+    assert err == (f"meshtool: error: {path}:1: does not look like an OBJ file: no OBJ statement in it, "
+                   "only 3 unknown ones (the first starts with '{')\n")
 
 
 def test_unused_names_keep_table_order():

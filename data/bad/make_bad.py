@@ -41,6 +41,11 @@ CASES = {
     "bad_smoothing": (TRI + b"s yes\nf 1 2 3\n", 4, "'s' needs a number, 'off' or 'on', found 'yes'"),
     "continued_statement": (TRI + b"f 1 \\\n  2 \\\n  9\n", 4,
                             "position index 9 out of range (file has 3 positions)"),
+    # no statement the reader knows, only unknown ones: a JSON file (an empty or comment-only file
+    # is a valid empty mesh; a file of only curves 'cstype'/'curv' is OBJ, read with a warning)
+    "not_obj": (b'# exported\n{\n  "vertices": [[0, 0, 0]]\n}\n', 2,
+                "does not look like an OBJ file: no OBJ statement in it, only 3 unknown ones "
+                "(the first starts with '{')"),
 }
 
 

@@ -858,6 +858,14 @@ cdef struct Out:
     int64_t* point_start
     int64_t* point_position
     int64_t* events
+    # the optional source lines (1-based, the statement's first physical line) of each v, vt, vn,
+    # f, l, p statement; NULL when not asked for (parse(lines=False)): one test per statement
+    int64_t* line_v
+    int64_t* line_vt
+    int64_t* line_vn
+    int64_t* line_f
+    int64_t* line_l
+    int64_t* line_p
     Counts cap
 
 
@@ -940,6 +948,8 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                     o.colors[3 * nv] = vals[3]
                     o.colors[3 * nv + 1] = vals[4]
                     o.colors[3 * nv + 2] = vals[5]
+                if o.line_v != NULL:
+                    o.line_v[nv] = stmt_line
                 nv += 1
             elif kind == K_VT:
                 if nvt >= o.cap.vt or ntok > o.tex_width:
@@ -947,6 +957,8 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                     return 1
                 for k in range(ntok):
                     o.texcoords[o.tex_width * nvt + k] = vals[k]
+                if o.line_vt != NULL:
+                    o.line_vt[nvt] = stmt_line
                 nvt += 1
             else:
                 if nvn >= o.cap.vn or ntok != 3:
@@ -955,6 +967,8 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                 o.normals[3 * nvn] = vals[0]
                 o.normals[3 * nvn + 1] = vals[1]
                 o.normals[3 * nvn + 2] = vals[2]
+                if o.line_vn != NULL:
+                    o.line_vn[nvn] = stmt_line
                 nvn += 1
         elif kind == K_F or kind == K_L or kind == K_P:
             counts[0] = nv
@@ -1003,18 +1017,24 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                 if nf >= o.cap.f:
                     err.code = E_INTERNAL
                     return 1
+                if o.line_f != NULL:
+                    o.line_f[nf] = stmt_line
                 nf += 1
                 o.face_start[nf] = cf
             elif kind == K_L:
                 if nl >= o.cap.l:
                     err.code = E_INTERNAL
                     return 1
+                if o.line_l != NULL:
+                    o.line_l[nl] = stmt_line
                 nl += 1
                 o.line_start[nl] = cl
             else:
                 if npt >= o.cap.p:
                     err.code = E_INTERNAL
                     return 1
+                if o.line_p != NULL:
+                    o.line_p[npt] = stmt_line
                 npt += 1
                 o.point_start[npt] = cp
         else:
@@ -1057,9 +1077,11 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
             ne += 1
 
 
-def parse(const uint8_t[::1] data not None):
+def parse(const uint8_t[::1] data not None, bint lines=False):
     """Parse OBJ bytes. Returns (arrays: dict, events: int64 (E, 8), error: dict | None).
 
+    lines=True adds arrays["source_lines"]: a dict v, vt, vn, f, l, p -> int64 (count,), the 1-based
+    line on which each of those statements starts (off by default: nothing allocated or written).
     On an error the arrays are partial and must not be used."""
     cdef Buf s
     cdef Counts cnt
@@ -1108,6 +1130,18 @@ def parse(const uint8_t[::1] data not None):
     o.point_start = _i64(point_start)
     o.point_position = _i64(point_position)
     o.events = _i64(events)
+    source_lines = None
+    o.line_v = o.line_vt = o.line_vn = o.line_f = o.line_l = o.line_p = NULL
+    if lines:
+        source_lines = {key: np.empty(count, np.int64) for key, count in
+                        (("v", cnt.v), ("vt", cnt.vt), ("vn", cnt.vn), ("f", cnt.f), ("l", cnt.l),
+                         ("p", cnt.p))}
+        o.line_v = _i64(source_lines["v"])
+        o.line_vt = _i64(source_lines["vt"])
+        o.line_vn = _i64(source_lines["vn"])
+        o.line_f = _i64(source_lines["f"])
+        o.line_l = _i64(source_lines["l"])
+        o.line_p = _i64(source_lines["p"])
     o.cap = cnt
     stop = err1.stmt if err1.code != E_NONE else s.n + 1
     with nogil:
@@ -1121,6 +1155,8 @@ def parse(const uint8_t[::1] data not None):
                   corner_texcoord=corner_texcoord, corner_normal=corner_normal,
                   line_start=line_start, line_position=line_position, line_texcoord=line_texcoord,
                   point_start=point_start, point_position=point_position)
+    if source_lines is not None:
+        arrays["source_lines"] = source_lines
     return arrays, events, None
 
 

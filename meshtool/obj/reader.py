@@ -1,8 +1,12 @@
 """The OBJ reader: the native two-pass parser (_native.parse) plus the Python half that words errors
 and turns name statements into per-element arrays.
 
-    parse_obj(data, source=None) -> Mesh    data: bytes, bytearray, memoryview, mmap (any bytes-like)
-    read_obj(source) -> Mesh                source: a path, a binary file object, or bytes
+    parse_obj(data, source=None, lines=False) -> Mesh
+                        data: bytes, bytearray, memoryview (a slice too; a non-contiguous or
+                        multi-byte-item view is copied to bytes first), mmap: any bytes-like
+                        lines=True: mesh.source_lines (meshtool.mesh.SourceLines) gives the 1-based
+                        line of every v, vt, vn, f, l, p statement (off by default: no cost)
+    read_obj(source, lines=False) -> Mesh   source: a path, a binary file object, or bytes
 
 Errors raise InputError(message, source, line) worded exactly as reference.py words them; unknown
 statements give one MeshtoolWarning with counts per keyword. The grammar is documented in
@@ -18,7 +22,7 @@ from collections import Counter
 import numpy as np
 
 from ..errors import InputError, warn
-from ..mesh import Mesh
+from ..mesh import Mesh, SourceLines
 from . import reference as spec
 
 # event kinds (the native K_ numbers) -> what they set
@@ -34,8 +38,11 @@ def _native():
     return load("meshtool.obj._native")
 
 
-def parse_obj(data, source: str | None = None) -> Mesh:
-    """A Mesh from the bytes of an OBJ file; errors name `source` and the line."""
+def parse_obj(data, source: str | None = None, lines: bool = False) -> Mesh:
+    """A Mesh from the bytes of an OBJ file; errors name `source` and the line.
+
+    lines=True also records where each element came from: mesh.source_lines.positions[i] is the
+    line of position i's 'v' statement, and so on for texcoords, normals, faces, lines, points."""
     if isinstance(data, str):
         raise TypeError("parse_obj needs bytes (a file opened with 'rb'), not str")
     view = memoryview(data)
@@ -43,20 +50,24 @@ def parse_obj(data, source: str | None = None) -> Mesh:
         view = memoryview(view.tobytes())
     elif view.format != "B":
         view = view.cast("B")
-    arrays, events, error = _native().parse(view)
+    arrays, events, error = _native().parse(view, bool(lines))
     if error is not None:
         raise _input_error(view, error, source)
-    return _assemble(view, arrays, events, source)
+    mesh = _assemble(view, arrays, events, source)
+    if lines:
+        found = arrays["source_lines"]
+        mesh.source_lines = SourceLines(*(found[k] for k in ("v", "vt", "vn", "f", "l", "p")))
+    return mesh
 
 
-def read_obj(source) -> Mesh:
+def read_obj(source, lines: bool = False) -> Mesh:
     """A Mesh from a path, a binary file object (read whole), or bytes."""
     if isinstance(source, (str, os.PathLike)):
         with open(source, "rb") as fh:
-            return parse_obj(fh.read(), os.fspath(source))
+            return parse_obj(fh.read(), os.fspath(source), lines)
     if isinstance(source, (bytes, bytearray, memoryview)):
-        return parse_obj(source)
-    return parse_obj(source.read(), getattr(source, "name", None))
+        return parse_obj(source, lines=lines)
+    return parse_obj(source.read(), getattr(source, "name", None), lines)
 
 
 def _input_error(view, e: dict, source) -> InputError:
@@ -103,7 +114,10 @@ def _assemble(view, a: dict, events: np.ndarray, source) -> Mesh:
     kinds = events[:, 0]
     tables: dict[int, list[str]] = {}
     per_element: dict[str, np.ndarray] = {}
-    buffer = view.obj if isinstance(view.obj, bytes) else view
+    # slicing bytes is cheaper than slicing a memoryview; only when the view is all of them (the
+    # event offsets are relative to the view, and a slice's .obj is the whole underlying object)
+    whole = isinstance(view.obj, bytes) and len(view.obj) == view.nbytes
+    buffer = view.obj if whole else view
     for kind, what in ((_K_O, "object"), (_K_G, "group"), (_K_USEMTL, "material")):
         rows = events[kinds == kind]
         raws = [bytes(buffer[start:end]) for start, end in rows[:, 5:7].tolist()]
@@ -132,6 +146,13 @@ def _assemble(view, a: dict, events: np.ndarray, source) -> Mesh:
     if len(unknown_rows):
         counts = Counter(bytes(view[s:e]).decode("utf-8", "replace")
                          for s, e in unknown_rows[:, [5, 6]].tolist())
+        recognised = len(unknown_rows) < len(events) or any(
+            len(a[k]) for k in ("positions", "texcoords", "normals", "corner_position",
+                                "line_position", "point_position"))
+        if not recognised and not spec.looks_like_obj(counts):
+            line, start, end = unknown_rows[0, [1, 5, 6]].tolist()
+            raise InputError(spec.not_obj_message(bytes(view[start:end]), len(unknown_rows)),
+                             source, line)
         warn(spec.unknown_warning(source, counts))
 
     return Mesh(

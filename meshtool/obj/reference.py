@@ -3,7 +3,8 @@
 The native reader (meshtool.obj.reader) and writer must agree with these on every input; the tests
 compare them on generated files. Nobody should use these for real work: they run at a few MB/s.
 
-    parse_obj_reference(data: bytes, source) -> Mesh      raises InputError(source, line)
+    parse_obj_reference(data: bytes, source, lines=False) -> Mesh   raises InputError(source, line);
+                                                          lines=True: with mesh.source_lines
     format_obj_reference(mesh) -> bytes                   shortest round-trip floats (repr)
 
 The grammar, as both readers implement it:
@@ -22,6 +23,11 @@ The grammar, as both readers implement it:
   '1E+005' are fine), read as the correctly rounded float64, and must be finite.
 - Indices are -?digits; positive ones are checked against the file's total count (forward references
   are allowed), negative ones against the count defined so far.
+- Text that is not OBJ at all is refused: a file with at least one statement, none of which has an
+  OBJ keyword (neither one the readers model nor one of the OBJ specification's free-form, grouping
+  and display keywords in OBJ_KEYWORDS), "does not look like an OBJ file" (a JSON or PLY file, a
+  README), located at its first statement. An empty file, or one of only blank lines and comments,
+  is a valid empty mesh; a file of only curves ('cstype', 'curv', ...) is OBJ (with the warning).
 """
 
 from __future__ import annotations
@@ -33,7 +39,7 @@ from collections import Counter
 import numpy as np
 
 from ..errors import InputError, warn
-from ..mesh import Mesh
+from ..mesh import Mesh, SourceLines
 
 _NAME_STATEMENTS = {b"o": "object", b"g": "group", b"usemtl": "material"}
 _BAD_BYTE = re.compile(rb"[\x00-\x08\x0e-\x1f\x7f]")
@@ -41,6 +47,13 @@ _DECIMAL = re.compile(rb"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _INDEX = re.compile(rb"-?[0-9]+")
 _PLURAL = {"position": "positions", "texcoord": "texcoords", "normal": "normals"}
 SMOOTHING_MAX = 2**31 - 1
+# every keyword of the OBJ specification (3.0, and the older 'usemap'/'maplib'/'res'); the ones
+# beyond v vt vn f l p o g s usemtl mtllib are read as unknown statements (with a warning)
+MODELLED_KEYWORDS = frozenset({"v", "vt", "vn", "f", "l", "p", "o", "g", "s", "usemtl", "mtllib"})
+OBJ_KEYWORDS = MODELLED_KEYWORDS | frozenset({
+    "vp", "cstype", "deg", "bmat", "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv",
+    "sp", "end", "con", "mg", "bevel", "c_interp", "d_interp", "lod", "shadow_obj", "trace_obj",
+    "ctech", "stech", "call", "csh", "usemap", "maplib", "res", "bsp", "bzp", "cdc", "cdp"})
 
 
 # ---------------------------------------------------------------------------------- messages
@@ -109,6 +122,17 @@ def index_message(what: str, field: bytes, count: int, total: int) -> str:
     return f"{what} index {text} out of range (file has {total} {_PLURAL[what]})"
 
 
+def not_obj_message(first_keyword: bytes, n_statements: int) -> str:
+    return (f"does not look like an OBJ file: no OBJ statement in it, only {n_statements} unknown "
+            f"one{'s' if n_statements != 1 else ''} (the first starts with '{show(first_keyword)}')")
+
+
+def looks_like_obj(keywords) -> bool:
+    """False for text with statements of which none has an OBJ keyword (`keywords`: the unknown
+    statements' keywords, as str, when the file has no modelled statement at all)."""
+    return not keywords or any(k in OBJ_KEYWORDS for k in keywords)
+
+
 def unknown_warning(source, counts: Counter) -> str:
     listing = ", ".join(f"{k} x{v}" for k, v in sorted(counts.items()))
     return f"{source or '<input>'}: ignored statements it does not model: {listing}"
@@ -171,10 +195,10 @@ def _name(tokens, source, line) -> str:
         raise InputError(NAME_NOT_UTF8, source, line) from None
 
 
-def parse_obj_reference(data: bytes, source: str | None = None) -> Mesh:
+def parse_obj_reference(data: bytes, source: str | None = None, lines: bool = False) -> Mesh:
     data = bytes(data)
-    lines = _logical_lines(data, source)
-    totals = Counter(tokens[0] for _, tokens in lines if tokens)
+    logical = _logical_lines(data, source)
+    totals = Counter(tokens[0] for _, tokens in logical if tokens)
     n_total = {"position": totals[b"v"], "texcoord": totals[b"vt"], "normal": totals[b"vn"]}
 
     pos, pos_w, colors, tex, nrm = [], [], [], [], []
@@ -185,11 +209,19 @@ def parse_obj_reference(data: bytes, source: str | None = None) -> Mesh:
     tables = {"object": {}, "group": {}, "material": {}}
     mtllibs: list[str] = []
     unknown = Counter()
+    first_unknown = None
+    recognised = False
+    element_lines = {kind: [] for kind in ("v", "vt", "vn", "f", "l", "p")}
 
-    for line, parts in lines:
+    for line, parts in logical:
         if not parts:
             continue
         key, args = parts[0], parts[1:]
+        keyword = key.decode("latin-1")
+        if keyword in MODELLED_KEYWORDS:
+            recognised = True
+            if keyword in element_lines:
+                element_lines[keyword].append(line)
         if key == b"v":
             if len(args) not in (3, 4, 6):
                 raise InputError(count_message("v", len(args)), source, line)
@@ -269,6 +301,11 @@ def parse_obj_reference(data: bytes, source: str | None = None) -> Mesh:
                 mtllibs.append(name)
         else:
             unknown[key.decode("utf-8", "replace")] += 1
+            if first_unknown is None:
+                first_unknown = (line, key)
+    if not recognised and not looks_like_obj(unknown):
+        raise InputError(not_obj_message(first_unknown[1], sum(unknown.values())), source,
+                         first_unknown[0])
     if unknown:
         warn(unknown_warning(source, unknown))
 
@@ -308,6 +345,9 @@ def parse_obj_reference(data: bytes, source: str | None = None) -> Mesh:
         object_names=list(tables["object"]), group_names=list(tables["group"]),
         material_names=list(tables["material"]), mtllibs=mtllibs,
     )
+    if lines:
+        mesh.source_lines = SourceLines(*(np.array(element_lines[k], dtype=np.int64)
+                                          for k in ("v", "vt", "vn", "f", "l", "p")))
     return mesh
 
 
