@@ -1,7 +1,8 @@
 """Wavefront OBJ reading and writing.
 
-    read_obj(path_or_file) -> Mesh         a path, a binary file object, or bytes
-    parse_obj(data, source=None) -> Mesh   from bytes; errors say `source:line: ...`
+    read_obj(path_or_file, lines=False) -> Mesh         a path, a binary file object, or bytes
+    parse_obj(data, source=None, lines=False) -> Mesh   from bytes; errors say `source:line: ...`;
+                                  lines=True: mesh.source_lines, the line of every v/vt/vn/f/l/p
     write_obj(mesh, path_or_file, precision=None)
     format_obj(mesh, precision=None) -> bytes
 """

@@ -5,8 +5,10 @@
     write_bytes_atomic(data, path)               temporary file beside `path`, then rename
 
 Lossless: parse_obj(format_obj(m)) equals m (Mesh.differences empty) for every valid mesh whose
-names are plain (no leading/trailing/double blanks, no control characters, no token starting with
-'#'): the same arrays, every float64 bit-identical (the shortest digits that read back as the same
+names read back as themselves (see writable_name: no control characters, tabs or CRs, no leading,
+trailing or double blanks, no word starting with '#', no trailing '\\', not empty, no unpaired
+surrogate, each name once in its table); any other name is written changed, with a warning that says
+exactly what it is written as (and so what reading the file back gives): the same arrays, every float64 bit-identical (the shortest digits that read back as the same
 float64: `1`, `0.1`, `1e-7`; Grisu2, then shortened where it was not minimal), the same
 name tables in the same order (a mesh whose tables are not in order of first use gets the names
 listed once at the top so that reading them back interns them in order). `precision=N` writes at
@@ -35,11 +37,7 @@ def format_obj(mesh: Mesh, precision: int | None = None) -> bytes:
     if precision is not None and not 0 <= int(precision) <= 17:
         raise ValueError(f"precision must be between 0 and 17, is {precision}")
     mesh.validate()
-    header = []
-    for lib in mesh.mtllibs:
-        text = _name_bytes(lib, "mtllib")
-        if text:
-            header.append(b"mtllib " + text + b"\n")
+    header = [b"mtllib " + text + b"\n" for text in _name_table(mesh.mtllibs, "mtllib")]
     vertex_mode, w, colors = _vertex_mode(mesh)
 
     change_lines: list[tuple[np.ndarray, list[bytes], np.ndarray]] = []
@@ -47,7 +45,7 @@ def format_obj(mesh: Mesh, precision: int | None = None) -> bytes:
         names = getattr(mesh, f"{what}_names")
         seq = np.concatenate([getattr(mesh, f"face_{what}"), getattr(mesh, f"line_{what}"),
                               getattr(mesh, f"point_{what}")])
-        texts = [_KEYWORD[what] + b" " + _name_bytes(n, what) + b"\n" for n in names]
+        texts = [_KEYWORD[what] + b" " + t + b"\n" for t in _name_table(names, what)]
         initial = -1
         if not _in_order_of_first_use(seq, len(names)):
             # list every name once, in table order, so the reader interns them in that order
@@ -110,13 +108,61 @@ def write_bytes_atomic(data, path: str) -> None:
 
 
 # ---------------------------------------------------------------------------------- planning
-def _name_bytes(name: str, what: str) -> bytes:
-    """A name as the reader will read it back (blank runs collapsed); warns when that changes it."""
-    tokens = "".join(ch if ch.isprintable() or ch.isspace() else " " for ch in name).split()
-    text = " ".join(tokens)
-    if text != name or any(t.startswith("#") for t in tokens):
-        warn(f"{what} name {name!r} cannot be written exactly; written as {text!r}")
-    return text.encode("utf-8")
+def writable_name(name: str) -> str:
+    """The name as written: `name` itself when the reader reads it back unchanged, else the closest
+    text it does read back as itself.
+
+    The reader splits a name statement into words at blanks (space, tab, CR, VT, FF) and joins them
+    with one space; refuses other control characters; ends the statement at a word starting with
+    '#' (a comment); continues it on the next line when it ends in '\\'; reads 'g' with nothing
+    after it as "no group"; needs UTF-8. So: every control character (U+0000-U+001F, U+007F)
+    becomes a blank, blanks collapse to single spaces and are trimmed, a word starting with '#' gets
+    a '_' in front, a trailing '\\' a '_' after it, an unpaired surrogate becomes U+FFFD and an
+    empty name '_'. Other characters (non-ASCII spaces, C1 controls, U+2028...) are plain bytes
+    to the reader and are kept.
+    """
+    return _words(name) or "_"
+
+
+def _words(name: str) -> str:
+    """writable_name without the rule for an empty name."""
+    text = "".join("\ufffd" if "\ud800" <= ch <= "\udfff" else " " if ch < " " or ch == "\x7f" else ch
+                   for ch in name)
+    text = " ".join("_" + w if w.startswith("#") else w for w in text.split(" ") if w)
+    return text + "_" if text.endswith("\\") else text
+
+
+def _name_table(names: list[str], what: str) -> list[bytes]:
+    """The encoded writable_name of each name, warning for every one that changes.
+
+    An o/g/usemtl table is interned by the reader, so no two entries may read back as the same
+    name: names written as themselves keep their text (the first of equal ones), any other entry
+    that would read back as a name already written gets '~2', '~3', ... An 'mtllib' list is not a
+    table: an entry that is empty once written (an empty 'mtllib' reads back as nothing) is left out."""
+    texts = [_words(n) if what == "mtllib" else writable_name(n) for n in names]
+    final: list[str | None] = [None] * len(names)
+    used: set[str] = set()
+    if what != "mtllib":
+        for i, (name, text) in enumerate(zip(names, texts, strict=True)):
+            if text == name and text not in used:
+                final[i] = text
+                used.add(text)
+    out = []
+    for i, (name, text) in enumerate(zip(names, texts, strict=True)):
+        if what == "mtllib":
+            if not text:
+                warn(f"mtllib name {name!r} cannot be written (it is empty once written); left out")
+                continue
+        elif final[i] is None:
+            k = 2
+            while text in used:
+                text = f"{texts[i]}~{k}"
+                k += 1
+            used.add(text)
+        if text != name:
+            warn(f"{what} name {name!r} cannot be written exactly; written as {text!r}")
+        out.append(text.encode("utf-8"))
+    return out
 
 
 def _in_order_of_first_use(seq: np.ndarray, n_names: int) -> bool:
