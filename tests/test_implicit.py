@@ -11,7 +11,7 @@ from click.testing import CliRunner
 from meshtool.cli import main
 from meshtool.core.geometry import face_areas
 from meshtool.core.topology import topology_report
-from meshtool.errors import InputError
+from meshtool.errors import InputError, MeshtoolWarning
 from meshtool.ops.implicit import implicit
 from meshtool.ops.marching import marching_cubes
 
@@ -272,3 +272,50 @@ def test_modules_import_no_heavy_library():
             "('vtk', 'vtkmodules', 'pyvista', 'igl', 'skimage', 'scipy', 'trimesh', 'manifold3d')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+# ------------------------------------------------------------------------------- empty results
+
+def test_implicit_with_no_surface_in_the_box_says_why(tmp_path):
+    from conftest import run_meshtool
+
+    out = tmp_path / "empty.obj"
+    code, stdout, err = run_meshtool("implicit", "x^2 + y^2 + z^2 - 1", "--bounds", "2,2,2,3,3,3",
+                                     "--resolution", "8", "-o", out)
+    assert code == 0 and stdout == b""
+    assert err == ("meshtool: warning: no triangles: the field ranges from 11 to 26 on the grid, and iso 0 "
+                   "is not above any of it, so nothing is inside (inside: value < iso); the surface does "
+                   "not pass through the box: move or widen --bounds (or change --iso)\n"
+                   "implicit: grid 8x8x8, 0 vertices, 0 triangles\n")
+    assert out.read_bytes() == b""
+    # a box inside the shape: everything inside
+    with pytest.warns(MeshtoolWarning, match=r"^no triangles: the field ranges from -9\.75256 to -8\.26795 "
+                                             r"on the grid, and iso 0 is above all of it, so everything"):
+        assert implicit("sphere(10)", (-1, -1, -1, 1, 1, 1), 8).n_faces == 0
+    # a result with triangles says nothing
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert implicit("sphere(1)", BOX, 8).n_faces > 0
+
+
+def test_contour_of_a_mask_at_iso_0_says_use_half(tmp_path):
+    from conftest import run_meshtool
+
+    mask = np.zeros((8, 8, 8), bool)
+    mask[2:6, 2:6, 2:6] = True
+    np.save(tmp_path / "mask.npy", mask)
+    code, _, err = run_meshtool("contour", tmp_path / "mask.npy", "-o", tmp_path / "m.obj")
+    assert code == 0
+    assert err == ("meshtool: warning: no triangles: the field ranges from 0 to 1 on the grid, and iso 0 is "
+                   "not above any of it, so nothing is inside (inside: value < iso); it looks like a 0/1 "
+                   "mask: use --iso 0.5\ncontour: 8x8x8 volume, 0 vertices, 0 triangles\n")
+    code, _, err = run_meshtool("contour", tmp_path / "mask.npy", "--iso", "0.5", "-o", tmp_path / "m.obj")
+    assert code == 0 and err == "contour: 8x8x8 volume, 96 vertices, 188 triangles\n"
+    np.save(tmp_path / "image.npy", np.arange(12.0).reshape(3, 4))
+    code, _, err = run_meshtool("contour", tmp_path / "image.npy", "--iso", "20", "-o", tmp_path / "i.obj")
+    assert code == 0
+    assert err == ("meshtool: warning: no lines: the field ranges from 0 to 11 on the grid, and iso 20 is "
+                   "above all of it, so everything is inside (inside: value < iso); choose an --iso between "
+                   "0 and 11 (e.g. 5.5)\ncontour: 3x4 image, 0 lines (0 closed), 0 vertices\n")

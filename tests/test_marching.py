@@ -7,7 +7,7 @@ import pytest
 
 from meshtool.core.geometry import face_areas, signed_volume
 from meshtool.core.topology import EdgeTopology, topology_report
-from meshtool.errors import InputError
+from meshtool.errors import InputError, MeshtoolWarning
 from meshtool.ops import marching
 from meshtool.ops.marching import chain_segments, marching_cubes, marching_cubes_slabs, marching_squares
 
@@ -87,7 +87,11 @@ def test_classic_table_equals_libigl_for_every_case():
         assert ours == theirs, case
         # and where no face is ambiguous meshtool uses exactly that table
         if not marching._ambiguous_faces(case):
-            m = marching_cubes(vol)
+            if case in (0, 255):   # all outside / all inside: nothing, and a warning that says so
+                with pytest.warns(MeshtoolWarning, match="^no triangles: the field is"):
+                    m = marching_cubes(vol)
+            else:
+                m = marching_cubes(vol)
             assert m.n_faces == len(F)
 
 
@@ -368,3 +372,59 @@ def test_values_within_rounding_of_iso_snap_to_grid_points():
     count, topo = _edge_use(m)
     assert count.max() == 2 and topo.consistently_oriented()
     assert face_areas(m).sum() == pytest.approx(0.02 ** 2 * 5 * 6, rel=1e-6)   # still the plane
+
+
+# ------------------------------------------------------------------------------- empty results
+
+def _only_warning(call):
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = call()
+    assert [w.category for w in caught] == [MeshtoolWarning]
+    return result, str(caught[0].message)
+
+
+@pytest.mark.parametrize("make, iso, message", [
+    (lambda: np.pad(np.ones((2, 2, 2), bool), 2), 0.0,
+     "no triangles: the field ranges from 0 to 1 on the grid, and iso 0 is not above any of it, so "
+     "nothing is inside (inside: value < iso); it looks like a 0/1 mask: use --iso 0.5"),
+    (lambda: np.pad(np.ones((2, 2, 2), np.uint8), 2), 2.0,
+     "no triangles: the field ranges from 0 to 1 on the grid, and iso 2 is above all of it, so "
+     "everything is inside (inside: value < iso); it looks like a 0/1 mask: use --iso 0.5"),
+    (lambda: np.linspace(-3, 5, 64).reshape(4, 4, 4), 7.5,
+     "no triangles: the field ranges from -3 to 5 on the grid, and iso 7.5 is above all of it, so "
+     "everything is inside (inside: value < iso); choose an --iso between -3 and 5 (e.g. 1)"),
+    (lambda: np.full((3, 3, 3), 2.5), 1.0,
+     "no triangles: the field is 2.5 everywhere on the grid, and iso 1 is not above any of it, so "
+     "nothing is inside (inside: value < iso); a constant field has none at any iso"),
+])
+def test_marching_cubes_says_why_nothing_was_found(make, iso, message):
+    mesh, said = _only_warning(lambda: marching_cubes(make(), iso))
+    assert mesh.n_faces == 0 and len(mesh.positions) == 0
+    assert said == message
+
+
+def test_marching_cubes_range_covers_every_slab():
+    # the extremes sit in different slabs: the range is over the whole grid
+    volume = np.zeros((40, 3, 3))
+    volume[1], volume[-2] = -4.0, 9.0
+    mesh, said = _only_warning(lambda: marching_cubes_slabs(
+        volume.shape, lambda i0, i1: volume[i0: i1 + 1], 10.0, slab=3))
+    assert said.startswith("no triangles: the field ranges from -4 to 9 on the grid, and iso 10 is above")
+    # a mesh with triangles says nothing
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert marching_cubes(volume, 1.0).n_faces > 0
+
+
+def test_marching_squares_says_why_nothing_was_found():
+    mesh, said = _only_warning(lambda: marching_squares(np.eye(4, dtype=bool), 0.0))
+    assert mesh.n_lines == 0
+    assert said == ("no lines: the field ranges from 0 to 1 on the grid, and iso 0 is not above any of "
+                    "it, so nothing is inside (inside: value < iso); it looks like a 0/1 mask: use --iso 0.5")
+    mesh, said = _only_warning(lambda: marching_squares(np.arange(12.0).reshape(3, 4), -1))
+    assert said.endswith("choose an --iso between 0 and 11 (e.g. 5.5)")

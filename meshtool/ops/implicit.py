@@ -10,7 +10,8 @@
     normals     bool: per-vertex unit normals from the formula's gradient (central differences
                 of the formula itself at each vertex), pointing outward (toward larger values)
     max_cells   int: refuse (InputError) a grid of more cells than this before allocating it
-    returns     Mesh from marching_cubes (see meshtool.ops.marching), outward triangles
+    returns     Mesh from marching_cubes (see meshtool.ops.marching), outward triangles; with no
+                triangles a warning gives the formula's range on the grid
 
 The field is never held whole: it is evaluated slab by slab (a few planes of constant x, about a
 million points) and each slab is marched as it comes, so memory is a slab plus the output.
@@ -90,7 +91,9 @@ def implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=DEFAULT
         cache[i1] = block[-1].copy()
         return block
 
-    mesh = marching_cubes_slabs(shape, planes, iso, spacing, origin, slab=slab_planes(shape))
+    hint = "the surface does not pass through the box: move or widen --bounds (or change --iso)"
+    mesh = marching_cubes_slabs(shape, planes, iso, spacing, origin, slab=slab_planes(shape),
+                                empty_hint=hint)
     if normals and len(mesh.positions):
         mesh.normals = gradient_normals(expression, mesh, spacing * GRADIENT_STEP)
         mesh.corner_normal = mesh.corner_position.copy()

@@ -43,7 +43,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, warn
 from ..mesh import Mesh
 
 _SNAP = 1e-10  # a vertex this close (fraction of its edge) to a grid point is on it
@@ -393,6 +393,7 @@ class _SlabMarcher:
         self.weld_nudged = []
         self.centre_loops = []   # (n, 12) global vertex ids (-1 padding) of each extra vertex's loop
         self.n_centre = 0
+        self.low, self.high = np.inf, -np.inf   # the field's range, said when nothing is found
         ny, nz = self.ny, self.nz
         plane = ny * nz
         # Every array of a slab is addressed by the flat index i * ny * nz + j * nz + k of a grid
@@ -411,6 +412,7 @@ class _SlabMarcher:
         last = i0 + S == self.nx - 1
         vflat = values.reshape(-1)
         n_points = len(vflat)
+        self.low, self.high = min(self.low, float(vflat.min())), max(self.high, float(vflat.max()))
         inside = (vflat < iso).view(np.uint8)
 
         # --- crossing edges, per axis, by the flat index of their lower end
@@ -655,11 +657,34 @@ def slab_planes(shape) -> int:
     return max(1, min(shape[0] - 1, (1 << 20) // max(1, ny * nz)))
 
 
+def empty_result_message(what: str, low: float, high: float, iso: float, hint: str | None = None) -> str:
+    """Why marching found no `what` ('triangles', 'lines'): the field's range on the grid against
+    iso, and what to try (`hint` replaces the advice when iso is outside the range)."""
+    where = (f"the field is {low:.6g} everywhere on the grid" if low == high
+             else f"the field ranges from {low:.6g} to {high:.6g} on the grid")
+    if iso <= low:
+        side = f"iso {iso:.6g} is not above any of it, so nothing is inside (inside: value < iso)"
+    elif iso > high:
+        side = f"iso {iso:.6g} is above all of it, so everything is inside (inside: value < iso)"
+    else:
+        return f"no {what}: {where}, and iso {iso:.6g} lies within that range, but every piece was degenerate"
+    if low == 0 and high == 1:
+        advice = "it looks like a 0/1 mask: use --iso 0.5"
+    elif hint:
+        advice = hint
+    elif low < high:
+        advice = f"choose an --iso between {low:.6g} and {high:.6g} (e.g. {(low + high) / 2:.6g})"
+    else:
+        advice = "a constant field has none at any iso"
+    return f"no {what}: {where}, and {side}; {advice}"
+
+
 def marching_cubes_slabs(shape, planes, iso=0.0, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0),
-                         slab=None) -> Mesh:
+                         slab=None, empty_hint=None) -> Mesh:
     """Marching cubes of a field given by planes(i0, i1) -> float64 (i1 - i0 + 1, ny, nz).
 
     shape  (nx, ny, nz) grid points; planes is called with consecutive ranges sharing one plane.
+    A result without triangles warns with the field's range (empty_result_message(..., empty_hint)).
     """
     shape = tuple(int(n) for n in shape)
     spacing, origin = _check_grid_args(shape, spacing, origin, 3)
@@ -668,7 +693,10 @@ def marching_cubes_slabs(shape, planes, iso=0.0, spacing=(1.0, 1.0, 1.0), origin
     for i0 in range(0, shape[0] - 1, step):
         i1 = min(i0 + step, shape[0] - 1)
         marcher.add_slab(i0, planes(i0, i1))
-    return marcher.finish()
+    mesh = marcher.finish()
+    if mesh.n_faces == 0:
+        warn(empty_result_message("triangles", marcher.low, marcher.high, float(iso), empty_hint))
+    return mesh
 
 
 def marching_cubes(volume, iso=0.0, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0)) -> Mesh:
@@ -680,7 +708,8 @@ def marching_cubes(volume, iso=0.0, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0
     origin   (3,) position of volume[0, 0, 0]
     returns  Mesh of triangles facing outward (toward values >= iso), one vertex per grid edge
              that crosses iso (plus, rarely, one extra vertex in a cell whose face decisions make a
-             loop that winds around it), watertight where the surface closes inside the grid
+             loop that winds around it), watertight where the surface closes inside the grid;
+             no triangles at all: a warning with the field's range (see empty_result_message)
     """
     volume = np.asarray(volume)
     if volume.ndim != 3:
@@ -768,6 +797,7 @@ def marching_squares(image, iso=0.0, spacing=(1.0, 1.0), origin=(0.0, 0.0)) -> M
              the border, closed loops repeat their first vertex at the end; the inside is on the
              left of every line (closed loops around an inside region run counter-clockwise seen
              from +z). Ambiguous (saddle) cells are resolved by the bilinear interpolant's saddle.
+             No lines at all: a warning with the field's range (see empty_result_message).
     """
     image = np.asarray(image)
     if image.ndim != 2:
@@ -834,6 +864,8 @@ def marching_squares(image, iso=0.0, spacing=(1.0, 1.0), origin=(0.0, 0.0)) -> M
     segments = edge_id[flat]
     line_start, line_position = chain_segments(segments, len(positions))
     nl = len(line_start) - 1
+    if nl == 0:
+        warn(empty_result_message("lines", float(values.min()), float(values.max()), iso))
     return Mesh(positions=positions, line_start=line_start, line_position=line_position,
                 line_texcoord=np.full(len(line_position), -1, np.int64),
                 line_object=np.full(nl, -1, np.int32), line_group=np.full(nl, -1, np.int32),
