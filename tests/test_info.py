@@ -20,7 +20,8 @@ def test_cube_info(data):
     t = r["topology"]
     # UV seams are not boundaries: the cube is closed by positions
     assert t == {"edges": 12, "boundary_edges": 0, "nonmanifold_edges": 0, "components": 1, "euler": 2,
-                 "watertight": True, "consistently_oriented": True, "genus": 0, "volume": 8.0}
+                 "watertight": True, "consistently_oriented": True, "nonmanifold_vertices": 0, "genus": 0,
+                 "genus_reason": None, "volume": 8.0}
 
 
 def test_mixed_info(data):
@@ -37,6 +38,7 @@ def test_mixed_info(data):
     assert t["boundary_edges"] == 10 + 6
     assert t["euler"] == (12 - 17 + 6) + (6 - 6 + 1)
     assert t["watertight"] is False and t["volume"] is None and t["genus"] is None
+    assert t["genus_reason"] == "open: 16 boundary edges"
 
 
 def test_sphere_volume_and_genus(data):
@@ -108,3 +110,134 @@ def test_import_is_cheap():
             "'scipy') if m in sys.modules]; print(','.join(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == ""
+
+
+# ------------------------------------------------------------------------------- why genus is null
+
+def _tet(a, b, c, d):
+    return [[a, c, b], [a, b, d], [a, d, c], [b, c, d]]
+
+
+PINCHED = (b"# two tetrahedra touching at one vertex\n"   # 1
+           b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"      # 2-5
+           b"o second\n"                                # 6
+           b"v -1 0 0\nv 0 -1 0\n"                      # 7, 8
+           b"v 0 0 -1\n"                                # 9
+           b"v 2 2 2\n"                                 # 10: unused
+           b"f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+           b"f 1 6 5\nf 1 5 7\nf 1 7 6\nf 5 6 7\n")
+
+
+def test_pinch_vertex_is_non_manifold_and_named_by_its_line(tmp_path, meshtool_cli):
+    m = meshtool.parse_obj(PINCHED, lines=True)
+    topo = EdgeTopology(m)
+    assert topo.nonmanifold_vertices().tolist() == [0]
+    assert len(topo.boundary_edges()) == 0 and len(topo.nonmanifold_edges()) == 0
+    t = topology_report(m)
+    assert (t["watertight"], t["nonmanifold_vertices"], t["genus"]) == (True, 1, None)
+    assert t["genus_reason"] == "non-manifold vertex 0 at line 2"
+    # without source lines: no line
+    assert topology_report(meshtool.parse_obj(PINCHED))["genus_reason"] == "non-manifold vertex 0"
+    path = tmp_path / "pinched.obj"
+    path.write_bytes(PINCHED)
+    code, out, err = meshtool_cli("info", path)
+    assert code == 0, err
+    assert ("  topology: 12 edges, 0 boundary, 0 non-manifold, 1 component, euler 3, "
+            "genus n/a (non-manifold vertex 0 at line 2)\n") in out.decode()
+    code, out, _ = meshtool_cli("info", path, "--json")
+    t = json.loads(out)["topology"]
+    assert (t["genus"], t["genus_reason"], t["nonmanifold_vertices"]) == \
+        (None, "non-manifold vertex 0 at line 2", 1)
+
+
+def test_two_closed_surfaces_sharing_two_vertices_have_no_genus(data):
+    # euler is even (2), so the old rule said genus 0: the pinches make it undefined
+    cube = meshtool.read_obj(data / "cube.obj")
+    quads = cube.corner_position.reshape(-1, 4)
+    on_a_face = {(int(a), int(b)) for q in quads for a in q for b in q}
+    a, b = next((a, b) for a in range(8) for b in range(a + 1, 8) if (a, b) not in on_a_face)
+    remap = np.full(8, -1)
+    remap[[a, b]] = [a, b]
+    remap[remap < 0] = np.arange(8, 14)
+    positions = np.concatenate([cube.positions, cube.positions[remap >= 8] + 5])
+    both = Mesh.from_polygons(positions, np.concatenate([quads, remap[quads]]))
+    t = topology_report(both)
+    assert (t["boundary_edges"], t["nonmanifold_edges"], t["euler"], t["components"]) == (0, 0, 2, 1)
+    assert EdgeTopology(both).nonmanifold_vertices().tolist() == [a, b]
+    assert t["genus"] is None and t["genus_reason"] == f"non-manifold vertex {a}, and 1 more"
+
+
+@pytest.mark.parametrize("faces, reason", [
+    ([], "no faces"),
+    ([[0, 1, 2]], "open: 3 boundary edges"),
+    # three triangles on one edge: open and non-manifold, the boundary is said first
+    ([[0, 1, 2], [1, 0, 3], [0, 1, 4]], "open: 6 boundary edges"),
+])
+def test_genus_reasons(faces, reason):
+    m = Mesh.from_polygons(np.random.default_rng(1).normal(size=(5, 3)), faces) if faces else \
+        Mesh(positions=np.zeros((3, 3)))
+    t = topology_report(m)
+    assert t["genus"] is None and t["genus_reason"] == reason
+
+
+def test_non_manifold_edge_and_odd_euler_reasons():
+    # two tetrahedra sharing an edge: closed, and that edge has 4 faces
+    tets = _tet(0, 1, 2, 3) + _tet(0, 1, 4, 5)
+    m = Mesh.from_polygons(np.random.default_rng(2).normal(size=(6, 3)), tets)
+    t = topology_report(m)
+    assert t["boundary_edges"] == 0 and t["genus_reason"] == "1 non-manifold edge (used by more than 2 faces)"
+    # a projective plane (hemi-icosahedron: 6 vertices, 15 edges, 10 faces): euler 1
+    rp2 = [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5], [0, 5, 1],
+           [1, 2, 4], [2, 3, 5], [3, 4, 1], [4, 5, 2], [5, 1, 3]]
+    p = Mesh.from_polygons(np.random.default_rng(3).normal(size=(6, 3)), rp2)
+    t = topology_report(p)
+    assert (t["boundary_edges"], t["nonmanifold_edges"], t["nonmanifold_vertices"]) == (0, 0, 0)
+    assert t["euler"] == 1
+    assert t["genus"] is None and t["genus_reason"] == "odd Euler characteristic 1"
+
+
+def test_fans_of_a_closed_and_an_open_manifold_are_one_per_vertex(data):
+    for name in ("cube.obj", "sphere.obj", "mixed.obj"):
+        m = meshtool.read_obj(data / name)
+        topo = EdgeTopology(m)
+        assert topo.nonmanifold_vertices().tolist() == []
+        fan = topo.corner_fan
+        # one fan per used position: the fan label of every corner is a corner at the same position
+        assert (m.corner_position[fan] == m.corner_position).all()
+        assert len(np.unique(fan)) == len(np.unique(m.corner_position))
+
+
+def test_fans_with_a_repeated_corner():
+    # 'f 1 1 2 3': the two corners at position 0 are one fan, through the degenerate edge 0-0
+    m = Mesh.from_polygons(np.eye(3).tolist() + [[1, 1, 1]], [[0, 0, 1, 2], [0, 2, 3]])
+    topo = EdgeTopology(m)
+    assert topo.corner_fan.tolist() == [0, 0, 2, 3, 0, 3, 6]
+    assert topo.nonmanifold_vertices().tolist() == []
+
+
+def test_bowtie_on_an_open_surface():
+    # two triangles sharing only vertex 0: open, and vertex 0 is a pinch as well
+    m = Mesh.from_polygons(np.random.default_rng(4).normal(size=(5, 3)), [[0, 1, 2], [0, 3, 4]])
+    assert EdgeTopology(m).nonmanifold_vertices().tolist() == [0]
+    assert topology_report(m)["genus_reason"] == "open: 6 boundary edges"
+
+
+def test_connected_labels_equals_scipy():
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from meshtool.core.topology import connected_labels
+
+    rng = np.random.default_rng(5)
+    for n, m in ((1, 0), (10, 3), (1000, 700), (5000, 4990), (20000, 30000)):
+        a, b = rng.integers(0, n, m), rng.integers(0, n, m)
+        labels = connected_labels(n, a, b)
+        _, theirs = connected_components(coo_matrix((np.ones(m), (a, b)), shape=(n, n)), directed=False)
+        # the same partition, each labelled by its smallest node
+        first = np.full(theirs.max() + 1, n)
+        np.minimum.at(first, theirs, np.arange(n))
+        assert np.array_equal(labels, first[theirs])
+    # a long path in a scrambled order (the worst case for label propagation)
+    order = rng.permutation(100000)
+    labels = connected_labels(100000, order[:-1], order[1:])
+    assert (labels == 0).all()

@@ -316,7 +316,8 @@ def test_empty_comment_only_and_curve_only_files_stay_valid(data, unknown):
             warnings.simplefilter("always")
             m = parse(data, "ok.obj")
         said = [str(w.message) for w in caught]
-        assert said == ([] if unknown is None else [f"ok.obj: ignored statements it does not model: {unknown}"])
+        expected = [] if unknown is None else [f"ok.obj: ignored statements it does not model: {unknown}"]
+        assert said == expected
         assert m.n_faces == 0
 
 

@@ -17,12 +17,15 @@ def command(inputs, as_json):
 
     Edges are between positions, so a UV or normal seam is not a boundary.
     """
+    from ..obj import parse_obj
     from ..ops.info import info
 
     inputs = inputs or ("-",)
     reports = []
     for path in inputs:
-        mesh = common.read_mesh(path)
+        with common.stage(f"reading {common.source_name(path)}"):
+            # with source lines, so that a non-manifold vertex is named by its line
+            mesh = parse_obj(common.read_input_bytes(path), source=common.source_name(path), lines=True)
         with common.stage("analyzing topology"):
             report = {"path": common.source_name(path), **info(mesh)}
         reports.append(report)
@@ -67,7 +70,8 @@ def format_report(r: dict) -> str:
     if r["faces"]:
         lines.append(f"  topology: {_plural(t['edges'], 'edge')}, {t['boundary_edges']} boundary, "
                      f"{t['nonmanifold_edges']} non-manifold, {_plural(t['components'], 'component')}, "
-                     f"euler {t['euler']}" + (f", genus {t['genus']}" if t["genus"] is not None else ""))
+                     f"euler {t['euler']}, genus "
+                     + (str(t["genus"]) if t["genus"] is not None else f"n/a ({t['genus_reason']})"))
         state = ["watertight" if t["watertight"] else "open"]
         state.append("consistently oriented" if t["consistently_oriented"] else "inconsistently oriented")
         if t["volume"] is not None:

@@ -5,6 +5,10 @@
     edges             int64 (E, 2)  unique undirected edges, each row sorted (a < b), rows sorted
     half_edge_edge    int64 (C,)    the undirected edge of each corner's outgoing half-edge
     edge_face_count   int64 (E,)    how many face sides use each edge (1 boundary, 2 manifold, >2 not)
+    corner_fan        int64 (C,)    the fan of each corner: corners around one position whose faces
+                                    are linked through edges at that position share a fan (labelled
+                                    by its smallest corner); a position with two fans is a pinch
+    nonmanifold_vertices()  int64   positions whose corners make more than one fan
 
 `EdgeTopology` computes these once; every op that needs edges (info, normals, uv-check, csg) uses it.
 """
@@ -71,6 +75,38 @@ class EdgeTopology:
         he = self.half_edges
         return he[:, 0] == he[:, 1]
 
+    @cached_property
+    def corner_fan(self) -> np.ndarray:
+        """int64 (C,) the fan of each corner (its smallest corner). Two corners at one position are in
+        one fan when their faces share an edge at that position, or are linked by such a chain."""
+        mesh = self.mesh
+        n = mesh.n_corners
+        if n == 0:
+            return np.zeros(0, dtype=np.int64)
+        prev = mesh.corner_prev()
+        # each corner touches two edges at its position, its outgoing and its incoming one; an edge
+        # touches its two ends, so (edge, which end) names one place around one position: the
+        # outgoing half-edge starts at the corner, the incoming one (prev's outgoing) ends there
+        # (a degenerate half-edge, both ends one position, counts as at the end both ways)
+        forward = self.half_edge_forward
+        at_end = np.concatenate([~forward, forward[prev] | self.degenerate_half_edges[prev]])
+        key = np.concatenate([self.half_edge_edge, self.half_edge_edge[prev]]) * 2 + at_end
+        order = np.argsort(key)
+        sorted_key = key[order]
+        same = sorted_key[1:] == sorted_key[:-1]
+        corner = order % n   # entry k of the two halves belongs to corner k mod n
+        return connected_labels(n, corner[:-1][same], corner[1:][same])
+
+    def nonmanifold_vertices(self) -> np.ndarray:
+        """int64 sorted positions whose faces form more than one fan (a pinch: two cones of faces,
+        or two sheets, meeting at one vertex), where the surface is not a disk or half-disk."""
+        fan = self.corner_fan
+        if len(fan) == 0:
+            return np.zeros(0, dtype=np.int64)
+        roots = self.mesh.corner_position[fan == np.arange(len(fan))]
+        fans = np.bincount(roots, minlength=len(self.mesh.positions))
+        return np.flatnonzero(fans > 1).astype(np.int64)
+
     def boundary_edges(self) -> np.ndarray:
         return np.flatnonzero(self.edge_face_count == 1)
 
@@ -115,13 +151,34 @@ class EdgeTopology:
         return count, vlabels[self.mesh.corner_position[self.mesh.face_start[:-1]]]
 
 
+def connected_labels(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """int64 (n,) the smallest node of each node's connected component, for the undirected graph on
+    0..n-1 with edges (a[k], b[k]): vectorized union-find (every root hooks to the smallest root
+    it is linked to, then pointer jumping flattens the trees), a few rounds for any mesh."""
+    parent = np.arange(n, dtype=np.int64)
+    while True:
+        pa, pb = parent[a], parent[b]
+        differ = pa != pb
+        if not differ.any():
+            return parent
+        np.minimum.at(parent, np.maximum(pa, pb)[differ], np.minimum(pa, pb)[differ])
+        while True:
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+
+
 def topology_report(mesh: Mesh) -> dict:
     """The `topology` object of `meshtool info --json`.
 
     edges, boundary_edges, nonmanifold_edges, components, euler (V_used - E + F), watertight
-    (faces present, no boundary and no non-manifold edge), consistently_oriented, genus (for a
-    watertight mesh: components - euler / 2 summed over its closed components, else null),
-    volume (signed, only when watertight, else null).
+    (faces present, no boundary and no non-manifold edge), consistently_oriented,
+    nonmanifold_vertices (positions where two fans of faces meet), genus (for a watertight mesh
+    without non-manifold vertices and with an even euler: components - euler / 2, else null),
+    genus_reason (why genus is null, else null: "no faces", "open: 16 boundary edges",
+    "3 non-manifold edges", "non-manifold vertex 12 at line 14" (the line when mesh.source_lines
+    says), "odd Euler characteristic 3"), volume (signed, only when watertight, else null).
     """
     topo = EdgeTopology(mesh)
     n_edges = len(topo.edges)
@@ -133,9 +190,9 @@ def topology_report(mesh: Mesh) -> dict:
     euler = int(used.sum()) - n_edges + mesh.n_faces
     watertight = mesh.n_faces > 0 and boundary == 0 and nonmanifold == 0
     oriented = topo.consistently_oriented()
-    genus = None
-    if watertight and (euler % 2 == 0):
-        genus = components - euler // 2
+    pinched = topo.nonmanifold_vertices()
+    reason = _genus_reason(mesh, boundary, nonmanifold, pinched, euler)
+    genus = components - euler // 2 if reason is None else None
     return {
         "edges": n_edges,
         "boundary_edges": boundary,
@@ -144,6 +201,31 @@ def topology_report(mesh: Mesh) -> dict:
         "euler": euler,
         "watertight": bool(watertight),
         "consistently_oriented": oriented,
+        "nonmanifold_vertices": len(pinched),
         "genus": genus,
+        "genus_reason": reason,
         "volume": signed_volume(mesh) if watertight else None,
     }
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}{'' if n == 1 else 's'}"
+
+
+def _genus_reason(mesh: Mesh, boundary: int, nonmanifold: int, pinched: np.ndarray, euler: int):
+    """Why the genus is not defined (None when it is), the first of these that holds."""
+    if mesh.n_faces == 0:
+        return "no faces"
+    if boundary:
+        return f"open: {_plural(boundary, 'boundary edge')}"
+    if nonmanifold:
+        return f"{_plural(nonmanifold, 'non-manifold edge')} (used by more than 2 faces)"
+    if len(pinched):
+        v = int(pinched[0])
+        lines = mesh.source_lines
+        at = f" at line {int(lines.positions[v])}" if lines is not None else ""
+        more = f", and {len(pinched) - 1} more" if len(pinched) > 1 else ""
+        return f"non-manifold vertex {v}{at}{more}"
+    if euler % 2:
+        return f"odd Euler characteristic {euler}"
+    return None

@@ -8,10 +8,11 @@ Lossless: parse_obj(format_obj(m)) equals m (Mesh.differences empty) for every v
 names read back as themselves (see writable_name: no control characters, tabs or CRs, no leading,
 trailing or double blanks, no word starting with '#', no trailing '\\', not empty, no unpaired
 surrogate, each name once in its table); any other name is written changed, with a warning that says
-exactly what it is written as (and so what reading the file back gives): the same arrays, every float64 bit-identical (the shortest digits that read back as the same
-float64: `1`, `0.1`, `1e-7`; Grisu2, then shortened where it was not minimal), the same
-name tables in the same order (a mesh whose tables are not in order of first use gets the names
-listed once at the top so that reading them back interns them in order). `precision=N` writes at
+exactly what it is written as (and so what reading the file back gives). The same arrays, every
+float64 bit-identical (the shortest digits that read back as the same float64: `1`, `0.1`,
+`1e-7`; Grisu2, then shortened where it was not minimal), the same name tables in the same order
+(a mesh whose tables are not in order of first use gets the names listed once at the top so that
+reading them back interns them in order). `precision=N` writes at
 most N digits after the decimal point instead (trailing zeros dropped), which is lossy by design.
 """
 

@@ -23,9 +23,10 @@ Everything else is rejected before anything runs, naming the token and its (1-ba
 attribute access ('.'), subscripts ('['), strings, names other than the above (including any
 name with '_' in front, such as __import__), keywords (lambda, for, if, import...), assignment,
 comparisons, commas outside a call, and every digit that is not ASCII 0-9 (superscripts such as
-'²', circled, fullwidth or Arabic-Indic digits: write x^2, not x²). Limits: an expression of at most 10000 characters, nesting
-(parentheses, calls, unary signs, powers) at most 64 deep, and a constant exponent at most 64 in
-absolute value (a variable exponent is allowed: numpy evaluates it in bounded time).
+'²', circled, fullwidth or Arabic-Indic digits: write x^2, not x²). Limits: an expression of at
+most 10000 characters, nesting (parentheses, calls, unary signs, powers) at most 64 deep, and a
+constant exponent at most 64 in absolute value (a variable exponent is allowed: numpy evaluates
+it in bounded time).
 
 Evaluation is numpy on whatever arrays x, y, z are: with broadcastable (n, 1, 1), (1, m, 1),
 (1, 1, k) coordinates the terms that depend on one variable are computed on the small arrays.
@@ -156,7 +157,8 @@ def _why_character(ch: str) -> str:
     """Why a character outside the language is refused; digits that are not 0-9 say so."""
     name = unicodedata.name(ch, "")
     if "SUPERSCRIPT" in name and unicodedata.digit(ch, None) is not None:
-        return f"superscript {ch!r} is not allowed: write powers with '^' (x^{unicodedata.digit(ch)}, not x{ch})"
+        power = unicodedata.digit(ch)
+        return f"superscript {ch!r} is not allowed: write powers with '^' (x^{power}, not x{ch})"
     if unicodedata.numeric(ch, None) is not None:
         return f"{ch!r} ({name or 'a digit'}) is not a number here: only the ASCII digits 0-9 are"
     return f"character {ch!r} is not allowed"

@@ -8,7 +8,8 @@
       objects, groups, materials, mtllibs   name lists
       smoothing_groups  sorted distinct smoothing group numbers used by faces (0 = off)
       position_w, vertex_colors   whether the file had 'v x y z w' / 'v x y z r g b'
-      topology          see meshtool.ops.topology.topology_report
+      topology          see meshtool.core.topology.topology_report (genus, and genus_reason when
+                        genus is null; nonmanifold_vertices)
 """
 
 from __future__ import annotations
