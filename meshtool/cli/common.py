@@ -150,12 +150,13 @@ def _input_os_error(path: str, exc: OSError) -> InputError:
     return InputError(exc.strerror or str(exc), path)
 
 
-def read_mesh(path: str):
-    """Read and parse one OBJ input; errors name the file and line."""
+def read_mesh(path: str, lines: bool = False):
+    """Read and parse one OBJ input; errors name the file and line. lines=True: with
+    mesh.source_lines (the line of every element's statement)."""
     from ..obj import parse_obj
 
     with stage(f"reading {source_name(path)}"):
-        return parse_obj(read_input_bytes(path), source=source_name(path))
+        return parse_obj(read_input_bytes(path), source=source_name(path), lines=lines)
 
 
 @contextlib.contextmanager

@@ -27,7 +27,8 @@ def command(inputs, as_json):
     exit_code = 0
     for path in inputs:
         try:
-            mesh = common.read_mesh(path)
+            # with source lines, so that a non-manifold vertex is named by its line
+            mesh = common.read_mesh(path, lines=True)
         except InputError as exc:
             click.echo(f"meshtool: error: {exc}", err=True)
             reports.append({"path": common.source_name(path), "error": str(exc)})
@@ -81,7 +82,8 @@ def format_report(r: dict) -> str:
     if r["faces"]:
         lines.append(f"  topology: {_plural(t['edges'], 'edge')}, {t['boundary_edges']} boundary, "
                      f"{t['nonmanifold_edges']} non-manifold, {_plural(t['components'], 'component')}, "
-                     f"euler {t['euler']}" + (f", genus {t['genus']}" if t["genus"] is not None else ""))
+                     f"euler {t['euler']}, genus "
+                     + (str(t["genus"]) if t["genus"] is not None else f"n/a ({t['genus_reason']})"))
         state = ["watertight" if t["watertight"] else "open"]
         state.append("consistently oriented" if t["consistently_oriented"] else "inconsistently oriented")
         if t["volume"] is not None:

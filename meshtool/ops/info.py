@@ -8,10 +8,15 @@
       objects, groups, materials, mtllibs   name lists
       smoothing_groups  sorted distinct smoothing group numbers used by faces (0 = off)
       position_w, vertex_colors   whether the file had 'v x y z w' / 'v x y z r g b'
+<<<<<<< HEAD
       topology          see meshtool.core.topology.topology_report; its "volume" is null (and
                         "volume_note" says why, e.g. "8e+600 is beyond float64's range") when the
                         signed volume is not representable as a float64: over 1.8e308 (a cube of
                         side 1e103) or below 2.2e-308 (a subnormal, its digits lost, or 0)
+=======
+      topology          see meshtool.core.topology.topology_report (genus, and genus_reason when
+                        genus is null; nonmanifold_vertices)
+>>>>>>> reader
 """
 
 from __future__ import annotations
