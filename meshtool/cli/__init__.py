@@ -32,6 +32,7 @@ COMMANDS = {
     "contour": "contour",
     "csg": "csg",
     "uv-check": "uv_check",
+    "diff": "diff",
 }
 
 EXIT_INTERNAL = 4

@@ -1,0 +1,124 @@
+"""Where a mesh is measured: its vertices plus area-uniform, stratified samples on its faces.
+
+    Surface(mesh)                the mesh as query primitives: triangles (polygons ear-cut for the
+                                 queries only) or, without faces, its points
+      positions    float64 (V, 3)   the mesh's positions, in the comparison frame (see Frame)
+      triangles    int64   (T, 3)   position indices of the triangles (T = 0 without faces)
+      corners      int64   (T, 3)   the mesh corner each triangle corner came from
+      points       int64   (P,)     positions used by some element (all positions if none is)
+
+    sample(surface, n, rng) -> Samples
+      xyz          float64 (S, 3)   the points: surface.points first, then n face samples
+      triangle     int64   (S,)     the triangle a face sample lies on, -1 for a vertex sample
+      weights      float64 (S, 3)   its barycentric coordinates in that triangle (0 for vertices)
+
+Stratified: the faces' total area is cut into n equal strata in triangle order and each stratum
+gets one uniformly placed sample, so every triangle gets its share of samples up to one (plain
+random sampling leaves gaps of the size of several strata). The generator is seeded, so the same
+meshes and seed give the same samples.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import MeshtoolWarning
+from ...mesh import Mesh
+
+
+@dataclass
+class Frame:
+    """Coordinates shifted to `center` and divided by `scale` (A's bbox centre and diagonal), so that
+    squared distances neither overflow (1e200) nor underflow (1e-200); distances are multiplied
+    back by `scale` when reported."""
+
+    center: np.ndarray
+    scale: float
+
+    @classmethod
+    def of(cls, mesh: Mesh) -> Frame:
+        if not len(mesh.positions):
+            return cls(np.zeros(3), 1.0)
+        lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
+        center = lo / 2 + hi / 2
+        extent = np.abs(hi / 2 - lo / 2).max()
+        scale = float(np.linalg.norm((hi / 2 - lo / 2) / extent)) * extent * 2 if extent > 0 else 0.0
+        return cls(center, scale if np.isfinite(scale) and scale > 0 else 1.0)
+
+    def apply(self, positions: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray((positions - self.center) / self.scale)
+
+
+class Surface:
+    """One mesh prepared for closest-point queries (see the module docstring)."""
+
+    def __init__(self, mesh: Mesh, frame: Frame):
+        self.mesh = mesh
+        self.positions = frame.apply(mesh.positions)
+        self.corners = _triangle_corners(mesh)
+        self.triangles = np.ascontiguousarray(mesh.corner_position[self.corners], dtype=np.int64)
+        used = mesh.used_positions()
+        self.points = np.flatnonzero(used) if used.any() else np.arange(len(mesh.positions))
+
+    @property
+    def has_faces(self) -> bool:
+        return len(self.triangles) > 0
+
+    def triangle_areas(self) -> np.ndarray:
+        p = self.positions[self.triangles]
+        return 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+
+
+@dataclass
+class Samples:
+    xyz: np.ndarray
+    triangle: np.ndarray
+    weights: np.ndarray
+
+    @property
+    def n_vertices(self) -> int:
+        return int((self.triangle < 0).sum())
+
+
+def default_sample_count(surface: Surface) -> int:
+    """As many face samples as triangles, at least 1000 and at most 2 million (0 without faces)."""
+    return 0 if not surface.has_faces else int(min(max(len(surface.triangles), 1000), 2_000_000))
+
+
+def sample(surface: Surface, n: int, rng: np.random.Generator) -> Samples:
+    """surface.points, then n stratified area-uniform samples on its triangles (see the module)."""
+    vertex_xyz = surface.positions[surface.points]
+    areas = surface.triangle_areas() if surface.has_faces else np.zeros(0)
+    total = float(areas.sum())
+    if n <= 0 or not total > 0:
+        k = len(vertex_xyz)
+        return Samples(vertex_xyz, np.full(k, -1, np.int64), np.zeros((k, 3)))
+    cumulative = np.cumsum(areas)
+    strata = (np.arange(n) + rng.random(n)) * (cumulative[-1] / n)
+    tri = np.minimum(np.searchsorted(cumulative, strata, side="right"), len(areas) - 1)
+    r1, r2 = rng.random(n), rng.random(n)
+    s = np.sqrt(r1)
+    weights = np.stack([1 - s, s * (1 - r2), s * r2], axis=1)
+    corners = surface.positions[surface.triangles[tri]]
+    xyz = np.einsum("sk,skd->sd", weights, corners)
+    k = len(vertex_xyz)
+    return Samples(np.concatenate([vertex_xyz, xyz]),
+                   np.concatenate([np.full(k, -1, np.int64), tri.astype(np.int64)]),
+                   np.concatenate([np.zeros((k, 3)), weights]))
+
+
+def _triangle_corners(mesh: Mesh) -> np.ndarray:
+    """int64 (T, 3) mesh corners of the triangles that cover the faces (polygons ear-cut)."""
+    if mesh.n_faces == 0:
+        return np.zeros((0, 3), np.int64)
+    if mesh.is_triangle_mesh():
+        return np.arange(mesh.n_corners, dtype=np.int64).reshape(-1, 3)
+    from ..triangulate import triangulate_corners
+
+    with warnings.catch_warnings():  # non-simple polygons: the triangulation warns; diff measures
+        warnings.simplefilter("ignore", MeshtoolWarning)
+        corners, _, _ = triangulate_corners(mesh)
+    return np.ascontiguousarray(corners, dtype=np.int64)

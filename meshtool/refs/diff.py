@@ -1,0 +1,93 @@
+"""--crosscheck for diff: the same sample points measured by VTK and by libigl called directly.
+
+Independent of meshtool's code: it gets the sample points and the triangles meshtool measured
+against (data, not code) and recomputes each point's distance with
+  * VTK's vtkImplicitPolyDataDistance (a cell locator; |signed distance|), on up to 20000 points a
+    direction, and
+  * libigl's point_mesh_squared_distance on every point, in the file's own coordinates;
+a target without faces is a point set, measured with scipy's cKDTree instead of VTK.
+Tolerance: 1e-9 of A's bbox diagonal (float64 noise of a closest-point projection).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+VTK_POINTS = 20000
+
+
+def crosscheck_diff(a, b, result) -> list[dict]:
+    q = result.queries
+    if not q:
+        return [{"what": "identical meshes", "reference": "array comparison", "deviation": 0.0,
+                 "tolerance": 0.0, "ok": True, "note": "no distances to recompute"}]
+    diagonal = result.report["bbox_diagonal"] or 1.0
+    tolerance = 1e-9 * diagonal
+    ours = {"a_to_b": result.a_to_b, "b_to_a": result.b_to_a}
+    checks = []
+    for key, points, target, triangles in (("a_to_b", q["a_points"], b, q["b_triangles"]),
+                                           ("b_to_a", q["b_points"], a, q["a_triangles"])):
+        label = "A -> B" if key == "a_to_b" else "B -> A"
+        if not len(points):
+            continue
+        V = np.ascontiguousarray(target.positions, dtype=np.float64)
+        if len(triangles):
+            ref = _igl(points, V, triangles)
+            checks.append(_check(f"{label} distances", "igl.point_mesh_squared_distance", ours[key], ref,
+                                 tolerance, f"{len(points)} points"))
+            pick = _subset(len(points))
+            ref = _vtk(points[pick], V, triangles)
+            checks.append(_check(f"{label} distances", "vtkImplicitPolyDataDistance", ours[key][pick], ref,
+                                 tolerance, f"{len(pick)} of {len(points)} points"))
+        else:
+            ref = _kdtree(points, _used(target, V))
+            checks.append(_check(f"{label} distances to the point set", "scipy cKDTree", ours[key], ref,
+                                 tolerance, f"{len(points)} points"))
+    return checks
+
+
+def _check(what, reference, ours, ref, tolerance, note):
+    deviation = float(np.max(np.abs(ours - ref))) if len(ref) else 0.0
+    return {"what": what, "reference": reference, "deviation": deviation, "tolerance": tolerance,
+            "ok": bool(deviation <= tolerance), "note": note}
+
+
+def _subset(n: int) -> np.ndarray:
+    return np.arange(n) if n <= VTK_POINTS else np.linspace(0, n - 1, VTK_POINTS).astype(np.int64)
+
+
+def _igl(points, V, triangles):
+    import igl
+
+    sqr, _, _ = igl.point_mesh_squared_distance(np.ascontiguousarray(points, dtype=np.float64), V,
+                                                np.ascontiguousarray(triangles, dtype=np.int64))
+    return np.sqrt(sqr)
+
+
+def _vtk(points, V, triangles):
+    import pyvista as pv
+    import vtk
+    from vtk.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+
+    cells = np.hstack([np.full((len(triangles), 1), 3, np.int64), triangles]).ravel()
+    surface = pv.PolyData(V, cells)
+    distance = vtk.vtkImplicitPolyDataDistance()
+    distance.SetInput(surface)
+    out = vtk.vtkDoubleArray()
+    distance.FunctionValue(numpy_to_vtk(np.ascontiguousarray(points, dtype=np.float64), deep=True), out)
+    return np.abs(vtk_to_numpy(out))
+
+
+def _kdtree(points, target_points):
+    from scipy.spatial import cKDTree
+
+    if not len(target_points):
+        return np.full(len(points), np.inf)
+    return cKDTree(target_points).query(points)[0]
+
+
+def _used(mesh, V):
+    used = np.zeros(len(V), bool)
+    for name in ("corner_position", "line_position", "point_position"):
+        used[getattr(mesh, name)] = True
+    return V[used] if used.any() else V
