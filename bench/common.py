@@ -129,3 +129,23 @@ class Report:
 
     def close(self):
         pass
+
+
+def meshtool_command() -> list[str]:
+    """The installed `meshtool` console script (or `python -m meshtool`)."""
+    import sys
+
+    exe = Path(sys.executable).with_name("meshtool")
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "meshtool"]
+
+
+def timed_command(cmd, ok_codes=(0, 1)) -> tuple[float, bytes]:
+    """(wall seconds, stdout) of one subprocess run; raises if it exits with another code."""
+    import subprocess
+
+    t = time.perf_counter()
+    proc = subprocess.run([str(c) for c in cmd], capture_output=True, check=False)
+    seconds = time.perf_counter() - t
+    if proc.returncode not in ok_codes:
+        raise RuntimeError(f"{' '.join(map(str, cmd))} failed ({proc.returncode}): {proc.stderr.decode()[-500:]}")
+    return seconds, proc.stdout

@@ -107,31 +107,6 @@ def numbers_callback(counts, what: str):
     return callback
 
 
-def check_extra_outputs(extras: dict, inputs=(), output: str | None = None) -> None:
-    """Usage errors (exit 2) for extra outputs (--plot, --heatmap, ...): each must have the extension
-    of what it writes and may not name an input or the -o file. extras: {option: (path, ext)}."""
-    import os
-
-    def same(x, y):
-        if x in (None, "-") or y in (None, "-"):
-            return False
-        try:
-            return os.path.samefile(x, y)
-        except OSError:
-            return os.path.realpath(x) == os.path.realpath(y)
-
-    for option, (path, ext) in extras.items():
-        if path is None:
-            continue
-        if not path.lower().endswith(ext):
-            raise click.UsageError(f"{option} {path!r}: the file must end in {ext}")
-        for other in inputs:
-            if same(path, other):
-                raise click.UsageError(f"{option} {path!r} names an input file")
-        if same(path, output):
-            raise click.UsageError(f"{option} {path!r} names the -o output")
-
-
 def quiet() -> bool:
     ctx = click.get_current_context(silent=True)
     return bool(ctx and (ctx.find_root().obj or {}).get("quiet"))

@@ -63,8 +63,9 @@ def command(a, b, samples, seed, max_hausdorff, max_mean, max_rms, max_p95, abso
 
     if a == "-" and b == "-":
         raise click.UsageError("only one of A and B can be standard input")
-    common.check_extra_outputs({"--heatmap": (heatmap, ".obj"), "--histogram": (histogram, ".csv")},
-                               inputs=[a, b])
+    for option, path, extension in (("--heatmap", heatmap, ".obj"), ("--histogram", histogram, ".csv")):
+        if path is not None:
+            common.check_extra_output(path, option, extension, inputs=[a, b])
     mesh_a, mesh_b = common.read_mesh(a), common.read_mesh(b)
     tolerances = {"max_hausdorff": max_hausdorff, "max_mean": max_mean, "max_rms": max_rms,
                   "max_p95": max_p95, "max_uv": max_uv, "max_normal_angle": max_normal_angle}
@@ -77,7 +78,7 @@ def command(a, b, samples, seed, max_hausdorff, max_mean, max_rms, max_p95, abso
     if as_json:
         common.emit_json(report)
     else:
-        click.echo(format_report(report))
+        common.echo(format_report(report))
     code = 0 if report["ok"] else 1
     if crosscheck:
         from ..refs.diff import crosscheck_diff
