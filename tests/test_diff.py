@@ -210,7 +210,7 @@ def test_cli_heatmap_and_histogram(tmp_path):
 def test_cli_usage_and_input_errors(tmp_path):
     cube = DATA / "cube.obj"
     code, _, err = run_meshtool("diff", cube, cube, "--heatmap", cube)
-    assert code == 2 and "names an input" in err
+    assert code == 2 and "is the input" in err
     code, _, err = run_meshtool("diff", cube, cube, "--heatmap", tmp_path / "heat.png")
     assert code == 2 and ".obj" in err
     code, _, err = run_meshtool("diff", cube, cube, "--max-hausdorff", "-1")

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...core.rows import unit_rows
 from .sampling import Samples, Surface
 
 
@@ -49,25 +48,33 @@ def barycentric(point: np.ndarray, corners: np.ndarray) -> np.ndarray:
     """float64 (S, 3) barycentric coordinates of each point in its triangle corners (S, 3, 3).
 
     Degenerate triangles (zero area) give the weights of their nearest corner."""
-    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
-    v0, v1, v2 = b - a, c - a, point - a
-    d00 = np.einsum("ij,ij->i", v0, v0)
-    d01 = np.einsum("ij,ij->i", v0, v1)
-    d11 = np.einsum("ij,ij->i", v1, v1)
-    d20 = np.einsum("ij,ij->i", v2, v0)
-    d21 = np.einsum("ij,ij->i", v2, v1)
+    a = corners[:, 0]
+    v0, v1, v2 = corners[:, 1] - a, corners[:, 2] - a, point - a
+    d00, d01, d11 = _dot(v0, v0), _dot(v0, v1), _dot(v1, v1)
+    d20, d21 = _dot(v2, v0), _dot(v2, v1)
     denom = d00 * d11 - d01 * d01
     ok = denom > 1e-300 * np.maximum(d00 * d11, 1e-300)
     safe = np.where(ok, denom, 1.0)
-    v = (d11 * d20 - d01 * d21) / safe
-    w = (d00 * d21 - d01 * d20) / safe
-    out = np.stack([1 - v - w, v, w], axis=1)
+    out = np.empty((len(point), 3))
+    out[:, 1] = (d11 * d20 - d01 * d21) / safe
+    out[:, 2] = (d00 * d21 - d01 * d20) / safe
+    out[:, 0] = 1 - out[:, 1] - out[:, 2]
     if not ok.all():
         bad = np.flatnonzero(~ok)
         nearest = np.argmin(np.linalg.norm(corners[bad] - point[bad, None], axis=2), axis=1)
         out[bad] = 0.0
         out[bad, nearest] = 1.0
-    return np.clip(out, 0.0, 1.0)
+    return np.clip(out, 0.0, 1.0, out=out)
+
+
+def _dot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    return x[:, 0] * y[:, 0] + x[:, 1] * y[:, 1] + x[:, 2] * y[:, 2]
+
+
+def blend(weights: np.ndarray, picked: np.ndarray) -> np.ndarray:
+    """(S, d): the rows picked (S, 3, d) weighted by weights (S, 3) (faster than einsum here)."""
+    return (picked[:, 0] * weights[:, 0:1] + picked[:, 1] * weights[:, 1:2]
+            + picked[:, 2] * weights[:, 2:3])
 
 
 def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: Closest) -> dict:
@@ -87,15 +94,15 @@ def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: 
         both = ok_a & ok_b
         out["uv"] = np.linalg.norm(mine[both] - theirs[both], axis=1)
     if len(own.mesh.normals) and len(target.mesh.normals):
-        mine, ok_a = _interpolate(unit_rows(own.mesh.normals)[0], own.mesh.corner_normal,
-                                  own.corners[own_tri], weights)
-        theirs, ok_b = _interpolate(unit_rows(target.mesh.normals)[0], target.mesh.corner_normal,
-                                    target.corners[hit], hit_weights)
+        mine, ok_a = _interpolate(own.unit_normals, own.mesh.corner_normal, own.corners[own_tri], weights)
+        theirs, ok_b = _interpolate(target.unit_normals, target.mesh.corner_normal, target.corners[hit],
+                                    hit_weights)
         both = ok_a & ok_b
-        u, v = unit_rows(mine[both])[0], unit_rows(theirs[both])[0]
-        # atan2 of |u x v| and u.v: accurate for tiny angles too, where arccos(u.v) loses digits
+        u, v = mine[both], theirs[both]
+        # atan2 of |u x v| and u.v (lengths cancel: no normalizing needed); accurate for tiny
+        # angles too, where arccos(u.v) loses digits
         sine = np.linalg.norm(np.cross(u, v), axis=1)
-        out["normal_angle"] = np.degrees(np.arctan2(sine, np.einsum("ij,ij->i", u, v)))
+        out["normal_angle"] = np.degrees(np.arctan2(sine, _dot(u, v)))
     return out
 
 
@@ -103,6 +110,5 @@ def _interpolate(values, corner_index, corners, weights):
     """(values interpolated (k, d), ok (k,) bool): where all three corners carry the attribute."""
     idx = corner_index[corners]
     ok = (idx >= 0).all(axis=1)
-    picked = values[np.maximum(idx, 0)]
-    return np.einsum("sk,skd->sd", weights, picked), ok
+    return blend(weights, values[np.maximum(idx, 0)]), ok
 

@@ -22,9 +22,11 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from ...core.rows import unit_rows
 from ...errors import MeshtoolWarning
 from ...mesh import Mesh
 
@@ -62,6 +64,11 @@ class Surface:
         self.triangles = np.ascontiguousarray(mesh.corner_position[self.corners], dtype=np.int64)
         used = mesh.used_positions()
         self.points = np.flatnonzero(used) if used.any() else np.arange(len(mesh.positions))
+
+    @cached_property
+    def unit_normals(self) -> np.ndarray:
+        """The mesh's normals scaled to unit length (zero normals stay zero)."""
+        return unit_rows(self.mesh.normals)[0]
 
     @property
     def has_faces(self) -> bool:
@@ -102,8 +109,9 @@ def sample(surface: Surface, n: int, rng: np.random.Generator) -> Samples:
     r1, r2 = rng.random(n), rng.random(n)
     s = np.sqrt(r1)
     weights = np.stack([1 - s, s * (1 - r2), s * r2], axis=1)
-    corners = surface.positions[surface.triangles[tri]]
-    xyz = np.einsum("sk,skd->sd", weights, corners)
+    from .distance import blend
+
+    xyz = blend(weights, surface.positions[surface.triangles[tri]])
     k = len(vertex_xyz)
     return Samples(np.concatenate([vertex_xyz, xyz]),
                    np.concatenate([np.full(k, -1, np.int64), tri.astype(np.int64)]),
