@@ -36,11 +36,13 @@ def run(report):
     t = time.perf_counter()
     _igl(q["a_points"], b.positions, q["b_triangles"])
     _igl(q["b_points"], a.positions, q["a_triangles"])
-    igl_seconds = report.row("libigl point_mesh_squared_distance, same points, both ways", time.perf_counter() - t)
+    igl_seconds = report.row("libigl point_mesh_squared_distance, same points, both ways",
+                             time.perf_counter() - t)
     t = time.perf_counter()
     _vtk(q["a_points"], b.positions, q["b_triangles"])
     _vtk(q["b_points"], a.positions, q["a_triangles"])
-    vtk_seconds = report.row("VTK vtkImplicitPolyDataDistance, same points, both ways", time.perf_counter() - t)
+    vtk_seconds = report.row("VTK vtkImplicitPolyDataDistance, same points, both ways",
+                             time.perf_counter() - t)
     report.ratio("meshtool distance computation / VTK", seconds, vtk_seconds, "<= 0.5")
     report.ratio("meshtool distance computation / libigl direct", seconds, igl_seconds, "<= 1.5")
 
@@ -51,7 +53,8 @@ def run(report):
     converted = out_path("diff_convert.obj")
     best_convert = best_diff = float("inf")
     for _ in range(3):
-        best_convert = min(best_convert, timed_command(meshtool_command() + ["convert", path, "-o", converted])[0])
+        convert = meshtool_command() + ["convert", path, "-o", converted]
+        best_convert = min(best_convert, timed_command(convert)[0])
         best_diff = min(best_diff, timed_command(meshtool_command() + ["diff", path, copy, "--json"])[0])
     report.row("meshtool convert big.obj (subprocess)", best_convert)
     report.row("meshtool diff big.obj copy.obj, identical (subprocess)", best_diff)

@@ -147,5 +147,6 @@ def timed_command(cmd, ok_codes=(0, 1)) -> tuple[float, bytes]:
     proc = subprocess.run([str(c) for c in cmd], capture_output=True, check=False)
     seconds = time.perf_counter() - t
     if proc.returncode not in ok_codes:
-        raise RuntimeError(f"{' '.join(map(str, cmd))} failed ({proc.returncode}): {proc.stderr.decode()[-500:]}")
+        command = " ".join(map(str, cmd))
+        raise RuntimeError(f"{command} failed ({proc.returncode}): {proc.stderr.decode()[-500:]}")
     return seconds, proc.stdout
