@@ -20,7 +20,9 @@ from .common import best_of, big_mesh, big_obj_path, meshtool_command, out_path,
 
 def run(report):
     import meshtool
+    from meshtool.mesh import Mesh
     from meshtool.ops.diff import compare
+    from meshtool.refs.adapters import to_pyvista
     from meshtool.refs.diff import _igl, _vtk
 
     a = big_mesh()
@@ -39,8 +41,8 @@ def run(report):
     igl_seconds = report.row("libigl point_mesh_squared_distance, same points, both ways",
                              time.perf_counter() - t)
     t = time.perf_counter()
-    _vtk(q["a_points"], b.positions, q["b_triangles"])
-    _vtk(q["b_points"], a.positions, q["a_triangles"])
+    _vtk(q["a_points"], to_pyvista(Mesh.from_triangles(b.positions, q["b_triangles"])))
+    _vtk(q["b_points"], to_pyvista(Mesh.from_triangles(a.positions, q["a_triangles"])))
     vtk_seconds = report.row("VTK vtkImplicitPolyDataDistance, same points, both ways",
                              time.perf_counter() - t)
     report.ratio("meshtool distance computation / VTK", seconds, vtk_seconds, "<= 0.5")

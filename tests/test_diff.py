@@ -231,3 +231,15 @@ def test_cli_crosscheck_agrees_with_vtk_and_libigl(tmp_path):
     code, out, err = run_meshtool("diff", a, b, "--crosscheck")
     assert code == 0, err
     assert err.count("crosscheck:") == 4 and "FAIL" not in err
+
+
+def test_cli_crosscheck_at_huge_coordinates_passes(tmp_path):
+    pytest.importorskip("igl")
+    a, b = tmp_path / "a.obj", tmp_path / "b.obj"
+    big = CUBE.replace(positions=CUBE.positions * 1e200)
+    meshtool.write_obj(big, a)
+    meshtool.write_obj(moved(big, [1e199, 0, 0]), b)
+    code, out, err = run_meshtool("diff", a, b, "--crosscheck", "--samples", "300", "--json")
+    assert code == 0, err
+    assert json.loads(out)["distance"]["hausdorff"] == pytest.approx(1e199, rel=1e-9)
+    assert err.count(" ok ") == 4 and "FAIL" not in err and "skipped" not in err

@@ -1,7 +1,9 @@
 """--crosscheck for diff: the same sample points measured by VTK and by libigl called directly.
 
 Independent of meshtool's code: it gets the sample points and the triangles meshtool measured
-against (data, not code) and recomputes each point's distance with
+against (data, not code: a polygon mesh's own ear-cut triangles, so both measure the same surface)
+and recomputes each point's distance, in coordinates scaled exactly by a power of two
+(refs.adapters), with
   * VTK's vtkImplicitPolyDataDistance (a cell locator; |signed distance|), on up to 20000 points a
     direction, and
   * libigl's point_mesh_squared_distance on every point, in the file's own coordinates;
@@ -12,6 +14,9 @@ Tolerance: 1e-9 of A's bbox diagonal (float64 noise of a closest-point projectio
 from __future__ import annotations
 
 import numpy as np
+
+from ..mesh import Mesh
+from .adapters import Unusable, to_igl, to_pyvista, unit_exponent
 
 VTK_POINTS = 20000
 
@@ -24,26 +29,38 @@ def crosscheck_diff(a, b, result) -> list[dict]:
     diagonal = result.report["bbox_diagonal"] or 1.0
     tolerance = 1e-9 * diagonal
     ours = {"a_to_b": result.a_to_b, "b_to_a": result.b_to_a}
+    k = unit_exponent(a.positions, b.positions)
     checks = []
     for key, points, target, triangles in (("a_to_b", q["a_points"], b, q["b_triangles"]),
                                            ("b_to_a", q["b_points"], a, q["a_triangles"])):
         label = "A -> B" if key == "a_to_b" else "B -> A"
         if not len(points):
             continue
-        V = np.ascontiguousarray(target.positions, dtype=np.float64)
+        scaled = np.ldexp(np.ascontiguousarray(points, dtype=np.float64), -k)
         if len(triangles):
-            ref = _igl(points, V, triangles)
-            checks.append(_check(f"{label} distances", "igl.point_mesh_squared_distance", ours[key], ref,
-                                 tolerance, f"{len(points)} points"))
+            surface = Mesh.from_triangles(target.positions, triangles)
+            checks.append(_reference(f"{label} distances", "igl.point_mesh_squared_distance",
+                                     lambda: _igl(scaled, *to_igl(surface, k)), ours[key], k,  # noqa: B023
+                                     tolerance, f"{len(points)} points"))
             pick = _subset(len(points))
-            ref = _vtk(points[pick], V, triangles)
-            checks.append(_check(f"{label} distances", "vtkImplicitPolyDataDistance", ours[key][pick], ref,
-                                 tolerance, f"{len(pick)} of {len(points)} points"))
+            checks.append(_reference(f"{label} distances", "vtkImplicitPolyDataDistance",
+                                     lambda: _vtk(scaled[pick], to_pyvista(surface, k)),  # noqa: B023
+                                     ours[key][pick], k, tolerance, f"{len(pick)} of {len(points)} points"))
         else:
-            ref = _kdtree(points, _used(target, V))
-            checks.append(_check(f"{label} distances to the point set", "scipy cKDTree", ours[key], ref,
-                                 tolerance, f"{len(points)} points"))
+            target_points = np.ldexp(_used(target), -k)
+            checks.append(_reference(f"{label} distances to the point set", "scipy cKDTree",
+                                     lambda: _kdtree(scaled, target_points), ours[key], k,  # noqa: B023
+                                     tolerance, f"{len(points)} points"))
     return checks
+
+
+def _reference(what, reference, compute, ours, k, tolerance, note):
+    try:
+        ref = np.ldexp(compute(), k)
+    except Unusable as exc:
+        return {"what": what, "reference": reference, "deviation": 0.0, "tolerance": tolerance,
+                "ok": True, "skipped": True, "note": f"skipped: {exc}"}
+    return _check(what, reference, ours, ref, tolerance, note)
 
 
 def _check(what, reference, ours, ref, tolerance, note):
@@ -64,13 +81,10 @@ def _igl(points, V, triangles):
     return np.sqrt(sqr)
 
 
-def _vtk(points, V, triangles):
-    import pyvista as pv
+def _vtk(points, surface):
     import vtk
     from vtk.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 
-    cells = np.hstack([np.full((len(triangles), 1), 3, np.int64), triangles]).ravel()
-    surface = pv.PolyData(V, cells)
     distance = vtk.vtkImplicitPolyDataDistance()
     distance.SetInput(surface)
     out = vtk.vtkDoubleArray()
@@ -86,8 +100,7 @@ def _kdtree(points, target_points):
     return cKDTree(target_points).query(points)[0]
 
 
-def _used(mesh, V):
-    used = np.zeros(len(V), bool)
-    for name in ("corner_position", "line_position", "point_position"):
-        used[getattr(mesh, name)] = True
+def _used(mesh):
+    V = np.asarray(mesh.positions, dtype=np.float64)
+    used = mesh.used_positions()
     return V[used] if used.any() else V
