@@ -62,7 +62,7 @@ import numpy as np
 from ..core.geometry import face_areas
 from ..errors import InputError
 from ..mesh import Mesh, gather_ranges
-from . import uv_overlap
+from . import uv_coverage, uv_overlap
 
 CHECKS = ("missing", "out_of_range", "degenerate", "flipped", "overlap", "seams", "islands",
           "stretch", "padding")
@@ -245,15 +245,18 @@ def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
     stretched = np.nan_to_num(face_stretch, nan=0.0) > max_stretch
 
     # ------------------------------------------------------------------ overlap
-    ti, tj, tri_area, poly, poly_n = uv_overlap.overlapping_triangles(tri_uv, tri_face, _OVERLAP_REL_TOL,
-                                                                      signed_area=tri_signed)
+    # every pair that may share interior, within one face too (a self-intersecting polygon's
+    # triangles may overlap: coverage needs them; the overlap check drops them)
+    cand_i, cand_j = uv_overlap.candidate_pairs(tri_uv, np.arange(len(tri_face)), tri_signed)
+    ti, tj, tri_area, poly, poly_n = uv_overlap.overlapping_triangles(
+        tri_uv, tri_face, _OVERLAP_REL_TOL, signed_area=tri_signed, candidates=(cand_i, cand_j))
     pairs, pair_area = _face_pairs(tri_face[ti], tri_face[tj], tri_area, nf)
     face_overlap = np.zeros(nf, dtype=bool)
     face_overlap[pairs.ravel()] = True
     same_island = face_island[pairs[:, 0]] == face_island[pairs[:, 1]] if len(pairs) else np.zeros(0, bool)
 
     # ------------------------------------------------------------------ coverage
-    coverage, tile_coverage = _coverage(corner_uv, tri_face, tri_uv, tri_signed, ti, poly, poly_n, mesh,
+    coverage, tile_coverage = _coverage(corner_uv, tri_face, tri_uv, tri_signed, cand_i, cand_j, mesh,
                                         opts["udim"])
 
     checks = {}
@@ -711,42 +714,32 @@ def _face_pairs(fa, fb, area, nf):
     return np.stack([uniq // max(nf, 1), uniq % max(nf, 1)], axis=1).astype(np.int64), total
 
 
-def _coverage(corner_uv, tri_face, tri_uv, tri_signed, ti, poly, poly_n, mesh, udim):
-    """(coverage, tile coverage dict or None): UV area inside the tile(s) minus pairwise overlaps."""
-    nf = mesh.n_faces
+def _coverage(corner_uv, tri_face, tri_uv, tri_signed, cand_i, cand_j, mesh, udim):
+    """(coverage, tile coverage dict or None): the area of the union of the UV triangles inside the
+    unit square; with udim, inside the tile of each face's UV centroid, per UDIM tile used, and
+    their mean. cand_i, cand_j: every pair of triangles that may share interior."""
     if not len(tri_face):
         return 0.0, ({} if udim else None)
-    if udim:
-        deg = mesh.face_degrees()
-        centroid = np.add.reduceat(corner_uv, mesh.face_start[:-1], axis=0) / deg[:, None]
-        face_tile = np.floor(centroid)
-    else:
-        face_tile = np.zeros((nf, 2))
-    lo = face_tile[tri_face]
-    hi = lo + 1.0
-    area = np.abs(tri_signed)
-    clipped = area.copy()
-    uv_all = mesh.texcoords[:, :2]
-    if not udim and ((uv_all >= 0) & (uv_all <= 1)).all():
-        cut = np.zeros(0, np.int64)  # every texcoord in the unit square: nothing to clip
-    else:
-        inside = ((tri_uv >= lo[:, None]) & (tri_uv <= hi[:, None])).all(axis=(1, 2))
-        cut = np.flatnonzero(~inside)
-    if len(cut):
-        clipped[cut] = uv_overlap.clip_to_boxes(tri_uv[cut], lo[cut], hi[cut])
-    over = np.zeros(len(ti))
-    if len(ti):
-        olo = face_tile[tri_face[ti]]
-        over = uv_overlap.clip_polygons_to_boxes(poly, poly_n, olo, olo + 1.0)
     if not udim:
-        return float(clipped.sum() - over.sum()), None
-    tile_no = (1001 + lo[:, 0] + 10 * lo[:, 1]).astype(np.int64)
-    valid = (lo[:, 0] >= 0) & (lo[:, 0] <= 9) & (lo[:, 1] >= 0)
-    tiles = {}
-    for number in np.unique(tile_no[valid]):
-        m = valid & (tile_no == number)
-        o = tile_no[ti] == number if len(ti) else np.zeros(0, bool)
-        tiles[str(int(number))] = float(clipped[m].sum() - over[o].sum())
+        area = uv_coverage.union_areas(tri_uv, tri_signed, np.zeros(len(tri_face), np.int64),
+                                       np.zeros((1, 2)), cand_i, cand_j)
+        return float(area[0]), None
+    deg = mesh.face_degrees()
+    centroid = np.add.reduceat(corner_uv, mesh.face_start[:-1], axis=0) / deg[:, None]
+    face_tile = np.floor(centroid)
+    valid = (face_tile[:, 0] >= 0) & (face_tile[:, 0] <= 9) & (face_tile[:, 1] >= 0)
+    face_no = np.where(valid, 1001 + face_tile[:, 0] + 10 * face_tile[:, 1], 0).astype(np.int64)
+    tri_no = face_no[tri_face]
+    numbers, tri_tile = np.unique(tri_no, return_inverse=True)
+    tri_tile = tri_tile.ravel().astype(np.int64)
+    tile_lo = np.stack([(numbers - 1001) % 10, (numbers - 1001) // 10], axis=1).astype(np.float64)
+    used = tri_no > 0  # triangles of faces outside the UDIM range count nowhere
+    if not used.all():
+        tri_signed = np.where(used, tri_signed, 0.0)
+        both = used[cand_i] & used[cand_j]
+        cand_i, cand_j = cand_i[both], cand_j[both]
+    area = uv_coverage.union_areas(tri_uv, tri_signed, tri_tile, tile_lo, cand_i, cand_j)
+    tiles = {str(int(n)): float(a) for n, a in zip(numbers, area, strict=True) if n > 0}
     coverage = float(np.mean(list(tiles.values()))) if tiles else 0.0
     return coverage, tiles
 

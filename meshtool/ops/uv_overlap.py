@@ -324,19 +324,28 @@ def intersect_triangles(a: np.ndarray, b: np.ndarray):
 
 
 def overlapping_triangles(tri_uv: np.ndarray, tri_face: np.ndarray, rel_tol: float = 1e-9,
-                          native: bool = True, signed_area: np.ndarray | None = None):
+                          native: bool = True, signed_area: np.ndarray | None = None,
+                          candidates: tuple[np.ndarray, np.ndarray] | None = None):
     """Pairs of UV triangles of different faces whose interiors overlap with positive area.
 
     tri_uv    float64 (K, 3, 2)
     tri_face  int64 (K,) face of each triangle (pairs within one face are not compared)
     rel_tol   an overlap counts when its area > rel_tol * the smaller triangle's area
     signed_area  optional (K,) the triangles' signed areas, if already known
+    candidates   optional (i, j) int64 the candidate_pairs of these triangles, if already known
+                 (pairs within one face among them are dropped here)
     Returns (ti (P,), tj (P,) triangle indices ti < tj, area (P,), poly (P, 6, 2), n (P,)).
     """
     area = signed_areas(tri_uv) if signed_area is None else signed_area
     empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 6, 2)),
              np.zeros(0, np.int64))
-    i, j = candidate_pairs(tri_uv, tri_face, area, native=native)
+    if candidates is None:
+        i, j = candidate_pairs(tri_uv, tri_face, area, native=native)
+    else:
+        i, j = candidates
+        other = tri_face[i] != tri_face[j]
+        if not other.all():
+            i, j = i[other], j[other]
     if not len(i):
         return empty
     abs_area = np.abs(area)
