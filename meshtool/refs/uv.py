@@ -1,4 +1,5 @@
-"""References for uv-check --crosscheck: libigl's doublearea, and brute-force exact polygon clipping.
+"""References for uv-check --crosscheck: libigl's doublearea, brute-force exact polygon clipping,
+and shapely's polygon union for coverage.
 
     crosscheck_uv(mesh, analysis) -> list[dict]      the rows common.print_crosscheck prints
     igl_face_areas(mesh, analysis) -> (uv (F,), 3d (F,))  per-face signed UV / 3D areas summed
@@ -14,6 +15,9 @@ What is compared:
   overlap               total area and the set of overlapping triangle pairs vs the brute force;
                         on a mesh with more than BRUTE_FORCE_LIMIT triangles, on a window of that
                         many triangles (around the first overlap found, else the layout's centre)
+  coverage              the reported coverage (and each tile's, with udim) vs shapely.unary_union
+                        of the UV triangles, intersected with the unit square (or each face's
+                        tile: the tile of its UV centroid); skipped with a note without shapely
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from fractions import Fraction
 import numpy as np
 
 BRUTE_FORCE_LIMIT = 1500
+COVERAGE_TOLERANCE = 1e-9
 
 
 def igl_face_areas(mesh, analysis):
@@ -121,6 +126,55 @@ def brute_force_overlaps(tri_uv: np.ndarray, tri_face: np.ndarray, rel_tol: floa
     return out
 
 
+# ------------------------------------------------------------------------------ coverage
+def shapely_coverage(mesh, tri_corner: np.ndarray, tri_face: np.ndarray, udim: bool):
+    """(coverage, {tile number: coverage} or None) by shapely: the union of the UV triangles
+    (tri_corner (K, 3) corner indices, tri_face (K,) their faces) inside the unit square, or with
+    udim inside the tile of each face's UV centroid, per UDIM tile and their mean."""
+    import shapely
+
+    if not len(tri_corner):
+        return 0.0, ({} if udim else None)
+    uv = mesh.texcoords[:, :2][np.maximum(mesh.corner_texcoord, 0)]  # corners without: not used
+    polys = shapely.polygons(uv[tri_corner])
+    if not udim:
+        union = shapely.unary_union(polys)
+        return float(shapely.area(shapely.intersection(union, shapely.box(0.0, 0.0, 1.0, 1.0)))), None
+    start = mesh.face_start
+    centroid = np.add.reduceat(uv, start[:-1], axis=0) / np.diff(start)[:, None]
+    tile = np.floor(centroid[tri_face]).astype(np.int64)
+    valid = (tile[:, 0] >= 0) & (tile[:, 0] <= 9) & (tile[:, 1] >= 0)
+    tiles = {}
+    for tx, ty in np.unique(tile[valid], axis=0).tolist():
+        mine = valid & (tile[:, 0] == tx) & (tile[:, 1] == ty)
+        union = shapely.unary_union(polys[mine])
+        square = shapely.box(float(tx), float(ty), tx + 1.0, ty + 1.0)
+        tiles[str(1001 + tx + 10 * ty)] = float(shapely.area(shapely.intersection(union, square)))
+    return (float(np.mean(list(tiles.values()))) if tiles else 0.0), tiles
+
+
+def _coverage_rows(mesh, analysis) -> list[dict]:
+    what, reference = "coverage", "shapely.unary_union of the UV triangles"
+    try:
+        import shapely  # noqa: F401
+    except ImportError:
+        return [{"what": what, "reference": reference, "deviation": 0.0, "tolerance": COVERAGE_TOLERANCE,
+                 "ok": True, "note": "skipped: shapely is not installed (pip install shapely)"}]
+    islands = analysis.report["checks"]["islands"]
+    cov, tiles = shapely_coverage(mesh, analysis.tri_corner, analysis.tri_face, analysis.options["udim"])
+    dev = abs(islands["coverage"] - cov)
+    note = f"meshtool {islands['coverage']:.12g}, shapely {cov:.12g}"
+    if tiles is not None:
+        ours = islands.get("tile_coverage", {})
+        if set(ours) != set(tiles):
+            dev = float("inf")
+        else:
+            dev = max([dev] + [abs(ours[t] - tiles[t]) for t in tiles])
+        note += f" (mean of {len(tiles)} tiles, each compared)"
+    return [{"what": what, "reference": reference, "deviation": dev, "tolerance": COVERAGE_TOLERANCE,
+             "ok": dev <= COVERAGE_TOLERANCE, "note": note}]
+
+
 def _window(tri_uv: np.ndarray, centre: np.ndarray, size: int) -> np.ndarray:
     """int64 the `size` triangles whose centroids are nearest `centre`, in index order."""
     d = np.linalg.norm(tri_uv.mean(axis=1) - centre, axis=1)
@@ -181,4 +235,5 @@ def crosscheck_uv(mesh, analysis) -> list[dict]:
         results.append({"what": "reported overlap (face pairs, area)", "reference": "brute force",
                         "deviation": dev + abs(rep["count"] - len(faces_ref)), "tolerance": 1e-9, "ok": ok,
                         "note": f"meshtool {rep['count']} pairs, reference {len(faces_ref)}"})
+    results += _coverage_rows(mesh, analysis)
     return results
