@@ -52,7 +52,8 @@ def _names(ctx, param, values):
 @click.option("--range-tolerance", type=click.FloatRange(min=0), default=1e-6, show_default=True,
               help="How far outside [0, 1] (or its UDIM tile) a texcoord may be.")
 @click.option("--min-coverage", type=click.FloatRange(0, 1), default=0.0, show_default=True,
-              help="Fail the islands check below this fraction of the unit square covered.")
+              help="Fail the islands check below this fraction of the unit square covered by the "
+                   "union of the UV faces (with --udim: the mean over the tiles used).")
 @click.option("--max-density-spread", type=click.FloatRange(min=1), default=None,
               help="Fail padding when max/min texel density over islands exceeds this.")
 @click.option("--max-listed", type=click.IntRange(min=0), default=100, show_default=True,
@@ -60,8 +61,9 @@ def _names(ctx, param, values):
 @click.option("--plot", "plot", type=click.Path(dir_okay=False), default=None, metavar="OUT.png",
               help="Draw the UV layout with the problems coloured (several inputs: OUT-NAME.png).")
 @click.option("--crosscheck", is_flag=True,
-              help="Compare flipped/degenerate counts with libigl's doublearea and the overlap area "
-                   "with brute-force polygon clipping; exit 1 on a deviation.")
+              help="Compare flipped/degenerate counts with libigl's doublearea, the overlap area "
+                   "with brute-force polygon clipping and the coverage with shapely's union; exit 1 "
+                   "on a deviation.")
 @common.global_options()
 def command(inputs, as_json, resolution, padding, udim, max_stretch, warn, fail, degenerate_tolerance,
             seam_tolerance, range_tolerance, min_coverage, max_density_spread, max_listed, plot,

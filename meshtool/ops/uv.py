@@ -42,9 +42,10 @@ Definitions (every check looks only at faces whose corners all have texcoords, "
 - padding (needs `resolution`): the smallest distance between UV boundary edges of different
   islands, in pixels (0 when faces of different islands overlap); `count` is the number of island
   pairs closer than `padding` pixels. texel density per island = resolution x the island's scale.
-- islands: their count and coverage = (sum of face UV areas inside the unit square - the pairwise
-  overlap areas inside it); exact unless three or more faces stack on one point. With `udim`, the
-  coverage of each tile used (a face counts in the tile of its UV centroid).
+- islands: their count and coverage = the area of the union of the UV faces inside the unit
+  square, in [0, 1]: stacked or overlapping faces count once, however many stack (exact: see
+  meshtool.ops.uv_coverage). With `udim`, the union inside each tile used, a face counting in the
+  tile of its UV centroid (clipped to it), and coverage = the mean over those tiles.
 - out_of_range: faces with a texcoord outside [0, 1] (by more than `range_tolerance`); with `udim`,
   faces whose corners are not all in the tile of their centroid, or whose tile is not a UDIM tile
   (u in [0, 10), v >= 0).
