@@ -27,6 +27,7 @@ _LAZY = {
     "implicit": "meshtool.ops.implicit",
     "csg": "meshtool.ops.csg",
     "uv_check": "meshtool.ops.uv",
+    "lint": "meshtool.ops.lint",
 }
 
 __all__ = ["InputError", "Mesh", "MeshtoolError", "MeshtoolWarning", "format_obj", "parse_obj",

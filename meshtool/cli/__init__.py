@@ -32,6 +32,7 @@ COMMANDS = {
     "contour": "contour",
     "csg": "csg",
     "uv-check": "uv_check",
+    "lint": "lint",
 }
 
 EXIT_INTERNAL = 4

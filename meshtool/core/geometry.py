@@ -62,3 +62,23 @@ def signed_volume(mesh: Mesh) -> float:
     centre = 0.5 * (mesh.positions.min(axis=0) + mesh.positions.max(axis=0))
     a, b, c = a - centre, b - centre, c - centre
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def face_signed_volumes(mesh: Mesh, centre: np.ndarray | None = None) -> np.ndarray:
+    """float64 (F,) each face's signed volume term (the cone from `centre` over the face, by a fan).
+
+    Summed over a closed, outward-oriented surface they give its enclosed volume (positive);
+    summed per closed component they give each component's. centre defaults to the bbox centre.
+    """
+    nf = mesh.n_faces
+    if nf == 0:
+        return np.zeros(0)
+    if centre is None:
+        centre = 0.5 * (mesh.positions.min(axis=0) + mesh.positions.max(axis=0))
+    p = mesh.positions[mesh.corner_position] - centre
+    first = np.repeat(mesh.face_start[:-1], mesh.face_degrees())
+    nxt = mesh.corner_next()
+    ci = np.arange(mesh.n_corners)
+    fan = (ci != first) & (nxt != first)
+    terms = np.einsum("ij,ij->i", p[first[fan]], np.cross(p[ci[fan]], p[nxt[fan]])) / 6.0
+    return np.bincount(mesh.corner_face()[fan], weights=terms, minlength=nf)

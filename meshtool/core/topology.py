@@ -147,3 +147,44 @@ def topology_report(mesh: Mesh) -> dict:
         "genus": genus,
         "volume": signed_volume(mesh) if watertight else None,
     }
+
+
+def nonmanifold_vertices(mesh: Mesh, topo: EdgeTopology | None = None) -> np.ndarray:
+    """int64 (K,) positions whose faces form more than one fan (pinch / bowtie vertices), sorted.
+
+    The corners at a position are linked when their faces share an edge at it that exactly two
+    face sides use; a fan is a connected set of corners. A manifold vertex has one fan (closed or,
+    on a boundary, open); a pinch vertex has several (two cones tip to tip, two triangles sharing
+    only a corner). Positions on a non-manifold edge or a repeated-corner side are left out: their
+    edges are reported as such, and the fans around them are not defined.
+    """
+    topo = topo or EdgeTopology(mesh)
+    nv, nc = len(mesh.positions), mesh.n_corners
+    if nc == 0:
+        return np.zeros(0, np.int64)
+    cp = mesh.corner_position
+    nxt = mesh.corner_next()
+    he_edge = topo.half_edge_edge
+    two = topo.edge_face_count[he_edge] == 2
+    h = np.flatnonzero(two)
+    h = h[np.argsort(he_edge[h], kind="stable")].reshape(-1, 2)  # the two sides of each edge
+    h1, h2 = h[:, 0], h[:, 1]
+    same = cp[h1] == cp[h2]  # both sides run the same direction (inconsistent orientation)
+    # corner of side 2 at the start position of side 1, and at its end position
+    at_start = np.where(same, h2, nxt[h2])
+    at_end = np.where(same, nxt[h2], h2)
+    a = np.concatenate([h1, nxt[h1]])
+    b = np.concatenate([at_start, at_end])
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(nc, nc))
+    n_fans, label = connected_components(graph, directed=False)
+    fan_position = np.empty(n_fans, np.int64)
+    fan_position[label] = cp
+    fans = np.bincount(fan_position, minlength=nv)
+    excluded = np.zeros(nv, bool)
+    bad_edges = topo.edges[topo.edge_face_count > 2]
+    excluded[bad_edges.ravel()] = True
+    excluded[cp[topo.degenerate_half_edges]] = True
+    return np.flatnonzero((fans > 1) & ~excluded).astype(np.int64)

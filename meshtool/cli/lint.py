@@ -1,0 +1,111 @@
+"""meshtool lint IN... : a mesh validator for CI (exit 0 pass, 1 findings at --fail-on, 2 usage or
+configuration error, 3 unreadable input). The rules live in meshtool.ops.lint, the formats in
+lint_formats."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import click
+
+from ..errors import InputError
+from . import common
+
+
+@click.command("lint")
+@common.input_argument(multiple=True)
+@click.option("--select", default=None, metavar="CODES", help="Rules to run (codes or prefixes, "
+              "comma-separated, ALL), instead of the configured/default selection.")
+@click.option("--ignore", default=None, metavar="CODES", help="Rules not to run (codes or prefixes).")
+@click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None, metavar="FILE",
+              help="Configuration file (default: the nearest meshtool.toml or pyproject.toml "
+                   "[tool.meshtool.lint]).")
+@click.option("--fail-on", type=click.Choice(["error", "warning", "info"]), default="error",
+              show_default=True, help="Lowest severity that fails (exit 1).")
+@click.option("--baseline", type=click.Path(dir_okay=False), default=None, metavar="OLD.json",
+              help="An earlier --format json report: only findings not in it count.")
+@click.option("--format", "fmt", type=click.Choice(["text", "json", "junit", "sarif", "github"]),
+              default="text", show_default=True, help="Report format.")
+@click.option("--max-issues", type=click.IntRange(min=0), default=50, show_default=True, metavar="N",
+              help="Findings listed per rule and file (0: all); the rest are counted.")
+@common.output_option(help="Write the report to REPORT (default: standard output).")
+@common.global_options()
+def command(inputs, select, ignore, config_path, fail_on, baseline, fmt, max_issues, output):
+    """Check each INPUT against the lint rules (`meshtool lint --select ALL --format json` lists
+    every rule's findings). Exit 0 when no finding reaches --fail-on, 1 otherwise, 3 when an input
+    cannot be read."""
+    from ..ops import lint as L
+    from . import lint_formats
+
+    inputs = inputs or ("-",)
+    config = _config(L, config_path, inputs, select, ignore)
+    known = _baseline(L, baseline)
+    results, exit_code = [], 0
+    for path in inputs:
+        name = common.source_name(path)
+        try:
+            results.append(_lint_one(L, path, name, config, max_issues, known))
+        except InputError as exc:
+            click.echo(f"meshtool: error: {exc}", err=True)
+            results.append(L.engine.FileResult(name, error=str(exc)))
+            exit_code = 3
+    report = L.report(results, fail_on)
+    if not report["ok"]:
+        exit_code = max(exit_code, 1)
+    codes = sorted(set().union(*(config.resolve(r.path)[0] for r in results)))
+    text = lint_formats.render(report, fmt, codes)
+    if output != "-":
+        common.write_bytes((text + "\n").encode(), output)
+    elif text and not (common.quiet() and fmt == "text"):
+        common.echo(text)
+    if exit_code:
+        raise click.exceptions.Exit(exit_code)
+
+
+def _lint_one(L, path, name, config, max_issues, known):
+    from ..obj import parse_obj
+
+    data = common.read_input_bytes(path)
+    base_dir = os.path.dirname(os.path.abspath(path)) if path not in (None, "-") else os.getcwd()
+    try:
+        with common.stage(f"reading {name}"):
+            mesh = parse_obj(data, source=name)
+    except InputError as exc:
+        finding = L.engine.non_finite_from_error(exc, config, name)
+        if finding is None:
+            raise
+        return finding
+    return L.check_mesh(mesh, config, path=name, data=data, base_dir=base_dir, max_issues=max_issues,
+                        baseline=known)
+
+
+def _config(L, config_path, inputs, select, ignore):
+    try:
+        if config_path is not None:
+            config = L.LintConfig.from_file(config_path)
+        else:
+            first = inputs[0]
+            config = L.find_config(os.path.dirname(os.path.abspath(first)) if first != "-" else os.getcwd())
+        table = dict(config.table)
+        if select is not None:
+            L.expand(select, "--select")
+            table["select"] = select
+            table.pop("extend_select", None)
+        if ignore is not None:
+            L.expand(ignore, "--ignore")
+            table["ignore"] = [*L.expand(table.get("ignore", []), "ignore"), *L.expand(ignore, "--ignore")]
+        return L.LintConfig(table, config.root, config.source)
+    except L.ConfigError as exc:
+        raise click.UsageError(str(exc)) from None
+
+
+def _baseline(L, path):
+    if path is None:
+        return None
+    try:
+        with open(path, "rb") as fh:
+            return L.load_baseline(json.loads(fh.read()))
+    except (OSError, ValueError) as exc:
+        raise click.BadParameter(f"{path}: {getattr(exc, 'strerror', None) or exc}",
+                                 param_hint="--baseline") from None
