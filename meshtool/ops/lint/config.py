@@ -143,10 +143,16 @@ class LintConfig:
                     options["uv"].update(v)
                 elif k in DEFAULT_OPTIONS:
                     options[k] = v
+        if options["require_texcoords"]:  # a project that requires texcoords gets uv-check's checks
+            selected |= {c for c in REGISTRY if c.startswith("UV")} - _ignored(layers)
         for glob, codes in self.table.get("per_file_ignores", {}).items():
             if path is not None and _matches(glob, path, self.root):
                 selected -= set(codes)
         return selected, severity, options
+
+
+def _ignored(layers) -> set[str]:
+    return set().union(*(expand(layer.get("ignore", []), "ignore") for layer in layers))
 
 
 def _table(doc: dict, path: str):

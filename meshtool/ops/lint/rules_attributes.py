@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 
 import numpy as np
@@ -168,14 +169,16 @@ def missing_mtllib(ctx):
 
 
 def _textures(ctx):
+    """(k, mtl file as shown, line, keyword, texture name) of every texture statement."""
     if ctx.files is None:
         return
     k = 0
+    here = os.path.dirname(ctx.path) if ctx.path and ctx.path != "<stdin>" else ""
     for _, lib, scan in _libraries(ctx):
         if scan is None:
             continue
         for line, keyword, name in scan.textures:
-            yield k, lib, line, keyword, name
+            yield k, os.path.join(here, lib), line, keyword, name
             k += 1
 
 

@@ -53,7 +53,8 @@ def forward_reference(ctx):
     if data is None:
         return
     view = data if isinstance(data, bytes) else bytes(data)
-    if view.rfind(b"\nv") < view.find(b"\nf"):  # every vertex line before the first face line
+    first_face = 0 if view.startswith(b"f") else view.find(b"\nf")
+    if first_face < 0 or view.rfind(b"\nv") < first_face:  # every vertex line before the first face
         return
     table = ctx.line_table
     m = ctx.mesh

@@ -115,6 +115,8 @@ def inward_orientation(ctx):
     bad_edge |= (topo.edge_face_count == 2) & (fwd != 1)
     open_part = np.zeros(count, bool)
     open_part[labels[ctx.corner_face[bad_edge[topo.half_edge_edge]]]] = True
+    if open_part.all():
+        return
     volume = np.bincount(labels, weights=face_signed_volumes(ctx.mesh), minlength=count)
     parts = np.flatnonzero(~open_part & (volume < 0))
     faces = first[parts]

@@ -2,7 +2,10 @@
 numbers, severities from uv-check's defaults (seams and islands warn, the rest fail).
 
 They apply where texcoords exist: a mesh without any texcoord passes them all, unless the
-configuration says `require-texcoords = true`. uv-check's options are the `[...lint.uv]` table.
+configuration says `require-texcoords = true`. UV001 (missing) is in the default selection; UV002 to
+UV009 cost a whole uv-check run (about as much as reading the file twice), so they run when selected
+(`extend-select = ["UV"]`, `--select ALL`) or when `require-texcoords = true`.
+uv-check's options are the `[...lint.uv]` table.
 """
 
 from __future__ import annotations
@@ -17,12 +20,12 @@ def _severity(check: str) -> str:
     return "warning" if check in DEFAULT_WARN else "error"
 
 
-def _analysis(ctx):
+def _analysis(ctx, full: bool = True):
     if not ((ctx.mesh.corner_texcoord >= 0).any() or ctx.options["require_texcoords"]):
         return None
     if ctx.mesh.n_faces == 0:
         return None
-    return ctx.uv
+    return ctx.uv if full else True
 
 
 def _faces(ctx, mask, message, data):
@@ -34,13 +37,12 @@ def _faces(ctx, mask, message, data):
 def uv_missing(ctx):
     """uv-check's `missing`: a face some or all of whose corners have no texcoord, in a mesh where
     other faces have them (or with `require-texcoords = true`)."""
-    a = _analysis(ctx)
-    if a is not None:
-        yield _faces(ctx, ~a.face_uv, lambda f: "face has no texcoords", lambda f: {})
+    if _analysis(ctx, full=False) is not None:  # the same definition as analyze_uv's face_uv
+        yield _faces(ctx, ~ctx.has_texcoords, lambda f: "face has no texcoords", lambda f: {})
 
 
 @rule("UV002", "uv-out-of-range", _severity("out_of_range"),
-      "texcoords outside [0, 1] or straddling a UDIM tile (uv-check: out_of_range)")
+      "texcoords outside [0, 1] or straddling a UDIM tile (uv-check: out_of_range)", default=False)
 def uv_out_of_range(ctx):
     """uv-check's `out_of_range`: a face with a texcoord outside [0, 1] (by more than
     `uv.range-tolerance`), or with `uv.udim = true` a face that straddles a tile."""
@@ -57,7 +59,7 @@ def uv_out_of_range(ctx):
                  data)
 
 
-@rule("UV003", "uv-degenerate", _severity("degenerate"), "a face has zero UV area (uv-check: degenerate)")
+@rule("UV003", "uv-degenerate", _severity("degenerate"), "a face has zero UV area (uv-check: degenerate)", default=False)
 def uv_degenerate(ctx):
     """uv-check's `degenerate`: a face with 3D area whose UV area is at most
     `uv.degenerate-tolerance` of what its island's texel density gives it."""
@@ -67,7 +69,7 @@ def uv_degenerate(ctx):
                      lambda f: {"uv_area": float(a.face_area_uv[f]), "area": float(a.face_area_3d[f])})
 
 
-@rule("UV004", "uv-flipped", _severity("flipped"), "a face's UVs wind against its island (uv-check: flipped)")
+@rule("UV004", "uv-flipped", _severity("flipped"), "a face's UVs wind against its island (uv-check: flipped)", default=False)
 def uv_flipped(ctx):
     """uv-check's `flipped`: a face whose UV winding is opposite to the rest of its island."""
     a = _analysis(ctx)
@@ -77,7 +79,7 @@ def uv_flipped(ctx):
                      lambda f: {"uv_area": float(a.face_area_uv[f]), "island": int(a.face_island[f])})
 
 
-@rule("UV005", "uv-overlap", _severity("overlap"), "two faces overlap in UV space (uv-check: overlap)")
+@rule("UV005", "uv-overlap", _severity("overlap"), "two faces overlap in UV space (uv-check: overlap)", default=False)
 def uv_overlap(ctx):
     """uv-check's `overlap`: a pair of faces whose UV triangles overlap with positive area (stacked
     UVs bake the same texels twice). Reported at the later face of each pair."""
@@ -91,7 +93,7 @@ def uv_overlap(ctx):
 
 
 @rule("UV006", "uv-seam-mismatch", _severity("seams"),
-      "a seam edge has different UV lengths on its two sides (uv-check: seams)")
+      "a seam edge has different UV lengths on its two sides (uv-check: seams)", default=False)
 def uv_seams(ctx):
     """uv-check's `seams`: a UV seam edge whose UV lengths on its two sides differ by more than
     `uv.seam-tolerance` (relative): the texture does not line up across the seam."""
@@ -114,7 +116,7 @@ def uv_seams(ctx):
         fingerprint=f"edge:{edges[k].tolist()}"))
 
 
-@rule("UV007", "uv-coverage", _severity("islands"), "UV islands cover less than uv.min-coverage (uv-check: islands)")
+@rule("UV007", "uv-coverage", _severity("islands"), "UV islands cover less than uv.min-coverage (uv-check: islands)", default=False)
 def uv_islands(ctx):
     """uv-check's `islands`: the islands cover less of the unit square (or of each UDIM tile) than
     `uv.min-coverage` (default 0: never)."""
@@ -128,7 +130,7 @@ def uv_islands(ctx):
 
 
 @rule("UV008", "uv-stretch", _severity("stretch"), "a face's UV map is stretched beyond uv.max-stretch "
-      "(uv-check: stretch)")
+      "(uv-check: stretch)", default=False)
 def uv_stretch(ctx):
     """uv-check's `stretch`: a face whose UV map stretches or squashes some direction by more than
     `uv.max-stretch` (default 4) relative to its island's texel density."""
@@ -140,7 +142,7 @@ def uv_stretch(ctx):
 
 
 @rule("UV009", "uv-padding", _severity("padding"), "two UV islands are closer than uv.padding pixels "
-      "(uv-check: padding)")
+      "(uv-check: padding)", default=False)
 def uv_padding(ctx):
     """uv-check's `padding` (only with `uv.resolution`): two islands closer than `uv.padding` pixels
     at that texture size bleed into each other when mipmapped. Reported at the first island's first face."""
