@@ -7,13 +7,12 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from conftest import DATA, run_meshtool
 
 import meshtool
 from meshtool.ops import lint as L
 from meshtool.ops.lint.lines import LineTable
 from meshtool.ops.uv import uv_check
-
-from conftest import DATA, run_meshtool
 
 LINT = DATA / "lint"
 EXPECTED = json.loads((LINT / "expected.json").read_text())
@@ -48,7 +47,7 @@ def test_rule_fixture(name):
     findings = _lint_file(name, spec["select"], spec["options"])
     got = [[f.code, f.line, f.element] for f in findings]
     assert got == [e[:3] for e in spec["findings"]]
-    for f, e in zip(findings, spec["findings"]):
+    for f, e in zip(findings, spec["findings"], strict=True):
         _subset(f.data, e[3])
 
 
@@ -108,7 +107,8 @@ def test_uv_rules_give_uv_check_numbers(data):
 
 
 def test_line_table_continuations_crlf_blanks():
-    data = b"# c\r\nv 0 0 0\r\n  v 1 \\\r\n 0 0\r\nvt 0 0\nvn 0 0 1\n\tf 1 2 \\\n 1\nusemtl a b\nmtllib x.mtl\n"
+    data = (b"# c\r\nv 0 0 0\r\n  v 1 \\\r\n 0 0\r\nvt 0 0\nvn 0 0 1\n\tf 1 2 \\\n 1\n"
+            b"usemtl a b\nmtllib x.mtl\n")
     t = LineTable.from_bytes(data)
     assert t.lines["position"].tolist() == [2, 3]
     assert t.lines["texcoord"].tolist() == [5]
@@ -244,8 +244,8 @@ def test_formats_parse_back(tmp_path):
 
 def test_self_intersection_opt_in():
     pytest.importorskip("igl")
-    text = (LINT / "clean.obj").read_text().replace("f 1 4 3 2", "v 0.5 0.5 0.5\nv 0.6 0.5 1.5\nv 0.5 0.6 1.5\n"
-                                                    "f 1 4 3 2", 1) + "f 9 10 11\n"
+    spike = "v 0.5 0.5 0.5\nv 0.6 0.5 1.5\nv 0.5 0.6 1.5\nf 1 4 3 2"
+    text = (LINT / "clean.obj").read_text().replace("f 1 4 3 2", spike, 1) + "f 9 10 11\n"
     mesh = meshtool.parse_obj(text.encode())
     assert "MT307" not in {f.code for f in meshtool.lint(mesh, data=text.encode())}
     found = meshtool.lint(mesh, config={"select": ["MT307"]}, data=text.encode())

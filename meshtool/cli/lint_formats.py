@@ -37,12 +37,14 @@ def format_text(report: dict) -> str:
             continue
         for f in entry["findings"]:
             path, line = _where(entry, f)
-            out.append(f"{path}:{line if line is not None else '-'}: {f['code']} [{f['severity']}] {f['message']}")
+            where = line if line is not None else "-"
+            out.append(f"{path}:{where}: {f['code']} [{f['severity']}] {f['message']}")
         c = entry["counts"]
         summary = (f"{entry['path']}: {_plural(c['error'], 'error')}, {_plural(c['warning'], 'warning')}, "
                    f"{c['info']} info: {'ok' if entry['ok'] else 'FAIL'}")
         if entry["truncated"]:
-            summary += " (not listed: " + ", ".join(f"{k} {v}" for k, v in sorted(entry["truncated"].items())) + ")"
+            listed = ", ".join(f"{k} {v}" for k, v in sorted(entry["truncated"].items()))
+            summary += f" (not listed: {listed})"
         if entry.get("baselined"):
             summary += f" ({entry['baselined']} in the baseline)"
         out.append(summary)
@@ -70,8 +72,10 @@ def format_junit(report: dict, codes: list[str]) -> str:
         for f in entry["findings"]:
             by_code.setdefault(f["code"], []).append(f)
         for code in codes:
-            case = ET.SubElement(suite, "testcase", classname=entry["path"], name=f"{code} {REGISTRY[code].name}")
-            failing = [f for f in by_code.get(code, []) if SEVERITY_RANK[f["severity"]] >= SEVERITY_RANK[fail_on]]
+            case = ET.SubElement(suite, "testcase", classname=entry["path"],
+                                 name=f"{code} {REGISTRY[code].name}")
+            failing = [f for f in by_code.get(code, [])
+                       if SEVERITY_RANK[f["severity"]] >= SEVERITY_RANK[fail_on]]
             more = entry["truncated"].get(code, 0)
             if failing:
                 failures += 1

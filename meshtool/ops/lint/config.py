@@ -61,6 +61,11 @@ def expand(selectors, where: str) -> set[str]:
     return out
 
 
+def _kind(key: str):
+    default = DEFAULT_OPTIONS[key]
+    return (int, float) if isinstance(default, float) else type(default)
+
+
 def _norm(table: dict, where: str, nested: bool) -> dict:
     out = {}
     for key, value in table.items():
@@ -79,7 +84,8 @@ def _norm(table: dict, where: str, nested: bool) -> dict:
                 if code not in REGISTRY:
                     raise ConfigError(f"{where}.severity: unknown rule code {code!r}")
                 if sev not in SEVERITIES:
-                    raise ConfigError(f"{where}.severity.{code}: {sev!r} is not one of {', '.join(SEVERITIES)}")
+                    raise ConfigError(f"{where}.severity.{code}: {sev!r} is not one of "
+                                      f"{', '.join(SEVERITIES)}")
         elif k == "uv":
             if not isinstance(value, dict):
                 raise ConfigError(f"{where}.uv: must be a table")
@@ -91,8 +97,7 @@ def _norm(table: dict, where: str, nested: bool) -> dict:
             value = {g: sorted(expand(v, f"{where}.per-file-ignores.{g}")) for g, v in value.items()}
         elif k == "per_path":
             value = {g: _norm(v, f"{where}.per-path.{g}", False) for g, v in value.items()}
-        elif k in DEFAULT_OPTIONS and DEFAULT_OPTIONS[k] is not None and not isinstance(
-                value, type(DEFAULT_OPTIONS[k]) if not isinstance(DEFAULT_OPTIONS[k], float) else (int, float)):
+        elif k in DEFAULT_OPTIONS and DEFAULT_OPTIONS[k] is not None and not isinstance(value, _kind(k)):
             raise ConfigError(f"{where}.{key}: {value!r} is not a {type(DEFAULT_OPTIONS[k]).__name__}")
         out[k] = value
     return out
@@ -143,7 +148,7 @@ class LintConfig:
                     options["uv"].update(v)
                 elif k in DEFAULT_OPTIONS:
                     options[k] = v
-        if options["require_texcoords"]:  # a project that requires texcoords gets uv-check's checks
+        if options["require_texcoords"]:  # a project requiring texcoords gets uv-check's checks
             selected |= {c for c in REGISTRY if c.startswith("UV")} - _ignored(layers)
         for glob, codes in self.table.get("per_file_ignores", {}).items():
             if path is not None and _matches(glob, path, self.root):

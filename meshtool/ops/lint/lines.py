@@ -51,13 +51,13 @@ class LineTable:
         line_no = np.flatnonzero(first) + 1
         s = starts[first]
         for _ in range(64):  # leading blanks (rare): step over them
-            blank = np.isin(buf[s], _BLANKS)
+            blank = _is_any(buf[s], _BLANKS)
             if not blank.any():
                 break
             s = np.where(blank, s + 1, s)
         b0, b1, b2 = buf[s], buf[s + 1], buf[s + 2]
-        end1 = np.isin(b1, (*_BLANKS, 10, 92, 35))
-        end2 = np.isin(b2, (*_BLANKS, 10, 92, 35))
+        end1 = _is_any(b1, (*_BLANKS, 10, 92, 35))
+        end2 = _is_any(b2, (*_BLANKS, 10, 92, 35))
         table = cls()
         table.lines["position"] = line_no[(b0 == ord("v")) & end1]
         table.lines["texcoord"] = line_no[(b0 == ord("v")) & (b1 == ord("t")) & end2]
@@ -89,6 +89,13 @@ class LineTable:
         if lines is None or len(lines) != _count(mesh, kind) or not 0 <= index < len(lines):
             return None  # the table does not describe this mesh (edited after reading)
         return int(lines[index])
+
+
+def _is_any(values: np.ndarray, choices) -> np.ndarray:
+    """bool: values (uint8) equal to one of the few byte values `choices` (a 256-entry lookup)."""
+    lookup = np.zeros(256, bool)
+    lookup[list(choices)] = True
+    return lookup[values]
 
 
 def _statement_name(buf: np.ndarray, at: int, n: int) -> str:

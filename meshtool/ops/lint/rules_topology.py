@@ -91,7 +91,8 @@ def inconsistent_orientation(ctx):
     earlier = ctx.corner_face[pairs[same, 0]]
     faces = ctx.corner_face[pairs[same, 1]]
     yield Many("face", faces, lambda k: Hit(
-        "face", int(faces[k]), f"runs edge {topo.edges[e[k]].tolist()} the same way as face {int(earlier[k])}",
+        "face", int(faces[k]),
+        f"runs edge {topo.edges[e[k]].tolist()} the same way as face {int(earlier[k])}",
         {"positions": topo.edges[e[k]].tolist(), "other_face": int(earlier[k])}))
 
 

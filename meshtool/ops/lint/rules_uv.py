@@ -59,7 +59,8 @@ def uv_out_of_range(ctx):
                  data)
 
 
-@rule("UV003", "uv-degenerate", _severity("degenerate"), "a face has zero UV area (uv-check: degenerate)", default=False)
+@rule("UV003", "uv-degenerate", _severity("degenerate"),
+      "a face has zero UV area (uv-check: degenerate)", default=False)
 def uv_degenerate(ctx):
     """uv-check's `degenerate`: a face with 3D area whose UV area is at most
     `uv.degenerate-tolerance` of what its island's texel density gives it."""
@@ -69,7 +70,8 @@ def uv_degenerate(ctx):
                      lambda f: {"uv_area": float(a.face_area_uv[f]), "area": float(a.face_area_3d[f])})
 
 
-@rule("UV004", "uv-flipped", _severity("flipped"), "a face's UVs wind against its island (uv-check: flipped)", default=False)
+@rule("UV004", "uv-flipped", _severity("flipped"),
+      "a face's UVs wind against its island (uv-check: flipped)", default=False)
 def uv_flipped(ctx):
     """uv-check's `flipped`: a face whose UV winding is opposite to the rest of its island."""
     a = _analysis(ctx)
@@ -79,7 +81,8 @@ def uv_flipped(ctx):
                      lambda f: {"uv_area": float(a.face_area_uv[f]), "island": int(a.face_island[f])})
 
 
-@rule("UV005", "uv-overlap", _severity("overlap"), "two faces overlap in UV space (uv-check: overlap)", default=False)
+@rule("UV005", "uv-overlap", _severity("overlap"),
+      "two faces overlap in UV space (uv-check: overlap)", default=False)
 def uv_overlap(ctx):
     """uv-check's `overlap`: a pair of faces whose UV triangles overlap with positive area (stacked
     UVs bake the same texels twice). Reported at the later face of each pair."""
@@ -112,11 +115,13 @@ def uv_seams(ctx):
     np.minimum.at(first_side, topo.half_edge_edge, np.arange(ctx.mesh.n_corners))
     faces = ctx.corner_face[first_side[edge]]
     yield Many("face", faces, lambda k: Hit(
-        "face", int(faces[k]), f"seam edge {edges[k].tolist()}: UV lengths differ", {"positions": edges[k].tolist()},
+        "face", int(faces[k]), f"seam edge {edges[k].tolist()}: UV lengths differ",
+        {"positions": edges[k].tolist()},
         fingerprint=f"edge:{edges[k].tolist()}"))
 
 
-@rule("UV007", "uv-coverage", _severity("islands"), "UV islands cover less than uv.min-coverage (uv-check: islands)", default=False)
+@rule("UV007", "uv-coverage", _severity("islands"),
+      "UV islands cover less than uv.min-coverage (uv-check: islands)", default=False)
 def uv_islands(ctx):
     """uv-check's `islands`: the islands cover less of the unit square (or of each UDIM tile) than
     `uv.min-coverage` (default 0: never)."""
