@@ -28,6 +28,7 @@ _LAZY = {
     "csg": "meshtool.ops.csg",
     "uv_check": "meshtool.ops.uv",
     "diff": "meshtool.ops.diff",
+    "lint": "meshtool.ops.lint",
 }
 
 __all__ = ["InputError", "Mesh", "MeshtoolError", "MeshtoolWarning", "format_obj", "parse_obj",

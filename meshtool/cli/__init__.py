@@ -33,6 +33,7 @@ COMMANDS = {
     "csg": "csg",
     "uv-check": "uv_check",
     "diff": "diff",
+    "lint": "lint",
 }
 
 EXIT_INTERNAL = 4

@@ -85,11 +85,7 @@ def volume_parts(mesh: Mesh) -> tuple[float, int]:
     if mesh.n_faces == 0:
         return 0.0, 0
     p = mesh.positions[mesh.corner_position]
-    # fan (c0, c_i, c_i+1) for every corner i that is neither the face's first nor its last
-    first = np.repeat(mesh.face_start[:-1], mesh.face_degrees())
-    nxt = mesh.corner_next()
-    ci = np.arange(mesh.n_corners)
-    fan = (ci != first) & (nxt != first)
+    first, ci, nxt = fan_triangle_corners(mesh)
     lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
     # lo/2 + hi/2: the centre without overflowing at +-1.8e308; the differences from it are at most
     # (hi - lo) / 2, representable; computed as p/2 - centre/2 then doubled, they cannot overflow
@@ -98,7 +94,7 @@ def volume_parts(mesh: Mesh) -> tuple[float, int]:
     k = scale_exponent(rel)
     if k:
         rel = np.ldexp(rel, -k)
-    a, b, c = rel[first[fan]], rel[ci[fan]], rel[nxt[fan]]
+    a, b, c = rel[first], rel[ci], rel[nxt]
     # rel is (p - centre) / 2^(k + 1): the volume scales by the cube of that
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0), 3 * (k + 1)
 
@@ -133,3 +129,30 @@ def volume_text(v: float, e: int, digits: int = 6) -> str:
     if round(mantissa, digits - 1) >= 10:
         mantissa, exp10 = mantissa / 10, exp10 + 1
     return f"{'-' if v < 0 else ''}{mantissa:.{digits}g}e{exp10:+d}"
+
+
+def face_signed_volumes(mesh: Mesh, centre: np.ndarray | None = None) -> np.ndarray:
+    """float64 (F,) each face's signed volume term (the cone from `centre` over the face, by a fan).
+
+    Summed over a closed, outward-oriented surface they give its enclosed volume (positive);
+    summed per closed component they give each component's. centre defaults to the bbox centre.
+    """
+    nf = mesh.n_faces
+    if nf == 0:
+        return np.zeros(0)
+    if centre is None:
+        centre = 0.5 * (mesh.positions.min(axis=0) + mesh.positions.max(axis=0))
+    p = mesh.positions[mesh.corner_position] - centre
+    first, ci, nxt = fan_triangle_corners(mesh)
+    terms = np.einsum("ij,ij->i", p[first], np.cross(p[ci], p[nxt])) / 6.0
+    return np.bincount(mesh.corner_face()[ci], weights=terms, minlength=nf)
+
+
+def fan_triangle_corners(mesh: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(first, middle, next) int64 (C - 2F,) corners of the fan (c0, c_i, c_i+1) of every face: one
+    triangle per corner i that is neither its face's first nor its last (the volume terms' fan)."""
+    first = np.repeat(mesh.face_start[:-1], mesh.face_degrees())
+    nxt = mesh.corner_next()
+    ci = np.arange(mesh.n_corners)
+    fan = (ci != first) & (nxt != first)
+    return first[fan], ci[fan], nxt[fan]

@@ -229,3 +229,17 @@ def _genus_reason(mesh: Mesh, boundary: int, nonmanifold: int, pinched: np.ndarr
     if euler % 2:
         return f"odd Euler characteristic {euler}"
     return None
+
+
+def nonmanifold_vertices(mesh: Mesh, topo: EdgeTopology | None = None) -> np.ndarray:
+    """int64 (K,) sorted pinch positions as lint reports them: EdgeTopology.nonmanifold_vertices
+    (more than one fan of faces at the position) less the positions on a non-manifold edge or on
+    a repeated-corner side, where the fans are not defined and the edge is reported instead."""
+    topo = topo or EdgeTopology(mesh)
+    pinched = topo.nonmanifold_vertices()
+    if not len(pinched):
+        return pinched
+    excluded = np.zeros(len(mesh.positions), bool)
+    excluded[topo.edges[topo.edge_face_count > 2].ravel()] = True
+    excluded[mesh.corner_position[topo.degenerate_half_edges]] = True
+    return pinched[~excluded[pinched]]
