@@ -1,0 +1,106 @@
+"""Peak memory of each command relative to its input: `python -m bench memory`.
+
+Every row runs the `meshtool` command as a subprocess and reads the child's peak resident set
+(os.wait4's ru_maxrss, the same figure `/usr/bin/time -v` prints as "Maximum resident set size").
+The interpreter and meshtool's imports cost a fixed baseline, measured as `meshtool info` on the
+8-vertex data/cube.obj; every row gives the raw ratio peak / input size and the ratio with the
+baseline subtracted, (peak - baseline) / input size. Each row is the median of REPEAT runs
+(MESHTOOL_BENCH_REPEAT, default 3).
+
+Inputs (generated once under bench/out/):
+  big.obj          the ~100 MB ~1M-triangle v/vt/vn file (bench.common.big_obj_path)
+  faces10m.obj     10^7 copies of one face `f 1 2 3` (3 positions): the per-face cost of info
+  vonly.obj        ~100 MB of `v` lines only (short numbers): the writer's per-row reservation
+Targets (issue 11 item 14): convert and info <= 3x the input, baseline included.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .common import big_obj_path, out_path
+
+ROOT = Path(__file__).resolve().parent.parent
+MESHTOOL = str(Path(sys.executable).with_name("meshtool"))
+REPEAT = int(os.environ.get("MESHTOOL_BENCH_REPEAT", "3"))
+N_FACES = 10 ** 7
+V_ROWS = 5 * 10 ** 6
+
+
+def peak_rss(args: list[str]) -> tuple[int, int]:
+    """(peak resident bytes of the child, exit status) of `meshtool ARGS`."""
+    with open(os.devnull, "wb") as sink:
+        child = subprocess.Popen([MESHTOOL, *args], stdout=sink, stderr=subprocess.PIPE)
+        stderr = child.stderr.read()
+        _, status, usage = os.wait4(child.pid, 0)
+    child.returncode = os.waitstatus_to_exitcode(status)
+    if child.returncode not in (0, 1):
+        raise RuntimeError(f"meshtool {' '.join(args)} exited {child.returncode}: {stderr[-2000:]!r}")
+    return usage.ru_maxrss * 1024, child.returncode   # ru_maxrss is in KiB on Linux
+
+
+def median_peak(args: list[str], repeat: int = REPEAT) -> int:
+    return int(statistics.median(peak_rss(args)[0] for _ in range(repeat)))
+
+
+def faces_path() -> Path:
+    """10^7 copies of `f 1 2 3` after three positions (80 MB)."""
+    path = out_path("faces10m.obj")
+    if not path.exists():
+        tmp = path.with_suffix(".tmp")
+        with open(tmp, "wb") as fh:
+            fh.write(b"v 0 0 0\nv 1 0 0\nv 0 1 0\n")
+            block = b"f 1 2 3\n" * 100_000
+            for _ in range(N_FACES // 100_000):
+                fh.write(block)
+        os.replace(tmp, path)
+    return path
+
+
+def v_only_path() -> Path:
+    """5 * 10^6 `v` lines of short (3-decimal) numbers, no elements (about 100 MB)."""
+    path = out_path("vonly.obj")
+    if not path.exists():
+        rng = np.random.default_rng(14)
+        tmp = path.with_suffix(".tmp")
+        with open(tmp, "w") as fh:
+            for s in range(0, V_ROWS, 10 ** 6):
+                rows = np.round(rng.uniform(-10, 10, (min(10 ** 6, V_ROWS - s), 3)), 3)
+                np.savetxt(fh, rows, fmt="v %.3f %.3f %.3f")
+        os.replace(tmp, path)
+    return path
+
+
+def cases(workdir: str) -> list[tuple[str, list[str], Path]]:
+    """(label, meshtool arguments, input path) of every row."""
+    big, faces, vonly = big_obj_path(), faces_path(), v_only_path()
+    out = os.path.join(workdir, "out.obj")
+    return [
+        ("info big.obj", ["info", str(big)], big),
+        ("convert big.obj -o out.obj", ["convert", str(big), "-o", out], big),
+        ("normals big.obj -o out.obj", ["normals", str(big), "-o", out], big),
+        ("uv-check big.obj", ["uv-check", str(big)], big),
+        ("triangulate big.obj -o out.obj", ["triangulate", str(big), "-o", out], big),
+        ("info faces10m.obj (10^7 x 'f 1 2 3')", ["info", str(faces)], faces),
+        ("convert vonly.obj -o out.obj (only v lines)", ["convert", str(vonly), "-o", out], vonly),
+    ]
+
+
+def run(report):
+    baseline = median_peak(["info", str(ROOT / "data" / "cube.obj")])
+    report.line(f"baseline (meshtool info data/cube.obj): {baseline / 2 ** 20:.0f} MiB peak RSS; "
+                f"median of {REPEAT} runs per row")
+    report.line(f"{'command':<46} {'input':>8} {'peak':>8} {'raw':>7} {'-baseline':>10}")
+    with tempfile.TemporaryDirectory(prefix="meshtool-bench-memory-") as workdir:
+        for label, args, path in cases(workdir):
+            size = path.stat().st_size
+            peak = median_peak(args)
+            report.line(f"{label:<46} {size / 2 ** 20:6.0f}Mi {peak / 2 ** 20:6.0f}Mi "
+                        f"{peak / size:6.2f}x {(peak - baseline) / size:9.2f}x")
