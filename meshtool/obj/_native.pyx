@@ -19,13 +19,15 @@ Numbers: up to 19 digits with a power of ten up to 10^22 go through Clinger's ex
 through one x87 extended-precision operation with a halfway check; everything else through strtod
 on a NUL-terminated copy of the token. Every result is the correctly rounded float64.
 
-Writing formats the whole mesh into one preallocated byte buffer without the GIL (format_mesh):
-integers with a two-digits-at-a-time itoa, floats with Grisu2 (always round-trips) shortened where
-a digit fewer still reads back, so the digits are the shortest.
+Writing (format_mesh) formats row after row without the GIL into a buffer while the next row's
+worst case fits, then resumes from a cursor: into the grown result (sized from an estimate close to
+the text, never from a worst case per row) or, streamed, into one reused 1 MiB chunk; integers with
+a two-digits-at-a-time itoa, floats with Grisu2 (always round-trips) shortened where a digit fewer
+still reads back, so the digits are the shortest.
 """
 
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
-from libc.stdlib cimport free, malloc, strtod
+from libc.stdlib cimport free, malloc, realloc, strtod
 from libc.string cimport memcpy
 from libc.math cimport floor, fabs
 
@@ -1554,32 +1556,331 @@ cdef inline int _itoa(int64_t v, char* out) noexcept nogil:
 cdef enum:
     FLOAT_MAX = 48      # bytes of one formatted float64, at most
     INT_MAX = 21        # bytes of one int64 (sign and 19 digits), at most
+    CORNER_MAX = 3 * INT_MAX + 3    # bytes of one corner ' p/t/n', at most
+    CHUNK = 1 << 20     # bytes per write() call when the text is streamed
+    DONE = 5            # Cursor.section after the last byte
 
 
-cdef Py_ssize_t _rows(char* p, const char* keyword, int klen, const double* a, Py_ssize_t n,
-                      int width, const uint8_t* mode, const double* w, const double* colors,
-                      int precision) noexcept nogil:
-    """'keyword x y z ...' lines for n rows of `width` numbers; for 'v', mode[i] adds w[i] (1) or
-    colors[i] (2). Returns the bytes written."""
-    cdef Py_ssize_t i, q = 0
-    cdef int k
+cdef int _digit_count(int64_t v) noexcept nogil:
+    cdef char tmp[24]
+    return _itoa(v, tmp)
+
+
+cdef void _index_range(const int64_t* a, Py_ssize_t n, int64_t* lo, int64_t* hi) noexcept nogil:
+    cdef Py_ssize_t i
+    lo[0] = 0
+    hi[0] = -1
+    if n:
+        lo[0] = a[0]
+        hi[0] = a[0]
     for i in range(n):
+        if a[i] < lo[0]:
+            lo[0] = a[i]
+        elif a[i] > hi[0]:
+            hi[0] = a[i]
+
+
+cdef Py_ssize_t _corner_most(const int64_t* pos, const int64_t* tex, const int64_t* nrm,
+                             Py_ssize_t n) noexcept nogil:
+    """The most bytes one corner ' p[/t][/[t]/n]' of these arrays takes, from their index ranges
+    (t and n are written only where >= 0)."""
+    cdef int64_t lo, hi
+    cdef Py_ssize_t most, dt = 0
+    _index_range(pos, n, &lo, &hi)
+    most = 1 + max(_digit_count(lo + 1), _digit_count(hi + 1))
+    if tex != NULL:
+        _index_range(tex, n, &lo, &hi)
+        if hi >= 0:
+            dt = _digit_count(hi + 1)
+    if nrm != NULL:
+        _index_range(nrm, n, &lo, &hi)
+        if hi >= 0:
+            return most + 2 + dt + _digit_count(hi + 1)
+    return most + (1 + dt if dt else 0)
+
+
+cdef struct Src:
+    # What format_mesh writes: pointers into the caller's arrays (alive while it runs).
+    const char* header
+    Py_ssize_t hlen
+    const double* rows[3]           # positions, texcoords, normals (NULL when empty)
+    Py_ssize_t nrows[3]
+    int width[3]
+    const uint8_t* mode             # per position: 0 'v x y z', 1 '+ w', 2 '+ r g b' (NULL: all 0)
+    const double* w
+    const double* colors
+    Py_ssize_t n_mode_w, n_mode_color
+    const int64_t* start[3]         # faces, lines, points: CSR offsets
+    const int64_t* position[3]
+    const int64_t* texcoord[3]      # NULL: the kind has none (points)
+    const int64_t* normal[3]        # NULL: the kind has none (lines, points)
+    Py_ssize_t nelem[3]
+    Py_ssize_t corner_guess[3]      # bytes of one corner of the kind if its indices are in range
+    const int64_t* change_at
+    const char* changes
+    const int64_t* change_offsets
+    Py_ssize_t nk
+    int precision
+
+
+cdef struct Cursor:
+    # Where the text stopped, so that formatting resumes in another buffer.
+    int section             # 0 header, 1 v, 2 vt, 3 vn rows, 4 elements and change lines, DONE
+    Py_ssize_t row          # next row of the section (of the header: its next byte)
+    Py_ssize_t k            # next change line block
+    Py_ssize_t need         # when stopped early: the most bytes the next row can take
+    double float_bytes      # bytes written for numbers so far (each with its blank) ...
+    double floats           # ... and how many: the estimate of the rest of the text
+
+
+cdef Py_ssize_t _emit_numbers(Src* s, Cursor* c, char* p, Py_ssize_t room) noexcept nogil:
+    """'v'/'vt'/'vn' rows (c.section 1..3) from c.row on while the next one surely fits.
+    (Everything is read into locals first: stores through p may alias any memory, so fields read
+    through s and c would be reloaded after every byte written.)"""
+    cdef int r = c.section - 1, width = s.width[r], klen = 1 if r == 0 else 2, k, prec = s.precision
+    cdef const char* keyword = "v"
+    cdef const double* a = s.rows[r]
+    cdef const double* w = s.w
+    cdef const double* colors = s.colors
+    cdef const uint8_t* mode = s.mode if r == 0 else NULL
+    cdef Py_ssize_t most = klen + 1 + (width + (3 if mode != NULL else 0)) * (FLOAT_MAX + 1)
+    cdef Py_ssize_t q = 0, i = c.row, n = s.nrows[r], floats = 0, need = 0
+    if r == 1:
+        keyword = "vt"
+    elif r == 2:
+        keyword = "vn"
+    while i < n:
+        if room - q < most:
+            need = most
+            break
         memcpy(p + q, keyword, klen)
         q += klen
         for k in range(width):
             p[q] = 32
-            q += 1 + _format_double(a[width * i + k], precision, p + q + 1)
+            q += 1 + _format_double(a[width * i + k], prec, p + q + 1)
+        floats += width
         if mode != NULL:
             if mode[i] == 1:
                 p[q] = 32
-                q += 1 + _format_double(w[i], precision, p + q + 1)
+                q += 1 + _format_double(w[i], prec, p + q + 1)
+                floats += 1
             elif mode[i] == 2:
                 for k in range(3):
                     p[q] = 32
-                    q += 1 + _format_double(colors[3 * i + k], precision, p + q + 1)
+                    q += 1 + _format_double(colors[3 * i + k], prec, p + q + 1)
+                floats += 3
         p[q] = 10
         q += 1
+        i += 1
+    c.float_bytes += q - (i - c.row) * (klen + 1)
+    c.floats += floats
+    c.row = i
+    c.need = need
     return q
+
+
+cdef inline int _element_kind(Src* s, Py_ssize_t e, Py_ssize_t* x) noexcept nogil:
+    """Element number e (faces, then lines, then points) as (kind, index x within the kind)."""
+    if e < s.nelem[0]:
+        x[0] = e
+        return 0
+    if e < s.nelem[0] + s.nelem[1]:
+        x[0] = e - s.nelem[0]
+        return 1
+    x[0] = e - s.nelem[0] - s.nelem[1]
+    return 2
+
+
+cdef Py_ssize_t _emit_elements(Src* s, Cursor* c, char* p, Py_ssize_t room) noexcept nogil:
+    """'f'/'l'/'p' rows from element c.row on, each after the change lines (o/g/usemtl/s) due
+    before it, then the change lines after the last element; while the next row (or block of
+    change lines) surely fits."""
+    cdef Py_ssize_t total = s.nelem[0] + s.nelem[1] + s.nelem[2], nk = s.nk
+    cdef Py_ssize_t q = 0, e = c.row, k = c.k, most = 0, x = 0, end, offset, cc, c0, c1
+    cdef const int64_t* at = s.change_at
+    cdef const int64_t* off = s.change_offsets
+    cdef const char* chg = s.changes
+    cdef const int64_t* st
+    cdef const int64_t* pos
+    cdef const int64_t* tex
+    cdef const int64_t* nrm
+    cdef int kind
+    cdef char letter
+    cdef bint stopped = False
+    while not stopped:
+        if e >= total:
+            while k < nk:
+                most = off[k + 1] - off[k]
+                if room - q < most:
+                    stopped = True
+                    break
+                memcpy(p + q, chg + off[k], most)
+                q += most
+                k += 1
+            break
+        kind = _element_kind(s, e, &x)
+        offset = e - x
+        end = s.nelem[kind]
+        st = s.start[kind]
+        pos = s.position[kind]
+        tex = s.texcoord[kind]
+        nrm = s.normal[kind]
+        letter = 102 if kind == 0 else 108 if kind == 1 else 112
+        while x < end:
+            while k < nk and at[k] <= offset + x:
+                most = off[k + 1] - off[k]
+                if room - q < most:
+                    stopped = True
+                    break
+                memcpy(p + q, chg + off[k], most)
+                q += most
+                k += 1
+            if stopped:
+                break
+            c0 = st[x]
+            c1 = st[x + 1]
+            most = 2 + (c1 - c0) * CORNER_MAX
+            if c1 - c0 > 64 and room - q < most:    # a long row: bound it by its own indices
+                most = 2 + (c1 - c0) * _corner_most(pos + c0, tex + c0 if tex != NULL else NULL,
+                                                    nrm + c0 if nrm != NULL else NULL, c1 - c0)
+            if room - q < most:
+                stopped = True
+                break
+            p[q] = letter
+            for cc in range(c0, c1):
+                p[q + 1] = 32
+                q += 2 + _corner_text(p + q + 2, pos[cc], tex[cc] if tex != NULL else -1,
+                                      nrm[cc] if nrm != NULL else -1) - 1
+            p[q + 1] = 10
+            q += 2
+            x += 1
+        e = offset + x
+    c.need = most if stopped else 0
+    c.row = e
+    c.k = k
+    return q
+
+
+cdef Py_ssize_t _emit(Src* s, Cursor* c, char* p, Py_ssize_t room) noexcept nogil:
+    """The text from the cursor on, whole rows into p[0:room] while the next one surely fits (the
+    header byte by byte); returns the bytes written. Ends with c.section == DONE, or with c.need =
+    the most bytes the next row can take (given that much room, the next call goes on)."""
+    cdef Py_ssize_t q = 0, n
+    while c.section < DONE:
+        if c.section == 0:
+            n = s.hlen - c.row
+            if n > room - q:
+                n = room - q
+            memcpy(p + q, s.header + c.row, n)
+            q += n
+            c.row += n
+            if c.row < s.hlen:
+                c.need = 1
+                return q
+        elif c.section <= 3:
+            q += _emit_numbers(s, c, p + q, room - q)
+            if c.need:
+                return q
+        else:
+            q += _emit_elements(s, c, p + q, room - q)
+            if c.need:
+                return q
+        c.section += 1
+        c.row = 0
+    c.need = 0
+    return q
+
+
+cdef Py_ssize_t _rest_estimate(Src* s, Cursor* c) noexcept nogil:
+    """About how many bytes the text has after the cursor: integers at their digit-count bound,
+    numbers at the average length written so far (2 bytes, ' 0', before the first)."""
+    cdef double per_float = c.float_bytes / c.floats if c.floats > 0 else 2.0
+    cdef double est = 0.0, left, extra
+    cdef Py_ssize_t r, kind, e0, x = 0, n, i
+    cdef int klen
+    if c.section == 0:
+        est += s.hlen - c.row
+    for r in range(3):
+        if c.section > r + 1:
+            continue
+        n = s.nrows[r]
+        left = n - (c.row if c.section == r + 1 else 0)
+        klen = 1 if r == 0 else 2
+        extra = 0.0
+        if r == 0 and n:
+            extra = (s.n_mode_w + 3.0 * s.n_mode_color) * left / n
+        est += left * (klen + 1) + (left * s.width[r] + extra) * per_float
+    if c.section <= 4:
+        e0 = c.row if c.section == 4 else 0
+        kind = _element_kind(s, e0, &x)
+        for i in range(kind, 3):
+            n = s.nelem[i]
+            if i > kind:
+                x = 0
+            if x < n:
+                est += 2.0 * (n - x) + <double>(s.start[i][n] - s.start[i][x]) * s.corner_guess[i]
+        if s.nk:
+            est += s.change_offsets[s.nk] - s.change_offsets[c.k]
+    return <Py_ssize_t>est
+
+
+cdef object _format_whole(Src* s, Cursor* c):
+    """The whole text as one bytes object. It starts at the estimated size and grows (realloc:
+    large blocks are remapped, not copied) to what is written plus a re-estimate of the rest from
+    the numbers so far, by at least an eighth; so it holds at most about 1.15 times the text."""
+    cdef Py_ssize_t cap, q = 0, more, grown
+    cdef PyObject* out
+    cdef char* p
+    with nogil:
+        cap = _rest_estimate(s, c) + 64
+    out = PyBytes_FromStringAndSize(NULL, cap)
+    if out == NULL:
+        raise MemoryError()
+    while True:
+        p = PyBytes_AS_STRING(out)
+        with nogil:
+            q += _emit(s, c, p + q, cap - q)
+            more = _rest_estimate(s, c)
+        if c.section == DONE:
+            break
+        more += more // 64 + 64
+        grown = q + (more if more > c.need else c.need)
+        if grown < cap + cap // 8:
+            grown = cap + cap // 8
+        if _PyBytes_Resize(&out, grown) < 0:
+            raise MemoryError()
+        cap = grown
+    if _PyBytes_Resize(&out, q) < 0:
+        raise MemoryError()
+    result = <object>out
+    Py_DECREF(out)
+    return result
+
+
+cdef Py_ssize_t _format_streamed(Src* s, Cursor* c, write) except -1:
+    """The text given to write() in bytes chunks of at most CHUNK (or one row, if longer)."""
+    cdef Py_ssize_t cap = CHUNK, q, total = 0
+    cdef char* buf = <char*>malloc(cap)
+    cdef char* grown
+    if buf == NULL:
+        raise MemoryError()
+    try:
+        while True:
+            with nogil:
+                q = _emit(s, c, buf, cap)
+            if q:
+                write(buf[:q])
+                total += q
+            if c.section == DONE:
+                return total
+            if q == 0:                      # one row needs more than the whole buffer
+                grown = <char*>realloc(buf, c.need)
+                if grown == NULL:
+                    raise MemoryError()
+                buf = grown
+                cap = c.need
+    finally:
+        free(buf)
 
 
 def format_mesh(bytes header not None,
@@ -1592,25 +1893,26 @@ def format_mesh(bytes header not None,
                 const int64_t[::1] line_texcoord not None,
                 const int64_t[::1] point_start not None, const int64_t[::1] point_position not None,
                 const int64_t[::1] change_at not None, bytes changes not None,
-                const int64_t[::1] change_offsets not None, int precision=-1):
-    """The whole OBJ text in one buffer, formatted without the GIL.
+                const int64_t[::1] change_offsets not None, int precision=-1, write=None):
+    """The OBJ text, formatted without the GIL in bounded pieces.
 
     header: mtllib (and name-table) lines; vertex_mode (V,) uint8 0 'v x y z', 1 '+ w', 2 '+ r g b'
     (None: all 0); change_at (K,) sorted element numbers (faces, then lines, then points) before
-    which changes[change_offsets[k]:change_offsets[k+1]] (o/g/usemtl/s lines) are written."""
+    which changes[change_offsets[k]:change_offsets[k+1]] (o/g/usemtl/s lines) are written.
+    write None: returns the whole text (bytes), held in a buffer sized from an estimate that is
+    close to the text (integers by their digit counts, numbers by what was written so far), never
+    from a worst case. write a callable: it is given the text in order, as bytes chunks of at most
+    1 MiB (a row longer than that in one chunk), and the number of bytes written is returned; the
+    text is then never held whole."""
     cdef Py_ssize_t nv = positions.shape[0], nt = texcoords.shape[0], nn = normals.shape[0]
     cdef int tw = texcoords.shape[1]
     cdef Py_ssize_t nf = face_start.shape[0] - 1, nl = line_start.shape[0] - 1
     cdef Py_ssize_t npt = point_start.shape[0] - 1
     cdef Py_ssize_t nc = corner_position.shape[0], nlc = line_position.shape[0]
     cdef Py_ssize_t npc = point_position.shape[0], nk = change_at.shape[0]
-    cdef Py_ssize_t bound, q = 0, e, c, k = 0, a, b, total
-    cdef const uint8_t* mode = NULL
-    cdef const double* wp = NULL
-    cdef const double* cp = NULL
-    cdef const char* chg = changes
-    cdef PyObject* out
-    cdef char* p
+    cdef Py_ssize_t e
+    cdef Src s
+    cdef Cursor c
     cdef bint bad = False
     if nf < 0 or nl < 0 or npt < 0:
         raise ValueError("element start arrays need at least one entry")
@@ -1618,18 +1920,25 @@ def format_mesh(bytes header not None,
         raise ValueError("corner arrays of different lengths")
     if change_offsets.shape[0] != nk + 1 or (nk and change_offsets[nk] > len(changes)):
         raise ValueError("bad change table")
+    s.mode = NULL
+    s.w = NULL
+    s.colors = NULL
+    s.n_mode_w = 0
+    s.n_mode_color = 0
     if vertex_mode is not None:
         if vertex_mode.shape[0] != nv:
             raise ValueError("vertex_mode length")
-        mode = &vertex_mode[0] if nv else NULL
+        s.mode = &vertex_mode[0] if nv else NULL
         if position_w is not None and position_w.shape[0] == nv and nv:
-            wp = &position_w[0]
+            s.w = &position_w[0]
         if colors is not None and colors.shape[0] == nv and colors.shape[1] == 3 and nv:
-            cp = &colors[0, 0]
+            s.colors = &colors[0, 0]
         for e in range(nv):
-            if (vertex_mode[e] == 1 and wp == NULL) or (vertex_mode[e] == 2 and cp == NULL) \
+            if (vertex_mode[e] == 1 and s.w == NULL) or (vertex_mode[e] == 2 and s.colors == NULL) \
                     or vertex_mode[e] > 2:
                 raise ValueError("vertex_mode names a missing w/colors array")
+            s.n_mode_w += vertex_mode[e] == 1
+            s.n_mode_color += vertex_mode[e] == 2
     if positions.shape[1] != 3 or normals.shape[1] != 3 or tw > 3:
         raise ValueError("bad array widths")
     for e in range(nf):
@@ -1648,57 +1957,43 @@ def format_mesh(bytes header not None,
         if change_offsets[e] > change_offsets[e + 1] or change_offsets[e] < 0 \
                 or (e and change_at[e] < change_at[e - 1]):
             raise ValueError("bad change table")
-    # an upper bound of the output size, so the loops below never check it
-    bound = (len(header) + len(changes) + nv * (3 + 6 * (FLOAT_MAX + 1)) + nt * (4 + 3 * (FLOAT_MAX + 1))
-             + nn * (4 + 3 * (FLOAT_MAX + 1)) + (nf + nl + npt) * 3
-             + (nc + nlc + npc) * (3 * INT_MAX + 3) + 16)
-    out = PyBytes_FromStringAndSize(NULL, bound)
-    if out == NULL:
-        raise MemoryError()
-    p = PyBytes_AS_STRING(out)
-    total = nf + nl + npt
-    cdef const char* hdr = header
-    cdef Py_ssize_t hlen = len(header)
-    with nogil:
-        memcpy(p, hdr, hlen)
-        q = hlen
-        q += _rows(p + q, "v", 1, &positions[0, 0] if nv else NULL, nv, 3, mode, wp, cp, precision)
-        q += _rows(p + q, "vt", 2, &texcoords[0, 0] if nt else NULL, nt, tw, NULL, NULL, NULL, precision)
-        q += _rows(p + q, "vn", 2, &normals[0, 0] if nn else NULL, nn, 3, NULL, NULL, NULL, precision)
-        for e in range(total):
-            while k < nk and change_at[k] <= e:
-                a = change_offsets[k]
-                b = change_offsets[k + 1]
-                memcpy(p + q, chg + a, b - a)
-                q += b - a
-                k += 1
-            if e < nf:
-                p[q] = 102
-                for c in range(face_start[e], face_start[e + 1]):
-                    p[q + 1] = 32
-                    q += 2 + _corner_text(p + q + 2, corner_position[c], corner_texcoord[c],
-                                          corner_normal[c]) - 1
-            elif e < nf + nl:
-                p[q] = 108
-                for c in range(line_start[e - nf], line_start[e - nf + 1]):
-                    p[q + 1] = 32
-                    q += 2 + _corner_text(p + q + 2, line_position[c], line_texcoord[c], -1) - 1
-            else:
-                p[q] = 112
-                for c in range(point_start[e - nf - nl], point_start[e - nf - nl + 1]):
-                    p[q + 1] = 32
-                    q += 2 + _corner_text(p + q + 2, point_position[c], -1, -1) - 1
-            p[q + 1] = 10
-            q += 2
-        while k < nk:
-            a = change_offsets[k]
-            b = change_offsets[k + 1]
-            memcpy(p + q, chg + a, b - a)
-            q += b - a
-            k += 1
-    if _PyBytes_Resize(&out, q) < 0:
-        raise MemoryError()
-    result = <object>out
-    Py_DECREF(out)
-    return result
-
+    s.header = header
+    s.hlen = len(header)
+    s.rows[0] = &positions[0, 0] if nv else NULL
+    s.rows[1] = &texcoords[0, 0] if nt and tw else NULL
+    s.rows[2] = &normals[0, 0] if nn else NULL
+    s.nrows[0] = nv
+    s.nrows[1] = nt
+    s.nrows[2] = nn
+    s.width[0] = 3
+    s.width[1] = tw
+    s.width[2] = 3
+    s.start[0] = &face_start[0]
+    s.start[1] = &line_start[0]
+    s.start[2] = &point_start[0]
+    s.position[0] = &corner_position[0] if nc else NULL
+    s.position[1] = &line_position[0] if nlc else NULL
+    s.position[2] = &point_position[0] if npc else NULL
+    s.texcoord[0] = &corner_texcoord[0] if nc else NULL
+    s.texcoord[1] = &line_texcoord[0] if nlc else NULL
+    s.texcoord[2] = NULL
+    s.normal[0] = &corner_normal[0] if nc else NULL
+    s.normal[1] = NULL
+    s.normal[2] = NULL
+    s.nelem[0] = nf
+    s.nelem[1] = nl
+    s.nelem[2] = npt
+    s.change_at = &change_at[0] if nk else NULL
+    s.changes = changes
+    s.change_offsets = &change_offsets[0]
+    s.nk = nk
+    s.precision = precision
+    # one corner at most: ' ' + position [+ '/' texcoord] [+ '/' [texcoord] '/' normal] (1-based)
+    s.corner_guess[0] = 1 + _digit_count(nv) + ((2 + _digit_count(nn) + (_digit_count(nt) if nt else 0))
+                                               if nn else (1 + _digit_count(nt) if nt else 0))
+    s.corner_guess[1] = 1 + _digit_count(nv) + (1 + _digit_count(nt) if nt else 0)
+    s.corner_guess[2] = 1 + _digit_count(nv)
+    c = Cursor(0, 0, 0, 0, 0.0, 0.0)
+    if write is None:
+        return _format_whole(&s, &c)
+    return _format_streamed(&s, &c, write)

@@ -1,6 +1,6 @@
 """The OBJ writer: Python plans the name/state lines, the native formatter writes the text.
 
-    format_obj(mesh, precision=None) -> bytes
+    format_obj(mesh, precision=None, write=None) -> bytes (or, given write, the byte count)
     write_obj(mesh, target, precision=None)      target: a path (written atomically) or a binary file
     write_bytes_atomic(data, path)               temporary file beside `path`, then rename
 
@@ -26,8 +26,12 @@ from ..mesh import Mesh
 _KEYWORD = {"object": b"o", "group": b"g", "material": b"usemtl"}
 
 
-def format_obj(mesh: Mesh, precision: int | None = None) -> bytes:
-    """The OBJ text of `mesh`; precision None = shortest round-trip digits, else 0..17 decimals."""
+def format_obj(mesh: Mesh, precision: int | None = None, write=None) -> bytes | int:
+    """The OBJ text of `mesh`; precision None = shortest round-trip digits, else 0..17 decimals.
+
+    write None: returns the text (bytes). write a callable (e.g. a binary file's write): it gets the
+    same text as consecutive bytes chunks of at most 1 MiB (a longer row whole), so the text is never
+    held whole; returns the number of bytes written."""
     from ..core.native import load
 
     _native = load("meshtool.obj._native")
@@ -70,7 +74,7 @@ def format_obj(mesh: Mesh, precision: int | None = None) -> bytes:
         c(mesh.face_start), c(mesh.corner_position), c(mesh.corner_texcoord), c(mesh.corner_normal),
         c(mesh.line_start), c(mesh.line_position), c(mesh.line_texcoord),
         c(mesh.point_start), c(mesh.point_position),
-        change_at, chunks, offsets, -1 if precision is None else int(precision))
+        change_at, chunks, offsets, -1 if precision is None else int(precision), write)
 
 
 def write_obj(mesh: Mesh, target, precision: int | None = None) -> None:
