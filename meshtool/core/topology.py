@@ -31,21 +31,26 @@ class EdgeTopology:
 
     @cached_property
     def _unique(self):
-        he = self.half_edges
-        a = np.minimum(he[:, 0], he[:, 1])
-        b = np.maximum(he[:, 0], he[:, 1])
+        # Memory: at most two (C,) int64 arrays and a bool one at a time (the keys, their sorted
+        # copy, then the edge ids): the (C, 2) stacks, the argsort and their copies made `info` of
+        # 10^7 one-triangle faces peak at 40x the file.
+        cp = self.mesh.corner_position
         nv = max(len(self.mesh.positions), 1)
-        key = a * nv + b
-        order = np.argsort(key, kind="stable")
-        sk = key[order]
-        new = np.ones(len(sk), dtype=bool)
-        new[1:] = sk[1:] != sk[:-1]
-        edge_of_sorted = np.cumsum(new) - 1
-        he_edge = np.empty(len(key), dtype=np.int64)
-        he_edge[order] = edge_of_sorted
+        key = cp[self.mesh.corner_next()]            # each half-edge's end
+        self._forward = cp < key
+        low = np.minimum(cp, key)
+        np.maximum(cp, key, out=key)
+        low *= nv
+        low += key
+        key = low
+        sk = np.sort(key)
+        new = np.empty(len(sk), dtype=bool)
+        new[:1] = True
+        np.not_equal(sk[1:], sk[:-1], out=new[1:])
         uk = sk[new]
+        del sk, new
         edges = np.stack([uk // nv, uk % nv], axis=1)
-        return edges, he_edge
+        return edges, np.searchsorted(uk, key)
 
     @property
     def edges(self) -> np.ndarray:
@@ -59,11 +64,11 @@ class EdgeTopology:
     def edge_face_count(self) -> np.ndarray:
         return np.bincount(self.half_edge_edge, minlength=len(self.edges)).astype(np.int64)
 
-    @cached_property
+    @property
     def half_edge_forward(self) -> np.ndarray:
         """bool (C,) True where the half-edge runs from the edge's smaller to its larger position."""
-        he = self.half_edges
-        return he[:, 0] < he[:, 1]
+        _ = self._unique  # computes _forward on the way
+        return self._forward
 
     @cached_property
     def degenerate_half_edges(self) -> np.ndarray:
@@ -79,7 +84,7 @@ class EdgeTopology:
 
     def consistently_oriented(self) -> bool:
         """Every edge shared by exactly two face sides is used once in each direction."""
-        fwd = np.bincount(self.half_edge_edge, weights=self.half_edge_forward, minlength=len(self.edges))
+        fwd = np.bincount(self.half_edge_edge[self.half_edge_forward], minlength=len(self.edges))
         two = self.edge_face_count == 2
         return bool(np.all(fwd[two] == 1))
 

@@ -20,7 +20,10 @@ from ..mesh import Mesh
 
 
 def info(mesh: Mesh) -> dict:
-    degrees, counts = np.unique(mesh.face_degrees(), return_counts=True)
+    # counted, not sorted: np.unique of (F,) degrees sorted a copy (2x the CSR offsets again)
+    counts = np.bincount(mesh.face_degrees())
+    degrees = np.flatnonzero(counts)
+    counts = counts[degrees]
     if len(mesh.positions):
         bbox = [mesh.positions.min(axis=0).tolist(), mesh.positions.max(axis=0).tolist()]
     else:
@@ -35,8 +38,8 @@ def info(mesh: Mesh) -> dict:
         "points": mesh.n_points,
         "face_degrees": {str(int(d)): int(c) for d, c in zip(degrees, counts, strict=True)},
         "corner_attributes": {
-            "texcoord": int((mesh.corner_texcoord >= 0).sum()),
-            "normal": int((mesh.corner_normal >= 0).sum()),
+            "texcoord": int(np.count_nonzero(mesh.corner_texcoord >= 0)),
+            "normal": int(np.count_nonzero(mesh.corner_normal >= 0)),
         },
         "bbox": bbox,
         "objects": list(mesh.object_names),
