@@ -1,10 +1,11 @@
 """Peak memory of each command relative to its input: `python -m bench memory`.
 
-Every row runs the `meshtool` command as a subprocess and reads the child's peak resident set
-(os.wait4's ru_maxrss, the same figure `/usr/bin/time -v` prints as "Maximum resident set size").
-The interpreter and meshtool's imports cost a fixed baseline, measured as `meshtool info` on the
-8-vertex data/cube.obj; every row gives the raw ratio peak / input size and the ratio with the
-baseline subtracted, (peak - baseline) / input size. Each row is the median of REPEAT runs
+Every row runs the `meshtool` command as a subprocess and reads its peak resident set (ru_maxrss
+from os.wait4, through a small launcher: see peak_rss; the figure `/usr/bin/time -v` prints as
+"Maximum resident set size"). The interpreter and the command's imports cost a fixed baseline,
+measured as the same command on the 8-vertex data/cube.obj (info: ~65 MiB with scipy, convert
+~32 MiB); every row gives the raw ratio peak / input size and the ratio with the baseline
+subtracted, (peak - baseline) / input size. Each row is the median of REPEAT runs
 (MESHTOOL_BENCH_REPEAT, default 3).
 
 Inputs (generated once under bench/out/):
@@ -34,16 +35,28 @@ N_FACES = 10 ** 7
 V_ROWS = 5 * 10 ** 6
 
 
+# The child's peak resident set as the kernel keeps it (ru_maxrss) carries over an exec, and a
+# process started by vfork/fork starts from its parent's: measured directly, `meshtool` would report
+# at least this (large) benchmark process. So a small Python launcher forks and execs `meshtool`
+# and reports os.wait4's figure for that grandchild, which starts from the launcher's few MiB.
+_LAUNCH = """import os, sys
+pid = os.fork()
+if pid == 0:
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    os.execv(sys.argv[1], sys.argv[1:])
+_, status, usage = os.wait4(pid, 0)
+print(usage.ru_maxrss * 1024, os.waitstatus_to_exitcode(status))
+"""
+
+
 def peak_rss(args: list[str]) -> tuple[int, int]:
-    """(peak resident bytes of the child, exit status) of `meshtool ARGS`."""
-    with open(os.devnull, "wb") as sink:
-        child = subprocess.Popen([MESHTOOL, *args], stdout=sink, stderr=subprocess.PIPE)
-        stderr = child.stderr.read()
-        _, status, usage = os.wait4(child.pid, 0)
-    child.returncode = os.waitstatus_to_exitcode(status)
-    if child.returncode not in (0, 1):
-        raise RuntimeError(f"meshtool {' '.join(args)} exited {child.returncode}: {stderr[-2000:]!r}")
-    return usage.ru_maxrss * 1024, child.returncode   # ru_maxrss is in KiB on Linux
+    """(peak resident bytes, exit status) of `meshtool ARGS` (stdout discarded)."""
+    proc = subprocess.run([sys.executable, "-c", _LAUNCH, MESHTOOL, *args], capture_output=True, text=True)
+    peak, code = map(int, proc.stdout.split())
+    if code not in (0, 1):
+        raise RuntimeError(f"meshtool {' '.join(args)} exited {code}: {proc.stderr[-2000:]}")
+    return peak, code
 
 
 def median_peak(args: list[str], repeat: int = REPEAT) -> int:
@@ -79,28 +92,32 @@ def v_only_path() -> Path:
 
 
 def cases(workdir: str) -> list[tuple[str, list[str], Path]]:
-    """(label, meshtool arguments, input path) of every row."""
+    """(label, meshtool arguments with "{in}" for the input, input path) of every row."""
     big, faces, vonly = big_obj_path(), faces_path(), v_only_path()
     out = os.path.join(workdir, "out.obj")
     return [
-        ("info big.obj", ["info", str(big)], big),
-        ("convert big.obj -o out.obj", ["convert", str(big), "-o", out], big),
-        ("normals big.obj -o out.obj", ["normals", str(big), "-o", out], big),
-        ("uv-check big.obj", ["uv-check", str(big)], big),
-        ("triangulate big.obj -o out.obj", ["triangulate", str(big), "-o", out], big),
-        ("info faces10m.obj (10^7 x 'f 1 2 3')", ["info", str(faces)], faces),
-        ("convert vonly.obj -o out.obj (only v lines)", ["convert", str(vonly), "-o", out], vonly),
+        ("info big.obj", ["info", "{in}"], big),
+        ("convert big.obj -o out.obj", ["convert", "{in}", "-o", out], big),
+        ("normals big.obj -o out.obj", ["normals", "{in}", "-o", out], big),
+        ("uv-check big.obj", ["uv-check", "{in}"], big),
+        ("triangulate big.obj -o out.obj", ["triangulate", "{in}", "-o", out], big),
+        ("info faces10m.obj (10^7 x 'f 1 2 3')", ["info", "{in}"], faces),
+        ("convert vonly.obj -o out.obj (only v lines)", ["convert", "{in}", "-o", out], vonly),
     ]
 
 
 def run(report):
-    baseline = median_peak(["info", str(ROOT / "data" / "cube.obj")])
-    report.line(f"baseline (meshtool info data/cube.obj): {baseline / 2 ** 20:.0f} MiB peak RSS; "
-                f"median of {REPEAT} runs per row")
-    report.line(f"{'command':<46} {'input':>8} {'peak':>8} {'raw':>7} {'-baseline':>10}")
+    cube = str(ROOT / "data" / "cube.obj")
+    report.line(f"median of {REPEAT} runs per row; baseline = the same command on the 8-vertex "
+                f"data/cube.obj (the interpreter and the command's imports)")
+    report.line(f"{'command':<46} {'input':>8} {'peak':>8} {'baseline':>8} {'raw':>7} {'-baseline':>10}")
+    baselines: dict[str, int] = {}
     with tempfile.TemporaryDirectory(prefix="meshtool-bench-memory-") as workdir:
         for label, args, path in cases(workdir):
             size = path.stat().st_size
-            peak = median_peak(args)
-            report.line(f"{label:<46} {size / 2 ** 20:6.0f}Mi {peak / 2 ** 20:6.0f}Mi "
-                        f"{peak / size:6.2f}x {(peak - baseline) / size:9.2f}x")
+            if args[0] not in baselines:
+                baselines[args[0]] = median_peak([cube if a == "{in}" else a for a in args])
+            base = baselines[args[0]]
+            peak = median_peak([str(path) if a == "{in}" else a for a in args])
+            mib = [f"{n / 2 ** 20:6.0f}Mi" for n in (size, peak, base)]
+            report.line(f"{label:<46} {' '.join(mib)} {peak / size:6.2f}x {(peak - base) / size:9.2f}x")

@@ -9,11 +9,15 @@
     iso         float: the surface is expr = iso; inside means expr < iso
     normals     bool: per-vertex unit normals from the formula's gradient (central differences
                 of the formula itself at each vertex), pointing outward (toward larger values)
-    max_cells   int: refuse (InputError) a grid of more cells than this before allocating it
+    max_cells   int: refuse (InputError), before allocating anything, a grid of more cells than
+                this, or one whose slab (below) needs more than slab_budget(max_cells) bytes
     returns     Mesh from marching_cubes (see meshtool.ops.marching), outward triangles
 
 The field is never held whole: it is evaluated slab by slab (a few planes of constant x, about a
-million points) and each slab is marched as it comes, so memory is a slab plus the output.
+million points, but at least two whole planes) and each slab is marched as it comes, so memory is a
+slab plus the output. A slab takes about SLAB_BYTES_PER_POINT bytes per grid point (the field, its
+inside bits, the edge-id map, the case indices, the formula's temporaries; measured 40 for a sphere),
+so a grid of few, huge planes (2 x 11586 x 11586: 134M cells in one slab, ~12 GiB) is refused.
 Coordinates are passed to numpy as broadcastable (n, 1, 1), (1, m, 1), (1, 1, k) arrays, so terms
 in a single variable cost a line, not a slab.
 """
@@ -30,6 +34,27 @@ from .marching import _check_finite, marching_cubes_slabs, slab_planes
 DEFAULT_MAX_CELLS = 512 ** 3
 GRADIENT_STEP = 1e-3      # central-difference step, as a fraction of the grid spacing
 _GRADIENT_CHUNK = 1 << 18  # vertices per gradient evaluation (7 points each)
+SLAB_BYTES_PER_POINT = 48  # memory of one slab per grid point, estimated (see the module docstring)
+SLAB_BYTES_FLOOR = 64 << 20  # slabs of the usual million cells always pass
+
+
+def slab_budget(max_cells) -> int:
+    """Bytes one slab may take: 8 per allowed cell (1 GiB at the default), at least 64 MiB."""
+    return max(SLAB_BYTES_FLOOR, 8 * int(max_cells))
+
+
+def check_slab_memory(shape, max_cells) -> None:
+    """InputError (with the estimate) if one slab of the grid would need more than the budget."""
+    planes = slab_planes(shape) + 1
+    need = planes * shape[1] * shape[2] * SLAB_BYTES_PER_POINT
+    budget = slab_budget(max_cells)
+    if need > budget:
+        raise InputError(
+            f"the grid {shape[0]} x {shape[1]} x {shape[2]} needs about {need / 2 ** 30:.1f} GiB at once "
+            f"({planes} planes of {shape[1]} x {shape[2]} points are marched together, about "
+            f"{SLAB_BYTES_PER_POINT} bytes per point), more than the {budget / 2 ** 30:.2f} GiB that "
+            f"max_cells (--max-cells) {int(max_cells):,} allows (8 bytes per cell): lower the resolution "
+            f"along y and z or raise the limit")
 
 
 def grid_axes(bounds, resolution):
@@ -64,6 +89,7 @@ def implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=DEFAULT
         raise InputError(f"the grid {shape[0]} x {shape[1]} x {shape[2]} has {cells:,} cells, more than "
                          f"the limit of {int(max_cells):,} (max_cells, --max-cells): lower the resolution "
                          f"or raise the limit")
+    check_slab_memory(shape, max_cells)
     iso = float(iso)
     if not np.isfinite(iso):
         raise InputError("iso must be finite")
