@@ -98,9 +98,22 @@ def convert_with_report(mesh: Mesh, index: str | None = None, weld: bool = False
         result = _soup(result, keep_unused=not compact)
     if compact:
         result = _compact(result, report, single=index == "single")
+    result = _as_read(result)
     for name in ("positions", "texcoords", "normals"):
         report[name]["after"] = len(getattr(result, name))
     return result, report
+
+
+def _as_read(mesh: Mesh) -> Mesh:
+    """Empty tables the way the reader gives them: OBJ cannot say that none of zero positions has a
+    w or a colour, nor the width of zero texcoords, so a result with such tables would not read back
+    as the same Mesh (`v 1 2 3 0.5` alone, compacted, gave position_w [] and read back None)."""
+    changes = {}
+    if not len(mesh.positions):
+        changes.update(position_w=None, colors=None)
+    if not len(mesh.texcoords) and mesh.texcoords.shape[1] != 2:
+        changes["texcoords"] = np.zeros((0, 2))
+    return mesh.replace(**changes) if changes else mesh
 
 
 # ---------------------------------------------------------------------------------------- merging
