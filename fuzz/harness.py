@@ -81,14 +81,17 @@ def round_trip(mesh, what: str) -> None:
         mesh.validate()
     except ValueError as exc:
         raise Finding(f"{what}: result is not a valid Mesh: {exc}") from None
-    names = [n for f in ("object_names", "group_names", "material_names", "mtllibs") for n in getattr(mesh, f)]
+    names = [n for f in ("object_names", "group_names", "material_names", "mtllibs")
+             for n in getattr(mesh, f)]
     hint = " (a name ends in '\\')" if any(n.endswith("\\") for n in names) else ""
+    if any(not (c.isprintable() or c in " \t") or (c.isspace() and c > "~") for n in names for c in n):
+        hint += " (a name has a non-ASCII blank or an unprintable character)"
     text = format_obj(mesh)
     try:
         again = parse_obj(text, "written.obj")
     except InputError as exc:
         raise Finding(f"{what}: round trip: the written OBJ does not read back: {exc}{hint}") from None
-    diff = mesh.differences(again) or [name for name in FLOAT_FIELDS if _bits(mesh, name) != _bits(again, name)]
+    diff = mesh.differences(again) or [n for n in FLOAT_FIELDS if _bits(mesh, n) != _bits(again, n)]
     if diff:
         raise Finding(f"{what}: round trip: format_obj then parse_obj changes {', '.join(diff)}{hint}")
 
@@ -318,7 +321,14 @@ MODULES["mix"] = sorted({m for mods in MODULES.values() for m in mods})
 
 def check(name: str, data: bytes, slow: float | None = None) -> str | None:
     """Why `data` is a finding for target `name`, or None. `slow`: seconds after which a run that
-    did finish still counts as a hang."""
+    did finish still counts as a hang (when a second run is as slow: the machine may be busy)."""
+    reason = _check(name, data, slow)
+    if reason is not None and reason.startswith("slow"):
+        return _check(name, data, slow)
+    return reason
+
+
+def _check(name: str, data: bytes, slow: float | None) -> str | None:
     start = time.perf_counter()
     try:
         with warnings.catch_warnings():

@@ -49,9 +49,9 @@ def is_known(target: str, reason: str) -> bool:
 
 def child(args) -> None:
     """The fuzzing process: atheris calls one_input on every input libFuzzer makes."""
-    import atheris
-
     import importlib
+
+    import atheris
 
     with atheris.instrument_imports(include=["meshtool", "fuzz"]):
         from fuzz import harness

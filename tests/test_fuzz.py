@@ -90,7 +90,8 @@ def test_an_unexpected_exception_is_a_finding(monkeypatch):
     monkeypatch.setattr("meshtool.ops.triangulate.triangulate", broken)
     reason = harness.check("triangulate", TRI)
     assert reason.startswith("exception: IndexError: index 7 is out of bounds")
-    assert harness.signature(reason) == "exception: IndexError: index N is out of bounds for axis N with size N"
+    assert harness.signature(reason) == \
+        "exception: IndexError: index N is out of bounds for axis N with size N"
     assert harness.check("triangulate", b"f 1 2 3\n") is None  # an InputError is fine
 
 
@@ -115,7 +116,8 @@ def test_a_lossy_round_trip_is_a_finding():
 
     mesh = Mesh.from_polygons(np.eye(3), [[0, 1, 2]])
     harness.round_trip(mesh, "ok")
-    with pytest.raises(harness.Finding, match=r"x: round trip: .* changes face_start, .*, group_names \(a name ends in '\\'\)$"):
+    lossy = r"x: round trip: .* changes face_start, .*, group_names \(a name ends in '\\'\)$"
+    with pytest.raises(harness.Finding, match=lossy):
         harness.round_trip(mesh.replace(group_names=["g\\"], face_group=np.zeros(1, np.int32)), "x")
     mesh = mesh.replace(positions=np.array([[-0.0, 0, 0], [1, 0, 0], [0, 1, 0]]))
     harness.round_trip(mesh, "negative zero survives")

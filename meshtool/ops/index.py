@@ -105,12 +105,21 @@ def convert_with_report(mesh: Mesh, index: str | None = None, weld: bool = False
 
 
 def _as_read(mesh: Mesh) -> Mesh:
-    """Empty tables the way the reader gives them: OBJ cannot say that none of zero positions has a
-    w or a colour, nor the width of zero texcoords, so a result with such tables would not read back
-    as the same Mesh (`v 1 2 3 0.5` alone, compacted, gave position_w [] and read back None)."""
+    """Tables the way the reader gives them back. OBJ cannot say that none of zero positions has a
+    w or a colour, nor the width of zero texcoords; and with both w and colours, a w that is 1 (the
+    default) everywhere has no line to go on when every vertex needs its colour line (and the same
+    the other way round). Such a result would not read back as the same Mesh: `v 1 2 3 0.5` alone,
+    compacted, gave position_w [] and read back None."""
     changes = {}
+    w, colors = mesh.position_w, mesh.colors
     if not len(mesh.positions):
         changes.update(position_w=None, colors=None)
+    elif w is not None and colors is not None:
+        need_w, need_color = w != 1.0, (colors != 1.0).any(axis=1)
+        if not need_w.any() and need_color.all():
+            changes["position_w"] = None
+        elif not need_color.any() and need_w.all():
+            changes["colors"] = None
     if not len(mesh.texcoords) and mesh.texcoords.shape[1] != 2:
         changes["texcoords"] = np.zeros((0, 2))
     return mesh.replace(**changes) if changes else mesh
