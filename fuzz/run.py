@@ -42,7 +42,7 @@ def known_patterns() -> list[tuple[str, re.Pattern]]:
 
 
 def is_known(target: str, reason: str) -> bool:
-    return any(t in (target, "*") and p.search(reason) for t, p in known_patterns())
+    return any((t in (target, "*") or target == "mix") and p.search(reason) for t, p in known_patterns())
 
 
 # ---------------------------------------------------------------------------------- child

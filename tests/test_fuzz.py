@@ -3,6 +3,7 @@ saved regression, and the checks themselves (each kind of broken promise is caug
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -42,10 +43,35 @@ def test_short_fuzz_pass_finds_nothing_new(tmp_path):
     assert took < 30
 
 
+REPLAY = """
+import json, sys
+from fuzz.harness import check
+for name, target in json.loads(sys.argv[1]):
+    print(json.dumps([name, None]), flush=True)  # a crash (signal) leaves this line last
+    print(json.dumps([name, check(target, open("fuzz/regressions/" + name, "rb").read(), slow=5.0)]),
+          flush=True)
+"""
+
+
+@pytest.fixture(scope="module")
+def replayed():
+    """{file: reason or None} for every regression, checked in a child process: one of them is a
+    segfault, and a regression there must fail this test, not kill pytest."""
+    proc = subprocess.run([sys.executable, "-c", REPLAY, json.dumps([e[:2] for e in ENTRIES])],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    results = dict(json.loads(line) for line in proc.stdout.splitlines() if line.startswith("["))
+    if proc.returncode != 0:
+        last = proc.stdout.splitlines()[-1] if proc.stdout else "?"
+        results[json.loads(last)[0]] = f"the replay died (exit {proc.returncode}): {proc.stderr[-2000:]}"
+    return results
+
+
 @pytest.mark.parametrize("entry", ENTRIES, ids=[e[0] for e in ENTRIES])
-def test_regression_replays(entry):
+def test_regression_replays(entry, replayed):
     name, target, status, note = entry
-    reason = harness.check(target, (REGRESSIONS / name).read_bytes(), slow=5.0)
+    assert name in replayed, f"{name} was not replayed"
+    reason = replayed[name]
     if status == "open":
         if reason is None:
             pytest.xfail(f"{name} no longer fails: its fix landed; mark it fixed in index.txt")

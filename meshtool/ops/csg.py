@@ -233,12 +233,11 @@ def _triangles(mesh: Mesh, source: str) -> Mesh:
 
 
 def _triangles_for_manifold(mesh: Mesh, source: str) -> tuple[Mesh, bool]:
-    """(_triangles(mesh, source), checked): a triangle input naming no position twice is handed on
-    unchecked (checked False) when it has faces: manifold3d builds its half-edge structure anyway,
-    and _manifold_kept tells from it whether the exact test is needed at all."""
-    if (mesh.is_triangle_mesh() and mesh.n_faces and not (mesh.n_lines or mesh.n_points)
-            and not _native().repeats_position(np.ascontiguousarray(mesh.corner_position, dtype=_I64))):
-        return mesh, False
+    """(_triangles(mesh, source), checked True): every input is checked closed and oriented before
+    manifold3d sees it. Handing a triangle input on unchecked (and asking _manifold_kept afterwards)
+    crashed the interpreter: manifold3d 3.5.4 dies of SIGSEGV in Manifold(Mesh64) on some inputs
+    it should reject, such as a closed tetrahedron plus one triangle hanging at one of its vertices
+    (fuzz/regressions/csg_dangling_triangle_segfault.obj)."""
     return _triangles(mesh, source), True
 
 
@@ -533,6 +532,8 @@ def csg(op: str, meshes, fix_orientation: bool = False, sources=None, timings: d
     mesh = _fill_missing_normals(mesh)
     if mesh.n_faces == 0:
         warn(f"the {op} is empty")
+    if not len(mesh.positions):  # as an empty file reads back (OBJ cannot say zero rows had colours)
+        mesh = mesh.replace(colors=None, position_w=None, texcoords=np.zeros((0, 2)))
     t5 = clock()
     if timings is not None:
         timings.update(prepare=t1 - t0, manifold_in=t2 - t1, boolean=t3 - t2, manifold_out=t4 - t3,

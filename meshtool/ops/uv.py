@@ -756,7 +756,8 @@ def _padding(topo, corner_uv, corner_next, corner_face, face_island, n_islands, 
     resolution = float(opts["resolution"])
     need_px = float(opts["padding"])
     density = resolution * island_scale
-    positive = density[island_uv > 0]
+    # an island of no 3D area has no texel density (0 or inf: the spread would be NaN, not JSON)
+    positive = density[(island_uv > 0) & (density > 0) & np.isfinite(density)]
     dens = {"min": None, "max": None, "mean": None, "spread": None}
     if len(positive):
         dens = {"min": float(positive.min()), "max": float(positive.max()), "mean": float(positive.mean()),
