@@ -359,7 +359,7 @@ def signature(reason: str) -> str:
 
     first = reason.split("\n", 1)[0]
     first = re.sub(r"(different meshes|different warnings|different errors): .*", r"\1", first)
-    first = re.sub(r"(parse_obj changes) [a-z_, ]+", r"\1", first)  # which fields: one finding
+    first = re.sub(r"(parse_obj changes) [a-z_, ]+", r"\1 ", first).rstrip()  # any fields: one finding
     first = re.sub(r"'[^']*'|\"[^\"]*\"", "'…'", first)
     first = re.sub(r"-?\d[\d.e+-]*", "N", first)[:160]
     if first.startswith("slow"):
