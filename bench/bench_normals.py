@@ -38,14 +38,16 @@ def run(report):
     import trimesh
 
     from meshtool.ops import normals as ops
-    from meshtool.refs.normals import _igl_weighting, to_pyvista
+    from meshtool.ops.normals.backends import fans_native, resolve
+    from meshtool.refs.adapters import to_pyvista
+    from meshtool.refs.normals import igl_weighting
 
     mesh = big_mesh()
     V, F = mesh.positions, mesh.triangles()
     report.line(f"mesh: {len(V)} positions, {len(F)} triangles")
 
     for weight in ops.WEIGHTS:
-        w = _igl_weighting(weight)
+        w = igl_weighting(weight)
         theirs, _ = best_of(lambda w=w: igl.per_vertex_normals(V, F, w), 3)
         ours, _ = best_of(lambda weight=weight: ops.vertex_normals(mesh, weight), 3)
         report.row(f"igl.per_vertex_normals ({weight})", theirs)
@@ -63,9 +65,9 @@ def run(report):
         report.row(f"meshtool normals() op incl. dedup (crease {crease:g})", full)
         report.ratio(f"pyvista / meshtool corner_normals ({crease:g})", theirs, ours, ">= 3")
         report.ratio(f"pyvista / meshtool normals() op ({crease:g})", theirs, full, ">= 3")
-        native = ops._native()
+        native = resolve("auto")
         if native is not None:  # for the record: the split-normal kernel on one thread
-            one, _ = best_of(lambda c=crease, k=native: ops._fans_native(
+            one, _ = best_of(lambda c=crease, k=native: fans_native(
                 k, mesh, "uniform", c, True, True, threads=1), 3)
             report.row(f"meshtool split-normal kernel, one thread (crease {crease:g})", one)
 

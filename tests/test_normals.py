@@ -9,8 +9,16 @@ import pytest
 
 import meshtool
 from meshtool import Mesh
-from meshtool.core.geometry import face_vectors
+from meshtool.core.geometry import FaceGeometry, face_vectors
+from meshtool.core.native import load
+from meshtool.errors import UsageError
 from meshtool.ops import normals as N
+from meshtool.ops.normals.backends import fans_native, resolve
+from meshtool.ops.normals.geometry import face_geometry
+from meshtool.ops.normals.store import distinct
+
+NATIVE = resolve("auto") is not None  # the kernel is compiled
+needs_native = pytest.mark.skipif(not NATIVE, reason="native extension not built")
 
 
 # ------------------------------------------------------------------------------------ meshes
@@ -103,8 +111,9 @@ def test_face_normals_newell_concave_and_nonplanar():
 def test_triangle_fast_path_equals_geometry_face_vectors():
     pos, quads = bumpy_grid(6, 7)
     mesh = Mesh.from_triangles(pos, np.concatenate([quads[:, :3], quads[:, [0, 2, 3]]]))
-    geom = N._Geometry(mesh)
-    assert np.array_equal(geom.vectors, face_vectors(mesh))  # bit for bit
+    for native in (None, False):
+        geom = FaceGeometry(mesh, native=native)
+        assert np.array_equal(geom.vectors, face_vectors(mesh))  # bit for bit
 
 
 def test_corner_angles_concave_polygon_sum():
@@ -454,31 +463,36 @@ def test_keep_leaves_existing_normals_alone():
     assert len(N.normals(mesh, crease=30).normals) == 6
 
 
-def test_unique_rows_exact_with_forced_collisions(monkeypatch):
+def test_distinct_normals_exact_first_appearance_and_zero_sign():
     rng = np.random.default_rng(0)
     base = rng.standard_normal((50, 3))
     rows = base[rng.integers(0, 50, 400)]
-    rows[3] = [0.0, -0.0, 1.0]  # -0.0 and 0.0 are one value
+    rows[3] = [0.0, -0.0, 1.0]  # -0.0 and 0.0 are one value, stored as +0.0
     rows[5] = [0.0, 0.0, 1.0]
-    for unique, hashed in ((N._unique_rows, True), (N._unique_rows_numpy, True),
-                           (N._unique_rows_numpy, False)):
-        if not hashed:  # every row collides: the exact path must sort it out
-            monkeypatch.setattr(N, "_row_hash32", lambda bits: np.full(len(bits), 12345, np.int64))
-        table, inverse = unique(rows)
-        np.testing.assert_array_equal(table[inverse], rows + 0.0)
-        assert len(table) == len(np.unique(rows + 0.0, axis=0))
-        # first-appearance order
-        first = [int(np.flatnonzero(inverse == k)[0]) for k in range(len(table))]
-        assert first == sorted(first)
+    table, inverse = distinct(rows)
+    np.testing.assert_array_equal(table[inverse], rows + 0.0)
+    assert len(table) == len(np.unique(rows + 0.0, axis=0))
+    assert inverse[3] == inverse[5] and not np.signbit(table[inverse[3]]).any()
+    # first-appearance order
+    first = [int(np.flatnonzero(inverse == k)[0]) for k in range(len(table))]
+    assert first == sorted(first)
 
 
 def test_bad_arguments():
     mesh = cube()
-    with pytest.raises(ValueError, match="weight"):
+    with pytest.raises(UsageError, match="weight must be one of uniform, area, angle, not 'cotan'"):
         N.normals(mesh, weight="cotan")
-    with pytest.raises(ValueError, match="crease"):
+    with pytest.raises(UsageError, match="crease must be an angle in degrees between 0 and 180, not 200"):
         N.normals(mesh, crease=200)
-    with pytest.raises(ValueError, match="mode"):
+    with pytest.raises(UsageError, match="backend must be one of auto, native, numpy, not 'gpu'"):
+        N.normals(mesh, backend="gpu")
+    for call in (lambda: N.vertex_normals(mesh, "cotan"), lambda: N.corner_fans(mesh, -1),
+                 lambda: N.corner_normals(mesh, crease=float("nan")), lambda: N.face_normals(mesh, "x"),
+                 lambda: N.corner_angles(mesh, backend="x"), lambda: N.corner_fans(mesh, "wide")):
+        with pytest.raises(UsageError):
+            call()
+    assert issubclass(UsageError, ValueError) and UsageError.exit_code == 2
+    with pytest.raises(UsageError, match="mode must be one of corner, vertex, face, not 'wedge'"):
         N.normals(mesh, mode="wedge")
 
 
@@ -580,21 +594,32 @@ def _same_partition(a: np.ndarray, b: np.ndarray) -> bool:
     return len(pairs) == len(np.unique(a)) == len(np.unique(b))
 
 
+def _assert_backends_agree(mesh, weight, crease, groups):
+    """The native kernel and the numpy definition: the same fans, the same counts, the same split
+    normals (to 1e-12), all unit."""
+    runs = {}
+    for backend in ("native", "numpy"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", meshtool.MeshtoolWarning)
+            _, report = N.normals_with_report(mesh, weight, crease, groups, backend=backend)
+        del report["normals"]  # distinct normals: rounding may tell two apart on one side only
+        runs[backend] = (N.corner_fans(mesh, crease, groups, backend=backend)[1],
+                         N.corner_normals(mesh, weight, crease, groups, backend=backend), report)
+    (fan_a, n_a, st_a), (fan_b, n_b, st_b) = runs["native"], runs["numpy"]
+    assert _same_partition(fan_a, fan_b)
+    assert st_a == st_b
+    np.testing.assert_allclose(n_a, n_b, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(n_a, axis=1), 1.0, atol=1e-12)
+
+
 @pytest.mark.parametrize("seed", range(6))
+@needs_native
 def test_native_fans_equal_numpy_reference(seed):
-    if N._native() is None:
-        pytest.skip("native extension not built")
     mesh = _messy_mesh(seed)
     for weight in N.WEIGHTS:
         for crease in (0.0, 25.0, 180.0):
             for groups in (True, False):
-                geom = N._Geometry(mesh)
-                fn_a, fan_a, st_a = N._corner_normals(geom, weight, crease, groups, use_native=True)
-                fn_b, fan_b, st_b = N._corner_normals(geom, weight, crease, groups, use_native=False)
-                assert _same_partition(fan_a, fan_b)
-                assert st_a == st_b
-                np.testing.assert_allclose(fn_a[fan_a], fn_b[fan_b], atol=1e-12)
-                np.testing.assert_allclose(np.linalg.norm(fn_a[fan_a], axis=1), 1.0, atol=1e-12)
+                _assert_backends_agree(mesh, weight, crease, groups)
 
 
 OBJ_EVERYTHING = b"""\
@@ -641,10 +666,10 @@ def test_everything_but_normals_is_kept(tmp_path, meshtool_cli):
     np.testing.assert_array_equal(kept.normals[0], [0, 0, -1])
 
 
+@needs_native
 def test_native_kernel_rejects_inconsistent_arrays():
-    native = N._native()
-    if native is None:
-        pytest.skip("native extension not built")
+    native = resolve("native")
+    geometry = load("meshtool.core._geometry")
     none_i, none_f = np.zeros(0, np.int32), np.zeros(0)
     ok_cp, ok_fs = np.array([0, 1, 2]), np.array([0, 3])
     pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
@@ -668,23 +693,25 @@ def test_native_kernel_rejects_inconsistent_arrays():
             with pytest.raises(ValueError):
                 native.vertex_normals(cp, fs, pos, 0)
             with pytest.raises(ValueError):
-                native.face_geometry(cp, fs, pos, True, True)
+                geometry.face_geometry(cp, fs, pos, True, True)
     with pytest.raises(ValueError):
         native.corner_fans(ok_cp, ok_fs, pos, np.zeros((0, 4)), np.zeros(0, np.uint8), none_f,
                            none_i, -1.0, False, 7, True)  # no such weight
+    assert (native.WEIGHT_UNIFORM, native.WEIGHT_AREA, native.WEIGHT_ANGLE) == (0, 1, 2)
     row, table, stats = fans(ok_cp, ok_fs, 1)
     assert row.tolist() == [0, 0, 0] and table.tolist() == [[0, 0, 1]]
-    assert stats == (3, 0, 0, 0, 3, 0, 0)  # 3 fans, one distinct normal, 3 boundary edges
+    # 3 fans, one distinct normal, 3 boundary edges
+    assert stats == {"fans": 3, "cancelled": 0, "fallback": 0, "sharp_edges": 0, "boundary_edges": 3,
+                     "nonmanifold_edges": 0, "degenerate_faces": 0}
 
 
 @pytest.mark.parametrize("k", [300, 1200])
+@needs_native
 def test_native_fans_high_valence_vertex(k):
     """A disc fanned from its centre by k triangles, wavy so that a crease splits it into
     sectors: 300 corners at the centre take the O(k) edge matching, 1200 (more than it takes)
     the sorted edge slots (heap sort) and the union-find; a degenerate sliver at the centre also
     sends it there."""
-    if N._native() is None:
-        pytest.skip("native extension not built")
     a = np.linspace(0, 2 * np.pi, k, endpoint=False)
     rim = np.stack([np.cos(a), np.sin(a), 0.3 * np.sin(6 * a)], 1)
     pos = np.vstack([[0, 0, 0], rim])
@@ -693,11 +720,7 @@ def test_native_fans_high_valence_vertex(k):
     sliver = Mesh.from_polygons(np.vstack([pos, [2 * rim[0]]]), faces + [[0, 1, k + 1]])
     for mesh in (disc, sliver):
         for crease in (180.0, 1.0, 0.5):
-            geom = N._Geometry(mesh, angles=True)
-            fn_a, fan_a, st_a = N._corner_normals(geom, "angle", crease, True, use_native=True)
-            fn_b, fan_b, st_b = N._corner_normals(geom, "angle", crease, True, use_native=False)
-            assert _same_partition(fan_a, fan_b) and st_a == st_b
-            np.testing.assert_allclose(fn_a[fan_a], fn_b[fan_b], atol=1e-12)
+            _assert_backends_agree(mesh, "angle", crease, True)
     assert N.corner_fans(disc)[0] == 1 + k  # the centre is one fan, each rim vertex one
     assert N.corner_fans(disc, crease=0.5)[0] > 1 + k
 
@@ -715,7 +738,8 @@ def test_messy_meshes_agree_with_vtk(seed):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", meshtool.MeshtoolWarning)
             out = N.normals(mesh, weight="uniform", crease=crease)
-        results = crosscheck_vtk(mesh, out, "corner", "uniform", crease)
+        split = N.corner_normals(mesh, "uniform", crease, smoothing_groups=False)
+        results = crosscheck_vtk(mesh, split, out, "corner", "uniform", crease)
         assert [r["ok"] for r in results] == [True, True], results
         compared = int(results[1]["note"].split()[0])
         assert compared > 0.85 * mesh.n_corners
@@ -730,6 +754,25 @@ def _random_polygon_mesh(data_seed: int, n_positions: int, n_faces: int) -> Mesh
     return mesh
 
 
+def test_degenerate_corner_adopts_the_lowest_fan():
+    """Position 1 of this random mesh: the corner of degenerate face 0 touches two proper fans,
+    {29, 48} across edge (1, 11) and {41} across edge (1, 5). By the definition it takes the
+    lowest-numbered fan, {29, 48}; the kernel used to take the fan of the lowest corner it touched
+    (41) instead (hypothesis seed 38928; both backends now agree)."""
+    mesh = _random_polygon_mesh(38928, 12, 13)
+    assert mesh.corner_face()[0] == 0 and N.face_normals(mesh)[0].tolist() == [0, 0, 0]
+    assert mesh.corner_position[[0, 29, 41, 48]].tolist() == [1, 1, 1, 1]
+    backends = ("native", "numpy") if NATIVE else ("numpy",)
+    for backend in backends:
+        n_fans, fan = N.corner_fans(mesh, 180.0, smoothing_groups=False, backend=backend)
+        assert n_fans == 29
+        assert fan[0] == fan[29] == fan[48] != fan[41]
+        normals = N.corner_normals(mesh, "uniform", 180.0, smoothing_groups=False, backend=backend)
+        np.testing.assert_array_equal(normals[0], normals[29])
+    if NATIVE:
+        _assert_backends_agree(mesh, "uniform", 180.0, False)
+
+
 def test_random_topology_native_equals_reference_and_never_nan():
     """Random faces over a few lattice positions: repeated corners, folds, non-manifold fans,
     zero-area faces everywhere. Both fan implementations agree and the output stays clean."""
@@ -737,6 +780,9 @@ def test_random_topology_native_equals_reference_and_never_nan():
     from hypothesis import strategies as st
 
     @hypothesis.settings(max_examples=60, deadline=None)
+    # fans of a degenerate corner touching two proper fans: the kernel took the fan of the lowest
+    # corner it touched, not the lowest fan (test_degenerate_corner_adopts_the_lowest_fan)
+    @hypothesis.example(38928, 12, 13, "uniform", 180.0, False)
     @hypothesis.given(st.integers(0, 2**32 - 1), st.integers(3, 12), st.integers(1, 25),
                       st.sampled_from(N.WEIGHTS), st.sampled_from([0.0, 20.0, 180.0]),
                       st.booleans())
@@ -746,12 +792,8 @@ def test_random_topology_native_equals_reference_and_never_nan():
             warnings.simplefilter("ignore", meshtool.MeshtoolWarning)
             out = N.normals(mesh, weight=weight, crease=crease, smoothing_groups=groups)
         assert_clean_output(mesh, out)
-        if N._native() is not None:
-            geom = N._Geometry(mesh, angles=weight == "angle")
-            fn_a, fan_a, st_a = N._corner_normals(geom, weight, crease, groups, use_native=True)
-            fn_b, fan_b, st_b = N._corner_normals(geom, weight, crease, groups, use_native=False)
-            assert _same_partition(fan_a, fan_b) and st_a == st_b
-            np.testing.assert_allclose(fn_a[fan_a], fn_b[fan_b], atol=1e-12)
+        if NATIVE:
+            _assert_backends_agree(mesh, weight, crease, groups)
 
     check()
 
@@ -816,26 +858,24 @@ def test_data_lines_and_points_only(data):
     assert not set(mesh.differences(out)) - {"normals"}
 
 
-def test_numpy_fallback_path_gives_the_same_output(monkeypatch):
-    """Without the native extension the numpy + scipy path runs: same normals, clean output."""
+def test_numpy_fallback_path_gives_the_same_output():
+    """backend="numpy" (what runs without the native extension): same normals, clean output."""
     mesh = _messy_mesh(3)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", meshtool.MeshtoolWarning)
         native = N.normals(mesh, crease=30)
-        monkeypatch.setattr(N, "_native", lambda: None)
-        reference = N.normals(mesh, crease=30)
+        reference = N.normals(mesh, crease=30, backend="numpy")
     assert_clean_output(mesh, reference)
     np.testing.assert_allclose(corner_vectors(reference), corner_vectors(native), atol=1e-12)
 
 
 # ------------------------------------------------------------------------------------ native paths
 @pytest.mark.parametrize("seed", range(3))
+@needs_native
 def test_native_geometry_and_vertex_normals_equal_numpy_reference(seed):
-    if N._native() is None:
-        pytest.skip("native extension not built")
     for mesh in (_messy_mesh(seed), _random_polygon_mesh(seed, 9, 30), uv_sphere(7, 9, triangles=True)):
-        native = N._Geometry(mesh, angles=True)
-        numpy = N._Geometry(mesh, angles=True, use_native=False)
+        native = FaceGeometry(mesh, angles=True)
+        numpy = FaceGeometry(mesh, angles=True, native=False)
         assert native.is_triangles == numpy.is_triangles
         np.testing.assert_array_equal(native.degenerate, numpy.degenerate)
         np.testing.assert_allclose(native.unit, numpy.unit, atol=1e-15)
@@ -844,29 +884,28 @@ def test_native_geometry_and_vertex_normals_equal_numpy_reference(seed):
         for weight in N.WEIGHTS:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", meshtool.MeshtoolWarning)
-                a, deg_a, cancelled_a = N._vertex_normals(native, weight)
-                b, deg_b, cancelled_b = N._vertex_normals(numpy, weight)
-            np.testing.assert_array_equal(deg_a, deg_b)
-            assert cancelled_a == cancelled_b
-            np.testing.assert_allclose(a, b, atol=1e-12)
+                runs = [N.normals_with_report(mesh, weight, mode="vertex", backend=b)[1]
+                        for b in ("native", "numpy")]
+            assert runs[0] == runs[1]  # cancelled sums, fallbacks, degenerate faces, normals
+            a = N.vertex_normals(mesh, weight, backend="native")
+            np.testing.assert_allclose(a, N.vertex_normals(mesh, weight, backend="numpy"), atol=1e-12)
             np.testing.assert_array_equal(N.vertex_normals(mesh, weight), a)
 
 
+@needs_native
 def test_native_threads_geometry_and_output_modes_agree_bit_for_bit():
     """The kernel's result does not depend on its threads, on whether the face geometry is
     given or computed in its first pass (angles in the vertex pass), or on the output form."""
-    native = N._native()
-    if native is None:
-        pytest.skip("native extension not built")
+    native = resolve("native")
     pos, quads = bumpy_grid(30, 40, seed=3, closed_cylinder=True)
     tri = Mesh.from_triangles(pos, np.concatenate([quads[:, :3], quads[:, [0, 2, 3]]]))
     tri.face_smoothing = (np.arange(tri.n_faces) % 97 < 60).astype(np.int32)
     for mesh in (tri, _messy_mesh(4), Mesh.from_polygons(pos, quads)):
         for weight in N.WEIGHTS:
-            geom = N._Geometry(mesh, angles=weight == "angle")
+            geom = face_geometry(mesh, angles=weight == "angle")
             for crease in (180.0, 12.0):
                 for groups in (True, False):
-                    runs = [N._fans_native(native, mesh, weight, crease, groups, dedup, g, False, t)
+                    runs = [fans_native(native, mesh, weight, crease, groups, dedup, g, False, t)
                             for dedup in (False, True) for g in (None, geom) for t in (1, 2)]
                     for dedup_runs in (runs[:4], runs[4:]):
                         for table, row, stats in dedup_runs[1:]:
@@ -878,8 +917,8 @@ def test_native_threads_geometry_and_output_modes_agree_bit_for_bit():
                     np.testing.assert_array_equal(table[row], fans[fan] + 0.0)
                     assert len(table) == len(np.unique(table, axis=0))
                     for t in (1, 2):
-                        rows = N._fans_native(native, mesh, weight, crease, groups, False,
-                                              corner_rows=True, threads=t)[0]
+                        rows = fans_native(native, mesh, weight, crease, groups, False,
+                                           corner_rows=True, threads=t)[0]
                         np.testing.assert_array_equal(rows, fans[fan])
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", meshtool.MeshtoolWarning)
@@ -930,26 +969,26 @@ def test_cli_faceless_inputs_are_written_unchanged(tmp_path, meshtool_cli):
 # ------------------------------------------------------------------ scale invariance (issue 11)
 @pytest.mark.parametrize("native", [True, False], ids=["native", "numpy"])
 @pytest.mark.parametrize("scale", [1e100, 1e77, 1e-300, 1e-100, 2.0 ** 900, 2.0 ** -1000])
-def test_normals_are_scale_invariant(data, monkeypatch, native, scale):
-    if not native:
-        monkeypatch.setattr(N, "_native", lambda: None)
-    elif N._native() is None:
+def test_normals_are_scale_invariant(data, native, scale):
+    if native and not NATIVE:
         pytest.skip("native kernel not built")
+    backend = "native" if native else "numpy"
     sphere = meshtool.read_obj(data / "sphere.obj")
     cube = meshtool.read_obj(data / "cube.obj")  # quads
     for mesh in (sphere, cube):
         scaled = mesh.replace(positions=mesh.positions * scale)
-        for f in (N.face_normals, lambda m: N.vertex_normals(m, "area"), N.corner_normals,
-                  lambda m: N.corner_normals(m, "uniform", crease=30.0)):
+        for f in (lambda m: N.face_normals(m, backend), lambda m: N.vertex_normals(m, "area", backend),
+                  lambda m: N.corner_normals(m, backend=backend),
+                  lambda m: N.corner_normals(m, "uniform", crease=30.0, backend=backend)):
             unit, big = f(mesh), f(scaled)
             if np.log2(scale) == round(np.log2(scale)):
                 # a power of two: computed at the same exact scale, bit for bit
                 assert np.array_equal(big, unit)
             else:
                 assert np.abs(big - unit).max() < 1e-14
-        out = N.normals(scaled)
+        out = N.normals(scaled, backend=backend)
         assert np.allclose(np.linalg.norm(out.normals, axis=1), 1.0, atol=1e-15)
-        assert len(out.normals) == len(N.normals(mesh).normals)
+        assert len(out.normals) == len(N.normals(mesh, backend=backend).normals)
 
 
 def test_cli_normals_of_quads_at_1e77_are_unit(tmp_path, data):

@@ -44,7 +44,7 @@ def command(input, output, precision, weight, crease, smoothing_groups, mode, ke
     meshtool normals in.obj -o out.obj
     meshtool normals in.obj --crease 30 --weight area -o out.obj
     """
-    from ..ops.normals import normals_with_report
+    from ..ops.normals import WEIGHTS, corner_normals, normals_with_report, vertex_normals
 
     mesh = common.read_mesh(input)
     result, report = normals_with_report(mesh, weight=weight, crease=crease,
@@ -54,7 +54,11 @@ def command(input, output, precision, weight, crease, smoothing_groups, mode, ke
     if crosscheck:
         from ..refs.normals import crosscheck_normals
 
-        checks = crosscheck_normals(mesh, result, weight, crease, smoothing_groups, mode, keep)
+        # what the references are compared with: meshtool's own, computed here (refs never call ops)
+        ours = {"split": corner_normals(mesh, "uniform", crease, smoothing_groups=False)}
+        if mesh.is_triangle_mesh():
+            ours["vertex"] = {w: vertex_normals(mesh, w) for w in WEIGHTS}
+        checks = crosscheck_normals(mesh, result, ours, weight, crease, smoothing_groups, mode, keep)
         click.get_current_context().exit(common.print_crosscheck(checks))
 
 

@@ -9,6 +9,8 @@
                                     are linked through edges at that position share a fan (labelled
                                     by its smallest corner); a position with two fans is a pinch
     nonmanifold_vertices()  int64   positions whose corners make more than one fan
+    wedge_links(through)    (a, b)  corner pairs linked across edges at their position (fans)
+    manifold_sides    (edge, h1, h2) the edges used exactly twice and their two half-edges
 
 `EdgeTopology` computes these once; every op that needs edges (info, normals, uv-check, csg) uses it.
 """
@@ -79,10 +81,19 @@ class EdgeTopology:
     def corner_fan(self) -> np.ndarray:
         """int64 (C,) the fan of each corner (its smallest corner). Two corners at one position are in
         one fan when their faces share an edge at that position, or are linked by such a chain."""
+        n = self.mesh.n_corners
+        if n == 0:
+            return np.zeros(0, dtype=np.int64)
+        return connected_labels(n, *self.wedge_links())
+
+    def wedge_links(self, through: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(a, b) int64: pairs of corners at one position whose faces meet along an edge there;
+        the components of these links are fans (connected_labels). through: bool (E,), link only
+        across these edges (None: every edge). A manifold edge links the two corners at each end."""
         mesh = self.mesh
         n = mesh.n_corners
         if n == 0:
-            return np.zeros(0, dtype=np.int64)
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         prev = mesh.corner_prev()
         # each corner touches two edges at its position, its outgoing and its incoming one; an edge
         # touches its two ends, so (edge, which end) names one place around one position: the
@@ -90,12 +101,27 @@ class EdgeTopology:
         # (a degenerate half-edge, both ends one position, counts as at the end both ways)
         forward = self.half_edge_forward
         at_end = np.concatenate([~forward, forward[prev] | self.degenerate_half_edges[prev]])
-        key = np.concatenate([self.half_edge_edge, self.half_edge_edge[prev]]) * 2 + at_end
-        order = np.argsort(key)
+        edge = np.concatenate([self.half_edge_edge, self.half_edge_edge[prev]])
+        corner = np.concatenate([np.arange(n), np.arange(n)])
+        if through is not None:
+            keep = through[edge]
+            edge, at_end, corner = edge[keep], at_end[keep], corner[keep]
+        key = edge * 2 + at_end
+        order = np.argsort(key, kind="stable")
         sorted_key = key[order]
         same = sorted_key[1:] == sorted_key[:-1]
-        corner = order % n   # entry k of the two halves belongs to corner k mod n
-        return connected_labels(n, corner[:-1][same], corner[1:][same])
+        corner = corner[order]
+        return corner[:-1][same], corner[1:][same]
+
+    @cached_property
+    def manifold_sides(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(edge (M,), h1 (M,), h2 (M,)) int64: each edge used by exactly two face sides and its two
+        half-edges (corners whose outgoing edge it is, h1 < h2)."""
+        order = np.argsort(self.half_edge_edge, kind="stable")
+        count = self.edge_face_count
+        start = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
+        two = np.flatnonzero(count == 2)
+        return two, order[start[two]], order[start[two] + 1]
 
     def nonmanifold_vertices(self) -> np.ndarray:
         """int64 sorted positions whose faces form more than one fan (a pinch: two cones of faces,

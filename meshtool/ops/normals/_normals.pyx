@@ -40,16 +40,16 @@ from libc.math cimport atan2, sqrt
 
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint64_t
 from libc.stdlib cimport calloc, free, malloc
-from libc.string cimport memcpy, memmove, memset
+from libc.string cimport memmove, memset
+
+from meshtool.core._face_geometry cimport Face, check_connectivity, corner_angle, face_of
+from meshtool.core._hashing cimport RowTable3, row_hash3, row_table3_insert, row_table3_prefetch
 
 cnp.import_array()
 
-cdef double DEGENERATE_SINE = 1e-12
 cdef double CANCEL_TOLERANCE = 1e-12
-cdef double TWO_PI = 6.283185307179586  # 2 * np.pi
 cdef int FAST_MAX = 1000  # corners at a vertex up to which the O(k) edge matching is tried
 cdef double _no_positions[3]
-cdef int64_t LOW32 = 0xFFFFFFFF
 cdef int32_t NEXT3[3]
 cdef int32_t PREV3[3]
 NEXT3[:] = [1, 2, 0]
@@ -60,166 +60,15 @@ cdef enum:
     AREA = 1
     ANGLE = 2
 
-
-# ---------------------------------------------------------------------------------------------
-# per-face geometry (the expressions and their order are those of ops/normals.py's numpy code)
-# ---------------------------------------------------------------------------------------------
-cdef struct Face:
-    double vx, vy, vz       # Newell vector (twice the area, along the normal)
-    double length           # its length
-    double ux, uy, uz       # unit normal, 0 for a degenerate face
-    bint degenerate
-
-
-cdef inline void _triangle(const double* P, int64_t a, int64_t b, int64_t c, Face* g,
-                           double* angle) noexcept nogil:
-    """Face g of triangle (a, b, c); its corner angles into angle[0..2] unless NULL."""
-    cdef const double* p0 = P + 3 * a
-    cdef const double* p1 = P + 3 * b
-    cdef const double* p2 = P + 3 * c
-    cdef double e1x = p1[0] - p0[0], e1y = p1[1] - p0[1], e1z = p1[2] - p0[2]
-    cdef double e2x = p2[0] - p0[0], e2y = p2[1] - p0[1], e2z = p2[2] - p0[2]
-    cdef double l2, e11, e22, inv, e3x, e3y, e3z
-    # the same expressions as np.cross (geometry.face_vectors): equal bit for bit
-    g.vx = e1y * e2z - e1z * e2y
-    g.vy = e1z * e2x - e1x * e2z
-    g.vz = e1x * e2y - e1y * e2x
-    l2 = g.vx * g.vx + g.vy * g.vy + g.vz * g.vz
-    e11 = e1x * e1x + e1y * e1y + e1z * e1z
-    e22 = e2x * e2x + e2y * e2y + e2z * e2z
-    # |N| <= 1e-12 |e1| |e2|: the cross product is rounding noise (NaN counts as degenerate)
-    g.degenerate = not (l2 > (DEGENERATE_SINE * DEGENERATE_SINE) * (e11 * e22))
-    g.length = sqrt(l2)
-    if g.degenerate:
-        g.ux = g.uy = g.uz = 0.0
-    else:
-        inv = 1.0 / g.length
-        g.ux = g.vx * inv
-        g.uy = g.vy * inv
-        g.uz = g.vz * inv
-    if angle != NULL:
-        # |cross| of the two edges at any corner of a triangle is |N|: only the cosines differ
-        e3x = p2[0] - p1[0]
-        e3y = p2[1] - p1[1]
-        e3z = p2[2] - p1[2]
-        angle[0] = atan2(g.length, e1x * e2x + e1y * e2y + e1z * e2z)
-        angle[1] = atan2(g.length, -(e1x * e3x + e1y * e3y + e1z * e3z))
-        angle[2] = atan2(g.length, e2x * e3x + e2y * e3y + e2z * e3z)
-
-
-cdef inline void _polygon(const double* P, const int64_t* cp, Py_ssize_t k, Face* g,
-                          double* angle) noexcept nogil:
-    """Face g of the polygon with corners cp[0..k-1] (Newell's method); angles unless NULL."""
-    cdef const double* p0 = P + 3 * cp[0]
-    cdef const double* pa
-    cdef const double* pb
-    cdef const double* pc
-    cdef Py_ssize_t i
-    cdef double ax, ay, az, bx, by, bz, cx, cy, cz, bound = 0.0, inv, t
-    g.vx = g.vy = g.vz = 0.0
-    for i in range(k):
-        pa = P + 3 * cp[i]
-        pb = P + 3 * cp[i + 1 if i + 1 < k else 0]
-        ax = pa[0] - p0[0]
-        ay = pa[1] - p0[1]
-        az = pa[2] - p0[2]
-        bx = pb[0] - p0[0]
-        by = pb[1] - p0[1]
-        bz = pb[2] - p0[2]
-        g.vx += ay * bz - az * by
-        g.vy += az * bx - ax * bz
-        g.vz += ax * by - ay * bx
-        # rounding bound of the Newell sum: sum of |r_i| |r_i+1|, r relative to the first corner
-        bound += sqrt(ax * ax + ay * ay + az * az) * sqrt(bx * bx + by * by + bz * bz)
-    g.length = sqrt(g.vx * g.vx + g.vy * g.vy + g.vz * g.vz)
-    g.degenerate = not (g.length > DEGENERATE_SINE * bound)
-    if g.degenerate:
-        g.ux = g.uy = g.uz = 0.0
-    else:
-        inv = 1.0 / g.length
-        g.ux = g.vx * inv
-        g.uy = g.vy * inv
-        g.uz = g.vz * inv
-    if angle == NULL:
-        return
-    for i in range(k):
-        pa = P + 3 * cp[i]
-        pb = P + 3 * cp[i + 1 if i + 1 < k else 0]
-        pc = P + 3 * cp[i - 1 if i > 0 else k - 1]
-        ax = pb[0] - pa[0]
-        ay = pb[1] - pa[1]
-        az = pb[2] - pa[2]
-        bx = pc[0] - pa[0]
-        by = pc[1] - pa[1]
-        bz = pc[2] - pa[2]
-        cx = ay * bz - az * by
-        cy = az * bx - ax * bz
-        cz = ax * by - ay * bx
-        # + 0.0 as numpy's einsum sums from +0: a zero edge's dot is +0, its angle 0 (not pi)
-        t = atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz + 0.0)
-        # a reflex corner of a concave polygon turns against the face normal: the larger angle
-        if cx * g.vx + cy * g.vy + cz * g.vz < 0:
-            t = TWO_PI - t
-        angle[i] = t
-
-
-cdef inline double _corner_angle(const double* P, int64_t v, int64_t nxt, int64_t prv,
-                                 const double* rec, bint tri) noexcept nogil:
-    """Interior angle at position v of the face with neighbours nxt, prv and record rec (unit
-    normal, |N|): for a triangle the bits of _triangle's (|cross| of two edges there is |N|,
-    and (p_next - p).(p_prev - p) is the dot _triangle takes at that corner, up to exact
-    negations); for a polygon _polygon's expressions, reflex against the unit normal."""
-    cdef const double* p = P + 3 * v
-    cdef const double* pa = P + 3 * nxt
-    cdef const double* pb = P + 3 * prv
-    cdef double ax = pa[0] - p[0], ay = pa[1] - p[1], az = pa[2] - p[2]
-    cdef double bx = pb[0] - p[0], by = pb[1] - p[1], bz = pb[2] - p[2]
-    cdef double cx, cy, cz, t
-    if tri:
-        return atan2(rec[3], ax * bx + ay * by + az * bz)
-    cx = ay * bz - az * by
-    cy = az * bx - ax * bz
-    cz = ax * by - ay * bx
-    t = atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz + 0.0)
-    if cx * rec[0] + cy * rec[1] + cz * rec[2] < 0:
-        t = TWO_PI - t
-    return t
-
-
-cdef inline void _face(const double* P, const int64_t* cp, const int64_t* face_start, Py_ssize_t f,
-                       bint tri, Face* g, double* angle) noexcept nogil:
-    cdef int64_t first = face_start[f]
-    if tri:
-        _triangle(P, cp[first], cp[first + 1], cp[first + 2], g, angle)
-    else:
-        _polygon(P, cp + first, face_start[f + 1] - first, g, angle)
-
-
-cdef int _check_connectivity(const int64_t[::1] corner_position, const int64_t[::1] face_start,
-                             Py_ssize_t nv, bint* tri) except -1:
-    """Raise ValueError unless face_start rises strictly from 0 to C and positions lie in [0, V);
-    set tri when every face has three corners (the triangle formulas are then used)."""
-    cdef Py_ssize_t nc = corner_position.shape[0], nf = face_start.shape[0] - 1, f, c
-    cdef bint bad = 0, triangles = 1
-    if nf < 0:
-        raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
-    if nc >= 2147483647 or nv >= 2147483647:
-        raise ValueError("more than 2**31 - 1 corners or positions: too many for one fan table")
-    with nogil:
-        if face_start[0] != 0 or face_start[nf] != nc:
-            bad = 1
-        for f in range(nf):
-            if face_start[f + 1] <= face_start[f]:
-                bad = 1
-            if face_start[f + 1] - face_start[f] != 3:
-                triangles = 0
-        for c in range(nc):
-            if corner_position[c] < 0 or corner_position[c] >= nv:
-                bad = 1
-    if bad:
-        raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
-    tri[0] = triangles and nf > 0
-    return 0
+# the weight codes the kernels take, for ops/normals/backends.py (it maps its names to these)
+WEIGHT_UNIFORM = UNIFORM
+WEIGHT_AREA = AREA
+WEIGHT_ANGLE = ANGLE
+# the face record (F, 4) corner_fans takes: core/_geometry.pyx's columns (asserted below)
+from meshtool.core._geometry import RECORD_LENGTH, RECORD_UX, RECORD_UY, RECORD_UZ
+assert (RECORD_UX, RECORD_UY, RECORD_UZ, RECORD_LENGTH) == (0, 1, 2, 3)
+STATS = ("fans", "cancelled", "fallback", "sharp_edges", "boundary_edges", "nonmanifold_edges",
+         "degenerate_faces")
 
 
 # Scratch memory is reused between calls: fresh memory costs a page fault and the kernel's
@@ -273,42 +122,6 @@ cdef const double* _positions(const double[:, ::1] positions) except NULL:
     return &positions[0, 0]
 
 
-def face_geometry(const int64_t[::1] corner_position, const int64_t[::1] face_start,
-                  const double[:, ::1] positions, bint want_angles, bint want_vectors):
-    """Per-face unit normals, lengths and degeneracy (and corner angles, Newell vectors)."""
-    cdef Py_ssize_t nc = corner_position.shape[0], nf = face_start.shape[0] - 1, f
-    cdef bint tri
-    cdef const double* P = _positions(positions)
-    _check_connectivity(corner_position, face_start, positions.shape[0], &tri)
-    record_arr = np.empty((nf, 4), dtype=np.float64)
-    degenerate_arr = np.empty(nf, dtype=np.uint8)
-    angles_arr = np.empty(nc if want_angles else 0, dtype=np.float64)
-    vectors_arr = np.empty((nf if want_vectors else 0, 3), dtype=np.float64)
-    cdef double[:, ::1] record = record_arr
-    cdef uint8_t[::1] degenerate = degenerate_arr
-    cdef double[::1] angles = angles_arr
-    cdef double[:, ::1] vectors = vectors_arr
-    cdef const int64_t* cp = &corner_position[0] if nc else NULL
-    cdef const int64_t* fs = &face_start[0]
-    cdef Face g
-    cdef Py_ssize_t n_degenerate = 0
-    with nogil:
-        for f in range(nf):
-            _face(P, cp, fs, f, tri, &g, &angles[fs[f]] if want_angles else NULL)
-            record[f, 0] = g.ux
-            record[f, 1] = g.uy
-            record[f, 2] = g.uz
-            record[f, 3] = g.length
-            degenerate[f] = g.degenerate
-            n_degenerate += g.degenerate
-            if want_vectors:
-                vectors[f, 0] = g.vx
-                vectors[f, 1] = g.vy
-                vectors[f, 2] = g.vz
-    return (record_arr, degenerate_arr, angles_arr if want_angles else None,
-            vectors_arr if want_vectors else None, bool(tri), int(n_degenerate))
-
-
 # ---------------------------------------------------------------------------------------------
 # vertex normals: one pass over the faces, weighted unit normals scattered into vertex sums
 # ---------------------------------------------------------------------------------------------
@@ -329,7 +142,7 @@ def vertex_normals(const int64_t[::1] corner_position, const int64_t[::1] face_s
     nv = positions.shape[0]
     if weight < 0 or weight > 2:
         raise ValueError("weight must be 0 (uniform), 1 (area) or 2 (angle)")
-    _check_connectivity(corner_position, face_start, nv, &tri)
+    check_connectivity(corner_position, face_start, nv, &tri)
     if nf >= 2147483647:
         raise ValueError("more than 2**31 - 1 faces")
     out_arr = np.empty((nv, 3), dtype=np.float64)
@@ -355,7 +168,7 @@ def vertex_normals(const int64_t[::1] corner_position, const int64_t[::1] face_s
                 first = fs[f]
                 k = fs[f + 1] - first
                 ang = &tri_angle[0] if tri else angle
-                _face(P, cp, fs, f, tri, &g, ang if weight == ANGLE else NULL)
+                face_of(P, cp, fs, f, tri, &g, ang if weight == ANGLE else NULL)
                 n_degenerate += g.degenerate
                 for j in range(k):
                     a = &acc[cp[first + j]]
@@ -398,7 +211,7 @@ def vertex_normals(const int64_t[::1] corner_position, const int64_t[::1] face_s
                 if a.count == 1 or not good:
                     # one face alone: its unit normal exactly; a cancelled sum: the largest face's
                     cancelled += not good
-                    _face(P, cp, fs, a.best, tri, &g, NULL)
+                    face_of(P, cp, fs, a.best, tri, &g, NULL)
                     out[v, 0] = g.ux
                     out[v, 1] = g.uy
                     out[v, 2] = g.uz
@@ -412,46 +225,9 @@ def vertex_normals(const int64_t[::1] corner_position, const int64_t[::1] face_s
 
 
 # ---------------------------------------------------------------------------------------------
-# exact row dedup: an open-addressing hash table over the bits of (x, y, z)
+# exact row dedup of the fan normals: core/_hashing.pxd's RowTable3 (its slots from the pool)
 # ---------------------------------------------------------------------------------------------
-cdef extern from *:
-    """
-    #if defined(__GNUC__)
-    #define MESHTOOL_PREFETCH(p) __builtin_prefetch(p)
-    #else
-    #define MESHTOOL_PREFETCH(p) ((void)0)
-    #endif
-    """
-    void MESHTOOL_PREFETCH(const void* p) noexcept nogil
-
-
-cdef struct Table:
-    # open addressing, linear probing; an entry is (32 hash bits << 32 | row), -1 when empty,
-    # so a probe reads a row only when the hash bits match (almost always a true duplicate)
-    int64_t* slot
-    uint64_t mask
-    int shift               # slot of hash h: h >> shift
-    double* rows            # n rows of 3 (owned by the caller)
-    Py_ssize_t n
-    bint owned              # slot was malloc'ed here (else it is pool scratch)
-
-
-cdef inline uint64_t _bits(double x) noexcept nogil:
-    cdef double y = x + 0.0  # -0.0 is +0.0
-    cdef uint64_t b
-    memcpy(&b, &y, sizeof(double))
-    return b
-
-
-cdef inline uint64_t _hash(double x, double y, double z) noexcept nogil:
-    cdef uint64_t h = _bits(x) * <uint64_t>0x9E3779B97F4A7C15
-    h ^= _bits(y) * <uint64_t>0xC2B2AE3D27D4EB4F
-    h ^= _bits(z) * <uint64_t>0x165667B19E3779F9
-    h ^= h >> 29
-    return h * <uint64_t>0xBF58476D1CE4E5B9
-
-
-cdef int _table_init(Table* t, Py_ssize_t expected, double* rows, list keep=None) except -1:
+cdef int _table_init(RowTable3* t, Py_ssize_t expected, double* rows, list keep=None) except -1:
     """An empty table for about `expected` rows (its slots from the scratch pool with keep)."""
     cdef uint64_t cap = 64
     cdef int bits = 6
@@ -472,96 +248,6 @@ cdef int _table_init(Table* t, Py_ssize_t expected, double* rows, list keep=None
     t.rows = rows
     t.n = 0
     return 0
-
-
-cdef inline void _table_prefetch(Table* t, uint64_t h) noexcept nogil:
-    MESHTOOL_PREFETCH(t.slot + (h >> t.shift))
-
-
-cdef int _table_grow(Table* t) noexcept nogil:
-    """Double the capacity (rehash the rows); 0 on success, -1 out of memory."""
-    cdef uint64_t cap = (t.mask + 1) << 1, h, i
-    cdef int64_t* slot = <int64_t*>malloc(cap * sizeof(int64_t))
-    cdef Py_ssize_t r
-    cdef double* row
-    if slot == NULL:
-        return -1
-    memset(slot, 0xFF, cap * sizeof(int64_t))
-    if t.owned:
-        free(t.slot)
-    t.slot = slot
-    t.owned = 1
-    t.mask = cap - 1
-    t.shift -= 1
-    for r in range(t.n):
-        row = t.rows + 3 * r
-        h = _hash(row[0], row[1], row[2])
-        i = h >> t.shift
-        while t.slot[i] >= 0:
-            i = (i + 1) & t.mask
-        t.slot[i] = <int64_t>((h & <uint64_t>0x7FFFFFFF) << 32) | r
-    return 0
-
-
-cdef inline Py_ssize_t _table_insert(Table* t, double x, double y, double z,
-                                     uint64_t h) noexcept nogil:
-    """Index of row (x, y, z) with hash h (compared bit for bit, -0 as 0), appended if new;
-    -1 when out of memory."""
-    cdef uint64_t i = h >> t.shift
-    cdef int64_t e, tag = <int64_t>(h & <uint64_t>0x7FFFFFFF)
-    cdef double* row
-    while True:
-        e = t.slot[i]
-        if e < 0:
-            break
-        if (e >> 32) == tag:
-            row = t.rows + 3 * (e & LOW32)
-            if _bits(row[0]) == _bits(x) and _bits(row[1]) == _bits(y) \
-                    and _bits(row[2]) == _bits(z):
-                return e & LOW32
-        i = (i + 1) & t.mask
-    row = t.rows + 3 * t.n
-    row[0] = x + 0.0
-    row[1] = y + 0.0
-    row[2] = z + 0.0
-    t.slot[i] = (tag << 32) | t.n
-    t.n += 1
-    if <uint64_t>(2 * t.n) > t.mask + 1:
-        if _table_grow(t) < 0:
-            return -1
-    return t.n - 1
-
-
-def unique_rows(const double[:, ::1] rows):
-    """(table (m, 3) in order of first appearance, inverse (n,) int64), bit for bit, -0 as 0."""
-    cdef Py_ssize_t n = rows.shape[0], r, at
-    if rows.shape[1] != 3:
-        raise ValueError("unique_rows: rows must be (n, 3)")
-    if n >= 1073741823:
-        raise ValueError("unique_rows: too many rows")
-    table_arr = np.empty((n, 3), dtype=np.float64)
-    inverse_arr = np.empty(n, dtype=np.int64)
-    cdef double[:, ::1] table = table_arr
-    cdef int64_t[::1] inverse = inverse_arr
-    cdef Table t
-    cdef bint failed = 0
-    if n == 0:
-        return table_arr, inverse_arr
-    _table_init(&t, n, &table[0, 0])
-    with nogil:
-        for r in range(n):
-            if r + 8 < n:
-                _table_prefetch(&t, _hash(rows[r + 8, 0], rows[r + 8, 1], rows[r + 8, 2]))
-            at = _table_insert(&t, rows[r, 0], rows[r, 1], rows[r, 2],
-                               _hash(rows[r, 0], rows[r, 1], rows[r, 2]))
-            if at < 0:
-                failed = 1
-                break
-            inverse[r] = at
-    free(t.slot)
-    if failed:
-        raise MemoryError()
-    return table_arr[:t.n], inverse_arr
 
 
 # ---------------------------------------------------------------------------------------------
@@ -649,7 +335,9 @@ cdef struct Work:
     int32_t* nxt            # position after / before the corner in its face
     int32_t* prv
     int32_t* parent         # union-find over the corners
-    int32_t* cand           # degenerate corner: the lowest proper corner it may adopt
+    int32_t* mixd           # edges between a degenerate corner (mixd) and a proper one (mixp)
+    int32_t* mixp           # at this vertex: the degenerate side adopts a fan through them
+    Py_ssize_t nmix
     int32_t* rootlab
     int32_t* adopt
     int32_t* label          # fan of each corner (local: 0, 1, ... at this vertex)
@@ -679,7 +367,7 @@ cdef int _work_alloc(Work* w, Py_ssize_t kmax) except -1:
     never shares a line (false sharing would bounce it between the cores on every write)."""
     cdef Py_ssize_t n4 = ((kmax * 4 + 63) & ~63), n8 = ((kmax * 8 + 63) & ~63)
     cdef Py_ssize_t n1 = ((kmax + 63) & ~63)
-    cdef Py_ssize_t total = 13 * n4 + 3 * n1 + 11 * n8 + 64
+    cdef Py_ssize_t total = 14 * n4 + 3 * n1 + 11 * n8 + 64
     cdef char* at
     w.block = malloc(total + 64)
     if w.block == NULL:
@@ -690,7 +378,8 @@ cdef int _work_alloc(Work* w, Py_ssize_t kmax) except -1:
     w.nxt = <int32_t*>_carve(&at, kmax * 4)
     w.prv = <int32_t*>_carve(&at, kmax * 4)
     w.parent = <int32_t*>_carve(&at, kmax * 4)
-    w.cand = <int32_t*>_carve(&at, kmax * 4)
+    w.mixd = <int32_t*>_carve(&at, kmax * 4)
+    w.mixp = <int32_t*>_carve(&at, kmax * 4)
     w.rootlab = <int32_t*>_carve(&at, kmax * 4)
     w.adopt = <int32_t*>_carve(&at, kmax * 4)
     w.label = <int32_t*>_carve(&at, kmax * 4)
@@ -740,13 +429,13 @@ cdef inline bint _edge(Work* w, int32_t i1, int32_t i2, const double* rec, const
         return 1
     if d1 == d2:
         _union(w.parent, i1, i2)
-    elif d1:
-        # a degenerate corner adopts the fan it touches (the lowest) instead of joining it
-        if w.cand[i1] < 0 or i2 < w.cand[i1]:
-            w.cand[i1] = i2
     else:
-        if w.cand[i2] < 0 or i1 < w.cand[i2]:
-            w.cand[i2] = i1
+        # a degenerate corner adopts a fan it touches (the lowest-numbered) instead of joining it:
+        # recorded here, decided once the fans are known (the fan of the lowest corner touched
+        # need not be the lowest fan). At most one record per edge side: fewer than k in all.
+        w.mixd[w.nmix] = i1 if d1 else i2
+        w.mixp[w.nmix] = i2 if d1 else i1
+        w.nmix += 1
     return 0
 
 
@@ -864,7 +553,7 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
                 w.wgt[i] = ang[c]
             elif w.proper[i]:
                 # the interior angle here, by the expressions of face_geometry (equal bits)
-                w.wgt[i] = _corner_angle(F.P, v, w.nxt[i], w.prv[i], rec + 4 * f, F.tri)
+                w.wgt[i] = corner_angle(F.P, v, w.nxt[i], w.prv[i], rec + 4 * f, F.tri)
             w.label[i] = -1
             w.succ[i] = -1
             w.pred[i] = -1
@@ -938,7 +627,6 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
             # ---- general path: edge slots sorted by their other end, union-find
             for i in range(k):
                 w.parent[i] = <int32_t>i
-                w.cand[i] = -1
             ns = 0
             for i in range(k):
                 ww = w.nxt[i]
@@ -958,6 +646,7 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
                     c = c + 1 if c + 1 < fs[f + 1] else fs[f]
                     _union(w.parent, <int32_t>i, F.where[c])
             _sort_slots(w.key, w.val, ns)
+            w.nmix = 0
             j = 0
             while j < ns:
                 r = j + 1
@@ -987,10 +676,10 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
                     w.rootlab[root] = nl
                     _new_fan(w, nl, 0)
                     nl += 1
-            for i in range(k):
-                root = _find(w.parent, <int32_t>i)
-                if not w.proper_root[root] and w.cand[i] >= 0:
-                    L = w.rootlab[_find(w.parent, w.cand[i])]
+            for j in range(w.nmix):
+                root = _find(w.parent, w.mixd[j])
+                if not w.proper_root[root]:
+                    L = w.rootlab[_find(w.parent, w.mixp[j])]
                     if w.adopt[root] < 0 or L < w.adopt[root]:
                         w.adopt[root] = L
             for i in range(k):
@@ -1103,7 +792,7 @@ cdef void _geometry_range(GeometryJob* J) noexcept nogil:
             if p < 0 or p >= J.nv:
                 J.failed = 1
                 return
-        _face(J.P, J.cp, J.fs, f, J.tri, &g, J.ang + J.fs[f] if J.weight == ANGLE else NULL)
+        face_of(J.P, J.cp, J.fs, f, J.tri, &g, J.ang + J.fs[f] if J.weight == ANGLE else NULL)
         o = J.rec + 4 * f
         o[0], o[1], o[2], o[3] = g.ux, g.uy, g.uz, g.length
         J.deg[f] = g.degenerate
@@ -1129,7 +818,7 @@ cdef class _RangeTask:
             _fan_range(self.fans, self.range)
 
 
-cdef bint _dedup_rows(Table* table, double* out, int32_t* fan_row, Py_ssize_t r0,
+cdef bint _dedup_rows(RowTable3* table, double* out, int32_t* fan_row, Py_ssize_t r0,
                       Py_ssize_t r1) noexcept nogil:
     """Fan rows [r0, r1) into the table (each distinct normal once, in order of first
     appearance; the table is compacted in place: row m of it comes from fan row >= m), their
@@ -1141,10 +830,10 @@ cdef bint _dedup_rows(Table* table, double* out, int32_t* fan_row, Py_ssize_t r0
     for f in range(r0, r1):
         if f + 8 < r1:
             q = out + 3 * (f + 8)
-            _table_prefetch(table, _hash(q[0], q[1], q[2]))
+            row_table3_prefetch(table, row_hash3(q[0], q[1], q[2]))
         q = out + 3 * f
         x, y, z = q[0], q[1], q[2]
-        fan_row[f] = <int32_t>_table_insert(table, x, y, z, _hash(x, y, z))
+        fan_row[f] = <int32_t>row_table3_insert(table, x, y, z, row_hash3(x, y, z))
         if fan_row[f] < 0:
             return 1
     return 0
@@ -1221,7 +910,8 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
         corner_rows: return each corner's normal (C, 3) as normals, and an empty index
       -> index (C,) int64        each corner's row in normals
          normals (n, 3) float64  one row per fan (dedup: per distinct normal, -0 as 0)
-         stats (fans, cancelled, fallback, sharp, boundary, non-manifold edges, degenerate faces)
+         stats dict with the keys STATS: fans, cancelled, fallback, sharp_edges,
+               boundary_edges, nonmanifold_edges, degenerate_faces
 
     At a vertex v every corner has an outgoing edge (v, next) and an incoming one (prev, v).
     A manifold edge (exactly two such sides) links its two corners unless it is sharp (the same
@@ -1273,7 +963,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef const double* q
     cdef double* o
     cdef Face g
-    cdef Table table
+    cdef RowTable3 table
     cdef list keep = []
     cdef int32_t* vend = <int32_t*>_buffer(keep, (nv + 1) * sizeof(int32_t), True)
     cdef int32_t* slot = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
@@ -1489,8 +1179,8 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
             _work_free(&ranges[t].w)
         free(ranges)
     return (index_arr, normals_arr[:n_out],
-            (int(n_fans), int(cancelled), int(fallback), int(sharp), int(boundary),
-             int(nonmanifold), int(n_degenerate)))
+            dict(zip(STATS, (int(n_fans), int(cancelled), int(fallback), int(sharp), int(boundary),
+                             int(nonmanifold), int(n_degenerate)))))
 
 
 def _join(workers):
