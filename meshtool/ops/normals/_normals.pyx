@@ -1,30 +1,30 @@
 # cython: boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
 """Native loops of normal estimation: fused face geometry + vertex sums, split-normal fans, dedup.
 
-ops/normals.py holds the same definitions as whole-array numpy (+ scipy's connected_components
-for the fans); the tests compare the two. The numpy version needs a dozen full-size temporaries
-per step and a graph library for the fans; here each step is one pass:
+ops/normals/ (geometry.py, fans.py) holds the same definitions as whole-array numpy on
+core.geometry.FaceGeometry and core.topology's wedge links; the tests compare the two (backend=
+"native" vs "numpy"). The face geometry itself is core/_face_geometry.pxd's (cimported: the same
+expressions as FaceGeometry), the distinct-normal table core/_hashing.pxd's RowTable3:
 
-    face_geometry(corner_position, face_start, positions, want_angles, want_vectors)
-        -> (record (F, 4) float64: unit normal x, y, z (0 for a degenerate face) and |Newell
-            vector|; degenerate (F,) uint8; angles (C,) or None; vectors (F, 3) or None;
-            is_triangles, number of degenerate faces)
     vertex_normals(corner_position, face_start, positions, weight)
         -> (normals (V, 3), only_degenerate (V,) uint8, cancelled, degenerate faces): face
            geometry and the weighted sums fused in one pass over the faces, no per-face array
     corner_fans(corner_position, face_start, positions, record, degenerate, angles, groups,
                 cos_crease, use_crease, weight, dedup, threads=0, corner_rows=False)
-        -> (index (C,) int64, normals (n, 3), stats): the fan split and the fan normals; with
-           dedup, normals holds each distinct normal once and index points into it; the face
-           geometry is computed here unless given; large meshes use two threads
-    unique_rows(rows) -> (table (m, 3), inverse (n,) int64): rows deduplicated bit for bit
+        -> (index (C,) int64, normals (n, 3), stats dict): the fan split and the fan normals;
+           with dedup, normals holds each distinct normal once and index points into it; the
+           face geometry (record: core/_geometry.pyx's columns) is computed here unless given;
+           large meshes use two threads
+
+Exported constants (the Python side reads them, never copies them): WEIGHT_UNIFORM, WEIGHT_AREA,
+WEIGHT_ANGLE (the weight codes) and STATS (the keys of corner_fans' stats).
 
 Threads: plain Python threads running nogil loops over disjoint outputs (each with its own
 scratch on its own cache lines), always joined before anything they use is freed; the result is
 the same bits whatever the number of threads.
 
-weight: 0 uniform, 1 area, 2 angle. The rules (degenerate faces, cancelled sums, the face alone
-in a fan, orphan corners of degenerate faces) are those of ops/normals.py's module docstring.
+The rules (degenerate faces, cancelled sums, the face alone in a fan, orphan corners of
+degenerate faces) are those of ops/normals/__init__.py's and fans.py's module docstrings.
 
 Bounds safety: every function checks first that positions index [0, V), that face_start rises
 strictly from 0 to C and that per-face / per-corner arrays have F / C rows; every other index
