@@ -6,6 +6,8 @@ Ops raise these and never print; the CLI turns them into `meshtool: error: ...` 
                  -> exit 3; carries an optional source (file name) and line number for the message
     OutputError  an output that cannot be written (a directory, read-only, disk full, closed
                  stdout) -> exit 3; names the path the user gave (never a temporary file)
+    UsageError   a bad option value given to an op (a negative tolerance, an unknown name) -> exit 2,
+                 like click's own usage errors; also a ValueError for Python callers
     MeshtoolWarning  something the user should hear about (unknown statements, dropped faces); ops
                  emit it with `warn(...)`, the CLI prints it to stderr unless -q
 """
@@ -65,6 +67,12 @@ class OutputError(MeshtoolError, OSError):
 
     def __str__(self) -> str:
         return f"{self.path}: {self.message}"
+
+
+class UsageError(MeshtoolError, ValueError):
+    """A bad option value (exit 2): ops raise it where the CLI's own option checks cannot reach."""
+
+    exit_code = 2
 
 
 class MeshtoolWarning(UserWarning):

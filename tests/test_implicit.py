@@ -11,7 +11,7 @@ from click.testing import CliRunner
 from meshtool.cli import main
 from meshtool.core.geometry import face_areas
 from meshtool.core.topology import topology_report
-from meshtool.errors import InputError, MeshtoolWarning
+from meshtool.errors import InputError, MeshtoolWarning, UsageError
 from meshtool.ops.implicit import implicit
 from meshtool.ops.marching import marching_cubes
 
@@ -96,21 +96,28 @@ def test_iso_and_resolution_forms():
 
 
 def test_limits_and_bad_arguments():
-    with pytest.raises(InputError, match=r"has 999,997,000,002,999,999 cells, more than the limit of "
+    with pytest.raises(UsageError, match=r"has 999,997,000,002,999,999 cells, more than the limit of "
                                          r"134,217,728"):
         implicit("x", (0, 0, 0, 1, 1, 1), 1000000)      # refused before allocating anything
-    with pytest.raises(InputError, match="more than the limit of 1,000"):
+    with pytest.raises(UsageError, match="more than the limit of 1,000"):
         implicit("x", (0, 0, 0, 1, 1, 1), 12, max_cells=1000)
-    with pytest.raises(InputError, match="x1 = 0 must be larger than x0 = 1"):
+    with pytest.raises(UsageError, match="x1 = 0 must be larger than x0 = 1"):
         implicit("x", (1, 0, 0, 0, 1, 1), 8)
-    with pytest.raises(InputError, match="6 numbers"):
+    with pytest.raises(UsageError, match="6 numbers"):
         implicit("x", (0, 0, 0, 1, 1), 8)
-    with pytest.raises(InputError, match="at least 2"):
+    with pytest.raises(UsageError, match="at least 2"):
         implicit("x", (0, 0, 0, 1, 1, 1), (8, 1, 8))
     with pytest.raises(InputError, match=r"not finite \(nan\) at x=-1, y=0, z=0"):
         implicit("sqrt(x) - 0.5", (-1, 0, 0, 1, 1, 1), 9)
     with pytest.raises(InputError, match="column 2"):
         implicit("x.y", BOX, 8)
+    # option values are UsageErrors (exit 2, also ValueErrors); bad formulas and fields InputErrors
+    with pytest.raises(UsageError, match="iso must be finite"):
+        implicit("x", BOX, 8, iso=float("nan"))
+    with pytest.raises(ValueError, match="resolution must be whole numbers, got 7.5"):
+        implicit("x", BOX, 7.5)
+    with pytest.raises(UsageError, match="bounds must be numbers, not 'box'"):
+        implicit("x", "box", 8)
 
 
 # ------------------------------------------------------------------------------- command line
@@ -136,8 +143,8 @@ def test_cli_implicit_writes_a_watertight_obj(tmp_path):
 @pytest.mark.parametrize("args, code, fragment", [
     (["implicit", "x.real", "--bounds", "0,0,0,1,1,1"], 3, "column 2: attribute access"),
     (["implicit", "__import__('os')", "--bounds", "0,0,0,1,1,1"], 3, "column 1: name '__import__'"),
-    (["implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "100000"], 3, "more than the limit"),
-    (["implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "20", "--max-cells", "100"], 3,
+    (["implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "100000"], 2, "more than the limit"),
+    (["implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "20", "--max-cells", "100"], 2,
      "limit of 100"),
     (["implicit", "x", "--bounds", "0,0,0,1,1"], 2, "expected 6 numbers"),
     (["implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "1.5"], 2, "whole numbers"),

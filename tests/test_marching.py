@@ -7,8 +7,9 @@ import pytest
 
 from meshtool.core.geometry import face_areas, signed_volume
 from meshtool.core.topology import EdgeTopology, topology_report
-from meshtool.errors import InputError, MeshtoolWarning
+from meshtool.errors import InputError, MeshtoolWarning, UsageError
 from meshtool.ops import marching
+from meshtool.ops.marching import tables as cell
 from meshtool.ops.marching import chain_segments, marching_cubes, marching_cubes_slabs, marching_squares
 
 
@@ -36,7 +37,7 @@ def _all_configurations():
     tables = marching.cube_tables()
     amb_mask, amb_rank, cfg_base, cfg_ntri, cfg_tris, cfg_ncentre, cfg_centre = tables
     for case in range(256):
-        faces = marching._ambiguous_faces(case)
+        faces = cell.ambiguous_faces(case)
         for bits in range(1 << len(faces)):
             decisions = {f: bool((bits >> r) & 1) for r, f in enumerate(faces)}
             cfg = cfg_base[case] + bits
@@ -48,7 +49,7 @@ def test_every_configuration_is_a_set_of_disks_bounded_by_its_face_segments():
     n_configs = 0
     for case, decisions, tris, ncentre in _all_configurations():
         n_configs += 1
-        segments = marching._face_segments(case, decisions)
+        segments = cell.face_segments(case, decisions)
         directed = [(t[q], t[(q + 1) % 3]) for t in tris for q in range(3)]
         assert len(set(directed)) == len(directed), (case, decisions)      # no edge twice the same way
         unpaired = sorted(d for d in directed if (d[1], d[0]) not in set(directed))
@@ -59,8 +60,8 @@ def test_every_configuration_is_a_set_of_disks_bounded_by_its_face_segments():
             if (a, b) in segments or a >= 12 or b >= 12:
                 continue
             # an interior edge never lies in a cell face
-            assert not (marching._EDGE_FACES[a] & marching._EDGE_FACES[b]), (case, decisions, a, b)
-        crossing = {e for e, (c0, c1) in enumerate(marching._EDGE_CORNERS)
+            assert not (cell.EDGE_FACES[a] & cell.EDGE_FACES[b]), (case, decisions, a, b)
+        crossing = {e for e, (c0, c1) in enumerate(cell.EDGE_CORNERS)
                     if ((case >> c0) & 1) != ((case >> c1) & 1)}
         used = {e for t in tris for e in t if e < 12}
         assert used == crossing
@@ -70,23 +71,23 @@ def test_every_configuration_is_a_set_of_disks_bounded_by_its_face_segments():
 
 def test_classic_table_equals_libigl_for_every_case():
     igl = pytest.importorskip("igl")
-    corners = marching._CORNER.astype(float)
+    corners = cell.CORNER.astype(float)
     grid = np.array([[x, y, z] for z in range(2) for y in range(2) for x in range(2)], float)
     mid = {tuple(((corners[a] + corners[b]) / 2).tolist()): e
-           for e, (a, b) in enumerate(marching._EDGE_CORNERS)}
+           for e, (a, b) in enumerate(cell.EDGE_CORNERS)}
     for case in range(256):
         vol = np.ones((2, 2, 2))
         for c in range(8):
             if (case >> c) & 1:
-                vol[tuple(marching._CORNER[c])] = -1.0
+                vol[tuple(cell.CORNER[c])] = -1.0
         V, F, _ = igl.marching_cubes(vol.ravel(order="F"), grid, 2, 2, 2, 0.0)
         theirs = sorted(tuple(np.roll(t, -int(np.argmin(t))).tolist())
                         for t in (np.array([mid[tuple(V[v].tolist())] for v in f]) for f in F))
         ours = sorted(tuple(np.roll(t, -int(np.argmin(t))).tolist())
-                      for t in (np.array([int(ch, 16) for ch in s]) for s in marching._CLASSIC[case].split()))
+                      for t in (np.array([int(ch, 16) for ch in s]) for s in cell.CLASSIC[case].split()))
         assert ours == theirs, case
         # and where no face is ambiguous meshtool uses exactly that table
-        if not marching._ambiguous_faces(case):
+        if not cell.ambiguous_faces(case):
             if case in (0, 255):   # all outside / all inside: nothing, and a warning that says so
                 with pytest.warns(MeshtoolWarning, match="^no triangles: the field is"):
                     m = marching_cubes(vol)
@@ -97,21 +98,21 @@ def test_classic_table_equals_libigl_for_every_case():
 
 def test_classic_table_equals_vtk_flying_edges_up_to_orientation():
     pv = pytest.importorskip("pyvista")
-    corners = marching._CORNER.astype(float)
+    corners = cell.CORNER.astype(float)
     mid = {tuple(((corners[a] + corners[b]) / 2).tolist()): e
-           for e, (a, b) in enumerate(marching._EDGE_CORNERS)}
+           for e, (a, b) in enumerate(cell.EDGE_CORNERS)}
     for case in range(1, 255):
         vol = np.ones((2, 2, 2))
         for c in range(8):
             if (case >> c) & 1:
-                vol[tuple(marching._CORNER[c])] = -1.0
+                vol[tuple(cell.CORNER[c])] = -1.0
         image = pv.ImageData(dimensions=(2, 2, 2))
         image.point_data["s"] = vol.ravel(order="F")
         contour = image.contour([0.0], scalars="s", method="flying_edges")
         points = np.asarray(contour.points, dtype=float)
         faces = contour.faces.reshape(-1, 4)[:, 1:]
         theirs = sorted(tuple(sorted(mid[tuple(points[v].tolist())] for v in f)) for f in faces)
-        ours = sorted(tuple(sorted(int(ch, 16) for ch in t)) for t in marching._CLASSIC[case].split())
+        ours = sorted(tuple(sorted(int(ch, 16) for ch in t)) for t in cell.CLASSIC[case].split())
         assert ours == theirs, case
 
 
@@ -264,8 +265,14 @@ def test_bad_volumes_are_input_errors():
     v[2, 3, 1] = np.nan
     with pytest.raises(InputError, match=r"not finite \(nan\) at \[2, 3, 1\]"):
         marching_cubes(v)
-    with pytest.raises(InputError, match="spacing"):
+    with pytest.raises(UsageError, match="spacing must be positive"):   # an option, exit 2
         marching_cubes(np.zeros((3, 3, 3)), spacing=(1, 0, 1))
+    with pytest.raises(UsageError, match="iso must be finite"):
+        marching_cubes(np.zeros((3, 3, 3)), iso=np.inf)
+    with pytest.raises(UsageError, match="iso must be a number, not 'half'"):
+        marching_squares(np.zeros((3, 3)), iso="half")
+    with pytest.raises(UsageError, match="origin needs 2 numbers, got 4"):
+        marching_squares(np.zeros((3, 3)), origin=(0, 0, 0, 0))
     with pytest.raises(InputError, match="must hold numbers"):
         marching_cubes(np.array([[["a", "b"]] * 2] * 2))
 

@@ -9,7 +9,7 @@
     iso         float: the surface is expr = iso; inside means expr < iso
     normals     bool: per-vertex unit normals from the formula's gradient (central differences
                 of the formula itself at each vertex), pointing outward (toward larger values)
-    max_cells   int: refuse (InputError) a grid of more cells than this before allocating it
+    max_cells   int: refuse (UsageError) a grid of more cells than this before allocating it
     returns     Mesh from marching_cubes (see meshtool.ops.marching), outward triangles; with no
                 triangles a warning gives the formula's range on the grid
 
@@ -23,10 +23,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import UsageError
 from ..mesh import Mesh
 from .expr import compile_expression
-from .marching import _check_finite, marching_cubes_slabs, slab_planes
+from .marching import check_finite, check_iso, marching_cubes_slabs, slab_planes
 
 DEFAULT_MAX_CELLS = 512 ** 3
 GRADIENT_STEP = 1e-3      # central-difference step, as a fraction of the grid spacing
@@ -34,27 +34,35 @@ _GRADIENT_CHUNK = 1 << 18  # vertices per gradient evaluation (7 points each)
 
 
 def grid_axes(bounds, resolution):
-    """(bounds (2, 3), shape (3,)) checked; raises InputError naming what is wrong."""
-    b = np.asarray(bounds, dtype=np.float64).ravel()
+    """(bounds (2, 3), shape (3,)) checked; raises UsageError naming what is wrong."""
+    b = _numbers(bounds, "bounds")
     if b.shape != (6,):
-        raise InputError(f"bounds need 6 numbers (x0,y0,z0,x1,y1,z1), got {len(b)}")
+        raise UsageError(f"bounds need 6 numbers (x0,y0,z0,x1,y1,z1), got {len(b)}")
     if not np.isfinite(b).all():
-        raise InputError("bounds must be finite")
+        raise UsageError("bounds must be finite")
     lo, hi = b[:3], b[3:]
     for axis, name in enumerate("xyz"):
         if not hi[axis] > lo[axis]:
-            raise InputError(f"bounds: {name}1 = {hi[axis]:g} must be larger than {name}0 = {lo[axis]:g}")
-    r = np.asarray(resolution).ravel()
+            raise UsageError(f"bounds: {name}1 = {hi[axis]:g} must be larger than {name}0 = {lo[axis]:g}")
+    r = _numbers(resolution, "resolution")
     if r.shape == (1,):
         r = np.repeat(r, 3)
     if r.shape != (3,):
-        raise InputError(f"resolution needs 1 or 3 numbers, got {len(r)}")
+        raise UsageError(f"resolution needs 1 or 3 numbers, got {len(r)}")
     if not all(float(v).is_integer() for v in r):
-        raise InputError(f"resolution must be whole numbers, got {','.join(map(str, r.tolist()))}")
+        raise UsageError(f"resolution must be whole numbers, got {','.join(map(str, r.tolist()))}")
     shape = tuple(int(v) for v in r)
     if min(shape) < 2:
-        raise InputError(f"resolution must be at least 2 points per axis, got {','.join(map(str, shape))}")
+        raise UsageError(f"resolution must be at least 2 points per axis, got {','.join(map(str, shape))}")
     return np.stack([lo, hi]), shape
+
+
+def _numbers(value, name):
+    """value as a flat float64 array; UsageError when it is not numbers."""
+    try:
+        return np.asarray(value, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise UsageError(f"{name} must be numbers, not {value!r}") from None
 
 
 def implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=DEFAULT_MAX_CELLS) -> Mesh:
@@ -62,12 +70,10 @@ def implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=DEFAULT
     box, shape = grid_axes(bounds, resolution)
     cells = (shape[0] - 1) * (shape[1] - 1) * (shape[2] - 1)
     if cells > max_cells:
-        raise InputError(f"the grid {shape[0]} x {shape[1]} x {shape[2]} has {cells:,} cells, more than "
+        raise UsageError(f"the grid {shape[0]} x {shape[1]} x {shape[2]} has {cells:,} cells, more than "
                          f"the limit of {int(max_cells):,} (max_cells, --max-cells): lower the resolution "
                          f"or raise the limit")
-    iso = float(iso)
-    if not np.isfinite(iso):
-        raise InputError("iso must be finite")
+    iso = check_iso(iso)
     spacing = (box[1] - box[0]) / (np.array(shape) - 1)
     origin = box[0]
     # grid coordinates as origin + index * spacing, the same formula the marcher uses for vertices
@@ -87,7 +93,7 @@ def implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=DEFAULT
         block = np.ascontiguousarray(expression.evaluate(x, y, z), dtype=np.float64)
         if first is not None:
             block = np.concatenate([first[None], block])
-        _check_finite(block, i0, where)
+        check_finite(block, i0, where)
         cache[i1] = block[-1].copy()
         return block
 
