@@ -216,11 +216,24 @@ def test_parse_tree_and_bad_type():
     "min(x, y, z, 0.5) + max(x, -y) + sqrt(x^2 + 1) * pi",
 ])
 def test_compiled_numpy_agrees_with_the_scalar_reference_interpreter(text):
-    from meshtool.refs.marching import scalar_value
+    from meshtool.refs.expr import reference_function
 
     rng = np.random.default_rng(3)
     pts = rng.uniform(-1.5, 1.5, (200, 3))
     e = compile_expression(text)
     ours = e.evaluate(pts[:, 0], pts[:, 1], pts[:, 2])
-    ref = np.array([scalar_value(e.tree, *p) for p in pts.tolist()])
+    at = reference_function(text)   # its own parser (Python's ast) and interpreter (math module)
+    ref = np.array([at(*p) for p in pts.tolist()])
     assert np.allclose(ours, ref, rtol=1e-13, atol=1e-13)
+
+
+def test_reference_interpreter_reads_powers_as_meshtool_does_and_runs_nothing_else():
+    from meshtool.refs.expr import reference_function
+
+    for text, value in (("2^3^2", 512.0), ("-2^2", -4.0), ("2^-1", 0.5), ("2**-1 * 4", 2.0),
+                        ("-x^2 + pi", math.pi - 9.0)):
+        assert reference_function(text)(3.0, 0.0, 0.0) == value
+        assert compile_expression(text).evaluate(3.0, 0.0, 0.0) == value
+    for text in ("x.real", "__import__('os')", "x[0]", "sin(x=1)"):
+        with pytest.raises(ValueError, match="not in the formula language"):
+            reference_function(text)(1.0, 2.0, 3.0)

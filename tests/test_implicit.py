@@ -326,3 +326,17 @@ def test_contour_of_a_mask_at_iso_0_says_use_half(tmp_path):
     assert err == ("meshtool: warning: no lines: the field ranges from 0 to 11 on the grid, and iso 20 is "
                    "above all of it, so everything is inside (inside: value < iso); choose an --iso between "
                    "0 and 11 (e.g. 5.5)\ncontour: 3x4 image, 0 lines (0 closed), 0 vertices\n")
+
+
+def test_contour_bad_grid_option_exits_2_and_a_bad_grid_in_the_file_exits_3(tmp_path):
+    pv = pytest.importorskip("pyvista")
+    np.save(tmp_path / "v.npy", np.arange(64.0).reshape(4, 4, 4) - 30)
+    code, text = run("contour", tmp_path / "v.npy", "--spacing", "1,0,1", "-o", tmp_path / "o.obj")
+    assert code == 2 and "spacing must be positive and finite, got 1.0,0.0,1.0" in text
+    code, text = run("contour", tmp_path / "v.npy", "--iso", "inf", "-o", tmp_path / "o.obj")
+    assert code == 2 and "iso must be finite" in text
+    image = pv.ImageData(dimensions=(4, 4, 4), spacing=(1, 0, 1))
+    image.point_data["f"] = np.arange(64.0) - 30
+    image.save(tmp_path / "bad.vti")
+    code, text = run("contour", tmp_path / "bad.vti", "-o", tmp_path / "o.obj")
+    assert code == 3 and f"{tmp_path / 'bad.vti'}: spacing must be positive and finite" in text

@@ -9,8 +9,8 @@ from meshtool.core.geometry import face_areas, signed_volume
 from meshtool.core.topology import EdgeTopology, topology_report
 from meshtool.errors import InputError, MeshtoolWarning, UsageError
 from meshtool.ops import marching
-from meshtool.ops.marching import tables as cell
 from meshtool.ops.marching import chain_segments, marching_cubes, marching_cubes_slabs, marching_squares
+from meshtool.ops.marching import tables as cell
 
 
 def _grid(n, lo=-1.5, hi=1.5):

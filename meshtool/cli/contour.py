@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ..errors import InputError
+from ..errors import InputError, UsageError
 from . import common
 
 
@@ -130,6 +130,11 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
                       f"({closed} closed), {len(mesh.positions)} vertices"
     except InputError as exc:
         raise exc.located(common.source_name(volume)) from None
+    except UsageError as exc:
+        from_file = {"spacing": spacing is file_spacing, "origin": origin is file_origin}
+        if from_file.get(str(exc).split()[0], False):   # the file's own grid is bad input, not an option
+            raise InputError(str(exc), common.source_name(volume)) from None
+        raise
     common.write_mesh(mesh, output, precision)
     common.report(summary)
     if crosscheck:

@@ -55,8 +55,10 @@ def command(expr, bounds, resolution, iso, normals, max_cells, output, precision
     common.report(f"implicit: grid {shape[0]}x{shape[1]}x{shape[2]}, {len(mesh.positions)} vertices, "
                   f"{mesh.n_faces} triangles" + (", normals from the gradient" if normals else ""))
     if crosscheck:
+        from ..ops.implicit import sample_grid
         from ..refs.marching import crosscheck_implicit
 
         with common.stage("crosschecking"):
-            results = crosscheck_implicit(expr, bounds, shape, iso, mesh)
+            volume, spacing, origin = sample_grid(expr, bounds, shape)
+            results = crosscheck_implicit(expr, volume, spacing, origin, iso, mesh)
         click.get_current_context().exit(common.print_crosscheck(results))

@@ -1,6 +1,8 @@
 """Implicit modelling: the zero set (iso set) of a formula in x, y, z as a triangle mesh.
 
     implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=512**3) -> Mesh
+    sample_grid(expr, bounds, resolution, max_points=300**3) -> (volume, spacing, origin)
+                the whole field on the same grid (for --crosscheck, which hands it to refs/)
 
     expr        str in the language of meshtool.ops.expr (negative inside, positive outside)
     bounds      (6,) x0, y0, z0, x1, y1, z1: the box sampled (x0 < x1, y0 < y1, z0 < z1)
@@ -104,6 +106,21 @@ def implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=DEFAULT
         mesh.normals = gradient_normals(expression, mesh, spacing * GRADIENT_STEP)
         mesh.corner_normal = mesh.corner_position.copy()
     return mesh
+
+
+def sample_grid(expr, bounds, resolution, max_points=300 ** 3):
+    """(volume float64 (nx, ny, nz), spacing (3,), origin (3,)): the formula on the grid implicit()
+    marches, held whole; UsageError beyond max_points grid points (checked before allocating)."""
+    expression = compile_expression(expr)
+    box, shape = grid_axes(bounds, resolution)
+    if np.prod(shape, dtype=np.float64) > max_points:
+        raise UsageError(f"--crosscheck samples the whole grid; {shape[0]}x{shape[1]}x{shape[2]} is more "
+                         f"than {max_points:,} points")
+    spacing = (box[1] - box[0]) / (np.array(shape) - 1)
+    origin = box[0]
+    x, y, z = (origin[d] + np.arange(shape[d]) * spacing[d] for d in range(3))
+    volume = expression.evaluate(x[:, None, None], y[None, :, None], z[None, None, :])
+    return np.ascontiguousarray(volume, dtype=np.float64), spacing, origin
 
 
 def gradient_normals(expression, mesh: Mesh, step) -> np.ndarray:

@@ -41,7 +41,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.rows import unique_rows, weld_directions, weld_rows
-from ..errors import warn
+from ..errors import UsageError, warn
 from ..mesh import Mesh
 
 LAYOUTS = ("multi", "single", "soup")
@@ -69,15 +69,15 @@ def convert_with_report(mesh: Mesh, index: str | None = None, weld: bool = False
     """(Mesh, report). report: {"positions"|"texcoords"|"normals": {"before", "after", "merged",
     "unused_dropped"}, "faces_dropped", "lines_dropped", "corners_removed", "layout"}."""
     if index not in (None, *LAYOUTS):
-        raise ValueError(f"index must be one of {', '.join(LAYOUTS)} (or None), not {index!r}")
+        raise UsageError(f"index must be one of {', '.join(LAYOUTS)} (or None), not {index!r}")
     if weld and index == "soup":
-        raise ValueError("weld merges vertices and soup separates them: choose one")
+        raise UsageError("weld merges vertices and soup separates them: choose one")
     for name, value in (("tolerance", tolerance), ("uv_tolerance", uv_tolerance),
                         ("normal_tolerance", normal_tolerance)):
         if not (value >= 0 and np.isfinite(value)):
-            raise ValueError(f"{name} must be a finite number >= 0, not {value!r}")
+            raise UsageError(f"{name} must be a finite number >= 0, not {value!r}")
         if value and not weld:
-            raise ValueError(f"{name} is a welding tolerance: it needs weld=True")
+            raise UsageError(f"{name} is a welding tolerance: it needs weld=True")
     report = {
         "layout": index,
         **{name: {"before": len(getattr(mesh, name)), "after": len(getattr(mesh, name)), "merged": 0,

@@ -36,7 +36,7 @@ import math
 import numpy as np
 
 from ..core.rows import unit_rows
-from ..errors import InputError
+from ..errors import InputError, UsageError
 from ..mesh import Mesh
 
 AXES = {"x": 0, "y": 1, "z": 2}
@@ -152,7 +152,7 @@ def compose(mesh: Mesh, steps) -> np.ndarray:
             current = transform_points(total, mesh.positions)
             step = center_matrix(current) if name == "center" else fit_matrix(current, *args)
         else:
-            raise ValueError(f"unknown transform step {name!r}")
+            raise UsageError(f"unknown transform step {name!r}")
         with np.errstate(over="ignore", invalid="ignore", under="ignore"):
             product = step @ total
         if not np.isfinite(product).all():

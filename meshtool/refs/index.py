@@ -11,9 +11,14 @@
     fan_triangles(face_start)                 int64 (sum(k - 2), 3) corner indices of a fan of
                                                    every polygon (corner 0, i, i + 1)
     rounding_digits(*arrays)                  decimals keeping x * 10**d inside int64
+    distinct_rows(X) -> (inverse, count)      exactly equal rows by np.unique(axis=0) (0.0 == -0.0)
+    greedy_clusters(X, tolerance) -> (inverse, first)   meshtool's welding definition (a row joins the
+                                                   earliest cluster whose first row is within the
+                                                   tolerance), computed here from scipy's cKDTree
     crosscheck_convert(mesh, tolerance, written)  list of print_crosscheck result dicts
 
-igl and trimesh are imported inside the functions (they are heavy).
+igl, trimesh and scipy are imported inside the functions (they are heavy). Nothing here uses
+meshtool's own rows or welding code (core.rows): the counts are recomputed with numpy.
 """
 
 from __future__ import annotations
@@ -38,6 +43,51 @@ def rounding_digits(*arrays) -> int:
     largest = max((float(np.abs(a).max()) for a in arrays if a is not None and a.size), default=1.0)
     room = 17 - math.ceil(math.log10(largest + 1.0))
     return int(max(0, min(12, room)))
+
+
+def distinct_rows(X: np.ndarray) -> tuple[np.ndarray, int]:
+    """(inverse (n,), count): rows of X (n, k) that are equal as numbers share an id (ids in
+    sorted-row order, not first occurrence; the count is what is compared)."""
+    X = np.asarray(X, dtype=np.float64)
+    if len(X) == 0:
+        return np.zeros(0, dtype=np.int64), 0
+    # + 0.0 turns -0.0 into 0.0, so the two compare (and sort) as the same number
+    _, inverse = np.unique(X.reshape(len(X), -1) + 0.0, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1).astype(np.int64)
+    return inverse, int(inverse.max()) + 1
+
+
+def greedy_clusters(X: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray]:
+    """(inverse (n,), first (U,)): in row order, a row joins the earliest cluster whose first row is
+    within `tolerance` (Euclidean, <=), else opens a new one; clusters in order of opening."""
+    from scipy.spatial import cKDTree
+
+    X = np.asarray(X, dtype=np.float64) + 0.0
+    n = len(X)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    # equal rows always share a cluster: work on the distinct rows, in order of first occurrence
+    _, first_row, inverse = np.unique(X, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first_row, kind="stable")
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order))
+    rows = first_row[order]              # distinct row k is X[rows[k]]
+    pairs = cKDTree(X[rows]).query_pairs(float(tolerance), output_type="ndarray")
+    cluster = np.arange(len(rows), dtype=np.int64)   # the opener (a distinct row) of each row's cluster
+    if len(pairs):
+        pairs = np.sort(pairs, axis=1)
+        pairs = pairs[np.lexsort((pairs[:, 0], pairs[:, 1]))]   # by the later row, then the earlier
+        later = pairs[:, 1]
+        starts = np.searchsorted(later, np.arange(len(rows) + 1))
+        opener = np.ones(len(rows), dtype=bool)
+        for k in np.unique(later):   # only rows with an earlier neighbour can join a cluster
+            earlier = pairs[starts[k]: starts[k + 1], 0]
+            earlier = earlier[opener[earlier]]
+            if len(earlier):
+                opener[k] = False
+                cluster[k] = earlier.min()
+    openers, cluster_number = np.unique(cluster, return_inverse=True)
+    return cluster_number.reshape(-1)[rank[inverse.reshape(-1)]], rows[openers]
 
 
 def igl_distinct_positions(positions: np.ndarray, epsilon: float = 0.0) -> int:
@@ -81,14 +131,12 @@ def crosscheck_convert(mesh, tolerance: float, written=None) -> list[dict]:
     `written`: the output mesh when it is the exact multi layout of `mesh`; its position count is
     compared too (when positions carry no w or colours, which igl does not know).
     """
-    from ..core.rows import unique_rows, weld_directions, weld_rows
-
     results = []
     positions = mesh.positions
-    p_inverse, p_first = unique_rows(positions)
+    p_inverse, n_positions = distinct_rows(positions)
     n_igl = igl_distinct_positions(positions, 0.0)
     results.append(_count_result("distinct positions (exact)", "igl.remove_duplicate_vertices",
-                                 len(p_first), n_igl))
+                                 n_positions, n_igl))
     if written is not None and mesh.position_w is None and mesh.colors is None:
         results.append(_count_result("positions written", "igl.remove_duplicate_vertices",
                                      len(written.positions), n_igl))
@@ -107,25 +155,26 @@ def crosscheck_convert(mesh, tolerance: float, written=None) -> list[dict]:
             key = [p_inverse[cp]]
             uv = normals = None
             if has_t:
-                key.append(unique_rows(mesh.texcoords)[0][ct])
+                key.append(distinct_rows(mesh.texcoords)[0][ct])
                 uv = mesh.texcoords[ct]
             if has_n:
-                key.append(weld_directions(mesh.normals, 0.0)[0][cn])
+                key.append(distinct_rows(mesh.normals)[0][cn])
                 normals = mesh.normals[cn]
-            ours = len(unique_rows(np.column_stack(key).astype(np.float64))[1])
+            ours = distinct_rows(np.column_stack(key).astype(np.float64))[1]
             theirs = trimesh_merged_vertices(corner_p, triangles, uv=uv, normals=normals)
             what = "distinct (position" + (", texcoord" if has_t else "") + (", normal" if has_n else "") \
                 + ") face corners"
             results.append(_count_result(what, "trimesh merge_vertices", ours, theirs))
     if tolerance > 0 and len(positions):
-        inverse, first = weld_rows(positions, tolerance)
+        inverse, first = greedy_clusters(positions, tolerance)
         moved = positions - positions[first[inverse]]
         deviation = float(np.sqrt(np.einsum("ij,ij->i", moved, moved)).max())
         n_grid = igl_distinct_positions(positions, tolerance)
         results.append({"what": "welded positions within tolerance of their inputs",
-                        "reference": "numpy distances", "deviation": deviation,
+                        "reference": "greedy clusters by scipy cKDTree, numpy distances",
+                        "deviation": deviation,
                         "tolerance": tolerance, "ok": deviation <= tolerance,
-                        "note": f"meshtool keeps {len(first)}; igl's grid snapping at epsilon "
+                        "note": f"the greedy definition keeps {len(first)}; igl's grid snapping at epsilon "
                                 f"{tolerance:g} keeps {n_grid} (a different definition)"})
     return results
 

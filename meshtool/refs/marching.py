@@ -5,9 +5,10 @@
         flying edges (pyvista contour)
     crosscheck_squares(image, iso, spacing, origin, mesh) -> list of result dicts
         against scikit-image's measure.find_contours
-    crosscheck_implicit(expr, bounds, shape, iso, mesh) -> list
-        the compiled formula against a scalar interpreter of its parse tree (math module) at
-        2000 grid points, then the grid sampled whole and crosscheck_marching
+    crosscheck_implicit(expr, volume, spacing, origin, iso, mesh) -> list
+        the field meshtool sampled (passed in as data) against an independent interpreter of the
+        formula (refs.expr: Python's ast, the math module) at 2000 grid points, then
+        crosscheck_marching on that field
 
 What is compared, and where the definitions differ:
 - libigl and VTK use the classic case table, whose vertices are the same as meshtool's (one per
@@ -33,6 +34,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .expr import reference_function
+from .topology import closed_triangles
+
 VERTEX_TOLERANCE = 1e-9
 RELATIVE_TOLERANCE = 1e-6
 SKIMAGE_TOLERANCE = 1e-3
@@ -53,14 +57,6 @@ def _area_volume(positions, triangles):
     area = 0.5 * np.sqrt(np.einsum("ij,ij->i", cross, cross)).sum()
     volume = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6.0
     return float(area), float(volume)
-
-
-def _closed(triangles) -> bool:
-    if len(triangles) == 0:
-        return False
-    e = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1)
-    _, counts = np.unique(e, axis=0, return_counts=True)
-    return bool((counts == 2).all())
 
 
 def _set_deviation(a, b):
@@ -157,244 +153,173 @@ def _edge_vertex_classes(positions, origin, spacing):
 
 
 def crosscheck_marching(volume, iso, spacing, origin, mesh):
-    import igl
-    import pyvista as pv
-    from skimage import measure
-
     volume = np.asarray(volume, dtype=np.float64)
-    spacing = np.asarray(spacing, dtype=np.float64)
-    origin = np.asarray(origin, dtype=np.float64)
-    shape = volume.shape
-    ours_v, ours_f = mesh.positions, mesh.triangles()
-    scale = max(1.0, float(np.abs(ours_v).max()) if len(ours_v) else 1.0)
-    ours_area, ours_volume = _area_volume(ours_v, ours_f)
-    ours_closed = _closed(ours_f)
-    amb = ambiguous_cells(volume, iso)
-    # libigl counts a value equal to iso as inside, meshtool (and VTK) as outside: the cells
-    # around such grid points may be triangulated differently (the vertices coincide either way)
-    tie = exact_cells(volume, iso)
-    special = np.unique(np.concatenate([amb, tie]), axis=0) if len(tie) else amb
-    cell_volume = float(np.prod(spacing))
-    results = []
-
-    on_edge, nudged = _edge_vertex_classes(ours_v, origin, spacing)
-    n_centre = int((~on_edge).sum())
-    compared = ours_v[on_edge & ~nudged]
-
-    # ---- libigl: grid points in x-fastest order
-    nx, ny, nz = shape
-    gi, gj, gk = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij")
-    grid = np.stack([g.ravel(order="F") for g in (gi, gj, gk)], axis=1) * spacing + origin
-    igl_v, igl_f, _ = igl.marching_cubes(volume.ravel(order="F"), grid, nx, ny, nz, float(iso))
-    igl_v = np.asarray(igl_v, dtype=np.float64)
-    igl_f = np.asarray(igl_f, dtype=np.int64)
-    igl_u = (igl_v - origin) / spacing
-    igl_at_point = (np.abs(igl_u - np.round(igl_u)) < 1e-7).all(axis=1)
-    igl_compared = igl_v[~igl_at_point] if nudged.any() else igl_v
-    note = []
-    if n_centre:
-        note.append(f"{n_centre} extra cell vertices of decider-resolved cells not compared")
-    if nudged.any():
-        note.append(f"{int(nudged.sum())} vertices nudged off grid points not compared")
-    results.append(_result("edge vertex positions", "libigl marching_cubes",
-                           _set_deviation(compared, igl_compared) / scale, VERTEX_TOLERANCE, "; ".join(note)))
-    # libigl keeps a vertex per edge even where several edges end on one grid point (a value at
-    # iso, or within rounding of it), and so makes zero-area triangles there; meshtool welds those
-    # vertices. Put libigl's triangles on meshtool's vertices (nearest) and drop the collapsed ones.
-    from scipy.spatial import cKDTree
-
-    if len(ours_v) and len(igl_f):
-        _, match = cKDTree(ours_v).query(igl_v)
-        mapped = match[igl_f]
-        a, b, c = mapped.T
-        mapped = mapped[(a != b) & (b != c) & (c != a)]
-    else:
-        mapped = np.zeros((0, 3), dtype=np.int64)
-    count_note = f"{len(ours_f)} vs {len(mapped)}"
-    if len(mapped) != len(igl_f):
-        count_note += (f"; libigl's {len(igl_f) - len(mapped)} triangles collapsed on grid points at iso "
-                       "not counted")
-    if len(special):
-        count_note += (f"; {len(amb)} cells with an ambiguous face and {len(tie)} cells at grid points "
-                       "exactly at iso may differ (allowance 12 each)")
-    results.append(_result("triangle count", "libigl marching_cubes", abs(len(ours_f) - len(mapped)),
-                           12 * len(special), count_note))
-    if not nudged.any() and n_centre == 0 and len(ours_f):
-        outside_special = _not_in_cells(ours_v, ours_f, special, origin, spacing, shape)
-        ours_set = {tuple(np.roll(t, -int(np.argmin(t)))) for t in ours_f[outside_special]}
-        outside_special = _not_in_cells(ours_v, mapped, special, origin, spacing, shape)
-        igl_set = {tuple(np.roll(t, -int(np.argmin(t)))) for t in mapped[outside_special]}
-        tri_note = "deviation: triangles found in only one of the two"
-        if len(special):
-            tri_note += f"; those in the {len(special)} cells above not compared"
-        results.append(_result("oriented triangles", "libigl marching_cubes", len(ours_set ^ igl_set), 0,
-                               tri_note))
-
-    # ---- area and volume: libigl, VTK flying edges, scikit-image
+    g = _Grid(volume, float(iso), np.asarray(spacing, dtype=np.float64), np.asarray(origin, dtype=np.float64),
+              mesh)
+    results, igl_v, igl_f = _libigl_results(g)
     references = [("libigl marching_cubes", igl_v, igl_f, False, RELATIVE_TOLERANCE, "")]
-    image = pv.ImageData(dimensions=shape, spacing=tuple(spacing), origin=tuple(origin))
-    image.point_data["values"] = volume.ravel(order="F")
-    contour = image.contour([float(iso)], scalars="values", method="flying_edges")
-    vtk_v = np.asarray(contour.points, dtype=np.float64)
-    vtk_f = (contour.faces.reshape(-1, 4)[:, 1:].astype(np.int64) if contour.n_cells
-             else np.zeros((0, 3), np.int64))
-    results.append(_result("vertex positions", "VTK flying edges (float32 points)",
-                           _set_deviation(compared, vtk_v[~_at_points(vtk_v, origin, spacing)]
-                                          if nudged.any() else vtk_v) / scale,
-                           1e-6, "; ".join(note)))
-    references.append(("VTK flying edges", vtk_v, vtk_f, True, RELATIVE_TOLERANCE,
-                       "float32 points, faces toward decreasing values (volume in absolute value)"))
-    if min(shape) >= 2:
-        sk_v, sk_f, _, _ = measure.marching_cubes(volume, float(iso), spacing=tuple(spacing),
-                                                  method="lewiner")
-        sk_v = np.asarray(sk_v, dtype=np.float64) + origin
-        references.append(("scikit-image marching_cubes (lewiner)", sk_v, np.asarray(sk_f, np.int64), True,
-                           SKIMAGE_TOLERANCE, "other quad diagonals, float32 vertices"))
-    for name, rv, rf, absolute, tol, why in references:
-        area, vol = _area_volume(rv, rf)
-        extra_area = (_area_in_cells(ours_v, ours_f, special, origin, spacing, shape)
-                      + _area_in_cells(rv, rf, special, origin, spacing, shape))
-        notes = [why] if why else []
-        if len(special):
-            notes.append(f"{len(amb)} ambiguous cells and {len(tie)} cells at exact-iso points allowed for")
-        rel = abs(area - ours_area) / max(ours_area, 1e-300)
-        results.append(_result("surface area", name, rel, tol + extra_area / max(ours_area, 1e-300),
-                               "; ".join(notes)))
-        if ours_closed and _closed(rf):
-            theirs = abs(vol) if absolute else vol
-            mine = abs(ours_volume) if absolute else ours_volume
-            rel = abs(theirs - mine) / max(abs(mine), 1e-300)
-            results.append(_result("enclosed volume", name, rel,
-                                   tol + len(special) * cell_volume / max(abs(mine), 1e-300),
-                                   "; ".join(notes)))
-    if not ours_closed:
+    vtk_result, others = _vtk_and_skimage(g)
+    results.append(vtk_result)
+    references += others
+    results += _area_volume_results(g, references)
+    if not g.ours_closed:
         results[-1]["note"] = (results[-1]["note"] + "; " if results[-1]["note"] else "") + \
             "surface open at the grid's border: volumes not compared"
     return results
 
 
-def _at_points(v, origin, spacing):
+class _Grid:
+    """What every reference of crosscheck_marching compares against: meshtool's mesh, its area,
+    volume and closedness, the cells allowed to differ, the vertices compared."""
+
+    def __init__(self, volume, iso, spacing, origin, mesh):
+        self.volume, self.iso, self.spacing, self.origin = volume, iso, spacing, origin
+        self.shape = volume.shape
+        self.ours_v, self.ours_f = mesh.positions, mesh.triangles()
+        self.scale = max(1.0, float(np.abs(self.ours_v).max()) if len(self.ours_v) else 1.0)
+        self.ours_area, self.ours_volume = _area_volume(self.ours_v, self.ours_f)
+        self.ours_closed = closed_triangles(self.ours_f)
+        self.amb = ambiguous_cells(volume, iso)
+        # libigl counts a value equal to iso as inside, meshtool (and VTK) as outside: the cells
+        # around such grid points may be triangulated differently (the vertices coincide either way)
+        self.tie = exact_cells(volume, iso)
+        self.special = np.unique(np.concatenate([self.amb, self.tie]), axis=0) if len(self.tie) else self.amb
+        on_edge, self.nudged = _edge_vertex_classes(self.ours_v, origin, spacing)
+        self.n_centre = int((~on_edge).sum())
+        self.compared = self.ours_v[on_edge & ~self.nudged]
+        note = []
+        if self.n_centre:
+            note.append(f"{self.n_centre} extra cell vertices of decider-resolved cells not compared")
+        if self.nudged.any():
+            note.append(f"{int(self.nudged.sum())} vertices nudged off grid points not compared")
+        self.vertex_note = "; ".join(note)
+
+    def not_special(self, positions, triangles):
+        return _not_in_cells(positions, triangles, self.special, self.origin, self.spacing, self.shape)
+
+
+def _libigl_results(g):
+    """(results, igl_v, igl_f): vertices, triangle count and oriented triangles against libigl."""
+    import igl
+    from scipy.spatial import cKDTree
+
+    nx, ny, nz = g.shape   # libigl: grid points in x-fastest order
+    gi, gj, gk = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij")
+    grid = np.stack([a.ravel(order="F") for a in (gi, gj, gk)], axis=1) * g.spacing + g.origin
+    igl_v, igl_f, _ = igl.marching_cubes(g.volume.ravel(order="F"), grid, nx, ny, nz, g.iso)
+    igl_v = np.asarray(igl_v, dtype=np.float64)
+    igl_f = np.asarray(igl_f, dtype=np.int64)
+    igl_compared = igl_v[~_at_points(igl_v, g.origin, g.spacing, 1e-7)] if g.nudged.any() else igl_v
+    results = [_result("edge vertex positions", "libigl marching_cubes",
+                       _set_deviation(g.compared, igl_compared) / g.scale, VERTEX_TOLERANCE, g.vertex_note)]
+    # libigl keeps a vertex per edge even where several edges end on one grid point (a value at
+    # iso, or within rounding of it), and so makes zero-area triangles there; meshtool welds those
+    # vertices. Put libigl's triangles on meshtool's vertices (nearest) and drop the collapsed ones.
+    if len(g.ours_v) and len(igl_f):
+        _, match = cKDTree(g.ours_v).query(igl_v)
+        mapped = match[igl_f]
+        a, b, c = mapped.T
+        mapped = mapped[(a != b) & (b != c) & (c != a)]
+    else:
+        mapped = np.zeros((0, 3), dtype=np.int64)
+    count_note = f"{len(g.ours_f)} vs {len(mapped)}"
+    if len(mapped) != len(igl_f):
+        count_note += (f"; libigl's {len(igl_f) - len(mapped)} triangles collapsed on grid points at iso "
+                       "not counted")
+    if len(g.special):
+        count_note += (f"; {len(g.amb)} cells with an ambiguous face and {len(g.tie)} cells at grid points "
+                       "exactly at iso may differ (allowance 12 each)")
+    results.append(_result("triangle count", "libigl marching_cubes", abs(len(g.ours_f) - len(mapped)),
+                           12 * len(g.special), count_note))
+    if not g.nudged.any() and g.n_centre == 0 and len(g.ours_f):
+        ours_set = _rotated_set(g.ours_f[g.not_special(g.ours_v, g.ours_f)])
+        igl_set = _rotated_set(mapped[g.not_special(g.ours_v, mapped)])
+        tri_note = "deviation: triangles found in only one of the two"
+        if len(g.special):
+            tri_note += f"; those in the {len(g.special)} cells above not compared"
+        results.append(_result("oriented triangles", "libigl marching_cubes", len(ours_set ^ igl_set), 0,
+                               tri_note))
+    return results, igl_v, igl_f
+
+
+def _rotated_set(triangles):
+    """The triangles as a set of tuples, each rotated to start at its smallest vertex."""
+    return {tuple(np.roll(t, -int(np.argmin(t)))) for t in triangles}
+
+
+def _vtk_and_skimage(g):
+    """(VTK vertex result, [(name, V, F, volume in absolute value, tolerance, note)])."""
+    import pyvista as pv
+    from skimage import measure
+
+    image = pv.ImageData(dimensions=g.shape, spacing=tuple(g.spacing), origin=tuple(g.origin))
+    image.point_data["values"] = g.volume.ravel(order="F")
+    contour = image.contour([g.iso], scalars="values", method="flying_edges")
+    vtk_v = np.asarray(contour.points, dtype=np.float64)
+    vtk_f = (contour.faces.reshape(-1, 4)[:, 1:].astype(np.int64) if contour.n_cells
+             else np.zeros((0, 3), np.int64))
+    theirs = vtk_v[~_at_points(vtk_v, g.origin, g.spacing)] if g.nudged.any() else vtk_v
+    vertex_result = _result("vertex positions", "VTK flying edges (float32 points)",
+                            _set_deviation(g.compared, theirs) / g.scale, 1e-6, g.vertex_note)
+    references = [("VTK flying edges", vtk_v, vtk_f, True, RELATIVE_TOLERANCE,
+                   "float32 points, faces toward decreasing values (volume in absolute value)")]
+    if min(g.shape) >= 2:
+        sk_v, sk_f, _, _ = measure.marching_cubes(g.volume, g.iso, spacing=tuple(g.spacing), method="lewiner")
+        sk_v = np.asarray(sk_v, dtype=np.float64) + g.origin
+        references.append(("scikit-image marching_cubes (lewiner)", sk_v, np.asarray(sk_f, np.int64), True,
+                           SKIMAGE_TOLERANCE, "other quad diagonals, float32 vertices"))
+    return vertex_result, references
+
+
+def _area_volume_results(g, references):
+    """Surface area and (when both are closed) enclosed volume against each reference."""
+    results = []
+    cell_volume = float(np.prod(g.spacing))
+    for name, rv, rf, absolute, tol, why in references:
+        area, vol = _area_volume(rv, rf)
+        extra_area = (_area_in_cells(g.ours_v, g.ours_f, g.special, g.origin, g.spacing, g.shape)
+                      + _area_in_cells(rv, rf, g.special, g.origin, g.spacing, g.shape))
+        notes = [why] if why else []
+        if len(g.special):
+            notes.append(f"{len(g.amb)} ambiguous cells and {len(g.tie)} cells at exact-iso points "
+                         "allowed for")
+        rel = abs(area - g.ours_area) / max(g.ours_area, 1e-300)
+        results.append(_result("surface area", name, rel, tol + extra_area / max(g.ours_area, 1e-300),
+                               "; ".join(notes)))
+        if g.ours_closed and closed_triangles(rf):
+            theirs = abs(vol) if absolute else vol
+            mine = abs(g.ours_volume) if absolute else g.ours_volume
+            rel = abs(theirs - mine) / max(abs(mine), 1e-300)
+            results.append(_result("enclosed volume", name, rel,
+                                   tol + len(g.special) * cell_volume / max(abs(mine), 1e-300),
+                                   "; ".join(notes)))
+    return results
+
+
+def _at_points(v, origin, spacing, tolerance=1e-6):
     u = (v - origin) / spacing
-    return (np.abs(u - np.round(u)) < 1e-6).all(axis=1)
+    return (np.abs(u - np.round(u)) < tolerance).all(axis=1)
 
 
-_SHAPE_PARAMETERS = {"sphere": 1, "box": 3, "torus": 2, "cylinder": 2}
-
-
-def scalar_value(node, x, y, z):
-    """The parse tree's value at one point, by a plain interpreter over Python floats and the math
-    module: written apart from ops/expr.py's numpy compilation (no constant folding, no fast paths,
-    its own shape formulas), so that the two agree only if both are right."""
-    import math
-
-    def ev(n):
-        return scalar_value(n, x, y, z)
-
-    if node.kind == "num":
-        return float(node.value)
-    if node.kind == "var":
-        return {"x": x, "y": y, "z": z}[node.name]
-    if node.kind == "neg":
-        return -ev(node.args[0])
-    if node.kind in ("add", "mul"):
-        out = ev(node.args[0])
-        for op, arg in zip(node.name, node.args[1:], strict=True):
-            v = ev(arg)
-            if op == "+":
-                out += v
-            elif op == "-":
-                out -= v
-            elif op == "*":
-                out *= v
-            else:
-                out = _divide(out, v)
-        return out
-    if node.kind == "^":
-        return _power(ev(node.args[0]), ev(node.args[1]))
-    a = [ev(n) for n in node.args]
-    name = node.name
-    if name in _SHAPE_PARAMETERS:
-        params, centre = a, (0.0, 0.0, 0.0)
-        if len(a) == _SHAPE_PARAMETERS[name] + 3:
-            centre, params = a[:3], a[3:]
-        px, py, pz = x - centre[0], y - centre[1], z - centre[2]
-        if name == "sphere":
-            return math.sqrt(px * px + py * py + pz * pz) - params[0]
-        if name == "torus":
-            return math.hypot(math.hypot(px, py) - params[0], pz) - params[1]
-        if name == "box":
-            q = [abs(px) - params[0], abs(py) - params[1], abs(pz) - params[2]]
-            return math.sqrt(sum(max(c, 0.0) ** 2 for c in q)) + min(max(q), 0.0)
-        qr, qz = math.hypot(px, py) - params[0], abs(pz) - params[1]   # cylinder
-        return math.hypot(max(qr, 0.0), max(qz, 0.0)) + min(max(qr, qz), 0.0)
-    if name in ("smooth_union", "smin", "smooth_intersection", "smax"):
-        sign = 1.0 if name in ("smooth_union", "smin") else -1.0
-        p, q, k = sign * a[0], sign * a[1], max(a[2], 1e-300)
-        h = min(max(0.5 + 0.5 * (q - p) / k, 0.0), 1.0)
-        return sign * (q * (1 - h) + p * h - k * h * (1 - h))
-    one = {"abs": abs, "sqrt": lambda v: math.sqrt(v) if v >= 0 else math.nan,
-           "exp": lambda v: math.exp(v) if v < 709.0 else math.inf,
-           "log": lambda v: math.log(v) if v > 0 else (-math.inf if v == 0 else math.nan),
-           "sin": math.sin, "cos": math.cos, "tan": math.tan, "floor": math.floor}
-    if name in one:
-        return float(one[name](a[0]))
-    if name == "atan2":
-        return math.atan2(a[0], a[1])
-    if name == "min":
-        return min(a)
-    if name == "max":
-        return max(a)
-    if name == "clamp":
-        return min(max(a[0], a[1]), a[2])
-    raise ValueError(f"unknown function {name}")
-
-
-def _divide(a, b):
-    import math
-
-    if b == 0:
-        return math.nan if a == 0 or a != a else math.copysign(math.inf, a) * math.copysign(1.0, b)
-    return a / b
-
-
-def _power(a, b):
-    import math
-
-    try:
-        r = a ** b
-    except OverflowError:
-        return math.inf
-    except ZeroDivisionError:
-        return math.inf
-    return math.nan if isinstance(r, complex) else float(r)
-
-
-def crosscheck_implicit(expr, bounds, shape, iso, mesh, max_points=300 ** 3, samples=2000):
-    from ..errors import InputError
-    from ..ops.expr import compile_expression
-
-    shape = tuple(int(n) for n in shape)
-    if np.prod(shape) > max_points:
-        raise InputError(f"--crosscheck samples the whole grid; {shape[0]}x{shape[1]}x{shape[2]} is more "
-                         f"than {max_points:,} points")
-    b = np.asarray(bounds, dtype=np.float64)
-    spacing = (b[3:] - b[:3]) / (np.array(shape) - 1)
-    axes = [b[d] + np.arange(shape[d]) * spacing[d] for d in range(3)]
-    x, y, z = np.meshgrid(*axes, indexing="ij")
-    expression = compile_expression(expr)
-    volume = np.ascontiguousarray(expression.evaluate(x, y, z))
-    # the compiled formula against a plain scalar interpreter of the same parse tree
+def crosscheck_implicit(expr, volume, spacing, origin, iso, mesh, samples=2000):
+    """The field meshtool sampled (volume (nx, ny, nz), at origin + (i, j, k) * spacing) against
+    an independent evaluator of the formula (refs.expr, Python's ast and the math module) at
+    `samples` grid points, then crosscheck_marching on that field."""
+    volume = np.asarray(volume, dtype=np.float64)
+    spacing = np.asarray(spacing, dtype=np.float64)
+    origin = np.asarray(origin, dtype=np.float64)
+    reference_at = reference_function(expr)
     rng = np.random.default_rng(0)
     pick = rng.integers(0, volume.size, min(samples, volume.size))
-    i, j, k = np.unravel_index(pick, volume.shape)
-    reference = np.array([scalar_value(expression.tree, float(axes[0][a]), float(axes[1][c]),
-                                       float(axes[2][d])) for a, c, d in zip(i, j, k, strict=True)])
-    ours = volume[i, j, k]
+    index = np.stack(np.unravel_index(pick, volume.shape), axis=1)
+    points = origin + index * spacing
+    reference = np.array([reference_at(*p) for p in points.tolist()])
+    ours = volume[tuple(index.T)]
     scale = np.maximum(1.0, np.abs(reference))
     deviation = float(np.max(np.abs(ours - reference) / scale)) if len(pick) else 0.0
-    results = [_result("field values", f"a scalar interpreter (math module) at {len(pick)} grid points",
-                       deviation, 1e-12)]
-    return results + crosscheck_marching(volume, iso, spacing, b[:3], mesh)
+    results = [_result("field values", f"a scalar interpreter (Python ast, math module) at {len(pick)} "
+                       "grid points", deviation, 1e-12)]
+    return results + crosscheck_marching(volume, iso, spacing, origin, mesh)
 
 
 def crosscheck_squares(image, iso, spacing, origin, mesh):

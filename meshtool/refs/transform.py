@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .topology import closed
+
 
 def reference_positions(positions: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """(V, 3): [p 1] M^T in homogeneous coordinates, divided by the fourth component."""
@@ -30,19 +32,6 @@ def reference_normals(normals: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     out = np.divide(out, big, out=np.zeros_like(out), where=big > 0)
     length = np.linalg.norm(out, axis=1, keepdims=True)
     return np.divide(out, length, out=np.zeros_like(out), where=length > 0)
-
-
-def _closed(mesh) -> bool:
-    """Every undirected edge between positions is used by exactly two face sides."""
-    if mesh.n_faces == 0:
-        return False
-    cp = mesh.corner_position
-    start = mesh.face_start
-    nxt = np.arange(1, len(cp) + 1)
-    nxt[start[1:] - 1] = start[:-1]
-    edges = np.sort(np.stack([cp, cp[nxt]], axis=1), axis=1)
-    _, counts = np.unique(edges, axis=0, return_counts=True)
-    return bool((counts == 2).all())
 
 
 def _volume(mesh) -> float:
@@ -77,7 +66,7 @@ def crosscheck_transform(mesh, result, matrix) -> list[dict]:
         out.append({"what": "normals", "reference": "numpy solve(A^T, n), normalized",
                     "deviation": deviation, "tolerance": 1e-12, "ok": deviation <= 1e-12})
     affine = bool((matrix[3] == [0, 0, 0, 1]).all())
-    if affine and _closed(mesh):
+    if affine and closed(mesh.face_start, mesh.corner_position):
         before, after = _volume(mesh), _volume(result)
         expected = abs(np.linalg.det(matrix[:3, :3])) * before
         deviation = abs(after - expected) / max(abs(expected), 1e-300)

@@ -48,5 +48,5 @@ from .squares import chain_segments, marching_squares
 from .tables import configuration_triangles, cube_tables, square_tables
 
 __all__ = ["chain_segments", "check_finite", "check_grid_args", "check_iso", "configuration_triangles",
-           "cube_tables", "empty_result_message", "marching_cubes", "marching_cubes_slabs", "marching_squares",
-           "slab_planes", "square_tables"]
+           "cube_tables", "empty_result_message", "marching_cubes", "marching_cubes_slabs",
+           "marching_squares", "slab_planes", "square_tables"]
