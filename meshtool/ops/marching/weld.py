@@ -81,5 +81,12 @@ def _bad_weld_points(triangles, point_of):
 
 
 def triangle_mesh(positions, triangles) -> Mesh:
-    """A Mesh of the triangles (T, 3) over positions (V, 3), no other attributes."""
-    return Mesh.from_triangles(np.ascontiguousarray(positions, dtype=np.float64), triangles)
+    """A Mesh of the triangles (T, 3) over positions (V, 3), no other attributes; the arrays are
+    used as they are (Mesh.from_triangles would copy the triangles once more)."""
+    nf, nc = len(triangles), 3 * len(triangles)
+    return Mesh(positions=np.ascontiguousarray(positions, dtype=np.float64),
+                face_start=np.arange(0, nc + 1, 3, dtype=np.int64),
+                corner_position=np.ascontiguousarray(triangles, dtype=np.int64).reshape(-1),
+                corner_texcoord=np.full(nc, -1, np.int64), corner_normal=np.full(nc, -1, np.int64),
+                face_object=np.full(nf, -1, np.int32), face_group=np.full(nf, -1, np.int32),
+                face_material=np.full(nf, -1, np.int32), face_smoothing=np.zeros(nf, np.int32))
