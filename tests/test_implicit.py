@@ -11,7 +11,7 @@ from click.testing import CliRunner
 from meshtool.cli import main
 from meshtool.core.geometry import face_areas
 from meshtool.core.topology import topology_report
-from meshtool.errors import InputError, MeshtoolWarning
+from meshtool.errors import InputError, MeshtoolWarning, UsageError
 from meshtool.ops.implicit import implicit
 from meshtool.ops.marching import marching_cubes
 
@@ -96,21 +96,28 @@ def test_iso_and_resolution_forms():
 
 
 def test_limits_and_bad_arguments():
-    with pytest.raises(InputError, match=r"has 999,997,000,002,999,999 cells, more than the limit of "
+    with pytest.raises(UsageError, match=r"has 999,997,000,002,999,999 cells, more than the limit of "
                                          r"134,217,728"):
         implicit("x", (0, 0, 0, 1, 1, 1), 1000000)      # refused before allocating anything
-    with pytest.raises(InputError, match="more than the limit of 1,000"):
+    with pytest.raises(UsageError, match="more than the limit of 1,000"):
         implicit("x", (0, 0, 0, 1, 1, 1), 12, max_cells=1000)
-    with pytest.raises(InputError, match="x1 = 0 must be larger than x0 = 1"):
+    with pytest.raises(UsageError, match="x1 = 0 must be larger than x0 = 1"):
         implicit("x", (1, 0, 0, 0, 1, 1), 8)
-    with pytest.raises(InputError, match="6 numbers"):
+    with pytest.raises(UsageError, match="6 numbers"):
         implicit("x", (0, 0, 0, 1, 1), 8)
-    with pytest.raises(InputError, match="at least 2"):
+    with pytest.raises(UsageError, match="at least 2"):
         implicit("x", (0, 0, 0, 1, 1, 1), (8, 1, 8))
     with pytest.raises(InputError, match=r"not finite \(nan\) at x=-1, y=0, z=0"):
         implicit("sqrt(x) - 0.5", (-1, 0, 0, 1, 1, 1), 9)
     with pytest.raises(InputError, match="column 2"):
         implicit("x.y", BOX, 8)
+    # option values are UsageErrors (exit 2, also ValueErrors); bad formulas and fields InputErrors
+    with pytest.raises(UsageError, match="iso must be finite"):
+        implicit("x", BOX, 8, iso=float("nan"))
+    with pytest.raises(ValueError, match="resolution must be whole numbers, got 7.5"):
+        implicit("x", BOX, 7.5)
+    with pytest.raises(UsageError, match="bounds must be numbers, not 'box'"):
+        implicit("x", "box", 8)
 
 
 # ------------------------------------------------------------------------------- command line
@@ -136,8 +143,8 @@ def test_cli_implicit_writes_a_watertight_obj(tmp_path):
 @pytest.mark.parametrize("args, code, fragment", [
     (["implicit", "x.real", "--bounds", "0,0,0,1,1,1"], 3, "column 2: attribute access"),
     (["implicit", "__import__('os')", "--bounds", "0,0,0,1,1,1"], 3, "column 1: name '__import__'"),
-    (["implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "100000"], 3, "more than the limit"),
-    (["implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "20", "--max-cells", "100"], 3,
+    (["implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "100000"], 2, "more than the limit"),
+    (["implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "20", "--max-cells", "100"], 2,
      "limit of 100"),
     (["implicit", "x", "--bounds", "0,0,0,1,1"], 2, "expected 6 numbers"),
     (["implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "1.5"], 2, "whole numbers"),
@@ -319,3 +326,17 @@ def test_contour_of_a_mask_at_iso_0_says_use_half(tmp_path):
     assert err == ("meshtool: warning: no lines: the field ranges from 0 to 11 on the grid, and iso 20 is "
                    "above all of it, so everything is inside (inside: value < iso); choose an --iso between "
                    "0 and 11 (e.g. 5.5)\ncontour: 3x4 image, 0 lines (0 closed), 0 vertices\n")
+
+
+def test_contour_bad_grid_option_exits_2_and_a_bad_grid_in_the_file_exits_3(tmp_path):
+    pv = pytest.importorskip("pyvista")
+    np.save(tmp_path / "v.npy", np.arange(64.0).reshape(4, 4, 4) - 30)
+    code, text = run("contour", tmp_path / "v.npy", "--spacing", "1,0,1", "-o", tmp_path / "o.obj")
+    assert code == 2 and "spacing must be positive and finite, got 1.0,0.0,1.0" in text
+    code, text = run("contour", tmp_path / "v.npy", "--iso", "inf", "-o", tmp_path / "o.obj")
+    assert code == 2 and "iso must be finite" in text
+    image = pv.ImageData(dimensions=(4, 4, 4), spacing=(1, 0, 1))
+    image.point_data["f"] = np.arange(64.0) - 30
+    image.save(tmp_path / "bad.vti")
+    code, text = run("contour", tmp_path / "bad.vti", "-o", tmp_path / "o.obj")
+    assert code == 3 and f"{tmp_path / 'bad.vti'}: spacing must be positive and finite" in text

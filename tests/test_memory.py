@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from meshtool.errors import InputError
+from meshtool.errors import UsageError
 from meshtool.mesh import Mesh
 from meshtool.obj import format_obj, parse_obj
 from meshtool.ops.implicit import implicit
@@ -143,7 +143,7 @@ def test_implicit_refuses_a_grid_whose_slab_does_not_fit(meshtool_cli, tmp_path)
                r"max_cells \(--max-cells\) 134,217,728 allows")
     tracemalloc.start()
     try:
-        with pytest.raises(InputError, match=message):
+        with pytest.raises(UsageError, match=message):
             implicit("x^2 + y^2 + z^2 - 1", (-1, -1, -1, 1, 1, 1), (2, 11586, 11586))
         peak = tracemalloc.get_traced_memory()[1]
     finally:
@@ -152,6 +152,6 @@ def test_implicit_refuses_a_grid_whose_slab_does_not_fit(meshtool_cli, tmp_path)
     out = tmp_path / "never.obj"
     code, _, err = meshtool_cli("implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "2,11586,11586",
                                 "-o", out)
-    assert code == 3 and "needs about 12.0 GiB at once" in err and not out.exists()
+    assert code == 2 and "needs about 12.0 GiB at once" in err and not out.exists()
     # a small limit still lets small grids through (slabs of the usual million cells always fit)
     assert implicit("x^2 + y^2 + z^2 - 0.5", (-1, -1, -1, 1, 1, 1), 8, max_cells=1000).n_faces == 188

@@ -1,6 +1,8 @@
 """Implicit modelling: the zero set (iso set) of a formula in x, y, z as a triangle mesh.
 
     implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=512**3) -> Mesh
+    sample_grid(expr, bounds, resolution, max_points=300**3) -> (volume, spacing, origin)
+                the whole field on the same grid (for --crosscheck, which hands it to refs/)
 
     expr        str in the language of meshtool.ops.expr (negative inside, positive outside)
     bounds      (6,) x0, y0, z0, x1, y1, z1: the box sampled (x0 < x1, y0 < y1, z0 < z1)
@@ -9,7 +11,7 @@
     iso         float: the surface is expr = iso; inside means expr < iso
     normals     bool: per-vertex unit normals from the formula's gradient (central differences
                 of the formula itself at each vertex), pointing outward (toward larger values)
-    max_cells   int: refuse (InputError), before allocating anything, a grid of more cells than
+    max_cells   int: refuse (UsageError), before allocating anything, a grid of more cells than
                 this, or one whose slab (below) needs more than slab_budget(max_cells) bytes
     returns     Mesh from marching_cubes (see meshtool.ops.marching), outward triangles; with no
                 triangles a warning gives the formula's range on the grid
@@ -27,10 +29,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import UsageError
 from ..mesh import Mesh
 from .expr import compile_expression
-from .marching import _check_finite, marching_cubes_slabs, slab_planes
+from .marching import check_finite, check_iso, marching_cubes_slabs, slab_planes
 
 DEFAULT_MAX_CELLS = 512 ** 3
 GRADIENT_STEP = 1e-3      # central-difference step, as a fraction of the grid spacing
@@ -50,7 +52,7 @@ def check_slab_memory(shape, max_cells) -> None:
     need = planes * shape[1] * shape[2] * SLAB_BYTES_PER_POINT
     budget = slab_budget(max_cells)
     if need > budget:
-        raise InputError(
+        raise UsageError(
             f"the grid {shape[0]} x {shape[1]} x {shape[2]} needs about {need / 2 ** 30:.1f} GiB at once "
             f"({planes} planes of {shape[1]} x {shape[2]} points are marched together, about "
             f"{SLAB_BYTES_PER_POINT} bytes per point), more than the {budget / 2 ** 30:.2f} GiB that "
@@ -59,27 +61,35 @@ def check_slab_memory(shape, max_cells) -> None:
 
 
 def grid_axes(bounds, resolution):
-    """(bounds (2, 3), shape (3,)) checked; raises InputError naming what is wrong."""
-    b = np.asarray(bounds, dtype=np.float64).ravel()
+    """(bounds (2, 3), shape (3,)) checked; raises UsageError naming what is wrong."""
+    b = _numbers(bounds, "bounds")
     if b.shape != (6,):
-        raise InputError(f"bounds need 6 numbers (x0,y0,z0,x1,y1,z1), got {len(b)}")
+        raise UsageError(f"bounds need 6 numbers (x0,y0,z0,x1,y1,z1), got {len(b)}")
     if not np.isfinite(b).all():
-        raise InputError("bounds must be finite")
+        raise UsageError("bounds must be finite")
     lo, hi = b[:3], b[3:]
     for axis, name in enumerate("xyz"):
         if not hi[axis] > lo[axis]:
-            raise InputError(f"bounds: {name}1 = {hi[axis]:g} must be larger than {name}0 = {lo[axis]:g}")
-    r = np.asarray(resolution).ravel()
+            raise UsageError(f"bounds: {name}1 = {hi[axis]:g} must be larger than {name}0 = {lo[axis]:g}")
+    r = _numbers(resolution, "resolution")
     if r.shape == (1,):
         r = np.repeat(r, 3)
     if r.shape != (3,):
-        raise InputError(f"resolution needs 1 or 3 numbers, got {len(r)}")
+        raise UsageError(f"resolution needs 1 or 3 numbers, got {len(r)}")
     if not all(float(v).is_integer() for v in r):
-        raise InputError(f"resolution must be whole numbers, got {','.join(map(str, r.tolist()))}")
+        raise UsageError(f"resolution must be whole numbers, got {','.join(map(str, r.tolist()))}")
     shape = tuple(int(v) for v in r)
     if min(shape) < 2:
-        raise InputError(f"resolution must be at least 2 points per axis, got {','.join(map(str, shape))}")
+        raise UsageError(f"resolution must be at least 2 points per axis, got {','.join(map(str, shape))}")
     return np.stack([lo, hi]), shape
+
+
+def _numbers(value, name):
+    """value as a flat float64 array; UsageError when it is not numbers."""
+    try:
+        return np.asarray(value, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise UsageError(f"{name} must be numbers, not {value!r}") from None
 
 
 def implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=DEFAULT_MAX_CELLS) -> Mesh:
@@ -87,13 +97,11 @@ def implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=DEFAULT
     box, shape = grid_axes(bounds, resolution)
     cells = (shape[0] - 1) * (shape[1] - 1) * (shape[2] - 1)
     if cells > max_cells:
-        raise InputError(f"the grid {shape[0]} x {shape[1]} x {shape[2]} has {cells:,} cells, more than "
+        raise UsageError(f"the grid {shape[0]} x {shape[1]} x {shape[2]} has {cells:,} cells, more than "
                          f"the limit of {int(max_cells):,} (max_cells, --max-cells): lower the resolution "
                          f"or raise the limit")
     check_slab_memory(shape, max_cells)
-    iso = float(iso)
-    if not np.isfinite(iso):
-        raise InputError("iso must be finite")
+    iso = check_iso(iso)
     spacing = (box[1] - box[0]) / (np.array(shape) - 1)
     origin = box[0]
     # grid coordinates as origin + index * spacing, the same formula the marcher uses for vertices
@@ -113,7 +121,7 @@ def implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=DEFAULT
         block = np.ascontiguousarray(expression.evaluate(x, y, z), dtype=np.float64)
         if first is not None:
             block = np.concatenate([first[None], block])
-        _check_finite(block, i0, where)
+        check_finite(block, i0, where)
         cache[i1] = block[-1].copy()
         return block
 
@@ -124,6 +132,21 @@ def implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=DEFAULT
         mesh.normals = gradient_normals(expression, mesh, spacing * GRADIENT_STEP)
         mesh.corner_normal = mesh.corner_position.copy()
     return mesh
+
+
+def sample_grid(expr, bounds, resolution, max_points=300 ** 3):
+    """(volume float64 (nx, ny, nz), spacing (3,), origin (3,)): the formula on the grid implicit()
+    marches, held whole; UsageError beyond max_points grid points (checked before allocating)."""
+    expression = compile_expression(expr)
+    box, shape = grid_axes(bounds, resolution)
+    if np.prod(shape, dtype=np.float64) > max_points:
+        raise UsageError(f"--crosscheck samples the whole grid; {shape[0]}x{shape[1]}x{shape[2]} is more "
+                         f"than {max_points:,} points")
+    spacing = (box[1] - box[0]) / (np.array(shape) - 1)
+    origin = box[0]
+    x, y, z = (origin[d] + np.arange(shape[d]) * spacing[d] for d in range(3))
+    volume = expression.evaluate(x[:, None, None], y[None, :, None], z[None, None, :])
+    return np.ascontiguousarray(volume, dtype=np.float64), spacing, origin
 
 
 def gradient_normals(expression, mesh: Mesh, step) -> np.ndarray:
