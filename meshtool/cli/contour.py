@@ -75,7 +75,12 @@ def read_volume(path: str):
     raise InputError("unknown volume format (expected .npy, .vti or .vtk)", path)
 
 
-@click.command("contour")
+@click.command("contour", epilog="""\b
+Examples:
+  python3 -c "import numpy as n; g = n.mgrid[-1:1:41j, -1:1:41j, -1:1:41j]; n.save('ball.npy', (g**2).sum(0))"
+  meshtool contour ball.npy --iso 0.5 --spacing 0.05,0.05,0.05 --origin -1,-1,-1 -o ball.obj
+  meshtool contour height.npy --iso 100 -o lines.obj
+""")
 @click.argument("volume", type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("--iso", type=float, default=0.0, show_default=True,
               help="The iso value; a sample is inside when it is < ISO.")
@@ -99,10 +104,6 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
     >= ISO; lines have the inside (values < ISO) on their left, and closed loops end at their
     first vertex. (For a mask or density, where large values are inside, the faces point inward:
     negate the array to turn them around.)
-
-    \b
-    meshtool contour scan.npy --iso 0.5 --spacing 0.1,0.1,0.2 -o surface.obj
-    meshtool contour height.npy --iso 100 -o lines.obj
     """
     import numpy as np
 

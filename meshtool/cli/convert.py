@@ -7,7 +7,13 @@ import click
 from . import common
 
 
-@click.command("convert")
+@click.command("convert", epilog="""\b
+Examples:
+  meshtool convert data/mixed.obj --compact -o compact.obj
+  meshtool convert data/cube.obj --index soup -o soup.obj
+  meshtool convert soup.obj --weld --crosscheck -o welded.obj
+  meshtool convert data/sphere.obj --index single -o gpu.obj
+""")
 @common.input_argument()
 @common.output_options()
 @click.option("--index", "layout", type=click.Choice(["multi", "single", "soup"]), default=None,

@@ -10,7 +10,12 @@ from . import common
 OPERATIONS = ("union", "intersection", "difference")
 
 
-@click.command("csg")
+@click.command("csg", epilog="""\b
+Examples:
+  meshtool transform data/sphere.obj --scale 0.8 --translate 0.9,0.9,0.9 -o ball.obj
+  meshtool csg difference data/cube.obj ball.obj -o cut.obj --crosscheck
+  meshtool csg union data/cube.obj ball.obj --weld -o merged.obj
+""")
 @click.argument("operation", type=click.Choice(OPERATIONS))
 @click.argument("inputs", nargs=-1, required=True, metavar="A B [C]...",
                 type=click.Path(dir_okay=False, allow_dash=True))
@@ -33,8 +38,6 @@ def command(operation, inputs, output, precision, fix_orientation, weld, crossch
     polygons are triangulated first. Texture coordinates and normals survive (interpolated on the
     new faces along the cut), and every output face keeps the object, group, material and
     smoothing group of the input face it came from. The output is a closed triangle mesh.
-
-        meshtool csg difference model.obj cutter.obj -o cut.obj --crosscheck
     """
     if len(inputs) < 2:
         raise click.UsageError("csg needs at least two inputs (A B [C]...)")

@@ -16,7 +16,13 @@ def _resolution(ctx, param, value):
     return [int(n) for n in numbers]
 
 
-@click.command("implicit")
+@click.command("implicit", epilog="""\b
+Examples:
+  meshtool implicit "x^2 + y^2 + z^2 - 1" --bounds -1.5,-1.5,-1.5,1.5,1.5,1.5 -o sphere.obj
+  meshtool implicit "max(box(1, 1, 1), -sphere(1.3))" --bounds -1.2,-1.2,-1.2,1.2,1.2,1.2 -o carved.obj
+  meshtool implicit "smooth_union(torus(1, 0.3), sphere(0, 0, 0.4, 0.75), 0.2)" \\
+      --bounds -1.5,-1.5,-0.5,1.5,1.5,1.3 --normals -o toy.obj
+""")
 @click.argument("expr", metavar="EXPR")
 @click.option("--bounds", required=True, metavar="X0,Y0,Z0,X1,Y1,Z1",
               callback=common.numbers_callback((6,), "expected 6 numbers X0,Y0,Z0,X1,Y1,Z1"),
@@ -41,10 +47,6 @@ def command(expr, bounds, resolution, iso, normals, max_cells, output, precision
     box([cx,cy,cz,]hx,hy,hz), torus([cx,cy,cz,]R,r), cylinder([cx,cy,cz,]r,h),
     smooth_union(a,b,k) (smin) and smooth_intersection(a,b,k) (smax). min is union, max
     intersection, max(a, -b) difference. Anything else is refused (exit 3) before it runs.
-
-    \b
-    meshtool implicit "x^2 + y^2 + z^2 - 1" --bounds -1.5,-1.5,-1.5,1.5,1.5,1.5 --resolution 64 -o sphere.obj
-    meshtool implicit "min(torus(1, 0.3), sphere(0, 0, 1, 0.5))" --bounds -2,-2,-1,2,2,2 -o toy.obj
     """
     from ..ops.implicit import implicit
 

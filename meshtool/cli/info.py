@@ -7,7 +7,12 @@ import click
 from . import common
 
 
-@click.command("info")
+@click.command("info", epilog="""\b
+Examples:
+  meshtool info data/cube.obj
+  meshtool info data/cube.obj data/sphere.obj --json > report.json
+  meshtool triangulate data/mixed.obj | meshtool info
+""")
 @common.input_argument(multiple=True)
 @click.option("--json", "as_json", is_flag=True,
               help="Print one JSON object (an array of them for several inputs).")

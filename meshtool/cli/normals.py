@@ -7,7 +7,12 @@ import click
 from . import common
 
 
-@click.command("normals")
+@click.command("normals", epilog="""\b
+Examples:
+  meshtool normals data/cube.obj --crease 30 -o hard.obj
+  meshtool normals data/sphere.obj --weight area --mode vertex -o smooth.obj
+  meshtool triangulate data/mixed.obj | meshtool normals --crease 40 --crosscheck -o out.obj
+""")
 @common.input_argument()
 @common.output_options()
 @click.option("--weight", type=click.Choice(["uniform", "area", "angle"]), default="angle",
@@ -39,10 +44,6 @@ def command(input, output, precision, weight, crease, smoothing_groups, mode, ke
     of its faces' normals. In corner mode the faces around a vertex are split into fans at sharp
     edges (dihedral angle above --crease, boundary, non-manifold, smoothing group change) and each
     fan gets its own normal. Positions, texcoords, faces and everything else are kept exactly.
-
-    \b
-    meshtool normals in.obj -o out.obj
-    meshtool normals in.obj --crease 30 --weight area -o out.obj
     """
     from ..ops.normals import normals_with_report
 

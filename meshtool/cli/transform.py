@@ -84,7 +84,12 @@ class ShearType(click.ParamType):
         return (axes, k[0])
 
 
-@click.command("transform", cls=OrderedStepsCommand)
+@click.command("transform", cls=OrderedStepsCommand, epilog="""\b
+Examples:
+  meshtool transform data/cube.obj --center --fit 2 --rotate x,-90 -o out.obj
+  meshtool transform data/sphere.obj --scale 0.8 --translate 0.9,0.9,0.9 -o ball.obj
+  meshtool transform data/cube.obj --mirror x --crosscheck -o mirrored.obj
+""")
 @common.input_argument()
 @common.output_options()
 @click.option("--translate", multiple=True, type=NumbersType((3,), "expected X,Y,Z", "X,Y,Z"),
@@ -118,9 +123,6 @@ def command(input, output, precision, translate, scale, rotate, mirror, shear, m
     A mirroring transform (negative determinant) reverses the corners of every face and line so
     that outward faces stay outward. A singular or non-finite matrix, or a projective one sending
     a position to w <= 0, is an error (exit 3).
-
-    \b
-    meshtool transform in.obj --center --fit 2 --rotate x,-90 -o out.obj
     """
     import numpy as np
 

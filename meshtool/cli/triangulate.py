@@ -7,7 +7,12 @@ import click
 from . import common
 
 
-@click.command("triangulate")
+@click.command("triangulate", epilog="""\b
+Examples:
+  meshtool triangulate data/mixed.obj -o tri.obj
+  meshtool triangulate data/mixed.obj --quality --crosscheck -o tri.obj
+  meshtool triangulate data/mixed.obj | meshtool normals | meshtool uv-check --warn missing
+""")
 @common.input_argument()
 @common.output_options()
 @click.option("--quality", is_flag=True,

@@ -27,7 +27,12 @@ def _names(ctx, param, values):
     return tuple(out)
 
 
-@click.command("uv-check")
+@click.command("uv-check", epilog="""\b
+Examples:
+  meshtool uv-check data/sphere.obj
+  meshtool uv-check data/mixed.obj --json --max-listed 5  # exit 1: 3 faces without texcoords
+  meshtool uv-check model.obj --resolution 2048 --warn overlap --plot uv.png
+""")
 @common.input_argument(multiple=True)
 @click.option("--json", "as_json", is_flag=True,
               help="Print the report as JSON (one object, or an array for several inputs).")
