@@ -1,35 +1,167 @@
-"""Run the benchmarks: python -m bench [NAME ...]  (NAME: io, index, normals, ... ; default all).
+"""Run the benchmarks: python -m bench [NAME ...] [--markdown FILE]  (NAME: io, index, normals, ... ;
+default all).
 
 Each bench/bench_NAME.py defines run(report). In-process rows run with numpy's defaults, as a
 library user has them; rows that run the `meshtool` command get what the command line sets up
 (it turns numpy's huge-page advice off: see meshtool.cli._no_huge_pages). Inputs are generated
 deterministically under bench/out/ (cached between runs). Figures print as one table per benchmark.
+
+--markdown FILE also writes the figures as markdown tables into FILE (the docs' benchmarks page:
+`python -m bench --markdown docs/benchmarks.md`), one section per benchmark saying when, on what
+machine and at which commit it ran. Running some benchmarks replaces only their sections; the
+others keep their last figures. The docs build never runs the benchmarks, it shows this file.
 """
 
+import argparse
+import datetime
 import importlib
-import pkgutil
+import os
+import platform
+import re
+import subprocess
 import sys
 import time
 from pathlib import Path
 
 from . import common
 
+ROOT = Path(__file__).resolve().parent.parent
+SECTION = re.compile(r"<!-- bench:(?P<name>\w+) -->\n.*?<!-- /bench:(?P=name) -->\n", re.S)
+
+
+class RecordingReport(common.Report):
+    """A Report that also keeps its ratios and free lines, in order, for the markdown tables."""
+
+    def __init__(self, name: str):
+        super().__init__(name)
+        self.events: list[tuple] = []
+
+    def row(self, what, seconds, note=""):
+        self.events.append(("row", what, seconds, note))
+        return super().row(what, seconds, note)
+
+    def ratio(self, what, ours, theirs, target=""):
+        r = super().ratio(what, ours, theirs, target)
+        self.events.append(("ratio", what, r, target))
+        return r
+
+    def line(self, text):
+        self.events.append(("line", text))
+        super().line(text)
+
 
 def main(argv):
-    modules = pkgutil.iter_modules([str(Path(__file__).parent)])
-    names = sorted(m.name[len("bench_"):] for m in modules if m.name.startswith("bench_"))
-    wanted = argv or names
+    parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__.split("\n\n")[0])
+    parser.add_argument("names", nargs="*", metavar="NAME")
+    parser.add_argument("--markdown", metavar="FILE", type=Path,
+                        help="also write the figures as markdown tables into FILE (sections of other "
+                             "benchmarks already in FILE are kept)")
+    args = parser.parse_args(argv)
+    names = sorted(p.stem[len("bench_"):] for p in Path(__file__).parent.glob("bench_*.py"))
+    wanted = args.names or names
     unknown = [n for n in wanted if n not in names]
     if unknown:
         sys.exit(f"unknown benchmark(s): {', '.join(unknown)}; have: {', '.join(names)}")
     common.print_machine()
     t0 = time.perf_counter()
+    sections = {}
     for name in wanted:
         module = importlib.import_module(f"bench.bench_{name}")
-        report = common.Report(name)
+        report = RecordingReport(name)
+        start = time.perf_counter()
         module.run(report)
         report.close()
+        sections[name] = markdown_section(report, time.perf_counter() - start)
     print(f"\nall benchmarks: {time.perf_counter() - t0:.1f} s")
+    if args.markdown:
+        write_markdown(args.markdown, sections, names)
+        print(f"figures written to {args.markdown}")
+
+
+# --- markdown -------------------------------------------------------------------------------------
+
+def _cell(text) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _machine() -> str:
+    cpu = ""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next((line.split(":", 1)[1].strip() for line in fh if line.startswith("model name")), "")
+    except OSError:
+        pass
+    import numpy as np
+
+    load = f", load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
+    return (f"{platform.system()} {platform.machine()}{' (' + cpu + ')' if cpu else ''}, "
+            f"{os.cpu_count()} cores{load}, Python {platform.python_version()}, numpy {np.__version__}")
+
+
+def _commit() -> str:
+    try:
+        out = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+                             capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    if out.returncode != 0:
+        return "unknown"
+    return out.stdout.strip() + (" with local changes" if dirty else "")
+
+
+def markdown_section(report: RecordingReport, seconds: float) -> str:
+    when = datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
+    out = [f"<!-- bench:{report.name} -->", f"## {report.name}", "",
+           f"Generated by `python -m bench {report.name} --markdown ...` on {when} "
+           f"(commit {_commit()}; the benchmark took {seconds:.1f} s).  ",
+           f"Machine: {_machine()}.", ""]
+    rows = [e for e in report.events if e[0] == "row"]
+    if rows:
+        out += ["| what | seconds | note |", "| --- | ---: | --- |"]
+        out += [f"| {_cell(w)} | {s:.3f} | {_cell(n)} |" for _, w, s, n in rows]
+        out.append("")
+    ratios = [e for e in report.events if e[0] == "ratio"]
+    if ratios:
+        out += ["| ratio | x | target |", "| --- | ---: | --- |"]
+        out += [f"| {_cell(w)} | {r:.2f} | {_cell(t)} |" for _, w, r, t in ratios]
+        out.append("")
+    lines = [e[1] for e in report.events if e[0] == "line"]
+    if lines:
+        out += ["```text", *lines, "```", ""]
+    out.append(f"<!-- /bench:{report.name} -->")
+    return "\n".join(out) + "\n"
+
+
+HEADER = """# Benchmarks
+
+<!-- Generated by `python -m bench --markdown docs/benchmarks.md`: do not edit by hand. -->
+
+This page is written by the benchmark runner, never by hand: `python -m bench --markdown
+docs/benchmarks.md` runs every benchmark (`python -m bench NAME ... --markdown docs/benchmarks.md`
+only those, keeping the other sections) and writes its figures here. The docs build does not run
+the benchmarks; it shows the figures of the last run, and each section says when, at which commit
+and on what machine it was measured. Timings are wall-clock seconds, the best of several runs
+where the benchmark says so. On a shared machine they move by tens of percent between runs: the
+ratios against the reference libraries (run in the same process, on the same data) are the figures
+to compare.
+
+What each benchmark measures is described in its module, `bench/bench_NAME.py`, and on the
+command pages (the Performance sections).
+
+"""
+
+
+def write_markdown(path: Path, sections: dict, order: list[str]) -> None:
+    old = path.read_text(encoding="utf-8") if path.exists() else ""
+    kept = {m["name"]: m.group(0) for m in SECTION.finditer(old)}
+    kept.update(sections)
+    body = "\n".join(kept[name] for name in order if name in kept)
+    body += "".join(kept[name] for name in kept if name not in order)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(HEADER + body, encoding="utf-8")
+    os.replace(tmp, path)
 
 
 if __name__ == "__main__":

@@ -72,8 +72,17 @@ def parse_commands(lines: list[str]) -> list[tuple[str, list[str]]]:
     return steps
 
 
+def line_matches(expected: str, actual: str) -> bool:
+    """Equal, or equal with each `...` inside the expected line standing for any text."""
+    if "..." not in expected:
+        return expected == actual
+    pattern = ".*?".join(re.escape(part) for part in expected.split("..."))
+    return re.fullmatch(pattern, actual) is not None
+
+
 def matches(expected: list[str], actual: list[str]) -> bool:
-    """Line-by-line equality (trailing blanks ignored); a line `...` matches any run of lines."""
+    """Line-by-line equality (trailing blanks ignored); a line `...` matches any run of lines,
+    and `...` inside a line any text (for figures that vary, such as timings)."""
     exp = [e.rstrip() for e in expected]
     act = [a.rstrip() for a in actual]
     while exp and not exp[-1]:
@@ -89,7 +98,7 @@ def matches(expected: list[str], actual: list[str]) -> bool:
             elif exp[i].strip() == "...":
                 ok = any(match(i + 1, k) for k in range(j, len(act) + 1))
             else:
-                ok = j < len(act) and exp[i] == act[j] and match(i + 1, j + 1)
+                ok = j < len(act) and line_matches(exp[i], act[j]) and match(i + 1, j + 1)
             memo[i, j] = ok
         return memo[i, j]
 
@@ -220,6 +229,9 @@ def test_matching_with_ellipsis():
     assert not matches(["a", "...", "d"], ["a", "b", "c"])
     assert not matches(["a"], ["a", "b"])
     assert matches(["..."], [])
+    assert matches(["took ... s, ok"], ["took 0.25 s, ok"])
+    assert matches(["groups (9): a, ..."], ["groups (9): a, b"])
+    assert not matches(["took ... s, ok"], ["took 0.25 s, FAIL"])
 
 
 def test_parse_commands_with_continuation():
