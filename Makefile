@@ -1,21 +1,58 @@
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 PYTHON ?= python3
+DEMO   ?= demo-out
+MESHTOOL := $(VENV)/bin/meshtool
+SHELL  := /bin/bash
+export NO_MKDOCS_2_WARNING := 1
 
-.PHONY: install build test bench lint clean
+.PHONY: install build test bench lint clean docs demo
 
-# A fresh .venv in the repository with meshtool installed editable, plus the dev extra.
-install:
+# A fresh .venv in the repository with meshtool installed editable, plus the dev extra
+# (test, lint and docs tools).
+define install_venv
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
 	$(PY) -m pip install -e '.[dev]'
+endef
+
+install:
+	$(install_venv)
+
+# The environment, made only when it is missing: `make test` or `make demo` on a fresh checkout.
+$(MESHTOOL):
+	$(install_venv)
 
 # Rebuild the Cython extensions in place after editing a .pyx file.
 build:
 	$(PY) setup.py build_ext --inplace -q
 
-test:
+# The whole suite, including every console example of README.md and docs/, the --help examples
+# and the strict docs build (tests/test_docs.py).
+test: $(MESHTOOL)
 	$(PY) -m pytest
+
+# The documentation site, into site/ (mkdocs.yml; --strict: a warning fails the build).
+docs: $(MESHTOOL)
+	$(VENV)/bin/mkdocs build --strict
+
+# A real pipeline over the sample meshes: triangulate | normals, then uv-check (report and plot)
+# and info (JSON) of each result, into $(DEMO)/. uv-check's verdict is reported, not fatal.
+demo: $(MESHTOOL)
+	@mkdir -p $(DEMO)
+	@set -eo pipefail; for f in data/*.obj; do \
+	  n=$$(basename $$f .obj); \
+	  echo "== $$f"; \
+	  $(MESHTOOL) triangulate $$f | $(MESHTOOL) normals --crease 40 -o $(DEMO)/$$n.obj; \
+	  s=0; $(MESHTOOL) uv-check $(DEMO)/$$n.obj --resolution 1024 --plot $(DEMO)/$$n-uv.png \
+	    > $(DEMO)/$$n-uv.txt || s=$$?; \
+	  if [ $$s -gt 1 ]; then exit $$s; fi; \
+	  echo "uv-check: $$(head -1 $(DEMO)/$$n-uv.txt)"; \
+	  $(MESHTOOL) info $(DEMO)/$$n.obj --json > $(DEMO)/$$n-info.json; \
+	done
+	@echo
+	@echo "results in $(DEMO)/: NAME.obj (triangulated, with normals), NAME-uv.txt and NAME-uv.png"
+	@echo "(the UV report and layout), NAME-info.json (counts and topology), for each data/NAME.obj"
 
 bench:
 	$(PY) -m bench
