@@ -81,7 +81,10 @@ def main(argv):
 # --- markdown -------------------------------------------------------------------------------------
 
 def _cell(text) -> str:
-    return str(text).replace("|", "\\|").replace("\n", " ")
+    """A table cell: pipes escaped, leading blanks (a sub-row's indent) kept as non-breaking spaces."""
+    text = str(text).replace("|", "\\|").replace("\n", " ")
+    body = text.lstrip(" ")
+    return "&nbsp;" * (len(text) - len(body)) + body
 
 
 def _machine() -> str:
