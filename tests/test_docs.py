@@ -4,11 +4,11 @@
   continuation lines) is a bash command, run with the environment's `meshtool` first on PATH, in a
   fresh temporary directory holding a copy of data/ (so examples that write files write there);
   its stdout and stderr (unbuffered, merged, as a terminal shows them) must equal the lines that
-  follow it. A line `...` stands for any number of lines (elided output). Blocks tagged otherwise
-  (```sh, ```text, ```python) are not run. The commands of one block share one shell, so `echo $?`
-  shows the previous command's exit status.
-- Every command's --help ends with an "Examples:" epilog, and the first example runs on data/
-  (exit 0, or the status written after it as `# exit N`).
+  follow it. A line `...` stands for any number of lines (elided output), and `...` inside a
+  line for any text. Blocks tagged otherwise (```sh, ```text, ```python) are not run. The
+  commands of one block share one shell, so `echo $?` shows the previous command's exit status.
+- Every command's --help ends with an "Examples:" epilog, and its first example of the command
+  (with the lines before it) runs on data/: exit 0, or the status written after it as `# exit N`.
 - The MkDocs site builds with --strict (no broken link, no missing page, no bad API reference).
 """
 
