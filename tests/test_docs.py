@@ -19,6 +19,7 @@ import re
 import shutil
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -137,10 +138,34 @@ def _block_cases():
             yield pytest.param(path, lineno, lines, id=f"{path.relative_to(ROOT)}:{lineno}")
 
 
+@pytest.fixture(scope="session")
+def block_runs(request, tmp_path_factory):
+    """The selected console blocks, run concurrently (one sandbox each): {(path, lineno): future}.
+
+    The blocks are independent, and most of their time is start-up and waiting, so running them
+    on a few threads at once keeps the docs' share of `make test` small."""
+    wanted = [item.callspec.params for item in request.session.items
+              if getattr(item, "originalname", None) == "test_console_example"]
+    pool = ThreadPoolExecutor(max_workers=max(2, min(4, (os.cpu_count() or 1) * 2)))
+    runs = {}
+    for params in wanted:
+        try:
+            steps = parse_commands(params["lines"])
+        except ValueError as exc:  # reported by the block's own test
+            runs[params["path"], params["lineno"]] = (exc, None)
+            continue
+        cwd = sandbox(tmp_path_factory.mktemp("doc"))
+        runs[params["path"], params["lineno"]] = (steps, pool.submit(run_block, steps, cwd))
+    yield runs
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
 @pytest.mark.parametrize("path, lineno, lines", list(_block_cases()))
-def test_console_example(path, lineno, lines, tmp_path):
-    steps = parse_commands(lines)
-    results = run_block(steps, sandbox(tmp_path))
+def test_console_example(path, lineno, lines, block_runs):
+    steps, future = block_runs[path, lineno]
+    if isinstance(steps, Exception):
+        raise AssertionError(f"{path.relative_to(ROOT)}:{lineno}: {steps}")
+    results = future.result()
     assert len(results) == len(steps), f"{path.name}:{lineno}: the block stopped early"
     for (command, expected), (output, _status) in zip(steps, results, strict=True):
         actual = output.splitlines()
