@@ -443,10 +443,11 @@ def test_faces_without_attributes_beside_faces_with_them():
 def test_quads_folded_against_each_other_take_the_other_diagonal():
     # a tetrahedron whose edge 0-1 is replaced by a vertex v just outside it: two quads (0, v, 1, 3)
     # and (1, v, 0, 2) share the sides 0-v and v-1. Closed as polygons; split along 0-1 (the diagonal
-    # the triangulator takes here) edge 0-1 would have four triangles
+    # the triangulator takes first here) edge 0-1 would have four triangles: triangulate takes the
+    # other diagonals (csg relies on it)
     p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0.5, -0.05, -0.05]], float)
     m = Mesh.from_polygons(p, [[0, 4, 1, 3], [1, 4, 0, 2], [0, 3, 2], [1, 2, 3]])
-    assert closed(m) and topology_report(meshtool.triangulate(m))["nonmanifold_edges"] == 1
+    assert closed(m) and topology_report(meshtool.triangulate(m))["nonmanifold_edges"] == 0
     far = box([3, 0, 0], [4, 1, 1])
     r = csg("union", [m, far])
     assert closed(r) and r.n_faces == 6 + 12

@@ -668,6 +668,10 @@ def test_a_batch_cuts_each_face_as_it_would_be_cut_alone(seed):
     positions = rng.integers(0, 5, (40, 3)).astype(float)
     positions[:, 2] = np.where(rng.random(40) < 0.5, 0.0, positions[:, 2])
     faces = [rng.integers(0, 40, int(k)) for k in rng.integers(3, 12, 30)]
+    # each face its own copy of the positions (shared and repeated values, but no shared indices):
+    # faces sharing position indices may take other diagonals in a mesh (untangle_diagonals)
+    faces = [face + 40 * i for i, face in enumerate(faces)]
+    positions = np.tile(positions, (len(faces), 1))
     mesh = Mesh.from_polygons(positions, faces)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -49,8 +49,11 @@ Every index is bounded by its polygon's rows; poly_start is validated before the
 import numpy as np
 
 cimport numpy as cnp
-from libc.math cimport atan2, fabs, sqrt
+from libc.math cimport atan2, fabs, frexp, ldexp, sqrt
+from libc.stdint cimport uint64_t
 from libc.stdlib cimport free, malloc
+
+from meshtool.core._hashing cimport mix64
 
 cnp.import_array()
 
@@ -796,3 +799,249 @@ def split_quads(positions, corner_position, quad_corner, slot, out, bint quality
     if error == 2:
         raise ValueError("split_quads: a corner position is out of range")
     return bad
+
+
+# ------------------------------------------------------------------------------------ diagonal clashes
+cdef struct PairSet:
+    # open addressing over (lo, hi) pairs, lo < hi, both >= 0; an empty slot has lo = -1
+    i64* lo
+    i64* hi
+    i64 cap            # a power of two
+    i64 size
+
+
+cdef int pairset_init(PairSet* t, i64 cap) noexcept nogil:
+    cdef i64 k
+    t.cap = cap
+    t.size = 0
+    t.lo = <i64*>malloc(cap * sizeof(i64))
+    t.hi = <i64*>malloc(cap * sizeof(i64))
+    if t.lo == NULL or t.hi == NULL:
+        return -1
+    for k in range(cap):
+        t.lo[k] = -1
+    return 0
+
+
+cdef void pairset_free(PairSet* t) noexcept nogil:
+    free(t.lo)
+    free(t.hi)
+    t.lo = NULL
+    t.hi = NULL
+
+
+cdef inline i64 pairset_slot(PairSet* t, i64 lo, i64 hi) noexcept nogil:
+    """The slot holding (lo, hi), or the empty slot where it would go."""
+    cdef i64 k = <i64>(mix64(<uint64_t>lo * <uint64_t>0x9E3779B97F4A7C15 + <uint64_t>hi) & <uint64_t>(t.cap - 1))
+    while t.lo[k] >= 0 and not (t.lo[k] == lo and t.hi[k] == hi):
+        k = (k + 1) & (t.cap - 1)
+    return k
+
+
+cdef int pairset_add(PairSet* t, i64 lo, i64 hi) noexcept nogil:
+    """Insert (lo, hi): returns 1 if it was there already, 0 if added, -1 out of memory."""
+    cdef i64 k, j, old_cap
+    cdef i64* old_lo
+    cdef i64* old_hi
+    if 2 * (t.size + 1) > t.cap:
+        old_lo, old_hi, old_cap = t.lo, t.hi, t.cap
+        if pairset_init(t, 2 * old_cap) < 0:
+            free(old_lo)
+            free(old_hi)
+            return -1
+        for j in range(old_cap):
+            if old_lo[j] >= 0:
+                k = pairset_slot(t, old_lo[j], old_hi[j])
+                t.lo[k] = old_lo[j]
+                t.hi[k] = old_hi[j]
+                t.size += 1
+        free(old_lo)
+        free(old_hi)
+    k = pairset_slot(t, lo, hi)
+    if t.lo[k] >= 0:
+        return 1
+    t.lo[k] = lo
+    t.hi[k] = hi
+    t.size += 1
+    return 0
+
+
+cdef inline bint pairset_has(PairSet* t, i64 lo, i64 hi) noexcept nogil:
+    return t.size > 0 and t.lo[pairset_slot(t, lo, hi)] >= 0
+
+
+cdef inline bint is_side(i64 lx, i64 ly, i64 d) noexcept nogil:
+    # corners lx, ly (0 .. d-1 within their face) are neighbours (or the same corner)
+    return ly == lx + 1 or lx == ly + 1 or ly == lx or (lx == 0 and ly == d - 1) or (ly == 0 and lx == d - 1)
+
+
+cdef int face_diagonals(const i64* cp, const i64* tri, i64 s, i64 d, i64 r0, i64 n_positions,
+                        i64* lo_out, i64* hi_out) noexcept nogil:
+    """The diagonals of the face with corners s .. s+d-1 and triangles from row r0, as position
+    pairs lo < hi (pairs naming one position twice are left out). Returns how many, or -1 when a
+    triangle names a corner outside the face or a position out of range."""
+    cdef i64 r, j, x, y, p, q, count = 0
+    cdef i64 r_end = r0 + d - 2
+    if d == 4:
+        # a quad's first triangle is (k, k+1, k+2) (mod 4): its diagonal joins corners k and k+2
+        x = tri[3 * r0] - s
+        if x < 0 or x > 3 or tri[3 * r0 + 1] - s != (x + 1) % 4 or tri[3 * r0 + 2] - s != (x + 2) % 4:
+            r_end = r0 + 1      # not that shape: look at its sides below
+        else:
+            p = cp[s + x]
+            q = cp[s + (x + 2) % 4]
+            if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
+                return -1
+            if p == q:
+                return 0
+            lo_out[0] = min(p, q)
+            hi_out[0] = max(p, q)
+            return 1
+    for r in range(r0, r_end):
+        for j in range(3):
+            x = tri[3 * r + j] - s
+            y = tri[3 * r + (j + 1) % 3] - s
+            if x < 0 or x >= d or y < 0 or y >= d:
+                return -1
+            # a quad's first triangle holds its diagonal once; an n-gon's triangles hold each twice
+            if is_side(x, y, d) or (d > 4 and x > y):
+                continue
+            p = cp[s + x]
+            q = cp[s + y]
+            if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
+                return -1
+            if p != q:
+                lo_out[count] = min(p, q)
+                hi_out[count] = max(p, q)
+                count += 1
+    return count
+
+
+def diagonal_clashes(corner_position, face_start, tri_start, corners, i64 n_positions):
+    """Where a polygon diagonal joins two positions that another face side or diagonal also joins.
+
+        corner_position int64 (C,)      position of each corner
+        face_start      int64 (F + 1,)  CSR offsets of the faces' corners
+        tri_start       int64 (F + 1,)  face f's triangles are rows tri_start[f]:tri_start[f+1] of
+                                        `corners` (deg - 2 of them, a triangulation of the face)
+        corners         int64 (T, 3)    corner ids of every triangle
+        returns         int64 (K, 4)    rows (lo, hi, face, kind), one per use of a clashing pair of
+                                        positions lo < hi: kind 0 a diagonal of `face`, 1 a side of
+                                        `face`; every pair listed is used by a diagonal and by at
+                                        least one other diagonal or side
+
+    A diagonal is a triangle side joining two corners that are not neighbours in their face (a
+    quad's is read from its first triangle). Sides and diagonals naming one position twice join
+    nothing. Cost: one pass over the diagonals into a table by position (the first diagonal of
+    each smaller position in an array, the rest in a hash set), one over the face sides; only when
+    something clashes, one more over both to list the uses.
+    """
+    cdef const i64[::1] cp = np.ascontiguousarray(corner_position, dtype=np.int64)
+    cdef const i64[::1] fs = np.ascontiguousarray(face_start, dtype=np.int64)
+    cdef const i64[::1] ts = np.ascontiguousarray(tri_start, dtype=np.int64)
+    cdef const i64[:, ::1] tri = np.ascontiguousarray(corners, dtype=np.int64)
+    cdef i64 nf = fs.shape[0] - 1, nc = cp.shape[0], nt = tri.shape[0]
+    if nf < 0 or ts.shape[0] != nf + 1 or tri.shape[1] != 3 or n_positions < 0:
+        raise ValueError("diagonal_clashes: bad shapes")
+    if nf and (fs[0] != 0 or fs[nf] != nc or ts[0] != 0 or ts[nf] != nt):
+        raise ValueError("diagonal_clashes: face_start / tri_start do not span the arrays")
+    cdef i64 f, d, k, j, p, q, lo, hi, v, nd, maxd = 3
+    cdef const i64* cpp = &cp[0] if nc else NULL
+    cdef const i64* trip = &tri[0, 0] if nt else NULL
+    for f in range(nf):
+        d = fs[f + 1] - fs[f]
+        if d < 3 or ts[f + 1] - ts[f] != d - 2:
+            raise ValueError("diagonal_clashes: face_start / tri_start disagree")
+        if d > maxd:
+            maxd = d
+    if maxd == 3:
+        return np.zeros((0, 4), dtype=np.int64)
+    # first[lo]: -1 no diagonal at lo; hi >= 0 the only one (lo, hi); -2 - hi the first of several,
+    # the others in `more`. `clash`: the pairs found clashing
+    cdef i64* first = <i64*>malloc(max(n_positions, 1) * sizeof(i64))
+    cdef i64* dlo = <i64*>malloc(2 * maxd * sizeof(i64))
+    cdef i64* dhi = dlo + maxd
+    cdef PairSet more, clash
+    cdef int error = 0, added
+    more.lo = more.hi = clash.lo = clash.hi = NULL
+    uses = []
+    try:
+        if first == NULL or dlo == NULL or pairset_init(&more, 64) < 0 or pairset_init(&clash, 64) < 0:
+            raise MemoryError()
+        with nogil:
+            for k in range(n_positions):
+                first[k] = -1
+            for f in range(nf):
+                d = fs[f + 1] - fs[f]
+                if d < 4:
+                    continue
+                nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
+                if nd < 0:
+                    error = 1
+                    break
+                for j in range(nd):
+                    lo = dlo[j]
+                    hi = dhi[j]
+                    v = first[lo]
+                    if v == -1:
+                        first[lo] = hi
+                        continue
+                    if v == hi or v == -2 - hi:
+                        added = 1
+                    else:
+                        if v >= 0:
+                            first[lo] = -2 - v
+                        added = pairset_add(&more, lo, hi)
+                    if added == 1:
+                        added = pairset_add(&clash, lo, hi)
+                    if added < 0:
+                        error = 2
+                        break
+                if error:
+                    break
+            if not error:
+                for f in range(nf):
+                    d = fs[f + 1] - fs[f]
+                    for j in range(d):
+                        p = cp[fs[f] + j]
+                        q = cp[fs[f] + j + 1] if j + 1 < d else cp[fs[f]]
+                        if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
+                            error = 1
+                            break
+                        lo = min(p, q)
+                        hi = max(p, q)
+                        v = first[lo]
+                        if v == -1 or lo == hi:
+                            continue
+                        if v == hi or v == -2 - hi or (v < -1 and pairset_has(&more, lo, hi)):
+                            if pairset_add(&clash, lo, hi) < 0:
+                                error = 2
+                                break
+                    if error:
+                        break
+        if error == 1:
+            raise ValueError("diagonal_clashes: a triangle names a corner outside its face, or a "
+                             "corner position is out of range")
+        if error == 2:
+            raise MemoryError()
+        if clash.size == 0:
+            return np.zeros((0, 4), dtype=np.int64)
+        # only when something clashes: list every use of the clashing pairs (few, not timed)
+        for f in range(nf):
+            d = fs[f + 1] - fs[f]
+            if d > 3:
+                nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
+                for j in range(nd):
+                    if pairset_has(&clash, dlo[j], dhi[j]):
+                        uses.append((dlo[j], dhi[j], f, 0))
+            for j in range(d):
+                p = cp[fs[f] + j]
+                q = cp[fs[f] + j + 1] if j + 1 < d else cp[fs[f]]
+                if p != q and pairset_has(&clash, min(p, q), max(p, q)):
+                    uses.append((min(p, q), max(p, q), f, 1))
+        return np.array(uses, dtype=np.int64).reshape(-1, 4)
+    finally:
+        free(first)
+        free(dlo)
+        pairset_free(&more)
+        pairset_free(&clash)

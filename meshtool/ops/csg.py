@@ -193,9 +193,8 @@ def _triangles(mesh: Mesh, source: str) -> Mesh:
     position dropped, checked closed and consistently oriented (InputError saying what is wrong).
 
     A polygon mesh is checked as the user wrote it first (the message counts its own edges). If it
-    is closed but its triangulation is not, a quad diagonal that is also an edge elsewhere (two
-    quads folded against each other) made a non-manifold edge: those quads take their other
-    diagonal.
+    is closed, triangulate keeps it closed where a choice of diagonals allows (two quads folded
+    against each other take their other diagonals: triangulate.untangle_diagonals).
     """
     if mesh.n_lines or mesh.n_points:
         warn(f"{source}: {_plural(mesh.n_lines, 'line')} and {_plural(mesh.n_points, 'point')} "
@@ -218,13 +217,11 @@ def _triangles(mesh: Mesh, source: str) -> Mesh:
         raise InputError("not a closed, oriented surface", source)
     from .triangulate import triangulate
 
-    tri = triangulate(mesh)
-    for attempt in range(2):
-        checked = _drop_repeated(tri, source)
-        if closed_oriented(checked.corner_position.reshape(-1, 3), len(checked.positions)):
-            return checked
-        if attempt == 0:
-            tri = _other_quad_diagonals(mesh, tri)
+    # triangulate keeps a closed polygon mesh closed (a quad diagonal that is also an edge or
+    # diagonal elsewhere, as in two quads folded onto each other, is replaced by another cut)
+    checked = _drop_repeated(triangulate(mesh), source)
+    if closed_oriented(checked.corner_position.reshape(-1, 3), len(checked.positions)):
+        return checked
     try:
         check_closed(checked, source)
     except InputError as exc:
@@ -252,39 +249,6 @@ def _manifold_kept(man, inp: _Input) -> bool:
     n_positions = len(inp.tuple_position) - len(inp.merge_from)
     return (man.status().name == "NoError" and man.num_tri() == n_tri and man.num_vert() == n_positions
             and 2 * man.num_edge() == 3 * n_tri)
-
-
-def _other_quad_diagonals(mesh: Mesh, tri: Mesh) -> Mesh:
-    """tri (triangulate(mesh): face f's deg - 2 triangles in place) with every quad whose diagonal
-    is a non-manifold edge of tri split along its other diagonal."""
-    topo = EdgeTopology(tri)
-    bad = topo.nonmanifold_edges()
-    if len(bad) == 0:
-        return tri
-    deg = mesh.face_degrees()
-    n_tri = deg - 2
-    tri_start = np.cumsum(n_tri) - n_tri
-    tri_face = np.repeat(np.arange(mesh.n_faces, dtype=_I64), n_tri)
-    on_bad = np.flatnonzero(np.isin(topo.half_edge_edge, bad))
-    quads = np.unique(tri_face[on_bad // 3])
-    quads = quads[deg[quads] == 4]
-    if len(quads) == 0:
-        return tri
-    c = mesh.face_start[quads][:, None] + np.arange(4)            # (Q, 4) corners of each quad
-    p = mesh.corner_position[c]
-    first = tri.corner_position.reshape(-1, 3)[tri_start[quads]]  # the quad's first triangle
-    uses_02 = ((first == p[:, [0]]).any(axis=1) & (first == p[:, [2]]).any(axis=1))
-    along_13 = np.stack([c[:, [0, 1, 3]], c[:, [1, 2, 3]]], axis=1)
-    along_02 = np.stack([c[:, [0, 1, 2]], c[:, [0, 2, 3]]], axis=1)
-    new = np.where(uses_02[:, None, None], along_13, along_02).reshape(-1, 3)
-    rows = (tri_start[quads][:, None] + np.arange(2)).ravel()
-    corners = (rows[:, None] * 3 + np.arange(3)).ravel()
-    changes = {}
-    for name in ("corner_position", "corner_texcoord", "corner_normal"):
-        values = getattr(tri, name).copy()
-        values[corners] = getattr(mesh, name)[new.ravel()]
-        changes[name] = values
-    return tri.replace(**changes)
 
 
 def prepare_input(mesh: Mesh, source: str = "input", fix_orientation: bool = False) -> Mesh:

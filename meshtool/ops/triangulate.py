@@ -84,7 +84,14 @@ def triangulate_corners(mesh: Mesh, quality: bool = False):
         corners     int64 (T, 3)  original corner ids of each triangle, face by face in input order
         tri_count   int64 (F,)    triangles per face (degree - 2)
         not_simple  bool  (F,)    faces found not simple (cut by the fallback rule)
+
+    Diagonals that would join two positions another face side or diagonal joins are avoided where
+    another cut allows it (untangle_diagonals), so a manifold polygon mesh stays manifold.
     """
+    return _triangulate_corners(mesh, quality, untangle=True)
+
+
+def _triangulate_corners(mesh: Mesh, quality: bool, untangle: bool):
     deg = mesh.face_degrees()
     nf = len(deg)
     tri_count = deg - 2
@@ -115,7 +122,112 @@ def triangulate_corners(mesh: Mesh, quality: bool = False):
         corners[gather_ranges(tri_start[ngons], tri_count[ngons])] = _fan_corners(
             mesh.face_start[ngons], tri_count[ngons])
         not_simple[ngons] = _cut_ngons(mesh, ngons, deg, tri_start, corners, quality)
+    if untangle and (len(quads) or len(ngons)):
+        untangle_diagonals(mesh, corners, tri_start)
     return corners, tri_count, not_simple
+
+
+# how many other cuts a face may try (quads have one), how many rounds of re-cutting, and how many
+# corners all re-cut faces may have in total (times the mesh's corners), so the repair stays linear
+MAX_ALTERNATIVES = 7
+MAX_ROUNDS = 16
+RECUT_BUDGET = 4
+
+
+def untangle_diagonals(mesh: Mesh, corners, tri_start) -> int:
+    """Re-cut the faces whose diagonals join two positions that another side or diagonal joins.
+
+        corners    int64 (T, 3)  the triangulation (face f's rows tri_start[f]:tri_start[f+1]), changed
+                                 in place
+        returns    int, how many pairs of positions still clash
+
+    Such a diagonal makes an edge of more than two triangles (two quads folded onto each other and
+    cut along their shared diagonal give back-to-back triangles), so a closed manifold polygon mesh
+    would come out non-manifold. The faces owning such diagonals (all of them when only diagonals
+    clash in the first round, all but the first later; always the diagonal's owner when it clashes
+    with a side) take their next cut: the default rule applied from the next start corner (a quad's
+    other diagonal when both of its triangles turn the quad's way, an n-gon ear-cut or fanned from
+    corner k), up to MAX_ALTERNATIVES of them; a face that runs out goes back to its first cut and
+    stays. Faces whose clashes are all with themselves (a polygon naming a position twice) or with
+    copies of themselves (the same positions) stay.
+    Costs one pass (`_earcut.diagonal_clashes`) when nothing clashes.
+    """
+    from ..core.native import load
+
+    clashes = load("meshtool.ops._earcut").diagonal_clashes
+    deg = mesh.face_degrees()
+
+    def screen():
+        return clashes(mesh.corner_position, mesh.face_start, tri_start, corners, len(mesh.positions))
+
+    uses = screen()
+    if len(uses) == 0:
+        return 0
+    choice: dict[int, int] = {}
+    original: dict[int, np.ndarray] = {}
+    frozen: set[int] = set()
+    budget = RECUT_BUDGET * len(mesh.corner_position) + 10_000
+    for round_ in range(MAX_ROUNDS):
+        change = _faces_to_change(mesh, uses, round_, frozen)
+        if not change:
+            break
+        recut = []
+        for f in change:
+            k = choice.get(f, 0) + 1
+            if f not in original:
+                original[f] = corners[tri_start[f]:tri_start[f + 1]].copy()
+            if k > min(MAX_ALTERNATIVES, int(deg[f]) - 3) or budget < deg[f]:
+                corners[tri_start[f]:tri_start[f + 1]] = original[f]
+                choice[f] = 0
+                frozen.add(f)
+            else:
+                choice[f] = k
+                recut.append(f)
+                budget -= int(deg[f])
+        if recut:
+            _recut(mesh, np.array(recut, dtype=np.int64), np.array([choice[f] for f in recut]),
+                   deg, tri_start, corners)
+        uses = screen()
+        if len(uses) == 0:
+            break
+    return len(np.unique(uses[:, :2], axis=0)) if len(uses) else 0
+
+
+def _position_set(mesh, f) -> tuple:
+    return tuple(np.unique(mesh.corner_position[mesh.face_start[f]:mesh.face_start[f + 1]]).tolist())
+
+
+def _faces_to_change(mesh, uses, round_, frozen) -> list[int]:
+    """The faces to re-cut for the clash uses (lo, hi, face, kind) rows; see untangle_diagonals."""
+    change = set()
+    order = np.lexsort((uses[:, 2], uses[:, 1], uses[:, 0]))
+    uses = uses[order]
+    pair_start = np.flatnonzero(np.r_[True, (uses[1:, :2] != uses[:-1, :2]).any(axis=1)])
+    for group in np.split(uses, pair_start[1:]):
+        faces = np.unique(group[:, 2])
+        if len(faces) == 1 or len({_position_set(mesh, f) for f in faces.tolist()}) == 1:
+            continue                       # a face clashing with itself, or copies of one polygon
+        owners = sorted(set(group[group[:, 3] == 0, 2].tolist()) - frozen)
+        if (group[:, 3] == 1).any() or round_ == 0:
+            change.update(owners)
+            continue
+        first = int(group[group[:, 3] == 0, 2].min())
+        others = [f for f in owners if f != first]
+        change.update(others if others else owners)
+    return sorted(change)
+
+
+def _recut(mesh, faces, rotation, deg, tri_start, corners):
+    """Triangulate `faces` again with their corners rotated by `rotation` (default rule), in place."""
+    fdeg = deg[faces]
+    start = np.zeros(len(faces) + 1, dtype=np.int64)
+    np.cumsum(fdeg, out=start[1:])
+    local = np.arange(start[-1], dtype=np.int64) - np.repeat(start[:-1], fdeg)
+    shifted = (local + np.repeat(rotation, fdeg)) % np.repeat(fdeg, fdeg)
+    ids = np.repeat(mesh.face_start[faces], fdeg) + shifted
+    sub = Mesh(positions=mesh.positions, face_start=start, corner_position=mesh.corner_position[ids])
+    sub_corners, _, _ = _triangulate_corners(sub, False, untangle=False)
+    corners[gather_ranges(tri_start[faces], fdeg - 2)] = ids[sub_corners]
 
 
 def triangulate_polygon(points, quality: bool = False) -> np.ndarray:
