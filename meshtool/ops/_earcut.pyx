@@ -697,6 +697,50 @@ cdef inline bint collinear4(const double** p) noexcept nogil:
     return True
 
 
+# a quad whose sides (relative to its first corner) are within [2^-200, 2^200] is computed as it is:
+# its fourth-order turn tests neither overflow nor underflow, and they equal those of the quad
+# scaled by a power of two exactly, so every scale gives the same diagonals
+cdef double RANGE_LO = 6.223015277861142e-61    # 2^-200
+cdef double RANGE_HI = 1.6069380442589903e+60   # 2^200
+
+
+cdef inline bint in_range(const double** p) noexcept nogil:
+    cdef double m = 0.0
+    cdef int k, j
+    for k in range(1, 4):
+        for j in range(3):
+            m = max(m, fabs(p[k][j] - p[0][j]))
+    return m >= RANGE_LO and m <= RANGE_HI
+
+
+cdef double unit_scale(double extent) noexcept nogil:
+    # the power of two that brings extent into [0.5, 1) (1 for 0)
+    cdef int e
+    if not (extent > 0.0):
+        return 1.0
+    frexp(extent, &e)
+    return ldexp(1.0, -e)
+
+
+cdef void unit_quad(const double** p, double* out) noexcept nogil:
+    """out (4 x 3): the corners relative to the first, scaled by a power of two to extent ~1 (the
+    absolute coordinates are scaled first, so no difference overflows)."""
+    cdef double m = 0.0, scale
+    cdef int k, j
+    for k in range(4):
+        for j in range(3):
+            m = max(m, fabs(p[k][j]))
+    scale = unit_scale(m)
+    m = 0.0
+    for k in range(4):
+        for j in range(3):
+            out[3 * k + j] = p[k][j] * scale - p[0][j] * scale
+            m = max(m, fabs(out[3 * k + j]))
+    scale = unit_scale(m)
+    for k in range(12):
+        out[k] *= scale
+
+
 def split_quads(positions, corner_position, quad_corner, slot, out, bint quality=False):
     """Split quads along a diagonal, writing two triangles each into `out`.
 
@@ -729,6 +773,7 @@ def split_quads(positions, corner_position, quad_corner, slot, out, bint quality
     cdef int error = 0
     cdef const double* p[4]
     cdef double n[3]
+    cdef double local[12]
     cdef double d02x, d02y, d02z, d13x, d13y, d13z, s0, s1, s2, s3, nlen2, size2
     cdef bint ok02, ok13, w02, w13, use13
     cdef const double* base = &P[0, 0] if nv else NULL
@@ -747,6 +792,10 @@ def split_quads(positions, corner_position, quad_corner, slot, out, bint quality
                 p[k] = base + 3 * v
             if error:
                 break
+            if not in_range(p):
+                unit_quad(p, local)
+                for k in range(4):
+                    p[k] = &local[3 * k]
             d02x = p[2][0] - p[0][0]
             d02y = p[2][1] - p[0][1]
             d02z = p[2][2] - p[0][2]

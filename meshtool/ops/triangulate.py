@@ -44,6 +44,11 @@ from ..mesh import CORNER_ARRAYS, FACE_ATTRIBUTES, Mesh, gather_ranges
 
 # |Newell vector| below this times the polygon's squared size: zero area (noise of a line's cross sums)
 ZERO_AREA_EPS = 1e-13
+# polygons whose squared size (relative to the first corner) is outside this range are scaled by a
+# power of two first: inside it, no fourth-order product (Newell vector squared, collinearity)
+# overflows or underflows, and the results equal those of any power-of-two scaling exactly, so a
+# mesh gets the same triangles at every scale
+SIZE2_RANGE = (2.0 ** -400, 2.0 ** 400)
 
 
 def triangulate(mesh: Mesh, quality: bool = False) -> Mesh:
@@ -286,8 +291,35 @@ def _collinear(points, start) -> np.ndarray:
 
 
 def _shoelace2(xy) -> float:
-    x, y = xy[:, 0] - xy[0, 0], xy[:, 1] - xy[0, 1]
+    """The signed area of the polygon xy (n, 2), times a power of two (only its sign is used)."""
+    scale = _unit_scale(np.abs(xy).max())
+    x, y = xy[:, 0] * scale - xy[0, 0] * scale, xy[:, 1] * scale - xy[0, 1] * scale
+    scale = _unit_scale(max(np.abs(x).max(), np.abs(y).max()))
+    x, y = x * scale, y * scale
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def _unit_scale(extent):
+    """The power(s) of two that bring extent (>= 0, scalar or array) into [0.5, 1); 1 for 0."""
+    exponent = np.frexp(extent)[1]
+    return np.ldexp(1.0, -exponent)
+
+
+def _unit_coordinates(mesh, cp, x, y, z, start, deg, polys) -> np.ndarray:
+    """Rewrite the rows of the polygons `polys` in x, y, z (relative to their first corner) scaled by a
+    power of two to extent ~1, from the absolute coordinates (scaled first, so that no difference
+    overflows); returns their new size2 (max squared distance from the first corner)."""
+    rows = gather_ranges(start[polys], deg[polys])
+    pstart = np.zeros(len(polys) + 1, dtype=np.int64)
+    np.cumsum(deg[polys], out=pstart[1:])
+    absolute = mesh.positions[cp[rows]]
+    scale = _unit_scale(np.maximum.reduceat(np.abs(absolute).max(axis=1), pstart[:-1]))
+    rel = absolute * np.repeat(scale, deg[polys])[:, None]
+    rel -= np.repeat(rel[pstart[:-1]], deg[polys], axis=0)
+    rel *= np.repeat(_unit_scale(np.maximum.reduceat(np.abs(rel).max(axis=1), pstart[:-1])),
+                     deg[polys])[:, None]
+    x[rows], y[rows], z[rows] = rel.T
+    return np.maximum.reduceat(np.einsum("ij,ij->i", rel, rel), pstart[:-1])
 
 
 def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
@@ -308,9 +340,14 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
     cp = mesh.corner_position[corner_ids]
     first = start[:-1][poly]
     x, y, z = (np.take(mesh.positions[:, k], cp) for k in range(3))
-    x -= x[first]
-    y -= y[first]
-    z -= z[first]
+    with np.errstate(over="ignore", invalid="ignore"):
+        x -= x[first]
+        y -= y[first]
+        z -= z[first]
+        size2 = np.maximum.reduceat(x * x + y * y + z * z, start[:-1])
+    odd = ~((size2 >= SIZE2_RANGE[0]) & (size2 <= SIZE2_RANGE[1]))
+    if odd.any():
+        size2[odd] = _unit_coordinates(mesh, cp, x, y, z, start, ndeg, np.flatnonzero(odd))
     # the Newell vector (geometry.face_vectors' formula): sum over corners of rel_i x rel_i+1
     xn, yn, zn = x[nxt], y[nxt], z[nxt]
     nx = np.add.reduceat(y * zn - z * yn, start[:-1])
@@ -318,7 +355,6 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
     nz = np.add.reduceat(x * yn - y * xn, start[:-1])
     del xn, yn, zn
     length = np.sqrt(nx * nx + ny * ny + nz * nz)
-    size2 = np.maximum.reduceat(x * x + y * y + z * z, start[:-1])
     zero = length <= ZERO_AREA_EPS * ndeg * size2
     not_simple = np.zeros(npoly, dtype=bool)
     if zero.any():
