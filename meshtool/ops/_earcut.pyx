@@ -68,11 +68,22 @@ cdef struct Work:
     i64* nxt
     char* alive
     char* reflex            # 1 = not strictly convex: an obstacle for ear tests
-    char* in_grid
-    i64* rprev              # doubly linked list of alive reflex corners
+    const i64* site         # the first row with the same coordinates (obstacles are sites)
+    i64* scount             # per site: its alive reflex corners (an obstacle while > 0)
+    char* in_grid           # per site
+    i64* rprev              # doubly linked list of the obstacle sites
     i64* rnext
     i64 rhead
-    i64 nreflex
+    i64 nreflex             # obstacle sites
+    i64 ps                  # the polygon's rows ps .. ps + pn - 1, and its bounding box
+    i64 pn
+    double bminx
+    double bminy
+    double bmaxx
+    double bmaxy
+    i64 gcells              # cells of the grid (0: none)
+    bint building           # classifying the first time: no grid rebuilds
+    bint no_memory
     i64 visits              # obstacle candidates examined (bounds the work spent when stuck)
     i64* cell_next          # singly linked cell lists
     i64* cell_head          # per polygon (size ncell) or NULL: no grid
@@ -121,23 +132,42 @@ cdef inline bint is_degenerate(Work* w, i64 b) noexcept nogil:
 
 
 cdef inline void reflex_add(Work* w, i64 v) noexcept nogil:
+    # corners at one place form one obstacle (a site), so that ear tests near a point the polygon
+    # visits many times (f 1 2 3 1 2 3 ..., a flower of loops through one centre) stay O(1)
+    cdef i64 s = w.site[v]
     w.reflex[v] = 1
-    w.rprev[v] = -1
-    w.rnext[v] = w.rhead
+    w.scount[s] += 1
+    if w.scount[s] > 1:
+        return
+    w.rprev[s] = -1
+    w.rnext[s] = w.rhead
     if w.rhead >= 0:
-        w.rprev[w.rhead] = v
-    w.rhead = v
+        w.rprev[w.rhead] = s
+    w.rhead = s
     w.nreflex += 1
+    if w.building:
+        return
+    if w.nreflex > 4 * w.gcells and w.nreflex >= 24:
+        # more obstacles than the grid was made for (a polygon that is not simple turns corners
+        # reflex as it is cut): a new grid; its size grows geometrically, so O(n) in all
+        if setup_grid(w) < 0:
+            w.no_memory = True
+    else:
+        grid_insert(w, s)
 
 
 cdef inline void reflex_remove(Work* w, i64 v) noexcept nogil:
+    cdef i64 s = w.site[v]
     w.reflex[v] = 0
-    if w.rprev[v] >= 0:
-        w.rnext[w.rprev[v]] = w.rnext[v]
+    w.scount[s] -= 1
+    if w.scount[s] > 0:
+        return
+    if w.rprev[s] >= 0:
+        w.rnext[w.rprev[s]] = w.rnext[s]
     else:
-        w.rhead = w.rnext[v]
-    if w.rnext[v] >= 0:
-        w.rprev[w.rnext[v]] = w.rprev[v]
+        w.rhead = w.rnext[s]
+    if w.rnext[s] >= 0:
+        w.rprev[w.rnext[s]] = w.rprev[s]
     w.nreflex -= 1
 
 
@@ -171,13 +201,12 @@ cdef inline void classify(Work* w, i64 v) noexcept nogil:
         reflex_remove(w, v)
 
 
-cdef inline bint blocks(Work* w, i64 p, i64 a, i64 b, i64 c, double ax, double ay, double bx,
+cdef inline bint blocks(Work* w, i64 p, double ax, double ay, double bx,
                         double by, double cx, double cy, double x0, double y0, double x1, double y1,
                         bint strict) noexcept nogil:
-    """True when obstacle p lies in triangle (a, b, c) (closed, or open when strict)."""
+    """True when obstacle site p lies in triangle (a, b, c) (closed, or open when strict). Its
+    corners are reflex, so b (convex) is none of them; a and c are excluded by their place."""
     cdef double px, py
-    if p == a or p == b or p == c:
-        return False
     px = X(w, p)
     py = Y(w, p)
     if px < x0 or px > x1 or py < y0 or py > y1:
@@ -219,7 +248,7 @@ cdef bint is_ear(Work* w, i64 b, bint strict) noexcept nogil:
                     p = w.cell_head[cell]
                     while p >= 0:
                         q = w.cell_next[p]
-                        if not w.alive[p] or not w.reflex[p]:
+                        if w.scount[p] == 0:
                             # lazy removal: unlink the corner that left the obstacle set
                             if prev_p >= 0:
                                 w.cell_next[prev_p] = q
@@ -228,7 +257,7 @@ cdef bint is_ear(Work* w, i64 b, bint strict) noexcept nogil:
                             w.in_grid[p] = 0
                         else:
                             w.visits += 1
-                            if blocks(w, p, a, b, c, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
+                            if blocks(w, p, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
                                 return False
                             prev_p = p
                         p = q
@@ -236,7 +265,7 @@ cdef bint is_ear(Work* w, i64 b, bint strict) noexcept nogil:
     p = w.rhead
     while p >= 0:
         w.visits += 1
-        if blocks(w, p, a, b, c, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
+        if blocks(w, p, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
             return False
         p = w.rnext[p]
     return True
@@ -370,24 +399,36 @@ cdef bint final_inverted(Work* w, i64 b) noexcept nogil:
     return orient(ax, ay, bx, by, cx, cy) < -1e-12 * size2
 
 
-cdef int setup_grid(Work* w, i64 s, i64 n) noexcept nogil:
-    """A grid of about one reflex corner per cell over the polygon's bounding box (big polygons)."""
-    cdef double minx = 1e308, miny = 1e308, maxx = -1e308, maxy = -1e308, width, height, t
-    cdef i64 v, cells, gx, gy
-    w.cell_head = NULL
-    if w.nreflex < 24:
-        return 0
-    for v in range(s, s + n):
+cdef void polygon_box(Work* w) noexcept nogil:
+    cdef double t
+    cdef i64 v
+    w.bminx = w.bminy = 1e308
+    w.bmaxx = w.bmaxy = -1e308
+    for v in range(w.ps, w.ps + w.pn):
         t = X(w, v)
-        minx = min(minx, t)
-        maxx = max(maxx, t)
+        w.bminx = min(w.bminx, t)
+        w.bmaxx = max(w.bmaxx, t)
         t = Y(w, v)
-        miny = min(miny, t)
-        maxy = max(maxy, t)
-    width = maxx - minx
-    height = maxy - miny
+        w.bminy = min(w.bminy, t)
+        w.bmaxy = max(w.bmaxy, t)
+
+
+cdef int setup_grid(Work* w) noexcept nogil:
+    """A grid of about one obstacle site per cell over the polygon's bounding box (big polygons),
+    replacing any grid before (every site is inserted anew). Returns -1 when out of memory."""
+    cdef double width = w.bmaxx - w.bminx, height = w.bmaxy - w.bminy, t
+    cdef i64 v, cells, gx, gy
+    if w.cell_head != NULL:
+        free(w.cell_head)
+        w.cell_head = NULL
+        for v in range(w.ps, w.ps + w.pn):
+            w.in_grid[v] = 0
     if not (width > 0.0 and height > 0.0):
+        w.gcells = w.pn + 1     # no grid for a polygon on a line: never try again
         return 0
+    w.gcells = 0
+    if w.nreflex < 24:
+        return 0                # made once there are 24 obstacle sites
     cells = w.nreflex
     # gx / gy = width / height, gx * gy = cells
     t = sqrt(cells * width / height)
@@ -401,13 +442,14 @@ cdef int setup_grid(Work* w, i64 s, i64 n) noexcept nogil:
         gy = 1
     w.gx = gx
     w.gy = gy
-    w.gminx = minx
-    w.gminy = miny
+    w.gminx = w.bminx
+    w.gminy = w.bminy
     w.ginvx = gx / width
     w.ginvy = gy / height
     w.cell_head = <i64*>malloc(gx * gy * sizeof(i64))
     if w.cell_head == NULL:
         return -1
+    w.gcells = gx * gy
     for v in range(gx * gy):
         w.cell_head[v] = -1
     v = w.rhead
@@ -427,27 +469,35 @@ cdef inline void enqueue(Work* w, i64 v, i64* qtail, i64 qcap) noexcept nogil:
 cdef i64 bulk_cut(Work* w, i64 last, i64* rem, i64* t, i64* out, bint quality, i64* qtail,
                   i64 qcap, char* flag) noexcept nogil:
     """Stuck too often (a badly self-intersecting polygon): one walk around the ring cutting every
-    convex corner (skipping each cut's next), or the most convex one when none is. Keeps the
-    fallback linear per walk instead of a full retest per forced cut. Returns an alive corner."""
-    cdef i64 v = last, k, steps = rem[0], cuts = 0
+    corner that is convex or of zero area (skipping each cut's next); when that cuts less than a
+    quarter of the ring, a second walk cuts every other corner whatever its turn. So each call
+    removes a fixed share of the ring for one walk's work, and the fallback stays linear in all
+    (corners on few places, which leave mostly zero-area and reflex corners, included). Returns
+    an alive corner."""
+    cdef i64 v = last, k, steps = rem[0], cuts = 0, walk
     flag[0] |= 2
-    for k in range(steps):
-        if rem[0] <= 3:
-            break
-        if corner_cross(w, v) > 0.0:
-            last = cut(w, v, out + 3 * t[0])
-            t[0] += 1
-            rem[0] -= 1
-            cuts += 1
-            if quality:
-                push_candidate(w, w.prv[last])
-                push_candidate(w, last)
+    for walk in range(2):
+        if walk == 1:
+            if 4 * cuts >= steps:
+                break
+            steps = rem[0]
+        for k in range(steps):
+            if rem[0] <= 3:
+                break
+            if walk == 1 or corner_cross(w, v) >= 0.0:
+                last = cut(w, v, out + 3 * t[0])
+                t[0] += 1
+                rem[0] -= 1
+                cuts += 1
+                if quality:
+                    push_candidate(w, w.prv[last])
+                    push_candidate(w, last)
+                else:
+                    enqueue(w, w.prv[last], qtail, qcap)
+                    enqueue(w, last, qtail, qcap)
+                v = w.nxt[last]
             else:
-                enqueue(w, w.prv[last], qtail, qcap)
-                enqueue(w, last, qtail, qcap)
-            v = w.nxt[last]
-        else:
-            v = w.nxt[v]
+                v = w.nxt[v]
     if cuts == 0 and rem[0] > 3:
         last = cut(w, most_convex(w, last, rem[0]), out + 3 * t[0])
         t[0] += 1
@@ -465,7 +515,7 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
     """Ear-cut the polygon on rows s:s+n into out[0 : 3(n-2)]. Returns -1 when out of memory."""
     cdef i64 v, ear, rem, k, last, qhead = 0, qtail = 0, qcap, t = 0, before, skip = -1
     # work allowed for careful retests when stuck (a simple polygon needs none)
-    cdef i64 stuck_visits = 0, budget = 32 * n + 1000000
+    cdef i64 stuck_visits = 0, budget = 32 * n + 1000000, visits0 = w.visits
     flag[0] = 0
     if n < 3:
         return 0
@@ -475,21 +525,34 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
         w.alive[v] = 1
         w.reflex[v] = 0
         w.in_grid[v] = 0
+        w.scount[v] = 0
         w.ver[v] = 0
     w.prv[s] = s + n - 1
     w.nxt[s + n - 1] = s
     w.rhead = -1
     w.nreflex = 0
+    w.ps = s
+    w.pn = n
+    w.gcells = 0
+    w.no_memory = False
+    w.building = True
     for v in range(s, s + n):
         if corner_cross(w, v) <= 0.0:
             reflex_add(w, v)
-    if setup_grid(w, s, n) < 0:
+    w.building = False
+    polygon_box(w)
+    if setup_grid(w) < 0:
         return -1
     rem = n
     last = s          # always an alive corner
     if quality:
         w.hsize = 0
         while rem > 3:
+            if flag[0] & 2 and w.visits - visits0 > 2 * budget:
+                # known not simple, and its ear tests cost more than a simple polygon's would
+                # (a random point soup: every ear spans the polygon): the linear fallback
+                last = bulk_cut(w, last, &rem, &t, out, True, &qtail, 0, flag)
+                continue
             ear = heap_pop(w)
             if ear < 0:
                 if stuck_visits > budget:
@@ -524,6 +587,9 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
             w.ver[v] = 1            # ver: 1 = queued
             qtail += 1
         while rem > 3:
+            if flag[0] & 2 and w.visits - visits0 > 2 * budget:
+                last = bulk_cut(w, last, &rem, &t, out, False, &qtail, qcap, flag)
+                continue
             if qhead == qtail:
                 # queue ran dry with more than three corners (not simple, or rounding): retest all,
                 # and when that finds nothing either, force a cut; past the work budget, cut in bulk
@@ -554,6 +620,9 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
                 w.ver[ear] = 0
                 if not w.alive[ear] or not (is_degenerate(w, ear) or is_ear(w, ear, False)):
                     continue
+            # the corner after a cut waits, unless it was the corner after the cut before too: then
+            # the cuts fan from it (a sawtooth's far corner over a straight side: long slivers,
+            # each ear test sweeping the whole side), and cutting it next breaks the fan
             last = cut(w, ear, out + 3 * t)
             t += 1
             rem -= 1
@@ -571,10 +640,10 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
     if w.cell_head != NULL:
         free(w.cell_head)
         w.cell_head = NULL
-    return 0
+    return -1 if w.no_memory else 0
 
 
-def earcut_batch(xy, poly_start, bint quality=False):
+def earcut_batch(xy, poly_start, bint quality=False, site=None):
     """Ear-cut every polygon; see the module docstring for shapes and flags."""
     cdef cnp.ndarray[cnp.float64_t, ndim=2, mode="c"] coords = np.ascontiguousarray(xy, dtype=np.float64)
     cdef cnp.ndarray[cnp.int64_t, ndim=1, mode="c"] start = np.ascontiguousarray(poly_start, dtype=np.int64)
@@ -589,6 +658,22 @@ def earcut_batch(xy, poly_start, bint quality=False):
         raise ValueError("every polygon needs >= 3 corners inside xy")
     if not np.isfinite(coords).all():
         raise ValueError("xy contains a non-finite value")
+    if site is None:
+        site = np.arange(total, dtype=np.int64)
+    cdef cnp.ndarray[cnp.int64_t, ndim=1, mode="c"] sites = np.ascontiguousarray(site, dtype=np.int64)
+    if sites.shape[0] != total:
+        raise ValueError("site must have one entry per row of xy")
+    if npoly and total:
+        first_row = np.zeros(total, dtype=np.int64)
+        first_row[:start[npoly]] = np.repeat(start[:npoly], counts)
+        end_row = np.full(total, -1, dtype=np.int64)
+        end_row[:start[npoly]] = np.repeat(start[1:npoly + 1], counts)
+        inside = (sites >= first_row) & (sites < end_row)
+        if not inside[:start[npoly]].all():
+            raise ValueError("site must name a row of the same polygon")
+        used = sites[:start[npoly]]
+        if not ((sites[used] == used).all() and (coords[used] == coords[:start[npoly]]).all()):
+            raise ValueError("site must name a row with the same coordinates that is its own site")
     cdef i64 ntri = int(start[npoly]) - 2 * npoly
     tri = np.zeros((max(ntri, 0), 3), dtype=np.int64)
     flags = np.zeros(npoly, dtype=np.int8)
@@ -604,6 +689,7 @@ def earcut_batch(xy, poly_start, bint quality=False):
     cdef i64 i, s, n, tpos = 0
     cdef int failed = 0
     w.xy = &coords[0, 0]
+    w.site = &sites[0]
     w.cell_head = NULL
     w.visits = 0
     w.prv = <i64*>malloc(total * sizeof(i64))
@@ -615,6 +701,7 @@ def earcut_batch(xy, poly_start, bint quality=False):
     w.alive = <char*>malloc(total)
     w.reflex = <char*>malloc(total)
     w.in_grid = <char*>malloc(total)
+    w.scount = <i64*>malloc(total * sizeof(i64))
     w.hcap = 4 * maxn + 16
     w.hkey = <double*>malloc(w.hcap * sizeof(double))
     w.hv = <i64*>malloc(w.hcap * sizeof(i64))
@@ -622,7 +709,7 @@ def earcut_batch(xy, poly_start, bint quality=False):
     try:
         if (w.prv == NULL or w.nxt == NULL or w.rprev == NULL or w.rnext == NULL or w.cell_next == NULL
                 or w.ver == NULL or w.alive == NULL or w.reflex == NULL or w.in_grid == NULL
-                or w.hkey == NULL or w.hv == NULL or w.hver == NULL):
+                or w.scount == NULL or w.hkey == NULL or w.hv == NULL or w.hver == NULL):
             raise MemoryError()
         with nogil:
             for i in range(npoly):
@@ -644,6 +731,7 @@ def earcut_batch(xy, poly_start, bint quality=False):
         free(w.alive)
         free(w.reflex)
         free(w.in_grid)
+        free(w.scount)
         free(w.hkey)
         free(w.hv)
         free(w.hver)
@@ -1011,9 +1099,10 @@ def diagonal_clashes(corner_position, face_start, tri_start, corners, i64 n_posi
     cdef i64* dlo = <i64*>malloc(2 * maxd * sizeof(i64))
     cdef i64* dhi = dlo + maxd
     cdef PairSet more, clash
-    cdef int error = 0, added
+    cdef int error = 0, added, walk
+    cdef i64 total
+    cdef i64[::1] ov
     more.lo = more.hi = clash.lo = clash.hi = NULL
-    uses = []
     try:
         if first == NULL or dlo == NULL or pairset_init(&more, 64) < 0 or pairset_init(&clash, 64) < 0:
             raise MemoryError()
@@ -1075,20 +1164,37 @@ def diagonal_clashes(corner_position, face_start, tri_start, corners, i64 n_posi
             raise MemoryError()
         if clash.size == 0:
             return np.zeros((0, 4), dtype=np.int64)
-        # only when something clashes: list every use of the clashing pairs (few, not timed)
-        for f in range(nf):
-            d = fs[f + 1] - fs[f]
-            if d > 3:
-                nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
-                for j in range(nd):
-                    if pairset_has(&clash, dlo[j], dhi[j]):
-                        uses.append((dlo[j], dhi[j], f, 0))
-            for j in range(d):
-                p = cp[fs[f] + j]
-                q = cp[fs[f] + j + 1] if j + 1 < d else cp[fs[f]]
-                if p != q and pairset_has(&clash, min(p, q), max(p, q)):
-                    uses.append((min(p, q), max(p, q), f, 1))
-        return np.array(uses, dtype=np.int64).reshape(-1, 4)
+        # only when something clashes: list every use of the clashing pairs (two walks: count, fill)
+        total = 0
+        for walk in range(2):
+            if walk == 1:
+                out = np.empty((total, 4), dtype=np.int64)
+                ov = out.reshape(-1)
+                total = 0
+            with nogil:
+                for f in range(nf):
+                    d = fs[f + 1] - fs[f]
+                    if d > 3:
+                        nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
+                        for j in range(nd):
+                            if pairset_has(&clash, dlo[j], dhi[j]):
+                                if walk == 1:
+                                    ov[4 * total] = dlo[j]
+                                    ov[4 * total + 1] = dhi[j]
+                                    ov[4 * total + 2] = f
+                                    ov[4 * total + 3] = 0
+                                total += 1
+                    for j in range(d):
+                        p = cp[fs[f] + j]
+                        q = cp[fs[f] + j + 1] if j + 1 < d else cp[fs[f]]
+                        if p != q and pairset_has(&clash, min(p, q), max(p, q)):
+                            if walk == 1:
+                                ov[4 * total] = min(p, q)
+                                ov[4 * total + 1] = max(p, q)
+                                ov[4 * total + 2] = f
+                                ov[4 * total + 3] = 1
+                            total += 1
+        return out
     finally:
         free(first)
         free(dlo)

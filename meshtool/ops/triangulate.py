@@ -49,6 +49,9 @@ ZERO_AREA_EPS = 1e-13
 # overflows or underflows, and the results equal those of any power-of-two scaling exactly, so a
 # mesh gets the same triangles at every scale
 SIZE2_RANGE = (2.0 ** -400, 2.0 ** 400)
+# polygons this big have their coincident corners found (one obstacle each in the ear cutter); in
+# smaller ones coincident corners cost at most SITE_MIN_CORNERS ** 2 per polygon
+SITE_MIN_CORNERS = 32
 
 
 def triangulate(mesh: Mesh, quality: bool = False) -> Mesh:
@@ -144,7 +147,7 @@ def untangle_diagonals(mesh: Mesh, corners, tri_start) -> int:
 
         corners    int64 (T, 3)  the triangulation (face f's rows tri_start[f]:tri_start[f+1]), changed
                                  in place
-        returns    int, how many pairs of positions still clash
+        returns    int, how many pairs of positions still clash (between different polygons)
 
     Such a diagonal makes an edge of more than two triangles (two quads folded onto each other and
     cut along their shared diagonal give back-to-back triangles), so a closed manifold polygon mesh
@@ -168,12 +171,13 @@ def untangle_diagonals(mesh: Mesh, corners, tri_start) -> int:
     uses = screen()
     if len(uses) == 0:
         return 0
+    groups = _clash_groups(mesh, uses)
     choice: dict[int, int] = {}
     original: dict[int, np.ndarray] = {}
     frozen: set[int] = set()
     budget = RECUT_BUDGET * len(mesh.corner_position) + 10_000
     for round_ in range(MAX_ROUNDS):
-        change = _faces_to_change(mesh, uses, round_, frozen)
+        change = _faces_to_change(groups, round_, frozen)
         if not change:
             break
         recut = []
@@ -193,25 +197,38 @@ def untangle_diagonals(mesh: Mesh, corners, tri_start) -> int:
             _recut(mesh, np.array(recut, dtype=np.int64), np.array([choice[f] for f in recut]),
                    deg, tri_start, corners)
         uses = screen()
-        if len(uses) == 0:
+        groups = _clash_groups(mesh, uses) if len(uses) else []
+        if not groups:
             break
-    return len(np.unique(uses[:, :2], axis=0)) if len(uses) else 0
+    return len(groups)
 
 
 def _position_set(mesh, f) -> tuple:
     return tuple(np.unique(mesh.corner_position[mesh.face_start[f]:mesh.face_start[f + 1]]).tolist())
 
 
-def _faces_to_change(mesh, uses, round_, frozen) -> list[int]:
-    """The faces to re-cut for the clash uses (lo, hi, face, kind) rows; see untangle_diagonals."""
-    change = set()
+def _clash_groups(mesh, uses) -> list[np.ndarray]:
+    """The clash uses (lo, hi, face, kind) rows grouped by pair, leaving out the pairs whose uses
+    are all in one face (it names a position twice) or in copies of one polygon."""
     order = np.lexsort((uses[:, 2], uses[:, 1], uses[:, 0]))
     uses = uses[order]
-    pair_start = np.flatnonzero(np.r_[True, (uses[1:, :2] != uses[:-1, :2]).any(axis=1)])
-    for group in np.split(uses, pair_start[1:]):
-        faces = np.unique(group[:, 2])
-        if len(faces) == 1 or len({_position_set(mesh, f) for f in faces.tolist()}) == 1:
-            continue                       # a face clashing with itself, or copies of one polygon
+    new_pair = np.r_[True, (uses[1:, :2] != uses[:-1, :2]).any(axis=1)]
+    pair_start = np.flatnonzero(new_pair)
+    # faces sorted within each pair: one face throughout when its first and last use agree
+    last = np.r_[pair_start[1:], len(uses)] - 1
+    several = np.flatnonzero(uses[pair_start, 2] != uses[last, 2])
+    groups = []
+    for k in several.tolist():
+        group = uses[pair_start[k]:last[k] + 1]
+        if len({_position_set(mesh, f) for f in np.unique(group[:, 2]).tolist()}) > 1:
+            groups.append(group)
+    return groups
+
+
+def _faces_to_change(groups, round_, frozen) -> list[int]:
+    """The faces to re-cut for the clashing pairs' uses; see untangle_diagonals."""
+    change = set()
+    for group in groups:
         owners = sorted(set(group[group[:, 3] == 0, 2].tolist()) - frozen)
         if (group[:, 3] == 1).any() or round_ == 0:
             change.update(owners)
@@ -322,6 +339,22 @@ def _unit_coordinates(mesh, cp, x, y, z, start, deg, polys) -> np.ndarray:
     return np.maximum.reduceat(np.einsum("ij,ij->i", rel, rel), pstart[:-1])
 
 
+def _sites(xy, start, deg):
+    """int64 (C,) for the ear cutter: each row's first row with the same coordinates in its polygon
+    (its obstacle site), for polygons of SITE_MIN_CORNERS or more; None when there are none."""
+    big = np.flatnonzero(deg >= SITE_MIN_CORNERS)
+    if len(big) == 0:
+        return None
+    from ..core.rows import unique_rows
+
+    site = np.arange(len(xy), dtype=np.int64)
+    rows = gather_ranges(start[big], deg[big])
+    polygon = np.repeat(np.arange(len(big), dtype=np.float64), deg[big])
+    inverse, first = unique_rows(np.column_stack([polygon, xy[rows]]))
+    site[rows] = rows[first[inverse]]
+    return site
+
+
 def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
     """Triangulate the faces `ngons` (degree > 4) into `corners`; returns bool (len(ngons),) not simple.
 
@@ -427,7 +460,7 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
         np.cumsum(cdeg, out=cstart[1:])
         xy = np.stack([px[crow], py[crow]], 1)
         cut_ids = corner_ids[rows[crow]]
-    tri_rows, flags = earcut_batch(xy, cstart, quality)
+    tri_rows, flags = earcut_batch(xy, cstart, quality, _sites(xy, cstart, cdeg))
     faces = ngons[keep[cut]]
     if len(faces) == len(deg):
         corners[:] = cut_ids[tri_rows]        # every face is cut: the slots are all rows in order
