@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 import meshtool
 from meshtool import InputError, Mesh, MeshtoolWarning
 from meshtool.core.geometry import face_vectors, signed_volume
-from meshtool.ops.triangulate import triangulate, triangulate_polygon
+from meshtool.ops.triangulate import triangulate, triangulate_corners, triangulate_polygon
 
 
 # ------------------------------------------------------------------------------------ helpers
@@ -683,3 +683,178 @@ def test_a_batch_cuts_each_face_as_it_would_be_cut_alone(seed):
             assert np.array_equal(tri[row:row + len(face) - 2], alone)
             row += len(face) - 2
     assert row == len(tri)
+
+
+# ------------------------------------------------------------------------------------ issue 11
+CORPUS = __import__("pathlib").Path("/work/shared/corpus")
+
+
+def manifold_summary(mesh):
+    """(boundary edges, non-manifold edges, Euler number, duplicate triangles by positions)."""
+    from meshtool.core.rows import unique_rows
+    from meshtool.core.topology import topology_report
+
+    report = topology_report(mesh)
+    dup = 0
+    if mesh.is_triangle_mesh() and mesh.n_faces:
+        rows = np.sort(mesh.corner_position.reshape(-1, 3), axis=1).astype(np.float64)
+        dup = mesh.n_faces - len(unique_rows(rows)[1])
+    return report["boundary_edges"], report["nonmanifold_edges"], report["euler"], dup
+
+
+def test_quads_folded_onto_each_other_keep_a_closed_mesh_manifold():
+    # a pillow of three quads: A = (p, x, q, v) and B = (p, v, q, y) folded onto each other at the
+    # valence-2 vertex v (suzanne's f 71 197 139 138 / f 71 138 139 198), closed by C = (p, y, q, x).
+    # All three quads' first diagonal is p-q: six triangles on one edge, two pairs back to back
+    p, q, x, y, v = range(5)
+    positions = [[0, 0, 0], [2, 0, 0], [1, 1, 0], [1, -1, 0], [1, 0, 0.5]]
+    mesh = Mesh.from_polygons(positions, [[p, x, q, v], [p, v, q, y], [p, y, q, x]])
+    assert manifold_summary(mesh) == (0, 0, 2, 0)
+    out = no_warnings(triangulate, mesh)
+    assert manifold_summary(out) == (0, 0, 2, 0)
+    # each quad took its other diagonal (x-v, v-y, y-x), its triangles in place
+    assert out.corner_position.reshape(-1, 3).tolist() == [[x, q, v], [x, v, p], [v, q, y], [v, y, p],
+                                                          [y, q, x], [y, x, p]]
+
+
+def test_a_quad_diagonal_that_is_an_edge_elsewhere_takes_the_other_diagonal():
+    # quad (a, b, c, d) closed by the triangles (a, c, b) and (a, d, c): its diagonal a-c is their
+    # shared edge. Split along b-d the surface is the tetrahedron abcd
+    a, b, c, d = range(4)
+    positions = [[0, 0, 0], [1, 0, 1], [1, 1, 0], [0, 1, 1]]
+    mesh = Mesh.from_polygons(positions, [[a, b, c, d], [a, c, b], [a, d, c]])
+    assert manifold_summary(mesh) == (0, 0, 2, 0)
+    for quality in (False, True):
+        out = no_warnings(triangulate, mesh, quality=quality)
+        assert manifold_summary(out) == (0, 0, 2, 0)
+        assert out.corner_position.reshape(-1, 3)[:2].tolist() == [[b, c, d], [b, d, a]]
+        assert signed_volume(out) == pytest.approx(1 / 3, rel=1e-12)
+
+
+def test_the_manifold_repair_re_cuts_an_ngon_from_another_corner():
+    # the same closing with a convex pentagon (a, b, c, d, e) fanned from a: its diagonal a-c is
+    # the edge of the two triangles, so it is fanned from another corner
+    t = np.linspace(0, 2 * np.pi, 5, endpoint=False)
+    positions = np.column_stack([np.cos(t), np.sin(t), 0.3 * np.cos(2 * t)])
+    mesh = Mesh.from_polygons(positions, [[0, 1, 2, 3, 4], [0, 2, 1], [0, 4, 3, 2]])
+    assert manifold_summary(mesh) == (0, 0, 2, 0)
+    out = no_warnings(triangulate, mesh)
+    assert manifold_summary(out) == (0, 0, 2, 0)
+    assert out.corner_position.reshape(-1, 3)[:3].tolist() == [[1, 2, 3], [1, 3, 4], [1, 4, 0]]
+
+
+def test_copies_of_a_polygon_and_self_touching_polygons_keep_their_cut():
+    square = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]
+    mesh = Mesh.from_polygons(square, [[0, 1, 2, 3], [0, 1, 2, 3]])
+    assert no_warnings(triangulate, mesh).corner_position.tolist() == [0, 1, 2, 0, 2, 3] * 2
+
+
+@pytest.mark.parametrize("name", ["suzanne", "beast"])
+def test_corpus_meshes_stay_manifold(name):
+    path = CORPUS / f"{name}.obj"
+    if not path.exists():
+        pytest.skip(f"{path} not present")
+    mesh = meshtool.read_obj(path)
+    boundary, nonmanifold, euler, _ = manifold_summary(mesh)
+    assert nonmanifold == 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")     # beast has polygons that are not simple
+        out = triangulate(mesh)
+    assert manifold_summary(out) == (boundary, 0, euler, 0)
+    assert (boundary, euler) == {"suzanne": (42, 2), "beast": (0, 2)}[name]
+    # every triangle is cut from its own face's corners, and carries them
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        corners, tri_count, _ = triangulate_corners(mesh)
+    face = np.repeat(np.arange(mesh.n_faces), tri_count)
+    assert ((corners >= mesh.face_start[face, None]) & (corners < mesh.face_start[face + 1, None])).all()
+    for attr in ("corner_position", "corner_texcoord", "corner_normal"):
+        assert np.array_equal(getattr(out, attr), getattr(mesh, attr)[corners.ravel()])
+
+
+def test_same_triangles_at_every_scale(meshtool_cli, tmp_path):
+    rng = np.random.default_rng(11)
+    star = rotate_into_3d(star_polygon(1 + rng.random(40), np.where(np.arange(40) % 2, 0.4, 1.0)
+                                       + 0.2 * rng.random(40)), 3)
+    dart6 = [[0, 0, 1], [4, 0, 1.1], [4, 4, 1.3], [2, 1, 1], [0, 4, 0.9], [-1, 2, 1]]
+    dart4 = [[0, 0, 0], [2, 0, 0], [2, 2, 0], [1.5, 0.5, 0]]            # takes the diagonal 1-3
+    folded = [[0, 0, 0], [1, 0, 0.7], [1, 1, 0], [0, 1, 0.6]]
+    positions = np.concatenate([star, dart6, np.add(dart4, 10), np.add(folded, -5)]) * 1.37
+    faces = [range(40), range(40, 46), range(46, 50), range(50, 54)]
+    unit = no_warnings(triangulate, Mesh.from_polygons(positions, faces)).corner_position
+    for scale in (1e77, 1e-300, 1e300):
+        scaled = no_warnings(triangulate, Mesh.from_polygons(positions * scale, faces)).corner_position
+        assert np.array_equal(scaled, unit), scale
+        for quality in (False, True):
+            xy = positions[40:46, :2] * scale
+            assert np.array_equal(triangulate_polygon(xy, quality), triangulate_polygon(xy / scale, quality))
+            cw = xy[::-1].copy()
+            assert np.array_equal(triangulate_polygon(cw, quality), triangulate_polygon(cw / scale, quality))
+    # the command: a concave polygon around 1e77 (its squares overflowed: exit 4)
+    obj = tmp_path / "big.obj"
+    obj.write_text("".join(f"v {x * 1e77!r} {y * 1e77!r} {z * 1e77!r}\n" for x, y, z in dart6)
+                   + "f 1 2 3 4 5 6\n")
+    code, _, stderr = meshtool_cli("triangulate", obj, "-o", tmp_path / "out.obj")
+    assert code == 0, stderr
+    alone = triangulate(Mesh.from_polygons(dart6, [range(6)])).corner_position
+    assert np.array_equal(meshtool.read_obj(tmp_path / "out.obj").corner_position, alone)
+    assert np.array_equal(alone + 40, unit[3 * 38:3 * 42])
+
+
+def assert_big_chain(tri, n):
+    """assert_chain for big polygons, vectorized: every side once in its direction, every
+    diagonal once each way."""
+    assert tri.shape == (n - 2, 3) and tri.min() >= 0 and tri.max() < n
+    a = tri.reshape(-1)
+    b = np.roll(tri, -1, axis=1).reshape(-1)
+    key = a * n + b
+    assert len(np.unique(key)) == len(key)
+    side = b == (a + 1) % n
+    assert side.sum() == n
+    assert np.isin(b[~side] * n + a[~side], key[~side]).all()
+
+
+@pytest.mark.parametrize("quality", [False, True])
+def test_faces_repeating_a_few_positions_are_cut_in_linear_time(quality):
+    import time
+
+    n = 400_000
+    m = Mesh.from_polygons([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [np.arange(n) % 3])     # f 1 2 3 1 2 3 ...
+    t0 = time.perf_counter()
+    out, _ = caught_warnings(triangulate, m, quality=quality)
+    assert time.perf_counter() - t0 < 5.0          # was 49 s (quadratic)
+    assert out.n_faces == n - 2
+    assert set(np.unique(out.corner_position).tolist()) == {0, 1, 2}
+    # the face winds n // 3 times around the unit triangle: its triangles' signed areas add up to that
+    assert face_vectors(out)[:, 2].sum() == pytest.approx(face_vectors(m)[0, 2], rel=1e-12)
+    assert face_vectors(m)[0, 2] == n // 3
+    # n - 2 triangles of the face's own corners, every side once, every diagonal once each way
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        corners, _, _ = triangulate_corners(m, quality)
+    assert_big_chain(corners, n)
+
+
+def test_other_degenerate_faces_are_cut_in_near_linear_time():
+    import time
+
+    n = 100_000                                    # each took 3 to 15 s before (quadratic)
+    rng = np.random.default_rng(3)
+    k = n // 3
+    angle = np.linspace(0, 2 * np.pi, 2 * k, endpoint=False).reshape(k, 2)
+    petals = np.zeros((k, 3, 2))
+    petals[:, 1] = np.stack([np.cos(angle[:, 0]), np.sin(angle[:, 0])], 1)
+    petals[:, 2] = np.stack([np.cos(angle[:, 1]), np.sin(angle[:, 1])], 1)
+    cases = {
+        "flower: loops through one centre": petals.reshape(-1, 2),
+        "corners on 5 places": rng.random((5, 2))[rng.integers(0, 5, n)],
+        "corners on 50 places": rng.random((50, 2))[rng.integers(0, 50, n)],
+        "all collinear": np.stack([np.arange(n) % 1000, np.zeros(n)], 1).astype(float),
+        "all on one point": np.zeros((n, 2)),
+    }
+    for name, xy in cases.items():
+        for quality in (False, True):
+            t0 = time.perf_counter()
+            tri, _ = caught_warnings(triangulate_polygon, xy, quality)
+            assert time.perf_counter() - t0 < 5.0, name
+            assert_big_chain(tri, len(xy))
