@@ -658,12 +658,11 @@ def earcut_batch(xy, poly_start, bint quality=False, site=None):
         raise ValueError("every polygon needs >= 3 corners inside xy")
     if not np.isfinite(coords).all():
         raise ValueError("xy contains a non-finite value")
-    if site is None:
-        site = np.arange(total, dtype=np.int64)
-    cdef cnp.ndarray[cnp.int64_t, ndim=1, mode="c"] sites = np.ascontiguousarray(site, dtype=np.int64)
+    cdef cnp.ndarray[cnp.int64_t, ndim=1, mode="c"] sites = np.ascontiguousarray(
+        np.arange(total, dtype=np.int64) if site is None else site, dtype=np.int64)
     if sites.shape[0] != total:
         raise ValueError("site must have one entry per row of xy")
-    if npoly and total:
+    if site is not None and npoly and total:
         first_row = np.zeros(total, dtype=np.int64)
         first_row[:start[npoly]] = np.repeat(start[:npoly], counts)
         end_row = np.full(total, -1, dtype=np.int64)
@@ -1113,7 +1112,22 @@ def diagonal_clashes(corner_position, face_start, tri_start, corners, i64 n_posi
                 d = fs[f + 1] - fs[f]
                 if d < 4:
                     continue
-                nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
+                k = trip[3 * ts[f]] - fs[f]
+                if d == 4 and (k == 0 or k == 1) and trip[3 * ts[f] + 1] == fs[f] + k + 1 \
+                        and trip[3 * ts[f] + 2] == fs[f] + k + 2:
+                    # the usual quad, cut (c, c+1, c+2) or (c+1, c+2, c+3): inline
+                    p = cpp[fs[f] + k]
+                    q = cpp[fs[f] + k + 2]
+                    if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
+                        error = 1
+                        break
+                    nd = 1
+                    dlo[0] = min(p, q)
+                    dhi[0] = max(p, q)
+                    if p == q:
+                        nd = 0
+                else:
+                    nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
                 if nd < 0:
                     error = 1
                     break
@@ -1141,8 +1155,8 @@ def diagonal_clashes(corner_position, face_start, tri_start, corners, i64 n_posi
                 for f in range(nf):
                     d = fs[f + 1] - fs[f]
                     for j in range(d):
-                        p = cp[fs[f] + j]
-                        q = cp[fs[f] + j + 1] if j + 1 < d else cp[fs[f]]
+                        p = cpp[fs[f] + j]
+                        q = cpp[fs[f] + j + 1] if j + 1 < d else cpp[fs[f]]
                         if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
                             error = 1
                             break
