@@ -2,13 +2,16 @@
 """Native ear cutting of many 2D polygons in one call (the loop numpy cannot express), and the
 diagonal choice of many quads in one pass (numpy's version is slower than VTK on 1M quads).
 
-    earcut_batch(xy, poly_start, quality=False) -> (triangles, flags)
+    earcut_batch(xy, poly_start, quality=False, site=None) -> (triangles, flags)
     split_quads(positions, corner_position, quad_corner, slot, out, quality=False) -> not_simple
+    diagonal_clashes(corner_position, face_start, tri_start, corners, n_positions) -> uses
 
     xy          float64 (C, 2)   corner coordinates of all polygons, polygon i owning rows
                                  poly_start[i]:poly_start[i+1], counter-clockwise (positive area)
     poly_start  int64   (P + 1,) CSR offsets, poly_start[0] = 0, every polygon >= 3 corners
     quality     bool             among the ears, cut the one with the largest minimum angle first
+    site        int64   (C,)     or None: each row's first row with the same coordinates in its
+                                 polygon (validated); None: every row its own
     triangles   int64   (C - 2P, 3) rows of xy; polygon i's n_i - 2 triangles are consecutive and
                                  in polygon order
     flags       int8    (P,)     0 simple, 1 a corner had to be cut with a relaxed test (the polygon
@@ -26,8 +29,9 @@ neighbours of each cut, since in a simple polygon a cut changes no other corner'
 corner right after a cut waits one round (cutting it at once fans slivers from the cut's previous
 corner). With --quality a max-heap on the ear's minimum angle replaces the FIFO.
 
-Speed for huge polygons: the non-convex corners sit in a uniform grid over the polygon's bounding
-box (about one per cell) and in a doubly linked list; an ear test visits the cells under the
+Speed for huge polygons: the non-convex corners sit, as obstacle sites (corners at one place are one
+site: `site`, from the caller), in a uniform grid over the polygon's bounding box (about one per
+cell, rebuilt when the sites outgrow it) and in a doubly linked list; an ear test visits the cells under the
 triangle's bounding box, or the list when that is shorter. Corners leave the grid lazily (when a
 query meets a dead or now-convex one). Convex corners never need testing, so a polygon's test cost
 falls as its reflex corners are used up.

@@ -24,7 +24,14 @@ How each face is cut (every path uses only the face's own corners, n - 2 triangl
     are fanned from their first corner (numpy, all at once); the rest go to the native ear cutter
     (`_earcut.earcut_batch`, one nogil call, a spatial grid over the reflex corners so
     100k-corner polygons stay fast);
-  * a polygon of (numerically) zero area is fanned from its first corner.
+  * a polygon of (numerically) zero area is fanned from its first corner;
+  * a polygon whose size is outside 2^-200 .. 2^200 is scaled by a power of two first, so every
+    scale (1e77, 1e-300) gets the same triangles;
+  * then one pass (`untangle_diagonals`) looks for diagonals joining two positions that another
+    face side or diagonal joins (quads folded onto each other, a quad whose diagonal is an edge
+    elsewhere): their faces are re-cut from another start corner, so a manifold polygon mesh stays
+    manifold (no non-manifold edge, the same Euler number, no back-to-back triangles) where a
+    choice of diagonals allows it.
 Polygons that are not simple (self-intersecting in the projection; or zero net area without
 being degenerate) still get n - 2 triangles of their own corners by a fallback rule (when no ear
 exists: a relaxed ear, else the most convex corner; past a work budget every convex corner in one
