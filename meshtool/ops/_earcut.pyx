@@ -2,13 +2,16 @@
 """Native ear cutting of many 2D polygons in one call (the loop numpy cannot express), and the
 diagonal choice of many quads in one pass (numpy's version is slower than VTK on 1M quads).
 
-    earcut_batch(xy, poly_start, quality=False) -> (triangles, flags)
+    earcut_batch(xy, poly_start, quality=False, site=None) -> (triangles, flags)
     split_quads(positions, corner_position, quad_corner, slot, out, quality=False) -> not_simple
+    diagonal_clashes(corner_position, face_start, tri_start, corners, n_positions) -> uses
 
     xy          float64 (C, 2)   corner coordinates of all polygons, polygon i owning rows
                                  poly_start[i]:poly_start[i+1], counter-clockwise (positive area)
     poly_start  int64   (P + 1,) CSR offsets, poly_start[0] = 0, every polygon >= 3 corners
     quality     bool             among the ears, cut the one with the largest minimum angle first
+    site        int64   (C,)     or None: each row's first row with the same coordinates in its
+                                 polygon (validated); None: every row its own
     triangles   int64   (C - 2P, 3) rows of xy; polygon i's n_i - 2 triangles are consecutive and
                                  in polygon order
     flags       int8    (P,)     0 simple, 1 a corner had to be cut with a relaxed test (the polygon
@@ -26,8 +29,9 @@ neighbours of each cut, since in a simple polygon a cut changes no other corner'
 corner right after a cut waits one round (cutting it at once fans slivers from the cut's previous
 corner). With --quality a max-heap on the ear's minimum angle replaces the FIFO.
 
-Speed for huge polygons: the non-convex corners sit in a uniform grid over the polygon's bounding
-box (about one per cell) and in a doubly linked list; an ear test visits the cells under the
+Speed for huge polygons: the non-convex corners sit, as obstacle sites (corners at one place are one
+site: `site`, from the caller), in a uniform grid over the polygon's bounding box (about one per
+cell, rebuilt when the sites outgrow it) and in a doubly linked list; an ear test visits the cells under the
 triangle's bounding box, or the list when that is shorter. Corners leave the grid lazily (when a
 query meets a dead or now-convex one). Convex corners never need testing, so a polygon's test cost
 falls as its reflex corners are used up.
@@ -49,8 +53,11 @@ Every index is bounded by its polygon's rows; poly_start is validated before the
 import numpy as np
 
 cimport numpy as cnp
-from libc.math cimport atan2, fabs, sqrt
+from libc.math cimport atan2, fabs, frexp, ldexp, sqrt
+from libc.stdint cimport uint64_t
 from libc.stdlib cimport free, malloc
+
+from meshtool.core._hashing cimport mix64
 
 cnp.import_array()
 
@@ -65,11 +72,22 @@ cdef struct Work:
     i64* nxt
     char* alive
     char* reflex            # 1 = not strictly convex: an obstacle for ear tests
-    char* in_grid
-    i64* rprev              # doubly linked list of alive reflex corners
+    const i64* site         # the first row with the same coordinates (obstacles are sites)
+    i64* scount             # per site: its alive reflex corners (an obstacle while > 0)
+    char* in_grid           # per site
+    i64* rprev              # doubly linked list of the obstacle sites
     i64* rnext
     i64 rhead
-    i64 nreflex
+    i64 nreflex             # obstacle sites
+    i64 ps                  # the polygon's rows ps .. ps + pn - 1, and its bounding box
+    i64 pn
+    double bminx
+    double bminy
+    double bmaxx
+    double bmaxy
+    i64 gcells              # cells of the grid (0: none)
+    bint building           # classifying the first time: no grid rebuilds
+    bint no_memory
     i64 visits              # obstacle candidates examined (bounds the work spent when stuck)
     i64* cell_next          # singly linked cell lists
     i64* cell_head          # per polygon (size ncell) or NULL: no grid
@@ -118,23 +136,42 @@ cdef inline bint is_degenerate(Work* w, i64 b) noexcept nogil:
 
 
 cdef inline void reflex_add(Work* w, i64 v) noexcept nogil:
+    # corners at one place form one obstacle (a site), so that ear tests near a point the polygon
+    # visits many times (f 1 2 3 1 2 3 ..., a flower of loops through one centre) stay O(1)
+    cdef i64 s = w.site[v]
     w.reflex[v] = 1
-    w.rprev[v] = -1
-    w.rnext[v] = w.rhead
+    w.scount[s] += 1
+    if w.scount[s] > 1:
+        return
+    w.rprev[s] = -1
+    w.rnext[s] = w.rhead
     if w.rhead >= 0:
-        w.rprev[w.rhead] = v
-    w.rhead = v
+        w.rprev[w.rhead] = s
+    w.rhead = s
     w.nreflex += 1
+    if w.building:
+        return
+    if w.nreflex > 4 * w.gcells and w.nreflex >= 24:
+        # more obstacles than the grid was made for (a polygon that is not simple turns corners
+        # reflex as it is cut): a new grid; its size grows geometrically, so O(n) in all
+        if setup_grid(w) < 0:
+            w.no_memory = True
+    else:
+        grid_insert(w, s)
 
 
 cdef inline void reflex_remove(Work* w, i64 v) noexcept nogil:
+    cdef i64 s = w.site[v]
     w.reflex[v] = 0
-    if w.rprev[v] >= 0:
-        w.rnext[w.rprev[v]] = w.rnext[v]
+    w.scount[s] -= 1
+    if w.scount[s] > 0:
+        return
+    if w.rprev[s] >= 0:
+        w.rnext[w.rprev[s]] = w.rnext[s]
     else:
-        w.rhead = w.rnext[v]
-    if w.rnext[v] >= 0:
-        w.rprev[w.rnext[v]] = w.rprev[v]
+        w.rhead = w.rnext[s]
+    if w.rnext[s] >= 0:
+        w.rprev[w.rnext[s]] = w.rprev[s]
     w.nreflex -= 1
 
 
@@ -168,13 +205,12 @@ cdef inline void classify(Work* w, i64 v) noexcept nogil:
         reflex_remove(w, v)
 
 
-cdef inline bint blocks(Work* w, i64 p, i64 a, i64 b, i64 c, double ax, double ay, double bx,
+cdef inline bint blocks(Work* w, i64 p, double ax, double ay, double bx,
                         double by, double cx, double cy, double x0, double y0, double x1, double y1,
                         bint strict) noexcept nogil:
-    """True when obstacle p lies in triangle (a, b, c) (closed, or open when strict)."""
+    """True when obstacle site p lies in triangle (a, b, c) (closed, or open when strict). Its
+    corners are reflex, so b (convex) is none of them; a and c are excluded by their place."""
     cdef double px, py
-    if p == a or p == b or p == c:
-        return False
     px = X(w, p)
     py = Y(w, p)
     if px < x0 or px > x1 or py < y0 or py > y1:
@@ -216,7 +252,7 @@ cdef bint is_ear(Work* w, i64 b, bint strict) noexcept nogil:
                     p = w.cell_head[cell]
                     while p >= 0:
                         q = w.cell_next[p]
-                        if not w.alive[p] or not w.reflex[p]:
+                        if w.scount[p] == 0:
                             # lazy removal: unlink the corner that left the obstacle set
                             if prev_p >= 0:
                                 w.cell_next[prev_p] = q
@@ -225,7 +261,7 @@ cdef bint is_ear(Work* w, i64 b, bint strict) noexcept nogil:
                             w.in_grid[p] = 0
                         else:
                             w.visits += 1
-                            if blocks(w, p, a, b, c, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
+                            if blocks(w, p, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
                                 return False
                             prev_p = p
                         p = q
@@ -233,7 +269,7 @@ cdef bint is_ear(Work* w, i64 b, bint strict) noexcept nogil:
     p = w.rhead
     while p >= 0:
         w.visits += 1
-        if blocks(w, p, a, b, c, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
+        if blocks(w, p, ax, ay, bx, by, cx, cy, x0, y0, x1, y1, strict):
             return False
         p = w.rnext[p]
     return True
@@ -367,24 +403,36 @@ cdef bint final_inverted(Work* w, i64 b) noexcept nogil:
     return orient(ax, ay, bx, by, cx, cy) < -1e-12 * size2
 
 
-cdef int setup_grid(Work* w, i64 s, i64 n) noexcept nogil:
-    """A grid of about one reflex corner per cell over the polygon's bounding box (big polygons)."""
-    cdef double minx = 1e308, miny = 1e308, maxx = -1e308, maxy = -1e308, width, height, t
-    cdef i64 v, cells, gx, gy
-    w.cell_head = NULL
-    if w.nreflex < 24:
-        return 0
-    for v in range(s, s + n):
+cdef void polygon_box(Work* w) noexcept nogil:
+    cdef double t
+    cdef i64 v
+    w.bminx = w.bminy = 1e308
+    w.bmaxx = w.bmaxy = -1e308
+    for v in range(w.ps, w.ps + w.pn):
         t = X(w, v)
-        minx = min(minx, t)
-        maxx = max(maxx, t)
+        w.bminx = min(w.bminx, t)
+        w.bmaxx = max(w.bmaxx, t)
         t = Y(w, v)
-        miny = min(miny, t)
-        maxy = max(maxy, t)
-    width = maxx - minx
-    height = maxy - miny
+        w.bminy = min(w.bminy, t)
+        w.bmaxy = max(w.bmaxy, t)
+
+
+cdef int setup_grid(Work* w) noexcept nogil:
+    """A grid of about one obstacle site per cell over the polygon's bounding box (big polygons),
+    replacing any grid before (every site is inserted anew). Returns -1 when out of memory."""
+    cdef double width = w.bmaxx - w.bminx, height = w.bmaxy - w.bminy, t
+    cdef i64 v, cells, gx, gy
+    if w.cell_head != NULL:
+        free(w.cell_head)
+        w.cell_head = NULL
+        for v in range(w.ps, w.ps + w.pn):
+            w.in_grid[v] = 0
     if not (width > 0.0 and height > 0.0):
+        w.gcells = w.pn + 1     # no grid for a polygon on a line: never try again
         return 0
+    w.gcells = 0
+    if w.nreflex < 24:
+        return 0                # made once there are 24 obstacle sites
     cells = w.nreflex
     # gx / gy = width / height, gx * gy = cells
     t = sqrt(cells * width / height)
@@ -398,13 +446,14 @@ cdef int setup_grid(Work* w, i64 s, i64 n) noexcept nogil:
         gy = 1
     w.gx = gx
     w.gy = gy
-    w.gminx = minx
-    w.gminy = miny
+    w.gminx = w.bminx
+    w.gminy = w.bminy
     w.ginvx = gx / width
     w.ginvy = gy / height
     w.cell_head = <i64*>malloc(gx * gy * sizeof(i64))
     if w.cell_head == NULL:
         return -1
+    w.gcells = gx * gy
     for v in range(gx * gy):
         w.cell_head[v] = -1
     v = w.rhead
@@ -424,27 +473,35 @@ cdef inline void enqueue(Work* w, i64 v, i64* qtail, i64 qcap) noexcept nogil:
 cdef i64 bulk_cut(Work* w, i64 last, i64* rem, i64* t, i64* out, bint quality, i64* qtail,
                   i64 qcap, char* flag) noexcept nogil:
     """Stuck too often (a badly self-intersecting polygon): one walk around the ring cutting every
-    convex corner (skipping each cut's next), or the most convex one when none is. Keeps the
-    fallback linear per walk instead of a full retest per forced cut. Returns an alive corner."""
-    cdef i64 v = last, k, steps = rem[0], cuts = 0
+    corner that is convex or of zero area (skipping each cut's next); when that cuts less than a
+    quarter of the ring, a second walk cuts every other corner whatever its turn. So each call
+    removes a fixed share of the ring for one walk's work, and the fallback stays linear in all
+    (corners on few places, which leave mostly zero-area and reflex corners, included). Returns
+    an alive corner."""
+    cdef i64 v = last, k, steps = rem[0], cuts = 0, walk
     flag[0] |= 2
-    for k in range(steps):
-        if rem[0] <= 3:
-            break
-        if corner_cross(w, v) > 0.0:
-            last = cut(w, v, out + 3 * t[0])
-            t[0] += 1
-            rem[0] -= 1
-            cuts += 1
-            if quality:
-                push_candidate(w, w.prv[last])
-                push_candidate(w, last)
+    for walk in range(2):
+        if walk == 1:
+            if 4 * cuts >= steps:
+                break
+            steps = rem[0]
+        for k in range(steps):
+            if rem[0] <= 3:
+                break
+            if walk == 1 or corner_cross(w, v) >= 0.0:
+                last = cut(w, v, out + 3 * t[0])
+                t[0] += 1
+                rem[0] -= 1
+                cuts += 1
+                if quality:
+                    push_candidate(w, w.prv[last])
+                    push_candidate(w, last)
+                else:
+                    enqueue(w, w.prv[last], qtail, qcap)
+                    enqueue(w, last, qtail, qcap)
+                v = w.nxt[last]
             else:
-                enqueue(w, w.prv[last], qtail, qcap)
-                enqueue(w, last, qtail, qcap)
-            v = w.nxt[last]
-        else:
-            v = w.nxt[v]
+                v = w.nxt[v]
     if cuts == 0 and rem[0] > 3:
         last = cut(w, most_convex(w, last, rem[0]), out + 3 * t[0])
         t[0] += 1
@@ -462,7 +519,7 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
     """Ear-cut the polygon on rows s:s+n into out[0 : 3(n-2)]. Returns -1 when out of memory."""
     cdef i64 v, ear, rem, k, last, qhead = 0, qtail = 0, qcap, t = 0, before, skip = -1
     # work allowed for careful retests when stuck (a simple polygon needs none)
-    cdef i64 stuck_visits = 0, budget = 32 * n + 1000000
+    cdef i64 stuck_visits = 0, budget = 32 * n + 1000000, visits0 = w.visits
     flag[0] = 0
     if n < 3:
         return 0
@@ -472,21 +529,34 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
         w.alive[v] = 1
         w.reflex[v] = 0
         w.in_grid[v] = 0
+        w.scount[v] = 0
         w.ver[v] = 0
     w.prv[s] = s + n - 1
     w.nxt[s + n - 1] = s
     w.rhead = -1
     w.nreflex = 0
+    w.ps = s
+    w.pn = n
+    w.gcells = 0
+    w.no_memory = False
+    w.building = True
     for v in range(s, s + n):
         if corner_cross(w, v) <= 0.0:
             reflex_add(w, v)
-    if setup_grid(w, s, n) < 0:
+    w.building = False
+    polygon_box(w)
+    if setup_grid(w) < 0:
         return -1
     rem = n
     last = s          # always an alive corner
     if quality:
         w.hsize = 0
         while rem > 3:
+            if flag[0] & 2 and w.visits - visits0 > 2 * budget:
+                # known not simple, and its ear tests cost more than a simple polygon's would
+                # (a random point soup: every ear spans the polygon): the linear fallback
+                last = bulk_cut(w, last, &rem, &t, out, True, &qtail, 0, flag)
+                continue
             ear = heap_pop(w)
             if ear < 0:
                 if stuck_visits > budget:
@@ -521,6 +591,9 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
             w.ver[v] = 1            # ver: 1 = queued
             qtail += 1
         while rem > 3:
+            if flag[0] & 2 and w.visits - visits0 > 2 * budget:
+                last = bulk_cut(w, last, &rem, &t, out, False, &qtail, qcap, flag)
+                continue
             if qhead == qtail:
                 # queue ran dry with more than three corners (not simple, or rounding): retest all,
                 # and when that finds nothing either, force a cut; past the work budget, cut in bulk
@@ -551,6 +624,9 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
                 w.ver[ear] = 0
                 if not w.alive[ear] or not (is_degenerate(w, ear) or is_ear(w, ear, False)):
                     continue
+            # the corner after a cut waits, unless it was the corner after the cut before too: then
+            # the cuts fan from it (a sawtooth's far corner over a straight side: long slivers,
+            # each ear test sweeping the whole side), and cutting it next breaks the fan
             last = cut(w, ear, out + 3 * t)
             t += 1
             rem -= 1
@@ -568,10 +644,10 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
     if w.cell_head != NULL:
         free(w.cell_head)
         w.cell_head = NULL
-    return 0
+    return -1 if w.no_memory else 0
 
 
-def earcut_batch(xy, poly_start, bint quality=False):
+def earcut_batch(xy, poly_start, bint quality=False, site=None):
     """Ear-cut every polygon; see the module docstring for shapes and flags."""
     cdef cnp.ndarray[cnp.float64_t, ndim=2, mode="c"] coords = np.ascontiguousarray(xy, dtype=np.float64)
     cdef cnp.ndarray[cnp.int64_t, ndim=1, mode="c"] start = np.ascontiguousarray(poly_start, dtype=np.int64)
@@ -586,6 +662,21 @@ def earcut_batch(xy, poly_start, bint quality=False):
         raise ValueError("every polygon needs >= 3 corners inside xy")
     if not np.isfinite(coords).all():
         raise ValueError("xy contains a non-finite value")
+    cdef cnp.ndarray[cnp.int64_t, ndim=1, mode="c"] sites = np.ascontiguousarray(
+        np.arange(total, dtype=np.int64) if site is None else site, dtype=np.int64)
+    if sites.shape[0] != total:
+        raise ValueError("site must have one entry per row of xy")
+    if site is not None and npoly and total:
+        first_row = np.zeros(total, dtype=np.int64)
+        first_row[:start[npoly]] = np.repeat(start[:npoly], counts)
+        end_row = np.full(total, -1, dtype=np.int64)
+        end_row[:start[npoly]] = np.repeat(start[1:npoly + 1], counts)
+        inside = (sites >= first_row) & (sites < end_row)
+        if not inside[:start[npoly]].all():
+            raise ValueError("site must name a row of the same polygon")
+        used = sites[:start[npoly]]
+        if not ((sites[used] == used).all() and (coords[used] == coords[:start[npoly]]).all()):
+            raise ValueError("site must name a row with the same coordinates that is its own site")
     cdef i64 ntri = int(start[npoly]) - 2 * npoly
     tri = np.zeros((max(ntri, 0), 3), dtype=np.int64)
     flags = np.zeros(npoly, dtype=np.int8)
@@ -601,6 +692,7 @@ def earcut_batch(xy, poly_start, bint quality=False):
     cdef i64 i, s, n, tpos = 0
     cdef int failed = 0
     w.xy = &coords[0, 0]
+    w.site = &sites[0]
     w.cell_head = NULL
     w.visits = 0
     w.prv = <i64*>malloc(total * sizeof(i64))
@@ -612,6 +704,7 @@ def earcut_batch(xy, poly_start, bint quality=False):
     w.alive = <char*>malloc(total)
     w.reflex = <char*>malloc(total)
     w.in_grid = <char*>malloc(total)
+    w.scount = <i64*>malloc(total * sizeof(i64))
     w.hcap = 4 * maxn + 16
     w.hkey = <double*>malloc(w.hcap * sizeof(double))
     w.hv = <i64*>malloc(w.hcap * sizeof(i64))
@@ -619,7 +712,7 @@ def earcut_batch(xy, poly_start, bint quality=False):
     try:
         if (w.prv == NULL or w.nxt == NULL or w.rprev == NULL or w.rnext == NULL or w.cell_next == NULL
                 or w.ver == NULL or w.alive == NULL or w.reflex == NULL or w.in_grid == NULL
-                or w.hkey == NULL or w.hv == NULL or w.hver == NULL):
+                or w.scount == NULL or w.hkey == NULL or w.hv == NULL or w.hver == NULL):
             raise MemoryError()
         with nogil:
             for i in range(npoly):
@@ -641,6 +734,7 @@ def earcut_batch(xy, poly_start, bint quality=False):
         free(w.alive)
         free(w.reflex)
         free(w.in_grid)
+        free(w.scount)
         free(w.hkey)
         free(w.hv)
         free(w.hver)
@@ -694,6 +788,50 @@ cdef inline bint collinear4(const double** p) noexcept nogil:
     return True
 
 
+# a quad whose sides (relative to its first corner) are within [2^-200, 2^200] is computed as it is:
+# its fourth-order turn tests neither overflow nor underflow, and they equal those of the quad
+# scaled by a power of two exactly, so every scale gives the same diagonals
+cdef double RANGE_LO = 6.223015277861142e-61    # 2^-200
+cdef double RANGE_HI = 1.6069380442589903e+60   # 2^200
+
+
+cdef inline bint in_range(const double** p) noexcept nogil:
+    cdef double m = 0.0
+    cdef int k, j
+    for k in range(1, 4):
+        for j in range(3):
+            m = max(m, fabs(p[k][j] - p[0][j]))
+    return m >= RANGE_LO and m <= RANGE_HI
+
+
+cdef double unit_scale(double extent) noexcept nogil:
+    # the power of two that brings extent into [0.5, 1) (1 for 0)
+    cdef int e
+    if not (extent > 0.0):
+        return 1.0
+    frexp(extent, &e)
+    return ldexp(1.0, -e)
+
+
+cdef void unit_quad(const double** p, double* out) noexcept nogil:
+    """out (4 x 3): the corners relative to the first, scaled by a power of two to extent ~1 (the
+    absolute coordinates are scaled first, so no difference overflows)."""
+    cdef double m = 0.0, scale
+    cdef int k, j
+    for k in range(4):
+        for j in range(3):
+            m = max(m, fabs(p[k][j]))
+    scale = unit_scale(m)
+    m = 0.0
+    for k in range(4):
+        for j in range(3):
+            out[3 * k + j] = p[k][j] * scale - p[0][j] * scale
+            m = max(m, fabs(out[3 * k + j]))
+    scale = unit_scale(m)
+    for k in range(12):
+        out[k] *= scale
+
+
 def split_quads(positions, corner_position, quad_corner, slot, out, bint quality=False):
     """Split quads along a diagonal, writing two triangles each into `out`.
 
@@ -726,6 +864,7 @@ def split_quads(positions, corner_position, quad_corner, slot, out, bint quality
     cdef int error = 0
     cdef const double* p[4]
     cdef double n[3]
+    cdef double local[12]
     cdef double d02x, d02y, d02z, d13x, d13y, d13z, s0, s1, s2, s3, nlen2, size2
     cdef bint ok02, ok13, w02, w13, use13
     cdef const double* base = &P[0, 0] if nv else NULL
@@ -744,6 +883,10 @@ def split_quads(positions, corner_position, quad_corner, slot, out, bint quality
                 p[k] = base + 3 * v
             if error:
                 break
+            if not in_range(p):
+                unit_quad(p, local)
+                for k in range(4):
+                    p[k] = &local[3 * k]
             d02x = p[2][0] - p[0][0]
             d02y = p[2][1] - p[0][1]
             d02z = p[2][2] - p[0][2]
@@ -796,3 +939,282 @@ def split_quads(positions, corner_position, quad_corner, slot, out, bint quality
     if error == 2:
         raise ValueError("split_quads: a corner position is out of range")
     return bad
+
+
+# ------------------------------------------------------------------------------------ diagonal clashes
+cdef struct PairSet:
+    # open addressing over (lo, hi) pairs, lo < hi, both >= 0; an empty slot has lo = -1
+    i64* lo
+    i64* hi
+    i64 cap            # a power of two
+    i64 size
+
+
+cdef int pairset_init(PairSet* t, i64 cap) noexcept nogil:
+    cdef i64 k
+    t.cap = cap
+    t.size = 0
+    t.lo = <i64*>malloc(cap * sizeof(i64))
+    t.hi = <i64*>malloc(cap * sizeof(i64))
+    if t.lo == NULL or t.hi == NULL:
+        return -1
+    for k in range(cap):
+        t.lo[k] = -1
+    return 0
+
+
+cdef void pairset_free(PairSet* t) noexcept nogil:
+    free(t.lo)
+    free(t.hi)
+    t.lo = NULL
+    t.hi = NULL
+
+
+cdef inline i64 pairset_slot(PairSet* t, i64 lo, i64 hi) noexcept nogil:
+    """The slot holding (lo, hi), or the empty slot where it would go."""
+    cdef i64 k = <i64>(mix64(<uint64_t>lo * <uint64_t>0x9E3779B97F4A7C15 + <uint64_t>hi) & <uint64_t>(t.cap - 1))
+    while t.lo[k] >= 0 and not (t.lo[k] == lo and t.hi[k] == hi):
+        k = (k + 1) & (t.cap - 1)
+    return k
+
+
+cdef int pairset_add(PairSet* t, i64 lo, i64 hi) noexcept nogil:
+    """Insert (lo, hi): returns 1 if it was there already, 0 if added, -1 out of memory."""
+    cdef i64 k, j, old_cap
+    cdef i64* old_lo
+    cdef i64* old_hi
+    if 2 * (t.size + 1) > t.cap:
+        old_lo, old_hi, old_cap = t.lo, t.hi, t.cap
+        if pairset_init(t, 2 * old_cap) < 0:
+            free(old_lo)
+            free(old_hi)
+            return -1
+        for j in range(old_cap):
+            if old_lo[j] >= 0:
+                k = pairset_slot(t, old_lo[j], old_hi[j])
+                t.lo[k] = old_lo[j]
+                t.hi[k] = old_hi[j]
+                t.size += 1
+        free(old_lo)
+        free(old_hi)
+    k = pairset_slot(t, lo, hi)
+    if t.lo[k] >= 0:
+        return 1
+    t.lo[k] = lo
+    t.hi[k] = hi
+    t.size += 1
+    return 0
+
+
+cdef inline bint pairset_has(PairSet* t, i64 lo, i64 hi) noexcept nogil:
+    return t.size > 0 and t.lo[pairset_slot(t, lo, hi)] >= 0
+
+
+cdef inline bint is_side(i64 lx, i64 ly, i64 d) noexcept nogil:
+    # corners lx, ly (0 .. d-1 within their face) are neighbours (or the same corner)
+    return ly == lx + 1 or lx == ly + 1 or ly == lx or (lx == 0 and ly == d - 1) or (ly == 0 and lx == d - 1)
+
+
+cdef int face_diagonals(const i64* cp, const i64* tri, i64 s, i64 d, i64 r0, i64 n_positions,
+                        i64* lo_out, i64* hi_out) noexcept nogil:
+    """The diagonals of the face with corners s .. s+d-1 and triangles from row r0, as position
+    pairs lo < hi (pairs naming one position twice are left out). Returns how many, or -1 when a
+    triangle names a corner outside the face or a position out of range."""
+    cdef i64 r, j, x, y, p, q, count = 0
+    cdef i64 r_end = r0 + d - 2
+    if d == 4:
+        # a quad's first triangle is (k, k+1, k+2) (mod 4): its diagonal joins corners k and k+2
+        x = tri[3 * r0] - s
+        if x < 0 or x > 3 or tri[3 * r0 + 1] - s != (x + 1) % 4 or tri[3 * r0 + 2] - s != (x + 2) % 4:
+            r_end = r0 + 1      # not that shape: look at its sides below
+        else:
+            p = cp[s + x]
+            q = cp[s + (x + 2) % 4]
+            if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
+                return -1
+            if p == q:
+                return 0
+            lo_out[0] = min(p, q)
+            hi_out[0] = max(p, q)
+            return 1
+    for r in range(r0, r_end):
+        for j in range(3):
+            x = tri[3 * r + j] - s
+            y = tri[3 * r + (j + 1) % 3] - s
+            if x < 0 or x >= d or y < 0 or y >= d:
+                return -1
+            # a quad's first triangle holds its diagonal once; an n-gon's triangles hold each twice
+            if is_side(x, y, d) or (d > 4 and x > y):
+                continue
+            p = cp[s + x]
+            q = cp[s + y]
+            if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
+                return -1
+            if p != q:
+                lo_out[count] = min(p, q)
+                hi_out[count] = max(p, q)
+                count += 1
+    return count
+
+
+def diagonal_clashes(corner_position, face_start, tri_start, corners, i64 n_positions):
+    """Where a polygon diagonal joins two positions that another face side or diagonal also joins.
+
+        corner_position int64 (C,)      position of each corner
+        face_start      int64 (F + 1,)  CSR offsets of the faces' corners
+        tri_start       int64 (F + 1,)  face f's triangles are rows tri_start[f]:tri_start[f+1] of
+                                        `corners` (deg - 2 of them, a triangulation of the face)
+        corners         int64 (T, 3)    corner ids of every triangle
+        returns         int64 (K, 4)    rows (lo, hi, face, kind), one per use of a clashing pair of
+                                        positions lo < hi: kind 0 a diagonal of `face`, 1 a side of
+                                        `face`; every pair listed is used by a diagonal and by at
+                                        least one other diagonal or side
+
+    A diagonal is a triangle side joining two corners that are not neighbours in their face (a
+    quad's is read from its first triangle). Sides and diagonals naming one position twice join
+    nothing. Cost: one pass over the diagonals into a table by position (the first diagonal of
+    each smaller position in an array, the rest in a hash set), one over the face sides; only when
+    something clashes, one more over both to list the uses.
+    """
+    cdef const i64[::1] cp = np.ascontiguousarray(corner_position, dtype=np.int64)
+    cdef const i64[::1] fs = np.ascontiguousarray(face_start, dtype=np.int64)
+    cdef const i64[::1] ts = np.ascontiguousarray(tri_start, dtype=np.int64)
+    cdef const i64[:, ::1] tri = np.ascontiguousarray(corners, dtype=np.int64)
+    cdef i64 nf = fs.shape[0] - 1, nc = cp.shape[0], nt = tri.shape[0]
+    if nf < 0 or ts.shape[0] != nf + 1 or tri.shape[1] != 3 or n_positions < 0:
+        raise ValueError("diagonal_clashes: bad shapes")
+    if nf and (fs[0] != 0 or fs[nf] != nc or ts[0] != 0 or ts[nf] != nt):
+        raise ValueError("diagonal_clashes: face_start / tri_start do not span the arrays")
+    cdef i64 f, d, k, j, p, q, lo, hi, v, nd, maxd = 3
+    cdef const i64* cpp = &cp[0] if nc else NULL
+    cdef const i64* trip = &tri[0, 0] if nt else NULL
+    for f in range(nf):
+        d = fs[f + 1] - fs[f]
+        if d < 3 or ts[f + 1] - ts[f] != d - 2:
+            raise ValueError("diagonal_clashes: face_start / tri_start disagree")
+        if d > maxd:
+            maxd = d
+    if maxd == 3:
+        return np.zeros((0, 4), dtype=np.int64)
+    # first[lo]: -1 no diagonal at lo; hi >= 0 the only one (lo, hi); -2 - hi the first of several,
+    # the others in `more`. `clash`: the pairs found clashing
+    cdef i64* first = <i64*>malloc(max(n_positions, 1) * sizeof(i64))
+    cdef i64* dlo = <i64*>malloc(2 * maxd * sizeof(i64))
+    cdef i64* dhi = dlo + maxd
+    cdef PairSet more, clash
+    cdef int error = 0, added, walk
+    cdef i64 total
+    cdef i64[::1] ov
+    more.lo = more.hi = clash.lo = clash.hi = NULL
+    try:
+        if first == NULL or dlo == NULL or pairset_init(&more, 64) < 0 or pairset_init(&clash, 64) < 0:
+            raise MemoryError()
+        with nogil:
+            for k in range(n_positions):
+                first[k] = -1
+            for f in range(nf):
+                d = fs[f + 1] - fs[f]
+                if d < 4:
+                    continue
+                k = trip[3 * ts[f]] - fs[f]
+                if d == 4 and (k == 0 or k == 1) and trip[3 * ts[f] + 1] == fs[f] + k + 1 \
+                        and trip[3 * ts[f] + 2] == fs[f] + k + 2:
+                    # the usual quad, cut (c, c+1, c+2) or (c+1, c+2, c+3): inline
+                    p = cpp[fs[f] + k]
+                    q = cpp[fs[f] + k + 2]
+                    if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
+                        error = 1
+                        break
+                    nd = 1
+                    dlo[0] = min(p, q)
+                    dhi[0] = max(p, q)
+                    if p == q:
+                        nd = 0
+                else:
+                    nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
+                if nd < 0:
+                    error = 1
+                    break
+                for j in range(nd):
+                    lo = dlo[j]
+                    hi = dhi[j]
+                    v = first[lo]
+                    if v == -1:
+                        first[lo] = hi
+                        continue
+                    if v == hi or v == -2 - hi:
+                        added = 1
+                    else:
+                        if v >= 0:
+                            first[lo] = -2 - v
+                        added = pairset_add(&more, lo, hi)
+                    if added == 1:
+                        added = pairset_add(&clash, lo, hi)
+                    if added < 0:
+                        error = 2
+                        break
+                if error:
+                    break
+            if not error:
+                for f in range(nf):
+                    d = fs[f + 1] - fs[f]
+                    for j in range(d):
+                        p = cpp[fs[f] + j]
+                        q = cpp[fs[f] + j + 1] if j + 1 < d else cpp[fs[f]]
+                        if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
+                            error = 1
+                            break
+                        lo = min(p, q)
+                        hi = max(p, q)
+                        v = first[lo]
+                        if v == -1 or lo == hi:
+                            continue
+                        if v == hi or v == -2 - hi or (v < -1 and pairset_has(&more, lo, hi)):
+                            if pairset_add(&clash, lo, hi) < 0:
+                                error = 2
+                                break
+                    if error:
+                        break
+        if error == 1:
+            raise ValueError("diagonal_clashes: a triangle names a corner outside its face, or a "
+                             "corner position is out of range")
+        if error == 2:
+            raise MemoryError()
+        if clash.size == 0:
+            return np.zeros((0, 4), dtype=np.int64)
+        # only when something clashes: list every use of the clashing pairs (two walks: count, fill)
+        total = 0
+        for walk in range(2):
+            if walk == 1:
+                out = np.empty((total, 4), dtype=np.int64)
+                ov = out.reshape(-1)
+                total = 0
+            with nogil:
+                for f in range(nf):
+                    d = fs[f + 1] - fs[f]
+                    if d > 3:
+                        nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
+                        for j in range(nd):
+                            if pairset_has(&clash, dlo[j], dhi[j]):
+                                if walk == 1:
+                                    ov[4 * total] = dlo[j]
+                                    ov[4 * total + 1] = dhi[j]
+                                    ov[4 * total + 2] = f
+                                    ov[4 * total + 3] = 0
+                                total += 1
+                    for j in range(d):
+                        p = cp[fs[f] + j]
+                        q = cp[fs[f] + j + 1] if j + 1 < d else cp[fs[f]]
+                        if p != q and pairset_has(&clash, min(p, q), max(p, q)):
+                            if walk == 1:
+                                ov[4 * total] = min(p, q)
+                                ov[4 * total + 1] = max(p, q)
+                                ov[4 * total + 2] = f
+                                ov[4 * total + 3] = 1
+                            total += 1
+        return out
+    finally:
+        free(first)
+        free(dlo)
+        pairset_free(&more)
+        pairset_free(&clash)

@@ -24,7 +24,14 @@ How each face is cut (every path uses only the face's own corners, n - 2 triangl
     are fanned from their first corner (numpy, all at once); the rest go to the native ear cutter
     (`_earcut.earcut_batch`, one nogil call, a spatial grid over the reflex corners so
     100k-corner polygons stay fast);
-  * a polygon of (numerically) zero area is fanned from its first corner.
+  * a polygon of (numerically) zero area is fanned from its first corner;
+  * a polygon whose size is outside 2^-200 .. 2^200 is scaled by a power of two first, so every
+    scale (1e77, 1e-300) gets the same triangles;
+  * then one pass (`untangle_diagonals`) looks for diagonals joining two positions that another
+    face side or diagonal joins (quads folded onto each other, a quad whose diagonal is an edge
+    elsewhere): their faces are re-cut from another start corner, so a manifold polygon mesh stays
+    manifold (no non-manifold edge, the same Euler number, no back-to-back triangles) where a
+    choice of diagonals allows it.
 Polygons that are not simple (self-intersecting in the projection; or zero net area without
 being degenerate) still get n - 2 triangles of their own corners by a fallback rule (when no ear
 exists: a relaxed ear, else the most convex corner; past a work budget every convex corner in one
@@ -44,6 +51,14 @@ from ..mesh import CORNER_ARRAYS, FACE_ATTRIBUTES, Mesh, gather_ranges
 
 # |Newell vector| below this times the polygon's squared size: zero area (noise of a line's cross sums)
 ZERO_AREA_EPS = 1e-13
+# polygons whose squared size (relative to the first corner) is outside this range are scaled by a
+# power of two first: inside it, no fourth-order product (Newell vector squared, collinearity)
+# overflows or underflows, and the results equal those of any power-of-two scaling exactly, so a
+# mesh gets the same triangles at every scale
+SIZE2_RANGE = (2.0 ** -400, 2.0 ** 400)
+# polygons this big have their coincident corners found (one obstacle each in the ear cutter); in
+# smaller ones coincident corners cost at most SITE_MIN_CORNERS ** 2 per polygon
+SITE_MIN_CORNERS = 32
 
 
 def triangulate(mesh: Mesh, quality: bool = False) -> Mesh:
@@ -84,7 +99,14 @@ def triangulate_corners(mesh: Mesh, quality: bool = False):
         corners     int64 (T, 3)  original corner ids of each triangle, face by face in input order
         tri_count   int64 (F,)    triangles per face (degree - 2)
         not_simple  bool  (F,)    faces found not simple (cut by the fallback rule)
+
+    Diagonals that would join two positions another face side or diagonal joins are avoided where
+    another cut allows it (untangle_diagonals), so a manifold polygon mesh stays manifold.
     """
+    return _triangulate_corners(mesh, quality, untangle=True)
+
+
+def _triangulate_corners(mesh: Mesh, quality: bool, untangle: bool):
     deg = mesh.face_degrees()
     nf = len(deg)
     tri_count = deg - 2
@@ -115,7 +137,126 @@ def triangulate_corners(mesh: Mesh, quality: bool = False):
         corners[gather_ranges(tri_start[ngons], tri_count[ngons])] = _fan_corners(
             mesh.face_start[ngons], tri_count[ngons])
         not_simple[ngons] = _cut_ngons(mesh, ngons, deg, tri_start, corners, quality)
+    if untangle and (len(quads) or len(ngons)):
+        untangle_diagonals(mesh, corners, tri_start)
     return corners, tri_count, not_simple
+
+
+# how many other cuts a face may try (quads have one), how many rounds of re-cutting, and how many
+# corners all re-cut faces may have in total (times the mesh's corners), so the repair stays linear
+MAX_ALTERNATIVES = 7
+MAX_ROUNDS = 16
+RECUT_BUDGET = 4
+
+
+def untangle_diagonals(mesh: Mesh, corners, tri_start) -> int:
+    """Re-cut the faces whose diagonals join two positions that another side or diagonal joins.
+
+        corners    int64 (T, 3)  the triangulation (face f's rows tri_start[f]:tri_start[f+1]), changed
+                                 in place
+        returns    int, how many pairs of positions still clash (between different polygons)
+
+    Such a diagonal makes an edge of more than two triangles (two quads folded onto each other and
+    cut along their shared diagonal give back-to-back triangles), so a closed manifold polygon mesh
+    would come out non-manifold. The faces owning such diagonals (all of them when only diagonals
+    clash in the first round, all but the first later; always the diagonal's owner when it clashes
+    with a side) take their next cut: the default rule applied from the next start corner (a quad's
+    other diagonal when both of its triangles turn the quad's way, an n-gon ear-cut or fanned from
+    corner k), up to MAX_ALTERNATIVES of them; a face that runs out goes back to its first cut and
+    stays. Faces whose clashes are all with themselves (a polygon naming a position twice) or with
+    copies of themselves (the same positions) stay.
+    Costs one pass (`_earcut.diagonal_clashes`) when nothing clashes.
+    """
+    from ..core.native import load
+
+    clashes = load("meshtool.ops._earcut").diagonal_clashes
+    deg = mesh.face_degrees()
+
+    def screen():
+        return clashes(mesh.corner_position, mesh.face_start, tri_start, corners, len(mesh.positions))
+
+    uses = screen()
+    if len(uses) == 0:
+        return 0
+    groups = _clash_groups(mesh, uses)
+    choice: dict[int, int] = {}
+    original: dict[int, np.ndarray] = {}
+    frozen: set[int] = set()
+    budget = RECUT_BUDGET * len(mesh.corner_position) + 10_000
+    for round_ in range(MAX_ROUNDS):
+        change = _faces_to_change(groups, round_, frozen)
+        if not change:
+            break
+        recut = []
+        for f in change:
+            k = choice.get(f, 0) + 1
+            if f not in original:
+                original[f] = corners[tri_start[f]:tri_start[f + 1]].copy()
+            if k > min(MAX_ALTERNATIVES, int(deg[f]) - 3) or budget < deg[f]:
+                corners[tri_start[f]:tri_start[f + 1]] = original[f]
+                choice[f] = 0
+                frozen.add(f)
+            else:
+                choice[f] = k
+                recut.append(f)
+                budget -= int(deg[f])
+        if recut:
+            _recut(mesh, np.array(recut, dtype=np.int64), np.array([choice[f] for f in recut]),
+                   deg, tri_start, corners)
+        uses = screen()
+        groups = _clash_groups(mesh, uses) if len(uses) else []
+        if not groups:
+            break
+    return len(groups)
+
+
+def _position_set(mesh, f) -> tuple:
+    return tuple(np.unique(mesh.corner_position[mesh.face_start[f]:mesh.face_start[f + 1]]).tolist())
+
+
+def _clash_groups(mesh, uses) -> list[np.ndarray]:
+    """The clash uses (lo, hi, face, kind) rows grouped by pair, leaving out the pairs whose uses
+    are all in one face (it names a position twice) or in copies of one polygon."""
+    order = np.lexsort((uses[:, 2], uses[:, 1], uses[:, 0]))
+    uses = uses[order]
+    new_pair = np.r_[True, (uses[1:, :2] != uses[:-1, :2]).any(axis=1)]
+    pair_start = np.flatnonzero(new_pair)
+    # faces sorted within each pair: one face throughout when its first and last use agree
+    last = np.r_[pair_start[1:], len(uses)] - 1
+    several = np.flatnonzero(uses[pair_start, 2] != uses[last, 2])
+    groups = []
+    for k in several.tolist():
+        group = uses[pair_start[k]:last[k] + 1]
+        if len({_position_set(mesh, f) for f in np.unique(group[:, 2]).tolist()}) > 1:
+            groups.append(group)
+    return groups
+
+
+def _faces_to_change(groups, round_, frozen) -> list[int]:
+    """The faces to re-cut for the clashing pairs' uses; see untangle_diagonals."""
+    change = set()
+    for group in groups:
+        owners = sorted(set(group[group[:, 3] == 0, 2].tolist()) - frozen)
+        if (group[:, 3] == 1).any() or round_ == 0:
+            change.update(owners)
+            continue
+        first = int(group[group[:, 3] == 0, 2].min())
+        others = [f for f in owners if f != first]
+        change.update(others if others else owners)
+    return sorted(change)
+
+
+def _recut(mesh, faces, rotation, deg, tri_start, corners):
+    """Triangulate `faces` again with their corners rotated by `rotation` (default rule), in place."""
+    fdeg = deg[faces]
+    start = np.zeros(len(faces) + 1, dtype=np.int64)
+    np.cumsum(fdeg, out=start[1:])
+    local = np.arange(start[-1], dtype=np.int64) - np.repeat(start[:-1], fdeg)
+    shifted = (local + np.repeat(rotation, fdeg)) % np.repeat(fdeg, fdeg)
+    ids = np.repeat(mesh.face_start[faces], fdeg) + shifted
+    sub = Mesh(positions=mesh.positions, face_start=start, corner_position=mesh.corner_position[ids])
+    sub_corners, _, _ = _triangulate_corners(sub, False, untangle=False)
+    corners[gather_ranges(tri_start[faces], fdeg - 2)] = ids[sub_corners]
 
 
 def triangulate_polygon(points, quality: bool = False) -> np.ndarray:
@@ -174,8 +315,51 @@ def _collinear(points, start) -> np.ndarray:
 
 
 def _shoelace2(xy) -> float:
-    x, y = xy[:, 0] - xy[0, 0], xy[:, 1] - xy[0, 1]
+    """The signed area of the polygon xy (n, 2), times a power of two (only its sign is used)."""
+    scale = _unit_scale(np.abs(xy).max())
+    x, y = xy[:, 0] * scale - xy[0, 0] * scale, xy[:, 1] * scale - xy[0, 1] * scale
+    scale = _unit_scale(max(np.abs(x).max(), np.abs(y).max()))
+    x, y = x * scale, y * scale
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def _unit_scale(extent):
+    """The power(s) of two that bring extent (>= 0, scalar or array) into [0.5, 1); 1 for 0."""
+    exponent = np.frexp(extent)[1]
+    return np.ldexp(1.0, -exponent)
+
+
+def _unit_coordinates(mesh, cp, x, y, z, start, deg, polys) -> np.ndarray:
+    """Rewrite the rows of the polygons `polys` in x, y, z (relative to their first corner) scaled by a
+    power of two to extent ~1, from the absolute coordinates (scaled first, so that no difference
+    overflows); returns their new size2 (max squared distance from the first corner)."""
+    rows = gather_ranges(start[polys], deg[polys])
+    pstart = np.zeros(len(polys) + 1, dtype=np.int64)
+    np.cumsum(deg[polys], out=pstart[1:])
+    absolute = mesh.positions[cp[rows]]
+    scale = _unit_scale(np.maximum.reduceat(np.abs(absolute).max(axis=1), pstart[:-1]))
+    rel = absolute * np.repeat(scale, deg[polys])[:, None]
+    rel -= np.repeat(rel[pstart[:-1]], deg[polys], axis=0)
+    rel *= np.repeat(_unit_scale(np.maximum.reduceat(np.abs(rel).max(axis=1), pstart[:-1])),
+                     deg[polys])[:, None]
+    x[rows], y[rows], z[rows] = rel.T
+    return np.maximum.reduceat(np.einsum("ij,ij->i", rel, rel), pstart[:-1])
+
+
+def _sites(xy, start, deg):
+    """int64 (C,) for the ear cutter: each row's first row with the same coordinates in its polygon
+    (its obstacle site), for polygons of SITE_MIN_CORNERS or more; None when there are none."""
+    big = np.flatnonzero(deg >= SITE_MIN_CORNERS)
+    if len(big) == 0:
+        return None
+    from ..core.rows import unique_rows
+
+    site = np.arange(len(xy), dtype=np.int64)
+    rows = gather_ranges(start[big], deg[big])
+    polygon = np.repeat(np.arange(len(big), dtype=np.float64), deg[big])
+    inverse, first = unique_rows(np.column_stack([polygon, xy[rows]]))
+    site[rows] = rows[first[inverse]]
+    return site
 
 
 def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
@@ -196,9 +380,14 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
     cp = mesh.corner_position[corner_ids]
     first = start[:-1][poly]
     x, y, z = (np.take(mesh.positions[:, k], cp) for k in range(3))
-    x -= x[first]
-    y -= y[first]
-    z -= z[first]
+    with np.errstate(over="ignore", invalid="ignore"):
+        x -= x[first]
+        y -= y[first]
+        z -= z[first]
+        size2 = np.maximum.reduceat(x * x + y * y + z * z, start[:-1])
+    odd = ~((size2 >= SIZE2_RANGE[0]) & (size2 <= SIZE2_RANGE[1]))
+    if odd.any():
+        size2[odd] = _unit_coordinates(mesh, cp, x, y, z, start, ndeg, np.flatnonzero(odd))
     # the Newell vector (geometry.face_vectors' formula): sum over corners of rel_i x rel_i+1
     xn, yn, zn = x[nxt], y[nxt], z[nxt]
     nx = np.add.reduceat(y * zn - z * yn, start[:-1])
@@ -206,7 +395,6 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
     nz = np.add.reduceat(x * yn - y * xn, start[:-1])
     del xn, yn, zn
     length = np.sqrt(nx * nx + ny * ny + nz * nz)
-    size2 = np.maximum.reduceat(x * x + y * y + z * z, start[:-1])
     zero = length <= ZERO_AREA_EPS * ndeg * size2
     not_simple = np.zeros(npoly, dtype=bool)
     if zero.any():
@@ -279,7 +467,7 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
         np.cumsum(cdeg, out=cstart[1:])
         xy = np.stack([px[crow], py[crow]], 1)
         cut_ids = corner_ids[rows[crow]]
-    tri_rows, flags = earcut_batch(xy, cstart, quality)
+    tri_rows, flags = earcut_batch(xy, cstart, quality, _sites(xy, cstart, cdeg))
     faces = ngons[keep[cut]]
     if len(faces) == len(deg):
         corners[:] = cut_ids[tri_rows]        # every face is cut: the slots are all rows in order
