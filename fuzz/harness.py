@@ -17,8 +17,10 @@ do not parse fall back to the defaults, so every input runs something.
 
 from __future__ import annotations
 
+import ast
 import json
 import math
+import re
 import time
 import traceback
 import warnings
@@ -75,8 +77,9 @@ def read(data: bytes, max_faces: int = MAX_FACES):
     return mesh
 
 
-def round_trip(mesh, what: str) -> None:
-    """format_obj then parse_obj gives the same Mesh (and the result is a valid Mesh at all)."""
+def round_trip(mesh, what: str):
+    """format_obj then parse_obj gives the same Mesh (and the result is a valid Mesh at all), but
+    for names the writer said it rewrites; returns the mesh as written (those names rewritten)."""
     try:
         mesh.validate()
     except ValueError as exc:
@@ -86,14 +89,38 @@ def round_trip(mesh, what: str) -> None:
     hint = " (a name ends in '\\')" if any(n.endswith("\\") for n in names) else ""
     if any(not (c.isprintable() or c in " \t") or (c.isspace() and c > "~") for n in names for c in n):
         hint += " (a name has a non-ASCII blank or an unprintable character)"
-    text = format_obj(mesh)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MeshtoolWarning)
+        text = format_obj(mesh)
     try:
         again = parse_obj(text, "written.obj")
     except InputError as exc:
         raise Finding(f"{what}: round trip: the written OBJ does not read back: {exc}{hint}") from None
-    diff = mesh.differences(again) or [n for n in FLOAT_FIELDS if _bits(mesh, n) != _bits(again, n)]
+    expected = _as_warned(mesh, [str(w.message) for w in caught])
+    diff = expected.differences(again) or [n for n in FLOAT_FIELDS if _bits(mesh, n) != _bits(again, n)]
     if diff:
         raise Finding(f"{what}: round trip: format_obj then parse_obj changes {', '.join(diff)}{hint}")
+    return expected
+
+
+_WRITTEN_AS = re.compile(r"^(object|group|material) name (.+) cannot be written exactly; written as (.+)$")
+_LEFT_OUT = re.compile(r"^mtllib name (.+) cannot be written \(it is empty once written\); left out$")
+
+
+def _as_warned(mesh, messages):
+    """The mesh as the writer's warnings say it is written: a name it rewrote ("written as 'b'")
+    must read back as exactly that, an mtllib it left out must be gone; nothing else may change."""
+    renamed = {"object": {}, "group": {}, "material": {}}
+    left_out = set()
+    for message in messages:
+        if m := _WRITTEN_AS.match(message):
+            renamed[m[1]][ast.literal_eval(m[2])] = ast.literal_eval(m[3])
+        elif m := _LEFT_OUT.match(message):
+            left_out.add(ast.literal_eval(m[1]))
+    if not (left_out or any(renamed.values())):
+        return mesh
+    tables = {f"{k}_names": [renamed[k].get(n, n) for n in getattr(mesh, f"{k}_names")] for k in renamed}
+    return mesh.replace(mtllibs=[n for n in mesh.mtllibs if n not in left_out], **tables)
 
 
 FLOAT_FIELDS = ("positions", "texcoords", "normals", "position_w", "colors")
@@ -147,8 +174,8 @@ def reader(data: bytes) -> None:
     _same_outcome(native, _outcome(parse_obj_reference, data), "reader: native vs reference")
     if native[0] == "mesh":
         mesh = native[1]
-        round_trip(mesh, "reader")
-        diff = mesh.differences(parse_obj(format_obj_reference(mesh)))
+        written = round_trip(mesh, "reader")  # names as the writer rewrites them (it says so)
+        diff = written.differences(parse_obj(format_obj_reference(written)))
         if diff:
             raise Finding(f"reader: the reference writer's text reads back different: {', '.join(diff)}")
     padded = b"v 9 9 9\n" + data + b"\nv 8 8 8"

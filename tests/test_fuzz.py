@@ -137,14 +137,19 @@ def test_a_zero_normal_is_a_finding(monkeypatch):
     assert not is_known("normals", reason)  # small coordinates: not the known 1e77 case
 
 
-def test_a_lossy_round_trip_is_a_finding():
+def test_a_lossy_round_trip_is_a_finding(monkeypatch):
     from meshtool import Mesh
+    from meshtool.obj import writer
 
     mesh = Mesh.from_polygons(np.eye(3), [[0, 1, 2]])
     harness.round_trip(mesh, "ok")
+    named = mesh.replace(group_names=["g\\"], face_group=np.zeros(1, np.int32))
+    harness.round_trip(named, "rewritten with a warning, read back as the warning says")
+    # the writer as it was before names were made writable: 'g g\' continues onto the face line
+    monkeypatch.setattr(writer, "writable_name", lambda name: name)
     lossy = r"x: round trip: .* changes face_start, .*, group_names \(a name ends in '\\'\)$"
     with pytest.raises(harness.Finding, match=lossy):
-        harness.round_trip(mesh.replace(group_names=["g\\"], face_group=np.zeros(1, np.int32)), "x")
+        harness.round_trip(named, "x")
     mesh = mesh.replace(positions=np.array([[-0.0, 0, 0], [1, 0, 0], [0, 1, 0]]))
     harness.round_trip(mesh, "negative zero survives")
 

@@ -118,15 +118,15 @@ def test_line_table_continuations_crlf_blanks():
 
 
 def test_nonmanifold_vertices_core():
-    from meshtool.core.topology import nonmanifold_vertices
+    from meshtool.core.topology import EdgeTopology
 
     # two cones tip to tip at position 0 (each a closed fan around it): a pinch
     ring = [[np.cos(a), np.sin(a), h] for h in (1, -1) for a in np.linspace(0, 2 * np.pi, 4, endpoint=False)]
     pos = np.array([[0, 0, 0], *ring])
     faces = [[0, 1 + i, 1 + (i + 1) % 4] for i in range(4)] + [[0, 5 + (i + 1) % 4, 5 + i] for i in range(4)]
-    assert nonmanifold_vertices(meshtool.Mesh.from_polygons(pos, faces)).tolist() == [0]
+    assert EdgeTopology(meshtool.Mesh.from_polygons(pos, faces)).nonmanifold_vertices().tolist() == [0]
     cube = meshtool.read_obj(LINT / "clean.obj")
-    assert nonmanifold_vertices(cube).tolist() == []
+    assert EdgeTopology(cube).nonmanifold_vertices().tolist() == []
 
 
 # ------------------------------------------------------------------------------ CLI

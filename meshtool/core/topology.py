@@ -79,17 +79,22 @@ class EdgeTopology:
     @cached_property
     def degenerate_half_edges(self) -> np.ndarray:
         """bool (C,) half-edges whose two ends are the same position (repeated corner)."""
-        he = self.half_edges
-        return he[:, 0] == he[:, 1]
+        edges = self.edges  # by edge, then gathered: no (C, 2) stack of half-edges
+        return (edges[:, 0] == edges[:, 1])[self.half_edge_edge]
 
     @cached_property
     def corner_fan(self) -> np.ndarray:
         """int64 (C,) the fan of each corner (its smallest corner). Two corners at one position are in
-        one fan when their faces share an edge at that position, or are linked by such a chain."""
+        one fan when their faces share a manifold edge at that position (exactly two face sides) or
+        a repeated-corner side, or are linked by a chain of such edges. Non-manifold edges link
+        nothing: the fans around them are not defined (the edges are reported as non-manifold)."""
         n = self.mesh.n_corners
         if n == 0:
             return np.zeros(0, dtype=np.int64)
-        return connected_labels(n, *self.wedge_links())
+        edges = self.edges
+        # a repeated-corner side (both ends one position) links the two corners of its own face
+        linking = (self.edge_face_count == 2) | (edges[:, 0] == edges[:, 1])
+        return connected_labels(n, *self.wedge_links(through=linking))
 
     def wedge_links(self, through: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(a, b) int64: pairs of corners at one position whose faces meet along an edge there;
@@ -103,15 +108,18 @@ class EdgeTopology:
         # each corner touches two edges at its position, its outgoing and its incoming one; an edge
         # touches its two ends, so (edge, which end) names one place around one position: the
         # outgoing half-edge starts at the corner, the incoming one (prev's outgoing) ends there
-        # (a degenerate half-edge, both ends one position, counts as at the end both ways)
+        # (a degenerate half-edge, both ends one position, counts as at the end both ways).
+        # Each half is filtered by `through` before the two are joined, so that meshes with few
+        # linkable edges (10^7 copies of one triangle) need no 2C-long temporaries.
         forward = self.half_edge_forward
-        at_end = np.concatenate([~forward, forward[prev] | self.degenerate_half_edges[prev]])
-        edge = np.concatenate([self.half_edge_edge, self.half_edge_edge[prev]])
-        corner = np.concatenate([np.arange(n), np.arange(n)])
-        if through is not None:
-            keep = through[edge]
-            edge, at_end, corner = edge[keep], at_end[keep], corner[keep]
-        key = edge * 2 + at_end
+        he_edge = self.half_edge_edge
+        out_corner = np.arange(n) if through is None else np.flatnonzero(through[he_edge])
+        in_corner = np.arange(n) if through is None else np.flatnonzero(through[he_edge[prev]])
+        in_prev = prev[in_corner]
+        key = np.concatenate([he_edge[out_corner] * 2 + ~forward[out_corner],
+                              he_edge[in_prev] * 2
+                              + (forward[in_prev] | self.degenerate_half_edges[in_prev])])
+        corner = np.concatenate([out_corner, in_corner])
         order = np.argsort(key, kind="stable")
         sorted_key = key[order]
         same = sorted_key[1:] == sorted_key[:-1]
@@ -130,13 +138,19 @@ class EdgeTopology:
 
     def nonmanifold_vertices(self) -> np.ndarray:
         """int64 sorted positions whose faces form more than one fan (a pinch: two cones of faces,
-        or two sheets, meeting at one vertex), where the surface is not a disk or half-disk."""
+        or two sheets, meeting at one vertex), where the surface is not a disk or half-disk.
+        Positions on a non-manifold edge or a repeated-corner side are left out: the fans there are
+        not defined, and the edge is reported instead."""
+        mesh = self.mesh
+        excluded = np.zeros(len(mesh.positions), bool)
+        excluded[self.edges[self.edge_face_count > 2].ravel()] = True
+        excluded[mesh.corner_position[self.degenerate_half_edges]] = True
+        if excluded[mesh.corner_position].all():  # also no corners: nothing to pinch (and no fans
+            return np.zeros(0, dtype=np.int64)    # to build: 10^7 copies of one triangle)
         fan = self.corner_fan
-        if len(fan) == 0:
-            return np.zeros(0, dtype=np.int64)
-        roots = self.mesh.corner_position[fan == np.arange(len(fan))]
-        fans = np.bincount(roots, minlength=len(self.mesh.positions))
-        return np.flatnonzero(fans > 1).astype(np.int64)
+        roots = mesh.corner_position[fan == np.arange(len(fan))]
+        fans = np.bincount(roots, minlength=len(mesh.positions))
+        return np.flatnonzero((fans > 1) & ~excluded).astype(np.int64)
 
     def boundary_edges(self) -> np.ndarray:
         return np.flatnonzero(self.edge_face_count == 1)
@@ -261,16 +275,3 @@ def _genus_reason(mesh: Mesh, boundary: int, nonmanifold: int, pinched: np.ndarr
         return f"odd Euler characteristic {euler}"
     return None
 
-
-def nonmanifold_vertices(mesh: Mesh, topo: EdgeTopology | None = None) -> np.ndarray:
-    """int64 (K,) sorted pinch positions as lint reports them: EdgeTopology.nonmanifold_vertices
-    (more than one fan of faces at the position) less the positions on a non-manifold edge or on
-    a repeated-corner side, where the fans are not defined and the edge is reported instead."""
-    topo = topo or EdgeTopology(mesh)
-    pinched = topo.nonmanifold_vertices()
-    if not len(pinched):
-        return pinched
-    excluded = np.zeros(len(mesh.positions), bool)
-    excluded[topo.edges[topo.edge_face_count > 2].ravel()] = True
-    excluded[mesh.corner_position[topo.degenerate_half_edges]] = True
-    return pinched[~excluded[pinched]]

@@ -17,7 +17,7 @@ from functools import cached_property
 import numpy as np
 
 from ...core import geometry
-from ...core.topology import EdgeTopology, nonmanifold_vertices
+from ...core.topology import EdgeTopology
 from .lines import LineTable, line_of
 
 
@@ -98,7 +98,7 @@ class LintContext:
 
     @cached_property
     def nonmanifold_vertices(self) -> np.ndarray:
-        return nonmanifold_vertices(self.mesh, self.topo)
+        return self.topo.nonmanifold_vertices()
 
     @cached_property
     def has_texcoords(self) -> np.ndarray:
