@@ -66,7 +66,8 @@ fuzz:
 	nice -n 10 $(PY) -m fuzz.run $(FUZZ_TARGET) --seconds $(FUZZ_SECONDS)
 
 lint:
-	$(VENV)/bin/ruff check meshtool tests bench
+	$(VENV)/bin/ruff check meshtool tests bench fuzz
+	$(VENV)/bin/lint-imports --no-cache
 
 clean:
 	rm -rf build meshtool/**/*.so meshtool/**/*.c
