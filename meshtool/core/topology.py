@@ -175,12 +175,8 @@ class EdgeTopology:
         labels = np.full(nv, -1, dtype=np.int64)
         if not used.any():
             return 0, labels
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
-        e = self.edges
-        graph = coo_matrix((np.ones(len(e), dtype=np.int8), (e[:, 0], e[:, 1])), shape=(nv, nv))
-        _, all_labels = connected_components(graph, directed=False)
+        e = self.edges  # connected_labels: no scipy on the start-up path of info
+        all_labels = connected_labels(nv, e[:, 0], e[:, 1])
         # relabel only the used positions, in order of first appearance
         _, first, inverse = np.unique(all_labels[used], return_index=True, return_inverse=True)
         rank = np.empty(len(first), dtype=np.int64)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.geometry import face_signed_volumes
+from ...core.topology import connected_labels
 from .model import Hit, Many, rule
 
 
@@ -57,14 +58,9 @@ def open_boundary(ctx):
     boundary = topo.edge_face_count == 1
     if not boundary.any():
         return
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     edges, corners = _sides_by_edge(ctx, boundary)
     ends = topo.edges[edges]
-    nv = len(ctx.mesh.positions)
-    graph = coo_matrix((np.ones(len(ends), np.int8), (ends[:, 0], ends[:, 1])), shape=(nv, nv))
-    _, label = connected_components(graph, directed=False)
+    label = connected_labels(len(ctx.mesh.positions), ends[:, 0], ends[:, 1])
     loop = label[ends[:, 0]]
     _, first, inverse = np.unique(loop, return_index=True, return_inverse=True)
     first_corner = np.full(len(first), np.iinfo(np.int64).max)

@@ -1,0 +1,40 @@
+"""Start-up cost: a plain command imports only what it uses (issue 13)."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import DATA, ROOT
+
+HEAVY = ("scipy", "vtk", "vtkmodules", "igl", "trimesh", "manifold3d", "skimage", "matplotlib", "pyvista",
+         "numpy.f2py", "numpy.testing")
+
+PROBE = """
+import json, runpy, sys
+heavy = json.loads(sys.argv[2])
+sys.argv = ["meshtool", *json.loads(sys.argv[1])]
+try:
+    runpy.run_module("meshtool", run_name="__main__")
+except SystemExit:
+    pass
+print(json.dumps(sorted({m.split(".")[0] if m.split(".")[0] != "numpy" else m for m in sys.modules
+                         if any(m == h or m.startswith(h + ".") for h in heavy)})), file=sys.stderr)
+"""
+
+
+@pytest.mark.parametrize("args", [
+    ["info", "data/cube.obj"],
+    ["info", "data/mixed.obj", "--json"],
+    ["convert", "data/mixed.obj"],
+    ["transform", "data/cube.obj", "--scale", "2"],
+    ["normals", "data/sphere.obj", "--crease", "30"],
+    ["triangulate", "data/mixed.obj"],
+], ids=lambda a: " ".join(a))
+def test_a_plain_command_imports_no_heavy_module(args):
+    proc = subprocess.run([sys.executable, "-c", PROBE, json.dumps(args), json.dumps(HEAVY)], cwd=ROOT,
+                          capture_output=True, text=True)
+    imported = json.loads(proc.stderr.strip().splitlines()[-1])
+    assert imported == [], f"meshtool {' '.join(args)} imported {imported}"
+    assert DATA.exists()
