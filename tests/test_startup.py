@@ -5,7 +5,6 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import DATA, ROOT
 
 HEAVY = ("scipy", "vtk", "vtkmodules", "igl", "trimesh", "manifold3d", "skimage", "matplotlib", "pyvista",
