@@ -1,0 +1,110 @@
+"""csg, the boolean via manifold3d: phases "manifold_in" (the inputs as Manifolds, inside-out ones
+rejected or flipped), "boolean" and "manifold_out" (its result exported, then as numpy arrays).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import InputError, warn
+from .checks import check_closed, closed_oriented, flip_faces
+from .records import BooleanResult, Prepared, PreparedInput
+from .tuples import reprepare_flipped
+
+_I64 = np.int64
+
+
+def to_manifolds(manifold3d, prep: Prepared, fix_orientation: bool) -> list:
+    """One manifold3d.Manifold per input (InputError where manifold3d rejects it, or where it is
+    inside out and not fix_orientation; flipped with a warning where fix_orientation)."""
+    manifolds = []
+    for k in range(len(prep.inputs)):
+        man = manifold3d.Manifold(manifold3d.Mesh64(**prep.arrays[k]))
+        if not prep.checked[k] and not _manifold_kept(man, prep.inputs[k]):
+            # manifold3d refused the triangles or changed them: the exact test says what is wrong
+            # (or that nothing is, e.g. a position where two sheets touch, which manifold3d splits)
+            tri = prep.tris[k]
+            if not closed_oriented(tri.corner_position.reshape(-1, 3), len(tri.positions)):
+                check_closed(tri, prep.sources[k])  # raises, saying what is wrong
+                raise InputError("not a closed, oriented surface", prep.sources[k])
+        status = man.status()
+        if status != manifold3d.Error.NoError:
+            raise InputError(f"manifold3d rejects the surface ({status.name})", prep.sources[k])
+        manifolds.append(man)
+    for k in range(len(prep.inputs)):
+        # manifold3d's signed volume is the orientation test: no pass of our own over the triangles
+        volume = manifolds[k].volume()
+        if volume < 0:
+            from ...core.geometry import volume_text
+
+            source = prep.sources[k]
+            shown = volume_text(volume, 3 * prep.exponent)  # manifold3d's volume is in scaled units
+            if not fix_orientation:
+                raise InputError(f"inside out (signed volume {shown}); use --fix-orientation to "
+                                 "flip it", source)
+            warn(f"{source}: inside out (signed volume {shown}), flipped")
+            reprepare_flipped(prep, k, flip_faces(prep.tris[k]))
+            manifolds[k] = _to_manifold(manifold3d, prep.arrays[k], source)
+    prep.arrays = None
+    return manifolds
+
+
+def run_boolean(manifold3d, op: str, manifolds: list):
+    """The boolean of the manifolds, evaluated (InputError if manifold3d fails)."""
+    optype = {"union": manifold3d.OpType.Add, "intersection": manifold3d.OpType.Intersect,
+              "difference": manifold3d.OpType.Subtract}[op]
+    result = manifold3d.Manifold.batch_boolean(manifolds, optype) if len(manifolds) > 1 else manifolds[0]
+    result.num_tri()  # booleans are lazy: force the evaluation here so it is timed as the boolean
+    status = result.status()
+    if status != manifold3d.Error.NoError:
+        raise InputError(f"manifold3d failed ({status.name})")
+    return result
+
+
+def export(result) -> tuple:
+    """manifold3d's export: its arrays (vert_properties, tri_verts) and lists (the binding builds a
+    Python list of ints on each attribute read), as it hands them over."""
+    out = result.to_mesh64()
+    exported = (out.vert_properties, out.tri_verts, out.face_id, out.merge_from_vert, out.merge_to_vert,
+                out.run_index, out.run_original_id)
+    run_backside = np.array([out.backside(r) for r in range(len(exported[-1]))], dtype=bool)
+    return exported + (run_backside,)
+
+
+def as_arrays(exported: tuple, prep: Prepared) -> BooleanResult:
+    """meshtool's conversion out: views where manifold3d's arrays already are what we need."""
+    props, tri, face, merge_from, merge_to, run_index, run_id, run_backside = exported
+    return BooleanResult(
+        vert_props=np.asarray(props, dtype=np.float64).reshape(-1, prep.layout.n_prop),
+        tri_verts=np.ascontiguousarray(tri, dtype=np.uint64).view(_I64).reshape(-1, 3),
+        merge_from=_uint_list(merge_from), merge_to=_uint_list(merge_to),
+        run_index=_uint_list(run_index), run_input=_uint_list(run_id) - prep.first_id,
+        face_id=_uint_list(face), run_backside=run_backside)
+
+
+def _manifold_kept(man, inp: PreparedInput) -> bool:
+    """True when manifold3d took the triangles as they are: no error, and as many triangles, vertices
+    (positions) and edges (3 F / 2) as the input has. Then every edge is used exactly twice, once
+    each way: manifold3d reports an open or inconsistently oriented surface as NotManifold, and
+    what it repairs instead changes a count (an edge used by four faces: its vertices are split;
+    a face used both ways: the pair is removed; a position where two sheets touch: split)."""
+    n_tri = len(inp.tri_verts)
+    n_positions = len(inp.tuple_position) - len(inp.merge_from)
+    return (man.status().name == "NoError" and man.num_tri() == n_tri and man.num_vert() == n_positions
+            and 2 * man.num_edge() == 3 * n_tri)
+
+
+def _to_manifold(manifold3d, arrays: dict, source: str):
+    man = manifold3d.Manifold(manifold3d.Mesh64(**arrays))
+    status = man.status()
+    if status != manifold3d.Error.NoError:
+        raise InputError(f"manifold3d rejects the surface ({status.name})", source)
+    return man
+
+
+def _uint_list(values: list) -> np.ndarray:
+    """int64 (n,) of a list of non-negative Python ints (manifold3d returns some arrays as lists):
+    array.array packs them about 3x faster than np.array."""
+    import array
+
+    return np.frombuffer(array.array("Q", values), dtype=np.uint64).view(_I64)
