@@ -7,7 +7,7 @@ from conftest import run_meshtool
 import meshtool
 from meshtool.core.geometry import face_unit_normals, signed_volume
 from meshtool.core.topology import topology_report
-from meshtool.errors import InputError
+from meshtool.errors import InputError, UsageError
 from meshtool.mesh import Mesh
 from meshtool.ops.csg import csg, flip_faces
 from meshtool.ops.primitives import uv_sphere
@@ -314,6 +314,25 @@ def test_public_api():
     assert meshtool.csg is csg
     with pytest.raises(ValueError, match="unknown csg operation"):
         csg("xor", [A, B])
+    from meshtool.ops.csg import check_closed, closed_oriented, coordinate_exponent, prepare_input
+
+    tri = prepare_input(A)  # the box's 6 quads triangulated
+    assert tri.n_faces == 12 and tri.is_triangle_mesh()
+    assert closed_oriented(tri.corner_position.reshape(-1, 3), len(tri.positions)) is True
+    assert closed_oriented(tri.corner_position.reshape(-1, 3)[1:], len(tri.positions)) is False
+    assert check_closed(A, "a").edges.shape == (12, 2)  # the quad box's 12 edges
+    assert coordinate_exponent([A], ["a"]) == 0
+
+
+def test_bad_option_values_are_usage_errors():
+    # exit 2 like click's own usage errors, and still a ValueError for Python callers
+    with pytest.raises(UsageError, match=r"^unknown csg operation 'xor' \(one of union, intersection, "
+                                         r"difference\)$") as info:
+        csg("xor", [A, B])
+    assert isinstance(info.value, ValueError) and info.value.exit_code == 2
+    with pytest.raises(UsageError, match=r"^csg needs at least one mesh$") as info:
+        csg("union", [])
+    assert info.value.exit_code == 2
 
 
 # ------------------------------------------------------------------------------------------ CLI
