@@ -1,6 +1,7 @@
 """Build the Cython extensions: every meshtool/**/*.pyx becomes a native module beside it.
 
-MESHTOOL_PYX=meshtool/ops/_x.pyx (a glob) limits an in-place rebuild to some modules.
+MESHTOOL_PYX=meshtool/ops/_x.pyx (a glob) limits an in-place rebuild to some modules. A module's
+`include`d .pxi files (beside it) are its dependencies: editing one rebuilds the module.
 """
 
 import os
@@ -15,6 +16,7 @@ extensions = [
     Extension(
         ".".join(pyx.with_suffix("").relative_to(here).parts),
         [str(pyx.relative_to(here))],
+        depends=[str(pxi.relative_to(here)) for pxi in sorted(pyx.parent.glob("*.pxi"))],
         include_dirs=[numpy.get_include()],
         define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
         extra_compile_args=["-O3"],

@@ -1,0 +1,395 @@
+# _fill.pxi: included by _native.pyx (one compiled module, so every call is inlined);
+# the reader's pass 2: face/line/point corner indices resolved and checked, and
+# _fill writing numbers, indices and the event table straight into the arrays pass 1 sized.
+# The shared declarations (statement kinds, error codes, ParseError, Buf) are in _native.pyx.
+
+# ------------------------------------------------------------------------------ indices
+cdef inline int _field_index(const uint8_t* d, Py_ssize_t a, Py_ssize_t b, int64_t count,
+                             int64_t total, int64_t* out) noexcept nogil:
+    """The slow, exact check of one index field d[a:b] (the reference's _index): 0 and the
+    0-based index in out, or 1 when it is not a valid index."""
+    cdef bint negative = False
+    cdef int64_t v = 0
+    cdef int significant = 0
+    cdef Py_ssize_t i = a
+    if i < b and d[i] == 45:
+        negative = True
+        i += 1
+    if i >= b:
+        return 1
+    while i < b:
+        if d[i] < 48 or d[i] > 57:
+            return 1
+        if v != 0 or d[i] != 48:
+            significant += 1
+            if significant > 18:
+                return 1
+            v = v * 10 + (d[i] - 48)
+        i += 1
+    if negative:
+        if v == 0 or count - v < 0:
+            return 1
+        out[0] = count - v
+        return 0
+    if v == 0 or v > total:
+        return 1
+    out[0] = v - 1
+    return 0
+
+
+cdef int _corner_slow(Buf* s, Py_ssize_t ts, int max_fields, int64_t* counts, int64_t* totals,
+                      int64_t* result, ParseError* err) noexcept nogil:
+    """One corner token at ts, checked exactly as the reference does (field count, then each
+    field in order). result gets position, texcoord, normal (-1 for none). 0 ok, 1 error."""
+    cdef Py_ssize_t te = _token_end(s, ts), i, a, b
+    cdef Py_ssize_t bounds[4]
+    cdef int nfields = 1, k
+    bounds[0] = ts
+    for i in range(ts, te):
+        if s.d[i] == 47:
+            if nfields < 3:
+                bounds[nfields] = i + 1
+            nfields += 1
+    if nfields > max_fields or s.d[ts] == 47:
+        err.code = E_CORNER
+        err.start = ts
+        err.end = te
+        return 1
+    result[1] = -1
+    result[2] = -1
+    for k in range(nfields):
+        a = bounds[k]
+        b = bounds[k + 1] - 1 if k + 1 < nfields else te
+        if k == 1 and a == b:
+            continue
+        if k == 2 and a == b:
+            err.code = E_CORNER
+            err.start = ts
+            err.end = te
+            return 1
+        if _field_index(s.d, a, b, counts[k], totals[k], &result[k]):
+            err.code = E_INDEX
+            err.what = k
+            err.start = a
+            err.end = b
+            err.a = counts[k]
+            err.b = totals[k]
+            return 1
+    return 0
+
+
+cdef inline Py_ssize_t _digits(const uint8_t* d, Py_ssize_t i, Py_ssize_t n, int64_t* out) noexcept nogil:
+    """Parse -?[0-9]{1,18} at i (no leading zero trouble for the values that matter); returns the
+    end or -1 (no digits / too many). out gets the signed value."""
+    cdef bint negative = False
+    cdef int64_t v = 0
+    cdef Py_ssize_t start
+    cdef uint8_t c
+    if i < n and d[i] == 45:
+        negative = True
+        i += 1
+    start = i
+    while i < n:
+        c = d[i] - 48
+        if c > 9:
+            break
+        v = v * 10 + c
+        i += 1
+        if i - start > 18:
+            return -1
+    if i == start:
+        return -1
+    out[0] = -v if negative else v
+    return i
+
+
+cdef inline bint _resolve(int64_t v, int64_t count, int64_t total, int64_t* out) noexcept nogil:
+    if v > 0:
+        if v > total:
+            return False
+        out[0] = v - 1
+        return True
+    if v == 0 or count + v < 0:
+        return False
+    out[0] = count + v
+    return True
+
+
+cdef inline Py_ssize_t _corner(Buf* s, Py_ssize_t i, int max_fields, int64_t* counts,
+                               int64_t* totals, int64_t* result, ParseError* err) noexcept nogil:
+    """One corner 'p', 'p/t', 'p//n' or 'p/t/n' at i; returns the end of the token or -1 (err)."""
+    cdef Py_ssize_t j
+    cdef int64_t v
+    cdef const uint8_t* d = s.d
+    cdef Py_ssize_t n = s.n
+    j = _digits(d, i, n, &v)
+    if j < 0 or not _resolve(v, counts[0], totals[0], &result[0]):
+        return _corner_tail(s, i, max_fields, counts, totals, result, err)
+    result[1] = -1
+    result[2] = -1
+    if j < n and d[j] == 47 and max_fields > 1:
+        j += 1
+        if j < n and d[j] == 47:
+            if max_fields < 3:
+                return _corner_tail(s, i, max_fields, counts, totals, result, err)
+            j += 1
+        else:
+            j = _digits(d, j, n, &v)
+            if j < 0 or not _resolve(v, counts[1], totals[1], &result[1]):
+                return _corner_tail(s, i, max_fields, counts, totals, result, err)
+            if j < n and d[j] == 47 and max_fields > 2:
+                j += 1
+            elif _is_end(s, j):
+                return j
+            else:
+                return _corner_tail(s, i, max_fields, counts, totals, result, err)
+        j = _digits(d, j, n, &v)
+        if j < 0 or not _resolve(v, counts[2], totals[2], &result[2]):
+            return _corner_tail(s, i, max_fields, counts, totals, result, err)
+    if _is_end(s, j):
+        return j
+    return _corner_tail(s, i, max_fields, counts, totals, result, err)
+
+
+cdef Py_ssize_t _corner_tail(Buf* s, Py_ssize_t i, int max_fields, int64_t* counts, int64_t* totals,
+                             int64_t* result, ParseError* err) noexcept nogil:
+    if _corner_slow(s, i, max_fields, counts, totals, result, err):
+        return -1
+    return _token_end(s, i)
+
+
+# ------------------------------------------------------------------------------ pass 2
+cdef struct Out:
+    double* positions
+    double* w
+    double* colors
+    double* texcoords
+    int tex_width
+    double* normals
+    int64_t* face_start
+    int64_t* corner_position
+    int64_t* corner_texcoord
+    int64_t* corner_normal
+    int64_t* line_start
+    int64_t* line_position
+    int64_t* line_texcoord
+    int64_t* point_start
+    int64_t* point_position
+    int64_t* events
+    # the optional source lines (1-based, the statement's first physical line) of each v, vt, vn,
+    # f, l, p statement; NULL when not asked for (parse(lines=False)): one test per statement
+    int64_t* line_v
+    int64_t* line_vt
+    int64_t* line_vn
+    int64_t* line_f
+    int64_t* line_l
+    int64_t* line_p
+    Counts cap
+
+
+cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
+    """Pass 2: parse every statement that starts before byte `stop` into o. 0 ok, 1 error."""
+    cdef Py_ssize_t i = 0, ks, ke, ts, te, stmt_line, first = 0, last = 0
+    cdef int kind, k, ntok
+    cdef int64_t nv = 0, nvt = 0, nvn = 0, nf = 0, nl = 0, npt = 0, cf = 0, cl = 0, cp = 0, ne = 0
+    cdef int64_t counts[3]
+    cdef int64_t totals[3]
+    cdef int64_t corner[3]
+    cdef double vals[6]
+    cdef int64_t* ev
+    cdef uint8_t c
+    totals[0] = o.cap.v
+    totals[1] = o.cap.vt
+    totals[2] = o.cap.vn
+    s.line = 1
+    o.face_start[0] = 0
+    o.line_start[0] = 0
+    o.point_start[0] = 0
+    while True:
+        stmt_line = s.line
+        i = _skip_blanks(s, i)
+        if i < 0 or i >= s.n:
+            return 0
+        if s.d[i] == 10:
+            i += 1
+            s.line += 1
+            continue
+        if i >= stop:
+            return 0
+        ks = i
+        ke = _token_end(s, i)
+        i = ke
+        if s.d[ks] == 35:
+            i = _skip_comment(s, i, err)
+            if i < 0:
+                return 1
+            continue
+        kind = _keyword(s.d + ks, ke - ks)
+        err.line = stmt_line
+        err.stmt = ks
+        err.what = kind
+        if kind == K_V or kind == K_VT or kind == K_VN:
+            ntok = 0
+            while True:
+                i = _skip_blanks(s, i)
+                if i < 0 or i >= s.n or s.d[i] == 10:
+                    break
+                if s.d[i] == 35:
+                    i = _skip_comment(s, i, err)
+                    break
+                if ntok >= 6:
+                    err.code = E_INTERNAL
+                    return 1
+                te = _parse_double(s, i, &vals[ntok])
+                if te < 0:
+                    err.code = E_NUMBER
+                    err.start = i
+                    err.end = _token_end(s, i)
+                    return 1
+                i = te
+                ntok += 1
+            if i < 0:
+                return 1
+            if kind == K_V:
+                if nv >= o.cap.v or ntok < 3:
+                    err.code = E_INTERNAL
+                    return 1
+                o.positions[3 * nv] = vals[0]
+                o.positions[3 * nv + 1] = vals[1]
+                o.positions[3 * nv + 2] = vals[2]
+                if (ntok == 4 and o.w == NULL) or (ntok == 6 and o.colors == NULL):
+                    err.code = E_INTERNAL
+                    return 1
+                if ntok == 4:
+                    o.w[nv] = vals[3]
+                elif ntok == 6:
+                    o.colors[3 * nv] = vals[3]
+                    o.colors[3 * nv + 1] = vals[4]
+                    o.colors[3 * nv + 2] = vals[5]
+                if o.line_v != NULL:
+                    o.line_v[nv] = stmt_line
+                nv += 1
+            elif kind == K_VT:
+                if nvt >= o.cap.vt or ntok > o.tex_width:
+                    err.code = E_INTERNAL
+                    return 1
+                for k in range(ntok):
+                    o.texcoords[o.tex_width * nvt + k] = vals[k]
+                if o.line_vt != NULL:
+                    o.line_vt[nvt] = stmt_line
+                nvt += 1
+            else:
+                if nvn >= o.cap.vn or ntok != 3:
+                    err.code = E_INTERNAL
+                    return 1
+                o.normals[3 * nvn] = vals[0]
+                o.normals[3 * nvn + 1] = vals[1]
+                o.normals[3 * nvn + 2] = vals[2]
+                if o.line_vn != NULL:
+                    o.line_vn[nvn] = stmt_line
+                nvn += 1
+        elif kind == K_F or kind == K_L or kind == K_P:
+            counts[0] = nv
+            counts[1] = nvt
+            counts[2] = nvn
+            while True:
+                i = _skip_blanks(s, i)
+                if i < 0 or i >= s.n or s.d[i] == 10:
+                    break
+                if s.d[i] == 35:
+                    i = _skip_comment(s, i, err)
+                    break
+                if kind == K_F:
+                    if cf >= o.cap.corners_f:
+                        err.code = E_INTERNAL
+                        return 1
+                    i = _corner(s, i, 3, counts, totals, corner, err)
+                    if i < 0:
+                        return 1
+                    o.corner_position[cf] = corner[0]
+                    o.corner_texcoord[cf] = corner[1]
+                    o.corner_normal[cf] = corner[2]
+                    cf += 1
+                elif kind == K_L:
+                    if cl >= o.cap.corners_l:
+                        err.code = E_INTERNAL
+                        return 1
+                    i = _corner(s, i, 2, counts, totals, corner, err)
+                    if i < 0:
+                        return 1
+                    o.line_position[cl] = corner[0]
+                    o.line_texcoord[cl] = corner[1]
+                    cl += 1
+                else:
+                    if cp >= o.cap.corners_p:
+                        err.code = E_INTERNAL
+                        return 1
+                    i = _corner(s, i, 1, counts, totals, corner, err)
+                    if i < 0:
+                        return 1
+                    o.point_position[cp] = corner[0]
+                    cp += 1
+            if i < 0:
+                return 1
+            if kind == K_F:
+                if nf >= o.cap.f:
+                    err.code = E_INTERNAL
+                    return 1
+                if o.line_f != NULL:
+                    o.line_f[nf] = stmt_line
+                nf += 1
+                o.face_start[nf] = cf
+            elif kind == K_L:
+                if nl >= o.cap.l:
+                    err.code = E_INTERNAL
+                    return 1
+                if o.line_l != NULL:
+                    o.line_l[nl] = stmt_line
+                nl += 1
+                o.line_start[nl] = cl
+            else:
+                if npt >= o.cap.p:
+                    err.code = E_INTERNAL
+                    return 1
+                if o.line_p != NULL:
+                    o.line_p[npt] = stmt_line
+                npt += 1
+                o.point_start[npt] = cp
+        else:
+            # a name / smoothing / mtllib / unknown statement: one event; for the named ones the
+            # byte range from the first to the last argument token (Python joins the tokens)
+            ntok = 0
+            first = ke
+            last = ke
+            while True:
+                i = _skip_blanks(s, i)
+                if i < 0 or i >= s.n or s.d[i] == 10:
+                    break
+                if s.d[i] == 35:
+                    i = _skip_comment(s, i, err)
+                    break
+                te = _token_end(s, i)
+                if ntok == 0:
+                    first = i
+                last = te
+                ntok += 1
+                i = te
+            if i < 0:
+                return 1
+            if ne >= o.cap.events:
+                err.code = E_INTERNAL
+                return 1
+            ev = o.events + EV_COLUMNS * ne
+            ev[0] = kind
+            ev[1] = stmt_line
+            ev[2] = nf
+            ev[3] = nl
+            ev[4] = npt
+            if kind == K_UNKNOWN:
+                ev[5] = ks
+                ev[6] = ke
+            else:
+                ev[5] = first
+                ev[6] = last
+            ev[7] = _smoothing_value(s.d + first, last - first) if kind == K_S else 0
+            ne += 1

@@ -1,0 +1,219 @@
+# _numbers.pxi: included by _native.pyx (one compiled module, so every call is inlined);
+# decimal parsing: Clinger's exact fast path, one x87 extended-precision step,
+# strtod on a NUL-terminated copy for everything else; every result the correctly rounded float64.
+# The shared declarations (statement kinds, error codes, ParseError, Buf) are in _native.pyx.
+
+# exact powers of ten (10^k is exactly representable for k <= 22)
+cdef double P10[23]
+for _k in range(23):
+    P10[_k] = float(10 ** _k)
+
+cdef extern from "<float.h>":
+    int LDBL_MANT_DIG
+
+cdef extern from "<math.h>" nogil:
+    long double frexpl(long double x, int* e)
+    long double ldexpl(long double x, int e)
+
+# x87 extended precision (64-bit significand): 10^k is exact for k <= 27 (5^27 < 2^64)
+cdef long double LP10[28]
+LP10[0] = 1.0
+for _k in range(1, 28):
+    LP10[_k] = LP10[_k - 1] * 10
+cdef bint HAVE_EXTENDED = LDBL_MANT_DIG == 64
+
+
+# ------------------------------------------------------------------------------ numbers
+cdef inline bint _extended(uint64_t mantissa, int64_t exp10, double* out) noexcept nogil:
+    """mantissa * 10^exp10 (mantissa < 10^19, |exp10| <= 27) correctly rounded, for up to 19
+    digits: one extended-precision multiply or divide (both operands exact, so the result is within
+    half an extended ulp of the true value), rounded to double. That second rounding can only go
+    wrong when the extended result sits at a halfway point between two doubles (its 11 bits below
+    double precision are 0x400, give or take one); then False (the caller uses strtod)."""
+    cdef long double r = <long double>mantissa
+    cdef long double fraction
+    cdef int e
+    cdef uint64_t low
+    if exp10 >= 0:
+        r = r * LP10[exp10]
+    else:
+        r = r / LP10[-exp10]
+    fraction = frexpl(r, &e)
+    low = (<uint64_t>ldexpl(fraction, 64)) & 0x7FF
+    if 0x3FF <= low <= 0x401:
+        return False
+    out[0] = <double>r
+    return True
+
+
+cdef inline Py_ssize_t _parse_double(Buf* s, Py_ssize_t i, double* out) noexcept nogil:
+    """_parse_long_double for the usual token: at most 19 digits (so the mantissa is exact in 64
+    bits without tracking significance) and a short exponent."""
+    cdef Py_ssize_t start = i, n = s.n, digits_start
+    cdef const uint8_t* d = s.d
+    cdef bint negative = False, eneg = False
+    cdef uint64_t mantissa = 0
+    cdef int64_t exp10 = 0, e = 0
+    cdef int digits, fraction = 0, edigits = 0
+    cdef uint8_t c
+    cdef double value
+    if i < n and (d[i] == 45 or d[i] == 43):
+        negative = d[i] == 45
+        i += 1
+    digits_start = i
+    while i < n:
+        c = d[i] - 48
+        if c > 9:
+            break
+        mantissa = mantissa * 10 + c
+        i += 1
+    digits = <int>(i - digits_start)
+    if i < n and d[i] == 46:
+        i += 1
+        digits_start = i
+        while i < n:
+            c = d[i] - 48
+            if c > 9:
+                break
+            mantissa = mantissa * 10 + c
+            i += 1
+        fraction = <int>(i - digits_start)
+        digits += fraction
+    if digits == 0 or digits > 19:
+        return _parse_long_double(s, start, out)
+    if i < n and (d[i] == 101 or d[i] == 69):
+        i += 1
+        if i < n and (d[i] == 45 or d[i] == 43):
+            eneg = d[i] == 45
+            i += 1
+        while i < n:
+            c = d[i] - 48
+            if c > 9 or edigits >= 6:
+                break
+            e = e * 10 + c
+            edigits += 1
+            i += 1
+        if edigits == 0 or edigits >= 6:
+            return _parse_long_double(s, start, out)
+    if not _is_end(s, i):
+        return -1
+    exp10 = (-e if eneg else e) - fraction
+    if mantissa == 0:
+        value = 0.0
+    elif mantissa < (<uint64_t>1 << 53) and -22 <= exp10 <= 22:
+        if exp10 >= 0:
+            value = <double>mantissa * P10[exp10]
+        else:
+            value = <double>mantissa / P10[-exp10]
+    elif HAVE_EXTENDED and -27 <= exp10 <= 27 and _extended(mantissa, exp10, &value):
+        pass
+    else:
+        return _parse_long_double(s, start, out)
+    out[0] = -value if negative else value
+    return i
+
+
+cdef Py_ssize_t _parse_long_double(Buf* s, Py_ssize_t i, double* out) noexcept nogil:
+    """Parse [+-]digits[.digits][(e|E)[+-]digits] at i into the correctly rounded float64.
+
+    Returns the end of the number, or -1 if the token there is not such a number (or is not
+    finite). Exact fast path (Clinger): a mantissa below 2^53 and a power of ten up to 22 give the
+    correctly rounded result with one IEEE multiply or divide; anything else goes to strtod on a
+    NUL-terminated copy of the token.
+    """
+    cdef Py_ssize_t start = i, n = s.n
+    cdef const uint8_t* d = s.d
+    cdef bint negative = False, exact = True
+    cdef uint64_t mantissa = 0
+    cdef int significant = 0, digits = 0
+    cdef int64_t exp10 = 0, e = 0
+    cdef bint eneg = False
+    cdef int edigits = 0
+    cdef uint8_t c
+    cdef double value
+    cdef char small[64]
+    cdef char* copy
+    cdef char* endp
+    cdef Py_ssize_t length
+    if i < n and (d[i] == 45 or d[i] == 43):
+        negative = d[i] == 45
+        i += 1
+    while i < n:
+        c = d[i] - 48
+        if c > 9:
+            break
+        digits += 1
+        if mantissa == 0 and c == 0:
+            pass
+        elif significant < 19:
+            mantissa = mantissa * 10 + c
+            significant += 1
+        else:
+            exp10 += 1
+            if c != 0:
+                exact = False
+        i += 1
+    if i < n and d[i] == 46:
+        i += 1
+        while i < n:
+            c = d[i] - 48
+            if c > 9:
+                break
+            digits += 1
+            if mantissa == 0 and c == 0:
+                exp10 -= 1
+            elif significant < 19:
+                mantissa = mantissa * 10 + c
+                significant += 1
+                exp10 -= 1
+            elif c != 0:
+                exact = False
+            i += 1
+    if digits == 0:
+        return -1
+    if i < n and (d[i] == 101 or d[i] == 69):
+        i += 1
+        if i < n and (d[i] == 45 or d[i] == 43):
+            eneg = d[i] == 45
+            i += 1
+        while i < n:
+            c = d[i] - 48
+            if c > 9:
+                break
+            if e < 100000000:
+                e = e * 10 + c
+            edigits += 1
+            i += 1
+        if edigits == 0:
+            return -1
+        exp10 += -e if eneg else e
+    if not _is_end(s, i):
+        return -1
+    if mantissa == 0:
+        value = 0.0
+    elif exact and mantissa < (<uint64_t>1 << 53) and -22 <= exp10 <= 22:
+        if exp10 >= 0:
+            value = <double>mantissa * P10[exp10]
+        else:
+            value = <double>mantissa / P10[-exp10]
+    elif exact and HAVE_EXTENDED and -27 <= exp10 <= 27 and _extended(mantissa, exp10, &value):
+        pass
+    else:
+        length = i - start
+        if length < 64:
+            copy = small
+        else:
+            copy = <char*>malloc(length + 1)
+            if copy == NULL:
+                return -1
+        memcpy(copy, d + start, length)
+        copy[length] = 0
+        value = strtod(copy, &endp)
+        if copy != small:
+            free(copy)
+        if value - value != 0.0:   # inf (overflow); NaN cannot come out of a decimal
+            return -1
+        out[0] = value             # strtod applied the sign already
+        return i
+    out[0] = -value if negative else value
+    return i

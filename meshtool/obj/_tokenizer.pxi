@@ -1,0 +1,384 @@
+# _tokenizer.pxi: included by _native.pyx (one compiled module, so every call is inlined);
+# the byte level of the reader: byte classes, blanks, continuations, comments,
+# keywords, UTF-8 and 's' checks, and pass 1 (_count: statements counted and validated).
+# The shared declarations (statement kinds, error codes, ParseError, Buf) are in _native.pyx.
+
+# ------------------------------------------------------------------------------ byte classes
+cdef enum:
+    C_TOKEN = 0
+    C_BLANK = 1     # ' ' \t \r \v \f
+    C_NEWLINE = 2
+    C_BACKSLASH = 3
+    C_BAD = 4       # NUL, other C0 controls, DEL
+
+cdef uint8_t CLS[256]
+# for pass 1's quick token count: 0 token byte, 1 blank, 2 line break, 3 '#', 4 '\\' or bad byte
+cdef uint8_t FAST[256]
+for _b in range(256):
+    CLS[_b] = C_TOKEN
+for _b in list(range(0, 9)) + list(range(14, 32)) + [127]:
+    CLS[_b] = C_BAD
+for _b in (9, 11, 12, 13, 32):
+    CLS[_b] = C_BLANK
+CLS[10] = C_NEWLINE
+CLS[92] = C_BACKSLASH
+for _b in range(256):
+    FAST[_b] = (0, 1, 2, 4, 4)[CLS[_b]]
+FAST[35] = 3
+
+
+cdef inline Py_ssize_t _continuation(Buf* s, Py_ssize_t i) noexcept nogil:
+    """At a '\\': the position after its line break if it ends its physical line (a continuation),
+    0 if it is an ordinary byte, -1 if it continues past the end of the file."""
+    cdef Py_ssize_t j = i + 1
+    while j < s.n and s.d[j] == 13:
+        j += 1
+    if j >= s.n:
+        return -1
+    if s.d[j] != 10:
+        return 0
+    if j == s.n - 1:        # the line break is the file's last byte: nothing to continue onto
+        return -1
+    return j + 1
+
+
+cdef inline bint _is_end(Buf* s, Py_ssize_t i) noexcept nogil:
+    """True when a token ends at i (a blank, a line break, the end, or a continuation)."""
+    cdef uint8_t c
+    if i >= s.n:
+        return True
+    c = CLS[s.d[i]]
+    if c == C_BLANK or c == C_NEWLINE or c == C_BAD:
+        return True
+    if c == C_BACKSLASH:
+        return _continuation(s, i) != 0
+    return False
+
+
+cdef inline Py_ssize_t _skip_blanks(Buf* s, Py_ssize_t i) noexcept nogil:
+    """Skip blanks and continuations; returns the next token start, line break, bad byte or end.
+    Returns -1 for a continuation at the end of the file."""
+    cdef uint8_t c
+    cdef Py_ssize_t j
+    while i < s.n:
+        c = CLS[s.d[i]]
+        if c == C_BLANK:
+            i += 1
+        elif c == C_BACKSLASH:
+            j = _continuation(s, i)
+            if j == 0:
+                return i
+            if j < 0:
+                return -1
+            s.line += 1
+            i = j
+        else:
+            return i
+    return i
+
+
+cdef inline Py_ssize_t _token_end(Buf* s, Py_ssize_t i) noexcept nogil:
+    cdef uint8_t c
+    while i < s.n:
+        c = CLS[s.d[i]]
+        if c == C_TOKEN:
+            i += 1
+        elif c == C_BACKSLASH:
+            if _continuation(s, i) != 0:
+                return i
+            i += 1
+        else:
+            return i
+    return i
+
+
+cdef inline Py_ssize_t _skip_comment(Buf* s, Py_ssize_t i, ParseError* err) noexcept nogil:
+    """Skip to the line break ending this logical line (following continuations). Returns -1 and
+    fills err for a bad byte or a continuation at the end of the file."""
+    cdef uint8_t c
+    cdef Py_ssize_t j
+    while i < s.n:
+        c = CLS[s.d[i]]
+        if c == C_NEWLINE:
+            return i
+        if c == C_BAD:
+            err.code = E_BAD_BYTE
+            err.line = s.line
+            err.a = s.d[i]
+            return -1
+        if c == C_BACKSLASH:
+            j = _continuation(s, i)
+            if j < 0:
+                err.code = E_CONT_EOF
+                return -1
+            if j > 0:
+                s.line += 1
+                i = j
+                continue
+        i += 1
+    return i
+
+
+cdef inline int _keyword(const uint8_t* k, Py_ssize_t n) noexcept nogil:
+    if n == 1:
+        if k[0] == 118:   # v
+            return K_V
+        if k[0] == 102:   # f
+            return K_F
+        if k[0] == 108:   # l
+            return K_L
+        if k[0] == 112:   # p
+            return K_P
+        if k[0] == 111:   # o
+            return K_O
+        if k[0] == 103:   # g
+            return K_G
+        if k[0] == 115:   # s
+            return K_S
+        return K_UNKNOWN
+    if n == 2 and k[0] == 118:
+        if k[1] == 116:   # vt
+            return K_VT
+        if k[1] == 110:   # vn
+            return K_VN
+        return K_UNKNOWN
+    if n == 6:
+        if k[0] == 117 and k[1] == 115 and k[2] == 101 and k[3] == 109 and k[4] == 116 and k[5] == 108:
+            return K_USEMTL
+        if k[0] == 109 and k[1] == 116 and k[2] == 108 and k[3] == 108 and k[4] == 105 and k[5] == 98:
+            return K_MTLLIB
+    return K_UNKNOWN
+
+
+cdef inline bint _valid_utf8(const uint8_t* p, Py_ssize_t n) noexcept nogil:
+    """Strict UTF-8 (no overlong forms, no surrogates, nothing above U+10FFFF), as Python decodes."""
+    cdef Py_ssize_t i = 0
+    cdef uint8_t c, lo, hi
+    cdef int more
+    while i < n:
+        c = p[i]
+        if c < 0x80:
+            i += 1
+            continue
+        lo = 0x80
+        hi = 0xBF
+        if 0xC2 <= c <= 0xDF:
+            more = 1
+        elif c == 0xE0:
+            more = 2
+            lo = 0xA0
+        elif 0xE1 <= c <= 0xEC or c == 0xEE or c == 0xEF:
+            more = 2
+        elif c == 0xED:
+            more = 2
+            hi = 0x9F
+        elif c == 0xF0:
+            more = 3
+            lo = 0x90
+        elif 0xF1 <= c <= 0xF3:
+            more = 3
+        elif c == 0xF4:
+            more = 3
+            hi = 0x8F
+        else:
+            return False
+        i += 1
+        if i >= n or p[i] < lo or p[i] > hi:
+            return False
+        i += 1
+        more -= 1
+        while more > 0:
+            if i >= n or p[i] < 0x80 or p[i] > 0xBF:
+                return False
+            i += 1
+            more -= 1
+    return True
+
+
+cdef inline int64_t _smoothing_value(const uint8_t* p, Py_ssize_t n) noexcept nogil:
+    """'off' -> 0, 'on' -> 1 (any case), digits -> their value; -1 if not valid or > 2^31 - 1."""
+    cdef Py_ssize_t i
+    cdef int64_t v = 0
+    if n == 3 and (p[0] | 32) == 111 and (p[1] | 32) == 102 and (p[2] | 32) == 102:
+        return 0
+    if n == 2 and (p[0] | 32) == 111 and (p[1] | 32) == 110:
+        return 1
+    if n == 0:
+        return -1
+    for i in range(n):
+        if p[i] < 48 or p[i] > 57:
+            return -1
+        v = v * 10 + (p[i] - 48)
+        if v > 2147483647:
+            return -1
+    return v
+
+
+# ------------------------------------------------------------------------------ pass 1
+cdef struct Counts:
+    int64_t v, vt, vn, f, l, p, corners_f, corners_l, corners_p, events
+    int any_w, any_color, vt_width
+
+
+cdef void _count(Buf* s, Counts* cnt, ParseError* err) noexcept nogil:
+    """Pass 1. err gets the first shape error (statement order), or a bad byte / continuation at
+    the end of the file, which take precedence over everything (the scan stops there)."""
+    cdef Py_ssize_t i = 0, ks, ke, ts, te, stmt_line, first_arg = 0, first_arg_end = 0
+    cdef int kind, ntok, shape_error = 0, in_token
+    cdef bint quick
+    cdef uint8_t c
+    cdef int64_t sv
+    cdef Py_ssize_t j
+    s.line = 1
+    while True:
+        stmt_line = s.line     # a logical line starts here (even if it begins with a continuation)
+        i = _skip_blanks(s, i)
+        if i < 0:
+            err.code = E_CONT_EOF
+            err.line = stmt_line
+            return
+        if i >= s.n:
+            return
+        c = CLS[s.d[i]]
+        if c == C_NEWLINE:
+            i += 1
+            s.line += 1
+            continue
+        if c == C_BAD:
+            err.code = E_BAD_BYTE
+            err.line = s.line
+            err.a = s.d[i]
+            return
+        ks = i
+        ke = _token_end(s, i)
+        i = ke
+        if s.d[ks] == 35:   # '#': a comment line
+            i = _skip_comment(s, i, err)
+            if i < 0:
+                if err.code == E_CONT_EOF:
+                    err.line = stmt_line
+                return
+            continue
+        kind = _keyword(s.d + ks, ke - ks)
+        ntok = 0
+        if K_V <= kind <= K_P:
+            # the usual line: count tokens up to the line break in one tight loop; anything
+            # unusual (a continuation, a comment, a bad byte) goes back to the careful loop
+            j = ke
+            in_token = 0
+            while j < s.n:
+                c = FAST[s.d[j]]
+                if c == 0:
+                    ntok += 1 - in_token
+                    in_token = 1
+                elif c == 1:
+                    in_token = 0
+                elif c == 3 and in_token:
+                    pass
+                else:
+                    break
+                j += 1
+            if j >= s.n or c == 2:
+                i = j
+                quick = True
+            else:
+                ntok = 0
+                quick = False
+        else:
+            quick = False
+        while not quick:
+            i = _skip_blanks(s, i)
+            if i < 0:
+                err.code = E_CONT_EOF
+                err.line = stmt_line
+                return
+            if i >= s.n:
+                break
+            c = CLS[s.d[i]]
+            if c == C_NEWLINE:
+                break
+            if c == C_BAD:
+                err.code = E_BAD_BYTE
+                err.line = s.line
+                err.a = s.d[i]
+                return
+            if s.d[i] == 35:
+                i = _skip_comment(s, i, err)
+                if i < 0:
+                    if err.code == E_CONT_EOF:
+                        err.line = stmt_line
+                    return
+                break
+            ts = i
+            te = _token_end(s, i)
+            i = te
+            if ntok == 0:
+                first_arg = ts
+                first_arg_end = te
+            ntok += 1
+            if (kind == K_O or kind == K_G or kind == K_USEMTL or kind == K_MTLLIB) \
+                    and not shape_error and not _valid_utf8(s.d + ts, te - ts):
+                shape_error = 1
+                err.code = E_NAME_UTF8
+                err.line = stmt_line
+                err.stmt = ks
+        # the statement's shape
+        if kind == K_V:
+            cnt.v += 1
+            if ntok == 4:
+                cnt.any_w = 1
+            elif ntok == 6:
+                cnt.any_color = 1
+            elif ntok != 3 and not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        elif kind == K_VT:
+            cnt.vt += 1
+            if 1 <= ntok <= 3:
+                if ntok > cnt.vt_width:
+                    cnt.vt_width = ntok
+            elif not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        elif kind == K_VN:
+            cnt.vn += 1
+            if ntok != 3 and not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        elif kind == K_F:
+            cnt.f += 1
+            cnt.corners_f += ntok
+            if ntok < 3 and not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        elif kind == K_L:
+            cnt.l += 1
+            cnt.corners_l += ntok
+            if ntok < 2 and not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        elif kind == K_P:
+            cnt.p += 1
+            cnt.corners_p += ntok
+            if ntok < 1 and not shape_error:
+                shape_error = 1
+                err.code = E_COUNT
+        else:
+            cnt.events += 1
+            if kind == K_S and not shape_error:
+                if ntok != 1:
+                    shape_error = 1
+                    err.code = E_S_NEEDS_ONE
+                else:
+                    sv = _smoothing_value(s.d + first_arg, first_arg_end - first_arg)
+                    if sv < 0:
+                        shape_error = 1
+                        err.code = E_S_VALUE
+                        err.start = first_arg
+                        err.end = first_arg_end
+        if shape_error == 1:   # just recorded: locate it
+            shape_error = 2
+            err.what = kind
+            err.line = stmt_line
+            err.stmt = ks
+            err.a = ntok
