@@ -346,6 +346,26 @@ def test_many_name_events_vectorized():
     assert m.face_smoothing.tolist() == list(range(2000))
 
 
+def test_native_event_table_has_named_fields():
+    from meshtool.obj import _native
+
+    data = b"v 0 0 0\nf 1 1 1\no box\nl 1 1\ns 4\nfoo bar\nmtllib a.mtl\np 1\n"
+    arrays, events, error = _native.parse(memoryview(data))
+    assert error is None
+    assert events.dtype == _native.EVENT_DTYPE
+    kinds = _native.KINDS
+    assert events["kind"].tolist() == [kinds["o"], kinds["s"], kinds[""], kinds["mtllib"]]
+    assert events["line"].tolist() == [3, 5, 6, 7]
+    assert events["face"].tolist() == [1, 1, 1, 1]
+    assert events["polyline"].tolist() == [0, 1, 1, 1]
+    assert events["point"].tolist() == [0, 0, 0, 0]
+    assert [data[s:e] for s, e in events[["start", "end"]].tolist()] == [b"box", b"4", b"foo", b"a.mtl"]
+    assert events["value"].tolist() == [0, 4, 0, 0]
+    assert sorted(kinds) == ["", "f", "g", "l", "mtllib", "o", "p", "s", "usemtl", "v", "vn", "vt"]
+    assert len(set(kinds.values())) == len(kinds)
+    assert _native.CORNER_FIELDS == ("position", "texcoord", "normal")
+
+
 def test_peak_memory_is_about_the_arrays_returned():
     import tracemalloc
 

@@ -380,16 +380,16 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                 err.code = E_INTERNAL
                 return 1
             ev = o.events + EV_COLUMNS * ne
-            ev[0] = kind
-            ev[1] = stmt_line
-            ev[2] = nf
-            ev[3] = nl
-            ev[4] = npt
+            ev[EV_KIND] = kind
+            ev[EV_LINE] = stmt_line
+            ev[EV_FACE] = nf
+            ev[EV_POLYLINE] = nl
+            ev[EV_POINT] = npt
             if kind == K_UNKNOWN:
-                ev[5] = ks
-                ev[6] = ke
+                ev[EV_START] = ks
+                ev[EV_END] = ke
             else:
-                ev[5] = first
-                ev[6] = last
-            ev[7] = _smoothing_value(s.d + first, last - first) if kind == K_S else 0
+                ev[EV_START] = first
+                ev[EV_END] = last
+            ev[EV_VALUE] = _smoothing_value(s.d + first, last - first) if kind == K_S else 0
             ne += 1

@@ -57,11 +57,32 @@ cdef enum:
     K_S = 10
     K_MTLLIB = 11
 
-# event kinds in the event table (column 0); o/g/usemtl keep their K_ numbers
-cdef enum:
-    EV_COLUMNS = 8   # kind, line, n_faces, n_lines, n_points, start, end, value
+# statement kinds for Python: keyword -> K_ number (event "kind", ParseError.what for E_COUNT and
+# E_NUMBER); unknown statements are "" (their keyword is the event's [start, end) bytes)
+KINDS = {"": K_UNKNOWN, "v": K_V, "vt": K_VT, "vn": K_VN, "f": K_F, "l": K_L, "p": K_P, "o": K_O,
+         "g": K_G, "usemtl": K_USEMTL, "s": K_S, "mtllib": K_MTLLIB}
+# ParseError.what for E_INDEX: the corner field (p/t/n) whose index is bad
+CORNER_FIELDS = ("position", "texcoord", "normal")
 
-EVENT_COLUMNS = EV_COLUMNS
+# the event table: one int64 row per o/g/usemtl/s/mtllib/unknown statement
+cdef enum:
+    EV_KIND = 0      # K_ number
+    EV_LINE = 1      # the statement's first line (1-based)
+    EV_FACE = 2      # faces before it: the first face it applies to
+    EV_POLYLINE = 3  # lines (l) before it
+    EV_POINT = 4     # points (p) before it
+    EV_START = 5     # [start, end): the argument bytes (unknown: the keyword)
+    EV_END = 6
+    EV_VALUE = 7     # s: the smoothing group (0 = off)
+    EV_COLUMNS = 8
+
+# parse() returns the event table as a structured array with these int64 fields
+EVENT_DTYPE = np.dtype({
+    "names": ["kind", "line", "face", "polyline", "point", "start", "end", "value"],
+    "formats": [np.int64] * EV_COLUMNS,
+    "offsets": [8 * c for c in (EV_KIND, EV_LINE, EV_FACE, EV_POLYLINE, EV_POINT, EV_START, EV_END,
+                                EV_VALUE)],
+    "itemsize": 8 * EV_COLUMNS})
 
 # error codes (ParseError.code)
 cdef enum:
@@ -105,7 +126,7 @@ include "_format.pxi"
 
 
 def parse(const uint8_t[::1] data not None, bint lines=False):
-    """Parse OBJ bytes. Returns (arrays: dict, events: int64 (E, 8), error: dict | None).
+    """Parse OBJ bytes. Returns (arrays: dict, events: EVENT_DTYPE (E,), error: dict | None).
 
     lines=True adds arrays["source_lines"]: a dict v, vt, vn, f, l, p -> int64 (count,), the 1-based
     line on which each of those statements starts (off by default: nothing allocated or written).
@@ -184,7 +205,7 @@ def parse(const uint8_t[::1] data not None, bint lines=False):
                   point_start=point_start, point_position=point_position)
     if source_lines is not None:
         arrays["source_lines"] = source_lines
-    return arrays, events, None
+    return arrays, events.view(EVENT_DTYPE)[:, 0], None
 
 
 cdef double* _f64(cnp.ndarray a):

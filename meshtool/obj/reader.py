@@ -25,10 +25,6 @@ from ..errors import InputError, warn
 from ..mesh import Mesh, SourceLines
 from . import reference as spec
 
-# event kinds (the native K_ numbers) -> what they set
-_K_UNKNOWN, _K_O, _K_G, _K_USEMTL, _K_S, _K_MTLLIB = 0, 7, 8, 9, 10, 11
-_KEYWORDS = {1: "v", 2: "vt", 3: "vn", 4: "f", 5: "l", 6: "p"}
-_ATTRIBUTE = {0: "position", 1: "texcoord", 2: "normal"}
 _CONTINUATION = re.compile(rb"\\\r*\n")
 
 
@@ -50,10 +46,11 @@ def parse_obj(data, source: str | None = None, lines: bool = False) -> Mesh:
         view = memoryview(view.tobytes())
     elif view.format != "B":
         view = view.cast("B")
-    arrays, events, error = _native().parse(view, bool(lines))
+    native = _native()
+    arrays, events, error = native.parse(view, bool(lines))
     if error is not None:
-        raise _input_error(view, error, source)
-    mesh = _assemble(view, arrays, events, source)
+        raise _input_error(native, view, error, source)
+    mesh = _assemble(native.KINDS, view, arrays, events, source)
     if lines:
         found = arrays["source_lines"]
         mesh.source_lines = SourceLines(*(found[k] for k in ("v", "vt", "vn", "f", "l", "p")))
@@ -70,15 +67,16 @@ def read_obj(source, lines: bool = False) -> Mesh:
     return parse_obj(source.read(), getattr(source, "name", None), lines)
 
 
-def _input_error(view, e: dict, source) -> InputError:
+def _input_error(native, view, e: dict, source) -> InputError:
     code, line = e["code"], e["line"]
+    keywords = {kind: keyword for keyword, kind in native.KINDS.items()}
     token = bytes(view[e["start"]:e["end"]])
     if code == "bad_byte":
         message = spec.bad_byte_message(e["a"])
     elif code == "continuation_at_eof":
         message = spec.CONTINUATION_AT_EOF
     elif code == "count":
-        message = spec.count_message(_KEYWORDS[e["what"]], e["a"])
+        message = spec.count_message(keywords[e["what"]], e["a"])
     elif code == "s_needs_one":
         message = spec.S_NEEDS_ONE
     elif code == "s_value":
@@ -86,11 +84,11 @@ def _input_error(view, e: dict, source) -> InputError:
     elif code == "name_utf8":
         message = spec.NAME_NOT_UTF8
     elif code == "number":
-        message = spec.number_message(_KEYWORDS[e["what"]], token)
+        message = spec.number_message(keywords[e["what"]], token)
     elif code == "corner":
         message = spec.bad_corner_message(token)
     elif code == "index":
-        message = spec.index_message(_ATTRIBUTE[e["what"]], token, e["a"], e["b"])
+        message = spec.index_message(native.CORNER_FIELDS[e["what"]], token, e["a"], e["b"])
     else:  # cannot happen when pass 1 and pass 2 agree; still an error, never a crash
         message = "internal reader error (please report this file)"
     return InputError(message, source, line)
@@ -107,50 +105,52 @@ def _name(raw: bytes) -> str | None:
         return None
 
 
-def _assemble(view, a: dict, events: np.ndarray, source) -> Mesh:
+def _assemble(kinds_of: dict, view, a: dict, events: np.ndarray, source) -> Mesh:
+    """The Mesh from parse()'s arrays and its event table (a structured array: kind, line, face,
+    polyline, point, start, end, value); kinds_of: the native statement kinds by keyword."""
     n_faces = len(a["face_start"]) - 1
     n_lines = len(a["line_start"]) - 1
     n_points = len(a["point_start"]) - 1
-    kinds = events[:, 0]
-    tables: dict[int, list[str]] = {}
+    kinds = events["kind"]
+    tables: dict[str, list[str]] = {}
     per_element: dict[str, np.ndarray] = {}
     # slicing bytes is cheaper than slicing a memoryview; only when the view is all of them (the
     # event offsets are relative to the view, and a slice's .obj is the whole underlying object)
     whole = isinstance(view.obj, bytes) and len(view.obj) == view.nbytes
     buffer = view.obj if whole else view
-    for kind, what in ((_K_O, "object"), (_K_G, "group"), (_K_USEMTL, "material")):
-        rows = events[kinds == kind]
-        raws = [bytes(buffer[start:end]) for start, end in rows[:, 5:7].tolist()]
+    for keyword, what in (("o", "object"), ("g", "group"), ("usemtl", "material")):
+        rows = events[kinds == kinds_of[keyword]]
+        raws = [bytes(buffer[start:end]) for start, end in rows[["start", "end"]].tolist()]
         # intern in order of first appearance; only distinct raw texts are decoded
         index: dict[str, int] = {}
         by_raw: dict[bytes, int] = {}
         for raw in dict.fromkeys(raws):
             name = _name(raw)
             if name is None:  # pass 1 validates names; kept so a mismatch is still an InputError
-                raise InputError(spec.NAME_NOT_UTF8, source, int(rows[raws.index(raw), 1]))
+                raise InputError(spec.NAME_NOT_UTF8, source, int(rows["line"][raws.index(raw)]))
             by_raw[raw] = -1 if name == "" else index.setdefault(name, len(index))
         ids = np.fromiter(map(by_raw.__getitem__, raws), dtype=np.int32, count=len(raws))
-        tables[kind] = list(index)
+        tables[keyword] = list(index)
         _spread(per_element, what, rows, ids, n_faces, n_lines, n_points)
-    rows = events[kinds == _K_S]
-    smoothing = _states(rows[:, 2], rows[:, 7].astype(np.int32), n_faces, 0)
+    rows = events[kinds == kinds_of["s"]]
+    smoothing = _states(rows["face"], rows["value"].astype(np.int32), n_faces, 0)
 
     mtllibs = []
-    for line, start, end in events[kinds == _K_MTLLIB][:, [1, 5, 6]].tolist():
+    for line, start, end in events[kinds == kinds_of["mtllib"]][["line", "start", "end"]].tolist():
         name = _name(bytes(view[start:end]))
         if name is None:
             raise InputError(spec.NAME_NOT_UTF8, source, line)
         if name:
             mtllibs.append(name)
-    unknown_rows = events[kinds == _K_UNKNOWN]
+    unknown_rows = events[kinds == kinds_of[""]]
     if len(unknown_rows):
         counts = Counter(bytes(view[s:e]).decode("utf-8", "replace")
-                         for s, e in unknown_rows[:, [5, 6]].tolist())
+                         for s, e in unknown_rows[["start", "end"]].tolist())
         recognised = len(unknown_rows) < len(events) or any(
             len(a[k]) for k in ("positions", "texcoords", "normals", "corner_position",
                                 "line_position", "point_position"))
         if not recognised and not spec.looks_like_obj(counts):
-            line, start, end = unknown_rows[0, [1, 5, 6]].tolist()
+            line, start, end = unknown_rows[["line", "start", "end"]][0].tolist()
             raise InputError(spec.not_obj_message(bytes(view[start:end]), len(unknown_rows)),
                              source, line)
         warn(spec.unknown_warning(source, counts))
@@ -169,14 +169,15 @@ def _assemble(view, a: dict, events: np.ndarray, source) -> Mesh:
         point_object=per_element["point_object"], point_group=per_element["point_group"],
         point_material=per_element["point_material"],
         position_w=a["position_w"], colors=a["colors"],
-        object_names=tables[_K_O], group_names=tables[_K_G], material_names=tables[_K_USEMTL],
+        object_names=tables["o"], group_names=tables["g"], material_names=tables["usemtl"],
         mtllibs=mtllibs,
     )
 
 
 def _spread(out: dict, what: str, rows: np.ndarray, ids: np.ndarray, n_faces, n_lines, n_points):
-    for column, kind, n in ((2, "face", n_faces), (3, "line", n_lines), (4, "point", n_points)):
-        out[f"{kind}_{what}"] = _states(rows[:, column], ids, n, -1)
+    for field, kind, n in (("face", "face", n_faces), ("polyline", "line", n_lines),
+                           ("point", "point", n_points)):
+        out[f"{kind}_{what}"] = _states(rows[field], ids, n, -1)
 
 
 def _states(at: np.ndarray, values: np.ndarray, n: int, initial: int) -> np.ndarray:
