@@ -30,6 +30,8 @@ nav:
       - contour: commands/contour.md
       - csg: commands/csg.md
       - uv-check: commands/uv-check.md
+      - diff: commands/diff.md
+      - lint: commands/lint.md
   - Reading and writing OBJ: obj.md
   - Python API: api.md
   - Using meshtool in CI: ci.md
