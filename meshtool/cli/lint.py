@@ -13,7 +13,12 @@ from ..errors import InputError
 from . import common
 
 
-@click.command("lint")
+@click.command("lint", epilog="""\b
+Examples:
+  meshtool lint data/lint/clean.obj
+  meshtool lint data/cube.obj  # exit 1: MT502, its mtllib cube.mtl is not in data/
+  meshtool lint data/*.obj --format github  # exit 1
+  meshtool lint assets/*.obj --baseline lint-baseline.json""")
 @common.input_argument(multiple=True)
 @click.option("--select", default=None, metavar="CODES", help="Rules to run (codes or prefixes, "
               "comma-separated, ALL), instead of the configured/default selection.")
