@@ -620,3 +620,19 @@ def test_cli_crosscheck_mismatch_exits_1(monkeypatch, data):
     bad = runner.invoke(main, ["convert", str(data / "cube.obj"), "--index", "multi", "--crosscheck"])
     assert bad.exit_code == 1
     assert "FAIL [meshtool 8, reference 9]" in bad.stderr
+
+
+def test_weld_crosscheck_compares_meshtool_welded_positions_with_the_reference():
+    """With a tolerance the crosscheck compares meshtool's welded positions with its own greedy
+    clustering (scipy cKDTree): a correct weld passes, one that kept a wrong position fails."""
+    from meshtool.refs.index import crosscheck_convert
+
+    points = np.array([[0, 0, 0], [0.001, 0, 0], [1, 0, 0], [1, 0.0015, 0], [0, 1, 0]], float)
+    mesh = Mesh.from_polygons(points, [[0, 2, 4], [1, 3, 4]])
+    welded = meshtool.convert(mesh, weld=True, tolerance=0.01)
+    assert len(welded.positions) == 3
+    checks = {c["what"]: c for c in crosscheck_convert(mesh, 0.01, welded=welded)}
+    assert checks["positions after welding"]["ok"] and checks["welded positions"]["ok"]
+    wrong = welded.replace(positions=welded.positions + [[0, 0, 0], [0, 1e-3, 0], [0, 0, 0]])
+    checks = {c["what"]: c for c in crosscheck_convert(mesh, 0.01, welded=wrong)}
+    assert not checks["welded positions"]["ok"] and checks["welded positions"]["deviation"] == 1e-3

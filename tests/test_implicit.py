@@ -340,3 +340,11 @@ def test_contour_bad_grid_option_exits_2_and_a_bad_grid_in_the_file_exits_3(tmp_
     image.save(tmp_path / "bad.vti")
     code, text = run("contour", tmp_path / "bad.vti", "-o", tmp_path / "o.obj")
     assert code == 3 and f"{tmp_path / 'bad.vti'}: spacing must be positive and finite" in text
+
+
+def test_a_refused_crosscheck_writes_nothing(tmp_path):
+    out = tmp_path / "c.obj"
+    code, text = run("implicit", "x", "--bounds", "0,0,0,1,1,1", "--resolution", "400", "--crosscheck",
+                     "-o", out)
+    assert code == 2 and "--crosscheck samples the whole grid" in text
+    assert not out.exists()

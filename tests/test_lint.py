@@ -250,3 +250,16 @@ def test_self_intersection_opt_in():
     assert "MT307" not in {f.code for f in meshtool.lint(mesh, data=text.encode())}
     found = meshtool.lint(mesh, config={"select": ["MT307"]}, data=text.encode())
     assert [(f.code, f.line, f.element, f.data) for f in found] == [("MT307", 18, 6, {"other_face": 1})]
+
+
+def test_self_intersection_ignores_faces_touching_at_a_shared_corner(tmp_path):
+    """A pentagon with a collinear corner and a triangle sharing that corner only touch: libigl's
+    triangle test calls touching an intersection, so such face pairs are not tested (MT307)."""
+    path = tmp_path / "touch.obj"
+    path.write_text("v 2 0 0\nv 3 0 0\nv 3 2 0\nv 2 2 0\nv 2 1 0\nv 1 1 0\nv 1 0 0\nf 1 2 3 4 5\nf 7 5 6\n")
+    code, out, err = run_meshtool("lint", path, "--select", "MT307")
+    assert code == 0, out + err.encode()
+    crossing = tmp_path / "cross.obj"   # two triangles piercing each other, no shared position
+    crossing.write_text("v 0 0 0\nv 2 0 0\nv 1 2 0\nv 1 1 -1\nv 1 1 1\nv 1 3 0\nf 1 2 3\nf 4 5 6\n")
+    code, out, err = run_meshtool("lint", crossing, "--select", "MT307")
+    assert code == 1 and b"MT307" in out

@@ -48,12 +48,14 @@ def command(expr, bounds, resolution, iso, normals, max_cells, output, precision
     smooth_union(a,b,k) (smin) and smooth_intersection(a,b,k) (smax). min is union, max
     intersection, max(a, -b) difference. Anything else is refused (exit 3) before it runs.
     """
-    from ..ops.implicit import implicit
+    from ..ops.implicit import check_sample_grid, implicit
 
+    shape = resolution * 3 if len(resolution) == 1 else resolution
+    if crosscheck:
+        check_sample_grid(bounds, shape)  # refused before any work, nothing written
     with common.stage("evaluating and marching"):
         mesh = implicit(expr, bounds, resolution, iso=iso, normals=normals, max_cells=max_cells)
     common.write_mesh(mesh, output, precision)
-    shape = resolution * 3 if len(resolution) == 1 else resolution
     common.report(f"implicit: grid {shape[0]}x{shape[1]}x{shape[2]}, {len(mesh.positions)} vertices, "
                   f"{mesh.n_faces} triangles" + (", normals from the gradient" if normals else ""))
     if crosscheck:

@@ -134,14 +134,21 @@ def implicit(expr, bounds, resolution, iso=0.0, normals=False, max_cells=DEFAULT
     return mesh
 
 
-def sample_grid(expr, bounds, resolution, max_points=300 ** 3):
-    """(volume float64 (nx, ny, nz), spacing (3,), origin (3,)): the formula on the grid implicit()
-    marches, held whole; UsageError beyond max_points grid points (checked before allocating)."""
-    expression = compile_expression(expr)
+def check_sample_grid(bounds, resolution, max_points=300 ** 3):
+    """(box, shape) of the grid; UsageError when sample_grid would hold more than max_points points
+    (the CLI calls it before any work, so a refused --crosscheck writes nothing)."""
     box, shape = grid_axes(bounds, resolution)
     if np.prod(shape, dtype=np.float64) > max_points:
         raise UsageError(f"--crosscheck samples the whole grid; {shape[0]}x{shape[1]}x{shape[2]} is more "
                          f"than {max_points:,} points")
+    return box, shape
+
+
+def sample_grid(expr, bounds, resolution, max_points=300 ** 3):
+    """(volume float64 (nx, ny, nz), spacing (3,), origin (3,)): the formula on the grid implicit()
+    marches, held whole; UsageError beyond max_points grid points (checked before allocating)."""
+    expression = compile_expression(expr)
+    box, shape = check_sample_grid(bounds, resolution, max_points)
     spacing = (box[1] - box[0]) / (np.array(shape) - 1)
     origin = box[0]
     x, y, z = (origin[d] + np.arange(shape[d]) * spacing[d] for d in range(3))

@@ -120,7 +120,7 @@ def trimesh_merged_vertices(positions: np.ndarray, triangles: np.ndarray, uv: np
     return int(len(mesh.vertices))
 
 
-def crosscheck_convert(mesh, tolerance: float, written=None) -> list[dict]:
+def crosscheck_convert(mesh, tolerance: float, written=None, welded=None) -> list[dict]:
     """meshtool's merge counts against libigl and trimesh on the same input (see refs/index.py).
 
     Compared exactly (tolerance 0), where all three define a duplicate the same way: distinct
@@ -129,7 +129,9 @@ def crosscheck_convert(mesh, tolerance: float, written=None) -> list[dict]:
     the libraries snap to a grid instead of merging by distance, so the counts are not comparable;
     then each welded position is checked to lie within T of the input position it replaced.
     `written`: the output mesh when it is the exact multi layout of `mesh`; its position count is
-    compared too (when positions carry no w or colours, which igl does not know).
+    compared too (when positions carry no w or colours, which igl does not know). `welded`: the
+    output of a weld with tolerance T (multi layout, not compacted): its positions must be exactly
+    the reference's greedy cluster openers (scipy cKDTree, written here), in order.
     """
     results = []
     positions = mesh.positions
@@ -176,6 +178,15 @@ def crosscheck_convert(mesh, tolerance: float, written=None) -> list[dict]:
                         "tolerance": tolerance, "ok": deviation <= tolerance,
                         "note": f"the greedy definition keeps {len(first)}; igl's grid snapping at epsilon "
                                 f"{tolerance:g} keeps {n_grid} (a different definition)"})
+        if welded is not None and mesh.position_w is None and mesh.colors is None:
+            # meshtool's welded positions: the same clusters, each kept as its first input row
+            results.append(_count_result("positions after welding", "greedy clusters by scipy cKDTree",
+                                         len(welded.positions), len(first)))
+            if len(welded.positions) == len(first):
+                gap = float(np.abs(welded.positions - positions[first]).max()) if len(first) else 0.0
+                results.append({"what": "welded positions", "reference": "greedy cluster openers",
+                                "deviation": gap, "tolerance": 0.0, "ok": gap == 0.0,
+                                "note": f"{len(first)} positions compared"})
     return results
 
 

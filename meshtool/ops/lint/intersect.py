@@ -1,5 +1,7 @@
 """Self-intersection for MT307 (opt-in): a bounding-box sweep over the fan triangles of the faces,
-then libigl's triangle-triangle test on each candidate pair that shares no position.
+then libigl's triangle-triangle test on each candidate pair whose faces share no position. (libigl
+counts touching as intersecting, so faces that share a vertex would be reported wherever a fan
+triangle of one touches the other there, e.g. at a collinear corner: such pairs are not tested.)
 
     intersecting_faces(ctx) -> int64 (P, 2) face pairs (a < b), sorted
 """
@@ -8,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core.geometry import fan_triangle_corners
 from ...errors import InputError
 
 
@@ -17,11 +20,8 @@ def intersecting_faces(ctx) -> np.ndarray:
     except ImportError:
         raise InputError("MT307 (self-intersection) needs libigl: pip install libigl") from None
     m = ctx.mesh
-    first = np.repeat(m.face_start[:-1], ctx.degrees)
-    ci = np.arange(m.n_corners)
-    fan = (ci != first) & (ctx.corner_next != first)
-    tri = np.stack([first[fan], ci[fan], ctx.corner_next[fan]], axis=1)
-    tri_face = ctx.corner_face[fan]
+    tri = np.stack(fan_triangle_corners(m), axis=1)
+    tri_face = ctx.corner_face[tri[:, 1]]
     pts = ctx.corner_points[tri]                     # (T, 3, 3)
     tpos = m.corner_position[tri]
     lo, hi = pts.min(axis=1), pts.max(axis=1)
@@ -34,6 +34,8 @@ def intersecting_faces(ctx) -> np.ndarray:
         cand = cand[(lo[cand] <= hi[i]).all(axis=1) & (hi[cand] >= lo[i]).all(axis=1)]
         cand = cand[tri_face[cand] != tri_face[i]]
         cand = cand[~np.isin(tpos[cand], tpos[i]).any(axis=1)]
+        own = _face_positions(m, tri_face[i])
+        cand = [j for j in cand if not np.isin(_face_positions(m, tri_face[j]), own).any()]
         for j in cand:
             a, b = pts[i][:, None, :], pts[j][:, None, :]   # (3, 1, 3): corners as (1, 3) rows
             hit = igl.tri_tri_intersection_test_3d(a[0], a[1], a[2], b[0], b[1], b[2])[0]
@@ -41,3 +43,7 @@ def intersecting_faces(ctx) -> np.ndarray:
                 fa, fb = sorted((int(tri_face[i]), int(tri_face[j])))
                 pairs.add((fa, fb))
     return np.array(sorted(pairs), np.int64).reshape(-1, 2)
+
+
+def _face_positions(mesh, face) -> np.ndarray:
+    return mesh.corner_position[mesh.face_start[face]:mesh.face_start[face + 1]]
