@@ -42,9 +42,43 @@ def global_options():
                          help="Show a Python traceback for errors.")(f)
         f = click.option("-q", "--quiet", is_flag=True, expose_value=False, callback=set_flag,
                          help="Print nothing but errors.")(f)
+        f = summary_json_option()(f)
         return f
 
     return decorate
+
+
+def summary_json_option():
+    """--summary-json FILE (every command has it, through global_options): when the command ends,
+    write the summary it recorded with record_summary() (what --json prints, or the dict behind
+    its summary line) to FILE as JSON. `meshtool batch` puts it in each item's "report"."""
+
+    def callback(ctx, param, value):
+        if value is not None:
+            if value in ("", "-"):
+                raise click.BadParameter("give a file name", ctx=ctx, param=param)
+            ctx.call_on_close(lambda: _write_summary(ctx, value))
+        return value
+
+    def _write_summary(ctx, path):
+        state = ctx.find_root().obj or {}
+        if "summary" in state:
+            text = json.dumps(state["summary"], indent=2, default=_json_default) + "\n"
+            write_bytes(text.encode(), path)
+
+    return click.option("--summary-json", type=click.Path(dir_okay=False), default=None,
+                        metavar="FILE", expose_value=False, callback=callback,
+                        help="Write the command's summary as JSON to FILE (the --json report, or "
+                             "the data of the summary line).")
+
+
+def record_summary(summary) -> None:
+    """Remember `summary` (a JSON-able dict or list) as the command's summary for --summary-json."""
+    ctx = click.get_current_context(silent=True)
+    if ctx is not None:
+        root = ctx.find_root()
+        root.obj = root.obj or {}
+        root.obj["summary"] = summary
 
 
 def input_argument(multiple: bool = False):
@@ -239,14 +273,18 @@ def write_mesh(mesh, output: str, precision: int | None = None) -> None:
         write_bytes(format_obj(mesh, precision=precision), output)
 
 
-def report(message: str) -> None:
-    """A progress/summary line on stderr (silenced by -q)."""
+def report(message: str, summary=None) -> None:
+    """A progress/summary line on stderr (silenced by -q); `summary`: the data it was made from,
+    recorded for --summary-json."""
+    if summary is not None:
+        record_summary(summary)
     if not quiet():
         click.echo(message, err=True)
 
 
 def emit_json(obj) -> None:
-    """A machine-readable report on stdout."""
+    """A machine-readable report on stdout (also the command's --summary-json summary)."""
+    record_summary(obj)
     echo(json.dumps(obj, indent=2, default=_json_default))
 
 

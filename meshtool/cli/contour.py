@@ -137,7 +137,8 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
             raise InputError(str(exc), common.source_name(volume)) from None
         raise
     common.write_mesh(mesh, output, precision)
-    common.report(summary)
+    common.report(summary, {"shape": list(array.shape), "vertices": len(mesh.positions),
+                            "faces": mesh.n_faces, "lines": mesh.n_lines})
     if crosscheck:
         from ..refs import marching as refs
 

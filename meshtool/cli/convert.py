@@ -48,6 +48,7 @@ def command(input, output, precision, layout, weld, tolerance, uv_tolerance, nor
     mesh = common.read_mesh(input)
     if layout is None and not weld and not compact and not crosscheck:
         common.write_mesh(mesh, output, precision)
+        common.record_summary({"unchanged": True, "faces": mesh.n_faces, "positions": len(mesh.positions)})
         return
     from ..ops.index import convert_with_report
 
@@ -55,6 +56,7 @@ def command(input, output, precision, layout, weld, tolerance, uv_tolerance, nor
                                           uv_tolerance=uv_tolerance, normal_tolerance=normal_tolerance,
                                           compact=compact)
     common.write_mesh(result, output, precision)
+    common.record_summary(summary)
     for line in format_summary(summary):
         common.report(line)
     if crosscheck:

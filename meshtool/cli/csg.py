@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import math
+
 import click
 
 from . import common
@@ -69,6 +71,9 @@ def command(operation, inputs, output, precision, fix_orientation, weld, crossch
     common.write_mesh(result, output, precision)
     from ..core.geometry import volume_parts, volume_text
 
+    common.record_summary({"operation": operation, "inputs": len(meshes), "triangles": result.n_faces,
+                           "positions": len(result.positions), "texcoords": len(result.texcoords),
+                           "normals": len(result.normals), "volume": math.ldexp(*volume_parts(result))})
     common.report(f"csg {operation} of {len(meshes)} meshes: {result.n_faces} triangles, "
                   f"{len(result.positions)} positions, {len(result.texcoords)} texcoords, "
                   f"{len(result.normals)} normals, volume {volume_text(*volume_parts(result), digits=9)}")

@@ -75,6 +75,7 @@ def command(a, b, samples, seed, max_hausdorff, max_mean, max_rms, max_p95, abso
     report = result.report
     report["a"], report["b"] = common.source_name(a), common.source_name(b)
     _write_extras(result, mesh_a, heatmap, ramp_range, histogram)
+    common.record_summary(report)
     if as_json:
         common.emit_json(report)
     else:

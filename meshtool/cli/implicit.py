@@ -55,7 +55,9 @@ def command(expr, bounds, resolution, iso, normals, max_cells, output, precision
     common.write_mesh(mesh, output, precision)
     shape = resolution * 3 if len(resolution) == 1 else resolution
     common.report(f"implicit: grid {shape[0]}x{shape[1]}x{shape[2]}, {len(mesh.positions)} vertices, "
-                  f"{mesh.n_faces} triangles" + (", normals from the gradient" if normals else ""))
+                  f"{mesh.n_faces} triangles" + (", normals from the gradient" if normals else ""),
+                  {"grid": list(shape), "vertices": len(mesh.positions), "triangles": mesh.n_faces,
+                   "normals": bool(normals)})
     if crosscheck:
         from ..ops.implicit import sample_grid
         from ..refs.marching import crosscheck_implicit

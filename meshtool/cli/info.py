@@ -42,6 +42,7 @@ def command(inputs, as_json):
         with common.stage("analyzing topology"):
             report = {"path": common.source_name(path), **info(mesh)}
         reports.append(report)
+    common.record_summary(reports[0] if len(reports) == 1 else reports)
     if as_json:
         common.emit_json(reports[0] if len(reports) == 1 else reports)
     else:

@@ -51,6 +51,7 @@ def command(inputs, select, ignore, config_path, fail_on, baseline, fmt, max_iss
             results.append(L.engine.FileResult(name, error=str(exc)))
             exit_code = 3
     report = L.report(results, fail_on)
+    common.record_summary(report)
     if not report["ok"]:
         exit_code = max(exit_code, 1)
     codes = sorted(set().union(*(config.resolve(r.path)[0] for r in results)))

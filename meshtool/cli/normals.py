@@ -51,7 +51,7 @@ def command(input, output, precision, weight, crease, smoothing_groups, mode, ke
     result, report = normals_with_report(mesh, weight=weight, crease=crease,
                                          smoothing_groups=smoothing_groups, mode=mode, keep=keep)
     common.write_mesh(result, output, precision)
-    common.report(_summary(report))
+    common.report(_summary(report), report)
     if crosscheck:
         from ..refs.normals import crosscheck_normals
 

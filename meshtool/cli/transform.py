@@ -153,7 +153,7 @@ def command(input, output, precision, translate, scale, rotate, mirror, shear, m
     mesh = common.read_mesh(input)
     if not steps:  # nothing to do: not even the renormalization of normals an identity would do
         common.write_mesh(mesh, output, precision)
-        common.report("transform: no steps given, mesh written unchanged")
+        common.report("transform: no steps given, mesh written unchanged", {"steps": 0, "determinant": 1.0})
         return
     m = compose(mesh, steps)
     result = transform(mesh, m)
@@ -161,7 +161,8 @@ def command(input, output, precision, translate, scale, rotate, mirror, shear, m
     summary = f"transform: {len(steps)} step(s), determinant {determinant_text(m)}"
     if np.linalg.slogdet(m)[0] < 0:
         summary += f": mirrored, corner order reversed in {mesh.n_faces} face(s) and {mesh.n_lines} line(s)"
-    common.report(summary)
+    common.report(summary, {"steps": len(steps), "determinant": float(np.linalg.det(m)),
+                            "mirrored": bool(np.linalg.slogdet(m)[0] < 0), "faces": mesh.n_faces})
     if crosscheck:
         from ..refs.transform import crosscheck_transform
 

@@ -37,7 +37,8 @@ def command(input, output, precision, quality, crosscheck):
     with common.stage("triangulating"):
         result = triangulate(mesh, quality=quality)
     common.write_mesh(result, output, precision)
-    common.report(f"triangulate: {mesh.n_faces} faces -> {result.n_faces} triangles")
+    common.report(f"triangulate: {mesh.n_faces} faces -> {result.n_faces} triangles",
+                  {"faces": mesh.n_faces, "triangles": result.n_faces})
     if crosscheck:
         from ..refs.triangulate import crosscheck_triangulation
 

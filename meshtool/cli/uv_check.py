@@ -117,6 +117,7 @@ def command(inputs, as_json, resolution, padding, udim, max_stretch, warn, fail,
 
             common.write_bytes(render_png(mesh, analysis, title=os.path.basename(name)), plot_paths[index])
         reports.append(report)
+    common.record_summary(reports[0] if len(reports) == 1 else reports)
     if as_json:
         common.emit_json(reports[0] if len(reports) == 1 else reports)
     elif not common.quiet():
