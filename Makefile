@@ -13,7 +13,7 @@ export NO_MKDOCS_2_WARNING := 1
 define install_venv
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
-	$(PY) -m pip install -e '.[dev]'
+	$(PY) -m pip install -e '.[dev,dask]'
 endef
 
 install:

@@ -1,0 +1,112 @@
+"""The worker process: imports meshtool once, then runs one command line after another in-process.
+
+Protocol (one JSON object per line): the worker writes {"ready": pid} once, then reads a job
+{"id", "args", "path", "output", "limit"} from its stdin and answers {"id", "exit", "seconds",
+"output", "stderr", "report"} on the file descriptor that was its stdout; the commands' own
+stdout and stderr are captured per job (at the C level fd 1 goes to stderr, so nothing a library
+prints can corrupt the protocol). Standard input of a command is empty.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import sys
+import tempfile
+import time
+
+OUTPUT_LIMIT = 64 * 1024   # bytes of a command's stdout kept in the report
+
+
+def execute(args: list[str], limit: int = OUTPUT_LIMIT) -> dict:
+    """Run `meshtool ARGS` in this process as the command line would; its exit code (click's
+    Exit, SystemExit, usage errors as 2), captured stdout/stderr and --summary-json report."""
+    from ..cli import main
+
+    with tempfile.TemporaryDirectory(prefix="meshtool-batch-") as tmp:
+        summary = os.path.join(tmp, "summary.json")
+        args = [args[0], "--summary-json", summary, *args[1:]] if args else args
+        out, err = io.BytesIO(), io.BytesIO()
+        saved = sys.stdin, sys.stdout, sys.stderr
+        sys.stdin = io.TextIOWrapper(io.BytesIO(), encoding="utf-8")
+        sys.stdout = io.TextIOWrapper(out, encoding="utf-8", write_through=True)
+        sys.stderr = io.TextIOWrapper(err, encoding="utf-8", write_through=True)
+        start = time.perf_counter()
+        try:
+            code = _run_main(main, args)
+        finally:
+            seconds = time.perf_counter() - start
+            for stream in (sys.stdout, sys.stderr):
+                stream.flush()
+                stream.detach()   # so that dropping the wrapper does not close the BytesIO
+            sys.stdin, sys.stdout, sys.stderr = saved
+        report = None
+        if os.path.exists(summary):
+            with open(summary, encoding="utf-8") as fh:
+                report = json.load(fh)
+    data = out.getvalue()
+    output = data.decode("utf-8", "replace") if len(data) <= limit else \
+        f"<{len(data)} bytes of standard output, not kept (more than {limit})>"
+    return {"exit": code, "seconds": seconds, "output": output,
+            "stderr": err.getvalue().decode("utf-8", "replace"), "report": report}
+
+
+def _run_main(main, args) -> int:
+    import click
+
+    try:
+        code = main.main(args, prog_name="meshtool", standalone_mode=False)
+        return code if isinstance(code, int) else 0
+    except click.ClickException as exc:
+        exc.show()
+        return exc.exit_code
+    except click.exceptions.Exit as exc:
+        return exc.exit_code
+    except click.Abort:
+        sys.stderr.write("Aborted!\n")
+        return 1
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except Exception as exc:   # the CLI turns every error into an exit code: this is a bug
+        import traceback
+
+        traceback.print_exc()
+        sys.stderr.write(f"meshtool: error: internal error: {type(exc).__name__}: {exc}\n")
+        return 4
+
+
+def run_job(job: dict) -> dict:
+    """One job, with its inputs and outputs staged when they are URLs (see remote.py)."""
+    from .remote import staged
+
+    with staged(job) as args:
+        result = execute(args, job.get("limit", OUTPUT_LIMIT))
+    result["id"] = job.get("id")
+    return result
+
+
+def serve() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the parent's to handle
+    protocol = os.fdopen(os.dup(1), "w", encoding="utf-8")
+    os.dup2(2, 1)
+    requests = sys.stdin.buffer
+    import meshtool.cli  # noqa: F401  (once per worker, not per file)
+
+    protocol.write(json.dumps({"ready": os.getpid()}) + "\n")
+    protocol.flush()
+    for line in requests:
+        job = json.loads(line)
+        try:
+            result = run_job(job)
+        except Exception as exc:   # staging failed (an unreachable URL...): the item's error, not ours
+            result = {"id": job.get("id"), "exit": 3, "seconds": 0.0, "output": "", "report": None,
+                      "stderr": f"meshtool: error: {type(exc).__name__}: {exc}\n"}
+        protocol.write(json.dumps(result) + "\n")
+        protocol.flush()
+
+
+if __name__ == "__main__":
+    serve()
