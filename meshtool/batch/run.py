@@ -45,7 +45,7 @@ def _skip(item, output, done) -> bool:
 
 def run_batch(inputs, command, *, pattern="*.obj", from_list=None, out=None, jobs=1, timeout=None,
               retries=0, fail_fast=False, report=None, junit=None, resume=False, progress="auto",
-              scheduler=None, stream=None) -> int:
+              scheduler=None, stream=None, show_summary=True) -> int:
     """Run `meshtool COMMAND...` on every input; the exit code of the worst item."""
     stream = stream or sys.stderr
     found, empty = I.expand(inputs, pattern, from_list)
@@ -104,6 +104,6 @@ def run_batch(inputs, command, *, pattern="*.obj", from_list=None, out=None, job
         for writer in writers:
             writer.close()
     not_run = len(work) - sum(summary.counts.values())
-    if progress != "none":
+    if show_summary:
         click.echo(summary.table(STATUSES, skipped, not_run), err=True)
     return worst

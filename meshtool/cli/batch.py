@@ -76,5 +76,6 @@ def command(ctx, inputs, pattern, from_list, out, jobs, timeout, retries, fail_f
     code = run_batch(inputs, cmd, pattern=pattern, from_list=from_list, out=out,
                      jobs=jobs or _default_jobs(), timeout=timeout, retries=retries, fail_fast=fail_fast,
                      report=report, junit=junit, resume=resume,
-                     progress="none" if common.quiet() else progress, scheduler=scheduler)
+                     progress="none" if common.quiet() else progress, scheduler=scheduler,
+                     show_summary=not common.quiet())
     ctx.exit(code)
