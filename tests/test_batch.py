@@ -159,7 +159,7 @@ def test_resume_skips_exactly_the_finished_items(tmp_path):
     assert code == 3, stderr
     assert "2 skipped (done before)" in stderr
     lines = [json.loads(line) for line in report.read_text().splitlines()]
-    assert [Path(r["path"]).name for r in lines[4:]] == ["sphere.obj", "broken.obj"]
+    assert sorted(Path(r["path"]).name for r in lines[4:]) == ["broken.obj", "sphere.obj"]
     assert (out / "sphere.obj").exists()
 
 

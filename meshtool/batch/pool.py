@@ -112,13 +112,17 @@ class LocalPool:
                             w.send(job)
                 if all(w.job is None for w in workers) and (self.stopped or not self._more(jobs, again)):
                     return
+                idle = False   # a worker became free: dispatch before waiting again
                 for i, w in enumerate(list(workers)):
+                    was_busy, was_ready = w.job is not None, w.ready
                     result = self._poll(w, tries, again)
                     if result is not None:
                         yield result
                     if w.proc.returncode is not None:   # dead or killed: a fresh one takes its place
                         workers[i] = self._start()
-                self._wait(workers)
+                    idle |= (was_busy and w.job is None) or (w.ready and not was_ready)
+                if not idle:
+                    self._wait(workers)
         finally:
             for w in workers:
                 w.kill() if w.job is not None else w.close()
