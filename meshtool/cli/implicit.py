@@ -57,7 +57,9 @@ def command(expr, bounds, resolution, iso, normals, max_cells, output, precision
         mesh = implicit(expr, bounds, resolution, iso=iso, normals=normals, max_cells=max_cells)
     common.write_mesh(mesh, output, precision)
     common.report(f"implicit: grid {shape[0]}x{shape[1]}x{shape[2]}, {len(mesh.positions)} vertices, "
-                  f"{mesh.n_faces} triangles" + (", normals from the gradient" if normals else ""))
+                  f"{mesh.n_faces} triangles" + (", normals from the gradient" if normals else ""),
+                  {"grid": list(shape), "vertices": len(mesh.positions), "triangles": mesh.n_faces,
+                   "normals": bool(normals)})
     if crosscheck:
         from ..ops.implicit import sample_grid
         from ..refs.marching import crosscheck_implicit
