@@ -1,0 +1,69 @@
+"""Lighting and colours of the covered pixels (the shading models of the course notes).
+
+    light(normal, camera) -> (diffuse (n,), specular (n,))
+        Blinn-Phong with one directional light above-left-front of the camera (it turns with the
+        camera: every view is lit the same way): diffuse = max(n.l, 0), specular =
+        max(n.h, 0) ** SHININESS with h the half vector of l and the view direction. Two-sided:
+        a normal facing away from the camera is turned round first (open meshes, back faces).
+    combine(albedo, diffuse, specular) -> float64 (n, 3) in [0, 1]
+        AMBIENT + DIFFUSE of the albedo, plus SPECULAR white
+    checker(uv) -> (n, 3) the uv-checker texture: CHECKS x CHECKS squares per unit square, the
+        dark ones tinted by u (red) and v (green), so stretch, flips and seams show at a glance
+    sample(texture, uv) -> (n, 3) nearest texel, the texture repeated (v = 0 at the bottom row)
+
+flat:    one normal per face, lit per pixel: with an orthographic camera and a directional light
+         every pixel of a face gets exactly the same colour.
+gouraud: light computed at the corners (their normals), diffuse and specular interpolated.
+phong:   corner normals interpolated and normalized per pixel, light computed per pixel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+AMBIENT, DIFFUSE, SPECULAR, SHININESS = 0.22, 0.70, 0.25, 40.0
+CHECKS = 8
+
+
+def light_direction(camera) -> np.ndarray:
+    d = -0.45 * camera.right + 0.6 * camera.up - 0.66 * camera.forward
+    return d / np.linalg.norm(d)
+
+
+def light(normal: np.ndarray, camera) -> tuple[np.ndarray, np.ndarray]:
+    view = -camera.forward
+    lit = light_direction(camera)
+    half = (lit + view) / np.linalg.norm(lit + view)
+    facing = np.where(normal @ view < 0, -1.0, 1.0)
+    diffuse = np.maximum(normal @ lit * facing, 0.0)
+    specular = np.maximum(normal @ half * facing, 0.0) ** SHININESS * (diffuse > 0)
+    return diffuse, specular
+
+
+def combine(albedo: np.ndarray, diffuse: np.ndarray, specular: np.ndarray) -> np.ndarray:
+    out = albedo * (AMBIENT + DIFFUSE * diffuse)[:, None] + (SPECULAR * specular)[:, None]
+    return np.clip(out, 0.0, 1.0)
+
+
+def checker(uv: np.ndarray) -> np.ndarray:
+    cell = np.floor(uv * CHECKS)
+    dark = ((cell[:, 0] + cell[:, 1]) % 2) == 1
+    out = np.full((len(uv), 3), 0.93)
+    tint = np.clip(np.mod(uv, 1.0), 0, 1)
+    out[dark] = np.stack([0.15 + 0.6 * tint[dark, 0], 0.15 + 0.6 * tint[dark, 1],
+                          np.full(dark.sum(), 0.35)], axis=1)
+    return out
+
+
+def sample(texture: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    h, w = texture.shape[:2]
+    u, v = np.mod(uv[:, 0], 1.0), np.mod(uv[:, 1], 1.0)
+    col = np.minimum((u * w).astype(np.int64), w - 1)
+    row = np.minimum(((1.0 - v) * h).astype(np.int64), h - 1)
+    return texture[row, col, :3]
+
+
+def interpolate(values: np.ndarray, corners: np.ndarray, bary: np.ndarray) -> np.ndarray:
+    """Barycentric mix of per-corner `values` (C, k) over triangles' corners (n, 3)."""
+    v = values[corners]
+    return np.einsum("nk,nkd->nd", bary, v) if v.ndim == 3 else np.einsum("nk,nk->n", bary, v)
