@@ -29,6 +29,7 @@ _LAZY = {
     "uv_check": "meshtool.ops.uv",
     "diff": "meshtool.ops.diff",
     "lint": "meshtool.ops.lint",
+    "render": "meshtool.ops.render",
 }
 
 __all__ = ["InputError", "Mesh", "MeshtoolError", "MeshtoolWarning", "format_obj", "parse_obj",

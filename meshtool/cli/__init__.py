@@ -34,6 +34,7 @@ COMMANDS = {
     "uv-check": "uv_check",
     "diff": "diff",
     "lint": "lint",
+    "render": "render",
 }
 
 EXIT_INTERNAL = 4

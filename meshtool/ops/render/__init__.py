@@ -140,8 +140,12 @@ def _surface(scene, camera, xyz, ids, covered, shading, color):
     albedo = _albedo(scene, color, face, corners, bary)
     if shading == "gouraud":
         diffuse, specular = light(scene.corner_normal(), camera)
-        return combine(albedo, interpolate(diffuse, corners, bary), interpolate(specular, corners, bary))
-    return combine(albedo, *light(normal, camera))
+        diffuse, specular = interpolate(diffuse, corners, bary), interpolate(specular, corners, bary)
+    else:
+        diffuse, specular = light(normal, camera)
+    if color == "distance":   # a heatmap is read by its colours: softer light, no highlight
+        diffuse, specular = 0.4 + 0.6 * diffuse, 0.0 * specular
+    return combine(albedo, diffuse, specular)
 
 
 def _albedo(scene, color, face, corners, bary):
@@ -179,6 +183,7 @@ def _overlay(scene, raster, xyz, depth, scale, rgb, covered, edges):
     drawn = ids >= 0
     rgb[drawn] = EDGE_COLOR
     ids[:] = -1
+    line_depth[:] = np.inf   # points go over the lines they end
     raster.points(xyz, np.ascontiguousarray(scene.point_rows()), width + 2, bias, ids, depth,
                   line_depth)
     points = ids >= 0

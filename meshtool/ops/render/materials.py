@@ -15,7 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import UsageError
-from ..lint.mtl import texture_name
 
 # Okabe-Ito and Tableau colours: distinguishable, also for most colour-blind readers
 PALETTE = np.array([
@@ -36,6 +35,8 @@ class Material:
 
 
 def parse_mtl(data: bytes) -> dict[str, Material]:
+    from ..lint.mtl import texture_name  # (ops.lint is big: only when there is an MTL)
+
     out: dict[str, Material] = {}
     current = None
     for raw in data.decode("utf-8", "replace").replace("\\\r\n", " ").replace("\\\n", " ").splitlines():

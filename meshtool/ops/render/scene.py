@@ -103,7 +103,7 @@ class Scene:
         k = np.arange(len(mesh.line_position) - 1)
         inside = np.ones(len(k), bool)
         inside[mesh.line_start[1:-1] - 1] = False   # no segment from one line's end to the next
-        k = k[inside[: len(k)]] if len(k) else k
+        k = k[inside]
         return np.stack([mesh.line_position[k], mesh.line_position[k + 1]], axis=1)
 
     def point_rows(self) -> np.ndarray:

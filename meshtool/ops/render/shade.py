@@ -26,7 +26,7 @@ CHECKS = 8
 
 
 def light_direction(camera) -> np.ndarray:
-    d = -0.45 * camera.right + 0.6 * camera.up - 0.66 * camera.forward
+    d = -0.3 * camera.right + 0.45 * camera.up - 0.84 * camera.forward
     return d / np.linalg.norm(d)
 
 
