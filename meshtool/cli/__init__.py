@@ -35,6 +35,7 @@ COMMANDS = {
     "diff": "diff",
     "lint": "lint",
     "batch": "batch",
+    "render": "render",
 }
 
 EXIT_INTERNAL = 4
