@@ -32,6 +32,8 @@ nav:
       - uv-check: commands/uv-check.md
       - diff: commands/diff.md
       - lint: commands/lint.md
+      - batch: commands/batch.md
+      - render: commands/render.md
   - Reading and writing OBJ: obj.md
   - Python API: api.md
   - Using meshtool in CI: ci.md

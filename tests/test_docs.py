@@ -183,7 +183,7 @@ def test_docs_have_console_examples():
 # --- the examples in --help ---------------------------------------------------------------------
 
 COMMANDS = ["info", "convert", "transform", "normals", "triangulate", "implicit", "contour", "csg",
-            "uv-check", "diff", "lint"]
+            "uv-check", "diff", "lint", "batch", "render"]
 
 
 def help_examples(command: str) -> list[str]:

@@ -69,13 +69,17 @@ def command(operation, inputs, output, precision, fix_orientation, weld, crossch
             tris = [prepare_input(m, s, fix_orientation) for m, s in zip(meshes, names, strict=True)]
         code = common.print_crosscheck(crosscheck_csg(operation, tris, result))
     common.write_mesh(result, output, precision)
-    from ..core.geometry import volume_parts, volume_text
+    from ..core.geometry import volume_parts, volume_representable, volume_text
 
+    parts = volume_parts(result)
+    # JSON has no inf: a volume beyond float64 is null there, with its decimal text beside it
+    volume = math.ldexp(*parts) if volume_representable(*parts) else None
     common.record_summary({"operation": operation, "inputs": len(meshes), "triangles": result.n_faces,
                            "positions": len(result.positions), "texcoords": len(result.texcoords),
-                           "normals": len(result.normals), "volume": math.ldexp(*volume_parts(result))})
+                           "normals": len(result.normals), "volume": volume,
+                           "volume_text": volume_text(*parts, digits=9)})
     common.report(f"csg {operation} of {len(meshes)} meshes: {result.n_faces} triangles, "
                   f"{len(result.positions)} positions, {len(result.texcoords)} texcoords, "
-                  f"{len(result.normals)} normals, volume {volume_text(*volume_parts(result), digits=9)}")
+                  f"{len(result.normals)} normals, volume {volume_text(*parts, digits=9)}")
     if code:
         click.get_current_context().exit(code)
