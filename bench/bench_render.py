@@ -64,7 +64,8 @@ def run(report):
                 f"{max(cpus):.2f})")
 
     thumb, n_faces = _thumbnail_obj()
-    cmd = meshtool_command() + ["render", thumb, "-o", out_path("render_thumb.png"), "--size", "256,256", "-q"]
+    cmd = meshtool_command() + ["render", thumb, "-o", out_path("render_thumb.png"), "--size", "256,256",
+                                "-q"]
     runs = [_timed(cmd) for _ in range(3)]
     wall = statistics.median(w for w, _ in runs)
     report.row(f"meshtool render, {n_faces}-face thumbnail 256x256 (median of 3)", wall,
