@@ -77,7 +77,7 @@ def run(report):
 
     # exact brute force on a window, plus a copy of it slid by a third of a triangle so that it
     # overlaps everywhere: what all pairs cost, vs the grid on the same triangles
-    from meshtool.ops.uv_overlap import overlapping_triangles
+    from meshtool.ops.uv.overlap import overlapping_triangles
 
     tri_uv = analysis.corner_uv[analysis.tri_corner]
     half = BRUTE_FORCE_LIMIT // 2

@@ -340,7 +340,7 @@ TARGETS["mix"] = mix
 MODULES = {"reader": ["meshtool.obj.reader", "meshtool.obj.reference", "meshtool.obj.writer"],
            "info": ["meshtool.ops.info"], "convert": ["meshtool.ops.index", "meshtool.core.rows"],
            "transform": ["meshtool.ops.transform"], "normals": ["meshtool.ops.normals"],
-           "triangulate": ["meshtool.ops.triangulate"], "uv": ["meshtool.ops.uv", "meshtool.ops.uv_overlap"],
+           "triangulate": ["meshtool.ops.triangulate"], "uv": ["meshtool.ops.uv", "meshtool.ops.uv.overlap"],
            "csg": ["meshtool.ops.csg", "meshtool.ops.transform"],
            "expr": ["meshtool.ops.expr", "meshtool.ops.implicit", "meshtool.ops.marching"]}
 MODULES["mix"] = sorted({m for mods in MODULES.values() for m in mods})

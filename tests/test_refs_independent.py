@@ -12,8 +12,8 @@ import pytest
 import meshtool
 
 REFS = Path(meshtool.__file__).parent / "refs"
-# refs/uv.py and refs/normals.py are being made independent elsewhere (issue 12)
-PENDING = {"uv.py", "normals.py"}
+# refs/normals.py is being made independent elsewhere (issue 12)
+PENDING = {"normals.py"}
 
 
 def _imports(path):

@@ -12,8 +12,8 @@ from conftest import run_meshtool
 import meshtool
 from meshtool.cli import main
 from meshtool.mesh import Mesh
-from meshtool.ops import uv_overlap
 from meshtool.ops.uv import CHECKS, analyze_uv, uv_check
+from meshtool.ops.uv import overlap as uv_overlap
 from meshtool.refs.uv import brute_force_overlaps, crosscheck_uv
 
 N = 8  # grid quads per side
@@ -433,7 +433,7 @@ def test_cli_plot_and_crosscheck(tmp_path, files):
 
 
 def test_native_and_numpy_edge_topology_agree():
-    from meshtool.ops.uv import _uv_edge_topology
+    from meshtool.ops.uv.topology import uv_edge_topology as _uv_edge_topology
 
     pos, uv, faces, ftex = cylinder()
     meshes = [flipped_grid(FLIP_QUADS)[0], assemble(grid(), grid(z=3.0)),

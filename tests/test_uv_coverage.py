@@ -13,8 +13,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from meshtool.mesh import Mesh
-from meshtool.ops import uv_coverage, uv_overlap
 from meshtool.ops.uv import analyze_uv, uv_check
+from meshtool.ops.uv import coverage as uv_coverage
+from meshtool.ops.uv import overlap as uv_overlap
 from meshtool.refs.uv import crosscheck_uv, shapely_coverage
 
 shapely = pytest.importorskip("shapely")

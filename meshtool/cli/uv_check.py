@@ -113,7 +113,7 @@ def command(inputs, as_json, resolution, padding, udim, max_stretch, warn, fail,
             if common.print_crosscheck(results):
                 exit_code = max(exit_code, 1)
         if plot_paths:
-            from ..ops.uv_plot import render_png
+            from ..ops.uv.plot import render_png
 
             common.write_bytes(render_png(mesh, analysis, title=os.path.basename(name)), plot_paths[index])
         reports.append(report)

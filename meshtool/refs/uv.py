@@ -7,7 +7,7 @@ and shapely's polygon union for coverage.
     brute_force_overlaps(tri_uv, tri_face, rel_tol) -> dict {(ti, tj): area}
                                      every pair of triangles, exact rational Sutherland-Hodgman
                                      (fractions.Fraction, plain Python): no grid, no floating-point
-                                     predicates, so it shares nothing with meshtool.ops.uv_overlap
+                                     predicates, so it shares nothing with meshtool.ops.uv.overlap
 
 What is compared:
   flipped / degenerate  the face sets meshtool reports vs the same definitions applied to libigl's
@@ -28,6 +28,10 @@ import numpy as np
 
 BRUTE_FORCE_LIMIT = 1500
 COVERAGE_TOLERANCE = 1e-9
+# The documented definition of an overlap (meshtool.ops.uv, "overlap"): two triangles overlap when
+# the area they share is > OVERLAP_REL_TOL x the smaller triangle's area. Kept here on its own so
+# the reference states the definition it checks instead of reading meshtool's constant.
+OVERLAP_REL_TOL = 1e-9
 
 
 def igl_face_areas(mesh, analysis):
@@ -181,10 +185,31 @@ def _window(tri_uv: np.ndarray, centre: np.ndarray, size: int) -> np.ndarray:
     return np.sort(np.argsort(d, kind="stable")[:size])
 
 
-def crosscheck_uv(mesh, analysis) -> list[dict]:
-    from ..ops.uv import _OVERLAP_REL_TOL
-    from ..ops.uv_overlap import overlapping_triangles
+def _brute_force_subset(tri_uv: np.ndarray, found_pairs: np.ndarray):
+    """(triangle indices, description) the brute force compares: all of them, or a window of
+    BRUTE_FORCE_LIMIT around the first overlapping pair meshtool reported (`found_pairs`, data from
+    the analysis), else around the layout's centre."""
+    k = len(tri_uv)
+    if k <= BRUTE_FORCE_LIMIT:
+        return np.arange(k), f"all {k} triangles"
+    centre = (tri_uv[found_pairs[0, 0]].mean(axis=0) if len(found_pairs)
+              else np.median(tri_uv.reshape(-1, 2), axis=0))
+    return _window(tri_uv, centre, BRUTE_FORCE_LIMIT), f"window of {BRUTE_FORCE_LIMIT} of {k} triangles"
 
+
+def _pairs_within(subset: np.ndarray, k: int, pairs: np.ndarray, area: np.ndarray):
+    """({(ti, tj): area} of the reported triangle pairs with both triangles in `subset`, renumbered
+    to positions in it, and their areas (P,))."""
+    local = np.full(k, -1, dtype=np.int64)
+    local[subset] = np.arange(len(subset))
+    li, lj = local[pairs[:, 0]], local[pairs[:, 1]]
+    keep = (li >= 0) & (lj >= 0)
+    li, lj, area = li[keep], lj[keep], np.asarray(area)[keep]
+    return dict(zip(zip(li.tolist(), lj.tolist(), strict=True), area.tolist(), strict=True)), area
+
+
+def crosscheck_uv(mesh, analysis) -> list[dict]:
+    """The crosscheck rows of `analysis` (meshtool.ops.uv.UVAnalysis: read as data only)."""
     results = []
     tol = float(analysis.options["degenerate_tolerance"])
     uv_area, d3_area = igl_face_areas(mesh, analysis)
@@ -200,18 +225,10 @@ def crosscheck_uv(mesh, analysis) -> list[dict]:
     tri_uv = analysis.corner_uv[analysis.tri_corner]
     tri_face = analysis.tri_face
     k = len(tri_uv)
-    if k <= BRUTE_FORCE_LIMIT:
-        subset = np.arange(k)
-        where = f"all {k} triangles"
-    else:
-        ti, _, _, _, _ = overlapping_triangles(tri_uv, tri_face, _OVERLAP_REL_TOL)
-        centre = tri_uv[ti[0]].mean(axis=0) if len(ti) else np.median(tri_uv.reshape(-1, 2), axis=0)
-        subset = _window(tri_uv, centre, BRUTE_FORCE_LIMIT)
-        where = f"window of {BRUTE_FORCE_LIMIT} of {k} triangles"
+    subset, where = _brute_force_subset(tri_uv, analysis.overlap_tri_pairs)
     sub_uv, sub_face = tri_uv[subset], tri_face[subset]
-    reference = brute_force_overlaps(sub_uv, sub_face, _OVERLAP_REL_TOL)
-    ti, tj, area, _, _ = overlapping_triangles(sub_uv, sub_face, _OVERLAP_REL_TOL)
-    ours = dict(zip(zip(ti.tolist(), tj.tolist(), strict=True), area.tolist(), strict=True))
+    reference = brute_force_overlaps(sub_uv, sub_face, OVERLAP_REL_TOL)
+    ours, area = _pairs_within(subset, k, analysis.overlap_tri_pairs, analysis.overlap_tri_area)
     ref_total = float(sum(reference.values()))
     our_total = float(area.sum())
     scale = max(ref_total, float(np.abs(analysis.face_area_uv).sum()) / max(mesh.n_faces, 1), 1e-300)

@@ -1,5 +1,6 @@
 """uv-check's checks as lint rules (UV0xx): the same engine (meshtool.ops.uv.analyze_uv), the same
-numbers, severities from uv-check's defaults (seams and islands warn, the rest fail).
+numbers, severities from uv-check's registry of checks (meshtool.ops.uv.registry: seams and islands warn,
+the rest fail).
 
 They apply where texcoords exist: a mesh without any texcoord passes them all, unless the
 configuration says `require-texcoords = true`. UV001 (missing) is in the default selection; UV002 to
@@ -12,12 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..uv import DEFAULT_WARN
+from ..uv.registry import default_severity as _severity
 from .model import Hit, Many, rule
-
-
-def _severity(check: str) -> str:
-    return "warning" if check in DEFAULT_WARN else "error"
 
 
 def _analysis(ctx, full: bool = True):

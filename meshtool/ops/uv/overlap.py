@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..mesh import gather_ranges
+from ...mesh import gather_ranges
 
 # at most this many candidate pairs in memory at once
 _PAIR_CHUNK = 2_000_000
@@ -201,7 +201,7 @@ def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, native
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
     kernel = None
     if native:
-        from ..core.native import load
+        from ...core.native import load
 
         kernel = load("meshtool.ops._uv", required=False)  # not built: numpy gives the same pairs
     if kernel is None:

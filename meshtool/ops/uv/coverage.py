@@ -5,7 +5,7 @@
     tri_tile    int64   (K,)       the tile each triangle is clipped to, index into tile_lo
     tile_lo     float64 (T, 2)     lower-left corner of each tile; a tile is [lo, lo + 1]^2
     pair_i, pair_j  int64 (P,)     every pair of triangles that may share interior (the candidates
-                                   of uv_overlap.candidate_pairs, with no pair skipped for being
+                                   of overlap.candidate_pairs, with no pair skipped for being
                                    of one face)
 
 union_areas(...) -> float64 (T,): per tile, the area of the union of its triangles inside it,
@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .uv_overlap import _orient, boxes, clip_to_boxes, column_max, column_min, grid_cell_size
+from .overlap import _orient, boxes, clip_to_boxes, column_max, column_min, grid_cell_size
 
 # cells this many typical triangles across (measured: fewer cells with more entries each win
 # until about here, on copies of an island shifted onto itself)
@@ -70,7 +70,7 @@ def union_areas(tri_uv: np.ndarray, tri_signed: np.ndarray, tri_tile: np.ndarray
     if len(pi):
         kernel = None
         if native:
-            from ..core.native import load
+            from ...core.native import load
 
             kernel = load("meshtool.ops._uv_union", required=False)  # not built: numpy slabs
         cluster = np.flatnonzero(in_pair)
@@ -91,7 +91,7 @@ def _first_copy(tri: np.ndarray, tile: np.ndarray) -> np.ndarray:
     order = np.lexsort((tri[:, :, 1], tri[:, :, 0]), axis=-1)
     corners = np.take_along_axis(tri, order[:, :, None], axis=1).reshape(len(tri), 6)
     rows = np.column_stack([corners, tile.astype(np.float64)])
-    from ..core.rows import unique_rows
+    from ...core.rows import unique_rows
 
     inverse, first = unique_rows(rows)
     return first[inverse]

@@ -17,7 +17,7 @@ import io
 
 import numpy as np
 
-from ..mesh import Mesh, gather_ranges
+from ...mesh import Mesh, gather_ranges
 
 # (key, label, face colour); drawn in this order, so later categories paint over earlier ones
 _CATEGORIES = (

@@ -1,0 +1,130 @@
+"""The analysis context of uv-check: what every check shares, computed once per mesh.
+
+    UVContext(mesh, opts)   corners' UVs, UV faces, their triangulation and per-triangle measures,
+                            the UV topology (borders, seams, islands) and per-island areas
+    once(fn)                a computation on a context that several checks need (degenerate
+                            classes, overlap pairs, ...): run for the first check asking, then kept
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from ...core.geometry import face_areas
+from ...errors import InputError
+from ...mesh import Mesh
+from .geometry import face_signed_uv_areas, triangle_measures, triangulate_uv
+from .topology import uv_edge_topology
+
+_LARGEST = 1e100  # beyond this a coordinate is garbage, and grid arithmetic would overflow
+
+
+def once(fn):
+    """Decorator: fn(ctx) is computed once per UVContext (kept in ctx.memo under fn's name)."""
+    key = fn.__qualname__
+
+    @functools.wraps(fn)
+    def cached(ctx):
+        if key not in ctx.memo:
+            ctx.memo[key] = fn(ctx)
+        return ctx.memo[key]
+
+    return cached
+
+
+class UVContext:
+    """The shared arrays of one uv-check run (F faces, C corners, K UV triangles, I islands).
+
+    has (C,) bool corner has a texcoord; n_has (F,) such corners per face; face_uv (F,) all do
+    uv_all (T, 2) texcoords' UVs; corner_uv (C, 2) each corner's UV (0 where it has none)
+    corner_face, corner_next (C,); corner_uv_face (C,) bool the corner's face is a UV face
+    tri_corner (K, 3), tri_face (K,), not_simple (S,) the UV triangulation (geometry.triangulate_uv)
+    tri_uv (K, 3, 2); tri_signed, tri_dbl, tri_s1, tri_s2 (K,) (geometry.triangle_measures)
+    area_uv (F,) signed UV area; area_3d (F,) 3D area; w_abs (F,) |area_uv|
+    topo UVTopology; n_islands; face_island (F,); lab (U,) island of each UV face
+    island_uv, island_3d, island_signed, island_ratio, island_scale (I,); island_sign (I,) +1 / -1
+    """
+
+    def __init__(self, mesh: Mesh, opts: dict):
+        check_finite(mesh)
+        self.mesh, self.opts, self.memo = mesh, opts, {}
+        self.listed = int(opts["max_listed"])
+        self.nf = mesh.n_faces
+        self._corners()
+        self._triangles()
+        self._islands()
+
+    def _corners(self) -> None:
+        mesh, nf = self.mesh, self.nf
+        deg = mesh.face_degrees()
+        ct = mesh.corner_texcoord
+        self.corner_face = corner_face = mesh.corner_face()
+        self.has = has = ct >= 0
+        if has.all():
+            self.n_has = deg
+        else:
+            self.n_has = np.bincount(corner_face, weights=has, minlength=nf).astype(np.int64)
+        self.face_uv = face_uv = self.n_has == deg
+        self.uv_all = uv_all = np.ascontiguousarray(mesh.texcoords[:, :2])
+        if has.all():
+            self.corner_uv = uv_all[ct]
+        else:
+            self.corner_uv = np.zeros((mesh.n_corners, 2))
+            self.corner_uv[has] = uv_all[ct[has]]
+        self.corner_next = mesh.corner_next()
+        self.corner_uv_face = face_uv[corner_face] if nf else np.zeros(0, bool)
+        self.triangle_mesh = mesh.is_triangle_mesh()
+
+    def _triangles(self) -> None:
+        mesh, nf, corner_uv, face_uv = self.mesh, self.nf, self.corner_uv, self.face_uv
+        if self.triangle_mesh:  # the shoelace of a triangle is its one triangle's signed area (below)
+            tri_corner, tri_face, not_simple = triangulate_uv(mesh, corner_uv, face_uv, None)
+        else:
+            area_uv = face_signed_uv_areas(mesh, corner_uv, self.corner_next)
+            area_uv[~face_uv] = 0.0
+            tri_corner, tri_face, not_simple = triangulate_uv(mesh, corner_uv, face_uv, area_uv)
+        whole = self.triangle_mesh and len(tri_face) == nf  # every face a UV triangle: views, no copies
+        tri_uv = corner_uv.reshape(-1, 3, 2) if whole else corner_uv[tri_corner]
+        tri_signed, tri_dbl, s1, s2 = triangle_measures(mesh, tri_uv, None if whole else tri_corner)
+        if self.triangle_mesh:
+            area_uv = np.zeros(nf)
+            area_uv[tri_face] = tri_signed
+            area_3d = np.zeros(nf)
+            area_3d[tri_face] = 0.5 * tri_dbl
+        else:
+            area_3d = face_areas(mesh)
+        self.tri_corner, self.tri_face, self.not_simple = tri_corner, tri_face, not_simple
+        self.tri_uv = tri_uv
+        self.tri_signed, self.tri_dbl, self.tri_s1, self.tri_s2 = tri_signed, tri_dbl, s1, s2
+        self.area_uv, self.area_3d = area_uv, area_3d
+
+    def _islands(self) -> None:
+        self.topo = topo = uv_edge_topology(self.mesh, self.uv_all, self.corner_next, self.corner_uv_face,
+                                            self.corner_face)
+        n, face_uv = topo.n_islands, self.face_uv
+        self.n_islands, self.face_island = n, topo.face_island
+        self.w_abs = np.abs(self.area_uv)
+        self.lab = lab = self.face_island[face_uv]
+        self.island_uv = np.bincount(lab, weights=self.w_abs[face_uv], minlength=n)
+        self.island_3d = np.bincount(lab, weights=self.area_3d[face_uv], minlength=n)
+        self.island_signed = np.bincount(lab, weights=self.area_uv[face_uv], minlength=n)
+        self.island_sign = np.where(self.island_signed >= 0, 1, -1).astype(np.int64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self.island_ratio = np.where(self.island_3d > 0, self.island_uv / self.island_3d, 0.0)
+        self.island_scale = np.sqrt(self.island_ratio)
+
+    def first(self, mask: np.ndarray) -> list[int]:
+        """The first max_listed indices where mask is true."""
+        return np.flatnonzero(mask)[:self.listed].tolist()
+
+
+def check_finite(mesh: Mesh) -> None:
+    """InputError naming the first texcoord / position that is not finite or absurdly large."""
+    for name in ("texcoords", "positions"):
+        values = getattr(mesh, name)
+        bad = ~np.isfinite(values) | (np.abs(values) > _LARGEST)
+        if bad.any():
+            row = int(np.argmax(bad.any(axis=1)))
+            raise InputError(f"{name}[{row}] = {values[row].tolist()} is not a usable coordinate")
