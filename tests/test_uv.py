@@ -347,6 +347,59 @@ def test_unknown_check_name_is_an_error():
         uv_check(assemble(grid()), warn=["nope"])
 
 
+@pytest.mark.parametrize("options, message", [
+    ({"warn": ["nope"]}, "unknown check name(s) in warn: nope"),
+    ({"fail": "stretchy"}, "unknown check name(s) in fail: stretchy"),
+    ({"colour": 1}, "unknown uv_check option(s): colour"),
+    ({"resolution": 0}, "resolution must be positive"),
+    ({"resolution": -512}, "resolution must be positive"),
+])
+def test_bad_option_values_are_usage_errors(options, message):
+    from meshtool.errors import UsageError
+
+    with pytest.raises(UsageError) as info:
+        uv_check(assemble(grid()), **options)
+    assert str(info.value).startswith(message) and isinstance(info.value, ValueError)
+    assert info.value.exit_code == 2
+
+
+def test_registry_drives_report_and_lint_severities():
+    from meshtool.ops.lint import rules_uv  # noqa: F401  (registers the UV rules)
+    from meshtool.ops.lint.model import REGISTRY as RULES
+    from meshtool.ops.uv import DEFAULT_WARN, REGISTRY
+
+    assert CHECKS == tuple(REGISTRY) == ("missing", "out_of_range", "degenerate", "flipped", "overlap",
+                                         "seams", "islands", "stretch", "padding")
+    assert DEFAULT_WARN == ("seams", "islands")
+    report = uv_check(assemble(grid()), resolution=256)
+    assert list(report["checks"]) == list(CHECKS)
+    assert [c["severity"] for c in report["checks"].values()] == [REGISTRY[n].severity for n in CHECKS]
+    assert list(uv_check(assemble(grid()))["checks"]) == list(CHECKS[:-1])  # padding needs a resolution
+    # lint's UV001..UV009 are the checks in registry order, with the registry's severities
+    assert [RULES[f"UV00{i}"].severity for i in range(1, 10)] == [REGISTRY[n].severity for n in CHECKS]
+    assert RULES["UV006"].name == "uv-seam-mismatch" and RULES["UV006"].severity == "warning"
+
+
+def test_crosscheck_window_reads_the_analysis_pairs(monkeypatch):
+    import meshtool.refs.uv as refs_uv
+
+    mesh, _ = flipped_grid(FLIP_QUADS)
+    analysis = analyze_uv(mesh)
+    k = len(analysis.tri_face)
+    monkeypatch.setattr(refs_uv, "BRUTE_FORCE_LIMIT", 40)   # force the window path
+    rows = {r["what"]: r for r in crosscheck_uv(mesh, analysis)}
+    pairs = rows["overlapping triangle pairs"]
+    assert pairs["ok"] and pairs["note"].startswith(f"window of 40 of {k} triangles")
+    assert rows["overlap area"]["ok"] and "reported overlap (face pairs, area)" not in rows
+    # the window's pairs, read from the analysis, are what meshtool's search finds on the window alone
+    tri_uv = analysis.corner_uv[analysis.tri_corner]
+    subset, _ = refs_uv._brute_force_subset(tri_uv, analysis.overlap_tri_pairs)
+    ours, _ = refs_uv._pairs_within(subset, k, analysis.overlap_tri_pairs, analysis.overlap_tri_area)
+    ti, tj, area, _, _ = uv_overlap.overlapping_triangles(tri_uv[subset], analysis.tri_face[subset])
+    assert ours == dict(zip(zip(ti.tolist(), tj.tolist(), strict=True), area.tolist(), strict=True))
+    assert len(ours) >= 1
+
+
 def test_crosscheck_agrees_on_defects():
     mesh, _ = flipped_grid(FLIP_QUADS)
     p, uv, t = grid(z=4.0)
