@@ -30,6 +30,7 @@ print(json.dumps(sorted({m.split(".")[0] if m.split(".")[0] != "numpy" else m fo
     ["transform", "data/cube.obj", "--scale", "2"],
     ["normals", "data/sphere.obj", "--crease", "30"],
     ["triangulate", "data/mixed.obj"],
+    ["uv-check", "data/sphere.obj", "--resolution", "512"],
 ], ids=lambda a: " ".join(a))
 def test_a_plain_command_imports_no_heavy_module(args):
     proc = subprocess.run([sys.executable, "-c", PROBE, json.dumps(args), json.dumps(HEAVY)], cwd=ROOT,

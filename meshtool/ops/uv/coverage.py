@@ -171,15 +171,14 @@ def _cell_ranges(lo, hi, origin, end, cell):
 def _slab_union_numpy(tri_uv, sel, pi, pj, box) -> float:
     """The area of the union of triangles sel (int64 (n,)) inside box, in numpy: per connected
     cluster of the pairs pi, pj (int64 (q,), triangle indices in sel), the slabs of the cluster."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    from ...core.topology import connected_labels
 
     n = len(sel)
     local = np.full(len(tri_uv), -1, dtype=np.int64)
     local[sel] = np.arange(n)
     a, b = local[pi], local[pj]
-    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n, n))
-    n_labels, label = connected_components(graph, directed=False)
+    roots, label = np.unique(connected_labels(n, a, b), return_inverse=True)
+    n_labels = len(roots)
     order = np.argsort(label, kind="stable")
     tri_split = np.split(sel[order], np.cumsum(np.bincount(label, minlength=n_labels))[:-1])
     pair_label = label[a]
