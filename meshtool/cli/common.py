@@ -24,7 +24,7 @@ import time
 
 import click
 
-from ..errors import InputError
+from ..errors import InputError, MeshtoolError, warn
 
 
 def global_options():
@@ -54,8 +54,41 @@ def input_argument(multiple: bool = False):
     bad input, exit 3, said by read_input_bytes."""
     path = click.Path(allow_dash=True)
     if multiple:
-        return click.argument("inputs", nargs=-1, type=path, metavar="[INPUT]...")
-    return click.argument("input", type=path, default="-", required=False)
+        argument = click.argument("inputs", nargs=-1, type=path, metavar="[INPUT]...")
+    else:
+        argument = click.argument("input", type=path, default="-", required=False)
+
+    def decorate(f):
+        f = click.option("--weld", is_flag=True, expose_value=False, callback=_set_meta,
+                         help="Merge exactly equal positions after reading (an STL's triangle soup).")(f)
+        f = click.option("--from", "from_format", type=click.Choice(READ_FORMATS), default=None,
+                         expose_value=False, callback=_set_meta,
+                         help="Input format (default: by extension; OBJ otherwise and on stdin).")(f)
+        return argument(f)
+
+    return decorate
+
+
+# the formats read and written (meshtool.formats.FORMATS; listed here so --help needs no import)
+READ_FORMATS = ("obj", "glb", "gltf", "ply", "stl", "off")
+WRITE_FORMATS = ("obj", "glb", "gltf", "ply", "ply-ascii", "stl", "stl-ascii", "off")
+
+
+class LossError(MeshtoolError):
+    """--fail-on-loss and the output format cannot hold all of the mesh: exit 1, nothing written."""
+
+    exit_code = 1
+
+
+def _set_meta(ctx, param, value):
+    """Format options reach read_mesh/write_mesh through the context (no command passes them)."""
+    ctx.meta[f"meshtool.{param.name}"] = value
+    return value
+
+
+def _meta(name: str, default=None):
+    ctx = click.get_current_context(silent=True)
+    return ctx.meta.get(f"meshtool.{name}", default) if ctx is not None else default
 
 
 def output_options(precision: bool = True):
@@ -66,6 +99,15 @@ def output_options(precision: bool = True):
             f = click.option("--precision", type=click.IntRange(0, 17), default=None, metavar="N",
                              help="Write at most N digits after the decimal point (default: the "
                                   "shortest digits that read back as the same float64).")(f)
+        f = click.option("--fail-on-loss", is_flag=True, expose_value=False, callback=_set_meta,
+                         help="Exit 1 (writing nothing) if the output format cannot hold all of the "
+                              "mesh (instead of listing what is dropped on stderr).")(f)
+        f = click.option("--embed", is_flag=True, expose_value=False, callback=_set_meta,
+                         help="glTF: put the materials' texture images into the file.")(f)
+        f = click.option("--to", "to_format", type=click.Choice(WRITE_FORMATS), default=None,
+                         expose_value=False, callback=_set_meta,
+                         help="Output format (default: by extension; OBJ otherwise and on stdout). "
+                              "ply and stl are binary; ply-ascii, stl-ascii the text forms.")(f)
         f = output_option()(f)
         return f
 
@@ -155,8 +197,33 @@ def read_mesh(path: str, lines: bool = False):
     mesh.source_lines (the line of every element's statement)."""
     from ..obj import parse_obj
 
+    fmt = input_format(path)
     with stage(f"reading {source_name(path)}"):
-        return parse_obj(read_input_bytes(path), source=source_name(path), lines=lines)
+        if fmt == "obj":
+            mesh = parse_obj(read_input_bytes(path), source=source_name(path), lines=lines)
+        else:
+            from .. import formats
+
+            mesh = formats.read(fmt, read_input_bytes(path), source_name(path), path=path)
+        if _meta("weld"):
+            from ..ops.index import convert
+
+            mesh = convert(mesh, index="multi")
+    return mesh
+
+
+def input_format(path: str) -> str:
+    """--from, else the extension's format ('obj' on stdin and for any other name)."""
+    from ..formats import format_for_path
+
+    return _meta("from_format") or format_for_path(path)
+
+
+def output_format(path: str) -> str:
+    """--to, else the extension's format ('obj' on stdout and for any other name)."""
+    from ..formats import format_for_path
+
+    return _meta("to_format") or format_for_path(path)
 
 
 @contextlib.contextmanager
@@ -232,11 +299,48 @@ def check_extra_output(path: str, option: str, extension: str, inputs=(), output
 
 
 def write_mesh(mesh, output: str, precision: int | None = None) -> None:
-    """Format the whole mesh in memory, then write it (see write_bytes)."""
+    """Format the whole mesh in memory, then write it (see write_bytes); the format by --to or
+    the extension (write_other_format), OBJ otherwise."""
     from ..obj import format_obj
 
+    if output_format(output) != "obj":
+        return write_other_format(mesh, output, output_format(output))
     with stage(f"writing {source_name(output)}"):
         write_bytes(format_obj(mesh, precision=precision), output)
+
+
+def write_other_format(mesh, output: str, fmt: str) -> None:
+    """Write `mesh` as `fmt` (meshtool.formats): list on stderr what the format cannot hold (or,
+    with --fail-on-loss, exit 1 writing nothing), bring the mesh into the format's layout
+    (triangulated by ops.triangulate, single-indexed by ops.index), format, write."""
+    from .. import formats
+
+    spec = formats.FORMATS[fmt]
+    lost = formats.losses(mesh, fmt)
+    if lost:
+        message = f"{fmt.split('-')[0].upper()}: dropped {', '.join(lost)}"
+        if _meta("fail_on_loss"):
+            raise LossError(f"{message} (--fail-on-loss: nothing written to {source_name(output)})")
+        warn(message)
+    with stage(f"writing {source_name(output)}"):
+        if spec.triangles and not mesh.is_triangle_mesh():
+            from ..ops.triangulate import triangulate
+
+            mesh = triangulate(mesh)
+        if spec.layout == "single":
+            from ..ops.index import convert
+
+            mesh = convert(mesh, index="single", compact=True)
+        materials = material_table(mesh, output) if spec.module == "gltf" else None
+        write_bytes(formats.write(fmt, mesh, materials=materials, embed=bool(_meta("embed"))), output)
+
+
+def material_table(mesh, output: str) -> list:
+    """FILL FROM THE MTL: one dict per mesh.material_names entry for the glTF writer,
+    {"base_color": (r, g, b, a), "texture": image path or None}. Until meshtool.obj.mtl.read_mtl
+    lands, every material gets the default base colour; then: Kd -> base_color (alpha from d),
+    map_Kd -> texture (a path relative to `output`'s directory, or absolute with --embed)."""
+    return [None for _ in mesh.material_names]
 
 
 def report(message: str) -> None:

@@ -1,0 +1,85 @@
+"""Mesh formats beside OBJ: glTF 2.0 (.glb/.gltf), PLY (ASCII and binary), STL (ASCII and binary), OFF.
+
+    FORMATS                 name -> Format (extensions, reader, writer, what the writer needs)
+    format_for_path(path)   the format a file name asks for ('obj' when no other extension matches)
+    read(name, data, source, path=None) -> Mesh
+    write(name, mesh, materials=None, embed=False) -> bytes   (mesh prepared as Format.layout says)
+    losses(mesh, name) -> list[str]   what the format cannot hold ("2930 texcoords", "4 groups")
+
+The readers build the corner-attribute Mesh; every read is bounds-checked and a bad file raises
+InputError naming the byte offset (binary) or line (text). The writers take a mesh already in the
+layout the format wants (Format.triangles: only triangles; Format.layout: "single" = one vertex per
+(v, vt, vn) tuple, "multi" = as read, "any"), which the CLI makes with meshtool.ops (index,
+triangulate): this package sits beside meshtool.obj and imports only core, mesh and errors.
+
+OBJ itself is read and written by meshtool.obj; it is listed here (reader None) so that the
+choice of format by name or extension has one owner.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+from .loss import losses
+
+__all__ = ["FORMATS", "Format", "format_for_path", "losses", "read", "write"]
+
+
+@dataclass(frozen=True)
+class Format:
+    name: str
+    extensions: tuple[str, ...]
+    module: str | None      # meshtool.formats.<module> has read(data, source, ...) / write(mesh, ...)
+    triangles: bool         # the writer takes only triangles (polygons are triangulated first)
+    layout: str             # "single" | "multi" | "any": the vertex layout the writer takes
+    description: str
+
+
+FORMATS: dict[str, Format] = {f.name: f for f in (
+    Format("obj", (".obj",), None, False, "any", "Wavefront OBJ (the default, and on pipes)"),
+    Format("glb", (".glb",), "gltf", True, "single", "glTF 2.0 binary"),
+    Format("gltf", (".gltf",), "gltf", True, "single", "glTF 2.0 JSON, buffers embedded as data: URIs"),
+    Format("ply", (".ply",), "ply", False, "single", "PLY, binary little-endian (reads ASCII too)"),
+    Format("ply-ascii", (), "ply", False, "single", "PLY, ASCII"),
+    Format("stl", (".stl",), "stl", True, "any", "STL, binary (reads ASCII too)"),
+    Format("stl-ascii", (), "stl", True, "any", "STL, ASCII"),
+    Format("off", (".off",), "off", False, "multi", "Object File Format (ASCII)"),
+)}
+
+
+def format_for_path(path: str | None) -> str:
+    """The format named by `path`'s extension (case-insensitive); 'obj' for '-' and anything else."""
+    if path in (None, "-"):
+        return "obj"
+    ext = os.path.splitext(str(path))[1].lower()
+    for f in FORMATS.values():
+        if ext in f.extensions:
+            return f.name
+    return "obj"
+
+
+def _module(name: str):
+    import importlib
+
+    fmt = FORMATS[name]
+    if fmt.module is None:
+        raise ValueError(f"{name} is read and written by meshtool.obj")
+    return importlib.import_module(f"{__name__}.{fmt.module}")
+
+
+def read(name: str, data: bytes, source: str, path: str | None = None):
+    """Parse `data` as format `name` (ASCII/binary variants are told apart by the content).
+    path: the file read (for a .gltf's external buffers)."""
+    return _module(name).read(data, source=source, path=path)
+
+
+def write(name: str, mesh, materials=None, embed: bool = False) -> bytes:
+    """The file's bytes. materials: for glTF, one dict per mesh.material_names entry
+    ({"base_color": (r, g, b, a), "texture": path | None}); embed: images into the GLB."""
+    mod = _module(name)
+    if mod.__name__.endswith("gltf"):
+        return mod.write(mesh, binary=(name == "glb"), materials=materials, embed=embed)
+    if name.endswith("-ascii"):
+        return mod.write(mesh, binary=False)
+    return mod.write(mesh, binary=(name != "off"))

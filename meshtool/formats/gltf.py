@@ -1,0 +1,251 @@
+"""glTF 2.0: write (.glb binary / .gltf JSON with data: URIs) and read (both, external buffers too).
+
+    write(mesh, binary=True, materials=None, embed=False) -> bytes
+        mesh         a triangle Mesh in the single-index layout (ops.index "single": every corner
+                     uses one index for position, texcoord and normal)
+        materials    one dict (or None) per mesh.material_names entry: {"base_color": (r, g, b, a),
+                     "texture": image path or None}; None: the default base colour
+        embed        put the images into the file (GLB: a bufferView; .gltf: a data: URI)
+    read(data, source, path=None) -> Mesh      (see gltf_read.py)
+
+Layout written: one mesh (and one node, named after it) per object (per group when the mesh has
+no objects, one mesh "mesh" when it has neither); one primitive per (group, material) within it,
+the group's name in the primitive's extras ({"group": name}), the object's in the node's extras
+({"object": name}) so a read gives back the same objects and groups. Attributes POSITION, NORMAL,
+TEXCOORD_0 (v' = 1 - v: glTF's origin is the top left), COLOR_0, all float32, each primitive with
+its own compacted vertices; indices uint16 when every index fits, else uint32. An attribute that
+only some corners of a primitive have is left out of that primitive (said in a warning); normals
+are written unit length (a non-unit or zero normal is normalised / replaced, said in a warning)
+because glTF requires it.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import struct
+
+import numpy as np
+
+from ..errors import warn
+from .gltf_read import read  # noqa: F401  (the module's reader)
+
+GLB_MAGIC = 0x46546C67   # b"glTF"
+CHUNK_JSON = 0x4E4F534A
+CHUNK_BIN = 0x004E4942
+FLOAT, UINT16, UINT32 = 5126, 5123, 5125
+ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
+DEFAULT_BASE_COLOR = (0.8, 0.8, 0.8, 1.0)
+IMAGE_TYPES = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg"}
+
+
+class _Buffer:
+    """The binary buffer being built: bufferViews appended 4-byte aligned."""
+
+    def __init__(self, doc: dict):
+        self.doc = doc
+        self.parts: list[bytes] = []
+        self.length = 0
+
+    def view(self, data: bytes, target: int | None = None) -> int:
+        pad = (-self.length) % 4
+        if pad:
+            self.parts.append(b"\0" * pad)
+            self.length += pad
+        view = {"buffer": 0, "byteOffset": self.length, "byteLength": len(data)}
+        if target is not None:
+            view["target"] = target
+        self.parts.append(data)
+        self.length += len(data)
+        self.doc["bufferViews"].append(view)
+        return len(self.doc["bufferViews"]) - 1
+
+    def accessor(self, array: np.ndarray, kind: str, target: int, bounds: bool = False) -> int:
+        ctype = {np.float32: FLOAT, np.uint16: UINT16, np.uint32: UINT32}[array.dtype.type]
+        acc = {"bufferView": self.view(np.ascontiguousarray(array).tobytes(), target),
+               "componentType": ctype, "count": len(array), "type": kind}
+        if bounds:
+            acc["min"] = array.min(axis=0).tolist()
+            acc["max"] = array.max(axis=0).tolist()
+        self.doc["accessors"].append(acc)
+        return len(self.doc["accessors"]) - 1
+
+
+def _primitive_ids(mesh) -> tuple[np.ndarray, np.ndarray]:
+    """(node key (F,), primitive id (F,)): faces by object (or group), then by (group, material)."""
+    if (mesh.face_object >= 0).any():
+        node = mesh.face_object.astype(np.int64)
+    elif (mesh.face_group >= 0).any():
+        node = mesh.face_group.astype(np.int64)
+    else:
+        node = np.zeros(mesh.n_faces, np.int64)
+    g, m = mesh.face_group.astype(np.int64) + 1, mesh.face_material.astype(np.int64) + 1
+    key = ((node + 1) * (len(mesh.group_names) + 1) + g) * (len(mesh.material_names) + 1) + m
+    if len(key) and key.min() == key.max():
+        return node, np.zeros(len(key), np.int64)
+    return node, np.unique(key, return_inverse=True)[1].reshape(-1)
+
+
+def _local_vertices(tri: np.ndarray, prim: np.ndarray, n_vertices: int):
+    """Per primitive, its own vertex list: (order of faces, vertex rows, local triangles, starts)."""
+    n_prim = int(prim.max()) + 1 if len(prim) else 0
+    if n_prim <= 1:
+        used = np.zeros(n_vertices, bool)
+        used[tri.reshape(-1)] = True
+        if used.all():
+            return None, np.arange(n_vertices), tri, np.array([0, len(tri)]), np.array([0, n_vertices])
+        remap = np.cumsum(used) - 1
+        return None, np.flatnonzero(used), remap[tri], np.array([0, len(tri)]), np.array([0, used.sum()])
+    order = np.argsort(prim, kind="stable")
+    tri, prim = tri[order], prim[order]
+    key = np.repeat(prim, 3) * n_vertices + tri.reshape(-1)
+    unique, inverse = np.unique(key, return_inverse=True)
+    vprim = unique // n_vertices
+    vstart = np.searchsorted(vprim, np.arange(n_prim + 1))
+    local = inverse.reshape(-1, 3) - vstart[prim][:, None]
+    fstart = np.searchsorted(prim, np.arange(n_prim + 1))
+    return order, unique % n_vertices, local, fstart, vstart
+
+
+def _normals32(normals: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(normals, axis=1)
+    bad = ~(np.abs(length - 1) <= 1e-3)
+    if bad.any():
+        zero = ~(length > 0)
+        warn(f"glTF: {int(bad.sum())} normal(s) not unit length written normalised "
+             f"({int(zero.sum())} zero normal(s) as (0, 0, 1)): glTF requires unit normals")
+        normals = normals.copy()
+        normals[bad & ~zero] /= length[bad & ~zero, None]
+        normals[zero] = (0.0, 0.0, 1.0)
+    return normals.astype(np.float32)
+
+
+def _attributes(buf: _Buffer, mesh, rows: np.ndarray, corners_t, corners_n, dropped: dict) -> dict:
+    attrs = {"POSITION": buf.accessor(mesh.positions[rows].astype(np.float32), "VEC3", ARRAY_BUFFER,
+                                      bounds=True)}
+    if corners_n is not None:
+        if (corners_n >= 0).all():
+            attrs["NORMAL"] = buf.accessor(_normals32(mesh.normals[rows]), "VEC3", ARRAY_BUFFER)
+        elif (corners_n >= 0).any():
+            dropped["normal"] += int((corners_n >= 0).sum())
+    if corners_t is not None:
+        if (corners_t >= 0).all():
+            uv = mesh.texcoords[rows, :2].copy()
+            uv[:, 1] = 1.0 - uv[:, 1]
+            attrs["TEXCOORD_0"] = buf.accessor(uv.astype(np.float32), "VEC2", ARRAY_BUFFER)
+        elif (corners_t >= 0).any():
+            dropped["texcoord"] += int((corners_t >= 0).sum())
+    if mesh.colors is not None:
+        attrs["COLOR_0"] = buf.accessor(np.clip(mesh.colors[rows], 0, 1).astype(np.float32), "VEC3",
+                                        ARRAY_BUFFER)
+    return attrs
+
+
+def _material(entry: dict | None, name: str, buf: _Buffer, doc: dict, binary: bool, embed: bool) -> dict:
+    entry = entry or {}
+    pbr = {"baseColorFactor": [float(c) for c in entry.get("base_color") or DEFAULT_BASE_COLOR],
+           "metallicFactor": 0.0, "roughnessFactor": 1.0}
+    texture = entry.get("texture")
+    if texture:
+        image = _image(str(texture), buf, binary, embed)
+        doc.setdefault("images", []).append(image)
+        doc.setdefault("samplers", [{}])
+        doc.setdefault("textures", []).append({"sampler": 0, "source": len(doc["images"]) - 1})
+        pbr["baseColorTexture"] = {"index": len(doc["textures"]) - 1}
+    return {"name": name, "pbrMetallicRoughness": pbr}
+
+
+def _image(path: str, buf: _Buffer, binary: bool, embed: bool) -> dict:
+    mime = IMAGE_TYPES.get(os.path.splitext(path)[1].lower(), "image/png")
+    if not embed:
+        return {"uri": path.replace(os.sep, "/")}
+    from ..errors import InputError
+
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read()
+    except OSError as exc:
+        raise InputError(f"texture image: {exc.strerror or exc}", path) from None
+    if binary:
+        return {"bufferView": buf.view(data), "mimeType": mime}
+    return {"uri": f"data:{mime};base64," + base64.b64encode(data).decode("ascii")}
+
+
+def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> bytes:
+    """The glTF file of a triangle mesh in the single-index layout (see the module docstring)."""
+    doc = {"asset": {"version": "2.0", "generator": "meshtool"}, "scene": 0, "scenes": [{"nodes": []}],
+           "nodes": [], "meshes": [], "accessors": [], "bufferViews": [], "buffers": []}
+    buf = _Buffer(doc)
+    tri = mesh.triangles()
+    node_key, prim = _primitive_ids(mesh)
+    order, rows, local, fstart, vstart = _local_vertices(tri, prim, len(mesh.positions))
+    faces = np.arange(mesh.n_faces) if order is None else order
+    has_t = len(mesh.texcoords) > 0 and (mesh.corner_texcoord >= 0).any()
+    has_n = len(mesh.normals) > 0 and (mesh.corner_normal >= 0).any()
+    ct = mesh.corner_texcoord.reshape(-1, 3) if has_t else None
+    cn = mesh.corner_normal.reshape(-1, 3) if has_n else None
+    by_object = (mesh.face_object >= 0).any()
+    names = mesh.object_names if by_object else mesh.group_names
+    dropped = {"texcoord": 0, "normal": 0}
+    mesh_of_node: dict[int, int] = {}
+    for p in range(len(fstart) - 1):
+        fs = faces[fstart[p]:fstart[p + 1]]
+        if not len(fs):
+            continue
+        f0 = fs[0]
+        key = int(node_key[f0])
+        if key not in mesh_of_node:
+            name = names[key] if key >= 0 and (by_object or (mesh.face_group >= 0).any()) else None
+            mesh_of_node[key] = len(doc["meshes"])
+            doc["meshes"].append({"name": name or "mesh", "primitives": []})
+            node = {"name": name or "mesh", "mesh": mesh_of_node[key],
+                    "extras": {"object": name if by_object else None}}
+            doc["scenes"][0]["nodes"].append(len(doc["nodes"]))
+            doc["nodes"].append(node)
+        vr = rows[vstart[p]:vstart[p + 1]]
+        attrs = _attributes(buf, mesh, vr, None if ct is None else ct[fs], None if cn is None else cn[fs],
+                            dropped)
+        idx = local[fstart[p]:fstart[p + 1]]
+        idx = idx.astype(np.uint16 if len(vr) < 65535 else np.uint32).reshape(-1)
+        primitive = {"attributes": attrs, "indices": buf.accessor(idx, "SCALAR", ELEMENT_ARRAY_BUFFER),
+                     "mode": 4}
+        g, m = int(mesh.face_group[f0]), int(mesh.face_material[f0])
+        primitive["extras"] = {"group": mesh.group_names[g] if g >= 0 else None}
+        if m >= 0:
+            primitive["material"] = m
+        doc["meshes"][mesh_of_node[key]]["primitives"].append(primitive)
+    for what, n in dropped.items():
+        if n:
+            warn(f"glTF: {n} {what}(s) of corners in primitives where other corners have none: "
+                 f"left out (a primitive's attribute covers all its vertices or none)")
+    if mesh.material_names:
+        materials = list(materials or [])
+        doc["materials"] = [_material(materials[i] if i < len(materials) else None, name, buf, doc,
+                                      binary, embed) for i, name in enumerate(mesh.material_names)]
+    return _container(doc, buf, binary)
+
+
+def _container(doc: dict, buf: _Buffer, binary: bool) -> bytes:
+    blob = b"".join(buf.parts)
+    for key in ("accessors", "bufferViews", "meshes", "nodes"):
+        if not doc[key]:
+            del doc[key]
+    if not doc.get("nodes"):
+        doc["scenes"][0].pop("nodes")
+    if not blob:
+        del doc["buffers"]
+    elif binary:
+        doc["buffers"] = [{"byteLength": len(blob)}]
+    else:
+        doc["buffers"] = [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
+                           + base64.b64encode(blob).decode("ascii")}]
+    text = json.dumps(doc, separators=(",", ":")).encode("utf-8")
+    if not binary:
+        return text + b"\n"
+    text += b" " * ((-len(text)) % 4)
+    blob += b"\0" * ((-len(blob)) % 4)
+    chunks = struct.pack("<II", len(text), CHUNK_JSON) + text
+    if blob:
+        chunks += struct.pack("<II", len(blob), CHUNK_BIN) + blob
+    return struct.pack("<III", GLB_MAGIC, 2, 12 + len(chunks)) + chunks

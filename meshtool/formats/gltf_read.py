@@ -1,0 +1,367 @@
+"""glTF 2.0 reader: .glb or .gltf (buffers in the GLB, as data: URIs, or in files beside it).
+
+    read(data, source, path=None) -> Mesh
+
+The scene's nodes (the default scene, else every root node) are walked with their transforms;
+every node with a mesh becomes an object (named by the node's extras {"object": ...} when meshtool
+wrote it, else the node's or mesh's name), every primitive a group (extras {"group": ...}, else the
+mesh's name, with ".k" when it has several) with its material. A primitive's vertices become
+positions, texcoords (v = 1 - v') and normals, one row each, and every corner names the same row
+for all three (the single-index layout). Triangle strips and fans are cut into triangles; points
+and lines primitives are skipped with a warning. Every offset, length, count and index is checked
+against the data it points into: a bad file is an InputError naming the byte offset or JSON line.
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import json
+import os
+import struct
+
+import numpy as np
+
+from ..errors import InputError, warn
+from ..mesh import Mesh
+
+COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32,
+              5126: np.float32}
+WIDTHS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+NORMALIZE = {np.uint8: 255.0, np.uint16: 65535.0, np.int8: 127.0, np.int16: 32767.0}
+SUPPORTED_EXTENSIONS = {"KHR_materials_unlit", "KHR_texture_transform", "KHR_materials_emissive_strength"}
+
+
+class _Doc:
+    def __init__(self, doc: dict, buffers: list, source: str):
+        self.doc, self.buffers, self.source = doc, buffers, source
+
+    def fail(self, message: str):
+        raise InputError(f"glTF: {message}", self.source)
+
+    def item(self, kind: str, index, what: str) -> dict:
+        items = self.doc.get(kind)
+        if not isinstance(index, int) or isinstance(index, bool) or not isinstance(items, list) \
+                or not 0 <= index < len(items) or not isinstance(items[index], dict):
+            n = len(items) if isinstance(items, list) else 0
+            self.fail(f"{what}: {kind} index {index!r} out of range (file has {n})")
+        return items[index]
+
+    def number(self, obj: dict, key: str, what: str, default=None) -> int:
+        value = obj.get(key, default)
+        if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+            self.fail(f"{what}: {key} must be an integer >= 0, not {value!r}")
+        return value
+
+    def accessor(self, index, what: str) -> np.ndarray:
+        """float64 or integer (count, width) array of accessor `index`, bounds-checked."""
+        acc = self.item("accessors", index, what)
+        what = f"accessor {index} ({what})"
+        ctype = COMPONENTS.get(acc.get("componentType"))
+        width = WIDTHS.get(acc.get("type"))
+        if ctype is None or width is None:
+            self.fail(f"{what}: componentType {acc.get('componentType')!r} / type {acc.get('type')!r}")
+        if "sparse" in acc:
+            self.fail(f"{what}: sparse accessors are not supported")
+        count = self.number(acc, "count", what)
+        if "bufferView" not in acc:
+            return np.zeros((count, width), ctype)
+        view = self.item("bufferViews", acc["bufferView"], what)
+        data = self._view_bytes(view, acc["bufferView"])
+        item = np.dtype(ctype).itemsize
+        offset = self.number(acc, "byteOffset", what, 0)
+        stride = self.number(view, "byteStride", what, 0) or width * item
+        if offset % item or stride % item or stride < width * item:
+            self.fail(f"{what}: byteOffset {offset} / byteStride {stride} misaligned for its components")
+        end = offset + stride * (count - 1) + width * item if count else offset
+        if end > len(data):
+            self.fail(f"{what}: bytes {offset}..{end} past the end of bufferView {acc['bufferView']} "
+                      f"({len(data)} bytes)")
+        arr = np.ndarray((count, width), ctype, data, offset, (stride, item)) if count else \
+            np.zeros((0, width), ctype)
+        arr = arr.copy()
+        if acc.get("normalized"):
+            arr = np.maximum(arr / NORMALIZE.get(ctype, 1.0), -1.0)
+        return arr
+
+    def _view_bytes(self, view: dict, index) -> memoryview:
+        what = f"bufferView {index}"
+        buf_index = view.get("buffer")
+        self.item("buffers", buf_index, what)
+        data = self.buffers[buf_index]
+        start = self.number(view, "byteOffset", what, 0)
+        length = self.number(view, "byteLength", what)
+        if start + length > len(data):
+            self.fail(f"{what}: bytes {start}..{start + length} past the end of buffer {buf_index} "
+                      f"({len(data)} bytes)")
+        return memoryview(data)[start:start + length]
+
+
+def _parse_container(data: bytes, source: str) -> tuple[dict, bytes | None]:
+    """(JSON document, GLB binary chunk or None)."""
+    if data[:4] != b"glTF":
+        return _json(data, source, 0), None
+    if len(data) < 20:
+        raise InputError(f"byte {len(data)}: GLB header truncated (needs 20 bytes)", source)
+    _, version, length = struct.unpack_from("<III", data, 0)
+    if version != 2:
+        raise InputError(f"byte 4: GLB version {version} (only 2 is read)", source)
+    if length > len(data):
+        raise InputError(f"byte 8: GLB length {length} past the end of the file ({len(data)} bytes)",
+                         source)
+    doc, binary, pos = None, None, 12
+    while pos < length:
+        if pos + 8 > length:
+            raise InputError(f"byte {pos}: GLB chunk header truncated", source)
+        size, kind = struct.unpack_from("<II", data, pos)
+        if pos + 8 + size > length:
+            raise InputError(f"byte {pos}: GLB chunk of {size} bytes past the end of the file "
+                             f"({length} bytes)", source)
+        body = data[pos + 8:pos + 8 + size]
+        if doc is None:
+            if kind != 0x4E4F534A:
+                raise InputError(f"byte {pos}: the first GLB chunk is not JSON", source)
+            doc = _json(body, source, pos + 8)
+        elif kind == 0x004E4942 and binary is None:
+            binary = body
+        pos += 8 + size + ((-size) % 4 if pos + 8 + size < length else 0)
+    if doc is None:
+        raise InputError("byte 12: GLB without a JSON chunk", source)
+    return doc, binary
+
+
+def _json(text: bytes, source: str, base: int) -> dict:
+    try:
+        doc = json.loads(text.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise InputError(f"byte {base + exc.start}: JSON is not UTF-8 text", source) from None
+    except json.JSONDecodeError as exc:
+        where = f"byte {base + exc.pos}" if base else f"line {exc.lineno}"
+        raise InputError(f"{where}: JSON: {exc.msg}", source) from None
+    if not isinstance(doc, dict):
+        raise InputError("glTF: the JSON is not an object", source)
+    return doc
+
+
+def _buffers(doc: dict, binary: bytes | None, source: str, path: str | None) -> list:
+    out = []
+    buffers = doc.get("buffers", [])
+    if not isinstance(buffers, list):
+        raise InputError("glTF: buffers is not a list", source)
+    for i, b in enumerate(buffers):
+        uri = b.get("uri") if isinstance(b, dict) else None
+        if not isinstance(b, dict):
+            raise InputError(f"glTF: buffer {i} is not an object", source)
+        if uri is None:
+            if i != 0 or binary is None:
+                raise InputError(f"glTF: buffer {i} has no uri and there is no GLB binary chunk", source)
+            data = binary
+        elif uri.startswith("data:"):
+            try:
+                data = base64.b64decode(uri.split(",", 1)[1], validate=True)
+            except (IndexError, binascii.Error, ValueError):
+                raise InputError(f"glTF: buffer {i}: bad base64 data: URI", source) from None
+        else:
+            data = _external(uri, i, source, path)
+        length = b.get("byteLength")
+        if not isinstance(length, int) or length < 0 or length > len(data):
+            raise InputError(f"glTF: buffer {i}: byteLength {length!r} but the data has {len(data)} "
+                             "bytes", source)
+        out.append(data[:length])
+    return out
+
+
+def _external(uri: str, i: int, source: str, path: str | None) -> bytes:
+    from urllib.parse import unquote
+
+    if path in (None, "-") or "://" in uri:
+        raise InputError(f"glTF: buffer {i}: uri {uri!r} cannot be read (only files beside the "
+                         ".gltf)", source)
+    full = os.path.join(os.path.dirname(path), unquote(uri))
+    try:
+        with open(full, "rb") as fh:
+            return fh.read()
+    except OSError as exc:
+        raise InputError(f"glTF: buffer {i}: {full}: {exc.strerror or exc}", source) from None
+
+
+def _local_matrix(d: _Doc, node: dict, index: int) -> np.ndarray:
+    if "matrix" in node:
+        m = np.asarray(node["matrix"], dtype=float) if isinstance(node["matrix"], list) else None
+        if m is None or m.shape != (16,) or not np.isfinite(m).all():
+            d.fail(f"node {index}: matrix is not 16 finite numbers")
+        return m.reshape(4, 4).T
+    out = np.eye(4)
+    try:
+        t = np.asarray(node.get("translation", [0, 0, 0]), float).reshape(3)
+        x, y, z, w = np.asarray(node.get("rotation", [0, 0, 0, 1]), float).reshape(4)
+        s = np.asarray(node.get("scale", [1, 1, 1]), float).reshape(3)
+    except (TypeError, ValueError):
+        d.fail(f"node {index}: translation/rotation/scale are not 3/4/3 numbers")
+    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    out[:3, :3] = r * s
+    out[:3, 3] = t
+    return out
+
+
+def _walk(d: _Doc):
+    """(node index, world matrix) of every node with a mesh, in scene order."""
+    doc = d.doc
+    nodes = doc.get("nodes", [])
+    if "scenes" in doc and doc["scenes"]:
+        roots = d.item("scenes", doc.get("scene", 0), "scene").get("nodes", [])
+    else:
+        children = {c for n in nodes if isinstance(n, dict) for c in n.get("children", [])}
+        roots = [i for i in range(len(nodes)) if i not in children]
+    stack = [(r, np.eye(4), 0) for r in reversed(roots)]
+    while stack:
+        i, parent, depth = stack.pop()
+        node = d.item("nodes", i, "scene")
+        if depth > len(nodes):
+            d.fail(f"node {i}: the node hierarchy has a cycle")
+        world = parent @ _local_matrix(d, node, i)
+        if "mesh" in node:
+            yield i, world
+        stack.extend((c, world, depth + 1) for c in reversed(node.get("children", [])))
+
+
+def _triangles(d: _Doc, prim: dict, n: int, what: str) -> np.ndarray | None:
+    mode = prim.get("mode", 4)
+    idx = (d.accessor(prim["indices"], what + " indices")[:, 0].astype(np.int64) if "indices" in prim
+           else np.arange(n, dtype=np.int64))
+    if len(idx) and (idx.min() < 0 or idx.max() >= n):
+        d.fail(f"{what}: index {int(idx.max())} out of range ({n} vertices)")
+    if mode == 4:
+        if len(idx) % 3:
+            d.fail(f"{what}: {len(idx)} indices is not a multiple of 3 (triangles)")
+        return idx.reshape(-1, 3)
+    if mode in (5, 6):
+        k = np.arange(max(len(idx) - 2, 0))
+        if mode == 6:
+            return np.column_stack([np.full(len(k), idx[0] if len(idx) else 0), idx[k + 1], idx[k + 2]])
+        odd = (k % 2).astype(bool)
+        return np.column_stack([idx[k + odd], idx[k + 1 - odd], idx[k + 2]])
+    if mode in (0, 1, 2, 3):
+        warn(f"glTF: {what}: a points/lines primitive (mode {mode}) skipped")
+        return None
+    d.fail(f"{what}: mode {mode!r} is not a glTF primitive mode")
+
+
+def _name(value, default: str) -> str:
+    return value if isinstance(value, str) and value else default
+
+
+def read(data: bytes, source: str, path: str | None = None) -> Mesh:
+    doc, binary = _parse_container(bytes(data), source)
+    version = doc.get("asset", {}).get("version") if isinstance(doc.get("asset"), dict) else None
+    if not isinstance(version, str) or not version.startswith("2."):
+        raise InputError(f"glTF: asset.version {version!r} (only 2.x is read)", source)
+    for ext in doc.get("extensionsRequired", []) or []:
+        if ext not in SUPPORTED_EXTENSIONS:
+            raise InputError(f"glTF: requires extension {ext} (not supported)", source)
+    d = _Doc(doc, _buffers(doc, binary, source, path), source)
+    parts = {k: [] for k in ("p", "t", "n", "c", "tri", "obj", "grp", "mat")}
+    objects, groups, offset = [], [], 0
+    for node_index, world in _walk(d):
+        node = doc["nodes"][node_index]
+        mesh = d.item("meshes", node["mesh"], f"node {node_index}")
+        extras = node.get("extras") if isinstance(node.get("extras"), dict) else {}
+        obj = extras.get("object") if "object" in extras else _name(node.get("name"), _name(
+            mesh.get("name"), f"node{node_index}"))
+        prims = mesh.get("primitives", [])
+        for k, prim in enumerate(prims if isinstance(prims, list) else []):
+            if not isinstance(prim, dict) or not isinstance(prim.get("attributes"), dict):
+                d.fail(f"mesh {node['mesh']} primitive {k}: no attributes")
+            nv = _primitive(d, prim, f"mesh {node['mesh']} primitive {k}", world, parts, offset)
+            if nv is None:
+                continue
+            pex = prim.get("extras") if isinstance(prim.get("extras"), dict) else {}
+            default = _name(mesh.get("name"), f"mesh{node['mesh']}") + (f".{k}" if len(prims) > 1 else "")
+            grp = pex.get("group") if "group" in pex else default
+            nf = len(parts["tri"][-1])
+            parts["obj"].append(np.full(nf, _intern(objects, obj), np.int32))
+            parts["grp"].append(np.full(nf, _intern(groups, grp), np.int32))
+            mat = prim.get("material", -1)
+            if mat != -1:
+                d.item("materials", mat, f"mesh {node['mesh']} primitive {k}")
+            parts["mat"].append(np.full(nf, mat, np.int32))
+            offset += nv
+    return _assemble(doc, parts, objects, groups)
+
+
+def _intern(table: list, name) -> int:
+    if not isinstance(name, str):
+        return -1
+    if name not in table:
+        table.append(name)
+    return table.index(name)
+
+
+def _primitive(d: _Doc, prim: dict, what: str, world: np.ndarray, parts: dict, offset: int):
+    attrs = prim["attributes"]
+    if "POSITION" not in attrs:
+        d.fail(f"{what}: no POSITION")
+    p = d.accessor(attrs["POSITION"], what + " POSITION").astype(np.float64)
+    if p.shape[1] != 3:
+        d.fail(f"{what}: POSITION is not VEC3")
+    tri = _triangles(d, prim, len(p), what)
+    if tri is None:
+        return None
+    lin = world[:3, :3]
+    if not np.array_equal(world, np.eye(4)):
+        p = p @ lin.T + world[:3, 3]
+        if np.linalg.det(lin) < 0:
+            tri = tri[:, ::-1]
+    parts["p"].append(p)
+    parts["tri"].append(tri + offset)
+    for key, name, width in (("n", "NORMAL", 3), ("t", "TEXCOORD_0", 2), ("c", "COLOR_0", 3)):
+        if name not in attrs:
+            parts[key].append(None)
+            continue
+        a = d.accessor(attrs[name], f"{what} {name}").astype(np.float64)
+        if len(a) != len(p) or a.shape[1] < width:
+            d.fail(f"{what}: {name} has {len(a)} x {a.shape[1]} values for {len(p)} vertices")
+        a = a[:, :width]
+        if key == "n" and not np.array_equal(world, np.eye(4)):
+            a = a @ np.linalg.inv(lin)
+            a /= np.maximum(np.linalg.norm(a, axis=1, keepdims=True), 1e-300)
+        if key == "t":
+            a[:, 1] = 1.0 - a[:, 1]
+        parts[key].append(a)
+    return len(p)
+
+
+def _column(parts: list, sizes: list, width: int):
+    """Concatenated attribute rows and per-vertex 'has it' flags (missing parts: zero rows)."""
+    if all(x is None for x in parts):
+        return np.zeros((0, width)), None
+    rows = [np.zeros((n, width)) if x is None else x for x, n in zip(parts, sizes, strict=True)]
+    has = np.concatenate([np.full(n, x is not None) for x, n in zip(parts, sizes, strict=True)])
+    return np.concatenate(rows), has
+
+
+def _assemble(doc, parts, objects, groups) -> Mesh:
+    sizes = [len(p) for p in parts["p"]]
+    positions = np.concatenate(parts["p"]) if sizes else np.zeros((0, 3))
+    tri = np.concatenate(parts["tri"]) if sizes else np.zeros((0, 3), np.int64)
+    corners = tri.reshape(-1)
+    mesh = Mesh.from_triangles(positions, tri)
+    for key, attr, width in (("t", "texcoord", 2), ("n", "normal", 3)):
+        rows, has = _column(parts[key], sizes, width)
+        if has is not None:
+            setattr(mesh, attr + "s", rows)
+            setattr(mesh, "corner_" + attr, np.where(has[corners], corners, -1))
+    colors, has_c = _column(parts["c"], sizes, 3)
+    if has_c is not None:
+        mesh.colors = colors
+    if sizes:
+        mesh.face_object = np.concatenate(parts["obj"])
+        mesh.face_group = np.concatenate(parts["grp"])
+        mesh.face_material = np.concatenate(parts["mat"])
+    mesh.object_names, mesh.group_names = objects, groups
+    mats = doc.get("materials", [])
+    mesh.material_names = [_name(m.get("name") if isinstance(m, dict) else None, f"material{i}")
+                           for i, m in enumerate(mats if isinstance(mats, list) else [])]
+    return mesh

@@ -1,0 +1,71 @@
+"""What a format cannot hold of a mesh: the list the CLI prints ("STL: dropped 2930 texcoords, ...").
+
+    losses(mesh, name) -> list[str]   e.g. ["2930 texcoords", "4 groups", "1 material",
+                                            "6 polygons triangulated"]; [] when nothing is lost
+
+What each format keeps (everything else present in the mesh is listed):
+    glb/gltf   positions, texcoords (u, v), normals, vertex colours, objects, groups, materials
+               (triangles only: polygons are triangulated)
+    ply        positions, texcoords (u, v), normals, vertex colours, polygons
+    stl        positions (float32), triangles (a facet normal is computed, vertex normals dropped)
+    off        positions, polygons
+Never kept beside OBJ: lines, points, smoothing groups, the 'v' w component, a texcoord's w.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+KEEPS = {
+    "glb": {"texcoords", "normals", "colors", "objects", "groups", "materials"},
+    "gltf": {"texcoords", "normals", "colors", "objects", "groups", "materials"},
+    "ply": {"texcoords", "normals", "colors", "polygons"},
+    "ply-ascii": {"texcoords", "normals", "colors", "polygons"},
+    "stl": set(),
+    "stl-ascii": set(),
+    "off": {"polygons"},
+}
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
+def _used_names(index: np.ndarray) -> int:
+    return int(len(np.unique(index[index >= 0]))) if len(index) else 0
+
+
+def losses(mesh, name: str) -> list[str]:
+    """The parts of `mesh` that format `name` drops, counted (see the module docstring)."""
+    if name == "obj":
+        return []
+    keeps = KEEPS[name]
+    out = []
+    has_t = (mesh.corner_texcoord >= 0).any()
+    if has_t and "texcoords" not in keeps:
+        out.append(_plural(len(mesh.texcoords), "texcoord"))
+    elif has_t and mesh.texcoords.shape[1] > 2 and (mesh.texcoords[:, 2:] != 0).any():
+        out.append(_plural(len(mesh.texcoords), "texcoord w component"))
+    if (mesh.corner_normal >= 0).any() and "normals" not in keeps:
+        out.append(_plural(len(mesh.normals), "normal"))
+    if mesh.colors is not None and "colors" not in keeps:
+        out.append(_plural(len(mesh.colors), "vertex colour"))
+    if mesh.position_w is not None and (mesh.position_w != 1).any():
+        out.append(_plural(int((mesh.position_w != 1).sum()), "position w"))
+    for kind, word in (("objects", "object"), ("groups", "group"), ("materials", "material")):
+        if kind not in keeps:
+            n = _used_names(getattr(mesh, "face_" + word))
+            if n:
+                out.append(_plural(n, word))
+    smoothing = mesh.face_smoothing[mesh.face_smoothing != 0]
+    if len(smoothing):
+        out.append(_plural(len(np.unique(smoothing)), "smoothing group"))
+    if mesh.n_lines:
+        out.append(_plural(mesh.n_lines, "line"))
+    if mesh.n_points:
+        out.append(_plural(mesh.n_points, "point"))
+    if "polygons" not in keeps:
+        n = int((mesh.face_degrees() != 3).sum())
+        if n:
+            out.append(f"{_plural(n, 'polygon')} triangulated")
+    return out

@@ -1,0 +1,227 @@
+"""PLY (Stanford polygon file): read ASCII / binary little- and big-endian, write either.
+
+    read(data, source, path=None) -> Mesh
+    write(mesh, binary=True) -> bytes   mesh in the single-index layout
+
+Read: element `vertex` (x y z; nx ny nz; texcoords as s t, u v, texture_u texture_v or
+texture_s texture_t; red green blue as 8-bit (/255) or float), element `face` (list
+vertex_indices or vertex_index; a `texcoord` list of 2k numbers is per-corner texcoords, as
+MeshLab writes them). Other elements and properties are read past (every byte bounds-checked).
+Vertex attributes become single-indexed corners: a corner's texcoord and normal are its vertex's.
+
+Write: x y z, nx ny nz, s t as double (nothing rounded), red green blue as uchar, then
+`face` with `list uchar int vertex_indices` (ushort/int counts for polygons past 255 corners).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from ..mesh import Mesh
+from .rows import ListRows, Property, ascii_tokens, binary_rows, number_strings, text_rows
+
+TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
+         "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
+         "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+TEXCOORD_NAMES = (("s", "t"), ("u", "v"), ("texture_u", "texture_v"), ("texture_s", "texture_t"))
+
+
+def _header(data: bytes, source: str):
+    """(format, [(element name, count, [Property])], body offset)."""
+    if not data.startswith(b"ply") or data[3:4] not in (b"\n", b"\r"):
+        raise InputError("line 1: not a PLY file (no 'ply' line)", source, None)
+    end = data.find(b"end_header")
+    if end < 0:
+        raise InputError("no end_header line: the header is truncated", source)
+    nl = data.find(b"\n", end)
+    body = len(data) if nl < 0 else nl + 1
+    fmt, elements = None, []
+    for lineno, raw in enumerate(data[:end].split(b"\n")[1:], start=2):
+        words = raw.decode("latin-1").split()
+        if not words or words[0] in ("comment", "obj_info"):
+            continue
+        bad = InputError(f"bad header line '{raw.decode('latin-1').strip()}'", source, lineno)
+        if words[0] == "format" and len(words) == 3:
+            fmt = words[1]
+            if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
+                raise InputError(f"format {fmt} is not a PLY format", source, lineno)
+        elif words[0] == "element" and len(words) == 3 and words[2].isdigit():
+            elements.append((words[1], int(words[2]), []))
+        elif words[0] == "property" and elements and len(words) == 3 and words[1] in TYPES:
+            elements[-1][2].append(Property(words[2], TYPES[words[1]]))
+        elif (words[0] == "property" and elements and len(words) == 5 and words[1] == "list"
+              and words[2] in TYPES and words[3] in TYPES and TYPES[words[2]][0] in "iu"):
+            elements[-1][2].append(Property(words[4], TYPES[words[3]], TYPES[words[2]]))
+        else:
+            raise bad
+    if fmt is None:
+        raise InputError("no format line in the header", source)
+    return fmt, elements, body
+
+
+def read(data: bytes, source: str, path: str | None = None) -> Mesh:
+    fmt, elements, pos = _header(data, source)
+    endian = ">" if fmt == "binary_big_endian" else "<"
+    tokens = ascii_tokens(data, pos, source) if fmt == "ascii" else None
+    cursor = 0 if tokens is not None else pos
+    found = {}
+    for name, count, props in elements:
+        if tokens is not None:
+            rows, cursor = text_rows(tokens, cursor, count, props, name, source)
+        else:
+            rows, cursor = binary_rows(data, cursor, count, props, endian, name, source)
+        if name in ("vertex", "face") and name not in found:
+            found[name] = rows
+    return _mesh(found, source)
+
+
+def _vertex_columns(v: dict, names, source: str):
+    if all(n in v for n in names):
+        return np.column_stack([np.asarray(v[n], np.float64) for n in names])
+    return None
+
+
+def _mesh(found: dict, source: str) -> Mesh:
+    v = found.get("vertex", {})
+    positions = _vertex_columns(v, ("x", "y", "z"), source)
+    if positions is None:
+        raise InputError("PLY: the vertex element has no x, y, z properties", source)
+    if not np.isfinite(positions).all():
+        raise InputError(f"PLY: vertex {int(np.flatnonzero(~np.isfinite(positions).all(1))[0])}: "
+                         "non-finite coordinate", source)
+    face = found.get("face", {})
+    indices = face.get("vertex_indices", face.get("vertex_index"))
+    if indices is None:
+        indices = ListRows(np.zeros(0, np.int64), np.zeros(0, np.int64))
+    if not isinstance(indices, ListRows):
+        raise InputError("PLY: face vertex_indices is not a list property", source)
+    counts = indices.counts.astype(np.int64)
+    corner_position = indices.values.astype(np.int64)
+    if len(counts) and counts.min() < 3:
+        f = int(np.flatnonzero(counts < 3)[0])
+        raise InputError(f"PLY: face {f} has {int(counts[f])} corners (needs 3)", source)
+    bad = (corner_position < 0) | (corner_position >= len(positions))
+    if bad.any():
+        c = int(np.flatnonzero(bad)[0])
+        f = int(np.searchsorted(np.cumsum(counts), c, side="right"))
+        raise InputError(f"PLY: face {f}: vertex index {int(corner_position[c])} out of range "
+                         f"(file has {len(positions)} vertices)", source)
+    start = np.zeros(len(counts) + 1, np.int64)
+    np.cumsum(counts, out=start[1:])
+    mesh = Mesh.from_polygons(positions, [])
+    nf, nc = len(counts), len(corner_position)
+    mesh.face_start, mesh.corner_position = start, corner_position
+    mesh.corner_texcoord = np.full(nc, -1, np.int64)
+    mesh.corner_normal = np.full(nc, -1, np.int64)
+    for name in ("face_object", "face_group", "face_material"):
+        setattr(mesh, name, np.full(nf, -1, np.int32))
+    mesh.face_smoothing = np.zeros(nf, np.int32)
+    normals = _vertex_columns(v, ("nx", "ny", "nz"), source)
+    if normals is not None:
+        mesh.normals, mesh.corner_normal = normals, corner_position.copy()
+    for names in TEXCOORD_NAMES:
+        uv = _vertex_columns(v, names, source)
+        if uv is not None:
+            mesh.texcoords, mesh.corner_texcoord = uv, corner_position.copy()
+            break
+    wedge = face.get("texcoord")
+    if isinstance(wedge, ListRows) and np.array_equal(wedge.counts.astype(np.int64), 2 * counts):
+        mesh.texcoords = wedge.values.astype(np.float64).reshape(-1, 2)
+        mesh.corner_texcoord = np.arange(nc, dtype=np.int64)
+    colors = _vertex_columns(v, ("red", "green", "blue"), source)
+    if colors is not None:
+        integer = np.dtype(v["red"].dtype).kind in "iu"
+        mesh.colors = colors / 255.0 if integer else colors
+    return mesh
+
+
+def write(mesh, binary: bool = True) -> bytes:
+    """PLY of a mesh in the single-index layout (positions, texcoords, normals one row each)."""
+    n = len(mesh.positions)
+    columns = [("x", mesh.positions[:, 0]), ("y", mesh.positions[:, 1]), ("z", mesh.positions[:, 2])]
+    if len(mesh.normals) == n and n and (mesh.corner_normal >= 0).any():
+        columns += [("nx", mesh.normals[:, 0]), ("ny", mesh.normals[:, 1]), ("nz", mesh.normals[:, 2])]
+    if len(mesh.texcoords) == n and n and (mesh.corner_texcoord >= 0).any():
+        columns += [("s", mesh.texcoords[:, 0]), ("t", mesh.texcoords[:, 1])]
+    colors = None
+    if mesh.colors is not None:
+        colors = np.clip(np.rint(mesh.colors * 255), 0, 255).astype(np.uint8)
+    deg = mesh.face_degrees()
+    count_type = "uchar" if not len(deg) or deg.max() <= 255 else "int"
+    head = ["ply", f"format {'binary_little_endian' if binary else 'ascii'} 1.0", "comment meshtool",
+            f"element vertex {n}"]
+    head += [f"property double {name}" for name, _ in columns]
+    if colors is not None:
+        head += ["property uchar red", "property uchar green", "property uchar blue"]
+    head += [f"element face {mesh.n_faces}", f"property list {count_type} int vertex_indices",
+             "end_header", ""]
+    header = "\n".join(head).encode("ascii")
+    if binary:
+        return header + _binary_body(columns, colors, mesh, count_type)
+    return header + _text_body(columns, colors, mesh)
+
+
+def _binary_body(columns, colors, mesh, count_type) -> bytes:
+    fields = [(name, "<f8") for name, _ in columns]
+    if colors is not None:
+        fields += [("red", "u1"), ("green", "u1"), ("blue", "u1")]
+    vert = np.empty(len(mesh.positions), np.dtype(fields))
+    for name, col in columns:
+        vert[name] = col
+    if colors is not None:
+        vert["red"], vert["green"], vert["blue"] = colors.T
+    return vert.tobytes() + _list_bytes(mesh.face_start, mesh.corner_position, "u1" if count_type == "uchar"
+                                        else "<i4", "<i4")
+
+
+def _list_bytes(start: np.ndarray, values: np.ndarray, count_dtype: str, value_dtype: str) -> bytes:
+    """Rows 'count v0 v1 ...' packed as bytes, for rows of any lengths, without a loop per row."""
+    deg = np.diff(start)
+    nf = len(deg)
+    cs, vs = np.dtype(count_dtype).itemsize, np.dtype(value_dtype).itemsize
+    if nf and deg.min() == deg.max():
+        rows = np.empty(nf, np.dtype([("n", count_dtype), ("v", value_dtype, (int(deg[0]),))]))
+        rows["n"] = deg[0]
+        rows["v"] = values.reshape(nf, -1)
+        return rows.tobytes()
+    out = np.zeros(nf * cs + len(values) * vs, np.uint8)
+    row_start = start[:-1] * vs + np.arange(nf) * cs
+    out[row_start[:, None] + np.arange(cs)] = deg.astype(count_dtype).view(np.uint8).reshape(nf, cs)
+    corner_face = np.repeat(np.arange(nf), deg)
+    at = row_start[corner_face] + cs + (np.arange(len(values)) - start[corner_face]) * vs
+    out[at[:, None] + np.arange(vs)] = values.astype(value_dtype).view(np.uint8).reshape(-1, vs)
+    return out.tobytes()
+
+
+def _text_body(columns, colors, mesh) -> bytes:
+    n = len(mesh.positions)
+    parts = [number_strings(np.column_stack([c for _, c in columns]) if n else np.zeros((0, len(columns))))]
+    if colors is not None and n:
+        parts.append(colors.astype(np.int64).astype(str))
+    if n:
+        table = np.concatenate(parts, axis=1)
+        text = "\n".join(" ".join(row) for row in table.tolist()) + "\n"
+    else:
+        text = ""
+    return (text + face_lines(mesh.face_start, mesh.corner_position)).encode("ascii")
+
+
+def face_lines(start: np.ndarray, corners: np.ndarray) -> str:
+    """'k i0 i1 ...' lines of a CSR face list (PLY and OFF)."""
+    deg = np.diff(start)
+    if not len(deg):
+        return ""
+    cells = np.empty(len(deg) + len(corners), np.int64)
+    at = start[:-1] + np.arange(len(deg))
+    mask = np.zeros(len(cells), bool)
+    mask[at] = True
+    cells[at] = deg
+    cells[~mask] = corners
+    words = cells.astype(str).tolist()
+    sep = np.full(len(cells), " ", dtype=object)
+    sep[at[1:] - 1] = "\n"
+    sep[-1] = "\n"
+    out = [None] * (2 * len(words))
+    out[::2], out[1::2] = words, sep.tolist()
+    return "".join(out)

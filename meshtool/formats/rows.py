@@ -1,0 +1,196 @@
+"""Reading and writing rows of numbers without a Python loop per row (PLY elements, OFF, STL text).
+
+    Property(name, type, count_type=None)   a scalar property, or a list one (count_type set);
+                                            types as numpy codes ("f4", "u1", "i4", ...)
+    ListRows(counts, values)                a list property read: counts (n,), values (sum counts,)
+    binary_rows(data, pos, count, props, endian, element, source) -> ({name: array|ListRows}, end)
+    ascii_tokens(data, pos, source) -> Tokens      every number after `pos`, as float64
+    text_rows(tokens, cursor, count, props, element, source) -> ({name: ...}, next cursor)
+    number_strings(X) -> str array              shortest text that reads back as the same float64
+
+Rows with list properties are read in runs: the first row's list lengths give a fixed row layout,
+a whole window of rows is viewed with it (numpy frombuffer / reshape), and the run ends at the
+first row whose lengths differ; the next run starts there. A mesh of one polygon kind is one run.
+Every view is checked against the data's length first: a count larger than the data, a truncated
+file or a negative list length is an InputError naming the byte offset (binary) or line (text).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+
+
+@dataclass(frozen=True)
+class Property:
+    name: str
+    type: str
+    count_type: str | None = None
+
+
+@dataclass
+class ListRows:
+    counts: np.ndarray
+    values: np.ndarray
+
+
+def _native(a: np.ndarray, type_code: str) -> np.ndarray:
+    return a.astype(np.dtype(type_code).newbyteorder("="), copy=False)
+
+
+def _collect(chunks: list, props: list[Property], get, cast: bool = True) -> dict:
+    """{name: array | ListRows} from runs of rows; cast: to each property's type (binary)."""
+    def conv(a, p):
+        return _native(a, p.type) if cast else a
+
+    out = {}
+    for i, p in enumerate(props):
+        if p.count_type is None:
+            parts = [get(c, i) for c, _ in chunks]
+            out[p.name] = conv(np.concatenate(parts), p) if parts else np.zeros(0, p.type)
+        else:
+            counts = [np.full(len(c), ks[i], np.int64) for c, ks in chunks]
+            values = [get(c, i).reshape(-1) for c, _ in chunks]
+            out[p.name] = ListRows(np.concatenate(counts) if counts else np.zeros(0, np.int64),
+                                   conv(np.concatenate(values), p) if values
+                                   else np.zeros(0, p.type))
+    return out
+
+
+def _binary_layout(data, pos, props, endian, where, source):
+    fields, ks = [], {}
+    for i, p in enumerate(props):
+        if p.count_type is None:
+            fields.append((f"f{i}", endian + p.type))
+            pos += np.dtype(p.type).itemsize
+            continue
+        cdt = np.dtype(endian + p.count_type)
+        if pos + cdt.itemsize > len(data):
+            raise InputError(f"byte {pos}: {where}: truncated (the file ends inside the row)", source)
+        k = int(np.frombuffer(data, cdt, 1, pos)[0])
+        if k < 0:
+            raise InputError(f"byte {pos}: {where}: negative list length {k}", source)
+        ks[i] = k
+        fields += [(f"n{i}", cdt), (f"f{i}", endian + p.type, (k,))]
+        pos += cdt.itemsize + k * np.dtype(p.type).itemsize
+    return np.dtype(fields), ks
+
+
+def binary_rows(data: bytes, pos: int, count: int, props: list[Property], endian: str, element: str,
+                source: str):
+    chunks, done, window = [], 0, count
+    while done < count:
+        dt, ks = _binary_layout(data, pos, props, endian, f"element {element} row {done}", source)
+        m_max = min(count - done, window, (len(data) - pos) // dt.itemsize) if dt.itemsize else count - done
+        if m_max <= 0:
+            raise InputError(f"byte {pos}: element {element} row {done} of {count}: truncated "
+                             f"(needs {dt.itemsize} bytes, {len(data) - pos} left)", source)
+        rows = np.frombuffer(data, dt, m_max, pos)
+        ok = np.ones(m_max, bool)
+        for i, k in ks.items():
+            ok &= rows[f"n{i}"] == k
+        m = m_max if ok.all() else int(np.argmin(ok))
+        chunks.append((rows[:m], ks))
+        pos += m * dt.itemsize
+        done += m
+        window = window * 2 if m == m_max else max(64, 2 * m)
+    return _collect(chunks, props, lambda c, i: c[f"f{i}"]), pos
+
+
+class Tokens:
+    """The numbers of a text body (float64) and where they came from, for error lines."""
+
+    def __init__(self, values: np.ndarray, data: bytes, pos: int):
+        self.values, self.data, self.pos = values, data, pos
+
+    def line(self, index: int) -> int:
+        """The 1-based file line of token `index` (slow; errors only)."""
+        line = self.data.count(b"\n", 0, self.pos) + 1
+        seen = 0
+        for raw in self.data[self.pos:].split(b"\n"):
+            seen += len(raw.split())
+            if seen > index:
+                return line
+            line += 1
+        return line
+
+
+def ascii_tokens(data: bytes, pos: int, source: str, words=None) -> Tokens:
+    words = data[pos:].split() if words is None else words
+    try:
+        values = np.array(words, dtype=np.bytes_).astype(np.float64) if words else np.zeros(0)
+    except ValueError:
+        for i, w in enumerate(words):
+            try:
+                float(w)
+            except ValueError:
+                t = Tokens(np.zeros(0), data, pos)
+                raise InputError(f"'{w.decode('latin-1')[:40]}' is not a number", source, t.line(i)) from None
+        raise
+    return Tokens(values, data, pos)
+
+
+def text_rows(tokens: Tokens, cursor: int, count: int, props: list[Property], element: str, source: str):
+    values = tokens.values
+    chunks, done, window = [], 0, count
+    while done < count:
+        cols, ks, at = [], {}, cursor
+        for i, p in enumerate(props):
+            if p.count_type is not None:
+                if at >= len(values):
+                    break
+                k = values[at]
+                if not (k >= 0 and k == int(k)):
+                    raise InputError(f"element {element} row {done}: list length {k!r} is not a count",
+                                     source, tokens.line(at))
+                ks[i] = int(k)
+                at += 1
+                cols.append((i, at, int(k)))
+                at += int(k)
+            else:
+                cols.append((i, at, 0))
+                at += 1
+        width = at - cursor
+        m_max = min(count - done, window, (len(values) - cursor) // width) if width else count - done
+        if m_max <= 0 or at > len(values):
+            where = tokens.line(len(values) - 1) if len(values) else None
+            raise InputError(f"element {element}: the file ends at row {done} of {count}", source, where)
+        block = values[cursor:cursor + m_max * width].reshape(m_max, width)
+        ok = np.ones(m_max, bool)
+        for i, k in ks.items():
+            col = next(c for c in cols if c[0] == i)[1] - cursor - 1
+            ok &= block[:, col] == k
+        m = m_max if ok.all() else int(np.argmin(ok))
+        chunk = {i: block[:m, s - cursor:s - cursor + max(k, 1 if props[i].count_type is None else k)]
+                 for i, s, k in cols}
+        chunks.append((chunk, ks))
+        cursor += m * width
+        done += m
+        window = window * 2 if m == m_max else max(64, 2 * m)
+    out = _collect(chunks, props, lambda c, i: c[i].reshape(-1) if props[i].count_type is None else c[i],
+                   cast=False)
+    for p in props:
+        arr = out[p.name].values if isinstance(out[p.name], ListRows) else out[p.name]
+        if p.type[0] in "iu" and len(arr) and not np.array_equal(arr, np.floor(arr)):
+            raise InputError(f"element {element}: property {p.name}: a value is not an integer", source)
+    return _cast(out, props), cursor
+
+
+def _cast(out: dict, props: list[Property]) -> dict:
+    for p in props:
+        v = out[p.name]
+        if p.type[0] in "iu":
+            if isinstance(v, ListRows):
+                v.values = v.values.astype(np.int64)
+            else:
+                out[p.name] = v.astype(np.int64)
+    return out
+
+
+def number_strings(X: np.ndarray) -> np.ndarray:
+    """str array of X's shape: repr of each float (the shortest digits that read back the same)."""
+    flat = np.asarray(X, dtype=np.float64).reshape(-1).tolist()
+    return np.array(list(map(repr, flat)), dtype=object).reshape(np.shape(X))

@@ -1,0 +1,106 @@
+"""STL: read ASCII or binary (told apart by the content), write binary or ASCII.
+
+    read(data, source, path=None) -> Mesh    a triangle soup: 3 positions per facet, in file order
+                                             (the CLI's --weld merges equal positions)
+    write(mesh, binary=True) -> bytes        a triangle mesh; float32 coordinates, the facet normal
+                                             computed from the triangle (unit, or 0 if degenerate)
+
+A file is binary when its length is exactly 84 + 50 * (the facet count at byte 80), or when it does
+not start with 'solid'; an ASCII file must hold 'facet ... outer loop vertex x y z (3 times) endloop
+endfacet' blocks. Facet normals read are ignored (most writers leave them zero or stale).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.geometry import face_unit_normals
+from ..errors import InputError, warn
+from ..mesh import Mesh
+from .rows import Tokens
+
+RECORD = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
+
+
+def _is_binary(data: bytes) -> bool:
+    if len(data) >= 84 and 84 + 50 * int(np.frombuffer(data, "<u4", 1, 80)[0]) == len(data):
+        return True
+    return not data.lstrip()[:5].lower() == b"solid"
+
+
+def read(data: bytes, source: str, path: str | None = None) -> Mesh:
+    data = bytes(data)
+    tri = _read_binary(data, source) if _is_binary(data) else _read_ascii(data, source)
+    if not np.isfinite(tri).all():
+        f = int(np.flatnonzero(~np.isfinite(tri).reshape(len(tri), -1).all(1))[0])
+        raise InputError(f"STL: facet {f}: non-finite coordinate", source)
+    n = len(tri)
+    return Mesh.from_triangles(tri.reshape(-1, 3), np.arange(3 * n, dtype=np.int64).reshape(n, 3))
+
+
+def _read_binary(data: bytes, source: str) -> np.ndarray:
+    if len(data) < 84:
+        raise InputError(f"byte {len(data)}: binary STL truncated in its 84-byte header", source)
+    n = int(np.frombuffer(data, "<u4", 1, 80)[0])
+    need = 84 + 50 * n
+    if need > len(data):
+        raise InputError(f"byte 80: {n} facets need {need} bytes, the file has {len(data)} "
+                         f"(truncated at facet {(len(data) - 84) // 50})", source)
+    if need < len(data):
+        warn(f"STL: {len(data) - need} bytes after the last of {n} facets ignored ({source})")
+    return np.frombuffer(data, RECORD, n, 84)["vertices"].astype(np.float64)
+
+
+def _read_ascii(data: bytes, source: str) -> np.ndarray:
+    words = np.array(data.split(), dtype=np.bytes_)
+    lower = words if (words == b"facet").any() else np.char.lower(words)
+    vertex = np.flatnonzero(lower == b"vertex")
+    facet = np.flatnonzero(lower == b"facet")
+    ends = np.flatnonzero(lower == b"endfacet")
+    t = Tokens(np.zeros(0), data, 0)
+    if len(ends) != len(facet):
+        raise InputError(f"STL: {len(facet)} 'facet' but {len(ends)} 'endfacet'", source,
+                         t.line(int(facet[-1] if len(facet) else 0)))
+    if len(vertex) and vertex[-1] + 3 >= len(words):
+        raise InputError("STL: the file ends inside a vertex", source, t.line(len(words) - 1))
+    per = np.diff(np.searchsorted(vertex, np.append(facet, len(words))))
+    if len(facet) and (per != 3).any():
+        f = int(np.flatnonzero(per != 3)[0])
+        raise InputError(f"STL: facet {f} has {int(per[f])} vertices (needs 3)", source,
+                         t.line(int(facet[f])))
+    if len(vertex) != 3 * len(facet) or (len(vertex) and vertex[0] < facet[0]):
+        raise InputError("STL: a vertex outside a facet", source,
+                         t.line(int(vertex[0]) if len(vertex) else 0))
+    idx = (vertex[:, None] + np.arange(1, 4)).reshape(-1)
+    try:
+        xyz = words[idx].astype(np.float64)
+    except ValueError:
+        bad = next(i for i in idx if not _number(words[i]))
+        raise InputError(f"STL: '{words[bad].decode('latin-1')[:40]}' is not a number", source,
+                         t.line(int(bad))) from None
+    return xyz.reshape(-1, 3, 3)
+
+
+def _number(w: bytes) -> bool:
+    try:
+        float(w)
+        return True
+    except ValueError:
+        return False
+
+
+def write(mesh, binary: bool = True) -> bytes:
+    tri = mesh.positions[mesh.triangles()]
+    normals = face_unit_normals(mesh) if mesh.n_faces else np.zeros((0, 3))
+    normals = np.nan_to_num(normals)
+    if binary:
+        rec = np.zeros(len(tri), RECORD)
+        rec["normal"] = normals
+        rec["vertices"] = tri
+        header = b"meshtool binary STL".ljust(80, b" ")
+        return header + np.uint32(len(tri)).tobytes() + rec.tobytes()
+    block = ("facet normal %.9g %.9g %.9g\n outer loop\n  vertex %.9g %.9g %.9g\n  vertex %.9g %.9g %.9g\n"
+             "  vertex %.9g %.9g %.9g\n endloop\nendfacet\n")
+    values = np.concatenate([normals, tri.reshape(-1, 9)], axis=1).astype(np.float32).astype(np.float64)
+    body = (block * len(tri)) % tuple(values.reshape(-1).tolist())
+    return ("solid meshtool\n" + body + "endsolid meshtool\n").encode("ascii")
