@@ -16,8 +16,11 @@ define install_venv
 	$(PY) -m pip install -e '.[dev]'
 endef
 
+# The Khronos glTF-Validator (npm package gltf-validator) for tests/test_formats.py, into the
+# gitignored .npm-tools/ where npm exists; without it those tests are skipped with a reason.
 install:
 	$(install_venv)
+	if command -v npm >/dev/null; then npm install --prefix .npm-tools gltf-validator; fi
 
 # The environment, made only when it is missing: `make test` or `make demo` on a fresh checkout.
 $(MESHTOOL):

@@ -214,6 +214,8 @@ def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> byt
         primitive["extras"] = {"group": mesh.group_names[g] if g >= 0 else None}
         if m >= 0:
             primitive["material"] = m
+        elif "TEXCOORD_0" in attrs:   # readers (trimesh) keep texcoords only with a material
+            primitive["material"] = _default_material(doc, mesh)
         doc["meshes"][mesh_of_node[key]]["primitives"].append(primitive)
     for what, n in dropped.items():
         if n:
@@ -221,9 +223,23 @@ def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> byt
                  f"left out (a primitive's attribute covers all its vertices or none)")
     if mesh.material_names:
         materials = list(materials or [])
-        doc["materials"] = [_material(materials[i] if i < len(materials) else None, name, buf, doc,
-                                      binary, embed) for i, name in enumerate(mesh.material_names)]
+        named = [_material(materials[i] if i < len(materials) else None, name, buf, doc, binary, embed)
+                 for i, name in enumerate(mesh.material_names)]
+        doc["materials"] = named + doc.get("materials", [])[len(mesh.material_names):]
     return _container(doc, buf, binary)
+
+
+def _default_material(doc: dict, mesh) -> int:
+    """The index of the material of faces without one (made once, after the named ones; its
+    extras mark it so meshtool's reader gives its faces no material)."""
+    mats = doc.setdefault("materials", [None] * len(mesh.material_names))
+    for i, m in enumerate(mats):
+        if m is not None and m.get("extras", {}).get("meshtool") == "default":
+            return i
+    mats.append({"name": "default", "extras": {"meshtool": "default"},
+                 "pbrMetallicRoughness": {"baseColorFactor": list(DEFAULT_BASE_COLOR), "metallicFactor": 0.0,
+                                          "roughnessFactor": 1.0}})
+    return len(mats) - 1
 
 
 def _container(doc: dict, buf: _Buffer, binary: bool) -> bytes:

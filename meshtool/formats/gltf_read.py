@@ -263,6 +263,7 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
             raise InputError(f"glTF: requires extension {ext} (not supported)", source)
     d = _Doc(doc, _buffers(doc, binary, source, path), source)
     parts = {k: [] for k in ("p", "t", "n", "c", "tri", "obj", "grp", "mat")}
+    material_names, material_map = _materials(doc)
     objects, groups, offset = [], [], 0
     for node_index, world in _walk(d):
         node = doc["nodes"][node_index]
@@ -286,9 +287,10 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
             mat = prim.get("material", -1)
             if mat != -1:
                 d.item("materials", mat, f"mesh {node['mesh']} primitive {k}")
+                mat = material_map[mat]
             parts["mat"].append(np.full(nf, mat, np.int32))
             offset += nv
-    return _assemble(doc, parts, objects, groups)
+    return _assemble(parts, objects, groups, material_names)
 
 
 def _intern(table: list, name) -> int:
@@ -342,7 +344,7 @@ def _column(parts: list, sizes: list, width: int):
     return np.concatenate(rows), has
 
 
-def _assemble(doc, parts, objects, groups) -> Mesh:
+def _assemble(parts, objects, groups, material_names) -> Mesh:
     sizes = [len(p) for p in parts["p"]]
     positions = np.concatenate(parts["p"]) if sizes else np.zeros((0, 3))
     tri = np.concatenate(parts["tri"]) if sizes else np.zeros((0, 3), np.int64)
@@ -360,8 +362,20 @@ def _assemble(doc, parts, objects, groups) -> Mesh:
         mesh.face_object = np.concatenate(parts["obj"])
         mesh.face_group = np.concatenate(parts["grp"])
         mesh.face_material = np.concatenate(parts["mat"])
-    mesh.object_names, mesh.group_names = objects, groups
-    mats = doc.get("materials", [])
-    mesh.material_names = [_name(m.get("name") if isinstance(m, dict) else None, f"material{i}")
-                           for i, m in enumerate(mats if isinstance(mats, list) else [])]
+    mesh.object_names, mesh.group_names, mesh.material_names = objects, groups, material_names
     return mesh
+
+
+def _materials(doc: dict) -> tuple[list[str], list[int]]:
+    """(material names, mesh material of each glTF material): meshtool's own default material
+    (extras {"meshtool": "default"}) stands for no material (-1)."""
+    mats = doc.get("materials", [])
+    names, index = [], []
+    for i, m in enumerate(mats if isinstance(mats, list) else []):
+        extras = m.get("extras") if isinstance(m, dict) else None
+        if isinstance(extras, dict) and extras.get("meshtool") == "default":
+            index.append(-1)
+            continue
+        index.append(len(names))
+        names.append(_name(m.get("name") if isinstance(m, dict) else None, f"material{i}"))
+    return names, index

@@ -92,7 +92,8 @@ def _faces(rows, nv: int, source: str):
         except ValueError:
             raise InputError("OFF: a face index is not an integer", source, lineno) from None
         if k < 3 or len(idx) != k:
-            raise InputError(f"OFF: a face of {k} corners with {len(idx)} indices (needs >= 3)", source, lineno)
+            raise InputError(f"OFF: a face of {k} corners with {len(idx)} indices (needs >= 3)", source,
+                             lineno)
         if min(idx) < 0 or max(idx) >= nv:
             bad = max(idx) if max(idx) >= nv else min(idx)
             raise InputError(f"OFF: vertex index {bad} out of range (file has {nv} vertices)", source, lineno)

@@ -52,7 +52,7 @@ def _collect(chunks: list, props: list[Property], get, cast: bool = True) -> dic
             parts = [get(c, i) for c, _ in chunks]
             out[p.name] = conv(np.concatenate(parts), p) if parts else np.zeros(0, p.type)
         else:
-            counts = [np.full(len(c), ks[i], np.int64) for c, ks in chunks]
+            counts = [np.full(len(get(c, i)), ks[i], np.int64) for c, ks in chunks]
             values = [get(c, i).reshape(-1) for c, _ in chunks]
             out[p.name] = ListRows(np.concatenate(counts) if counts else np.zeros(0, np.int64),
                                    conv(np.concatenate(values), p) if values

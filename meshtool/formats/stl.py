@@ -78,7 +78,7 @@ def _read_ascii(data: bytes, source: str) -> np.ndarray:
         bad = next(i for i in idx if not _number(words[i]))
         raise InputError(f"STL: '{words[bad].decode('latin-1')[:40]}' is not a number", source,
                          t.line(int(bad))) from None
-    return xyz.reshape(-1, 3, 3)
+    return xyz.astype(np.float32).astype(np.float64).reshape(-1, 3, 3)   # STL holds float32
 
 
 def _number(w: bytes) -> bool:

@@ -1,0 +1,277 @@
+"""meshtool.formats: glTF/GLB, PLY, STL, OFF written and read back (by meshtool, trimesh, pyvista,
+the Khronos glTF-Validator), the loss listing, --fail-on-loss, bad files (exit 3, located)."""
+
+import json
+import shutil
+import struct
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from meshtool import formats
+from meshtool.cli.common import write_mesh
+from meshtool.errors import InputError
+from meshtool.obj import parse_obj
+from meshtool.ops.index import convert
+from meshtool.ops.triangulate import triangulate
+
+from conftest import DATA, ROOT, run_meshtool
+
+VALIDATOR = ROOT / ".npm-tools" / "node_modules" / "gltf-validator"
+F32 = dict(rtol=0, atol=2e-7)
+
+
+def _obj(name):
+    return parse_obj((DATA / name).read_bytes(), source=name)
+
+
+def _write(mesh, path, **meta):
+    """write_mesh as a command runs it (format by extension), in-process."""
+    import click
+
+    with click.Context(click.Command("t")) as ctx:
+        ctx.meta.update({f"meshtool.{k}": v for k, v in meta.items()})
+        write_mesh(mesh, str(path))
+    return path
+
+
+def _read(path):
+    name = formats.format_for_path(str(path))
+    return formats.read(name, Path(path).read_bytes(), str(path), path=str(path))
+
+
+def _corner_table(mesh):
+    """One sorted row per triangle corner set: positions, texcoords, normals (float32-rounded)."""
+    tri = triangulate(mesh) if not mesh.is_triangle_mesh() else mesh
+    cp, ct, cn = (a.reshape(-1, 3) for a in (tri.corner_position, tri.corner_texcoord, tri.corner_normal))
+    cols = [tri.positions[cp].reshape(len(cp), -1)]
+    if (ct >= 0).all():
+        cols.append(tri.texcoords[ct, :2].reshape(len(cp), -1))
+    if (cn >= 0).all():
+        cols.append(tri.normals[cn].reshape(len(cp), -1))
+    table = np.concatenate(cols, axis=1).astype(np.float32)
+    return table[np.lexsort(table.T[::-1])]
+
+
+def _validate(path):
+    if shutil.which("node") is None or not VALIDATOR.exists():
+        pytest.skip("the glTF-Validator is not installed (make install with npm: .npm-tools/)")
+    script = ("const v=require(process.argv[1]);const fs=require('fs');"
+              "v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[2])))"
+              ".then(r=>console.log(JSON.stringify(r.issues))).catch(e=>{console.error(e);process.exit(2)});")
+    out = subprocess.run(["node", "-e", script, str(VALIDATOR), str(path)], capture_output=True, check=True)
+    return json.loads(out.stdout)
+
+
+@pytest.mark.parametrize("name", ["sphere.obj", "mixed.obj", "cube.obj", "lines_points.obj"])
+@pytest.mark.parametrize("ext", ["glb", "gltf"])
+def test_gltf_passes_the_khronos_validator(tmp_path, name, ext):
+    path = _write(_obj(name), tmp_path / f"out.{ext}")
+    issues = _validate(path)
+    assert issues["numErrors"] == 0, issues["messages"]
+    assert issues["numWarnings"] == 0, issues["messages"]
+
+
+@pytest.mark.parametrize("name", ["sphere.obj", "mixed.obj", "cube.obj"])
+def test_obj_glb_obj_keeps_every_corner(tmp_path, name):
+    mesh = _obj(name)
+    back = _read(_write(mesh, tmp_path / "m.glb"))
+    tri = triangulate(mesh)
+    assert back.n_faces == tri.n_faces
+    assert back.is_triangle_mesh()
+    np.testing.assert_allclose(_corner_table(back), _corner_table(tri), **F32)
+    # objects, groups and materials come back by name, face for face
+    assert sorted(back.group_names) == sorted(n for n in mesh.group_names)
+    assert back.material_names == mesh.material_names
+    for attr in ("group", "material"):
+        names_b = getattr(back, attr + "_names")
+        names_a = getattr(mesh, attr + "_names")
+        got = sorted((names_b[i] if i >= 0 else "") for i in getattr(back, "face_" + attr))
+        want = sorted((names_a[i] if i >= 0 else "") for i in getattr(tri, "face_" + attr))
+        assert got == want
+
+
+def test_sphere_glb_layout(tmp_path):
+    mesh = _obj("sphere.obj")
+    data = _write(mesh, tmp_path / "s.glb").read_bytes()
+    magic, version, length = struct.unpack_from("<III", data)
+    assert (magic, version, length) == (0x46546C67, 2, len(data))
+    doc = json.loads(data[20:20 + struct.unpack_from("<I", data, 12)[0]])
+    (prim,) = doc["meshes"][0]["primitives"]
+    assert sorted(prim["attributes"]) == ["NORMAL", "POSITION", "TEXCOORD_0"]
+    single = convert(mesh, index="single", compact=True)
+    assert doc["accessors"][prim["attributes"]["POSITION"]]["count"] == len(single.positions) == 559
+    assert doc["accessors"][prim["indices"]]["componentType"] == 5123   # uint16: 559 vertices
+    assert doc["accessors"][prim["indices"]]["count"] == 3 * 960
+
+
+def test_trimesh_and_pyvista_read_what_meshtool_writes(tmp_path):
+    import pyvista as pv
+    import trimesh
+
+    mesh = _obj("sphere.obj")
+    single = convert(mesh, index="single", compact=True)
+    for ext in ("glb", "gltf", "ply", "stl", "off"):
+        path = _write(mesh, tmp_path / f"s.{ext}")
+        tm = trimesh.load(path, process=False, force="mesh")
+        assert len(tm.faces) == 960, ext
+        if ext in ("glb", "gltf", "ply"):
+            np.testing.assert_allclose(tm.visual.uv, single.texcoords, **F32)
+    for ext in ("glb", "ply", "stl"):
+        pvm = pv.read(tmp_path / f"s.{ext}")
+        pvm = pvm.combine() if isinstance(pvm, pv.MultiBlock) else pvm
+        assert pvm.n_cells == 960, ext
+        if ext == "glb":
+            uv = np.asarray(pvm.point_data["TEXCOORD_0"])
+            np.testing.assert_allclose(uv, np.column_stack([single.texcoords[:, 0], 1 - single.texcoords[:, 1]]),
+                                       **F32)
+        if ext == "ply":
+            np.testing.assert_allclose(np.asarray(pvm.active_texture_coordinates), single.texcoords, **F32)
+
+
+@pytest.mark.parametrize("to", ["ply", "ply-ascii"])
+def test_ply_round_trip_is_exact_and_keeps_polygons(tmp_path, to):
+    mesh = _obj("mixed.obj")
+    path = _write(mesh, tmp_path / "m.ply", to_format=to)
+    assert path.read_bytes().startswith(b"ply\nformat " + (b"ascii" if to == "ply-ascii" else b"binary_"))
+    back = _read(path)
+    single = convert(mesh, index="single", compact=True)
+    np.testing.assert_array_equal(back.face_degrees(), mesh.face_degrees())   # 2 triangles, 3 quads, 2 hexagons
+    np.testing.assert_array_equal(back.positions, single.positions)
+    np.testing.assert_array_equal(back.positions[back.corner_position], mesh.positions[mesh.corner_position])
+    has_t = mesh.corner_texcoord >= 0
+    np.testing.assert_array_equal(back.texcoords[back.corner_position[has_t]],
+                                  mesh.texcoords[mesh.corner_texcoord[has_t]])
+
+
+def test_ply_reads_big_endian_mixed_lists_colours_and_wedge_texcoords(tmp_path):
+    header = ("ply\nformat binary_big_endian 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+              "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+              "element face 2\nproperty list uchar int vertex_indices\nproperty list uchar float texcoord\n"
+              "element edge 1\nproperty int a\nproperty int b\nend_header\n").encode()
+    vert = np.zeros(5, np.dtype([("p", ">f4", 3), ("c", "u1", 3)]))
+    vert["p"] = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0]]
+    vert["c"] = [[255, 0, 0]] * 5
+    quad = struct.pack(">B4iB8f", 4, 0, 1, 2, 3, 8, 0, 0, 1, 0, 1, 1, 0, 1)
+    tri = struct.pack(">B3iB6f", 3, 1, 4, 2, 6, .5, 0, 1, 0, .5, 1)
+    data = header + vert.tobytes() + quad + tri + struct.pack(">2i", 0, 1)
+    mesh = formats.read("ply", data, "t.ply")
+    assert mesh.face_degrees().tolist() == [4, 3]
+    assert mesh.corner_position.tolist() == [0, 1, 2, 3, 1, 4, 2]
+    assert mesh.texcoords[mesh.corner_texcoord].tolist()[4] == [0.5, 0.0]
+    assert mesh.colors.tolist()[0] == [1.0, 0.0, 0.0]
+    with pytest.raises(InputError, match=r"byte \d+: element face row 1 of 2: truncated"):
+        formats.read("ply", data[:-30], "t.ply")
+
+
+@pytest.mark.parametrize("to", ["stl", "stl-ascii"])
+def test_stl_round_trip_float32_and_weld(tmp_path, to):
+    mesh = _obj("sphere.obj")
+    path = _write(mesh, tmp_path / "s.stl", to_format=to)
+    if to == "stl":
+        assert len(path.read_bytes()) == 84 + 50 * 960
+    back = _read(path)
+    assert back.n_faces == 960 and len(back.positions) == 2880    # a triangle soup
+    np.testing.assert_array_equal(back.positions, mesh.positions[mesh.corner_position].astype(np.float32))
+    code, out, err = run_meshtool("convert", path, "--weld", "-o", tmp_path / "w.obj")
+    assert code == 0, err
+    welded = parse_obj((tmp_path / "w.obj").read_bytes())
+    assert len(welded.positions) == len(np.unique(mesh.positions[mesh.corner_position].astype(np.float32), axis=0))
+    assert welded.n_faces == 960
+
+
+def test_off_round_trip(tmp_path):
+    mesh = _obj("mixed.obj")
+    back = _read(_write(mesh, tmp_path / "m.off"))
+    np.testing.assert_array_equal(back.positions, mesh.positions)
+    np.testing.assert_array_equal(back.face_start, mesh.face_start)
+    np.testing.assert_array_equal(back.corner_position, mesh.corner_position)
+
+
+def test_loss_is_listed_and_fail_on_loss_exits_1(tmp_path):
+    code, _, err = run_meshtool("convert", DATA / "mixed.obj", "-o", tmp_path / "m.stl")
+    assert code == 0
+    assert err == ("meshtool: warning: STL: dropped 12 texcoords, 1 normal, 4 groups, 2 materials, "
+                   "2 smoothing groups, 5 polygons triangulated\n")
+    code, _, err = run_meshtool("convert", DATA / "mixed.obj", "-o", tmp_path / "f.ply", "--fail-on-loss")
+    assert code == 1
+    assert err == ("meshtool: error: PLY: dropped 4 groups, 2 materials, 2 smoothing groups "
+                   f"(--fail-on-loss: nothing written to {tmp_path / 'f.ply'})\n")
+    assert not (tmp_path / "f.ply").exists()
+    code, _, err = run_meshtool("convert", DATA / "sphere.obj", "-o", tmp_path / "s.glb", "--fail-on-loss")
+    assert (code, err) == (0, "")
+
+
+def test_from_and_to_on_pipes(tmp_path):
+    ply = _write(_obj("sphere.obj"), tmp_path / "s.ply").read_bytes()
+    code, out, err = run_meshtool("triangulate", "--from", "ply", "--to", "glb", input=ply)
+    assert code == 0, err
+    assert out[:4] == b"glTF"
+    assert formats.read("glb", out, "<stdout>").n_faces == 960
+    code, out, err = run_meshtool("info", "--from", "glb", "--json", input=out)
+    assert json.loads(out)["faces"] == 960
+
+
+def _glb(tmp_path):
+    return _write(_obj("sphere.obj"), tmp_path / "s.glb").read_bytes()
+
+
+def test_bad_glb_files_are_located_input_errors(tmp_path):
+    data = _glb(tmp_path)
+    json_len = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20:20 + json_len])
+    cases = {
+        "truncated": (data[:1000], "byte 8: GLB length"),
+        "header": (data[:15], "byte 15: GLB header truncated"),
+        "json": (data[:20] + b"[" + data[21:], "byte 2[0-9]: JSON: "),
+    }
+    doc["accessors"][0]["count"] = 10 ** 6
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    rest = data[20 + json_len:]
+    big = struct.pack("<III", 0x46546C67, 2, 20 + len(text) + len(rest)) + struct.pack("<II", len(text),
+                                                                                        0x4E4F534A)
+    cases["accessor"] = (big + text + rest, "accessor 0 (mesh 0 primitive 0 POSITION): bytes 0..12000000 past")
+    for what, (bad, message) in cases.items():
+        path = tmp_path / f"{what}.glb"
+        path.write_bytes(bad)
+        code, _, err = run_meshtool("info", path) if what in ("truncated", "accessor") else (3, "", "")
+        if what in ("truncated", "accessor"):
+            assert code == 3 and message in err and str(path) in err, (what, err)
+        with pytest.raises(InputError, match=message.replace("(", r"\(").replace(")", r"\)")):
+            formats.read("glb", bad, str(path))
+
+
+def test_every_truncation_of_a_binary_file_is_an_input_error(tmp_path):
+    mesh = _obj("mixed.obj")
+    for ext, name in (("glb", "glb"), ("ply", "ply"), ("stl", "stl")):
+        data = _write(mesh, tmp_path / f"m.{ext}").read_bytes()
+        for cut in range(0, len(data) - 1, 7):
+            try:
+                formats.read(name, data[:cut], "t")
+            except InputError:
+                continue
+            raise AssertionError(f"{ext} cut at {cut} of {len(data)} read without an error")
+
+
+def test_bad_text_files_name_the_line(tmp_path):
+    cases = {
+        "a.ply": (b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                  b"property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                  b"0 0 0\n1 0 x\n0 1 0\n3 0 1 2\n", "a.ply:11: 'x' is not a number"),
+        "b.ply": (b"ply\nformat ascii 1.0\nelement vertex 9\nproperty float x\nend_header\n1\n2\n",
+                  "b.ply:7: element vertex: the file ends at row 2 of 9"),
+        "c.off": (b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n", "c.off:6: OFF: vertex index 5 out of range"),
+        "d.stl": (b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\n"
+                  b"endsolid\n", "d.stl:2: STL: facet 0 has 2 vertices (needs 3)"),
+        "e.stl": (b"\0" * 80 + struct.pack("<I", 5) + b"\0" * 60, "byte 80: 5 facets need 334 bytes"),
+        "f.gltf": (b'{"asset": {"version": "2.0"},\n "buffers": [\n', "line 3: JSON"),
+    }
+    for name, (data, message) in cases.items():
+        path = tmp_path / name
+        path.write_bytes(data)
+        code, _, err = run_meshtool("info", path)
+        assert code == 3, (name, err)
+        assert message in err, (name, err)
