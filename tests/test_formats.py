@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import DATA, ROOT, run_meshtool
 
 from meshtool import formats
 from meshtool.cli.common import write_mesh
@@ -16,8 +17,6 @@ from meshtool.errors import InputError
 from meshtool.obj import parse_obj
 from meshtool.ops.index import convert
 from meshtool.ops.triangulate import triangulate
-
-from conftest import DATA, ROOT, run_meshtool
 
 VALIDATOR = ROOT / ".npm-tools" / "node_modules" / "gltf-validator"
 F32 = dict(rtol=0, atol=2e-7)
@@ -125,8 +124,8 @@ def test_trimesh_and_pyvista_read_what_meshtool_writes(tmp_path):
         assert pvm.n_cells == 960, ext
         if ext == "glb":
             uv = np.asarray(pvm.point_data["TEXCOORD_0"])
-            np.testing.assert_allclose(uv, np.column_stack([single.texcoords[:, 0], 1 - single.texcoords[:, 1]]),
-                                       **F32)
+            flipped = np.column_stack([single.texcoords[:, 0], 1 - single.texcoords[:, 1]])
+            np.testing.assert_allclose(uv, flipped, **F32)
         if ext == "ply":
             np.testing.assert_allclose(np.asarray(pvm.active_texture_coordinates), single.texcoords, **F32)
 
@@ -138,7 +137,8 @@ def test_ply_round_trip_is_exact_and_keeps_polygons(tmp_path, to):
     assert path.read_bytes().startswith(b"ply\nformat " + (b"ascii" if to == "ply-ascii" else b"binary_"))
     back = _read(path)
     single = convert(mesh, index="single", compact=True)
-    np.testing.assert_array_equal(back.face_degrees(), mesh.face_degrees())   # 2 triangles, 3 quads, 2 hexagons
+    # 2 triangles, 3 quads, 2 hexagons
+    np.testing.assert_array_equal(back.face_degrees(), mesh.face_degrees())
     np.testing.assert_array_equal(back.positions, single.positions)
     np.testing.assert_array_equal(back.positions[back.corner_position], mesh.positions[mesh.corner_position])
     has_t = mesh.corner_texcoord >= 0
@@ -147,10 +147,10 @@ def test_ply_round_trip_is_exact_and_keeps_polygons(tmp_path, to):
 
 
 def test_ply_reads_big_endian_mixed_lists_colours_and_wedge_texcoords(tmp_path):
-    header = ("ply\nformat binary_big_endian 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
-              "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
-              "element face 2\nproperty list uchar int vertex_indices\nproperty list uchar float texcoord\n"
-              "element edge 1\nproperty int a\nproperty int b\nend_header\n").encode()
+    header = (b"ply\nformat binary_big_endian 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+              b"property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+              b"element face 2\nproperty list uchar int vertex_indices\nproperty list uchar float texcoord\n"
+              b"element edge 1\nproperty int a\nproperty int b\nend_header\n")
     vert = np.zeros(5, np.dtype([("p", ">f4", 3), ("c", "u1", 3)]))
     vert["p"] = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0]]
     vert["c"] = [[255, 0, 0]] * 5
@@ -178,7 +178,8 @@ def test_stl_round_trip_float32_and_weld(tmp_path, to):
     code, out, err = run_meshtool("convert", path, "--weld", "-o", tmp_path / "w.obj")
     assert code == 0, err
     welded = parse_obj((tmp_path / "w.obj").read_bytes())
-    assert len(welded.positions) == len(np.unique(mesh.positions[mesh.corner_position].astype(np.float32), axis=0))
+    soup = mesh.positions[mesh.corner_position].astype(np.float32)
+    assert len(welded.positions) == len(np.unique(soup, axis=0))
     assert welded.n_faces == 960
 
 
@@ -233,7 +234,8 @@ def test_bad_glb_files_are_located_input_errors(tmp_path):
     rest = data[20 + json_len:]
     big = struct.pack("<III", 0x46546C67, 2, 20 + len(text) + len(rest)) + struct.pack("<II", len(text),
                                                                                         0x4E4F534A)
-    cases["accessor"] = (big + text + rest, "accessor 0 (mesh 0 primitive 0 POSITION): bytes 0..12000000 past")
+    cases["accessor"] = (big + text + rest,
+                         "accessor 0 (mesh 0 primitive 0 POSITION): bytes 0..12000000 past")
     for what, (bad, message) in cases.items():
         path = tmp_path / f"{what}.glb"
         path.write_bytes(bad)
