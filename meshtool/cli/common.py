@@ -327,12 +327,28 @@ def write_other_format(mesh, output: str, fmt: str) -> None:
             from ..ops.triangulate import triangulate
 
             mesh = triangulate(mesh)
-        if spec.layout == "single":
+        if spec.layout == "single" and not _single_indexed(mesh):
             from ..ops.index import convert
 
             mesh = convert(mesh, index="single", compact=True)
         materials = material_table(mesh, output) if spec.module == "gltf" else None
         write_bytes(formats.write(fmt, mesh, materials=materials, embed=bool(_meta("embed"))), output)
+
+
+def _single_indexed(mesh) -> bool:
+    """True if every corner's texcoord and normal index is its position index (or -1): the mesh
+    is in the single-index layout already (as a glTF or PLY reads), so ops.index has nothing to do."""
+    cp = mesh.corner_position
+    for index, table in ((mesh.corner_texcoord, mesh.texcoords), (mesh.corner_normal, mesh.normals)):
+        if index is cp:
+            if len(table) != len(mesh.positions):
+                return False
+            continue
+        if not len(index) or index.max() < 0:
+            continue
+        if len(table) != len(mesh.positions) or not ((index == cp) | (index < 0)).all():
+            return False
+    return True
 
 
 def material_table(mesh, output: str) -> list:

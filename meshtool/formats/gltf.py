@@ -48,7 +48,9 @@ class _Buffer:
         self.parts: list[bytes] = []
         self.length = 0
 
-    def view(self, data: bytes, target: int | None = None) -> int:
+    def view(self, data, target: int | None = None) -> int:
+        """Append `data` (bytes, or a C-contiguous array: joined once, never copied here)."""
+        data = memoryview(data).cast("B")
         pad = (-self.length) % 4
         if pad:
             self.parts.append(b"\0" * pad)
@@ -63,7 +65,7 @@ class _Buffer:
 
     def accessor(self, array: np.ndarray, kind: str, target: int, bounds: bool = False) -> int:
         ctype = {np.float32: FLOAT, np.uint16: UINT16, np.uint32: UINT32}[array.dtype.type]
-        acc = {"bufferView": self.view(np.ascontiguousarray(array).tobytes(), target),
+        acc = {"bufferView": self.view(np.ascontiguousarray(array), target),
                "componentType": ctype, "count": len(array), "type": kind}
         if bounds:
             acc["min"] = array.min(axis=0).tolist()
@@ -74,12 +76,14 @@ class _Buffer:
 
 def _primitive_ids(mesh) -> tuple[np.ndarray, np.ndarray]:
     """(node key (F,), primitive id (F,)): faces by object (or group), then by (group, material)."""
-    if (mesh.face_object >= 0).any():
+    if mesh.n_faces and mesh.face_object.max() >= 0:
         node = mesh.face_object.astype(np.int64)
-    elif (mesh.face_group >= 0).any():
+    elif mesh.n_faces and mesh.face_group.max() >= 0:
         node = mesh.face_group.astype(np.int64)
     else:
         node = np.zeros(mesh.n_faces, np.int64)
+    if all(len(a) and a.min() == a.max() for a in (node, mesh.face_group, mesh.face_material)):
+        return node, np.zeros(mesh.n_faces, np.int64)      # one primitive: no keys to sort
     g, m = mesh.face_group.astype(np.int64) + 1, mesh.face_material.astype(np.int64) + 1
     key = ((node + 1) * (len(mesh.group_names) + 1) + g) * (len(mesh.material_names) + 1) + m
     if len(key) and key.min() == key.max():
@@ -93,8 +97,8 @@ def _local_vertices(tri: np.ndarray, prim: np.ndarray, n_vertices: int):
     if n_prim <= 1:
         used = np.zeros(n_vertices, bool)
         used[tri.reshape(-1)] = True
-        if used.all():
-            return None, np.arange(n_vertices), tri, np.array([0, len(tri)]), np.array([0, n_vertices])
+        if used.all():   # rows None: every vertex, in order
+            return None, None, tri, np.array([0, len(tri)]), np.array([0, n_vertices])
         remap = np.cumsum(used) - 1
         return None, np.flatnonzero(used), remap[tri], np.array([0, len(tri)]), np.array([0, used.sum()])
     order = np.argsort(prim, kind="stable")
@@ -109,7 +113,7 @@ def _local_vertices(tri: np.ndarray, prim: np.ndarray, n_vertices: int):
 
 
 def _normals32(normals: np.ndarray) -> np.ndarray:
-    length = np.linalg.norm(normals, axis=1)
+    length = np.sqrt(np.einsum("ij,ij->i", normals, normals))
     bad = ~(np.abs(length - 1) <= 1e-3)
     if bad.any():
         zero = ~(length > 0)
@@ -121,23 +125,29 @@ def _normals32(normals: np.ndarray) -> np.ndarray:
     return normals.astype(np.float32)
 
 
-def _attributes(buf: _Buffer, mesh, rows: np.ndarray, corners_t, corners_n, dropped: dict) -> dict:
-    attrs = {"POSITION": buf.accessor(mesh.positions[rows].astype(np.float32), "VEC3", ARRAY_BUFFER,
+def _take(table: np.ndarray, rows) -> np.ndarray:
+    """table[rows] (rows None: the whole table, not copied)."""
+    return table if rows is None else table[rows]
+
+
+def _attributes(buf: _Buffer, mesh, rows, corners_t, corners_n, dropped: dict) -> dict:
+    attrs = {"POSITION": buf.accessor(_take(mesh.positions, rows).astype(np.float32), "VEC3", ARRAY_BUFFER,
                                       bounds=True)}
     if corners_n is not None:
-        if (corners_n >= 0).all():
-            attrs["NORMAL"] = buf.accessor(_normals32(mesh.normals[rows]), "VEC3", ARRAY_BUFFER)
+        if corners_n.min() >= 0:
+            attrs["NORMAL"] = buf.accessor(_normals32(_take(mesh.normals, rows)), "VEC3", ARRAY_BUFFER)
         elif (corners_n >= 0).any():
             dropped["normal"] += int((corners_n >= 0).sum())
     if corners_t is not None:
-        if (corners_t >= 0).all():
-            uv = mesh.texcoords[rows, :2].copy()
-            uv[:, 1] = 1.0 - uv[:, 1]
-            attrs["TEXCOORD_0"] = buf.accessor(uv.astype(np.float32), "VEC2", ARRAY_BUFFER)
+        if corners_t.min() >= 0:
+            uv = np.empty((len(corners_rows := _take(mesh.texcoords, rows)), 2), np.float32)
+            uv[:, 0] = corners_rows[:, 0]
+            np.subtract(1.0, corners_rows[:, 1], out=uv[:, 1], casting="unsafe")
+            attrs["TEXCOORD_0"] = buf.accessor(uv, "VEC2", ARRAY_BUFFER)
         elif (corners_t >= 0).any():
             dropped["texcoord"] += int((corners_t >= 0).sum())
     if mesh.colors is not None:
-        attrs["COLOR_0"] = buf.accessor(np.clip(mesh.colors[rows], 0, 1).astype(np.float32), "VEC3",
+        attrs["COLOR_0"] = buf.accessor(np.clip(_take(mesh.colors, rows), 0, 1).astype(np.float32), "VEC3",
                                         ARRAY_BUFFER)
     return attrs
 
@@ -180,9 +190,9 @@ def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> byt
     tri = mesh.triangles()
     node_key, prim = _primitive_ids(mesh)
     order, rows, local, fstart, vstart = _local_vertices(tri, prim, len(mesh.positions))
-    faces = np.arange(mesh.n_faces) if order is None else order
-    has_t = len(mesh.texcoords) > 0 and (mesh.corner_texcoord >= 0).any()
-    has_n = len(mesh.normals) > 0 and (mesh.corner_normal >= 0).any()
+    faces = slice(None) if order is None else order
+    has_t = len(mesh.texcoords) > 0 and mesh.n_corners > 0 and mesh.corner_texcoord.max() >= 0
+    has_n = len(mesh.normals) > 0 and mesh.n_corners > 0 and mesh.corner_normal.max() >= 0
     ct = mesh.corner_texcoord.reshape(-1, 3) if has_t else None
     cn = mesh.corner_normal.reshape(-1, 3) if has_n else None
     by_object = (mesh.face_object >= 0).any()
@@ -190,10 +200,10 @@ def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> byt
     dropped = {"texcoord": 0, "normal": 0}
     mesh_of_node: dict[int, int] = {}
     for p in range(len(fstart) - 1):
-        fs = faces[fstart[p]:fstart[p + 1]]
-        if not len(fs):
+        fs = slice(fstart[p], fstart[p + 1]) if order is None else faces[fstart[p]:fstart[p + 1]]
+        if fstart[p] == fstart[p + 1]:
             continue
-        f0 = fs[0]
+        f0 = int(fstart[p]) if order is None else fs[0]
         key = int(node_key[f0])
         if key not in mesh_of_node:
             name = names[key] if key >= 0 and (by_object or (mesh.face_group >= 0).any()) else None
@@ -203,11 +213,11 @@ def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> byt
                     "extras": {"object": name if by_object else None}}
             doc["scenes"][0]["nodes"].append(len(doc["nodes"]))
             doc["nodes"].append(node)
-        vr = rows[vstart[p]:vstart[p + 1]]
+        vr = None if rows is None else rows[vstart[p]:vstart[p + 1]]
         attrs = _attributes(buf, mesh, vr, None if ct is None else ct[fs], None if cn is None else cn[fs],
                             dropped)
         idx = local[fstart[p]:fstart[p + 1]]
-        idx = idx.astype(np.uint16 if len(vr) < 65535 else np.uint32).reshape(-1)
+        idx = idx.astype(np.uint16 if vstart[p + 1] - vstart[p] < 65535 else np.uint32).reshape(-1)
         primitive = {"attributes": attrs, "indices": buf.accessor(idx, "SCALAR", ELEMENT_ARRAY_BUFFER),
                      "mode": 4}
         g, m = int(mesh.face_group[f0]), int(mesh.face_material[f0])
@@ -243,25 +253,26 @@ def _default_material(doc: dict, mesh) -> int:
 
 
 def _container(doc: dict, buf: _Buffer, binary: bool) -> bytes:
-    blob = b"".join(buf.parts)
+    """The GLB (header, JSON chunk, BIN chunk) or the .gltf JSON, joined once."""
     for key in ("accessors", "bufferViews", "meshes", "nodes"):
         if not doc[key]:
             del doc[key]
     if not doc.get("nodes"):
         doc["scenes"][0].pop("nodes")
-    if not blob:
+    if not buf.length:
         del doc["buffers"]
     elif binary:
-        doc["buffers"] = [{"byteLength": len(blob)}]
+        doc["buffers"] = [{"byteLength": buf.length}]
     else:
-        doc["buffers"] = [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
-                           + base64.b64encode(blob).decode("ascii")}]
+        doc["buffers"] = [{"byteLength": buf.length, "uri": "data:application/octet-stream;base64,"
+                           + base64.b64encode(b"".join(buf.parts)).decode("ascii")}]
     text = json.dumps(doc, separators=(",", ":")).encode("utf-8")
     if not binary:
         return text + b"\n"
     text += b" " * ((-len(text)) % 4)
-    blob += b"\0" * ((-len(blob)) % 4)
-    chunks = struct.pack("<II", len(text), CHUNK_JSON) + text
-    if blob:
-        chunks += struct.pack("<II", len(blob), CHUNK_BIN) + blob
-    return struct.pack("<III", GLB_MAGIC, 2, 12 + len(chunks)) + chunks
+    pad = b"\0" * ((-buf.length) % 4)
+    parts = [struct.pack("<II", len(text), CHUNK_JSON), text]
+    if buf.length:
+        parts += [struct.pack("<II", buf.length + len(pad), CHUNK_BIN), *buf.parts, pad]
+    total = 12 + sum(len(p) for p in parts)
+    return b"".join([struct.pack("<III", GLB_MAGIC, 2, total), *parts])

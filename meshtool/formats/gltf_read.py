@@ -53,8 +53,9 @@ class _Doc:
             self.fail(f"{what}: {key} must be an integer >= 0, not {value!r}")
         return value
 
-    def accessor(self, index, what: str) -> np.ndarray:
-        """float64 or integer (count, width) array of accessor `index`, bounds-checked."""
+    def accessor(self, index, what: str, dtype=None) -> np.ndarray:
+        """(count, width) array of accessor `index` (as `dtype`; default its own type, normalized
+        integers as float64), bounds-checked, a copy (never a view of the file's bytes)."""
         acc = self.item("accessors", index, what)
         what = f"accessor {index} ({what})"
         ctype = COMPONENTS.get(acc.get("componentType"))
@@ -79,10 +80,9 @@ class _Doc:
                       f"({len(data)} bytes)")
         arr = np.ndarray((count, width), ctype, data, offset, (stride, item)) if count else \
             np.zeros((0, width), ctype)
-        arr = arr.copy()
-        if acc.get("normalized"):
-            arr = np.maximum(arr / NORMALIZE.get(ctype, 1.0), -1.0)
-        return arr
+        if acc.get("normalized") and ctype in NORMALIZE:
+            return np.maximum(arr / NORMALIZE[ctype], -1.0)
+        return arr.astype(dtype or ctype)
 
     def _view_bytes(self, view: dict, index) -> memoryview:
         what = f"bufferView {index}"
@@ -117,7 +117,7 @@ def _parse_container(data: bytes, source: str) -> tuple[dict, bytes | None]:
         if pos + 8 + size > length:
             raise InputError(f"byte {pos}: GLB chunk of {size} bytes past the end of the file "
                              f"({length} bytes)", source)
-        body = data[pos + 8:pos + 8 + size]
+        body = memoryview(data)[pos + 8:pos + 8 + size]
         if doc is None:
             if kind != 0x4E4F534A:
                 raise InputError(f"byte {pos}: the first GLB chunk is not JSON", source)
@@ -132,7 +132,7 @@ def _parse_container(data: bytes, source: str) -> tuple[dict, bytes | None]:
 
 def _json(text: bytes, source: str, base: int) -> dict:
     try:
-        doc = json.loads(text.decode("utf-8"))
+        doc = json.loads(bytes(text).decode("utf-8"))
     except UnicodeDecodeError as exc:
         raise InputError(f"byte {base + exc.start}: JSON is not UTF-8 text", source) from None
     except json.JSONDecodeError as exc:
@@ -229,7 +229,7 @@ def _walk(d: _Doc):
 
 def _triangles(d: _Doc, prim: dict, n: int, what: str) -> np.ndarray | None:
     mode = prim.get("mode", 4)
-    idx = (d.accessor(prim["indices"], what + " indices")[:, 0].astype(np.int64) if "indices" in prim
+    idx = (d.accessor(prim["indices"], what + " indices", np.int64)[:, 0] if "indices" in prim
            else np.arange(n, dtype=np.int64))
     if len(idx) and (idx.min() < 0 or idx.max() >= n):
         d.fail(f"{what}: index {int(idx.max())} out of range ({n} vertices)")
@@ -254,7 +254,7 @@ def _name(value, default: str) -> str:
 
 
 def read(data: bytes, source: str, path: str | None = None) -> Mesh:
-    doc, binary = _parse_container(bytes(data), source)
+    doc, binary = _parse_container(data, source)
     version = doc.get("asset", {}).get("version") if isinstance(doc.get("asset"), dict) else None
     if not isinstance(version, str) or not version.startswith("2."):
         raise InputError(f"glTF: asset.version {version!r} (only 2.x is read)", source)
@@ -305,7 +305,7 @@ def _primitive(d: _Doc, prim: dict, what: str, world: np.ndarray, parts: dict, o
     attrs = prim["attributes"]
     if "POSITION" not in attrs:
         d.fail(f"{what}: no POSITION")
-    p = d.accessor(attrs["POSITION"], what + " POSITION").astype(np.float64)
+    p = d.accessor(attrs["POSITION"], what + " POSITION", np.float64)
     if p.shape[1] != 3:
         d.fail(f"{what}: POSITION is not VEC3")
     tri = _triangles(d, prim, len(p), what)
@@ -317,12 +317,12 @@ def _primitive(d: _Doc, prim: dict, what: str, world: np.ndarray, parts: dict, o
         if np.linalg.det(lin) < 0:
             tri = tri[:, ::-1]
     parts["p"].append(p)
-    parts["tri"].append(tri + offset)
+    parts["tri"].append(tri + offset if offset else tri)
     for key, name, width in (("n", "NORMAL", 3), ("t", "TEXCOORD_0", 2), ("c", "COLOR_0", 3)):
         if name not in attrs:
             parts[key].append(None)
             continue
-        a = d.accessor(attrs[name], f"{what} {name}").astype(np.float64)
+        a = d.accessor(attrs[name], f"{what} {name}", np.float64)
         if len(a) != len(p) or a.shape[1] < width:
             d.fail(f"{what}: {name} has {len(a)} x {a.shape[1]} values for {len(p)} vertices")
         a = a[:, :width]
@@ -335,34 +335,44 @@ def _primitive(d: _Doc, prim: dict, what: str, world: np.ndarray, parts: dict, o
     return len(p)
 
 
+def _join(parts: list):
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
 def _column(parts: list, sizes: list, width: int):
-    """Concatenated attribute rows and per-vertex 'has it' flags (missing parts: zero rows)."""
+    """Concatenated attribute rows and per-vertex 'has it' flags (None: every vertex has one;
+    missing parts are zero rows)."""
     if all(x is None for x in parts):
-        return np.zeros((0, width)), None
+        return None, None
+    if all(x is not None for x in parts):
+        return _join(parts), None
     rows = [np.zeros((n, width)) if x is None else x for x, n in zip(parts, sizes, strict=True)]
     has = np.concatenate([np.full(n, x is not None) for x, n in zip(parts, sizes, strict=True)])
     return np.concatenate(rows), has
 
 
 def _assemble(parts, objects, groups, material_names) -> Mesh:
+    """The Mesh of the primitives read. When every vertex has a texcoord (normal), the corner
+    arrays are one array shared by position, texcoord and normal (single-indexed: equal by
+    definition; meshtool never changes a Mesh's arrays in place)."""
     sizes = [len(p) for p in parts["p"]]
-    positions = np.concatenate(parts["p"]) if sizes else np.zeros((0, 3))
-    tri = np.concatenate(parts["tri"]) if sizes else np.zeros((0, 3), np.int64)
-    corners = tri.reshape(-1)
-    mesh = Mesh.from_triangles(positions, tri)
+    if not sizes:
+        return Mesh(material_names=material_names)
+    corners = _join(parts["tri"]).reshape(-1)
+    nf = len(corners) // 3
+    mesh = Mesh(positions=_join(parts["p"]), face_start=np.arange(0, 3 * nf + 1, 3, dtype=np.int64),
+                corner_position=corners, corner_texcoord=np.full(len(corners), -1, np.int64),
+                corner_normal=np.full(len(corners), -1, np.int64), face_smoothing=np.zeros(nf, np.int32),
+                face_object=_join(parts["obj"]), face_group=_join(parts["grp"]),
+                face_material=_join(parts["mat"]), object_names=objects, group_names=groups,
+                material_names=material_names)
     for key, attr, width in (("t", "texcoord", 2), ("n", "normal", 3)):
         rows, has = _column(parts[key], sizes, width)
-        if has is not None:
+        if rows is not None:
             setattr(mesh, attr + "s", rows)
-            setattr(mesh, "corner_" + attr, np.where(has[corners], corners, -1))
-    colors, has_c = _column(parts["c"], sizes, 3)
-    if has_c is not None:
-        mesh.colors = colors
-    if sizes:
-        mesh.face_object = np.concatenate(parts["obj"])
-        mesh.face_group = np.concatenate(parts["grp"])
-        mesh.face_material = np.concatenate(parts["mat"])
-    mesh.object_names, mesh.group_names, mesh.material_names = objects, groups, material_names
+            setattr(mesh, "corner_" + attr, corners if has is None else np.where(has[corners], corners, -1))
+    colors, _ = _column(parts["c"], sizes, 3)
+    mesh.colors = colors
     return mesh
 
 
