@@ -59,8 +59,11 @@ def input_argument(multiple: bool = False):
         argument = click.argument("input", type=path, default="-", required=False)
 
     def decorate(f):
-        f = click.option("--weld", is_flag=True, expose_value=False, callback=_set_meta,
-                         help="Merge exactly equal positions after reading (an STL's triangle soup).")(f)
+        # a command with its own --weld (convert: the same op, with tolerances) keeps it
+        if not any("--weld" in p.opts for p in getattr(f, "__click_params__", [])):
+            f = click.option("--weld", is_flag=True, expose_value=False, callback=_set_meta,
+                             help="Merge exactly equal positions after reading (an STL's triangle "
+                                  "soup).")(f)
         f = click.option("--from", "from_format", type=click.Choice(READ_FORMATS), default=None,
                          expose_value=False, callback=_set_meta,
                          help="Input format (default: by extension; OBJ otherwise and on stdin).")(f)

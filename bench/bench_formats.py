@@ -1,0 +1,102 @@
+"""GLB, binary PLY and binary STL write/read of the ~1M-triangle mesh: meshtool against trimesh's
+export/load and pyvista's (VTK's) save/read of the same mesh, in one run.
+
+Targets (issue 17): GLB write and read >= 5x faster than trimesh; binary PLY and STL read and write
+>= 3x faster than trimesh and >= 1x pyvista/VTK. The machine is shared, so each operation runs once
+per round for ROUNDS rounds and every row gives the median wall and CPU seconds (process CPU time:
+all of these run on one thread, so load on other cores does not inflate it); the ratios (theirs /
+ours, > 1 = meshtool faster) are by CPU time, median and range over the rounds.
+
+meshtool writes through cli.common.write_mesh (as `meshtool convert -o x.glb` does: loss check,
+layout, format, atomic write) and reads through cli.common.read_mesh. Two sources for its writes:
+the mesh as read from the OBJ (multi-indexed: the write includes ops.index's single-index
+conversion, which trimesh did when it loaded the OBJ) and the same mesh single-indexed (read back
+from the GLB: as trimesh and VTK hold it, so the write only formats). trimesh and pyvista get that
+single-indexed mesh (positions, triangles, normals, texcoords).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+import warnings
+
+import numpy as np
+
+from .common import big_mesh, out_path
+
+ROUNDS = 3
+
+
+def _timed(fn):
+    c, t = time.process_time(), time.perf_counter()
+    fn()
+    return time.perf_counter() - t, time.process_time() - c
+
+
+def _libraries(single):
+    import pyvista as pv
+    import trimesh
+
+    tri = single.triangles()
+    tm = trimesh.Trimesh(single.positions, tri, vertex_normals=single.normals,
+                         visual=trimesh.visual.TextureVisuals(uv=single.texcoords), process=False)
+    pd = pv.PolyData(single.positions, np.column_stack([np.full(len(tri), 3), tri]).ravel())
+    pd.point_data["Normals"] = single.normals.astype(np.float32)
+    pd.active_texture_coordinates = single.texcoords.astype(np.float32)  # VTK's PLY writer: float only
+    return trimesh, pv, tm, pd
+
+
+def _operations(obj_mesh, single, libs):
+    from meshtool.cli.common import read_mesh, write_mesh
+
+    trimesh, pv, tm, pd = libs
+    ops = {}
+    for ext in ("glb", "ply", "stl"):
+        ours, theirs = str(out_path(f"formats.{ext}")), str(out_path(f"formats_trimesh.{ext}"))
+        vtk = str(out_path(f"formats_vtk.{ext}"))
+        if ext == "glb":
+            ops["glb write, from the OBJ mesh (meshtool incl. single-indexing)"] = (
+                lambda o=ours: write_mesh(obj_mesh, o), lambda t=theirs: tm.export(t), None)
+        ops[f"{ext} write"] = (lambda o=ours: write_mesh(single, o), lambda t=theirs: tm.export(t),
+                               None if ext == "glb" else (lambda v=vtk: pd.save(v, binary=True)))
+        ops[f"{ext} read"] = (lambda o=ours: read_mesh(o),
+                              lambda t=theirs: trimesh.load(t, process=False, force="mesh"),
+                              None if ext == "glb" else (lambda v=vtk: pv.read(v)))
+    return ops
+
+
+def run(report):
+    from meshtool.cli.common import read_mesh, write_mesh
+
+    obj_mesh = big_mesh()
+    glb = str(out_path("formats.glb"))
+    write_mesh(obj_mesh, glb)
+    single = read_mesh(glb)
+    report.line(f"mesh: {single.n_faces} triangles, {len(single.positions)} single-indexed vertices "
+                f"(OBJ: {len(obj_mesh.positions)} positions, {len(obj_mesh.texcoords)} texcoords, "
+                f"{len(obj_mesh.normals)} normals)")
+    ops = _operations(obj_mesh, single, _libraries(single))
+    times = {name: [[], [], []] for name in ops}     # per library: [(wall, cpu), ...]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")           # STL: the loss listing
+        for _ in range(ROUNDS):
+            for name, fns in ops.items():
+                for k, fn in enumerate(fns):
+                    if fn is not None:
+                        times[name][k].append(_timed(fn))
+    for name, (ours, tm, vtk) in times.items():
+        for who, runs in (("meshtool", ours), ("trimesh", tm), ("pyvista/VTK", vtk)):
+            if runs:
+                wall = statistics.median(w for w, _ in runs)
+                cpu = statistics.median(c for _, c in runs)
+                report.row(f"{name}: {who}", wall, f"CPU {cpu:.3f} s (median of {len(runs)})")
+        glb = name.startswith("glb")
+        for who, runs, target in (("trimesh", tm, ">= 5" if glb else ">= 3"), ("pyvista/VTK", vtk, ">= 1")):
+            if not runs:
+                continue
+            ratios = sorted(c / max(o[1], 1e-9) for (_, c), o in zip(runs, ours, strict=True))
+            walls = sorted(w / max(o[0], 1e-9) for (w, _), o in zip(runs, ours, strict=True))
+            report.ratio(f"{name}: {who} CPU / meshtool CPU", statistics.median(ratios), 1.0, target)
+            report.line(f"    range {ratios[0]:.2f} .. {ratios[-1]:.2f} (CPU); wall ratio median "
+                        f"{statistics.median(walls):.2f}, range {walls[0]:.2f} .. {walls[-1]:.2f}")
