@@ -277,3 +277,40 @@ def test_bad_text_files_name_the_line(tmp_path):
         code, _, err = run_meshtool("info", path)
         assert code == 3, (name, err)
         assert message in err, (name, err)
+
+
+def _png_1x1() -> bytes:
+    import zlib
+
+    def chunk(kind, body):
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 1, 1, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(b"\0\xff\0\0")) + chunk(b"IEND", b""))
+
+
+@pytest.mark.parametrize("name", ["glb", "gltf"])
+def test_gltf_materials_base_colour_and_embedded_texture(tmp_path, name):
+    png = tmp_path / "red.png"
+    png.write_bytes(_png_1x1())
+    mesh = convert(triangulate(_obj("mixed.obj")), index="single", compact=True)
+    assert mesh.material_names == ["blue", "green"]
+    materials = [{"base_color": (0.0, 0.0, 1.0, 1.0), "texture": str(png)}, None]
+    data = formats.write(name, mesh, materials=materials, embed=True)
+    doc = json.loads(data[20:20 + struct.unpack_from("<I", data, 12)[0]] if name == "glb" else data)
+    blue, green, untextured = doc["materials"]   # blue without its texture: faces with no texcoords
+    assert untextured["extras"] == {"meshtool": "untextured", "material": 0}
+    assert "baseColorTexture" not in untextured["pbrMetallicRoughness"]
+    assert blue["pbrMetallicRoughness"]["baseColorFactor"] == [0.0, 0.0, 1.0, 1.0]
+    assert green["pbrMetallicRoughness"]["baseColorFactor"] == [0.8, 0.8, 0.8, 1.0]
+    image = doc["images"][blue["pbrMetallicRoughness"]["baseColorTexture"]["index"]]
+    if name == "glb":
+        assert image["mimeType"] == "image/png" and "bufferView" in image
+    else:
+        assert image["uri"].startswith("data:image/png;base64,")
+    path = tmp_path / f"m.{name}"
+    path.write_bytes(data)
+    issues = _validate(path)
+    assert issues["numErrors"] == 0, issues["messages"]
+    back = formats.read(name, data, str(path))
+    assert back.material_names == ["blue", "green"]

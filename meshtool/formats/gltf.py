@@ -199,6 +199,10 @@ def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> byt
     names = mesh.object_names if by_object else mesh.group_names
     dropped = {"texcoord": 0, "normal": 0}
     mesh_of_node: dict[int, int] = {}
+    if mesh.material_names:
+        materials = list(materials or [])
+        doc["materials"] = [_material(materials[i] if i < len(materials) else None, name, buf, doc,
+                                      binary, embed) for i, name in enumerate(mesh.material_names)]
     for p in range(len(fstart) - 1):
         fs = slice(fstart[p], fstart[p + 1]) if order is None else faces[fstart[p]:fstart[p + 1]]
         if fstart[p] == fstart[p + 1]:
@@ -223,7 +227,8 @@ def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> byt
         g, m = int(mesh.face_group[f0]), int(mesh.face_material[f0])
         primitive["extras"] = {"group": mesh.group_names[g] if g >= 0 else None}
         if m >= 0:
-            primitive["material"] = m
+            textured = "baseColorTexture" in doc["materials"][m]["pbrMetallicRoughness"]
+            primitive["material"] = m if "TEXCOORD_0" in attrs or not textured else _untextured(doc, m)
         elif "TEXCOORD_0" in attrs:   # readers (trimesh) keep texcoords only with a material
             primitive["material"] = _default_material(doc, mesh)
         doc["meshes"][mesh_of_node[key]]["primitives"].append(primitive)
@@ -231,20 +236,28 @@ def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> byt
         if n:
             warn(f"glTF: {n} {what}(s) of corners in primitives where other corners have none: "
                  f"left out (a primitive's attribute covers all its vertices or none)")
-    if mesh.material_names:
-        materials = list(materials or [])
-        named = [_material(materials[i] if i < len(materials) else None, name, buf, doc, binary, embed)
-                 for i, name in enumerate(mesh.material_names)]
-        doc["materials"] = named + doc.get("materials", [])[len(mesh.material_names):]
     return _container(doc, buf, binary)
+
+
+def _untextured(doc: dict, m: int) -> int:
+    """Material m without its texture, for a primitive that has no texcoords (glTF requires
+    TEXCOORD_0 with a texture); its extras name m, so meshtool reads it back as m."""
+    mats = doc["materials"]
+    for i, mat in enumerate(mats):
+        if mat.get("extras", {}).get("meshtool") == "untextured" and mat["extras"]["material"] == m:
+            return i
+    pbr = {k: v for k, v in mats[m]["pbrMetallicRoughness"].items() if k != "baseColorTexture"}
+    mats.append({"name": mats[m]["name"], "pbrMetallicRoughness": pbr,
+                 "extras": {"meshtool": "untextured", "material": m}})
+    return len(mats) - 1
 
 
 def _default_material(doc: dict, mesh) -> int:
     """The index of the material of faces without one (made once, after the named ones; its
     extras mark it so meshtool's reader gives its faces no material)."""
-    mats = doc.setdefault("materials", [None] * len(mesh.material_names))
+    mats = doc.setdefault("materials", [])
     for i, m in enumerate(mats):
-        if m is not None and m.get("extras", {}).get("meshtool") == "default":
+        if m.get("extras", {}).get("meshtool") == "default":
             return i
     mats.append({"name": "default", "extras": {"meshtool": "default"},
                  "pbrMetallicRoughness": {"baseColorFactor": list(DEFAULT_BASE_COLOR), "metallicFactor": 0.0,

@@ -378,13 +378,20 @@ def _assemble(parts, objects, groups, material_names) -> Mesh:
 
 def _materials(doc: dict) -> tuple[list[str], list[int]]:
     """(material names, mesh material of each glTF material): meshtool's own default material
-    (extras {"meshtool": "default"}) stands for no material (-1)."""
+    (extras {"meshtool": "default"}) stands for no material (-1), its untextured copy of a
+    material (extras {"meshtool": "untextured", "material": m}) for material m."""
     mats = doc.get("materials", [])
+    mats = mats if isinstance(mats, list) else []
     names, index = [], []
-    for i, m in enumerate(mats if isinstance(mats, list) else []):
+    for i, m in enumerate(mats):
         extras = m.get("extras") if isinstance(m, dict) else None
-        if isinstance(extras, dict) and extras.get("meshtool") == "default":
+        marker = extras.get("meshtool") if isinstance(extras, dict) else None
+        if marker == "default":
             index.append(-1)
+            continue
+        of = extras.get("material") if marker == "untextured" else None
+        if isinstance(of, int) and not isinstance(of, bool) and 0 <= of < i and index[of] >= 0:
+            index.append(index[of])     # meshtool's copy of material `of` without its texture
             continue
         index.append(len(names))
         names.append(_name(m.get("name") if isinstance(m, dict) else None, f"material{i}"))

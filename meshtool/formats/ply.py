@@ -1,7 +1,7 @@
 """PLY (Stanford polygon file): read ASCII / binary little- and big-endian, write either.
 
     read(data, source, path=None) -> Mesh
-    write(mesh, binary=True) -> bytes   mesh in the single-index layout
+    write(mesh, binary=True) -> bytes-like   mesh in the single-index layout
 
 Read: element `vertex` (x y z; nx ny nz; texcoords as s t, u v, texture_u texture_v or
 texture_s texture_t; red green blue as 8-bit (/255) or float), element `face` (list
@@ -119,11 +119,11 @@ def _mesh(found: dict, source: str) -> Mesh:
     mesh.face_smoothing = np.zeros(nf, np.int32)
     normals = _vertex_columns(v, ("nx", "ny", "nz"), source)
     if normals is not None:
-        mesh.normals, mesh.corner_normal = normals, corner_position.copy()
+        mesh.normals, mesh.corner_normal = normals, corner_position   # shared: single-indexed
     for names in TEXCOORD_NAMES:
         uv = _vertex_columns(v, names, source)
         if uv is not None:
-            mesh.texcoords, mesh.corner_texcoord = uv, corner_position.copy()
+            mesh.texcoords, mesh.corner_texcoord = uv, corner_position
             break
     wedge = face.get("texcoord")
     if isinstance(wedge, ListRows) and np.array_equal(wedge.counts.astype(np.int64), 2 * counts):
@@ -158,40 +158,45 @@ def write(mesh, binary: bool = True) -> bytes:
              "end_header", ""]
     header = "\n".join(head).encode("ascii")
     if binary:
-        return header + _binary_body(columns, colors, mesh, count_type)
+        return _binary_body(header, columns, colors, mesh, count_type)
     return header + _text_body(columns, colors, mesh)
 
 
-def _binary_body(columns, colors, mesh, count_type) -> bytes:
+def _binary_body(header: bytes, columns, colors, mesh, count_type):
+    """header + vertex rows + face rows in one buffer, filled in place (no copy of the whole)."""
     fields = [(name, "<f8") for name, _ in columns]
     if colors is not None:
         fields += [("red", "u1"), ("green", "u1"), ("blue", "u1")]
-    vert = np.empty(len(mesh.positions), np.dtype(fields))
+    vdtype = np.dtype(fields)
+    count_dtype = "u1" if count_type == "uchar" else "<i4"
+    nv, nf, nc = len(mesh.positions), mesh.n_faces, mesh.n_corners
+    face_bytes = nf * np.dtype(count_dtype).itemsize + 4 * nc
+    out = np.empty(len(header) + nv * vdtype.itemsize + face_bytes, np.uint8)
+    out[:len(header)] = np.frombuffer(header, np.uint8)
+    vert = out[len(header):len(header) + nv * vdtype.itemsize].view(vdtype)
     for name, col in columns:
         vert[name] = col
     if colors is not None:
         vert["red"], vert["green"], vert["blue"] = colors.T
-    return vert.tobytes() + _list_bytes(mesh.face_start, mesh.corner_position, "u1" if count_type == "uchar"
-                                        else "<i4", "<i4")
+    _list_bytes(out[len(out) - face_bytes:], mesh.face_start, mesh.corner_position, count_dtype, "<i4")
+    return memoryview(out)
 
 
-def _list_bytes(start: np.ndarray, values: np.ndarray, count_dtype: str, value_dtype: str) -> bytes:
-    """Rows 'count v0 v1 ...' packed as bytes, for rows of any lengths, without a loop per row."""
+def _list_bytes(out: np.ndarray, start: np.ndarray, values: np.ndarray, count_dtype: str, value_dtype: str):
+    """Rows 'count v0 v1 ...' packed into the uint8 array `out`, rows of any lengths, no loop per row."""
     deg = np.diff(start)
     nf = len(deg)
     cs, vs = np.dtype(count_dtype).itemsize, np.dtype(value_dtype).itemsize
     if nf and deg.min() == deg.max():
-        rows = np.empty(nf, np.dtype([("n", count_dtype), ("v", value_dtype, (int(deg[0]),))]))
+        rows = out.view(np.dtype([("n", count_dtype), ("v", value_dtype, (int(deg[0]),))]))
         rows["n"] = deg[0]
         rows["v"] = values.reshape(nf, -1)
-        return rows.tobytes()
-    out = np.zeros(nf * cs + len(values) * vs, np.uint8)
+        return
     row_start = start[:-1] * vs + np.arange(nf) * cs
     out[row_start[:, None] + np.arange(cs)] = deg.astype(count_dtype).view(np.uint8).reshape(nf, cs)
     corner_face = np.repeat(np.arange(nf), deg)
     at = row_start[corner_face] + cs + (np.arange(len(values)) - start[corner_face]) * vs
     out[at[:, None] + np.arange(vs)] = values.astype(value_dtype).view(np.uint8).reshape(-1, vs)
-    return out.tobytes()
 
 
 def _text_body(columns, colors, mesh) -> bytes:

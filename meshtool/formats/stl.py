@@ -2,7 +2,7 @@
 
     read(data, source, path=None) -> Mesh    a triangle soup: 3 positions per facet, in file order
                                              (the CLI's --weld merges equal positions)
-    write(mesh, binary=True) -> bytes        a triangle mesh; float32 coordinates, the facet normal
+    write(mesh, binary=True) -> bytes-like   a triangle mesh; float32 coordinates, the facet normal
                                              computed from the triangle (unit, or 0 if degenerate)
 
 A file is binary when its length is exactly 84 + 50 * (the facet count at byte 80), or when it does
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.geometry import face_unit_normals
+from ..core.geometry import FaceGeometry
 from ..errors import InputError, warn
 from ..mesh import Mesh
 from .rows import Tokens
@@ -90,15 +90,18 @@ def _number(w: bytes) -> bool:
 
 
 def write(mesh, binary: bool = True) -> bytes:
-    tri = mesh.positions[mesh.triangles()]
-    normals = face_unit_normals(mesh) if mesh.n_faces else np.zeros((0, 3))
-    normals = np.nan_to_num(normals)
-    if binary:
-        rec = np.zeros(len(tri), RECORD)
+    tri = mesh.positions.astype(np.float32)[mesh.triangles()]      # rounded once, then gathered
+    geometry = FaceGeometry(mesh)
+    normals = np.column_stack([geometry.ux, geometry.uy, geometry.uz]) if mesh.n_faces else np.zeros((0, 3))
+    if binary:   # one buffer, filled in place: header, count, records (no copy of the whole)
+        out = np.empty(84 + 50 * len(tri), np.uint8)
+        out[:80] = np.frombuffer(b"meshtool binary STL".ljust(80, b" "), np.uint8)
+        out[80:84] = np.frombuffer(np.uint32(len(tri)).tobytes(), np.uint8)
+        rec = out[84:].view(RECORD)
         rec["normal"] = normals
         rec["vertices"] = tri
-        header = b"meshtool binary STL".ljust(80, b" ")
-        return header + np.uint32(len(tri)).tobytes() + rec.tobytes()
+        rec["attribute"] = 0
+        return memoryview(out)
     block = ("facet normal %.9g %.9g %.9g\n outer loop\n  vertex %.9g %.9g %.9g\n  vertex %.9g %.9g %.9g\n"
              "  vertex %.9g %.9g %.9g\n endloop\nendfacet\n")
     values = np.concatenate([normals, tri.reshape(-1, 9)], axis=1).astype(np.float32).astype(np.float64)
