@@ -12,7 +12,8 @@ layout, format, atomic write) and reads through cli.common.read_mesh. Two source
 the mesh as read from the OBJ (multi-indexed: the write includes ops.index's single-index
 conversion, which trimesh did when it loaded the OBJ) and the same mesh single-indexed (read back
 from the GLB: as trimesh and VTK hold it, so the write only formats). trimesh and pyvista get that
-single-indexed mesh (positions, triangles, normals, texcoords).
+single-indexed mesh (positions, triangles, normals, texcoords), as a fresh object for every timed
+call (building it is not timed).
 """
 
 from __future__ import annotations
@@ -47,22 +48,25 @@ def _libraries(single):
     return trimesh, pv, tm, pd
 
 
-def _operations(obj_mesh, single, libs):
+def _operations(obj_mesh, single):
+    """{name: (meshtool, trimesh, pyvista or None)}: each a function of a fresh library object
+    (trimesh caches face normals and more on its mesh: a second export of one object would time
+    the cache, not the export a command does once)."""
     from meshtool.cli.common import read_mesh, write_mesh
 
-    trimesh, pv, tm, pd = libs
     ops = {}
     for ext in ("glb", "ply", "stl"):
         ours, theirs = str(out_path(f"formats.{ext}")), str(out_path(f"formats_trimesh.{ext}"))
         vtk = str(out_path(f"formats_vtk.{ext}"))
         if ext == "glb":
             ops["glb write, from the OBJ mesh (meshtool incl. single-indexing)"] = (
-                lambda o=ours: write_mesh(obj_mesh, o), lambda t=theirs: tm.export(t), None)
-        ops[f"{ext} write"] = (lambda o=ours: write_mesh(single, o), lambda t=theirs: tm.export(t),
-                               None if ext == "glb" else (lambda v=vtk: pd.save(v, binary=True)))
-        ops[f"{ext} read"] = (lambda o=ours: read_mesh(o),
-                              lambda t=theirs: trimesh.load(t, process=False, force="mesh"),
-                              None if ext == "glb" else (lambda v=vtk: pv.read(v)))
+                lambda libs, o=ours: write_mesh(obj_mesh, o), lambda libs, t=theirs: libs[2].export(t), None)
+        ops[f"{ext} write"] = (lambda libs, o=ours: write_mesh(single, o),
+                               lambda libs, t=theirs: libs[2].export(t),
+                               None if ext == "glb" else (lambda libs, v=vtk: libs[3].save(v, binary=True)))
+        ops[f"{ext} read"] = (lambda libs, o=ours: read_mesh(o),
+                              lambda libs, t=theirs: libs[0].load(t, process=False, force="mesh"),
+                              None if ext == "glb" else (lambda libs, v=vtk: libs[1].read(v)))
     return ops
 
 
@@ -76,7 +80,7 @@ def run(report):
     report.line(f"mesh: {single.n_faces} triangles, {len(single.positions)} single-indexed vertices "
                 f"(OBJ: {len(obj_mesh.positions)} positions, {len(obj_mesh.texcoords)} texcoords, "
                 f"{len(obj_mesh.normals)} normals)")
-    ops = _operations(obj_mesh, single, _libraries(single))
+    ops = _operations(obj_mesh, single)
     times = {name: [[], [], []] for name in ops}     # per library: [(wall, cpu), ...]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")           # STL: the loss listing
@@ -84,7 +88,8 @@ def run(report):
             for name, fns in ops.items():
                 for k, fn in enumerate(fns):
                     if fn is not None:
-                        times[name][k].append(_timed(fn))
+                        libs = _libraries(single)      # fresh objects, not timed
+                        times[name][k].append(_timed(lambda fn=fn, libs=libs: fn(libs)))
     for name, (ours, tm, vtk) in times.items():
         for who, runs in (("meshtool", ours), ("trimesh", tm), ("pyvista/VTK", vtk)):
             if runs:

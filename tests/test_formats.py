@@ -314,3 +314,37 @@ def test_gltf_materials_base_colour_and_embedded_texture(tmp_path, name):
     assert issues["numErrors"] == 0, issues["messages"]
     back = formats.read(name, data, str(path))
     assert back.material_names == ["blue", "green"]
+
+
+def _json_paths(value, path=()):
+    yield path
+    if isinstance(value, dict):
+        for k, v in value.items():
+            yield from _json_paths(v, (*path, k))
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            yield from _json_paths(v, (*path, i))
+
+
+def test_any_json_value_in_any_place_is_read_or_an_input_error(tmp_path):
+    """Every field of a real .gltf replaced by values of every JSON type: a mesh or InputError."""
+    data = _write(_obj("mixed.obj"), tmp_path / "m.gltf").read_bytes()
+    doc = json.loads(data)
+    doc["buffers"][0]["uri"] = "data:application/octet-stream;base64,"  # the buffer: its own case
+    buffer = json.loads(data)["buffers"][0]["uri"]
+    replacements = [None, -1, 3, 2 ** 40, "x", [0], {}, True]
+    outcomes = {"read": 0, "InputError": 0}
+    for path in list(_json_paths(doc))[1:]:
+        for value in replacements:
+            bad = json.loads(json.dumps(doc))
+            bad["buffers"][0]["uri"] = buffer
+            target = bad
+            for key in path[:-1]:
+                target = target[key]
+            target[path[-1]] = value
+            try:
+                formats.read("gltf", json.dumps(bad).encode(), "t.gltf")
+                outcomes["read"] += 1
+            except InputError:
+                outcomes["InputError"] += 1
+    assert outcomes["read"] > 100 and outcomes["InputError"] > 100, outcomes

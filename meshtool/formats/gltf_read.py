@@ -58,8 +58,8 @@ class _Doc:
         integers as float64), bounds-checked, a copy (never a view of the file's bytes)."""
         acc = self.item("accessors", index, what)
         what = f"accessor {index} ({what})"
-        ctype = COMPONENTS.get(acc.get("componentType"))
-        width = WIDTHS.get(acc.get("type"))
+        ctype = _lookup(COMPONENTS, acc.get("componentType"))
+        width = _lookup(WIDTHS, acc.get("type"))
         if ctype is None or width is None:
             self.fail(f"{what}: componentType {acc.get('componentType')!r} / type {acc.get('type')!r}")
         if "sparse" in acc:
@@ -95,6 +95,18 @@ class _Doc:
             self.fail(f"{what}: bytes {start}..{start + length} past the end of buffer {buf_index} "
                       f"({len(data)} bytes)")
         return memoryview(data)[start:start + length]
+
+
+def _lookup(table: dict, key):
+    """table[key], or None for a key that is not there (or not even hashable: a JSON list)."""
+    return table.get(key) if isinstance(key, (int, str)) else None
+
+
+def _list(d: _Doc, obj: dict, key: str, what: str) -> list:
+    value = obj.get(key, [])
+    if not isinstance(value, list):
+        d.fail(f"{what}: {key} is not a list")
+    return value
 
 
 def _parse_container(data: bytes, source: str) -> tuple[dict, bytes | None]:
@@ -150,8 +162,8 @@ def _buffers(doc: dict, binary: bytes | None, source: str, path: str | None) -> 
         raise InputError("glTF: buffers is not a list", source)
     for i, b in enumerate(buffers):
         uri = b.get("uri") if isinstance(b, dict) else None
-        if not isinstance(b, dict):
-            raise InputError(f"glTF: buffer {i} is not an object", source)
+        if not isinstance(b, dict) or not isinstance(uri, (str, type(None))):
+            raise InputError(f"glTF: buffer {i} is not an object with a string uri", source)
         if uri is None:
             if i != 0 or binary is None:
                 raise InputError(f"glTF: buffer {i} has no uri and there is no GLB binary chunk", source)
@@ -187,7 +199,10 @@ def _external(uri: str, i: int, source: str, path: str | None) -> bytes:
 
 def _local_matrix(d: _Doc, node: dict, index: int) -> np.ndarray:
     if "matrix" in node:
-        m = np.asarray(node["matrix"], dtype=float) if isinstance(node["matrix"], list) else None
+        try:
+            m = np.asarray(node["matrix"], dtype=float) if isinstance(node["matrix"], list) else None
+        except (TypeError, ValueError):
+            m = None
         if m is None or m.shape != (16,) or not np.isfinite(m).all():
             d.fail(f"node {index}: matrix is not 16 finite numbers")
         return m.reshape(4, 4).T
@@ -209,11 +224,12 @@ def _local_matrix(d: _Doc, node: dict, index: int) -> np.ndarray:
 def _walk(d: _Doc):
     """(node index, world matrix) of every node with a mesh, in scene order."""
     doc = d.doc
-    nodes = doc.get("nodes", [])
-    if "scenes" in doc and doc["scenes"]:
-        roots = d.item("scenes", doc.get("scene", 0), "scene").get("nodes", [])
+    nodes = _list(d, doc, "nodes", "glTF")
+    if _list(d, doc, "scenes", "glTF"):
+        roots = _list(d, d.item("scenes", doc.get("scene", 0), "scene"), "nodes", "scene")
     else:
-        children = {c for n in nodes if isinstance(n, dict) for c in n.get("children", [])}
+        children = {c for n in nodes if isinstance(n, dict) for c in _list(d, n, "children", "node")
+                    if isinstance(c, int)}
         roots = [i for i in range(len(nodes)) if i not in children]
     stack = [(r, np.eye(4), 0) for r in reversed(roots)]
     while stack:
@@ -224,7 +240,7 @@ def _walk(d: _Doc):
         world = parent @ _local_matrix(d, node, i)
         if "mesh" in node:
             yield i, world
-        stack.extend((c, world, depth + 1) for c in reversed(node.get("children", [])))
+        stack.extend((c, world, depth + 1) for c in reversed(_list(d, node, "children", f"node {i}")))
 
 
 def _triangles(d: _Doc, prim: dict, n: int, what: str) -> np.ndarray | None:
@@ -258,8 +274,9 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
     version = doc.get("asset", {}).get("version") if isinstance(doc.get("asset"), dict) else None
     if not isinstance(version, str) or not version.startswith("2."):
         raise InputError(f"glTF: asset.version {version!r} (only 2.x is read)", source)
-    for ext in doc.get("extensionsRequired", []) or []:
-        if ext not in SUPPORTED_EXTENSIONS:
+    required = doc.get("extensionsRequired") or []
+    for ext in required if isinstance(required, list) else [required]:
+        if not isinstance(ext, str) or ext not in SUPPORTED_EXTENSIONS:
             raise InputError(f"glTF: requires extension {ext} (not supported)", source)
     d = _Doc(doc, _buffers(doc, binary, source, path), source)
     parts = {k: [] for k in ("p", "t", "n", "c", "tri", "obj", "grp", "mat")}

@@ -32,7 +32,17 @@ def _plural(n: int, word: str) -> str:
 
 
 def _used_names(index: np.ndarray) -> int:
-    return int(len(np.unique(index[index >= 0]))) if len(index) else 0
+    """How many distinct names (>= 0) `index` uses."""
+    if not len(index) or index.max() < 0:
+        return 0
+    if index.min() == index.max():
+        return 1
+    return int(np.count_nonzero(np.bincount(index[index >= 0])))
+
+
+def _any(index: np.ndarray) -> bool:
+    """Any entry >= 0 (a corner with a texcoord, ...)."""
+    return bool(len(index)) and index.max() >= 0
 
 
 def losses(mesh, name: str) -> list[str]:
@@ -41,12 +51,12 @@ def losses(mesh, name: str) -> list[str]:
         return []
     keeps = KEEPS[name]
     out = []
-    has_t = (mesh.corner_texcoord >= 0).any()
+    has_t = _any(mesh.corner_texcoord)
     if has_t and "texcoords" not in keeps:
         out.append(_plural(len(mesh.texcoords), "texcoord"))
     elif has_t and mesh.texcoords.shape[1] > 2 and (mesh.texcoords[:, 2:] != 0).any():
         out.append(_plural(len(mesh.texcoords), "texcoord w component"))
-    if (mesh.corner_normal >= 0).any() and "normals" not in keeps:
+    if _any(mesh.corner_normal) and "normals" not in keeps:
         out.append(_plural(len(mesh.normals), "normal"))
     if mesh.colors is not None and "colors" not in keeps:
         out.append(_plural(len(mesh.colors), "vertex colour"))
@@ -57,14 +67,14 @@ def losses(mesh, name: str) -> list[str]:
             n = _used_names(getattr(mesh, "face_" + word))
             if n:
                 out.append(_plural(n, word))
-    smoothing = mesh.face_smoothing[mesh.face_smoothing != 0]
-    if len(smoothing):
-        out.append(_plural(len(np.unique(smoothing)), "smoothing group"))
+    s = mesh.face_smoothing
+    if len(s) and (s.min() != 0 or s.max() != 0):
+        out.append(_plural(len(np.unique(s[s != 0])), "smoothing group"))
     if mesh.n_lines:
         out.append(_plural(mesh.n_lines, "line"))
     if mesh.n_points:
         out.append(_plural(mesh.n_points, "point"))
-    if "polygons" not in keeps:
+    if "polygons" not in keeps and not mesh.is_triangle_mesh():
         n = int((mesh.face_degrees() != 3).sum())
         if n:
             out.append(f"{_plural(n, 'polygon')} triangulated")
