@@ -335,7 +335,12 @@ def write_other_format(mesh, output: str, fmt: str) -> None:
 
             mesh = convert(mesh, index="single", compact=True)
         materials = material_table(mesh, output) if spec.module == "gltf" else None
-        write_bytes(formats.write(fmt, mesh, materials=materials, embed=bool(_meta("embed"))), output)
+        parts = formats.write_parts(fmt, mesh, materials=materials, embed=bool(_meta("embed")))
+        from ..output import open_output
+
+        with open_output(output) as fh:   # atomic as write_bytes; the parts are not joined first
+            for part in parts:
+                fh.write(part)
 
 
 def _single_indexed(mesh) -> bool:

@@ -4,6 +4,7 @@
     format_for_path(path)   the format a file name asks for ('obj' when no other extension matches)
     read(name, data, source, path=None) -> Mesh
     write(name, mesh, materials=None, embed=False) -> bytes   (mesh prepared as Format.layout says)
+    write_parts(...) -> list       the same bytes as parts, not joined (what the CLI writes)
     losses(mesh, name) -> list[str]   what the format cannot hold ("2930 texcoords", "4 groups")
 
 The readers build the corner-attribute Mesh; every read is bounds-checked and a bad file raises
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 
 from .loss import losses
 
-__all__ = ["FORMATS", "Format", "format_for_path", "losses", "read", "write"]
+__all__ = ["FORMATS", "Format", "format_for_path", "losses", "read", "write", "write_parts"]
 
 
 @dataclass(frozen=True)
@@ -77,9 +78,14 @@ def read(name: str, data: bytes, source: str, path: str | None = None):
 def write(name: str, mesh, materials=None, embed: bool = False) -> bytes:
     """The file's bytes. materials: for glTF, one dict per mesh.material_names entry
     ({"base_color": (r, g, b, a), "texture": path | None}); embed: images into the GLB."""
+    return b"".join(write_parts(name, mesh, materials, embed))
+
+
+def write_parts(name: str, mesh, materials=None, embed: bool = False) -> list:
+    """write()'s bytes as bytes-like parts to write in order (no copy joins them)."""
     mod = _module(name)
     if mod.__name__.endswith("gltf"):
-        return mod.write(mesh, binary=(name == "glb"), materials=materials, embed=embed)
+        return mod.write_parts(mesh, binary=(name == "glb"), materials=materials, embed=embed)
     if name.endswith("-ascii"):
-        return mod.write(mesh, binary=False)
-    return mod.write(mesh, binary=(name != "off"))
+        return [mod.write(mesh, binary=False)]
+    return [mod.write(mesh, binary=(name != "off"))]

@@ -1,6 +1,7 @@
 """glTF 2.0: write (.glb binary / .gltf JSON with data: URIs) and read (both, external buffers too).
 
     write(mesh, binary=True, materials=None, embed=False) -> bytes
+    write_parts(...) -> list of bytes-like: the same bytes in order, not joined (the CLI writes them)
         mesh         a triangle Mesh in the single-index layout (ops.index "single": every corner
                      uses one index for position, texcoord and normal)
         materials    one dict (or None) per mesh.material_names entry: {"base_color": (r, g, b, a),
@@ -185,6 +186,12 @@ def _image(path: str, buf: _Buffer, binary: bool, embed: bool) -> dict:
 
 def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> bytes:
     """The glTF file of a triangle mesh in the single-index layout (see the module docstring)."""
+    return b"".join(write_parts(mesh, binary, materials, embed))
+
+
+def write_parts(mesh, binary: bool = True, materials=None, embed: bool = False) -> list:
+    """write()'s bytes as a list of bytes-like parts (the arrays' own memory), to write in order
+    without joining them into one copy."""
     doc = {"asset": {"version": "2.0", "generator": "meshtool"}, "scene": 0, "scenes": [{"nodes": []}],
            "nodes": [], "meshes": [], "accessors": [], "bufferViews": [], "buffers": []}
     buf = _Buffer(doc)
@@ -266,8 +273,8 @@ def _default_material(doc: dict, mesh) -> int:
     return len(mats) - 1
 
 
-def _container(doc: dict, buf: _Buffer, binary: bool) -> bytes:
-    """The GLB (header, JSON chunk, BIN chunk) or the .gltf JSON, joined once."""
+def _container(doc: dict, buf: _Buffer, binary: bool) -> list:
+    """The GLB (header, JSON chunk, BIN chunk) or the .gltf JSON, as parts to write in order."""
     for key in ("accessors", "bufferViews", "meshes", "nodes"):
         if not doc[key]:
             del doc[key]
@@ -282,11 +289,11 @@ def _container(doc: dict, buf: _Buffer, binary: bool) -> bytes:
                            + base64.b64encode(b"".join(buf.parts)).decode("ascii")}]
     text = json.dumps(doc, separators=(",", ":")).encode("utf-8")
     if not binary:
-        return text + b"\n"
+        return [text + b"\n"]
     text += b" " * ((-len(text)) % 4)
     pad = b"\0" * ((-buf.length) % 4)
     parts = [struct.pack("<II", len(text), CHUNK_JSON), text]
     if buf.length:
         parts += [struct.pack("<II", buf.length + len(pad), CHUNK_BIN), *buf.parts, pad]
-    total = 12 + sum(len(p) for p in parts)
-    return b"".join([struct.pack("<III", GLB_MAGIC, 2, total), *parts])
+    total = 12 + sum(memoryview(p).nbytes for p in parts)
+    return [struct.pack("<III", GLB_MAGIC, 2, total), *parts]

@@ -90,18 +90,22 @@ def _number(w: bytes) -> bool:
 
 
 def write(mesh, binary: bool = True) -> bytes:
-    tri = mesh.positions.astype(np.float32)[mesh.triangles()]      # rounded once, then gathered
-    geometry = FaceGeometry(mesh)
-    normals = np.column_stack([geometry.ux, geometry.uy, geometry.uz]) if mesh.n_faces else np.zeros((0, 3))
+    p32 = mesh.positions.astype(np.float32)        # rounded once, then gathered
+    g = FaceGeometry(mesh) if mesh.n_faces else None
+    nf = mesh.n_faces
     if binary:   # one buffer, filled in place: header, count, records (no copy of the whole)
-        out = np.empty(84 + 50 * len(tri), np.uint8)
+        out = np.empty(84 + 50 * nf, np.uint8)
         out[:80] = np.frombuffer(b"meshtool binary STL".ljust(80, b" "), np.uint8)
-        out[80:84] = np.frombuffer(np.uint32(len(tri)).tobytes(), np.uint8)
+        out[80:84] = np.frombuffer(np.uint32(nf).tobytes(), np.uint8)
         rec = out[84:].view(RECORD)
-        rec["normal"] = normals
-        rec["vertices"] = tri
+        if nf:
+            for k, u in enumerate((g.ux, g.uy, g.uz)):
+                rec["normal"][:, k] = u
+            np.take(p32, mesh.triangles(), axis=0, out=rec["vertices"], mode="clip")
         rec["attribute"] = 0
         return memoryview(out)
+    tri = p32[mesh.triangles()]
+    normals = np.column_stack([g.ux, g.uy, g.uz]) if nf else np.zeros((0, 3))
     block = ("facet normal %.9g %.9g %.9g\n outer loop\n  vertex %.9g %.9g %.9g\n  vertex %.9g %.9g %.9g\n"
              "  vertex %.9g %.9g %.9g\n endloop\nendfacet\n")
     values = np.concatenate([normals, tri.reshape(-1, 9)], axis=1).astype(np.float32).astype(np.float64)
