@@ -35,6 +35,7 @@ nav:
       - batch: commands/batch.md
       - render: commands/render.md
   - Reading and writing OBJ: obj.md
+  - "Formats: glTF, PLY, STL, OFF": formats.md
   - Python API: api.md
   - Using meshtool in CI: ci.md
   - Architecture: architecture.md
