@@ -231,10 +231,13 @@ def check_extra_output(path: str, option: str, extension: str, inputs=(), output
                                  f"{extension[1:].upper()})", param_hint=hint)
 
 
-def write_mesh(mesh, output: str, precision: int | None = None) -> None:
-    """Format the whole mesh in memory, then write it (see write_bytes)."""
+def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> None:
+    """Format the whole mesh in memory, then write it (see write_bytes). source: the input path(s)
+    the mesh was read from, so that its mtllibs are rewritten relative to the output's directory."""
     from ..obj import format_obj
+    from ..obj.mtl_files import relocate_mtllibs
 
+    mesh = relocate_mtllibs(mesh, source, output)
     with stage(f"writing {source_name(output)}"):
         write_bytes(format_obj(mesh, precision=precision), output)
 

@@ -47,14 +47,14 @@ def command(input, output, precision, layout, weld, tolerance, uv_tolerance, nor
         raise click.UsageError("--tolerance, --uv-tolerance and --normal-tolerance need --weld")
     mesh = common.read_mesh(input)
     if layout is None and not weld and not compact and not crosscheck:
-        common.write_mesh(mesh, output, precision)
+        common.write_mesh(mesh, output, precision, source=input)
         return
     from ..ops.index import convert_with_report
 
     result, summary = convert_with_report(mesh, index=layout, weld=weld, tolerance=tolerance,
                                           uv_tolerance=uv_tolerance, normal_tolerance=normal_tolerance,
                                           compact=compact)
-    common.write_mesh(result, output, precision)
+    common.write_mesh(result, output, precision, source=input)
     for line in format_summary(summary):
         common.report(line)
     if crosscheck:

@@ -66,7 +66,7 @@ def command(operation, inputs, output, precision, fix_orientation, weld, crossch
             # the references get the surfaces csg combined: its triangles, turned outward
             tris = [prepare_input(m, s, fix_orientation) for m, s in zip(meshes, names, strict=True)]
         code = common.print_crosscheck(crosscheck_csg(operation, tris, result))
-    common.write_mesh(result, output, precision)
+    common.write_mesh(result, output, precision, source=inputs)
     from ..core.geometry import volume_parts, volume_text
 
     common.report(f"csg {operation} of {len(meshes)} meshes: {result.n_faces} triangles, "

@@ -50,7 +50,7 @@ def command(input, output, precision, weight, crease, smoothing_groups, mode, ke
     mesh = common.read_mesh(input)
     result, report = normals_with_report(mesh, weight=weight, crease=crease,
                                          smoothing_groups=smoothing_groups, mode=mode, keep=keep)
-    common.write_mesh(result, output, precision)
+    common.write_mesh(result, output, precision, source=input)
     common.report(_summary(report))
     if crosscheck:
         from ..refs.normals import crosscheck_normals

@@ -152,12 +152,12 @@ def command(input, output, precision, translate, scale, rotate, mirror, shear, m
             steps.append((name, (value,)))
     mesh = common.read_mesh(input)
     if not steps:  # nothing to do: not even the renormalization of normals an identity would do
-        common.write_mesh(mesh, output, precision)
+        common.write_mesh(mesh, output, precision, source=input)
         common.report("transform: no steps given, mesh written unchanged")
         return
     m = compose(mesh, steps)
     result = transform(mesh, m)
-    common.write_mesh(result, output, precision)
+    common.write_mesh(result, output, precision, source=input)
     summary = f"transform: {len(steps)} step(s), determinant {determinant_text(m)}"
     if np.linalg.slogdet(m)[0] < 0:
         summary += f": mirrored, corner order reversed in {mesh.n_faces} face(s) and {mesh.n_lines} line(s)"

@@ -36,7 +36,7 @@ def command(input, output, precision, quality, crosscheck):
     mesh = common.read_mesh(input)
     with common.stage("triangulating"):
         result = triangulate(mesh, quality=quality)
-    common.write_mesh(result, output, precision)
+    common.write_mesh(result, output, precision, source=input)
     common.report(f"triangulate: {mesh.n_faces} faces -> {result.n_faces} triangles")
     if crosscheck:
         from ..refs.triangulate import crosscheck_triangulation

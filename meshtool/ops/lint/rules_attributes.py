@@ -134,7 +134,7 @@ def _libraries(ctx):
         ctx._mtl = []
         for i, name in enumerate(ctx.mesh.mtllibs):
             data = ctx.files.read(name)
-            ctx._mtl.append((i, name, None if data is None else scan_mtl(data)))
+            ctx._mtl.append((i, name, None if data is None else scan_mtl(data, ctx.files.path(name))))
     return ctx._mtl
 
 
