@@ -29,6 +29,8 @@ _LAZY = {
     "uv_check": "meshtool.ops.uv",
     "diff": "meshtool.ops.diff",
     "lint": "meshtool.ops.lint",
+    "read_mtl": "meshtool.obj.mtl",
+    "write_mtl": "meshtool.obj.mtl",
 }
 
 __all__ = ["InputError", "Mesh", "MeshtoolError", "MeshtoolWarning", "format_obj", "parse_obj",

@@ -235,7 +235,7 @@ def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> 
     """Format the whole mesh in memory, then write it (see write_bytes). source: the input path(s)
     the mesh was read from, so that its mtllibs are rewritten relative to the output's directory."""
     from ..obj import format_obj
-    from ..obj.mtl_files import relocate_mtllibs
+    from ..obj.mtl import relocate_mtllibs
 
     mesh = relocate_mtllibs(mesh, source, output)
     with stage(f"writing {source_name(output)}"):

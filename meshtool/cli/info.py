@@ -23,8 +23,11 @@ def command(inputs, as_json):
 
     Edges are between positions, so a UV or normal seam is not a boundary. An INPUT that cannot
     be read is reported (on stderr; in --json as {"path", "error"}) and the others still are;
-    the exit status is then 3.
+    the exit status is then 3. MTL files are looked up relative to the OBJ (standard input: the
+    current directory), textures relative to their MTL; one that is missing or does not parse is
+    reported and is no error.
     """
+    from ..obj.mtl import load_libraries, texture_entries
     from ..ops.info import info
 
     inputs = inputs or ("-",)
@@ -39,8 +42,9 @@ def command(inputs, as_json):
             reports.append({"path": common.source_name(path), "error": str(exc)})
             exit_code = 3
             continue
+        libraries = load_libraries(mesh, path)  # missing or broken MTL: reported, not an error
         with common.stage("analyzing topology"):
-            report = {"path": common.source_name(path), **info(mesh)}
+            report = {"path": common.source_name(path), **info(mesh, libraries, texture_entries(libraries))}
         reports.append(report)
     if as_json:
         common.emit_json(reports[0] if len(reports) == 1 else reports)
@@ -60,6 +64,34 @@ def _plural(n: int, word: str) -> str:
     return f"{n} {word}" + ("" if n == 1 else "s")
 
 
+def _names(names, most: int = 8) -> str:
+    return ", ".join(names[:most]) + (", ..." if len(names) > most else "")
+
+
+def _materials_lines(r: dict) -> list[str]:
+    """mtllibs (with "not found" or the error of each that could not be read), the materials they
+    define and the used ones they do not, the textures (with "not found")."""
+    if not r["mtllibs"]:
+        return []
+    files = r.get("mtllib_files")
+    if files is None:  # a report without the materials part
+        return [f"  mtllibs ({len(r['mtllibs'])}): " + _names(r["mtllibs"])]
+    shown = [f["mtllib"] + (" (not found)" if f["error"] == "not found" else "") for f in files]
+    lines = [f"  mtllibs ({len(files)}): " + _names(shown)]
+    lines += [f"  mtllib {f['mtllib']}: {f['error']}" for f in files if f["error"] not in (None, "not found")]
+    if any(f["found"] for f in files):
+        defined, undefined = r["materials_defined"], r["materials_undefined"]
+        lines.append(f"  materials defined ({len(defined)}): " + (_names(defined) or "none")
+                     + (f"; undefined ({len(undefined)}): {_names(undefined)}" if undefined else ""))
+    textures = r["textures"]
+    if textures:
+        paths = list(dict.fromkeys((t["path"], t["found"]) for t in textures))
+        missing = sum(not found for _, found in paths)
+        lines.append(f"  textures ({len(paths)}" + (f", {missing} not found" if missing else "") + "): "
+                     + _names([p + ("" if found else " (not found)") for p, found in paths]))
+    return lines
+
+
 def format_report(r: dict) -> str:
     lines = [r["path"]]
     lines.append(f"  positions {r['positions']}, texcoords {r['texcoords']}, normals {r['normals']}"
@@ -75,10 +107,10 @@ def format_report(r: dict) -> str:
         lo, hi = r["bbox"]
         size = " x ".join(_num(b - a) for a, b in zip(lo, hi, strict=True))
         lines.append(f"  bbox [{' '.join(map(_num, lo))}] .. [{' '.join(map(_num, hi))}]  (size {size})")
-    for key in ("objects", "groups", "materials", "mtllibs"):
+    for key in ("objects", "groups", "materials"):
         if r[key]:
-            lines.append(f"  {key} ({len(r[key])}): " + ", ".join(r[key][:8])
-                         + (", ..." if len(r[key]) > 8 else ""))
+            lines.append(f"  {key} ({len(r[key])}): " + _names(r[key]))
+    lines.extend(_materials_lines(r))
     used_s = [s for s in r["smoothing_groups"] if s]
     if used_s:
         lines.append(f"  smoothing groups: {', '.join(map(str, used_s[:12]))}"

@@ -8,15 +8,21 @@
       objects, groups, materials, mtllibs   name lists
       smoothing_groups  sorted distinct smoothing group numbers used by faces (0 = off)
       position_w, vertex_colors   whether the file had 'v x y z w' / 'v x y z r g b'
-<<<<<<< HEAD
-      topology          see meshtool.core.topology.topology_report; its "volume" is null (and
+      topology          see meshtool.core.topology.topology_report (genus, and genus_reason when
+                        genus is null; nonmanifold_vertices); its "volume" is null (and
                         "volume_note" says why, e.g. "8e+600 is beyond float64's range") when the
                         signed volume is not representable as a float64: over 1.8e308 (a cube of
                         side 1e103) or below 2.2e-308 (a subnormal, its digits lost, or 0)
-=======
-      topology          see meshtool.core.topology.topology_report (genus, and genus_reason when
-                        genus is null; nonmanifold_vertices)
->>>>>>> reader
+
+    materials_report(mesh, libraries, textures) -> dict   the materials part (info(mesh, ...)
+                        adds it when given the MTL files, as `meshtool info` does):
+      mtllib_files        [{"mtllib", "path", "found", "error"}] each MTL file (found: read and
+                          parsed; error: "not found" or the reader's located message)
+      materials_defined   names the MTL files define, in file order
+      materials_undefined names the OBJ uses (usemtl) that no MTL file read defines
+      textures            [{"material", "map", "path", "found", "mtllib", "resolved"}] every
+                          texture statement of the MTL files read (path as written; resolved:
+                          the file found, or null)
 """
 
 from __future__ import annotations
@@ -28,7 +34,9 @@ from ..core.topology import topology_report
 from ..mesh import Mesh
 
 
-def info(mesh: Mesh) -> dict:
+def info(mesh: Mesh, libraries=None, textures=None) -> dict:
+    """The report of `mesh`; with libraries (meshtool.obj.mtl.load_libraries) and textures
+    (texture_entries) also its materials_report."""
     # counted, not sorted: np.unique of (F,) degrees sorted a copy (2x the CSR offsets again)
     counts = np.bincount(mesh.face_degrees())
     degrees = np.flatnonzero(counts)
@@ -59,6 +67,21 @@ def info(mesh: Mesh) -> dict:
         "position_w": mesh.position_w is not None,
         "vertex_colors": mesh.colors is not None,
         "topology": _with_volume(mesh, topology_report(mesh)),
+        **({} if libraries is None else materials_report(mesh, libraries, textures or [])),
+    }
+
+
+def materials_report(mesh: Mesh, libraries, textures) -> dict:
+    """The MTL files, the materials they define, the ones used but not defined, the textures."""
+    defined = list(dict.fromkeys(name for f in libraries if f.library is not None
+                                 for name in f.library.materials))
+    known = set(defined)
+    return {
+        "mtllib_files": [{"mtllib": f.name, "path": f.path, "found": f.library is not None,
+                          "error": f.error} for f in libraries],
+        "materials_defined": defined,
+        "materials_undefined": [n for n in mesh.material_names if n not in known],
+        "textures": list(textures),
     }
 
 

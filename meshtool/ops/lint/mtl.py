@@ -5,7 +5,7 @@
                                              (`a.mtl:12: Kd: number expected, found 'x'`, exit 3)
     MtlFiles(base_dir)             the one place lint touches the file system: finds mtllibs and
                                    textures relative to the OBJ's directory (the caller gives it),
-                                   by the look-up rules of meshtool.obj.mtl_files (backslashes are
+                                   by the look-up rules of meshtool.obj.mtl (backslashes are
                                    separators; an absolute path not there is looked for by its
                                    file name)
 """
@@ -15,9 +15,8 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass, field
 
+from ...core.mtl import find_file, parse_mtl
 from ...errors import MeshtoolWarning
-from ...obj.mtl import parse_mtl
-from ...obj.mtl_files import find_file
 
 
 @dataclass
