@@ -34,6 +34,7 @@ COMMANDS = {
     "uv-check": "uv_check",
     "diff": "diff",
     "lint": "lint",
+    "package": "package",
 }
 
 EXIT_INTERNAL = 4

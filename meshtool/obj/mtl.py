@@ -49,12 +49,14 @@ def read_mtl(path) -> MaterialLibrary:
 @dataclass
 class LibraryFile:
     """One MTL file of a mesh: name (as the mtllib names it), path (found, else None), library
-    (parsed, else None) and error (why not: "not found", or the reader's located message)."""
+    (parsed, else None), error (why not: "not found", or the reader's located message) and entry
+    (the index in mesh.mtllibs of the mtllib that names it)."""
 
     name: str
     path: str | None
     library: MaterialLibrary | None
     error: str | None = None
+    entry: int = 0
 
 
 def obj_directory(obj_path: str | None) -> str:
@@ -70,21 +72,21 @@ def load_libraries(mesh, obj_path: str | None) -> list[LibraryFile]:
     that is missing or does not parse is listed with its error (nothing is raised)."""
     base = obj_directory(obj_path)
     found = []
-    for entry in mesh.mtllibs:
+    for k, entry in enumerate(mesh.mtllibs):
         for name in mtllib_files(entry, base):
             path = find_file(name, base)
             if path is None:
-                found.append(LibraryFile(name, None, None, "not found"))
+                found.append(LibraryFile(name, None, None, "not found", k))
                 continue
             path = os.path.normpath(path)
             try:
                 with open(path, "rb") as fh:
                     data = fh.read()
-                found.append(LibraryFile(name, path, parse_mtl(data, path)))
+                found.append(LibraryFile(name, path, parse_mtl(data, path), None, k))
             except InputError as exc:
-                found.append(LibraryFile(name, path, None, str(exc)))
+                found.append(LibraryFile(name, path, None, str(exc), k))
             except OSError as exc:
-                found.append(LibraryFile(name, path, None, exc.strerror or str(exc)))
+                found.append(LibraryFile(name, path, None, exc.strerror or str(exc), k))
     return found
 
 

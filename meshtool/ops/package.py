@@ -1,0 +1,133 @@
+"""A self-contained copy of an OBJ: the OBJ, its MTL files and its textures in one directory.
+
+    plan_package(mesh, obj_name, libraries, out_dir, textures="copy") -> Package
+      mesh        the OBJ read
+      obj_name    the file name the OBJ gets in out_dir (the input's own)
+      libraries   meshtool.obj.mtl.load_libraries(mesh, input): every MTL file, found or not
+                  (a library that did not parse is the caller's error to raise)
+      out_dir     the package directory (the textures' relative paths are computed against it)
+      textures    copy      textures copied into out_dir (their relative path kept when it is
+                            relative and stays inside, else textures/NAME), paths rewritten
+                  relative  not copied; paths rewritten relative to out_dir
+                  absolute  not copied; paths rewritten as absolute paths
+                  strip     texture statements left out
+                  keep      paths written as the MTL had them
+    Package.files   [(name in out_dir, bytes)]       the OBJ and the MTL files, to write
+    Package.copies  [(source path, name in out_dir)] the textures to copy (copy mode)
+    Package.report  {"obj", "mtllibs": [...], "textures": [{"material", "map", "path", "found",
+                    "written"}], "missing_mtllibs", "missing_textures", "copied"}
+
+Every mtllib becomes a bare file name in out_dir; paths are written with forward slashes. A
+texture (or an MTL file) that is not found is written as it was, with a warning.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import posixpath
+from dataclasses import dataclass, field
+
+from ..core.mtl import find_file, format_mtl, normalize, relative_name
+from ..errors import UsageError, warn
+
+MODES = ("copy", "relative", "absolute", "strip", "keep")
+
+
+@dataclass
+class Package:
+    mesh: object
+    files: list = field(default_factory=list)
+    copies: list = field(default_factory=list)
+    report: dict = field(default_factory=dict)
+
+
+class _Names:
+    """Unique file names inside the package: `a.png`, `a-2.png`, ... (one per source file)."""
+
+    def __init__(self, taken=()):
+        self.by_source: dict[str, str] = {}
+        self.used = {n.lower() for n in taken}
+
+    def claim(self, wanted: str, source: str) -> str:
+        key = os.path.realpath(source)
+        if key in self.by_source:
+            return self.by_source[key]
+        stem, ext = posixpath.splitext(wanted)
+        name, k = wanted, 1
+        while name.lower() in self.used:
+            k += 1
+            name = f"{stem}-{k}{ext}"
+        self.used.add(name.lower())
+        self.by_source[key] = name
+        return name
+
+
+def plan_package(mesh, obj_name: str, libraries, out_dir: str, textures: str = "copy") -> Package:
+    if textures not in MODES:
+        raise UsageError(f"--textures: '{textures}' is not one of {', '.join(MODES)}")
+    mtl_names = _Names([obj_name])
+    tex_names = _Names([obj_name])
+    package = Package(mesh)
+    entries: dict[int, list[str]] = {}
+    report = {"obj": obj_name, "mtllibs": [], "textures": [], "missing_mtllibs": 0,
+              "missing_textures": 0, "copied": 0}
+    for f in libraries:
+        if f.library is None:
+            warn(f"mtllib '{f.name}' not found: written unchanged")
+            report["missing_mtllibs"] += 1
+            entries.setdefault(f.entry, []).append(f.name)
+            continue
+        name = mtl_names.claim(posixpath.basename(normalize(f.path)), f.path)
+        entries.setdefault(f.entry, []).append(name)
+        library = _rewrite_library(f, out_dir, textures, tex_names, package, report)
+        package.files.append((name, format_mtl(library)))
+        report["mtllibs"].append(name)
+    result = copy.copy(mesh)
+    result.mtllibs = [" ".join(entries.get(k, [old])) for k, old in enumerate(mesh.mtllibs)]
+    package.mesh = result
+    package.report = report
+    return package
+
+
+def _rewrite_library(f, out_dir, mode, names, package, report):
+    """A copy of f.library with every texture path rewritten by `mode` (see the module)."""
+    library = copy.deepcopy(f.library)
+    base = os.path.dirname(f.path)
+    for material in library.materials.values():
+        kept = []
+        for t in material.maps:
+            found = find_file(t.path, base) if mode != "strip" else None
+            entry = {"material": material.name, "map": t.kind, "path": t.path,
+                     "found": found is not None, "written": None}
+            report["textures"].append(entry)
+            if mode == "strip":
+                continue
+            if found is None:
+                warn(f"{t.kind} texture '{t.path}' of material '{material.name}' ({f.path}:{t.line}) "
+                     "not found: written unchanged")
+                report["missing_textures"] += 1
+            elif mode == "copy":
+                target = names.claim(_inside_name(t.path), found)
+                if all(target != done for _, done in package.copies):
+                    package.copies.append((found, target))
+                t.path = target
+            elif mode == "relative":
+                t.path = relative_name(found, out_dir)
+            elif mode == "absolute":
+                t.path = os.path.abspath(found).replace(os.sep, "/")
+            entry["written"] = t.path
+            kept.append(t)
+        material.maps = kept
+    report["copied"] = len(package.copies)
+    return library
+
+
+def _inside_name(path: str) -> str:
+    """The name a copied texture gets: its own relative path when that stays inside the package
+    (`maps/wood.png`), else textures/ and its file name."""
+    n = posixpath.normpath(normalize(path))
+    parts = n.split("/")
+    if n.startswith("/") or ":" in parts[0] or ".." in parts or n in (".", ""):
+        return "textures/" + parts[-1]
+    return n
