@@ -144,7 +144,7 @@ def _relocated(name: str, sources: list[str], out_dir: str) -> str:
                 or os.path.realpath(src_dir) == os.path.realpath(out_dir):
             return name
         new = " ".join(relative_name(p, out_dir) for p in paths)
-        if " " in new and len(new.split()) != len(words):
+        if len(new.split()) != len(words) and len(name.split()) == len(words):  # a new blank
             warn(f"mtllib '{name}' is written as '{new}': it has a blank, which some readers "
                  "take as two file names")
         return new
