@@ -122,7 +122,8 @@ def test_info_json_materials_and_textures(meshtool_cli, data):
     assert code == 0 and err == ""
     r = json.loads(out)
     assert r["materials_defined"] == ["wood", "metal", "blender"] and r["materials_undefined"] == []
-    assert r["mtllib_files"] == [{"mtllib": MTL, "path": str(data / "mtl" / MTL), "found": True, "error": None}]
+    assert r["mtllib_files"] == [{"mtllib": MTL, "path": str(data / "mtl" / MTL), "found": True,
+                                  "error": None}]
     found = [(t["material"], t["map"], t["path"], t["found"]) for t in r["textures"]]
     assert found == [("wood", "map_Kd", "textures/oak wood.png", True),
                      ("metal", "map_Pr", "textures/oak wood.png", True),
@@ -191,7 +192,8 @@ def test_relocation_same_directory_stdout_and_missing_keep_the_name(meshtool_cli
     assert meshtool.parse_obj(out).mtllibs == [MTL]
     # cube.mtl does not exist: the reference did not work before either, written as read, no warning
     code, _, err = meshtool_cli("triangulate", data / "cube.obj", "-o", tmp_path / "t.obj")
-    assert code == 0 and "warning" not in err and meshtool.read_obj(tmp_path / "t.obj").mtllibs == ["cube.mtl"]
+    assert code == 0 and "warning" not in err
+    assert meshtool.read_obj(tmp_path / "t.obj").mtllibs == ["cube.mtl"]
 
 
 def test_relocate_api_leaves_the_mesh_alone(data, tmp_path):

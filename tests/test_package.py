@@ -24,8 +24,10 @@ def test_copy_writes_everything_and_info_finds_the_textures(meshtool_cli, data, 
     assert f"package: {pkg}/textured.obj, 1 MTL file(s), 3 texture(s) copied, 1 texture(s) not found" in err
     files = sorted(str(p.relative_to(pkg)) for p in pkg.rglob("*") if p.is_file())
     # C:\\Users\\artist\\Desktop\\checker.png (found beside the MTL) goes to textures/
-    assert files == [MTL, "textured.obj", "textures/bump map.png", "textures/checker.png", "textures/oak wood.png"]
-    assert (pkg / "textures" / "oak wood.png").read_bytes() == (data / "mtl" / "textures" / "oak wood.png").read_bytes()
+    assert files == [MTL, "textured.obj", "textures/bump map.png", "textures/checker.png",
+                     "textures/oak wood.png"]
+    oak = "textures/oak wood.png"
+    assert (pkg / oak).read_bytes() == (data / "mtl" / oak).read_bytes()
     mesh = meshtool.read_obj(pkg / "textured.obj")
     assert mesh.mtllibs == [MTL] and mesh.n_faces == 6
     assert mesh.equals(meshtool.read_obj(data / "mtl" / "textured.obj"))
@@ -33,7 +35,8 @@ def test_copy_writes_everything_and_info_finds_the_textures(meshtool_cli, data, 
                                 ("norm", "textures/bump map.png"), ("map_Kd", "textures/checker.png"),
                                 ("bump", "textures/bump map.png"), ("map_Ks", "missing spec.png")]
     wood = meshtool.read_mtl(pkg / MTL).materials["wood"]
-    assert wood.maps[0].options == {"-s": [1.0, 1.0, 1.0], "-o": [0.0, 0.0, 0.0], "-bm": [0.5], "-clamp": "on"}
+    assert wood.maps[0].options == {"-s": [1.0, 1.0, 1.0], "-o": [0.0, 0.0, 0.0], "-bm": [0.5],
+                                    "-clamp": "on"}
     assert wood.colours["Kd"] == (0.6, 0.4, 0.2)
     _, out, _ = meshtool_cli("info", pkg / "textured.obj", "--json")
     r = json.loads(out)
@@ -42,7 +45,8 @@ def test_copy_writes_everything_and_info_finds_the_textures(meshtool_cli, data, 
 
 
 def test_strict_exits_1_but_writes(meshtool_cli, data, tmp_path):
-    code, _, err = meshtool_cli("package", data / "mtl" / "textured.obj", "-o", tmp_path / "p", "--strict", "-q")
+    code, _, err = meshtool_cli("package", data / "mtl" / "textured.obj", "-o", tmp_path / "p", "--strict",
+                                "-q")
     assert code == 1 and err == ""
     assert (tmp_path / "p" / "textured.obj").exists()
 
@@ -58,7 +62,8 @@ def test_other_texture_modes(meshtool_cli, data, tmp_path, mode):
     expected = {
         "relative": [os.path.relpath(src / p, pkg) for p in ("textures/oak wood.png", "textures/oak wood.png",
                                                               "textures/bump map.png", "checker.png",
-                                                              "textures/bump map.png")] + ["missing spec.png"],
+                                                              "textures/bump map.png")]
+                    + ["missing spec.png"],
         "absolute": [str(src / p) for p in ("textures/oak wood.png", "textures/oak wood.png",
                                             "textures/bump map.png", "checker.png", "textures/bump map.png")]
                     + ["missing spec.png"],
@@ -110,7 +115,7 @@ def test_name_collisions_get_suffixes(meshtool_cli, tmp_path):
     assert code == 0, err
     # ../src/a/wood.png leaves the package: textures/wood.png; /elsewhere/b/wood.png is not there and
     # its file name beside the MTL is not either; b/wood.png stays where it is
-    assert _maps(tmp_path / "p" / "m.mtl") == [("map_Kd", "textures/wood.png"), ("map_Kd", "/elsewhere/b/wood.png"),
-                                               ("map_Ks", "b/wood.png")]
+    assert _maps(tmp_path / "p" / "m.mtl") == [("map_Kd", "textures/wood.png"),
+                                               ("map_Kd", "/elsewhere/b/wood.png"), ("map_Ks", "b/wood.png")]
     assert (tmp_path / "p" / "textures" / "wood.png").read_bytes() == b"A"
     assert (tmp_path / "p" / "b" / "wood.png").read_bytes() == b"B"

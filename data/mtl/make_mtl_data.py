@@ -1,4 +1,4 @@
-"""Make the MTL fixtures of tests/test_mtl.py and tests/test_package.py (run: python data/mtl/make_mtl_data.py).
+"""The MTL fixtures of tests/test_mtl.py and tests/test_package.py: python data/mtl/make_mtl_data.py
 
     textured.obj        a unit cube in 3 materials, `mtllib my materials.mtl` (a blank in the name)
     my materials.mtl    wood: options (-s -o -bm -clamp) and a texture name with a blank;
