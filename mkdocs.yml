@@ -34,6 +34,7 @@ nav:
       - lint: commands/lint.md
       - batch: commands/batch.md
       - render: commands/render.md
+      - package: commands/package.md
   - Reading and writing OBJ: obj.md
   - "Formats: glTF, PLY, STL, OFF": formats.md
   - Python API: api.md

@@ -30,6 +30,8 @@ _LAZY = {
     "diff": "meshtool.ops.diff",
     "lint": "meshtool.ops.lint",
     "render": "meshtool.ops.render",
+    "read_mtl": "meshtool.obj.mtl",
+    "write_mtl": "meshtool.obj.mtl",
 }
 
 __all__ = ["InputError", "Mesh", "MeshtoolError", "MeshtoolWarning", "format_obj", "parse_obj",

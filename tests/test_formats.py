@@ -2,6 +2,7 @@
 the Khronos glTF-Validator), the loss listing, --fail-on-loss, bad files (exit 3, located)."""
 
 import json
+import os
 import shutil
 import struct
 import subprocess
@@ -57,8 +58,13 @@ def _corner_table(mesh):
 def _validate(path):
     if shutil.which("node") is None or not VALIDATOR.exists():
         pytest.skip("the glTF-Validator is not installed (make install with npm: .npm-tools/)")
-    script = ("const v=require(process.argv[1]);const fs=require('fs');"
-              "v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[2])))"
+    # external resources (buffers, textures) are read relative to the file, as a viewer would
+    script = ("const v=require(process.argv[1]);const fs=require('fs');const p=require('path');"
+              "const dir=p.dirname(process.argv[2]);"
+              "const ext=(u)=>new Promise((ok,no)=>{try{ok(new Uint8Array(fs.readFileSync("
+              "p.join(dir,decodeURIComponent(u)))))}catch(e){no(e)}});"
+              "v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[2])),"
+              "{externalResourceFunction:ext})"
               ".then(r=>console.log(JSON.stringify(r.issues))).catch(e=>{console.error(e);process.exit(2)});")
     out = subprocess.run(["node", "-e", script, str(VALIDATOR), str(path)], capture_output=True, check=True)
     return json.loads(out.stdout)
@@ -348,3 +354,27 @@ def test_any_json_value_in_any_place_is_read_or_an_input_error(tmp_path):
             except InputError:
                 outcomes["InputError"] += 1
     assert outcomes["read"] > 100 and outcomes["InputError"] > 100, outcomes
+
+
+@pytest.mark.parametrize("embed", [False, True])
+def test_gltf_materials_come_from_the_mtl(tmp_path, embed):
+    """Kd -> baseColorFactor (alpha from d), map_Kd -> baseColorTexture; the texture named by a
+    Blender C:\\ path is found by its name beside the MTL, as info and package find it."""
+    out = tmp_path / "textured.glb"
+    args = ["convert", DATA / "mtl" / "textured.obj", "-o", out, "-q"] + (["--embed"] if embed else [])
+    code, _, err = run_meshtool(*args)
+    assert code == 0, err
+    blob = out.read_bytes()
+    doc = json.loads(blob[20:20 + struct.unpack("<I", blob[12:16])[0]])
+    by_name = {m["name"]: m["pbrMetallicRoughness"] for m in doc["materials"]}
+    assert by_name["wood"]["baseColorFactor"] == [0.6, 0.4, 0.2, 1.0]
+    assert by_name["metal"]["baseColorFactor"] == [0.9, 0.9, 0.9, 1.0]
+    assert by_name["blender"]["baseColorFactor"][3] == 0.75
+    assert "baseColorTexture" in by_name["wood"] and "baseColorTexture" in by_name["blender"]
+    if embed:
+        assert all("bufferView" in image for image in doc["images"])
+    else:
+        uris = [image["uri"] for image in doc["images"]]
+        assert all(not os.path.isabs(u) for u in uris) and any(u.endswith("oak%20wood.png") for u in uris)
+    issues = _validate(out)
+    assert issues["numErrors"] == 0, issues["messages"]

@@ -36,6 +36,7 @@ COMMANDS = {
     "lint": "lint",
     "batch": "batch",
     "render": "render",
+    "package": "package",
 }
 
 EXIT_INTERNAL = 4

@@ -335,11 +335,14 @@ def check_extra_output(path: str, option: str, extension: str, inputs=(), output
                                  f"{extension[1:].upper()})", param_hint=hint)
 
 
-def write_mesh(mesh, output: str, precision: int | None = None) -> None:
-    """Format the whole mesh in memory, then write it (see write_bytes); the format by --to or
-    the extension (write_other_format), OBJ otherwise."""
+def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> None:
+    """Format the whole mesh in memory, then write it (see write_bytes); the format by --to or the
+    extension (write_other_format), OBJ otherwise. source: the input path(s) the mesh was read
+    from, so that its mtllibs are rewritten relative to the output's directory."""
     from ..obj import format_obj
+    from ..obj.mtl import relocate_mtllibs
 
+    mesh = relocate_mtllibs(mesh, source, output)
     if output_format(output) != "obj":
         from .formats_io import write_other_format
 

@@ -31,7 +31,7 @@ def write_other_format(mesh, output: str, fmt: str) -> None:
             from ..ops.index import convert
 
             mesh = convert(mesh, index="single", compact=True)
-        materials = material_table(mesh, output) if spec.module == "gltf" else None
+        materials = material_table(mesh, output, bool(_meta("embed"))) if spec.module == "gltf" else None
         parts = formats.write_parts(fmt, mesh, materials=materials, embed=bool(_meta("embed")))
         from ..output import open_output
 
@@ -56,9 +56,36 @@ def _single_indexed(mesh) -> bool:
     return True
 
 
-def material_table(mesh, output: str) -> list:
-    """FILL FROM THE MTL: one dict per mesh.material_names entry for the glTF writer,
-    {"base_color": (r, g, b, a), "texture": image path or None}. Until meshtool.obj.mtl.read_mtl
-    lands, every material gets the default base colour; then: Kd -> base_color (alpha from d),
-    map_Kd -> texture (a path relative to `output`'s directory, or absolute with --embed)."""
-    return [None for _ in mesh.material_names]
+def material_table(mesh, output: str, embed: bool = False) -> list:
+    """One dict (or None: the default colour) per mesh.material_names entry for the glTF writer,
+    from the MTL files of mesh.mtllibs (already relative to the output's directory):
+    {"base_color": (Kd r, g, b, alpha d or 1 - Tr), "texture": map_Kd as a path relative to the
+    output's directory (absolute with --embed, which reads it), or None}."""
+    import os
+
+    from ..obj.mtl import find_file, load_libraries
+
+    defined = {}
+    for library in load_libraries(mesh, output):
+        if library.library is not None:
+            for name, material in library.library.materials.items():
+                defined.setdefault(name, (material, os.path.dirname(library.path)))
+    out_dir = os.path.dirname(os.path.abspath(output)) if output not in (None, "-") else os.getcwd()
+    table = []
+    for name in mesh.material_names:
+        if name not in defined:
+            table.append(None)
+            continue
+        material, base = defined[name]
+        kd = material.colours.get("Kd")
+        alpha = material.scalars.get("d", 1.0 - material.scalars.get("Tr", 0.0))
+        texture = next((t.path for t in material.maps if t.kind == "map_Kd"), None)
+        if texture is not None:  # looked up as info and package do (a C:\\ path by its name beside the MTL)
+            found = find_file(texture, base)
+            if found is None:
+                texture = texture.replace("\\", "/")
+            else:
+                texture = os.path.abspath(found) if embed else os.path.relpath(found, out_dir)
+        table.append({"base_color": (*(kd if kd is not None else (0.8, 0.8, 0.8)), float(alpha)),
+                      "texture": texture})
+    return table

@@ -170,8 +170,10 @@ def _material(entry: dict | None, name: str, buf: _Buffer, doc: dict, binary: bo
 
 def _image(path: str, buf: _Buffer, binary: bool, embed: bool) -> dict:
     mime = IMAGE_TYPES.get(os.path.splitext(path)[1].lower(), "image/png")
-    if not embed:
-        return {"uri": path.replace(os.sep, "/")}
+    if not embed:  # a URI: blanks and other reserved characters percent-encoded
+        from urllib.parse import quote
+
+        return {"uri": quote(path.replace(os.sep, "/"))}
     from ..errors import InputError
 
     try:
