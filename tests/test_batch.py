@@ -76,8 +76,10 @@ def test_check_failed_and_stdout_kept(tmp_path):
 
 
 def _holder(fifo: Path) -> int:
-    """The pid of the process that has `fifo` open (the worker reading it)."""
-    for pid in filter(str.isdigit, os.listdir("/proc")):
+    """The pid of the process that has `fifo` open (the worker reading it), other than this one
+    (the test holds the writing end: killing the first holder found killed pytest itself)."""
+    me = str(os.getpid())
+    for pid in filter(lambda p: p.isdigit() and p != me, os.listdir("/proc")):
         try:
             for fd in os.listdir(f"/proc/{pid}/fd"):
                 if os.readlink(f"/proc/{pid}/fd/{fd}") == str(fifo):
