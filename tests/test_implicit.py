@@ -348,3 +348,12 @@ def test_a_refused_crosscheck_writes_nothing(tmp_path):
                      "-o", out)
     assert code == 2 and "--crosscheck samples the whole grid" in text
     assert not out.exists()
+
+
+@pytest.mark.parametrize("args", [["--bounds", "\u0660,0,0,1_0,1,1"], ["--iso", "\u0663"], ["--iso", "1_0"]])
+def test_option_numbers_are_ascii_only(tmp_path, args):
+    """As in expressions, only ASCII digits are numbers in option values (float() takes more)."""
+    out = tmp_path / "x.obj"
+    base = ["--bounds", "0,0,0,1,1,1"] if args[0] == "--iso" else []
+    code, text = run("implicit", "x-0.5", *base, *args, "--resolution", "8", "-o", out)
+    assert code == 2 and not out.exists(), text

@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import stat
 import sys
 import time
@@ -164,10 +165,33 @@ def _nonempty_path(ctx, param, value):
     return value
 
 
+_ASCII_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:inf|nan)", re.I)
+
+
+class AsciiFloat(click.ParamType):
+    """A float option that, unlike click's FLOAT, refuses '1_0' and non-ASCII digits."""
+
+    name = "float"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, float):
+            return value
+        text = str(value).strip()
+        if not _ASCII_NUMBER.fullmatch(text):
+            self.fail(f"{value!r} is not a number (ASCII digits only)", param, ctx)
+        return float(text)
+
+
+FLOAT = AsciiFloat()
+
+
 def parse_numbers(text: str, counts, what: str, ctx=None, param=None) -> list[float]:
     """'1,2,3' (or '1 2 3') -> [1.0, 2.0, 3.0]; a usage error naming `what` unless there are
     len in `counts` numbers."""
     parts = [p for p in text.replace(",", " ").split() if p]
+    # float() also takes '1_0' and non-ASCII digits ('٣', '３'): only plain ASCII numbers are numbers
+    if not all(_ASCII_NUMBER.fullmatch(p) for p in parts):
+        raise click.BadParameter(f"'{text}': {what}", ctx=ctx, param=param)
     try:
         values = [float(p) for p in parts]
     except ValueError:

@@ -80,7 +80,7 @@ Examples:
   meshtool contour height.npy --iso 100 -o lines.obj
 """)
 @click.argument("volume", type=click.Path(allow_dash=True))
-@click.option("--iso", type=float, default=0.0, show_default=True,
+@click.option("--iso", type=common.FLOAT, default=0.0, show_default=True,
               help="The iso value; a sample is inside when it is < ISO.")
 @click.option("--spacing", metavar="SX,SY[,SZ]",
               callback=common.numbers_callback((2, 3), "expected SX,SY,SZ (or SX,SY)"),

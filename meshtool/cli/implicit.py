@@ -29,7 +29,7 @@ Examples:
               help="The box sampled: its lower and upper corner.")
 @click.option("--resolution", default="64", show_default=True, metavar="N|NX,NY,NZ", callback=_resolution,
               help="Grid points per axis (N - 1 cells), the first and last on the bounds.")
-@click.option("--iso", type=float, default=0.0, show_default=True, help="The surface is EXPR = ISO.")
+@click.option("--iso", type=common.FLOAT, default=0.0, show_default=True, help="The surface is EXPR = ISO.")
 @click.option("--normals", is_flag=True,
               help="Write vertex normals from EXPR's gradient (central differences), outward.")
 @click.option("--max-cells", type=click.IntRange(min=1), default=512 ** 3, show_default=True, metavar="N",
