@@ -21,17 +21,8 @@ ROOT = Path(__file__).resolve().parent.parent
 MESHTOOL = Path(sys.executable).with_name("meshtool")
 
 
-# ru_maxrss carries over an exec, and a child of vfork/fork starts from its parent's (this big
-# pytest process): a small launcher forks and execs `meshtool` and reports os.wait4's figure for it.
-_LAUNCH = """import os, sys
-pid = os.fork()
-if pid == 0:
-    null = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(null, 1)
-    os.execv(sys.argv[1], sys.argv[1:])
-_, status, usage = os.wait4(pid, 0)
-print(usage.ru_maxrss * 1024, os.waitstatus_to_exitcode(status))
-"""
+# the launcher that measures a command's own peak RSS (see bench/bench_memory.py for why)
+from bench.bench_memory import _LAUNCH  # noqa: E402
 
 
 def peak_rss(*args) -> int:
