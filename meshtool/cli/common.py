@@ -232,11 +232,15 @@ def check_extra_output(path: str, option: str, extension: str, inputs=(), output
 
 
 def write_mesh(mesh, output: str, precision: int | None = None) -> None:
-    """Format the whole mesh in memory, then write it (see write_bytes)."""
+    """Stream the mesh's OBJ text to OUTPUT by write_bytes' rules: format_obj hands it over in
+    chunks of at most 1 MiB, written in order into the temporary file (or the device), so the
+    text is never held whole. format_obj checks the mesh and its names before the first chunk,
+    so a mesh it refuses writes nothing (and a failed write leaves no partial file)."""
     from ..obj import format_obj
+    from ..output import open_output
 
-    with stage(f"writing {source_name(output)}"):
-        write_bytes(format_obj(mesh, precision=precision), output)
+    with stage(f"writing {source_name(output)}"), open_output(output) as fh:
+        format_obj(mesh, precision=precision, write=fh.write)
 
 
 def report(message: str) -> None:

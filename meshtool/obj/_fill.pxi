@@ -187,11 +187,17 @@ cdef struct Out:
     Counts cap
 
 
-cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
-    """Pass 2: parse every statement that starts before byte `stop` into o. 0 ok, 1 error."""
-    cdef Py_ssize_t i = 0, ks, ke, ts, te, stmt_line, first = 0, last = 0
+cdef int _fill(Buf* s, Out* o, Py_ssize_t start, Py_ssize_t line, Counts* base, Counts* end,
+               Py_ssize_t stop, ParseError* err) noexcept nogil:
+    """Pass 2 over the chunk s.d[start:s.n] (its first line is `line`): parse every statement
+    that starts before byte `stop` into o, from the element numbers `base` (what the chunks
+    before it hold) up to `end` (base + the chunk's own counts: no chunk writes past its slice).
+    o.cap holds the file's totals (index range checks). 0 ok, 1 error."""
+    cdef Py_ssize_t i = start, ks, ke, ts, te, stmt_line, first = 0, last = 0
     cdef int kind, k, ntok
-    cdef int64_t nv = 0, nvt = 0, nvn = 0, nf = 0, nl = 0, npt = 0, cf = 0, cl = 0, cp = 0, ne = 0
+    cdef int64_t nv = base.v, nvt = base.vt, nvn = base.vn, nf = base.f, nl = base.l, npt = base.p
+    cdef int64_t cf = base.corners_f, cl = base.corners_l, cp = base.corners_p, ne = base.events
+    cdef Counts lim = end[0]
     cdef int64_t counts[3]
     cdef int64_t totals[3]
     cdef int64_t corner[3]
@@ -201,10 +207,7 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
     totals[0] = o.cap.v
     totals[1] = o.cap.vt
     totals[2] = o.cap.vn
-    s.line = 1
-    o.face_start[0] = 0
-    o.line_start[0] = 0
-    o.point_start[0] = 0
+    s.line = line
     while True:
         stmt_line = s.line
         i = _skip_blanks(s, i)
@@ -251,7 +254,7 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
             if i < 0:
                 return 1
             if kind == K_V:
-                if nv >= o.cap.v or ntok < 3:
+                if nv >= lim.v or ntok < 3:
                     err.code = E_INTERNAL
                     return 1
                 o.positions[3 * nv] = vals[0]
@@ -270,7 +273,7 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                     o.line_v[nv] = stmt_line
                 nv += 1
             elif kind == K_VT:
-                if nvt >= o.cap.vt or ntok > o.tex_width:
+                if nvt >= lim.vt or ntok > o.tex_width:
                     err.code = E_INTERNAL
                     return 1
                 for k in range(ntok):
@@ -279,7 +282,7 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                     o.line_vt[nvt] = stmt_line
                 nvt += 1
             else:
-                if nvn >= o.cap.vn or ntok != 3:
+                if nvn >= lim.vn or ntok != 3:
                     err.code = E_INTERNAL
                     return 1
                 o.normals[3 * nvn] = vals[0]
@@ -300,7 +303,7 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                     i = _skip_comment(s, i, err)
                     break
                 if kind == K_F:
-                    if cf >= o.cap.corners_f:
+                    if cf >= lim.corners_f:
                         err.code = E_INTERNAL
                         return 1
                     i = _corner(s, i, 3, counts, totals, corner, err)
@@ -311,7 +314,7 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                     o.corner_normal[cf] = corner[2]
                     cf += 1
                 elif kind == K_L:
-                    if cl >= o.cap.corners_l:
+                    if cl >= lim.corners_l:
                         err.code = E_INTERNAL
                         return 1
                     i = _corner(s, i, 2, counts, totals, corner, err)
@@ -321,7 +324,7 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                     o.line_texcoord[cl] = corner[1]
                     cl += 1
                 else:
-                    if cp >= o.cap.corners_p:
+                    if cp >= lim.corners_p:
                         err.code = E_INTERNAL
                         return 1
                     i = _corner(s, i, 1, counts, totals, corner, err)
@@ -332,7 +335,7 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
             if i < 0:
                 return 1
             if kind == K_F:
-                if nf >= o.cap.f:
+                if nf >= lim.f:
                     err.code = E_INTERNAL
                     return 1
                 if o.line_f != NULL:
@@ -340,7 +343,7 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                 nf += 1
                 o.face_start[nf] = cf
             elif kind == K_L:
-                if nl >= o.cap.l:
+                if nl >= lim.l:
                     err.code = E_INTERNAL
                     return 1
                 if o.line_l != NULL:
@@ -348,7 +351,7 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                 nl += 1
                 o.line_start[nl] = cl
             else:
-                if npt >= o.cap.p:
+                if npt >= lim.p:
                     err.code = E_INTERNAL
                     return 1
                 if o.line_p != NULL:
@@ -376,7 +379,7 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t stop, ParseError* err) noexcept nogil:
                 i = te
             if i < 0:
                 return 1
-            if ne >= o.cap.events:
+            if ne >= lim.events:
                 err.code = E_INTERNAL
                 return 1
             ev = o.events + EV_COLUMNS * ne

@@ -33,7 +33,7 @@ _shortest.pxi float and integer digits, _format.pxi the writer.
 
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
 from libc.stdlib cimport free, malloc, realloc, strtod
-from libc.string cimport memcpy
+from libc.string cimport memchr, memcpy
 from libc.math cimport floor, fabs
 
 import numpy as np
@@ -123,29 +123,28 @@ include "_numbers.pxi"
 include "_fill.pxi"
 include "_shortest.pxi"
 include "_format.pxi"
+include "_parallel.pxi"
 
 
-def parse(const uint8_t[::1] data not None, bint lines=False):
+def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
+          Py_ssize_t min_chunk=1 << 20):
     """Parse OBJ bytes. Returns (arrays: dict, events: EVENT_DTYPE (E,), error: dict | None).
 
     lines=True adds arrays["source_lines"]: a dict v, vt, vn, f, l, p -> int64 (count,), the 1-based
     line on which each of those statements starts (off by default: nothing allocated or written).
-    On an error the arrays are partial and must not be used."""
-    cdef Buf s
+    threads: split the bytes into up to that many chunks of at least min_chunk bytes, each parsed
+    in its own thread (both passes; see _parallel.pxi); the result, errors included, is the same
+    for every split. On an error the arrays are partial and must not be used."""
+    cdef _Chunks ch = _Chunks.__new__(_Chunks)
     cdef Counts cnt
-    cdef ParseError err1, err2
     cdef Out o
-    cdef Py_ssize_t stop
-    cdef int failed = 0
-    s.d = &data[0] if data.shape[0] > 0 else NULL
-    s.n = data.shape[0]
-    cnt = Counts(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
-    err1 = ParseError(0, 0, 0, 0, 0, 0, 0, 0)
-    err2 = ParseError(0, 0, 0, 0, 0, 0, 0, 0)
-    with nogil:
-        _count(&s, &cnt, &err1)
-    if err1.code == E_BAD_BYTE or err1.code == E_CONT_EOF:
-        return None, None, _error_dict(&err1)
+    cdef Py_ssize_t j, bad, shape, n_fill
+    ch.setup(data, min(max(threads, 1), data.shape[0] // max(min_chunk, 1)))
+    _run(ch.count, ch.k)
+    bad = ch.first_error(True)
+    if bad >= 0:
+        return None, None, _error_dict(&ch.err1[bad])
+    cnt = ch.totals()
     width = max(2, cnt.vt_width) if cnt.vt else 2
     positions = np.empty((cnt.v, 3), np.float64)
     w = np.ones(cnt.v, np.float64) if cnt.any_w else None
@@ -161,6 +160,7 @@ def parse(const uint8_t[::1] data not None, bint lines=False):
     line_texcoord = np.empty(cnt.corners_l, np.int64)
     point_start = np.empty(cnt.p + 1, np.int64)
     point_position = np.empty(cnt.corners_p, np.int64)
+    face_start[0] = line_start[0] = point_start[0] = 0
     events = np.empty((cnt.events, EV_COLUMNS), np.int64)
     o.positions = _f64(positions)
     o.w = _f64(w) if w is not None else NULL
@@ -191,13 +191,19 @@ def parse(const uint8_t[::1] data not None, bint lines=False):
         o.line_l = _i64(source_lines["l"])
         o.line_p = _i64(source_lines["p"])
     o.cap = cnt
-    stop = err1.stmt if err1.code != E_NONE else s.n + 1
-    with nogil:
-        failed = _fill(&s, &o, stop, &err2)
-    if failed:
-        return None, None, _error_dict(&err2)
-    if err1.code != E_NONE:
-        return None, None, _error_dict(&err1)
+    ch.o = o
+    # pass 2 up to the first shape error: the statements before it, in the chunks up to its own
+    shape = ch.first_error(False)
+    n_fill = ch.k
+    if shape >= 0:
+        ch.stops[shape] = ch.err1[shape].stmt
+        n_fill = shape + 1
+    _run(ch.fill, n_fill)
+    for j in range(n_fill):
+        if ch.failed[j]:
+            return None, None, _error_dict(&ch.err2[j])
+    if shape >= 0:
+        return None, None, _error_dict(&ch.err1[shape])
     arrays = dict(positions=positions, position_w=w, colors=colors, texcoords=texcoords,
                   normals=normals, face_start=face_start, corner_position=corner_position,
                   corner_texcoord=corner_texcoord, corner_normal=corner_normal,

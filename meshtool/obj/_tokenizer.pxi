@@ -220,10 +220,13 @@ cdef struct Counts:
     int any_w, any_color, vt_width
 
 
-cdef void _count(Buf* s, Counts* cnt, ParseError* err) noexcept nogil:
-    """Pass 1. err gets the first shape error (statement order), or a bad byte / continuation at
-    the end of the file, which take precedence over everything (the scan stops there)."""
-    cdef Py_ssize_t i = 0, ks, ke, ts, te, stmt_line, first_arg = 0, first_arg_end = 0
+cdef void _count(Buf* s, Py_ssize_t start, Counts* cnt, ParseError* err) noexcept nogil:
+    """Pass 1 over s.d[start:s.n] (a chunk that starts and ends at a line boundary which no
+    continuation crosses). err gets the first shape error (statement order), or a bad byte /
+    continuation at the end of the file, which take precedence over everything (the scan stops
+    there). Lines count from 1 at `start`; when the scan reaches s.n, s.line - 1 is the number of
+    line breaks in the chunk."""
+    cdef Py_ssize_t i = start, ks, ke, ts, te, stmt_line, first_arg = 0, first_arg_end = 0
     cdef int kind, ntok, shape_error = 0, in_token
     cdef bint quick
     cdef uint8_t c

@@ -1,11 +1,16 @@
 """The OBJ reader: the native two-pass parser (_native.parse) plus the Python half that words errors
 and turns name statements into per-element arrays.
 
-    parse_obj(data, source=None, lines=False) -> Mesh
+    parse_obj(data, source=None, lines=False, threads=None, min_chunk=None) -> Mesh
                         data: bytes, bytearray, memoryview (a slice too; a non-contiguous or
                         multi-byte-item view is copied to bytes first), mmap: any bytes-like
                         lines=True: mesh.source_lines (meshtool.mesh.SourceLines) gives the 1-based
                         line of every v, vt, vn, f, l, p statement (off by default: no cost)
+                        threads: parse in up to that many chunks at once (None: thread_count());
+                        min_chunk: bytes a chunk has at least (None: MIN_CHUNK), so a small input
+                        stays on one thread. The result and the errors do not depend on either.
+    thread_count() -> int   MESHTOOL_THREADS if set to a whole number >= 1, else the CPUs this
+                            process may run on (os.sched_getaffinity)
     read_obj(source, lines=False) -> Mesh   source: a path, a binary file object, or bytes
 
 Errors raise InputError(message, source, line) worded exactly as reference.py words them; unknown
@@ -26,6 +31,21 @@ from ..mesh import Mesh, SourceLines
 from . import reference as spec
 
 _CONTINUATION = re.compile(rb"\\\r*\n")
+# a chunk has at least this many bytes: below 2 MiB a file is read on one thread (a thread costs
+# ~0.1 ms to start, a MiB ~3 ms to parse)
+MIN_CHUNK = 1 << 20
+
+
+def thread_count() -> int:
+    """How many threads the reader and writer use: MESHTOOL_THREADS when it is a whole number
+    >= 1 (anything else is ignored), else the CPUs the process may run on."""
+    value = os.environ.get("MESHTOOL_THREADS", "").strip()
+    if value.isdigit() and int(value) >= 1:
+        return int(value)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
 
 
 def _native():
@@ -34,11 +54,14 @@ def _native():
     return load("meshtool.obj._native")
 
 
-def parse_obj(data, source: str | None = None, lines: bool = False) -> Mesh:
+def parse_obj(data, source: str | None = None, lines: bool = False, threads: int | None = None,
+              min_chunk: int | None = None) -> Mesh:
     """A Mesh from the bytes of an OBJ file; errors name `source` and the line.
 
     lines=True also records where each element came from: mesh.source_lines.positions[i] is the
-    line of position i's 'v' statement, and so on for texcoords, normals, faces, lines, points."""
+    line of position i's 'v' statement, and so on for texcoords, normals, faces, lines, points.
+    threads / min_chunk: how the bytes are split for parallel parsing (see the module docstring);
+    the mesh and any error are the same for every choice."""
     if isinstance(data, str):
         raise TypeError("parse_obj needs bytes (a file opened with 'rb'), not str")
     view = memoryview(data)
@@ -47,7 +70,9 @@ def parse_obj(data, source: str | None = None, lines: bool = False) -> Mesh:
     elif view.format != "B":
         view = view.cast("B")
     native = _native()
-    arrays, events, error = native.parse(view, bool(lines))
+    arrays, events, error = native.parse(
+        view, bool(lines), thread_count() if threads is None else int(threads),
+        MIN_CHUNK if min_chunk is None else int(min_chunk))
     if error is not None:
         raise _input_error(native, view, error, source)
     mesh = _assemble(native.KINDS, view, arrays, events, source)

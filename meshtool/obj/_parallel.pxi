@@ -1,0 +1,183 @@
+# _parallel.pxi: included by _native.pyx (one compiled module, so every call is inlined);
+# the reader's chunks: the bytes split at line boundaries that no continuation crosses, pass 1
+# (_count) and pass 2 (_fill) run per chunk in Python threads that release the GIL, and the
+# chunks' counts joined by prefix sums so that every chunk fills exactly its slice of the arrays.
+#
+# What makes the result identical to one pass over the whole file:
+#   - a chunk ends just after a '\n' whose line does not end in '\' (+ '\r's): no statement, token
+#     or continuation crosses a boundary, and the bytes of a chunk read the same as in the file;
+#   - pass 1 counts lines from 1 in each chunk; the prefix sums of the chunks' line breaks give
+#     each chunk's first line (pass 2 starts there, pass 1 errors are shifted by it);
+#   - the prefix sums of the counts give each chunk's first v/vt/vn/f/l/p/corner/event number:
+#     pass 2 starts its counters there, so a relative index (-1 = the last vertex so far in file
+#     order) and the event table's element numbers are the file's, and the file's totals bound
+#     the absolute indices;
+#   - errors keep their precedence: a bad byte or a continuation at the end of the file (pass 1
+#     stops there; the first chunk that has one wins) over everything; else pass 2 runs up to the
+#     first shape error (in the first chunk that has one; later chunks are not filled) and the
+#     first chunk's pass 2 error wins, else that shape error.
+
+cdef inline Py_ssize_t _split_after(const uint8_t* d, Py_ssize_t n, Py_ssize_t t) noexcept nogil:
+    """The first position p > t just after a '\\n' at or after t whose line does not continue
+    (the bytes before the '\\n', '\\r's skipped, do not end in '\\'); n if there is none."""
+    cdef const uint8_t* q
+    cdef Py_ssize_t i = t, j
+    while 0 <= i < n:
+        q = <const uint8_t*>memchr(d + i, 10, <size_t>(n - i))
+        if q == NULL:
+            return n
+        i = q - d
+        j = i - 1
+        while j >= 0 and d[j] == 13:
+            j -= 1
+        if j < 0 or d[j] != 92:
+            return i + 1
+        i += 1
+    return n
+
+
+cdef class _Chunks:
+    """The per-chunk state of one parse (C arrays, freed with the object)."""
+    cdef Py_ssize_t k
+    cdef Py_ssize_t* bounds      # (k + 1,) chunk j is data[bounds[j]:bounds[j + 1]]
+    cdef Py_ssize_t* lines       # (k + 1,) the first line of chunk j
+    cdef Py_ssize_t* stops       # (k,) pass 2 of chunk j parses the statements before this byte
+    cdef Buf* bufs
+    cdef Counts* counts          # (k,) pass 1 per chunk
+    cdef Counts* base            # (k + 1,) prefix sums of counts
+    cdef ParseError* err1
+    cdef ParseError* err2
+    cdef int* failed
+    cdef Out o
+    cdef object keep             # the data (its buffer stays valid while the chunks run)
+
+    def __dealloc__(self):
+        free(self.bounds)
+        free(self.lines)
+        free(self.stops)
+        free(self.bufs)
+        free(self.counts)
+        free(self.base)
+        free(self.err1)
+        free(self.err2)
+        free(self.failed)
+
+    cdef int setup(self, const uint8_t[::1] data, Py_ssize_t nk) except -1:
+        cdef Py_ssize_t n = data.shape[0], j, m = 1, p, t
+        cdef const uint8_t* d = &data[0] if n > 0 else NULL
+        self.keep = data
+        nk = max(1, nk)
+        self.bounds = <Py_ssize_t*>malloc((nk + 1) * sizeof(Py_ssize_t))
+        self.lines = <Py_ssize_t*>malloc((nk + 1) * sizeof(Py_ssize_t))
+        self.stops = <Py_ssize_t*>malloc(nk * sizeof(Py_ssize_t))
+        self.bufs = <Buf*>malloc(nk * sizeof(Buf))
+        self.counts = <Counts*>malloc(nk * sizeof(Counts))
+        self.base = <Counts*>malloc((nk + 1) * sizeof(Counts))
+        self.err1 = <ParseError*>malloc(nk * sizeof(ParseError))
+        self.err2 = <ParseError*>malloc(nk * sizeof(ParseError))
+        self.failed = <int*>malloc(nk * sizeof(int))
+        if not (self.bounds and self.lines and self.stops and self.bufs and self.counts and self.base
+                and self.err1 and self.err2 and self.failed):
+            raise MemoryError()
+        self.bounds[0] = 0
+        for j in range(1, nk):
+            t = n * j // nk
+            if t < self.bounds[m - 1]:
+                t = self.bounds[m - 1]
+            p = _split_after(d, n, t)
+            if p >= n:
+                break
+            self.bounds[m] = p
+            m += 1
+        self.bounds[m] = n
+        for j in range(m):   # the kernels run unchecked: every chunk must lie inside the data
+            if not 0 <= self.bounds[j] < self.bounds[j + 1] <= n and not (m == 1 and n == 0):
+                raise ValueError("internal: bad chunk boundaries")
+        self.k = m
+        for j in range(m):
+            self.bufs[j].d = d
+            self.bufs[j].n = self.bounds[j + 1]
+            self.bufs[j].line = 1
+            self.counts[j] = Counts(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+            self.err1[j] = ParseError(0, 0, 0, 0, 0, 0, 0, 0)
+            self.err2[j] = ParseError(0, 0, 0, 0, 0, 0, 0, 0)
+            self.failed[j] = 0
+            self.stops[j] = n + 1
+        return 0
+
+    def count(self, Py_ssize_t j):
+        with nogil:
+            _count(&self.bufs[j], self.bounds[j], &self.counts[j], &self.err1[j])
+
+    def fill(self, Py_ssize_t j):
+        with nogil:
+            self.failed[j] = _fill(&self.bufs[j], &self.o, self.bounds[j], self.lines[j],
+                                   &self.base[j], &self.base[j + 1], self.stops[j], &self.err2[j])
+
+    cdef Py_ssize_t first_error(self, bint stopping) noexcept:
+        """The first chunk whose pass 1 error is a bad byte / continuation at the end (stopping)
+        or any error (not stopping), with its line made the file's; -1 if none. Sets lines[]
+        (and must run, stopping, before anything that reads them)."""
+        cdef Py_ssize_t j
+        cdef int code
+        self.lines[0] = 1
+        for j in range(self.k):
+            code = self.err1[j].code
+            if (code == E_BAD_BYTE or code == E_CONT_EOF) if stopping else code != E_NONE:
+                self.err1[j].line += self.lines[j] - 1
+                if stopping:   # only the code, the line and the byte: not what a shape error
+                    # recorded earlier in the chunk left in the other fields
+                    self.err1[j] = ParseError(code, 0, self.err1[j].line, 0, 0, 0,
+                                              self.err1[j].a if code == E_BAD_BYTE else 0, 0)
+                return j
+            self.lines[j + 1] = self.lines[j] + self.bufs[j].line - 1
+        return -1
+
+    cdef Counts totals(self) noexcept:
+        """Fills base[] with the prefix sums of the chunks' counts; returns the file's."""
+        cdef Py_ssize_t j
+        cdef Counts t = Counts(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+        cdef Counts c
+        for j in range(self.k):
+            self.base[j] = t
+            c = self.counts[j]
+            t.v += c.v
+            t.vt += c.vt
+            t.vn += c.vn
+            t.f += c.f
+            t.l += c.l
+            t.p += c.p
+            t.corners_f += c.corners_f
+            t.corners_l += c.corners_l
+            t.corners_p += c.corners_p
+            t.events += c.events
+            t.any_w |= c.any_w
+            t.any_color |= c.any_color
+            t.vt_width = max(t.vt_width, c.vt_width)
+        self.base[self.k] = t
+        return t
+
+
+cdef int _run(object method, Py_ssize_t n) except -1:
+    """method(j) for j < n: j = 0 here, the others in threads (each releases the GIL); joined."""
+    workers = []
+    try:
+        if n > 1:
+            import threading
+            for j in range(1, n):
+                worker = threading.Thread(target=method, args=(j,), daemon=True)
+                worker.start()
+                workers.append(worker)
+        method(0)
+    finally:
+        for worker in workers:
+            worker.join()
+    return 0
+
+
+def chunk_bounds(const uint8_t[::1] data not None, Py_ssize_t chunks):
+    """The byte offsets [0, ..., len(data)] at which parse() splits data into up to `chunks`
+    chunks (for tests: each inner offset follows a line break that no continuation crosses)."""
+    cdef _Chunks ch = _Chunks.__new__(_Chunks)
+    ch.setup(data, chunks)
+    return [ch.bounds[j] for j in range(ch.k + 1)]
