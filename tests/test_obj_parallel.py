@@ -197,3 +197,50 @@ def test_environment_threads_do_not_change_the_mesh(monkeypatch):
     mesh = parse_obj(data)
     assert np.array_equal(mesh.corner_position, np.tile([0, 1, 2], 50))
     assert not mesh.differences(parse_obj(data, threads=1))
+
+
+# ---------------------------------------------------------------------------------- the writer
+def _writer_meshes():
+    from meshtool.mesh import Mesh
+
+    rng = np.random.default_rng(13)
+    rows = b"v %r %r %r\nvt %r %r\nvn 0 0 1\n"
+    data = (b"mtllib m.mtl\n" + b"".join(rows % tuple(rng.standard_normal(5).tolist()) for _ in range(40))
+            + b"o a\ng g1\nusemtl red\ns 2\n" + b"f 1/1/1 2/2/2 3/3/3\n" * 7 + b"s off\nf 1 2 3 4\n"
+            + b"o b\nusemtl\nl 1 2 3\nl 4/1 5/2\np 1 2\ng\np 3\no c\n")
+    with_names = parse_obj(data)
+    soup = Mesh.from_polygons(rng.standard_normal((30, 3)),
+                              [np.arange(k, k + 3 + k % 4) % 30 for k in range(29)])
+    return {"names": with_names, "soup": soup}
+
+
+@pytest.mark.parametrize("name", ["names", "soup"])
+@pytest.mark.parametrize("threads, block_rows", [(2, 1), (3, 2), (4, 7), (2, 1000)])
+def test_parallel_format_is_byte_identical(monkeypatch, name, threads, block_rows):
+    from meshtool.obj import writer
+
+    mesh = _writer_meshes()[name]
+    text = writer.format_obj(mesh)
+    monkeypatch.setattr(writer, "BLOCK_ROWS", block_rows)
+    chunks = []
+    assert writer.format_obj(mesh, write=chunks.append, threads=threads) == len(text)
+    assert b"".join(chunks) == text
+    if block_rows == 1:   # a block per row: as many chunks as rows (+ the header)
+        rows = (len(mesh.positions) + len(mesh.texcoords) + len(mesh.normals) + len(mesh.face_start)
+                + len(mesh.line_start) + len(mesh.point_start) - 3)
+        assert len(chunks) == rows + (text[:1] in (b"m", b"o", b"g", b"u"))
+    precise = []
+    writer.format_obj(mesh, precision=3, write=precise.append, threads=threads)
+    assert b"".join(precise) == writer.format_obj(mesh, precision=3)
+
+
+def test_parallel_format_keeps_chunks_under_a_mebibyte():
+    from meshtool.mesh import Mesh
+    from meshtool.obj import writer
+
+    mesh = Mesh(positions=np.random.default_rng(2).standard_normal((200_000, 3)))
+    text = writer.format_obj(mesh)
+    chunks = []
+    writer.format_obj(mesh, write=chunks.append, threads=2)
+    assert b"".join(chunks) == text and max(map(len, chunks)) <= 1 << 20
+    assert all(c.endswith(b"\n") for c in chunks) and len(chunks) > 2

@@ -90,6 +90,7 @@ cdef struct Src:
     const int64_t* texcoord[3]      # NULL: the kind has none (points)
     const int64_t* normal[3]        # NULL: the kind has none (lines, points)
     Py_ssize_t nelem[3]
+    Py_ssize_t elem_end             # elements (faces, lines, points numbered on) end here
     Py_ssize_t corner_guess[3]      # bytes of one corner of the kind if its indices are in range
     const int64_t* change_at
     const char* changes
@@ -170,7 +171,7 @@ cdef Py_ssize_t _emit_elements(Src* s, Cursor* c, char* p, Py_ssize_t room) noex
     """'f'/'l'/'p' rows from element c.row on, each after the change lines (o/g/usemtl/s) due
     before it, then the change lines after the last element; while the next row (or block of
     change lines) surely fits."""
-    cdef Py_ssize_t total = s.nelem[0] + s.nelem[1] + s.nelem[2], nk = s.nk
+    cdef Py_ssize_t total = s.elem_end, nk = s.nk
     cdef Py_ssize_t q = 0, e = c.row, k = c.k, most = 0, x = 0, end, offset, cc, c0, c1
     cdef const int64_t* at = s.change_at
     cdef const int64_t* off = s.change_offsets
@@ -196,6 +197,8 @@ cdef Py_ssize_t _emit_elements(Src* s, Cursor* c, char* p, Py_ssize_t room) noex
         kind = _element_kind(s, e, &x)
         offset = e - x
         end = s.nelem[kind]
+        if end > total - offset:    # a row range ending inside this kind
+            end = total - offset
         st = s.start[kind]
         pos = s.position[kind]
         tex = s.texcoord[kind]
@@ -356,3 +359,128 @@ cdef Py_ssize_t _format_streamed(Src* s, Cursor* c, write) except -1:
                 cap = c.need
     finally:
         free(buf)
+
+
+# ------------------------------------------------------------------------------ parallel
+cdef struct Block:
+    # One row range of the text: a section's rows [row, end) (section 1..3), or elements [row,
+    # end) with the change lines k from `k` up to `k_end` (section 4); formatted into buf.
+    int section
+    Py_ssize_t row, end, k, k_end
+    char* buf
+    Py_ssize_t cap, size
+    int failed
+
+
+cdef void _format_block(Src* s, Block* b) noexcept nogil:
+    """Block b's text into b.buf (grown as needed); b.failed on running out of memory."""
+    cdef Src sb = s[0]
+    cdef Cursor c = Cursor(b.section, b.row, b.k, 0, 0.0, 0.0)
+    cdef Py_ssize_t q = 0, grown
+    cdef char* p
+    if b.section <= 3:
+        sb.nrows[b.section - 1] = b.end
+    else:
+        sb.elem_end = b.end
+        sb.nk = b.k_end
+    while True:
+        if b.section <= 3:
+            q += _emit_numbers(&sb, &c, b.buf + q, b.cap - q)
+        else:
+            q += _emit_elements(&sb, &c, b.buf + q, b.cap - q)
+        if not c.need:
+            break
+        grown = b.cap * 2 if b.cap * 2 > q + c.need else q + c.need
+        p = <char*>realloc(b.buf, grown)
+        if p == NULL:
+            b.failed = 1
+            return
+        b.buf = p
+        b.cap = grown
+    b.size = q
+
+
+cdef class _Blocks:
+    """The blocks of one batch (one per thread), their buffers reused from batch to batch."""
+    cdef Src* s
+    cdef Block* blocks
+    cdef Py_ssize_t n
+
+    def __dealloc__(self):
+        cdef Py_ssize_t j
+        if self.blocks != NULL:
+            for j in range(self.n):
+                free(self.blocks[j].buf)
+            free(self.blocks)
+
+    def run(self, Py_ssize_t j):
+        with nogil:
+            _format_block(self.s, &self.blocks[j])
+
+
+cdef Py_ssize_t _format_parallel(Src* s, write, int threads, Py_ssize_t rows) except -1:
+    """The header, then batches of `threads` blocks of `rows` rows (v, vt, vn rows, then
+    elements with their change lines), each batch formatted at once (one block per thread, the
+    GIL released) and written block by block in order. The text is identical to _emit's: every
+    row's text depends only on the row; an element block starts with the change lines due
+    before its first element (those before it were the previous block's)."""
+    cdef _Blocks bl = _Blocks.__new__(_Blocks)
+    cdef Py_ssize_t total = 0, j, r, a, nel = s.elem_end, k
+    cdef list plan = []
+    if s.hlen:
+        write(s.header[:s.hlen])
+        total += s.hlen
+    for r in range(3):
+        for a in range(0, s.nrows[r], rows):
+            plan.append((r + 1, a, min(a + rows, s.nrows[r])))
+    for a in range(0, max(nel, 1), rows):
+        plan.append((4, a, min(a + rows, nel)))
+    bl.s = s
+    bl.n = threads
+    bl.blocks = <Block*>calloc(threads, sizeof(Block))
+    if bl.blocks == NULL:
+        raise MemoryError()
+    k = 0
+    for first in range(0, len(plan), threads):
+        batch = plan[first:first + threads]
+        for j, (section, a, end) in enumerate(batch):
+            bl.blocks[j].section = section
+            bl.blocks[j].row = a
+            bl.blocks[j].end = end
+            bl.blocks[j].size = 0
+            bl.blocks[j].failed = 0
+            if section == 4:    # the change lines due before element a are the previous block's
+                bl.blocks[j].k = k
+                while k < s.nk and (s.change_at[k] < end or end == nel):
+                    k += 1
+                bl.blocks[j].k_end = k
+            if bl.blocks[j].buf == NULL:
+                bl.blocks[j].cap = rows * 32 + 4096
+                bl.blocks[j].buf = <char*>malloc(bl.blocks[j].cap)
+                if bl.blocks[j].buf == NULL:
+                    raise MemoryError()
+        _run(bl.run, len(batch))
+        for j in range(len(batch)):
+            if bl.blocks[j].failed:
+                raise MemoryError()
+            total += _write_rows(write, bl.blocks[j].buf, bl.blocks[j].size)
+    return total
+
+
+cdef Py_ssize_t _write_rows(write, const char* p, Py_ssize_t n) except -1:
+    """p[0:n] (whole rows) given to write() as _format_streamed gives it: chunks of at most CHUNK
+    bytes that end at a row's end (a row longer than CHUNK whole)."""
+    cdef Py_ssize_t a = 0, b
+    while a < n:
+        b = n
+        if n - a > CHUNK:
+            b = a + CHUNK
+            while b > a and p[b - 1] != 10:
+                b -= 1
+            if b == a:      # one row longer than a chunk: up to its end
+                b = a + CHUNK
+                while b < n and p[b - 1] != 10:
+                    b += 1
+        write(p[a:b])
+        a = b
+    return n

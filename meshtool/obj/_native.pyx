@@ -32,7 +32,7 @@ _shortest.pxi float and integer digits, _format.pxi the writer.
 """
 
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
-from libc.stdlib cimport free, malloc, realloc, strtod
+from libc.stdlib cimport calloc, free, malloc, realloc, strtod
 from libc.string cimport memchr, memcpy
 from libc.math cimport floor, fabs
 
@@ -244,7 +244,8 @@ def format_mesh(bytes header not None,
                 const int64_t[::1] line_texcoord not None,
                 const int64_t[::1] point_start not None, const int64_t[::1] point_position not None,
                 const int64_t[::1] change_at not None, bytes changes not None,
-                const int64_t[::1] change_offsets not None, int precision=-1, write=None):
+                const int64_t[::1] change_offsets not None, int precision=-1, write=None,
+                int threads=1, Py_ssize_t block_rows=65536):
     """The OBJ text, formatted without the GIL in bounded pieces.
 
     header: mtllib (and name-table) lines; vertex_mode (V,) uint8 0 'v x y z', 1 '+ w', 2 '+ r g b'
@@ -254,7 +255,9 @@ def format_mesh(bytes header not None,
     close to the text (integers by their digit counts, numbers by what was written so far), never
     from a worst case. write a callable: it is given the text in order, as bytes chunks of at most
     1 MiB (a row longer than that in one chunk), and the number of bytes written is returned; the
-    text is then never held whole."""
+    text is then never held whole. threads > 1 (streamed only, at least 2 * block_rows rows):
+    blocks of block_rows rows are formatted by that many threads at once and written in order
+    (see _format_parallel): the same bytes, in chunks of one block each."""
     cdef Py_ssize_t nv = positions.shape[0], nt = texcoords.shape[0], nn = normals.shape[0]
     cdef int tw = texcoords.shape[1]
     cdef Py_ssize_t nf = face_start.shape[0] - 1, nl = line_start.shape[0] - 1
@@ -334,6 +337,7 @@ def format_mesh(bytes header not None,
     s.nelem[0] = nf
     s.nelem[1] = nl
     s.nelem[2] = npt
+    s.elem_end = nf + nl + npt
     s.change_at = &change_at[0] if nk else NULL
     s.changes = changes
     s.change_offsets = &change_offsets[0]
@@ -347,4 +351,6 @@ def format_mesh(bytes header not None,
     c = Cursor(0, 0, 0, 0, 0.0, 0.0)
     if write is None:
         return _format_whole(&s, &c)
+    if threads > 1 and nv + nt + nn + s.elem_end >= 2 * block_rows:
+        return _format_parallel(&s, write, threads, max(block_rows, 1))
     return _format_streamed(&s, &c, write)

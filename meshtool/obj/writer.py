@@ -1,8 +1,10 @@
 """The OBJ writer: Python plans the name/state lines, the native formatter writes the text.
 
-    format_obj(mesh, precision=None, write=None) -> bytes (or, given write, the byte count)
+    format_obj(mesh, precision=None, write=None, threads=None) -> bytes (or, given write, the
+                                                 byte count; streamed in parallel blocks)
     write_obj(mesh, target, precision=None)      target: a path (meshtool.output's rules: atomic for
-                                                 a file, direct for a device/FIFO) or a binary file
+                                                 a file, direct for a device/FIFO) or a binary file;
+                                                 streamed (the text is never held whole)
 
 Lossless: parse_obj(format_obj(m)) equals m (Mesh.differences empty) for every valid mesh whose
 names read back as themselves (see writable_name: no control characters, tabs or CRs, no leading,
@@ -24,17 +26,25 @@ import numpy as np
 
 from ..errors import warn
 from ..mesh import Mesh
-from ..output import write_bytes
+from ..output import open_output
+from .reader import thread_count
+
+# rows (v, vt, vn, f, l, p) per block of parallel formatting: ~2 MB of text, one block per thread
+# in flight
+BLOCK_ROWS = 65536
 
 _KEYWORD = {"object": b"o", "group": b"g", "material": b"usemtl"}
 
 
-def format_obj(mesh: Mesh, precision: int | None = None, write=None) -> bytes | int:
+def format_obj(mesh: Mesh, precision: int | None = None, write=None,
+               threads: int | None = None) -> bytes | int:
     """The OBJ text of `mesh`; precision None = shortest round-trip digits, else 0..17 decimals.
 
     write None: returns the text (bytes). write a callable (e.g. a binary file's write): it gets the
     same text as consecutive bytes chunks of at most 1 MiB (a longer row whole), so the text is never
-    held whole; returns the number of bytes written."""
+    held whole; returns the number of bytes written. Streamed, a mesh of at least 2 * BLOCK_ROWS
+    rows is formatted by `threads` threads (None: reader.thread_count()) in blocks of BLOCK_ROWS
+    rows, written in order: the same bytes for every thread count."""
     from ..core.native import load
 
     _native = load("meshtool.obj._native")
@@ -73,17 +83,18 @@ def format_obj(mesh: Mesh, precision: int | None = None, write=None) -> bytes | 
         c(mesh.face_start), c(mesh.corner_position), c(mesh.corner_texcoord), c(mesh.corner_normal),
         c(mesh.line_start), c(mesh.line_position), c(mesh.line_texcoord),
         c(mesh.point_start), c(mesh.point_position),
-        change_at, chunks, offsets, -1 if precision is None else int(precision), write)
+        change_at, chunks, offsets, -1 if precision is None else int(precision), write,
+        thread_count() if threads is None else int(threads), BLOCK_ROWS)
 
 
 def write_obj(mesh: Mesh, target, precision: int | None = None) -> None:
     """Write `mesh` to a path (via meshtool.output: nothing half-written on failure, devices and
     FIFOs written in place, symlinks followed) or to a binary file object."""
-    data = format_obj(mesh, precision)
     if isinstance(target, (str, os.PathLike)):
-        write_bytes(data, target)
+        with open_output(target) as fh:
+            format_obj(mesh, precision, write=fh.write)
     else:
-        target.write(data)
+        format_obj(mesh, precision, write=target.write)
 
 
 # ---------------------------------------------------------------------------------- planning
