@@ -36,6 +36,8 @@ from libc.stdlib cimport calloc, free, malloc, realloc, strtod
 from libc.string cimport memchr, memcpy
 from libc.math cimport floor, fabs
 
+import functools
+
 import numpy as np
 
 cimport numpy as cnp

@@ -105,14 +105,28 @@ cdef class _Chunks:
             self.stops[j] = n + 1
         return 0
 
+    # the kernels work on copies on this thread's stack, written back at the end: the chunks'
+    # structs share cache lines, and the kernels update them per statement (false sharing)
     def count(self, Py_ssize_t j):
+        cdef Buf b = self.bufs[j]
+        cdef Counts c = self.counts[j]
+        cdef ParseError e = self.err1[j]
         with nogil:
-            _count(&self.bufs[j], self.bounds[j], &self.counts[j], &self.err1[j])
+            _count(&b, self.bounds[j], &c, &e)
+        self.bufs[j] = b
+        self.counts[j] = c
+        self.err1[j] = e
 
     def fill(self, Py_ssize_t j):
+        cdef Buf b = self.bufs[j]
+        cdef Out o = self.o
+        cdef Counts start = self.base[j], end = self.base[j + 1]
+        cdef ParseError e = self.err2[j]
+        cdef int failed
         with nogil:
-            self.failed[j] = _fill(&self.bufs[j], &self.o, self.bounds[j], self.lines[j],
-                                   &self.base[j], &self.base[j + 1], self.stops[j], &self.err2[j])
+            failed = _fill(&b, &o, self.bounds[j], self.lines[j], &start, &end, self.stops[j], &e)
+        self.failed[j] = failed
+        self.err2[j] = e
 
     cdef Py_ssize_t first_error(self, bint stopping) noexcept:
         """The first chunk whose pass 1 error is a bad byte / continuation at the end (stopping)
@@ -158,9 +172,25 @@ cdef class _Chunks:
         return t
 
 
+# for the benchmarks: set to a list to record the work of every chunk / block as (run, method
+# name, j, thread CPU seconds), run = which _run call (the chunks of one run are concurrent)
+profile = None
+_runs = [0]
+
+
+def _timed(method, run, Py_ssize_t j):
+    import time
+    c = time.thread_time()
+    method(j)
+    profile.append((run, method.__name__, j, time.thread_time() - c))
+
+
 cdef int _run(object method, Py_ssize_t n) except -1:
     """method(j) for j < n: j = 0 here, the others in threads (each releases the GIL); joined."""
     workers = []
+    if profile is not None:
+        _runs[0] += 1
+        method = functools.partial(_timed, method, _runs[0])
     try:
         if n > 1:
             import threading

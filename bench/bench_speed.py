@@ -1,0 +1,212 @@
+"""Pipeline-grade speed (issue 13): thread scaling of the reader and the writer, whole-process
+ratios against pyvista, start-up and a small pipeline.
+
+Inputs (generated once under bench/out/): a ~1M-triangle single-index torus (every corner
+`a/a/a`, v/vt/vn) and the same torus as ~500k quads. Every figure is the median of 3 runs (range
+in brackets). The machine is shared: wall time includes waiting for a core, so the scaling rows
+also give the process CPU time (a 2-thread run on a busy 2-core machine cannot get 2 cores).
+The critical path (per thread CPU time of the chunks, see _critical_path) is the wall time
+the same run takes with a free core per thread: on a loaded machine it is the figure that shows
+how the work divides.
+
+Targets: read and format >= 1.6x the one-thread figure on 2 threads; `convert` <= 0.4x pyvista
+read + save; `normals --crease 30` <= 0.4x pyvista read + compute_normals(feature_angle=30) +
+save; `triangulate` of 1M quads <= 0.6x pyvista; `uv-check` <= 2x `convert`; peak memory of
+`convert` <= 3x the input; the pipeline triangulate | normals | uv-check <= 3.5x
+`python -c 'import numpy, click'`.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .common import _write_obj_fast, meshtool_command, out_path
+
+ROOT = Path(__file__).resolve().parent.parent
+RUNS = 3
+
+
+def torus_arrays(n_u: int, n_v: int, big: float = 1.0, small: float = 0.35):
+    """A closed torus grid: positions, texcoords, normals (one per vertex) and quads."""
+    u = np.linspace(0, 2 * np.pi, n_u, endpoint=False)
+    v = np.linspace(0, 2 * np.pi, n_v, endpoint=False)
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    nrm = np.stack([np.cos(vv) * np.cos(uu), np.cos(vv) * np.sin(uu), np.sin(vv)], -1).reshape(-1, 3)
+    ring = np.stack([np.cos(uu), np.sin(uu), np.zeros_like(uu)], -1).reshape(-1, 3)
+    pos = big * ring + small * nrm
+    tex = np.stack([uu / (2 * np.pi), vv / (2 * np.pi)], -1).reshape(-1, 2)
+    i = np.arange(n_u)[:, None]
+    j = np.arange(n_v)[None, :]
+    i1, j1 = (i + 1) % n_u, (j + 1) % n_v
+    quads = np.stack([i * n_v + j, i1 * n_v + j, i1 * n_v + j1, i * n_v + j1], -1).reshape(-1, 4)
+    return pos, tex, nrm, quads
+
+
+def torus_path(quads: bool = False) -> Path:
+    path = out_path("torus_quads.obj" if quads else "torus.obj")
+    if not path.exists():
+        pos, tex, nrm, q = torus_arrays(708, 708)
+        faces = q if quads else np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
+        tmp = path.with_suffix(".tmp")
+        _write_obj_fast(tmp, pos, tex, nrm, faces, faces, faces)
+        os.replace(tmp, path)
+    return path
+
+
+def _median(fn, runs=RUNS):
+    """(median wall, median CPU, (min wall, max wall)) of fn() over runs."""
+    walls, cpus = [], []
+    for _ in range(runs):
+        c, t = time.process_time(), time.perf_counter()
+        fn()
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    return statistics.median(walls), statistics.median(cpus), (min(walls), max(walls))
+
+
+def _command(cmd, runs=RUNS, ok=(0,)):
+    """(median wall seconds, (min, max)) of a subprocess (exit codes in `ok`)."""
+    walls = []
+    for _ in range(runs):
+        t = time.perf_counter()
+        proc = subprocess.run([str(c) for c in cmd], capture_output=True)
+        walls.append(time.perf_counter() - t)
+        if proc.returncode not in ok:
+            raise RuntimeError(f"{cmd} failed ({proc.returncode}): {proc.stderr.decode()[-400:]}")
+    return statistics.median(walls), (min(walls), max(walls))
+
+
+def _threads_all() -> list[int]:
+    from meshtool.obj.reader import thread_count
+
+    return sorted({1, 2, thread_count()})
+
+
+def _critical_path(fn):
+    """(process CPU seconds, critical path seconds) of one fn() run: the critical path is the
+    slowest chunk of each concurrent run of chunks, summed, plus the CPU spent outside the
+    chunks: the wall time with a free core per thread (what a busy machine does not show)."""
+    from meshtool.core.native import load
+
+    native = load("meshtool.obj._native")
+    native.profile = []
+    try:
+        c = time.process_time()
+        fn()
+        cpu = time.process_time() - c
+        runs: dict[int, list[float]] = {}
+        for run, _name, _j, seconds in native.profile:
+            runs.setdefault(run, []).append(seconds)
+    finally:
+        native.profile = None
+    inside = sum(sum(v) for v in runs.values())
+    return cpu, sum(max(v) for v in runs.values()) + max(0.0, cpu - inside)
+
+
+def _scaling(report):
+    import meshtool
+    from meshtool.obj import format_obj, parse_obj
+
+    data = torus_path().read_bytes()
+    mesh = meshtool.parse_obj(data)
+    mb = len(data) / 1e6
+    base = {}
+    for what in ("read", "format"):
+        for threads in _threads_all():
+            if what == "read":
+                def fn(th=threads):
+                    return parse_obj(data, threads=th)
+            else:
+                def fn(th=threads):
+                    return format_obj(mesh, write=len, threads=th)
+            wall, cpu, span = _median(fn)
+            paths = [_critical_path(fn)[1] for _ in range(RUNS)]
+            crit = statistics.median(paths)
+            report.row(f"{what} torus, {threads} thread(s) (median of {RUNS})", wall,
+                       f"{mb / wall:6.0f} MB/s wall [{span[0]:.3f}-{span[1]:.3f} s], "
+                       f"{mb / cpu:6.0f} MB/s CPU, {mb / crit:6.0f} MB/s critical path")
+            base.setdefault(what, (wall, crit))
+            if threads > 1:
+                report.ratio(f"{what} speed-up on {threads} threads (wall)", base[what][0], wall,
+                             ">= 1.6 on 2")
+                report.ratio(f"{what} speed-up on {threads} threads (critical path)", base[what][1],
+                             crit, ">= 1.6 on 2")
+
+
+def _pyvista(script: str, *paths) -> list[str]:
+    return [sys.executable, "-c", "import sys, pyvista\n" + script, *map(str, paths)]
+
+
+def _ratios(report):
+    mt = meshtool_command()
+    tri, quads = torus_path(), torus_path(quads=True)
+    out = out_path("speed_out.obj")
+    rows = {}
+    cases = [
+        ("convert", [*mt, "convert", tri, "-o", out],
+         _pyvista("pyvista.read(sys.argv[1]).save(sys.argv[2])", tri, out), 0.4),
+        ("normals --crease 30", [*mt, "normals", "--crease", "30", tri, "-o", out],
+         _pyvista("m = pyvista.read(sys.argv[1])\n"
+                  "m.compute_normals(feature_angle=30).save(sys.argv[2])", tri, out), 0.4),
+        ("triangulate quads", [*mt, "triangulate", quads, "-o", out],
+         _pyvista("pyvista.read(sys.argv[1]).triangulate().save(sys.argv[2])", quads, out), 0.6),
+    ]
+    for name, ours, theirs, target in cases:
+        t_ours, span_ours = _command(ours)
+        t_theirs, span_theirs = _command(theirs)
+        rows[name] = t_ours
+        report.row(f"meshtool {name} (whole process)", t_ours, f"[{span_ours[0]:.2f}-{span_ours[1]:.2f}]")
+        report.row(f"pyvista  {name}", t_theirs, f"[{span_theirs[0]:.2f}-{span_theirs[1]:.2f}]")
+        report.ratio(f"meshtool / pyvista {name}", t_ours, t_theirs, f"<= {target}")
+    t_uv, span = _command([*mt, "uv-check", tri], ok=(0, 1))
+    report.row("meshtool uv-check torus", t_uv, f"[{span[0]:.2f}-{span[1]:.2f}]")
+    report.ratio("uv-check / convert", t_uv, rows["convert"], "<= 2")
+    _peak(report, [*mt, "convert", tri, "-o", out], tri.stat().st_size)
+    out.unlink(missing_ok=True)
+
+
+def _peak(report, cmd, size):
+    code = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, "
+            "capture_output=True); print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+    kb = int(subprocess.run([sys.executable, "-c", code, *map(str, cmd)], check=True,
+                            capture_output=True, text=True).stdout)
+    report.line(f"convert peak RSS {kb / 1e3:.0f} MB for a {size / 1e6:.0f} MB input = "
+                f"{kb * 1e3 / size:.2f}x (target <= 3x)")
+
+
+def _startup(report):
+    mt = meshtool_command()
+    small = ROOT / "data" / "cube.obj"
+    suzanne = ROOT / "data" / "suzanne.obj"
+    if not suzanne.exists():
+        suzanne = ROOT / "data" / "sphere.obj"
+    t_info, span = _command([*mt, "info", small], runs=7)
+    t_base, span_b = _command([sys.executable, "-c", "import numpy, click"], runs=7)
+    report.row("meshtool info data/cube.obj (median of 7)", t_info, f"[{span[0]:.3f}-{span[1]:.3f}]")
+    report.row("python -c 'import numpy, click' (median of 7)", t_base,
+               f"[{span_b[0]:.3f}-{span_b[1]:.3f}]")
+    report.ratio("info / import baseline", t_info, t_base)
+    line = " ".join(map(str, mt))
+    pipe = f"{line} triangulate {suzanne} | {line} normals | {line} uv-check"
+    walls = []
+    for _ in range(5):
+        t = time.perf_counter()
+        subprocess.run(["bash", "-c", pipe], capture_output=True)
+        walls.append(time.perf_counter() - t)
+    t_pipe = statistics.median(walls)
+    report.row(f"triangulate {suzanne.name} | normals | uv-check (median of 5)", t_pipe,
+               f"[{min(walls):.3f}-{max(walls):.3f}]")
+    report.ratio("pipeline / import baseline", t_pipe, t_base, "<= 3.5")
+
+
+def run(report):
+    _scaling(report)
+    _ratios(report)
+    _startup(report)
