@@ -91,8 +91,9 @@ def _threads_all() -> list[int]:
 
 def _critical_path(fn):
     """(process CPU seconds, critical path seconds) of one fn() run: the critical path is the
-    slowest chunk of each concurrent run of chunks, summed, plus the CPU spent outside the
-    chunks: the wall time with a free core per thread (what a busy machine does not show)."""
+    busiest thread of each concurrent run of chunks (its chunks' CPU time), summed, plus the CPU
+    spent outside the chunks: the wall time with a free core per thread (what a busy machine
+    does not show)."""
     from meshtool.core.native import load
 
     native = load("meshtool.obj._native")
@@ -101,13 +102,14 @@ def _critical_path(fn):
         c = time.process_time()
         fn()
         cpu = time.process_time() - c
-        runs: dict[int, list[float]] = {}
-        for run, _name, _j, seconds in native.profile:
-            runs.setdefault(run, []).append(seconds)
+        runs: dict[int, dict[int, float]] = {}
+        for run, _name, _j, seconds, thread in native.profile:
+            per_thread = runs.setdefault(run, {})
+            per_thread[thread] = per_thread.get(thread, 0.0) + seconds
     finally:
         native.profile = None
-    inside = sum(sum(v) for v in runs.values())
-    return cpu, sum(max(v) for v in runs.values()) + max(0.0, cpu - inside)
+    inside = sum(sum(v.values()) for v in runs.values())
+    return cpu, sum(max(v.values()) for v in runs.values()) + max(0.0, cpu - inside)
 
 
 def _scaling(report):

@@ -37,6 +37,7 @@ from libc.string cimport memchr, memcpy
 from libc.math cimport floor, fabs
 
 import functools
+import itertools
 
 import numpy as np
 
@@ -128,21 +129,27 @@ include "_format.pxi"
 include "_parallel.pxi"
 
 
+# chunks per thread when parsing in parallel (threads take the next free chunk)
+CHUNKS_PER_THREAD = 4
+
+
 def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
           Py_ssize_t min_chunk=1 << 20):
     """Parse OBJ bytes. Returns (arrays: dict, events: EVENT_DTYPE (E,), error: dict | None).
 
     lines=True adds arrays["source_lines"]: a dict v, vt, vn, f, l, p -> int64 (count,), the 1-based
     line on which each of those statements starts (off by default: nothing allocated or written).
-    threads: split the bytes into up to that many chunks of at least min_chunk bytes, each parsed
-    in its own thread (both passes; see _parallel.pxi); the result, errors included, is the same
+    threads: parse with that many threads, the bytes split into up to CHUNKS_PER_THREAD chunks
+    per thread of at least min_chunk bytes (both passes; see _parallel.pxi); the result, errors included, is the same
     for every split. On an error the arrays are partial and must not be used."""
     cdef _Chunks ch = _Chunks.__new__(_Chunks)
     cdef Counts cnt
     cdef Out o
     cdef Py_ssize_t j, bad, shape, n_fill
-    ch.setup(data, min(max(threads, 1), data.shape[0] // max(min_chunk, 1)))
-    _run(ch.count, ch.k)
+    threads = max(threads, 1)
+    ch.setup(data, min(threads * CHUNKS_PER_THREAD if threads > 1 else 1,
+                       data.shape[0] // max(min_chunk, 1)))
+    _run(ch.count, ch.k, threads)
     bad = ch.first_error(True)
     if bad >= 0:
         return None, None, _error_dict(&ch.err1[bad])
@@ -200,7 +207,7 @@ def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
     if shape >= 0:
         ch.stops[shape] = ch.err1[shape].stmt
         n_fill = shape + 1
-    _run(ch.fill, n_fill)
+    _run(ch.fill, n_fill, threads)
     for j in range(n_fill):
         if ch.failed[j]:
             return None, None, _error_dict(&ch.err2[j])

@@ -1,6 +1,8 @@
 # _parallel.pxi: included by _native.pyx (one compiled module, so every call is inlined);
 # the reader's chunks: the bytes split at line boundaries that no continuation crosses, pass 1
-# (_count) and pass 2 (_fill) run per chunk in Python threads that release the GIL, and the
+# (_count) and pass 2 (_fill) run per chunk in Python threads that release the GIL (a few chunks
+# per thread, each thread taking the next free chunk, so that uneven chunks and a thread slowed by
+# page faults or another process even out), and the
 # chunks' counts joined by prefix sums so that every chunk fills exactly its slice of the arrays.
 #
 # What makes the result identical to one pass over the whole file:
@@ -173,35 +175,51 @@ cdef class _Chunks:
 
 
 # for the benchmarks: set to a list to record the work of every chunk / block as (run, method
-# name, j, thread CPU seconds), run = which _run call (the chunks of one run are concurrent)
+# name, j, thread CPU seconds, thread id), run = which _run call (its threads run concurrently)
 profile = None
 _runs = [0]
 
 
 def _timed(method, run, Py_ssize_t j):
+    import threading
     import time
     c = time.thread_time()
     method(j)
-    profile.append((run, method.__name__, j, time.thread_time() - c))
+    profile.append((run, method.__name__, j, time.thread_time() - c, threading.get_ident()))
 
 
-cdef int _run(object method, Py_ssize_t n) except -1:
-    """method(j) for j < n: j = 0 here, the others in threads (each releases the GIL); joined."""
-    workers = []
+def _work(method, counter, Py_ssize_t n):
+    """method(j) for the next j of counter (shared by the workers of one run) until j >= n."""
+    cdef Py_ssize_t j
+    while True:
+        j = next(counter)
+        if j >= n:
+            return
+        method(j)
+
+
+cdef int _run(object method, Py_ssize_t n, Py_ssize_t workers=0) except -1:
+    """method(j) for every j < n, by `workers` threads (0: n) of which this is one, each taking
+    the next j as it becomes free (each method(j) releases the GIL); joined."""
+    cdef Py_ssize_t w
+    threads = []
     if profile is not None:
         _runs[0] += 1
         method = functools.partial(_timed, method, _runs[0])
+    if workers <= 0 or workers > n:
+        workers = n
+    counter = itertools.count()
     try:
-        if n > 1:
+        if workers > 1:
             import threading
-            for j in range(1, n):
-                worker = threading.Thread(target=method, args=(j,), daemon=True)
-                worker.start()
-                workers.append(worker)
-        method(0)
+            for w in range(1, workers):
+                thread = threading.Thread(target=_work, args=(method, counter, n), daemon=True)
+                thread.start()
+                threads.append(thread)
+        _work(method, counter, n)
     finally:
-        for worker in workers:
-            worker.join()
+        for thread in threads:
+            thread.join()
     return 0
 
 
