@@ -28,7 +28,12 @@ still reads back, so the digits are the shortest.
 One compiled module, in include files (so every helper still inlines into its caller): this file
 holds the shared declarations and the Python API (parse, format_double, format_mesh);
 _tokenizer.pxi the byte level and pass 1, _numbers.pxi decimal parsing, _fill.pxi pass 2,
-_shortest.pxi float and integer digits, _format.pxi the writer.
+_shortest.pxi float and integer digits, _format.pxi the writer (and its parallel blocks),
+_parallel.pxi the reader's chunks.
+
+Both passes run per chunk in parallel: the bytes are cut at line breaks that no continuation
+crosses, each chunk counted and filled by its own thread (the GIL released), prefix sums of the
+chunks' counts placing each in the arrays, so the result and the error are those of one pass.
 """
 
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
