@@ -360,19 +360,23 @@ def check_extra_output(path: str, option: str, extension: str, inputs=(), output
 
 
 def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> None:
-    """Format the whole mesh in memory, then write it (see write_bytes); the format by --to or the
-    extension (write_other_format), OBJ otherwise. source: the input path(s) the mesh was read
-    from, so that its mtllibs are rewritten relative to the output's directory."""
+    """Write the mesh to OUTPUT by write_bytes' rules, in the format --to or the extension names
+    (write_other_format; OBJ otherwise). OBJ text is streamed: format_obj hands it over in chunks
+    of at most 1 MiB, written in order into the temporary file (or the device), so it is never
+    held whole; format_obj checks the mesh and its names before the first chunk, so a mesh it
+    refuses writes nothing. source: the input path(s) the mesh was read from, so that its mtllibs
+    are rewritten relative to the output's directory."""
     from ..obj import format_obj
     from ..obj.mtl import relocate_mtllibs
+    from ..output import open_output
 
     mesh = relocate_mtllibs(mesh, source, output)
     if output_format(output) != "obj":
         from .formats_io import write_other_format
 
         return write_other_format(mesh, output, output_format(output))
-    with stage(f"writing {source_name(output)}"):
-        write_bytes(format_obj(mesh, precision=precision), output)
+    with stage(f"writing {source_name(output)}"), open_output(output) as fh:
+        format_obj(mesh, precision=precision, write=fh.write)
 
 
 def report(message: str, summary=None) -> None:

@@ -97,7 +97,7 @@ def _materials(mesh, input, textures):
                 warn(f"{path}: no such MTL file: faces keep their palette colours")
             continue
         with open(path, "rb") as fh:
-            materials.update(parse_mtl(fh.read()))
+            materials.update(parse_mtl(fh.read(), path))
     for material in materials.values() if textures else ():
         if material.texture_file:
             path = os.path.join(base, material.texture_file)

@@ -28,13 +28,21 @@ still reads back, so the digits are the shortest.
 One compiled module, in include files (so every helper still inlines into its caller): this file
 holds the shared declarations and the Python API (parse, format_double, format_mesh);
 _tokenizer.pxi the byte level and pass 1, _numbers.pxi decimal parsing, _fill.pxi pass 2,
-_shortest.pxi float and integer digits, _format.pxi the writer.
+_shortest.pxi float and integer digits, _format.pxi the writer (and its parallel blocks),
+_parallel.pxi the reader's chunks.
+
+Both passes run per chunk in parallel: the bytes are cut at line breaks that no continuation
+crosses, each chunk counted and filled by its own thread (the GIL released), prefix sums of the
+chunks' counts placing each in the arrays, so the result and the error are those of one pass.
 """
 
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
-from libc.stdlib cimport free, malloc, realloc, strtod
-from libc.string cimport memcpy
+from libc.stdlib cimport calloc, free, malloc, realloc, strtod
+from libc.string cimport memchr, memcpy
 from libc.math cimport floor, fabs
+
+import functools
+import itertools
 
 import numpy as np
 
@@ -123,29 +131,34 @@ include "_numbers.pxi"
 include "_fill.pxi"
 include "_shortest.pxi"
 include "_format.pxi"
+include "_parallel.pxi"
 
 
-def parse(const uint8_t[::1] data not None, bint lines=False):
+# chunks per thread when parsing in parallel (threads take the next free chunk)
+CHUNKS_PER_THREAD = 4
+
+
+def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
+          Py_ssize_t min_chunk=1 << 20):
     """Parse OBJ bytes. Returns (arrays: dict, events: EVENT_DTYPE (E,), error: dict | None).
 
     lines=True adds arrays["source_lines"]: a dict v, vt, vn, f, l, p -> int64 (count,), the 1-based
     line on which each of those statements starts (off by default: nothing allocated or written).
-    On an error the arrays are partial and must not be used."""
-    cdef Buf s
+    threads: parse with that many threads, the bytes split into up to CHUNKS_PER_THREAD chunks
+    per thread of at least min_chunk bytes (both passes; see _parallel.pxi); the result, errors included, is the same
+    for every split. On an error the arrays are partial and must not be used."""
+    cdef _Chunks ch = _Chunks.__new__(_Chunks)
     cdef Counts cnt
-    cdef ParseError err1, err2
     cdef Out o
-    cdef Py_ssize_t stop
-    cdef int failed = 0
-    s.d = &data[0] if data.shape[0] > 0 else NULL
-    s.n = data.shape[0]
-    cnt = Counts(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
-    err1 = ParseError(0, 0, 0, 0, 0, 0, 0, 0)
-    err2 = ParseError(0, 0, 0, 0, 0, 0, 0, 0)
-    with nogil:
-        _count(&s, &cnt, &err1)
-    if err1.code == E_BAD_BYTE or err1.code == E_CONT_EOF:
-        return None, None, _error_dict(&err1)
+    cdef Py_ssize_t j, bad, shape, n_fill
+    threads = max(threads, 1)
+    ch.setup(data, min(threads * CHUNKS_PER_THREAD if threads > 1 else 1,
+                       data.shape[0] // max(min_chunk, 1)))
+    _run(ch.count, ch.k, threads)
+    bad = ch.first_error(True)
+    if bad >= 0:
+        return None, None, _error_dict(&ch.err1[bad])
+    cnt = ch.totals()
     width = max(2, cnt.vt_width) if cnt.vt else 2
     positions = np.empty((cnt.v, 3), np.float64)
     w = np.ones(cnt.v, np.float64) if cnt.any_w else None
@@ -161,6 +174,7 @@ def parse(const uint8_t[::1] data not None, bint lines=False):
     line_texcoord = np.empty(cnt.corners_l, np.int64)
     point_start = np.empty(cnt.p + 1, np.int64)
     point_position = np.empty(cnt.corners_p, np.int64)
+    face_start[0] = line_start[0] = point_start[0] = 0
     events = np.empty((cnt.events, EV_COLUMNS), np.int64)
     o.positions = _f64(positions)
     o.w = _f64(w) if w is not None else NULL
@@ -191,13 +205,19 @@ def parse(const uint8_t[::1] data not None, bint lines=False):
         o.line_l = _i64(source_lines["l"])
         o.line_p = _i64(source_lines["p"])
     o.cap = cnt
-    stop = err1.stmt if err1.code != E_NONE else s.n + 1
-    with nogil:
-        failed = _fill(&s, &o, stop, &err2)
-    if failed:
-        return None, None, _error_dict(&err2)
-    if err1.code != E_NONE:
-        return None, None, _error_dict(&err1)
+    ch.o = o
+    # pass 2 up to the first shape error: the statements before it, in the chunks up to its own
+    shape = ch.first_error(False)
+    n_fill = ch.k
+    if shape >= 0:
+        ch.stops[shape] = ch.err1[shape].stmt
+        n_fill = shape + 1
+    _run(ch.fill, n_fill, threads)
+    for j in range(n_fill):
+        if ch.failed[j]:
+            return None, None, _error_dict(&ch.err2[j])
+    if shape >= 0:
+        return None, None, _error_dict(&ch.err1[shape])
     arrays = dict(positions=positions, position_w=w, colors=colors, texcoords=texcoords,
                   normals=normals, face_start=face_start, corner_position=corner_position,
                   corner_texcoord=corner_texcoord, corner_normal=corner_normal,
@@ -238,7 +258,8 @@ def format_mesh(bytes header not None,
                 const int64_t[::1] line_texcoord not None,
                 const int64_t[::1] point_start not None, const int64_t[::1] point_position not None,
                 const int64_t[::1] change_at not None, bytes changes not None,
-                const int64_t[::1] change_offsets not None, int precision=-1, write=None):
+                const int64_t[::1] change_offsets not None, int precision=-1, write=None,
+                int threads=1, Py_ssize_t block_rows=65536):
     """The OBJ text, formatted without the GIL in bounded pieces.
 
     header: mtllib (and name-table) lines; vertex_mode (V,) uint8 0 'v x y z', 1 '+ w', 2 '+ r g b'
@@ -248,7 +269,9 @@ def format_mesh(bytes header not None,
     close to the text (integers by their digit counts, numbers by what was written so far), never
     from a worst case. write a callable: it is given the text in order, as bytes chunks of at most
     1 MiB (a row longer than that in one chunk), and the number of bytes written is returned; the
-    text is then never held whole."""
+    text is then never held whole. threads > 1 (streamed only, at least 2 * block_rows rows):
+    blocks of block_rows rows are formatted by that many threads at once and written in order
+    (see _format_parallel): the same bytes, in chunks of one block each."""
     cdef Py_ssize_t nv = positions.shape[0], nt = texcoords.shape[0], nn = normals.shape[0]
     cdef int tw = texcoords.shape[1]
     cdef Py_ssize_t nf = face_start.shape[0] - 1, nl = line_start.shape[0] - 1
@@ -328,6 +351,7 @@ def format_mesh(bytes header not None,
     s.nelem[0] = nf
     s.nelem[1] = nl
     s.nelem[2] = npt
+    s.elem_end = nf + nl + npt
     s.change_at = &change_at[0] if nk else NULL
     s.changes = changes
     s.change_offsets = &change_offsets[0]
@@ -341,4 +365,6 @@ def format_mesh(bytes header not None,
     c = Cursor(0, 0, 0, 0, 0.0, 0.0)
     if write is None:
         return _format_whole(&s, &c)
+    if threads > 1 and nv + nt + nn + s.elem_end >= 2 * block_rows:
+        return _format_parallel(&s, write, threads, max(block_rows, 1))
     return _format_streamed(&s, &c, write)

@@ -34,26 +34,23 @@ class Material:
     texture: np.ndarray | None = None
 
 
-def parse_mtl(data: bytes) -> dict[str, Material]:
-    from ..lint.mtl import texture_name  # (ops.lint is big: only when there is an MTL)
+def parse_mtl(data: bytes, source: str | None = None) -> dict[str, Material]:
+    """Each newmtl's Kd and map_Kd file name, by meshtool's one MTL reader (core.mtl); an MTL that
+    does not parse gives a warning and no materials (the picture falls back to the palette)."""
+    from ...core.mtl import parse_mtl as read_library
+    from ...errors import InputError, warn
 
+    try:
+        library = read_library(data, source)
+    except InputError as exc:
+        warn(f"{exc}: its materials are not used")
+        return {}
     out: dict[str, Material] = {}
-    current = None
-    for raw in data.decode("utf-8", "replace").replace("\\\r\n", " ").replace("\\\n", " ").splitlines():
-        tokens = raw.split("#", 1)[0].split()
-        if not tokens:
-            continue
-        key = tokens[0]
-        if key == "newmtl" and len(tokens) > 1:
-            current = out.setdefault(" ".join(tokens[1:]), Material())
-        elif current is not None and key == "Kd" and len(tokens) >= 2:
-            try:
-                values = [float(t) for t in tokens[1:4]]
-            except ValueError:
-                continue
-            current.kd = np.clip(np.array((values * 3)[:3] if len(values) == 1 else values[:3]), 0, 1)
-        elif current is not None and key.lower() == "map_kd":
-            current.texture_file = texture_name(tokens[1:]) or None
+    for name, material in library.materials.items():
+        kd = material.colours.get("Kd")
+        texture = next((t.path for t in material.maps if t.kind.lower() == "map_kd"), None)
+        out[name] = Material(kd=None if kd is None else np.clip(np.array(kd[:3], np.float64), 0, 1),
+                             texture_file=texture)
     return out
 
 
