@@ -34,23 +34,27 @@ RUNS = 3
 
 
 def torus_arrays(n_u: int, n_v: int, big: float = 1.0, small: float = 0.35):
-    """A closed torus grid: positions, texcoords, normals (one per vertex) and quads."""
-    u = np.linspace(0, 2 * np.pi, n_u, endpoint=False)
-    v = np.linspace(0, 2 * np.pi, n_v, endpoint=False)
+    """A torus grid as exporters write a single-index mesh: (n_u + 1) x (n_v + 1) vertices, the
+    seam row and column duplicated (same position and normal, texcoord u = 1 / v = 1 instead of 0),
+    so the UV layout is the unit square without wrap-around faces; positions, texcoords, normals
+    (one per vertex) and quads."""
+    u = np.linspace(0, 2 * np.pi, n_u + 1)
+    v = np.linspace(0, 2 * np.pi, n_v + 1)
     uu, vv = np.meshgrid(u, v, indexing="ij")
     nrm = np.stack([np.cos(vv) * np.cos(uu), np.cos(vv) * np.sin(uu), np.sin(vv)], -1).reshape(-1, 3)
     ring = np.stack([np.cos(uu), np.sin(uu), np.zeros_like(uu)], -1).reshape(-1, 3)
     pos = big * ring + small * nrm
     tex = np.stack([uu / (2 * np.pi), vv / (2 * np.pi)], -1).reshape(-1, 2)
+    cols = n_v + 1
     i = np.arange(n_u)[:, None]
     j = np.arange(n_v)[None, :]
-    i1, j1 = (i + 1) % n_u, (j + 1) % n_v
-    quads = np.stack([i * n_v + j, i1 * n_v + j, i1 * n_v + j1, i * n_v + j1], -1).reshape(-1, 4)
+    quads = np.stack([i * cols + j, (i + 1) * cols + j, (i + 1) * cols + j + 1, i * cols + j + 1],
+                     -1).reshape(-1, 4)
     return pos, tex, nrm, quads
 
 
 def torus_path(quads: bool = False) -> Path:
-    path = out_path("torus_quads.obj" if quads else "torus.obj")
+    path = out_path("torus_quads_seam.obj" if quads else "torus_seam.obj")
     if not path.exists():
         pos, tex, nrm, q = torus_arrays(708, 708)
         faces = q if quads else np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
