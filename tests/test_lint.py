@@ -263,3 +263,22 @@ def test_self_intersection_ignores_faces_touching_at_a_shared_corner(tmp_path):
     crossing.write_text("v 0 0 0\nv 2 0 0\nv 1 2 0\nv 1 1 -1\nv 1 1 1\nv 1 3 0\nf 1 2 3\nf 4 5 6\n")
     code, out, err = run_meshtool("lint", crossing, "--select", "MT307")
     assert code == 1 and b"MT307" in out
+
+
+def test_reader_line_table_gives_the_same_findings_as_the_scan():
+    """lint of a mesh read with lines=True uses the reader's table (and scans only usemtl/mtllib):
+    the same codes, lines and elements as the byte scan."""
+    from meshtool.ops.lint import lint
+
+    for path in sorted(LINT.glob("*.obj")):
+        data = path.read_bytes()
+        try:
+            scanned = meshtool.parse_obj(data, source=str(path))
+            read = meshtool.parse_obj(data, source=str(path), lines=True)
+        except meshtool.InputError:
+            continue
+        def found(mesh, data=data, path=path):
+            return [(f.code, f.line, f.element)
+                    for f in lint(mesh, data=data, path=str(path), base_dir=str(LINT))]
+
+        assert found(scanned) == found(read), path.name

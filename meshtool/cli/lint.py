@@ -76,7 +76,7 @@ def _lint_one(L, path, name, config, max_issues, known):
     base_dir = os.path.dirname(os.path.abspath(path)) if path not in (None, "-") else os.getcwd()
     try:
         with common.stage(f"reading {name}"):
-            mesh = parse_obj(data, source=name)
+            mesh = parse_obj(data, source=name, lines=True)  # the native line table
     except InputError as exc:
         finding = L.engine.non_finite_from_error(exc, config, name)
         if finding is None:

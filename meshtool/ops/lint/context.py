@@ -32,9 +32,9 @@ class LintContext:
     # ---------------------------------------------------------------- source lines
     @cached_property
     def line_table(self) -> LineTable | None:
-        table = getattr(self.mesh, "source_lines", None)  # the reader's table, once it has one
+        table = getattr(self.mesh, "source_lines", None)  # parse_obj(..., lines=True)
         if table is not None:
-            return table
+            return LineTable.from_reader(table, self.data)
         return None if self.data is None else LineTable.from_bytes(self.data)
 
     def line(self, kind: str | None, index: int | None) -> int | None:

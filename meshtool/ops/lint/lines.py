@@ -35,6 +35,40 @@ class LineTable:
     mtllib: list[tuple[int, str]] = field(default_factory=list)   # (line, name), non-empty names
 
     @classmethod
+    def from_reader(cls, source_lines, data) -> LineTable:
+        """The reader's table (parse_obj(..., lines=True): mesh.source_lines) for the elements, and
+        the usemtl/mtllib statements found in the bytes (few: one regular-expression pass)."""
+        table = cls()
+        for kind, name in (("position", "positions"), ("texcoord", "texcoords"), ("normal", "normals"),
+                            ("face", "faces"), ("line", "lines"), ("point", "points")):
+            table.lines[kind] = getattr(source_lines, name)
+        if data is None:
+            return table
+        buf = bytes(data)
+        found = []
+        for keyword in (b"usemtl", b"mtllib"):  # bytes.find: C speed over a 100 MB file
+            at = buf.find(keyword)
+            while at >= 0:
+                start = buf.rfind(b"\n", 0, at) + 1
+                after = buf[at + 6:at + 7]
+                if not buf[start:at].strip(b" \t\v\f") and after in (b"", b" ", b"\t", b"\r", b"\n",
+                                                                      b"\\", b"#"):
+                    found.append((at, keyword))
+                at = buf.find(keyword, at + 6)
+        found.sort()
+        view = np.frombuffer(buf + b"\n", np.uint8)
+        line, last = 1, 0
+        for at, keyword in found:
+            line += buf.count(b"\n", last, at)
+            last = at
+            name = _statement_name(view, at + 6, len(buf))
+            if keyword == b"usemtl":
+                table.usemtl.append((line, name))
+            elif name:
+                table.mtllib.append((line, name))
+        return table
+
+    @classmethod
     def from_bytes(cls, data) -> LineTable:
         """FALLBACK scan of the OBJ bytes (see the module docstring)."""
         buf = np.frombuffer(bytes(data) + b"\n" + bytes(16), dtype=np.uint8)
