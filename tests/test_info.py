@@ -261,11 +261,15 @@ def test_bowtie_on_an_open_surface():
     assert topology_report(m)["genus_reason"] == "open: 6 boundary edges"
 
 
-def test_connected_labels_equals_scipy():
+@pytest.mark.parametrize("backend", ["native", "numpy"])
+def test_connected_labels_equals_scipy(backend):
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    from meshtool.core.topology import connected_labels
+    from meshtool.core.topology import connected_labels as labels_of
+
+    def connected_labels(n, a, b):
+        return labels_of(n, a, b, backend=backend)
 
     rng = np.random.default_rng(5)
     for n, m in ((1, 0), (10, 3), (1000, 700), (5000, 4990), (20000, 30000)):
@@ -280,3 +284,12 @@ def test_connected_labels_equals_scipy():
     order = rng.permutation(100000)
     labels = connected_labels(100000, order[:-1], order[1:])
     assert (labels == 0).all()
+
+
+def test_native_connected_labels_refuses_nodes_outside_the_graph():
+    from meshtool.core.topology import connected_labels
+
+    with pytest.raises(ValueError, match="outside"):
+        connected_labels(3, np.array([0, 3]), np.array([1, 2]), backend="native")
+    with pytest.raises(ValueError, match="outside"):
+        connected_labels(3, np.array([-1]), np.array([1]), backend="native")

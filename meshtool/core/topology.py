@@ -88,13 +88,21 @@ class EdgeTopology:
         one fan when their faces share a manifold edge at that position (exactly two face sides) or
         a repeated-corner side, or are linked by a chain of such edges. Non-manifold edges link
         nothing: the fans around them are not defined (the edges are reported as non-manifold)."""
-        n = self.mesh.n_corners
+        mesh = self.mesh
+        n = mesh.n_corners
         if n == 0:
             return np.zeros(0, dtype=np.int64)
-        edges = self.edges
-        # a repeated-corner side (both ends one position) links the two corners of its own face
-        linking = (self.edge_face_count == 2) | (edges[:, 0] == edges[:, 1])
-        return connected_labels(n, *self.wedge_links(through=linking))
+        cp, nxt = mesh.corner_position, mesh.corner_next()
+        edge, h1, h2 = self.manifold_sides
+        keep = self.edges[edge, 0] != self.edges[edge, 1]
+        h1, h2 = h1[keep], h2[keep]
+        same = cp[h1] == cp[h2]  # both sides run one way (inconsistent orientation)
+        # side 1 runs h1 -> nxt[h1]: link each end to side 2's corner at the same position; a
+        # repeated-corner side links its two corners (one position, one face)
+        degenerate = np.flatnonzero(self.degenerate_half_edges)
+        a = np.concatenate([h1, nxt[h1], degenerate])
+        b = np.concatenate([np.where(same, h2, nxt[h2]), np.where(same, nxt[h2], h2), nxt[degenerate]])
+        return connected_labels(n, a, b)
 
     def wedge_links(self, through: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(a, b) int64: pairs of corners at one position whose faces meet along an edge there;
@@ -192,10 +200,22 @@ class EdgeTopology:
         return count, vlabels[self.mesh.corner_position[self.mesh.face_start[:-1]]]
 
 
-def connected_labels(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def connected_labels(n: int, a: np.ndarray, b: np.ndarray, backend: str = "auto") -> np.ndarray:
     """int64 (n,) the smallest node of each node's connected component, for the undirected graph on
-    0..n-1 with edges (a[k], b[k]): vectorized union-find (every root hooks to the smallest root
-    it is linked to, then pointer jumping flattens the trees), a few rounds for any mesh."""
+    0..n-1 with edges (a[k], b[k]). backend "native" (core/_graph.pyx: union-find, near-linear;
+    "auto" when compiled) or "numpy": vectorized union-find (every root hooks to the smallest
+    root it is linked to, then pointer jumping flattens the trees), a few rounds for any mesh."""
+    if backend != "numpy":
+        from .native import load
+
+        kernel = load("meshtool.core._graph", required=backend == "native")
+        if kernel is not None:
+            return kernel.connected_labels(int(n), np.ascontiguousarray(a, dtype=np.int64),
+                                           np.ascontiguousarray(b, dtype=np.int64))
+    return _connected_labels_numpy(n, np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64))
+
+
+def _connected_labels_numpy(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     parent = np.arange(n, dtype=np.int64)
     while True:
         pa, pb = parent[a], parent[b]

@@ -1,0 +1,45 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Connected components of an undirected graph by union-find (native, for core.topology).
+
+    connected_labels(n, a, b) -> int64 (n,)   the smallest node of each node's component, for the
+                                              graph on 0..n-1 with edges (a[k], b[k])
+
+Union by smaller root (a root only ever points to a smaller node) with path halving: near-linear.
+Every index is checked against n before the loop runs, which runs without the GIL.
+"""
+
+import numpy as np
+
+from libc.stdint cimport int64_t
+
+
+cdef inline int64_t _find(int64_t[::1] parent, int64_t x) noexcept nogil:
+    while parent[x] != x:
+        parent[x] = parent[parent[x]]
+        x = parent[x]
+    return x
+
+
+def connected_labels(Py_ssize_t n, const int64_t[::1] a not None, const int64_t[::1] b not None):
+    if a.shape[0] != b.shape[0]:
+        raise ValueError("a and b differ in length")
+    if n < 0:
+        raise ValueError("n must be >= 0")
+    if a.shape[0] and (min(np.min(a), np.min(b)) < 0 or max(np.max(a), np.max(b)) >= n):
+        raise ValueError("an edge names a node outside 0..n-1")
+    out = np.arange(n, dtype=np.int64)
+    cdef int64_t[::1] parent = out
+    cdef Py_ssize_t k, i, m = a.shape[0]
+    cdef int64_t x, y
+    with nogil:
+        for k in range(m):
+            x = _find(parent, a[k])
+            y = _find(parent, b[k])
+            if x < y:
+                parent[y] = x
+            elif y < x:
+                parent[x] = y
+        # parent[i] <= i throughout: in increasing order, parent[parent[i]] is already the root
+        for i in range(n):
+            parent[i] = parent[parent[i]]
+    return out
