@@ -75,8 +75,12 @@ class Surface:
         return len(self.triangles) > 0
 
     def triangle_areas(self) -> np.ndarray:
-        p = self.positions[self.triangles]
-        return 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+        """float64 (T,) areas in the comparison frame, by core's face geometry (native when built)."""
+        from ...core.geometry import FaceGeometry
+
+        if not self.has_faces:
+            return np.zeros(0)
+        return 0.5 * FaceGeometry(Mesh.from_triangles(self.positions, self.triangles)).length
 
 
 @dataclass
