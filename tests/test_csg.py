@@ -1,5 +1,6 @@
 """meshtool csg: booleans by manifold3d that keep texcoords, normals and per-face names."""
 
+import meshes
 import numpy as np
 import pytest
 from conftest import run_meshtool
@@ -13,20 +14,17 @@ from meshtool.ops.csg import csg, flip_faces
 from meshtool.ops.primitives import uv_sphere
 
 # ------------------------------------------------------------------------------------------ shapes
-BOX_QUADS = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]])
 
 
 def box(lo, hi, material=None, textured=False) -> Mesh:
     """Axis-aligned box as 6 outward quads; textured: every face its own [0,1]^2 UVs (all edges seams)
     and flat normals, so the box is closed by positions only."""
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
     kw = {}
     if textured:
         kw = dict(texcoords=[[0, 0], [1, 0], [1, 1], [0, 1]], face_texcoords=np.tile([0, 1, 2, 3], (6, 1)),
                   normals=[[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], [0, 0, -1], [0, 0, 1]],
                   face_normals=np.repeat(np.arange(6), 4).reshape(6, 4))
-    m = Mesh.from_polygons(lo + corners * (hi - lo), BOX_QUADS, **kw)
+    m = meshes.box(lo, hi, **kw)
     if material is not None:
         m.material_names = [material]
         m.face_material = np.zeros(6, np.int32)

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 from conftest import DATA, run_meshtool
+from meshes import grid
 
 import meshtool
 from meshtool.errors import UsageError
@@ -20,17 +21,6 @@ CUBE = meshtool.read_obj(DATA / "cube.obj")
 
 def moved(mesh: Mesh, offset) -> Mesh:
     return mesh.replace(positions=mesh.positions + np.asarray(offset, float))
-
-
-def grid(n: int = 6, lift: float = 0.0) -> Mesh:
-    """A flat n x n grid of quads in z = 0, its inner vertex (n//2, n//2) lifted by `lift`."""
-    x, y = np.meshgrid(np.arange(n + 1, dtype=float), np.arange(n + 1, dtype=float), indexing="ij")
-    positions = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)], axis=1)
-    positions[(n // 2) * (n + 1) + n // 2, 2] = lift
-    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    v = (i * (n + 1) + j).ravel()
-    quads = np.stack([v, v + n + 1, v + n + 2, v + 1], axis=1)
-    return Mesh.from_polygons(positions, quads)
 
 
 def test_cube_against_the_cube_moved_along_x_has_hausdorff_t():

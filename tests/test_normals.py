@@ -6,6 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
+from meshes import cube
 
 import meshtool
 from meshtool import Mesh
@@ -22,14 +23,6 @@ needs_native = pytest.mark.skipif(not NATIVE, reason="native extension not built
 
 
 # ------------------------------------------------------------------------------------ meshes
-def cube(triangles=False) -> Mesh:
-    v = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
-    quads = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]])
-    if triangles:
-        return Mesh.from_triangles(v, np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]))
-    return Mesh.from_polygons(v, quads)
-
-
 def uv_sphere(n_lat: int, n_lon: int, triangles=False) -> Mesh:
     """Unit sphere: pole vertices with triangle fans, quads between the rings."""
     theta = np.linspace(0, np.pi, n_lat + 1)[1:-1]
