@@ -29,7 +29,9 @@ def test_short_fuzz_pass_finds_nothing_new(tmp_path):
     pytest.importorskip("atheris")
     start = time.monotonic()
     proc = subprocess.run(
-        [sys.executable, "-m", "fuzz.run", "mix", "--seconds", "10", "--seed", "1", "--slow", "5",
+        # a fixed seed and a fixed number of inputs: the same inputs on every machine, so a CI run
+        # fails only on a real change, not on how far a time budget got (make fuzz explores)
+        [sys.executable, "-m", "fuzz.run", "mix", "--runs", "20000", "--seed", "1", "--slow", "5",
          "--corpus", str(tmp_path / "corpus"), "--findings", str(tmp_path / "findings")],
         cwd=ROOT, capture_output=True, text=True, timeout=60,
         env={**os.environ, "PYTHONPATH": str(ROOT)})

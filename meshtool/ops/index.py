@@ -115,10 +115,18 @@ def _as_read(mesh: Mesh) -> Mesh:
     if not len(mesh.positions):
         changes.update(position_w=None, colors=None)
     elif w is not None and colors is not None:
+        # each vertex gets one line: 'v x y z w' where it needs no colour, 'v x y z r g b' where it
+        # needs no w; the reader brings an array back only if at least one line carries it
         need_w, need_color = w != 1.0, (colors != 1.0).any(axis=1)
-        if not need_w.any() and need_color.all():
+        forced_w, forced_c = bool((need_w & ~need_color).any()), bool((need_color & ~need_w).any())
+        free = int((~need_w & ~need_color).sum())
+        if (need_w & need_color).any():
+            pass  # a vertex needs both: the writer warns that its w is not written; keep both here
+        elif not (forced_w or forced_c or free >= 2):  # one free vertex, one line: the colour one
             changes["position_w"] = None
-        elif not need_color.any() and need_w.all():
+        elif not (forced_w or free):
+            changes["position_w"] = None
+        elif not (forced_c or free):
             changes["colors"] = None
     if not len(mesh.texcoords) and mesh.texcoords.shape[1] != 2:
         changes["texcoords"] = np.zeros((0, 2))
