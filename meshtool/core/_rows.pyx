@@ -113,6 +113,28 @@ cdef inline uint64_t _cell_hash(const int64_t* key, Py_ssize_t m) noexcept nogil
     return h
 
 
+cdef inline int64_t _find_cell(const int32_t[::1] table, const int64_t[:, ::1] cell_key,
+                               const int64_t* key, Py_ssize_t m, uint64_t mask,
+                               uint64_t* slot_out) noexcept nogil:
+    """The cell id whose key is `key` (m numbers), or -1; *slot_out: its slot (or the free slot
+    where it belongs), by linear probing of the open-addressing table."""
+    cdef uint64_t slot = _cell_hash(key, m) & mask
+    cdef Py_ssize_t j
+    cdef bint same
+    while table[slot] >= 0:
+        same = True
+        for j in range(m):
+            if cell_key[table[slot], j] != key[j]:
+                same = False
+                break
+        if same:
+            slot_out[0] = slot
+            return table[slot]
+        slot = (slot + 1) & mask
+    slot_out[0] = slot
+    return -1
+
+
 def weld_greedy(const double[:, ::1] X, double radius, const int64_t[::1] group):
     cdef Py_ssize_t n = X.shape[0], d = X.shape[1]
     if d < 1 or d > 4:
@@ -146,7 +168,6 @@ def weld_greedy(const double[:, ::1] X, double radius, const int64_t[::1] group)
     cdef int64_t best, cluster, cell, r
     cdef double q, c, frac, slack, diff, dist2
     cdef uint64_t slot
-    cdef bint same
     if not (width < INFINITY):
         raise ValueError("weld_greedy: radius too large")
     with nogil:
@@ -179,18 +200,7 @@ def weld_greedy(const double[:, ::1] X, double radius, const int64_t[::1] group)
                     probe[j] = home[j] + low[j] + (rest % span[j])
                     rest = rest // span[j]
                 probe[d] = home[d]
-                slot = _cell_hash(probe, m) & mask
-                cell = -1
-                while table[slot] >= 0:
-                    same = True
-                    for j in range(m):
-                        if cell_key[table[slot], j] != probe[j]:
-                            same = False
-                            break
-                    if same:
-                        cell = table[slot]
-                        break
-                    slot = (slot + 1) & mask
+                cell = _find_cell(table, cell_key, probe, m, mask, &slot)
                 if cell < 0:
                     continue
                 cluster = cell_head[cell]
@@ -208,18 +218,7 @@ def weld_greedy(const double[:, ::1] X, double radius, const int64_t[::1] group)
                 inverse[i] = best
                 continue
             # open a new cluster in our own cell
-            slot = _cell_hash(home, m) & mask
-            cell = -1
-            while table[slot] >= 0:
-                same = True
-                for j in range(m):
-                    if cell_key[table[slot], j] != home[j]:
-                        same = False
-                        break
-                if same:
-                    cell = table[slot]
-                    break
-                slot = (slot + 1) & mask
+            cell = _find_cell(table, cell_key, home, m, mask, &slot)
             if cell < 0:
                 cell = n_cells
                 n_cells += 1
