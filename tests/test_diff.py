@@ -108,8 +108,7 @@ def test_lost_attribute_fails_its_tolerance():
     r = diff(sphere, bare, tolerances={"max_uv": 0.5})
     assert r["attributes"]["uv"]["missing_in"] == "b"
     assert r["ok"] is False and r["failed"][0]["value"] is None
-    assert "texcoords: 305 vs 0" in r["structure"]["differences"][0] or \
-        any(d.startswith("texcoords:") for d in r["structure"]["differences"])
+    assert r["structure"]["differences"] == [f"texcoords: {len(sphere.texcoords)} vs 0"]
 
 
 def test_structure_lists_the_differences_and_strict_fails_on_them():
