@@ -58,10 +58,16 @@ def face_vectors(mesh: Mesh) -> np.ndarray:
     nf = mesh.n_faces
     if nf == 0:
         return np.zeros((0, 3))
-    p = mesh.positions[mesh.corner_position]
     if mesh.is_triangle_mesh():
-        t = p.reshape(-1, 3, 3)
+        kernel = _native()
+        if kernel is not None:  # the triangle formulas of np.cross below, in one pass: same bits
+            return kernel.face_geometry(np.ascontiguousarray(mesh.corner_position, dtype=np.int64),
+                                        np.ascontiguousarray(mesh.face_start, dtype=np.int64),
+                                        np.ascontiguousarray(mesh.positions, dtype=np.float64),
+                                        False, True)["vectors"]
+        t = mesh.positions[mesh.corner_position].reshape(-1, 3, 3)
         return np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    p = mesh.positions[mesh.corner_position]
     origin = np.repeat(p[mesh.face_start[:-1]], mesh.face_degrees(), axis=0)
     rel = p - origin
     cross = np.cross(rel, rel[mesh.corner_next()])
@@ -88,8 +94,7 @@ def face_unit_normals(mesh: Mesh, vectors: np.ndarray | None = None) -> np.ndarr
     v = face_vectors(mesh) if vectors is None else vectors
     length = np.sqrt(np.einsum("ij,ij->i", v, v))
     out = np.zeros_like(v)
-    ok = length > 0
-    out[ok] = v[ok] / length[ok, None]
+    np.divide(v, length[:, None], out=out, where=(length > 0)[:, None])  # no masked copies
     return out
 
 

@@ -11,6 +11,7 @@
     nonmanifold_vertices()  int64   positions whose corners make more than one fan
     wedge_links(through)    (a, b)  corner pairs linked across edges at their position (fans)
     manifold_sides    (edge, h1, h2) the edges used exactly twice and their two half-edges
+    half_edges_by_edge int64 (C,)  corners sorted by edge, then corner (a stable argsort)
 
 `EdgeTopology` computes these once; every op that needs edges (info, normals, uv-check, csg) uses it.
 """
@@ -37,6 +38,9 @@ class EdgeTopology:
 
     @cached_property
     def _unique(self):
+        native = self._native_unique()
+        if native is not None:
+            return native
         # Memory: at most two (C,) int64 arrays and a bool one at a time (the keys, their sorted
         # copy, then the edge ids): the (C, 2) stacks, the argsort and their copies made `info` of
         # 10^7 one-triangle faces peak at 40x the file.
@@ -57,6 +61,32 @@ class EdgeTopology:
         del sk, new
         edges = np.stack([uk // nv, uk % nv], axis=1)
         return edges, np.searchsorted(uk, key)
+
+    def _native_unique(self):
+        """core/_topology.pyx's edge table (the same arrays, and the corners sorted by edge), or
+        None when it is not compiled or the mesh is beyond its bounds (then the numpy code runs)."""
+        from .native import load
+
+        kernel = load("meshtool.core._topology", required=False)
+        mesh = self.mesh
+        if kernel is None:
+            return None
+        try:
+            edges, he_edge, forward, by_edge = kernel.edge_table(
+                np.ascontiguousarray(mesh.corner_position, dtype=np.int64),
+                np.ascontiguousarray(mesh.face_start, dtype=np.int64), len(mesh.positions))
+        except ValueError:
+            return None
+        self._forward, self._by_edge = forward, by_edge
+        return edges, he_edge
+
+    @cached_property
+    def half_edges_by_edge(self) -> np.ndarray:
+        """int64 (C,) the corners sorted by their outgoing half-edge's edge, then by corner (file
+        order): np.argsort(half_edge_edge, kind="stable"); the edge table's by-product when native."""
+        _ = self._unique
+        by_edge = getattr(self, "_by_edge", None)
+        return by_edge if by_edge is not None else np.argsort(self.half_edge_edge, kind="stable")
 
     @property
     def edges(self) -> np.ndarray:
@@ -138,7 +168,7 @@ class EdgeTopology:
     def manifold_sides(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(edge (M,), h1 (M,), h2 (M,)) int64: each edge used by exactly two face sides and its two
         half-edges (corners whose outgoing edge it is, h1 < h2)."""
-        order = np.argsort(self.half_edge_edge, kind="stable")
+        order = self.half_edges_by_edge
         count = self.edge_face_count
         start = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
         two = np.flatnonzero(count == 2)
