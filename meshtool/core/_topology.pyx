@@ -3,7 +3,9 @@
 (sorted unique keys lo * V + hi), by two counting-sort passes instead of a sort and a search.
 
     edge_table(corner_position, face_start, nv)
-        -> (edges (E, 2) int64, half_edge_edge (C,) int64, forward (C,) bool, by_edge (C,) int64)
+        -> (edges (E, 2) int64, half_edge_edge (C,) int64, forward (C,) bool, by_edge (C,) int64,
+            edge_face_count (E,) int64)
+    corner_fans(corner_position, face_start, edges, half_edge_edge, by_edge, nv) -> int64 (C,)
 
 edges: the unique undirected edges (lo < hi, or lo == hi for a repeated corner), rows sorted;
 half_edge_edge: each corner's outgoing half-edge's edge; forward: the half-edge runs lo -> hi
@@ -77,4 +79,82 @@ def edge_table(const int64_t[::1] corner_position, const int64_t[::1] face_start
     edges = np.empty((e, 2), dtype=np.int64)
     np.right_shift(keys, 32, out=edges[:, 0])
     np.bitwise_and(keys, _LOW, out=edges[:, 1])
-    return edges, he_arr, forward_arr.view(bool), order_arr
+    count_arr = np.zeros(e, dtype=np.int64)
+    cdef int64_t[::1] edge_count = count_arr
+    with nogil:
+        for c in range(nc):
+            edge_count[he[c]] += 1
+    return edges, he_arr, forward_arr.view(bool), order_arr, count_arr
+
+
+cdef inline int64_t _find(int64_t* parent, int64_t x) noexcept nogil:
+    while parent[x] != x:
+        parent[x] = parent[parent[x]]
+        x = parent[x]
+    return x
+
+
+cdef inline void _union(int64_t* parent, int64_t a, int64_t b) noexcept nogil:
+    a = _find(parent, a)
+    b = _find(parent, b)
+    if a < b:
+        parent[b] = a
+    elif b < a:
+        parent[a] = b
+
+
+def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_start,
+                const int64_t[:, ::1] edges, const int64_t[::1] half_edge_edge,
+                const int64_t[::1] by_edge, Py_ssize_t nv):
+    """int64 (C,) EdgeTopology.corner_fan (the smallest corner of each corner's fan) from the edge
+    table: the links of its numpy code (the two ends of each non-degenerate edge used by exactly
+    two face sides, each corner to its next across a repeated-corner side), joined by union-find
+    (core/_graph.pyx's: the labels are the components' smallest corners, as connected_labels')."""
+    cdef Py_ssize_t nc = corner_position.shape[0], nf = face_start.shape[0] - 1, ne = edges.shape[0]
+    cdef Py_ssize_t f, c, k, end
+    cdef bint tri, bad = 0
+    check_connectivity(corner_position, face_start, nv, &tri)
+    if half_edge_edge.shape[0] != nc or by_edge.shape[0] != nc or edges.shape[1] != 2:
+        raise ValueError("corner_fans: half_edge_edge and by_edge must have one entry per corner")
+    with nogil:
+        for c in range(nc):
+            if half_edge_edge[c] < 0 or half_edge_edge[c] >= ne or by_edge[c] < 0 or by_edge[c] >= nc:
+                bad = 1
+    if bad:
+        raise ValueError("corner_fans: an edge or corner index out of range")
+    out = np.arange(nc, dtype=np.int64)
+    nxt_arr = np.empty(nc, dtype=np.int64)
+    cdef int64_t[::1] nxt = nxt_arr
+    cdef int64_t[::1] out_view = out
+    cdef int64_t* parent = &out_view[0] if nc else NULL
+    cdef int64_t e, h1, h2, n1, n2
+    with nogil:
+        for f in range(nf):
+            end = face_start[f + 1]
+            for c in range(face_start[f], end):
+                nxt[c] = c + 1 if c + 1 < end else face_start[f]
+        k = 0
+        while k < nc:
+            e = half_edge_edge[by_edge[k]]
+            end = k + 1
+            while end < nc and half_edge_edge[by_edge[end]] == e:
+                end += 1
+            if end - k == 2 and edges[e, 0] != edges[e, 1]:
+                h1 = by_edge[k]
+                h2 = by_edge[k + 1]
+                n1 = nxt[h1]
+                n2 = nxt[h2]
+                if corner_position[h1] == corner_position[h2]:  # both sides run one way
+                    _union(parent, h1, h2)
+                    _union(parent, n1, n2)
+                else:
+                    _union(parent, h1, n2)
+                    _union(parent, n1, h2)
+            k = end
+        for c in range(nc):  # repeated-corner sides: one position, one face
+            e = half_edge_edge[c]
+            if edges[e, 0] == edges[e, 1]:
+                _union(parent, c, nxt[c])
+        for c in range(nc):  # parent[c] <= c: in increasing order, parent[parent[c]] is the root
+            parent[c] = parent[parent[c]]
+    return out

@@ -72,12 +72,12 @@ class EdgeTopology:
         if kernel is None:
             return None
         try:
-            edges, he_edge, forward, by_edge = kernel.edge_table(
+            edges, he_edge, forward, by_edge, count = kernel.edge_table(
                 np.ascontiguousarray(mesh.corner_position, dtype=np.int64),
                 np.ascontiguousarray(mesh.face_start, dtype=np.int64), len(mesh.positions))
         except ValueError:
             return None
-        self._forward, self._by_edge = forward, by_edge
+        self._forward, self._by_edge, self._count = forward, by_edge, count
         return edges, he_edge
 
     @cached_property
@@ -98,6 +98,9 @@ class EdgeTopology:
 
     @cached_property
     def edge_face_count(self) -> np.ndarray:
+        _ = self._unique
+        if getattr(self, "_count", None) is not None:  # the native edge table counted them
+            return self._count
         return np.bincount(self.half_edge_edge, minlength=len(self.edges)).astype(np.int64)
 
     @property
@@ -122,6 +125,9 @@ class EdgeTopology:
         n = mesh.n_corners
         if n == 0:
             return np.zeros(0, dtype=np.int64)
+        native = self._native_fans()
+        if native is not None:
+            return native
         cp, nxt = mesh.corner_position, mesh.corner_next()
         edge, h1, h2 = self.manifold_sides
         keep = self.edges[edge, 0] != self.edges[edge, 1]
@@ -133,6 +139,22 @@ class EdgeTopology:
         a = np.concatenate([h1, nxt[h1], degenerate])
         b = np.concatenate([np.where(same, h2, nxt[h2]), np.where(same, nxt[h2], h2), nxt[degenerate]])
         return connected_labels(n, a, b)
+
+    def _native_fans(self):
+        """corner_fan by core/_topology.pyx (the same links, one union-find pass), or None."""
+        _ = self._unique
+        if getattr(self, "_by_edge", None) is None:  # the numpy edge table: no native kernel
+            return None
+        from .native import load
+
+        mesh = self.mesh
+        try:
+            return load("meshtool.core._topology").corner_fans(
+                np.ascontiguousarray(mesh.corner_position, dtype=np.int64),
+                np.ascontiguousarray(mesh.face_start, dtype=np.int64), self.edges, self.half_edge_edge,
+                self._by_edge, len(mesh.positions))
+        except ValueError:
+            return None
 
     def wedge_links(self, through: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(a, b) int64: pairs of corners at one position whose faces meet along an edge there;

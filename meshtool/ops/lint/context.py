@@ -17,8 +17,43 @@ from functools import cached_property
 import numpy as np
 
 from ...core import geometry
+from ...core.native import load
 from ...core.topology import EdgeTopology
 from .lines import LineTable, line_of
+
+
+_NATIVE = []
+
+
+def native():
+    """ops/lint/_faces.pyx (the per-corner passes), or None when it is not compiled or does not
+    give numpy's bits on sample rows (its sums follow np.einsum's order, which numpy could change)."""
+    if not _NATIVE:
+        kernel = load("meshtool.ops.lint._faces", required=False)
+        _NATIVE.append(kernel if kernel is not None and _agrees(kernel) else None)
+    return _NATIVE[0]
+
+
+def _agrees(kernel) -> bool:
+    rng = np.random.default_rng(15)
+    p = rng.standard_normal((96, 3)) * 10.0 ** rng.integers(-3, 4, (96, 1))
+    start = np.arange(0, 97, 3, dtype=np.int64)
+    corners = np.arange(96, dtype=np.int64)
+    d = p[np.roll(corners.reshape(-1, 3), -1, axis=1).ravel()] - p
+    ok = kernel.side_lengths(corners, start, p).tobytes() == np.sqrt(np.einsum("ij,ij->i", d, d)).tobytes()
+    faces = rng.standard_normal((32, 3))
+    dot = np.einsum("ij,ij->i", p, np.repeat(faces, 3, axis=0)) / np.sqrt(np.einsum("ij,ij->i", p, p))
+    low = np.where(dot < 0, dot, 1.0).reshape(-1, 3).min(axis=1)
+    count, got = kernel.normals_against(corners, start, p, faces)
+    return ok and np.array_equal(count, (dot < 0).reshape(-1, 3).sum(axis=1)) and got.tobytes() == low.tobytes()
+
+
+def _i64(a):
+    return np.ascontiguousarray(a, dtype=np.int64)
+
+
+def _f64(a):
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 class LintContext:
@@ -34,7 +69,10 @@ class LintContext:
     def line_table(self) -> LineTable | None:
         table = getattr(self.mesh, "source_lines", None)  # parse_obj(..., lines=True)
         if table is not None:
-            return LineTable.from_reader(table, self.data)
+            # the usemtl/mtllib statements (a scan of the bytes) place only material and mtllib
+            # findings: a mesh with neither cannot have one
+            named = bool(self.mesh.material_names) or bool(self.mesh.mtllibs)
+            return LineTable.from_reader(table, self.data if named else None)
         return None if self.data is None else LineTable.from_bytes(self.data)
 
     def line(self, kind: str | None, index: int | None) -> int | None:
@@ -77,13 +115,21 @@ class LintContext:
     @cached_property
     def side_lengths(self) -> np.ndarray:
         """float64 (C,) length of each corner's outgoing side (corner -> next corner)."""
+        kernel = native()
+        if kernel is not None:
+            m = self.mesh
+            try:
+                return kernel.side_lengths(_i64(m.corner_position), _i64(m.face_start), _f64(m.positions))
+            except ValueError:  # beyond the kernel's bounds: the numpy code says what it says
+                pass
         p = self.corner_points
         d = p[self.corner_next] - p
         return np.sqrt(np.einsum("ij,ij->i", d, d))
 
     @cached_property
     def bbox_diagonal(self) -> float:
-        used = self.mesh.positions[self.used_positions] if self.used_positions.any() else self.mesh.positions
+        some = self.used_positions.any() and not self.used_positions.all()
+        used = self.mesh.positions[self.used_positions] if some else self.mesh.positions
         if not len(used):
             return 0.0
         return float(np.linalg.norm(used.max(axis=0) - used.min(axis=0)))

@@ -8,6 +8,7 @@ import re
 import numpy as np
 
 from ...core.rows import unique_rows
+from .context import _f64, _i64, native
 from .model import Hit, Many, rule
 from .mtl import scan_mtl
 
@@ -96,6 +97,33 @@ def normal_against_face(ctx):
     has = cn >= 0
     if not has.any():
         return
+    got = _normals_against(ctx)
+    if got is not None:
+        counts, low = got
+        bad = np.flatnonzero(counts)
+    else:
+        bad, counts, low = _normals_against_numpy(ctx, has)
+    yield Many("face", bad, lambda k: Hit(
+        "face", int(bad[k]), f"{int(counts[bad[k]])} corner normal(s) point against the face "
+        f"(cos {low[bad[k]]:.3g})", {"corners": int(counts[bad[k]]), "min_cos": float(low[bad[k]])}))
+
+
+def _normals_against(ctx):
+    """(count (F,), least cos (F,)) by ops/lint/_faces.pyx, or None without it."""
+    kernel = native()
+    if kernel is None:
+        return None
+    m = ctx.mesh
+    try:
+        return kernel.normals_against(_i64(m.corner_normal), _i64(m.face_start), _f64(m.normals),
+                                      _f64(ctx.face_normals))
+    except ValueError:
+        return None
+
+
+def _normals_against_numpy(ctx, has):
+    m = ctx.mesh
+    cn = m.corner_normal
     corners = np.flatnonzero(has)
     n = m.normals[cn[corners]]
     length = np.sqrt(np.einsum("ij,ij->i", n, n))
@@ -108,9 +136,7 @@ def normal_against_face(ctx):
     counts = np.bincount(face[against], minlength=m.n_faces)
     low = np.full(m.n_faces, 1.0)
     np.minimum.at(low, face[against], cos[against])
-    yield Many("face", bad, lambda k: Hit(
-        "face", int(bad[k]), f"{int(counts[bad[k]])} corner normal(s) point against the face "
-        f"(cos {low[bad[k]]:.3g})", {"corners": int(counts[bad[k]]), "min_cos": float(low[bad[k]])}))
+    return bad, counts, low
 
 
 @rule("MT408", "missing-normals", "warning", "a face has no normals where other faces have them")

@@ -52,14 +52,14 @@ def forward_reference(ctx):
     data = ctx.data
     if data is None:
         return
-    view = data if isinstance(data, bytes) else bytes(data)
-    first_face = 0 if view.startswith(b"f") else view.find(b"\nf")
-    if first_face < 0 or view.rfind(b"\nv") < first_face:  # every vertex line before the first face
-        return
     table = ctx.line_table
     m = ctx.mesh
     face_lines = table.lines.get("face") if table else None
-    if face_lines is None or len(face_lines) != m.n_faces:
+    if face_lines is None or len(face_lines) != m.n_faces or not len(face_lines):
+        return
+    last_vertex = max((int(table.lines[k].max()) for k in ("position", "texcoord", "normal")
+                       if table.lines.get(k) is not None and len(table.lines[k])), default=0)
+    if last_vertex < int(face_lines.min()):  # every vertex line before the first face
         return
     corner_line = face_lines[ctx.corner_face]
     late = np.zeros(m.n_corners, bool)
@@ -76,15 +76,35 @@ def forward_reference(ctx):
         {"positions": m.corner_position[m.face_start[bad[k]]:m.face_start[bad[k] + 1]].tolist()}))
 
 
+def sorted_face_rows(ctx):
+    """[(d, faces (n,), rows (n, d))] for each degree d present: the faces of that degree and their
+    corners' positions in ascending order (MT202's and MT203's key), computed once."""
+    if not hasattr(ctx, "_sorted_rows"):
+        m = ctx.mesh
+        cp = m.corner_position
+        ctx._sorted_rows = []
+        if m.n_faces and ctx.degrees[0] == 3 and m.is_triangle_mesh():  # no gathers, no row sort
+            t = cp.reshape(-1, 3)
+            a, b, c = t[:, 0], t[:, 1], t[:, 2]
+            low, high = np.minimum(a, b), np.maximum(a, b)
+            rows = np.empty_like(t)
+            np.minimum(low, c, out=rows[:, 0])
+            np.maximum(high, c, out=rows[:, 2])
+            np.maximum(low, np.minimum(high, c), out=rows[:, 1])
+            ctx._sorted_rows.append((3, np.arange(m.n_faces), rows))
+            return ctx._sorted_rows
+        for d in np.unique(ctx.degrees):
+            faces = np.flatnonzero(ctx.degrees == d)
+            idx = m.face_start[faces][:, None] + np.arange(d)[None, :]
+            ctx._sorted_rows.append((int(d), faces, np.sort(cp[idx], axis=1)))
+    return ctx._sorted_rows
+
+
 def repeated_corner_faces(ctx) -> np.ndarray:
     """bool (F,) faces naming one position at two of their corners."""
     m = ctx.mesh
     out = np.zeros(m.n_faces, bool)
-    cp = m.corner_position
-    for d in np.unique(ctx.degrees):
-        faces = np.flatnonzero(ctx.degrees == d)
-        idx = m.face_start[faces][:, None] + np.arange(d)[None, :]
-        rows = np.sort(cp[idx], axis=1)
+    for _, faces, rows in sorted_face_rows(ctx):
         out[faces] = (rows[:, 1:] == rows[:, :-1]).any(axis=1)
     return out
 
@@ -128,14 +148,10 @@ def repeated_corner(ctx):
 def duplicate_face(ctx):
     """Two faces with the same set of positions (in any order or orientation): a doubled polygon
     z-fights, and doubles the mesh's non-manifold edges."""
-    m = ctx.mesh
-    cp = m.corner_position
-    for d in np.unique(ctx.degrees):
-        faces = np.flatnonzero(ctx.degrees == d)
+    for _, faces, rows in sorted_face_rows(ctx):
         if len(faces) < 2:
             continue
-        idx = m.face_start[faces][:, None] + np.arange(d)[None, :]
-        inverse, first = unique_rows(np.sort(cp[idx], axis=1).astype(np.float64))
+        inverse, first = unique_rows(rows.astype(np.float64))
         dup = np.flatnonzero(first[inverse] != np.arange(len(faces)))
         if len(dup):
             bad, earlier = faces[dup], faces[first[inverse[dup]]]

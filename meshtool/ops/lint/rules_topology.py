@@ -13,10 +13,10 @@ def _sides_by_edge(ctx, mask_edges: np.ndarray):
     """(edge, corner) of the half-edges on the edges `mask_edges` (bool (E,)), sorted by edge then
     corner (file order)."""
     he_edge = ctx.topo.half_edge_edge
-    corners = np.flatnonzero(mask_edges[he_edge])
-    order = np.lexsort((corners, he_edge[corners]))
-    corners = corners[order]
-    return he_edge[corners], corners
+    by_edge = ctx.topo.half_edges_by_edge  # every corner, in that order already
+    edges = he_edge[by_edge]
+    keep = mask_edges[edges]
+    return edges[keep], by_edge[keep]
 
 
 @rule("MT301", "non-manifold-edge", "error", "an edge is shared by more than two faces")
