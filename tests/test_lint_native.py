@@ -51,7 +51,7 @@ def test_edge_table_and_fans_match_numpy(seed):
         x, y = getattr(a, name), getattr(b, name)
         assert x.dtype == y.dtype and np.array_equal(x, y), name
     assert np.array_equal(a.nonmanifold_vertices(), b.nonmanifold_vertices())
-    assert all(np.array_equal(x, y) for x, y in zip(a.manifold_sides, b.manifold_sides))
+    assert all(np.array_equal(x, y) for x, y in zip(a.manifold_sides, b.manifold_sides, strict=True))
 
 
 def test_fans_of_a_pinch_and_of_a_bowtie_of_triangles():
@@ -78,4 +78,5 @@ def test_side_lengths_normals_and_vectors_match_numpy(seed):
     assert low.tobytes() == low2.tobytes()
     if mesh.is_triangle_mesh():
         t = p.reshape(-1, 3, 3)
-        assert geometry.face_vectors(mesh).tobytes() == np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]).tobytes()
+        expected = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+        assert geometry.face_vectors(mesh).tobytes() == expected.tobytes()

@@ -21,7 +21,6 @@ from ...core.native import load
 from ...core.topology import EdgeTopology
 from .lines import LineTable, line_of
 
-
 _NATIVE = []
 
 
@@ -45,7 +44,8 @@ def _agrees(kernel) -> bool:
     dot = np.einsum("ij,ij->i", p, np.repeat(faces, 3, axis=0)) / np.sqrt(np.einsum("ij,ij->i", p, p))
     low = np.where(dot < 0, dot, 1.0).reshape(-1, 3).min(axis=1)
     count, got = kernel.normals_against(corners, start, p, faces)
-    return ok and np.array_equal(count, (dot < 0).reshape(-1, 3).sum(axis=1)) and got.tobytes() == low.tobytes()
+    same = np.array_equal(count, (dot < 0).reshape(-1, 3).sum(axis=1)) and got.tobytes() == low.tobytes()
+    return ok and same
 
 
 def _i64(a):
