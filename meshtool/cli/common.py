@@ -256,21 +256,30 @@ def _input_os_error(path: str, exc: OSError) -> InputError:
 def read_mesh(path: str, lines: bool = False):
     """Read and parse one OBJ input; errors name the file and line. lines=True: with
     mesh.source_lines (the line of every element's statement)."""
+    return read_mesh_source(path, lines)[0]
+
+
+def read_mesh_source(path: str, lines: bool = False):
+    """(mesh, format, data): read_mesh's mesh, the input's format (--from or the extension) and,
+    when that is OBJ, the bytes read (None for other formats), for a command that points into the
+    OBJ text (lint's line numbers and source checks)."""
     from ..obj import parse_obj
 
     fmt = input_format(path)
     with stage(f"reading {source_name(path)}"):
+        data = read_input_bytes(path)
         if fmt == "obj":
-            mesh = parse_obj(read_input_bytes(path), source=source_name(path), lines=lines)
+            mesh = parse_obj(data, source=source_name(path), lines=lines)
         else:
             from .. import formats
 
-            mesh = formats.read(fmt, read_input_bytes(path), source_name(path), path=path)
+            mesh = formats.read(fmt, data, source_name(path), path=path)
+            data = None
         if _meta("weld"):
             from ..ops.index import convert
 
             mesh = convert(mesh, index="multi")
-    return mesh
+    return mesh, fmt, data
 
 
 def input_format(path: str) -> str:

@@ -70,18 +70,19 @@ def command(inputs, select, ignore, config_path, fail_on, baseline, fmt, max_iss
 
 
 def _lint_one(L, path, name, config, max_issues, known):
-    from ..obj import parse_obj
-
-    data = common.read_input_bytes(path)
-    base_dir = os.path.dirname(os.path.abspath(path)) if path not in (None, "-") else os.getcwd()
+    """Any format read_mesh reads (--from or the extension); an OBJ with the native line table, its
+    bytes and its directory (line numbers, MT103, the mtllib and texture rules), other formats
+    with element indices only (their materials live in the file: no mtllib rules)."""
     try:
-        with common.stage(f"reading {name}"):
-            mesh = parse_obj(data, source=name, lines=True)  # the native line table
+        mesh, fmt, data = common.read_mesh_source(path, lines=True)
     except InputError as exc:
         finding = L.engine.non_finite_from_error(exc, config, name)
         if finding is None:
             raise
         return finding
+    base_dir = None
+    if fmt == "obj":
+        base_dir = os.path.dirname(os.path.abspath(path)) if path not in (None, "-") else os.getcwd()
     return L.check_mesh(mesh, config, path=name, data=data, base_dir=base_dir, max_issues=max_issues,
                         baseline=known)
 

@@ -38,7 +38,10 @@ def format_text(report: dict) -> str:
         for f in entry["findings"]:
             path, line = _where(entry, f)
             where = line if line is not None else "-"
-            out.append(f"{path}:{where}: {f['code']} [{f['severity']}] {f['message']}")
+            # no line (a PLY, STL, glTF or OFF input, a mesh built in Python): the element says where
+            at = f" ({f['kind']} {f['element']})" if line is None and f.get("element") is not None else ""
+            at = "" if at[2:-1] in f["message"] else at
+            out.append(f"{path}:{where}: {f['code']} [{f['severity']}] {f['message']}{at}")
         c = entry["counts"]
         summary = (f"{entry['path']}: {_plural(c['error'], 'error')}, {_plural(c['warning'], 'warning')}, "
                    f"{c['info']} info: {'ok' if entry['ok'] else 'FAIL'}")
