@@ -1,6 +1,7 @@
 """meshtool lint (default rules) on the ~1M-triangle OBJ, against `meshtool convert` of the same file.
 
-Target (issue 15): lint <= 2x convert (read + write), both as subprocesses, best of 3, interleaved.
+Target (issue 15): lint <= 2x convert (read + write), both as subprocesses; 3 interleaved
+convert/lint pairs, the ratio's median and range.
 The machine may be shared, so the CPU time of each child (user + system, from
 resource.getrusage(RUSAGE_CHILDREN) deltas) is reported beside the wall time.
 """
@@ -37,14 +38,16 @@ def run(report):
     path = big_obj_path()
     convert_cmd = _meshtool() + ["convert", str(path), "-o", str(out_path("lint_convert.obj"))]
     lint_cmd = _meshtool() + ["lint", str(path), "--format", "json", "-o", str(out_path("lint_report.json"))]
-    best = {"convert": [float("inf")] * 2, "lint": [float("inf")] * 2}
+    runs = []  # (convert wall, convert cpu, lint wall, lint cpu), the pair run back to back
     for _ in range(3):
-        for name, cmd in (("convert", convert_cmd), ("lint", lint_cmd)):
-            wall, cpu = _timed(cmd)
-            best[name] = [min(best[name][0], wall), min(best[name][1], cpu)]
-    report.row("meshtool convert big.obj (subprocess, read + write)", best["convert"][0],
-               f"cpu {best['convert'][1]:.3f} s")
-    report.row("meshtool lint big.obj (default rules, subprocess)", best["lint"][0],
-               f"cpu {best['lint'][1]:.3f} s")
-    report.ratio("lint / convert (wall)", best["lint"][0], best["convert"][0], "<= 2")
-    report.ratio("lint / convert (cpu)", best["lint"][1], best["convert"][1], "<= 2")
+        runs.append(_timed(convert_cmd) + _timed(lint_cmd))
+    for k, (cw, cc, lw, lc) in enumerate(runs, 1):
+        report.row(f"meshtool convert big.obj (subprocess, read + write), run {k}", cw, f"cpu {cc:.3f} s")
+        report.row(f"meshtool lint big.obj (default rules, subprocess), run {k}", lw, f"cpu {lc:.3f} s")
+    for label, (c, k) in (("wall", (0, 2)), ("cpu", (1, 3))):
+        ratios = [r[k] / r[c] for r in runs]
+        median = sorted(range(len(runs)), key=lambda i: ratios[i])[len(runs) // 2]
+        report.line(f"lint / convert ({label}): median {ratios[median]:.2f}x "
+                    f"(range {min(ratios):.2f}-{max(ratios):.2f}, 3 interleaved pairs; target <= 2)")
+        # the ratio row is the median pair's (its ratio is the median of the three)
+        report.ratio(f"lint / convert ({label}, median of 3)", runs[median][k], runs[median][c], "<= 2")
