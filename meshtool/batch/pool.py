@@ -34,6 +34,7 @@ class WorkerProcess:
         self.ready = False
         self.job = None
         self.started = 0.0
+        self._buffer = bytearray()   # what was read past the last whole message
 
     @property
     def pid(self) -> int:
@@ -49,10 +50,23 @@ class WorkerProcess:
         except OSError:
             pass   # it died: the read that follows sees EOF
 
+    def has_message(self) -> bool:
+        """A whole message is already read (wait() on the pipe would not say so)."""
+        return b"\n" in self._buffer
+
     def receive(self) -> dict:
-        line = self.proc.stdout.readline()
-        if not line:
-            raise WorkerDied(self.death())
+        # the pipe is unbuffered (so that wait() on it tells the truth) and readline() on it reads
+        # one byte per system call: read in blocks and keep what follows the line instead
+        fd, buffer = self.fileno(), self._buffer
+        end = buffer.find(b"\n")
+        while end < 0:
+            chunk = os.read(fd, 1 << 16)
+            if not chunk:
+                raise WorkerDied(self.death())
+            buffer += chunk
+            end = buffer.find(b"\n", len(buffer) - len(chunk))
+        line = bytes(buffer[:end])
+        del buffer[:end + 1]
         message = json.loads(line)
         if "ready" in message:
             self.ready = True
@@ -142,6 +156,8 @@ class LocalPool:
         return w
 
     def _wait(self, workers):
+        if any(w.has_message() for w in workers):
+            return
         deadline = None
         if self.timeout:
             starts = [w.started for w in workers if w.job is not None]
@@ -156,7 +172,7 @@ class LocalPool:
             w.kill()
             w.job = None
             return failure(job, "timeout", f"timed out after {self.timeout:g} s (worker killed)", seconds)
-        if not wait([w.proc.stdout], timeout=0):
+        if not w.has_message() and not wait([w.proc.stdout], timeout=0):
             return None
         try:
             message = w.receive()
@@ -192,7 +208,7 @@ def run_one(job: dict, timeout: float | None = None, retries: int = 0) -> dict:
                 except WorkerDied as exc:
                     return failure(job, "crashed", f"worker did not start: {exc}", 0.0)
         w.send(job)
-        if not wait([w.proc.stdout], timeout=timeout):
+        if not w.has_message() and not wait([w.proc.stdout], timeout=timeout):
             w.kill()
             return failure(job, "timeout", f"timed out after {timeout:g} s (worker killed)",
                            time.monotonic() - w.started)

@@ -13,7 +13,6 @@ import io
 import json
 import os
 import sys
-import tempfile
 import time
 
 OUTPUT_LIMIT = 64 * 1024   # bytes of a command's stdout kept in the report
@@ -21,35 +20,45 @@ OUTPUT_LIMIT = 64 * 1024   # bytes of a command's stdout kept in the report
 
 def execute(args: list[str], limit: int = OUTPUT_LIMIT) -> dict:
     """Run `meshtool ARGS` in this process as the command line would; its exit code (click's
-    Exit, SystemExit, usage errors as 2), captured stdout/stderr and --summary-json report."""
+    Exit, SystemExit, usage errors as 2), captured stdout/stderr and its summary (what
+    --summary-json would write, taken in-process: no file per item)."""
     from ..cli import main
+    from ..cli.common import SUMMARY_SINK
 
-    with tempfile.TemporaryDirectory(prefix="meshtool-batch-") as tmp:
-        summary = os.path.join(tmp, "summary.json")
-        args = [args[0], "--summary-json", summary, *args[1:]] if args else args
-        out, err = io.BytesIO(), io.BytesIO()
-        saved = sys.stdin, sys.stdout, sys.stderr
-        sys.stdin = io.TextIOWrapper(io.BytesIO(), encoding="utf-8")
-        sys.stdout = io.TextIOWrapper(out, encoding="utf-8", write_through=True)
-        sys.stderr = io.TextIOWrapper(err, encoding="utf-8", write_through=True)
-        start = time.perf_counter()
-        try:
-            code = _run_main(main, args)
-        finally:
-            seconds = time.perf_counter() - start
-            for stream in (sys.stdout, sys.stderr):
-                stream.flush()
-                stream.detach()   # so that dropping the wrapper does not close the BytesIO
-            sys.stdin, sys.stdout, sys.stderr = saved
-        report = None
-        if os.path.exists(summary):
-            with open(summary, encoding="utf-8") as fh:
-                report = json.load(fh)
+    out, err, sink = io.BytesIO(), io.BytesIO(), {}
+    saved = sys.stdin, sys.stdout, sys.stderr
+    sys.stdin = io.TextIOWrapper(io.BytesIO(), encoding="utf-8")
+    sys.stdout = io.TextIOWrapper(out, encoding="utf-8", write_through=True)
+    sys.stderr = io.TextIOWrapper(err, encoding="utf-8", write_through=True)
+    token = SUMMARY_SINK.set(sink)
+    start = time.perf_counter()
+    try:
+        code = _run_main(main, args)
+    finally:
+        seconds = time.perf_counter() - start
+        SUMMARY_SINK.reset(token)
+        for stream in (sys.stdout, sys.stderr):
+            stream.flush()
+            stream.detach()   # so that dropping the wrapper does not close the BytesIO
+        sys.stdin, sys.stdout, sys.stderr = saved
     data = out.getvalue()
     output = data.decode("utf-8", "replace") if len(data) <= limit else \
         f"<{len(data)} bytes of standard output, not kept (more than {limit})>"
     return {"exit": code, "seconds": seconds, "output": output,
-            "stderr": err.getvalue().decode("utf-8", "replace"), "report": report}
+            "stderr": err.getvalue().decode("utf-8", "replace"), "report": sink.get("summary")}
+
+
+def encode(result: dict) -> str:
+    """The protocol line of a result (numpy values in a summary as --summary-json writes them); a
+    summary that is not JSON is the internal error it would be when written alone (exit 4)."""
+    from ..cli.common import json_default
+
+    try:
+        return json.dumps(result, default=json_default) + "\n"
+    except (TypeError, ValueError) as exc:
+        message = f"meshtool: error: internal error: the summary is not JSON: {exc}\n"
+        result = {**result, "report": None, "exit": 4, "stderr": (result.get("stderr") or "") + message}
+        return json.dumps(result) + "\n"
 
 
 def _run_main(main, args) -> int:
@@ -104,7 +113,7 @@ def serve() -> None:
         except Exception as exc:   # staging failed (an unreachable URL...): the item's error, not ours
             result = {"id": job.get("id"), "exit": 3, "seconds": 0.0, "output": "", "report": None,
                       "stderr": f"meshtool: error: {type(exc).__name__}: {exc}\n"}
-        protocol.write(json.dumps(result) + "\n")
+        protocol.write(encode(result))
         protocol.flush()
 
 

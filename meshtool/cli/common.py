@@ -16,6 +16,7 @@ A subcommand module looks like:
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import json
 import os
 import re
@@ -73,6 +74,12 @@ def summary_json_option():
                              "the data of the summary line).")
 
 
+# Where `meshtool batch`'s worker takes each command's summary in-process (a dict it sets for the
+# run; the summary lands under "summary"), instead of a --summary-json file written and read back.
+SUMMARY_SINK: contextvars.ContextVar[dict | None] = contextvars.ContextVar("meshtool_summary_sink",
+                                                                           default=None)
+
+
 def record_summary(summary) -> None:
     """Remember `summary` (a JSON-able dict or list) as the command's summary for --summary-json."""
     ctx = click.get_current_context(silent=True)
@@ -80,6 +87,9 @@ def record_summary(summary) -> None:
         root = ctx.find_root()
         root.obj = root.obj or {}
         root.obj["summary"] = summary
+        sink = SUMMARY_SINK.get()
+        if sink is not None:
+            sink["summary"] = summary
 
 
 def input_argument(multiple: bool = False):
@@ -414,6 +424,9 @@ def _json_default(value):
     if isinstance(value, np.ndarray):
         return value.tolist()
     raise TypeError(f"not JSON serializable: {type(value).__name__}")
+
+
+json_default = _json_default   # what --json and --summary-json serialize numpy values with (batch too)
 
 
 def print_crosscheck(results) -> int:
