@@ -18,7 +18,7 @@ from dataclasses import dataclass
 PLACEHOLDERS = ("{path}", "{name}", "{stem}", "{dir}", "{relpath}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)   # slots: a 10,000-item batch holds 10,000 of them
 class Item:
     path: str      # local path or URL, as found
     relpath: str   # relative to its input root, '/'-separated

@@ -32,8 +32,8 @@ class WorkerProcess:
         self.proc = subprocess.Popen([sys.executable, "-m", "meshtool.batch.worker"], env=env,
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0)
         self.ready = False
-        self.job = None
-        self.started = 0.0
+        self.queue = collections.deque()   # the jobs sent and not answered, the running one first
+        self.started = 0.0   # when the running job started (as far as this process can tell)
         self._buffer = bytearray()   # what was read past the last whole message
 
     @property
@@ -43,8 +43,15 @@ class WorkerProcess:
     def fileno(self) -> int:
         return self.proc.stdout.fileno()
 
+    @property
+    def job(self) -> dict | None:
+        """The job the worker runs now (None: idle)."""
+        return self.queue[0] if self.queue else None
+
     def send(self, job: dict) -> None:
-        self.job, self.started = job, time.monotonic()
+        if not self.queue:
+            self.started = time.monotonic()
+        self.queue.append(job)
         try:
             self.proc.stdin.write((json.dumps(job) + "\n").encode())
         except OSError:
@@ -70,6 +77,9 @@ class WorkerProcess:
         message = json.loads(line)
         if "ready" in message:
             self.ready = True
+        elif self.queue:   # the running job's answer: the next one sent has started
+            self.queue.popleft()
+            self.started = time.monotonic()
         return message
 
     def death(self) -> str:
@@ -102,10 +112,16 @@ def failure(job: dict, status: str, error: str, seconds: float) -> dict:
 
 
 class LocalPool:
-    """run(jobs) yields each job's result as it finishes; stop() ends dispatching (--fail-fast)."""
+    """run(jobs) yields each job's result as it finishes; stop() ends dispatching (--fail-fast).
 
-    def __init__(self, jobs: int, timeout: float | None = None, retries: int = 0):
-        self.size, self.timeout, self.retries = jobs, timeout, retries
+    `ahead` jobs wait in each worker's pipe behind the one it runs, so that it starts the next the
+    moment it finishes one instead of waiting for this process to be scheduled, read the result and
+    answer (on a loaded machine that round trip is what a small item costs most). A job waiting
+    there has its --timeout counted from when the job before it answered. With `ahead` 0 a job is
+    sent only to an idle worker (--fail-fast: nothing is started after the first failure)."""
+
+    def __init__(self, jobs: int, timeout: float | None = None, retries: int = 0, ahead: int = 1):
+        self.size, self.timeout, self.retries, self.ahead = jobs, timeout, retries, ahead
         self.stopped = False
         self.worker_pids: set[int] = set()
 
@@ -120,21 +136,22 @@ class LocalPool:
         try:
             while True:
                 for w in workers:
-                    if w.ready and w.job is None and not self.stopped:
+                    while w.ready and len(w.queue) <= self.ahead and not self.stopped:
                         job = again.popleft() if again else next(jobs, None)
-                        if job is not None:
-                            w.send(job)
+                        if job is None:
+                            break
+                        w.send(job)
                 if all(w.job is None for w in workers) and (self.stopped or not self._more(jobs, again)):
                     return
-                idle = False   # a worker became free: dispatch before waiting again
+                idle = False   # a worker has room: dispatch before waiting again
                 for i, w in enumerate(list(workers)):
-                    was_busy, was_ready = w.job is not None, w.ready
+                    was_queued, was_ready = len(w.queue), w.ready
                     result = self._poll(w, tries, again)
                     if result is not None:
                         yield result
                     if w.proc.returncode is not None:   # dead or killed: a fresh one takes its place
                         workers[i] = self._start()
-                    idle |= (was_busy and w.job is None) or (w.ready and not was_ready)
+                    idle |= len(w.queue) < was_queued or (w.ready and not was_ready)
                 if not idle:
                     self._wait(workers)
         finally:
@@ -168,29 +185,35 @@ class LocalPool:
     def _poll(self, w: WorkerProcess, tries, again):
         """The result w has for us now (one message at most), or None."""
         if w.job is not None and self.timeout and time.monotonic() - w.started > self.timeout:
-            job, seconds = w.job, time.monotonic() - w.started
-            w.kill()
-            w.job = None
+            job, seconds = w.queue.popleft(), time.monotonic() - w.started
+            self._requeue(w, again)
             return failure(job, "timeout", f"timed out after {self.timeout:g} s (worker killed)", seconds)
         if not w.has_message() and not wait([w.proc.stdout], timeout=0):
             return None
         try:
             message = w.receive()
         except (WorkerDied, ValueError) as exc:
-            job, w.job = w.job, None
-            w.kill()
+            job = w.queue.popleft() if w.queue else None
+            self._requeue(w, again)
             if job is None:
                 return None
             tries[job["id"]] += 1
             if tries[job["id"]] <= self.retries:
                 again.append(job)
                 return None
+            del tries[job["id"]]   # only counters of jobs still to finish are kept
             return failure(job, "crashed", str(exc), time.monotonic() - w.started)
         if "ready" in message:
             return None
-        w.job = None
         tries.pop(message["id"], None)
         return message
+
+    @staticmethod
+    def _requeue(w: WorkerProcess, again) -> None:
+        """Kill w; the jobs waiting behind its running one go first to the next worker (not a try)."""
+        w.kill()
+        again.extendleft(reversed(w.queue))
+        w.queue.clear()
 
 
 _local = threading.local()
@@ -213,9 +236,7 @@ def run_one(job: dict, timeout: float | None = None, retries: int = 0) -> dict:
             return failure(job, "timeout", f"timed out after {timeout:g} s (worker killed)",
                            time.monotonic() - w.started)
         try:
-            message = w.receive()
-            w.job = None
-            return message
+            return w.receive()
         except (WorkerDied, ValueError) as exc:
             w.kill()
             if attempt == retries:

@@ -7,6 +7,7 @@ import collections
 import heapq
 import json
 import os
+import re
 import sys
 import tempfile
 import time
@@ -94,9 +95,12 @@ class JUnitReport:
         self._body.close()
 
 
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f]")
+
+
 def _xml_text(text: str) -> str:
     """Drop the characters XML 1.0 cannot hold (control characters other than tab and newlines)."""
-    return "".join(ch for ch in text if ch in "\t\n\r" or ord(ch) >= 32)
+    return _NOT_XML.sub("", text)
 
 
 class Summary:

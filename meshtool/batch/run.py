@@ -43,6 +43,11 @@ def _skip(item, output, done) -> bool:
     return source is not None and target is not None and target > source
 
 
+def _output(command, item, out, report):
+    """What --resume compares the input's time with: the item's output, else the report."""
+    return I.command_args(list(command), item, out)[1] or (report if not out else None)
+
+
 def run_batch(inputs, command, *, pattern="*.obj", from_list=None, out=None, jobs=1, timeout=None,
               retries=0, fail_fast=False, report=None, junit=None, resume=False, progress="auto",
               scheduler=None, stream=None, show_summary=True) -> int:
@@ -56,20 +61,20 @@ def run_batch(inputs, command, *, pattern="*.obj", from_list=None, out=None, job
     done = R.finished_items(report) if resume and report else {}
     if resume and not report:
         raise click.UsageError("--resume needs --report (the report says what finished)")
-    work, skipped = [], 0
-    for item in found:
-        args, output = I.command_args(list(command), item, out)
-        if done and _skip(item, output or (report if not out else None), done):
-            skipped += 1
-            continue
-        work.append((item, args, output))
+    work, skipped = found, 0   # Items only: each item's command line is made when it is sent
+    if done:
+        work = [item for item in found if not _skip(item, _output(command, item, out, report), done)]
+        skipped = len(found) - len(work)
+    del found
     summary, bar = R.Summary(), R.Progress(len(work), progress, stream)
     writers = [R.JsonlReport(report, append=resume)] if report else []
     writers += [R.JUnitReport(junit)] if junit else []
-    failed = []
+    failed, running = [], {}   # running: id -> (item, args) of the items sent and not finished
 
     def job_list():
-        for i, (item, args, output) in enumerate(work):
+        for i, item in enumerate(work):
+            args, output = I.command_args(list(command), item, out)
+            running[i] = item, args
             yield {"id": i, "args": args, "path": item.path, "output": output}
 
     if scheduler:
@@ -79,12 +84,12 @@ def run_batch(inputs, command, *, pattern="*.obj", from_list=None, out=None, job
     else:
         from .pool import LocalPool
 
-        pool = LocalPool(jobs, timeout, retries)
+        pool = LocalPool(jobs, timeout, retries, ahead=0 if fail_fast else 1)
         results = pool.run(job_list())
     worst = 0
     try:
         for result in results:
-            item, args, _ = work[result["id"]]
+            item, args = running.pop(result["id"])
             status = result.get("status") or classify(result["exit"])
             record = {"path": item.path, "command": shlex.join(["meshtool", *args]), "status": status,
                       "exit": result.get("exit"), "seconds": round(result.get("seconds") or 0.0, 6),
