@@ -146,7 +146,7 @@ class Progress:
             mode = "bar" if _isatty(self.stream) else "plain"
         self.mode, self.total, self.done = mode, total, 0
         self.start = self._last = time.monotonic()
-        self._next_fraction = 0.1
+        self._next_tenth = 1   # the plain line comes when done reaches this tenth of total (integers)
         self._rich = None
         if mode == "bar":
             self._rich = _rich_bar(total, self.stream)
@@ -162,10 +162,9 @@ class Progress:
             self.stream.write("\r" + self._line(now) + "\x1b[K")
             self.stream.flush()
         elif self.mode == "plain":
-            fraction = self.done / self.total if self.total else 1.0
-            if fraction >= self._next_fraction or now - self._last >= 10:
-                while self._next_fraction <= fraction:
-                    self._next_fraction += 0.1
+            tenth = 10 * self.done // self.total if self.total else 10
+            if tenth >= self._next_tenth or now - self._last >= 10:
+                self._next_tenth = tenth + 1
                 self._last = now
                 self.stream.write(self._line(now) + "\n")
                 self.stream.flush()
