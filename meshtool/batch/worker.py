@@ -4,7 +4,9 @@ Protocol (one JSON object per line): the worker writes {"ready": pid} once, then
 {"id", "args", "path", "output", "limit"} from its stdin and answers {"id", "exit", "seconds",
 "output", "stderr", "report"} on the file descriptor that was its stdout; the commands' own
 stdout and stderr are captured per job (at the C level fd 1 goes to stderr, so nothing a library
-prints can corrupt the protocol). Standard input of a command is empty.
+prints can corrupt the protocol). Standard input of a command is empty. "report" is the summary
+the command recorded (what its --summary-json would write), taken in-process: no file per item.
+The parent may send the next job before this one is answered; they are run in the order sent.
 """
 
 from __future__ import annotations
