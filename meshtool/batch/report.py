@@ -7,6 +7,7 @@ import collections
 import heapq
 import json
 import os
+import re
 import sys
 import tempfile
 import time
@@ -94,9 +95,12 @@ class JUnitReport:
         self._body.close()
 
 
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f]")
+
+
 def _xml_text(text: str) -> str:
     """Drop the characters XML 1.0 cannot hold (control characters other than tab and newlines)."""
-    return "".join(ch for ch in text if ch in "\t\n\r" or ord(ch) >= 32)
+    return _NOT_XML.sub("", text)
 
 
 class Summary:
@@ -142,7 +146,7 @@ class Progress:
             mode = "bar" if _isatty(self.stream) else "plain"
         self.mode, self.total, self.done = mode, total, 0
         self.start = self._last = time.monotonic()
-        self._next_fraction = 0.1
+        self._next_tenth = 1   # the plain line comes when done reaches this tenth of total (integers)
         self._rich = None
         if mode == "bar":
             self._rich = _rich_bar(total, self.stream)
@@ -158,10 +162,9 @@ class Progress:
             self.stream.write("\r" + self._line(now) + "\x1b[K")
             self.stream.flush()
         elif self.mode == "plain":
-            fraction = self.done / self.total if self.total else 1.0
-            if fraction >= self._next_fraction or now - self._last >= 10:
-                while self._next_fraction <= fraction:
-                    self._next_fraction += 0.1
+            tenth = 10 * self.done // self.total if self.total else 10
+            if tenth >= self._next_tenth or now - self._last >= 10:
+                self._next_tenth = tenth + 1
                 self._last = now
                 self.stream.write(self._line(now) + "\n")
                 self.stream.flush()
