@@ -14,7 +14,7 @@ from conftest import DATA, ROOT, run_meshtool
 
 from meshtool import formats
 from meshtool.cli.common import write_mesh
-from meshtool.errors import InputError
+from meshtool.errors import InputError, MeshtoolWarning
 from meshtool.obj import parse_obj
 from meshtool.ops.index import convert
 from meshtool.ops.triangulate import triangulate
@@ -136,20 +136,33 @@ def test_trimesh_and_pyvista_read_what_meshtool_writes(tmp_path):
             np.testing.assert_allclose(np.asarray(pvm.active_texture_coordinates), single.texcoords, **F32)
 
 
-@pytest.mark.parametrize("to", ["ply", "ply-ascii"])
-def test_ply_round_trip_is_exact_and_keeps_polygons(tmp_path, to):
+@pytest.mark.parametrize("to", ["ply", "ply-double", "ply-ascii"])
+def test_ply_round_trip_keeps_polygons_float32_or_exact(tmp_path, to):
+    """Binary PLY stores float32 (each value rounded once, the rounding counted in a warning);
+    ply-double and ply-ascii store float64: nothing rounded."""
     mesh = _obj("mixed.obj")
-    path = _write(mesh, tmp_path / "m.ply", to_format=to)
-    assert path.read_bytes().startswith(b"ply\nformat " + (b"ascii" if to == "ply-ascii" else b"binary_"))
+    with pytest.warns(MeshtoolWarning) as record:
+        path = _write(mesh, tmp_path / "m.ply", to_format=to)
+    data = path.read_bytes()
+    assert data.startswith(b"ply\nformat " + (b"ascii" if to == "ply-ascii" else b"binary_"))
+    assert (b"property float x\n" in data) == (to == "ply")
+    assert (b"property double x\n" in data) == (to != "ply")
+    rounding = [str(w.message) for w in record if "rounded" in str(w.message)]
+    # mixed.obj: 6 of its texcoords are not float32 numbers (0.1, 0.7, ...), its positions are
+    assert rounding == (["PLY: 6 of 208 values rounded to float32 (6 texcoord; --to ply-double writes "
+                         "float64)"] if to == "ply" else [])
     back = _read(path)
     single = convert(mesh, index="single", compact=True)
+    rounded = (lambda a: a.astype(np.float32).astype(np.float64)) if to == "ply" else (lambda a: a)
     # 2 triangles, 3 quads, 2 hexagons
     np.testing.assert_array_equal(back.face_degrees(), mesh.face_degrees())
-    np.testing.assert_array_equal(back.positions, single.positions)
-    np.testing.assert_array_equal(back.positions[back.corner_position], mesh.positions[mesh.corner_position])
+    np.testing.assert_array_equal(back.positions, rounded(single.positions))
+    np.testing.assert_array_equal(back.positions[back.corner_position],
+                                  rounded(mesh.positions[mesh.corner_position]))
     has_t = mesh.corner_texcoord >= 0
     np.testing.assert_array_equal(back.texcoords[back.corner_position[has_t]],
-                                  mesh.texcoords[mesh.corner_texcoord[has_t]])
+                                  rounded(mesh.texcoords[mesh.corner_texcoord[has_t]]))
+    assert (back.texcoords != single.texcoords).sum() == (6 if to == "ply" else 0)
 
 
 def test_ply_reads_big_endian_mixed_lists_colours_and_wedge_texcoords(tmp_path):

@@ -109,7 +109,7 @@ def input_argument(multiple: bool = False):
 
 # the formats read and written (meshtool.formats.FORMATS; listed here so --help needs no import)
 READ_FORMATS = ("obj", "glb", "gltf", "ply", "stl", "off")
-WRITE_FORMATS = ("obj", "glb", "gltf", "ply", "ply-ascii", "stl", "stl-ascii", "off")
+WRITE_FORMATS = ("obj", "glb", "gltf", "ply", "ply-ascii", "ply-double", "stl", "stl-ascii", "off")
 
 
 class LossError(MeshtoolError):
@@ -145,7 +145,8 @@ def output_options(precision: bool = True):
         f = click.option("--to", "to_format", type=click.Choice(WRITE_FORMATS), default=None,
                          expose_value=False, callback=_set_meta,
                          help="Output format (default: by extension; OBJ otherwise and on stdout). "
-                              "ply and stl are binary; ply-ascii, stl-ascii the text forms.")(f)
+                              "ply and stl are binary (float32); ply-ascii, stl-ascii the text forms; "
+                              "ply-double binary PLY with float64 values.")(f)
         f = output_option()(f)
         return f
 

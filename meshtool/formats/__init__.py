@@ -43,6 +43,7 @@ FORMATS: dict[str, Format] = {f.name: f for f in (
     Format("gltf", (".gltf",), "gltf", True, "single", "glTF 2.0 JSON, buffers embedded as data: URIs"),
     Format("ply", (".ply",), "ply", False, "single", "PLY, binary little-endian (reads ASCII too)"),
     Format("ply-ascii", (), "ply", False, "single", "PLY, ASCII"),
+    Format("ply-double", (), "ply", False, "single", "PLY, binary little-endian, float64 properties"),
     Format("stl", (".stl",), "stl", True, "any", "STL, binary (reads ASCII too)"),
     Format("stl-ascii", (), "stl", True, "any", "STL, ASCII"),
     Format("off", (".off",), "off", False, "multi", "Object File Format (ASCII)"),
@@ -88,4 +89,6 @@ def write_parts(name: str, mesh, materials=None, embed: bool = False) -> list:
         return mod.write_parts(mesh, binary=(name == "glb"), materials=materials, embed=embed)
     if name.endswith("-ascii"):
         return [mod.write(mesh, binary=False)]
+    if name == "ply-double":
+        return [mod.write(mesh, binary=True, double=True)]
     return [mod.write(mesh, binary=(name != "off"))]

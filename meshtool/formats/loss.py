@@ -21,6 +21,7 @@ KEEPS = {
     "gltf": {"texcoords", "normals", "colors", "objects", "groups", "materials"},
     "ply": {"texcoords", "normals", "colors", "polygons"},
     "ply-ascii": {"texcoords", "normals", "colors", "polygons"},
+    "ply-double": {"texcoords", "normals", "colors", "polygons"},
     "stl": set(),
     "stl-ascii": set(),
     "off": {"polygons"},

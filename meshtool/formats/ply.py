@@ -1,7 +1,7 @@
 """PLY (Stanford polygon file): read ASCII / binary little- and big-endian, write either.
 
     read(data, source, path=None) -> Mesh
-    write(mesh, binary=True) -> bytes-like   mesh in the single-index layout
+    write(mesh, binary=True, double=False) -> bytes-like   mesh in the single-index layout
 
 Read: element `vertex` (x y z; nx ny nz; texcoords as s t, u v, texture_u texture_v or
 texture_s texture_t; red green blue as 8-bit (/255) or float), element `face` (list
@@ -9,15 +9,23 @@ vertex_indices or vertex_index; a `texcoord` list of 2k numbers is per-corner te
 MeshLab writes them). Other elements and properties are read past (every byte bounds-checked).
 Vertex attributes become single-indexed corners: a corner's texcoord and normal are its vertex's.
 
-Write: x y z, nx ny nz, s t as double (nothing rounded), red green blue as uchar, then
-`face` with `list uchar int vertex_indices` (ushort/int counts for polygons past 255 corners).
+Write: x y z, nx ny nz, s t, red green blue as uchar, then `face` with `list uchar int
+vertex_indices` (int counts for polygons past 255 corners). Binary: x ... t as float (float32,
+what trimesh, VTK, MeshLab and Blender write), each value rounded once from the float64 meshtool
+holds, and a warning counts the values that changed ("PLY: 3994323 of 4010104 values rounded to
+float32 ..."); a group (positions, normals, texcoords) with a value beyond float32's range is
+written as double (said in a warning), and double=True (`--to ply-double`) writes every group as
+double, nothing rounded. ASCII: double, the shortest digits that read back as the same float64.
 """
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
-from ..errors import InputError
+from ..core.native import load
+from ..errors import InputError, warn
 from ..mesh import Mesh
 from .rows import ListRows, Property, ascii_tokens, binary_rows, number_strings, text_rows
 
@@ -27,7 +35,12 @@ TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2"
 TEXCOORD_NAMES = (("s", "t"), ("u", "v"), ("texture_u", "texture_v"), ("texture_s", "texture_t"))
 
 
-def _header(data: bytes, source: str):
+def native():
+    """meshtool.formats._binary on a little-endian machine (its bytes are little-endian), else None."""
+    return load("meshtool.formats._binary", required=False) if sys.byteorder == "little" else None
+
+
+def _read_header(data: bytes, source: str):
     """(format, [(element name, count, [Property])], body offset)."""
     if not data.startswith(b"ply") or data[3:4] not in (b"\n", b"\r"):
         raise InputError("line 1: not a PLY file (no 'ply' line)", source, None)
@@ -61,7 +74,7 @@ def _header(data: bytes, source: str):
 
 
 def read(data: bytes, source: str, path: str | None = None) -> Mesh:
-    fmt, elements, pos = _header(data, source)
+    fmt, elements, pos = _read_header(data, source)
     endian = ">" if fmt == "binary_big_endian" else "<"
     tokens = ascii_tokens(data, pos, source) if fmt == "ascii" else None
     cursor = 0 if tokens is not None else pos
@@ -136,50 +149,111 @@ def _mesh(found: dict, source: str) -> Mesh:
     return mesh
 
 
-def write(mesh, binary: bool = True) -> bytes:
-    """PLY of a mesh in the single-index layout (positions, texcoords, normals one row each)."""
+def write(mesh, binary: bool = True, double: bool = False, use_native: bool = True):
+    """PLY of a mesh in the single-index layout (positions, texcoords, normals one row each).
+
+    binary   float32 properties ('float'), each value rounded once (a warning counts the values
+             that changed); a group (positions, normals, texcoords) with a value beyond float32's
+             range is written as 'double' instead. double=True: every group 'double' (exact).
+             ASCII: always 'double', the shortest digits that read back as the same float64.
+    use_native False: the numpy code (the same bytes; the tests compare both)."""
     n = len(mesh.positions)
-    columns = [("x", mesh.positions[:, 0]), ("y", mesh.positions[:, 1]), ("z", mesh.positions[:, 2])]
-    if len(mesh.normals) == n and n and (mesh.corner_normal >= 0).any():
-        columns += [("nx", mesh.normals[:, 0]), ("ny", mesh.normals[:, 1]), ("nz", mesh.normals[:, 2])]
-    if len(mesh.texcoords) == n and n and (mesh.corner_texcoord >= 0).any():
-        columns += [("s", mesh.texcoords[:, 0]), ("t", mesh.texcoords[:, 1])]
+    groups = [("position", ("x", "y", "z"), mesh.positions)]
+    if len(mesh.normals) == n and n and mesh.n_corners and mesh.corner_normal.max() >= 0:
+        groups.append(("normal", ("nx", "ny", "nz"), mesh.normals))
+    if len(mesh.texcoords) == n and n and mesh.n_corners and mesh.corner_texcoord.max() >= 0:
+        groups.append(("texcoord", ("s", "t"), mesh.texcoords))
     colors = None
     if mesh.colors is not None:
         colors = np.clip(np.rint(mesh.colors * 255), 0, 255).astype(np.uint8)
     deg = mesh.face_degrees()
     count_type = "uchar" if not len(deg) or deg.max() <= 255 else "int"
+    if not binary:
+        columns = [(name, table[:, k]) for _, names, table in groups for k, name in enumerate(names)]
+        return _header(n, [(g, True) for g in groups], colors, mesh, count_type, False) + \
+            _text_body(columns, colors, mesh)
+    wide = [double] * len(groups)
+    while True:
+        header = _header(n, list(zip(groups, wide, strict=True)), colors, mesh, count_type, True)
+        out, rounded, overflow = _binary_body(header, groups, wide, colors, mesh, count_type, use_native)
+        if not any(overflow):
+            break
+        wide = [w or o > 0 for w, o in zip(wide, overflow, strict=True)]
+    _warn_rounding(groups, wide, rounded, overflow_groups=[g[0] for g, w in zip(groups, wide, strict=True)
+                                                           if w and not double])
+    return memoryview(out)
+
+
+def _header(n: int, typed_groups, colors, mesh, count_type: str, binary: bool) -> bytes:
     head = ["ply", f"format {'binary_little_endian' if binary else 'ascii'} 1.0", "comment meshtool",
             f"element vertex {n}"]
-    head += [f"property double {name}" for name, _ in columns]
+    for (_, names, _), wide in typed_groups:
+        head += [f"property {'double' if wide else 'float'} {name}" for name in names]
     if colors is not None:
         head += ["property uchar red", "property uchar green", "property uchar blue"]
     head += [f"element face {mesh.n_faces}", f"property list {count_type} int vertex_indices",
              "end_header", ""]
-    header = "\n".join(head).encode("ascii")
-    if binary:
-        return _binary_body(header, columns, colors, mesh, count_type)
-    return header + _text_body(columns, colors, mesh)
+    return "\n".join(head).encode("ascii")
 
 
-def _binary_body(header: bytes, columns, colors, mesh, count_type):
-    """header + vertex rows + face rows in one buffer, filled in place (no copy of the whole)."""
-    fields = [(name, "<f8") for name, _ in columns]
+def _warn_rounding(groups, wide, rounded, overflow_groups) -> None:
+    """The warning that says what float32 rounded (and which groups had to stay float64)."""
+    parts = [f"{r} {name}" for (name, _, _), w, r in zip(groups, wide, rounded, strict=True) if r and not w]
+    if parts:
+        total = sum(len(table) * len(names) for (_, names, table), w in zip(groups, wide, strict=True)
+                    if not w)
+        warn(f"PLY: {sum(rounded)} of {total} values rounded to float32 ({', '.join(parts)}; "
+             "--to ply-double writes float64)")
+    if overflow_groups:
+        warn(f"PLY: {', '.join(g + 's' for g in overflow_groups)} written as float64: "
+             "values beyond float32's range")
+
+
+def _binary_body(header: bytes, groups, wide, colors, mesh, count_type: str, use_native: bool):
+    """(header + vertex rows + face rows in one uint8 buffer filled in place, values rounded per
+    group, values overflowing per group)."""
+    fields = [(name, "<f8" if w else "<f4") for (_, names, _), w in zip(groups, wide, strict=True)
+              for name in names]
     if colors is not None:
         fields += [("red", "u1"), ("green", "u1"), ("blue", "u1")]
     vdtype = np.dtype(fields)
     count_dtype = "u1" if count_type == "uchar" else "<i4"
     nv, nf, nc = len(mesh.positions), mesh.n_faces, mesh.n_corners
     face_bytes = nf * np.dtype(count_dtype).itemsize + 4 * nc
-    out = np.empty(len(header) + nv * vdtype.itemsize + face_bytes, np.uint8)
-    out[:len(header)] = np.frombuffer(header, np.uint8)
-    vert = out[len(header):len(header) + nv * vdtype.itemsize].view(vdtype)
-    for name, col in columns:
-        vert[name] = col
+    vstart = len(header)
+    fstart = vstart + nv * vdtype.itemsize
+    out = np.empty(fstart + face_bytes, np.uint8)
+    out[:vstart] = np.frombuffer(header, np.uint8)
+    kernel = native() if use_native else None
+    if kernel is not None and nc < 2**31 and nv < 2**31:
+        table = {name: t for name, _, t in groups}
+        is_wide = {name: w for (name, _, _), w in zip(groups, wide, strict=True)}
+        order = ("position", "normal", "texcoord")
+        rounded, overflow = kernel.ply_vertices(
+            *(np.asarray(table.get(g, np.zeros((0, 3))), np.float64) for g in order),
+            colors if colors is not None else np.zeros((0, 3), np.uint8), out, vstart,
+            *(is_wide.get(g, False) for g in order))
+        kernel.ply_faces(mesh.face_start, np.ascontiguousarray(mesh.corner_position, np.int64), out, fstart,
+                         np.dtype(count_dtype).itemsize)
+        return (out, [rounded[order.index(g)] for g in table], [overflow[order.index(g)] for g in table])
+    vert = out[vstart:fstart].view(vdtype)
+    rounded, overflow = [], []
+    for (_, names, table), w in zip(groups, wide, strict=True):
+        r = o = 0
+        for k, name in enumerate(names):
+            col = table[:, k]
+            vert[name] = col
+            if not w:
+                stored = vert[name]
+                changed = (stored != col) & (col == col)
+                r += int(np.count_nonzero(changed))
+                o += int(np.count_nonzero(changed & np.isinf(stored) & np.isfinite(col)))
+        rounded.append(r)
+        overflow.append(o)
     if colors is not None:
         vert["red"], vert["green"], vert["blue"] = colors.T
-    _list_bytes(out[len(out) - face_bytes:], mesh.face_start, mesh.corner_position, count_dtype, "<i4")
-    return memoryview(out)
+    _list_bytes(out[fstart:], mesh.face_start, mesh.corner_position, count_dtype, "<i4")
+    return out, rounded, overflow
 
 
 def _list_bytes(out: np.ndarray, start: np.ndarray, values: np.ndarray, count_dtype: str, value_dtype: str):

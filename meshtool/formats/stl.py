@@ -12,9 +12,12 @@ endfacet' blocks. Facet normals read are ignored (most writers leave them zero o
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from ..core.geometry import FaceGeometry
+from ..core.native import load
 from ..errors import InputError, warn
 from ..mesh import Mesh
 from .rows import Tokens
@@ -89,14 +92,24 @@ def _number(w: bytes) -> bool:
         return False
 
 
-def write(mesh, binary: bool = True) -> bytes:
+def native():
+    """meshtool.formats._binary on a little-endian machine (its bytes are little-endian), else None."""
+    return load("meshtool.formats._binary", required=False) if sys.byteorder == "little" else None
+
+
+def write(mesh, binary: bool = True, use_native: bool = True) -> bytes:
+    """use_native False: the numpy code (the same bytes; the tests compare both)."""
+    nf = mesh.n_faces
+    kernel = native() if use_native and binary else None
+    if kernel is not None:   # one pass: facet normal and float32 vertices straight into the buffer
+        out = _stl_header(nf)
+        kernel.stl_records(np.ascontiguousarray(mesh.positions, dtype=np.float64),
+                           np.ascontiguousarray(mesh.triangles().reshape(-1)), out, 84)
+        return memoryview(out)
     p32 = mesh.positions.astype(np.float32)        # rounded once, then gathered
     g = FaceGeometry(mesh) if mesh.n_faces else None
-    nf = mesh.n_faces
     if binary:   # one buffer, filled in place: header, count, records (no copy of the whole)
-        out = np.empty(84 + 50 * nf, np.uint8)
-        out[:80] = np.frombuffer(b"meshtool binary STL".ljust(80, b" "), np.uint8)
-        out[80:84] = np.frombuffer(np.uint32(nf).tobytes(), np.uint8)
+        out = _stl_header(nf)
         rec = out[84:].view(RECORD)
         if nf:
             for k, u in enumerate((g.ux, g.uy, g.uz)):
@@ -111,3 +124,11 @@ def write(mesh, binary: bool = True) -> bytes:
     values = np.concatenate([normals, tri.reshape(-1, 9)], axis=1).astype(np.float32).astype(np.float64)
     body = (block * len(tri)) % tuple(values.reshape(-1).tolist())
     return ("solid meshtool\n" + body + "endsolid meshtool\n").encode("ascii")
+
+
+def _stl_header(nf: int) -> np.ndarray:
+    """The whole binary file's buffer (uninitialised records), its 80-byte header and count set."""
+    out = np.empty(84 + 50 * nf, np.uint8)
+    out[:80] = np.frombuffer(b"meshtool binary STL".ljust(80, b" "), np.uint8)
+    out[80:84] = np.frombuffer(np.uint32(nf).tobytes(), np.uint8)
+    return out

@@ -1,0 +1,159 @@
+# cython: boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Native byte builders of the binary writers (STL records, PLY vertex and face rows): one pass
+over the mesh, each value converted once and stored straight into the output buffer, instead of
+numpy assignments into strided, unaligned structured fields (several passes and temporaries).
+
+    stl_records(P, corners, out, offset)
+        P        (V, 3) float64 C-contiguous   positions
+        corners  (3F,)  int64                  triangle corners (position indices)
+        out      uint8 buffer                  50 bytes per facet written from `offset`: the unit
+                                               normal (core/_face_geometry.pxd's triangle_geometry,
+                                               the numbers FaceGeometry gives), the three vertices,
+                                               all float32 little-endian, attribute 0
+    ply_vertices(P, N, T, C, out, offset, double_p, double_n, double_t) -> (rounded, overflow)
+        P (V, 3), N (V, 3) or (0, 3), T (V, >= 2) or (0, 2) float64; C (V, 3) or (0, 3) uint8
+        one row per vertex: x y z [nx ny nz] [s t] [red green blue], each group float32 (or
+        float64 where double_* is set); rounded / overflow: per group (positions, normals,
+        texcoords) how many values float32 changed / turned infinite (0 for a float64 group)
+    ply_faces(start, corners, out, offset, count_bytes)
+        start (F + 1,), corners (C,) int64 CSR; rows 'count v0 v1 ...': count uint8 (count_bytes
+        1) or int32 (4), the values int32; every value must be in [0, 2**31)
+
+Bounds safety: every index is checked against its table (and the buffer's length against what is
+written) before anything is written; a bad one is a ValueError. The bytes are little-endian: the
+Python side uses these kernels only on a little-endian machine (numpy code elsewhere).
+"""
+
+from libc.stdint cimport int32_t, int64_t, uint8_t, uint16_t
+from libc.string cimport memcpy
+
+from meshtool.core._face_geometry cimport Face, triangle_geometry
+
+
+cdef inline bint _bad_indices(const int64_t[::1] index, Py_ssize_t n) noexcept nogil:
+    cdef Py_ssize_t i
+    cdef int64_t bad = 0
+    for i in range(index.shape[0]):
+        bad |= (index[i] < 0) | (index[i] >= n)
+    return bad != 0
+
+
+def stl_records(const double[:, ::1] P, const int64_t[::1] corners, uint8_t[::1] out, Py_ssize_t offset):
+    cdef Py_ssize_t nf = corners.shape[0] // 3, f, k
+    cdef Face g
+    cdef float rec[12]
+    cdef uint16_t zero = 0
+    cdef uint8_t* at
+    cdef const double* pos
+    if corners.shape[0] % 3 or P.shape[1] != 3:
+        raise ValueError("stl_records: corners must be 3 per facet, positions (V, 3)")
+    if offset < 0 or out.shape[0] < offset + 50 * nf:
+        raise ValueError("stl_records: the output buffer is too short")
+    if _bad_indices(corners, P.shape[0]):
+        raise ValueError("stl_records: a corner index is out of range")
+    if nf == 0:
+        return
+    pos = &P[0, 0]
+    with nogil:
+        for f in range(nf):
+            triangle_geometry(pos, corners[3 * f], corners[3 * f + 1], corners[3 * f + 2], &g, NULL)
+            rec[0] = <float>g.ux
+            rec[1] = <float>g.uy
+            rec[2] = <float>g.uz
+            for k in range(3):
+                rec[3 + 3 * k] = <float>pos[3 * corners[3 * f + k]]
+                rec[4 + 3 * k] = <float>pos[3 * corners[3 * f + k] + 1]
+                rec[5 + 3 * k] = <float>pos[3 * corners[3 * f + k] + 2]
+            at = &out[offset + 50 * f]
+            memcpy(at, rec, 48)
+            memcpy(at + 48, &zero, 2)
+
+
+cdef inline Py_ssize_t _put(uint8_t* at, double x, bint wide, Py_ssize_t* rounded,
+                            Py_ssize_t* overflow) noexcept nogil:
+    """Store x as float64 (wide) or float32 at `at`; the bytes written. Counts a float32 that
+    differs from x (NaN never: it has no value to keep) and a finite x that became infinite."""
+    cdef float f
+    if wide:
+        memcpy(at, &x, 8)
+        return 8
+    f = <float>x
+    memcpy(at, &f, 4)
+    if <double>f != x and x == x:
+        rounded[0] += 1
+        if f - f != 0 and x - x == 0:
+            overflow[0] += 1
+    return 4
+
+
+def ply_vertices(const double[:, :] P, const double[:, :] N, const double[:, :] T, const uint8_t[:, :] C,
+                 uint8_t[::1] out, Py_ssize_t offset, bint double_p, bint double_n, bint double_t):
+    cdef Py_ssize_t n = P.shape[0], i, at = offset, k
+    cdef bint has_n = N.shape[0] > 0, has_t = T.shape[0] > 0, has_c = C.shape[0] > 0
+    cdef Py_ssize_t row = 3 * (8 if double_p else 4)
+    cdef Py_ssize_t rp = 0, rn = 0, rt = 0, op = 0, on = 0, ot = 0
+    cdef uint8_t* base
+    if P.shape[1] < 3 or (has_n and (N.shape[0] != n or N.shape[1] < 3)) \
+            or (has_t and (T.shape[0] != n or T.shape[1] < 2)) or (has_c and (C.shape[0] != n or C.shape[1] < 3)):
+        raise ValueError("ply_vertices: every table needs one row per vertex (or none)")
+    row += (3 * (8 if double_n else 4)) if has_n else 0
+    row += (2 * (8 if double_t else 4)) if has_t else 0
+    row += 3 if has_c else 0
+    if offset < 0 or out.shape[0] < offset + n * row:
+        raise ValueError("ply_vertices: the output buffer is too short")
+    if n == 0:
+        return (0, 0, 0), (0, 0, 0)
+    base = &out[0]
+    with nogil:
+        for i in range(n):
+            for k in range(3):
+                at += _put(base + at, P[i, k], double_p, &rp, &op)
+            if has_n:
+                for k in range(3):
+                    at += _put(base + at, N[i, k], double_n, &rn, &on)
+            if has_t:
+                for k in range(2):
+                    at += _put(base + at, T[i, k], double_t, &rt, &ot)
+            if has_c:
+                for k in range(3):
+                    base[at + k] = C[i, k]
+                at += 3
+    return (rp, rn, rt), (op, on, ot)
+
+
+def ply_faces(const int64_t[::1] start, const int64_t[::1] corners, uint8_t[::1] out, Py_ssize_t offset,
+              int count_bytes):
+    cdef Py_ssize_t nf = start.shape[0] - 1, f, c, need
+    cdef int64_t deg, v, bad = 0
+    cdef int32_t word
+    cdef uint8_t* at
+    if count_bytes != 1 and count_bytes != 4:
+        raise ValueError("ply_faces: count_bytes must be 1 or 4")
+    if nf < 0 or start[0] != 0 or start[nf] != corners.shape[0]:
+        raise ValueError("ply_faces: start must run from 0 to the number of corners")
+    for f in range(nf):
+        deg = start[f + 1] - start[f]
+        bad |= (deg < 0) | (deg > (255 if count_bytes == 1 else 2147483647))
+    for c in range(corners.shape[0]):
+        bad |= (corners[c] < 0) | (corners[c] > 2147483647)
+    if bad:
+        raise ValueError("ply_faces: a face size or corner index does not fit its PLY type")
+    need = offset + nf * count_bytes + 4 * corners.shape[0]
+    if offset < 0 or out.shape[0] < need:
+        raise ValueError("ply_faces: the output buffer is too short")
+    if nf == 0:
+        return
+    at = &out[offset]
+    with nogil:
+        for f in range(nf):
+            deg = start[f + 1] - start[f]
+            if count_bytes == 1:
+                at[0] = <uint8_t>deg
+            else:
+                word = <int32_t>deg
+                memcpy(at, &word, 4)
+            at += count_bytes
+            for c in range(start[f], start[f + 1]):
+                word = <int32_t>corners[c]
+                memcpy(at, &word, 4)
+                at += 4
