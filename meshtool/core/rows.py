@@ -42,6 +42,23 @@ def unique_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return _native().unique_rows_first(X)
 
 
+def unique_corner_tuples(p: np.ndarray, t: np.ndarray, n: np.ndarray, n_positions: int
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """(inverse (C,), first (U,)) of the distinct (p, t, n) index tuples (p (C,) int64 in
+    [0, n_positions), t and n (C,) int64): exactly unique_rows(np.column_stack([p, t, n])), the
+    single-index layout's vertices. Natively by a chain per position (core/_corners.pyx: the work
+    follows the mesh's index order), else (or when one position holds very many tuples) by
+    unique_rows."""
+    p, t, n = (np.ascontiguousarray(a, dtype=np.int64) for a in (p, t, n))
+    kernel = load("meshtool.core._corners", required=False)
+    if kernel is not None:
+        got = kernel.unique_tuples_by_position(p, t, n, int(n_positions), 8 * len(p) + 4096)
+        if got is not None:
+            return got
+    # indices are exact in float64 (< 2**53), so the hash dedup of rows applies unchanged
+    return unique_rows(np.column_stack([p, t, n]).astype(np.float64))
+
+
 def weld_rows(X: np.ndarray, tolerance: float = 0.0, extra: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray]:
     """(inverse (n,), first (U,)) clusters of rows of X (n, d<=4) within `tolerance` (see module).

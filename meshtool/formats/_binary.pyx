@@ -26,6 +26,7 @@ Python side uses these kernels only on a little-endian machine (numpy code elsew
 
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint16_t
 from libc.string cimport memcpy
+from libc.math cimport INFINITY, fabs, sqrt
 
 from meshtool.core._face_geometry cimport Face, triangle_geometry
 
@@ -157,3 +158,59 @@ def ply_faces(const int64_t[::1] start, const int64_t[::1] corners, uint8_t[::1]
                 word = <int32_t>corners[c]
                 memcpy(at, &word, 4)
                 at += 4
+
+
+def mark_used(const int64_t[::1] index, uint8_t[::1] used):
+    """used[i] = 1 for every i in index (each in [0, len(used))); returns how many entries of
+    `used` are 1 afterwards."""
+    cdef Py_ssize_t i, n = used.shape[0], count = 0
+    if _bad_indices(index, n):
+        raise ValueError("mark_used: an index is out of range")
+    with nogil:
+        for i in range(index.shape[0]):
+            used[index[i]] = 1
+        for i in range(n):
+            count += used[i]
+    return count
+
+
+def gltf_vertices(const double[:, :] P, const double[:, :] N, const double[:, :] T,
+                  float[:, ::1] out_p, float[:, ::1] out_n, float[:, ::1] out_t, double tolerance):
+    """float32 POSITION (and its bounds, of the float32 values), NORMAL, TEXCOORD_0 (u, 1 - v)
+    of the vertices: out_* (n, 3 | 3 | 2), N and T (0, k) when absent. Returns (min (3,), max (3,),
+    non-unit normals): a normal whose length differs from 1 by more than `tolerance` (or is NaN)
+    is counted, and the caller writes the normals its own way (normalised, with a warning)."""
+    cdef Py_ssize_t n = P.shape[0], i, k, bad = 0
+    cdef bint has_n = N.shape[0] > 0, has_t = T.shape[0] > 0
+    cdef float lo[3]
+    cdef float hi[3]
+    cdef float f
+    cdef double length
+    if P.shape[1] < 3 or out_p.shape[0] != n or out_p.shape[1] != 3 \
+            or (has_n and (N.shape[0] != n or N.shape[1] < 3 or out_n.shape[0] != n or out_n.shape[1] != 3)) \
+            or (has_t and (T.shape[0] != n or T.shape[1] < 2 or out_t.shape[0] != n or out_t.shape[1] != 2)):
+        raise ValueError("gltf_vertices: every table needs one row per vertex (or none)")
+    for k in range(3):
+        lo[k] = INFINITY
+        hi[k] = -INFINITY
+    with nogil:
+        for i in range(n):
+            for k in range(3):
+                f = <float>P[i, k]
+                out_p[i, k] = f
+                if f < lo[k]:
+                    lo[k] = f
+                if f > hi[k]:
+                    hi[k] = f
+        if has_n:
+            for i in range(n):
+                length = sqrt(N[i, 0] * N[i, 0] + N[i, 1] * N[i, 1] + N[i, 2] * N[i, 2])
+                if not (fabs(length - 1) <= tolerance):
+                    bad += 1
+                for k in range(3):
+                    out_n[i, k] = <float>N[i, k]
+        if has_t:
+            for i in range(n):
+                out_t[i, 0] = <float>T[i, 0]
+                out_t[i, 1] = <float>(1.0 - T[i, 1])
+    return [lo[0], lo[1], lo[2]], [hi[0], hi[1], hi[2]], bad

@@ -29,6 +29,7 @@ import struct
 
 import numpy as np
 
+from ..core.native import load
 from ..errors import warn
 from .gltf_read import read  # noqa: F401  (the module's reader)
 
@@ -64,16 +65,32 @@ class _Buffer:
         self.doc["bufferViews"].append(view)
         return len(self.doc["bufferViews"]) - 1
 
-    def accessor(self, array: np.ndarray, kind: str, target: int, bounds: bool = False) -> int:
+    def accessor(self, array: np.ndarray, kind: str, target: int, bounds=False) -> int:
+        """bounds: True (computed here) or the (min, max) lists already computed."""
         ctype = {np.float32: FLOAT, np.uint16: UINT16, np.uint32: UINT32}[array.dtype.type]
         acc = {"bufferView": self.view(np.ascontiguousarray(array), target),
                "componentType": ctype, "count": len(array), "type": kind}
-        if bounds and len(array):   # by rows of the transpose: 10x faster than axis=0 over (n, 3)
+        if isinstance(bounds, tuple) and len(array):
+            acc["min"], acc["max"] = bounds
+        elif bounds and len(array):   # by rows of the transpose: 10x faster than axis=0 over (n, 3)
             columns = np.ascontiguousarray(array.T)
             acc["min"] = columns.min(axis=1).tolist()
             acc["max"] = columns.max(axis=1).tolist()
         self.doc["accessors"].append(acc)
         return len(self.doc["accessors"]) - 1
+
+
+_NATIVE = "meshtool.formats._binary"
+
+
+def native():
+    """meshtool.formats._binary (None: the numpy code; use_native(False) forces it, for tests)."""
+    return load(_NATIVE, required=False) if _NATIVE else None
+
+
+def use_native(on: bool) -> None:
+    global _NATIVE
+    _NATIVE = "meshtool.formats._binary" if on else None
 
 
 def _primitive_ids(mesh) -> tuple[np.ndarray, np.ndarray]:
@@ -98,8 +115,13 @@ def _local_vertices(tri: np.ndarray, prim: np.ndarray, n_vertices: int):
     n_prim = int(prim.max()) + 1 if len(prim) else 0
     if n_prim <= 1:
         used = np.zeros(n_vertices, bool)
-        used[tri.reshape(-1)] = True
-        if used.all():   # rows None: every vertex, in order
+        kernel = native()
+        if kernel is not None:
+            all_used = kernel.mark_used(np.ascontiguousarray(tri.reshape(-1)), used.view(np.uint8)) == n_vertices
+        else:
+            used[tri.reshape(-1)] = True
+            all_used = used.all()
+        if all_used:   # rows None: every vertex, in order
             return None, None, tri, np.array([0, len(tri)]), np.array([0, n_vertices])
         remap = np.cumsum(used) - 1
         return None, np.flatnonzero(used), remap[tri], np.array([0, len(tri)]), np.array([0, used.sum()])
@@ -127,27 +149,54 @@ def _normals32(normals: np.ndarray) -> np.ndarray:
     return normals.astype(np.float32)
 
 
+def _has_any(index: np.ndarray, mesh) -> bool:
+    """Any corner with an entry (>= 0); corner_position itself (shared) has one on every corner."""
+    return index is mesh.corner_position or index.max() >= 0
+
+
 def _take(table: np.ndarray, rows) -> np.ndarray:
     """table[rows] (rows None: the whole table, not copied)."""
     return table if rows is None else table[rows]
 
 
+def _all_or_drop(corners, what: str, dropped: dict) -> bool:
+    """True when every corner of the primitive has the attribute (corners True: known to); else
+    the corners that have one are counted as dropped."""
+    if corners is None:
+        return False
+    if corners is True or corners.min() >= 0:
+        return True
+    dropped[what] += int((corners >= 0).sum())
+    return False
+
+
 def _attributes(buf: _Buffer, mesh, rows, corners_t, corners_n, dropped: dict) -> dict:
-    attrs = {"POSITION": buf.accessor(_take(mesh.positions, rows).astype(np.float32), "VEC3", ARRAY_BUFFER,
-                                      bounds=True)}
-    if corners_n is not None:
-        if corners_n.min() >= 0:
+    with_n = _all_or_drop(corners_n, "normal", dropped)
+    with_t = _all_or_drop(corners_t, "texcoord", dropped)
+    kernel = native()
+    if kernel is not None:   # one pass per attribute: float32, the bounds, the unit-length check
+        P = _take(mesh.positions, rows)
+        N = _take(mesh.normals, rows) if with_n else np.zeros((0, 3))
+        T = _take(mesh.texcoords, rows) if with_t else np.zeros((0, 2))
+        p32 = np.empty((len(P), 3), np.float32)
+        n32 = np.empty((len(N), 3), np.float32)
+        t32 = np.empty((len(T), 2), np.float32)
+        lo, hi, bad = kernel.gltf_vertices(P, N, T, p32, n32, t32, 1e-3)
+        attrs = {"POSITION": buf.accessor(p32, "VEC3", ARRAY_BUFFER, bounds=(lo, hi))}
+        if with_n:
+            attrs["NORMAL"] = buf.accessor(_normals32(N) if bad else n32, "VEC3", ARRAY_BUFFER)
+        if with_t:
+            attrs["TEXCOORD_0"] = buf.accessor(t32, "VEC2", ARRAY_BUFFER)
+    else:
+        attrs = {"POSITION": buf.accessor(_take(mesh.positions, rows).astype(np.float32), "VEC3",
+                                          ARRAY_BUFFER, bounds=True)}
+        if with_n:
             attrs["NORMAL"] = buf.accessor(_normals32(_take(mesh.normals, rows)), "VEC3", ARRAY_BUFFER)
-        elif (corners_n >= 0).any():
-            dropped["normal"] += int((corners_n >= 0).sum())
-    if corners_t is not None:
-        if corners_t.min() >= 0:
+        if with_t:
             uv = np.empty((len(corners_rows := _take(mesh.texcoords, rows)), 2), np.float32)
             uv[:, 0] = corners_rows[:, 0]
             np.subtract(1.0, corners_rows[:, 1], out=uv[:, 1], casting="unsafe")
             attrs["TEXCOORD_0"] = buf.accessor(uv, "VEC2", ARRAY_BUFFER)
-        elif (corners_t >= 0).any():
-            dropped["texcoord"] += int((corners_t >= 0).sum())
     if mesh.colors is not None:
         attrs["COLOR_0"] = buf.accessor(np.clip(_take(mesh.colors, rows), 0, 1).astype(np.float32), "VEC3",
                                         ARRAY_BUFFER)
@@ -201,10 +250,14 @@ def write_parts(mesh, binary: bool = True, materials=None, embed: bool = False) 
     node_key, prim = _primitive_ids(mesh)
     order, rows, local, fstart, vstart = _local_vertices(tri, prim, len(mesh.positions))
     faces = slice(None) if order is None else order
-    has_t = len(mesh.texcoords) > 0 and mesh.n_corners > 0 and mesh.corner_texcoord.max() >= 0
-    has_n = len(mesh.normals) > 0 and mesh.n_corners > 0 and mesh.corner_normal.max() >= 0
-    ct = mesh.corner_texcoord.reshape(-1, 3) if has_t else None
-    cn = mesh.corner_normal.reshape(-1, 3) if has_n else None
+    has_t = len(mesh.texcoords) > 0 and mesh.n_corners > 0 and _has_any(mesh.corner_texcoord, mesh)
+    has_n = len(mesh.normals) > 0 and mesh.n_corners > 0 and _has_any(mesh.corner_normal, mesh)
+    # True: every corner has one (the array is corner_position itself, as a single-indexed read or
+    # conversion shares it), so no primitive needs its corners checked
+    ct = (True if mesh.corner_texcoord is mesh.corner_position else mesh.corner_texcoord.reshape(-1, 3)
+          ) if has_t else None
+    cn = (True if mesh.corner_normal is mesh.corner_position else mesh.corner_normal.reshape(-1, 3)
+          ) if has_n else None
     by_object = (mesh.face_object >= 0).any()
     names = mesh.object_names if by_object else mesh.group_names
     dropped = {"texcoord": 0, "normal": 0}
@@ -228,8 +281,8 @@ def write_parts(mesh, binary: bool = True, materials=None, embed: bool = False) 
             doc["scenes"][0]["nodes"].append(len(doc["nodes"]))
             doc["nodes"].append(node)
         vr = None if rows is None else rows[vstart[p]:vstart[p + 1]]
-        attrs = _attributes(buf, mesh, vr, None if ct is None else ct[fs], None if cn is None else cn[fs],
-                            dropped)
+        attrs = _attributes(buf, mesh, vr, ct if ct is None or ct is True else ct[fs],
+                            cn if cn is None or cn is True else cn[fs], dropped)
         idx = local[fstart[p]:fstart[p + 1]]
         idx = idx.astype(np.uint16 if vstart[p + 1] - vstart[p] < 65535 else np.uint32).reshape(-1)
         primitive = {"attributes": attrs, "indices": buf.accessor(idx, "SCALAR", ELEMENT_ARRAY_BUFFER),

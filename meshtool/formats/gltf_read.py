@@ -377,17 +377,19 @@ def _assemble(parts, objects, groups, material_names) -> Mesh:
         return Mesh(material_names=material_names)
     corners = _join(parts["tri"]).reshape(-1)
     nf = len(corners) // 3
-    mesh = Mesh(positions=_join(parts["p"]), face_start=np.arange(0, 3 * nf + 1, 3, dtype=np.int64),
-                corner_position=corners, corner_texcoord=np.full(len(corners), -1, np.int64),
-                corner_normal=np.full(len(corners), -1, np.int64), face_smoothing=np.zeros(nf, np.int32),
-                face_object=_join(parts["obj"]), face_group=_join(parts["grp"]),
-                face_material=_join(parts["mat"]), object_names=objects, group_names=groups,
-                material_names=material_names)
+    tables = {}
     for key, attr, width in (("t", "texcoord", 2), ("n", "normal", 3)):
         rows, has = _column(parts[key], sizes, width)
-        if rows is not None:
-            setattr(mesh, attr + "s", rows)
-            setattr(mesh, "corner_" + attr, corners if has is None else np.where(has[corners], corners, -1))
+        if rows is None:   # made only when needed: two arrays of C int64 are a third of a read
+            tables.update({attr + "s": np.zeros((0, width)), "corner_" + attr: np.full(len(corners), -1, np.int64)})
+        else:
+            tables.update({attr + "s": rows,
+                           "corner_" + attr: corners if has is None else np.where(has[corners], corners, -1)})
+    mesh = Mesh(positions=_join(parts["p"]), face_start=np.arange(0, 3 * nf + 1, 3, dtype=np.int64),
+                corner_position=corners, face_smoothing=np.zeros(nf, np.int32),
+                face_object=_join(parts["obj"]), face_group=_join(parts["grp"]),
+                face_material=_join(parts["mat"]), object_names=objects, group_names=groups,
+                material_names=material_names, **tables)
     colors, _ = _column(parts["c"], sizes, 3)
     mesh.colors = colors
     return mesh

@@ -52,12 +52,12 @@ def losses(mesh, name: str) -> list[str]:
         return []
     keeps = KEEPS[name]
     out = []
-    has_t = _any(mesh.corner_texcoord)
+    has_t = (mesh.corner_texcoord is mesh.corner_position and mesh.n_corners > 0) or _any(mesh.corner_texcoord)
     if has_t and "texcoords" not in keeps:
         out.append(_plural(len(mesh.texcoords), "texcoord"))
     elif has_t and mesh.texcoords.shape[1] > 2 and (mesh.texcoords[:, 2:] != 0).any():
         out.append(_plural(len(mesh.texcoords), "texcoord w component"))
-    if _any(mesh.corner_normal) and "normals" not in keeps:
+    if "normals" not in keeps and _any(mesh.corner_normal):
         out.append(_plural(len(mesh.normals), "normal"))
     if mesh.colors is not None and "colors" not in keeps:
         out.append(_plural(len(mesh.colors), "vertex colour"))

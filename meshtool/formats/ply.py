@@ -159,9 +159,9 @@ def write(mesh, binary: bool = True, double: bool = False, use_native: bool = Tr
     use_native False: the numpy code (the same bytes; the tests compare both)."""
     n = len(mesh.positions)
     groups = [("position", ("x", "y", "z"), mesh.positions)]
-    if len(mesh.normals) == n and n and mesh.n_corners and mesh.corner_normal.max() >= 0:
+    if len(mesh.normals) == n and n and mesh.n_corners and _has_any(mesh.corner_normal, mesh):
         groups.append(("normal", ("nx", "ny", "nz"), mesh.normals))
-    if len(mesh.texcoords) == n and n and mesh.n_corners and mesh.corner_texcoord.max() >= 0:
+    if len(mesh.texcoords) == n and n and mesh.n_corners and _has_any(mesh.corner_texcoord, mesh):
         groups.append(("texcoord", ("s", "t"), mesh.texcoords))
     colors = None
     if mesh.colors is not None:
@@ -182,6 +182,11 @@ def write(mesh, binary: bool = True, double: bool = False, use_native: bool = Tr
     _warn_rounding(groups, wide, rounded, overflow_groups=[g[0] for g, w in zip(groups, wide, strict=True)
                                                            if w and not double])
     return memoryview(out)
+
+
+def _has_any(index: np.ndarray, mesh) -> bool:
+    """Any corner with an entry (>= 0); corner_position itself (shared) has one on every corner."""
+    return index is mesh.corner_position or index.max() >= 0
 
 
 def _header(n: int, typed_groups, colors, mesh, count_type: str, binary: bool) -> bytes:

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.rows import unique_rows, weld_directions, weld_rows
+from ..core.rows import unique_corner_tuples, weld_directions, weld_rows
 from ..errors import UsageError, warn
 from ..mesh import Mesh
 
@@ -167,10 +167,12 @@ def _merge(mesh: Mesh, report: dict, tolerance: float, uv_tolerance: float, norm
     """Each attribute deduplicated on its own (exactly, or within the tolerances)."""
     p_inverse, p_first = weld_rows(mesh.positions, tolerance, _position_extra(mesh))
     report["positions"]["merged"] = len(mesh.positions) - len(p_first)
-    changes = _with_vertex_rows(mesh, p_first)
-    changes["corner_position"] = p_inverse[mesh.corner_position]
-    changes["line_position"] = p_inverse[mesh.line_position]
-    changes["point_position"] = p_inverse[mesh.point_position]
+    changes = {}
+    if len(p_first) < len(mesh.positions):  # else every row its own cluster: first = inverse = arange
+        changes = _with_vertex_rows(mesh, p_first)
+        changes["corner_position"] = p_inverse[mesh.corner_position]
+        changes["line_position"] = p_inverse[mesh.line_position]
+        changes["point_position"] = p_inverse[mesh.point_position]
 
     # texcoords and normals: only the rows some corner uses, in array order
     for table, users, merge, tol in (
@@ -179,10 +181,12 @@ def _merge(mesh: Mesh, report: dict, tolerance: float, uv_tolerance: float, norm
         values = getattr(mesh, table)
         used = np.zeros(len(values), bool)
         for user in users:
-            index = getattr(mesh, user)
-            used[index[index >= 0]] = True
+            _mark_used(used, getattr(mesh, user))
         if used.all():  # the common case (a soup, a clean file): no gather of the whole table
             inverse, first = merge(values, tol)
+            if len(first) == len(values):   # nothing merged, nothing unused: the table as it is
+                report[table]["merged"] = report[table]["unused_dropped"] = 0
+                continue
             mapping, kept = inverse, first
         else:
             rows = np.flatnonzero(used)
@@ -198,12 +202,26 @@ def _merge(mesh: Mesh, report: dict, tolerance: float, uv_tolerance: float, norm
     return mesh.replace(**changes)
 
 
+def _mark_used(used: np.ndarray, index: np.ndarray) -> None:
+    """used[i] = True for every entry i >= 0 of index (-1: none)."""
+    used[index if not len(index) or index.min() >= 0 else index[index >= 0]] = True
+
+
+def _distinct_triangles(mesh: Mesh) -> bool:
+    """True for a triangle mesh whose every face has 3 distinct positions: nothing to collapse."""
+    if mesh.n_corners != 3 * mesh.n_faces or not mesh.is_triangle_mesh():
+        return False
+    tri = mesh.corner_position.reshape(-1, 3)
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    return bool(((a != b) & (b != c) & (c != a)).all())
+
+
 def _remove_collapsed(mesh: Mesh, report: dict) -> Mesh:
     """Collapse runs of corners on one position; drop faces (< 3 distinct positions) and lines
     (< 2 corners) that are left degenerate. Counts go into the report and a warning."""
     changes = {}
     faces_dropped = corners_removed = lines_dropped = 0
-    if mesh.n_faces:
+    if mesh.n_faces and not _distinct_triangles(mesh):
         cp = mesh.corner_position
         fs = mesh.face_start
         degree = np.diff(fs)
@@ -286,32 +304,46 @@ def _single(mesh: Mesh, keep_unused: bool) -> Mesh:
     none_line = np.full(len(mesh.line_position), -1, np.int64)
     extra = _unused_positions(mesh) if keep_unused else np.zeros(0, np.int64)
     none_rest = np.full(len(mesh.point_position) + len(extra), -1, np.int64)
-    p = np.concatenate([mesh.corner_position, mesh.line_position, mesh.point_position, extra])
-    t = np.concatenate([mesh.corner_texcoord, mesh.line_texcoord, none_rest])
-    n = np.concatenate([mesh.corner_normal, none_line, none_rest])
-    # indices are exact in float64 (< 2**53), so the hash dedup of rows applies unchanged
-    inverse, first = unique_rows(np.column_stack([p, t, n]).astype(np.float64))
+    if len(none_line) or len(none_rest):
+        p = np.concatenate([mesh.corner_position, mesh.line_position, mesh.point_position, extra])
+        t = np.concatenate([mesh.corner_texcoord, mesh.line_texcoord, none_rest])
+        n = np.concatenate([mesh.corner_normal, none_line, none_rest])
+    else:   # faces only: the corner arrays themselves, no copies
+        p, t, n = mesh.corner_position, mesh.corner_texcoord, mesh.corner_normal
+    inverse, first = unique_corner_tuples(p, t, n, len(mesh.positions))
     vp, vt, vn = p[first], t[first], n[first]
     changes = _with_vertex_rows(mesh, vp)
     width = mesh.texcoords.shape[1]
     has_t = (mesh.corner_texcoord >= 0).any() or (mesh.line_texcoord >= 0).any()
-    texcoords = np.zeros((len(first) if has_t else 0, width))
-    if has_t:
-        texcoords[vt >= 0] = _rows(mesh.texcoords, vt[vt >= 0])
     has_n = (mesh.corner_normal >= 0).any()
-    normals = np.zeros((len(first) if has_n else 0, 3))
-    if has_n:
-        normals[vn >= 0] = _rows(mesh.normals, vn[vn >= 0])
+    texcoords = _rows_or_zeros(mesh.texcoords, vt, width) if has_t else np.zeros((0, width))
+    normals = _rows_or_zeros(mesh.normals, vn, 3) if has_n else np.zeros((0, 3))
     nc, nl, npt = mesh.n_corners, len(mesh.line_position), len(mesh.point_position)
     face_v, line_v, point_v = inverse[:nc], inverse[nc:nc + nl], inverse[nc + nl:nc + nl + npt]
     changes.update(
         texcoords=texcoords, normals=normals,
         corner_position=face_v,
-        corner_texcoord=np.where(mesh.corner_texcoord >= 0, face_v, -1),
-        corner_normal=np.where(mesh.corner_normal >= 0, face_v, -1),
+        corner_texcoord=_where_has(mesh.corner_texcoord, face_v),
+        corner_normal=_where_has(mesh.corner_normal, face_v),
         line_position=line_v, line_texcoord=np.where(mesh.line_texcoord >= 0, line_v, -1),
         point_position=point_v)
     return mesh.replace(**changes)
+
+
+def _rows_or_zeros(table: np.ndarray, rows: np.ndarray, width: int) -> np.ndarray:
+    """table[rows] where rows >= 0, zero rows where -1 (float64 (len(rows), width))."""
+    if not len(rows) or rows.min() >= 0:
+        return np.zeros((0, width)) if not len(rows) else _rows(table, rows)
+    out = np.zeros((len(rows), width))
+    out[rows >= 0] = _rows(table, rows[rows >= 0])
+    return out
+
+
+def _where_has(index: np.ndarray, vertex: np.ndarray) -> np.ndarray:
+    """vertex where index >= 0, -1 elsewhere (vertex itself when every entry has one)."""
+    if len(index) and index.min() >= 0:
+        return vertex
+    return np.where(index >= 0, vertex, -1)
 
 
 def _own_rows(index: np.ndarray, offset: int) -> tuple[np.ndarray, np.ndarray]:
@@ -341,6 +373,8 @@ def _soup(mesh: Mesh, keep_unused: bool) -> Mesh:
 
 def _compact(mesh: Mesh, report: dict, single: bool) -> Mesh:
     used_p = mesh.used_positions()
+    if single and used_p.all():   # every vertex used (as _single makes them): nothing to drop
+        return mesh.replace()
     if single:
         # one vertex = one row of each array: keep the rows some element uses
         rows = np.flatnonzero(used_p)
