@@ -2,7 +2,10 @@
 export/load and pyvista's (VTK's) save/read of the same mesh, in one run.
 
 Targets (issue 17): GLB write and read >= 5x faster than trimesh; binary PLY and STL read and write
->= 3x faster than trimesh and >= 1x pyvista/VTK. The machine is shared, so each operation runs once
+>= 3x faster than trimesh and >= 1x pyvista/VTK. Every ratio line says "theirs / meshtool" (so > 1:
+meshtool faster) and its target as ">= N x (meshtool faster)". The write from the OBJ mesh has no
+target: trimesh single-indexes the mesh in its OBJ load (not timed here), meshtool in the write,
+so that row only shows what the conversion adds. The machine is shared, so each operation runs once
 per round for ROUNDS rounds and every row gives the median wall and CPU seconds (process CPU time:
 all of these run on one thread, so load on other cores does not inflate it); the ratios (theirs /
 ours, > 1 = meshtool faster) are by CPU time, median and range over the rounds.
@@ -96,8 +99,8 @@ def run(report):
                 wall = statistics.median(w for w, _ in runs)
                 cpu = statistics.median(c for _, c in runs)
                 report.row(f"{name}: {who}", wall, f"CPU {cpu:.3f} s (median of {len(runs)})")
-        glb = name.startswith("glb")
-        for who, runs, target in (("trimesh", tm, ">= 5" if glb else ">= 3"), ("pyvista/VTK", vtk, ">= 1")):
+        vtk_target = ">= 1 x (meshtool faster)"
+        for who, runs, target in (("trimesh", tm, _target(name)), ("pyvista/VTK", vtk, vtk_target)):
             if not runs:
                 continue
             ratios = sorted(c / max(o[1], 1e-9) for (_, c), o in zip(runs, ours, strict=True))
@@ -105,3 +108,10 @@ def run(report):
             report.ratio(f"{name}: {who} CPU / meshtool CPU", statistics.median(ratios), 1.0, target)
             report.line(f"    range {ratios[0]:.2f} .. {ratios[-1]:.2f} (CPU); wall ratio median "
                         f"{statistics.median(walls):.2f}, range {walls[0]:.2f} .. {walls[-1]:.2f}")
+
+
+def _target(name: str) -> str:
+    """The issue's target for a row against trimesh (ratio theirs / meshtool)."""
+    if "from the OBJ" in name:
+        return "none: trimesh single-indexes in its OBJ load, not timed"
+    return ">= 5 x (meshtool faster)" if name.startswith("glb") else ">= 3 x (meshtool faster)"

@@ -124,30 +124,27 @@ def ply_vertices(const double[:, :] P, const double[:, :] N, const double[:, :] 
 
 def ply_faces(const int64_t[::1] start, const int64_t[::1] corners, uint8_t[::1] out, Py_ssize_t offset,
               int count_bytes):
-    cdef Py_ssize_t nf = start.shape[0] - 1, f, c, need
-    cdef int64_t deg, v, bad = 0
+    cdef Py_ssize_t nf = start.shape[0] - 1, f, c
+    cdef int64_t deg, bad = 0, limit = 255 if count_bytes == 1 else 2147483647
     cdef int32_t word
     cdef uint8_t* at
     if count_bytes != 1 and count_bytes != 4:
         raise ValueError("ply_faces: count_bytes must be 1 or 4")
     if nf < 0 or start[0] != 0 or start[nf] != corners.shape[0]:
         raise ValueError("ply_faces: start must run from 0 to the number of corners")
-    for f in range(nf):
-        deg = start[f + 1] - start[f]
-        bad |= (deg < 0) | (deg > (255 if count_bytes == 1 else 2147483647))
-    for c in range(corners.shape[0]):
-        bad |= (corners[c] < 0) | (corners[c] > 2147483647)
-    if bad:
-        raise ValueError("ply_faces: a face size or corner index does not fit its PLY type")
-    need = offset + nf * count_bytes + 4 * corners.shape[0]
-    if offset < 0 or out.shape[0] < need:
+    if offset < 0 or out.shape[0] < offset + nf * count_bytes + 4 * corners.shape[0]:
         raise ValueError("ply_faces: the output buffer is too short")
     if nf == 0:
         return
     at = &out[offset]
     with nogil:
+        # checked as written (start is monotone from 0 to C when no degree is negative, so every
+        # corner read is in range); a bad value is raised after, the buffer then discarded
         for f in range(nf):
             deg = start[f + 1] - start[f]
+            bad |= (deg < 0) | (deg > limit)
+            if bad:
+                break
             if count_bytes == 1:
                 at[0] = <uint8_t>deg
             else:
@@ -155,9 +152,23 @@ def ply_faces(const int64_t[::1] start, const int64_t[::1] corners, uint8_t[::1]
                 memcpy(at, &word, 4)
             at += count_bytes
             for c in range(start[f], start[f + 1]):
+                bad |= (corners[c] < 0) | (corners[c] > 2147483647)
                 word = <int32_t>corners[c]
                 memcpy(at, &word, 4)
                 at += 4
+    if bad:
+        raise ValueError("ply_faces: a face size or corner index does not fit its PLY type")
+
+
+def max_degree(const int64_t[::1] start):
+    """The largest start[f + 1] - start[f] (0 for no faces)."""
+    cdef Py_ssize_t f
+    cdef int64_t best = 0
+    with nogil:
+        for f in range(start.shape[0] - 1):
+            if start[f + 1] - start[f] > best:
+                best = start[f + 1] - start[f]
+    return best
 
 
 def mark_used(const int64_t[::1] index, uint8_t[::1] used):

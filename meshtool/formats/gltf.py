@@ -93,31 +93,31 @@ def use_native(on: bool) -> None:
     _NATIVE = "meshtool.formats._binary" if on else None
 
 
-def _primitive_ids(mesh) -> tuple[np.ndarray, np.ndarray]:
-    """(node key (F,), primitive id (F,)): faces by object (or group), then by (group, material)."""
-    if mesh.n_faces and mesh.face_object.max() >= 0:
-        node = mesh.face_object.astype(np.int64)
-    elif mesh.n_faces and mesh.face_group.max() >= 0:
-        node = mesh.face_group.astype(np.int64)
-    else:
-        node = np.zeros(mesh.n_faces, np.int64)
-    if all(len(a) and a.min() == a.max() for a in (node, mesh.face_group, mesh.face_material)):
-        return node, np.zeros(mesh.n_faces, np.int64)      # one primitive: no keys to sort
+def _primitive_ids(mesh) -> tuple[np.ndarray, np.ndarray | None]:
+    """(node key (F,), primitive id (F,) or None: every face in primitive 0): faces by object (or
+    group), then by (group, material)."""
+    nf = mesh.n_faces
+    span = {name: (int(a.min()), int(a.max())) if nf else (-1, -1)
+            for name, a in (("object", mesh.face_object), ("group", mesh.face_group),
+                            ("material", mesh.face_material))}
+    by = "object" if span["object"][1] >= 0 else "group" if span["group"][1] >= 0 else None
+    if all(lo == hi for lo, hi in span.values()):   # one primitive: no keys to sort, no arrays
+        return np.broadcast_to(np.int64(span[by][0] if by else 0), (nf,)), None
+    node = getattr(mesh, "face_" + by).astype(np.int64) if by else np.zeros(nf, np.int64)
     g, m = mesh.face_group.astype(np.int64) + 1, mesh.face_material.astype(np.int64) + 1
     key = ((node + 1) * (len(mesh.group_names) + 1) + g) * (len(mesh.material_names) + 1) + m
-    if len(key) and key.min() == key.max():
-        return node, np.zeros(len(key), np.int64)
     return node, np.unique(key, return_inverse=True)[1].reshape(-1)
 
 
 def _local_vertices(tri: np.ndarray, prim: np.ndarray, n_vertices: int):
     """Per primitive, its own vertex list: (order of faces, vertex rows, local triangles, starts)."""
-    n_prim = int(prim.max()) + 1 if len(prim) else 0
+    n_prim = 1 if prim is None else int(prim.max()) + 1 if len(prim) else 0
     if n_prim <= 1:
         used = np.zeros(n_vertices, bool)
         kernel = native()
         if kernel is not None:
-            all_used = kernel.mark_used(np.ascontiguousarray(tri.reshape(-1)), used.view(np.uint8)) == n_vertices
+            flat = np.ascontiguousarray(tri.reshape(-1))
+            all_used = kernel.mark_used(flat, used.view(np.uint8)) == n_vertices
         else:
             used[tri.reshape(-1)] = True
             all_used = used.all()

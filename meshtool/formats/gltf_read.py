@@ -381,7 +381,8 @@ def _assemble(parts, objects, groups, material_names) -> Mesh:
     for key, attr, width in (("t", "texcoord", 2), ("n", "normal", 3)):
         rows, has = _column(parts[key], sizes, width)
         if rows is None:   # made only when needed: two arrays of C int64 are a third of a read
-            tables.update({attr + "s": np.zeros((0, width)), "corner_" + attr: np.full(len(corners), -1, np.int64)})
+            tables.update({attr + "s": np.zeros((0, width)),
+                           "corner_" + attr: np.full(len(corners), -1, np.int64)})
         else:
             tables.update({attr + "s": rows,
                            "corner_" + attr: corners if has is None else np.where(has[corners], corners, -1)})

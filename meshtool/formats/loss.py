@@ -52,7 +52,8 @@ def losses(mesh, name: str) -> list[str]:
         return []
     keeps = KEEPS[name]
     out = []
-    has_t = (mesh.corner_texcoord is mesh.corner_position and mesh.n_corners > 0) or _any(mesh.corner_texcoord)
+    shared = mesh.corner_texcoord is mesh.corner_position and mesh.n_corners > 0   # every corner has one
+    has_t = shared or _any(mesh.corner_texcoord)
     if has_t and "texcoords" not in keeps:
         out.append(_plural(len(mesh.texcoords), "texcoord"))
     elif has_t and mesh.texcoords.shape[1] > 2 and (mesh.texcoords[:, 2:] != 0).any():

@@ -166,8 +166,10 @@ def write(mesh, binary: bool = True, double: bool = False, use_native: bool = Tr
     colors = None
     if mesh.colors is not None:
         colors = np.clip(np.rint(mesh.colors * 255), 0, 255).astype(np.uint8)
-    deg = mesh.face_degrees()
-    count_type = "uchar" if not len(deg) or deg.max() <= 255 else "int"
+    kernel = native() if use_native else None
+    most = kernel.max_degree(mesh.face_start) if kernel is not None else \
+        int(mesh.face_degrees().max()) if mesh.n_faces else 0
+    count_type = "uchar" if most <= 255 else "int"
     if not binary:
         columns = [(name, table[:, k]) for _, names, table in groups for k, name in enumerate(names)]
         return _header(n, [(g, True) for g in groups], colors, mesh, count_type, False) + \
