@@ -90,8 +90,11 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
 
 
 def _vertex_columns(v: dict, names, source: str):
-    if all(n in v for n in names):
-        return np.column_stack([np.asarray(v[n], np.float64) for n in names])
+    if all(n in v for n in names):   # each column converted once, straight into its place
+        out = np.empty((len(v[names[0]]), len(names)))
+        for k, n in enumerate(names):
+            out[:, k] = v[n]
+        return out
     return None
 
 
@@ -114,8 +117,8 @@ def _mesh(found: dict, source: str) -> Mesh:
     if len(counts) and counts.min() < 3:
         f = int(np.flatnonzero(counts < 3)[0])
         raise InputError(f"PLY: face {f} has {int(counts[f])} corners (needs 3)", source)
-    bad = (corner_position < 0) | (corner_position >= len(positions))
-    if bad.any():
+    if len(corner_position) and (corner_position.min() < 0 or corner_position.max() >= len(positions)):
+        bad = (corner_position < 0) | (corner_position >= len(positions))
         c = int(np.flatnonzero(bad)[0])
         f = int(np.searchsorted(np.cumsum(counts), c, side="right"))
         raise InputError(f"PLY: face {f}: vertex index {int(corner_position[c])} out of range "
@@ -125,19 +128,19 @@ def _mesh(found: dict, source: str) -> Mesh:
     mesh = Mesh.from_polygons(positions, [])
     nf, nc = len(counts), len(corner_position)
     mesh.face_start, mesh.corner_position = start, corner_position
-    mesh.corner_texcoord = np.full(nc, -1, np.int64)
-    mesh.corner_normal = np.full(nc, -1, np.int64)
     for name in ("face_object", "face_group", "face_material"):
         setattr(mesh, name, np.full(nf, -1, np.int32))
     mesh.face_smoothing = np.zeros(nf, np.int32)
     normals = _vertex_columns(v, ("nx", "ny", "nz"), source)
+    uv = next((uv for names in TEXCOORD_NAMES if (uv := _vertex_columns(v, names, source)) is not None), None)
+    # shared with corner_position (single-indexed); one "none" array otherwise (never changed in place)
+    none = np.full(nc, -1, np.int64) if normals is None or uv is None else None
+    mesh.corner_normal = none if normals is None else corner_position
     if normals is not None:
-        mesh.normals, mesh.corner_normal = normals, corner_position   # shared: single-indexed
-    for names in TEXCOORD_NAMES:
-        uv = _vertex_columns(v, names, source)
-        if uv is not None:
-            mesh.texcoords, mesh.corner_texcoord = uv, corner_position
-            break
+        mesh.normals = normals
+    mesh.corner_texcoord = none if uv is None else corner_position
+    if uv is not None:
+        mesh.texcoords = uv
     wedge = face.get("texcoord")
     if isinstance(wedge, ListRows) and np.array_equal(wedge.counts.astype(np.int64), 2 * counts):
         mesh.texcoords = wedge.values.astype(np.float64).reshape(-1, 2)

@@ -50,7 +50,9 @@ def _collect(chunks: list, props: list[Property], get, cast: bool = True) -> dic
     for i, p in enumerate(props):
         if p.count_type is None:
             parts = [get(c, i) for c, _ in chunks]
-            out[p.name] = conv(np.concatenate(parts), p) if parts else np.zeros(0, p.type)
+            # one run (a mesh of one polygon kind): its column as it is, no concatenated copy
+            out[p.name] = conv(parts[0] if len(parts) == 1 else np.concatenate(parts), p) if parts \
+                else np.zeros(0, p.type)
         else:
             counts = [np.full(len(get(c, i)), ks[i], np.int64) for c, ks in chunks]
             values = [get(c, i).reshape(-1) for c, _ in chunks]

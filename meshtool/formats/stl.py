@@ -38,7 +38,13 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
         f = int(np.flatnonzero(~np.isfinite(tri).reshape(len(tri), -1).all(1))[0])
         raise InputError(f"STL: facet {f}: non-finite coordinate", source)
     n = len(tri)
-    return Mesh.from_triangles(tri.reshape(-1, 3), np.arange(3 * n, dtype=np.int64).reshape(n, 3))
+    # built directly (Mesh.from_triangles would copy the corner numbers once more); one "none"
+    # array serves texcoords and normals: meshtool never changes a Mesh's arrays in place
+    none = np.full(3 * n, -1, np.int64)
+    return Mesh(positions=tri.reshape(-1, 3), face_start=np.arange(0, 3 * n + 1, 3, dtype=np.int64),
+                corner_position=np.arange(3 * n, dtype=np.int64), corner_texcoord=none, corner_normal=none,
+                face_object=np.full(n, -1, np.int32), face_group=np.full(n, -1, np.int32),
+                face_material=np.full(n, -1, np.int32), face_smoothing=np.zeros(n, np.int32))
 
 
 def _read_binary(data: bytes, source: str) -> np.ndarray:
