@@ -252,7 +252,8 @@ def _binary_body(header: bytes, groups, wide, colors, mesh, count_type: str, use
         r = o = 0
         for k, name in enumerate(names):
             col = table[:, k]
-            vert[name] = col
+            with np.errstate(over="ignore", invalid="ignore"):   # counted below
+                vert[name] = col
             if not w:
                 stored = vert[name]
                 changed = (stored != col) & (col == col)
