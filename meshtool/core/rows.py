@@ -13,6 +13,9 @@ Definitions (the same for every attribute):
              spaced T/2 does not collapse into one), and the result depends only on the input.
   angle      for normals: directions within D degrees merge (zero vectors only with each other)
 
+unique_corner_tuples(p, t, n, n_positions) is unique_rows of the integer index triples of the
+corners (the single-index layout's vertices), by one pass that keeps each position's tuples.
+
 Cost: one hash-table pass for the exact step (O(n)), then the greedy step on the distinct rows
 only, each looking at the 2**d cells (cells 2T wide) that can hold a point within T of it; a
 cell holds a bounded number of clusters (their first rows are > T apart), so O(U) overall.
