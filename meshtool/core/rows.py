@@ -13,6 +13,9 @@ Definitions (the same for every attribute):
              spaced T/2 does not collapse into one), and the result depends only on the input.
   angle      for normals: directions within D degrees merge (zero vectors only with each other)
 
+unique_corner_tuples(p, t, n, n_positions) is unique_rows of the integer index triples of the
+corners (the single-index layout's vertices), by one pass that keeps each position's tuples.
+
 Cost: one hash-table pass for the exact step (O(n)), then the greedy step on the distinct rows
 only, each looking at the 2**d cells (cells 2T wide) that can hold a point within T of it; a
 cell holds a bounded number of clusters (their first rows are > T apart), so O(U) overall.
@@ -40,6 +43,23 @@ def unique_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n = len(X)
         return np.zeros(n, np.int64), np.zeros(min(n, 1), np.int64)
     return _native().unique_rows_first(X)
+
+
+def unique_corner_tuples(p: np.ndarray, t: np.ndarray, n: np.ndarray, n_positions: int
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """(inverse (C,), first (U,)) of the distinct (p, t, n) index tuples (p (C,) int64 in
+    [0, n_positions), t and n (C,) int64): exactly unique_rows(np.column_stack([p, t, n])), the
+    single-index layout's vertices. Natively by a chain per position (core/_corners.pyx: the work
+    follows the mesh's index order), else (or when one position holds very many tuples) by
+    unique_rows."""
+    p, t, n = (np.ascontiguousarray(a, dtype=np.int64) for a in (p, t, n))
+    kernel = load("meshtool.core._corners", required=False)
+    if kernel is not None:
+        got = kernel.unique_tuples_by_position(p, t, n, int(n_positions), 8 * len(p) + 4096)
+        if got is not None:
+            return got
+    # indices are exact in float64 (< 2**53), so the hash dedup of rows applies unchanged
+    return unique_rows(np.column_stack([p, t, n]).astype(np.float64))
 
 
 def weld_rows(X: np.ndarray, tolerance: float = 0.0, extra: np.ndarray | None = None

@@ -21,6 +21,7 @@ KEEPS = {
     "gltf": {"texcoords", "normals", "colors", "objects", "groups", "materials"},
     "ply": {"texcoords", "normals", "colors", "polygons"},
     "ply-ascii": {"texcoords", "normals", "colors", "polygons"},
+    "ply-double": {"texcoords", "normals", "colors", "polygons"},
     "stl": set(),
     "stl-ascii": set(),
     "off": {"polygons"},
@@ -51,12 +52,13 @@ def losses(mesh, name: str) -> list[str]:
         return []
     keeps = KEEPS[name]
     out = []
-    has_t = _any(mesh.corner_texcoord)
+    shared = mesh.corner_texcoord is mesh.corner_position and mesh.n_corners > 0   # every corner has one
+    has_t = shared or _any(mesh.corner_texcoord)
     if has_t and "texcoords" not in keeps:
         out.append(_plural(len(mesh.texcoords), "texcoord"))
     elif has_t and mesh.texcoords.shape[1] > 2 and (mesh.texcoords[:, 2:] != 0).any():
         out.append(_plural(len(mesh.texcoords), "texcoord w component"))
-    if _any(mesh.corner_normal) and "normals" not in keeps:
+    if "normals" not in keeps and _any(mesh.corner_normal):
         out.append(_plural(len(mesh.normals), "normal"))
     if mesh.colors is not None and "colors" not in keeps:
         out.append(_plural(len(mesh.colors), "vertex colour"))
