@@ -8,12 +8,14 @@
 The queries run in libigl's AABB tree (`igl.point_mesh_squared_distance`, native and threaded):
 a target with faces is its triangles, a target without faces its points (point primitives).
 
-    attribute_deviation(samples, own, target, found) -> dict
+    attribute_deviation(samples, own, target, found, native=True) -> dict
       "uv":           float64 (k,)  |texcoord at the sample - texcoord interpolated at the closest
                                     point|, for face samples where both triangles carry texcoords
       "normal_angle": float64 (m,)  degrees between the interpolated corner normals, likewise
 Vertex samples are left out: a vertex on a UV or normal seam has several values, and which side
-of the seam the closest triangle lies on is a tie.
+of the seam the closest triangle lies on is a tie. The attribute pass runs as one native loop
+(_deviation.pyx: the same expressions, so the same values) when it is built and native is true;
+otherwise, and for the tests that compare the two, as the whole-array numpy below.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...core.native import load
 from .sampling import Samples, Surface
 
 
@@ -77,12 +80,16 @@ def blend(weights: np.ndarray, picked: np.ndarray) -> np.ndarray:
             + picked[:, 2] * weights[:, 2:3])
 
 
-def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: Closest) -> dict:
+def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: Closest,
+                        native: bool = True) -> dict:
     """UV distances and normal angles at the face samples (see the module docstring)."""
+    if not target.has_faces or not (samples.triangle >= 0).any():
+        return {}
+    kernel = load("meshtool.ops.diff._deviation", required=False) if native else None
+    if kernel is not None:
+        return _deviation_native(kernel, samples, own, target, found)
     out = {}
     face = np.flatnonzero(samples.triangle >= 0)
-    if not len(face) or not target.has_faces:
-        return out
     own_tri, weights = samples.triangle[face], samples.weights[face]
     hit = found.primitive[face]
     hit_weights = barycentric(found.point[face], target.positions[target.triangles[hit]])
@@ -103,6 +110,34 @@ def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: 
         # angles too, where arccos(u.v) loses digits
         sine = np.linalg.norm(np.cross(u, v), axis=1)
         out["normal_angle"] = np.degrees(np.arctan2(sine, _dot(u, v)))
+    return out
+
+
+def _deviation_native(kernel, samples: Samples, own: Surface, target: Surface, found: Closest) -> dict:
+    uv = len(own.mesh.texcoords) > 0 and len(target.mesh.texcoords) > 0
+    normal = len(own.mesh.normals) > 0 and len(target.mesh.normals) > 0
+    if not (uv or normal):
+        return {}
+    none_index, none_rows = np.zeros(0, np.int64), np.zeros((0, 3))
+
+    def table(surface: Surface, on: bool, index: str, values):
+        if not on:
+            return none_index, none_rows
+        return (np.ascontiguousarray(getattr(surface.mesh, index), np.int64),
+                np.ascontiguousarray(values(surface), np.float64))
+
+    texcoords = lambda s: s.mesh.texcoords[:, :2]  # noqa: E731
+    normals = lambda s: s.unit_normals  # noqa: E731
+    distance, uv_ok, angle, angle_ok = kernel.deviation(
+        samples.triangle, np.ascontiguousarray(samples.weights), found.primitive,
+        np.ascontiguousarray(found.point), target.positions, target.triangles, own.corners, target.corners,
+        *table(own, uv, "corner_texcoord", texcoords), *table(target, uv, "corner_texcoord", texcoords),
+        *table(own, normal, "corner_normal", normals), *table(target, normal, "corner_normal", normals))
+    out = {}
+    if uv:
+        out["uv"] = distance[uv_ok.view(bool)]
+    if normal:
+        out["normal_angle"] = angle[angle_ok.view(bool)]
     return out
 
 
