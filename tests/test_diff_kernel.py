@@ -1,0 +1,120 @@
+"""diff's native attribute pass (ops/diff/_deviation.pyx) against the numpy definitions it replaces."""
+
+import numpy as np
+import pytest
+from meshes import grid
+
+from meshtool.core.native import load
+from meshtool.mesh import Mesh
+from meshtool.ops.diff.distance import attribute_deviation, closest
+from meshtool.ops.diff.sampling import Frame, Surface, sample
+from meshtool.ops.primitives import uv_sphere
+
+kernel = load("meshtool.ops.diff._deviation")
+
+
+def _same(native: dict, numpy: dict):
+    """The same samples and values: UV distances to the bit, normal angles to float rounding
+    (numpy's arctan2 and libm's atan2 may differ in the last digit)."""
+    assert sorted(native) == sorted(numpy)
+    if "uv" in native:
+        np.testing.assert_array_equal(native["uv"], numpy["uv"])
+    if "normal_angle" in native:
+        np.testing.assert_allclose(native["normal_angle"], numpy["normal_angle"], rtol=1e-14, atol=1e-14)
+
+
+def _both_ways(a: Mesh, b: Mesh, n: int = 3000):
+    frame = Frame.of(a)
+    own, target = Surface(a, frame), Surface(b, frame)
+    samples = sample(own, n, np.random.default_rng(1))
+    found = closest(samples, target)
+    return (attribute_deviation(samples, own, target, found, native=True),
+            attribute_deviation(samples, own, target, found, native=False))
+
+
+def _perturbed_sphere():
+    sphere = uv_sphere(16, 32)
+    rng = np.random.default_rng(0)
+    angle = np.radians(7)
+    rot = np.array([[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]])
+    return sphere, sphere.replace(positions=sphere.positions + rng.normal(0, 1e-2, sphere.positions.shape),
+                                  texcoords=sphere.texcoords + rng.normal(0, 1e-3, sphere.texcoords.shape),
+                                  normals=3.0 * sphere.normals @ rot.T)
+
+
+def test_native_attribute_pass_gives_the_numpy_values():
+    a, b = _perturbed_sphere()
+    native, numpy = _both_ways(a, b)
+    assert sorted(native) == ["normal_angle", "uv"]
+    assert len(native["uv"]) == len(native["normal_angle"]) == 3000
+    _same(native, numpy)
+    assert 6.0 < native["normal_angle"].max() < 10.0   # 7 degrees of turn plus the position noise
+    _same(*_both_ways(b, a))
+
+
+def test_corners_without_attributes_and_degenerate_triangles_match_numpy():
+    a, b = _perturbed_sphere()
+    tex, nrm = b.corner_texcoord.copy(), b.corner_normal.copy()
+    tex[::7], nrm[::5] = -1, -1   # some corners lose their texcoord or normal
+    # collapse some triangles of B to a point or a segment (the nearest-corner rule)
+    positions = b.positions.copy()
+    tri = b.corner_position.reshape(-1, 3)
+    positions[tri[10:40:3, 1]] = positions[tri[10:40:3, 0]]
+    b = b.replace(positions=positions, corner_texcoord=tex, corner_normal=nrm)
+    native, numpy = _both_ways(a, b)
+    for key in ("uv", "normal_angle"):
+        assert 0 < len(native[key]) < 3000
+    _same(native, numpy)
+    _same(*_both_ways(b, a))
+
+
+def test_polygons_and_a_target_without_normals():
+    a, b = grid(6), grid(6, lift=0.4)
+    a = a.replace(normals=np.array([[0.0, 0.0, 1.0]]), corner_normal=np.zeros(a.n_corners, np.int64))
+    native, numpy = _both_ways(a, b)
+    assert native == numpy == {}
+    b = b.replace(normals=np.array([[0.0, 1.0, 1.0]]), corner_normal=np.zeros(b.n_corners, np.int64))
+    native, numpy = _both_ways(a, b, 500)
+    assert list(native) == ["normal_angle"] and len(native["normal_angle"]) == 500
+    _same(native, numpy)
+    np.testing.assert_allclose(native["normal_angle"], 45.0, rtol=1e-12)
+
+
+def _one_triangle_call(**change):
+    one = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    args = dict(triangle=np.array([0]), weights=np.array([[0.2, 0.3, 0.5]]), hit=np.array([0]),
+                point=np.array([[0.25, 0.5, 0.0]]), target_positions=one,
+                target_triangles=np.array([[0, 1, 2]]), own_corners=np.array([[0, 1, 2]]),
+                target_corners=np.array([[0, 1, 2]]),
+                own_uv_index=np.arange(3), own_uv=one[:, :2].copy(),
+                target_uv_index=np.arange(3), target_uv=one[:, :2] + 0.1,
+                own_normal_index=np.zeros(0, np.int64), own_normals=np.zeros((0, 3)),
+                target_normal_index=np.zeros(0, np.int64), target_normals=np.zeros((0, 3)))
+    args.update(change)
+    return kernel.deviation(*args.values())
+
+
+def test_the_kernel_interpolates_at_the_closest_point():
+    uv, uv_ok, angle, angle_ok = _one_triangle_call()
+    # own: 0.3 * (1, 0) + 0.5 * (0, 1) = (0.3, 0.5); target at (0.25, 0.5) shifted by 0.1
+    assert uv_ok.tolist() == [1] and angle_ok.tolist() == [0]
+    assert uv[0] == pytest.approx(np.hypot(0.3 - 0.35, 0.5 - 0.6), rel=1e-12)
+
+
+def test_a_degenerate_target_triangle_takes_its_nearest_corner():
+    segment = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
+    uv, uv_ok, _, _ = _one_triangle_call(target_positions=segment, point=np.array([[1.8, 0.0, 0.0]]))
+    # the nearest corner is the third: target uv (0, 1) + 0.1 against own (0.3, 0.5)
+    assert uv_ok.tolist() == [1] and uv[0] == pytest.approx(np.hypot(0.3 - 0.1, 0.5 - 1.1), rel=1e-12)
+    point = np.zeros((1, 3))
+    uv, _, _, _ = _one_triangle_call(target_positions=np.zeros((3, 3)), point=point)
+    assert uv[0] == pytest.approx(np.hypot(0.3 - 0.1, 0.5 - 0.1), rel=1e-12)   # a tie: the first corner
+
+
+@pytest.mark.parametrize("change", [dict(hit=np.array([1])), dict(triangle=np.array([3])),
+                                    dict(target_triangles=np.array([[0, 1, 3]])),
+                                    dict(own_corners=np.array([[0, 1, 5]])),
+                                    dict(target_uv_index=np.array([0, 1, 4]))])
+def test_the_kernel_refuses_indices_out_of_range(change):
+    with pytest.raises(ValueError, match="out of range at sample 0"):
+        _one_triangle_call(**change)
