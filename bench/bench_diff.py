@@ -1,6 +1,6 @@
 """meshtool diff on two ~1M-triangle meshes, against VTK and libigl on the same samples.
 
-Targets (issue 14), one run, side by side:
+Targets (issue 14), three runs, side by side (each ratio from one run; median and range reported):
   * the whole distance computation (compare(): sampling, both directions' closest points,
     attributes, stats) <= 0.5x VTK (vtkImplicitPolyDataDistance over the same sample points, both
     directions, locator build included) and <= 1.5x libigl's point_mesh_squared_distance called
@@ -11,42 +11,63 @@ B is A with every position moved by N(0, 1e-4) noise (the same topology and attr
 
 from __future__ import annotations
 
+import statistics
 import time
 
 import numpy as np
 
-from .common import best_of, big_mesh, big_obj_path, meshtool_command, out_path, timed_command
+from .common import big_mesh, big_obj_path, meshtool_command, out_path, timed_command
 
 
-def run(report):
-    import meshtool
+def _timed(fn):
+    """(wall seconds, CPU seconds of this process, result) of one call."""
+    cpu, wall = time.process_time(), time.perf_counter()
+    result = fn()
+    return time.perf_counter() - wall, time.process_time() - cpu, result
+
+
+def _median_ratio(report, what, ratios, target):
+    """report.ratio with the median of the runs' ratios, report.line with their range."""
+    middle = statistics.median(ratios)
+    report.ratio(what, middle, 1.0, target)
+    report.line(f"{what}: median {middle:.2f}x (range {min(ratios):.2f}-{max(ratios):.2f} over "
+                f"{len(ratios)} runs)")
+
+
+def _one_run(report, a, b) -> tuple[float, float]:
+    """(compare / VTK, compare / libigl) wall-time ratios of one run on 1M samples per direction."""
     from meshtool.mesh import Mesh
     from meshtool.ops.diff import compare
     from meshtool.refs.adapters import to_pyvista
     from meshtool.refs.diff import _igl, _vtk
 
+    seconds, cpu, result = _timed(lambda: compare(a, b, samples=1_000_000, structure=False))
+    r = result.report["distance"]
+    report.row("meshtool compare(): 1M samples + vertices, both directions", seconds,
+               f"CPU {cpu:.2f} s; {r['a_to_b']['samples']} + {r['b_to_a']['samples']} samples, "
+               f"hausdorff {r['hausdorff']:.3g}")
+    q = result.queries
+    igl_seconds, cpu, _ = _timed(lambda: (_igl(q["a_points"], b.positions, q["b_triangles"]),
+                                          _igl(q["b_points"], a.positions, q["a_triangles"])))
+    report.row("libigl point_mesh_squared_distance, same points, both ways", igl_seconds,
+               f"CPU {cpu:.2f} s")
+    surface = lambda mesh, key: to_pyvista(Mesh.from_triangles(mesh.positions, q[key]))  # noqa: E731
+    vtk_seconds, cpu, _ = _timed(lambda: (_vtk(q["a_points"], surface(b, "b_triangles")),
+                                          _vtk(q["b_points"], surface(a, "a_triangles"))))
+    report.row("VTK vtkImplicitPolyDataDistance, same points, both ways", vtk_seconds, f"CPU {cpu:.2f} s")
+    return seconds / vtk_seconds, seconds / igl_seconds
+
+
+def run(report):
+    import meshtool
+
     a = big_mesh()
     rng = np.random.default_rng(0)
     b = a.replace(positions=a.positions + rng.normal(0, 1e-4, a.positions.shape))
-    samples = 1_000_000
-    seconds, result = best_of(lambda: compare(a, b, samples=samples, structure=False), 2)
-    r = result.report
-    report.row("meshtool compare(): 1M samples + vertices, both directions", seconds,
-               f"{r['distance']['a_to_b']['samples']} + {r['distance']['b_to_a']['samples']} samples, "
-               f"hausdorff {r['distance']['hausdorff']:.3g}")
-    q = result.queries
-    t = time.perf_counter()
-    _igl(q["a_points"], b.positions, q["b_triangles"])
-    _igl(q["b_points"], a.positions, q["a_triangles"])
-    igl_seconds = report.row("libigl point_mesh_squared_distance, same points, both ways",
-                             time.perf_counter() - t)
-    t = time.perf_counter()
-    _vtk(q["a_points"], to_pyvista(Mesh.from_triangles(b.positions, q["b_triangles"])))
-    _vtk(q["b_points"], to_pyvista(Mesh.from_triangles(a.positions, q["a_triangles"])))
-    vtk_seconds = report.row("VTK vtkImplicitPolyDataDistance, same points, both ways",
-                             time.perf_counter() - t)
-    report.ratio("meshtool distance computation / VTK", seconds, vtk_seconds, "<= 0.5")
-    report.ratio("meshtool distance computation / libigl direct", seconds, igl_seconds, "<= 1.5")
+    # the machine is shared: three runs of all three, each ratio from one run, side by side
+    runs = [_one_run(report, a, b) for _ in range(3)]
+    _median_ratio(report, "meshtool distance computation / VTK", [vtk for vtk, _ in runs], "<= 0.5")
+    _median_ratio(report, "meshtool distance computation / libigl direct", [igl for _, igl in runs], "<= 1.5")
 
     path = big_obj_path()
     copy = out_path("diff_copy.obj")
