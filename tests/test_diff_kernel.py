@@ -1,4 +1,4 @@
-"""diff's native attribute pass (ops/diff/_deviation.pyx) against the numpy definitions it replaces."""
+"""diff's native loops (ops/diff/_native.pyx: face samples, attribute pass) against the numpy definitions."""
 
 import numpy as np
 import pytest
@@ -10,7 +10,7 @@ from meshtool.ops.diff.distance import attribute_deviation, closest
 from meshtool.ops.diff.sampling import Frame, Surface, sample
 from meshtool.ops.primitives import uv_sphere
 
-kernel = load("meshtool.ops.diff._deviation")
+kernel = load("meshtool.ops.diff._native")
 
 
 def _same(native: dict, numpy: dict):
@@ -30,6 +30,28 @@ def _both_ways(a: Mesh, b: Mesh, n: int = 3000):
     found = closest(samples, target)
     return (attribute_deviation(samples, own, target, found, native=True),
             attribute_deviation(samples, own, target, found, native=False))
+
+
+@pytest.mark.parametrize("mesh", [uv_sphere(16, 32), grid(5, lift=0.5)], ids=["triangles", "quads"])
+def test_native_face_samples_are_the_numpy_samples_bit_for_bit(mesh):
+    surface = Surface(mesh, Frame.of(mesh))
+    for n in (1, 7, 5000):
+        native = sample(surface, n, np.random.default_rng(3), native=True)
+        numpy = sample(surface, n, np.random.default_rng(3), native=False)
+        assert len(native.xyz) == len(surface.points) + n
+        for field in ("xyz", "triangle", "weights"):
+            np.testing.assert_array_equal(getattr(native, field), getattr(numpy, field))
+        assert native.triangle.dtype == np.int64 and native.n_vertices == len(surface.points)
+
+
+def test_face_samples_refuse_bad_triangles():
+    positions = np.eye(3)
+    out = np.zeros((2, 3)), np.zeros(2, np.int64), np.zeros((2, 3))
+    one = np.ones(2) / 2
+    with pytest.raises(ValueError, match="out of range in triangle 0"):
+        kernel.face_samples(np.array([1.0]), one, one, one, positions, np.array([[0, 1, 3]]), *out, 0)
+    with pytest.raises(ValueError, match="offset"):
+        kernel.face_samples(np.array([1.0]), one, one, one, positions, np.array([[0, 1, 2]]), *out, 1)
 
 
 def _perturbed_sphere():

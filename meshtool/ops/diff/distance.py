@@ -14,7 +14,7 @@ a target with faces is its triangles, a target without faces its points (point p
       "normal_angle": float64 (m,)  degrees between the interpolated corner normals, likewise
 Vertex samples are left out: a vertex on a UV or normal seam has several values, and which side
 of the seam the closest triangle lies on is a tie. The attribute pass runs as one native loop
-(_deviation.pyx: the same expressions, so the same values) when it is built and native is true;
+(_native.pyx: the same expressions, so the same values) when it is built and native is true;
 otherwise, and for the tests that compare the two, as the whole-array numpy below.
 """
 
@@ -85,7 +85,7 @@ def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: 
     """UV distances and normal angles at the face samples (see the module docstring)."""
     if not target.has_faces or not (samples.triangle >= 0).any():
         return {}
-    kernel = load("meshtool.ops.diff._deviation", required=False) if native else None
+    kernel = load("meshtool.ops.diff._native", required=False) if native else None
     if kernel is not None:
         return _deviation_native(kernel, samples, own, target, found)
     out = {}

@@ -7,7 +7,7 @@
       corners      int64   (T, 3)   the mesh corner each triangle corner came from
       points       int64   (P,)     positions used by some element (all positions if none is)
 
-    sample(surface, n, rng) -> Samples
+    sample(surface, n, rng, native=True) -> Samples   (native: _native.pyx's loop when it is built)
       xyz          float64 (S, 3)   the points: surface.points first, then n face samples
       triangle     int64   (S,)     the triangle a face sample lies on, -1 for a vertex sample
       weights      float64 (S, 3)   its barycentric coordinates in that triangle (0 for vertices)
@@ -26,6 +26,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ...core.native import load
 from ...core.rows import unit_rows
 from ...errors import MeshtoolWarning
 from ...mesh import Mesh
@@ -99,7 +100,7 @@ def default_sample_count(surface: Surface) -> int:
     return 0 if not surface.has_faces else int(min(max(len(surface.triangles), 1000), 2_000_000))
 
 
-def sample(surface: Surface, n: int, rng: np.random.Generator) -> Samples:
+def sample(surface: Surface, n: int, rng: np.random.Generator, native: bool = True) -> Samples:
     """surface.points, then n stratified area-uniform samples on its triangles (see the module)."""
     vertex_xyz = surface.positions[surface.points]
     areas = surface.triangle_areas() if surface.has_faces else np.zeros(0)
@@ -109,14 +110,21 @@ def sample(surface: Surface, n: int, rng: np.random.Generator) -> Samples:
         return Samples(vertex_xyz, np.full(k, -1, np.int64), np.zeros((k, 3)))
     cumulative = np.cumsum(areas)
     strata = (np.arange(n) + rng.random(n)) * (cumulative[-1] / n)
-    tri = np.minimum(np.searchsorted(cumulative, strata, side="right"), len(areas) - 1)
     r1, r2 = rng.random(n), rng.random(n)
+    k = len(vertex_xyz)
+    kernel = load("meshtool.ops.diff._native", required=False) if native else None
+    if kernel is not None:   # the same expressions as below, in one pass, into the final arrays
+        xyz, triangle, weights = np.empty((k + n, 3)), np.full(k + n, -1, np.int64), np.zeros((k + n, 3))
+        xyz[:k] = vertex_xyz
+        kernel.face_samples(cumulative, strata, r1, r2, surface.positions, surface.triangles,
+                            xyz, triangle, weights, k)
+        return Samples(xyz, triangle, weights)
+    tri = np.minimum(np.searchsorted(cumulative, strata, side="right"), len(areas) - 1)
     s = np.sqrt(r1)
     weights = np.stack([1 - s, s * (1 - r2), s * r2], axis=1)
     from .distance import blend
 
     xyz = blend(weights, surface.positions[surface.triangles[tri]])
-    k = len(vertex_xyz)
     return Samples(np.concatenate([vertex_xyz, xyz]),
                    np.concatenate([np.full(k, -1, np.int64), tri.astype(np.int64)]),
                    np.concatenate([np.zeros((k, 3)), weights]))

@@ -1,5 +1,14 @@
 # cython: boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
-"""Native attribute pass of diff (ops/diff/distance.py's attribute_deviation, fused in one loop).
+"""Native loops of diff: the face samples (sampling.py) and the attribute pass (distance.py), each
+fused in one loop. sampling.py and distance.py keep the whole-array numpy definitions (the
+fallback when this module is not built); the tests compare the two.
+
+    face_samples(cumulative, strata, r1, r2, positions, triangles, xyz, triangle, weights, offset)
+        fills rows offset .. offset + n of xyz (S, 3), triangle (S,) int64 and weights (S, 3) with
+        the n stratified samples: the triangle whose cumulative area first exceeds each stratum
+        point (np.searchsorted(cumulative, strata, "right"), capped at T - 1; strata ascend, so
+        it is one merge walk), the weights (1 - s, s (1 - r2), s r2) with s = sqrt(r1), and the
+        point they give in that triangle (distance.blend's expression)
 
     deviation(triangle, weights, hit, point, target_positions, target_triangles,
               own_corners, target_corners, own_uv_index, own_uv, target_uv_index, target_uv,
@@ -15,15 +24,14 @@
     *_uv (n, 2), *_normals (n, 3) (unit): the values they index. Zero-length index arrays turn
     that attribute off (its ok flags stay 0).
 
-For each face sample: the barycentric coordinates of the closest point in the hit triangle
+For each face sample of deviation: the barycentric coordinates of the closest point in the hit triangle
 (distance.barycentric: the same expressions, in the same order, so the same bits), the texcoords
 and unit normals interpolated on both sides (distance.blend), |uv difference| and the normal
 angle in degrees (atan2(|u x v|, u.v)); *_ok is 1 where all six corners carry the attribute.
-distance.py keeps the whole-array numpy definitions; the tests compare the two.
 
 Bounds safety: every index read (triangles, hits, corners, attribute indices) is checked against
-the length of the array it indexes; an index out of range raises ValueError before anything is
-returned.
+the length of the array it indexes, and every array's length against the others; an index out of
+range raises ValueError before anything is returned.
 """
 
 import numpy as np
@@ -198,3 +206,50 @@ def deviation(const int64_t[::1] triangle, const double[:, ::1] weights, const i
     if bad:
         raise ValueError(f"an index is out of range at sample {s}")
     return uv_arr, uv_ok_arr, angle_arr, angle_ok_arr
+
+
+def face_samples(const double[::1] cumulative, const double[::1] strata, const double[::1] r1,
+                 const double[::1] r2, const double[:, ::1] positions, const int64_t[:, ::1] triangles,
+                 double[:, ::1] xyz, int64_t[::1] triangle, double[:, ::1] weights, Py_ssize_t offset):
+    """The n = len(strata) face samples into rows offset.. of xyz, triangle, weights (see the module)."""
+    cdef Py_ssize_t n = strata.shape[0], nt = triangles.shape[0], nv = positions.shape[0], i, j = 0, k
+    cdef Py_ssize_t t = 0
+    if cumulative.shape[0] != nt or nt == 0:
+        raise ValueError("cumulative must have one entry per triangle (and there must be one)")
+    if r1.shape[0] != n or r2.shape[0] != n:
+        raise ValueError("r1 and r2 must have one entry per stratum")
+    if triangles.shape[1] != 3 or (nv and positions.shape[1] != 3):
+        raise ValueError("positions and triangles must be (n, 3)")
+    if offset < 0 or xyz.shape[0] < offset + n or triangle.shape[0] != xyz.shape[0] \
+            or weights.shape[0] != xyz.shape[0] or xyz.shape[1] != 3 or weights.shape[1] != 3:
+        raise ValueError("xyz, triangle and weights must have offset + n rows of 3 (1) columns")
+    cdef const double* P = _rows(positions, 3, "positions")
+    cdef const int64_t* tri
+    cdef const double* c[3]
+    cdef double x, previous = -1.0, root, w0, w1, w2
+    cdef bint bad = False
+    with nogil:
+        for i in range(n):
+            x = strata[i]
+            if not x >= previous:   # not ascending (never, by construction): walk again from 0
+                j = 0
+            previous = x
+            while j < nt and cumulative[j] <= x:
+                j += 1
+            t = j if j < nt and x == x else nt - 1   # NaN sorts last in np.searchsorted
+            tri = &triangles[t, 0]
+            for k in range(3):
+                if tri[k] < 0 or tri[k] >= nv:
+                    bad = True
+                    break
+                c[k] = P + 3 * tri[k]
+            if bad:
+                break
+            root = sqrt(r1[i])
+            w0, w1, w2 = 1 - root, root * (1 - r2[i]), root * r2[i]
+            triangle[offset + i] = t
+            weights[offset + i, 0], weights[offset + i, 1], weights[offset + i, 2] = w0, w1, w2
+            for k in range(3):
+                xyz[offset + i, k] = c[0][k] * w0 + c[1][k] * w1 + c[2][k] * w2
+    if bad:
+        raise ValueError(f"a position index is out of range in triangle {t}")
