@@ -73,6 +73,10 @@ def unit_rows(N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     N = np.asarray(N, dtype=np.float64)
     largest = np.abs(N).max(axis=1) if N.size else np.zeros(len(N))
     nonzero = largest > 0
+    if nonzero.all():   # the usual case, without the masked copies (the same values)
+        unit = N / largest[:, None]
+        unit /= np.sqrt(np.einsum("ij,ij->i", unit, unit))[:, None]
+        return unit, nonzero
     unit = np.zeros_like(N)
     unit[nonzero] = N[nonzero] / largest[nonzero, None]
     unit[nonzero] /= np.sqrt(np.einsum("ij,ij->i", unit[nonzero], unit[nonzero]))[:, None]
