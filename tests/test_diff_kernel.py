@@ -6,7 +6,7 @@ from meshes import grid
 
 from meshtool.core.native import load
 from meshtool.mesh import Mesh
-from meshtool.ops.diff.distance import attribute_deviation, closest
+from meshtool.ops.diff.distance import attribute_deviation, attribute_deviations, closest
 from meshtool.ops.diff.sampling import Frame, Surface, sample
 from meshtool.ops.primitives import uv_sphere
 
@@ -72,6 +72,24 @@ def test_native_attribute_pass_gives_the_numpy_values():
     _same(native, numpy)
     assert 6.0 < native["normal_angle"].max() < 10.0   # 7 degrees of turn plus the position noise
     _same(*_both_ways(b, a))
+
+
+def test_both_directions_at_once_in_threads_give_each_direction_alone():
+    a, b = _perturbed_sphere()
+    frame = Frame.of(a)
+    surface_a, surface_b = Surface(a, frame), Surface(b, frame)
+    rng = np.random.default_rng(2)
+    samples_a, samples_b = sample(surface_a, 2000, rng), sample(surface_b, 3000, rng)
+    directions = [(samples_a, surface_a, surface_b, closest(samples_a, surface_b)),
+                  (samples_b, surface_b, surface_a, closest(samples_b, surface_a))]
+    together = attribute_deviations(directions)
+    numpy = attribute_deviations(directions, native=False)
+    assert [len(d["uv"]) for d in together] == [2000, 3000]
+    for i, direction in enumerate(directions):
+        alone = attribute_deviation(*direction)
+        for key in ("uv", "normal_angle"):
+            np.testing.assert_array_equal(together[i][key], alone[key])
+        _same(together[i], numpy[i])
 
 
 def test_corners_without_attributes_and_degenerate_triangles_match_numpy():

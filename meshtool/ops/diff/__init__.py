@@ -36,7 +36,7 @@ import numpy as np
 
 from ...errors import UsageError
 from ...mesh import Mesh
-from .distance import attribute_deviation, closest
+from .distance import attribute_deviations, closest
 from .sampling import Frame, Surface, default_sample_count, sample
 from .structure import structure as compare_structure
 
@@ -138,8 +138,8 @@ def _measure(a: Mesh, b: Mesh, frame: Frame, samples: int | None, seed: int) -> 
     diagonal = _diagonal(a)
     stats_ab, stats_ba = _stats(d_ab), _stats(d_ba)
     hausdorff = _max_or_none(stats_ab["max"], stats_ba["max"])
-    attributes = _attributes([attribute_deviation(samples_a, surface_a, surface_b, found_ab),
-                              attribute_deviation(samples_b, surface_b, surface_a, found_ba)], a, b)
+    attributes = _attributes(attribute_deviations([(samples_a, surface_a, surface_b, found_ab),
+                                                   (samples_b, surface_b, surface_a, found_ba)]), a, b)
     report = {"distance": {"a_to_b": stats_ab, "b_to_a": stats_ba, "hausdorff": hausdorff},
               "relative": {"a_to_b": _relative(stats_ab, diagonal), "b_to_a": _relative(stats_ba, diagonal),
                            "hausdorff": _divide(hausdorff, diagonal)},
@@ -147,10 +147,16 @@ def _measure(a: Mesh, b: Mesh, frame: Frame, samples: int | None, seed: int) -> 
     per_position = np.full(len(a.positions), np.nan)
     k = samples_a.n_vertices
     per_position[surface_a.points] = d_ab[:k]
-    unframe = lambda xyz: xyz * frame.scale + frame.center  # noqa: E731
-    queries = {"a_points": unframe(samples_a.xyz), "b_points": unframe(samples_b.xyz),
+    queries = {"a_points": _unframe(samples_a.xyz, frame), "b_points": _unframe(samples_b.xyz, frame),
                "a_triangles": surface_a.triangles, "b_triangles": surface_b.triangles}
     return DiffResult(report, d_ab, d_ba, per_position, queries)
+
+
+def _unframe(xyz: np.ndarray, frame: Frame) -> np.ndarray:
+    """xyz * scale + center, the points in the file's coordinates (one temporary fewer)."""
+    out = np.multiply(xyz, frame.scale)
+    out += frame.center
+    return out
 
 
 def _stats(d: np.ndarray) -> dict:

@@ -9,6 +9,7 @@ The queries run in libigl's AABB tree (`igl.point_mesh_squared_distance`, native
 a target with faces is its triangles, a target without faces its points (point primitives).
 
     attribute_deviation(samples, own, target, found, native=True) -> dict
+    attribute_deviations([(samples, own, target, found), ...], native=True) -> [dict, ...]
       "uv":           float64 (k,)  |texcoord at the sample - texcoord interpolated at the closest
                                     point|, for face samples where both triangles carry texcoords
       "normal_angle": float64 (m,)  degrees between the interpolated corner normals, likewise
@@ -83,11 +84,40 @@ def blend(weights: np.ndarray, picked: np.ndarray) -> np.ndarray:
 def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: Closest,
                         native: bool = True) -> dict:
     """UV distances and normal angles at the face samples (see the module docstring)."""
+    return attribute_deviations([(samples, own, target, found)], native)[0]
+
+
+def attribute_deviations(directions: list[tuple], native: bool = True) -> list[dict]:
+    """attribute_deviation of each (samples, own, target, found): with the native loop, the
+    directions run at once in threads (the loop releases the GIL; the same values)."""
+    kernel = load("meshtool.ops.diff._native", required=False) if native else None
+    if kernel is None:
+        return [_deviation_numpy(*direction) for direction in directions]
+    calls = [_native_call(*direction) for direction in directions]
+    if sum(call is not None for call in calls) > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(len(calls)) as pool:
+            futures = [call and pool.submit(kernel.deviation, *call[0]) for call in calls]
+            found = [future and future.result() for future in futures]
+    else:
+        found = [call and kernel.deviation(*call[0]) for call in calls]
+    out = []
+    for call, result in zip(calls, found, strict=True):
+        values = {}
+        if call is not None:
+            distance, uv_ok, angle, angle_ok = result
+            if call[1]:
+                values["uv"] = distance[uv_ok.view(bool)]
+            if call[2]:
+                values["normal_angle"] = angle[angle_ok.view(bool)]
+        out.append(values)
+    return out
+
+
+def _deviation_numpy(samples: Samples, own: Surface, target: Surface, found: Closest) -> dict:
     if not target.has_faces or not (samples.triangle >= 0).any():
         return {}
-    kernel = load("meshtool.ops.diff._native", required=False) if native else None
-    if kernel is not None:
-        return _deviation_native(kernel, samples, own, target, found)
     out = {}
     face = np.flatnonzero(samples.triangle >= 0)
     own_tri, weights = samples.triangle[face], samples.weights[face]
@@ -113,11 +143,12 @@ def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: 
     return out
 
 
-def _deviation_native(kernel, samples: Samples, own: Surface, target: Surface, found: Closest) -> dict:
+def _native_call(samples: Samples, own: Surface, target: Surface, found: Closest):
+    """(the native loop's arguments, uv wanted, normals wanted), or None: nothing to measure."""
     uv = len(own.mesh.texcoords) > 0 and len(target.mesh.texcoords) > 0
     normal = len(own.mesh.normals) > 0 and len(target.mesh.normals) > 0
-    if not (uv or normal):
-        return {}
+    if not (uv or normal) or not target.has_faces or not (samples.triangle >= 0).any():
+        return None
     none_index, none_rows = np.zeros(0, np.int64), np.zeros((0, 3))
 
     def table(surface: Surface, on: bool, index: str, values):
@@ -128,17 +159,13 @@ def _deviation_native(kernel, samples: Samples, own: Surface, target: Surface, f
 
     texcoords = lambda s: s.mesh.texcoords[:, :2]  # noqa: E731
     normals = lambda s: s.unit_normals  # noqa: E731
-    distance, uv_ok, angle, angle_ok = kernel.deviation(
-        samples.triangle, np.ascontiguousarray(samples.weights), found.primitive,
-        np.ascontiguousarray(found.point), target.positions, target.triangles, own.corners, target.corners,
-        *table(own, uv, "corner_texcoord", texcoords), *table(target, uv, "corner_texcoord", texcoords),
-        *table(own, normal, "corner_normal", normals), *table(target, normal, "corner_normal", normals))
-    out = {}
-    if uv:
-        out["uv"] = distance[uv_ok.view(bool)]
-    if normal:
-        out["normal_angle"] = angle[angle_ok.view(bool)]
-    return out
+    arguments = (samples.triangle, np.ascontiguousarray(samples.weights), found.primitive,
+                 np.ascontiguousarray(found.point), target.positions, target.triangles, own.corners,
+                 target.corners, *table(own, uv, "corner_texcoord", texcoords),
+                 *table(target, uv, "corner_texcoord", texcoords),
+                 *table(own, normal, "corner_normal", normals),
+                 *table(target, normal, "corner_normal", normals))
+    return arguments, uv, normal
 
 
 def _interpolate(values, corner_index, corners, weights):
