@@ -5,12 +5,14 @@ Targets (issue 14), three runs, side by side (each ratio from one run; median an
     attributes, stats) <= 0.5x VTK (vtkImplicitPolyDataDistance over the same sample points, both
     directions, locator build included) and <= 1.5x libigl's point_mesh_squared_distance called
     directly on the same points;
-  * `meshtool diff` of two identical 100 MB files <= 2x `meshtool convert` of one (subprocesses).
+  * `meshtool diff` of two identical 100 MB files <= 2x `meshtool convert` of one (subprocesses,
+    three pairs: median and range; CPU time from the children's rusage).
 B is A with every position moved by N(0, 1e-4) noise (the same topology and attributes).
 """
 
 from __future__ import annotations
 
+import resource
 import statistics
 import time
 
@@ -74,12 +76,21 @@ def run(report):
     if not copy.exists() or copy.stat().st_size != path.stat().st_size:
         copy.write_bytes(path.read_bytes())
     converted = out_path("diff_convert.obj")
-    best_convert = best_diff = float("inf")
+    ratios = []
     for _ in range(3):
-        convert = meshtool_command() + ["convert", path, "-o", converted]
-        best_convert = min(best_convert, timed_command(convert)[0])
-        best_diff = min(best_diff, timed_command(meshtool_command() + ["diff", path, copy, "--json"])[0])
-    report.row("meshtool convert big.obj (subprocess)", best_convert)
-    report.row("meshtool diff big.obj copy.obj, identical (subprocess)", best_diff)
-    report.ratio("diff identical / convert", best_diff, best_convert, "<= 2")
+        convert_wall, convert_cpu = _timed_child(meshtool_command() + ["convert", path, "-o", converted])
+        diff_wall, diff_cpu = _timed_child(meshtool_command() + ["diff", path, copy, "--json"])
+        report.row("meshtool convert big.obj (subprocess)", convert_wall, f"CPU {convert_cpu:.2f} s")
+        report.row("meshtool diff big.obj copy.obj, identical (subprocess)", diff_wall,
+                   f"CPU {diff_cpu:.2f} s")
+        ratios.append(diff_wall / convert_wall)
+    _median_ratio(report, "diff identical / convert", ratios, "<= 2")
     del meshtool
+
+
+def _timed_child(cmd) -> tuple[float, float]:
+    """(wall seconds, CPU seconds) of one subprocess (children's rusage delta)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    seconds = timed_command(cmd)[0]
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return seconds, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
