@@ -24,10 +24,12 @@ fallback when this module is not built); the tests compare the two.
     *_uv (n, 2), *_normals (n, 3) (unit): the values they index. Zero-length index arrays turn
     that attribute off (its ok flags stay 0).
 
-For each face sample of deviation: the barycentric coordinates of the closest point in the hit triangle
-(distance.barycentric: the same expressions, in the same order, so the same bits), the texcoords
-and unit normals interpolated on both sides (distance.blend), |uv difference| and the normal
-angle in degrees (atan2(|u x v|, u.v)); *_ok is 1 where all six corners carry the attribute.
+For each face sample of deviation: the barycentric coordinates of the closest point in the hit
+triangle (distance.barycentric: the same expressions in the same order), the texcoords and unit
+normals interpolated on both sides (distance.blend), |uv difference| and the normal angle in
+degrees (atan2(|u x v|, u.v)); *_ok is 1 where all six corners carry the attribute. The face
+samples and UV distances are numpy's to the bit; a normal angle may differ in its last digit
+(libm's atan2 against numpy's arctan2).
 
 Bounds safety: every index read (triangles, hits, corners, attribute indices) is checked against
 the length of the array it indexes, and every array's length against the others; an index out of

@@ -15,8 +15,9 @@ a target with faces is its triangles, a target without faces its points (point p
       "normal_angle": float64 (m,)  degrees between the interpolated corner normals, likewise
 Vertex samples are left out: a vertex on a UV or normal seam has several values, and which side
 of the seam the closest triangle lies on is a tie. The attribute pass runs as one native loop
-(_native.pyx: the same expressions, so the same values) when it is built and native is true;
-otherwise, and for the tests that compare the two, as the whole-array numpy below.
+(_native.pyx: the same expressions, the same values up to the last digit of an angle) when it
+is built and native is true; otherwise, and for the tests that compare the two, as the
+whole-array numpy below.
 """
 
 from __future__ import annotations
