@@ -8,12 +8,16 @@
 The queries run in libigl's AABB tree (`igl.point_mesh_squared_distance`, native and threaded):
 a target with faces is its triangles, a target without faces its points (point primitives).
 
-    attribute_deviation(samples, own, target, found) -> dict
+    attribute_deviation(samples, own, target, found, native=True) -> dict
+    attribute_deviations([(samples, own, target, found), ...], native=True) -> [dict, ...]
       "uv":           float64 (k,)  |texcoord at the sample - texcoord interpolated at the closest
                                     point|, for face samples where both triangles carry texcoords
       "normal_angle": float64 (m,)  degrees between the interpolated corner normals, likewise
 Vertex samples are left out: a vertex on a UV or normal seam has several values, and which side
-of the seam the closest triangle lies on is a tie.
+of the seam the closest triangle lies on is a tie. The attribute pass runs as one native loop
+(_native.pyx: the same expressions, the same values up to the last digit of an angle) when it
+is built and native is true; otherwise, and for the tests that compare the two, as the
+whole-array numpy below.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...core.native import load
 from .sampling import Samples, Surface
 
 
@@ -77,12 +82,45 @@ def blend(weights: np.ndarray, picked: np.ndarray) -> np.ndarray:
             + picked[:, 2] * weights[:, 2:3])
 
 
-def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: Closest) -> dict:
+def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: Closest,
+                        native: bool = True) -> dict:
     """UV distances and normal angles at the face samples (see the module docstring)."""
+    return attribute_deviations([(samples, own, target, found)], native)[0]
+
+
+def attribute_deviations(directions: list[tuple], native: bool = True) -> list[dict]:
+    """attribute_deviation of each (samples, own, target, found): with the native loop, the
+    directions run at once in threads (the loop releases the GIL; the same values)."""
+    kernel = load("meshtool.ops.diff._native", required=False) if native else None
+    if kernel is None:
+        return [_deviation_numpy(*direction) for direction in directions]
+    calls = [_native_call(*direction) for direction in directions]
+    if sum(call is not None for call in calls) > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(len(calls)) as pool:
+            futures = [call and pool.submit(kernel.deviation, *call[0]) for call in calls]
+            found = [future and future.result() for future in futures]
+    else:
+        found = [call and kernel.deviation(*call[0]) for call in calls]
+    out = []
+    for call, result in zip(calls, found, strict=True):
+        values = {}
+        if call is not None:
+            distance, uv_ok, angle, angle_ok = result
+            if call[1]:
+                values["uv"] = distance[uv_ok.view(bool)]
+            if call[2]:
+                values["normal_angle"] = angle[angle_ok.view(bool)]
+        out.append(values)
+    return out
+
+
+def _deviation_numpy(samples: Samples, own: Surface, target: Surface, found: Closest) -> dict:
+    if not target.has_faces or not (samples.triangle >= 0).any():
+        return {}
     out = {}
     face = np.flatnonzero(samples.triangle >= 0)
-    if not len(face) or not target.has_faces:
-        return out
     own_tri, weights = samples.triangle[face], samples.weights[face]
     hit = found.primitive[face]
     hit_weights = barycentric(found.point[face], target.positions[target.triangles[hit]])
@@ -104,6 +142,31 @@ def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: 
         sine = np.linalg.norm(np.cross(u, v), axis=1)
         out["normal_angle"] = np.degrees(np.arctan2(sine, _dot(u, v)))
     return out
+
+
+def _native_call(samples: Samples, own: Surface, target: Surface, found: Closest):
+    """(the native loop's arguments, uv wanted, normals wanted), or None: nothing to measure."""
+    uv = len(own.mesh.texcoords) > 0 and len(target.mesh.texcoords) > 0
+    normal = len(own.mesh.normals) > 0 and len(target.mesh.normals) > 0
+    if not (uv or normal) or not target.has_faces or not (samples.triangle >= 0).any():
+        return None
+    none_index, none_rows = np.zeros(0, np.int64), np.zeros((0, 3))
+
+    def table(surface: Surface, on: bool, index: str, values):
+        if not on:
+            return none_index, none_rows
+        return (np.ascontiguousarray(getattr(surface.mesh, index), np.int64),
+                np.ascontiguousarray(values(surface), np.float64))
+
+    texcoords = lambda s: s.mesh.texcoords[:, :2]  # noqa: E731
+    normals = lambda s: s.unit_normals  # noqa: E731
+    arguments = (samples.triangle, np.ascontiguousarray(samples.weights), found.primitive,
+                 np.ascontiguousarray(found.point), target.positions, target.triangles, own.corners,
+                 target.corners, *table(own, uv, "corner_texcoord", texcoords),
+                 *table(target, uv, "corner_texcoord", texcoords),
+                 *table(own, normal, "corner_normal", normals),
+                 *table(target, normal, "corner_normal", normals))
+    return arguments, uv, normal
 
 
 def _interpolate(values, corner_index, corners, weights):
