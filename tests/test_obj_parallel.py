@@ -215,7 +215,7 @@ def _writer_meshes():
 
 
 @pytest.mark.parametrize("name", ["names", "soup"])
-@pytest.mark.parametrize("threads, block_rows", [(2, 1), (3, 2), (4, 7), (2, 1000)])
+@pytest.mark.parametrize("threads, block_rows", [(2, 1), (3, 2), (4, 7), (2, 1000), (16, 1), (9, 3)])
 def test_parallel_format_is_byte_identical(monkeypatch, name, threads, block_rows):
     from meshtool.obj import writer
 
@@ -244,3 +244,49 @@ def test_parallel_format_keeps_chunks_under_a_mebibyte():
     writer.format_obj(mesh, write=chunks.append, threads=2)
     assert b"".join(chunks) == text and max(map(len, chunks)) <= 1 << 20
     assert all(c.endswith(b"\n") for c in chunks) and len(chunks) > 2
+
+
+def test_parallel_format_element_blocks_end_at_three_rows_of_corners(monkeypatch):
+    from meshtool.mesh import Mesh
+    from meshtool.obj import writer
+
+    # 10 hexagons, 2 triangles: blocks of at most 4 rows or 12 corners; one chunk per block
+    faces = [np.arange(k, k + 6) % 20 for k in range(10)] + [[0, 1, 2], [3, 4, 5]]
+    mesh = Mesh.from_polygons(np.arange(60.0).reshape(20, 3), faces)
+    text = writer.format_obj(mesh)
+    monkeypatch.setattr(writer, "BLOCK_ROWS", 4)
+    chunks = []
+    assert writer.format_obj(mesh, write=chunks.append, threads=3) == len(text)
+    assert b"".join(chunks) == text
+    rows = [c.count(b"\n") for c in chunks]
+    # 20 positions in blocks of 4, then 2 hexagons (12 corners) per block, then the two triangles
+    assert rows == [4] * 5 + [2] * 5 + [2]
+
+
+def test_parallel_format_of_an_invalid_mesh_writes_nothing():
+    from meshtool.obj import writer
+
+    mesh = reader.parse_obj(b"v 0 0 0\nv 1 0 0\nv 0 1 0\n" + b"f 1 2 3\n" * 300_000)
+    mesh.corner_position[-1] = 3    # past the 3 positions, in the last block
+    chunks = []
+    with pytest.raises(ValueError, match=r"corner_position\[899999\] = 3 out of range \(mesh has 3 "
+                                         r"positions\)"):
+        writer.format_obj(mesh, write=chunks.append, threads=2)
+    assert chunks == []
+
+
+def test_parallel_format_stops_at_a_failed_write():
+    from meshtool.obj import writer
+
+    mesh = reader.parse_obj(b"v 0 0 0\nv 1 0 0\nv 0 1 0\n" + b"f 1 2 3\n" * 600_000)
+    chunks = []
+
+    def write(chunk):
+        if len(chunks) == 2:
+            raise BrokenPipeError(32, "Broken pipe")
+        chunks.append(chunk)
+
+    with pytest.raises(BrokenPipeError):
+        writer.format_obj(mesh, write=write, threads=3)
+    text = writer.format_obj(mesh)
+    assert len(chunks) == 2 and text.startswith(b"".join(chunks))

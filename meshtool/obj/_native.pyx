@@ -28,8 +28,8 @@ still reads back, so the digits are the shortest.
 One compiled module, in include files (so every helper still inlines into its caller): this file
 holds the shared declarations and the Python API (parse, format_double, format_mesh);
 _tokenizer.pxi the byte level and pass 1, _numbers.pxi decimal parsing, _fill.pxi pass 2,
-_shortest.pxi float and integer digits, _format.pxi the writer (and its parallel blocks),
-_parallel.pxi the reader's chunks.
+_shortest.pxi float and integer digits, _format.pxi the writer, _parallel.pxi the reader's
+chunks and the threads, _blocks.pxi the writer's parallel pipeline.
 
 Both passes run per chunk in parallel: the bytes are cut at line breaks that no continuation
 crosses, each chunk counted and filled by its own thread (the GIL released), prefix sums of the
@@ -132,6 +132,7 @@ include "_fill.pxi"
 include "_shortest.pxi"
 include "_format.pxi"
 include "_parallel.pxi"
+include "_blocks.pxi"
 
 
 # chunks per thread when parsing in parallel (threads take the next free chunk)
@@ -259,7 +260,7 @@ def format_mesh(bytes header not None,
                 const int64_t[::1] point_start not None, const int64_t[::1] point_position not None,
                 const int64_t[::1] change_at not None, bytes changes not None,
                 const int64_t[::1] change_offsets not None, int precision=-1, write=None,
-                int threads=1, Py_ssize_t block_rows=65536):
+                int threads=1, Py_ssize_t block_rows=65536, validate=None):
     """The OBJ text, formatted without the GIL in bounded pieces.
 
     header: mtllib (and name-table) lines; vertex_mode (V,) uint8 0 'v x y z', 1 '+ w', 2 '+ r g b'
@@ -270,8 +271,11 @@ def format_mesh(bytes header not None,
     from a worst case. write a callable: it is given the text in order, as bytes chunks of at most
     1 MiB (a row longer than that in one chunk), and the number of bytes written is returned; the
     text is then never held whole. threads > 1 (streamed only, at least 2 * block_rows rows):
-    blocks of block_rows rows are formatted by that many threads at once and written in order
-    (see _format_parallel): the same bytes, in chunks of one block each."""
+    blocks of block_rows rows (element blocks also at most 3 * block_rows corners) are formatted
+    by that many threads and written in order as they are done (see _blocks.pxi): the same bytes,
+    in the same chunks of at most 1 MiB, each within a block. validate: a callable run before
+    anything is written (on the parallel path while the other threads format the first blocks);
+    what it raises is raised and nothing is written."""
     cdef Py_ssize_t nv = positions.shape[0], nt = texcoords.shape[0], nn = normals.shape[0]
     cdef int tw = texcoords.shape[1]
     cdef Py_ssize_t nf = face_start.shape[0] - 1, nl = line_start.shape[0] - 1
@@ -363,8 +367,10 @@ def format_mesh(bytes header not None,
     s.corner_guess[1] = 1 + _digit_count(nv) + (1 + _digit_count(nt) if nt else 0)
     s.corner_guess[2] = 1 + _digit_count(nv)
     c = Cursor(0, 0, 0, 0, 0.0, 0.0)
+    if write is not None and threads > 1 and nv + nt + nn + s.elem_end >= 2 * block_rows:
+        return _format_parallel(&s, write, threads, max(block_rows, 1), validate)
+    if validate is not None:
+        validate()
     if write is None:
         return _format_whole(&s, &c)
-    if threads > 1 and nv + nt + nn + s.elem_end >= 2 * block_rows:
-        return _format_parallel(&s, write, threads, max(block_rows, 1))
     return _format_streamed(&s, &c, write)

@@ -180,6 +180,16 @@ profile = None
 _runs = [0]
 
 
+def _thread_clock():
+    import time
+    return time.thread_time()
+
+
+def _record(run, name, Py_ssize_t j, double seconds):
+    import threading
+    profile.append((run, name, j, seconds, threading.get_ident()))
+
+
 def _timed(method, run, Py_ssize_t j):
     import threading
     import time

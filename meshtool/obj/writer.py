@@ -45,13 +45,24 @@ def format_obj(mesh: Mesh, precision: int | None = None, write=None,
     held whole; returns the number of bytes written. Streamed, a mesh of at least 2 * BLOCK_ROWS
     rows is formatted by `threads` threads (None: reader.thread_count()) in blocks of BLOCK_ROWS
     rows, written in order: the same bytes for every thread count."""
+    if precision is not None and not 0 <= int(precision) <= 17:
+        raise ValueError(f"precision must be between 0 and 17, is {precision}")
+    try:
+        return _format(mesh, precision, write, thread_count() if threads is None else int(threads))
+    except Exception:
+        # an invalid mesh raises its own error (what validate says), not the symptom the planning
+        # or the formatter met first; a valid one re-raises what happened (a write that failed)
+        mesh.validate()
+        raise
+
+
+def _format(mesh: Mesh, precision, write, threads: int):
+    """format_obj's work; mesh.validate() runs inside format_mesh before anything is written
+    (streamed in parallel: while the other threads format the first blocks)."""
     from ..core.native import load
 
     _native = load("meshtool.obj._native")
 
-    if precision is not None and not 0 <= int(precision) <= 17:
-        raise ValueError(f"precision must be between 0 and 17, is {precision}")
-    mesh.validate()
     header = [b"mtllib " + text + b"\n" for text in _name_table(mesh.mtllibs, "mtllib")]
     vertex_mode, w, colors = _vertex_mode(mesh)
 
@@ -84,7 +95,7 @@ def format_obj(mesh: Mesh, precision: int | None = None, write=None,
         c(mesh.line_start), c(mesh.line_position), c(mesh.line_texcoord),
         c(mesh.point_start), c(mesh.point_position),
         change_at, chunks, offsets, -1 if precision is None else int(precision), write,
-        thread_count() if threads is None else int(threads), BLOCK_ROWS)
+        threads, BLOCK_ROWS, mesh.validate)
 
 
 def write_obj(mesh: Mesh, target, precision: int | None = None) -> None:
