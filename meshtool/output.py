@@ -32,7 +32,6 @@ import errno
 import os
 import stat
 import sys
-import tempfile
 
 from .errors import OutputError
 
@@ -168,6 +167,8 @@ def _open_atomic(name: str, target: str, st):
     directory = os.path.dirname(os.path.abspath(target))
     tmp = None
     try:
+        import tempfile  # here, not at the top: it imports shutil, random, bz2, lzma (~5 ms)
+
         fd, tmp = tempfile.mkstemp(prefix=TEMP_PREFIX, suffix=TEMP_SUFFIX, dir=directory)
     except OSError as exc:
         if isinstance(exc, PermissionError):

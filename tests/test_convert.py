@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import meshtool
 from meshtool import Mesh, MeshtoolWarning
-from meshtool.core.rows import weld_directions, weld_rows
+from meshtool.core.rows import unique_values, weld_directions, weld_rows
 from meshtool.ops.index import convert, convert_with_report
 
 # ------------------------------------------------------------------------------------ meshes
@@ -636,3 +636,17 @@ def test_weld_crosscheck_compares_meshtool_welded_positions_with_the_reference()
     wrong = welded.replace(positions=welded.positions + [[0, 0, 0], [0, 1e-3, 0], [0, 0, 0]])
     checks = {c["what"]: c for c in crosscheck_convert(mesh, 0.01, welded=wrong)}
     assert not checks["welded positions"]["ok"] and checks["welded positions"]["deviation"] == 1e-3
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(-5, 5), max_size=30))
+def test_unique_values_is_np_unique(values):
+    a = np.array(values, dtype=np.int32)
+    got = unique_values(a)
+    assert got.dtype == np.int32 and np.array_equal(got, np.unique(a))
+
+
+def test_unique_values_examples():
+    assert unique_values(np.array([3, 1, 3, 0, 1], np.int64)).tolist() == [0, 1, 3]
+    assert unique_values(np.zeros(0, np.int64)).tolist() == []
+    assert unique_values(np.array([7])).tolist() == [7]

@@ -38,3 +38,20 @@ def test_a_plain_command_imports_no_heavy_module(args):
     imported = json.loads(proc.stderr.strip().splitlines()[-1])
     assert imported == [], f"meshtool {' '.join(args)} imported {imported}"
     assert DATA.exists()
+
+
+@pytest.mark.parametrize("args", [
+    ["info", "data/cube.obj"],
+    ["convert", "data/mixed.obj"],
+    ["normals", "data/sphere.obj", "--crease", "30"],
+    ["triangulate", "data/mixed.obj"],
+], ids=lambda a: " ".join(a))
+def test_a_command_writing_to_stdout_imports_neither_numpy_ma_nor_tempfile(args):
+    # np.unique(a) imports numpy.ma (15-40 ms) to ask whether `a` is masked; tempfile (shutil,
+    # random, bz2, lzma) is for the temporary file beside an output path, not for stdout
+    modules = ("numpy.ma", "tempfile", "shutil", "bz2", "lzma")
+    proc = subprocess.run([sys.executable, "-c", PROBE, json.dumps(args), json.dumps(modules)],
+                          cwd=ROOT, capture_output=True, text=True)
+    assert proc.stdout.startswith(("data/", "v ", "mtllib", "o ", "g ", "#")), proc.stdout[:200]
+    imported = json.loads(proc.stderr.strip().splitlines()[-1])
+    assert imported == [], f"meshtool {' '.join(args)} imported {imported}"

@@ -31,6 +31,18 @@ def _native():
     return load("meshtool.core._rows")
 
 
+def unique_values(a: np.ndarray) -> np.ndarray:
+    """The distinct values of an integer array, sorted (np.unique(a) without its cost at start-up:
+    a plain np.unique call imports numpy.ma, 15-40 ms, to ask whether `a` is masked)."""
+    a = np.sort(np.asarray(a).ravel())
+    if len(a) < 2:
+        return a
+    keep = np.empty(len(a), dtype=bool)
+    keep[0] = True
+    np.not_equal(a[1:], a[:-1], out=keep[1:])
+    return a[keep]
+
+
 def unique_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(inverse (n,), first (U,)) of the exactly equal rows of X (n, k), first-occurrence order."""
     X = np.ascontiguousarray(X, dtype=np.float64)

@@ -38,7 +38,7 @@ chunks' counts placing each in the arrays, so the result and the error are those
 
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
 from libc.stdlib cimport calloc, free, malloc, realloc, strtod
-from libc.string cimport memchr, memcpy
+from libc.string cimport memchr, memcpy, memset
 from libc.math cimport floor, fabs
 
 import functools
@@ -135,8 +135,13 @@ include "_parallel.pxi"
 include "_blocks.pxi"
 
 
+# the per-element state arrays parse() returns: (kind)_(field), faces with all four
+STATE_FIELDS = ("object", "group", "material", "smoothing")
+STATE_NAMES = ("face_object", "face_group", "face_material", "face_smoothing", "line_object",
+               "line_group", "line_material", "point_object", "point_group", "point_material")
+
 # chunks per thread when parsing in parallel (threads take the next free chunk)
-CHUNKS_PER_THREAD = 4
+CHUNKS_PER_THREAD = 8
 
 
 def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
@@ -207,6 +212,15 @@ def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
         o.line_p = _i64(source_lines["p"])
     o.cap = cnt
     ch.o = o
+    # the per-element states (o/g/usemtl: -1, s: 0 until a statement changes them), initialised
+    # by each chunk's pass 2 for its own elements (in parallel, where their pages are first
+    # touched); the reader writes the changes over them
+    states = {}
+    for key, count in (("face", cnt.f), ("line", cnt.l), ("point", cnt.p)):
+        for what in STATE_FIELDS[:4 if key == "face" else 3]:
+            states[f"{key}_{what}"] = np.empty(count, np.int32)
+    for j, name in enumerate(STATE_NAMES):
+        ch.states[j] = <int32_t*>cnp.PyArray_DATA(states[name])
     # pass 2 up to the first shape error: the statements before it, in the chunks up to its own
     shape = ch.first_error(False)
     n_fill = ch.k
@@ -223,7 +237,7 @@ def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
                   normals=normals, face_start=face_start, corner_position=corner_position,
                   corner_texcoord=corner_texcoord, corner_normal=corner_normal,
                   line_start=line_start, line_position=line_position, line_texcoord=line_texcoord,
-                  point_start=point_start, point_position=point_position)
+                  point_start=point_start, point_position=point_position, **states)
     if source_lines is not None:
         arrays["source_lines"] = source_lines
     return arrays, events.view(EVENT_DTYPE)[:, 0], None

@@ -38,6 +38,18 @@ cdef inline Py_ssize_t _split_after(const uint8_t* d, Py_ssize_t n, Py_ssize_t t
     return n
 
 
+cdef void _initial_states(int32_t** states, Counts* start, Counts* end) noexcept nogil:
+    """The chunk's elements [start, end) in every state array: -1 (no name), smoothing 0."""
+    cdef int j
+    for j in range(10):
+        if j < 4:
+            memset(states[j] + start.f, 0 if j == 3 else 0xFF, <size_t>(end.f - start.f) * 4)
+        elif j < 7:
+            memset(states[j] + start.l, 0xFF, <size_t>(end.l - start.l) * 4)
+        else:
+            memset(states[j] + start.p, 0xFF, <size_t>(end.p - start.p) * 4)
+
+
 cdef class _Chunks:
     """The per-chunk state of one parse (C arrays, freed with the object)."""
     cdef Py_ssize_t k
@@ -51,6 +63,7 @@ cdef class _Chunks:
     cdef ParseError* err2
     cdef int* failed
     cdef Out o
+    cdef int32_t* states[10]     # STATE_NAMES' data, set before fill() runs
     cdef object keep             # the data (its buffer stays valid while the chunks run)
 
     def __dealloc__(self):
@@ -127,6 +140,8 @@ cdef class _Chunks:
         cdef int failed
         with nogil:
             failed = _fill(&b, &o, self.bounds[j], self.lines[j], &start, &end, self.stops[j], &e)
+            if not failed:
+                _initial_states(self.states, &start, &end)
         self.failed[j] = failed
         self.err2[j] = e
 

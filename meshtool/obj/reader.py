@@ -133,12 +133,12 @@ def _name(raw: bytes) -> str | None:
 def _assemble(kinds_of: dict, view, a: dict, events: np.ndarray, source) -> Mesh:
     """The Mesh from parse()'s arrays and its event table (a structured array: kind, line, face,
     polyline, point, start, end, value); kinds_of: the native statement kinds by keyword."""
-    n_faces = len(a["face_start"]) - 1
-    n_lines = len(a["line_start"]) - 1
-    n_points = len(a["point_start"]) - 1
     kinds = events["kind"]
     tables: dict[str, list[str]] = {}
-    per_element: dict[str, np.ndarray] = {}
+    # parse() returns the state arrays initialised (-1: no name, smoothing 0): the name and 's'
+    # statements are written over them from where they apply
+    per_element = {f"{kind}_{what}": a[f"{kind}_{what}"] for kind in ("face", "line", "point")
+                   for what in ("object", "group", "material")}
     # slicing bytes is cheaper than slicing a memoryview; only when the view is all of them (the
     # event offsets are relative to the view, and a slice's .obj is the whole underlying object)
     whole = isinstance(view.obj, bytes) and len(view.obj) == view.nbytes
@@ -156,9 +156,9 @@ def _assemble(kinds_of: dict, view, a: dict, events: np.ndarray, source) -> Mesh
             by_raw[raw] = -1 if name == "" else index.setdefault(name, len(index))
         ids = np.fromiter(map(by_raw.__getitem__, raws), dtype=np.int32, count=len(raws))
         tables[keyword] = list(index)
-        _spread(per_element, what, rows, ids, n_faces, n_lines, n_points)
+        _spread(per_element, what, rows, ids)
     rows = events[kinds == kinds_of["s"]]
-    smoothing = _states(rows["face"], rows["value"].astype(np.int32), n_faces, 0)
+    smoothing = _states(a["face_smoothing"], rows["face"], rows["value"].astype(np.int32))
 
     mtllibs = []
     for line, start, end in events[kinds == kinds_of["mtllib"]][["line", "start", "end"]].tolist():
@@ -199,22 +199,18 @@ def _assemble(kinds_of: dict, view, a: dict, events: np.ndarray, source) -> Mesh
     )
 
 
-def _spread(out: dict, what: str, rows: np.ndarray, ids: np.ndarray, n_faces, n_lines, n_points):
-    for field, kind, n in (("face", "face", n_faces), ("polyline", "line", n_lines),
-                           ("point", "point", n_points)):
-        out[f"{kind}_{what}"] = _states(rows[field], ids, n, -1)
+def _spread(out: dict, what: str, rows: np.ndarray, ids: np.ndarray):
+    for field, kind in (("face", "face"), ("polyline", "line"), ("point", "point")):
+        _states(out[f"{kind}_{what}"], rows[field], ids)
 
 
-def _states(at: np.ndarray, values: np.ndarray, n: int, initial: int) -> np.ndarray:
-    """int32 (n,) the state of each element: values[k] from element at[k] on (at nondecreasing),
-    `initial` before the first change."""
+def _states(out: np.ndarray, at: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """out (n,) int32, the initial state everywhere, with values[k] from element at[k] on (at
+    nondecreasing); returns out."""
     if len(at) == 0:
-        return np.full(n, initial, dtype=np.int32)
-    bounds = np.empty(len(at) + 2, dtype=np.int64)
-    bounds[0] = 0
-    bounds[1:-1] = at
-    bounds[-1] = n
-    states = np.empty(len(values) + 1, dtype=np.int32)
-    states[0] = initial
-    states[1:] = values
-    return np.repeat(states, np.diff(bounds))
+        return out
+    bounds = np.empty(len(at) + 1, dtype=np.int64)
+    bounds[:-1] = at
+    bounds[-1] = len(out)
+    out[at[0]:] = np.repeat(values, np.diff(bounds))
+    return out

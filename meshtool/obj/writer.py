@@ -24,6 +24,7 @@ import os
 
 import numpy as np
 
+from ..core.rows import unique_values
 from ..errors import warn
 from ..mesh import Mesh
 from ..output import open_output
@@ -82,7 +83,7 @@ def _format(mesh: Mesh, precision, write, threads: int):
     smoothing = mesh.face_smoothing
     at = _changes(smoothing, 0)
     values = smoothing[at]
-    unique = np.unique(values)
+    unique = unique_values(values)
     texts = {int(v): (b"s off\n" if v == 0 else b"s %d\n" % v) for v in unique.tolist()}
     change_lines.append((at, None, values))
 
@@ -186,7 +187,7 @@ def _changes(seq: np.ndarray, initial: int) -> np.ndarray:
 
 def _change_table(change_lines, smoothing_texts):
     """Merge the o/g/usemtl/s changes into (element numbers, one bytes blob, offsets)."""
-    at_all = np.unique(np.concatenate([c[0] for c in change_lines]))
+    at_all = unique_values(np.concatenate([c[0] for c in change_lines]))
     if len(at_all) == 0:
         return np.zeros(0, np.int64), b"", np.zeros(1, np.int64)
     pieces: list[list[bytes]] = [[] for _ in range(len(at_all))]

@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.geometry import volume_parts, volume_representable, volume_text
+from ..core.rows import unique_values
 from ..core.topology import topology_report
 from ..mesh import Mesh
 
@@ -63,7 +64,7 @@ def info(mesh: Mesh, libraries=None, textures=None) -> dict:
         "groups": list(mesh.group_names),
         "materials": list(mesh.material_names),
         "mtllibs": list(mesh.mtllibs),
-        "smoothing_groups": sorted(int(s) for s in np.unique(mesh.face_smoothing)),
+        "smoothing_groups": unique_values(mesh.face_smoothing).tolist(),
         "position_w": mesh.position_w is not None,
         "vertex_colors": mesh.colors is not None,
         "topology": _with_volume(mesh, topology_report(mesh)),
