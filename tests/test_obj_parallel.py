@@ -290,3 +290,46 @@ def test_parallel_format_stops_at_a_failed_write():
         writer.format_obj(mesh, write=write, threads=3)
     text = writer.format_obj(mesh)
     assert len(chunks) == 2 and text.startswith(b"".join(chunks))
+
+
+def test_read_file_in_pieces_is_the_file(tmp_path, monkeypatch):
+    import os
+
+    data = bytes(range(256)) * 20_000 + b"v 1 2 3\n"    # 5 MB: read in pieces from 2 * MIN_CHUNK
+    path = tmp_path / "big.obj"
+    path.write_bytes(data)
+    for threads in (1, 2, 3, 7):
+        got = reader.read_file(path, threads)
+        assert type(got) is bytes and got == data
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        got, complete = native.read_file_bytes(fd, len(data), 4)
+        assert complete and got == data
+        got, complete = native.read_file_bytes(fd, len(data) + 100, 4)   # the file ends early
+        assert not complete and got[:len(data) - 5_000_000] == data[:len(data) - 5_000_000]
+    finally:
+        os.close(fd)
+    monkeypatch.setattr(reader, "MIN_CHUNK", 1 << 30)    # small: one ordinary read
+    assert reader.read_file(path, 4) == data
+
+
+def test_read_file_bytes_raises_the_read_error(tmp_path):
+    import errno
+    import os
+
+    fd = os.open(tmp_path, os.O_RDONLY)     # a directory: read() fails with EISDIR
+    try:
+        with pytest.raises(IsADirectoryError) as info:
+            native.read_file_bytes(fd, 3 << 20, 2)
+        assert info.value.errno == errno.EISDIR
+    finally:
+        os.close(fd)
+
+
+def test_read_obj_of_a_large_file_equals_parse_of_its_bytes(tmp_path):
+    rows = b"".join(b"v %d 0.5 -%d\n" % (k, k) for k in range(150_000))
+    data = rows + b"f 1 2 3\nf -1 -2 -3\n"
+    path = tmp_path / "large.obj"
+    path.write_bytes(data)
+    assert len(data) > 2 * reader.MIN_CHUNK
+    assert not reader.read_obj(path).differences(parse_obj(data, threads=1))

@@ -227,8 +227,9 @@ def read_input_bytes(path: str) -> bytes:
         return sys.stdin.buffer.read()
     check_input_path(path)
     try:
-        with open(path, "rb") as fh:
-            return fh.read()
+        from ..obj.reader import read_file
+
+        return read_file(path)   # a large file in pieces, by the reader's threads
     except OSError as exc:
         raise _input_os_error(path, exc) from None
 

@@ -254,3 +254,60 @@ def chunk_bounds(const uint8_t[::1] data not None, Py_ssize_t chunks):
     cdef _Chunks ch = _Chunks.__new__(_Chunks)
     ch.setup(data, chunks)
     return [ch.bounds[j] for j in range(ch.k + 1)]
+
+
+# ------------------------------------------------------------------------------ file reading
+cdef extern from "<unistd.h>" nogil:
+    ssize_t pread(int fd, void* buf, size_t count, long offset)
+
+cdef extern from "<errno.h>" nogil:
+    int errno
+    int EINTR
+
+
+cdef class _Reads:
+    """The pieces of one read_file_bytes: piece j is [bounds[j], bounds[j + 1]) of the file."""
+    cdef int fd
+    cdef char* buf
+    cdef Py_ssize_t bounds[65]
+    cdef int status[64]          # 0 read whole, -1 the file ended early, else an errno
+
+    def read(self, Py_ssize_t j):
+        cdef Py_ssize_t a = self.bounds[j], b = self.bounds[j + 1]
+        cdef ssize_t got
+        cdef int status = 0
+        with nogil:
+            while a < b:
+                got = pread(self.fd, self.buf + a, <size_t>(b - a), a)
+                if got > 0:
+                    a += got
+                elif got == 0:
+                    status = -1
+                    break
+                elif errno != EINTR:
+                    status = errno
+                    break
+        self.status[j] = status
+
+
+def read_file_bytes(int fd, Py_ssize_t size, int threads=1):
+    """(bytes, complete): the first `size` bytes of the file open as fd, read from offset 0 in up
+    to `threads` pieces at once (pread, the GIL released) into one bytes object; complete False
+    when the file ended before `size` (the bytes are then not all read). OSError on a read error."""
+    cdef _Reads r = _Reads.__new__(_Reads)
+    cdef Py_ssize_t j, n = max(1, min(threads, 64, size // (1 << 20) or 1))
+    cdef PyObject* out = PyBytes_FromStringAndSize(NULL, size)
+    if out == NULL:
+        raise MemoryError()
+    data = <object>out       # the new reference is data's now
+    Py_DECREF(out)
+    r.fd = fd
+    r.buf = PyBytes_AS_STRING(out)
+    for j in range(n + 1):
+        r.bounds[j] = size * j // n
+    _run(r.read, n, n)
+    for j in range(n):
+        if r.status[j] > 0:
+            import os
+            raise OSError(r.status[j], os.strerror(r.status[j]))
+    return data, all(r.status[j] == 0 for j in range(n))
