@@ -30,9 +30,10 @@ from ..mesh import Mesh
 from ..output import open_output
 from .reader import thread_count
 
-# rows (v, vt, vn, f, l, p) per block of parallel formatting: ~2 MB of text, one block per thread
-# in flight
-BLOCK_ROWS = 65536
+# rows (v, vt, vn, f, l, p) per block of parallel formatting (element blocks also at most 3x as
+# many corners): ~2 MB of text; at most 2 blocks per thread are formatted and not yet written, so
+# the writer holds ~4 MB per thread (the blocks are small enough that the last ones even out)
+BLOCK_ROWS = 32768
 
 _KEYWORD = {"object": b"o", "group": b"g", "material": b"usemtl"}
 
@@ -70,8 +71,8 @@ def _format(mesh: Mesh, precision, write, threads: int):
     change_lines: list[tuple[np.ndarray, list[bytes], np.ndarray]] = []
     for what in ("object", "group", "material"):
         names = getattr(mesh, f"{what}_names")
-        seq = np.concatenate([getattr(mesh, f"face_{what}"), getattr(mesh, f"line_{what}"),
-                              getattr(mesh, f"point_{what}")])
+        parts = [getattr(mesh, f"{kind}_{what}") for kind in ("face", "line", "point")]
+        seq = parts[0] if not len(parts[1]) and not len(parts[2]) else np.concatenate(parts)
         texts = [_KEYWORD[what] + b" " + t + b"\n" for t in _name_table(names, what)]
         initial = -1
         if not _in_order_of_first_use(seq, len(names)):
@@ -179,10 +180,9 @@ def _changes(seq: np.ndarray, initial: int) -> np.ndarray:
     """int64 indices i where seq[i] differs from the state before it (initial at the start)."""
     if len(seq) == 0:
         return np.zeros(0, dtype=np.int64)
-    before = np.empty_like(seq)
-    before[0] = initial
-    before[1:] = seq[:-1]
-    return np.flatnonzero(seq != before).astype(np.int64)
+    at = np.flatnonzero(seq[1:] != seq[:-1]).astype(np.int64)
+    at += 1
+    return np.concatenate([[0], at]) if seq[0] != initial else at
 
 
 def _change_table(change_lines, smoothing_texts):
