@@ -9,6 +9,21 @@ The critical path (per thread CPU time of the chunks, see _critical_path) is the
 the same run takes with a free core per thread: on a loaded machine it is the figure that shows
 how the work divides.
 
+How the reader and writer are built to scale to 8-16 cores (docs/obj.md, Threads, says more):
+- reading: the file is read in one piece per thread (pread); the bytes are split into 8 chunks per
+  thread (at least 1 MiB each) at line breaks; pass 1 counts each chunk, prefix sums place every
+  chunk in arrays allocated once, pass 2 parses each chunk into its slice, threads taking the
+  next free chunk. No join, no per-thread buffers (memory per thread: its stack). Serial: the
+  split, the prefix sums, the o/g/usemtl names: measured ~5 ms of ~300 ms one-thread CPU (~1%,
+  the `read: serial` line), so Amdahl allows ~7x on 8 threads and ~13x on 16; page faults of the
+  output arrays (~15% of a read) and memory bandwidth are what is shared.
+- writing: blocks of 32768 rows (element blocks at most 3 x 32768 corners) in a pipeline: each
+  thread formats the next block into its own buffer and writes the blocks that are ready in file
+  order, at most 2 blocks per thread in flight (~4 MB per thread). Serial: the Python planning of
+  the o/g/usemtl/s lines (~10 ms) and Mesh.validate (~20 ms, overlapping the first blocks on the
+  caller's thread, counted as serial in the projection): ~10% (the `format: serial` line), so ~5x
+  on 8 threads and ~6.5x on 16; a chunked validate is what would lift that.
+
 Targets: read and format >= 1.6x the one-thread figure on 2 threads; `convert` <= 0.4x pyvista
 read + save; `normals --crease 30` <= 0.4x pyvista read + compute_normals(feature_angle=30) +
 save; `triangulate` of 1M quads <= 0.6x pyvista; `uv-check` <= 2x `convert`; peak memory of
@@ -94,10 +109,11 @@ def _threads_all() -> list[int]:
 
 
 def _critical_path(fn):
-    """(process CPU seconds, critical path seconds) of one fn() run: the critical path is the
-    busiest thread of each concurrent run of chunks (its chunks' CPU time), summed, plus the CPU
-    spent outside the chunks: the wall time with a free core per thread (what a busy machine
-    does not show)."""
+    """(process CPU seconds, critical path seconds, serial CPU seconds) of one fn() run: the
+    critical path is the busiest thread of each concurrent run (its CPU time: the reader's
+    chunks; the writer's pipeline, whose caller thread's time includes the mesh.validate() it
+    runs while the others format), summed, plus the CPU spent outside those runs (serial): the
+    wall time with a free core per thread (what a busy machine does not show)."""
     from meshtool.core.native import load
 
     native = load("meshtool.obj._native")
@@ -113,7 +129,12 @@ def _critical_path(fn):
     finally:
         native.profile = None
     inside = sum(sum(v.values()) for v in runs.values())
-    return cpu, sum(max(v.values()) for v in runs.values()) + max(0.0, cpu - inside)
+    serial = max(0.0, cpu - inside)
+    return cpu, sum(max(v.values()) for v in runs.values()) + serial, serial
+
+
+def _amdahl(serial: float, total: float, threads: int) -> float:
+    return total / (serial + (total - serial) / threads)
 
 
 def _scaling(report):
@@ -124,6 +145,9 @@ def _scaling(report):
     mesh = meshtool.parse_obj(data)
     mb = len(data) / 1e6
     base = {}
+    # the writer's validate() overlaps the first blocks but is one thread's: on many threads it
+    # bounds the format like serial work, so the projection counts it as serial
+    validate = _median(mesh.validate)[1]
     for what in ("read", "format"):
         for threads in _threads_all():
             if what == "read":
@@ -133,17 +157,23 @@ def _scaling(report):
                 def fn(th=threads):
                     return format_obj(mesh, write=len, threads=th)
             wall, cpu, span = _median(fn)
-            paths = [_critical_path(fn)[1] for _ in range(RUNS)]
-            crit = statistics.median(paths)
+            paths = [_critical_path(fn) for _ in range(RUNS)]
+            crit = statistics.median(p[1] for p in paths)
             report.row(f"{what} torus, {threads} thread(s) (median of {RUNS})", wall,
                        f"{mb / wall:6.0f} MB/s wall [{span[0]:.3f}-{span[1]:.3f} s], "
                        f"{mb / cpu:6.0f} MB/s CPU, {mb / crit:6.0f} MB/s critical path")
-            base.setdefault(what, (wall, crit))
+            base.setdefault(what, (wall, crit, cpu))
             if threads > 1:
                 report.ratio(f"{what} speed-up on {threads} threads (wall)", base[what][0], wall,
                              ">= 1.6 on 2")
                 report.ratio(f"{what} speed-up on {threads} threads (critical path)", base[what][1],
                              crit, ">= 1.6 on 2")
+            if threads == 2:
+                serial = statistics.median(p[2] for p in paths) + (validate if what == "format" else 0)
+                total = base[what][2]
+                report.line(f"{what}: serial {serial * 1e3:.0f} ms of {total * 1e3:.0f} ms one-thread CPU "
+                            f"({100 * serial / total:.1f}%): at most {_amdahl(serial, total, 8):.1f}x on 8 "
+                            f"threads, {_amdahl(serial, total, 16):.1f}x on 16")
 
 
 def _pyvista(script: str, *paths) -> list[str]:
