@@ -333,3 +333,23 @@ def test_read_obj_of_a_large_file_equals_parse_of_its_bytes(tmp_path):
     path.write_bytes(data)
     assert len(data) > 2 * reader.MIN_CHUNK
     assert not reader.read_obj(path).differences(parse_obj(data, threads=1))
+
+
+def test_an_interrupt_in_a_write_ends_every_thread_before_it_is_raised():
+    import threading
+
+    from meshtool.obj import writer
+
+    mesh = reader.parse_obj(b"v 0 0 0\nv 1 0 0\nv 0 1 0\n" + b"f 1 2 3\n" * 400_000)
+    before = threading.active_count()
+    calls = []
+
+    def write(chunk):
+        calls.append(threading.get_ident())
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        writer.format_obj(mesh, write=write, threads=4)
+    # the threads (which read the mesh and the formatter's state) have all ended: none left
+    assert threading.active_count() == before and len(calls) == 3

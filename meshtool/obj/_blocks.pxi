@@ -198,6 +198,10 @@ cdef class _Pipeline:
                 self.written += 1
                 self.cond.notify_all()
 
+    def stop_all(self):
+        """Stop every thread after the block in hand (an interrupt while joining them)."""
+        self.fail(None)
+
     cdef void fail(self, exc) noexcept:
         with self.cond:
             if self.error is None:
@@ -242,12 +246,7 @@ cdef Py_ssize_t _format_parallel(Src* s, write, int threads, Py_ssize_t rows, va
     p.work(False)
     if started is not None:
         _record(p.run_id, "format", 0, _thread_clock() - started)
-    try:
-        for worker in workers:
-            worker.join()
-    except BaseException:       # interrupted while waiting: the others stop after their block
-        p.fail(None)
-        raise
+    _join_all(workers, p.stop_all)  # they use s (on format_mesh's stack) until they end
     if p.error is not None:
         raise p.error
     if p.written != p.n:

@@ -213,38 +213,64 @@ def _timed(method, run, Py_ssize_t j):
     profile.append((run, method.__name__, j, time.thread_time() - c, threading.get_ident()))
 
 
-def _work(method, counter, Py_ssize_t n):
-    """method(j) for the next j of counter (shared by the workers of one run) until j >= n."""
+def _work(method, counter, Py_ssize_t n, list stopped):
+    """method(j) for the next j of counter (shared by the workers of one run) until j >= n or
+    stopped[0]."""
     cdef Py_ssize_t j
-    while True:
+    while not stopped[0]:
         j = next(counter)
         if j >= n:
             return
         method(j)
 
 
+cdef int _join_all(list threads, stop) except -1:
+    """Join every thread, also when interrupted: they use the caller's memory (arrays, structs on
+    its stack) until they end, so on an interrupt stop() is called (they end after the piece in
+    hand), the rest is still joined, and then the first interrupt is raised."""
+    pending = None
+    for thread in threads:
+        while True:
+            try:
+                thread.join()
+                break
+            except BaseException as exc:
+                stop()
+                if pending is None:
+                    pending = exc
+    if pending is not None:
+        raise pending
+    return 0
+
+
 cdef int _run(object method, Py_ssize_t n, Py_ssize_t workers=0) except -1:
     """method(j) for every j < n, by `workers` threads (0: n) of which this is one, each taking
-    the next j as it becomes free (each method(j) releases the GIL); joined."""
+    the next j as it becomes free (each method(j) releases the GIL); joined (see _join_all)."""
     cdef Py_ssize_t w
-    threads = []
+    cdef list threads = [], stopped = [False]
     if profile is not None:
         _runs[0] += 1
         method = functools.partial(_timed, method, _runs[0])
     if workers <= 0 or workers > n:
         workers = n
     counter = itertools.count()
+    stop = functools.partial(stopped.__setitem__, 0, True)
     try:
         if workers > 1:
             import threading
             for w in range(1, workers):
-                thread = threading.Thread(target=_work, args=(method, counter, n), daemon=True)
+                thread = threading.Thread(target=_work, args=(method, counter, n, stopped), daemon=True)
                 thread.start()
                 threads.append(thread)
-        _work(method, counter, n)
-    finally:
-        for thread in threads:
-            thread.join()
+        _work(method, counter, n, stopped)
+    except BaseException:
+        stop()
+        try:
+            _join_all(threads, stop)
+        except BaseException:
+            pass        # a second interrupt while the first is handled: the first is raised
+        raise
+    _join_all(threads, stop)
     return 0
 
 
