@@ -14,7 +14,7 @@ How the reader and writer are built to scale to 8-16 cores (docs/obj.md, Threads
   thread (at least 1 MiB each) at line breaks; pass 1 counts each chunk, prefix sums place every
   chunk in arrays allocated once, pass 2 parses each chunk into its slice, threads taking the
   next free chunk. No join, no per-thread buffers (memory per thread: its stack). Serial: the
-  split, the prefix sums, the o/g/usemtl names: measured ~5 ms of ~300 ms one-thread CPU (~1%,
+  split, the prefix sums, the o/g/usemtl names: measured ~5 ms of ~285 ms one-thread CPU (1-2%,
   the `read: serial` line), so Amdahl allows ~7x on 8 threads and ~13x on 16; page faults of the
   output arrays (~15% of a read) and memory bandwidth are what is shared.
 - writing: blocks of 32768 rows (element blocks at most 3 x 32768 corners) in a pipeline: each
