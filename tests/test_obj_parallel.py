@@ -215,7 +215,7 @@ def _writer_meshes():
 
 
 @pytest.mark.parametrize("name", ["names", "soup"])
-@pytest.mark.parametrize("threads, block_rows", [(2, 1), (3, 2), (4, 7), (2, 1000)])
+@pytest.mark.parametrize("threads, block_rows", [(2, 1), (3, 2), (4, 7), (2, 1000), (16, 1), (9, 3)])
 def test_parallel_format_is_byte_identical(monkeypatch, name, threads, block_rows):
     from meshtool.obj import writer
 
@@ -244,3 +244,112 @@ def test_parallel_format_keeps_chunks_under_a_mebibyte():
     writer.format_obj(mesh, write=chunks.append, threads=2)
     assert b"".join(chunks) == text and max(map(len, chunks)) <= 1 << 20
     assert all(c.endswith(b"\n") for c in chunks) and len(chunks) > 2
+
+
+def test_parallel_format_element_blocks_end_at_three_rows_of_corners(monkeypatch):
+    from meshtool.mesh import Mesh
+    from meshtool.obj import writer
+
+    # 10 hexagons, 2 triangles: blocks of at most 4 rows or 12 corners; one chunk per block
+    faces = [np.arange(k, k + 6) % 20 for k in range(10)] + [[0, 1, 2], [3, 4, 5]]
+    mesh = Mesh.from_polygons(np.arange(60.0).reshape(20, 3), faces)
+    text = writer.format_obj(mesh)
+    monkeypatch.setattr(writer, "BLOCK_ROWS", 4)
+    chunks = []
+    assert writer.format_obj(mesh, write=chunks.append, threads=3) == len(text)
+    assert b"".join(chunks) == text
+    rows = [c.count(b"\n") for c in chunks]
+    # 20 positions in blocks of 4, then 2 hexagons (12 corners) per block, then the two triangles
+    assert rows == [4] * 5 + [2] * 5 + [2]
+
+
+def test_parallel_format_of_an_invalid_mesh_writes_nothing():
+    from meshtool.obj import writer
+
+    mesh = reader.parse_obj(b"v 0 0 0\nv 1 0 0\nv 0 1 0\n" + b"f 1 2 3\n" * 300_000)
+    mesh.corner_position[-1] = 3    # past the 3 positions, in the last block
+    chunks = []
+    with pytest.raises(ValueError, match=r"corner_position\[899999\] = 3 out of range \(mesh has 3 "
+                                         r"positions\)"):
+        writer.format_obj(mesh, write=chunks.append, threads=2)
+    assert chunks == []
+
+
+def test_parallel_format_stops_at_a_failed_write():
+    from meshtool.obj import writer
+
+    mesh = reader.parse_obj(b"v 0 0 0\nv 1 0 0\nv 0 1 0\n" + b"f 1 2 3\n" * 600_000)
+    chunks = []
+
+    def write(chunk):
+        if len(chunks) == 2:
+            raise BrokenPipeError(32, "Broken pipe")
+        chunks.append(chunk)
+
+    with pytest.raises(BrokenPipeError):
+        writer.format_obj(mesh, write=write, threads=3)
+    text = writer.format_obj(mesh)
+    assert len(chunks) == 2 and text.startswith(b"".join(chunks))
+
+
+def test_read_file_in_pieces_is_the_file(tmp_path, monkeypatch):
+    import os
+
+    data = bytes(range(256)) * 20_000 + b"v 1 2 3\n"    # 5 MB: read in pieces from 2 * MIN_CHUNK
+    path = tmp_path / "big.obj"
+    path.write_bytes(data)
+    for threads in (1, 2, 3, 7):
+        got = reader.read_file(path, threads)
+        assert type(got) is bytes and got == data
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        got, complete = native.read_file_bytes(fd, len(data), 4)
+        assert complete and got == data
+        got, complete = native.read_file_bytes(fd, len(data) + 100, 4)   # the file ends early
+        assert not complete and got[:len(data) - 5_000_000] == data[:len(data) - 5_000_000]
+    finally:
+        os.close(fd)
+    monkeypatch.setattr(reader, "MIN_CHUNK", 1 << 30)    # small: one ordinary read
+    assert reader.read_file(path, 4) == data
+
+
+def test_read_file_bytes_raises_the_read_error(tmp_path):
+    import errno
+    import os
+
+    fd = os.open(tmp_path, os.O_RDONLY)     # a directory: read() fails with EISDIR
+    try:
+        with pytest.raises(IsADirectoryError) as info:
+            native.read_file_bytes(fd, 3 << 20, 2)
+        assert info.value.errno == errno.EISDIR
+    finally:
+        os.close(fd)
+
+
+def test_read_obj_of_a_large_file_equals_parse_of_its_bytes(tmp_path):
+    rows = b"".join(b"v %d 0.5 -%d\n" % (k, k) for k in range(150_000))
+    data = rows + b"f 1 2 3\nf -1 -2 -3\n"
+    path = tmp_path / "large.obj"
+    path.write_bytes(data)
+    assert len(data) > 2 * reader.MIN_CHUNK
+    assert not reader.read_obj(path).differences(parse_obj(data, threads=1))
+
+
+def test_an_interrupt_in_a_write_ends_every_thread_before_it_is_raised():
+    import threading
+
+    from meshtool.obj import writer
+
+    mesh = reader.parse_obj(b"v 0 0 0\nv 1 0 0\nv 0 1 0\n" + b"f 1 2 3\n" * 400_000)
+    before = threading.active_count()
+    calls = []
+
+    def write(chunk):
+        calls.append(threading.get_ident())
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        writer.format_obj(mesh, write=write, threads=4)
+    # the threads (which read the mesh and the formatter's state) have all ended: none left
+    assert threading.active_count() == before and len(calls) == 3

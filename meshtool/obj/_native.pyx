@@ -28,8 +28,8 @@ still reads back, so the digits are the shortest.
 One compiled module, in include files (so every helper still inlines into its caller): this file
 holds the shared declarations and the Python API (parse, format_double, format_mesh);
 _tokenizer.pxi the byte level and pass 1, _numbers.pxi decimal parsing, _fill.pxi pass 2,
-_shortest.pxi float and integer digits, _format.pxi the writer (and its parallel blocks),
-_parallel.pxi the reader's chunks.
+_shortest.pxi float and integer digits, _format.pxi the writer, _parallel.pxi the reader's
+chunks and the threads, _blocks.pxi the writer's parallel pipeline.
 
 Both passes run per chunk in parallel: the bytes are cut at line breaks that no continuation
 crosses, each chunk counted and filled by its own thread (the GIL released), prefix sums of the
@@ -38,7 +38,7 @@ chunks' counts placing each in the arrays, so the result and the error are those
 
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
 from libc.stdlib cimport calloc, free, malloc, realloc, strtod
-from libc.string cimport memchr, memcpy
+from libc.string cimport memchr, memcpy, memset
 from libc.math cimport floor, fabs
 
 import functools
@@ -132,10 +132,16 @@ include "_fill.pxi"
 include "_shortest.pxi"
 include "_format.pxi"
 include "_parallel.pxi"
+include "_blocks.pxi"
 
+
+# the per-element state arrays parse() returns: (kind)_(field), faces with all four
+STATE_FIELDS = ("object", "group", "material", "smoothing")
+STATE_NAMES = ("face_object", "face_group", "face_material", "face_smoothing", "line_object",
+               "line_group", "line_material", "point_object", "point_group", "point_material")
 
 # chunks per thread when parsing in parallel (threads take the next free chunk)
-CHUNKS_PER_THREAD = 4
+CHUNKS_PER_THREAD = 8
 
 
 def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
@@ -206,6 +212,15 @@ def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
         o.line_p = _i64(source_lines["p"])
     o.cap = cnt
     ch.o = o
+    # the per-element states (o/g/usemtl: -1, s: 0 until a statement changes them), initialised
+    # by each chunk's pass 2 for its own elements (in parallel, where their pages are first
+    # touched); the reader writes the changes over them
+    states = {}
+    for key, count in (("face", cnt.f), ("line", cnt.l), ("point", cnt.p)):
+        for what in STATE_FIELDS[:4 if key == "face" else 3]:
+            states[f"{key}_{what}"] = np.empty(count, np.int32)
+    for j, name in enumerate(STATE_NAMES):
+        ch.states[j] = <int32_t*>cnp.PyArray_DATA(states[name])
     # pass 2 up to the first shape error: the statements before it, in the chunks up to its own
     shape = ch.first_error(False)
     n_fill = ch.k
@@ -222,7 +237,7 @@ def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
                   normals=normals, face_start=face_start, corner_position=corner_position,
                   corner_texcoord=corner_texcoord, corner_normal=corner_normal,
                   line_start=line_start, line_position=line_position, line_texcoord=line_texcoord,
-                  point_start=point_start, point_position=point_position)
+                  point_start=point_start, point_position=point_position, **states)
     if source_lines is not None:
         arrays["source_lines"] = source_lines
     return arrays, events.view(EVENT_DTYPE)[:, 0], None
@@ -259,7 +274,7 @@ def format_mesh(bytes header not None,
                 const int64_t[::1] point_start not None, const int64_t[::1] point_position not None,
                 const int64_t[::1] change_at not None, bytes changes not None,
                 const int64_t[::1] change_offsets not None, int precision=-1, write=None,
-                int threads=1, Py_ssize_t block_rows=65536):
+                int threads=1, Py_ssize_t block_rows=65536, validate=None):
     """The OBJ text, formatted without the GIL in bounded pieces.
 
     header: mtllib (and name-table) lines; vertex_mode (V,) uint8 0 'v x y z', 1 '+ w', 2 '+ r g b'
@@ -270,8 +285,11 @@ def format_mesh(bytes header not None,
     from a worst case. write a callable: it is given the text in order, as bytes chunks of at most
     1 MiB (a row longer than that in one chunk), and the number of bytes written is returned; the
     text is then never held whole. threads > 1 (streamed only, at least 2 * block_rows rows):
-    blocks of block_rows rows are formatted by that many threads at once and written in order
-    (see _format_parallel): the same bytes, in chunks of one block each."""
+    blocks of block_rows rows (element blocks also at most 3 * block_rows corners) are formatted
+    by that many threads and written in order as they are done (see _blocks.pxi): the same bytes,
+    in the same chunks of at most 1 MiB, each within a block. validate: a callable run before
+    anything is written (on the parallel path while the other threads format the first blocks);
+    what it raises is raised and nothing is written."""
     cdef Py_ssize_t nv = positions.shape[0], nt = texcoords.shape[0], nn = normals.shape[0]
     cdef int tw = texcoords.shape[1]
     cdef Py_ssize_t nf = face_start.shape[0] - 1, nl = line_start.shape[0] - 1
@@ -363,8 +381,10 @@ def format_mesh(bytes header not None,
     s.corner_guess[1] = 1 + _digit_count(nv) + (1 + _digit_count(nt) if nt else 0)
     s.corner_guess[2] = 1 + _digit_count(nv)
     c = Cursor(0, 0, 0, 0, 0.0, 0.0)
+    if write is not None and threads > 1 and nv + nt + nn + s.elem_end >= 2 * block_rows:
+        return _format_parallel(&s, write, threads, max(block_rows, 1), validate)
+    if validate is not None:
+        validate()
     if write is None:
         return _format_whole(&s, &c)
-    if threads > 1 and nv + nt + nn + s.elem_end >= 2 * block_rows:
-        return _format_parallel(&s, write, threads, max(block_rows, 1))
     return _format_streamed(&s, &c, write)

@@ -38,6 +38,18 @@ cdef inline Py_ssize_t _split_after(const uint8_t* d, Py_ssize_t n, Py_ssize_t t
     return n
 
 
+cdef void _initial_states(int32_t** states, Counts* start, Counts* end) noexcept nogil:
+    """The chunk's elements [start, end) in every state array: -1 (no name), smoothing 0."""
+    cdef int j
+    for j in range(10):
+        if j < 4:
+            memset(states[j] + start.f, 0 if j == 3 else 0xFF, <size_t>(end.f - start.f) * 4)
+        elif j < 7:
+            memset(states[j] + start.l, 0xFF, <size_t>(end.l - start.l) * 4)
+        else:
+            memset(states[j] + start.p, 0xFF, <size_t>(end.p - start.p) * 4)
+
+
 cdef class _Chunks:
     """The per-chunk state of one parse (C arrays, freed with the object)."""
     cdef Py_ssize_t k
@@ -51,6 +63,7 @@ cdef class _Chunks:
     cdef ParseError* err2
     cdef int* failed
     cdef Out o
+    cdef int32_t* states[10]     # STATE_NAMES' data, set before fill() runs
     cdef object keep             # the data (its buffer stays valid while the chunks run)
 
     def __dealloc__(self):
@@ -127,6 +140,8 @@ cdef class _Chunks:
         cdef int failed
         with nogil:
             failed = _fill(&b, &o, self.bounds[j], self.lines[j], &start, &end, self.stops[j], &e)
+            if not failed:
+                _initial_states(self.states, &start, &end)
         self.failed[j] = failed
         self.err2[j] = e
 
@@ -180,6 +195,16 @@ profile = None
 _runs = [0]
 
 
+def _thread_clock():
+    import time
+    return time.thread_time()
+
+
+def _record(run, name, Py_ssize_t j, double seconds):
+    import threading
+    profile.append((run, name, j, seconds, threading.get_ident()))
+
+
 def _timed(method, run, Py_ssize_t j):
     import threading
     import time
@@ -188,38 +213,64 @@ def _timed(method, run, Py_ssize_t j):
     profile.append((run, method.__name__, j, time.thread_time() - c, threading.get_ident()))
 
 
-def _work(method, counter, Py_ssize_t n):
-    """method(j) for the next j of counter (shared by the workers of one run) until j >= n."""
+def _work(method, counter, Py_ssize_t n, list stopped):
+    """method(j) for the next j of counter (shared by the workers of one run) until j >= n or
+    stopped[0]."""
     cdef Py_ssize_t j
-    while True:
+    while not stopped[0]:
         j = next(counter)
         if j >= n:
             return
         method(j)
 
 
+cdef int _join_all(list threads, stop) except -1:
+    """Join every thread, also when interrupted: they use the caller's memory (arrays, structs on
+    its stack) until they end, so on an interrupt stop() is called (they end after the piece in
+    hand), the rest is still joined, and then the first interrupt is raised."""
+    pending = None
+    for thread in threads:
+        while True:
+            try:
+                thread.join()
+                break
+            except BaseException as exc:
+                stop()
+                if pending is None:
+                    pending = exc
+    if pending is not None:
+        raise pending
+    return 0
+
+
 cdef int _run(object method, Py_ssize_t n, Py_ssize_t workers=0) except -1:
     """method(j) for every j < n, by `workers` threads (0: n) of which this is one, each taking
-    the next j as it becomes free (each method(j) releases the GIL); joined."""
+    the next j as it becomes free (each method(j) releases the GIL); joined (see _join_all)."""
     cdef Py_ssize_t w
-    threads = []
+    cdef list threads = [], stopped = [False]
     if profile is not None:
         _runs[0] += 1
         method = functools.partial(_timed, method, _runs[0])
     if workers <= 0 or workers > n:
         workers = n
     counter = itertools.count()
+    stop = functools.partial(stopped.__setitem__, 0, True)
     try:
         if workers > 1:
             import threading
             for w in range(1, workers):
-                thread = threading.Thread(target=_work, args=(method, counter, n), daemon=True)
+                thread = threading.Thread(target=_work, args=(method, counter, n, stopped), daemon=True)
                 thread.start()
                 threads.append(thread)
-        _work(method, counter, n)
-    finally:
-        for thread in threads:
-            thread.join()
+        _work(method, counter, n, stopped)
+    except BaseException:
+        stop()
+        try:
+            _join_all(threads, stop)
+        except BaseException:
+            pass        # a second interrupt while the first is handled: the first is raised
+        raise
+    _join_all(threads, stop)
     return 0
 
 
@@ -229,3 +280,60 @@ def chunk_bounds(const uint8_t[::1] data not None, Py_ssize_t chunks):
     cdef _Chunks ch = _Chunks.__new__(_Chunks)
     ch.setup(data, chunks)
     return [ch.bounds[j] for j in range(ch.k + 1)]
+
+
+# ------------------------------------------------------------------------------ file reading
+cdef extern from "<unistd.h>" nogil:
+    ssize_t pread(int fd, void* buf, size_t count, long offset)
+
+cdef extern from "<errno.h>" nogil:
+    int errno
+    int EINTR
+
+
+cdef class _Reads:
+    """The pieces of one read_file_bytes: piece j is [bounds[j], bounds[j + 1]) of the file."""
+    cdef int fd
+    cdef char* buf
+    cdef Py_ssize_t bounds[65]
+    cdef int status[64]          # 0 read whole, -1 the file ended early, else an errno
+
+    def read(self, Py_ssize_t j):
+        cdef Py_ssize_t a = self.bounds[j], b = self.bounds[j + 1]
+        cdef ssize_t got
+        cdef int status = 0
+        with nogil:
+            while a < b:
+                got = pread(self.fd, self.buf + a, <size_t>(b - a), a)
+                if got > 0:
+                    a += got
+                elif got == 0:
+                    status = -1
+                    break
+                elif errno != EINTR:
+                    status = errno
+                    break
+        self.status[j] = status
+
+
+def read_file_bytes(int fd, Py_ssize_t size, int threads=1):
+    """(bytes, complete): the first `size` bytes of the file open as fd, read from offset 0 in up
+    to `threads` pieces at once (pread, the GIL released) into one bytes object; complete False
+    when the file ended before `size` (the bytes are then not all read). OSError on a read error."""
+    cdef _Reads r = _Reads.__new__(_Reads)
+    cdef Py_ssize_t j, n = max(1, min(threads, 64, size // (1 << 20) or 1))
+    cdef PyObject* out = PyBytes_FromStringAndSize(NULL, size)
+    if out == NULL:
+        raise MemoryError()
+    data = <object>out       # the new reference is data's now
+    Py_DECREF(out)
+    r.fd = fd
+    r.buf = PyBytes_AS_STRING(out)
+    for j in range(n + 1):
+        r.bounds[j] = size * j // n
+    _run(r.read, n, n)
+    for j in range(n):
+        if r.status[j] > 0:
+            import os
+            raise OSError(r.status[j], os.strerror(r.status[j]))
+    return data, all(r.status[j] == 0 for j in range(n))

@@ -11,6 +11,8 @@ and turns name statements into per-element arrays.
                         stays on one thread. The result and the errors do not depend on either.
     thread_count() -> int   MESHTOOL_THREADS if set to a whole number >= 1, else the CPUs this
                             process may run on (os.sched_getaffinity)
+    read_file(path, threads=None) -> bytes  a file's bytes, a large regular file read in pieces by
+                                            threads at once
     read_obj(source, lines=False) -> Mesh   source: a path, a binary file object, or bytes
 
 Errors raise InputError(message, source, line) worded exactly as reference.py words them; unknown
@@ -22,6 +24,7 @@ from __future__ import annotations
 
 import os
 import re
+import stat
 from collections import Counter
 
 import numpy as np
@@ -82,11 +85,27 @@ def parse_obj(data, source: str | None = None, lines: bool = False, threads: int
     return mesh
 
 
+def read_file(path, threads: int | None = None) -> bytes:
+    """The whole file at `path` as bytes. A regular file of at least 2 * MIN_CHUNK bytes is read
+    in up to `threads` (None: thread_count()) pieces at once, each thread copying its piece from
+    the page cache into one bytes object (the copy and the first touch of the pages are most of a
+    read's cost, and are otherwise serial before parsing starts); a file that changed size while
+    being read is read again, whole, the ordinary way. OSError as open() and read() raise it."""
+    with open(path, "rb") as fh:
+        info = os.fstat(fh.fileno())
+        threads = thread_count() if threads is None else int(threads)
+        if threads > 1 and stat.S_ISREG(info.st_mode) and info.st_size >= 2 * MIN_CHUNK:
+            data, complete = _native().read_file_bytes(fh.fileno(), info.st_size, threads)
+            if complete and not os.pread(fh.fileno(), 1, info.st_size):
+                return data
+            fh.seek(0)
+        return fh.read()
+
+
 def read_obj(source, lines: bool = False) -> Mesh:
-    """A Mesh from a path, a binary file object (read whole), or bytes."""
+    """A Mesh from a path (read by read_file), a binary file object (read whole), or bytes."""
     if isinstance(source, (str, os.PathLike)):
-        with open(source, "rb") as fh:
-            return parse_obj(fh.read(), os.fspath(source), lines)
+        return parse_obj(read_file(source), os.fspath(source), lines)
     if isinstance(source, (bytes, bytearray, memoryview)):
         return parse_obj(source, lines=lines)
     return parse_obj(source.read(), getattr(source, "name", None), lines)
@@ -133,12 +152,12 @@ def _name(raw: bytes) -> str | None:
 def _assemble(kinds_of: dict, view, a: dict, events: np.ndarray, source) -> Mesh:
     """The Mesh from parse()'s arrays and its event table (a structured array: kind, line, face,
     polyline, point, start, end, value); kinds_of: the native statement kinds by keyword."""
-    n_faces = len(a["face_start"]) - 1
-    n_lines = len(a["line_start"]) - 1
-    n_points = len(a["point_start"]) - 1
     kinds = events["kind"]
     tables: dict[str, list[str]] = {}
-    per_element: dict[str, np.ndarray] = {}
+    # parse() returns the state arrays initialised (-1: no name, smoothing 0): the name and 's'
+    # statements are written over them from where they apply
+    per_element = {f"{kind}_{what}": a[f"{kind}_{what}"] for kind in ("face", "line", "point")
+                   for what in ("object", "group", "material")}
     # slicing bytes is cheaper than slicing a memoryview; only when the view is all of them (the
     # event offsets are relative to the view, and a slice's .obj is the whole underlying object)
     whole = isinstance(view.obj, bytes) and len(view.obj) == view.nbytes
@@ -156,9 +175,9 @@ def _assemble(kinds_of: dict, view, a: dict, events: np.ndarray, source) -> Mesh
             by_raw[raw] = -1 if name == "" else index.setdefault(name, len(index))
         ids = np.fromiter(map(by_raw.__getitem__, raws), dtype=np.int32, count=len(raws))
         tables[keyword] = list(index)
-        _spread(per_element, what, rows, ids, n_faces, n_lines, n_points)
+        _spread(per_element, what, rows, ids)
     rows = events[kinds == kinds_of["s"]]
-    smoothing = _states(rows["face"], rows["value"].astype(np.int32), n_faces, 0)
+    smoothing = _states(a["face_smoothing"], rows["face"], rows["value"].astype(np.int32))
 
     mtllibs = []
     for line, start, end in events[kinds == kinds_of["mtllib"]][["line", "start", "end"]].tolist():
@@ -199,22 +218,18 @@ def _assemble(kinds_of: dict, view, a: dict, events: np.ndarray, source) -> Mesh
     )
 
 
-def _spread(out: dict, what: str, rows: np.ndarray, ids: np.ndarray, n_faces, n_lines, n_points):
-    for field, kind, n in (("face", "face", n_faces), ("polyline", "line", n_lines),
-                           ("point", "point", n_points)):
-        out[f"{kind}_{what}"] = _states(rows[field], ids, n, -1)
+def _spread(out: dict, what: str, rows: np.ndarray, ids: np.ndarray):
+    for field, kind in (("face", "face"), ("polyline", "line"), ("point", "point")):
+        _states(out[f"{kind}_{what}"], rows[field], ids)
 
 
-def _states(at: np.ndarray, values: np.ndarray, n: int, initial: int) -> np.ndarray:
-    """int32 (n,) the state of each element: values[k] from element at[k] on (at nondecreasing),
-    `initial` before the first change."""
+def _states(out: np.ndarray, at: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """out (n,) int32, the initial state everywhere, with values[k] from element at[k] on (at
+    nondecreasing); returns out."""
     if len(at) == 0:
-        return np.full(n, initial, dtype=np.int32)
-    bounds = np.empty(len(at) + 2, dtype=np.int64)
-    bounds[0] = 0
-    bounds[1:-1] = at
-    bounds[-1] = n
-    states = np.empty(len(values) + 1, dtype=np.int32)
-    states[0] = initial
-    states[1:] = values
-    return np.repeat(states, np.diff(bounds))
+        return out
+    bounds = np.empty(len(at) + 1, dtype=np.int64)
+    bounds[:-1] = at
+    bounds[-1] = len(out)
+    out[at[0]:] = np.repeat(values, np.diff(bounds))
+    return out

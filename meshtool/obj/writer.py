@@ -24,14 +24,16 @@ import os
 
 import numpy as np
 
+from ..core.rows import unique_values
 from ..errors import warn
 from ..mesh import Mesh
 from ..output import open_output
 from .reader import thread_count
 
-# rows (v, vt, vn, f, l, p) per block of parallel formatting: ~2 MB of text, one block per thread
-# in flight
-BLOCK_ROWS = 65536
+# rows (v, vt, vn, f, l, p) per block of parallel formatting (element blocks also at most 3x as
+# many corners): ~2 MB of text; at most 2 blocks per thread are formatted and not yet written, so
+# the writer holds ~4 MB per thread (the blocks are small enough that the last ones even out)
+BLOCK_ROWS = 32768
 
 _KEYWORD = {"object": b"o", "group": b"g", "material": b"usemtl"}
 
@@ -45,21 +47,32 @@ def format_obj(mesh: Mesh, precision: int | None = None, write=None,
     held whole; returns the number of bytes written. Streamed, a mesh of at least 2 * BLOCK_ROWS
     rows is formatted by `threads` threads (None: reader.thread_count()) in blocks of BLOCK_ROWS
     rows, written in order: the same bytes for every thread count."""
+    if precision is not None and not 0 <= int(precision) <= 17:
+        raise ValueError(f"precision must be between 0 and 17, is {precision}")
+    try:
+        return _format(mesh, precision, write, thread_count() if threads is None else int(threads))
+    except Exception:
+        # an invalid mesh raises its own error (what validate says), not the symptom the planning
+        # or the formatter met first; a valid one re-raises what happened (a write that failed)
+        mesh.validate()
+        raise
+
+
+def _format(mesh: Mesh, precision, write, threads: int):
+    """format_obj's work; mesh.validate() runs inside format_mesh before anything is written
+    (streamed in parallel: while the other threads format the first blocks)."""
     from ..core.native import load
 
     _native = load("meshtool.obj._native")
 
-    if precision is not None and not 0 <= int(precision) <= 17:
-        raise ValueError(f"precision must be between 0 and 17, is {precision}")
-    mesh.validate()
     header = [b"mtllib " + text + b"\n" for text in _name_table(mesh.mtllibs, "mtllib")]
     vertex_mode, w, colors = _vertex_mode(mesh)
 
     change_lines: list[tuple[np.ndarray, list[bytes], np.ndarray]] = []
     for what in ("object", "group", "material"):
         names = getattr(mesh, f"{what}_names")
-        seq = np.concatenate([getattr(mesh, f"face_{what}"), getattr(mesh, f"line_{what}"),
-                              getattr(mesh, f"point_{what}")])
+        parts = [getattr(mesh, f"{kind}_{what}") for kind in ("face", "line", "point")]
+        seq = parts[0] if not len(parts[1]) and not len(parts[2]) else np.concatenate(parts)
         texts = [_KEYWORD[what] + b" " + t + b"\n" for t in _name_table(names, what)]
         initial = -1
         if not _in_order_of_first_use(seq, len(names)):
@@ -71,7 +84,7 @@ def format_obj(mesh: Mesh, precision: int | None = None, write=None,
     smoothing = mesh.face_smoothing
     at = _changes(smoothing, 0)
     values = smoothing[at]
-    unique = np.unique(values)
+    unique = unique_values(values)
     texts = {int(v): (b"s off\n" if v == 0 else b"s %d\n" % v) for v in unique.tolist()}
     change_lines.append((at, None, values))
 
@@ -84,7 +97,7 @@ def format_obj(mesh: Mesh, precision: int | None = None, write=None,
         c(mesh.line_start), c(mesh.line_position), c(mesh.line_texcoord),
         c(mesh.point_start), c(mesh.point_position),
         change_at, chunks, offsets, -1 if precision is None else int(precision), write,
-        thread_count() if threads is None else int(threads), BLOCK_ROWS)
+        threads, BLOCK_ROWS, mesh.validate)
 
 
 def write_obj(mesh: Mesh, target, precision: int | None = None) -> None:
@@ -167,15 +180,14 @@ def _changes(seq: np.ndarray, initial: int) -> np.ndarray:
     """int64 indices i where seq[i] differs from the state before it (initial at the start)."""
     if len(seq) == 0:
         return np.zeros(0, dtype=np.int64)
-    before = np.empty_like(seq)
-    before[0] = initial
-    before[1:] = seq[:-1]
-    return np.flatnonzero(seq != before).astype(np.int64)
+    at = np.flatnonzero(seq[1:] != seq[:-1]).astype(np.int64)
+    at += 1
+    return np.concatenate([[0], at]) if seq[0] != initial else at
 
 
 def _change_table(change_lines, smoothing_texts):
     """Merge the o/g/usemtl/s changes into (element numbers, one bytes blob, offsets)."""
-    at_all = np.unique(np.concatenate([c[0] for c in change_lines]))
+    at_all = unique_values(np.concatenate([c[0] for c in change_lines]))
     if len(at_all) == 0:
         return np.zeros(0, np.int64), b"", np.zeros(1, np.int64)
     pieces: list[list[bytes]] = [[] for _ in range(len(at_all))]
