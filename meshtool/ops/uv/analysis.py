@@ -8,7 +8,7 @@ import numpy as np
 
 from ...mesh import Mesh
 from .checks_faces import degeneracy, flipped_faces, out_of_range_faces
-from .checks_layout import overlaps
+from .checks_layout import candidates, overlaps
 from .checks_stretch import stretch_faces, stretched_faces
 from .context import UVContext
 from .options import resolve_options
@@ -72,7 +72,7 @@ def uv_check(mesh: Mesh, **options) -> dict:
 def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
     """Run every UV check; the report plus the per-face arrays behind it (see UVAnalysis)."""
     opts = resolve_options(options)
-    ctx = UVContext(mesh, opts)
+    ctx = UVContext(mesh, opts, meanwhile=(candidates, out_of_range_faces))
     warn_only = set(opts["warn"]) - set(opts["fail"])
     checks = {}
     for name, check in REGISTRY.items():

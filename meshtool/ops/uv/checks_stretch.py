@@ -16,6 +16,7 @@ def stretch_faces(ctx: UVContext):
                     ctx.triangle_mesh)
 
 
+@once
 def stretched_faces(ctx: UVContext) -> np.ndarray:
     """bool (F,) faces whose stretch exceeds max_stretch."""
     return np.nan_to_num(stretch_faces(ctx)[0], nan=0.0) > float(ctx.opts["max_stretch"])

@@ -4,11 +4,18 @@
                             the UV topology (borders, seams, islands) and per-island areas
     once(fn)                a computation on a context that several checks need (degenerate
                             classes, overlap pairs, ...): run for the first check asking, then kept
+
+On a large mesh the UV topology (welding, half-edge grouping, islands) runs on a second thread
+while the calling thread triangulates and measures the UV faces (and computes the `meanwhile`
+functions, such as the overlap candidates); MESHTOOL_THREADS=1 keeps everything on one thread.
+The results do not depend on it.
 """
 
 from __future__ import annotations
 
 import functools
+import os
+import threading
 
 import numpy as np
 
@@ -16,7 +23,10 @@ from ...core.geometry import face_areas
 from ...errors import InputError
 from ...mesh import Mesh
 from .geometry import face_signed_uv_areas, triangle_measures, triangulate_uv
-from .topology import uv_edge_topology
+from .topology import UVTopology, uv_edge_topology
+
+# below this many corners the topology runs on the calling thread (a thread costs ~0.1 ms)
+_THREAD_MIN_CORNERS = 1 << 18
 
 _LARGEST = 1e100  # beyond this a coordinate is garbage, and grid arithmetic would overflow
 
@@ -47,14 +57,23 @@ class UVContext:
     island_uv, island_3d, island_signed, island_ratio, island_scale (I,); island_sign (I,) +1 / -1
     """
 
-    def __init__(self, mesh: Mesh, opts: dict):
+    def __init__(self, mesh: Mesh, opts: dict, meanwhile: tuple = ()):
+        """meanwhile: once-functions of the context that need no islands (overlap candidates...),
+        run while the UV topology is computed on a second thread (on large meshes)."""
         check_finite(mesh)
         self.mesh, self.opts, self.memo = mesh, opts, {}
         self.listed = int(opts["max_listed"])
         self.nf = mesh.n_faces
         self._corners()
+        topology = _in_background(self._topology, mesh.n_corners >= _THREAD_MIN_CORNERS and _threads() > 1)
         self._triangles()
-        self._islands()
+        for fn in meanwhile:
+            fn(self)
+        self._islands(topology())
+
+    def _topology(self):
+        return uv_edge_topology(self.mesh, self.uv_all, self.corner_next, self.corner_uv_face,
+                                self.corner_face)
 
     def _corners(self) -> None:
         mesh, nf = self.mesh, self.nf
@@ -69,7 +88,7 @@ class UVContext:
         self.face_uv = face_uv = self.n_has == deg
         self.uv_all = uv_all = np.ascontiguousarray(mesh.texcoords[:, :2])
         if has.all():
-            self.corner_uv = uv_all[ct]
+            self.corner_uv = np.take(uv_all, ct, axis=0)  # (take is several times faster than uv_all[ct])
         else:
             self.corner_uv = np.zeros((mesh.n_corners, 2))
             self.corner_uv[has] = uv_all[ct[has]]
@@ -87,8 +106,11 @@ class UVContext:
             tri_corner, tri_face, not_simple = triangulate_uv(mesh, corner_uv, face_uv, area_uv)
         whole = self.triangle_mesh and len(tri_face) == nf  # every face a UV triangle: views, no copies
         tri_uv = corner_uv.reshape(-1, 3, 2) if whole else corner_uv[tri_corner]
-        tri_signed, tri_dbl, s1, s2 = triangle_measures(mesh, tri_uv, None if whole else tri_corner)
-        if self.triangle_mesh:
+        tri_signed, tri_dbl, s1, s2 = triangle_measures(mesh, corner_uv, tri_uv,
+                                                      None if whole else tri_corner)
+        if whole:
+            area_uv, area_3d = tri_signed.copy(), 0.5 * tri_dbl
+        elif self.triangle_mesh:
             area_uv = np.zeros(nf)
             area_uv[tri_face] = tri_signed
             area_3d = np.zeros(nf)
@@ -100,16 +122,20 @@ class UVContext:
         self.tri_signed, self.tri_dbl, self.tri_s1, self.tri_s2 = tri_signed, tri_dbl, s1, s2
         self.area_uv, self.area_3d = area_uv, area_3d
 
-    def _islands(self) -> None:
-        self.topo = topo = uv_edge_topology(self.mesh, self.uv_all, self.corner_next, self.corner_uv_face,
-                                            self.corner_face)
+    def _islands(self, topo: UVTopology) -> None:
+        self.topo = topo
         n, face_uv = topo.n_islands, self.face_uv
         self.n_islands, self.face_island = n, topo.face_island
         self.w_abs = np.abs(self.area_uv)
-        self.lab = lab = self.face_island[face_uv]
-        self.island_uv = np.bincount(lab, weights=self.w_abs[face_uv], minlength=n)
-        self.island_3d = np.bincount(lab, weights=self.area_3d[face_uv], minlength=n)
-        self.island_signed = np.bincount(lab, weights=self.area_uv[face_uv], minlength=n)
+        if face_uv.all():  # the same sums without the masked copies
+            self.lab = lab = self.face_island
+            w_abs, area_3d, area_uv = self.w_abs, self.area_3d, self.area_uv
+        else:
+            self.lab = lab = self.face_island[face_uv]
+            w_abs, area_3d, area_uv = self.w_abs[face_uv], self.area_3d[face_uv], self.area_uv[face_uv]
+        self.island_uv = np.bincount(lab, weights=w_abs, minlength=n)
+        self.island_3d = np.bincount(lab, weights=area_3d, minlength=n)
+        self.island_signed = np.bincount(lab, weights=area_uv, minlength=n)
         self.island_sign = np.where(self.island_signed >= 0, 1, -1).astype(np.int64)
         with np.errstate(divide="ignore", invalid="ignore"):
             self.island_ratio = np.where(self.island_3d > 0, self.island_uv / self.island_3d, 0.0)
@@ -118,6 +144,44 @@ class UVContext:
     def first(self, mask: np.ndarray) -> list[int]:
         """The first max_listed indices where mask is true."""
         return np.flatnonzero(mask)[:self.listed].tolist()
+
+
+def _threads() -> int:
+    """MESHTOOL_THREADS when it is a whole number >= 1, else the CPUs this process may run on (as
+    the OBJ reader counts them)."""
+    value = os.environ.get("MESHTOOL_THREADS", "").strip()
+    if value.isdigit() and int(value) >= 1:
+        return int(value)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def _in_background(fn, enabled: bool):
+    """A callable that returns fn()'s result (or raises its exception): with `enabled`, fn starts
+    now on a second thread (its kernels release the GIL) and the call waits for it; without, the
+    call runs it."""
+    if not enabled:
+        return fn
+    box: dict = {}
+
+    def work():
+        try:
+            box["result"] = fn()
+        except BaseException as exc:  # re-raised in the caller's thread
+            box["error"] = exc
+
+    thread = threading.Thread(target=work, name="meshtool-uv-topology", daemon=True)
+    thread.start()
+
+    def join():
+        thread.join()
+        if "error" in box:
+            raise box["error"]
+        return box["result"]
+
+    return join
 
 
 def check_finite(mesh: Mesh) -> None:

@@ -1,7 +1,8 @@
 """UV geometry of uv-check: the triangulation of the UV faces and per-triangle measures.
 
     triangulate_uv(mesh, corner_uv, face_uv, area_uv) -> (tri_corner (K, 3), tri_face (K,), not_simple)
-    triangle_measures(mesh, tri_uv, tri_corner) -> (signed UV area, 2 x 3D area, s1, s2), each (K,)
+    triangle_measures(mesh, corner_uv, tri_uv, tri_corner) -> (signed UV area, 2 x 3D area, s1, s2),
+        each (K,)
     face_signed_uv_areas(mesh, corner_uv, corner_next) -> float64 (F,) shoelace areas
 """
 
@@ -48,6 +49,9 @@ def triangulate_uv(mesh: Mesh, corner_uv, face_uv, area_uv):
     deg = mesh.face_degrees()
     start = mesh.face_start[:-1]
     if mesh.is_triangle_mesh():
+        if face_uv.all():  # every face: triangle k is corners 3k..3k+2
+            faces = np.arange(nf, dtype=np.int64)
+            return np.arange(3 * nf, dtype=np.int64).reshape(nf, 3), faces, faces[:0]
         faces = np.flatnonzero(face_uv)
         return (start[faces, None] + np.arange(3)).astype(np.int64), faces.astype(np.int64), faces[:0]
     # convex in UV: every turn has the sign of the polygon's area (or is zero)
@@ -87,13 +91,32 @@ def triangulate_uv(mesh: Mesh, corner_uv, face_uv, area_uv):
 _CHUNK = 1 << 16  # triangles per chunk: temporaries stay in cache-sized, reused buffers
 
 
-def triangle_measures(mesh: Mesh, tri_uv: np.ndarray, tri_corner: np.ndarray | None):
+def triangle_measures(mesh: Mesh, corner_uv: np.ndarray, tri_uv: np.ndarray,
+                      tri_corner: np.ndarray | None, native: bool = True):
     """Per triangle (K,): signed UV area, twice the 3D area, singular values s1 >= s2 of the
     Jacobian of the map from the triangle's own 3D plane to UV (nan where the 3D triangle has no
-    area). tri_corner None means triangle k is corners 3k..3k+2.
+    area). corner_uv (C, 2) each corner's UV; tri_uv (K, 3, 2) corner_uv of the triangles'
+    corners; tri_corner None means triangle k is corners 3k..3k+2.
 
-    Computed in chunks, so that a million triangles do not allocate dozens of full-size temporaries.
+    One native pass (meshtool.ops._uv_measures), or numpy when it is not compiled (or
+    native=False): the same operations in the same order, so the same values to the bit.
     """
+    kernel = uv_overlap._measures_kernel() if native else None
+    if kernel is None:
+        return triangle_measures_numpy(mesh, tri_uv, tri_corner)
+    k = len(tri_uv)
+    out = np.empty(k), np.empty(k), np.empty(k), np.empty(k)
+    whole = tri_corner is None
+    corners = np.zeros((0, 3), np.int64) if whole else np.ascontiguousarray(tri_corner, dtype=np.int64)
+    kernel.triangle_measures(np.ascontiguousarray(mesh.positions, dtype=np.float64),
+                             np.ascontiguousarray(mesh.corner_position, dtype=np.int64),
+                             np.ascontiguousarray(corner_uv, dtype=np.float64), corners, whole, *out, 0, k)
+    return out
+
+
+def triangle_measures_numpy(mesh: Mesh, tri_uv: np.ndarray, tri_corner: np.ndarray | None):
+    """triangle_measures in numpy, in chunks, so that a million triangles do not allocate dozens of
+    full-size temporaries."""
     k = len(tri_uv)
     signed, dbl, s1, s2 = np.empty(k), np.empty(k), np.empty(k), np.empty(k)
     cp = mesh.corner_position

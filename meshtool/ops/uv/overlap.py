@@ -44,6 +44,13 @@ def column_max(x: np.ndarray) -> np.ndarray:
     return np.array([x[:, j].max() for j in range(x.shape[1])]) if len(x) else np.zeros(x.shape[1])
 
 
+def _measures_kernel():
+    """meshtool.ops._uv_measures, or None when it is not compiled (numpy gives the same values)."""
+    from ...core.native import load
+
+    return load("meshtool.ops._uv_measures", required=False)
+
+
 def boxes(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(lo (K, d), hi (K, d)) bounding boxes of polygons (K, m, d), as elementwise minima."""
     lo, hi = tri[:, 0].copy(), tri[:, 0].copy()
@@ -70,14 +77,20 @@ def grid_layout(lo: np.ndarray, hi: np.ndarray, cell: float):
     origin = (column_min(lo) if k else np.zeros(2)).astype(np.float64)
     if k:  # cell coordinates must stay far inside int64, whatever the spread of the boxes
         cell = max(cell, float((column_max(hi) - origin).max()) / 2.0 ** 40)
+    kernel = _measures_kernel() if k else None
     while True:
-        c0 = np.floor((lo - origin) / cell).astype(np.int64)
-        c1 = np.floor((hi - origin) / cell).astype(np.int64)
-        span = c1 - c0 + 1
-        big = span[:, 0] * span[:, 1] > _MAX_CELLS_PER_BOX
+        if kernel is not None:  # one pass, no (K, 2) temporaries
+            c0, c1, big = kernel.grid_cells(np.ascontiguousarray(lo, dtype=np.float64),
+                                            np.ascontiguousarray(hi, dtype=np.float64), origin, cell,
+                                            _MAX_CELLS_PER_BOX)
+        else:
+            c0 = np.floor((lo - origin) / cell).astype(np.int64)
+            c1 = np.floor((hi - origin) / cell).astype(np.int64)
+            span = c1 - c0 + 1
+            big = np.flatnonzero(span[:, 0] * span[:, 1] > _MAX_CELLS_PER_BOX)
         # each big box costs a pass over all boxes: keep them few, else coarsen the grid
-        if big.sum() <= max(16, k // 2000):
-            return cell, origin, c0, c1, np.flatnonzero(big)
+        if len(big) <= max(16, k // 2000):
+            return cell, origin, c0, c1, big
         cell *= 2.0
 
 
@@ -219,8 +232,12 @@ def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, native
     tri = np.ascontiguousarray(tri, dtype=np.float64)
     area = np.ascontiguousarray(area, dtype=np.float64)
     group = np.ascontiguousarray(group, dtype=np.int64)
-    lo, hi = boxes(tri)
-    cell, origin, c0, c1, big = grid_layout(lo, hi, grid_cell_size(lo, hi))
+    measures = _measures_kernel()
+    if measures is not None:
+        lo, hi, ext = measures.triangle_boxes(tri)
+    else:
+        (lo, hi), ext = boxes(tri), None
+    cell, origin, c0, c1, big = grid_layout(lo, hi, grid_cell_size(lo, hi, ext))
     nx, ny = int(c1[:, 0].max()) + 1, int(c1[:, 1].max()) + 1
     if nx * ny <= 4 * len(tri) + 4096:  # a dense grid, counting-sorted in the kernel
         skip = (area == 0).view(np.uint8)
@@ -234,15 +251,18 @@ def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, native
     return np.concatenate([i1, i2]), np.concatenate([j1, j2])
 
 
-def grid_cell_size(lo: np.ndarray, hi: np.ndarray) -> float:
-    """A cell size about the typical box extent (for similar boxes it minimizes the pairs per cell)."""
-    ext = np.maximum(np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1]), 0)
+def grid_cell_size(lo: np.ndarray, hi: np.ndarray, ext: np.ndarray | None = None) -> float:
+    """A cell size about the typical box extent (for similar boxes it minimizes the pairs per cell).
+
+    ext  optional (K,) max(width, height, 0) of each box, if already known
+    """
+    if ext is None:
+        ext = np.maximum(np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1]), 0)
     if not len(ext):
         return 1.0
-    typical = float(np.percentile(ext, 50))
-    full = float(np.max(column_max(hi) - column_min(lo)))
-    cell = typical
+    cell = float(np.percentile(ext, 50))  # the typical extent
     if not cell > 0:
+        full = float(np.max(column_max(hi) - column_min(lo)))
         cell = full / max(np.sqrt(len(lo)), 1.0)
     if not cell > 0:
         cell = 1.0

@@ -1,0 +1,158 @@
+# cython: boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Native per-triangle passes of uv-check: what numpy does in a dozen full-size temporaries, here in
+one pass per triangle, released from the GIL (the caller may split the triangles over threads).
+
+    triangle_measures(positions, corner_position, corner_uv, tri_corner, whole, signed, dbl, s1, s2, lo, hi)
+        positions       (V, 3) float64
+        corner_position (C,) int64 index into positions
+        corner_uv       (C, 2) float64 each corner's UV
+        tri_corner      (K, 3) int64 corner indices of the UV triangles (ignored when whole)
+        whole           triangle k is corners 3k, 3k + 1, 3k + 2 (K = C / 3)
+        signed, dbl, s1, s2  (K,) float64 outputs, filled for triangles lo <= k < hi: the signed UV
+                        area, twice the 3D area, the singular values s1 >= s2 of the Jacobian of
+                        the map from the triangle's plane to UV (nan / inf where the 3D triangle
+                        has no area), the same IEEE operations in the same order as
+                        meshtool.ops.uv.geometry.triangle_measures_numpy (so the same bits)
+    triangle_boxes(tri) -> (lo (K, 2), hi (K, 2), extent (K,))
+        bounding boxes of UV triangles (K, 3, 2) and max(width, height) of each
+    grid_cells(lo, hi, origin, cell, max_cells) -> (c0 (K, 2), c1 (K, 2), big (B,))
+        the first and last grid cell of each box (floor((x - origin) / cell)) and the boxes that
+        span more than max_cells cells
+
+Bounds safety: every index is checked against the array sizes before the loops (ValueError).
+"""
+
+import numpy as np
+
+cimport numpy as cnp
+from libc.math cimport fabs, floor, hypot, sqrt
+from libc.stdint cimport int64_t
+
+cnp.import_array()
+
+
+cdef void _measure(const double[:, ::1] positions, const int64_t[::1] cp, const double[:, ::1] uv,
+                   int64_t c0, int64_t c1, int64_t c2, double *signed, double *dbl, double *s1,
+                   double *s2) noexcept nogil:
+    cdef int64_t p0 = cp[c0], p1 = cp[c1], p2 = cp[c2]
+    cdef double e1x = positions[p1, 0] - positions[p0, 0]
+    cdef double e1y = positions[p1, 1] - positions[p0, 1]
+    cdef double e1z = positions[p1, 2] - positions[p0, 2]
+    cdef double e2x = positions[p2, 0] - positions[p0, 0]
+    cdef double e2y = positions[p2, 1] - positions[p0, 1]
+    cdef double e2z = positions[p2, 2] - positions[p0, 2]
+    cdef double d1x = uv[c1, 0] - uv[c0, 0]
+    cdef double d1y = uv[c1, 1] - uv[c0, 1]
+    cdef double d2x = uv[c2, 0] - uv[c0, 0]
+    cdef double d2y = uv[c2, 1] - uv[c0, 1]
+    cdef double cx = e1y * e2z - e1z * e2y
+    cdef double cy = e1z * e2x - e1x * e2z
+    cdef double cz = e1x * e2y - e1y * e2x
+    cdef double two_area = sqrt(cx * cx + cy * cy + cz * cz)
+    # the dot products add as numpy's einsum("ij,ij->i") does for rows of 3: (x + z) + y
+    cdef double l1 = sqrt((e1x * e1x + e1z * e1z) + e1y * e1y)
+    cdef double x2 = ((e1x * e2x + e1z * e2z) + e1y * e2y) / l1
+    cdef double y2 = two_area / l1
+    cdef double inv00 = 1.0 / l1
+    cdef double inv01 = -x2 / (l1 * y2)
+    cdef double inv11 = 1.0 / y2
+    cdef double a = d1x * inv00
+    cdef double b = d1x * inv01 + d2x * inv11
+    cdef double c = d1y * inv00
+    cdef double d = d1y * inv01 + d2y * inv11
+    cdef double q = hypot(0.5 * (a + d), 0.5 * (c - b))
+    cdef double r = hypot(0.5 * (a - d), 0.5 * (c + b))
+    signed[0] = 0.5 * (d1x * d2y - d1y * d2x)
+    dbl[0] = two_area
+    s1[0] = q + r
+    s2[0] = fabs(q - r)
+
+
+def triangle_measures(const double[:, ::1] positions, const int64_t[::1] corner_position,
+                      const double[:, ::1] corner_uv, const int64_t[:, ::1] tri_corner,
+                      bint whole, double[::1] signed, double[::1] dbl, double[::1] s1,
+                      double[::1] s2, Py_ssize_t lo, Py_ssize_t hi):
+    """Fill signed, dbl, s1, s2 for triangles lo..hi-1 (module docstring); runs without the GIL."""
+    cdef Py_ssize_t n_corners = corner_position.shape[0], n_pos = positions.shape[0]
+    cdef Py_ssize_t k = n_corners // 3 if whole else tri_corner.shape[0]
+    cdef Py_ssize_t t, j
+    cdef int64_t c0, c1, c2
+    if positions.shape[1] != 3 or corner_uv.shape[1] != 2 or tri_corner.shape[1] != 3:
+        raise ValueError("positions must be (V, 3), corner_uv (C, 2), tri_corner (K, 3)")
+    if corner_uv.shape[0] != n_corners:
+        raise ValueError("corner_uv must have one row per corner")
+    if signed.shape[0] != k or dbl.shape[0] != k or s1.shape[0] != k or s2.shape[0] != k:
+        raise ValueError("outputs must have one entry per triangle")
+    if lo < 0 or hi > k or lo > hi:
+        raise ValueError("triangle range out of bounds")
+    for t in range(lo, hi):
+        for j in range(3):
+            c0 = 3 * t + j if whole else tri_corner[t, j]
+            if c0 < 0 or c0 >= n_corners:
+                raise ValueError("tri_corner index out of range")
+            if corner_position[c0] < 0 or corner_position[c0] >= n_pos:
+                raise ValueError("corner_position index out of range")
+    with nogil:
+        for t in range(lo, hi):
+            if whole:
+                c0, c1, c2 = 3 * t, 3 * t + 1, 3 * t + 2
+            else:
+                c0, c1, c2 = tri_corner[t, 0], tri_corner[t, 1], tri_corner[t, 2]
+            _measure(positions, corner_position, corner_uv, c0, c1, c2, &signed[t], &dbl[t], &s1[t], &s2[t])
+
+
+def triangle_boxes(const double[:, :, ::1] tri):
+    """(lo (K, 2), hi (K, 2), extent (K,)) of triangles (K, 3, 2) (module docstring)."""
+    cdef Py_ssize_t k = tri.shape[0], t
+    cdef int j, d
+    cdef double v, w
+    if tri.shape[1] != 3 or tri.shape[2] != 2:
+        raise ValueError("tri must have shape (K, 3, 2)")
+    lo_arr = np.empty((k, 2))
+    hi_arr = np.empty((k, 2))
+    ext_arr = np.empty(k)
+    cdef double[:, ::1] lo = lo_arr
+    cdef double[:, ::1] hi = hi_arr
+    cdef double[::1] ext = ext_arr
+    with nogil:
+        for t in range(k):
+            for d in range(2):
+                lo[t, d] = tri[t, 0, d]
+                hi[t, d] = tri[t, 0, d]
+                for j in range(1, 3):
+                    v = tri[t, j, d]
+                    if v < lo[t, d]:
+                        lo[t, d] = v
+                    if v > hi[t, d]:
+                        hi[t, d] = v
+            v = hi[t, 0] - lo[t, 0]
+            w = hi[t, 1] - lo[t, 1]
+            v = v if v >= w else w
+            ext[t] = v if v > 0.0 else 0.0
+    return lo_arr, hi_arr, ext_arr
+
+
+def grid_cells(const double[:, ::1] lo, const double[:, ::1] hi, const double[::1] origin, double cell,
+               int64_t max_cells):
+    """(c0 (K, 2), c1 (K, 2), big (B,)) cell ranges of boxes lo, hi (K, 2) (module docstring)."""
+    cdef Py_ssize_t k = lo.shape[0], t, n_big = 0
+    cdef int d
+    if lo.shape[1] != 2 or hi.shape[1] != 2 or hi.shape[0] != k or origin.shape[0] != 2:
+        raise ValueError("lo, hi must be (K, 2), origin (2,)")
+    if not cell > 0:
+        raise ValueError("cell must be positive")
+    c0_arr = np.empty((k, 2), dtype=np.int64)
+    c1_arr = np.empty((k, 2), dtype=np.int64)
+    big_arr = np.empty(k, dtype=np.int64)
+    cdef int64_t[:, ::1] c0 = c0_arr
+    cdef int64_t[:, ::1] c1 = c1_arr
+    cdef int64_t[::1] big = big_arr
+    with nogil:
+        for t in range(k):
+            for d in range(2):
+                c0[t, d] = <int64_t> floor((lo[t, d] - origin[d]) / cell)
+                c1[t, d] = <int64_t> floor((hi[t, d] - origin[d]) / cell)
+            if (c1[t, 0] - c0[t, 0] + 1) * (c1[t, 1] - c0[t, 1] + 1) > max_cells:
+                big[n_big] = t
+                n_big += 1
+    return c0_arr, c1_arr, big_arr[:n_big].copy()
