@@ -336,7 +336,8 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
     n_faces      F
     -> he_corner (H,) int64   corners owning a half-edge (UV face, two different welded positions)
        he_interior (H,) bool  another half-edge has the same 3D edge and the same UV pair
-       he_seam (H,) int64     seam number of the half-edge's 3D edge, -1 when it is no seam
+       seam_he (Hs,) int64    the half-edges (index into he_*) whose 3D edge is a seam, in order
+       seam_of (Hs,) int64    the seam number of each
        seam_first (S,) int64  index into he_* of the first half-edge of each seam edge
        n_islands, face_island (F,) int64  faces joined through shared wedges, numbered by
                               their lowest face; -1 for faces with no UV corner
@@ -391,14 +392,13 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
         size = 1
         mask = 0
     table_arr = np.full(size, -1, dtype=np.int64)        # slot -> edge (only for huge degrees)
-    edge_lo_arr = np.empty(max(n, 1), dtype=np.int64)     # edge -> smaller welded position
+    # edge -> smaller welded position: only hashed edges compare it (a chain is one position's)
+    edge_lo_arr = np.empty(max(n, 1) if need_table else 1, dtype=np.int64)
     edge_hi_arr = np.empty(max(n, 1), dtype=np.int64)
     edge_group_arr = np.empty(max(n, 1), dtype=np.int64)  # edge -> its first UV group
-    edge_groups_arr = np.empty(max(n, 1), dtype=np.int64)  # edge -> number of UV groups
     group_ulo_arr = np.empty(max(n, 1), dtype=np.int64)
     group_uhi_arr = np.empty(max(n, 1), dtype=np.int64)
     group_next_arr = np.empty(max(n, 1), dtype=np.int64)
-    group_first_arr = np.empty(max(n, 1), dtype=np.int64)   # group -> its first half-edge
     group_count_arr = np.empty(max(n, 1), dtype=np.int64)
     he_corner_arr = np.empty(n, dtype=np.int64)
     he_edge_arr = np.empty(n, dtype=np.int64)
@@ -411,11 +411,9 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
     cdef int64_t[::1] edge_lo = edge_lo_arr
     cdef int64_t[::1] edge_hi = edge_hi_arr
     cdef int64_t[::1] edge_group = edge_group_arr
-    cdef int64_t[::1] edge_groups = edge_groups_arr
     cdef int64_t[::1] group_ulo = group_ulo_arr
     cdef int64_t[::1] group_uhi = group_uhi_arr
     cdef int64_t[::1] group_next = group_next_arr
-    cdef int64_t[::1] group_first = group_first_arr
     cdef int64_t[::1] group_count = group_count_arr
     cdef int64_t[::1] he_corner = he_corner_arr
     cdef int64_t[::1] he_edge = he_edge_arr
@@ -442,7 +440,7 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
     wedge_table_arr = np.full(wsize if need_wedge_table else 1, -1, dtype=np.int64)
     cdef uint64_t wmask = <uint64_t>(wedge_table_arr.shape[0] - 1)
     wedge_head_arr = np.full(n_pos, -1, dtype=np.int64)
-    wedge_pos_arr = np.empty(max(n, 1), dtype=np.int64)
+    wedge_pos_arr = np.empty(max(n, 1) if need_wedge_table else 1, dtype=np.int64)  # hashed wedges only
     wedge_uv_arr = np.empty(max(n, 1), dtype=np.int64)
     wedge_face_arr = np.empty(max(n, 1), dtype=np.int64)
     wedge_next_arr = np.empty(max(n, 1), dtype=np.int64)
@@ -482,10 +480,8 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                 if e < 0:
                     e = n_edges
                     n_edges += 1
-                    edge_lo[e] = lo
                     edge_hi[e] = hi
                     edge_group[e] = -1
-                    edge_groups[e] = 0
                     edge_next[e] = head[lo]
                     head[lo] = e
             else:  # a vertex of huge degree (a fan's centre): its edges go through the hash table
@@ -499,7 +495,6 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                         edge_lo[e] = lo
                         edge_hi[e] = hi
                         edge_group[e] = -1
-                        edge_groups[e] = 0
                         break
                     if edge_lo[e] == lo and edge_hi[e] == hi:
                         break
@@ -521,14 +516,12 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                 n_groups += 1
                 group_ulo[g] = ulo
                 group_uhi[g] = uhi
-                group_first[g] = h
                 group_next[g] = -1
                 group_count[g] = 0
                 if last < 0:
                     edge_group[e] = g
                 else:
                     group_next[last] = g
-                edge_groups[e] += 1
             group_count[g] += 1
             he_group[h] = g
         # islands: faces sharing a wedge (the same welded position with the same welded UV) join.
@@ -547,7 +540,6 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                     w = n_wedges
                     n_wedges += 1
                     wedge_uv[w] = ua
-                    wedge_pos[w] = a
                     wedge_face[w] = corner_face[c]
                     wedge_next[w] = wedge_head[a]
                     wedge_head[a] = w
@@ -584,22 +576,28 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                 n_islands += 1
             face_island[c] = root_label[r1]
     he_interior_arr = np.empty(n_he, dtype=bool)
-    he_seam_arr = np.full(n_he, -1, dtype=np.int64)
+    seam_he_arr = np.empty(n_he, dtype=np.int64)  # np.empty: only the pages used are touched
+    seam_of_arr = np.empty(n_he, dtype=np.int64)
     seam_of_edge_arr = np.full(max(n_edges, 1), -1, dtype=np.int64)  # only the edges that exist
     seam_first_arr = np.empty(n_edges, dtype=np.int64)
     cdef unsigned char[::1] he_interior = he_interior_arr.view(np.uint8)
-    cdef int64_t[::1] he_seam = he_seam_arr
+    cdef int64_t[::1] seam_he = seam_he_arr
+    cdef int64_t[::1] seam_of = seam_of_arr
     cdef int64_t[::1] seam_of_edge = seam_of_edge_arr
     cdef int64_t[::1] seam_first = seam_first_arr
+    cdef Py_ssize_t n_seam_he = 0
     with nogil:
         for h in range(n_he):
             he_interior[h] = group_count[he_group[h]] >= 2
             e = he_edge[h]
-            if edge_groups[e] >= 2:
+            if group_next[edge_group[e]] >= 0:  # two or more UV groups: a seam
                 if seam_of_edge[e] < 0:
                     seam_of_edge[e] = n_seams
                     seam_first[n_seams] = h
                     n_seams += 1
-                he_seam[h] = seam_of_edge[e]
-    return (he_corner_arr[:n_he].copy(), he_interior_arr, he_seam_arr, seam_first_arr[:n_seams].copy(),
+                seam_he[n_seam_he] = h
+                seam_of[n_seam_he] = seam_of_edge[e]
+                n_seam_he += 1
+    return (he_corner_arr if n_he == n else he_corner_arr[:n_he].copy(), he_interior_arr,
+            seam_he_arr[:n_seam_he].copy(), seam_of_arr[:n_seam_he].copy(), seam_first_arr[:n_seams].copy(),
             int(n_islands), face_island_arr)

@@ -74,10 +74,9 @@ def uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face, corner_fac
     corner_uv_id = uv_id[ct] if len(uv_id) else np.zeros(len(ct), np.int64)
     if not corner_uv_face.all():
         corner_uv_id = np.where(corner_uv_face, corner_uv_id, 0)  # -1 would wrap; masked anyway
-    he_corner, he_interior, he_seam, seam_first, n_islands, face_island = kernel.uv_edge_topology(
+    he_corner, he_interior, seam_he, seam_of, seam_first, n_islands, face_island = kernel.uv_edge_topology(
         pos_id[cp], corner_uv_id, corner_next, corner_face, corner_uv_face.view(np.uint8), mesh.n_faces)
-    seam_he = np.flatnonzero(he_seam >= 0)
-    return _finish_topology(mesh, uv_all, corner_next, he_corner, he_interior, seam_he, he_seam[seam_he],
+    return _finish_topology(mesh, uv_all, corner_next, he_corner, he_interior, seam_he, seam_of,
                             seam_first, np.zeros(0, np.int64), np.zeros(0, np.int64), n_islands, face_island)
 
 
