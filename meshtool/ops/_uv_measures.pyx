@@ -25,7 +25,7 @@ Bounds safety: every index is checked against the array sizes before the loops (
 import numpy as np
 
 cimport numpy as cnp
-from libc.math cimport fabs, floor, hypot, sqrt
+from libc.math cimport fabs, floor, hypot, isfinite, signbit, sqrt
 from libc.stdint cimport int64_t
 
 cnp.import_array()
@@ -156,3 +156,115 @@ def grid_cells(const double[:, ::1] lo, const double[:, ::1] hi, const double[::
                 big[n_big] = t
                 n_big += 1
     return c0_arr, c1_arr, big_arr[:n_big].copy()
+
+
+cdef inline double _maximum(double a, double b) noexcept nogil:
+    # np.maximum: nan when either is nan
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a >= b else b
+
+
+def triangle_stretch(const double[::1] s1, const double[::1] s2, const double[::1] dbl,
+                     const int64_t[::1] tri_face, const unsigned char[::1] measurable,
+                     const int64_t[::1] face_island, const double[::1] island_scale,
+                     double[::1] face_stretch, double[::1] face_area, double[::1] face_angle):
+    """Stretch, area and angle distortion of the faces of a triangle mesh (one UV triangle per face),
+    as meshtool.ops.uv.checks_stretch computes them in numpy (the same operations in the same order).
+
+    s1, s2, dbl (K,) the triangles' singular values and twice their 3D area; tri_face (K,) their
+    faces (each at most once); measurable (F,) uint8; face_island (F,); island_scale (I,);
+    face_stretch, face_area, face_angle (F,) outputs, written only for measured faces.
+    """
+    cdef Py_ssize_t k = s1.shape[0], nf = measurable.shape[0], n_isl = island_scale.shape[0], t
+    cdef int64_t f, i
+    cdef double scale, n1, n2, stretch, ratio, angle
+    if s2.shape[0] != k or dbl.shape[0] != k or tri_face.shape[0] != k:
+        raise ValueError("per-triangle arrays must have one entry per triangle")
+    if face_island.shape[0] != nf or face_stretch.shape[0] != nf or face_area.shape[0] != nf or \
+            face_angle.shape[0] != nf:
+        raise ValueError("per-face arrays must have one entry per face")
+    for t in range(k):
+        f = tri_face[t]
+        if f < 0 or f >= nf:
+            raise ValueError("tri_face index out of range")
+        if measurable[f] and (face_island[f] < 0 or face_island[f] >= n_isl):
+            raise ValueError("face_island index out of range")
+    with nogil:
+        for t in range(k):
+            f = tri_face[t]
+            if not measurable[f]:
+                continue
+            scale = island_scale[face_island[f]]
+            n1 = s1[t] / scale
+            n2 = s2[t] / scale
+            stretch = _maximum(n1, 1.0 / n2)
+            ratio = n1 * n2
+            angle = s1[t] / s2[t]
+            if not (isfinite(stretch) and isfinite(angle) and dbl[t] > 0):
+                continue
+            face_stretch[f] = stretch
+            face_area[f] = _maximum(ratio, 1.0 / ratio)
+            face_angle[f] = angle
+
+
+def column_bounds(const double[:, ::1] x):
+    """(min (d,), max (d,), negative_zero (d,) bool) of the columns of x (n, d), n >= 1, in one pass
+    over the rows; negative_zero: the column holds a -0.0 (whose sign in a zero bound numpy's
+    reductions decide)."""
+    cdef Py_ssize_t n = x.shape[0], d = x.shape[1], j
+    if n < 1:
+        raise ValueError("column_bounds needs at least one row")
+    lo_arr = np.empty(d)
+    hi_arr = np.empty(d)
+    neg_arr = np.zeros(d, dtype=np.uint8)
+    cdef double[::1] lo = lo_arr
+    cdef double[::1] hi = hi_arr
+    cdef unsigned char[::1] neg = neg_arr
+    for j in range(d):
+        with nogil:
+            _bounds(&x[0, 0] + j, n, d, &lo[j], &hi[j], &neg[j])
+    return lo_arr, hi_arr, neg_arr.view(bool)
+
+
+cdef void _bounds(const double *x, Py_ssize_t n, Py_ssize_t stride, double *lo_out, double *hi_out,
+                  unsigned char *neg_out) noexcept nogil:
+    # one column (every stride-th value from x): four independent minima and maxima, so that the
+    # comparisons do not wait for each other (a zero bound's sign is decided by the caller)
+    cdef double lo0 = x[0], lo1 = x[0], lo2 = x[0], lo3 = x[0]
+    cdef double hi0 = x[0], hi1 = x[0], hi2 = x[0], hi3 = x[0]
+    cdef double a, b, c, d
+    cdef bint neg = False
+    cdef Py_ssize_t i = 0
+    while i + 4 <= n:
+        a = x[i * stride]
+        b = x[(i + 1) * stride]
+        c = x[(i + 2) * stride]
+        d = x[(i + 3) * stride]
+        lo0 = a if a < lo0 else lo0
+        lo1 = b if b < lo1 else lo1
+        lo2 = c if c < lo2 else lo2
+        lo3 = d if d < lo3 else lo3
+        hi0 = a if a > hi0 else hi0
+        hi1 = b if b > hi1 else hi1
+        hi2 = c if c > hi2 else hi2
+        hi3 = d if d > hi3 else hi3
+        if a == 0.0 or b == 0.0 or c == 0.0 or d == 0.0:
+            neg = neg or signbit(a) or signbit(b) or signbit(c) or signbit(d)
+        i += 4
+    while i < n:
+        a = x[i * stride]
+        lo0 = a if a < lo0 else lo0
+        hi0 = a if a > hi0 else hi0
+        if a == 0.0:
+            neg = neg or signbit(a)
+        i += 1
+    lo0 = lo1 if lo1 < lo0 else lo0
+    lo2 = lo3 if lo3 < lo2 else lo2
+    hi0 = hi1 if hi1 > hi0 else hi0
+    hi2 = hi3 if hi3 > hi2 else hi2
+    lo_out[0] = lo2 if lo2 < lo0 else lo0
+    hi_out[0] = hi2 if hi2 > hi0 else hi0
+    neg_out[0] = neg

@@ -85,7 +85,7 @@ def _out_of_range(mesh, corner_uv, corner_face, face_uv, opts):
     details = {"udim": bool(opts["udim"])}
     if uv_corners.any():
         used = corner_uv if all_uv else corner_uv[uv_corners]
-        details["bounds"] = [uv_overlap.column_min(used).tolist(), uv_overlap.column_max(used).tolist()]
+        details["bounds"] = [b.tolist() for b in uv_overlap.column_bounds(used)]
     else:
         details["bounds"] = None
     if not opts["udim"]:

@@ -6,6 +6,7 @@ import numpy as np
 
 from .checks_faces import degeneracy
 from .context import UVContext, once
+from .overlap import _measures_kernel
 
 
 @once
@@ -40,7 +41,7 @@ def _stats(values: np.ndarray) -> dict:
 
 
 def _stretch(s1, s2, dbl, tri_signed, tri_face, area_3d, area_uv, measurable, face_island,
-             island_scale, nf, triangle_mesh):
+             island_scale, nf, triangle_mesh, native: bool = True):
     """Per face (F,): stretch, area distortion, angle distortion (nan where not measured).
 
     s1, s2 (K,) singular values of each triangle's Jacobian (_triangle_measures), dbl (K,) twice
@@ -49,6 +50,13 @@ def _stretch(s1, s2, dbl, tri_signed, tri_face, area_3d, area_uv, measurable, fa
     face_stretch = np.full(nf, np.nan)
     face_area = np.full(nf, np.nan)
     face_angle = np.full(nf, np.nan)
+    kernel = _measures_kernel() if triangle_mesh and native else None
+    if kernel is not None:  # one pass over the triangles, the same values as below
+        kernel.triangle_stretch(s1, s2, dbl, np.ascontiguousarray(tri_face, dtype=np.int64),
+                                measurable.view(np.uint8), np.ascontiguousarray(face_island, dtype=np.int64),
+                                np.ascontiguousarray(island_scale, dtype=np.float64), face_stretch, face_area,
+                                face_angle)
+        return face_stretch, face_area, face_angle
     keep = measurable[tri_face]
     if not triangle_mesh:
         # a polygon's sliver triangles (collinear corners) carry none of its area: leave them out

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .overlap import _orient, boxes, clip_to_boxes, column_max, column_min, grid_cell_size
+from .overlap import _orient, boxes, clip_to_boxes, column_bounds, column_max, column_min, grid_cell_size
 
 # cells this many typical triangles across (measured: fewer cells with more entries each win
 # until about here, on copies of an island shifted onto itself)
@@ -102,8 +102,8 @@ def _clipped_areas(tri_uv, tri_signed, tri_tile, tile_lo, use) -> np.ndarray:
     n_tiles = len(tile_lo)
     clipped = np.abs(tri_signed)
     flat = tri_uv.reshape(-1, 2)
-    if n_tiles == 1 and ((column_min(flat) >= tile_lo[0]).all() and
-                         (column_max(flat) <= tile_lo[0] + 1.0).all()):
+    bounds = column_bounds(flat) if n_tiles == 1 else None
+    if n_tiles == 1 and (bounds[0] >= tile_lo[0]).all() and (bounds[1] <= tile_lo[0] + 1.0).all():
         cut = np.zeros(0, np.int64)  # every corner in the one tile: nothing to clip
     else:
         lo = tile_lo[tri_tile]

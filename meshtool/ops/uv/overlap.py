@@ -33,15 +33,33 @@ def signed_areas(tri_uv: np.ndarray) -> np.ndarray:
     return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
 
 
+def column_bounds(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(x.min(axis=0), x.max(axis=0)) of an (n, d) array of finite numbers (zeros when n = 0): one
+    native pass over the rows when x is float64 and C-contiguous, else one pass per column and
+    bound (numpy's strided reduction over a short last axis is several times slower). A zero bound
+    of a column that holds -0.0 is taken from numpy, so that its sign is numpy's too."""
+    if not len(x):
+        return np.zeros(x.shape[1]), np.zeros(x.shape[1])
+    kernel = _measures_kernel()
+    if kernel is None or x.dtype != np.float64 or not x.flags.c_contiguous:
+        return (np.array([x[:, j].min() for j in range(x.shape[1])]),
+                np.array([x[:, j].max() for j in range(x.shape[1])]))
+    lo, hi, negative_zero = kernel.column_bounds(x)
+    for j in np.flatnonzero(negative_zero & (lo == 0)):
+        lo[j] = x[:, j].min()
+    for j in np.flatnonzero(negative_zero & (hi == 0)):
+        hi[j] = x[:, j].max()
+    return lo, hi
+
+
 def column_min(x: np.ndarray) -> np.ndarray:
-    """x.min(axis=0) of a 2-column array, one contiguous pass per column (numpy's strided
-    reduction over a short last axis is several times slower)."""
-    return np.array([x[:, j].min() for j in range(x.shape[1])]) if len(x) else np.zeros(x.shape[1])
+    """x.min(axis=0) of an (n, d) array of finite numbers (see column_bounds)."""
+    return column_bounds(x)[0]
 
 
 def column_max(x: np.ndarray) -> np.ndarray:
     """x.max(axis=0), as column_min."""
-    return np.array([x[:, j].max() for j in range(x.shape[1])]) if len(x) else np.zeros(x.shape[1])
+    return column_bounds(x)[1]
 
 
 def _measures_kernel():
