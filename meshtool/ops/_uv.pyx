@@ -232,25 +232,30 @@ def big_box_candidates(const double[:, :, ::1] tri, const double[::1] area, cons
 
 
 def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, const int64_t[::1] group,
+                          const double[:, ::1] lo, const double[:, ::1] hi,
                           const int64_t[:, ::1] c0, const int64_t[:, ::1] c1,
-                          const unsigned char[::1] skip, Py_ssize_t nx, Py_ssize_t ny,
-                          const double[::1] origin, double cell):
+                          const unsigned char[::1] skip, Py_ssize_t nx, Py_ssize_t ny):
     """grid_overlap_candidates on a dense nx x ny grid built here by counting sort.
 
-    c0, c1  (K, 2) int64 first and last cell of each box (0 <= c0 <= c1 < (nx, ny) checked)
+    lo, hi  (K, 2) float64 the triangles' bounding boxes (overlap.boxes)
+    c0, c1  (K, 2) int64 first and last cell of each box, floor((lo - origin) / cell) and
+            floor((hi - origin) / cell) (0 <= c0 <= c1 < (nx, ny) checked)
     skip    (K,) uint8 boxes left out of the grid (the big ones)
+
+    A pair is reported in the cell of the lower-left corner of the two boxes' intersection:
+    floor is monotonic, so that cell is (max of the c0 x's, max of the c0 y's), exactly.
     """
     cdef Py_ssize_t k = tri.shape[0]
     cdef Py_ssize_t b, x, y, g, p, q, a, e, s0, s1, n_cells, total = 0
-    cdef double rx, ry, ox, oy
     cdef PairBuffer buf
     if tri.shape[1] != 3 or tri.shape[2] != 2:
         raise ValueError("tri must have shape (K, 3, 2)")
-    if group.shape[0] != k or area.shape[0] != k or c0.shape[0] != k or c1.shape[0] != k or skip.shape[0] != k:
+    if group.shape[0] != k or area.shape[0] != k or c0.shape[0] != k or c1.shape[0] != k or skip.shape[0] != k \
+            or lo.shape[0] != k or hi.shape[0] != k:
         raise ValueError("per-triangle arrays must have one row per triangle")
-    if c0.shape[1] != 2 or c1.shape[1] != 2 or origin.shape[0] != 2:
-        raise ValueError("c0, c1 must have shape (K, 2), origin (2,)")
-    if nx < 1 or ny < 1 or nx > (1 << 31) or ny > (1 << 31) or not cell > 0:
+    if c0.shape[1] != 2 or c1.shape[1] != 2 or lo.shape[1] != 2 or hi.shape[1] != 2:
+        raise ValueError("lo, hi, c0, c1 must have shape (K, 2)")
+    if nx < 1 or ny < 1 or nx > (1 << 31) or ny > (1 << 31):
         raise ValueError("bad grid size")
     n_cells = nx * ny
     for b in range(k):
@@ -266,8 +271,6 @@ def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, c
     cdef int64_t[::1] start = start_arr
     cdef int64_t[::1] fill = fill_arr
     cdef int64_t[::1] entry = entry_arr
-    ox = origin[0]
-    oy = origin[1]
     _init(&buf)
     with nogil:
         for b in range(k):
@@ -301,9 +304,11 @@ def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, c
                     e = entry[q]
                     if group[a] == group[e] or area[e] == 0.0:
                         continue
-                    if not _boxes_overlap(tri, a, e, &rx, &ry):
+                    # strict overlap of the boxes, reported in the cell of their intersection's corner
+                    if not (lo[a, 0] < hi[e, 0] and lo[e, 0] < hi[a, 0] and
+                            lo[a, 1] < hi[e, 1] and lo[e, 1] < hi[a, 1]):
                         continue
-                    if <int64_t> floor((rx - ox) / cell) != x or <int64_t> floor((ry - oy) / cell) != y:
+                    if max(c0[a, 0], c0[e, 0]) != x or max(c0[a, 1], c0[e, 1]) != y:
                         continue
                     if _separates(tri, area, a, e) or _separates(tri, area, e, a):
                         continue

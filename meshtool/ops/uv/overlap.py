@@ -260,7 +260,8 @@ def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, native
     if nx * ny <= 4 * len(tri) + 4096:  # a dense grid, counting-sorted in the kernel
         skip = (area == 0).view(np.uint8)
         skip[big] = 1
-        i1, j1 = kernel.dense_grid_candidates(tri, area, group, c0, c1, skip, nx, ny, origin, cell)
+        i1, j1 = kernel.dense_grid_candidates(tri, area, group, np.ascontiguousarray(lo),
+                                              np.ascontiguousarray(hi), c0, c1, skip, nx, ny)
     else:  # sparse (outliers far away): entries sorted here
         cell, origin, entry_box, cell_start, cell_x, cell_y, big = grid_entries(lo, hi, cell)
         i1, j1 = kernel.grid_overlap_candidates(tri, area, group, entry_box, cell_start, cell_x, cell_y,
