@@ -22,7 +22,8 @@ convert's.
 
 Inputs: bench/out/torus_seam.obj and torus_quads_seam.obj (bench_speed.torus_path), and the 4M
 files torus4m_seam.obj, torus4m_quads_seam.obj (generated here once, ~1 minute, then cached).
-MESHTOOL_BENCH_GROWTH_RUNS=N,M sets the runs (default 3,2); the whole benchmark takes ~4 minutes.
+MESHTOOL_BENCH_GROWTH_RUNS=N,M sets the runs (default 3,2); the whole benchmark took 133 s on the
+2-core development machine (load average ~4), plus ~2 minutes once to write the 4M files.
 """
 
 from __future__ import annotations
