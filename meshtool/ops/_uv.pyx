@@ -232,25 +232,30 @@ def big_box_candidates(const double[:, :, ::1] tri, const double[::1] area, cons
 
 
 def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, const int64_t[::1] group,
+                          const double[:, ::1] lo, const double[:, ::1] hi,
                           const int64_t[:, ::1] c0, const int64_t[:, ::1] c1,
-                          const unsigned char[::1] skip, Py_ssize_t nx, Py_ssize_t ny,
-                          const double[::1] origin, double cell):
+                          const unsigned char[::1] skip, Py_ssize_t nx, Py_ssize_t ny):
     """grid_overlap_candidates on a dense nx x ny grid built here by counting sort.
 
-    c0, c1  (K, 2) int64 first and last cell of each box (0 <= c0 <= c1 < (nx, ny) checked)
+    lo, hi  (K, 2) float64 the triangles' bounding boxes (overlap.boxes)
+    c0, c1  (K, 2) int64 first and last cell of each box, floor((lo - origin) / cell) and
+            floor((hi - origin) / cell) (0 <= c0 <= c1 < (nx, ny) checked)
     skip    (K,) uint8 boxes left out of the grid (the big ones)
+
+    A pair is reported in the cell of the lower-left corner of the two boxes' intersection:
+    floor is monotonic, so that cell is (max of the c0 x's, max of the c0 y's), exactly.
     """
     cdef Py_ssize_t k = tri.shape[0]
     cdef Py_ssize_t b, x, y, g, p, q, a, e, s0, s1, n_cells, total = 0
-    cdef double rx, ry, ox, oy
     cdef PairBuffer buf
     if tri.shape[1] != 3 or tri.shape[2] != 2:
         raise ValueError("tri must have shape (K, 3, 2)")
-    if group.shape[0] != k or area.shape[0] != k or c0.shape[0] != k or c1.shape[0] != k or skip.shape[0] != k:
+    if group.shape[0] != k or area.shape[0] != k or c0.shape[0] != k or c1.shape[0] != k or skip.shape[0] != k \
+            or lo.shape[0] != k or hi.shape[0] != k:
         raise ValueError("per-triangle arrays must have one row per triangle")
-    if c0.shape[1] != 2 or c1.shape[1] != 2 or origin.shape[0] != 2:
-        raise ValueError("c0, c1 must have shape (K, 2), origin (2,)")
-    if nx < 1 or ny < 1 or nx > (1 << 31) or ny > (1 << 31) or not cell > 0:
+    if c0.shape[1] != 2 or c1.shape[1] != 2 or lo.shape[1] != 2 or hi.shape[1] != 2:
+        raise ValueError("lo, hi, c0, c1 must have shape (K, 2)")
+    if nx < 1 or ny < 1 or nx > (1 << 31) or ny > (1 << 31):
         raise ValueError("bad grid size")
     n_cells = nx * ny
     for b in range(k):
@@ -266,8 +271,6 @@ def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, c
     cdef int64_t[::1] start = start_arr
     cdef int64_t[::1] fill = fill_arr
     cdef int64_t[::1] entry = entry_arr
-    ox = origin[0]
-    oy = origin[1]
     _init(&buf)
     with nogil:
         for b in range(k):
@@ -301,9 +304,11 @@ def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, c
                     e = entry[q]
                     if group[a] == group[e] or area[e] == 0.0:
                         continue
-                    if not _boxes_overlap(tri, a, e, &rx, &ry):
+                    # strict overlap of the boxes, reported in the cell of their intersection's corner
+                    if not (lo[a, 0] < hi[e, 0] and lo[e, 0] < hi[a, 0] and
+                            lo[a, 1] < hi[e, 1] and lo[e, 1] < hi[a, 1]):
                         continue
-                    if <int64_t> floor((rx - ox) / cell) != x or <int64_t> floor((ry - oy) / cell) != y:
+                    if max(c0[a, 0], c0[e, 0]) != x or max(c0[a, 1], c0[e, 1]) != y:
                         continue
                     if _separates(tri, area, a, e) or _separates(tri, area, e, a):
                         continue
@@ -336,7 +341,8 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
     n_faces      F
     -> he_corner (H,) int64   corners owning a half-edge (UV face, two different welded positions)
        he_interior (H,) bool  another half-edge has the same 3D edge and the same UV pair
-       he_seam (H,) int64     seam number of the half-edge's 3D edge, -1 when it is no seam
+       seam_he (Hs,) int64    the half-edges (index into he_*) whose 3D edge is a seam, in order
+       seam_of (Hs,) int64    the seam number of each
        seam_first (S,) int64  index into he_* of the first half-edge of each seam edge
        n_islands, face_island (F,) int64  faces joined through shared wedges, numbered by
                               their lowest face; -1 for faces with no UV corner
@@ -391,14 +397,13 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
         size = 1
         mask = 0
     table_arr = np.full(size, -1, dtype=np.int64)        # slot -> edge (only for huge degrees)
-    edge_lo_arr = np.empty(max(n, 1), dtype=np.int64)     # edge -> smaller welded position
+    # edge -> smaller welded position: only hashed edges compare it (a chain is one position's)
+    edge_lo_arr = np.empty(max(n, 1) if need_table else 1, dtype=np.int64)
     edge_hi_arr = np.empty(max(n, 1), dtype=np.int64)
     edge_group_arr = np.empty(max(n, 1), dtype=np.int64)  # edge -> its first UV group
-    edge_groups_arr = np.empty(max(n, 1), dtype=np.int64)  # edge -> number of UV groups
     group_ulo_arr = np.empty(max(n, 1), dtype=np.int64)
     group_uhi_arr = np.empty(max(n, 1), dtype=np.int64)
     group_next_arr = np.empty(max(n, 1), dtype=np.int64)
-    group_first_arr = np.empty(max(n, 1), dtype=np.int64)   # group -> its first half-edge
     group_count_arr = np.empty(max(n, 1), dtype=np.int64)
     he_corner_arr = np.empty(n, dtype=np.int64)
     he_edge_arr = np.empty(n, dtype=np.int64)
@@ -411,11 +416,9 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
     cdef int64_t[::1] edge_lo = edge_lo_arr
     cdef int64_t[::1] edge_hi = edge_hi_arr
     cdef int64_t[::1] edge_group = edge_group_arr
-    cdef int64_t[::1] edge_groups = edge_groups_arr
     cdef int64_t[::1] group_ulo = group_ulo_arr
     cdef int64_t[::1] group_uhi = group_uhi_arr
     cdef int64_t[::1] group_next = group_next_arr
-    cdef int64_t[::1] group_first = group_first_arr
     cdef int64_t[::1] group_count = group_count_arr
     cdef int64_t[::1] he_corner = he_corner_arr
     cdef int64_t[::1] he_edge = he_edge_arr
@@ -442,7 +445,7 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
     wedge_table_arr = np.full(wsize if need_wedge_table else 1, -1, dtype=np.int64)
     cdef uint64_t wmask = <uint64_t>(wedge_table_arr.shape[0] - 1)
     wedge_head_arr = np.full(n_pos, -1, dtype=np.int64)
-    wedge_pos_arr = np.empty(max(n, 1), dtype=np.int64)
+    wedge_pos_arr = np.empty(max(n, 1) if need_wedge_table else 1, dtype=np.int64)  # hashed wedges only
     wedge_uv_arr = np.empty(max(n, 1), dtype=np.int64)
     wedge_face_arr = np.empty(max(n, 1), dtype=np.int64)
     wedge_next_arr = np.empty(max(n, 1), dtype=np.int64)
@@ -482,10 +485,8 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                 if e < 0:
                     e = n_edges
                     n_edges += 1
-                    edge_lo[e] = lo
                     edge_hi[e] = hi
                     edge_group[e] = -1
-                    edge_groups[e] = 0
                     edge_next[e] = head[lo]
                     head[lo] = e
             else:  # a vertex of huge degree (a fan's centre): its edges go through the hash table
@@ -499,7 +500,6 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                         edge_lo[e] = lo
                         edge_hi[e] = hi
                         edge_group[e] = -1
-                        edge_groups[e] = 0
                         break
                     if edge_lo[e] == lo and edge_hi[e] == hi:
                         break
@@ -521,14 +521,12 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                 n_groups += 1
                 group_ulo[g] = ulo
                 group_uhi[g] = uhi
-                group_first[g] = h
                 group_next[g] = -1
                 group_count[g] = 0
                 if last < 0:
                     edge_group[e] = g
                 else:
                     group_next[last] = g
-                edge_groups[e] += 1
             group_count[g] += 1
             he_group[h] = g
         # islands: faces sharing a wedge (the same welded position with the same welded UV) join.
@@ -547,7 +545,6 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                     w = n_wedges
                     n_wedges += 1
                     wedge_uv[w] = ua
-                    wedge_pos[w] = a
                     wedge_face[w] = corner_face[c]
                     wedge_next[w] = wedge_head[a]
                     wedge_head[a] = w
@@ -584,22 +581,28 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                 n_islands += 1
             face_island[c] = root_label[r1]
     he_interior_arr = np.empty(n_he, dtype=bool)
-    he_seam_arr = np.full(n_he, -1, dtype=np.int64)
+    seam_he_arr = np.empty(n_he, dtype=np.int64)  # np.empty: only the pages used are touched
+    seam_of_arr = np.empty(n_he, dtype=np.int64)
     seam_of_edge_arr = np.full(max(n_edges, 1), -1, dtype=np.int64)  # only the edges that exist
     seam_first_arr = np.empty(n_edges, dtype=np.int64)
     cdef unsigned char[::1] he_interior = he_interior_arr.view(np.uint8)
-    cdef int64_t[::1] he_seam = he_seam_arr
+    cdef int64_t[::1] seam_he = seam_he_arr
+    cdef int64_t[::1] seam_of = seam_of_arr
     cdef int64_t[::1] seam_of_edge = seam_of_edge_arr
     cdef int64_t[::1] seam_first = seam_first_arr
+    cdef Py_ssize_t n_seam_he = 0
     with nogil:
         for h in range(n_he):
             he_interior[h] = group_count[he_group[h]] >= 2
             e = he_edge[h]
-            if edge_groups[e] >= 2:
+            if group_next[edge_group[e]] >= 0:  # two or more UV groups: a seam
                 if seam_of_edge[e] < 0:
                     seam_of_edge[e] = n_seams
                     seam_first[n_seams] = h
                     n_seams += 1
-                he_seam[h] = seam_of_edge[e]
-    return (he_corner_arr[:n_he].copy(), he_interior_arr, he_seam_arr, seam_first_arr[:n_seams].copy(),
+                seam_he[n_seam_he] = h
+                seam_of[n_seam_he] = seam_of_edge[e]
+                n_seam_he += 1
+    return (he_corner_arr if n_he == n else he_corner_arr[:n_he].copy(), he_interior_arr,
+            seam_he_arr[:n_seam_he].copy(), seam_of_arr[:n_seam_he].copy(), seam_first_arr[:n_seams].copy(),
             int(n_islands), face_island_arr)
