@@ -2,6 +2,7 @@
 
     load("meshtool.ops._earcut")        the module, or an ImportError that says how to build it
     load("...", required=False)         None when it is not compiled (ops with a numpy fallback)
+    thread_count()                      how many threads the native kernels may use
 
 The package build (`pip install -e .`, `make build`) compiles every meshtool/**/*.pyx beside it.
 """
@@ -9,6 +10,7 @@ The package build (`pip install -e .`, `make build`) compiles every meshtool/**/
 from __future__ import annotations
 
 import importlib
+import os
 
 
 def load(module: str, required: bool = True):
@@ -19,3 +21,16 @@ def load(module: str, required: bool = True):
         if not required:
             return None
         raise ImportError(f"{module} is not compiled: run `make build` (or pip install -e .)") from exc
+
+
+def thread_count() -> int:
+    """How many threads the native kernels (the OBJ reader and writer, uv-check, normals) may use:
+    MESHTOOL_THREADS when it is a whole number >= 1 (anything else is ignored), else the CPUs this
+    process may run on (os.sched_getaffinity)."""
+    value = os.environ.get("MESHTOOL_THREADS", "").strip()
+    if value.isdigit() and int(value) >= 1:
+        return int(value)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return os.cpu_count() or 1

@@ -9,8 +9,8 @@ and turns name statements into per-element arrays.
                         threads: parse in up to that many chunks at once (None: thread_count());
                         min_chunk: bytes a chunk has at least (None: MIN_CHUNK), so a small input
                         stays on one thread. The result and the errors do not depend on either.
-    thread_count() -> int   MESHTOOL_THREADS if set to a whole number >= 1, else the CPUs this
-                            process may run on (os.sched_getaffinity)
+    thread_count() -> int   (meshtool.core.native's) MESHTOOL_THREADS if set to a whole number >= 1,
+                            else the CPUs this process may run on (os.sched_getaffinity)
     read_file(path, threads=None) -> bytes  a file's bytes, a large regular file read in pieces by
                                             threads at once
     read_obj(source, lines=False) -> Mesh   source: a path, a binary file object, or bytes
@@ -29,6 +29,7 @@ from collections import Counter
 
 import numpy as np
 
+from ..core.native import thread_count
 from ..errors import InputError, warn
 from ..mesh import Mesh, SourceLines
 from . import reference as spec
@@ -37,18 +38,6 @@ _CONTINUATION = re.compile(rb"\\\r*\n")
 # a chunk has at least this many bytes: below 2 MiB a file is read on one thread (a thread costs
 # ~0.1 ms to start, a MiB ~3 ms to parse)
 MIN_CHUNK = 1 << 20
-
-
-def thread_count() -> int:
-    """How many threads the reader and writer use: MESHTOOL_THREADS when it is a whole number
-    >= 1 (anything else is ignored), else the CPUs the process may run on."""
-    value = os.environ.get("MESHTOOL_THREADS", "").strip()
-    if value.isdigit() and int(value) >= 1:
-        return int(value)
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
 
 
 def _native():

@@ -882,11 +882,8 @@ cdef void _remap_void(void* J) noexcept nogil:
 def _worker_count(Py_ssize_t nc, int threads):
     if threads > 0:
         return min(threads, 2)
-    import os
-    try:
-        n = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # pragma: no cover - not Linux
-        n = os.cpu_count() or 1
+    from meshtool.core.native import thread_count
+    n = thread_count()
     # a thread costs ~0.1 ms to start: worth it from ~100k corners on
     return max(1, min(2, n)) if nc >= 300000 else 1
 

@@ -14,12 +14,12 @@ The results do not depend on it.
 from __future__ import annotations
 
 import functools
-import os
 import threading
 
 import numpy as np
 
 from ...core.geometry import face_areas
+from ...core.native import thread_count
 from ...errors import InputError
 from ...mesh import Mesh
 from .geometry import face_signed_uv_areas, triangle_measures, triangulate_uv
@@ -65,7 +65,8 @@ class UVContext:
         self.listed = int(opts["max_listed"])
         self.nf = mesh.n_faces
         self._corners()
-        topology = _in_background(self._topology, mesh.n_corners >= _THREAD_MIN_CORNERS and _threads() > 1)
+        threaded = mesh.n_corners >= _THREAD_MIN_CORNERS and thread_count() > 1
+        topology = _in_background(self._topology, threaded)
         self._triangles()
         for fn in meanwhile:
             fn(self)
@@ -144,18 +145,6 @@ class UVContext:
     def first(self, mask: np.ndarray) -> list[int]:
         """The first max_listed indices where mask is true."""
         return np.flatnonzero(mask)[:self.listed].tolist()
-
-
-def _threads() -> int:
-    """MESHTOOL_THREADS when it is a whole number >= 1, else the CPUs this process may run on (as
-    the OBJ reader counts them)."""
-    value = os.environ.get("MESHTOOL_THREADS", "").strip()
-    if value.isdigit() and int(value) >= 1:
-        return int(value)
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
 
 
 def _in_background(fn, enabled: bool):
