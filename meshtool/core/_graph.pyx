@@ -12,12 +12,9 @@ import numpy as np
 
 from libc.stdint cimport int64_t
 
+from meshtool.core._union_find cimport uf_union
 
-cdef inline int64_t _find(int64_t[::1] parent, int64_t x) noexcept nogil:
-    while parent[x] != x:
-        parent[x] = parent[parent[x]]
-        x = parent[x]
-    return x
+
 
 
 def connected_labels(Py_ssize_t n, const int64_t[::1] a not None, const int64_t[::1] b not None):
@@ -29,16 +26,12 @@ def connected_labels(Py_ssize_t n, const int64_t[::1] a not None, const int64_t[
         raise ValueError("an edge names a node outside 0..n-1")
     out = np.arange(n, dtype=np.int64)
     cdef int64_t[::1] parent = out
+    cdef int64_t* p = &parent[0] if n else NULL
     cdef Py_ssize_t k, i, m = a.shape[0]
-    cdef int64_t x, y
+
     with nogil:
         for k in range(m):
-            x = _find(parent, a[k])
-            y = _find(parent, b[k])
-            if x < y:
-                parent[y] = x
-            elif y < x:
-                parent[x] = y
+            uf_union(p, a[k], b[k])
         # parent[i] <= i throughout: in increasing order, parent[parent[i]] is already the root
         for i in range(n):
             parent[i] = parent[parent[i]]

@@ -19,6 +19,7 @@ import numpy as np
 from libc.stdint cimport int64_t, uint8_t
 
 from meshtool.core._face_geometry cimport check_connectivity
+from meshtool.core._union_find cimport uf_union
 
 
 cdef int64_t _LOW = 0xFFFFFFFF
@@ -87,22 +88,6 @@ def edge_table(const int64_t[::1] corner_position, const int64_t[::1] face_start
     return edges, he_arr, forward_arr.view(bool), order_arr, count_arr
 
 
-cdef inline int64_t _find(int64_t* parent, int64_t x) noexcept nogil:
-    while parent[x] != x:
-        parent[x] = parent[parent[x]]
-        x = parent[x]
-    return x
-
-
-cdef inline void _union(int64_t* parent, int64_t a, int64_t b) noexcept nogil:
-    a = _find(parent, a)
-    b = _find(parent, b)
-    if a < b:
-        parent[b] = a
-    elif b < a:
-        parent[a] = b
-
-
 def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_start,
                 const int64_t[:, ::1] edges, const int64_t[::1] half_edge_edge,
                 const int64_t[::1] by_edge, Py_ssize_t nv):
@@ -145,16 +130,16 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                 n1 = nxt[h1]
                 n2 = nxt[h2]
                 if corner_position[h1] == corner_position[h2]:  # both sides run one way
-                    _union(parent, h1, h2)
-                    _union(parent, n1, n2)
+                    uf_union(parent, h1, h2)
+                    uf_union(parent, n1, n2)
                 else:
-                    _union(parent, h1, n2)
-                    _union(parent, n1, h2)
+                    uf_union(parent, h1, n2)
+                    uf_union(parent, n1, h2)
             k = end
         for c in range(nc):  # repeated-corner sides: one position, one face
             e = half_edge_edge[c]
             if edges[e, 0] == edges[e, 1]:
-                _union(parent, c, nxt[c])
+                uf_union(parent, c, nxt[c])
         for c in range(nc):  # parent[c] <= c: in increasing order, parent[parent[c]] is the root
             parent[c] = parent[parent[c]]
     return out

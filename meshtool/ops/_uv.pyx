@@ -31,6 +31,7 @@ from libc.math cimport floor
 from libc.stdint cimport int64_t, uint64_t
 
 from meshtool.core._hashing cimport mix64
+from meshtool.core._union_find cimport uf_find, uf_union
 from libc.stdlib cimport free, malloc, realloc
 
 cnp.import_array()
@@ -319,14 +320,6 @@ def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, c
 cdef int64_t CHAIN_LIMIT = 64
 
 
-cdef inline int64_t _find(int64_t[::1] parent, int64_t x) noexcept nogil:
-    # union-find root with path halving
-    while parent[x] != x:
-        parent[x] = parent[parent[x]]
-        x = parent[x]
-    return x
-
-
 def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv,
                      const int64_t[::1] corner_next, const int64_t[::1] corner_face,
                      const unsigned char[::1] use_corner, Py_ssize_t n_faces):
@@ -350,7 +343,7 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
     """
     cdef Py_ssize_t n = corner_pos.shape[0]
     cdef Py_ssize_t c, h, n_he = 0, size = 16, e, g, n_edges = 0, n_groups = 0, n_seams = 0
-    cdef int64_t a, b, ua, ub, lo, hi, ulo, uhi, f, r1, r2
+    cdef int64_t a, b, ua, ub, lo, hi, ulo, uhi, f, r1
     cdef uint64_t mask, slot
     if corner_uv.shape[0] != n or corner_next.shape[0] != n or corner_face.shape[0] != n or \
             use_corner.shape[0] != n:
@@ -424,6 +417,7 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
     cdef int64_t[::1] he_edge = he_edge_arr
     cdef int64_t[::1] he_group = he_group_arr
     cdef int64_t[::1] parent = parent_arr
+    cdef int64_t* pp = &parent[0]
     cdef int64_t[::1] face_island = face_island_arr
     cdef int64_t[::1] root_label = root_label_arr
     cdef unsigned char[::1] has_uv = has_uv_arr
@@ -564,18 +558,12 @@ def uv_edge_topology(const int64_t[::1] corner_pos, const int64_t[::1] corner_uv
                     wedge_face[w] = corner_face[c]
                     wedge_table[slot] = w
                     continue
-            r1 = _find(parent, corner_face[c])
-            r2 = _find(parent, wedge_face[w])
-            if r1 != r2:
-                if r1 < r2:
-                    parent[r2] = r1
-                else:
-                    parent[r1] = r2
+            uf_union(pp, corner_face[c], wedge_face[w])
         # islands numbered by their lowest face
         for c in range(n_faces):
             if not has_uv[c]:
                 continue
-            r1 = _find(parent, c)
+            r1 = uf_find(pp, <int64_t>c)
             if root_label[r1] < 0:
                 root_label[r1] = n_islands
                 n_islands += 1

@@ -44,6 +44,7 @@ from libc.string cimport memmove, memset
 
 from meshtool.core._face_geometry cimport Face, check_connectivity, corner_angle, face_of
 from meshtool.core._hashing cimport RowTable3, row_hash3, row_table3_insert, row_table3_prefetch
+from meshtool.core._union_find cimport uf_find, uf_union
 
 cnp.import_array()
 
@@ -305,22 +306,6 @@ cdef inline void _sort_slots(int64_t* key, int32_t* val, Py_ssize_t n) noexcept 
         end -= 1
 
 
-cdef inline int32_t _find(int32_t* parent, int32_t i) noexcept nogil:
-    while parent[i] != i:
-        parent[i] = parent[parent[i]]
-        i = parent[i]
-    return i
-
-
-cdef inline void _union(int32_t* parent, int32_t a, int32_t b) noexcept nogil:
-    a = _find(parent, a)
-    b = _find(parent, b)
-    if a < b:
-        parent[b] = a
-    elif b < a:
-        parent[a] = b
-
-
 cdef struct Seen:
     # what the corners at the current vertex v say about the edge (v, w), stored at w
     int32_t stamp           # v + 1 when the fields are about v, else stale
@@ -428,7 +413,7 @@ cdef inline bint _edge(Work* w, int32_t i1, int32_t i2, const double* rec, const
               cos_crease):
         return 1
     if d1 == d2:
-        _union(w.parent, i1, i2)
+        uf_union(w.parent, i1, i2)
     else:
         # a degenerate corner adopts a fan it touches (the lowest-numbered) instead of joining it:
         # recorded here, decided once the fans are known (the fan of the lowest corner touched
@@ -644,7 +629,7 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
                     c = w.corner[i]
                     f = w.face[i]
                     c = c + 1 if c + 1 < fs[f + 1] else fs[f]
-                    _union(w.parent, <int32_t>i, F.where[c])
+                    uf_union(w.parent, <int32_t>i, F.where[c])
             _sort_slots(w.key, w.val, ns)
             w.nmix = 0
             j = 0
@@ -669,21 +654,21 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
                 w.proper_root[i] = 0
             for i in range(k):
                 if w.proper[i]:
-                    w.proper_root[_find(w.parent, <int32_t>i)] = 1
+                    w.proper_root[uf_find(w.parent, <int32_t>i)] = 1
             for i in range(k):
-                root = _find(w.parent, <int32_t>i)
+                root = uf_find(w.parent, <int32_t>i)
                 if w.proper_root[root] and w.rootlab[root] < 0:
                     w.rootlab[root] = nl
                     _new_fan(w, nl, 0)
                     nl += 1
             for j in range(w.nmix):
-                root = _find(w.parent, w.mixd[j])
+                root = uf_find(w.parent, w.mixd[j])
                 if not w.proper_root[root]:
-                    L = w.rootlab[_find(w.parent, w.mixp[j])]
+                    L = w.rootlab[uf_find(w.parent, w.mixp[j])]
                     if w.adopt[root] < 0 or L < w.adopt[root]:
                         w.adopt[root] = L
             for i in range(k):
-                root = _find(w.parent, <int32_t>i)
+                root = uf_find(w.parent, <int32_t>i)
                 if w.proper_root[root]:
                     L = w.rootlab[root]
                 elif w.adopt[root] >= 0:
