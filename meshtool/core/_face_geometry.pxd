@@ -149,6 +149,17 @@ cdef inline void face_of(const double* P, const int64_t* cp, const int64_t* face
         polygon_geometry(P, cp + first, face_start[f + 1] - first, g, angle)
 
 
+cdef inline bint face_start_bad(const int64_t[::1] face_start, Py_ssize_t nc) noexcept nogil:
+    """True unless face_start (F + 1,) rises strictly from 0 to nc."""
+    cdef Py_ssize_t nf = face_start.shape[0] - 1, f
+    if nf < 0 or face_start[0] != 0 or face_start[nf] != nc:
+        return 1
+    for f in range(nf):
+        if face_start[f + 1] <= face_start[f]:
+            return 1
+    return 0
+
+
 cdef inline int check_connectivity(const int64_t[::1] corner_position,
                                    const int64_t[::1] face_start, Py_ssize_t nv, bint* tri) except -1:
     """Raise ValueError unless face_start rises strictly from 0 to C and positions lie in [0, V);
@@ -160,13 +171,11 @@ cdef inline int check_connectivity(const int64_t[::1] corner_position,
     if nc >= 2147483647 or nv >= 2147483647:
         raise ValueError("more than 2**31 - 1 corners or positions: too many for one fan table")
     with nogil:
-        if face_start[0] != 0 or face_start[nf] != nc:
-            bad = 1
+        bad = face_start_bad(face_start, nc)
         for f in range(nf):
-            if face_start[f + 1] <= face_start[f]:
-                bad = 1
             if face_start[f + 1] - face_start[f] != 3:
                 triangles = 0
+                break
         for c in range(nc):
             if corner_position[c] < 0 or corner_position[c] >= nv:
                 bad = 1

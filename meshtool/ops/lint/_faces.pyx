@@ -20,7 +20,7 @@ import numpy as np
 from libc.math cimport sqrt
 from libc.stdint cimport int64_t
 
-from meshtool.core._face_geometry cimport check_connectivity
+from meshtool.core._face_geometry cimport check_connectivity, face_start_bad
 
 
 def side_lengths(const int64_t[::1] corner_position, const int64_t[::1] face_start,
@@ -55,11 +55,7 @@ def normals_against(const int64_t[::1] corner_normal, const int64_t[::1] face_st
     if normals.shape[1] != 3 or face_normals.shape[1] != 3 or face_normals.shape[0] != nf or nf < 0:
         raise ValueError("normals_against: normals and face_normals must be (N, 3) and (F, 3)")
     with nogil:
-        if face_start[0] != 0 or face_start[nf] != nc:
-            bad = 1
-        for f in range(nf):
-            if face_start[f + 1] <= face_start[f]:
-                bad = 1
+        bad = face_start_bad(face_start, nc)
         for c in range(nc):
             if corner_normal[c] < -1 or corner_normal[c] >= nn:
                 bad = 1
