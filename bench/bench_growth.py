@@ -30,19 +30,16 @@ from __future__ import annotations
 
 import os
 import statistics
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .bench_speed import torus_arrays, torus_path
-from .common import _write_obj_fast, out_path
+from .common import _write_obj_fast, launch_measured, out_path
 
 N_4M = 1416  # 2 x 1416^2 = 4.01M triangles (the 1M torus is 708 x 708: 1.0025M)
 NOISE = 1.15  # the allowance on the size ratio (module docstring)
-MESHTOOL = str(Path(sys.executable).with_name("meshtool"))
 
 
 def _runs() -> tuple[int, int]:
@@ -62,29 +59,9 @@ def torus_4m_path(quads: bool = False) -> Path:
     return path
 
 
-# fork + exec the command and report, for it alone: wall seconds, CPU seconds (user + system),
-# peak resident bytes (ru_maxrss carries over exec, so it is measured on the grandchild, which
-# starts from this small launcher), exit status
-_LAUNCH = """import os, sys, time
-t = time.perf_counter()
-pid = os.fork()
-if pid == 0:
-    null = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(null, 1)
-    os.execv(sys.argv[1], sys.argv[1:])
-_, status, usage = os.wait4(pid, 0)
-print(time.perf_counter() - t, usage.ru_utime + usage.ru_stime, usage.ru_maxrss * 1024,
-      os.waitstatus_to_exitcode(status))
-"""
-
-
 def measure(args: list[str]) -> tuple[float, float, int]:
     """(wall s, CPU s, peak bytes) of one `meshtool ARGS` run (stdout discarded)."""
-    proc = subprocess.run([sys.executable, "-c", _LAUNCH, MESHTOOL, *args], capture_output=True, text=True)
-    wall, cpu, peak, code = proc.stdout.split()
-    if int(code) not in (0, 1):
-        raise RuntimeError(f"meshtool {' '.join(args)} exited {code}: {proc.stderr[-2000:]}")
-    return float(wall), float(cpu), int(peak)
+    return launch_measured(args)[:3]
 
 
 def median_measure(args: list[str], runs: int) -> tuple[float, float, int]:

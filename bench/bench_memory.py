@@ -1,7 +1,7 @@
 """Peak memory of each command relative to its input: `python -m bench memory`.
 
 Every row runs the `meshtool` command as a subprocess and reads its peak resident set (ru_maxrss
-from os.wait4, through a small launcher: see peak_rss; the figure `/usr/bin/time -v` prints as
+from os.wait4, through a small launcher: see bench.common.launch_measured; the figure `/usr/bin/time -v` prints as
 "Maximum resident set size"). The interpreter and the command's imports cost a fixed baseline,
 measured as the same command on the 8-vertex data/cube.obj (info: ~65 MiB with scipy, convert
 ~32 MiB); every row gives the raw ratio peak / input size and the ratio with the baseline
@@ -19,43 +19,22 @@ from __future__ import annotations
 
 import os
 import statistics
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from .common import big_obj_path, out_path
+from .common import big_obj_path, launch_measured, out_path
 
 ROOT = Path(__file__).resolve().parent.parent
-MESHTOOL = str(Path(sys.executable).with_name("meshtool"))
 REPEAT = int(os.environ.get("MESHTOOL_BENCH_REPEAT", "3"))
 N_FACES = 10 ** 7
 V_ROWS = 5 * 10 ** 6
 
 
-# The child's peak resident set as the kernel keeps it (ru_maxrss) carries over an exec, and a
-# process started by vfork/fork starts from its parent's: measured directly, `meshtool` would report
-# at least this (large) benchmark process. So a small Python launcher forks and execs `meshtool`
-# and reports os.wait4's figure for that grandchild, which starts from the launcher's few MiB.
-_LAUNCH = """import os, sys
-pid = os.fork()
-if pid == 0:
-    null = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(null, 1)
-    os.execv(sys.argv[1], sys.argv[1:])
-_, status, usage = os.wait4(pid, 0)
-print(usage.ru_maxrss * 1024, os.waitstatus_to_exitcode(status))
-"""
-
-
 def peak_rss(args: list[str]) -> tuple[int, int]:
     """(peak resident bytes, exit status) of `meshtool ARGS` (stdout discarded)."""
-    proc = subprocess.run([sys.executable, "-c", _LAUNCH, MESHTOOL, *args], capture_output=True, text=True)
-    peak, code = map(int, proc.stdout.split())
-    if code not in (0, 1):
-        raise RuntimeError(f"meshtool {' '.join(args)} exited {code}: {proc.stderr[-2000:]}")
+    _, _, peak, code = launch_measured(args)
     return peak, code
 
 

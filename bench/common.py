@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import os
 import platform
+import subprocess
+import sys
 import time
 from functools import cache
 from pathlib import Path
@@ -150,3 +152,33 @@ def timed_command(cmd, ok_codes=(0, 1)) -> tuple[float, bytes]:
         command = " ".join(map(str, cmd))
         raise RuntimeError(f"{command} failed ({proc.returncode}): {proc.stderr.decode()[-500:]}")
     return seconds, proc.stdout
+
+
+MESHTOOL = str(Path(sys.executable).with_name("meshtool"))
+
+# The child's peak resident set as the kernel keeps it (ru_maxrss) carries over an exec, and a
+# process started by vfork/fork starts from its parent's: measured directly, `meshtool` would report
+# at least this (large) benchmark process. So a small Python launcher forks and execs `meshtool` and
+# reports, for that grandchild alone (it starts from the launcher's few MiB): wall seconds, CPU
+# seconds (user + system, os.wait4), peak resident bytes and the exit status.
+_LAUNCH = """import os, sys, time
+t = time.perf_counter()
+pid = os.fork()
+if pid == 0:
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    os.execv(sys.argv[1], sys.argv[1:])
+_, status, usage = os.wait4(pid, 0)
+print(time.perf_counter() - t, usage.ru_utime + usage.ru_stime, usage.ru_maxrss * 1024,
+      os.waitstatus_to_exitcode(status))
+"""
+
+
+def launch_measured(args: list[str]) -> tuple[float, float, int, int]:
+    """(wall s, CPU s, peak resident bytes, exit status) of one `meshtool ARGS` run, stdout
+    discarded; exit statuses other than 0 and 1 raise."""
+    proc = subprocess.run([sys.executable, "-c", _LAUNCH, MESHTOOL, *args], capture_output=True, text=True)
+    wall, cpu, peak, code = proc.stdout.split()
+    if int(code) not in (0, 1):
+        raise RuntimeError(f"meshtool {' '.join(args)} exited {code}: {proc.stderr[-2000:]}")
+    return float(wall), float(cpu), int(peak), int(code)
