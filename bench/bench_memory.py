@@ -1,9 +1,9 @@
 """Peak memory of each command relative to its input: `python -m bench memory`.
 
 Every row runs the `meshtool` command as a subprocess and reads its peak resident set (ru_maxrss
-from os.wait4, through a small launcher: see bench.common.launch_measured; the figure `/usr/bin/time -v` prints as
-"Maximum resident set size"). The interpreter and the command's imports cost a fixed baseline,
-measured as the same command on the 8-vertex data/cube.obj (info: ~65 MiB with scipy, convert
+from os.wait4, through a small launcher: see bench.common.launch_measured; the figure
+`/usr/bin/time -v` prints as "Maximum resident set size"). The interpreter and the command's
+imports cost a fixed baseline, measured as the same command on the 8-vertex data/cube.obj (convert
 ~32 MiB); every row gives the raw ratio peak / input size and the ratio with the baseline
 subtracted, (peak - baseline) / input size. Each row is the median of REPEAT runs
 (MESHTOOL_BENCH_REPEAT, default 3).
