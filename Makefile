@@ -9,11 +9,14 @@ export NO_MKDOCS_2_WARNING := 1
 .PHONY: install build test bench lint fuzz clean docs demo
 
 # A fresh .venv in the repository with meshtool installed editable, plus the dev extra
-# (test, lint and docs tools).
+# (test, lint and docs tools). The package's bytecode is compiled once here: an editable install
+# leaves meshtool/ uncompiled, and where PYTHONDONTWRITEBYTECODE is set (as on CI machines) every
+# command would otherwise compile its modules from source at each start (~20-30 ms).
 define install_venv
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
 	$(PY) -m pip install -e '.[dev,dask]'
+	$(PY) -m compileall -q meshtool
 endef
 
 # The Khronos glTF-Validator (npm package gltf-validator) for tests/test_formats.py, into the
@@ -29,6 +32,7 @@ $(MESHTOOL):
 # Rebuild the Cython extensions in place after editing a .pyx file.
 build:
 	$(PY) setup.py build_ext --inplace -q
+	$(PY) -m compileall -q meshtool
 
 # The whole suite, including every console example of README.md and docs/, the --help examples
 # and the strict docs build (tests/test_docs.py).
