@@ -217,28 +217,84 @@ class LocalPool:
 
 
 _local = threading.local()
+_spare: list[WorkerProcess] = []   # started ahead (prestart) for the threads that have none yet
+_threads_workers: list[WorkerProcess] = []   # every one run_chunk started, for close_thread_workers
+_lock = threading.Lock()
 
 
-def run_one(job: dict, timeout: float | None = None, retries: int = 0) -> dict:
-    """Run one job on this thread's own long-lived worker process (what a dask task does)."""
-    for attempt in range(retries + 1):
-        w = getattr(_local, "worker", None)
+def prestart(n: int) -> None:
+    """Start n worker processes now, for the threads of this process that will call run_chunk
+    (a local dask cluster): they import meshtool while the cluster starts."""
+    with _lock:
+        _spare.extend(WorkerProcess() for _ in range(n))
+
+
+def close_thread_workers() -> None:
+    """Close (and reap) the worker processes of this process's threads and the spare ones: the
+    threads of a local dask cluster that has closed."""
+    with _lock:
+        workers = [*_spare, *_threads_workers]
+        _spare.clear()
+        _threads_workers.clear()
+    for w in workers:
+        w.kill() if w.queue else w.close()
+
+
+def _thread_worker() -> WorkerProcess:
+    """This thread's long-lived worker process, started (or replaced) when it has none; ready."""
+    w = getattr(_local, "worker", None)
+    if w is not None and w.queue:   # left busy by a chunk that was abandoned: its answers are stale
+        w.kill()
+    if w is None or w.proc.returncode is not None:
+        with _lock:
+            if w is not None and w in _threads_workers:
+                _threads_workers.remove(w)
+            w = _spare.pop() if _spare else WorkerProcess()
+            _threads_workers.append(w)
+        _local.worker = w
+    while not w.ready:
+        w.receive()   # WorkerDied: it did not start
+    return w
+
+
+def run_chunk(jobs: list[dict], timeout: float | None = None, retries: int = 0):
+    """Yield the results of jobs (what a dask task runs) on this thread's long-lived worker process,
+    the next job waiting in its pipe as in LocalPool (so it starts the moment one finishes; its
+    --timeout counts from then). The same timeout and crash handling as LocalPool: a job past its
+    timeout has the worker killed and replaced; a worker that dies under a job is replaced and the
+    job run again up to `retries` times; the jobs waiting behind it go to the new worker."""
+    todo, tries, w = collections.deque(jobs), collections.Counter(), None
+    while todo or (w is not None and w.queue):
         if w is None or w.proc.returncode is not None:
-            w = _local.worker = WorkerProcess()
-            while not w.ready:
-                try:
-                    w.receive()
-                except WorkerDied as exc:
-                    return failure(job, "crashed", f"worker did not start: {exc}", 0.0)
-        w.send(job)
-        if not w.has_message() and not wait([w.proc.stdout], timeout=timeout):
-            w.kill()
-            return failure(job, "timeout", f"timed out after {timeout:g} s (worker killed)",
-                           time.monotonic() - w.started)
+            try:
+                w = _thread_worker()
+            except WorkerDied as exc:
+                yield from (failure(job, "crashed", f"worker did not start: {exc}", 0.0) for job in todo)
+                return
+        while todo and len(w.queue) < 2:
+            w.send(todo.popleft())
+        left = None if not timeout else max(0.0, w.started + timeout - time.monotonic())
+        if not w.has_message() and not wait([w.proc.stdout], timeout=left):
+            job, seconds = _drop(w, todo)
+            yield failure(job, "timeout", f"timed out after {timeout:g} s (worker killed)", seconds)
+            continue
         try:
-            return w.receive()
+            message = w.receive()
         except (WorkerDied, ValueError) as exc:
-            w.kill()
-            if attempt == retries:
-                return failure(job, "crashed", str(exc), time.monotonic() - w.started)
-    raise AssertionError("unreachable")
+            job, seconds = _drop(w, todo)
+            tries[job["id"]] += 1
+            if tries[job["id"]] <= retries:
+                todo.appendleft(job)
+            else:
+                yield failure(job, "crashed", str(exc), seconds)
+            continue
+        yield message
+
+
+def _drop(w: WorkerProcess, todo) -> tuple[dict, float]:
+    """Kill w; (its running job, how long it ran); the jobs waiting behind it go back first in todo."""
+    job, seconds = w.queue.popleft(), time.monotonic() - w.started
+    todo.extendleft(reversed(w.queue))
+    w.queue.clear()
+    w.kill()
+    return job, seconds

@@ -80,7 +80,8 @@ def run_batch(inputs, command, *, pattern="*.obj", from_list=None, out=None, job
     if scheduler:
         from .distributed import run_dask
 
-        results = run_dask(scheduler, job_list(), jobs, timeout, retries, stop=lambda: bool(failed))
+        results = run_dask(scheduler, job_list(), jobs, timeout, retries, stop=lambda: bool(failed),
+                           total=len(work), fail_fast=fail_fast)
     else:
         from .pool import LocalPool
 
