@@ -20,6 +20,8 @@ Targets (issue 16), wall and CPU time (children's rusage: the batch process and 
     peak RSS (VmHWM) and samples its workers' VmHWM every 0.1 s (their rusage maxrss would count the
     batch process's own memory: it is copied in at spawn).
 The machine may be loaded by other work: wall-time ratios are then noisy, CPU times less so.
+While iterating: BATCH_PARTS=speed (of speed,overhead,memory) runs only some parts, BATCH_LOOP=0
+leaves out the shell loop (`make bench` runs everything).
 """
 
 from __future__ import annotations
@@ -145,35 +147,45 @@ def run(report):
     n = int(os.environ.get("BATCH_ITEMS", "1000"))
     big = int(os.environ.get("BATCH_BIG", "10000"))
     _, files = _meshes(n)
+    parts = os.environ.get("BATCH_PARTS", "speed,overhead,memory").split(",")
     report.line(f"{n} meshes of 1,104 triangles; {_load()} at the start")
-    _speed(report, files)
-    _overhead(report, files)
-    _memory(report, big)
+    if "speed" in parts:
+        _speed(report, files, loop=os.environ.get("BATCH_LOOP", "1") != "0")
+    if "overhead" in parts:
+        _overhead(report, files)
+    if "memory" in parts:
+        _memory(report, big)
     report.line(f"{_load()} at the end")
 
 
-def _speed(report, files):
+def _speed(report, files, loop=True):
     n, out = len(files), out_path("batch_out")
     out.mkdir(parents=True, exist_ok=True)
-    exe = " ".join(meshtool_command())
-    loop = f'for f in "$@"; do {exe} normals "$f" -o {out}/loop.obj || exit 1; done'
-    loop_wall, loop_cpu, _ = _timed(["bash", "-c", loop, "loop", *map(str, files)])
-    report.row(f"shell loop: meshtool normals x {n} (once)", loop_wall, f"CPU {loop_cpu:.2f} s")
+    if loop:
+        exe = " ".join(meshtool_command())
+        script = f'for f in "$@"; do {exe} normals "$f" -o {out}/loop.obj || exit 1; done'
+        loop_wall, loop_cpu, _ = _timed(["bash", "-c", script, "loop", *map(str, files)])
+        report.row(f"shell loop: meshtool normals x {n} (once)", loop_wall, f"CPU {loop_cpu:.2f} s")
     listing = out / "list.txt"
     listing.write_text("".join(f"{f}\n" for f in files))
     head = [*meshtool_command(), "batch", "--from-list", str(listing), "--jobs", "2", "--progress", "none"]
     tail = ["-q", "--out", f"{out}/pool/{{relpath}}", "--", "normals"]
     batch, dask = head + tail, head + ["--scheduler", "local"] + tail
-    ratios, dask_ratios = [], []
-    for _ in range(3):
+    pool_walls, dask_ratios, dask_cpu_ratios = [], [], []
+    for _ in range(3):   # interleaved: pool, dask, pool, dask...
         pool_wall, pool_cpu, _ = _timed(batch)
         dask_wall, dask_cpu, _ = _timed(dask)
         report.row(f"batch --jobs 2 -- normals, {n} items", pool_wall, f"CPU {pool_cpu:.2f} s")
-        report.row(f"batch --scheduler local --jobs 2, {n} items", dask_wall, f"CPU {dask_cpu:.2f} s")
-        ratios.append(loop_wall / pool_wall)
+        report.row(f"batch --scheduler local --jobs 2, {n} items", dask_wall,
+                   f"CPU {dask_cpu:.2f} s; {_load()}")
+        pool_walls.append(pool_wall)
         dask_ratios.append(dask_wall / pool_wall)
-    report.line(f"shell loop (1 run) / batch --jobs 2 (3 runs): {_spread(ratios)}; target >= 5")
-    report.line(f"dask local / local pool (3 paired runs): {_spread(dask_ratios)}; target <= 1.5")
+        dask_cpu_ratios.append(dask_cpu / pool_cpu)
+    if loop:
+        ratios = [loop_wall / t for t in pool_walls]
+        report.line(f"shell loop (1 run) / batch --jobs 2 (3 runs): {_spread(ratios)}; target >= 5")
+    report.line(f"dask local / local pool (3 paired runs), wall: {_spread(dask_ratios)}; target <= 1.5")
+    report.line(f"dask local / local pool (3 paired runs), CPU:  {_spread(dask_cpu_ratios)}")
 
 
 def _overhead(report, files):
