@@ -3,7 +3,6 @@ what it writes, and implicit refuses grids whose slabs would not fit (issue 11 i
 
 from __future__ import annotations
 
-import subprocess
 import sys
 import tracemalloc
 from pathlib import Path
@@ -21,16 +20,14 @@ ROOT = Path(__file__).resolve().parent.parent
 MESHTOOL = Path(sys.executable).with_name("meshtool")
 
 
-# the launcher that measures a command's own peak RSS (see bench/bench_memory.py for why)
-from bench.bench_memory import _LAUNCH  # noqa: E402
+# the launcher that measures a command's own peak RSS (see bench/common.py for why)
+from bench.common import launch_measured  # noqa: E402
 
 
 def peak_rss(*args) -> int:
     """Peak resident bytes of `meshtool ARGS` (stdout discarded); it must succeed."""
-    proc = subprocess.run([sys.executable, "-c", _LAUNCH, str(MESHTOOL), *map(str, args)],
-                          capture_output=True, text=True)
-    peak, code = map(int, proc.stdout.split())
-    assert code == 0, proc.stderr
+    _, _, peak, code = launch_measured([str(a) for a in args])
+    assert code == 0
     return peak
 
 
