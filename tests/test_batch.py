@@ -89,6 +89,25 @@ def _holder(fifo: Path) -> int:
     raise AssertionError("nobody has the FIFO open")
 
 
+def _gone(pid: int) -> None:
+    """Wait until every thread of process pid has exited (zombie or reaped): only then are its files,
+    the FIFO's reading end included, released. The main thread's own state is not enough: a worker
+    has other threads, and the main thread shows Z while they still hold the shared file table (the
+    next open of the FIFO would then pair with the dying reader and its bytes be lost)."""
+    for _ in range(2000):
+        try:
+            states = []
+            for tid in os.listdir(f"/proc/{pid}/task"):
+                with open(f"/proc/{pid}/task/{tid}/stat") as fh:
+                    states.append(fh.read().rsplit(")", 1)[1].split()[0])
+        except OSError:
+            return   # reaped (or a thread went while we looked: look again)
+        if all(state in "ZX" for state in states):
+            return
+        time.sleep(0.01)
+    raise AssertionError(f"process {pid} is still alive")
+
+
 def _batch(*args):
     exe = Path(sys.executable).with_name("meshtool")
     return subprocess.Popen([str(exe), "batch", *map(str, args)], stdout=subprocess.PIPE,
@@ -139,7 +158,7 @@ def test_worker_killed_mid_run_is_crashed_or_retried(tmp_path):
 
     def kill_then_feed():
         _kill_reader(fifo, killed)
-        time.sleep(0.2)
+        _gone(killed[0])
         with open(fifo, "wb") as fh:
             fh.write((DATA / "cube.obj").read_bytes())
 

@@ -8,10 +8,9 @@ import os
 import shutil
 import signal
 import threading
-import time
 
 from conftest import DATA
-from test_batch import _batch, _holder, _records
+from test_batch import _batch, _gone, _holder, _records
 
 from meshtool.batch import distributed as D
 
@@ -64,20 +63,6 @@ def test_chunks_give_the_pool_report_and_outputs(tmp_path, monkeypatch):
     for i in range(80):
         name = f"m{i:03d}.obj"
         assert (tmp_path / "dask" / name).read_bytes() == (tmp_path / "pool" / name).read_bytes()
-
-
-def _gone(pid: int) -> None:
-    """Wait until process pid is a zombie or reaped: its files, the FIFO's reading end included, are
-    released then (an empty /proc/PID/fd comes earlier, before the kernel's last close)."""
-    for _ in range(1000):
-        try:
-            with open(f"/proc/{pid}/stat") as fh:
-                if fh.read().rsplit(")", 1)[1].split()[0] in "ZX":
-                    return
-        except OSError:
-            return
-        time.sleep(0.01)
-    raise AssertionError(f"process {pid} is still alive")
 
 
 def test_timeout_and_killed_worker_on_dask(tmp_path):
