@@ -280,13 +280,22 @@ SLOW_WRITE = textwrap.dedent("""
 """)
 
 
+def _default_signals():
+    """In the child before exec: the three signals at their defaults, whatever this run inherited
+    (under nohup SIGHUP is ignored, in a shell's background job SIGINT: meshtool rightly leaves an
+    ignored signal ignored, and the signal sent below would then do nothing)."""
+    for signum in (signal.SIGTERM, signal.SIGHUP, signal.SIGINT):
+        signal.signal(signum, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
 def test_signal_mid_write_removes_the_temporary_file(tmp_path, signum):
     out = tmp_path / "out.obj"
     out.write_bytes(b"the old output\n")
     before = os.stat(out)
     proc = subprocess.Popen([sys.executable, "-c", SLOW_WRITE, "convert", str(CUBE), "-o", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
+                            preexec_fn=_default_signals)
     try:
         assert proc.stderr.readline() == b"half written\n"
         [tmp] = _leftovers(tmp_path)
