@@ -93,15 +93,20 @@ def _gone(pid: int) -> None:
     """Wait until every thread of process pid has exited (zombie or reaped): only then are its files,
     the FIFO's reading end included, released. The main thread's own state is not enough: a worker
     has other threads, and the main thread shows Z while they still hold the shared file table (the
-    next open of the FIFO would then pair with the dying reader and its bytes be lost)."""
+    next open of the FIFO would then pair with the dying reader and its bytes be lost). A thread
+    that went while we looked (its stat file gone) has exited; the others are looked at again."""
     for _ in range(2000):
         try:
-            states = []
-            for tid in os.listdir(f"/proc/{pid}/task"):
+            tids = os.listdir(f"/proc/{pid}/task")
+        except OSError:
+            return   # reaped
+        states = []
+        for tid in tids:
+            try:
                 with open(f"/proc/{pid}/task/{tid}/stat") as fh:
                     states.append(fh.read().rsplit(")", 1)[1].split()[0])
-        except OSError:
-            return   # reaped (or a thread went while we looked: look again)
+            except OSError:
+                continue   # that thread exited and was reaped
         if all(state in "ZX" for state in states):
             return
         time.sleep(0.01)
