@@ -175,6 +175,19 @@ def test_worker_killed_mid_run_is_crashed_or_retried(tmp_path):
     assert len(killed) == 1
 
 
+def test_killed_batch_leaves_no_worker_behind(tmp_path):
+    # a worker blocked in a stalled read would otherwise outlive a batch killed with SIGKILL
+    fifo = tmp_path / "stalled.obj"
+    os.mkfifo(fifo)
+    proc = _batch(fifo, "--jobs", "1", "--progress", "none", "--", "info")
+    with open(fifo, "wb"):   # returns when the worker opened the FIFO: it waits for our bytes now
+        worker = _holder(fifo)
+        assert int(open(f"/proc/{worker}/stat").read().rsplit(")", 1)[1].split()[1]) == proc.pid
+        proc.kill()
+        proc.communicate(timeout=60)
+        _gone(worker)
+
+
 def test_resume_skips_exactly_the_finished_items(tmp_path):
     src = _inputs(tmp_path)
     out, report = tmp_path / "out", tmp_path / "r.jsonl"

@@ -18,17 +18,26 @@ import threading
 import time
 from multiprocessing.connection import wait
 
+PARENT_ENV = "MESHTOOL_BATCH_PARENT"   # set for a tied worker: the pid it dies with
+
 
 class WorkerDied(Exception):
     pass
 
 
 class WorkerProcess:
-    def __init__(self):
+    """One worker process. tied: it is killed when this process dies (Linux; see worker.tie_to_parent),
+    for a worker started by the thread that will outlive it (the local pool's); not for the dask
+    workers' processes, whose starting thread may end before them."""
+
+    def __init__(self, tied: bool = False):
         env = dict(os.environ)
         # the worker imports the same meshtool as this process (a tree on PYTHONPATH included)
         root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
         env["PYTHONPATH"] = os.pathsep.join([root, *filter(None, [env.get("PYTHONPATH")])])
+        env.pop(PARENT_ENV, None)
+        if tied:
+            env[PARENT_ENV] = str(os.getpid())
         self.proc = subprocess.Popen([sys.executable, "-m", "meshtool.batch.worker"], env=env,
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0)
         self.ready = False
@@ -168,7 +177,7 @@ class LocalPool:
         return True
 
     def _start(self) -> WorkerProcess:
-        w = WorkerProcess()
+        w = WorkerProcess(tied=True)
         self.worker_pids.add(w.pid)
         return w
 

@@ -97,9 +97,32 @@ def run_job(job: dict) -> dict:
     return result
 
 
+def tie_to_parent() -> None:
+    """When MESHTOOL_BATCH_PARENT names this process's parent: have the kernel kill this process
+    when that parent dies (prctl PR_SET_PDEATHSIG, Linux), so that a batch killed with SIGKILL
+    leaves no worker behind, not even one blocked in a stalled read (an idle worker ends anyway
+    when its standard input closes). PR_SET_PDEATHSIG fires when the thread that started this
+    process ends, so only the local pool, which starts its workers from the thread that waits
+    for them, asks for it. A parent already gone when the tie is made: end now."""
+    parent = os.environ.get("MESHTOOL_BATCH_PARENT")
+    if not parent or not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)   # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        return   # no prctl: an idle worker still ends when its standard input closes
+    if os.getppid() != int(parent):
+        os._exit(1)
+
+
 def serve() -> None:
     import signal
 
+    tie_to_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the parent's to handle
     protocol = os.fdopen(os.dup(1), "w", encoding="utf-8")
     os.dup2(2, 1)
