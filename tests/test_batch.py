@@ -182,7 +182,7 @@ def test_killed_batch_leaves_no_worker_behind(tmp_path):
     proc = _batch(fifo, "--jobs", "1", "--progress", "none", "--", "info")
     with open(fifo, "wb"):   # returns when the worker opened the FIFO: it waits for our bytes now
         worker = _holder(fifo)
-        assert int(open(f"/proc/{worker}/stat").read().rsplit(")", 1)[1].split()[1]) == proc.pid
+        assert int(Path(f"/proc/{worker}/stat").read_text().rsplit(")", 1)[1].split()[1]) == proc.pid
         proc.kill()
         proc.communicate(timeout=60)
         _gone(worker)

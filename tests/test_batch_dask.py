@@ -136,7 +136,8 @@ def test_dask_worker_lost_mid_run_has_its_chunk_rerun(tmp_path):
 
     threading.Thread(target=kill_dask_worker_then_feed, daemon=True).start()
     report = tmp_path / "r.jsonl"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      scheduler_kwargs={"dashboard_address": ":0"}) as cluster:
         code = run_batch([str(DATA / "sphere.obj"), str(victim), str(DATA / "mixed.obj")], ["info", "--json"],
                          jobs=2, scheduler=cluster.scheduler_address, report=str(report), progress="none",
                          show_summary=False)

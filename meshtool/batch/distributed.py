@@ -58,7 +58,10 @@ def _client(address: str, size: int):
         raise click.UsageError(INSTALL_HINT) from None
     if address != "local":
         return Client(address, timeout="20s"), None
-    cluster = LocalCluster(n_workers=size, threads_per_worker=1, processes=False, dashboard_address=None)
+    # no dashboard; the scheduler's HTTP server (health, metrics) on a free port, not 8787: a second
+    # batch, or anything else on 8787, would otherwise get a "Port 8787 is already in use" warning
+    cluster = LocalCluster(n_workers=size, threads_per_worker=1, processes=False, dashboard_address=None,
+                           scheduler_kwargs={"dashboard_address": ":0"})
     return Client(cluster), cluster
 
 
