@@ -17,6 +17,9 @@
     point_object, point_group, point_material     int32 (P,)
     object_names, group_names, material_names     list[str] name tables
     mtllibs          list[str]           'mtllib' file names in file order
+    materials        MaterialLibrary|None the material definitions read with the mesh when the input
+                     holds them itself (a glTF's materials and embedded images, core.mtl); None for
+                     an OBJ, whose definitions are in its mtllib files
     source_lines     SourceLines|None    where each element came from in the file read (only when the
                      reader was asked for it: parse_obj(..., lines=True)); not part of equality, and
                      dropped by copy()/replace()/select_faces(), whose results no longer are that file
@@ -124,6 +127,7 @@ class Mesh:
     group_names: list[str] = field(default_factory=list)
     material_names: list[str] = field(default_factory=list)
     mtllibs: list[str] = field(default_factory=list)
+    materials: object = field(default=None, repr=False)   # core.mtl.MaterialLibrary | None
     source_lines: SourceLines | None = field(default=None, compare=False, repr=False)
 
     # ------------------------------------------------------------------ construction

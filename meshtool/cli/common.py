@@ -396,6 +396,10 @@ def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> 
         from .formats_io import write_other_format
 
         return write_other_format(mesh, output, output_format(output))
+    if mesh.materials is not None:   # a glTF's material definitions: an OBJ holds them only in files
+        from .formats_io import check_losses
+
+        check_losses(mesh, output, "obj")
     with stage(f"writing {source_name(output)}"), open_output(output) as fh:
         format_obj(mesh, precision=precision, write=fh.write)
 

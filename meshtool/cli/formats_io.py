@@ -16,12 +16,9 @@ def write_other_format(mesh, output: str, fmt: str) -> None:
     from .. import formats
 
     spec = formats.FORMATS[fmt]
-    lost = formats.losses(mesh, fmt)
-    if lost:
-        message = f"{fmt.split('-')[0].upper()}: dropped {', '.join(lost)}"
-        if _meta("fail_on_loss"):
-            raise LossError(f"{message} (--fail-on-loss: nothing written to {source_name(output)})")
-        warn(message)
+    materials, unmapped = material_table(mesh, output, bool(_meta("embed"))) if spec.module == "gltf" \
+        else (None, [])
+    check_losses(mesh, output, fmt, unmapped)
     with stage(f"writing {source_name(output)}"):
         if spec.triangles and not mesh.is_triangle_mesh():
             from ..ops.triangulate import triangulate
@@ -31,13 +28,25 @@ def write_other_format(mesh, output: str, fmt: str) -> None:
             from ..ops.index import convert
 
             mesh = convert(mesh, index="single", compact=True)
-        materials = material_table(mesh, output, bool(_meta("embed"))) if spec.module == "gltf" else None
         parts = formats.write_parts(fmt, mesh, materials=materials, embed=bool(_meta("embed")))
         from ..output import open_output
 
         with open_output(output) as fh:   # atomic as write_bytes; the parts are not joined first
             for part in parts:
                 fh.write(part)
+
+
+def check_losses(mesh, output: str, fmt: str, more=()) -> None:
+    """List on stderr what format `fmt` cannot hold of `mesh` (formats.losses, and `more`); with
+    --fail-on-loss, a LossError (exit 1) instead, before anything is written."""
+    from ..formats import losses
+
+    lost = [*losses(mesh, fmt), *more]
+    if lost:
+        message = f"{fmt.split('-')[0].upper()}: dropped {', '.join(lost)}"
+        if _meta("fail_on_loss"):
+            raise LossError(f"{message} (--fail-on-loss: nothing written to {source_name(output)})")
+        warn(message)
 
 
 def _single_indexed(mesh) -> bool:
@@ -56,36 +65,41 @@ def _single_indexed(mesh) -> bool:
     return True
 
 
-def material_table(mesh, output: str, embed: bool = False) -> list:
-    """One dict (or None: the default colour) per mesh.material_names entry for the glTF writer,
-    from the MTL files of mesh.mtllibs (already relative to the output's directory):
-    {"base_color": (Kd r, g, b, alpha d or 1 - Tr), "texture": map_Kd as a path relative to the
-    output's directory (absolute with --embed, which reads it), or None}."""
+def material_table(mesh, output: str, embed: bool = False) -> tuple[list, list[str]]:
+    """(one entry (or None: the default colour) per mesh.material_names entry for the glTF writer
+    (formats.gltf_materials.gltf_entry), from the mesh's own definitions (a glTF read) and the MTL
+    files of mesh.mtllibs (already relative to the output's directory); what of those materials
+    glTF cannot hold, for the loss listing: ["Ks, Ns, bump of 2 materials"] or []). A texture is
+    a path relative to the output's directory (absolute with --embed, which reads it), an image
+    the input held itself its bytes; one not found is written as its name."""
     import os
 
-    from ..obj.mtl import find_file, load_libraries
+    from ..formats.gltf_materials import gltf_entry, unmapped
+    from ..obj.mtl import load_libraries, texture_source
 
     defined = {}
     for library in load_libraries(mesh, output):
         if library.library is not None:
             for name, material in library.library.materials.items():
-                defined.setdefault(name, (material, os.path.dirname(library.path)))
+                defined.setdefault(name, (material, library))
     out_dir = os.path.dirname(os.path.abspath(output)) if output not in (None, "-") else os.getcwd()
-    table = []
+
+    def texture(library, t):   # looked up as info and package do (a C:\\ path by its name beside the MTL)
+        found, data = texture_source(library, t)
+        if data is not None:
+            return {"path": t.path, "data": data}
+        if found is None:
+            return {"path": t.path.replace("\\", "/"), "data": None}
+        return {"path": os.path.abspath(found) if embed else os.path.relpath(found, out_dir), "data": None}
+
+    table, dropped, n = [], {}, 0
     for name in mesh.material_names:
         if name not in defined:
             table.append(None)
             continue
-        material, base = defined[name]
-        kd = material.colours.get("Kd")
-        alpha = material.scalars.get("d", 1.0 - material.scalars.get("Tr", 0.0))
-        texture = next((t.path for t in material.maps if t.kind == "map_Kd"), None)
-        if texture is not None:  # looked up as info and package do (a C:\\ path by its name beside the MTL)
-            found = find_file(texture, base)
-            if found is None:
-                texture = texture.replace("\\", "/")
-            else:
-                texture = os.path.abspath(found) if embed else os.path.relpath(found, out_dir)
-        table.append({"base_color": (*(kd if kd is not None else (0.8, 0.8, 0.8)), float(alpha)),
-                      "texture": texture})
-    return table
+        material, library = defined[name]
+        table.append(gltf_entry(material, lambda t, library=library: texture(library, t)))
+        keys = unmapped(material)
+        dropped.update(dict.fromkeys(keys))
+        n += bool(keys)
+    return table, ([f"{', '.join(dropped)} of {n} material{'s' if n > 1 else ''}"] if dropped else [])

@@ -72,15 +72,16 @@ def _names(names, most: int = 8) -> str:
 def _materials_lines(r: dict) -> list[str]:
     """mtllibs (with "not found" or the error of each that could not be read), the materials they
     define and the used ones they do not, the textures (with "not found")."""
-    if not r["mtllibs"]:
+    in_file = r.get("materials_in_file", False)   # a glTF's own definitions
+    if not r["mtllibs"] and not in_file:
         return []
     files = r.get("mtllib_files")
     if files is None:  # a report without the materials part
         return [f"  mtllibs ({len(r['mtllibs'])}): " + _names(r["mtllibs"])]
     shown = [f["mtllib"] + (" (not found)" if f["error"] == "not found" else "") for f in files]
-    lines = [f"  mtllibs ({len(files)}): " + _names(shown)]
+    lines = [f"  mtllibs ({len(files)}): " + _names(shown)] if files else []
     lines += [f"  mtllib {f['mtllib']}: {f['error']}" for f in files if f["error"] not in (None, "not found")]
-    if any(f["found"] for f in files):
+    if in_file or any(f["found"] for f in files):
         defined, undefined = r["materials_defined"], r["materials_undefined"]
         lines.append(f"  materials defined ({len(defined)}): " + (_names(defined) or "none")
                      + (f"; undefined ({len(undefined)}): {_names(undefined)}" if undefined else ""))
@@ -88,8 +89,10 @@ def _materials_lines(r: dict) -> list[str]:
     if textures:
         paths = list(dict.fromkeys((t["path"], t["found"]) for t in textures))
         missing = sum(not found for _, found in paths)
+        embedded = {t["path"] for t in textures if t.get("embedded")}
         lines.append(f"  textures ({len(paths)}" + (f", {missing} not found" if missing else "") + "): "
-                     + _names([p + ("" if found else " (not found)") for p, found in paths]))
+                     + _names([p + ("" if found else " (not found)") + (" (embedded)" * (p in embedded))
+                               for p, found in paths]))
     return lines
 
 

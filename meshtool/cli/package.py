@@ -31,6 +31,9 @@ Examples:
 def command(input, out_dir, mode, strict, precision):
     """Write INPUT, its MTL files and (with --textures copy) its textures into DIR.
 
+    INPUT may be any format meshtool reads: a glTF becomes an OBJ with an MTL file made from its
+    materials, and its embedded images become files beside it.
+
     MTL files are looked up relative to INPUT, textures relative to their MTL file; the OBJ's
     mtllib statements and the texture paths are rewritten as relative forward-slash paths. A
     missing MTL file or texture is a warning (exit 1 with --strict); an MTL file that does not
@@ -50,12 +53,17 @@ def command(input, out_dir, mode, strict, precision):
     broken = [f.error for f in libraries if f.error not in (None, "not found")]
     if broken:
         raise InputError(broken[0])
-    package = plan_package(mesh, os.path.basename(input), libraries, out_dir, mode)
+    name = os.path.basename(input)
+    if common.input_format(input) != "obj":   # a glTF, PLY, ...: the package holds it as an OBJ
+        name = os.path.splitext(name)[0] + ".obj"
+    package = plan_package(mesh, name, libraries, out_dir, mode)
     _write(package, out_dir, precision)
     r = package.report
     missing = [f", {r[k]} {k[8:-1]}(s) not found" for k in ("missing_mtllibs", "missing_textures") if r[k]]
     common.report(f"package: {os.path.join(out_dir, r['obj'])}, {len(r['mtllibs'])} MTL file(s), "
-                  f"{r['copied']} texture(s) copied" + "".join(missing))
+                  f"{r['copied']} texture(s) copied"
+                  + (f", {r['extracted']} embedded texture(s) written" if r["extracted"] else "")
+                  + "".join(missing))
     if strict and (r["missing_mtllibs"] or r["missing_textures"]):
         raise click.exceptions.Exit(1)
 

@@ -6,6 +6,8 @@ Below ops and obj, so that lint and package use the same reader as `meshtool.rea
                                                           `a.mtl:12: Kd: number expected, found 'x'`
     format_mtl(library) -> bytes                          reads back as the same materials
     find_file(name, base_dir) -> str | None               the file an mtllib/texture name means
+    texture_file(library, texture, base_dir, embedded) -> (path | None, bytes | None)
+                                                          a texture's file, or its bytes held in memory
     mtllib_files(name, base_dir) -> [str]                 the files of one `mtllib` entry
     relative_name(path, directory) -> str                 forward-slash relative path
 
@@ -95,10 +97,13 @@ class Material:
 
 @dataclass
 class MaterialLibrary:
-    """The materials of one MTL file by name, in file order; source: the name errors use."""
+    """The materials of one MTL file by name, in file order; source: the name errors use.
+    images: texture images held in memory, by the name their maps use (a glTF's embedded images,
+    when the library is a glTF's materials: Mesh.materials); format_mtl writes only the names."""
 
     materials: dict = field(default_factory=dict)
     source: str | None = None
+    images: dict = field(default_factory=dict)
 
     def textures(self):
         """(material, TextureMap) of every texture statement, in file order."""
@@ -331,6 +336,18 @@ def is_absolute(name: str) -> bool:
     """`/x`, `\\x`, `C:\\x` or `C:/x`: a path that names one machine's file system."""
     n = normalize(name)
     return n.startswith("/") or bool(_DRIVE.match(n))
+
+
+def texture_file(library: MaterialLibrary, texture: TextureMap, base_dir: str,
+                 embedded: bool = False) -> tuple[str | None, bytes | None]:
+    """(the file a texture statement of `library` names, found from base_dir (the MTL's
+    directory), else None; the image's bytes when the library holds it itself (embedded: a
+    glTF's materials, whose images are library.images), else None)."""
+    data = library.images.get(texture.path) if embedded else None
+    if data is not None:
+        return None, data
+    found = find_file(texture.path, base_dir)
+    return (None if found is None else os.path.normpath(found)), None
 
 
 def find_file(name: str, base_dir: str) -> str | None:

@@ -4,8 +4,12 @@
     write_parts(...) -> list of bytes-like: the same bytes in order, not joined (the CLI writes them)
         mesh         a triangle Mesh in the single-index layout (ops.index "single": every corner
                      uses one index for position, texcoord and normal)
-        materials    one dict (or None) per mesh.material_names entry: {"base_color": (r, g, b, a),
-                     "texture": image path or None}; None: the default base colour
+        materials    one dict (or None: the default base colour) per mesh.material_names entry, as
+                     formats.gltf_materials.gltf_entry makes them: {"base_color": (r, g, b, a),
+                     "metallic", "roughness", "emissive": (r, g, b), "normal_scale", and per texture
+                     slot (baseColorTexture, metallicRoughnessTexture, normalTexture,
+                     emissiveTexture) {"path": str, "data": bytes or None}}; "texture": a path is
+                     the baseColorTexture's path alone
         embed        put the images into the file (GLB: a bufferView; .gltf: a data: URI)
     read(data, source, path=None) -> Mesh      (see gltf_read.py)
 
@@ -39,7 +43,8 @@ CHUNK_BIN = 0x004E4942
 FLOAT, UINT16, UINT32 = 5126, 5123, 5125
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
 DEFAULT_BASE_COLOR = (0.8, 0.8, 0.8, 1.0)
-IMAGE_TYPES = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg"}
+IMAGE_TYPES = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".webp": "image/webp",
+               ".ktx2": "image/ktx2"}
 
 
 class _Buffer:
@@ -204,35 +209,55 @@ def _attributes(buf: _Buffer, mesh, rows, corners_t, corners_n, dropped: dict) -
 
 
 def _material(entry: dict | None, name: str, buf: _Buffer, doc: dict, binary: bool, embed: bool) -> dict:
+    """The glTF material of a writer entry (formats.gltf_materials.gltf_entry makes them)."""
     entry = entry or {}
     pbr = {"baseColorFactor": [float(c) for c in entry.get("base_color") or DEFAULT_BASE_COLOR],
-           "metallicFactor": 0.0, "roughnessFactor": 1.0}
-    texture = entry.get("texture")
-    if texture:
-        image = _image(str(texture), buf, binary, embed)
-        doc.setdefault("images", []).append(image)
-        doc.setdefault("samplers", [{}])
-        doc.setdefault("textures", []).append({"sampler": 0, "source": len(doc["images"]) - 1})
-        pbr["baseColorTexture"] = {"index": len(doc["textures"]) - 1}
-    return {"name": name, "pbrMetallicRoughness": pbr}
+           "metallicFactor": float(entry.get("metallic", 0.0)),
+           "roughnessFactor": float(entry.get("roughness", 1.0))}
+    out = {"name": name, "pbrMetallicRoughness": pbr}
+    if entry.get("emissive"):
+        out["emissiveFactor"] = [float(c) for c in entry["emissive"]]
+    images = {}   # one image per file (or embedded image) within this material's slots
+    for key in ("baseColorTexture", "metallicRoughnessTexture", "normalTexture", "emissiveTexture"):
+        texture = entry.get(key)
+        if key == "baseColorTexture" and texture is None and entry.get("texture"):
+            texture = {"path": str(entry["texture"]), "data": None}
+        if not texture:
+            continue
+        ident = (texture["path"], texture.get("data") is not None)
+        if ident not in images:
+            image = _image(texture["path"], buf, binary, embed, texture.get("data"))
+            doc.setdefault("images", []).append(image)
+            doc.setdefault("samplers", [{}])
+            doc.setdefault("textures", []).append({"sampler": 0, "source": len(doc["images"]) - 1})
+            images[ident] = len(doc["textures"]) - 1
+        info = {"index": images[ident]}
+        if key == "normalTexture" and entry.get("normal_scale", 1.0) != 1.0:
+            info["scale"] = float(entry["normal_scale"])
+        (pbr if key in ("baseColorTexture", "metallicRoughnessTexture") else out)[key] = info
+    return out
 
 
-def _image(path: str, buf: _Buffer, binary: bool, embed: bool) -> dict:
+def _image(path: str, buf: _Buffer, binary: bool, embed: bool, data: bytes | None = None) -> dict:
+    """An image: a URI for `path`, or (embed, or data given: an image the input held itself) its
+    bytes in the GLB's buffer or a data: URI."""
     mime = IMAGE_TYPES.get(os.path.splitext(path)[1].lower(), "image/png")
-    if not embed:  # a URI: blanks and other reserved characters percent-encoded
+    if data is None and not embed:  # a URI: blanks and other reserved characters percent-encoded
         from urllib.parse import quote
 
         return {"uri": quote(path.replace(os.sep, "/"))}
     from ..errors import InputError
 
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read()
-    except OSError as exc:
-        raise InputError(f"texture image: {exc.strerror or exc}", path) from None
+    if data is None:
+        try:
+            with open(path, "rb") as fh:
+                data = fh.read()
+        except OSError as exc:
+            raise InputError(f"texture image: {exc.strerror or exc}", path) from None
+    name = path.replace("\\", "/").rsplit("/", 1)[-1]   # its file name: a read gives the image back by it
     if binary:
-        return {"bufferView": buf.view(data), "mimeType": mime}
-    return {"uri": f"data:{mime};base64," + base64.b64encode(data).decode("ascii")}
+        return {"name": name, "bufferView": buf.view(data), "mimeType": mime}
+    return {"name": name, "uri": f"data:{mime};base64," + base64.b64encode(data).decode("ascii")}
 
 
 def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> bytes:
@@ -290,7 +315,7 @@ def write_parts(mesh, binary: bool = True, materials=None, embed: bool = False) 
         g, m = int(mesh.face_group[f0]), int(mesh.face_material[f0])
         primitive["extras"] = {"group": mesh.group_names[g] if g >= 0 else None}
         if m >= 0:
-            textured = "baseColorTexture" in doc["materials"][m]["pbrMetallicRoughness"]
+            textured = _textured(doc["materials"][m])
             primitive["material"] = m if "TEXCOORD_0" in attrs or not textured else _untextured(doc, m)
         elif "TEXCOORD_0" in attrs:   # readers (trimesh) keep texcoords only with a material
             primitive["material"] = _default_material(doc, mesh)
@@ -309,10 +334,20 @@ def _untextured(doc: dict, m: int) -> int:
     for i, mat in enumerate(mats):
         if mat.get("extras", {}).get("meshtool") == "untextured" and mat["extras"]["material"] == m:
             return i
-    pbr = {k: v for k, v in mats[m]["pbrMetallicRoughness"].items() if k != "baseColorTexture"}
-    mats.append({"name": mats[m]["name"], "pbrMetallicRoughness": pbr,
-                 "extras": {"meshtool": "untextured", "material": m}})
+    pbr = {k: v for k, v in mats[m]["pbrMetallicRoughness"].items() if k not in PBR_TEXTURES}
+    copy = {k: v for k, v in mats[m].items() if k not in MATERIAL_TEXTURES}
+    mats.append({**copy, "pbrMetallicRoughness": pbr, "extras": {"meshtool": "untextured", "material": m}})
     return len(mats) - 1
+
+
+PBR_TEXTURES = ("baseColorTexture", "metallicRoughnessTexture")
+MATERIAL_TEXTURES = ("normalTexture", "emissiveTexture", "occlusionTexture")
+
+
+def _textured(material: dict) -> bool:
+    """The material has a texture (which needs TEXCOORD_0 on every primitive that uses it)."""
+    return any(k in material["pbrMetallicRoughness"] for k in PBR_TEXTURES) or \
+        any(k in material for k in MATERIAL_TEXTURES)
 
 
 def _default_material(doc: dict, mesh) -> int:

@@ -7,9 +7,11 @@ every node with a mesh becomes an object (named by the node's extras {"object": 
 wrote it, else the node's or mesh's name), every primitive a group (extras {"group": ...}, else the
 mesh's name, with ".k" when it has several) with its material. A primitive's vertices become
 positions, texcoords (v = 1 - v') and normals, one row each, and every corner names the same row
-for all three (the single-index layout). Triangle strips and fans are cut into triangles; points
-and lines primitives are skipped with a warning. Every offset, length, count and index is checked
-against the data it points into: a bad file is an InputError naming the byte offset or JSON line.
+for all three (the single-index layout). The materials' definitions (colours, factors, textures,
+embedded images) become Mesh.materials, an MTL library (formats.gltf_materials). Triangle strips
+and fans are cut into triangles; points and lines primitives are skipped with a warning. Every
+offset, length, count and index is checked against the data it points into: a bad file is an
+InputError naming the byte offset or JSON line.
 """
 
 from __future__ import annotations
@@ -307,7 +309,11 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
                 mat = material_map[mat]
             parts["mat"].append(np.full(nf, mat, np.int32))
             offset += nv
-    return _assemble(parts, objects, groups, material_names)
+    mesh = _assemble(parts, objects, groups, material_names)
+    from .gltf_materials import library_from_gltf
+
+    mesh.materials = library_from_gltf(d, material_map, material_names)
+    return mesh
 
 
 def _intern(table: list, name) -> int:

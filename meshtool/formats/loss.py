@@ -9,6 +9,8 @@ What each format keeps (everything else present in the mesh is listed):
     ply        positions, texcoords (u, v), normals, vertex colours, polygons
     stl        positions (float32), triangles (a facet normal is computed, vertex normals dropped)
     off        positions, polygons
+    obj        everything but the material definitions a glTF holds itself (Mesh.materials): an
+               OBJ keeps those in MTL and image files, which `meshtool package` writes
 Never kept beside OBJ: lines, points, smoothing groups, the 'v' w component, a texcoord's w.
 """
 
@@ -49,7 +51,7 @@ def _any(index: np.ndarray) -> bool:
 def losses(mesh, name: str) -> list[str]:
     """The parts of `mesh` that format `name` drops, counted (see the module docstring)."""
     if name == "obj":
-        return []
+        return _obj_losses(mesh)
     keeps = KEEPS[name]
     out = []
     shared = mesh.corner_texcoord is mesh.corner_position and mesh.n_corners > 0   # every corner has one
@@ -81,3 +83,20 @@ def losses(mesh, name: str) -> list[str]:
         if n:
             out.append(f"{_plural(n, 'polygon')} triangulated")
     return out
+
+
+def _obj_losses(mesh) -> list[str]:
+    """The definitions of the materials the mesh uses that it holds itself (a glTF's), and their
+    embedded images: an OBJ written alone names them with usemtl but has no MTL file for them."""
+    library = mesh.materials
+    if library is None or not library.materials:
+        return []
+    used = np.unique(mesh.face_material[mesh.face_material >= 0]) if len(mesh.face_material) else []
+    names = {mesh.material_names[i] for i in used} & set(library.materials)
+    if not names:
+        return []
+    images = {t.path for n in names for t in library.materials[n].maps if t.path in library.images}
+    out = [_plural(len(names), "material definition")]
+    if images:
+        out.append(_plural(len(images), "embedded texture image"))
+    return [", ".join(out) + " (`meshtool package` writes them as MTL and image files)"]

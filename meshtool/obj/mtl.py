@@ -4,7 +4,9 @@ meshtool.core.mtl (shared with lint and package); its names are re-exported here
 
     read_mtl(path) -> MaterialLibrary              errors: InputError `a.mtl:12: Kd: ...` (exit 3)
     write_mtl(library, path)                        atomically (meshtool.output)
-    load_libraries(mesh, obj_path) -> [LibraryFile] every mtllib file, found/read/parsed or why not
+    load_libraries(mesh, obj_path) -> [LibraryFile] every mtllib file, found/read/parsed or why not;
+                                                    first the mesh's own definitions (Mesh.materials)
+    texture_source(library_file, texture) -> (path | None, bytes | None)  where a texture's image is
     texture_entries(libraries) -> [dict]            every texture statement, found or not
     relocate_mtllibs(mesh, source, output) -> Mesh  mtllib rewritten relative to the output's dir
 """
@@ -26,11 +28,13 @@ from ..core.mtl import (
     normalize,
     parse_mtl,
     relative_name,
+    texture_file,
 )
 from ..errors import InputError, warn
 
 __all__ = ["LibraryFile", "Material", "MaterialLibrary", "TextureMap", "find_file", "format_mtl",
-           "load_libraries", "parse_mtl", "read_mtl", "relocate_mtllibs", "texture_entries", "write_mtl"]
+           "load_libraries", "parse_mtl", "read_mtl", "relocate_mtllibs", "texture_entries", "texture_source",
+           "write_mtl"]
 
 
 def read_mtl(path) -> MaterialLibrary:
@@ -57,6 +61,9 @@ class LibraryFile:
     library: MaterialLibrary | None
     error: str | None = None
     entry: int = 0
+    embedded: bool = False   # the input's own definitions (Mesh.materials, a glTF's), not an MTL file:
+    #                          name is the MTL file they would be (STEM.mtl), path that file beside
+    #                          the input (textures are relative to it), entry -1
 
 
 def obj_directory(obj_path: str | None) -> str:
@@ -72,6 +79,8 @@ def load_libraries(mesh, obj_path: str | None) -> list[LibraryFile]:
     that is missing or does not parse is listed with its error (nothing is raised)."""
     base = obj_directory(obj_path)
     found = []
+    if getattr(mesh, "materials", None) is not None:
+        found.append(_embedded_library(mesh.materials))
     for k, entry in enumerate(mesh.mtllibs):
         for name in mtllib_files(entry, base):
             path = find_file(name, base)
@@ -90,19 +99,37 @@ def load_libraries(mesh, obj_path: str | None) -> list[LibraryFile]:
     return found
 
 
+def _embedded_library(library: MaterialLibrary) -> LibraryFile:
+    """The LibraryFile of a mesh's own material definitions (Mesh.materials, read from library.source)."""
+    source = library.source
+    stem = "materials" if source in (None, "-", "<stdin>") else \
+        os.path.splitext(os.path.basename(os.fspath(source)))[0] or "materials"
+    return LibraryFile(stem + ".mtl", os.path.join(obj_directory(source), stem + ".mtl"), library, None, -1,
+                       embedded=True)
+
+
+def texture_source(f: LibraryFile, texture: TextureMap) -> tuple[str | None, bytes | None]:
+    """(the file a texture statement of library f names, found relative to f's directory, else
+    None; the image's bytes when the library holds it itself, a glTF's embedded image, else None)."""
+    return texture_file(f.library, texture, os.path.dirname(f.path), f.embedded)
+
+
 def texture_entries(libraries: list[LibraryFile]) -> list[dict]:
     """{"material", "map", "path", "found", "mtllib", "resolved"} of every texture statement of
-    the libraries read, each looked up relative to its MTL file's directory."""
+    the libraries read, each looked up relative to its MTL file's directory (an image embedded in
+    the input: found, resolved None, and "embedded": True)."""
     out = []
     for f in libraries:
         if f.library is None:
             continue
-        base = os.path.dirname(f.path)
         for material, t in f.library.textures():
-            resolved = find_file(t.path, base)
-            resolved = None if resolved is None else os.path.normpath(resolved)
-            out.append({"material": material.name, "map": t.kind, "path": t.path,
-                        "found": resolved is not None, "mtllib": f.name, "resolved": resolved})
+            resolved, data = texture_source(f, t)
+            entry = {"material": material.name, "map": t.kind, "path": t.path,
+                     "found": resolved is not None or data is not None, "mtllib": f.name,
+                     "resolved": resolved}
+            if data is not None:
+                entry["embedded"] = True
+            out.append(entry)
     return out
 
 

@@ -79,7 +79,8 @@ def materials_report(mesh: Mesh, libraries, textures) -> dict:
     known = set(defined)
     return {
         "mtllib_files": [{"mtllib": f.name, "path": f.path, "found": f.library is not None,
-                          "error": f.error} for f in libraries],
+                          "error": f.error} for f in libraries if not f.embedded],
+        **({"materials_in_file": True} if any(f.embedded for f in libraries) else {}),
         "materials_defined": defined,
         "materials_undefined": [n for n in mesh.material_names if n not in known],
         "textures": list(textures),

@@ -15,10 +15,13 @@
     Package.files   [(name in out_dir, bytes)]       the OBJ and the MTL files, to write
     Package.copies  [(source path, name in out_dir)] the textures to copy (copy mode)
     Package.report  {"obj", "mtllibs": [...], "textures": [{"material", "map", "path", "found",
-                    "written"}], "missing_mtllibs", "missing_textures", "copied"}
+                    "written"}], "missing_mtllibs", "missing_textures", "copied", "extracted"}
 
 Every mtllib becomes a bare file name in out_dir; paths are written with forward slashes. A
-texture (or an MTL file) that is not found is written as it was, with a warning.
+texture (or an MTL file) that is not found is written as it was, with a warning. The input's own
+material definitions (a glTF's, Mesh.materials) become an MTL file STEM.mtl named by the first
+mtllib, and its embedded images files textures/NAME in every mode but strip (Package.files;
+report "extracted" counts them).
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import os
 import posixpath
 from dataclasses import dataclass, field
 
-from ..core.mtl import find_file, format_mtl, normalize, relative_name
+from ..core.mtl import format_mtl, normalize, relative_name, texture_file
 from ..errors import UsageError, warn
 
 MODES = ("copy", "relative", "absolute", "strip", "keep")
@@ -49,8 +52,8 @@ class _Names:
         self.by_source: dict[str, str] = {}
         self.used = {n.lower() for n in taken}
 
-    def claim(self, wanted: str, source: str) -> str:
-        key = os.path.realpath(source)
+    def claim(self, wanted: str, source: str, embedded: bool = False) -> str:
+        key = ("embedded", source) if embedded else os.path.realpath(source)
         if key in self.by_source:
             return self.by_source[key]
         stem, ext = posixpath.splitext(wanted)
@@ -71,7 +74,7 @@ def plan_package(mesh, obj_name: str, libraries, out_dir: str, textures: str = "
     package = Package(mesh)
     entries: dict[int, list[str]] = {}
     report = {"obj": obj_name, "mtllibs": [], "textures": [], "missing_mtllibs": 0,
-              "missing_textures": 0, "copied": 0}
+              "missing_textures": 0, "copied": 0, "extracted": 0}
     for f in libraries:
         if f.library is None:
             warn(f"mtllib '{f.name}' not found: written unchanged")
@@ -84,7 +87,9 @@ def plan_package(mesh, obj_name: str, libraries, out_dir: str, textures: str = "
         package.files.append((name, format_mtl(library)))
         report["mtllibs"].append(name)
     result = copy.copy(mesh)
-    result.mtllibs = [" ".join(entries.get(k, [old])) for k, old in enumerate(mesh.mtllibs)]
+    result.mtllibs = [*entries.get(-1, []),   # the input's own definitions (a glTF's): an MTL file now
+                      *(" ".join(entries.get(k, [old])) for k, old in enumerate(mesh.mtllibs))]
+    result.materials = None
     package.mesh = result
     package.report = report
     return package
@@ -93,17 +98,25 @@ def plan_package(mesh, obj_name: str, libraries, out_dir: str, textures: str = "
 def _rewrite_library(f, out_dir, mode, names, package, report):
     """A copy of f.library with every texture path rewritten by `mode` (see the module)."""
     library = copy.deepcopy(f.library)
-    base = os.path.dirname(f.path)
+    library.images = {}
     for material in library.materials.values():
         kept = []
         for t in material.maps:
-            found = find_file(t.path, base) if mode != "strip" else None
+            found, data = texture_file(f.library, t, os.path.dirname(f.path), f.embedded) \
+                if mode != "strip" else (None, None)
             entry = {"material": material.name, "map": t.kind, "path": t.path,
-                     "found": found is not None, "written": None}
+                     "found": found is not None or data is not None, "written": None}
             report["textures"].append(entry)
             if mode == "strip":
                 continue
-            if found is None:
+            if data is not None:   # an image the input held itself: a file in the package in every mode
+                wanted = "textures/" + posixpath.basename(normalize(t.path))
+                target = names.claim(wanted, t.path, embedded=True)
+                if all(target != done for done, _ in package.files):
+                    package.files.append((target, data))
+                    report["extracted"] += 1
+                t.path = target
+            elif found is None:
                 warn(f"{t.kind} texture '{t.path}' of material '{material.name}' ({f.path}:{t.line}) "
                      "not found: written unchanged")
                 report["missing_textures"] += 1

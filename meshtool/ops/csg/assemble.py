@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...errors import InputError
+from ...errors import InputError, warn
 from ...mesh import Mesh
 from .checks import _native
 from .labels import label, normal_table, texcoord_table
@@ -65,6 +65,30 @@ def _face_attributes(result: Mesh, tris: list[Mesh], lab: Labelling) -> None:
     else:
         result.face_smoothing = np.zeros(n_tri, dtype=_I32)
     result.mtllibs = list(dict.fromkeys(name for m in tris for name in m.mtllibs))
+    result.materials = _merge_libraries([m.materials for m in tris if m.materials is not None])
+
+
+def _merge_libraries(libraries: list):
+    """The inputs' own material definitions (glTF inputs: Mesh.materials) as one library: the first
+    definition of each name, the images of all. Texture paths are relative to each input's file, so
+    libraries read from different directories are not merged: the first is kept (a warning)."""
+    import copy
+    import os
+
+    if len(libraries) < 2:
+        return libraries[0] if libraries else None
+    if len({os.path.dirname(os.fspath(lib.source or "")) for lib in libraries}) > 1:
+        warn("csg: the inputs' glTF materials come from different directories: only the first "
+             "input's definitions are kept")
+        return libraries[0]
+    merged = copy.copy(libraries[0])
+    merged.materials, merged.images = dict(merged.materials), dict(merged.images)
+    for lib in libraries[1:]:
+        for name, material in lib.materials.items():
+            merged.materials.setdefault(name, material)
+        for name, data in lib.images.items():
+            merged.images.setdefault(name, data)
+    return merged
 
 
 def _merge_names(meshes: list[Mesh], attr: str) -> tuple[list[str], list[np.ndarray]]:
