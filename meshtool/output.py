@@ -53,13 +53,15 @@ class OutputFile:
     """The binary file a `with open_output(...)` body writes to.
 
     write(data) takes bytes-like objects (any number of chunks, for streaming writers); errors
-    are OutputError naming `name`, the path the caller gave."""
+    are OutputError naming `name`, the path the caller gave. The temporary file of an atomic
+    write also has rewind(): forget everything written so far (a writer that must start over)."""
 
-    def __init__(self, raw, name: str, stdout: bool = False):
+    def __init__(self, raw, name: str, stdout: bool = False, rewindable: bool = False):
         self._raw = raw
         self.name = name
         self._stdout = stdout
         self.bytes_written = 0
+        self.rewindable = rewindable
 
     def write(self, data) -> int:
         try:
@@ -75,6 +77,18 @@ class OutputFile:
             self._raw.flush()
         except OSError as exc:
             raise self._error(exc) from None
+
+    def rewind(self) -> None:
+        """Truncate the (temporary) file to nothing and write from its start again."""
+        if not self.rewindable:
+            raise ValueError(f"{self.name}: cannot rewind a stream")
+        try:
+            self._raw.flush()
+            self._raw.seek(0)
+            self._raw.truncate()
+        except OSError as exc:
+            raise self._error(exc) from None
+        self.bytes_written = 0
 
     def _error(self, exc: OSError) -> BaseException:
         if self._stdout and isinstance(exc, BrokenPipeError):
@@ -176,7 +190,7 @@ def _open_atomic(name: str, target: str, st):
         raise _os_error(name, exc) from None
     try:
         raw = os.fdopen(fd, "wb")
-        fh = OutputFile(raw, name)
+        fh = OutputFile(raw, name, rewindable=True)
         try:
             yield fh
             fh.flush()

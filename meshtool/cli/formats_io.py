@@ -1,6 +1,6 @@
 """Writing a mesh in another format than OBJ (meshtool.formats), for cli.common.write_mesh:
 what the format cannot hold is listed (or, with --fail-on-loss, refused), the mesh is brought into
-the format's layout (triangulated, single-indexed), then written in parts through meshtool.output.
+the format's layout (triangulated, single-indexed), then written block by block through meshtool.output.
 """
 
 from __future__ import annotations
@@ -32,12 +32,12 @@ def write_other_format(mesh, output: str, fmt: str) -> None:
 
             mesh = convert(mesh, index="single", compact=True)
         materials = material_table(mesh, output, bool(_meta("embed"))) if spec.module == "gltf" else None
-        parts = formats.write_parts(fmt, mesh, materials=materials, embed=bool(_meta("embed")))
         from ..output import open_output
 
-        with open_output(output) as fh:   # atomic as write_bytes; the parts are not joined first
-            for part in parts:
-                fh.write(part)
+        # atomic as write_bytes; formatted block by block straight into the (temporary) file, which
+        # a writer may rewind (PLY: a value beyond float32's range found mid-way changes the header)
+        with open_output(output) as fh:
+            formats.write_into(fmt, mesh, fh, materials=materials, embed=bool(_meta("embed")))
 
 
 def _single_indexed(mesh) -> bool:

@@ -4,7 +4,8 @@
     format_for_path(path)   the format a file name asks for ('obj' when no other extension matches)
     read(name, data, source, path=None) -> Mesh
     write(name, mesh, materials=None, embed=False) -> bytes   (mesh prepared as Format.layout says)
-    write_parts(...) -> list       the same bytes as parts, not joined (what the CLI writes)
+    write_into(name, mesh, sink, ...)   the same bytes to a sink, block by block (what the CLI
+                                        writes; meshtool.formats.blocks)
     losses(mesh, name) -> list[str]   what the format cannot hold ("2930 texcoords", "4 groups")
 
 The readers build the corner-attribute Mesh; every read is bounds-checked and a bad file raises
@@ -24,7 +25,7 @@ from dataclasses import dataclass
 
 from .loss import losses
 
-__all__ = ["FORMATS", "Format", "format_for_path", "losses", "read", "write", "write_parts"]
+__all__ = ["FORMATS", "Format", "format_for_path", "losses", "read", "write", "write_into"]
 
 
 @dataclass(frozen=True)
@@ -79,16 +80,21 @@ def read(name: str, data: bytes, source: str, path: str | None = None):
 def write(name: str, mesh, materials=None, embed: bool = False) -> bytes:
     """The file's bytes. materials: for glTF, one dict per mesh.material_names entry
     ({"base_color": (r, g, b, a), "texture": path | None}); embed: images into the GLB."""
-    return b"".join(write_parts(name, mesh, materials, embed))
+    from .blocks import Collect
+
+    sink = Collect()
+    write_into(name, mesh, sink, materials, embed)
+    return bytes(sink.getvalue())
 
 
-def write_parts(name: str, mesh, materials=None, embed: bool = False) -> list:
-    """write()'s bytes as bytes-like parts to write in order (no copy joins them)."""
+def write_into(name: str, mesh, sink, materials=None, embed: bool = False) -> None:
+    """write()'s bytes to `sink` (meshtool.formats.blocks: what the CLI writes, block by block,
+    never the whole file in memory)."""
     mod = _module(name)
     if mod.__name__.endswith("gltf"):
-        return mod.write_parts(mesh, binary=(name == "glb"), materials=materials, embed=embed)
+        return mod.write_into(mesh, sink, binary=(name == "glb"), materials=materials, embed=embed)
     if name.endswith("-ascii"):
-        return [mod.write(mesh, binary=False)]
+        return mod.write_into(mesh, sink, binary=False)
     if name == "ply-double":
-        return [mod.write(mesh, binary=True, double=True)]
-    return [mod.write(mesh, binary=(name != "off"))]
+        return mod.write_into(mesh, sink, binary=True, double=True)
+    return mod.write_into(mesh, sink, binary=(name != "off"))

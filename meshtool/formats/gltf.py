@@ -1,7 +1,8 @@
 """glTF 2.0: write (.glb binary / .gltf JSON with data: URIs) and read (both, external buffers too).
 
     write(mesh, binary=True, materials=None, embed=False) -> bytes
-    write_parts(...) -> list of bytes-like: the same bytes in order, not joined (the CLI writes them)
+    write_parts(...) -> list of bytes-like: the same bytes in order, not joined
+    write_into(mesh, sink, ...)   the same bytes to a sink (meshtool.formats.blocks: what the CLI writes)
         mesh         a triangle Mesh in the single-index layout (ops.index "single": every corner
                      uses one index for position, texcoord and normal)
         materials    one dict (or None) per mesh.material_names entry: {"base_color": (r, g, b, a),
@@ -238,6 +239,12 @@ def _image(path: str, buf: _Buffer, binary: bool, embed: bool) -> dict:
 def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> bytes:
     """The glTF file of a triangle mesh in the single-index layout (see the module docstring)."""
     return b"".join(write_parts(mesh, binary, materials, embed))
+
+
+def write_into(mesh, sink, binary: bool = True, materials=None, embed: bool = False) -> None:
+    """write()'s bytes to `sink` (meshtool.formats.blocks), part by part."""
+    for part in write_parts(mesh, binary, materials, embed):
+        sink.write(part)
 
 
 def write_parts(mesh, binary: bool = True, materials=None, embed: bool = False) -> list:

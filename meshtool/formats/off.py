@@ -5,6 +5,7 @@
                                             lines (a face colour after the indices is ignored);
                                             '#' comments and blank lines anywhere
     write(mesh, binary=False) -> bytes      'OFF', counts, positions (shortest float64 digits), faces
+    write_into(mesh, sink)                  the same bytes to a sink (meshtool.formats.blocks)
 """
 
 from __future__ import annotations
@@ -107,3 +108,8 @@ def write(mesh, binary: bool = False) -> bytes:
     vertices = "".join(line + "\n" for line in map(" ".join, table.tolist()))
     head = f"OFF\n{len(mesh.positions)} {mesh.n_faces} 0\n"
     return (head + vertices + face_lines(mesh.face_start, mesh.corner_position)).encode("ascii")
+
+
+def write_into(mesh, sink, binary: bool = False) -> None:
+    """write()'s bytes to `sink` (meshtool.formats.blocks)."""
+    sink.write(write(mesh, binary))

@@ -1,7 +1,9 @@
 """PLY (Stanford polygon file): read ASCII / binary little- and big-endian, write either.
 
     read(data, source, path=None) -> Mesh
-    write(mesh, binary=True, double=False) -> bytes-like   mesh in the single-index layout
+    write(mesh, binary=True, double=False) -> bytearray   mesh in the single-index layout
+    write_into(mesh, sink, binary=True, double=False)   the same bytes to a sink, block by block
+                                                         (meshtool.formats.blocks)
 
 Read: element `vertex` (x y z; nx ny nz; texcoords as s t, u v, texture_u texture_v or
 texture_s texture_t; red green blue as 8-bit (/255) or float), element `face` (list
@@ -27,6 +29,7 @@ import numpy as np
 from ..core.native import load
 from ..errors import InputError, warn
 from ..mesh import Mesh
+from . import blocks
 from .rows import ListRows, Property, ascii_tokens, binary_rows, number_strings, text_rows
 
 TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
@@ -152,8 +155,16 @@ def _mesh(found: dict, source: str) -> Mesh:
     return mesh
 
 
-def write(mesh, binary: bool = True, double: bool = False, use_native: bool = True):
-    """PLY of a mesh in the single-index layout (positions, texcoords, normals one row each).
+def write(mesh, binary: bool = True, double: bool = False, use_native: bool = True) -> bytearray:
+    """The PLY file of a mesh in the single-index layout (write_into's bytes, collected)."""
+    sink = blocks.Collect()
+    write_into(mesh, sink, binary, double, use_native)
+    return sink.getvalue()
+
+
+def write_into(mesh, sink, binary: bool = True, double: bool = False, use_native: bool = True) -> None:
+    """Write the PLY of a mesh in the single-index layout (positions, texcoords, normals one row
+    each) to `sink` (meshtool.formats.blocks: block by block, never the whole file in memory).
 
     binary   float32 properties ('float'), each value rounded once (a warning counts the values
              that changed); a group (positions, normals, texcoords) with a value beyond float32's
@@ -170,23 +181,101 @@ def write(mesh, binary: bool = True, double: bool = False, use_native: bool = Tr
     if mesh.colors is not None:
         colors = np.clip(np.rint(mesh.colors * 255), 0, 255).astype(np.uint8)
     kernel = native() if use_native else None
-    most = kernel.max_degree(mesh.face_start) if kernel is not None else \
-        int(mesh.face_degrees().max()) if mesh.n_faces else 0
+    fewest, most = kernel.degree_range(mesh.face_start) if kernel is not None else \
+        (0, int(mesh.face_degrees().max()) if mesh.n_faces else 0)
     count_type = "uchar" if most <= 255 else "int"
     if not binary:
         columns = [(name, table[:, k]) for _, names, table in groups for k, name in enumerate(names)]
-        return _header(n, [(g, True) for g in groups], colors, mesh, count_type, False) + \
-            _text_body(columns, colors, mesh)
-    wide = [double] * len(groups)
-    while True:
-        header = _header(n, list(zip(groups, wide, strict=True)), colors, mesh, count_type, True)
-        out, rounded, overflow = _binary_body(header, groups, wide, colors, mesh, count_type, use_native)
-        if not any(overflow):
-            break
-        wide = [w or o > 0 for w, o in zip(wide, overflow, strict=True)]
+        sink.write(_header(n, [(g, True) for g in groups], colors, mesh, count_type, False) +
+                   _text_body(columns, colors, mesh))
+        return
+    if kernel is not None and mesh.n_corners < 2**31 and n < 2**31:
+        wide, rounded = _stream(kernel, sink, groups, colors, mesh, count_type, double, fewest == most == 3)
+    else:
+        wide = [double] * len(groups)
+        while True:
+            header = _header(n, list(zip(groups, wide, strict=True)), colors, mesh, count_type, True)
+            out, rounded, overflow = _binary_body(header, groups, wide, colors, mesh, count_type)
+            if not any(overflow):
+                break
+            wide = [w or o > 0 for w, o in zip(wide, overflow, strict=True)]
+        sink.write(out)
     _warn_rounding(groups, wide, rounded, overflow_groups=[g[0] for g, w in zip(groups, wide, strict=True)
                                                            if w and not double])
-    return memoryview(out)
+
+
+def _stream(kernel, sink, groups, colors, mesh, count_type: str, double: bool, triangles: bool):
+    """The binary file by the native builders, block by block: (wide per group, rounded per group).
+    A group found to overflow float32 is written as double: the sink is rewound and the file
+    written again (a sink that cannot rewind has every group checked before the header)."""
+    wide = [double] * len(groups)
+    if not double and not blocks.can_rewind(sink):
+        wide = [kernel.float32_overflows(np.asarray(table[:, :len(names)], np.float64)) > 0
+                for _, names, table in groups]
+    while True:
+        header = _header(len(mesh.positions), list(zip(groups, wide, strict=True)), colors, mesh,
+                         count_type, True)
+        rounded, overflow = _stream_vertices(kernel, sink, header, groups, wide, colors)
+        if not any(overflow):
+            break
+        sink.rewind()
+        wide = [w or o > 0 for w, o in zip(wide, overflow, strict=True)]
+    if triangles:   # '3 v0 v1 v2' rows of 13 bytes
+        corners = np.ascontiguousarray(mesh.corner_position, np.int64)
+        blocks.fixed_rows(sink, mesh.n_faces, 13, lambda out, offset, first, last: kernel.ply_triangles(
+            corners, out, offset, first, last))
+    else:
+        _stream_faces(kernel, sink, mesh, 1 if count_type == "uchar" else 4)
+    return wide, rounded
+
+
+def _stream_vertices(kernel, sink, header: bytes, groups, wide, colors):
+    """header + the vertex rows; (rounded, overflow) per group, stopped at the first block with an
+    overflow (the file is then written again)."""
+    table = {name: t for name, _, t in groups}
+    is_wide = {name: w for (name, _, _), w in zip(groups, wide, strict=True)}
+    order = ("position", "normal", "texcoord")
+    args = [np.asarray(table.get(g, np.zeros((0, 3))), np.float64) for g in order]
+    args.append(colors if colors is not None else np.zeros((0, 3), np.uint8))
+    flags = [is_wide.get(g, False) for g in order]
+    row = sum(len(names) * (8 if w else 4) for (_, names, _), w in zip(groups, wide, strict=True))
+    row += 3 if colors is not None else 0
+    rounded, overflow = [0, 0, 0], [0, 0, 0]
+
+    def fill(out, offset, first, last):
+        if any(overflow):
+            return
+        r, o = kernel.ply_vertices(*args, out, offset, *flags, first, last)
+        for k in range(3):
+            rounded[k] += r[k]
+            overflow[k] += o[k]
+
+    blocks.fixed_rows(_StopOnOverflow(sink, overflow), len(args[0]), row, fill, head=header)
+    return [rounded[order.index(g)] for g in table], [overflow[order.index(g)] for g in table]
+
+
+class _StopOnOverflow:
+    """The sink, until a block overflowed: its bytes are not written (the file is written again)."""
+
+    def __init__(self, sink, overflow):
+        self.sink, self.overflow = sink, overflow
+
+    def write(self, data):
+        if not any(self.overflow):
+            self.sink.write(data)
+
+
+def _stream_faces(kernel, sink, mesh, count_bytes: int) -> None:
+    start, corners = mesh.face_start, np.ascontiguousarray(mesh.corner_position, np.int64)
+    buf = blocks.buffer()
+    f = 0
+    while f < mesh.n_faces:
+        after, size = kernel.ply_faces(start, corners, buf, 0, count_bytes, f)
+        if after == f:   # one face longer than a block
+            buf = blocks.buffer(count_bytes + 4 * int(start[f + 1] - start[f]))
+            continue
+        sink.write(memoryview(buf)[:size])
+        f = after
 
 
 def _has_any(index: np.ndarray, mesh) -> bool:
@@ -219,9 +308,9 @@ def _warn_rounding(groups, wide, rounded, overflow_groups) -> None:
              "values beyond float32's range")
 
 
-def _binary_body(header: bytes, groups, wide, colors, mesh, count_type: str, use_native: bool):
-    """(header + vertex rows + face rows in one uint8 buffer filled in place, values rounded per
-    group, values overflowing per group)."""
+def _binary_body(header: bytes, groups, wide, colors, mesh, count_type: str):
+    """The numpy code: (header + vertex rows + face rows in one uint8 buffer filled in place, values
+    rounded per group, values overflowing per group)."""
     fields = [(name, "<f8" if w else "<f4") for (_, names, _), w in zip(groups, wide, strict=True)
               for name in names]
     if colors is not None:
@@ -234,18 +323,6 @@ def _binary_body(header: bytes, groups, wide, colors, mesh, count_type: str, use
     fstart = vstart + nv * vdtype.itemsize
     out = np.empty(fstart + face_bytes, np.uint8)
     out[:vstart] = np.frombuffer(header, np.uint8)
-    kernel = native() if use_native else None
-    if kernel is not None and nc < 2**31 and nv < 2**31:
-        table = {name: t for name, _, t in groups}
-        is_wide = {name: w for (name, _, _), w in zip(groups, wide, strict=True)}
-        order = ("position", "normal", "texcoord")
-        rounded, overflow = kernel.ply_vertices(
-            *(np.asarray(table.get(g, np.zeros((0, 3))), np.float64) for g in order),
-            colors if colors is not None else np.zeros((0, 3), np.uint8), out, vstart,
-            *(is_wide.get(g, False) for g in order))
-        kernel.ply_faces(mesh.face_start, np.ascontiguousarray(mesh.corner_position, np.int64), out, fstart,
-                         np.dtype(count_dtype).itemsize)
-        return (out, [rounded[order.index(g)] for g in table], [overflow[order.index(g)] for g in table])
     vert = out[vstart:fstart].view(vdtype)
     rounded, overflow = [], []
     for (_, names, table), w in zip(groups, wide, strict=True):

@@ -2,8 +2,10 @@
 
     read(data, source, path=None) -> Mesh    a triangle soup: 3 positions per facet, in file order
                                              (the CLI's --weld merges equal positions)
-    write(mesh, binary=True) -> bytes-like   a triangle mesh; float32 coordinates, the facet normal
+    write(mesh, binary=True) -> bytearray    a triangle mesh; float32 coordinates, the facet normal
                                              computed from the triangle (unit, or 0 if degenerate)
+    write_into(mesh, sink, binary=True)      the same bytes to a sink, block by block
+                                             (meshtool.formats.blocks)
 
 A file is binary when its length is exactly 84 + 50 * (the facet count at byte 80), or when it does
 not start with 'solid'; an ASCII file must hold 'facet ... outer loop vertex x y z (3 times) endloop
@@ -20,6 +22,7 @@ from ..core.geometry import FaceGeometry
 from ..core.native import load
 from ..errors import InputError, warn
 from ..mesh import Mesh
+from . import blocks
 from .rows import Tokens
 
 RECORD = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
@@ -103,15 +106,29 @@ def native():
     return load("meshtool.formats._binary", required=False) if sys.byteorder == "little" else None
 
 
-def write(mesh, binary: bool = True, use_native: bool = True) -> bytes:
-    """use_native False: the numpy code (the same bytes; the tests compare both)."""
+def write(mesh, binary: bool = True, use_native: bool = True) -> bytearray:
+    """The STL file of a triangle mesh (write_into's bytes, collected)."""
+    sink = blocks.Collect()
+    write_into(mesh, sink, binary, use_native)
+    return sink.getvalue()
+
+
+def write_into(mesh, sink, binary: bool = True, use_native: bool = True) -> None:
+    """Write the STL of a triangle mesh to `sink` (meshtool.formats.blocks: block by block).
+    use_native False: the numpy code (the same bytes; the tests compare both)."""
     nf = mesh.n_faces
     kernel = native() if use_native and binary else None
-    if kernel is not None:   # one pass: facet normal and float32 vertices straight into the buffer
-        out = _stl_header(nf)
-        kernel.stl_records(np.ascontiguousarray(mesh.positions, dtype=np.float64),
-                           np.ascontiguousarray(mesh.triangles().reshape(-1)), out, 84)
-        return memoryview(out)
+    if kernel is not None:   # one pass: facet normal and float32 vertices straight into the block
+        positions = np.ascontiguousarray(mesh.positions, dtype=np.float64)
+        corners = np.ascontiguousarray(mesh.triangles().reshape(-1))
+        blocks.fixed_rows(sink, nf, 50, lambda out, offset, first, last: kernel.stl_records(
+            positions, corners, out, offset, first, last), head=_stl_header(nf, records=False).tobytes())
+        return
+    sink.write(_numpy_stl(mesh, binary))
+
+
+def _numpy_stl(mesh, binary: bool):
+    nf = mesh.n_faces
     p32 = mesh.positions.astype(np.float32)        # rounded once, then gathered
     g = FaceGeometry(mesh) if mesh.n_faces else None
     if binary:   # one buffer, filled in place: header, count, records (no copy of the whole)
@@ -122,7 +139,7 @@ def write(mesh, binary: bool = True, use_native: bool = True) -> bytes:
                 rec["normal"][:, k] = u
             np.take(p32, mesh.triangles(), axis=0, out=rec["vertices"], mode="clip")
         rec["attribute"] = 0
-        return memoryview(out)
+        return out
     tri = p32[mesh.triangles()]
     normals = np.column_stack([g.ux, g.uy, g.uz]) if nf else np.zeros((0, 3))
     block = ("facet normal %.9g %.9g %.9g\n outer loop\n  vertex %.9g %.9g %.9g\n  vertex %.9g %.9g %.9g\n"
@@ -132,9 +149,10 @@ def write(mesh, binary: bool = True, use_native: bool = True) -> bytes:
     return ("solid meshtool\n" + body + "endsolid meshtool\n").encode("ascii")
 
 
-def _stl_header(nf: int) -> np.ndarray:
-    """The whole binary file's buffer (uninitialised records), its 80-byte header and count set."""
-    out = np.empty(84 + 50 * nf, np.uint8)
+def _stl_header(nf: int, records: bool = True) -> np.ndarray:
+    """The whole binary file's buffer (uninitialised records; records False: the 84 header bytes
+    alone), its 80-byte header and count set."""
+    out = np.empty(84 + 50 * nf * records, np.uint8)
     out[:80] = np.frombuffer(b"meshtool binary STL".ljust(80, b" "), np.uint8)
     out[80:84] = np.frombuffer(np.uint32(nf).tobytes(), np.uint8)
     return out

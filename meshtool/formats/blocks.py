@@ -1,0 +1,75 @@
+"""The block writer the binary formats share: a big file is formatted block by block into one small
+buffer, reused, and each block handed to a sink as soon as it is full, instead of building the
+whole file in fresh memory (a 29 MB PLY: page faults and three passes over memory that is not in
+the cache; a block stays in the cache from the kernel that fills it to the write that copies it).
+
+    BLOCK                               bytes of a block (1 MiB)
+    buffer(nbytes=BLOCK) -> ndarray     this thread's reused uint8 buffer (at least nbytes long)
+    fixed_rows(sink, n, row_bytes, fill, head=b"")
+                                        write `head`, then rows 0 .. n - 1 of row_bytes each:
+                                        fill(out, offset, first, last) puts rows first .. last - 1
+                                        at out[offset:] (a native builder of meshtool.formats._binary)
+    Collect()                           a sink that keeps the bytes (getvalue()): what write() returns
+    can_rewind(sink) -> bool            does the sink take rewind() (forget everything written)?
+
+A sink has write(bytes-like), which must use the bytes before it returns: the block is refilled
+right after. A sink that can start over (the temporary file of an atomic write, Collect) has
+rewindable True and rewind(), for a writer that learns mid-way that its header must change (PLY:
+a value beyond float32's range); given a sink without it, a writer finds that out before it
+writes anything.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+BLOCK = 1 << 20
+_local = threading.local()
+
+
+def buffer(nbytes: int = BLOCK) -> np.ndarray:
+    """This thread's block buffer (uint8, at least nbytes long; grown, never shrunk)."""
+    buf = getattr(_local, "buf", None)
+    if buf is None or len(buf) < nbytes:
+        buf = _local.buf = np.empty(max(nbytes, BLOCK), np.uint8)
+    return buf
+
+
+def fixed_rows(sink, n: int, row_bytes: int, fill, head=b"") -> None:
+    """Write head, then n rows of row_bytes bytes, as many rows a block as fit (see the module)."""
+    buf = buffer(len(head) + row_bytes)
+    view = memoryview(buf)
+    offset = len(head)
+    buf[:offset] = np.frombuffer(head, np.uint8)
+    first = 0
+    while first < n or offset:
+        last = min(n, first + (len(buf) - offset) // row_bytes)
+        fill(buf, offset, first, last)
+        size = offset + (last - first) * row_bytes
+        if size:
+            sink.write(view[:size])
+        first, offset = last, 0
+
+
+def can_rewind(sink) -> bool:
+    return bool(getattr(sink, "rewindable", False))
+
+
+class Collect:
+    """A sink that keeps what is written (the bytes-returning write() of a format)."""
+
+    rewindable = True
+
+    def __init__(self):
+        self._data = bytearray()
+
+    def write(self, data) -> None:
+        self._data += memoryview(data).cast("B")
+
+    def rewind(self) -> None:
+        self._data.clear()
+
+    def getvalue(self) -> bytearray:
+        return self._data
