@@ -194,18 +194,19 @@ def _open_atomic(name: str, target: str, st):
         try:
             yield fh
             fh.flush()
+            _commit(name, tmp, target, st, raw.fileno(), fh.bytes_written)
         finally:
             with contextlib.suppress(OSError):
                 raw.close()
-        _commit(name, tmp, target, st)
     except BaseException:
         with contextlib.suppress(OSError):
-            os.unlink(tmp)
+            os.unlink(tmp)   # the new file not yet renamed, or (after an exchange) the old one
         raise
 
 
-def _commit(name: str, tmp: str, target: str, st) -> None:
-    """Give `tmp` the replaced file's mode (and owner, where we may), then rename it over target."""
+def _commit(name: str, tmp: str, target: str, st, fd: int = -1, size: int = 0) -> None:
+    """Give `tmp` the replaced file's mode (and owner, where we may), then rename it over target
+    (swapped in, see _swap_in, when it replaces a big file by a big one)."""
     try:
         if st is None:
             umask = os.umask(0)
@@ -216,9 +217,66 @@ def _commit(name: str, tmp: str, target: str, st) -> None:
                 with contextlib.suppress(OSError):   # only root may give a file away
                     os.chown(tmp, st.st_uid, st.st_gid)
             os.chmod(tmp, stat.S_IMODE(st.st_mode) & 0o777)
+        if st is not None and min(st.st_size, size) >= SWAP_MIN_BYTES and fd >= 0 \
+                and _swap_in(tmp, target, st, fd):
+            return
         os.replace(tmp, target)
     except OSError as exc:
         raise _os_error(name, exc) from None
+
+
+# Replacing a file by rename(2) removes the old file inside the call. On ext4 (data=ordered,
+# auto_da_alloc, the default) that rename first starts the writeback of the new file's data, and
+# freeing the old file's blocks then waits for the journal, which waits for that data: ~25 ms of
+# waiting (not CPU) to replace a 29 MB file, against ~10 ms to remove it alone. So a big file
+# is swapped in instead (renameat2 RENAME_EXCHANGE: just as atomic, the old file then under the
+# temporary name), the old file removed while nothing of the new one is in flight, and then the
+# new file's writeback started (sync_file_range), as the rename would have (so that a crash soon
+# after leaves the old or the new file, not an empty one).
+SWAP_MIN_BYTES = 1 << 20
+_LIBC = []
+
+
+def _libc():
+    """libc with renameat2 and sync_file_range (Linux), or None."""
+    if not _LIBC:
+        lib = None
+        if sys.platform.startswith("linux"):
+            try:
+                import ctypes
+
+                lib = ctypes.CDLL(None, use_errno=True)
+                lib.renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
+                                          ctypes.c_uint]
+                lib.sync_file_range.argtypes = [ctypes.c_int, ctypes.c_int64, ctypes.c_int64, ctypes.c_uint]
+            except (ImportError, OSError, AttributeError):
+                lib = None
+        _LIBC.append(lib)
+    return _LIBC[0]
+
+
+def _swap_in(tmp: str, target: str, st, fd: int) -> bool:
+    """Exchange tmp and target, remove the old file (now named tmp), start the new one's writeback:
+    True when done; False (nothing changed) where that cannot be done, and os.replace is used."""
+    lib = _libc()
+    if lib is None:
+        return False
+    at_fdcwd, exchange, write = -100, 2, 2   # AT_FDCWD, RENAME_EXCHANGE, SYNC_FILE_RANGE_WRITE
+    try:
+        now = os.lstat(target)
+    except OSError:
+        return False
+    if (now.st_dev, now.st_ino) != (st.st_dev, st.st_ino) or not stat.S_ISREG(now.st_mode):
+        return False   # not the file checked in open_output any more: rename(2) decides
+    if lib.renameat2(at_fdcwd, os.fsencode(tmp), at_fdcwd, os.fsencode(target), exchange) != 0:
+        return False   # not Linux 3.15+, or a file system without it (EINVAL)
+    old = os.lstat(tmp)
+    if (old.st_dev, old.st_ino) != (st.st_dev, st.st_ino):   # replaced in between: put it back
+        if lib.renameat2(at_fdcwd, os.fsencode(tmp), at_fdcwd, os.fsencode(target), exchange) == 0:
+            return False
+    os.unlink(tmp)
+    lib.sync_file_range(fd, 0, 0, write)
+    return True
 
 
 def _owner(path: str):

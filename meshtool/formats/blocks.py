@@ -4,7 +4,7 @@ whole file in fresh memory (a 29 MB PLY: page faults and three passes over memor
 the cache; a block stays in the cache from the kernel that fills it to the write that copies it).
 
     BLOCK                               bytes of a block (1 MiB)
-    buffer(nbytes=BLOCK) -> ndarray     this thread's reused uint8 buffer (at least nbytes long)
+    buffer(nbytes=0) -> ndarray         this thread's reused uint8 buffer (at least BLOCK and nbytes)
     fixed_rows(sink, n, row_bytes, fill, head=b"")
                                         write `head`, then rows 0 .. n - 1 of row_bytes each:
                                         fill(out, offset, first, last) puts rows first .. last - 1
@@ -29,8 +29,8 @@ BLOCK = 1 << 20
 _local = threading.local()
 
 
-def buffer(nbytes: int = BLOCK) -> np.ndarray:
-    """This thread's block buffer (uint8, at least nbytes long; grown, never shrunk)."""
+def buffer(nbytes: int = 0) -> np.ndarray:
+    """This thread's block buffer (uint8, at least BLOCK and nbytes long; grown, never shrunk)."""
     buf = getattr(_local, "buf", None)
     if buf is None or len(buf) < nbytes:
         buf = _local.buf = np.empty(max(nbytes, BLOCK), np.uint8)
