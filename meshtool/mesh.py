@@ -195,8 +195,17 @@ class Mesh:
         return np.diff(self.face_start)
 
     def is_triangle_mesh(self) -> bool:
-        d = self.face_degrees()
-        return bool(len(d) == 0 or (d == 3).all())
+        """Every face has 3 corners. Remembered for the face_start array it was computed from (a
+        write asks three times: the loss check, the layout, the writer; ~2 ms each on 1M faces):
+        meshtool replaces a Mesh's arrays, it never changes one in place."""
+        fs = self.face_start
+        known = self.__dict__.get("_triangle_mesh")
+        if known is not None and known[0] is fs:
+            return known[1]
+        n = len(fs) - 1
+        result = bool(n <= 0 or (int(fs[-1] - fs[0]) == 3 * n and (np.diff(fs) == 3).all()))
+        self.__dict__["_triangle_mesh"] = (fs, result)
+        return result
 
     def triangles(self) -> np.ndarray:
         """int64 (F, 3) position indices; only for a mesh whose faces all have 3 corners."""

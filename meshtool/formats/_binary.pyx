@@ -29,6 +29,9 @@ building the whole file in memory.
     ply_triangles(corners, out, offset, first=0, last=-1)
         ply_faces' rows when every face has 3 corners: '3 v0 v1 v2' (13 bytes), face_start unread
     degree_range(start) -> (smallest, largest) face size
+    span32(a) -> (smallest, largest) of an int32 array (one pass when it is constant)
+    narrow_indices(index, out, offset, size, first=0, last=-1)
+        int64 indices as uint16 / uint32 (glTF's index buffer), block by block
     float32_overflows(X) -> int
         how many finite values of X (n, k) float64 float32 turns infinite (ply_vertices' overflow
         count, for a writer that must know before it writes the header)
@@ -38,8 +41,8 @@ written) before anything is written; a bad one is a ValueError. The bytes are li
 Python side uses these kernels only on a little-endian machine (numpy code elsewhere).
 """
 
-from libc.stdint cimport int32_t, int64_t, uint8_t, uint16_t, uint64_t
-from libc.string cimport memcpy
+from libc.stdint cimport int32_t, int64_t, uint8_t, uint16_t, uint32_t, uint64_t
+from libc.string cimport memcpy, memset
 from libc.math cimport INFINITY, fabs, sqrt
 
 from meshtool.core._face_geometry cimport Face, triangle_geometry
@@ -313,16 +316,81 @@ def max_degree(const int64_t[::1] start):
 
 def mark_used(const int64_t[::1] index, uint8_t[::1] used):
     """used[i] = 1 for every i in index (each in [0, len(used))); returns how many entries of
-    `used` are 1 afterwards."""
+    `used` are 1 afterwards. Checked as it goes (one pass over index): at a bad index `used` is
+    cleared again and nothing is left written."""
     cdef Py_ssize_t i, n = used.shape[0], count = 0
-    if _bad_indices(index, n):
-        raise ValueError("mark_used: an index is out of range")
+    cdef int64_t j
+    cdef bint bad = False
     with nogil:
         for i in range(index.shape[0]):
-            used[index[i]] = 1
-        for i in range(n):
-            count += used[i]
+            j = index[i]
+            if <uint64_t>j >= <uint64_t>n:
+                bad = True
+                break
+            used[j] = 1
+        if bad:
+            if n:
+                memset(&used[0], 0, n)
+        else:
+            for i in range(n):
+                count += used[i]
+    if bad:
+        raise ValueError("mark_used: an index is out of range")
     return count
+
+
+def span32(const int32_t[::1] a):
+    """(smallest, largest) of a ((0, -1) when empty). A constant array (a mesh without objects,
+    groups or materials: all -1) is known from one vectorised pass; else numpy's min and max."""
+    cdef Py_ssize_t i
+    cdef int32_t first
+    cdef uint32_t differ = 0
+    if a.shape[0] == 0:
+        return 0, -1
+    first = a[0]
+    with nogil:
+        for i in range(a.shape[0]):
+            differ |= <uint32_t>(a[i] ^ first)
+    if differ == 0:
+        return first, first
+    import numpy
+    values = numpy.asarray(a)
+    return int(values.min()), int(values.max())
+
+
+def narrow_indices(const int64_t[::1] index, uint8_t[::1] out, Py_ssize_t offset, int size,
+                   Py_ssize_t first=0, Py_ssize_t last=-1):
+    """index[first:last] as uint16 (size 2) or uint32 (size 4) little-endian at out[offset:], as
+    numpy's astype converts (the caller knows every index fits)."""
+    cdef Py_ssize_t i
+    cdef uint16_t h
+    cdef uint32_t w
+    cdef uint8_t* at
+    if size != 2 and size != 4:
+        raise ValueError("narrow_indices: size must be 2 or 4")
+    last = _range(index.shape[0], first, last, "narrow_indices")
+    if offset < 0 or out.shape[0] < offset + size * (last - first):
+        raise ValueError("narrow_indices: the output buffer is too short")
+    if last == first:
+        return
+    at = &out[offset]
+    with nogil:
+        if size == 2 and (<size_t>at) % 2 == 0:   # aligned (a block's start): typed, vectorised
+            for i in range(first, last):
+                (<uint16_t*>at)[i - first] = <uint16_t>index[i]
+        elif size == 4 and (<size_t>at) % 4 == 0:
+            for i in range(first, last):
+                (<uint32_t*>at)[i - first] = <uint32_t>index[i]
+        elif size == 2:
+            for i in range(first, last):
+                h = <uint16_t>index[i]
+                memcpy(at, &h, 2)
+                at += 2
+        else:
+            for i in range(first, last):
+                w = <uint32_t>index[i]
+                memcpy(at, &w, 4)
+                at += 4
 
 
 def gltf_vertices(const double[:, :] P, const double[:, :] N, const double[:, :] T,

@@ -1,7 +1,7 @@
 """glTF 2.0: write (.glb binary / .gltf JSON with data: URIs) and read (both, external buffers too).
 
     write(mesh, binary=True, materials=None, embed=False) -> bytes
-    write_parts(...) -> list of bytes-like: the same bytes in order, not joined
+    write_parts(...) -> list of parts: bytes-like, or _Lazy (made as written): the same bytes in order
     write_into(mesh, sink, ...)   the same bytes to a sink (meshtool.formats.blocks: what the CLI writes)
         mesh         a triangle Mesh in the single-index layout (ops.index "single": every corner
                      uses one index for position, texcoord and normal)
@@ -32,6 +32,7 @@ import numpy as np
 
 from ..core.native import load
 from ..errors import warn
+from . import blocks
 from .gltf_read import read  # noqa: F401  (the module's reader)
 
 GLB_MAGIC = 0x46546C67   # b"glTF"
@@ -43,6 +44,25 @@ DEFAULT_BASE_COLOR = (0.8, 0.8, 0.8, 1.0)
 IMAGE_TYPES = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg"}
 
 
+class _Lazy:
+    """A part of the file made when it is written (block by block into the sink): nbytes long."""
+
+    def __init__(self, nbytes: int, write):
+        self.nbytes, self.write = nbytes, write
+
+
+def _nbytes(part) -> int:
+    return part.nbytes if isinstance(part, _Lazy) else memoryview(part).nbytes
+
+
+def _write_parts_into(parts, sink) -> None:
+    for part in parts:
+        if isinstance(part, _Lazy):
+            part.write(sink)
+        else:
+            sink.write(part)
+
+
 class _Buffer:
     """The binary buffer being built: bufferViews appended 4-byte aligned."""
 
@@ -52,17 +72,17 @@ class _Buffer:
         self.length = 0
 
     def view(self, data, target: int | None = None) -> int:
-        """Append `data` (bytes, or a C-contiguous array: joined once, never copied here)."""
-        data = memoryview(data).cast("B")
+        """Append `data` (bytes, a C-contiguous array: joined once, never copied here, or a _Lazy)."""
+        data = data if isinstance(data, _Lazy) else memoryview(data).cast("B")
         pad = (-self.length) % 4
         if pad:
             self.parts.append(b"\0" * pad)
             self.length += pad
-        view = {"buffer": 0, "byteOffset": self.length, "byteLength": len(data)}
+        view = {"buffer": 0, "byteOffset": self.length, "byteLength": _nbytes(data)}
         if target is not None:
             view["target"] = target
         self.parts.append(data)
-        self.length += len(data)
+        self.length += _nbytes(data)
         self.doc["bufferViews"].append(view)
         return len(self.doc["bufferViews"]) - 1
 
@@ -77,6 +97,24 @@ class _Buffer:
             columns = np.ascontiguousarray(array.T)
             acc["min"] = columns.min(axis=1).tolist()
             acc["max"] = columns.max(axis=1).tolist()
+        self.doc["accessors"].append(acc)
+        return len(self.doc["accessors"]) - 1
+
+    def indices(self, idx: np.ndarray, small: bool) -> int:
+        """The accessor of a primitive's indices (int64): uint16 when small, else uint32; by the
+        native kernel block by block as the file is written, else converted here."""
+        kernel = native()
+        if kernel is None:
+            return self.accessor(idx.astype(np.uint16 if small else np.uint32).reshape(-1), "SCALAR",
+                                 ELEMENT_ARRAY_BUFFER)
+        flat, size = np.ascontiguousarray(idx.reshape(-1), np.int64), 2 if small else 4
+
+        def write(sink):
+            blocks.fixed_rows(sink, len(flat), size, lambda out, offset, first, last: kernel.narrow_indices(
+                flat, out, offset, size, first, last))
+
+        acc = {"bufferView": self.view(_Lazy(size * len(flat), write), ELEMENT_ARRAY_BUFFER),
+               "componentType": UINT16 if small else UINT32, "count": len(flat), "type": "SCALAR"}
         self.doc["accessors"].append(acc)
         return len(self.doc["accessors"]) - 1
 
@@ -98,7 +136,9 @@ def _primitive_ids(mesh) -> tuple[np.ndarray, np.ndarray | None]:
     """(node key (F,), primitive id (F,) or None: every face in primitive 0): faces by object (or
     group), then by (group, material)."""
     nf = mesh.n_faces
-    span = {name: (int(a.min()), int(a.max())) if nf else (-1, -1)
+    kernel = native()
+    span = {name: ((kernel.span32(np.ascontiguousarray(a, np.int32)) if kernel is not None else
+                    (int(a.min()), int(a.max()))) if nf else (-1, -1))
             for name, a in (("object", mesh.face_object), ("group", mesh.face_group),
                             ("material", mesh.face_material))}
     by = "object" if span["object"][1] >= 0 else "group" if span["group"][1] >= 0 else None
@@ -238,13 +278,15 @@ def _image(path: str, buf: _Buffer, binary: bool, embed: bool) -> dict:
 
 def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> bytes:
     """The glTF file of a triangle mesh in the single-index layout (see the module docstring)."""
-    return b"".join(write_parts(mesh, binary, materials, embed))
+    sink = blocks.Collect()
+    write_into(mesh, sink, binary, materials, embed)
+    return bytes(sink.getvalue())
 
 
 def write_into(mesh, sink, binary: bool = True, materials=None, embed: bool = False) -> None:
-    """write()'s bytes to `sink` (meshtool.formats.blocks), part by part."""
-    for part in write_parts(mesh, binary, materials, embed):
-        sink.write(part)
+    """write()'s bytes to `sink` (meshtool.formats.blocks), part by part (the index buffers made
+    block by block as they are written)."""
+    _write_parts_into(write_parts(mesh, binary, materials, embed), sink)
 
 
 def write_parts(mesh, binary: bool = True, materials=None, embed: bool = False) -> list:
@@ -290,10 +332,8 @@ def write_parts(mesh, binary: bool = True, materials=None, embed: bool = False) 
         vr = None if rows is None else rows[vstart[p]:vstart[p + 1]]
         attrs = _attributes(buf, mesh, vr, ct if ct is None or ct is True else ct[fs],
                             cn if cn is None or cn is True else cn[fs], dropped)
-        idx = local[fstart[p]:fstart[p + 1]]
-        idx = idx.astype(np.uint16 if vstart[p + 1] - vstart[p] < 65535 else np.uint32).reshape(-1)
-        primitive = {"attributes": attrs, "indices": buf.accessor(idx, "SCALAR", ELEMENT_ARRAY_BUFFER),
-                     "mode": 4}
+        idx = buf.indices(local[fstart[p]:fstart[p + 1]], small=vstart[p + 1] - vstart[p] < 65535)
+        primitive = {"attributes": attrs, "indices": idx, "mode": 4}
         g, m = int(mesh.face_group[f0]), int(mesh.face_material[f0])
         primitive["extras"] = {"group": mesh.group_names[g] if g >= 0 else None}
         if m >= 0:
@@ -347,8 +387,10 @@ def _container(doc: dict, buf: _Buffer, binary: bool) -> list:
     elif binary:
         doc["buffers"] = [{"byteLength": buf.length}]
     else:
+        joined = blocks.Collect()
+        _write_parts_into(buf.parts, joined)
         doc["buffers"] = [{"byteLength": buf.length, "uri": "data:application/octet-stream;base64,"
-                           + base64.b64encode(b"".join(buf.parts)).decode("ascii")}]
+                           + base64.b64encode(joined.getvalue()).decode("ascii")}]
     text = json.dumps(doc, separators=(",", ":")).encode("utf-8")
     if not binary:
         return [text + b"\n"]
@@ -357,5 +399,5 @@ def _container(doc: dict, buf: _Buffer, binary: bool) -> list:
     parts = [struct.pack("<II", len(text), CHUNK_JSON), text]
     if buf.length:
         parts += [struct.pack("<II", buf.length + len(pad), CHUNK_BIN), *buf.parts, pad]
-    total = 12 + sum(memoryview(p).nbytes for p in parts)
+    total = 12 + sum(_nbytes(p) for p in parts)
     return [struct.pack("<III", GLB_MAGIC, 2, total), *parts]

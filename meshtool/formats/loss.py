@@ -58,7 +58,8 @@ def losses(mesh, name: str) -> list[str]:
         out.append(_plural(len(mesh.texcoords), "texcoord"))
     elif has_t and mesh.texcoords.shape[1] > 2 and (mesh.texcoords[:, 2:] != 0).any():
         out.append(_plural(len(mesh.texcoords), "texcoord w component"))
-    if "normals" not in keeps and _any(mesh.corner_normal):
+    if "normals" not in keeps and ((mesh.corner_normal is mesh.corner_position and mesh.n_corners > 0)
+                                   or _any(mesh.corner_normal)):
         out.append(_plural(len(mesh.normals), "normal"))
     if mesh.colors is not None and "colors" not in keeps:
         out.append(_plural(len(mesh.colors), "vertex colour"))

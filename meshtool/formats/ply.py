@@ -181,8 +181,13 @@ def write_into(mesh, sink, binary: bool = True, double: bool = False, use_native
     if mesh.colors is not None:
         colors = np.clip(np.rint(mesh.colors * 255), 0, 255).astype(np.uint8)
     kernel = native() if use_native else None
-    fewest, most = kernel.degree_range(mesh.face_start) if kernel is not None else \
-        (0, int(mesh.face_degrees().max()) if mesh.n_faces else 0)
+    if kernel is not None and mesh.n_corners == 3 * mesh.n_faces:
+        # a Mesh's faces have 3 corners or more (Mesh.validate): 3 on average is 3 on every face,
+        # known without reading face_start (8 MB on 1M faces)
+        fewest = most = 3
+    else:
+        fewest, most = kernel.degree_range(mesh.face_start) if kernel is not None else \
+            (0, int(mesh.face_degrees().max()) if mesh.n_faces else 0)
     count_type = "uchar" if most <= 255 else "int"
     if not binary:
         columns = [(name, table[:, k]) for _, names, table in groups for k, name in enumerate(names)]
