@@ -17,10 +17,17 @@ conversion, which trimesh did when it loaded the OBJ) and the same mesh single-i
 from the GLB: as trimesh and VTK hold it, so the write only formats). trimesh and pyvista get that
 single-indexed mesh (positions, triangles, normals, texcoords), as a fresh object for every timed
 call (building it is not timed).
+
+Each write row writes over the file its library wrote in the previous round (as a user overwriting
+an output does). The rows marked "[extra: previous file removed first, untimed]" are the same
+writes with every library's previous file removed before the timer starts: what the format
+costs without the file system's removal of the old file (no target: the issue's rows are the
+others).
 """
 
 from __future__ import annotations
 
+import os
 import statistics
 import time
 import warnings
@@ -67,10 +74,29 @@ def _operations(obj_mesh, single):
         ops[f"{ext} write"] = (lambda libs, o=ours: write_mesh(single, o),
                                lambda libs, t=theirs: libs[2].export(t),
                                None if ext == "glb" else (lambda libs, v=vtk: libs[3].save(v, binary=True)))
+        # extra rows (not the issue's): the same writes with each library's previous file removed
+        # first, untimed, so that neither pays the file system's removal of the old file (the
+        # rows above write over the previous round's file: meshtool replaces it, trimesh and VTK
+        # truncate it, and that removal is ~3 ms of CPU and ~10 ms of waiting on ext4 for either)
+        ops[f"{ext} write{REMOVED}"] = tuple(None if fn is None else _removed_first(fn, path) for fn, path in
+                                             zip(ops[f"{ext} write"], (ours, theirs, vtk), strict=True))
         ops[f"{ext} read"] = (lambda libs, o=ours: read_mesh(o),
                               lambda libs, t=theirs: libs[0].load(t, process=False, force="mesh"),
                               None if ext == "glb" else (lambda libs, v=vtk: libs[1].read(v)))
     return ops
+
+
+REMOVED = " [extra: previous file removed first, untimed]"
+
+
+def _removed_first(fn, path: str):
+    """fn, with `path` removed before it runs (untimed: run() calls fn.before outside _timed)."""
+
+    def write(libs):
+        return fn(libs)
+
+    write.before = lambda: os.path.exists(path) and os.unlink(path)
+    return write
 
 
 def run(report):
@@ -92,6 +118,7 @@ def run(report):
                 for k, fn in enumerate(fns):
                     if fn is not None:
                         libs = _libraries(single)      # fresh objects, not timed
+                        getattr(fn, "before", lambda: None)()   # not timed either
                         times[name][k].append(_timed(lambda fn=fn, libs=libs: fn(libs)))
     for name, (ours, tm, vtk) in times.items():
         for who, runs in (("meshtool", ours), ("trimesh", tm), ("pyvista/VTK", vtk)):
@@ -114,4 +141,6 @@ def _target(name: str) -> str:
     """The issue's target for a row against trimesh (ratio theirs / meshtool)."""
     if "from the OBJ" in name:
         return "none: trimesh single-indexes in its OBJ load, not timed"
+    if REMOVED in name:
+        return "none: an extra row, the issue's is the one above"
     return ">= 5 x (meshtool faster)" if name.startswith("glb") else ">= 3 x (meshtool faster)"

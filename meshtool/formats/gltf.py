@@ -137,10 +137,12 @@ def _primitive_ids(mesh) -> tuple[np.ndarray, np.ndarray | None]:
     group), then by (group, material)."""
     nf = mesh.n_faces
     kernel = native()
+    # no names: every face's index is -1 (Mesh.validate), nothing to read
     span = {name: ((kernel.span32(np.ascontiguousarray(a, np.int32)) if kernel is not None else
-                    (int(a.min()), int(a.max()))) if nf else (-1, -1))
-            for name, a in (("object", mesh.face_object), ("group", mesh.face_group),
-                            ("material", mesh.face_material))}
+                    (int(a.min()), int(a.max()))) if nf and names else (-1, -1))
+            for name, a, names in (("object", mesh.face_object, mesh.object_names),
+                                   ("group", mesh.face_group, mesh.group_names),
+                                   ("material", mesh.face_material, mesh.material_names))}
     by = "object" if span["object"][1] >= 0 else "group" if span["group"][1] >= 0 else None
     if all(lo == hi for lo, hi in span.values()):   # one primitive: no keys to sort, no arrays
         return np.broadcast_to(np.int64(span[by][0] if by else 0), (nf,)), None
@@ -307,7 +309,7 @@ def write_parts(mesh, binary: bool = True, materials=None, embed: bool = False) 
           ) if has_t else None
     cn = (True if mesh.corner_normal is mesh.corner_position else mesh.corner_normal.reshape(-1, 3)
           ) if has_n else None
-    by_object = (mesh.face_object >= 0).any()
+    by_object = bool(mesh.object_names) and bool((mesh.face_object >= 0).any())
     names = mesh.object_names if by_object else mesh.group_names
     dropped = {"texcoord": 0, "normal": 0}
     mesh_of_node: dict[int, int] = {}

@@ -66,7 +66,8 @@ def losses(mesh, name: str) -> list[str]:
     if mesh.position_w is not None and (mesh.position_w != 1).any():
         out.append(_plural(int((mesh.position_w != 1).sum()), "position w"))
     for kind, word in (("objects", "object"), ("groups", "group"), ("materials", "material")):
-        if kind not in keeps:
+        # no names: every face's index is -1 (Mesh.validate), nothing to read
+        if kind not in keeps and getattr(mesh, word + "_names"):
             n = _used_names(getattr(mesh, "face_" + word))
             if n:
                 out.append(_plural(n, word))
