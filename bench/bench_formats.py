@@ -126,7 +126,7 @@ def run(report):
                 wall = statistics.median(w for w, _ in runs)
                 cpu = statistics.median(c for _, c in runs)
                 report.row(f"{name}: {who}", wall, f"CPU {cpu:.3f} s (median of {len(runs)})")
-        vtk_target = ">= 1 x (meshtool faster)"
+        vtk_target = _target(name) if REMOVED in name else ">= 1 x (meshtool faster)"
         for who, runs, target in (("trimesh", tm, _target(name)), ("pyvista/VTK", vtk, vtk_target)):
             if not runs:
                 continue
