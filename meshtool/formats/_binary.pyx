@@ -117,8 +117,9 @@ cdef inline Py_ssize_t _put(uint8_t* at, double x, bint wide, Py_ssize_t* rounde
 
 
 cdef inline Py_ssize_t _float_at(uint8_t* at, double x, Py_ssize_t* overflow) noexcept nogil:
-    """_put's float32 case without branches: x stored as float32 at `at`; 1 when that changed x
-    (never for NaN), and a finite x that became infinite counted in overflow."""
+    """_put's float32 case: x stored as float32 at `at`; 1 when that changed x (never for NaN),
+    and a finite x that became infinite counted in overflow. Branchy on purpose: the branch is
+    predictable but for rounded texcoords, and a branchless count costs twice the instructions."""
     cdef float f = <float>x
     memcpy(at, &f, 4)
     if <double>f != x and x == x:
