@@ -108,3 +108,23 @@ def test_cli_writes_the_same_ply_over_an_old_file_and_to_stdout(tmp_path):
     code, stdout, err = run_meshtool("convert", src, "--to", "ply")
     assert code == 0 and stdout == expect
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in.ply", "out.ply"]
+
+
+def test_range_builders_check_their_rows_and_indices():
+    kernel = load("meshtool.formats._binary")
+    out = np.zeros(64, np.uint8)
+    with pytest.raises(ValueError, match="does not fit"):
+        kernel.ply_triangles(np.array([0, 1, -1]), out, 0)
+    with pytest.raises(ValueError, match="rows 1 .. 3 are not within 0 .. 2"):
+        kernel.stl_records(np.zeros((3, 3)), np.zeros(6, np.int64), np.zeros(200, np.uint8), 0, 1, 3)
+    with pytest.raises(ValueError, match="too short"):
+        kernel.narrow_indices(np.arange(40), out, 0, 2)
+    used = np.zeros(4, np.uint8)
+    with pytest.raises(ValueError, match="out of range"):
+        kernel.mark_used(np.array([0, 1, 2, 9]), used)
+    assert not used.any()                      # cleared again: nothing left written
+    kernel.narrow_indices(np.arange(70000, 70004), out, 1, 4, 1, 3)   # unaligned: byte by byte
+    assert bytes(out[1:9]) == np.array([70001, 70002], "<u4").tobytes()
+    assert kernel.span32(np.array([-1, -1], np.int32)) == (-1, -1)
+    assert kernel.span32(np.array([4, -1, 7], np.int32)) == (-1, 7)
+    assert kernel.degree_range(np.array([0, 3, 7, 10])) == (3, 4)
