@@ -1,5 +1,5 @@
 # Union-find over an array of parents (cimported by the native modules that join things into
-# components: core/_graph.pyx, core/_topology.pyx, ops/normals/_normals.pyx, ops/_uv.pyx; nothing
+# components: core/_graph.pyx, core/_topology.pyx, ops/normals/_normals.pyx, ops/_uv_topology.pyx; nothing
 # here is compiled on its own). parent[x] == x marks a root; uf_union makes the smaller root the
 # parent, so every component's root is its smallest element and parent[i] <= i throughout.
 

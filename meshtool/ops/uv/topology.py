@@ -6,7 +6,7 @@ shared wedge: a corner's welded position and welded UV).
 
 Welding (equal rows share an id) is meshtool.core.rows.unique_rows; the connected components of
 the numpy path are meshtool.core.topology.connected_labels. The native single pass
-(meshtool.ops._uv.uv_edge_topology) and the numpy path give the same result.
+(meshtool.ops._uv_topology.uv_edge_topology) and the numpy path give the same result.
 """
 
 from __future__ import annotations
@@ -25,7 +25,8 @@ from ...mesh import Mesh
 class UVTopology:
     """Half-edges of UV faces grouped by welded 3D edge and by (3D edge, UV pair).
 
-    he_corner      int64 (H,) the corner owning each half-edge (half-edges of UV faces, real edges)
+    he_corner      int64 (H,) the corner owning each half-edge (half-edges of UV faces, real edges);
+                   kept as None when that is every corner (the identity, not stored)
     he_interior    bool (H,) another half-edge has the same 3D edge and the same UVs (not a UV border)
     link_a, link_b int64 (L,) faces joined through a shared wedge (numpy path; empty when native)
     seam_he        int64 (Hs,) the half-edges of seam edges; seam_of int64 (Hs,) their seam number
@@ -33,7 +34,7 @@ class UVTopology:
     seam_length    total 3D length of the seam edges
     """
 
-    he_corner: np.ndarray
+    corner_of_he: np.ndarray | None  # he_corner, or None for the identity
     he_interior: np.ndarray
     link_a: np.ndarray
     link_b: np.ndarray
@@ -50,9 +51,18 @@ class UVTopology:
         return len(self.seam_edges)
 
     @property
+    def he_corner(self) -> np.ndarray:
+        """int64 (H,) the corner owning each half-edge."""
+        if self.corner_of_he is None:
+            return np.arange(len(self.he_interior), dtype=np.int64)
+        return self.corner_of_he
+
+    @property
     def border_corner(self) -> np.ndarray:
         """int64 (B,) corners whose outgoing edge is on an island's UV border."""
-        return self.he_corner[~self.he_interior]
+        if self.corner_of_he is None:
+            return np.flatnonzero(~self.he_interior)
+        return self.corner_of_he[~self.he_interior]
 
 
 def weld_ids(rows: np.ndarray) -> np.ndarray:
@@ -67,15 +77,12 @@ def uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face, corner_fac
     """Half-edges, seams and islands of the UV faces (native single pass, or the numpy path)."""
     pos_id = weld_ids(mesh.positions)
     uv_id = weld_ids(np.ascontiguousarray(uv_all))
-    kernel = load("meshtool.ops._uv", required=False) if native else None  # not built: numpy path
-    cp, ct = mesh.corner_position, mesh.corner_texcoord
-    if kernel is None:
+    kernel = load("meshtool.ops._uv_topology", required=False) if native else None  # not built: numpy
+    if kernel is None or mesh.n_corners >= 2 ** 31 - 1:  # (the kernel's tables are int32)
         return _uv_edge_topology_numpy(mesh, uv_all, pos_id, uv_id, corner_next, corner_uv_face, corner_face)
-    corner_uv_id = uv_id[ct] if len(uv_id) else np.zeros(len(ct), np.int64)
-    if not corner_uv_face.all():
-        corner_uv_id = np.where(corner_uv_face, corner_uv_id, 0)  # -1 would wrap; masked anyway
     he_corner, he_interior, seam_he, seam_of, seam_first, n_islands, face_island = kernel.uv_edge_topology(
-        pos_id[cp], corner_uv_id, corner_next, corner_face, corner_uv_face.view(np.uint8), mesh.n_faces)
+        mesh.corner_position, pos_id, mesh.corner_texcoord, uv_id, corner_next, corner_face,
+        corner_uv_face.view(np.uint8), mesh.n_faces)
     return _finish_topology(mesh, uv_all, corner_next, he_corner, he_interior, seam_he, seam_of,
                             seam_first, np.zeros(0, np.int64), np.zeros(0, np.int64), n_islands, face_island)
 
@@ -83,13 +90,13 @@ def uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face, corner_fac
 def _finish_topology(mesh, uv_all, corner_next, he_corner, he_interior, seam_he, seam_of, seam_first,
                      link_a, link_b, n_islands, face_island) -> UVTopology:
     cp, ct = mesh.corner_position, mesh.corner_texcoord
-    first_corner = he_corner[seam_first]
+    first_corner = seam_first if he_corner is None else he_corner[seam_first]
     a_pos, b_pos = cp[first_corner], cp[corner_next[first_corner]]
     d3 = mesh.positions[a_pos] - mesh.positions[b_pos]
     seam_length = float(np.sqrt(np.einsum("ij,ij->i", d3, d3)).sum())
-    sc = he_corner[seam_he]
+    sc = seam_he if he_corner is None else he_corner[seam_he]
     duv = uv_all[ct[corner_next[sc]]] - uv_all[ct[sc]]
-    return UVTopology(he_corner=he_corner, he_interior=he_interior, link_a=link_a, link_b=link_b,
+    return UVTopology(corner_of_he=he_corner, he_interior=he_interior, link_a=link_a, link_b=link_b,
                       seam_he=seam_he, seam_of=seam_of,
                       seam_edges=np.sort(np.stack([a_pos, b_pos], axis=1), axis=1),
                       seam_length=seam_length, seam_uv_length=np.sqrt(np.einsum("ij,ij->i", duv, duv)),
