@@ -500,7 +500,7 @@ def test_native_and_numpy_edge_topology_agree():
         face = mesh.corner_face()
         has = mesh.corner_texcoord >= 0
         face_uv = np.bincount(face, weights=has, minlength=mesh.n_faces) == mesh.face_degrees()
-        args = (mesh, mesh.texcoords[:, :2], mesh.corner_next(), face_uv[face], face)
+        args = (mesh, mesh.texcoords[:, :2], face_uv)
         a, b = _uv_edge_topology(*args, native=True), _uv_edge_topology(*args, native=False)
         assert a.n_islands == b.n_islands
         np.testing.assert_array_equal(a.face_island, b.face_island)

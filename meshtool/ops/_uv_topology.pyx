@@ -2,12 +2,11 @@
 """Native single pass of uv-check's UV topology: half-edges of the UV faces grouped by welded 3D
 edge and by UV pair (UV borders, seams), and islands by union-find over shared wedges.
 
-    uv_edge_topology(corner_position, pos_id, corner_texcoord, uv_id, corner_next, corner_face,
-                     use_corner, n_faces)
+    uv_edge_topology(corner_position, pos_id, corner_texcoord, uv_id, face_start, face_uv)
         corner_position, corner_texcoord  (C,) int64 the mesh's corner indices
         pos_id (P,), uv_id (T,)  int64 welded id of each position / texcoord (compact: < P, < T)
-        corner_next, corner_face (C,) int64;  use_corner (C,) uint8 1 for corners of UV faces
-        n_faces  F
+        face_start (F + 1,) int64 the faces' first corners (the mesh's; a face's next corner
+                   wraps around);  face_uv (F,) uint8 1 for UV faces (the others are ignored)
         -> he_corner (H,) int64 or None   corners owning a half-edge (a UV face's corner whose
                                 welded position differs from the next corner's), in corner order;
                                 None when that is every corner (he_corner = arange(C))
@@ -69,15 +68,18 @@ cdef Py_ssize_t _pow2_above(Py_ssize_t n):
 
 
 cdef int _check_inputs(const int64_t[::1] cp, const int64_t[::1] pos_id, const int64_t[::1] ct,
-                       const int64_t[::1] uv_id, const int64_t[::1] nxt, const int64_t[::1] face,
-                       const unsigned char[::1] use, Py_ssize_t n_faces) except -1:
-    cdef Py_ssize_t n = cp.shape[0], n_pos = pos_id.shape[0], n_uv = uv_id.shape[0], c
-    if ct.shape[0] != n or nxt.shape[0] != n or face.shape[0] != n or use.shape[0] != n:
-        raise ValueError("corner arrays must all have one entry per corner")
-    if n >= 2147483647 or n_faces >= 2147483647 or n_pos >= 2147483647 or n_uv >= 2147483647:
+                       const int64_t[::1] uv_id, const int64_t[::1] fs, const unsigned char[::1] face_uv) except -1:
+    cdef Py_ssize_t n = cp.shape[0], n_pos = pos_id.shape[0], n_uv = uv_id.shape[0], n_faces = face_uv.shape[0]
+    cdef Py_ssize_t c, f
+    if ct.shape[0] != n or fs.shape[0] != n_faces + 1:
+        raise ValueError("corner_texcoord must have one entry per corner, face_start one per face + 1")
+    if n >= 2147483647 or n_pos >= 2147483647 or n_uv >= 2147483647:
         raise ValueError("more than 2**31 - 1 corners: too many for the int32 tables")
-    if n_faces < 0:
-        raise ValueError("n_faces must be >= 0")
+    if fs[0] != 0 or fs[n_faces] != n:
+        raise ValueError("face_start must run from 0 to the number of corners")
+    for f in range(n_faces):
+        if fs[f + 1] < fs[f]:
+            raise ValueError("face_start must not decrease")
     for c in range(n_pos):
         if pos_id[c] < 0 or pos_id[c] >= n_pos:
             raise ValueError("pos_id must be compact welded ids")
@@ -85,34 +87,35 @@ cdef int _check_inputs(const int64_t[::1] cp, const int64_t[::1] pos_id, const i
         if uv_id[c] < 0 or uv_id[c] >= n_uv:
             raise ValueError("uv_id must be compact welded ids")
     for c in range(n):
-        if nxt[c] < 0 or nxt[c] >= n:
-            raise ValueError("corner_next index out of range")
-        if face[c] < 0 or face[c] >= n_faces:
-            raise ValueError("corner_face index out of range")
         if cp[c] < 0 or cp[c] >= n_pos:
             raise ValueError("corner_position index out of range")
-        if use[c] and (ct[c] < 0 or ct[c] >= n_uv):
-            raise ValueError("corner_texcoord of a UV face's corner out of range")
+    for f in range(n_faces):
+        if face_uv[f]:
+            for c in range(fs[f], fs[f + 1]):
+                if ct[c] < 0 or ct[c] >= n_uv:
+                    raise ValueError("corner_texcoord of a UV face's corner out of range")
     return 0
 
 
 def uv_edge_topology(const int64_t[::1] corner_position, const int64_t[::1] pos_id,
                      const int64_t[::1] corner_texcoord, const int64_t[::1] uv_id,
-                     const int64_t[::1] corner_next, const int64_t[::1] corner_face,
-                     const unsigned char[::1] use_corner, Py_ssize_t n_faces):
-    _check_inputs(corner_position, pos_id, corner_texcoord, uv_id, corner_next, corner_face, use_corner,
-                  n_faces)
-    cdef Py_ssize_t n = corner_position.shape[0], n_pos = max(pos_id.shape[0], 1)
-    cdef Py_ssize_t c
+                     const int64_t[::1] face_start, const unsigned char[::1] face_uv):
+    _check_inputs(corner_position, pos_id, corner_texcoord, uv_id, face_start, face_uv)
+    cdef Py_ssize_t n_faces = face_uv.shape[0], n_pos = max(pos_id.shape[0], 1)
+    cdef Py_ssize_t f, c, s, e
     cdef int32_t a, b, lo
     cdef bint need_table = False
     per_pos_arr = np.zeros((n_pos, 2), dtype=np.int32)
     cdef int32_t[:, ::1] per_pos = per_pos_arr
     with nogil:
-        for c in range(n):
-            if use_corner[c]:
+        for f in range(n_faces):
+            if not face_uv[f]:
+                continue
+            s = face_start[f]
+            e = face_start[f + 1]
+            for c in range(s, e):
                 a = <int32_t>pos_id[corner_position[c]]
-                b = <int32_t>pos_id[corner_position[corner_next[c]]]
+                b = <int32_t>pos_id[corner_position[c + 1 if c + 1 < e else s]]
                 per_pos[a, P_AT] += 1
                 if per_pos[a, P_AT] > CHAIN_LIMIT:
                     need_table = True
@@ -121,8 +124,8 @@ def uv_edge_topology(const int64_t[::1] corner_position, const int64_t[::1] pos_
                     per_pos[lo, P_DEG] += 1
                     if per_pos[lo, P_DEG] > CHAIN_LIMIT:
                         need_table = True
-    return _topology(corner_position, pos_id, corner_texcoord, uv_id, corner_next, corner_face, use_corner,
-                     n_faces, per_pos_arr, need_table)
+    return _topology(corner_position, pos_id, corner_texcoord, uv_id, face_start, face_uv, per_pos_arr,
+                     need_table)
 
 
 cdef inline int32_t _hashed_group(int32_t[:, ::1] grp, int32_t[::1] grp_lo, int32_t[::1] table,
@@ -222,10 +225,9 @@ cdef inline int32_t _wedge(int32_t[:, ::1] wed, int32_t[::1] whead, int32_t[::1]
 
 cdef object _topology(const int64_t[::1] corner_position, const int64_t[::1] pos_id,
                       const int64_t[::1] corner_texcoord, const int64_t[::1] uv_id,
-                      const int64_t[::1] corner_next, const int64_t[::1] corner_face,
-                      const unsigned char[::1] use_corner, Py_ssize_t n_faces, object per_pos_arr,
+                      const int64_t[::1] face_start, const unsigned char[::1] face_uv, object per_pos_arr,
                       bint need_table):
-    cdef Py_ssize_t n = corner_position.shape[0], n_pos = per_pos_arr.shape[0], c, nx
+    cdef Py_ssize_t n = corner_position.shape[0], n_pos = per_pos_arr.shape[0], n_faces = face_uv.shape[0]
     cdef Py_ssize_t size = _pow2_above(n) if need_table else 1
     cdef int32_t[:, ::1] per_pos = per_pos_arr
     # np.empty: a table's pages are touched only as far as it is filled
@@ -240,7 +242,6 @@ cdef object _topology(const int64_t[::1] corner_position, const int64_t[::1] pos
     he_group_arr = np.empty(max(n, 1), dtype=np.int32)
     he_corner_arr = np.empty(max(n, 1), dtype=np.int64)
     parent_arr = np.arange(max(n_faces, 1), dtype=np.int32)
-    has_uv_arr = np.zeros(max(n_faces, 1), dtype=np.uint8)
     cdef int32_t[:, ::1] grp = grp_arr
     cdef int32_t[::1] grp_lo = grp_lo_arr
     cdef int32_t[::1] table = table_arr
@@ -252,47 +253,48 @@ cdef object _topology(const int64_t[::1] corner_position, const int64_t[::1] pos
     cdef int32_t[::1] he_group = he_group_arr
     cdef int64_t[::1] he_corner = he_corner_arr
     cdef int32_t* pp = <int32_t*>cnp.PyArray_DATA(parent_arr)
-    cdef unsigned char[::1] has_uv = has_uv_arr
     cdef uint64_t mask = <uint64_t>(size - 1)
-    cdef int32_t a, b, ua, ub, lo, hi, ulo, uhi, g, f, other
+    cdef int32_t a, b, ua, ub, lo, hi, ulo, uhi, g, other
     cdef int32_t n_groups = 0, n_edges = 0, n_wedges = 0
+    cdef Py_ssize_t f, c, s, e, nx
     cdef Py_ssize_t n_he = 0, dense = 0  # half-edges h < dense are corner h
     with nogil:
-        for c in range(n):
-            if not use_corner[c]:
+        for f in range(n_faces):
+            if not face_uv[f]:
                 continue
-            f = <int32_t>corner_face[c]
-            has_uv[f] = 1
-            nx = corner_next[c]
-            a = <int32_t>pos_id[corner_position[c]]
-            b = <int32_t>pos_id[corner_position[nx]]
-            ua = <int32_t>uv_id[corner_texcoord[c]]
-            # islands: the faces of a wedge (welded position, welded UV) join its first face
-            other = _wedge(wed, whead, wpos, wtable, mask, per_pos[a, P_AT] > CHAIN_LIMIT, a, ua, f,
-                           &n_wedges)
-            if other >= 0:
-                uf_union(pp, f, other)
-            if a == b:  # a repeated position in one face is no edge
-                continue
-            ub = <int32_t>uv_id[corner_texcoord[nx]]
-            if a < b:
-                lo, hi, ulo, uhi = a, b, ua, ub
-            else:
-                lo, hi, ulo, uhi = b, a, ub, ua
-            if per_pos[lo, P_DEG] <= CHAIN_LIMIT:
-                g = _chained_group(grp, vhead, lo, hi, ulo, uhi, &n_groups, &n_edges)
-            else:
-                g = _hashed_group(grp, grp_lo, table, mask, lo, hi, ulo, uhi, &n_groups, &n_edges)
-            grp[g, G_COUNT] += 1
-            he_group[n_he] = g
-            if n_he != c or dense < n_he:  # he_corner[:dense] is the identity, written at the end
-                he_corner[n_he] = c
-            else:
-                dense += 1
-            n_he += 1
+            s = face_start[f]
+            e = face_start[f + 1]
+            for c in range(s, e):
+                nx = c + 1 if c + 1 < e else s
+                a = <int32_t>pos_id[corner_position[c]]
+                b = <int32_t>pos_id[corner_position[nx]]
+                ua = <int32_t>uv_id[corner_texcoord[c]]
+                # islands: the faces of a wedge (welded position, welded UV) join its first face
+                other = _wedge(wed, whead, wpos, wtable, mask, per_pos[a, P_AT] > CHAIN_LIMIT, a, ua,
+                               <int32_t>f, &n_wedges)
+                if other >= 0:
+                    uf_union(pp, <int32_t>f, other)
+                if a == b:  # a repeated position in one face is no edge
+                    continue
+                ub = <int32_t>uv_id[corner_texcoord[nx]]
+                if a < b:
+                    lo, hi, ulo, uhi = a, b, ua, ub
+                else:
+                    lo, hi, ulo, uhi = b, a, ub, ua
+                if per_pos[lo, P_DEG] <= CHAIN_LIMIT:
+                    g = _chained_group(grp, vhead, lo, hi, ulo, uhi, &n_groups, &n_edges)
+                else:
+                    g = _hashed_group(grp, grp_lo, table, mask, lo, hi, ulo, uhi, &n_groups, &n_edges)
+                grp[g, G_COUNT] += 1
+                he_group[n_he] = g
+                if n_he != c or dense < n_he:  # he_corner[:dense] is the identity, written at the end
+                    he_corner[n_he] = c
+                else:
+                    dense += 1
+                n_he += 1
         for c in range(dense if dense < n_he else 0):
             he_corner[c] = c
-    islands = _islands(pp, has_uv, n_faces)
+    islands = _islands(pp, face_start, face_uv)
     seams = _seams(grp, he_group, n_he, n_groups, n_edges)
     if n_he == n and dense == n:
         he_corner_out = None  # every corner owns a half-edge: nothing was written
@@ -303,16 +305,17 @@ cdef object _topology(const int64_t[::1] corner_position, const int64_t[::1] pos
     return (he_corner_out,) + seams + islands
 
 
-cdef object _islands(int32_t* pp, const unsigned char[::1] has_uv, Py_ssize_t n_faces):
-    # islands numbered by their lowest face (each root is its component's smallest face)
+cdef object _islands(int32_t* pp, const int64_t[::1] face_start, const unsigned char[::1] face_uv):
+    # islands numbered by their lowest face (each root is its component's smallest face); faces
+    # without corners have none
+    cdef Py_ssize_t n_faces = face_uv.shape[0], f
     face_island_arr = np.full(n_faces, -1, dtype=np.int64)
     cdef int64_t[::1] face_island = face_island_arr
-    cdef Py_ssize_t f
     cdef int32_t r
     cdef int64_t n_islands = 0
     with nogil:
         for f in range(n_faces):
-            if not has_uv[f]:
+            if not face_uv[f] or face_start[f + 1] == face_start[f]:
                 continue
             r = uf_find(pp, <int32_t>f)
             if r == f:

@@ -23,7 +23,7 @@ def check_missing(ctx: UVContext) -> dict:
 @once
 def out_of_range_faces(ctx: UVContext):
     """(bool (F,) faces out of range, details dict) (see out_of_range in meshtool.ops.uv)."""
-    return _out_of_range(ctx.mesh, ctx.corner_uv, ctx.corner_face, ctx.face_uv, ctx.opts)
+    return _out_of_range(ctx, ctx.mesh, ctx.corner_uv, ctx.face_uv, ctx.opts)
 
 
 def check_out_of_range(ctx: UVContext) -> dict:
@@ -77,14 +77,13 @@ def check_flipped(ctx: UVContext) -> dict:
             "mirrored_faces": mirrored_faces, "faces": ctx.first(flipped)}
 
 
-def _out_of_range(mesh, corner_uv, corner_face, face_uv, opts):
+def _out_of_range(ctx, mesh, corner_uv, face_uv, opts):
     nf = mesh.n_faces
     eps = float(opts["range_tolerance"])
     all_uv = bool(face_uv.all())
-    uv_corners = face_uv[corner_face] if nf else np.zeros(0, bool)
     details = {"udim": bool(opts["udim"])}
-    if uv_corners.any():
-        used = corner_uv if all_uv else corner_uv[uv_corners]
+    if mesh.n_corners if all_uv else ctx.corner_uv_face.any():
+        used = corner_uv if all_uv else corner_uv[ctx.corner_uv_face]
         details["bounds"] = [b.tolist() for b in uv_overlap.column_bounds(used)]
     else:
         details["bounds"] = None
@@ -93,6 +92,7 @@ def _out_of_range(mesh, corner_uv, corner_face, face_uv, opts):
         tc_out = ((uv_all < -eps) | (uv_all > 1 + eps)).any(axis=1)
         if not tc_out.any():
             return np.zeros(nf, dtype=bool), details
+        corner_face, uv_corners = ctx.corner_face, ctx.corner_uv_face
         outside = np.zeros(len(corner_face), dtype=bool)
         outside[uv_corners] = tc_out[mesh.corner_texcoord[uv_corners]]
         bad = np.bincount(corner_face[outside], minlength=nf) > 0
@@ -102,6 +102,7 @@ def _out_of_range(mesh, corner_uv, corner_face, face_uv, opts):
     if nf:
         centroid = np.add.reduceat(corner_uv, mesh.face_start[:-1], axis=0) / deg[:, None]
     tile = np.floor(centroid)
+    corner_face, uv_corners = ctx.corner_face, ctx.corner_uv_face
     ct = tile[corner_face]
     outside = ((corner_uv < ct - eps) | (corner_uv > ct + 1 + eps)).any(axis=1) & uv_corners
     straddle = np.bincount(corner_face[outside], minlength=nf) > 0

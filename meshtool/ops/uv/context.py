@@ -49,7 +49,8 @@ class UVContext:
 
     has (C,) bool corner has a texcoord; n_has (F,) such corners per face; face_uv (F,) all do
     uv_all (T, 2) texcoords' UVs; corner_uv (C, 2) each corner's UV (0 where it has none)
-    corner_face, corner_next (C,); corner_uv_face (C,) bool the corner's face is a UV face
+    corner_face, corner_next (C,); corner_uv_face (C,) bool the corner's face is a UV face (made
+    on first use)
     tri_corner (K, 3), tri_face (K,), not_simple (S,) the UV triangulation (geometry.triangulate_uv)
     tri_uv (K, 3, 2); tri_signed, tri_dbl, tri_s1, tri_s2 (K,) (geometry.triangle_measures)
     area_uv (F,) signed UV area; area_3d (F,) 3D area; w_abs (F,) |area_uv|
@@ -73,28 +74,37 @@ class UVContext:
         self._islands(topology())
 
     def _topology(self):
-        return uv_edge_topology(self.mesh, self.uv_all, self.corner_next, self.corner_uv_face,
-                                self.corner_face)
+        return uv_edge_topology(self.mesh, self.uv_all, self.face_uv)
+
+    # per-corner index arrays, made when a check needs them (a triangle mesh's common path does not)
+    @functools.cached_property
+    def corner_face(self) -> np.ndarray:
+        return self.mesh.corner_face()
+
+    @functools.cached_property
+    def corner_next(self) -> np.ndarray:
+        return self.mesh.corner_next()
+
+    @functools.cached_property
+    def corner_uv_face(self) -> np.ndarray:
+        return self.face_uv[self.corner_face] if self.nf else np.zeros(0, bool)
 
     def _corners(self) -> None:
         mesh, nf = self.mesh, self.nf
         deg = mesh.face_degrees()
         ct = mesh.corner_texcoord
-        self.corner_face = corner_face = mesh.corner_face()
         self.has = has = ct >= 0
         if has.all():
             self.n_has = deg
         else:
-            self.n_has = np.bincount(corner_face, weights=has, minlength=nf).astype(np.int64)
-        self.face_uv = face_uv = self.n_has == deg
+            self.n_has = np.bincount(self.corner_face, weights=has, minlength=nf).astype(np.int64)
+        self.face_uv = self.n_has == deg
         self.uv_all = uv_all = np.ascontiguousarray(mesh.texcoords[:, :2])
         if has.all():
             self.corner_uv = np.take(uv_all, ct, axis=0)  # (take is several times faster than uv_all[ct])
         else:
             self.corner_uv = np.zeros((mesh.n_corners, 2))
             self.corner_uv[has] = uv_all[ct[has]]
-        self.corner_next = mesh.corner_next()
-        self.corner_uv_face = face_uv[corner_face] if nf else np.zeros(0, bool)
         self.triangle_mesh = mesh.is_triangle_mesh()
 
     def _triangles(self) -> None:

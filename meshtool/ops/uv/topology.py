@@ -2,7 +2,7 @@
 (3D edge, UV pair), which gives the UV borders, the seams and the islands (faces joined through a
 shared wedge: a corner's welded position and welded UV).
 
-    uv_edge_topology(mesh, uv_all, corner_next, corner_uv_face, corner_face, native=True) -> UVTopology
+    uv_edge_topology(mesh, uv_all, face_uv, native=True) -> UVTopology
 
 Welding (equal rows share an id) is meshtool.core.rows.unique_rows; the connected components of
 the numpy path are meshtool.core.topology.connected_labels. The native single pass
@@ -72,30 +72,40 @@ def weld_ids(rows: np.ndarray) -> np.ndarray:
     return unique_rows(rows)[0]
 
 
-def uv_edge_topology(mesh: Mesh, uv_all, corner_next, corner_uv_face, corner_face,
-                     native: bool = True) -> UVTopology:
-    """Half-edges, seams and islands of the UV faces (native single pass, or the numpy path)."""
+def uv_edge_topology(mesh: Mesh, uv_all, face_uv, native: bool = True) -> UVTopology:
+    """Half-edges, seams and islands of the UV faces (face_uv (F,) bool: the faces whose corners
+    all have texcoords), by the native single pass or the numpy path."""
     pos_id = weld_ids(mesh.positions)
     uv_id = weld_ids(np.ascontiguousarray(uv_all))
     kernel = load("meshtool.ops._uv_topology", required=False) if native else None  # not built: numpy
     if kernel is None or mesh.n_corners >= 2 ** 31 - 1:  # (the kernel's tables are int32)
-        return _uv_edge_topology_numpy(mesh, uv_all, pos_id, uv_id, corner_next, corner_uv_face, corner_face)
+        return _uv_edge_topology_numpy(mesh, uv_all, pos_id, uv_id, face_uv)
     he_corner, he_interior, seam_he, seam_of, seam_first, n_islands, face_island = kernel.uv_edge_topology(
-        mesh.corner_position, pos_id, mesh.corner_texcoord, uv_id, corner_next, corner_face,
-        corner_uv_face.view(np.uint8), mesh.n_faces)
-    return _finish_topology(mesh, uv_all, corner_next, he_corner, he_interior, seam_he, seam_of,
-                            seam_first, np.zeros(0, np.int64), np.zeros(0, np.int64), n_islands, face_island)
+        mesh.corner_position, pos_id, mesh.corner_texcoord, uv_id, mesh.face_start,
+        np.ascontiguousarray(face_uv, dtype=bool).view(np.uint8))
+    return _finish_topology(mesh, uv_all, he_corner, he_interior, seam_he, seam_of, seam_first,
+                            np.zeros(0, np.int64), np.zeros(0, np.int64), n_islands, face_island)
 
 
-def _finish_topology(mesh, uv_all, corner_next, he_corner, he_interior, seam_he, seam_of, seam_first,
+def next_corners(mesh: Mesh, corners: np.ndarray) -> np.ndarray:
+    """mesh.corner_next()[corners], for a few corners without the whole array."""
+    fs = mesh.face_start
+    face = np.searchsorted(fs, corners, side="right") - 1  # the last face starting at or before
+    nxt = corners + 1
+    wrap = nxt == fs[face + 1]
+    nxt[wrap] = fs[face[wrap]]
+    return nxt
+
+
+def _finish_topology(mesh, uv_all, he_corner, he_interior, seam_he, seam_of, seam_first,
                      link_a, link_b, n_islands, face_island) -> UVTopology:
     cp, ct = mesh.corner_position, mesh.corner_texcoord
     first_corner = seam_first if he_corner is None else he_corner[seam_first]
-    a_pos, b_pos = cp[first_corner], cp[corner_next[first_corner]]
+    a_pos, b_pos = cp[first_corner], cp[next_corners(mesh, first_corner)]
     d3 = mesh.positions[a_pos] - mesh.positions[b_pos]
     seam_length = float(np.sqrt(np.einsum("ij,ij->i", d3, d3)).sum())
     sc = seam_he if he_corner is None else he_corner[seam_he]
-    duv = uv_all[ct[corner_next[sc]]] - uv_all[ct[sc]]
+    duv = uv_all[ct[next_corners(mesh, sc)]] - uv_all[ct[sc]]
     return UVTopology(corner_of_he=he_corner, he_interior=he_interior, link_a=link_a, link_b=link_b,
                       seam_he=seam_he, seam_of=seam_of,
                       seam_edges=np.sort(np.stack([a_pos, b_pos], axis=1), axis=1),
@@ -103,7 +113,9 @@ def _finish_topology(mesh, uv_all, corner_next, he_corner, he_interior, seam_he,
                       n_islands=int(n_islands), face_island=face_island)
 
 
-def _uv_edge_topology_numpy(mesh, uv_all, pos_id, uv_id, corner_next, corner_uv_face, corner_face):
+def _uv_edge_topology_numpy(mesh, uv_all, pos_id, uv_id, face_uv):
+    corner_face, corner_next = mesh.corner_face(), mesh.corner_next()
+    corner_uv_face = face_uv[corner_face] if mesh.n_faces else np.zeros(0, bool)
     corners = np.flatnonzero(corner_uv_face)
     nxt = corner_next[corners]
     pa = pos_id[mesh.corner_position[corners]]
@@ -139,7 +151,7 @@ def _uv_edge_topology_numpy(mesh, uv_all, pos_id, uv_id, corner_next, corner_uv_
     face_uv = np.zeros(nf, dtype=bool)
     face_uv[corner_face[corner_uv_face]] = True
     n_islands, face_island = _islands(nf, face_uv, link_a, link_b)
-    return _finish_topology(mesh, uv_all, corner_next, corners, interior, seam_he, seam_of,
+    return _finish_topology(mesh, uv_all, corners, interior, seam_he, seam_of,
                             edge_first[seam_edge], link_a, link_b, n_islands, face_island)
 
 
