@@ -27,13 +27,14 @@ cimport numpy as cnp
 from libc.float cimport DBL_EPSILON
 from libc.math cimport INFINITY, fabs, floor
 from libc.string cimport memcpy
-from libc.stdint cimport int32_t, int64_t, uint64_t
+from libc.stdint cimport int32_t, int64_t, uint32_t, uint64_t
 
-from meshtool.core._hashing cimport mix64
+from meshtool.core._hashing cimport MESHTOOL_PREFETCH, mix64
 
 cnp.import_array()
 
 cdef double CELL_LIMIT = 2305843009213693952.0  # 2**61
+DEF AHEAD = 8  # unique_rows_first prefetches the slot of the row this far ahead (< 16)
 
 
 cdef inline uint64_t _bits(double x) noexcept nogil:
@@ -45,7 +46,7 @@ cdef inline uint64_t _bits(double x) noexcept nogil:
 
 
 cdef inline Py_ssize_t _table_size(Py_ssize_t n) except -1:
-    # the hash tables hold int32 ids (half the memory traffic of int64: the tables are the cost)
+    # the hash tables hold 32-bit slots (half the memory traffic of int64: the tables are the cost)
     if n >= 2147483647:
         raise ValueError("more than 2**31 - 1 rows: too many to weld in one table")
     cdef Py_ssize_t size = 16
@@ -54,43 +55,68 @@ cdef inline Py_ssize_t _table_size(Py_ssize_t n) except -1:
     return size
 
 
+cdef inline uint64_t _row_hash(const double[:, ::1] X, Py_ssize_t i, Py_ssize_t k) noexcept nogil:
+    cdef uint64_t h = <uint64_t>0x9E3779B97F4A7C15
+    cdef Py_ssize_t j
+    for j in range(k):
+        h = mix64(h ^ _bits(X[i, j]))
+    return h
+
+
 def unique_rows_first(const double[:, ::1] X):
+    # A slot holds (tag << cbits) | (cluster + 1), 0 when empty: the tag (high hash bits, as many
+    # as the cluster id leaves free) rules out most other rows without reading them (first[] and
+    # X[] are random accesses once the table outgrows the cache). The slot of the row AHEAD rows
+    # on is prefetched, so the table's cache misses overlap instead of queueing one by one.
     cdef Py_ssize_t n = X.shape[0], k = X.shape[1]
     cdef Py_ssize_t size = _table_size(n)
     cdef uint64_t mask = <uint64_t>(size - 1)
-    table_arr = np.full(size, -1, dtype=np.int32)
+    cdef int cbits = 1
+    while (<int64_t>1 << cbits) <= n:  # cluster + 1 <= n fits in cbits bits (n < 2**31: <= 31)
+        cbits += 1
+    cdef uint64_t cmask = (<uint64_t>1 << cbits) - 1
+    cdef uint64_t tmask = (<uint64_t>1 << (32 - cbits)) - 1
+    table_arr = np.zeros(size, dtype=np.uint32)
     inverse_arr = np.empty(n, dtype=np.int64)
     first_arr = np.empty(n, dtype=np.int64)
-    cdef int32_t[::1] table = table_arr
+    cdef uint32_t[::1] table = table_arr
     cdef int64_t[::1] inverse = inverse_arr
     cdef int64_t[::1] first = first_arr
     cdef Py_ssize_t i, j, r, count = 0
-    cdef uint64_t h, slot
+    cdef uint64_t h, slot, tag, v
+    cdef uint64_t ring[16]
     cdef int64_t cluster
     cdef bint same
     with nogil:
+        for i in range(min(AHEAD, n)):
+            ring[i & 15] = _row_hash(X, i, k)
+            MESHTOOL_PREFETCH(&table[ring[i & 15] & mask])
         for i in range(n):
-            h = <uint64_t>0x9E3779B97F4A7C15
-            for j in range(k):
-                h = mix64(h ^ _bits(X[i, j]))
+            h = ring[i & 15]
+            if i + AHEAD < n:
+                ring[(i + AHEAD) & 15] = _row_hash(X, i + AHEAD, k)
+                MESHTOOL_PREFETCH(&table[ring[(i + AHEAD) & 15] & mask])
+            tag = (h >> 40) & tmask
             slot = h & mask
             while True:
-                cluster = table[slot]
-                if cluster < 0:
-                    table[slot] = <int32_t>count
+                v = table[slot]
+                if v == 0:
+                    table[slot] = <uint32_t>((tag << cbits) | <uint64_t>(count + 1))
                     first[count] = i
                     inverse[i] = count
                     count += 1
                     break
-                r = first[cluster]
-                same = True
-                for j in range(k):
-                    if X[r, j] != X[i, j]:
-                        same = False
+                if (v >> cbits) == tag:
+                    cluster = <int64_t>(v & cmask) - 1
+                    r = first[cluster]
+                    same = True
+                    for j in range(k):
+                        if X[r, j] != X[i, j]:
+                            same = False
+                            break
+                    if same:
+                        inverse[i] = cluster
                         break
-                if same:
-                    inverse[i] = cluster
-                    break
                 slot = (slot + 1) & mask
     return inverse_arr, first_arr[:count].copy()
 
