@@ -28,7 +28,7 @@ import numpy as np
 
 cimport numpy as cnp
 from libc.math cimport floor
-from libc.stdint cimport int64_t
+from libc.stdint cimport int32_t, int64_t
 
 from libc.stdlib cimport free, malloc, realloc
 
@@ -231,63 +231,79 @@ def big_box_candidates(const double[:, :, ::1] tri, const double[::1] area, cons
 
 
 def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, const int64_t[::1] group,
-                          const double[:, ::1] lo, const double[:, ::1] hi,
-                          const int64_t[:, ::1] c0, const int64_t[:, ::1] c1,
-                          const unsigned char[::1] skip, Py_ssize_t nx, Py_ssize_t ny):
+                          const double[:, ::1] lo, const double[:, ::1] hi, const double[::1] origin,
+                          double cell, const unsigned char[::1] skip, Py_ssize_t nx, Py_ssize_t ny):
     """grid_overlap_candidates on a dense nx x ny grid built here by counting sort.
 
     lo, hi  (K, 2) float64 the triangles' bounding boxes (overlap.boxes)
-    c0, c1  (K, 2) int64 first and last cell of each box, floor((lo - origin) / cell) and
-            floor((hi - origin) / cell) (0 <= c0 <= c1 < (nx, ny) checked)
+    origin (2,), cell  the grid: a box spans the cells floor((lo - origin) / cell) to
+            floor((hi - origin) / cell) (as overlap.grid_layout; inside the nx x ny grid, checked)
     skip    (K,) uint8 boxes left out of the grid (the big ones)
 
     A pair is reported in the cell of the lower-left corner of the two boxes' intersection:
-    floor is monotonic, so that cell is (max of the c0 x's, max of the c0 y's), exactly.
+    floor is monotonic, so that cell is (max of the first cells' x, max of their y), exactly.
+    The first cells are kept as int32 and the entries (box ids) as int32, filled backwards into
+    the cells' ends so that each cell lists its boxes in ascending order (no per-cell cursors).
     """
     cdef Py_ssize_t k = tri.shape[0]
     cdef Py_ssize_t b, x, y, g, p, q, a, e, s0, s1, n_cells, total = 0
+    cdef int64_t x0, y0, x1, y1
+    cdef double ox, oy
+    cdef bint bad = False
     cdef PairBuffer buf
     if tri.shape[1] != 3 or tri.shape[2] != 2:
         raise ValueError("tri must have shape (K, 3, 2)")
-    if group.shape[0] != k or area.shape[0] != k or c0.shape[0] != k or c1.shape[0] != k or skip.shape[0] != k \
-            or lo.shape[0] != k or hi.shape[0] != k:
+    if group.shape[0] != k or area.shape[0] != k or skip.shape[0] != k or lo.shape[0] != k or hi.shape[0] != k:
         raise ValueError("per-triangle arrays must have one row per triangle")
-    if c0.shape[1] != 2 or c1.shape[1] != 2 or lo.shape[1] != 2 or hi.shape[1] != 2:
-        raise ValueError("lo, hi, c0, c1 must have shape (K, 2)")
-    if nx < 1 or ny < 1 or nx > (1 << 31) or ny > (1 << 31):
+    if lo.shape[1] != 2 or hi.shape[1] != 2 or origin.shape[0] != 2:
+        raise ValueError("lo, hi must have shape (K, 2), origin (2,)")
+    if nx < 1 or ny < 1 or nx > (1 << 31) or ny > (1 << 31) or k >= 2147483647:
         raise ValueError("bad grid size")
+    if not cell > 0:
+        raise ValueError("cell must be positive")
+    ox = origin[0]
+    oy = origin[1]
     n_cells = nx * ny
-    for b in range(k):
-        if skip[b]:
-            continue
-        if c0[b, 0] < 0 or c0[b, 1] < 0 or c1[b, 0] >= nx or c1[b, 1] >= ny or \
-                c0[b, 0] > c1[b, 0] or c0[b, 1] > c1[b, 1]:
-            raise ValueError("box cell range outside the grid")
-        total += (c1[b, 0] - c0[b, 0] + 1) * (c1[b, 1] - c0[b, 1] + 1)
-    start_arr = np.zeros(n_cells + 1, dtype=np.int64)
-    fill_arr = np.zeros(n_cells, dtype=np.int64)
-    entry_arr = np.empty(max(total, 1), dtype=np.int64)
+    c0_arr = np.empty((max(k, 1), 2), dtype=np.int32)
+    start_arr = np.zeros(n_cells + 1, dtype=np.int64)  # counts, then each cell's end, then its start
+    cdef int32_t[:, ::1] c0 = c0_arr
     cdef int64_t[::1] start = start_arr
-    cdef int64_t[::1] fill = fill_arr
-    cdef int64_t[::1] entry = entry_arr
-    _init(&buf)
     with nogil:
         for b in range(k):
             if skip[b]:
                 continue
-            for x in range(c0[b, 0], c1[b, 0] + 1):
-                for y in range(c0[b, 1], c1[b, 1] + 1):
-                    start[x * ny + y + 1] += 1
-        for g in range(n_cells):
-            start[g + 1] += start[g]
-        for b in range(k):
+            x0 = <int64_t> floor((lo[b, 0] - ox) / cell)
+            y0 = <int64_t> floor((lo[b, 1] - oy) / cell)
+            x1 = <int64_t> floor((hi[b, 0] - ox) / cell)
+            y1 = <int64_t> floor((hi[b, 1] - oy) / cell)
+            if x0 < 0 or y0 < 0 or x1 >= nx or y1 >= ny or x0 > x1 or y0 > y1:
+                bad = True
+                break
+            c0[b, 0] = <int32_t> x0
+            c0[b, 1] = <int32_t> y0
+            for x in range(x0, x1 + 1):
+                for y in range(y0, y1 + 1):
+                    start[x * ny + y] += 1
+            total += (x1 - x0 + 1) * (y1 - y0 + 1)
+    if bad:
+        raise ValueError("box cell range outside the grid")
+    entry_arr = np.empty(max(total, 1), dtype=np.int32)
+    cdef int32_t[::1] entry = entry_arr
+    _init(&buf)
+    with nogil:
+        for g in range(1, n_cells):
+            start[g] += start[g - 1]
+        start[n_cells] = total
+        for b in range(k - 1, -1, -1):
             if skip[b]:
                 continue
-            for x in range(c0[b, 0], c1[b, 0] + 1):
-                for y in range(c0[b, 1], c1[b, 1] + 1):
+            x1 = <int64_t> floor((hi[b, 0] - ox) / cell)
+            y1 = <int64_t> floor((hi[b, 1] - oy) / cell)
+            for x in range(c0[b, 0], x1 + 1):
+                for y in range(c0[b, 1], y1 + 1):
                     g = x * ny + y
-                    entry[start[g] + fill[g]] = b
-                    fill[g] += 1
+                    start[g] -= 1
+                    entry[start[g]] = <int32_t> b
         for g in range(n_cells):
             s0 = start[g]
             s1 = start[g + 1]

@@ -18,6 +18,8 @@ one pass per triangle, released from the GIL (the caller may split the triangles
     grid_cells(lo, hi, origin, cell, max_cells) -> (c0 (K, 2), c1 (K, 2), big (B,))
         the first and last grid cell of each box (floor((x - origin) / cell)) and the boxes that
         span more than max_cells cells
+    grid_extent(lo, hi, origin, cell, max_cells) -> (largest last cell x, largest y, big (B,))
+        the same cells, only their extent and the big boxes (no per-box arrays)
 
 Bounds safety: every index is checked against the array sizes before the loops (ValueError).
 """
@@ -156,6 +158,33 @@ def grid_cells(const double[:, ::1] lo, const double[:, ::1] hi, const double[::
                 big[n_big] = t
                 n_big += 1
     return c0_arr, c1_arr, big_arr[:n_big].copy()
+
+
+def grid_extent(const double[:, ::1] lo, const double[:, ::1] hi, const double[::1] origin, double cell,
+                int64_t max_cells):
+    """(largest c1 x, largest c1 y, big (B,)): grid_cells without its (K, 2) arrays."""
+    cdef Py_ssize_t k = lo.shape[0], t, n_big = 0
+    cdef int64_t x0, y0, x1, y1, mx = 0, my = 0
+    if lo.shape[1] != 2 or hi.shape[1] != 2 or hi.shape[0] != k or origin.shape[0] != 2:
+        raise ValueError("lo, hi must be (K, 2), origin (2,)")
+    if not cell > 0:
+        raise ValueError("cell must be positive")
+    big_arr = np.empty(k, dtype=np.int64)
+    cdef int64_t[::1] big = big_arr
+    with nogil:
+        for t in range(k):
+            x0 = <int64_t> floor((lo[t, 0] - origin[0]) / cell)
+            y0 = <int64_t> floor((lo[t, 1] - origin[1]) / cell)
+            x1 = <int64_t> floor((hi[t, 0] - origin[0]) / cell)
+            y1 = <int64_t> floor((hi[t, 1] - origin[1]) / cell)
+            if t == 0 or x1 > mx:
+                mx = x1
+            if t == 0 or y1 > my:
+                my = y1
+            if (x1 - x0 + 1) * (y1 - y0 + 1) > max_cells:
+                big[n_big] = t
+                n_big += 1
+    return int(mx), int(my), big_arr[:n_big].copy()
 
 
 cdef inline double _maximum(double a, double b) noexcept nogil:

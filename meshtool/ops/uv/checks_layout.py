@@ -21,7 +21,9 @@ OVERLAP_REL_TOL = 1e-9
 def candidates(ctx: UVContext):
     """(i, j) every pair of UV triangles that may share interior, within one face too (a
     self-intersecting polygon's triangles may overlap: coverage needs them; overlap drops them)."""
-    return uv_overlap.candidate_pairs(ctx.tri_uv, np.arange(len(ctx.tri_face)), ctx.tri_signed)
+    k = len(ctx.tri_face)
+    whole = k == ctx.nf and ctx.triangle_mesh  # tri_face is then arange(K) already
+    return uv_overlap.candidate_pairs(ctx.tri_uv, ctx.tri_face if whole else np.arange(k), ctx.tri_signed)
 
 
 class Overlaps(NamedTuple):

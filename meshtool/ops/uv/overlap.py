@@ -112,6 +112,20 @@ def grid_layout(lo: np.ndarray, hi: np.ndarray, cell: float):
         cell *= 2.0
 
 
+def _grid_extent(measures, lo: np.ndarray, hi: np.ndarray, cell: float):
+    """(cell, origin, nx, ny, big) of grid_layout(lo, hi, cell) (the same cell doubling), with the
+    grid's size instead of the per-box cell ranges (the dense kernel recomputes them)."""
+    k = len(lo)
+    origin = column_min(lo).astype(np.float64)
+    cell = max(cell, float((column_max(hi) - origin).max()) / 2.0 ** 40)
+    lo, hi = np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64)
+    while True:
+        mx, my, big = measures.grid_extent(lo, hi, origin, cell, _MAX_CELLS_PER_BOX)
+        if len(big) <= max(16, k // 2000):
+            return cell, origin, mx + 1, my + 1, big
+        cell *= 2.0
+
+
 def grid_entries(lo: np.ndarray, hi: np.ndarray, cell: float):
     """The grid over boxes lo, hi (K, 2): one entry per (box, cell it touches), sorted by cell.
 
@@ -255,13 +269,19 @@ def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, native
         lo, hi, ext = measures.triangle_boxes(tri)
     else:
         (lo, hi), ext = boxes(tri), None
-    cell, origin, c0, c1, big = grid_layout(lo, hi, grid_cell_size(lo, hi, ext))
-    nx, ny = int(c1[:, 0].max()) + 1, int(c1[:, 1].max()) + 1
+    cell = grid_cell_size(lo, hi, ext)
+    del ext
+    if measures is not None:  # the grid's extent without the (K, 2) cell arrays
+        cell, origin, nx, ny, big = _grid_extent(measures, lo, hi, cell)
+    else:
+        cell, origin, c0, c1, big = grid_layout(lo, hi, cell)
+        nx, ny = int(c1[:, 0].max()) + 1, int(c1[:, 1].max()) + 1
+        del c0, c1
     if nx * ny <= 4 * len(tri) + 4096:  # a dense grid, counting-sorted in the kernel
         skip = (area == 0).view(np.uint8)
         skip[big] = 1
         i1, j1 = kernel.dense_grid_candidates(tri, area, group, np.ascontiguousarray(lo),
-                                              np.ascontiguousarray(hi), c0, c1, skip, nx, ny)
+                                              np.ascontiguousarray(hi), origin, cell, skip, nx, ny)
     else:  # sparse (outliers far away): entries sorted here
         cell, origin, entry_box, cell_start, cell_x, cell_y, big = grid_entries(lo, hi, cell)
         i1, j1 = kernel.grid_overlap_candidates(tri, area, group, entry_box, cell_start, cell_x, cell_y,
