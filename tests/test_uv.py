@@ -496,13 +496,24 @@ def test_native_and_numpy_edge_topology_agree():
                                texcoords=rng.integers(0, 3, (30, 2)) / 2.0)
     soup.corner_texcoord[rng.random(600) < 0.05] = -1  # some faces lose texcoords
     meshes.append(soup)
+    # a fan of 100 triangles, 40 of them twice reversed: the centre has more corners and edges than
+    # the kernel chains (its hash tables), some wedges split there, seams at the centre
+    k = 100
+    ring = np.column_stack([np.cos(np.arange(k)), np.sin(np.arange(k)), np.zeros(k)])
+    fan = np.array([[0, 1 + i, 1 + (i + 1) % k] for i in range(k)])
+    fan_uv = fan.copy()
+    fan_uv[::7, 0] = k + 1  # another UV at the centre
+    meshes.append(Mesh.from_polygons(np.vstack([[0, 0, 0], ring]), np.vstack([fan, fan[:40, ::-1]]),
+                                     texcoords=np.vstack([[0.5, 0.5], rng.random((k, 2)), [0.4, 0.4]]),
+                                     face_texcoords=np.vstack([fan_uv, fan_uv[:40, ::-1]])))
     for mesh in meshes:
         face = mesh.corner_face()
         has = mesh.corner_texcoord >= 0
         face_uv = np.bincount(face, weights=has, minlength=mesh.n_faces) == mesh.face_degrees()
         args = (mesh, mesh.texcoords[:, :2], face_uv)
         a, b = _uv_edge_topology(*args, native=True), _uv_edge_topology(*args, native=False)
-        assert a.n_islands == b.n_islands
+        assert a.n_islands == b.n_islands and len(a.seam_edges) == len(b.seam_edges)
+        np.testing.assert_array_equal(a.border_corner, b.border_corner)
         np.testing.assert_array_equal(a.face_island, b.face_island)
         np.testing.assert_array_equal(a.he_corner, b.he_corner)
         np.testing.assert_array_equal(a.he_interior, b.he_interior)

@@ -97,6 +97,53 @@ def test_native_grid_cells_are_numpys(monkeypatch):
         np.testing.assert_array_equal(a, b)
 
 
+def test_grid_extent_is_grid_layouts_extent():
+    rng = np.random.default_rng(12)
+    tri = rng.random((800, 1, 2)) + 0.03 * rng.standard_normal((800, 3, 2))
+    tri[:5] *= 40.0  # big boxes: the cell doubles
+    lo, hi = uv_overlap.boxes(tri)
+    cell, origin, c0, c1, big = uv_overlap.grid_layout(lo, hi, 0.01)
+    got = uv_overlap._grid_extent(uv_overlap._measures_kernel(), lo, hi, 0.01)
+    assert got[0] == cell > 0.01
+    np.testing.assert_array_equal(got[1], origin)
+    assert got[2:4] == (int(c1[:, 0].max()) + 1, int(c1[:, 1].max()) + 1)
+    np.testing.assert_array_equal(got[4], big)
+    assert len(big) > 0
+
+
+def test_dense_grid_candidates_are_the_sparse_kernels_in_order():
+    # boxes on exact cell boundaries, zero-area triangles, big boxes, pairs within a group: the
+    # dense kernel (cells computed inside, entries filled backwards) reports the sorted-entries
+    # kernel's pairs in the same cell order
+    from meshtool.core.native import load
+
+    kernel = load("meshtool.ops._uv")
+    n = 30
+    g = np.stack(np.meshgrid(np.arange(n), np.arange(n)), -1).reshape(-1, 2) / n
+    tri = np.concatenate([np.stack([g, g + [1 / n, 0], g + [0, 1 / n]], 1),
+                          np.stack([g + 0.5 / n, g + [1.5 / n, 0.5 / n], g + [0.5 / n, 1.5 / n]], 1)])
+    tri[::7, 2] = tri[::7, 1]  # no area
+    tri[:3] *= 5.0
+    tri = np.ascontiguousarray(tri)
+    area = uv_overlap.signed_areas(tri)
+    group = np.arange(len(tri)) // 3
+    lo, hi = uv_overlap.boxes(tri)
+    cell, origin, nx, ny, big = uv_overlap._grid_extent(uv_overlap._measures_kernel(), lo, hi,
+                                                        uv_overlap.grid_cell_size(lo, hi))
+    skip = (area == 0).astype(np.uint8)
+    skip[big] = 1
+    dense = kernel.dense_grid_candidates(tri, area, group, lo, hi, origin, cell, skip, nx, ny)
+    cell2, origin2, entry_box, cell_start, cell_x, cell_y, big2 = uv_overlap.grid_entries(lo, hi, cell)
+    assert cell2 == cell and big2.tolist() == big.tolist()
+    sparse = kernel.grid_overlap_candidates(tri, area, group, entry_box, cell_start, cell_x, cell_y,
+                                            origin2, cell2)
+    assert len(dense[0]) > 100
+    np.testing.assert_array_equal(dense[0], sparse[0])
+    np.testing.assert_array_equal(dense[1], sparse[1])
+    with pytest.raises(ValueError, match="outside the grid"):
+        kernel.dense_grid_candidates(tri, area, group, lo, hi, origin, cell, skip, nx - 1, ny)
+
+
 def _arrays(analysis) -> dict:
     return {k: v for k, v in dataclasses.asdict(analysis).items() if isinstance(v, np.ndarray)}
 
