@@ -47,11 +47,12 @@ def once(fn):
 class UVContext:
     """The shared arrays of one uv-check run (F faces, C corners, K UV triangles, I islands).
 
-    has (C,) bool corner has a texcoord; n_has (F,) such corners per face; face_uv (F,) all do
+    n_has (F,) corners with a texcoord per face; face_uv (F,) all corners have one
     uv_all (T, 2) texcoords' UVs; corner_uv (C, 2) each corner's UV (0 where it has none)
     corner_face, corner_next (C,); corner_uv_face (C,) bool the corner's face is a UV face (made
     on first use)
-    tri_corner (K, 3), tri_face (K,), not_simple (S,) the UV triangulation (geometry.triangulate_uv)
+    tri_corner (K, 3), tri_face (K,), not_simple (S,) the UV triangulation (geometry.triangulate_uv;
+    tri_corner made on first use when it is every face's corners in order)
     tri_uv (K, 3, 2); tri_signed, tri_dbl, tri_s1, tri_s2 (K,) (geometry.triangle_measures)
     area_uv (F,) signed UV area; area_3d (F,) 3D area; w_abs (F,) |area_uv|
     topo UVTopology; n_islands; face_island (F,); lab (U,) island of each UV face
@@ -93,14 +94,15 @@ class UVContext:
         mesh, nf = self.mesh, self.nf
         deg = mesh.face_degrees()
         ct = mesh.corner_texcoord
-        self.has = has = ct >= 0
-        if has.all():
+        all_have = not len(ct) or int(ct.min()) >= 0  # (no (C,) mask in the usual case)
+        has = None if all_have else ct >= 0
+        if all_have:
             self.n_has = deg
         else:
             self.n_has = np.bincount(self.corner_face, weights=has, minlength=nf).astype(np.int64)
         self.face_uv = self.n_has == deg
         self.uv_all = uv_all = np.ascontiguousarray(mesh.texcoords[:, :2])
-        if has.all():
+        if all_have:
             self.corner_uv = np.take(uv_all, ct, axis=0)  # (take is several times faster than uv_all[ct])
         else:
             self.corner_uv = np.zeros((mesh.n_corners, 2))
@@ -109,7 +111,10 @@ class UVContext:
 
     def _triangles(self) -> None:
         mesh, nf, corner_uv, face_uv = self.mesh, self.nf, self.corner_uv, self.face_uv
-        if self.triangle_mesh:  # the shoelace of a triangle is its one triangle's signed area (below)
+        if self.triangle_mesh and face_uv.all():  # triangle k is corners 3k..3k+2 (made on first use)
+            tri_face = np.arange(nf, dtype=np.int64)
+            tri_corner, not_simple = None, tri_face[:0]
+        elif self.triangle_mesh:  # the shoelace of a triangle is its one triangle's signed area (below)
             tri_corner, tri_face, not_simple = triangulate_uv(mesh, corner_uv, face_uv, None)
         else:
             area_uv = face_signed_uv_areas(mesh, corner_uv, self.corner_next)
@@ -128,10 +133,16 @@ class UVContext:
             area_3d[tri_face] = 0.5 * tri_dbl
         else:
             area_3d = face_areas(mesh)
-        self.tri_corner, self.tri_face, self.not_simple = tri_corner, tri_face, not_simple
+        self._tri_corner, self.tri_face, self.not_simple = tri_corner, tri_face, not_simple
         self.tri_uv = tri_uv
         self.tri_signed, self.tri_dbl, self.tri_s1, self.tri_s2 = tri_signed, tri_dbl, s1, s2
         self.area_uv, self.area_3d = area_uv, area_3d
+
+    @property
+    def tri_corner(self) -> np.ndarray:
+        if self._tri_corner is None:  # every face a UV triangle (geometry.triangulate_uv's arange)
+            self._tri_corner = np.arange(3 * self.nf, dtype=np.int64).reshape(self.nf, 3)
+        return self._tri_corner
 
     def _islands(self, topo: UVTopology) -> None:
         self.topo = topo
