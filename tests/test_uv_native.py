@@ -95,6 +95,10 @@ def test_native_grid_cells_are_numpys(monkeypatch):
     assert native[0] == numpy_[0] > 0.01  # the cell doubled until the big boxes were few
     for a, b in zip(native[1:], numpy_[1:], strict=True):
         np.testing.assert_array_equal(a, b)
+    # the grid's extent alone: numpy's from the cells, the same
+    cell, origin, nx, ny, big = uv_overlap.grid_layout(lo, hi, 0.01, extent=True)
+    assert (cell, nx, ny) == (native[0], int(native[3][:, 0].max()) + 1, int(native[3][:, 1].max()) + 1)
+    np.testing.assert_array_equal(big, native[4])
 
 
 def test_grid_extent_is_grid_layouts_extent():
@@ -103,7 +107,7 @@ def test_grid_extent_is_grid_layouts_extent():
     tri[:5] *= 40.0  # big boxes: the cell doubles
     lo, hi = uv_overlap.boxes(tri)
     cell, origin, c0, c1, big = uv_overlap.grid_layout(lo, hi, 0.01)
-    got = uv_overlap._grid_extent(uv_overlap._measures_kernel(), lo, hi, 0.01)
+    got = uv_overlap.grid_layout(lo, hi, 0.01, extent=True)
     assert got[0] == cell > 0.01
     np.testing.assert_array_equal(got[1], origin)
     assert got[2:4] == (int(c1[:, 0].max()) + 1, int(c1[:, 1].max()) + 1)
@@ -128,8 +132,7 @@ def test_dense_grid_candidates_are_the_sparse_kernels_in_order():
     area = uv_overlap.signed_areas(tri)
     group = np.arange(len(tri)) // 3
     lo, hi = uv_overlap.boxes(tri)
-    cell, origin, nx, ny, big = uv_overlap._grid_extent(uv_overlap._measures_kernel(), lo, hi,
-                                                        uv_overlap.grid_cell_size(lo, hi))
+    cell, origin, nx, ny, big = uv_overlap.grid_layout(lo, hi, uv_overlap.grid_cell_size(lo, hi), extent=True)
     skip = (area == 0).astype(np.uint8)
     skip[big] = 1
     dense = kernel.dense_grid_candidates(tri, area, group, lo, hi, origin, cell, skip, nx, ny)

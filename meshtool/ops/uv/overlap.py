@@ -85,8 +85,9 @@ def _orient(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------- grid pairs
-def grid_layout(lo: np.ndarray, hi: np.ndarray, cell: float):
-    """(cell, origin (2,), c0 (K, 2), c1 (K, 2), big (B,)): the cells each box spans.
+def grid_layout(lo: np.ndarray, hi: np.ndarray, cell: float, extent: bool = False):
+    """(cell, origin (2,), c0 (K, 2), c1 (K, 2), big (B,)): the cells each box spans; with `extent`,
+    (cell, origin, nx, ny, big): the grid's size instead of the cells (natively without them).
 
     Boxes spanning more than _MAX_CELLS_PER_BOX cells are `big` (tested against all boxes instead
     of entered in the grid); the cell size is doubled until they are few.
@@ -96,11 +97,12 @@ def grid_layout(lo: np.ndarray, hi: np.ndarray, cell: float):
     if k:  # cell coordinates must stay far inside int64, whatever the spread of the boxes
         cell = max(cell, float((column_max(hi) - origin).max()) / 2.0 ** 40)
     kernel = _measures_kernel() if k else None
+    lo, hi = np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64)
     while True:
-        if kernel is not None:  # one pass, no (K, 2) temporaries
-            c0, c1, big = kernel.grid_cells(np.ascontiguousarray(lo, dtype=np.float64),
-                                            np.ascontiguousarray(hi, dtype=np.float64), origin, cell,
-                                            _MAX_CELLS_PER_BOX)
+        if kernel is not None and extent:  # one pass, no (K, 2) arrays at all
+            mx, my, big = kernel.grid_extent(lo, hi, origin, cell, _MAX_CELLS_PER_BOX)
+        elif kernel is not None:  # one pass, no (K, 2) temporaries
+            c0, c1, big = kernel.grid_cells(lo, hi, origin, cell, _MAX_CELLS_PER_BOX)
         else:
             c0 = np.floor((lo - origin) / cell).astype(np.int64)
             c1 = np.floor((hi - origin) / cell).astype(np.int64)
@@ -108,21 +110,9 @@ def grid_layout(lo: np.ndarray, hi: np.ndarray, cell: float):
             big = np.flatnonzero(span[:, 0] * span[:, 1] > _MAX_CELLS_PER_BOX)
         # each big box costs a pass over all boxes: keep them few, else coarsen the grid
         if len(big) <= max(16, k // 2000):
-            return cell, origin, c0, c1, big
-        cell *= 2.0
-
-
-def _grid_extent(measures, lo: np.ndarray, hi: np.ndarray, cell: float):
-    """(cell, origin, nx, ny, big) of grid_layout(lo, hi, cell) (the same cell doubling), with the
-    grid's size instead of the per-box cell ranges (the dense kernel recomputes them)."""
-    k = len(lo)
-    origin = column_min(lo).astype(np.float64)
-    cell = max(cell, float((column_max(hi) - origin).max()) / 2.0 ** 40)
-    lo, hi = np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64)
-    while True:
-        mx, my, big = measures.grid_extent(lo, hi, origin, cell, _MAX_CELLS_PER_BOX)
-        if len(big) <= max(16, k // 2000):
-            return cell, origin, mx + 1, my + 1, big
+            if extent and kernel is None:
+                mx, my = int(c1[:, 0].max()), int(c1[:, 1].max())
+            return (cell, origin, mx + 1, my + 1, big) if extent else (cell, origin, c0, c1, big)
         cell *= 2.0
 
 
@@ -269,14 +259,8 @@ def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, native
         lo, hi, ext = measures.triangle_boxes(tri)
     else:
         (lo, hi), ext = boxes(tri), None
-    cell = grid_cell_size(lo, hi, ext)
+    cell, origin, nx, ny, big = grid_layout(lo, hi, grid_cell_size(lo, hi, ext), extent=True)
     del ext
-    if measures is not None:  # the grid's extent without the (K, 2) cell arrays
-        cell, origin, nx, ny, big = _grid_extent(measures, lo, hi, cell)
-    else:
-        cell, origin, c0, c1, big = grid_layout(lo, hi, cell)
-        nx, ny = int(c1[:, 0].max()) + 1, int(c1[:, 1].max()) + 1
-        del c0, c1
     if nx * ny <= 4 * len(tri) + 4096:  # a dense grid, counting-sorted in the kernel
         skip = (area == 0).view(np.uint8)
         skip[big] = 1
