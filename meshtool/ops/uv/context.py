@@ -198,6 +198,8 @@ def check_finite(mesh: Mesh) -> None:
     """InputError naming the first texcoord / position that is not finite or absurdly large."""
     for name in ("texcoords", "positions"):
         values = getattr(mesh, name)
+        if not values.size or (values.min() >= -_LARGEST and values.max() <= _LARGEST):
+            continue  # (two reductions, no temporaries; a nan fails both tests)
         bad = ~np.isfinite(values) | (np.abs(values) > _LARGEST)
         if bad.any():
             row = int(np.argmax(bad.any(axis=1)))
