@@ -34,10 +34,11 @@ def check_stretch(ctx: UVContext) -> dict:
 
 
 def _stats(values: np.ndarray) -> dict:
+    """max, mean, p95 of `values` (a copy of the caller's: the percentile reorders it in place)."""
     if not len(values):
         return {"max": None, "mean": None, "p95": None}
     return {"max": float(values.max()), "mean": float(values.mean()),
-            "p95": float(np.percentile(values, 95))}
+            "p95": float(np.percentile(values, 95, overwrite_input=True))}
 
 
 def _stretch(s1, s2, dbl, tri_signed, tri_face, area_3d, area_uv, measurable, face_island,

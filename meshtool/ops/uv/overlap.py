@@ -277,13 +277,13 @@ def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, native
 def grid_cell_size(lo: np.ndarray, hi: np.ndarray, ext: np.ndarray | None = None) -> float:
     """A cell size about the typical box extent (for similar boxes it minimizes the pairs per cell).
 
-    ext  optional (K,) max(width, height, 0) of each box, if already known
+    ext  optional (K,) max(width, height, 0) of each box, if already known (reordered here)
     """
     if ext is None:
         ext = np.maximum(np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1]), 0)
     if not len(ext):
         return 1.0
-    cell = float(np.percentile(ext, 50))  # the typical extent
+    cell = float(np.percentile(ext, 50, overwrite_input=True))  # the typical extent
     if not cell > 0:
         full = float(np.max(column_max(hi) - column_min(lo)))
         cell = full / max(np.sqrt(len(lo)), 1.0)
