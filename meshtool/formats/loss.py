@@ -74,7 +74,7 @@ def losses(mesh, name: str) -> list[str]:
             if n:
                 out.append(_plural(n, word))
     s = mesh.face_smoothing
-    if len(s) and (s.min() != 0 or s.max() != 0):
+    if len(s) and s.any():   # one pass (min and max were two)
         out.append(_plural(len(np.unique(s[s != 0])), "smoothing group"))
     if mesh.n_lines:
         out.append(_plural(mesh.n_lines, "line"))
