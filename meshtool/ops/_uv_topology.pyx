@@ -128,6 +128,20 @@ def uv_edge_topology(const int64_t[::1] corner_position, const int64_t[::1] pos_
                      need_table)
 
 
+
+cdef inline int32_t _new_group(int32_t[:, ::1] grp, int32_t hi, int32_t ulo, int32_t uhi, int32_t nxt,
+                               int32_t e, int32_t* n_groups) noexcept nogil:
+    # a new group (its low vertex is the caller's to record): edge e, next nxt in its chain
+    cdef int32_t g = n_groups[0]
+    n_groups[0] += 1
+    grp[g, G_HI] = hi
+    grp[g, G_ULO] = ulo
+    grp[g, G_UHI] = uhi
+    grp[g, G_COUNT] = 0
+    grp[g, G_NEXT] = nxt
+    grp[g, G_EDGE] = e
+    return g
+
 cdef inline int32_t _hashed_group(int32_t[:, ::1] grp, int32_t[::1] grp_lo, int32_t[::1] table,
                                   uint64_t mask, int32_t lo, int32_t hi, int32_t ulo, int32_t uhi,
                                   int32_t* n_groups, int32_t* n_edges) noexcept nogil:
@@ -150,14 +164,7 @@ cdef inline int32_t _hashed_group(int32_t[:, ::1] grp, int32_t[::1] grp_lo, int3
     else:
         e = n_edges[0]
         n_edges[0] += 1
-    g = n_groups[0]
-    n_groups[0] += 1
-    grp[g, G_HI] = hi
-    grp[g, G_ULO] = ulo
-    grp[g, G_UHI] = uhi
-    grp[g, G_COUNT] = 0
-    grp[g, G_NEXT] = -1
-    grp[g, G_EDGE] = e
+    g = _new_group(grp, hi, ulo, uhi, -1, e, n_groups)
     grp_lo[g] = lo
     if last < 0:
         table[slot] = g
@@ -179,14 +186,7 @@ cdef inline int32_t _chained_group(int32_t[:, ::1] grp, int32_t[::1] vhead, int3
     if e < 0:
         e = n_edges[0]
         n_edges[0] += 1
-    g = n_groups[0]
-    n_groups[0] += 1
-    grp[g, G_HI] = hi
-    grp[g, G_ULO] = ulo
-    grp[g, G_UHI] = uhi
-    grp[g, G_COUNT] = 0
-    grp[g, G_NEXT] = vhead[lo]
-    grp[g, G_EDGE] = e
+    g = _new_group(grp, hi, ulo, uhi, vhead[lo], e, n_groups)
     vhead[lo] = g
     return g
 
