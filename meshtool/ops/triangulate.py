@@ -69,8 +69,14 @@ def triangulate(mesh: Mesh, quality: bool = False) -> Mesh:
              "of their normal): triangulated by a fallback rule, some of their triangles overlap "
              "or are inverted")
     flat = corners.reshape(-1)
-    changes = {name: _gather(getattr(mesh, name), flat) for name in CORNER_ARRAYS}
-    changes.update({name: _repeat(getattr(mesh, name), tri_count) for name in FACE_ATTRIBUTES})
+    # an input array shared by several fields (a glTF's one corner index array for all three), and
+    # fields that are one value throughout (-1: absent attributes), give one output array for them:
+    # meshtool never changes a Mesh's arrays in place, and each fill of 1M triangles writes ~50 MB
+    made: dict = {}
+    changes = {name: _once(made, getattr(mesh, name), "gather", lambda v: v[flat], len(flat))
+               for name in CORNER_ARRAYS}
+    changes.update({name: _once(made, getattr(mesh, name), "repeat", lambda v: np.repeat(v, tri_count),
+                                len(corners)) for name in FACE_ATTRIBUTES})
     changes["face_start"] = np.arange(0, 3 * len(corners) + 1, 3, dtype=np.int64)
     # the result owns its arrays: copy what is not rebuilt (vertex arrays, lines, points, names)
     for f in dataclasses.fields(mesh):
@@ -80,17 +86,20 @@ def triangulate(mesh: Mesh, quality: bool = False) -> Mesh:
     return Mesh(**changes)
 
 
-def _gather(values, index):
-    # a corner array that is one value throughout (no texcoords: all -1) needs no gather
+def _once(made: dict, values, how: str, build, n: int):
+    """build(values) (an array of n), made once per input array, and once per value for the
+    arrays that are one value throughout (np.full: no gather needed)."""
+    if id(values) in made:
+        return made[id(values)][1]
     if len(values) and values[0] == values[-1] and values.min() == values.max():
-        return np.full(len(index), values[0], dtype=values.dtype)
-    return values[index]
-
-
-def _repeat(values, counts):
-    if len(values) and values[0] == values[-1] and values.min() == values.max():
-        return np.full(int(counts.sum()), values[0], dtype=values.dtype)
-    return np.repeat(values, counts)
+        key = (how, values.dtype.str, values[0].item())
+        if key not in made:
+            made[key] = np.full(n, values[0], dtype=values.dtype)
+        out = made[key]
+    else:
+        out = build(values)
+    made[id(values)] = (values, out)   # values kept: its id stays its own while made lives
+    return out
 
 
 def triangulate_corners(mesh: Mesh, quality: bool = False):
