@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from .common import best_of, big_mesh, big_obj_path, out_path
+from .common import best_of, best_of_pair, big_mesh, big_obj_path, out_path
 
 PYVISTA_JOB = """
 import sys, pyvista as pv
@@ -56,10 +56,13 @@ def run(report):
 
     poly = to_pyvista(mesh)
     for crease in (30.0, 180.0):
-        theirs, _ = best_of(lambda c=crease: poly.compute_normals(
-            split_vertices=True, feature_angle=c, consistent_normals=False), 3)
-        ours, _ = best_of(lambda c=crease: ops.corner_normals(mesh, "uniform", c), 3)
-        full, _ = best_of(lambda c=crease: ops.normals(mesh, weight="uniform", crease=c), 3)
+        (theirs, _), (ours, _) = best_of_pair(lambda c=crease: poly.compute_normals(
+            split_vertices=True, feature_angle=c, consistent_normals=False),
+            lambda c=crease: ops.corner_normals(mesh, "uniform", c), 3)
+        (theirs_op, _), (full, _) = best_of_pair(lambda c=crease: poly.compute_normals(
+            split_vertices=True, feature_angle=c, consistent_normals=False),
+            lambda c=crease: ops.normals(mesh, weight="uniform", crease=c), 3)
+        theirs = min(theirs, theirs_op)
         report.row(f"pyvista compute_normals (split, feature angle {crease:g})", theirs)
         report.row(f"meshtool corner_normals (uniform, crease {crease:g})", ours)
         report.row(f"meshtool normals() op incl. dedup (crease {crease:g})", full)

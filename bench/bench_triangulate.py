@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bench.common import best_of
+from bench.common import best_of, best_of_pair
 
 
 def quad_grid(n: int = 1000):
@@ -95,8 +95,7 @@ def _quads(report):
     positions, quads = quad_grid(1000)
     mesh = Mesh.from_polygons(positions, quads)
     poly = pv.PolyData(positions, _vtk_cells(np.arange(0, 4 * len(quads) + 1, 4), quads.ravel()))
-    ours, out = best_of(lambda: triangulate(mesh))
-    theirs, ref = best_of(lambda: poly.triangulate())
+    (ours, out), (theirs, ref) = best_of_pair(lambda: triangulate(mesh), lambda: poly.triangulate())
     assert out.n_faces == ref.n_cells == 2 * len(quads)
     report.row(f"meshtool triangulate, {len(quads):,} quads (1 in 9 concave)", ours)
     report.row("pyvista PolyData.triangulate, same quads", theirs)

@@ -41,6 +41,21 @@ def best_of(fn, n: int = 3):
     return best, result
 
 
+def best_of_pair(ours, theirs, n: int = 5):
+    """((best time, result) of ours, of theirs), the two run alternately n times each: on this
+    machine memory freed a moment ago is cheap to touch again and memory idle for a second is not
+    (the VM gives it back to the host), so whichever of two back-to-back best_of blocks ran first
+    would pay for the fresh memory of both."""
+    best = [float("inf"), float("inf")]
+    results = [None, None]
+    for _ in range(n):
+        for k, fn in enumerate((ours, theirs)):
+            t = time.perf_counter()
+            results[k] = fn()
+            best[k] = min(best[k], time.perf_counter() - t)
+    return (best[0], results[0]), (best[1], results[1])
+
+
 def grid_sphere_arrays(n_theta: int, n_phi: int):
     """A UV sphere as a (lat-long) grid: positions (V,3), texcoords (T,2), normals (V,3), quads (F,4)
     as position indices and texcoord indices (the seam column duplicated in UV space)."""
