@@ -37,8 +37,8 @@ Examples:
 def command(operation, inputs, output, precision, fix_orientation, weld, crosscheck):
     """Boolean OPERATION of closed meshes A, B, ...; difference is A minus all the others.
 
-    Every input must be a closed, oriented surface by positions (UV and normal seams are fine);
-    polygons are triangulated first. Texture coordinates and normals survive (interpolated on the
+    Every input must be a closed, oriented surface by positions (UV and normal seams are fine,
+    also a glTF's split seam vertices); polygons are triangulated first. Texture coordinates and normals survive (interpolated on the
     new faces along the cut), and every output face keeps the object, group, material and
     smoothing group of the input face it came from. The output is a closed triangle mesh.
     """

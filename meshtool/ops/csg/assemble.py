@@ -71,13 +71,16 @@ def _face_attributes(result: Mesh, tris: list[Mesh], lab: Labelling) -> None:
 def _merge_libraries(libraries: list):
     """The inputs' own material definitions (glTF inputs: Mesh.materials) as one library: the first
     definition of each name, the images of all. Texture paths are relative to each input's file, so
-    libraries read from different directories are not merged: the first is kept (a warning)."""
+    libraries naming texture files from different directories are not merged: the first is kept
+    (a warning)."""
     import copy
     import os
 
     if len(libraries) < 2:
         return libraries[0] if libraries else None
-    if len({os.path.dirname(os.fspath(lib.source or "")) for lib in libraries}) > 1:
+    # only texture files named by path are found relative to their input (embedded images are not)
+    by_path = [lib for lib in libraries if any(t.path not in lib.images for _, t in lib.textures())]
+    if len({os.path.dirname(os.fspath(lib.source or "")) for lib in by_path}) > 1:
         warn("csg: the inputs' glTF materials come from different directories: only the first "
              "input's definitions are kept")
         return libraries[0]

@@ -77,6 +77,24 @@ def _drop_repeated(tri: Mesh, source: str) -> Mesh:
 
 
 def _triangles(mesh: Mesh, source: str) -> Mesh:
+    """_closed_triangles(mesh), or, when that fails and the mesh has exactly equal positions under
+    several indices, _closed_triangles of the mesh with them merged (ops.index "multi"): a glTF or
+    PLY stores one vertex per (position, texcoord, normal), so a closed model read from one is cut
+    along its UV seams until its equal positions are one again. The corners keep their texcoords
+    and normals. When merging does not close it either, the error counts the merged mesh's holes
+    (the seams are not holes)."""
+    try:
+        return _closed_triangles(mesh, source)
+    except InputError:
+        from ..index import convert
+
+        merged = convert(mesh, index="multi")
+        if len(merged.positions) == len(mesh.positions):
+            raise
+    return _closed_triangles(merged, source)
+
+
+def _closed_triangles(mesh: Mesh, source: str) -> Mesh:
     """The input as the triangle mesh handed to manifold3d: triangulated, triangles that repeat a
     position dropped, checked closed and consistently oriented (InputError saying what is wrong).
 
