@@ -38,9 +38,10 @@ def command(operation, inputs, output, precision, fix_orientation, weld, crossch
     """Boolean OPERATION of closed meshes A, B, ...; difference is A minus all the others.
 
     Every input must be a closed, oriented surface by positions (UV and normal seams are fine,
-    also a glTF's split seam vertices); polygons are triangulated first. Texture coordinates and normals survive (interpolated on the
-    new faces along the cut), and every output face keeps the object, group, material and
-    smoothing group of the input face it came from. The output is a closed triangle mesh.
+    also a glTF's split seam vertices); polygons are triangulated first. Texture coordinates and
+    normals survive (interpolated on the new faces along the cut), and every output face keeps
+    the object, group, material and smoothing group of the input face it came from. The output
+    is a closed triangle mesh.
     """
     if len(inputs) < 2:
         raise click.UsageError("csg needs at least two inputs (A B [C]...)")
