@@ -56,10 +56,9 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
     np.cumsum(counts, out=start[1:])
     mesh = Mesh.from_polygons(positions[:, :3], [])
     mesh.face_start, mesh.corner_position = start, corners
-    mesh.corner_texcoord = np.full(len(corners), -1, np.int64)
-    mesh.corner_normal = np.full(len(corners), -1, np.int64)
-    for name in ("face_object", "face_group", "face_material"):
-        setattr(mesh, name, np.full(nf, -1, np.int32))
+    mesh.corner_texcoord = mesh.corner_normal = np.full(len(corners), -1, np.int64)
+    # one array for the three (meshtool never changes a Mesh's arrays in place)
+    mesh.face_object = mesh.face_group = mesh.face_material = np.full(nf, -1, np.int32)
     mesh.face_smoothing = np.zeros(nf, np.int32)
     if lines[0][1][0] == "COFF" and positions.shape[1] >= 6:
         c = positions[:, 3:6]

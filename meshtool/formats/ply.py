@@ -131,8 +131,8 @@ def _mesh(found: dict, source: str) -> Mesh:
     mesh = Mesh.from_polygons(positions, [])
     nf, nc = len(counts), len(corner_position)
     mesh.face_start, mesh.corner_position = start, corner_position
-    for name in ("face_object", "face_group", "face_material"):
-        setattr(mesh, name, np.full(nf, -1, np.int32))
+    # one array for the three (meshtool never changes a Mesh's arrays in place)
+    mesh.face_object = mesh.face_group = mesh.face_material = np.full(nf, -1, np.int32)
     mesh.face_smoothing = np.zeros(nf, np.int32)
     normals = _vertex_columns(v, ("nx", "ny", "nz"), source)
     uv = next((uv for names in TEXCOORD_NAMES if (uv := _vertex_columns(v, names, source)) is not None), None)

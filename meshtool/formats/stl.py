@@ -43,11 +43,11 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
     n = len(tri)
     # built directly (Mesh.from_triangles would copy the corner numbers once more); one "none"
     # array serves texcoords and normals: meshtool never changes a Mesh's arrays in place
-    none = np.full(3 * n, -1, np.int64)
+    none, no_name = np.full(3 * n, -1, np.int64), np.full(n, -1, np.int32)   # the same for objects etc.
     return Mesh(positions=tri.reshape(-1, 3), face_start=np.arange(0, 3 * n + 1, 3, dtype=np.int64),
                 corner_position=np.arange(3 * n, dtype=np.int64), corner_texcoord=none, corner_normal=none,
-                face_object=np.full(n, -1, np.int32), face_group=np.full(n, -1, np.int32),
-                face_material=np.full(n, -1, np.int32), face_smoothing=np.zeros(n, np.int32))
+                face_object=no_name, face_group=no_name, face_material=no_name,
+                face_smoothing=np.zeros(n, np.int32))
 
 
 def _read_binary(data: bytes, source: str) -> np.ndarray:
