@@ -202,3 +202,59 @@ def test_bad_material_references_are_located_errors(tmp_path):
     code, _, stderr = run_meshtool("convert", path, "-o", tmp_path / "x.glb")
     assert code == 3 and stderr.endswith("glTF: image 0: bad base64 data: URI\n")
     assert not (tmp_path / "x.glb").exists()
+
+
+def _paths(o, pre=()):
+    if isinstance(o, dict):
+        for k, v in o.items():
+            yield pre + (k,)
+            yield from _paths(v, pre + (k,))
+    elif isinstance(o, list):
+        for i, v in enumerate(o):
+            yield pre + (i,)
+            yield from _paths(v, pre + (i,))
+
+
+def test_any_json_value_in_the_materials_is_read_or_an_input_error(tmp_path):
+    """Every value under materials, textures, images and samplers of a GLB with all four texture
+    slots and embedded images, replaced by each of a set of JSON values: the read, the material
+    table, the write and info's material report work or raise InputError, never anything else."""
+    import copy
+    import warnings
+
+    from meshtool.cli.formats_io import material_table
+    from meshtool.errors import InputError
+    from meshtool.obj.mtl import load_libraries, texture_entries
+    from meshtool.ops.info import info
+
+    run_meshtool("convert", _pbr_obj(tmp_path), "-o", tmp_path / "p.glb", "--embed", "-q", check=True)
+    raw = (tmp_path / "p.glb").read_bytes()
+    n = struct.unpack_from("<I", raw, 12)[0]
+    doc, binary = json.loads(raw[20:20 + n]), raw[20 + n:]
+    values = [None, -1, 0, 1, 99, "x", "", [], {}, [1, 2], {"index": 0}, {"index": 99}, 1e300, True,
+              [0.1, 0.2, 0.3, 0.4]]
+    targets = [p for p in _paths(doc) if p[0] in ("materials", "textures", "images", "samplers")]
+    assert len(targets) > 50
+    errors = 0
+    for path in targets:
+        for value in values:
+            d = copy.deepcopy(doc)
+            at = d
+            for key in path[:-1]:
+                at = at[key]
+            at[path[-1]] = value
+            text = json.dumps(d).encode()
+            text += b" " * (-len(text) % 4)
+            data = (b"glTF" + struct.pack("<II", 2, 20 + len(text) + len(binary))
+                    + struct.pack("<II", len(text), 0x4E4F534A) + text + binary)
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    mesh = formats.read("glb", data, "f.glb")
+                    table, _ = material_table(mesh, str(tmp_path / "o.glb"))
+                    formats.write("glb", mesh, materials=table)
+                    libraries = load_libraries(mesh, "f.glb")
+                    info(mesh, libraries, texture_entries(libraries))
+            except InputError:
+                errors += 1
+    assert 0 < errors < len(targets) * len(values)   # bad references are refused, the rest is read

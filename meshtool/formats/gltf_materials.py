@@ -129,9 +129,9 @@ class _Images:
         self.d, self.library, self.paths = d, library, {}
 
     def path(self, index, what: str) -> str:
+        image = self.d.item("images", index, what)   # an int in range (InputError otherwise)
         if index in self.paths:
             return self.paths[index]
-        image = self.d.item("images", index, what)
         uri = image.get("uri")
         if isinstance(uri, str) and not uri.startswith("data:"):
             from urllib.parse import unquote
@@ -157,6 +157,7 @@ class _Images:
         return bytes(self.d._view_bytes(view, image["bufferView"])), image.get("mimeType")
 
     def _name(self, name, index: int, mime) -> str:
+        mime = mime if isinstance(mime, str) else None   # anything else (a list...) says nothing
         ext = MIME_EXTENSIONS.get(mime, ".png" if mime is None else ".bin")
         # a file name: no directories, nothing a file system or an MTL line could take otherwise
         name = name.replace("\\", "/").rsplit("/", 1)[-1] if isinstance(name, str) else ""
