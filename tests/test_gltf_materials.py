@@ -258,3 +258,18 @@ def test_any_json_value_in_the_materials_is_read_or_an_input_error(tmp_path):
             except InputError:
                 errors += 1
     assert 0 < errors < len(targets) * len(values)   # bad references are refused, the rest is read
+
+
+def test_factors_outside_0_1_are_clamped_and_listed(tmp_path):
+    (tmp_path / "m.mtl").write_text("newmtl m\nKd 2 0.5 -0.1\nd 1.5\nPm 1.5\nPr -1\nKe 3 0 0\n")
+    (tmp_path / "m.obj").write_text("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n")
+    code, _, stderr = run_meshtool("convert", tmp_path / "m.obj", "-o", tmp_path / "m.gltf")
+    assert code == 0
+    assert stderr == ("meshtool: warning: GLTF: dropped Kd outside 0..1 (clamped), d outside 0..1 (clamped), "
+                      "Pm outside 0..1 (clamped), Pr outside 0..1 (clamped), Ke outside 0..1 (clamped) of "
+                      "1 material\n")
+    (mat,) = _doc(tmp_path / "m.gltf")["materials"]
+    assert mat["pbrMetallicRoughness"] == {"baseColorFactor": [1.0, 0.5, 0.0, 1.0], "metallicFactor": 1.0,
+                                           "roughnessFactor": 0.0}
+    assert mat["emissiveFactor"] == [1.0, 0.0, 0.0]
+    assert _validate(tmp_path / "m.gltf")["numErrors"] == 0

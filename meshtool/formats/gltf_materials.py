@@ -171,15 +171,29 @@ class _Images:
         return path
 
 
-def gltf_entry(material: Material, texture) -> dict:
-    """The glTF writer's entry for `material` (see the module docstring for the mapping)."""
+def _unit(x: float) -> float:
+    """x within [0, 1], glTF's range for factors (an MTL may say Kd 1.2, Ke 5)."""
+    return min(1.0, max(0.0, float(x)))
+
+
+def _factors(material: Material) -> dict:
+    """{statement: its value or values} of the statements glTF takes as factors in [0, 1]."""
     kd = material.colours.get("Kd")
     alpha = material.scalars.get("d", 1.0 - material.scalars.get("Tr", 0.0))
-    entry = {"base_color": (*(kd if kd is not None else (0.8, 0.8, 0.8)), float(alpha)),
-             "metallic": float(material.scalars.get("Pm", 0.0)),
-             "roughness": float(material.scalars.get("Pr", 1.0))}
-    if any(material.colours.get("Ke", (0.0, 0.0, 0.0))):
-        entry["emissive"] = tuple(min(1.0, max(0.0, c)) for c in material.colours["Ke"])
+    return {"Kd": tuple(kd) if kd is not None else (0.8, 0.8, 0.8),
+            "d" if "d" in material.scalars or "Tr" not in material.scalars else "Tr": (alpha,),
+            "Pm": (material.scalars.get("Pm", 0.0),), "Pr": (material.scalars.get("Pr", 1.0),),
+            "Ke": tuple(material.colours.get("Ke", (0.0, 0.0, 0.0)))}
+
+
+def gltf_entry(material: Material, texture) -> dict:
+    """The glTF writer's entry for `material` (see the module docstring for the mapping); factors
+    outside [0, 1] are clamped (unmapped lists them)."""
+    f = {k: tuple(_unit(x) for x in v) for k, v in _factors(material).items()}
+    alpha = f.get("d", f.get("Tr"))[0]
+    entry = {"base_color": (*f["Kd"], alpha), "metallic": f["Pm"][0], "roughness": f["Pr"][0]}
+    if any(f["Ke"]):
+        entry["emissive"] = f["Ke"]
     maps = {}
     for t in material.maps:
         maps.setdefault(t.kind.lower(), t)
@@ -213,6 +227,8 @@ def unmapped(material: Material) -> list[str]:
     if material.halo:
         out.append("d -halo")
     out += [k for k, _ in material.extra]
+    out += [f"{k} outside 0..1 (clamped)" for k, v in _factors(material).items()
+            if any(not 0.0 <= x <= 1.0 for x in v)]
     entry = gltf_entry(material, lambda t: {"path": t.path, "data": None})
     packed = "metallicRoughnessTexture" in entry
     first = {}
