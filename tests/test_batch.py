@@ -119,14 +119,15 @@ def _batch(*args):
                             stderr=subprocess.PIPE, text=True)
 
 
-def test_timeout_kills_the_worker_and_the_rest_finish(tmp_path):
-    # a FIFO nobody writes: the reading command waits for ever, a real stalled input
+def check_timeout_reported(tmp_path, *options, wait=60):
+    """A batch over a FIFO nobody writes (the reading command waits for ever: a real stalled input)
+    and two meshes, with --timeout 0.5 and `options`: the stalled item times out, the rest finish."""
     fifo = tmp_path / "stalled.obj"
     os.mkfifo(fifo)
     report = tmp_path / "r.jsonl"
-    proc = _batch(fifo, DATA / "cube.obj", DATA / "sphere.obj", "--jobs", "2", "--timeout", "0.5",
+    proc = _batch(fifo, DATA / "cube.obj", DATA / "sphere.obj", *options, "--timeout", "0.5",
                   "--report", report, "--progress", "none", "--", "info", "--json")
-    _, stderr = proc.communicate(timeout=60)
+    _, stderr = proc.communicate(timeout=wait)
     assert proc.returncode == 3, stderr
     records = _records(report)
     assert records["stalled.obj"]["status"] == "timeout"
@@ -135,11 +136,28 @@ def test_timeout_kills_the_worker_and_the_rest_finish(tmp_path):
     assert json.loads(records["cube.obj"]["output"])["faces"] == 6
 
 
+def test_timeout_kills_the_worker_and_the_rest_finish(tmp_path):
+    check_timeout_reported(tmp_path, "--jobs", "2")
+
+
+def _parent(pid: int) -> int:
+    return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+
+
 def _kill_reader(fifo, killed):
     with open(fifo, "wb"):   # returns when the worker opened the FIFO: it is mid-item now
         pid = _holder(fifo)
         os.kill(pid, signal.SIGKILL)
         killed.append(pid)
+
+
+def kill_then_feed(fifo, killed):
+    """_kill_reader, then (once the killed worker has let go of the FIFO) feed the FIFO a mesh:
+    what the item's rerun on a fresh worker reads."""
+    _kill_reader(fifo, killed)
+    _gone(killed[0])   # else the next open pairs with the dying reader and the mesh is lost
+    with open(fifo, "wb") as fh:
+        fh.write((DATA / "cube.obj").read_bytes())
 
 
 def test_worker_killed_mid_run_is_crashed_or_retried(tmp_path):
@@ -160,14 +178,7 @@ def test_worker_killed_mid_run_is_crashed_or_retried(tmp_path):
 
     # with --retries 1 the item runs again on a fresh worker (which this time gets its mesh)
     killed.clear()
-
-    def kill_then_feed():
-        _kill_reader(fifo, killed)
-        _gone(killed[0])
-        with open(fifo, "wb") as fh:
-            fh.write((DATA / "cube.obj").read_bytes())
-
-    threading.Thread(target=kill_then_feed, daemon=True).start()
+    threading.Thread(target=kill_then_feed, args=(fifo, killed), daemon=True).start()
     proc = _batch(fifo, "--retries", "1", "--report", report, "--progress", "none", "--", "info", "--json")
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 0, stderr
@@ -182,7 +193,7 @@ def test_killed_batch_leaves_no_worker_behind(tmp_path):
     proc = _batch(fifo, "--jobs", "1", "--progress", "none", "--", "info")
     with open(fifo, "wb"):   # returns when the worker opened the FIFO: it waits for our bytes now
         worker = _holder(fifo)
-        assert int(Path(f"/proc/{worker}/stat").read_text().rsplit(")", 1)[1].split()[1]) == proc.pid
+        assert _parent(worker) == proc.pid
         proc.kill()
         proc.communicate(timeout=60)
         _gone(worker)

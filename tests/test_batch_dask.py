@@ -10,7 +10,7 @@ import signal
 import threading
 
 from conftest import DATA
-from test_batch import _batch, _gone, _holder, _records
+from test_batch import _batch, _gone, _holder, _parent, _records, check_timeout_reported, kill_then_feed
 
 from meshtool.batch import distributed as D
 
@@ -66,31 +66,11 @@ def test_chunks_give_the_pool_report_and_outputs(tmp_path, monkeypatch):
 
 
 def test_timeout_and_killed_worker_on_dask(tmp_path):
-    stalled = tmp_path / "stalled.obj"
-    os.mkfifo(stalled)
-    report = tmp_path / "r.jsonl"
-    proc = _batch(stalled, DATA / "cube.obj", DATA / "sphere.obj", "--scheduler", "local", "--jobs", "2",
-                  "--timeout", "0.5", "--report", report, "--progress", "none", "--", "info", "--json")
-    _, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 3, stderr
-    records = _records(report)
-    assert records["stalled.obj"]["status"] == "timeout"
-    assert records["stalled.obj"]["error"] == "timed out after 0.5 s (worker killed)"
-    assert records["cube.obj"]["status"] == records["sphere.obj"]["status"] == "ok"
+    check_timeout_reported(tmp_path, "--scheduler", "local", "--jobs", "2", wait=120)
 
     victim, killed = tmp_path / "victim.obj", []
     os.mkfifo(victim)
-
-    def kill_then_feed():
-        with open(victim, "wb"):
-            pid = _holder(victim)
-            os.kill(pid, signal.SIGKILL)
-            killed.append(pid)
-        _gone(killed[0])
-        with open(victim, "wb") as fh:   # the rerun on a fresh worker gets its mesh
-            fh.write((DATA / "cube.obj").read_bytes())
-
-    threading.Thread(target=kill_then_feed, daemon=True).start()
+    threading.Thread(target=kill_then_feed, args=(victim, killed), daemon=True).start()
     report2 = tmp_path / "r2.jsonl"
     proc = _batch(DATA / "sphere.obj", victim, "--scheduler", "local", "--jobs", "1", "--retries", "1",
                   "--report", report2, "--progress", "none", "--", "info", "--json")
@@ -125,8 +105,7 @@ def test_dask_worker_lost_mid_run_has_its_chunk_rerun(tmp_path):
     def kill_dask_worker_then_feed():
         with open(victim, "wb"):
             holder = _holder(victim)   # the meshtool worker; its parent is the dask worker process
-            with open(f"/proc/{holder}/stat") as fh:
-                parent = int(fh.read().rsplit(")", 1)[1].split()[1])
+            parent = _parent(holder)
             os.kill(parent, signal.SIGKILL)
             os.kill(holder, signal.SIGKILL)
             killed.append(parent)
