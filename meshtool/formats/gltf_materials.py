@@ -176,27 +176,47 @@ def _unit(x: float) -> float:
     return min(1.0, max(0.0, float(x)))
 
 
+def _alpha_key(material: Material) -> str:
+    """The statement the alpha comes from: d, else Tr (alpha 1 - Tr), else d's default 1."""
+    return "Tr" if "Tr" in material.scalars and "d" not in material.scalars else "d"
+
+
 def _factors(material: Material) -> dict:
     """{statement: its value or values} of the statements glTF takes as factors in [0, 1]."""
     kd = material.colours.get("Kd")
     alpha = material.scalars.get("d", 1.0 - material.scalars.get("Tr", 0.0))
-    return {"Kd": tuple(kd) if kd is not None else (0.8, 0.8, 0.8),
-            "d" if "d" in material.scalars or "Tr" not in material.scalars else "Tr": (alpha,),
+    return {"Kd": tuple(kd) if kd is not None else (0.8, 0.8, 0.8), _alpha_key(material): (alpha,),
             "Pm": (material.scalars.get("Pm", 0.0),), "Pr": (material.scalars.get("Pr", 1.0),),
             "Ke": tuple(material.colours.get("Ke", (0.0, 0.0, 0.0)))}
+
+
+def _first_maps(material: Material) -> dict:
+    """{map keyword, lower case: its first statement} (glTF has one texture per slot)."""
+    first = {}
+    for t in material.maps:
+        first.setdefault(t.kind.lower(), t)
+    return first
+
+
+def _packed(maps: dict):
+    """map_Pm when it and map_Pr name one image, metalness in blue and roughness in green (glTF's
+    metallicRoughnessTexture), else None."""
+    pm, pr = maps.get("map_pm"), maps.get("map_pr")
+    if pm is not None and pr is not None and pm.path == pr.path and \
+            pm.options.get("-imfchan") == "b" and pr.options.get("-imfchan") == "g":
+        return pm
+    return None
 
 
 def gltf_entry(material: Material, texture) -> dict:
     """The glTF writer's entry for `material` (see the module docstring for the mapping); factors
     outside [0, 1] are clamped (unmapped lists them)."""
     f = {k: tuple(_unit(x) for x in v) for k, v in _factors(material).items()}
-    alpha = f.get("d", f.get("Tr"))[0]
-    entry = {"base_color": (*f["Kd"], alpha), "metallic": f["Pm"][0], "roughness": f["Pr"][0]}
+    entry = {"base_color": (*f["Kd"], f[_alpha_key(material)][0]), "metallic": f["Pm"][0],
+             "roughness": f["Pr"][0]}
     if any(f["Ke"]):
         entry["emissive"] = f["Ke"]
-    maps = {}
-    for t in material.maps:
-        maps.setdefault(t.kind.lower(), t)
+    maps = _first_maps(material)
     for key, keyword in TEXTURE_SLOTS:
         t = maps.get(keyword.lower())
         found = texture(t) if t is not None else None
@@ -204,12 +224,10 @@ def gltf_entry(material: Material, texture) -> dict:
             entry[key] = found
             if key == "normalTexture" and t.options.get("-bm"):
                 entry["normal_scale"] = float(t.options["-bm"][0])
-    pm, pr = maps.get("map_pm"), maps.get("map_pr")
-    if pm is not None and pr is not None and pm.path == pr.path and \
-            pm.options.get("-imfchan") == "b" and pr.options.get("-imfchan") == "g":
-        found = texture(pm)
-        if found is not None:
-            entry["metallicRoughnessTexture"] = found
+    packed = _packed(maps)
+    found = texture(packed) if packed is not None else None
+    if found is not None:
+        entry["metallicRoughnessTexture"] = found
     return entry
 
 
@@ -229,11 +247,8 @@ def unmapped(material: Material) -> list[str]:
     out += [k for k, _ in material.extra]
     out += [f"{k} outside 0..1 (clamped)" for k, v in _factors(material).items()
             if any(not 0.0 <= x <= 1.0 for x in v)]
-    entry = gltf_entry(material, lambda t: {"path": t.path, "data": None})
-    packed = "metallicRoughnessTexture" in entry
-    first = {}
-    for t in material.maps:
-        first.setdefault(t.kind.lower(), t)
+    first = _first_maps(material)
+    packed = _packed(first) is not None
     for t in material.maps:
         kind = t.kind.lower()
         if kind not in MAPPED_MAPS or (kind in ("map_pm", "map_pr") and not packed):
