@@ -46,6 +46,25 @@ def centroids(mesh: Mesh) -> np.ndarray:
     return mesh.positions[mesh.corner_position].reshape(-1, 3, 3).mean(axis=1)
 
 
+def on_box_planes(mesh: Mesh, lo, hi, tol: float = 1e-9) -> np.ndarray:
+    """bool (F,): the triangle lies in one of the box's six planes (all three corners on it).
+
+    That is what a cavity wall is, whatever way manifold3d triangulates the cut: its slivers may
+    have every corner on the sphere too (3.x and 4.x differ there), so a face's distance from the
+    sphere says nothing about which input it came from."""
+    p = mesh.positions[mesh.corner_position].reshape(-1, 3, 3)
+    planes = np.stack([np.asarray(lo, float), np.asarray(hi, float)])  # (2, 3)
+    on = np.abs(p[:, :, None, :] - planes[None, None, :, :]) <= tol  # (F, 3 corners, 2, 3 axes)
+    return on.all(axis=1).any(axis=(1, 2))
+
+
+def sphere_faces(mesh: Mesh, lo, hi) -> np.ndarray:
+    """bool (F,): faces of a textured sphere minus the box [lo, hi]: every corner has a texcoord and
+    the face is not in a plane of the box."""
+    textured = (mesh.corner_texcoord >= 0).reshape(-1, 3).all(axis=1)
+    return textured & ~on_box_planes(mesh, lo, hi)
+
+
 # ------------------------------------------------------------------------------------------ volumes
 A = box([0, 0, 0], [1, 1, 1])
 B = box([0.5, 0.5, 0.5], [2, 2, 2])
@@ -166,16 +185,20 @@ def test_uvs_and_normals_exact_on_the_uncut_part():
 
 def test_uvs_interpolated_on_the_cut():
     s = uv_sphere(40, 48)
-    cutter = box([0.5, -0.3, -0.3], [2, 0.3, 0.3])  # across the seam (phi = 0 is +x)
+    lo, hi = [0.5, -0.3, -0.3], [2, 0.3, 0.3]
+    cutter = box(lo, hi)  # across the seam (phi = 0 is +x); untextured
     r = csg("difference", [s, cutter])
     original = {p.tobytes() for p in s.positions}
     new = np.array([p.tobytes() not in original for p in r.positions])
     assert new.sum() > 20
+    # the cavity's walls came from the box: no texcoords, in the box's planes
+    walls = on_box_planes(r, lo, hi)
+    assert walls.sum() >= 4 and (r.corner_texcoord.reshape(-1, 3)[walls] == -1).all()
     # corners of sphere faces on new positions: interpolated uv against the analytic lat-long map
-    c = np.flatnonzero(new[r.corner_position])
-    f = c // 3
-    on_sphere = np.abs(np.linalg.norm(centroids(r)[f], axis=1) - 1) < 0.01
-    c = c[on_sphere]
+    sphere = sphere_faces(r, lo, hi)
+    assert (sphere | walls).all()
+    c = np.flatnonzero(new[r.corner_position] & np.repeat(sphere, 3))
+    assert len(c) > 20
     p = r.positions[r.corner_position[c]]
     uv = r.texcoords[r.corner_texcoord[c]]
     theta = np.arccos(np.clip(p[:, 2] / np.linalg.norm(p, axis=1), -1, 1))
@@ -185,9 +208,34 @@ def test_uvs_interpolated_on_the_cut():
     assert du.max() < 0.5 / 48 and np.abs(uv[:, 1] - (1 - theta / np.pi)).max() < 0.5 / 40
 
 
+@pytest.mark.parametrize("textured", [False, True])
+def test_sphere_minus_box_across_the_seam_keeps_the_map_on_every_sphere_face(textured):
+    # what csg guarantees whatever way manifold3d (3.x or 4.x) triangulates the cut: every corner
+    # of every sphere face has the analytic lat-long texcoord and a radial unit normal
+    s = uv_sphere(40, 48)
+    lo, hi = [0.5, -0.3, -0.3], [2, 0.3, 0.3]
+    r = csg("difference", [s, box(lo, hi, textured=textured)])
+    sphere = sphere_faces(r, lo, hi)
+    assert sphere.sum() > 0.95 * s.n_faces and (sphere | on_box_planes(r, lo, hi)).all()
+    c = np.flatnonzero(np.repeat(sphere, 3))
+    p = r.positions[r.corner_position[c]]
+    radial = p / np.linalg.norm(p, axis=1, keepdims=True)
+    assert np.abs(np.linalg.norm(p, axis=1) - 1).max() < 0.01  # on the sphere (its chords)
+    uv, n = r.texcoords[r.corner_texcoord[c]], r.normals[r.corner_normal[c]]
+    off_pole = np.abs(radial[:, 2]) < 1 - 1e-9  # u is undefined at the poles
+    u = np.mod(np.arctan2(p[:, 1], p[:, 0]), 2 * np.pi) / (2 * np.pi)
+    du = np.abs(uv[:, 0] - u)
+    du = np.minimum(du, 1 - du)[off_pole]  # the seam column: u = 0 and u = 1 are one place
+    dv = np.abs(uv[:, 1] - (1 - np.arccos(np.clip(radial[:, 2], -1, 1)) / np.pi))
+    assert du.max() < 0.01 and dv.max() < 0.01
+    assert np.abs(np.linalg.norm(n, axis=1) - 1).max() < 1e-12
+    assert (1 - np.einsum("ij,ij->i", n, radial)).max() < 1e-9
+
+
 def test_crease_normals_are_split():
     s = uv_sphere(30, 40)
-    cutter = box([0.4, -0.5, -0.5], [2, 0.5, 0.5], textured=True)
+    lo, hi = [0.4, -0.5, -0.5], [2, 0.5, 0.5]
+    cutter = box(lo, hi, textured=True)
     r = csg("difference", [s, cutter])
     fn = face_unit_normals(r)
     cn = r.normals[r.corner_normal]
@@ -195,8 +243,8 @@ def test_crease_normals_are_split():
     assert np.allclose(np.linalg.norm(cn, axis=1), 1, atol=1e-12)
     assert (np.einsum("ij,ij->i", cn, np.repeat(fn, 3, axis=0)) > 0.5).all()
     # cavity walls (from the box) carry the box's normals flipped (facing into the cavity), exactly
-    cavity = np.abs(np.linalg.norm(centroids(r), axis=1) - 1) > 0.05
-    assert cavity.sum() > 0
+    cavity = on_box_planes(r, lo, hi)
+    assert cavity.sum() >= 5 and (cavity | sphere_faces(r, lo, hi)).all()
     wall = cn.reshape(-1, 3, 3)[cavity]
     assert np.isin(wall, [-1.0, 0.0, 1.0]).all()
     assert np.array_equal(wall + 0.0, np.broadcast_to(np.round(fn[cavity])[:, None, :], wall.shape) + 0.0)

@@ -4,7 +4,8 @@
     unit_exponent(*points) -> k           max |coordinate| x 2^-k in [0.5, 1) (0: none or all zero)
     to_igl(mesh, k=0) -> (V, F)           float64 (V, 3) positions x 2^-k, int64 (T, 3), C-contiguous
     to_trimesh(mesh, k=0)                 trimesh.Trimesh(V, F, process=False): no merging, no repair
-    to_manifold(mesh, k=0)                manifold3d.Manifold of (V, F) (positions only)
+    to_manifold(mesh, k=0)                (manifold3d.Manifold of (V, F) (positions only), ""), or
+                                          (None, error name) where manifold3d refuses it
     to_pyvista(mesh, k=0)                 pyvista.PolyData with the polygons as they are
 
 A reference is an independent oracle: nothing here uses meshtool's ops or core (its triangulation,
@@ -78,11 +79,18 @@ def to_trimesh(mesh: Mesh, k: int = 0):
     return trimesh.Trimesh(_positions(mesh, k, "trimesh"), fan_triangles(mesh), process=False)
 
 
-def to_manifold(mesh: Mesh, k: int = 0):
+def to_manifold(mesh: Mesh, k: int = 0) -> tuple[object | None, str]:
+    """(Manifold, "") or (None, the error's name): manifold3d 3.x reports a refused mesh by an
+    empty Manifold's status(), 4.x raises ManifoldError ("Not manifold" -> "NotManifold")."""
     import manifold3d
 
     tri = np.ascontiguousarray(fan_triangles(mesh)).view(np.uint64)
-    return manifold3d.Manifold(manifold3d.Mesh64(_positions(mesh, k, "manifold3d"), tri))
+    try:
+        man = manifold3d.Manifold(manifold3d.Mesh64(_positions(mesh, k, "manifold3d"), tri))
+    except getattr(manifold3d, "ManifoldError", ()) as exc:
+        return None, "".join(w[:1].upper() + w[1:] for w in str(exc).split()) or "ManifoldError"
+    status = man.status()
+    return (man, "") if status == manifold3d.Error.NoError else (None, status.name)
 
 
 def to_pyvista(mesh: Mesh, k: int = 0):

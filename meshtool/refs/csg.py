@@ -70,16 +70,17 @@ def crosscheck_csg(op: str, meshes, result: Mesh, fix_orientation: bool = False,
     k = unit_exponent(result.positions, *[m.positions for m in meshes])
     u3 = float(np.ldexp(_unit_top(result, meshes), -k)) ** 3 or 1.0
     try:
-        inputs = [to_manifold(m, k) for m in meshes]
+        imported = [to_manifold(m, k) for m in meshes]
     except Unusable as why:
         return [_skipped("csg result", "manifold3d", why)]
-    bad = [i for i, m in enumerate(inputs) if m.status() != manifold3d.Error.NoError]
+    bad = [i for i, (_, error) in enumerate(imported) if error]
     if bad:
         return [{"what": f"input {bad[0] + 1}", "reference": "manifold3d", "deviation": 1.0,
-                 "tolerance": 0.0, "ok": False, "note": f"status {inputs[bad[0]].status().name}"}]
+                 "tolerance": 0.0, "ok": False, "note": f"status {imported[bad[0]][1]}"}]
+    inputs = [man for man, _ in imported]
     flipped = [i for i, m in enumerate(inputs) if m.volume() < 0]
     for i in flipped:  # inside out: the same surface, outward
-        inputs[i] = to_manifold(_flipped(meshes[i]), k)
+        inputs[i] = to_manifold(_flipped(meshes[i]), k)[0]
     optype = {"union": manifold3d.OpType.Add, "intersection": manifold3d.OpType.Intersect,
               "difference": manifold3d.OpType.Subtract}[op]
     reference = manifold3d.Manifold.batch_boolean(inputs, optype) if len(inputs) > 1 else inputs[0]
@@ -136,11 +137,10 @@ def _reimport_record(manifold3d, result: Mesh, k: int, ours: float, reference, n
         ok = reference.num_tri() == 0
         return {"what": what, "reference": ref, "deviation": 0.0 if ok else 1.0, "tolerance": 0.0,
                 "ok": ok, "note": f"empty result, reference has {reference.num_tri()} triangles"}
-    man = to_manifold(result, k)
-    status = man.status()
-    if status != manifold3d.Error.NoError:
+    man, error = to_manifold(result, k)
+    if error:
         return {"what": what, "reference": ref, "deviation": 1.0, "tolerance": 0.0, "ok": False,
-                "note": f"status {status.name}"}
+                "note": f"status {error}"}
     # manifold3d repairs what it imports (collapses slivers, unfolds folds), so its genus may differ
     # from the result's own by such repairs: shown, not compared
     return _volume_record(what + ": volume", ref, ours, man.volume(), n_res + man.num_tri(), BOOLEAN_C,

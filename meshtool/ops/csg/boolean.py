@@ -1,5 +1,10 @@
 """csg, the boolean via manifold3d: phases "manifold_in" (the inputs as Manifolds, inside-out ones
 rejected or flipped), "boolean" and "manifold_out" (its result exported, then as numpy arrays).
+
+Every call into manifold3d that can fail goes through import_mesh() and evaluated(), the one place
+that knows how each supported release reports a failure: 3.x returns an empty Manifold whose
+status() names the error, 4.x raises ManifoldError from the constructor and from any call that
+evaluates a failed (lazy) result. Both come out here as an error name ("NotManifold", ...).
 """
 
 from __future__ import annotations
@@ -19,17 +24,16 @@ def to_manifolds(manifold3d, prep: Prepared, fix_orientation: bool) -> list:
     inside out and not fix_orientation; flipped with a warning where fix_orientation)."""
     manifolds = []
     for k in range(len(prep.inputs)):
-        man = manifold3d.Manifold(manifold3d.Mesh64(**prep.arrays[k]))
-        if not prep.checked[k] and not _manifold_kept(man, prep.inputs[k]):
+        man, error = import_mesh(manifold3d, prep.arrays[k])
+        if not prep.checked[k] and (man is None or not _manifold_kept(man, prep.inputs[k])):
             # manifold3d refused the triangles or changed them: the exact test says what is wrong
             # (or that nothing is, e.g. a position where two sheets touch, which manifold3d splits)
             tri = prep.tris[k]
             if not closed_oriented(tri.corner_position.reshape(-1, 3), len(tri.positions)):
                 check_closed(tri, prep.sources[k])  # raises, saying what is wrong
                 raise InputError("not a closed, oriented surface", prep.sources[k])
-        status = man.status()
-        if status != manifold3d.Error.NoError:
-            raise InputError(f"manifold3d rejects the surface ({status.name})", prep.sources[k])
+        if error:
+            raise InputError(f"manifold3d rejects the surface ({error})", prep.sources[k])
         manifolds.append(man)
     for k in range(len(prep.inputs)):
         # manifold3d's signed volume is the orientation test: no pass of our own over the triangles
@@ -54,11 +58,42 @@ def run_boolean(manifold3d, op: str, manifolds: list):
     optype = {"union": manifold3d.OpType.Add, "intersection": manifold3d.OpType.Intersect,
               "difference": manifold3d.OpType.Subtract}[op]
     result = manifold3d.Manifold.batch_boolean(manifolds, optype) if len(manifolds) > 1 else manifolds[0]
-    result.num_tri()  # booleans are lazy: force the evaluation here so it is timed as the boolean
-    status = result.status()
-    if status != manifold3d.Error.NoError:
-        raise InputError(f"manifold3d failed ({status.name})")
+    error = evaluated(manifold3d, result)  # booleans are lazy: evaluated here, so timed as the boolean
+    if error:
+        raise InputError(f"manifold3d failed ({error})")
     return result
+
+
+def import_mesh(manifold3d, arrays: dict) -> tuple[object | None, str]:
+    """(Manifold, "") for the Mesh64 arguments `arrays`, or (None, error name) where manifold3d
+    refuses them (3.x: an error status, 4.x: ManifoldError)."""
+    try:
+        man = manifold3d.Manifold(manifold3d.Mesh64(**arrays))
+    except _manifold_error(manifold3d) as exc:
+        return None, _error_name(exc)
+    status = man.status()
+    return (man, "") if status == manifold3d.Error.NoError else (None, status.name)
+
+
+def evaluated(manifold3d, man) -> str:
+    """Evaluate a lazy Manifold (a boolean): "" if it succeeded, else the error's name."""
+    try:
+        man.num_tri()
+        status = man.status()
+    except _manifold_error(manifold3d) as exc:
+        return _error_name(exc)
+    return "" if status == manifold3d.Error.NoError else status.name
+
+
+def _manifold_error(manifold3d) -> type | tuple:
+    """manifold3d 4.x's exception class (3.x has none: nothing to catch)."""
+    return getattr(manifold3d, "ManifoldError", ())
+
+
+def _error_name(exc: Exception) -> str:
+    """The Error enum's spelling of a ManifoldError's message ("Not manifold" -> "NotManifold")."""
+    words = str(exc).replace("_", " ").split()
+    return "".join(w[:1].upper() + w[1:] for w in words) or type(exc).__name__
 
 
 def export(result) -> tuple:
@@ -90,15 +125,14 @@ def _manifold_kept(man, inp: PreparedInput) -> bool:
     a face used both ways: the pair is removed; a position where two sheets touch: split)."""
     n_tri = len(inp.tri_verts)
     n_positions = len(inp.tuple_position) - len(inp.merge_from)
-    return (man.status().name == "NoError" and man.num_tri() == n_tri and man.num_vert() == n_positions
+    return (man.num_tri() == n_tri and man.num_vert() == n_positions
             and 2 * man.num_edge() == 3 * n_tri)
 
 
 def _to_manifold(manifold3d, arrays: dict, source: str):
-    man = manifold3d.Manifold(manifold3d.Mesh64(**arrays))
-    status = man.status()
-    if status != manifold3d.Error.NoError:
-        raise InputError(f"manifold3d rejects the surface ({status.name})", source)
+    man, error = import_mesh(manifold3d, arrays)
+    if error:
+        raise InputError(f"manifold3d rejects the surface ({error})", source)
     return man
 
 
