@@ -6,38 +6,79 @@ MESHTOOL := $(VENV)/bin/meshtool
 SHELL  := /bin/bash
 export NO_MKDOCS_2_WARNING := 1
 
-.PHONY: install build test bench lint fuzz clean docs demo
+# uv installs from uv.lock. It is bootstrapped from the package index into .tools/ (gitignored) by
+# the python that runs make, at this exact version, so nothing is installed by hand first.
+UV_VERSION := 0.13.15
+TOOLS  := .tools
+UV     := $(TOOLS)/bin/uv
+EXTRAS := --extra dev --extra dask
+# The environments of test-latest and test-lowest, apart from .venv.
+LATEST := .venv-latest
+LOWEST := .venv-lowest
+WHEELENV := .venv-wheel
 
-# A fresh .venv in the repository with meshtool installed editable, plus the dev extra
-# (test, lint and docs tools). The package's bytecode is compiled once here: an editable install
-# leaves meshtool/ uncompiled, and where PYTHONDONTWRITEBYTECODE is set (as on CI machines) every
-# command would otherwise compile its modules from source at each start (~20-30 ms).
+.PHONY: install ext build lock test test-latest test-lowest test-wheel bench lint fuzz clean docs demo
+
+$(UV):
+	$(PYTHON) -m venv $(TOOLS)
+	$(TOOLS)/bin/python -m pip install -q --disable-pip-version-check uv==$(UV_VERSION)
+
+# A fresh .venv in the repository, exactly as uv.lock says (--frozen: the lock is used as it is,
+# never re-resolved), with meshtool installed editable and the dev and dask extras. The package's
+# bytecode is compiled once here: an editable install leaves meshtool/ uncompiled, and where
+# PYTHONDONTWRITEBYTECODE is set (as on CI machines) every command would otherwise compile its
+# modules from source at each start (~20-30 ms).
 define install_venv
-	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --upgrade pip
-	$(PY) -m pip install -e '.[dev,dask]'
+	UV_PROJECT_ENVIRONMENT=$(VENV) $(UV) sync --frozen $(EXTRAS) --python $(PYTHON)
 	$(PY) -m compileall -q meshtool
 endef
 
-# The Khronos glTF-Validator (npm package gltf-validator) for tests/test_formats.py, into the
-# gitignored .npm-tools/ where npm exists; without it those tests are skipped with a reason.
-install:
+# The Khronos glTF-Validator (npm package gltf-validator) for tests/test_formats.py, into
+# npm-tools/node_modules (gitignored) where npm exists, exactly as npm-tools/package-lock.json
+# says (npm ci); without it those tests are skipped with a reason.
+install: $(UV)
 	$(install_venv)
-	if command -v npm >/dev/null; then npm install --prefix .npm-tools gltf-validator; fi
+	if command -v npm >/dev/null; then \
+	  npm ci --prefix npm-tools --no-audit --no-fund --loglevel=error; fi
 
 # The environment, made only when it is missing: `make test` or `make demo` on a fresh checkout.
-$(MESHTOOL):
+$(MESHTOOL): | $(UV)
 	$(install_venv)
 
-# Rebuild the Cython extensions in place after editing a .pyx file.
-build:
+# Re-resolve uv.lock from pyproject.toml's bounds (the newest versions they allow), then install it.
+lock: $(UV)
+	$(UV) lock --upgrade --python $(PYTHON)
+
+# Rebuild the Cython extensions in place after editing a .pyx.
+ext:
 	$(PY) setup.py build_ext --inplace -q
 	$(PY) -m compileall -q meshtool
+
+# An sdist and a wheel (with the compiled extensions) into dist/; the wheel is built from the sdist,
+# so the sdist is known to build from nothing.
+build: $(UV)
+	rm -rf dist
+	$(UV) build --python $(PYTHON) --out-dir dist
 
 # The whole suite, including every console example of README.md and docs/, the --help examples
 # and the strict docs build (tests/test_docs.py).
 test: $(MESHTOOL)
 	$(PY) -m pytest
+
+# The suite on the newest releases pyproject.toml allows (test-latest) and on the lowest
+# (test-lowest: every direct dependency at its lower bound, theirs resolved newest), each in an
+# environment of its own, never from the lock; both print what they installed as NAME==VERSION.
+test-latest: $(UV)
+	bash tools/test-env.sh $(UV) $(PYTHON) $(LATEST) highest
+
+test-lowest: $(UV)
+	bash tools/test-env.sh $(UV) $(PYTHON) $(LOWEST) lowest-direct
+
+# The built wheel, installed without -e into a clean environment (the lock's versions), runs
+# `meshtool --version` and `meshtool info` on a sample, and the suite passes against it from a
+# copy of the tests outside the checkout (no meshtool/ source beside them).
+test-wheel: build
+	bash tools/test-wheel.sh $(UV) $(PYTHON) $(WHEELENV)
 
 # The documentation site, into site/ (mkdocs.yml; --strict: a warning fails the build).
 docs: $(MESHTOOL)
@@ -77,4 +118,4 @@ lint:
 	$(VENV)/bin/lint-imports --no-cache
 
 clean:
-	rm -rf build meshtool/**/*.so meshtool/**/*.c
+	rm -rf build dist meshtool/**/*.so meshtool/**/*.c

@@ -2,6 +2,8 @@
 
 MESHTOOL_PYX=meshtool/ops/_x.pyx (a glob) limits an in-place rebuild to some modules. A module's
 `include`d .pxi files (beside it) are its dependencies: editing one rebuilds the module.
+Cython translates and the C compiler compiles on every core (MESHTOOL_JOBS=N to choose): on 2
+cores that halves `make install`'s build.
 """
 
 import os
@@ -12,6 +14,7 @@ from Cython.Build import cythonize
 from setuptools import Extension, setup
 
 here = Path(__file__).parent
+jobs = int(os.environ.get("MESHTOOL_JOBS") or os.cpu_count() or 1)
 extensions = [
     Extension(
         ".".join(pyx.with_suffix("").relative_to(here).parts),
@@ -30,5 +33,7 @@ setup(
         language_level=3,
         compiler_directives={"boundscheck": False, "wraparound": False, "cdivision": True,
                              "initializedcheck": False},
-    )
+        nthreads=jobs if jobs > 1 else 0,
+    ),
+    options={"build_ext": {"parallel": jobs}},
 )

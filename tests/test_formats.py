@@ -19,7 +19,7 @@ from meshtool.obj import parse_obj
 from meshtool.ops.index import convert
 from meshtool.ops.triangulate import triangulate
 
-VALIDATOR = ROOT / ".npm-tools" / "node_modules" / "gltf-validator"
+VALIDATOR = ROOT / "npm-tools" / "node_modules" / "gltf-validator"
 F32 = dict(rtol=0, atol=2e-7)
 
 
@@ -57,7 +57,7 @@ def _corner_table(mesh):
 
 def _validate(path):
     if shutil.which("node") is None or not VALIDATOR.exists():
-        pytest.skip("the glTF-Validator is not installed (make install with npm: .npm-tools/)")
+        pytest.skip("the glTF-Validator is not installed (make install with npm: npm-tools/)")
     # external resources (buffers, textures) are read relative to the file, as a viewer would
     script = ("const v=require(process.argv[1]);const fs=require('fs');const p=require('path');"
               "const dir=p.dirname(process.argv[2]);"

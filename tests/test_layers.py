@@ -8,6 +8,9 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
+import meshtool
+
+PACKAGE = Path(meshtool.__file__).resolve().parent  # the source tree, or the installed wheel
 MAX_MODULE_LINES = 500  # a Python module past this has more than one job: split it
 
 
@@ -25,7 +28,8 @@ def test_import_contracts_hold():
 
 
 def test_python_modules_stay_small():
-    sizes = {str(p.relative_to(ROOT)): len(p.read_text().splitlines())
-             for p in (ROOT / "meshtool").rglob("*.py")}
+    sizes = {str(p.relative_to(PACKAGE.parent)): len(p.read_text().splitlines())
+             for p in PACKAGE.rglob("*.py")}
+    assert len(sizes) > 50
     big = {name: n for name, n in sizes.items() if n > MAX_MODULE_LINES}
     assert not big, f"modules over {MAX_MODULE_LINES} lines: {big}"

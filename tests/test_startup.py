@@ -31,6 +31,7 @@ print(json.dumps(sorted({m.split(".")[0] if m.split(".")[0] != "numpy" else m fo
     ["normals", "data/sphere.obj", "--crease", "30"],
     ["triangulate", "data/mixed.obj"],
     ["uv-check", "data/sphere.obj", "--resolution", "512"],
+    ["--version"],
 ], ids=lambda a: " ".join(a))
 def test_a_plain_command_imports_no_heavy_module(args):
     proc = subprocess.run([sys.executable, "-c", PROBE, json.dumps(args), json.dumps(HEAVY)], cwd=ROOT,
@@ -55,3 +56,18 @@ def test_a_command_writing_to_stdout_imports_neither_numpy_ma_nor_tempfile(args)
     assert proc.stdout.startswith(("data/", "v ", "mtllib", "o ", "g ", "#")), proc.stdout[:200]
     imported = json.loads(proc.stderr.strip().splitlines()[-1])
     assert imported == [], f"meshtool {' '.join(args)} imported {imported}"
+
+
+def test_version_names_what_ran():
+    # a bug report says what ran: meshtool's version and the libraries' as installed
+    from importlib import metadata
+
+    from conftest import run_meshtool
+
+    code, out, _ = run_meshtool("--version")
+    assert code == 0
+    lines = out.decode().splitlines()
+    assert lines[0].startswith(f"meshtool {metadata.version('meshtool')} (Python 3.")
+    shown = dict(line.split() for line in lines[1:])
+    for name in ("numpy", "manifold3d", "libigl", "vtk", "trimesh", "pyvista", "scipy"):
+        assert shown[name] == metadata.version(name), name

@@ -220,10 +220,20 @@ def _silence_stdout():
         pass
 
 
+def _print_version(ctx, _param, value):
+    if value and not ctx.resilient_parsing:
+        from ..versions import version_text
+
+        click.echo(version_text())
+        ctx.exit()
+
+
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.option("--debug", is_flag=True, help="Show a Python traceback for errors.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors (no warnings, no reports).")
-@click.version_option(package_name="meshtool")
+@click.option("--version", is_flag=True, expose_value=False, is_eager=True, callback=_print_version,
+              help="Show meshtool's version and those of numpy, manifold3d, libigl, vtk, trimesh and "
+                   "the other libraries it runs with, then exit.")
 @click.pass_context
 def main(ctx, debug, quiet):
     """Lossless, fast tools for Wavefront OBJ polygon meshes.
