@@ -17,7 +17,7 @@ py="$root/$env/bin/python"
 "$uv" pip install -q --python "$py" -c "$env/constraints.txt" "$wheel[dev,dask]"
 stage=$(mktemp -d)
 trap 'rm -rf "$stage"' EXIT
-cp -r tests data docs fuzz README.md mkdocs.yml pyproject.toml "$stage"/
+cp -r tests data docs fuzz bench README.md mkdocs.yml pyproject.toml "$stage"/
 mkdir -p "$stage/npm-tools"
 [ -d npm-tools/node_modules ] && ln -s "$root/npm-tools/node_modules" "$stage/npm-tools/node_modules"
 cd "$stage"

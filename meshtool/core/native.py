@@ -4,7 +4,7 @@
     load("...", required=False)         None when it is not compiled (ops with a numpy fallback)
     thread_count()                      how many threads the native kernels may use
 
-The package build (`pip install -e .`, `make build`) compiles every meshtool/**/*.pyx beside it.
+The package build (`make install`, `make ext`, `make build`) compiles every meshtool/**/*.pyx beside it.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ def load(module: str, required: bool = True):
     except ImportError as exc:
         if not required:
             return None
-        raise ImportError(f"{module} is not compiled: run `make build` (or pip install -e .)") from exc
+        raise ImportError(f"{module} is not compiled: run `make ext` (or make install)") from exc
 
 
 def thread_count() -> int:
