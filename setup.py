@@ -22,7 +22,9 @@ extensions = [
         depends=[str(pxi.relative_to(here)) for pxi in sorted(pyx.parent.glob("*.pxi"))],
         include_dirs=[numpy.get_include()],
         define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
-        extra_compile_args=["-O3"],
+        # -g0: Python's own CFLAGS ask for debug info (-g), which costs a quarter of the compile
+        # time and is no use in a release build
+        extra_compile_args=["-O3", "-g0"],
     )
     for pyx in sorted(here.glob(os.environ.get("MESHTOOL_PYX", "meshtool/**/*.pyx")))
 ]
