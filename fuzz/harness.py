@@ -344,6 +344,11 @@ MODULES = {"reader": ["meshtool.obj.reader", "meshtool.obj.reference", "meshtool
            "csg": ["meshtool.ops.csg", "meshtool.ops.transform"],
            "expr": ["meshtool.ops.expr", "meshtool.ops.implicit", "meshtool.ops.marching"]}
 MODULES["mix"] = sorted({m for mods in MODULES.values() for m in mods})
+# the readers of the other formats and of MTL (fuzz/formats_targets.py); not in mix
+from fuzz import formats_targets  # noqa: E402
+
+TARGETS.update(formats_targets.TARGETS)
+MODULES.update(formats_targets.MODULES)
 
 
 def check(name: str, data: bytes, slow: float | None = None) -> str | None:

@@ -211,8 +211,8 @@ def main(argv=None) -> int:
         return replay(args.replay, args.target, args.slow)
     from fuzz.harness import TARGETS
 
-    assert tuple(TARGETS) == targets_known
-    targets = list(TARGETS)[:-1] if args.target == "all" else args.target.split(",")
+    assert set(targets_known) <= set(TARGETS)
+    targets = [t for t in TARGETS if t != "mix"] if args.target == "all" else args.target.split(",")
     unknown = [t for t in targets if t not in TARGETS]
     if unknown:
         p.error(f"unknown target(s) {', '.join(unknown)} (have: all, {', '.join(TARGETS)})")

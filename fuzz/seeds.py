@@ -69,6 +69,10 @@ def mesh_seeds() -> dict[str, bytes]:
 
 
 def seeds_for(target: str) -> dict[str, bytes]:
+    from fuzz import formats_targets
+
+    if target in formats_targets.TARGETS:   # the other formats' readers: data/ written in them
+        return formats_targets.seeds(target)
     if target == "mix":
         from fuzz.harness import MIXED
 

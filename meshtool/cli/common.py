@@ -109,12 +109,41 @@ def input_argument(multiple: bool = False):
             f = click.option("--weld", is_flag=True, expose_value=False, callback=_set_meta,
                              help="Merge exactly equal positions after reading (an STL's triangle "
                                   "soup).")(f)
+        f = allow_outside_option()(f)
         f = click.option("--from", "from_format", type=click.Choice(READ_FORMATS), default=None,
                          expose_value=False, callback=_set_meta,
                          help="Input format (default: by extension; OBJ otherwise and on stdin).")(f)
         return argument(f)
 
     return decorate
+
+
+def allow_outside_option():
+    """--allow-outside PATH (repeatable; every command that reads a mesh has it, by input_argument):
+    references (mtllib, map_*, glTF URIs) may also resolve inside PATH, not only inside the
+    asset's own directory tree (meshtool.core.containment), for this command."""
+
+    def callback(ctx, param, value):
+        if value:
+            allow_outside(value)
+        return value
+
+    return click.option("--allow-outside", multiple=True, type=click.Path(), metavar="PATH",
+                        expose_value=False, callback=callback,
+                        help="Let the input's references (mtllib, textures, glTF buffers and images) "
+                             "also be files inside PATH (default: only inside the input's own "
+                             "directory tree). Repeatable.")
+
+
+def allow_outside(paths) -> None:
+    """Widen the trees references may resolve in by `paths` until the current command ends."""
+    from ..core import containment
+
+    before = containment.allowed()
+    containment.set_allowed([*before, *paths])
+    ctx = click.get_current_context(silent=True)
+    if ctx is not None:
+        ctx.call_on_close(lambda: containment.set_allowed(before))
 
 
 # the formats read and written (meshtool.formats.FORMATS; listed here so --help needs no import)
@@ -277,11 +306,14 @@ def read_mesh_source(path: str, lines: bool = False):
     OBJ text (lint's line numbers and source checks)."""
     from ..obj import parse_obj
 
-    fmt = input_format(path)
     with stage(f"reading {source_name(path)}"):
         data = read_input_bytes(path)
+        fmt = input_format(path, data)
         if fmt == "obj":
-            mesh = parse_obj(data, source=source_name(path), lines=lines)
+            try:
+                mesh = parse_obj(data, source=source_name(path), lines=lines)
+            except InputError as exc:
+                raise _unknown_format(exc, path, data) from None
         else:
             from .. import formats
 
@@ -294,11 +326,25 @@ def read_mesh_source(path: str, lines: bool = False):
     return mesh, fmt, data
 
 
-def input_format(path: str) -> str:
-    """--from, else the extension's format ('obj' on stdin and for any other name)."""
-    from ..formats import format_for_path
+def input_format(path: str, data=None) -> str:
+    """--from, else the extension's format ('obj' for any other name); on standard input (given
+    its bytes, `data`) the format its magic bytes say (meshtool.formats.detect), else 'obj'."""
+    from ..formats import detect, format_for_path
 
-    return _meta("from_format") or format_for_path(path)
+    chosen = _meta("from_format")
+    if chosen is None and path in (None, "-") and data is not None:
+        chosen = detect(data)
+    return chosen or format_for_path(path)
+
+
+def _unknown_format(exc: InputError, path, data) -> InputError:
+    """An OBJ error on standard input whose bytes are not text (no format's magic bytes matched
+    either, or --from would have been used): said with what to do."""
+    head = bytes(data[:4096])
+    if path not in (None, "-") or _meta("from_format") or not any(b < 9 or 13 < b < 32 for b in head):
+        return exc
+    return InputError(f"{exc.message} (standard input is not OBJ text, and its first bytes are no "
+                      "other format's: use --from FORMAT)", exc.source, exc.line)
 
 
 def output_format(path: str) -> str:
@@ -391,11 +437,11 @@ def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> 
     from ..obj.mtl import relocate_mtllibs
     from ..output import open_output
 
-    mesh = relocate_mtllibs(mesh, source, output)
-    if output_format(output) != "obj":
+    if output_format(output) != "obj":   # no mtllib in the file: its materials are read beside the input
         from .formats_io import write_other_format
 
-        return write_other_format(mesh, output, output_format(output))
+        return write_other_format(mesh, output, output_format(output), source)
+    mesh = relocate_mtllibs(mesh, source, output)
     if mesh.materials is not None:   # a glTF's material definitions: an OBJ holds them only in files
         from .formats_io import check_losses
 

@@ -9,16 +9,17 @@ from ..errors import warn
 from .common import LossError, _meta, source_name, stage
 
 
-def write_other_format(mesh, output: str, fmt: str) -> None:
+def write_other_format(mesh, output: str, fmt: str, source=None) -> None:
     """Write `mesh` as `fmt` (meshtool.formats): list on stderr what the format cannot hold (or,
     with --fail-on-loss, exit 1 writing nothing), bring the mesh into the format's layout
-    (triangulated by ops.triangulate, single-indexed by ops.index), format, write."""
+    (triangulated by ops.triangulate, single-indexed by ops.index), format, write. source: the
+    input path(s), whose directory trees the materials' files must stay in (core.containment)."""
     from .. import formats
 
     spec = formats.FORMATS[fmt]
-    materials, unmapped = material_table(mesh, output, bool(_meta("embed"))) if spec.module == "gltf" \
-        else (None, [])
-    check_losses(mesh, output, fmt, unmapped)
+    materials, unmapped = (material_table(mesh, output, bool(_meta("embed")), source)
+                           if spec.module == "gltf" else (None, []))
+    check_losses(mesh, output, fmt, [*_dropped_positions(mesh, spec), *unmapped])
     with stage(f"writing {source_name(output)}"):
         if spec.triangles and not mesh.is_triangle_mesh():
             from ..ops.triangulate import triangulate
@@ -49,6 +50,17 @@ def check_losses(mesh, output: str, fmt: str, more=()) -> None:
         warn(message)
 
 
+def _dropped_positions(mesh, spec) -> list[str]:
+    """["N unused positions"] when the writing drops them: a triangle format (glTF, STL) writes the
+    faces' vertices only, and the single-index layout is made compacted (ops.index); else []."""
+    from ..formats.loss import unused_positions
+
+    if not (spec.triangles or spec.layout == "single" and not _single_indexed(mesh)):
+        return []
+    n = unused_positions(mesh)
+    return [f"{n} unused position{'s' if n > 1 else ''}"] if n else []
+
+
 def _single_indexed(mesh) -> bool:
     """True if every corner's texcoord and normal index is its position index (or -1): the mesh
     is in the single-index layout already (as a glTF or PLY reads), so ops.index has nothing to do."""
@@ -65,20 +77,23 @@ def _single_indexed(mesh) -> bool:
     return True
 
 
-def material_table(mesh, output: str, embed: bool = False) -> tuple[list, list[str]]:
+def material_table(mesh, output: str, embed: bool = False, source=None) -> tuple[list, list[str]]:
     """(one entry (or None: the default colour) per mesh.material_names entry for the glTF writer
     (formats.gltf_materials.gltf_entry), from the mesh's own definitions (a glTF read) and the MTL
-    files of mesh.mtllibs (already relative to the output's directory); what of those materials
+    files of mesh.mtllibs (relative to the input `source`, the first of several, inside the
+    inputs' trees: meshtool.core.containment); what of those materials
     glTF cannot hold, for the loss listing: ["Ks, Ns, bump of 2 materials"] or []). A texture is
     a path relative to the output's directory (absolute with --embed, which reads it), an image
     the input held itself its bytes; one not found is written as its name."""
     import os
 
+    from ..core.containment import asset_root
     from ..formats.gltf_materials import gltf_entry, unmapped
     from ..obj.mtl import load_libraries, texture_source
 
+    sources = [source] if isinstance(source, (str, os.PathLike)) or source is None else list(source)
     defined = {}
-    for library in load_libraries(mesh, output):
+    for library in load_libraries(mesh, sources[0], root=tuple(asset_root(s) for s in sources)):
         if library.library is not None:
             for name, material in library.library.materials.items():
                 defined.setdefault(name, (material, library))

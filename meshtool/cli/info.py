@@ -37,14 +37,15 @@ def command(inputs, as_json):
         try:
             # with source lines, so that a non-manifold vertex is named by its line
             mesh = common.read_mesh(path, lines=True)
+            libraries = load_libraries(mesh, path)  # missing or broken MTL: reported, not an error
+            textures = texture_entries(libraries)   # ... but one outside the asset's tree is
         except InputError as exc:
             click.echo(f"meshtool: error: {exc}", err=True)
             reports.append({"path": common.source_name(path), "error": str(exc)})
             exit_code = 3
             continue
-        libraries = load_libraries(mesh, path)  # missing or broken MTL: reported, not an error
         with common.stage("analyzing topology"):
-            report = {"path": common.source_name(path), **info(mesh, libraries, texture_entries(libraries))}
+            report = {"path": common.source_name(path), **info(mesh, libraries, textures)}
         reports.append(report)
     common.record_summary(reports[0] if len(reports) == 1 else reports)
     if as_json:

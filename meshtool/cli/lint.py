@@ -45,6 +45,7 @@ def command(inputs, select, ignore, config_path, fail_on, baseline, fmt, max_iss
 
     inputs = inputs or ("-",)
     config = _config(L, config_path, inputs, select, ignore)
+    common.allow_outside(os.path.join(config.root, p) for p in config.table.get("allow_outside", ()))
     known = _baseline(L, baseline)
     results, exit_code = [], 0
     for path in inputs:

@@ -84,26 +84,31 @@ def command(input, output, view, size, shading, color, edges, background, transp
 
 
 def _materials(mesh, input, textures):
-    """The MTL files the mesh names, read beside INPUT (textures loaded for --color texture)."""
+    """The MTL files the mesh names, read beside INPUT by the one look-up (meshtool.obj.mtl: inside
+    the asset's tree), textures loaded for --color texture."""
+    from ..obj.mtl import load_libraries, obj_directory, texture_source
     from ..ops.render.images import decode
-    from ..ops.render.materials import parse_mtl
+    from ..ops.render.materials import from_library
 
-    base = os.path.dirname(input) if input not in (None, "-") else "."
     materials = {}
-    for name in mesh.mtllibs:
-        path = os.path.join(base, name)
-        if not os.path.isfile(path):
-            if textures:
-                warn(f"{path}: no such MTL file: faces keep their palette colours")
+    for f in load_libraries(mesh, input):
+        if f.library is None:
+            if f.error != "not found":
+                warn(f"{f.error}: its materials are not used")
+            elif textures:
+                warn(f"{os.path.join(obj_directory(input), f.name)}: no such MTL file: faces keep their "
+                     "palette colours")
             continue
-        with open(path, "rb") as fh:
-            materials.update(parse_mtl(fh.read(), path))
-    for material in materials.values() if textures else ():
-        if material.texture_file:
-            path = os.path.join(base, material.texture_file)
-            if os.path.isfile(path):
+        for name, (material, texture) in from_library(f.library).items():
+            materials.setdefault(name, material)
+            if not textures or texture is None or material.texture is not None:
+                continue
+            path, data = texture_source(f, texture)
+            if path is not None:
                 with open(path, "rb") as fh:
-                    material.texture = decode(fh.read(), path)[..., :3] / 255.0
+                    data = fh.read()
+            if data is None:
+                warn(f"{texture.path}: no such texture file: its faces keep their Kd colour")
             else:
-                warn(f"{path}: no such texture file: its faces keep their Kd colour")
+                material.texture = decode(data, path or texture.path)[..., :3] / 255.0
     return materials

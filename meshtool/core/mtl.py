@@ -6,8 +6,11 @@ Below ops and obj, so that lint and package use the same reader as `meshtool.rea
                                                           `a.mtl:12: Kd: number expected, found 'x'`
     format_mtl(library) -> bytes                          reads back as the same materials
     find_file(name, base_dir) -> str | None               the file an mtllib/texture name means
-    texture_file(library, texture, base_dir, embedded) -> (path | None, bytes | None)
+    texture_file(library, texture, base_dir, root, embedded) -> (path | None, bytes | None)
                                                           a texture's file, or its bytes held in memory
+    find_reference(name, base_dir, root, referrer, line) -> str | None
+                                                          find_file inside the asset's tree (root:
+                                                          core.containment), InputError outside
     mtllib_files(name, base_dir) -> [str]                 the files of one `mtllib` entry
     relative_name(path, directory) -> str                 forward-slash relative path
 
@@ -338,20 +341,20 @@ def is_absolute(name: str) -> bool:
     return n.startswith("/") or bool(_DRIVE.match(n))
 
 
-def texture_file(library: MaterialLibrary, texture: TextureMap, base_dir: str,
+def texture_file(library: MaterialLibrary, texture: TextureMap, base_dir: str, root,
                  embedded: bool = False) -> tuple[str | None, bytes | None]:
     """(the file a texture statement of `library` names, found from base_dir (the MTL's
-    directory), else None; the image's bytes when the library holds it itself (embedded: a
-    glTF's materials, whose images are library.images), else None)."""
+    directory) inside root (the asset's tree, core.containment: outside is an InputError naming
+    the MTL and line), else None; the image's bytes when the library holds it itself (embedded:
+    a glTF's materials, whose images are library.images), else None)."""
     data = library.images.get(texture.path) if embedded else None
     if data is not None:
         return None, data
-    found = find_file(texture.path, base_dir)
+    found = find_reference(texture.path, base_dir, root, library.source, texture.line)
     return (None if found is None else os.path.normpath(found)), None
 
 
-def find_file(name: str, base_dir: str) -> str | None:
-    """The path of the file `name` means, looked up from base_dir (see the module rules), or None."""
+def _candidates(name: str, base_dir: str) -> list[str]:
     n = normalize(name)
     candidates = []
     if n.startswith("/") or (os.name == "nt" and _DRIVE.match(n)):
@@ -360,7 +363,30 @@ def find_file(name: str, base_dir: str) -> str | None:
         candidates.append(os.path.join(base_dir, n))
     if is_absolute(n):
         candidates.append(os.path.join(base_dir, posixpath.basename(n)))
-    return next((c for c in candidates if os.path.isfile(c)), None)
+    return candidates
+
+
+def find_file(name: str, base_dir: str) -> str | None:
+    """The path of the file `name` means, looked up from base_dir (see the module rules), or None.
+    It follows no containment rule: for rewriting names only; what is read uses find_reference."""
+    return next((c for c in _candidates(name, base_dir) if os.path.isfile(c)), None)
+
+
+def find_reference(name: str, base_dir: str, root, referrer: str | None = None,
+                   line: int | None = None) -> str | None:
+    """find_file's file for a reference `name` of `referrer` (an OBJ's mtllib, an MTL's map_*),
+    inside root (core.containment): the first candidate inside that exists, else None (not
+    found); when none inside exists and a candidate is outside, InputError naming `name`, the
+    referrer and line (decided by name: an absolute `/home/me/wood.png` is looked for by its file
+    name beside the MTL, and refused when that is not there, whether or not it exists outside)."""
+    from .containment import check_inside, is_inside
+
+    candidates = _candidates(name, base_dir)
+    inside = [c for c in candidates if is_inside(c, root)]
+    found = next((c for c in inside if os.path.isfile(c)), None)
+    if found is None and len(inside) < len(candidates):
+        check_inside(next(c for c in candidates if c not in inside), root, name, referrer, line)
+    return found
 
 
 def mtllib_files(name: str, base_dir: str) -> list[str]:

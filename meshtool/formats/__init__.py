@@ -2,6 +2,7 @@
 
     FORMATS                 name -> Format (extensions, reader, writer, what the writer needs)
     format_for_path(path)   the format a file name asks for ('obj' when no other extension matches)
+    detect(data) -> name | None   the format the first bytes say (magic bytes: standard input)
     read(name, data, source, path=None) -> Mesh
     write(name, mesh, materials=None, embed=False) -> bytes   (mesh prepared as Format.layout says)
     write_into(name, mesh, sink, ...)   the same bytes to a sink, block by block (what the CLI
@@ -25,7 +26,7 @@ from dataclasses import dataclass
 
 from .loss import losses
 
-__all__ = ["FORMATS", "Format", "format_for_path", "losses", "read", "write", "write_into"]
+__all__ = ["FORMATS", "Format", "detect", "format_for_path", "losses", "read", "write", "write_into"]
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,31 @@ def format_for_path(path: str | None) -> str:
     return "obj"
 
 
+def detect(data) -> str | None:
+    """The format `data` is by its first bytes, for input without a name (standard input):
+    'glb' (magic `glTF`), 'ply' (`ply` and a line end), 'stl' (binary: 84 + 50 x its facet count
+    bytes; ASCII: `solid` with a `facet`), 'off' (the keyword OFF or COFF first, after comments),
+    'gltf' (a JSON object: `{` first), else None (OBJ, or nothing known: `--from FORMAT`)."""
+    head = bytes(data[:4096])
+    if head.startswith(b"glTF"):
+        return "glb"
+    if head.startswith(b"ply") and head[3:4] in (b"\n", b"\r"):
+        return "ply"
+    if len(data) >= 84 and 84 + 50 * int.from_bytes(head[80:84], "little") == len(data):
+        return "stl"
+    text = head.lstrip()
+    while text.startswith(b"#"):   # OFF allows comments before its keyword
+        text = text.partition(b"\n")[2].lstrip()
+    word = text.split(None, 1)[0] if text.split() else b""
+    if word in (b"OFF", b"COFF"):
+        return "off"
+    if word == b"solid" and b"facet" in head:
+        return "stl"
+    if text.startswith(b"{"):
+        return "gltf"
+    return None
+
+
 def _module(name: str):
     import importlib
 
@@ -74,6 +100,11 @@ def _module(name: str):
 def read(name: str, data: bytes, source: str, path: str | None = None):
     """Parse `data` as format `name` (ASCII/binary variants are told apart by the content).
     path: the file read (for a .gltf's external buffers)."""
+    from ..errors import InputError
+
+    if name == "glb" and bytes(data[:4]) != b"glTF":
+        raise InputError("byte 0: not a GLB file (it does not start with 'glTF'"
+                         + (": the file is empty)" if not len(data) else ")"), source)
     return _module(name).read(data, source=source, path=path)
 
 

@@ -134,9 +134,7 @@ class _Images:
             return self.paths[index]
         uri = image.get("uri")
         if isinstance(uri, str) and not uri.startswith("data:"):
-            from urllib.parse import unquote
-
-            path = unquote(uri)
+            path = _image_path(self.d, uri, f"image {index}")
         else:
             data, mime = self._embedded(image, uri, f"image {index}")
             path = self._name(image.get("name"), index, mime)
@@ -169,6 +167,19 @@ class _Images:
             k += 1
             path = f"{base}-{k}{ext}"
         return path
+
+
+def _image_path(d, uri: str, what: str) -> str:
+    """The texture path of an image URI (relative to the glTF, as an MTL's to the MTL), refused
+    (InputError) when it leaves the glTF's directory tree (meshtool.core.containment)."""
+    import os
+    from urllib.parse import unquote
+
+    from ..core.containment import asset_root, resolve_uri
+
+    base = os.path.dirname(d.path) if d.path is not None else os.curdir
+    full = resolve_uri(uri, base, asset_root(d.path), d.source, f"glTF: {what}")
+    return full if uri[:5].lower() == "file:" else unquote(uri)
 
 
 def _unit(x: float) -> float:

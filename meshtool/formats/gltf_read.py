@@ -35,8 +35,9 @@ SUPPORTED_EXTENSIONS = {"KHR_materials_unlit", "KHR_texture_transform", "KHR_mat
 
 
 class _Doc:
-    def __init__(self, doc: dict, buffers: list, source: str):
+    def __init__(self, doc: dict, buffers: list, source: str, path: str | None = None):
         self.doc, self.buffers, self.source = doc, buffers, source
+        self.path = None if path in (None, "-") else path   # the file read (its URIs are relative to it)
 
     def fail(self, message: str):
         raise InputError(f"glTF: {message}", self.source)
@@ -147,6 +148,8 @@ def _parse_container(data: bytes, source: str) -> tuple[dict, bytes | None]:
 def _json(text: bytes, source: str, base: int) -> dict:
     try:
         doc = json.loads(bytes(text).decode("utf-8"))
+    except RecursionError:
+        raise InputError(f"byte {base + _too_deep(bytes(text))}: JSON nested too deeply", source) from None
     except UnicodeDecodeError as exc:
         raise InputError(f"byte {base + exc.start}: JSON is not UTF-8 text", source) from None
     except json.JSONDecodeError as exc:
@@ -155,6 +158,18 @@ def _json(text: bytes, source: str, base: int) -> dict:
     if not isinstance(doc, dict):
         raise InputError("glTF: the JSON is not an object", source)
     return doc
+
+
+def _too_deep(text: bytes, most: int = 256) -> int:
+    """The offset of the first bracket deeper than `most` levels (strings skipped): where a JSON
+    too deeply nested for the parser is (only looked for when the parser gave up)."""
+    import re
+
+    blanked = re.sub(rb'"(?:[^"\\]|\\.)*"', lambda m: b"_" * len(m.group()), text)
+    codes = np.frombuffer(blanked, np.uint8)
+    step = np.isin(codes, (ord("["), ord("{"))).astype(np.int64) - np.isin(codes, (ord("]"), ord("}")))
+    deep = np.flatnonzero(np.cumsum(step) > most)
+    return int(deep[0]) if len(deep) else 0
 
 
 def _buffers(doc: dict, binary: bytes | None, source: str, path: str | None) -> list:
@@ -186,12 +201,12 @@ def _buffers(doc: dict, binary: bytes | None, source: str, path: str | None) -> 
 
 
 def _external(uri: str, i: int, source: str, path: str | None) -> bytes:
-    from urllib.parse import unquote
+    from ..core.containment import asset_root, resolve_uri
 
-    if path in (None, "-") or "://" in uri:
+    if path in (None, "-"):
         raise InputError(f"glTF: buffer {i}: uri {uri!r} cannot be read (only files beside the "
                          ".gltf)", source)
-    full = os.path.join(os.path.dirname(path), unquote(uri))
+    full = resolve_uri(uri, os.path.dirname(path), asset_root(path), source, f"glTF: buffer {i}")
     try:
         with open(full, "rb") as fh:
             return fh.read()
@@ -280,7 +295,7 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
     for ext in required if isinstance(required, list) else [required]:
         if not isinstance(ext, str) or ext not in SUPPORTED_EXTENSIONS:
             raise InputError(f"glTF: requires extension {ext} (not supported)", source)
-    d = _Doc(doc, _buffers(doc, binary, source, path), source)
+    d = _Doc(doc, _buffers(doc, binary, source, path), source, path)
     parts = {k: [] for k in ("p", "t", "n", "c", "tri", "obj", "grp", "mat")}
     material_names, material_map = _materials(doc)
     objects, groups, offset = [], [], 0
@@ -339,6 +354,7 @@ def _primitive(d: _Doc, prim: dict, what: str, world: np.ndarray, parts: dict, o
         p = p @ lin.T + world[:3, 3]
         if np.linalg.det(lin) < 0:
             tri = tri[:, ::-1]
+    _finite(d, p, attrs["POSITION"], what + " POSITION")
     parts["p"].append(p)
     parts["tri"].append(tri + offset if offset else tri)
     for key, name, width in (("n", "NORMAL", 3), ("t", "TEXCOORD_0", 2), ("c", "COLOR_0", 3)):
@@ -349,6 +365,7 @@ def _primitive(d: _Doc, prim: dict, what: str, world: np.ndarray, parts: dict, o
         if len(a) != len(p) or a.shape[1] < width:
             d.fail(f"{what}: {name} has {len(a)} x {a.shape[1]} values for {len(p)} vertices")
         a = a[:, :width]
+        _finite(d, a, attrs[name], f"{what} {name}")
         if key == "n" and not np.array_equal(world, np.eye(4)):
             a = a @ np.linalg.inv(lin)
             a /= np.maximum(np.linalg.norm(a, axis=1, keepdims=True), 1e-300)
@@ -356,6 +373,16 @@ def _primitive(d: _Doc, prim: dict, what: str, world: np.ndarray, parts: dict, o
             a[:, 1] = 1.0 - a[:, 1]
         parts[key].append(a)
     return len(p)
+
+
+def _finite(d: _Doc, values: np.ndarray, index, what: str) -> None:
+    """InputError naming the accessor and vertex of the first NaN or infinity (after the node's
+    transform: a float32 value times a large scale can overflow), as the other readers refuse."""
+    bad = ~np.isfinite(values).all(axis=1)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        d.fail(f"accessor {index} ({what}): vertex {k}: non-finite value "
+               f"({', '.join(repr(float(x)) for x in values[k])})")
 
 
 def _join(parts: list):

@@ -12,6 +12,8 @@ What each format keeps (everything else present in the mesh is listed):
     obj        everything but the material definitions a glTF holds itself (Mesh.materials): an
                OBJ keeps those in MTL and image files, which `meshtool package` writes
 Never kept beside OBJ: lines, points, smoothing groups, the 'v' w component, a texcoord's w.
+glb/gltf keep only objects and groups with faces ("1 empty object"). Positions no face uses are
+dropped where the writer takes only the faces' vertices (unused_positions: the CLI lists them).
 """
 
 from __future__ import annotations
@@ -48,6 +50,15 @@ def _any(index: np.ndarray) -> bool:
     return bool(len(index)) and index.max() >= 0
 
 
+def unused_positions(mesh) -> int:
+    """How many positions no face corner uses (a format that writes only faces' vertices drops them)."""
+    if not len(mesh.positions):
+        return 0
+    used = np.zeros(len(mesh.positions), bool)
+    used[mesh.corner_position] = True
+    return int(len(used) - np.count_nonzero(used))
+
+
 def losses(mesh, name: str) -> list[str]:
     """The parts of `mesh` that format `name` drops, counted (see the module docstring)."""
     if name == "obj":
@@ -73,6 +84,13 @@ def losses(mesh, name: str) -> list[str]:
             n = _used_names(getattr(mesh, "face_" + word))
             if n:
                 out.append(_plural(n, word))
+    for kind, word in (("objects", "object"), ("groups", "group")):
+        names = getattr(mesh, word + "_names")
+        # a format that keeps them keeps only those with faces (a glTF node or primitive per name)
+        if kind in keeps and names:
+            n = len(names) - _used_names(getattr(mesh, "face_" + word))
+            if n:
+                out.append(_plural(n, f"empty {word}"))
     s = mesh.face_smoothing
     if len(s) and s.any():   # one pass (min and max were two)
         out.append(_plural(len(np.unique(s[s != 0])), "smoothing group"))

@@ -50,6 +50,11 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
         raise InputError(f"OFF: {nv} vertices and {nf} faces but the file has {len(rest)} lines after the "
                          "counts", source, count_line)
     positions = _numbers(rest[:nv], source, 3, float)
+    bad = ~np.isfinite(positions[:, :3]).all(axis=1)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise InputError(f"OFF: vertex {k}: non-finite coordinate ({' '.join(rest[k][1][:3])})", source,
+                         rest[k][0])
     face_rows = rest[nv:nv + nf]
     counts, corners = _faces(face_rows, nv, source)
     start = np.zeros(nf + 1, np.int64)
@@ -67,6 +72,8 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
 
 
 def _numbers(rows, source: str, width: int, kind) -> np.ndarray:
+    if not rows:   # 'OFF 0 0 0': an empty mesh, as meshtool writes one
+        return np.zeros((0, width))
     lengths = {len(w) for _, w in rows}
     if len(lengths) > 1 or (rows and min(lengths) < width):
         bad = next(r for r in rows if len(r[1]) < width or len(r[1]) != len(rows[0][1]))

@@ -62,7 +62,7 @@ def _read_header(data: bytes, source: str):
             fmt = words[1]
             if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
                 raise InputError(f"format {fmt} is not a PLY format", source, lineno)
-        elif words[0] == "element" and len(words) == 3 and words[2].isdigit():
+        elif words[0] == "element" and len(words) == 3 and words[2].isascii() and words[2].isdigit():
             elements.append((words[1], int(words[2]), []))
         elif words[0] == "property" and elements and len(words) == 3 and words[1] in TYPES:
             elements[-1][2].append(Property(words[2], TYPES[words[1]]))

@@ -75,6 +75,10 @@ def _binary_layout(data, pos, props, endian, where, source):
         k = int(np.frombuffer(data, cdt, 1, pos)[0])
         if k < 0:
             raise InputError(f"byte {pos}: {where}: negative list length {k}", source)
+        need = cdt.itemsize + k * np.dtype(p.type).itemsize
+        if pos + need > len(data):   # checked before numpy is asked for a (k,) field of that size
+            raise InputError(f"byte {pos}: {where}: a list of {k} values needs {need} bytes, "
+                             f"{len(data) - pos} left", source)
         ks[i] = k
         fields += [(f"n{i}", cdt), (f"f{i}", endian + p.type, (k,))]
         pos += cdt.itemsize + k * np.dtype(p.type).itemsize
@@ -84,6 +88,8 @@ def _binary_layout(data, pos, props, endian, where, source):
 def binary_rows(data: bytes, pos: int, count: int, props: list[Property], endian: str, element: str,
                 source: str):
     chunks, done, window = [], 0, count
+    if not props:   # rows of no bytes: nothing to read, however many the header says
+        return {}, pos
     while done < count:
         dt, ks = _binary_layout(data, pos, props, endian, f"element {element} row {done}", source)
         m_max = min(count - done, window, (len(data) - pos) // dt.itemsize) if dt.itemsize else count - done
@@ -145,8 +151,8 @@ def text_rows(tokens: Tokens, cursor: int, count: int, props: list[Property], el
                 if at >= len(values):
                     break
                 k = values[at]
-                if not (k >= 0 and k == int(k)):
-                    raise InputError(f"element {element} row {done}: list length {k!r} is not a count",
+                if not (np.isfinite(k) and k >= 0 and k == int(k)):
+                    raise InputError(f"element {element} row {done}: list length {float(k)!r} is not a count",
                                      source, tokens.line(at))
                 ks[i] = int(k)
                 at += 1

@@ -23,6 +23,7 @@ from ..core.mtl import (
     MaterialLibrary,
     TextureMap,
     find_file,
+    find_reference,
     format_mtl,
     mtllib_files,
     normalize,
@@ -64,6 +65,7 @@ class LibraryFile:
     embedded: bool = False   # the input's own definitions (Mesh.materials, a glTF's), not an MTL file:
     #                          name is the MTL file they would be (STEM.mtl), path that file beside
     #                          the input (textures are relative to it), entry -1
+    root: object = None      # the asset's tree its textures must stay in (core.containment.asset_root)
 
 
 def obj_directory(obj_path: str | None) -> str:
@@ -74,44 +76,55 @@ def obj_directory(obj_path: str | None) -> str:
     return os.path.dirname(os.fspath(obj_path)) or os.curdir
 
 
-def load_libraries(mesh, obj_path: str | None) -> list[LibraryFile]:
+def load_libraries(mesh, obj_path: str | None, root=None, referrer: str | None = None) -> list[LibraryFile]:
     """Every MTL file of mesh.mtllibs, found relative to the OBJ at obj_path and parsed; a file
-    that is missing or does not parse is listed with its error (nothing is raised)."""
+    that is missing or does not parse is listed with its error (nothing is raised). An mtllib (or,
+    later, a texture) outside the asset's tree is an InputError (meshtool.core.containment).
+    root: that tree (real path, or several), by default the directory of obj_path; a caller
+    whose mesh has mtllibs relative to another directory (an output) gives the input's, and the
+    input's name as the referrer errors name (default obj_path)."""
+    from ..core.containment import asset_root
+
     base = obj_directory(obj_path)
+    root = asset_root(obj_path) if root is None else root
     found = []
     if getattr(mesh, "materials", None) is not None:
         found.append(_embedded_library(mesh.materials))
     for k, entry in enumerate(mesh.mtllibs):
         for name in mtllib_files(entry, base):
-            path = find_file(name, base)
+            path = find_reference(name, base, root, referrer or ("<stdin>" if obj_path in (None, "-")
+                                                                 else obj_path))
             if path is None:
-                found.append(LibraryFile(name, None, None, "not found", k))
+                found.append(LibraryFile(name, None, None, "not found", k, root=root))
                 continue
             path = os.path.normpath(path)
             try:
                 with open(path, "rb") as fh:
                     data = fh.read()
-                found.append(LibraryFile(name, path, parse_mtl(data, path), None, k))
+                found.append(LibraryFile(name, path, parse_mtl(data, path), None, k, root=root))
             except InputError as exc:
-                found.append(LibraryFile(name, path, None, str(exc), k))
+                found.append(LibraryFile(name, path, None, str(exc), k, root=root))
             except OSError as exc:
-                found.append(LibraryFile(name, path, None, exc.strerror or str(exc), k))
+                found.append(LibraryFile(name, path, None, exc.strerror or str(exc), k, root=root))
     return found
 
 
 def _embedded_library(library: MaterialLibrary) -> LibraryFile:
     """The LibraryFile of a mesh's own material definitions (Mesh.materials, read from library.source)."""
+    from ..core.containment import asset_root
+
     source = library.source
     stem = "materials" if source in (None, "-", "<stdin>") else \
         os.path.splitext(os.path.basename(os.fspath(source)))[0] or "materials"
     return LibraryFile(stem + ".mtl", os.path.join(obj_directory(source), stem + ".mtl"), library, None, -1,
-                       embedded=True)
+                       embedded=True, root=asset_root(source))
 
 
 def texture_source(f: LibraryFile, texture: TextureMap) -> tuple[str | None, bytes | None]:
     """(the file a texture statement of library f names, found relative to f's directory, else
-    None; the image's bytes when the library holds it itself, a glTF's embedded image, else None)."""
-    return texture_file(f.library, texture, os.path.dirname(f.path), f.embedded)
+    None; the image's bytes when the library holds it itself, a glTF's embedded image, else None).
+    A texture outside the asset's tree (f.root) is an InputError naming the MTL file and line."""
+    return texture_file(f.library, texture, os.path.dirname(f.path), f.root, f.embedded)
 
 
 def texture_entries(libraries: list[LibraryFile]) -> list[dict]:

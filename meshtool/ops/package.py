@@ -102,7 +102,7 @@ def _rewrite_library(f, out_dir, mode, names, package, report):
     for material in library.materials.values():
         kept = []
         for t in material.maps:
-            found, data = texture_file(f.library, t, os.path.dirname(f.path), f.embedded) \
+            found, data = texture_file(f.library, t, os.path.dirname(f.path), f.root, f.embedded) \
                 if mode != "strip" else (None, None)
             entry = {"material": material.name, "map": t.kind, "path": t.path,
                      "found": found is not None or data is not None, "written": None}
@@ -117,7 +117,7 @@ def _rewrite_library(f, out_dir, mode, names, package, report):
                     report["extracted"] += 1
                 t.path = target
             elif found is None:
-                warn(f"{t.kind} texture '{t.path}' of material '{material.name}' ({f.path}:{t.line}) "
+                warn(f"{t.kind} texture '{t.path}' of material '{material.name}' ({location(f, t)}) "
                      "not found: written unchanged")
                 report["missing_textures"] += 1
             elif mode == "copy":
@@ -134,6 +134,13 @@ def _rewrite_library(f, out_dir, mode, names, package, report):
         material.maps = kept
     report["copied"] = len(package.copies)
     return library
+
+
+def location(f, t) -> str:
+    """Where texture statement t of library f is: `a.mtl:12`, or the file it came from (a glTF's
+    materials: its images have no line) without a line."""
+    source = f.library.source if f.embedded and f.library.source else f.path
+    return f"{source}:{t.line}" if t.line is not None else f"{source}"
 
 
 def _inside_name(path: str) -> str:

@@ -9,6 +9,8 @@ exit 2). Keys may be written with '-' or '_'.
     uv                               uv-check options: resolution, padding, udim, max-stretch, ...
     per-file-ignores                 {GLOB = [selectors]} as ruff's
     per-path                         {GLOB = {any key above}}: overrides for matching files
+    allow-outside                    [PATH]: references may also resolve there (as --allow-outside;
+                                     relative to the config file's directory)
 """
 
 from __future__ import annotations
@@ -71,7 +73,7 @@ def _norm(table: dict, where: str, nested: bool) -> dict:
     for key, value in table.items():
         k = key.replace("-", "_")
         allowed = (set(DEFAULT_OPTIONS) | set(_SELECTION_KEYS)
-                   | ({"per_file_ignores", "per_path"} if nested else set()))
+                   | ({"per_file_ignores", "per_path", "allow_outside"} if nested else set()))
         if k not in allowed:
             raise ConfigError(f"{where}: unknown key {key!r}")
         if k in ("select", "extend_select", "ignore"):
@@ -95,6 +97,9 @@ def _norm(table: dict, where: str, nested: bool) -> dict:
                 raise ConfigError(f"{where}.uv: unknown key {bad[0]!r} (have: {', '.join(UV_KEYS)})")
         elif k == "per_file_ignores":
             value = {g: sorted(expand(v, f"{where}.per-file-ignores.{g}")) for g, v in value.items()}
+        elif k == "allow_outside":   # paths (relative to the config's directory) references may use
+            if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+                raise ConfigError(f"{where}.{key}: must be a list of paths")
         elif k == "per_path":
             value = {g: _norm(v, f"{where}.per-path.{g}", False) for g, v in value.items()}
         elif k in DEFAULT_OPTIONS and DEFAULT_OPTIONS[k] is not None and not isinstance(value, _kind(k)):

@@ -79,7 +79,7 @@ def check_mesh(mesh, config: LintConfig | None = None, path: str | None = None, 
     config = config or LintConfig()
     selected, severity, options = config.resolve(path)
     options = {**options, "max_issues": max_issues}
-    files = MtlFiles(base_dir) if base_dir is not None else None
+    files = MtlFiles(base_dir, path) if base_dir is not None else None
     ctx = LintContext(mesh, options, data=data, files=files, path=path)
     result = FileResult(path)
     remaining = Counter(baseline or ())

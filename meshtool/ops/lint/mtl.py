@@ -12,10 +12,11 @@
 
 from __future__ import annotations
 
+import os
 import warnings
 from dataclasses import dataclass, field
 
-from ...core.mtl import find_file, parse_mtl
+from ...core.mtl import find_file, find_reference, parse_mtl
 from ...errors import MeshtoolWarning
 
 
@@ -42,17 +43,25 @@ def scan_mtl(data: bytes, source: str | None = None) -> MtlScan:
 
 
 class MtlFiles:
-    """mtllib and texture look-ups relative to `base_dir` (the OBJ's directory)."""
+    """mtllib and texture look-ups relative to `base_dir` (the OBJ's directory), inside the
+    asset's tree (meshtool.core.containment: base_dir and the allowed paths); a name outside is
+    the InputError of find_reference (exit 3), naming it and `referrer` (the OBJ, or the MTL)."""
 
-    def __init__(self, base_dir: str):
-        self.base_dir = base_dir
+    def __init__(self, base_dir: str, source: str | None = None):
+        from ...core.containment import asset_root
+
+        self.base_dir, self.source = base_dir, source
+        self.root = asset_root(os.path.join(base_dir, "x"))
 
     def path(self, name: str) -> str:
         """Where `name` is (found), else where a relative name would be."""
         return find_file(name, self.base_dir) or f"{self.base_dir}/{name}"
 
+    def _find(self, name: str, referrer=None, line=None) -> str | None:
+        return find_reference(name, self.base_dir, self.root, referrer or self.source, line)
+
     def read(self, name: str) -> bytes | None:
-        found = find_file(name, self.base_dir)
+        found = self._find(name)
         if found is None:
             return None
         try:
@@ -61,5 +70,5 @@ class MtlFiles:
         except OSError:
             return None
 
-    def exists(self, name: str) -> bool:
-        return find_file(name, self.base_dir) is not None
+    def exists(self, name: str, referrer: str | None = None, line: int | None = None) -> bool:
+        return self._find(name, referrer, line) is not None

@@ -213,7 +213,7 @@ def missing_texture(ctx):
     """A texture file (map_Kd, map_Bump, bump, disp, decal, refl, ...) an MTL names that does not
     exist relative to the OBJ's directory. The finding's line is the MTL's."""
     for k, lib, line, keyword, name in _textures(ctx):
-        if not ctx.files.exists(name):
+        if not ctx.files.exists(name, lib, line):
             yield Hit("texture", k, f"{keyword} texture '{name}' not found", {"texture": name, "mtllib": lib},
                       fingerprint=f"texture:{lib}:{name}", line=line, file=lib)
 

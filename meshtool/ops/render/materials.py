@@ -45,12 +45,17 @@ def parse_mtl(data: bytes, source: str | None = None) -> dict[str, Material]:
     except InputError as exc:
         warn(f"{exc}: its materials are not used")
         return {}
-    out: dict[str, Material] = {}
+    return {name: m for name, (m, _) in from_library(library).items()}
+
+
+def from_library(library) -> dict:
+    """name -> (Material, its map_Kd TextureMap or None) of a core.mtl MaterialLibrary."""
+    out = {}
     for name, material in library.materials.items():
         kd = material.colours.get("Kd")
-        texture = next((t.path for t in material.maps if t.kind.lower() == "map_kd"), None)
-        out[name] = Material(kd=None if kd is None else np.clip(np.array(kd[:3], np.float64), 0, 1),
-                             texture_file=texture)
+        texture = next((t for t in material.maps if t.kind.lower() == "map_kd"), None)
+        out[name] = (Material(kd=None if kd is None else np.clip(np.array(kd[:3], np.float64), 0, 1),
+                              texture_file=None if texture is None else texture.path), texture)
     return out
 
 
