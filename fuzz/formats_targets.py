@@ -71,8 +71,14 @@ def gltf(data: bytes) -> None:
             or (mesh.colors is not None and len(mesh.colors) != len(mesh.positions)):
         return   # a layout the CLI would single-index first (ops.index): not this target's business
     again = _again("glb", "glb", mesh, "gltf")
-    _same(mesh.positions.astype(np.float32), again.positions.astype(np.float32), "positions", "gltf")
-    _same(mesh.corner_position, again.corner_position, "triangles", "gltf")
+    # the writer compacts each primitive's vertices and orders primitives by object, group and
+    # material: the same triangles, as a set of float32 corner coordinates
+    _same(_triangles(mesh), _triangles(again), "triangles", "gltf")
+
+
+def _triangles(mesh) -> np.ndarray:
+    rows = mesh.positions[mesh.corner_position].astype(np.float32).reshape(-1, 9)
+    return rows[np.lexsort(rows.T[::-1])] if len(rows) else rows
 
 
 def ply(data: bytes) -> None:
@@ -134,6 +140,19 @@ def _material(m):
             [(t.kind, t.path, t.options) for t in m.maps])
 
 
+MTL_SEEDS = [
+    b"newmtl a\nKa 0.1 0.2 0.3\nKd 1\nKs xyz 0.5 0.5 0.5\nKe spectral e.rfl 2\nNs 250\nNi 1.5\nd -halo 0.5\n"
+    b"illum 2\nsharpness 60\nPr 0.5\nPm 1\n",
+    b"newmtl wood\nmap_Kd -s 1 1 1 -o 0 0 0 -clamp on -blendu off textures\\wood grain.png\n"
+    b"map_Bump -bm 0.5 -imfchan l bump.png\nnorm -bm 2 n.png\nrefl -type sphere r.png\n",
+    b"# comment\nnewmtl  two  words \r\nKd 0 0 0 # trailing\nunknown_statement 1 2\nnewmtl two words\n"
+    b"map_Pm -imfchan b mr.png\nmap_Pr -imfchan g mr.png\nTr 0.25\n",
+    b"newmtl c\nKd 1 \\\n 0.5 0.25\ndisp -mm 0 1 -texres 512 d.png\ndecal \"quoted name.png\"\n",
+    b"newmtl glass\nKd 0.9 0.9 1\nd 0.1\nTf 0.9 0.9 0.9\nillum 7\nmap_d -cc on alpha.png\n",
+    b"newmtl m\nKd 1 0 0\nnewmtl m\nKd 0 1 0\nmap_Ke C:\\art\\glow.png\nmap_Ks /abs/spec.png\n",
+    b"NEWMTL upper\nKD 0.5 0.5 0.5\nILLUM 1\nMAP_KD ../up/tex.png\n",
+]
+
 TARGETS = {"gltf": gltf, "ply": ply, "stl": stl, "off": off, "mtl": mtl}
 MODULES = {"gltf": ["meshtool.formats.gltf_read", "meshtool.formats.gltf_materials", "meshtool.formats.gltf",
                     "meshtool.core.containment"],
@@ -150,19 +169,26 @@ def seeds(target: str) -> dict[str, bytes]:
 
     data_dir = Path(__file__).resolve().parent.parent / "data"
     if target == "mtl":
-        return {p.stem.replace(" ", "_"): p.read_bytes() for p in sorted(data_dir.rglob("*.mtl"))
-                if p.stat().st_size <= 8192}
+        found = {p.stem.replace(" ", "_"): p.read_bytes() for p in sorted(data_dir.rglob("*.mtl"))
+                 if p.stat().st_size <= 8192}
+        return {**found, **{f"mtl{i:02d}": text for i, text in enumerate(MTL_SEEDS)}}
     import warnings
 
-    from meshtool import MeshtoolWarning, formats, parse_obj
+    from meshtool import InputError, MeshtoolWarning, formats, parse_obj
     from meshtool.ops.index import convert
     from meshtool.ops.primitives import uv_sphere
     from meshtool.ops.triangulate import triangulate
 
     writers = {"gltf": ("glb", "gltf"), "ply": ("ply", "ply-ascii", "ply-double"),
                "stl": ("stl", "stl-ascii"), "off": ("off",)}[target]
-    meshes = {p.stem: parse_obj(p.read_bytes(), p.name) for p in sorted(data_dir.glob("*.obj"))
-              if p.stat().st_size <= 8192}
+    meshes = {}
+    for p in [*sorted(data_dir.glob("*.obj")), *sorted((data_dir / "mtl").glob("*.obj")),
+              *sorted((data_dir / "lint").glob("mt2*.obj"))]:
+        try:
+            if p.stat().st_size <= 8192:
+                meshes[p.stem] = parse_obj(p.read_bytes(), p.name)
+        except InputError:
+            continue
     meshes["small_sphere"] = uv_sphere(4, 6)
     out = {}
     with warnings.catch_warnings():

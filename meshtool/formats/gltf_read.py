@@ -68,8 +68,8 @@ class _Doc:
         if "sparse" in acc:
             self.fail(f"{what}: sparse accessors are not supported")
         count = self.number(acc, "count", what)
-        if "bufferView" not in acc:
-            return np.zeros((count, width), ctype)
+        if "bufferView" not in acc:   # all zeros (as the spec says), of the type asked for
+            return np.zeros((count, width), dtype or ctype)
         view = self.item("bufferViews", acc["bufferView"], what)
         data = self._view_bytes(view, acc["bufferView"])
         item = np.dtype(ctype).itemsize

@@ -50,10 +50,10 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
         raise InputError(f"OFF: {nv} vertices and {nf} faces but the file has {len(rest)} lines after the "
                          "counts", source, count_line)
     positions = _numbers(rest[:nv], source, 3, float)
-    bad = ~np.isfinite(positions[:, :3]).all(axis=1)
+    bad = ~np.isfinite(positions).all(axis=1)   # coordinates (and a COFF's colour)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
-        raise InputError(f"OFF: vertex {k}: non-finite coordinate ({' '.join(rest[k][1][:3])})", source,
+        raise InputError(f"OFF: vertex {k}: non-finite coordinate ({' '.join(rest[k][1])})", source,
                          rest[k][0])
     face_rows = rest[nv:nv + nf]
     counts, corners = _faces(face_rows, nv, source)

@@ -138,6 +138,8 @@ def _mesh(found: dict, source: str) -> Mesh:
     uv = next((uv for names in TEXCOORD_NAMES if (uv := _vertex_columns(v, names, source)) is not None), None)
     # shared with corner_position (single-indexed); one "none" array otherwise (never changed in place)
     none = np.full(nc, -1, np.int64) if normals is None or uv is None else None
+    for what, values in (("normal", normals), ("texcoord", uv)):
+        _finite(values, what, source)
     mesh.corner_normal = none if normals is None else corner_position
     if normals is not None:
         mesh.normals = normals
@@ -147,12 +149,21 @@ def _mesh(found: dict, source: str) -> Mesh:
     wedge = face.get("texcoord")
     if isinstance(wedge, ListRows) and np.array_equal(wedge.counts.astype(np.int64), 2 * counts):
         mesh.texcoords = wedge.values.astype(np.float64).reshape(-1, 2)
+        _finite(mesh.texcoords, "face texcoord", source, "corner")
         mesh.corner_texcoord = np.arange(nc, dtype=np.int64)
     colors = _vertex_columns(v, ("red", "green", "blue"), source)
     if colors is not None:
         integer = np.dtype(v["red"].dtype).kind in "iu"
+        _finite(colors, "colour", source)
         mesh.colors = colors / 255.0 if integer else colors
     return mesh
+
+
+def _finite(values, what: str, source: str, element: str = "vertex") -> None:
+    """InputError naming the first row of `values` with a NaN or infinity (None: nothing to check)."""
+    if values is not None and not np.isfinite(values).all():
+        k = int(np.flatnonzero(~np.isfinite(values).all(1))[0])
+        raise InputError(f"PLY: {element} {k}: non-finite {what}", source)
 
 
 def write(mesh, binary: bool = True, double: bool = False, use_native: bool = True) -> bytearray:

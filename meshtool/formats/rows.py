@@ -145,10 +145,11 @@ def text_rows(tokens: Tokens, cursor: int, count: int, props: list[Property], el
     values = tokens.values
     chunks, done, window = [], 0, count
     while done < count:
-        cols, ks, at = [], {}, cursor
+        cols, ks, at, ended = [], {}, cursor, False
         for i, p in enumerate(props):
             if p.count_type is not None:
-                if at >= len(values):
+                if at >= len(values):   # the file ends before this row's list length
+                    ended = True
                     break
                 k = values[at]
                 if not (np.isfinite(k) and k >= 0 and k == int(k)):
@@ -163,7 +164,7 @@ def text_rows(tokens: Tokens, cursor: int, count: int, props: list[Property], el
                 at += 1
         width = at - cursor
         m_max = min(count - done, window, (len(values) - cursor) // width) if width else count - done
-        if m_max <= 0 or at > len(values):
+        if ended or m_max <= 0 or at > len(values):
             where = tokens.line(len(values) - 1) if len(values) else None
             raise InputError(f"element {element}: the file ends at row {done} of {count}", source, where)
         block = values[cursor:cursor + m_max * width].reshape(m_max, width)
