@@ -98,8 +98,8 @@ def test_ply_face_list_count_0xffffffff_is_refused_before_memory(tmp_path):
     data = _ply(0xFFFFFFFF)
     at = data.index(b"end_header\n") + 11 + 36
     _refused(tmp_path, "huge.ply", data,
-             f": byte {at}: element face row 0: a list of 4294967295 values needs 17179869184 bytes, "
-             "16 left")
+             f": byte {at}: element face row 0 of 1: truncated (a list of 4294967295 values needs "
+             "17179869184 bytes, 16 left)")
     assert formats.read("ply", _ply(3), "ok.ply").n_faces == 1
 
 

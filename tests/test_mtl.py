@@ -178,7 +178,9 @@ def test_convert_into_another_directory_rewrites_mtllib(meshtool_cli, data, tmp_
     code, _, err = meshtool_cli("convert", src / "textured.obj", "-o", out)
     assert code == 0 and err == ""
     assert meshtool.read_obj(out).mtllibs == ["../../src/my materials.mtl"]
-    code, report, _ = meshtool_cli("info", out, "--json")
+    code, _, err = meshtool_cli("info", out)   # outside out/'s tree: read only where allowed
+    assert code == 3 and "'../../src/my materials.mtl' refers to" in err
+    code, report, _ = meshtool_cli("info", out, "--json", "--allow-outside", src)
     r = json.loads(report)
     assert r["mtllib_files"][0]["found"] and r["materials_undefined"] == []
     assert sum(t["found"] for t in r["textures"]) == 5

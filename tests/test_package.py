@@ -74,7 +74,10 @@ def test_other_texture_modes(meshtool_cli, data, tmp_path, mode):
     assert [p for _, p in maps] == expected
     assert ("missing spec.png" in err) == (mode != "strip")
     if mode in ("relative", "absolute"):  # the package finds every texture that exists
-        _, out, _ = meshtool_cli("info", pkg / "textured.obj", "--json")
+        # (paths out of the package: read back only where allowed, docs/conventions.md)
+        code, out, err = meshtool_cli("info", pkg / "textured.obj", "--json")
+        assert code == 3 and "outside the asset's directory" in err
+        _, out, _ = meshtool_cli("info", pkg / "textured.obj", "--json", "--allow-outside", src)
         assert sum(t["found"] for t in json.loads(out)["textures"]) == 5
 
 

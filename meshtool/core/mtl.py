@@ -375,18 +375,23 @@ def find_file(name: str, base_dir: str) -> str | None:
 def find_reference(name: str, base_dir: str, root, referrer: str | None = None,
                    line: int | None = None) -> str | None:
     """find_file's file for a reference `name` of `referrer` (an OBJ's mtllib, an MTL's map_*),
-    inside root (core.containment): the first candidate inside that exists, else None (not
-    found); when none inside exists and a candidate is outside, InputError naming `name`, the
-    referrer and line (decided by name: an absolute `/home/me/wood.png` is looked for by its file
-    name beside the MTL, and refused when that is not there, whether or not it exists outside)."""
+    inside root (core.containment): the first candidate inside that exists; else InputError naming
+    `name`, the referrer and line when a candidate is outside; else None (not found). Outside is
+    decided by the name (`../x` is refused whether or not it exists), but for an absolute name:
+    `/home/me/wood.png` of another machine is looked for by its file name beside the MTL, and is
+    "not found" when neither is there (nothing outside is read), refused when it exists here."""
     from .containment import check_inside, is_inside
 
     candidates = _candidates(name, base_dir)
     inside = [c for c in candidates if is_inside(c, root)]
     found = next((c for c in inside if os.path.isfile(c)), None)
-    if found is None and len(inside) < len(candidates):
-        check_inside(next(c for c in candidates if c not in inside), root, name, referrer, line)
-    return found
+    if found is not None:
+        return found
+    outside = [c for c in candidates if c not in inside
+               and not (is_absolute(name) and not os.path.lexists(c))]
+    if outside:
+        check_inside(outside[0], root, name, referrer, line)
+    return None
 
 
 def mtllib_files(name: str, base_dir: str) -> list[str]:

@@ -77,8 +77,8 @@ def _binary_layout(data, pos, props, endian, where, source):
             raise InputError(f"byte {pos}: {where}: negative list length {k}", source)
         need = cdt.itemsize + k * np.dtype(p.type).itemsize
         if pos + need > len(data):   # checked before numpy is asked for a (k,) field of that size
-            raise InputError(f"byte {pos}: {where}: a list of {k} values needs {need} bytes, "
-                             f"{len(data) - pos} left", source)
+            raise InputError(f"byte {pos}: {where}: truncated (a list of {k} values needs {need} bytes, "
+                             f"{len(data) - pos} left)", source)
         ks[i] = k
         fields += [(f"n{i}", cdt), (f"f{i}", endian + p.type, (k,))]
         pos += cdt.itemsize + k * np.dtype(p.type).itemsize
@@ -91,7 +91,7 @@ def binary_rows(data: bytes, pos: int, count: int, props: list[Property], endian
     if not props:   # rows of no bytes: nothing to read, however many the header says
         return {}, pos
     while done < count:
-        dt, ks = _binary_layout(data, pos, props, endian, f"element {element} row {done}", source)
+        dt, ks = _binary_layout(data, pos, props, endian, f"element {element} row {done} of {count}", source)
         m_max = min(count - done, window, (len(data) - pos) // dt.itemsize) if dt.itemsize else count - done
         if m_max <= 0:
             raise InputError(f"byte {pos}: element {element} row {done} of {count}: truncated "
