@@ -6,7 +6,7 @@ MESHTOOL := $(VENV)/bin/meshtool
 SHELL  := /bin/bash
 export NO_MKDOCS_2_WARNING := 1
 
-.PHONY: install build test bench lint fuzz clean docs demo
+.PHONY: install build test bench lint fuzz fuzz-asan clean docs demo
 
 # A fresh .venv in the repository with meshtool installed editable, plus the dev extra
 # (test, lint and docs tools). The package's bytecode is compiled once here: an editable install
@@ -66,11 +66,30 @@ bench:
 
 # Coverage-guided fuzzing (atheris): make fuzz FUZZ_SECONDS=600 FUZZ_TARGET=reader
 # Targets: all (the time split between them), reader, info, convert, transform, normals, triangulate,
-# uv, csg, expr, mix. Findings go to fuzz/findings/TARGET/ (an input and its reason each).
+# uv, csg, expr, mix; the other formats' readers gltf, ply, stl, off and the MTL reader mtl. Findings go to fuzz/findings/TARGET/ (an input and its reason each).
 FUZZ_SECONDS ?= 60
 FUZZ_TARGET  ?= all
 fuzz:
 	nice -n 10 $(PY) -m fuzz.run $(FUZZ_TARGET) --seconds $(FUZZ_SECONDS)
+
+# The readers' harnesses (gltf, ply, stl, off, mtl) under AddressSanitizer, each once (ASAN_RUNS
+# inputs): the Cython extensions built with -fsanitize=address into $(ASAN_DIR) (never the in-place
+# .so files), a copy of the package there that imports them, libasan preloaded into Python, leak
+# checks off (CPython keeps its own allocations to the end).
+ASAN_DIR     ?= build/asan
+ASAN_TARGETS ?= gltf,ply,stl,off,mtl
+ASAN_RUNS    ?= 20000
+ASAN_ENV      = PYTHONPATH=$(ASAN_DIR)/stage:. LD_PRELOAD=$$(gcc -print-file-name=libasan.so) \
+                ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1
+fuzz-asan:
+	CFLAGS="-fsanitize=address -fno-omit-frame-pointer" LDFLAGS="-fsanitize=address" \
+	  nice -n 10 $(PY) setup.py -q build_ext --build-lib $(ASAN_DIR)/lib --build-temp $(ASAN_DIR)/tmp
+	rm -rf $(ASAN_DIR)/stage && mkdir -p $(ASAN_DIR)/stage
+	cp -r meshtool $(ASAN_DIR)/stage/ && find $(ASAN_DIR)/stage -name '*.so' -delete
+	cp -r $(ASAN_DIR)/lib/meshtool $(ASAN_DIR)/stage/
+	$(ASAN_ENV) $(PY) -c "import meshtool.formats._binary as m; assert '$(ASAN_DIR)' in m.__file__, m.__file__"
+	$(ASAN_ENV) nice -n 10 $(PY) -m fuzz.run $(ASAN_TARGETS) --runs $(ASAN_RUNS) \
+	  --corpus $(ASAN_DIR)/corpus --findings $(ASAN_DIR)/findings
 
 lint:
 	$(VENV)/bin/ruff check meshtool tests bench fuzz

@@ -27,6 +27,7 @@ import time
 import click
 
 from ..errors import InputError, MeshtoolError
+from .input_options import allow_outside, allow_outside_option, unknown_format  # noqa: F401 (common.*)
 
 
 def global_options():
@@ -116,34 +117,6 @@ def input_argument(multiple: bool = False):
         return argument(f)
 
     return decorate
-
-
-def allow_outside_option():
-    """--allow-outside PATH (repeatable; every command that reads a mesh has it, by input_argument):
-    references (mtllib, map_*, glTF URIs) may also resolve inside PATH, not only inside the
-    asset's own directory tree (meshtool.core.containment), for this command."""
-
-    def callback(ctx, param, value):
-        if value:
-            allow_outside(value)
-        return value
-
-    return click.option("--allow-outside", multiple=True, type=click.Path(), metavar="PATH",
-                        expose_value=False, callback=callback,
-                        help="Let the input's references (mtllib, textures, glTF buffers and images) "
-                             "also be files inside PATH (default: only inside the input's own "
-                             "directory tree). Repeatable.")
-
-
-def allow_outside(paths) -> None:
-    """Widen the trees references may resolve in by `paths` until the current command ends."""
-    from ..core import containment
-
-    before = containment.allowed()
-    containment.set_allowed([*before, *paths])
-    ctx = click.get_current_context(silent=True)
-    if ctx is not None:
-        ctx.call_on_close(lambda: containment.set_allowed(before))
 
 
 # the formats read and written (meshtool.formats.FORMATS; listed here so --help needs no import)
@@ -313,7 +286,7 @@ def read_mesh_source(path: str, lines: bool = False):
             try:
                 mesh = parse_obj(data, source=source_name(path), lines=lines)
             except InputError as exc:
-                raise _unknown_format(exc, path, data) from None
+                raise unknown_format(exc, path, _meta("from_format"), data) from None
         else:
             from .. import formats
 
@@ -335,16 +308,6 @@ def input_format(path: str, data=None) -> str:
     if chosen is None and path in (None, "-") and data is not None:
         chosen = detect(data)
     return chosen or format_for_path(path)
-
-
-def _unknown_format(exc: InputError, path, data) -> InputError:
-    """An OBJ error on standard input whose bytes are not text (no format's magic bytes matched
-    either, or --from would have been used): said with what to do."""
-    head = bytes(data[:4096])
-    if path not in (None, "-") or _meta("from_format") or not any(b < 9 or 13 < b < 32 for b in head):
-        return exc
-    return InputError(f"{exc.message} (standard input is not OBJ text, and its first bytes are no "
-                      "other format's: use --from FORMAT)", exc.source, exc.line)
 
 
 def output_format(path: str) -> str:

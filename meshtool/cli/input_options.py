@@ -1,0 +1,46 @@
+"""What the input options share beyond cli.common: --allow-outside (references outside the asset's
+tree, meshtool.core.containment) and the message for bytes on standard input no format claims."""
+
+from __future__ import annotations
+
+import click
+
+from ..errors import InputError
+
+
+def allow_outside_option():
+    """--allow-outside PATH (repeatable; every command that reads a mesh has it, by input_argument):
+    references (mtllib, map_*, glTF URIs) may also resolve inside PATH, not only inside the
+    asset's own directory tree (meshtool.core.containment), for this command."""
+
+    def callback(ctx, param, value):
+        if value:
+            allow_outside(value)
+        return value
+
+    return click.option("--allow-outside", multiple=True, type=click.Path(), metavar="PATH",
+                        expose_value=False, callback=callback,
+                        help="Let the input's references (mtllib, textures, glTF buffers and images) "
+                             "also be files inside PATH (default: only inside the input's own "
+                             "directory tree). Repeatable.")
+
+
+def allow_outside(paths) -> None:
+    """Widen the trees references may resolve in by `paths` until the current command ends."""
+    from ..core import containment
+
+    before = containment.allowed()
+    containment.set_allowed([*before, *paths])
+    ctx = click.get_current_context(silent=True)
+    if ctx is not None:
+        ctx.call_on_close(lambda: containment.set_allowed(before))
+
+
+def unknown_format(exc: InputError, path, from_format, data) -> InputError:
+    """An OBJ error on standard input whose bytes are not text (no format's magic bytes matched
+    either, or --from would have been used): said with what to do."""
+    head = bytes(data[:4096])
+    if path not in (None, "-") or from_format or not any(b < 9 or 13 < b < 32 for b in head):
+        return exc
+    return InputError(f"{exc.message} (standard input is not OBJ text, and its first bytes are no "
+                      "other format's: use --from FORMAT)", exc.source, exc.line)
