@@ -326,7 +326,9 @@ def format_mtl(library: MaterialLibrary) -> bytes:
         out.extend(f"{k} {rest}".rstrip() for k, rest in m.extra)
         out.extend(format_texture(t) for t in m.maps)
         out.append("")
-    return "\n".join(out).encode("utf-8")
+    # a line ending in '\\' would continue onto the next: a blank after it keeps it one line (the
+    # reader reads it back without the blank: names and arguments are blank-separated tokens)
+    return "\n".join(line + " " if line.endswith("\\") else line for line in out).encode("utf-8")
 
 
 # ------------------------------------------------------------------------------ file names
