@@ -15,6 +15,8 @@ decides by name, meshtool.core.containment) and nothing outside the input is ope
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 
@@ -122,6 +124,8 @@ def mtl(data: bytes) -> None:
         library = parse_mtl(data, "fuzz.mtl")
     except InputError:
         return
+    if any(re.search(r"\s#", t.path) for _, t in library.textures()):
+        return   # a file name with ' #' in it (read from quotes): MTL has no way to write it back
     text = format_mtl(library)
     try:
         again = parse_mtl(text, "written.mtl")

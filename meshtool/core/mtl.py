@@ -307,8 +307,18 @@ def format_texture(t: TextureMap) -> str:
     for option, value in t.options.items():
         parts.append(option)
         parts.extend(_num(v) for v in value) if isinstance(value, list) else parts.append(value)
-    parts.append(t.path)
+    parts.append(_quoted(t.path))
     return " ".join(parts)
+
+
+def _quoted(path: str) -> str:
+    """The file name as the reader gives it back: in double quotes when it would otherwise lose
+    something (leading or trailing blanks, a '#' that starts a comment, quotes of its own, a name
+    that looks like an option). A blank followed by '#' cannot be written (the comment wins)."""
+    if path != path.strip() or path.startswith(("#", "-")) or (len(path) > 1 and path[0] == path[-1] == '"') \
+            or not path:
+        return f'"{path}"'
+    return path
 
 
 def format_mtl(library: MaterialLibrary) -> bytes:
