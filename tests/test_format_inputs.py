@@ -117,6 +117,18 @@ def test_ply_ascii_list_length_inf_and_unicode_counts_are_refused(tmp_path):
     assert code == 3 and f"{src}:3: bad header line 'element vertex" in stderr
 
 
+def test_gltf_accessor_count_without_a_buffer_view_is_checked(tmp_path):
+    doc = json.loads(formats.write("gltf", _single()))
+    doc["accessors"][0].pop("bufferView")
+    doc["accessors"][0]["count"] = 10**12
+    src = tmp_path / "count.gltf"
+    src.write_text(json.dumps(doc))
+    code, _, stderr = run_meshtool("info", src)
+    assert code == 3 and stderr.strip() == (
+        f"meshtool: error: {src}: glTF: accessor 0 (mesh 0 primitive 0 POSITION): count 1000000000000 "
+        "without a bufferView is more than the file's buffers hold (42 bytes)")
+
+
 def test_ply_element_of_no_properties_with_a_huge_count(tmp_path):
     data = _ply(3).replace(b"element face 1", b"element nothing 99999999999999\nelement face 1")
     mesh = formats.read("ply", data, "x.ply")
@@ -164,6 +176,7 @@ def test_a_glb_that_is_not_one_says_so(tmp_path, data):
 def test_glb_lists_unused_positions_and_an_empty_object_as_ply_does(tmp_path):
     src = tmp_path / "unused.obj"
     src.write_bytes(b"v 5 5 5\nv 0 0 0\nv 1 0 0\nv 0 1 0\no empty\no full\nf 2 3 4\n")
+    digest = _digest(src)
     listed = {}
     for ext in ("glb", "gltf", "ply", "off", "stl"):
         out = tmp_path / f"x.{ext}"
@@ -174,6 +187,9 @@ def test_glb_lists_unused_positions_and_an_empty_object_as_ply_does(tmp_path):
     assert "1 unused position" in listed["glb"] and "1 unused position" in listed["stl"]
     assert "unused position" not in listed["ply"] + listed["off"]   # they keep it
     assert "1 empty object" in listed["glb"] and "1 empty object" in listed["gltf"]
+    assert listed["glb"].strip() == ("meshtool: error: GLB: dropped 1 empty object, 1 unused position "
+                                     f"(--fail-on-loss: nothing written to {tmp_path / 'x.glb'})")
+    assert _digest(src) == digest
 
 
 # ------------------------------------------------------------------ package warning location

@@ -69,6 +69,10 @@ class _Doc:
             self.fail(f"{what}: sparse accessors are not supported")
         count = self.number(acc, "count", what)
         if "bufferView" not in acc:   # all zeros (as the spec says), of the type asked for
+            held = sum(len(b) for b in self.buffers)
+            if count * width * np.dtype(ctype).itemsize > held:   # no bytes to check the count against
+                self.fail(f"{what}: count {count} without a bufferView is more than the file's buffers "
+                          f"hold ({held} bytes)")
             return np.zeros((count, width), dtype or ctype)
         view = self.item("bufferViews", acc["bufferView"], what)
         data = self._view_bytes(view, acc["bufferView"])
