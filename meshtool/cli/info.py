@@ -38,7 +38,7 @@ def command(inputs, as_json):
             # with source lines, so that a non-manifold vertex is named by its line
             mesh = common.read_mesh(path, lines=True)
             libraries = load_libraries(mesh, path)  # missing or broken MTL: reported, not an error
-            textures = texture_entries(libraries)   # ... but one outside the asset's tree is
+            textures = texture_entries(libraries)   # one outside the asset's tree: an InputError
         except InputError as exc:
             click.echo(f"meshtool: error: {exc}", err=True)
             reports.append({"path": common.source_name(path), "error": str(exc)})
