@@ -79,17 +79,21 @@ fuzz:
 ASAN_DIR     ?= build/asan
 ASAN_TARGETS ?= gltf,ply,stl,off,mtl
 ASAN_RUNS    ?= 20000
-ASAN_ENV      = PYTHONPATH=$(ASAN_DIR)/stage:. LD_PRELOAD=$$(gcc -print-file-name=libasan.so) \
+ASAN_ENV      = PYTHONPATH=. LD_PRELOAD=$$(gcc -print-file-name=libasan.so) \
                 ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1
+ASAN_PY       = $(abspath $(PY))
 fuzz-asan:
 	CFLAGS="-fsanitize=address -fno-omit-frame-pointer" LDFLAGS="-fsanitize=address" \
 	  nice -n 10 $(PY) setup.py -q build_ext --build-lib $(ASAN_DIR)/lib --build-temp $(ASAN_DIR)/tmp
+	# a copy of the sources to run from (fuzz.run starts its children in its own root)
 	rm -rf $(ASAN_DIR)/stage && mkdir -p $(ASAN_DIR)/stage
-	cp -r meshtool $(ASAN_DIR)/stage/ && find $(ASAN_DIR)/stage -name '*.so' -delete
+	cp -r meshtool fuzz data $(ASAN_DIR)/stage/ && find $(ASAN_DIR)/stage -name '*.so' -delete
+	rm -rf $(ASAN_DIR)/stage/fuzz/corpus $(ASAN_DIR)/stage/fuzz/findings
 	cp -r $(ASAN_DIR)/lib/meshtool $(ASAN_DIR)/stage/
-	$(ASAN_ENV) $(PY) -c "import meshtool.formats._binary as m; assert '$(ASAN_DIR)' in m.__file__, m.__file__"
-	$(ASAN_ENV) nice -n 10 $(PY) -m fuzz.run $(ASAN_TARGETS) --runs $(ASAN_RUNS) \
-	  --corpus $(ASAN_DIR)/corpus --findings $(ASAN_DIR)/findings
+	cd $(ASAN_DIR)/stage && $(ASAN_ENV) $(ASAN_PY) -c \
+	  "import meshtool.formats._binary as m; assert '$(ASAN_DIR)/stage' in m.__file__, m.__file__"
+	cd $(ASAN_DIR)/stage && $(ASAN_ENV) nice -n 10 $(ASAN_PY) -m fuzz.run $(ASAN_TARGETS) \
+	  --runs $(ASAN_RUNS) --corpus ../corpus --findings ../findings
 
 lint:
 	$(VENV)/bin/ruff check meshtool tests bench fuzz
