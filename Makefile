@@ -17,7 +17,7 @@ LATEST := .venv-latest
 LOWEST := .venv-lowest
 WHEELENV := .venv-wheel
 
-.PHONY: install ext build lock test test-latest test-lowest test-wheel bench lint fuzz clean docs demo
+.PHONY: install ext build lock test test-latest test-lowest test-wheel bench lint fuzz fuzz-asan clean docs demo
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
@@ -107,11 +107,34 @@ bench:
 
 # Coverage-guided fuzzing (atheris): make fuzz FUZZ_SECONDS=600 FUZZ_TARGET=reader
 # Targets: all (the time split between them), reader, info, convert, transform, normals, triangulate,
-# uv, csg, expr, mix. Findings go to fuzz/findings/TARGET/ (an input and its reason each).
+# uv, csg, expr, mix; the other formats' readers gltf, ply, stl, off and the MTL reader mtl. Findings go to fuzz/findings/TARGET/ (an input and its reason each).
 FUZZ_SECONDS ?= 60
 FUZZ_TARGET  ?= all
 fuzz:
 	nice -n 10 $(PY) -m fuzz.run $(FUZZ_TARGET) --seconds $(FUZZ_SECONDS)
+
+# The readers' harnesses (gltf, ply, stl, off, mtl) under AddressSanitizer, each once (ASAN_RUNS
+# inputs): the Cython extensions built with -fsanitize=address into $(ASAN_DIR) (never the in-place
+# .so files), a copy of the package there that imports them, libasan preloaded into Python, leak
+# checks off (CPython keeps its own allocations to the end).
+ASAN_DIR     ?= build/asan
+ASAN_TARGETS ?= gltf,ply,stl,off,mtl
+ASAN_RUNS    ?= 20000
+ASAN_ENV      = PYTHONPATH=. LD_PRELOAD=$$(gcc -print-file-name=libasan.so) \
+                ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1
+ASAN_PY       = $(abspath $(PY))
+fuzz-asan:
+	CFLAGS="-fsanitize=address -fno-omit-frame-pointer" LDFLAGS="-fsanitize=address" \
+	  nice -n 10 $(PY) setup.py -q build_ext --build-lib $(ASAN_DIR)/lib --build-temp $(ASAN_DIR)/tmp
+	# a copy of the sources to run from (fuzz.run starts its children in its own root)
+	rm -rf $(ASAN_DIR)/stage && mkdir -p $(ASAN_DIR)/stage
+	cp -r meshtool fuzz data $(ASAN_DIR)/stage/ && find $(ASAN_DIR)/stage -name '*.so' -delete
+	rm -rf $(ASAN_DIR)/stage/fuzz/corpus $(ASAN_DIR)/stage/fuzz/findings
+	cp -r $(ASAN_DIR)/lib/meshtool $(ASAN_DIR)/stage/
+	cd $(ASAN_DIR)/stage && $(ASAN_ENV) $(ASAN_PY) -c \
+	  "import meshtool.formats._binary as m; assert '$(ASAN_DIR)/stage' in m.__file__, m.__file__"
+	cd $(ASAN_DIR)/stage && $(ASAN_ENV) nice -n 10 $(ASAN_PY) -m fuzz.run $(ASAN_TARGETS) \
+	  --runs $(ASAN_RUNS) --corpus ../corpus --findings ../findings
 
 lint:
 	$(VENV)/bin/ruff check meshtool tests bench fuzz

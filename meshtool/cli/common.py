@@ -27,6 +27,7 @@ import time
 import click
 
 from ..errors import InputError, MeshtoolError
+from .input_options import allow_outside, allow_outside_option, unknown_format  # noqa: F401 (common.*)
 
 
 def global_options():
@@ -109,6 +110,7 @@ def input_argument(multiple: bool = False):
             f = click.option("--weld", is_flag=True, expose_value=False, callback=_set_meta,
                              help="Merge exactly equal positions after reading (an STL's triangle "
                                   "soup).")(f)
+        f = allow_outside_option()(f)
         f = click.option("--from", "from_format", type=click.Choice(READ_FORMATS), default=None,
                          expose_value=False, callback=_set_meta,
                          help="Input format (default: by extension; OBJ otherwise and on stdin).")(f)
@@ -277,11 +279,14 @@ def read_mesh_source(path: str, lines: bool = False):
     OBJ text (lint's line numbers and source checks)."""
     from ..obj import parse_obj
 
-    fmt = input_format(path)
     with stage(f"reading {source_name(path)}"):
         data = read_input_bytes(path)
+        fmt = input_format(path, data)
         if fmt == "obj":
-            mesh = parse_obj(data, source=source_name(path), lines=lines)
+            try:
+                mesh = parse_obj(data, source=source_name(path), lines=lines)
+            except InputError as exc:
+                raise unknown_format(exc, path, _meta("from_format"), data) from None
         else:
             from .. import formats
 
@@ -294,11 +299,15 @@ def read_mesh_source(path: str, lines: bool = False):
     return mesh, fmt, data
 
 
-def input_format(path: str) -> str:
-    """--from, else the extension's format ('obj' on stdin and for any other name)."""
-    from ..formats import format_for_path
+def input_format(path: str, data=None) -> str:
+    """--from, else the extension's format ('obj' for any other name); on standard input (given
+    its bytes, `data`) the format its magic bytes say (meshtool.formats.detect), else 'obj'."""
+    from ..formats import detect, format_for_path
 
-    return _meta("from_format") or format_for_path(path)
+    chosen = _meta("from_format")
+    if chosen is None and path in (None, "-") and data is not None:
+        chosen = detect(data)
+    return chosen or format_for_path(path)
 
 
 def output_format(path: str) -> str:
@@ -391,11 +400,11 @@ def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> 
     from ..obj.mtl import relocate_mtllibs
     from ..output import open_output
 
-    mesh = relocate_mtllibs(mesh, source, output)
-    if output_format(output) != "obj":
+    if output_format(output) != "obj":   # no mtllib in the file: its materials are read beside the input
         from .formats_io import write_other_format
 
-        return write_other_format(mesh, output, output_format(output))
+        return write_other_format(mesh, output, output_format(output), source)
+    mesh = relocate_mtllibs(mesh, source, output)
     if mesh.materials is not None:   # a glTF's material definitions: an OBJ holds them only in files
         from .formats_io import check_losses
 

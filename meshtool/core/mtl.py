@@ -6,8 +6,11 @@ Below ops and obj, so that lint and package use the same reader as `meshtool.rea
                                                           `a.mtl:12: Kd: number expected, found 'x'`
     format_mtl(library) -> bytes                          reads back as the same materials
     find_file(name, base_dir) -> str | None               the file an mtllib/texture name means
-    texture_file(library, texture, base_dir, embedded) -> (path | None, bytes | None)
+    texture_file(library, texture, base_dir, root, embedded) -> (path | None, bytes | None)
                                                           a texture's file, or its bytes held in memory
+    find_reference(name, base_dir, root, referrer, line) -> str | None
+                                                          find_file inside the asset's tree (root:
+                                                          core.containment), InputError outside
     mtllib_files(name, base_dir) -> [str]                 the files of one `mtllib` entry
     relative_name(path, directory) -> str                 forward-slash relative path
 
@@ -304,8 +307,18 @@ def format_texture(t: TextureMap) -> str:
     for option, value in t.options.items():
         parts.append(option)
         parts.extend(_num(v) for v in value) if isinstance(value, list) else parts.append(value)
-    parts.append(t.path)
+    parts.append(_quoted(t.path))
     return " ".join(parts)
+
+
+def _quoted(path: str) -> str:
+    """The file name as the reader gives it back: in double quotes when it would otherwise lose
+    something (leading or trailing blanks, a '#' that starts a comment, quotes of its own, a name
+    that looks like an option). A blank followed by '#' cannot be written (the comment wins)."""
+    if path != path.strip() or path.startswith(("#", "-")) or (len(path) > 1 and path[0] == path[-1] == '"') \
+            or not path:
+        return f'"{path}"'
+    return path
 
 
 def format_mtl(library: MaterialLibrary) -> bytes:
@@ -323,7 +336,9 @@ def format_mtl(library: MaterialLibrary) -> bytes:
         out.extend(f"{k} {rest}".rstrip() for k, rest in m.extra)
         out.extend(format_texture(t) for t in m.maps)
         out.append("")
-    return "\n".join(out).encode("utf-8")
+    # a line ending in '\\' would continue onto the next: a blank after it keeps it one line (the
+    # reader reads it back without the blank: names and arguments are blank-separated tokens)
+    return "\n".join(line + " " if line.endswith("\\") else line for line in out).encode("utf-8")
 
 
 # ------------------------------------------------------------------------------ file names
@@ -338,20 +353,20 @@ def is_absolute(name: str) -> bool:
     return n.startswith("/") or bool(_DRIVE.match(n))
 
 
-def texture_file(library: MaterialLibrary, texture: TextureMap, base_dir: str,
+def texture_file(library: MaterialLibrary, texture: TextureMap, base_dir: str, root,
                  embedded: bool = False) -> tuple[str | None, bytes | None]:
     """(the file a texture statement of `library` names, found from base_dir (the MTL's
-    directory), else None; the image's bytes when the library holds it itself (embedded: a
-    glTF's materials, whose images are library.images), else None)."""
+    directory) inside root (the asset's tree, core.containment: outside is an InputError naming
+    the MTL and line), else None; the image's bytes when the library holds it itself (embedded:
+    a glTF's materials, whose images are library.images), else None)."""
     data = library.images.get(texture.path) if embedded else None
     if data is not None:
         return None, data
-    found = find_file(texture.path, base_dir)
+    found = find_reference(texture.path, base_dir, root, library.source, texture.line)
     return (None if found is None else os.path.normpath(found)), None
 
 
-def find_file(name: str, base_dir: str) -> str | None:
-    """The path of the file `name` means, looked up from base_dir (see the module rules), or None."""
+def _candidates(name: str, base_dir: str) -> list[str]:
     n = normalize(name)
     candidates = []
     if n.startswith("/") or (os.name == "nt" and _DRIVE.match(n)):
@@ -360,7 +375,35 @@ def find_file(name: str, base_dir: str) -> str | None:
         candidates.append(os.path.join(base_dir, n))
     if is_absolute(n):
         candidates.append(os.path.join(base_dir, posixpath.basename(n)))
-    return next((c for c in candidates if os.path.isfile(c)), None)
+    return candidates
+
+
+def find_file(name: str, base_dir: str) -> str | None:
+    """The path of the file `name` means, looked up from base_dir (see the module rules), or None.
+    It follows no containment rule: for rewriting names only; what is read uses find_reference."""
+    return next((c for c in _candidates(name, base_dir) if os.path.isfile(c)), None)
+
+
+def find_reference(name: str, base_dir: str, root, referrer: str | None = None,
+                   line: int | None = None) -> str | None:
+    """find_file's file for a reference `name` of `referrer` (an OBJ's mtllib, an MTL's map_*),
+    inside root (core.containment): the first candidate inside that exists; else InputError naming
+    `name`, the referrer and line when a candidate is outside; else None (not found). Outside is
+    decided by the name (`../x` is refused whether or not it exists), but for an absolute name:
+    `/home/me/wood.png` of another machine is looked for by its file name beside the MTL, and is
+    "not found" when neither is there (nothing outside is read), refused when it exists here."""
+    from .containment import check_inside, is_inside
+
+    candidates = _candidates(name, base_dir)
+    inside = [c for c in candidates if is_inside(c, root)]
+    found = next((c for c in inside if os.path.isfile(c)), None)
+    if found is not None:
+        return found
+    outside = [c for c in candidates if c not in inside
+               and not (is_absolute(name) and not os.path.lexists(c))]
+    if outside:
+        check_inside(outside[0], root, name, referrer, line)
+    return None
 
 
 def mtllib_files(name: str, base_dir: str) -> list[str]:

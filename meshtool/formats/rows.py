@@ -75,6 +75,10 @@ def _binary_layout(data, pos, props, endian, where, source):
         k = int(np.frombuffer(data, cdt, 1, pos)[0])
         if k < 0:
             raise InputError(f"byte {pos}: {where}: negative list length {k}", source)
+        need = cdt.itemsize + k * np.dtype(p.type).itemsize
+        if pos + need > len(data):   # checked before numpy is asked for a (k,) field of that size
+            raise InputError(f"byte {pos}: {where}: truncated (a list of {k} values needs {need} bytes, "
+                             f"{len(data) - pos} left)", source)
         ks[i] = k
         fields += [(f"n{i}", cdt), (f"f{i}", endian + p.type, (k,))]
         pos += cdt.itemsize + k * np.dtype(p.type).itemsize
@@ -84,8 +88,10 @@ def _binary_layout(data, pos, props, endian, where, source):
 def binary_rows(data: bytes, pos: int, count: int, props: list[Property], endian: str, element: str,
                 source: str):
     chunks, done, window = [], 0, count
+    if not props:   # rows of no bytes: nothing to read, however many the header says
+        return {}, pos
     while done < count:
-        dt, ks = _binary_layout(data, pos, props, endian, f"element {element} row {done}", source)
+        dt, ks = _binary_layout(data, pos, props, endian, f"element {element} row {done} of {count}", source)
         m_max = min(count - done, window, (len(data) - pos) // dt.itemsize) if dt.itemsize else count - done
         if m_max <= 0:
             raise InputError(f"byte {pos}: element {element} row {done} of {count}: truncated "
@@ -139,14 +145,15 @@ def text_rows(tokens: Tokens, cursor: int, count: int, props: list[Property], el
     values = tokens.values
     chunks, done, window = [], 0, count
     while done < count:
-        cols, ks, at = [], {}, cursor
+        cols, ks, at, ended = [], {}, cursor, False
         for i, p in enumerate(props):
             if p.count_type is not None:
-                if at >= len(values):
+                if at >= len(values):   # the file ends before this row's list length
+                    ended = True
                     break
                 k = values[at]
-                if not (k >= 0 and k == int(k)):
-                    raise InputError(f"element {element} row {done}: list length {k!r} is not a count",
+                if not (np.isfinite(k) and k >= 0 and k == int(k)):
+                    raise InputError(f"element {element} row {done}: list length {float(k)!r} is not a count",
                                      source, tokens.line(at))
                 ks[i] = int(k)
                 at += 1
@@ -157,7 +164,7 @@ def text_rows(tokens: Tokens, cursor: int, count: int, props: list[Property], el
                 at += 1
         width = at - cursor
         m_max = min(count - done, window, (len(values) - cursor) // width) if width else count - done
-        if m_max <= 0 or at > len(values):
+        if ended or m_max <= 0 or at > len(values):
             where = tokens.line(len(values) - 1) if len(values) else None
             raise InputError(f"element {element}: the file ends at row {done} of {count}", source, where)
         block = values[cursor:cursor + m_max * width].reshape(m_max, width)
