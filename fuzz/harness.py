@@ -30,6 +30,8 @@ import numpy as np
 from meshtool import InputError, MeshtoolWarning, format_obj, parse_obj
 from meshtool.obj.reference import format_obj_reference, parse_obj_reference
 
+from . import harness_lint
+
 MAX_FACES = 2000      # op targets skip bigger meshes (the fuzzer is after odd input, not big input)
 CSG_MAX_FACES = 200   # csg costs far more per face
 
@@ -325,12 +327,13 @@ def expr(data: bytes) -> None:
 
 TARGETS = {"reader": reader, "info": info, "convert": convert, "transform": transform, "normals": normals,
            "triangulate": triangulate, "uv": uv, "csg": csg, "expr": expr}
+TARGETS.update(harness_lint.TARGETS)   # lint_config, lint_baseline (fuzz/harness_lint.py)
 MIXED = tuple(TARGETS)
 
 
 def mix(data: bytes) -> None:
     """Every target in one process (for short runs: one start-up): the first byte picks the target
-    (MIXED[byte % 9]), the rest is its input."""
+    (MIXED[byte % len(MIXED)]), the rest is its input."""
     if data:
         TARGETS[MIXED[data[0] % len(MIXED)]](data[1:])
 
@@ -343,6 +346,7 @@ MODULES = {"reader": ["meshtool.obj.reader", "meshtool.obj.reference", "meshtool
            "triangulate": ["meshtool.ops.triangulate"], "uv": ["meshtool.ops.uv", "meshtool.ops.uv.overlap"],
            "csg": ["meshtool.ops.csg", "meshtool.ops.transform"],
            "expr": ["meshtool.ops.expr", "meshtool.ops.implicit", "meshtool.ops.marching"]}
+MODULES.update(harness_lint.MODULES)
 MODULES["mix"] = sorted({m for mods in MODULES.values() for m in mods})
 
 

@@ -187,6 +187,7 @@ def report(results: list[dict]) -> int:
 def main(argv=None) -> int:
     # fuzz.harness (and so meshtool) is imported only after atheris instruments it in the child
     targets_known = ("reader", "info", "convert", "transform", "normals", "triangulate", "uv", "csg", "expr",
+                     "lint_config", "lint_baseline",   # fuzz/harness_lint.py
                      "mix")
     p = argparse.ArgumentParser(prog="python -m fuzz.run", description=__doc__.split("\n\n")[0])
     p.add_argument("target", nargs="?", default="all", help=f"all or one of: {', '.join(targets_known)}")

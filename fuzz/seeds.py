@@ -76,6 +76,10 @@ def seeds_for(target: str) -> dict[str, bytes]:
                 for key, data in list(seeds_for(name).items())[::3]}
     if target == "expr":
         return {f"expr{i:02d}": text.encode() for i, text in enumerate(EXPRESSIONS)}
+    if target.startswith("lint_"):   # TOML configurations, JSON baselines (fuzz/harness_lint.py)
+        from fuzz.harness_lint import seeds
+
+        return seeds(target)
     out = {}
     for name, data in mesh_seeds().items():
         if target != "reader" and name.startswith("bad-"):

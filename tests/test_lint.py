@@ -181,7 +181,8 @@ def test_config_file_per_path_and_unknown_keys(tmp_path):
     assert code == 1 and "MT601" in [x["code"] for x in json.loads(out)["files"][0]["findings"]]
     for bad, message in (("[lint]\nmax-face = 3\n", "unknown key 'max-face'"),
                          ("[lint]\nselect = ['MT9']\n", "unknown rule code 'MT9'"),
-                         ("[lint]\nseverity = {MT301 = 'fatal'}\n", "'fatal' is not one of"),
+                         ("[lint]\nseverity = {MT301 = 'fatal'}\n",
+                          '"fatal" is not one of info, warning, error'),
                          ("[lint]\nuv = {resolutoin = 4}\n", "unknown key 'resolutoin'")):
         _write(cfg, bad)
         code, _, err = run_meshtool("lint", obj, "--config", cfg)
@@ -223,9 +224,10 @@ def test_formats_parse_back(tmp_path):
     assert "MT501" in ids and all(r["shortDescription"]["text"] for r in run["tool"]["driver"]["rules"])
     results = {(r["ruleId"], r["level"], r["locations"][0]["physicalLocation"]["artifactLocation"]["uri"],
                 r["locations"][0]["physicalLocation"]["region"]["startLine"]) for r in run["results"]}
-    assert ("MT501", "error", str(args[1]), 14) in results
-    assert ("MT503", "error", str(LINT / "mats.mtl"), 3) in results
-    assert ("MT304", "error", str(args[2]), 11) in results
+    # absolute paths are file:// URIs (tests/test_lint_config.py: relative ones, percent-encoding)
+    assert ("MT501", "error", args[1].as_uri(), 14) in results
+    assert ("MT503", "error", (LINT / "mats.mtl").as_uri(), 3) in results
+    assert ("MT304", "error", args[2].as_uri(), 11) in results
 
     code, out, _ = run_meshtool(*args, "--format", "github")
     pattern = re.compile(r"::(error|warning|notice) file=([^,]+),line=(\d+),title=([A-Z0-9]+)::(.*)")

@@ -177,7 +177,8 @@ def test_bad_input_and_options(tmp_path):
     (tmp_path / "r.png").write_text("not a picture")
     code, _, err = run_meshtool("render", DATA / "cube.obj", "-o", tmp_path / "x.png",
                                 "--compare", tmp_path / "r.png")
-    assert code == 3 and "r.png: not an image" in err
+    assert code == 3 and err == f"meshtool: error: {tmp_path / 'r.png'}: not a PNG image\n"
+    assert not (tmp_path / "x.png").exists()   # the reference is checked before any work
 
 
 @pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])

@@ -51,7 +51,7 @@ Examples:
 @click.option("--resume", is_flag=True,
               help="With --report: skip items the report has as ok whose output is newer than the input.")
 @click.option("--progress", type=click.Choice(["auto", "bar", "plain", "none"]), default="auto",
-              show_default=True, help="auto: a bar on a terminal, else a line every 10%% or 10 s.")
+              show_default=True, help="auto: a bar on a terminal, else a line every 10% or 10 s.")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Run on a dask.distributed scheduler (tcp://host:8786), or 'local' (a LocalCluster).")
 @common.global_options()

@@ -104,15 +104,25 @@ def input_argument(multiple: bool = False):
         argument = click.argument("input", type=path, default="-", required=False)
 
     def decorate(f):
-        # a command with its own --weld (convert: the same op, with tolerances) keeps it
+        return argument(input_options()(f))
+
+    return decorate
+
+
+def input_options():
+    """--from FORMAT and --weld, which read_mesh applies to every input of the command (for a
+    command whose inputs are not input_argument's, such as diff's A B and csg's A B [C]...)."""
+
+    def decorate(f):
+        # a command with its own --weld (convert: the same op, with tolerances; csg: of the result)
+        # keeps it
         if not any("--weld" in p.opts for p in getattr(f, "__click_params__", [])):
             f = click.option("--weld", is_flag=True, expose_value=False, callback=_set_meta,
                              help="Merge exactly equal positions after reading (an STL's triangle "
                                   "soup).")(f)
-        f = click.option("--from", "from_format", type=click.Choice(READ_FORMATS), default=None,
-                         expose_value=False, callback=_set_meta,
-                         help="Input format (default: by extension; OBJ otherwise and on stdin).")(f)
-        return argument(f)
+        return click.option("--from", "from_format", type=click.Choice(READ_FORMATS), default=None,
+                            expose_value=False, callback=_set_meta,
+                            help="Input format (default: by extension; OBJ otherwise and on stdin).")(f)
 
     return decorate
 
@@ -413,6 +423,13 @@ def report(message: str, summary=None) -> None:
         click.echo(message, err=True)
 
 
+def echo_report(text: str) -> None:
+    """A text report on stdout (info, diff, lint, render --compare), silenced by -q: with -q the
+    exit code is the verdict and only errors are printed; --json (asked for explicitly) still prints."""
+    if not quiet():
+        echo(text)
+
+
 def emit_json(obj) -> None:
     """A machine-readable report on stdout (also the command's --summary-json summary)."""
     record_summary(obj)
@@ -453,6 +470,9 @@ def print_crosscheck(results) -> int:
     """
     failed = 0
     for r in results:
+        if quiet():   # -q: the exit code says it
+            failed |= not r.get("skipped") and not r["ok"]
+            continue
         if r.get("skipped"):  # a reference that cannot take this input: said, not failed
             click.echo(f"crosscheck: {r['what']} vs {r['reference']}: {r['note']}", err=True)
             continue

@@ -21,6 +21,7 @@ Examples:
 @click.argument("operation", type=click.Choice(OPERATIONS))
 @click.argument("inputs", nargs=-1, required=True, metavar="A B [C]...",
                 type=click.Path(allow_dash=True))
+@common.input_options()
 @common.output_options()
 @click.option("--fix-orientation", is_flag=True,
               help="Flip an inside-out input (negative signed volume) instead of rejecting it.")

@@ -2,12 +2,25 @@
 
 from __future__ import annotations
 
+import math
+
 import click
 
 from . import common
 from .diff_report import format_report
 
 _DISTANCE = click.FloatRange(min=0)
+
+
+def _ramp_range(ctx, param, value):
+    """--range LO,HI: two finite numbers, LO <= HI."""
+    if value is None:
+        return None
+    lo, hi = common.parse_numbers(value, (2,), "LO,HI expected", ctx, param)
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise click.BadParameter(f"'{value}': LO,HI expected, two finite numbers with LO <= HI",
+                                 ctx=ctx, param=param)
+    return lo, hi
 
 
 @click.command("diff", epilog="""\b
@@ -17,10 +30,12 @@ Examples:
   meshtool diff out.obj golden.obj --json --heatmap heat.obj""")
 @click.argument("a", type=click.Path(allow_dash=True))
 @click.argument("b", type=click.Path(allow_dash=True))
+@common.input_options()
 @click.option("--samples", type=click.IntRange(min=0), default=None, metavar="N",
               help="Face samples per mesh, besides its vertices (default: one per triangle, "
                    "1000 to 2 million).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sampling.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the sampling (a whole number >= 0).")
 @click.option("--max-hausdorff", type=_DISTANCE, default=None, metavar="D",
               help="Fail when the symmetric Hausdorff distance exceeds D.")
 @click.option("--max-mean", type=_DISTANCE, default=None, metavar="D",
@@ -40,7 +55,7 @@ Examples:
 @click.option("--strict-structure", is_flag=True, help="A structural difference fails the diff.")
 @click.option("--heatmap", type=click.Path(dir_okay=False), default=None, metavar="OUT.obj",
               help="Write A with per-vertex colours (v x y z r g b) from its distance to B.")
-@click.option("--range", "ramp_range", callback=common.numbers_callback((2,), "LO,HI expected"),
+@click.option("--range", "ramp_range", callback=_ramp_range,
               default=None, metavar="LO,HI", help="The heatmap's colour ramp ends (default 0,max).")
 @click.option("--histogram", type=click.Path(dir_okay=False), default=None, metavar="OUT.csv",
               help="Write the distance histogram of both directions as CSV.")
@@ -63,6 +78,8 @@ def command(a, b, samples, seed, max_hausdorff, max_mean, max_rms, max_p95, abso
 
     if a == "-" and b == "-":
         raise click.UsageError("only one of A and B can be standard input")
+    if ramp_range is not None and heatmap is None:
+        raise click.UsageError("--range sets the colours of --heatmap: give --heatmap OUT.obj too")
     for option, path, extension in (("--heatmap", heatmap, ".obj"), ("--histogram", histogram, ".csv")):
         if path is not None:
             common.check_extra_output(path, option, extension, inputs=[a, b])
@@ -79,7 +96,7 @@ def command(a, b, samples, seed, max_hausdorff, max_mean, max_rms, max_p95, abso
     if as_json:
         common.emit_json(report)
     else:
-        common.echo(format_report(report))
+        common.echo_report(format_report(report))
     code = 0 if report["ok"] else 1
     if crosscheck:
         from ..refs.diff import crosscheck_diff

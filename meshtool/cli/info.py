@@ -52,7 +52,7 @@ def command(inputs, as_json):
     else:
         text = [format_report(r) for r in reports if "error" not in r]
         if text:
-            common.echo("\n\n".join(text))
+            common.echo_report("\n\n".join(text))
     if exit_code:
         raise click.exceptions.Exit(exit_code)
 

@@ -4,7 +4,6 @@ lint_formats."""
 
 from __future__ import annotations
 
-import json
 import os
 
 import click
@@ -43,7 +42,11 @@ def command(inputs, select, ignore, config_path, fail_on, baseline, fmt, max_iss
     from ..ops import lint as L
     from . import lint_formats
 
-    inputs = inputs or ("-",)
+    # an input given twice (`a.obj ./a.obj`, overlapping globs) is linted once: its findings once
+    unique = {}
+    for path in inputs or ("-",):
+        unique.setdefault(L.path_key(common.source_name(path)), path)
+    inputs = tuple(unique.values())
     config = _config(L, config_path, inputs, select, ignore)
     known = _baseline(L, baseline)
     results, exit_code = [], 0
@@ -63,7 +66,9 @@ def command(inputs, select, ignore, config_path, fail_on, baseline, fmt, max_iss
     text = lint_formats.render(report, fmt, codes)
     if output != "-":
         common.write_bytes((text + "\n").encode(), output)
-    elif text and not (common.quiet() and fmt == "text"):
+    elif text and fmt == "text":
+        common.echo_report(text)
+    elif text:   # a format asked for explicitly (--format json, sarif, ...): printed also with -q
         common.echo(text)
     if exit_code:
         raise click.exceptions.Exit(exit_code)
@@ -88,23 +93,21 @@ def _lint_one(L, path, name, config, max_issues, known):
 
 
 def _config(L, config_path, inputs, select, ignore):
-    try:
-        if config_path is not None:
-            config = L.LintConfig.from_file(config_path)
-        else:
-            first = inputs[0]
-            config = L.find_config(os.path.dirname(os.path.abspath(first)) if first != "-" else os.getcwd())
-        table = dict(config.table)
-        if select is not None:
-            L.expand(select, "--select")
-            table["select"] = select
-            table.pop("extend_select", None)
-        if ignore is not None:
-            L.expand(ignore, "--ignore")
-            table["ignore"] = [*L.expand(table.get("ignore", []), "ignore"), *L.expand(ignore, "--ignore")]
-        return L.LintConfig(table, config.root, config.source)
-    except L.ConfigError as exc:
-        raise click.UsageError(str(exc)) from None
+    """The configuration (a bad file or key: ConfigError, exit 2, naming both), --select/--ignore applied."""
+    if config_path is not None:
+        config = L.LintConfig.from_file(config_path)
+    else:
+        first = inputs[0]
+        config = L.find_config(os.path.dirname(os.path.abspath(first)) if first != "-" else os.getcwd())
+    table = dict(config.table)
+    if select is not None:
+        L.expand(select, "--select")
+        table["select"] = select
+        table.pop("extend_select", None)
+    if ignore is not None:
+        L.expand(ignore, "--ignore")
+        table["ignore"] = [*L.expand(table.get("ignore", []), "ignore"), *L.expand(ignore, "--ignore")]
+    return L.LintConfig(table, config.root, config.source)
 
 
 def _baseline(L, path):
@@ -112,7 +115,7 @@ def _baseline(L, path):
         return None
     try:
         with open(path, "rb") as fh:
-            return L.load_baseline(json.loads(fh.read()))
-    except (OSError, ValueError) as exc:
-        raise click.BadParameter(f"{path}: {getattr(exc, 'strerror', None) or exc}",
-                                 param_hint="--baseline") from None
+            data = fh.read()
+    except OSError as exc:
+        raise L.ConfigError(f"{path}: {exc.strerror or exc}") from None
+    return L.parse_baseline(data, path)

@@ -11,6 +11,8 @@
 from __future__ import annotations
 
 import json
+import os
+import urllib.parse
 import xml.etree.ElementTree as ET
 
 from ..ops.lint import REGISTRY
@@ -32,8 +34,8 @@ def _plural(n: int, word: str) -> str:
 def format_text(report: dict) -> str:
     out = []
     for entry in report["files"]:
-        if "error" in entry:
-            out.append(f"{entry['path']}: unreadable: {entry['error']}")
+        if "error" in entry:   # the error itself is on stderr (meshtool: error: ...), said once
+            out.append(f"{entry['path']}: unreadable: FAIL")
             continue
         for f in entry["findings"]:
             path, line = _where(entry, f)
@@ -90,6 +92,26 @@ def format_junit(report: dict, codes: list[str]) -> str:
     return ET.tostring(suites, encoding="unicode", xml_declaration=True)
 
 
+SARIF_BASE = "SRCROOT"   # the uriBaseId of relative paths: the directory lint ran in
+
+
+def sarif_location(path: str) -> dict:
+    """SARIF 2.1.0's artifactLocation of a path: `uri` must be a URI reference (§3.4.3, RFC 3986),
+    so every character outside the unreserved set and '/' is percent-encoded as UTF-8 (a space is
+    %20, '%' %25, ':' %3A, a newline %0A; bytes of a non-UTF-8 name as themselves). An absolute
+    path is a file:// URI; a relative one is relative to uriBaseId SRCROOT, which the run's
+    originalUriBaseIds sets to the directory lint ran in (§3.14.14)."""
+    uri = urllib.parse.quote(path.replace(os.sep, "/"), safe="/", errors="surrogateescape")
+    if os.path.isabs(path):
+        return {"uri": "file://" + uri}
+    return {"uri": uri, "uriBaseId": SARIF_BASE}
+
+
+def _directory_uri(path: str) -> str:
+    return "file://" + urllib.parse.quote(path.replace(os.sep, "/").rstrip("/") + "/", safe="/",
+                                          errors="surrogateescape")
+
+
 def format_sarif(report: dict, codes: list[str], version: str) -> str:
     rules = [{"id": code, "name": REGISTRY[code].name,
               "shortDescription": {"text": REGISTRY[code].summary},
@@ -103,7 +125,7 @@ def format_sarif(report: dict, codes: list[str], version: str) -> str:
             region = {"startLine": line} if line is not None else {"startLine": 1}
             results.append({"ruleId": f["code"], "ruleIndex": index.get(f["code"], -1),
                             "level": _SARIF_LEVEL[f["severity"]], "message": {"text": f["message"]},
-                            "locations": [{"physicalLocation": {"artifactLocation": {"uri": path},
+                            "locations": [{"physicalLocation": {"artifactLocation": sarif_location(path),
                                                                  "region": region}}],
                             "partialFingerprints": {"meshtoolLint/v1": f["fingerprint"]},
                             "properties": {"element": f["element"], "kind": f["kind"], "data": f["data"]}})
@@ -111,6 +133,7 @@ def format_sarif(report: dict, codes: list[str], version: str) -> str:
            "runs": [{"tool": {"driver": {"name": "meshtool lint", "version": version,
                                          "informationUri": "https://github.com/meshtool/meshtool",
                                          "rules": rules}},
+                     "originalUriBaseIds": {SARIF_BASE: {"uri": _directory_uri(os.getcwd())}},
                      "results": results}]}
     return json.dumps(doc, indent=2)
 

@@ -7,7 +7,7 @@ import os
 
 import click
 
-from ..errors import warn
+from ..errors import InputError, warn
 from . import common
 
 _VIEWS = ["iso", "front", "back", "left", "right", "top", "bottom", "grid"]
@@ -61,6 +61,7 @@ def command(input, output, view, size, shading, color, edges, background, transp
             raise click.UsageError("--diff-image needs --compare REF.png")
         common.check_extra_output(diff_image, "--diff-image", ".png", inputs=[input, reference],
                                   output=output)
+    expected = _reference(reference, decode) if reference is not None else None  # before any work
     mesh = common.read_mesh(input)
     materials = _materials(mesh, input, textures=color == "texture")
     w, h = (int(size[0]), int(size[-1]))
@@ -71,16 +72,24 @@ def command(input, output, view, size, shading, color, edges, background, transp
     common.write_bytes(encode(frames, kind), output)
     common.report(f"render: {common.source_name(output)}: {w}x{h}, {len(frames)} frame(s)")
     if reference is not None:
-        common.check_input_path(reference)
-        with open(reference, "rb") as fh:
-            result, diff = compare(frames[0], decode(fh.read(), reference))
+        result, diff = compare(frames[0], expected)
         if diff_image is not None:
             common.write_bytes(encode([diff]), diff_image)
         ok = result["fraction"] <= max_pixel_diff
-        common.echo(f"compare: {result['differing']} of {result['pixels']} pixels differ "
+        common.echo_report(f"compare: {result['differing']} of {result['pixels']} pixels differ "
                     f"({100 * result['fraction']:.4f}%, limit {100 * max_pixel_diff:.4f}%): "
                     f"{'ok' if ok else 'FAIL'}")
         click.get_current_context().exit(0 if ok else 1)
+
+
+def _reference(path, decode):
+    """The --compare picture, read and decoded (a PNG, else exit 3 naming it)."""
+    common.check_input_path(path)
+    try:
+        with open(path, "rb") as fh:
+            return decode(fh.read(), path, png=True)
+    except OSError as exc:
+        raise InputError(exc.strerror or str(exc), path) from None
 
 
 def _materials(mesh, input, textures):

@@ -9,6 +9,10 @@ that keeps all of it inside float64's range.
     scale_exponent(points) -> k        int: max |coordinate| x 2^-k lies in [0.5, 1) (0: no points,
                                        all zero); multiplying by 2^-k is exact (no rounding)
     unit_scaled(points) -> (P, k)      points x 2^-k (the array itself when k == 0)
+    scaled_face_areas(mesh) -> (A, k)  face areas in coordinates scaled by 2^-k (true area A x 4^k),
+                                       so a 1e308 mesh has finite areas to compare; k = 0 (plain
+                                       face_areas) for coordinates within 2^+-400
+    scaled_extent(points, k)           bbox diagonal of points x 2^-k, the length to compare A with
     volume_parts(mesh) -> (v, e)       the signed volume is v x 2^e: v computed in coordinates
                                        relative to the bbox centre and scaled by 2^-k (e = 3k),
                                        so it neither overflows (1e300 coordinates) nor underflows
@@ -87,6 +91,32 @@ def face_areas(mesh: Mesh, vectors: np.ndarray | None = None) -> np.ndarray:
     """float64 (F,) polygon areas (the vector area's length; exact for planar polygons)."""
     v = face_vectors(mesh) if vectors is None else vectors
     return 0.5 * np.sqrt(np.einsum("ij,ij->i", v, v))
+
+
+# face areas need no rescaling while the largest coordinate is within 2^+-400: Newell vectors are
+# products of two differences, so their squares stay far inside float64's range (2^+-1022)
+_PLAIN_RANGE = 400
+
+
+def scaled_face_areas(mesh: Mesh, vectors: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+    """(A, k): float64 (F,) face areas of the mesh with its positions scaled by 2^-k, the power of
+    two that brings the bounding box's largest coordinate into [0.5, 1) (exact: no rounding). The
+    true areas are A x 4^k, which can be beyond float64 (a 1e308 mesh: inf); compare A with
+    lengths taken from positions x 2^-k (scaled_extent) instead. k is 0 (A = face_areas, the same
+    bits) for coordinates within 2^+-400, where nothing overflows. `vectors`: face_vectors(mesh),
+    if the caller has them."""
+    k = scale_exponent(mesh.positions)
+    if abs(k) <= _PLAIN_RANGE:
+        return face_areas(mesh, vectors), 0
+    return face_areas(mesh.replace(positions=np.ldexp(mesh.positions, -k))), k
+
+
+def scaled_extent(points: np.ndarray, k: int) -> float:
+    """The bounding box diagonal of `points` x 2^-k (finite where the plain one overflows)."""
+    if not len(points):
+        return 0.0
+    p = np.ldexp(points, -k) if k else points
+    return float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
 
 
 def face_unit_normals(mesh: Mesh, vectors: np.ndarray | None = None) -> np.ndarray:

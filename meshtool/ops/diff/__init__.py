@@ -74,6 +74,8 @@ def compare(a: Mesh, b: Mesh, samples: int | None = None, seed: int = 0, toleran
     tolerances = check_tolerances(tolerances or {})
     if samples is not None and (int(samples) != samples or samples < 0):
         raise UsageError(f"samples must be a whole number >= 0, is {samples}")
+    if isinstance(seed, bool) or int(seed) != seed or seed < 0:  # numpy's generators take seeds >= 0
+        raise UsageError(f"seed must be a whole number >= 0, is {seed}")
     frame = Frame.of(a)
     identical = a.equals(b)
     report = {"a": None, "b": None, "identical": identical, "bbox_diagonal": _diagonal(a),

@@ -9,12 +9,14 @@ OBJ's bytes, for line numbers; base_dir: the OBJ's directory, for the material/t
 
 from __future__ import annotations
 
+from .baseline import parse_baseline, path_key
 from .config import DEFAULT_OPTIONS, ConfigError, LintConfig, expand, find_config
 from .engine import check_mesh, file_report, load_baseline, report
 from .model import REGISTRY, SEVERITIES, Finding, Rule
 
 __all__ = ["DEFAULT_OPTIONS", "REGISTRY", "SEVERITIES", "ConfigError", "Finding", "LintConfig", "Rule",
-           "check_mesh", "expand", "file_report", "find_config", "lint", "load_baseline", "report"]
+           "check_mesh", "expand", "file_report", "find_config", "lint", "load_baseline", "parse_baseline",
+           "path_key", "report"]
 
 
 def lint(mesh, config=None, path: str | None = None, data=None, base_dir: str | None = None) -> list[Finding]:

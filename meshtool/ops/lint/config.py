@@ -18,89 +18,15 @@ import os
 import tomllib
 from dataclasses import dataclass, field
 
-from ...errors import MeshtoolError
-from .model import REGISTRY, SEVERITIES
+from .model import REGISTRY
+from .schema import KEYS, SELECTION_KEYS, ConfigError, expand, validate
+from .schema import UV_KEYS as _UV_KEYS
 
-DEFAULT_OPTIONS = {
-    "zero_area": 1e-12,        # face area <= this x bbox diagonal^2 is zero
-    "planarity": 0.01,         # corner distance from the plane / longest side
-    "max_degree": 4,
-    "tiny_edge": 1e-6,         # side length / bbox diagonal
-    "sliver": 1e-3,            # 4 sqrt(3) area / sum of squared sides
-    "small_component": 0.01,   # faces / faces of the largest part
-    "normal_tolerance": 1e-3,  # | |n| - 1 |
-    "require_texcoords": False,
-    "require_normals": False,
-    "max_faces": None, "max_positions": None, "max_materials": None, "max_objects": None,
-    "uv": {},
-}
-UV_KEYS = ("resolution", "padding", "udim", "max_stretch", "degenerate_tolerance", "seam_tolerance",
-           "range_tolerance", "min_coverage", "max_density_spread")
-_SELECTION_KEYS = ("select", "extend_select", "ignore", "severity")
-
-
-class ConfigError(MeshtoolError):
-    """A bad lint configuration or code (a usage error: exit 2)."""
-
-    exit_code = 2
-
-
-def expand(selectors, where: str) -> set[str]:
-    """The codes a list of selectors names (ALL, prefixes, codes); ConfigError for one that names none."""
-    if isinstance(selectors, str):
-        selectors = [s for s in selectors.replace(" ", "").split(",") if s]
-    out: set[str] = set()
-    for s in selectors:
-        if not isinstance(s, str):
-            raise ConfigError(f"{where}: {s!r} is not a rule code")
-        s = s.strip().upper()
-        codes = set(REGISTRY) if s == "ALL" else {c for c in REGISTRY if c.startswith(s)}
-        if not codes or not s:
-            raise ConfigError(f"{where}: unknown rule code {s!r}")
-        out |= codes
-    return out
-
-
-def _kind(key: str):
-    default = DEFAULT_OPTIONS[key]
-    return (int, float) if isinstance(default, float) else type(default)
-
-
-def _norm(table: dict, where: str, nested: bool) -> dict:
-    out = {}
-    for key, value in table.items():
-        k = key.replace("-", "_")
-        allowed = (set(DEFAULT_OPTIONS) | set(_SELECTION_KEYS)
-                   | ({"per_file_ignores", "per_path"} if nested else set()))
-        if k not in allowed:
-            raise ConfigError(f"{where}: unknown key {key!r}")
-        if k in ("select", "extend_select", "ignore"):
-            expand(value, f"{where}.{key}")
-        elif k == "severity":
-            if not isinstance(value, dict):
-                raise ConfigError(f"{where}.severity: must be a table {{CODE = \"error\"}}")
-            value = {c.upper(): s for c, s in value.items()}
-            for code, sev in value.items():
-                if code not in REGISTRY:
-                    raise ConfigError(f"{where}.severity: unknown rule code {code!r}")
-                if sev not in SEVERITIES:
-                    raise ConfigError(f"{where}.severity.{code}: {sev!r} is not one of "
-                                      f"{', '.join(SEVERITIES)}")
-        elif k == "uv":
-            if not isinstance(value, dict):
-                raise ConfigError(f"{where}.uv: must be a table")
-            value = {u.replace("-", "_"): v for u, v in value.items()}
-            bad = [u for u in value if u not in UV_KEYS]
-            if bad:
-                raise ConfigError(f"{where}.uv: unknown key {bad[0]!r} (have: {', '.join(UV_KEYS)})")
-        elif k == "per_file_ignores":
-            value = {g: sorted(expand(v, f"{where}.per-file-ignores.{g}")) for g, v in value.items()}
-        elif k == "per_path":
-            value = {g: _norm(v, f"{where}.per-path.{g}", False) for g, v in value.items()}
-        elif k in DEFAULT_OPTIONS and DEFAULT_OPTIONS[k] is not None and not isinstance(value, _kind(k)):
-            raise ConfigError(f"{where}.{key}: {value!r} is not a {type(DEFAULT_OPTIONS[k]).__name__}")
-        out[k] = value
-    return out
+# every key's type, range and default: schema.KEYS (declared once; validate() checks a table by it)
+DEFAULT_OPTIONS = {k.attr: k.default for k in KEYS if k.attr not in SELECTION_KEYS
+                   and k.attr not in ("per_file_ignores", "per_path")}
+DEFAULT_OPTIONS["uv"] = {}
+UV_KEYS = tuple(k.attr for k in _UV_KEYS)
 
 
 @dataclass
@@ -111,22 +37,26 @@ class LintConfig:
 
     @classmethod
     def from_dict(cls, table: dict | None, root: str = ".", source: str = "<config>") -> LintConfig:
-        return cls(_norm(table or {}, source, True), root, source)
+        return cls(validate(table or {}, f"{source}:"), root, source)
 
     @classmethod
     def from_file(cls, path: str) -> LintConfig:
         try:
             with open(path, "rb") as fh:
-                doc = tomllib.load(fh)
+                data = fh.read()
         except OSError as exc:
             raise ConfigError(f"{path}: {exc.strerror or exc}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"{path}: {exc}") from None
-        table = _table(doc, path)
-        if table is None:
-            table = {}
-        where = f"{path} [tool.meshtool.lint]" if os.path.basename(path) == "pyproject.toml" else path
-        return cls(_norm(table, where, True), os.path.dirname(os.path.abspath(path)), path)
+        return cls.from_bytes(data, path)
+
+    @classmethod
+    def from_bytes(cls, data: bytes, path: str) -> LintConfig:
+        """The configuration in the TOML text `data` of the file `path` (its directory roots the
+        per-path globs); ConfigError (exit 2) naming the file, and the key, for anything wrong."""
+        found = _table(_parse_toml(data, path), path)
+        if found is None:
+            return cls({}, os.path.dirname(os.path.abspath(path)), path)
+        name, table = found
+        return cls(validate(table, f"{path}: [{name}]"), os.path.dirname(os.path.abspath(path)), path)
 
     def resolve(self, path: str | None) -> tuple[set[str], dict[str, str], dict]:
         """(selected codes, severity by code, options) for the file `path`."""
@@ -160,11 +90,36 @@ def _ignored(layers) -> set[str]:
     return set().union(*(expand(layer.get("ignore", []), "ignore") for layer in layers))
 
 
-def _table(doc: dict, path: str):
-    tool = doc.get("tool", {}).get("meshtool", {}).get("lint")
-    if tool is not None:
-        return tool
-    return doc.get("lint") if os.path.basename(path) != "pyproject.toml" else None
+def _parse_toml(data: bytes, path: str) -> dict:
+    try:
+        return tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
+                          f"{exc.start})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: nested too deeply to read") from None
+
+
+def _table(doc: dict, path: str) -> tuple[str, dict] | None:
+    """("tool.meshtool.lint" or "lint", the table) of a parsed file; None when it has none (a
+    pyproject.toml reads only [tool.meshtool.lint]). A key on the way that is not a table is an error."""
+    names = [("tool", "meshtool", "lint")]
+    if os.path.basename(path) != "pyproject.toml":
+        names.append(("lint",))
+    for keys in names:
+        node = doc
+        for i, key in enumerate(keys):
+            if key not in node:
+                node = None
+                break
+            node = node[key]
+            if not isinstance(node, dict):
+                validate(node, f"{path}: [{'.'.join(keys[:i + 1])}]")  # says: expected a table
+        if node is not None:
+            return ".".join(keys), node
+    return None
 
 
 def _matches(glob: str, path: str, root: str) -> bool:
@@ -187,8 +142,8 @@ def find_config(start: str) -> LintConfig:
                     return LintConfig.from_file(candidate)
                 try:
                     with open(candidate, "rb") as fh:
-                        doc = tomllib.load(fh)
-                except (OSError, tomllib.TOMLDecodeError):
+                        doc = _parse_toml(fh.read(), candidate)
+                except (OSError, ConfigError):   # a project's broken pyproject.toml is not ours
                     continue
                 if _table(doc, candidate) is not None:
                     return LintConfig.from_file(candidate)

@@ -104,6 +104,23 @@ class LintContext:
         return geometry.face_areas(self.mesh, self.face_vectors)
 
     @cached_property
+    def scaled_areas(self) -> tuple[np.ndarray, int]:
+        """(A, k): face areas in coordinates scaled by 2^-k (core.geometry.scaled_face_areas)."""
+        return geometry.scaled_face_areas(self.mesh, self.face_vectors)
+
+    @cached_property
+    def scaled_bbox_diagonal(self) -> float:
+        """bbox_diagonal in the coordinates of scaled_areas (finite at 1e308)."""
+        some = self.used_positions.any() and not self.used_positions.all()
+        used = self.mesh.positions[self.used_positions] if some else self.mesh.positions
+        return geometry.scaled_extent(used, self.scaled_areas[1])
+
+    def zero_area_faces(self) -> np.ndarray:
+        """(F,) bool: area <= zero-area x bbox diagonal², compared in scaled coordinates (MT201)."""
+        areas, _ = self.scaled_areas
+        return areas <= self.options["zero_area"] * self.scaled_bbox_diagonal ** 2
+
+    @cached_property
     def face_normals(self) -> np.ndarray:
         return geometry.face_unit_normals(self.mesh, self.face_vectors)
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import rules_attributes, rules_faces, rules_topology, rules_uv  # noqa: F401  (register rules)
+from .baseline import load_baseline, path_key  # noqa: F401  (load_baseline: the API's)
 from .config import LintConfig
 from .context import LintContext
 from .model import REGISTRY, SEVERITY_RANK, Finding, Hit, Many
@@ -74,8 +75,8 @@ def check_mesh(mesh, config: LintConfig | None = None, path: str | None = None, 
                base_dir: str | None = None, max_issues: int | None = None,
                baseline: Counter | None = None) -> FileResult:
     """Run every selected rule on `mesh`. max_issues: findings listed per rule (None or 0: all);
-    baseline: Counter of (path, fingerprint) from an earlier report: those findings are dropped
-    (and counted in `baselined`), so only new ones remain."""
+    baseline: Counter of (baseline.path_key(path), fingerprint) from an earlier report: those
+    findings are dropped (and counted in `baselined`), so only new ones remain."""
     config = config or LintConfig()
     selected, severity, options = config.resolve(path)
     options = {**options, "max_issues": max_issues}
@@ -83,6 +84,7 @@ def check_mesh(mesh, config: LintConfig | None = None, path: str | None = None, 
     ctx = LintContext(mesh, options, data=data, files=files, path=path)
     result = FileResult(path)
     remaining = Counter(baseline or ())
+    key_path = path_key(path)
     cap = max_issues or None
     for code in sorted(selected):
         rule, sev = REGISTRY[code], severity[code]
@@ -97,7 +99,7 @@ def check_mesh(mesh, config: LintConfig | None = None, path: str | None = None, 
                     break
                 hit = items.make(k) if isinstance(items, Many) else items[k]
                 finding = _place(ctx, code, sev, hit)
-                key = (path, finding.fingerprint)
+                key = (key_path, finding.fingerprint)
                 if remaining[key] > 0:
                     remaining[key] -= 1
                     result.baselined += 1
@@ -134,17 +136,6 @@ def file_report(result: FileResult, fail_on: str = "error") -> dict:
 def report(results: list[FileResult], fail_on: str = "error") -> dict:
     files = [file_report(r, fail_on) for r in results]
     return {"version": REPORT_VERSION, "fail_on": fail_on, "files": files, "ok": all(f["ok"] for f in files)}
-
-
-def load_baseline(doc: dict) -> Counter:
-    """Counter of (path, fingerprint) of the findings of an earlier JSON report."""
-    if not isinstance(doc, dict) or not isinstance(doc.get("files"), list):
-        raise ValueError("not a meshtool lint JSON report (no 'files' list)")
-    keys = Counter()
-    for entry in doc["files"]:
-        for f in entry.get("findings", []):
-            keys[(entry.get("path"), f.get("fingerprint") or f"{f.get('code')}")] += 1
-    return keys
 
 
 def non_finite_from_error(exc, config: LintConfig | None, path: str | None) -> FileResult | None:

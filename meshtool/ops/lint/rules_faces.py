@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core.geometry import volume_representable, volume_text
 from ...core.rows import unique_rows
 from .model import Hit, Many, rule
 
@@ -120,11 +121,16 @@ def zero_area(ctx):
     """A face whose area is zero (at most `zero-area` times the squared bounding-box diagonal):
     collinear or coincident corners. It has no normal, breaks shading and divides by zero in any
     per-area computation. Faces that repeat a corner are MT202 instead."""
-    limit = ctx.options["zero_area"] * ctx.bbox_diagonal ** 2
-    bad = np.flatnonzero((ctx.face_areas <= limit) & ~_repeated(ctx))
-    yield Many("face", bad, lambda k: Hit(
-        "face", int(bad[k]), f"zero area ({_g(ctx.face_areas[bad[k]])})",
-        {"area": float(ctx.face_areas[bad[k]])}))
+    areas, k = ctx.scaled_areas
+    bad = np.flatnonzero(ctx.zero_area_faces() & ~_repeated(ctx))
+
+    def make(i):
+        f = int(bad[i])
+        # the true area is areas[f] x 4^k: beyond float64 at 1e308 (null in the data, said in the text)
+        area = float(np.ldexp(areas[f], 2 * k)) if volume_representable(areas[f], 2 * k) else None
+        return Hit("face", f, f"zero area ({volume_text(areas[f], 2 * k, digits=4)})", {"area": area})
+
+    yield Many("face", bad, make)
 
 
 @rule("MT202", "repeated-corner", "error", "a face names the same position twice")
@@ -302,7 +308,7 @@ def sliver(ctx):
     with np.errstate(invalid="ignore", divide="ignore"):
         quality = np.where(squares > 0, 4 * np.sqrt(3) * ctx.face_areas / squares, 0.0)
     limit = ctx.options["sliver"]
-    zero = ctx.face_areas <= ctx.options["zero_area"] * ctx.bbox_diagonal ** 2
+    zero = ctx.zero_area_faces()
     bad = np.flatnonzero((quality < limit) & ~zero & ~_repeated(ctx))
     yield Many("face", bad, lambda k: Hit(
         "face", int(bad[k]), f"sliver: quality {_g(quality[bad[k]])} (limit {_g(limit)})",

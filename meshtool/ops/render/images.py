@@ -2,7 +2,8 @@
 
     encode(frames, kind, fps=12) -> bytes     one RGBA frame: a PNG; several: an animated PNG
                                               (kind "png") or GIF (kind "gif"), looping
-    decode(data, source) -> uint8 (H, W, 4)   the first frame of a PNG/GIF/JPEG... (InputError)
+    decode(data, source, png=False) -> uint8 (H, W, 4)   the first frame of a PNG/GIF/JPEG...
+                                              (InputError; png=True: a PNG or "not a PNG image")
     compare(image, reference, tolerance=2) -> (report dict, diff RGBA)
         a pixel differs when any channel (RGBA) differs by more than `tolerance` of 255;
         report: {"pixels", "differing", "fraction", "max_channel_difference", "size", "reference_size"}
@@ -37,14 +38,29 @@ def encode(frames, kind: str = "png", fps: float = 12.0) -> bytes:
     return buf.getvalue()
 
 
-def decode(data: bytes, source: str) -> np.ndarray:
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def decode(data: bytes, source: str, png: bool = False) -> np.ndarray:
+    """png=True: only a PNG will do (render --compare's reference): anything else is "not a PNG image"."""
     from PIL import Image, UnidentifiedImageError
 
+    if png and not bytes(data[:8]) == PNG_SIGNATURE:
+        raise InputError("not a PNG image", source)
     try:
         with Image.open(io.BytesIO(data)) as im:
             return np.asarray(im.convert("RGBA"))
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise InputError(f"not an image this build can read ({exc})", source) from None
+    except UnidentifiedImageError:
+        # PIL's message names its file object ('<_io.BytesIO object at 0x...>'): the source is ours
+        raise InputError("not an image this build can read", source) from None
+    except (OSError, ValueError, SyntaxError) as exc:
+        raise InputError(f"not an image this build can read ({_without_repr(exc)})", source) from None
+
+
+def _without_repr(exc: BaseException) -> str:
+    import re
+
+    return re.sub(r"\s*<[^<>]* object at 0x[0-9a-fA-F]+>", "", str(exc)) or type(exc).__name__
 
 
 def compare(image: np.ndarray, reference: np.ndarray, tolerance: int = 2):
