@@ -131,7 +131,7 @@ def severity(value, where):
     return out
 
 
-severity.expected = 'a table {CODE = "error" | "warning" | "info"}'
+severity.expected = 'a table {CODE = "error", "warning" or "info"}'
 
 
 def uv(value, where):
@@ -183,7 +183,7 @@ KEYS = (
     Key("tiny-edge", number(), 1e-6, "MT208: side length / bbox diagonal"),
     Key("sliver", number(0, 1), 1e-3, "MT209: 4√3·area / Σ side² below this is a sliver"),
     Key("small-component", number(0, 1), 0.01, "MT306: faces / faces of the largest part"),
-    Key("normal-tolerance", number(), 1e-3, "MT406: allowed | \\|n\\| - 1 |"),
+    Key("normal-tolerance", number(), 1e-3, "MT406: how far a normal's length may be from 1"),
     Key("require-texcoords", flag, False, "every face needs texcoords (and the UV rules run)"),
     Key("require-normals", flag, False, "every face needs normals (MT408)"),
     Key("max-faces", whole(), None, "MT601 budget"),
