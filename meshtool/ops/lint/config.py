@@ -1,14 +1,12 @@
 """Lint configuration: `[tool.meshtool.lint]` of pyproject.toml, or meshtool.toml (`[lint]` or
-`[tool.meshtool.lint]`), or a dict of the same keys. Unknown keys and codes are errors (ConfigError,
-exit 2). Keys may be written with '-' or '_'.
+`[tool.meshtool.lint]`), or a dict of the same keys. Every key, its type, range and default is
+declared once in schema.KEYS (docs/commands/lint.md has the table); a key it does not know, a value
+of the wrong type or range, a file that is not UTF-8 or not TOML is a ConfigError (exit 2) naming
+the file, the table and the key. Keys may be written with '-' or '_'.
 
-    select, extend-select, ignore    code selectors: a code (MT301), a prefix (MT3, UV), or ALL
-    severity                         {CODE = "error" | "warning" | "info"}
-    zero-area, planarity, max-degree, tiny-edge, sliver, small-component, normal-tolerance,
-    require-texcoords, require-normals, max-faces, max-positions, max-materials, max-objects
-    uv                               uv-check options: resolution, padding, udim, max-stretch, ...
-    per-file-ignores                 {GLOB = [selectors]} as ruff's
-    per-path                         {GLOB = {any key above}}: overrides for matching files
+    LintConfig.from_file(path) / from_bytes(data, path) / from_dict(table)
+    config.resolve(path) -> (selected codes, severity by code, options) for one input
+    find_config(start)    the nearest meshtool.toml or pyproject.toml [tool.meshtool.lint] upward
 """
 
 from __future__ import annotations
@@ -130,6 +128,12 @@ def _matches(glob: str, path: str, root: str) -> bool:
     return any(fnmatch.fnmatchcase(c, glob) or fnmatch.fnmatchcase(c, pattern) for c in candidates)
 
 
+def _shown(path: str) -> str:
+    """A found file as messages name it: relative to the current directory when it is inside it."""
+    rel = os.path.relpath(path)
+    return path if rel.startswith(os.pardir) else rel
+
+
 def find_config(start: str) -> LintConfig:
     """The nearest meshtool.toml, or pyproject.toml with a [tool.meshtool.lint] table, from the
     directory `start` upward; the defaults if there is none."""
@@ -139,14 +143,14 @@ def find_config(start: str) -> LintConfig:
             candidate = os.path.join(d, name)
             if os.path.isfile(candidate):
                 if name == "meshtool.toml":
-                    return LintConfig.from_file(candidate)
+                    return LintConfig.from_file(_shown(candidate))
                 try:
                     with open(candidate, "rb") as fh:
                         doc = _parse_toml(fh.read(), candidate)
                 except (OSError, ConfigError):   # a project's broken pyproject.toml is not ours
                     continue
                 if _table(doc, candidate) is not None:
-                    return LintConfig.from_file(candidate)
+                    return LintConfig.from_file(_shown(candidate))
         parent = os.path.dirname(d)
         if parent == d:
             return LintConfig()
