@@ -470,9 +470,6 @@ def print_crosscheck(results) -> int:
     """
     failed = 0
     for r in results:
-        if quiet():   # -q: the exit code says it
-            failed |= not r.get("skipped") and not r["ok"]
-            continue
         if r.get("skipped"):  # a reference that cannot take this input: said, not failed
             click.echo(f"crosscheck: {r['what']} vs {r['reference']}: {r['note']}", err=True)
             continue

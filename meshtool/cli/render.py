@@ -77,8 +77,8 @@ def command(input, output, view, size, shading, color, edges, background, transp
             common.write_bytes(encode([diff]), diff_image)
         ok = result["fraction"] <= max_pixel_diff
         common.echo_report(f"compare: {result['differing']} of {result['pixels']} pixels differ "
-                    f"({100 * result['fraction']:.4f}%, limit {100 * max_pixel_diff:.4f}%): "
-                    f"{'ok' if ok else 'FAIL'}")
+                           f"({100 * result['fraction']:.4f}%, limit {100 * max_pixel_diff:.4f}%): "
+                           f"{'ok' if ok else 'FAIL'}")
         click.get_current_context().exit(0 if ok else 1)
 
 

@@ -111,9 +111,7 @@ class LintContext:
     @cached_property
     def scaled_bbox_diagonal(self) -> float:
         """bbox_diagonal in the coordinates of scaled_areas (finite at 1e308)."""
-        some = self.used_positions.any() and not self.used_positions.all()
-        used = self.mesh.positions[self.used_positions] if some else self.mesh.positions
-        return geometry.scaled_extent(used, self.scaled_areas[1])
+        return geometry.scaled_extent(self._bbox_points, self.scaled_areas[1])
 
     def zero_area_faces(self) -> np.ndarray:
         """(F,) bool: area <= zero-area x bbox diagonal², compared in scaled coordinates (MT201)."""
@@ -145,11 +143,16 @@ class LintContext:
 
     @cached_property
     def bbox_diagonal(self) -> float:
-        some = self.used_positions.any() and not self.used_positions.all()
-        used = self.mesh.positions[self.used_positions] if some else self.mesh.positions
+        used = self._bbox_points
         if not len(used):
             return 0.0
         return float(np.linalg.norm(used.max(axis=0) - used.min(axis=0)))
+
+    @cached_property
+    def _bbox_points(self) -> np.ndarray:
+        """The positions the bounding box is of: the used ones (all, when none or all are used)."""
+        some = self.used_positions.any() and not self.used_positions.all()
+        return self.mesh.positions[self.used_positions] if some else self.mesh.positions
 
     @cached_property
     def used_positions(self) -> np.ndarray:
