@@ -1,8 +1,9 @@
 """Fuzz targets for `meshtool lint`'s configuration and baseline readers (registered in harness.py).
 
     lint_config(data)     data is a meshtool.toml: LintConfig.from_bytes either refuses it with a
-                          ConfigError (exit 2) or gives a configuration that resolves for any path
-                          and runs every rule it selects on a small mesh, with a plain-JSON report
+                          ConfigError (exit 2) or gives a configuration that resolves for any path,
+                          whose uv options run uv-check's analysis, and that runs every rule it
+                          selects on a small mesh, with a plain-JSON report
     lint_baseline(data)   data is a baseline: parse_baseline refuses it (ConfigError) or gives a
                           Counter of (str, str) keys that check_mesh then applies
 
@@ -36,6 +37,7 @@ def _mesh():
 
 def _run(config, baseline=None) -> None:
     from meshtool.ops.lint import check_mesh, report
+    from meshtool.ops.uv import analyze_uv
 
     mesh = _mesh()
     results = []
@@ -43,6 +45,8 @@ def _run(config, baseline=None) -> None:
         selected, severity, options = config.resolve(path)
         if not selected <= set(severity):
             raise _Finding(f"resolve({path!r}) selects codes without a severity")
+        # the uv options reach uv-check's analysis only when a UV rule runs: run it always
+        analyze_uv(mesh, path=path, **options["uv"])
         # MT307 (libigl's self-intersection test) is slow: the configuration reader is what is fuzzed
         results.append(check_mesh(mesh, _WithoutSlow(config), path=path, data=MESH_OBJ,
                                   max_issues=5, baseline=baseline))
