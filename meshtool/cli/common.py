@@ -105,16 +105,26 @@ def input_argument(multiple: bool = False):
         argument = click.argument("input", type=path, default="-", required=False)
 
     def decorate(f):
-        # a command with its own --weld (convert: the same op, with tolerances) keeps it
+        return argument(input_options()(f))
+
+    return decorate
+
+
+def input_options():
+    """--from FORMAT and --weld, which read_mesh applies to every input of the command (for a
+    command whose inputs are not input_argument's, such as diff's A B and csg's A B [C]...)."""
+
+    def decorate(f):
+        # a command with its own --weld (convert: the same op, with tolerances; csg: of the result)
+        # keeps it
         if not any("--weld" in p.opts for p in getattr(f, "__click_params__", [])):
             f = click.option("--weld", is_flag=True, expose_value=False, callback=_set_meta,
                              help="Merge exactly equal positions after reading (an STL's triangle "
                                   "soup).")(f)
         f = allow_outside_option()(f)
-        f = click.option("--from", "from_format", type=click.Choice(READ_FORMATS), default=None,
-                         expose_value=False, callback=_set_meta,
-                         help="Input format (default: by extension; OBJ otherwise and on stdin).")(f)
-        return argument(f)
+        return click.option("--from", "from_format", type=click.Choice(READ_FORMATS), default=None,
+                            expose_value=False, callback=_set_meta,
+                            help="Input format (default: by extension; OBJ otherwise and on stdin).")(f)
 
     return decorate
 
@@ -420,6 +430,13 @@ def report(message: str, summary=None) -> None:
         record_summary(summary)
     if not quiet():
         click.echo(message, err=True)
+
+
+def echo_report(text: str) -> None:
+    """A text report on stdout (info, diff, lint, render --compare), silenced by -q: with -q the
+    exit code is the verdict and only errors are printed; --json (asked for explicitly) still prints."""
+    if not quiet():
+        echo(text)
 
 
 def emit_json(obj) -> None:

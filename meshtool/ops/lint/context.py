@@ -104,6 +104,21 @@ class LintContext:
         return geometry.face_areas(self.mesh, self.face_vectors)
 
     @cached_property
+    def scaled_areas(self) -> tuple[np.ndarray, int]:
+        """(A, k): face areas in coordinates scaled by 2^-k (core.geometry.scaled_face_areas)."""
+        return geometry.scaled_face_areas(self.mesh, self.face_vectors)
+
+    @cached_property
+    def scaled_bbox_diagonal(self) -> float:
+        """bbox_diagonal in the coordinates of scaled_areas (finite at 1e308)."""
+        return geometry.scaled_extent(self._bbox_points, self.scaled_areas[1])
+
+    def zero_area_faces(self) -> np.ndarray:
+        """(F,) bool: area <= zero-area x bbox diagonal², compared in scaled coordinates (MT201)."""
+        areas, _ = self.scaled_areas
+        return areas <= self.options["zero_area"] * self.scaled_bbox_diagonal ** 2
+
+    @cached_property
     def face_normals(self) -> np.ndarray:
         return geometry.face_unit_normals(self.mesh, self.face_vectors)
 
@@ -128,11 +143,16 @@ class LintContext:
 
     @cached_property
     def bbox_diagonal(self) -> float:
-        some = self.used_positions.any() and not self.used_positions.all()
-        used = self.mesh.positions[self.used_positions] if some else self.mesh.positions
+        used = self._bbox_points
         if not len(used):
             return 0.0
         return float(np.linalg.norm(used.max(axis=0) - used.min(axis=0)))
+
+    @cached_property
+    def _bbox_points(self) -> np.ndarray:
+        """The positions the bounding box is of: the used ones (all, when none or all are used)."""
+        some = self.used_positions.any() and not self.used_positions.all()
+        return self.mesh.positions[self.used_positions] if some else self.mesh.positions
 
     @cached_property
     def used_positions(self) -> np.ndarray:
