@@ -147,9 +147,9 @@ def test_diff_from_and_weld_on_standard_input(tmp_path):
     welded = json.loads(out)["structure"]["a"]
     assert code == 0 and split["positions"] > welded["positions"] == 482
     assert split["topology"]["boundary_edges"] > 0 and welded["topology"]["boundary_edges"] == 0
-    # without --from, the GLB on stdin is read as OBJ (--from names the format of every input)
-    code, _, err = run_meshtool("diff", "-", glb, input=data)
-    assert code == 3 and err.startswith("meshtool: error: <stdin>")
+    # without --from, the GLB on stdin is known by its magic bytes, and the file by its extension
+    code, out, _ = run_meshtool("diff", "-", glb, "--json", input=data)
+    assert code == 0 and json.loads(out)["identical"] is True
     assert glb.read_bytes() == data
 
 

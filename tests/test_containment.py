@@ -194,7 +194,7 @@ def test_lint_config_allow_outside(tmp_path):
     assert code == 0, stderr
     (tree["asset"] / "meshtool.toml").write_text('[lint]\nallow-outside = "../outside"\n')
     code, _, stderr = run_meshtool("lint", src, "--select", "MT5")
-    assert code == 2 and "allow-outside: must be a list of paths" in stderr
+    assert code == 2 and "allow-outside: expected a list of paths" in stderr
 
 
 def test_batch_refuses_and_allows_per_item(tmp_path):

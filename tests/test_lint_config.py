@@ -27,6 +27,7 @@ WRONG = {
     "true or false": ['"yes"', "1", "[true]"],
     "a list of rule codes": ["5", "[5]", "{a = 1}", '"MT9"', "true"],
     "a table": ["5", '"x"', "[1]", "true"],
+    "a list of paths": ['"dir"', "5", "[5]", '[""]', "{a = 1}", "true"],
 }
 
 
