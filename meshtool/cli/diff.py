@@ -66,7 +66,7 @@ Examples:
 def command(a, b, samples, seed, max_hausdorff, max_mean, max_rms, max_p95, absolute, max_uv,
             max_normal_angle, structure, strict_structure, heatmap, ramp_range, histogram, as_json,
             crosscheck):
-    """Compare mesh A with mesh B (e.g. a result with its golden copy) and exit 1 when a
+    """Compare mesh A with mesh B (such as a result with its golden copy) and exit 1 when a
     tolerance is exceeded.
 
     Samples each mesh (its vertices and area-uniform samples on its faces) and finds the closest
