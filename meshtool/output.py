@@ -28,6 +28,7 @@ Errors are OutputError (exit 3) naming the path the caller gave, never the tempo
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import errno
 import os
 import stat
@@ -38,6 +39,9 @@ from .errors import OutputError
 STDOUT_NAME = "<stdout>"
 TEMP_PREFIX = ".meshtool-"
 TEMP_SUFFIX = ".tmp"
+# Who may be written: a check that open_output calls with the path first, set by
+# meshtool.output_plan.guarded() while a command runs (every path it writes was declared)
+WRITE_GUARD: contextvars.ContextVar = contextvars.ContextVar("meshtool_write_guard", default=None)
 
 
 def is_stdout(path) -> bool:
@@ -102,6 +106,9 @@ def open_output(path):
 
     See the module docstring for what each kind of path gets. Nothing is created or truncated
     before the body runs except the hidden temporary file (regular files) or the opened device."""
+    guard = WRITE_GUARD.get()
+    if guard is not None:
+        guard(path)
     if is_stdout(path):
         with _open_stdout() as fh:
             yield fh

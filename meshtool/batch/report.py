@@ -103,6 +103,52 @@ def _xml_text(text: str) -> str:
     return _NOT_XML.sub("", text)
 
 
+class Passthrough:
+    """The items' standard output on this process's standard output, in item order (an item's
+    waits for the items before it), and what is said about the items at the end: each one that
+    failed, with its first error line, and each whose output was too big to be passed on."""
+
+    def __init__(self):
+        self.next = 0
+        self.waiting: dict[int, str] = {}
+        self._notes: list[tuple[int, str]] = []
+
+    def add(self, index: int, record: dict, truncated: bool = False) -> None:
+        text = record.get("output") or ""
+        if truncated:
+            self._notes.append((index, f"batch: {_shown(record['path'])}: {text[1:-1]}: not shown "
+                                       "(write it to a file with -o or --out)"))
+            text = ""
+        if record["status"] != "ok":
+            error = (record.get("error") or "").strip().splitlines()
+            first = error[0].removeprefix("meshtool: error: ") if error else f"exit {record.get('exit')}"
+            self._notes.append((index, f"batch: {record['status']}: {_shown(record['path'])}: {first}"))
+        self.waiting[index] = text
+        while self.next in self.waiting:
+            self._write(self.waiting.pop(self.next))
+            self.next += 1
+
+    def close(self) -> None:
+        """Write what waits for items that never finished (--fail-fast, an interrupted run)."""
+        for index in sorted(self.waiting):
+            self._write(self.waiting.pop(index))
+
+    def notes(self) -> list[str]:
+        return [line for _, line in sorted(self._notes, key=lambda n: n[0])]
+
+    @staticmethod
+    def _write(text: str) -> None:
+        if text:
+            from ..output import write_bytes
+
+            write_bytes(text.encode("utf-8", "surrogateescape"), "-")
+
+
+def _shown(path: str) -> str:
+    """A path for a message: bytes that are not UTF-8 (a surrogate-escaped name) as U+FFFD."""
+    return path.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+
+
 class Summary:
     """Counts by status, the slowest items and the total time, in constant memory."""
 

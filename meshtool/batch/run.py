@@ -32,20 +32,28 @@ def _error_text(result: dict) -> str | None:
     return "\n".join(errors or lines[-20:]) or None
 
 
-def _skip(item, output, done) -> bool:
+def _skip(item, args, output, done) -> bool:
+    """--resume: the report has the item as ok, run by the same command line, and its output is
+    newer than its input."""
     from .remote import mtime
 
     record = done.get(item.path)
-    if record is None or record.get("status") != "ok":
+    if record is None or record.get("status") != "ok" or record.get("command") != _line(args):
         return False
     source = mtime(item.path)
     target = mtime(output) if output else None
     return source is not None and target is not None and target > source
 
 
-def _output(command, item, out, report):
-    """What --resume compares the input's time with: the item's output, else the report."""
-    return I.command_args(list(command), item, out)[1] or (report if not out else None)
+def _line(args) -> str:
+    return shlex.join(["meshtool", *args])
+
+
+def _resumed(command, item, out, report, done) -> bool:
+    """--resume skips the item: what it compares the input's time with is the item's output,
+    else the report."""
+    args, output = I.command_args(list(command), item, out)
+    return _skip(item, args, output or (report if not out else None), done)
 
 
 def run_batch(inputs, command, *, pattern="*.obj", from_list=None, out=None, jobs=1, timeout=None,
@@ -58,18 +66,22 @@ def run_batch(inputs, command, *, pattern="*.obj", from_list=None, out=None, job
         click.echo(f"meshtool: warning: {message}", err=True)
     if not found:
         raise click.UsageError("no input files (give files, directories, globs or --from-list)")
+    from .plan import check_command_line
+
+    check_command_line(command, found, out, report, junit)   # exit 2 before any item runs
     done = R.finished_items(report) if resume and report else {}
     if resume and not report:
         raise click.UsageError("--resume needs --report (the report says what finished)")
     work, skipped = found, 0   # Items only: each item's command line is made when it is sent
     if done:
-        work = [item for item in found if not _skip(item, _output(command, item, out, report), done)]
+        work = [item for item in found if not _resumed(command, item, out, report, done)]
         skipped = len(found) - len(work)
     del found
     summary, bar = R.Summary(), R.Progress(len(work), progress, stream)
     writers = [R.JsonlReport(report, append=resume)] if report else []
     writers += [R.JUnitReport(junit)] if junit else []
     failed, running = [], {}   # running: id -> (item, args) of the items sent and not finished
+    passed = R.Passthrough()   # the items' standard output, in item order
 
     def job_list():
         for i, item in enumerate(work):
@@ -92,12 +104,13 @@ def run_batch(inputs, command, *, pattern="*.obj", from_list=None, out=None, job
         for result in results:
             item, args = running.pop(result["id"])
             status = result.get("status") or classify(result["exit"])
-            record = {"path": item.path, "command": shlex.join(["meshtool", *args]), "status": status,
+            record = {"path": item.path, "command": _line(args), "status": status,
                       "exit": result.get("exit"), "seconds": round(result.get("seconds") or 0.0, 6),
                       "output": result.get("output") or "", "report": result.get("report"),
                       "error": _error_text(result)}
             for writer in writers:
                 writer.write(record)
+            passed.add(result["id"], record, result.get("truncated"))
             summary.add(record)
             bar.update(status)
             worst = max(worst, EXIT[status])
@@ -109,7 +122,10 @@ def run_batch(inputs, command, *, pattern="*.obj", from_list=None, out=None, job
         bar.close()
         for writer in writers:
             writer.close()
+    passed.close()
     not_run = len(work) - sum(summary.counts.values())
+    for line in passed.notes():
+        click.echo(line, err=True)
     if show_summary:
         click.echo(summary.table(STATUSES, skipped, not_run), err=True)
     return worst

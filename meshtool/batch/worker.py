@@ -46,7 +46,7 @@ def execute(args: list[str], limit: int = OUTPUT_LIMIT) -> dict:
     data = out.getvalue()
     output = data.decode("utf-8", "replace") if len(data) <= limit else \
         f"<{len(data)} bytes of standard output, not kept (more than {limit})>"
-    return {"exit": code, "seconds": seconds, "output": output,
+    return {"exit": code, "seconds": seconds, "output": output, "truncated": len(data) > limit,
             "stderr": err.getvalue().decode("utf-8", "replace"), "report": sink.get("summary")}
 
 

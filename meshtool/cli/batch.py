@@ -7,6 +7,7 @@ import os
 import click
 
 from . import common
+from .outputs import InputArgument, InputOption, OutputOption
 
 
 class _BatchCommand(click.Command):
@@ -30,12 +31,13 @@ Examples:
   meshtool batch samples/ --junit diff.xml -- diff {path} golden/{relpath} --max-hausdorff 1e-6
   meshtool batch s3://bucket/in/ --scheduler tcp://head:8786 --out 's3://bucket/out/{relpath}' -- triangulate
 """)
-@click.argument("inputs", nargs=-1, type=str, metavar="INPUTS...")
+@click.argument("inputs", nargs=-1, type=str, metavar="INPUTS...", cls=InputArgument)
 @click.option("--pattern", default="*.obj", show_default=True, metavar="GLOB",
               help="File names searched for in directories.")
 @click.option("--from-list", type=click.Path(exists=True, dir_okay=False), default=None, metavar="FILE",
+              cls=InputOption,
               help="Also the paths in FILE, one per line.")
-@click.option("--out", default=None, metavar="TEMPLATE",
+@click.option("--out", default=None, metavar="TEMPLATE", cls=OutputOption, template=True,
               help="Each item's -o, e.g. 'out/{relpath}' (its directories are created).")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=None, metavar="N",
               help="Worker processes (default: the CPUs this process may use).")
@@ -45,8 +47,10 @@ Examples:
               help="Run an item again up to N times when its worker died under it.")
 @click.option("--fail-fast", is_flag=True, help="Start no more items after the first that is not ok.")
 @click.option("--report", type=click.Path(dir_okay=False), default=None, metavar="FILE.jsonl",
+              cls=OutputOption, content="jsonl", strict=True,
               help="One JSON line per item as it finishes.")
 @click.option("--junit", type=click.Path(dir_okay=False), default=None, metavar="FILE.xml",
+              cls=OutputOption, content="junit", strict=True,
               help="A JUnit XML file: one testcase per item.")
 @click.option("--resume", is_flag=True,
               help="With --report: skip items the report has as ok whose output is newer than the input.")

@@ -40,6 +40,9 @@ def global_options():
         return value
 
     def decorate(f):
+        from .outputs import checked
+
+        f = checked(f)   # every command's body runs after its outputs passed meshtool.output_plan
         f = click.option("--debug", is_flag=True, expose_value=False, callback=set_flag,
                          help="Show a Python traceback for errors.")(f)
         f = click.option("-q", "--quiet", is_flag=True, expose_value=False, callback=set_flag,
@@ -65,11 +68,16 @@ def summary_json_option():
     def _write_summary(ctx, path):
         state = ctx.find_root().obj or {}
         if "summary" in state:
-            text = json.dumps(state["summary"], indent=2, default=_json_default) + "\n"
-            write_bytes(text.encode(), path)
+            from .outputs import write_guard
 
-    return click.option("--summary-json", type=click.Path(dir_okay=False), default=None,
-                        metavar="FILE", expose_value=False, callback=callback,
+            text = json.dumps(state["summary"], indent=2, default=_json_default) + "\n"
+            with write_guard():
+                write_bytes(text.encode(), path)
+
+    from .outputs import OutputOption
+
+    return click.option("--summary-json", type=click.Path(dir_okay=False), default=None, cls=OutputOption,
+                        content="json", metavar="FILE", expose_value=False, callback=callback,
                         help="Write the command's summary as JSON to FILE (the --json report, or "
                              "the data of the summary line).")
 
@@ -97,11 +105,13 @@ def input_argument(multiple: bool = False):
 
     click checks nothing about the path (its checks exit 2): a missing file or a directory is
     bad input, exit 3, said by read_input_bytes."""
+    from .outputs import InputArgument
+
     path = click.Path(allow_dash=True)
     if multiple:
-        argument = click.argument("inputs", nargs=-1, type=path, metavar="[INPUT]...")
+        argument = click.argument("inputs", nargs=-1, type=path, metavar="[INPUT]...", cls=InputArgument)
     else:
-        argument = click.argument("input", type=path, default="-", required=False)
+        argument = click.argument("input", type=path, default="-", required=False, cls=InputArgument)
 
     def decorate(f):
         # a command with its own --weld (convert: the same op, with tolerances) keeps it
@@ -157,17 +167,29 @@ def output_options(precision: bool = True):
                          help="Output format (default: by extension; OBJ otherwise and on stdout). "
                               "ply and stl are binary (float32); ply-ascii, stl-ascii the text forms; "
                               "ply-double binary PLY with float64 values.")(f)
-        f = output_option()(f)
+        f = output_option(content=mesh_content)(f)
         return f
 
     return decorate
 
 
-def output_option(*names: str, help: str = "Output file (default: standard output).", default="-"):
-    """An output path option (-o/--output unless `names`): '' is a usage error, anything else
-    is checked when written (meshtool.output), so a directory or a read-only file exits 3."""
-    return click.option(*(names or ("-o", "--output")), type=click.Path(allow_dash=True),
-                        default=default, callback=_nonempty_path, help=help)
+def output_option(*names: str, help: str = "Output file (default: standard output).", default="-",
+                  content=None):
+    """An output path option (-o/--output unless `names`) holding `content` (meshtool.output_plan;
+    a function of the context for content that depends on other options): '' is a usage error;
+    an input, another output or a mismatched extension is refused before the command runs (exit
+    2), anything else is checked when written (meshtool.output): a directory or a read-only file
+    exits 3."""
+    from .outputs import OutputOption
+
+    return click.option(*(names or ("-o", "--output")), type=click.Path(allow_dash=True), cls=OutputOption,
+                        content=content, default=default, callback=_nonempty_path, help=help)
+
+
+def mesh_content(ctx) -> str:
+    """What a mesh output holds: the --to format's family, else any mesh format (by extension)."""
+    to = ctx.meta.get("meshtool.to_format")
+    return to.split("-")[0] if to else "mesh"
 
 
 def _nonempty_path(ctx, param, value):
@@ -291,6 +313,9 @@ def read_mesh_source(path: str, lines: bool = False):
             from ..ops.index import convert
 
             mesh = convert(mesh, index="multi")
+    from .outputs import add_references
+
+    add_references(mesh, path)   # its MTL files and textures: no output may be one of them
     return mesh, fmt, data
 
 

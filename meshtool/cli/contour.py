@@ -6,6 +6,7 @@ import click
 
 from ..errors import InputError, UsageError
 from . import common
+from .outputs import InputArgument
 
 
 def read_volume(path: str):
@@ -79,7 +80,7 @@ Examples:
   meshtool contour ball.npy --iso 0.5 --spacing 0.05,0.05,0.05 --origin -1,-1,-1 -o ball.obj
   meshtool contour height.npy --iso 100 -o lines.obj
 """)
-@click.argument("volume", type=click.Path(allow_dash=True))
+@click.argument("volume", type=click.Path(allow_dash=True), cls=InputArgument)
 @click.option("--iso", type=common.FLOAT, default=0.0, show_default=True,
               help="The iso value; a sample is inside when it is < ISO.")
 @click.option("--spacing", metavar="SX,SY[,SZ]",

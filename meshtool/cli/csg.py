@@ -8,6 +8,7 @@ import math
 import click
 
 from . import common
+from .outputs import InputArgument
 
 OPERATIONS = ("union", "intersection", "difference")
 
@@ -20,7 +21,7 @@ Examples:
 """)
 @click.argument("operation", type=click.Choice(OPERATIONS))
 @click.argument("inputs", nargs=-1, required=True, metavar="A B [C]...",
-                type=click.Path(allow_dash=True))
+                type=click.Path(allow_dash=True), cls=InputArgument)
 @common.output_options()
 @click.option("--fix-orientation", is_flag=True,
               help="Flip an inside-out input (negative signed volume) instead of rejecting it.")

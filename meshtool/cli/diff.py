@@ -6,6 +6,7 @@ import click
 
 from . import common
 from .diff_report import format_report
+from .outputs import InputArgument, OutputOption
 
 _DISTANCE = click.FloatRange(min=0)
 
@@ -15,8 +16,8 @@ Examples:
   meshtool diff data/cube.obj data/cube.obj
   meshtool diff out.obj golden.obj --max-hausdorff 1e-6 --max-normal-angle 1
   meshtool diff out.obj golden.obj --json --heatmap heat.obj""")
-@click.argument("a", type=click.Path(allow_dash=True))
-@click.argument("b", type=click.Path(allow_dash=True))
+@click.argument("a", type=click.Path(allow_dash=True), cls=InputArgument)
+@click.argument("b", type=click.Path(allow_dash=True), cls=InputArgument)
 @click.option("--samples", type=click.IntRange(min=0), default=None, metavar="N",
               help="Face samples per mesh, besides its vertices (default: one per triangle, "
                    "1000 to 2 million).")
@@ -39,10 +40,12 @@ Examples:
               help="Compare counts, names and topology side by side.")
 @click.option("--strict-structure", is_flag=True, help="A structural difference fails the diff.")
 @click.option("--heatmap", type=click.Path(dir_okay=False), default=None, metavar="OUT.obj",
+              cls=OutputOption, content="obj", strict=True,
               help="Write A with per-vertex colours (v x y z r g b) from its distance to B.")
 @click.option("--range", "ramp_range", callback=common.numbers_callback((2,), "LO,HI expected"),
               default=None, metavar="LO,HI", help="The heatmap's colour ramp ends (default 0,max).")
 @click.option("--histogram", type=click.Path(dir_okay=False), default=None, metavar="OUT.csv",
+              cls=OutputOption, content="csv", strict=True,
               help="Write the distance histogram of both directions as CSV.")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as one JSON object.")
 @click.option("--crosscheck", is_flag=True,

@@ -11,6 +11,7 @@ import click
 
 from ..errors import InputError
 from . import common
+from .outputs import InputOption
 
 
 @click.command("lint", epilog="""\b
@@ -24,17 +25,21 @@ Examples:
               "comma-separated, ALL), instead of the configured/default selection.")
 @click.option("--ignore", default=None, metavar="CODES", help="Rules not to run (codes or prefixes).")
 @click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None, metavar="FILE",
+              cls=InputOption,
               help="Configuration file (default: the nearest meshtool.toml or pyproject.toml "
                    "[tool.meshtool.lint]).")
 @click.option("--fail-on", type=click.Choice(["error", "warning", "info"]), default="error",
               show_default=True, help="Lowest severity that fails (exit 1).")
 @click.option("--baseline", type=click.Path(dir_okay=False), default=None, metavar="OLD.json",
+              cls=InputOption,
               help="An earlier --format json report: only findings not in it count.")
 @click.option("--format", "fmt", type=click.Choice(["text", "json", "junit", "sarif", "github"]),
               default="text", show_default=True, help="Report format.")
 @click.option("--max-issues", type=click.IntRange(min=0), default=50, show_default=True, metavar="N",
               help="Findings listed per rule and file (0: all); the rest are counted.")
-@common.output_option(help="Write the report to REPORT (default: standard output).")
+@common.output_option(help="Write the report to REPORT (default: standard output).",
+                      content=lambda ctx: {"json": "json", "sarif": "sarif", "junit": "junit"}.get(
+                          ctx.params.get("fmt"), "text"))
 @common.global_options()
 def command(inputs, select, ignore, config_path, fail_on, baseline, fmt, max_issues, output):
     """Check each INPUT against the lint rules (`meshtool lint --select ALL --format json` lists

@@ -8,6 +8,7 @@ import click
 
 from ..errors import InputError, OutputError
 from . import common
+from .outputs import InputArgument, OutputOption, declare_files
 
 
 @click.command("package", epilog="""\b
@@ -16,8 +17,9 @@ Examples:
   meshtool package data/mtl/textured.obj -o pkg --textures relative
   meshtool package data/mtl/textured.obj -o pkg --strict  # exit 1
 """)
-@click.argument("input", type=click.Path())
+@click.argument("input", type=click.Path(), cls=InputArgument)
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
+              cls=OutputOption, directory=True,
               metavar="DIR", help="The package directory (created if needed).")
 @click.option("--textures", "mode", type=click.Choice(["copy", "relative", "absolute", "strip", "keep"]),
               default="copy", show_default=True,
@@ -71,6 +73,10 @@ def command(input, out_dir, mode, strict, precision):
 def _write(package, out_dir, precision):
     from ..obj import format_obj
 
+    # refused (exit 2) before anything is written: a file that is the input, one of its MTL files
+    # or textures (`-o` the MTL's own directory), or another file of the package
+    declare_files(out_dir, [package.report["obj"], *(name for name, _ in package.files),
+                            *(t for _, t in package.copies)])
     files = [(package.report["obj"], format_obj(package.mesh, precision=precision)), *package.files]
     for name, _ in [*files, *((t, None) for _, t in package.copies)]:
         _make_dirs(os.path.dirname(os.path.join(out_dir, name)) or out_dir)

@@ -9,6 +9,7 @@ import click
 
 from ..errors import warn
 from . import common
+from .outputs import InputOption, OutputOption
 
 _VIEWS = ["iso", "front", "back", "left", "right", "top", "bottom", "grid"]
 _COLORS = ["material", "group", "object", "normal", "uv-checker", "texture", "distance"]
@@ -21,7 +22,8 @@ Examples:
   meshtool render data/sphere.obj -o spin.gif --turntable 24 --size 256,256
   meshtool render out.obj -o out.png --compare golden.png --diff-image diff.png""")
 @common.input_argument()
-@common.output_option(help="The picture: .png (a turntable: animated PNG) or .gif.", default=None)
+@common.output_option(help="The picture: .png (a turntable: animated PNG) or .gif.", default=None,
+                      content="picture")
 @click.option("--view", type=click.Choice(_VIEWS), default="iso", show_default=True,
               help="Where the camera looks from (fitted to the bounding box); grid: four views.")
 @click.option("--size", callback=common.numbers_callback((1, 2), "W,H expected"), default="512,512",
@@ -36,11 +38,12 @@ Examples:
 @click.option("--transparent", is_flag=True, help="A transparent background (alpha 0).")
 @click.option("--turntable", type=click.IntRange(1, 3600), default=None, metavar="N",
               help="N frames turning about the vertical axis (animated PNG or GIF).")
-@click.option("--compare", "reference", type=click.Path(dir_okay=False), default=None,
+@click.option("--compare", "reference", type=click.Path(dir_okay=False), default=None, cls=InputOption,
               metavar="REF.png", help="Compare with a reference picture; exit 1 when it differs.")
 @click.option("--max-pixel-diff", type=click.FloatRange(0, 1), default=0.001, show_default=True,
               metavar="F", help="The fraction of pixels allowed to differ (by more than 2/255).")
 @click.option("--diff-image", type=click.Path(dir_okay=False), default=None, metavar="D.png",
+              cls=OutputOption, content="png", strict=True,
               help="With --compare: the reference in grey, differing pixels in magenta.")
 @common.global_options()
 def command(input, output, view, size, shading, color, edges, background, transparent, turntable,

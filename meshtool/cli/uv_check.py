@@ -8,6 +8,7 @@ import click
 
 from ..errors import InputError
 from . import common
+from .outputs import OutputOption, declare
 
 CHECK_NAMES = ("missing", "out_of_range", "degenerate", "flipped", "overlap", "seams", "islands",
                "stretch", "padding")
@@ -63,7 +64,8 @@ Examples:
               help="Fail padding when max/min texel density over islands exceeds this.")
 @click.option("--max-listed", type=click.IntRange(min=0), default=100, show_default=True,
               help="How many faces / pairs each check lists in --json.")
-@click.option("--plot", "plot", type=click.Path(), default=None, metavar="OUT.png",
+@click.option("--plot", "plot", type=click.Path(), default=None, metavar="OUT.png", cls=OutputOption,
+              content="png", strict=True,
               help="Draw the UV layout with the problems coloured (several inputs: OUT-NAME.png).")
 @click.option("--crosscheck", is_flag=True,
               help="Compare flipped/degenerate counts with libigl's doublearea, the overlap area "
@@ -142,6 +144,7 @@ def _plot_paths(plot, inputs):
             stem = f"{stem}-{i + 1}"
         seen.add(stem)
         out.append(f"{root}-{stem}{ext}")
+        declare(out[-1], "--plot", "png", strict=True)
     return out
 
 

@@ -1,0 +1,171 @@
+"""The command line's side of meshtool.output_plan: every path parameter says whether it is read
+or written, and every command's body runs only after its outputs were checked.
+
+    cls=OutputOption (content=..., strict=...)    an option naming a file the command writes
+    cls=InputArgument / cls=InputOption           a parameter naming a file the command reads
+    checked(f)                                    common.global_options wraps every command's
+                                                  body: plan built and checked (exit 2), then run
+                                                  under its guard (open_output refuses any path
+                                                  not declared: a bug, exit 4)
+    declare(path, option, content)                an output the body learns later (uv-check's
+                                                  per-input plots, package's files)
+    add_references(mesh, path)                    an input's MTL files and textures, once read
+    plan_for(ctx) -> OutputPlan                   the plan of a parsed command line (batch's check)
+
+A test (tests/test_outputs.py) walks every command's parameters: a path-like one that is neither
+an OutputOption nor an input parameter fails it, so a new output cannot bypass the plan.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+
+import click
+
+from ..output_plan import OutputConflict, OutputPlan, guarded
+
+_PATHS = "meshtool.paths"   # ctx.meta: [(param, value)] of every role parameter parsed
+_PLAN = "meshtool.plan"
+
+
+class _Role:
+    role = "input"
+
+    def process_value(self, ctx, value):
+        value = super().process_value(ctx, value)
+        ctx.meta.setdefault(_PATHS, []).append((self, value))
+        return value
+
+
+class InputArgument(_Role, click.Argument):
+    """An argument naming input files (never written)."""
+
+
+class InputOption(_Role, click.Option):
+    """An option naming an input file (--config, --compare, --baseline): never written."""
+
+
+class OutputOption(_Role, click.Option):
+    """An option naming a file the command writes. content: what it holds (a key of
+    output_plan.CONTENT, or a function of the click context returning one); strict: the
+    name must end in that content's extension; template: a batch template (batch checks it);
+    directory: the directory the command writes its files into (they are declared by the body)."""
+
+    role = "output"
+
+    def __init__(self, *args, content=None, strict=False, template=False, directory=False, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.content, self.strict = content, strict
+        self.template, self.directory = template, directory
+
+
+def option_name(param) -> str:
+    return param.opts[0] if getattr(param, "opts", None) else param.name
+
+
+def plan_for(ctx) -> OutputPlan:
+    """The OutputPlan of a parsed command (its role parameters' values), checked: a conflict is
+    a click.BadParameter (exit 2) naming the option."""
+    plan = OutputPlan()
+    plan.params = {}
+    for param, value in ctx.meta.get(_PATHS, []):
+        values = value if isinstance(value, (tuple, list)) else (value,)
+        for v in values:
+            if v is None or v == "":
+                continue
+            if param.role == "input":
+                plan.add_input(v)
+            elif param.directory:
+                plan.directories.append(v)
+            elif not param.template:
+                content = param.content(ctx) if callable(param.content) else param.content
+                plan.add_output(option_name(param), v, content, param.strict)
+                plan.params[option_name(param)] = param
+    _check(plan, ctx)
+    return plan
+
+
+def _check(plan: OutputPlan, ctx) -> None:
+    try:
+        plan.check()
+    except OutputConflict as exc:
+        param = plan.params.get(exc.option)
+        raise click.BadParameter(exc.message, ctx=ctx, param=param,
+                                 param_hint=None if param else f"'{exc.option}'") from None
+
+
+def checked(f):
+    """Run the command body `f` after its outputs passed the plan, under the plan's guard."""
+
+    @functools.wraps(f)
+    def run(*args, **kwargs):
+        ctx = click.get_current_context()
+        plan = plan_for(ctx)
+        ctx.meta[_PLAN] = plan
+        with guarded(plan):
+            return f(*args, **kwargs)
+
+    return run
+
+
+def current_plan():
+    ctx = click.get_current_context(silent=True)
+    return None if ctx is None else ctx.meta.get(_PLAN)
+
+
+def declare(path, option: str, content: str | None = None, strict: bool = False) -> None:
+    """Add an output of `option` the body found out (checked at once: exit 2 on a conflict)."""
+    plan = current_plan()
+    if plan is None:
+        return
+    ctx = click.get_current_context()
+    plan.add_output(option, path, content, strict)
+    plan.params.setdefault(option, next((p for p in ctx.command.params if option in getattr(p, "opts", ())),
+                                        None))
+    _check(plan, ctx)
+
+
+def write_guard():
+    """The plan's guard again, for what is written after the body returned (--summary-json)."""
+    plan = current_plan()
+    return guarded(plan) if plan is not None else _nothing()
+
+
+class _nothing:
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *exc):
+        return False
+
+
+def add_references(mesh, path) -> None:
+    """Declare the files input `path` (read as `mesh`) refers to: its MTL files and their
+    textures, which no output of the command may be. Only when the command writes files."""
+    plan = current_plan()
+    if plan is None or not plan.has_files:
+        return
+    import warnings
+
+    from ..obj.mtl import load_libraries, texture_entries
+
+    source = "<stdin>" if path in (None, "-") else path
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        libraries = load_libraries(mesh, path)
+        textures = texture_entries(libraries)
+    for f in libraries:
+        if f.path is not None and not f.embedded:
+            plan.add_reference(f.path, f"the MTL file of {source} (mtllib {f.name})")
+    for t in textures:
+        if t.get("resolved"):
+            where = f"{t['map']} {t['path']} in {t['mtllib']}"
+            plan.add_reference(t["resolved"], f"a texture of {source} ({where})")
+    _check(plan, click.get_current_context())
+
+
+def declare_files(out_dir: str, names, option: str = "-o") -> None:
+    """Declare the files a command writes into the directory out_dir (package's -o)."""
+    for name in names:
+        declare(os.path.join(out_dir, name), option)
