@@ -19,6 +19,8 @@ import time
 from multiprocessing.connection import wait
 
 PARENT_ENV = "MESHTOOL_BATCH_PARENT"   # set for a tied worker: the pid it dies with
+KILL_GRACE = 5.0   # seconds a worker asked to end (SIGTERM) has to clean up before SIGKILL
+TIMEOUT_GRACE = 1.0   # the same for a worker whose item timed out (the pool waits meanwhile)
 
 
 class WorkerDied(Exception):
@@ -97,8 +99,25 @@ class WorkerProcess:
             return f"worker {self.pid} killed by {signal.Signals(-code).name}"
         return f"worker {self.pid} exited with status {code}"
 
-    def kill(self) -> None:
+    def terminate(self) -> None:
+        """Ask the worker to end (SIGTERM): the command it runs removes its temporary output file
+        (meshtool.output) and the worker then exits (worker.serve); an idle one just ends."""
         if self.proc.poll() is None:
+            try:
+                self.proc.terminate()
+            except OSError:
+                pass
+
+    def kill(self, grace: float = KILL_GRACE) -> None:
+        """End the worker: SIGTERM, then SIGKILL if it has not ended within `grace` seconds."""
+        self.terminate()
+        self.reap(time.monotonic() + grace)
+
+    def reap(self, deadline: float) -> None:
+        """Wait for the worker to end until `deadline` (time.monotonic()), then SIGKILL it."""
+        try:
+            self.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
             self.proc.kill()
         self.proc.wait()
         self._close_pipes()
@@ -118,6 +137,24 @@ class WorkerProcess:
                 stream.close()
             except OSError:
                 pass
+
+
+def end_workers(workers) -> None:
+    """End every worker at once: the busy ones by SIGTERM (their commands remove their temporary
+    files: an interrupted batch leaves none), the idle ones by closing their input; SIGKILL for
+    any still there after KILL_GRACE seconds."""
+    busy = [w for w in workers if w.queue]
+    for w in busy:
+        w.terminate()
+    for w in workers:
+        if not w.queue:
+            try:
+                w.proc.stdin.close()
+            except OSError:
+                pass
+    deadline = time.monotonic() + KILL_GRACE
+    for w in workers:
+        w.reap(deadline)
 
 
 def failure(job: dict, status: str, error: str, seconds: float) -> dict:
@@ -169,8 +206,7 @@ class LocalPool:
                 if not idle:
                     self._wait(workers)
         finally:
-            for w in workers:
-                w.kill() if w.job is not None else w.close()
+            end_workers(workers)
 
     def _more(self, jobs, again):
         if again:
@@ -225,7 +261,7 @@ class LocalPool:
     @staticmethod
     def _requeue(w: WorkerProcess, again) -> None:
         """Kill w; the jobs waiting behind its running one go first to the next worker (not a try)."""
-        w.kill()
+        w.kill(TIMEOUT_GRACE)
         again.extendleft(reversed(w.queue))
         w.queue.clear()
 
@@ -250,15 +286,14 @@ def close_thread_workers() -> None:
         workers = [*_spare, *_threads_workers]
         _spare.clear()
         _threads_workers.clear()
-    for w in workers:
-        w.kill() if w.queue else w.close()
+    end_workers(workers)
 
 
 def _thread_worker() -> WorkerProcess:
     """This thread's long-lived worker process, started (or replaced) when it has none; ready."""
     w = getattr(_local, "worker", None)
     if w is not None and w.queue:   # left busy by a chunk that was abandoned: its answers are stale
-        w.kill()
+        w.kill(TIMEOUT_GRACE)
     if w is None or w.proc.returncode is not None:
         with _lock:
             if w is not None and w in _threads_workers:
@@ -310,5 +345,5 @@ def _drop(w: WorkerProcess, todo) -> tuple[dict, float]:
     job, seconds = w.queue.popleft(), time.monotonic() - w.started
     todo.extendleft(reversed(w.queue))
     w.queue.clear()
-    w.kill()
+    w.kill(TIMEOUT_GRACE)
     return job, seconds

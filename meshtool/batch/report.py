@@ -65,7 +65,7 @@ class JUnitReport:
         self.counts[kind or "ok"] += 1
         self.counts["tests"] += 1
         self.seconds += record.get("seconds") or 0.0
-        head = (f'  <testcase classname="meshtool.batch" name={quoteattr(record["path"])} '
+        head = (f'  <testcase classname="meshtool.batch" name={quoteattr(_xml_text(record["path"]))} '
                 f'time="{record.get("seconds") or 0:.3f}"')
         if kind is None and not record.get("output"):
             self._body.write(head + "/>\n")
@@ -99,8 +99,9 @@ _NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f]")
 
 
 def _xml_text(text: str) -> str:
-    """Drop the characters XML 1.0 cannot hold (control characters other than tab and newlines)."""
-    return _NOT_XML.sub("", text)
+    """Drop the characters XML 1.0 cannot hold (control characters other than tab and newlines);
+    bytes of a file name that are not UTF-8 (surrogate-escaped) become U+FFFD."""
+    return _NOT_XML.sub("", _shown(text))
 
 
 class Passthrough:
@@ -141,12 +142,17 @@ class Passthrough:
         if text:
             from ..output import write_bytes
 
-            write_bytes(text.encode("utf-8", "surrogateescape"), "-")
+            write_bytes(_shown(text).encode("utf-8"), "-")
 
 
-def _shown(path: str) -> str:
-    """A path for a message: bytes that are not UTF-8 (a surrogate-escaped name) as U+FFFD."""
-    return path.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+def _shown(text: str) -> str:
+    """`text` as UTF-8 can hold it: the bytes of a file name that are not UTF-8 (surrogate-escaped,
+    as Python gives such a name) and any other lone surrogate become U+FFFD."""
+    try:
+        data = text.encode("utf-8", "surrogateescape")
+    except UnicodeEncodeError:
+        data = text.encode("utf-8", "surrogatepass")
+    return data.decode("utf-8", "replace")
 
 
 class Summary:

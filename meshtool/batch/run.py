@@ -119,6 +119,7 @@ def run_batch(inputs, command, *, pattern="*.obj", from_list=None, out=None, job
                 if not scheduler:
                     pool.stop()
     finally:
+        results.close()   # ends the workers now (an interrupted batch: their temporary files go too)
         bar.close()
         for writer in writers:
             writer.close()

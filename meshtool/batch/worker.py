@@ -18,6 +18,7 @@ import sys
 import time
 
 OUTPUT_LIMIT = 64 * 1024   # bytes of a command's stdout kept in the report
+ENDED_BY_SIGNAL = (128 + 1, 128 + 15)   # a command that SIGHUP or SIGTERM ended (meshtool.cli)
 
 
 def execute(args: list[str], limit: int = OUTPUT_LIMIT) -> dict:
@@ -30,8 +31,10 @@ def execute(args: list[str], limit: int = OUTPUT_LIMIT) -> dict:
     out, err, sink = io.BytesIO(), io.BytesIO(), {}
     saved = sys.stdin, sys.stdout, sys.stderr
     sys.stdin = io.TextIOWrapper(io.BytesIO(), encoding="utf-8")
-    sys.stdout = io.TextIOWrapper(out, encoding="utf-8", write_through=True)
-    sys.stderr = io.TextIOWrapper(err, encoding="utf-8", write_through=True)
+    # surrogateescape, as Python's own standard streams: a file name that is not UTF-8 (caf\xe9.obj)
+    # is printed as its bytes, as the command run alone prints it
+    sys.stdout = io.TextIOWrapper(out, encoding="utf-8", errors="surrogateescape", write_through=True)
+    sys.stderr = io.TextIOWrapper(err, encoding="utf-8", errors="backslashreplace", write_through=True)
     token = SUMMARY_SINK.set(sink)
     start = time.perf_counter()
     try:
@@ -140,6 +143,8 @@ def serve() -> None:
                       "stderr": f"meshtool: error: {type(exc).__name__}: {exc}\n"}
         protocol.write(encode(result))
         protocol.flush()
+        if result.get("exit") in ENDED_BY_SIGNAL:
+            break   # the parent asked this worker to end (SIGTERM) or the terminal hung up
 
 
 if __name__ == "__main__":

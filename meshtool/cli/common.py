@@ -252,6 +252,11 @@ def source_name(path: str) -> str:
     return "<stdin>" if path in (None, "-") else path
 
 
+def output_name(path: str) -> str:
+    """An output as messages and summaries name it: '<stdout>' for '-'."""
+    return "<stdout>" if path in (None, "-") else path
+
+
 def read_input_bytes(path: str) -> bytes:
     """The whole input, from a file or standard input. A terminal on stdin is a usage error."""
     if path in (None, "-"):
@@ -425,7 +430,7 @@ def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> 
         from .formats_io import check_losses
 
         check_losses(mesh, output, "obj")
-    with stage(f"writing {source_name(output)}"), open_output(output) as fh:
+    with stage(f"writing {output_name(output)}"), open_output(output) as fh:
         format_obj(mesh, precision=precision, write=fh.write)
 
 

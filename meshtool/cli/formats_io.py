@@ -6,7 +6,7 @@ the format's layout (triangulated, single-indexed), then written block by block 
 from __future__ import annotations
 
 from ..errors import warn
-from .common import LossError, _meta, source_name, stage
+from .common import LossError, _meta, output_name, stage
 
 
 def write_other_format(mesh, output: str, fmt: str) -> None:
@@ -19,7 +19,7 @@ def write_other_format(mesh, output: str, fmt: str) -> None:
     materials, unmapped = material_table(mesh, output, bool(_meta("embed"))) if spec.module == "gltf" \
         else (None, [])
     check_losses(mesh, output, fmt, unmapped)
-    with stage(f"writing {source_name(output)}"):
+    with stage(f"writing {output_name(output)}"):
         if spec.triangles and not mesh.is_triangle_mesh():
             from ..ops.triangulate import triangulate
 
@@ -45,7 +45,7 @@ def check_losses(mesh, output: str, fmt: str, more=()) -> None:
     if lost:
         message = f"{fmt.split('-')[0].upper()}: dropped {', '.join(lost)}"
         if _meta("fail_on_loss"):
-            raise LossError(f"{message} (--fail-on-loss: nothing written to {source_name(output)})")
+            raise LossError(f"{message} (--fail-on-loss: nothing written to {output_name(output)})")
         warn(message)
 
 

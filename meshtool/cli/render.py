@@ -72,7 +72,7 @@ def command(input, output, view, size, shading, color, edges, background, transp
                       edges=edges, background=parse_color(background), transparent=transparent,
                       materials=materials)
     common.write_bytes(encode(frames, kind), output)
-    common.report(f"render: {common.source_name(output)}: {w}x{h}, {len(frames)} frame(s)")
+    common.report(f"render: {common.output_name(output)}: {w}x{h}, {len(frames)} frame(s)")
     if reference is not None:
         common.check_input_path(reference)
         with open(reference, "rb") as fh:
