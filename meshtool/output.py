@@ -186,30 +186,44 @@ class _StdoutBinary:
 @contextlib.contextmanager
 def _open_atomic(name: str, target: str, st):
     directory = os.path.dirname(os.path.abspath(target))
-    tmp = None
+    made = []   # the temporary file's path, set before the file exists: whenever a signal (an
+    #             exception) comes, from its creation on, the file is removed
     try:
-        import tempfile  # here, not at the top: it imports shutil, random, bz2, lzma (~5 ms)
-
-        fd, tmp = tempfile.mkstemp(prefix=TEMP_PREFIX, suffix=TEMP_SUFFIX, dir=directory)
-    except OSError as exc:
-        if isinstance(exc, PermissionError):
-            raise OutputError(f"permission denied (cannot create a file in {directory})", name) from None
-        raise _os_error(name, exc) from None
-    try:
+        try:
+            fd = _create_temporary(directory, made)
+        except OSError as exc:
+            made.clear()   # nothing was created
+            if isinstance(exc, PermissionError):
+                raise OutputError(f"permission denied (cannot create a file in {directory})", name) from None
+            raise _os_error(name, exc) from None
         raw = os.fdopen(fd, "wb")
         fh = OutputFile(raw, name, rewindable=True)
         try:
             yield fh
             fh.flush()
-            _commit(name, tmp, target, st, raw.fileno(), fh.bytes_written)
+            _commit(name, made[0], target, st, raw.fileno(), fh.bytes_written)
         finally:
             with contextlib.suppress(OSError):
                 raw.close()
     except BaseException as exc:
-        if not getattr(exc, "keep_temporary", False):
+        if made and not getattr(exc, "keep_temporary", False):
             with contextlib.suppress(OSError):
-                os.unlink(tmp)   # the new file not yet renamed, or (after an exchange) the old one
+                os.unlink(made[0])   # the new file not yet renamed, or (after an exchange) the old one
         raise
+
+
+def _create_temporary(directory: str, made: list) -> int:
+    """Create a new `.meshtool-*.tmp` in directory (0600, as mkstemp makes it); its path is put
+    into `made` before the file is created, so that a signal that interrupts this (tempfile.mkstemp
+    returns the path only after the file exists) still has it removed."""
+    flags = os.O_RDWR | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NOFOLLOW", 0)
+    for _ in range(100):
+        made[:] = [os.path.join(directory, f"{TEMP_PREFIX}{os.urandom(6).hex()}{TEMP_SUFFIX}")]
+        try:
+            return os.open(made[0], flags, 0o600)
+        except FileExistsError:
+            made.clear()
+    raise FileExistsError(errno.EEXIST, "no free temporary file name", directory)
 
 
 def _commit(name: str, tmp: str, target: str, st, fd: int = -1, size: int = 0) -> None:

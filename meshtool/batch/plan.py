@@ -104,7 +104,7 @@ def _check_items(outputs, inputs, items, own) -> None:
         per_item = any(p in template for p in I.PLACEHOLDERS)
         for item in items if per_item else items[:1]:
             for key in path_keys(I.render(template, item)):
-                readers.setdefault(key, I.render(template, item))
+                readers.setdefault(key, f"the input {I.render(template, item)}")
     for option, path in own.items():
         if path is not None:
             for key in path_keys(path):
