@@ -66,7 +66,7 @@ bench:
 
 # Coverage-guided fuzzing (atheris): make fuzz FUZZ_SECONDS=600 FUZZ_TARGET=reader
 # Targets: all (the time split between them), reader, info, convert, transform, normals, triangulate,
-# uv, csg, expr, mix. Findings go to fuzz/findings/TARGET/ (an input and its reason each).
+# uv, csg, expr, mix, templates (batch's). Findings go to fuzz/findings/TARGET/ (an input and its reason each).
 FUZZ_SECONDS ?= 60
 FUZZ_TARGET  ?= all
 fuzz:

@@ -345,6 +345,11 @@ MODULES = {"reader": ["meshtool.obj.reader", "meshtool.obj.reference", "meshtool
            "expr": ["meshtool.ops.expr", "meshtool.ops.implicit", "meshtool.ops.marching"]}
 MODULES["mix"] = sorted({m for mods in MODULES.values() for m in mods})
 
+# batch's templates: fuzz/templates.py (its own module; not part of mix)
+from fuzz import templates as _templates  # noqa: E402
+
+TARGETS["templates"], MODULES["templates"] = _templates.templates, _templates.MODULES
+
 
 def check(name: str, data: bytes, slow: float | None = None) -> str | None:
     """Why `data` is a finding for target `name`, or None. `slow`: seconds after which a run that
@@ -363,7 +368,7 @@ def _check(name: str, data: bytes, slow: float | None) -> str | None:
             TARGETS[name](bytes(data))
     except InputError:
         pass
-    except Finding as exc:
+    except (Finding, _templates.Finding) as exc:
         return f"check failed: {exc}"
     except RecursionError as exc:
         return f"exception: RecursionError: {exc}\n{_where(exc)}"

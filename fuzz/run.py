@@ -26,7 +26,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-DEFAULT_MAX_LEN = {"reader": 4096, "expr": 512, "csg": 2048}
+DEFAULT_MAX_LEN = {"reader": 4096, "expr": 512, "csg": 2048, "templates": 512}
 ARTIFACT = re.compile(r"^(crash|timeout|oom|leak|slow-unit)-")
 
 
@@ -187,7 +187,7 @@ def report(results: list[dict]) -> int:
 def main(argv=None) -> int:
     # fuzz.harness (and so meshtool) is imported only after atheris instruments it in the child
     targets_known = ("reader", "info", "convert", "transform", "normals", "triangulate", "uv", "csg", "expr",
-                     "mix")
+                     "mix", "templates")
     p = argparse.ArgumentParser(prog="python -m fuzz.run", description=__doc__.split("\n\n")[0])
     p.add_argument("target", nargs="?", default="all", help=f"all or one of: {', '.join(targets_known)}")
     p.add_argument("--seconds", type=float, default=60.0, help="fuzzing time per target (all: split)")
@@ -212,7 +212,7 @@ def main(argv=None) -> int:
     from fuzz.harness import TARGETS
 
     assert tuple(TARGETS) == targets_known
-    targets = list(TARGETS)[:-1] if args.target == "all" else args.target.split(",")
+    targets = [t for t in TARGETS if t != "mix"] if args.target == "all" else args.target.split(",")
     unknown = [t for t in targets if t not in TARGETS]
     if unknown:
         p.error(f"unknown target(s) {', '.join(unknown)} (have: all, {', '.join(TARGETS)})")

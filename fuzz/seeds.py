@@ -74,6 +74,10 @@ def seeds_for(target: str) -> dict[str, bytes]:
 
         return {f"{name}-{key}": bytes([i]) + data for i, name in enumerate(MIXED)
                 for key, data in list(seeds_for(name).items())[::3]}
+    if target == "templates":
+        from fuzz.templates import seeds
+
+        return seeds()
     if target == "expr":
         return {f"expr{i:02d}": text.encode() for i, text in enumerate(EXPRESSIONS)}
     out = {}

@@ -205,3 +205,49 @@ def test_an_interrupted_batch_leaves_no_temporary_file(tmp_path):
         for done in out.glob("*.obj"):   # an item that finished before the signal is whole
             assert done.read_bytes().endswith(b"\n") and done.stat().st_size > 1_000_000
     assert interrupted >= 4   # most runs were caught writing
+
+
+# ------------------------------------------------------------------ the templates fuzz target
+def test_templates_fuzz_target_catches_a_render_that_expands_twice(monkeypatch):
+    """fuzz/templates.py renders the templates apart from meshtool.batch.items: the old render
+    (str.replace per placeholder) expanded a {name} inside an item's path again."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    from fuzz import harness
+    from fuzz.templates import SEEDS
+    from meshtool.batch import items
+
+    assert {name: harness.check("templates", data) for name, data in SEEDS.items()} == dict.fromkeys(SEEDS)
+
+    def render_twice(text, item):
+        for key, value in item.fields().items():
+            text = text.replace(key, value)
+        return text
+
+    monkeypatch.setattr(items, "render", render_twice)
+    assert harness.check("templates", SEEDS["braces"]) == (
+        "check failed: templates: ['convert'] --out 'out/{path}' for 'a/{name}.obj' gives ['convert', "
+        "'a/{name}.obj', '-o', 'out/a/{name}.obj.obj'], expected ['convert', 'a/{name}.obj', '-o', "
+        "'out/a/{name}.obj']")
+
+
+def test_templates_fuzz_target_catches_an_accepted_collision(monkeypatch):
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    from fuzz import harness
+    from fuzz.templates import SEEDS
+    from meshtool.batch import plan
+
+    monkeypatch.setattr(plan, "_check_items", lambda *a: None)   # a plan that forgot to compare items
+    assert harness.check("templates", SEEDS["twins"]) == (
+        "check failed: templates: accepted ['convert'] --out 'out/{name}': 'in/a/x.obj' and 'in/b/x.obj' "
+        "both write 'out/x.obj'")
+
+
+def test_short_templates_fuzz_pass(tmp_path):
+    pytest.importorskip("atheris")
+    root = Path(__file__).resolve().parent.parent
+    proc = subprocess.run([sys.executable, "-m", "fuzz.run", "templates", "--runs", "3000", "--seed", "1",
+                           "--corpus", str(tmp_path / "corpus"), "--findings", str(tmp_path / "findings")],
+                          cwd=root, capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(root)})
+    row = next(line.split() for line in proc.stdout.splitlines() if line.startswith("templates "))
+    assert (proc.returncode, int(row[1]), row[-4:]) == (0, 3000, ["0", "new,", "0", "known"]), proc.stdout

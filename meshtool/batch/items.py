@@ -13,6 +13,7 @@ from __future__ import annotations
 import glob
 import os
 import posixpath
+import re
 from dataclasses import dataclass
 
 PLACEHOLDERS = ("{path}", "{name}", "{stem}", "{dir}", "{relpath}")
@@ -34,10 +35,14 @@ def is_url(path: str) -> bool:
     return "://" in path
 
 
+_PLACEHOLDER = re.compile("|".join(re.escape(p) for p in PLACEHOLDERS))
+
+
 def render(text: str, item: Item) -> str:
-    for key, value in item.fields().items():
-        text = text.replace(key, value)
-    return text
+    """`text` with each placeholder replaced by the item's value, in one pass: a value that holds
+    a placeholder itself (a file named `{name}.obj`) is not expanded again."""
+    fields = item.fields()
+    return _PLACEHOLDER.sub(lambda m: fields[m.group(0)], text)
 
 
 def command_args(template: list[str], item: Item, out: str | None) -> tuple[list[str], str | None]:
