@@ -27,6 +27,9 @@ import time
 import click
 
 from ..errors import InputError, MeshtoolError
+from .outputs import InputArgument, OutputOption, add_references, check_extra_output, checked, write_guard
+
+__all__ = ["check_extra_output"]   # re-exported: it lives with the rest of the output rule (outputs.py)
 
 
 def global_options():
@@ -40,8 +43,6 @@ def global_options():
         return value
 
     def decorate(f):
-        from .outputs import checked
-
         f = checked(f)   # every command's body runs after its outputs passed meshtool.output_plan
         f = click.option("--debug", is_flag=True, expose_value=False, callback=set_flag,
                          help="Show a Python traceback for errors.")(f)
@@ -68,13 +69,9 @@ def summary_json_option():
     def _write_summary(ctx, path):
         state = ctx.find_root().obj or {}
         if "summary" in state:
-            from .outputs import write_guard
-
             text = json.dumps(state["summary"], indent=2, default=_json_default) + "\n"
             with write_guard():
                 write_bytes(text.encode(), path)
-
-    from .outputs import OutputOption
 
     return click.option("--summary-json", type=click.Path(dir_okay=False), default=None, cls=OutputOption,
                         content="json", metavar="FILE", expose_value=False, callback=callback,
@@ -105,8 +102,6 @@ def input_argument(multiple: bool = False):
 
     click checks nothing about the path (its checks exit 2): a missing file or a directory is
     bad input, exit 3, said by read_input_bytes."""
-    from .outputs import InputArgument
-
     path = click.Path(allow_dash=True)
     if multiple:
         argument = click.argument("inputs", nargs=-1, type=path, metavar="[INPUT]...", cls=InputArgument)
@@ -180,8 +175,6 @@ def output_option(*names: str, help: str = "Output file (default: standard outpu
     an input, another output or a mismatched extension is refused before the command runs (exit
     2), anything else is checked when written (meshtool.output): a directory or a read-only file
     exits 3."""
-    from .outputs import OutputOption
-
     return click.option(*(names or ("-o", "--output")), type=click.Path(allow_dash=True), cls=OutputOption,
                         content=content, default=default, callback=_nonempty_path, help=help)
 
@@ -318,8 +311,6 @@ def read_mesh_source(path: str, lines: bool = False):
             from ..ops.index import convert
 
             mesh = convert(mesh, index="multi")
-    from .outputs import add_references
-
     add_references(mesh, path)   # its MTL files and textures: no output may be one of them
     return mesh, fmt, data
 
@@ -386,28 +377,6 @@ def write_bytes(data, output: str) -> None:
     from ..output import write_bytes as _write
 
     _write(data, output)
-
-
-def check_extra_output(path: str, option: str, extension: str, inputs=(), output: str | None = None):
-    """A usage error (exit 2) unless the extra output `path` of `option` (--plot, --heatmap...)
-    ends in `extension` and is neither one of `inputs` nor the -o `output` (same file by
-    os.path.samefile, or by real path for one that does not exist yet)."""
-    from ..output import same_path
-
-    hint = f"'{option}'"
-    if not path:
-        raise click.BadParameter("an empty file name", param_hint=hint)
-    if path == "-":
-        raise click.BadParameter("cannot be standard output ('-'); give a file name", param_hint=hint)
-    for source in inputs:
-        if same_path(path, source):
-            raise click.BadParameter(f"{path} is the input {source}: it would be overwritten",
-                                     param_hint=hint)
-    if output is not None and same_path(path, output):
-        raise click.BadParameter(f"{path} is the output file (-o {output})", param_hint=hint)
-    if not path.lower().endswith(extension.lower()):
-        raise click.BadParameter(f"{path}: must end in {extension} (the file written is "
-                                 f"{extension[1:].upper()})", param_hint=hint)
 
 
 def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> None:

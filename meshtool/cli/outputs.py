@@ -169,3 +169,25 @@ def declare_files(out_dir: str, names, option: str = "-o") -> None:
     """Declare the files a command writes into the directory out_dir (package's -o)."""
     for name in names:
         declare(os.path.join(out_dir, name), option)
+
+
+def check_extra_output(path: str, option: str, extension: str, inputs=(), output: str | None = None):
+    """A usage error (exit 2) unless the extra output `path` of `option` (--plot, --heatmap...)
+    ends in `extension` and is neither one of `inputs` nor the -o `output` (same file by
+    os.path.samefile, or by real path for one that does not exist yet)."""
+    from ..output import same_path
+
+    hint = f"'{option}'"
+    if not path:
+        raise click.BadParameter("an empty file name", param_hint=hint)
+    if path == "-":
+        raise click.BadParameter("cannot be standard output ('-'); give a file name", param_hint=hint)
+    for source in inputs:
+        if same_path(path, source):
+            raise click.BadParameter(f"{path} is the input {source}: it would be overwritten",
+                                     param_hint=hint)
+    if output is not None and same_path(path, output):
+        raise click.BadParameter(f"{path} is the output file (-o {output})", param_hint=hint)
+    if not path.lower().endswith(extension.lower()):
+        raise click.BadParameter(f"{path}: must end in {extension} (the file written is "
+                                 f"{extension[1:].upper()})", param_hint=hint)
