@@ -3,6 +3,7 @@
     with open_output(path) as fh:      fh.write(chunk) as often as needed; committed on success
         fh.write(data)
     write_bytes(data, path)            the same for one blob
+    open_log(path, append)             a text file written as a run goes (batch --report), not atomic
     display_name(path) -> str          the name errors use: the path as given, '<stdout>' for '-'
     same_path(a, b) -> bool            do two paths (existing or not) name the same file?
 
@@ -23,6 +24,8 @@ What a path is decides how it is written:
   as `cp` would, and also when it has no write bit at all (root passes os.access() for anything).
 
 Errors are OutputError (exit 3) naming the path the caller gave, never the temporary file.
+Whether a path may be written at all (not an input, not another output of the command) is
+meshtool.output_plan's decision: while a command runs, its check (WRITE_GUARD) is asked first.
 """
 
 from __future__ import annotations
@@ -136,6 +139,20 @@ def write_bytes(data, path) -> None:
     """Write `data` whole to `path` ('-' or None: stdout), as open_output does."""
     with open_output(path) as fh:
         fh.write(data)
+
+
+def open_log(path, append: bool = False):
+    """A text file written line by line as a run goes (batch's --report: what finished survives
+    a kill, which is what --resume reads), so not atomic by design; but, as every output, only a
+    path the running command declared (WRITE_GUARD), and errors name it (OutputError)."""
+    guard = WRITE_GUARD.get()
+    if guard is not None:
+        guard(path)
+    name = os.fspath(path)
+    try:
+        return open(name, "a" if append else "w", encoding="utf-8")   # noqa: SIM115
+    except OSError as exc:
+        raise _os_error(name, exc) from None
 
 
 def same_path(a, b) -> bool:

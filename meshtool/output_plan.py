@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 
 from .errors import UsageError
 from .output import WRITE_GUARD, display_name
@@ -77,18 +78,23 @@ class OutputConflict(UsageError):
 def path_keys(path) -> frozenset:
     """What identifies the file `path` names: its real path (symlinks resolved as far as they go,
     so a path not made yet has one too) and, when it exists, its device and inode (a hard link,
-    a bind mount). Two paths that share a key are the same file. A URL is its own key."""
+    a bind mount). Two paths that share a key are the same file. A URL is its own key. A device,
+    FIFO or socket has none: it is written in place (meshtool.output), so `-o /dev/null
+    --summary-json /dev/null` or `/dev/stdin` with `-o /dev/stdout` on one terminal harm nothing."""
     name = os.fspath(path)
     if "://" in name and not name.startswith("file://"):
         return frozenset({("url", name)})
     if name.startswith("file://"):
         name = name[len("file://"):]
-    keys = {("path", os.path.normcase(os.path.realpath(name)))}
     try:
         st = os.stat(name)
-        keys.add(("inode", st.st_dev, st.st_ino))
     except (OSError, ValueError):
-        pass
+        st = None
+    if st is not None and not (stat.S_ISREG(st.st_mode) or stat.S_ISDIR(st.st_mode)):
+        return frozenset()   # a device, FIFO or socket is written in place, never replaced: no conflict
+    keys = {("path", os.path.normcase(os.path.realpath(name)))}
+    if st is not None:
+        keys.add(("inode", st.st_dev, st.st_ino))
     return frozenset(keys)
 
 
@@ -182,8 +188,9 @@ class OutputPlan:
         plan was checked since)."""
         if path in (None, "-"):
             return True
-        keys = path_keys(path)
-        return any(keys & entry.keys for entry in self.outputs[:self._checked])
+        keys, real = path_keys(path), os.path.realpath(os.fspath(path))
+        return any(keys & entry.keys or os.path.realpath(entry.path) == real
+                   for entry in self.outputs[:self._checked])
 
 
 @contextlib.contextmanager

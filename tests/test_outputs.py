@@ -243,3 +243,28 @@ def test_plan_messages(tmp_path):
     assert content_problem("x", "png", strict=True) == "x: must end in .png (the file written is PNG)"
     assert content_problem("x", "png") is None and content_problem("-", "png", strict=True) is None
     assert content_problem("x.OBJ", "mesh") is None and content_problem("x.unknown", "mesh") is None
+
+
+def test_a_fifo_is_no_conflict(tmp_path):
+    """A device, FIFO or socket is written in place, never replaced: two outputs to one FIFO (or
+    /dev/null) harm no file, so they are not refused as one file."""
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    shutil.copy(CUBE, tmp_path / "a.obj")
+    import threading
+
+    got = [b""]
+
+    def read_both():   # the command opens the FIFO twice: the mesh, then the summary
+        for _ in range(2):
+            got[0] += fifo.read_bytes()
+            if got[0].endswith(b"}\n"):
+                return
+
+    reader = threading.Thread(target=read_both, daemon=True)
+    reader.start()
+    code, _, err = _run(tmp_path, "convert", "a.obj", "-o", "pipe", "--summary-json", "pipe")
+    reader.join(10)
+    assert code == 0, err
+    assert got[0].startswith(b"mtllib cube.mtl\nv -1 -1 -1\n") and got[0].endswith(b"\"positions\": 8\n}\n")
+

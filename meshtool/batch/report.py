@@ -21,7 +21,9 @@ class JsonlReport:
     (which is what --resume reads). Appends with --resume: the last line of a path wins."""
 
     def __init__(self, path: str, append: bool):
-        self._fh = open(path, "a" if append else "w", encoding="utf-8")   # noqa: SIM115
+        from ..output import open_log
+
+        self._fh = open_log(path, append)
 
     def write(self, record: dict) -> None:
         self._fh.write(json.dumps({k: record.get(k) for k in FIELDS}) + "\n")
