@@ -251,3 +251,25 @@ def test_short_templates_fuzz_pass(tmp_path):
                           env={**os.environ, "PYTHONPATH": str(root)})
     row = next(line.split() for line in proc.stdout.splitlines() if line.startswith("templates "))
     assert (proc.returncode, int(row[1]), row[-4:]) == (0, 3000, ["0", "new,", "0", "known"]), proc.stdout
+
+
+def test_big_item_output_is_named_not_cut(tmp_path):
+    code, out, err = run_meshtool("batch", DATA / "sphere.obj", DATA / "cube.obj", "--progress", "none", "-q",
+                                  "--", "convert")
+    alone = run_meshtool("convert", DATA / "cube.obj", check=True)[1]
+    assert (code, out) == (0, alone)   # the cube's OBJ whole; nothing of the sphere's
+    assert err == (f"batch: {DATA / 'sphere.obj'}: 79436 bytes of standard output, not kept (more than "
+                   "65536): not shown (write it to a file with -o or --out)\n")
+
+
+def test_failures_named_are_the_first_hundred_in_item_order():
+    from meshtool.batch.report import Passthrough
+
+    names = Passthrough()
+    for i in [*range(150, 0, -1), 0]:
+        names.add(i, {"path": f"m{i}.obj", "status": "bad_input", "output": "",
+                      "error": f"meshtool: error: m{i}.obj:1: bad\nmore"})
+    lines = names.notes()
+    assert lines[:2] == ["batch: bad_input: m0.obj: m0.obj:1: bad", "batch: bad_input: m1.obj: m1.obj:1: bad"]
+    assert lines[99] == "batch: bad_input: m99.obj: m99.obj:1: bad"
+    assert lines[100:] == ["batch: ... and 51 more (--report lists every item)"]

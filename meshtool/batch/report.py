@@ -109,23 +109,27 @@ def _xml_text(text: str) -> str:
 class Passthrough:
     """The items' standard output on this process's standard output, in item order (an item's
     waits for the items before it), and what is said about the items at the end: each one that
-    failed, with its first error line, and each whose output was too big to be passed on."""
+    failed, with its first error line, and each whose output was too big to be passed on (the
+    first MAX_NOTES in item order; the others are counted: the report has them all)."""
+
+    MAX_NOTES = 100
 
     def __init__(self):
         self.next = 0
         self.waiting: dict[int, str] = {}
-        self._notes: list[tuple[int, str]] = []
+        self._notes: list[tuple[int, str]] = []   # a max-heap by item (index negated): the first kept
+        self._dropped = 0
 
     def add(self, index: int, record: dict, truncated: bool = False) -> None:
         text = record.get("output") or ""
         if truncated:
-            self._notes.append((index, f"batch: {_shown(record['path'])}: {text[1:-1]}: not shown "
-                                       "(write it to a file with -o or --out)"))
+            self._note(index, f"batch: {_shown(record['path'])}: {text[1:-1]}: not shown "
+                              "(write it to a file with -o or --out)")
             text = ""
         if record["status"] != "ok":
             error = (record.get("error") or "").strip().splitlines()
             first = error[0].removeprefix("meshtool: error: ") if error else f"exit {record.get('exit')}"
-            self._notes.append((index, f"batch: {record['status']}: {_shown(record['path'])}: {first}"))
+            self._note(index, f"batch: {record['status']}: {_shown(record['path'])}: {first}")
         self.waiting[index] = text
         while self.next in self.waiting:
             self._write(self.waiting.pop(self.next))
@@ -136,8 +140,19 @@ class Passthrough:
         for index in sorted(self.waiting):
             self._write(self.waiting.pop(index))
 
+    def _note(self, index: int, line: str) -> None:
+        entry = (-index, len(self._notes) + self._dropped, line)
+        if len(self._notes) < self.MAX_NOTES:
+            heapq.heappush(self._notes, entry)
+        else:
+            heapq.heappushpop(self._notes, entry)   # drops the note of the latest item
+            self._dropped += 1
+
     def notes(self) -> list[str]:
-        return [line for _, line in sorted(self._notes, key=lambda n: n[0])]
+        lines = [line for _, _, line in sorted(self._notes, key=lambda n: (-n[0], n[1]))]
+        if self._dropped:
+            lines.append(f"batch: ... and {self._dropped} more (--report lists every item)")
+        return lines
 
     @staticmethod
     def _write(text: str) -> None:
