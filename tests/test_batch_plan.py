@@ -78,6 +78,15 @@ def test_an_item_output_over_an_input(twins):
              message="./j.xml (-o './j.xml' of in/a/x.obj) is the --junit file: it would be overwritten")
 
 
+def test_the_report_is_not_an_item_and_the_output_given_once(twins):
+    (twins / "in" / "a" / "r.jsonl").write_text("{}\n")
+    _refused(twins, "in", "--pattern", "*", "--report", "in/a/r.jsonl", "--", "info",
+             message="Invalid value for '--report': in/a/r.jsonl is the input in/a/r.jsonl: it would be "
+                     "overwritten")
+    _refused(twins, "in", "--out", "o/{relpath}", "--", "convert", "-o", "x.obj",
+             message="Invalid value for '--out': the command has its own -o: give the output once")
+
+
 def test_the_command_line_is_checked_once(twins):
     _refused(twins, "in", "--", "nosuchcmd", message="no such command 'nosuchcmd' (after `--`: one of info, ")
     _refused(twins, "in", "--", "info", "--bogus", message="`meshtool info --bogus '{path}'`: No such option "

@@ -74,6 +74,9 @@ def _parse(command, out):
     if out is not None and not any("-o" in getattr(p, "opts", ()) for p in sub.params):
         raise click.BadParameter(f"`meshtool {name}` writes no file with -o (it prints its report: "
                                  "--report or --junit keep it)", param_hint="'--out'")
+    if out is not None and any(a in ("-o", "--output") or a.startswith("--output=") for a in command[1:]):
+        raise click.BadParameter("the command has its own -o: give the output once (--out, or -o in "
+                                 "the command)", param_hint="'--out'")
     if any(a in HELP_TOKENS for a in args[1:]):
         raise click.UsageError(f"`{line}`: run `meshtool {name} --help` on its own")
     try:
@@ -96,7 +99,25 @@ def _templates(ctx, line, out):
     return outputs, [e.path for e in plan.inputs]
 
 
+def _check_own(inputs, items, own) -> None:
+    """--report and --junit are not a file an item reads (a --pattern '*' batch could hold them)."""
+    mine = {key: (option, path) for option, path in own.items() if path is not None
+            for key in path_keys(path)}
+    if not mine:
+        return
+    for template in inputs:
+        per_item = any(p in template for p in I.PLACEHOLDERS)
+        for item in items if per_item else items[:1]:
+            path = I.render(template, item)
+            for key in path_keys(path):
+                if key in mine:
+                    option, own_path = mine[key]
+                    raise click.BadParameter(f"{own_path} is the input {path}: it would be overwritten",
+                                             param_hint=f"'{option}'")
+
+
 def _check_items(outputs, inputs, items, own) -> None:
+    _check_own(inputs, items, own)
     if not outputs:
         return
     readers = {}   # key -> the item (or option) reading that file
