@@ -92,10 +92,21 @@ def path_keys(path) -> frozenset:
         st = None
     if st is not None and not (stat.S_ISREG(st.st_mode) or stat.S_ISDIR(st.st_mode)):
         return frozenset()   # a device, FIFO or socket is written in place, never replaced: no conflict
-    keys = {("path", os.path.normcase(os.path.realpath(name)))}
+    try:
+        real = os.path.realpath(name)
+    except ValueError:   # a NUL byte: no file has that name (the write says so)
+        real = os.path.abspath(name)
+    keys = {("path", os.path.normcase(real))}
     if st is not None:
         keys.add(("inode", st.st_dev, st.st_ino))
     return frozenset(keys)
+
+
+def _real(path: str) -> str:
+    try:
+        return os.path.realpath(path)
+    except ValueError:
+        return os.path.abspath(path)
 
 
 def content_problem(path: str, content: str | None, strict: bool = False) -> str | None:
@@ -188,8 +199,8 @@ class OutputPlan:
         plan was checked since)."""
         if path in (None, "-"):
             return True
-        keys, real = path_keys(path), os.path.realpath(os.fspath(path))
-        return any(keys & entry.keys or os.path.realpath(entry.path) == real
+        keys, real = path_keys(path), _real(os.fspath(path))
+        return any(keys & entry.keys or _real(entry.path) == real
                    for entry in self.outputs[:self._checked])
 
 
