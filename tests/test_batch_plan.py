@@ -189,22 +189,23 @@ def _meshtool():
 
 
 def test_an_interrupted_batch_leaves_no_temporary_file(tmp_path):
-    """INT, TERM and HUP (twice each) while items write 5 MB outputs: the workers' temporary files
-    go with them, whatever each was doing."""
+    """INT, TERM and HUP while items write 5 MB outputs, sent to the batch alone (kill PID) and to
+    its process group (as a terminal sends Ctrl-C or a hang-up: the workers get it too): the
+    workers' temporary files go with them, whatever each was doing."""
     _grids(tmp_path / "in", 3, 260)
     out = tmp_path / "out"
     interrupted = 0
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP) * 2:
+    for group, sig in [(g, s) for g in (False, True) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)]:
         shutil.rmtree(out, ignore_errors=True)
         proc = subprocess.Popen([*_meshtool(), "batch", tmp_path / "in", "--jobs", "2", "--out",
                                  f"{out}/{{name}}", "--progress", "none", "--", "normals"],
-                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and proc.poll() is None \
                 and not glob.glob(str(out / ".meshtool-*.tmp")):
             time.sleep(0.002)
         seen = bool(glob.glob(str(out / ".meshtool-*.tmp")))
-        proc.send_signal(sig)
+        os.killpg(proc.pid, sig) if group else proc.send_signal(sig)
         _, err = proc.communicate(timeout=60)
         assert glob.glob(str(out / ".meshtool-*.tmp")) == [], (sig, err)
         if seen and proc.returncode == 128 + sig:
