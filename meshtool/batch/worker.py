@@ -34,7 +34,7 @@ def execute(args: list[str], limit: int = OUTPUT_LIMIT) -> dict:
     # surrogateescape, as Python's own standard streams: a file name that is not UTF-8 (caf\xe9.obj)
     # is printed as its bytes, as the command run alone prints it
     sys.stdout = io.TextIOWrapper(out, encoding="utf-8", errors="surrogateescape", write_through=True)
-    sys.stderr = io.TextIOWrapper(err, encoding="utf-8", errors="backslashreplace", write_through=True)
+    sys.stderr = io.TextIOWrapper(err, encoding="utf-8", errors="surrogateescape", write_through=True)
     token = SUMMARY_SINK.set(sink)
     start = time.perf_counter()
     try:
