@@ -283,3 +283,17 @@ def test_failures_named_are_the_first_hundred_in_item_order():
     assert lines[:2] == ["batch: bad_input: m0.obj: m0.obj:1: bad", "batch: bad_input: m1.obj: m1.obj:1: bad"]
     assert lines[99] == "batch: bad_input: m99.obj: m99.obj:1: bad"
     assert lines[100:] == ["batch: ... and 51 more (--report lists every item)"]
+
+
+def test_checked_before_a_cluster_starts_and_in_the_python_api(twins):
+    start = time.monotonic()
+    _refused(twins, "in", "--scheduler", "local", "--out", "out/{name}", "--", "convert",
+             message="--out 'out/{name}' maps in/a/x.obj and in/b/x.obj to one file, out/x.obj")
+    assert time.monotonic() - start < 20   # no LocalCluster was started for it
+    import click
+
+    from meshtool.batch import run_batch
+
+    with pytest.raises(click.UsageError, match="maps .*x.obj and .*x.obj to one file"):
+        run_batch([str(twins / "in")], ["convert"], out=str(twins / "out" / "{name}"), progress="none")
+    assert not (twins / "out").exists()
