@@ -297,3 +297,30 @@ def test_checked_before_a_cluster_starts_and_in_the_python_api(twins):
     with pytest.raises(click.UsageError, match="maps .*x.obj and .*x.obj to one file"):
         run_batch([str(twins / "in")], ["convert"], out=str(twins / "out" / "{name}"), progress="none")
     assert not (twins / "out").exists()
+
+
+def test_an_item_that_changes_the_shape_of_its_command_line(tmp_path):
+    """Found by the templates fuzz target: a placeholder that is empty for an item turns `-o{stem}`
+    into `-o`, which takes the next argument as its file (another item's input); a value that
+    starts with '-' is an option. Both are refused up front."""
+    import click
+
+    from meshtool.batch.items import Item
+    from meshtool.batch.plan import check_command_line
+
+    with pytest.raises(click.UsageError, match=r"'-o\{stem\}': \{stem\} is empty for /"):
+        check_command_line(["lint", "-o{stem}", "3"], [Item("/", "/"), Item("e", "e")])
+    (tmp_path / "in").mkdir()
+    shutil.copy(DATA / "cube.obj", tmp_path / "in" / "-x.obj")
+    before = _hashes(tmp_path)
+    code, out, err = _run(tmp_path, "batch", "in", "--", "info", "{name}")
+    assert (code, out) == (2, b"")
+    assert "Error: '{name}' is '-x.obj' for in/-x.obj: an option, not a file name" in err
+    (tmp_path / "list.txt").write_text("-x.obj\n")
+    before = _hashes(tmp_path)
+    code, out, err = _run(tmp_path / "in", "batch", "--from-list", "../list.txt", "--", "info")
+    assert (code, out) == (2, b"")
+    assert "Error: the input -x.obj would be read as an option: give it as ./-x.obj" in err
+    assert _hashes(tmp_path) == before
+    code, _, err = _run(tmp_path / "in", "batch", "./-x.obj", "--progress", "none", "--", "info")
+    assert code == 0 and "batch: 1 ok," in err

@@ -55,6 +55,7 @@ def check_command_line(command, items, out=None, report=None, junit=None) -> Non
             raise click.UsageError(f"the command's argument '{arg}': unknown placeholder "
                                    f"{unknown_placeholders(arg)[0]} (known: {known})")
     ctx, line = _parse(command, out)
+    _check_rendering(command, items, out)
     outputs, inputs = _templates(ctx, line, out)
     _check_items(outputs, inputs, items, {"--report": report, "--junit": junit})
 
@@ -84,6 +85,28 @@ def _parse(command, out):
     except click.ClickException as exc:
         raise click.UsageError(f"`{line}`: {exc.format_message()}") from None
     return ctx, line
+
+
+def _check_rendering(command, items, out) -> None:
+    """Every item's command line has the shape of the template that was parsed: no placeholder
+    is empty for an item (`-o{stem}` would become `-o` and take the next argument as its file),
+    and no value makes an argument an option (a file named `-o.obj`, an input `-x.obj`)."""
+    templates = [a for a in command[1:] if any(p in a for p in I.PLACEHOLDERS)]
+    templates += [out] if out is not None else []
+    appended = not any(p in a for a in command for p in I.PLACEHOLDERS)
+    for item in items:
+        if appended and item.path.startswith("-"):
+            raise click.UsageError(f"the input {item.path} would be read as an option: give it as "
+                                   f"./{item.path}")
+        fields = item.fields()
+        for template in templates:
+            empty = [p for p in I.PLACEHOLDERS if p in template and not fields[p]]
+            if empty:
+                raise click.UsageError(f"'{template}': {empty[0]} is empty for {item.path}")
+            rendered = I.render(template, item)
+            if rendered.startswith("-") and not template.startswith("-"):
+                raise click.UsageError(f"'{template}' is '{rendered}' for {item.path}: an option, not a "
+                                       "file name")
 
 
 def _templates(ctx, line, out):
