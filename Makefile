@@ -107,7 +107,8 @@ bench:
 
 # Coverage-guided fuzzing (atheris): make fuzz FUZZ_SECONDS=600 FUZZ_TARGET=reader
 # Targets: all (the time split between them), reader, info, convert, transform, normals, triangulate,
-# uv, csg, expr, mix; the other formats' readers gltf, ply, stl, off and the MTL reader mtl. Findings go to fuzz/findings/TARGET/ (an input and its reason each).
+# uv, csg, expr, mix, templates (batch's); the other formats' readers gltf, ply, stl, off, the MTL reader mtl
+# and lint_config, lint_baseline. Findings go to fuzz/findings/TARGET/ (an input and its reason each).
 FUZZ_SECONDS ?= 60
 FUZZ_TARGET  ?= all
 fuzz:

@@ -26,7 +26,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-DEFAULT_MAX_LEN = {"reader": 4096, "expr": 512, "csg": 2048}
+DEFAULT_MAX_LEN = {"reader": 4096, "expr": 512, "csg": 2048, "templates": 512}
 ARTIFACT = re.compile(r"^(crash|timeout|oom|leak|slow-unit)-")
 
 
@@ -188,7 +188,7 @@ def main(argv=None) -> int:
     # fuzz.harness (and so meshtool) is imported only after atheris instruments it in the child
     targets_known = ("reader", "info", "convert", "transform", "normals", "triangulate", "uv", "csg", "expr",
                      "lint_config", "lint_baseline",   # fuzz/harness_lint.py
-                     "mix")
+                     "mix", "templates")
     p = argparse.ArgumentParser(prog="python -m fuzz.run", description=__doc__.split("\n\n")[0])
     p.add_argument("target", nargs="?", default="all", help=f"all or one of: {', '.join(targets_known)}")
     p.add_argument("--seconds", type=float, default=60.0, help="fuzzing time per target (all: split)")

@@ -3,6 +3,7 @@
     with open_output(path) as fh:      fh.write(chunk) as often as needed; committed on success
         fh.write(data)
     write_bytes(data, path)            the same for one blob
+    open_log(path, append)             a text file written as a run goes (batch --report), not atomic
     display_name(path) -> str          the name errors use: the path as given, '<stdout>' for '-'
     same_path(a, b) -> bool            do two paths (existing or not) name the same file?
 
@@ -23,11 +24,14 @@ What a path is decides how it is written:
   as `cp` would, and also when it has no write bit at all (root passes os.access() for anything).
 
 Errors are OutputError (exit 3) naming the path the caller gave, never the temporary file.
+Whether a path may be written at all (not an input, not another output of the command) is
+meshtool.output_plan's decision: while a command runs, its check (WRITE_GUARD) is asked first.
 """
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import errno
 import os
 import stat
@@ -38,6 +42,9 @@ from .errors import OutputError
 STDOUT_NAME = "<stdout>"
 TEMP_PREFIX = ".meshtool-"
 TEMP_SUFFIX = ".tmp"
+# Who may be written: a check that open_output calls with the path first, set by
+# meshtool.output_plan.guarded() while a command runs (every path it writes was declared)
+WRITE_GUARD: contextvars.ContextVar = contextvars.ContextVar("meshtool_write_guard", default=None)
 
 
 def is_stdout(path) -> bool:
@@ -102,6 +109,9 @@ def open_output(path):
 
     See the module docstring for what each kind of path gets. Nothing is created or truncated
     before the body runs except the hidden temporary file (regular files) or the opened device."""
+    guard = WRITE_GUARD.get()
+    if guard is not None:
+        guard(path)
     if is_stdout(path):
         with _open_stdout() as fh:
             yield fh
@@ -129,6 +139,20 @@ def write_bytes(data, path) -> None:
     """Write `data` whole to `path` ('-' or None: stdout), as open_output does."""
     with open_output(path) as fh:
         fh.write(data)
+
+
+def open_log(path, append: bool = False):
+    """A text file written line by line as a run goes (batch's --report: what finished survives
+    a kill, which is what --resume reads), so not atomic by design; but, as every output, only a
+    path the running command declared (WRITE_GUARD), and errors name it (OutputError)."""
+    guard = WRITE_GUARD.get()
+    if guard is not None:
+        guard(path)
+    name = os.fspath(path)
+    try:
+        return open(name, "a" if append else "w", encoding="utf-8")   # noqa: SIM115
+    except OSError as exc:
+        raise _os_error(name, exc) from None
 
 
 def same_path(a, b) -> bool:
@@ -179,30 +203,44 @@ class _StdoutBinary:
 @contextlib.contextmanager
 def _open_atomic(name: str, target: str, st):
     directory = os.path.dirname(os.path.abspath(target))
-    tmp = None
+    made = []   # the temporary file's path, set before the file exists: whenever a signal (an
+    #             exception) comes, from its creation on, the file is removed
     try:
-        import tempfile  # here, not at the top: it imports shutil, random, bz2, lzma (~5 ms)
-
-        fd, tmp = tempfile.mkstemp(prefix=TEMP_PREFIX, suffix=TEMP_SUFFIX, dir=directory)
-    except OSError as exc:
-        if isinstance(exc, PermissionError):
-            raise OutputError(f"permission denied (cannot create a file in {directory})", name) from None
-        raise _os_error(name, exc) from None
-    try:
+        try:
+            fd = _create_temporary(directory, made)
+        except OSError as exc:
+            made.clear()   # nothing was created
+            if isinstance(exc, PermissionError):
+                raise OutputError(f"permission denied (cannot create a file in {directory})", name) from None
+            raise _os_error(name, exc) from None
         raw = os.fdopen(fd, "wb")
         fh = OutputFile(raw, name, rewindable=True)
         try:
             yield fh
             fh.flush()
-            _commit(name, tmp, target, st, raw.fileno(), fh.bytes_written)
+            _commit(name, made[0], target, st, raw.fileno(), fh.bytes_written)
         finally:
             with contextlib.suppress(OSError):
                 raw.close()
     except BaseException as exc:
-        if not getattr(exc, "keep_temporary", False):
+        if made and not getattr(exc, "keep_temporary", False):
             with contextlib.suppress(OSError):
-                os.unlink(tmp)   # the new file not yet renamed, or (after an exchange) the old one
+                os.unlink(made[0])   # the new file not yet renamed, or (after an exchange) the old one
         raise
+
+
+def _create_temporary(directory: str, made: list) -> int:
+    """Create a new `.meshtool-*.tmp` in directory (0600, as mkstemp makes it); its path is put
+    into `made` before the file is created, so that a signal that interrupts this (tempfile.mkstemp
+    returns the path only after the file exists) still has it removed."""
+    flags = os.O_RDWR | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NOFOLLOW", 0)
+    for _ in range(100):
+        made[:] = [os.path.join(directory, f"{TEMP_PREFIX}{os.urandom(6).hex()}{TEMP_SUFFIX}")]
+        try:
+            return os.open(made[0], flags, 0o600)
+        except FileExistsError:
+            made.clear()
+    raise FileExistsError(errno.EEXIST, "no free temporary file name", directory)
 
 
 def _commit(name: str, tmp: str, target: str, st, fd: int = -1, size: int = 0) -> None:

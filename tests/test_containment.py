@@ -85,10 +85,8 @@ def test_every_command_refuses_a_reference_outside(tmp_path, case, command):
     out.mkdir()
     before = _hashes(tmp_path)
     code, stdout, stderr = run_meshtool(*_commands(tree["asset"] / name, out)[command])
-    if command == "convert-stl" and name.endswith(".obj"):
-        # an STL has no materials: an OBJ's mtllib and textures are not followed (nothing read)
-        assert code == 0, stderr
-        return
+    # (an STL holds no materials, but an OBJ's MTL files and textures are still resolved: the
+    # output may not overwrite them, so one outside the tree is refused there too)
     assert code == 3, stderr
     assert "Traceback" not in stderr
     line = next(x for x in stderr.splitlines() if x.startswith("meshtool: error:"))

@@ -21,7 +21,9 @@ class JsonlReport:
     (which is what --resume reads). Appends with --resume: the last line of a path wins."""
 
     def __init__(self, path: str, append: bool):
-        self._fh = open(path, "a" if append else "w", encoding="utf-8")   # noqa: SIM115
+        from ..output import open_log
+
+        self._fh = open_log(path, append)
 
     def write(self, record: dict) -> None:
         self._fh.write(json.dumps({k: record.get(k) for k in FIELDS}) + "\n")
@@ -65,7 +67,7 @@ class JUnitReport:
         self.counts[kind or "ok"] += 1
         self.counts["tests"] += 1
         self.seconds += record.get("seconds") or 0.0
-        head = (f'  <testcase classname="meshtool.batch" name={quoteattr(record["path"])} '
+        head = (f'  <testcase classname="meshtool.batch" name={quoteattr(_xml_text(record["path"]))} '
                 f'time="{record.get("seconds") or 0:.3f}"')
         if kind is None and not record.get("output"):
             self._body.write(head + "/>\n")
@@ -99,8 +101,75 @@ _NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f]")
 
 
 def _xml_text(text: str) -> str:
-    """Drop the characters XML 1.0 cannot hold (control characters other than tab and newlines)."""
-    return _NOT_XML.sub("", text)
+    """Drop the characters XML 1.0 cannot hold (control characters other than tab and newlines);
+    bytes of a file name that are not UTF-8 (surrogate-escaped) become U+FFFD."""
+    return _NOT_XML.sub("", _shown(text))
+
+
+class Passthrough:
+    """The items' standard output on this process's standard output, in item order (an item's
+    waits for the items before it), and what is said about the items at the end: each one that
+    failed, with its first error line, and each whose output was too big to be passed on (the
+    first MAX_NOTES in item order; the others are counted: the report has them all)."""
+
+    MAX_NOTES = 100
+
+    def __init__(self):
+        self.next = 0
+        self.waiting: dict[int, str] = {}
+        self._notes: list[tuple[int, str]] = []   # a max-heap by item (index negated): the first kept
+        self._dropped = 0
+
+    def add(self, index: int, record: dict, truncated: bool = False) -> None:
+        text = record.get("output") or ""
+        if truncated:
+            self._note(index, f"batch: {_shown(record['path'])}: {text[1:-1]}: not shown "
+                              "(write it to a file with -o or --out)")
+            text = ""
+        if record["status"] != "ok":
+            error = (record.get("error") or "").strip().splitlines()
+            first = error[0].removeprefix("meshtool: error: ") if error else f"exit {record.get('exit')}"
+            self._note(index, f"batch: {record['status']}: {_shown(record['path'])}: {first}")
+        self.waiting[index] = text
+        while self.next in self.waiting:
+            self._write(self.waiting.pop(self.next))
+            self.next += 1
+
+    def close(self) -> None:
+        """Write what waits for items that never finished (--fail-fast, an interrupted run)."""
+        for index in sorted(self.waiting):
+            self._write(self.waiting.pop(index))
+
+    def _note(self, index: int, line: str) -> None:
+        entry = (-index, len(self._notes) + self._dropped, line)
+        if len(self._notes) < self.MAX_NOTES:
+            heapq.heappush(self._notes, entry)
+        else:
+            heapq.heappushpop(self._notes, entry)   # drops the note of the latest item
+            self._dropped += 1
+
+    def notes(self) -> list[str]:
+        lines = [line for _, _, line in sorted(self._notes, key=lambda n: (-n[0], n[1]))]
+        if self._dropped:
+            lines.append(f"batch: ... and {self._dropped} more (--report lists every item)")
+        return lines
+
+    @staticmethod
+    def _write(text: str) -> None:
+        if text:
+            from ..output import write_bytes
+
+            write_bytes(_shown(text).encode("utf-8"), "-")
+
+
+def _shown(text: str) -> str:
+    """`text` as UTF-8 can hold it: the bytes of a file name that are not UTF-8 (surrogate-escaped,
+    as Python gives such a name) and any other lone surrogate become U+FFFD."""
+    try:
+        data = text.encode("utf-8", "surrogateescape")
+    except UnicodeEncodeError:
+        data = text.encode("utf-8", "surrogatepass")
+    return data.decode("utf-8", "replace")
 
 
 class Summary:

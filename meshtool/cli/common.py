@@ -28,6 +28,9 @@ import click
 
 from ..errors import InputError, MeshtoolError
 from .input_options import allow_outside, allow_outside_option, unknown_format  # noqa: F401 (common.*)
+from .outputs import InputArgument, OutputOption, add_references, check_extra_output, checked, write_guard
+
+__all__ = ["check_extra_output"]   # re-exported: it lives with the rest of the output rule (outputs.py)
 
 
 def global_options():
@@ -41,6 +44,7 @@ def global_options():
         return value
 
     def decorate(f):
+        f = checked(f)   # every command's body runs after its outputs passed meshtool.output_plan
         f = click.option("--debug", is_flag=True, expose_value=False, callback=set_flag,
                          help="Show a Python traceback for errors.")(f)
         f = click.option("-q", "--quiet", is_flag=True, expose_value=False, callback=set_flag,
@@ -67,10 +71,11 @@ def summary_json_option():
         state = ctx.find_root().obj or {}
         if "summary" in state:
             text = json.dumps(state["summary"], indent=2, default=_json_default) + "\n"
-            write_bytes(text.encode(), path)
+            with write_guard():
+                write_bytes(text.encode(), path)
 
-    return click.option("--summary-json", type=click.Path(dir_okay=False), default=None,
-                        metavar="FILE", expose_value=False, callback=callback,
+    return click.option("--summary-json", type=click.Path(dir_okay=False), default=None, cls=OutputOption,
+                        content="json", metavar="FILE", expose_value=False, callback=callback,
                         help="Write the command's summary as JSON to FILE (the --json report, or "
                              "the data of the summary line).")
 
@@ -100,9 +105,9 @@ def input_argument(multiple: bool = False):
     bad input, exit 3, said by read_input_bytes."""
     path = click.Path(allow_dash=True)
     if multiple:
-        argument = click.argument("inputs", nargs=-1, type=path, metavar="[INPUT]...")
+        argument = click.argument("inputs", nargs=-1, type=path, metavar="[INPUT]...", cls=InputArgument)
     else:
-        argument = click.argument("input", type=path, default="-", required=False)
+        argument = click.argument("input", type=path, default="-", required=False, cls=InputArgument)
 
     def decorate(f):
         return argument(input_options()(f))
@@ -169,17 +174,27 @@ def output_options(precision: bool = True):
                          help="Output format (default: by extension; OBJ otherwise and on stdout). "
                               "ply and stl are binary (float32); ply-ascii, stl-ascii the text forms; "
                               "ply-double binary PLY with float64 values.")(f)
-        f = output_option()(f)
+        f = output_option(content=mesh_content)(f)
         return f
 
     return decorate
 
 
-def output_option(*names: str, help: str = "Output file (default: standard output).", default="-"):
-    """An output path option (-o/--output unless `names`): '' is a usage error, anything else
-    is checked when written (meshtool.output), so a directory or a read-only file exits 3."""
-    return click.option(*(names or ("-o", "--output")), type=click.Path(allow_dash=True),
-                        default=default, callback=_nonempty_path, help=help)
+def output_option(*names: str, help: str = "Output file (default: standard output).", default="-",
+                  content=None):
+    """An output path option (-o/--output unless `names`) holding `content` (meshtool.output_plan;
+    a function of the context for content that depends on other options): '' is a usage error;
+    an input, another output or a mismatched extension is refused before the command runs (exit
+    2), anything else is checked when written (meshtool.output): a directory or a read-only file
+    exits 3."""
+    return click.option(*(names or ("-o", "--output")), type=click.Path(allow_dash=True), cls=OutputOption,
+                        content=content, default=default, callback=_nonempty_path, help=help)
+
+
+def mesh_content(ctx) -> str:
+    """What a mesh output holds: the --to format's family, else any mesh format (by extension)."""
+    to = ctx.meta.get("meshtool.to_format")
+    return to.split("-")[0] if to else "mesh"
 
 
 def _nonempty_path(ctx, param, value):
@@ -240,6 +255,11 @@ def quiet() -> bool:
 
 def source_name(path: str) -> str:
     return "<stdin>" if path in (None, "-") else path
+
+
+def output_name(path: str) -> str:
+    """An output as messages and summaries name it: '<stdout>' for '-'."""
+    return "<stdout>" if path in (None, "-") else path
 
 
 def read_input_bytes(path: str) -> bytes:
@@ -306,6 +326,7 @@ def read_mesh_source(path: str, lines: bool = False):
             from ..ops.index import convert
 
             mesh = convert(mesh, index="multi")
+    add_references(mesh, path)   # its MTL files and textures: no output may be one of them
     return mesh, fmt, data
 
 
@@ -377,28 +398,6 @@ def write_bytes(data, output: str) -> None:
     _write(data, output)
 
 
-def check_extra_output(path: str, option: str, extension: str, inputs=(), output: str | None = None):
-    """A usage error (exit 2) unless the extra output `path` of `option` (--plot, --heatmap...)
-    ends in `extension` and is neither one of `inputs` nor the -o `output` (same file by
-    os.path.samefile, or by real path for one that does not exist yet)."""
-    from ..output import same_path
-
-    hint = f"'{option}'"
-    if not path:
-        raise click.BadParameter("an empty file name", param_hint=hint)
-    if path == "-":
-        raise click.BadParameter("cannot be standard output ('-'); give a file name", param_hint=hint)
-    for source in inputs:
-        if same_path(path, source):
-            raise click.BadParameter(f"{path} is the input {source}: it would be overwritten",
-                                     param_hint=hint)
-    if output is not None and same_path(path, output):
-        raise click.BadParameter(f"{path} is the output file (-o {output})", param_hint=hint)
-    if not path.lower().endswith(extension.lower()):
-        raise click.BadParameter(f"{path}: must end in {extension} (the file written is "
-                                 f"{extension[1:].upper()})", param_hint=hint)
-
-
 def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> None:
     """Write the mesh to OUTPUT by write_bytes' rules, in the format --to or the extension names
     (write_other_format; OBJ otherwise). OBJ text is streamed: format_obj hands it over in chunks
@@ -419,7 +418,7 @@ def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> 
         from .formats_io import check_losses
 
         check_losses(mesh, output, "obj")
-    with stage(f"writing {source_name(output)}"), open_output(output) as fh:
+    with stage(f"writing {output_name(output)}"), open_output(output) as fh:
         format_obj(mesh, precision=precision, write=fh.write)
 
 

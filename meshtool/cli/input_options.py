@@ -18,8 +18,10 @@ def allow_outside_option():
             allow_outside(value)
         return value
 
+    from .outputs import InputOption
+
     return click.option("--allow-outside", multiple=True, type=click.Path(), metavar="PATH",
-                        expose_value=False, callback=callback,
+                        expose_value=False, callback=callback, cls=InputOption,
                         help="Let the input's references (mtllib, textures, glTF buffers and images) "
                              "also be files inside PATH (default: only inside the input's own "
                              "directory tree). Repeatable.")
