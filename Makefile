@@ -114,12 +114,13 @@ FUZZ_TARGET  ?= all
 fuzz:
 	nice -n 10 $(PY) -m fuzz.run $(FUZZ_TARGET) --seconds $(FUZZ_SECONDS)
 
-# The readers' harnesses (gltf, ply, stl, off, mtl) under AddressSanitizer, each once (ASAN_RUNS
+# The new surface's harnesses (the readers gltf, ply, stl, off, mtl; lint_config, lint_baseline;
+# batch's templates) under AddressSanitizer, each once (ASAN_RUNS
 # inputs): the Cython extensions built with -fsanitize=address into $(ASAN_DIR) (never the in-place
 # .so files), a copy of the package there that imports them, libasan preloaded into Python, leak
 # checks off (CPython keeps its own allocations to the end).
 ASAN_DIR     ?= build/asan
-ASAN_TARGETS ?= gltf,ply,stl,off,mtl
+ASAN_TARGETS ?= gltf,ply,stl,off,mtl,lint_config,lint_baseline,templates
 ASAN_RUNS    ?= 20000
 ASAN_ENV      = PYTHONPATH=. LD_PRELOAD=$$(gcc -print-file-name=libasan.so) \
                 ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1
