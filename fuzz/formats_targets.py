@@ -83,15 +83,20 @@ def _triangles(mesh) -> np.ndarray:
     return rows[np.lexsort(rows.T[::-1])] if len(rows) else rows
 
 
-def ply(data: bytes) -> None:
-    mesh = _read("ply", data)
+def _polygons_round_trip(fmt: str, to: str, data: bytes) -> None:
+    """Read `data` as `fmt`; written as `to` and read back, positions and polygons are exact."""
+    mesh = _read(fmt, data)
     if mesh is None:
         return
-    _valid(mesh, "ply")
-    again = _again("ply", "ply-double", mesh, "ply")
-    _same(mesh.positions, again.positions, "positions", "ply")
-    _same(mesh.face_start, again.face_start, "faces", "ply")
-    _same(mesh.corner_position, again.corner_position, "corners", "ply")
+    _valid(mesh, fmt)
+    again = _again(fmt, to, mesh, fmt)
+    _same(mesh.positions, again.positions, "positions", fmt)
+    _same(mesh.face_start, again.face_start, "faces", fmt)
+    _same(mesh.corner_position, again.corner_position, "corners", fmt)
+
+
+def ply(data: bytes) -> None:
+    _polygons_round_trip("ply", "ply-double", data)
 
 
 def stl(data: bytes) -> None:
@@ -106,14 +111,7 @@ def stl(data: bytes) -> None:
 
 
 def off(data: bytes) -> None:
-    mesh = _read("off", data)
-    if mesh is None:
-        return
-    _valid(mesh, "off")
-    again = _again("off", "off", mesh, "off")
-    _same(mesh.positions, again.positions, "positions", "off")
-    _same(mesh.face_start, again.face_start, "faces", "off")
-    _same(mesh.corner_position, again.corner_position, "corners", "off")
+    _polygons_round_trip("off", "off", data)
 
 
 def mtl(data: bytes) -> None:
