@@ -42,7 +42,7 @@ def test_short_fuzz_pass_finds_nothing_new(tmp_path):
     new = [line for line in lines if line.startswith("  mix/") and "[known]" not in line]
     details = [p.read_text() for p in sorted((tmp_path / "findings" / "mix").glob("*.txt"))]
     assert proc.returncode == 0 and not new, "\n".join(new + details)
-    assert took < 30
+    assert took < 45  # ~12 s on a quiet machine; 33 s seen with two other suites running beside it
 
 
 REPLAY = """
