@@ -766,6 +766,48 @@ def test_degenerate_corner_adopts_the_lowest_fan():
         _assert_backends_agree(mesh, "uniform", 180.0, False)
 
 
+def test_polygon_corner_turning_along_its_face_normal_is_not_reflex():
+    """Position 2 of this random mesh: corners 23 and 25 of degenerate face 5 (1 2 8 2) touch no
+    proper fan (both their edges have face 5 on both sides: folds), so they are orphans and take
+    the angle-weighted vertex normal of position 2, over corners 28, 36, 46, 52 and 57. Corner 57
+    of the non-planar quad 13 (6 5 2 9) has edges (2, 3, 1) and (-1, 3, 1): their cross product
+    (0, -3, 9) is exactly perpendicular to the face's Newell vector (0, -9, -3), so the corner does
+    not turn against the face: its angle is atan2(sqrt(90), 8), not the reflex 2 pi minus that.
+    The kernel, computing polygon angles in its vertex pass, tested the turn against the rounded
+    unit normal instead (a dot of -4e-16) and took the reflex angle (hypothesis seed 2998)."""
+    mesh = _random_polygon_mesh(2998, 11, 14)
+    cf = mesh.corner_face()
+    assert cf[[23, 25, 57]].tolist() == [5, 5, 13]
+    assert mesh.corner_position[[23, 25, 28, 36, 46, 52, 57]].tolist() == [2] * 7
+    assert mesh.corner_position[55:59].tolist() == [6, 5, 2, 9]
+    pos = mesh.positions
+    turn = np.cross(pos[9] - pos[2], pos[5] - pos[2])
+    assert turn.tolist() == [0, -3, 9] and turn @ [0, -9, -3] == 0
+    backends = ("native", "numpy") if NATIVE else ("numpy",)
+    angle_57 = np.arctan2(np.sqrt(90.0), 8.0)
+    for backend in backends:
+        unit = N.face_normals(mesh, backend=backend)
+        assert unit[5].tolist() == [0, 0, 0]
+        np.testing.assert_allclose(unit[13], np.array([0, -3, -1]) / np.sqrt(10), atol=1e-15)
+        angles = N.corner_angles(mesh, backend=backend)
+        assert angles[57] == pytest.approx(angle_57, abs=1e-15)
+        proper = [28, 36, 46, 52, 57]
+        total = (angles[proper, None] * unit[cf[proper]]).sum(axis=0)
+        expected = total / np.linalg.norm(total)
+        np.testing.assert_allclose(expected, [0.58537402, 0.73917381, -0.33310558], atol=1e-8)
+        for crease in (0.0, 180.0):
+            _, fan = N.corner_fans(mesh, crease, smoothing_groups=False, backend=backend)
+            for c in (23, 25, 28, 36, 46, 52, 57):  # every corner at position 2 is a fan alone
+                assert np.flatnonzero(fan == fan[c]).tolist() == [c]
+            normals = N.corner_normals(mesh, "angle", crease, smoothing_groups=False, backend=backend)
+            np.testing.assert_allclose(normals[[23, 25]], [expected, expected], atol=1e-12)
+            np.testing.assert_allclose(normals[57], unit[13], atol=0)
+        np.testing.assert_allclose(N.vertex_normals(mesh, "angle", backend=backend)[2], expected,
+                                   atol=1e-12)
+    if NATIVE:
+        _assert_backends_agree(mesh, "angle", 0.0, False)
+
+
 def test_random_topology_native_equals_reference_and_never_nan():
     """Random faces over a few lattice positions: repeated corners, folds, non-manifold fans,
     zero-area faces everywhere. Both fan implementations agree and the output stays clean."""
@@ -776,6 +818,9 @@ def test_random_topology_native_equals_reference_and_never_nan():
     # fans of a degenerate corner touching two proper fans: the kernel took the fan of the lowest
     # corner it touched, not the lowest fan (test_degenerate_corner_adopts_the_lowest_fan)
     @hypothesis.example(38928, 12, 13, "uniform", 180.0, False)
+    # the kernel's own polygon corner angles took a corner turning exactly along its face normal
+    # as reflex (test_polygon_corner_turning_along_its_face_normal_is_not_reflex)
+    @hypothesis.example(2998, 11, 14, "angle", 0.0, False)
     @hypothesis.given(st.integers(0, 2**32 - 1), st.integers(3, 12), st.integers(1, 25),
                       st.sampled_from(N.WEIGHTS), st.sampled_from([0.0, 20.0, 180.0]),
                       st.booleans())

@@ -117,27 +117,20 @@ cdef inline void polygon_geometry(const double* P, const int64_t* cp, Py_ssize_t
         angle[i] = t
 
 
-cdef inline double corner_angle(const double* P, int64_t v, int64_t nxt, int64_t prv,
-                                const double* rec, bint tri) noexcept nogil:
-    """Interior angle at position v of the face with neighbours nxt, prv and record rec (unit
-    normal, |N|): for a triangle the bits of triangle_geometry's (|cross| of two edges there is |N|,
-    and (p_next - p).(p_prev - p) is the dot _triangle takes at that corner, up to exact
-    negations); for a polygon polygon_geometry's expressions, reflex against the unit normal."""
+cdef inline double triangle_corner_angle(const double* P, int64_t v, int64_t nxt, int64_t prv,
+                                         double length) noexcept nogil:
+    """Interior angle at position v of the triangle with neighbours nxt, prv and |N| length: the
+    bits of triangle_geometry's (|cross| of two edges there is |N|, and (p_next - p).(p_prev - p)
+    is the dot _triangle takes at that corner, up to exact negations). A polygon has no such
+    shortcut: whether its corner is reflex is decided against the face's Newell vector (the
+    rounded unit normal can flip the sign of a turn that is exactly 0), so its angles come from
+    polygon_geometry only."""
     cdef const double* p = P + 3 * v
     cdef const double* pa = P + 3 * nxt
     cdef const double* pb = P + 3 * prv
     cdef double ax = pa[0] - p[0], ay = pa[1] - p[1], az = pa[2] - p[2]
     cdef double bx = pb[0] - p[0], by = pb[1] - p[1], bz = pb[2] - p[2]
-    cdef double cx, cy, cz, t
-    if tri:
-        return atan2(rec[3], ax * bx + ay * by + az * bz)
-    cx = ay * bz - az * by
-    cy = az * bx - ax * bz
-    cz = ax * by - ay * bx
-    t = atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz + 0.0)
-    if cx * rec[0] + cy * rec[1] + cz * rec[2] < 0:
-        t = TWO_PI - t
-    return t
+    return atan2(length, ax * bx + ay * by + az * bz)
 
 
 cdef inline void face_of(const double* P, const int64_t* cp, const int64_t* face_start,

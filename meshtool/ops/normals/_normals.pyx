@@ -42,7 +42,7 @@ from libc.stdint cimport int32_t, int64_t, uint8_t, uint64_t
 from libc.stdlib cimport calloc, free, malloc
 from libc.string cimport memmove, memset
 
-from meshtool.core._face_geometry cimport Face, check_connectivity, corner_angle, face_of
+from meshtool.core._face_geometry cimport Face, check_connectivity, face_of, triangle_corner_angle
 from meshtool.core._hashing cimport RowTable3, row_hash3, row_table3_insert, row_table3_prefetch
 from meshtool.core._union_find cimport uf_find, uf_union
 
@@ -537,8 +537,9 @@ cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
             elif ang != NULL:
                 w.wgt[i] = ang[c]
             elif w.proper[i]:
-                # the interior angle here, by the expressions of face_geometry (equal bits)
-                w.wgt[i] = corner_angle(F.P, v, w.nxt[i], w.prv[i], rec + 4 * f, F.tri)
+                # a triangle's interior angle here, by triangle_geometry's expressions (equal
+                # bits); polygons have theirs from the face pass (ang)
+                w.wgt[i] = triangle_corner_angle(F.P, v, w.nxt[i], w.prv[i], rec[4 * f + 3])
             w.label[i] = -1
             w.succ[i] = -1
             w.pred[i] = -1
@@ -933,6 +934,7 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef const int64_t* fs = &face_start[0]
     cdef double* own_rec = NULL     # the face geometry when computed here
     cdef uint8_t* own_deg = NULL
+    cdef double* own_ang = NULL     # polygons, angle weights: their corner angles when computed here
     cdef Fans F
     cdef Range* ranges = NULL
     cdef GeometryJob jobs[2]
@@ -966,7 +968,8 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
         else:
             own_rec = <double*>_buffer(keep, 4 * nf * sizeof(double))
             own_deg = <uint8_t*>_buffer(keep, nf * sizeof(uint8_t))
-            # angles are not stored: the vertex pass computes each where it needs it
+            # angles of polygons come from the face pass (below); a triangle's are computed in
+            # the vertex pass where they are needed
             F.rec, F.deg, F.ang = own_rec, own_deg, NULL
         with nogil:
             # ---- face_start rises strictly from 0 to C (so every corner index below is in
@@ -981,12 +984,19 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
                     tri = 0
         if not bad and not tri and nf:
             corner_face = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
+            if not given and weight == ANGLE:
+                # a polygon's corner is reflex when it turns against the face's Newell vector,
+                # which the record does not hold (its rounded unit normal can flip the sign of a
+                # turn that is exactly 0): the face pass stores polygon_geometry's angles
+                own_ang = <double*>_buffer(keep, nc * sizeof(double))
+                F.ang = own_ang
         n_ranges = _worker_count(nc, threads)
         # ---- the face geometry (unless given): a worker thread takes the first faces (checking
         # their corners itself) while this one checks and counts the corners and sorts them by
         # position, then takes the rest (the split evens out the two)
-        jobs[0].P, jobs[0].cp, jobs[0].fs, jobs[0].tri, jobs[0].weight = P, cp, fs, tri, UNIFORM
-        jobs[0].rec, jobs[0].deg, jobs[0].ang, jobs[0].nv = own_rec, own_deg, NULL, nv
+        jobs[0].P, jobs[0].cp, jobs[0].fs, jobs[0].tri = P, cp, fs, tri
+        jobs[0].weight = ANGLE if own_ang != NULL else UNIFORM
+        jobs[0].rec, jobs[0].deg, jobs[0].ang, jobs[0].nv = own_rec, own_deg, own_ang, nv
         jobs[0].f0 = jobs[0].f1 = jobs[0].n_degenerate = 0
         jobs[0].failed = 0
         jobs[1] = jobs[0]
