@@ -821,6 +821,7 @@ def test_random_topology_native_equals_reference_and_never_nan():
     # the kernel's own polygon corner angles took a corner turning exactly along its face normal
     # as reflex (test_polygon_corner_turning_along_its_face_normal_is_not_reflex)
     @hypothesis.example(2998, 11, 14, "angle", 0.0, False)
+    @hypothesis.example(34963, 11, 12, "angle", 0.0, False)   # the same bug, found by a clean CI run
     @hypothesis.given(st.integers(0, 2**32 - 1), st.integers(3, 12), st.integers(1, 25),
                       st.sampled_from(N.WEIGHTS), st.sampled_from([0.0, 20.0, 180.0]),
                       st.booleans())
