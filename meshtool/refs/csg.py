@@ -97,7 +97,7 @@ def crosscheck_csg(op: str, meshes, result: Mesh, fix_orientation: bool = False,
         records.append(_volume_record("vol(A|B) + vol(A&B)", "vol(A) + vol(B) (manifold3d)",
                                       u.volume() + i.volume(), a.volume() + b.volume(), n, BOOLEAN_C, u3))
     records.append(_closed_record(tm, result, reference))
-    records.append(_reimport_record(manifold3d, result, k, ours, reference, n_res, u3))
+    records.append(_reimport_record(result, k, ours, reference, n_res, u3))
     records.append(_surface_record(meshes, result, k))
     records.append(_winding_record(op, meshes, flipped, result, k))
     return records
@@ -131,7 +131,7 @@ def _closed_record(tm, result: Mesh, reference) -> dict:
                     f"(manifold3d boolean {chi_ref})"}
 
 
-def _reimport_record(manifold3d, result: Mesh, k: int, ours: float, reference, n_res: int, u3) -> dict:
+def _reimport_record(result: Mesh, k: int, ours: float, reference, n_res: int, u3) -> dict:
     what, ref = "result re-imported", "manifold3d"
     if result.n_faces == 0:
         ok = reference.num_tri() == 0
