@@ -1,7 +1,9 @@
 """meshtool: lossless, fast tools for Wavefront OBJ polygon meshes.
 
-The public API: `read_obj`, `write_obj`, `Mesh`, and one function per operation. Operations are
-imported on first use, so `import meshtool` stays cheap (numpy only; no vtk, igl or trimesh).
+The public API: `read` and `write` (every format: meshtool.files), `read_obj`, `write_obj`,
+`parse_obj`, `format_obj`, `Mesh`, the format registry (`formats`), and one function per
+operation. Operations are imported on first use, so `import meshtool` stays cheap (numpy only; no
+vtk, igl or trimesh).
 """
 
 from __future__ import annotations
@@ -10,12 +12,18 @@ import importlib
 
 from .errors import InputError, MeshtoolError, MeshtoolWarning
 from .mesh import Mesh
-from .obj import format_obj, parse_obj, read_obj, write_obj
+from .obj import format_obj, parse_obj
 
 __version__ = "0.1.0"
 
 # public name -> module that defines it (imported lazily by __getattr__)
 _LAZY = {
+    "read": "meshtool.files",
+    "write": "meshtool.files",
+    "load": "meshtool.files",
+    "read_obj": "meshtool.files",
+    "write_obj": "meshtool.files",
+    "LossError": "meshtool.errors",
     "info": "meshtool.ops.info",
     "convert": "meshtool.ops.index",
     "transform": "meshtool.ops.transform",
@@ -34,8 +42,7 @@ _LAZY = {
     "write_mtl": "meshtool.obj.mtl",
 }
 
-__all__ = ["InputError", "Mesh", "MeshtoolError", "MeshtoolWarning", "format_obj", "parse_obj",
-           "read_obj", "write_obj", *_LAZY]
+__all__ = ["InputError", "Mesh", "MeshtoolError", "MeshtoolWarning", "format_obj", "parse_obj", *_LAZY]
 
 
 def __getattr__(name: str):

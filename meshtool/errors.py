@@ -75,6 +75,13 @@ class UsageError(MeshtoolError, ValueError):
     exit_code = 2
 
 
+class LossError(MeshtoolError):
+    """A write asked to fail on loss (fail_on_loss, --fail-on-loss) and the output format cannot
+    hold all of the mesh: exit 1, nothing written."""
+
+    exit_code = 1
+
+
 class MeshtoolWarning(UserWarning):
     """A warning meant for the user of the command line (printed as `meshtool: warning: ...`)."""
 

@@ -6,14 +6,13 @@ import os
 import shutil
 import struct
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import DATA, ROOT, run_meshtool
 
+import meshtool
 from meshtool import formats
-from meshtool.cli.common import write_mesh
 from meshtool.errors import InputError, MeshtoolWarning
 from meshtool.obj import parse_obj
 from meshtool.ops.index import convert
@@ -27,19 +26,14 @@ def _obj(name):
     return parse_obj((DATA / name).read_bytes(), source=name)
 
 
-def _write(mesh, path, **meta):
-    """write_mesh as a command runs it (format by extension), in-process."""
-    import click
-
-    with click.Context(click.Command("t")) as ctx:
-        ctx.meta.update({f"meshtool.{k}": v for k, v in meta.items()})
-        write_mesh(mesh, str(path))
+def _write(mesh, path, to_format=None):
+    """meshtool.write (format by extension, or to_format), as `convert -o PATH` runs it."""
+    meshtool.write(mesh, path, to_format)
     return path
 
 
 def _read(path):
-    name = formats.format_for_path(str(path))
-    return formats.read(name, Path(path).read_bytes(), str(path), path=str(path))
+    return meshtool.read(path)
 
 
 def _corner_table(mesh):

@@ -222,8 +222,8 @@ def test_any_json_value_in_the_materials_is_read_or_an_input_error(tmp_path):
     import copy
     import warnings
 
-    from meshtool.cli.formats_io import material_table
     from meshtool.errors import InputError
+    from meshtool.files.materials import material_table
     from meshtool.obj.mtl import load_libraries, texture_entries
     from meshtool.ops.info import info
 

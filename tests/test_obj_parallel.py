@@ -9,8 +9,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import meshtool
 from meshtool.core.native import load
 from meshtool.errors import InputError
+from meshtool.files import reading
+from meshtool.files.reading import read_bytes
 from meshtool.obj import reader
 from meshtool.obj.reader import parse_obj, thread_count
 from tests.test_obj_gen import mutated, obj_files
@@ -299,7 +302,7 @@ def test_read_file_in_pieces_is_the_file(tmp_path, monkeypatch):
     path = tmp_path / "big.obj"
     path.write_bytes(data)
     for threads in (1, 2, 3, 7):
-        got = reader.read_file(path, threads)
+        got = read_bytes(path, threads)
         assert type(got) is bytes and got == data
     fd = os.open(path, os.O_RDONLY)
     try:
@@ -309,8 +312,8 @@ def test_read_file_in_pieces_is_the_file(tmp_path, monkeypatch):
         assert not complete and got[:len(data) - 5_000_000] == data[:len(data) - 5_000_000]
     finally:
         os.close(fd)
-    monkeypatch.setattr(reader, "MIN_CHUNK", 1 << 30)    # small: one ordinary read
-    assert reader.read_file(path, 4) == data
+    monkeypatch.setattr(reading, "MIN_CHUNK", 1 << 30)    # small: one ordinary read
+    assert read_bytes(path, 4) == data
 
 
 def test_read_file_bytes_raises_the_read_error(tmp_path):
@@ -331,8 +334,8 @@ def test_read_obj_of_a_large_file_equals_parse_of_its_bytes(tmp_path):
     data = rows + b"f 1 2 3\nf -1 -2 -3\n"
     path = tmp_path / "large.obj"
     path.write_bytes(data)
-    assert len(data) > 2 * reader.MIN_CHUNK
-    assert not reader.read_obj(path).differences(parse_obj(data, threads=1))
+    assert len(data) > 2 * reading.MIN_CHUNK
+    assert not meshtool.read_obj(path).differences(parse_obj(data, threads=1))
 
 
 def test_an_interrupt_in_a_write_ends_every_thread_before_it_is_raised():

@@ -13,11 +13,12 @@ from hypothesis import strategies as st
 from test_obj_gen import float64s, meshes
 
 import meshtool
+from meshtool import write_obj
 from meshtool.mesh import Mesh
 from meshtool.obj import _native
 from meshtool.obj.reader import parse_obj
 from meshtool.obj.reference import format_obj_reference, parse_obj_reference
-from meshtool.obj.writer import format_obj, write_obj
+from meshtool.obj.writer import format_obj
 from meshtool.output import write_bytes
 
 SETTINGS = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])

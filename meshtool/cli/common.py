@@ -18,15 +18,13 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import json
-import os
 import re
-import stat
 import sys
 import time
 
 import click
 
-from ..errors import InputError, MeshtoolError
+from ..errors import LossError  # noqa: F401 (common.LossError)
 from .input_options import allow_outside, allow_outside_option, unknown_format  # noqa: F401 (common.*)
 from .outputs import InputArgument, OutputOption, add_references, check_extra_output, checked, write_guard
 
@@ -127,22 +125,29 @@ def input_options():
                              help="Merge exactly equal positions after reading (an STL's triangle "
                                   "soup).")(f)
         f = allow_outside_option()(f)
-        return click.option("--from", "from_format", type=click.Choice(READ_FORMATS), default=None,
+        return click.option("--from", "from_format", type=click.Choice(read_formats()), default=None,
                             expose_value=False, callback=_set_meta,
                             help="Input format (default: by extension; OBJ otherwise and on stdin).")(f)
 
     return decorate
 
 
-# the formats read and written (meshtool.formats.FORMATS; listed here so --help needs no import)
-READ_FORMATS = ("obj", "glb", "gltf", "ply", "stl", "off")
-WRITE_FORMATS = ("obj", "glb", "gltf", "ply", "ply-ascii", "ply-double", "stl", "stl-ascii", "off")
+def read_formats() -> tuple[str, ...]:
+    """The --from choices: the registry's read formats (meshtool.formats.registry)."""
+    from ..formats.registry import read_names
+
+    return read_names()
 
 
-class LossError(MeshtoolError):
-    """--fail-on-loss and the output format cannot hold all of the mesh: exit 1, nothing written."""
+def write_formats() -> tuple[str, ...]:
+    """The --to choices: the registry's write formats."""
+    return tuple(e.name for e in _write_entries())
 
-    exit_code = 1
+
+def _write_entries():
+    from ..formats.registry import formats
+
+    return [entry for entry in formats().values() if entry.writes]
 
 
 def _set_meta(ctx, param, value):
@@ -169,11 +174,10 @@ def output_options(precision: bool = True):
                               "mesh (instead of listing what is dropped on stderr).")(f)
         f = click.option("--embed", is_flag=True, expose_value=False, callback=_set_meta,
                          help="glTF: put the materials' texture images into the file.")(f)
-        f = click.option("--to", "to_format", type=click.Choice(WRITE_FORMATS), default=None,
+        f = click.option("--to", "to_format", type=click.Choice(write_formats()), default=None,
                          expose_value=False, callback=_set_meta,
-                         help="Output format (default: by extension; OBJ otherwise and on stdout). "
-                              "ply and stl are binary (float32); ply-ascii, stl-ascii the text forms; "
-                              "ply-double binary PLY with float64 values.")(f)
+                         help="Output format (default: by extension; OBJ otherwise and on stdout): "
+                              + "; ".join(f"{e.name} {e.description}" for e in _write_entries()) + ".")(f)
         f = output_option(content=mesh_content)(f)
         return f
 
@@ -264,88 +268,55 @@ def output_name(path: str) -> str:
 
 def read_input_bytes(path: str) -> bytes:
     """The whole input, from a file or standard input. A terminal on stdin is a usage error."""
-    if path in (None, "-"):
-        if sys.stdin is None or sys.stdin.isatty():
-            raise click.UsageError("no input: give a file name, or pipe an OBJ into standard input")
-        return sys.stdin.buffer.read()
-    check_input_path(path)
-    try:
-        from ..obj.reader import read_file
+    from ..files import read_bytes
 
-        return read_file(path)   # a large file in pieces, by the reader's threads
-    except OSError as exc:
-        raise _input_os_error(path, exc) from None
+    if path in (None, "-"):
+        _check_stdin()
+        return sys.stdin.buffer.read()
+    return read_bytes(path)   # a large file in pieces, by threads
 
 
 def check_input_path(path: str) -> None:
     """InputError (exit 3) unless `path` names something that exists and is not a directory."""
-    try:
-        st = os.stat(path)
-    except OSError as exc:
-        raise _input_os_error(path, exc) from None
-    if stat.S_ISDIR(st.st_mode):
-        raise InputError("is a directory", path)
+    from ..files import check_input_path as check
+
+    check(path)
 
 
-def _input_os_error(path: str, exc: OSError) -> InputError:
-    if isinstance(exc, FileNotFoundError):
-        return InputError("no such file", path)
-    if isinstance(exc, IsADirectoryError):
-        return InputError("is a directory", path)
-    if isinstance(exc, PermissionError):
-        return InputError("permission denied", path)
-    return InputError(exc.strerror or str(exc), path)
+def _check_stdin() -> None:
+    if sys.stdin is None or sys.stdin.isatty():
+        raise click.UsageError("no input: give a file name, or pipe an OBJ into standard input")
 
 
 def read_mesh(path: str, lines: bool = False):
-    """Read and parse one OBJ input; errors name the file and line. lines=True: with
-    mesh.source_lines (the line of every element's statement)."""
+    """Read and parse one input (meshtool.files.read, with the command's --from, --weld and
+    --allow-outside); errors name the file and line. lines=True: with mesh.source_lines (the line
+    of every element's statement)."""
     return read_mesh_source(path, lines)[0]
 
 
 def read_mesh_source(path: str, lines: bool = False):
-    """(mesh, format, data): read_mesh's mesh, the input's format (--from or the extension) and,
-    when that is OBJ, the bytes read (None for other formats), for a command that points into the
-    OBJ text (lint's line numbers and source checks)."""
-    from ..obj import parse_obj
+    """(mesh, format name, data): read_mesh's mesh, the input's format (--from, the extension or
+    stdin's magic bytes) and, when that is OBJ, the bytes read (None for other formats), for a
+    command that points into the OBJ text (lint's line numbers and source checks)."""
+    from ..files import UnclaimedInput, load
 
-    with stage(f"reading {source_name(path)}"):
-        data = read_input_bytes(path)
-        fmt = input_format(path, data)
-        if fmt == "obj":
-            try:
-                mesh = parse_obj(data, source=source_name(path), lines=lines)
-            except InputError as exc:
-                raise unknown_format(exc, path, _meta("from_format"), data) from None
-        else:
-            from .. import formats
-
-            mesh = formats.read(fmt, data, source_name(path), path=path)
-            data = None
-        if _meta("weld"):
-            from ..ops.index import convert
-
-            mesh = convert(mesh, index="multi")
-    add_references(mesh, path)   # its MTL files and textures: no output may be one of them
-    return mesh, fmt, data
+    if path in (None, "-"):
+        _check_stdin()
+    try:
+        loaded = load(path if path is not None else "-", _meta("from_format"), weld=bool(_meta("weld")),
+                      lines=lines, keep_text=True, progress=stage)
+    except UnclaimedInput as exc:
+        raise unknown_format(exc.plain) from None
+    add_references(loaded.mesh, path)   # its MTL files and textures: no output may be one of them
+    return loaded.mesh, loaded.format.name, loaded.data
 
 
-def input_format(path: str, data=None) -> str:
-    """--from, else the extension's format ('obj' for any other name); on standard input (given
-    its bytes, `data`) the format its magic bytes say (meshtool.formats.detect), else 'obj'."""
-    from ..formats import detect, format_for_path
+def input_format(path: str) -> str:
+    """--from, else the extension's format ('obj' for any other name and on standard input)."""
+    from ..files.reading import choose
 
-    chosen = _meta("from_format")
-    if chosen is None and path in (None, "-") and data is not None:
-        chosen = detect(data)
-    return chosen or format_for_path(path)
-
-
-def output_format(path: str) -> str:
-    """--to, else the extension's format ('obj' on stdout and for any other name)."""
-    from ..formats import format_for_path
-
-    return _meta("to_format") or format_for_path(path)
+    return choose(None if path in (None, "-") else path, None, _meta("from_format")).name
 
 
 @contextlib.contextmanager
@@ -399,27 +370,15 @@ def write_bytes(data, output: str) -> None:
 
 
 def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> None:
-    """Write the mesh to OUTPUT by write_bytes' rules, in the format --to or the extension names
-    (write_other_format; OBJ otherwise). OBJ text is streamed: format_obj hands it over in chunks
-    of at most 1 MiB, written in order into the temporary file (or the device), so it is never
-    held whole; format_obj checks the mesh and its names before the first chunk, so a mesh it
-    refuses writes nothing. source: the input path(s) the mesh was read from, so that its mtllibs
-    are rewritten relative to the output's directory."""
-    from ..obj import format_obj
-    from ..obj.mtl import relocate_mtllibs
-    from ..output import open_output
+    """Write the mesh to OUTPUT in the format --to or the extension names (OBJ otherwise), by
+    meshtool.files.write with the command's --embed and --fail-on-loss: atomically, block by
+    block (OBJ text streamed in chunks of at most 1 MiB, never held whole), what the format cannot
+    hold listed on stderr. source: the input path(s) the mesh was read from, so that its mtllibs
+    are rewritten relative to the output's directory (and a glTF's materials found)."""
+    from ..files import write
 
-    if output_format(output) != "obj":   # no mtllib in the file: its materials are read beside the input
-        from .formats_io import write_other_format
-
-        return write_other_format(mesh, output, output_format(output), source)
-    mesh = relocate_mtllibs(mesh, source, output)
-    if mesh.materials is not None:   # a glTF's material definitions: an OBJ holds them only in files
-        from .formats_io import check_losses
-
-        check_losses(mesh, output, "obj")
-    with stage(f"writing {output_name(output)}"), open_output(output) as fh:
-        format_obj(mesh, precision=precision, write=fh.write)
+    write(mesh, output, _meta("to_format"), precision=precision, embed=bool(_meta("embed")),
+          fail_on_loss=bool(_meta("fail_on_loss")), sources=source, progress=stage)
 
 
 def report(message: str, summary=None) -> None:

@@ -38,11 +38,8 @@ def allow_outside(paths) -> None:
         ctx.call_on_close(lambda: containment.set_allowed(before))
 
 
-def unknown_format(exc: InputError, path, from_format, data) -> InputError:
-    """An OBJ error on standard input whose bytes are not text (no format's magic bytes matched
-    either, or --from would have been used): said with what to do."""
-    head = bytes(data[:4096])
-    if path not in (None, "-") or from_format or not any(b < 9 or 13 < b < 32 for b in head):
-        return exc
+def unknown_format(exc: InputError) -> InputError:
+    """The OBJ error of standard input whose bytes are not text and that no format's magic bytes
+    claim (meshtool.files.UnclaimedInput), said with what to do."""
     return InputError(f"{exc.message} (standard input is not OBJ text, and its first bytes are no "
                       "other format's: use --from FORMAT)", exc.source, exc.line)

@@ -438,3 +438,20 @@ def _container(doc: dict, buf: _Buffer, binary: bool) -> list:
         parts += [struct.pack("<II", buf.length + len(pad), CHUNK_BIN), *buf.parts, pad]
     total = 12 + sum(_nbytes(p) for p in parts)
     return [struct.pack("<III", GLB_MAGIC, 2, total), *parts]
+
+
+def _register():
+    from .registry import Format, register_format
+
+    keeps = frozenset({"texcoords", "normals", "colors", "objects", "groups", "materials",
+                       "material_definitions"})
+    common = dict(module=__name__, triangles=True, layout="single", keeps=keeps, materials=True)
+    register_format(
+        Format("glb", family="glb", extensions=(".glb",), description="glTF 2.0 binary",
+               options={"binary": True}, **common),
+        Format("gltf", family="gltf", extensions=(".gltf",),
+               description="glTF 2.0 JSON, buffers embedded as data: URIs", options={"binary": False},
+               **common))
+
+
+_register()

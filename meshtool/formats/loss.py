@@ -3,33 +3,18 @@
     losses(mesh, name) -> list[str]   e.g. ["2930 texcoords", "4 groups", "1 material",
                                             "6 polygons triangulated"]; [] when nothing is lost
 
-What each format keeps (everything else present in the mesh is listed):
-    glb/gltf   positions, texcoords (u, v), normals, vertex colours, objects, groups, materials
-               (triangles only: polygons are triangulated)
-    ply        positions, texcoords (u, v), normals, vertex colours, polygons
-    stl        positions (float32), triangles (a facet normal is computed, vertex normals dropped)
-    off        positions, polygons
-    obj        everything but the material definitions a glTF holds itself (Mesh.materials): an
-               OBJ keeps those in MTL and image files, which `meshtool package` writes
-Never kept beside OBJ: lines, points, smoothing groups, the 'v' w component, a texcoord's w.
-glb/gltf keep only objects and groups with faces ("1 empty object"). Positions no face uses are
-dropped where the writer takes only the faces' vertices (unused_positions: the CLI lists them).
+What each format keeps is its registry entry's `keeps` (meshtool.formats.registry; the docs'
+format table is made from it): everything else present in the mesh is listed. OBJ keeps all but
+the material definitions a glTF holds itself (Mesh.materials): an OBJ keeps those in MTL and image
+files, which `meshtool package` writes. A format keeping objects or groups as glTF does (a node or
+primitive per name) keeps only those with faces ("1 empty object"). Positions no face uses are
+dropped where the writer takes only the faces' vertices (unused_positions: the files layer lists
+them).
 """
 
 from __future__ import annotations
 
 import numpy as np
-
-KEEPS = {
-    "glb": {"texcoords", "normals", "colors", "objects", "groups", "materials"},
-    "gltf": {"texcoords", "normals", "colors", "objects", "groups", "materials"},
-    "ply": {"texcoords", "normals", "colors", "polygons"},
-    "ply-ascii": {"texcoords", "normals", "colors", "polygons"},
-    "ply-double": {"texcoords", "normals", "colors", "polygons"},
-    "stl": set(),
-    "stl-ascii": set(),
-    "off": {"polygons"},
-}
 
 
 def _plural(n: int, word: str) -> str:
@@ -61,23 +46,37 @@ def unused_positions(mesh) -> int:
 
 def losses(mesh, name: str) -> list[str]:
     """The parts of `mesh` that format `name` drops, counted (see the module docstring)."""
-    if name == "obj":
-        return _obj_losses(mesh)
-    keeps = KEEPS[name]
+    from .registry import get
+
+    keeps = get(name).keeps
+    out = [*_attribute_losses(mesh, keeps), *_name_losses(mesh, keeps), *_element_losses(mesh, keeps)]
+    if "materials" in keeps and "material_definitions" not in keeps:
+        out += _definition_losses(mesh)
+    return out
+
+
+def _attribute_losses(mesh, keeps) -> list[str]:
     out = []
-    shared = mesh.corner_texcoord is mesh.corner_position and mesh.n_corners > 0   # every corner has one
-    has_t = shared or _any(mesh.corner_texcoord)
-    if has_t and "texcoords" not in keeps:
-        out.append(_plural(len(mesh.texcoords), "texcoord"))
-    elif has_t and mesh.texcoords.shape[1] > 2 and (mesh.texcoords[:, 2:] != 0).any():
-        out.append(_plural(len(mesh.texcoords), "texcoord w component"))
+    if not {"texcoords", "texcoord_w"} <= keeps:   # (each test below reads a corner array: skip them all
+        shared = mesh.corner_texcoord is mesh.corner_position and mesh.n_corners > 0   # for OBJ)
+        has_t = shared or _any(mesh.corner_texcoord)
+        if has_t and "texcoords" not in keeps:
+            out.append(_plural(len(mesh.texcoords), "texcoord"))
+        elif (has_t and "texcoord_w" not in keeps and mesh.texcoords.shape[1] > 2
+              and (mesh.texcoords[:, 2:] != 0).any()):
+            out.append(_plural(len(mesh.texcoords), "texcoord w component"))
     if "normals" not in keeps and ((mesh.corner_normal is mesh.corner_position and mesh.n_corners > 0)
                                    or _any(mesh.corner_normal)):
         out.append(_plural(len(mesh.normals), "normal"))
     if mesh.colors is not None and "colors" not in keeps:
         out.append(_plural(len(mesh.colors), "vertex colour"))
-    if mesh.position_w is not None and (mesh.position_w != 1).any():
+    if "position_w" not in keeps and mesh.position_w is not None and (mesh.position_w != 1).any():
         out.append(_plural(int((mesh.position_w != 1).sum()), "position w"))
+    return out
+
+
+def _name_losses(mesh, keeps) -> list[str]:
+    out = []
     for kind, word in (("objects", "object"), ("groups", "group"), ("materials", "material")):
         # no names: every face's index is -1 (Mesh.validate), nothing to read
         if kind not in keeps and getattr(mesh, word + "_names"):
@@ -86,17 +85,22 @@ def losses(mesh, name: str) -> list[str]:
                 out.append(_plural(n, word))
     for kind, word in (("objects", "object"), ("groups", "group")):
         names = getattr(mesh, word + "_names")
-        # a format that keeps them keeps only those with faces (a glTF node or primitive per name)
-        if kind in keeps and names:
+        # a format that keeps them as glTF does keeps only those with faces (a node or primitive each)
+        if kind in keeps and "empty_names" not in keeps and names:
             n = len(names) - _used_names(getattr(mesh, "face_" + word))
             if n:
                 out.append(_plural(n, f"empty {word}"))
+    return out
+
+
+def _element_losses(mesh, keeps) -> list[str]:
+    out = []
     s = mesh.face_smoothing
-    if len(s) and s.any():   # one pass (min and max were two)
+    if "smoothing" not in keeps and len(s) and s.any():   # one pass (min and max were two)
         out.append(_plural(len(np.unique(s[s != 0])), "smoothing group"))
-    if mesh.n_lines:
+    if "lines" not in keeps and mesh.n_lines:
         out.append(_plural(mesh.n_lines, "line"))
-    if mesh.n_points:
+    if "points" not in keeps and mesh.n_points:
         out.append(_plural(mesh.n_points, "point"))
     if "polygons" not in keeps and not mesh.is_triangle_mesh():
         n = int((mesh.face_degrees() != 3).sum())
@@ -105,7 +109,7 @@ def losses(mesh, name: str) -> list[str]:
     return out
 
 
-def _obj_losses(mesh) -> list[str]:
+def _definition_losses(mesh) -> list[str]:
     """The definitions of the materials the mesh uses that it holds itself (a glTF's), and their
     embedded images: an OBJ written alone names them with usemtl but has no MTL file for them."""
     library = mesh.materials

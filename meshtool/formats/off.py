@@ -119,3 +119,14 @@ def write(mesh, binary: bool = False) -> bytes:
 def write_into(mesh, sink, binary: bool = False) -> None:
     """write()'s bytes to `sink` (meshtool.formats.blocks)."""
     sink.write(write(mesh, binary))
+
+
+def _register():
+    from .registry import Format, register_format
+
+    register_format(Format("off", family="off", extensions=(".off",), module=__name__,
+                           description="Object File Format (ASCII)", layout="multi",
+                           keeps=frozenset({"polygons"})))
+
+
+_register()

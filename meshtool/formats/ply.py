@@ -408,3 +408,20 @@ def face_lines(start: np.ndarray, corners: np.ndarray) -> str:
     out = [None] * (2 * len(words))
     out[::2], out[1::2] = words, sep.tolist()
     return "".join(out)
+
+
+def _register():
+    from .registry import Format, register_format
+
+    common = dict(family="ply", module=__name__, layout="single",
+                  keeps=frozenset({"texcoords", "normals", "colors", "polygons"}))
+    register_format(
+        Format("ply", extensions=(".ply",), description="PLY, binary little-endian (reads ASCII too)",
+               options={"binary": True}, **common),
+        Format("ply-ascii", extensions=(), description="PLY, ASCII", options={"binary": False},
+               reads=False, **common),
+        Format("ply-double", extensions=(), description="PLY, binary little-endian, float64 properties",
+               options={"binary": True, "double": True}, reads=False, **common))
+
+
+_register()

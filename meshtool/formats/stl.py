@@ -156,3 +156,17 @@ def _stl_header(nf: int, records: bool = True) -> np.ndarray:
     out[:80] = np.frombuffer(b"meshtool binary STL".ljust(80, b" "), np.uint8)
     out[80:84] = np.frombuffer(np.uint32(nf).tobytes(), np.uint8)
     return out
+
+
+def _register():
+    from .registry import Format, register_format
+
+    common = dict(family="stl", module=__name__, triangles=True, layout="any")
+    register_format(
+        Format("stl", extensions=(".stl",), description="STL, binary (reads ASCII too)",
+               options={"binary": True}, **common),
+        Format("stl-ascii", extensions=(), description="STL, ASCII", options={"binary": False},
+               reads=False, **common))
+
+
+_register()

@@ -11,9 +11,6 @@ and turns name statements into per-element arrays.
                         stays on one thread. The result and the errors do not depend on either.
     thread_count() -> int   (meshtool.core.native's) MESHTOOL_THREADS if set to a whole number >= 1,
                             else the CPUs this process may run on (os.sched_getaffinity)
-    read_file(path, threads=None) -> bytes  a file's bytes, a large regular file read in pieces by
-                                            threads at once
-    read_obj(source, lines=False) -> Mesh   source: a path, a binary file object, or bytes
 
 Errors raise InputError(message, source, line) worded exactly as reference.py words them; unknown
 statements give one MeshtoolWarning with counts per keyword. The grammar is documented in
@@ -22,9 +19,7 @@ reference.py, which is the executable specification (the tests compare the two).
 
 from __future__ import annotations
 
-import os
 import re
-import stat
 from collections import Counter
 
 import numpy as np
@@ -72,32 +67,6 @@ def parse_obj(data, source: str | None = None, lines: bool = False, threads: int
         found = arrays["source_lines"]
         mesh.source_lines = SourceLines(*(found[k] for k in ("v", "vt", "vn", "f", "l", "p")))
     return mesh
-
-
-def read_file(path, threads: int | None = None) -> bytes:
-    """The whole file at `path` as bytes. A regular file of at least 2 * MIN_CHUNK bytes is read
-    in up to `threads` (None: thread_count()) pieces at once, each thread copying its piece from
-    the page cache into one bytes object (the copy and the first touch of the pages are most of a
-    read's cost, and are otherwise serial before parsing starts); a file that changed size while
-    being read is read again, whole, the ordinary way. OSError as open() and read() raise it."""
-    with open(path, "rb") as fh:
-        info = os.fstat(fh.fileno())
-        threads = thread_count() if threads is None else int(threads)
-        if threads > 1 and stat.S_ISREG(info.st_mode) and info.st_size >= 2 * MIN_CHUNK:
-            data, complete = _native().read_file_bytes(fh.fileno(), info.st_size, threads)
-            if complete and not os.pread(fh.fileno(), 1, info.st_size):
-                return data
-            fh.seek(0)
-        return fh.read()
-
-
-def read_obj(source, lines: bool = False) -> Mesh:
-    """A Mesh from a path (read by read_file), a binary file object (read whole), or bytes."""
-    if isinstance(source, (str, os.PathLike)):
-        return parse_obj(read_file(source), os.fspath(source), lines)
-    if isinstance(source, (bytes, bytearray, memoryview)):
-        return parse_obj(source, lines=lines)
-    return parse_obj(source.read(), getattr(source, "name", None), lines)
 
 
 def _input_error(native, view, e: dict, source) -> InputError:

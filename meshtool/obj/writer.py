@@ -2,9 +2,7 @@
 
     format_obj(mesh, precision=None, write=None, threads=None) -> bytes (or, given write, the
                                                  byte count; streamed in parallel blocks)
-    write_obj(mesh, target, precision=None)      target: a path (meshtool.output's rules: atomic for
-                                                 a file, direct for a device/FIFO) or a binary file;
-                                                 streamed (the text is never held whole)
+(meshtool.write_obj and meshtool.write stream it into a file: the text is never held whole)
 
 Lossless: parse_obj(format_obj(m)) equals m (Mesh.differences empty) for every valid mesh whose
 names read back as themselves (see writable_name: no control characters, tabs or CRs, no leading,
@@ -20,14 +18,11 @@ most N digits after the decimal point instead (trailing zeros dropped), which is
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
 from ..core.rows import unique_values
 from ..errors import warn
 from ..mesh import Mesh
-from ..output import open_output
 from .reader import thread_count
 
 # rows (v, vt, vn, f, l, p) per block of parallel formatting (element blocks also at most 3x as
@@ -98,16 +93,6 @@ def _format(mesh: Mesh, precision, write, threads: int):
         c(mesh.point_start), c(mesh.point_position),
         change_at, chunks, offsets, -1 if precision is None else int(precision), write,
         threads, BLOCK_ROWS, mesh.validate)
-
-
-def write_obj(mesh: Mesh, target, precision: int | None = None) -> None:
-    """Write `mesh` to a path (via meshtool.output: nothing half-written on failure, devices and
-    FIFOs written in place, symlinks followed) or to a binary file object."""
-    if isinstance(target, (str, os.PathLike)):
-        with open_output(target) as fh:
-            format_obj(mesh, precision, write=fh.write)
-    else:
-        format_obj(mesh, precision, write=target.write)
 
 
 # ---------------------------------------------------------------------------------- planning

@@ -1,0 +1,64 @@
+"""The glTF writer's material table, from a mesh's own definitions and its MTL files: what a write
+to glTF maps (formats.gltf_materials) and what of those materials glTF cannot hold (the loss list).
+
+    material_table(mesh, output, embed=False, sources=None) -> (table, dropped)
+
+A texture is written as a path relative to the output's directory (absolute with embed, which
+reads it), an image the input held itself as its bytes; one not found is written as its name.
+MTL files and textures are looked up relative to the first source, inside the sources' trees
+(meshtool.core.containment), as info and package look them up.
+"""
+
+from __future__ import annotations
+
+import os
+
+
+def material_table(mesh, output, embed: bool = False, sources=None) -> tuple[list, list[str]]:
+    """(one entry, or None for the default colour, per mesh.material_names entry, as
+    formats.gltf_materials.gltf_entry makes them; ["Ks, Ns, bump of 2 materials"] or [])."""
+    from ..core.containment import asset_root
+    from ..formats.gltf_materials import gltf_entry, unmapped
+    from ..obj.mtl import load_libraries
+
+    sources = _paths(sources)
+    defined = {}
+    for library in load_libraries(mesh, sources[0], root=tuple(asset_root(s) for s in sources)):
+        if library.library is not None:
+            for name, material in library.library.materials.items():
+                defined.setdefault(name, (material, library))
+    out_dir = os.path.dirname(os.path.abspath(output)) if _named(output) else os.getcwd()
+    table, dropped, n = [], {}, 0
+    for name in mesh.material_names:
+        if name not in defined:
+            table.append(None)
+            continue
+        material, library = defined[name]
+        table.append(gltf_entry(material, lambda t, library=library: _texture(library, t, out_dir, embed)))
+        keys = unmapped(material)
+        dropped.update(dict.fromkeys(keys))
+        n += bool(keys)
+    return table, ([f"{', '.join(dropped)} of {n} material{'s' if n > 1 else ''}"] if dropped else [])
+
+
+def _texture(library, t, out_dir: str, embed: bool) -> dict:
+    """A texture as the glTF writer takes it, looked up as info and package do (a C:\\ path by its
+    name beside the MTL)."""
+    from ..obj.mtl import texture_source
+
+    found, data = texture_source(library, t)
+    if data is not None:
+        return {"path": t.path, "data": data}
+    if found is None:
+        return {"path": t.path.replace("\\", "/"), "data": None}
+    return {"path": os.path.abspath(found) if embed else os.path.relpath(found, out_dir), "data": None}
+
+
+def _paths(sources) -> list:
+    if isinstance(sources, (str, os.PathLike)) or sources is None:
+        return [sources]
+    return list(sources) or [None]
+
+
+def _named(path) -> bool:
+    return isinstance(path, (str, os.PathLike)) and path != "-"
