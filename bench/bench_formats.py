@@ -10,8 +10,8 @@ per round for ROUNDS rounds and every row gives the median wall and CPU seconds 
 all of these run on one thread, so load on other cores does not inflate it); the ratios (theirs /
 ours, > 1 = meshtool faster) are by CPU time, median and range over the rounds.
 
-meshtool writes through cli.common.write_mesh (as `meshtool convert -o x.glb` does: loss check,
-layout, format, atomic write) and reads through cli.common.read_mesh. Two sources for its writes:
+meshtool writes through meshtool.write (as `meshtool convert -o x.glb` does: loss check,
+layout, format, atomic write) and reads through meshtool.read. Two sources for its writes:
 the mesh as read from the OBJ (multi-indexed: the write includes ops.index's single-index
 conversion, which trimesh did when it loaded the OBJ) and the same mesh single-indexed (read back
 from the GLB: as trimesh and VTK hold it, so the write only formats). trimesh and pyvista get that
@@ -62,7 +62,8 @@ def _operations(obj_mesh, single):
     """{name: (meshtool, trimesh, pyvista or None)}: each a function of a fresh library object
     (trimesh caches face normals and more on its mesh: a second export of one object would time
     the cache, not the export a command does once)."""
-    from meshtool.cli.common import read_mesh, write_mesh
+    from meshtool import read as read_mesh
+    from meshtool import write as write_mesh
 
     ops = {}
     for ext in ("glb", "ply", "stl"):
@@ -100,7 +101,8 @@ def _removed_first(fn, path: str):
 
 
 def run(report):
-    from meshtool.cli.common import read_mesh, write_mesh
+    from meshtool import read as read_mesh
+    from meshtool import write as write_mesh
 
     obj_mesh = big_mesh()
     glb = str(out_path("formats.glb"))

@@ -177,9 +177,8 @@ def seeds(target: str) -> dict[str, bytes]:
     import warnings
 
     from meshtool import InputError, MeshtoolWarning, formats, parse_obj
-    from meshtool.ops.index import convert
+    from meshtool.files import prepare
     from meshtool.ops.primitives import uv_sphere
-    from meshtool.ops.triangulate import triangulate
 
     writers = {"gltf": ("glb", "gltf"), "ply": ("ply", "ply-ascii", "ply-double"),
                "stl": ("stl", "stl-ascii"), "off": ("off",)}[target]
@@ -196,11 +195,7 @@ def seeds(target: str) -> dict[str, bytes]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MeshtoolWarning)
         for stem, mesh in meshes.items():
-            spec = formats.FORMATS[writers[0]]
-            if spec.triangles:
-                mesh = triangulate(mesh)
-            if spec.layout == "single":
-                mesh = convert(mesh, index="single", compact=True)
+            mesh = prepare(mesh, formats.get(writers[0]))
             for name in writers:
                 out[f"{stem}-{name}"] = bytes(formats.write(name, mesh))
     return out
