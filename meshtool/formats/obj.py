@@ -29,4 +29,5 @@ def write_into(mesh, sink, precision: int | None = None) -> None:
 
 register_format(Format("obj", family="obj", extensions=(".obj",), module=__name__,
                        description="Wavefront OBJ (the default, and on pipes)", precision=True,
+                       numbers="float64, the shortest digits (--precision N: at most N decimals)",
                        keeps=ASPECTS - {"material_definitions"}))

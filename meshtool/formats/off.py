@@ -126,7 +126,8 @@ def _register():
 
     register_format(Format("off", family="off", extensions=(".off",), module=__name__,
                            description="Object File Format (ASCII)", layout="multi",
-                           keeps=frozenset({"polygons"})))
+                           keeps=frozenset({"polygons"}),
+                           numbers="float64, the shortest digits"))
 
 
 _register()

@@ -417,11 +417,13 @@ def _register():
                   keeps=frozenset({"texcoords", "normals", "colors", "polygons"}))
     register_format(
         Format("ply", extensions=(".ply",), description="PLY, binary little-endian (reads ASCII too)",
-               options={"binary": True}, **common),
+               options={"binary": True}, numbers="float32 (float64 for a group beyond float32's range); "
+               "colours 8-bit", **common),
         Format("ply-ascii", extensions=(), description="PLY, ASCII", options={"binary": False},
-               reads=False, **common),
+               reads=False, numbers="float64, the shortest digits; colours 8-bit", **common),
         Format("ply-double", extensions=(), description="PLY, binary little-endian, float64 properties",
-               options={"binary": True, "double": True}, reads=False, **common))
+               options={"binary": True, "double": True}, reads=False,
+               numbers="float64; colours 8-bit", **common))
 
 
 _register()

@@ -53,6 +53,7 @@ class Format:
     keeps        what it holds of a mesh beyond positions and faces (ASPECTS), for the loss list
     materials    the writer takes a material table (glTF: one entry per material name)
     precision    the writer takes precision=N digits (OBJ)
+    numbers      how the writer stores numbers, for the docs ("float32")
     """
 
     name: str
@@ -68,6 +69,7 @@ class Format:
     keeps: frozenset = frozenset()
     materials: bool = False
     precision: bool = False
+    numbers: str = ""
 
     def __post_init__(self):
         if self.layout not in ("single", "multi", "any"):
@@ -151,3 +153,27 @@ def families() -> dict[str, tuple[str, ...]]:
         out[entry.family] = out.get(entry.family, ()) + tuple(e for e in entry.extensions
                                                                if e not in out.get(entry.family, ()))
     return out
+
+
+# how the docs' table words each aspect (ASPECTS; polygons have a column of their own)
+ASPECT_WORDS = {"texcoords": "texcoords", "texcoord_w": "texcoord w", "normals": "normals",
+                "colors": "vertex colours", "position_w": "position w", "objects": "objects",
+                "groups": "groups", "empty_names": "empty objects and groups",
+                "materials": "material names", "material_definitions": "material definitions",
+                "smoothing": "smoothing groups", "lines": "lines", "points": "points"}
+
+
+def markdown_table() -> str:
+    """The docs' format table (docs/formats.md, between its `formats:table` markers), made from
+    the registry: `python tools/format_table.py` writes it, a test holds the page equal to it."""
+    rows = ["| format | name (`--from` / `--to`) | extensions | faces | numbers written | single-indexed "
+            "| keeps besides positions |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for entry in formats().values():
+        name = f"`{entry.name}`" + ("" if entry.reads else " (write only)")
+        exts = ", ".join(f"`{e}`" for e in entry.extensions) or f"(`--to`; reads as `{entry.family}`)"
+        faces = "polygons" if "polygons" in entry.keeps else "triangles"
+        kept = [word for aspect, word in ASPECT_WORDS.items() if aspect in entry.keeps]
+        single = "yes" if entry.layout == "single" else "no"
+        rows.append(f"| {entry.description} | {name} | {exts} | {faces} | {entry.numbers} | {single} | "
+                    f"{', '.join(kept) or '—'} |")
+    return "\n".join(rows) + "\n"

@@ -161,7 +161,7 @@ def _stl_header(nf: int, records: bool = True) -> np.ndarray:
 def _register():
     from .registry import Format, register_format
 
-    common = dict(family="stl", module=__name__, triangles=True, layout="any")
+    common = dict(family="stl", module=__name__, triangles=True, layout="any", numbers="float32")
     register_format(
         Format("stl", extensions=(".stl",), description="STL, binary (reads ASCII too)",
                options={"binary": True}, **common),
