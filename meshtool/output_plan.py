@@ -35,14 +35,9 @@ import stat
 from .errors import UsageError
 from .output import WRITE_GUARD, display_name
 
-MESH_EXTENSIONS = (".obj", ".glb", ".gltf", ".ply", ".stl", ".off")
-
-# content -> (the extensions that hold it, how a message names it)
+# content -> (the extensions that hold it, how a message names it); "mesh" and each mesh format's
+# family ("ply") come from the format registry (meshtool.formats.registry: content())
 CONTENT = {
-    "mesh": (MESH_EXTENSIONS, "a mesh (OBJ, glTF, PLY, STL or OFF, by extension or --to)"),
-    "obj": ((".obj",), "OBJ"),
-    "glb": ((".glb",), "GLB"), "gltf": ((".gltf",), "glTF"), "ply": ((".ply",), "PLY"),
-    "stl": ((".stl",), "STL"), "off": ((".off",), "OFF"),
     "mtl": ((".mtl",), "MTL"),
     "png": ((".png",), "PNG"),
     "gif": ((".gif",), "GIF"),
@@ -58,7 +53,7 @@ CONTENT = {
 # extensions that say what a file holds: a name ending in one of these that the content does not
 # list is refused (a name with another or no extension is not)
 KNOWN_EXTENSIONS = frozenset({
-    *MESH_EXTENSIONS, ".mtl", ".png", ".gif", ".jpg", ".jpeg", ".tga", ".tif", ".tiff", ".bmp",
+    ".mtl", ".png", ".gif", ".jpg", ".jpeg", ".tga", ".tif", ".tiff", ".bmp",
     ".webp", ".exr", ".hdr", ".ktx", ".ktx2", ".dds", ".bin", ".json", ".jsonl", ".xml", ".sarif",
     ".csv", ".html", ".htm", ".svg", ".pdf", ".zip", ".gz", ".npy", ".npz", ".toml", ".yaml", ".yml",
     ".py", ".vtk", ".vtp", ".fbx", ".dae", ".usd", ".usdz", ".3ds", ".blend",
@@ -109,18 +104,37 @@ def _real(path: str) -> str:
         return os.path.abspath(path)
 
 
+def _registry():
+    from .formats import registry
+
+    return registry
+
+
+def content_extensions(content: str) -> tuple[tuple[str, ...], str]:
+    """(the extensions that hold `content`, how a message names it): CONTENT's, or for "mesh"
+    and a mesh format's family the format registry's."""
+    if content in CONTENT:
+        return CONTENT[content]
+    registry = _registry()
+    if content == "mesh":
+        labels = ", ".join(dict.fromkeys(e.label for e in registry.formats().values()))
+        return registry.extensions(), f"a mesh ({labels}, by extension or --to)"
+    family = registry.families()[content]
+    return family, {"GLTF": "glTF"}.get(content.upper(), content.upper())
+
+
 def content_problem(path: str, content: str | None, strict: bool = False) -> str | None:
     """Why `path` may not hold `content` (its extension says otherwise), or None."""
     if content is None or path in (None, "-"):
         return None
-    extensions, label = CONTENT[content]
+    extensions, label = content_extensions(content)
     ext = os.path.splitext(os.fspath(path))[1].lower()
     if ext in extensions:
         return None
     if strict and extensions:
         wanted = " or ".join(extensions)
         return f"{path}: must end in {wanted} (the file written is {label})"
-    if ext in KNOWN_EXTENSIONS:
+    if ext in KNOWN_EXTENSIONS or ext in _registry().extensions():
         wanted = " or ".join(extensions) if extensions else "another extension"
         return f"{path}: a {ext} name for {label}: give a name ending in {wanted}"
     return None

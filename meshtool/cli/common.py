@@ -198,7 +198,11 @@ def output_option(*names: str, help: str = "Output file (default: standard outpu
 def mesh_content(ctx) -> str:
     """What a mesh output holds: the --to format's family, else any mesh format (by extension)."""
     to = ctx.meta.get("meshtool.to_format")
-    return to.split("-")[0] if to else "mesh"
+    if not to:
+        return "mesh"
+    from ..formats.registry import get
+
+    return get(to).family
 
 
 def _nonempty_path(ctx, param, value):
