@@ -21,6 +21,8 @@ and errors only.
 
 from __future__ import annotations
 
+import re
+
 from .loss import losses
 from .registry import Format, for_path, formats, get, register_format
 
@@ -31,7 +33,7 @@ __all__ = ["Format", "detect", "for_path", "formats", "get", "losses", "read", "
 def detect(data) -> str | None:
     """The format `data` is by its first bytes, for input without a name (standard input):
     'glb' (magic `glTF`), 'ply' (`ply` and a line end), 'stl' (binary: 84 + 50 x its facet count
-    bytes; ASCII: `solid` with a `facet`), 'off' (the keyword OFF or COFF first, after comments),
+    bytes; ASCII: `solid` with a `facet`), 'off' (an OFF keyword, [ST][C][N][4][n]OFF, first after comments),
     'gltf' (a JSON object: `{` first), else None (OBJ, or nothing known: `--from FORMAT`)."""
     head = bytes(data[:4096])
     if head.startswith(b"glTF"):
@@ -44,7 +46,7 @@ def detect(data) -> str | None:
     while text.startswith(b"#"):   # OFF allows comments before its keyword
         text = text.partition(b"\n")[2].lstrip()
     word = text.split(None, 1)[0] if text.split() else b""
-    if word in (b"OFF", b"COFF"):
+    if re.fullmatch(rb"(?:ST|C|N|4|n){0,5}OFF", word):
         return "off"
     if word == b"solid" and b"facet" in head:
         return "stl"

@@ -1,18 +1,23 @@
 """OFF (Object File Format, ASCII): positions and polygons.
 
-    read(data, source, path=None) -> Mesh   'OFF' (or 'COFF': vertex colours r g b [a], 0-255 or
-                                            0-1), counts 'V F E', V vertex lines, F 'k i0 .. ik-1'
-                                            lines (a face colour after the indices is ignored);
-                                            '#' comments and blank lines anywhere
+    read(data, source, path=None) -> Mesh   '[ST][C][N][n]OFF' (MeshLab writes NOFF for a mesh with
+                                            normals; COFF vertex colours r g b [a], 0-255 or 0-1;
+                                            ST texcoords; nOFF a dimension, 3), counts 'V F E', V
+                                            vertex lines (x y z [normal] [colour] [s t]), F 'k i0 ..
+                                            ik-1' lines (a face colour after the indices is not
+                                            read: said in a warning); '#' comments and blank lines
+                                            anywhere, before the keyword too; 4OFF (4-D) refused
     write(mesh, binary=False) -> bytes      'OFF', counts, positions (shortest float64 digits), faces
     write_into(mesh, sink)                  the same bytes to a sink (meshtool.formats.blocks)
 """
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, warn
 from ..mesh import Mesh
 from .ply import face_lines
 from .rows import number_strings
@@ -31,11 +36,18 @@ def _lines(data: bytes, source: str):
 
 
 def read(data: bytes, source: str, path: str | None = None) -> Mesh:
-    lines = list(_lines(bytes(data), source))
-    if not lines or lines[0][1][0] not in ("OFF", "COFF"):
-        raise InputError("OFF: the file does not start with 'OFF'", source, lines[0][0] if lines else 1)
-    words = lines[0][1][1:]
+    lines = list(_lines(_text(bytes(data)), source))
+    if not lines:
+        raise InputError("OFF: the file does not start with 'OFF'", source, 1)
+    header, words = _keyword(lines[0][1], source, lines[0][0])
     rest = lines[1:]
+    if header.dimension_given:   # nOFF: the dimension comes next
+        if not words and rest:
+            (_, words), rest = rest[0], rest[1:]
+        if not words or words[0] != "3":
+            raise InputError(f"OFF: a {words[0] if words else '?'}-dimensional nOFF file (meshtool reads "
+                             "3-D vertices only)", source, lines[0][0])
+        words = words[1:]
     if not words:
         if not rest:
             raise InputError("OFF: no 'V F E' counts line", source)
@@ -49,26 +61,79 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
     if nv < 0 or nf < 0 or nv + nf > len(rest):
         raise InputError(f"OFF: {nv} vertices and {nf} faces but the file has {len(rest)} lines after the "
                          "counts", source, count_line)
-    positions = _numbers(rest[:nv], source, 3, float)
-    bad = ~np.isfinite(positions).all(axis=1)   # coordinates (and a COFF's colour)
+    table = _numbers(rest[:nv], source, header.width, float)
+    bad = ~np.isfinite(table).all(axis=1)   # coordinates, normals, colours, texcoords
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
-        raise InputError(f"OFF: vertex {k}: non-finite coordinate ({' '.join(rest[k][1])})", source,
-                         rest[k][0])
+        what = "coordinate" if not np.isfinite(table[k, :3]).all() else "value"
+        raise InputError(f"OFF: vertex {k}: non-finite {what} ({' '.join(rest[k][1])})", source, rest[k][0])
     face_rows = rest[nv:nv + nf]
-    counts, corners = _faces(face_rows, nv, source)
+    counts, corners, face_colours = _faces(face_rows, nv, source)
     start = np.zeros(nf + 1, np.int64)
     np.cumsum(counts, out=start[1:])
-    mesh = Mesh.from_polygons(positions[:, :3], [])
+    mesh = Mesh.from_polygons(table[:, :3], [])
     mesh.face_start, mesh.corner_position = start, corners
-    mesh.corner_texcoord = mesh.corner_normal = np.full(len(corners), -1, np.int64)
+    none = np.full(len(corners), -1, np.int64)
+    mesh.corner_texcoord = mesh.corner_normal = none
     # one array for the three (meshtool never changes a Mesh's arrays in place)
     mesh.face_object = mesh.face_group = mesh.face_material = np.full(nf, -1, np.int32)
     mesh.face_smoothing = np.zeros(nf, np.int32)
-    if lines[0][1][0] == "COFF" and positions.shape[1] >= 6:
-        c = positions[:, 3:6]
-        mesh.colors = c / 255.0 if c.max(initial=0) > 1 else c
+    _vertex_attributes(mesh, header, table, source)
+    if face_colours:
+        warn(f"OFF: {face_colours} face colour{'s' if face_colours > 1 else ''} not read (meshtool keeps "
+             "vertex colours only)")
     return mesh
+
+
+class _Header:
+    """What an OFF keyword says ([ST][C][N][4][n]OFF, the prefixes in any order: MeshLab writes
+    NCOFF): each vertex line holds x y z, then nx ny nz (N), then a colour (C: r g b [a], 0-255
+    or 0-1), then s t (ST)."""
+
+    def __init__(self, keyword: str):
+        found = [m.group(0) for m in re.finditer(r"ST|C|N|4|n|.", keyword[:-3])]
+        self.valid = set(found) <= {"ST", "C", "N", "4", "n"} and len(found) == len(set(found))
+        self.texcoords, self.colours, self.normals = "ST" in found, "C" in found, "N" in found
+        self.four, self.dimension_given = "4" in found, "n" in found
+        self.width = 3 + 3 * self.normals + 3 * self.colours + 2 * self.texcoords
+
+
+def _keyword(words, source: str, line: int):
+    """(_Header, the words after the keyword) of the first line: an OFF keyword, or an InputError."""
+    keyword = words[0]
+    header = _Header(keyword) if keyword.endswith("OFF") else None
+    if header is None or not header.valid:
+        raise InputError(f"OFF: the file does not start with 'OFF' (it starts with {keyword[:20]!r})", source,
+                         line)
+    if header.four:
+        raise InputError(f"OFF: {keyword} is a 4-D OFF file (meshtool reads 3-D vertices only)", source, line)
+    return header, words[1:]
+
+
+def _vertex_attributes(mesh, header, table, source) -> None:
+    """The normals, colours and texcoords the header says each vertex line holds, single-indexed
+    (a corner's attribute is its vertex's), as a PLY's are read."""
+    column = 3
+    if header.normals:
+        mesh.normals = np.ascontiguousarray(table[:, column:column + 3])
+        mesh.corner_normal = mesh.corner_position
+        column += 3
+    if header.colours:
+        if table.shape[1] < column + 3:
+            raise InputError("OFF: a colour needs r g b", source)
+        c = table[:, column:column + 3]
+        mesh.colors = np.ascontiguousarray(c / 255.0 if c.max(initial=0) > 1 else c)
+        column += 3
+        if table.shape[1] > column + (2 if header.texcoords else 0):   # r g b a: the alpha
+            column += 1
+    if header.texcoords:
+        mesh.texcoords = np.ascontiguousarray(table[:, column:column + 2])
+        mesh.corner_texcoord = mesh.corner_position
+
+
+def _text(data: bytes) -> bytes:
+    """The bytes without a UTF-8 byte-order mark."""
+    return data[3:] if data.startswith(b"\xef\xbb\xbf") else data
 
 
 def _numbers(rows, source: str, width: int, kind) -> np.ndarray:
@@ -90,8 +155,10 @@ def _numbers(rows, source: str, width: int, kind) -> np.ndarray:
 
 
 def _faces(rows, nv: int, source: str):
+    """(corner counts, corners, how many faces have a colour after their indices)."""
     counts = np.zeros(len(rows), np.int64)
     corners = []
+    coloured = 0
     for i, (lineno, w) in enumerate(rows):
         try:
             k = int(w[0])
@@ -106,7 +173,8 @@ def _faces(rows, nv: int, source: str):
             raise InputError(f"OFF: vertex index {bad} out of range (file has {nv} vertices)", source, lineno)
         counts[i] = k
         corners.extend(idx)
-    return counts, np.asarray(corners, np.int64)
+        coloured += len(w) > 1 + k
+    return counts, np.asarray(corners, np.int64), coloured
 
 
 def write(mesh, binary: bool = False) -> bytes:
