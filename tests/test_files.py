@@ -140,7 +140,8 @@ def test_fail_on_loss_raises_before_anything_is_written(tmp_path):
     with pytest.raises(LossError) as info:
         meshtool.write(_cube(), tmp_path / "c.stl", fail_on_loss=True)
     assert info.value.exit_code == 1
-    assert str(info.value).startswith("STL: dropped 5 texcoords, 6 normals, 1 object, 2 groups, 2 materials, 6 polygons")
+    assert str(info.value).startswith("STL: dropped 5 texcoords, 6 normals, 1 object, 2 groups, "
+                                      "2 materials, 6 polygons")
     assert not list(tmp_path.iterdir())
 
 

@@ -48,7 +48,8 @@ def test_every_off_keyword_reads_its_vertex_columns(tmp_path, keyword, normals, 
     else:
         assert mesh.colors is None
     if texcoords:
-        np.testing.assert_array_equal(mesh.texcoords[mesh.corner_texcoord], [ST[i] for i in (0, 1, 2, 0, 2, 3)])
+        corners = [ST[i] for i in (0, 1, 2, 0, 2, 3)]
+        np.testing.assert_array_equal(mesh.texcoords[mesh.corner_texcoord], corners)
     else:
         assert (mesh.corner_texcoord < 0).all()
     # as trimesh reads the same file: triangles and bounding box
@@ -63,7 +64,8 @@ def test_every_off_keyword_reads_its_vertex_columns(tmp_path, keyword, normals, 
 def test_comments_and_blank_lines_before_the_keyword_and_a_dimension(tmp_path):
     assert meshtool.read(_off("OFF", before="# made by a tool\n\n   \n")).n_faces == 2
     assert meshtool.load(_off("OFF", before="# c\n  ")).format.name == "off"
-    data = b"nOFF\n3\n4 2 0\n" + b"\n".join(" ".join(map(str, p)).encode() for p in POS) + b"\n" + TRI.encode()
+    rows = b"\n".join(" ".join(map(str, p)).encode() for p in POS)
+    data = b"nOFF\n3\n4 2 0\n" + rows + b"\n" + TRI.encode()
     assert meshtool.read(data, "off").n_faces == 2
 
 

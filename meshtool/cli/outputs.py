@@ -48,8 +48,8 @@ class InputOption(_Role, click.Option):
 
 class OutputOption(_Role, click.Option):
     """An option naming a file the command writes. content: what it holds (a key of
-    output_plan.CONTENT or a mesh format family, or a function of the click context returning one); strict: the
-    name must end in that content's extension; template: a batch template (batch checks it);
+    output_plan.CONTENT or a mesh format family, or a function of the click context returning
+    one); strict: the name must end in that content's extension; template: a batch template (batch checks it);
     directory: the directory the command writes its files into (they are declared by the body)."""
 
     role = "output"

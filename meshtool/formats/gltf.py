@@ -445,7 +445,8 @@ def _register():
 
     keeps = frozenset({"texcoords", "normals", "colors", "objects", "groups", "materials",
                        "material_definitions"})
-    common = dict(module=__name__, triangles=True, layout="single", keeps=keeps, materials=True, numbers="float32")
+    common = dict(module=__name__, triangles=True, layout="single", keeps=keeps, materials=True,
+                  numbers="float32")
     register_format(
         Format("glb", family="glb", extensions=(".glb",), description="glTF 2.0 binary",
                options={"binary": True}, **common),
