@@ -143,10 +143,36 @@ def _parse_container(data: bytes, source: str) -> tuple[dict, bytes | None]:
             doc = _json(body, source, pos + 8)
         elif kind == 0x004E4942 and binary is None:
             binary = body
-        pos += 8 + size + ((-size) % 4 if pos + 8 + size < length else 0)
+        pos = _next_chunk(data, pos, size, length, source)
     if doc is None:
         raise InputError("byte 12: GLB without a JSON chunk", source)
     return doc, binary
+
+
+_CHUNK_KINDS = (0x4E4F534A, 0x004E4942)   # JSON, BIN
+
+
+def _next_chunk(data, pos: int, size: int, length: int, source: str) -> int:
+    """Where the chunk after the one at `pos` (of `size` bytes) starts. The GLB spec pads every
+    chunk to a multiple of 4 bytes and counts the padding in its length; other writers give a
+    length that is not a multiple of 4, with the padding after it or without any. Both are read,
+    with a warning: the next chunk is where a chunk header is (the padded place if both are)."""
+    end = pos + 8 + size
+    if size % 4 == 0 or end >= length:
+        return end
+    padded = end + (-size) % 4
+    unpadded = _chunk_at(data, end, length) and not _chunk_at(data, padded, length)
+    warn(f"GLB: the chunk at byte {pos} is {size} bytes, not a multiple of 4 as the GLB spec asks"
+         f" ({'no padding follows' if unpadded else 'read with the padding after it'})")
+    return end if unpadded else min(padded, length)
+
+
+def _chunk_at(data, pos: int, length: int) -> bool:
+    """A chunk header of a known kind whose body ends inside the file starts at `pos`."""
+    if pos + 8 > length:
+        return False
+    size, kind = struct.unpack_from("<II", data, pos)
+    return kind in _CHUNK_KINDS and pos + 8 + size <= length
 
 
 def _json(text: bytes, source: str, base: int) -> dict:
