@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.native import load
-from .sampling import Samples, Surface
+from .sampling import Samples, Surface, blend
 
 
 @dataclass
@@ -74,12 +74,6 @@ def barycentric(point: np.ndarray, corners: np.ndarray) -> np.ndarray:
 
 def _dot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return x[:, 0] * y[:, 0] + x[:, 1] * y[:, 1] + x[:, 2] * y[:, 2]
-
-
-def blend(weights: np.ndarray, picked: np.ndarray) -> np.ndarray:
-    """(S, d): the rows picked (S, 3, d) weighted by weights (S, 3) (faster than einsum here)."""
-    return (picked[:, 0] * weights[:, 0:1] + picked[:, 1] * weights[:, 1:2]
-            + picked[:, 2] * weights[:, 2:3])
 
 
 def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: Closest,

@@ -12,6 +12,10 @@
       triangle     int64   (S,)     the triangle a face sample lies on, -1 for a vertex sample
       weights      float64 (S, 3)   its barycentric coordinates in that triangle (0 for vertices)
 
+    blend(weights, picked) -> (S, d)  rows picked (S, 3, d) weighted by barycentric weights (S, 3):
+                                      a face sample's point here, the attributes at a closest point
+                                      in distance.py (which imports this module, never the reverse)
+
 Stratified: the faces' total area is cut into n equal strata in triangle order and each stratum
 gets one uniformly placed sample, so every triangle gets its share of samples up to one (plain
 random sampling leaves gaps of the size of several strata). The generator is seeded, so the same
@@ -122,12 +126,16 @@ def sample(surface: Surface, n: int, rng: np.random.Generator, native: bool = Tr
     tri = np.minimum(np.searchsorted(cumulative, strata, side="right"), len(areas) - 1)
     s = np.sqrt(r1)
     weights = np.stack([1 - s, s * (1 - r2), s * r2], axis=1)
-    from .distance import blend
-
     xyz = blend(weights, surface.positions[surface.triangles[tri]])
     return Samples(np.concatenate([vertex_xyz, xyz]),
                    np.concatenate([np.full(k, -1, np.int64), tri.astype(np.int64)]),
                    np.concatenate([np.zeros((k, 3)), weights]))
+
+
+def blend(weights: np.ndarray, picked: np.ndarray) -> np.ndarray:
+    """(S, d): the rows picked (S, 3, d) weighted by weights (S, 3) (faster than einsum here)."""
+    return (picked[:, 0] * weights[:, 0:1] + picked[:, 1] * weights[:, 1:2]
+            + picked[:, 2] * weights[:, 2:3])
 
 
 def _triangle_corners(mesh: Mesh) -> np.ndarray:
