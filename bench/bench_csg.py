@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from meshtool.ops.primitives import uv_sphere
+from tests.primitives import uv_sphere
 
 from .common import _write_obj_fast, best_of, out_path
 

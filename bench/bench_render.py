@@ -37,7 +37,7 @@ def _timed(cmd) -> tuple[float, float]:
 
 def _thumbnail_obj():
     import meshtool
-    from meshtool.ops.primitives import uv_sphere
+    from tests.primitives import uv_sphere
 
     path = out_path("render_thumb.obj")
     mesh = uv_sphere(17, 32)   # 1024 faces

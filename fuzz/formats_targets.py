@@ -178,8 +178,8 @@ def seeds(target: str) -> dict[str, bytes]:
 
     from meshtool import InputError, MeshtoolWarning, formats, parse_obj
     from meshtool.ops.index import convert
-    from meshtool.ops.primitives import uv_sphere
     from meshtool.ops.triangulate import triangulate
+    from tests.primitives import uv_sphere
 
     writers = {"gltf": ("glb", "gltf"), "ply": ("ply", "ply-ascii", "ply-double"),
                "stl": ("stl", "stl-ascii"), "off": ("off",)}[target]

@@ -52,7 +52,7 @@ EXPRESSIONS = [
 
 def _small_sphere() -> bytes:
     from meshtool import format_obj
-    from meshtool.ops.primitives import uv_sphere
+    from tests.primitives import uv_sphere
 
     return format_obj(uv_sphere(4, 6), precision=6)
 

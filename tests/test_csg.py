@@ -4,6 +4,7 @@ import meshes
 import numpy as np
 import pytest
 from conftest import run_meshtool
+from primitives import uv_sphere
 
 import meshtool
 from meshtool.core.geometry import face_unit_normals, signed_volume
@@ -11,7 +12,6 @@ from meshtool.core.topology import topology_report
 from meshtool.errors import InputError, UsageError
 from meshtool.mesh import Mesh
 from meshtool.ops.csg import csg, flip_faces
-from meshtool.ops.primitives import uv_sphere
 
 # ------------------------------------------------------------------------------------------ shapes
 

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from conftest import DATA, run_meshtool
 from meshes import grid
+from primitives import uv_sphere
 
 import meshtool
 from meshtool.errors import UsageError
 from meshtool.mesh import Mesh
 from meshtool.ops.diff import compare, diff
 from meshtool.ops.diff.heatmap import RAMP
-from meshtool.ops.primitives import uv_sphere
 
 CUBE = meshtool.read_obj(DATA / "cube.obj")
 

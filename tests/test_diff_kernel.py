@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 from meshes import grid
+from primitives import uv_sphere
 
 from meshtool.core.native import load
 from meshtool.mesh import Mesh
 from meshtool.ops.diff.distance import attribute_deviation, attribute_deviations, closest
 from meshtool.ops.diff.sampling import Frame, Surface, sample
-from meshtool.ops.primitives import uv_sphere
 
 kernel = load("meshtool.ops.diff._native")
 

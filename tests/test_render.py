@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from conftest import DATA, run_meshtool
 from PIL import Image
+from primitives import uv_sphere
 
 import meshtool
 from meshtool.mesh import Mesh
-from meshtool.ops.primitives import uv_sphere
 from meshtool.ops.render import EDGE_COLOR, render
 from meshtool.ops.render.images import compare
 

@@ -1,4 +1,6 @@
-"""Primitive shapes with every OBJ attribute, for tests, benchmarks and examples.
+"""Primitive shapes with every OBJ attribute, for the tests, the benchmarks and the fuzz seeds (not part
+of the package: tests import it as `primitives`, bench/ and fuzz/ as `tests.primitives` from the
+repository root).
 
     uv_sphere(n_theta, n_phi, center, radius) -> Mesh
         closed lat-long sphere: n_theta - 1 rings of n_phi positions plus two poles; quads split
@@ -11,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..mesh import Mesh
+from meshtool.mesh import Mesh
 
 
 def uv_sphere(n_theta: int = 24, n_phi: int = 32, center=(0.0, 0.0, 0.0), radius: float = 1.0) -> Mesh:
