@@ -195,6 +195,34 @@ def test_lint_config_allow_outside(tmp_path):
     assert code == 2 and "allow-outside: expected a list of paths" in stderr
 
 
+def test_lint_refuses_a_reference_only_where_a_rule_looks(tmp_path):
+    """lint's files layer (meshtool.files.lint_inputs) finds the MTL files and textures up front but
+    keeps a reference outside as that library's or texture's error: only a rule that looks at it
+    refuses the file (exit 3), so `--select MT1` lints the same files as before the move."""
+    from meshtool.files.lint_inputs import material_files
+
+    tree = _tree(tmp_path)
+    for name, looks, ignores, where in [("mtllib.obj", "MT502", "MT1", "mtllib.obj"),
+                                        ("texture.obj", "MT503", "MT501", "tex.mtl:3")]:
+        src = tree["asset"] / name
+        code, _, stderr = run_meshtool("lint", src, "--select", ignores)
+        assert code == 0, stderr
+        code, _, stderr = run_meshtool("lint", src, "--select", looks)
+        assert code == 3 and f"{where}: '../outside/" in stderr and "outside the asset" in stderr, stderr
+    def found(name):
+        return material_files(meshtool.read_obj(tree["asset"] / name), str(tree["asset"] / name))
+
+    (library,) = found("texture.obj")
+    assert (library.index, library.name, library.error) == (0, "tex.mtl", None)
+    assert list(library.scan.materials) == ["m"]
+    (lookup,) = library.found
+    assert isinstance(lookup, InputError) and lookup.line == 3
+    with pytest.raises(InputError, match="outside the asset"):
+        library.texture_found(0)
+    (library,) = found("mtllib.obj")
+    assert library.scan is None and library.found == [] and "outside the asset" in str(library.error)
+
+
 def test_batch_refuses_and_allows_per_item(tmp_path):
     tree = _tree(tmp_path)
     out, report = tmp_path / "out", tmp_path / "r.jsonl"

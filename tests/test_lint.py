@@ -10,6 +10,7 @@ import pytest
 from conftest import DATA, run_meshtool
 
 import meshtool
+from meshtool.files.lint_inputs import material_files
 from meshtool.ops import lint as L
 from meshtool.ops.lint.lines import LineTable
 from meshtool.ops.uv import uv_check
@@ -29,7 +30,8 @@ def _lint_file(name, select=None, options=None):
         mesh = meshtool.parse_obj(data, source=str(path))
     except meshtool.InputError as exc:
         return L.engine.non_finite_from_error(exc, config, str(path)).findings
-    return L.check_mesh(mesh, config, path=str(path), data=data, base_dir=str(LINT)).findings
+    return L.check_mesh(mesh, config, path=str(path), data=data,
+                        materials=material_files(mesh, str(path))).findings
 
 
 def _subset(data, want):
@@ -281,6 +283,6 @@ def test_reader_line_table_gives_the_same_findings_as_the_scan():
             continue
         def found(mesh, data=data, path=path):
             return [(f.code, f.line, f.element)
-                    for f in lint(mesh, data=data, path=str(path), base_dir=str(LINT))]
+                    for f in lint(mesh, data=data, path=str(path), materials=material_files(mesh, str(path)))]
 
         assert found(scanned) == found(read), path.name

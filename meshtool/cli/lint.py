@@ -91,20 +91,23 @@ def _lint_one(L, path, name, config, max_issues, known):
         if finding is None:
             raise
         return finding
-    base_dir = None
-    if fmt == "obj":
-        base_dir = os.path.dirname(os.path.abspath(path)) if path not in (None, "-") else os.getcwd()
-    return L.check_mesh(mesh, config, path=name, data=data, base_dir=base_dir, max_issues=max_issues,
+    from ..files.lint_inputs import material_files
+
+    materials = material_files(mesh, path, name) if fmt == "obj" else None
+    return L.check_mesh(mesh, config, path=name, data=data, materials=materials, max_issues=max_issues,
                         baseline=known)
 
 
 def _config(L, config_path, inputs, select, ignore):
     """The configuration (a bad file or key: ConfigError, exit 2, naming both), --select/--ignore applied."""
+    from ..files import lint_inputs
+
     if config_path is not None:
-        config = L.LintConfig.from_file(config_path)
+        config = lint_inputs.config_file(config_path)
     else:
         first = inputs[0]
-        config = L.find_config(os.path.dirname(os.path.abspath(first)) if first != "-" else os.getcwd())
+        config = lint_inputs.find_config(os.path.dirname(os.path.abspath(first)) if first != "-"
+                                         else os.getcwd())
     table = dict(config.table)
     if select is not None:
         L.expand(select, "--select")
@@ -117,11 +120,6 @@ def _config(L, config_path, inputs, select, ignore):
 
 
 def _baseline(L, path):
-    if path is None:
-        return None
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read()
-    except OSError as exc:
-        raise L.ConfigError(f"{path}: {exc.strerror or exc}") from None
-    return L.parse_baseline(data, path)
+    from ..files.lint_inputs import baseline_file
+
+    return None if path is None else baseline_file(path)

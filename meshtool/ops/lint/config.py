@@ -1,12 +1,13 @@
 """Lint configuration: `[tool.meshtool.lint]` of pyproject.toml, or meshtool.toml (`[lint]` or
-`[tool.meshtool.lint]`), or a dict of the same keys. Every key, its type, range and default is
+`[tool.meshtool.lint]`), given as the file's bytes, or a dict of the same keys (the files layer,
+meshtool.files.lint_inputs, finds and reads the file). Every key, its type, range and default is
 declared once in schema.KEYS (docs/commands/lint.md has the table); a key it does not know, a value
 of the wrong type or range, a file that is not UTF-8 or not TOML is a ConfigError (exit 2) naming
 the file, the table and the key. Keys may be written with '-' or '_'.
 
-    LintConfig.from_file(path) / from_bytes(data, path) / from_dict(table)
+    LintConfig.from_bytes(data, path) / from_dict(table)
     config.resolve(path) -> (selected codes, severity by code, options) for one input
-    find_config(start)    the nearest meshtool.toml or pyproject.toml [tool.meshtool.lint] upward
+    declares_lint(data, path) -> bool   whether a pyproject.toml's bytes hold [tool.meshtool.lint]
 """
 
 from __future__ import annotations
@@ -36,15 +37,6 @@ class LintConfig:
     @classmethod
     def from_dict(cls, table: dict | None, root: str = ".", source: str = "<config>") -> LintConfig:
         return cls(validate(table or {}, f"{source}:"), root, source)
-
-    @classmethod
-    def from_file(cls, path: str) -> LintConfig:
-        try:
-            with open(path, "rb") as fh:
-                data = fh.read()
-        except OSError as exc:
-            raise ConfigError(f"{path}: {exc.strerror or exc}") from None
-        return cls.from_bytes(data, path)
 
     @classmethod
     def from_bytes(cls, data: bytes, path: str) -> LintConfig:
@@ -128,30 +120,12 @@ def _matches(glob: str, path: str, root: str) -> bool:
     return any(fnmatch.fnmatchcase(c, glob) or fnmatch.fnmatchcase(c, pattern) for c in candidates)
 
 
-def _shown(path: str) -> str:
-    """A found file as messages name it: relative to the current directory when it is inside it."""
-    rel = os.path.relpath(path)
-    return path if rel.startswith(os.pardir) else rel
-
-
-def find_config(start: str) -> LintConfig:
-    """The nearest meshtool.toml, or pyproject.toml with a [tool.meshtool.lint] table, from the
-    directory `start` upward; the defaults if there is none."""
-    d = os.path.abspath(start)
-    while True:
-        for name in ("meshtool.toml", "pyproject.toml"):
-            candidate = os.path.join(d, name)
-            if os.path.isfile(candidate):
-                if name == "meshtool.toml":
-                    return LintConfig.from_file(_shown(candidate))
-                try:
-                    with open(candidate, "rb") as fh:
-                        doc = _parse_toml(fh.read(), candidate)
-                except (OSError, ConfigError):   # a project's broken pyproject.toml is not ours
-                    continue
-                if _table(doc, candidate) is not None:
-                    return LintConfig.from_file(_shown(candidate))
-        parent = os.path.dirname(d)
-        if parent == d:
-            return LintConfig()
-        d = parent
+def declares_lint(data: bytes, path: str) -> bool:
+    """Whether the TOML text `data` of the file `path` has a lint table (a pyproject.toml only
+    [tool.meshtool.lint]); False for text that is not TOML or not UTF-8 (a project's broken
+    pyproject.toml is not ours). A key on the way that is not a table is a ConfigError."""
+    try:
+        doc = _parse_toml(data, path)
+    except ConfigError:
+        return False
+    return _table(doc, path) is not None

@@ -1,10 +1,11 @@
 """The shared data every lint rule asks for, computed once, lazily (cached_property fields).
 
-    LintContext(mesh, options, data=None, files=None, path=None)
+    LintContext(mesh, options, data=None, materials=None, path=None)
       mesh        the Mesh
       options     thresholds and budgets (config.DEFAULT_OPTIONS updated by the configuration)
       data        the OBJ's bytes (for source lines; the reader does not record them yet)
-      files       mtl.MtlFiles finding mtllibs and textures, or None (the material rules skip)
+      materials   [mtl.MtlLibrary] the mtllibs and textures the files layer found, or None (the
+                  material rules skip)
 
 A rule never recomputes topology or geometry: it reads ctx.topo, ctx.face_vectors, ...; whichever
 rules run, each is built at most once.
@@ -57,11 +58,11 @@ def _f64(a):
 
 
 class LintContext:
-    def __init__(self, mesh, options: dict, data=None, files=None, path: str | None = None):
+    def __init__(self, mesh, options: dict, data=None, materials=None, path: str | None = None):
         self.mesh = mesh
         self.options = options
         self.data = data
-        self.files = files
+        self.materials = materials
         self.path = path
 
     # ---------------------------------------------------------------- source lines

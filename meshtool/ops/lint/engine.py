@@ -1,7 +1,7 @@
 """The rule engine: run the selected rules over one shared LintContext, place the hits (lines,
 fingerprints), apply a baseline, cap the listing, and build the report dict.
 
-    check_mesh(mesh, config, path, data, base_dir, max_issues, baseline) -> FileResult
+    check_mesh(mesh, config, path, data, materials, max_issues, baseline) -> FileResult
     file_report(result, fail_on) -> dict       one entry of the JSON report's "files"
     report(results, fail_on) -> dict           {"version", "files", "ok"}
 """
@@ -19,7 +19,6 @@ from .baseline import load_baseline, path_key  # noqa: F401  (load_baseline: the
 from .config import LintConfig
 from .context import LintContext
 from .model import REGISTRY, SEVERITY_RANK, Finding, Hit, Many
-from .mtl import MtlFiles
 
 REPORT_VERSION = 1
 
@@ -72,16 +71,17 @@ def _plain(value):
 
 
 def check_mesh(mesh, config: LintConfig | None = None, path: str | None = None, data=None,
-               base_dir: str | None = None, max_issues: int | None = None,
+               materials: list | None = None, max_issues: int | None = None,
                baseline: Counter | None = None) -> FileResult:
-    """Run every selected rule on `mesh`. max_issues: findings listed per rule (None or 0: all);
+    """Run every selected rule on `mesh`. materials: the OBJ's mtllibs and textures as
+    meshtool.files.lint_inputs.material_files found them ([mtl.MtlLibrary]; None: the material
+    rules skip). max_issues: findings listed per rule (None or 0: all);
     baseline: Counter of (baseline.path_key(path), fingerprint) from an earlier report: those
     findings are dropped (and counted in `baselined`), so only new ones remain."""
     config = config or LintConfig()
     selected, severity, options = config.resolve(path)
     options = {**options, "max_issues": max_issues}
-    files = MtlFiles(base_dir, path) if base_dir is not None else None
-    ctx = LintContext(mesh, options, data=data, files=files, path=path)
+    ctx = LintContext(mesh, options, data=data, materials=materials, path=path)
     result = FileResult(path)
     remaining = Counter(baseline or ())
     key_path = path_key(path)

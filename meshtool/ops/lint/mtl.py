@@ -1,23 +1,27 @@
-"""The material and texture rules' view of an MTL file, from the MTL reader (meshtool.obj.mtl).
+"""The material and texture rules' view of an OBJ's MTL files, as data: the files layer
+(meshtool.files.lint_inputs.material_files) finds, reads and scans them and looks their textures
+up; lint itself touches no file.
 
     scan_mtl(data, source=None) -> MtlScan   newmtl names with their lines, texture statements with
                                              theirs; a broken MTL is the reader's InputError
                                              (`a.mtl:12: Kd: number expected, found 'x'`, exit 3)
-    MtlFiles(base_dir)             the one place lint touches the file system: finds mtllibs and
-                                   textures relative to the OBJ's directory (the caller gives it),
-                                   by the look-up rules of meshtool.obj.mtl (backslashes are
-                                   separators; an absolute path not there is looked for by its
-                                   file name)
+    MtlLibrary                     one mtllib of the OBJ as the files layer found it:
+      index     int               its place in mesh.mtllibs
+      name      str               as the mtllib names it
+      scan      MtlScan | None    the file scanned; None: not found, or not readable
+      error     InputError | None why it may not be used (outside the asset's tree, not MTL):
+                                  raised by the first rule that reads the library, as if it read it
+      found     list              per scan.textures: whether the texture file exists, or the
+                                  InputError of a texture outside the asset's tree (raised likewise)
 """
 
 from __future__ import annotations
 
-import os
 import warnings
 from dataclasses import dataclass, field
 
-from ...core.mtl import find_file, find_reference, parse_mtl
-from ...errors import MeshtoolWarning
+from ...core.mtl import parse_mtl
+from ...errors import InputError, MeshtoolWarning
 
 
 @dataclass
@@ -42,33 +46,23 @@ def scan_mtl(data: bytes, source: str | None = None) -> MtlScan:
     return out
 
 
-class MtlFiles:
-    """mtllib and texture look-ups relative to `base_dir` (the OBJ's directory), inside the
-    asset's tree (meshtool.core.containment: base_dir and the allowed paths); a name outside is
-    the InputError of find_reference (exit 3), naming it and `referrer` (the OBJ, or the MTL)."""
+@dataclass
+class MtlLibrary:
+    index: int
+    name: str
+    scan: MtlScan | None = None
+    error: InputError | None = None
+    found: list = field(default_factory=list)
 
-    def __init__(self, base_dir: str, source: str | None = None):
-        from ...core.containment import asset_root
+    def scanned(self) -> MtlScan | None:
+        """The scan (None: not found), or the library's error raised."""
+        if self.error is not None:
+            raise self.error
+        return self.scan
 
-        self.base_dir, self.source = base_dir, source
-        self.root = asset_root(os.path.join(base_dir, "x"))
-
-    def path(self, name: str) -> str:
-        """Where `name` is (found), else where a relative name would be."""
-        return find_file(name, self.base_dir) or f"{self.base_dir}/{name}"
-
-    def _find(self, name: str, referrer=None, line=None) -> str | None:
-        return find_reference(name, self.base_dir, self.root, referrer or self.source, line)
-
-    def read(self, name: str) -> bytes | None:
-        found = self._find(name)
-        if found is None:
-            return None
-        try:
-            with open(found, "rb") as fh:
-                return fh.read()
-        except OSError:
-            return None
-
-    def exists(self, name: str, referrer: str | None = None, line: int | None = None) -> bool:
-        return self._find(name, referrer, line) is not None
+    def texture_found(self, k: int) -> bool:
+        """Whether texture k of the scan exists, or its error raised (outside the asset's tree)."""
+        found = self.found[k]
+        if isinstance(found, InputError):
+            raise found
+        return found

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import os
 import re
+from functools import partial
 
 import numpy as np
 
 from ...core.rows import unique_rows
 from .context import _f64, _i64, native
 from .model import Hit, Many, rule
-from .mtl import scan_mtl
 
 
 def _unused(ctx, kind: str, values: np.ndarray, used_by: list[np.ndarray]):
@@ -155,20 +155,16 @@ def missing_normals(ctx):
 
 # ------------------------------------------------------------------------------ materials
 def _libraries(ctx):
-    """[(index, name, scan or None)] of the mtllibs, read once."""
-    if not hasattr(ctx, "_mtl"):
-        ctx._mtl = []
-        for i, name in enumerate(ctx.mesh.mtllibs):
-            data = ctx.files.read(name)
-            ctx._mtl.append((i, name, None if data is None else scan_mtl(data, ctx.files.path(name))))
-    return ctx._mtl
+    """[(index, name, scan or None)] of the mtllibs (ctx.materials, found by the files layer); the
+    first library that may not be used raises its error (outside the asset's tree, not MTL)."""
+    return [(m.index, m.name, m.scanned()) for m in ctx.materials]
 
 
 @rule("MT501", "undefined-material", "error", "a material is used but no mtllib defines it")
 def undefined_material(ctx):
     """A `usemtl` name that no `newmtl` of the file's mtllibs defines (or a file that uses
     materials without any mtllib). Skipped while an mtllib is missing (MT502)."""
-    if ctx.files is None:
+    if ctx.materials is None:
         return
     libs = _libraries(ctx)
     if any(scan is None for _, _, scan in libs):
@@ -186,7 +182,7 @@ def undefined_material(ctx):
 @rule("MT502", "missing-mtllib", "error", "an mtllib file is not found")
 def missing_mtllib(ctx):
     """An `mtllib` names a file that does not exist relative to the OBJ's directory."""
-    if ctx.files is None:
+    if ctx.materials is None:
         return
     for index, name, scan in _libraries(ctx):
         if scan is None:
@@ -195,16 +191,18 @@ def missing_mtllib(ctx):
 
 
 def _textures(ctx):
-    """(k, mtl file as shown, line, keyword, texture name) of every texture statement."""
-    if ctx.files is None:
+    """(k, mtl file as shown, line, keyword, texture name, found()) of every texture statement;
+    found() says whether its file exists (or raises its error: outside the asset's tree)."""
+    if ctx.materials is None:
         return
     k = 0
     here = os.path.dirname(ctx.path) if ctx.path and ctx.path != "<stdin>" else ""
-    for _, lib, scan in _libraries(ctx):
+    libraries = _libraries(ctx)
+    for library, (_, lib, scan) in zip(ctx.materials, libraries, strict=True):
         if scan is None:
             continue
-        for line, keyword, name in scan.textures:
-            yield k, os.path.join(here, lib), line, keyword, name
+        for j, (line, keyword, name) in enumerate(scan.textures):
+            yield k, os.path.join(here, lib), line, keyword, name, partial(library.texture_found, j)
             k += 1
 
 
@@ -212,8 +210,8 @@ def _textures(ctx):
 def missing_texture(ctx):
     """A texture file (map_Kd, map_Bump, bump, disp, decal, refl, ...) an MTL names that does not
     exist relative to the OBJ's directory. The finding's line is the MTL's."""
-    for k, lib, line, keyword, name in _textures(ctx):
-        if not ctx.files.exists(name, lib, line):
+    for k, lib, line, keyword, name, found in _textures(ctx):
+        if not found():
             yield Hit("texture", k, f"{keyword} texture '{name}' not found", {"texture": name, "mtllib": lib},
                       fingerprint=f"texture:{lib}:{name}", line=line, file=lib)
 
@@ -225,7 +223,7 @@ _DRIVE = re.compile(r"^[A-Za-z]:[\\/]")
 def absolute_texture_path(ctx):
     """A texture path such as `/home/me/wood.png` or `C:\\\\art\\\\wood.png` works only on the machine
     that exported it; use a path relative to the MTL."""
-    for k, lib, line, keyword, name in _textures(ctx):
+    for k, lib, line, keyword, name, _ in _textures(ctx):
         if name.startswith(("/", "\\")) or _DRIVE.match(name):
             yield Hit("texture", k, f"{keyword} texture path '{name}' is absolute", {"texture": name},
                       fingerprint=f"texture:{lib}:{name}", line=line, file=lib)
@@ -234,7 +232,7 @@ def absolute_texture_path(ctx):
 @rule("MT505", "backslash-texture-path", "warning", "a texture path uses backslashes")
 def backslash_texture_path(ctx):
     """A texture path with `\\\\` separators (a Windows export) is not found on other systems; use `/`."""
-    for k, lib, line, keyword, name in _textures(ctx):
+    for k, lib, line, keyword, name, _ in _textures(ctx):
         if "\\" in name:
             yield Hit("texture", k, f"{keyword} texture path '{name}' uses backslashes", {"texture": name},
                       fingerprint=f"texture:{lib}:{name}", line=line, file=lib)
