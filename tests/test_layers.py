@@ -1,8 +1,15 @@
-"""The layout rules as code: the import contract (pyproject [tool.importlinter]) and module sizes."""
+"""The layout rules as code: the import contracts (pyproject [tool.importlinter]), no import cycles,
+module sizes, and the layer diagram of docs/architecture.md, which is generated from the contracts.
 
+`python tests/test_layers.py` rewrites that diagram from pyproject.toml (the test says when to).
+"""
+
+import ast
+import re
 import shutil
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -12,11 +19,20 @@ import meshtool
 
 PACKAGE = Path(meshtool.__file__).resolve().parent  # the source tree, or the installed wheel
 MAX_MODULE_LINES = 500  # a Python module past this has more than one job: split it
+ARCHITECTURE = ROOT / "docs" / "architecture.md"
+DIAGRAM = re.compile(r"(<!-- layers: .*? -->\n```text\n)(.*?)(```\n)", re.S)
+
+# Import cycles that exist today and are being removed. cli/common.py <-> cli/formats_io.py goes
+# away with cli/formats_io.py itself (issue 25 item 2: reading and writing move into meshtool/files);
+# THE LEAD EMPTIES THIS SET WHEN THAT LANDS (the test fails until then if the set is stale).
+KNOWN_CYCLES = {frozenset({"meshtool.cli.common", "meshtool.cli.formats_io"})}
 
 
 def test_import_contracts_hold():
-    """cli -> ops | obj | refs -> core | output -> mesh -> errors; refs never import ops or core;
-    nothing below the CLI imports click."""
+    """cli : batch -> files -> ops | refs | formats | output_plan -> obj -> core | output -> mesh ->
+    errors; inside ops lint | implicit -> uv | csg | diff | render -> triangulate | normals | index
+    | info | marching | expr | transform | package -> expr_tokens and the kernels; refs never import
+    ops or core; nothing below the CLI imports click."""
     exe = Path(sys.executable).with_name("lint-imports")
     if not exe.exists():
         exe = shutil.which("lint-imports")
@@ -24,7 +40,7 @@ def test_import_contracts_hold():
         pytest.skip("import-linter is not installed (it is in the dev extra)")
     proc = subprocess.run([str(exe), "--no-cache"], cwd=ROOT, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
-    assert "Contracts: 3 kept, 0 broken." in proc.stdout
+    assert "Contracts: 4 kept, 0 broken." in proc.stdout
 
 
 def test_python_modules_stay_small():
@@ -33,3 +49,193 @@ def test_python_modules_stay_small():
     assert len(sizes) > 50
     big = {name: n for name, n in sizes.items() if n > MAX_MODULE_LINES}
     assert not big, f"modules over {MAX_MODULE_LINES} lines: {big}"
+
+
+# ------------------------------------------------------------------------------ import cycles
+def module_sources(package: Path) -> dict[str, list[Path]]:
+    """Every module of `package` -> its source files: a .py (a package's __init__.py), a .pyx with
+    the .pxi files it includes, a .pxd. All of them, none left out."""
+    out: dict[str, list[Path]] = {}
+    for path in sorted(package.rglob("*")):
+        if path.suffix not in (".py", ".pyx", ".pxd"):
+            continue
+        parts = list(path.relative_to(package.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts.pop()
+        files = out.setdefault(".".join(parts), [])
+        files.append(path)
+        if path.suffix == ".pyx":
+            files.extend(path.parent / name for name in re.findall(
+                r'^include\s+"([^"]+)"', path.read_text(), re.M))
+    return out
+
+
+def _statements(path: Path):
+    """The import statements of a file, at any depth (inside functions too). A Cython file is read
+    line by line: an import or cimport line is parsed as Python, any other line skipped."""
+    if path.suffix == ".py":
+        tree = ast.parse(path.read_text())
+        yield from (n for n in ast.walk(tree) if isinstance(n, ast.Import | ast.ImportFrom))
+        return
+    for line in path.read_text().splitlines():
+        text = re.sub(r"\bcimport\b", "import", line.strip())
+        if text.startswith(("import ", "from ")):
+            try:
+                yield from ast.parse(text).body
+            except SyntaxError:   # prose in a docstring that starts with "from ..."
+                continue
+
+
+def import_graph(package: Path) -> dict[str, set[str]]:
+    """module -> the modules of `package` it imports. `from . import x` means the module x when x is
+    a module (else the package); `import a.b.c` and `from a.b import c` mean the deepest of a.b.c,
+    a.b, a that is a module. Importing a module is not counted as importing its parent packages."""
+    sources = module_sources(package)
+    modules = set(sources)
+    root = package.name
+
+    def known(name: str) -> str | None:
+        while name and name not in modules:
+            name = name.rpartition(".")[0]
+        return name or None
+
+    graph = {}
+    for module, files in sources.items():
+        is_package = files[0].name == "__init__.py"
+        here = module if is_package else module.rpartition(".")[0]
+        deps = set()
+        for path in files:
+            for node in _statements(path):
+                if isinstance(node, ast.Import):
+                    targets = [a.name for a in node.names]
+                else:
+                    base = node.module or ""
+                    if node.level:
+                        anchor = here.rsplit(".", node.level - 1)[0] if node.level > 1 else here
+                        base = f"{anchor}.{base}" if base else anchor
+                    targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in modules else base
+                               for a in node.names]
+                deps.update(known(t) for t in targets if t == root or t.startswith(root + "."))
+        deps.discard(None)
+        deps.discard(module)
+        graph[module] = deps
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> set[frozenset[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found = set()
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = set()
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.add(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.add(frozenset(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_cycles():
+    """No two modules of meshtool import each other, directly or around a loop, counting imports
+    inside functions (a lazy import still ties the two modules together)."""
+    graph = import_graph(PACKAGE)
+    assert len(graph) > 150 and "meshtool.ops.diff.sampling" in graph["meshtool.ops.diff.distance"]
+    found = cycles(graph)
+    shown = "\n".join(" <-> ".join(sorted(c)) for c in sorted(found, key=sorted))
+    assert found == KNOWN_CYCLES, f"import cycles (KNOWN_CYCLES: {KNOWN_CYCLES}):\n{shown}"
+
+
+def test_cycle_finder_finds_cycles(tmp_path):
+    """The graph and the cycle finder on a made-up package: a cycle through a function-level
+    `from . import b`, a `from .c import X` and an absolute `import pkg.a`; `from . import VALUE`
+    (a name in __init__) and a module importing itself are no cycle."""
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    files = {"__init__.py": "VALUE = 1\n", "a.py": "def f():\n    from . import b\n",
+             "b.py": "from .c import X\n", "c.py": "import pkg.a\nX = 1\n",
+             "d.py": "from . import VALUE\nfrom .sub import e\nimport pkg.d\n",
+             "sub/__init__.py": "", "sub/e.py": "from .. import d\n",
+             "k.pyx": 'include "k.pxi"\ncimport numpy\n', "k.pxi": "from pkg.j import y\n",
+             "j.py": "def g():\n    from .k import z\n"}
+    for name, text in files.items():
+        (pkg / name).write_text(text)
+    graph = import_graph(pkg)
+    assert graph["pkg.a"] == {"pkg.b"} and graph["pkg.b"] == {"pkg.c"} and graph["pkg.c"] == {"pkg.a"}
+    assert graph["pkg.d"] == {"pkg", "pkg.sub.e"} and graph["pkg.sub.e"] == {"pkg.d"}
+    assert cycles(graph) == {frozenset({"pkg.a", "pkg.b", "pkg.c"}), frozenset({"pkg.d", "pkg.sub.e"}),
+                             frozenset({"pkg.j", "pkg.k"})}
+    assert cycles({"x": {"y"}, "y": {"z"}, "z": set()}) == set()
+
+
+# ------------------------------------------------------------------------------ the docs' diagram
+def layer_diagram(pyproject: dict) -> str:
+    """The text of docs/architecture.md's layer diagram, from the import-linter contracts."""
+    out = []
+    for contract in pyproject["tool"]["importlinter"]["contracts"]:
+        if contract["type"] == "layers":
+            container = (contract.get("containers") or [""])[0]
+            prefix = container + "." if container else "meshtool."
+            out.append(f"{container or 'meshtool'}:" + ("  (every module placed)" if contract.get(
+                "exhaustive") else ""))
+            rows = [re.sub(rf"(?<![\w.]){re.escape(prefix)}", "", layer) for layer in contract["layers"]]
+            for k, row in enumerate(rows):
+                out.append(f"    {row}")
+                if k < len(rows) - 1:
+                    out.append("        ↓")
+        elif contract["type"] == "forbidden":
+            names = ", ".join(m.removeprefix("meshtool.") for m in contract["source_modules"])
+            banned = ", ".join(m.removeprefix("meshtool.") for m in contract["forbidden_modules"])
+            out.append(f"{names}: never import {banned}")
+        out.append("")
+    return "\n".join(out).rstrip("\n") + "\n"
+
+
+def _pyproject() -> dict:
+    return tomllib.loads((ROOT / "pyproject.toml").read_text())
+
+
+def test_architecture_diagram_is_the_contracts():
+    """The fenced block after `<!-- layers: ... -->` in docs/architecture.md is what the contracts
+    say (run `python tests/test_layers.py` after changing them)."""
+    match = DIAGRAM.search(ARCHITECTURE.read_text())
+    assert match, "docs/architecture.md has no `<!-- layers: ... -->` diagram"
+    assert match.group(2) == layer_diagram(_pyproject()), "run: python tests/test_layers.py"
+
+
+def test_diagram_shows_every_layer_and_rule():
+    diagram = layer_diagram(_pyproject())
+    assert diagram.startswith("meshtool:\n    cli : batch\n        ↓\n    files\n        ↓\n")
+    ops = ("\nmeshtool.ops:  (every module placed)\n    lint | implicit\n        ↓\n"
+           "    uv | csg | diff | render\n")
+    assert ops in diagram
+    assert "\n    core | output\n        ↓\n    mesh\n        ↓\n    errors\n" in diagram
+    assert "\nrefs: never import ops, core\n" in diagram
+
+
+if __name__ == "__main__":
+    diagram = layer_diagram(_pyproject())
+    text = DIAGRAM.sub(lambda m: m.group(1) + diagram + m.group(3), ARCHITECTURE.read_text())
+    ARCHITECTURE.write_text(text)
+    print(f"wrote the layer diagram of {ARCHITECTURE.relative_to(ROOT)}")

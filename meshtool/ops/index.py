@@ -31,9 +31,9 @@ fewer than 2 corners; both are counted in a warning. weld cannot be combined wit
 compact=True drops positions that no face, line or point uses, and texcoords and normals that no
 corner uses (in the single layout: vertices no element uses, so the arrays keep one length).
 
-Tolerances (see ops/weld.py): tolerance and uv_tolerance are Euclidean distances, normal_tolerance
-an angle in degrees; clustering is greedy in array order, so every row stays within the tolerance
-of the row that represents it and the result is deterministic.
+Tolerances (meshtool.core.rows: weld_rows, weld_directions): tolerance and uv_tolerance are
+Euclidean distances, normal_tolerance an angle in degrees; clustering is greedy in array order, so
+every row stays within the tolerance of the row that represents it and the result is deterministic.
 """
 
 from __future__ import annotations
