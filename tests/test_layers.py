@@ -189,6 +189,31 @@ def test_cycle_finder_finds_cycles(tmp_path):
     assert cycles({"x": {"y"}, "y": {"z"}, "z": set()}) == set()
 
 
+# ------------------------------------------------------------------------------ cited paths
+CITED = re.compile(r"(?<![\w./-])((?:meshtool/)?(?:cli|ops|core|obj|formats|refs|files|batch|output)"
+                   r"/[\w/]*\w\.(?:py|pyx|pxd|pxi))\b")
+
+
+def test_cited_source_files_exist():
+    """Every source file the docs, the README or a module names by its path (`ops/lint/config.py`,
+    `meshtool/core/_rows.pyx`) exists: a moved or renamed module leaves no stale reference."""
+    source = ROOT / "meshtool"
+    if not (source / "mesh.py").exists():
+        pytest.skip("no source tree (tests of an installed wheel)")
+    texts = [*ROOT.glob("docs/**/*.md"), ROOT / "README.md",
+             *(p for d in ("meshtool", "bench", "fuzz", "tests") for p in sorted((ROOT / d).rglob("*"))
+               if p.suffix in (".py", ".pyx", ".pxd", ".pxi"))]
+    missing = []
+    for path in texts:
+        text = path.read_text()
+        for m in CITED.finditer(text):
+            if not (source / m.group(1).removeprefix("meshtool/")).exists():
+                line = text.count("\n", 0, m.start()) + 1
+                missing.append(f"{path.relative_to(ROOT)}:{line}: {m.group(1)}")
+    assert len(texts) > 150
+    assert not missing, "\n".join(missing)
+
+
 # ------------------------------------------------------------------------------ the docs' diagram
 def layer_diagram(pyproject: dict) -> str:
     """The text of docs/architecture.md's layer diagram, from the import-linter contracts."""
