@@ -22,9 +22,9 @@ MAX_MODULE_LINES = 500  # a Python module past this has more than one job: split
 ARCHITECTURE = ROOT / "docs" / "architecture.md"
 DIAGRAM = re.compile(r"(<!-- layers: .*? -->\n```text\n)(.*?)(```\n)", re.S)
 
-# Import cycles that exist today and are being removed. cli/common.py <-> cli/formats_io.py goes
-# away with cli/formats_io.py itself (issue 25 item 2: reading and writing move into meshtool/files);
-# THE LEAD EMPTIES THIS SET WHEN THAT LANDS (the test fails until then if the set is stale).
+# Import cycles that exist today and are being removed. meshtool.cli.common <-> meshtool.cli.formats_io
+# goes away with that module itself (issue 25 item 2: reading and writing move into meshtool.files);
+# THE LEAD EMPTIES THIS SET WHEN THAT LANDS (the test fails while the set names a cycle that is gone).
 KNOWN_CYCLES = {frozenset({"meshtool.cli.common", "meshtool.cli.formats_io"})}
 
 
