@@ -94,7 +94,7 @@ def material_files(mesh, obj_path: str | None, name: str | None = None) -> list[
 def _library(index: int, entry: str, base_dir: str, root, referrer, shown: str) -> MtlLibrary:
     """One mtllib: found and scanned, its textures looked up from the OBJ's directory (as lint
     always has), each outside-the-tree name an InputError naming the MTL as shown and its line."""
-    library = MtlLibrary(index, entry)
+    library = MtlLibrary(index, entry, shown)
     try:
         found = find_reference(entry, base_dir, root, referrer)
         data = None if found is None else _read(found)

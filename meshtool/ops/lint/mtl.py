@@ -8,6 +8,7 @@ up; lint itself touches no file.
     MtlLibrary                     one mtllib of the OBJ as the files layer found it:
       index     int               its place in mesh.mtllibs
       name      str               as the mtllib names it
+      shown     str               the MTL file as findings name it (beside the OBJ as it is named)
       scan      MtlScan | None    the file scanned; None: not found, or not readable
       error     InputError | None why it may not be used (outside the asset's tree, not MTL):
                                   raised by the first rule that reads the library, as if it read it
@@ -50,6 +51,7 @@ def scan_mtl(data: bytes, source: str | None = None) -> MtlScan:
 class MtlLibrary:
     index: int
     name: str
+    shown: str
     scan: MtlScan | None = None
     error: InputError | None = None
     found: list = field(default_factory=list)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import re
 from functools import partial
 
@@ -196,13 +195,11 @@ def _textures(ctx):
     if ctx.materials is None:
         return
     k = 0
-    here = os.path.dirname(ctx.path) if ctx.path and ctx.path != "<stdin>" else ""
-    libraries = _libraries(ctx)
-    for library, (_, lib, scan) in zip(ctx.materials, libraries, strict=True):
+    for library, (_, _, scan) in zip(ctx.materials, _libraries(ctx), strict=True):
         if scan is None:
             continue
         for j, (line, keyword, name) in enumerate(scan.textures):
-            yield k, os.path.join(here, lib), line, keyword, name, partial(library.texture_found, j)
+            yield k, library.shown, line, keyword, name, partial(library.texture_found, j)
             k += 1
 
 
