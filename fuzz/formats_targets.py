@@ -178,7 +178,7 @@ def seeds(target: str) -> dict[str, bytes]:
 
     from meshtool import InputError, MeshtoolWarning, formats, parse_obj
     from meshtool.files import prepare
-    from meshtool.ops.primitives import uv_sphere
+    from tests.primitives import uv_sphere
 
     writers = {"gltf": ("glb", "gltf"), "ply": ("ply", "ply-ascii", "ply-double"),
                "stl": ("stl", "stl-ascii"), "off": ("off",)}[target]
