@@ -30,7 +30,16 @@ from ..core.native import load
 from ..errors import InputError, warn
 from ..mesh import Mesh
 from . import blocks
-from .rows import ListRows, Property, ascii_tokens, binary_rows, number_strings, text_rows
+from .rows import (
+    ListRows,
+    Property,
+    ascii_tokens,
+    binary_rows,
+    line_widths_match,
+    misfit,
+    number_strings,
+    text_rows,
+)
 
 TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
          "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
@@ -52,10 +61,13 @@ def _read_header(data: bytes, source: str):
         raise InputError("no end_header line: the header is truncated", source)
     nl = data.find(b"\n", end)
     body = len(data) if nl < 0 else nl + 1
-    fmt, elements = None, []
+    fmt, elements, loose = None, [], []
     for lineno, raw in enumerate(data[:end].split(b"\n")[1:], start=2):
         words = raw.decode("latin-1").split()
         if not words or words[0] in ("comment", "obj_info"):
+            continue
+        if words[0] not in ("format", "element", "property"):   # Blender 2.47: "Created by Blender3D 247"
+            loose.append((lineno, raw.decode("latin-1").strip()))
             continue
         bad = InputError(f"bad header line '{raw.decode('latin-1').strip()}'", source, lineno)
         if words[0] == "format" and len(words) == 3:
@@ -73,6 +85,10 @@ def _read_header(data: bytes, source: str):
             raise bad
     if fmt is None:
         raise InputError("no format line in the header", source)
+    if loose:
+        line, text = loose[0]
+        more = f" (and {len(loose) - 1} more)" if len(loose) > 1 else ""
+        warn(f"PLY: header line {line} '{text[:60]}' is no PLY keyword: read past as a comment{more}")
     return fmt, elements, body
 
 
@@ -81,15 +97,36 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
     endian = ">" if fmt == "binary_big_endian" else "<"
     tokens = ascii_tokens(data, pos, source) if fmt == "ascii" else None
     cursor = 0 if tokens is not None else pos
-    found = {}
-    for name, count, props in elements:
-        if tokens is not None:
-            rows, cursor = text_rows(tokens, cursor, count, props, name, source)
-        else:
+    if tokens is None:
+        found = {}
+        for name, count, props in elements:
             rows, cursor = binary_rows(data, cursor, count, props, endian, name, source)
-        if name in ("vertex", "face") and name not in found:
-            found[name] = rows
-    return _mesh(found, source)
+            found.setdefault(name, rows)
+        return _mesh(found, source)
+    try:   # text: a row that does not fit the header is said by the line it is on (rows.misfit)
+        found, widths = {}, []
+        for name, count, props in elements:
+            rows, cursor = text_rows(tokens, cursor, count, props, name, source)
+            found.setdefault(name, rows)
+            widths.append(_row_widths(rows, props, count))
+        mesh = _mesh(found, source)
+    except InputError as exc:
+        raise (misfit(data, pos, elements, source) or exc) from None
+    if not line_widths_match(data, pos, np.concatenate(widths) if widths else np.zeros(0, np.int64)):
+        # rows across lines (the spec allows it), or rows that are wrong but whose numbers add up
+        problem = misfit(data, pos, elements, source)
+        if problem is not None:
+            warn(f"PLY: line {problem.line}: {problem.message}: the rows do not follow the lines "
+                 "(read as one stream of numbers, as the header counts them)")
+    return mesh
+
+
+def _row_widths(rows: dict, props, count: int) -> np.ndarray:
+    """How many values each row of an element read has (its lists by their lengths)."""
+    widths = np.zeros(count, np.int64)
+    for p in props:
+        widths += 1 if p.count_type is None else 1 + rows[p.name].counts.astype(np.int64)
+    return widths
 
 
 def _vertex_columns(v: dict, names, source: str):
@@ -117,6 +154,10 @@ def _mesh(found: dict, source: str) -> Mesh:
         raise InputError("PLY: face vertex_indices is not a list property", source)
     counts = indices.counts.astype(np.int64)
     corner_position = indices.values.astype(np.int64)
+    if "tristrips" in found:   # an older writer's triangle strips (-1 restarts one): triangles
+        strips = _strip_triangles(found["tristrips"], source)
+        counts = np.concatenate([counts, np.full(len(strips) // 3, 3, np.int64)])
+        corner_position = np.concatenate([corner_position, strips])
     if len(counts) and counts.min() < 3:
         f = int(np.flatnonzero(counts < 3)[0])
         raise InputError(f"PLY: face {f} has {int(counts[f])} corners (needs 3)", source)
@@ -157,6 +198,35 @@ def _mesh(found: dict, source: str) -> Mesh:
         _finite(colors, "colour", source)
         mesh.colors = colors / 255.0 if integer else colors
     return mesh
+
+
+def _strip_triangles(strips: dict, source: str) -> np.ndarray:
+    """The corners of the triangles of element tristrips' vertex_indices lists: in each run between
+    -1 restarts, triangle i is (a[i], a[i+1], a[i+2]), every second one turned (a[i+1], a[i],
+    a[i+2]) so all keep the strip's orientation; the degenerate triangles a strip uses to turn
+    (a repeated index) are no faces, said in a warning with the counts."""
+    rows = strips.get("vertex_indices", strips.get("vertex_index"))
+    if not isinstance(rows, ListRows):
+        raise InputError("PLY: tristrips has no vertex_indices list", source)
+    values = rows.values.astype(np.int64)
+    cuts = np.flatnonzero(values == -1)
+    ends = np.cumsum(rows.counts.astype(np.int64))
+    bounds = np.unique(np.concatenate([[0], cuts, cuts + 1, ends]))
+    out, skipped, n_strips = [], 0, len(rows.counts)
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        run = values[a:b]
+        if len(run) < 3 or run[0] == -1:
+            continue
+        tri = np.stack([run[:-2], run[1:-1], run[2:]], axis=1)
+        tri[1::2, :2] = tri[1::2, 1::-1]
+        keep = (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])
+        skipped += int((~keep).sum())
+        out.append(tri[keep].reshape(-1))
+    corners = np.concatenate(out) if out else np.zeros(0, np.int64)
+    note = f" ({skipped} degenerate turning triangle{'s' if skipped != 1 else ''} skipped)" if skipped else ""
+    warn(f"PLY: {n_strips} triangle strip{'s' if n_strips != 1 else ''} read as {len(corners) // 3} "
+         f"triangles{note}")
+    return corners
 
 
 def _finite(values, what: str, source: str, element: str = "vertex") -> None:

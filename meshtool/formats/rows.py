@@ -17,6 +17,7 @@ file or a negative list length is an InputError naming the byte offset (binary) 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -186,6 +187,73 @@ def text_rows(tokens: Tokens, cursor: int, count: int, props: list[Property], el
         if p.type[0] in "iu" and len(arr) and not np.array_equal(arr, np.floor(arr)):
             raise InputError(f"element {element}: property {p.name}: a value is not an integer", source)
     return _cast(out, props), cursor
+
+
+def line_widths_match(data: bytes, pos: int, widths: np.ndarray) -> bool:
+    """Whether the text body at `pos`, its blank lines aside, has one row per line: line i holds
+    widths[i] values. When not, either a row does not fit the header (misfit says which) or the
+    file puts rows across lines, which the spec allows (misfit finds nothing wrong). numpy passes
+    over the bytes, no loop per line."""
+    b = np.frombuffer(data, np.uint8, offset=pos)
+    if not len(b):
+        return not len(widths)
+    newline = b == 10
+    blank = newline | (b == 32) | (b == 9) | (b == 13) | (b == 11) | (b == 12)
+    start = ~blank
+    start[1:] &= blank[:-1]                      # a token starts after a blank (or at the body's start)
+    ends = np.flatnonzero(newline)
+    per_line = np.bincount(np.searchsorted(ends, np.flatnonzero(start)), minlength=len(ends) + 1)
+    return np.array_equal(per_line[per_line > 0], widths)
+
+
+def misfit(data: bytes, pos: int, elements, source: str) -> InputError | None:
+    """Read as one row per line (as every writer puts them), the first line of the text body at
+    `pos` that is not the row the header describes, said as such ("element vertex row 5: 2
+    values, the header's row has 3 (x y z)"), or the end of the file before the header's last
+    row; None when every row is its line. elements: [(name, count, [Property])]."""
+    lines = data[pos:].split(b"\n")
+    base = data.count(b"\n", 0, pos) + 1
+    index, last = 0, None
+    for element, count, props in elements:
+        names = " ".join(p.name if p.count_type is None else f"{p.name}[n]" for p in props)
+        for row in range(count):
+            while index < len(lines) and not lines[index].split():
+                index += 1
+            if index == len(lines):
+                return InputError(f"element {element}: the file ends at row {row} of {count}", source,
+                                  None if last is None else base + last)
+            words = lines[index].split()
+            wanted, bad = _row_width(words, props)
+            if bad is not None:
+                return InputError(f"element {element} row {row}: list length {bad} is not a count", source,
+                                  base + index)
+            if wanted != len(words):
+                return InputError(f"element {element} row {row}: {len(words)} values, the header's row has "
+                                  f"{wanted} ({names})", source, base + index)
+            last = index
+            index += 1
+    return None
+
+
+def _row_width(words, props: list[Property]) -> tuple[int, str | None]:
+    """(how many values a row starting with `words` has by the header, its lists by their lengths;
+    the word of a list length that is not a count, or None)."""
+    at = 0
+    for p in props:
+        if p.count_type is None:
+            at += 1
+            continue
+        if at >= len(words):
+            return at + 1, None
+        word = words[at].decode("latin-1")
+        try:
+            k = float(word)
+        except ValueError:
+            return at, word[:40]
+        if not (math.isfinite(k) and k >= 0 and k == int(k)):
+            return at, word[:40]
+        at += 1 + int(k)
+    return at, None
 
 
 def _cast(out: dict, props: list[Property]) -> dict:
