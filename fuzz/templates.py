@@ -72,7 +72,7 @@ def _roles(args):
     import click
 
     from meshtool.cli import main
-    from meshtool.cli.outputs import _PATHS
+    from meshtool.cli.state import State
 
     command = main.get_command(None, args[0])
     try:
@@ -80,7 +80,7 @@ def _roles(args):
     except click.ClickException:
         return None
     inputs, outputs = [], []
-    for param, value in ctx.meta.get(_PATHS, []):
+    for param, value in State.of(ctx).paths:
         values = value if isinstance(value, (tuple, list)) else (value,)
         for v in values:
             skip = getattr(param, "template", False) or getattr(param, "directory", False)

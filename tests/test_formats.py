@@ -31,8 +31,12 @@ def _write(mesh, path, **meta):
     """write_mesh as a command runs it (format by extension), in-process."""
     import click
 
+    from meshtool.cli.state import State
+
     with click.Context(click.Command("t")) as ctx:
-        ctx.meta.update({f"meshtool.{k}": v for k, v in meta.items()})
+        state = State.of(ctx)
+        for k, v in meta.items():
+            setattr(state, k, v)
         write_mesh(mesh, str(path))
     return path
 

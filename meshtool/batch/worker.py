@@ -26,22 +26,20 @@ def execute(args: list[str], limit: int = OUTPUT_LIMIT) -> dict:
     Exit, SystemExit, usage errors as 2), captured stdout/stderr and its summary (what
     --summary-json would write, taken in-process: no file per item)."""
     from ..cli import main
-    from ..cli.common import SUMMARY_SINK
+    from ..cli.state import State
 
-    out, err, sink = io.BytesIO(), io.BytesIO(), {}
+    out, err, state = io.BytesIO(), io.BytesIO(), State()
     saved = sys.stdin, sys.stdout, sys.stderr
     sys.stdin = io.TextIOWrapper(io.BytesIO(), encoding="utf-8")
     # surrogateescape, as Python's own standard streams: a file name that is not UTF-8 (caf\xe9.obj)
     # is printed as its bytes, as the command run alone prints it
     sys.stdout = io.TextIOWrapper(out, encoding="utf-8", errors="surrogateescape", write_through=True)
     sys.stderr = io.TextIOWrapper(err, encoding="utf-8", errors="surrogateescape", write_through=True)
-    token = SUMMARY_SINK.set(sink)
     start = time.perf_counter()
     try:
-        code = _run_main(main, args)
+        code = _run_main(main, args, state)   # the command's summary lands in state.summary
     finally:
         seconds = time.perf_counter() - start
-        SUMMARY_SINK.reset(token)
         for stream in (sys.stdout, sys.stderr):
             stream.flush()
             stream.detach()   # so that dropping the wrapper does not close the BytesIO
@@ -50,13 +48,13 @@ def execute(args: list[str], limit: int = OUTPUT_LIMIT) -> dict:
     output = data.decode("utf-8", "replace") if len(data) <= limit else \
         f"<{len(data)} bytes of standard output, not kept (more than {limit})>"
     return {"exit": code, "seconds": seconds, "output": output, "truncated": len(data) > limit,
-            "stderr": err.getvalue().decode("utf-8", "replace"), "report": sink.get("summary")}
+            "stderr": err.getvalue().decode("utf-8", "replace"), "report": state.summary}
 
 
 def encode(result: dict) -> str:
     """The protocol line of a result (numpy values in a summary as --summary-json writes them); a
     summary that is not JSON is the internal error it would be when written alone (exit 4)."""
-    from ..cli.common import json_default
+    from ..cli.report import json_default
 
     try:
         return json.dumps(result, default=json_default) + "\n"
@@ -66,11 +64,11 @@ def encode(result: dict) -> str:
         return json.dumps(result) + "\n"
 
 
-def _run_main(main, args) -> int:
+def _run_main(main, args, state=None) -> int:
     import click
 
     try:
-        code = main.main(args, prog_name="meshtool", standalone_mode=False)
+        code = main.main(args, prog_name="meshtool", standalone_mode=False, obj=state)
         return code if isinstance(code, int) else 0
     except click.ClickException as exc:
         exc.show()

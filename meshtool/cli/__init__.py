@@ -20,6 +20,7 @@ import warnings
 import click
 
 from ..errors import MeshtoolError, MeshtoolWarning
+from .state import State, finish
 
 # command name -> module (relative to meshtool.cli) defining `command`
 COMMANDS = {
@@ -93,7 +94,7 @@ class LazyGroup(click.Group):
             except BrokenPipeError:
                 # the reader of our stdout went away (`| head`): not an error of ours
                 _silence_stdout()
-                ctx.exit(0)
+                finish(0)
             except OSError as exc:
                 name = f"{exc.filename}: " if exc.filename else ""
                 _fail(ctx, f"{name}{exc.strerror or exc}", 3)
@@ -111,8 +112,7 @@ class LazyGroup(click.Group):
 
 
 def _fail(ctx, message: str, code: int):
-    state = ctx.find_root().obj or {}
-    if state.get("debug"):
+    if State.of(ctx).debug:
         import traceback
 
         traceback.print_exc()
@@ -120,7 +120,7 @@ def _fail(ctx, message: str, code: int):
         click.echo(f"meshtool: error: {message}", err=True)
     except OSError:   # stderr gone too (a hung-up terminal): the exit code has to do
         pass
-    ctx.exit(code)
+    finish(code)
 
 
 def _terminate(signum, frame):
@@ -189,9 +189,7 @@ def _reserve_standard_fds() -> None:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
-    ctx = click.get_current_context(silent=True)
-    quiet = bool(ctx and (ctx.find_root().obj or {}).get("quiet"))
-    if not quiet:
+    if not State.of().quiet:
         click.echo(f"meshtool: warning: {message}", err=True)
 
 
@@ -225,7 +223,7 @@ def _print_version(ctx, _param, value):
         from ..versions import version_text
 
         click.echo(version_text())
-        ctx.exit()
+        finish(0)
 
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -243,5 +241,6 @@ def main(ctx, debug, quiet):
 
         meshtool triangulate a.obj | meshtool normals | meshtool uv-check
     """
-    ctx.obj = {"debug": debug, "quiet": quiet}
+    state = State.of(ctx)
+    state.debug, state.quiet = debug, quiet
     _no_huge_pages()

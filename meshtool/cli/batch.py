@@ -16,7 +16,7 @@ class _BatchCommand(click.Command):
     def parse_args(self, ctx, args):
         if "--" in args:
             i = args.index("--")
-            args, ctx.meta["batch.command"] = args[:i], args[i + 1:]
+            args, common.State.of(ctx).batch_command = args[:i], args[i + 1:]
         return super().parse_args(ctx, args)
 
 
@@ -71,7 +71,7 @@ def command(ctx, inputs, pattern, from_list, out, jobs, timeout, retries, fail_f
     """
     from ..batch import run_batch
 
-    cmd = ctx.meta.get("batch.command")
+    cmd = common.State.of(ctx).batch_command
     if not cmd:
         raise click.UsageError("give the command to run after `--`, e.g. `meshtool batch dir/ -- info`")
     for path, option in ((report, "--report"), (junit, "--junit")):
@@ -82,4 +82,4 @@ def command(ctx, inputs, pattern, from_list, out, jobs, timeout, retries, fail_f
                      report=report, junit=junit, resume=resume,
                      progress="none" if common.quiet() else progress, scheduler=scheduler,
                      show_summary=not common.quiet())
-    ctx.exit(code)
+    common.finish(code)

@@ -1,4 +1,6 @@
-"""What every subcommand shares: input/output options, reading and atomic writing, reports.
+"""What every subcommand shares: input/output options, reading and atomic writing, and (from
+cli.state, cli.report and cli.params, under the same names) the run's state, its ending, reports
+and option types.
 
 A subcommand module looks like:
 
@@ -11,26 +13,43 @@ A subcommand module looks like:
         mesh = common.read_mesh(input)
         result = ops.normals.normals(mesh, ...)
         common.write_mesh(result, output, precision)
+        common.report("normals: ...", summary)
+        if crosscheck:
+            common.crosscheck_end(refs.normals.crosscheck_normals, mesh, result, ...)
 """
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
 import json
 import os
-import re
 import stat
 import sys
-import time
 
 import click
 
 from ..errors import InputError, MeshtoolError
-from .input_options import allow_outside, allow_outside_option, unknown_format  # noqa: F401 (common.*)
+from .input_options import allow_outside, allow_outside_option, unknown_format
 from .outputs import InputArgument, OutputOption, add_references, check_extra_output, checked, write_guard
+from .params import FLOAT, numbers_callback, parse_numbers
+from .report import (
+    crosscheck_end,
+    echo,
+    echo_report,
+    emit_json,
+    json_default,
+    print_crosscheck,
+    quiet,
+    record_summary,
+    report,
+    stage,
+)
+from .state import State, finish
 
-__all__ = ["check_extra_output"]   # re-exported: it lives with the rest of the output rule (outputs.py)
+# re-exported for the command modules (common.X): each lives with the rest of its job
+__all__ = ["FLOAT", "State", "allow_outside", "allow_outside_option", "check_extra_output", "crosscheck_end",
+           "each_input", "echo", "echo_report", "emit_json", "finish", "json_default", "numbers_callback",
+           "parse_numbers", "print_crosscheck", "quiet", "record_summary", "report", "stage",
+           "unknown_format"]
 
 
 def global_options():
@@ -38,9 +57,7 @@ def global_options():
 
     def set_flag(ctx, param, value):
         if value:
-            root = ctx.find_root()
-            root.obj = root.obj or {}
-            root.obj[param.name] = True
+            setattr(State.of(ctx), param.name, True)
         return value
 
     def decorate(f):
@@ -68,9 +85,9 @@ def summary_json_option():
         return value
 
     def _write_summary(ctx, path):
-        state = ctx.find_root().obj or {}
-        if "summary" in state:
-            text = json.dumps(state["summary"], indent=2, default=_json_default) + "\n"
+        summary = State.of(ctx).summary
+        if summary is not None:
+            text = json.dumps(summary, indent=2, default=json_default) + "\n"
             with write_guard():
                 write_bytes(text.encode(), path)
 
@@ -78,24 +95,6 @@ def summary_json_option():
                         content="json", metavar="FILE", expose_value=False, callback=callback,
                         help="Write the command's summary as JSON to FILE (the --json report, or "
                              "the data of the summary line).")
-
-
-# Where `meshtool batch`'s worker takes each command's summary in-process (a dict it sets for the
-# run; the summary lands under "summary"), instead of a --summary-json file written and read back.
-SUMMARY_SINK: contextvars.ContextVar[dict | None] = contextvars.ContextVar("meshtool_summary_sink",
-                                                                           default=None)
-
-
-def record_summary(summary) -> None:
-    """Remember `summary` (a JSON-able dict or list) as the command's summary for --summary-json."""
-    ctx = click.get_current_context(silent=True)
-    if ctx is not None:
-        root = ctx.find_root()
-        root.obj = root.obj or {}
-        root.obj["summary"] = summary
-        sink = SUMMARY_SINK.get()
-        if sink is not None:
-            sink["summary"] = summary
 
 
 def input_argument(multiple: bool = False):
@@ -115,6 +114,24 @@ def input_argument(multiple: bool = False):
     return decorate
 
 
+def each_input(inputs, work, failed):
+    """(results, code) of a command taking several inputs (info, lint, uv-check): `work(path,
+    name)` for each of `inputs` ('-' when there are none), name the input as messages say it
+    (source_name). An InputError of one input is said on stderr (`meshtool: error: in.obj:12:
+    ...`), `failed(name, message)` takes its place among the results and the others still run;
+    code is then 3, else 0."""
+    results, code = [], 0
+    for path in inputs or ("-",):
+        name = source_name(path)
+        try:
+            results.append(work(path, name))
+        except InputError as exc:
+            click.echo(f"meshtool: error: {exc}", err=True)
+            results.append(failed(name, str(exc)))
+            code = 3
+    return results, code
+
+
 def input_options():
     """--from FORMAT and --weld, which read_mesh applies to every input of the command (for a
     command whose inputs are not input_argument's, such as diff's A B and csg's A B [C]...)."""
@@ -123,12 +140,12 @@ def input_options():
         # a command with its own --weld (convert: the same op, with tolerances; csg: of the result)
         # keeps it
         if not any("--weld" in p.opts for p in getattr(f, "__click_params__", [])):
-            f = click.option("--weld", is_flag=True, expose_value=False, callback=_set_meta,
+            f = click.option("--weld", is_flag=True, expose_value=False, callback=_set_option,
                              help="Merge exactly equal positions after reading (an STL's triangle "
                                   "soup).")(f)
         f = allow_outside_option()(f)
         return click.option("--from", "from_format", type=click.Choice(READ_FORMATS), default=None,
-                            expose_value=False, callback=_set_meta,
+                            expose_value=False, callback=_set_option,
                             help="Input format (default: by extension; OBJ otherwise and on stdin).")(f)
 
     return decorate
@@ -145,15 +162,10 @@ class LossError(MeshtoolError):
     exit_code = 1
 
 
-def _set_meta(ctx, param, value):
-    """Format options reach read_mesh/write_mesh through the context (no command passes them)."""
-    ctx.meta[f"meshtool.{param.name}"] = value
+def _set_option(ctx, param, value):
+    """Format options reach read_mesh/write_mesh through the run's State (no command passes them)."""
+    setattr(State.of(ctx), param.name, value)
     return value
-
-
-def _meta(name: str, default=None):
-    ctx = click.get_current_context(silent=True)
-    return ctx.meta.get(f"meshtool.{name}", default) if ctx is not None else default
 
 
 def output_options(precision: bool = True):
@@ -164,13 +176,13 @@ def output_options(precision: bool = True):
             f = click.option("--precision", type=click.IntRange(0, 17), default=None, metavar="N",
                              help="Write at most N digits after the decimal point (default: the "
                                   "shortest digits that read back as the same float64).")(f)
-        f = click.option("--fail-on-loss", is_flag=True, expose_value=False, callback=_set_meta,
+        f = click.option("--fail-on-loss", is_flag=True, expose_value=False, callback=_set_option,
                          help="Exit 1 (writing nothing) if the output format cannot hold all of the "
                               "mesh (instead of listing what is dropped on stderr).")(f)
-        f = click.option("--embed", is_flag=True, expose_value=False, callback=_set_meta,
+        f = click.option("--embed", is_flag=True, expose_value=False, callback=_set_option,
                          help="glTF: put the materials' texture images into the file.")(f)
         f = click.option("--to", "to_format", type=click.Choice(WRITE_FORMATS), default=None,
-                         expose_value=False, callback=_set_meta,
+                         expose_value=False, callback=_set_option,
                          help="Output format (default: by extension; OBJ otherwise and on stdout). "
                               "ply and stl are binary (float32); ply-ascii, stl-ascii the text forms; "
                               "ply-double binary PLY with float64 values.")(f)
@@ -193,7 +205,7 @@ def output_option(*names: str, help: str = "Output file (default: standard outpu
 
 def mesh_content(ctx) -> str:
     """What a mesh output holds: the --to format's family, else any mesh format (by extension)."""
-    to = ctx.meta.get("meshtool.to_format")
+    to = State.of(ctx).to_format
     return to.split("-")[0] if to else "mesh"
 
 
@@ -201,56 +213,6 @@ def _nonempty_path(ctx, param, value):
     if value is not None and value == "":
         raise click.BadParameter("an empty file name (use '-' for standard output)", ctx=ctx, param=param)
     return value
-
-
-_ASCII_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:inf|nan)", re.I)
-
-
-class AsciiFloat(click.ParamType):
-    """A float option that, unlike click's FLOAT, refuses '1_0' and non-ASCII digits."""
-
-    name = "float"
-
-    def convert(self, value, param, ctx):
-        if isinstance(value, float):
-            return value
-        text = str(value).strip()
-        if not _ASCII_NUMBER.fullmatch(text):
-            self.fail(f"{value!r} is not a number (ASCII digits only)", param, ctx)
-        return float(text)
-
-
-FLOAT = AsciiFloat()
-
-
-def parse_numbers(text: str, counts, what: str, ctx=None, param=None) -> list[float]:
-    """'1,2,3' (or '1 2 3') -> [1.0, 2.0, 3.0]; a usage error naming `what` unless there are
-    len in `counts` numbers."""
-    parts = [p for p in text.replace(",", " ").split() if p]
-    # float() also takes '1_0' and non-ASCII digits ('٣', '３'): only plain ASCII numbers are numbers
-    if not all(_ASCII_NUMBER.fullmatch(p) for p in parts):
-        raise click.BadParameter(f"'{text}': {what}", ctx=ctx, param=param)
-    try:
-        values = [float(p) for p in parts]
-    except ValueError:
-        raise click.BadParameter(f"'{text}': {what}", ctx=ctx, param=param) from None
-    if len(values) not in counts:
-        raise click.BadParameter(f"'{text}': {what}", ctx=ctx, param=param)
-    return values
-
-
-def numbers_callback(counts, what: str):
-    """A click option callback parsing a comma list with parse_numbers (None stays None)."""
-
-    def callback(ctx, param, value):
-        return None if value is None else parse_numbers(value, counts, what, ctx, param)
-
-    return callback
-
-
-def quiet() -> bool:
-    ctx = click.get_current_context(silent=True)
-    return bool(ctx and (ctx.find_root().obj or {}).get("quiet"))
 
 
 def source_name(path: str) -> str:
@@ -316,13 +278,13 @@ def read_mesh_source(path: str, lines: bool = False):
             try:
                 mesh = parse_obj(data, source=source_name(path), lines=lines)
             except InputError as exc:
-                raise unknown_format(exc, path, _meta("from_format"), data) from None
+                raise unknown_format(exc, path, State.of().from_format, data) from None
         else:
             from .. import formats
 
             mesh = formats.read(fmt, data, source_name(path), path=path)
             data = None
-        if _meta("weld"):
+        if State.of().weld:
             from ..ops.index import convert
 
             mesh = convert(mesh, index="multi")
@@ -335,7 +297,7 @@ def input_format(path: str, data=None) -> str:
     its bytes, `data`) the format its magic bytes say (meshtool.formats.detect), else 'obj'."""
     from ..formats import detect, format_for_path
 
-    chosen = _meta("from_format")
+    chosen = State.of().from_format
     if chosen is None and path in (None, "-") and data is not None:
         chosen = detect(data)
     return chosen or format_for_path(path)
@@ -345,49 +307,7 @@ def output_format(path: str) -> str:
     """--to, else the extension's format ('obj' on stdout and for any other name)."""
     from ..formats import format_for_path
 
-    return _meta("to_format") or format_for_path(path)
-
-
-@contextlib.contextmanager
-def stage(label: str):
-    """Show `meshtool: LABEL ...` on stderr while a long step runs, when stderr is a terminal.
-
-    The line appears only if the step takes longer than half a second and is erased afterwards,
-    so pipelines and short runs see nothing.
-    """
-    if quiet() or not _stderr_is_tty():
-        yield
-        return
-    import threading
-
-    done = threading.Event()
-    start = time.monotonic()
-
-    def show():
-        spinner = "|/-\\"
-        i = 0
-        while not done.wait(0.5 if i == 0 else 0.2):
-            sys.stderr.write(f"\rmeshtool: {label} {spinner[i % 4]} {time.monotonic() - start:4.1f} s")
-            sys.stderr.flush()
-            i += 1
-        if i:
-            sys.stderr.write("\r\x1b[K")
-            sys.stderr.flush()
-
-    thread = threading.Thread(target=show, daemon=True)
-    thread.start()
-    try:
-        yield
-    finally:
-        done.set()
-        thread.join()
-
-
-def _stderr_is_tty() -> bool:
-    try:
-        return sys.stderr.isatty()
-    except (AttributeError, ValueError):
-        return False
+    return State.of().to_format or format_for_path(path)
 
 
 def write_bytes(data, output: str) -> None:
@@ -420,72 +340,3 @@ def write_mesh(mesh, output: str, precision: int | None = None, source=None) -> 
         check_losses(mesh, output, "obj")
     with stage(f"writing {output_name(output)}"), open_output(output) as fh:
         format_obj(mesh, precision=precision, write=fh.write)
-
-
-def report(message: str, summary=None) -> None:
-    """A progress/summary line on stderr (silenced by -q); `summary`: the data it was made from,
-    recorded for --summary-json."""
-    if summary is not None:
-        record_summary(summary)
-    if not quiet():
-        click.echo(message, err=True)
-
-
-def echo_report(text: str) -> None:
-    """A text report on stdout (info, diff, lint, render --compare), silenced by -q: with -q the
-    exit code is the verdict and only errors are printed; --json (asked for explicitly) still prints."""
-    if not quiet():
-        echo(text)
-
-
-def emit_json(obj) -> None:
-    """A machine-readable report on stdout (also the command's --summary-json summary)."""
-    record_summary(obj)
-    echo(json.dumps(obj, indent=2, default=_json_default))
-
-
-def echo(text: str) -> None:
-    """A line of text on stdout; a closed or unwritable stdout is an error naming '<stdout>'."""
-    stream = sys.stdout
-    encoding = getattr(stream, "encoding", None) or "utf-8"
-    errors = getattr(stream, "errors", None) or "strict"
-    write_bytes((text + "\n").encode(encoding, errors), "-")
-
-
-def _json_default(value):
-    import numpy as np
-
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.floating):
-        return float(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"not JSON serializable: {type(value).__name__}")
-
-
-json_default = _json_default   # what --json and --summary-json serialize numpy values with (batch too)
-
-
-def print_crosscheck(results) -> int:
-    """Print crosscheck comparisons on stderr; return 1 if any failed, else 0.
-
-    results: iterable of dicts {"what": str, "reference": str, "deviation": float,
-    "tolerance": float, "ok": bool, "note": optional str, "skipped": optional bool (the reference
-    could not take the input: the note says why; it does not fail)}.
-    """
-    failed = 0
-    for r in results:
-        if r.get("skipped"):  # a reference that cannot take this input: said, not failed
-            click.echo(f"crosscheck: {r['what']} vs {r['reference']}: {r['note']}", err=True)
-            continue
-        status = "ok" if r["ok"] else "FAIL"
-        line = (f"crosscheck: {r['what']} vs {r['reference']}: deviation {r['deviation']:.3g} "
-                f"(tolerance {r['tolerance']:.3g}) {status}")
-        if r.get("note"):
-            line += f" [{r['note']}]"
-        click.echo(line, err=True)
-        failed |= not r["ok"]
-    return 1 if failed else 0

@@ -7,71 +7,7 @@ import click
 from ..errors import InputError, UsageError
 from . import common
 from .outputs import InputArgument
-
-
-def read_volume(path: str):
-    """(array, spacing or None, origin or None) from a .npy file ('-': standard input) or an image
-    pyvista reads (.vti, .vtk)."""
-    import io
-
-    import numpy as np
-
-    name = path.lower()
-    if path != "-":
-        common.check_input_path(path)   # missing or a directory: exit 3, whatever the extension
-    if path == "-" or name.endswith(".npy"):
-        where = common.source_name(path)
-        try:
-            if path == "-":
-                data = common.read_input_bytes("-")
-                head, source = data[:6], io.BytesIO(data)
-            else:
-                with open(path, "rb") as fh:
-                    head = fh.read(6)
-                source = path
-            if head != b"\x93NUMPY":
-                raise InputError("not a .npy file (it does not start with the NUMPY magic bytes)", where)
-            array = np.load(source, allow_pickle=False)
-        except FileNotFoundError:
-            raise InputError("no such file", where) from None
-        except IsADirectoryError:
-            raise InputError("is a directory", where) from None
-        except (ValueError, OSError, EOFError) as exc:
-            raise InputError(f"not a readable .npy array: {exc}", where) from None
-        return array, None, None
-    if name.endswith((".vti", ".vtk")):
-        import pyvista as pv
-        from vtkmodules.vtkCommonCore import vtkObject
-
-        # VTK reports a bad file on stderr by itself; meshtool says it once, below
-        vtkObject.GlobalWarningDisplayOff()
-        try:
-            with pv.vtk_verbosity("off"):
-                data = pv.read(path)
-        except Exception as exc:  # VTK's readers raise many kinds of errors for a bad file
-            raise InputError(f"pyvista cannot read it: {exc}", path) from None
-        if not isinstance(data, pv.ImageData):
-            raise InputError(f"not an image (regular grid) but a {type(data).__name__}", path)
-        if min(data.dimensions) < 1 or data.n_points == 0:
-            raise InputError("not a readable image (no points)", path)
-        scalars = data.active_scalars
-        if scalars is None:
-            names = list(data.point_data.keys())
-            if not names:
-                raise InputError("the image has no point data", path)
-            scalars = data.point_data[names[0]]
-        if scalars.ndim != 1:
-            raise InputError(f"the image's point data has {scalars.shape[1]} components, 1 needed", path)
-        dims = tuple(int(d) for d in data.dimensions)
-        array = np.asarray(scalars).reshape(dims, order="F")   # VTK: x fastest
-        spacing, origin = list(data.spacing), list(data.origin)
-        keep = [d for d in range(3) if dims[d] > 1]
-        if len(keep) == 2:   # a 2D image in some plane
-            array = array.reshape([dims[d] for d in keep])
-            spacing = [spacing[d] for d in keep]
-            origin = [origin[d] for d in keep]
-        return array, spacing, origin
-    raise InputError("unknown volume format (expected .npy, .vti or .vtk)", path)
+from .volume import read_volume
 
 
 @click.command("contour", epilog="""\b
@@ -104,9 +40,7 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
     first vertex. (For a mask or density, where large values are inside, the faces point inward:
     negate the array to turn them around.)
     """
-    import numpy as np
-
-    from ..ops.marching import marching_cubes, marching_squares
+    from ..ops.marching import closed_lines, marching_cubes, marching_squares
 
     with common.stage(f"reading {common.source_name(volume)}"):
         array, file_spacing, file_origin = read_volume(volume)
@@ -126,10 +60,8 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
                       f"{len(mesh.positions)} vertices, {mesh.n_faces} triangles"
         else:
             mesh = marching_squares(array, iso, spacing, origin)
-            closed = int(np.count_nonzero(
-                mesh.line_position[mesh.line_start[1:] - 1] == mesh.line_position[mesh.line_start[:-1]]))
             summary = f"contour: {array.shape[0]}x{array.shape[1]} image, {mesh.n_lines} lines " \
-                      f"({closed} closed), {len(mesh.positions)} vertices"
+                      f"({closed_lines(mesh)} closed), {len(mesh.positions)} vertices"
     except InputError as exc:
         raise exc.located(common.source_name(volume)) from None
     except UsageError as exc:
@@ -141,10 +73,9 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
     common.report(summary, {"shape": list(array.shape), "vertices": len(mesh.positions),
                             "faces": mesh.n_faces, "lines": mesh.n_lines})
     if crosscheck:
+        import numpy as np
+
         from ..refs import marching as refs
 
-        values = np.asarray(array, dtype=np.float64)
         check = refs.crosscheck_marching if ndim == 3 else refs.crosscheck_squares
-        with common.stage("crosschecking"):
-            results = check(values, iso, spacing, origin, mesh)
-        click.get_current_context().exit(common.print_crosscheck(results))
+        common.crosscheck_end(check, np.asarray(array, dtype=np.float64), iso, spacing, origin, mesh)

@@ -67,9 +67,7 @@ def command(input, output, precision, layout, weld, tolerance, uv_tolerance, nor
 
         # with a tolerance, the welded positions are compared with the reference's greedy clusters
         welded = result if (weld and tolerance and layout in (None, "multi") and not compact) else None
-        ctx = click.get_current_context()
-        ctx.exit(common.print_crosscheck(crosscheck_convert(mesh, tolerance if weld else 0.0, written,
-                                                            welded=welded)))
+        common.crosscheck_end(crosscheck_convert, mesh, tolerance if weld else 0.0, written, welded=welded)
 
 
 def format_summary(summary: dict) -> list[str]:

@@ -58,19 +58,6 @@ def command(operation, inputs, output, precision, fix_orientation, weld, crossch
         from ..ops.index import convert
 
         result = convert(result, index="multi", compact=True)
-    code = 0
-    if crosscheck:
-        import warnings
-
-        from ..errors import MeshtoolWarning
-        from ..ops.csg import prepare_input
-        from ..refs.csg import crosscheck_csg
-
-        with warnings.catch_warnings():  # the csg run has said all there is about the inputs
-            warnings.simplefilter("ignore", MeshtoolWarning)
-            # the references get the surfaces csg combined: its triangles, turned outward
-            tris = [prepare_input(m, s, fix_orientation) for m, s in zip(meshes, names, strict=True)]
-        code = common.print_crosscheck(crosscheck_csg(operation, tris, result))
     common.write_mesh(result, output, precision, source=inputs)
     from ..core.geometry import volume_parts, volume_representable, volume_text
 
@@ -84,5 +71,15 @@ def command(operation, inputs, output, precision, fix_orientation, weld, crossch
     common.report(f"csg {operation} of {len(meshes)} meshes: {result.n_faces} triangles, "
                   f"{len(result.positions)} positions, {len(result.texcoords)} texcoords, "
                   f"{len(result.normals)} normals, volume {volume_text(*parts, digits=9)}")
-    if code:
-        click.get_current_context().exit(code)
+    if crosscheck:
+        import warnings
+
+        from ..errors import MeshtoolWarning
+        from ..ops.csg import prepare_input
+        from ..refs.csg import crosscheck_csg
+
+        with warnings.catch_warnings():  # the csg run has said all there is about the inputs
+            warnings.simplefilter("ignore", MeshtoolWarning)
+            # the references get the surfaces csg combined: its triangles, turned outward
+            tris = [prepare_input(m, s, fix_orientation) for m, s in zip(meshes, names, strict=True)]
+        common.crosscheck_end(crosscheck_csg, operation, tris, result)

@@ -104,8 +104,8 @@ def command(a, b, samples, seed, max_hausdorff, max_mean, max_rms, max_p95, abso
     if crosscheck:
         from ..refs.diff import crosscheck_diff
 
-        code |= common.print_crosscheck(crosscheck_diff(mesh_a, mesh_b, result))
-    click.get_current_context().exit(code)
+        common.crosscheck_end(crosscheck_diff, mesh_a, mesh_b, result, code=code)
+    common.finish(code)
 
 
 def _write_extras(result, mesh_a, heatmap, ramp_range, histogram):

@@ -6,7 +6,8 @@ the format's layout (triangulated, single-indexed), then written block by block 
 from __future__ import annotations
 
 from ..errors import warn
-from .common import LossError, _meta, output_name, stage
+from .common import LossError, output_name, stage
+from .state import State
 
 
 def write_other_format(mesh, output: str, fmt: str, source=None) -> None:
@@ -17,7 +18,7 @@ def write_other_format(mesh, output: str, fmt: str, source=None) -> None:
     from .. import formats
 
     spec = formats.FORMATS[fmt]
-    materials, unmapped = (material_table(mesh, output, bool(_meta("embed")), source)
+    materials, unmapped = (material_table(mesh, output, bool(State.of().embed), source)
                            if spec.module == "gltf" else (None, []))
     check_losses(mesh, output, fmt, [*_dropped_positions(mesh, spec), *unmapped])
     with stage(f"writing {output_name(output)}"):
@@ -34,7 +35,7 @@ def write_other_format(mesh, output: str, fmt: str, source=None) -> None:
         # atomic as write_bytes; formatted block by block straight into the (temporary) file, which
         # a writer may rewind (PLY: a value beyond float32's range found mid-way changes the header)
         with open_output(output) as fh:
-            formats.write_into(fmt, mesh, fh, materials=materials, embed=bool(_meta("embed")))
+            formats.write_into(fmt, mesh, fh, materials=materials, embed=bool(State.of().embed))
 
 
 def check_losses(mesh, output: str, fmt: str, more=()) -> None:
@@ -45,7 +46,7 @@ def check_losses(mesh, output: str, fmt: str, more=()) -> None:
     lost = [*losses(mesh, fmt), *more]
     if lost:
         message = f"{fmt.split('-')[0].upper()}: dropped {', '.join(lost)}"
-        if _meta("fail_on_loss"):
+        if State.of().fail_on_loss:
             raise LossError(f"{message} (--fail-on-loss: nothing written to {output_name(output)})")
         warn(message)
 

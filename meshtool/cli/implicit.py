@@ -64,7 +64,5 @@ def command(expr, bounds, resolution, iso, normals, max_cells, output, precision
         from ..ops.implicit import sample_grid
         from ..refs.marching import crosscheck_implicit
 
-        with common.stage("crosschecking"):
-            volume, spacing, origin = sample_grid(expr, bounds, shape)
-            results = crosscheck_implicit(expr, volume, spacing, origin, iso, mesh)
-        click.get_current_context().exit(common.print_crosscheck(results))
+        # the grid sampled whole, by the op itself: the references march the same values
+        common.crosscheck_end(lambda: crosscheck_implicit(expr, *sample_grid(expr, bounds, shape), iso, mesh))

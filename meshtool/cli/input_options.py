@@ -28,13 +28,17 @@ def allow_outside_option():
 
 
 def allow_outside(paths) -> None:
-    """Widen the trees references may resolve in by `paths` until the current command ends."""
+    """Widen the trees references may resolve in by `paths` until the current command ends (and
+    keep them in the run's State.allow_outside)."""
     from ..core import containment
+    from .state import State
 
+    paths = list(paths)
     before = containment.allowed()
     containment.set_allowed([*before, *paths])
     ctx = click.get_current_context(silent=True)
     if ctx is not None:
+        State.of(ctx).allow_outside.extend(paths)
         ctx.call_on_close(lambda: containment.set_allowed(before))
 
 

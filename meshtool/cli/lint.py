@@ -55,15 +55,9 @@ def command(inputs, select, ignore, config_path, fail_on, baseline, fmt, max_iss
     config = _config(L, config_path, inputs, select, ignore)
     common.allow_outside(os.path.join(config.root, p) for p in config.table.get("allow_outside", ()))
     known = _baseline(L, baseline)
-    results, exit_code = [], 0
-    for path in inputs:
-        name = common.source_name(path)
-        try:
-            results.append(_lint_one(L, path, name, config, max_issues, known))
-        except InputError as exc:
-            click.echo(f"meshtool: error: {exc}", err=True)
-            results.append(L.engine.FileResult(name, error=str(exc)))
-            exit_code = 3
+    results, exit_code = common.each_input(
+        inputs, lambda path, name: _lint_one(L, path, name, config, max_issues, known),
+        lambda name, error: L.engine.FileResult(name, error=error))
     report = L.report(results, fail_on)
     common.record_summary(report)
     if not report["ok"]:
@@ -76,8 +70,7 @@ def command(inputs, select, ignore, config_path, fail_on, baseline, fmt, max_iss
         common.echo_report(text)
     elif text:   # a format asked for explicitly (--format json, sarif, ...): printed also with -q
         common.echo(text)
-    if exit_code:
-        raise click.exceptions.Exit(exit_code)
+    common.finish(exit_code)
 
 
 def _lint_one(L, path, name, config, max_issues, known):

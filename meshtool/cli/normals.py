@@ -59,8 +59,8 @@ def command(input, output, precision, weight, crease, smoothing_groups, mode, ke
         ours = {"split": corner_normals(mesh, "uniform", crease, smoothing_groups=False)}
         if mesh.is_triangle_mesh():
             ours["vertex"] = {w: vertex_normals(mesh, w) for w in WEIGHTS}
-        checks = crosscheck_normals(mesh, result, ours, weight, crease, smoothing_groups, mode, keep)
-        click.get_current_context().exit(common.print_crosscheck(checks))
+        common.crosscheck_end(crosscheck_normals, mesh, result, ours, weight, crease, smoothing_groups,
+                              mode, keep)
 
 
 def _summary(r: dict) -> str:

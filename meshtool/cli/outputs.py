@@ -7,8 +7,8 @@ or written, and every command's body runs only after its outputs were checked.
                                                   body: plan built and checked (exit 2), then run
                                                   under its guard (open_output refuses any path
                                                   not declared: a bug, exit 4)
-    declare(path, option, content)                an output the body learns later (uv-check's
-                                                  per-input plots, package's files)
+    declare(path, option, content)                an output the body learns later (package's
+                                                  files; per_input_outputs: uv-check's plots)
     add_references(mesh, path)                    an input's MTL files and textures, once read
     plan_for(ctx) -> OutputPlan                   the plan of a parsed command line (batch's check)
 
@@ -24,9 +24,7 @@ import os
 import click
 
 from ..output_plan import OutputConflict, OutputPlan, guarded
-
-_PATHS = "meshtool.paths"   # ctx.meta: [(param, value)] of every role parameter parsed
-_PLAN = "meshtool.plan"
+from .state import State
 
 
 class _Role:
@@ -34,7 +32,7 @@ class _Role:
 
     def process_value(self, ctx, value):
         value = super().process_value(ctx, value)
-        ctx.meta.setdefault(_PATHS, []).append((self, value))
+        State.of(ctx).paths.append((self, value))
         return value
 
 
@@ -69,7 +67,7 @@ def plan_for(ctx) -> OutputPlan:
     a click.BadParameter (exit 2) naming the option."""
     plan = OutputPlan()
     plan.params = {}
-    for param, value in ctx.meta.get(_PATHS, []):
+    for param, value in State.of(ctx).paths:
         values = value if isinstance(value, (tuple, list)) else (value,)
         for v in values:
             if v is None or v == "":
@@ -101,8 +99,7 @@ def checked(f):
     @functools.wraps(f)
     def run(*args, **kwargs):
         ctx = click.get_current_context()
-        plan = plan_for(ctx)
-        ctx.meta[_PLAN] = plan
+        plan = State.of(ctx).plan = plan_for(ctx)
         with guarded(plan):
             return f(*args, **kwargs)
 
@@ -110,8 +107,7 @@ def checked(f):
 
 
 def current_plan():
-    ctx = click.get_current_context(silent=True)
-    return None if ctx is None else ctx.meta.get(_PLAN)
+    return State.of().plan
 
 
 def declare(path, option: str, content: str | None = None, strict: bool = False) -> None:
@@ -169,6 +165,30 @@ def declare_files(out_dir: str, names, option: str = "-o") -> None:
     """Declare the files a command writes into the directory out_dir (package's -o)."""
     for name in names:
         declare(os.path.join(out_dir, name), option)
+
+
+def per_input_outputs(path, inputs, option: str, extension: str):
+    """The files an extra output such as uv-check's --plot OUT.png names, one per input: `path`
+    itself for one input, else OUT-NAME.png (NAME the input's stem, numbered where one repeats;
+    'stdin' for standard input), declared in the plan; each checked by check_extra_output.
+    None when `path` is None."""
+    if path is None:
+        return None
+    check_extra_output(path, option, extension, inputs)
+    if len(inputs) == 1:
+        return [path]
+    root, ext = os.path.splitext(path)
+    out, seen = [], set()
+    for i, source in enumerate(inputs):
+        stem = "stdin" if source in (None, "-") else os.path.splitext(os.path.basename(source))[0]
+        if stem in seen:
+            stem = f"{stem}-{i + 1}"
+        seen.add(stem)
+        out.append(f"{root}-{stem}{ext}")
+        declare(out[-1], option, extension[1:], strict=True)
+    for each in out:
+        check_extra_output(each, option, extension, inputs)
+    return out
 
 
 def check_extra_output(path: str, option: str, extension: str, inputs=(), output: str | None = None):

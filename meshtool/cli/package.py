@@ -68,7 +68,7 @@ def command(input, out_dir, mode, strict, precision):
                   + (f", {r['extracted']} embedded texture(s) written" if r["extracted"] else "")
                   + "".join(missing))
     if strict and (r["missing_mtllibs"] or r["missing_textures"]):
-        raise click.exceptions.Exit(1)
+        common.finish(1)
 
 
 def _write(package, out_dir, precision):

@@ -3,13 +3,12 @@ a reference picture."""
 
 from __future__ import annotations
 
-import os
-
 import click
 
-from ..errors import InputError, warn
+from ..errors import InputError
 from . import common
 from .outputs import InputOption, OutputOption
+from .render_materials import render_materials
 
 _VIEWS = ["iso", "front", "back", "left", "right", "top", "bottom", "grid"]
 _COLORS = ["material", "group", "object", "normal", "uv-checker", "texture", "distance"]
@@ -66,7 +65,7 @@ def command(input, output, view, size, shading, color, edges, background, transp
                                   output=output)
     expected = _reference(reference, decode) if reference is not None else None  # before any work
     mesh = common.read_mesh(input)
-    materials = _materials(mesh, input, textures=color == "texture")
+    materials = render_materials(mesh, input, textures=color == "texture")
     w, h = (int(size[0]), int(size[-1]))
     with common.stage("rendering"):
         frames = draw(mesh, turntable or 1, view=view, size=(w, h), shading=shading, color=color,
@@ -82,7 +81,7 @@ def command(input, output, view, size, shading, color, edges, background, transp
         common.echo_report(f"compare: {result['differing']} of {result['pixels']} pixels differ "
                            f"({100 * result['fraction']:.4f}%, limit {100 * max_pixel_diff:.4f}%): "
                            f"{'ok' if ok else 'FAIL'}")
-        click.get_current_context().exit(0 if ok else 1)
+        common.finish(0 if ok else 1)
 
 
 def _reference(path, decode):
@@ -93,34 +92,3 @@ def _reference(path, decode):
             return decode(fh.read(), path, png=True)
     except OSError as exc:
         raise InputError(exc.strerror or str(exc), path) from None
-
-
-def _materials(mesh, input, textures):
-    """The MTL files the mesh names, read beside INPUT by the one look-up (meshtool.obj.mtl: inside
-    the asset's tree), textures loaded for --color texture."""
-    from ..obj.mtl import load_libraries, obj_directory, texture_source
-    from ..ops.render.images import decode
-    from ..ops.render.materials import from_library
-
-    materials = {}
-    for f in load_libraries(mesh, input):
-        if f.library is None:
-            if f.error != "not found":
-                warn(f"{f.error}: its materials are not used")
-            elif textures:
-                warn(f"{os.path.join(obj_directory(input), f.name)}: no such MTL file: faces keep their "
-                     "palette colours")
-            continue
-        for name, (material, texture) in from_library(f.library).items():
-            materials.setdefault(name, material)
-            if not textures or texture is None or material.texture is not None:
-                continue
-            path, data = texture_source(f, texture)
-            if path is not None:
-                with open(path, "rb") as fh:
-                    data = fh.read()
-            if data is None:
-                warn(f"{texture.path}: no such texture file: its faces keep their Kd colour")
-            else:
-                material.texture = decode(data, path or texture.path)[..., :3] / 255.0
-    return materials

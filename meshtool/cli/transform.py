@@ -10,9 +10,9 @@ from __future__ import annotations
 import click
 
 from . import common
+from .params import NumbersType, RotateType, ShearType
 
 STEP_OPTIONS = ("translate", "scale", "rotate", "mirror", "shear", "matrix", "center", "fit")
-_ORDER_KEY = "meshtool.transform.order"
 
 
 class OrderedStepsCommand(click.Command):
@@ -24,64 +24,11 @@ class OrderedStepsCommand(click.Command):
 
         def parse_and_record(args):
             opts, rest, order = parse(args=args)
-            ctx.meta[_ORDER_KEY] = [param.name for param in order]
+            common.State.of(ctx).option_order = [param.name for param in order]
             return opts, rest, order
 
         parser.parse_args = parse_and_record
         return parser
-
-
-class NumbersType(click.ParamType):
-    """Comma- (or space-) separated numbers, as many as one of `counts`."""
-
-    def __init__(self, counts, what, metavar):
-        self.counts, self.what, self.metavar = counts, what, metavar
-        self.name = metavar
-
-    def get_metavar(self, param, ctx=None):
-        return self.metavar
-
-    def convert(self, value, param, ctx):
-        if isinstance(value, (list, tuple)):
-            return value
-        return common.parse_numbers(value, self.counts, self.what, ctx, param)
-
-
-class RotateType(click.ParamType):
-    name = "AXIS,DEG"
-
-    def get_metavar(self, param, ctx=None):
-        return "AXIS,DEG"
-
-    def convert(self, value, param, ctx):
-        if isinstance(value, tuple):
-            return value
-        head, _, rest = value.partition(",")
-        if head.strip().lower() in ("x", "y", "z"):
-            deg = common.parse_numbers(rest, (1,), "expected AXIS,DEGREES with AXIS x, y or z", ctx, param)
-            return (head.strip().lower(), deg[0])
-        nums = common.parse_numbers(value, (4,), "expected x|y|z,DEGREES or AX,AY,AZ,DEGREES", ctx, param)
-        if not any(nums[:3]):
-            self.fail(f"'{value}': the rotation axis (0, 0, 0) has no direction", param, ctx)
-        return (tuple(nums[:3]), nums[3])
-
-
-class ShearType(click.ParamType):
-    name = "AB,K"
-
-    def get_metavar(self, param, ctx=None):
-        return "AB,K"
-
-    def convert(self, value, param, ctx):
-        if isinstance(value, tuple):
-            return value
-        axes, _, rest = value.partition(",")
-        axes = axes.strip().lower()
-        if len(axes) != 2 or any(a not in "xyz" for a in axes) or axes[0] == axes[1]:
-            self.fail(f"'{value}': expected AB,K with A, B two different axes of x, y, z "
-                      "(a += K * b)", param, ctx)
-        k = common.parse_numbers(rest, (1,), "expected AB,K (for example xy,0.5: x += 0.5 y)", ctx, param)
-        return (axes, k[0])
 
 
 @click.command("transform", cls=OrderedStepsCommand, epilog="""\b
@@ -124,32 +71,14 @@ def command(input, output, precision, translate, scale, rotate, mirror, shear, m
     that outward faces stay outward. A singular or non-finite matrix, or a projective one sending
     a position to w <= 0, is an error (exit 3).
     """
-    import numpy as np
+    from ..ops.transform import compose, determinant_text, transform, transform_report
 
-    from ..ops.transform import compose, determinant_text, transform
-
+    # each option's values as step arguments, taken in the order the options were given
     values = {"translate": list(translate), "scale": list(scale), "rotate": list(rotate),
-              "mirror": list(mirror), "shear": list(shear), "matrix": list(matrix),
-              "center": [()] * center, "fit": list(fit)}
-    order = [name for name in click.get_current_context().meta.get(_ORDER_KEY, ())
+              "mirror": [(a,) for a in mirror], "shear": list(shear), "matrix": list(matrix),
+              "center": [()] * center, "fit": [(s,) for s in fit]}
+    steps = [(name, tuple(values[name].pop(0))) for name in common.State.of().option_order
              if name in STEP_OPTIONS]
-    steps = []
-    for name in order:
-        value = values[name].pop(0)
-        if name == "translate":
-            steps.append((name, tuple(value)))
-        elif name == "scale":
-            steps.append((name, tuple(value)))
-        elif name in ("rotate", "shear"):
-            steps.append((name, value))
-        elif name == "mirror":
-            steps.append((name, (value,)))
-        elif name == "matrix":
-            steps.append((name, (np.array(value).reshape(4, 4),)))
-        elif name == "center":
-            steps.append((name, ()))
-        elif name == "fit":
-            steps.append((name, (value,)))
     mesh = common.read_mesh(input)
     if not steps:  # nothing to do: not even the renormalization of normals an identity would do
         common.write_mesh(mesh, output, precision, source=input)
@@ -158,12 +87,11 @@ def command(input, output, precision, translate, scale, rotate, mirror, shear, m
     m = compose(mesh, steps)
     result = transform(mesh, m)
     common.write_mesh(result, output, precision, source=input)
-    summary = f"transform: {len(steps)} step(s), determinant {determinant_text(m)}"
-    if np.linalg.slogdet(m)[0] < 0:
-        summary += f": mirrored, corner order reversed in {mesh.n_faces} face(s) and {mesh.n_lines} line(s)"
-    common.report(summary, {"steps": len(steps), "determinant": float(np.linalg.det(m)),
-                            "mirrored": bool(np.linalg.slogdet(m)[0] < 0), "faces": mesh.n_faces})
+    summary = transform_report(mesh, m, len(steps))
+    common.report(f"transform: {len(steps)} step(s), determinant {determinant_text(m)}"
+                  + (f": mirrored, corner order reversed in {mesh.n_faces} face(s) and {mesh.n_lines} "
+                     "line(s)" if summary["mirrored"] else ""), summary)
     if crosscheck:
         from ..refs.transform import crosscheck_transform
 
-        click.get_current_context().exit(common.print_crosscheck(crosscheck_transform(mesh, result, m)))
+        common.crosscheck_end(crosscheck_transform, mesh, result, m)

@@ -42,8 +42,4 @@ def command(input, output, precision, quality, crosscheck):
     if crosscheck:
         from ..refs.triangulate import crosscheck_triangulation
 
-        with common.stage("crosschecking"):
-            results = crosscheck_triangulation(mesh, result)
-        code = common.print_crosscheck(results)
-        if code:
-            raise click.exceptions.Exit(code)
+        common.crosscheck_end(crosscheck_triangulation, mesh, result)

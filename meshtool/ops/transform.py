@@ -26,7 +26,8 @@
 
     Step matrices (each float64 (4, 4)): translation, scaling, rotation, mirror, shear; and
     compose(mesh, steps) -> (4, 4), the product of the steps in order (the first applies first),
-    where the bbox steps 'center' and 'fit' look at the positions as transformed so far.
+    where the bbox steps 'center' and 'fit' look at the positions as transformed so far;
+    transform_report(mesh, matrix, steps) -> the summary dict of `meshtool transform`.
 """
 
 from __future__ import annotations
@@ -244,6 +245,14 @@ def determinant_text(matrix: np.ndarray) -> str:
     if round(mantissa, 5) >= 10:  # 9.9999996 prints as 10
         mantissa, exp10 = mantissa / 10, exp10 + 1
     return f"{'-' if sign < 0 else ''}{mantissa:.6g}e{exp10:+d}"
+
+
+def transform_report(mesh: Mesh, matrix: np.ndarray, steps: int) -> dict:
+    """The summary of transforming `mesh` by `matrix` (composed of `steps` steps): {"steps",
+    "determinant" (float64: inf or 0 beyond its range; determinant_text says it), "mirrored"
+    (det < 0: the corner order of every face and line was reversed), "faces"}."""
+    return {"steps": steps, "determinant": float(np.linalg.det(matrix)),
+            "mirrored": bool(np.linalg.slogdet(matrix)[0] < 0), "faces": mesh.n_faces}
 
 
 def transform_normals(matrix: np.ndarray, normals: np.ndarray) -> np.ndarray:

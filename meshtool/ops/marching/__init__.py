@@ -5,6 +5,7 @@ image[i, j] is the value at origin + (i, j) * spacing = (x, y) (z = 0, or origin
 
     marching_cubes(volume, iso, spacing, origin) -> Mesh    triangles, indexed, oriented outward
     marching_squares(image, iso, spacing, origin) -> Mesh   'l' polylines, closed loops closed
+    closed_lines(mesh) -> int                                how many of those are closed loops
     marching_cubes_slabs(shape, planes, ...) -> Mesh         the same, fed slab by slab (implicit)
 
 Definitions shared by both:
@@ -44,9 +45,9 @@ One job per module:
 
 from .cubes import marching_cubes, marching_cubes_slabs, slab_planes
 from .grid import check_finite, check_grid_args, check_iso, empty_result_message
-from .squares import chain_segments, marching_squares
+from .squares import chain_segments, closed_lines, marching_squares
 from .tables import configuration_triangles, cube_tables, square_tables
 
-__all__ = ["chain_segments", "check_finite", "check_grid_args", "check_iso", "configuration_triangles",
-           "cube_tables", "empty_result_message", "marching_cubes", "marching_cubes_slabs",
-           "marching_squares", "slab_planes", "square_tables"]
+__all__ = ["chain_segments", "check_finite", "check_grid_args", "check_iso", "closed_lines",
+           "configuration_triangles", "cube_tables", "empty_result_message", "marching_cubes",
+           "marching_cubes_slabs", "marching_squares", "slab_planes", "square_tables"]

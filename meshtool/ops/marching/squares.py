@@ -2,6 +2,7 @@
 
     marching_squares(image, iso, spacing, origin) -> Mesh   'l' polylines, closed loops closed
     chain_segments(segments, n_vertices) -> (line_start, line_position)
+    closed_lines(mesh) -> int                                how many of its lines are closed loops
 
 Image corner (di, dj) has bit di + 2 dj (see tables.square_tables); a saddle cell is resolved by
 the bilinear interpolant's saddle, with the corner ring of a cube face, so a 2D slice of a volume
@@ -52,6 +53,13 @@ def marching_squares(image, iso=0.0, spacing=(1.0, 1.0), origin=(0.0, 0.0)) -> M
                 line_texcoord=np.full(len(line_position), -1, np.int64),
                 line_object=np.full(nl, -1, np.int32), line_group=np.full(nl, -1, np.int32),
                 line_material=np.full(nl, -1, np.int32))
+
+
+def closed_lines(mesh: Mesh) -> int:
+    """How many of the mesh's lines are closed loops (their last position is their first), as
+    marching_squares closes them."""
+    start = mesh.line_start
+    return int(np.count_nonzero(mesh.line_position[start[1:] - 1] == mesh.line_position[start[:-1]]))
 
 
 def _edge_vertices(values, inside, iso, spacing, origin):
