@@ -36,6 +36,7 @@ from .report import (
     echo,
     echo_report,
     emit_json,
+    emit_reports,
     json_default,
     print_crosscheck,
     quiet,
@@ -46,10 +47,10 @@ from .report import (
 from .state import State, finish
 
 # re-exported for the command modules (common.X): each lives with the rest of its job
-__all__ = ["FLOAT", "State", "allow_outside", "allow_outside_option", "check_extra_output", "crosscheck_end",
-           "each_input", "echo", "echo_report", "emit_json", "finish", "json_default", "numbers_callback",
-           "parse_numbers", "print_crosscheck", "quiet", "record_summary", "report", "stage",
-           "unknown_format"]
+__all__ = ["FLOAT", "State", "allow_outside", "allow_outside_option", "check_extra_output",
+           "crosscheck_end", "echo", "echo_report", "emit_json", "emit_reports", "finish", "json_default",
+           "numbers_callback", "parse_numbers", "print_crosscheck", "quiet", "record_summary", "report",
+           "stage", "unknown_format"]
 
 
 def global_options():

@@ -39,11 +39,5 @@ def command(inputs, as_json):
             return {"path": name, **info(mesh, libraries, textures)}
 
     reports, code = common.each_input(inputs, one, lambda name, error: {"path": name, "error": error})
-    common.record_summary(reports[0] if len(reports) == 1 else reports)
-    if as_json:
-        common.emit_json(reports[0] if len(reports) == 1 else reports)
-    else:
-        text = [format_report(r) for r in reports if "error" not in r]
-        if text:
-            common.echo_report("\n\n".join(text))
+    common.emit_reports(reports, as_json, format_report)
     common.finish(code)

@@ -5,6 +5,7 @@ stderr, text and JSON reports on stdout, and the --crosscheck comparisons with t
     report(message, summary)       a summary line on stderr (silenced by -q)
     echo_report(text), echo(text)  a report on stdout (the first silenced by -q)
     emit_json(obj)                 --json: the report as JSON on stdout, and the summary
+    emit_reports(reports, as_json, format_text)   the same for one report per input, or their text
     stage(label)                   a progress line on stderr while a long step runs
     print_crosscheck(results)      the comparisons on stderr; 1 if one failed
     crosscheck_end(check, *args)   run a reference check, print it and end the command
@@ -53,6 +54,20 @@ def emit_json(obj) -> None:
     """A machine-readable report on stdout (also the command's --summary-json summary)."""
     record_summary(obj)
     echo(json.dumps(obj, indent=2, default=json_default))
+
+
+def emit_reports(reports: list, as_json: bool, format_text) -> None:
+    """The report of a command over several inputs (info, uv-check): the one input's report, or
+    the list of them, recorded as the summary and printed as JSON with --json, else the text
+    (`format_text(report)`) of each readable input's, blank-line separated (silenced by -q)."""
+    summary = reports[0] if len(reports) == 1 else reports
+    record_summary(summary)
+    if as_json:
+        emit_json(summary)
+    else:
+        text = [format_text(r) for r in reports if "error" not in r]
+        if text:
+            echo_report("\n\n".join(text))
 
 
 def echo(text: str) -> None:

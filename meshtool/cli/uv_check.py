@@ -91,11 +91,5 @@ def command(inputs, as_json, warn, fail, plot, crosscheck, **options):
     reports, code = common.each_input(inputs, one, lambda name, error: {"path": name, "error": error})
     if any(not r.get("ok", True) for r in reports) or any(crosschecks):
         code = max(code, 1)
-    common.record_summary(reports[0] if len(reports) == 1 else reports)
-    if as_json:
-        common.emit_json(reports[0] if len(reports) == 1 else reports)
-    else:
-        text = [format_report(r) for r in reports if "error" not in r]
-        if text:
-            common.echo_report("\n\n".join(text))
+    common.emit_reports(reports, as_json, format_report)
     common.finish(code)
