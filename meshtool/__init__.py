@@ -38,8 +38,8 @@ _LAZY = {
     "diff": "meshtool.ops.diff",
     "lint": "meshtool.ops.lint",
     "render": "meshtool.ops.render",
-    "read_mtl": "meshtool.obj.mtl",
-    "write_mtl": "meshtool.obj.mtl",
+    "read_mtl": "meshtool.files.mtl",
+    "write_mtl": "meshtool.files.mtl",
 }
 
 __all__ = ["InputError", "Mesh", "MeshtoolError", "MeshtoolWarning", "format_obj", "parse_obj", *_LAZY]

@@ -224,7 +224,7 @@ def test_any_json_value_in_the_materials_is_read_or_an_input_error(tmp_path):
 
     from meshtool.errors import InputError
     from meshtool.files.materials import material_table
-    from meshtool.obj.mtl import load_libraries, texture_entries
+    from meshtool.files.mtl import load_libraries, texture_entries
     from meshtool.ops.info import info
 
     run_meshtool("convert", _pbr_obj(tmp_path), "-o", tmp_path / "p.glb", "--embed", "-q", check=True)

@@ -199,7 +199,7 @@ def test_relocation_same_directory_stdout_and_missing_keep_the_name(meshtool_cli
 
 
 def test_relocate_api_leaves_the_mesh_alone(data, tmp_path):
-    from meshtool.obj.mtl import relocate_mtllibs
+    from meshtool.files.mtl import relocate_mtllibs
 
     mesh = meshtool.read_obj(data / "mtl" / "textured.obj")
     moved = relocate_mtllibs(mesh, str(data / "mtl" / "textured.obj"), str(tmp_path / "x.obj"))
@@ -209,7 +209,7 @@ def test_relocate_api_leaves_the_mesh_alone(data, tmp_path):
 
 
 def test_relocation_warns_about_a_new_blank(data, tmp_path):
-    from meshtool.obj.mtl import relocate_mtllibs
+    from meshtool.files.mtl import relocate_mtllibs
 
     src = tmp_path / "with blank"
     src.mkdir()

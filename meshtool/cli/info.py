@@ -28,7 +28,7 @@ def command(inputs, as_json):
     relative to the OBJ (standard input: the current directory), textures relative to their MTL;
     one that is missing or does not parse is reported and is no error.
     """
-    from ..obj.mtl import load_libraries, texture_entries
+    from ..files.mtl import load_libraries, texture_entries
     from ..ops.info import info
 
     def one(path, name):

@@ -144,7 +144,7 @@ def add_references(mesh, path) -> None:
         return
     import warnings
 
-    from ..obj.mtl import load_libraries, texture_entries
+    from ..files.mtl import load_libraries, texture_entries
 
     source = "<stdin>" if path in (None, "-") else path
     with warnings.catch_warnings():

@@ -42,7 +42,7 @@ def command(input, out_dir, mode, strict, precision):
     missing MTL file or texture is a warning (exit 1 with --strict); an MTL file that does not
     parse is an error (exit 3). Every file is written atomically.
     """
-    from ..obj.mtl import load_libraries
+    from ..files.mtl import load_libraries
     from ..ops.package import plan_package
     from ..output import same_path
 

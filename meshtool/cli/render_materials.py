@@ -1,5 +1,5 @@
 """The materials `meshtool render` colours a mesh with: the MTL files it names, read beside its
-input by the one look-up (meshtool.obj.mtl), and their textures for --color texture."""
+input by the one look-up (meshtool.files.mtl), and their textures for --color texture."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ from ..errors import warn
 
 
 def render_materials(mesh, input, textures):
-    """The MTL files the mesh names, read beside INPUT by the one look-up (meshtool.obj.mtl: inside
+    """The MTL files the mesh names, read beside INPUT by the one look-up (meshtool.files.mtl: inside
     the asset's tree), textures loaded for --color texture."""
-    from ..obj.mtl import load_libraries, obj_directory, texture_source
+    from ..files.mtl import load_libraries, obj_directory, texture_source
     from ..ops.render.images import decode
     from ..ops.render.materials import from_library
 

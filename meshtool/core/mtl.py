@@ -1,6 +1,6 @@
 """Wavefront MTL material libraries: the grammar (a strict reader, a writer) and the file-name rules.
 Below ops and obj, so that lint and package use the same reader as `meshtool.read_mtl`
-(meshtool.obj.mtl: reading files, the materials of a mesh, relocation).
+(meshtool.files.mtl: reading files, the materials of a mesh, relocation).
 
     parse_mtl(data, source=None) -> MaterialLibrary      from bytes; errors: InputError
                                                           `a.mtl:12: Kd: number expected, found 'x'`

@@ -19,7 +19,7 @@ def material_table(mesh, output, embed: bool = False, sources=None) -> tuple[lis
     formats.gltf_materials.gltf_entry makes them; ["Ks, Ns, bump of 2 materials"] or [])."""
     from ..core.containment import asset_root
     from ..formats.gltf_materials import gltf_entry, unmapped
-    from ..obj.mtl import load_libraries
+    from .mtl import load_libraries
 
     sources = _paths(sources)
     defined = {}
@@ -44,7 +44,7 @@ def material_table(mesh, output, embed: bool = False, sources=None) -> tuple[lis
 def _texture(library, t, out_dir: str, embed: bool) -> dict:
     """A texture as the glTF writer takes it, looked up as info and package do (a C:\\ path by its
     name beside the MTL)."""
-    from ..obj.mtl import texture_source
+    from .mtl import texture_source
 
     found, data = texture_source(library, t)
     if data is not None:

@@ -45,7 +45,7 @@ def write(mesh, target, format: str | None = None, *, precision: int | None = No
     options: dict = {}
     more: list[str] = []
     if chosen.name == "obj":
-        from ..obj.mtl import relocate_mtllibs
+        from .mtl import relocate_mtllibs
 
         mesh = relocate_mtllibs(mesh, sources, target) if _named(target) else mesh
     if chosen.precision:

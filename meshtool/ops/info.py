@@ -36,7 +36,7 @@ from ..mesh import Mesh
 
 
 def info(mesh: Mesh, libraries=None, textures=None) -> dict:
-    """The report of `mesh`; with libraries (meshtool.obj.mtl.load_libraries) and textures
+    """The report of `mesh`; with libraries (meshtool.files.mtl.load_libraries) and textures
     (texture_entries) also its materials_report."""
     # counted, not sorted: np.unique of (F,) degrees sorted a copy (2x the CSR offsets again)
     counts = np.bincount(mesh.face_degrees())

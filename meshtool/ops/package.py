@@ -3,7 +3,7 @@
     plan_package(mesh, obj_name, libraries, out_dir, textures="copy") -> Package
       mesh        the OBJ read
       obj_name    the file name the OBJ gets in out_dir (the input's own)
-      libraries   meshtool.obj.mtl.load_libraries(mesh, input): every MTL file, found or not
+      libraries   meshtool.files.mtl.load_libraries(mesh, input): every MTL file, found or not
                   (a library that did not parse is the caller's error to raise)
       out_dir     the package directory (the textures' relative paths are computed against it)
       textures    copy      textures copied into out_dir (their relative path kept when it is
