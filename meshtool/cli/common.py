@@ -238,7 +238,7 @@ def read_input_bytes(path: str) -> bytes:
     from ..files import read_bytes
 
     if path in (None, "-"):
-        _check_stdin()
+        require_stdin()
         return sys.stdin.buffer.read()
     return read_bytes(path)   # a large file in pieces, by threads
 
@@ -250,7 +250,8 @@ def check_input_path(path: str) -> None:
     check(path)
 
 
-def _check_stdin() -> None:
+def require_stdin() -> None:
+    """A usage error (exit 2) when nothing is piped into standard input (it is a terminal)."""
     if sys.stdin is None or sys.stdin.isatty():
         raise click.UsageError("no input: give a file name, or pipe an OBJ into standard input")
 
@@ -269,7 +270,7 @@ def read_mesh_source(path: str, lines: bool = False):
     from ..files import UnclaimedInput, load
 
     if path in (None, "-"):
-        _check_stdin()
+        require_stdin()
     state = State.of()
     try:
         loaded = load(path if path is not None else "-", state.from_format, weld=bool(state.weld),

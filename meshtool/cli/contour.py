@@ -7,7 +7,6 @@ import click
 from ..errors import InputError, UsageError
 from . import common
 from .outputs import InputArgument
-from .volume import read_volume
 
 
 @click.command("contour", epilog="""\b
@@ -40,8 +39,11 @@ def command(volume, iso, spacing, origin, output, precision, crosscheck):
     first vertex. (For a mask or density, where large values are inside, the faces point inward:
     negate the array to turn them around.)
     """
+    from ..files.volume import read_volume
     from ..ops.marching import closed_lines, marching_cubes, marching_squares
 
+    if volume == "-":
+        common.require_stdin()
     with common.stage(f"reading {common.source_name(volume)}"):
         array, file_spacing, file_origin = read_volume(volume)
     ndim = array.ndim

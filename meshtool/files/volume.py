@@ -1,10 +1,13 @@
-"""Reading the volume `meshtool contour` takes: a .npy array (also on standard input) or an image
-pyvista reads (.vti, .vtk). Bad files are InputErrors (exit 3) naming the file."""
+"""Reading the volume `meshtool contour` takes (meshtool.files: the one door to the file system): a
+.npy array (also on standard input) or an image pyvista reads (.vti, .vtk). Bad files are
+InputErrors (exit 3) naming the file."""
 
 from __future__ import annotations
 
+import sys
+
 from ..errors import InputError
-from . import common
+from .reading import check_input_path
 
 
 def read_volume(path: str):
@@ -16,12 +19,12 @@ def read_volume(path: str):
 
     name = path.lower()
     if path != "-":
-        common.check_input_path(path)   # missing or a directory: exit 3, whatever the extension
+        check_input_path(path)   # missing or a directory: exit 3, whatever the extension
     if path == "-" or name.endswith(".npy"):
-        where = common.source_name(path)
+        where = "<stdin>" if path == "-" else path
         try:
             if path == "-":
-                data = common.read_input_bytes("-")
+                data = sys.stdin.buffer.read()
                 head, source = data[:6], io.BytesIO(data)
             else:
                 with open(path, "rb") as fh:
