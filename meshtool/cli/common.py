@@ -281,13 +281,6 @@ def read_mesh_source(path: str, lines: bool = False):
     return loaded.mesh, loaded.format.name, loaded.data
 
 
-def input_format(path: str) -> str:
-    """--from, else the extension's format ('obj' for any other name and on standard input)."""
-    from ..files.reading import choose
-
-    return choose(None if path in (None, "-") else path, None, State.of().from_format).name
-
-
 def write_bytes(data, output: str) -> None:
     """Write `data` whole to OUTPUT ('-': stdout) by meshtool.output's rules: a file atomically
     (temporary file beside it, renamed into place), a device or FIFO in place, never harm."""

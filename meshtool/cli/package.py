@@ -51,13 +51,13 @@ def command(input, out_dir, mode, strict, precision):
     if os.path.isdir(out_dir) and same_path(out_dir, os.path.dirname(input) or "."):
         raise click.BadParameter(f"{out_dir} is the directory of {input}: the package would replace it",
                                  param_hint="'-o'")
-    mesh = common.read_mesh(input)
+    mesh, fmt, _ = common.read_mesh_source(input)
     libraries = load_libraries(mesh, input)
     broken = [f.error for f in libraries if f.error not in (None, "not found")]
     if broken:
         raise InputError(broken[0])
     name = os.path.basename(input)
-    if common.input_format(input) != "obj":   # a glTF, PLY, ...: the package holds it as an OBJ
+    if fmt != "obj":   # a glTF, PLY, ...: the package holds it as an OBJ
         name = os.path.splitext(name)[0] + ".obj"
     package = plan_package(mesh, name, libraries, out_dir, mode)
     _write(package, out_dir, precision)
