@@ -54,7 +54,8 @@ def run(report):
     # in process: where the time goes (numpy defaults, as a library user has them)
     import meshtool
     from meshtool.ops.uv import analyze_uv
-    from meshtool.refs.uv import BRUTE_FORCE_LIMIT, _window, brute_force_overlaps, igl_face_areas
+    from meshtool.refs.uv import BRUTE_FORCE_LIMIT, brute_force_overlaps, igl_face_areas
+    from meshtool.refs.uv import window as nearest
 
     t = time.perf_counter()
     meshtool.read_obj(path)
@@ -81,7 +82,7 @@ def run(report):
 
     tri_uv = analysis.corner_uv[analysis.tri_corner]
     half = BRUTE_FORCE_LIMIT // 2
-    window = _window(tri_uv, np.median(tri_uv.reshape(-1, 2), axis=0), half)
+    window = nearest(tri_uv, np.median(tri_uv.reshape(-1, 2), axis=0), half)
     step = float(np.abs(tri_uv[window, 1] - tri_uv[window, 0]).max()) / 3.0
     tris = np.concatenate([tri_uv[window], tri_uv[window] + step])
     faces = np.concatenate([analysis.tri_face[window], analysis.tri_face[window] + mesh.n_faces])

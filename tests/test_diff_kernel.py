@@ -6,6 +6,7 @@ from meshes import grid
 
 from meshtool.core.native import load
 from meshtool.mesh import Mesh
+from meshtool.ops.diff import diff
 from meshtool.ops.diff.distance import attribute_deviation, attribute_deviations, closest
 from meshtool.ops.diff.sampling import Frame, Surface, sample
 from meshtool.ops.primitives import uv_sphere
@@ -28,16 +29,16 @@ def _both_ways(a: Mesh, b: Mesh, n: int = 3000):
     own, target = Surface(a, frame), Surface(b, frame)
     samples = sample(own, n, np.random.default_rng(1))
     found = closest(samples, target)
-    return (attribute_deviation(samples, own, target, found, native=True),
-            attribute_deviation(samples, own, target, found, native=False))
+    return (attribute_deviation(samples, own, target, found, backend="native"),
+            attribute_deviation(samples, own, target, found, backend="numpy"))
 
 
 @pytest.mark.parametrize("mesh", [uv_sphere(16, 32), grid(5, lift=0.5)], ids=["triangles", "quads"])
 def test_native_face_samples_are_the_numpy_samples_bit_for_bit(mesh):
     surface = Surface(mesh, Frame.of(mesh))
     for n in (1, 7, 5000):
-        native = sample(surface, n, np.random.default_rng(3), native=True)
-        numpy = sample(surface, n, np.random.default_rng(3), native=False)
+        native = sample(surface, n, np.random.default_rng(3), backend="native")
+        numpy = sample(surface, n, np.random.default_rng(3), backend="numpy")
         assert len(native.xyz) == len(surface.points) + n
         for field in ("xyz", "triangle", "weights"):
             np.testing.assert_array_equal(getattr(native, field), getattr(numpy, field))
@@ -83,7 +84,7 @@ def test_both_directions_at_once_in_threads_give_each_direction_alone():
     directions = [(samples_a, surface_a, surface_b, closest(samples_a, surface_b)),
                   (samples_b, surface_b, surface_a, closest(samples_b, surface_a))]
     together = attribute_deviations(directions)
-    numpy = attribute_deviations(directions, native=False)
+    numpy = attribute_deviations(directions, backend="numpy")
     assert [len(d["uv"]) for d in together] == [2000, 3000]
     for i, direction in enumerate(directions):
         alone = attribute_deviation(*direction)
@@ -158,3 +159,13 @@ def test_a_degenerate_target_triangle_takes_its_nearest_corner():
 def test_the_kernel_refuses_indices_out_of_range(change):
     with pytest.raises(ValueError, match="out of range at sample 0"):
         _one_triangle_call(**change)
+
+
+def test_the_public_diff_is_the_same_on_either_backend():
+    a, b = _perturbed_sphere()
+    reports = [diff(a, b, samples=4000, seed=5, backend=backend) for backend in ("native", "numpy")]
+    assert reports[0]["distance"] == reports[1]["distance"]   # the same samples, the same distances
+    uv, angle = (reports[0]["attributes"][k] for k in ("uv", "normal_angle"))
+    assert uv == reports[1]["attributes"]["uv"]
+    assert angle == pytest.approx(reports[1]["attributes"]["normal_angle"], rel=1e-12)
+    assert 6.0 < angle["max"] < 10.0

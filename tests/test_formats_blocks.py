@@ -35,7 +35,7 @@ class _Stream:
 def tiny_blocks(monkeypatch):
     """Blocks of 64 bytes (a fresh thread buffer, dropped afterwards)."""
     monkeypatch.setattr(blocks, "BLOCK", 64)
-    monkeypatch.setattr(blocks, "_local", type(blocks._local)())
+    monkeypatch.setattr(blocks, "thread_buffers", type(blocks.thread_buffers)())
     yield 64
 
 
@@ -63,8 +63,8 @@ def _big_polygon():
 def test_tiny_blocks_give_the_numpy_bytes(name, tiny_blocks):
     for mesh in (_single(name), _single(name, triangles=True), _big_polygon()):
         for double in (False, True):
-            expect, said = _quiet(ply.write, mesh, double=double, use_native=False)
-            assert _quiet(ply.write, mesh, double=double) == (expect, said)
+            expect, said = _quiet(ply.write, mesh, double=double, backend="numpy")
+            assert _quiet(ply.write, mesh, double=double, backend="native") == (expect, said)
             sink = _Stream()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -73,7 +73,7 @@ def test_tiny_blocks_give_the_numpy_bytes(name, tiny_blocks):
             # rows never split: a block holds whole rows (or the header, or one long face)
             assert max(sink.sizes) <= 405 and len(sink.sizes) >= len(expect) // 405
         triangles = _single(name, triangles=True)
-        assert bytes(stl.write(triangles)) == bytes(stl.write(triangles, use_native=False))
+        assert bytes(stl.write(triangles, backend="native")) == bytes(stl.write(triangles, backend="numpy"))
 
 
 def test_a_late_overflow_rewinds_and_a_stream_is_checked_first(tiny_blocks):
@@ -82,10 +82,10 @@ def test_a_late_overflow_rewinds_and_a_stream_is_checked_first(tiny_blocks):
     mesh.texcoords = mesh.texcoords.copy()
     mesh.positions[-1, 2] = 1e300            # in the last block of vertex rows
     mesh.texcoords[-2, 0] = -1e60
-    expect, said = _quiet(ply.write, mesh, use_native=False)
+    expect, said = _quiet(ply.write, mesh, backend="numpy")
     assert said[-1] == "PLY: positions, texcoords written as float64: values beyond float32's range"
     assert b"property double z\nproperty float nx\n" in expect and b"property double t\n" in expect
-    assert _quiet(ply.write, mesh) == (expect, said)      # rewound twice: positions, then texcoords
+    assert _quiet(ply.write, mesh, backend="native") == (expect, said)   # rewound twice: positions, texcoords
     sink = _Stream()
     with warnings.catch_warnings(record=True) as record:
         warnings.simplefilter("always")

@@ -43,30 +43,26 @@ def _grid(n=40, seed=3):
 @pytest.mark.parametrize("name", ["sphere.obj", "mixed.obj", "cube.obj"])
 def test_native_writers_give_the_numpy_bytes(name):
     for mesh in (_single(name, triangles=True), _grid()):
-        assert bytes(stl.write(mesh)) == bytes(stl.write(mesh, use_native=False))
+        assert bytes(stl.write(mesh, backend="native")) == bytes(stl.write(mesh, backend="numpy"))
         with warnings.catch_warnings(record=True):
             warnings.simplefilter("always")
             for double in (False, True):
-                assert bytes(ply.write(mesh, double=double)) == \
-                    bytes(ply.write(mesh, double=double, use_native=False))
-        native = gltf.write(mesh)
-        gltf.use_native(False)
-        try:
-            assert native == gltf.write(mesh)
-        finally:
-            gltf.use_native(True)
+                assert bytes(ply.write(mesh, double=double, backend="native")) == \
+                    bytes(ply.write(mesh, double=double, backend="numpy"))
+        for binary in (True, False):
+            assert gltf.write(mesh, binary, backend="native") == gltf.write(mesh, binary, backend="numpy")
     polygons = _single(name)   # PLY keeps polygons: rows of mixed lengths
     with warnings.catch_warnings(record=True):
         warnings.simplefilter("always")
-        assert bytes(ply.write(polygons)) == bytes(ply.write(polygons, use_native=False))
+        assert bytes(ply.write(polygons, backend="native")) == bytes(ply.write(polygons, backend="numpy"))
 
 
 def test_ply_counts_the_rounding_and_keeps_float64_where_float32_overflows():
     mesh = _grid(n=4)
     mesh.positions[5, 1] = 1e300          # beyond float32: the positions are written as double
-    for use_native in (True, False):
+    for backend in ("native", "numpy"):
         with pytest.warns(MeshtoolWarning) as record:
-            data = bytes(ply.write(mesh, use_native=use_native))
+            data = bytes(ply.write(mesh, backend=backend))
         messages = [str(w.message) for w in record]
         assert b"property double x\nproperty double y\nproperty double z\nproperty float nx\n" in data
         assert b"property float s\nproperty float t\n" in data
@@ -99,10 +95,11 @@ def _tuples(rng, n_corners, n_positions):
 def test_unique_corner_tuples_is_unique_rows_of_the_index_triples(seed):
     rng = np.random.default_rng(seed)
     p, t, n = _tuples(rng, 5000, 300 if seed % 2 else 3)
-    inverse, first = unique_corner_tuples(p, t, n, 300)
     ref_inverse, ref_first = unique_rows(np.column_stack([p, t, n]).astype(np.float64))
-    np.testing.assert_array_equal(inverse, ref_inverse)
-    np.testing.assert_array_equal(first, ref_first)
+    for backend in ("native", "numpy"):
+        inverse, first = unique_corner_tuples(p, t, n, 300, backend)
+        np.testing.assert_array_equal(inverse, ref_inverse)
+        np.testing.assert_array_equal(first, ref_first)
 
 
 def test_one_position_with_very_many_tuples_falls_back_to_the_hash_table():

@@ -1,6 +1,7 @@
 """The native kernels lint runs on (core/_topology.pyx, core/_geometry.pyx's triangle vectors,
 ops/lint/_faces.pyx) give the numpy code's arrays bit for bit, on random meshes full of
-non-manifold edges, pinches, flipped faces, repeated corners and mixed degrees."""
+non-manifold edges, pinches, flipped faces, repeated corners and mixed degrees: the public
+results of backend="native" and backend="numpy" are compared."""
 
 from __future__ import annotations
 
@@ -8,17 +9,13 @@ import numpy as np
 import pytest
 
 from meshtool.core import geometry
+from meshtool.core.native import backend_module
 from meshtool.core.topology import EdgeTopology
 from meshtool.mesh import Mesh
-from meshtool.ops.lint import rules_attributes
+from meshtool.ops.lint import lint
 from meshtool.ops.lint.config import DEFAULT_OPTIONS
-from meshtool.ops.lint.context import LintContext, native
+from meshtool.ops.lint.context import LintContext, faces_kernel
 from tests.meshes import box
-
-
-class NumpyTopology(EdgeTopology):
-    def _native_unique(self):
-        return None
 
 
 def random_mesh(seed: int, triangles: bool) -> Mesh:
@@ -36,16 +33,24 @@ def random_mesh(seed: int, triangles: bool) -> Mesh:
     return mesh
 
 
+def edge_table(mesh: Mesh):
+    """core/_topology.pyx's own edge table (raises ValueError beyond its bounds)."""
+    return backend_module("meshtool.core._topology", "native").edge_table(
+        mesh.corner_position, mesh.face_start, len(mesh.positions))
+
+
 def test_the_kernels_are_compiled_and_agree_with_numpy():
-    assert native() is not None
-    assert EdgeTopology(box())._native_unique() is not None
+    kernel = faces_kernel("native")
+    assert kernel is not None and faces_kernel("auto") is kernel   # it gives numpy's bits
+    assert faces_kernel("numpy") is None
+    assert edge_table(box())[0].tolist() == EdgeTopology(box(), backend="numpy").edges.tolist()
 
 
 @pytest.mark.parametrize("seed", range(40))
 def test_edge_table_and_fans_match_numpy(seed):
     mesh = random_mesh(seed, triangles=seed % 2 == 0)
-    a, b = EdgeTopology(mesh), NumpyTopology(mesh)
-    assert a._native_unique() is not None
+    a, b = EdgeTopology(mesh, backend="native"), EdgeTopology(mesh, backend="numpy")
+    assert np.array_equal(edge_table(mesh)[0], b.edges)   # within the kernel's bounds: it ran
     for name in ("edges", "half_edge_edge", "half_edge_forward", "edge_face_count", "half_edges_by_edge",
                  "corner_fan"):
         x, y = getattr(a, name), getattr(b, name)
@@ -65,18 +70,41 @@ def test_fans_of_a_pinch_and_of_a_bowtie_of_triangles():
     assert len(np.unique(closed.corner_fan)) == 8 and len(closed.nonmanifold_vertices()) == 0
 
 
+def normals_against(mesh: Mesh) -> dict:
+    """{face: (corners whose normal points against the face, least cos)}: rule MT407 by hand."""
+    faces = geometry.face_unit_normals(mesh)
+    out = {}
+    for f in range(mesh.n_faces):
+        cos = []
+        for c in range(mesh.face_start[f], mesh.face_start[f + 1]):
+            if mesh.corner_normal[c] >= 0:
+                n = mesh.normals[mesh.corner_normal[c]]
+                length = np.sqrt(np.einsum("i,i->", n, n))
+                cos.append(np.einsum("i,i->", n, faces[f]) / length if length > 0 else 0.0)
+        against = [x for x in cos if x < 0]
+        if against:
+            out[f] = (len(against), float(min(against)))
+    return out
+
+
 @pytest.mark.parametrize("seed", range(20))
 def test_side_lengths_normals_and_vectors_match_numpy(seed):
     mesh = random_mesh(seed, triangles=seed % 2 == 0)
-    ctx = LintContext(mesh, dict(DEFAULT_OPTIONS))
     p = mesh.positions[mesh.corner_position]
     d = p[mesh.corner_next()] - p
-    assert ctx.side_lengths.tobytes() == np.sqrt(np.einsum("ij,ij->i", d, d)).tobytes()
-    count, low = rules_attributes._normals_against(ctx)
-    bad, count2, low2 = rules_attributes._normals_against_numpy(ctx, mesh.corner_normal >= 0)
-    assert np.array_equal(np.flatnonzero(count), bad) and np.array_equal(count, count2)
-    assert low.tobytes() == low2.tobytes()
+    expected = {f: (k, pytest.approx(cos, rel=1e-12)) for f, (k, cos) in normals_against(mesh).items()}
+    assert expected   # the random normals do point against faces
+    found = {}
+    for backend in ("native", "numpy"):
+        ctx = LintContext(mesh, dict(DEFAULT_OPTIONS), backend=backend)
+        assert ctx.side_lengths.tobytes() == np.sqrt(np.einsum("ij,ij->i", d, d)).tobytes()
+        findings = lint(mesh, {"select": ["MT407"]}, backend=backend)
+        got = {f.element: (f.data["corners"], f.data["min_cos"]) for f in findings}
+        assert got == expected
+        found[backend] = [f.as_dict() for f in findings]
+    assert found["native"] == found["numpy"]   # the same findings, to the last digit
     if mesh.is_triangle_mesh():
         t = p.reshape(-1, 3, 3)
         expected = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
-        assert geometry.face_vectors(mesh).tobytes() == expected.tobytes()
+        for backend in ("native", "numpy"):
+            assert geometry.face_vectors(mesh, backend).tobytes() == expected.tobytes()

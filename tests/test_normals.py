@@ -104,9 +104,10 @@ def test_face_normals_newell_concave_and_nonplanar():
 def test_triangle_fast_path_equals_geometry_face_vectors():
     pos, quads = bumpy_grid(6, 7)
     mesh = Mesh.from_triangles(pos, np.concatenate([quads[:, :3], quads[:, [0, 2, 3]]]))
-    for native in (None, False):
-        geom = FaceGeometry(mesh, native=native)
+    for backend in ("auto", "numpy"):
+        geom = FaceGeometry(mesh, backend=backend)
         assert np.array_equal(geom.vectors, face_vectors(mesh))  # bit for bit
+        assert np.array_equal(geom.vectors, face_vectors(mesh, backend))
 
 
 def test_corner_angles_concave_polygon_sum():
@@ -913,8 +914,8 @@ def test_numpy_fallback_path_gives_the_same_output():
 @needs_native
 def test_native_geometry_and_vertex_normals_equal_numpy_reference(seed):
     for mesh in (_messy_mesh(seed), _random_polygon_mesh(seed, 9, 30), uv_sphere(7, 9, triangles=True)):
-        native = FaceGeometry(mesh, angles=True)
-        numpy = FaceGeometry(mesh, angles=True, native=False)
+        native = FaceGeometry(mesh, angles=True, backend="native")
+        numpy = FaceGeometry(mesh, angles=True, backend="numpy")
         assert native.is_triangles == numpy.is_triangles
         np.testing.assert_array_equal(native.degenerate, numpy.degenerate)
         np.testing.assert_allclose(native.unit, numpy.unit, atol=1e-15)

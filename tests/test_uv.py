@@ -193,8 +193,8 @@ def test_native_and_numpy_candidate_search_agree():
     tri[5] = tri[5, 0]  # no area: never a candidate
     area = uv_overlap.signed_areas(tri)
     group = np.arange(2000) // 2
-    native = uv_overlap.candidate_pairs(tri, group, area, native=True)
-    numpy_ = uv_overlap.candidate_pairs(tri, group, area, native=False)
+    native = uv_overlap.candidate_pairs(tri, group, area, backend="native")
+    numpy_ = uv_overlap.candidate_pairs(tri, group, area, backend="numpy")
     as_set = lambda pairs: set(zip(pairs[0].tolist(), pairs[1].tolist(), strict=True))  # noqa: E731
     assert len(native[0]) == len(as_set(native)) > 0
     assert as_set(native) == as_set(numpy_)
@@ -203,7 +203,7 @@ def test_native_and_numpy_candidate_search_agree():
     tri[7] += 1e9
     area = uv_overlap.signed_areas(tri)
     assert as_set(uv_overlap.candidate_pairs(tri, group, area)) == \
-        as_set(uv_overlap.candidate_pairs(tri, group, area, native=False))
+        as_set(uv_overlap.candidate_pairs(tri, group, area, backend="numpy"))
 
 
 # ------------------------------------------------------------------------------------ range
@@ -393,8 +393,8 @@ def test_crosscheck_window_reads_the_analysis_pairs(monkeypatch):
     assert rows["overlap area"]["ok"] and "reported overlap (face pairs, area)" not in rows
     # the window's pairs, read from the analysis, are what meshtool's search finds on the window alone
     tri_uv = analysis.corner_uv[analysis.tri_corner]
-    subset, _ = refs_uv._brute_force_subset(tri_uv, analysis.overlap_tri_pairs)
-    ours, _ = refs_uv._pairs_within(subset, k, analysis.overlap_tri_pairs, analysis.overlap_tri_area)
+    subset, _ = refs_uv.brute_force_subset(tri_uv, analysis.overlap_tri_pairs)
+    ours, _ = refs_uv.pairs_within(subset, k, analysis.overlap_tri_pairs, analysis.overlap_tri_area)
     ti, tj, area, _, _ = uv_overlap.overlapping_triangles(tri_uv[subset], analysis.tri_face[subset])
     assert ours == dict(zip(zip(ti.tolist(), tj.tolist(), strict=True), area.tolist(), strict=True))
     assert len(ours) >= 1
@@ -486,7 +486,7 @@ def test_cli_plot_and_crosscheck(tmp_path, files):
 
 
 def test_native_and_numpy_edge_topology_agree():
-    from meshtool.ops.uv.topology import uv_edge_topology as _uv_edge_topology
+    from meshtool.ops.uv.topology import uv_edge_topology
 
     pos, uv, faces, ftex = cylinder()
     meshes = [flipped_grid(FLIP_QUADS)[0], assemble(grid(), grid(z=3.0)),
@@ -511,7 +511,7 @@ def test_native_and_numpy_edge_topology_agree():
         has = mesh.corner_texcoord >= 0
         face_uv = np.bincount(face, weights=has, minlength=mesh.n_faces) == mesh.face_degrees()
         args = (mesh, mesh.texcoords[:, :2], face_uv)
-        a, b = _uv_edge_topology(*args, native=True), _uv_edge_topology(*args, native=False)
+        a, b = uv_edge_topology(*args, backend="native"), uv_edge_topology(*args, backend="numpy")
         assert a.n_islands == b.n_islands and len(a.seam_edges) == len(b.seam_edges)
         np.testing.assert_array_equal(a.border_corner, b.border_corner)
         np.testing.assert_array_equal(a.face_island, b.face_island)

@@ -50,12 +50,12 @@ def shapely_union(tri_uv, box=(0.0, 0.0, 1.0, 1.0)):
     return float(shapely.area(shapely.intersection(shapely.unary_union(polys), shapely.box(*box))))
 
 
-def union(tri_uv, native=True):
+def union(tri_uv, backend="auto"):
     """union_areas over the unit square, with the candidates uv-check passes (no group skipped)."""
     signed = uv_overlap.signed_areas(tri_uv)
     i, j = uv_overlap.candidate_pairs(tri_uv, np.arange(len(tri_uv)), signed)
     return float(uv_coverage.union_areas(tri_uv, signed, np.zeros(len(tri_uv), np.int64), np.zeros((1, 2)),
-                                         i, j, native=native)[0])
+                                         i, j, backend)[0])
 
 
 # ------------------------------------------------------------------------------------ stacks
@@ -89,7 +89,7 @@ def test_k_identical_triangles_count_once_whatever_their_corner_order(k):
     tri = np.stack([base[orders[i % 4]] for i in range(k)])
     expected = abs(float(uv_overlap.signed_areas(base[None])[0]))
     assert union(tri) == pytest.approx(expected, rel=1e-12)
-    assert union(tri, native=False) == pytest.approx(expected, rel=1e-12)
+    assert union(tri, backend="numpy") == pytest.approx(expected, rel=1e-12)
     assert coverage(triangles_mesh(tri))["coverage"] == pytest.approx(expected, rel=1e-12)
 
 
@@ -150,7 +150,7 @@ def test_random_triangles_match_shapely_union(seed):
     tri = random_layout(rng, int(rng.integers(5, 120)), copies=seed % 2 == 1)
     expected = shapely_union(tri)
     assert union(tri) == pytest.approx(expected, abs=1e-9)
-    assert union(tri, native=False) == pytest.approx(expected, abs=1e-9)
+    assert union(tri, backend="numpy") == pytest.approx(expected, abs=1e-9)
     assert coverage(triangles_mesh(tri))["coverage"] == pytest.approx(expected, abs=1e-9)
 
 
@@ -159,7 +159,7 @@ def test_dense_random_cluster_native_and_numpy_agree():
     tri = rng.uniform(0.2, 0.8, (400, 1, 2)) + rng.normal(0, 0.08, (400, 3, 2))  # ~everything overlaps
     expected = shapely_union(tri)
     assert union(tri) == pytest.approx(expected, abs=1e-9)
-    assert union(tri, native=False) == pytest.approx(expected, abs=1e-9)
+    assert union(tri, backend="numpy") == pytest.approx(expected, abs=1e-9)
 
 
 def test_an_island_stacked_on_a_copy_of_itself():

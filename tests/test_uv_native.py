@@ -49,8 +49,8 @@ def test_native_triangle_measures_are_numpys_to_the_bit(quads):
     assert len(ctx.tri_face) == 288  # 144 quads cut in two, or 288 triangles
     # triangle k as corners 3k..3k+2 (a triangle mesh), and as listed corners
     for corners in ((ctx.tri_corner,) if quads else (None, ctx.tri_corner)):
-        native = geometry.triangle_measures(mesh, ctx.corner_uv, ctx.tri_uv, corners, native=True)
-        numpy_ = geometry.triangle_measures(mesh, ctx.corner_uv, ctx.tri_uv, corners, native=False)
+        native = geometry.triangle_measures(mesh, ctx.corner_uv, ctx.tri_uv, corners, backend="native")
+        numpy_ = geometry.triangle_measures(mesh, ctx.corner_uv, ctx.tri_uv, corners, backend="numpy")
         for a, b in zip(native, numpy_, strict=True):
             np.testing.assert_array_equal(bits(a), bits(b))
         assert np.isnan(native[2]).sum() >= 1  # the face with no 3D area has no Jacobian
@@ -58,11 +58,11 @@ def test_native_triangle_measures_are_numpys_to_the_bit(quads):
 
 def test_native_stretch_is_numpys():
     mesh = noisy_mesh()
-    ctx = context.UVContext(mesh, meshtool.ops.uv.resolve_options({}))
+    options = meshtool.ops.uv.resolve_options({})
+    ctx = context.UVContext(mesh, options, backend="native")
     measurable = meshtool.ops.uv.checks_faces.degeneracy(ctx).measurable
-    args = (ctx.tri_s1, ctx.tri_s2, ctx.tri_dbl, ctx.tri_signed, ctx.tri_face, ctx.area_3d, ctx.area_uv,
-            measurable, ctx.face_island, ctx.island_scale, ctx.nf, True)
-    native, numpy_ = checks_stretch._stretch(*args, native=True), checks_stretch._stretch(*args, native=False)
+    native = checks_stretch.stretch_faces(ctx)
+    numpy_ = checks_stretch.stretch_faces(context.UVContext(mesh, options, backend="numpy"))
     # faces 3 and 5 have no 3D area, face 7 no UV area: not measured
     assert {3, 5, 7} <= set(np.flatnonzero(~measurable).tolist())
     assert np.isfinite(native[0]).sum() == measurable.sum() == 283
@@ -84,19 +84,19 @@ def test_column_bounds_and_the_sign_of_a_zero_bound():
     assert [b.tolist() for b in uv_overlap.column_bounds(np.zeros((0, 2)))] == [[0.0, 0.0], [0.0, 0.0]]
 
 
-def test_native_grid_cells_are_numpys(monkeypatch):
+def test_native_grid_cells_are_numpys():
     rng = np.random.default_rng(11)
     tri = rng.random((500, 1, 2)) + 0.03 * rng.standard_normal((500, 3, 2))
     tri[:4] *= 40.0  # boxes spanning many cells: big
     lo, hi = uv_overlap.boxes(tri)
-    native = uv_overlap.grid_layout(lo, hi, 0.01)
-    monkeypatch.setattr(uv_overlap, "_measures_kernel", lambda: None)
-    numpy_ = uv_overlap.grid_layout(lo, hi, 0.01)
+    native = uv_overlap.grid_layout(lo, hi, 0.01, backend="native")
+    numpy_ = uv_overlap.grid_layout(lo, hi, 0.01, backend="numpy")
     assert native[0] == numpy_[0] > 0.01  # the cell doubled until the big boxes were few
     for a, b in zip(native[1:], numpy_[1:], strict=True):
         np.testing.assert_array_equal(a, b)
     # the grid's extent alone: numpy's from the cells, the same
-    cell, origin, nx, ny, big = uv_overlap.grid_layout(lo, hi, 0.01, extent=True)
+    cell, origin, nx, ny, big = uv_overlap.grid_layout(lo, hi, 0.01, extent=True, backend="native")
+    assert uv_overlap.grid_layout(lo, hi, 0.01, extent=True, backend="numpy")[2:4] == (nx, ny)
     assert (cell, nx, ny) == (native[0], int(native[3][:, 0].max()) + 1, int(native[3][:, 1].max()) + 1)
     np.testing.assert_array_equal(big, native[4])
 
@@ -152,11 +152,11 @@ def _arrays(analysis) -> dict:
 
 
 @pytest.mark.parametrize("path", ["sphere.obj", "mixed.obj", "cube.obj"])
-def test_reports_without_the_native_passes_are_the_same(monkeypatch, path):
+def test_reports_without_the_native_passes_are_the_same(path):
     mesh = meshtool.read_obj(DATA / path)
-    native = analyze_uv(mesh, resolution=256)
-    monkeypatch.setattr(uv_overlap, "_measures_kernel", lambda: None)
-    numpy_ = analyze_uv(mesh, resolution=256)
+    native = analyze_uv(mesh, "native", resolution=256)
+    numpy_ = analyze_uv(mesh, "numpy", resolution=256)
+    assert analyze_uv(mesh, resolution=256).report == native.report == uv_check(mesh, "numpy", resolution=256)
     assert native.report == numpy_.report
     for name, value in _arrays(native).items():
         np.testing.assert_array_equal(value, _arrays(numpy_)[name], err_msg=name)
@@ -166,7 +166,7 @@ def test_topology_thread_gives_the_one_thread_result(monkeypatch):
     mesh = noisy_mesh(quads=True)
     monkeypatch.setenv("MESHTOOL_THREADS", "1")
     alone = analyze_uv(mesh, resolution=512)
-    monkeypatch.setattr(context, "_THREAD_MIN_CORNERS", 0)
+    monkeypatch.setattr(context, "THREAD_MIN_CORNERS", 0)
     monkeypatch.setenv("MESHTOOL_THREADS", "2")
     started = []
     real = context.threading.Thread
@@ -184,7 +184,7 @@ def test_topology_thread_gives_the_one_thread_result(monkeypatch):
 
 
 def test_an_error_on_the_topology_thread_reaches_the_caller(monkeypatch):
-    monkeypatch.setattr(context, "_THREAD_MIN_CORNERS", 0)
+    monkeypatch.setattr(context, "THREAD_MIN_CORNERS", 0)
     monkeypatch.setenv("MESHTOOL_THREADS", "2")
 
     def broken(*args):

@@ -18,7 +18,7 @@ that keeps all of it inside float64's range.
                                        so it neither overflows (1e300 coordinates) nor underflows
     signed_volume(mesh) -> float       v x 2^e as a float: +-inf beyond 1.8e308, 0 below 5e-324
     volume_text(v, e) -> str           '8e+600' whether or not float64 can hold it
-    FaceGeometry(mesh, angles, native) per-face Newell vectors, |N|, unit normals, degeneracy and
+    FaceGeometry(mesh, angles, backend) per-face Newell vectors, |N|, unit normals, degeneracy and
                                        per-corner interior angles, computed once (one native pass
                                        over the faces when core/_geometry.pyx is built, else
                                        whole-array numpy, triangles in cache-sized blocks)
@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..mesh import Mesh
-from .native import load
+from .native import backend_module
 
 _TINY = float(np.finfo(np.float64).tiny)  # the smallest normal float64, 2.2e-308
 
@@ -57,13 +57,14 @@ def unit_scaled(points: np.ndarray) -> tuple[np.ndarray, int]:
     return np.ldexp(points, -k), k
 
 
-def face_vectors(mesh: Mesh) -> np.ndarray:
-    """float64 (F, 3) Newell vectors (length = 2 x area, direction = normal by the right-hand rule)."""
+def face_vectors(mesh: Mesh, backend: str = "auto") -> np.ndarray:
+    """float64 (F, 3) Newell vectors (length = 2 x area, direction = normal by the right-hand rule);
+    backend (meshtool.core.native.BACKENDS) picks core/_geometry.pyx's triangle pass or numpy's."""
     nf = mesh.n_faces
     if nf == 0:
         return np.zeros((0, 3))
     if mesh.is_triangle_mesh():
-        kernel = _native()
+        kernel = geometry_kernel(backend)
         if kernel is not None:  # the triangle formulas of np.cross below, in one pass: same bits
             return kernel.face_geometry(np.ascontiguousarray(mesh.corner_position, dtype=np.int64),
                                         np.ascontiguousarray(mesh.face_start, dtype=np.int64),
@@ -78,13 +79,14 @@ def face_vectors(mesh: Mesh) -> np.ndarray:
     return np.add.reduceat(cross, mesh.face_start[:-1], axis=0)
 
 
-def _native():
-    """core/_geometry.pyx (the face geometry kernels), or None when it is not compiled."""
-    module = load("meshtool.core._geometry", required=False)
-    if module is not None:
-        assert module.DEGENERATE_SINE == DEGENERATE_SINE, "core/_geometry.pyx built with another threshold"
-        assert (module.RECORD_UX, module.RECORD_UY, module.RECORD_UZ, module.RECORD_LENGTH) == (0, 1, 2, 3)
-    return module
+def geometry_kernel(backend: str = "auto"):
+    """core/_geometry.pyx (the face geometry kernels) for `backend`, or None (meshtool.core.native)."""
+    return backend_module("meshtool.core._geometry", backend, _same_constants)
+
+
+def _same_constants(module) -> None:
+    assert module.DEGENERATE_SINE == DEGENERATE_SINE, "core/_geometry.pyx built with another threshold"
+    assert (module.RECORD_UX, module.RECORD_UY, module.RECORD_UZ, module.RECORD_LENGTH) == (0, 1, 2, 3)
 
 
 def face_areas(mesh: Mesh, vectors: np.ndarray | None = None) -> np.ndarray:
@@ -223,18 +225,18 @@ class FaceGeometry:
     """Per-face Newell vectors (vx, vy, vz), lengths |N|, unit normals (ux, uy, uz; 0 for a
     degenerate face), degenerate (F,) bool, is_triangles; angles (C,) on first use.
 
-    native: None uses core/_geometry.pyx when it is compiled, False forces the numpy code (the
-    same expressions in the same order: the tests check both agree). Components are separate
-    contiguous arrays (structure of arrays): gathers and bincounts over 1-D arrays are several
-    times faster than over (n, 3) rows.
+    backend: "auto" uses core/_geometry.pyx when it is compiled, "native" requires it, "numpy" runs
+    the numpy code (the same expressions in the same order: the tests check both agree).
+    Components are separate contiguous arrays (structure of arrays): gathers and bincounts over
+    1-D arrays are several times faster than over (n, 3) rows.
     """
 
-    def __init__(self, mesh: Mesh, angles: bool = False, native: bool | None = None):
+    def __init__(self, mesh: Mesh, angles: bool = False, backend: str = "auto"):
         self.mesh = mesh
         self.n_faces = mesh.n_faces
-        self.native = native
+        self.backend = backend
         self._angles = self._corner_face = self._record = self._tri = None
-        kernel = _native() if native is not False else None
+        kernel = geometry_kernel(backend)
         if kernel is not None and self.n_faces:
             got = kernel.face_geometry(mesh.corner_position, mesh.face_start,
                                        np.ascontiguousarray(mesh.positions, dtype=np.float64), angles, True)
@@ -401,7 +403,7 @@ class FaceGeometry:
         """float64 (C,) interior angle at each corner, in [0, 2 pi)."""
         if self._angles is None:
             if self.is_triangles or (self._record is not None and self.n_faces):
-                self._angles = FaceGeometry(self.mesh, angles=True, native=self.native)._angles
+                self._angles = FaceGeometry(self.mesh, angles=True, backend=self.backend)._angles
             else:
                 self._angles = self._polygon_angles()
         return self._angles

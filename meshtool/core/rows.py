@@ -27,11 +27,9 @@ import math
 
 import numpy as np
 
-from .native import load
+from .native import backend_module, load
 
-
-def _native():
-    return load("meshtool.core._rows")
+_ROWS = "meshtool.core._rows"  # no numpy path: the hash table and the greedy grid are native only
 
 
 def unique_values(a: np.ndarray) -> np.ndarray:
@@ -54,18 +52,18 @@ def unique_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if X.shape[1] == 0:  # rows without columns are all equal
         n = len(X)
         return np.zeros(n, np.int64), np.zeros(min(n, 1), np.int64)
-    return _native().unique_rows_first(X)
+    return load(_ROWS).unique_rows_first(X)
 
 
-def unique_corner_tuples(p: np.ndarray, t: np.ndarray, n: np.ndarray, n_positions: int
-                         ) -> tuple[np.ndarray, np.ndarray]:
+def unique_corner_tuples(p: np.ndarray, t: np.ndarray, n: np.ndarray, n_positions: int,
+                         backend: str = "auto") -> tuple[np.ndarray, np.ndarray]:
     """(inverse (C,), first (U,)) of the distinct (p, t, n) index tuples (p (C,) int64 in
     [0, n_positions), t and n (C,) int64): exactly unique_rows(np.column_stack([p, t, n])), the
     single-index layout's vertices. Natively by a chain per position (core/_corners.pyx: the work
-    follows the mesh's index order), else (or when one position holds very many tuples) by
-    unique_rows."""
+    follows the mesh's index order; backend "auto" | "native", meshtool.core.native), else
+    (backend "numpy", or when one position holds very many tuples) by unique_rows."""
     p, t, n = (np.ascontiguousarray(a, dtype=np.int64) for a in (p, t, n))
-    kernel = load("meshtool.core._corners", required=False)
+    kernel = backend_module("meshtool.core._corners", backend)
     if kernel is not None:
         got = kernel.unique_tuples_by_position(p, t, n, int(n_positions), 8 * len(p) + 4096)
         if got is not None:
@@ -92,7 +90,7 @@ def weld_rows(X: np.ndarray, tolerance: float = 0.0, extra: np.ndarray | None = 
         group = unique_rows(np.asarray(extra, np.float64)[first])[0]
     # the greedy step on the distinct rows only: equal rows always land in the same cluster
     # (the earliest cluster within T of a row is the same for each of its copies)
-    sub_inverse, sub_first = _native().weld_greedy(np.ascontiguousarray(X[first]), float(tolerance), group)
+    sub_inverse, sub_first = load(_ROWS).weld_greedy(np.ascontiguousarray(X[first]), float(tolerance), group)
     return sub_inverse[inverse], first[sub_first]
 
 

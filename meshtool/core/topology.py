@@ -25,11 +25,13 @@ import numpy as np
 
 from ..mesh import Mesh
 from .geometry import signed_volume
+from .native import backend_module
 
 
 @dataclass
 class EdgeTopology:
     mesh: Mesh
+    backend: str = "auto"   # meshtool.core.native.BACKENDS: core/_topology.pyx or the numpy code
 
     @cached_property
     def half_edges(self) -> np.ndarray:
@@ -41,6 +43,7 @@ class EdgeTopology:
         native = self._native_unique()
         if native is not None:
             return native
+        self._by_edge = self._count = None
         # Memory: at most two (C,) int64 arrays and a bool one at a time (the keys, their sorted
         # copy, then the edge ids): the (C, 2) stacks, the argsort and their copies made `info` of
         # 10^7 one-triangle faces peak at 40x the file.
@@ -64,10 +67,9 @@ class EdgeTopology:
 
     def _native_unique(self):
         """core/_topology.pyx's edge table (the same arrays, and the corners sorted by edge), or
-        None when it is not compiled or the mesh is beyond its bounds (then the numpy code runs)."""
-        from .native import load
-
-        kernel = load("meshtool.core._topology", required=False)
+        None for backend numpy, when it is not compiled ("auto") or when the mesh is beyond its
+        bounds (then the numpy code runs)."""
+        kernel = backend_module("meshtool.core._topology", self.backend)
         mesh = self.mesh
         if kernel is None:
             return None
@@ -85,7 +87,7 @@ class EdgeTopology:
         """int64 (C,) the corners sorted by their outgoing half-edge's edge, then by corner (file
         order): np.argsort(half_edge_edge, kind="stable"); the edge table's by-product when native."""
         _ = self._unique
-        by_edge = getattr(self, "_by_edge", None)
+        by_edge = self._by_edge
         return by_edge if by_edge is not None else np.argsort(self.half_edge_edge, kind="stable")
 
     @property
@@ -99,7 +101,7 @@ class EdgeTopology:
     @cached_property
     def edge_face_count(self) -> np.ndarray:
         _ = self._unique
-        if getattr(self, "_count", None) is not None:  # the native edge table counted them
+        if self._count is not None:  # the native edge table counted them
             return self._count
         return np.bincount(self.half_edge_edge, minlength=len(self.edges)).astype(np.int64)
 
@@ -138,18 +140,16 @@ class EdgeTopology:
         degenerate = np.flatnonzero(self.degenerate_half_edges)
         a = np.concatenate([h1, nxt[h1], degenerate])
         b = np.concatenate([np.where(same, h2, nxt[h2]), np.where(same, nxt[h2], h2), nxt[degenerate]])
-        return connected_labels(n, a, b)
+        return connected_labels(n, a, b, self.backend)
 
     def _native_fans(self):
         """corner_fan by core/_topology.pyx (the same links, one union-find pass), or None."""
         _ = self._unique
-        if getattr(self, "_by_edge", None) is None:  # the numpy edge table: no native kernel
+        if self._by_edge is None:  # the numpy edge table: no native kernel
             return None
-        from .native import load
-
         mesh = self.mesh
         try:
-            return load("meshtool.core._topology").corner_fans(
+            return backend_module("meshtool.core._topology", self.backend).corner_fans(
                 np.ascontiguousarray(mesh.corner_position, dtype=np.int64),
                 np.ascontiguousarray(mesh.face_start, dtype=np.int64), self.edges, self.half_edge_edge,
                 self._by_edge, len(mesh.positions))
@@ -236,7 +236,7 @@ class EdgeTopology:
         if not used.any():
             return 0, labels
         e = self.edges  # connected_labels: no scipy on the start-up path of info
-        all_labels = connected_labels(nv, e[:, 0], e[:, 1])
+        all_labels = connected_labels(nv, e[:, 0], e[:, 1], self.backend)
         # relabel only the used positions, in order of first appearance
         _, first, inverse = np.unique(all_labels[used], return_index=True, return_inverse=True)
         rank = np.empty(len(first), dtype=np.int64)
@@ -257,13 +257,10 @@ def connected_labels(n: int, a: np.ndarray, b: np.ndarray, backend: str = "auto"
     0..n-1 with edges (a[k], b[k]). backend "native" (core/_graph.pyx: union-find, near-linear;
     "auto" when compiled) or "numpy": vectorized union-find (every root hooks to the smallest
     root it is linked to, then pointer jumping flattens the trees), a few rounds for any mesh."""
-    if backend != "numpy":
-        from .native import load
-
-        kernel = load("meshtool.core._graph", required=backend == "native")
-        if kernel is not None:
-            return kernel.connected_labels(int(n), np.ascontiguousarray(a, dtype=np.int64),
-                                           np.ascontiguousarray(b, dtype=np.int64))
+    kernel = backend_module("meshtool.core._graph", backend)
+    if kernel is not None:
+        return kernel.connected_labels(int(n), np.ascontiguousarray(a, dtype=np.int64),
+                                       np.ascontiguousarray(b, dtype=np.int64))
     return _connected_labels_numpy(n, np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64))
 
 
@@ -282,7 +279,7 @@ def _connected_labels_numpy(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
             parent = grand
 
 
-def topology_report(mesh: Mesh) -> dict:
+def topology_report(mesh: Mesh, backend: str = "auto") -> dict:
     """The `topology` object of `meshtool info --json`.
 
     edges, boundary_edges, nonmanifold_edges, components, euler (V_used - E + F), watertight
@@ -292,8 +289,9 @@ def topology_report(mesh: Mesh) -> dict:
     genus_reason (why genus is null, else null: "no faces", "open: 16 boundary edges",
     "3 non-manifold edges", "non-manifold vertex 12 at line 14" (the line when mesh.source_lines
     says), "odd Euler characteristic 3"), volume (signed, only when watertight, else null).
+    backend: meshtool.core.native.BACKENDS, for the edge table and the components.
     """
-    topo = EdgeTopology(mesh)
+    topo = EdgeTopology(mesh, backend)
     n_edges = len(topo.edges)
     boundary = len(topo.boundary_edges())
     nonmanifold = len(topo.nonmanifold_edges())

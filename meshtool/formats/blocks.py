@@ -5,12 +5,18 @@ the cache; a block stays in the cache from the kernel that fills it to the write
 
     BLOCK                               bytes of a block (1 MiB)
     buffer(nbytes=0) -> ndarray         this thread's reused uint8 buffer (at least BLOCK and nbytes)
+    thread_buffers                      the threading.local that keeps it (.buf); a test that
+                                        changes BLOCK swaps in a fresh one
     fixed_rows(sink, n, row_bytes, fill, head=b"")
                                         write `head`, then rows 0 .. n - 1 of row_bytes each:
                                         fill(out, offset, first, last) puts rows first .. last - 1
                                         at out[offset:] (a native builder of meshtool.formats._binary)
     Collect()                           a sink that keeps the bytes (getvalue()): what write() returns
     can_rewind(sink) -> bool            does the sink take rewind() (forget everything written)?
+    binary_kernel(backend) -> module|None  meshtool.formats._binary (the native builders the binary
+                                        writers share) for backend "auto" | "native" | "numpy"
+                                        (meshtool.core.native.backend_module); None on a big-endian
+                                        machine too (its bytes are little-endian, as the formats')
 
 A sink has write(bytes-like), which must use the bytes before it returns: the block is refilled
 right after. A sink that can start over (the temporary file of an atomic write, Collect) has
@@ -21,19 +27,28 @@ writes anything.
 
 from __future__ import annotations
 
+import sys
 import threading
 
 import numpy as np
 
+from ..core.native import backend_module
+
 BLOCK = 1 << 20
-_local = threading.local()
+thread_buffers = threading.local()
+
+
+def binary_kernel(backend: str = "auto"):
+    """meshtool.formats._binary for `backend` on a little-endian machine, else None (see above)."""
+    kernel = backend_module("meshtool.formats._binary", backend)
+    return kernel if sys.byteorder == "little" else None
 
 
 def buffer(nbytes: int = 0) -> np.ndarray:
     """This thread's block buffer (uint8, at least BLOCK and nbytes long; grown, never shrunk)."""
-    buf = getattr(_local, "buf", None)
+    buf = getattr(thread_buffers, "buf", None)
     if buf is None or len(buf) < nbytes:
-        buf = _local.buf = np.empty(max(nbytes, BLOCK), np.uint8)
+        buf = thread_buffers.buf = np.empty(max(nbytes, BLOCK), np.uint8)
     return buf
 
 

@@ -1,6 +1,6 @@
 """glTF 2.0: write (.glb binary / .gltf JSON with data: URIs) and read (both, external buffers too).
 
-    write(mesh, binary=True, materials=None, embed=False) -> bytes
+    write(mesh, binary=True, materials=None, embed=False, backend="auto") -> bytes
     write_parts(...) -> list of parts: bytes-like, or _Lazy (made as written): the same bytes in order
     write_into(mesh, sink, ...)   the same bytes to a sink (meshtool.formats.blocks: what the CLI writes)
         mesh         a triangle Mesh in the single-index layout (ops.index "single": every corner
@@ -34,7 +34,6 @@ import struct
 
 import numpy as np
 
-from ..core.native import load
 from ..errors import warn
 from . import blocks
 from .gltf_read import read  # noqa: F401  (the module's reader)
@@ -71,8 +70,9 @@ def _write_parts_into(parts, sink) -> None:
 class _Buffer:
     """The binary buffer being built: bufferViews appended 4-byte aligned."""
 
-    def __init__(self, doc: dict):
+    def __init__(self, doc: dict, kernel=None):
         self.doc = doc
+        self.kernel = kernel   # meshtool.formats._binary, or None (the numpy code)
         self.parts: list[bytes] = []
         self.length = 0
 
@@ -108,7 +108,7 @@ class _Buffer:
     def indices(self, idx: np.ndarray, small: bool) -> int:
         """The accessor of a primitive's indices (int64): uint16 when small, else uint32; by the
         native kernel block by block as the file is written, else converted here."""
-        kernel = native()
+        kernel = self.kernel
         if kernel is None:
             return self.accessor(idx.astype(np.uint16 if small else np.uint32).reshape(-1), "SCALAR",
                                  ELEMENT_ARRAY_BUFFER)
@@ -124,24 +124,10 @@ class _Buffer:
         return len(self.doc["accessors"]) - 1
 
 
-_NATIVE = "meshtool.formats._binary"
-
-
-def native():
-    """meshtool.formats._binary (None: the numpy code; use_native(False) forces it, for tests)."""
-    return load(_NATIVE, required=False) if _NATIVE else None
-
-
-def use_native(on: bool) -> None:
-    global _NATIVE
-    _NATIVE = "meshtool.formats._binary" if on else None
-
-
-def _primitive_ids(mesh) -> tuple[np.ndarray, np.ndarray | None]:
+def _primitive_ids(mesh, kernel) -> tuple[np.ndarray, np.ndarray | None]:
     """(node key (F,), primitive id (F,) or None: every face in primitive 0): faces by object (or
-    group), then by (group, material)."""
+    group), then by (group, material). kernel: meshtool.formats._binary or None (numpy)."""
     nf = mesh.n_faces
-    kernel = native()
     # no names: every face's index is -1 (Mesh.validate), nothing to read
     span = {name: ((kernel.span32(np.ascontiguousarray(a, np.int32)) if kernel is not None else
                     (int(a.min()), int(a.max()))) if nf and names else (-1, -1))
@@ -157,12 +143,11 @@ def _primitive_ids(mesh) -> tuple[np.ndarray, np.ndarray | None]:
     return node, np.unique(key, return_inverse=True)[1].reshape(-1)
 
 
-def _local_vertices(tri: np.ndarray, prim: np.ndarray, n_vertices: int):
+def _local_vertices(tri: np.ndarray, prim: np.ndarray, n_vertices: int, kernel):
     """Per primitive, its own vertex list: (order of faces, vertex rows, local triangles, starts)."""
     n_prim = 1 if prim is None else int(prim.max()) + 1 if len(prim) else 0
     if n_prim <= 1:
         used = np.zeros(n_vertices, bool)
-        kernel = native()
         if kernel is not None:
             flat = np.ascontiguousarray(tri.reshape(-1))
             all_used = kernel.mark_used(flat, used.view(np.uint8)) == n_vertices
@@ -221,7 +206,7 @@ def _all_or_drop(corners, what: str, dropped: dict) -> bool:
 def _attributes(buf: _Buffer, mesh, rows, corners_t, corners_n, dropped: dict) -> dict:
     with_n = _all_or_drop(corners_n, "normal", dropped)
     with_t = _all_or_drop(corners_t, "texcoord", dropped)
-    kernel = native()
+    kernel = buf.kernel
     if kernel is not None:   # one pass per attribute: float32, the bounds, the unit-length check
         P = _take(mesh.positions, rows)
         N = _take(mesh.normals, rows) if with_n else np.zeros((0, 3))
@@ -303,28 +288,32 @@ def _image(path: str, buf: _Buffer, binary: bool, embed: bool, data: bytes | Non
     return {"name": name, "uri": f"data:{mime};base64," + base64.b64encode(data).decode("ascii")}
 
 
-def write(mesh, binary: bool = True, materials=None, embed: bool = False) -> bytes:
-    """The glTF file of a triangle mesh in the single-index layout (see the module docstring)."""
+def write(mesh, binary: bool = True, materials=None, embed: bool = False, backend: str = "auto") -> bytes:
+    """The glTF file of a triangle mesh in the single-index layout (see the module docstring).
+    backend: "auto" | "native" | "numpy" (blocks.binary_kernel; the same bytes, the tests compare)."""
     sink = blocks.Collect()
-    write_into(mesh, sink, binary, materials, embed)
+    write_into(mesh, sink, binary, materials, embed, backend)
     return bytes(sink.getvalue())
 
 
-def write_into(mesh, sink, binary: bool = True, materials=None, embed: bool = False) -> None:
+def write_into(mesh, sink, binary: bool = True, materials=None, embed: bool = False,
+               backend: str = "auto") -> None:
     """write()'s bytes to `sink` (meshtool.formats.blocks), part by part (the index buffers made
     block by block as they are written)."""
-    _write_parts_into(write_parts(mesh, binary, materials, embed), sink)
+    _write_parts_into(write_parts(mesh, binary, materials, embed, backend), sink)
 
 
-def write_parts(mesh, binary: bool = True, materials=None, embed: bool = False) -> list:
+def write_parts(mesh, binary: bool = True, materials=None, embed: bool = False,
+                backend: str = "auto") -> list:
     """write()'s bytes as a list of bytes-like parts (the arrays' own memory), to write in order
     without joining them into one copy."""
     doc = {"asset": {"version": "2.0", "generator": "meshtool"}, "scene": 0, "scenes": [{"nodes": []}],
            "nodes": [], "meshes": [], "accessors": [], "bufferViews": [], "buffers": []}
-    buf = _Buffer(doc)
+    kernel = blocks.binary_kernel(backend)
+    buf = _Buffer(doc, kernel)
     tri = mesh.triangles()
-    node_key, prim = _primitive_ids(mesh)
-    order, rows, local, fstart, vstart = _local_vertices(tri, prim, len(mesh.positions))
+    node_key, prim = _primitive_ids(mesh, kernel)
+    order, rows, local, fstart, vstart = _local_vertices(tri, prim, len(mesh.positions), kernel)
     faces = slice(None) if order is None else order
     has_t = len(mesh.texcoords) > 0 and mesh.n_corners > 0 and _has_any(mesh.corner_texcoord, mesh)
     has_n = len(mesh.normals) > 0 and mesh.n_corners > 0 and _has_any(mesh.corner_normal, mesh)

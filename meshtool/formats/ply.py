@@ -22,11 +22,8 @@ double, nothing rounded. ASCII: double, the shortest digits that read back as th
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 
-from ..core.native import load
 from ..errors import InputError, warn
 from ..mesh import Mesh
 from . import blocks
@@ -36,11 +33,6 @@ TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2"
          "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
          "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
 TEXCOORD_NAMES = (("s", "t"), ("u", "v"), ("texture_u", "texture_v"), ("texture_s", "texture_t"))
-
-
-def native():
-    """meshtool.formats._binary on a little-endian machine (its bytes are little-endian), else None."""
-    return load("meshtool.formats._binary", required=False) if sys.byteorder == "little" else None
 
 
 def _read_header(data: bytes, source: str):
@@ -166,14 +158,14 @@ def _finite(values, what: str, source: str, element: str = "vertex") -> None:
         raise InputError(f"PLY: {element} {k}: non-finite {what}", source)
 
 
-def write(mesh, binary: bool = True, double: bool = False, use_native: bool = True) -> bytearray:
+def write(mesh, binary: bool = True, double: bool = False, backend: str = "auto") -> bytearray:
     """The PLY file of a mesh in the single-index layout (write_into's bytes, collected)."""
     sink = blocks.Collect()
-    write_into(mesh, sink, binary, double, use_native)
+    write_into(mesh, sink, binary, double, backend)
     return sink.getvalue()
 
 
-def write_into(mesh, sink, binary: bool = True, double: bool = False, use_native: bool = True) -> None:
+def write_into(mesh, sink, binary: bool = True, double: bool = False, backend: str = "auto") -> None:
     """Write the PLY of a mesh in the single-index layout (positions, texcoords, normals one row
     each) to `sink` (meshtool.formats.blocks: block by block, never the whole file in memory).
 
@@ -181,7 +173,7 @@ def write_into(mesh, sink, binary: bool = True, double: bool = False, use_native
              that changed); a group (positions, normals, texcoords) with a value beyond float32's
              range is written as 'double' instead. double=True: every group 'double' (exact).
              ASCII: always 'double', the shortest digits that read back as the same float64.
-    use_native False: the numpy code (the same bytes; the tests compare both)."""
+    backend  "auto" | "native" | "numpy" (blocks.binary_kernel; the same bytes, the tests compare)."""
     n = len(mesh.positions)
     groups = [("position", ("x", "y", "z"), mesh.positions)]
     if len(mesh.normals) == n and n and mesh.n_corners and _has_any(mesh.corner_normal, mesh):
@@ -191,7 +183,7 @@ def write_into(mesh, sink, binary: bool = True, double: bool = False, use_native
     colors = None
     if mesh.colors is not None:
         colors = np.clip(np.rint(mesh.colors * 255), 0, 255).astype(np.uint8)
-    kernel = native() if use_native else None
+    kernel = blocks.binary_kernel(backend)
     if kernel is not None and mesh.n_corners == 3 * mesh.n_faces:
         # a Mesh's faces have 3 corners or more (Mesh.validate): 3 on average is 3 on every face,
         # known without reading face_start (8 MB on 1M faces)

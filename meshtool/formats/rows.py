@@ -37,14 +37,15 @@ class ListRows:
     values: np.ndarray
 
 
-def _native(a: np.ndarray, type_code: str) -> np.ndarray:
+def _machine_order(a: np.ndarray, type_code: str) -> np.ndarray:
+    """`a` as type_code in this machine's byte order (a file's other-endian values, cast once)."""
     return a.astype(np.dtype(type_code).newbyteorder("="), copy=False)
 
 
 def _collect(chunks: list, props: list[Property], get, cast: bool = True) -> dict:
     """{name: array | ListRows} from runs of rows; cast: to each property's type (binary)."""
     def conv(a, p):
-        return _native(a, p.type) if cast else a
+        return _machine_order(a, p.type) if cast else a
 
     out = {}
     for i, p in enumerate(props):

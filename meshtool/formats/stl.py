@@ -14,12 +14,9 @@ endfacet' blocks. Facet normals read are ignored (most writers leave them zero o
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 
 from ..core.geometry import FaceGeometry
-from ..core.native import load
 from ..errors import InputError, warn
 from ..mesh import Mesh
 from . import blocks
@@ -101,23 +98,18 @@ def _number(w: bytes) -> bool:
         return False
 
 
-def native():
-    """meshtool.formats._binary on a little-endian machine (its bytes are little-endian), else None."""
-    return load("meshtool.formats._binary", required=False) if sys.byteorder == "little" else None
-
-
-def write(mesh, binary: bool = True, use_native: bool = True) -> bytearray:
+def write(mesh, binary: bool = True, backend: str = "auto") -> bytearray:
     """The STL file of a triangle mesh (write_into's bytes, collected)."""
     sink = blocks.Collect()
-    write_into(mesh, sink, binary, use_native)
+    write_into(mesh, sink, binary, backend)
     return sink.getvalue()
 
 
-def write_into(mesh, sink, binary: bool = True, use_native: bool = True) -> None:
+def write_into(mesh, sink, binary: bool = True, backend: str = "auto") -> None:
     """Write the STL of a triangle mesh to `sink` (meshtool.formats.blocks: block by block).
-    use_native False: the numpy code (the same bytes; the tests compare both)."""
+    backend: "auto" | "native" | "numpy" (blocks.binary_kernel; the same bytes, the tests compare)."""
     nf = mesh.n_faces
-    kernel = native() if use_native and binary else None
+    kernel = blocks.binary_kernel(backend) if binary else None
     if kernel is not None:   # one pass: facet normal and float32 vertices straight into the block
         positions = np.ascontiguousarray(mesh.positions, dtype=np.float64)
         corners = np.ascontiguousarray(mesh.triangles().reshape(-1))

@@ -29,7 +29,7 @@ from collections import Counter
 
 import numpy as np
 
-from ..core.native import thread_count
+from ..core.native import load, thread_count
 from ..errors import InputError, warn
 from ..mesh import Mesh, SourceLines
 from . import reference as spec
@@ -40,10 +40,7 @@ _CONTINUATION = re.compile(rb"\\\r*\n")
 MIN_CHUNK = 1 << 20
 
 
-def _native():
-    from ..core.native import load
-
-    return load("meshtool.obj._native")
+KERNEL = "meshtool.obj._native"  # the tokenizer (native only: core.native.load)
 
 
 def parse_obj(data, source: str | None = None, lines: bool = False, threads: int | None = None,
@@ -61,7 +58,7 @@ def parse_obj(data, source: str | None = None, lines: bool = False, threads: int
         view = memoryview(view.tobytes())
     elif view.format != "B":
         view = view.cast("B")
-    native = _native()
+    native = load(KERNEL)
     arrays, events, error = native.parse(
         view, bool(lines), thread_count() if threads is None else int(threads),
         MIN_CHUNK if min_chunk is None else int(min_chunk))
@@ -84,7 +81,7 @@ def read_file(path, threads: int | None = None) -> bytes:
         info = os.fstat(fh.fileno())
         threads = thread_count() if threads is None else int(threads)
         if threads > 1 and stat.S_ISREG(info.st_mode) and info.st_size >= 2 * MIN_CHUNK:
-            data, complete = _native().read_file_bytes(fh.fileno(), info.st_size, threads)
+            data, complete = load(KERNEL).read_file_bytes(fh.fileno(), info.st_size, threads)
             if complete and not os.pread(fh.fileno(), 1, info.st_size):
                 return data
             fh.seek(0)

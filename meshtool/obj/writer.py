@@ -63,7 +63,7 @@ def _format(mesh: Mesh, precision, write, threads: int):
     (streamed in parallel: while the other threads format the first blocks)."""
     from ..core.native import load
 
-    _native = load("meshtool.obj._native")
+    kernel = load("meshtool.obj._native")
 
     header = [b"mtllib " + text + b"\n" for text in _name_table(mesh.mtllibs, "mtllib")]
     vertex_mode, w, colors = _vertex_mode(mesh)
@@ -90,7 +90,7 @@ def _format(mesh: Mesh, precision, write, threads: int):
 
     change_at, chunks, offsets = _change_table(change_lines, texts)
     c = np.ascontiguousarray  # the formatter takes C-contiguous arrays (ops may hand it views)
-    return _native.format_mesh(
+    return kernel.format_mesh(
         b"".join(header), c(mesh.positions), vertex_mode, w, colors,
         c(mesh.texcoords), c(mesh.normals),
         c(mesh.face_start), c(mesh.corner_position), c(mesh.corner_texcoord), c(mesh.corner_normal),

@@ -8,6 +8,11 @@ and shapely's polygon union for coverage.
                                      every pair of triangles, exact rational Sutherland-Hodgman
                                      (fractions.Fraction, plain Python): no grid, no floating-point
                                      predicates, so it shares nothing with meshtool.ops.uv.overlap
+    brute_force_subset(tri_uv, found_pairs) -> (indices, description)
+                                     the triangles the brute force compares: all, or a window
+    window(tri_uv, centre, size) -> int64   the `size` triangles nearest `centre`, in index order
+    pairs_within(subset, k, pairs, area) -> ({(ti, tj): area}, areas)
+                                     the reported pairs inside `subset`, renumbered to it
 
 What is compared:
   flipped / degenerate  the face sets meshtool reports vs the same definitions applied to libigl's
@@ -179,13 +184,13 @@ def _coverage_rows(mesh, analysis) -> list[dict]:
              "ok": dev <= COVERAGE_TOLERANCE, "note": note}]
 
 
-def _window(tri_uv: np.ndarray, centre: np.ndarray, size: int) -> np.ndarray:
+def window(tri_uv: np.ndarray, centre: np.ndarray, size: int) -> np.ndarray:
     """int64 the `size` triangles whose centroids are nearest `centre`, in index order."""
     d = np.linalg.norm(tri_uv.mean(axis=1) - centre, axis=1)
     return np.sort(np.argsort(d, kind="stable")[:size])
 
 
-def _brute_force_subset(tri_uv: np.ndarray, found_pairs: np.ndarray):
+def brute_force_subset(tri_uv: np.ndarray, found_pairs: np.ndarray):
     """(triangle indices, description) the brute force compares: all of them, or a window of
     BRUTE_FORCE_LIMIT around the first overlapping pair meshtool reported (`found_pairs`, data from
     the analysis), else around the layout's centre."""
@@ -194,10 +199,10 @@ def _brute_force_subset(tri_uv: np.ndarray, found_pairs: np.ndarray):
         return np.arange(k), f"all {k} triangles"
     centre = (tri_uv[found_pairs[0, 0]].mean(axis=0) if len(found_pairs)
               else np.median(tri_uv.reshape(-1, 2), axis=0))
-    return _window(tri_uv, centre, BRUTE_FORCE_LIMIT), f"window of {BRUTE_FORCE_LIMIT} of {k} triangles"
+    return window(tri_uv, centre, BRUTE_FORCE_LIMIT), f"window of {BRUTE_FORCE_LIMIT} of {k} triangles"
 
 
-def _pairs_within(subset: np.ndarray, k: int, pairs: np.ndarray, area: np.ndarray):
+def pairs_within(subset: np.ndarray, k: int, pairs: np.ndarray, area: np.ndarray):
     """({(ti, tj): area} of the reported triangle pairs with both triangles in `subset`, renumbered
     to positions in it, and their areas (P,))."""
     local = np.full(k, -1, dtype=np.int64)
@@ -225,10 +230,10 @@ def crosscheck_uv(mesh, analysis) -> list[dict]:
     tri_uv = analysis.corner_uv[analysis.tri_corner]
     tri_face = analysis.tri_face
     k = len(tri_uv)
-    subset, where = _brute_force_subset(tri_uv, analysis.overlap_tri_pairs)
+    subset, where = brute_force_subset(tri_uv, analysis.overlap_tri_pairs)
     sub_uv, sub_face = tri_uv[subset], tri_face[subset]
     reference = brute_force_overlaps(sub_uv, sub_face, OVERLAP_REL_TOL)
-    ours, area = _pairs_within(subset, k, analysis.overlap_tri_pairs, analysis.overlap_tri_area)
+    ours, area = pairs_within(subset, k, analysis.overlap_tri_pairs, analysis.overlap_tri_area)
     ref_total = float(sum(reference.values()))
     our_total = float(area.sum())
     scale = max(ref_total, float(np.abs(analysis.face_area_uv).sum()) / max(mesh.n_faces, 1), 1e-300)

@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core.native import load
 from ...errors import InputError, warn
 from ...mesh import Mesh
-from .checks import _native
+from .checks import KERNEL
 from .labels import label, normal_table, texcoord_table
 from .records import BooleanResult, Labelling, Prepared
 
@@ -28,7 +29,7 @@ def assemble(prep: Prepared, res: BooleanResult) -> Mesh:
     # numbered in the order of their first property vertex
     canonical = np.arange(n_pv, dtype=_I64)
     canonical[res.merge_from] = res.merge_to
-    corner_position, used_pv = _native().corner_labels(res.tri_verts, lab.place, None, None, canonical,
+    corner_position, used_pv = load(KERNEL).corner_labels(res.tri_verts, lab.place, None, None, canonical,
                                                        max(n_pv, 1))
     positions = res.vert_props[used_pv, :3]
     if prep.exponent:

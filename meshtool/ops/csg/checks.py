@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...core.native import load as load_native
+from ...core.native import load
 from ...core.topology import EdgeTopology
 from ...errors import InputError, warn
 from ...mesh import Mesh
@@ -24,8 +24,7 @@ SCALE_WINDOW = 32
 MIN_RELATIVE_EXTENT = 1e-9
 
 
-def _native():
-    return load_native("meshtool.ops._csg")
+KERNEL = "meshtool.ops._csg"  # csg's passes over corners (native only: core.native.load)
 
 
 def _plural(n: int, word: str) -> str:
@@ -168,7 +167,7 @@ def closed_oriented(triangles: np.ndarray, n_positions: int) -> bool:
     if len(triangles) == 0:
         return False
     # each corner's half-edge ends at the next corner of its triangle: the kernel reads that off
-    return _native().half_edges_paired(np.ascontiguousarray(triangles, dtype=_I64).ravel(), None,
+    return load(KERNEL).half_edges_paired(np.ascontiguousarray(triangles, dtype=_I64).ravel(), None,
                                        int(n_positions))
 
 
@@ -180,7 +179,7 @@ def half_edges_paired(a: np.ndarray, b: np.ndarray, n_positions: int) -> bool:
     directed edge twice and every half-edge's reverse present. The quick test of what check_closed
     explains in detail when it fails.
     """
-    return _native().half_edges_paired(np.ascontiguousarray(a, dtype=_I64),
+    return load(KERNEL).half_edges_paired(np.ascontiguousarray(a, dtype=_I64),
                                        np.ascontiguousarray(b, dtype=_I64), int(n_positions))
 
 

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import _native
+from ...core.native import load
+from .checks import KERNEL
 from .records import BooleanResult, Labelling, Prepared
 
 _I64 = np.int64
@@ -21,7 +22,7 @@ _I64 = np.int64
 def label(prep: Prepared, res: BooleanResult) -> Labelling:
     """The input, input face and output place of each result triangle, and the input tuple each
     property vertex is if it came through unchanged."""
-    native = _native()
+    native = load(KERNEL)
     tris = prep.tris
     tri_run = np.repeat(np.arange(len(res.run_input), dtype=_I64), np.diff(res.run_index) // 3)
     tri_input = res.run_input[tri_run]
@@ -109,7 +110,7 @@ def _corner_table(res: BooleanResult, lab: Labelling, a: _Attribute) -> tuple[np
     every = bool(tri_has.all())
     n_keys = n_in + n_pv
     flip = tri_flip is not None and bool(tri_flip.any())
-    labels, used = _native().corner_labels(
+    labels, used = load(KERNEL).corner_labels(
         res.tri_verts, lab.place, np.ascontiguousarray(tri_flip).view(np.uint8) if flip else None,
         None if every else np.ascontiguousarray(tri_has).view(np.uint8), pv_key, max(n_keys, 1))
     # used is sorted: [input entries, new entries] (then the same again, flipped): slices, no masks
@@ -126,7 +127,7 @@ def _corner_table(res: BooleanResult, lab: Labelling, a: _Attribute) -> tuple[np
         for k, t in enumerate(input_tables):
             part = table[cut[k]:cut[k + 1]]
             if len(part):
-                _native().gather_rows(part, 0, t, rows[cut[k] - lo:cut[k + 1] - lo] - off[k])
+                load(KERNEL).gather_rows(part, 0, t, rows[cut[k] - lo:cut[k + 1] - lo] - off[k])
                 part[:, t.shape[1]:] = 0.0  # 2-column texcoords in a 3-column table
         values = pv_values[used[mid:hi] - shift - n_in]
         if a.normalize:

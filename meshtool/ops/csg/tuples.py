@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core.native import load
 from ...errors import warn
 from ...mesh import Mesh
-from .checks import _native, _triangles_for_manifold, coordinate_exponent
+from .checks import KERNEL, _triangles_for_manifold, coordinate_exponent
 from .records import Layout, Prepared, PreparedInput
 
 _I64 = np.int64
@@ -84,7 +85,7 @@ def _tuples(tri: Mesh, layout: Layout) -> PreparedInput:
     # The base tuple of a position is the (position, texcoord, normal) of its first corner; only
     # corners that differ from it (seams) search for their own tuple. No sort over all corners.
     ct, cn = np.ascontiguousarray(ct, dtype=_I64), np.ascontiguousarray(cn, dtype=_I64)
-    first, base_position, tuple_of_corner, split = _native().base_tuples(
+    first, base_position, tuple_of_corner, split = load(KERNEL).base_tuples(
         np.ascontiguousarray(cp, dtype=_I64), ct, cn, nv)
     sp, st, sn = cp[split], ct[split], cn[split]
     t1, n1 = len(tri.texcoords) + 1, len(tri.normals) + 1
@@ -106,7 +107,7 @@ def _tuples(tri: Mesh, layout: Layout) -> PreparedInput:
 def _properties(inp: PreparedInput, layout: Layout, first_tuple_id: int, props: np.ndarray) -> np.ndarray:
     """Fill props, float64 (U, n_prop) C-contiguous, with the manifold3d vertex properties of the
     tuples (see the module docstring) and return it."""
-    native = _native()
+    native = load(KERNEL)
     m = inp.mesh
     native.gather_rows(props, 0, np.ascontiguousarray(m.positions, dtype=np.float64), inp.tuple_position)
     for columns, index, table in ((layout.tex, inp.tuple_texcoord, m.texcoords),

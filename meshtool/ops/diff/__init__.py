@@ -1,7 +1,7 @@
 """Metro-grade comparison of two meshes: surface distance both ways, attributes, structure.
 
     diff(a, b, samples=None, seed=0, tolerances=None, absolute=False, structure=True,
-         strict_structure=False) -> dict            the report (`meshtool diff --json`)
+         strict_structure=False, backend="auto") -> dict   the report (`meshtool diff --json`)
     compare(...same...) -> DiffResult               the report plus the per-sample arrays
 
     a, b        Mesh   the meshes (A is the reference for relative tolerances: its bbox diagonal)
@@ -13,6 +13,8 @@
                 in degrees
     structure   compare counts, names and topology (meshtool info) side by side
     strict_structure  a structural difference fails the diff
+    backend     "auto" | "native" | "numpy": the sampling and attribute loops of _native.pyx or
+                numpy's (meshtool.core.native; the same report)
 
 DiffResult:
     report            dict, see REPORT_KEYS below and docs/commands/diff.md
@@ -69,7 +71,8 @@ def diff(a: Mesh, b: Mesh, **options) -> dict:
 
 
 def compare(a: Mesh, b: Mesh, samples: int | None = None, seed: int = 0, tolerances: dict | None = None,
-            absolute: bool = False, structure: bool = True, strict_structure: bool = False) -> DiffResult:
+            absolute: bool = False, structure: bool = True, strict_structure: bool = False,
+            backend: str = "auto") -> DiffResult:
     """The report and per-sample arrays of a against b (see the module docstring)."""
     tolerances = check_tolerances(tolerances or {})
     if samples is not None and (int(samples) != samples or samples < 0):
@@ -83,7 +86,7 @@ def compare(a: Mesh, b: Mesh, samples: int | None = None, seed: int = 0, toleran
     if identical:
         result = _identical_result(a)
     else:
-        result = _measure(a, b, frame, samples, seed)
+        result = _measure(a, b, frame, samples, seed, backend)
     report.update(result.report)
     report["structure"] = None
     if structure:
@@ -129,19 +132,19 @@ def _identical_result(a: Mesh) -> DiffResult:
     return DiffResult(report, np.zeros(0), np.zeros(0), distance)
 
 
-def _measure(a: Mesh, b: Mesh, frame: Frame, samples: int | None, seed: int) -> DiffResult:
+def _measure(a: Mesh, b: Mesh, frame: Frame, samples: int | None, seed: int, backend: str) -> DiffResult:
     surface_a, surface_b = Surface(a, frame), Surface(b, frame)
     rng = np.random.default_rng(seed)
     n_a = default_sample_count(surface_a) if samples is None else int(samples)
     n_b = default_sample_count(surface_b) if samples is None else int(samples)
-    samples_a, samples_b = sample(surface_a, n_a, rng), sample(surface_b, n_b, rng)
+    samples_a, samples_b = sample(surface_a, n_a, rng, backend), sample(surface_b, n_b, rng, backend)
     found_ab, found_ba = closest(samples_a, surface_b), closest(samples_b, surface_a)
     d_ab, d_ba = found_ab.distance * frame.scale, found_ba.distance * frame.scale
     diagonal = _diagonal(a)
     stats_ab, stats_ba = _stats(d_ab), _stats(d_ba)
     hausdorff = _max_or_none(stats_ab["max"], stats_ba["max"])
-    attributes = _attributes(attribute_deviations([(samples_a, surface_a, surface_b, found_ab),
-                                                   (samples_b, surface_b, surface_a, found_ba)]), a, b)
+    directions = [(samples_a, surface_a, surface_b, found_ab), (samples_b, surface_b, surface_a, found_ba)]
+    attributes = _attributes(attribute_deviations(directions, backend), a, b)
     report = {"distance": {"a_to_b": stats_ab, "b_to_a": stats_ba, "hausdorff": hausdorff},
               "relative": {"a_to_b": _relative(stats_ab, diagonal), "b_to_a": _relative(stats_ba, diagonal),
                            "hausdorff": _divide(hausdorff, diagonal)},

@@ -8,16 +8,16 @@
 The queries run in libigl's AABB tree (`igl.point_mesh_squared_distance`, native and threaded):
 a target with faces is its triangles, a target without faces its points (point primitives).
 
-    attribute_deviation(samples, own, target, found, native=True) -> dict
-    attribute_deviations([(samples, own, target, found), ...], native=True) -> [dict, ...]
+    attribute_deviation(samples, own, target, found, backend="auto") -> dict
+    attribute_deviations([(samples, own, target, found), ...], backend="auto") -> [dict, ...]
       "uv":           float64 (k,)  |texcoord at the sample - texcoord interpolated at the closest
                                     point|, for face samples where both triangles carry texcoords
       "normal_angle": float64 (m,)  degrees between the interpolated corner normals, likewise
 Vertex samples are left out: a vertex on a UV or normal seam has several values, and which side
 of the seam the closest triangle lies on is a tie. The attribute pass runs as one native loop
 (_native.pyx: the same expressions, the same values up to the last digit of an angle) when it
-is built and native is true; otherwise, and for the tests that compare the two, as the
-whole-array numpy below.
+is built and backend is "auto" or "native"; with backend "numpy" (the tests compare the two), as
+the whole-array numpy below.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...core.native import load
+from ...core.native import backend_module
 from .sampling import Samples, Surface
 
 
@@ -83,15 +83,15 @@ def blend(weights: np.ndarray, picked: np.ndarray) -> np.ndarray:
 
 
 def attribute_deviation(samples: Samples, own: Surface, target: Surface, found: Closest,
-                        native: bool = True) -> dict:
+                        backend: str = "auto") -> dict:
     """UV distances and normal angles at the face samples (see the module docstring)."""
-    return attribute_deviations([(samples, own, target, found)], native)[0]
+    return attribute_deviations([(samples, own, target, found)], backend)[0]
 
 
-def attribute_deviations(directions: list[tuple], native: bool = True) -> list[dict]:
+def attribute_deviations(directions: list[tuple], backend: str = "auto") -> list[dict]:
     """attribute_deviation of each (samples, own, target, found): with the native loop, the
     directions run at once in threads (the loop releases the GIL; the same values)."""
-    kernel = load("meshtool.ops.diff._native", required=False) if native else None
+    kernel = backend_module("meshtool.ops.diff._native", backend)
     if kernel is None:
         return [_deviation_numpy(*direction) for direction in directions]
     calls = [_native_call(*direction) for direction in directions]

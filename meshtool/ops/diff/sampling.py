@@ -7,7 +7,7 @@
       corners      int64   (T, 3)   the mesh corner each triangle corner came from
       points       int64   (P,)     positions used by some element (all positions if none is)
 
-    sample(surface, n, rng, native=True) -> Samples   (native: _native.pyx's loop when it is built)
+    sample(surface, n, rng, backend="auto") -> Samples   (_native.pyx's loop, or numpy's: the same)
       xyz          float64 (S, 3)   the points: surface.points first, then n face samples
       triangle     int64   (S,)     the triangle a face sample lies on, -1 for a vertex sample
       weights      float64 (S, 3)   its barycentric coordinates in that triangle (0 for vertices)
@@ -26,7 +26,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ...core.native import load
+from ...core.native import backend_module
 from ...core.rows import unit_rows
 from ...errors import MeshtoolWarning
 from ...mesh import Mesh
@@ -100,8 +100,9 @@ def default_sample_count(surface: Surface) -> int:
     return 0 if not surface.has_faces else int(min(max(len(surface.triangles), 1000), 2_000_000))
 
 
-def sample(surface: Surface, n: int, rng: np.random.Generator, native: bool = True) -> Samples:
-    """surface.points, then n stratified area-uniform samples on its triangles (see the module)."""
+def sample(surface: Surface, n: int, rng: np.random.Generator, backend: str = "auto") -> Samples:
+    """surface.points, then n stratified area-uniform samples on its triangles (see the module);
+    backend (meshtool.core.native.BACKENDS): _native.pyx's loop or numpy's, the same samples."""
     vertex_xyz = surface.positions[surface.points]
     areas = surface.triangle_areas() if surface.has_faces else np.zeros(0)
     total = float(areas.sum())
@@ -112,7 +113,7 @@ def sample(surface: Surface, n: int, rng: np.random.Generator, native: bool = Tr
     strata = (np.arange(n) + rng.random(n)) * (cumulative[-1] / n)
     r1, r2 = rng.random(n), rng.random(n)
     k = len(vertex_xyz)
-    kernel = load("meshtool.ops.diff._native", required=False) if native else None
+    kernel = backend_module("meshtool.ops.diff._native", backend)
     if kernel is not None:   # the same expressions as below, in one pass, into the final arrays
         xyz, triangle, weights = np.empty((k + n, 3)), np.full(k + n, -1, np.int64), np.zeros((k + n, 3))
         xyz[:k] = vertex_xyz

@@ -1,6 +1,6 @@
 """meshtool lint: a mesh validator for CI. Rules with stable codes run over one shared context.
 
-    lint(mesh, config=None, path=None, data=None, base_dir=None) -> list[Finding]
+    lint(mesh, config=None, path=None, data=None, base_dir=None, backend="auto") -> list[Finding]
 
 config: a LintConfig, a dict of `[tool.meshtool.lint]` keys, or None (the defaults). data: the
 OBJ's bytes, for line numbers; base_dir: the OBJ's directory, for the material/texture rules
@@ -19,8 +19,10 @@ __all__ = ["DEFAULT_OPTIONS", "REGISTRY", "SEVERITIES", "ConfigError", "Finding"
            "path_key", "report"]
 
 
-def lint(mesh, config=None, path: str | None = None, data=None, base_dir: str | None = None) -> list[Finding]:
-    """Every finding of the selected rules on `mesh` (none listed beyond: all are returned)."""
+def lint(mesh, config=None, path: str | None = None, data=None, base_dir: str | None = None,
+         backend: str = "auto") -> list[Finding]:
+    """Every finding of the selected rules on `mesh` (none listed beyond: all are returned);
+    backend: meshtool.core.native.BACKENDS (the native kernels or numpy: the same findings)."""
     if isinstance(config, dict):
         config = LintConfig.from_dict(config)
-    return check_mesh(mesh, config, path=path, data=data, base_dir=base_dir).findings
+    return check_mesh(mesh, config, path=path, data=data, base_dir=base_dir, backend=backend).findings

@@ -1,10 +1,13 @@
 """The shared data every lint rule asks for, computed once, lazily (cached_property fields).
 
-    LintContext(mesh, options, data=None, files=None, path=None)
+    LintContext(mesh, options, data=None, files=None, path=None, backend="auto")
       mesh        the Mesh
       options     thresholds and budgets (config.DEFAULT_OPTIONS updated by the configuration)
       data        the OBJ's bytes (for source lines; the reader does not record them yet)
       files       mtl.MtlFiles finding mtllibs and textures, or None (the material rules skip)
+      backend     meshtool.core.native.BACKENDS: the native kernels (edge table, face vectors,
+                  ops/lint/_faces.pyx) or the numpy code; the findings are the same
+    faces_kernel(backend)   ops/lint/_faces.pyx for backend, or None
 
 A rule never recomputes topology or geometry: it reads ctx.topo, ctx.face_vectors, ...; whichever
 rules run, each is built at most once.
@@ -12,27 +15,25 @@ rules run, each is built at most once.
 
 from __future__ import annotations
 
-from functools import cached_property
+from functools import cache, cached_property
 
 import numpy as np
 
 from ...core import geometry
-from ...core.native import load
+from ...core.native import backend_module
 from ...core.topology import EdgeTopology
 from .lines import LineTable, line_of
 
-_NATIVE = []
+
+def faces_kernel(backend: str = "auto"):
+    """ops/lint/_faces.pyx (the per-corner passes) for backend "native", or for "auto" when it is
+    compiled and gives numpy's bits on sample rows (its sums follow np.einsum's order, which numpy
+    could change); else None (the numpy code)."""
+    kernel = backend_module("meshtool.ops.lint._faces", backend)
+    return kernel if kernel is None or backend == "native" or _agrees(kernel) else None
 
 
-def native():
-    """ops/lint/_faces.pyx (the per-corner passes), or None when it is not compiled or does not
-    give numpy's bits on sample rows (its sums follow np.einsum's order, which numpy could change)."""
-    if not _NATIVE:
-        kernel = load("meshtool.ops.lint._faces", required=False)
-        _NATIVE.append(kernel if kernel is not None and _agrees(kernel) else None)
-    return _NATIVE[0]
-
-
+@cache
 def _agrees(kernel) -> bool:
     rng = np.random.default_rng(15)
     p = rng.standard_normal((96, 3)) * 10.0 ** rng.integers(-3, 4, (96, 1))
@@ -57,8 +58,10 @@ def _f64(a):
 
 
 class LintContext:
-    def __init__(self, mesh, options: dict, data=None, files=None, path: str | None = None):
+    def __init__(self, mesh, options: dict, data=None, files=None, path: str | None = None,
+                 backend: str = "auto"):
         self.mesh = mesh
+        self.backend = backend
         self.options = options
         self.data = data
         self.files = files
@@ -93,11 +96,11 @@ class LintContext:
 
     @cached_property
     def topo(self) -> EdgeTopology:
-        return EdgeTopology(self.mesh)
+        return EdgeTopology(self.mesh, self.backend)
 
     @cached_property
     def face_vectors(self) -> np.ndarray:
-        return geometry.face_vectors(self.mesh)
+        return geometry.face_vectors(self.mesh, self.backend)
 
     @cached_property
     def face_areas(self) -> np.ndarray:
@@ -130,7 +133,7 @@ class LintContext:
     @cached_property
     def side_lengths(self) -> np.ndarray:
         """float64 (C,) length of each corner's outgoing side (corner -> next corner)."""
-        kernel = native()
+        kernel = faces_kernel(self.backend)
         if kernel is not None:
             m = self.mesh
             try:
@@ -187,4 +190,4 @@ class LintContext:
         from ..uv import analyze_uv
 
         listed = self.options.get("max_issues") or 10**9
-        return analyze_uv(self.mesh, path=self.path, max_listed=listed, **self.options["uv"])
+        return analyze_uv(self.mesh, self.backend, path=self.path, max_listed=listed, **self.options["uv"])

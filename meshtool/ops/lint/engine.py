@@ -73,15 +73,16 @@ def _plain(value):
 
 def check_mesh(mesh, config: LintConfig | None = None, path: str | None = None, data=None,
                base_dir: str | None = None, max_issues: int | None = None,
-               baseline: Counter | None = None) -> FileResult:
+               baseline: Counter | None = None, backend: str = "auto") -> FileResult:
     """Run every selected rule on `mesh`. max_issues: findings listed per rule (None or 0: all);
     baseline: Counter of (baseline.path_key(path), fingerprint) from an earlier report: those
-    findings are dropped (and counted in `baselined`), so only new ones remain."""
+    findings are dropped (and counted in `baselined`), so only new ones remain; backend:
+    meshtool.core.native.BACKENDS (the same findings either way)."""
     config = config or LintConfig()
     selected, severity, options = config.resolve(path)
     options = {**options, "max_issues": max_issues}
     files = MtlFiles(base_dir, path) if base_dir is not None else None
-    ctx = LintContext(mesh, options, data=data, files=files, path=path)
+    ctx = LintContext(mesh, options, data=data, files=files, path=path, backend=backend)
     result = FileResult(path)
     remaining = Counter(baseline or ())
     key_path = path_key(path)

@@ -8,7 +8,7 @@ import re
 import numpy as np
 
 from ...core.rows import unique_rows
-from .context import _f64, _i64, native
+from .context import _f64, _i64, faces_kernel
 from .model import Hit, Many, rule
 from .mtl import scan_mtl
 
@@ -110,7 +110,7 @@ def normal_against_face(ctx):
 
 def _normals_against(ctx):
     """(count (F,), least cos (F,)) by ops/lint/_faces.pyx, or None without it."""
-    kernel = native()
+    kernel = faces_kernel(ctx.backend)
     if kernel is None:
         return None
     m = ctx.mesh

@@ -58,9 +58,10 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.geometry import DEGENERATE_SINE, FaceGeometry
+from ...core.native import BACKENDS
 from ...errors import UsageError, warn
 from ...mesh import Mesh
-from .backends import BACKENDS, fans_native, resolve, vertex_normals_native
+from .backends import fans_native, resolve, vertex_normals_native
 from .fans import corner_fans_numpy
 from .geometry import (
     CANCEL_TOLERANCE,
@@ -110,7 +111,7 @@ def face_normals(mesh: Mesh, backend: str = "auto") -> np.ndarray:
              backend  "auto" (native when compiled) | "native" | "numpy"
     Outputs: N        float64 (F, 3) unit normals (right-hand rule); (0, 0, 0) for degenerate faces
     """
-    return face_geometry(mesh, native=_geometry_native(backend)).unit
+    return face_geometry(mesh, backend=backend).unit
 
 
 def corner_angles(mesh: Mesh, backend: str = "auto") -> np.ndarray:
@@ -121,11 +122,7 @@ def corner_angles(mesh: Mesh, backend: str = "auto") -> np.ndarray:
     Outputs: A        float64 (C,) radians; a reflex corner of a concave polygon gets its angle > pi,
                       so the angles of a planar k-gon sum to (k - 2) pi
     """
-    return face_geometry(mesh, angles=True, native=_geometry_native(backend)).angles.copy()
-
-
-def _geometry_native(backend: str) -> bool | None:
-    return False if resolve(backend) is None else None
+    return face_geometry(mesh, angles=True, backend=backend).angles.copy()
 
 
 def _vertex_normals(geom: FaceGeometry, weight: str, kernel) -> tuple[np.ndarray, np.ndarray, int]:
@@ -156,7 +153,7 @@ def vertex_normals(mesh: Mesh, weight: str = "angle", backend: str = "auto") -> 
     kernel = resolve(backend)
     if kernel is not None and mesh.n_faces:
         return vertex_normals_native(kernel, mesh, weight)[0]
-    return _vertex_normals(face_geometry(mesh, angles=weight == "angle", native=False), weight, None)[0]
+    return _vertex_normals(face_geometry(mesh, angles=weight == "angle", backend="numpy"), weight, None)[0]
 
 
 def _fill_orphans(geom, weight, fan_normals, orphan, fan, stats):
@@ -177,7 +174,7 @@ def _corner_normals(mesh: Mesh, weight: str, crease: float, smoothing_groups: bo
         del stats["degenerate_faces"]
         return fan_normals, fan, stats
     if geom is None:
-        geom = face_geometry(mesh, angles=weight == "angle", native=False)
+        geom = face_geometry(mesh, angles=weight == "angle", backend="numpy")
     fans = corner_fans_numpy(geom, crease, smoothing_groups)
     sums, total, count = accumulate(geom, weight, fans.fan, fans.n_fans)
     fan_normals, _, fell_back = normalize_sums(geom, sums, total, count, fans.fan)
@@ -253,7 +250,7 @@ def normals_with_report(mesh: Mesh, weight: str = "angle", crease: float = 180.0
         return out, report
     if kernel is not None and mode != "face":
         return _native_op(mesh, kernel, weight, crease, smoothing_groups, mode, keep, report)
-    geom = face_geometry(mesh, angles=weight == "angle", native=None if kernel is not None else False)
+    geom = face_geometry(mesh, angles=weight == "angle", backend=backend if kernel is not None else "numpy")
     report["degenerate_faces"] = int(geom.degenerate.sum())
     if mode == "face":
         candidates = geom.unit

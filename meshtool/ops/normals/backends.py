@@ -1,9 +1,9 @@
 """The numpy/native choice of ops.normals, and the calls into the native kernel (_normals.pyx).
 
-    BACKENDS                        ("auto", "native", "numpy")
-    resolve(backend) -> module|None the compiled kernel for "auto" (when built) and "native" (an
-                                    ImportError saying how to build it when it is not), None
-                                    for "numpy" (the whole-array numpy + topology definitions)
+    resolve(backend) -> module|None meshtool.core.native.backend_module of the kernel: the compiled
+                                    kernel for "auto" (when built) and "native" (an ImportError
+                                    saying how to build it when it is not), None for "numpy"
+                                    (the whole-array numpy + topology definitions)
     vertex_normals_native(kernel, mesh, weight)
         -> (normals (V, 3), only_degenerate (V,) bool, cancelled, degenerate faces)
     fans_native(kernel, mesh, weight, crease, smoothing_groups, dedup, geom=None, corner_rows=False,
@@ -18,32 +18,21 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.geometry import FaceGeometry
-from ...core.native import load
-from ...errors import UsageError
+from ...core.native import backend_module
 from ...mesh import Mesh
 from .geometry import WEIGHTS, smoothing_groups_of, unit_positions
 
-BACKENDS = ("auto", "native", "numpy")
 STATS = ("fans", "cancelled", "fallback", "sharp_edges", "boundary_edges", "nonmanifold_edges",
          "degenerate_faces")
 
 
-def _kernel():
-    kernel = load("meshtool.ops.normals._normals", required=False)
-    if kernel is not None:
-        assert tuple(kernel.STATS) == STATS, "ops/normals/_normals.pyx reports other stats"
-    return kernel
-
-
 def resolve(backend: str):
     """The native kernel module for backend "auto" / "native", or None (numpy)."""
-    if backend not in BACKENDS:
-        raise UsageError(f"backend must be one of {', '.join(BACKENDS)}, not {backend!r}")
-    if backend == "numpy":
-        return None
-    if backend == "native":
-        load("meshtool.ops.normals._normals")  # the ImportError that says how to build it
-    return _kernel()
+    return backend_module("meshtool.ops.normals._normals", backend, _same_stats)
+
+
+def _same_stats(kernel) -> None:
+    assert tuple(kernel.STATS) == STATS, "ops/normals/_normals.pyx reports other stats"
 
 
 def weight_code(kernel, weight: str) -> int:

@@ -3,7 +3,7 @@ itself): the unit-scale positions, each corner's weight, the weighted sums per v
 the rules that turn them into unit normals (numpy; the native kernel fuses the same steps).
 
     unit_positions(mesh) / unit_mesh(mesh)   positions at an exact power-of-two scale (below)
-    face_geometry(mesh, angles, native)       FaceGeometry of unit_mesh(mesh)
+    face_geometry(mesh, angles, backend)      FaceGeometry of unit_mesh(mesh)
     accumulate(geom, weight, index, n)        (sums (n, 3), total (n,), count (n,))
     normalize_sums(geom, sums, total, count, index) -> (normals (n, 3), empty (n,), fell back)
     smoothing_groups_of(mesh)                 face groups, or None when they say nothing
@@ -44,8 +44,8 @@ def unit_mesh(mesh: Mesh) -> Mesh:
     return mesh if abs(k) <= _SCALE_WINDOW else mesh.replace(positions=unit_positions(mesh))
 
 
-def face_geometry(mesh: Mesh, angles: bool = False, native: bool | None = None) -> FaceGeometry:
-    return FaceGeometry(unit_mesh(mesh), angles=angles, native=native)
+def face_geometry(mesh: Mesh, angles: bool = False, backend: str = "auto") -> FaceGeometry:
+    return FaceGeometry(unit_mesh(mesh), angles=angles, backend=backend)
 
 
 def smoothing_groups_of(mesh: Mesh) -> np.ndarray | None:

@@ -59,20 +59,21 @@ class UVAnalysis:
     options: dict = field(default_factory=dict)
 
 
-def uv_check(mesh: Mesh, **options) -> dict:
+def uv_check(mesh: Mesh, backend: str = "auto", **options) -> dict:
     """The uv-check report of `mesh` (the object `meshtool uv-check --json` prints).
 
     options (see DEFAULTS): resolution, padding, udim, max_stretch, warn, fail,
     degenerate_tolerance, seam_tolerance, range_tolerance, min_coverage, max_density_spread,
-    max_listed, path (copied into the report).
+    max_listed, path (copied into the report). backend: "auto" | "native" | "numpy", the native
+    passes or numpy's (meshtool.core.native; the same report).
     """
-    return analyze_uv(mesh, **options).report
+    return analyze_uv(mesh, backend, **options).report
 
 
-def analyze_uv(mesh: Mesh, **options) -> UVAnalysis:
+def analyze_uv(mesh: Mesh, backend: str = "auto", **options) -> UVAnalysis:
     """Run every UV check; the report plus the per-face arrays behind it (see UVAnalysis)."""
     opts = resolve_options(options)
-    ctx = UVContext(mesh, opts, meanwhile=(candidates, out_of_range_faces))
+    ctx = UVContext(mesh, opts, meanwhile=(candidates, out_of_range_faces), backend=backend)
     warn_only = set(opts["warn"]) - set(opts["fail"])
     checks = {}
     for name, check in REGISTRY.items():

@@ -23,7 +23,8 @@ def candidates(ctx: UVContext):
     self-intersecting polygon's triangles may overlap: coverage needs them; overlap drops them)."""
     k = len(ctx.tri_face)
     whole = k == ctx.nf and ctx.triangle_mesh  # tri_face is then arange(K) already
-    return uv_overlap.candidate_pairs(ctx.tri_uv, ctx.tri_face if whole else np.arange(k), ctx.tri_signed)
+    return uv_overlap.candidate_pairs(ctx.tri_uv, ctx.tri_face if whole else np.arange(k), ctx.tri_signed,
+                                      ctx.backend)
 
 
 class Overlaps(NamedTuple):
@@ -38,7 +39,8 @@ class Overlaps(NamedTuple):
 @once
 def overlaps(ctx: UVContext) -> Overlaps:
     ti, tj, tri_area, _, _ = uv_overlap.overlapping_triangles(
-        ctx.tri_uv, ctx.tri_face, OVERLAP_REL_TOL, signed_area=ctx.tri_signed, candidates=candidates(ctx))
+        ctx.tri_uv, ctx.tri_face, OVERLAP_REL_TOL, ctx.backend, signed_area=ctx.tri_signed,
+        candidates=candidates(ctx))
     pairs, pair_area = _face_pairs(ctx.tri_face[ti], ctx.tri_face[tj], tri_area, ctx.nf)
     face_overlap = np.zeros(ctx.nf, dtype=bool)
     face_overlap[pairs.ravel()] = True
@@ -68,7 +70,7 @@ def check_seams(ctx: UVContext) -> dict:
 def check_islands(ctx: UVContext) -> dict:
     cand_i, cand_j = candidates(ctx)
     coverage, tile_coverage = _coverage(ctx.corner_uv, ctx.tri_face, ctx.tri_uv, ctx.tri_signed,
-                                        cand_i, cand_j, ctx.mesh, ctx.opts["udim"])
+                                        cand_i, cand_j, ctx.mesh, ctx.opts["udim"], ctx.backend)
     min_cov = float(ctx.opts["min_coverage"])
     mirrored = int((ctx.island_sign < 0).sum())
     result = {"ok": coverage >= min_cov, "count": int(ctx.n_islands), "coverage": coverage,
@@ -107,7 +109,7 @@ def _face_pairs(fa, fb, area, nf):
     return np.stack([uniq // max(nf, 1), uniq % max(nf, 1)], axis=1).astype(np.int64), total
 
 
-def _coverage(corner_uv, tri_face, tri_uv, tri_signed, cand_i, cand_j, mesh, udim):
+def _coverage(corner_uv, tri_face, tri_uv, tri_signed, cand_i, cand_j, mesh, udim, backend):
     """(coverage, tile coverage dict or None): the area of the union of the UV triangles inside the
     unit square; with udim, inside the tile of each face's UV centroid, per UDIM tile used, and
     their mean. cand_i, cand_j: every pair of triangles that may share interior."""
@@ -115,7 +117,7 @@ def _coverage(corner_uv, tri_face, tri_uv, tri_signed, cand_i, cand_j, mesh, udi
         return 0.0, ({} if udim else None)
     if not udim:
         area = uv_coverage.union_areas(tri_uv, tri_signed, np.zeros(len(tri_face), np.int64),
-                                       np.zeros((1, 2)), cand_i, cand_j)
+                                       np.zeros((1, 2)), cand_i, cand_j, backend)
         return float(area[0]), None
     deg = mesh.face_degrees()
     centroid = np.add.reduceat(corner_uv, mesh.face_start[:-1], axis=0) / deg[:, None]
@@ -131,7 +133,7 @@ def _coverage(corner_uv, tri_face, tri_uv, tri_signed, cand_i, cand_j, mesh, udi
         tri_signed = np.where(used, tri_signed, 0.0)
         both = used[cand_i] & used[cand_j]
         cand_i, cand_j = cand_i[both], cand_j[both]
-    area = uv_coverage.union_areas(tri_uv, tri_signed, tri_tile, tile_lo, cand_i, cand_j)
+    area = uv_coverage.union_areas(tri_uv, tri_signed, tri_tile, tile_lo, cand_i, cand_j, backend)
     tiles = {str(int(n)): float(a) for n, a in zip(numbers, area, strict=True) if n > 0}
     coverage = float(np.mean(list(tiles.values()))) if tiles else 0.0
     return coverage, tiles

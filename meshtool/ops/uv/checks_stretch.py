@@ -6,7 +6,7 @@ import numpy as np
 
 from .checks_faces import degeneracy
 from .context import UVContext, once
-from .overlap import _measures_kernel
+from .overlap import measures_kernel
 
 
 @once
@@ -14,7 +14,7 @@ def stretch_faces(ctx: UVContext):
     """(stretch, area distortion, angle distortion), float64 (F,) each, nan where not measured."""
     return _stretch(ctx.tri_s1, ctx.tri_s2, ctx.tri_dbl, ctx.tri_signed, ctx.tri_face, ctx.area_3d,
                     ctx.area_uv, degeneracy(ctx).measurable, ctx.face_island, ctx.island_scale, ctx.nf,
-                    ctx.triangle_mesh)
+                    ctx.triangle_mesh, ctx.backend)
 
 
 @once
@@ -42,7 +42,7 @@ def _stats(values: np.ndarray) -> dict:
 
 
 def _stretch(s1, s2, dbl, tri_signed, tri_face, area_3d, area_uv, measurable, face_island,
-             island_scale, nf, triangle_mesh, native: bool = True):
+             island_scale, nf, triangle_mesh, backend: str = "auto"):
     """Per face (F,): stretch, area distortion, angle distortion (nan where not measured).
 
     s1, s2 (K,) singular values of each triangle's Jacobian (_triangle_measures), dbl (K,) twice
@@ -51,7 +51,7 @@ def _stretch(s1, s2, dbl, tri_signed, tri_face, area_3d, area_uv, measurable, fa
     face_stretch = np.full(nf, np.nan)
     face_area = np.full(nf, np.nan)
     face_angle = np.full(nf, np.nan)
-    kernel = _measures_kernel() if triangle_mesh and native else None
+    kernel = measures_kernel(backend) if triangle_mesh else None
     if kernel is not None:  # one pass over the triangles, the same values as below
         kernel.triangle_stretch(s1, s2, dbl, np.ascontiguousarray(tri_face, dtype=np.int64),
                                 measurable.view(np.uint8), np.ascontiguousarray(face_island, dtype=np.int64),

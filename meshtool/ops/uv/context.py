@@ -1,7 +1,9 @@
 """The analysis context of uv-check: what every check shares, computed once per mesh.
 
-    UVContext(mesh, opts)   corners' UVs, UV faces, their triangulation and per-triangle measures,
-                            the UV topology (borders, seams, islands) and per-island areas
+    UVContext(mesh, opts, meanwhile=(), backend="auto")
+                            corners' UVs, UV faces, their triangulation and per-triangle measures,
+                            the UV topology (borders, seams, islands) and per-island areas;
+                            backend (meshtool.core.native.BACKENDS) for every native pass
     once(fn)                a computation on a context that several checks need (degenerate
                             classes, overlap pairs, ...): run for the first check asking, then kept
 
@@ -25,8 +27,9 @@ from ...mesh import Mesh
 from .geometry import face_signed_uv_areas, triangle_measures, triangulate_uv
 from .topology import UVTopology, uv_edge_topology
 
-# below this many corners the topology runs on the calling thread (a thread costs ~0.1 ms)
-_THREAD_MIN_CORNERS = 1 << 18
+# below this many corners the topology runs on the calling thread (a thread costs ~0.1 ms); the
+# tests lower it to run the thread on small meshes
+THREAD_MIN_CORNERS = 1 << 18
 
 _LARGEST = 1e100  # beyond this a coordinate is garbage, and grid arithmetic would overflow
 
@@ -59,15 +62,16 @@ class UVContext:
     island_uv, island_3d, island_signed, island_ratio, island_scale (I,); island_sign (I,) +1 / -1
     """
 
-    def __init__(self, mesh: Mesh, opts: dict, meanwhile: tuple = ()):
+    def __init__(self, mesh: Mesh, opts: dict, meanwhile: tuple = (), backend: str = "auto"):
         """meanwhile: once-functions of the context that need no islands (overlap candidates...),
-        run while the UV topology is computed on a second thread (on large meshes)."""
+        run while the UV topology is computed on a second thread (on large meshes); backend: the
+        native passes or numpy's (the same report)."""
         check_finite(mesh)
-        self.mesh, self.opts, self.memo = mesh, opts, {}
+        self.mesh, self.opts, self.memo, self.backend = mesh, opts, {}, backend
         self.listed = int(opts["max_listed"])
         self.nf = mesh.n_faces
         self._corners()
-        threaded = mesh.n_corners >= _THREAD_MIN_CORNERS and thread_count() > 1
+        threaded = mesh.n_corners >= THREAD_MIN_CORNERS and thread_count() > 1
         topology = _in_background(self._topology, threaded)
         self._triangles()
         for fn in meanwhile:
@@ -75,7 +79,7 @@ class UVContext:
         self._islands(topology())
 
     def _topology(self):
-        return uv_edge_topology(self.mesh, self.uv_all, self.face_uv)
+        return uv_edge_topology(self.mesh, self.uv_all, self.face_uv, self.backend)
 
     # per-corner index arrays, made when a check needs them (a triangle mesh's common path does not)
     @functools.cached_property
@@ -123,7 +127,7 @@ class UVContext:
         whole = self.triangle_mesh and len(tri_face) == nf  # every face a UV triangle: views, no copies
         tri_uv = corner_uv.reshape(-1, 3, 2) if whole else corner_uv[tri_corner]
         tri_signed, tri_dbl, s1, s2 = triangle_measures(mesh, corner_uv, tri_uv,
-                                                      None if whole else tri_corner)
+                                                      None if whole else tri_corner, self.backend)
         if whole:
             area_uv, area_3d = tri_signed.copy(), 0.5 * tri_dbl
         elif self.triangle_mesh:

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core.native import backend_module
 from .overlap import _orient, boxes, clip_to_boxes, column_bounds, column_max, column_min, grid_cell_size
 
 # cells this many typical triangles across (measured: fewer cells with more entries each win
@@ -41,8 +42,9 @@ _SLAB_CHUNK = 1 << 21
 
 
 def union_areas(tri_uv: np.ndarray, tri_signed: np.ndarray, tri_tile: np.ndarray, tile_lo: np.ndarray,
-                pair_i: np.ndarray, pair_j: np.ndarray, native: bool = True) -> np.ndarray:
-    """float64 (T,): the area of the union of each tile's triangles inside the tile (module doc)."""
+                pair_i: np.ndarray, pair_j: np.ndarray, backend: str = "auto") -> np.ndarray:
+    """float64 (T,): the area of the union of each tile's triangles inside the tile (module doc);
+    backend: the native union (meshtool.ops._uv_union) or numpy's slabs (meshtool.core.native)."""
     k, n_tiles = len(tri_uv), len(tile_lo)
     area = np.zeros(n_tiles)
     if not k or not n_tiles:
@@ -68,11 +70,7 @@ def union_areas(tri_uv: np.ndarray, tri_signed: np.ndarray, tri_tile: np.ndarray
     direct = counted & ~in_pair
     area += _clipped_areas(tri_uv, tri_signed, tri_tile, tile_lo, direct)
     if len(pi):
-        kernel = None
-        if native:
-            from ...core.native import load
-
-            kernel = load("meshtool.ops._uv_union", required=False)  # not built: numpy slabs
+        kernel = backend_module("meshtool.ops._uv_union", backend)  # None: numpy slabs
         cluster = np.flatnonzero(in_pair)
         for t in np.unique(tri_tile[cluster]):
             sel = cluster[tri_tile[cluster] == t]

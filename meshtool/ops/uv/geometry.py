@@ -92,16 +92,16 @@ _CHUNK = 1 << 16  # triangles per chunk: temporaries stay in cache-sized, reused
 
 
 def triangle_measures(mesh: Mesh, corner_uv: np.ndarray, tri_uv: np.ndarray,
-                      tri_corner: np.ndarray | None, native: bool = True):
+                      tri_corner: np.ndarray | None, backend: str = "auto"):
     """Per triangle (K,): signed UV area, twice the 3D area, singular values s1 >= s2 of the
     Jacobian of the map from the triangle's own 3D plane to UV (nan where the 3D triangle has no
     area). corner_uv (C, 2) each corner's UV; tri_uv (K, 3, 2) corner_uv of the triangles'
     corners; tri_corner None means triangle k is corners 3k..3k+2.
 
-    One native pass (meshtool.ops._uv_measures), or numpy when it is not compiled (or
-    native=False): the same operations in the same order, so the same values to the bit.
+    One native pass (meshtool.ops._uv_measures), or numpy (backend "numpy", or "auto" when it is
+    not compiled): the same operations in the same order, so the same values to the bit.
     """
-    kernel = uv_overlap._measures_kernel() if native else None
+    kernel = uv_overlap.measures_kernel(backend)
     if kernel is None:
         return triangle_measures_numpy(mesh, tri_uv, tri_corner)
     k = len(tri_uv)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core.native import backend_module
 from ...mesh import gather_ranges
 
 # at most this many candidate pairs in memory at once
@@ -33,14 +34,15 @@ def signed_areas(tri_uv: np.ndarray) -> np.ndarray:
     return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
 
 
-def column_bounds(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def column_bounds(x: np.ndarray, backend: str = "auto") -> tuple[np.ndarray, np.ndarray]:
     """(x.min(axis=0), x.max(axis=0)) of an (n, d) array of finite numbers (zeros when n = 0): one
     native pass over the rows when x is float64 and C-contiguous, else one pass per column and
     bound (numpy's strided reduction over a short last axis is several times slower). A zero bound
-    of a column that holds -0.0 is taken from numpy, so that its sign is numpy's too."""
+    of a column that holds -0.0 is taken from numpy, so that its sign is numpy's too. backend:
+    "auto" | "native" | "numpy" (meshtool.core.native; the same bounds)."""
     if not len(x):
         return np.zeros(x.shape[1]), np.zeros(x.shape[1])
-    kernel = _measures_kernel()
+    kernel = measures_kernel(backend)
     if kernel is None or x.dtype != np.float64 or not x.flags.c_contiguous:
         return (np.array([x[:, j].min() for j in range(x.shape[1])]),
                 np.array([x[:, j].max() for j in range(x.shape[1])]))
@@ -62,11 +64,10 @@ def column_max(x: np.ndarray) -> np.ndarray:
     return column_bounds(x)[1]
 
 
-def _measures_kernel():
-    """meshtool.ops._uv_measures, or None when it is not compiled (numpy gives the same values)."""
-    from ...core.native import load
-
-    return load("meshtool.ops._uv_measures", required=False)
+def measures_kernel(backend: str = "auto"):
+    """meshtool.ops._uv_measures for backend "auto" | "native" | "numpy" (None: the numpy code,
+    which gives the same values; meshtool.core.native.backend_module)."""
+    return backend_module("meshtool.ops._uv_measures", backend)
 
 
 def boxes(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -85,18 +86,19 @@ def _orient(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------- grid pairs
-def grid_layout(lo: np.ndarray, hi: np.ndarray, cell: float, extent: bool = False):
+def grid_layout(lo: np.ndarray, hi: np.ndarray, cell: float, extent: bool = False, backend: str = "auto"):
     """(cell, origin (2,), c0 (K, 2), c1 (K, 2), big (B,)): the cells each box spans; with `extent`,
-    (cell, origin, nx, ny, big): the grid's size instead of the cells (natively without them).
+    (cell, origin, nx, ny, big): the grid's size instead of the cells (natively without them;
+    backend "auto" | "native" | "numpy", meshtool.core.native: the same grid).
 
     Boxes spanning more than _MAX_CELLS_PER_BOX cells are `big` (tested against all boxes instead
     of entered in the grid); the cell size is doubled until they are few.
     """
     k = len(lo)
-    origin = (column_min(lo) if k else np.zeros(2)).astype(np.float64)
+    origin = (column_bounds(lo, backend)[0] if k else np.zeros(2)).astype(np.float64)
     if k:  # cell coordinates must stay far inside int64, whatever the spread of the boxes
-        cell = max(cell, float((column_max(hi) - origin).max()) / 2.0 ** 40)
-    kernel = _measures_kernel() if k else None
+        cell = max(cell, float((column_bounds(hi, backend)[1] - origin).max()) / 2.0 ** 40)
+    kernel = measures_kernel(backend) if k else None
     lo, hi = np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64)
     while True:
         if kernel is not None and extent:  # one pass, no (K, 2) arrays at all
@@ -225,20 +227,17 @@ def grid_pairs(lo: np.ndarray, hi: np.ndarray, cell: float, group: np.ndarray | 
             yield np.minimum(i, j), np.maximum(i, j)
 
 
-def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, native: bool = True):
+def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, backend: str = "auto"):
     """(i, j) int64, i < j: triangles (K, 3, 2) of different groups, both with non-zero signed
     `area` (K,), whose boxes overlap and that no edge line separates -- every pair that may share
     interior, each once.
 
-    native=False (or no compiled _uv module) runs the same tests in numpy (slower, same result).
+    backend "numpy" (or "auto" without the compiled _uv module) runs the same tests in numpy
+    (slower, same result); "native" requires the module.
     """
     if len(tri) < 2:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    kernel = None
-    if native:
-        from ...core.native import load
-
-        kernel = load("meshtool.ops._uv", required=False)  # not built: numpy gives the same pairs
+    kernel = backend_module("meshtool.ops._uv", backend)
     if kernel is None:
         live = np.flatnonzero(area != 0)
         ccw = tri[live]
@@ -254,12 +253,12 @@ def candidate_pairs(tri: np.ndarray, group: np.ndarray, area: np.ndarray, native
     tri = np.ascontiguousarray(tri, dtype=np.float64)
     area = np.ascontiguousarray(area, dtype=np.float64)
     group = np.ascontiguousarray(group, dtype=np.int64)
-    measures = _measures_kernel()
+    measures = measures_kernel(backend)
     if measures is not None:
         lo, hi, ext = measures.triangle_boxes(tri)
     else:
         (lo, hi), ext = boxes(tri), None
-    cell, origin, nx, ny, big = grid_layout(lo, hi, grid_cell_size(lo, hi, ext), extent=True)
+    cell, origin, nx, ny, big = grid_layout(lo, hi, grid_cell_size(lo, hi, ext), True, backend)
     del ext
     if nx * ny <= 4 * len(tri) + 4096:  # a dense grid, counting-sorted in the kernel
         skip = (area == 0).view(np.uint8)
@@ -367,7 +366,7 @@ def intersect_triangles(a: np.ndarray, b: np.ndarray):
 
 
 def overlapping_triangles(tri_uv: np.ndarray, tri_face: np.ndarray, rel_tol: float = 1e-9,
-                          native: bool = True, signed_area: np.ndarray | None = None,
+                          backend: str = "auto", signed_area: np.ndarray | None = None,
                           candidates: tuple[np.ndarray, np.ndarray] | None = None):
     """Pairs of UV triangles of different faces whose interiors overlap with positive area.
 
@@ -383,7 +382,7 @@ def overlapping_triangles(tri_uv: np.ndarray, tri_face: np.ndarray, rel_tol: flo
     empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 6, 2)),
              np.zeros(0, np.int64))
     if candidates is None:
-        i, j = candidate_pairs(tri_uv, tri_face, area, native=native)
+        i, j = candidate_pairs(tri_uv, tri_face, area, backend)
     else:
         i, j = candidates
         other = tri_face[i] != tri_face[j]

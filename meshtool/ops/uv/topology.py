@@ -2,7 +2,7 @@
 (3D edge, UV pair), which gives the UV borders, the seams and the islands (faces joined through a
 shared wedge: a corner's welded position and welded UV).
 
-    uv_edge_topology(mesh, uv_all, face_uv, native=True) -> UVTopology
+    uv_edge_topology(mesh, uv_all, face_uv, backend="auto") -> UVTopology
 
 Welding (equal rows share an id) is meshtool.core.rows.unique_rows; the connected components of
 the numpy path are meshtool.core.topology.connected_labels. The native single pass
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...core.native import load
+from ...core.native import backend_module
 from ...core.rows import unique_rows
 from ...core.topology import connected_labels
 from ...mesh import Mesh
@@ -72,12 +72,12 @@ def weld_ids(rows: np.ndarray) -> np.ndarray:
     return unique_rows(rows)[0]
 
 
-def uv_edge_topology(mesh: Mesh, uv_all, face_uv, native: bool = True) -> UVTopology:
+def uv_edge_topology(mesh: Mesh, uv_all, face_uv, backend: str = "auto") -> UVTopology:
     """Half-edges, seams and islands of the UV faces (face_uv (F,) bool: the faces whose corners
     all have texcoords), by the native single pass or the numpy path."""
     pos_id = weld_ids(mesh.positions)
     uv_id = weld_ids(np.ascontiguousarray(uv_all))
-    kernel = load("meshtool.ops._uv_topology", required=False) if native else None  # not built: numpy
+    kernel = backend_module("meshtool.ops._uv_topology", backend)  # None: numpy
     if kernel is None or mesh.n_corners >= 2 ** 31 - 1:  # (the kernel's tables are int32)
         return _uv_edge_topology_numpy(mesh, uv_all, pos_id, uv_id, face_uv)
     he_corner, he_interior, seam_he, seam_of, seam_first, n_islands, face_island = kernel.uv_edge_topology(
