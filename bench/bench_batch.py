@@ -40,7 +40,7 @@ from .common import meshtool_command, out_path
 LOOP = """
 import glob, io, resource, sys, time
 import meshtool.cli
-from meshtool.batch.worker import _run_main
+from meshtool.batch.worker import run_main
 files, cmd = sys.argv[2:2 + int(sys.argv[1])], sys.argv[2 + int(sys.argv[1]):]
 def cpu():
     r = resource.getrusage(resource.RUSAGE_SELF)
@@ -49,7 +49,7 @@ t, c = time.perf_counter(), cpu()
 for f in files:
     saved, sys.stdout = sys.stdout, io.TextIOWrapper(io.BytesIO(), encoding="utf-8", write_through=True)
     try:
-        _run_main(meshtool.cli.main, [*cmd, f])
+        run_main(meshtool.cli.main, [*cmd, f])
     finally:
         sys.stdout.detach()
         sys.stdout = saved

@@ -29,7 +29,7 @@ import numpy as np
 
 from meshtool.ops.primitives import uv_sphere
 
-from .common import _write_obj_fast, best_of, out_path
+from .common import best_of, out_path, write_obj_fast
 
 N_THETA, N_PHI = 300, 340  # 2 * 299 * 340 - 2 * 340 + 2 * 340 = 203,320 triangles
 
@@ -40,7 +40,7 @@ def inputs() -> tuple[Path, Path]:
         path = out_path(name)
         if not path.exists():
             s = uv_sphere(N_THETA, N_PHI, center, radius)
-            _write_obj_fast(path.with_suffix(".tmp"), s.positions, s.texcoords, s.normals, s.triangles(),
+            write_obj_fast(path.with_suffix(".tmp"), s.positions, s.texcoords, s.normals, s.triangles(),
                             s.corner_texcoord.reshape(-1, 3), s.corner_normal.reshape(-1, 3))
             os.replace(path.with_suffix(".tmp"), path)
         paths.append(path)

@@ -41,7 +41,7 @@ def _one_run(report, a, b) -> tuple[float, float]:
     from meshtool.mesh import Mesh
     from meshtool.ops.diff import compare
     from meshtool.refs.adapters import to_pyvista
-    from meshtool.refs.diff import _igl, _vtk
+    from meshtool.refs.diff import igl_distances, vtk_distances
 
     seconds, cpu, result = _timed(lambda: compare(a, b, samples=1_000_000, structure=False))
     r = result.report["distance"]
@@ -49,13 +49,13 @@ def _one_run(report, a, b) -> tuple[float, float]:
                f"CPU {cpu:.2f} s; {r['a_to_b']['samples']} + {r['b_to_a']['samples']} samples, "
                f"hausdorff {r['hausdorff']:.3g}")
     q = result.queries
-    igl_seconds, cpu, _ = _timed(lambda: (_igl(q["a_points"], b.positions, q["b_triangles"]),
-                                          _igl(q["b_points"], a.positions, q["a_triangles"])))
+    igl_seconds, cpu, _ = _timed(lambda: (igl_distances(q["a_points"], b.positions, q["b_triangles"]),
+                                          igl_distances(q["b_points"], a.positions, q["a_triangles"])))
     report.row("libigl point_mesh_squared_distance, same points, both ways", igl_seconds,
                f"CPU {cpu:.2f} s")
     surface = lambda mesh, key: to_pyvista(Mesh.from_triangles(mesh.positions, q[key]))  # noqa: E731
-    vtk_seconds, cpu, _ = _timed(lambda: (_vtk(q["a_points"], surface(b, "b_triangles")),
-                                          _vtk(q["b_points"], surface(a, "a_triangles"))))
+    vtk_seconds, cpu, _ = _timed(lambda: (vtk_distances(q["a_points"], surface(b, "b_triangles")),
+                                          vtk_distances(q["b_points"], surface(a, "a_triangles"))))
     report.row("VTK vtkImplicitPolyDataDistance, same points, both ways", vtk_seconds, f"CPU {cpu:.2f} s")
     return seconds / vtk_seconds, seconds / igl_seconds
 

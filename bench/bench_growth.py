@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from .bench_speed import torus_arrays, torus_path
-from .common import _write_obj_fast, launch_measured, out_path
+from .common import launch_measured, out_path, write_obj_fast
 
 N_4M = 1416  # 2 x 1416^2 = 4.01M triangles (the 1M torus is 708 x 708: 1.0025M)
 NOISE = 1.15  # the allowance on the size ratio (module docstring)
@@ -54,7 +54,7 @@ def torus_4m_path(quads: bool = False) -> Path:
         pos, tex, nrm, q = torus_arrays(N_4M, N_4M)
         faces = q if quads else np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
         tmp = path.with_suffix(".tmp")
-        _write_obj_fast(tmp, pos, tex, nrm, faces, faces, faces)
+        write_obj_fast(tmp, pos, tex, nrm, faces, faces, faces)
         os.replace(tmp, path)
     return path
 

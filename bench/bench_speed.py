@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import _write_obj_fast, meshtool_command, out_path
+from .common import meshtool_command, out_path, write_obj_fast
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNS = 3
@@ -74,7 +74,7 @@ def torus_path(quads: bool = False) -> Path:
         pos, tex, nrm, q = torus_arrays(708, 708)
         faces = q if quads else np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
         tmp = path.with_suffix(".tmp")
-        _write_obj_fast(tmp, pos, tex, nrm, faces, faces, faces)
+        write_obj_fast(tmp, pos, tex, nrm, faces, faces, faces)
         os.replace(tmp, path)
     return path
 

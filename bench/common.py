@@ -4,6 +4,8 @@
                          write them), generated once into bench/out/big.obj
     big_mesh()           that file read by meshtool (cached per process)
     best_of(fn, n)       (best seconds, last result) over n runs
+    write_obj_fast(path, pos, tex, nrm, faces_p, faces_t, faces_n)
+                         an OBJ by numpy's text formatting (independent of meshtool's writer)
     Report               one table per benchmark: report.row(what, seconds, **extra); ratio() lines
 """
 
@@ -84,7 +86,7 @@ def grid_sphere_arrays(n_theta: int, n_phi: int):
     return pos, tex, normals, quads, tquads
 
 
-def _write_obj_fast(path: Path, pos, tex, nrm, faces_p, faces_t, faces_n):
+def write_obj_fast(path: Path, pos, tex, nrm, faces_p, faces_t, faces_n):
     """Write an OBJ with numpy's text formatting (independent of meshtool's writer)."""
     k = faces_p.shape[1]
     with open(path, "w") as fh:
@@ -102,7 +104,7 @@ def big_obj_path() -> Path:
         pos, tex, nrm, quads, tquads = grid_sphere_arrays(708, 708)
         tri = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
         ttri = np.concatenate([tquads[:, [0, 1, 2]], tquads[:, [0, 2, 3]]])
-        _write_obj_fast(path.with_suffix(".tmp"), pos, tex, nrm, tri, ttri, tri)
+        write_obj_fast(path.with_suffix(".tmp"), pos, tex, nrm, tri, ttri, tri)
         os.replace(path.with_suffix(".tmp"), path)
     return path
 
@@ -112,7 +114,7 @@ def big_quad_obj_path() -> Path:
     path = out_path("big_quads.obj")
     if not path.exists():
         pos, tex, nrm, quads, tquads = grid_sphere_arrays(708, 708)
-        _write_obj_fast(path.with_suffix(".tmp"), pos, tex, nrm, quads, tquads, quads)
+        write_obj_fast(path.with_suffix(".tmp"), pos, tex, nrm, quads, tquads, quads)
         os.replace(path.with_suffix(".tmp"), path)
     return path
 

@@ -6,6 +6,9 @@
     open_log(path, append)             a text file written as a run goes (batch --report), not atomic
     display_name(path) -> str          the name errors use: the path as given, '<stdout>' for '-'
     same_path(a, b) -> bool            do two paths (existing or not) name the same file?
+    swap_in(tmp, target, st, fd) -> bool   how a big file replaces a big one (below)
+    swap_libc()                        the libc swap_in calls (renameat2, sync_file_range), or None;
+                                       the tests replace it with one that fails or races
 
 What a path is decides how it is written:
 - '-' or None: standard output. A closed or unwritable stdout is an OutputError naming
@@ -245,7 +248,7 @@ def _create_temporary(directory: str, made: list) -> int:
 
 def _commit(name: str, tmp: str, target: str, st, fd: int = -1, size: int = 0) -> None:
     """Give `tmp` the replaced file's mode (and owner, where we may), then rename it over target
-    (swapped in, see _swap_in, when it replaces a big file by a big one)."""
+    (swapped in, see swap_in, when it replaces a big file by a big one)."""
     try:
         if st is None:
             umask = os.umask(0)
@@ -257,7 +260,7 @@ def _commit(name: str, tmp: str, target: str, st, fd: int = -1, size: int = 0) -
                     os.chown(tmp, st.st_uid, st.st_gid)
             os.chmod(tmp, stat.S_IMODE(st.st_mode) & 0o777)
         if st is not None and min(st.st_size, size) >= SWAP_MIN_BYTES and fd >= 0 \
-                and _swap_in(tmp, target, st, fd):
+                and swap_in(tmp, target, st, fd):
             return
         os.replace(tmp, target)
     except OutputError:
@@ -278,7 +281,7 @@ SWAP_MIN_BYTES = 1 << 20
 _LIBC = []
 
 
-def _libc():
+def swap_libc():
     """libc with renameat2 and sync_file_range (Linux), or None."""
     if not _LIBC:
         lib = None
@@ -296,10 +299,10 @@ def _libc():
     return _LIBC[0]
 
 
-def _swap_in(tmp: str, target: str, st, fd: int) -> bool:
+def swap_in(tmp: str, target: str, st, fd: int) -> bool:
     """Exchange tmp and target, remove the old file (now named tmp), start the new one's writeback:
     True when done; False (nothing changed) where that cannot be done, and os.replace is used."""
-    lib = _libc()
+    lib = swap_libc()
     if lib is None:
         return False
     at_fdcwd, exchange, write = -100, 2, 2   # AT_FDCWD, RENAME_EXCHANGE, SYNC_FILE_RANGE_WRITE

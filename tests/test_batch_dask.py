@@ -10,7 +10,15 @@ import signal
 import threading
 
 from conftest import DATA
-from test_batch import _batch, _gone, _holder, _parent, _records, check_timeout_reported, kill_then_feed
+from helpers_batch import (
+    check_timeout_reported,
+    fifo_holder,
+    kill_then_feed,
+    parent_pid,
+    report_records,
+    start_batch,
+    wait_gone,
+)
 
 from meshtool.batch import distributed as D
 
@@ -52,7 +60,7 @@ def test_chunks_give_the_pool_report_and_outputs(tmp_path, monkeypatch):
         assert len(lines) == 81
     assert runs == {"pool": 3, "dask": 3}
     assert max(sizes) > 1   # items went several to a task
-    pool, dask = _records(tmp_path / "pool.jsonl"), _records(tmp_path / "dask.jsonl")
+    pool, dask = report_records(tmp_path / "pool.jsonl"), report_records(tmp_path / "dask.jsonl")
     assert pool.keys() == dask.keys()
     for name, record in pool.items():
         other = dask[name]
@@ -72,11 +80,11 @@ def test_timeout_and_killed_worker_on_dask(tmp_path):
     os.mkfifo(victim)
     threading.Thread(target=kill_then_feed, args=(victim, killed), daemon=True).start()
     report2 = tmp_path / "r2.jsonl"
-    proc = _batch(DATA / "sphere.obj", victim, "--scheduler", "local", "--jobs", "1", "--retries", "1",
+    proc = start_batch(DATA / "sphere.obj", victim, "--scheduler", "local", "--jobs", "1", "--retries", "1",
                   "--report", report2, "--progress", "none", "--", "info", "--json")
     _, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 0, stderr
-    records = _records(report2)
+    records = report_records(report2)
     assert records["victim.obj"]["status"] == records["sphere.obj"]["status"] == "ok"
     assert len(killed) == 1
 
@@ -91,7 +99,7 @@ def test_fail_fast_on_dask_starts_nothing_after_the_failure(tmp_path):
                      ["info", "--json"], jobs=1, scheduler="local", fail_fast=True, report=str(report),
                      progress="none", show_summary=False)
     assert code == 3
-    assert [r["status"] for r in _records(report).values()] == ["bad_input"]
+    assert [r["status"] for r in report_records(report).values()] == ["bad_input"]
 
 
 def test_dask_worker_lost_mid_run_has_its_chunk_rerun(tmp_path):
@@ -104,12 +112,12 @@ def test_dask_worker_lost_mid_run_has_its_chunk_rerun(tmp_path):
 
     def kill_dask_worker_then_feed():
         with open(victim, "wb"):
-            holder = _holder(victim)   # the meshtool worker; its parent is the dask worker process
-            parent = _parent(holder)
+            holder = fifo_holder(victim)   # the meshtool worker; its parent is the dask worker process
+            parent = parent_pid(holder)
             os.kill(parent, signal.SIGKILL)
             os.kill(holder, signal.SIGKILL)
             killed.append(parent)
-        _gone(holder)   # else the next open pairs with the dying reader
+        wait_gone(holder)   # else the next open pairs with the dying reader
         with open(victim, "wb") as fh:   # the chunk's rerun, on another dask worker, reads its mesh
             fh.write((DATA / "cube.obj").read_bytes())
 
@@ -122,7 +130,7 @@ def test_dask_worker_lost_mid_run_has_its_chunk_rerun(tmp_path):
                          show_summary=False)
     assert code == 0
     assert len(killed) == 1
-    records = _records(report)
+    records = report_records(report)
     assert {n: r["status"] for n, r in records.items()} == \
         {"sphere.obj": "ok", "victim.obj": "ok", "mixed.obj": "ok"}
     assert len(report.read_text().splitlines()) == 3

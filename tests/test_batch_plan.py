@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import DATA, run_meshtool
-from test_outputs import _hashes, _run
+from helpers_outputs import run_in, tree_hashes
 
 
 @pytest.fixture
@@ -32,12 +32,12 @@ def twins(tmp_path):
 
 
 def _refused(cwd, *args, message: str):
-    before = _hashes(cwd)
-    code, out, err = _run(cwd, "batch", *args)
+    before = tree_hashes(cwd)
+    code, out, err = run_in(cwd, "batch", *args)
     assert (code, out) == (2, b""), err
     assert f"Error: {message}" in err, err
     assert "bad_input" not in err and "batch:" not in err   # no item ran
-    assert _hashes(cwd) == before
+    assert tree_hashes(cwd) == before
     return err
 
 
@@ -62,8 +62,8 @@ def test_an_item_output_without_placeholder(twins):
     _refused(twins, "in", "--out", "out/{relpath}", "--", "convert", "--summary-json", "s.json",
              message="--summary-json 's.json' has no placeholder: all 2 items would write s.json")
     # one item may: it writes one file
-    code, _, err = _run(twins, "batch", "in/a/x.obj", "--progress", "none", "--", "render", "-o", "same.png",
-                        "--size", "8,8")
+    code, _, err = run_in(twins, "batch", "in/a/x.obj", "--progress", "none", "--", "render", "-o",
+                          "same.png", "--size", "8,8")
     assert code == 0 and (twins / "same.png").read_bytes()[:4] == b"\x89PNG", err
 
 
@@ -246,7 +246,7 @@ def test_templates_fuzz_target_catches_an_accepted_collision(monkeypatch):
     from fuzz.templates import SEEDS
     from meshtool.batch import plan
 
-    monkeypatch.setattr(plan, "_check_items", lambda *a: None)   # a plan that forgot to compare items
+    monkeypatch.setattr(plan, "check_items", lambda *a: None)   # a plan that forgot to compare items
     assert harness.check("templates", SEEDS["twins"]) == (
         "check failed: templates: accepted ['convert'] --out 'out/{name}': 'in/a/x.obj' and 'in/b/x.obj' "
         "both write 'out/x.obj'")
@@ -312,15 +312,15 @@ def test_an_item_that_changes_the_shape_of_its_command_line(tmp_path):
         check_command_line(["lint", "-o{stem}", "3"], [Item("/", "/"), Item("e", "e")])
     (tmp_path / "in").mkdir()
     shutil.copy(DATA / "cube.obj", tmp_path / "in" / "-x.obj")
-    before = _hashes(tmp_path)
-    code, out, err = _run(tmp_path, "batch", "in", "--", "info", "{name}")
+    before = tree_hashes(tmp_path)
+    code, out, err = run_in(tmp_path, "batch", "in", "--", "info", "{name}")
     assert (code, out) == (2, b"")
     assert "Error: '{name}' is '-x.obj' for in/-x.obj: an option, not a file name" in err
     (tmp_path / "list.txt").write_text("-x.obj\n")
-    before = _hashes(tmp_path)
-    code, out, err = _run(tmp_path / "in", "batch", "--from-list", "../list.txt", "--", "info")
+    before = tree_hashes(tmp_path)
+    code, out, err = run_in(tmp_path / "in", "batch", "--from-list", "../list.txt", "--", "info")
     assert (code, out) == (2, b"")
     assert "Error: the input -x.obj would be read as an option: give it as ./-x.obj" in err
-    assert _hashes(tmp_path) == before
-    code, _, err = _run(tmp_path / "in", "batch", "./-x.obj", "--progress", "none", "--", "info")
+    assert tree_hashes(tmp_path) == before
+    code, _, err = run_in(tmp_path / "in", "batch", "./-x.obj", "--progress", "none", "--", "info")
     assert code == 0 and "batch: 1 ok," in err

@@ -602,39 +602,42 @@ def test_boxes_touching_at_a_corner_are_a_valid_input():
 
 
 def test_native_loops_reject_indices_out_of_range():
-    # bounds safety of meshtool.ops._csg: a bad index is a ValueError, never a read outside an array
-    from meshtool.ops import _csg
+    # bounds safety of csg's kernel: a bad index is a ValueError, never a read outside an array
+    from meshtool.core.native import load
+    from meshtool.ops.csg.checks import KERNEL
+
+    kernel = load(KERNEL)
 
     tri = np.array([0, 1, 2, 0, 2, 1], np.int64)
-    assert _csg.half_edges_paired(tri, None, 3) is True
-    assert _csg.half_edges_paired(tri[:3], None, 3) is False  # an open triangle
+    assert kernel.half_edges_paired(tri, None, 3) is True
+    assert kernel.half_edges_paired(tri[:3], None, 3) is False  # an open triangle
     with pytest.raises(ValueError, match="outside"):
-        _csg.half_edges_paired(np.array([0, 1, 5, 0, 5, 1], np.int64), None, 3)
+        kernel.half_edges_paired(np.array([0, 1, 5, 0, 5, 1], np.int64), None, 3)
     with pytest.raises(ValueError, match="names position"):
-        _csg.base_tuples(np.array([0, 7, 1], np.int64), np.zeros(3, np.int64), np.zeros(3, np.int64), 3)
+        kernel.base_tuples(np.array([0, 7, 1], np.int64), np.zeros(3, np.int64), np.zeros(3, np.int64), 3)
     with pytest.raises(ValueError, match="names table row"):
-        _csg.gather_rows(np.zeros((2, 3)), 0, np.zeros((2, 3)), np.array([0, 2], np.int64))
+        kernel.gather_rows(np.zeros((2, 3)), 0, np.zeros((2, 3)), np.array([0, 2], np.int64))
     with pytest.raises(ValueError, match="columns outside"):
-        _csg.gather_rows(np.zeros((2, 3)), 1, np.zeros((2, 3)), np.array([0, 1], np.int64))
+        kernel.gather_rows(np.zeros((2, 3)), 1, np.zeros((2, 3)), np.array([0, 1], np.int64))
     with pytest.raises(ValueError, match="outside"):
-        _csg.stable_order(np.array([0, 3], np.int64), 3)
-    order, place = _csg.stable_order(np.array([2, 0, 2, 1], np.int64), 3)
+        kernel.stable_order(np.array([0, 3], np.int64), 3)
+    order, place = kernel.stable_order(np.array([2, 0, 2, 1], np.int64), 3)
     assert order.tolist() == [1, 3, 0, 2] and place.tolist() == [2, 0, 3, 1]
     tri_pv = np.array([[0, 1, 2], [2, 1, 0]], np.int64)
-    labels, used = _csg.corner_labels(tri_pv, np.array([1, 0], np.int64), None, None,
+    labels, used = kernel.corner_labels(tri_pv, np.array([1, 0], np.int64), None, None,
                                       np.array([5, 3, 5], np.int64), 6)
     assert labels.tolist() == [1, 0, 1, 1, 0, 1] and used.tolist() == [3, 5]
     with pytest.raises(ValueError, match="not a permutation"):
-        _csg.corner_labels(tri_pv, np.array([0, 0], np.int64), None, None, np.zeros(3, np.int64), 1)
+        kernel.corner_labels(tri_pv, np.array([0, 0], np.int64), None, None, np.zeros(3, np.int64), 1)
     with pytest.raises(ValueError, match="names property vertex"):
-        _csg.corner_labels(np.array([[0, 1, 9]], np.int64), np.array([0], np.int64), None, None,
+        kernel.corner_labels(np.array([[0, 1, 9]], np.int64), np.array([0], np.int64), None, None,
                            np.zeros(3, np.int64), 1)
     with pytest.raises(ValueError, match="outside"):
-        _csg.corner_labels(tri_pv, np.array([0, 1], np.int64), None, None, np.array([0, 1, 4], np.int64), 4)
+        kernel.corner_labels(tri_pv, np.array([0, 1], np.int64), None, None, np.array([0, 1, 4], np.int64), 4)
     # a NaN or fractional tuple id, or one past the input rows, is no pass-through
     ins = np.array([[1.0, 0.0], [2.0, 1.0]])
     out = np.array([[2.0, 1.0], [1.0, np.nan], [1.0, 0.5], [1.0, 2.0], [9.0, 0.0]])
-    assert _csg.pass_through(out, ins, 1).tolist() == [1, -1, -1, -1, -1]
+    assert kernel.pass_through(out, ins, 1).tolist() == [1, -1, -1, -1, -1]
 
 
 # ------------------------------------------------------------------ scale (issue 11 items 3 and 6)

@@ -3,14 +3,13 @@ the Khronos glTF-Validator), the loss listing, --fail-on-loss, bad files (exit 3
 
 import json
 import os
-import shutil
 import struct
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import DATA, ROOT, run_meshtool
+from conftest import DATA, run_meshtool
+from helpers_gltf import validate
 
 from meshtool import formats
 from meshtool.cli.common import write_mesh
@@ -19,7 +18,6 @@ from meshtool.obj import parse_obj
 from meshtool.ops.index import convert
 from meshtool.ops.triangulate import triangulate
 
-VALIDATOR = ROOT / "npm-tools" / "node_modules" / "gltf-validator"
 F32 = dict(rtol=0, atol=2e-7)
 
 
@@ -55,26 +53,11 @@ def _corner_table(mesh):
     return table[np.lexsort(table.T[::-1])]
 
 
-def _validate(path):
-    if shutil.which("node") is None or not VALIDATOR.exists():
-        pytest.skip("the glTF-Validator is not installed (make install with npm: npm-tools/)")
-    # external resources (buffers, textures) are read relative to the file, as a viewer would
-    script = ("const v=require(process.argv[1]);const fs=require('fs');const p=require('path');"
-              "const dir=p.dirname(process.argv[2]);"
-              "const ext=(u)=>new Promise((ok,no)=>{try{ok(new Uint8Array(fs.readFileSync("
-              "p.join(dir,decodeURIComponent(u)))))}catch(e){no(e)}});"
-              "v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[2])),"
-              "{externalResourceFunction:ext})"
-              ".then(r=>console.log(JSON.stringify(r.issues))).catch(e=>{console.error(e);process.exit(2)});")
-    out = subprocess.run(["node", "-e", script, str(VALIDATOR), str(path)], capture_output=True, check=True)
-    return json.loads(out.stdout)
-
-
 @pytest.mark.parametrize("name", ["sphere.obj", "mixed.obj", "cube.obj", "lines_points.obj"])
 @pytest.mark.parametrize("ext", ["glb", "gltf"])
 def test_gltf_passes_the_khronos_validator(tmp_path, name, ext):
     path = _write(_obj(name), tmp_path / f"out.{ext}")
-    issues = _validate(path)
+    issues = validate(path)
     assert issues["numErrors"] == 0, issues["messages"]
     assert issues["numWarnings"] == 0, issues["messages"]
 
@@ -329,7 +312,7 @@ def test_gltf_materials_base_colour_and_embedded_texture(tmp_path, name):
         assert image["uri"].startswith("data:image/png;base64,")
     path = tmp_path / f"m.{name}"
     path.write_bytes(data)
-    issues = _validate(path)
+    issues = validate(path)
     assert issues["numErrors"] == 0, issues["messages"]
     back = formats.read(name, data, str(path))
     assert back.material_names == ["blue", "green"]
@@ -389,5 +372,5 @@ def test_gltf_materials_come_from_the_mtl(tmp_path, embed):
     else:
         uris = [image["uri"] for image in doc["images"]]
         assert all(not os.path.isabs(u) for u in uris) and any(u.endswith("oak%20wood.png") for u in uris)
-    issues = _validate(out)
+    issues = validate(out)
     assert issues["numErrors"] == 0, issues["messages"]

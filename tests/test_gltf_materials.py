@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 from conftest import DATA, run_meshtool
-from test_formats import _validate
+from helpers_gltf import validate
 
 from meshtool import formats
 from meshtool.core.mtl import parse_mtl
@@ -58,7 +58,7 @@ def test_mtl_statements_map_to_gltf_and_the_rest_is_listed(tmp_path):
               mat["emissiveTexture"]["index"])]
     assert [doc["images"][i]["name"] for i in images] == ["base.png", "mr.png", "normal.png", "glow.png"]
     assert len(doc["images"]) == 4   # one image per file
-    issues = _validate(tmp_path / "pbr.glb")
+    issues = validate(tmp_path / "pbr.glb")
     # the one note: a normal map wants TANGENT, which meshtool does not compute (viewers generate it)
     assert issues["numErrors"] == 0, issues["messages"]
     assert {m["code"] for m in issues["messages"]} == {"MESH_PRIMITIVE_GENERATED_TANGENT_SPACE"}
@@ -99,7 +99,7 @@ def test_gltf_uri_textures_are_rewritten_for_the_output_directory(tmp_path):
     doc = _doc(out)
     assert [i["uri"] for i in doc["images"]] == ["../../base.png", "../../mr.png", "../../normal.png",
                                                  "../../glow.png"]
-    issues = _validate(out)   # the validator loads the images by those URIs
+    issues = validate(out)   # the validator loads the images by those URIs
     assert issues["numErrors"] == 0, issues["messages"]
 
 
@@ -272,4 +272,4 @@ def test_factors_outside_0_1_are_clamped_and_listed(tmp_path):
     assert mat["pbrMetallicRoughness"] == {"baseColorFactor": [1.0, 0.5, 0.0, 1.0], "metallicFactor": 1.0,
                                            "roughnessFactor": 0.0}
     assert mat["emissiveFactor"] == [1.0, 0.0, 0.0]
-    assert _validate(tmp_path / "m.gltf")["numErrors"] == 0
+    assert validate(tmp_path / "m.gltf")["numErrors"] == 0

@@ -347,13 +347,15 @@ def test_many_name_events_vectorized():
 
 
 def test_native_event_table_has_named_fields():
-    from meshtool.obj import _native
+    from meshtool.core.native import load
+    from meshtool.obj.reader import KERNEL
 
+    kernel = load(KERNEL)
     data = b"v 0 0 0\nf 1 1 1\no box\nl 1 1\ns 4\nfoo bar\nmtllib a.mtl\np 1\n"
-    arrays, events, error = _native.parse(memoryview(data))
+    arrays, events, error = kernel.parse(memoryview(data))
     assert error is None
-    assert events.dtype == _native.EVENT_DTYPE
-    kinds = _native.KINDS
+    assert events.dtype == kernel.EVENT_DTYPE
+    kinds = kernel.KINDS
     assert events["kind"].tolist() == [kinds["o"], kinds["s"], kinds[""], kinds["mtllib"]]
     assert events["line"].tolist() == [3, 5, 6, 7]
     assert events["face"].tolist() == [1, 1, 1, 1]
@@ -363,7 +365,7 @@ def test_native_event_table_has_named_fields():
     assert events["value"].tolist() == [0, 4, 0, 0]
     assert sorted(kinds) == ["", "f", "g", "l", "mtllib", "o", "p", "s", "usemtl", "v", "vn", "vt"]
     assert len(set(kinds.values())) == len(kinds)
-    assert _native.CORNER_FIELDS == ("position", "texcoord", "normal")
+    assert kernel.CORNER_FIELDS == ("position", "texcoord", "normal")
 
 
 def test_peak_memory_is_about_the_arrays_returned():

@@ -13,13 +13,14 @@ from hypothesis import strategies as st
 from test_obj_gen import float64s, meshes
 
 import meshtool
+from meshtool.core.native import load
 from meshtool.mesh import Mesh
-from meshtool.obj import _native
-from meshtool.obj.reader import parse_obj
+from meshtool.obj.reader import KERNEL, parse_obj
 from meshtool.obj.reference import format_obj_reference, parse_obj_reference
 from meshtool.obj.writer import format_obj, write_obj
 from meshtool.output import write_bytes
 
+kernel = load(KERNEL)   # the OBJ kernel: its number formatter is tested directly
 SETTINGS = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -53,7 +54,7 @@ def test_floats_come_back_bit_identical(values):
 @settings(max_examples=2000, deadline=None)
 @given(float64s())
 def test_format_double_round_trips_through_python(x):
-    text = _native.format_double(x)
+    text = kernel.format_double(x)
     assert struct.pack("<d", float(text)) == struct.pack("<d", x)
     # exactly as many significant digits as Python's repr (the shortest that round-trips)
     def significant(t):
@@ -72,7 +73,7 @@ def test_format_double_round_trips_through_python(x):
     (1.7976931348623157e308, b"1.7976931348623157e308"),
 ])
 def test_shortest_text(x, text):
-    assert _native.format_double(x) == text
+    assert kernel.format_double(x) == text
 
 
 @pytest.mark.parametrize("x, precision, text", [
@@ -82,7 +83,7 @@ def test_shortest_text(x, text):
     (1e-9, 17, b"0.000000001"),
 ])
 def test_precision(x, precision, text):
-    assert _native.format_double(x, precision) == text
+    assert kernel.format_double(x, precision) == text
 
 
 def test_precision_in_format_obj():

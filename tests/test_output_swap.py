@@ -12,7 +12,7 @@ from meshtool.errors import OutputError
 from meshtool.output import open_output, write_bytes
 
 BIG = output.SWAP_MIN_BYTES
-needs_swap = pytest.mark.skipif(output._libc() is None, reason="no renameat2 here (not Linux)")
+needs_swap = pytest.mark.skipif(output.swap_libc() is None, reason="no renameat2 here (not Linux)")
 
 
 def _leftovers(directory):
@@ -42,8 +42,8 @@ def test_big_file_is_swapped_in_keeping_mode_and_other_links(tmp_path, monkeypat
 
 def test_small_files_and_new_files_are_renamed(tmp_path):
     calls = []
-    real = output._swap_in
-    output._swap_in = lambda *a: calls.append(a) or real(*a)
+    real = output.swap_in
+    output.swap_in = lambda *a: calls.append(a) or real(*a)
     try:
         small = tmp_path / "small.ply"
         small.write_bytes(b"o" * BIG)
@@ -54,7 +54,7 @@ def test_small_files_and_new_files_are_renamed(tmp_path):
         tiny.write_bytes(b"o")
         write_bytes(b"n" * BIG, tiny)              # the old file is small
     finally:
-        output._swap_in = real
+        output.swap_in = real
     assert calls == []
     assert small.read_bytes() == b"n" * 10 and fresh.read_bytes() == tiny.read_bytes() == b"n" * BIG
     assert _leftovers(tmp_path) == []
@@ -73,7 +73,7 @@ class _NoExchange:
 def test_without_the_exchange_the_file_is_renamed(tmp_path, monkeypatch):
     out = tmp_path / "big.ply"
     out.write_bytes(b"o" * BIG)
-    monkeypatch.setattr(output, "_LIBC", [_NoExchange()])
+    monkeypatch.setattr(output, "swap_libc", _NoExchange)
     write_bytes(b"n" * BIG, out)
     assert out.read_bytes() == b"n" * BIG and _leftovers(tmp_path) == []
 
@@ -123,7 +123,7 @@ class _RacedExchange:
     name just before the first exchange; the exchange that would put it back fails when `back_fails`."""
 
     def __init__(self, target, back_fails):
-        self.real, self.target, self.back_fails, self.calls = output._libc(), target, back_fails, 0
+        self.real, self.target, self.back_fails, self.calls = output.swap_libc(), target, back_fails, 0
 
     def renameat2(self, *args):
         self.calls += 1
@@ -142,7 +142,8 @@ class _RacedExchange:
 def test_a_file_put_there_during_the_swap_is_never_removed(tmp_path, monkeypatch, back_fails):
     out = tmp_path / "big.ply"
     out.write_bytes(b"o" * BIG)
-    monkeypatch.setattr(output, "_LIBC", [_RacedExchange(out, back_fails)])
+    raced = _RacedExchange(out, back_fails)
+    monkeypatch.setattr(output, "swap_libc", lambda: raced)
     if not back_fails:   # put back, then renamed over as rename(2) alone would have done
         write_bytes(b"n" * BIG, out)
         assert out.read_bytes() == b"n" * BIG and _leftovers(tmp_path) == []

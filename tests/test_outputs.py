@@ -8,7 +8,6 @@ body runs behind the plan's check, and open_output refuses a path no plan declar
 
 from __future__ import annotations
 
-import hashlib
 import os
 import re
 import shutil
@@ -16,7 +15,8 @@ from pathlib import Path
 
 import click
 import pytest
-from conftest import DATA, run_meshtool
+from conftest import DATA
+from helpers_outputs import run_in, tree_hashes
 
 from meshtool.cli import COMMANDS, main
 from meshtool.cli.outputs import InputArgument, InputOption, OutputOption, checked
@@ -27,34 +27,14 @@ CUBE = DATA / "cube.obj"
 OVER_A = "a.obj is the input a.obj: it would be overwritten"
 
 
-def _hashes(root) -> dict[str, str]:
-    """Every file under root (symlinks as their target text) -> its sha256."""
-    out = {}
-    for path in sorted(Path(root).rglob("*")):
-        if path.is_symlink():
-            out[str(path)] = "link:" + os.readlink(path)
-        elif path.is_file():
-            out[str(path)] = hashlib.sha256(path.read_bytes()).hexdigest()
-    return out
-
-
 def _refused(tmp_path, *args, message: str, option: str = "'-o' / '--output'"):
     """Run meshtool in tmp_path: exit 2, `message` in the usage error of `option`, nothing changed."""
-    before = _hashes(tmp_path)
-    code, out, err = _run(tmp_path, *args)
+    before = tree_hashes(tmp_path)
+    code, out, err = run_in(tmp_path, *args)
     assert (code, out) == (2, b""), err
     assert f"Error: Invalid value for {option}: {message}" in err, err
-    assert _hashes(tmp_path) == before
+    assert tree_hashes(tmp_path) == before
     return err
-
-
-def _run(cwd, *args):
-    old = os.getcwd()
-    os.chdir(cwd)
-    try:
-        return run_meshtool(*args)
-    finally:
-        os.chdir(old)
 
 
 @pytest.fixture
@@ -109,7 +89,7 @@ def test_an_extension_that_is_not_the_content(cube):
                        (("convert", "a.obj", "-o", "x.ply", "--to", "ply-ascii"), "x.ply"),
                        (("lint", "a.obj", "--format", "sarif", "-o", "r.json"), "r.json"),
                        (("lint", "a.obj", "-o", "r.txt"), "r.txt")):
-        code, _, err = _run(cube, *args)
+        code, _, err = run_in(cube, *args)
         assert code in (0, 1) and (cube / name).stat().st_size > 0, err
 
 
@@ -141,10 +121,10 @@ def _textured(root: Path) -> Path:
 def test_package_into_the_mtl_directory(tmp_path):
     _textured(tmp_path)
     # the MTL lies outside the OBJ's directory tree: refused as a reference first (exit 3) ...
-    before = _hashes(tmp_path)
-    code, _, err = _run(tmp_path, "package", "c2/objs/m.obj", "-o", "c2/mats")
+    before = tree_hashes(tmp_path)
+    code, _, err = run_in(tmp_path, "package", "c2/objs/m.obj", "-o", "c2/mats")
     assert code == 3 and "'../mats/m.mtl' refers to" in err and "--allow-outside" in err
-    assert _hashes(tmp_path) == before
+    assert tree_hashes(tmp_path) == before
     # ... and where the user allows it, the output rule refuses writing over it (exit 2)
     _refused(tmp_path, "package", "c2/objs/m.obj", "-o", "c2/mats", "--allow-outside", "c2",
              message="c2/mats/m.mtl is the MTL file of c2/objs/m.obj (mtllib ../mats/m.mtl): it would be "
@@ -154,12 +134,12 @@ def test_package_into_the_mtl_directory(tmp_path):
 
 def test_package_elsewhere_still_works(tmp_path):
     _textured(tmp_path)
-    before = _hashes(tmp_path / "c2")
-    code, _, err = _run(tmp_path, "package", "c2/objs/m.obj", "-o", "pkg", "--allow-outside", "c2")
+    before = tree_hashes(tmp_path / "c2")
+    code, _, err = run_in(tmp_path, "package", "c2/objs/m.obj", "-o", "pkg", "--allow-outside", "c2")
     assert code == 0, err
     assert sorted(p.name for p in (tmp_path / "pkg").rglob("*") if p.is_file()) == \
         ["m.mtl", "m.obj", "t.png", "t.texture", "x.materials"]
-    assert _hashes(tmp_path / "c2") == before
+    assert tree_hashes(tmp_path / "c2") == before
 
 
 def test_an_output_may_not_be_a_file_the_input_refers_to(tmp_path):
@@ -174,10 +154,10 @@ def test_an_output_may_not_be_a_file_the_input_refers_to(tmp_path):
 
 
 def test_standard_output_is_named_stdout(cube):
-    code, out, err = _run(cube, "render", "a.obj", "-o", "-", "--size", "8,8")
+    code, out, err = run_in(cube, "render", "a.obj", "-o", "-", "--size", "8,8")
     assert code == 0 and out[:8] == b"\x89PNG\r\n\x1a\n"
     assert err == "render: <stdout>: 8x8, 1 frame(s)\n"
-    code, out, err = _run(cube, "convert", "a.obj", "--to", "stl", "--fail-on-loss")
+    code, out, err = run_in(cube, "convert", "a.obj", "--to", "stl", "--fail-on-loss")
     assert (code, out) == (1, b"")
     assert "(--fail-on-loss: nothing written to <stdout>)" in err
 
@@ -270,7 +250,7 @@ def test_a_fifo_is_no_conflict(tmp_path):
 
     reader = threading.Thread(target=read_both, daemon=True)
     reader.start()
-    code, _, err = _run(tmp_path, "convert", "a.obj", "-o", "pipe", "--summary-json", "pipe")
+    code, _, err = run_in(tmp_path, "convert", "a.obj", "-o", "pipe", "--summary-json", "pipe")
     reader.join(10)
     assert code == 0, err
     assert got[0].startswith(b"mtllib cube.mtl\nv -1 -1 -1\n") and got[0].endswith(b"\"positions\": 8\n}\n")

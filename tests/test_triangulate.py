@@ -567,7 +567,10 @@ def test_areas_agree_with_mapbox_and_manifold(seed, n):
 
 
 def test_native_calls_reject_bad_arrays():
-    from meshtool.ops._earcut import earcut_batch, split_quads
+    from meshtool.core.native import load
+
+    earcut = load("meshtool.ops._earcut")   # triangulate's kernel (native only)
+    earcut_batch, split_quads = earcut.earcut_batch, earcut.split_quads
 
     xy = np.zeros((5, 2))
     with pytest.raises(ValueError, match="begin with 0"):

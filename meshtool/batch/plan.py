@@ -2,6 +2,7 @@
 `bad_input` per item.
 
     check_command_line(command, items, out, report, junit)
+    check_items(outputs, inputs, items, own)   its step between items (the fuzz tests replace it)
 
 - every placeholder in ARGS and --out is one batch knows ({path} {name} {stem} {dir} {relpath});
 - COMMAND is a meshtool command, and its options parse (`-- info --bogus` is refused here);
@@ -57,7 +58,7 @@ def check_command_line(command, items, out=None, report=None, junit=None) -> Non
     ctx, line = _parse(command, out)
     _check_rendering(command, items, out)
     outputs, inputs = _templates(ctx, line, out)
-    _check_items(outputs, inputs, items, {"--report": report, "--junit": junit})
+    check_items(outputs, inputs, items, {"--report": report, "--junit": junit})
 
 
 def _parse(command, out):
@@ -139,7 +140,9 @@ def _check_own(inputs, items, own) -> None:
                                              param_hint=f"'{option}'")
 
 
-def _check_items(outputs, inputs, items, own) -> None:
+def check_items(outputs, inputs, items, own) -> None:
+    """The rules between items (the module docstring's last point): no two items write one file,
+    none writes another's input or an `own` output ({option: path}: --report, --junit)."""
     _check_own(inputs, items, own)
     if not outputs:
         return

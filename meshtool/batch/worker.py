@@ -38,7 +38,7 @@ def execute(args: list[str], limit: int = OUTPUT_LIMIT) -> dict:
     token = SUMMARY_SINK.set(sink)
     start = time.perf_counter()
     try:
-        code = _run_main(main, args)
+        code = run_main(main, args)
     finally:
         seconds = time.perf_counter() - start
         SUMMARY_SINK.reset(token)
@@ -66,7 +66,10 @@ def encode(result: dict) -> str:
         return json.dumps(result) + "\n"
 
 
-def _run_main(main, args) -> int:
+def run_main(main, args) -> int:
+    """Run the click group `main` on the command line `args` in this process: its exit code (a
+    click usage error, Exit, Abort or SystemExit mapped as the console script would; 4 and the
+    traceback on stderr for an exception the CLI let through, a bug)."""
     import click
 
     try:

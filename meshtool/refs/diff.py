@@ -9,6 +9,10 @@ and recomputes each point's distance, in coordinates scaled exactly by a power o
   * libigl's point_mesh_squared_distance on every point, in the file's own coordinates;
 a target without faces is a point set, measured with scipy's cKDTree instead of VTK.
 Tolerance: 1e-9 of A's bbox diagonal (float64 noise of a closest-point projection).
+
+    crosscheck_diff(a, b, result) -> list[dict]     the rows common.print_crosscheck prints
+    igl_distances(points, V, triangles) -> (P,)     libigl's distances alone (bench/bench_diff times them)
+    vtk_distances(points, surface) -> (P,)          VTK's, likewise
 """
 
 from __future__ import annotations
@@ -40,11 +44,11 @@ def crosscheck_diff(a, b, result) -> list[dict]:
         if len(triangles):
             surface = Mesh.from_triangles(target.positions, triangles)
             checks.append(_reference(f"{label} distances", "igl.point_mesh_squared_distance",
-                                     lambda: _igl(scaled, *to_igl(surface, k)), ours[key], k,  # noqa: B023
+                                     lambda: igl_distances(scaled, *to_igl(surface, k)), ours[key], k,  # noqa: B023
                                      tolerance, f"{len(points)} points"))
             pick = _subset(len(points))
             checks.append(_reference(f"{label} distances", "vtkImplicitPolyDataDistance",
-                                     lambda: _vtk(scaled[pick], to_pyvista(surface, k)),  # noqa: B023
+                                     lambda: vtk_distances(scaled[pick], to_pyvista(surface, k)),  # noqa: B023
                                      ours[key][pick], k, tolerance, f"{len(pick)} of {len(points)} points"))
         else:
             target_points = np.ldexp(_used(target), -k)
@@ -73,7 +77,8 @@ def _subset(n: int) -> np.ndarray:
     return np.arange(n) if n <= VTK_POINTS else np.linspace(0, n - 1, VTK_POINTS).astype(np.int64)
 
 
-def _igl(points, V, triangles):
+def igl_distances(points, V, triangles):
+    """float64 (P,) distance of each point to the triangles (V (n, 3), int64 (T, 3)), by libigl."""
     import igl
 
     sqr, _, _ = igl.point_mesh_squared_distance(np.ascontiguousarray(points, dtype=np.float64), V,
@@ -81,7 +86,9 @@ def _igl(points, V, triangles):
     return np.sqrt(sqr)
 
 
-def _vtk(points, surface):
+def vtk_distances(points, surface):
+    """float64 (P,) distance of each point to `surface` (a pyvista/VTK PolyData), by VTK's
+    vtkImplicitPolyDataDistance."""
     import vtk
     from vtk.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 
