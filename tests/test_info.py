@@ -293,3 +293,16 @@ def test_native_connected_labels_refuses_nodes_outside_the_graph():
         connected_labels(3, np.array([0, 3]), np.array([1, 2]), backend="native")
     with pytest.raises(ValueError, match="outside"):
         connected_labels(3, np.array([-1]), np.array([1]), backend="native")
+
+
+@pytest.mark.parametrize("name", ["cube.obj", "mixed.obj", "sphere.obj"])
+def test_info_is_the_same_on_either_backend(data, name):
+    mesh = meshtool.read_obj(data / name)
+    rng = np.random.default_rng(4)   # and a mesh of shared, non-manifold and repeated corners
+    soup = Mesh.from_triangles(rng.standard_normal((30, 3)), rng.integers(0, 30, (120, 3)))
+    for m in (mesh, soup):
+        native, numpy_ = (meshtool.info(m, backend=b) for b in ("native", "numpy"))
+        assert native == numpy_
+    assert numpy_["topology"]["nonmanifold_edges"] > 0 and numpy_["topology"]["components"] >= 1
+    with pytest.raises(ValueError, match="backend must be one of auto, native, numpy, not 'gpu'"):
+        meshtool.info(mesh, backend="gpu")

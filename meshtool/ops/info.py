@@ -1,6 +1,7 @@
 """What a mesh holds: counts, face degrees, bounding box, names, topology.
 
-    info(mesh) -> dict   the object `meshtool info --json` prints (without "path"):
+    info(mesh, backend="auto") -> dict   the object `meshtool info --json` prints (without "path");
+                         backend: the topology's compiled kernels or numpy (the same report):
       positions, texcoords, normals, faces, corners, lines, points      int counts
       face_degrees      {"3": n, "4": n, ...}  faces by number of corners
       corner_attributes {"texcoord": n, "normal": n}  corners that carry each attribute
@@ -35,7 +36,7 @@ from ..core.topology import topology_report
 from ..mesh import Mesh
 
 
-def info(mesh: Mesh, libraries=None, textures=None) -> dict:
+def info(mesh: Mesh, libraries=None, textures=None, backend: str = "auto") -> dict:
     """The report of `mesh`; with libraries (meshtool.obj.mtl.load_libraries) and textures
     (texture_entries) also its materials_report."""
     # counted, not sorted: np.unique of (F,) degrees sorted a copy (2x the CSR offsets again)
@@ -67,7 +68,7 @@ def info(mesh: Mesh, libraries=None, textures=None) -> dict:
         "smoothing_groups": unique_values(mesh.face_smoothing).tolist(),
         "position_w": mesh.position_w is not None,
         "vertex_colors": mesh.colors is not None,
-        "topology": _with_volume(mesh, topology_report(mesh)),
+        "topology": _with_volume(mesh, topology_report(mesh, backend)),
         **({} if libraries is None else materials_report(mesh, libraries, textures or [])),
     }
 

@@ -1,4 +1,4 @@
-"""UV checks for asset pipelines: `meshtool.uv_check(mesh, **options) -> dict`.
+"""UV checks for asset pipelines: `meshtool.uv_check(mesh, backend="auto", **options) -> dict`.
 
 The package, one job per module:
     options     DEFAULTS, resolve_options (bad values raise meshtool.errors.UsageError)
