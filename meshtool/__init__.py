@@ -2,6 +2,8 @@
 
 The public API: `read_obj`, `write_obj`, `Mesh`, and one function per operation. Operations are
 imported on first use, so `import meshtool` stays cheap (numpy only; no vtk, igl or trimesh).
+Those with a compiled kernel and a numpy path (info, normals, uv_check, diff, lint) take
+backend="auto" | "native" | "numpy" (meshtool.core.native.backend_module; the same results).
 """
 
 from __future__ import annotations

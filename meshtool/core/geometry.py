@@ -18,11 +18,12 @@ that keeps all of it inside float64's range.
                                        so it neither overflows (1e300 coordinates) nor underflows
     signed_volume(mesh) -> float       v x 2^e as a float: +-inf beyond 1.8e308, 0 below 5e-324
     volume_text(v, e) -> str           '8e+600' whether or not float64 can hold it
-    FaceGeometry(mesh, angles, backend) per-face Newell vectors, |N|, unit normals, degeneracy and
+    FaceGeometry(mesh, angles, backend)  per-face Newell vectors, |N|, unit normals, degeneracy and
                                        per-corner interior angles, computed once (one native pass
                                        over the faces when core/_geometry.pyx is built, else
                                        whole-array numpy, triangles in cache-sized blocks)
-    corner_angles(mesh) -> (C,)        interior angle at each corner (reflex > pi in a concave polygon)
+    corner_angles(mesh, backend) -> (C,)  interior angle at each corner (reflex > pi in a concave
+                                       polygon)
 
 A face is degenerate when its Newell vector is at most DEGENERATE_SINE times the rounding bound of
 its computation (triangles: |e1| |e2|; polygons: the sum of |p_i - p_0| |p_i+1 - p_0|): its
@@ -349,7 +350,7 @@ class FaceGeometry:
 
     def _polygons(self):
         mesh = self.mesh
-        vec = face_vectors(mesh)
+        vec = face_vectors(mesh, self.backend)
         self.vx, self.vy, self.vz = (np.ascontiguousarray(vec[:, k]) for k in range(3))
         self.length = np.sqrt(self.vx * self.vx + self.vy * self.vy + self.vz * self.vz)
         # rounding bound of the Newell sum: sum of |r_i| |r_i+1| with r relative to the first corner
@@ -424,7 +425,7 @@ class FaceGeometry:
         return angle
 
 
-def corner_angles(mesh: Mesh) -> np.ndarray:
+def corner_angles(mesh: Mesh, backend: str = "auto") -> np.ndarray:
     """float64 (C,) interior angle at each corner (radians; a reflex corner of a concave polygon
     gets its angle > pi, so the angles of a planar k-gon sum to (k - 2) pi)."""
-    return FaceGeometry(mesh, angles=True).angles.copy()
+    return FaceGeometry(mesh, angles=True, backend=backend).angles.copy()

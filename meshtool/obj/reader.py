@@ -58,13 +58,13 @@ def parse_obj(data, source: str | None = None, lines: bool = False, threads: int
         view = memoryview(view.tobytes())
     elif view.format != "B":
         view = view.cast("B")
-    native = load(KERNEL)
-    arrays, events, error = native.parse(
+    kernel = load(KERNEL)
+    arrays, events, error = kernel.parse(
         view, bool(lines), thread_count() if threads is None else int(threads),
         MIN_CHUNK if min_chunk is None else int(min_chunk))
     if error is not None:
-        raise _input_error(native, view, error, source)
-    mesh = _assemble(native.KINDS, view, arrays, events, source)
+        raise _input_error(kernel, view, error, source)
+    mesh = _assemble(kernel.KINDS, view, arrays, events, source)
     if lines:
         found = arrays["source_lines"]
         mesh.source_lines = SourceLines(*(found[k] for k in ("v", "vt", "vn", "f", "l", "p")))
@@ -97,9 +97,9 @@ def read_obj(source, lines: bool = False) -> Mesh:
     return parse_obj(source.read(), getattr(source, "name", None), lines)
 
 
-def _input_error(native, view, e: dict, source) -> InputError:
+def _input_error(kernel, view, e: dict, source) -> InputError:
     code, line = e["code"], e["line"]
-    keywords = {kind: keyword for keyword, kind in native.KINDS.items()}
+    keywords = {kind: keyword for keyword, kind in kernel.KINDS.items()}
     token = bytes(view[e["start"]:e["end"]])
     if code == "bad_byte":
         message = spec.bad_byte_message(e["a"])
@@ -118,7 +118,7 @@ def _input_error(native, view, e: dict, source) -> InputError:
     elif code == "corner":
         message = spec.bad_corner_message(token)
     elif code == "index":
-        message = spec.index_message(native.CORNER_FIELDS[e["what"]], token, e["a"], e["b"])
+        message = spec.index_message(kernel.CORNER_FIELDS[e["what"]], token, e["a"], e["b"])
     else:  # cannot happen when pass 1 and pass 2 agree; still an error, never a crash
         message = "internal reader error (please report this file)"
     return InputError(message, source, line)
