@@ -12,7 +12,6 @@ import pytest
 from meshes import box
 
 import meshtool
-from meshtool.core import native
 from meshtool.core.native import BACKENDS, backend_module, load
 from meshtool.errors import UsageError
 
@@ -40,12 +39,11 @@ def test_an_unknown_backend_is_a_usage_error(backend):
     assert isinstance(info.value, ValueError) and info.value.exit_code == 2
 
 
-def test_the_check_of_a_module_runs_once(monkeypatch):
-    monkeypatch.setattr(native, "_CHECKED", set())
-    seen = []
-    for backend in ("auto", "native", "auto", "numpy"):
-        backend_module("meshtool.core._graph", backend, seen.append)
-    assert seen == [load("meshtool.core._graph")]
+def test_the_check_of_a_module_runs_once():
+    seen = []   # (any importable module stands in for a kernel: no other test checks this one)
+    for backend in ("numpy", "auto", "native", "auto"):
+        backend_module("meshtool.versions", backend, seen.append)
+    assert seen == [load("meshtool.versions")]
 
 
 def _parameters(tree):
