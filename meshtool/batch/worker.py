@@ -37,7 +37,7 @@ def execute(args: list[str], limit: int = OUTPUT_LIMIT) -> dict:
     sys.stderr = io.TextIOWrapper(err, encoding="utf-8", errors="surrogateescape", write_through=True)
     start = time.perf_counter()
     try:
-        code = _run_main(main, args, state)   # the command's summary lands in state.summary
+        code = run_main(main, args, state)   # the command's summary lands in state.summary
     finally:
         seconds = time.perf_counter() - start
         for stream in (sys.stdout, sys.stderr):
@@ -64,7 +64,11 @@ def encode(result: dict) -> str:
         return json.dumps(result) + "\n"
 
 
-def _run_main(main, args, state=None) -> int:
+def run_main(main, args, state=None) -> int:
+    """Run the click group `main` on the command line `args` in this process (with `state`, the
+    cli.state.State the run fills in: its summary): its exit code (a click usage error, Exit,
+    Abort or SystemExit mapped as the console script would; 4 and the traceback on stderr for an
+    exception the CLI let through, a bug)."""
     import click
 
     try:

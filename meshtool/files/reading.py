@@ -131,12 +131,13 @@ def check_input_path(path) -> None:
 
 def _read_file(path, threads: int | None) -> bytes:
     from ..core.native import load, thread_count
+    from ..obj.reader import KERNEL   # the OBJ reader's compiled module also reads a file's pieces
 
     with open(path, "rb") as fh:
         info = os.fstat(fh.fileno())
         threads = thread_count() if threads is None else int(threads)
         if threads > 1 and stat.S_ISREG(info.st_mode) and info.st_size >= 2 * MIN_CHUNK:
-            data, complete = load("meshtool.obj._native").read_file_bytes(fh.fileno(), info.st_size, threads)
+            data, complete = load(KERNEL).read_file_bytes(fh.fileno(), info.st_size, threads)
             if complete and not os.pread(fh.fileno(), 1, info.st_size):
                 return data
             fh.seek(0)

@@ -1,6 +1,6 @@
 """meshtool lint: a mesh validator for CI. Rules with stable codes run over one shared context.
 
-    lint(mesh, config=None, path=None, data=None, materials=None) -> list[Finding]
+    lint(mesh, config=None, path=None, data=None, materials=None, backend="auto") -> list[Finding]
 
 config: a LintConfig, a dict of `[tool.meshtool.lint]` keys, or None (the defaults). data: the
 OBJ's bytes, for line numbers; materials: its MTL files and textures as the files layer found
@@ -21,8 +21,12 @@ __all__ = ["DEFAULT_OPTIONS", "REGISTRY", "SEVERITIES", "ConfigError", "Finding"
            "path_key", "report"]
 
 
-def lint(mesh, config=None, path: str | None = None, data=None, materials=None) -> list[Finding]:
-    """Every finding of the selected rules on `mesh` (none listed beyond: all are returned)."""
+def lint(mesh, config=None, path: str | None = None, data=None, materials=None,
+         backend: str = "auto") -> list[Finding]:
+    """Every finding of the selected rules on `mesh` (none listed beyond: all are returned);
+    materials: [mtl.MtlLibrary] as meshtool.files.lint_inputs.material_files finds them (None:
+    the material rules skip); backend: meshtool.core.native.BACKENDS (the native kernels or
+    numpy: the same findings)."""
     if isinstance(config, dict):
         config = LintConfig.from_dict(config)
-    return check_mesh(mesh, config, path=path, data=data, materials=materials).findings
+    return check_mesh(mesh, config, path=path, data=data, materials=materials, backend=backend).findings

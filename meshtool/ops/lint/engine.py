@@ -72,16 +72,17 @@ def _plain(value):
 
 def check_mesh(mesh, config: LintConfig | None = None, path: str | None = None, data=None,
                materials: list | None = None, max_issues: int | None = None,
-               baseline: Counter | None = None) -> FileResult:
+               baseline: Counter | None = None, backend: str = "auto") -> FileResult:
     """Run every selected rule on `mesh`. materials: the OBJ's mtllibs and textures as
     meshtool.files.lint_inputs.material_files found them ([mtl.MtlLibrary]; None: the material
     rules skip). max_issues: findings listed per rule (None or 0: all);
     baseline: Counter of (baseline.path_key(path), fingerprint) from an earlier report: those
-    findings are dropped (and counted in `baselined`), so only new ones remain."""
+    findings are dropped (and counted in `baselined`), so only new ones remain; backend:
+    meshtool.core.native.BACKENDS (the same findings either way)."""
     config = config or LintConfig()
     selected, severity, options = config.resolve(path)
     options = {**options, "max_issues": max_issues}
-    ctx = LintContext(mesh, options, data=data, materials=materials, path=path)
+    ctx = LintContext(mesh, options, data=data, materials=materials, path=path, backend=backend)
     result = FileResult(path)
     remaining = Counter(baseline or ())
     key_path = path_key(path)
