@@ -131,7 +131,7 @@ def check_input_path(path) -> None:
 
 def _read_file(path, threads: int | None) -> bytes:
     from ..core.native import load, thread_count
-    from ..obj.reader import KERNEL   # the OBJ reader's compiled module also reads a file's pieces
+    from ..obj.reader import KERNEL  # the OBJ reader's compiled module also reads a file's pieces
 
     with open(path, "rb") as fh:
         info = os.fstat(fh.fileno())
