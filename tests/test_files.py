@@ -233,31 +233,37 @@ def test_the_cli_choices_are_the_registry():
 def test_registering_a_name_or_an_extension_twice_is_refused():
     obj = registry.get("obj")
     registry.register_format(obj)     # the same entry again: nothing changes
-    from dataclasses import replace
+    fields = obj._asdict()
+
+    def changed(**kw):
+        return registry.Format(**{**fields, **kw})
 
     with pytest.raises(ValueError, match="registered twice"):
-        registry.register_format(replace(obj, description="another"))
+        registry.register_format(changed(description="another"))
     with pytest.raises(ValueError, match="both claim"):
-        registry.register_format(replace(obj, name="obj2"))
+        registry.register_format(changed(name="obj2"))
     with pytest.raises(ValueError, match="unknown aspects"):
-        replace(obj, name="x", extensions=(), keeps=frozenset({"bones"}))
+        registry.register_format(changed(name="x", extensions=(), keeps=frozenset({"bones"})))
+    with pytest.raises(ValueError, match="layout 'strips'"):
+        registry.register_format(changed(name="y", extensions=(), layout="strips"))
     assert "obj2" not in registry.formats()
 
 
 def test_the_registry_is_cheap_to_import():
     # importing the registry imports no format module; asking it imports the format modules only,
     # which import no heavy module and none of the readers' and writers' helpers
-    probe = ("import sys, meshtool.formats.registry as r\n"
+    probe = ("import sys, meshtool\nalready = set(sys.modules)\nimport meshtool.formats.registry as r\n"
              "before = {m for m in sys.modules if m.startswith('meshtool.formats.')}\n"
              "r.formats()\n"
              "after = sorted(m for m in sys.modules if m.startswith(('meshtool.', 'json', 'scipy', 'vtk', "
-             "'trimesh', 'igl')))\n"
+             "'trimesh', 'igl')) and m not in already)\n"
              "print(sorted(before)); print(after)")
     proc = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True)
     before, after = (eval(line) for line in proc.stdout.splitlines())   # noqa: S307 (our own output)
     assert before == ["meshtool.formats.loss", "meshtool.formats.registry"]
     assert not any(m.startswith(("meshtool.ops", "meshtool.cli", "meshtool.files", "scipy", "vtk",
-                                 "trimesh", "igl", "meshtool.core.mtl")) for m in after), after
+                                 "trimesh", "igl", "meshtool.core.mtl", "meshtool.formats.gltf_read",
+                                 "meshtool.formats.gltf_materials", "json")) for m in after), after
 
 
 def test_info_names_the_format(tmp_path):

@@ -27,16 +27,12 @@ because glTF requires it.
 
 from __future__ import annotations
 
-import base64
-import json
 import os
-import struct
 
 import numpy as np
 
 from ..errors import warn
 from . import blocks
-from .gltf_read import read  # noqa: F401  (the module's reader)
 
 GLB_MAGIC = 0x46546C67   # b"glTF"
 CHUNK_JSON = 0x4E4F534A
@@ -285,7 +281,17 @@ def _image(path: str, buf: _Buffer, binary: bool, embed: bool, data: bytes | Non
     name = path.replace("\\", "/").rsplit("/", 1)[-1]   # its file name: a read gives the image back by it
     if binary:
         return {"name": name, "bufferView": buf.view(data), "mimeType": mime}
+    import base64
+
     return {"name": name, "uri": f"data:{mime};base64," + base64.b64encode(data).decode("ascii")}
+
+
+def read(data, source: str, path: str | None = None):
+    """A Mesh from a .glb or .gltf file's bytes (formats.gltf_read, imported on first use: the
+    registry imports this module at every start-up)."""
+    from .gltf_read import read as read_gltf
+
+    return read_gltf(data, source=source, path=path)
 
 
 def write(mesh, binary: bool = True, materials=None, embed: bool = False, backend: str = "auto") -> bytes:
@@ -403,6 +409,10 @@ def _default_material(doc: dict, mesh) -> int:
 
 def _container(doc: dict, buf: _Buffer, binary: bool) -> list:
     """The GLB (header, JSON chunk, BIN chunk) or the .gltf JSON, as parts to write in order."""
+    import base64
+    import json
+    import struct
+
     for key in ("accessors", "bufferViews", "meshes", "nodes"):
         if not doc[key]:
             del doc[key]

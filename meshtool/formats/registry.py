@@ -20,7 +20,7 @@ from __future__ import annotations
 import importlib
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from typing import NamedTuple
 
 # the modules that register formats (imported on the first question), in the order formats list
 PROVIDERS = ("meshtool.formats.obj", "meshtool.formats.gltf", "meshtool.formats.ply",
@@ -35,8 +35,7 @@ ASPECTS = frozenset({"texcoords", "normals", "colors", "objects", "groups", "mat
                      "position_w", "texcoord_w"})
 
 
-@dataclass(frozen=True)
-class Format:
+class Format(NamedTuple):
     """One format as the registry holds it.
 
     name         the --from/--to name ("ply-ascii")
@@ -54,6 +53,9 @@ class Format:
     materials    the writer takes a material table (glTF: one entry per material name)
     precision    the writer takes precision=N digits (OBJ)
     numbers      how the writer stores numbers, for the docs ("float32")
+
+    (A NamedTuple, not a dataclass: the registry is made at every start-up, and a dataclass costs
+    ~2 ms to define. check() is what a dataclass's __post_init__ would be; register_format runs it.)
     """
 
     name: str
@@ -61,7 +63,7 @@ class Format:
     extensions: tuple[str, ...]
     description: str
     module: str
-    options: Mapping = field(default_factory=dict)
+    options: Mapping = {}   # (never changed: write_into copies it into its keyword arguments)
     reads: bool = True
     writes: bool = True
     triangles: bool = False
@@ -71,12 +73,14 @@ class Format:
     precision: bool = False
     numbers: str = ""
 
-    def __post_init__(self):
+    def check(self) -> Format:
+        """The entry itself, or a ValueError naming what is wrong with it."""
         if self.layout not in ("single", "multi", "any"):
             raise ValueError(f"{self.name}: layout {self.layout!r} is not single, multi or any")
         unknown = set(self.keeps) - ASPECTS
         if unknown:
             raise ValueError(f"{self.name}: unknown aspects {sorted(unknown)} (known: {sorted(ASPECTS)})")
+        return self
 
     @property
     def label(self) -> str:
@@ -96,6 +100,7 @@ def register_format(*entries: Format) -> None:
     """Add `entries` to the registry (each format module calls this once, at its import). A name
     registered twice, or an extension two formats claim, is a ValueError: a programming error."""
     for entry in entries:
+        entry.check()
         if entry.name in _REGISTRY and _REGISTRY[entry.name] != entry:
             raise ValueError(f"format {entry.name!r} is registered twice")
         for other in _REGISTRY.values():

@@ -18,24 +18,29 @@ file or a negative list length is an InputError naming the byte offset (binary) 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from ..errors import InputError
 
 
-@dataclass(frozen=True)
-class Property:
+class Property(NamedTuple):
+    """A PLY property: its name, its numpy type code, and for a list the type of its count."""
+
     name: str
     type: str
     count_type: str | None = None
 
 
-@dataclass
 class ListRows:
-    counts: np.ndarray
-    values: np.ndarray
+    """A list property's rows: the length of each row and their values, concatenated. (Plain
+    classes, not dataclasses: the format modules are imported at every start-up.)"""
+
+    __slots__ = ("counts", "values")
+
+    def __init__(self, counts: np.ndarray, values: np.ndarray):
+        self.counts, self.values = counts, values
 
 
 def _machine_order(a: np.ndarray, type_code: str) -> np.ndarray:
