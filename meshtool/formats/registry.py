@@ -111,12 +111,18 @@ def register_format(*entries: Format) -> None:
 
 
 def formats() -> dict[str, Format]:
-    """Every registered format, name -> Format, in PROVIDERS order."""
+    """Every registered format, name -> Format: PROVIDERS' in their order (whichever module was
+    imported first), then any other module's in the order registered."""
     global _loaded
     if not _loaded:
         for module in PROVIDERS:
             importlib.import_module(module)
         _loaded = True
+    rank = {module: i for i, module in enumerate(PROVIDERS)}
+    order = sorted(_REGISTRY.values(), key=lambda e: rank.get(e.module, len(rank)))   # stable
+    if list(_REGISTRY) != [e.name for e in order]:
+        _REGISTRY.clear()
+        _REGISTRY.update((e.name, e) for e in order)
     return _REGISTRY
 
 
