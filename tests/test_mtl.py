@@ -74,10 +74,8 @@ def test_grey_colour_xyz_spectral_halo_continuation_and_crlf():
     ("newmtl a\nillum 11\n", "a.mtl:2: illum: integer 0 to 10 expected, found '11'"),
     ("newmtl a\n\nmap_Kd -clamp yes a.png\n", "a.mtl:3: map_Kd: -clamp: 'on' or 'off' expected, found 'yes'"),
     ("newmtl a\nmap_Kd -bm x a.png\n", "a.mtl:2: map_Kd: -bm: number expected, found 'x'"),
-    ("newmtl a\nmap_Kd -q 1 a.png\n", "a.mtl:2: map_Kd: unknown option '-q'"),
     ("newmtl a\nmap_Kd -s 1 -s 2 a.png\n", "a.mtl:2: map_Kd: option -s given twice"),
     ("newmtl a\nbump\n", "a.mtl:2: bump: file name expected"),
-    ("newmtl\n", "a.mtl:1: newmtl: material name expected"),
     ("newmtl caf\xe9\n", None),
 ])
 def test_located_errors(text, message):
@@ -219,3 +217,31 @@ def test_relocation_warns_about_a_new_blank(data, tmp_path):
                                              "blank, which some readers take as two file names"):
         moved = relocate_mtllibs(mesh, str(src / "a.obj"), str(tmp_path / "out" / "b.obj"))
     assert moved.mtllibs == ["../with blank/a.mtl"]
+
+
+def test_what_other_tools_write_is_read_with_one_warning_and_kept():
+    """One MTL policy for every command (issue 26): a texture option the spec does not have
+    (`-colorspace sRGB`, as other tools write it) and an empty `newmtl` are read, said in a
+    warning, and written back as they were."""
+    import warnings
+
+    from meshtool.core.mtl import format_mtl, parse_mtl
+    from meshtool.errors import MeshtoolWarning
+
+    data = b"newmtl a b\nKd 1 0 0\nmap_Kd -colorspace sRGB -s 2 2 2 -vendor tex.png\nnewmtl\nKd 0 1 0\n"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        library = parse_mtl(data, "a.mtl")
+    said = sorted(str(w.message) for w in caught if w.category is MeshtoolWarning)
+    assert said == ["a.mtl: texture options not modelled, kept as written: -colorspace (1), -vendor (1)",
+                    "a.mtl:4: newmtl without a name: read as the material ''"]
+    assert list(library.materials) == ["a b", ""]
+    texture = library.materials["a b"].maps[0]
+    assert texture.path == "tex.png"
+    assert texture.options == {"-colorspace": ["sRGB"], "-s": [2.0, 2.0, 2.0], "-vendor": []}
+    assert library.materials[""].colours["Kd"] == (0.0, 1.0, 0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MeshtoolWarning)
+        again = parse_mtl(format_mtl(library), "b.mtl")
+    assert again.materials["a b"].maps[0].options == texture.options
+    assert list(again.materials) == ["a b", ""]

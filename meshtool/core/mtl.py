@@ -26,6 +26,7 @@ File-name rules (the MTL spec: mtllib relative to the OBJ, textures relative to 
 Statements read (keywords are matched without regard to case and stored in the spelling below;
 texture keywords are kept as written, `map_Bump` and `map_bump` alike):
     newmtl NAME                       a new material; NAME is its tokens joined by single blanks
+                                      (none: the material '', with a warning)
     Ka Kd Ks Ke Tf  r [g b]           colours: one number is grey (g = b = r);
                     xyz x [y z]       a CIE XYZ colour (kept in Material.colour_spaces)
                     spectral F [f]    a spectral curve file (kept in Material.spectral)
@@ -36,7 +37,9 @@ texture keywords are kept as written, `map_Bump` and `map_bump` alike):
                                       kept; a name in double quotes is unquoted)
 Texture options: -blendu -blendv -cc -clamp on|off; -bm -boost -texres n; -mm base gain;
 -o -s -t u [v [w]]; -imfchan r|g|b|m|l|z; -type sphere|cube_top|... (TextureMap.options:
-numbers as a list of floats, on/off and names as str). Other statements inside a material are
+numbers as a list of floats, on/off and names as str; an option the spec does not have, such as
+-colorspace, is kept as written with one warning per file: a list of its value's strings). Other
+statements inside a material are
 kept as written (Material.extra) with one warning per file; `\\` continues a line; `#` at the
 start of a line or after a blank starts a comment. Anything else is an InputError naming the line.
 """
@@ -142,6 +145,7 @@ def parse_mtl(data, source: str | None = None) -> MaterialLibrary:
     library = MaterialLibrary(source=source)
     current: Material | None = None
     unknown: Counter = Counter()
+    unknown_options: Counter = Counter()
     for line, text in _logical_lines(data, source):
         spans = [(m.start(), m.group()) for m in _TOKEN.finditer(text)]
         written = spans[0][1]
@@ -152,8 +156,8 @@ def parse_mtl(data, source: str | None = None) -> MaterialLibrary:
             raise InputError(f"{keyword}: {message}", source, line)
 
         if keyword == "newmtl":
-            if not args:
-                fail("material name expected")
+            if not args:   # other readers take it (tinyobjloader: a material named ""): so does this one
+                warn(f"{source or '<mtl>'}:{line}: newmtl without a name: read as the material ''")
             current = _new_material(library, " ".join(args), line, source)
             continue
         is_map = written.lower().startswith("map_") or written.lower() in TEXTURE_KEYWORDS
@@ -169,13 +173,16 @@ def parse_mtl(data, source: str | None = None) -> MaterialLibrary:
         elif keyword in INTEGERS:
             current.scalars[keyword] = _integer(keyword, args, fail)
         elif is_map:
-            current.maps.append(_texture(written, text, spans[1:], line, fail))
+            current.maps.append(_texture(written, text, spans[1:], line, fail, unknown_options))
         else:
             unknown[written] += 1
             current.extra.append((written, text[spans[1][0]:].rstrip() if len(spans) > 1 else ""))
     if unknown:
         listed = ", ".join(f"{k} ({n})" for k, n in sorted(unknown.items()))
         warn(f"{source or '<mtl>'}: statements not modelled, kept as written: {listed}")
+    if unknown_options:
+        listed = ", ".join(f"{k} ({n})" for k, n in sorted(unknown_options.items()))
+        warn(f"{source or '<mtl>'}: texture options not modelled, kept as written: {listed}")
     return library
 
 
@@ -238,14 +245,24 @@ def _integer(keyword, args, fail) -> int:
     return int(token)
 
 
-def _texture(kind, text, spans, line, fail) -> TextureMap:
-    """The options and file name of a texture statement; spans: (offset, token) after the keyword."""
+def _texture(kind, text, spans, line, fail, unknown: Counter) -> TextureMap:
+    """The options and file name of a texture statement; spans: (offset, token) after the keyword.
+    An option the spec does not have (`-colorspace sRGB`, written by other tools) is kept as
+    written: its value, the one token after it unless that is an option or the file name, as a
+    list of strings; `unknown` counts it for the file's one warning."""
     options: dict = {}
     i = 0
     while i < len(spans) and spans[i][1].startswith("-") and len(spans) > 1 and not _is_name_start(spans, i):
         option = spans[i][1]
         if option not in OPTIONS:
-            fail(f"unknown option '{option}'")
+            if option in options:
+                fail(f"option {option} given twice")
+            i += 1
+            takes = i < len(spans) - 1 and not spans[i][1].startswith("-")
+            options[option] = [spans[i][1]] if takes else []
+            i += takes
+            unknown[option] += 1
+            continue
         if option in options:
             fail(f"option {option} given twice")
         least, most, expected = OPTIONS[option]
@@ -306,7 +323,9 @@ def format_texture(t: TextureMap) -> str:
     parts = [t.kind]
     for option, value in t.options.items():
         parts.append(option)
-        parts.extend(_num(v) for v in value) if isinstance(value, list) else parts.append(value)
+        # (an option the spec does not have keeps its value as the strings written)
+        parts.extend(v if isinstance(v, str) else _num(v) for v in value) if isinstance(value, list) \
+            else parts.append(value)
     parts.append(_quoted(t.path))
     return " ".join(parts)
 

@@ -16,7 +16,9 @@ import os
 
 def material_table(mesh, output, embed: bool = False, sources=None) -> tuple[list, list[str]]:
     """(one entry, or None for the default colour, per mesh.material_names entry, as
-    formats.gltf_materials.gltf_entry makes them; ["Ks, Ns, bump of 2 materials"] or [])."""
+    formats.gltf_materials.gltf_entry makes them; what glTF will not hold of them, for the loss
+    list: ["Ks, Ns, bump of 2 materials", "the definitions of 2 materials no MTL file gave ..."]
+    or [])."""
     from ..core.containment import asset_root
     from ..formats.gltf_materials import gltf_entry, unmapped
     from .mtl import load_libraries
@@ -28,17 +30,22 @@ def material_table(mesh, output, embed: bool = False, sources=None) -> tuple[lis
             for name, material in library.library.materials.items():
                 defined.setdefault(name, (material, library))
     out_dir = os.path.dirname(os.path.abspath(output)) if _named(output) else os.getcwd()
-    table, dropped, n = [], {}, 0
+    table, dropped, n, undefined = [], {}, 0, 0
     for name in mesh.material_names:
         if name not in defined:
             table.append(None)
+            undefined += 1
             continue
         material, library = defined[name]
         table.append(gltf_entry(material, lambda t, library=library: _texture(library, t, out_dir, embed)))
         keys = unmapped(material)
         dropped.update(dict.fromkeys(keys))
         n += bool(keys)
-    return table, ([f"{', '.join(dropped)} of {n} material{'s' if n > 1 else ''}"] if dropped else [])
+    lost = [f"{', '.join(dropped)} of {n} material{'s' if n > 1 else ''}"] if dropped else []
+    if undefined:   # no MTL file found or read defines it: glTF's default colour stands for it
+        lost.append(f"the definition{'s' if undefined > 1 else ''} of {undefined} material"
+                    f"{'s' if undefined > 1 else ''} no MTL file gave (written as the default colour)")
+    return table, lost
 
 
 def _texture(library, t, out_dir: str, embed: bool) -> dict:
