@@ -63,3 +63,85 @@ def test_a_spec_conforming_glb_gives_no_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error", MeshtoolWarning)
         assert meshtool.read(data).n_faces == 1
+
+
+def _doc_glb(doc: dict, binary: bytes) -> bytes:
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    binary += b"\0" * (-len(binary) % 4)
+    chunks = (struct.pack("<II", len(text), 0x4E4F534A) + text
+              + struct.pack("<II", len(binary), 0x004E4942) + binary)
+    return b"glTF" + struct.pack("<II", 2, 12 + len(chunks)) + chunks
+
+
+def _quad_doc(accessors, views, extensions=(), node=None):
+    return {"asset": {"version": "2.0"}, "bufferViews": views, "accessors": accessors,
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+            "nodes": [{"mesh": 0, **(node or {})}], "scenes": [{"nodes": [0]}], "scene": 0,
+            "extensionsUsed": list(extensions), "extensionsRequired": list(extensions)}
+
+
+def _trimesh_agrees(tmp_path, data, mesh):
+    path = tmp_path / "m.glb"
+    path.write_bytes(data)
+    trimesh = pytest.importorskip("trimesh")
+    theirs = trimesh.load(str(path), force="mesh", process=False)
+    assert len(theirs.faces) == mesh.n_faces
+    np.testing.assert_allclose(theirs.bounds, [mesh.positions.min(0), mesh.positions.max(0)], atol=1e-6)
+
+
+def test_a_sparse_accessor_replaces_the_rows_it_names(tmp_path):
+    base = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
+    idx = np.array([0, 1, 2, 0, 2, 3], np.uint16)
+    sparse_rows = np.array([1, 3], np.uint16)
+    sparse_values = np.array([[2, 0, 0.5], [0, 3, -1]], np.float32)
+    binary = base.tobytes() + idx.tobytes() + sparse_rows.tobytes() + sparse_values.tobytes()
+    views = [{"buffer": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 12},
+             {"buffer": 0, "byteOffset": 60, "byteLength": 4},
+             {"buffer": 0, "byteOffset": 64, "byteLength": 24}]
+    accessors = [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                  "min": [0, 0, -1], "max": [2, 3, 0.5],
+                  "sparse": {"count": 2, "indices": {"bufferView": 2, "componentType": 5123},
+                             "values": {"bufferView": 3}}},
+                 {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}]
+    doc = _quad_doc(accessors, views)
+    doc["buffers"] = [{"byteLength": len(binary)}]
+    data = _doc_glb(doc, binary)
+    mesh = meshtool.read(data)
+    expected = base.astype(np.float64)
+    expected[[1, 3]] = sparse_values
+    np.testing.assert_array_equal(mesh.positions[mesh.corner_position], expected[idx])
+    # (trimesh 4 reads the accessor's bufferView and ignores its sparse part: no oracle here; the
+    # expected rows are the spec's rule, computed above)
+    # without a bufferView the base is zeros; an index past the rows is a located error
+    del accessors[0]["bufferView"]
+    mesh = meshtool.read(_doc_glb(doc, binary))
+    zeros = np.zeros((4, 3))
+    zeros[[1, 3]] = sparse_values
+    np.testing.assert_array_equal(mesh.positions[mesh.corner_position], zeros[idx])
+    bad = binary[:60] + np.array([1, 9], np.uint16).tobytes() + binary[64:]
+    with pytest.raises(meshtool.InputError, match=r"accessor 0 \(.*POSITION\) sparse: index 9 out of range"):
+        meshtool.read(_doc_glb(doc, bad))
+
+
+def test_quantized_positions_and_texcoords_are_read(tmp_path):
+    # KHR_mesh_quantization: int16 positions scaled by the node, normalized uint16 texcoords
+    q = np.array([[0, 0, 0, 0], [1000, 0, 0, 0], [1000, 2000, 0, 0]], np.int16)   # padded to 4
+    uv = np.array([[0, 0], [65535, 0], [65535, 65535]], np.uint16)
+    idx = np.array([0, 1, 2, 0], np.uint16)
+    binary = q.tobytes() + uv.tobytes() + idx.tobytes()
+    views = [{"buffer": 0, "byteLength": 24, "byteStride": 8},
+             {"buffer": 0, "byteOffset": 24, "byteLength": 12},
+             {"buffer": 0, "byteOffset": 36, "byteLength": 6}]
+    accessors = [{"bufferView": 0, "componentType": 5122, "count": 3, "type": "VEC3",
+                  "min": [0, 0, 0], "max": [1000, 2000, 0]},
+                 {"bufferView": 2, "componentType": 5123, "count": 3, "type": "SCALAR"},
+                 {"bufferView": 1, "componentType": 5123, "normalized": True, "count": 3, "type": "VEC2"}]
+    doc = _quad_doc(accessors, views, ["KHR_mesh_quantization"], node={"scale": [0.001, 0.001, 0.001]})
+    doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = 2
+    doc["buffers"] = [{"byteLength": len(binary)}]
+    data = _doc_glb(doc, binary)
+    mesh = meshtool.read(data)
+    np.testing.assert_allclose(mesh.positions[mesh.corner_position], [[0, 0, 0], [1, 0, 0], [1, 2, 0]])
+    np.testing.assert_allclose(mesh.texcoords[mesh.corner_texcoord], [[0, 1], [1, 1], [1, 0]])  # v flipped
+    _trimesh_agrees(tmp_path, data, mesh)

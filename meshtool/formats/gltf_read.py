@@ -31,7 +31,9 @@ COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 51
               5126: np.float32}
 WIDTHS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 NORMALIZE = {np.uint8: 255.0, np.uint16: 65535.0, np.int8: 127.0, np.int16: 32767.0}
-SUPPORTED_EXTENSIONS = {"KHR_materials_unlit", "KHR_texture_transform", "KHR_materials_emissive_strength"}
+# (KHR_mesh_quantization: integer and normalized attributes, which the accessors read as any)
+SUPPORTED_EXTENSIONS = {"KHR_materials_unlit", "KHR_texture_transform", "KHR_materials_emissive_strength",
+                        "KHR_mesh_quantization"}
 
 
 class _Doc:
@@ -58,38 +60,70 @@ class _Doc:
 
     def accessor(self, index, what: str, dtype=None) -> np.ndarray:
         """(count, width) array of accessor `index` (as `dtype`; default its own type, normalized
-        integers as float64), bounds-checked, a copy (never a view of the file's bytes)."""
+        integers as float64), bounds-checked, a copy (never a view of the file's bytes); a sparse
+        accessor's values replace the rows its indices name (of the bufferView's, or of zeros)."""
         acc = self.item("accessors", index, what)
         what = f"accessor {index} ({what})"
         ctype = _lookup(COMPONENTS, acc.get("componentType"))
         width = _lookup(WIDTHS, acc.get("type"))
         if ctype is None or width is None:
             self.fail(f"{what}: componentType {acc.get('componentType')!r} / type {acc.get('type')!r}")
-        if "sparse" in acc:
-            self.fail(f"{what}: sparse accessors are not supported")
         count = self.number(acc, "count", what)
-        if "bufferView" not in acc:   # all zeros (as the spec says), of the type asked for
+        if "bufferView" in acc:
+            raw = self._rows(acc, acc["bufferView"], count, width, ctype, what)
+        else:   # all zeros (as the spec says)
             held = sum(len(b) for b in self.buffers)
-            if count * width * np.dtype(ctype).itemsize > held:   # no bytes to check the count against
+            if "sparse" not in acc and count * width * np.dtype(ctype).itemsize > held:
                 self.fail(f"{what}: count {count} without a bufferView is more than the file's buffers "
                           f"hold ({held} bytes)")
-            return np.zeros((count, width), dtype or ctype)
-        view = self.item("bufferViews", acc["bufferView"], what)
-        data = self._view_bytes(view, acc["bufferView"])
+            if "sparse" not in acc:
+                return np.zeros((count, width), dtype or ctype)
+            raw = np.zeros((count, width), ctype)
+        if "sparse" in acc:
+            raw = self._sparse(raw, acc["sparse"], width, ctype, what)
+        if acc.get("normalized") and ctype in NORMALIZE:
+            return np.maximum(raw / NORMALIZE[ctype], -1.0)
+        return raw.astype(dtype or ctype)
+
+    def _rows(self, acc: dict, view_index, count: int, width: int, ctype, what: str, offset_key="byteOffset"):
+        """The (count, width) rows of type ctype at acc[offset_key] in bufferView `view_index`, copied."""
+        view = self.item("bufferViews", view_index, what)
+        data = self._view_bytes(view, view_index)
         item = np.dtype(ctype).itemsize
-        offset = self.number(acc, "byteOffset", what, 0)
+        offset = self.number(acc, offset_key, what, 0)
         stride = self.number(view, "byteStride", what, 0) or width * item
         if offset % item or stride % item or stride < width * item:
             self.fail(f"{what}: byteOffset {offset} / byteStride {stride} misaligned for its components")
         end = offset + stride * (count - 1) + width * item if count else offset
         if end > len(data):
-            self.fail(f"{what}: bytes {offset}..{end} past the end of bufferView {acc['bufferView']} "
+            self.fail(f"{what}: bytes {offset}..{end} past the end of bufferView {view_index} "
                       f"({len(data)} bytes)")
-        arr = np.ndarray((count, width), ctype, data, offset, (stride, item)) if count else \
-            np.zeros((0, width), ctype)
-        if acc.get("normalized") and ctype in NORMALIZE:
-            return np.maximum(arr / NORMALIZE[ctype], -1.0)
-        return arr.astype(dtype or ctype)
+        if not count:
+            return np.zeros((0, width), ctype)
+        return np.array(np.ndarray((count, width), ctype, data, offset, (stride, item)))
+
+    def _sparse(self, raw: np.ndarray, sparse, width: int, ctype, what: str) -> np.ndarray:
+        """`raw` with the rows sparse.indices name replaced by sparse.values (glTF 2.0 3.6.2.3)."""
+        what = f"{what} sparse"
+        if not isinstance(sparse, dict) or not isinstance(sparse.get("indices"), dict) \
+                or not isinstance(sparse.get("values"), dict):
+            self.fail(f"{what}: needs count, indices and values")
+        n = self.number(sparse, "count", what)
+        if n > len(raw):
+            self.fail(f"{what}: count {n} is more than the accessor's {len(raw)} rows")
+        indices, values = sparse["indices"], sparse["values"]
+        itype = _lookup(COMPONENTS, indices.get("componentType"))
+        if itype not in (np.uint8, np.uint16, np.uint32):
+            self.fail(f"{what}: indices componentType {indices.get('componentType')!r} is not unsigned")
+        for part in (indices, values):
+            if "bufferView" not in part:
+                self.fail(f"{what}: indices and values need a bufferView")
+        rows = self._rows(indices, indices["bufferView"], n, 1, itype, f"{what} indices")[:, 0]
+        rows = rows.astype(np.int64)
+        if len(rows) and rows.max() >= len(raw):
+            self.fail(f"{what}: index {int(rows.max())} out of range (the accessor has {len(raw)} rows)")
+        raw[rows] = self._rows(values, values["bufferView"], n, width, ctype, f"{what} values")
+        return raw
 
     def _view_bytes(self, view: dict, index) -> memoryview:
         what = f"bufferView {index}"
