@@ -6,9 +6,9 @@ from __future__ import annotations
 import click
 
 from ..errors import InputError
+from ..files.render_inputs import render_materials
 from . import common
 from .outputs import InputOption, OutputOption
-from .render_materials import render_materials
 
 _VIEWS = ["iso", "front", "back", "left", "right", "top", "bottom", "grid"]
 _COLORS = ["material", "group", "object", "normal", "uv-checker", "texture", "distance"]

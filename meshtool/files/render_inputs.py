@@ -1,5 +1,6 @@
-"""The materials `meshtool render` colours a mesh with: the MTL files it names, read beside its
-input by the one look-up (meshtool.files.mtl), and their textures for --color texture."""
+"""The materials `meshtool render` colours a mesh with (the files layer reads them, as it reads every
+file a command takes): the MTL files it names, read beside its input by the one look-up
+(meshtool.files.mtl), and their textures for --color texture."""
 
 from __future__ import annotations
 
@@ -11,9 +12,9 @@ from ..errors import warn
 def render_materials(mesh, input, textures):
     """The MTL files the mesh names, read beside INPUT by the one look-up (meshtool.files.mtl: inside
     the asset's tree), textures loaded for --color texture."""
-    from ..files.mtl import load_libraries, obj_directory, texture_source
     from ..ops.render.images import decode
     from ..ops.render.materials import from_library
+    from .mtl import load_libraries, obj_directory, texture_source
 
     materials = {}
     for f in load_libraries(mesh, input):
