@@ -31,8 +31,9 @@ import numpy as np
 
 cimport numpy as cnp
 from libc.stdint cimport int32_t, int64_t, uint8_t
-from libc.stdlib cimport qsort
 from libc.math cimport floor
+
+from meshtool.core._sort cimport sort_small
 
 cnp.import_array()
 
@@ -40,21 +41,6 @@ cnp.import_array()
 cdef int _cmp_int64(const void* x, const void* y) noexcept nogil:
     cdef int64_t a = (<const int64_t*>x)[0], b = (<const int64_t*>y)[0]
     return (a > b) - (a < b)
-
-
-cdef inline void _sort_segment(int64_t* v, Py_ssize_t n) noexcept nogil:
-    cdef Py_ssize_t i, j
-    cdef int64_t x
-    if n > 24:
-        qsort(v, n, sizeof(int64_t), _cmp_int64)
-        return
-    for i in range(1, n):  # the usual case: a handful of neighbours
-        x = v[i]
-        j = i - 1
-        while j >= 0 and v[j] > x:
-            v[j + 1] = v[j]
-            j -= 1
-        v[j + 1] = x
 
 
 cdef inline bint _contains(const int64_t* v, Py_ssize_t n, int64_t x) noexcept nogil:
@@ -94,7 +80,7 @@ cdef bint _paired(const int64_t* a, const int64_t* b, Py_ssize_t H, Py_ssize_t n
         dst[fill[a[h]]] = _head(a, b, h)
         fill[a[h]] += 1
     for p in range(n_positions):
-        _sort_segment(&dst[start[p]], start[p + 1] - start[p])
+        sort_small(&dst[start[p]], start[p + 1] - start[p], sizeof(int64_t), _cmp_int64, 24)
         # a half-edge used twice in one direction
         for h in range(start[p] + 1, start[p + 1]):
             if dst[h] == dst[h - 1]:

@@ -34,7 +34,9 @@ import numpy as np
 cimport numpy as cnp
 from libc.math cimport INFINITY
 from libc.stdint cimport int64_t
-from libc.stdlib cimport free, malloc, qsort, realloc
+from libc.stdlib cimport free, malloc, realloc
+
+from meshtool.core._sort cimport sort_small
 
 cnp.import_array()
 
@@ -79,51 +81,6 @@ cdef int _cmp_tri(const void *a, const void *b) noexcept nogil:
     cdef double x = (<const Tri *> a).xmin
     cdef double y = (<const Tri *> b).xmin
     return (x > y) - (x < y)
-
-
-cdef inline void _sort_doubles(double *v, Py_ssize_t n) noexcept nogil:
-    cdef Py_ssize_t i, j
-    cdef double t
-    if n > 24:
-        qsort(v, n, sizeof(double), _cmp_double)
-        return
-    for i in range(1, n):
-        t = v[i]
-        j = i - 1
-        while j >= 0 and v[j] > t:
-            v[j + 1] = v[j]
-            j -= 1
-        v[j + 1] = t
-
-
-cdef inline void _sort_intervals(Interval *v, Py_ssize_t n) noexcept nogil:
-    cdef Py_ssize_t i, j
-    cdef Interval t
-    if n > 24:
-        qsort(v, n, sizeof(Interval), _cmp_interval)
-        return
-    for i in range(1, n):
-        t = v[i]
-        j = i - 1
-        while j >= 0 and v[j].lo > t.lo:
-            v[j + 1] = v[j]
-            j -= 1
-        v[j + 1] = t
-
-
-cdef inline void _sort_tris(Tri *v, Py_ssize_t n) noexcept nogil:
-    cdef Py_ssize_t i, j
-    cdef Tri t
-    if n > 16:
-        qsort(v, n, sizeof(Tri), _cmp_tri)
-        return
-    for i in range(1, n):
-        t = v[i]
-        j = i - 1
-        while j >= 0 and v[j].xmin > t.xmin:
-            v[j + 1] = v[j]
-            j -= 1
-        v[j + 1] = t
 
 
 cdef bint _reserve(Work *w, Py_ssize_t m, Py_ssize_t n_ev) noexcept nogil:
@@ -244,7 +201,7 @@ cdef double _union_length(Interval *iv, Py_ssize_t n) noexcept nogil:
     cdef double total = 0.0, cur_lo, cur_hi
     if n == 0:
         return 0.0
-    _sort_intervals(iv, n)
+    sort_small(iv, n, sizeof(Interval), _cmp_interval, 24)
     cur_lo = iv[0].lo
     cur_hi = iv[0].hi
     for k in range(1, n):
@@ -272,7 +229,7 @@ cdef Py_ssize_t _events(Work *w, Py_ssize_t m, double cx0, double cx1, double cy
                 continue
             ne = _crossing_events(w, &tri[a], &tri[b], cx0, cx1, cy0, cy1, ne)
     if not w.failed:
-        _sort_doubles(w.ev, ne)
+        sort_small(w.ev, ne, sizeof(double), _cmp_double, 24)
     return ne
 
 
@@ -330,7 +287,7 @@ cdef void _load(Work *w, const double[:, :, ::1] tri, const int64_t[::1] entry_t
         t.xmax = max(t.x[0], max(t.x[1], t.x[2]))
         t.ymin = min(t.y[0], min(t.y[1], t.y[2]))
         t.ymax = max(t.y[0], max(t.y[1], t.y[2]))
-    _sort_tris(w.tri, s1 - s0)
+    sort_small(w.tri, s1 - s0, sizeof(Tri), _cmp_tri, 16)
 
 
 def _validate(tri, entry_tri, cell_start, cell_x, cell_y, origin, cell, box):

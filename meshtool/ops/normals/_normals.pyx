@@ -452,6 +452,11 @@ cdef inline void _new_fan(Work* w, int32_t L, bint orphan) noexcept nogil:
     w.orphan[L] = orphan
 
 
+cdef struct FanCounts:
+    # what a vertex range's pass counts (edges once each, at their smaller end)
+    int64_t sharp, boundary, nonmanifold, cancelled, fallback
+
+
 cdef struct Fans:
     # what the vertex pass reads (shared, read-only) ...
     const double* P
@@ -480,275 +485,333 @@ cdef struct Range:
     Py_ssize_t v0, v1
     Seen* seen
     Work w
-    int64_t row0, n_out, gap, sharp, boundary, nonmanifold, cancelled, fallback
+    int64_t row0, n_out, gap
+    FanCounts n
 
 
-cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
-    """The fans of the corners at positions [R.v0, R.v1), their normals into rows R.row0, ..."""
+cdef inline bint _gather(const Fans* F, Work* w, Py_ssize_t v, Py_ssize_t base,
+                         Py_ssize_t k) noexcept nogil:
+    """The k corners at v (slot[base:base + k]) into w: their face, the positions after and
+    before them, whether the face is proper, their weight; labels and links reset. True when
+    some corner's face is degenerate."""
     cdef const int64_t* cp = F.cp
     cdef const int64_t* fs = F.fs
     cdef const double* rec = F.rec
     cdef const double* ang = F.ang
     cdef int weight = F.weight
+    cdef Py_ssize_t i, j, c, f, first, last
+    cdef bint any_degenerate = 0
+    for i in range(k):
+        c = F.slot[base + i]
+        w.corner[i] = <int32_t>c
+        if F.tri:
+            f = c // 3
+            first = 3 * f
+            j = c - first
+            w.nxt[i] = <int32_t>cp[first + NEXT3[j]]
+            w.prv[i] = <int32_t>cp[first + PREV3[j]]
+        else:
+            f = F.corner_face[c]
+            first = fs[f]
+            last = fs[f + 1] - 1
+            w.nxt[i] = <int32_t>cp[c + 1 if c < last else first]
+            w.prv[i] = <int32_t>cp[c - 1 if c > first else last]
+        w.face[i] = <int32_t>f
+        w.proper[i] = F.deg[f] == 0
+        any_degenerate |= F.deg[f] != 0
+        if weight == UNIFORM:
+            w.wgt[i] = 1.0
+        elif weight == AREA:
+            w.wgt[i] = rec[4 * f + 3]
+        elif ang != NULL:
+            w.wgt[i] = ang[c]
+        elif w.proper[i]:
+            # a triangle's interior angle here, by triangle_geometry's expressions (equal
+            # bits); polygons have theirs from the face pass (ang)
+            w.wgt[i] = triangle_corner_angle(F.P, v, w.nxt[i], w.prv[i], rec[4 * f + 3])
+        w.label[i] = -1
+        w.succ[i] = -1
+        w.pred[i] = -1
+    return any_degenerate
+
+
+cdef inline bint _link_fast(const Fans* F, Work* w, Seen* seen, Py_ssize_t v, Py_ssize_t k,
+                            FanCounts* n) noexcept nogil:
+    """The fast path (no degenerate corner at v, every edge manifold and consistently oriented):
+    each edge (v, x) is seen through a table stamped with v, and the corners across non-sharp
+    edges are linked (w.succ, w.pred) into paths or cycles, the fans. False (nothing counted)
+    when v is not that case."""
+    cdef Py_ssize_t i, j
+    cdef int64_t ww, u, lsharp = 0, lbound = 0
+    cdef int32_t mask, cnt, stamp = <int32_t>(v + 1)  # the table starts zeroed: no entry is
+    cdef Seen* s                                      # about any vertex
+    for i in range(k):
+        ww = w.nxt[i]
+        u = w.prv[i]
+        if ww == v or u == v:
+            return 0
+        # branch-free: whether an entry is fresh is a coin toss to the predictor
+        s = &seen[ww]
+        mask = -<int32_t>(s.stamp == stamp)
+        s.count = (s.count & mask) + 1
+        s.stamp = stamp
+        s = &seen[u]
+        mask = -<int32_t>(s.stamp == stamp) & 0xFFFFF
+        s.count = (((s.count & mask) + 1024) & 0xFFFFF) | (<int32_t>i << 20)
+        s.stamp = stamp
+    for i in range(k):
+        ww = w.nxt[i]
+        cnt = seen[ww].count & 0xFFFFF
+        if cnt == 1025:    # one side out to ww, one in from it: manifold
+            j = seen[ww].count >> 20
+            if _sharp(w.face[i], w.face[j], F.rec, F.grp, F.has_groups, F.use_crease,
+                      F.cos_crease):
+                lsharp += ww > v
+            else:
+                w.succ[i] = <int32_t>j
+                w.pred[j] = <int32_t>i
+        elif cnt == 1:     # only this side: a boundary edge
+            lbound += ww > v
+        else:              # non-manifold or inconsistently oriented
+            return 0
+        u = w.prv[i]
+        cnt = seen[u].count & 0xFFFFF
+        if cnt == 1024:
+            lbound += u > v
+        elif cnt != 1025:
+            return 0
+    n.sharp += lsharp
+    n.boundary += lbound
+    return 1
+
+
+cdef inline int32_t _label_walks(Work* w, Py_ssize_t k) noexcept nogil:
+    """Fast path: each fan labelled by walking its links both ways from its first corner (fans
+    numbered by their first corner, as _label_roots numbers them); the number of fans."""
+    cdef Py_ssize_t i, j
+    cdef int32_t nl = 0
+    for i in range(k):
+        if w.label[i] >= 0:
+            continue
+        _new_fan(w, nl, 0)
+        j = i
+        while j >= 0 and w.label[j] < 0:
+            w.label[j] = nl
+            j = w.succ[j]
+        j = w.pred[i]
+        while j >= 0 and w.label[j] < 0:
+            w.label[j] = nl
+            j = w.pred[j]
+        nl += 1
+    return nl
+
+
+cdef inline void _link_general(const Fans* F, Work* w, Py_ssize_t v, Py_ssize_t k,
+                               FanCounts* n) noexcept nogil:
+    """General path: the edge slots sorted by their other end; each manifold edge that is not
+    sharp joins its two corners in the union-find (w.parent), or is recorded for adoption."""
+    cdef Py_ssize_t i, j, r, ns = 0, c, f
+    cdef int64_t ww, u
+    cdef bint counted
+    for i in range(k):
+        w.parent[i] = <int32_t>i
+    for i in range(k):
+        ww = w.nxt[i]
+        u = w.prv[i]
+        if ww != v:
+            w.key[ns] = ww
+            w.val[ns] = <int32_t>(2 * i)
+            ns += 1
+        if u != v:
+            w.key[ns] = u
+            w.val[ns] = <int32_t>(2 * i + 1)
+            ns += 1
+        if ww == v:
+            # the face repeats v: its two corners here are one wedge
+            c = w.corner[i]
+            f = w.face[i]
+            c = c + 1 if c + 1 < F.fs[f + 1] else F.fs[f]
+            uf_union(w.parent, <int32_t>i, F.where[c])
+    _sort_slots(w.key, w.val, ns)
+    w.nmix = 0
+    j = 0
+    while j < ns:
+        r = j + 1
+        while r < ns and w.key[r] == w.key[j]:
+            r += 1
+        counted = w.key[j] > v  # each edge is met at both ends: count it once
+        if r - j == 1:
+            n.boundary += counted
+        elif r - j > 2:
+            n.nonmanifold += counted
+        elif _edge(w, w.val[j] >> 1, w.val[j + 1] >> 1, F.rec, F.grp, F.has_groups,
+                   F.use_crease, F.cos_crease):
+            n.sharp += counted
+        j = r
+
+
+cdef inline int32_t _label_roots(Work* w, Py_ssize_t k) noexcept nogil:
+    """General path: one fan per union-find component, proper ones numbered first (in corner
+    order), then degenerate ones, which adopt the lowest proper fan they touch (w.mixd, w.mixp)
+    or else become orphan fans; the number of fans."""
+    cdef Py_ssize_t i, j
+    cdef int32_t root, L, nl = 0
+    for i in range(k):
+        w.rootlab[i] = -1
+        w.adopt[i] = -1
+        w.proper_root[i] = 0
+    for i in range(k):
+        if w.proper[i]:
+            w.proper_root[uf_find(w.parent, <int32_t>i)] = 1
+    for i in range(k):
+        root = uf_find(w.parent, <int32_t>i)
+        if w.proper_root[root] and w.rootlab[root] < 0:
+            w.rootlab[root] = nl
+            _new_fan(w, nl, 0)
+            nl += 1
+    for j in range(w.nmix):
+        root = uf_find(w.parent, w.mixd[j])
+        if not w.proper_root[root]:
+            L = w.rootlab[uf_find(w.parent, w.mixp[j])]
+            if w.adopt[root] < 0 or L < w.adopt[root]:
+                w.adopt[root] = L
+    for i in range(k):
+        root = uf_find(w.parent, <int32_t>i)
+        if w.proper_root[root]:
+            L = w.rootlab[root]
+        elif w.adopt[root] >= 0:
+            L = w.adopt[root]
+        else:
+            if w.rootlab[root] < 0:
+                w.rootlab[root] = nl
+                _new_fan(w, nl, 1)
+                nl += 1
+            L = w.rootlab[root]
+        w.label[i] = L
+    return nl
+
+
+cdef inline bint _vertex_normal(Work* w, Py_ssize_t k, const double* rec,
+                                double* out) noexcept nogil:
+    """The normal of the vertex as a whole (for its orphan fans, degenerate corners touching no
+    proper fan) into out[0:3]: the weighted sum of its proper corners, the largest face's when
+    it cancels or there is one; +Z (FALLBACK_NORMAL, True returned) when there is none."""
+    cdef Py_ssize_t i
+    cdef int32_t cnt = 0, i1 = -1
+    cdef double vx = 0.0, vy = 0.0, vz = 0.0, wgt = 0.0, length
+    cdef const double* q
+    for i in range(k):
+        if not w.proper[i]:
+            continue
+        q = rec + 4 * w.face[i]
+        length = w.wgt[i]
+        vx += length * q[0]
+        vy += length * q[1]
+        vz += length * q[2]
+        wgt += length
+        cnt += 1
+        if cnt == 1 or q[3] > (rec + 4 * w.face[i1])[3]:
+            i1 = <int32_t>i
+    if cnt == 0:  # only degenerate faces: FALLBACK_NORMAL (+Z)
+        out[0], out[1], out[2] = 0.0, 0.0, 1.0
+        return 1
+    length = sqrt(vx * vx + vy * vy + vz * vz)
+    if cnt == 1 or not (wgt > 0 and length > CANCEL_TOLERANCE * wgt):
+        q = rec + 4 * w.face[i1]
+        out[0], out[1], out[2] = q[0], q[1], q[2]
+    else:
+        out[0], out[1], out[2] = vx / length, vy / length, vz / length
+    return 0
+
+
+cdef inline void _fan_normals(const Fans* F, Work* w, Py_ssize_t k, int32_t nl, int64_t n_out,
+                              FanCounts* n) noexcept nogil:
+    """One normal per fan (its weighted sum normalized; a face alone: its unit normal exactly;
+    cancelled: the largest face's; orphan: the vertex's) into w.fan, and (unless corner_rows)
+    into output rows n_out, n_out + 1, ..."""
+    cdef int32_t L
+    cdef bint have_vertex = 0, cancelled
+    cdef double length
+    cdef double vertex[3]
+    cdef const double* q
+    cdef double* fan
+    cdef double* o
+    vertex[0] = vertex[1] = 0.0  # set by _vertex_normal before any use (the compiler cannot tell)
+    vertex[2] = 1.0
+    for L in range(nl):
+        fan = w.fan + 4 * L
+        if w.orphan[L]:
+            if not have_vertex:
+                have_vertex = 1
+                n.fallback += _vertex_normal(w, k, F.rec, vertex)
+            fan[0], fan[1], fan[2] = vertex[0], vertex[1], vertex[2]
+        else:
+            length = sqrt(fan[0] * fan[0] + fan[1] * fan[1] + fan[2] * fan[2])
+            cancelled = not (fan[3] > 0 and length > CANCEL_TOLERANCE * fan[3])
+            if w.count[L] == 1 or cancelled:
+                n.cancelled += cancelled
+                q = F.rec + 4 * w.best[L]
+                fan[0], fan[1], fan[2] = q[0], q[1], q[2]
+            else:
+                fan[0] /= length
+                fan[1] /= length
+                fan[2] /= length
+        if F.rows == NULL:
+            o = F.out + 3 * (n_out + L)
+            o[0], o[1], o[2] = fan[0], fan[1], fan[2]
+
+
+cdef inline void _store_corners(const Fans* F, Work* w, Py_ssize_t k, int64_t n_out) noexcept nogil:
+    """Each corner at the vertex gets its fan: its row (idx) or, corner_rows, its normal."""
+    cdef Py_ssize_t i
+    cdef double* fan
+    cdef double* o
+    if F.rows == NULL:
+        for i in range(k):
+            F.idx[w.corner[i]] = n_out + w.label[i]
+    else:
+        for i in range(k):
+            fan = w.fan + 4 * w.label[i]
+            o = F.rows + 3 * w.corner[i]
+            o[0], o[1], o[2] = fan[0], fan[1], fan[2]
+
+
+cdef void _fan_range(const Fans* F, Range* R) noexcept nogil:
+    """The fans of the corners at positions [R.v0, R.v1), their normals into rows R.row0, ...
+    Vertex by vertex: the corners (_gather), their links across the edges (the fast path, else
+    the general one), the fans labelled, their weighted sums in corner order, one normal each."""
     # everything the loop touches is local: the Range structs of two threads share cache
     # lines, and a counter written there on every vertex would bounce them between the cores
     cdef Work work = R.w
     cdef Work* w = &work
     cdef Seen* seen = R.seen
-    cdef int64_t n_sharp = 0, n_boundary = 0, n_nonmanifold = 0, n_cancelled = 0, n_fallback = 0
-    cdef Seen* s
-    cdef Py_ssize_t v, i, j, r, k, ns, base, first, last, c, f
-    cdef int64_t ww, u, lsharp, lbound, n_out = R.row0
-    cdef int32_t i1, root, nl, L, cnt, mask, stamp
-    cdef bint fast, counted, any_degenerate, have_vertex
-    cdef double wgt, length, x = 0.0, y = 0.0, z = 1.0, vx, vy, vz
-    cdef const double* q
-    cdef double* fan
-    cdef double* o
+    cdef FanCounts n
+    cdef Py_ssize_t v, i, k, base
+    cdef int64_t n_out = R.row0
+    cdef int32_t nl
+    cdef bint fast
+    memset(&n, 0, sizeof(FanCounts))
     base = F.vend[R.v0 - 1] if R.v0 > 0 else 0
     for v in range(R.v0, R.v1):
         k = F.vend[v] - base
         if k == 0:
             continue
-        # ---- the corners at v: their face, the positions after and before them
-        any_degenerate = 0
-        for i in range(k):
-            c = F.slot[base + i]
-            w.corner[i] = <int32_t>c
-            if F.tri:
-                f = c // 3
-                first = 3 * f
-                j = c - first
-                w.nxt[i] = <int32_t>cp[first + NEXT3[j]]
-                w.prv[i] = <int32_t>cp[first + PREV3[j]]
-            else:
-                f = F.corner_face[c]
-                first = fs[f]
-                last = fs[f + 1] - 1
-                w.nxt[i] = <int32_t>cp[c + 1 if c < last else first]
-                w.prv[i] = <int32_t>cp[c - 1 if c > first else last]
-            w.face[i] = <int32_t>f
-            w.proper[i] = F.deg[f] == 0
-            any_degenerate |= F.deg[f] != 0
-            if weight == UNIFORM:
-                w.wgt[i] = 1.0
-            elif weight == AREA:
-                w.wgt[i] = rec[4 * f + 3]
-            elif ang != NULL:
-                w.wgt[i] = ang[c]
-            elif w.proper[i]:
-                # a triangle's interior angle here, by triangle_geometry's expressions (equal
-                # bits); polygons have theirs from the face pass (ang)
-                w.wgt[i] = triangle_corner_angle(F.P, v, w.nxt[i], w.prv[i], rec[4 * f + 3])
-            w.label[i] = -1
-            w.succ[i] = -1
-            w.pred[i] = -1
+        fast = not _gather(F, w, v, base, k) and k <= FAST_MAX
         base += k
-
-        # ---- fast path (no degenerate corner, every edge manifold and consistently oriented):
-        # each edge (v, x) is seen through a table stamped with v, and the corners across
-        # non-sharp edges form paths or cycles (the fans) to walk along
-        fast = k <= FAST_MAX and not any_degenerate
-        stamp = <int32_t>(v + 1)  # the table starts zeroed: no entry is about any vertex
-        if fast:
-            for i in range(k):
-                ww = w.nxt[i]
-                u = w.prv[i]
-                if ww == v or u == v:
-                    fast = 0
-                    break
-                # branch-free: whether an entry is fresh is a coin toss to the predictor
-                s = &seen[ww]
-                mask = -<int32_t>(s.stamp == stamp)
-                s.count = (s.count & mask) + 1
-                s.stamp = stamp
-                s = &seen[u]
-                mask = -<int32_t>(s.stamp == stamp) & 0xFFFFF
-                s.count = (((s.count & mask) + 1024) & 0xFFFFF) | (<int32_t>i << 20)
-                s.stamp = stamp
-        if fast:
-            lsharp = lbound = 0
-            for i in range(k):
-                ww = w.nxt[i]
-                cnt = seen[ww].count & 0xFFFFF
-                if cnt == 1025:    # one side out to ww, one in from it: manifold
-                    j = seen[ww].count >> 20
-                    if _sharp(w.face[i], w.face[j], rec, F.grp, F.has_groups, F.use_crease,
-                              F.cos_crease):
-                        lsharp += ww > v
-                    else:
-                        w.succ[i] = <int32_t>j
-                        w.pred[j] = <int32_t>i
-                elif cnt == 1:     # only this side: a boundary edge
-                    lbound += ww > v
-                else:              # non-manifold or inconsistently oriented
-                    fast = 0
-                    break
-                u = w.prv[i]
-                cnt = seen[u].count & 0xFFFFF
-                if cnt == 1024:
-                    lbound += u > v
-                elif cnt != 1025:
-                    fast = 0
-                    break
-        nl = 0
-        if fast:
-            n_sharp += lsharp
-            n_boundary += lbound
-            # fans numbered by their first corner, as the union-find below numbers them
-            for i in range(k):
-                if w.label[i] >= 0:
-                    continue
-                _new_fan(w, nl, 0)
-                j = i
-                while j >= 0 and w.label[j] < 0:
-                    w.label[j] = nl
-                    j = w.succ[j]
-                j = w.pred[i]
-                while j >= 0 and w.label[j] < 0:
-                    w.label[j] = nl
-                    j = w.pred[j]
-                nl += 1
+        if fast and _link_fast(F, w, seen, v, k, &n):
+            nl = _label_walks(w, k)
         else:
-            # ---- general path: edge slots sorted by their other end, union-find
-            for i in range(k):
-                w.parent[i] = <int32_t>i
-            ns = 0
-            for i in range(k):
-                ww = w.nxt[i]
-                u = w.prv[i]
-                if ww != v:
-                    w.key[ns] = ww
-                    w.val[ns] = <int32_t>(2 * i)
-                    ns += 1
-                if u != v:
-                    w.key[ns] = u
-                    w.val[ns] = <int32_t>(2 * i + 1)
-                    ns += 1
-                if ww == v:
-                    # the face repeats v: its two corners here are one wedge
-                    c = w.corner[i]
-                    f = w.face[i]
-                    c = c + 1 if c + 1 < fs[f + 1] else fs[f]
-                    uf_union(w.parent, <int32_t>i, F.where[c])
-            _sort_slots(w.key, w.val, ns)
-            w.nmix = 0
-            j = 0
-            while j < ns:
-                r = j + 1
-                while r < ns and w.key[r] == w.key[j]:
-                    r += 1
-                counted = w.key[j] > v  # each edge is met at both ends: count it once
-                if r - j == 1:
-                    n_boundary += counted
-                elif r - j > 2:
-                    n_nonmanifold += counted
-                elif _edge(w, w.val[j] >> 1, w.val[j + 1] >> 1, rec, F.grp, F.has_groups,
-                           F.use_crease, F.cos_crease):
-                    n_sharp += counted
-                j = r
-
-            # fans: proper ones numbered first (in corner order), then degenerate ones
-            for i in range(k):
-                w.rootlab[i] = -1
-                w.adopt[i] = -1
-                w.proper_root[i] = 0
-            for i in range(k):
-                if w.proper[i]:
-                    w.proper_root[uf_find(w.parent, <int32_t>i)] = 1
-            for i in range(k):
-                root = uf_find(w.parent, <int32_t>i)
-                if w.proper_root[root] and w.rootlab[root] < 0:
-                    w.rootlab[root] = nl
-                    _new_fan(w, nl, 0)
-                    nl += 1
-            for j in range(w.nmix):
-                root = uf_find(w.parent, w.mixd[j])
-                if not w.proper_root[root]:
-                    L = w.rootlab[uf_find(w.parent, w.mixp[j])]
-                    if w.adopt[root] < 0 or L < w.adopt[root]:
-                        w.adopt[root] = L
-            for i in range(k):
-                root = uf_find(w.parent, <int32_t>i)
-                if w.proper_root[root]:
-                    L = w.rootlab[root]
-                elif w.adopt[root] >= 0:
-                    L = w.adopt[root]
-                else:
-                    if w.rootlab[root] < 0:
-                        w.rootlab[root] = nl
-                        _new_fan(w, nl, 1)
-                        nl += 1
-                    L = w.rootlab[root]
-                w.label[i] = L
-
-        # ---- weighted sums per fan over its proper corners, in corner order
+            _link_general(F, w, v, k, &n)
+            nl = _label_roots(w, k)
+        # weighted sums per fan over its proper corners, in corner order
         for i in range(k):
             if w.proper[i]:
-                _accumulate(w, i, w.label[i], rec, weight, ang)
-
-        # ---- one normal per fan
-        have_vertex = 0
-        for L in range(nl):
-            fan = w.fan + 4 * L
-            if w.orphan[L]:
-                # degenerate corners touching no proper fan: the vertex's normal
-                if not have_vertex:
-                    have_vertex = 1
-                    vx = vy = vz = wgt = 0.0
-                    cnt = 0
-                    i1 = -1
-                    for i in range(k):
-                        if not w.proper[i]:
-                            continue
-                        q = rec + 4 * w.face[i]
-                        length = w.wgt[i]
-                        vx += length * q[0]
-                        vy += length * q[1]
-                        vz += length * q[2]
-                        wgt += length
-                        cnt += 1
-                        if cnt == 1 or q[3] > (rec + 4 * w.face[i1])[3]:
-                            i1 = <int32_t>i
-                    if cnt == 0:  # only degenerate faces: FALLBACK_NORMAL (+Z)
-                        n_fallback += 1
-                        x = 0.0
-                        y = 0.0
-                        z = 1.0
-                    else:
-                        length = sqrt(vx * vx + vy * vy + vz * vz)
-                        if cnt == 1 or not (wgt > 0 and length > CANCEL_TOLERANCE * wgt):
-                            q = rec + 4 * w.face[i1]
-                            x, y, z = q[0], q[1], q[2]
-                        else:
-                            x, y, z = vx / length, vy / length, vz / length
-                fan[0], fan[1], fan[2] = x, y, z
-            else:
-                length = sqrt(fan[0] * fan[0] + fan[1] * fan[1] + fan[2] * fan[2])
-                if w.count[L] == 1 or not (fan[3] > 0 and length > CANCEL_TOLERANCE * fan[3]):
-                    # one face alone: its unit normal exactly; cancelled: the largest face's
-                    n_cancelled += not (fan[3] > 0 and length > CANCEL_TOLERANCE * fan[3])
-                    q = rec + 4 * w.best[L]
-                    fan[0], fan[1], fan[2] = q[0], q[1], q[2]
-                else:
-                    fan[0] /= length
-                    fan[1] /= length
-                    fan[2] /= length
-            if F.rows == NULL:
-                o = F.out + 3 * (n_out + L)
-                o[0], o[1], o[2] = fan[0], fan[1], fan[2]
-        if F.rows == NULL:
-            for i in range(k):
-                F.idx[w.corner[i]] = n_out + w.label[i]
-        else:
-            for i in range(k):
-                fan = w.fan + 4 * w.label[i]
-                o = F.rows + 3 * w.corner[i]
-                o[0], o[1], o[2] = fan[0], fan[1], fan[2]
+                _accumulate(w, i, w.label[i], F.rec, F.weight, F.ang)
+        _fan_normals(F, w, k, nl, n_out, &n)
+        _store_corners(F, w, k, n_out)
         n_out += nl
     R.n_out = n_out - R.row0
-    R.sharp, R.boundary, R.nonmanifold = n_sharp, n_boundary, n_nonmanifold
-    R.cancelled, R.fallback = n_cancelled, n_fallback
+    R.n = n
 
 
 cdef struct GeometryJob:
@@ -874,6 +937,321 @@ def _worker_count(Py_ssize_t nc, int threads):
     return max(1, min(2, n)) if nc >= 300000 else 1
 
 
+cdef bint _check_face_start(const int64_t* fs, Py_ssize_t nf, Py_ssize_t nc,
+                            bint* tri) noexcept nogil:
+    """True unless face_start rises strictly from 0 to C (so every corner index below is in
+    range); tri cleared when some face is not a triangle."""
+    cdef Py_ssize_t f
+    if fs[0] != 0 or fs[nf] != nc:
+        return 1
+    for f in range(nf):
+        if fs[f + 1] <= fs[f] or fs[f + 1] > nc:
+            return 1
+        if fs[f + 1] - fs[f] != 3:
+            tri[0] = 0
+    return 0
+
+
+cdef struct FirstPass:
+    # this thread's share of the first pass (a worker computes the first faces' geometry)
+    const Fans* F
+    GeometryJob* job        # the geometry of the other faces, done here after the sort
+    int32_t* vend           # out: the end of each position's run in slot
+    int32_t* slot           # out: the corners sorted by position
+    int32_t* corner_face    # out (polygons): each corner's face
+    Py_ssize_t nc, nf, nv
+    bint given              # the face geometry was given: count its degenerate faces
+    bint bad                # out: a corner's position outside [0, V)
+    Py_ssize_t kmax         # out: the most corners at one position
+    int64_t repeats         # out: face sides joining a position to itself
+    int64_t n_degenerate    # out (given)
+
+
+cdef inline bint _count_triangles(FirstPass* p) noexcept nogil:
+    """Corners per position into vend, and the sides repeating a position, for a triangle mesh;
+    True when a position is out of range."""
+    cdef const int64_t* cp = p.F.cp
+    cdef Py_ssize_t f
+    cdef int64_t a, b, c
+    for f in range(p.nf):
+        a = cp[3 * f]
+        b = cp[3 * f + 1]
+        c = cp[3 * f + 2]
+        if a < 0 or a >= p.nv or b < 0 or b >= p.nv or c < 0 or c >= p.nv:
+            return 1
+        p.vend[a] += 1
+        p.vend[b] += 1
+        p.vend[c] += 1
+        p.repeats += (a == b) + (b == c) + (c == a)
+    return 0
+
+
+cdef inline bint _count_polygons(FirstPass* p) noexcept nogil:
+    """_count_triangles for polygons, also recording each corner's face in corner_face."""
+    cdef const int64_t* cp = p.F.cp
+    cdef const int64_t* fs = p.F.fs
+    cdef Py_ssize_t f, c, first, last
+    cdef int64_t a
+    for f in range(p.nf):
+        first = fs[f]
+        last = fs[f + 1] - 1
+        for c in range(first, last + 1):
+            a = cp[c]
+            if a < 0 or a >= p.nv:
+                return 1
+            p.vend[a] += 1
+            p.corner_face[c] = <int32_t>f
+            p.repeats += a == cp[c + 1 if c < last else first]
+    return 0
+
+
+cdef inline Py_ssize_t _sort_by_position(const int64_t* cp, Py_ssize_t nc, Py_ssize_t nv,
+                                         int32_t* vend, int32_t* slot) noexcept nogil:
+    """The corners sorted by position into slot (a stable counting sort over the counts in
+    vend): vend[v] becomes the start of v, and after the fill its end (the start of v + 1).
+    Returns the most corners at one position."""
+    cdef Py_ssize_t v, c, k, kmax = 0, base = 0
+    for v in range(nv):
+        k = vend[v]
+        if k > kmax:
+            kmax = k
+        vend[v] = <int32_t>base
+        base += k
+    for c in range(nc):
+        v = cp[c]
+        slot[vend[v]] = <int32_t>c
+        vend[v] += 1
+    return kmax
+
+
+cdef void _first_pass(void* arg) noexcept nogil:
+    """Checks, corners per position, faces repeating a position, the sort by position, then
+    the rest of the faces' geometry: one pass."""
+    cdef FirstPass* p = <FirstPass*>arg
+    cdef Py_ssize_t f
+    p.bad = _count_triangles(p) if p.F.tri else _count_polygons(p)
+    if p.bad:
+        return
+    if p.given:
+        for f in range(p.nf):
+            p.n_degenerate += p.F.deg[f] != 0
+    p.kmax = _sort_by_position(p.F.cp, p.nc, p.nv, p.vend, p.slot)
+    _geometry_range(p.job)
+
+
+cdef void _corner_places(const int32_t* slot, const int32_t* vend, Py_ssize_t nv,
+                         int32_t* where) noexcept nogil:
+    """Each corner's place among the corners at its position (for faces repeating one)."""
+    cdef Py_ssize_t v, i, base
+    for v in range(nv):
+        base = vend[v - 1] if v > 0 else 0
+        for i in range(vend[v] - base):
+            where[slot[base + i]] = <int32_t>i
+
+
+cdef int _split_ranges(Range* ranges, Py_ssize_t n_ranges, const int32_t* vend, Py_ssize_t nv,
+                       Py_ssize_t nc, Py_ssize_t kmax, bint dedup, list keep) except -1:
+    """The vertex pass in ranges of about equal corner counts (one per thread), each with its
+    scratch for vertices of up to kmax corners."""
+    cdef Py_ssize_t t
+    for t in range(n_ranges):
+        ranges[t].v0 = ranges[t - 1].v1 if t else 0
+        if t == n_ranges - 1:
+            ranges[t].v1 = nv
+        else:
+            # the first position past t+1 / n of the corners (this thread's range is a little
+            # smaller when it goes on to dedup its rows while the worker still runs)
+            ranges[t].v1 = ranges[t].v0
+            while ranges[t].v1 < nv and vend[ranges[t].v1] < <Py_ssize_t>(
+                    nc * (0.46 if dedup else 0.5)):
+                ranges[t].v1 += 1
+        ranges[t].row0 = vend[ranges[t].v0 - 1] if ranges[t].v0 > 0 else 0
+        ranges[t].seen = <Seen*>_buffer(keep, (nv + 1) * sizeof(Seen), True)
+        _work_alloc(&ranges[t].w, kmax)
+    return 0
+
+
+cdef struct MainRange:
+    # this thread's share of the vertex pass: the first range, then (dedup) its rows
+    const Fans* F
+    Range* R
+    RowTable3* table        # NULL: no dedup
+    int32_t* fan_row
+    bint failed             # out: out of memory in the table
+
+
+cdef void _main_range(void* arg) noexcept nogil:
+    cdef MainRange* m = <MainRange*>arg
+    _fan_range(m.F, m.R)
+    if m.table != NULL:
+        m.failed = _dedup_rows(m.table, m.F.out, m.fan_row, m.R.row0, m.R.row0 + m.R.n_out)
+
+
+cdef int _remap_rows(int64_t* idx, const int32_t* fan_row, Py_ssize_t nc,
+                     bint two_threads) except -1:
+    """Each corner's fan row renumbered to its table row (the corners split in two halves, in
+    two threads when there are two)."""
+    cdef RemapJob jobs[2]
+    cdef Py_ssize_t t
+    for t in range(2):
+        jobs[t].idx, jobs[t].first = idx, fan_row
+    jobs[0].c0, jobs[0].c1 = 0, nc // 2
+    jobs[1].c0, jobs[1].c1 = nc // 2, nc
+    rtask = _RemapTask()
+    rtask.job = &jobs[1]
+    if two_threads:
+        _run_pair(rtask, True, _remap_void, &jobs[0])
+    else:
+        with nogil:
+            _remap(&jobs[0])
+            _remap(&jobs[1])
+    return 0
+
+
+cdef int _check_shapes(Py_ssize_t nc, Py_ssize_t nf, Py_ssize_t nv, const double[:, ::1] record,
+                       const uint8_t[::1] degenerate, const double[::1] angles,
+                       const int32_t[::1] groups, int weight, bint given) except -1:
+    """corner_fans' argument checks (ValueError)."""
+    if weight < 0 or weight > 2:
+        raise ValueError("corner_fans: weight must be 0 (uniform), 1 (area) or 2 (angle)")
+    if nf < 0 or record.shape[1] != 4 or groups.shape[0] not in (0, nf) or (given and (
+            record.shape[0] != nf or degenerate.shape[0] != nf
+            or angles.shape[0] != (nc if weight == ANGLE else 0))):
+        raise ValueError("corner_fans: per-face arrays need F rows (record F x 4), angles C (or none)")
+    if nc >= 2147483647 or nv >= 2147483647 or nf >= 2147483647:
+        raise ValueError("corner_fans: more than 2**31 - 1 corners, faces or positions")
+    return 0
+
+
+cdef int64_t _total(const Range* ranges, Py_ssize_t n_ranges, FanCounts* n) noexcept:
+    """The ranges' counts added into n; their number of fans."""
+    cdef Py_ssize_t t
+    cdef int64_t n_fans = 0
+    for t in range(n_ranges):
+        n_fans += ranges[t].n_out
+        n.sharp += ranges[t].n.sharp
+        n.boundary += ranges[t].n.boundary
+        n.nonmanifold += ranges[t].n.nonmanifold
+        n.cancelled += ranges[t].n.cancelled
+        n.fallback += ranges[t].n.fallback
+    return n_fans
+
+
+cdef Py_ssize_t _dedup_rest(MainRange* main, const Range* ranges, Py_ssize_t n_ranges,
+                            int64_t n_fans, int64_t* idx, Py_ssize_t nc) except -1:
+    """The other ranges' rows into the table (the first range's are in: _main_range), the
+    corners renumbered to its rows; the number of distinct normals."""
+    cdef Py_ssize_t t
+    with nogil:
+        for t in range(1, n_ranges):
+            main.failed = main.failed or _dedup_rows(
+                main.table, main.F.out, main.fan_row, ranges[t].row0,
+                ranges[t].row0 + ranges[t].n_out)
+    if main.failed:
+        raise MemoryError()
+    if n_fans and (main.table.n < n_fans or n_ranges > 1):
+        _remap_rows(idx, main.fan_row, nc, n_ranges > 1)
+    return main.table.n
+
+
+cdef Py_ssize_t _close_gaps(double* out, int64_t* idx, Range* ranges, Py_ssize_t n_ranges,
+                            Py_ssize_t nc) noexcept nogil:
+    """The ranges' fan rows moved together (range t moves down by its gap, and so do the
+    corners' rows into it); the number of rows."""
+    cdef Py_ssize_t t, c, n_out = ranges[0].n_out, gap = 0
+    for t in range(1, n_ranges):
+        ranges[t].gap = ranges[t].row0 - n_out
+        gap += ranges[t].gap
+        memmove(out + 3 * n_out, out + 3 * ranges[t].row0, 3 * ranges[t].n_out * sizeof(double))
+        n_out += ranges[t].n_out
+    if gap:
+        for c in range(nc):
+            for t in range(n_ranges - 1, 0, -1):
+                if idx[c] >= ranges[t].row0:
+                    idx[c] -= ranges[t].gap
+                    break
+    return n_out
+
+
+cdef int _own_geometry(Fans* F, GeometryJob* jobs, Py_ssize_t nc, Py_ssize_t nf, Py_ssize_t nv,
+                       int weight, bint bad, Py_ssize_t n_ranges, list keep) except -1:
+    """Scratch for the face geometry computed here, and the two jobs that compute it: a worker
+    takes the first faces while this thread counts and sorts the corners, then takes the rest
+    (the split evens out the two)."""
+    cdef double* own_ang = NULL
+    if not F.tri and weight == ANGLE:
+        # a polygon's corner is reflex when it turns against the face's Newell vector, which
+        # the record does not hold (its rounded unit normal can flip the sign of a turn that is
+        # exactly 0): the face pass stores polygon_geometry's angles. A triangle's are computed
+        # in the vertex pass where they are needed.
+        own_ang = <double*>_buffer(keep, nc * sizeof(double))
+    F.rec = <double*>_buffer(keep, 4 * nf * sizeof(double))
+    F.deg = <uint8_t*>_buffer(keep, nf * sizeof(uint8_t))
+    F.ang = own_ang
+    jobs[0].weight = ANGLE if own_ang != NULL else UNIFORM
+    jobs[0].rec, jobs[0].deg, jobs[0].ang = <double*>F.rec, <uint8_t*>F.deg, own_ang
+    jobs[1] = jobs[0]
+    if not bad:
+        jobs[1].f1 = nf
+        if n_ranges > 1:
+            jobs[0].f1 = jobs[1].f0 = <Py_ssize_t>(nf * 0.6)
+    return 0
+
+
+cdef int _face_pass(Fans* F, FirstPass* first, GeometryJob* jobs, const double[:, ::1] record,
+                    const uint8_t[::1] degenerate, const double[::1] angles, Py_ssize_t nc,
+                    Py_ssize_t nf, Py_ssize_t nv, bint given, Py_ssize_t n_ranges,
+                    list keep) except -1:
+    """The first pass: face_start checked, the corners counted and sorted by position (and
+    placed, where faces repeat a position) into F, the face geometry computed unless given."""
+    cdef bint tri = nf > 0 and nc == 3 * nf, bad
+    first.F, first.job, first.given = F, &jobs[1], given
+    first.nc, first.nf, first.nv = nc, nf, nv
+    first.vend = <int32_t*>_buffer(keep, (nv + 1) * sizeof(int32_t), True)
+    first.slot = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
+    with nogil:
+        bad = _check_face_start(F.fs, nf, nc, &tri)
+    F.tri = tri
+    if not bad and not tri and nf:
+        first.corner_face = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
+    jobs[0].P, jobs[0].cp, jobs[0].fs, jobs[0].tri, jobs[0].nv = F.P, F.cp, F.fs, tri, nv
+    if given:
+        F.rec = &record[0, 0] if nf else NULL
+        F.deg = &degenerate[0] if nf else NULL
+        F.ang = &angles[0] if F.weight == ANGLE and nc else NULL
+        jobs[1] = jobs[0]
+    else:
+        _own_geometry(F, jobs, nc, nf, nv, F.weight, bad, n_ranges, keep)
+    if not bad:
+        gtask = _GeometryTask()
+        gtask.job = &jobs[0]
+        _run_pair(gtask, jobs[0].f1 > jobs[0].f0, _first_pass, first)
+    if bad or first.bad or jobs[0].failed:
+        raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
+    if first.repeats:
+        F.where = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
+        _corner_places(first.slot, first.vend, nv, <int32_t*>F.where)
+    F.corner_face, F.slot, F.vend = first.corner_face, first.slot, first.vend
+    return 0
+
+
+cdef int _vertex_pass(Fans* F, const FirstPass* first, Range* ranges, Py_ssize_t n_ranges,
+                      MainRange* main, RowTable3* table, bint dedup, list keep) except -1:
+    """The vertex pass over the ranges (one per thread); this thread then dedups its rows (into
+    table) while the worker still runs."""
+    _split_ranges(ranges, n_ranges, F.vend, first.nv, first.nc, first.kmax + 1, dedup, keep)
+    main.F, main.R = F, &ranges[0]
+    if dedup:
+        main.fan_row = <int32_t*>_buffer(keep, (first.nc + 1) * sizeof(int32_t))
+        _table_init(table, first.nv, F.out, keep)
+        main.table = table
+    task = _RangeTask()
+    task.fans = F
+    task.range = &ranges[1]
+    _run_pair(task, n_ranges > 1, _main_range, main)
+    return 0
+
+
 def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_start,
                 const double[:, ::1] positions, const double[:, ::1] record,
                 const uint8_t[::1] degenerate, const double[::1] angles,
@@ -909,17 +1287,10 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     """
     cdef Py_ssize_t nc = corner_position.shape[0], nf = face_start.shape[0] - 1
     cdef Py_ssize_t nv = positions.shape[0]
-    cdef bint has_groups = groups.shape[0] > 0, tri = nf > 0 and nc == 3 * nf, bad = 0
+    cdef bint has_groups = groups.shape[0] > 0
     cdef bint given = record.shape[0] > 0 or nf == 0
     cdef const double* P = _positions(positions)
-    if weight < 0 or weight > 2:
-        raise ValueError("corner_fans: weight must be 0 (uniform), 1 (area) or 2 (angle)")
-    if nf < 0 or record.shape[1] != 4 or groups.shape[0] not in (0, nf) or (given and (
-            record.shape[0] != nf or degenerate.shape[0] != nf
-            or angles.shape[0] != (nc if weight == ANGLE else 0))):
-        raise ValueError("corner_fans: per-face arrays need F rows (record F x 4), angles C (or none)")
-    if nc >= 2147483647 or nv >= 2147483647 or nf >= 2147483647:
-        raise ValueError("corner_fans: more than 2**31 - 1 corners, faces or positions")
+    _check_shapes(nc, nf, nv, record, degenerate, angles, groups, weight, given)
 
     index_arr = np.empty(0 if corner_rows else nc, dtype=np.int64)
     # at most one row per corner; np.empty leaves the pages untouched until a row is written
@@ -930,239 +1301,43 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
     cdef double[:, ::1] normals_view = normals_arr
     cdef double* out = &normals_view[0, 0]
     cdef int64_t* idx = &index[0] if nc and not corner_rows else NULL
-    cdef const int64_t* cp = &corner_position[0] if nc else NULL
-    cdef const int64_t* fs = &face_start[0]
-    cdef double* own_rec = NULL     # the face geometry when computed here
-    cdef uint8_t* own_deg = NULL
-    cdef double* own_ang = NULL     # polygons, angle weights: their corner angles when computed here
     cdef Fans F
+    cdef FirstPass first
+    cdef MainRange main
     cdef Range* ranges = NULL
     cdef GeometryJob jobs[2]
-    cdef RemapJob remap_jobs[2]
-    cdef Py_ssize_t f, c, v, i, k, kmax = 0, base, first, last, n_out = 0, n_ranges, t, gap
-    cdef int64_t a, b, ww, repeats = 0, n_degenerate = 0, n_fans = 0
-    cdef int64_t sharp = 0, boundary = 0, nonmanifold = 0, cancelled = 0, fallback = 0
-    cdef bint failed = 0
-    cdef double x, y, z
-    cdef const double* q
-    cdef double* o
-    cdef Face g
+    cdef Py_ssize_t n_out = 0, n_ranges, t
+    cdef int64_t n_fans = 0
+    cdef FanCounts n
     cdef RowTable3 table
     cdef list keep = []
-    cdef int32_t* vend = <int32_t*>_buffer(keep, (nv + 1) * sizeof(int32_t), True)
-    cdef int32_t* slot = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
-    cdef int32_t* corner_face = NULL
-    cdef int32_t* where = NULL
-    cdef int32_t* fan_row = NULL  # dedup: the table row of each fan row
     table.slot = NULL
     table.owned = 0
     memset(&F, 0, sizeof(Fans))
+    memset(&first, 0, sizeof(FirstPass))
+    memset(&main, 0, sizeof(MainRange))
+    memset(&n, 0, sizeof(FanCounts))
+    memset(jobs, 0, sizeof(jobs))
+    F.P, F.cp, F.fs = P, &corner_position[0] if nc else NULL, &face_start[0]
+    F.grp = &groups[0] if has_groups else NULL
+    F.has_groups, F.use_crease, F.cos_crease, F.weight = has_groups, use_crease, cos_crease, weight
+    F.idx, F.out = idx, out
+    F.rows = out if corner_rows else NULL
     ranges = <Range*>calloc(2, sizeof(Range))
     if ranges == NULL:
         raise MemoryError()
     try:
-        if given:
-            F.rec = &record[0, 0] if nf else NULL
-            F.deg = &degenerate[0] if nf else NULL
-            F.ang = &angles[0] if weight == ANGLE and nc else NULL
-        else:
-            own_rec = <double*>_buffer(keep, 4 * nf * sizeof(double))
-            own_deg = <uint8_t*>_buffer(keep, nf * sizeof(uint8_t))
-            # angles of polygons come from the face pass (below); a triangle's are computed in
-            # the vertex pass where they are needed
-            F.rec, F.deg, F.ang = own_rec, own_deg, NULL
-        with nogil:
-            # ---- face_start rises strictly from 0 to C (so every corner index below is in
-            # range); whether every face is a triangle
-            if fs[0] != 0 or fs[nf] != nc:
-                bad = 1
-            for f in range(nf):
-                if fs[f + 1] <= fs[f] or fs[f + 1] > nc:
-                    bad = 1
-                    break
-                if fs[f + 1] - fs[f] != 3:
-                    tri = 0
-        if not bad and not tri and nf:
-            corner_face = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
-            if not given and weight == ANGLE:
-                # a polygon's corner is reflex when it turns against the face's Newell vector,
-                # which the record does not hold (its rounded unit normal can flip the sign of a
-                # turn that is exactly 0): the face pass stores polygon_geometry's angles
-                own_ang = <double*>_buffer(keep, nc * sizeof(double))
-                F.ang = own_ang
         n_ranges = _worker_count(nc, threads)
-        # ---- the face geometry (unless given): a worker thread takes the first faces (checking
-        # their corners itself) while this one checks and counts the corners and sorts them by
-        # position, then takes the rest (the split evens out the two)
-        jobs[0].P, jobs[0].cp, jobs[0].fs, jobs[0].tri = P, cp, fs, tri
-        jobs[0].weight = ANGLE if own_ang != NULL else UNIFORM
-        jobs[0].rec, jobs[0].deg, jobs[0].ang, jobs[0].nv = own_rec, own_deg, own_ang, nv
-        jobs[0].f0 = jobs[0].f1 = jobs[0].n_degenerate = 0
-        jobs[0].failed = 0
-        jobs[1] = jobs[0]
-        if not given and not bad:
-            jobs[1].f1 = nf
-            if n_ranges > 1:
-                jobs[0].f1 = jobs[1].f0 = <Py_ssize_t>(nf * 0.6)
-        geometry_worker = None
-        try:
-            if jobs[0].f1 > jobs[0].f0:
-                gtask = _GeometryTask()
-                gtask.job = &jobs[0]
-                geometry_worker = _threading().Thread(target=gtask, daemon=True)
-                geometry_worker.start()
-            with nogil:
-                # ---- checks, corners per position, faces repeating a position: one pass
-                if tri and not bad:
-                    for f in range(nf):
-                        a = cp[3 * f]
-                        b = cp[3 * f + 1]
-                        ww = cp[3 * f + 2]
-                        if a < 0 or a >= nv or b < 0 or b >= nv or ww < 0 or ww >= nv:
-                            bad = 1
-                            break
-                        vend[a] += 1
-                        vend[b] += 1
-                        vend[ww] += 1
-                        repeats += (a == b) + (b == ww) + (ww == a)
-                elif not bad:
-                    for f in range(nf):
-                        first = fs[f]
-                        last = fs[f + 1] - 1
-                        for c in range(first, last + 1):
-                            a = cp[c]
-                            if a < 0 or a >= nv:
-                                bad = 1
-                                break
-                            vend[a] += 1
-                            corner_face[c] = <int32_t>f
-                            repeats += a == cp[c + 1 if c < last else first]
-                        if bad:
-                            break
-                if given and not bad:
-                    for f in range(nf):
-                        n_degenerate += F.deg[f] != 0
-                if not bad:
-                    # ---- corners sorted by position (a stable counting sort); vend[v] = start
-                    # of v, and after the fill the end of v (the start of v + 1)
-                    base = 0
-                    for v in range(nv):
-                        k = vend[v]
-                        if k > kmax:
-                            kmax = k
-                        vend[v] = <int32_t>base
-                        base += k
-                    for c in range(nc):
-                        v = cp[c]
-                        slot[vend[v]] = <int32_t>c
-                        vend[v] += 1
-                    _geometry_range(&jobs[1])
-        finally:
-            _join([geometry_worker])
-        if bad or jobs[0].failed:
-            raise ValueError("corner_fans: face_start must rise from 0 to C, positions lie in [0, V)")
-        n_degenerate += jobs[0].n_degenerate + jobs[1].n_degenerate
-        if repeats:
-            where = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
-            for v in range(nv):
-                base = vend[v - 1] if v > 0 else 0
-                for i in range(vend[v] - base):
-                    where[slot[base + i]] = <int32_t>i
-
-        F.P, F.cp, F.fs, F.corner_face, F.slot, F.vend, F.where = \
-            P, cp, fs, corner_face, slot, vend, where
-        F.grp = &groups[0] if has_groups else NULL
-        F.tri, F.has_groups, F.use_crease, F.cos_crease, F.weight = \
-            tri, has_groups, use_crease, cos_crease, weight
-        F.idx, F.out = idx, out
-        F.rows = out if corner_rows else NULL
-        # ---- the vertex pass, in ranges of about equal corner counts (one per thread)
-        kmax += 1
-        for t in range(n_ranges):
-            ranges[t].v0 = ranges[t - 1].v1 if t else 0
-            if t == n_ranges - 1:
-                ranges[t].v1 = nv
-            else:
-                # the first position past t+1 / n of the corners
-                ranges[t].v1 = ranges[t].v0
-                # (this thread's range is a little smaller when it goes on to dedup its rows
-                # while the worker still runs)
-                while ranges[t].v1 < nv and vend[ranges[t].v1] < <Py_ssize_t>(
-                        nc * (0.46 if dedup else 0.5)):
-                    ranges[t].v1 += 1
-            ranges[t].row0 = vend[ranges[t].v0 - 1] if ranges[t].v0 > 0 else 0
-            ranges[t].seen = <Seen*>_buffer(keep, (nv + 1) * sizeof(Seen), True)
-            _work_alloc(&ranges[t].w, kmax)
+        _face_pass(&F, &first, jobs, record, degenerate, angles, nc, nf, nv, given, n_ranges, keep)
+        _vertex_pass(&F, &first, ranges, n_ranges, &main, &table, dedup, keep)
+        n_fans = _total(ranges, n_ranges, &n)
         if dedup:
-            fan_row = <int32_t*>_buffer(keep, (nc + 1) * sizeof(int32_t))
-            _table_init(&table, nv, out, keep)
-        workers = []
-        try:
-            for t in range(1, n_ranges):
-                task = _RangeTask()
-                task.fans = &F
-                task.range = &ranges[t]
-                worker = _threading().Thread(target=task, daemon=True)
-                workers.append(worker)
-                worker.start()
+            n_out = _dedup_rest(&main, ranges, n_ranges, n_fans, idx, nc)
+        elif corner_rows:
+            n_out = nc
+        else:
             with nogil:
-                _fan_range(&F, &ranges[0])
-                if dedup:
-                    failed = _dedup_rows(&table, out, fan_row, ranges[0].row0,
-                                         ranges[0].row0 + ranges[0].n_out)
-        finally:
-            _join(workers)
-
-        for t in range(n_ranges):
-            n_fans += ranges[t].n_out
-            sharp += ranges[t].sharp
-            boundary += ranges[t].boundary
-            nonmanifold += ranges[t].nonmanifold
-            cancelled += ranges[t].cancelled
-            fallback += ranges[t].fallback
-        with nogil:
-            if dedup and not failed:
-                for t in range(1, n_ranges):
-                    failed = failed or _dedup_rows(&table, out, fan_row, ranges[t].row0,
-                                                   ranges[t].row0 + ranges[t].n_out)
-                n_out = table.n
-        if dedup and n_fans and not failed and (table.n < n_fans or n_ranges > 1):
-            # the corners' rows renumbered, the corners split between two threads
-            for t in range(2):
-                remap_jobs[t].idx, remap_jobs[t].first = idx, fan_row
-            remap_jobs[0].c0, remap_jobs[0].c1 = 0, nc // 2
-            remap_jobs[1].c0, remap_jobs[1].c1 = nc // 2, nc
-            rtask = _RemapTask()
-            rtask.job = &remap_jobs[1]
-            if n_ranges > 1:
-                _run_pair(rtask, True, _remap_void, &remap_jobs[0])
-            else:
-                with nogil:
-                    _remap(&remap_jobs[0])
-                    _remap(&remap_jobs[1])
-        with nogil:
-            if dedup:
-                pass
-            elif corner_rows:
-                n_out = nc
-            else:
-                # close the gaps between the ranges' rows: range t moves down by its gap
-                n_out = ranges[0].n_out
-                gap = 0
-                for t in range(1, n_ranges):
-                    ranges[t].gap = ranges[t].row0 - n_out
-                    gap += ranges[t].gap
-                    memmove(out + 3 * n_out, out + 3 * ranges[t].row0,
-                            3 * ranges[t].n_out * sizeof(double))
-                    n_out += ranges[t].n_out
-                if gap:
-                    for c in range(nc):
-                        for t in range(n_ranges - 1, 0, -1):
-                            if idx[c] >= ranges[t].row0:
-                                idx[c] -= ranges[t].gap
-                                break
-        if failed:
-            raise MemoryError()
+                n_out = _close_gaps(out, idx, ranges, n_ranges, nc)
     finally:
         if table.owned:
             free(table.slot)
@@ -1170,9 +1345,10 @@ def corner_fans(const int64_t[::1] corner_position, const int64_t[::1] face_star
         for t in range(2):
             _work_free(&ranges[t].w)
         free(ranges)
+    n_degenerate = first.n_degenerate + jobs[0].n_degenerate + jobs[1].n_degenerate
     return (index_arr, normals_arr[:n_out],
-            dict(zip(STATS, (int(n_fans), int(cancelled), int(fallback), int(sharp), int(boundary),
-                             int(nonmanifold), int(n_degenerate)))))
+            dict(zip(STATS, (int(n_fans), int(n.cancelled), int(n.fallback), int(n.sharp),
+                             int(n.boundary), int(n.nonmanifold), int(n_degenerate)))))
 
 
 def _join(workers):

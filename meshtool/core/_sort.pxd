@@ -1,0 +1,38 @@
+# The small-array sort shared by the native op modules (cimported by ops/_uv_union.pyx and
+# ops/_csg.pyx; nothing here is compiled on its own): most arrays they sort hold a handful of
+# elements, where an insertion sort beats qsort's call overhead; longer ones go to qsort.
+#
+#     sort_small(v, n, size, cmp, small)   sorts n elements of `size` bytes at v in place, in the
+#                                          order of cmp (qsort's comparator); stable up to `small`
+#
+# Inlined with a constant size and comparator, the C compiler turns the element copies into
+# plain moves and inlines cmp: the same code as an insertion sort written for the element type.
+
+from libc.stdlib cimport qsort
+from libc.string cimport memcpy, memmove
+
+ctypedef int (*compare_t)(const void*, const void*) noexcept nogil
+
+cdef enum:
+    SORT_MAX_ELEMENT = 256   # bytes: larger elements always go to qsort
+
+
+cdef inline void sort_small(void* v, Py_ssize_t n, size_t size, compare_t cmp,
+                            Py_ssize_t small) noexcept nogil:
+    """Sort v[:n] (elements of `size` bytes) by cmp: insertion sort when n <= small, else qsort."""
+    cdef char* a = <char*>v
+    cdef char held[SORT_MAX_ELEMENT]
+    cdef Py_ssize_t i, j
+    if n > small or size > SORT_MAX_ELEMENT:
+        qsort(v, n, size, cmp)
+        return
+    for i in range(1, n):
+        # element i goes after the last of a[:i] that is not greater than it
+        j = i - 1
+        while j >= 0 and cmp(a + j * size, a + i * size) > 0:
+            j -= 1
+        if j == i - 1:
+            continue
+        memcpy(held, a + i * size, size)
+        memmove(a + (j + 2) * size, a + (j + 1) * size, (i - j - 1) * size)
+        memcpy(a + (j + 1) * size, held, size)
