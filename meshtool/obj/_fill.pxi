@@ -187,23 +187,208 @@ cdef struct Out:
     Counts cap
 
 
+cdef inline Py_ssize_t _fill_numbers(Buf* s, Py_ssize_t i, double* vals, int* ntok,
+                                     ParseError* err) noexcept nogil:
+    """The numbers of a v, vt or vn statement from i to the end of its line (at most 6, as pass
+    1 counted) into vals, how many into ntok; returns the statement's end, or < 0 (err)."""
+    cdef Py_ssize_t te
+    ntok[0] = 0
+    while True:
+        i = _skip_blanks(s, i)
+        if i < 0 or i >= s.n or s.d[i] == 10:
+            return i
+        if s.d[i] == 35:
+            return _skip_comment(s, i, err)
+        if ntok[0] >= 6:
+            err.code = E_INTERNAL
+            return -1
+        te = _parse_double(s, i, &vals[ntok[0]])
+        if te < 0:
+            err.code = E_NUMBER
+            err.start = i
+            err.end = _token_end(s, i)
+            return -1
+        i = te
+        ntok[0] += 1
+
+
+cdef inline int _fill_vertex(Out* o, int kind, const double* vals, int ntok, Counts* at,
+                             const Counts* lim, Py_ssize_t line, ParseError* err) noexcept nogil:
+    """A v, vt or vn statement's numbers into the next row of its arrays (and its line); 0 ok,
+    1 when pass 1 disagrees (E_INTERNAL: the row or the column count is not what it sized)."""
+    cdef int k
+    if kind == K_V:
+        if at.v >= lim.v or ntok < 3 or (ntok == 4 and o.w == NULL) or (
+                ntok == 6 and o.colors == NULL):
+            err.code = E_INTERNAL
+            return 1
+        o.positions[3 * at.v] = vals[0]
+        o.positions[3 * at.v + 1] = vals[1]
+        o.positions[3 * at.v + 2] = vals[2]
+        if ntok == 4:
+            o.w[at.v] = vals[3]
+        elif ntok == 6:
+            o.colors[3 * at.v] = vals[3]
+            o.colors[3 * at.v + 1] = vals[4]
+            o.colors[3 * at.v + 2] = vals[5]
+        if o.line_v != NULL:
+            o.line_v[at.v] = line
+        at.v += 1
+    elif kind == K_VT:
+        if at.vt >= lim.vt or ntok > o.tex_width:
+            err.code = E_INTERNAL
+            return 1
+        for k in range(ntok):
+            o.texcoords[o.tex_width * at.vt + k] = vals[k]
+        if o.line_vt != NULL:
+            o.line_vt[at.vt] = line
+        at.vt += 1
+    else:
+        if at.vn >= lim.vn or ntok != 3:
+            err.code = E_INTERNAL
+            return 1
+        o.normals[3 * at.vn] = vals[0]
+        o.normals[3 * at.vn + 1] = vals[1]
+        o.normals[3 * at.vn + 2] = vals[2]
+        if o.line_vn != NULL:
+            o.line_vn[at.vn] = line
+        at.vn += 1
+    return 0
+
+
+cdef inline Py_ssize_t _fill_corners(Buf* s, Out* o, Py_ssize_t i, int kind, Counts* at,
+                                     const Counts* lim, int64_t* totals,
+                                     ParseError* err) noexcept nogil:
+    """The corners of an f, l or p statement from i to the end of its line into o (indices
+    resolved against the elements defined so far and the file's totals); returns the
+    statement's end, or < 0 (err)."""
+    cdef int64_t counts[3]
+    cdef int64_t corner[3]
+    counts[0] = at.v
+    counts[1] = at.vt
+    counts[2] = at.vn
+    while True:
+        i = _skip_blanks(s, i)
+        if i < 0 or i >= s.n or s.d[i] == 10:
+            return i
+        if s.d[i] == 35:
+            return _skip_comment(s, i, err)
+        if kind == K_F:
+            if at.corners_f >= lim.corners_f:
+                err.code = E_INTERNAL
+                return -1
+            i = _corner(s, i, 3, counts, totals, corner, err)
+            if i < 0:
+                return -1
+            o.corner_position[at.corners_f] = corner[0]
+            o.corner_texcoord[at.corners_f] = corner[1]
+            o.corner_normal[at.corners_f] = corner[2]
+            at.corners_f += 1
+        elif kind == K_L:
+            if at.corners_l >= lim.corners_l:
+                err.code = E_INTERNAL
+                return -1
+            i = _corner(s, i, 2, counts, totals, corner, err)
+            if i < 0:
+                return -1
+            o.line_position[at.corners_l] = corner[0]
+            o.line_texcoord[at.corners_l] = corner[1]
+            at.corners_l += 1
+        else:
+            if at.corners_p >= lim.corners_p:
+                err.code = E_INTERNAL
+                return -1
+            i = _corner(s, i, 1, counts, totals, corner, err)
+            if i < 0:
+                return -1
+            o.point_position[at.corners_p] = corner[0]
+            at.corners_p += 1
+
+
+cdef inline int _fill_element_end(Out* o, int kind, Counts* at, const Counts* lim,
+                                  Py_ssize_t line, ParseError* err) noexcept nogil:
+    """Close the f, l or p statement just read: its end into face/line/point_start, its line;
+    0 ok, 1 when pass 1 disagrees (E_INTERNAL)."""
+    if kind == K_F:
+        if at.f >= lim.f:
+            err.code = E_INTERNAL
+            return 1
+        if o.line_f != NULL:
+            o.line_f[at.f] = line
+        at.f += 1
+        o.face_start[at.f] = at.corners_f
+    elif kind == K_L:
+        if at.l >= lim.l:
+            err.code = E_INTERNAL
+            return 1
+        if o.line_l != NULL:
+            o.line_l[at.l] = line
+        at.l += 1
+        o.line_start[at.l] = at.corners_l
+    else:
+        if at.p >= lim.p:
+            err.code = E_INTERNAL
+            return 1
+        if o.line_p != NULL:
+            o.line_p[at.p] = line
+        at.p += 1
+        o.point_start[at.p] = at.corners_p
+    return 0
+
+
+cdef inline Py_ssize_t _fill_event(Buf* s, Out* o, Py_ssize_t i, int kind, Py_ssize_t ks,
+                                   Py_ssize_t ke, Counts* at, const Counts* lim, Py_ssize_t line,
+                                   ParseError* err) noexcept nogil:
+    """A name / smoothing / mtllib / unknown statement (keyword at ks:ke, arguments from i): one
+    event row; for the named ones the byte range from the first to the last argument token
+    (Python joins the tokens), for an unknown one its keyword's. Returns the statement's end,
+    or < 0 (err)."""
+    cdef Py_ssize_t te, first = ke, last = ke
+    cdef int ntok = 0
+    cdef int64_t* ev
+    while True:
+        i = _skip_blanks(s, i)
+        if i < 0 or i >= s.n or s.d[i] == 10:
+            break
+        if s.d[i] == 35:
+            i = _skip_comment(s, i, err)
+            break
+        te = _token_end(s, i)
+        if ntok == 0:
+            first = i
+        last = te
+        ntok += 1
+        i = te
+    if i < 0:
+        return i
+    if at.events >= lim.events:
+        err.code = E_INTERNAL
+        return -1
+    ev = o.events + EV_COLUMNS * at.events
+    ev[EV_KIND] = kind
+    ev[EV_LINE] = line
+    ev[EV_FACE] = at.f
+    ev[EV_POLYLINE] = at.l
+    ev[EV_POINT] = at.p
+    ev[EV_START] = ks if kind == K_UNKNOWN else first
+    ev[EV_END] = ke if kind == K_UNKNOWN else last
+    ev[EV_VALUE] = _smoothing_value(s.d + first, last - first) if kind == K_S else 0
+    at.events += 1
+    return i
+
+
 cdef int _fill(Buf* s, Out* o, Py_ssize_t start, Py_ssize_t line, Counts* base, Counts* end,
                Py_ssize_t stop, ParseError* err) noexcept nogil:
     """Pass 2 over the chunk s.d[start:s.n] (its first line is `line`): parse every statement
     that starts before byte `stop` into o, from the element numbers `base` (what the chunks
     before it hold) up to `end` (base + the chunk's own counts: no chunk writes past its slice).
     o.cap holds the file's totals (index range checks). 0 ok, 1 error."""
-    cdef Py_ssize_t i = start, ks, ke, ts, te, stmt_line, first = 0, last = 0
-    cdef int kind, k, ntok
-    cdef int64_t nv = base.v, nvt = base.vt, nvn = base.vn, nf = base.f, nl = base.l, npt = base.p
-    cdef int64_t cf = base.corners_f, cl = base.corners_l, cp = base.corners_p, ne = base.events
+    cdef Py_ssize_t i = start, ks, ke, stmt_line
+    cdef int kind, ntok
+    cdef Counts at = base[0]     # the next row of each array
     cdef Counts lim = end[0]
-    cdef int64_t counts[3]
     cdef int64_t totals[3]
-    cdef int64_t corner[3]
     cdef double vals[6]
-    cdef int64_t* ev
-    cdef uint8_t c
     totals[0] = o.cap.v
     totals[1] = o.cap.vt
     totals[2] = o.cap.vn
@@ -232,167 +417,14 @@ cdef int _fill(Buf* s, Out* o, Py_ssize_t start, Py_ssize_t line, Counts* base, 
         err.stmt = ks
         err.what = kind
         if kind == K_V or kind == K_VT or kind == K_VN:
-            ntok = 0
-            while True:
-                i = _skip_blanks(s, i)
-                if i < 0 or i >= s.n or s.d[i] == 10:
-                    break
-                if s.d[i] == 35:
-                    i = _skip_comment(s, i, err)
-                    break
-                if ntok >= 6:
-                    err.code = E_INTERNAL
-                    return 1
-                te = _parse_double(s, i, &vals[ntok])
-                if te < 0:
-                    err.code = E_NUMBER
-                    err.start = i
-                    err.end = _token_end(s, i)
-                    return 1
-                i = te
-                ntok += 1
-            if i < 0:
+            i = _fill_numbers(s, i, vals, &ntok, err)
+            if i < 0 or _fill_vertex(o, kind, vals, ntok, &at, &lim, stmt_line, err):
                 return 1
-            if kind == K_V:
-                if nv >= lim.v or ntok < 3:
-                    err.code = E_INTERNAL
-                    return 1
-                o.positions[3 * nv] = vals[0]
-                o.positions[3 * nv + 1] = vals[1]
-                o.positions[3 * nv + 2] = vals[2]
-                if (ntok == 4 and o.w == NULL) or (ntok == 6 and o.colors == NULL):
-                    err.code = E_INTERNAL
-                    return 1
-                if ntok == 4:
-                    o.w[nv] = vals[3]
-                elif ntok == 6:
-                    o.colors[3 * nv] = vals[3]
-                    o.colors[3 * nv + 1] = vals[4]
-                    o.colors[3 * nv + 2] = vals[5]
-                if o.line_v != NULL:
-                    o.line_v[nv] = stmt_line
-                nv += 1
-            elif kind == K_VT:
-                if nvt >= lim.vt or ntok > o.tex_width:
-                    err.code = E_INTERNAL
-                    return 1
-                for k in range(ntok):
-                    o.texcoords[o.tex_width * nvt + k] = vals[k]
-                if o.line_vt != NULL:
-                    o.line_vt[nvt] = stmt_line
-                nvt += 1
-            else:
-                if nvn >= lim.vn or ntok != 3:
-                    err.code = E_INTERNAL
-                    return 1
-                o.normals[3 * nvn] = vals[0]
-                o.normals[3 * nvn + 1] = vals[1]
-                o.normals[3 * nvn + 2] = vals[2]
-                if o.line_vn != NULL:
-                    o.line_vn[nvn] = stmt_line
-                nvn += 1
         elif kind == K_F or kind == K_L or kind == K_P:
-            counts[0] = nv
-            counts[1] = nvt
-            counts[2] = nvn
-            while True:
-                i = _skip_blanks(s, i)
-                if i < 0 or i >= s.n or s.d[i] == 10:
-                    break
-                if s.d[i] == 35:
-                    i = _skip_comment(s, i, err)
-                    break
-                if kind == K_F:
-                    if cf >= lim.corners_f:
-                        err.code = E_INTERNAL
-                        return 1
-                    i = _corner(s, i, 3, counts, totals, corner, err)
-                    if i < 0:
-                        return 1
-                    o.corner_position[cf] = corner[0]
-                    o.corner_texcoord[cf] = corner[1]
-                    o.corner_normal[cf] = corner[2]
-                    cf += 1
-                elif kind == K_L:
-                    if cl >= lim.corners_l:
-                        err.code = E_INTERNAL
-                        return 1
-                    i = _corner(s, i, 2, counts, totals, corner, err)
-                    if i < 0:
-                        return 1
-                    o.line_position[cl] = corner[0]
-                    o.line_texcoord[cl] = corner[1]
-                    cl += 1
-                else:
-                    if cp >= lim.corners_p:
-                        err.code = E_INTERNAL
-                        return 1
-                    i = _corner(s, i, 1, counts, totals, corner, err)
-                    if i < 0:
-                        return 1
-                    o.point_position[cp] = corner[0]
-                    cp += 1
-            if i < 0:
+            i = _fill_corners(s, o, i, kind, &at, &lim, totals, err)
+            if i < 0 or _fill_element_end(o, kind, &at, &lim, stmt_line, err):
                 return 1
-            if kind == K_F:
-                if nf >= lim.f:
-                    err.code = E_INTERNAL
-                    return 1
-                if o.line_f != NULL:
-                    o.line_f[nf] = stmt_line
-                nf += 1
-                o.face_start[nf] = cf
-            elif kind == K_L:
-                if nl >= lim.l:
-                    err.code = E_INTERNAL
-                    return 1
-                if o.line_l != NULL:
-                    o.line_l[nl] = stmt_line
-                nl += 1
-                o.line_start[nl] = cl
-            else:
-                if npt >= lim.p:
-                    err.code = E_INTERNAL
-                    return 1
-                if o.line_p != NULL:
-                    o.line_p[npt] = stmt_line
-                npt += 1
-                o.point_start[npt] = cp
         else:
-            # a name / smoothing / mtllib / unknown statement: one event; for the named ones the
-            # byte range from the first to the last argument token (Python joins the tokens)
-            ntok = 0
-            first = ke
-            last = ke
-            while True:
-                i = _skip_blanks(s, i)
-                if i < 0 or i >= s.n or s.d[i] == 10:
-                    break
-                if s.d[i] == 35:
-                    i = _skip_comment(s, i, err)
-                    break
-                te = _token_end(s, i)
-                if ntok == 0:
-                    first = i
-                last = te
-                ntok += 1
-                i = te
+            i = _fill_event(s, o, i, kind, ks, ke, &at, &lim, stmt_line, err)
             if i < 0:
                 return 1
-            if ne >= lim.events:
-                err.code = E_INTERNAL
-                return 1
-            ev = o.events + EV_COLUMNS * ne
-            ev[EV_KIND] = kind
-            ev[EV_LINE] = stmt_line
-            ev[EV_FACE] = nf
-            ev[EV_POLYLINE] = nl
-            ev[EV_POINT] = npt
-            if kind == K_UNKNOWN:
-                ev[EV_START] = ks
-                ev[EV_END] = ke
-            else:
-                ev[EV_START] = first
-                ev[EV_END] = last
-            ev[EV_VALUE] = _smoothing_value(s.d + first, last - first) if kind == K_S else 0
-            ne += 1

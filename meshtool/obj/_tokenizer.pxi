@@ -220,25 +220,160 @@ cdef struct Counts:
     int any_w, any_color, vt_width
 
 
+cdef inline Py_ssize_t _quick_tokens(Buf* s, Py_ssize_t j, int* ntok) noexcept nogil:
+    """The usual v/vt/vn/f/l/p line from j: its tokens counted up to the line break in one tight
+    loop (into ntok); returns the line break (or s.n), or -1 on anything unusual (a
+    continuation, a comment, a bad byte), which the careful loop (_careful_tokens) reads."""
+    cdef int n = 0, in_token = 0
+    cdef uint8_t c = 2
+    while j < s.n:
+        c = FAST[s.d[j]]
+        if c == 0:
+            n += 1 - in_token
+            in_token = 1
+        elif c == 1:
+            in_token = 0
+        elif c == 3 and in_token:
+            pass
+        else:
+            break
+        j += 1
+    if j >= s.n or c == 2:
+        ntok[0] = n
+        return j
+    return -1
+
+
+cdef struct Statement:
+    # the statement pass 1 is reading
+    Py_ssize_t ks           # where its keyword starts
+    Py_ssize_t line         # its first physical line
+    int kind
+    int ntok                # its argument tokens
+    Py_ssize_t a0, a1       # its first argument token
+
+
+cdef inline Py_ssize_t _careful_tokens(Buf* s, Py_ssize_t i, Statement* st, int* shape_error,
+                                       ParseError* err) noexcept nogil:
+    """The statement's argument tokens from i, counted (st.ntok, its first one st.a0:a1) through
+    continuations, up to a comment or the line break; a name that is not UTF-8 is recorded as a
+    shape error. Returns where the statement ends, or -1 to stop the scan (a bad byte, a
+    continuation at the end of the file: err)."""
+    cdef Py_ssize_t ts, te
+    cdef uint8_t c
+    while True:
+        i = _skip_blanks(s, i)
+        if i < 0:
+            err.code = E_CONT_EOF
+            err.line = st.line
+            return -1
+        if i >= s.n:
+            return i
+        c = CLS[s.d[i]]
+        if c == C_NEWLINE:
+            return i
+        if c == C_BAD:
+            err.code = E_BAD_BYTE
+            err.line = s.line
+            err.a = s.d[i]
+            return -1
+        if s.d[i] == 35:
+            i = _skip_comment(s, i, err)
+            if i < 0 and err.code == E_CONT_EOF:
+                err.line = st.line
+            return i
+        ts = i
+        te = _token_end(s, i)
+        i = te
+        if st.ntok == 0:
+            st.a0 = ts
+            st.a1 = te
+        st.ntok += 1
+        if (st.kind == K_O or st.kind == K_G or st.kind == K_USEMTL or st.kind == K_MTLLIB) \
+                and not shape_error[0] and not _valid_utf8(s.d + ts, te - ts):
+            shape_error[0] = 1
+            err.code = E_NAME_UTF8
+            err.line = st.line
+            err.stmt = st.ks
+
+
+cdef inline int _shape(bint record, int code, ParseError* err) noexcept nogil:
+    """A wrong shape: its code into err when it is the first (record); 1 if recorded."""
+    if not record:
+        return 0
+    err.code = code
+    return 1
+
+
+cdef inline int _count_statement(Buf* s, Counts* cnt, const Statement* st, bint record,
+                                 ParseError* err) noexcept nogil:
+    """The statement counted into cnt by its kind; when `record` (no shape error yet) and its
+    shape is wrong (a token count, an `s` value), its error code into err and 1 returned."""
+    cdef int kind = st.kind, ntok = st.ntok
+    if kind == K_V:
+        cnt.v += 1
+        if ntok == 4:
+            cnt.any_w = 1
+        elif ntok == 6:
+            cnt.any_color = 1
+        elif ntok != 3:
+            return _shape(record, E_COUNT, err)
+    elif kind == K_VT:
+        cnt.vt += 1
+        if 1 <= ntok <= 3:
+            if ntok > cnt.vt_width:
+                cnt.vt_width = ntok
+        else:
+            return _shape(record, E_COUNT, err)
+    elif kind == K_VN:
+        cnt.vn += 1
+        if ntok != 3:
+            return _shape(record, E_COUNT, err)
+    elif kind == K_F:
+        cnt.f += 1
+        cnt.corners_f += ntok
+        if ntok < 3:
+            return _shape(record, E_COUNT, err)
+    elif kind == K_L:
+        cnt.l += 1
+        cnt.corners_l += ntok
+        if ntok < 2:
+            return _shape(record, E_COUNT, err)
+    elif kind == K_P:
+        cnt.p += 1
+        cnt.corners_p += ntok
+        if ntok < 1:
+            return _shape(record, E_COUNT, err)
+    else:
+        cnt.events += 1
+        if kind == K_S and record:
+            if ntok != 1:
+                return _shape(record, E_S_NEEDS_ONE, err)
+            if _smoothing_value(s.d + st.a0, st.a1 - st.a0) < 0:
+                err.start = st.a0
+                err.end = st.a1
+                return _shape(record, E_S_VALUE, err)
+    return 0
+
+
 cdef void _count(Buf* s, Py_ssize_t start, Counts* cnt, ParseError* err) noexcept nogil:
     """Pass 1 over s.d[start:s.n] (a chunk that starts and ends at a line boundary which no
     continuation crosses). err gets the first shape error (statement order), or a bad byte /
     continuation at the end of the file, which take precedence over everything (the scan stops
     there). Lines count from 1 at `start`; when the scan reaches s.n, s.line - 1 is the number of
     line breaks in the chunk."""
-    cdef Py_ssize_t i = start, ks, ke, ts, te, stmt_line, first_arg = 0, first_arg_end = 0
-    cdef int kind, ntok, shape_error = 0, in_token
-    cdef bint quick
+    cdef Py_ssize_t i = start, ke, j
+    cdef int shape_error = 0   # 0 none yet, 1 just recorded (to be located), 2 located
     cdef uint8_t c
-    cdef int64_t sv
-    cdef Py_ssize_t j
+    cdef Statement st
+    st.a0 = st.a1 = 0
     s.line = 1
     while True:
-        stmt_line = s.line     # a logical line starts here (even if it begins with a continuation)
+        st.line = s.line     # a logical line starts here (even if it begins with a continuation)
         i = _skip_blanks(s, i)
         if i < 0:
             err.code = E_CONT_EOF
-            err.line = stmt_line
+            err.line = st.line
             return
         if i >= s.n:
             return
@@ -252,136 +387,30 @@ cdef void _count(Buf* s, Py_ssize_t start, Counts* cnt, ParseError* err) noexcep
             err.line = s.line
             err.a = s.d[i]
             return
-        ks = i
+        st.ks = i
         ke = _token_end(s, i)
         i = ke
-        if s.d[ks] == 35:   # '#': a comment line
+        if s.d[st.ks] == 35:   # '#': a comment line
             i = _skip_comment(s, i, err)
             if i < 0:
                 if err.code == E_CONT_EOF:
-                    err.line = stmt_line
+                    err.line = st.line
                 return
             continue
-        kind = _keyword(s.d + ks, ke - ks)
-        ntok = 0
-        if K_V <= kind <= K_P:
-            # the usual line: count tokens up to the line break in one tight loop; anything
-            # unusual (a continuation, a comment, a bad byte) goes back to the careful loop
-            j = ke
-            in_token = 0
-            while j < s.n:
-                c = FAST[s.d[j]]
-                if c == 0:
-                    ntok += 1 - in_token
-                    in_token = 1
-                elif c == 1:
-                    in_token = 0
-                elif c == 3 and in_token:
-                    pass
-                else:
-                    break
-                j += 1
-            if j >= s.n or c == 2:
-                i = j
-                quick = True
-            else:
-                ntok = 0
-                quick = False
+        st.kind = _keyword(s.d + st.ks, ke - st.ks)
+        st.ntok = 0
+        j = _quick_tokens(s, ke, &st.ntok) if K_V <= st.kind <= K_P else -1
+        if j >= 0:
+            i = j
         else:
-            quick = False
-        while not quick:
-            i = _skip_blanks(s, i)
+            i = _careful_tokens(s, i, &st, &shape_error, err)
             if i < 0:
-                err.code = E_CONT_EOF
-                err.line = stmt_line
                 return
-            if i >= s.n:
-                break
-            c = CLS[s.d[i]]
-            if c == C_NEWLINE:
-                break
-            if c == C_BAD:
-                err.code = E_BAD_BYTE
-                err.line = s.line
-                err.a = s.d[i]
-                return
-            if s.d[i] == 35:
-                i = _skip_comment(s, i, err)
-                if i < 0:
-                    if err.code == E_CONT_EOF:
-                        err.line = stmt_line
-                    return
-                break
-            ts = i
-            te = _token_end(s, i)
-            i = te
-            if ntok == 0:
-                first_arg = ts
-                first_arg_end = te
-            ntok += 1
-            if (kind == K_O or kind == K_G or kind == K_USEMTL or kind == K_MTLLIB) \
-                    and not shape_error and not _valid_utf8(s.d + ts, te - ts):
-                shape_error = 1
-                err.code = E_NAME_UTF8
-                err.line = stmt_line
-                err.stmt = ks
-        # the statement's shape
-        if kind == K_V:
-            cnt.v += 1
-            if ntok == 4:
-                cnt.any_w = 1
-            elif ntok == 6:
-                cnt.any_color = 1
-            elif ntok != 3 and not shape_error:
-                shape_error = 1
-                err.code = E_COUNT
-        elif kind == K_VT:
-            cnt.vt += 1
-            if 1 <= ntok <= 3:
-                if ntok > cnt.vt_width:
-                    cnt.vt_width = ntok
-            elif not shape_error:
-                shape_error = 1
-                err.code = E_COUNT
-        elif kind == K_VN:
-            cnt.vn += 1
-            if ntok != 3 and not shape_error:
-                shape_error = 1
-                err.code = E_COUNT
-        elif kind == K_F:
-            cnt.f += 1
-            cnt.corners_f += ntok
-            if ntok < 3 and not shape_error:
-                shape_error = 1
-                err.code = E_COUNT
-        elif kind == K_L:
-            cnt.l += 1
-            cnt.corners_l += ntok
-            if ntok < 2 and not shape_error:
-                shape_error = 1
-                err.code = E_COUNT
-        elif kind == K_P:
-            cnt.p += 1
-            cnt.corners_p += ntok
-            if ntok < 1 and not shape_error:
-                shape_error = 1
-                err.code = E_COUNT
-        else:
-            cnt.events += 1
-            if kind == K_S and not shape_error:
-                if ntok != 1:
-                    shape_error = 1
-                    err.code = E_S_NEEDS_ONE
-                else:
-                    sv = _smoothing_value(s.d + first_arg, first_arg_end - first_arg)
-                    if sv < 0:
-                        shape_error = 1
-                        err.code = E_S_VALUE
-                        err.start = first_arg
-                        err.end = first_arg_end
+        if _count_statement(s, cnt, &st, not shape_error, err):
+            shape_error = 1
         if shape_error == 1:   # just recorded: locate it
             shape_error = 2
-            err.what = kind
-            err.line = stmt_line
-            err.stmt = ks
-            err.a = ntok
+            err.what = st.kind
+            err.line = st.line
+            err.stmt = st.ks
+            err.a = st.ntok
