@@ -1057,6 +1057,145 @@ cdef int face_diagonals(const i64* cp, const i64* tri, i64 s, i64 d, i64 r0, i64
     return count
 
 
+cdef inline i64 quad_diagonal(const i64* cp, const i64* tri, i64 s, i64 r0, i64 n_positions,
+                              i64* lo_out, i64* hi_out) noexcept nogil:
+    """The usual quad at corners s .. s+3, cut (c, c+1, c+2) or (c+1, c+2, c+3) (its first
+    triangle at row r0): its diagonal as lo < hi; how many (0 when it names one position
+    twice), -1 when a position is out of range, -2 when the quad is not cut that way."""
+    cdef i64 k = tri[3 * r0] - s, p, q
+    if not ((k == 0 or k == 1) and tri[3 * r0 + 1] == s + k + 1 and tri[3 * r0 + 2] == s + k + 2):
+        return -2
+    p = cp[s + k]
+    q = cp[s + k + 2]
+    if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
+        return -1
+    lo_out[0] = min(p, q)
+    hi_out[0] = max(p, q)
+    return p != q
+
+
+cdef struct Clashes:
+    # the faces and their triangles (checked by diagonal_clashes), and the tables being built
+    const i64* cp
+    const i64* fs
+    const i64* ts
+    const i64* tri
+    i64 nf, n_positions
+    i64* first      # first[lo]: -1 no diagonal at lo; hi >= 0 the only one (lo, hi); -2 - hi the
+                    # first of several, the others in `more`
+    i64* dlo        # one face's diagonals (scratch, maxd each)
+    i64* dhi
+    PairSet more
+    PairSet clash   # the pairs found clashing
+
+
+cdef inline int note_diagonal(Clashes* c, i64 lo, i64 hi) noexcept nogil:
+    """Diagonal (lo, hi) into the table; a pair seen before into the clashes. 0, or 2 out of
+    memory."""
+    cdef i64 v = c.first[lo]
+    cdef int added
+    if v == -1:
+        c.first[lo] = hi
+        return 0
+    if v == hi or v == -2 - hi:
+        added = 1
+    else:
+        if v >= 0:
+            c.first[lo] = -2 - v
+        added = pairset_add(&c.more, lo, hi)
+    if added == 1:
+        added = pairset_add(&c.clash, lo, hi)
+    return 2 if added < 0 else 0
+
+
+cdef int index_diagonals(Clashes* c) noexcept nogil:
+    """Every polygon's diagonals into the table by position (c.first, c.more), pairs used twice
+    into c.clash. 0, 1 a bad corner or position, 2 out of memory."""
+    cdef i64 f, d, j, nd, k
+    cdef int error
+    for k in range(c.n_positions):
+        c.first[k] = -1
+    for f in range(c.nf):
+        d = c.fs[f + 1] - c.fs[f]
+        if d < 4:
+            continue
+        nd = quad_diagonal(c.cp, c.tri, c.fs[f], c.ts[f], c.n_positions, c.dlo, c.dhi) \
+            if d == 4 else -2
+        if nd == -2:
+            nd = face_diagonals(c.cp, c.tri, c.fs[f], d, c.ts[f], c.n_positions, c.dlo, c.dhi)
+        if nd < 0:
+            return 1
+        for j in range(nd):
+            error = note_diagonal(c, c.dlo[j], c.dhi[j])
+            if error:
+                return error
+    return 0
+
+
+cdef int side_clashes(Clashes* c) noexcept nogil:
+    """Every face side that joins the positions of a diagonal into c.clash. 0, 1 a position out
+    of range, 2 out of memory."""
+    cdef i64 f, d, j, p, q, lo, hi, v
+    for f in range(c.nf):
+        d = c.fs[f + 1] - c.fs[f]
+        for j in range(d):
+            p = c.cp[c.fs[f] + j]
+            q = c.cp[c.fs[f] + j + 1] if j + 1 < d else c.cp[c.fs[f]]
+            if p < 0 or p >= c.n_positions or q < 0 or q >= c.n_positions:
+                return 1
+            lo = min(p, q)
+            hi = max(p, q)
+            v = c.first[lo]
+            if v == -1 or lo == hi:
+                continue
+            if v == hi or v == -2 - hi or (v < -1 and pairset_has(&c.more, lo, hi)):
+                if pairset_add(&c.clash, lo, hi) < 0:
+                    return 2
+    return 0
+
+
+cdef inline i64 put_use(i64* out, i64 total, i64 lo, i64 hi, i64 f, i64 kind) noexcept nogil:
+    if out != NULL:
+        out[4 * total] = lo
+        out[4 * total + 1] = hi
+        out[4 * total + 2] = f
+        out[4 * total + 3] = kind
+    return total + 1
+
+
+cdef i64 list_uses(Clashes* c, i64* out) noexcept nogil:
+    """Every use of a clashing pair as rows (lo, hi, face, kind) into out (NULL: only counted);
+    how many (every position was checked by the passes before)."""
+    cdef i64 f, d, j, nd, p, q, total = 0
+    for f in range(c.nf):
+        d = c.fs[f + 1] - c.fs[f]
+        if d > 3:
+            nd = face_diagonals(c.cp, c.tri, c.fs[f], d, c.ts[f], c.n_positions, c.dlo, c.dhi)
+            for j in range(nd):
+                if pairset_has(&c.clash, c.dlo[j], c.dhi[j]):
+                    total = put_use(out, total, c.dlo[j], c.dhi[j], f, 0)
+        for j in range(d):
+            p = c.cp[c.fs[f] + j]
+            q = c.cp[c.fs[f] + j + 1] if j + 1 < d else c.cp[c.fs[f]]
+            if p != q and pairset_has(&c.clash, min(p, q), max(p, q)):
+                total = put_use(out, total, min(p, q), max(p, q), f, 1)
+    return total
+
+
+cdef i64 check_faces(const i64[::1] fs, const i64[::1] ts, i64 nc, i64 nt) except -1:
+    """diagonal_clashes' checks of face_start and tri_start (ValueError); the largest face."""
+    cdef i64 f, d, nf = fs.shape[0] - 1, maxd = 3
+    if nf and (fs[0] != 0 or fs[nf] != nc or ts[0] != 0 or ts[nf] != nt):
+        raise ValueError("diagonal_clashes: face_start / tri_start do not span the arrays")
+    for f in range(nf):
+        d = fs[f + 1] - fs[f]
+        if d < 3 or ts[f + 1] - ts[f] != d - 2:
+            raise ValueError("diagonal_clashes: face_start / tri_start disagree")
+        if d > maxd:
+            maxd = d
+    return maxd
+
+
 def diagonal_clashes(corner_position, face_start, tri_start, corners, i64 n_positions):
     """Where a polygon diagonal joins two positions that another face side or diagonal also joins.
 
@@ -1080,141 +1219,49 @@ def diagonal_clashes(corner_position, face_start, tri_start, corners, i64 n_posi
     cdef const i64[::1] fs = np.ascontiguousarray(face_start, dtype=np.int64)
     cdef const i64[::1] ts = np.ascontiguousarray(tri_start, dtype=np.int64)
     cdef const i64[:, ::1] tri = np.ascontiguousarray(corners, dtype=np.int64)
-    cdef i64 nf = fs.shape[0] - 1, nc = cp.shape[0], nt = tri.shape[0]
+    cdef i64 nf = fs.shape[0] - 1, nc = cp.shape[0], nt = tri.shape[0], maxd
     if nf < 0 or ts.shape[0] != nf + 1 or tri.shape[1] != 3 or n_positions < 0:
         raise ValueError("diagonal_clashes: bad shapes")
-    if nf and (fs[0] != 0 or fs[nf] != nc or ts[0] != 0 or ts[nf] != nt):
-        raise ValueError("diagonal_clashes: face_start / tri_start do not span the arrays")
-    cdef i64 f, d, k, j, p, q, lo, hi, v, nd, maxd = 3
-    cdef const i64* cpp = &cp[0] if nc else NULL
-    cdef const i64* trip = &tri[0, 0] if nt else NULL
-    for f in range(nf):
-        d = fs[f + 1] - fs[f]
-        if d < 3 or ts[f + 1] - ts[f] != d - 2:
-            raise ValueError("diagonal_clashes: face_start / tri_start disagree")
-        if d > maxd:
-            maxd = d
+    maxd = check_faces(fs, ts, nc, nt)
     if maxd == 3:
         return np.zeros((0, 4), dtype=np.int64)
-    # first[lo]: -1 no diagonal at lo; hi >= 0 the only one (lo, hi); -2 - hi the first of several,
-    # the others in `more`. `clash`: the pairs found clashing
-    cdef i64* first = <i64*>malloc(max(n_positions, 1) * sizeof(i64))
-    cdef i64* dlo = <i64*>malloc(2 * maxd * sizeof(i64))
-    cdef i64* dhi = dlo + maxd
-    cdef PairSet more, clash
-    cdef int error = 0, added, walk
+    cdef Clashes c
+    cdef int error = 0
     cdef i64 total
     cdef i64[::1] ov
-    more.lo = more.hi = clash.lo = clash.hi = NULL
+    c.cp, c.fs, c.ts = &cp[0] if nc else NULL, &fs[0], &ts[0]
+    c.tri = &tri[0, 0] if nt else NULL
+    c.nf, c.n_positions = nf, n_positions
+    c.first = <i64*>malloc(max(n_positions, 1) * sizeof(i64))
+    c.dlo = <i64*>malloc(2 * maxd * sizeof(i64))
+    c.dhi = c.dlo + maxd
+    c.more.lo = c.more.hi = c.clash.lo = c.clash.hi = NULL
     try:
-        if first == NULL or dlo == NULL or pairset_init(&more, 64) < 0 or pairset_init(&clash, 64) < 0:
+        if c.first == NULL or c.dlo == NULL or pairset_init(&c.more, 64) < 0 \
+                or pairset_init(&c.clash, 64) < 0:
             raise MemoryError()
         with nogil:
-            for k in range(n_positions):
-                first[k] = -1
-            for f in range(nf):
-                d = fs[f + 1] - fs[f]
-                if d < 4:
-                    continue
-                k = trip[3 * ts[f]] - fs[f]
-                if d == 4 and (k == 0 or k == 1) and trip[3 * ts[f] + 1] == fs[f] + k + 1 \
-                        and trip[3 * ts[f] + 2] == fs[f] + k + 2:
-                    # the usual quad, cut (c, c+1, c+2) or (c+1, c+2, c+3): inline
-                    p = cpp[fs[f] + k]
-                    q = cpp[fs[f] + k + 2]
-                    if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
-                        error = 1
-                        break
-                    nd = 1
-                    dlo[0] = min(p, q)
-                    dhi[0] = max(p, q)
-                    if p == q:
-                        nd = 0
-                else:
-                    nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
-                if nd < 0:
-                    error = 1
-                    break
-                for j in range(nd):
-                    lo = dlo[j]
-                    hi = dhi[j]
-                    v = first[lo]
-                    if v == -1:
-                        first[lo] = hi
-                        continue
-                    if v == hi or v == -2 - hi:
-                        added = 1
-                    else:
-                        if v >= 0:
-                            first[lo] = -2 - v
-                        added = pairset_add(&more, lo, hi)
-                    if added == 1:
-                        added = pairset_add(&clash, lo, hi)
-                    if added < 0:
-                        error = 2
-                        break
-                if error:
-                    break
+            error = index_diagonals(&c)
             if not error:
-                for f in range(nf):
-                    d = fs[f + 1] - fs[f]
-                    for j in range(d):
-                        p = cpp[fs[f] + j]
-                        q = cpp[fs[f] + j + 1] if j + 1 < d else cpp[fs[f]]
-                        if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
-                            error = 1
-                            break
-                        lo = min(p, q)
-                        hi = max(p, q)
-                        v = first[lo]
-                        if v == -1 or lo == hi:
-                            continue
-                        if v == hi or v == -2 - hi or (v < -1 and pairset_has(&more, lo, hi)):
-                            if pairset_add(&clash, lo, hi) < 0:
-                                error = 2
-                                break
-                    if error:
-                        break
+                error = side_clashes(&c)
         if error == 1:
             raise ValueError("diagonal_clashes: a triangle names a corner outside its face, or a "
                              "corner position is out of range")
         if error == 2:
             raise MemoryError()
-        if clash.size == 0:
+        if c.clash.size == 0:
             return np.zeros((0, 4), dtype=np.int64)
-        # only when something clashes: list every use of the clashing pairs (two walks: count, fill)
-        total = 0
-        for walk in range(2):
-            if walk == 1:
-                out = np.empty((total, 4), dtype=np.int64)
-                ov = out.reshape(-1)
-                total = 0
+        # only when something clashes: list every use of the clashing pairs (count, then fill)
+        with nogil:
+            total = list_uses(&c, NULL)
+        out = np.empty((total, 4), dtype=np.int64)
+        ov = out.reshape(-1)
+        if total:
             with nogil:
-                for f in range(nf):
-                    d = fs[f + 1] - fs[f]
-                    if d > 3:
-                        nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
-                        for j in range(nd):
-                            if pairset_has(&clash, dlo[j], dhi[j]):
-                                if walk == 1:
-                                    ov[4 * total] = dlo[j]
-                                    ov[4 * total + 1] = dhi[j]
-                                    ov[4 * total + 2] = f
-                                    ov[4 * total + 3] = 0
-                                total += 1
-                    for j in range(d):
-                        p = cp[fs[f] + j]
-                        q = cp[fs[f] + j + 1] if j + 1 < d else cp[fs[f]]
-                        if p != q and pairset_has(&clash, min(p, q), max(p, q)):
-                            if walk == 1:
-                                ov[4 * total] = min(p, q)
-                                ov[4 * total + 1] = max(p, q)
-                                ov[4 * total + 2] = f
-                                ov[4 * total + 3] = 1
-                            total += 1
+                list_uses(&c, &ov[0])
         return out
     finally:
-        free(first)
-        free(dlo)
-        pairset_free(&more)
-        pairset_free(&clash)
+        free(c.first)
+        free(c.dlo)
+        pairset_free(&c.more)
+        pairset_free(&c.clash)
