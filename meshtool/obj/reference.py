@@ -195,160 +195,171 @@ def _name(tokens, source, line) -> str:
         raise InputError(NAME_NOT_UTF8, source, line) from None
 
 
+class _Reader:
+    """The state of one parse_obj_reference: the elements and names read so far."""
+
+    def __init__(self, logical, source):
+        self.source = source
+        totals = Counter(tokens[0] for _, tokens in logical if tokens)
+        self.n_total = {"position": totals[b"v"], "texcoord": totals[b"vt"], "normal": totals[b"vn"]}
+        self.pos, self.pos_w, self.colors, self.tex, self.nrm = [], [], [], [], []
+        self.has_w = self.has_color = False
+        self.tex_width = 0
+        self.elements = {"f": ([], [], [], []), "l": ([], [], [], []), "p": ([], [], [], [])}
+        self.state = {"object": -1, "group": -1, "material": -1, "smoothing": 0}
+        self.tables = {"object": {}, "group": {}, "material": {}}
+        self.mtllibs: list[str] = []
+        self.unknown = Counter()
+        self.first_unknown = None
+        self.recognised = False
+        self.element_lines = {kind: [] for kind in ("v", "vt", "vn", "f", "l", "p")}
+
+    def statement(self, line, key, args):
+        keyword = key.decode("latin-1")
+        if keyword in MODELLED_KEYWORDS:
+            self.recognised = True
+            if keyword in self.element_lines:
+                self.element_lines[keyword].append(line)
+        if key in (b"v", b"vt", b"vn"):
+            self.vertex(line, keyword, args)
+        elif key in (b"f", b"l", b"p"):
+            self.element(line, keyword, args)
+        elif key in _NAME_STATEMENTS:
+            what = _NAME_STATEMENTS[key]
+            name = _name(args, self.source, line)
+            self.state[what] = -1 if name == "" else self.tables[what].setdefault(
+                name, len(self.tables[what]))
+        elif key == b"s":
+            self.state["smoothing"] = self.smoothing(line, args)
+        elif key == b"mtllib":
+            name = _name(args, self.source, line)
+            if name:
+                self.mtllibs.append(name)
+        else:
+            self.unknown[key.decode("utf-8", "replace")] += 1
+            if self.first_unknown is None:
+                self.first_unknown = (line, key)
+
+    def vertex(self, line, keyword, args):
+        """v x y z [w | r g b], vt u [v [w]], vn x y z."""
+        allowed = {"v": (3, 4, 6), "vt": (1, 2, 3), "vn": (3,)}[keyword]
+        if len(args) not in allowed:
+            raise InputError(count_message(keyword, len(args)), self.source, line)
+        vals = [_float(a, self.source, line, keyword) for a in args]
+        if keyword == "vt":
+            self.tex_width = max(self.tex_width, len(vals))
+            self.tex.append(vals)
+        elif keyword == "vn":
+            self.nrm.append(vals)
+        else:
+            self.pos.append(vals[:3])
+            self.has_w |= len(vals) == 4
+            self.has_color |= len(vals) == 6
+            self.pos_w.append(vals[3] if len(vals) == 4 else 1.0)
+            self.colors.append(vals[3:6] if len(vals) == 6 else None)
+
+    def element(self, line, kind, args):
+        """f, l, p: corners 'p', 'p/t', 'p//n', 'p/t/n' (as many fields as the kind allows)."""
+        minimum = {"f": 3, "l": 2, "p": 1}[kind]
+        if len(args) < minimum:
+            raise InputError(count_message(kind, len(args)), self.source, line)
+        corners = [self.corner(line, a, max_fields=minimum) for a in args]
+        el = self.elements[kind]
+        for k in range(3):
+            el[k].append([c[k] for c in corners])
+        s = self.state
+        el[3].append((s["object"], s["group"], s["material"], s["smoothing"]))
+
+    def corner(self, line, token, max_fields):
+        fields = token.split(b"/")
+        if len(fields) > max_fields or fields[0] == b"":
+            raise InputError(bad_corner_message(token), self.source, line)
+        p = _index(fields[0], len(self.pos), self.n_total["position"], "position", self.source, line)
+        t = n = -1
+        if len(fields) > 1 and fields[1] != b"":
+            t = _index(fields[1], len(self.tex), self.n_total["texcoord"], "texcoord", self.source,
+                       line)
+        if len(fields) > 2:
+            if fields[2] == b"":
+                raise InputError(bad_corner_message(token), self.source, line)
+            n = _index(fields[2], len(self.nrm), self.n_total["normal"], "normal", self.source, line)
+        return p, t, n
+
+    def smoothing(self, line, args) -> int:
+        """s off | on | N (0 <= N <= SMOOTHING_MAX): the smoothing group."""
+        if len(args) != 1:
+            raise InputError(S_NEEDS_ONE, self.source, line)
+        value = args[0].lower()
+        if value == b"off":
+            return 0
+        if value == b"on":
+            return 1
+        if value.isdigit() and len(value.lstrip(b"0")) <= 10 \
+                and int(value.lstrip(b"0") or b"0") <= SMOOTHING_MAX:
+            return int(value.lstrip(b"0") or b"0")
+        raise InputError(smoothing_message(args[0]), self.source, line)
+
+    def finish(self):
+        """The checks and the warning of the whole file: not OBJ at all, unknown statements."""
+        if not self.recognised and not looks_like_obj(self.unknown):
+            raise InputError(not_obj_message(self.first_unknown[1], sum(self.unknown.values())),
+                             self.source, self.first_unknown[0])
+        if self.unknown:
+            warn(unknown_warning(self.source, self.unknown))
+
+    def mesh(self, lines: bool) -> Mesh:
+        def csr(lists):
+            start = np.zeros(len(lists) + 1, dtype=np.int64)
+            np.cumsum([len(x) for x in lists], out=start[1:])
+            flat = [i for x in lists for i in x]
+            return start, np.array(flat, dtype=np.int64)
+
+        def attrs(rows, k):
+            return np.array([r[k] for r in rows], dtype=np.int32).reshape(-1)
+
+        fp, ft, fn, fa = self.elements["f"]
+        lp, lt, _, la = self.elements["l"]
+        pp, _, _, pa = self.elements["p"]
+        face_start, cp = csr(fp)
+        line_start, lpos = csr(lp)
+        point_start, ppos = csr(pp)
+        width = max(self.tex_width, 2) if self.tex else 2
+        tex_arr = np.zeros((len(self.tex), width))
+        for i, t in enumerate(self.tex):
+            tex_arr[i, : len(t)] = t
+        mesh = Mesh(
+            positions=np.array(self.pos, dtype=np.float64).reshape(-1, 3),
+            texcoords=tex_arr,
+            normals=np.array(self.nrm, dtype=np.float64).reshape(-1, 3),
+            face_start=face_start, corner_position=cp, corner_texcoord=csr(ft)[1],
+            corner_normal=csr(fn)[1],
+            face_object=attrs(fa, 0), face_group=attrs(fa, 1), face_material=attrs(fa, 2),
+            face_smoothing=attrs(fa, 3),
+            line_start=line_start, line_position=lpos, line_texcoord=csr(lt)[1],
+            line_object=attrs(la, 0), line_group=attrs(la, 1), line_material=attrs(la, 2),
+            point_start=point_start, point_position=ppos,
+            point_object=attrs(pa, 0), point_group=attrs(pa, 1), point_material=attrs(pa, 2),
+            position_w=np.array(self.pos_w, dtype=np.float64) if self.has_w else None,
+            colors=(np.array([c if c is not None else [1.0, 1.0, 1.0] for c in self.colors],
+                             dtype=np.float64) if self.has_color else None),
+            object_names=list(self.tables["object"]), group_names=list(self.tables["group"]),
+            material_names=list(self.tables["material"]), mtllibs=self.mtllibs,
+        )
+        if lines:
+            mesh.source_lines = SourceLines(*(np.array(self.element_lines[k], dtype=np.int64)
+                                              for k in ("v", "vt", "vn", "f", "l", "p")))
+        return mesh
+
+
 def parse_obj_reference(data: bytes, source: str | None = None, lines: bool = False) -> Mesh:
     data = bytes(data)
     logical = _logical_lines(data, source)
-    totals = Counter(tokens[0] for _, tokens in logical if tokens)
-    n_total = {"position": totals[b"v"], "texcoord": totals[b"vt"], "normal": totals[b"vn"]}
-
-    pos, pos_w, colors, tex, nrm = [], [], [], [], []
-    has_w = has_color = False
-    tex_width = 0
-    elements = {"f": ([], [], [], []), "l": ([], [], [], []), "p": ([], [], [], [])}
-    state = {"object": -1, "group": -1, "material": -1, "smoothing": 0}
-    tables = {"object": {}, "group": {}, "material": {}}
-    mtllibs: list[str] = []
-    unknown = Counter()
-    first_unknown = None
-    recognised = False
-    element_lines = {kind: [] for kind in ("v", "vt", "vn", "f", "l", "p")}
-
+    reader = _Reader(logical, source)
     for line, parts in logical:
-        if not parts:
-            continue
-        key, args = parts[0], parts[1:]
-        keyword = key.decode("latin-1")
-        if keyword in MODELLED_KEYWORDS:
-            recognised = True
-            if keyword in element_lines:
-                element_lines[keyword].append(line)
-        if key == b"v":
-            if len(args) not in (3, 4, 6):
-                raise InputError(count_message("v", len(args)), source, line)
-            vals = [_float(a, source, line, "v") for a in args]
-            pos.append(vals[:3])
-            if len(vals) == 4:
-                has_w = True
-                pos_w.append(vals[3])
-                colors.append(None)
-            elif len(vals) == 6:
-                has_color = True
-                pos_w.append(1.0)
-                colors.append(vals[3:6])
-            else:
-                pos_w.append(1.0)
-                colors.append(None)
-        elif key == b"vt":
-            if not 1 <= len(args) <= 3:
-                raise InputError(count_message("vt", len(args)), source, line)
-            vals = [_float(a, source, line, "vt") for a in args]
-            tex_width = max(tex_width, len(vals))
-            tex.append(vals)
-        elif key == b"vn":
-            if len(args) != 3:
-                raise InputError(count_message("vn", len(args)), source, line)
-            nrm.append([_float(a, source, line, "vn") for a in args])
-        elif key in (b"f", b"l", b"p"):
-            kind = key.decode()
-            minimum = {"f": 3, "l": 2, "p": 1}[kind]
-            if len(args) < minimum:
-                raise InputError(count_message(kind, len(args)), source, line)
-            max_fields = {"f": 3, "l": 2, "p": 1}[kind]
-            corners_p, corners_t, corners_n = [], [], []
-            for a in args:
-                fields = a.split(b"/")
-                if len(fields) > max_fields or fields[0] == b"":
-                    raise InputError(bad_corner_message(a), source, line)
-                corners_p.append(_index(fields[0], len(pos), n_total["position"], "position", source, line))
-                t = -1
-                if len(fields) > 1 and fields[1] != b"":
-                    t = _index(fields[1], len(tex), n_total["texcoord"], "texcoord", source, line)
-                n = -1
-                if len(fields) > 2:
-                    if fields[2] == b"":
-                        raise InputError(bad_corner_message(a), source, line)
-                    n = _index(fields[2], len(nrm), n_total["normal"], "normal", source, line)
-                corners_t.append(t)
-                corners_n.append(n)
-            el = elements[kind]
-            el[0].append(corners_p)
-            el[1].append(corners_t)
-            el[2].append(corners_n)
-            el[3].append((state["object"], state["group"], state["material"], state["smoothing"]))
-        elif key in _NAME_STATEMENTS:
-            what = _NAME_STATEMENTS[key]
-            name = _name(args, source, line)
-            if name == "":
-                state[what] = -1
-            else:
-                state[what] = tables[what].setdefault(name, len(tables[what]))
-        elif key == b"s":
-            if len(args) != 1:
-                raise InputError(S_NEEDS_ONE, source, line)
-            value = args[0].lower()
-            if value == b"off":
-                state["smoothing"] = 0
-            elif value == b"on":
-                state["smoothing"] = 1
-            elif value.isdigit() and len(value.lstrip(b"0")) <= 10 \
-                    and int(value.lstrip(b"0") or b"0") <= SMOOTHING_MAX:
-                state["smoothing"] = int(value.lstrip(b"0") or b"0")
-            else:
-                raise InputError(smoothing_message(args[0]), source, line)
-        elif key == b"mtllib":
-            name = _name(args, source, line)
-            if name:
-                mtllibs.append(name)
-        else:
-            unknown[key.decode("utf-8", "replace")] += 1
-            if first_unknown is None:
-                first_unknown = (line, key)
-    if not recognised and not looks_like_obj(unknown):
-        raise InputError(not_obj_message(first_unknown[1], sum(unknown.values())), source,
-                         first_unknown[0])
-    if unknown:
-        warn(unknown_warning(source, unknown))
-
-    def csr(lists):
-        start = np.zeros(len(lists) + 1, dtype=np.int64)
-        np.cumsum([len(x) for x in lists], out=start[1:])
-        flat = [i for x in lists for i in x]
-        return start, np.array(flat, dtype=np.int64)
-
-    def attrs(rows, k):
-        return np.array([r[k] for r in rows], dtype=np.int32).reshape(-1)
-
-    fp, ft, fn, fa = elements["f"]
-    lp, lt, _, la = elements["l"]
-    pp, _, _, pa = elements["p"]
-    face_start, cp = csr(fp)
-    line_start, lpos = csr(lp)
-    point_start, ppos = csr(pp)
-    width = max(tex_width, 2) if tex else 2
-    tex_arr = np.zeros((len(tex), width))
-    for i, t in enumerate(tex):
-        tex_arr[i, : len(t)] = t
-    mesh = Mesh(
-        positions=np.array(pos, dtype=np.float64).reshape(-1, 3),
-        texcoords=tex_arr,
-        normals=np.array(nrm, dtype=np.float64).reshape(-1, 3),
-        face_start=face_start, corner_position=cp, corner_texcoord=csr(ft)[1], corner_normal=csr(fn)[1],
-        face_object=attrs(fa, 0), face_group=attrs(fa, 1), face_material=attrs(fa, 2),
-        face_smoothing=attrs(fa, 3),
-        line_start=line_start, line_position=lpos, line_texcoord=csr(lt)[1],
-        line_object=attrs(la, 0), line_group=attrs(la, 1), line_material=attrs(la, 2),
-        point_start=point_start, point_position=ppos,
-        point_object=attrs(pa, 0), point_group=attrs(pa, 1), point_material=attrs(pa, 2),
-        position_w=np.array(pos_w, dtype=np.float64) if has_w else None,
-        colors=(np.array([c if c is not None else [1.0, 1.0, 1.0] for c in colors], dtype=np.float64)
-                if has_color else None),
-        object_names=list(tables["object"]), group_names=list(tables["group"]),
-        material_names=list(tables["material"]), mtllibs=mtllibs,
-    )
-    if lines:
-        mesh.source_lines = SourceLines(*(np.array(element_lines[k], dtype=np.int64)
-                                          for k in ("v", "vt", "vn", "f", "l", "p")))
-    return mesh
+        if parts:
+            reader.statement(line, parts[0], parts[1:])
+    reader.finish()
+    return reader.mesh(lines)
 
 
 def _num(x: float) -> str:
