@@ -515,14 +515,10 @@ cdef i64 bulk_cut(Work* w, i64 last, i64* rem, i64* t, i64* out, bint quality, i
     return last
 
 
-cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) noexcept nogil:
-    """Ear-cut the polygon on rows s:s+n into out[0 : 3(n-2)]. Returns -1 when out of memory."""
-    cdef i64 v, ear, rem, k, last, qhead = 0, qtail = 0, qcap, t = 0, before, skip = -1
-    # work allowed for careful retests when stuck (a simple polygon needs none)
-    cdef i64 stuck_visits = 0, budget = 32 * n + 1000000, visits0 = w.visits
-    flag[0] = 0
-    if n < 3:
-        return 0
+cdef inline int ring_init(Work* w, i64 s, i64 n) noexcept nogil:
+    """The ring of the polygon on rows s:s+n (every corner alive, none queued), its reflex
+    corners and the grid over them. Returns -1 when out of memory."""
+    cdef i64 v
     for v in range(s, s + n):
         w.prv[v] = v - 1
         w.nxt[v] = v + 1
@@ -545,95 +541,124 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
             reflex_add(w, v)
     w.building = False
     polygon_box(w)
-    if setup_grid(w) < 0:
-        return -1
-    rem = n
-    last = s          # always an alive corner
-    if quality:
-        w.hsize = 0
-        while rem > 3:
-            if flag[0] & 2 and w.visits - visits0 > 2 * budget:
-                # known not simple, and its ear tests cost more than a simple polygon's would
-                # (a random point soup: every ear spans the polygon): the linear fallback
-                last = bulk_cut(w, last, &rem, &t, out, True, &qtail, 0, flag)
+    return setup_grid(w)
+
+
+cdef inline i64 cut_best_first(Work* w, i64 s, i64 n, i64* out, i64* t, i64 visits0,
+                               char* flag) noexcept nogil:
+    """Quality mode: the ears cut best first (a heap keyed by their smallest angle, zero-area
+    cuts before all), down to three corners; returns an alive corner of those three."""
+    cdef i64 v, ear, k, rem = n, last = s, before, qtail = 0
+    # work allowed for careful retests when stuck (a simple polygon needs none)
+    cdef i64 stuck_visits = 0, budget = 32 * n + 1000000
+    w.hsize = 0
+    while rem > 3:
+        if flag[0] & 2 and w.visits - visits0 > 2 * budget:
+            # known not simple, and its ear tests cost more than a simple polygon's would
+            # (a random point soup: every ear spans the polygon): the linear fallback
+            last = bulk_cut(w, last, &rem, t, out, True, &qtail, 0, flag)
+            continue
+        ear = heap_pop(w)
+        if ear < 0:
+            if stuck_visits > budget:
+                last = bulk_cut(w, last, &rem, t, out, True, &qtail, 0, flag)
                 continue
+            # (re)build the heap from every current ear and zero-area cut
+            before = w.visits
+            w.hsize = 0
+            v = last
+            for k in range(rem):
+                push_candidate(w, v)
+                v = w.nxt[v]
             ear = heap_pop(w)
             if ear < 0:
-                if stuck_visits > budget:
-                    last = bulk_cut(w, last, &rem, &t, out, True, &qtail, 0, flag)
-                    continue
-                # (re)build the heap from every current ear and zero-area cut
-                before = w.visits
-                w.hsize = 0
-                v = last
-                for k in range(rem):
-                    push_candidate(w, v)
-                    v = w.nxt[v]
-                ear = heap_pop(w)
-                if ear < 0:
-                    ear = stuck_pick(w, last, rem, flag)
-                stuck_visits += w.visits - before + rem
-            elif not (is_degenerate(w, ear) or is_ear(w, ear, False)):
-                # stale: only possible when the polygon is not simple (an obstacle appeared)
+                ear = stuck_pick(w, last, rem, flag)
+            stuck_visits += w.visits - before + rem
+        elif not (is_degenerate(w, ear) or is_ear(w, ear, False)):
+            # stale: only possible when the polygon is not simple (an obstacle appeared)
+            continue
+        last = cut(w, ear, out + 3 * t[0])
+        t[0] += 1
+        rem -= 1
+        push_candidate(w, w.prv[last])
+        push_candidate(w, last)
+    return last
+
+
+cdef inline i64 retest_all(Work* w, i64 last, i64 rem, char* flag) noexcept nogil:
+    """The queue ran dry with more than three corners (not simple, or rounding): the first ear
+    (or zero-area cut) of the whole ring from `last`, or else a forced cut (stuck_pick)."""
+    cdef i64 k, v = last
+    for k in range(rem):
+        if is_degenerate(w, v) or is_ear(w, v, False):
+            return v
+        v = w.nxt[v]
+    return stuck_pick(w, last, rem, flag)
+
+
+cdef inline i64 cut_in_order(Work* w, i64 s, i64 n, i64* out, i64* t, i64 visits0,
+                             char* flag) noexcept nogil:
+    """Fast mode: the ears cut in the order a FIFO of candidate corners (each at most once)
+    offers them, down to three corners; returns an alive corner of those three. The FIFO holds
+    every corner first, in ring order; then only the two neighbours of each cut, the only
+    corners whose ear status a cut changes in a simple polygon (a failed corner is not retested
+    until its neighbourhood changes)."""
+    cdef i64 v, ear, rem = n, last = s, before, qhead = 0, qtail = 0, qcap = w.hcap, skip = -1
+    cdef i64 stuck_visits = 0, budget = 32 * n + 1000000
+    for v in range(s, s + n):
+        w.hv[qtail] = v
+        w.ver[v] = 1            # ver: 1 = queued
+        qtail += 1
+    while rem > 3:
+        if flag[0] & 2 and w.visits - visits0 > 2 * budget:
+            last = bulk_cut(w, last, &rem, t, out, False, &qtail, qcap, flag)
+            continue
+        if qhead == qtail:
+            # retest all, and when that finds nothing either, force a cut; past the work budget,
+            # cut in bulk
+            if stuck_visits > budget:
+                last = bulk_cut(w, last, &rem, t, out, False, &qtail, qcap, flag)
                 continue
-            last = cut(w, ear, out + 3 * t)
-            t += 1
-            rem -= 1
-            push_candidate(w, w.prv[last])
-            push_candidate(w, last)
+            before = w.visits
+            ear = retest_all(w, last, rem, flag)
+            stuck_visits += w.visits - before + rem
+        else:
+            ear = w.hv[qhead % qcap]
+            qhead += 1
+            if ear == skip:
+                # the corner right after a cut waits for a later round: cutting it at once
+                # would fan from the cut's previous corner (slivers), as mapbox earcut notes
+                skip = -1
+                w.hv[qtail % qcap] = ear
+                qtail += 1
+                continue
+            w.ver[ear] = 0
+            if not w.alive[ear] or not (is_degenerate(w, ear) or is_ear(w, ear, False)):
+                continue
+        # the corner after a cut waits, unless it was the corner after the cut before too: then
+        # the cuts fan from it (a sawtooth's far corner over a straight side: long slivers,
+        # each ear test sweeping the whole side), and cutting it next breaks the fan
+        last = cut(w, ear, out + 3 * t[0])
+        t[0] += 1
+        rem -= 1
+        skip = last
+        enqueue(w, w.prv[last], &qtail, qcap)
+        enqueue(w, last, &qtail, qcap)
+    return last
+
+
+cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) noexcept nogil:
+    """Ear-cut the polygon on rows s:s+n into out[0 : 3(n-2)]. Returns -1 when out of memory."""
+    cdef i64 v, t = 0, visits0 = w.visits
+    flag[0] = 0
+    if n < 3:
+        return 0
+    if ring_init(w, s, n) < 0:
+        return -1
+    if quality:
+        v = cut_best_first(w, s, n, out, &t, visits0, flag)
     else:
-        # FIFO of candidate corners (each at most once): every corner first, in ring order; then
-        # only the two neighbours of each cut, the only corners whose ear status a cut changes in a
-        # simple polygon (a failed corner is not retested until its neighbourhood changes)
-        qcap = w.hcap
-        for v in range(s, s + n):
-            w.hv[qtail] = v
-            w.ver[v] = 1            # ver: 1 = queued
-            qtail += 1
-        while rem > 3:
-            if flag[0] & 2 and w.visits - visits0 > 2 * budget:
-                last = bulk_cut(w, last, &rem, &t, out, False, &qtail, qcap, flag)
-                continue
-            if qhead == qtail:
-                # queue ran dry with more than three corners (not simple, or rounding): retest all,
-                # and when that finds nothing either, force a cut; past the work budget, cut in bulk
-                if stuck_visits > budget:
-                    last = bulk_cut(w, last, &rem, &t, out, False, &qtail, qcap, flag)
-                    continue
-                before = w.visits
-                ear = -1
-                v = last
-                for k in range(rem):
-                    if is_degenerate(w, v) or is_ear(w, v, False):
-                        ear = v
-                        break
-                    v = w.nxt[v]
-                if ear < 0:
-                    ear = stuck_pick(w, last, rem, flag)
-                stuck_visits += w.visits - before + rem
-            else:
-                ear = w.hv[qhead % qcap]
-                qhead += 1
-                if ear == skip:
-                    # the corner right after a cut waits for a later round: cutting it at once
-                    # would fan from the cut's previous corner (slivers), as mapbox earcut notes
-                    skip = -1
-                    w.hv[qtail % qcap] = ear
-                    qtail += 1
-                    continue
-                w.ver[ear] = 0
-                if not w.alive[ear] or not (is_degenerate(w, ear) or is_ear(w, ear, False)):
-                    continue
-            # the corner after a cut waits, unless it was the corner after the cut before too: then
-            # the cuts fan from it (a sawtooth's far corner over a straight side: long slivers,
-            # each ear test sweeping the whole side), and cutting it next breaks the fan
-            last = cut(w, ear, out + 3 * t)
-            t += 1
-            rem -= 1
-            skip = last
-            enqueue(w, w.prv[last], &qtail, qcap)
-            enqueue(w, last, &qtail, qcap)
-    v = last
+        v = cut_in_order(w, s, n, out, &t, visits0, flag)
     # the last three corners
     out[3 * t] = w.prv[v]
     out[3 * t + 1] = v
