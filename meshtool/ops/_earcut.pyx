@@ -857,6 +857,47 @@ cdef void unit_quad(const double** p, double* out) noexcept nogil:
         out[k] *= scale
 
 
+cdef inline bint choose_diagonal(const double** p, bint quality, cnp.uint8_t* bad) noexcept nogil:
+    """split_quads' rule for the quad p[0..3]: True for diagonal 1-3, False for 0-2; bad[0] set
+    when the quad is not simple (see split_quads)."""
+    cdef double n[3]
+    cdef double d02x, d02y, d02z, d13x, d13y, d13z, s0, s1, s2, s3, nlen2, size2
+    cdef bint ok02, ok13, w02, w13, use13
+    d02x = p[2][0] - p[0][0]
+    d02y = p[2][1] - p[0][1]
+    d02z = p[2][2] - p[0][2]
+    d13x = p[3][0] - p[1][0]
+    d13y = p[3][1] - p[1][1]
+    d13z = p[3][2] - p[1][2]
+    n[0] = d02y * d13z - d02z * d13y
+    n[1] = d02z * d13x - d02x * d13z
+    n[2] = d02x * d13y - d02y * d13x
+    s0 = turn3(p[3], p[0], p[1], n)
+    s1 = turn3(p[0], p[1], p[2], n)
+    s2 = turn3(p[1], p[2], p[3], n)
+    s3 = turn3(p[2], p[3], p[0], n)
+    ok02 = s1 > 0.0 and s3 > 0.0
+    ok13 = s0 > 0.0 and s2 > 0.0
+    if ok02 and ok13:
+        return quality and (min(min_angle3(p[1], p[2], p[3]), min_angle3(p[1], p[3], p[0]))
+                            > min(min_angle3(p[0], p[1], p[2]), min_angle3(p[0], p[2], p[3])))
+    if ok02 or ok13:
+        return ok13
+    w02 = s1 >= 0.0 and s3 >= 0.0
+    w13 = s0 >= 0.0 and s2 >= 0.0
+    use13 = w13 and not w02
+    if not (w02 or w13):
+        bad[0] = 1
+    else:
+        nlen2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2]
+        size2 = (d02x * d02x + d02y * d02y + d02z * d02z
+                 + d13x * d13x + d13y * d13y + d13z * d13z)
+        # zero net area: a bow tie unless the corners lie on a line
+        if nlen2 <= 1e-26 * size2 * size2 and not collinear4(p):
+            bad[0] = 1
+    return use13
+
+
 def split_quads(positions, corner_position, quad_corner, slot, out, bint quality=False):
     """Split quads along a diagonal, writing two triangles each into `out`.
 
@@ -888,10 +929,8 @@ def split_quads(positions, corner_position, quad_corner, slot, out, bint quality
     cdef i64 q, c, s, k, v
     cdef int error = 0
     cdef const double* p[4]
-    cdef double n[3]
     cdef double local[12]
-    cdef double d02x, d02y, d02z, d13x, d13y, d13z, s0, s1, s2, s3, nlen2, size2
-    cdef bint ok02, ok13, w02, w13, use13
+    cdef bint use13
     cdef const double* base = &P[0, 0] if nv else NULL
     with nogil:
         for q in range(nq):
@@ -912,39 +951,7 @@ def split_quads(positions, corner_position, quad_corner, slot, out, bint quality
                 unit_quad(p, local)
                 for k in range(4):
                     p[k] = &local[3 * k]
-            d02x = p[2][0] - p[0][0]
-            d02y = p[2][1] - p[0][1]
-            d02z = p[2][2] - p[0][2]
-            d13x = p[3][0] - p[1][0]
-            d13y = p[3][1] - p[1][1]
-            d13z = p[3][2] - p[1][2]
-            n[0] = d02y * d13z - d02z * d13y
-            n[1] = d02z * d13x - d02x * d13z
-            n[2] = d02x * d13y - d02y * d13x
-            s0 = turn3(p[3], p[0], p[1], n)
-            s1 = turn3(p[0], p[1], p[2], n)
-            s2 = turn3(p[1], p[2], p[3], n)
-            s3 = turn3(p[2], p[3], p[0], n)
-            ok02 = s1 > 0.0 and s3 > 0.0
-            ok13 = s0 > 0.0 and s2 > 0.0
-            if ok02 and ok13:
-                use13 = quality and (min(min_angle3(p[1], p[2], p[3]), min_angle3(p[1], p[3], p[0]))
-                                     > min(min_angle3(p[0], p[1], p[2]), min_angle3(p[0], p[2], p[3])))
-            elif ok02 or ok13:
-                use13 = ok13
-            else:
-                w02 = s1 >= 0.0 and s3 >= 0.0
-                w13 = s0 >= 0.0 and s2 >= 0.0
-                use13 = w13 and not w02
-                if not (w02 or w13):
-                    bad_view[q] = 1
-                else:
-                    nlen2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2]
-                    size2 = (d02x * d02x + d02y * d02y + d02z * d02z
-                             + d13x * d13x + d13y * d13y + d13z * d13z)
-                    # zero net area: a bow tie unless the corners lie on a line
-                    if nlen2 <= 1e-26 * size2 * size2 and not collinear4(p):
-                        bad_view[q] = 1
+            use13 = choose_diagonal(p, quality, &bad_view[q])
             if use13:
                 o[s, 0] = c + 1
                 o[s, 1] = c + 2
