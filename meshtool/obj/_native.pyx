@@ -263,6 +263,100 @@ def format_double(double x, int precision=-1):
     return out[:n]
 
 
+cdef int _src_vertex_modes(Src* s, const uint8_t[::1] vertex_mode, const double[::1] position_w,
+                           const double[:, ::1] colors, Py_ssize_t nv) except -1:
+    """s.mode, s.w, s.colors and how many positions have each mode, checked (ValueError)."""
+    cdef Py_ssize_t e
+    s.mode = NULL
+    s.w = NULL
+    s.colors = NULL
+    s.n_mode_w = 0
+    s.n_mode_color = 0
+    if vertex_mode is None:
+        return 0
+    if vertex_mode.shape[0] != nv:
+        raise ValueError("vertex_mode length")
+    s.mode = &vertex_mode[0] if nv else NULL
+    if position_w is not None and position_w.shape[0] == nv and nv:
+        s.w = &position_w[0]
+    if colors is not None and colors.shape[0] == nv and colors.shape[1] == 3 and nv:
+        s.colors = &colors[0, 0]
+    for e in range(nv):
+        if (vertex_mode[e] == 1 and s.w == NULL) or (vertex_mode[e] == 2 and s.colors == NULL) \
+                or vertex_mode[e] > 2:
+            raise ValueError("vertex_mode names a missing w/colors array")
+        s.n_mode_w += vertex_mode[e] == 1
+        s.n_mode_color += vertex_mode[e] == 2
+    return 0
+
+
+cdef bint _spans(const int64_t[::1] start, Py_ssize_t n_corners) noexcept:
+    """CSR offsets that never fall and run from 0 to n_corners."""
+    cdef Py_ssize_t e, n = start.shape[0] - 1
+    for e in range(n):
+        if start[e] > start[e + 1]:
+            return False
+    return start[0] == 0 and start[n] == n_corners
+
+
+cdef int _check_changes(const int64_t[::1] change_at, const int64_t[::1] change_offsets,
+                        Py_ssize_t n_changes) except -1:
+    """The change table: offsets that never fall from 0 on, element numbers in order."""
+    cdef Py_ssize_t e
+    for e in range(change_at.shape[0]):
+        if change_offsets[e] > change_offsets[e + 1] or change_offsets[e] < 0 \
+                or (e and change_at[e] < change_at[e - 1]):
+            raise ValueError("bad change table")
+    return 0
+
+
+cdef void _src_rows(Src* s, const double[:, ::1] positions, const double[:, ::1] texcoords,
+                    const double[:, ::1] normals) noexcept:
+    """The v, vt, vn rows of s."""
+    cdef Py_ssize_t nv = positions.shape[0], nt = texcoords.shape[0], nn = normals.shape[0]
+    cdef int tw = texcoords.shape[1]
+    s.rows[0] = &positions[0, 0] if nv else NULL
+    s.rows[1] = &texcoords[0, 0] if nt and tw else NULL
+    s.rows[2] = &normals[0, 0] if nn else NULL
+    s.nrows[0] = nv
+    s.nrows[1] = nt
+    s.nrows[2] = nn
+    s.width[0] = 3
+    s.width[1] = tw
+    s.width[2] = 3
+    # one corner at most: ' ' + position [+ '/' texcoord] [+ '/' [texcoord] '/' normal] (1-based)
+    s.corner_guess[0] = 1 + _digit_count(nv) + ((2 + _digit_count(nn) + (_digit_count(nt) if nt else 0))
+                                               if nn else (1 + _digit_count(nt) if nt else 0))
+    s.corner_guess[1] = 1 + _digit_count(nv) + (1 + _digit_count(nt) if nt else 0)
+    s.corner_guess[2] = 1 + _digit_count(nv)
+
+
+cdef void _src_elements(Src* s, const int64_t[::1] face_start, const int64_t[::1] corner_position,
+                        const int64_t[::1] corner_texcoord, const int64_t[::1] corner_normal,
+                        const int64_t[::1] line_start, const int64_t[::1] line_position,
+                        const int64_t[::1] line_texcoord, const int64_t[::1] point_start,
+                        const int64_t[::1] point_position) noexcept:
+    """The faces, lines and points of s (their CSR offsets and corner indices)."""
+    cdef Py_ssize_t nc = corner_position.shape[0], nlc = line_position.shape[0]
+    cdef Py_ssize_t npc = point_position.shape[0]
+    s.start[0] = &face_start[0]
+    s.start[1] = &line_start[0]
+    s.start[2] = &point_start[0]
+    s.position[0] = &corner_position[0] if nc else NULL
+    s.position[1] = &line_position[0] if nlc else NULL
+    s.position[2] = &point_position[0] if npc else NULL
+    s.texcoord[0] = &corner_texcoord[0] if nc else NULL
+    s.texcoord[1] = &line_texcoord[0] if nlc else NULL
+    s.texcoord[2] = NULL
+    s.normal[0] = &corner_normal[0] if nc else NULL
+    s.normal[1] = NULL
+    s.normal[2] = NULL
+    s.nelem[0] = face_start.shape[0] - 1
+    s.nelem[1] = line_start.shape[0] - 1
+    s.nelem[2] = point_start.shape[0] - 1
+    s.elem_end = s.nelem[0] + s.nelem[1] + s.nelem[2]
+
+
 def format_mesh(bytes header not None,
                 const double[:, ::1] positions not None, const uint8_t[::1] vertex_mode,
                 const double[::1] position_w, const double[:, ::1] colors,
@@ -291,95 +385,35 @@ def format_mesh(bytes header not None,
     anything is written (on the parallel path while the other threads format the first blocks);
     what it raises is raised and nothing is written."""
     cdef Py_ssize_t nv = positions.shape[0], nt = texcoords.shape[0], nn = normals.shape[0]
-    cdef int tw = texcoords.shape[1]
     cdef Py_ssize_t nf = face_start.shape[0] - 1, nl = line_start.shape[0] - 1
     cdef Py_ssize_t npt = point_start.shape[0] - 1
     cdef Py_ssize_t nc = corner_position.shape[0], nlc = line_position.shape[0]
-    cdef Py_ssize_t npc = point_position.shape[0], nk = change_at.shape[0]
-    cdef Py_ssize_t e
+    cdef Py_ssize_t nk = change_at.shape[0]
     cdef Src s
     cdef Cursor c
-    cdef bint bad = False
     if nf < 0 or nl < 0 or npt < 0:
         raise ValueError("element start arrays need at least one entry")
     if corner_texcoord.shape[0] != nc or corner_normal.shape[0] != nc or line_texcoord.shape[0] != nlc:
         raise ValueError("corner arrays of different lengths")
     if change_offsets.shape[0] != nk + 1 or (nk and change_offsets[nk] > len(changes)):
         raise ValueError("bad change table")
-    s.mode = NULL
-    s.w = NULL
-    s.colors = NULL
-    s.n_mode_w = 0
-    s.n_mode_color = 0
-    if vertex_mode is not None:
-        if vertex_mode.shape[0] != nv:
-            raise ValueError("vertex_mode length")
-        s.mode = &vertex_mode[0] if nv else NULL
-        if position_w is not None and position_w.shape[0] == nv and nv:
-            s.w = &position_w[0]
-        if colors is not None and colors.shape[0] == nv and colors.shape[1] == 3 and nv:
-            s.colors = &colors[0, 0]
-        for e in range(nv):
-            if (vertex_mode[e] == 1 and s.w == NULL) or (vertex_mode[e] == 2 and s.colors == NULL) \
-                    or vertex_mode[e] > 2:
-                raise ValueError("vertex_mode names a missing w/colors array")
-            s.n_mode_w += vertex_mode[e] == 1
-            s.n_mode_color += vertex_mode[e] == 2
-    if positions.shape[1] != 3 or normals.shape[1] != 3 or tw > 3:
+    _src_vertex_modes(&s, vertex_mode, position_w, colors, nv)
+    if positions.shape[1] != 3 or normals.shape[1] != 3 or texcoords.shape[1] > 3:
         raise ValueError("bad array widths")
-    for e in range(nf):
-        if face_start[e] > face_start[e + 1]:
-            bad = True
-    for e in range(nl):
-        if line_start[e] > line_start[e + 1]:
-            bad = True
-    for e in range(npt):
-        if point_start[e] > point_start[e + 1]:
-            bad = True
-    if bad or face_start[0] != 0 or face_start[nf] != nc or line_start[0] != 0 \
-            or line_start[nl] != nlc or point_start[0] != 0 or point_start[npt] != npc:
+    if not (_spans(face_start, nc) and _spans(line_start, nlc)
+            and _spans(point_start, point_position.shape[0])):
         raise ValueError("element start arrays do not match the corner arrays")
-    for e in range(nk):
-        if change_offsets[e] > change_offsets[e + 1] or change_offsets[e] < 0 \
-                or (e and change_at[e] < change_at[e - 1]):
-            raise ValueError("bad change table")
+    _check_changes(change_at, change_offsets, nk)
     s.header = header
     s.hlen = len(header)
-    s.rows[0] = &positions[0, 0] if nv else NULL
-    s.rows[1] = &texcoords[0, 0] if nt and tw else NULL
-    s.rows[2] = &normals[0, 0] if nn else NULL
-    s.nrows[0] = nv
-    s.nrows[1] = nt
-    s.nrows[2] = nn
-    s.width[0] = 3
-    s.width[1] = tw
-    s.width[2] = 3
-    s.start[0] = &face_start[0]
-    s.start[1] = &line_start[0]
-    s.start[2] = &point_start[0]
-    s.position[0] = &corner_position[0] if nc else NULL
-    s.position[1] = &line_position[0] if nlc else NULL
-    s.position[2] = &point_position[0] if npc else NULL
-    s.texcoord[0] = &corner_texcoord[0] if nc else NULL
-    s.texcoord[1] = &line_texcoord[0] if nlc else NULL
-    s.texcoord[2] = NULL
-    s.normal[0] = &corner_normal[0] if nc else NULL
-    s.normal[1] = NULL
-    s.normal[2] = NULL
-    s.nelem[0] = nf
-    s.nelem[1] = nl
-    s.nelem[2] = npt
-    s.elem_end = nf + nl + npt
+    _src_rows(&s, positions, texcoords, normals)
+    _src_elements(&s, face_start, corner_position, corner_texcoord, corner_normal, line_start,
+                  line_position, line_texcoord, point_start, point_position)
     s.change_at = &change_at[0] if nk else NULL
     s.changes = changes
     s.change_offsets = &change_offsets[0]
     s.nk = nk
     s.precision = precision
-    # one corner at most: ' ' + position [+ '/' texcoord] [+ '/' [texcoord] '/' normal] (1-based)
-    s.corner_guess[0] = 1 + _digit_count(nv) + ((2 + _digit_count(nn) + (_digit_count(nt) if nt else 0))
-                                               if nn else (1 + _digit_count(nt) if nt else 0))
-    s.corner_guess[1] = 1 + _digit_count(nv) + (1 + _digit_count(nt) if nt else 0)
-    s.corner_guess[2] = 1 + _digit_count(nv)
     c = Cursor(0, 0, 0, 0, 0.0, 0.0)
     if write is not None and threads > 1 and nv + nt + nn + s.elem_end >= 2 * block_rows:
         return _format_parallel(&s, write, threads, max(block_rows, 1), validate)

@@ -113,6 +113,107 @@ cdef inline Py_ssize_t _parse_double(Buf* s, Py_ssize_t i, double* out) noexcept
     return i
 
 
+cdef struct Decimal:
+    # the digits of a decimal number as read so far: value = mantissa x 10^exp10 when exact
+    uint64_t mantissa       # its first 19 significant digits
+    int64_t exp10
+    int significant         # digits in mantissa
+    int digits              # mantissa digits read (leading zeros too)
+    bint exact              # no nonzero digit dropped
+
+
+cdef inline Py_ssize_t _decimal_digits(const uint8_t* d, Py_ssize_t i, Py_ssize_t n,
+                                       Decimal* m) noexcept nogil:
+    """The digits[.digits] at i into m; returns their end."""
+    cdef uint8_t c
+    while i < n:
+        c = d[i] - 48
+        if c > 9:
+            break
+        m.digits += 1
+        if m.mantissa == 0 and c == 0:
+            pass
+        elif m.significant < 19:
+            m.mantissa = m.mantissa * 10 + c
+            m.significant += 1
+        else:
+            m.exp10 += 1
+            if c != 0:
+                m.exact = False
+        i += 1
+    if i < n and d[i] == 46:
+        i += 1
+        while i < n:
+            c = d[i] - 48
+            if c > 9:
+                break
+            m.digits += 1
+            if m.mantissa == 0 and c == 0:
+                m.exp10 -= 1
+            elif m.significant < 19:
+                m.mantissa = m.mantissa * 10 + c
+                m.significant += 1
+                m.exp10 -= 1
+            elif c != 0:
+                m.exact = False
+            i += 1
+    return i
+
+
+cdef inline Py_ssize_t _exponent(const uint8_t* d, Py_ssize_t i, Py_ssize_t n,
+                                 int64_t* exp10) noexcept nogil:
+    """An exponent (e|E)[+-]digits at i, if there is one, added to exp10; returns its end (i
+    when there is none), or -1 when it has no digits."""
+    cdef int64_t e = 0
+    cdef bint eneg = False
+    cdef int edigits = 0
+    cdef uint8_t c
+    if not (i < n and (d[i] == 101 or d[i] == 69)):
+        return i
+    i += 1
+    if i < n and (d[i] == 45 or d[i] == 43):
+        eneg = d[i] == 45
+        i += 1
+    while i < n:
+        c = d[i] - 48
+        if c > 9:
+            break
+        if e < 100000000:
+            e = e * 10 + c
+        edigits += 1
+        i += 1
+    if edigits == 0:
+        return -1
+    exp10[0] += -e if eneg else e
+    return i
+
+
+cdef Py_ssize_t _strtod_token(const uint8_t* d, Py_ssize_t start, Py_ssize_t end,
+                              double* out) noexcept nogil:
+    """The number d[start:end] (sign included) by strtod on a NUL-terminated copy; returns end,
+    or -1 when it is not finite (or out of memory)."""
+    cdef Py_ssize_t length = end - start
+    cdef char small[64]
+    cdef char* copy
+    cdef char* endp
+    cdef double value
+    if length < 64:
+        copy = small
+    else:
+        copy = <char*>malloc(length + 1)
+        if copy == NULL:
+            return -1
+    memcpy(copy, d + start, length)
+    copy[length] = 0
+    value = strtod(copy, &endp)
+    if copy != small:
+        free(copy)
+    if value - value != 0.0:   # inf (overflow); NaN cannot come out of a decimal
+        return -1
+    out[0] = value             # strtod applied the sign already
+    return end
+
+
 cdef Py_ssize_t _parse_long_double(Buf* s, Py_ssize_t i, double* out) noexcept nogil:
     """Parse [+-]digits[.digits][(e|E)[+-]digits] at i into the correctly rounded float64.
 
@@ -121,99 +222,33 @@ cdef Py_ssize_t _parse_long_double(Buf* s, Py_ssize_t i, double* out) noexcept n
     correctly rounded result with one IEEE multiply or divide; anything else goes to strtod on a
     NUL-terminated copy of the token.
     """
-    cdef Py_ssize_t start = i, n = s.n
-    cdef const uint8_t* d = s.d
-    cdef bint negative = False, exact = True
-    cdef uint64_t mantissa = 0
-    cdef int significant = 0, digits = 0
-    cdef int64_t exp10 = 0, e = 0
-    cdef bint eneg = False
-    cdef int edigits = 0
-    cdef uint8_t c
+    cdef Py_ssize_t start = i
+    cdef bint negative = False
+    cdef Decimal m
     cdef double value
-    cdef char small[64]
-    cdef char* copy
-    cdef char* endp
-    cdef Py_ssize_t length
-    if i < n and (d[i] == 45 or d[i] == 43):
-        negative = d[i] == 45
+    m.mantissa = 0
+    m.exp10 = 0
+    m.significant = m.digits = 0
+    m.exact = True
+    if i < s.n and (s.d[i] == 45 or s.d[i] == 43):
+        negative = s.d[i] == 45
         i += 1
-    while i < n:
-        c = d[i] - 48
-        if c > 9:
-            break
-        digits += 1
-        if mantissa == 0 and c == 0:
-            pass
-        elif significant < 19:
-            mantissa = mantissa * 10 + c
-            significant += 1
-        else:
-            exp10 += 1
-            if c != 0:
-                exact = False
-        i += 1
-    if i < n and d[i] == 46:
-        i += 1
-        while i < n:
-            c = d[i] - 48
-            if c > 9:
-                break
-            digits += 1
-            if mantissa == 0 and c == 0:
-                exp10 -= 1
-            elif significant < 19:
-                mantissa = mantissa * 10 + c
-                significant += 1
-                exp10 -= 1
-            elif c != 0:
-                exact = False
-            i += 1
-    if digits == 0:
+    i = _decimal_digits(s.d, i, s.n, &m)
+    if m.digits == 0:
         return -1
-    if i < n and (d[i] == 101 or d[i] == 69):
-        i += 1
-        if i < n and (d[i] == 45 or d[i] == 43):
-            eneg = d[i] == 45
-            i += 1
-        while i < n:
-            c = d[i] - 48
-            if c > 9:
-                break
-            if e < 100000000:
-                e = e * 10 + c
-            edigits += 1
-            i += 1
-        if edigits == 0:
-            return -1
-        exp10 += -e if eneg else e
-    if not _is_end(s, i):
+    i = _exponent(s.d, i, s.n, &m.exp10)
+    if i < 0 or not _is_end(s, i):
         return -1
-    if mantissa == 0:
+    if m.mantissa == 0:
         value = 0.0
-    elif exact and mantissa < (<uint64_t>1 << 53) and -22 <= exp10 <= 22:
-        if exp10 >= 0:
-            value = <double>mantissa * P10[exp10]
+    elif m.exact and m.mantissa < (<uint64_t>1 << 53) and -22 <= m.exp10 <= 22:
+        if m.exp10 >= 0:
+            value = <double>m.mantissa * P10[m.exp10]
         else:
-            value = <double>mantissa / P10[-exp10]
-    elif exact and HAVE_EXTENDED and -27 <= exp10 <= 27 and _extended(mantissa, exp10, &value):
+            value = <double>m.mantissa / P10[-m.exp10]
+    elif m.exact and HAVE_EXTENDED and -27 <= m.exp10 <= 27 and _extended(m.mantissa, m.exp10, &value):
         pass
     else:
-        length = i - start
-        if length < 64:
-            copy = small
-        else:
-            copy = <char*>malloc(length + 1)
-            if copy == NULL:
-                return -1
-        memcpy(copy, d + start, length)
-        copy[length] = 0
-        value = strtod(copy, &endp)
-        if copy != small:
-            free(copy)
-        if value - value != 0.0:   # inf (overflow); NaN cannot come out of a decimal
-            return -1
-        out[0] = value             # strtod applied the sign already
-        return i
+        return _strtod_token(s.d, start, i, out)
     out[0] = -value if negative else value
     return i
