@@ -371,21 +371,21 @@ def _sites(xy, start, deg):
     return site
 
 
-def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
-    """Triangulate the faces `ngons` (degree > 4) into `corners`; returns bool (len(ngons),) not simple.
-
-    Works on coordinate arrays by axis (x, y, z of every corner, relative to its polygon's first
-    corner, which keeps far-off polygons precise); `corners` already holds every polygon's fan.
-    """
-    ndeg = deg[ngons]
-    npoly = len(ngons)
-    start = np.zeros(npoly + 1, dtype=np.int64)
-    np.cumsum(ndeg, out=start[1:])
-    corner_ids = gather_ranges(mesh.face_start[ngons], ndeg)     # original corner of each row
-    nc = len(corner_ids)
-    poly = np.repeat(np.arange(npoly, dtype=np.int64), ndeg)
-    nxt = np.arange(1, nc + 1, dtype=np.int64)
+def _rings(deg):
+    """For polygons of `deg` corners stored one after another: their CSR starts, each row's
+    polygon and the next row around its polygon."""
+    start = np.zeros(len(deg) + 1, dtype=np.int64)
+    np.cumsum(deg, out=start[1:])
+    poly = np.repeat(np.arange(len(deg), dtype=np.int64), deg)
+    nxt = np.arange(1, start[-1] + 1, dtype=np.int64)
     nxt[start[1:] - 1] = start[:-1]
+    return start, poly, nxt
+
+
+def _relative_coordinates(mesh, corner_ids, start, deg, poly, nxt):
+    """x, y, z of every row relative to its polygon's first corner (which keeps far-off polygons
+    precise; rescaled where that leaves SIZE2_RANGE), each polygon's size2 (the largest squared
+    distance from its first corner) and Newell vector (geometry.face_vectors' formula)."""
     cp = mesh.corner_position[corner_ids]
     first = start[:-1][poly]
     x, y, z = (np.take(mesh.positions[:, k], cp) for k in range(3))
@@ -396,41 +396,16 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
         size2 = np.maximum.reduceat(x * x + y * y + z * z, start[:-1])
     odd = ~((size2 >= SIZE2_RANGE[0]) & (size2 <= SIZE2_RANGE[1]))
     if odd.any():
-        size2[odd] = _unit_coordinates(mesh, cp, x, y, z, start, ndeg, np.flatnonzero(odd))
-    # the Newell vector (geometry.face_vectors' formula): sum over corners of rel_i x rel_i+1
-    xn, yn, zn = x[nxt], y[nxt], z[nxt]
-    nx = np.add.reduceat(y * zn - z * yn, start[:-1])
-    ny = np.add.reduceat(z * xn - x * zn, start[:-1])
-    nz = np.add.reduceat(x * yn - y * xn, start[:-1])
-    del xn, yn, zn
-    length = np.sqrt(nx * nx + ny * ny + nz * nz)
-    zero = length <= ZERO_AREA_EPS * ndeg * size2
-    not_simple = np.zeros(npoly, dtype=bool)
-    if zero.any():
-        # fanned (already in `corners`); a bow tie of zero net area is not simple, a line is fine
-        zp = np.flatnonzero(zero)
-        zrows = gather_ranges(start[zp], ndeg[zp])
-        zstart = np.zeros(len(zp) + 1, dtype=np.int64)
-        np.cumsum(ndeg[zp], out=zstart[1:])
-        not_simple[zp] = ~_collinear(np.stack([x[zrows], y[zrows], z[zrows]], 1), zstart)
-        keep = np.flatnonzero(~zero)
-        if len(keep) == 0:
-            return not_simple
-        rows = gather_ranges(start[keep], ndeg[keep])
-        x, y, z = x[rows], y[rows], z[rows]
-        nx, ny, nz, length = nx[keep], ny[keep], nz[keep], length[keep]
-        kdeg = ndeg[keep]
-        kstart = np.zeros(len(keep) + 1, dtype=np.int64)
-        np.cumsum(kdeg, out=kstart[1:])
-        poly = np.repeat(np.arange(len(keep), dtype=np.int64), kdeg)
-        nxt = np.arange(1, len(rows) + 1, dtype=np.int64)
-        nxt[kstart[1:] - 1] = kstart[:-1]
-    else:
-        keep, rows, kdeg, kstart = np.arange(npoly), np.arange(nc), ndeg, start
+        size2[odd] = _unit_coordinates(mesh, cp, x, y, z, start, deg, np.flatnonzero(odd))
+    xn, yn, zn = x[nxt], y[nxt], z[nxt]    # the sum over the corners of rel_i x rel_i+1
+    return x, y, z, size2, [np.add.reduceat(a, start[:-1])
+                            for a in (y * zn - z * yn, z * xn - x * zn, x * yn - y * xn)]
 
-    # project onto the plane of the Newell normal n: (u, v, n) right-handed, so every polygon is
-    # counter-clockwise in (u, v); u is n x (the axis n is least aligned with)
-    n_hat = np.stack([nx, ny, nz], 1) / length[:, None]
+
+def _project(n_hat, x, y, z, poly):
+    """The rows projected onto the plane of their polygon's unit normal n_hat: (u, v, n)
+    right-handed, so every polygon is counter-clockwise in (u, v); u is n x (the axis n is least
+    aligned with)."""
     helper = np.zeros_like(n_hat)
     helper[np.arange(len(n_hat)), np.argmin(np.abs(n_hat), axis=1)] = 1.0
     u = np.cross(n_hat, helper)
@@ -438,24 +413,61 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
     v = np.cross(n_hat, u)
     px = x * u[:, 0][poly] + y * u[:, 1][poly] + z * u[:, 2][poly]
     py = x * v[:, 0][poly] + y * v[:, 1][poly] + z * v[:, 2][poly]
-    del x, y, z
+    return px, py
 
-    # turns: every turn strictly left (so no repeated corner, no spike) makes the total turning
-    # 2 pi k well defined; k = 1 is a convex polygon, k > 1 winds more than once (a pentagram)
+
+def _convexity(px, py, nxt, start, deg):
+    """(convex, wound) per polygon: every turn strictly left (so no repeated corner, no spike)
+    makes the total turning 2 pi k well defined; k = 1 is a convex polygon, k > 1 winds more
+    than once (a pentagram: wound)."""
     prv = np.empty_like(nxt)
     prv[nxt] = np.arange(len(nxt), dtype=np.int64)
     ax, ay = px - px[prv], py - py[prv]
     bx, by = px[nxt] - px, py[nxt] - py
     cross = ax * by - ay * bx
-    all_left = np.minimum.reduceat(cross, kstart[:-1]) > 0
-    wound = np.zeros(len(keep), dtype=bool)
+    all_left = np.minimum.reduceat(cross, start[:-1]) > 0
+    wound = np.zeros(len(deg), dtype=bool)
     if all_left.any():
         left = np.flatnonzero(all_left)
-        lrows = gather_ranges(kstart[left], kdeg[left])
-        lstart = np.cumsum(kdeg[left]) - kdeg[left]
+        lrows = gather_ranges(start[left], deg[left])
+        lstart = np.cumsum(deg[left]) - deg[left]
         dot = ax[lrows] * bx[lrows] + ay[lrows] * by[lrows]
         wound[left] = np.add.reduceat(np.arctan2(cross[lrows], dot), lstart) > 3 * np.pi
-    convex = all_left & ~wound
+    return all_left & ~wound, wound
+
+
+def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
+    """Triangulate the faces `ngons` (degree > 4) into `corners`; returns bool (len(ngons),) not simple.
+
+    Works on coordinate arrays by axis (x, y, z of every corner, relative to its polygon's first
+    corner); `corners` already holds every polygon's fan, which zero-area polygons and (unless
+    quality) convex ones keep; the others are ear-cut.
+    """
+    ndeg = deg[ngons]
+    npoly = len(ngons)
+    start, poly, nxt = _rings(ndeg)
+    corner_ids = gather_ranges(mesh.face_start[ngons], ndeg)     # original corner of each row
+    x, y, z, size2, (nx, ny, nz) = _relative_coordinates(mesh, corner_ids, start, ndeg, poly, nxt)
+    length = np.sqrt(nx * nx + ny * ny + nz * nz)
+    zero = length <= ZERO_AREA_EPS * ndeg * size2
+    not_simple = np.zeros(npoly, dtype=bool)
+    keep, rows, kdeg, kstart = np.arange(npoly), np.arange(len(corner_ids)), ndeg, start
+    if zero.any():
+        # fanned (already in `corners`); a bow tie of zero net area is not simple, a line is fine
+        zp = np.flatnonzero(zero)
+        zrows = gather_ranges(start[zp], ndeg[zp])
+        not_simple[zp] = ~_collinear(np.stack([x[zrows], y[zrows], z[zrows]], 1), _rings(ndeg[zp])[0])
+        keep = np.flatnonzero(~zero)
+        if len(keep) == 0:
+            return not_simple
+        rows = gather_ranges(start[keep], ndeg[keep])
+        x, y, z = x[rows], y[rows], z[rows]
+        nx, ny, nz, length = nx[keep], ny[keep], nz[keep], length[keep]
+        kdeg = ndeg[keep]
+        kstart, poly, nxt = _rings(kdeg)
+    px, py = _project(np.stack([nx, ny, nz], 1) / length[:, None], x, y, z, poly)
+    del x, y, z
+    convex, wound = _convexity(px, py, nxt, kstart, kdeg)
     cut = np.arange(len(keep)) if quality else np.flatnonzero(~convex)
     if len(cut) == 0:
         return not_simple
@@ -472,8 +484,7 @@ def _cut_ngons(mesh, ngons, deg, tri_start, corners, quality) -> np.ndarray:
         cut_ids = corner_ids if len(keep) == npoly else corner_ids[rows]
     else:
         crow = gather_ranges(kstart[cut], cdeg)
-        cstart = np.zeros(len(cut) + 1, dtype=np.int64)
-        np.cumsum(cdeg, out=cstart[1:])
+        cstart = _rings(cdeg)[0]
         xy = np.stack([px[crow], py[crow]], 1)
         cut_ids = corner_ids[rows[crow]]
     tri_rows, flags = earcut_batch(xy, cstart, quality, _sites(xy, cstart, cdeg))
