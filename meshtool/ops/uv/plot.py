@@ -36,16 +36,10 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
 
     matplotlib.use("Agg", force=True)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.collections import LineCollection, PolyCollection
     from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch, Rectangle
 
-    report = analysis.report
-    checks = report["checks"]
-    uv = analysis.corner_uv
+    checks = analysis.report["checks"]
     faces = np.flatnonzero(analysis.face_uv)
-    start = mesh.face_start
     many = len(faces) > 20000
 
     # a square plot of the UV space, the legend to its right
@@ -56,8 +50,28 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
 
     def polys(which):
         if mesh.is_triangle_mesh():
-            return uv.reshape(-1, 3, 2)[which]
-        return [uv[start[f]:start[f + 1]] for f in which]
+            return analysis.corner_uv.reshape(-1, 3, 2)[which]
+        return [analysis.corner_uv[mesh.face_start[f]:mesh.face_start[f + 1]] for f in which]
+
+    handles = _plot_faces(ax, mesh, analysis, faces, polys, many)
+    tiles, lo, hi = _extent(mesh, analysis, faces)
+    # the plot's extent decides what is too small to see: under ~40 square pixels
+    tiny_area = 40.0 * (float(np.max(hi - lo)) * 1.06 / (0.84 * size_px)) ** 2
+    handles += _plot_problems(ax, mesh, analysis, polys, tiny_area)
+    handles += _plot_borders(ax, mesh, analysis, many)
+    _plot_tiles(ax, tiles, checks["out_of_range"]["udim"], lo, hi)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=10, frameon=False,
+              borderaxespad=0.0)
+    _titles(fig, analysis.report, title)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
+def _plot_faces(ax, mesh, analysis, faces, polys, many) -> list:
+    """Every UV face filled (mirrored islands tinted); the legend entries for them."""
+    from matplotlib.collections import PolyCollection
+    from matplotlib.patches import Patch
 
     mirrored = np.zeros(mesh.n_faces, dtype=bool)
     neg = np.flatnonzero(analysis.island_sign < 0)
@@ -67,40 +81,69 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
     edge = "#a0a0a0" if not many else "none"
     ax.add_collection(PolyCollection(polys(faces), facecolors=colour, edgecolors=edge,
                                      linewidths=0.15, zorder=1))
-    masks = {"out_of_range": analysis.face_out_of_range, "stretched": analysis.face_stretched,
-             "overlap": analysis.face_overlap, "flipped": analysis.face_flipped}
     problem = np.zeros(mesh.n_faces, dtype=bool)
-    for m in (*masks.values(), analysis.face_degenerate):
+    for m in (*_masks(analysis).values(), analysis.face_degenerate):
         problem |= m
     n_ok = int((analysis.face_uv & ~problem).sum())
     handles = [Patch(facecolor=_PLAIN, edgecolor="#808080", label=f"no problem ({_faces(n_ok)})")]
     if len(neg):
         handles.append(Patch(facecolor=_MIRRORED, edgecolor="#808080",
                              label=f"mirrored island{'s' if len(neg) > 1 else ''}, ok ({len(neg)})"))
-    # the plot's extent (set below) decides what is too small to see: under ~40 square pixels
+    return handles
+
+
+def _masks(analysis) -> dict:
+    return {"out_of_range": analysis.face_out_of_range, "stretched": analysis.face_stretched,
+            "overlap": analysis.face_overlap, "flipped": analysis.face_flipped}
+
+
+def _extent(mesh, analysis, faces):
+    """The UDIM tiles (u, v) to outline (the unit square without --udim), and the corners lo, hi
+    of the UV space the plot shows (the faces and the tiles)."""
+    out_of_range = analysis.report["checks"]["out_of_range"]
+    uv = analysis.corner_uv
     used = uv[analysis.face_uv[mesh.corner_face()]] if len(faces) else np.zeros((0, 2))
     tiles = [(0, 0)]
-    if checks["out_of_range"]["udim"]:
-        tiles = [((t - 1001) % 10, (t - 1001) // 10) for t in checks["out_of_range"]["tiles"]] or tiles
+    if out_of_range["udim"]:
+        tiles = [((t - 1001) % 10, (t - 1001) // 10) for t in out_of_range["tiles"]] or tiles
     lo = np.minimum(used.min(axis=0) if len(used) else [0, 0], np.min(tiles, axis=0))
     hi = np.maximum(used.max(axis=0) if len(used) else [1, 1], np.max(tiles, axis=0) + 1)
-    extent = float(np.max(hi - lo)) * 1.06
-    tiny_area = 40.0 * (extent / (0.84 * size_px)) ** 2
+    return tiles, lo, hi
+
+
+def _plot_problems(ax, mesh, analysis, polys, tiny_area) -> list:
+    """The faces of each problem in its colour (later categories over earlier ones), flipped or
+    overlapping ones too small to see ringed; their legend entries."""
+    from matplotlib.collections import PolyCollection
+    from matplotlib.patches import Patch
+
+    masks = _masks(analysis)
+    udim = analysis.report["checks"]["out_of_range"]["udim"]
+    handles = []
     for z, (key, label, col) in enumerate(_CATEGORIES):
         which = np.flatnonzero(masks[key])
         if len(which):
             ax.add_collection(PolyCollection(polys(which), facecolors=col, edgecolors=col, alpha=0.85,
                                              linewidths=0.4, zorder=2 + z))
-            # flipped or overlapping faces too small to see at this scale get a ring around them
             tiny = which[np.abs(analysis.face_area_uv[which]) < tiny_area]
             if key in ("overlap", "flipped") and len(tiny):
-                ring = _centres(uv, start, tiny)
+                ring = _centres(analysis.corner_uv, mesh.face_start, tiny)
                 ax.scatter(ring[:, 0], ring[:, 1], s=90, facecolors="none", edgecolors=col,
                            linewidths=1.2, zorder=8)
-        if key == "out_of_range" and checks["out_of_range"]["udim"]:
+        if key == "out_of_range" and udim:
             label = "straddling a tile"
         handles.append(Patch(facecolor=col, label=f"{label} ({_faces(len(which))})"))
-    # island borders, so a person sees the islands
+    return handles
+
+
+def _plot_borders(ax, mesh, analysis, many) -> list:
+    """Island borders (so a person sees the islands) and degenerate faces marked; their legend
+    entries."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.lines import Line2D
+
+    uv = analysis.corner_uv
+    handles = []
     b = analysis.border_corner
     if len(b):
         nxt = mesh.corner_next()
@@ -109,13 +152,17 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
         handles.append(Line2D([], [], color="#404040", lw=0.8, label="island border"))
     deg = np.flatnonzero(analysis.face_degenerate)
     if len(deg):
-        centre = _centres(uv, start, deg)
+        centre = _centres(uv, mesh.face_start, deg)
         ax.scatter(centre[:, 0], centre[:, 1], s=28, marker="x", color="black", zorder=8, linewidths=1.2)
     handles.append(Line2D([], [], ls="none", marker="x", color="black",
                           label=f"degenerate ({_faces(len(deg))})"))
+    return handles
 
-    # the unit square, or the UDIM tiles in use
-    udim = checks["out_of_range"]["udim"]
+
+def _plot_tiles(ax, tiles, udim, lo, hi):
+    """The unit square, or the UDIM tiles in use (numbered), and the axes' limits and labels."""
+    from matplotlib.patches import Rectangle
+
     for tu, tv in tiles:
         ax.add_patch(Rectangle((tu, tv), 1, 1, fill=False, ls="--", lw=1.0, ec="#202020", zorder=9))
         if udim:
@@ -126,8 +173,12 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
     ax.set_ylim(lo[1] - margin, hi[1] + margin)
     ax.set_xlabel("u")
     ax.set_ylabel("v")
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=10, frameon=False,
-              borderaxespad=0.0)
+
+
+def _titles(fig, report, title):
+    """The verdict as the title; faces, islands, coverage, overlap and the failing and warning
+    checks below it."""
+    checks = report["checks"]
     ov = checks["overlap"]
     verdict = "ok" if report["ok"] else "FAIL"
     failing = [n for n, c in checks.items() if not c["ok"] and c["severity"] == "error"]
@@ -142,9 +193,6 @@ def render_png(mesh: Mesh, analysis, title: str | None = None, size_px: int = 10
             "warns: " + ", ".join(warning) if warning else "") if part)
     fig.suptitle(head, fontsize=14, x=0.39, y=0.985)
     fig.text(0.39, 0.93, sub, ha="center", va="center", fontsize=10)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    return buf.getvalue()
 
 
 def _centres(uv: np.ndarray, start: np.ndarray, faces: np.ndarray) -> np.ndarray:
