@@ -135,9 +135,94 @@ cdef struct VertexSum:
     int32_t used            # some face (also a degenerate one) uses the position
 
 
+cdef inline void _add_face(VertexSum* acc, const int64_t* corners, Py_ssize_t k, const Face* g,
+                           int weight, const double* ang, Py_ssize_t f) noexcept nogil:
+    """Face f (its k corners' positions at `corners`, its geometry g) into the sums of its
+    positions: its weighted unit normal, the weight, and whether it is the largest face."""
+    cdef Py_ssize_t j
+    cdef VertexSum* a
+    cdef double w
+    for j in range(k):
+        a = &acc[corners[j]]
+        a.used = 1
+        if g.degenerate:
+            continue  # contributes nothing
+        if weight == UNIFORM:
+            a.sx += g.ux
+            a.sy += g.uy
+            a.sz += g.uz
+            a.total += 1.0
+        elif weight == AREA:
+            # area x unit normal is half the Newell vector: sum the vectors themselves
+            # with |N| as the weight (a common factor 2 changes no direction)
+            a.sx += g.vx
+            a.sy += g.vy
+            a.sz += g.vz
+            a.total += g.length
+        else:
+            w = ang[j]
+            a.sx += g.ux * w
+            a.sy += g.uy * w
+            a.sz += g.uz * w
+            a.total += w
+        a.count += 1
+        if a.count == 1 or g.length > a.best_length:
+            a.best_length = g.length
+            a.best = <int32_t>f
+
+
+cdef Py_ssize_t _vertex_sums(const double* P, const int64_t* cp, const int64_t* fs, Py_ssize_t nf,
+                             bint tri, int weight, double* angle, VertexSum* acc) noexcept nogil:
+    """Every face's geometry (corner angles into `angle` for polygons) added into the sums of
+    its positions; the number of degenerate faces."""
+    cdef Py_ssize_t f, n_degenerate = 0
+    cdef double tri_angle[3]
+    cdef double* ang = &tri_angle[0] if tri else angle
+    cdef Face g
+    for f in range(nf):
+        face_of(P, cp, fs, f, tri, &g, ang if weight == ANGLE else NULL)
+        n_degenerate += g.degenerate
+        _add_face(acc, cp + fs[f], fs[f + 1] - fs[f], &g, weight, ang, f)
+    return n_degenerate
+
+
+cdef Py_ssize_t _vertex_results(const double* P, const int64_t* cp, const int64_t* fs, bint tri,
+                                const VertexSum* acc, Py_ssize_t nv, double* out,
+                                uint8_t* only_degenerate) noexcept nogil:
+    """Each position's normal from its sums (see ops/normals/__init__.py): the normalized sum;
+    one face alone: its unit normal exactly; cancelled: the largest face's; no proper face:
+    FALLBACK_NORMAL (+Z) if some face uses it, else (0, 0, 0). The number cancelled."""
+    cdef Py_ssize_t v, cancelled = 0
+    cdef const VertexSum* a
+    cdef double length
+    cdef bint good
+    cdef Face g
+    for v in range(nv):
+        a = &acc[v]
+        if a.count == 0:
+            out[3 * v] = 0.0
+            out[3 * v + 1] = 0.0
+            out[3 * v + 2] = 1.0 if a.used else 0.0
+            only_degenerate[v] = a.used != 0
+            continue
+        length = sqrt(a.sx * a.sx + a.sy * a.sy + a.sz * a.sz)
+        good = a.total > 0 and length > CANCEL_TOLERANCE * a.total
+        if a.count == 1 or not good:
+            cancelled += not good
+            face_of(P, cp, fs, a.best, tri, &g, NULL)
+            out[3 * v] = g.ux
+            out[3 * v + 1] = g.uy
+            out[3 * v + 2] = g.uz
+        else:
+            out[3 * v] = a.sx / length
+            out[3 * v + 1] = a.sy / length
+            out[3 * v + 2] = a.sz / length
+    return cancelled
+
+
 def vertex_normals(const int64_t[::1] corner_position, const int64_t[::1] face_start,
                    const double[:, ::1] positions, int weight):
-    cdef Py_ssize_t nc = corner_position.shape[0], nf = face_start.shape[0] - 1, nv, f, c, v, j, k
+    cdef Py_ssize_t nc = corner_position.shape[0], nf = face_start.shape[0] - 1, nv
     cdef bint tri
     cdef const double* P = _positions(positions)
     nv = positions.shape[0]
@@ -148,78 +233,18 @@ def vertex_normals(const int64_t[::1] corner_position, const int64_t[::1] face_s
         raise ValueError("more than 2**31 - 1 faces")
     out_arr = np.empty((nv, 3), dtype=np.float64)
     only_degenerate_arr = np.zeros(nv, dtype=np.uint8)
-    cdef double[:, ::1] out = out_arr
-    cdef uint8_t[::1] only_degenerate = only_degenerate_arr
+    cdef double* out = <double*>cnp.PyArray_DATA(out_arr)
+    cdef uint8_t* only_degenerate = <uint8_t*>cnp.PyArray_DATA(only_degenerate_arr)
     cdef const int64_t* cp = &corner_position[0] if nc else NULL
     cdef const int64_t* fs = &face_start[0]
     cdef list keep = []
     cdef VertexSum* acc = <VertexSum*>_buffer(keep, (nv + 1) * sizeof(VertexSum), True)
     cdef double* angle = <double*>_buffer(keep, (nc + 3) * sizeof(double)) if not tri else NULL
-    cdef double tri_angle[3]
-    cdef double* ang
-    cdef Face g
-    cdef VertexSum* a
-    cdef double w, length
-    cdef int64_t first
-    cdef bint good
     cdef Py_ssize_t cancelled = 0, n_degenerate = 0
     try:
         with nogil:
-            for f in range(nf):
-                first = fs[f]
-                k = fs[f + 1] - first
-                ang = &tri_angle[0] if tri else angle
-                face_of(P, cp, fs, f, tri, &g, ang if weight == ANGLE else NULL)
-                n_degenerate += g.degenerate
-                for j in range(k):
-                    a = &acc[cp[first + j]]
-                    a.used = 1
-                    if g.degenerate:
-                        continue  # contributes nothing
-                    if weight == UNIFORM:
-                        a.sx += g.ux
-                        a.sy += g.uy
-                        a.sz += g.uz
-                        a.total += 1.0
-                    elif weight == AREA:
-                        # area x unit normal is half the Newell vector: sum the vectors themselves
-                        # with |N| as the weight (a common factor 2 changes no direction)
-                        a.sx += g.vx
-                        a.sy += g.vy
-                        a.sz += g.vz
-                        a.total += g.length
-                    else:
-                        w = ang[j]
-                        a.sx += g.ux * w
-                        a.sy += g.uy * w
-                        a.sz += g.uz * w
-                        a.total += w
-                    a.count += 1
-                    if a.count == 1 or g.length > a.best_length:
-                        a.best_length = g.length
-                        a.best = <int32_t>f
-            for v in range(nv):
-                a = &acc[v]
-                if a.count == 0:
-                    # no proper face: FALLBACK_NORMAL (+Z) if some face uses it, else (0, 0, 0)
-                    out[v, 0] = 0.0
-                    out[v, 1] = 0.0
-                    out[v, 2] = 1.0 if a.used else 0.0
-                    only_degenerate[v] = a.used != 0
-                    continue
-                length = sqrt(a.sx * a.sx + a.sy * a.sy + a.sz * a.sz)
-                good = a.total > 0 and length > CANCEL_TOLERANCE * a.total
-                if a.count == 1 or not good:
-                    # one face alone: its unit normal exactly; a cancelled sum: the largest face's
-                    cancelled += not good
-                    face_of(P, cp, fs, a.best, tri, &g, NULL)
-                    out[v, 0] = g.ux
-                    out[v, 1] = g.uy
-                    out[v, 2] = g.uz
-                else:
-                    out[v, 0] = a.sx / length
-                    out[v, 1] = a.sy / length
-                    out[v, 2] = a.sz / length
+            n_degenerate = _vertex_sums(P, cp, fs, nf, tri, weight, angle, acc)
+            cancelled = _vertex_results(P, cp, fs, tri, acc, nv, out, only_degenerate)
     finally:
         _release(keep)
     return out_arr, only_degenerate_arr, int(cancelled), int(n_degenerate)
