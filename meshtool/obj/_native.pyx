@@ -155,7 +155,6 @@ def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
     for every split. On an error the arrays are partial and must not be used."""
     cdef _Chunks ch = _Chunks.__new__(_Chunks)
     cdef Counts cnt
-    cdef Out o
     cdef Py_ssize_t j, bad, shape, n_fill
     threads = max(threads, 1)
     ch.setup(data, min(threads * CHUNKS_PER_THREAD if threads > 1 else 1,
@@ -165,62 +164,14 @@ def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
     if bad >= 0:
         return None, None, _error_dict(&ch.err1[bad])
     cnt = ch.totals()
-    width = max(2, cnt.vt_width) if cnt.vt else 2
-    positions = np.empty((cnt.v, 3), np.float64)
-    w = np.ones(cnt.v, np.float64) if cnt.any_w else None
-    colors = np.ones((cnt.v, 3), np.float64) if cnt.any_color else None
-    texcoords = np.zeros((cnt.vt, width), np.float64)
-    normals = np.empty((cnt.vn, 3), np.float64)
-    face_start = np.empty(cnt.f + 1, np.int64)
-    corner_position = np.empty(cnt.corners_f, np.int64)
-    corner_texcoord = np.empty(cnt.corners_f, np.int64)
-    corner_normal = np.empty(cnt.corners_f, np.int64)
-    line_start = np.empty(cnt.l + 1, np.int64)
-    line_position = np.empty(cnt.corners_l, np.int64)
-    line_texcoord = np.empty(cnt.corners_l, np.int64)
-    point_start = np.empty(cnt.p + 1, np.int64)
-    point_position = np.empty(cnt.corners_p, np.int64)
-    face_start[0] = line_start[0] = point_start[0] = 0
+    arrays = _sized_arrays(&cnt)
     events = np.empty((cnt.events, EV_COLUMNS), np.int64)
-    o.positions = _f64(positions)
-    o.w = _f64(w) if w is not None else NULL
-    o.colors = _f64(colors) if colors is not None else NULL
-    o.texcoords = _f64(texcoords)
-    o.tex_width = width
-    o.normals = _f64(normals)
-    o.face_start = _i64(face_start)
-    o.corner_position = _i64(corner_position)
-    o.corner_texcoord = _i64(corner_texcoord)
-    o.corner_normal = _i64(corner_normal)
-    o.line_start = _i64(line_start)
-    o.line_position = _i64(line_position)
-    o.line_texcoord = _i64(line_texcoord)
-    o.point_start = _i64(point_start)
-    o.point_position = _i64(point_position)
-    o.events = _i64(events)
-    source_lines = None
-    o.line_v = o.line_vt = o.line_vn = o.line_f = o.line_l = o.line_p = NULL
-    if lines:
-        source_lines = {key: np.empty(count, np.int64) for key, count in
-                        (("v", cnt.v), ("vt", cnt.vt), ("vn", cnt.vn), ("f", cnt.f), ("l", cnt.l),
-                         ("p", cnt.p))}
-        o.line_v = _i64(source_lines["v"])
-        o.line_vt = _i64(source_lines["vt"])
-        o.line_vn = _i64(source_lines["vn"])
-        o.line_f = _i64(source_lines["f"])
-        o.line_l = _i64(source_lines["l"])
-        o.line_p = _i64(source_lines["p"])
-    o.cap = cnt
-    ch.o = o
-    # the per-element states (o/g/usemtl: -1, s: 0 until a statement changes them), initialised
-    # by each chunk's pass 2 for its own elements (in parallel, where their pages are first
-    # touched); the reader writes the changes over them
-    states = {}
-    for key, count in (("face", cnt.f), ("line", cnt.l), ("point", cnt.p)):
-        for what in STATE_FIELDS[:4 if key == "face" else 3]:
-            states[f"{key}_{what}"] = np.empty(count, np.int32)
-    for j, name in enumerate(STATE_NAMES):
-        ch.states[j] = <int32_t*>cnp.PyArray_DATA(states[name])
+    source_lines = {key: np.empty(count, np.int64) for key, count in (
+        ("v", cnt.v), ("vt", cnt.vt), ("vn", cnt.vn), ("f", cnt.f), ("l", cnt.l), ("p", cnt.p))
+        } if lines else None
+    _out_pointers(&ch.o, arrays, events, source_lines)
+    ch.o.cap = cnt
+    arrays.update(_element_states(ch, &cnt))
     # pass 2 up to the first shape error: the statements before it, in the chunks up to its own
     shape = ch.first_error(False)
     n_fill = ch.k
@@ -233,14 +184,75 @@ def parse(const uint8_t[::1] data not None, bint lines=False, int threads=1,
             return None, None, _error_dict(&ch.err2[j])
     if shape >= 0:
         return None, None, _error_dict(&ch.err1[shape])
-    arrays = dict(positions=positions, position_w=w, colors=colors, texcoords=texcoords,
-                  normals=normals, face_start=face_start, corner_position=corner_position,
-                  corner_texcoord=corner_texcoord, corner_normal=corner_normal,
-                  line_start=line_start, line_position=line_position, line_texcoord=line_texcoord,
-                  point_start=point_start, point_position=point_position, **states)
     if source_lines is not None:
         arrays["source_lines"] = source_lines
     return arrays, events.view(EVENT_DTYPE)[:, 0], None
+
+
+cdef dict _sized_arrays(const Counts* cnt):
+    """The arrays pass 2 fills, sized by pass 1's totals (w and colors only when some v has them;
+    texcoords as wide as the widest vt, at least 2)."""
+    width = max(2, cnt.vt_width) if cnt.vt else 2
+    arrays = dict(
+        positions=np.empty((cnt.v, 3), np.float64),
+        position_w=np.ones(cnt.v, np.float64) if cnt.any_w else None,
+        colors=np.ones((cnt.v, 3), np.float64) if cnt.any_color else None,
+        texcoords=np.zeros((cnt.vt, width), np.float64),
+        normals=np.empty((cnt.vn, 3), np.float64),
+        face_start=np.empty(cnt.f + 1, np.int64),
+        corner_position=np.empty(cnt.corners_f, np.int64),
+        corner_texcoord=np.empty(cnt.corners_f, np.int64),
+        corner_normal=np.empty(cnt.corners_f, np.int64),
+        line_start=np.empty(cnt.l + 1, np.int64),
+        line_position=np.empty(cnt.corners_l, np.int64),
+        line_texcoord=np.empty(cnt.corners_l, np.int64),
+        point_start=np.empty(cnt.p + 1, np.int64),
+        point_position=np.empty(cnt.corners_p, np.int64))
+    arrays["face_start"][0] = arrays["line_start"][0] = arrays["point_start"][0] = 0
+    return arrays
+
+
+cdef int _out_pointers(Out* o, dict a, events, dict source_lines) except -1:
+    """Where pass 2 writes: the arrays' data (source_lines None: no lines recorded)."""
+    o.positions = _f64(a["positions"])
+    o.w = _f64(a["position_w"]) if a["position_w"] is not None else NULL
+    o.colors = _f64(a["colors"]) if a["colors"] is not None else NULL
+    o.texcoords = _f64(a["texcoords"])
+    o.tex_width = a["texcoords"].shape[1]
+    o.normals = _f64(a["normals"])
+    o.face_start = _i64(a["face_start"])
+    o.corner_position = _i64(a["corner_position"])
+    o.corner_texcoord = _i64(a["corner_texcoord"])
+    o.corner_normal = _i64(a["corner_normal"])
+    o.line_start = _i64(a["line_start"])
+    o.line_position = _i64(a["line_position"])
+    o.line_texcoord = _i64(a["line_texcoord"])
+    o.point_start = _i64(a["point_start"])
+    o.point_position = _i64(a["point_position"])
+    o.events = _i64(events)
+    o.line_v = o.line_vt = o.line_vn = o.line_f = o.line_l = o.line_p = NULL
+    if source_lines is not None:
+        o.line_v = _i64(source_lines["v"])
+        o.line_vt = _i64(source_lines["vt"])
+        o.line_vn = _i64(source_lines["vn"])
+        o.line_f = _i64(source_lines["f"])
+        o.line_l = _i64(source_lines["l"])
+        o.line_p = _i64(source_lines["p"])
+    return 0
+
+
+cdef dict _element_states(_Chunks ch, const Counts* cnt):
+    """The per-element states (o/g/usemtl: -1, s: 0 until a statement changes them), left
+    uninitialised here: each chunk's pass 2 initialises its own elements' (in parallel, where
+    their pages are first touched); the reader writes the changes over them."""
+    cdef Py_ssize_t j
+    states = {}
+    for key, count in (("face", cnt.f), ("line", cnt.l), ("point", cnt.p)):
+        for what in STATE_FIELDS[:4 if key == "face" else 3]:
+            states[f"{key}_{what}"] = np.empty(count, np.int32)
+    for j, name in enumerate(STATE_NAMES):
+        ch.states[j] = <int32_t*>cnp.PyArray_DATA(states[name])
+    return states
 
 
 cdef double* _f64(cnp.ndarray a):
