@@ -672,6 +672,64 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
     return -1 if w.no_memory else 0
 
 
+def _check_sites(coords, start, counts, sites):
+    """A given `site` must name, for every row, a row of the same polygon with the same
+    coordinates that is its own site (ValueError)."""
+    total, npoly = coords.shape[0], len(counts)
+    first_row = np.zeros(total, dtype=np.int64)
+    first_row[:start[npoly]] = np.repeat(start[:npoly], counts)
+    end_row = np.full(total, -1, dtype=np.int64)
+    end_row[:start[npoly]] = np.repeat(start[1:npoly + 1], counts)
+    inside = (sites >= first_row) & (sites < end_row)
+    if not inside[:start[npoly]].all():
+        raise ValueError("site must name a row of the same polygon")
+    used = sites[:start[npoly]]
+    if not ((sites[used] == used).all() and (coords[used] == coords[:start[npoly]]).all()):
+        raise ValueError("site must name a row with the same coordinates that is its own site")
+
+
+cdef int work_alloc(Work* w, i64 total, i64 maxn) except -1:
+    """A Work's arrays for `total` rows and polygons of up to maxn corners (MemoryError; what
+    was allocated is work_free's to free either way)."""
+    w.cell_head = NULL
+    w.visits = 0
+    w.prv = <i64*>malloc(total * sizeof(i64))
+    w.nxt = <i64*>malloc(total * sizeof(i64))
+    w.rprev = <i64*>malloc(total * sizeof(i64))
+    w.rnext = <i64*>malloc(total * sizeof(i64))
+    w.cell_next = <i64*>malloc(total * sizeof(i64))
+    w.ver = <i64*>malloc(total * sizeof(i64))
+    w.alive = <char*>malloc(total)
+    w.reflex = <char*>malloc(total)
+    w.in_grid = <char*>malloc(total)
+    w.scount = <i64*>malloc(total * sizeof(i64))
+    w.hcap = 4 * maxn + 16
+    w.hkey = <double*>malloc(w.hcap * sizeof(double))
+    w.hv = <i64*>malloc(w.hcap * sizeof(i64))
+    w.hver = <i64*>malloc(w.hcap * sizeof(i64))
+    if (w.prv == NULL or w.nxt == NULL or w.rprev == NULL or w.rnext == NULL or w.cell_next == NULL
+            or w.ver == NULL or w.alive == NULL or w.reflex == NULL or w.in_grid == NULL
+            or w.scount == NULL or w.hkey == NULL or w.hv == NULL or w.hver == NULL):
+        raise MemoryError()
+    return 0
+
+
+cdef void work_free(Work* w) noexcept:
+    free(w.prv)
+    free(w.nxt)
+    free(w.rprev)
+    free(w.rnext)
+    free(w.cell_next)
+    free(w.ver)
+    free(w.alive)
+    free(w.reflex)
+    free(w.in_grid)
+    free(w.scount)
+    free(w.hkey)
+    free(w.hv)
+    free(w.hver)
+
+
 def earcut_batch(xy, poly_start, bint quality=False, site=None):
     """Ear-cut every polygon; see the module docstring for shapes and flags."""
     cdef cnp.ndarray[cnp.float64_t, ndim=2, mode="c"] coords = np.ascontiguousarray(xy, dtype=np.float64)
@@ -692,53 +750,25 @@ def earcut_batch(xy, poly_start, bint quality=False, site=None):
     if sites.shape[0] != total:
         raise ValueError("site must have one entry per row of xy")
     if site is not None and npoly and total:
-        first_row = np.zeros(total, dtype=np.int64)
-        first_row[:start[npoly]] = np.repeat(start[:npoly], counts)
-        end_row = np.full(total, -1, dtype=np.int64)
-        end_row[:start[npoly]] = np.repeat(start[1:npoly + 1], counts)
-        inside = (sites >= first_row) & (sites < end_row)
-        if not inside[:start[npoly]].all():
-            raise ValueError("site must name a row of the same polygon")
-        used = sites[:start[npoly]]
-        if not ((sites[used] == used).all() and (coords[used] == coords[:start[npoly]]).all()):
-            raise ValueError("site must name a row with the same coordinates that is its own site")
+        _check_sites(coords, start, counts, sites)
     cdef i64 ntri = int(start[npoly]) - 2 * npoly
     tri = np.zeros((max(ntri, 0), 3), dtype=np.int64)
     flags = np.zeros(npoly, dtype=np.int8)
     if npoly == 0:
         return tri, flags
-    cdef i64 maxn = int(counts.max())
     cdef cnp.int64_t[:, ::1] tri_view = tri
     cdef cnp.int8_t[::1] flag_view = flags
     cdef const i64* sp = &start[0]
     cdef i64* outp = &tri_view[0, 0]
     cdef char* fp = <char*>&flag_view[0]
+    cdef i64 maxn = int(counts.max())
     cdef Work w
     cdef i64 i, s, n, tpos = 0
     cdef int failed = 0
     w.xy = &coords[0, 0]
     w.site = &sites[0]
-    w.cell_head = NULL
-    w.visits = 0
-    w.prv = <i64*>malloc(total * sizeof(i64))
-    w.nxt = <i64*>malloc(total * sizeof(i64))
-    w.rprev = <i64*>malloc(total * sizeof(i64))
-    w.rnext = <i64*>malloc(total * sizeof(i64))
-    w.cell_next = <i64*>malloc(total * sizeof(i64))
-    w.ver = <i64*>malloc(total * sizeof(i64))
-    w.alive = <char*>malloc(total)
-    w.reflex = <char*>malloc(total)
-    w.in_grid = <char*>malloc(total)
-    w.scount = <i64*>malloc(total * sizeof(i64))
-    w.hcap = 4 * maxn + 16
-    w.hkey = <double*>malloc(w.hcap * sizeof(double))
-    w.hv = <i64*>malloc(w.hcap * sizeof(i64))
-    w.hver = <i64*>malloc(w.hcap * sizeof(i64))
     try:
-        if (w.prv == NULL or w.nxt == NULL or w.rprev == NULL or w.rnext == NULL or w.cell_next == NULL
-                or w.ver == NULL or w.alive == NULL or w.reflex == NULL or w.in_grid == NULL
-                or w.scount == NULL or w.hkey == NULL or w.hv == NULL or w.hver == NULL):
-            raise MemoryError()
+        work_alloc(&w, total, maxn)
         with nogil:
             for i in range(npoly):
                 s = sp[i]
@@ -750,19 +780,7 @@ def earcut_batch(xy, poly_start, bint quality=False, site=None):
         if failed:
             raise MemoryError()
     finally:
-        free(w.prv)
-        free(w.nxt)
-        free(w.rprev)
-        free(w.rnext)
-        free(w.cell_next)
-        free(w.ver)
-        free(w.alive)
-        free(w.reflex)
-        free(w.in_grid)
-        free(w.scount)
-        free(w.hkey)
-        free(w.hv)
-        free(w.hver)
+        work_free(&w)
     return tri, flags
 
 
