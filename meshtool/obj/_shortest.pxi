@@ -122,25 +122,20 @@ cdef inline void _round_weed(char* buffer, int length, uint64_t delta, uint64_t 
         rest += ten_kappa
 
 
-cdef int _grisu2(double value, char* buffer, int* K) noexcept nogil:
-    """Digits (no sign, value > 0) of a decimal that reads back as exactly `value` (Loitsch's
-    Grisu2: always round-trips, shortest in all but rare cases); value = digits * 10^K."""
+cdef inline void _boundaries(double value, DiyFp* w, DiyFp* pl, DiyFp* mi) noexcept nogil:
+    """value as a normalized DiyFp w, and the boundaries m+ (pl, normalized) and m- (mi, at
+    m+'s exponent) halfway to its neighbours."""
     cdef uint64_t bits
+    cdef DiyFp v
     memcpy(&bits, &value, 8)
     cdef uint64_t significand = bits & SIG_MASK
     cdef int biased = <int>((bits >> 52) & 0x7FF)
-    cdef DiyFp v, pl, mi, w, c_mk, W, Wp, Wm, one, wp_w
-    cdef double dk
-    cdef int k, index, kappa, length = 0
-    cdef uint32_t p1, dd
-    cdef uint64_t p2, delta, tmp
     if biased != 0:
         v.f = significand + HIDDEN_BIT
         v.e = biased - 1075
     else:
         v.f = significand
         v.e = -1074
-    # boundaries m+ and m-, normalized to m+'s exponent
     pl.f = (v.f << 1) + 1
     pl.e = v.e - 1
     while not (pl.f & (HIDDEN_BIT << 1)):
@@ -156,37 +151,42 @@ cdef int _grisu2(double value, char* buffer, int* K) noexcept nogil:
         mi.e = v.e - 1
     mi.f <<= mi.e - pl.e
     mi.e = pl.e
-    # v normalized
-    w = v
+    w[0] = v
     while not (w.f & HIDDEN_BIT):
         w.f <<= 1
         w.e -= 1
     w.f <<= 11
     w.e -= 11
-    # the cached power of ten that brings the exponent into [-60, -32]
-    dk = (-61 - pl.e) * 0.30102999566398114 + 347
-    k = <int>dk
+
+
+cdef inline DiyFp _cached_power(int e, int* K) noexcept nogil:
+    """The cached power of ten c = 10^-K that brings exponent e into [-60, -32]."""
+    cdef DiyFp c
+    cdef double dk = (-61 - e) * 0.30102999566398114 + 347
+    cdef int k = <int>dk, index
     if k != dk:
         k += 1
     index = (k >> 3) + 1
     K[0] = -(-348 + index * 8)
-    c_mk.f = CACHED_F[index]
-    c_mk.e = CACHED_E[index]
-    W = _mul(w, c_mk)
-    Wp = _mul(pl, c_mk)
-    Wm = _mul(mi, c_mk)
-    Wm.f += 1
-    Wp.f -= 1
-    delta = Wp.f - Wm.f
-    # digit generation
+    c.f = CACHED_F[index]
+    c.e = CACHED_E[index]
+    return c
+
+
+cdef inline int _digit_gen(DiyFp W, DiyFp Wp, DiyFp Wm, char* buffer, int* K) noexcept nogil:
+    """The digits of the scaled value W within (Wm, Wp) into buffer, K adjusted; their count."""
+    cdef DiyFp one, wp_w
+    cdef uint64_t delta = Wp.f - Wm.f, p2, tmp
+    cdef uint32_t p1, dd
+    cdef int kappa = 10, length = 0
     one.f = (<uint64_t>1) << (-Wp.e)
     one.e = Wp.e
     wp_w.f = Wp.f - W.f
     p1 = <uint32_t>(Wp.f >> (-one.e))
     p2 = Wp.f & (one.f - 1)
-    kappa = 10
     while kappa > 1 and p1 < POW10U[kappa - 1]:
         kappa -= 1
+    # the integral part's digits
     while kappa > 0:
         dd = <uint32_t>(p1 // POW10U[kappa - 1])
         p1 = <uint32_t>(p1 % POW10U[kappa - 1])
@@ -199,6 +199,7 @@ cdef int _grisu2(double value, char* buffer, int* K) noexcept nogil:
             K[0] += kappa
             _round_weed(buffer, length, delta, tmp, POW10U[kappa] << (-one.e), wp_w.f)
             return length
+    # the fractional part's
     while True:
         p2 *= 10
         delta *= 10
@@ -212,6 +213,20 @@ cdef int _grisu2(double value, char* buffer, int* K) noexcept nogil:
             K[0] += kappa
             _round_weed(buffer, length, delta, p2, one.f, wp_w.f * POW10U[-kappa if -kappa < 20 else 19])
             return length
+
+
+cdef int _grisu2(double value, char* buffer, int* K) noexcept nogil:
+    """Digits (no sign, value > 0) of a decimal that reads back as exactly `value` (Loitsch's
+    Grisu2: always round-trips, shortest in all but rare cases); value = digits * 10^K."""
+    cdef DiyFp w, pl, mi, c_mk, W, Wp, Wm
+    _boundaries(value, &w, &pl, &mi)
+    c_mk = _cached_power(pl.e, K)
+    W = _mul(w, c_mk)
+    Wp = _mul(pl, c_mk)
+    Wm = _mul(mi, c_mk)
+    Wm.f += 1
+    Wp.f -= 1
+    return _digit_gen(W, Wp, Wm, buffer, K)
 
 
 cdef inline int _layout(const char* digits, int length, int K, char* out) noexcept nogil:
