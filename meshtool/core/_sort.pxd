@@ -9,7 +9,7 @@
 # plain moves and inlines cmp: the same code as an insertion sort written for the element type.
 
 from libc.stdlib cimport qsort
-from libc.string cimport memcpy, memmove
+from libc.string cimport memcpy
 
 ctypedef int (*compare_t)(const void*, const void*) noexcept nogil
 
@@ -28,11 +28,9 @@ cdef inline void sort_small(void* v, Py_ssize_t n, size_t size, compare_t cmp,
         return
     for i in range(1, n):
         # element i goes after the last of a[:i] that is not greater than it
-        j = i - 1
-        while j >= 0 and cmp(a + j * size, a + i * size) > 0:
-            j -= 1
-        if j == i - 1:
-            continue
         memcpy(held, a + i * size, size)
-        memmove(a + (j + 2) * size, a + (j + 1) * size, (i - j - 1) * size)
+        j = i - 1
+        while j >= 0 and cmp(a + j * size, held) > 0:
+            memcpy(a + (j + 1) * size, a + j * size, size)
+            j -= 1
         memcpy(a + (j + 1) * size, held, size)

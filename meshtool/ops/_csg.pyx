@@ -229,6 +229,55 @@ def stable_order(const int64_t[::1] key, Py_ssize_t n_keys):
     return order_arr, place_arr
 
 
+cdef int _check_labels_input(const int64_t[:, ::1] tri_pv, const int64_t[::1] place,
+                             const uint8_t* sp, const int64_t[::1] pv_key,
+                             Py_ssize_t n_keys) except -1:
+    """corner_labels' checks (ValueError): place a permutation of the triangles, sides 0/1, the
+    property vertices and their keys in range."""
+    cdef Py_ssize_t F = tri_pv.shape[0], P = pv_key.shape[0], f, j, k, o
+    seen_arr = np.zeros(F, dtype=np.uint8)
+    cdef uint8_t[::1] seen = seen_arr
+    for f in range(F):
+        o = place[f]
+        if o < 0 or o >= F or seen[o] or (sp != NULL and sp[f] > 1):
+            raise ValueError(f"triangle {f}: place {o} not a permutation of [0, {F}) (or side not 0/1)")
+        seen[o] = 1
+        for j in range(3):
+            if tri_pv[f, j] < 0 or tri_pv[f, j] >= P:
+                raise ValueError(f"triangle {f} names property vertex {tri_pv[f, j]} of {P}")
+    for k in range(P):
+        if pv_key[k] < 0 or pv_key[k] >= n_keys:
+            raise ValueError(f"property vertex {k}: key {pv_key[k]} outside [0, {n_keys})")
+    return 0
+
+
+cdef Py_ssize_t _rank_pairs(const int64_t[:, ::1] tri_pv, const uint8_t* sp, const uint8_t* hp,
+                            const int64_t[::1] pv_key, Py_ssize_t n_keys, Py_ssize_t n_sides,
+                            int32_t* pair_label, int32_t* rank, int64_t* used) noexcept nogil:
+    """The (side, property vertex) pairs the corners use (pair_label zeroed, n_sides x P), and
+    their keys ranked (rank zeroed, n_sides x n_keys): the keys used, ascending, into used, and
+    each used pair's label the rank of its key. Returns how many keys are used."""
+    cdef Py_ssize_t F = tri_pv.shape[0], P = pv_key.shape[0], f, j, s_, pair, k, count = 0
+    for f in range(F):
+        if hp != NULL and not hp[f]:
+            continue
+        s_ = sp[f] if sp != NULL else 0
+        for j in range(3):
+            pair_label[s_ * P + tri_pv[f, j]] = 1
+    for pair in range(n_sides * P):
+        if pair_label[pair]:
+            rank[(pair // P) * n_keys + pv_key[pair % P]] = 1
+    for k in range(n_sides * n_keys):
+        if rank[k]:
+            used[count] = k
+            rank[k] = <int32_t>count
+            count += 1
+    for pair in range(n_sides * P):
+        if pair_label[pair]:
+            pair_label[pair] = rank[(pair // P) * n_keys + pv_key[pair % P]]
+    return count
+
+
 def corner_labels(const int64_t[:, ::1] tri_pv, const int64_t[::1] place, side, has,
                   const int64_t[::1] pv_key, Py_ssize_t n_keys):
     """Each output corner's entry in a table of the distinct keys its property vertices name.
@@ -244,7 +293,7 @@ def corner_labels(const int64_t[:, ::1] tri_pv, const int64_t[::1] place, side, 
              (or -1), used (A,) int64 the keys used, ascending (side-1 keys after all side-0 ones)
     """
     cdef Py_ssize_t F = tri_pv.shape[0], P = pv_key.shape[0]
-    cdef Py_ssize_t i, j, f, s_, pair, k, o, count = 0
+    cdef Py_ssize_t j, f, s_, o, count = 0
     cdef const uint8_t[::1] sv
     cdef const uint8_t[::1] hv
     cdef const uint8_t* sp = NULL
@@ -264,19 +313,7 @@ def corner_labels(const int64_t[:, ::1] tri_pv, const int64_t[::1] place, side, 
         if F:
             hp = &hv[0]
     cdef Py_ssize_t n_sides = 2 if sp != NULL else 1
-    seen_arr = np.zeros(F, dtype=np.uint8)
-    cdef uint8_t[::1] seen = seen_arr
-    for f in range(F):
-        o = place[f]
-        if o < 0 or o >= F or seen[o] or (sp != NULL and sp[f] > 1):
-            raise ValueError(f"triangle {f}: place {o} not a permutation of [0, {F}) (or side not 0/1)")
-        seen[o] = 1
-        for j in range(3):
-            if tri_pv[f, j] < 0 or tri_pv[f, j] >= P:
-                raise ValueError(f"triangle {f} names property vertex {tri_pv[f, j]} of {P}")
-    for k in range(P):
-        if pv_key[k] < 0 or pv_key[k] >= n_keys:
-            raise ValueError(f"property vertex {k}: key {pv_key[k]} outside [0, {n_keys})")
+    _check_labels_input(tri_pv, place, sp, pv_key, n_keys)
     if n_sides * n_keys >= 2147483647 or n_sides * P >= 2147483647:
         raise ValueError("2**31 or more keys or property vertices: too many for one table")
     # int32 working tables: half the memory traffic (they and the corners are the cost)
@@ -284,28 +321,12 @@ def corner_labels(const int64_t[:, ::1] tri_pv, const int64_t[::1] place, side, 
     rank_arr = np.zeros(n_sides * n_keys, dtype=np.int32)
     used_arr = np.empty(min(n_sides * n_keys, n_sides * P), dtype=np.int64)
     labels_arr = np.empty(3 * F, dtype=np.int64)
-    cdef int32_t[::1] pair_label = pair_arr, rank = rank_arr
-    cdef int64_t[::1] used = used_arr, labels = labels_arr
+    cdef int32_t* pair_label = <int32_t*>cnp.PyArray_DATA(pair_arr)
+    cdef int32_t* rank = <int32_t*>cnp.PyArray_DATA(rank_arr)
+    cdef int64_t* used = <int64_t*>cnp.PyArray_DATA(used_arr)
+    cdef int64_t[::1] labels = labels_arr
     with nogil:
-        # the (side, property vertex) pairs the corners use
-        for f in range(F):
-            if hp != NULL and not hp[f]:
-                continue
-            s_ = sp[f] if sp != NULL else 0
-            for j in range(3):
-                pair_label[s_ * P + tri_pv[f, j]] = 1
-        # their keys, ranked
-        for pair in range(n_sides * P):
-            if pair_label[pair]:
-                rank[(pair // P) * n_keys + pv_key[pair % P]] = 1
-        for k in range(n_sides * n_keys):
-            if rank[k]:
-                used[count] = k
-                rank[k] = <int32_t>count
-                count += 1
-        for pair in range(n_sides * P):
-            if pair_label[pair]:
-                pair_label[pair] = rank[(pair // P) * n_keys + pv_key[pair % P]]
+        count = _rank_pairs(tri_pv, sp, hp, pv_key, n_keys, n_sides, pair_label, rank, used)
         for f in range(F):
             o = 3 * place[f]
             if hp != NULL and not hp[f]:

@@ -230,6 +230,86 @@ def big_box_candidates(const double[:, :, ::1] tri, const double[::1] area, cons
     return _take(&buf)
 
 
+cdef Py_ssize_t _count_cells(const double[:, ::1] lo, const double[:, ::1] hi, double ox, double oy,
+                             double cell, const unsigned char[::1] skip, Py_ssize_t nx, Py_ssize_t ny,
+                             int32_t[:, ::1] c0, int64_t[::1] count) noexcept nogil:
+    """Each box's first cell into c0, the boxes of each cell counted into count; the number of
+    entries, or -1 when a box's cells are not inside the grid."""
+    cdef Py_ssize_t b, x, y, total = 0
+    cdef int64_t x0, y0, x1, y1
+    for b in range(lo.shape[0]):
+        if skip[b]:
+            continue
+        x0 = <int64_t> floor((lo[b, 0] - ox) / cell)
+        y0 = <int64_t> floor((lo[b, 1] - oy) / cell)
+        x1 = <int64_t> floor((hi[b, 0] - ox) / cell)
+        y1 = <int64_t> floor((hi[b, 1] - oy) / cell)
+        if x0 < 0 or y0 < 0 or x1 >= nx or y1 >= ny or x0 > x1 or y0 > y1:
+            return -1
+        c0[b, 0] = <int32_t> x0
+        c0[b, 1] = <int32_t> y0
+        for x in range(x0, x1 + 1):
+            for y in range(y0, y1 + 1):
+                count[x * ny + y] += 1
+        total += (x1 - x0 + 1) * (y1 - y0 + 1)
+    return total
+
+
+cdef void _fill_cells(const double[:, ::1] hi, double ox, double oy, double cell,
+                      const unsigned char[::1] skip, Py_ssize_t ny, const int32_t[:, ::1] c0,
+                      int64_t[::1] start, Py_ssize_t total, int32_t[::1] entry) noexcept nogil:
+    """The counts in start turned into each cell's start, the boxes filled backwards into the
+    cells' ends so that each cell lists its boxes in ascending order (no per-cell cursors)."""
+    cdef Py_ssize_t b, x, y, g, n_cells = start.shape[0] - 1
+    cdef int64_t x1, y1
+    for g in range(1, n_cells):
+        start[g] += start[g - 1]
+    start[n_cells] = total
+    for b in range(hi.shape[0] - 1, -1, -1):
+        if skip[b]:
+            continue
+        x1 = <int64_t> floor((hi[b, 0] - ox) / cell)
+        y1 = <int64_t> floor((hi[b, 1] - oy) / cell)
+        for x in range(c0[b, 0], x1 + 1):
+            for y in range(c0[b, 1], y1 + 1):
+                g = x * ny + y
+                start[g] -= 1
+                entry[start[g]] = <int32_t> b
+
+
+cdef void _cell_pairs(const double[:, :, ::1] tri, const double[::1] area, const int64_t[::1] group,
+                      const double[:, ::1] lo, const double[:, ::1] hi, Py_ssize_t ny,
+                      const int32_t[:, ::1] c0, const int64_t[::1] start,
+                      const int32_t[::1] entry, PairBuffer* buf) noexcept nogil:
+    """The candidate pairs of every cell into buf: triangles of different groups, neither of zero
+    area, whose boxes overlap strictly, reported in the cell of their intersection's lower-left
+    corner, and that no edge of either separates."""
+    cdef Py_ssize_t g, x, y, p, q, a, e, s0, s1
+    for g in range(start.shape[0] - 1):
+        s0 = start[g]
+        s1 = start[g + 1]
+        if s1 - s0 < 2:
+            continue
+        x = g // ny
+        y = g % ny
+        for p in range(s0, s1):
+            a = entry[p]
+            if area[a] == 0.0:
+                continue
+            for q in range(p + 1, s1):
+                e = entry[q]
+                if group[a] == group[e] or area[e] == 0.0:
+                    continue
+                if not (lo[a, 0] < hi[e, 0] and lo[e, 0] < hi[a, 0] and
+                        lo[a, 1] < hi[e, 1] and lo[e, 1] < hi[a, 1]):
+                    continue
+                if max(c0[a, 0], c0[e, 0]) != x or max(c0[a, 1], c0[e, 1]) != y:
+                    continue
+                if _separates(tri, area, a, e) or _separates(tri, area, e, a):
+                    continue
+                _push(buf, a, e)
+
+
 def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, const int64_t[::1] group,
                           const double[:, ::1] lo, const double[:, ::1] hi, const double[::1] origin,
                           double cell, const unsigned char[::1] skip, Py_ssize_t nx, Py_ssize_t ny):
@@ -245,11 +325,7 @@ def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, c
     The first cells are kept as int32 and the entries (box ids) as int32, filled backwards into
     the cells' ends so that each cell lists its boxes in ascending order (no per-cell cursors).
     """
-    cdef Py_ssize_t k = tri.shape[0]
-    cdef Py_ssize_t b, x, y, g, p, q, a, e, s0, s1, n_cells, total = 0
-    cdef int64_t x0, y0, x1, y1
-    cdef double ox, oy
-    cdef bint bad = False
+    cdef Py_ssize_t k = tri.shape[0], total
     cdef PairBuffer buf
     if tri.shape[1] != 3 or tri.shape[2] != 2:
         raise ValueError("tri must have shape (K, 3, 2)")
@@ -261,71 +337,18 @@ def dense_grid_candidates(const double[:, :, ::1] tri, const double[::1] area, c
         raise ValueError("bad grid size")
     if not cell > 0:
         raise ValueError("cell must be positive")
-    ox = origin[0]
-    oy = origin[1]
-    n_cells = nx * ny
     c0_arr = np.empty((max(k, 1), 2), dtype=np.int32)
-    start_arr = np.zeros(n_cells + 1, dtype=np.int64)  # counts, then each cell's end, then its start
+    start_arr = np.zeros(nx * ny + 1, dtype=np.int64)  # counts, then each cell's end, then its start
     cdef int32_t[:, ::1] c0 = c0_arr
     cdef int64_t[::1] start = start_arr
     with nogil:
-        for b in range(k):
-            if skip[b]:
-                continue
-            x0 = <int64_t> floor((lo[b, 0] - ox) / cell)
-            y0 = <int64_t> floor((lo[b, 1] - oy) / cell)
-            x1 = <int64_t> floor((hi[b, 0] - ox) / cell)
-            y1 = <int64_t> floor((hi[b, 1] - oy) / cell)
-            if x0 < 0 or y0 < 0 or x1 >= nx or y1 >= ny or x0 > x1 or y0 > y1:
-                bad = True
-                break
-            c0[b, 0] = <int32_t> x0
-            c0[b, 1] = <int32_t> y0
-            for x in range(x0, x1 + 1):
-                for y in range(y0, y1 + 1):
-                    start[x * ny + y] += 1
-            total += (x1 - x0 + 1) * (y1 - y0 + 1)
-    if bad:
+        total = _count_cells(lo, hi, origin[0], origin[1], cell, skip, nx, ny, c0, start)
+    if total < 0:
         raise ValueError("box cell range outside the grid")
     entry_arr = np.empty(max(total, 1), dtype=np.int32)
     cdef int32_t[::1] entry = entry_arr
     _init(&buf)
     with nogil:
-        for g in range(1, n_cells):
-            start[g] += start[g - 1]
-        start[n_cells] = total
-        for b in range(k - 1, -1, -1):
-            if skip[b]:
-                continue
-            x1 = <int64_t> floor((hi[b, 0] - ox) / cell)
-            y1 = <int64_t> floor((hi[b, 1] - oy) / cell)
-            for x in range(c0[b, 0], x1 + 1):
-                for y in range(c0[b, 1], y1 + 1):
-                    g = x * ny + y
-                    start[g] -= 1
-                    entry[start[g]] = <int32_t> b
-        for g in range(n_cells):
-            s0 = start[g]
-            s1 = start[g + 1]
-            if s1 - s0 < 2:
-                continue
-            x = g // ny
-            y = g % ny
-            for p in range(s0, s1):
-                a = entry[p]
-                if area[a] == 0.0:
-                    continue
-                for q in range(p + 1, s1):
-                    e = entry[q]
-                    if group[a] == group[e] or area[e] == 0.0:
-                        continue
-                    # strict overlap of the boxes, reported in the cell of their intersection's corner
-                    if not (lo[a, 0] < hi[e, 0] and lo[e, 0] < hi[a, 0] and
-                            lo[a, 1] < hi[e, 1] and lo[e, 1] < hi[a, 1]):
-                        continue
-                    if max(c0[a, 0], c0[e, 0]) != x or max(c0[a, 1], c0[e, 1]) != y:
-                        continue
-                    if _separates(tri, area, a, e) or _separates(tri, area, e, a):
-                        continue
-                    _push(&buf, a, e)
+        _fill_cells(hi, origin[0], origin[1], cell, skip, ny, c0, start, total, entry)
+        _cell_pairs(tri, area, group, lo, hi, ny, c0, start, entry, &buf)
     return _take(&buf)
