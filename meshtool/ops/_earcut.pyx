@@ -515,14 +515,10 @@ cdef i64 bulk_cut(Work* w, i64 last, i64* rem, i64* t, i64* out, bint quality, i
     return last
 
 
-cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) noexcept nogil:
-    """Ear-cut the polygon on rows s:s+n into out[0 : 3(n-2)]. Returns -1 when out of memory."""
-    cdef i64 v, ear, rem, k, last, qhead = 0, qtail = 0, qcap, t = 0, before, skip = -1
-    # work allowed for careful retests when stuck (a simple polygon needs none)
-    cdef i64 stuck_visits = 0, budget = 32 * n + 1000000, visits0 = w.visits
-    flag[0] = 0
-    if n < 3:
-        return 0
+cdef inline int ring_init(Work* w, i64 s, i64 n) noexcept nogil:
+    """The ring of the polygon on rows s:s+n (every corner alive, none queued), its reflex
+    corners and the grid over them. Returns -1 when out of memory."""
+    cdef i64 v
     for v in range(s, s + n):
         w.prv[v] = v - 1
         w.nxt[v] = v + 1
@@ -545,95 +541,124 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
             reflex_add(w, v)
     w.building = False
     polygon_box(w)
-    if setup_grid(w) < 0:
-        return -1
-    rem = n
-    last = s          # always an alive corner
-    if quality:
-        w.hsize = 0
-        while rem > 3:
-            if flag[0] & 2 and w.visits - visits0 > 2 * budget:
-                # known not simple, and its ear tests cost more than a simple polygon's would
-                # (a random point soup: every ear spans the polygon): the linear fallback
-                last = bulk_cut(w, last, &rem, &t, out, True, &qtail, 0, flag)
+    return setup_grid(w)
+
+
+cdef inline i64 cut_best_first(Work* w, i64 s, i64 n, i64* out, i64* t, i64 visits0,
+                               char* flag) noexcept nogil:
+    """Quality mode: the ears cut best first (a heap keyed by their smallest angle, zero-area
+    cuts before all), down to three corners; returns an alive corner of those three."""
+    cdef i64 v, ear, k, rem = n, last = s, before, qtail = 0
+    # work allowed for careful retests when stuck (a simple polygon needs none)
+    cdef i64 stuck_visits = 0, budget = 32 * n + 1000000
+    w.hsize = 0
+    while rem > 3:
+        if flag[0] & 2 and w.visits - visits0 > 2 * budget:
+            # known not simple, and its ear tests cost more than a simple polygon's would
+            # (a random point soup: every ear spans the polygon): the linear fallback
+            last = bulk_cut(w, last, &rem, t, out, True, &qtail, 0, flag)
+            continue
+        ear = heap_pop(w)
+        if ear < 0:
+            if stuck_visits > budget:
+                last = bulk_cut(w, last, &rem, t, out, True, &qtail, 0, flag)
                 continue
+            # (re)build the heap from every current ear and zero-area cut
+            before = w.visits
+            w.hsize = 0
+            v = last
+            for k in range(rem):
+                push_candidate(w, v)
+                v = w.nxt[v]
             ear = heap_pop(w)
             if ear < 0:
-                if stuck_visits > budget:
-                    last = bulk_cut(w, last, &rem, &t, out, True, &qtail, 0, flag)
-                    continue
-                # (re)build the heap from every current ear and zero-area cut
-                before = w.visits
-                w.hsize = 0
-                v = last
-                for k in range(rem):
-                    push_candidate(w, v)
-                    v = w.nxt[v]
-                ear = heap_pop(w)
-                if ear < 0:
-                    ear = stuck_pick(w, last, rem, flag)
-                stuck_visits += w.visits - before + rem
-            elif not (is_degenerate(w, ear) or is_ear(w, ear, False)):
-                # stale: only possible when the polygon is not simple (an obstacle appeared)
+                ear = stuck_pick(w, last, rem, flag)
+            stuck_visits += w.visits - before + rem
+        elif not (is_degenerate(w, ear) or is_ear(w, ear, False)):
+            # stale: only possible when the polygon is not simple (an obstacle appeared)
+            continue
+        last = cut(w, ear, out + 3 * t[0])
+        t[0] += 1
+        rem -= 1
+        push_candidate(w, w.prv[last])
+        push_candidate(w, last)
+    return last
+
+
+cdef inline i64 retest_all(Work* w, i64 last, i64 rem, char* flag) noexcept nogil:
+    """The queue ran dry with more than three corners (not simple, or rounding): the first ear
+    (or zero-area cut) of the whole ring from `last`, or else a forced cut (stuck_pick)."""
+    cdef i64 k, v = last
+    for k in range(rem):
+        if is_degenerate(w, v) or is_ear(w, v, False):
+            return v
+        v = w.nxt[v]
+    return stuck_pick(w, last, rem, flag)
+
+
+cdef inline i64 cut_in_order(Work* w, i64 s, i64 n, i64* out, i64* t, i64 visits0,
+                             char* flag) noexcept nogil:
+    """Fast mode: the ears cut in the order a FIFO of candidate corners (each at most once)
+    offers them, down to three corners; returns an alive corner of those three. The FIFO holds
+    every corner first, in ring order; then only the two neighbours of each cut, the only
+    corners whose ear status a cut changes in a simple polygon (a failed corner is not retested
+    until its neighbourhood changes)."""
+    cdef i64 v, ear, rem = n, last = s, before, qhead = 0, qtail = 0, qcap = w.hcap, skip = -1
+    cdef i64 stuck_visits = 0, budget = 32 * n + 1000000
+    for v in range(s, s + n):
+        w.hv[qtail] = v
+        w.ver[v] = 1            # ver: 1 = queued
+        qtail += 1
+    while rem > 3:
+        if flag[0] & 2 and w.visits - visits0 > 2 * budget:
+            last = bulk_cut(w, last, &rem, t, out, False, &qtail, qcap, flag)
+            continue
+        if qhead == qtail:
+            # retest all, and when that finds nothing either, force a cut; past the work budget,
+            # cut in bulk
+            if stuck_visits > budget:
+                last = bulk_cut(w, last, &rem, t, out, False, &qtail, qcap, flag)
                 continue
-            last = cut(w, ear, out + 3 * t)
-            t += 1
-            rem -= 1
-            push_candidate(w, w.prv[last])
-            push_candidate(w, last)
+            before = w.visits
+            ear = retest_all(w, last, rem, flag)
+            stuck_visits += w.visits - before + rem
+        else:
+            ear = w.hv[qhead % qcap]
+            qhead += 1
+            if ear == skip:
+                # the corner right after a cut waits for a later round: cutting it at once
+                # would fan from the cut's previous corner (slivers), as mapbox earcut notes
+                skip = -1
+                w.hv[qtail % qcap] = ear
+                qtail += 1
+                continue
+            w.ver[ear] = 0
+            if not w.alive[ear] or not (is_degenerate(w, ear) or is_ear(w, ear, False)):
+                continue
+        # the corner after a cut waits, unless it was the corner after the cut before too: then
+        # the cuts fan from it (a sawtooth's far corner over a straight side: long slivers,
+        # each ear test sweeping the whole side), and cutting it next breaks the fan
+        last = cut(w, ear, out + 3 * t[0])
+        t[0] += 1
+        rem -= 1
+        skip = last
+        enqueue(w, w.prv[last], &qtail, qcap)
+        enqueue(w, last, &qtail, qcap)
+    return last
+
+
+cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) noexcept nogil:
+    """Ear-cut the polygon on rows s:s+n into out[0 : 3(n-2)]. Returns -1 when out of memory."""
+    cdef i64 v, t = 0, visits0 = w.visits
+    flag[0] = 0
+    if n < 3:
+        return 0
+    if ring_init(w, s, n) < 0:
+        return -1
+    if quality:
+        v = cut_best_first(w, s, n, out, &t, visits0, flag)
     else:
-        # FIFO of candidate corners (each at most once): every corner first, in ring order; then
-        # only the two neighbours of each cut, the only corners whose ear status a cut changes in a
-        # simple polygon (a failed corner is not retested until its neighbourhood changes)
-        qcap = w.hcap
-        for v in range(s, s + n):
-            w.hv[qtail] = v
-            w.ver[v] = 1            # ver: 1 = queued
-            qtail += 1
-        while rem > 3:
-            if flag[0] & 2 and w.visits - visits0 > 2 * budget:
-                last = bulk_cut(w, last, &rem, &t, out, False, &qtail, qcap, flag)
-                continue
-            if qhead == qtail:
-                # queue ran dry with more than three corners (not simple, or rounding): retest all,
-                # and when that finds nothing either, force a cut; past the work budget, cut in bulk
-                if stuck_visits > budget:
-                    last = bulk_cut(w, last, &rem, &t, out, False, &qtail, qcap, flag)
-                    continue
-                before = w.visits
-                ear = -1
-                v = last
-                for k in range(rem):
-                    if is_degenerate(w, v) or is_ear(w, v, False):
-                        ear = v
-                        break
-                    v = w.nxt[v]
-                if ear < 0:
-                    ear = stuck_pick(w, last, rem, flag)
-                stuck_visits += w.visits - before + rem
-            else:
-                ear = w.hv[qhead % qcap]
-                qhead += 1
-                if ear == skip:
-                    # the corner right after a cut waits for a later round: cutting it at once
-                    # would fan from the cut's previous corner (slivers), as mapbox earcut notes
-                    skip = -1
-                    w.hv[qtail % qcap] = ear
-                    qtail += 1
-                    continue
-                w.ver[ear] = 0
-                if not w.alive[ear] or not (is_degenerate(w, ear) or is_ear(w, ear, False)):
-                    continue
-            # the corner after a cut waits, unless it was the corner after the cut before too: then
-            # the cuts fan from it (a sawtooth's far corner over a straight side: long slivers,
-            # each ear test sweeping the whole side), and cutting it next breaks the fan
-            last = cut(w, ear, out + 3 * t)
-            t += 1
-            rem -= 1
-            skip = last
-            enqueue(w, w.prv[last], &qtail, qcap)
-            enqueue(w, last, &qtail, qcap)
-    v = last
+        v = cut_in_order(w, s, n, out, &t, visits0, flag)
     # the last three corners
     out[3 * t] = w.prv[v]
     out[3 * t + 1] = v
@@ -645,6 +670,64 @@ cdef int cut_polygon(Work* w, i64 s, i64 n, i64* out, bint quality, char* flag) 
         free(w.cell_head)
         w.cell_head = NULL
     return -1 if w.no_memory else 0
+
+
+def _check_sites(coords, start, counts, sites):
+    """A given `site` must name, for every row, a row of the same polygon with the same
+    coordinates that is its own site (ValueError)."""
+    total, npoly = coords.shape[0], len(counts)
+    first_row = np.zeros(total, dtype=np.int64)
+    first_row[:start[npoly]] = np.repeat(start[:npoly], counts)
+    end_row = np.full(total, -1, dtype=np.int64)
+    end_row[:start[npoly]] = np.repeat(start[1:npoly + 1], counts)
+    inside = (sites >= first_row) & (sites < end_row)
+    if not inside[:start[npoly]].all():
+        raise ValueError("site must name a row of the same polygon")
+    used = sites[:start[npoly]]
+    if not ((sites[used] == used).all() and (coords[used] == coords[:start[npoly]]).all()):
+        raise ValueError("site must name a row with the same coordinates that is its own site")
+
+
+cdef int work_alloc(Work* w, i64 total, i64 maxn) except -1:
+    """A Work's arrays for `total` rows and polygons of up to maxn corners (MemoryError; what
+    was allocated is work_free's to free either way)."""
+    w.cell_head = NULL
+    w.visits = 0
+    w.prv = <i64*>malloc(total * sizeof(i64))
+    w.nxt = <i64*>malloc(total * sizeof(i64))
+    w.rprev = <i64*>malloc(total * sizeof(i64))
+    w.rnext = <i64*>malloc(total * sizeof(i64))
+    w.cell_next = <i64*>malloc(total * sizeof(i64))
+    w.ver = <i64*>malloc(total * sizeof(i64))
+    w.alive = <char*>malloc(total)
+    w.reflex = <char*>malloc(total)
+    w.in_grid = <char*>malloc(total)
+    w.scount = <i64*>malloc(total * sizeof(i64))
+    w.hcap = 4 * maxn + 16
+    w.hkey = <double*>malloc(w.hcap * sizeof(double))
+    w.hv = <i64*>malloc(w.hcap * sizeof(i64))
+    w.hver = <i64*>malloc(w.hcap * sizeof(i64))
+    if (w.prv == NULL or w.nxt == NULL or w.rprev == NULL or w.rnext == NULL or w.cell_next == NULL
+            or w.ver == NULL or w.alive == NULL or w.reflex == NULL or w.in_grid == NULL
+            or w.scount == NULL or w.hkey == NULL or w.hv == NULL or w.hver == NULL):
+        raise MemoryError()
+    return 0
+
+
+cdef void work_free(Work* w) noexcept:
+    free(w.prv)
+    free(w.nxt)
+    free(w.rprev)
+    free(w.rnext)
+    free(w.cell_next)
+    free(w.ver)
+    free(w.alive)
+    free(w.reflex)
+    free(w.in_grid)
+    free(w.scount)
+    free(w.hkey)
+    free(w.hv)
+    free(w.hver)
 
 
 def earcut_batch(xy, poly_start, bint quality=False, site=None):
@@ -667,53 +750,25 @@ def earcut_batch(xy, poly_start, bint quality=False, site=None):
     if sites.shape[0] != total:
         raise ValueError("site must have one entry per row of xy")
     if site is not None and npoly and total:
-        first_row = np.zeros(total, dtype=np.int64)
-        first_row[:start[npoly]] = np.repeat(start[:npoly], counts)
-        end_row = np.full(total, -1, dtype=np.int64)
-        end_row[:start[npoly]] = np.repeat(start[1:npoly + 1], counts)
-        inside = (sites >= first_row) & (sites < end_row)
-        if not inside[:start[npoly]].all():
-            raise ValueError("site must name a row of the same polygon")
-        used = sites[:start[npoly]]
-        if not ((sites[used] == used).all() and (coords[used] == coords[:start[npoly]]).all()):
-            raise ValueError("site must name a row with the same coordinates that is its own site")
+        _check_sites(coords, start, counts, sites)
     cdef i64 ntri = int(start[npoly]) - 2 * npoly
     tri = np.zeros((max(ntri, 0), 3), dtype=np.int64)
     flags = np.zeros(npoly, dtype=np.int8)
     if npoly == 0:
         return tri, flags
-    cdef i64 maxn = int(counts.max())
     cdef cnp.int64_t[:, ::1] tri_view = tri
     cdef cnp.int8_t[::1] flag_view = flags
     cdef const i64* sp = &start[0]
     cdef i64* outp = &tri_view[0, 0]
     cdef char* fp = <char*>&flag_view[0]
+    cdef i64 maxn = int(counts.max())
     cdef Work w
     cdef i64 i, s, n, tpos = 0
     cdef int failed = 0
     w.xy = &coords[0, 0]
     w.site = &sites[0]
-    w.cell_head = NULL
-    w.visits = 0
-    w.prv = <i64*>malloc(total * sizeof(i64))
-    w.nxt = <i64*>malloc(total * sizeof(i64))
-    w.rprev = <i64*>malloc(total * sizeof(i64))
-    w.rnext = <i64*>malloc(total * sizeof(i64))
-    w.cell_next = <i64*>malloc(total * sizeof(i64))
-    w.ver = <i64*>malloc(total * sizeof(i64))
-    w.alive = <char*>malloc(total)
-    w.reflex = <char*>malloc(total)
-    w.in_grid = <char*>malloc(total)
-    w.scount = <i64*>malloc(total * sizeof(i64))
-    w.hcap = 4 * maxn + 16
-    w.hkey = <double*>malloc(w.hcap * sizeof(double))
-    w.hv = <i64*>malloc(w.hcap * sizeof(i64))
-    w.hver = <i64*>malloc(w.hcap * sizeof(i64))
     try:
-        if (w.prv == NULL or w.nxt == NULL or w.rprev == NULL or w.rnext == NULL or w.cell_next == NULL
-                or w.ver == NULL or w.alive == NULL or w.reflex == NULL or w.in_grid == NULL
-                or w.scount == NULL or w.hkey == NULL or w.hv == NULL or w.hver == NULL):
-            raise MemoryError()
+        work_alloc(&w, total, maxn)
         with nogil:
             for i in range(npoly):
                 s = sp[i]
@@ -725,19 +780,7 @@ def earcut_batch(xy, poly_start, bint quality=False, site=None):
         if failed:
             raise MemoryError()
     finally:
-        free(w.prv)
-        free(w.nxt)
-        free(w.rprev)
-        free(w.rnext)
-        free(w.cell_next)
-        free(w.ver)
-        free(w.alive)
-        free(w.reflex)
-        free(w.in_grid)
-        free(w.scount)
-        free(w.hkey)
-        free(w.hv)
-        free(w.hver)
+        work_free(&w)
     return tri, flags
 
 
@@ -832,6 +875,47 @@ cdef void unit_quad(const double** p, double* out) noexcept nogil:
         out[k] *= scale
 
 
+cdef inline bint choose_diagonal(const double** p, bint quality, cnp.uint8_t* bad) noexcept nogil:
+    """split_quads' rule for the quad p[0..3]: True for diagonal 1-3, False for 0-2; bad[0] set
+    when the quad is not simple (see split_quads)."""
+    cdef double n[3]
+    cdef double d02x, d02y, d02z, d13x, d13y, d13z, s0, s1, s2, s3, nlen2, size2
+    cdef bint ok02, ok13, w02, w13, use13
+    d02x = p[2][0] - p[0][0]
+    d02y = p[2][1] - p[0][1]
+    d02z = p[2][2] - p[0][2]
+    d13x = p[3][0] - p[1][0]
+    d13y = p[3][1] - p[1][1]
+    d13z = p[3][2] - p[1][2]
+    n[0] = d02y * d13z - d02z * d13y
+    n[1] = d02z * d13x - d02x * d13z
+    n[2] = d02x * d13y - d02y * d13x
+    s0 = turn3(p[3], p[0], p[1], n)
+    s1 = turn3(p[0], p[1], p[2], n)
+    s2 = turn3(p[1], p[2], p[3], n)
+    s3 = turn3(p[2], p[3], p[0], n)
+    ok02 = s1 > 0.0 and s3 > 0.0
+    ok13 = s0 > 0.0 and s2 > 0.0
+    if ok02 and ok13:
+        return quality and (min(min_angle3(p[1], p[2], p[3]), min_angle3(p[1], p[3], p[0]))
+                            > min(min_angle3(p[0], p[1], p[2]), min_angle3(p[0], p[2], p[3])))
+    if ok02 or ok13:
+        return ok13
+    w02 = s1 >= 0.0 and s3 >= 0.0
+    w13 = s0 >= 0.0 and s2 >= 0.0
+    use13 = w13 and not w02
+    if not (w02 or w13):
+        bad[0] = 1
+    else:
+        nlen2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2]
+        size2 = (d02x * d02x + d02y * d02y + d02z * d02z
+                 + d13x * d13x + d13y * d13y + d13z * d13z)
+        # zero net area: a bow tie unless the corners lie on a line
+        if nlen2 <= 1e-26 * size2 * size2 and not collinear4(p):
+            bad[0] = 1
+    return use13
+
+
 def split_quads(positions, corner_position, quad_corner, slot, out, bint quality=False):
     """Split quads along a diagonal, writing two triangles each into `out`.
 
@@ -863,10 +947,8 @@ def split_quads(positions, corner_position, quad_corner, slot, out, bint quality
     cdef i64 q, c, s, k, v
     cdef int error = 0
     cdef const double* p[4]
-    cdef double n[3]
     cdef double local[12]
-    cdef double d02x, d02y, d02z, d13x, d13y, d13z, s0, s1, s2, s3, nlen2, size2
-    cdef bint ok02, ok13, w02, w13, use13
+    cdef bint use13
     cdef const double* base = &P[0, 0] if nv else NULL
     with nogil:
         for q in range(nq):
@@ -887,39 +969,7 @@ def split_quads(positions, corner_position, quad_corner, slot, out, bint quality
                 unit_quad(p, local)
                 for k in range(4):
                     p[k] = &local[3 * k]
-            d02x = p[2][0] - p[0][0]
-            d02y = p[2][1] - p[0][1]
-            d02z = p[2][2] - p[0][2]
-            d13x = p[3][0] - p[1][0]
-            d13y = p[3][1] - p[1][1]
-            d13z = p[3][2] - p[1][2]
-            n[0] = d02y * d13z - d02z * d13y
-            n[1] = d02z * d13x - d02x * d13z
-            n[2] = d02x * d13y - d02y * d13x
-            s0 = turn3(p[3], p[0], p[1], n)
-            s1 = turn3(p[0], p[1], p[2], n)
-            s2 = turn3(p[1], p[2], p[3], n)
-            s3 = turn3(p[2], p[3], p[0], n)
-            ok02 = s1 > 0.0 and s3 > 0.0
-            ok13 = s0 > 0.0 and s2 > 0.0
-            if ok02 and ok13:
-                use13 = quality and (min(min_angle3(p[1], p[2], p[3]), min_angle3(p[1], p[3], p[0]))
-                                     > min(min_angle3(p[0], p[1], p[2]), min_angle3(p[0], p[2], p[3])))
-            elif ok02 or ok13:
-                use13 = ok13
-            else:
-                w02 = s1 >= 0.0 and s3 >= 0.0
-                w13 = s0 >= 0.0 and s2 >= 0.0
-                use13 = w13 and not w02
-                if not (w02 or w13):
-                    bad_view[q] = 1
-                else:
-                    nlen2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2]
-                    size2 = (d02x * d02x + d02y * d02y + d02z * d02z
-                             + d13x * d13x + d13y * d13y + d13z * d13z)
-                    # zero net area: a bow tie unless the corners lie on a line
-                    if nlen2 <= 1e-26 * size2 * size2 and not collinear4(p):
-                        bad_view[q] = 1
+            use13 = choose_diagonal(p, quality, &bad_view[q])
             if use13:
                 o[s, 0] = c + 1
                 o[s, 1] = c + 2
@@ -1057,6 +1107,145 @@ cdef int face_diagonals(const i64* cp, const i64* tri, i64 s, i64 d, i64 r0, i64
     return count
 
 
+cdef inline i64 quad_diagonal(const i64* cp, const i64* tri, i64 s, i64 r0, i64 n_positions,
+                              i64* lo_out, i64* hi_out) noexcept nogil:
+    """The usual quad at corners s .. s+3, cut (c, c+1, c+2) or (c+1, c+2, c+3) (its first
+    triangle at row r0): its diagonal as lo < hi; how many (0 when it names one position
+    twice), -1 when a position is out of range, -2 when the quad is not cut that way."""
+    cdef i64 k = tri[3 * r0] - s, p, q
+    if not ((k == 0 or k == 1) and tri[3 * r0 + 1] == s + k + 1 and tri[3 * r0 + 2] == s + k + 2):
+        return -2
+    p = cp[s + k]
+    q = cp[s + k + 2]
+    if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
+        return -1
+    lo_out[0] = min(p, q)
+    hi_out[0] = max(p, q)
+    return p != q
+
+
+cdef struct Clashes:
+    # the faces and their triangles (checked by diagonal_clashes), and the tables being built
+    const i64* cp
+    const i64* fs
+    const i64* ts
+    const i64* tri
+    i64 nf, n_positions
+    i64* first      # first[lo]: -1 no diagonal at lo; hi >= 0 the only one (lo, hi); -2 - hi the
+                    # first of several, the others in `more`
+    i64* dlo        # one face's diagonals (scratch, maxd each)
+    i64* dhi
+    PairSet more
+    PairSet clash   # the pairs found clashing
+
+
+cdef inline int note_diagonal(Clashes* c, i64 lo, i64 hi) noexcept nogil:
+    """Diagonal (lo, hi) into the table; a pair seen before into the clashes. 0, or 2 out of
+    memory."""
+    cdef i64 v = c.first[lo]
+    cdef int added
+    if v == -1:
+        c.first[lo] = hi
+        return 0
+    if v == hi or v == -2 - hi:
+        added = 1
+    else:
+        if v >= 0:
+            c.first[lo] = -2 - v
+        added = pairset_add(&c.more, lo, hi)
+    if added == 1:
+        added = pairset_add(&c.clash, lo, hi)
+    return 2 if added < 0 else 0
+
+
+cdef int index_diagonals(Clashes* c) noexcept nogil:
+    """Every polygon's diagonals into the table by position (c.first, c.more), pairs used twice
+    into c.clash. 0, 1 a bad corner or position, 2 out of memory."""
+    cdef i64 f, d, j, nd, k
+    cdef int error
+    for k in range(c.n_positions):
+        c.first[k] = -1
+    for f in range(c.nf):
+        d = c.fs[f + 1] - c.fs[f]
+        if d < 4:
+            continue
+        nd = quad_diagonal(c.cp, c.tri, c.fs[f], c.ts[f], c.n_positions, c.dlo, c.dhi) \
+            if d == 4 else -2
+        if nd == -2:
+            nd = face_diagonals(c.cp, c.tri, c.fs[f], d, c.ts[f], c.n_positions, c.dlo, c.dhi)
+        if nd < 0:
+            return 1
+        for j in range(nd):
+            error = note_diagonal(c, c.dlo[j], c.dhi[j])
+            if error:
+                return error
+    return 0
+
+
+cdef int side_clashes(Clashes* c) noexcept nogil:
+    """Every face side that joins the positions of a diagonal into c.clash. 0, 1 a position out
+    of range, 2 out of memory."""
+    cdef i64 f, d, j, p, q, lo, hi, v
+    for f in range(c.nf):
+        d = c.fs[f + 1] - c.fs[f]
+        for j in range(d):
+            p = c.cp[c.fs[f] + j]
+            q = c.cp[c.fs[f] + j + 1] if j + 1 < d else c.cp[c.fs[f]]
+            if p < 0 or p >= c.n_positions or q < 0 or q >= c.n_positions:
+                return 1
+            lo = min(p, q)
+            hi = max(p, q)
+            v = c.first[lo]
+            if v == -1 or lo == hi:
+                continue
+            if v == hi or v == -2 - hi or (v < -1 and pairset_has(&c.more, lo, hi)):
+                if pairset_add(&c.clash, lo, hi) < 0:
+                    return 2
+    return 0
+
+
+cdef inline i64 put_use(i64* out, i64 total, i64 lo, i64 hi, i64 f, i64 kind) noexcept nogil:
+    if out != NULL:
+        out[4 * total] = lo
+        out[4 * total + 1] = hi
+        out[4 * total + 2] = f
+        out[4 * total + 3] = kind
+    return total + 1
+
+
+cdef i64 list_uses(Clashes* c, i64* out) noexcept nogil:
+    """Every use of a clashing pair as rows (lo, hi, face, kind) into out (NULL: only counted);
+    how many (every position was checked by the passes before)."""
+    cdef i64 f, d, j, nd, p, q, total = 0
+    for f in range(c.nf):
+        d = c.fs[f + 1] - c.fs[f]
+        if d > 3:
+            nd = face_diagonals(c.cp, c.tri, c.fs[f], d, c.ts[f], c.n_positions, c.dlo, c.dhi)
+            for j in range(nd):
+                if pairset_has(&c.clash, c.dlo[j], c.dhi[j]):
+                    total = put_use(out, total, c.dlo[j], c.dhi[j], f, 0)
+        for j in range(d):
+            p = c.cp[c.fs[f] + j]
+            q = c.cp[c.fs[f] + j + 1] if j + 1 < d else c.cp[c.fs[f]]
+            if p != q and pairset_has(&c.clash, min(p, q), max(p, q)):
+                total = put_use(out, total, min(p, q), max(p, q), f, 1)
+    return total
+
+
+cdef i64 check_faces(const i64[::1] fs, const i64[::1] ts, i64 nc, i64 nt) except -1:
+    """diagonal_clashes' checks of face_start and tri_start (ValueError); the largest face."""
+    cdef i64 f, d, nf = fs.shape[0] - 1, maxd = 3
+    if nf and (fs[0] != 0 or fs[nf] != nc or ts[0] != 0 or ts[nf] != nt):
+        raise ValueError("diagonal_clashes: face_start / tri_start do not span the arrays")
+    for f in range(nf):
+        d = fs[f + 1] - fs[f]
+        if d < 3 or ts[f + 1] - ts[f] != d - 2:
+            raise ValueError("diagonal_clashes: face_start / tri_start disagree")
+        if d > maxd:
+            maxd = d
+    return maxd
+
+
 def diagonal_clashes(corner_position, face_start, tri_start, corners, i64 n_positions):
     """Where a polygon diagonal joins two positions that another face side or diagonal also joins.
 
@@ -1080,141 +1269,49 @@ def diagonal_clashes(corner_position, face_start, tri_start, corners, i64 n_posi
     cdef const i64[::1] fs = np.ascontiguousarray(face_start, dtype=np.int64)
     cdef const i64[::1] ts = np.ascontiguousarray(tri_start, dtype=np.int64)
     cdef const i64[:, ::1] tri = np.ascontiguousarray(corners, dtype=np.int64)
-    cdef i64 nf = fs.shape[0] - 1, nc = cp.shape[0], nt = tri.shape[0]
+    cdef i64 nf = fs.shape[0] - 1, nc = cp.shape[0], nt = tri.shape[0], maxd
     if nf < 0 or ts.shape[0] != nf + 1 or tri.shape[1] != 3 or n_positions < 0:
         raise ValueError("diagonal_clashes: bad shapes")
-    if nf and (fs[0] != 0 or fs[nf] != nc or ts[0] != 0 or ts[nf] != nt):
-        raise ValueError("diagonal_clashes: face_start / tri_start do not span the arrays")
-    cdef i64 f, d, k, j, p, q, lo, hi, v, nd, maxd = 3
-    cdef const i64* cpp = &cp[0] if nc else NULL
-    cdef const i64* trip = &tri[0, 0] if nt else NULL
-    for f in range(nf):
-        d = fs[f + 1] - fs[f]
-        if d < 3 or ts[f + 1] - ts[f] != d - 2:
-            raise ValueError("diagonal_clashes: face_start / tri_start disagree")
-        if d > maxd:
-            maxd = d
+    maxd = check_faces(fs, ts, nc, nt)
     if maxd == 3:
         return np.zeros((0, 4), dtype=np.int64)
-    # first[lo]: -1 no diagonal at lo; hi >= 0 the only one (lo, hi); -2 - hi the first of several,
-    # the others in `more`. `clash`: the pairs found clashing
-    cdef i64* first = <i64*>malloc(max(n_positions, 1) * sizeof(i64))
-    cdef i64* dlo = <i64*>malloc(2 * maxd * sizeof(i64))
-    cdef i64* dhi = dlo + maxd
-    cdef PairSet more, clash
-    cdef int error = 0, added, walk
+    cdef Clashes c
+    cdef int error = 0
     cdef i64 total
     cdef i64[::1] ov
-    more.lo = more.hi = clash.lo = clash.hi = NULL
+    c.cp, c.fs, c.ts = &cp[0] if nc else NULL, &fs[0], &ts[0]
+    c.tri = &tri[0, 0] if nt else NULL
+    c.nf, c.n_positions = nf, n_positions
+    c.first = <i64*>malloc(max(n_positions, 1) * sizeof(i64))
+    c.dlo = <i64*>malloc(2 * maxd * sizeof(i64))
+    c.dhi = c.dlo + maxd
+    c.more.lo = c.more.hi = c.clash.lo = c.clash.hi = NULL
     try:
-        if first == NULL or dlo == NULL or pairset_init(&more, 64) < 0 or pairset_init(&clash, 64) < 0:
+        if c.first == NULL or c.dlo == NULL or pairset_init(&c.more, 64) < 0 \
+                or pairset_init(&c.clash, 64) < 0:
             raise MemoryError()
         with nogil:
-            for k in range(n_positions):
-                first[k] = -1
-            for f in range(nf):
-                d = fs[f + 1] - fs[f]
-                if d < 4:
-                    continue
-                k = trip[3 * ts[f]] - fs[f]
-                if d == 4 and (k == 0 or k == 1) and trip[3 * ts[f] + 1] == fs[f] + k + 1 \
-                        and trip[3 * ts[f] + 2] == fs[f] + k + 2:
-                    # the usual quad, cut (c, c+1, c+2) or (c+1, c+2, c+3): inline
-                    p = cpp[fs[f] + k]
-                    q = cpp[fs[f] + k + 2]
-                    if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
-                        error = 1
-                        break
-                    nd = 1
-                    dlo[0] = min(p, q)
-                    dhi[0] = max(p, q)
-                    if p == q:
-                        nd = 0
-                else:
-                    nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
-                if nd < 0:
-                    error = 1
-                    break
-                for j in range(nd):
-                    lo = dlo[j]
-                    hi = dhi[j]
-                    v = first[lo]
-                    if v == -1:
-                        first[lo] = hi
-                        continue
-                    if v == hi or v == -2 - hi:
-                        added = 1
-                    else:
-                        if v >= 0:
-                            first[lo] = -2 - v
-                        added = pairset_add(&more, lo, hi)
-                    if added == 1:
-                        added = pairset_add(&clash, lo, hi)
-                    if added < 0:
-                        error = 2
-                        break
-                if error:
-                    break
+            error = index_diagonals(&c)
             if not error:
-                for f in range(nf):
-                    d = fs[f + 1] - fs[f]
-                    for j in range(d):
-                        p = cpp[fs[f] + j]
-                        q = cpp[fs[f] + j + 1] if j + 1 < d else cpp[fs[f]]
-                        if p < 0 or p >= n_positions or q < 0 or q >= n_positions:
-                            error = 1
-                            break
-                        lo = min(p, q)
-                        hi = max(p, q)
-                        v = first[lo]
-                        if v == -1 or lo == hi:
-                            continue
-                        if v == hi or v == -2 - hi or (v < -1 and pairset_has(&more, lo, hi)):
-                            if pairset_add(&clash, lo, hi) < 0:
-                                error = 2
-                                break
-                    if error:
-                        break
+                error = side_clashes(&c)
         if error == 1:
             raise ValueError("diagonal_clashes: a triangle names a corner outside its face, or a "
                              "corner position is out of range")
         if error == 2:
             raise MemoryError()
-        if clash.size == 0:
+        if c.clash.size == 0:
             return np.zeros((0, 4), dtype=np.int64)
-        # only when something clashes: list every use of the clashing pairs (two walks: count, fill)
-        total = 0
-        for walk in range(2):
-            if walk == 1:
-                out = np.empty((total, 4), dtype=np.int64)
-                ov = out.reshape(-1)
-                total = 0
+        # only when something clashes: list every use of the clashing pairs (count, then fill)
+        with nogil:
+            total = list_uses(&c, NULL)
+        out = np.empty((total, 4), dtype=np.int64)
+        ov = out.reshape(-1)
+        if total:
             with nogil:
-                for f in range(nf):
-                    d = fs[f + 1] - fs[f]
-                    if d > 3:
-                        nd = face_diagonals(cpp, trip, fs[f], d, ts[f], n_positions, dlo, dhi)
-                        for j in range(nd):
-                            if pairset_has(&clash, dlo[j], dhi[j]):
-                                if walk == 1:
-                                    ov[4 * total] = dlo[j]
-                                    ov[4 * total + 1] = dhi[j]
-                                    ov[4 * total + 2] = f
-                                    ov[4 * total + 3] = 0
-                                total += 1
-                    for j in range(d):
-                        p = cp[fs[f] + j]
-                        q = cp[fs[f] + j + 1] if j + 1 < d else cp[fs[f]]
-                        if p != q and pairset_has(&clash, min(p, q), max(p, q)):
-                            if walk == 1:
-                                ov[4 * total] = min(p, q)
-                                ov[4 * total + 1] = max(p, q)
-                                ov[4 * total + 2] = f
-                                ov[4 * total + 3] = 1
-                            total += 1
+                list_uses(&c, &ov[0])
         return out
     finally:
-        free(first)
-        free(dlo)
-        pairset_free(&more)
-        pairset_free(&clash)
+        free(c.first)
+        free(c.dlo)
+        pairset_free(&c.more)
+        pairset_free(&c.clash)
