@@ -47,7 +47,15 @@ _LAZY = {
 __all__ = ["InputError", "Mesh", "MeshtoolError", "MeshtoolWarning", "format_obj", "parse_obj", *_LAZY]
 
 
+# public subpackages, imported on first use as attributes (meshtool.formats.formats())
+_SUBPACKAGES = ("formats", "files")
+
+
 def __getattr__(name: str):
+    if name in _SUBPACKAGES:
+        value = importlib.import_module(f"{__name__}.{name}")
+        globals()[name] = value
+        return value
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'meshtool' has no attribute {name!r}")

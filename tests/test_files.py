@@ -212,6 +212,7 @@ def test_the_cli_choices_are_the_registry():
 
     reads = registry.read_names()
     writes = registry.write_names()
+    assert meshtool.formats.formats() is registry.formats()   # the registry, as the package's attribute
     assert reads == ("obj", "glb", "gltf", "ply", "stl", "off")
     assert set(reads) <= set(writes) and "ply-double" in writes
     seen = 0
