@@ -291,7 +291,6 @@ def test_source_lines_are_the_first_line_of_each_statement():
     (b'{"name": "cube", "vertices": [[0, 0, 0]]}\n', '{"name":'),
     (b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n0 0 0\n", "ply"),
     (b"# README\n\nThis program converts meshes.\nRun it like this:\n", "This"),
-    (b"\xef\xbb\xbfv 0 0 0\n", "\ufeffv"),                 # a byte-order mark hides the 'v'
 ])
 def test_text_that_is_not_obj_is_refused(data, first):
     n = sum(1 for line in data.split(b"\n") if line.strip() and not line.startswith(b"#"))

@@ -48,7 +48,7 @@ def parse_obj(data, source: str | None = None, lines: bool = False, threads: int
     the mesh and any error are the same for every choice."""
     if isinstance(data, str):
         raise TypeError("parse_obj needs bytes (a file opened with 'rb'), not str")
-    view = memoryview(data)
+    view = memoryview(spec.unicode_text(data, source))   # a byte-order mark: UTF-8 or UTF-16
     if view.ndim != 1 or view.itemsize != 1 or not view.c_contiguous:
         view = memoryview(view.tobytes())
     elif view.format != "B":

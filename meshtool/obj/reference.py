@@ -351,8 +351,26 @@ class _Reader:
         return mesh
 
 
+def unicode_text(data, source: str | None = None):
+    """The bytes to parse: `data` without a UTF-8 byte-order mark; a UTF-16 file (its byte-order
+    mark first, as some Windows tools write OBJ) as its UTF-8 encoding, said in a warning (line
+    numbers are the same); anything else as it is."""
+    head = bytes(data[:3])
+    if head == b"\xef\xbb\xbf":
+        return data[3:]
+    if head[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        try:
+            text = bytes(data).decode("utf-16")
+        except UnicodeDecodeError as exc:
+            raise InputError(f"UTF-16 text (it starts with a byte-order mark) that does not decode: "
+                             f"{exc.reason}", source) from None
+        warn(f"{source or '<input>'}: UTF-16 text (byte-order mark): read as its UTF-8 encoding")
+        return text.encode("utf-8", "surrogatepass")
+    return data
+
+
 def parse_obj_reference(data: bytes, source: str | None = None, lines: bool = False) -> Mesh:
-    data = bytes(data)
+    data = bytes(unicode_text(data, source))
     logical = _logical_lines(data, source)
     reader = _Reader(logical, source)
     for line, parts in logical:

@@ -1,0 +1,45 @@
+"""OBJ files as other tools write them (issue 26): a UTF-8 byte-order mark (which made the first
+statement an unknown one, silently dropping a vertex), UTF-16 text with its byte-order mark;
+both readers (native and the reference) alike."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import meshtool
+from meshtool.errors import MeshtoolWarning
+from meshtool.obj.reference import parse_obj_reference
+
+TEXT = "v 0 0 0\nv 2 0 0\nv 0 3 1\nvt 0 0\nf 1/1 2/1 3/1\n"
+
+
+def _read(data: bytes):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        mesh = meshtool.parse_obj(data, "t.obj")
+        reference = parse_obj_reference(data, "t.obj")
+    assert not mesh.differences(reference)
+    said = sorted({str(w.message) for w in caught if w.category is MeshtoolWarning})
+    return mesh, said
+
+
+@pytest.mark.parametrize("encoding, warned", [("utf-8-sig", False), ("utf-16", True), ("utf-16-be", True)])
+def test_a_byte_order_mark_is_read(tmp_path, encoding, warned):
+    data = TEXT.encode(encoding)
+    if encoding == "utf-16-be":
+        data = b"\xfe\xff" + data
+    mesh, said = _read(data)
+    np.testing.assert_array_equal(mesh.positions, [[0, 0, 0], [2, 0, 0], [0, 3, 1]])
+    assert mesh.n_faces == 1
+    assert said == (["t.obj: UTF-16 text (byte-order mark): read as its UTF-8 encoding"] if warned else [])
+    path = tmp_path / "m.obj"
+    path.write_bytes(data)
+    assert meshtool.read(path).n_faces == 1
+    # (trimesh 4 does not read these: the mark hides the first 'v' from it too, and it then fails
+    # with an IndexError; the expected numbers are the file's, above)
+
+
+def test_utf16_that_does_not_decode_is_refused():
+    with pytest.raises(meshtool.InputError, match="UTF-16 text .* that does not decode"):
+        meshtool.parse_obj(b"\xff\xfev\x00 \x00\x00\xd8", "t.obj")
