@@ -160,7 +160,6 @@ def test_colors_and_forward_references():
     (b"v 0 0 0\nvt 0 0\nf 1/2 1/1 1/1\n", "3: texcoord index 2 out of range (file has 1 texcoords)"),
     (b"v 0 0 0\nf 1//1 1//1 1//1\n", "2: normal index 1 out of range (file has 0 normals)"),
     (b"v 0 0 0\nf 1/1/1/1 1 1\n", "2: bad corner '1/1/1/1'"),
-    (b"v 0 0 0\nf 1// 1 1\n", "2: bad corner '1//'"),
     (b"v 0 0 0\nf /1 1 1\n", "2: bad corner '/1'"),
     (b"v 0 0 0\np 1/1\n", "2: bad corner '1/1'"),
     (b"v 0 0 0\nf 1 x 1\n", "2: position index expected, found 'x'"),

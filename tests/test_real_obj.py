@@ -43,3 +43,23 @@ def test_a_byte_order_mark_is_read(tmp_path, encoding, warned):
 def test_utf16_that_does_not_decode_is_refused():
     with pytest.raises(meshtool.InputError, match="UTF-16 text .* that does not decode"):
         meshtool.parse_obj(b"\xff\xfev\x00 \x00\x00\xd8", "t.obj")
+
+
+@pytest.mark.parametrize("corners, texcoords", [("1/1/ 2/2/ 3/3/", True), ("1// 2// 3//", False),
+                                                ("1/1/ 2// 3/3/1", None)])
+def test_an_empty_index_in_a_corner_means_absent(tmp_path, corners, texcoords):
+    data = f"v 0 0 0\nv 2 0 0\nv 0 3 1\nvt 0 0\nvt 1 0\nvt 0 1\nvn 0 0 1\nf {corners}\n".encode()
+    mesh, said = _read(data)
+    assert said == []
+    assert mesh.corner_position.tolist() == [0, 1, 2]
+    if texcoords is None:   # mixed: each corner as written
+        assert mesh.corner_texcoord.tolist() == [0, -1, 2] and mesh.corner_normal.tolist() == [-1, -1, 0]
+        return
+    assert mesh.corner_texcoord.tolist() == ([0, 1, 2] if texcoords else [-1, -1, -1])
+    assert mesh.corner_normal.tolist() == [-1, -1, -1]
+    path = tmp_path / "m.obj"
+    path.write_bytes(data)
+    trimesh = pytest.importorskip("trimesh")
+    theirs = trimesh.load(str(path), process=False, force="mesh")
+    assert len(theirs.faces) == 1
+    np.testing.assert_allclose(theirs.bounds, [[0, 0, 0], [2, 3, 1]])

@@ -36,7 +36,6 @@ CASES = {
                           "file contains control character 0x1b: not a text file"),
     "invalid_utf8_name": (TRI + b"usemtl caf\xe9\nf 1 2 3\n", 4, "name is not valid UTF-8 text"),
     "bad_corner": (TRI + b"f 1/1/1/1 2 3\n", 4, "bad corner '1/1/1/1'"),
-    "bad_corner_empty_normal": (TRI + b"f 1// 2 3\n", 4, "bad corner '1//'"),
     "bad_index": (TRI + b"f 1 2 three\n", 4, "position index expected, found 'three'"),
     "bad_smoothing": (TRI + b"s yes\nf 1 2 3\n", 4, "'s' needs a number, 'off' or 'on', found 'yes'"),
     "continued_statement": (TRI + b"f 1 \\\n  2 \\\n  9\n", 4,

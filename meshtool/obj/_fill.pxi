@@ -60,13 +60,8 @@ cdef int _corner_slow(Buf* s, Py_ssize_t ts, int max_fields, int64_t* counts, in
     for k in range(nfields):
         a = bounds[k]
         b = bounds[k + 1] - 1 if k + 1 < nfields else te
-        if k == 1 and a == b:
+        if a == b and k > 0:   # 'p//n', 'p/t/', 'p//': an empty index means absent (issue 26)
             continue
-        if k == 2 and a == b:
-            err.code = E_CORNER
-            err.start = ts
-            err.end = te
-            return 1
         if _field_index(s.d, a, b, counts[k], totals[k], &result[k]):
             err.code = E_INDEX
             err.what = k

@@ -259,7 +259,8 @@ class _Reader:
             self.colors.append(vals[3:6] if len(vals) == 6 else None)
 
     def element(self, line, kind, args):
-        """f, l, p: corners 'p', 'p/t', 'p//n', 'p/t/n' (as many fields as the kind allows)."""
+        """f, l, p: corners 'p', 'p/t', 'p//n', 'p/t/n' (as many fields as the kind allows); an
+        empty texcoord or normal field ('p/t/', 'p//', as other writers write them) is absent."""
         minimum = {"f": 3, "l": 2, "p": 1}[kind]
         if len(args) < minimum:
             raise InputError(count_message(kind, len(args)), self.source, line)
@@ -279,9 +280,7 @@ class _Reader:
         if len(fields) > 1 and fields[1] != b"":
             t = _index(fields[1], len(self.tex), self.n_total["texcoord"], "texcoord", self.source,
                        line)
-        if len(fields) > 2:
-            if fields[2] == b"":
-                raise InputError(bad_corner_message(token), self.source, line)
+        if len(fields) > 2 and fields[2] != b"":   # 'p/t/' and 'p//': an empty index means absent
             n = _index(fields[2], len(self.nrm), self.n_total["normal"], "normal", self.source, line)
         return p, t, n
 
