@@ -145,3 +145,34 @@ def test_quantized_positions_and_texcoords_are_read(tmp_path):
     np.testing.assert_allclose(mesh.positions[mesh.corner_position], [[0, 0, 0], [1, 0, 0], [1, 2, 0]])
     np.testing.assert_allclose(mesh.texcoords[mesh.corner_texcoord], [[0, 1], [1, 1], [1, 0]])  # v flipped
     _trimesh_agrees(tmp_path, data, mesh)
+
+
+def test_what_a_mesh_does_not_hold_is_said_in_one_warning():
+    # TANGENT, TEXCOORD_1, a COLOR_0 with alpha and a skin: read, and listed (never dropped silently)
+    p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
+    tangent = np.array([[1, 0, 0, 1]] * 3, np.float32)
+    uv = np.zeros((3, 2), np.float32)
+    colour = np.array([[1, 0, 0, 0.5]] * 3, np.float32)
+    idx = np.array([0, 1, 2, 0], np.uint16)
+    blobs = [p, tangent, uv, colour, idx]
+    views, accessors, binary = [], [], b""
+    for k, (blob, kind) in enumerate(zip(blobs, ("VEC3", "VEC4", "VEC2", "VEC4", "SCALAR"), strict=True)):
+        views.append({"buffer": 0, "byteOffset": len(binary), "byteLength": blob.nbytes})
+        bounds = {"min": [0, 0, 0], "max": [1, 1, 0]} if k == 0 else {}
+        accessors.append({"bufferView": k, "componentType": 5123 if k == 4 else 5126,
+                          "count": 3, "type": kind, **bounds})
+        binary += blob.tobytes()
+    doc = _quad_doc(accessors, views)
+    doc["meshes"][0]["primitives"][0]["indices"] = 4
+    doc["meshes"][0]["primitives"][0]["attributes"].update({"TANGENT": 1, "TEXCOORD_0": 2, "TEXCOORD_1": 2,
+                                                            "COLOR_0": 3})
+    doc["skins"] = [{"joints": [0]}]
+    doc["buffers"] = [{"byteLength": len(binary)}]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        mesh = meshtool.read(_doc_glb(doc, binary), name="t.glb")
+    said = [str(w.message) for w in caught if w.category is MeshtoolWarning]
+    assert said == ["t.glb: glTF: not kept: COLOR_0 alpha (1 primitive), TANGENT (1 primitive), "
+                    "TEXCOORD_1 (1 primitive), 1 skin (read in the bind pose)"]
+    assert mesh.n_faces == 1
+    np.testing.assert_array_equal(mesh.colors, [[1, 0, 0]] * 3)

@@ -38,6 +38,7 @@ SUPPORTED_EXTENSIONS = {"KHR_materials_unlit", "KHR_texture_transform", "KHR_mat
 class _Doc:
     def __init__(self, doc: dict, buffers: list, source: str, path: str | None = None):
         self.doc, self.buffers, self.source = doc, buffers, source
+        self.not_kept: dict = {}   # attribute (or aspect) -> primitives that had it (_say_not_kept)
         self.path = None if path in (None, "-") else path   # the file read (its URIs are relative to it)
 
     def fail(self, message: str):
@@ -302,10 +303,26 @@ def read(data: bytes, source: str, path: str | None = None) -> Mesh:
             parts["mat"].append(np.full(nf, mat, np.int32))
             offset += nv
     mesh = _assemble(parts, objects, groups, material_names)
+    _say_not_kept(doc, d.not_kept, source)
     from .gltf_materials import library_from_gltf
 
     mesh.materials = library_from_gltf(d, material_map, material_names)
     return mesh
+
+
+KEPT_ATTRIBUTES = ("POSITION", "NORMAL", "TEXCOORD_0", "COLOR_0")
+
+
+def _say_not_kept(doc: dict, not_kept: dict, source: str) -> None:
+    """One warning for what the file holds that a Mesh does not (never dropped silently): other
+    attributes (TANGENT, TEXCOORD_1, JOINTS_0, WEIGHTS_0, ...) and COLOR_0's alpha, by primitive
+    count, morph targets, and skins (read in the bind pose: the nodes' own transforms)."""
+    said = [f"{name} ({n} primitive{'s' if n > 1 else ''})" for name, n in sorted(not_kept.items())]
+    skins = doc.get("skins")
+    if isinstance(skins, list) and skins:
+        said.append(f"{len(skins)} skin{'s' if len(skins) > 1 else ''} (read in the bind pose)")
+    if said:
+        warn(f"{source or 'glTF'}: glTF: not kept: {', '.join(said)}")
 
 
 def _intern(table: list, name) -> int:
@@ -320,6 +337,11 @@ def _primitive(d: _Doc, prim: dict, what: str, world: np.ndarray, parts: dict, o
     attrs = prim["attributes"]
     if "POSITION" not in attrs:
         d.fail(f"{what}: no POSITION")
+    for name in attrs:
+        if name not in KEPT_ATTRIBUTES:
+            d.not_kept[name] = d.not_kept.get(name, 0) + 1
+    if prim.get("targets"):
+        d.not_kept["morph targets"] = d.not_kept.get("morph targets", 0) + 1
     p = d.accessor(attrs["POSITION"], what + " POSITION", np.float64)
     if p.shape[1] != 3:
         d.fail(f"{what}: POSITION is not VEC3")
@@ -341,6 +363,8 @@ def _primitive(d: _Doc, prim: dict, what: str, world: np.ndarray, parts: dict, o
         a = d.accessor(attrs[name], f"{what} {name}", np.float64)
         if len(a) != len(p) or a.shape[1] < width:
             d.fail(f"{what}: {name} has {len(a)} x {a.shape[1]} values for {len(p)} vertices")
+        if key == "c" and a.shape[1] == 4 and (a[:, 3] != 1).any():
+            d.not_kept["COLOR_0 alpha"] = d.not_kept.get("COLOR_0 alpha", 0) + 1
         a = a[:, :width]
         _finite(d, a, attrs[name], f"{what} {name}")
         if key == "n" and not np.array_equal(world, np.eye(4)):
