@@ -55,3 +55,17 @@ def test_an_obj_whose_materials_no_mtl_defines_lists_them_on_the_way_to_gltf(tmp
                                 "--fail-on-loss")
     assert code == 1
     assert "the definitions of 2 materials no MTL file gave (written as the default colour)" in err
+
+
+def test_convert_says_when_a_texture_the_output_refers_to_does_not_exist(tmp_path):
+    (tmp_path / "x.mtl").write_bytes(b"newmtl a\nKd 1 0 0\nmap_Kd gone.png\n")
+    (tmp_path / "x.obj").write_bytes(b"mtllib x.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl a\n"
+                                     b"f 1/1 2/1 3/1\n")
+    code, _, err = run_meshtool("convert", str(tmp_path / "x.obj"), "-o", str(tmp_path / "x.gltf"))
+    assert code == 0
+    assert "meshtool: warning: 1 texture the output refers to not found: gone.png (written as its name)" \
+        in err
+    import json
+
+    doc = json.loads((tmp_path / "x.gltf").read_text())
+    assert [image["uri"] for image in doc["images"]] == ["gone.png"]

@@ -30,17 +30,25 @@ def material_table(mesh, output, embed: bool = False, sources=None) -> tuple[lis
             for name, material in library.library.materials.items():
                 defined.setdefault(name, (material, library))
     out_dir = os.path.dirname(os.path.abspath(output)) if _named(output) else os.getcwd()
-    table, dropped, n, undefined = [], {}, 0, 0
+    table, dropped, n, undefined, missing = [], {}, 0, 0, {}
     for name in mesh.material_names:
         if name not in defined:
             table.append(None)
             undefined += 1
             continue
         material, library = defined[name]
-        table.append(gltf_entry(material, lambda t, library=library: _texture(library, t, out_dir, embed)))
+        table.append(gltf_entry(material, lambda t, library=library: _texture(library, t, out_dir, embed,
+                                                                              missing)))
         keys = unmapped(material)
         dropped.update(dict.fromkeys(keys))
         n += bool(keys)
+    if missing:   # the output refers to them: said, as it would not find them either
+        from ..errors import warn
+
+        names = list(missing)
+        warn(f"{len(names)} texture{'s' if len(names) > 1 else ''} the output refers to not found: "
+             f"{', '.join(names[:5])}{', ...' if len(names) > 5 else ''} "
+             f"(written as {'their names' if len(names) > 1 else 'its name'})")
     lost = [f"{', '.join(dropped)} of {n} material{'s' if n > 1 else ''}"] if dropped else []
     if undefined:   # no MTL file found or read defines it: glTF's default colour stands for it
         lost.append(f"the definition{'s' if undefined > 1 else ''} of {undefined} material"
@@ -48,7 +56,7 @@ def material_table(mesh, output, embed: bool = False, sources=None) -> tuple[lis
     return table, lost
 
 
-def _texture(library, t, out_dir: str, embed: bool) -> dict:
+def _texture(library, t, out_dir: str, embed: bool, missing: dict) -> dict:
     """A texture as the glTF writer takes it, looked up as info and package do (a C:\\ path by its
     name beside the MTL)."""
     from .mtl import texture_source
@@ -57,6 +65,7 @@ def _texture(library, t, out_dir: str, embed: bool) -> dict:
     if data is not None:
         return {"path": t.path, "data": data}
     if found is None:
+        missing[t.path] = None
         return {"path": t.path.replace("\\", "/"), "data": None}
     return {"path": os.path.abspath(found) if embed else os.path.relpath(found, out_dir), "data": None}
 
