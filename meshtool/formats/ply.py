@@ -184,6 +184,8 @@ def _mesh(found: dict, source: str) -> Mesh:
         mesh.texcoords = wedge.values.astype(np.float64).reshape(-1, 2)
         _finite(mesh.texcoords, "face texcoord", source, "corner")
         mesh.corner_texcoord = np.arange(nc, dtype=np.int64)
+    if any(name in face for name in ("red", "green", "blue", "r", "g", "b")) and nf:
+        warn(f"PLY: {nf} face colour{'s' if nf > 1 else ''} not kept (meshtool keeps vertex colours)")
     colors = _vertex_columns(v, ("red", "green", "blue"), source)
     if colors is not None:
         integer = np.dtype(v["red"].dtype).kind in "iu"
