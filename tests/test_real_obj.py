@@ -63,3 +63,15 @@ def test_an_empty_index_in_a_corner_means_absent(tmp_path, corners, texcoords):
     theirs = trimesh.load(str(path), process=False, force="mesh")
     assert len(theirs.faces) == 1
     np.testing.assert_allclose(theirs.bounds, [[0, 0, 0], [2, 3, 1]])
+
+
+def test_a_closed_mesh_whose_faces_disagree_has_no_volume():
+    # a tetrahedron with one face turned: watertight, not consistently oriented: volume null
+    # (before: 0.0, a number that meant nothing)
+    good = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n"
+    bad = good.replace(b"f 1 4 3", b"f 1 3 4")
+    ours = meshtool.info(meshtool.parse_obj(good))["topology"]
+    assert ours["consistently_oriented"] and ours["volume"] == pytest.approx(1 / 6)
+    theirs = meshtool.info(meshtool.parse_obj(bad))["topology"]
+    assert theirs["watertight"] and not theirs["consistently_oriented"]
+    assert theirs["volume"] is None

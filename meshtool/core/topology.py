@@ -288,7 +288,8 @@ def topology_report(mesh: Mesh, backend: str = "auto") -> dict:
     without non-manifold vertices and with an even euler: components - euler / 2, else null),
     genus_reason (why genus is null, else null: "no faces", "open: 16 boundary edges",
     "3 non-manifold edges", "non-manifold vertex 12 at line 14" (the line when mesh.source_lines
-    says), "odd Euler characteristic 3"), volume (signed, only when watertight, else null).
+    says), "odd Euler characteristic 3"), volume (signed, only when watertight and consistently
+    oriented, else null).
     backend: meshtool.core.native.BACKENDS, for the edge table and the components.
     """
     topo = EdgeTopology(mesh, backend)
@@ -315,7 +316,9 @@ def topology_report(mesh: Mesh, backend: str = "auto") -> dict:
         "nonmanifold_vertices": len(pinched),
         "genus": genus,
         "genus_reason": reason,
-        "volume": signed_volume(mesh) if watertight else None,
+        # a volume is the faces' signed sum only when they agree on inside and outside (issue 26:
+        # an inconsistently oriented closed mesh gave a number, often 0, that means nothing)
+        "volume": signed_volume(mesh) if watertight and oriented else None,
     }
 
 
