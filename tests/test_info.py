@@ -19,7 +19,8 @@ def test_cube_info(data):
     assert r["objects"] == ["cube"] and r["materials"] == ["red"] and r["mtllibs"] == ["cube.mtl"]
     t = r["topology"]
     # UV seams are not boundaries: the cube is closed by positions
-    assert t == {"edges": 12, "boundary_edges": 0, "nonmanifold_edges": 0, "components": 1, "euler": 2,
+    assert t == {"edges": 12, "boundary_edges": 0, "nonmanifold_edges": 0, "components": 1,
+                 "edge_components": 1, "euler": 2,
                  "watertight": True, "consistently_oriented": True, "nonmanifold_vertices": 0, "genus": 0,
                  "genus_reason": None, "volume": 8.0}
 
@@ -181,7 +182,7 @@ def test_pinch_vertex_is_non_manifold_and_named_by_its_line(tmp_path, meshtool_c
     path.write_bytes(PINCHED)
     code, out, err = meshtool_cli("info", path)
     assert code == 0, err
-    assert ("  topology: 12 edges, 0 boundary, 0 non-manifold, 1 component, euler 3, "
+    assert ("  topology: 12 edges, 0 boundary, 0 non-manifold, 1 component (2 edge-connected), euler 3, "
             "genus n/a (non-manifold vertex 0 at line 2)\n") in out.decode()
     code, out, _ = meshtool_cli("info", path, "--json")
     t = json.loads(out)["topology"]

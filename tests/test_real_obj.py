@@ -75,3 +75,19 @@ def test_a_closed_mesh_whose_faces_disagree_has_no_volume():
     theirs = meshtool.info(meshtool.parse_obj(bad))["topology"]
     assert theirs["watertight"] and not theirs["consistently_oriented"]
     assert theirs["volume"] is None
+
+
+def test_components_are_counted_both_ways_and_said_which_is_which(tmp_path):
+    # two triangles touching at one position: 1 component through positions (meshtool's), 2
+    # through edges (MeshLab's and trimesh's)
+    data = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv -1 0 0\nv 0 -1 0\nf 1 2 3\nf 1 4 5\n"
+    topology = meshtool.info(meshtool.parse_obj(data))["topology"]
+    assert (topology["components"], topology["edge_components"]) == (1, 2)
+    path = tmp_path / "bow.obj"
+    path.write_bytes(data)
+    trimesh = pytest.importorskip("trimesh")
+    assert len(trimesh.load(str(path), process=False).split(only_watertight=False)) == 2
+    from conftest import run_meshtool
+
+    code, out, _ = run_meshtool("info", str(path))
+    assert code == 0 and "1 component (2 edge-connected)," in out.decode()

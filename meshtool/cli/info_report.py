@@ -42,6 +42,13 @@ def _materials_lines(r: dict) -> list[str]:
     return lines
 
 
+def _edge_components(t: dict) -> str:
+    """" (4 edge-connected)" when parts touch at single positions (info joins them, MeshLab and
+    trimesh do not), else ""."""
+    n = t.get("edge_components", t["components"])
+    return "" if n == t["components"] else f" ({n} edge-connected)"
+
+
 def format_report(r: dict) -> str:
     # the format is named when it is not OBJ, the default (--json always has it)
     fmt = r.get("format", "obj")
@@ -70,8 +77,8 @@ def format_report(r: dict) -> str:
     t = r["topology"]
     if r["faces"]:
         lines.append(f"  topology: {_plural(t['edges'], 'edge')}, {t['boundary_edges']} boundary, "
-                     f"{t['nonmanifold_edges']} non-manifold, {_plural(t['components'], 'component')}, "
-                     f"euler {t['euler']}, genus "
+                     f"{t['nonmanifold_edges']} non-manifold, {_plural(t['components'], 'component')}"
+                     + _edge_components(t) + f", euler {t['euler']}, genus "
                      + (str(t["genus"]) if t["genus"] is not None else f"n/a ({t['genus_reason']})"))
         state = ["watertight" if t["watertight"] else "open"]
         state.append("consistently oriented" if t["consistently_oriented"] else "inconsistently oriented")

@@ -252,6 +252,20 @@ class EdgeTopology:
         return count, vlabels[self.mesh.corner_position[self.mesh.face_start[:-1]]]
 
 
+    def edge_components(self) -> int:
+        """How many components the faces make when only a shared edge connects two (as MeshLab and
+        trimesh count them); vertex_components also joins parts that share only a position."""
+        nf = self.mesh.n_faces
+        if nf == 0:
+            return 0
+        order = self.half_edges_by_edge
+        edge = self.half_edge_edge[order]
+        face = self.mesh.corner_face()[order]
+        same = edge[1:] == edge[:-1]   # consecutive corners on one edge: their faces touch there
+        labels = connected_labels(nf, face[:-1][same], face[1:][same], self.backend)
+        return int(np.count_nonzero(labels == np.arange(nf)))
+
+
 def connected_labels(n: int, a: np.ndarray, b: np.ndarray, backend: str = "auto") -> np.ndarray:
     """int64 (n,) the smallest node of each node's connected component, for the undirected graph on
     0..n-1 with edges (a[k], b[k]). backend "native" (core/_graph.pyx: union-find, near-linear;
@@ -284,7 +298,9 @@ def topology_report(mesh: Mesh, backend: str = "auto") -> dict:
 
     edges, boundary_edges, nonmanifold_edges, components, euler (V_used - E + F), watertight
     (faces present, no boundary and no non-manifold edge), consistently_oriented,
-    nonmanifold_vertices (positions where two fans of faces meet), genus (for a watertight mesh
+    edge_components (the same counted through shared edges only, as MeshLab and trimesh count:
+    parts touching at one position are two), nonmanifold_vertices (positions where two fans of
+    faces meet), genus (for a watertight mesh
     without non-manifold vertices and with an even euler: components - euler / 2, else null),
     genus_reason (why genus is null, else null: "no faces", "open: 16 boundary edges",
     "3 non-manifold edges", "non-manifold vertex 12 at line 14" (the line when mesh.source_lines
@@ -310,6 +326,7 @@ def topology_report(mesh: Mesh, backend: str = "auto") -> dict:
         "boundary_edges": boundary,
         "nonmanifold_edges": nonmanifold,
         "components": components,
+        "edge_components": topo.edge_components(),
         "euler": euler,
         "watertight": bool(watertight),
         "consistently_oriented": oriented,
