@@ -91,3 +91,38 @@ def test_components_are_counted_both_ways_and_said_which_is_which(tmp_path):
 
     code, out, _ = run_meshtool("info", str(path))
     assert code == 0 and "1 component (2 edge-connected)," in out.decode()
+
+
+def test_edge_components_equal_a_plain_union_of_faces_sharing_an_edge():
+    # random triangle soups (non-manifold edges, pinches, repeats): every run size gives the count
+    # a union-find over "faces sharing an edge" gives
+    from meshtool.core.topology import EdgeTopology
+
+    def union_count(faces):
+        parent = list(range(len(faces)))
+
+        def find(x):
+            while parent[x] != x:
+                parent[x] = parent[parent[x]]
+                x = parent[x]
+            return x
+
+        first = {}
+        for i, face in enumerate(faces):
+            for k in range(3):
+                key = tuple(sorted((face[k], face[(k + 1) % 3])))
+                if key in first:
+                    parent[find(i)] = find(first[key])
+                else:
+                    first[key] = i
+        return len({find(i) for i in range(len(faces))})
+
+    rng = np.random.default_rng(3)
+    for _ in range(60):
+        n = int(rng.integers(5, 40))
+        f = rng.integers(0, n, size=(int(rng.integers(3, 60)), 3))
+        f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])]
+        if not len(f):
+            continue
+        topo = EdgeTopology(meshtool.Mesh.from_polygons(rng.random((n, 3)), f.tolist()))
+        assert {topo.edge_components(step=s) for s in (1, 2, 7, 1 << 18)} == {union_count(f.tolist())}

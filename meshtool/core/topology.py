@@ -252,17 +252,27 @@ class EdgeTopology:
         return count, vlabels[self.mesh.corner_position[self.mesh.face_start[:-1]]]
 
 
-    def edge_components(self) -> int:
+    def edge_components(self, step: int = 1 << 18) -> int:
         """How many components the faces make when only a shared edge connects two (as MeshLab and
-        trimesh count them); vertex_components also joins parts that share only a position."""
+        trimesh count them); vertex_components also joins parts that share only a position. The
+        corners are taken in runs of `step` (sorted by edge, consecutive ones on one edge link
+        their faces), so the memory is a few face-sized arrays whatever the edges' face counts
+        (10^6 copies of one triangle)."""
         nf = self.mesh.n_faces
         if nf == 0:
             return 0
-        order = self.half_edges_by_edge
-        edge = self.half_edge_edge[order]
-        face = self.mesh.corner_face()[order]
-        same = edge[1:] == edge[:-1]   # consecutive corners on one edge: their faces touch there
-        labels = connected_labels(nf, face[:-1][same], face[1:][same], self.backend)
+        order, edge_of = self.half_edges_by_edge, self.half_edge_edge
+        start = self.mesh.face_start
+        labels = np.arange(nf, dtype=np.int64)
+        for s in range(0, max(len(order) - 1, 0), step):
+            run = order[s:s + step + 1]
+            edges = edge_of[run]
+            same = edges[1:] == edges[:-1]
+            if not same.any():
+                continue
+            a = np.searchsorted(start, run[:-1][same], side="right") - 1
+            b = np.searchsorted(start, run[1:][same], side="right") - 1
+            labels = connected_labels(nf, labels[a], labels[b], self.backend)[labels]
         return int(np.count_nonzero(labels == np.arange(nf)))
 
 
@@ -326,7 +336,10 @@ def topology_report(mesh: Mesh, backend: str = "auto") -> dict:
         "boundary_edges": boundary,
         "nonmanifold_edges": nonmanifold,
         "components": components,
-        "edge_components": topo.edge_components(),
+        # (the same as components unless parts meet at single positions: a pinch, or a position
+        # on a non-manifold edge, where the pinch test does not look)
+        "edge_components": topo.edge_components() if len(pinched) or nonmanifold or
+        (topo.degenerate_half_edges.any() if len(mesh.corner_position) else False) else components,
         "euler": euler,
         "watertight": bool(watertight),
         "consistently_oriented": oriented,
