@@ -127,11 +127,12 @@ def single_indexed(mesh) -> bool:
 
 
 def display_name(target) -> str:
-    """An output as messages name it: '<stdout>' for '-' (and None), a file object by its name."""
-    if target is None or target == "-":
-        return "<stdout>"
-    if _named(target):
-        return os.fspath(target)
+    """An output as messages name it: meshtool.output's name for a path or '-', a file object by
+    its name."""
+    from ..output import display_name as path_name
+
+    if target is None or target == "-" or _named(target):
+        return path_name(target)
     return str(getattr(target, "name", "<stream>"))
 
 
