@@ -120,8 +120,9 @@ def _surface_pieces(mesh, surfaces, resolution, report):
     plans = {id(e): _plan(e, s, *counts[id(e)], resolution) for e, s in surfaces
              if _in_domain(e) or id(e) in joined}   # (a grid needs none)
     for e, s in surfaces:
-        if id(e) in plans and not _in_domain(e):
-            plans[id(e)].grid = grid_parameters(s, *counts[id(e)])
+        if id(e) in plans:   # a grid to stitch a join to, or whose cells a trimmed domain keeps
+            setattr(plans[id(e)], "cells" if _in_domain(e) else "grid",
+                    grid_parameters(s, *counts[id(e)]))
     pinned, report["joined"] = join_plans(mesh, surfaces, plans) if joined else ({}, 0)
     pieces = []
     for e, s in surfaces:

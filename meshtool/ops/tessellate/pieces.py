@@ -25,7 +25,9 @@ import numpy as np
 from .basis import curve_points, grid_points, project, surface_map, surface_points
 from .sampling import span_parameters
 from .stitch import cells, stitched_grid
-from .trim import boundary_edges, refine_edges, refine_triangles, regions, triangulate_region
+from .clip import clipped
+from .refine import refine_edges, refine_triangles
+from .trim import boundary_edges, regions, triangulate_region
 
 
 @dataclass
@@ -213,6 +215,10 @@ def domain_piece(mesh, element, surface, plan, pinned=None) -> Piece:
     {uv bytes: xyz} the points a 'con' join shares, put where their uv is."""
     at = surface_map(surface)
     outer_holes, fixed = regions(surface, element, mesh, at, plan)
+    if plan.edge is None and plan.cells is not None:   # the grid's cells inside, the band cut
+        uv, tri = clipped(outer_holes, *plan.cells)
+        uv, tri = refine_triangles(uv, tri, _deviation(at), plan.limit, fixed)
+        return _domain_piece(surface, uv, tri, pinned)
     points, triangles = [], []
     offset = 0
     for outer, holes in outer_holes:
@@ -225,7 +231,11 @@ def domain_piece(mesh, element, surface, plan, pinned=None) -> Piece:
         points.append(pts)
         triangles.append(tri + offset)
         offset += len(pts)
-    uv = np.concatenate(points)
+    return _domain_piece(surface, np.concatenate(points), np.concatenate(triangles), pinned)
+
+
+def _domain_piece(surface, uv, triangles, pinned) -> Piece:
+    """The Piece of parameter-space points uv and their triangles (pinned: {uv bytes: xyz})."""
     h, hu, hv = surface_points(surface.du, surface.dv, surface.control_h, uv[:, 0], uv[:, 1])
     pts, pu, pv = project(h, hu, hv)
     if pinned:
@@ -233,4 +243,4 @@ def domain_piece(mesh, element, surface, plan, pinned=None) -> Piece:
             if key in pinned:
                 pts[k] = pinned[key]
     normals = _normals(surface, uv[:, 0], uv[:, 1], pu, pv)
-    return Piece(pts, normals, _texcoords(surface, uv[:, 0], uv[:, 1]), np.concatenate(triangles))
+    return Piece(pts, normals, _texcoords(surface, uv[:, 0], uv[:, 1]), triangles)

@@ -1,6 +1,7 @@
 """Surfaces cut in their parameter domain: the trim / hole loops of a surface (or its parameter
 rectangle) as polygons in parameter space, the domain cut into triangles by meshtool's own ear
-cutter (ops._earcut.earcut_batch, each hole bridged into its outer loop first), then refined.
+cutter (ops._earcut.earcut_batch, each hole bridged into its outer loop first); clip.py keeps
+the grid's cells inside, refine.py refines the rest.
 
     Plan(limit, count=None, edge=None, forced={}, sides=(), per_degree=None, grid=None)   how one
         surface is cut:
@@ -17,17 +18,14 @@ cutter (ops._earcut.earcut_batch, each hole bridged into its outer loop first), 
         sides    [uv (n, 2)]: polylines on the sides of the parameter rectangle that are its samples
         grid     (us, vs): the parameters of the grid an untrimmed surface is cut on (a 'con' join
                  along its side samples at least there, pieces.grid_piece stitches the rest)
+        cells    (us, vs): the grid whose cells inside the domain a surface cut in its domain keeps
+                 (clip.py; None: the domain ear-cut whole and refined)
     loop_polygon(mesh, loop, surface_map, plan) -> (polygon (n, 2), fixed) the loop's closed polygon
                  (no repeated last point); fixed: the edges (uv bytes pairs) between forced samples
     regions(surface, loops, surface_map, plan) -> (list of (outer, [hole, ...]), fixed): each trim
                  with the holes after it (holes before any trim, or no trim at all: the parameter
                  rectangle, its sides sampled like a loop's pieces)
     triangulate_region(outer, holes) -> (points (n, 2), triangles (t, 3))
-    refine_triangles(points, triangles, deviation, limit, fixed=()) -> (points, triangles): every
-                 triangle whose deviation(points, triangles) > limit split at its longest edge that
-                 is not fixed, conformingly (a split edge splits both its triangles)
-    refine_edges(points, triangles, excess, fixed=()) -> (points, triangles): every edge that is
-                 not fixed and whose excess(points, a, b) > 1 split, until none is left
     boundary_edges(polygon) -> the edges of a closed polygon (uv bytes pairs)
 """
 
@@ -41,9 +39,6 @@ from ...core.native import load
 from ...errors import InputError
 from .elements import curve_of
 from .sampling import refine, span_parameters
-
-ROUNDS = 12
-
 
 def area2(poly: np.ndarray) -> float:
     """Twice the signed area of a closed polygon (n, 2) (shoelace)."""
@@ -60,6 +55,7 @@ class Plan:
     sides: tuple = ()
     per_degree: float | None = None
     grid: tuple | None = None
+    cells: tuple | None = None
 
     def intervals(self, direction) -> int | None:
         """Equal intervals per span of a boundary piece (None: adaptive)."""
@@ -163,6 +159,8 @@ def onto_side(surface, uv: np.ndarray) -> np.ndarray:
 
 
 def _side_parameters(d, lo, hi, plan: Plan, axis: int):
+    if plan.cells is not None and plan.edge is None:   # the grid's own points (clip.py)
+        return plan.cells[axis]
     if plan.intervals(d) is None:
         return d.breaks(lo, hi)
 
@@ -292,90 +290,3 @@ def triangulate_region(outer: np.ndarray, holes) -> tuple[np.ndarray, np.ndarray
 def boundary_edges(polygon) -> set:
     """The edges (uv bytes pairs) of a closed polygon, the last point back to the first included."""
     return _fixed_edges(np.concatenate([polygon, polygon[:1]]))
-
-
-def refine_edges(points, triangles, excess, fixed=(), rounds=4 * ROUNDS):
-    """Every edge whose excess(points, a, b) > 1 and that is not fixed split at its midpoint
-    (conformingly), round after round until none is left."""
-    fixed_pairs = _index_pairs(points, fixed)
-    for _ in range(rounds):
-        t = triangles
-        e = np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1),
-                      axis=0)
-        long = excess(points, e[:, 0], e[:, 1]) > 1
-        marked = {(int(a), int(b)) for a, b in e[long].tolist()} - fixed_pairs
-        if not marked:
-            break
-        points, triangles = _split(points, triangles, marked)
-    return points, triangles
-
-
-def refine_triangles(points, triangles, deviation, limit, fixed=(), rounds=ROUNDS):
-    fixed_pairs = _index_pairs(points, fixed)
-    for _ in range(rounds):
-        bad = deviation(points, triangles) > limit
-        if not bad.any():
-            break
-        t = triangles
-        lengths = np.stack([np.linalg.norm(points[t[:, (k + 1) % 3]] - points[t[:, k]], axis=1)
-                            for k in range(3)], axis=1)
-        a = np.minimum(t, np.roll(t, -1, axis=1))
-        b = np.maximum(t, np.roll(t, -1, axis=1))
-        if fixed_pairs:   # an edge both sides of a 'con' join share is never split
-            held = np.array([[(int(x), int(y)) in fixed_pairs for x, y in zip(ra, rb, strict=True)]
-                             for ra, rb in zip(a[bad], b[bad], strict=True)]).reshape(-1, 3)
-            lengths_bad = np.where(held, -1.0, lengths[bad])
-        else:
-            lengths_bad = lengths[bad]
-        longest = np.argmax(lengths_bad, axis=1)
-        rows = np.arange(len(longest))
-        usable = lengths_bad[rows, longest] >= 0
-        lo, hi = a[bad][rows, longest][usable], b[bad][rows, longest][usable]
-        marked = {(int(x), int(y)) for x, y in zip(lo, hi, strict=True)}
-        if not marked:
-            break
-        points, triangles = _split(points, triangles, marked)
-    return points, triangles
-
-
-def _index_pairs(points, fixed) -> set:
-    if not fixed:
-        return set()
-    index = {p.tobytes(): i for i, p in enumerate(points)}
-    return {(min(index[a], index[b]), max(index[a], index[b])) for a, b in fixed
-            if a in index and b in index}
-
-
-def _split(points, triangles, marked):
-    """Split every marked edge (lo, hi) at its midpoint, and each triangle by its split edges."""
-    index = {}
-    new = []
-    for a, b in sorted(marked):
-        index[(a, b)] = len(points) + len(new)
-        new.append(0.5 * (points[a] + points[b]))
-    out = []
-    for tri in triangles.tolist():
-        mids = [index.get((min(tri[k], tri[(k + 1) % 3]), max(tri[k], tri[(k + 1) % 3])))
-                for k in range(3)]
-        out.extend(_split_one(tri, mids))
-    points = np.concatenate([points, np.array(new).reshape(-1, 2)])
-    return points, np.array(out, dtype=np.int64).reshape(-1, 3)
-
-
-def _split_one(tri, mids):
-    """The triangles of tri (a, b, c) with midpoints mids[k] on edge k (None: not split)."""
-    n = sum(m is not None for m in mids)
-    if n == 0:
-        return [tri]
-    # rotate so that edge 0 is split (and, with two, edge 1 too if possible)
-    for r in range(3):
-        t = tri[r:] + tri[:r]
-        m = mids[r:] + mids[:r]
-        if m[0] is not None and (n != 2 or m[1] is not None):
-            break
-    a, b, c = t
-    if n == 1:
-        return [[a, m[0], c], [m[0], b, c]]
-    if n == 2:
-        return [[a, m[0], c], [m[0], b, m[1]], [m[0], m[1], c]]
-    return [[a, m[0], m[2]], [m[0], b, m[1]], [m[2], m[1], c], [m[0], m[1], m[2]]]
