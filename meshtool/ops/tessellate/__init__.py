@@ -32,13 +32,13 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.rows import unique_rows
-from ...errors import UsageError
+from ...errors import InputError, UsageError
 from ...mesh import Mesh
 from .basis import curve_points, project
 from .elements import curve_of, surface_of
 from .joins import join_plans
 from .pieces import domain_piece, grid_parameters, grid_piece, side_keys
-from .sampling import DEFAULT_STEPS, Resolution, curve_parameters, grid_errors, surface_counts
+from .sampling import DEFAULT_STEPS, Resolution, TooFine, curve_parameters, grid_errors, surface_counts
 from .trim import Plan
 
 
@@ -59,7 +59,7 @@ def tessellate(mesh: Mesh, tolerance: float | None = None, steps: int | None = N
             curves.append((e, curve_of(mesh, e)))
         elif e.is_surface:
             surfaces.append((e, surface_of(mesh, e)))
-    polylines = [(e, _polyline(c, e.attributes.ctech, resolution)) for e, c in curves]
+    polylines = [(e, _located(e, _polyline, c, e.attributes.ctech, resolution)) for e, c in curves]
     pieces = _surface_pieces(mesh, surfaces, resolution, report)
     out = _assemble(mesh, polylines, pieces, report)
     report["curves"], report["surfaces"] = len(curves), len(surfaces)
@@ -73,6 +73,17 @@ def evaluate(mesh: Mesh, element, u, v=None):
         return project(*surface_points(s.du, s.dv, s.control_h, u, v))
     c = curve_of(mesh, element)
     return project(*curve_points(c.direction, c.control_h, u))
+
+
+def _located(e, call, *args):
+    """call(*args), a resolution too fine for the limits an InputError located at element e."""
+    try:
+        return call(*args)
+    except TooFine as exc:
+        kind = getattr(e, "kind", "con")
+        where = f" (line {e.line})" if getattr(e, "line", None) else ""
+        raise InputError(f"'{kind}'{where}: {exc}: ask for a coarser resolution (a larger "
+                         "--tolerance, fewer --steps, or the element's own ctech/stech)") from None
 
 
 def _polyline(curve, technique, resolution):
@@ -112,7 +123,8 @@ def _plan(e, s, nu, nv, resolution) -> Plan:
 
 
 def _surface_pieces(mesh, surfaces, resolution, report):
-    counts = {id(e): list(surface_counts(s, e.attributes.stech, resolution)) for e, s in surfaces}
+    counts = {id(e): list(_located(e, surface_counts, s, e.attributes.stech, resolution))
+              for e, s in surfaces}
     ff = mesh.freeform
     surf = ff.of_kind("surf")
     joined = {id(surf[i]) for c in ff.connections for i in (c.surf_1, c.surf_2)}
@@ -123,7 +135,8 @@ def _surface_pieces(mesh, surfaces, resolution, report):
         if id(e) in plans:   # a grid to stitch a join to, or whose cells a trimmed domain keeps
             setattr(plans[id(e)], "cells" if _in_domain(e) else "grid",
                     grid_parameters(s, *counts[id(e)]))
-    pinned, report["joined"] = join_plans(mesh, surfaces, plans) if joined else ({}, 0)
+    pinned, report["joined"] = _located(ff.connections[0], join_plans, mesh, surfaces, plans) \
+        if joined else ({}, 0)
     pieces = []
     for e, s in surfaces:
         nu, nv = counts[id(e)]
@@ -133,7 +146,7 @@ def _surface_pieces(mesh, surfaces, resolution, report):
             piece = grid_piece(s, nu, nv, plan.sides if plan else (), pinned.get(id(e)),
                                plan.limit if plan and plan.count is None else None)
         if piece is None:
-            piece = domain_piece(mesh, e, s, plans[id(e)], pinned.get(id(e)))
+            piece = _located(e, domain_piece, mesh, e, s, plans[id(e)], pinned.get(id(e)))
             report["trimmed"] += any(lp.kind in ("trim", "hole") for lp in e.loops)
         else:
             report["grids"].append([nu, nv])

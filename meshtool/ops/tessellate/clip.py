@@ -3,12 +3,13 @@ that lie wholly inside the domain (no loop edge touches them) keep their two tri
 the band between them and the loops is ear-cut (trim.triangulate_region), so a trimmed surface
 costs about what its grid costs (not a triangulation refined from the loops inward).
 
-    clipped(regions, us, vs) -> (points (n, 2), triangles (t, 3))
+    clipped(regions, us, vs) -> (points (n, 2), triangles (t, 3), on_grid (t,) bool)
         regions  [(outer (n, 2), [hole (m, 2), ...]), ...] closed polygons in parameter space
                  (trim.regions)
         us, vs   the grid's parameters (increasing)
         points   the grid's points the kept cells use and the band's points (each once);
-                 triangles counter-clockwise in (u, v)
+                 triangles counter-clockwise in (u, v); on_grid: the kept cells' triangles (those
+                 the grid's counts already keep within the tolerance)
 
 The band of a region is what is left of it without the kept cells: the region's loops and the
 kept cells' boundary loops together, nested by even-odd containment (the kept cells lie inside the
@@ -107,16 +108,18 @@ def _without_pinches(keep: np.ndarray) -> np.ndarray:
 
 def _cell_loops(keep: np.ndarray, nx: int) -> list:
     """The boundary loops of the kept cells as grid point indices (j * nx + i), with the cells on
-    their left (counter-clockwise around a patch of cells, clockwise around a gap in one)."""
-    j, i = np.nonzero(keep)
-    p00, p10 = j * nx + i, j * nx + i + 1
-    p11, p01 = p10 + nx, p00 + nx
-    src = np.concatenate([p00, p10, p11, p01])
-    dst = np.concatenate([p10, p11, p01, p00])
-    fwd = src * (nx * (keep.shape[0] + 1)) + dst
-    rev = dst * (nx * (keep.shape[0] + 1)) + src
-    outer = ~np.isin(fwd, rev)
-    nxt = dict(zip(src[outer].tolist(), dst[outer].tolist(), strict=True))
+    their left (counter-clockwise around a patch of cells, clockwise around a gap in one): each
+    cell side whose neighbour across is not kept."""
+    pad = np.pad(keep, 1)
+    inner = pad[1:-1, 1:-1]
+    src, dst = [], []
+    for (dj, di), (a, b) in (((-1, 0), ((0, 0), (0, 1))), ((0, 1), ((0, 1), (1, 1))),
+                             ((1, 0), ((1, 1), (1, 0))), ((0, -1), ((1, 0), (0, 0)))):
+        across = pad[1 + dj:pad.shape[0] - 1 + dj, 1 + di:pad.shape[1] - 1 + di]
+        j, i = np.nonzero(inner & ~across)
+        src.append((j + a[0]) * nx + i + a[1])
+        dst.append((j + b[0]) * nx + i + b[1])
+    nxt = dict(zip(np.concatenate(src).tolist(), np.concatenate(dst).tolist(), strict=True))
     loops = []
     while nxt:
         start, k = nxt.popitem()
@@ -231,12 +234,26 @@ def clipped(regions, us, vs):
         for o, hs in _nested([x for x in band if len(x) >= 3 and abs(area2(x)) > 0]):
             pts, tri = triangulate_region(o, hs)
             pieces.append((pts, delaunay_flips(pts, tri, _loop_edges(pts, [o, *hs]))))
-    points = [grid] + [p for p, _ in pieces]
-    allpts = np.concatenate(points)
-    _, first, site = np.unique(allpts, axis=0, return_index=True, return_inverse=True)
-    site = first[site.ravel()]   # every point as its first copy (a grid point where it is one)
-    offset = np.cumsum([len(p) for p in points])[:-1]
-    tris = cell_tris + [site[t + off] for (_, t), off in zip(pieces, offset, strict=True)]
-    tris = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
-    used, tris = np.unique(tris, return_inverse=True)
-    return allpts[used], tris.reshape(-1, 3).astype(np.int64)
+    return _joined(us, vs, cell_tris, pieces)
+
+
+def _joined(us, vs, cell_tris, pieces):
+    """The kept cells' triangles (grid indices) and the band's pieces as one triangulation: a band
+    point that is a grid point is that grid point, the others once each; only used points."""
+    nx, n_grid = len(us), len(us) * len(vs)
+    band_pts = np.concatenate([p for p, _ in pieces] + [np.zeros((0, 2))])
+    i = np.clip(np.searchsorted(us, band_pts[:, 0]), 0, nx - 1)
+    j = np.clip(np.searchsorted(vs, band_pts[:, 1]), 0, len(vs) - 1)
+    is_grid = (us[i] == band_pts[:, 0]) & (vs[j] == band_pts[:, 1])
+    extra, where = np.unique(band_pts[~is_grid], axis=0, return_inverse=True)
+    site = j * nx + i
+    site[~is_grid] = n_grid + where.ravel()
+    offset = np.cumsum([0] + [len(p) for p, _ in pieces])
+    band = [site[t + off] for (_, t), off in zip(pieces, offset, strict=False)]
+    tris = np.concatenate(cell_tris + band + [np.zeros((0, 3), np.int64)]).astype(np.int64)
+    on_grid = np.arange(len(tris)) < sum(len(t) for t in cell_tris)
+    used = np.zeros(n_grid + len(extra), dtype=bool)
+    used[tris] = True
+    remap = np.cumsum(used) - 1
+    grid = np.column_stack([np.tile(us, len(vs)), np.repeat(vs, nx)])
+    return np.concatenate([grid, extra])[used], remap[tris], on_grid

@@ -23,10 +23,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .basis import curve_points, grid_points, project, surface_map, surface_points
-from .sampling import span_parameters
-from .stitch import cells, stitched_grid
 from .clip import clipped
 from .refine import refine_edges, refine_triangles
+from .sampling import span_parameters
+from .stitch import cells, stitched_grid
 from .trim import boundary_edges, regions, triangulate_region
 
 
@@ -216,8 +216,8 @@ def domain_piece(mesh, element, surface, plan, pinned=None) -> Piece:
     at = surface_map(surface)
     outer_holes, fixed = regions(surface, element, mesh, at, plan)
     if plan.edge is None and plan.cells is not None:   # the grid's cells inside, the band cut
-        uv, tri = clipped(outer_holes, *plan.cells)
-        uv, tri = refine_triangles(uv, tri, _deviation(at), plan.limit, fixed)
+        uv, tri, on_grid = clipped(outer_holes, *plan.cells)
+        uv, tri = refine_triangles(uv, tri, _deviation(at), plan.limit, fixed, on_grid)
         return _domain_piece(surface, uv, tri, pinned)
     points, triangles = [], []
     offset = 0

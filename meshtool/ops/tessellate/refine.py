@@ -1,10 +1,11 @@
 """Refinement of a triangulated parameter domain: edges split at their midpoints, conformingly
 (an edge split in one triangle is split in the triangle across it too, so no T-junctions).
 
-    refine_triangles(points, triangles, deviation, limit, fixed=()) -> (points, triangles)
+    refine_triangles(points, triangles, deviation, limit, fixed=(), good=None) -> (points, triangles)
         every triangle whose deviation(points, triangles) > limit split at its longest edge that
-        is not fixed, round after round until none is left (or MAX_POINTS would be passed); a
-        triangle that met the limit and was not split is not measured again
+        is not fixed, round after round until none is left (sampling.TooFine if that takes more
+        than MAX_POINTS points or ROUNDS rounds); a triangle that met the limit and was not split
+        is not measured again (good: the triangles known to meet it already)
     refine_edges(points, triangles, excess, fixed=()) -> (points, triangles)
         every edge that is not fixed and whose excess(points, a, b) > 1 split, until none is left
     split(points, triangles, marked) -> (points, triangles, parent)
@@ -16,6 +17,8 @@
 from __future__ import annotations
 
 import numpy as np
+
+from .sampling import TooFine
 
 ROUNDS = 40
 MAX_POINTS = 1 << 22
@@ -44,16 +47,18 @@ def _rekey(keys, n_old, n_new):
     return (keys // n_old) * n_new + keys % n_old
 
 
-def refine_triangles(points, triangles, deviation, limit, fixed=(), rounds=ROUNDS):
+def refine_triangles(points, triangles, deviation, limit, fixed=(), good=None, rounds=ROUNDS):
     held = _index_pairs(points, fixed)
-    good = np.zeros(len(triangles), dtype=bool)
+    good = np.zeros(len(triangles), dtype=bool) if good is None else good.copy()
     for _ in range(rounds):
         todo = np.flatnonzero(~good)
         bad_rows = todo[deviation(points, triangles[todo]) > limit]
         good[todo] = True
         good[bad_rows] = False
-        if not len(bad_rows) or len(points) + len(bad_rows) > MAX_POINTS:
-            break
+        if not len(bad_rows):
+            return points, triangles
+        if len(points) + len(bad_rows) > MAX_POINTS:
+            raise TooFine(f"needs more than {MAX_POINTS:,} points to stay within {limit!r}")
         t = triangles[bad_rows]
         lengths = np.linalg.norm(points[np.roll(t, -1, axis=1)] - points[t], axis=-1)
         e = _edges(t)
@@ -62,14 +67,15 @@ def refine_triangles(points, triangles, deviation, limit, fixed=(), rounds=ROUND
         longest = np.argmax(lengths, axis=1)
         rows = np.arange(len(t))
         usable = lengths[rows, longest] >= 0
+        good[bad_rows[~usable]] = True   # every edge a join's: as both sides have it
         marked = e[rows, longest][usable]
         if not len(marked):
-            break
+            return points, triangles
         n_old = len(points)
         points, triangles, parent = split(points, triangles, marked)
         held = _rekey(held, n_old, len(points))
         good = good[parent] & (np.bincount(parent, minlength=len(good)) == 1)[parent]
-    return points, triangles
+    raise TooFine(f"does not come within {limit!r} in {rounds} rounds of halving")
 
 
 def refine_edges(points, triangles, excess, fixed=(), rounds=4 * 12):
@@ -79,8 +85,10 @@ def refine_edges(points, triangles, excess, fixed=(), rounds=4 * 12):
         e = e[excess(points, e[:, 0], e[:, 1]) > 1]
         if len(held):
             e = e[~np.isin(e[:, 0] * len(points) + e[:, 1], held)]
-        if not len(e) or len(points) + len(e) > MAX_POINTS:
+        if not len(e):
             break
+        if len(points) + len(e) > MAX_POINTS:
+            raise TooFine(f"needs more than {MAX_POINTS:,} points for its stech cparmb spacing")
         n_old = len(points)
         points, triangles, _ = split(points, triangles, e)
         held = _rekey(held, n_old, len(points))

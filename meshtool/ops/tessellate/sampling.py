@@ -32,11 +32,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...errors import InputError
 from .basis import Direction, curve_points, grid_points, project
 
 DEFAULT_STEPS = 8
-MAX_INTERVALS = 1 << 20
-MAX_COUNT = 1024
+MAX_INTERVALS = 1 << 18    # a polyline's (or a trimming loop piece's) intervals
+MAX_CELLS = 1 << 22        # a surface grid's cells (two triangles each)
+
+
+class TooFine(InputError):
+    """A resolution that needs more samples than the limits above allow (the caller says which
+    element)."""
 
 
 @dataclass(frozen=True)
@@ -63,13 +69,14 @@ def span_parameters(d: Direction, lo: float, hi: float, n) -> np.ndarray:
 
 def refine(a: np.ndarray, b: np.ndarray, error, limit: float) -> np.ndarray:
     """Sorted interval ends: every interval split in halves until error(a, b) <= limit (or the
-    interval cannot be halved any more, or MAX_INTERVALS would be passed)."""
+    interval cannot be halved any more, at the rounding of its parameters); TooFine if that takes
+    more than MAX_INTERVALS."""
     kept, count = [], 0
     while len(a):
         mid = 0.5 * (a + b)
         bad = (error(a, b) > limit) & (mid > a) & (mid < b)
         if count + len(a) + int(bad.sum()) > MAX_INTERVALS:
-            bad[:] = False
+            raise TooFine(f"needs more than {MAX_INTERVALS:,} intervals to stay within {limit!r}")
         kept += [a[~bad], b[~bad]]
         count += int((~bad).sum())
         a, b = np.concatenate([a[bad], mid[bad]]), np.concatenate([mid[bad], b[bad]])
@@ -109,7 +116,7 @@ def curve_parameters(curve, technique, resolution: Resolution) -> np.ndarray:
     if technique is not None:
         name, *values = technique
         if name == "cparm":
-            return span_parameters(d, lo, hi, max(1, round(values[0] * d.degree)))
+            return span_parameters(d, lo, hi, _intervals(d, lo, hi, values[0] * d.degree))
         a, b = _split_at_breaks(d, lo, hi)
         if name == "cspace":
             return refine(a, b, lambda a, b: _chord(curve, a, b), values[0])
@@ -119,7 +126,16 @@ def curve_parameters(curve, technique, resolution: Resolution) -> np.ndarray:
     if resolution.tolerance is not None:
         a, b = _split_at_breaks(d, lo, hi)
         return refine(a, b, lambda a, b: curve_error(curve, a, b), resolution.tolerance)
-    return span_parameters(d, lo, hi, resolution.steps or DEFAULT_STEPS)
+    return span_parameters(d, lo, hi, _intervals(d, lo, hi, resolution.steps or DEFAULT_STEPS))
+
+
+def _intervals(d: Direction, lo, hi, n: float) -> int:
+    """n intervals a span (at least 1); TooFine if all spans together would pass MAX_INTERVALS."""
+    spans = len(d.breaks(lo, hi)) - 1
+    if n * spans > MAX_INTERVALS:
+        raise TooFine(f"needs {math.ceil(n):,} intervals in each of its {spans:,} spans, more "
+                      f"than {MAX_INTERVALS:,}")
+    return max(1, round(n))
 
 
 def _points(curve, t):
@@ -175,32 +191,68 @@ def _edge_lengths(surface, nu, nv):
 
 
 def surface_counts(surface, technique, resolution: Resolution) -> tuple[int, int]:
+    """(nu, nv); TooFine if the grid would have more than MAX_CELLS cells."""
+    nu, nv = _counts(surface, technique, resolution)
+    _check_cells(surface, nu, nv)
+    return nu, nv
+
+
+def _spans(surface) -> int:
+    s0, s1, t0, t1 = surface.range
+    return (len(surface.du.breaks(s0, s1)) - 1) * (len(surface.dv.breaks(t0, t1)) - 1)
+
+
+def _check_cells(surface, nu: float, nv: float) -> None:
+    """TooFine if an nu x nv grid a span has more than MAX_CELLS cells."""
+    spans = _spans(surface)
+    if nu * nv * spans > MAX_CELLS:
+        raise TooFine(f"{math.ceil(nu):,} x {math.ceil(nv):,} intervals in each of its "
+                      f"{spans:,} spans are more than {MAX_CELLS:,} grid cells")
+
+
+def _capped(surface, nu, nv, new_u, new_v, excess) -> tuple[int, int]:
+    """(new_u, new_v), scaled down to MAX_CELLS cells if they are more; TooFine if that is no
+    finer than (nu, nv), which still deviate `excess` times what is asked."""
+    spans = _spans(surface)
+    cells = new_u * new_v * spans
+    if cells > MAX_CELLS:
+        f = math.sqrt(MAX_CELLS / cells)
+        new_u, new_v = max(nu, math.floor(new_u * f)), max(nv, math.floor(new_v * f))
+        if new_u * new_v * spans > MAX_CELLS or (new_u, new_v) == (nu, nv):
+            raise TooFine(f"its grid needs more than {MAX_CELLS:,} cells ({nu:,} x {nv:,} "
+                          f"intervals in each of its {spans:,} spans still deviate up to "
+                          f"{excess:.3g} times what is asked)")
+    return new_u, new_v
+
+
+def _counts(surface, technique, resolution: Resolution) -> tuple[int, int]:
     p, q = surface.du.degree, surface.dv.degree
     if technique is not None:
         name, *values = technique
         if name in ("cparma", "cparmb"):
             ru, rv = (values * 2)[:2]
+            _check_cells(surface, ru * p, rv * q)
             return max(1, round(ru * p)), max(1, round(rv * q))
         if name == "cspace":
-            return _grow(lambda nu, nv: tuple(x / values[0] for x in _edge_lengths(surface, nu, nv)))
+            return _grow(surface, lambda nu, nv: tuple(x / values[0]
+                                                       for x in _edge_lengths(surface, nu, nv)))
         return _fit(surface, values[0], values[1])
     if resolution.tolerance is not None:
         return _fit(surface, resolution.tolerance)
     n = resolution.steps or DEFAULT_STEPS
+    _check_cells(surface, n, n)
     return n, n
 
 
-def _grow(ratios) -> tuple[int, int]:
+def _grow(surface, ratios) -> tuple[int, int]:
     """Counts where ratios(nu, nv) (u, v) are both <= 1, growing each by its own ratio."""
     nu = nv = 1
     while True:
         ru, rv = ratios(nu, nv)
-        if (ru <= 1 and rv <= 1) or max(nu, nv) >= MAX_COUNT:
+        if ru <= 1 and rv <= 1:
             return nu, nv
-        if ru > 1:
-            nu = min(MAX_COUNT, max(nu + 1, math.ceil(nu * ru)))
-        if rv > 1:
-            nv = min(MAX_COUNT, max(nv + 1, math.ceil(nv * rv)))
+        nu, nv = _capped(surface, nu, nv, max(nu + 1, math.ceil(nu * ru)) if ru > 1 else nu,
+                         max(nv + 1, math.ceil(nv * rv)) if rv > 1 else nv, max(ru, rv))
 
 
 def grid_angles(surface, nu: int, nv: int) -> tuple[float, float]:
@@ -295,9 +347,9 @@ def _fit(surface, tolerance: float, max_angle: float | None = None) -> tuple[int
                     last[d], counted[d] = angles[d], n
             gu = max(gu, angles[0]) if turning[0] else gu
             gv = max(gv, angles[1]) if turning[1] else gv
-        if (gu <= 1 and gv <= 1) or max(nu, nv) >= MAX_COUNT:
+        if gu <= 1 and gv <= 1:
             return nu, nv
-        if gu > 1:
-            nu = min(MAX_COUNT, max(nu + 1, math.ceil(nu * gu * 1.01)))
-        if gv > 1:
-            nv = min(MAX_COUNT, max(nv + 1, math.ceil(nv * gv * 1.01)))
+        nu, nv = _capped(surface, nu, nv,
+                         max(nu + 1, math.ceil(nu * gu * 1.01)) if gu > 1 else nu,
+                         max(nv + 1, math.ceil(nv * gv * 1.01)) if gv > 1 else nv,
+                         max(gu, gv) ** 2)

@@ -40,6 +40,7 @@ from ...errors import InputError
 from .elements import curve_of
 from .sampling import refine, span_parameters
 
+
 def area2(poly: np.ndarray) -> float:
     """Twice the signed area of a closed polygon (n, 2) (shoelace)."""
     x, y = poly[:, 0], poly[:, 1]
