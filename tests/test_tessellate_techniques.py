@@ -161,7 +161,7 @@ def barrel(con: bool, bulge: float = 1.4) -> bytes:
         + " ".join(map(str, range(17, 33))) + "\n").encode()
 
 
-def _references(mesh):
+def references(mesh):
     """scipy's NdBSpline of each patch (Bezier: clamped knots), by the patches' x side."""
     from scipy.interpolate import NdBSpline
     refs = []
@@ -223,7 +223,7 @@ def test_con_joined_patches_stay_on_their_grids(make):
     assert (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] > 0).all()
     n, p = out.normals[out.corner_normal], out.positions[out.corner_position]
     assert (np.einsum("nk,nk->n", n[:, :2], p[:, :2]) > 0).all()
-    refs = _references(mesh)
+    refs = references(mesh)
     second = xyz[..., 0].mean(axis=1) < 0   # the second patch is the x <= 0 half
     for ref, mine in zip(refs, (~second, second), strict=True):
         assert triangle_deviation(ref, uv[mine], xyz[mine], n=8) <= tol

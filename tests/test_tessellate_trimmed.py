@@ -1,0 +1,194 @@
+"""meshtool tessellate (issue 27) on trimmed surfaces that curve: the tolerance kept when measured
+densely (inside the triangles and along the trimming loops), the grid's own cells kept inside the
+domain (clip.py) so a trimmed surface costs no more than its grid, the ear cutter's fans flipped
+into strips (flips.py), conforming splits (refine.py), and resolutions beyond the limits refused
+with a located error."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from test_tessellate import triangle_deviation
+from test_tessellate_techniques import barrel, references
+
+from meshtool.errors import InputError
+from meshtool.obj.reader import parse_obj
+from meshtool.ops.tessellate import tessellate
+
+CIRCLE = ("vp 0.75 0.5 1\nvp 0.75 0.75 0.7071067811865476\nvp 0.5 0.75 1\n"
+          "vp 0.25 0.75 0.7071067811865476\nvp 0.25 0.5 1\nvp 0.25 0.25 0.7071067811865476\n"
+          "vp 0.5 0.25 1\nvp 0.75 0.25 0.7071067811865476\nvp 0.75 0.5 1\n"
+          "cstype rat bspline\ndeg 2\ncurv2 -9 -8 -7 -6 -5 -4 -3 -2 -1\n"
+          "parm u 0 0 0 0.25 0.25 0.5 0.5 0.75 0.75 1 1 1\nend\n")
+
+
+def trimmed_barrel(kind: str) -> bytes:
+    """The two bicubic halves of test_tessellate_techniques' barrel, each cut by the circle of
+    radius 1/4 around (1/2, 1/2) in its parameter square: a 'hole' (the square without the disc)
+    or a 'trim' (the disc alone)."""
+    text = barrel(con=False).decode()
+    at = text.index("cstype")
+    text = text[:at] + CIRCLE + text[at:]
+    return text.replace("parm v 0 1\nend", f"parm v 0 1\n{kind} 0 1 1\nend").encode()
+
+
+def _pieces(out, refs):
+    tri = out.corner_position.reshape(-1, 3)
+    xyz = out.positions[tri]
+    uv = out.texcoords[out.corner_texcoord.reshape(-1, 3)][..., :2]   # no vt: T = (u, v)
+    second = xyz[..., 0].mean(axis=1) < 0                             # the x <= 0 half
+    return [(ref, uv[mine], xyz[mine]) for ref, mine in zip(refs, (~second, second), strict=True)]
+
+
+def _open_segments(xyz):
+    """The 3D segments of the edges that only one triangle has."""
+    flat = xyz.reshape(-1, 3)
+    pts, idx = np.unique(flat, axis=0, return_inverse=True)
+    t = idx.reshape(-1, 3)
+    e = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+    edges, counts = np.unique(e, axis=0, return_counts=True)
+    return pts[edges[counts == 1]]
+
+
+def _distance_to_segments(p, seg):
+    a, b = seg[:, 0], seg[:, 1]
+    ab = b - a
+    worst = 0.0
+    for chunk in np.array_split(p, max(1, len(p) // 64)):
+        t = np.einsum("pnk,nk->pn", chunk[:, None] - a[None], ab) / np.einsum("nk,nk->n", ab, ab)
+        q = a[None] + np.clip(t, 0, 1)[..., None] * ab[None]
+        worst = max(worst, float(np.linalg.norm(chunk[:, None] - q, axis=-1).min(axis=1).max()))
+    return worst
+
+
+@pytest.mark.parametrize("kind", ["hole", "trim"])
+@pytest.mark.parametrize("tol", [1e-2, 1e-3, 1e-4])
+def test_trimmed_curved_surface_keeps_the_tolerance_densely(kind, tol):
+    mesh = parse_obj(trimmed_barrel(kind))
+    out, report = tessellate(mesh, tolerance=tol)
+    assert report["trimmed"] == 2
+    refs = references(mesh)
+    s = np.linspace(0, 2 * math.pi, 1501)
+    circle = np.column_stack([0.5 + 0.25 * np.cos(s), 0.5 + 0.25 * np.sin(s)])
+    for ref, uv, xyz in _pieces(out, refs):
+        # inside the triangles: 45 barycentric samples each, against scipy's NdBSpline
+        assert triangle_deviation(ref, uv, xyz, n=8) <= tol
+        # along the loop: the true trimmed edge (the circle's image) within tol of the cut's edge
+        seg = _open_segments(xyz)
+        near = np.linalg.norm(seg.mean(axis=1) - ref([[0.5, 0.5]])[0], axis=1) < 1.0
+        assert _distance_to_segments(ref(circle), seg[near] if kind == "hole" else seg) <= tol
+        # and every triangle where the domain is: in the disc (trim) or outside it (hole), to the
+        # chords' sagitta (the loop polygon is inscribed in the circle)
+        r = np.linalg.norm(uv.mean(axis=1) - 0.5, axis=1)
+        assert ((r < 0.25) if kind == "trim" else (r > 0.24)).all()
+
+
+@pytest.mark.parametrize("tol", [1e-2, 1e-3, 1e-4])
+def test_a_trimmed_surface_costs_no_more_than_its_grid(tol):
+    """The hole's square keeps the grid's cells away from the circle: fewer triangles than the
+    untrimmed grid (which meets the 2x of the best uniform grid); the disc alone: within twice
+    its share of the grid's area (pi / 16), the band along the circle included."""
+    whole = tessellate(parse_obj(barrel(con=False)), tolerance=tol)[1]["triangles"]
+    hole = tessellate(parse_obj(trimmed_barrel("hole")), tolerance=tol)[1]["triangles"]
+    disc = tessellate(parse_obj(trimmed_barrel("trim")), tolerance=tol)[1]["triangles"]
+    assert hole < whole
+    assert disc <= 2 * (math.pi / 16) * whole
+
+
+def test_the_grids_cells_are_kept_and_the_band_tiles_the_rest():
+    from meshtool.ops.tessellate.clip import clipped
+
+    us, vs = np.linspace(0, 1, 21), np.linspace(0, 1, 11)
+    s = np.linspace(0, 2 * math.pi, 200, endpoint=False)
+    hole = np.column_stack([0.5 + 0.3 * np.cos(s), 0.5 + 0.2 * np.sin(s)])[::-1]
+    # the rectangle's sides sampled at the grid's points (as trim.py does with cells)
+    side = np.concatenate([np.column_stack([us, 0 * us])[:-1], np.column_stack([0 * vs + 1, vs])[:-1],
+                           np.column_stack([us[::-1], 0 * us + 1])[:-1],
+                           np.column_stack([0 * vs, vs[::-1]])[:-1]])
+    pts, tri, on_grid = clipped([(side, [hole])], us, vs)
+    uv = pts[tri]
+    e1, e2 = uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]
+    area = (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) / 2
+    assert (area > 0).all()
+    x, y = hole[:, 0], hole[:, 1]
+    ring = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    assert abs(area.sum() - (1 - ring)) < 1e-12
+    c = uv.mean(axis=1)
+    assert (((c[:, 0] - 0.5) / 0.3) ** 2 + ((c[:, 1] - 0.5) / 0.2) ** 2 > 0.99).all()   # chords
+    # the kept cells: the grid's two triangles each, every cell away from the ellipse, the sides'
+    # cells included (their edges on the rectangle are no loop's to give way to)
+    cell = uv[on_grid]
+    assert np.allclose(np.abs(area[on_grid]), 0.5 * 0.05 * 0.1)
+    lo = cell.min(axis=1)
+    assert np.isin(np.round(lo[:, 0] / 0.05, 9), np.arange(20)).all()
+    assert on_grid.sum() > 0.9 * 2 * 200 * (1 - ring) - 2 * 2 * 60   # all but a band of cells
+    assert lo[:, 1].min() == 0 and cell[..., 0].max() == 1
+    # no edge is used by more than two triangles and none crosses another: the area check above
+
+
+def test_flips_turn_a_fan_into_a_strip():
+    from meshtool.ops.tessellate.flips import delaunay_flips
+
+    n = 30   # two rows of n points, h apart: the ear cutter's fan from one corner to the far row
+    bottom = np.column_stack([np.arange(n, dtype=float), np.zeros(n)])
+    top = np.column_stack([np.arange(n, dtype=float)[::-1], np.full(n, 0.5)])
+    pts = np.concatenate([bottom, top])
+    fan = [[0, k, k + 1] for k in range(1, n - 1)] + [[0, n - 1, n]]
+    fan += [[0, k, k + 1] for k in range(n, 2 * n - 1)]
+    tri = delaunay_flips(pts, np.array(fan), held={(k, k + 1) for k in range(2 * n - 1)} | {(0, 2 * n - 1)})
+    uv = pts[tri]
+    e1, e2 = uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]
+    area = (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) / 2
+    assert (area > 0).all() and abs(area.sum() - 0.5 * (n - 1)) < 1e-9
+    assert np.ptp(uv[..., 0], axis=1).max() <= 1.0    # every triangle spans one column: a strip
+    ring = {tuple(sorted(e)) for t in tri.tolist() for e in zip(t, t[1:] + t[:1], strict=True)}
+    assert {(k, k + 1) for k in range(2 * n - 1)} <= ring   # the outline is kept
+
+
+def test_split_is_conforming():
+    from meshtool.ops.tessellate.refine import split
+
+    pts = np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]])
+    tri = np.array([[0, 1, 2], [0, 2, 3]])
+    out_pts, out, parent = split(pts, tri, np.array([[0, 2]]))   # the shared diagonal
+    assert len(out_pts) == 5 and np.allclose(out_pts[4], [0.5, 0.5])
+    assert len(out) == 4 and parent.tolist() == [0, 0, 1, 1]
+    uv = out_pts[out]
+    e1, e2 = uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]
+    assert np.allclose((e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) / 2, 0.25)
+    _, out, parent = split(pts, tri, np.array([[0, 1], [1, 2], [0, 2]]))
+    assert len(out) == 4 + 2 and parent.tolist() == [0, 0, 0, 0, 1, 1]
+
+
+def test_a_resolution_beyond_the_limits_is_a_located_input_error(monkeypatch):
+    from meshtool.ops.tessellate import sampling
+
+    monkeypatch.setattr(sampling, "MAX_CELLS", 4096)
+    with pytest.raises(InputError, match=r"'surf' \(line \d+\): its grid needs more than 4,096 "
+                                         r"cells \(\d+ x \d+ intervals in each of its 1 spans "
+                                         r"still deviate up to [\d.]+ times what is asked\)"):
+        tessellate(parse_obj(barrel(con=False)), tolerance=1e-6)
+    with pytest.raises(InputError, match=r"'surf' \(line \d+\): 100 x 100 intervals in each of "
+                                         r"its 1 spans are more than 4,096 grid cells"):
+        tessellate(parse_obj(barrel(con=False)), steps=100)
+    monkeypatch.setattr(sampling, "MAX_INTERVALS", 64)
+    circle = (sampling.__file__.rsplit("/meshtool/", 1)[0] + "/data/freeform/nurbs_circle.obj")
+    with pytest.raises(InputError, match=r"'curv' \(line \d+\): needs more than 64 intervals to "
+                                         r"stay within 1e-09"):
+        tessellate(parse_obj(open(circle, "rb").read()), tolerance=1e-9)
+
+
+def test_the_cli_refuses_a_too_fine_steps_with_exit_3(tmp_path):
+    from click.testing import CliRunner
+
+    from meshtool.cli import main
+
+    src = tmp_path / "barrel.obj"
+    src.write_bytes(barrel(con=False))
+    result = CliRunner().invoke(main, ["tessellate", str(src), "--steps", "100000",
+                                       "-o", str(tmp_path / "out.obj")])
+    assert result.exit_code == 3, result.output
+    assert "more than 4,194,304 grid cells" in result.output and "Traceback" not in result.output
+    assert not (tmp_path / "out.obj").exists()
