@@ -404,3 +404,20 @@ def test_a_trim_loop_without_area_is_an_input_error():
     data = (DATA / "trimmed_surface.obj").read_bytes().replace(b"trim 0 4 1", b"trim 0 0 1")
     with pytest.raises(InputError, match=r"'surf' \(line \d+\): its 'trim' loop encloses no area"):
         tessellate(parse_obj(data), steps=2)
+
+
+@pytest.mark.parametrize("k", [3, 4, 5])
+def test_positions_alone_are_the_same_bits_as_with_derivatives(k):
+    """The kernel's register path for 3 or 4 coordinates without derivatives sums in the order of
+    the general one: the same points to the last bit (welding relies on it)."""
+    from meshtool.ops.tessellate.basis import Direction, surface_points
+
+    rng = np.random.default_rng(k)
+    ks = np.concatenate([[0.0] * 4, np.sort(rng.random(12)), [1.0] * 4])
+    d = Direction("bspline", 3, ks, 16)
+    grid = rng.normal(size=(16, 16, k))
+    u, v = rng.random(5000), rng.random(5000)
+    alone = surface_points(d, d, grid, u, v, derivatives=False)[0]
+    assert np.array_equal(alone, surface_points(d, d, grid, u, v)[0])
+    ref = NdBSpline((ks, ks), grid.transpose(1, 0, 2), (3, 3))(np.column_stack([u, v]))
+    assert np.abs(alone - ref).max() <= 1e-12 * np.abs(ref).max()

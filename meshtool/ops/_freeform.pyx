@@ -223,6 +223,37 @@ def surface(int ku, int p, const double[::1] parm_u, int count_u, int step_u,
     cdef double acc[8]
     cdef double accu[8]
     cdef int fu, fv
+    cdef const double* cp = &control[0, 0]
+    cdef const double* cr
+    cdef double x0, x1, x2, x3, z0, z1, z2, z3, w
+    if (kk == 3 or kk == 4) and not want:   # positions only, 3 or 4 coordinates: in registers
+        with nogil:
+            for a in range(na):
+                fu = _basis(&du, u[a], nu, dnu, 0)
+                fv = _basis(&dv, v[a], nv, dnv, 0)
+                z0 = z1 = z2 = z3 = 0.0
+                for j in range(q + 1):
+                    cr = cp + ((fv + j) * count_u + fu) * kk
+                    x0 = x1 = x2 = x3 = 0.0
+                    for i in range(p + 1):
+                        w = nu[i]
+                        x0 += w * cr[0]
+                        x1 += w * cr[1]
+                        x2 += w * cr[2]
+                        if kk == 4:
+                            x3 += w * cr[3]
+                        cr += kk
+                    w = nv[j]
+                    z0 += w * x0
+                    z1 += w * x1
+                    z2 += w * x2
+                    z3 += w * x3
+                h[a, 0] += z0
+                h[a, 1] += z1
+                h[a, 2] += z2
+                if kk == 4:
+                    h[a, 3] += z3
+        return
     with nogil:
         for a in range(na):
             fu = _basis(&du, u[a], nu, dnu, want)
