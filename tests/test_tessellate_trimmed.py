@@ -192,3 +192,38 @@ def test_the_cli_refuses_a_too_fine_steps_with_exit_3(tmp_path):
     assert result.exit_code == 3, result.output
     assert "more than 4,194,304 grid cells" in result.output and "Traceback" not in result.output
     assert not (tmp_path / "out.obj").exists()
+
+
+def test_flips_leave_every_free_edge_locally_delaunay():
+    """A star-shaped polygon of 400 corners ear-cut and flipped: the same area, counter-clockwise
+    triangles, the outline kept, and no inner edge with the opposite point inside the circle."""
+    from meshtool.ops.tessellate.flips import delaunay_flips, neighbours
+    from meshtool.ops.tessellate.trim import triangulate_region
+
+    rng = np.random.default_rng(5)
+    s = np.sort(rng.random(400)) * 2 * math.pi
+    r = 1 + 0.3 * rng.random(400)
+    poly = np.column_stack([r * np.cos(s), r * np.sin(s)])
+    pts, tri = triangulate_region(poly, [])
+    out = delaunay_flips(pts, tri)
+    uv = pts[out]
+    e1, e2 = uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]
+    area = (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) / 2
+    x, y = poly[:, 0], poly[:, 1]
+    assert (area > 0).all() and abs(area.sum() - 0.5 * (np.dot(x, np.roll(y, -1))
+                                                        - np.dot(np.roll(x, -1), y))) < 1e-9
+    nb = neighbours(out, len(pts))
+    violated = 0
+    for t, k in zip(*np.nonzero(nb >= 0), strict=True):
+        a, b, c = (pts[out[t, (k + j) % 3]] for j in range(3))
+        o = nb[t, k]
+        d = pts[[v for v in out[o] if v not in out[t]][0]]
+        m = np.array([[*(p - d), np.dot(p - d, p - d)] for p in (a, b, c)])
+        scale = max(np.dot(p - d, p - d) for p in (a, b, c)) ** 2
+        violated += np.linalg.det(m) / scale > 1e-9
+    assert violated == 0
+    def edge_count(t):
+        e = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
+        return len(np.unique(np.sort(e, axis=1), axis=0))
+
+    assert edge_count(out) == edge_count(tri)   # flips trade an edge for an edge
