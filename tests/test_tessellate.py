@@ -331,6 +331,22 @@ def _matched_triangles(a, b, first):
     return turned(to_b[ta], na), turned(tb, nb)
 
 
+def _corner_texcoord_gap(a, b, first):
+    """The largest texture coordinate difference between the corners of a and b from `first` on,
+    matched by position and their triangle's centroid (sides shared by patches have two)."""
+    from scipy.spatial import cKDTree
+
+    def keyed(m):
+        p = m.positions[m.corner_position[first:]]
+        c = np.repeat(p.reshape(-1, 3, 3).mean(axis=1), 3, axis=0)
+        return np.hstack([p, c]), m.texcoords[m.corner_texcoord[first:]]
+
+    (ka, ta), (kb, tb) = keyed(a), keyed(b)
+    distance, near = cKDTree(kb).query(ka)
+    assert distance.max() <= 1e-9
+    return float(np.abs(ta - tb[near]).max())
+
+
 @pytest.mark.parametrize("name", ["teapot.obj", "bezier_patch.obj"])
 def test_a_mirror_keeps_surfaces_facing_out(name):
     """tessellate(transform(mirror)) is transform(mirror)(tessellate): the same triangles with the
@@ -347,6 +363,7 @@ def test_a_mirror_keeps_surfaces_facing_out(name):
         order_a, order_b = np.lexsort(ta.T[::-1]), np.lexsort(tb.T[::-1])
         assert np.array_equal(ta[order_a], tb[order_b])                  # winding included
         assert np.abs(na[order_a] - nb[order_b]).max() <= 1e-8
+        assert _corner_texcoord_gap(a, b, mesh.n_corners) <= 1e-12       # not transposed
     if name == "teapot.obj":   # and they face out: the body's normals point away from the axis
         body = np.isin(a.face_group, [a.group_names.index("body")])
         corners = a.face_start[:-1][body]
@@ -367,6 +384,11 @@ def test_a_mirror_keeps_trimmed_surfaces_and_their_holes():
     assert parse_obj(format_obj(mirrored)).differences(mirrored) == []
     a, _ = tessellate(mirrored, tolerance=1e-3)
     b = transform(tessellate(mesh, tolerance=1e-3)[0], m)
+    # no vt: the mirror gives it vt control points equal to its old (u, v) (Greville abscissae),
+    # so its parameter-space texture coordinates are the same, not transposed
+    assert mesh.freeform.of_kind("surf")[0].control_texcoord.max() < 0
+    assert mirrored.freeform.of_kind("surf")[0].control_texcoord.min() >= 0
+    assert _corner_texcoord_gap(a, b, mesh.n_corners) <= 1e-12
     for out in (a, b):
         t = out.positions[out.corner_position.reshape(-1, 3)]
         g = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
@@ -421,3 +443,21 @@ def test_positions_alone_are_the_same_bits_as_with_derivatives(k):
     assert np.array_equal(alone, surface_points(d, d, grid, u, v)[0])
     ref = NdBSpline((ks, ks), grid.transpose(1, 0, 2), (3, 3))(np.column_stack([u, v]))
     assert np.abs(alone - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+def test_a_mirror_says_where_it_must_transpose_texture_coordinates():
+    """Bases without linear precision (bmatrix, the old patches) and a surface with vt on some
+    control points only keep their u-v exchange in the texture coordinates, with a warning; the
+    Bezier surface without vt gets vt control points (its old u, v) and nothing is said of it."""
+    from meshtool.errors import MeshtoolWarning
+
+    mesh = load("all_statements.obj")
+    with pytest.warns(MeshtoolWarning, match=r"^5 mirrored surfaces without vt for every control "
+                                             r"point .* transposed"):
+        mirrored = transform(mesh, compose(mesh, [("mirror", ("x",))]))
+    partial, plain, matrix = mirrored.freeform.of_kind("surf")
+    assert (plain.control_texcoord >= len(mesh.texcoords)).all()            # new vt rows
+    assert sorted(partial.control_texcoord.tolist()) == sorted(
+        mesh.freeform.of_kind("surf")[0].control_texcoord.tolist())         # kept, transposed
+    assert (matrix.control_texcoord < 0).all()
+    assert parse_obj(format_obj(mirrored)).differences(mirrored) == []

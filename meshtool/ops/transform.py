@@ -309,7 +309,9 @@ def transform(mesh: Mesh, matrix) -> Mesh:
         changes.update(line_position=mesh.line_position[line_perm],
                        line_texcoord=mesh.line_texcoord[line_perm])
         if mesh.freeform is not None:
-            changes["freeform"] = transposed_surfaces(mesh.freeform)
+            changes["freeform"], texcoords = transposed_surfaces(mesh.freeform, mesh.texcoords)
+            if len(texcoords) != len(mesh.texcoords):
+                changes["texcoords"] = texcoords
     return mesh.replace(**changes)
 
 
@@ -357,13 +359,58 @@ def _transposed_element(e, swapped_parameter):
         parm_u=e.parm_v, parm_v=e.parm_u, loops=loops, special=swapped_parameter(e.special))
 
 
-def transposed_surfaces(ff):
-    """mesh.freeform as a mirror needs it: every surface with its u and v directions exchanged
-    (control grid transposed with its vt / vn, degree, step, bmat, parm, range and stech cparma
-    swapped), so its front (Su x Sv) turns with the mirrored faces; the trimming curves (curv2,
-    and a surface's 'sp' points) have their (u, v) swapped and the trim / hole loops reversed.
-    Works for every cstype (a reversal of u would not: Taylor and bmatrix bases are not
-    symmetric). Curves keep their direction. A 'vp' both a curve and a surface use is copied."""
+def _identity(cstype: str, degree: int, parm: np.ndarray) -> np.ndarray | None:
+    """Control values whose curve is its own parameter (a B-spline's Greville abscissae, a Bezier
+    span's equally spaced values); None for the bases without that linear precision."""
+    if cstype == "bspline":
+        if degree == 0:
+            return None
+        return np.array([parm[i + 1:i + 1 + degree].mean() for i in range(len(parm) - degree - 1)])
+    if cstype == "bezier" and degree > 0:
+        r = np.arange(degree) / degree
+        return np.concatenate([a + (b - a) * r for a, b in zip(parm[:-1], parm[1:], strict=True)]
+                              + [parm[-1:]])
+    return None
+
+
+def _has_vt(e) -> bool:
+    return e.control_texcoord is not None and bool((e.control_texcoord >= 0).all())
+
+
+def _parameter_texture(e, texcoords):
+    """A transposed surface without vt given vt control points that reproduce its old parameters
+    (u, v), i.e. its new (v, u), as the texture coordinates tessellate gives it (so a mirror does
+    not transpose them); (element, texcoords) unchanged where the basis cannot."""
+    import dataclasses
+
+    a = e.attributes
+    if e.kind != "surf" or _has_vt(e) or len(a.degree) < 2:
+        return e, texcoords, False
+    if e.control_texcoord is not None and (e.control_texcoord >= 0).any():
+        return e, texcoords, True   # some vt, not all: kept as the file has them
+    su = _identity(a.cstype, a.degree[0], e.parm_u)
+    sv = _identity(a.cstype, a.degree[1], e.parm_v)
+    if su is None or sv is None or len(su) * len(sv) != len(e.control):
+        return e, texcoords, True
+    values = np.zeros((len(e.control), max(2, texcoords.shape[1])))
+    values[:, 0] = np.repeat(sv, len(su))   # the new v is the old u ...
+    values[:, 1] = np.tile(su, len(sv))     # ... and the new u the old v
+    rows = np.arange(len(texcoords), len(texcoords) + len(values), dtype=np.int64)
+    return (dataclasses.replace(e, control_texcoord=rows),
+            np.concatenate([texcoords, values[:, :texcoords.shape[1]] if texcoords.shape[1]
+                            else values]), False)
+
+
+def transposed_surfaces(ff, texcoords):
+    """(mesh.freeform as a mirror needs it, the texcoords with what it adds): every surface with
+    its u and v directions exchanged (control grid transposed with its vt / vn, degree, step, bmat,
+    parm, range and stech cparma swapped), so its front (Su x Sv) turns with the mirrored faces;
+    the trimming curves (curv2, and a surface's 'sp' points) have their (u, v) swapped and the
+    trim / hole loops reversed. Works for every cstype (a reversal of u would not: Taylor and
+    bmatrix bases are not symmetric). A B-spline or Bezier surface without vt gets vt control
+    points equal to its old (u, v), so its texture coordinates stay as they were; a Cardinal,
+    Taylor or bmatrix one (no such control points) warns that they are transposed. Curves keep
+    their direction. A 'vp' both a curve and a surface use is copied."""
     import dataclasses
 
     import numpy as np
@@ -394,12 +441,24 @@ def transposed_surfaces(ff):
     def swapped_parameter(index):
         return np.array([moved.get(i, i) for i in index.tolist()], np.int64)
 
-    elements = []
+    elements, transposed = [], 0
     for e in ff.elements:
         if e.kind == "curv2":
             elements.append(dataclasses.replace(e, control=swapped_parameter(e.control)))
         elif e.kind in _SURFACES:
-            elements.append(_transposed_element(e, swapped_parameter))
+            e, texcoords, lost = _parameter_texture(_transposed_element(e, swapped_parameter),
+                                                    texcoords)
+            transposed += lost or (e.kind != "surf" and not _has_vt(e))
+            elements.append(e)
         else:
             elements.append(dataclasses.replace(e))
-    return Freeform(parameters, width.astype(np.int8), elements, list(ff.connections))
+    if transposed:
+        import warnings
+
+        from ..errors import MeshtoolWarning
+        warnings.warn(f"{transposed} mirrored surfaces without vt for every control point "
+                      "(cardinal, taylor, bmatrix, an old bzp/bsp/cdp patch, or vt on some "
+                      "control points only) have their parameter-space texture coordinates "
+                      "transposed: their u and v are exchanged to keep them facing out",
+                      MeshtoolWarning, stacklevel=2)
+    return Freeform(parameters, width.astype(np.int8), elements, list(ff.connections)), texcoords
