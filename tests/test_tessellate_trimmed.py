@@ -227,3 +227,52 @@ def test_flips_leave_every_free_edge_locally_delaunay():
         return len(np.unique(np.sort(e, axis=1), axis=0))
 
     assert edge_count(out) == edge_count(tri)   # flips trade an edge for an edge
+
+
+def stacked(con: bool = True, eps: float = 1e-9) -> bytes:
+    """Three half-cylinder patches (bicubic by linear, test_tessellate_techniques' tube halves)
+    stacked in z, the middle one joined by 'con' along both its bottom and top sides (the top
+    patch eps higher): with one interval in v, its grid has no line between the two joins."""
+    k = 4 / 3
+    half = [(0, -1), (k, -1), (k, 1), (0, 1)]
+    lines = []
+    for s in range(3):
+        for z in (s + (eps if s == 2 else 0.0), s + 1.0):
+            lines += [f"v {x!r} {y!r} {z!r}" for x, y in half]
+    text = "\n".join(lines) + "\nvp 0 0\nvp 1 0\nvp 1 1\nvp 0 1\n"
+    text += "cstype bezier\ndeg 1\ncurv2 1 2\nparm u 0 1\nend\ncurv2 4 3\nparm u 0 1\nend\n"
+    text += "deg 3 1\n" + "".join(f"surf 0 1 0 1 {' '.join(str(8 * s + i) for i in range(1, 9))}\n"
+                                  "parm u 0 1\nparm v 0 1\nend\n" for s in range(3))
+    if con:
+        text += "con 1 0 1 2 2 0 1 1\ncon 2 0 1 2 3 0 1 1\n"
+    return text.encode()
+
+
+@pytest.mark.parametrize("tol", [1e-2, 1e-3])
+def test_a_surface_joined_on_opposite_sides_is_cut_on_its_grids_cells(tol):
+    """Where a grid cannot take the joins (nothing between its joined bottom and top), the surface
+    is cut in its domain on its grid's cells: closed at both joins, within the tolerance densely,
+    and at most twice the triangles of the unjoined grids."""
+    from scipy.interpolate import NdBSpline
+
+    mesh = parse_obj(stacked())
+    out, report = tessellate(mesh, tolerance=tol)
+    alone = tessellate(parse_obj(stacked(con=False)), tolerance=tol)[1]
+    assert report["joined"] == 2
+    assert report["triangles"] <= 2 * alone["triangles"]   # (the whole domain refined: 1974 at 1e-2)
+    t = out.corner_position.reshape(-1, 3)
+    e = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+    edges, counts = np.unique(e, axis=0, return_counts=True)
+    assert counts.max() <= 2
+    ends = out.positions[edges[counts == 1]]
+    on_end = (np.abs(ends[..., 2] - 0) < 1e-12).all(1) | (np.abs(ends[..., 2] - 3) < 1e-12).all(1)
+    on_seam = (np.abs(ends[..., 0]) < 1e-9).all(1)
+    assert (on_end | on_seam).all()                       # closed where the patches meet
+    xyz = out.positions[t]
+    uv = out.texcoords[out.corner_texcoord.reshape(-1, 3)][..., :2]
+    level = np.floor(xyz[..., 2].mean(axis=1)).astype(int)
+    knots = np.r_[np.zeros(4), np.ones(4)], np.r_[np.zeros(2), np.ones(2)]
+    for s, e_ in enumerate(mesh.freeform.of_kind("surf")):
+        grid = mesh.positions[e_.control].reshape(2, 4, 3).transpose(1, 0, 2)
+        ref = NdBSpline(knots, grid, (3, 1))
+        assert triangle_deviation(ref, uv[level == s], xyz[level == s], n=8) <= tol

@@ -146,6 +146,8 @@ def _surface_pieces(mesh, surfaces, resolution, report):
             piece = grid_piece(s, nu, nv, plan.sides if plan else (), pinned.get(id(e)),
                                plan.limit if plan and plan.count is None else None)
         if piece is None:
+            if not _in_domain(e):   # a join its grid cannot take: cut on that grid's cells
+                plans[id(e)].cells = plans[id(e)].grid
             piece = _located(e, domain_piece, mesh, e, s, plans[id(e)], pinned.get(id(e)))
             report["trimmed"] += any(lp.kind in ("trim", "hole") for lp in e.loops)
         else:
