@@ -309,3 +309,16 @@ def test_commands_keep_every_statement(tmp_path, command):
     if command[0] != "normals":
         assert np.array_equal(out.normals[out.freeform.of_kind("surf")[0].control_normal[:3]],
                               [[0, 1, 0], [0, 1, 0], [0, 0, 1]])
+
+
+def test_the_samples_are_what_the_script_writes(tmp_path):
+    """data/freeform/*.obj is exactly what make_freeform.py writes (edit the script, then run it)."""
+    import importlib.util
+
+    here = Path(__file__).resolve().parent.parent / "data" / "freeform"
+    spec = importlib.util.spec_from_file_location("make_freeform", here / "make_freeform.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    module.main(tmp_path)
+    written = {p.name: p.read_bytes() for p in tmp_path.glob("*.obj")}
+    assert written == {p.name: p.read_bytes() for p in here.glob("*.obj")}

@@ -7,6 +7,7 @@ with a located error."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,21 +18,14 @@ from meshtool.errors import InputError
 from meshtool.obj.reader import parse_obj
 from meshtool.ops.tessellate import tessellate
 
-CIRCLE = ("vp 0.75 0.5 1\nvp 0.75 0.75 0.7071067811865476\nvp 0.5 0.75 1\n"
-          "vp 0.25 0.75 0.7071067811865476\nvp 0.25 0.5 1\nvp 0.25 0.25 0.7071067811865476\n"
-          "vp 0.5 0.25 1\nvp 0.75 0.25 0.7071067811865476\nvp 0.75 0.5 1\n"
-          "cstype rat bspline\ndeg 2\ncurv2 -9 -8 -7 -6 -5 -4 -3 -2 -1\n"
-          "parm u 0 0 0 0.25 0.25 0.5 0.5 0.75 0.75 1 1 1\nend\n")
+DATA = Path(__file__).resolve().parent.parent / "data" / "freeform"
 
 
 def trimmed_barrel(kind: str) -> bytes:
-    """The two bicubic halves of test_tessellate_techniques' barrel, each cut by the circle of
-    radius 1/4 around (1/2, 1/2) in its parameter square: a 'hole' (the square without the disc)
-    or a 'trim' (the disc alone)."""
-    text = barrel(con=False).decode()
-    at = text.index("cstype")
-    text = text[:at] + CIRCLE + text[at:]
-    return text.replace("parm v 0 1\nend", f"parm v 0 1\n{kind} 0 1 1\nend").encode()
+    """data/freeform/trimmed_barrel.obj: the two bicubic halves of a barrel (test_tessellate_
+    techniques' barrel, its seams shared), each cut by the circle of radius 1/4 around (1/2, 1/2)
+    in its parameter square: a 'hole' (the square without the disc) or a 'trim' (the disc)."""
+    return (DATA / "trimmed_barrel.obj").read_bytes().replace(b"hole 0 4 1", f"{kind} 0 4 1".encode())
 
 
 def _pieces(out, refs):

@@ -9,6 +9,10 @@
                           scaled to [0, 2]^2, trimmed to a square loop (curv2 of degree 1) with a
                           circular hole (a rational curv2 circle of radius 0.25 about (0.5, 0.5)):
                           area 4 - pi / 4 exactly
+    trimmed_barrel.obj    a barrel of two bicubic Bezier patches (half circles of radius 1 at its
+                          ends, bulging to 1.4 between them, z from 0 to 1), each with a circular
+                          hole (the rational curv2 circle of radius 0.25 about (0.5, 0.5)): a
+                          trimmed surface that curves both ways
     teapot.obj            the 32 bicubic Bezier patches of the Newell teapot (newell_teapot.py),
                           one group per part
     all_statements.obj    every free-form statement (vp cstype rat deg bmat step curv curv2 surf
@@ -91,6 +95,25 @@ def trimmed_surface() -> str:
     return "\n".join(lines)
 
 
+K = 4 / 3   # a cubic Bezier half circle: (0, -1) (K, -1) (K, 1) (0, 1)
+
+
+def trimmed_barrel() -> str:
+    lines = ["# a barrel of two bicubic Bezier patches, each with a circular hole"]
+    halves = ([(0, -1), (K, -1), (K, 1), (0, 1)], [(0, 1), (-K, 1), (-K, -1), (0, -1)])
+    for half in halves:
+        for k, z in enumerate((0, 1 / 3, 2 / 3, 1)):
+            scale = 1.0 if k in (0, 3) else 1.4
+            lines += [v(x * scale, y * scale, z) for x, y in half]
+    lines += [f"vp {num(0.5 + 0.25 * x)} {num(0.5 + 0.25 * y)} {num(w)}" for x, y, w in CIRCLE]
+    lines += ["cstype rat bspline", "deg 2", "curv2 " + " ".join(str(k) for k in range(1, 10)),
+              f"parm u {CIRCLE_KNOTS}", "end", "cstype bezier", "deg 3 3"]
+    for first in (1, 17):
+        lines += ["surf 0 1 0 1 " + " ".join(str(k) for k in range(first, first + 16)),
+                  "parm u 0 1", "parm v 0 1", "hole 0 4 1", "end"]
+    return "\n".join(lines + [""])
+
+
 PARTS = [("rim", 4), ("body", 8), ("handle", 4), ("spout", 4), ("lid", 8), ("bottom", 4)]
 
 
@@ -140,7 +163,8 @@ def all_statements() -> str:
 
 FILES = {"bspline_curve.obj": bspline_curve, "nurbs_circle.obj": nurbs_circle,
          "bezier_patch.obj": bezier_patch, "trimmed_surface.obj": trimmed_surface,
-         "teapot.obj": teapot, "all_statements.obj": all_statements}
+         "trimmed_barrel.obj": trimmed_barrel, "teapot.obj": teapot,
+         "all_statements.obj": all_statements}
 
 
 def main(out: Path = HERE) -> None:

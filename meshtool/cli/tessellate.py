@@ -35,11 +35,15 @@ def command(input, output, precision, tolerance, steps, crosscheck):
     side get the same points along it, so a closed patch set welds closed. Polygons, lines,
     points, names and materials pass through unchanged.
     """
+    from ..errors import InputError
     from ..ops.tessellate import evaluate, tessellate
 
     mesh = common.read_mesh(input)
-    with common.stage("tessellating"):
-        result, summary = tessellate(mesh, tolerance=tolerance, steps=steps)
+    try:
+        with common.stage("tessellating"):
+            result, summary = tessellate(mesh, tolerance=tolerance, steps=steps)
+    except InputError as exc:   # an element the op located by its line: name the file too
+        raise (exc.located(common.source_name(input)) if exc.source is None else exc) from None
     common.write_mesh(result, output, precision, source=input)
     dropped = summary["degenerate_dropped"]
     common.report(f"tessellate: {summary['curves']} curves -> {summary['line_segments']} segments, "
