@@ -96,6 +96,7 @@ def run(report):
         report.ratio("geomdl / meshtool per point (surface)", geo_s / 2000, ours_s / len(u), ">= 50")
 
     _teapot(report)
+    _trimmed(report)
 
 
 def _timed(fn) -> float:
@@ -123,3 +124,22 @@ def _teapot(report):
                statistics.median(times), f"{triangles:,} triangles, range "
                                          f"{min(times):.3f}..{max(times):.3f} s")
     report.ratio("teapot time / 0.5 s", statistics.median(times), 0.5, "<= 1.0")
+
+
+def _trimmed(report):
+    """The trimmed barrel (two curved patches with a hole each) at 1e-4: the grid's cells kept,
+    the band around each hole cut and refined (no target of its own: the cost of trimming)."""
+    from meshtool.obj.reader import parse_obj
+    from meshtool.ops.tessellate import tessellate
+
+    data = (ROOT / "data" / "freeform" / "trimmed_barrel.obj").read_bytes()
+    for name, text in (("trimmed barrel", data), ("same barrel untrimmed",
+                                                  data.replace(b"hole 0 4 1\n", b""))):
+        mesh = parse_obj(text)
+        times = []
+        for _ in range(RUNS):
+            t = time.perf_counter()
+            _, summary = tessellate(mesh, tolerance=1e-4)
+            times.append(time.perf_counter() - t)
+        report.row(f"meshtool tessellate {name}, tolerance 1e-4", statistics.median(times),
+                   f"{summary['triangles']:,} triangles, range {min(times):.3f}..{max(times):.3f} s")
