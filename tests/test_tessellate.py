@@ -461,3 +461,41 @@ def test_a_mirror_says_where_it_must_transpose_texture_coordinates():
         mesh.freeform.of_kind("surf")[0].control_texcoord.tolist())         # kept, transposed
     assert (matrix.control_texcoord < 0).all()
     assert parse_obj(format_obj(mirrored)).differences(mirrored) == []
+
+
+def test_taylor_and_hermite_forms_are_not_divided_by_their_basis_sum():
+    """A non-rational form is sum N_i P_i: a Taylor curve's control points are its polynomial's
+    coefficients, and a Hermite bmatrix (points and tangents) does not sum to 1 either (they were
+    divided by the basis sum, which is only right for bases that sum to 1)."""
+    from meshtool.ops.tessellate import evaluate
+
+    text = ("v 0 0 0\nv 1 0 0\nv 0 1 0\n"          # a0 a1 a2: C(s) = a0 + a1 s + a2 s^2
+            "cstype taylor\ndeg 2\ncurv 0 1 1 2 3\nparm u 0 1\nend\n"
+            "v 0 0 0\nv 1 0 0\nv 0 3 0\nv 0 -3 0\n"  # P0 P1 T0 T1
+            "cstype bmatrix\ndeg 3\nstep 1\nbmat u 1 0 -3 2 0 0 3 -2 0 1 -2 1 0 0 -1 1\n"
+            "curv 0 1 4 5 6 7\nparm u 0 1\nend\n")
+    mesh = parse_obj(text.encode())
+    taylor, hermite = mesh.freeform.of_kind("curv")
+    s = np.linspace(0, 1, 17)
+    points, tangents = evaluate(mesh, taylor, s)
+    assert np.abs(points - np.column_stack([s, s * s, 0 * s])).max() <= 1e-15
+    assert np.abs(tangents - np.column_stack([1 + 0 * s, 2 * s, 0 * s])).max() <= 1e-15
+    points, tangents = evaluate(mesh, hermite, s)
+    want = np.column_stack([3 * s ** 2 - 2 * s ** 3, 3 * s - 3 * s ** 2, 0 * s])
+    assert np.abs(points - want).max() <= 1e-15
+    assert np.abs(tangents[[0, -1]] - [[0, 3, 0], [0, -3, 0]]).max() <= 1e-14   # T0, T1
+    out, _ = tessellate(mesh, steps=16)
+    line = out.positions[out.line_position[out.line_start[1]:out.line_start[2]]]
+    assert np.abs(line - want).max() <= 1e-15
+
+
+def test_points_that_are_not_finite_are_a_located_input_error():
+    """A rational bmatrix whose weighted basis sums to zero at s = 1/2 (N0 = 1 - 2s, N1 = 0): no
+    point there, an InputError naming the curve's line, not NaN in the output."""
+    from meshtool.errors import InputError
+
+    text = (b"v 0 0 0\nv 1 0 0\ncstype rat bmatrix\ndeg 1\nstep 1\nbmat u 1 -2 0 0\n"
+            b"curv 0 1 1 2\nparm u 0 1\nend\n")
+    with pytest.raises(InputError, match=r"^'curv' \(line 7\): evaluates to points that are not "
+                                         r"finite numbers"):
+        tessellate(parse_obj(text), steps=2)

@@ -3,16 +3,19 @@
 one nogil loop over the points (the caller runs slices of them on threads), each point's
 degree + 1 basis values computed on the stack.
 
-    curve(kind, p, parm, count, step, matrix, control, t, h, dh)          h, dh (A, k) are added to
-                                                                           (dh (0, k): not wanted)
-    surface(ku, p, parm_u, count_u, step_u, matrix_u, kv, q, parm_v, count_v, step_v, matrix_v,
-            control, u, v, h, hu, hv)                                      (pass zeros;
+    curve(kind, p, parm, count, step, matrix, weighted, control, t, h, dh)   h, dh (A, k) are
+                                                                           added to (dh (0, k):
+                                                                           not wanted)
+    surface(ku, p, parm_u, count_u, step_u, matrix_u, weighted_u, kv, q, parm_v, count_v, step_v,
+            matrix_v, weighted_v, control, u, v, h, hu, hv)                (pass zeros;
                                                                            hu, hv (0, k): not wanted)
 
     kind     KIND_BSPLINE (Cox-de Boor over the knots parm), KIND_BEZIER (segments of parm, the
              de Casteljau triangle), KIND_MATRIX (segments of parm, N_r(s) = sum_j matrix[r, j] s^j)
     control  float64 (count, k) homogeneous control points; a surface's (count_v * count_u, k),
              u fastest
+    weighted 0: a non-rational form: the last column is the weight 1 exactly (its derivatives 0),
+             not the basis's sum (Taylor and Hermite bases do not sum to 1)
 Every index is clamped to the control points that exist (the Python side has checked the counts).
 """
 
@@ -173,7 +176,7 @@ cdef Dir _dir(int kind, int p, const double[::1] parm, int count, int step, cons
 
 
 def curve(int kind, int p, const double[::1] parm, int count, int step, const double[::1] matrix,
-          const double[:, ::1] control, const double[::1] t, double[:, ::1] h,
+          int weighted, const double[:, ::1] control, const double[::1] t, double[:, ::1] h,
           double[:, ::1] dh):
     cdef Dir d = _dir(kind, p, parm, count, step, matrix)
     if control.shape[0] != count:
@@ -196,15 +199,21 @@ def curve(int kind, int p, const double[::1] parm, int count, int step, const do
                 for r in range(p + 1):
                     for c in range(kk):
                         dh[a, c] += dn[r] * control[first + r, c]
+            if not weighted:
+                h[a, kk - 1] = 1.0
+                if want:
+                    dh[a, kk - 1] = 0.0
 
 
 def surface(int ku, int p, const double[::1] parm_u, int count_u, int step_u,
-            const double[::1] matrix_u, int kv, int q, const double[::1] parm_v, int count_v,
-            int step_v, const double[::1] matrix_v, const double[:, ::1] control,
+            const double[::1] matrix_u, int weighted_u, int kv, int q, const double[::1] parm_v,
+            int count_v, int step_v, const double[::1] matrix_v, int weighted_v,
+            const double[:, ::1] control,
             const double[::1] u, const double[::1] v, double[:, ::1] h, double[:, ::1] hu,
             double[:, ::1] hv):
     cdef Dir du = _dir(ku, p, parm_u, count_u, step_u, matrix_u)
     cdef Dir dv = _dir(kv, q, parm_v, count_v, step_v, matrix_v)
+    cdef bint weighted = weighted_u and weighted_v
     if control.shape[0] != count_u * count_v:
         raise ValueError("control point count does not match")
     if u.shape[0] != v.shape[0]:
@@ -253,6 +262,8 @@ def surface(int ku, int p, const double[::1] parm_u, int count_u, int step_u,
                 h[a, 2] += z2
                 if kk == 4:
                     h[a, 3] += z3
+                if not weighted:
+                    h[a, kk - 1] = 1.0
         return
     with nogil:
         for a in range(na):
@@ -276,3 +287,8 @@ def surface(int ku, int p, const double[::1] parm_u, int count_u, int step_u,
                     for c in range(kk):
                         hu[a, c] += nv[j] * accu[c]
                         hv[a, c] += dnv[j] * acc[c]
+            if not weighted:
+                h[a, kk - 1] = 1.0
+                if want:
+                    hu[a, kk - 1] = 0.0
+                    hv[a, kk - 1] = 0.0

@@ -38,7 +38,15 @@ from .basis import curve_points, project
 from .elements import curve_of, surface_of
 from .joins import join_plans
 from .pieces import domain_piece, grid_parameters, grid_piece, side_keys
-from .sampling import DEFAULT_STEPS, Resolution, TooFine, curve_parameters, grid_errors, surface_counts
+from .sampling import (
+    DEFAULT_STEPS,
+    NotFinite,
+    Resolution,
+    TooFine,
+    curve_parameters,
+    grid_errors,
+    surface_counts,
+)
 from .trim import Plan
 
 
@@ -76,14 +84,22 @@ def evaluate(mesh: Mesh, element, u, v=None):
 
 
 def _located(e, call, *args):
-    """call(*args), a resolution too fine for the limits an InputError located at element e."""
+    """call(*args), a resolution too fine for the limits (or points that are not finite) an
+    InputError located at element e; a result with points that are not finite too."""
+    kind = getattr(e, "kind", "con")
+    where = f"'{kind}'" + (f" (line {e.line})" if getattr(e, "line", None) else "")
     try:
-        return call(*args)
+        result = call(*args)
     except TooFine as exc:
-        kind = getattr(e, "kind", "con")
-        where = f" (line {e.line})" if getattr(e, "line", None) else ""
-        raise InputError(f"'{kind}'{where}: {exc}: ask for a coarser resolution (a larger "
-                         "--tolerance, fewer --steps, or the element's own ctech/stech)") from None
+        raise InputError(f"{where}: {exc}: ask for a coarser resolution (a larger --tolerance, "
+                         "fewer --steps, or the element's own ctech/stech)") from None
+    except NotFinite as exc:
+        raise InputError(f"{where}: {exc}") from None
+    points = getattr(result, "points", result)
+    if isinstance(points, np.ndarray) and not np.isfinite(points).all():
+        raise InputError(f"{where}: evaluates to points that are not finite numbers (a weight or "
+                         "basis sum of zero, or coordinates that overflow)")
+    return result
 
 
 def _polyline(curve, technique, resolution):
@@ -143,8 +159,8 @@ def _surface_pieces(mesh, surfaces, resolution, report):
         piece = None
         if not _in_domain(e):   # on its grid, a join's points stitched to it along its sides
             plan = plans.get(id(e))
-            piece = grid_piece(s, nu, nv, plan.sides if plan else (), pinned.get(id(e)),
-                               plan.limit if plan and plan.count is None else None)
+            piece = _located(e, grid_piece, s, nu, nv, plan.sides if plan else (),
+                             pinned.get(id(e)), plan.limit if plan and plan.count is None else None)
         if piece is None:
             if not _in_domain(e):   # a join its grid cannot take: cut on that grid's cells
                 plans[id(e)].cells = plans[id(e)].grid

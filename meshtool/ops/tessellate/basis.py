@@ -3,7 +3,7 @@ evaluated natively (ops._freeform) at many parameter values at once: for every p
 direction's first control point and the values and first derivatives of its degree + 1 nonzero
 basis functions, then the weighted sum of the homogeneous control points.
 
-    Direction(kind, degree, parm, count, matrix=None, step=1)
+    Direction(kind, degree, parm, count, matrix=None, step=1, weighted=True)
         kind    'bspline': Cox-de Boor over the knot vector parm (any multiplicity; clamped or
                 not: the domain is knots[p]..knots[count], so a closed curve given with wrapped
                 control points and uniform knots is evaluated as it is);
@@ -11,6 +11,9 @@ basis functions, then the weighted sum of the homogeneous control points.
                 i*p .. i*p + p, its Bernstein values by the de Casteljau triangle;
                 'matrix': Cardinal (Catmull-Rom), Taylor and bmatrix segments through a basis matrix
                 B ((p+1) x (p+1), N_r(s) = sum_j B[r, j] s^j) advancing `step` controls a segment
+        weighted  the control points' last column is a weight to divide by (rational forms, bases
+                that sum to 1, callers that evaluate plain coordinates); False: a non-rational
+                form whose basis does not sum to 1 (Taylor, Hermite), sum N_i P_i with weight 1
         .breaks(lo, hi) -> the segment / knot-span boundaries in [lo, hi], lo and hi included
         .domain -> (lo, hi)
     direction_of(attributes, d, parm, count) -> Direction   from an element's attributes
@@ -21,7 +24,7 @@ basis functions, then the weighted sum of the homogeneous control points.
     project(H, dH...) -> points and derivatives of the rational form (divide by the last column)
 
 Homogeneous control points are (w x, w y, w z, w) (rational forms: NURBS by homogeneous
-coordinates); the non-rational forms use w = 1.
+coordinates); the non-rational forms use w = 1 and evaluate with weight 1 (weighted=False).
 """
 
 from __future__ import annotations
@@ -41,8 +44,10 @@ CARDINAL = np.array([[0.0, -0.5, 1.0, -0.5],
 class Direction:
     """One parametric direction of a curve or surface (see the module docstring)."""
 
-    def __init__(self, kind: str, degree: int, parm, count: int, matrix=None, step: int = 1):
+    def __init__(self, kind: str, degree: int, parm, count: int, matrix=None, step: int = 1,
+                 weighted: bool = True):
         self.kind, self.degree, self.count = kind, int(degree), int(count)
+        self.weighted = bool(weighted)
         self.parm = np.ascontiguousarray(parm, dtype=np.float64)
         self.matrix = np.zeros(0) if matrix is None else np.ascontiguousarray(
             matrix, dtype=np.float64).ravel()
@@ -60,23 +65,34 @@ class Direction:
     def kernel_args(self) -> tuple:
         """The arguments ops/_freeform.pyx takes for this direction (kind code, degree, knots, ...)."""
         code = {"bspline": 0, "bezier": 1, "matrix": 2}[self.kind]
-        return code, self.degree, self.parm, self.count, self.step, self.matrix
+        return code, self.degree, self.parm, self.count, self.step, self.matrix, int(self.weighted)
+
+
+def _sums_to_one(matrix: np.ndarray) -> bool:
+    """Whether a basis matrix's functions sum to 1 for every s (column sums 1, 0, 0, ...)."""
+    unit = np.zeros(len(matrix))
+    unit[0] = 1.0
+    return bool(np.allclose(matrix.sum(axis=0), unit, rtol=0, atol=1e-12))
 
 
 def direction_of(attributes, d: int, parm, count: int) -> Direction:
-    """The Direction of an element's attributes in direction d (0 u, 1 v)."""
-    cstype = attributes.cstype
+    """The Direction of an element's attributes in direction d (0 u, 1 v). A non-rational form
+    whose basis sums to 1 is still divided by that sum (so equal control coordinates give exactly
+    that coordinate); one whose basis does not (Taylor, Hermite) is not weighted at all."""
+    cstype, rational = attributes.cstype, bool(attributes.rational)
     if cstype == "cardinal":
         return Direction("matrix", 3, parm, count, CARDINAL, 1)
     degree = attributes.degree[min(d, len(attributes.degree) - 1)]
     if cstype in ("bspline", "bezier"):
         return Direction(cstype, degree, parm, count)
     if cstype == "taylor":
-        return Direction("matrix", degree, parm, count, np.eye(degree + 1), degree + 1)
-    values = attributes.bmat_u if d == 0 else attributes.bmat_v
-    step = attributes.step[min(d, len(attributes.step) - 1)]
-    return Direction("matrix", degree, parm, count,
-                     np.asarray(values, dtype=np.float64).reshape(degree + 1, degree + 1), step)
+        matrix, step = np.eye(degree + 1), degree + 1
+    else:
+        values = attributes.bmat_u if d == 0 else attributes.bmat_v
+        matrix = np.asarray(values, dtype=np.float64).reshape(degree + 1, degree + 1)
+        step = attributes.step[min(d, len(attributes.step) - 1)]
+    return Direction("matrix", degree, parm, count, matrix, step,
+                     weighted=rational or _sums_to_one(matrix))
 
 
 def _kernel():
@@ -161,5 +177,6 @@ def project(h: np.ndarray, *derivatives: np.ndarray):
     """Points (A, k-1) of homogeneous h (A, k), and the derivatives of the projected form:
     (dH[:, :-1] - dH[:, -1] C) / w (quotient rule)."""
     w = h[..., -1:]
-    c = h[..., :-1] / w
-    return (c, *((d[..., :-1] - d[..., -1:] * c) / w for d in derivatives))
+    with np.errstate(divide="ignore", invalid="ignore"):   # w = 0: not finite (the caller says)
+        c = h[..., :-1] / w
+        return (c, *((d[..., :-1] - d[..., -1:] * c) / w for d in derivatives))

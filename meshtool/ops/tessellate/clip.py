@@ -222,11 +222,14 @@ def clipped(regions, us, vs):
         a, b = _segments(loops)
         inside = _inside_centres(a, b, us, vs)
         on_sides = _on_grid_sides(a, b, us, vs)
-        for skip in (on_sides, np.zeros(len(a), dtype=bool)):
-            keep = _without_pinches(inside & ~_touched(a[~skip], b[~skip], us, vs))
+        keep = _without_pinches(inside & ~_touched(a[~on_sides], b[~on_sides], us, vs))
+        band = _band_loops(loops, grid, keep, nx)
+        if band is None:   # the sides' cells too (a loop along a side between grid points)
+            keep = _without_pinches(inside & ~_touched(a, b, us, vs))
             band = _band_loops(loops, grid, keep, nx)
-            if band is not None:
-                break
+        if band is None:   # loops that meet each other: no cells kept, the region cut whole
+            keep = np.zeros_like(keep)
+            band = loops
         j, i = np.nonzero(keep)
         p00 = j * nx + i
         cell_tris += [np.column_stack([p00, p00 + 1, p00 + nx + 1]),

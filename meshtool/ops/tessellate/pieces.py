@@ -65,19 +65,32 @@ def side_keys(surface) -> list:
 
 
 def _normals(surface, u, v, pu, pv):
+    """Unit normals Su x Sv; where they vanish (a pole, a collapsed side, a fold) the normal a
+    little way into the surface (1e-6, then 1e-3, then 0.1 of the way to its centre), and where
+    the surface has none that near either (it is a curve or a point there) the normal of the
+    plane its control points lie closest to."""
     n = np.cross(pu, pv)
     length = np.linalg.norm(n, axis=-1)
     scale = max(float(np.abs(surface.control_h[..., :3]).max()), 1e-300)
-    weak = length <= 1e-10 * scale * scale
-    if weak.any():   # a pole or a collapsed side: the normal a little way into the surface
-        s0, s1, t0, t1 = surface.range
-        uu = u[weak] + 1e-6 * ((s0 + s1) / 2 - u[weak])
-        vv = v[weak] + 1e-6 * ((t0 + t1) / 2 - v[weak])
+    floor = 1e-10 * scale * scale
+    s0, s1, t0, t1 = surface.range
+    for step in (1e-6, 1e-3, 0.1):
+        weak = ~(length > floor)
+        if not weak.any():
+            break
+        uu = u[weak] + step * ((s0 + s1) / 2 - u[weak])
+        vv = v[weak] + step * ((t0 + t1) / 2 - v[weak])
         h, hu, hv = surface_points(surface.du, surface.dv, surface.control_h, uu, vv)
         _, qu, qv = project(h, hu, hv)
         n[weak] = np.cross(qu, qv)
         length = np.linalg.norm(n, axis=-1)
-    return n / np.where(length > 0, length, 1.0)[..., None]
+    weak = ~(length > 0) | ~np.isfinite(length)
+    if weak.any():
+        pts = surface.control_h[..., :3] / surface.control_h[..., 3:]
+        pts = pts.reshape(-1, 3) - pts.reshape(-1, 3).mean(axis=0)
+        n[weak] = np.linalg.svd(pts, full_matrices=True)[2][-1]
+        length = np.linalg.norm(n, axis=-1)
+    return n / length[..., None]
 
 
 def _texcoords(surface, u, v):

@@ -45,6 +45,17 @@ class TooFine(InputError):
     element)."""
 
 
+class NotFinite(InputError):
+    """An element whose points are not finite numbers (its weights or basis sum to zero, or its
+    coordinates overflow); the caller says which."""
+
+
+def _finite_growth(*growth) -> None:
+    if not all(math.isfinite(g) for g in growth):
+        raise NotFinite("its points are not finite where the grid is measured (a weight or basis "
+                        "sum of zero, or coordinates that overflow)")
+
+
 @dataclass(frozen=True)
 class Resolution:
     tolerance: float | None = None
@@ -249,6 +260,7 @@ def _grow(surface, ratios) -> tuple[int, int]:
     nu = nv = 1
     while True:
         ru, rv = ratios(nu, nv)
+        _finite_growth(ru, rv)
         if ru <= 1 and rv <= 1:
             return nu, nv
         nu, nv = _capped(surface, nu, nv, max(nu + 1, math.ceil(nu * ru)) if ru > 1 else nu,
@@ -347,6 +359,7 @@ def _fit(surface, tolerance: float, max_angle: float | None = None) -> tuple[int
                     last[d], counted[d] = angles[d], n
             gu = max(gu, angles[0]) if turning[0] else gu
             gv = max(gv, angles[1]) if turning[1] else gv
+        _finite_growth(gu, gv)
         if gu <= 1 and gv <= 1:
             return nu, nv
         nu, nv = _capped(surface, nu, nv,
