@@ -100,7 +100,11 @@ def split(points, triangles, marked):
     keys = np.unique(marked[:, 0] * n + marked[:, 1])
     lo, hi = keys // n, keys % n
     points = np.concatenate([points, 0.5 * (points[lo] + points[hi])])
-    e = _edges(triangles)
+    # only triangles with two corners at split edges' ends can have a split edge
+    ends = np.zeros(n, dtype=bool)
+    ends[lo] = ends[hi] = True
+    cand = np.flatnonzero(ends[triangles].sum(axis=1) >= 2)
+    e = _edges(triangles[cand])
     k = e[..., 0] * n + e[..., 1]
     pos = np.minimum(np.searchsorted(keys, k), max(len(keys) - 1, 0))
     found = keys[pos] == k
@@ -110,20 +114,22 @@ def split(points, triangles, marked):
     r = np.where(count == 1, np.argmax(found, axis=1),
                  np.where(count == 2, (np.argmin(found, axis=1) - 2) % 3, 0))
     cols = (r[:, None] + np.arange(3)) % 3
-    rows = np.arange(len(triangles))[:, None]
-    t, m = triangles[rows, cols], mid[rows, cols]
+    rows = np.arange(len(cand))[:, None]
+    t, m = triangles[cand][rows, cols], mid[rows, cols]
     a, b, c = t[:, 0], t[:, 1], t[:, 2]
     m0, m1, m2 = m[:, 0], m[:, 1], m[:, 2]
-    children = np.array([1, 2, 3, 4])[count]
+    children = np.ones(len(triangles), dtype=np.int64)
+    children[cand] = np.array([1, 2, 3, 4])[count]
     start = np.concatenate([[0], np.cumsum(children)[:-1]])
     out = np.empty((int(children.sum()), 3), dtype=np.int64)
     parent = np.repeat(np.arange(len(triangles)), children)
-    cases = {0: [(a, b, c)],
-             1: [(a, m0, c), (m0, b, c)],
+    whole = children == 1
+    out[start[whole]] = triangles[whole]
+    cases = {1: [(a, m0, c), (m0, b, c)],
              2: [(a, m0, c), (m0, b, m1), (m0, m1, c)],
              3: [(a, m0, m2), (m0, b, m1), (m2, m1, c), (m0, m1, m2)]}
     for n_split, shapes in cases.items():
         sel = np.flatnonzero(count == n_split)
         for j, shape in enumerate(shapes):
-            out[start[sel] + j] = np.column_stack([x[sel] for x in shape])
+            out[start[cand[sel]] + j] = np.column_stack([x[sel] for x in shape])
     return points, out, parent

@@ -323,8 +323,9 @@ def _distance_growth(eu: float, ev: float, ed: float, target: float) -> tuple[fl
         p = twist / lo_second
         if first <= 0:
             return lo_first if p <= 0 else max(lo_first, p / left)
-        x = (-p + math.sqrt(p * p + 4 * first * left)) / (2 * first)
-        return max(lo_first, 1.0 / x)
+        # 1 / x for the root x = (-p + sqrt(p^2 + 4 first left)) / (2 first), rationalised (no
+        # cancellation when 4 first left is tiny beside p^2)
+        return max(lo_first, (p + math.sqrt(p * p + 4 * first * left)) / (2 * left))
 
     if (g := alone(eu, ev, lo_u, lo_v)) is not None:
         options.append((g, lo_v))
