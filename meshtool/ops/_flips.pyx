@@ -61,6 +61,15 @@ cdef inline int _slot(i64[:, ::1] nb, i64 t, i64 other) noexcept nogil:
     return -1
 
 
+cdef inline void _repoint(i64[:, ::1] nb, i64 t, i64 old, i64 new) noexcept nogil:
+    """Triangle t's neighbour `old` (across the edge that moved) is `new` now (t < 0: none)."""
+    cdef int s
+    if t >= 0:
+        s = _slot(nb, t, old)
+        if s >= 0:
+            nb[t, s] = new
+
+
 def lawson(const double[:, ::1] points, i64[:, ::1] triangles, i64[:, ::1] neighbours,
            const i64[::1] held, i64 limit):
     cdef Py_ssize_t nt = triangles.shape[0]
@@ -73,7 +82,7 @@ def lawson(const double[:, ::1] points, i64[:, ::1] triangles, i64[:, ::1] neigh
     if stack == NULL:
         raise MemoryError()
     cdef i64 flips = 0, t1, t2, a, b, c, d, n_bc, n_ca, n_ad, n_db, lo, hi, e
-    cdef int k1, k2, s
+    cdef int k1, k2
     cdef bint failed = False
     with nogil:
         for t1 in range(nt):
@@ -120,14 +129,8 @@ def lawson(const double[:, ::1] points, i64[:, ::1] triangles, i64[:, ::1] neigh
             neighbours[t2, 0] = t1
             neighbours[t2, 1] = n_db
             neighbours[t2, 2] = n_bc
-            if n_ad >= 0:
-                s = _slot(neighbours, n_ad, t2)
-                if s >= 0:
-                    neighbours[n_ad, s] = t1
-            if n_bc >= 0:
-                s = _slot(neighbours, n_bc, t1)
-                if s >= 0:
-                    neighbours[n_bc, s] = t2
+            _repoint(neighbours, n_ad, t2, t1)   # a-d moved from t2 to t1, b-c from t1 to t2
+            _repoint(neighbours, n_bc, t1, t2)
             flips += 1
             if top + 4 > cap:
                 cap = 2 * cap

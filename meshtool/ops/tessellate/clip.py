@@ -119,15 +119,24 @@ def _cell_loops(keep: np.ndarray, nx: int) -> list:
         j, i = np.nonzero(inner & ~across)
         src.append((j + a[0]) * nx + i + a[1])
         dst.append((j + b[0]) * nx + i + b[1])
-    nxt = dict(zip(np.concatenate(src).tolist(), np.concatenate(dst).tolist(), strict=True))
+    loops = _chained(dict(zip(np.concatenate(src).tolist(), np.concatenate(dst).tolist(),
+                              strict=True)))
+    return [np.array(x, dtype=np.int64) for x in loops]
+
+
+def _chained(nxt: dict) -> list | None:
+    """The closed chains of the directed edges {from: to} (each point leaving once), as lists of
+    points; None if one does not close."""
     loops = []
     while nxt:
         start, k = nxt.popitem()
         loop = [start]
         while k != start:
             loop.append(k)
-            k = nxt.pop(k)
-        loops.append(np.array(loop, dtype=np.int64))
+            k = nxt.pop(k, None)
+            if k is None:
+                return None
+        loops.append(loop)
     return loops
 
 
@@ -199,18 +208,8 @@ def _band_loops(loops, grid, keep, nx):
     src, dst = src[left], dst[left]
     if len(np.unique(src)) != len(src):
         return None
-    nxt = dict(zip(src.tolist(), dst.tolist(), strict=True))
-    out = []
-    while nxt:
-        start, k = nxt.popitem()
-        loop = [start]
-        while k != start:
-            loop.append(k)
-            k = nxt.pop(k, None)
-            if k is None:
-                return None
-        out.append(pts[loop])
-    return out
+    loops = _chained(dict(zip(src.tolist(), dst.tolist(), strict=True)))
+    return None if loops is None else [pts[x] for x in loops]
 
 
 def clipped(regions, us, vs):
