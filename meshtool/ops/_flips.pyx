@@ -61,6 +61,12 @@ cdef inline int _slot(i64[:, ::1] nb, i64 t, i64 other) noexcept nogil:
     return -1
 
 
+cdef inline void _row(i64[:, ::1] a, i64 r, i64 x, i64 y, i64 z) noexcept nogil:
+    a[r, 0] = x
+    a[r, 1] = y
+    a[r, 2] = z
+
+
 cdef inline void _repoint(i64[:, ::1] nb, i64 t, i64 old, i64 new) noexcept nogil:
     """Triangle t's neighbour `old` (across the edge that moved) is `new` now (t < 0: none)."""
     cdef int s
@@ -117,18 +123,10 @@ def lawson(const double[:, ::1] points, i64[:, ::1] triangles, i64[:, ::1] neigh
             n_ca = neighbours[t1, (k1 + 2) % 3]
             n_ad = neighbours[t2, (k2 + 1) % 3]
             n_db = neighbours[t2, (k2 + 2) % 3]
-            triangles[t1, 0] = c
-            triangles[t1, 1] = a
-            triangles[t1, 2] = d
-            triangles[t2, 0] = c
-            triangles[t2, 1] = d
-            triangles[t2, 2] = b
-            neighbours[t1, 0] = n_ca
-            neighbours[t1, 1] = n_ad
-            neighbours[t1, 2] = t2
-            neighbours[t2, 0] = t1
-            neighbours[t2, 1] = n_db
-            neighbours[t2, 2] = n_bc
+            _row(triangles, t1, c, a, d)      # edges c-a, a-d, d-c
+            _row(triangles, t2, c, d, b)      # edges c-d, d-b, b-c
+            _row(neighbours, t1, n_ca, n_ad, t2)
+            _row(neighbours, t2, t1, n_db, n_bc)
             _repoint(neighbours, n_ad, t2, t1)   # a-d moved from t2 to t1, b-c from t1 to t2
             _repoint(neighbours, n_bc, t1, t2)
             flips += 1
