@@ -81,7 +81,9 @@ def refine_triangles(points, triangles, deviation, limit, fixed=(), good=None, r
 def refine_edges(points, triangles, excess, fixed=(), rounds=4 * 12):
     held = _index_pairs(points, fixed)
     for _ in range(rounds):
-        e = np.unique(_edges(triangles).reshape(-1, 2), axis=0)
+        n = len(points)
+        keys = np.unique((_edges(triangles) @ np.array([n, 1], dtype=np.int64)).ravel())
+        e = np.column_stack([keys // n, keys % n])
         e = e[excess(points, e[:, 0], e[:, 1]) > 1]
         if len(held):
             e = e[~np.isin(e[:, 0] * len(points) + e[:, 1], held)]
