@@ -148,9 +148,10 @@ def _surface_pieces(mesh, surfaces, resolution, report):
     plans = {id(e): _plan(e, s, *counts[id(e)], resolution) for e, s in surfaces
              if _in_domain(e) or id(e) in joined}   # (a grid needs none)
     for e, s in surfaces:
-        if id(e) in plans:   # a grid to stitch a join to, or whose cells a trimmed domain keeps
-            setattr(plans[id(e)], "cells" if _in_domain(e) else "grid",
-                    grid_parameters(s, *counts[id(e)]))
+        if id(e) in plans:   # the grid whose cells a domain keeps (a join its grid cannot take
+            plan = plans[id(e)]   # included), and that an untrimmed one's joins are stitched to
+            plan.cells = grid_parameters(s, *counts[id(e)])
+            plan.grid = None if _in_domain(e) else plan.cells
     pinned, report["joined"] = _located(ff.connections[0], join_plans, mesh, surfaces, plans) \
         if joined else ({}, 0)
     pieces = []
@@ -162,8 +163,6 @@ def _surface_pieces(mesh, surfaces, resolution, report):
             piece = _located(e, grid_piece, s, nu, nv, plan.sides if plan else (),
                              pinned.get(id(e)), plan.limit if plan and plan.count is None else None)
         if piece is None:
-            if not _in_domain(e):   # a join its grid cannot take: cut on that grid's cells
-                plans[id(e)].cells = plans[id(e)].grid
             piece = _located(e, domain_piece, mesh, e, s, plans[id(e)], pinned.get(id(e)))
             report["trimmed"] += any(lp.kind in ("trim", "hole") for lp in e.loops)
         else:

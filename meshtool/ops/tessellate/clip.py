@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .flips import delaunay_flips
+from .stitch import cell_triangles, grid_uv
 from .trim import area2, triangulate_region
 
 
@@ -214,7 +215,7 @@ def _band_loops(loops, grid, keep, nx):
 
 def clipped(regions, us, vs):
     nx = len(us)
-    grid = np.column_stack([np.tile(us, len(vs)), np.repeat(vs, nx)])
+    grid = grid_uv(us, vs)
     pieces, cell_tris = [], []
     for outer, holes in regions:
         loops = [outer, *holes]
@@ -230,16 +231,14 @@ def clipped(regions, us, vs):
             keep = np.zeros_like(keep)
             band = loops
         j, i = np.nonzero(keep)
-        p00 = j * nx + i
-        cell_tris += [np.column_stack([p00, p00 + 1, p00 + nx + 1]),
-                      np.column_stack([p00, p00 + nx + 1, p00 + nx])]
+        cell_tris.append(cell_triangles(j * nx + i, nx))
         for o, hs in _nested([x for x in band if len(x) >= 3 and abs(area2(x)) > 0]):
             pts, tri = triangulate_region(o, hs)
             pieces.append((pts, delaunay_flips(pts, tri, _loop_edges(pts, [o, *hs]))))
-    return _joined(us, vs, cell_tris, pieces)
+    return _joined(grid, us, vs, cell_tris, pieces)
 
 
-def _joined(us, vs, cell_tris, pieces):
+def _joined(grid, us, vs, cell_tris, pieces):
     """The kept cells' triangles (grid indices) and the band's pieces as one triangulation: a band
     point that is a grid point is that grid point, the others once each; only used points."""
     nx, n_grid = len(us), len(us) * len(vs)
@@ -257,5 +256,4 @@ def _joined(us, vs, cell_tris, pieces):
     used = np.zeros(n_grid + len(extra), dtype=bool)
     used[tris] = True
     remap = np.cumsum(used) - 1
-    grid = np.column_stack([np.tile(us, len(vs)), np.repeat(vs, nx)])
     return np.concatenate([grid, extra])[used], remap[tris], on_grid

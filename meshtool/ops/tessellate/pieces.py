@@ -26,7 +26,7 @@ from .basis import curve_points, grid_points, project, surface_map, surface_poin
 from .clip import clipped
 from .refine import refine_edges, refine_triangles
 from .sampling import span_parameters
-from .stitch import cells, stitched_grid
+from .stitch import cells, grid_uv, stitched_grid
 from .trim import boundary_edges, regions, triangulate_region
 
 
@@ -152,7 +152,7 @@ def grid_piece(surface, nu: int, nv: int, sides=(), pinned=None, limit=None) -> 
     h, hu, hv = surface_points(surface.du, surface.dv, surface.control_h, extra[:, 0], extra[:, 1])
     xyz, pu, pv = project(h, hu, hv)
     xyz = np.array([pinned.get(p.tobytes(), x) for p, x in zip(extra, xyz, strict=True)])
-    uv = np.concatenate([np.column_stack([np.tile(us, len(vs)), np.repeat(vs, len(us))]), extra])
+    uv = np.concatenate([grid_uv(us, vs), extra])
     if limit is not None:
         touching = (tris >= len(pts)).any(axis=1)
         if (_deviation(surface_map(surface))(uv, tris[touching]) > limit).any():

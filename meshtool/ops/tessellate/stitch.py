@@ -12,6 +12,8 @@ triangle strip stitches them to the grid's next row (a zipper of the two sorted 
                  sides are joined with no grid line between them (the caller cuts the domain then)
     zipper(outer, outer_index, inner, inner_index) -> triangles: the strip between two sequences
     cells(nx, i0, i1, j0, j1) -> the two triangles of each grid cell in columns i0..i1, rows j0..j1
+    cell_triangles(v00, nx) -> the two triangles of the cells with lower left corners v00
+    grid_uv(us, vs) -> the grid's points in (u, v), point (i, j) at row j * nx + i
 
 The grid's cells keep their two triangles wherever they do not touch a joined side. A joined side
 gives up its grid row; the strip between its chain and the grid's next row (or column) holds one
@@ -25,12 +27,22 @@ from __future__ import annotations
 import numpy as np
 
 
+def grid_uv(us, vs) -> np.ndarray:
+    """The grid's points (len(us) * len(vs), 2) in (u, v), point (i, j) at row j * nx + i."""
+    return np.column_stack([np.tile(us, len(vs)), np.repeat(vs, len(us))])
+
+
+def cell_triangles(v00: np.ndarray, nx: int) -> np.ndarray:
+    """The two triangles of the grid cells whose lower left corners are v00 (split along the
+    diagonal from v00 to v00 + nx + 1), first triangles first."""
+    v10, v01, v11 = v00 + 1, v00 + nx, v00 + nx + 1
+    return np.concatenate([np.stack([v00, v10, v11], 1), np.stack([v00, v11, v01], 1)])
+
+
 def cells(nx: int, i0: int, i1: int, j0: int, j1: int) -> np.ndarray:
     """The two triangles of each grid cell with corners in columns i0..i1 and rows j0..j1."""
     j, i = np.meshgrid(np.arange(j0, j1), np.arange(i0, i1), indexing="ij")
-    v00 = (j * nx + i).ravel()
-    v10, v01, v11 = v00 + 1, v00 + nx, v00 + nx + 1
-    return np.concatenate([np.stack([v00, v10, v11], 1), np.stack([v00, v11, v01], 1)])
+    return cell_triangles((j * nx + i).ravel(), nx)
 
 
 def zipper(outer, outer_index, inner, inner_index) -> np.ndarray:
