@@ -70,9 +70,7 @@ def test_trimmed_curved_surface_keeps_the_tolerance_densely(kind, tol):
         # inside the triangles: 45 barycentric samples each, against scipy's NdBSpline
         assert triangle_deviation(ref, uv, xyz, n=8) <= tol
         # along the loop: the true trimmed edge (the circle's image) within tol of the cut's edge
-        seg = _open_segments(xyz)
-        near = np.linalg.norm(seg.mean(axis=1) - ref([[0.5, 0.5]])[0], axis=1) < 1.0
-        assert _distance_to_segments(ref(circle), seg[near] if kind == "hole" else seg) <= tol
+        assert _distance_to_segments(ref(circle), _open_segments(xyz)) <= tol
         # and every triangle where the domain is: in the disc (trim) or outside it (hole), to the
         # chords' sagitta (the loop polygon is inscribed in the circle)
         r = np.linalg.norm(uv.mean(axis=1) - 0.5, axis=1)
@@ -111,15 +109,21 @@ def test_the_grids_cells_are_kept_and_the_band_tiles_the_rest():
     assert abs(area.sum() - (1 - ring)) < 1e-12
     c = uv.mean(axis=1)
     assert (((c[:, 0] - 0.5) / 0.3) ** 2 + ((c[:, 1] - 0.5) / 0.2) ** 2 > 0.99).all()   # chords
-    # the kept cells: the grid's two triangles each, every cell away from the ellipse, the sides'
-    # cells included (their edges on the rectangle are no loop's to give way to)
-    cell = uv[on_grid]
+    # the kept cells: the grid's two triangles each; every cell clear of the ellipse (the closest
+    # point of its rectangle to the centre outside it, by 1e-3) kept, the sides' cells included (their
+    # edges on the rectangle are no loop's to give way to), and none that reaches inside the
+    # hole's polygon (inscribed in the ellipse to within 1 - cos(pi / 200))
     assert np.allclose(np.abs(area[on_grid]), 0.5 * 0.05 * 0.1)
-    lo = cell.min(axis=1)
-    assert np.isin(np.round(lo[:, 0] / 0.05, 9), np.arange(20)).all()
-    assert on_grid.sum() > 0.9 * 2 * 200 * (1 - ring) - 2 * 2 * 60   # all but a band of cells
-    assert lo[:, 1].min() == 0 and cell[..., 0].max() == 1
-    # no edge is used by more than two triangles and none crosses another: the area check above
+    lo = np.round(uv[on_grid].min(axis=1) / [0.05, 0.1]).astype(int)
+    kept = {(int(i), int(j)) for i, j in lo}
+    assert len(kept) == on_grid.sum() // 2
+    ci, cj = np.meshgrid(np.arange(20), np.arange(10), indexing="ij")
+    near = np.column_stack([np.clip(0.5, ci.ravel() * 0.05, ci.ravel() * 0.05 + 0.05),
+                            np.clip(0.5, cj.ravel() * 0.1, cj.ravel() * 0.1 + 0.1)])
+    reach = np.hypot((near[:, 0] - 0.5) / 0.3, (near[:, 1] - 0.5) / 0.2)
+    cell_ids = list(zip(ci.ravel().tolist(), cj.ravel().tolist(), strict=True))
+    assert {c for c, r in zip(cell_ids, reach, strict=True) if r > 1.001} <= kept
+    assert not {c for c, r in zip(cell_ids, reach, strict=True) if r < 0.999} & kept
 
 
 def test_flips_turn_a_fan_into_a_strip():
