@@ -18,13 +18,13 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.native import load
+from .refine import edge_keys, triangle_edges
 
 
 def neighbours(triangles: np.ndarray, n: int) -> np.ndarray:
     """(t, 3) the triangle across each edge (corner k to corner k + 1), -1 where none (or where
     more than two triangles share the edge)."""
-    a, b = triangles, np.roll(triangles, -1, axis=1)
-    key = (np.minimum(a, b) * n + np.maximum(a, b)).ravel()
+    key = edge_keys(triangle_edges(triangles), n).ravel()
     order = np.argsort(key, kind="stable")
     ks = key[order]
     out = np.full(key.shape, -1, dtype=np.int64)

@@ -8,6 +8,8 @@
         is not measured again (good: the triangles known to meet it already)
     refine_edges(points, triangles, excess, fixed=()) -> (points, triangles)
         every edge that is not fixed and whose excess(points, a, b) > 1 split, until none is left
+    triangle_edges(triangles) -> (t, 3, 2) each triangle's edges as (lo, hi), edge k from corner k
+    edge_keys(edges, n) -> int64 keys lo * n + hi of (lo, hi) index pairs
     split(points, triangles, marked) -> (points, triangles, parent)
         marked (k, 2) edges (lo < hi) split at their midpoints, each triangle by its split edges
         (one, two or four children, in the triangles' order); parent: each child's triangle
@@ -24,11 +26,16 @@ ROUNDS = 40
 MAX_POINTS = 1 << 22
 
 
-def _edges(triangles):
+def triangle_edges(triangles):
     """Each triangle's three edges (t, 3, 2) as (lo, hi) index pairs: edge k runs from corner k to
     corner k + 1."""
     a, b = triangles, np.roll(triangles, -1, axis=1)
     return np.stack([np.minimum(a, b), np.maximum(a, b)], axis=-1)
+
+
+def edge_keys(edges, n: int) -> np.ndarray:
+    """(lo, hi) pairs (..., 2) of points 0..n-1 as one int64 key each, lo * n + hi."""
+    return edges[..., 0] * n + edges[..., 1]
 
 
 def _index_pairs(points, fixed) -> np.ndarray:
@@ -61,9 +68,9 @@ def refine_triangles(points, triangles, deviation, limit, fixed=(), good=None, r
             raise TooFine(f"needs more than {MAX_POINTS:,} points to stay within {limit!r}")
         t = triangles[bad_rows]
         lengths = np.linalg.norm(points[np.roll(t, -1, axis=1)] - points[t], axis=-1)
-        e = _edges(t)
+        e = triangle_edges(t)
         if len(held):
-            lengths = np.where(np.isin(e[..., 0] * len(points) + e[..., 1], held), -1.0, lengths)
+            lengths = np.where(np.isin(edge_keys(e, len(points)), held), -1.0, lengths)
         longest = np.argmax(lengths, axis=1)
         rows = np.arange(len(t))
         usable = lengths[rows, longest] >= 0
@@ -82,11 +89,11 @@ def refine_edges(points, triangles, excess, fixed=(), rounds=4 * 12):
     held = _index_pairs(points, fixed)
     for _ in range(rounds):
         n = len(points)
-        keys = np.unique((_edges(triangles) @ np.array([n, 1], dtype=np.int64)).ravel())
+        keys = np.unique(edge_keys(triangle_edges(triangles), n))
         e = np.column_stack([keys // n, keys % n])
         e = e[excess(points, e[:, 0], e[:, 1]) > 1]
         if len(held):
-            e = e[~np.isin(e[:, 0] * len(points) + e[:, 1], held)]
+            e = e[~np.isin(edge_keys(e, n), held)]
         if not len(e):
             break
         if len(points) + len(e) > MAX_POINTS:
@@ -99,15 +106,14 @@ def refine_edges(points, triangles, excess, fixed=(), rounds=4 * 12):
 
 def split(points, triangles, marked):
     n = len(points)
-    keys = np.unique(marked[:, 0] * n + marked[:, 1])
+    keys = np.unique(edge_keys(marked, n))
     lo, hi = keys // n, keys % n
     points = np.concatenate([points, 0.5 * (points[lo] + points[hi])])
     # only triangles with two corners at split edges' ends can have a split edge
     ends = np.zeros(n, dtype=bool)
     ends[lo] = ends[hi] = True
     cand = np.flatnonzero(ends[triangles].sum(axis=1) >= 2)
-    e = _edges(triangles[cand])
-    k = e[..., 0] * n + e[..., 1]
+    k = edge_keys(triangle_edges(triangles[cand]), n)
     pos = np.minimum(np.searchsorted(keys, k), max(len(keys) - 1, 0))
     found = keys[pos] == k
     mid = np.where(found, n + pos, -1)
