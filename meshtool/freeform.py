@@ -26,6 +26,7 @@ attributes, bodies and connections an OBJ file gives them (OBJ 3.0 "free-form ge
                                         the writer writes them (faces, then lines, then points):
                                         before element `at` (the element count: after them all)
       line             int              the line it was read from (0: not read); not compared
+      .is_surface, .has_vt  a surf or old patch; every control point has a vt
 
     Loop: kind 'trim' | 'hole' | 'scrv', curves: tuple of (u0, u1, curv2) with curv2 the 0-based
     number of a curv2 element (among the curv2 elements only)
@@ -115,6 +116,12 @@ class Element:
     @property
     def is_surface(self) -> bool:
         return self.kind in ("surf", "bzp", "bsp", "cdp")
+
+    @property
+    def has_vt(self) -> bool:
+        """Whether every control point has a texture vertex (the texture's own control points;
+        else a surface's texture coordinates are its parameters)."""
+        return self.control_texcoord is not None and bool((self.control_texcoord >= 0).all())
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, Element):

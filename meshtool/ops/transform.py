@@ -373,10 +373,6 @@ def _identity(cstype: str, degree: int, parm: np.ndarray) -> np.ndarray | None:
     return None
 
 
-def _has_vt(e) -> bool:
-    return e.control_texcoord is not None and bool((e.control_texcoord >= 0).all())
-
-
 def _parameter_texture(e, texcoords):
     """A transposed surface without vt given vt control points that reproduce its old parameters
     (u, v), i.e. its new (v, u), as the texture coordinates tessellate gives it (so a mirror does
@@ -384,7 +380,7 @@ def _parameter_texture(e, texcoords):
     import dataclasses
 
     a = e.attributes
-    if e.kind != "surf" or _has_vt(e) or len(a.degree) < 2:
+    if e.kind != "surf" or e.has_vt or len(a.degree) < 2:
         return e, texcoords, False
     if e.control_texcoord is not None and (e.control_texcoord >= 0).any():
         return e, texcoords, True   # some vt, not all: kept as the file has them
@@ -448,7 +444,7 @@ def transposed_surfaces(ff, texcoords):
         elif e.kind in _SURFACES:
             e, texcoords, lost = _parameter_texture(_transposed_element(e, swapped_parameter),
                                                     texcoords)
-            transposed += lost or (e.kind != "surf" and not _has_vt(e))
+            transposed += lost or (e.kind != "surf" and not e.has_vt)
             elements.append(e)
         else:
             elements.append(dataclasses.replace(e))

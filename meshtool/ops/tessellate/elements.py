@@ -121,7 +121,7 @@ def surface_of(mesh, e) -> Surface:
     w = _weights(mesh, e, a.rational)
     h = _homogeneous(mesh.positions[e.control], w).reshape(kv, ku, 4)
     texture = None
-    if e.control_texcoord is not None and len(mesh.texcoords) and (e.control_texcoord >= 0).all():
+    if e.has_vt and len(mesh.texcoords):
         texture = mesh.texcoords[e.control_texcoord][:, :2].reshape(kv, ku, 2)
     s0, s1 = sorted(e.range[:2])
     t0, t1 = sorted(e.range[2:])
