@@ -33,7 +33,7 @@ cimport numpy as cnp
 from libc.stdint cimport int32_t, int64_t, uint8_t
 from libc.math cimport floor
 
-from meshtool.core._sort cimport sort_small
+from meshtool.core._sort cimport sort_small, sorted_contains
 
 cnp.import_array()
 
@@ -41,22 +41,6 @@ cnp.import_array()
 cdef int _cmp_int64(const void* x, const void* y) noexcept nogil:
     cdef int64_t a = (<const int64_t*>x)[0], b = (<const int64_t*>y)[0]
     return (a > b) - (a < b)
-
-
-cdef inline bint _contains(const int64_t* v, Py_ssize_t n, int64_t x) noexcept nogil:
-    cdef Py_ssize_t lo = 0, hi = n, mid, i
-    cdef bint found = False
-    if n <= 16:  # the usual case: a short list, scanned without branches to mispredict
-        for i in range(n):
-            found |= v[i] == x
-        return found
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if v[mid] < x:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo < n and v[lo] == x
 
 
 cdef inline int64_t _head(const int64_t* a, const int64_t* b, Py_ssize_t h) noexcept nogil:
@@ -89,7 +73,7 @@ cdef bint _paired(const int64_t* a, const int64_t* b, Py_ssize_t H, Py_ssize_t n
     # once each way (all half-edges looked up: a test for "forward" would be a coin-flip branch)
     for h in range(H):
         q = _head(a, b, h)
-        if a[h] == q or not _contains(&dst[start[q]], start[q + 1] - start[q], a[h]):
+        if a[h] == q or not sorted_contains(&dst[start[q]], start[q + 1] - start[q], a[h]):
             return False
     return True
 

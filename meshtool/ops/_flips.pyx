@@ -17,20 +17,12 @@ An edge a-b between (a, b, c) and (b, a, d) flips to c-d when d lies inside the 
 such as a grid cell's fourth corner, does not), and the quad a d b c is strictly convex.
 """
 
+from libc.stdint cimport int64_t
 from libc.stdlib cimport free, malloc, realloc
 
-ctypedef long long i64
+from meshtool.core._sort cimport sorted_contains
 
-
-cdef inline bint _held(const i64[::1] held, i64 key) noexcept nogil:
-    cdef Py_ssize_t lo = 0, hi = held.shape[0], mid
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if held[mid] < key:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo < held.shape[0] and held[lo] == key
+ctypedef int64_t i64
 
 
 cdef inline double _orient(const double[:, ::1] p, i64 a, i64 b, i64 c) noexcept nogil:
@@ -113,7 +105,7 @@ def lawson(const double[:, ::1] points, i64[:, ::1] triangles, i64[:, ::1] neigh
             d = triangles[t2, (k2 + 2) % 3]
             lo = a if a < b else b
             hi = b if a < b else a
-            if held.shape[0] and _held(held, lo * n + hi):
+            if held.shape[0] and sorted_contains(&held[0], held.shape[0], lo * n + hi):
                 continue
             if _incircle(points, a, b, c, d) <= 1e-9:
                 continue
